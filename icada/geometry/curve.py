@@ -1,0 +1,492 @@
+"""B-spline and NURBS curves of any degree, clamped, unclamped or periodic (stored unwrapped).
+
+Rational curves are handled in homogeneous coordinates ``[w·P, w]``: the (d+1)-dimensional
+polynomial curve is evaluated and divided, derivatives follow the quotient-rule recursion
+(Piegl & Tiller A4.2). Geometry is in the CAD file's own length unit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import comb
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+
+from icada.errors import GeometryError
+from icada.geometry import basis as bs
+from icada.tolerances import KNOT_TOL, POINT_TOL
+
+__all__ = ["BSplineCurve", "validate_knots", "readonly"]
+
+FloatArray = NDArray[np.float64]
+
+
+def readonly(a: ArrayLike) -> FloatArray:
+    """A read-only float64 copy of ``a``."""
+    out = np.array(a, dtype=np.float64, copy=True)
+    out.setflags(write=False)
+    return out
+
+
+def validate_knots(label: str, knots: FloatArray, p: int, n_cp: int, what: str = "knots") -> None:
+    """Check degree, knot vector and control-point count of one parametric direction.
+
+    Raises
+    ------
+    GeometryError
+        One line starting with ``label``.
+    """
+    if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or p < 1:
+        raise GeometryError(f"{label}: degree must be an integer >= 1, got {p!r}")
+    if knots.ndim != 1 or not np.all(np.isfinite(knots)):
+        raise GeometryError(f"{label}: {what} must be a 1-D array of finite numbers")
+    if np.any(np.diff(knots) < 0):
+        raise GeometryError(f"{label}: {what} must be non-decreasing")
+    if n_cp < p + 1:
+        raise GeometryError(f"{label}: degree {p} needs at least {p + 1} control points, got {n_cp}")
+    if knots.size != n_cp + p + 1:
+        raise GeometryError(
+            f"{label}: {what} has {knots.size} entries, expected {n_cp + p + 1} "
+            f"(control points {n_cp} + degree {p} + 1)"
+        )
+    a, b = knots[p], knots[n_cp]
+    if not b > a:
+        raise GeometryError(f"{label}: empty parameter domain [{a}, {b}]")
+    tol = KNOT_TOL * (b - a)
+    inside = knots[p + 1 : n_cp]
+    if inside.size:
+        breaks = np.flatnonzero(np.concatenate([[True], np.diff(knots) > tol, [True]]))
+        mult = np.diff(breaks)
+        starts = knots[breaks[:-1]]
+        interior = (starts > a + tol) & (starts < b - tol)
+        if np.any(mult[interior] > p):
+            u = starts[interior][np.argmax(mult[interior])]
+            raise GeometryError(
+                f"{label}: interior knot {u:g} has multiplicity {mult[interior].max()} > degree {p}"
+            )
+        if np.any(mult > p + 1):
+            raise GeometryError(f"{label}: an end knot has multiplicity > degree + 1 = {p + 1}")
+
+
+@dataclass(frozen=True, eq=False)
+class BSplineCurve:
+    """A (rational) B-spline curve in 2D or 3D.
+
+    Parameters
+    ----------
+    degree : int
+        Polynomial degree p >= 1.
+    knots : (n+p+2,) array_like
+        Non-decreasing knot vector; the domain is ``(knots[p], knots[n+1])``.
+    control_points : (n+1, d) array_like
+        Cartesian control points, d in {2, 3}.
+    weights : (n+1,) array_like or None
+        Positive weights (NURBS) or None (polynomial).
+    periodic : bool
+        The curve is stored unwrapped: the last p control points and weights repeat the first p and
+        the knot vector continues periodically.
+    name : str
+        Entity name used in error messages.
+    """
+
+    degree: int
+    knots: Any
+    control_points: Any
+    weights: Any = None
+    periodic: bool = False
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        label = self.label
+        set_ = object.__setattr__
+        try:
+            knots = readonly(self.knots)
+            cps = readonly(self.control_points)
+        except (TypeError, ValueError) as exc:
+            raise GeometryError(f"{label}: knots/control points are not numeric arrays ({exc})") from None
+        if cps.ndim != 2 or cps.shape[1] not in (2, 3):
+            raise GeometryError(f"{label}: control points must have shape (n+1, 2|3), got {cps.shape}")
+        if not np.all(np.isfinite(cps)):
+            raise GeometryError(f"{label}: control points must be finite")
+        validate_knots(label, knots, self.degree, cps.shape[0])
+        set_(self, "degree", int(self.degree))
+        set_(self, "knots", knots)
+        set_(self, "control_points", cps)
+        if self.weights is not None:
+            w = readonly(self.weights)
+            if w.shape != (cps.shape[0],):
+                raise GeometryError(f"{label}: weights must have shape ({cps.shape[0]},), got {w.shape}")
+            if not np.all(np.isfinite(w)) or np.any(w <= 0):
+                raise GeometryError(f"{label}: weights must be finite and > 0")
+            set_(self, "weights", w)
+        set_(self, "periodic", bool(self.periodic))
+        if self.periodic:
+            self._check_periodic()
+        hom = np.hstack([cps * self._w[:, None], self._w[:, None]])
+        set_(self, "_hom", readonly(hom))
+
+    def _check_periodic(self) -> None:
+        p, cps, knots = self.degree, self.control_points, self.knots
+        m = cps.shape[0] - p  # distinct control points
+        scale = max(float(np.ptp(cps, axis=0).max()), 1.0)
+        if not np.allclose(cps[:p], cps[m:], rtol=0.0, atol=POINT_TOL * scale):
+            raise GeometryError(f"{self.label}: periodic curve: last {p} control points must repeat the first {p}")
+        if not np.allclose(self._w[:p], self._w[m:], rtol=1e-12, atol=0.0):
+            raise GeometryError(f"{self.label}: periodic curve: last {p} weights must repeat the first {p}")
+        a, b = self.domain
+        if not np.allclose(knots[m:] - knots[:-m], b - a, rtol=0.0, atol=KNOT_TOL * (b - a)):
+            raise GeometryError(f"{self.label}: periodic curve: knot spacing is not periodic")
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def label(self) -> str:
+        """Name used in messages (``name`` or ``"curve"``)."""
+        return self.name or "curve"
+
+    @property
+    def _w(self) -> FloatArray:
+        w = self.weights
+        return np.ones(self.control_points.shape[0]) if w is None else w
+
+    @property
+    def homogeneous(self) -> FloatArray:
+        """(n+1, d+1) homogeneous control points ``[w·P, w]``."""
+        return self._hom  # type: ignore[attr-defined, no-any-return]
+
+    @property
+    def dim(self) -> int:
+        """Spatial dimension d."""
+        return int(self.control_points.shape[1])
+
+    @property
+    def rational(self) -> bool:
+        """True when weights are given."""
+        return self.weights is not None
+
+    @property
+    def n_control_points(self) -> int:
+        """Number of stored control points n+1 (periodic repeats included)."""
+        return int(self.control_points.shape[0])
+
+    @property
+    def domain(self) -> tuple[float, float]:
+        """Parameter domain ``(knots[p], knots[n+1])``."""
+        return float(self.knots[self.degree]), float(self.knots[self.n_control_points])
+
+    @property
+    def _tol(self) -> float:
+        a, b = self.domain
+        return KNOT_TOL * (b - a)
+
+    # ------------------------------------------------------------------ evaluation
+    def _params(self, u: ArrayLike) -> tuple[FloatArray, bool, tuple[int, ...]]:
+        arr = np.asarray(u, dtype=np.float64)
+        a, b = self.domain
+        flat = arr.ravel()
+        tol = self._tol
+        if flat.size and (not np.all(np.isfinite(flat)) or flat.min() < a - tol or flat.max() > b + tol):
+            bad = flat[~((flat >= a - tol) & (flat <= b + tol))][0]
+            raise GeometryError(f"{self.label}: parameter {float(bad):g} outside the domain [{a:g}, {b:g}]")
+        return np.clip(flat, a, b), arr.ndim == 0, arr.shape
+
+    def _spans(self, u: FloatArray) -> NDArray[np.intp]:
+        return bs.find_spans(self.knots, self.degree, self.n_control_points - 1, u)
+
+    def evaluate(self, u: ArrayLike) -> FloatArray:
+        """Points on the curve.
+
+        Parameters
+        ----------
+        u : float or (k,) array_like
+            Parameters in the domain.
+
+        Returns
+        -------
+        (k, d) float, or (d,) for scalar u
+        """
+        flat, scalar, _ = self._params(u)
+        pts = self.homogeneous if self.rational else self.control_points
+        out = bs.evaluate_points(self.knots, self.degree, pts, flat)
+        if self.rational:
+            out = out[:, :-1] / out[:, -1:]
+        return out[0] if scalar else out
+
+    def derivatives(self, u: ArrayLike, order: int = 1) -> FloatArray:
+        """Curve point and derivatives ``d^m C / du^m`` for m = 0..order.
+
+        Returns
+        -------
+        (order+1, k, d) float, or (order+1, d) for scalar u
+            Units [length]/[u]^m; of the rational curve when weighted.
+        """
+        flat, scalar, _ = self._params(u)
+        p = self.degree
+        spans = self._spans(flat)
+        D = bs.basis_derivatives(self.knots, p, spans, flat, order)
+        idx = spans[None, :] + np.arange(-p, 1)[:, None]  # (p+1, k)
+        pts = self.homogeneous if self.rational else self.control_points
+        A = np.einsum("mjk,jkd->mkd", D, pts[idx])
+        if self.rational:
+            A = _rational_quotient(A)
+        return A[:, 0] if scalar else A
+
+    def basis_matrix(self, u: ArrayLike, order: int = 0) -> sp.csr_matrix:
+        """Sparse matrix B with ``B @ control_points`` = the order-th derivative at ``u``.
+
+        For NURBS these are the rational basis functions (and their derivatives).
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix (k, n+1)
+        """
+        flat, _, _ = self._params(u)
+        p = self.degree
+        spans = self._spans(flat)
+        D = bs.basis_derivatives(self.knots, p, spans, flat, order)
+        idx = spans[None, :] + np.arange(-p, 1)[:, None]
+        if self.rational:
+            D = bs.rational_basis_derivatives(D, self.weights[idx])
+        rows = np.broadcast_to(np.arange(flat.size), idx.shape)
+        return sp.csr_matrix(
+            (D[order].ravel(), (rows.ravel(), idx.ravel())), shape=(flat.size, self.n_control_points)
+        )
+
+    # ------------------------------------------------------------------ knots
+    def breakpoints(self) -> tuple[FloatArray, NDArray[np.int_]]:
+        """Interior distinct knots (strictly inside the domain) and their multiplicities.
+
+        Knots closer than ``KNOT_TOL`` times the domain length are merged. The continuity at a
+        breakpoint of multiplicity m is C^(p-m).
+        """
+        a, b = self.domain
+        tol = self._tol
+        k = self.knots
+        inner = k[(k > a + tol) & (k < b - tol)]
+        if inner.size == 0:
+            return np.empty(0), np.empty(0, dtype=int)
+        starts = np.flatnonzero(np.concatenate([[True], np.diff(inner) > tol]))
+        mult = np.diff(np.append(starts, inner.size))
+        return inner[starts].copy(), mult.astype(int)
+
+    def _from_homogeneous(self, knots: FloatArray, hom: FloatArray, periodic: bool = False,
+                          degree: int | None = None) -> BSplineCurve:
+        w = hom[:, -1]
+        cps = hom[:, :-1] / w[:, None]
+        return BSplineCurve(self.degree if degree is None else degree, knots, cps,
+                            w if self.rational else None, periodic, self.name)
+
+    def insert_knot(self, u: float, times: int = 1) -> BSplineCurve:
+        """Equal curve with ``u`` inserted ``times`` times (Boehm).
+
+        A periodic curve comes back with ``periodic=False`` (same unwrapped data plus the knot): a
+        single insertion breaks the periodic pattern of the stored knot vector.
+        """
+        a, b = self.domain
+        u = float(u)
+        if not (a <= u <= b):
+            raise GeometryError(f"{self.label}: cannot insert knot {u:g} outside the domain [{a:g}, {b:g}]")
+        if times < 0:
+            raise GeometryError(f"{self.label}: insertion count must be >= 0, got {times}")
+        m = int(np.count_nonzero(np.abs(self.knots - u) <= self._tol))
+        limit = self.degree + 1 if u in (a, b) else self.degree
+        if m + times > limit:
+            raise GeometryError(
+                f"{self.label}: knot {u:g} would reach multiplicity {m + times} > {limit}"
+            )
+        knots, hom = bs.insert_knot_array(self.knots, self.degree, self.homogeneous, u, times)
+        return self._from_homogeneous(knots, hom, periodic=self.periodic and times == 0)
+
+    def refine(self, knots: ArrayLike) -> BSplineCurve:
+        """Equal curve with every knot of ``knots`` inserted once (repeat a value to insert it twice)."""
+        out = self
+        for u in np.sort(np.asarray(knots, dtype=float).ravel()):
+            out = out.insert_knot(float(u))
+        return out
+
+    def clamped(self) -> BSplineCurve:
+        """Equal curve with end knots of multiplicity p+1 (periodic/unclamped -> clamped)."""
+        knots, hom = bs.clamp_array(self.knots, self.degree, self.homogeneous, self._tol)
+        return self._from_homogeneous(knots, hom)
+
+    def bezier_segments(self) -> tuple[FloatArray, FloatArray]:
+        """Bézier form of every knot span.
+
+        Returns
+        -------
+        spans : (nseg, 2) float
+            Parameter interval of each segment.
+        points : (nseg, p+1, d+1) float
+            Homogeneous Bézier control points ``[w·P, w]`` of each segment.
+        """
+        breaks, _, hom = bs.bezier_decompose_array(self.knots, self.degree, self.homogeneous, self._tol)
+        return self._segments(breaks, hom)
+
+    def _segments(self, breaks: FloatArray, rows: FloatArray) -> tuple[FloatArray, FloatArray]:
+        p = self.degree
+        nseg = breaks.size - 1
+        idx = np.arange(nseg)[:, None] * p + np.arange(p + 1)[None, :]
+        return np.column_stack([breaks[:-1], breaks[1:]]), rows[idx]
+
+    def bezier_extraction(self) -> FloatArray:
+        """Bézier extraction operators (Borden et al. 2011).
+
+        Returns
+        -------
+        (nseg, p+1, p+1) float
+            ``C[e]`` with rows = the p+1 B-spline functions non-zero on span e (global control points
+            ``s-p .. s`` for span index s), columns = Bernstein polynomials; the homogeneous Bézier
+            points of span e are ``C[e].T @ homogeneous[s-p : s+1]``.
+        """
+        p, n1 = self.degree, self.n_control_points
+        breaks, _, R = bs.bezier_decompose_array(self.knots, p, np.eye(n1), self._tol)
+        spans_uv, blocks = self._segments(breaks, R)
+        s = self._spans(spans_uv.mean(axis=1))
+        cols = s[:, None] + np.arange(-p, 1)[None, :]
+        local = np.take_along_axis(blocks, cols[:, None, :], axis=2)  # (nseg, p+1 bez, p+1 local)
+        return np.transpose(local, (0, 2, 1)).copy()
+
+    def elevate_degree(self, times: int = 1) -> BSplineCurve:
+        """Equal curve of degree p+times; every multiplicity rises by ``times``.
+
+        Unclamped and periodic curves are clamped first. The control points are the unique solution
+        of collocation in the elevated space (which contains the curve), so the result is exact up to
+        rounding.
+        """
+        if times < 0:
+            raise GeometryError(f"{self.label}: elevation count must be >= 0, got {times}")
+        base = self if times == 0 else self.clamped()
+        if times == 0:
+            return base
+        p, q = base.degree, base.degree + times
+        a, b = base.domain
+        u_in, mult = base.breakpoints()
+        knots = np.concatenate([np.full(q + 1, a), np.repeat(u_in, mult + times), np.full(q + 1, b)])
+        n1 = knots.size - q - 1
+        # Greville abscissae satisfy Schoenberg–Whitney: the collocation matrix is non-singular.
+        grev = np.convolve(knots[1:-1], np.ones(q) / q, mode="valid")
+        spans = bs.find_spans(knots, q, n1 - 1, grev)
+        N = bs.basis_functions(knots, q, spans, grev)
+        M = np.zeros((n1, n1))
+        M[np.arange(n1)[None, :], spans[None, :] + np.arange(-q, 1)[:, None]] = N
+        hom = np.linalg.solve(M, base._hom_eval(grev))
+        return self._from_homogeneous(knots, hom, degree=q)
+
+    def _hom_eval(self, u: FloatArray) -> FloatArray:
+        return bs.evaluate_points(self.knots, self.degree, self.homogeneous, u)
+
+    # ------------------------------------------------------------------ metric
+    def length(self, a: float | None = None, b: float | None = None) -> float:
+        """Arc length between parameters a and b (default: the whole domain), in [length].
+
+        Gauss–Legendre per knot span, the spans halved until two results agree to 1e-13 relative.
+        """
+        lo, hi = self.domain
+        a = lo if a is None else float(a)
+        b = hi if b is None else float(b)
+        self._params(np.array([a, b]))
+        if b < a:
+            return -self.length(b, a)
+        if b == a:
+            return 0.0
+        u_in, _ = self.breakpoints()
+        edges = np.unique(np.concatenate([[a], u_in[(u_in > a) & (u_in < b)], [b]]))
+        x, w = np.polynomial.legendre.leggauss(2 * self.degree + 8)
+        prev = np.inf
+        for level in range(14):
+            t = np.linspace(0.0, 1.0, 2**level + 1)
+            cuts = (edges[:-1, None] + np.diff(edges)[:, None] * t[None, :]).ravel()
+            cuts = np.unique(cuts)
+            half = np.diff(cuts)[:, None] / 2
+            uq = (cuts[:-1, None] + half * (x[None, :] + 1.0)).ravel()
+            speed = np.linalg.norm(self.derivatives(uq, 1)[1], axis=1).reshape(half.shape[0], -1)
+            total = float(np.sum(speed * w[None, :] * half))
+            if abs(total - prev) <= 1e-13 * total:
+                return total
+            prev = total
+        return total
+
+    def closest_point(self, x: ArrayLike) -> tuple[float, FloatArray, float]:
+        """Nearest point of the curve to ``x (d,)``: ``(u, point (d,), distance)``.
+
+        Dense sampling of every knot span gives the start, Newton on ``C'(u)·(C(u)-x) = 0``
+        (clamped to the domain) refines it.
+        """
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.dim,) or not np.all(np.isfinite(x)):
+            raise GeometryError(f"{self.label}: closest_point needs a finite point of shape ({self.dim},)")
+        a, b = self.domain
+        edges = np.unique(np.concatenate([[a], self.breakpoints()[0], [b]]))
+        t = np.linspace(0.0, 1.0, 8 * (self.degree + 1) + 1)
+        samples = np.unique((edges[:-1, None] + np.diff(edges)[:, None] * t).ravel())
+        d2 = np.sum((self.evaluate(samples) - x) ** 2, axis=1)
+        u = float(samples[np.argmin(d2)])
+        for _ in range(50):
+            c = self.derivatives(u, 2)
+            r = c[0] - x
+            f = c[1] @ r
+            df = c[2] @ r + c[1] @ c[1]
+            if df <= 0:
+                break
+            u_new = min(max(u - f / df, a), b)
+            if abs(u_new - u) <= 1e-15 * (b - a):
+                u = u_new
+                break
+            u = u_new
+        point = self.evaluate(u)
+        return u, point, float(np.linalg.norm(point - x))
+
+    def transformed(
+        self,
+        matrix: ArrayLike | None = None,
+        translation: ArrayLike | None = None,
+        scale: float | None = None,
+    ) -> BSplineCurve:
+        """New curve with control points ``scale * (matrix @ P) + translation`` (weights unchanged).
+
+        Parameters
+        ----------
+        matrix : (d, d) array_like, optional
+        translation : (d,) array_like, optional
+        scale : float, optional
+        """
+        P = self.control_points.copy()
+        d = self.dim
+        if matrix is not None:
+            M = np.asarray(matrix, dtype=float)
+            if M.shape != (d, d):
+                raise GeometryError(f"{self.label}: transform matrix must be ({d}, {d}), got {M.shape}")
+            P = P @ M.T
+        if scale is not None:
+            P = P * float(scale)
+        if translation is not None:
+            T = np.asarray(translation, dtype=float)
+            if T.shape != (d,):
+                raise GeometryError(f"{self.label}: translation must have shape ({d},), got {T.shape}")
+            P = P + T
+        return BSplineCurve(self.degree, self.knots, P, self.weights, self.periodic, self.name)
+
+    def is_closed(self, tol: float | None = None) -> bool:
+        """True when the end points coincide within ``tol`` (absolute length).
+
+        The default is ``POINT_TOL`` times the control-polygon bounding-box diagonal.
+        """
+        if tol is None:
+            tol = POINT_TOL * float(np.linalg.norm(np.ptp(self.control_points, axis=0)))
+        ends = self.evaluate(np.array(self.domain))
+        return bool(np.linalg.norm(ends[1] - ends[0]) <= tol)
+
+
+def _rational_quotient(A: FloatArray) -> FloatArray:
+    """Cartesian derivatives from homogeneous ones (A4.2): ``A (m+1, ..., d+1) -> (m+1, ..., d)``."""
+    w = A[..., -1:]
+    Aw = A[..., :-1]
+    C = np.empty_like(Aw)
+    for m in range(A.shape[0]):
+        acc = Aw[m].copy()
+        for i in range(1, m + 1):
+            acc -= comb(m, i) * w[i] * C[m - i]
+        C[m] = acc / w[0]
+    return C
