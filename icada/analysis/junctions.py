@@ -1,0 +1,167 @@
+"""Junctions: where curve ends meet each other or another curve's interior.
+
+Classification (documented in docs/inspect.md). Each member contributes the direction pointing away
+from the junction along it (``+t`` at a start, ``-t`` at an end):
+
+* ``T``      an end lies on another curve's interior, or three or more ends meet and two of them
+             are collinear (a through-path with a branch);
+* ``smooth`` two ends whose away directions are opposite (tangent continuous);
+* ``L``      otherwise, when the angle between the members is within [45°, 135°];
+* ``V``      otherwise (a sharp angle < 45° or a shallow bend > 135°).
+
+For three or more ends without a collinear pair, the smallest pairwise angle decides L or V.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+from icada.analysis.continuity import angle_deg, curve_end_tangents
+from icada.tolerances import ANGLE_TOL_DEG, KNOT_TOL
+
+__all__ = ["End", "Group", "find_junctions", "classify", "L_RANGE_DEG"]
+
+#: Angles between two members (degrees) that make an "L" corner rather than a "V".
+L_RANGE_DEG = (45.0, 135.0)
+
+
+@dataclass(frozen=True)
+class End:
+    """One member of a junction: a curve end, or a point of a curve's interior.
+
+    ``point`` is ``(3,)`` in the model unit; ``away`` the unit direction away from the junction
+    along the curve (zeros for interior members, which are through-paths).
+    """
+
+    entity: str
+    at: str
+    u: float
+    point: np.ndarray
+    away: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.at not in ("start", "end", "interior"):
+            raise ValueError(f"junction member {self.entity}: at must be start/end/interior")
+
+
+@dataclass(frozen=True)
+class Group:
+    """A classified junction: kind, members and (for T) the branch members."""
+
+    kind: str
+    members: tuple[End, ...]
+    branches: tuple[End, ...]
+
+    @property
+    def point(self) -> np.ndarray:
+        """Mean position of the members, ``(3,)`` in the model unit."""
+        return np.mean([m.point for m in self.members], axis=0)
+
+
+def _pad(x: np.ndarray) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    return np.concatenate([x, np.zeros(3 - x.size)]) if x.size < 3 else x
+
+
+def _unit(x: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(x)
+    return x / n if n > 0 else x
+
+
+def curve_ends(entities, point_tol: float) -> list[End]:
+    """Start and end members of every curve entity (surfaces are skipped)."""
+    ends = []
+    for ent in entities:
+        if ent.kind != "curve":
+            continue
+        g = ent.geometry
+        a, b = (float(x) for x in g.domain)
+        x0, t0, x1, t1 = curve_end_tangents(g, point_tol)
+        ends.append(End(ent.id, "start", a, _pad(x0), _unit(_pad(t0))))
+        ends.append(End(ent.id, "end", b, _pad(x1), _unit(-_pad(t1))))
+    return ends
+
+
+def _cluster(ends: list[End], vertices, tol: float) -> list[list[End]]:
+    """Group coincident ends, by the kernel's vertices when given, else geometrically."""
+    if vertices is not None:
+        index = {(e.entity, e.at): e for e in ends}
+        return [[index[m] for m in v.members if m in index] for v in vertices]
+    groups: list[list[End]] = []
+    for e in ends:
+        for g in groups:
+            if np.linalg.norm(g[0].point - e.point) <= tol:
+                g.append(e)
+                break
+        else:
+            groups.append([e])
+    return groups
+
+
+def _interior_hits(group: list[End], curves: dict, tol: float) -> list[End]:
+    """Interior points of other curves on which an end of this group lies (closest point)."""
+    hits = []
+    own = {e.entity for e in group}
+    x = group[0].point
+    for cid, curve in curves.items():
+        if cid in own:
+            continue
+        u, _, dist = curve.closest_point(x[: curve.dim])
+        a, b = (float(v) for v in curve.domain)
+        inside = KNOT_TOL * (b - a) < float(u) - a and float(u) < b - KNOT_TOL * (b - a)
+        if float(dist) <= tol and inside:
+            hits.append(End(cid, "interior", float(u), x, np.zeros(3)))
+    return hits
+
+
+def _is_self_seam(group: list[End]) -> bool:
+    """Only the start and end of one (closed) curve: its seam, not a junction."""
+    return len(group) == 2 and group[0].entity == group[1].entity
+
+
+def classify(members: list[End]) -> Group:
+    """Junction kind of a group of two or more members (rules in the module docstring)."""
+    ends = [m for m in members if m.at != "interior"]
+    if len(ends) < len(members):
+        return Group("T", tuple(members), tuple(ends))
+    pairs = {(i, j): float(angle_deg(ends[i].away, ends[j].away)) for i, j in combinations(range(len(ends)), 2)}
+    collinear = [ij for ij, ang in pairs.items() if ang >= 180.0 - ANGLE_TOL_DEG]
+    if len(ends) >= 3 and collinear:
+        through = set(collinear[0])
+        return Group("T", tuple(members), tuple(e for k, e in enumerate(ends) if k not in through))
+    if len(ends) == 2 and collinear:
+        return Group("smooth", tuple(members), ())
+    theta = min(pairs.values())
+    lo, hi = L_RANGE_DEG
+    return Group("L" if lo <= theta <= hi else "V", tuple(members), ())
+
+
+def find_junctions(model, point_tol: float, junction_tol: float) -> list[Group]:
+    """All junctions of a model's curves.
+
+    Parameters
+    ----------
+    model : CadModel
+    point_tol : float
+        Control points closer than this coincide (model unit).
+    junction_tol : float
+        Ends closer than this meet (model unit).
+
+    Returns
+    -------
+    list of Group
+        In order of first appearance of their members in the file.
+    """
+    ends = curve_ends(model.entities, point_tol)
+    curves = {e.id: e.geometry for e in model.entities if e.kind == "curve"}
+    out = []
+    for group in _cluster(ends, model.vertices, junction_tol):
+        if _is_self_seam(group):
+            continue
+        members = group + _interior_hits(group, curves, junction_tol)
+        if len(members) >= 2:
+            out.append(classify(members))
+    return out
