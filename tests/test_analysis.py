@@ -189,3 +189,77 @@ def test_table_mentions_every_section():
     text = format_table(analyse(model(Entity("chain", c), Entity("post", line([3, 0], [3, -1])))))
     for word in ("chain", "breakpoints", "63.43", "junctions", "structural-discontinuity", "C0"):
         assert word in text
+
+
+def test_periodic_curve_is_closed_and_smooth():
+    ring = np.array([[1, 0], [0, 1], [-1, 0], [0, -1]], float)
+    pts = np.vstack([ring, ring[:3]])  # unwrapped: the last p points repeat the first p
+    c = BSplineCurve(3, np.arange(11.0), pts, periodic=True)
+    report = analyse(model(Entity("ring", c)))
+    rep = report.entities[0]
+    assert rep.closed and rep.periodic is True and rep.n_bezier_segments == 4
+    assert [(b.u, b.continuity, b.tangent_continuous) for b in rep.knots[0]] == [
+        (4.0, 2, True), (5.0, 2, True), (6.0, 2, True)]
+    assert report.junctions == () and [f.code for f in report.flags] == []
+
+
+# --- surfaces -------------------------------------------------------------------------------------
+
+def _surface_class():
+    return pytest.importorskip("icada.geometry.surface").BSplineSurface
+
+
+def sheet(columns, v_knots, p=2, u_knots=(0, 0, 0, 1, 1, 2, 2, 2), weights=None):
+    """Surface with u-profiles in the x-z plane (one per v column) swept along y."""
+    BSplineSurface = _surface_class()
+
+    prof = np.asarray([c for c, _ in columns], float)  # (nv+1, nu+1, 2)
+    P = np.zeros((prof.shape[1], prof.shape[0], 3))
+    P[..., 0], P[..., 2] = prof[..., 0].T, prof[..., 1].T
+    P[..., 1] = np.array([y for _, y in columns])[None, :]
+    return BSplineSurface((p, 1), (np.asarray(u_knots, float), np.asarray(v_knots, float)), P, weights=weights)
+
+
+FLAT = [[0, 0], [0.5, 0], [1, 0], [1.5, 0], [2, 0]]
+FOLD = [[0, 0], [0.5, 0], [1, 0], [1.5, 0.5], [2, 1]]  # 45° fold at the C0 knot line u = 1
+
+
+def test_surface_crease_along_a_knot_line():
+    s = sheet([(FOLD, 0.0), (FOLD, 0.5), (FOLD, 1.0)], [0, 0, 0.5, 1, 1])
+    report = analyse(model(Entity("sheet", s)))
+    rep = report.entities[0]
+    (ku,), (kv,) = rep.knots
+    assert (ku.u, ku.multiplicity, ku.continuity, ku.tangent_continuous) == (1.0, 2, 0, False)
+    assert ku.kink_angle_deg == pytest.approx(45.0, abs=1e-10)
+    assert (kv.u, kv.continuity, kv.tangent_continuous, kv.kink_angle_deg) == (0.5, 0, True, 0.0)
+    assert rep.n_bezier_segments == (2, 2) and rep.closed == (False, False)
+    sd = [f for f in report.flags if f.code == "structural-discontinuity"]
+    assert [(f.entity, f.u) for f in sd] == [("sheet", 1.0)] and "knot line u = 1" in sd[0].message
+    e = report.to_json()["entities"][0]
+    assert e["breakpoints_u"][0]["tangent_plane_continuous"] is False and e["degree"] == [2, 1]
+
+
+def test_surface_crease_on_part_of_the_line_is_found_by_sampling():
+    # Flat at v = 0, folded 45° at v = 1: the normal jump grows along the line, largest at v = 1.
+    s = sheet([(FLAT, 0.0), (FOLD, 1.0)], [0, 0, 1, 1])
+    (ku,) = analyse(model(s)).entities[0].knots[0]
+    assert not ku.tangent_continuous and ku.kink_angle_deg == pytest.approx(45.0, abs=1e-10)
+    # Flat at both ends: no crease anywhere along the line.
+    s = sheet([(FLAT, 0.0), (FLAT, 1.0)], [0, 0, 1, 1])
+    (ku,) = analyse(model(s)).entities[0].knots[0]
+    assert ku.tangent_continuous and ku.kink_angle_deg == 0.0
+
+
+def test_nurbs_cylinder_is_tangent_plane_continuous_and_closed_in_u():
+    circ = nurbs_circle(1.0)
+    P = np.zeros((9, 2, 3))
+    P[:, :, :2] = circ.control_points[:, None, :]
+    P[:, 1, 2] = 3.0
+    BSplineSurface = _surface_class()
+    s = BSplineSurface((2, 1), (circ.knots, np.array([0, 0, 1, 1.0])), P,
+                       weights=np.repeat(circ.weights[:, None], 2, axis=1))
+    rep = analyse(model(Entity("cyl", s))).entities[0]
+    assert [(k.u, k.continuity, k.tangent_continuous) for k in rep.knots[0]] == [
+        (0.25, 0, True), (0.5, 0, True), (0.75, 0, True)]
+    assert max(k.kink_angle_deg for k in rep.knots[0]) < 1e-9
+    assert rep.closed == (True, False) and rep.rational

@@ -73,7 +73,7 @@ def _entity_flags(rep) -> Iterator[Flag]:
     for direction, records in zip("uv", rep.knots):
         for k in records:
             if k.continuity <= 0 and not k.tangent_continuous:
-                where = f"u = {k.u:g}" if rep.kind == "curve" else f"the knot line {direction} = {k.u:g}"
+                where = f"knot u = {k.u:g}" if rep.kind == "curve" else f"knot line {direction} = {k.u:g}"
                 what = "kinks" if rep.kind == "curve" else "creases"
                 yield Flag("structural-discontinuity", "warning", rep.id, k.u,
                            f"{rep.kind.capitalize()} {rep.id} {what} by {k.kink_angle_deg:.6g} deg at the C0 "
