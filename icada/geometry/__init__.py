@@ -10,5 +10,6 @@
 from __future__ import annotations
 
 from icada.geometry.curve import BSplineCurve
+from icada.geometry.surface import BSplineSurface
 
-__all__ = ["BSplineCurve"]
+__all__ = ["BSplineCurve", "BSplineSurface"]

@@ -20,6 +20,8 @@ __all__ = [
     "insert_knot_array",
     "clamp_array",
     "bezier_decompose_array",
+    "elevate_array",
+    "distinct_knots",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -287,6 +289,42 @@ def bezier_decompose_array(
     for u in distinct:
         knots, pts = insert_knot_array(knots, p, pts, u, max(0, p - _multiplicity(knots, u, tol)))
     return np.concatenate([[a], distinct, [b]]), knots, pts
+
+
+def distinct_knots(knots: FloatArray, p: int, n: int, tol: float) -> tuple[FloatArray, IntArray]:
+    """Distinct knots strictly inside the domain and their multiplicities (clusters within tol)."""
+    a, b = knots[p], knots[n + 1]
+    inner = knots[(knots > a + tol) & (knots < b - tol)]
+    if inner.size == 0:
+        return np.empty(0), np.empty(0, dtype=np.intp)
+    starts = np.flatnonzero(np.concatenate([[True], np.diff(inner) > tol]))
+    mult = np.diff(np.append(starts, inner.size))
+    return inner[starts].copy(), mult
+
+
+def elevate_array(
+    knots: FloatArray, p: int, pts: FloatArray, times: int, tol: float
+) -> tuple[FloatArray, FloatArray]:
+    """Degree elevation p -> p+times of a B-spline with coefficient rows ``pts`` (clamped first).
+
+    Every multiplicity rises by ``times``. The new coefficients solve collocation at the Greville
+    abscissae of the elevated space, which contains the old spline (Schoenberg–Whitney makes the
+    system non-singular), so the result is exact up to rounding.
+    """
+    knots, pts = clamp_array(knots, p, pts, tol)
+    n = pts.shape[0] - 1
+    q = p + times
+    a, b = knots[0], knots[-1]
+    u_in, mult = distinct_knots(knots, p, n, tol)
+    new = np.concatenate([np.full(q + 1, a), np.repeat(u_in, mult + times), np.full(q + 1, b)])
+    n1 = new.size - q - 1
+    grev = np.convolve(new[1:-1], np.ones(q) / q, mode="valid")
+    spans = find_spans(new, q, n1 - 1, grev)
+    M = np.zeros((n1, n1))
+    M[np.arange(n1)[None, :], spans[None, :] + np.arange(-q, 1)[:, None]] = basis_functions(
+        new, q, spans, grev
+    )
+    return new, np.linalg.solve(M, evaluate_points(knots, p, pts, grev))
 
 
 def _distinct(sorted_knots: FloatArray, tol: float) -> FloatArray:

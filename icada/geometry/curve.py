@@ -261,15 +261,8 @@ class BSplineCurve:
         Knots closer than ``KNOT_TOL`` times the domain length are merged. The continuity at a
         breakpoint of multiplicity m is C^(p-m).
         """
-        a, b = self.domain
-        tol = self._tol
-        k = self.knots
-        inner = k[(k > a + tol) & (k < b - tol)]
-        if inner.size == 0:
-            return np.empty(0), np.empty(0, dtype=int)
-        starts = np.flatnonzero(np.concatenate([[True], np.diff(inner) > tol]))
-        mult = np.diff(np.append(starts, inner.size))
-        return inner[starts].copy(), mult.astype(int)
+        u, m = bs.distinct_knots(self.knots, self.degree, self.n_control_points - 1, self._tol)
+        return u, m.astype(int)
 
     def _from_homogeneous(self, knots: FloatArray, hom: FloatArray, periodic: bool = False,
                           degree: int | None = None) -> BSplineCurve:
@@ -357,22 +350,10 @@ class BSplineCurve:
         """
         if times < 0:
             raise GeometryError(f"{self.label}: elevation count must be >= 0, got {times}")
-        base = self if times == 0 else self.clamped()
         if times == 0:
-            return base
-        p, q = base.degree, base.degree + times
-        a, b = base.domain
-        u_in, mult = base.breakpoints()
-        knots = np.concatenate([np.full(q + 1, a), np.repeat(u_in, mult + times), np.full(q + 1, b)])
-        n1 = knots.size - q - 1
-        # Greville abscissae satisfy Schoenberg–Whitney: the collocation matrix is non-singular.
-        grev = np.convolve(knots[1:-1], np.ones(q) / q, mode="valid")
-        spans = bs.find_spans(knots, q, n1 - 1, grev)
-        N = bs.basis_functions(knots, q, spans, grev)
-        M = np.zeros((n1, n1))
-        M[np.arange(n1)[None, :], spans[None, :] + np.arange(-q, 1)[:, None]] = N
-        hom = np.linalg.solve(M, base._hom_eval(grev))
-        return self._from_homogeneous(knots, hom, degree=q)
+            return self
+        knots, hom = bs.elevate_array(self.knots, self.degree, self.homogeneous, times, self._tol)
+        return self._from_homogeneous(knots, hom, degree=self.degree + times)
 
     def _hom_eval(self, u: FloatArray) -> FloatArray:
         return bs.evaluate_points(self.knots, self.degree, self.homogeneous, u)
