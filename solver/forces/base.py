@@ -1,0 +1,146 @@
+"""Shared pieces of the elastic force models: material data, the force-model base class and the
+quadrature-point contractions that turn point-wise gradients/Hessians into element vectors/matrices.
+
+Sign convention: every model returns the *generalized elastic force* ``Q = −∂U/∂e`` and the tangent
+stiffness ``K = −∂Q/∂e = ∂²U/∂e²``, both per element, vectorised over elements ``(n_el, ...)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from solver.errors import SolverError
+
+__all__ = ["ElasticForce", "Material", "contract_force", "contract_tangent"]
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic elastic material.
+
+    Parameters
+    ----------
+    E : float
+        Young's modulus (Pa).
+    nu : float
+        Poisson ratio, ``-1 < nu < 0.5``.
+    rho : float
+        Density (kg/m³).
+    mu_nh, k_nh : float or None
+        Neo-Hookean shear modulus μ and volumetric penalty k (Pa, thesis §3.4); default from E, ν.
+    """
+
+    E: float
+    nu: float = 0.0
+    rho: float = 1.0
+    mu_nh: float | None = None
+    k_nh: float | None = None
+
+    def __post_init__(self) -> None:
+        for key in ("E", "rho"):
+            v = getattr(self, key)
+            if not (math.isfinite(v) and v > 0):
+                raise SolverError(f"Material: {key} must be positive and finite, got {v!r}")
+        if not (-1.0 < self.nu < 0.5):
+            raise SolverError(f"Material: nu must lie in (-1, 0.5), got {self.nu!r}")
+        for key in ("mu_nh", "k_nh"):
+            v = getattr(self, key)
+            if v is not None and not (math.isfinite(v) and v > 0):
+                raise SolverError(f"Material: {key} must be positive and finite, got {v!r}")
+
+    @property
+    def G(self) -> float:
+        """Shear modulus μ = E / (2(1+ν)) (Pa)."""
+        return self.E / (2.0 * (1.0 + self.nu))
+
+    @property
+    def lam(self) -> float:
+        """Lamé λ = Eν / ((1+ν)(1−2ν)) (Pa)."""
+        return self.E * self.nu / ((1.0 + self.nu) * (1.0 - 2.0 * self.nu))
+
+    @property
+    def lam_plane_stress(self) -> float:
+        """Plane-stress λ* = Eν / (1−ν²) (Pa), used by planar continuum elements."""
+        return self.E * self.nu / (1.0 - self.nu**2)
+
+    @property
+    def neo_hookean(self) -> tuple[float, float]:
+        """(μ, k) of the penalised incompressible Neo-Hookean law (Pa)."""
+        mu = self.G if self.mu_nh is None else self.mu_nh
+        k = (self.E / (3.0 * (1.0 - 2.0 * self.nu))) if self.k_nh is None else self.k_nh
+        return mu, k
+
+
+def contract_force(G: np.ndarray, g: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Element force ``Q[k, i] = −Σ_q w_q Σ_α G[q, α, k] g[q, α, i]`` flattened to ``(n_el, n_coords)``.
+
+    Parameters
+    ----------
+    G : ndarray, shape (n_el, n_qp, n_alpha, n_shape)
+        Shape-function derivative rows that map the nodal vectors to the point vectors.
+    g : ndarray, shape (n_el, n_qp, n_alpha, d)
+        ∂W/∂(point vectors) of the energy density.
+    w : ndarray, shape (n_el, n_qp)
+        Integration weights (m, m², m³ as the density requires).
+    """
+    q = -np.einsum("eq,eqak,eqai->eki", w, G, g, optimize=True)
+    return q.reshape(q.shape[0], -1)
+
+
+def contract_tangent(G: np.ndarray, H: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Element stiffness ``K = Σ_q w Gᵀ H G`` with ``H (n_el, n_qp, n_alpha, d, n_alpha, d)``.
+
+    Returns ``(n_el, n_coords, n_coords)`` in the element coordinate order (shape-major, component-minor).
+    """
+    GH = np.einsum("eq,eqak,eqaibj->eqkibj", w, G, H, optimize=True)
+    K = np.einsum("eqkibj,eqbl->ekilj", GH, G, optimize=True)
+    n = K.shape[1] * K.shape[2]
+    return K.reshape(K.shape[0], n, n)
+
+
+class ElasticForce:
+    """Base class: one force model bound to one element type, the element sizes and the reference.
+
+    Subclasses precompute everything constant in ``__init__`` and implement :meth:`energy`,
+    :meth:`forces` and :meth:`tangent`; ``e`` is always ``(n_el, n_coords)``.
+    """
+
+    #: Element names (``Element.name``) the model accepts; empty means any.
+    accepts: tuple[str, ...] = ()
+
+    def __init__(self, element, size: np.ndarray, e0: np.ndarray) -> None:
+        name = type(self).__name__
+        if self.accepts and element.name not in self.accepts:
+            raise SolverError(
+                f"{name}: element type {element.name!r} not supported (use one of {self.accepts})"
+            )
+        self.element = element
+        self.size = element.check_size(size)
+        e0 = np.asarray(e0, dtype=float)
+        if e0.shape != (self.size.shape[0], element.n_coords):
+            raise SolverError(
+                f"{name}: reference coordinates have shape {e0.shape}, expected "
+                f"({self.size.shape[0]}, {element.n_coords})"
+            )
+        self.e0 = e0
+        self.n_el = e0.shape[0]
+        self.d = element.dim
+
+    def _nodal(self, e: np.ndarray) -> np.ndarray:
+        """``(n_el, n_coords)`` → nodal vectors ``(n_el, n_shape, d)``."""
+        return np.asarray(e, dtype=float).reshape(self.n_el, -1, self.d)
+
+    def energy(self, e: np.ndarray) -> np.ndarray:
+        """Strain energy per element ``(n_el,)`` in J."""
+        raise NotImplementedError
+
+    def forces(self, e: np.ndarray) -> np.ndarray:
+        """Generalized elastic forces ``Q = −∂U/∂e``, ``(n_el, n_coords)`` in N."""
+        raise NotImplementedError
+
+    def tangent(self, e: np.ndarray) -> np.ndarray:
+        """Tangent stiffness ``K = −∂Q/∂e``, ``(n_el, n_coords, n_coords)`` in N/m."""
+        raise NotImplementedError

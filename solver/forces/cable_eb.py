@@ -1,0 +1,238 @@
+"""Euler–Bernoulli elastic forces of gradient-deficient ANCF cables with the exact axial strain and
+curvature (thesis Eq. 4.8–4.10), planar (``cable2d``) and spatial (``cable3d``).
+
+At each axial Gauss point the energy density is a function of the point vectors ``a = r_x`` and
+``b = r_xx`` through the invariants ``m = a·a`` and either ``n = a×b`` (planar, signed curvature) or
+``p = a·b``, ``s = b·b`` (spatial). Strains are measured from the reference configuration, which
+may be curved and need not be parameterised by arc length (``c0 = |X_x| ≠ 1``):
+
+    ε = ½ (|r_x|² − c0²) / c0²   (Green strain per reference length),
+    κ = n / m^{3/2} (planar),   κ = |a×b| / m^{3/2} = √((ms − p²)/m³) (spatial),
+    U = ½ ∫ [EA ε² + EI (κ − κ0)²] c0 dx.
+
+Gradients and Hessians with respect to ``(a, b)`` are assembled from the scalar derivatives of the
+density with respect to the invariants (their own Hessians with respect to (a, b) are constant).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from solver.errors import SolverError
+from solver.forces.base import ElasticForce, Material, contract_force, contract_tangent
+from solver.quadrature import gauss_legendre
+
+__all__ = ["CableEB", "cable_invariants"]
+
+_TINY = 1e-300
+_TINY_T = 1e-100  # smallest curvature (1/m) divided by where the reference is curved
+
+
+def _invariant_hessians(d: int) -> np.ndarray:
+    """Constant Hessians of the invariants w.r.t. y = (a, b), shape (k, 2, d, 2, d)."""
+    I = np.eye(d)
+    Z = np.zeros((d, d))
+    blocks = lambda aa, ab, ba, bb: np.array([[aa, ab], [ba, bb]]).transpose(0, 2, 1, 3)  # noqa: E731
+    m = blocks(2 * I, Z, Z, Z)
+    if d == 2:
+        N = np.array([[0.0, 1.0], [-1.0, 0.0]])  # ∂²(a0 b1 − a1 b0)/∂a_i ∂b_j
+        return np.stack([m, blocks(Z, N, N.T, Z)])
+    return np.stack([m, blocks(Z, I, I, Z), blocks(Z, Z, Z, 2 * I)])
+
+
+def cable_invariants(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Invariants and their gradients w.r.t. ``(a, b)``.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (..., d)
+        r_x and r_xx at the points.
+
+    Returns
+    -------
+    inv : ndarray, shape (..., k)
+        (m, n) for d = 2 or (m, p, s) for d = 3.
+    dinv : ndarray, shape (..., k, 2, d)
+    """
+    zero = np.zeros_like(a)
+    m = np.einsum("...i,...i->...", a, a)
+    dm = np.stack([2 * a, zero], axis=-2)
+    if a.shape[-1] == 2:
+        n = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+        dn = np.stack([np.stack([b[..., 1], -b[..., 0]], -1), np.stack([-a[..., 1], a[..., 0]], -1)], -2)
+        return np.stack([m, n], -1), np.stack([dm, dn], -3)
+    p = np.einsum("...i,...i->...", a, b)
+    s = np.einsum("...i,...i->...", b, b)
+    dp = np.stack([b, a], axis=-2)
+    ds = np.stack([zero, 2 * b], axis=-2)
+    return np.stack([m, p, s], -1), np.stack([dm, dp, ds], -3)
+
+
+def _curvature2d(m, n):
+    """κ = n m^{-3/2} with first and second derivatives w.r.t. (m, n)."""
+    k = n * m**-1.5
+    dk = np.stack([-1.5 * n * m**-2.5, m**-1.5], -1)
+    h_mm = 3.75 * n * m**-3.5
+    h_mn = -1.5 * m**-2.5
+    hk = np.stack([np.stack([h_mm, h_mn], -1), np.stack([h_mn, 0 * m], -1)], -2)
+    return k, dk, hk
+
+
+def _curvature2_3d(m, p, s):
+    """q = κ² = (ms − p²)/m³ with derivatives w.r.t. (m, p, s)."""
+    cr = np.maximum(m * s - p * p, 0.0)
+    q = cr / m**3
+    dq = np.stack([(3 * p * p - 2 * m * s) / m**4, -2 * p / m**3, 1 / m**2], -1)
+    z = 0 * m
+    hq = np.stack(
+        [
+            np.stack([(6 * m * s - 12 * p * p) / m**5, 6 * p / m**4, -2 / m**3], -1),
+            np.stack([6 * p / m**4, -2 / m**3, z], -1),
+            np.stack([-2 / m**3, z, z], -1),
+        ],
+        -2,
+    )
+    return q, dq, hq
+
+
+class CableEB(ElasticForce):
+    """Exact-strain Euler–Bernoulli cable forces (thesis Eq. 4.8–4.10).
+
+    Parameters
+    ----------
+    element : Element
+        A ``cable2d`` or ``cable3d`` element type.
+    size : ndarray, shape (n_el,)
+        Element lengths l (m).
+    e0 : ndarray, shape (n_el, n_coords)
+        Reference (stress-free) nodal coordinates; may be curved.
+    material : Material
+        E (Pa).
+    section : Section
+        ``area`` (m²) and ``iz`` (m⁴, bending stiffness EI = E·iz).
+    n_gauss : int
+        Axial Gauss points (default 5, as Chrono/Exudyn for the axial term).
+    damping : (float, float)
+        Kelvin–Voigt coefficients (η_ε, η_κ) in N·s and N·m²·s: dissipation ``½∫(η_ε ε̇² + η_κ κ̇²)c0 dx``.
+    """
+
+    accepts = ("cable2d", "cable3d")
+
+    def __init__(self, element, size, e0, material: Material, section, n_gauss: int = 5,
+                 damping: tuple[float, float] = (0.0, 0.0)) -> None:
+        super().__init__(element, size, e0)
+        self.EA = material.E * section.area
+        self.EI = material.E * section.iz
+        self.eta = tuple(float(x) for x in damping)
+        if min(self.eta) < 0:
+            raise SolverError(f"CableEB: damping coefficients must be >= 0, got {damping}")
+        xi, wq = gauss_legendre(n_gauss)
+        x = np.zeros((self.n_el, n_gauss, 3))
+        x[..., 0] = self.size[:, None] * xi[None]
+        d1 = element.shape_derivatives(x, self.size, 1)[:, :, 0]
+        d2 = element.shape_derivatives(x, self.size, 2)[:, :, 0, 0]
+        self.G = np.stack([d1, d2], axis=2)  # (n_el, n_qp, 2, n_shape)
+        self.w = self.size[:, None] * wq[None]  # dx weights (m)
+        self.H_inv = _invariant_hessians(self.d)
+        a0, b0 = self._point_vectors(e0)
+        inv0, _ = cable_invariants(a0, b0)
+        self.c0 = np.sqrt(inv0[..., 0])
+        if np.any(self.c0 <= 0):
+            bad = int(np.argwhere(self.c0 <= 0)[0, 0])
+            raise SolverError(f"CableEB: element {bad} has a zero reference gradient r_x")
+        self.kappa0 = self._kappa(inv0)
+
+    def _point_vectors(self, e):
+        y = np.einsum("eqak,eki->eqai", self.G, self._nodal(e), optimize=True)
+        return y[:, :, 0], y[:, :, 1]
+
+    def _kappa(self, inv):
+        if self.d == 2:
+            return _curvature2d(inv[..., 0], inv[..., 1])[0]
+        return np.sqrt(_curvature2_3d(inv[..., 0], inv[..., 1], inv[..., 2])[0])
+
+    def _density(self, inv):
+        """W (per dx) and its derivatives w.r.t. the invariants: (W, W_i, W_ij)."""
+        m = inv[..., 0]
+        c0, c2 = self.c0, self.c0**2
+        eps = 0.5 * (m / c2 - 1.0)
+        W = 0.5 * self.EA * c0 * eps**2
+        k = inv.shape[-1]
+        Wi = np.zeros(inv.shape)
+        Wij = np.zeros(inv.shape + (k,))
+        Wi[..., 0] = self.EA * eps / (2 * c0)
+        Wij[..., 0, 0] = self.EA / (4 * c0**3)
+        if self.d == 2:
+            kap, dk, hk = _curvature2d(m, inv[..., 1])
+            dev = kap - self.kappa0
+            W = W + 0.5 * self.EI * c0 * dev**2
+            Wi += (self.EI * c0 * dev)[..., None] * dk
+            Wij += (self.EI * c0)[..., None, None] * (
+                dk[..., :, None] * dk[..., None, :] + dev[..., None, None] * hk)
+            return W, Wi, Wij
+        q, dq, hq = _curvature2_3d(m, inv[..., 1], inv[..., 2])
+        t = np.sqrt(q)
+        # κ0/t and κ0/t³ vanish where the reference is straight, which keeps ½EI q smooth there.
+        ts = np.where(self.kappa0 > 0, np.maximum(t, _TINY_T), 1.0)
+        r1 = self.kappa0 / ts
+        r3 = self.kappa0 / ts**3
+        W = W + 0.5 * self.EI * c0 * (t - self.kappa0) ** 2
+        Wi += (0.5 * self.EI * c0 * (1 - r1))[..., None] * dq
+        Wij += (self.EI * c0)[..., None, None] * (
+            0.5 * (1 - r1)[..., None, None] * hq + 0.25 * r3[..., None, None]
+            * dq[..., :, None] * dq[..., None, :])
+        return W, Wi, Wij
+
+    def _grad_hess(self, e, hessian: bool):
+        a, b = self._point_vectors(e)
+        inv, dinv = cable_invariants(a, b)
+        W, Wi, Wij = self._density(inv)
+        g = np.einsum("eqk,eqkai->eqai", Wi, dinv)
+        if not hessian:
+            return W, g, None
+        H = np.einsum("eqkl,eqkai,eqlbj->eqaibj", Wij, dinv, dinv, optimize=True)
+        H += np.einsum("eqk,kaibj->eqaibj", Wi, self.H_inv, optimize=True)
+        return W, g, H
+
+    def energy(self, e: np.ndarray) -> np.ndarray:
+        """Strain energy per element ``(n_el,)`` (J)."""
+        return np.einsum("eq,eq->e", self.w, self._grad_hess(e, False)[0])
+
+    def forces(self, e: np.ndarray) -> np.ndarray:
+        """``Q = −∂U/∂e``, ``(n_el, n_coords)`` (N)."""
+        return contract_force(self.G, self._grad_hess(e, False)[1], self.w)
+
+    def tangent(self, e: np.ndarray) -> np.ndarray:
+        """``K = ∂²U/∂e²``, ``(n_el, n_coords, n_coords)`` (N/m)."""
+        return contract_tangent(self.G, self._grad_hess(e, True)[2], self.w)
+
+    # -- Kelvin–Voigt damping ----------------------------------------------------------------------
+    def _rates(self, e):
+        """Strain measures (ε, κ) gradients w.r.t. y = (a, b): (n_el, n_qp, 2 measures, 2, d)."""
+        a, b = self._point_vectors(e)
+        inv, dinv = cable_invariants(a, b)
+        m = inv[..., 0]
+        de = (0.5 / self.c0**2)[..., None, None] * dinv[:, :, 0]
+        if self.d == 2:
+            _, dk, _ = _curvature2d(m, inv[..., 1])
+            dkap = np.einsum("eqk,eqkai->eqai", dk, dinv)
+        else:
+            q, dq, _ = _curvature2_3d(m, inv[..., 1], inv[..., 2])
+            # ∂κ = ∂q / (2κ): bounded in magnitude, undefined only exactly at κ = 0 (set to 0).
+            scale = np.where(q > 1e-30 * m**-2, 0.5 / np.sqrt(np.maximum(q, _TINY)), 0.0)
+            dkap = np.einsum("eqk,eqkai->eqai", dq * scale[..., None], dinv)
+        return np.stack([de, dkap], axis=2)
+
+    def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
+        """Kelvin–Voigt force ``Q_d = −∫ Σ η_s σ̇_s ∂σ_s/∂e c0 dx``, ``(n_el, n_coords)`` (N)."""
+        J = self._rates(e)
+        ydot = np.einsum("eqak,eki->eqai", self.G, self._nodal(edot), optimize=True)
+        rate = np.einsum("eqsai,eqai->eqs", J, ydot)
+        g = np.einsum("s,eq,eqs,eqsai->eqai", np.array(self.eta), self.c0, rate, J)
+        return contract_force(self.G, g, self.w)
+
+    def damping_matrix(self, e: np.ndarray) -> np.ndarray:
+        """``C = −∂Q_d/∂ė``, ``(n_el, n_coords, n_coords)`` (N·s/m)."""
+        J = self._rates(e)
+        H = np.einsum("s,eq,eqsai,eqsbj->eqaibj", np.array(self.eta), self.c0, J, J, optimize=True)
+        return contract_tangent(self.G, H, self.w)

@@ -1,0 +1,201 @@
+"""Continuum-mechanics elastic forces of fully parameterised ANCF beams (thesis Eq. 5.1–5.3).
+
+Deformation gradient ``F = J J0⁻¹`` (``J = ∂r/∂x``, ``J0 = ∂X/∂x`` of the reference, so curved,
+non-arc-length references are stress free), Green–Lagrange strain ``E = ½(FᵀF − I)``, second
+Piola–Kirchhoff stress ``S`` from a hyperelastic law, and
+
+    Q_k = −∫_V F S ∇_X S_k dV,
+    K_{ki,lj} = ∫_V [δ_ij ∇S_k·S·∇S_l + (F_iI ∂_J S_k) 𝒞_IJKL (F_jK ∂_L S_l)] dV.
+
+Laws: St Venant–Kirchhoff (``S = λ tr E I + 2μE + γ diag E``, the γ term carries the Poisson-locking
+split) and the penalised incompressible Neo-Hookean law of thesis §3.4 (``W = μ/2(J^{-2/d} tr C − d)
++ k/2 (J − 1)²``). The Poisson-locking remedy splits D = D₀ + D_ν and integrates D_ν (the λ part) on
+the centre line only (Chrono 3243 / Nachbagauer's enhanced continuum mechanics).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from solver.errors import SolverError
+from solver.forces.base import ElasticForce, Material
+from solver.quadrature import gauss_legendre, tensor_rule
+
+__all__ = ["Continuum", "RULES", "stvk_law", "neo_hookean_law"]
+
+#: Named Gauss rules (axial × section points per direction) for 3-D and planar beams.
+RULES = {
+    "full": {3: (5, 3, 3), 2: (5, 3)},
+    "522": {3: (5, 2, 2), 2: (5, 2)},
+    "422": {3: (4, 2, 2), 2: (4, 2)},
+}
+
+
+def _sym_identity_inv(Ci: np.ndarray) -> np.ndarray:
+    """𝕀_{C⁻¹}_IJKL = ½(C⁻¹_IK C⁻¹_JL + C⁻¹_IL C⁻¹_JK), shape (..., d, d, d, d)."""
+    return 0.5 * (np.einsum("...ik,...jl->...ijkl", Ci, Ci) + np.einsum("...il,...jk->...ijkl", Ci, Ci))
+
+
+def stvk_law(lam: float, mu: float, gamma: float = 0.0):
+    """St Venant–Kirchhoff law ``W = λ/2 (tr E)² + μ E:E + γ/2 Σ E_II²`` as ``law(C, tangent)``.
+
+    The returned callable maps right Cauchy–Green tensors ``C (..., d, d)`` to ``(W, S, 𝒞 or None)``.
+    """
+
+    def law(C, tangent):
+        d = C.shape[-1]
+        I = np.eye(d)
+        E = 0.5 * (C - I)
+        tr = np.trace(E, axis1=-2, axis2=-1)
+        dg = np.diagonal(E, axis1=-2, axis2=-1)
+        W = 0.5 * lam * tr**2 + mu * np.einsum("...ij,...ij->...", E, E) + 0.5 * gamma * np.sum(dg**2, -1)
+        S = lam * tr[..., None, None] * I + 2 * mu * E + gamma * dg[..., None] * I
+        if not tangent:
+            return W, S, None
+        dd = np.zeros((d,) * 4)
+        idx = np.arange(d)
+        dd[idx, idx, idx, idx] = 1.0
+        Cm = (lam * np.einsum("ij,kl->ijkl", I, I)
+              + mu * (np.einsum("ik,jl->ijkl", I, I) + np.einsum("il,jk->ijkl", I, I)) + gamma * dd)
+        return W, S, np.broadcast_to(Cm, C.shape[:-2] + Cm.shape)
+
+    return law
+
+
+def neo_hookean_law(mu: float, k: float):
+    """Penalised incompressible Neo-Hookean law (thesis §3.4) as ``law(C, tangent)``.
+
+    ``W = μ/2 (J^{-2/d} tr C − d) + k/2 (J − 1)²`` with ``J = √det C``.
+    """
+
+    def law(C, tangent):
+        d = C.shape[-1]
+        I = np.eye(d)
+        J = np.sqrt(np.linalg.det(C))
+        if np.any(~(J > 0)):
+            raise SolverError("NeoHookean: inverted element (det F <= 0) at a Gauss point")
+        Ci = np.linalg.inv(C)
+        trC = np.trace(C, axis1=-2, axis2=-1)
+        a = J ** (-2.0 / d)
+        W = 0.5 * mu * (a * trC - d) + 0.5 * k * (J - 1) ** 2
+        x = lambda s: s[..., None, None]  # noqa: E731
+        S = mu * x(a) * (I - x(trC / d) * Ci) + x(k * J * (J - 1)) * Ci
+        if not tangent:
+            return W, S, None
+        y = lambda s: s[..., None, None, None, None]  # noqa: E731
+        CiCi = np.einsum("...ij,...kl->...ijkl", Ci, Ci)
+        ICi = np.einsum("ij,...kl->...ijkl", I, Ci)
+        sym = _sym_identity_inv(Ci)
+        Cm = 2 * mu * y(a) * (-(ICi + np.swapaxes(np.swapaxes(ICi, -4, -2), -3, -1)) / d
+                              + y(trC / d**2) * CiCi + y(trC / d) * sym)
+        Cm = Cm + y(k * (2 * J - 1) * J) * CiCi - y(2 * k * J * (J - 1)) * sym
+        return W, S, Cm
+
+    return law
+
+
+def _section_extent(section) -> tuple[float, float]:
+    """Rectangle (height along y, width along z) of the section; equivalent one from A, I if needed."""
+    h = section.height if section.height is not None else float(np.sqrt(12 * section.iz / section.area))
+    w = section.width if section.width is not None else section.area / h
+    return h, w
+
+
+class Continuum(ElasticForce):
+    """Continuum-mechanics forces for ``beam2d`` / ``beam3d`` elements.
+
+    Parameters
+    ----------
+    element, size, e0
+        Element type, lengths ``(n_el,)`` (m), reference coordinates ``(n_el, n_coords)``.
+    material : Material
+        E, ν (St VK) or μ, k (Neo-Hookean, ``Material.neo_hookean``).
+    section : Section
+        Rectangle height (y) × width (z); planar elements use the width as thickness (plane stress).
+    rule : str or tuple of int
+        ``"full"`` (5×3×3 / 5×3), ``"522"``, ``"422"`` or explicit points per direction.
+    law : {"stvk", "neo-hookean"}
+    poisson_fix : bool
+        Integrate the λ (Poisson) part of the St VK law on the centre line only.
+    """
+
+    accepts = ("beam2d", "beam3d")
+
+    def __init__(self, element, size, e0, material: Material, section=None, rule="full",
+                 law: str = "stvk", poisson_fix: bool = False) -> None:
+        super().__init__(element, size, e0)
+        section = element.section if section is None else section
+        orders = RULES[rule][self.d] if isinstance(rule, str) else tuple(rule)
+        if len(orders) != self.d or (isinstance(rule, str) and rule not in RULES):
+            raise SolverError(f"Continuum: rule {rule!r} needs {self.d} point counts")
+        h, w = _section_extent(section)
+        mu, lam = material.G, (material.lam if self.d == 3 else material.lam_plane_stress)
+        if law == "stvk" and poisson_fix:
+            E = material.E
+            main, centre = stvk_law(0.0, mu, E - 2 * mu), stvk_law(lam, 0.0, 2 * mu - E)
+        elif law == "stvk":
+            main, centre = stvk_law(lam, mu), None
+        elif law == "neo-hookean":
+            main, centre = neo_hookean_law(*material.neo_hookean), None
+        else:
+            raise SolverError(f"Continuum: unknown law {law!r} (use 'stvk' or 'neo-hookean')")
+        pts, wq = tensor_rule(*orders)
+        self.sets = [self._set(pts, wq, h, w, main)]
+        if centre is not None:
+            xi, wx = gauss_legendre(orders[0])
+            cpts = np.zeros((xi.size, self.d))
+            cpts[:, 0], cpts[:, 1:] = xi, 0.5
+            self.sets.append(self._set(cpts, wx, h, w, centre))
+
+    def _set(self, pts, wq, h, w, law):
+        """Precompute ∇_X S (n_el, n_qp, d, n_shape) and dV weights for one point set."""
+        d = self.d
+        x = np.zeros((self.n_el, pts.shape[0], 3))
+        x[..., 0] = self.size[:, None] * pts[None, :, 0]
+        x[..., 1] = h * (pts[None, :, 1] - 0.5)
+        if d == 3:
+            x[..., 2] = w * (pts[None, :, 2] - 0.5)
+        dS = self.element.shape_derivatives(x, self.size, 1)[:, :, :d]
+        J0 = np.einsum("eki,eqak->eqia", self._nodal(self.e0), dS)
+        det = np.linalg.det(J0)
+        if np.any(det <= 0):
+            bad = int(np.argwhere(det <= 0)[0, 0])
+            raise SolverError(f"Continuum: element {bad} has a degenerate reference (det J0 <= 0)")
+        D = np.einsum("eqai,eqak->eqik", np.linalg.inv(J0), dS)
+        wt = det * (self.size[:, None] * h * w * wq[None])
+        return D, wt, law
+
+    def _kin(self, D, e):
+        F = np.einsum("eki,eqIk->eqiI", self._nodal(e), D, optimize=True)
+        return F, np.einsum("eqiI,eqiJ->eqIJ", F, F)
+
+    def energy(self, e: np.ndarray) -> np.ndarray:
+        """Strain energy per element ``(n_el,)`` (J)."""
+        U = np.zeros(self.n_el)
+        for D, wt, law in self.sets:
+            W = law(self._kin(D, e)[1], False)[0]
+            U += np.einsum("eq,eq->e", wt, W)
+        return U
+
+    def forces(self, e: np.ndarray) -> np.ndarray:
+        """``Q = −∫ F S ∇S dV``, ``(n_el, n_coords)`` (N)."""
+        Q = np.zeros((self.n_el, self.element.n_shape, self.d))
+        for D, wt, law in self.sets:
+            F, C = self._kin(D, e)
+            S = law(C, False)[1]
+            Q -= np.einsum("eq,eqiI,eqIJ,eqJk->eki", wt, F, S, D, optimize=True)
+        return Q.reshape(self.n_el, -1)
+
+    def tangent(self, e: np.ndarray) -> np.ndarray:
+        """``K = −∂Q/∂e``, ``(n_el, n_coords, n_coords)`` (N/m)."""
+        ns, d = self.element.n_shape, self.d
+        K = np.zeros((self.n_el, ns, d, ns, d))
+        for D, wt, law in self.sets:
+            F, C = self._kin(D, e)
+            _, S, Cm = law(C, True)
+            geo = np.einsum("eq,eqIk,eqIJ,eqJl->ekl", wt, D, S, D, optimize=True)
+            K += geo[:, :, None, :, None] * np.eye(d)[None, None, :, None, :]
+            A = np.einsum("eqiI,eqJk->eqkiIJ", F, D, optimize=True)
+            AC = np.einsum("eq,eqkiIJ,eqIJKL->eqkiKL", wt, A, Cm, optimize=True)
+            K += np.einsum("eqkiKL,eqljKL->ekilj", AC, A, optimize=True)
+        return K.reshape(self.n_el, ns * d, ns * d)

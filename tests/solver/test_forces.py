@@ -1,0 +1,288 @@
+"""Elastic force models: tangents vs finite differences, Q = −∂U/∂e, rigid-motion invariance,
+linear cantilever (PL³/3EI), Poisson-locking ratios, Berzeri vs exact cable, loads."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from solver.elements import Beam2D, Beam3D, Cable2D, Cable3D, Section
+from solver.errors import SolverError
+from solver.forces import (
+    CableEB,
+    Continuum,
+    ElasticLine,
+    Material,
+    SimplifiedEB,
+    distributed_load,
+    gravity_forces,
+    point_load,
+)
+
+SEC = Section.rectangle(0.02, 0.01)
+MAT = Material(E=2.0e9, nu=0.3, rho=1000.0)
+
+
+def straight(el, n, L=1.0):
+    """Straight arc-length reference along x with unit section gradients: (lengths, e0)."""
+    d, nk = el.dim, len(el.node_kinds)
+    E0 = np.zeros((n, 2, nk, d))
+    for a in range(2):
+        E0[:, a, 0, 0] = (np.arange(n) + a) * L / n
+        for j in range(1, nk):
+            E0[:, a, j, j - 1] = 1.0
+    return np.full(n, L / n), E0.reshape(n, -1)
+
+
+def curved(el, n, R=0.8, stretch=1.3):
+    """Circular arc of radius R (quarter circle), gradients of length ``stretch`` (not arc length)."""
+    d, nk = el.dim, len(el.node_kinds)
+    phi = np.linspace(0, np.pi / 2, n + 1)
+    l = np.full(n, R * np.pi / 2 / n)
+    E0 = np.zeros((n, 2, nk, d))
+    for a in range(2):
+        p = phi[a : a + n]
+        t = np.stack([-np.sin(p), np.cos(p)], -1)
+        E0[:, a, 0, :2] = R * np.stack([np.cos(p), np.sin(p)], -1)
+        E0[:, a, 1, :2] = stretch * t
+        if nk > 2:  # r_y = inward normal, r_z = binormal (right-handed, det J0 > 0)
+            E0[:, a, 2, :2] = -np.stack([np.cos(p), np.sin(p)], -1)
+        if nk > 3:
+            E0[:, a, 3, 2] = 1.0
+    return l, E0.reshape(n, -1)
+
+
+def rigid(el, e, seed=3):
+    """Apply a random rotation + translation to nodal coordinates ``e`` (n_el, n_coords)."""
+    rng = np.random.default_rng(seed)
+    d = el.dim
+    if d == 2:
+        c, s = np.cos(1.1), np.sin(1.1)
+        R = np.array([[c, -s], [s, c]])
+    else:
+        R = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        R *= np.sign(np.linalg.det(R))
+    t = rng.normal(size=d)
+    E = e.reshape(e.shape[0], 2, len(el.node_kinds), d) @ R.T
+    E[:, :, 0] += t
+    return E.reshape(e.shape)
+
+
+def fd_check(model, e, h=1e-7):
+    """Relative errors of the tangent vs central differences of Q, and of Q vs −∂U/∂e."""
+    Q, K = model.forces(e), model.tangent(e)
+    Kfd, Qfd = np.zeros_like(K), np.zeros_like(Q)
+    for j in range(e.shape[1]):
+        ep, em = e.copy(), e.copy()
+        ep[:, j] += h
+        em[:, j] -= h
+        Kfd[:, :, j] = -(model.forces(ep) - model.forces(em)) / (2 * h)
+        Qfd[:, j] = -(model.energy(ep) - model.energy(em)) / (2 * h)
+    return (np.abs(K - Kfd).max() / np.abs(K).max(), np.abs(Q - Qfd).max() / np.abs(Q).max())
+
+
+def make(kind, curved_ref=False, n=2):
+    el = {"cable2d": Cable2D, "cable3d": Cable3D, "beam2d": Beam2D, "beam3d": Beam3D}[kind[0]](
+        section=SEC)
+    l, e0 = (curved if curved_ref else straight)(el, n)
+    return el, l, e0, kind[1](el, l, e0, MAT, SEC, **kind[2])
+
+
+MODELS = [
+    (("cable2d", CableEB, {}), True),
+    (("cable3d", CableEB, {}), True),
+    (("cable2d", SimplifiedEB, {}), False),
+    (("cable3d", SimplifiedEB, {}), False),
+    (("beam2d", Continuum, {}), True),
+    (("beam3d", Continuum, {}), True),
+    (("beam2d", Continuum, {"rule": "522"}), True),
+    (("beam3d", Continuum, {"rule": "422"}), True),
+    (("beam2d", Continuum, {"poisson_fix": True}), True),
+    (("beam3d", Continuum, {"poisson_fix": True}), True),
+    (("beam2d", Continuum, {"law": "neo-hookean"}), True),
+    (("beam3d", Continuum, {"law": "neo-hookean"}), True),
+    (("beam2d", ElasticLine, {}), True),
+    (("beam3d", ElasticLine, {}), True),
+]
+IDS = [f"{k[0]}-{k[1].__name__}-{'-'.join(f'{a}={b}' for a, b in k[2].items())}" for k, _ in MODELS]
+
+
+@pytest.mark.parametrize("kind,curved_ok", MODELS, ids=IDS)
+def test_tangent_and_energy_gradient(kind, curved_ok):
+    el, l, e0, model = make(kind, curved_ref=curved_ok)
+    e = e0 + 0.03 * np.random.default_rng(1).normal(size=e0.shape)
+    kerr, qerr = fd_check(model, e)
+    assert kerr < 1e-6
+    assert qerr < 1e-6
+    K = model.tangent(e)
+    assert np.abs(K - K.transpose(0, 2, 1)).max() < 1e-12 * np.abs(K).max()  # hyperelastic
+
+
+@pytest.mark.parametrize("kind,curved_ok", MODELS, ids=IDS)
+def test_rigid_motion_gives_zero_force(kind, curved_ok):
+    el, l, e0, model = make(kind, curved_ref=curved_ok)
+    typical = np.abs(model.forces(e0 + 0.01 * np.random.default_rng(2).normal(size=e0.shape))).max()
+    assert np.abs(model.forces(rigid(el, e0))).max() < 1e-10 * typical
+    assert np.abs(model.energy(rigid(el, e0))).max() < 1e-10 * np.abs(model.energy(
+        e0 + 0.01 * np.random.default_rng(2).normal(size=e0.shape))).max()
+
+
+def assemble(K, el, n):
+    """Chain assembly of element matrices (node i shared by elements i−1, i)."""
+    nd = len(el.node_kinds) * el.dim
+    Kg = np.zeros(((n + 1) * nd, (n + 1) * nd))
+    for i in range(n):
+        s = slice(i * nd, (i + 2) * nd)
+        Kg[s, s] += K[i]
+    return Kg
+
+
+def solve_clamped(Kg, fixed, rhs):
+    free = np.setdiff1d(np.arange(Kg.shape[0]), fixed)
+    u = np.zeros(Kg.shape[0])
+    u[free] = np.linalg.solve(Kg[np.ix_(free, free)], rhs[free])
+    return u
+
+
+@pytest.mark.parametrize("El", [Cable2D, Cable3D])
+def test_linear_cantilever_tip_load_cable(El):
+    # Cubic Hermite interpolation contains the exact cubic deflection: PL³/3EI to round-off.
+    el, n, L, P = El(section=SEC), 4, 2.0, 3.0
+    l, e0 = straight(el, n, L)
+    Kg = assemble(CableEB(el, l, e0, MAT, SEC).tangent(e0), el, n)
+    nd = 2 * el.dim
+    rhs = np.zeros(Kg.shape[0])
+    rhs[n * nd + 1] = P
+    u = solve_clamped(Kg, np.arange(nd), rhs)
+    exact = P * L**3 / (3 * MAT.E * SEC.iz)
+    assert u[n * nd + 1] == pytest.approx(exact, rel=1e-6)
+    assert u[n * nd + el.dim + 1] == pytest.approx(P * L**2 / (2 * MAT.E * SEC.iz), rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    "El,fixed,kw,ratio",
+    [
+        (Beam2D, [0, 1, 3, 4], {}, 0.91),
+        (Beam2D, [0, 1, 3, 4], {"rule": "422"}, 0.91),
+        (Beam2D, [0, 1, 3, 4], {"poisson_fix": True}, 1.0),
+        (Beam3D, [0, 1, 2, 4, 5, 6, 8, 9], {}, 1.3 * 0.4 / 0.7),
+        (Beam3D, [0, 1, 2, 4, 5, 6, 8, 9], {"rule": "522"}, 1.3 * 0.4 / 0.7),
+        (Beam3D, [0, 1, 2, 4, 5, 6, 8, 9], {"poisson_fix": True}, 1.0),
+    ],
+)
+def test_poisson_locking_pure_bending(El, fixed, kw, ratio):
+    # Root: position, slope and section rotation fixed, axial/thickness stretch free. End moment M
+    # about z is the generalized force −M on the x component of r_y (virtual work of σ_xx = −My/I).
+    el, n, L, M = El(section=Section.rectangle(0.1, 0.1)), 3, 1.0, 1.0
+    l, e0 = straight(el, n, L)
+    mat = Material(E=1.0e7, nu=0.3)
+    Kg = assemble(Continuum(el, l, e0, mat, **kw).tangent(e0), el, n)
+    nd = len(el.node_kinds) * el.dim
+    rhs = np.zeros(Kg.shape[0])
+    rhs[n * nd + 2 * el.dim] = -M
+    u = solve_clamped(Kg, fixed, rhs)
+    eb = M * L**2 / (2 * mat.E * el.section.iz)
+    assert u[n * nd + 1] / eb == pytest.approx(ratio, rel=1e-9)
+
+
+@pytest.mark.parametrize("El", [Cable2D, Cable3D])
+def test_simplified_eb_matches_cable_eb_small_strain(El):
+    # Uniform stretch δ plus a transverse bending field of size δ: both models agree to O(δ)
+    # relative (the difference is the pointwise vs element-averaged axial strain, O(δ²)).
+    el = El(section=SEC)
+    l, e0 = straight(el, 3)
+    exact, simple = CableEB(el, l, e0, MAT, SEC), SimplifiedEB(el, l, e0, MAT, SEC)
+    errs = []
+    for delta in (1e-3, 1e-4):
+        E = e0.reshape(3, 2, 2, el.dim).copy()
+        x = E[:, :, 0, 0].copy()
+        E[:, :, 0, 0] *= 1 + delta
+        E[:, :, 1, 0] *= 1 + delta
+        E[:, :, 0, 1] += delta * x**2
+        E[:, :, 1, 1] += delta * 2 * x
+        e = E.reshape(e0.shape)
+        q1, q2 = exact.forces(e), simple.forces(e)
+        errs.append(np.abs(q1 - q2).max() / np.abs(q1).max())
+    assert errs[1] < 2e-4
+    assert errs[0] / errs[1] == pytest.approx(10.0, rel=0.2)  # first-order agreement
+
+
+def test_simplified_eb_constant_matrices_closed_form():
+    el = Cable2D(section=SEC)
+    l = np.array([0.7])
+    _, e0 = straight(el, 1, 0.7)
+    m = SimplifiedEB(el, l, e0, MAT, SEC)
+    L = 0.7
+    Sl = np.array([[36, 3 * L, -36, 3 * L], [3 * L, 4 * L**2, -3 * L, -L**2],
+                   [-36, -3 * L, 36, -3 * L], [3 * L, -L**2, -3 * L, 4 * L**2]]) / (30 * L)
+    St = np.array([[12, 6 * L, -12, 6 * L], [6 * L, 4 * L**2, -6 * L, 2 * L**2],
+                   [-12, -6 * L, 12, -6 * L], [6 * L, 2 * L**2, -6 * L, 4 * L**2]]) / L**3
+    np.testing.assert_allclose(m.Sl[0], Sl, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(m.St[0], St, rtol=1e-13, atol=1e-10)
+
+
+def test_simplified_eb_refuses_curved_reference():
+    el = Cable2D(section=SEC)
+    l, e0 = curved(el, 3, stretch=1.0)
+    with pytest.raises(SolverError, match="element 0 has a curved reference"):
+        SimplifiedEB(el, l, e0, MAT, SEC)
+
+
+@pytest.mark.parametrize("model", [CableEB, ElasticLine])
+def test_kelvin_voigt_damping_matrix_and_rigid_motion(model):
+    el = Cable3D(section=SEC) if model is CableEB else Beam3D(section=SEC)
+    l, e0 = curved(el, 2)
+    kw = {"damping": (0.1, 0.2)} if model is CableEB else {"damping": 0.01}
+    m = model(el, l, e0, MAT, SEC, **kw)
+    rng = np.random.default_rng(4)
+    e, ed = e0 + 0.02 * rng.normal(size=e0.shape), rng.normal(size=e0.shape)
+    C = m.damping_matrix(e)
+    np.testing.assert_allclose(m.damping_forces(e, ed), -np.einsum("eij,ej->ei", C, ed),
+                               rtol=1e-10, atol=1e-12 * np.abs(C).max())
+    # Rigid translation rate dissipates nothing; C is symmetric positive semidefinite.
+    trans = np.zeros_like(e).reshape(2, 2, len(el.node_kinds), 3)
+    trans[:, :, 0] = [1.0, -2.0, 0.5]
+    assert np.abs(m.damping_forces(e, trans.reshape(e.shape))).max() < 1e-10 * np.abs(C).max()
+    assert np.linalg.eigvalsh(C).min() > -1e-10 * np.abs(C).max()
+
+
+def test_elastic_line_damping_stiffness_fd():
+    el = Beam2D(section=SEC)
+    l, e0 = curved(el, 2)
+    m = ElasticLine(el, l, e0, MAT, SEC, damping=0.01)
+    rng = np.random.default_rng(5)
+    e, ed = e0 + 0.02 * rng.normal(size=e0.shape), rng.normal(size=e0.shape)
+    Kd, h = m.damping_stiffness(e, ed), 1e-7
+    fd = np.zeros_like(Kd)
+    for j in range(e.shape[1]):
+        ep, em = e.copy(), e.copy()
+        ep[:, j] += h
+        em[:, j] -= h
+        fd[:, :, j] = -(m.damping_forces(ep, ed) - m.damping_forces(em, ed)) / (2 * h)
+    assert np.abs(Kd - fd).max() < 1e-6 * np.abs(Kd).max()
+
+
+def test_gravity_and_loads_closed_form():
+    el, L = Cable2D(section=SEC), 0.6
+    rhoA = MAT.rho * SEC.area
+    Qg = gravity_forces(el, np.array([L]), MAT.rho, [0.0, -9.81])[0]
+    expected = rhoA * np.array([0, L / 2, 0, L**2 / 12, 0, L / 2, 0, -L**2 / 12]) * -9.81
+    np.testing.assert_allclose(Qg, expected, rtol=1e-13, atol=1e-15)
+    q = distributed_load(el, np.array([L]), [2.0, 0.0])[0]
+    np.testing.assert_allclose(q[::2], 2.0 * np.array([L / 2, L**2 / 12, L / 2, -L**2 / 12]), rtol=1e-13)
+    p = point_load(el, np.array([L]), [L, 0, 0], [0.0, 5.0])[0]
+    np.testing.assert_allclose(p, [0, 0, 0, 0, 0, 5.0, 0, 0], atol=1e-14)
+    # Gravity of a 3-D beam: total force = m g on the position coordinates.
+    b = Beam3D(section=SEC)
+    Qb = gravity_forces(b, np.array([L]), MAT.rho, [0, 0, -9.81])[0].reshape(8, 3)
+    assert Qb[[0, 4], 2].sum() == pytest.approx(-9.81 * rhoA * L, rel=1e-13)
+
+
+def test_material_and_model_validation():
+    with pytest.raises(SolverError, match="nu"):
+        Material(E=1.0, nu=0.5)
+    with pytest.raises(SolverError, match="element type 'beam2d' not supported"):
+        el = Beam2D(section=SEC)
+        CableEB(el, *straight(el, 1), MAT, SEC)
+    with pytest.raises(SolverError, match="reference coordinates have shape"):
+        CableEB(Cable2D(section=SEC), np.ones(2), np.zeros((2, 3)), MAT, SEC)
