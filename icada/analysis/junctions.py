@@ -86,18 +86,23 @@ def curve_ends(entities, point_tol: float) -> list[End]:
 
 
 def _cluster(ends: list[End], vertices, tol: float) -> list[list[End]]:
-    """Group coincident ends, by the kernel's vertices when given, else geometrically."""
+    """Group coincident ends: the kernel's vertices when given, then merged geometrically."""
+    seeds = [[e] for e in ends]
     if vertices is not None:
         index = {(e.entity, e.at): e for e in ends}
-        return [[index[m] for m in v.members if m in index] for v in vertices]
+        seeds = [[index[m] for m in v.members if m in index] for v in vertices]
+        listed = {id(e) for g in seeds for e in g}
+        seeds = [g for g in seeds if g] + [[e] for e in ends if id(e) not in listed]
+    # Coincident groups merge even when the kernel gave them separate vertices: files written as
+    # separate wires still meet physically, and every format must give the same junctions.
     groups: list[list[End]] = []
-    for e in ends:
+    for seed in seeds:
         for g in groups:
-            if np.linalg.norm(g[0].point - e.point) <= tol:
-                g.append(e)
+            if np.linalg.norm(g[0].point - seed[0].point) <= tol:
+                g.extend(seed)
                 break
         else:
-            groups.append([e])
+            groups.append(list(seed))
     return groups
 
 

@@ -1,0 +1,171 @@
+"""``icada inspect`` end to end: the committed samples in every format, and malformed files.
+
+Expected numbers come from the control polygons in samples/make_samples.py, worked by hand:
+chain joints (P3-P2, P4-P3) = ((.05,-.01), (.05,.05)) -> atan(1.5); (P6-P5, P7-P6) =
+((.05,.05), (.05,-.03)) -> atan(4). The crease ridge legs (a, 0, ±b) = (.05, 0, ±.025) and the
+line tangent (0, 1, c) give normals (∓b, -ac, a), so cos θ = (3 + 4c²)/(5 + 4c²); c = dz/dy of the
+v-bend is smallest at v = 0: 3·(0.01/9) / (3·0.2/3) = 1/60, where the jump is largest.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from icada.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLES = ROOT / "samples"
+MALFORMED = sorted((ROOT / "tests" / "data" / "malformed").glob("*"))
+CURVE_EXT = ("step", "iges", "brep", "3dm", "dxf", "json")
+SURFACE_EXT = ("step", "iges", "brep", "3dm", "json")
+CHAIN_ANGLES = [math.degrees(math.atan(1.5)), math.degrees(math.atan(4.0))]
+CREASE_ANGLE = math.degrees(math.acos((3 + 4 / 3600) / (5 + 4 / 3600)))  # 53.1237...
+
+
+def inspect_json(path: Path, capsys) -> dict:
+    assert main(["inspect", str(path), "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and out.count("\n") == 1  # exactly one JSON object on one line
+    return json.loads(out)
+
+
+def sample(name: str, ext: str) -> Path:
+    path = SAMPLES / f"{name}.{ext}"
+    if not path.exists():
+        pytest.skip(f"{path.name} not generated yet")
+    return path
+
+
+def codes(data: dict) -> list[tuple[str, str]]:
+    return [(f["code"], f["entity"]) for f in data["flags"]]
+
+
+@pytest.mark.parametrize("ext", CURVE_EXT)
+def test_chain(ext, capsys):
+    data = inspect_json(sample("chain", ext), capsys)
+    assert data["format"] == ext.upper() and data["metres_per_unit"] == pytest.approx(1.0)
+    (e,) = data["entities"]
+    assert (e["kind"], e["degree"], e["rational"], e["closed"]) == ("curve", [3], False, False)
+    bps = e["breakpoints"]
+    assert [(b["u"], b["multiplicity"], b["continuity"], b["tangent_continuous"]) for b in bps] == [
+        (pytest.approx(1.0), 3, 0, False), (pytest.approx(2.0), 3, 0, False)]
+    np.testing.assert_allclose([b["kink_angle_deg"] for b in bps], CHAIN_ANGLES, atol=1e-7)
+    sd = [f for f in data["flags"] if f["code"] == "structural-discontinuity"]
+    assert [f["severity"] for f in sd] == ["warning", "warning"]
+    assert data["junctions"] == []
+
+
+@pytest.mark.parametrize("ext", CURVE_EXT)
+def test_tframe(ext, capsys):
+    data = inspect_json(sample("tframe", ext), capsys)
+    (j,) = data["junctions"]
+    assert j["kind"] == "T"
+    np.testing.assert_allclose(j["point"], [0, 0, 0], atol=1e-9)
+    # Ids are the file's names or the file order (left, right, leg as written).
+    left, right, leg = (e["id"] for e in data["entities"])
+    members = sorted((m["entity"], m["at"]) for m in j["members"])
+    assert members == sorted([(left, "end"), (leg, "start"), (right, "start")])
+    assert [c for c in codes(data) if c[0] == "t-junction"] == [("t-junction", leg)]
+
+
+@pytest.mark.parametrize("ext", CURVE_EXT)
+def test_circle(ext, capsys):
+    data = inspect_json(sample("circle", ext), capsys)
+    (e,) = data["entities"]
+    assert e["rational"] and e["closed"] and e["degree"] == [2]
+    assert [(b["multiplicity"], b["continuity"], b["tangent_continuous"]) for b in e["breakpoints"]] == [
+        (2, 0, True)] * 3
+    assert e["length"] == pytest.approx(2 * math.pi * 0.058, rel=1e-7)
+    assert "structural-discontinuity" not in {c for c, _ in codes(data)}
+    assert ("rational", e["id"]) in codes(data) and data["junctions"] == []
+
+
+@pytest.mark.parametrize("ext", CURVE_EXT)
+def test_belt_reports_declared_periodic(ext, capsys):
+    data = inspect_json(sample("belt", ext), capsys)
+    (e,) = data["entities"]
+    assert e["periodic"] is True and e["closed"] is True
+    assert all(b["tangent_continuous"] for b in e["breakpoints"])
+    assert data["flags"] == [] and data["junctions"] == []
+
+
+@pytest.mark.parametrize("ext", SURFACE_EXT)
+def test_crease(ext, capsys):
+    data = inspect_json(sample("crease", ext), capsys)
+    (e,) = data["entities"]
+    assert e["kind"] == "surface" and e["degree"] == [3, 3]
+    (ku,) = e["breakpoints_u"]
+    assert (ku["multiplicity"], ku["continuity"], ku["tangent_plane_continuous"]) == (3, 0, False)
+    assert ku["u"] == pytest.approx(0.5) and ku["kink_angle_deg"] == pytest.approx(CREASE_ANGLE, abs=1e-7)
+    assert ("structural-discontinuity", e["id"]) in codes(data)
+
+
+@pytest.mark.parametrize("ext", SURFACE_EXT)
+def test_strip_is_smooth(ext, capsys):
+    data = inspect_json(sample("strip", ext), capsys)
+    (e,) = data["entities"]
+    assert e["n_bezier_segments"] == [2, 1]
+    assert [b["tangent_plane_continuous"] for b in e["breakpoints_u"]] == [True]
+
+
+def test_chain_in_millimetres(capsys):
+    data = inspect_json(sample("chain_mm", "step"), capsys)
+    assert data["length_unit"].lower() in ("mm", "millimetre") and data["metres_per_unit"] == pytest.approx(1e-3)
+    assert ("unit", "") in codes(data)
+    np.testing.assert_allclose([b["kink_angle_deg"] for b in data["entities"][0]["breakpoints"]],
+                               CHAIN_ANGLES, atol=1e-7)
+
+
+def test_table_output(capsys):
+    assert main(["inspect", str(sample("tframe", "json"))]) == 0
+    out = capsys.readouterr().out
+    assert "junctions" in out and "t-junction" in out and "leg" in out
+
+
+def test_written_json_model(tmp_path, capsys):
+    """Independent of the sample files: a model written with write_json and read back."""
+    from icada.geometry import BSplineCurve
+    from icada.geometry.model import CadModel, Entity
+    from icada.io import write_json
+
+    c = BSplineCurve(1, [0, 0, 1, 2, 2], [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    path = write_json(CadModel("l.json", "json", "mm", 1e-3, (Entity("ell", c),)), tmp_path / "l.json")
+    data = inspect_json(path, capsys)
+    (b,) = data["entities"][0]["breakpoints"]
+    assert (b["u"], b["continuity"], b["kink_angle_deg"]) == (1.0, 0, pytest.approx(90.0, abs=1e-12))
+    assert data["entities"][0]["length"] == pytest.approx(2e-3)
+
+
+@pytest.mark.parametrize("path", MALFORMED or [Path("no-malformed-files-yet")], ids=lambda p: p.name)
+def test_malformed_one_line_exit_2(path, capsys):
+    if not path.exists():
+        pytest.skip("tests/data/malformed not landed yet")
+    assert main(["inspect", str(path), "--json"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and err.startswith("icada: error: ")
+
+
+@pytest.mark.parametrize("argv", [["missing.step"], ["x.unknownsuffix"]])
+def test_bad_paths_exit_2(argv, capsys, tmp_path):
+    if argv[0].endswith("suffix"):
+        (tmp_path / argv[0]).write_text("x")
+    assert main(["inspect", str(tmp_path / argv[0])]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and str(tmp_path / argv[0]) in err
+
+
+def test_subprocess_has_no_traceback(tmp_path):
+    bad = MALFORMED[0] if MALFORMED else tmp_path / "broken.json"
+    if not MALFORMED:
+        bad.write_text('{"format": "icada-cad", "entities": [')
+    proc = subprocess.run([sys.executable, "-m", "icada.cli", "inspect", str(bad)],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
