@@ -109,12 +109,15 @@ def evaluate_points(knots: FloatArray, p: int, pts: FloatArray, u: FloatArray) -
         uc = u[start : start + CHUNK]
         spans = find_spans(knots, p, n, uc)
         N = basis_functions(knots, p, spans, uc)
-        first = spans - p
+        idx = [spans - (p - j) for j in range(p + 1)]
+        acc = np.empty(uc.shape[0])
+        tmp = np.empty(uc.shape[0])
         for c in range(cols.shape[0]):
             col = cols[c]
-            acc = N[0] * col[first]
+            np.multiply(N[0], np.take(col, idx[0]), out=acc)
             for j in range(1, p + 1):
-                acc += N[j] * col[first + j]
+                np.multiply(N[j], np.take(col, idx[j]), out=tmp)
+                acc += tmp
             out[start : start + CHUNK, c] = acc
     return out
 

@@ -187,10 +187,16 @@ class BSplineCurve:
         a, b = self.domain
         flat = arr.ravel()
         tol = self._tol
-        if flat.size and (not np.all(np.isfinite(flat)) or flat.min() < a - tol or flat.max() > b + tol):
+        if flat.size == 0:
+            return flat, arr.ndim == 0, arr.shape
+        lo, hi = flat.min(), flat.max()
+        # Written so that NaN (all comparisons False) is rejected too.
+        if not (lo >= a - tol and hi <= b + tol):
             bad = flat[~((flat >= a - tol) & (flat <= b + tol))][0]
             raise GeometryError(f"{self.label}: parameter {float(bad):g} outside the domain [{a:g}, {b:g}]")
-        return np.clip(flat, a, b), arr.ndim == 0, arr.shape
+        if lo < a or hi > b:
+            flat = np.clip(flat, a, b)
+        return flat, arr.ndim == 0, arr.shape
 
     def _spans(self, u: FloatArray) -> NDArray[np.intp]:
         return bs.find_spans(self.knots, self.degree, self.n_control_points - 1, u)
@@ -223,15 +229,23 @@ class BSplineCurve:
             Units [length]/[u]^m; of the rational curve when weighted.
         """
         flat, scalar, _ = self._params(u)
-        p = self.degree
-        spans = self._spans(flat)
-        D = bs.basis_derivatives(self.knots, p, spans, flat, order)
-        idx = spans[None, :] + np.arange(-p, 1)[:, None]  # (p+1, k)
         pts = self.homogeneous if self.rational else self.control_points
-        A = np.einsum("mjk,jkd->mkd", D, pts[idx])
+        A = np.empty((order + 1, flat.size, pts.shape[1]))
+        # Blocks keep the (p+1)^2 work arrays of A2.3 in cache.
+        for start in range(0, flat.size, bs.CHUNK):
+            A[:, start : start + bs.CHUNK] = self._block_derivatives(pts, flat[start : start + bs.CHUNK], order)
         if self.rational:
             A = _rational_quotient(A)
         return A[:, 0] if scalar else A
+
+    def _block_derivatives(self, pts: FloatArray, u: FloatArray, order: int) -> FloatArray:
+        p = self.degree
+        spans = self._spans(u)
+        D = bs.basis_derivatives(self.knots, p, spans, u, order)
+        out = np.zeros((order + 1, u.size, pts.shape[1]))
+        for j in range(p + 1):  # gather-multiply per local function, as in evaluation
+            out += D[:, j, :, None] * pts[spans - p + j][None]
+        return out
 
     def basis_matrix(self, u: ArrayLike, order: int = 0) -> sp.csr_matrix:
         """Sparse matrix B with ``B @ control_points`` = the order-th derivative at ``u``.
@@ -354,9 +368,6 @@ class BSplineCurve:
             return self
         knots, hom = bs.elevate_array(self.knots, self.degree, self.homogeneous, times, self._tol)
         return self._from_homogeneous(knots, hom, degree=self.degree + times)
-
-    def _hom_eval(self, u: FloatArray) -> FloatArray:
-        return bs.evaluate_points(self.knots, self.degree, self.homogeneous, u)
 
     # ------------------------------------------------------------------ metric
     def length(self, a: float | None = None, b: float | None = None) -> float:
