@@ -1,0 +1,265 @@
+"""The ANCF model: a mesh, an elastic force model and loads as a :class:`~solver.system.MechanicalSystem`.
+
+Mesh coordinates obey the eliminated linear joints ``e = B q + b(t)``; ``b(t)`` carries prescribed
+coordinates that follow time functions. With the constant mass ``M`` of the mesh,
+
+    M̄ = BᵀMB (constant, factorised once),   Q̄(t, q, v) = Bᵀ (Q(e, ė, t) − M b̈(t)),
+    K̄ = Bᵀ K B,   C̄ = Bᵀ C B,
+
+where ``Q`` sums the elastic (and damping) element forces, assembled COO → CSR through the mesh's
+scatter, and the constant gravity / dead loads.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+
+from solver.errors import SolverError
+from solver.forces import FORCE_MODELS, ElasticForce, Material
+from solver.forces.loads import distributed_load, gravity_forces, point_load
+from solver.system import MechanicalSystem
+
+__all__ = ["AncfModel", "DistributedLoad", "PointLoad", "PrescribedMotion"]
+
+_FD_STEP = 1e-4  # s; central-difference step for prescribed velocities/accelerations not given
+
+
+def _scale(fn: Callable[[float], float] | None, t: float) -> float:
+    return 1.0 if fn is None else float(fn(t))
+
+
+@dataclass(frozen=True)
+class PointLoad:
+    """Point force ``F·scale(t)`` (N) at local point ``x`` (m) of element ``element``."""
+
+    element: int
+    x: tuple[float, float, float]
+    force: tuple[float, ...]
+    scale: Callable[[float], float] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "x", tuple(float(v) for v in self.x) + (0.0,) * (3 - len(self.x)))
+        object.__setattr__(self, "force", tuple(float(v) for v in self.force))
+
+
+@dataclass(frozen=True)
+class DistributedLoad:
+    """Line load ``q·scale(t)`` (N/m) along the centre line of ``elements`` (all when empty)."""
+
+    q: tuple[float, ...]
+    elements: tuple[int, ...] = ()
+    scale: Callable[[float], float] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "q", tuple(float(v) for v in self.q))
+        object.__setattr__(self, "elements", tuple(int(v) for v in self.elements))
+
+
+@dataclass(frozen=True)
+class PrescribedMotion:
+    """Mesh coordinates that follow time functions (they must be eliminated by ``prescribed`` joints).
+
+    Parameters
+    ----------
+    coordinates : sequence of int
+        Global mesh coordinate indices.
+    position : callable ``t -> (k,)``
+        Values (m or dimensionless gradients).
+    velocity, acceleration : callable or None
+        Their time derivatives; central differences of ``position`` when None.
+    """
+
+    coordinates: tuple[int, ...]
+    position: Callable[[float], np.ndarray]
+    velocity: Callable[[float], np.ndarray] | None = None
+    acceleration: Callable[[float], np.ndarray] | None = None
+    name: str = field(default="")
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "coordinates", tuple(int(c) for c in self.coordinates))
+
+    def values(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration ``(k,)`` each at time ``t``."""
+        p = np.asarray(self.position(t), dtype=float).reshape(-1)
+        h = _FD_STEP
+        if self.velocity is not None:
+            v = np.asarray(self.velocity(t), dtype=float).reshape(-1)
+        else:
+            v = (np.asarray(self.position(t + h)) - np.asarray(self.position(t - h))) / (2 * h)
+        if self.acceleration is not None:
+            a = np.asarray(self.acceleration(t), dtype=float).reshape(-1)
+        else:
+            a = (np.asarray(self.position(t + h)) - 2 * p + np.asarray(self.position(t - h))) / h**2
+        return p, np.reshape(v, p.shape), np.reshape(a, p.shape)
+
+
+class AncfModel(MechanicalSystem):
+    """ANCF mesh + elastic force model + loads in reduced coordinates ``q`` (``e = B q + b(t)``).
+
+    Parameters
+    ----------
+    mesh : solver.mesh.Mesh
+    force_model : str or ElasticForce subclass
+        ``"cable-eb"``, ``"simplified-eb"``, ``"continuum"``, ``"elastic-line"`` or a class.
+    material : Material
+    section : Section or None
+        Defaults to the element's section.
+    gravity : array_like (dim,) or None
+        Gravitational acceleration (m/s²); constant exact forces.
+    loads : sequence of PointLoad / DistributedLoad
+    damping : dict or None
+        Keyword ``damping`` for the force model (Kelvin–Voigt coefficients), None for none.
+    prescribed : sequence of PrescribedMotion
+    options : dict
+        Further keywords of the force model (``rule``, ``poisson_fix``, ``law``, ``n_gauss``).
+    """
+
+    def __init__(self, mesh, force_model: str | type[ElasticForce], material: Material,
+                 section=None, gravity=None, loads: Sequence = (), damping=None,
+                 prescribed: Sequence[PrescribedMotion] = (), options: dict | None = None) -> None:
+        cls = FORCE_MODELS.get(force_model) if isinstance(force_model, str) else force_model
+        if cls is None:
+            raise SolverError(f"AncfModel: unknown force model {force_model!r}, expected one of "
+                              f"{sorted(FORCE_MODELS)}")
+        el = mesh.element
+        self.mesh, self.material = mesh, material
+        section = getattr(el, "section", None) if section is None else section
+        kw = dict(options or {})
+        if damping is not None:
+            kw["damping"] = damping
+        self.elastic = cls(el, mesh.sizes, mesh.element_coordinates(), material, section, **kw)
+        self.damped = damping is not None and hasattr(self.elastic, "damping_forces")
+        self.dof_map = mesh.dof_map
+        self.B = sp.csr_matrix(mesh.constraints.B)
+        self.Bt = self.B.T.tocsr()
+        self.b = np.asarray(mesh.constraints.b, dtype=float)
+        self.M_full = mesh.mass_matrix(material.rho)
+        super().__init__(self.Bt @ self.M_full @ self.B)
+        self.Q_gravity = (np.zeros(mesh.n_coordinates) if gravity is None else
+                          mesh.assemble_vector(gravity_forces(el, mesh.sizes, material.rho, gravity)))
+        self._loads = [self._load_vector(ld) for ld in loads]
+        self.prescribed = tuple(prescribed)
+        self._check_prescribed()
+
+    # -- set-up ------------------------------------------------------------------------------------
+    def _load_vector(self, load):
+        mesh, el = self.mesh, self.mesh.element
+        n_el = mesh.n_elements
+        Qe = np.zeros((n_el, el.n_coords))
+        if isinstance(load, PointLoad):
+            if not 0 <= load.element < n_el:
+                raise SolverError(f"PointLoad: element {load.element} not in 0..{n_el - 1}")
+            i = load.element
+            Qe[i] = point_load(el, mesh.sizes[i : i + 1], load.x, load.force)[0]
+        elif isinstance(load, DistributedLoad):
+            idx = np.array(load.elements or range(n_el))
+            if idx.min() < 0 or idx.max() >= n_el:
+                raise SolverError(f"DistributedLoad: elements {load.elements} not in 0..{n_el - 1}")
+            Qe[idx] = distributed_load(el, mesh.sizes[idx], load.q)
+        else:
+            raise SolverError(f"AncfModel: unknown load {load!r} (use PointLoad or DistributedLoad)")
+        return mesh.assemble_vector(Qe), load.scale
+
+    def _check_prescribed(self) -> None:
+        for p in self.prescribed:
+            idx = np.array(p.coordinates)
+            if idx.size == 0 or idx.min() < 0 or idx.max() >= self.mesh.n_coordinates:
+                raise SolverError(f"prescribed motion {p.name or idx.tolist()}: coordinates out of range")
+            if self.B[idx].nnz:
+                raise SolverError(f"prescribed motion {p.name or idx.tolist()}: coordinates "
+                                  "not eliminated by a 'prescribed' joint")
+
+    # -- configuration -----------------------------------------------------------------------------
+    def prescribed_state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``b(t), ḃ(t), b̈(t)`` each ``(n_coordinates,)``."""
+        b, bd, bdd = self.b.copy(), np.zeros_like(self.b), np.zeros_like(self.b)
+        for p in self.prescribed:
+            idx = np.array(p.coordinates)
+            b[idx], bd[idx], bdd[idx] = p.values(t)
+        return b, bd, bdd
+
+    def coordinates(self, t: float, q: np.ndarray, v: np.ndarray | None = None):
+        """Mesh coordinates ``e = B q + b(t)`` and velocities ``ė = B v + ḃ(t)``."""
+        b, bd, _ = self.prescribed_state(t)
+        e = self.B @ q + b
+        return e, (None if v is None else self.B @ v + bd)
+
+    def external_forces(self, t: float) -> np.ndarray:
+        """Gravity + loads at time (load factor) ``t``, ``(n_coordinates,)`` (N)."""
+        Q = self.Q_gravity.copy()
+        for vec, fn in self._loads:
+            Q += _scale(fn, t) * vec
+        return Q
+
+    def mesh_forces(self, t: float, e: np.ndarray, edot: np.ndarray | None) -> np.ndarray:
+        """Total generalized force on the mesh coordinates ``Q (n_coordinates,)`` (N)."""
+        ee = e[self.dof_map]
+        Qe = self.elastic.forces(ee)
+        if self.damped and edot is not None:
+            Qe = Qe + self.elastic.damping_forces(ee, edot[self.dof_map])
+        return self.mesh.assemble_vector(Qe) + self.external_forces(t)
+
+    # -- MechanicalSystem hooks --------------------------------------------------------------------
+    def _forces(self, t, q, v):
+        b, bd, bdd = self.prescribed_state(t)
+        e, ed = self.B @ q + b, self.B @ v + bd
+        Q = self.mesh_forces(t, e, ed)
+        if self.prescribed:
+            Q = Q - self.M_full @ bdd
+        return self.Bt @ Q
+
+    def _tangent(self, t, q, v):
+        b, bd, _ = self.prescribed_state(t)
+        ee = (self.B @ q + b)[self.dof_map]
+        Ke = self.elastic.tangent(ee)
+        if self.damped:
+            ed = (self.B @ v + bd)[self.dof_map]
+            if hasattr(self.elastic, "damping_stiffness"):
+                Ke = Ke + self.elastic.damping_stiffness(ee, ed)
+            C = self.Bt @ self.mesh.assemble_matrix(self.elastic.damping_matrix(ee)) @ self.B
+        else:
+            C = sp.csr_matrix((self.n, self.n))
+        return (self.Bt @ self.mesh.assemble_matrix(Ke) @ self.B).tocsr(), C.tocsr()
+
+    # -- energies and reactions --------------------------------------------------------------------
+    def strain_energy(self, q: np.ndarray, t: float = 0.0) -> float:
+        """Elastic strain energy (J)."""
+        e, _ = self.coordinates(t, q)
+        return float(self.elastic.energy(e[self.dof_map]).sum())
+
+    def gravity_potential(self, q: np.ndarray, t: float = 0.0) -> float:
+        """Gravity potential ``−Q_gᵀ e`` (J), zero at e = 0."""
+        e, _ = self.coordinates(t, q)
+        return float(-self.Q_gravity @ e)
+
+    def potential(self, q: np.ndarray) -> float:
+        """Strain energy + gravity potential (J); dead loads with a scale are not included."""
+        return self.strain_energy(q) + self.gravity_potential(q)
+
+    def reactions(self, t: float, q: np.ndarray, v: np.ndarray | None = None,
+                  a: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Loads the structure transmits to the eliminated coordinates, ``Q − M ë`` there.
+
+        Returns ``(indices (k,), values (k,))`` for the coordinates eliminated by ``prescribed``
+        joints and prescribed motions (statics: ``v = a = None`` means at rest). The support
+        reaction on the structure is the negative.
+        """
+        v = np.zeros(self.n) if v is None else v
+        a = np.zeros(self.n) if a is None else a
+        b, bd, bdd = self.prescribed_state(t)
+        e, ed = self.B @ q + b, self.B @ v + bd
+        r = self.mesh_forces(t, e, ed) - self.M_full @ (self.B @ a + bdd)
+        joints = self.mesh.constraints.joints
+        owner = self.mesh.constraints.slave_joint
+        kinds = np.array([j.kind == "prescribed" for j in joints] + [False])
+        idx = np.flatnonzero(kinds[owner])
+        return idx, r[idx]
+
+    def cholesky(self) -> np.ndarray:
+        """Dense lower Cholesky factor ``L`` of ``M̄ = LLᵀ`` (for Cholesky coordinates ``p = Lᵀq``)."""
+        return scipy.linalg.cholesky(self.M.toarray(), lower=True)

@@ -1,0 +1,159 @@
+"""AncfModel: constant reduced mass, forces = −∂(U + V_g)/∂q, sparse tangents vs finite
+differences, linear cantilever through the model, nonlinear statics with reactions, prescribed motion."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from solver.constraints import Joint
+from solver.elements import Beam2D, Cable2D, Cable3D, Section
+from solver.errors import SolverError
+from solver.forces import Material
+from solver.mesh import Mesh
+from solver.model import AncfModel, DistributedLoad, PointLoad, PrescribedMotion
+
+SEC = Section.rectangle(0.02, 0.01)
+MAT = Material(E=2.0e9, nu=0.3, rho=1000.0)
+
+
+def clamped(El, n=4, L=2.0):
+    mesh = Mesh.straight(El(section=SEC), L, n)
+    return mesh.with_joints([Joint("prescribed", nodes=(0,))])
+
+
+def test_reduced_mass_is_constant_and_exact():
+    mesh = Mesh.straight(Cable3D(section=SEC), 1.5, 3)
+    model = AncfModel(mesh, "cable-eb", MAT)
+    ut = np.zeros(mesh.n_coordinates)
+    ut[0::6] = 1.0  # rigid translation along x of every position vector
+    assert ut @ (model.M @ ut) == pytest.approx(MAT.rho * SEC.area * 1.5, rel=1e-13)
+    assert model.kinetic(2.0 * ut) == pytest.approx(0.5 * MAT.rho * SEC.area * 1.5 * 4.0, rel=1e-13)
+    cm = clamped(Cable3D, 3, 1.5)
+    cmodel = AncfModel(cm, "cable-eb", MAT)
+    B = cm.constraints.B
+    np.testing.assert_allclose(cmodel.M.toarray(), (B.T @ cm.mass_matrix(MAT.rho) @ B).toarray())
+    L = cmodel.cholesky()
+    np.testing.assert_allclose(L @ L.T, cmodel.M.toarray(), rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("El,model", [(Cable2D, "cable-eb"), (Cable3D, "simplified-eb"),
+                                      (Beam2D, "continuum"), (Beam2D, "elastic-line")])
+def test_forces_are_minus_potential_gradient_and_tangent_fd(El, model):
+    mesh = clamped(El, 3, 1.0)
+    g = [0.0, -9.81] if El.dim == 2 else [0.0, 0.0, -9.81]
+    m = AncfModel(mesh, model, MAT, gravity=g)
+    rng = np.random.default_rng(0)
+    q = mesh.q0 + 1e-3 * rng.normal(size=m.n)
+    v = np.zeros(m.n)
+    Q = m.forces(0.0, q, v)
+    K = m.tangent(0.0, q, v)[0].toarray()
+    h = 1e-7
+    fdQ, fdK = np.zeros(m.n), np.zeros((m.n, m.n))
+    for j in range(m.n):
+        dq = np.zeros(m.n)
+        dq[j] = h
+        fdQ[j] = -(m.potential(q + dq) - m.potential(q - dq)) / (2 * h)
+        fdK[:, j] = -(m.forces(0.0, q + dq, v) - m.forces(0.0, q - dq, v)) / (2 * h)
+    assert np.abs(Q - fdQ).max() < 1e-6 * np.abs(Q).max()
+    assert np.abs(K - fdK).max() < 1e-6 * np.abs(K).max()
+
+
+def test_damping_tangents_fd():
+    mesh = clamped(Beam2D, 2, 1.0)
+    m = AncfModel(mesh, "elastic-line", MAT, damping=0.01)
+    rng = np.random.default_rng(1)
+    q, v = mesh.q0 + 1e-3 * rng.normal(size=m.n), rng.normal(size=m.n)
+    K, C = (x.toarray() for x in m.tangent(0.0, q, v))
+    h = 1e-7
+    fdK, fdC = np.zeros_like(K), np.zeros_like(C)
+    for j in range(m.n):
+        d = np.zeros(m.n)
+        d[j] = h
+        fdK[:, j] = -(m.forces(0.0, q + d, v) - m.forces(0.0, q - d, v)) / (2 * h)
+        fdC[:, j] = -(m.forces(0.0, q, v + d) - m.forces(0.0, q, v - d)) / (2 * h)
+    assert np.abs(K - fdK).max() < 1e-6 * np.abs(K).max()
+    assert np.abs(C - fdC).max() < 1e-6 * np.abs(C).max()
+
+
+@pytest.mark.parametrize("El", [Cable2D, Cable3D])
+def test_linear_cantilever_through_model(El):
+    mesh, P, L = clamped(El, 4, 2.0), 3.0, 2.0
+    m = AncfModel(mesh, "cable-eb", MAT, loads=[PointLoad(3, (0.5, 0, 0), (0.0, P) + (0.0,) * (El.dim - 2))])
+    q0, v = mesh.q0, np.zeros(mesh.n_dof)
+    u = np.linalg.solve(m.tangent(0.0, q0, v)[0].toarray(), m.forces(0.0, q0, v))
+    tip = mesh.constraints.masters.tolist().index(4 * 2 * El.dim + 1)
+    assert u[tip] == pytest.approx(P * L**3 / (3 * MAT.E * SEC.iz), rel=1e-6)
+
+
+def test_nonlinear_statics_reactions_balance_the_load():
+    # Newton on Q̄(q) = 0 for a moderate tip load and a distributed load; the loads transmitted to
+    # the clamp balance them: Σ F_y = P + wL, moment about the root = P·x_tip + ∫ w x dx.
+    mesh, L = clamped(Cable2D, 6, 1.0), 1.0
+    P, w = 20.0, -15.0
+    m = AncfModel(mesh, "cable-eb", MAT,
+                  loads=[PointLoad(5, (L / 6, 0, 0), (0.0, P)), DistributedLoad((0.0, w))])
+    q, v = mesh.q0.copy(), np.zeros(mesh.n_dof)
+    for _ in range(30):
+        r = m.forces(1.0, q, v)
+        if np.abs(r).max() < 1e-9:
+            break
+        q += np.linalg.solve(m.tangent(1.0, q, v)[0].toarray(), r)
+    assert np.abs(m.forces(1.0, q, v)).max() < 1e-9
+    idx, R = m.reactions(1.0, q, v)
+    np.testing.assert_array_equal(idx, [0, 1, 2, 3])
+    # The clamp coordinates carry the load (Q there = what the support must resist).
+    assert R[1] == pytest.approx(P + w * L, rel=1e-9)
+    assert R[0] == pytest.approx(0.0, abs=1e-9 * abs(P))
+    # Moment about the root (r0 = 0): the gradient force R_rx acts through r_x × R_rx, and it
+    # balances ∫ r × q dx + r_tip × P evaluated on the deformed centre line (Gauss, 5 points).
+    e, _ = m.coordinates(1.0, q)
+    el = mesh.element
+    xi, wq = np.polynomial.legendre.leggauss(5)
+    x = np.zeros((5, 3))
+    x[:, 0] = 0.5 * (xi + 1) * L / 6
+    S = el.shape(x, mesh.sizes)  # (n_el, 5, 4)
+    r = np.einsum("eqk,eki->eqi", S, e[mesh.dof_map].reshape(6, 4, 2))
+    int_x = np.sum(0.5 * wq * L / 6 * r[:, :, 0])
+    tip = e[mesh.dof_map[5]].reshape(4, 2)[2]
+    moment = tip[0] * P + w * int_x
+    rx0 = e[2:4]
+    assert rx0[0] * R[3] - rx0[1] * R[2] == pytest.approx(moment, rel=1e-9)
+    assert abs(tip[1]) > 1e-3  # genuinely (geometrically nonlinear) deflected
+
+
+def test_prescribed_motion_enters_as_minus_M_bddot():
+    # A free cable whose first node follows x(t) = A sin(ωt), the rest carried rigidly along: the
+    # elastic forces vanish, so Q̄ = −Bᵀ M b̈ with b̈ nonzero only at the prescribed coordinate.
+    A, om, t = 0.1, 3.0, 0.4
+    mesh = Mesh.straight(Cable2D(section=SEC), 1.0, 3).with_joints(
+        [Joint("prescribed", nodes=(0,), kinds=("r",))])
+    pm = PrescribedMotion((0, 1), lambda t: np.array([A * np.sin(om * t), 0.0]),
+                          lambda t: np.array([A * om * np.cos(om * t), 0.0]),
+                          lambda t: np.array([-A * om**2 * np.sin(om * t), 0.0]))
+    m = AncfModel(mesh, "cable-eb", MAT, prescribed=[pm])
+    masters = mesh.constraints.masters
+    shift = np.zeros(mesh.n_coordinates)
+    shift[0::4] = A * np.sin(om * t)
+    q = (mesh.e0 + shift)[masters]
+    e, _ = m.coordinates(t, q)
+    np.testing.assert_allclose(e, mesh.e0 + shift, atol=1e-15)
+    v = np.zeros(mesh.n_coordinates)
+    v[0::4] = A * om * np.cos(om * t)
+    Q = m.forces(t, q, v[masters])
+    expected = -(mesh.mass_matrix(MAT.rho)[:, 0].toarray()[:, 0] * (-A * om**2 * np.sin(om * t)))
+    scale = np.abs(expected).max()
+    np.testing.assert_allclose(Q, expected[masters], atol=1e-8 * scale)
+    # Finite-difference default for the time derivatives gives the same to O(h²).
+    m2 = AncfModel(mesh, "cable-eb", MAT, prescribed=[PrescribedMotion((0, 1), pm.position)])
+    np.testing.assert_allclose(m2.forces(t, q, v[masters]), Q, atol=1e-6 * scale)
+
+
+def test_model_input_errors():
+    mesh = clamped(Cable2D, 2, 1.0)
+    with pytest.raises(SolverError, match="unknown force model 'nope'"):
+        AncfModel(mesh, "nope", MAT)
+    with pytest.raises(SolverError, match="not eliminated by a 'prescribed' joint"):
+        AncfModel(mesh, "cable-eb", MAT, prescribed=[PrescribedMotion((8,), lambda t: [0.0])])
+    with pytest.raises(SolverError, match="PointLoad: element 5"):
+        AncfModel(mesh, "cable-eb", MAT, loads=[PointLoad(5, (0, 0, 0), (1.0, 0.0))])
