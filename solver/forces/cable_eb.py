@@ -113,19 +113,28 @@ class CableEB(ElasticForce):
     n_gauss : int
         Axial Gauss points (default 5, as Chrono/Exudyn for the axial term).
     damping : (float, float)
-        Kelvin–Voigt coefficients (η_ε, η_κ) in N·s and N·m²·s: dissipation ``½∫(η_ε ε̇² + η_κ κ̇²)c0 dx``.
+        Dissipation factors (ν₁, ν₂) in Pa·s: damping force
+        ``Q_d = −∫ (A ν₁ f(ε) ε̇ ∂ε/∂e + I ν₂ κ̇ ∂κ/∂e) c0 dx``.
+    damping_model : {"kelvin-voigt", "viscoelastic"}
+        ``f = 1`` (Kelvin–Voigt, force ∝ strain rate) or ``f = 1/(1 + 2ε)`` (the viscoelastic
+        model of thesis Eq. 4.16–4.21, which damps the rate of stretch rather than of Green strain).
     """
 
     accepts = ("cable2d", "cable3d")
 
     def __init__(self, element, size, e0, material: Material, section, n_gauss: int = 5,
-                 damping: tuple[float, float] = (0.0, 0.0)) -> None:
+                 damping: tuple[float, float] = (0.0, 0.0),
+                 damping_model: str = "kelvin-voigt") -> None:
         super().__init__(element, size, e0)
         self.EA = material.E * section.area
         self.EI = material.E * section.iz
-        self.eta = tuple(float(x) for x in damping)
-        if min(self.eta) < 0:
-            raise SolverError(f"CableEB: damping coefficients must be >= 0, got {damping}")
+        if len(damping) != 2 or min(damping) < 0:
+            raise SolverError(f"CableEB: damping must be two factors (ν1, ν2) >= 0, got {damping}")
+        if damping_model not in ("kelvin-voigt", "viscoelastic"):
+            raise SolverError(f"CableEB: unknown damping_model {damping_model!r} "
+                              "(use 'kelvin-voigt' or 'viscoelastic')")
+        self.eta = (float(damping[0]) * section.area, float(damping[1]) * section.iz)
+        self.viscoelastic = damping_model == "viscoelastic"
         xi, wq = gauss_legendre(n_gauss)
         x = np.zeros((self.n_el, n_gauss, 3))
         x[..., 0] = self.size[:, None] * xi[None]
@@ -208,10 +217,16 @@ class CableEB(ElasticForce):
 
     # -- Kelvin–Voigt damping ----------------------------------------------------------------------
     def _rates(self, e):
-        """Strain measures (ε, κ) gradients w.r.t. y = (a, b): (n_el, n_qp, 2 measures, 2, d)."""
+        """Gradients of (ε, κ) w.r.t. y = (a, b), (n_el, n_qp, 2, 2, d), and the coefficients
+        (n_el, n_qp, 2) of the damping law (N·s, N·m²·s per unit reference length)."""
         a, b = self._point_vectors(e)
         inv, dinv = cable_invariants(a, b)
         m = inv[..., 0]
+        coef = np.empty(m.shape + (2,))
+        coef[..., 0] = self.eta[0] * self.c0
+        coef[..., 1] = self.eta[1] * self.c0
+        if self.viscoelastic:  # 1/(1 + 2ε) = c0²/|r_x|²
+            coef[..., 0] *= self.c0**2 / m
         de = (0.5 / self.c0**2)[..., None, None] * dinv[:, :, 0]
         if self.d == 2:
             _, dk, _ = _curvature2d(m, inv[..., 1])
@@ -221,18 +236,18 @@ class CableEB(ElasticForce):
             # ∂κ = ∂q / (2κ): bounded in magnitude, undefined only exactly at κ = 0 (set to 0).
             scale = np.where(q > 1e-30 * m**-2, 0.5 / np.sqrt(np.maximum(q, _TINY)), 0.0)
             dkap = np.einsum("eqk,eqkai->eqai", dq * scale[..., None], dinv)
-        return np.stack([de, dkap], axis=2)
+        return np.stack([de, dkap], axis=2), coef
 
     def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
-        """Kelvin–Voigt force ``Q_d = −∫ Σ η_s σ̇_s ∂σ_s/∂e c0 dx``, ``(n_el, n_coords)`` (N)."""
-        J = self._rates(e)
+        """Damping force ``Q_d = −∫ Σ η_s σ̇_s ∂σ_s/∂e c0 dx``, ``(n_el, n_coords)`` (N)."""
+        J, coef = self._rates(e)
         ydot = np.einsum("eqak,eki->eqai", self.G, self._nodal(edot), optimize=True)
         rate = np.einsum("eqsai,eqai->eqs", J, ydot)
-        g = np.einsum("s,eq,eqs,eqsai->eqai", np.array(self.eta), self.c0, rate, J)
+        g = np.einsum("eqs,eqs,eqsai->eqai", coef, rate, J)
         return contract_force(self.G, g, self.w)
 
     def damping_matrix(self, e: np.ndarray) -> np.ndarray:
         """``C = −∂Q_d/∂ė``, ``(n_el, n_coords, n_coords)`` (N·s/m)."""
-        J = self._rates(e)
-        H = np.einsum("s,eq,eqsai,eqsbj->eqaibj", np.array(self.eta), self.c0, J, J, optimize=True)
+        J, coef = self._rates(e)
+        H = np.einsum("eqs,eqsai,eqsbj->eqaibj", coef, J, J, optimize=True)
         return contract_tangent(self.G, H, self.w)

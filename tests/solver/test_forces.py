@@ -228,11 +228,14 @@ def test_simplified_eb_refuses_curved_reference():
         SimplifiedEB(el, l, e0, MAT, SEC)
 
 
-@pytest.mark.parametrize("model", [CableEB, ElasticLine])
-def test_kelvin_voigt_damping_matrix_and_rigid_motion(model):
+@pytest.mark.parametrize("model,kw", [
+    (CableEB, {"damping": (1e3, 2e3)}),
+    (CableEB, {"damping": (1e3, 2e3), "damping_model": "viscoelastic"}),
+    (ElasticLine, {"damping": 0.01}),
+])
+def test_damping_matrix_and_rigid_motion(model, kw):
     el = Cable3D(section=SEC) if model is CableEB else Beam3D(section=SEC)
     l, e0 = curved(el, 2)
-    kw = {"damping": (0.1, 0.2)} if model is CableEB else {"damping": 0.01}
     m = model(el, l, e0, MAT, SEC, **kw)
     rng = np.random.default_rng(4)
     e, ed = e0 + 0.02 * rng.normal(size=e0.shape), rng.normal(size=e0.shape)
@@ -244,6 +247,21 @@ def test_kelvin_voigt_damping_matrix_and_rigid_motion(model):
     trans[:, :, 0] = [1.0, -2.0, 0.5]
     assert np.abs(m.damping_forces(e, trans.reshape(e.shape))).max() < 1e-10 * np.abs(C).max()
     assert np.linalg.eigvalsh(C).min() > -1e-10 * np.abs(C).max()
+
+
+def test_viscoelastic_axial_damping_closed_form():
+    # Uniform stretch rate of a straight cable: ε = ½(λ² − 1), ε̇ = λλ̇; the end force of the
+    # viscoelastic law is A ν₁ ε̇/(1+2ε) · λ = A ν₁ λ̇ (rate of stretch), of Kelvin–Voigt A ν₁ λ² λ̇.
+    el = Cable2D(section=SEC)
+    l, e0 = straight(el, 1, 1.0)
+    lam, lamdot, nu1 = 1.2, 0.5, 1e3
+    e, ed = e0 * lam, e0 * lamdot  # r = λX, r_x = λ (positions at 0 and 1 scale too)
+    for model, expected in (("viscoelastic", SEC.area * nu1 * lamdot),
+                            ("kelvin-voigt", SEC.area * nu1 * lam**2 * lamdot)):
+        m = CableEB(el, l, e0, MAT, SEC, damping=(nu1, 0.0), damping_model=model)
+        Qd = m.damping_forces(e, ed)[0]
+        assert Qd[4] == pytest.approx(-expected, rel=1e-12)  # x force at node B opposes stretching
+        assert Qd[0] == pytest.approx(expected, rel=1e-12)
 
 
 def test_elastic_line_damping_stiffness_fd():
