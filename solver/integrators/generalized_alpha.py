@@ -1,0 +1,214 @@
+"""HHT-α and generalized-α (Chung–Hulbert) with index-3 Lagrange multipliers.
+
+Both are the one-step family (convention of ancf-reference.md §7, weights on the *old* values)
+
+.. math::
+
+    M[(1-α_m) a_{n+1} + α_m a_n] + (1-α_f) G_{n+1} + α_f G_n = 0, \\quad
+    G = Φ_q^T λ - Q(t, q, v), \\quad Φ(t_{n+1}, q_{n+1}) = 0,
+
+    q_{n+1} = q_n + h v_n + h^2[(½-β) a_n + β a_{n+1}], \\quad
+    v_{n+1} = v_n + h[(1-γ) a_n + γ a_{n+1}].
+
+HHT-α is ``α_m = 0, α_f = −α``; weighting the constraint forces like the applied forces and enforcing
+``Φ = 0`` at position level is the HHT-I3 scheme of Negrut et al. (2007, JCND 2:73–85). Newton solves
+for ``(a_{n+1}, λ_{n+1})`` on the sparse matrix
+
+.. math::
+
+    \\begin{bmatrix} S & (1-α_f) Φ_q^T \\\\ Φ_q & 0 \\end{bmatrix}, \\quad
+    S = (1-α_m) M + (1-α_f)(γ h C + β h^2 [K + (Φ_q^T λ)_q]),
+
+with the constraint row scaled by ``1/(β h²)`` (Negrut's scaling, which keeps the matrix condition
+independent of ``h``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from solver.errors import DivergenceError, SolverError
+from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extraneous
+
+__all__ = ["GeneralizedAlphaBase", "HHT", "GeneralizedAlpha"]
+
+#: Up to this many unknowns (n + m) Newton uses dense LAPACK solves: for small systems scipy.sparse's
+#: per-call overhead (~50 µs per operation) exceeds the O(n³) dense cost.
+DENSE_NEWTON_LIMIT = 200
+
+#: An update of ``q`` below this many units of round-off (relative to ``|q|∞``) ends Newton.
+_ROUNDOFF_STEPS = 64.0
+
+
+class GeneralizedAlphaBase(FixedStepIntegrator):
+    """Newton driver shared by :class:`HHT` and :class:`GeneralizedAlpha`.
+
+    Parameters
+    ----------
+    system, t0, q0, v0, t_bound, h, min_step
+        See :class:`solver.integrators.base.FixedStepIntegrator`.
+    newton_tol : float
+        Convergence when ``‖r‖∞ ≤ newton_tol · max(‖M a‖∞, ‖Q‖∞)`` and
+        ``‖Φ‖∞ ≤ newton_tol · ‖Φ_q‖∞ ‖q‖∞``.
+    newton_max_iter : int
+        Iterations before the step counts as failed (and is halved).
+    """
+
+    supports_constraints = True
+    alpha_m = 0.0
+    alpha_f = 0.0
+    beta = 0.25
+    gamma = 0.5
+
+    def __init__(self, system, t0, q0, v0, t_bound, h, min_step=None, newton_tol=1e-8,
+                 newton_max_iter=10, **extraneous):
+        warn_extraneous(extraneous, type(self))
+        super().__init__(system, t0, q0, v0, t_bound, h, min_step)
+        if not 0 < newton_tol < 1:
+            raise SolverError(f"{type(self).__name__}: `newton_tol` must be in (0, 1), got {newton_tol}")
+        self.newton_tol = float(newton_tol)
+        self.newton_max_iter = int(newton_max_iter)
+        self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
+        self._M_dense = system.M.toarray() if self._dense else None
+        self.a, self.lam, self._G = self._initial_acceleration()
+
+    def _initial_acceleration(self):
+        """Consistent ``a0, λ0`` from ``M a + Φ_qᵀ λ = Q``, ``Φ_q a = γ``; also ``G0``."""
+        sys_, t, q, v = self.system, self.t, self.q, self.v
+        Q = sys_.forces(t, q, v)
+        check_finite(t, forces=Q)
+        m = sys_.n_constraints
+        if m == 0:
+            a = sys_.mass_factor.solve(Q)
+            return a, np.zeros(0), -Q
+        Phi_q = sp.csr_matrix(sys_.constraint_jacobian(t, q))
+        A = sp.bmat([[sys_.M, Phi_q.T], [Phi_q, None]], format="csc")
+        rhs = np.concatenate([Q, sys_.constraint_acceleration_rhs(t, q, v)])
+        x = spla.spsolve(A, rhs)
+        self.nlu += 1
+        a, lam = x[: sys_.n], x[sys_.n:]
+        return a, lam, Phi_q.T @ lam - Q
+
+    def _state(self, h, a):
+        qn = self.q + h * self.v + h * h * ((0.5 - self.beta) * self.a + self.beta * a)
+        vn = self.v + h * ((1.0 - self.gamma) * self.a + self.gamma * a)
+        return qn, vn
+
+    def _advance(self, h, t_new):
+        sys_, am, af = self.system, self.alpha_m, self.alpha_f
+        n, m = sys_.n, sys_.n_constraints
+        bh2 = self.beta * h * h
+        a, lam = self.a.copy(), self.lam.copy()
+        base = sys_.M @ (am * self.a) + af * self._G  # old-value part of the residual
+        dq_small = False
+        for it in range(self.newton_max_iter + 1):
+            q, v = self._state(h, a)
+            Q = sys_.forces(t_new, q, v)
+            check_finite(t_new, forces=Q, q=q, v=v)
+            Phi_q = sys_.constraint_jacobian(t_new, q) if m else None
+            G = (Phi_q.T @ lam - Q) if m else -Q
+            Ma = sys_.M @ a
+            r1 = (1.0 - am) * Ma + base + (1.0 - af) * G
+            Phi = sys_.constraints(t_new, q) if m else np.zeros(0)
+            scale = max(np.abs(Ma).max(), np.abs(Q).max(), np.abs(self._G).max())
+            ok = np.abs(r1).max() <= self.newton_tol * scale
+            if m:
+                phi_scale = abs(Phi_q).max() * np.abs(q).max()  # works for dense and sparse
+                ok = ok and np.abs(Phi).max() <= self.newton_tol * phi_scale
+            if ok or dq_small:
+                self.q, self.v, self.a, self.lam, self._G, self.t = q, v, a, lam, G, t_new
+                return
+            if it == self.newton_max_iter:
+                break
+            dx = self._newton_solve(t_new, h, q, v, lam, Phi_q, r1, Phi / bh2)
+            self.n_newton += 1
+            check_finite(t_new, **{"Newton update": dx})
+            a -= dx[:n]
+            lam -= dx[n:]
+            dq_small = bh2 * np.abs(dx[:n]).max() <= _ROUNDOFF_STEPS * np.finfo(float).eps * max(
+                np.abs(q).max(), np.finfo(float).tiny)
+        raise DivergenceError(
+            f"divergence at t = {t_new:.9g}: Newton did not converge in {self.newton_max_iter}"
+            f" iterations (relative force residual {np.abs(r1).max() / max(scale, 1e-300):.3g})"
+        )
+
+    def _newton_solve(self, t, h, q, v, lam, Phi_q, r1, r2):
+        sys_, af = self.system, self.alpha_f
+        K, C = sys_.tangent(t, q, v)
+        H = None if Phi_q is None else sys_.constraint_force_jacobian(t, q, lam)
+        bh2 = self.beta * h * h
+        self.nlu += 1
+        if self._dense:
+            S = (1.0 - self.alpha_m) * self._M_dense + (1.0 - af) * (
+                self.gamma * h * _dense(C) + bh2 * _dense(K))
+            if Phi_q is None:
+                return np.linalg.solve(S, r1)
+            if H is not None:
+                S += (1.0 - af) * bh2 * _dense(H)
+            P = _dense(Phi_q)
+            A = np.block([[S, (1.0 - af) * P.T], [P, np.zeros((P.shape[0], P.shape[0]))]])
+            return np.linalg.solve(A, np.concatenate([r1, r2]))
+        S = (1.0 - self.alpha_m) * sys_.M + (1.0 - af) * (self.gamma * h * C + bh2 * K)
+        if Phi_q is None:
+            return spla.splu(sp.csc_matrix(S)).solve(r1)
+        if H is not None:
+            S = S + (1.0 - af) * bh2 * H
+        A = sp.bmat([[S, (1.0 - af) * sp.csr_matrix(Phi_q).T], [Phi_q, None]], format="csc")
+        return spla.splu(A).solve(np.concatenate([r1, r2]))
+
+
+def _dense(A) -> np.ndarray:
+    return A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
+
+
+class HHT(GeneralizedAlphaBase):
+    """HHT-α (Hilber–Hughes–Taylor), index-3 with Lagrange multipliers (HHT-I3).
+
+    Parameters
+    ----------
+    alpha : float
+        In ``[−1/3, 0]``; default −0.2 (ρ∞ = (1+α)/(1−α) = 2/3). ``γ = ½ − α``,
+        ``β = (1−α)²/4``. α = 0 is the trapezoidal rule.
+    **options
+        See :class:`GeneralizedAlphaBase`.
+    """
+
+    def __init__(self, system, t0, q0, v0, t_bound, h, alpha=-0.2, **options):
+        if not -1.0 / 3.0 - 1e-15 <= alpha <= 0.0:
+            raise SolverError(f"HHT: `alpha` must be in [-1/3, 0], got {alpha}")
+        self.alpha = float(alpha)
+        self.alpha_m, self.alpha_f = 0.0, -self.alpha
+        self.gamma = 0.5 - self.alpha
+        self.beta = (1.0 - self.alpha) ** 2 / 4.0
+        super().__init__(system, t0, q0, v0, t_bound, h, **options)
+
+    @property
+    def rho_inf(self) -> float:
+        """Spectral radius at ``hω → ∞``: ``(1+α)/(1−α)``."""
+        return (1.0 + self.alpha) / (1.0 - self.alpha)
+
+
+class GeneralizedAlpha(GeneralizedAlphaBase):
+    """Generalized-α of Chung & Hulbert (1993) with index-3 Lagrange multipliers.
+
+    Parameters
+    ----------
+    rho_inf : float
+        Spectral radius at ``hω → ∞`` in ``[0, 1]``; default 0.8.
+        ``α_m = (2ρ∞−1)/(ρ∞+1)``, ``α_f = ρ∞/(ρ∞+1)``, ``γ = ½ − α_m + α_f``,
+        ``β = (1 − α_m + α_f)²/4``.
+    **options
+        See :class:`GeneralizedAlphaBase`.
+    """
+
+    def __init__(self, system, t0, q0, v0, t_bound, h, rho_inf=0.8, **options):
+        if not 0.0 <= rho_inf <= 1.0:
+            raise SolverError(f"GeneralizedAlpha: `rho_inf` must be in [0, 1], got {rho_inf}")
+        self.rho_inf = float(rho_inf)
+        self.alpha_m = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0)
+        self.alpha_f = rho_inf / (rho_inf + 1.0)
+        self.gamma = 0.5 - self.alpha_m + self.alpha_f
+        self.beta = (1.0 - self.alpha_m + self.alpha_f) ** 2 / 4.0
+        super().__init__(system, t0, q0, v0, t_bound, h, **options)

@@ -1,0 +1,202 @@
+"""Adapters to scipy's ODE integrators on the first-order form ``y = [q, v]``.
+
+``ẏ = [v, M⁻¹ Q(t, q, v)]`` with the mass factorisation cached on the system. The implicit methods
+(Radau, BDF, LSODA) get the exact Jacobian ``[[0, I], [−M⁻¹K, −M⁻¹C]]``, formed densely (fine for the
+few thousand coordinates these methods are meant for; HHT/gen-α are the sparse workhorses). Systems with
+nonlinear constraints cannot be written in this form, so these adapters refuse them with a clear error.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import scipy.integrate
+import scipy.sparse as sp
+
+from solver.errors import DivergenceError, SolverError
+from solver.integrators.base import Integrator, check_finite, warn_extraneous
+
+__all__ = ["IvpAdapter", "RK45", "DOP853", "Radau", "BDF", "LSODA", "AdamsVODE"]
+
+
+class _FirstOrder:
+    """The first-order right side and its Jacobian for a :class:`MechanicalSystem`."""
+
+    def __init__(self, system):
+        self.system = system
+        self.n = system.n
+
+    def fun(self, t, y):
+        q, v = y[: self.n], y[self.n:]
+        Q = self.system.forces(t, q, v)
+        # Non-finite forces end the run (scipy would otherwise keep shrinking the step).
+        check_finite(t, forces=Q)
+        return np.concatenate([v, self.system.mass_factor.solve(Q)])
+
+    def jac(self, t, y):
+        n = self.n
+        K, C = self.system.tangent(t, y[:n], y[n:])
+        lower = -self.system.mass_factor.solve(sp.hstack([K, C]).toarray())
+        return np.block([[np.zeros((n, n)), np.eye(n)], [lower]])
+
+
+class IvpAdapter(Integrator):
+    """A scipy ``solve_ivp`` method driven on ``y = [q, v]``.
+
+    Parameters
+    ----------
+    system, t0, q0, v0, t_bound
+        See :class:`solver.integrators.base.Integrator`.
+    rtol, atol : float
+        Tolerances passed to scipy.
+    **options
+        ``first_step``, ``max_step`` are passed on; anything else triggers a warning.
+    """
+
+    scipy_method: type = scipy.integrate.RK45
+    implicit = False
+    _passed = ("first_step", "max_step")
+
+    def __init__(self, system, t0, q0, v0, t_bound, rtol=1e-6, atol=1e-9, **options):
+        super().__init__(system, t0, q0, v0, t_bound)
+        warn_extraneous({k: v for k, v in options.items() if k not in self._passed}, type(self))
+        kwargs = {k: v for k, v in options.items() if k in self._passed}
+        self._rhs = _FirstOrder(system)
+        if self.implicit:
+            kwargs["jac"] = self._rhs.jac
+        y0 = np.concatenate([self.q, self.v])
+        self._solver = self.scipy_method(self._rhs.fun, self.t, y0, self.t_bound, rtol=rtol,
+                                         atol=atol, **kwargs)
+
+    def _step_impl(self):
+        s = self._solver
+        message = s.step()
+        if s.status == "failed":
+            return False, f"divergence at t = {s.t:.9g}: {message}"
+        check_finite(s.t, q=s.y[: self.system.n], v=s.y[self.system.n:])
+        self.t = s.t
+        self.q, self.v = s.y[: self.system.n].copy(), s.y[self.system.n:].copy()
+        self.nlu = getattr(s, "nlu", 0)
+        return True, None
+
+    def advance_to(self, t_out):
+        t_out = min(float(t_out), self.t_bound)
+        if t_out == self.t:
+            return self.q.copy(), self.v.copy()
+        while self.t < t_out:
+            message = self.step()
+            if message is not None:
+                raise DivergenceError(message)
+        # Dense output of the last step covers [t_old, t] ∋ t_out.
+        y = self._solver.dense_output()(t_out)
+        n = self.system.n
+        return y[:n].copy(), y[n:].copy()
+
+
+class RK45(IvpAdapter):
+    """Dormand–Prince 5(4), explicit."""
+
+    scipy_method = scipy.integrate.RK45
+
+
+class DOP853(IvpAdapter):
+    """Dormand–Prince 8(5,3), explicit."""
+
+    scipy_method = scipy.integrate.DOP853
+
+
+class Radau(IvpAdapter):
+    """Radau IIA order 5, implicit (exact Jacobian)."""
+
+    scipy_method = scipy.integrate.Radau
+    implicit = True
+
+
+class BDF(IvpAdapter):
+    """Variable-order BDF, implicit (exact Jacobian)."""
+
+    scipy_method = scipy.integrate.BDF
+    implicit = True
+
+
+class LSODA(IvpAdapter):
+    """ODEPACK LSODA: Adams ↔ BDF switching (exact Jacobian for the stiff phases)."""
+
+    scipy_method = scipy.integrate.LSODA
+    implicit = True
+
+
+class AdamsVODE(Integrator):
+    """Variable-order (1–12) explicit Adams–Bashforth–Moulton predictor–corrector (VODE, Adams).
+
+    Functional iteration (``method='adams'``, no Jacobian): the nonstiff PECE family Shabana's group
+    uses on the reduced ANCF equations.
+
+    Parameters
+    ----------
+    system, t0, q0, v0, t_bound
+        See :class:`solver.integrators.base.Integrator`.
+    rtol, atol : float
+        VODE tolerances.
+    max_order : int
+        Highest Adams order (≤ 12).
+    nsteps : int
+        Internal steps allowed per call before VODE gives up.
+    """
+
+    def __init__(self, system, t0, q0, v0, t_bound, rtol=1e-6, atol=1e-9, max_order=12,
+                 nsteps=100000, **extraneous):
+        super().__init__(system, t0, q0, v0, t_bound)
+        warn_extraneous(extraneous, type(self))
+        if not 1 <= max_order <= 12:
+            raise SolverError(f"AdamsVODE: `max_order` must be in 1..12, got {max_order}")
+        self._rhs = _FirstOrder(system)
+        self._error: DivergenceError | None = None
+        self._ode = scipy.integrate.ode(self._fun)
+        self._ode.set_integrator("vode", method="adams", rtol=rtol, atol=atol, order=max_order,
+                                 nsteps=nsteps)
+        self._ode.set_initial_value(np.concatenate([self.q, self.v]), self.t)
+
+    def _fun(self, t, y):
+        # Exceptions cannot cross the Fortran callback: remember the first one and hand VODE NaNs,
+        # which makes it fail, then re-raise after it returns.
+        try:
+            return self._rhs.fun(t, y)
+        except DivergenceError as exc:
+            self._error = self._error or exc
+            return np.full_like(y, np.nan)
+
+    def _integrate(self, t_target, step):
+        # VODE reports failures as UserWarnings; turn them into the DivergenceError below.
+        with np.errstate(all="ignore"), warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            y = self._ode.integrate(t_target, step=step)
+        if self._error is not None:
+            raise DivergenceError(f"{self._error} (VODE Adams)")
+        if not self._ode.successful():
+            raise DivergenceError(
+                f"divergence at t = {self._ode.t:.9g}: VODE Adams failed"
+                f" (istate {self._ode.get_return_code()}: {'; '.join(str(w.message) for w in caught)})"
+            )
+        check_finite(self._ode.t, q=y[: self.system.n], v=y[self.system.n:])
+        return y
+
+    def _step_impl(self):
+        # One internal VODE step (it may pass t_bound; ``advance_to`` interpolates instead).
+        y = self._integrate(self.t_bound, step=True)
+        self.t = min(self._ode.t, self.t_bound)
+        self.q, self.v = y[: self.system.n].copy(), y[self.system.n:].copy()
+        return True, None
+
+    def advance_to(self, t_out):
+        t_out = min(float(t_out), self.t_bound)
+        if t_out > self.t:
+            # VODE steps past t_out internally and interpolates (itask 1): outputs cost no extra steps.
+            y = self._integrate(t_out, step=False)
+            self.t = t_out
+            self.q, self.v = y[: self.system.n].copy(), y[self.system.n:].copy()
+            self.steps = int(self._ode._integrator.iwork[10])
+            if self.t >= self.t_bound:
+                self.status = "finished"
+        return self.q.copy(), self.v.copy()

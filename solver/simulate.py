@@ -1,0 +1,197 @@
+"""The simulation driver: one call from initial state to outputs, probes, progress and results file.
+
+``simulate(system, t_span, q0, v0, method="hht", ...)`` takes a name from :data:`METHODS` or an
+integrator class. Outputs are produced only at the requested times: fixed-step methods choose equal
+steps that land on each output time, adaptive methods interpolate with their dense output. A failed
+step (non-finite state or forces, Newton failure at the minimum step) ends the run with
+``success=False`` and a message naming the time and the quantity; nothing non-finite is recorded.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from solver.errors import DivergenceError, SolverError
+from solver.integrators.base import Integrator
+from solver.integrators.generalized_alpha import HHT, GeneralizedAlpha
+from solver.integrators.scipy_ivp import BDF, DOP853, LSODA, RK45, AdamsVODE, Radau
+from solver.integrators.static import StaticLoadStepping
+from solver.system import MechanicalSystem
+
+__all__ = ["METHODS", "Result", "simulate"]
+
+#: Method names accepted by :func:`simulate`.
+METHODS: dict[str, type[Integrator]] = {
+    "hht": HHT,
+    "genalpha": GeneralizedAlpha,
+    "adams": AdamsVODE,
+    "RK45": RK45,
+    "DOP853": DOP853,
+    "Radau": Radau,
+    "BDF": BDF,
+    "LSODA": LSODA,
+    "static": StaticLoadStepping,
+}
+
+#: Seconds of wall time between two progress reports.
+_PROGRESS_INTERVAL = 0.2
+
+
+@dataclass(frozen=True)
+class Result:
+    """Outcome of :func:`simulate`.
+
+    Attributes
+    ----------
+    success : bool
+    status : int
+        0 reached the end, −1 failed.
+    message : str
+    t : ndarray (k,)
+        Output times reached (a prefix of the requested ones on failure).
+    q, v : ndarray (k, n)
+    probes : dict name -> ndarray (k, ...)
+    counters : dict
+        ``nfev, njev, nlu, n_newton, steps, n_rejected`` and ``wall_time`` [s].
+    """
+
+    success: bool
+    status: int
+    message: str
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    probes: dict = field(default_factory=dict)
+    counters: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.q.shape[0] != self.t.shape[0] or self.v.shape != self.q.shape:
+            raise SolverError("Result: t, q, v lengths differ")
+
+    def raise_for_status(self) -> None:
+        """Raise :class:`DivergenceError` with the message if the run failed."""
+        if not self.success:
+            raise DivergenceError(self.message)
+
+
+def _resolve(method) -> type[Integrator]:
+    if isinstance(method, type) and issubclass(method, Integrator):
+        return method
+    if method not in METHODS:
+        raise SolverError(f"simulate: unknown method {method!r}; choose one of {sorted(METHODS)}")
+    return METHODS[method]
+
+
+def _output_times(t_span, output_times) -> np.ndarray:
+    t0, t1 = (float(x) for x in t_span)
+    if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
+        raise SolverError(f"simulate: t_span must be increasing and finite, got {t_span}")
+    if output_times is None:
+        return np.linspace(t0, t1, 101)
+    ts = np.asarray(output_times, dtype=float).ravel()
+    if ts.size == 0 or np.any(np.diff(ts) <= 0) or ts[0] < t0 or ts[-1] > t1:
+        raise SolverError("simulate: output_times must be increasing and inside t_span")
+    return ts
+
+
+class _Progress:
+    """Throttled progress reports ``progress(t, steps_per_second, eta_seconds)``."""
+
+    def __init__(self, callback, t0, t1):
+        self.callback, self.t0, self.t1 = callback, t0, t1
+        self.start = self.last = time.monotonic()
+
+    def __call__(self, t, steps, force=False):
+        now = time.monotonic()
+        if self.callback is None or (not force and now - self.last < _PROGRESS_INTERVAL):
+            return
+        self.last = now
+        elapsed = max(now - self.start, 1e-12)
+        done = (t - self.t0) / (self.t1 - self.t0)
+        eta = elapsed * (1.0 - done) / done if done > 0 else float("inf")
+        self.callback(t, steps / elapsed, eta)
+
+
+def simulate(system: MechanicalSystem, t_span, q0, v0=None, method="hht", output_times=None,
+             probes: Mapping[str, Callable] | None = None, writer=None,
+             progress: Callable[[float, float, float], None] | None = None, **options) -> Result:
+    """Integrate ``system`` over ``t_span`` and record the state at ``output_times``.
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+    t_span : (t0, t1)
+        Time interval [s] (load-factor interval for ``method="static"``).
+    q0, v0 : ndarray (n,)
+        Initial coordinates and velocities (v0 None means at rest).
+    method : str or Integrator subclass
+        A key of :data:`METHODS` or a class.
+    output_times : ndarray (k,), optional
+        Increasing times inside ``t_span``; default 101 equally spaced.
+    probes : dict name -> callable ``(t, q, v) -> array``, optional
+        Recorded at every output time.
+    writer : ResultWriter, optional
+        Receives every output; closed with status ``"complete"`` or ``"failed: <message>"``.
+    progress : callable ``(t, steps_per_second, eta_seconds)``, optional
+        Called at most every 0.2 s and at the end.
+    **options
+        Passed to the integrator (``h``, ``alpha``, ``rho_inf``, ``rtol``, ``atol``, ...).
+
+    Returns
+    -------
+    Result
+    """
+    cls = _resolve(method)
+    ts = _output_times(t_span, output_times)
+    t0, t1 = (float(x) for x in t_span)
+    probes = dict(probes or {})
+    wall0 = time.perf_counter()
+    integrator = cls(system, t0, q0, v0, t1, **options)
+    report = _Progress(progress, t0, t1)
+    rec_t, rec_q, rec_v, rec_p = [], [], [], {name: [] for name in probes}
+    message, ok = "the end of t_span was reached", True
+    try:
+        for k, t_out in enumerate(ts):
+            try:
+                q, v = integrator.advance_to(t_out) if t_out > t0 else (integrator.q, integrator.v)
+                values = {name: np.asarray(fn(t_out, q, v), dtype=float) for name, fn in probes.items()}
+                for name, x in values.items():
+                    if not np.all(np.isfinite(x)):
+                        raise DivergenceError(f"divergence at t = {t_out:.9g}: non-finite probe {name}")
+            except DivergenceError as exc:
+                message, ok = str(exc), False
+                break
+            if k == 0 and writer is not None:
+                writer.open(system.n, {n: x.shape for n, x in values.items()},
+                            {"method": cls.__name__, "t_span": [t0, t1], **options})
+            if writer is not None:
+                writer.append(t_out, q, v, values)
+            rec_t.append(t_out), rec_q.append(q.copy()), rec_v.append(v.copy())
+            for name, x in values.items():
+                rec_p[name].append(x)
+            report(t_out, integrator.steps)
+    except BaseException as exc:  # Ctrl-C or a bug: still leave a complete, labelled file
+        if writer is not None and getattr(writer, "is_open", False):
+            writer.close(f"failed: {type(exc).__name__}: {exc}", _counters(integrator, wall0))
+        raise
+    report(rec_t[-1] if rec_t else t0, integrator.steps, force=True)
+    counters = _counters(integrator, wall0)
+    if writer is not None and getattr(writer, "is_open", False):
+        writer.close("complete" if ok else f"failed: {message}", counters)
+    n = system.n
+    return Result(
+        success=ok, status=0 if ok else -1, message=message, t=np.array(rec_t),
+        q=np.array(rec_q).reshape(-1, n), v=np.array(rec_v).reshape(-1, n),
+        probes={name: np.array(x) for name, x in rec_p.items()}, counters=counters,
+    )
+
+
+def _counters(integrator: Integrator, wall0: float) -> dict:
+    names = ("nfev", "njev", "nlu", "n_newton", "steps", "n_rejected")
+    counters = {name: int(getattr(integrator, name)) for name in names}
+    counters["wall_time"] = time.perf_counter() - wall0
+    return counters

@@ -1,0 +1,306 @@
+"""The mechanical-system protocol every integrator drives.
+
+A system lives in reduced coordinates ``q (n,)`` (the linear joints ``e = B q + b`` are already
+eliminated) and obeys
+
+.. math:: M \\ddot q = Q(t, q, \\dot q) - \\Phi_q^T \\lambda, \\qquad \\Phi(t, q) = 0,
+
+with a constant sparse SPD mass matrix ``M (n, n)``, the generalized forces ``Q`` (external + elastic +
+damping) and ``m`` optional nonlinear constraints ``Φ``. Tangents are ``K = -∂Q/∂q`` and
+``C = -∂Q/∂v``. For static problems ``t`` plays the load factor: ``forces(t=λ, q, 0)``.
+
+Subclasses implement the underscored hooks (``_forces``, ``_tangent``, ...); the public methods count
+calls (``nfev``, ``njev``) so integrators can report work.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from solver.errors import SolverError
+
+__all__ = [
+    "DENSE_MASS_LIMIT",
+    "MassFactor",
+    "MechanicalSystem",
+    "LinearSystem",
+    "DuffingSystem",
+    "CartesianPendulum",
+    "VonMisesTruss",
+    "chain_system",
+]
+
+#: Up to this many coordinates the mass matrix is factorised densely (LAPACK Cholesky): below a few
+#: thousand unknowns a dense ``cho_factor`` is faster than SuperLU and exact SPD. Above it, SuperLU on
+#: the sparse (banded for ANCF meshes) matrix keeps memory linear. scipy has no sparse Cholesky.
+DENSE_MASS_LIMIT = 1500
+
+
+class MassFactor:
+    """Cached factorisation of the constant SPD mass matrix.
+
+    Parameters
+    ----------
+    M : sparse or dense (n, n)
+        Symmetric positive-definite mass matrix [kg, kg·m², ...].
+    """
+
+    def __init__(self, M: sp.spmatrix | np.ndarray) -> None:
+        n = M.shape[0]
+        self.n = n
+        self.dense = n <= DENSE_MASS_LIMIT
+        if self.dense:
+            A = M.toarray() if sp.issparse(M) else np.asarray(M, dtype=float)
+            try:
+                self._cho = scipy.linalg.cho_factor(A)
+            except np.linalg.LinAlgError:
+                raise SolverError("mass matrix: not positive definite") from None
+        else:
+            self._lu = spla.splu(sp.csc_matrix(M))
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """Return ``M⁻¹ rhs`` for ``rhs (n,)`` or ``(n, k)``."""
+        if self.dense:
+            return scipy.linalg.cho_solve(self._cho, rhs)
+        return self._lu.solve(np.asarray(rhs, dtype=float))
+
+
+class MechanicalSystem:
+    """Base class of a mechanical system ``M q̈ = Q − Φ_qᵀλ``, ``Φ = 0``.
+
+    Parameters
+    ----------
+    M : sparse (n, n)
+        Constant symmetric positive-definite mass matrix.
+    n_constraints : int
+        Number ``m`` of nonlinear constraints (0 if none).
+
+    Attributes
+    ----------
+    nfev, njev : int
+        Calls of :meth:`forces` and :meth:`tangent` so far.
+    """
+
+    def __init__(self, M: sp.spmatrix | np.ndarray, n_constraints: int = 0) -> None:
+        M = sp.csr_matrix(M, dtype=float)
+        if M.shape[0] != M.shape[1]:
+            raise SolverError(f"mass matrix: shape {M.shape} is not square")
+        self.M = M
+        self.n = M.shape[0]
+        self.n_constraints = int(n_constraints)
+        self.nfev = 0
+        self.njev = 0
+        self._mass_factor: MassFactor | None = None
+
+    @property
+    def mass_factor(self) -> MassFactor:
+        """The cached factorisation of ``M`` (computed on first use)."""
+        if self._mass_factor is None:
+            self._mass_factor = MassFactor(self.M)
+        return self._mass_factor
+
+    def forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Generalized forces ``Q (n,)`` [N] at time (or load factor) ``t``."""
+        self.nfev += 1
+        return self._forces(t, q, v)
+
+    def tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[sp.spmatrix, sp.spmatrix]:
+        """Tangents ``(K, C)`` = ``(−∂Q/∂q, −∂Q/∂v)``, sparse ``(n, n)``."""
+        self.njev += 1
+        return self._tangent(t, q, v)
+
+    def constraints(self, t: float, q: np.ndarray) -> np.ndarray:
+        """Constraint values ``Φ (m,)``."""
+        return np.zeros(0)
+
+    def constraint_jacobian(self, t: float, q: np.ndarray) -> sp.spmatrix:
+        """Constraint Jacobian ``Φ_q (m, n)``."""
+        return sp.csr_matrix((0, self.n))
+
+    def constraint_velocity_rhs(self, t: float, q: np.ndarray) -> np.ndarray:
+        """Right side ``ν = −Φ_t (m,)`` of the velocity constraint ``Φ_q v = ν``."""
+        return np.zeros(self.n_constraints)
+
+    def constraint_acceleration_rhs(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Right side ``γ (m,)`` of ``Φ_q a = γ`` for scleronomic constraints: ``γ = −(Φ_q v)_q v``.
+
+        The default takes the directional derivative of ``Φ_q v`` along ``v`` by central differences;
+        subclasses with rheonomic constraints or a closed form override it.
+        """
+        if self.n_constraints == 0:
+            return np.zeros(0)
+        eps = 1e-6 * (1.0 + np.linalg.norm(q)) / max(np.linalg.norm(v), 1e-300)
+        jp = self.constraint_jacobian(t, q + eps * v) @ v
+        jm = self.constraint_jacobian(t, q - eps * v) @ v
+        return -(jp - jm) / (2.0 * eps)
+
+    def constraint_force_jacobian(
+        self, t: float, q: np.ndarray, lam: np.ndarray
+    ) -> sp.spmatrix | None:
+        """``∂(Φ_qᵀλ)/∂q (n, n)``, or None to leave it out of Newton (slower convergence only)."""
+        return None
+
+    def kinetic(self, v: np.ndarray) -> float:
+        """Kinetic energy ``½ vᵀ M v`` [J]."""
+        return 0.5 * float(v @ (self.M @ v))
+
+    def potential(self, q: np.ndarray) -> float:
+        """Potential energy [J] of conservative forces; NaN when the system has none defined."""
+        return float("nan")
+
+    def _forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[sp.spmatrix, sp.spmatrix]:
+        raise NotImplementedError
+
+
+class LinearSystem(MechanicalSystem):
+    """Linear system ``M q̈ + C q̇ + K q = f(t)``.
+
+    Parameters
+    ----------
+    M, K, C : sparse or dense (n, n)
+        Mass, stiffness and damping matrices (``C`` None means undamped).
+    f : callable ``f(t) -> (n,)`` or None
+        External load [N]; None means no load.
+    """
+
+    def __init__(self, M, K, C=None, f: Callable[[float], np.ndarray] | None = None) -> None:
+        super().__init__(M)
+        self.K = sp.csr_matrix(K, dtype=float)
+        self.C = sp.csr_matrix((self.n, self.n)) if C is None else sp.csr_matrix(C, dtype=float)
+        self.f = f
+
+    def _forces(self, t, q, v):
+        load = np.zeros(self.n) if self.f is None else np.asarray(self.f(t), dtype=float)
+        return load - self.K @ q - self.C @ v
+
+    def _tangent(self, t, q, v):
+        return self.K, self.C
+
+    def potential(self, q):
+        """Strain energy ``½ qᵀ K q`` [J] (the load is not included)."""
+        return 0.5 * float(q @ (self.K @ q))
+
+
+def chain_system(n: int, mass: float = 1.0, stiffness: float = 1.0, damping: float = 0.0):
+    """Test-system generator: ``n`` equal masses in a fixed–free spring chain.
+
+    Parameters
+    ----------
+    n : int
+        Number of masses (coordinates).
+    mass, stiffness, damping : float
+        Point mass [kg], spring stiffness [N/m] and dashpot [N·s/m] between neighbours.
+
+    Returns
+    -------
+    LinearSystem
+        With tridiagonal ``K`` and ``C = damping/stiffness · K``; eigenfrequencies
+        ``ω_k = 2√(k/m) sin((2k−1)π / (2(2n+1)))``, k = 1..n.
+    """
+    main = np.full(n, 2.0)
+    main[-1] = 1.0
+    K = stiffness * sp.diags([main, -np.ones(n - 1), -np.ones(n - 1)], [0, -1, 1], format="csr")
+    return LinearSystem(mass * sp.identity(n, format="csr"), K, damping / stiffness * K)
+
+
+class DuffingSystem(MechanicalSystem):
+    """Undamped Duffing oscillator ``m q̈ + k q + k3 q³ = 0`` (one coordinate, conservative)."""
+
+    def __init__(self, mass: float = 1.0, k: float = 1.0, k3: float = 1.0) -> None:
+        super().__init__(sp.csr_matrix([[mass]]))
+        self.k, self.k3 = k, k3
+
+    def _forces(self, t, q, v):
+        return -(self.k * q + self.k3 * q**3)
+
+    def _tangent(self, t, q, v):
+        return sp.csr_matrix([[self.k + 3.0 * self.k3 * q[0] ** 2]]), sp.csr_matrix((1, 1))
+
+    def potential(self, q):
+        """``½ k q² + ¼ k3 q⁴`` [J]."""
+        return float(0.5 * self.k * q[0] ** 2 + 0.25 * self.k3 * q[0] ** 4)
+
+
+class CartesianPendulum(MechanicalSystem):
+    """Rigid planar pendulum in Cartesian coordinates ``q = (x, y)``, constraint ``½(x²+y²−L²) = 0``.
+
+    Point mass ``m`` [kg] on a massless rod ``L`` [m], gravity ``g`` [m/s²] along −y.
+    """
+
+    def __init__(self, length: float = 1.0, mass: float = 1.0, g: float = 9.81) -> None:
+        super().__init__(mass * sp.identity(2, format="csr"), n_constraints=1)
+        self.L, self.m, self.g = length, mass, g
+        self._zero = sp.csr_matrix((2, 2))  # gravity is constant: no stiffness, no damping
+
+    def _forces(self, t, q, v):
+        return np.array([0.0, -self.m * self.g])
+
+    def _tangent(self, t, q, v):
+        return self._zero, self._zero
+
+    def constraints(self, t, q):
+        return np.array([0.5 * (q @ q - self.L**2)])
+
+    def constraint_jacobian(self, t, q):
+        return sp.csr_matrix(q.reshape(1, 2))
+
+    def constraint_acceleration_rhs(self, t, q, v):
+        return np.array([-(v @ v)])
+
+    def constraint_force_jacobian(self, t, q, lam):
+        return lam[0] * sp.identity(2, format="csr")
+
+    def potential(self, q):
+        """``m g y`` [J]."""
+        return float(self.m * self.g * q[1])
+
+
+class VonMisesTruss(MechanicalSystem):
+    """Shallow two-bar (von Mises) truss, apex coordinates ``q = (u, w)`` (static load stepping).
+
+    Bars of axial stiffness ``EA`` [N] from ``(±a, 0)`` to the apex at ``(u, h − w)``; vertical load
+    ``t·P`` [N] downwards at the apex, ``t`` the load factor. Engineering strain ``(ℓ − ℓ0)/ℓ0``.
+    A unit mass matrix makes it a dynamic system too.
+    """
+
+    def __init__(self, a: float = 1.0, h: float = 0.2, EA: float = 1.0e6, P: float = 1.0e3) -> None:
+        super().__init__(sp.identity(2, format="csr"))
+        self.a, self.h, self.EA, self.P = a, h, EA, P
+        self.l0 = np.hypot(a, h)
+
+    def _bars(self, q):
+        # Bar vectors from each support to the apex, shape (2 bars, 2 components).
+        apex = np.array([q[0], self.h - q[1]])
+        d = apex[None, :] - np.array([[-self.a, 0.0], [self.a, 0.0]])
+        return d, np.linalg.norm(d, axis=1)
+
+    def _forces(self, t, q, v):
+        d, ell = self._bars(q)
+        N = self.EA * (ell - self.l0) / self.l0  # axial force [N]
+        f_apex = -np.sum((N / ell)[:, None] * d, axis=0)  # bar forces on the apex
+        # w points down, so the downward load t·P does positive work on w and F_y enters with −.
+        return np.array([f_apex[0], t * self.P - f_apex[1]])
+
+    def _tangent(self, t, q, v):
+        d, ell = self._bars(q)
+        N = self.EA * (ell - self.l0) / self.l0
+        n = d / ell[:, None]
+        k = (self.EA / self.l0 - N / ell)[:, None, None] * n[:, :, None] * n[:, None, :]
+        k = k + (N / ell)[:, None, None] * np.eye(2)
+        Kx = k.sum(axis=0)  # stiffness in apex coordinates (x, y); q = (x, −y) flips signs
+        S = np.diag([1.0, -1.0])
+        return sp.csr_matrix(S @ Kx @ S), sp.csr_matrix((2, 2))
+
+    def load_at(self, w: float) -> float:
+        """Closed-form load ``P(w)`` [N] in equilibrium at sag ``w`` [m] (symmetric branch, u = 0)."""
+        y = self.h - w
+        ell = np.hypot(self.a, y)
+        return float(2.0 * self.EA * (self.l0 - ell) / self.l0 * y / ell)
