@@ -142,10 +142,26 @@ def test_knot_insertion_is_exact(kind):
     for x, times in [(a + 0.37 * (b - a), 1), (a + 0.61 * (b - a), 3), (c.breakpoints()[0][0], 2)]:
         ci = c.insert_knot(x, times)
         assert ci.n_control_points == c.n_control_points + times
+        assert ci.periodic == c.periodic and ci.domain == c.domain
+        assert np.count_nonzero(np.abs(ci.knots - x) < 1e-14) == np.count_nonzero(
+            np.abs(c.knots - x) < 1e-14) + times
         assert np.abs(ci.evaluate(u) - c.evaluate(u)).max() < 1e-12
     cr = c.refine([a + 0.1 * (b - a), a + 0.2 * (b - a), a + 0.2 * (b - a)])
     assert cr.n_control_points == c.n_control_points + 3
     assert np.abs(cr.evaluate(u) - c.evaluate(u)).max() < 1e-12
+
+
+@pytest.mark.parametrize("p", [1, 2, 3, 5])
+def test_periodic_insertion_at_seam_stays_periodic(p):
+    c = random_curve(np.random.default_rng(30 + p), p, 3, True, "periodic")
+    a, b = c.domain
+    u = dense(c)
+    for x in (a, b):  # the seam is one interior point of the closed curve
+        ci = c.insert_knot(x, p - 1)
+        assert ci.periodic and ci.is_closed()
+        assert np.abs(ci.evaluate(u) - c.evaluate(u)).max() < 1e-12
+    with pytest.raises(GeometryError, match="would reach multiplicity"):
+        c.insert_knot(a, p)
 
 
 def test_insertion_beyond_degree_raises():

@@ -130,6 +130,8 @@ def test_knot_insertion_elevation_clamping_exact(kinds):
                 s.elevate_degree(0, 1), s.elevate_degree(1, 2), s.clamped()]
     for t in variants:
         assert np.abs(t.evaluate(u, v) - ref).max() < 1e-12 * np.abs(ref).max()
+    assert variants[0].periodic == s.periodic and variants[1].periodic == s.periodic
+    assert variants[0].n_control_points == (s.n_control_points[0] + 2, s.n_control_points[1])
     assert variants[2].degree == (4, 2) and variants[3].degree == (3, 4)
     for k in range(2):
         bu, mu = s.breakpoints(k)

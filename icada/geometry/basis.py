@@ -18,6 +18,7 @@ __all__ = [
     "basis_derivatives",
     "rational_basis_derivatives",
     "insert_knot_array",
+    "insert_periodic_array",
     "clamp_array",
     "bezier_decompose_array",
     "elevate_array",
@@ -245,6 +246,37 @@ def insert_knot_array(
         knots = np.insert(knots, s + 1, u)
         pts = new
     return knots, pts
+
+
+def insert_periodic_array(
+    knots: FloatArray, p: int, pts: FloatArray, u: float, times: int, tol: float
+) -> tuple[FloatArray, FloatArray]:
+    """Insert ``u`` and all its periodic images into an unwrapped periodic B-spline.
+
+    The stored form (m distinct coefficient rows followed by p repeats, knots continuing with
+    period T) is extended by enough periods on both sides, every image ``u + kT`` is inserted
+    there, and the window of the new period is cut out again, so the result is again an unwrapped
+    periodic spline with m + times distinct rows and the same domain.
+    """
+    n1 = pts.shape[0]
+    m = n1 - p
+    a, b = float(knots[p]), float(knots[n1])
+    T = b - a
+    if u >= b - tol:  # the seam: b and a are the same point of the period
+        u = a
+    reps = -(-p // m) + 1
+    ext_k = np.concatenate([knots[:m] - k * T for k in range(reps, 0, -1)] + [knots]
+                           + [knots[-m:] + k * T for k in range(1, reps + 1)])
+    ext_p = np.concatenate([pts[:m]] * reps + [pts] + [pts[p : p + m]] * reps)
+    for k in range(-reps, reps + 1):
+        ext_k, ext_p = insert_knot_array(ext_k, p, ext_p, u + k * T, times)
+    first = int(np.searchsorted(ext_k, a + tol, side="right")) - 1 - p
+    mm = m + times
+    new_k = ext_k[first : first + mm + 2 * p + 1].copy()
+    # Snap onto the exact domain ends: rounding in u + kT must not move them or unsort the copies.
+    new_k[np.abs(new_k - a) <= tol] = a
+    new_k[np.abs(new_k - b) <= tol] = b
+    return new_k, ext_p[first : first + mm + p]
 
 
 def _multiplicity(knots: FloatArray, u: float, tol: float) -> int:

@@ -19,7 +19,7 @@ from icada.errors import GeometryError
 from icada.geometry import basis as bs
 from icada.tolerances import KNOT_TOL, POINT_TOL
 
-__all__ = ["BSplineCurve", "validate_knots", "readonly"]
+__all__ = ["BSplineCurve", "validate_knots", "readonly", "affine"]
 
 FloatArray = NDArray[np.float64]
 
@@ -29,6 +29,31 @@ def readonly(a: ArrayLike) -> FloatArray:
     out = np.array(a, dtype=np.float64, copy=True)
     out.setflags(write=False)
     return out
+
+
+def affine(
+    label: str,
+    points: FloatArray,
+    matrix: ArrayLike | None,
+    translation: ArrayLike | None,
+    scale: float | None,
+) -> FloatArray:
+    """``scale * (matrix @ x) + translation`` for every point ``x`` of ``points (..., d)``."""
+    d = points.shape[-1]
+    P = np.array(points, dtype=float)
+    if matrix is not None:
+        M = np.asarray(matrix, dtype=float)
+        if M.shape != (d, d):
+            raise GeometryError(f"{label}: transform matrix must be ({d}, {d}), got {M.shape}")
+        P = P @ M.T
+    if scale is not None:
+        P = P * float(scale)
+    if translation is not None:
+        T = np.asarray(translation, dtype=float)
+        if T.shape != (d,):
+            raise GeometryError(f"{label}: translation must have shape ({d},), got {T.shape}")
+        P = P + T
+    return P
 
 
 def validate_knots(label: str, knots: FloatArray, p: int, n_cp: int, what: str = "knots") -> None:
@@ -288,8 +313,8 @@ class BSplineCurve:
     def insert_knot(self, u: float, times: int = 1) -> BSplineCurve:
         """Equal curve with ``u`` inserted ``times`` times (Boehm).
 
-        A periodic curve comes back with ``periodic=False`` (same unwrapped data plus the knot): a
-        single insertion breaks the periodic pattern of the stored knot vector.
+        A periodic curve stays periodic: ``u`` is inserted together with its periodic images, so the
+        number of stored control points still rises by ``times``.
         """
         a, b = self.domain
         u = float(u)
@@ -298,13 +323,19 @@ class BSplineCurve:
         if times < 0:
             raise GeometryError(f"{self.label}: insertion count must be >= 0, got {times}")
         m = int(np.count_nonzero(np.abs(self.knots - u) <= self._tol))
-        limit = self.degree + 1 if u in (a, b) else self.degree
+        # The seam of a periodic curve is an interior knot of the closed curve.
+        limit = self.degree + 1 if u in (a, b) and not self.periodic else self.degree
         if m + times > limit:
             raise GeometryError(
                 f"{self.label}: knot {u:g} would reach multiplicity {m + times} > {limit}"
             )
+        if self.periodic:
+            knots, hom = bs.insert_periodic_array(
+                self.knots, self.degree, self.homogeneous, u, times, self._tol
+            )
+            return self._from_homogeneous(knots, hom, periodic=True)
         knots, hom = bs.insert_knot_array(self.knots, self.degree, self.homogeneous, u, times)
-        return self._from_homogeneous(knots, hom, periodic=self.periodic and times == 0)
+        return self._from_homogeneous(knots, hom)
 
     def refine(self, knots: ArrayLike) -> BSplineCurve:
         """Equal curve with every knot of ``knots`` inserted once (repeat a value to insert it twice)."""
@@ -444,20 +475,7 @@ class BSplineCurve:
         translation : (d,) array_like, optional
         scale : float, optional
         """
-        P = self.control_points.copy()
-        d = self.dim
-        if matrix is not None:
-            M = np.asarray(matrix, dtype=float)
-            if M.shape != (d, d):
-                raise GeometryError(f"{self.label}: transform matrix must be ({d}, {d}), got {M.shape}")
-            P = P @ M.T
-        if scale is not None:
-            P = P * float(scale)
-        if translation is not None:
-            T = np.asarray(translation, dtype=float)
-            if T.shape != (d,):
-                raise GeometryError(f"{self.label}: translation must have shape ({d},), got {T.shape}")
-            P = P + T
+        P = affine(self.label, self.control_points, matrix, translation, scale)
         return BSplineCurve(self.degree, self.knots, P, self.weights, self.periodic, self.name)
 
     def is_closed(self, tol: float | None = None) -> bool:

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from icada.errors import GeometryError
 from icada.geometry import basis as bs
-from icada.geometry.curve import BSplineCurve, readonly, validate_knots
+from icada.geometry.curve import BSplineCurve, affine, readonly, validate_knots
 from icada.tolerances import KNOT_TOL, POINT_TOL
 
 __all__ = ["BSplineSurface"]
@@ -240,18 +240,23 @@ class BSplineSurface:
     def insert_knot(self, direction: int, u: float, times: int = 1) -> BSplineSurface:
         """Equal surface with knot ``u`` inserted ``times`` times in ``direction`` (Boehm).
 
-        The direction loses its ``periodic`` flag (as for curves).
+        A periodic direction stays periodic (the periodic images are inserted too).
         """
         k = self._direction(direction)
-        curve = self._direction_curve(k)
-        curve.insert_knot(u, times)  # validates the value and the multiplicity with curve messages
-        return self._apply(k, lambda kn, p, rows: bs.insert_knot_array(kn, p, rows, float(u), times),
-                           keep_periodic=times == 0)
+        self._direction_curve(k).insert_knot(u, times)  # checks value and multiplicity, same messages
+        if self.periodic[k]:
+            tol = self._tol(k)
+            return self._apply(
+                k, lambda kn, p, rows: bs.insert_periodic_array(kn, p, rows, float(u), times, tol),
+                keep_periodic=True,
+            )
+        return self._apply(k, lambda kn, p, rows: bs.insert_knot_array(kn, p, rows, float(u), times))
 
     def _direction_curve(self, k: int) -> BSplineCurve:
         """A stand-in curve carrying direction k's knots (for validation messages and checks)."""
         n = self.n_control_points[k]
-        return BSplineCurve(self.degree[k], self.knots[k], np.zeros((n, 2)), name=self.label)
+        return BSplineCurve(self.degree[k], self.knots[k], np.zeros((n, 2)),
+                            periodic=self.periodic[k], name=self.label)
 
     def clamped(self) -> BSplineSurface:
         """Equal surface clamped in both directions."""
@@ -318,10 +323,7 @@ class BSplineSurface:
     def transformed(self, matrix: ArrayLike | None = None, translation: ArrayLike | None = None,
                     scale: float | None = None) -> BSplineSurface:
         """New surface with control points ``scale * (matrix @ P) + translation`` (weights unchanged)."""
-        d = self.dim
-        flat = BSplineCurve(1, np.arange(self.control_points[..., 0].size + 2.0),
-                            self.control_points.reshape(-1, d), name=self.label)
-        P = flat.transformed(matrix, translation, scale).control_points.reshape(self.control_points.shape)
+        P = affine(self.label, self.control_points, matrix, translation, scale)
         return BSplineSurface(self.degree, self.knots, P, self.weights, self.periodic, self.name)
 
 
