@@ -2,9 +2,10 @@
 
 Expected numbers come from the control polygons in samples/make_samples.py, worked by hand:
 chain joints (P3-P2, P4-P3) = ((.05,-.01), (.05,.05)) -> atan(1.5); (P6-P5, P7-P6) =
-((.05,.05), (.05,-.03)) -> atan(4). The crease ridge legs (a, 0, ±b) = (.05, 0, ±.025) and the
-line tangent (0, 1, c) give normals (∓b, -ac, a), so cos θ = (3 + 4c²)/(5 + 4c²); c = dz/dy of the
-v-bend is smallest at v = 0: 3·(0.01/9) / (3·0.2/3) = 1/60, where the jump is largest.
+((.05,.05), (.05,-.03)) -> atan(4). The crease: at the apex row of the roof (the control point the
+u = 0.5 line interpolates) the legs (a, 0, ±b) and the line tangent (0, 1, c) give normals
+(∓b, -ac, a), so cos θ = (a² c² + a² - b²)/(a² c² + a² + b²); the bend's slope c grows with v, so the
+jump is largest at v = 0, where c is the first leg of the apex row (read from crease.json).
 """
 
 from __future__ import annotations
@@ -26,7 +27,6 @@ MALFORMED = sorted((ROOT / "tests" / "data" / "malformed").glob("*"))
 CURVE_EXT = ("step", "iges", "brep", "3dm", "dxf", "json")
 SURFACE_EXT = ("step", "iges", "brep", "3dm", "json")
 CHAIN_ANGLES = [math.degrees(math.atan(1.5)), math.degrees(math.atan(4.0))]
-CREASE_ANGLE = math.degrees(math.acos((3 + 4 / 3600) / (5 + 4 / 3600)))  # 53.1237...
 
 
 def inspect_json(path: Path, capsys) -> dict:
@@ -96,6 +96,18 @@ def test_belt_reports_declared_periodic(ext, capsys):
     assert data["flags"] == [] and data["junctions"] == []
 
 
+def crease_angle() -> float:
+    """Largest normal jump along the crease, by hand from the JSON sample's control net."""
+    net = np.array(json.loads(sample("crease", "json").read_text())["entities"][0]["control_points"])
+    apex = net[3]  # u-knot 0.5 of multiplicity 3 in a 7-row cubic: the curve passes through row 3
+    legs_y, legs_z = np.diff(apex[:, 1]), np.diff(apex[:, 2])
+    assert np.all(np.diff(legs_z / legs_y) > 0)  # the slope c grows with v: maximum at v = 0
+    a, b = net[3, 0, 0] - net[2, 0, 0], net[3, 0, 2] - net[2, 0, 2]
+    assert np.allclose(net[4, 0] - net[3, 0], [a, 0, -b])  # a symmetric ridge
+    c = legs_z[0] / legs_y[0]
+    return math.degrees(math.acos((a * a * c * c + a * a - b * b) / (a * a * c * c + a * a + b * b)))
+
+
 @pytest.mark.parametrize("ext", SURFACE_EXT)
 def test_crease(ext, capsys):
     data = inspect_json(sample("crease", ext), capsys)
@@ -103,7 +115,7 @@ def test_crease(ext, capsys):
     assert e["kind"] == "surface" and e["degree"] == [3, 3]
     (ku,) = e["breakpoints_u"]
     assert (ku["multiplicity"], ku["continuity"], ku["tangent_plane_continuous"]) == (3, 0, False)
-    assert ku["u"] == pytest.approx(0.5) and ku["kink_angle_deg"] == pytest.approx(CREASE_ANGLE, abs=1e-7)
+    assert ku["u"] == pytest.approx(0.5) and ku["kink_angle_deg"] == pytest.approx(crease_angle(), abs=1e-7)
     assert ("structural-discontinuity", e["id"]) in codes(data)
 
 
@@ -150,6 +162,7 @@ def test_malformed_one_line_exit_2(path, capsys):
     assert main(["inspect", str(path), "--json"]) == 2
     out, err = capsys.readouterr()
     assert out == "" and err.count("\n") == 1 and err.startswith("icada: error: ")
+    assert path.name in err  # the message names the file
 
 
 @pytest.mark.parametrize("argv", [["missing.step"], ["x.unknownsuffix"]])
@@ -161,11 +174,24 @@ def test_bad_paths_exit_2(argv, capsys, tmp_path):
     assert out == "" and err.count("\n") == 1 and str(tmp_path / argv[0]) in err
 
 
-def test_subprocess_has_no_traceback(tmp_path):
-    bad = MALFORMED[0] if MALFORMED else tmp_path / "broken.json"
-    if not MALFORMED:
-        bad.write_text('{"format": "icada-cad", "entities": [')
+@pytest.mark.parametrize("name", ["truncated.json", "truncated.iges"])
+def test_subprocess_has_no_traceback(name):
+    bad = ROOT / "tests" / "data" / "malformed" / name
+    if not bad.exists():
+        pytest.skip(f"{name} not landed yet")
     proc = subprocess.run([sys.executable, "-m", "icada.cli", "inspect", str(bad)],
                           capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("ext", ["iges", "step"])
+def test_subprocess_json_is_the_only_stdout(ext):
+    # The OpenCascade readers print progress from C++ to fd 1; --json must stay one clean object.
+    path = sample("chain", ext)
+    proc = subprocess.run([sys.executable, "-m", "icada.cli", "inspect", str(path), "--json"],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 0 and proc.stdout.count("\n") == 1
+    data = json.loads(proc.stdout)
+    np.testing.assert_allclose([b["kink_angle_deg"] for b in data["entities"][0]["breakpoints"]],
+                               CHAIN_ANGLES, atol=1e-7)

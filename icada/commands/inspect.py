@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
 import sys
+from collections.abc import Iterator
 
 __all__ = ["add_parser", "run"]
 
@@ -27,10 +30,36 @@ def run(args: argparse.Namespace) -> int:
     from icada.analysis import analyse, format_table
     from icada.io import read
 
-    report = analyse(read(args.file))
+    with _quiet_stdout():
+        model = read(args.file)
+    report = analyse(model)
     if args.json:
         json.dump(report.to_json(), sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
     else:
         print(format_table(report))
     return 0
+
+
+@contextlib.contextmanager
+def _quiet_stdout() -> Iterator[None]:
+    """Send file descriptor 1 to the null device while the CAD kernel runs.
+
+    OpenCascade's readers print progress ("Total number of loaded entities ...") from C++ straight
+    to fd 1, which would corrupt the single JSON object of ``--json``; Python-level redirection
+    cannot catch that.
+    """
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no real stdout (embedded interpreter): nothing to protect
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
