@@ -252,6 +252,22 @@ def test_circle_length_and_closest_point():
     assert np.allclose(pt, [-1.2, -1.6], atol=1e-12) and abs(dist - 3.0) < 1e-12
 
 
+@pytest.mark.parametrize("kind", ["clamped", "periodic"])
+def test_closest_point_matches_brute_force(kind):
+    c = random_curve(np.random.default_rng(41), 3, 3, True, kind)
+    u = np.linspace(*c.domain, 200001)
+    pts = c.evaluate(u)
+    for x in np.random.default_rng(42).normal(size=(5, 3)):
+        ub, pt, dist = c.closest_point(x)
+        d = np.linalg.norm(pts - x, axis=1)
+        assert dist <= d.min() + 1e-12
+        assert d.min() - dist < 1e-8  # the dense search is only close to the true minimum
+        tangent = c.derivatives(ub, 1)[1]
+        interior = c.domain[0] < ub < c.domain[1] or c.periodic
+        if interior:  # first-order optimality: the offset is normal to the curve
+            assert abs(tangent @ (pt - x)) < 1e-10 * np.linalg.norm(tangent) * max(dist, 1.0)
+
+
 def test_length_polynomial_exact():
     # A straight line with non-uniform speed: length is the chord, whatever the parameterisation.
     c = BSplineCurve(3, [0, 0, 0, 0, 1, 1, 1, 1], [[0, 0, 0], [0.1, 0.2, 0.2], [0.5, 1, 1], [1, 2, 2]])

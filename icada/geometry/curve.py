@@ -453,7 +453,9 @@ class BSplineCurve:
             df = c[2] @ r + c[1] @ c[1]
             if df <= 0:
                 break
-            u_new = min(max(u - f / df, a), b)
+            u_new = u - f / df
+            # A periodic curve has no ends: step across the seam instead of stopping at it.
+            u_new = a + (u_new - a) % (b - a) if self.periodic else min(max(u_new, a), b)
             if abs(u_new - u) <= 1e-15 * (b - a):
                 u = u_new
                 break
