@@ -71,8 +71,8 @@ def main(argv=None) -> int:
         l, e0 = chain(el, n)
         model = build(el, l, e0)
         e = e0 + 1e-3 * np.random.default_rng(0).normal(size=e0.shape)
-        tf = timeit(lambda: model.forces(e)) / n * 1e6
-        tk = timeit(lambda: model.tangent(e)) / n * 1e6
+        tf = timeit(lambda m=model, x=e: m.forces(x)) / n * 1e6
+        tk = timeit(lambda m=model, x=e: m.tangent(x)) / n * 1e6
         rows.append({"model": name, "element": el.name, "force_us": tf, "tangent_us": tk})
     base = rows[0]["force_us"]
     print(f"{n} elements, dim {args.dim}; µs per element per call")

@@ -1,4 +1,4 @@
-"""The ANCF model: a mesh, an elastic force model and loads as a :class:`~solver.system.MechanicalSystem`.
+"""The ANCF model: mesh, elastic forces and loads as a :class:`~solver.system.MechanicalSystem`.
 
 Mesh coordinates obey the eliminated linear joints ``e = B q + b(t)``; ``b(t)`` carries prescribed
 coordinates that follow time functions. With the constant mass ``M`` of the mesh,
@@ -62,7 +62,7 @@ class DistributedLoad:
 
 @dataclass(frozen=True)
 class PrescribedMotion:
-    """Mesh coordinates that follow time functions (they must be eliminated by ``prescribed`` joints).
+    """Mesh coordinates that follow time functions (eliminated by ``prescribed`` joints).
 
     Parameters
     ----------
@@ -140,8 +140,10 @@ class AncfModel(MechanicalSystem):
         self.b = np.asarray(mesh.constraints.b, dtype=float)
         self.M_full = mesh.mass_matrix(material.rho)
         super().__init__(self.Bt @ self.M_full @ self.B)
-        self.Q_gravity = (np.zeros(mesh.n_coordinates) if gravity is None else
-                          mesh.assemble_vector(gravity_forces(el, mesh.sizes, material.rho, gravity)))
+        self.Q_gravity = np.zeros(mesh.n_coordinates)
+        if gravity is not None:
+            Qg = gravity_forces(el, mesh.sizes, material.rho, gravity)
+            self.Q_gravity = mesh.assemble_vector(Qg)
         self._loads = [self._load_vector(ld) for ld in loads]
         self.prescribed = tuple(prescribed)
         self._check_prescribed()
@@ -162,14 +164,15 @@ class AncfModel(MechanicalSystem):
                 raise SolverError(f"DistributedLoad: elements {load.elements} not in 0..{n_el - 1}")
             Qe[idx] = distributed_load(el, mesh.sizes[idx], load.q)
         else:
-            raise SolverError(f"AncfModel: unknown load {load!r} (use PointLoad or DistributedLoad)")
+            raise SolverError(f"AncfModel: unknown load {load!r} (PointLoad or DistributedLoad)")
         return mesh.assemble_vector(Qe), load.scale
 
     def _check_prescribed(self) -> None:
         for p in self.prescribed:
             idx = np.array(p.coordinates)
             if idx.size == 0 or idx.min() < 0 or idx.max() >= self.mesh.n_coordinates:
-                raise SolverError(f"prescribed motion {p.name or idx.tolist()}: coordinates out of range")
+                raise SolverError(
+                    f"prescribed motion {p.name or idx.tolist()}: coordinates out of range")
             if self.B[idx].nnz:
                 raise SolverError(f"prescribed motion {p.name or idx.tolist()}: coordinates "
                                   "not eliminated by a 'prescribed' joint")
@@ -261,5 +264,5 @@ class AncfModel(MechanicalSystem):
         return idx, r[idx]
 
     def cholesky(self) -> np.ndarray:
-        """Dense lower Cholesky factor ``L`` of ``M̄ = LLᵀ`` (for Cholesky coordinates ``p = Lᵀq``)."""
+        """Dense lower Cholesky factor ``L`` of ``M̄ = LLᵀ`` (Cholesky coordinates ``p = Lᵀq``)."""
         return scipy.linalg.cholesky(self.M.toarray(), lower=True)

@@ -75,7 +75,7 @@ class Material:
 
 
 def contract_force(G: np.ndarray, g: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Element force ``Q[k, i] = −Σ_q w_q Σ_α G[q, α, k] g[q, α, i]`` flattened to ``(n_el, n_coords)``.
+    """Element force ``Q[k, i] = −Σ_q w_q Σ_α G[q, α, k] g[q, α, i]``, ``(n_el, n_coords)``.
 
     Parameters
     ----------
@@ -93,7 +93,8 @@ def contract_force(G: np.ndarray, g: np.ndarray, w: np.ndarray) -> np.ndarray:
 def contract_tangent(G: np.ndarray, H: np.ndarray, w: np.ndarray) -> np.ndarray:
     """Element stiffness ``K = Σ_q w Gᵀ H G`` with ``H (n_el, n_qp, n_alpha, d, n_alpha, d)``.
 
-    Returns ``(n_el, n_coords, n_coords)`` in the element coordinate order (shape-major, component-minor).
+    Returns ``(n_el, n_coords, n_coords)`` in the element coordinate order
+    (shape-major, component-minor).
     """
     GH = np.einsum("eq,eqak,eqaibj->eqkibj", w, G, H, optimize=True)
     K = np.einsum("eqkibj,eqbl->ekilj", GH, G, optimize=True)

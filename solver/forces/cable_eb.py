@@ -59,7 +59,9 @@ def cable_invariants(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarr
     dm = np.stack([2 * a, zero], axis=-2)
     if a.shape[-1] == 2:
         n = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-        dn = np.stack([np.stack([b[..., 1], -b[..., 0]], -1), np.stack([-a[..., 1], a[..., 0]], -1)], -2)
+        dn_a = np.stack([b[..., 1], -b[..., 0]], -1)
+        dn_b = np.stack([-a[..., 1], a[..., 0]], -1)
+        dn = np.stack([dn_a, dn_b], -2)
         return np.stack([m, n], -1), np.stack([dm, dn], -3)
     p = np.einsum("...i,...i->...", a, b)
     s = np.einsum("...i,...i->...", b, b)

@@ -33,13 +33,15 @@ RULES = {
 
 def _sym_identity_inv(Ci: np.ndarray) -> np.ndarray:
     """𝕀_{C⁻¹}_IJKL = ½(C⁻¹_IK C⁻¹_JL + C⁻¹_IL C⁻¹_JK), shape (..., d, d, d, d)."""
-    return 0.5 * (np.einsum("...ik,...jl->...ijkl", Ci, Ci) + np.einsum("...il,...jk->...ijkl", Ci, Ci))
+    a = np.einsum("...ik,...jl->...ijkl", Ci, Ci)
+    return 0.5 * (a + np.einsum("...il,...jk->...ijkl", Ci, Ci))
 
 
 def stvk_law(lam: float, mu: float, gamma: float = 0.0):
     """St Venant–Kirchhoff law ``W = λ/2 (tr E)² + μ E:E + γ/2 Σ E_II²`` as ``law(C, tangent)``.
 
-    The returned callable maps right Cauchy–Green tensors ``C (..., d, d)`` to ``(W, S, 𝒞 or None)``.
+    The returned callable maps right Cauchy–Green tensors ``C (..., d, d)`` to
+    ``(W, S, 𝒞 or None)``.
     """
 
     def law(C, tangent):
@@ -48,7 +50,8 @@ def stvk_law(lam: float, mu: float, gamma: float = 0.0):
         E = 0.5 * (C - I)
         tr = np.trace(E, axis1=-2, axis2=-1)
         dg = np.diagonal(E, axis1=-2, axis2=-1)
-        W = 0.5 * lam * tr**2 + mu * np.einsum("...ij,...ij->...", E, E) + 0.5 * gamma * np.sum(dg**2, -1)
+        W = (0.5 * lam * tr**2 + mu * np.einsum("...ij,...ij->...", E, E)
+             + 0.5 * gamma * np.sum(dg**2, -1))
         S = lam * tr[..., None, None] * I + 2 * mu * E + gamma * dg[..., None] * I
         if not tangent:
             return W, S, None
@@ -95,8 +98,10 @@ def neo_hookean_law(mu: float, k: float):
 
 
 def _section_extent(section) -> tuple[float, float]:
-    """Rectangle (height along y, width along z) of the section; equivalent one from A, I if needed."""
-    h = section.height if section.height is not None else float(np.sqrt(12 * section.iz / section.area))
+    """Rectangle (height along y, width along z) of the section, or the equivalent one from A, I."""
+    h = section.height
+    if h is None:
+        h = float(np.sqrt(12 * section.iz / section.area))
     w = section.width if section.width is not None else section.area / h
     return h, w
 

@@ -1,8 +1,8 @@
 """Elastic-line forces of fully parameterised ANCF beams (thesis Eq. 5.4–5.12).
 
 All strains are evaluated on the centre line (y = z = 0) from the point vectors
-``v = (r0_x, r_y, r_z, r_yx, r_zx, r0_xx)`` (3-D) or ``(r0_x, r_y, r0_xx)`` (planar) and are bilinear
-in them, ``σ_s = ½ vᵀ P_s v``, so their Hessians are the constant ``P_s ⊗ I``:
+``v = (r0_x, r_y, r_z, r_yx, r_zx, r0_xx)`` (3-D) or ``(r0_x, r_y, r0_xx)`` (planar) and are
+bilinear in them, ``σ_s = ½ vᵀ P_s v``, so their Hessians are the constant ``P_s ⊗ I``:
 
     ε011, ε22, ε33 = ½(v·v − 1);  γ012, γ013, γ23 = dot products;
     θ = ½(r_yx·r_z − r_y·r_zx),  κ̄0y = −r_z·r0_xx,  κ̄0z = r_y·r0_xx,

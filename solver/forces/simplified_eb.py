@@ -92,7 +92,8 @@ class SimplifiedEB(ElasticForce):
         E = self._nodal(e)
         eps, SlE = self._strain(E)
         I = np.eye(self.d)
-        lin = np.einsum("ekl,ij->ekilj", (self.EA * eps)[:, None, None] * self.Sl + self.EI * self.St, I)
+        scalar = (self.EA * eps)[:, None, None] * self.Sl + self.EI * self.St
+        lin = np.einsum("ekl,ij->ekilj", scalar, I)
         v = SlE.reshape(self.n_el, -1)
         K = lin.reshape(self.n_el, v.shape[1], v.shape[1])
         return K + (self.EA / self.size)[:, None, None] * v[:, :, None] * v[:, None, :]

@@ -35,7 +35,7 @@ def straight(el, n, L=1.0):
 
 
 def curved(el, n, R=0.8, stretch=1.3):
-    """Circular arc of radius R (quarter circle), gradients of length ``stretch`` (not arc length)."""
+    """Quarter circle of radius R, gradients of length ``stretch`` (not arc length)."""
     d, nk = el.dim, len(el.node_kinds)
     phi = np.linspace(0, np.pi / 2, n + 1)
     l = np.full(n, R * np.pi / 2 / n)
@@ -287,7 +287,8 @@ def test_gravity_and_loads_closed_form():
     expected = rhoA * np.array([0, L / 2, 0, L**2 / 12, 0, L / 2, 0, -L**2 / 12]) * -9.81
     np.testing.assert_allclose(Qg, expected, rtol=1e-13, atol=1e-15)
     q = distributed_load(el, np.array([L]), [2.0, 0.0])[0]
-    np.testing.assert_allclose(q[::2], 2.0 * np.array([L / 2, L**2 / 12, L / 2, -L**2 / 12]), rtol=1e-13)
+    hermite = np.array([L / 2, L**2 / 12, L / 2, -L**2 / 12])
+    np.testing.assert_allclose(q[::2], 2.0 * hermite, rtol=1e-13)
     p = point_load(el, np.array([L]), [L, 0, 0], [0.0, 5.0])[0]
     np.testing.assert_allclose(p, [0, 0, 0, 0, 0, 5.0, 0, 0], atol=1e-14)
     # Gravity of a 3-D beam: total force = m g on the position coordinates.

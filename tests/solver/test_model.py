@@ -1,5 +1,6 @@
 """AncfModel: constant reduced mass, forces = −∂(U + V_g)/∂q, sparse tangents vs finite
-differences, linear cantilever through the model, nonlinear statics with reactions, prescribed motion."""
+differences, linear cantilever through the model, nonlinear statics with reactions, prescribed
+motion."""
 
 from __future__ import annotations
 
@@ -79,7 +80,8 @@ def test_damping_tangents_fd():
 @pytest.mark.parametrize("El", [Cable2D, Cable3D])
 def test_linear_cantilever_through_model(El):
     mesh, P, L = clamped(El, 4, 2.0), 3.0, 2.0
-    m = AncfModel(mesh, "cable-eb", MAT, loads=[PointLoad(3, (0.5, 0, 0), (0.0, P) + (0.0,) * (El.dim - 2))])
+    load = PointLoad(3, (0.5, 0, 0), (0.0, P) + (0.0,) * (El.dim - 2))
+    m = AncfModel(mesh, "cable-eb", MAT, loads=[load])
     q0, v = mesh.q0, np.zeros(mesh.n_dof)
     u = np.linalg.solve(m.tangent(0.0, q0, v)[0].toarray(), m.forces(0.0, q0, v))
     tip = mesh.constraints.masters.tolist().index(4 * 2 * El.dim + 1)
