@@ -1,0 +1,355 @@
+"""``convert(model, ...)``: a CAD model's curves -> one ANCF mesh with joints and the CAD -> mesh map.
+
+Pipeline per entity: lengths to metres, cubic Bézier chain (exact or within ``tol``), one global
+scale ``c = length / parameter length``, nodes shared where the chain is C¹, C² joints (Eq. 2.10)
+where it is C², and user-chosen joints at kinks. Junctions between entities come from
+:func:`icada.analysis.junctions.find_junctions`; a branch end on another curve's interior splits that
+curve there (knot insertion) and is joined to the new node.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from icada.conversion.curves import EntityMesh, entity_nodes, rows_matrix
+from icada.conversion.frames import node_vectors
+from icada.conversion.joints import JOINT_MODELS, joint_kind, needs_rigid
+from icada.conversion.segments import segments
+from icada.errors import ConversionError
+from icada.geometry.curve import BSplineCurve
+from icada.tolerances import ANGLE_TOL_DEG, EXACT_TOL, JUNCTION_TOL, POINT_TOL
+
+__all__ = ["CURVE_ELEMENTS", "Conversion", "ELEMENT_CHOICES", "convert"]
+
+CURVE_ELEMENTS = ("cable2d", "cable3d", "beam2d", "beam3d")
+ELEMENT_CHOICES = ("auto",) + CURVE_ELEMENTS + ("plate", "cubiclinear")
+
+
+@dataclass(frozen=True, eq=False)
+class Conversion:
+    """Result of :func:`convert`.
+
+    Attributes
+    ----------
+    mesh : solver.mesh.Mesh
+        Nodes in metres, connectivity, sizes, joints (eliminated to ``e = B q + b``).
+    entities : tuple of EntityMesh
+        Per-entity node data (local numbering), in model order.
+    node_offset : tuple of int
+        Global number of each entity's local node 0.
+    element_offset : tuple of int
+    map_e : scipy.sparse.csr_matrix or None
+        ``e = map_e @ p`` with ``p`` the concatenated control points (model units, flattened
+        ``(n_cp, dim)`` per entity; planar 3-D curves: x, y only). Exact cable conversions only.
+    geometry_error : float
+        Maximum distance mesh ↔ CAD curve at dense samples, metres.
+    exact : bool
+        ``geometry_error`` below ``EXACT_TOL`` times the model diagonal.
+    """
+
+    file: str
+    element: str
+    mesh: Any
+    entities: tuple[EntityMesh, ...]
+    node_offset: tuple[int, ...]
+    element_offset: tuple[int, ...]
+    map_e: sp.csr_matrix | None
+    geometry_error: float
+    error_bound: float
+    exact: bool
+    tolerance: float | None
+    junctions: tuple[dict, ...] = ()
+    flags: tuple[str, ...] = ()
+    plane_z: float | None = None
+    metres_per_unit: float = 1.0
+    reduced: bool = False
+    info: dict = field(default_factory=dict)
+
+    @property
+    def map_q(self) -> sp.csr_matrix | None:
+        """``q = map_q @ p``: the independent coordinates from the control points (exact cables)."""
+        if self.map_e is None:
+            return None
+        return self.map_e[self.mesh.constraints.masters].tocsr()
+
+    def constraint_counts(self) -> dict[str, int]:
+        """Joints by kind, plus ``"c1"``: interior nodes shared by two elements."""
+        counts: dict[str, int] = {}
+        for j in self.mesh.joints:
+            counts[j.kind] = counts.get(j.kind, 0) + 1
+        shared = sum(1 for m in self.entities for b in m.breaks if b.kind == "c1")
+        if shared:
+            counts["c1"] = shared
+        return dict(sorted(counts.items()))
+
+    def summary(self) -> dict[str, Any]:
+        """The ``icada convert --json`` object (docs/conversion.md)."""
+        m = self.mesh
+        return {
+            "file": self.file, "element": self.element, "n_elements": int(m.n_elements),
+            "n_nodes": int(m.n_nodes), "n_coordinates": int(m.n_coordinates), "n_dof": int(m.n_dof),
+            "geometry_error": float(self.geometry_error), "exact": bool(self.exact),
+            "tolerance": self.tolerance, "constraints": self.constraint_counts(),
+            "junctions": list(self.junctions), "flags": list(self.flags),
+        }
+
+
+# ------------------------------------------------------------------------------------ options
+def _check_options(element: str, tol: float | None, kinks: str, junctions: str) -> None:
+    if element not in ELEMENT_CHOICES:
+        raise ConversionError(f"element {element!r} is unknown (expected one of {', '.join(ELEMENT_CHOICES)})")
+    if tol is not None and not (np.isfinite(tol) and tol > 0):
+        raise ConversionError(f"tolerance must be a positive length in metres, got {tol!r}")
+    for key, v in (("kinks", kinks), ("junctions", junctions)):
+        if v not in JOINT_MODELS:
+            raise ConversionError(f"{key} {v!r} is unknown (expected one of {', '.join(JOINT_MODELS)})")
+
+
+def _planar_z(curves: list[BSplineCurve], tol: float) -> float | None:
+    """The common z of curves that all lie in one plane z = const (0 for 2-D data), else None."""
+    zs = [c.control_points[:, 2] for c in curves if c.dim == 3]
+    if not zs:
+        return 0.0
+    z = np.concatenate(zs)
+    if np.ptp(z) > tol or (len(zs) < len(curves) and abs(z.mean()) > tol):
+        return None
+    return float(z.mean())
+
+
+def _prepared(model, planar: bool) -> list[BSplineCurve]:
+    """Curves in metres, in the mesh dimension, clamped."""
+    out = []
+    for ent in model.entities:
+        c = ent.geometry
+        pts = c.control_points[:, :2] if planar else np.pad(c.control_points, ((0, 0), (0, 3 - c.dim)))
+        out.append(BSplineCurve(c.degree, c.knots, pts * model.metres_per_unit, c.weights,
+                                c.periodic, ent.id))
+    return out
+
+
+# ------------------------------------------------------------------------------------ junctions
+def _junction_groups(model) -> list:
+    from icada.analysis.junctions import find_junctions
+
+    diag = max(model.diagonal, 1e-300)
+    return find_junctions(model, POINT_TOL * diag, JUNCTION_TOL * diag)
+
+
+def _splits(groups) -> dict[str, list[float]]:
+    out: dict[str, list[float]] = {}
+    for g in groups:
+        for m in g.members:
+            if m.at == "interior":
+                out.setdefault(m.entity, []).append(float(m.u))
+    return out
+
+
+def _member_node(mesh: EntityMesh, member) -> int:
+    """Local node of a junction member: first/last node, or the node at an interior break."""
+    if member.at == "start":
+        return int(mesh.conn[0, 0])
+    if member.at == "end":
+        return int(mesh.conn[-1, 1])
+    breaks = mesh.segments.breaks
+    k = int(np.argmin(np.abs(breaks - member.u)))
+    return int(mesh.conn[k, 0]) if k < mesh.conn.shape[0] else int(mesh.conn[-1, 1])
+
+
+def _junction_records(groups, meshes, index, option):
+    """(entity_i, node_i, entity_j, node_j, kind, angle, where) for every junction pair."""
+    out = []
+    for g in groups:
+        members = sorted(g.members, key=lambda m: m.at != "interior")  # a through-curve is the hub
+        hub = members[0]
+        for m in members[1:]:
+            ang = 180.0 - float(np.degrees(np.arccos(np.clip(
+                np.dot(hub.away, m.away) / max(np.linalg.norm(hub.away) * np.linalg.norm(m.away), 1e-300),
+                -1, 1)))) if hub.at != "interior" else 90.0
+            smooth = hub.at != "interior" and ang <= ANGLE_TOL_DEG
+            kind = "smooth" if smooth else g.kind
+            where = f"junction {hub.entity}:{hub.at} - {m.entity}:{m.at}"
+            out.append((index[hub.entity], _member_node(meshes[index[hub.entity]], hub),
+                        index[m.entity], _member_node(meshes[index[m.entity]], m), kind, ang, where, g))
+    return out
+
+
+# ------------------------------------------------------------------------------------ main
+def convert(
+    model,
+    element: str = "auto",
+    tol: float | None = None,
+    kinks: str = "structural",
+    junctions: str = "structural",
+    relax_c2: bool = False,
+    section=None,
+    axis: tuple = (),
+) -> Conversion:
+    """Convert the curves of a CAD model to one ANCF mesh.
+
+    Parameters
+    ----------
+    model : CadModel
+    element : str
+        ``"auto"`` (fewest coordinates: cable2d for planar data, cable3d in space, beam3d when
+        structural kinks/junctions in 3-D need it), ``"cable2d"``, ``"cable3d"``, ``"beam2d"``,
+        ``"beam3d"``. Surfaces (``"plate"``, ``"cubiclinear"``) are not supported yet.
+    tol : float, optional
+        Geometric tolerance in metres for curves without an exact cubic mesh (NURBS, degree > 3).
+    kinks, junctions : str
+        Joint model at C⁰ kinks / at junctions between entities (see :mod:`icada.conversion.joints`).
+    relax_c2 : bool
+        Convert C² knots to plain shared C¹ nodes (no Eq. 2.10 constraint; more DOF).
+    section : solver.elements.Section, optional
+        Cross section of the line elements (default 1 m × 1 m: mass per metre = ρ).
+    axis : tuple
+        Axis of ``spatial_pin`` (3 floats) or ``eb_pin`` (``(α,)``) joint models.
+
+    Returns
+    -------
+    Conversion
+
+    Raises
+    ------
+    ConversionError
+        Malformed options, surfaces, a structural joint the element cannot express, or a
+        tolerance that is missing or not reached.
+    """
+    _check_options(element, tol, kinks, junctions)
+    label = model.file or "model"
+    if not model.entities:
+        raise ConversionError(f"{label}: the model has no entities to convert")
+    surf = [e.id for e in model.entities if e.kind != "curve"]
+    if surf or element in ("plate", "cubiclinear"):
+        what = f"entity {surf[0]} is a surface" if surf else f"element {element}"
+        raise ConversionError(f"{label}: {what}: surface conversion (plate/cubiclinear) is not available yet")
+    diag_m = max(model.diagonal_m, 1e-300)
+    plane_z = _planar_z([e.geometry for e in model.entities], POINT_TOL * model.diagonal)
+    dim = 2 if element in ("cable2d", "beam2d") else 3 if element != "auto" else (2 if plane_z is not None else 3)
+    if dim == 2 and plane_z is None:
+        raise ConversionError(f"{label}: element {element} needs planar curves (z = const); use cable3d or beam3d")
+    curves = _prepared(model, dim == 2)
+    groups = _junction_groups(model) if len(model.entities) > 1 else []
+    splits = _splits(groups)
+    meshes = []
+    for ent, curve in zip(model.entities, curves, strict=True):
+        seg = segments(curve, tol, np.array(splits.get(ent.id, []), dtype=float))
+        a, b = curve.domain
+        scale = curve.length() / (b - a)
+        closed = curve.is_closed(POINT_TOL * diag_m)
+        meshes.append(entity_nodes(ent.id, seg, scale, closed, curve.periodic, relax_c2))
+    index = {m.id: k for k, m in enumerate(meshes)}
+    jrec = _junction_records(groups, meshes, index, junctions)
+    el_name = _choose_element(element, dim, meshes, jrec, kinks, junctions)
+    return _assemble(model, el_name, dim, curves, meshes, jrec, kinks, junctions, tol, section, axis,
+                     plane_z if dim == 2 else None, relax_c2)
+
+
+def _choose_element(element, dim, meshes, jrec, kinks, junctions) -> str:
+    if element != "auto":
+        return element
+    if dim == 2:
+        return "cable2d"
+    rigid = any(needs_rigid(b.kind, kinks) for m in meshes for _, _, b in m.split_pairs)
+    rigid |= any(needs_rigid(r[4], junctions) for r in jrec)
+    return "beam3d" if rigid else "cable3d"
+
+
+def _assemble(model, el_name, dim, curves, meshes, jrec, kinks, junctions, tol, section, axis, plane_z,
+              relax_c2) -> Conversion:
+    from solver.constraints import Joint
+    from solver.elements import ELEMENTS, Section
+    from solver.errors import SolverError
+    from solver.mesh import Mesh
+
+    sec = section if section is not None else Section.rectangle(1.0, 1.0)
+    el = ELEMENTS[el_name](section=sec)
+    node_off = np.concatenate([[0], np.cumsum([m.n_nodes for m in meshes])]).astype(int)
+    el_off = np.concatenate([[0], np.cumsum([m.conn.shape[0] for m in meshes])]).astype(int)
+    nodes = np.concatenate([node_vectors(el_name, m) for m in meshes])
+    conn = np.concatenate([m.conn + node_off[k] for k, m in enumerate(meshes)])
+    sizes = np.concatenate([m.sizes for m in meshes])
+    joints, snap = [], 0.0
+    for k, m in enumerate(meshes):
+        for ei, ej in m.c2_pairs:
+            joints.append(Joint("c2", elements=(int(ei + el_off[k]), int(ej + el_off[k])),
+                                name=f"{m.id} C2"))
+        for ni, nj, br in m.split_pairs:
+            where = f"entity {m.id} at u={br.u:g}"
+            kind, ax = joint_kind(br.kind, kinks, el_name, dim, where, br.angle_deg, axis)
+            joints.append(_joint(Joint, kind, ax, nodes, el, int(ni + node_off[k]), int(nj + node_off[k]), where))
+    records = []
+    for ki, ni, kj, nj, kind, ang, where, g in jrec:
+        gi, gj = int(ni + node_off[ki]), int(nj + node_off[kj])
+        jk, ax = joint_kind(kind, junctions, el_name, dim, where, ang, axis)
+        gap = float(np.linalg.norm(nodes[gi, 0] - nodes[gj, 0]))
+        if gap > 0:
+            nodes[gj, 0] = nodes[gi, 0]  # snap the member onto the hub (gap <= JUNCTION_TOL · diag)
+            snap = max(snap, gap)
+        joints.append(_joint(Joint, jk, ax, nodes, el, gi, gj, where))
+        records.append({"kind": kind, "joint": jk, "entities": [meshes[ki].id, meshes[kj].id],
+                        "nodes": [gi, gj], "angle_deg": round(float(ang), 9)})
+    try:
+        mesh = Mesh(el, nodes, conn, sizes, tuple(joints))
+    except SolverError as exc:
+        raise ConversionError(f"{model.file or 'model'}: {exc}") from None
+    err, bound = _geometry_error(mesh, curves, meshes, node_off, el_off, plane_z)
+    err = max(err, snap)
+    diag_m = max(model.diagonal_m, 1e-300)
+    exact = all(m.segments.exact for m in meshes) and err <= EXACT_TOL * diag_m
+    map_e = rows_matrix(meshes, dim, model.metres_per_unit, len(el.node_kinds)) if snap == 0 else None
+    flags = _flags(meshes, el_name, relax_c2)
+    return Conversion(model.file, el_name, mesh, tuple(meshes), tuple(int(v) for v in node_off[:-1]),
+                      tuple(int(v) for v in el_off[:-1]), map_e, err, max(bound, err), exact, tol,
+                      tuple(records), flags, plane_z, model.metres_per_unit)
+
+
+def _joint(Joint, kind, ax, nodes, el, gi, gj, where):
+    if ax == ("tangent",):  # G¹ of a 3-D cable: pin axis along the common tangent
+        t = nodes[gi, el.node_kinds.index("r_x")]
+        ax = tuple(float(v) for v in t / np.linalg.norm(t))
+    return Joint(kind, nodes=(gi, gj), axis=ax, name=where)
+
+
+def _flags(meshes, el_name, relax_c2) -> tuple[str, ...]:
+    out = []
+    for m in meshes:
+        if not m.segments.exact:
+            out.append(f"{m.id}: approximated by {m.segments.n_segments} cubic elements "
+                       f"(error {m.segments.error:.3g} m)")
+        if relax_c2 and any(b.kind == "c1" for b in m.breaks):
+            out.append(f"{m.id}: C2 knots relaxed to C1 nodes")
+    if el_name in ("beam2d", "beam3d"):
+        out.append(f"{el_name}: cross-section gradients from the curve normals (unit length)")
+    return tuple(out)
+
+
+def _geometry_error(mesh, curves, meshes, node_off, el_off, plane_z) -> tuple[float, float]:
+    """Max distance between mesh points and the CAD curve at the same parameter (x = c(u − u_a)).
+
+    For exact conversions this is the reproduction error; for approximations the segment
+    chain's own closest-point error is larger and is taken from it.
+    """
+    from solver.kinematics import position
+
+    t = np.linspace(0.0, 1.0, 9)
+    err, bound = 0.0, 0.0
+    e = mesh.element_coordinates()
+    for k, (curve, m) in enumerate(zip(curves, meshes, strict=True)):
+        sl = slice(el_off[k], el_off[k] + m.conn.shape[0])
+        x = np.zeros((m.sizes.size, t.size, 3))
+        x[..., 0] = m.sizes[:, None] * t[None, :]
+        r = position(mesh.element, e[sl], m.sizes, x)
+        br = m.segments.breaks
+        u = br[:-1, None] + np.diff(br)[:, None] * t[None, :]
+        dev = float(np.abs(r - curve.evaluate(u.ravel()).reshape(r.shape)).max())
+        if m.segments.exact:
+            err = max(err, dev)
+            bound = max(bound, dev)
+        else:
+            err = max(err, m.segments.error)
+            bound = max(bound, m.segments.bound, dev)
+    return err, bound

@@ -1,0 +1,279 @@
+"""Any B-spline/NURBS curve -> a chain of cubic Bézier segments, exactly or within a tolerance.
+
+Polynomial curves of degree <= 3 are converted exactly: degree elevation, knot insertion and Bézier
+decomposition are linear in the control points, so they are applied to the identity matrix and give
+one constant matrix ``rows`` with ``Bézier points = rows @ control_points``. Rational curves and
+degree > 3 are approximated by cubic Hermite interpolation of positions and parameter derivatives
+at breakpoints; spans whose geometric error exceeds the tolerance are bisected (only those).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import comb
+
+import numpy as np
+from numpy.typing import NDArray
+
+from icada.errors import ConversionError
+from icada.geometry import basis as bs
+from icada.geometry.curve import BSplineCurve
+
+__all__ = ["CubicSegments", "approximate_segments", "exact_segments", "segments"]
+
+FloatArray = NDArray[np.float64]
+
+#: Sample points per cubic element for the error measurement (interior, both ends excluded).
+N_ERROR_SAMPLES = 24
+#: Bisection levels before a tolerance counts as unreachable.
+MAX_LEVELS = 30
+
+
+@dataclass(frozen=True, eq=False)
+class CubicSegments:
+    """A C⁰ chain of cubic Bézier segments approximating (or equal to) one curve.
+
+    Attributes
+    ----------
+    breaks : (nseg+1,) float
+        Parameter values of the segment ends (curve parameter u).
+    bezier : (nseg, 4, d) float
+        Bézier control points of each segment (metres).
+    multiplicity : (nseg-1,) int
+        Knot multiplicity of each interior break in the cubic B-spline (1: C², 2: C¹, 3: C⁰).
+    rows : (nseg, 4, n_cp) float or None
+        Exact conversions: ``bezier[s] = rows[s] @ control_points``; None for approximations.
+    exact : bool
+    error : float
+        Maximum distance from the segments to the exact curve (metres; 0 for exact).
+    bound : float
+        Maximum parametric deviation ``|H(u) - C(u)|`` at the samples, an upper bound of ``error``.
+    """
+
+    breaks: FloatArray
+    bezier: FloatArray
+    multiplicity: NDArray[np.int_]
+    rows: FloatArray | None
+    exact: bool
+    error: float = 0.0
+    bound: float = 0.0
+
+    def __post_init__(self) -> None:
+        nseg = self.bezier.shape[0]
+        if self.breaks.shape != (nseg + 1,) or self.multiplicity.shape != (max(nseg - 1, 0),):
+            raise ConversionError("CubicSegments: inconsistent breaks/bezier/multiplicity shapes")
+        if np.any(np.diff(self.breaks) <= 0):
+            raise ConversionError("CubicSegments: breaks must increase strictly")
+
+    @property
+    def n_segments(self) -> int:
+        """Number of cubic segments."""
+        return int(self.bezier.shape[0])
+
+    def end_tangents(self) -> tuple[FloatArray, FloatArray]:
+        """Parameter derivatives dC/du ``(nseg, d)`` at the start and at the end of every segment."""
+        du = np.diff(self.breaks)[:, None]
+        b = self.bezier
+        return 3.0 * (b[:, 1] - b[:, 0]) / du, 3.0 * (b[:, 3] - b[:, 2]) / du
+
+
+# ------------------------------------------------------------------------------------ exact path
+def exact_segments(curve: BSplineCurve, splits: FloatArray | None = None) -> CubicSegments:
+    """Exact cubic Bézier chain of a polynomial curve of degree <= 3.
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        Non-rational, degree 1..3 (lengths already in metres).
+    splits : (k,) float, optional
+        Extra parameters where the chain must have a break (T-junctions); inserted to multiplicity 3.
+    """
+    if curve.rational or curve.degree > 3:
+        raise ConversionError(f"{curve.label}: exact conversion needs a polynomial curve of degree <= 3")
+    tol = curve._tol
+    knots, rows = bs.clamp_array(curve.knots, curve.degree, np.eye(curve.n_control_points), tol)
+    p = curve.degree
+    if p < 3:
+        knots, rows = bs.elevate_array(knots, p, rows, 3 - p, tol)
+    a, b = knots[0], knots[-1]
+    for u in np.unique(np.asarray([] if splits is None else splits, dtype=float)):
+        if a + tol < u < b - tol:
+            have = int(np.count_nonzero(np.abs(knots - u) <= tol))
+            knots, rows = bs.insert_knot_array(knots, 3, rows, float(u), max(0, 3 - have))
+    n = rows.shape[0] - 1
+    _, mult = bs.distinct_knots(knots, 3, n, tol)
+    breaks, _, bez_rows = bs.bezier_decompose_array(knots, 3, rows, tol)
+    nseg = breaks.size - 1
+    idx = np.arange(nseg)[:, None] * 3 + np.arange(4)[None, :]
+    seg_rows = bez_rows[idx]  # (nseg, 4, n_cp)
+    bez = seg_rows @ curve.control_points
+    return CubicSegments(breaks, bez, mult.astype(int), seg_rows, True)
+
+
+# ------------------------------------------------------------------------------ rational Bézier
+class _RationalBezier:
+    """Vectorised evaluation of the (rational) Bézier segments of a curve in the curve parameter u."""
+
+    def __init__(self, curve: BSplineCurve) -> None:
+        spans, hom = curve.bezier_segments()
+        self.spans, self.hom, self.p, self.d = spans, hom, curve.degree, curve.dim
+
+    def locate(self, u: FloatArray) -> NDArray[np.intp]:
+        """Segment index of each parameter (right-continuous, last segment includes its end)."""
+        s = np.searchsorted(self.spans[:, 0], u, side="right") - 1
+        return np.clip(s, 0, self.spans.shape[0] - 1)
+
+    def derivatives(self, seg: NDArray[np.intp], u: FloatArray, order: int = 2) -> FloatArray:
+        """``d^m C/du^m`` for m = 0..order on the given segments: ``(order+1, k, d)``.
+
+        ``u`` may lie on a segment end; the value is then the one-sided limit from inside ``seg``.
+        """
+        p = self.p
+        ua, ub = self.spans[seg, 0], self.spans[seg, 1]
+        du = ub - ua
+        t = (u - ua) / du
+        A = np.zeros((order + 1, u.size, self.d + 1))
+        for m in range(order + 1):
+            # m-th derivative of a degree-p Bernstein sum: p!/(p-m)! Σ Δ^m Q_i B_{i,p-m}(t)
+            diff = self.hom[seg]
+            for _ in range(m):
+                diff = diff[:, 1:] - diff[:, :-1]
+            q = p - m
+            if q < 0:
+                continue
+            i = np.arange(q + 1)
+            bern = np.array([comb(q, k) for k in i])[None, :] * t[:, None] ** i * (1 - t[:, None]) ** (q - i)
+            fac = np.prod(np.arange(q + 1, p + 1, dtype=float))
+            A[m] = fac * np.einsum("ki,kid->kd", bern, diff) / du[:, None] ** m
+        return _quotient(A)
+
+
+def _quotient(A: FloatArray) -> FloatArray:
+    """Cartesian derivatives of a rational curve from homogeneous ones (Piegl & Tiller A4.2)."""
+    w, Aw = A[..., -1:], A[..., :-1]
+    C = np.empty_like(Aw)
+    for m in range(A.shape[0]):
+        acc = Aw[m].copy()
+        for i in range(1, m + 1):
+            acc -= comb(m, i) * w[i] * C[m - i]
+        C[m] = acc / w[0]
+    return C
+
+
+# ------------------------------------------------------------------------------ approximation
+def _hermite(ev: _RationalBezier, seg: NDArray[np.intp], ua: FloatArray, ub: FloatArray) -> FloatArray:
+    """Cubic Hermite Bézier points ``(k, 4, d)`` of the exact curve on ``[ua, ub]`` inside ``seg``."""
+    da = ev.derivatives(seg, ua, 1)
+    db = ev.derivatives(seg, ub, 1)
+    h = (ub - ua)[:, None] / 3.0
+    return np.stack([da[0], da[0] + h * da[1], db[0] - h * db[1], db[0]], axis=1)
+
+
+def _bezier_eval(bez: FloatArray, t: FloatArray) -> FloatArray:
+    """Cubic Bézier points at local ``t (m,)`` for every segment: ``(k, m, d)``."""
+    basis = np.stack([(1 - t) ** 3, 3 * t * (1 - t) ** 2, 3 * t**2 * (1 - t), t**3], axis=1)
+    return np.einsum("mj,kjd->kmd", basis, bez)
+
+
+def _distance(ev: _RationalBezier, seg, ua, ub, bez) -> tuple[FloatArray, FloatArray]:
+    """Per element: (max closest-point distance, max parametric deviation) at dense samples.
+
+    The closest point is found by Newton on ``C'(u)·(C(u) − x) = 0`` started at the sample's own
+    parameter and clamped to the original segment (clamping can only overestimate the distance).
+    """
+    t = (np.arange(N_ERROR_SAMPLES) + 0.5) / N_ERROR_SAMPLES
+    x = _bezier_eval(bez, t)  # (k, m, d)
+    k, m, d = x.shape
+    u = (ua[:, None] + (ub - ua)[:, None] * t[None, :]).ravel()
+    s = np.repeat(seg, m)
+    lo, hi = ev.spans[s, 0], ev.spans[s, 1]
+    xf = x.reshape(-1, d)
+    bound = np.linalg.norm(ev.derivatives(s, u, 0)[0] - xf, axis=1)
+    for _ in range(12):
+        c = ev.derivatives(s, u, 2)
+        r = c[0] - xf
+        f = np.einsum("kd,kd->k", c[1], r)
+        df = np.einsum("kd,kd->k", c[2], r) + np.einsum("kd,kd->k", c[1], c[1])
+        step = np.where(df > 0, f / np.where(df > 0, df, 1.0), 0.0)
+        u = np.clip(u - step, lo, hi)
+    dist = np.linalg.norm(ev.derivatives(s, u, 0)[0] - xf, axis=1)
+    dist = np.minimum(dist, bound)
+    return dist.reshape(k, m).max(axis=1), bound.reshape(k, m).max(axis=1)
+
+
+def approximate_segments(curve: BSplineCurve, tol: float, splits: FloatArray | None = None) -> CubicSegments:
+    """Cubic Hermite approximation within ``tol`` of the exact curve (metres), refined adaptively.
+
+    Starts from the curve's own Bézier spans (plus ``splits``) and bisects only the spans whose
+    maximum distance exceeds ``tol``. Breaks where the exact curve is C¹ become C¹ (multiplicity 2);
+    the original C⁰ breaks keep multiplicity 3.
+
+    Raises
+    ------
+    ConversionError
+        If ``tol`` is not positive or is not reached after :data:`MAX_LEVELS` bisections.
+    """
+    if not (np.isfinite(tol) and tol > 0):
+        raise ConversionError(f"{curve.label}: tolerance must be a positive length in metres, got {tol!r}")
+    ev = _RationalBezier(curve)
+    edges = [ev.spans[:, 0], ev.spans[:, 1]]
+    seg = np.arange(ev.spans.shape[0])
+    ua, ub = edges[0].copy(), edges[1].copy()
+    if splits is not None and len(splits):
+        ua, ub, seg = _split(ua, ub, seg, np.asarray(splits, dtype=float))
+    done_a, done_b, done_s, done_bez = [], [], [], []
+    err_all, bnd_all = [], []
+    for _level in range(MAX_LEVELS + 1):
+        bez = _hermite(ev, seg, ua, ub)
+        err, bnd = _distance(ev, seg, ua, ub, bez)
+        ok = err <= tol
+        for store, v in zip((done_a, done_b, done_s, done_bez, err_all, bnd_all),
+                            (ua, ub, seg, bez, err, bnd), strict=True):
+            store.append(v[ok])
+        if ok.all():
+            break
+        mid = 0.5 * (ua[~ok] + ub[~ok])
+        ua, ub, seg = (np.concatenate([ua[~ok], mid]), np.concatenate([mid, ub[~ok]]),
+                       np.concatenate([seg[~ok], seg[~ok]]))
+    else:
+        raise ConversionError(
+            f"{curve.label}: tolerance {tol:g} m not reached after {MAX_LEVELS} bisections "
+            f"(remaining error {float(err.max()):.3g} m)"
+        )
+    ua, ub = np.concatenate(done_a), np.concatenate(done_b)
+    order = np.argsort(ua)
+    bez = np.concatenate(done_bez)[order]
+    breaks = np.append(ua[order], ub[order][-1])
+    mult = np.full(breaks.size - 2, 2)
+    t_out = 3 * (bez[:-1, 3] - bez[:-1, 2]) / np.diff(breaks)[:-1, None]
+    t_in = 3 * (bez[1:, 1] - bez[1:, 0]) / np.diff(breaks)[1:, None]
+    scale = np.maximum(np.linalg.norm(t_out, axis=1), np.linalg.norm(t_in, axis=1))
+    mult[np.linalg.norm(t_out - t_in, axis=1) > 1e-9 * scale] = 3
+    return CubicSegments(breaks, bez, mult, None, False,
+                         float(np.concatenate(err_all).max()), float(np.concatenate(bnd_all).max()))
+
+
+def _split(ua, ub, seg, splits):
+    """Cut the spans ``[ua, ub]`` at the parameters ``splits`` (T-junction projections)."""
+    cuts = np.sort(np.concatenate([ua, splits[(splits > ua.min()) & (splits < ub.max())]]))
+    cuts = np.unique(cuts)
+    a, b = cuts, np.append(cuts[1:], ub.max())
+    keep = b - a > 1e-12 * (ub.max() - ua.min())
+    a, b = a[keep], b[keep]
+    s = seg[np.clip(np.searchsorted(ua, a, side="right") - 1, 0, seg.size - 1)]
+    return a, b, s
+
+
+def segments(curve: BSplineCurve, tol: float | None, splits: FloatArray | None = None) -> CubicSegments:
+    """Exact chain when possible (polynomial, degree <= 3), else the Hermite approximation.
+
+    ``tol`` (metres) is required for rational or degree > 3 curves.
+    """
+    if not curve.rational and curve.degree <= 3:
+        return exact_segments(curve, splits)
+    if tol is None:
+        kind = "rational (NURBS)" if curve.rational else f"degree {curve.degree}"
+        raise ConversionError(
+            f"{curve.label}: a {kind} curve has no exact cubic ANCF mesh; give a tolerance (--tol METRES)"
+        )
+    return approximate_segments(curve, tol, splits)
