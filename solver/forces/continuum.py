@@ -122,13 +122,21 @@ class Continuum(ElasticForce):
     law : {"stvk", "neo-hookean"}
     poisson_fix : bool
         Integrate the λ (Poisson) part of the St VK law on the centre line only.
+    damping : (float, float)
+        Kelvin–Voigt viscosities (η_vol, η_dev) in Pa·s: viscous stress
+        ``S_v = η_vol tr(Ė) I + 2 η_dev Ė`` added to S (thesis §3.4 dilatation / deviatoric factors
+        in this linear form), Ė = sym(FᵀḞ).
     """
 
     accepts = ("beam2d", "beam3d")
 
     def __init__(self, element, size, e0, material: Material, section=None, rule="full",
-                 law: str = "stvk", poisson_fix: bool = False) -> None:
+                 law: str = "stvk", poisson_fix: bool = False,
+                 damping: tuple[float, float] = (0.0, 0.0)) -> None:
         super().__init__(element, size, e0)
+        if len(damping) != 2 or min(damping) < 0:
+            raise SolverError(f"Continuum: damping must be (η_vol, η_dev) >= 0, got {damping}")
+        self.viscous = stvk_law(float(damping[0]), float(damping[1]))
         section = element.section if section is None else section
         orders = RULES[rule][self.d] if isinstance(rule, str) else tuple(rule)
         if len(orders) != self.d or (isinstance(rule, str) and rule not in RULES):
@@ -204,3 +212,39 @@ class Continuum(ElasticForce):
             AC = np.einsum("eq,eqkiIJ,eqIJKL->eqkiKL", wt, A, Cm, optimize=True)
             K += np.einsum("eqkiKL,eqljKL->ekilj", AC, A, optimize=True)
         return K.reshape(self.n_el, ns * d, ns * d)
+
+    # -- Kelvin–Voigt damping (main point set) -----------------------------------------------------
+    def _viscous(self, e, edot):
+        D, wt, _ = self.sets[0]
+        F = self._kin(D, e)[0]
+        Fd = np.einsum("eki,eqIk->eqiI", self._nodal(edot), D, optimize=True)
+        Edot = 0.5 * (np.einsum("eqiI,eqiJ->eqIJ", Fd, F) + np.einsum("eqiI,eqiJ->eqIJ", F, Fd))
+        # S_v = 𝒞_v : Ė with the St VK-shaped viscosity tensor (law evaluated at C = I + 2Ė).
+        _, Sv, Cv = self.viscous(np.eye(self.d) + 2 * Edot, True)
+        return D, wt, F, Fd, Sv, Cv
+
+    def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
+        """``Q_d = −∫ F S_v ∇S dV``, ``(n_el, n_coords)`` (N)."""
+        D, wt, F, _, Sv, _ = self._viscous(e, edot)
+        Q = -np.einsum("eq,eqiI,eqIJ,eqJk->eki", wt, F, Sv, D, optimize=True)
+        return Q.reshape(self.n_el, -1)
+
+    def _pair(self, wt, D, F1, F2, Cm):
+        A1 = np.einsum("eqiI,eqJk->eqkiIJ", F1, D, optimize=True)
+        A2 = np.einsum("eqiI,eqJk->eqkiIJ", F2, D, optimize=True)
+        AC = np.einsum("eq,eqkiIJ,eqIJKL->eqkiKL", wt, A1, Cm, optimize=True)
+        return np.einsum("eqkiKL,eqljKL->ekilj", AC, A2, optimize=True)
+
+    def damping_matrix(self, e: np.ndarray) -> np.ndarray:
+        """``C = −∂Q_d/∂ė = ∫ (F∇S) : 𝒞_v : (F∇S) dV`` (N·s/m)."""
+        D, wt, F, _, _, Cv = self._viscous(e, np.zeros_like(e))
+        n = self.element.n_coords
+        return self._pair(wt, D, F, F, Cv).reshape(self.n_el, n, n)
+
+    def damping_stiffness(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
+        """``−∂Q_d/∂e`` at fixed ė (N/m)."""
+        D, wt, F, Fd, Sv, Cv = self._viscous(e, edot)
+        d, n = self.d, self.element.n_coords
+        geo = np.einsum("eq,eqIk,eqIJ,eqJl->ekl", wt, D, Sv, D, optimize=True)
+        K = geo[:, :, None, :, None] * np.eye(d)[None, None, :, None, :] + self._pair(wt, D, F, Fd, Cv)
+        return K.reshape(self.n_el, n, n)

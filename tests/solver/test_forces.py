@@ -232,6 +232,7 @@ def test_simplified_eb_refuses_curved_reference():
     (CableEB, {"damping": (1e3, 2e3)}),
     (CableEB, {"damping": (1e3, 2e3), "damping_model": "viscoelastic"}),
     (ElasticLine, {"damping": 0.01}),
+    (Continuum, {"damping": (2e3, 1e3)}),
 ])
 def test_damping_matrix_and_rigid_motion(model, kw):
     el = Cable3D(section=SEC) if model is CableEB else Beam3D(section=SEC)
@@ -246,6 +247,10 @@ def test_damping_matrix_and_rigid_motion(model, kw):
     trans = np.zeros_like(e).reshape(2, 2, len(el.node_kinds), 3)
     trans[:, :, 0] = [1.0, -2.0, 0.5]
     assert np.abs(m.damping_forces(e, trans.reshape(e.shape))).max() < 1e-10 * np.abs(C).max()
+    # A rigid rotation rate ė = W e (W skew, on positions and gradients) is objective: no force.
+    W = np.array([[0.0, -0.3, 0.2], [0.3, 0.0, -0.1], [-0.2, 0.1, 0.0]])
+    spin = (e.reshape(2, -1, 3) @ W.T).reshape(e.shape)
+    assert np.abs(m.damping_forces(e, spin)).max() < 1e-10 * np.abs(C).max()
     assert np.linalg.eigvalsh(C).min() > -1e-10 * np.abs(C).max()
 
 
@@ -264,10 +269,12 @@ def test_viscoelastic_axial_damping_closed_form():
         assert Qd[0] == pytest.approx(expected, rel=1e-12)
 
 
-def test_elastic_line_damping_stiffness_fd():
+@pytest.mark.parametrize("model,kw", [(ElasticLine, {"damping": 0.01}),
+                                      (Continuum, {"damping": (2e3, 1e3)})])
+def test_damping_stiffness_fd(model, kw):
     el = Beam2D(section=SEC)
     l, e0 = curved(el, 2)
-    m = ElasticLine(el, l, e0, MAT, SEC, damping=0.01)
+    m = model(el, l, e0, MAT, SEC, **kw)
     rng = np.random.default_rng(5)
     e, ed = e0 + 0.02 * rng.normal(size=e0.shape), rng.normal(size=e0.shape)
     Kd, h = m.damping_stiffness(e, ed), 1e-7
