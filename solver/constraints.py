@@ -37,7 +37,15 @@ from solver.errors import SolverError
 __all__ = ["JOINT_KINDS", "Joint", "LinearConstraints", "build_constraints"]
 
 JOINT_KINDS = (
-    "pin", "spherical", "spatial_pin", "rigid", "c1", "c2", "eb_pin", "belt", "prescribed",
+    "pin",
+    "spherical",
+    "spatial_pin",
+    "rigid",
+    "c1",
+    "c2",
+    "eb_pin",
+    "belt",
+    "prescribed",
 )
 _RANK_TOL = 1e-10
 _REF_TOL = 1e-9
@@ -77,16 +85,22 @@ class Joint:
 
     def __post_init__(self) -> None:
         if self.kind not in JOINT_KINDS:
-            raise SolverError(f"joint {self.label}: unknown kind {self.kind!r}, expected one of {JOINT_KINDS}")
+            raise SolverError(
+                f"joint {self.label}: unknown kind {self.kind!r}, expected one of {JOINT_KINDS}"
+            )
         for key in ("nodes", "elements", "axis", "kinds", "components"):
             object.__setattr__(self, key, tuple(getattr(self, key)))
         if self.values is not None:
             object.__setattr__(self, "values", tuple(float(v) for v in self.values))
         need = {"prescribed": 1, "c2": None}.get(self.kind, 2)
         if need is not None and len(self.nodes) != need:
-            raise SolverError(f"joint {self.label}: {self.kind} needs {need} node(s), got {self.nodes}")
+            raise SolverError(
+                f"joint {self.label}: {self.kind} needs {need} node(s), got {self.nodes}"
+            )
         if self.kind == "c2" and len(self.elements) != 2:
-            raise SolverError(f"joint {self.label}: c2 needs two elements (i, j), got {self.elements}")
+            raise SolverError(
+                f"joint {self.label}: c2 needs two elements (i, j), got {self.elements}"
+            )
         if self.kind == "spatial_pin" and len(self.axis) != 3:
             raise SolverError(f"joint {self.label}: spatial_pin needs a 3-D axis, got {self.axis}")
         if self.kind == "eb_pin" and (len(self.axis) != 1 or self.axis[0] not in (0, 1, 2)):
@@ -100,10 +114,14 @@ class Joint:
     def to_dict(self) -> dict:
         """Plain-JSON form (used by the HDF5 mesh format)."""
         return {
-            "kind": self.kind, "nodes": list(self.nodes), "elements": list(self.elements),
-            "axis": list(self.axis), "kinds": list(self.kinds),
+            "kind": self.kind,
+            "nodes": list(self.nodes),
+            "elements": list(self.elements),
+            "axis": list(self.axis),
+            "kinds": list(self.kinds),
             "components": list(self.components),
-            "values": None if self.values is None else list(self.values), "name": self.name,
+            "values": None if self.values is None else list(self.values),
+            "name": self.name,
         }
 
     @classmethod
@@ -136,7 +154,9 @@ class LinearConstraints:
     def __post_init__(self) -> None:
         n, m = self.B.shape
         if self.b.shape != (n,) or self.masters.shape != (m,) or self.slave_joint.shape != (n,):
-            raise SolverError("LinearConstraints: inconsistent shapes of B, b, masters, slave_joint")
+            raise SolverError(
+                "LinearConstraints: inconsistent shapes of B, b, masters, slave_joint"
+            )
 
     @property
     def n_coordinates(self) -> int:
@@ -195,8 +215,8 @@ def _equal(lay: _Layout, j: Joint, kinds) -> tuple:
     m, d = len(kinds), lay.d
     c = np.zeros((m * d, idx.size))
     for r in range(m):
-        c[r * d:(r + 1) * d, 2 * r * d:(2 * r + 1) * d] = np.eye(d)
-        c[r * d:(r + 1) * d, (2 * r + 1) * d:(2 * r + 2) * d] = -np.eye(d)
+        c[r * d : (r + 1) * d, 2 * r * d : (2 * r + 1) * d] = np.eye(d)
+        c[r * d : (r + 1) * d, (2 * r + 1) * d : (2 * r + 2) * d] = -np.eye(d)
     return idx, c, np.zeros(m * d), np.concatenate([a for a, _ in rows])
 
 
@@ -215,14 +235,18 @@ def _gradient_map(lay: _Layout, j: Joint, a: np.ndarray, b: np.ndarray, kinds_i,
     n_eq = a.shape[1]
     c = np.zeros((n_eq * d, idx_i.size + idx_j.size))
     for q in range(n_eq):
-        c[q * d:(q + 1) * d, : idx_i.size] = -np.kron(a[:, q], np.eye(d))
-        c[q * d:(q + 1) * d, idx_i.size:] = np.kron(b[:, q], np.eye(d))
+        c[q * d : (q + 1) * d, : idx_i.size] = -np.kron(a[:, q], np.eye(d))
+        c[q * d : (q + 1) * d, idx_i.size :] = np.kron(b[:, q], np.eye(d))
     return np.concatenate([idx_i, idx_j]), c, np.zeros(n_eq * d), idx_j
 
 
 def _stack(*eqs) -> tuple:
     idx = np.concatenate([e[0] for e in eqs])
-    c = sla.block_diag(*[e[1] for e in eqs])
+    c = np.zeros((sum(e[1].shape[0] for e in eqs), idx.size))
+    r0 = c0 = 0
+    for e in eqs:  # block diagonal (a handful of blocks)
+        c[r0 : r0 + e[1].shape[0], c0 : c0 + e[1].shape[1]] = e[1]
+        r0, c0 = r0 + e[1].shape[0], c0 + e[1].shape[1]
     return idx, c, np.concatenate([e[2] for e in eqs]), np.concatenate([e[3] for e in eqs])
 
 
@@ -231,7 +255,9 @@ def _spatial_pin(lay: _Layout, j: Joint, kinds_extra=()) -> tuple:
     axis = axis / np.linalg.norm(axis)
     el, (ni, nj) = lay.el, j.nodes
     if el.dim != 3:
-        raise SolverError(f"joint {j.label}: spatial_pin needs a 3-D element, got {el.name}; use pin")
+        raise SolverError(
+            f"joint {j.label}: spatial_pin needs a 3-D element, got {el.name}; use pin"
+        )
     if not el.fully_parameterised:
         # a cable can only carry its own x direction: axis ∥ r_x at both nodes (then it is C1-like)
         t = [lay.x0[n, 1] / np.linalg.norm(lay.x0[n, 1]) for n in (ni, nj)]
@@ -239,9 +265,14 @@ def _spatial_pin(lay: _Layout, j: Joint, kinds_extra=()) -> tuple:
             raise _refuse(lay, j, "a pin about an axis other than the cable axis", "beam3d")
     kinds = lay.grads(ni)
     # Eq. 3.11: r_α = [r_x r_y r_z] a with a = G0⁻¹ n (so that r_α0 = n at both nodes)
-    a_i = np.linalg.lstsq(lay.g0(ni), axis, rcond=None)[0][:, None]
-    a_j = np.linalg.lstsq(lay.g0(nj), axis, rcond=None)[0][:, None]
+    solve = np.linalg.solve if el.fully_parameterised else _lstsq
+    a_i = solve(lay.g0(ni), axis)[:, None]
+    a_j = solve(lay.g0(nj), axis)[:, None]
     return _stack(_equal(lay, j, ["r"]), _gradient_map(lay, j, a_i, a_j, kinds, kinds))
+
+
+def _lstsq(a: np.ndarray, y: np.ndarray) -> np.ndarray:
+    return np.linalg.lstsq(a, y, rcond=None)[0]
 
 
 def _rigid(lay: _Layout, j: Joint) -> tuple:
@@ -250,7 +281,9 @@ def _rigid(lay: _Layout, j: Joint) -> tuple:
         kinds = lay.grads(ni)
         g_i, g_j = lay.g0(ni), lay.g0(nj)
         a = np.linalg.solve(g_i, g_j)  # G_j = G_i A  (Eq. 3.7)
-        return _stack(_equal(lay, j, ["r"]), _gradient_map(lay, j, a, np.eye(len(kinds)), kinds, kinds))
+        return _stack(
+            _equal(lay, j, ["r"]), _gradient_map(lay, j, a, np.eye(len(kinds)), kinds, kinds)
+        )
     if el.name == "cable2d":
         # r_x,j = A r_x,i with A the scaled rotation taking R_x,i to R_x,j; it commutes with every
         # planar rotation, so the condition is invariant under rigid motions in the plane
@@ -271,13 +304,15 @@ def _c2(lay: _Layout, j: Joint) -> tuple:
     ei, ej = j.elements
     d = lay.d
     # r_xx of the centre line at x = l (element i) and x = 0 (element j), Eq. 2.10
-    s_i = el.shape_second(np.array([[lay.sizes[ei], 0, 0]]), lay.sizes[ei:ei + 1])[0, 0, 0, 0]
-    s_j = el.shape_second(np.zeros((1, 3)), lay.sizes[ej:ej + 1])[0, 0, 0, 0]
+    s_i = el.shape_second(np.array([[lay.sizes[ei], 0, 0]]), lay.sizes[ei : ei + 1])[0, 0, 0, 0]
+    s_j = el.shape_second(np.zeros((1, 3)), lay.sizes[ej : ej + 1])[0, 0, 0, 0]
     comps = np.arange(d)
     nk = lay.nk
+
     def gidx(e):
         kinds = np.arange(nk)
         return ((lay.conn[e][:, None, None] * nk + kinds[None, :, None]) * d + comps).ravel()
+
     idx = np.concatenate([gidx(ei), gidx(ej)])
     c = np.hstack([np.kron(s_i, np.eye(d)), -np.kron(s_j, np.eye(d))])
     # natural slave: the r_x vector at the far node of element j
@@ -300,7 +335,9 @@ def _prescribed(lay: _Layout, j: Joint) -> tuple:
     kinds = j.kinds or lay.el.node_kinds
     comps = np.array(j.components or range(lay.d))
     if any(k not in lay.el.node_kinds for k in kinds) or np.any((comps < 0) | (comps >= lay.d)):
-        raise SolverError(f"joint {j.label}: kinds {kinds} / components {tuple(comps)} not in {lay.el.name}")
+        raise SolverError(
+            f"joint {j.label}: kinds {kinds} / components {tuple(comps)} not in {lay.el.name}"
+        )
     idx = np.concatenate([lay.idx(node, k)[comps] for k in kinds])
     vals = lay.x0.reshape(-1)[idx] if j.values is None else np.asarray(j.values)
     if vals.shape != idx.shape:
@@ -311,7 +348,9 @@ def _prescribed(lay: _Layout, j: Joint) -> tuple:
 def _equations(lay: _Layout, j: Joint) -> tuple:
     kinds = lay.el.node_kinds
     if any(n < 0 or n >= lay.x0.shape[0] for n in j.nodes):
-        raise SolverError(f"joint {j.label}: node index out of range (mesh has {lay.x0.shape[0]} nodes)")
+        raise SolverError(
+            f"joint {j.label}: node index out of range (mesh has {lay.x0.shape[0]} nodes)"
+        )
     if j.kind in ("pin", "spherical"):
         return _equal(lay, j, ["r"])
     if j.kind == "c1":
@@ -335,6 +374,9 @@ def _equations(lay: _Layout, j: Joint) -> tuple:
 def _pick_slaves(d: np.ndarray, order: np.ndarray, label: str, rhs: np.ndarray) -> np.ndarray:
     """Choose ``rank = n_rows`` columns of ``d`` greedily in preference ``order``."""
     m = d.shape[0]
+    first = order[:m]
+    if first.size == m and np.linalg.cond(d[:, first]) < 1e8:  # the natural slaves (usual case)
+        return first
     scale = max(np.abs(d).max(initial=0.0), 1.0)
     chosen: list[int] = []
     basis = np.zeros((m, 0))
@@ -348,11 +390,89 @@ def _pick_slaves(d: np.ndarray, order: np.ndarray, label: str, rhs: np.ndarray) 
                 return np.array(chosen)
     # dependent rows: consistent (redundant) or not
     res = rhs - basis @ (basis.T @ rhs)
-    what = "inconsistent with" if np.linalg.norm(res) > 1e-9 * max(1.0, np.abs(rhs).max()) else "redundant with"
+    what = (
+        "inconsistent with"
+        if np.linalg.norm(res) > 1e-9 * max(1.0, np.abs(rhs).max())
+        else "redundant with"
+    )
     raise SolverError(
         f"joint {label}: {m - len(chosen)} of its {m} equations are {what} earlier joints; "
         "remove or change it"
     )
+
+
+class _Eliminator:
+    """Master–slave elimination with slave expressions kept in free coordinates only.
+
+    ``rows[s] = ({m: t_sm}, g_s)`` means ``x_s = Σ t_sm x_m + g_s`` over currently free ``m``;
+    ``refs[m]`` lists the slaves whose expression uses ``m``. Eliminating a free coordinate
+    substitutes it only in those expressions, so the cost per joint is local (no global B update).
+    """
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.rows: dict[int, tuple[dict[int, float], float]] = {}
+        self.refs: dict[int, set[int]] = {}
+        self.owner = np.full(n, -1)
+
+    def _expr(self, i: int) -> tuple[dict[int, float], float]:
+        return self.rows.get(i, ({i: 1.0}, 0.0))
+
+    def add(self, jn: int, label: str, idx, c, rhs, prefer) -> None:
+        """Eliminate the equations ``c @ x[idx] = rhs`` of joint number ``jn``."""
+        # rewrite in the current free coordinates: D q_cols = r
+        acc: dict[int, np.ndarray] = {}
+        r = np.array(rhs, dtype=float)
+        for k, i in enumerate(idx):
+            terms, g = self._expr(int(i))
+            r -= c[:, k] * g
+            for m, t in terms.items():
+                acc[m] = acc[m] + c[:, k] * t if m in acc else c[:, k] * t
+        cols = np.array(sorted(acc))
+        dd = np.stack([acc[m] for m in cols], axis=1) if cols.size else np.zeros((c.shape[0], 0))
+        rank_pref = np.where(np.isin(cols, prefer), 0, 1)
+        order = np.lexsort((np.arange(cols.size), rank_pref))
+        s_local = _pick_slaves(dd, order, label, r)
+        m_local = np.setdiff1d(np.arange(cols.size), s_local)
+        ds = dd[:, s_local]
+        t = -np.linalg.solve(ds, dd[:, m_local])
+        g = np.linalg.solve(ds, r)
+        s_cols, m_cols = cols[s_local].tolist(), cols[m_local].tolist()
+        new = {s: ({m: t[a, b] for b, m in enumerate(m_cols) if t[a, b] != 0.0}, g[a])
+               for a, s in enumerate(s_cols)}
+        for s in s_cols:  # substitute the new slaves into older expressions that use them
+            terms_s, g_s = new[s]
+            for old in self.refs.pop(s, set()):
+                terms, g_old = self.rows[old]
+                coef = terms.pop(s)
+                for m, v in terms_s.items():
+                    terms[m] = terms.get(m, 0.0) + coef * v
+                    self.refs.setdefault(m, set()).add(old)
+                self.rows[old] = (terms, g_old + coef * g_s)
+        for s, (terms, gs) in new.items():
+            self.rows[s] = (terms, gs)
+            for m in terms:
+                self.refs.setdefault(m, set()).add(s)
+            self.owner[s] = jn
+
+    def result(self) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray, np.ndarray]:
+        """``B (n, n_dof)``, ``b``, master coordinate indices, owning joint per coordinate."""
+        masters = np.flatnonzero(self.owner < 0)
+        col = np.full(self.n, -1)
+        col[masters] = np.arange(masters.size)
+        rows, cols, vals = [masters], [np.arange(masters.size)], [np.ones(masters.size)]
+        b = np.zeros(self.n)
+        for s, (terms, g) in self.rows.items():
+            b[s] = g
+            keep = [(m, v) for m, v in terms.items() if abs(v) > 1e-15]
+            rows.append(np.full(len(keep), s))
+            cols.append(col[[m for m, _ in keep]].astype(np.int64))
+            vals.append(np.array([v for _, v in keep], dtype=float))
+        bmat = sp.coo_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(self.n, masters.size),
+        ).tocsr()
+        return bmat, b, masters, self.owner.copy()
 
 
 def build_constraints(
@@ -380,39 +500,13 @@ def build_constraints(
     lay = _Layout(element, nodes0, connectivity, sizes)
     n = nodes0.size
     x0 = nodes0.reshape(-1)
-    bmat = sp.identity(n, format="csr")
-    b = np.zeros(n)
-    owner = np.full(n, -1)
+    elim = _Eliminator(n)
     for jn, joint in enumerate(joints):
         idx, c, rhs, prefer = _equations(lay, joint)
         if np.abs(c @ x0[idx] - rhs).max() > _REF_TOL * max(1.0, np.abs(x0[idx]).max()):
-            raise SolverError(f"joint {joint.label}: the reference configuration does not satisfy it")
-        # rewrite in the current independent coordinates: C (B q + b) = c
-        cb = sp.csr_matrix((c.ravel(), (np.repeat(np.arange(c.shape[0]), idx.size), np.tile(idx, c.shape[0]))),
-                           shape=(c.shape[0], n)) @ bmat
-        r = rhs - c @ b[idx]
-        cols = np.unique(cb.indices)
-        dd = cb[:, cols].toarray()
-        rank_pref = np.where(np.isin(cols, prefer), 0, 1)
-        order = np.lexsort((np.arange(cols.size), rank_pref))
-        s_local = _pick_slaves(dd, order, joint.label, r)
-        m_local = np.setdiff1d(np.arange(cols.size), s_local)
-        ds = dd[:, s_local]
-        t = -np.linalg.solve(ds, dd[:, m_local])
-        g = np.linalg.solve(ds, r)
-        s_cols, m_cols = cols[s_local], cols[m_local]
-        # P: row s -> −e_s + T_s, so that B + B[:, S] P zeroes the slave columns
-        rows = np.concatenate([np.arange(s_cols.size), np.repeat(np.arange(s_cols.size), m_cols.size)])
-        pcols = np.concatenate([s_cols, np.tile(m_cols, s_cols.size)])
-        p = sp.csr_matrix((np.concatenate([-np.ones(s_cols.size), t.ravel()]), (rows, pcols)),
-                          shape=(s_cols.size, n))
-        b_s = bmat[:, s_cols]
-        b = b + b_s @ g
-        bmat = (bmat + b_s @ p).tocsr()
-        bmat.eliminate_zeros()
-        owner[s_cols] = jn
-    masters = np.flatnonzero(owner < 0)
-    bmat = bmat[:, masters].tocsr()
-    bmat.data[np.abs(bmat.data) < 1e-15 * max(1.0, np.abs(bmat.data).max(initial=0))] = 0.0
-    bmat.eliminate_zeros()
+            raise SolverError(
+                f"joint {joint.label}: the reference configuration does not satisfy it"
+            )
+        elim.add(jn, joint.label, idx, c, rhs, prefer)
+    bmat, b, masters, owner = elim.result()
     return LinearConstraints(bmat, b, masters, owner, tuple(joints))

@@ -49,9 +49,7 @@ def gradient(element: Element, e: np.ndarray, size: np.ndarray, x: np.ndarray) -
     return np.einsum("epjs,esi->epij", ds, _nodal(element, e))
 
 
-def second_gradient(
-    element: Element, e: np.ndarray, size: np.ndarray, x: np.ndarray
-) -> np.ndarray:
+def second_gradient(element: Element, e: np.ndarray, size: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Second derivatives ``∂²r_i/∂x_j∂x_k`` as ``(n_el, n_pts, dim, 3, 3)`` in 1/m."""
     d2 = element.shape_second(x, size)
     return np.einsum("epjks,esi->epijk", d2, _nodal(element, e))

@@ -63,7 +63,9 @@ class Mesh:
                 f"{el.name}, got {nodes.shape}"
             )
         if conn.ndim != 2 or conn.shape[1] != el.n_nodes:
-            raise SolverError(f"Mesh: connectivity must have shape (n_el, {el.n_nodes}), got {conn.shape}")
+            raise SolverError(
+                f"Mesh: connectivity must have shape (n_el, {el.n_nodes}), got {conn.shape}"
+            )
         if conn.size and (conn.min() < 0 or conn.max() >= nodes.shape[0]):
             raise SolverError(f"Mesh: connectivity refers to nodes outside 0..{nodes.shape[0] - 1}")
         if not np.all(np.isfinite(nodes)):
@@ -125,8 +127,9 @@ class Mesh:
 
     def assemble_vector(self, fe: np.ndarray) -> np.ndarray:
         """Sum element vectors ``(n_el, n_coords)`` into ``(n_coordinates,)``."""
-        return np.bincount(self.dof_map.ravel(), weights=np.asarray(fe).ravel(),
-                           minlength=self.n_coordinates)
+        return np.bincount(
+            self.dof_map.ravel(), weights=np.asarray(fe).ravel(), minlength=self.n_coordinates
+        )
 
     def assemble_matrix(self, ke: np.ndarray) -> sp.csr_matrix:
         """Sum element matrices ``(n_el, n_coords, n_coords)`` into a CSR matrix (COO → CSR)."""
@@ -181,8 +184,13 @@ class Mesh:
             joined by this joint kind ("pin", "rigid", "c1", "belt", "spatial_pin" about the
             section z axis, ...).
         """
-        return cls.polyline(element, _line_points(element, length, origin, direction),
-                            n_elements, normal=normal, joint=joint)
+        return cls.polyline(
+            element,
+            _line_points(element, length, origin, direction),
+            n_elements,
+            normal=normal,
+            joint=joint,
+        )
 
     @classmethod
     def polyline(
@@ -205,7 +213,9 @@ class Mesh:
         if pts.ndim != 2 or pts.shape[1] != element.dim or pts.shape[0] < 2:
             raise SolverError(f"Mesh.polyline: points must have shape (k >= 2, {element.dim})")
         if int(n_per_segment) != n_per_segment or n_per_segment < 1:
-            raise SolverError(f"Mesh.polyline: n_per_segment must be a positive integer, got {n_per_segment}")
+            raise SolverError(
+                f"Mesh.polyline: n_per_segment must be a positive integer, got {n_per_segment}"
+            )
         nodes, conn, sizes, joints = [], [], [], []
         for s in range(pts.shape[0] - 1):
             seg = pts[s + 1] - pts[s]
@@ -260,8 +270,13 @@ class Mesh:
         """Read a mesh written by :meth:`save`."""
         return _load(Path(path))
 
-    def export(self, path: str | os.PathLike, e: np.ndarray | None = None, n_samples: int = 9,
-               point_data: dict[str, np.ndarray] | None = None) -> None:
+    def export(
+        self,
+        path: str | os.PathLike,
+        e: np.ndarray | None = None,
+        n_samples: int = 9,
+        point_data: dict[str, np.ndarray] | None = None,
+    ) -> None:
         """Export through meshio (VTU, XDMF, ...) with each element's own copy of shared nodes.
 
         Each element is sampled at ``n_samples`` points along its axis (plates: an
@@ -299,8 +314,13 @@ def _frame(element: Element, t: np.ndarray, normal) -> np.ndarray:
 
 
 def _node_vectors(element: Element, r: np.ndarray, frame: np.ndarray) -> np.ndarray:
-    vec = {"r": r, "r_x": frame[:, 0], "r_y": frame[:, 1],
-           "r_z": frame[:, 2] if frame.shape[1] > 2 else None, "r_xy": np.zeros_like(r)}
+    vec = {
+        "r": r,
+        "r_x": frame[:, 0],
+        "r_y": frame[:, 1],
+        "r_z": frame[:, 2] if frame.shape[1] > 2 else None,
+        "r_xy": np.zeros_like(r),
+    }
     return np.stack([vec[k] for k in element.node_kinds])
 
 
@@ -317,8 +337,13 @@ def _element_attrs(el: Element) -> dict:
     attrs: dict = {"name": el.name, "dim": el.dim}
     if isinstance(el, LineElement):
         s = el.section
-        attrs.update(area=s.area, iy=s.iy, iz=s.iz, width=np.nan if s.width is None else s.width,
-                     height=np.nan if s.height is None else s.height)
+        attrs.update(
+            area=s.area,
+            iy=s.iy,
+            iz=s.iz,
+            width=np.nan if s.width is None else s.width,
+            height=np.nan if s.height is None else s.height,
+        )
     if isinstance(el, Plate):
         attrs["thickness"] = el.thickness
     return attrs
@@ -332,8 +357,13 @@ def _element_from_attrs(attrs, path: Path) -> Element:
     if cls is Plate:
         return Plate(thickness=float(attrs["thickness"]))
     w, h = float(attrs["width"]), float(attrs["height"])
-    sec = Section(float(attrs["area"]), float(attrs["iy"]), float(attrs["iz"]),
-                  None if np.isnan(w) else w, None if np.isnan(h) else h)
+    sec = Section(
+        float(attrs["area"]),
+        float(attrs["iy"]),
+        float(attrs["iz"]),
+        None if np.isnan(w) else w,
+        None if np.isnan(h) else h,
+    )
     if name == "cubiclinear":
         return cls(sec, dim=int(attrs["dim"]))
     return cls(sec)
@@ -378,7 +408,9 @@ def _load(path: Path) -> Mesh:
             raise SolverError(f"{path}: not an {FORMAT_NAME} file (attribute 'format')")
         version = int(f.attrs.get("format_version", -1))
         if version != FORMAT_VERSION:
-            raise SolverError(f"{path}: mesh format_version {version} is not supported (expected {FORMAT_VERSION})")
+            raise SolverError(
+                f"{path}: mesh format_version {version} is not supported (expected {FORMAT_VERSION})"
+            )
         el = _element_from_attrs(dict(f["element"].attrs), path)
         joints = tuple(Joint.from_dict(d) for d in json.loads(f.attrs["joints"]))
         return Mesh(el, f["nodes"][()], f["connectivity"][()], f["sizes"][()], joints)
@@ -420,6 +452,8 @@ def _export(mesh: Mesh, path: Path, e, n_samples: int, point_data) -> None:
     for key, arr in (point_data or {}).items():
         arr = np.asarray(arr, dtype=float)
         if arr.shape[:2] != (n_el, n_pe):
-            raise SolverError(f"Mesh.export: point_data {key!r} must have shape ({n_el}, {n_pe}, ...)")
+            raise SolverError(
+                f"Mesh.export: point_data {key!r} must have shape ({n_el}, {n_pe}, ...)"
+            )
         data[key] = arr.reshape((n_el * n_pe,) + arr.shape[2:])
     meshio.write(str(path), meshio.Mesh(pts3, [(cell_type, all_cells)], point_data=data))

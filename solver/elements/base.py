@@ -61,8 +61,12 @@ class Section:
     def rectangle(cls, width: float, height: float) -> Section:
         """Rectangle ``width`` (along z, out of plane in 2-D) × ``height`` (along y), in metres."""
         if not (width > 0 and height > 0):
-            raise SolverError(f"Section.rectangle: width and height must be > 0, got {width}, {height}")
-        return cls(width * height, height * width**3 / 12.0, width * height**3 / 12.0, width, height)
+            raise SolverError(
+                f"Section.rectangle: width and height must be > 0, got {width}, {height}"
+            )
+        return cls(
+            width * height, height * width**3 / 12.0, width * height**3 / 12.0, width, height
+        )
 
     def rule(self) -> tuple[np.ndarray, np.ndarray]:
         """Four-point section rule ``(yz (4, 2) in m, weights (4,) in m²)``.
@@ -250,9 +254,7 @@ class Element:
         return m[:, :: self.dim, :: self.dim]
 
 
-def line_rule(
-    size: np.ndarray, section: Section, n: int = 4
-) -> tuple[np.ndarray, np.ndarray]:
+def line_rule(size: np.ndarray, section: Section, n: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """Gauss rule along the axis × the section rule, ``x (n_el, 4n, 3)``, ``w (n_el, 4n)``."""
     xi, wx = gauss_legendre(n)
     yz, wa = section.rule()
@@ -264,9 +266,7 @@ def line_rule(
     return x.reshape(size.shape[0], 4 * n, 3), w.reshape(size.shape[0], 4 * n)
 
 
-def plane_rule(
-    size: np.ndarray, thickness: float, n: int = 4
-) -> tuple[np.ndarray, np.ndarray]:
+def plane_rule(size: np.ndarray, thickness: float, n: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """Tensor Gauss rule over a×b times the thickness, ``x (n_el, n², 3)``, ``w (n_el, n²)``."""
     p, w = tensor_rule(n, n)
     x = np.zeros((size.shape[0], p.shape[0], 3))

@@ -55,28 +55,47 @@ def cases():
     """(id, mesh) for every joint kind with every element that can express it."""
     out = []
     for el in (Cable2D(SEC), Beam2D(SEC), CubicLinear(SEC, dim=2)):
-        out += [(f"{el.name}-pin", Mesh.polyline(el, KINKED2, 2, corner="pin")),
-                (f"{el.name}-rigid", Mesh.polyline(el, KINKED2, 2, corner="rigid")),
-                (f"{el.name}-c1", Mesh.straight(el, 1.3, 3, direction=np.array([1.0, 2.0]), joint="c1"))]
+        out += [
+            (f"{el.name}-pin", Mesh.polyline(el, KINKED2, 2, corner="pin")),
+            (f"{el.name}-rigid", Mesh.polyline(el, KINKED2, 2, corner="rigid")),
+            (
+                f"{el.name}-c1",
+                Mesh.straight(el, 1.3, 3, direction=np.array([1.0, 2.0]), joint="c1"),
+            ),
+        ]
     for el in (Cable3D(SEC), Beam3D(SEC), CubicLinear(SEC, dim=3)):
-        out += [(f"{el.name}-spherical", Mesh.polyline(el, KINKED3, 2, corner="spherical")),
-                (f"{el.name}-c1", Mesh.polyline(el, COLLINEAR3, 2, corner="c1"))]
+        out += [
+            (f"{el.name}-spherical", Mesh.polyline(el, KINKED3, 2, corner="spherical")),
+            (f"{el.name}-c1", Mesh.polyline(el, COLLINEAR3, 2, corner="c1")),
+        ]
     out.append(("beam3d-rigid", Mesh.polyline(Beam3D(SEC), KINKED3, 2, corner="rigid")))
     out.append(("beam3d-belt", Mesh.straight(Beam3D(SEC), 1.0, 3, joint="belt")))
     out.append(("cubiclinear3-belt", Mesh.straight(CubicLinear(SEC, dim=3), 1.0, 3, joint="belt")))
     out.append(("cable3d-eb_pin", Mesh.straight(Cable3D(SEC), 1.0, 3, joint="eb_pin")))
     line = Mesh.straight(Cable3D(SEC), 1.0, 3, direction=np.array([1.0, 2.0, 2.0]), joint="pin")
     along = tuple(Joint("spatial_pin", j.nodes, axis=(1 / 3, 2 / 3, 2 / 3)) for j in line.joints)
-    out.append(("cable3d-spatial_pin-axial", Mesh(line.element, line.nodes, line.connectivity,
-                                                  line.sizes, along)))
+    out.append(
+        (
+            "cable3d-spatial_pin-axial",
+            Mesh(line.element, line.nodes, line.connectivity, line.sizes, along),
+        )
+    )
     base = Mesh.polyline(Beam3D(SEC), KINKED3, 1, corner="pin")
     axis = tuple(np.array([1.0, -2.0, 0.5]) / np.linalg.norm([1.0, -2.0, 0.5]))
     spj = tuple(Joint("spatial_pin", j.nodes, axis=axis) for j in base.joints)
-    out.append(("beam3d-spatial_pin-any", Mesh(base.element, base.nodes, base.connectivity,
-                                                base.sizes, spj)))
+    out.append(
+        (
+            "beam3d-spatial_pin-any",
+            Mesh(base.element, base.nodes, base.connectivity, base.sizes, spj),
+        )
+    )
     for el in (Cable2D(SEC), Beam2D(SEC), Cable3D(SEC), Beam3D(SEC)):
-        m = Mesh.polyline(el, np.array([[0.0] * el.dim, [0.25] + [0.0] * (el.dim - 1),
-                                       [1.0] + [0.0] * (el.dim - 1)]), 2, corner="c1")
+        m = Mesh.polyline(
+            el,
+            np.array([[0.0] * el.dim, [0.25] + [0.0] * (el.dim - 1), [1.0] + [0.0] * (el.dim - 1)]),
+            2,
+            corner="c1",
+        )
         out.append((f"{el.name}-c2", m.with_joints(c2_joints(m))))
     out.append(("plate-c1", plate_with_copies()))
     return out
@@ -107,13 +126,23 @@ def test_rigid_motion_satisfies_constraints_and_has_zero_strain(mesh):
     for _ in range(3):
         e = mesh.rigidly_moved(rotation(el.dim), RNG.normal(size=el.dim))
         assert mesh.constraints.residual(e) < 1e-12
-        strain = green_lagrange(el, mesh.element_coordinates(e), mesh.element_coordinates(),
-                                mesh.sizes, strain_points(el, mesh))
+        strain = green_lagrange(
+            el,
+            mesh.element_coordinates(e),
+            mesh.element_coordinates(),
+            mesh.sizes,
+            strain_points(el, mesh),
+        )
         assert np.abs(strain).max() < 1e-12
     # a random admissible motion does strain the mesh (the strain check can fail)
     q = mesh.q0 + 0.05 * RNG.normal(size=mesh.n_dof)
-    strain = green_lagrange(el, mesh.element_coordinates(mesh.constraints.expand(q)),
-                            mesh.element_coordinates(), mesh.sizes, strain_points(el, mesh))
+    strain = green_lagrange(
+        el,
+        mesh.element_coordinates(mesh.constraints.expand(q)),
+        mesh.element_coordinates(),
+        mesh.sizes,
+        strain_points(el, mesh),
+    )
     assert np.abs(strain).max() > 1e-4
 
 
@@ -209,9 +238,13 @@ def test_refusals_name_the_element_that_can():
     with pytest.raises(SolverError, match="cable3d.*beam3d"):
         Mesh.polyline(Cable3D(SEC), KINKED3, 1, corner="rigid")
     with pytest.raises(SolverError, match="beam3d"):
-        Mesh(Cable3D(SEC), Mesh.straight(Cable3D(SEC), 1.0, 1).nodes[[0, 1, 1]],
-             np.array([[0, 1], [2, 1]]), np.array([1.0, 1.0]),
-             (Joint("spatial_pin", (1, 2), axis=(0.0, 0.0, 1.0)),))
+        Mesh(
+            Cable3D(SEC),
+            Mesh.straight(Cable3D(SEC), 1.0, 1).nodes[[0, 1, 1]],
+            np.array([[0, 1], [2, 1]]),
+            np.array([1.0, 1.0]),
+            (Joint("spatial_pin", (1, 2), axis=(0.0, 0.0, 1.0)),),
+        )
     with pytest.raises(SolverError, match="beam3d"):
         Mesh.straight(Cable3D(SEC), 1.0, 2, joint="belt")
     with pytest.raises(SolverError, match="cubiclinear.*beam3d"):

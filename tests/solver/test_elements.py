@@ -57,10 +57,17 @@ def random_points(el, size, n=6):
 
 
 def hermite_m_hat(l):
-    return np.array(
-        [[156, 22 * l, 54, -13 * l], [22 * l, 4 * l**2, 13 * l, -3 * l**2],
-         [54, 13 * l, 156, -22 * l], [-13 * l, -3 * l**2, -22 * l, 4 * l**2]]
-    ) / 420.0
+    return (
+        np.array(
+            [
+                [156, 22 * l, 54, -13 * l],
+                [22 * l, 4 * l**2, 13 * l, -3 * l**2],
+                [54, 13 * l, 156, -22 * l],
+                [-13 * l, -3 * l**2, -22 * l, 4 * l**2],
+            ]
+        )
+        / 420.0
+    )
 
 
 # --------------------------------------------------------------------------------------------- rules
@@ -86,10 +93,19 @@ def test_beam3d_mass_matches_chrono_3243():
     m = Beam3D(Section.rectangle(0.1, 0.1)).scalar_mass_matrix(1.0, 7850.0)[0]
     # compact order [r_A, r_xA, r_yA, r_zA, r_B, r_xB, r_yB, r_zB] (UT_ANCFBeam_3243_MassMatrix.txt)
     ref = {
-        (0, 0): 29.1571428571429, (0, 1): 4.11190476190476, (0, 4): 10.0928571428571,
-        (0, 5): -2.4297619047619, (1, 1): 0.747619047619048, (1, 5): -0.560714285714286,
-        (2, 2): 0.0218055555555556, (2, 6): 0.0109027777777778, (3, 3): 0.0218055555555556,
-        (3, 7): 0.0109027777777778, (2, 3): 0.0, (0, 2): 0.0, (1, 6): 0.0,
+        (0, 0): 29.1571428571429,
+        (0, 1): 4.11190476190476,
+        (0, 4): 10.0928571428571,
+        (0, 5): -2.4297619047619,
+        (1, 1): 0.747619047619048,
+        (1, 5): -0.560714285714286,
+        (2, 2): 0.0218055555555556,
+        (2, 6): 0.0109027777777778,
+        (3, 3): 0.0218055555555556,
+        (3, 7): 0.0109027777777778,
+        (2, 3): 0.0,
+        (0, 2): 0.0,
+        (1, 6): 0.0,
     }
     for (i, j), v in ref.items():
         assert m[i, j] == pytest.approx(v, rel=1e-12, abs=1e-13)
@@ -126,8 +142,11 @@ def test_plate_mass_tensor_product():
     assert m[3, 3] == pytest.approx(rho * t * a**3 * b**3 / 11025, rel=1e-13)
     mx, my = a * hermite_m_hat(a), b * hermite_m_hat(b)
     # plate column -> (Hermite index in x, in y): corners (0,0),(1,0),(1,1),(0,1); kinds r,r_x,r_y,r_xy
-    idx = [(2 * i + sx, 2 * j + sy) for i, j in ((0, 0), (1, 0), (1, 1), (0, 1))
-           for sx, sy in ((0, 0), (1, 0), (0, 1), (1, 1))]
+    idx = [
+        (2 * i + sx, 2 * j + sy)
+        for i, j in ((0, 0), (1, 0), (1, 1), (0, 1))
+        for sx, sy in ((0, 0), (1, 0), (0, 1), (1, 1))
+    ]
     ix, iy = np.array(idx).T
     ref = rho * t * mx[np.ix_(ix, ix)] * my[np.ix_(iy, iy)]
     np.testing.assert_allclose(m, ref, rtol=1e-12, atol=1e-14 * np.abs(ref).max())
@@ -140,8 +159,19 @@ def independent_shape(name, xi, eta, zeta, l):
     if name == "beam2d":
         return np.stack([s1, s2, l * eta * (1 - xi), s4, s5, l * xi * eta], -1)
     if name == "beam3d":
-        return np.stack([s1, s2, l * (eta - xi * eta), l * (zeta - xi * zeta),
-                         s4, s5, l * xi * eta, l * xi * zeta], -1)
+        return np.stack(
+            [
+                s1,
+                s2,
+                l * (eta - xi * eta),
+                l * (zeta - xi * zeta),
+                s4,
+                s5,
+                l * xi * eta,
+                l * xi * zeta,
+            ],
+            -1,
+        )
     y = l * eta
     return np.stack([s1, s2, y * s1, y * s2, s4, s5, y * s4, y * s5], -1)  # cubiclinear
 
@@ -221,8 +251,11 @@ def test_nodal_interpolation(el, size):
         for k, kind in enumerate(el.node_kinds):
             col = n * len(el.node_kinds) + k
             der = KIND_DERIVATIVE[kind]
-            val = s[:, :, col] if not der else (
-                d1[:, :, der[0], col] if len(der) == 1 else d2[:, :, der[0], der[1], col])
+            val = (
+                s[:, :, col]
+                if not der
+                else (d1[:, :, der[0], col] if len(der) == 1 else d2[:, :, der[0], der[1], col])
+            )
             expect = np.zeros(el.n_nodes)
             expect[n] = 1.0
             np.testing.assert_allclose(val, np.broadcast_to(expect, val.shape), atol=1e-12)
@@ -241,15 +274,25 @@ def test_cubiclinear_reproduces_complete_cubic_linear_basis():
                 out = out + f * c[i, j] * (x ** (i - dx) * y ** (j - dy))[..., None]
         return out
 
-    e = np.concatenate([poly(np.array(xn), np.array(0.0), *d).ravel()
-                        for xn in (0.0, l) for d in ((0, 0), (1, 0), (0, 1), (1, 1))])
+    e = np.concatenate(
+        [
+            poly(np.array(xn), np.array(0.0), *d).ravel()
+            for xn in (0.0, l)
+            for d in ((0, 0), (1, 0), (0, 1), (1, 1))
+        ]
+    )
     x = random_points(el, l)
     r = el.shape(x, l)[0] @ e.reshape(-1, 2)
     np.testing.assert_allclose(r, poly(x[0, :, 0], x[0, :, 1]), atol=1e-12)
     # the Omar–Shabana beam cannot: it lacks x²y, x³y
     beam = Beam2D(SEC)
-    eb = np.concatenate([poly(np.array(xn), np.array(0.0), *d).ravel()
-                         for xn in (0.0, l) for d in ((0, 0), (1, 0), (0, 1))])
+    eb = np.concatenate(
+        [
+            poly(np.array(xn), np.array(0.0), *d).ravel()
+            for xn in (0.0, l)
+            for d in ((0, 0), (1, 0), (0, 1))
+        ]
+    )
     rb = beam.shape(x, l)[0] @ eb.reshape(-1, 2)
     assert np.abs(rb - poly(x[0, :, 0], x[0, :, 1])).max() > 1e-4
 
@@ -267,16 +310,26 @@ def test_plate_reproduces_bicubic_polynomials():
         return out
 
     corners = el.node_points(size)[0]
-    e = np.concatenate([poly(np.array(p[0]), np.array(p[1]), dx, dy).ravel()
-                        for p in corners for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1))])
+    e = np.concatenate(
+        [
+            poly(np.array(p[0]), np.array(p[1]), dx, dy).ravel()
+            for p in corners
+            for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1))
+        ]
+    )
     x = random_points(el, size)
-    np.testing.assert_allclose(el.shape(x, size)[0] @ e.reshape(-1, 3),
-                               poly(x[0, :, 0], x[0, :, 1], 0, 0), atol=1e-12)
+    np.testing.assert_allclose(
+        el.shape(x, size)[0] @ e.reshape(-1, 3), poly(x[0, :, 0], x[0, :, 1], 0, 0), atol=1e-12
+    )
 
 
 def test_element_attributes_and_errors():
     assert (Cable2D().n_coords, Beam2D().n_coords, Cable3D().n_coords, Beam3D().n_coords) == (
-        8, 12, 12, 24)
+        8,
+        12,
+        12,
+        24,
+    )
     assert Plate().n_coords == 48 and CubicLinear(dim=3).n_coords == 24
     assert Beam2D().fully_parameterised and Cable3D().gradient_deficient
     assert CubicLinear(dim=2).fully_parameterised and not CubicLinear(dim=3).fully_parameterised

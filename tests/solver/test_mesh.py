@@ -26,8 +26,14 @@ RNG = np.random.default_rng(3)
 
 
 def test_straight_mesh_geometry_and_gather():
-    m = Mesh.straight(Beam3D(SEC), 2.0, 4, origin=np.array([1.0, 2.0, 3.0]),
-                      direction=np.array([0.0, 3.0, 4.0]), normal=np.array([1.0, 0.0, 0.0]))
+    m = Mesh.straight(
+        Beam3D(SEC),
+        2.0,
+        4,
+        origin=np.array([1.0, 2.0, 3.0]),
+        direction=np.array([0.0, 3.0, 4.0]),
+        normal=np.array([1.0, 0.0, 0.0]),
+    )
     assert m.n_nodes == 5 and m.n_coordinates == 60 and m.n_dof == 60
     np.testing.assert_allclose(m.sizes, 0.5)
     np.testing.assert_allclose(m.nodes[-1, 0], [1.0, 3.2, 4.6], atol=1e-15)
@@ -64,7 +70,8 @@ def test_assembly_counts_and_total_mass():
 
 def test_reduced_mass_is_constant_and_spd():
     m = Mesh.straight(Beam2D(SEC), 1.0, 8, joint="pin").with_joints(
-        [Joint("prescribed", (0,), kinds=("r",))])
+        [Joint("prescribed", (0,), kinds=("r",))]
+    )
     b = m.constraints.B
     mr = (b.T @ m.mass_matrix(2000.0) @ b).toarray()
     assert mr.shape == (80, 80)
@@ -72,12 +79,18 @@ def test_reduced_mass_is_constant_and_spd():
 
 
 def test_hdf5_round_trip_is_exact(tmp_path):
-    elements = [Cable2D(SEC), Beam2D(SEC), Cable3D(Section(1e-4, 2e-9, 3e-9)), Beam3D(SEC),
-                CubicLinear(SEC, dim=3)]
+    elements = [
+        Cable2D(SEC),
+        Beam2D(SEC),
+        Cable3D(Section(1e-4, 2e-9, 3e-9)),
+        Beam3D(SEC),
+        CubicLinear(SEC, dim=3),
+    ]
     for el in elements:
         pts = RNG.normal(size=(3, el.dim))
-        m = Mesh.polyline(el, pts, 2, corner="pin" if el.dim == 2 or el.name != "beam3d"
-                          else "spatial_pin")
+        m = Mesh.polyline(
+            el, pts, 2, corner="pin" if el.dim == 2 or el.name != "beam3d" else "spatial_pin"
+        )
         m = m.with_joints([Joint("prescribed", (0,), kinds=("r",), name="base")])
         path = tmp_path / f"{el.name}.h5"
         m.save(path)
@@ -155,11 +168,13 @@ def test_deformation_gradient_of_homogeneous_deformation():
         x[:, 0] += RNG.normal(size=el.dim)
         assert m.constraints.residual(x.reshape(-1)) < 1e-12  # rigid joints accept it: r_x,r_y → A·
         pts = np.array([[0.1, 0.01, 0.005], [0.3, -0.02, 0.0]])
-        f = deformation_gradient(el, m.element_coordinates(x.reshape(-1)), m.element_coordinates(),
-                                 m.sizes, pts)
+        f = deformation_gradient(
+            el, m.element_coordinates(x.reshape(-1)), m.element_coordinates(), m.sizes, pts
+        )
         np.testing.assert_allclose(f, np.broadcast_to(a, f.shape), atol=1e-12)
-        e = green_lagrange(el, m.element_coordinates(x.reshape(-1)), m.element_coordinates(),
-                           m.sizes, pts)
+        e = green_lagrange(
+            el, m.element_coordinates(x.reshape(-1)), m.element_coordinates(), m.sizes, pts
+        )
         np.testing.assert_allclose(e[0, 0], 0.5 * (a.T @ a - np.eye(el.dim)), atol=1e-12)
     with pytest.raises(SolverError, match="fully parameterised"):
         deformation_gradient(Cable2D(), np.zeros((1, 8)), np.zeros((1, 8)), 1.0, np.zeros((1, 3)))
@@ -178,8 +193,9 @@ def test_cable_curvature_and_strain_of_a_parabola():
         kappa = curvature(el, m.element_coordinates(x.reshape(-1)), m.sizes, pts)
         xs = np.array([[0.1, 0.37], [0.6, 0.87]])
         np.testing.assert_allclose(kappa, 2 * c / (1 + 4 * c**2 * xs**2) ** 1.5, rtol=1e-12)
-        eps = axial_strain(el, m.element_coordinates(x.reshape(-1)), m.element_coordinates(),
-                           m.sizes, pts)
+        eps = axial_strain(
+            el, m.element_coordinates(x.reshape(-1)), m.element_coordinates(), m.sizes, pts
+        )
         np.testing.assert_allclose(eps, 0.5 * (1 + 4 * c**2 * xs**2 - 1), rtol=1e-12)
 
 
@@ -190,8 +206,9 @@ def test_plate_mesh_and_membrane_strain():
     x[:, 0, 0] *= 1.1  # uniform stretch 1.1 along x
     x[:, 1, 0] = 1.1
     pts = np.array([[0.2, 0.1, 0.0], [0.4, 0.45, 0.0]])
-    e = green_lagrange(m.element, m.element_coordinates(x.reshape(-1)), m.element_coordinates(),
-                       m.sizes, pts)
+    e = green_lagrange(
+        m.element, m.element_coordinates(x.reshape(-1)), m.element_coordinates(), m.sizes, pts
+    )
     expect = np.diag([0.5 * (1.1**2 - 1), 0.0])
     np.testing.assert_allclose(e, np.broadcast_to(expect, e.shape), atol=1e-12)
 
