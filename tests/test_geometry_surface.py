@@ -139,8 +139,9 @@ def test_knot_insertion_elevation_clamping_exact(kinds):
         assert np.allclose(bu, be) and (me == mu + (1 if k == 0 else 2)).all()
 
 
-def test_bezier_patches_reproduce_surface():
-    s = random_surface(np.random.default_rng(12), 2, 3, 3, True)
+@pytest.mark.parametrize("kinds", [("clamped", "clamped"), ("periodic", "clamped"), ("clamped", "periodic")])
+def test_bezier_patches_reproduce_surface(kinds):
+    s = random_surface(np.random.default_rng(12), 2, 3, 3, True, kinds)
     su, sv, pts = s.bezier_patches()
     p, q = s.degree
     assert pts.shape == (su.shape[0], sv.shape[0], p + 1, q + 1, 4)

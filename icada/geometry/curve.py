@@ -202,9 +202,14 @@ class BSplineCurve:
         return float(self.knots[self.degree]), float(self.knots[self.n_control_points])
 
     @property
-    def _tol(self) -> float:
+    def knot_tol(self) -> float:
+        """Absolute knot tolerance: ``KNOT_TOL`` times the domain length."""
         a, b = self.domain
         return KNOT_TOL * (b - a)
+
+    @property
+    def _tol(self) -> float:
+        return self.knot_tol
 
     # ------------------------------------------------------------------ evaluation
     def _params(self, u: ArrayLike) -> tuple[FloatArray, bool, tuple[int, ...]]:
