@@ -1,0 +1,535 @@
+"""STEP, IGES and BREP through OpenCascade (``OCP``, package cadquery-ocp-novtk 8).
+
+Reading keeps every entity as the file wrote it:
+
+- the length unit is read from the file (STEP ``FileUnits``, IGES global section) and the kernel's
+  working unit (``xstep.cascade.unit``) is set to it, so coordinates are not rescaled;
+- IGES B-splines are read raw from the file's entities 126/128 (the IGES translator would split
+  curves at C0 knots and clamp periodic curves);
+- STEP/BREP curves come from the shapes; the STEP translator turns closed clamped curves periodic,
+  which is undone (``SetNotPeriodic``) and recorded as ``declared = {"periodic": False}``;
+- lines, circles and other analytic types are converted to B-splines, ``declared["type"]`` says so;
+- free edges (not bounding a face) become curve entities, faces become surface entities, shared
+  TopoDS vertices of free edges become :class:`~icada.geometry.model.Vertex` records.
+OpenCascade imports are lazy: ``import icada.io`` stays fast.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from icada.geometry.model import CadModel, Entity, Vertex
+from icada.io._atomic import atomic_write_with
+from icada.io._build import fail, make_curve, make_surface, unit_metres
+
+__all__ = ["read_step", "read_iges", "read_brep", "write_step", "write_iges", "write_brep"]
+
+#: STEP/IGES unit names -> icada unit symbols.
+_UNIT_NAMES = {"metre": "m", "millimetre": "mm", "centimetre": "cm", "kilometre": "km",
+               "micrometre": "um", "inch": "in", "foot": "ft", "mile": "mi", "m": "m",
+               "mm": "mm", "cm": "cm", "km": "km", "in": "in", "inch ": "in", "ft": "ft",
+               "mil": "mil", "um": "um", "mi": "mi", "uin": "uin"}
+#: icada unit symbols -> OpenCascade's ``xstep.cascade.unit`` / ``write.step.unit`` codes.
+_OCC_CODES = {"m": "M", "mm": "MM", "cm": "CM", "km": "KM", "um": "UM", "in": "INCH", "ft": "FT",
+              "mi": "MI", "mil": "MIL", "uin": "UIN"}
+#: IGES global-section unit flags (parameter 14) -> icada unit symbols.
+_IGES_FLAGS = {1: "in", 2: "mm", 4: "ft", 5: "mi", 6: "m", 7: "km", 8: "mil", 9: "um", 10: "cm",
+               11: "uin"}
+
+
+# --------------------------------------------------------------------------- OCC <-> numpy
+def _arr1(cls: Any, values: Any) -> Any:
+    a = cls(1, len(values))
+    for i, v in enumerate(values, start=1):
+        a.SetValue(i, v)
+    return a
+
+
+def _distinct(knots: np.ndarray) -> tuple[list[float], list[int]]:
+    """Distinct knots and multiplicities of an expanded, non-decreasing knot vector."""
+    u, counts = np.unique(knots, return_counts=True)
+    return [float(x) for x in u], [int(c) for c in counts]
+
+
+def _pnt(p: np.ndarray) -> Any:
+    from OCP.gp import gp_Pnt
+
+    return gp_Pnt(*(float(x) for x in np.pad(p, (0, 3 - p.size))))
+
+
+def curve_to_occ(curve: Any) -> Any:
+    """A :class:`BSplineCurve` as a ``Geom_BSplineCurve`` (periodic curves are re-wrapped)."""
+    from OCP.collections import Array1_double, Array1_gp_Pnt, Array1_int
+    from OCP.Geom import Geom_BSplineCurve
+
+    p, k, w = curve.degree, np.asarray(curve.knots), curve.weights
+    cp = np.asarray(curve.control_points)
+    if curve.periodic:
+        n1 = cp.shape[0] - p  # unique poles; the domain knots carry the periodic pattern
+        cp, k = cp[:n1], k[p:cp.shape[0] + 1]
+        w = None if w is None else np.asarray(w)[:n1]
+    u, m = _distinct(k)
+    poles = _arr1(Array1_gp_Pnt, [_pnt(x) for x in cp])
+    args = [poles] + ([] if w is None else [_arr1(Array1_double, [float(x) for x in w])])
+    return Geom_BSplineCurve(*args, _arr1(Array1_double, u), _arr1(Array1_int, m), p,
+                             bool(curve.periodic))
+
+
+def surface_to_occ(surface: Any) -> Any:
+    """A non-periodic :class:`BSplineSurface` as a ``Geom_BSplineSurface``."""
+    from OCP.collections import Array1_double, Array1_int, Array2_double, Array2_gp_Pnt
+    from OCP.Geom import Geom_BSplineSurface
+
+    cp = np.asarray(surface.control_points)
+    nu, nv = cp.shape[:2]
+    poles = Array2_gp_Pnt(1, nu, 1, nv)
+    for i in range(nu):
+        for j in range(nv):
+            poles.SetValue(i + 1, j + 1, _pnt(cp[i, j]))
+    (uk, um), (vk, vm) = (_distinct(np.asarray(k)) for k in surface.knots)
+    args: list[Any] = [poles]
+    if surface.weights is not None:
+        w = np.asarray(surface.weights)
+        wa = Array2_double(1, nu, 1, nv)
+        for i in range(nu):
+            for j in range(nv):
+                wa.SetValue(i + 1, j + 1, float(w[i, j]))
+        args.append(wa)
+    p, q = surface.degree
+    return Geom_BSplineSurface(*args, _arr1(Array1_double, uk), _arr1(Array1_double, vk),
+                               _arr1(Array1_int, um), _arr1(Array1_int, vm), p, q)
+
+
+def _xyz(p: Any) -> list[float]:
+    return [p.X(), p.Y(), p.Z()]
+
+
+def _curve_data(c: Any) -> dict[str, Any]:
+    """Degree, expanded knots, poles, weights and periodic flag of a ``Geom_BSplineCurve``."""
+    p, n = c.Degree(), c.NbPoles()
+    ks = c.KnotSequence()  # periodic curves: the unwrapped sequence of length n + 2p + 1
+    knots = np.array([ks.Value(i) for i in range(ks.Lower(), ks.Upper() + 1)])
+    idx = list(range(1, n + 1))
+    periodic = bool(c.IsPeriodic())
+    if periodic:
+        idx += idx[:p]  # unwrapped storage repeats the first p poles
+    cp = np.array([_xyz(c.Pole(i)) for i in idx])
+    w = np.array([c.Weight(i) for i in idx]) if c.IsRational() else None
+    return {"degree": p, "knots": knots, "control_points": cp, "weights": w, "periodic": periodic}
+
+
+def _surface_data(s: Any) -> dict[str, Any]:
+    nu, nv = s.NbUPoles(), s.NbVPoles()
+    seqs = []
+    for ks in (s.UKnotSequence(), s.VKnotSequence()):
+        seqs.append(np.array([ks.Value(i) for i in range(ks.Lower(), ks.Upper() + 1)]))
+    cp = np.array([[_xyz(s.Pole(i, j)) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+    rational = s.IsURational() or s.IsVRational()
+    w = (np.array([[s.Weight(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+         if rational else None)
+    return {"degree": (s.UDegree(), s.VDegree()), "knots": tuple(seqs), "control_points": cp,
+            "weights": w, "periodic": (bool(s.IsUPeriodic()), bool(s.IsVPeriodic()))}
+
+
+# --------------------------------------------------------------------------- shapes -> entities
+def _edge_curve(edge: Any) -> tuple[Any, dict[str, Any]]:
+    """The edge's 3-D curve as a ``Geom_BSplineCurve`` and what was declared about it."""
+    from OCP.BRep import BRep_Tool
+    from OCP.Geom import Geom_BSplineCurve, Geom_TrimmedCurve
+    from OCP.GeomConvert import GeomConvert
+
+    c = BRep_Tool.Curve_s(edge, 0.0, 0.0)
+    if c is None:
+        return None, {}
+    if not edge.Location().IsIdentity():
+        c = c.Transformed(edge.Location().Transformation())
+    declared: dict[str, Any] = {}
+    while isinstance(c, Geom_TrimmedCurve):
+        c = c.BasisCurve()
+    if not isinstance(c, Geom_BSplineCurve):
+        declared["type"] = c.DynamicType().Name().removeprefix("Geom_").lower()
+        first, last = BRep_Tool.Range_s(edge)
+        c = GeomConvert.CurveToBSplineCurve_s(Geom_TrimmedCurve(c, first, last))
+    elif c.IsPeriodic() and c.Multiplicity(c.FirstUKnotIndex()) >= c.Degree():
+        # The STEP translator makes closed clamped curves periodic; a seam knot of
+        # multiplicity p shows the file wrote a clamped curve: restore it.
+        c = c.Copy()  # OCP returns the most derived type
+        c.SetNotPeriodic()
+        declared["periodic"] = False
+    return c, declared
+
+
+def _face_surface(face: Any) -> tuple[Any, dict[str, Any]]:
+    from OCP.BRep import BRep_Tool
+    from OCP.Geom import Geom_BSplineSurface, Geom_RectangularTrimmedSurface
+    from OCP.GeomConvert import GeomConvert
+
+    s = BRep_Tool.Surface_s(face)
+    if not face.Location().IsIdentity():
+        s = s.Transformed(face.Location().Transformation())
+    declared: dict[str, Any] = {}
+    while isinstance(s, Geom_RectangularTrimmedSurface):
+        s = s.BasisSurface()
+    if not isinstance(s, Geom_BSplineSurface):
+        declared["type"] = s.DynamicType().Name().removeprefix("Geom_").lower()
+        s = GeomConvert.SurfaceToBSplineSurface_s(s)
+    for per, undo, key in ((s.IsUPeriodic(), "SetUNotPeriodic", "u_periodic"),
+                           (s.IsVPeriodic(), "SetVNotPeriodic", "v_periodic")):
+        if per:
+            s = s.Copy()
+            getattr(s, undo)()
+            declared[key] = False
+    return s, declared
+
+
+def _check_poles(file: str, eid: str, cp: np.ndarray) -> None:
+    # Truncated files can come back with every pole at the origin and no error.
+    if cp.size == 0 or not np.all(np.isfinite(cp)) or not np.any(cp):
+        raise fail(file, eid, "control points are missing or all zero (truncated file?)")
+
+
+def _shape_entities(file: str, shape: Any) -> tuple[tuple[Entity, ...], tuple[Vertex, ...]]:
+    """Free edges and faces of `shape` as entities, plus the vertices the free edges share."""
+    from OCP.collections import (
+        IndexedDataMap_TopoDS_Shape_List_TopoDS_Shape_TopTools_ShapeMapHasher as ShapeListMap,
+    )
+    from OCP.collections import IndexedMap_TopoDS_Shape_TopTools_ShapeMapHasher as ShapeMap
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
+    from OCP.TopExp import TopExp
+    from OCP.TopoDS import TopoDS
+
+    faces, edge_faces = ShapeMap(), ShapeListMap()
+    TopExp.MapShapes_s(shape, TopAbs_FACE, faces)
+    TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, edge_faces)
+    vmap = ShapeMap()
+    TopExp.MapShapes_s(shape, TopAbs_VERTEX, vmap)
+    entities: list[Entity] = []
+    members: dict[int, list[tuple[str, str]]] = {}
+    for i in range(1, edge_faces.Extent() + 1):
+        if edge_faces.FindFromIndex(i).Size() > 0:
+            continue  # a face boundary, not a free curve
+        edge = TopoDS.Edge(edge_faces.FindKey(i))
+        c, declared = _edge_curve(edge)
+        if c is None:
+            continue
+        eid = f"edge{i}"
+        data = _curve_data(c)
+        if declared.get("periodic") is False:
+            # SetNotPeriodic leaves one spare knot outside the seam (multiplicity p there), which
+            # does not affect the curve: restore the clamped ends the file wrote.
+            k, p = data["knots"], data["degree"]
+            k[: p + 1], k[-p - 1:] = k[p], k[-p - 1]
+        _check_poles(file, eid, data["control_points"])
+        entities.append(Entity(eid, make_curve(file, eid, **data), declared))
+        for end, v in (("start", TopExp.FirstVertex_s(edge, True)),
+                       ("end", TopExp.LastVertex_s(edge, True))):
+            if not v.IsNull():
+                members.setdefault(vmap.FindIndex(v), []).append((eid, end))
+    for i in range(1, faces.Extent() + 1):
+        s, declared = _face_surface(TopoDS.Face(faces.FindKey(i)))
+        eid = f"face{i}"
+        data = _surface_data(s)
+        _check_poles(file, eid, data["control_points"])
+        entities.append(Entity(eid, make_surface(file, eid, **data), declared))
+    return tuple(entities), _vertices(vmap, members)
+
+
+def _vertices(vmap: Any, members: dict[int, list[tuple[str, str]]]) -> tuple[Vertex, ...]:
+    from OCP.BRep import BRep_Tool
+    from OCP.TopoDS import TopoDS
+
+    return tuple(Vertex(_xyz(BRep_Tool.Pnt_s(TopoDS.Vertex(vmap.FindKey(k)))), tuple(m))
+                 for k, m in sorted(members.items()))
+
+
+def _set_unit(code: str) -> None:
+    from OCP.Interface import Interface_Static
+
+    Interface_Static.SetCVal_s("xstep.cascade.unit", code)
+
+
+def _exists(path: Path) -> str:
+    if not path.is_file():
+        raise fail(str(path), None, "no such file")
+    return str(path)
+
+
+def _model(file: str, fmt: str, unit: str, entities: Any, vertices: Any) -> CadModel:
+    if not entities:
+        raise fail(file, None, "no B-spline curves or surfaces found (empty, truncated or "
+                               "invalid file)")
+    return CadModel(file, fmt, unit, unit_metres(file, unit), entities, vertices)
+
+
+def _harr(a: Any) -> list[Any]:
+    return [] if a is None else [a.Value(i) for i in range(a.Lower(), a.Upper() + 1)]
+
+
+def _check_knot_data(file: str, eid: str, degree: int, n_cp: int, mults: list[int],
+                     knots: list[float], label: str = "") -> None:
+    if len(mults) != len(knots) or any(m < 1 for m in mults):
+        raise fail(file, eid, f"{label}knot multiplicities {mults} do not match knots {knots}")
+    if sum(mults) != n_cp + degree + 1:
+        raise fail(file, eid, f"{label}knot count {sum(mults)} != control points {n_cp} + degree "
+                              f"{degree} + 1 = {n_cp + degree + 1}")
+    bad = [i for i in range(1, len(knots)) if knots[i] <= knots[i - 1]]
+    if bad:
+        i = bad[0]
+        raise fail(file, eid, f"{label}knots decrease at index {i} ({knots[i - 1]!r} >= "
+                              f"{knots[i]!r})")
+
+
+def _check_step_entities(file: str, model: Any) -> None:
+    """Validate the raw STEP B-spline entities: OpenCascade drops invalid ones silently."""
+    for i in range(1, model.NbEntities() + 1):
+        e = model.Value(i)
+        name = type(e).__name__
+        if not name.startswith("StepGeom_BSpline") or "WithKnots" not in name:
+            continue
+        eid = f"B-spline entity {i} of the data section"
+        if "Curve" in name:
+            _check_knot_data(file, eid, e.Degree(), e.NbControlPointsList(),
+                             _harr(e.KnotMultiplicities()), _harr(e.Knots()))
+        else:
+            for lab, deg, n, m, k in (("u ", e.UDegree(), e.NbControlPointsListI(),
+                                       e.UMultiplicities(), e.UKnots()),
+                                      ("v ", e.VDegree(), e.NbControlPointsListJ(),
+                                       e.VMultiplicities(), e.VKnots())):
+                _check_knot_data(file, eid, deg, n, _harr(m), _harr(k), lab)
+        if hasattr(e, "WeightsData"):
+            w = np.array(_harr(e.WeightsData()) if "Curve" in name else [
+                [e.WeightsDataValue(a, b) for b in range(1, e.NbControlPointsListJ() + 1)]
+                for a in range(1, e.NbControlPointsListI() + 1)], dtype=float).reshape(-1)
+            if np.any(~(w > 0.0)):
+                j = int(np.flatnonzero(~(w > 0.0))[0])
+                raise fail(file, eid, f"weight {j} is {float(w[j])!r}, weights must be positive")
+
+
+def read_step(path: str | Path) -> CadModel:
+    """Read a STEP file (AP203/AP214/AP242) into a :class:`CadModel` in the file's unit."""
+    from OCP.collections import Sequence_TCollection_AsciiString as Seq
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.STEPControl import STEPControl_Reader
+
+    file = _exists(Path(path))
+    reader = STEPControl_Reader()
+    if reader.ReadFile(file) != IFSelect_RetDone:
+        raise fail(file, None, "not a readable STEP file (syntax error or truncated)")
+    _check_step_entities(file, reader.StepModel())
+    lengths, angles, solids = Seq(), Seq(), Seq()
+    reader.FileUnits(lengths, angles, solids)
+    name = lengths.Value(1).ToCString().strip().lower() if lengths.Length() else "millimetre"
+    unit = _UNIT_NAMES.get(name)
+    if unit is None:
+        raise fail(file, None, f"unknown length unit {name!r}")
+    _set_unit(_OCC_CODES[unit])  # keep coordinates in the file's unit
+    reader.TransferRoots()
+    entities, vertices = _shape_entities(file, reader.OneShape())
+    return _model(file, "step", unit, entities, vertices)
+
+
+def read_brep(path: str | Path) -> CadModel:
+    """Read an OpenCascade BREP file. BREP declares no unit; icada takes metres."""
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepTools import BRepTools
+    from OCP.TopoDS import TopoDS_Shape
+
+    file = _exists(Path(path))
+    shape = TopoDS_Shape()
+    try:
+        ok = BRepTools.Read_s(shape, file, BRep_Builder())
+    except Exception as exc:  # OCC raises Standard_Failure subclasses on garbage input
+        raise fail(file, None, f"not a readable BREP file ({exc})") from None
+    if not ok or shape.IsNull():
+        raise fail(file, None, "not a readable BREP file (syntax error or truncated)")
+    entities, vertices = _shape_entities(file, shape)
+    return _model(file, "brep", "m", entities, vertices)
+
+
+# --------------------------------------------------------------------------- IGES (raw entities)
+def _iges_curve(file: str, eid: str, e: Any) -> Entity:
+    p, n = e.Degree(), e.UpperIndex()
+    knots = np.array([e.Knot(i) for i in range(-p, n + 2)])
+    cp = np.array([_xyz(e.Pole(i)) for i in range(n + 1)])
+    _check_poles(file, eid, cp)
+    w = None if e.IsPolynomial() else np.array([e.Weight(i) for i in range(n + 1)])
+    return Entity(eid, make_curve(file, eid, p, knots, cp, w, bool(e.IsPeriodic())))
+
+
+def _iges_surface(file: str, eid: str, e: Any) -> Entity:
+    p, q, nu, nv = e.DegreeU(), e.DegreeV(), e.UpperIndexU(), e.UpperIndexV()
+    ku = np.array([e.KnotU(i) for i in range(-p, nu + 2)])
+    kv = np.array([e.KnotV(i) for i in range(-q, nv + 2)])
+    cp = np.array([[_xyz(e.Pole(i, j)) for j in range(nv + 1)] for i in range(nu + 1)])
+    _check_poles(file, eid, cp)
+    w = None if e.IsPolynomial() else np.array(
+        [[e.Weight(i, j) for j in range(nv + 1)] for i in range(nu + 1)])
+    per = (bool(e.IsPeriodicU()), bool(e.IsPeriodicV()))
+    return Entity(eid, make_surface(file, eid, (p, q), (ku, kv), cp, w, per))
+
+
+def _check_iges_sections(file: str) -> None:
+    """Check the IGES section structure before OpenCascade parses it.
+
+    OpenCascade's IGES parser crashes the process (segmentation fault) on some truncated files,
+    so the line counts are checked against the Terminate section first: every record is 80
+    columns with the section letter in column 73, and the T record holds the S, G, D, P counts.
+    """
+    try:
+        lines = Path(file).read_text(encoding="ascii", errors="strict").splitlines()
+    except UnicodeDecodeError:
+        raise fail(file, None, "not an IGES file (non-ASCII bytes)") from None
+    lines = [line for line in lines if line.strip()]
+    if not lines or any(len(line) < 73 or line[72] not in "SGDPT" for line in lines):
+        raise fail(file, None, "not an IGES file (records must be 80 columns with a section "
+                               "letter in column 73)")
+    counts = {c: sum(line[72] == c for line in lines) for c in "SGDP"}
+    term = lines[-1]
+    if term[72] != "T":
+        raise fail(file, None, "truncated IGES file (no Terminate section)")
+    try:
+        declared = {term[8 * i]: int(term[8 * i + 1: 8 * i + 8]) for i in range(4)}
+    except ValueError:
+        raise fail(file, None, "malformed IGES Terminate section") from None
+    for letter, n in counts.items():
+        if declared.get(letter) != n:
+            raise fail(file, None, f"truncated IGES file: section {letter} has {n} records, "
+                                   f"the Terminate section declares {declared.get(letter)}")
+    if counts["D"] % 2:
+        raise fail(file, None, "truncated IGES file: odd number of Directory Entry records")
+
+
+def read_iges(path: str | Path) -> CadModel:
+    """Read the B-spline entities (types 126 and 128) of an IGES file exactly as written.
+
+    Entity ids are ``"DE<n>"`` with the directory-entry sequence number of the entity. IGES
+    carries no shared topology for loose curves, so ``vertices`` is None.
+    """
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.IGESControl import IGESControl_Reader
+    from OCP.IGESGeom import IGESGeom_BSplineCurve, IGESGeom_BSplineSurface
+    from OCP.Interface import Interface_Graph, Interface_Static
+
+    file = _exists(Path(path))
+    _check_iges_sections(file)
+    reader = IGESControl_Reader()
+    Interface_Static.SetIVal_s("read.iges.bspline.continuity", 0)
+    try:
+        status = reader.ReadFile(file)
+    except Exception as exc:  # noqa: BLE001 - OCC raises Standard_Failure on garbage
+        raise fail(file, None, f"not a readable IGES file ({exc})") from None
+    if status != IFSelect_RetDone:
+        raise fail(file, None, "not a readable IGES file (syntax error or truncated)")
+    model = reader.IGESModel()
+    flag = model.GlobalSection().UnitFlag()
+    unit = _IGES_FLAGS.get(flag)
+    if unit is None:
+        raise fail(file, None, f"unsupported IGES unit flag {flag}")
+    graph = Interface_Graph(model)  # curves used by other entities (trims, boundaries) are skipped
+    entities = []
+    for i in range(1, model.NbEntities() + 1):
+        ent = model.Entity(i)
+        eid = f"DE{2 * i - 1}"
+        if isinstance(ent, IGESGeom_BSplineCurve) and graph.Sharings(ent).NbEntities() == 0:
+            entities.append(_iges_curve(file, eid, ent))
+        elif isinstance(ent, IGESGeom_BSplineSurface):
+            entities.append(_iges_surface(file, eid, ent))
+    return _model(file, "iges", unit, tuple(entities), None)
+
+
+# --------------------------------------------------------------------------- writers
+def model_shape(model: CadModel) -> Any:
+    """A ``TopoDS_Compound`` of the model: one edge per curve (sharing the model's vertices) and
+    one untrimmed face per surface."""
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeVertex
+    from OCP.TopoDS import TopoDS_Compound
+
+    ends: dict[tuple[str, str], Any] = {}
+    for vertex in model.vertices or ():
+        v = BRepBuilderAPI_MakeVertex(_pnt(vertex.point)).Vertex()
+        ends.update({m: v for m in vertex.members})
+    builder, compound = BRep_Builder(), TopoDS_Compound()
+    builder.MakeCompound(compound)
+    for e in model.entities:
+        if e.kind == "surface":
+            shape = BRepBuilderAPI_MakeFace(surface_to_occ(e.geometry), 1e-9).Face()
+        else:
+            c = curve_to_occ(e.geometry)
+            shape = _edge(c, ends.get((e.id, "start")), ends.get((e.id, "end")))
+        builder.Add(compound, shape)
+    return compound
+
+
+def _edge(c: Any, a: Any, b: Any) -> Any:
+    """An edge on the whole curve `c` between vertices `a` and `b` (made when None); a closed
+    curve gets one vertex at both ends, as OpenCascade requires."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeVertex
+
+    closed = c.StartPoint().Distance(c.EndPoint()) <= 1e-12 * max(1.0, c.StartPoint().Distance(
+        c.Pole(1 + c.NbPoles() // 2)))
+    a = a if a is not None else (b if closed and b is not None else
+                                 BRepBuilderAPI_MakeVertex(c.StartPoint()).Vertex())
+    b = a if closed else (b if b is not None else BRepBuilderAPI_MakeVertex(c.EndPoint()).Vertex())
+    mk = BRepBuilderAPI_MakeEdge(c, a, b, c.FirstParameter(), c.LastParameter())
+    if not mk.IsDone():
+        raise fail("", None, "OpenCascade could not make an edge of a curve")
+    return mk.Edge()
+
+
+def _code(model: CadModel) -> str:
+    try:
+        return _OCC_CODES[model.length_unit]
+    except KeyError:
+        raise fail(model.file, None, f"cannot write length unit {model.length_unit!r}") from None
+
+
+def write_step(model: CadModel, path: str | Path) -> Path:
+    """Write `model` as a STEP AP214 file in the model's length unit (atomic)."""
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.Interface import Interface_Static
+    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Writer
+
+    code, shape = _code(model), model_shape(model)
+
+    def _write(tmp: Path) -> None:
+        writer = STEPControl_Writer()  # the first writer resets the static parameters: set after
+        Interface_Static.SetCVal_s("write.step.unit", code)
+        _set_unit(code)
+        writer.Transfer(shape, STEPControl_AsIs)
+        if writer.Write(str(tmp)) != IFSelect_RetDone:
+            raise fail(str(path), None, "OpenCascade could not write the STEP file")
+
+    return atomic_write_with(Path(path), _write)
+
+
+def write_iges(model: CadModel, path: str | Path) -> Path:
+    """Write `model` as an IGES 5.3 file (entities 126/128) in the model's length unit (atomic)."""
+    code, shape = _code(model), model_shape(model)
+
+    def _write(tmp: Path) -> None:
+        from OCP.IGESControl import IGESControl_Writer
+
+        writer = IGESControl_Writer(code, 0)
+        section = writer.Model().GlobalSection()
+        # The shape's coordinates are in the model unit (cascade unit = mm per model unit), so
+        # the writer does not rescale them.
+        section.SetCascadeUnit(model.metres_per_unit * 1000.0)
+        writer.Model().SetGlobalSection(section)
+        writer.AddShape(shape)
+        writer.ComputeModel()
+        if not writer.Write(str(tmp)):
+            raise fail(str(path), None, "OpenCascade could not write the IGES file")
+
+    return atomic_write_with(Path(path), _write)
+
+
+def write_brep(model: CadModel, path: str | Path) -> Path:
+    """Write `model` as an OpenCascade BREP file (no unit; coordinates as stored) (atomic)."""
+    from OCP.BRepTools import BRepTools
+
+    shape = model_shape(model)
+    return atomic_write_with(Path(path), lambda tmp: BRepTools.Write_s(shape, str(tmp)))
