@@ -36,30 +36,56 @@ def main() -> None:
     sec = Section.rectangle(0.02, 0.04)
     rows = []
     p, _ = tensor_rule(5, 2, 2)
-    for el in (Cable2D(sec), Beam2D(sec), Cable3D(sec), Beam3D(sec), CubicLinear(sec, dim=3),
-               Plate(thickness=0.01)):
+    for el in (
+        Cable2D(sec),
+        Beam2D(sec),
+        Cable3D(sec),
+        Beam3D(sec),
+        CubicLinear(sec, dim=3),
+        Plate(thickness=0.01),
+    ):
         size = np.full(n, 0.1) if el.size_width == 1 else np.full((n, 2), 0.1)
         x = p * 0.1 if el.size_width == 1 else np.c_[p[:, :2] * 0.1, np.zeros(len(p))]
         for what, f in (
             ("mass_matrix", lambda el=el, size=size: el.mass_matrix(size, 7850.0)),
-            ("shape_derivatives 20 pts", lambda el=el, size=size, x=x: el.shape_derivatives(x, size)),
+            (
+                "shape_derivatives 20 pts",
+                lambda el=el, size=size, x=x: el.shape_derivatives(x, size),
+            ),
             ("shape_second 20 pts", lambda el=el, size=size, x=x: el.shape_second(x, size)),
         ):
             t = best(f)
             rows.append({"element": el.name, "operation": what, "us_per_element": 1e6 * t / n})
     chain = Mesh.straight(Beam2D(sec), 1.0, n, joint="pin")
     ke = np.random.default_rng(0).normal(size=(n, 12, 12))
-    rows.append({"element": "beam2d", "operation": "assemble_matrix",
-                 "us_per_element": 1e6 * best(lambda: chain.assemble_matrix(ke)) / n})
-    rows.append({"element": "beam2d", "operation": "element_coordinates",
-                 "us_per_element": 1e6 * best(lambda: chain.element_coordinates()) / n})
+    rows.append(
+        {
+            "element": "beam2d",
+            "operation": "assemble_matrix",
+            "us_per_element": 1e6 * best(lambda: chain.assemble_matrix(ke)) / n,
+        }
+    )
+    rows.append(
+        {
+            "element": "beam2d",
+            "operation": "element_coordinates",
+            "us_per_element": 1e6 * best(lambda: chain.element_coordinates()) / n,
+        }
+    )
     nj = min(n, 500)
     small = Mesh.straight(Beam3D(sec), 1.0, nj, joint="spatial_pin")
     joints = small.joints + (Joint("prescribed", (0,)),)
-    rows.append({"element": "beam3d", "operation": f"eliminate {len(joints)} joints",
-                 "us_per_element": 1e6 * best(lambda: Mesh(small.element, small.nodes,
-                                                           small.connectivity, small.sizes,
-                                                           joints), 2) / nj})
+    rows.append(
+        {
+            "element": "beam3d",
+            "operation": f"eliminate {len(joints)} joints",
+            "us_per_element": 1e6
+            * best(
+                lambda: Mesh(small.element, small.nodes, small.connectivity, small.sizes, joints), 2
+            )
+            / nj,
+        }
+    )
     print(f"{'element':<12} {'operation':<28} {'µs/element':>12}   (n = {n})")
     for r in rows:
         print(f"{r['element']:<12} {r['operation']:<28} {r['us_per_element']:>12.3f}")

@@ -11,7 +11,8 @@ Joint kinds (thesis §2.4, §3.2–3.4, §4.3); ``i`` is the first node of a joi
                    reference (Eq. 3.7); planar cables: r_x,j = A r_x,i with A a scaled rotation
 ``c1``             all nodal vectors equal (what node sharing does)
 ``c2``             ∂²r/∂x² of the centre line continuous between two line elements (Eq. 2.10)
-``eb_pin``         r_j = r_i and the α-th global component of r_x equal (Euler–Bernoulli pin, Eq. 4.2)
+``eb_pin``         r_j = r_i and the α-th global component of r_x equal (Euler–Bernoulli pin,
+Eq. 4.2)
 ``belt``           r_j = r_i, r_y,j = r_y,i (the C⁰/C¹ belt joint of §3.4)
 ``prescribed``     chosen coordinates of one node fixed to values (default: the reference values)
 =================  ===========================================================================
@@ -28,7 +29,6 @@ import json
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 
 from solver.elements.base import Element
@@ -63,7 +63,8 @@ class Joint:
         Global node indices ``(i, j)``; ``(node,)`` for ``prescribed``; for ``c2`` the shared
         (or C¹-connected) node pair, may be empty.
     elements : tuple of int
-        ``(element_i, element_j)`` for ``c2`` (node B of i meets node A of j); informative otherwise.
+        ``(element_i, element_j)`` for ``c2`` (node B of i meets node A of j); informative
+        otherwise.
     axis : tuple of float
         ``spatial_pin``: global direction of the pin axis; ``eb_pin``: ``(α,)`` component index.
     kinds, components : tuple
@@ -222,7 +223,8 @@ def _equal(lay: _Layout, j: Joint, kinds) -> tuple:
 
 def _refuse(lay: _Layout, j: Joint, what: str, better: str) -> SolverError:
     return SolverError(
-        f"joint {j.label}: {lay.el.name} cannot express {what} linearly and invariantly; use {better}"
+        f"joint {j.label}: {lay.el.name} cannot express {what} linearly and invariantly; "
+        f"use {better}"
     )
 
 
@@ -438,8 +440,10 @@ class _Eliminator:
         t = -np.linalg.solve(ds, dd[:, m_local])
         g = np.linalg.solve(ds, r)
         s_cols, m_cols = cols[s_local].tolist(), cols[m_local].tolist()
-        new = {s: ({m: t[a, b] for b, m in enumerate(m_cols) if t[a, b] != 0.0}, g[a])
-               for a, s in enumerate(s_cols)}
+        new = {
+            s: ({m: t[a, b] for b, m in enumerate(m_cols) if t[a, b] != 0.0}, g[a])
+            for a, s in enumerate(s_cols)
+        }
         for s in s_cols:  # substitute the new slaves into older expressions that use them
             terms_s, g_s = new[s]
             for old in self.refs.pop(s, set()):

@@ -74,7 +74,8 @@ def jacobian(element: Element, e: np.ndarray, size: np.ndarray, x: np.ndarray) -
 def deformation_gradient(
     element: Element, e: np.ndarray, e0: np.ndarray, size: np.ndarray, x: np.ndarray
 ) -> np.ndarray:
-    """Deformation gradient ``F = J J0⁻¹`` ``(n_el, n_pts, dim, dim)`` (fully parameterised only)."""
+    """Deformation gradient ``F = J J0⁻¹`` ``(n_el, n_pts, dim, dim)`` (fully parameterised
+    only)."""
     if not element.fully_parameterised:
         raise SolverError(
             f"{element.name}: deformation gradient needs a fully parameterised element "
@@ -109,7 +110,8 @@ def axial_strain(
     element: Element, e: np.ndarray, e0: np.ndarray, size: np.ndarray, x: np.ndarray
 ) -> np.ndarray:
     """Axial Green strain ``ε = ½(r_x·r_x / R_x·R_x − 1)`` ``(n_el, n_pts)`` (thesis Eq. 4.8 with
-    the reference as the stress-free state; reduces to ½(r_xᵀr_x − 1) for an arc-length reference)."""
+    the reference as the stress-free state; reduces to ½(r_xᵀr_x − 1) for an arc-length
+    reference)."""
     rx = gradient(element, e, size, x)[..., 0]
     rx0 = gradient(element, e0, size, x)[..., 0]
     return 0.5 * (np.einsum("epi,epi->ep", rx, rx) / np.einsum("epi,epi->ep", rx0, rx0) - 1.0)

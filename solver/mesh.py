@@ -36,7 +36,8 @@ class Mesh:
     element : Element
         Element type (with its section / thickness).
     nodes : ndarray, shape (n_nodes, n_kinds, dim)
-        Reference nodal vectors in metres (gradients dimensionless), kinds as ``element.node_kinds``.
+        Reference nodal vectors in metres (gradients dimensionless), kinds as
+        ``element.node_kinds``.
     connectivity : ndarray of int, shape (n_el, element.n_nodes)
     sizes : ndarray, shape (n_el,) or (n_el, 2)
         Element lengths (m) or plate sides (a, b).
@@ -145,7 +146,8 @@ class Mesh:
 
     # -- transformations ---------------------------------------------------------------------------
     def rigidly_moved(self, rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
-        """Nodal coordinates after ``r → R r + t`` (gradients ``→ R·gradients``), ``(n_coordinates,)``."""
+        """Nodal coordinates after ``r → R r + t`` (gradients ``→ R·gradients``),
+        ``(n_coordinates,)``."""
         rot = np.asarray(rotation, dtype=float)
         x = self.nodes @ rot.T
         x[:, self.element.node_kinds.index("r")] += np.asarray(translation, dtype=float)
@@ -202,7 +204,8 @@ class Mesh:
         joint: str | None = None,
         corner: str = "rigid",
     ) -> Mesh:
-        """Mesh along a polyline ``points (k, dim)``; straight segments with ``n_per_segment`` elements.
+        """Mesh along a polyline ``points (k, dim)``; straight segments with ``n_per_segment``
+        elements.
 
         Within a segment neighbours share nodes (or use ``joint``); at the corners each segment has
         its own node copy joined by ``corner`` ("rigid", "pin", ...).
@@ -244,7 +247,8 @@ class Mesh:
     def rectangle(
         cls, element: Plate, a: float, b: float, na: int, nb: int, origin: np.ndarray | None = None
     ) -> Mesh:
-        """Flat ``a × b`` plate mesh in the z = const plane with ``na × nb`` elements, shared nodes."""
+        """Flat ``a × b`` plate mesh in the z = const plane with ``na × nb`` elements, shared
+        nodes."""
         if not isinstance(element, Plate):
             raise SolverError(f"Mesh.rectangle: needs a plate element, got {element.name}")
         o = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
@@ -279,11 +283,11 @@ class Mesh:
     ) -> None:
         """Export through meshio (VTU, XDMF, ...) with each element's own copy of shared nodes.
 
-        Each element is sampled at ``n_samples`` points along its axis (plates: an
-        ``n_samples × n_samples`` grid) of the configuration ``e`` (default: reference) and written as
-        line (quad) cells. Point data: ``element`` (index), ``axial_strain`` (lines, Green strain
-        along x w.r.t. the reference) and any ``point_data`` arrays ``(n_el, n_points_per_element)``,
-        so quantities that jump between elements stay visible.
+        Each element is sampled at ``n_samples`` points along its axis (plates: an ``n_samples ×
+        n_samples`` grid) of the configuration ``e`` (default: reference) and written as line
+        (quad) cells. Point data: ``element`` (index), ``axial_strain`` (lines, Green strain along
+        x w.r.t. the reference) and any ``point_data`` arrays ``(n_el, n_points_per_element)``, so
+        quantities that jump between elements stay visible.
         """
         _export(self, Path(path), e, n_samples, point_data)
 
@@ -409,7 +413,8 @@ def _load(path: Path) -> Mesh:
         version = int(f.attrs.get("format_version", -1))
         if version != FORMAT_VERSION:
             raise SolverError(
-                f"{path}: mesh format_version {version} is not supported (expected {FORMAT_VERSION})"
+                f"{path}: mesh format_version {version} is not supported "
+                f"(expected {FORMAT_VERSION})"
             )
         el = _element_from_attrs(dict(f["element"].attrs), path)
         joints = tuple(Joint.from_dict(d) for d in json.loads(f.attrs["joints"]))

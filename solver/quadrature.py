@@ -1,7 +1,8 @@
 """Gauss–Legendre and Gauss–Lobatto rules on [0, 1] and their tensor products (cached).
 
 Every rule is returned as ``(points, weights)`` with points ``(n,)`` (1-D) or ``(n, k)`` (tensor) in
-[0, 1] and weights summing to 1, so ``∫_0^l f dx ≈ l Σ w_i f(l x_i)``. Arrays are read-only because the
+[0, 1] and weights summing to 1, so ``∫_0^l f dx ≈ l Σ w_i f(l x_i)``. Arrays are read-only
+because the
 cache hands out the same objects to every caller.
 """
 
@@ -46,7 +47,8 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 @lru_cache(maxsize=64)
 def gauss_lobatto(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss–Lobatto rule with ``n >= 2`` points on [0, 1] (end points included), exact to degree ``2n − 3``.
+    """Gauss–Lobatto rule with ``n >= 2`` points on [0, 1] (end points included), exact to
+    degree ``2n − 3``.
 
     Interior points are the roots of ``P'_{n−1}``, weights ``2 / (n (n−1) P_{n−1}(x)²)`` on [−1, 1].
 

@@ -1,9 +1,10 @@
-"""Element base class, cross sections and the cubic Hermite / linear 1-D bases shared by all elements.
+"""Element base class, cross sections and the cubic Hermite / linear 1-D bases shared by all
+elements.
 
 An :class:`Element` instance describes one element *type* (with its section or thickness); every
-method is vectorised over elements (sizes ``(n_el,)`` or ``(n_el, 2)``) and points. Shape functions are
-scalar: ``r(x) = Σ_k S_k(x) e_k`` with nodal vectors ``e_k`` ordered node by node, kind by kind, so the
-element nodal vector is ``e = [r^A, r_x^A, ..., r^B, ...]`` (each ``dim`` components).
+method is vectorised over elements (sizes ``(n_el,)`` or ``(n_el, 2)``) and points. Shape functions
+are scalar: ``r(x) = Σ_k S_k(x) e_k`` with nodal vectors ``e_k`` ordered node by node, kind by
+kind, so the element nodal vector is ``e = [r^A, r_x^A, ..., r^B, ...]`` (each ``dim`` components).
 """
 
 from __future__ import annotations
@@ -183,7 +184,9 @@ class Element:
 
     # -- shape functions ---------------------------------------------------------------------------
     def _basis(self, x: np.ndarray, size: np.ndarray, order: int) -> list[np.ndarray]:
-        """Return ``[S (n_el,n_pts,n_shape), dS (...,3,n_shape), d2S (...,3,3,n_shape)][:order+1]``."""
+        """Return ``[S (n_el,n_pts,n_shape), dS (...,3,n_shape), d2S
+        (...,3,3,n_shape)][:order+1]``."""
+
         raise NotImplementedError
 
     def shape(self, x: np.ndarray, size: np.ndarray | float) -> np.ndarray:

@@ -1,13 +1,17 @@
-"""Two-node ANCF line elements: cables, fully parameterised beams and the complete cubic×linear element.
+"""Two-node ANCF line elements: cables, fully parameterised beams and the complete cubic×linear
+element.
 
-Every shape function factors as ``f(x) · g(y, z)`` with ``f`` a cubic Hermite or linear function along
+Every shape function factors as ``f(x) · g(y, z)`` with ``f`` a cubic Hermite or linear
+function along
 the axis and ``g ∈ {1, y, z}`` (physical cross-section coordinates, centroidal), which makes the
 derivatives and the mass integrals straightforward and exact.
 
 * cable2d / cable3d (gradient deficient, Gerstmayr & Shabana 2006): kinds (r, r_x).
-* beam2d (Omar & Shabana 2001, thesis Eq. 2.9): kinds (r, r_x, r_y), ``s3 = y(1 − ξ)``, ``s6 = y ξ``.
+* beam2d (Omar & Shabana 2001, thesis Eq. 2.9): kinds (r, r_x, r_y), ``s3 = y(1 − ξ)``, ``s6 =
+y ξ``.
 * beam3d (Yakoub & Shabana 2001, thesis Eq. 3.9): kinds (r, r_x, r_y, r_z).
-* cubiclinear (thesis §3.2): kinds (r, r_x, r_y, r_xy) with r_y interpolated by the Hermite functions,
+* cubiclinear (thesis §3.2): kinds (r, r_x, r_y, r_xy) with r_y interpolated by the Hermite
+functions,
   i.e. the complete basis 1, x, x², x³, y, xy, x²y, x³y, so a cubic×linear B-spline surface converts
   exactly.
 """
@@ -125,7 +129,8 @@ class Beam3D(LineElement):
 
 @dataclass(frozen=True)
 class CubicLinear(LineElement):
-    """Complete cubic×linear element (thesis §3.2): nodes (r, r_x, r_y, r_xy), r cubic in x, linear in y.
+    """Complete cubic×linear element (thesis §3.2): nodes (r, r_x, r_y, r_xy), r cubic in x,
+    linear in y.
 
     ``dim`` is 2 (planar shear beam that includes the x²y, x³y terms; fully parameterised) or 3 (a
     cubic×linear surface strip in space; gradient deficient). The section's y extent is the strip

@@ -1,7 +1,9 @@
 """Bicubic thin ANCF plate: 4 corner nodes with (r, r_x, r_y, r_xy), 48 coordinates.
 
-Shape functions are tensor products ``H_α(x/a) H_β(y/b)`` of the cubic Hermite set, so the element is
-exactly a bicubic Bézier patch (reference §1.4). Corners are numbered counter-clockwise from the origin:
+Shape functions are tensor products ``H_α(x/a) H_β(y/b)`` of the cubic Hermite set, so the
+element is
+exactly a bicubic Bézier patch (reference §1.4). Corners are numbered counter-clockwise from
+the origin:
 A (0, 0), B (a, 0), C (a, b), D (0, b).
 """
 

@@ -1,4 +1,5 @@
-"""Linear joint constraints: DOF counts worked out by hand, invariance under rigid motions, zero strain,
+"""Linear joint constraints: DOF counts worked out by hand, invariance under rigid motions,
+zero strain,
 relative motions each joint must allow / forbid, refusals and redundancy."""
 
 from __future__ import annotations
@@ -169,7 +170,8 @@ def test_dof_counts_by_hand():
 
 
 def test_eight_link_chain_of_thesis_2_6_1():
-    """8 planar shear-deformable links pinned together: 96 − 2·7 = 82; the base pin leaves the 80 DOF
+    """8 planar shear-deformable links pinned together: 96 − 2·7 = 82; the base pin leaves the
+    80 DOF
     of the thesis (8 rigid relative rotations + 8 × 9 deformation modes)."""
     chain = Mesh.straight(Beam2D(Section.rectangle(0.01, 0.01)), 1.0, 8, joint="pin")
     assert chain.n_coordinates == 96 and chain.n_dof == 82

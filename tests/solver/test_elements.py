@@ -1,7 +1,9 @@
 """ANCF element catalogue: shape functions, derivatives and constant mass matrices.
 
-References: /work/shared/reference/ancf-reference.md §2 (Chrono 3243 mass file, Hermite M̂, plate tensor
-product, planar r_y blocks), thesis Eqs. 2.9 / 3.9, finite differences, and an independent quadrature.
+References: /work/shared/reference/ancf-reference.md §2 (Chrono 3243 mass file, Hermite M̂,
+plate tensor
+product, planar r_y blocks), thesis Eqs. 2.9 / 3.9, finite differences, and an independent
+quadrature.
 """
 
 from __future__ import annotations
@@ -70,7 +72,7 @@ def hermite_m_hat(l):
     )
 
 
-# --------------------------------------------------------------------------------------------- rules
+#  rules
 def test_quadrature_exactness():
     for n in range(1, 7):
         p, w = gauss_legendre(n)
@@ -88,7 +90,7 @@ def test_quadrature_exactness():
         gauss_legendre(0)
 
 
-# --------------------------------------------------------------------------------------------- masses
+#  masses
 def test_beam3d_mass_matches_chrono_3243():
     m = Beam3D(Section.rectangle(0.1, 0.1)).scalar_mass_matrix(1.0, 7850.0)[0]
     # compact order [r_A, r_xA, r_yA, r_zA, r_B, r_xB, r_yB, r_zB] (UT_ANCFBeam_3243_MassMatrix.txt)
@@ -141,7 +143,8 @@ def test_plate_mass_tensor_product():
     assert m[0, 0] == pytest.approx(169 / 1225 * rho * t * a * b, rel=1e-13)
     assert m[3, 3] == pytest.approx(rho * t * a**3 * b**3 / 11025, rel=1e-13)
     mx, my = a * hermite_m_hat(a), b * hermite_m_hat(b)
-    # plate column -> (Hermite index in x, in y): corners (0,0),(1,0),(1,1),(0,1); kinds r,r_x,r_y,r_xy
+    # plate column -> (Hermite index in x, in y): corners (0,0),(1,0),(1,1),(0,1); kinds
+    # r,r_x,r_y,r_xy
     idx = [
         (2 * i + sx, 2 * j + sy)
         for i, j in ((0, 0), (1, 0), (1, 1), (0, 1))
