@@ -51,7 +51,9 @@ def test_kink_chain_angles(weights):
     rep = analyse(model(c)).entities[0]
     (bps,) = rep.knots
     assert [b.u for b in bps] == [1.0, 2.0]
-    assert [(b.multiplicity, b.continuity, b.tangent_continuous) for b in bps] == [(3, 0, False)] * 2
+    assert [(b.multiplicity, b.continuity, b.tangent_continuous) for b in bps] == [
+        (3, 0, False)
+    ] * 2
     # Positive weights scale the end derivatives of a rational Bezier segment, never turn them.
     np.testing.assert_allclose([b.kink_angle_deg for b in bps], CHAIN_ANGLES, rtol=0, atol=1e-10)
     np.testing.assert_allclose([fd_kink(c, 1.0), fd_kink(c, 2.0)], CHAIN_ANGLES, atol=1e-4)
@@ -62,11 +64,16 @@ def test_kink_chain_flags_and_json():
     c = BSplineCurve(3, CHAIN_K, np.array(CHAIN_P, float))
     report = analyse(model(Entity("chain", c)))
     sd = [f for f in report.flags if f.code == "structural-discontinuity"]
-    assert [(f.entity, f.u, f.severity) for f in sd] == [("chain", 1.0, "warning"), ("chain", 2.0, "warning")]
+    assert [(f.entity, f.u, f.severity) for f in sd] == [
+        ("chain", 1.0, "warning"),
+        ("chain", 2.0, "warning"),
+    ]
     assert "63.4349" in sd[0].message and "Eq. 3.7" in sd[0].message
     data = json.loads(json.dumps(report.to_json()))
     e = data["entities"][0]
-    assert e["degree"] == [3] and e["breakpoints"][1]["kink_angle_deg"] == pytest.approx(CHAIN_ANGLES[1])
+    assert e["degree"] == [3] and e["breakpoints"][1]["kink_angle_deg"] == pytest.approx(
+        CHAIN_ANGLES[1]
+    )
     # Polygon legs 3, 3*sqrt(5), 3*sqrt(2) (straight cubic segments): length known exactly.
     assert e["length"] == pytest.approx(3 + 3 * math.sqrt(5) + 3 * math.sqrt(2), rel=1e-9)
     assert data["junctions"] == [] and data["format"] == "JSON"
@@ -92,7 +99,9 @@ def test_collinear_c0_knot_is_not_a_kink_and_c2_knot():
 
 
 def nurbs_circle(r=2.0):
-    pts = r * np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1], [1, 0]], float)
+    pts = r * np.array(
+        [[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1], [1, 0]], float
+    )
     w = [1, S2, 1, S2, 1, S2, 1, S2, 1]
     return BSplineCurve(2, [0, 0, 0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1, 1, 1], pts, weights=w)
 
@@ -101,7 +110,10 @@ def test_nurbs_circle_double_knots_are_c0_but_tangent_continuous():
     report = analyse(model(Entity("circle", nurbs_circle()), unit="mm", mpu=1e-3))
     rep = report.entities[0]
     assert [(b.u, b.multiplicity, b.continuity, b.tangent_continuous) for b in rep.knots[0]] == [
-        (0.25, 2, 0, True), (0.5, 2, 0, True), (0.75, 2, 0, True)]
+        (0.25, 2, 0, True),
+        (0.5, 2, 0, True),
+        (0.75, 2, 0, True),
+    ]
     assert max(b.kink_angle_deg for b in rep.knots[0]) < 1e-9
     assert rep.closed and rep.periodic is False and rep.seam_kink_deg == 0.0
     assert rep.length == pytest.approx(2 * math.pi * 2.0 * 1e-3, rel=1e-8)
@@ -112,7 +124,9 @@ def test_nurbs_circle_double_knots_are_c0_but_tangent_continuous():
 
 def test_closed_polyline_seam_kink_and_declared_periodic():
     tri = BSplineCurve(1, [0, 0, 1, 2, 3, 3], np.array([[0, 0], [1, 0], [0, 1], [0, 0]], float))
-    report = analyse(model(Entity("tri", tri, {"periodic": True}), Entity("open", line([5, 5], [6, 5]))))
+    report = analyse(
+        model(Entity("tri", tri, {"periodic": True}), Entity("open", line([5, 5], [6, 5])))
+    )
     rep = report.entities[0]
     assert rep.periodic is True  # what the file declared wins over the kernel's flag
     np.testing.assert_allclose([b.kink_angle_deg for b in rep.knots[0]], [135.0, 135.0], atol=1e-10)
@@ -122,15 +136,22 @@ def test_closed_polyline_seam_kink_and_declared_periodic():
 
 
 def test_degree_and_unit_flags():
-    quartic = BSplineCurve(4, [0] * 5 + [1] * 5, np.array([[0, 0], [1, 1], [2, 0], [3, 1], [4, 0]], float))
+    quartic = BSplineCurve(
+        4, [0] * 5 + [1] * 5, np.array([[0, 0], [1, 1], [2, 0], [3, 1], [4, 0]], float)
+    )
     r = analyse(model(Entity("q", quartic), unit="", mpu=1.0))
-    assert [(f.code, f.severity, f.entity) for f in r.flags] == [("unit", "info", ""), ("degree", "warning", "q")]
+    assert [(f.code, f.severity, f.entity) for f in r.flags] == [
+        ("unit", "info", ""),
+        ("degree", "warning", "q"),
+    ]
     r = analyse(model(Entity("c", line([0, 0], [1, 0], degree=3))))
     assert r.flags == ()  # cubic, polynomial, metres: nothing to say
 
 
 def junction_kinds(report):
-    return [(j.kind, [(m.entity, m.at, round(m.u, 12)) for m in j.members]) for j in report.junctions]
+    return [
+        (j.kind, [(m.entity, m.at, round(m.u, 12)) for m in j.members]) for j in report.junctions
+    ]
 
 
 def test_t_frame_end_on_interior():
@@ -146,7 +167,9 @@ def test_t_frame_end_on_interior():
     t = [f for f in report.flags if f.code == "t-junction"]
     assert [(f.entity, f.u, f.severity) for f in t] == [("post", 0.0, "warning")]
     assert [(f.code, f.entity) for f in report.flags if f.severity == "info"] == [
-        ("degree", "leg"), ("corner", "beam")]
+        ("degree", "leg"),
+        ("corner", "beam"),
+    ]
 
 
 def test_t_from_kernel_vertices_three_ends_two_collinear():
@@ -160,7 +183,10 @@ def test_t_from_kernel_vertices_three_ends_two_collinear():
     assert junction_kinds(analyse(model(a1, a2, b))) == junction_kinds(report)
 
 
-@pytest.mark.parametrize(("deg", "kind"), [(90, "L"), (46, "L"), (134, "L"), (44, "V"), (136, "V"), (10, "V"), (180, "smooth")])
+@pytest.mark.parametrize(
+    ("deg", "kind"),
+    [(90, "L"), (46, "L"), (134, "L"), (44, "V"), (136, "V"), (10, "V"), (180, "smooth")],
+)
 def test_two_ends_corner_rule(deg, kind):
     th = math.radians(deg)
     a = Entity("a", line([0, 0], [1, 0], degree=3))  # away direction at its end: (-1, 0)
@@ -199,11 +225,15 @@ def test_periodic_curve_is_closed_and_smooth():
     rep = report.entities[0]
     assert rep.closed and rep.periodic is True and rep.n_bezier_segments == 4
     assert [(b.u, b.continuity, b.tangent_continuous) for b in rep.knots[0]] == [
-        (4.0, 2, True), (5.0, 2, True), (6.0, 2, True)]
+        (4.0, 2, True),
+        (5.0, 2, True),
+        (6.0, 2, True),
+    ]
     assert report.junctions == () and [f.code for f in report.flags] == []
 
 
 # --- surfaces -------------------------------------------------------------------------------------
+
 
 def _surface_class():
     return pytest.importorskip("icada.geometry.surface").BSplineSurface
@@ -217,7 +247,9 @@ def sheet(columns, v_knots, p=2, u_knots=(0, 0, 0, 1, 1, 2, 2, 2), weights=None)
     P = np.zeros((prof.shape[1], prof.shape[0], 3))
     P[..., 0], P[..., 2] = prof[..., 0].T, prof[..., 1].T
     P[..., 1] = np.array([y for _, y in columns])[None, :]
-    return BSplineSurface((p, 1), (np.asarray(u_knots, float), np.asarray(v_knots, float)), P, weights=weights)
+    return BSplineSurface(
+        (p, 1), (np.asarray(u_knots, float), np.asarray(v_knots, float)), P, weights=weights
+    )
 
 
 FLAT = [[0, 0], [0.5, 0], [1, 0], [1.5, 0], [2, 0]]
@@ -256,10 +288,17 @@ def test_nurbs_cylinder_is_tangent_plane_continuous_and_closed_in_u():
     P[:, :, :2] = circ.control_points[:, None, :]
     P[:, 1, 2] = 3.0
     BSplineSurface = _surface_class()
-    s = BSplineSurface((2, 1), (circ.knots, np.array([0, 0, 1, 1.0])), P,
-                       weights=np.repeat(circ.weights[:, None], 2, axis=1))
+    s = BSplineSurface(
+        (2, 1),
+        (circ.knots, np.array([0, 0, 1, 1.0])),
+        P,
+        weights=np.repeat(circ.weights[:, None], 2, axis=1),
+    )
     rep = analyse(model(Entity("cyl", s))).entities[0]
     assert [(k.u, k.continuity, k.tangent_continuous) for k in rep.knots[0]] == [
-        (0.25, 0, True), (0.5, 0, True), (0.75, 0, True)]
+        (0.25, 0, True),
+        (0.5, 0, True),
+        (0.75, 0, True),
+    ]
     assert max(k.kink_angle_deg for k in rep.knots[0]) < 1e-9
     assert rep.closed == (True, False) and rep.rational

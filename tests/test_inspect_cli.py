@@ -4,8 +4,8 @@ Expected numbers come from the control polygons in samples/make_samples.py, work
 chain joints (P3-P2, P4-P3) = ((.05,-.01), (.05,.05)) -> atan(1.5); (P6-P5, P7-P6) =
 ((.05,.05), (.05,-.03)) -> atan(4). The crease: at the apex row of the roof (the control point the
 u = 0.5 line interpolates) the legs (a, 0, ±b) and the line tangent (0, 1, c) give normals
-(∓b, -ac, a), so cos θ = (a² c² + a² - b²)/(a² c² + a² + b²); the bend's slope c grows with v, so the
-jump is largest at v = 0, where c is the first leg of the apex row (read from crease.json).
+(∓b, -ac, a), so cos θ = (a² c² + a² - b²)/(a² c² + a² + b²); the bend's slope c grows with v, so
+the jump is largest at v = 0, where c is the first leg of the apex row (read from crease.json).
 """
 
 from __future__ import annotations
@@ -55,7 +55,9 @@ def test_chain(ext, capsys):
     assert (e["kind"], e["degree"], e["rational"], e["closed"]) == ("curve", [3], False, False)
     bps = e["breakpoints"]
     assert [(b["u"], b["multiplicity"], b["continuity"], b["tangent_continuous"]) for b in bps] == [
-        (pytest.approx(1.0), 3, 0, False), (pytest.approx(2.0), 3, 0, False)]
+        (pytest.approx(1.0), 3, 0, False),
+        (pytest.approx(2.0), 3, 0, False),
+    ]
     np.testing.assert_allclose([b["kink_angle_deg"] for b in bps], CHAIN_ANGLES, atol=1e-7)
     sd = [f for f in data["flags"] if f["code"] == "structural-discontinuity"]
     assert [f["severity"] for f in sd] == ["warning", "warning"]
@@ -80,8 +82,9 @@ def test_circle(ext, capsys):
     data = inspect_json(sample("circle", ext), capsys)
     (e,) = data["entities"]
     assert e["rational"] and e["closed"] and e["degree"] == [2]
-    assert [(b["multiplicity"], b["continuity"], b["tangent_continuous"]) for b in e["breakpoints"]] == [
-        (2, 0, True)] * 3
+    assert [
+        (b["multiplicity"], b["continuity"], b["tangent_continuous"]) for b in e["breakpoints"]
+    ] == [(2, 0, True)] * 3
     assert e["length"] == pytest.approx(2 * math.pi * 0.058, rel=1e-7)
     assert "structural-discontinuity" not in {c for c, _ in codes(data)}
     assert ("rational", e["id"]) in codes(data) and data["junctions"] == []
@@ -98,14 +101,18 @@ def test_belt_reports_declared_periodic(ext, capsys):
 
 def crease_angle() -> float:
     """Largest normal jump along the crease, by hand from the JSON sample's control net."""
-    net = np.array(json.loads(sample("crease", "json").read_text())["entities"][0]["control_points"])
+    net = np.array(
+        json.loads(sample("crease", "json").read_text())["entities"][0]["control_points"]
+    )
     apex = net[3]  # u-knot 0.5 of multiplicity 3 in a 7-row cubic: the curve passes through row 3
     legs_y, legs_z = np.diff(apex[:, 1]), np.diff(apex[:, 2])
     assert np.all(np.diff(legs_z / legs_y) > 0)  # the slope c grows with v: maximum at v = 0
     a, b = net[3, 0, 0] - net[2, 0, 0], net[3, 0, 2] - net[2, 0, 2]
     assert np.allclose(net[4, 0] - net[3, 0], [a, 0, -b])  # a symmetric ridge
     c = legs_z[0] / legs_y[0]
-    return math.degrees(math.acos((a * a * c * c + a * a - b * b) / (a * a * c * c + a * a + b * b)))
+    return math.degrees(
+        math.acos((a * a * c * c + a * a - b * b) / (a * a * c * c + a * a + b * b))
+    )
 
 
 @pytest.mark.parametrize("ext", SURFACE_EXT)
@@ -115,7 +122,9 @@ def test_crease(ext, capsys):
     assert e["kind"] == "surface" and e["degree"] == [3, 3]
     (ku,) = e["breakpoints_u"]
     assert (ku["multiplicity"], ku["continuity"], ku["tangent_plane_continuous"]) == (3, 0, False)
-    assert ku["u"] == pytest.approx(0.5) and ku["kink_angle_deg"] == pytest.approx(crease_angle(), abs=1e-7)
+    assert ku["u"] == pytest.approx(0.5) and ku["kink_angle_deg"] == pytest.approx(
+        crease_angle(), abs=1e-7
+    )
     assert ("structural-discontinuity", e["id"]) in codes(data)
 
 
@@ -129,10 +138,13 @@ def test_strip_is_smooth(ext, capsys):
 
 def test_chain_in_millimetres(capsys):
     data = inspect_json(sample("chain_mm", "step"), capsys)
-    assert data["length_unit"].lower() in ("mm", "millimetre") and data["metres_per_unit"] == pytest.approx(1e-3)
+    assert data["length_unit"].lower() in ("mm", "millimetre") and data[
+        "metres_per_unit"
+    ] == pytest.approx(1e-3)
     assert ("unit", "") in codes(data)
-    np.testing.assert_allclose([b["kink_angle_deg"] for b in data["entities"][0]["breakpoints"]],
-                               CHAIN_ANGLES, atol=1e-7)
+    np.testing.assert_allclose(
+        [b["kink_angle_deg"] for b in data["entities"][0]["breakpoints"]], CHAIN_ANGLES, atol=1e-7
+    )
 
 
 def test_table_output(capsys):
@@ -148,17 +160,26 @@ def test_written_json_model(tmp_path, capsys):
     from icada.io import write_json
 
     c = BSplineCurve(1, [0, 0, 1, 2, 2], [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
-    path = write_json(CadModel("l.json", "json", "mm", 1e-3, (Entity("ell", c),)), tmp_path / "l.json")
+    path = write_json(
+        CadModel("l.json", "json", "mm", 1e-3, (Entity("ell", c),)), tmp_path / "l.json"
+    )
     data = inspect_json(path, capsys)
     (b,) = data["entities"][0]["breakpoints"]
-    assert (b["u"], b["continuity"], b["kink_angle_deg"]) == (1.0, 0, pytest.approx(90.0, abs=1e-12))
+    assert (b["u"], b["continuity"], b["kink_angle_deg"]) == (
+        1.0,
+        0,
+        pytest.approx(90.0, abs=1e-12),
+    )
     assert data["entities"][0]["length"] == pytest.approx(2e-3)
 
 
-@pytest.mark.parametrize("path", MALFORMED or [Path("no-malformed-files-yet")], ids=lambda p: p.name)
+def test_malformed_files_are_there():
+    # Guards the parametrisation below against silently collecting nothing.
+    assert len(MALFORMED) >= 10
+
+
+@pytest.mark.parametrize("path", MALFORMED, ids=lambda p: p.name)
 def test_malformed_one_line_exit_2(path, capsys):
-    if not path.exists():
-        pytest.skip("tests/data/malformed not landed yet")
     assert main(["inspect", str(path), "--json"]) == 2
     out, err = capsys.readouterr()
     assert out == "" and err.count("\n") == 1 and err.startswith("icada: error: ")
@@ -179,8 +200,13 @@ def test_subprocess_has_no_traceback(name):
     bad = ROOT / "tests" / "data" / "malformed" / name
     if not bad.exists():
         pytest.skip(f"{name} not landed yet")
-    proc = subprocess.run([sys.executable, "-m", "icada.cli", "inspect", str(bad)],
-                          capture_output=True, text=True, timeout=120, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "icada.cli", "inspect", str(bad)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
 
@@ -189,9 +215,15 @@ def test_subprocess_has_no_traceback(name):
 def test_subprocess_json_is_the_only_stdout(ext):
     # The OpenCascade readers print progress from C++ to fd 1; --json must stay one clean object.
     path = sample("chain", ext)
-    proc = subprocess.run([sys.executable, "-m", "icada.cli", "inspect", str(path), "--json"],
-                          capture_output=True, text=True, timeout=120, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "icada.cli", "inspect", str(path), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert proc.returncode == 0 and proc.stdout.count("\n") == 1
     data = json.loads(proc.stdout)
-    np.testing.assert_allclose([b["kink_angle_deg"] for b in data["entities"][0]["breakpoints"]],
-                               CHAIN_ANGLES, atol=1e-7)
+    np.testing.assert_allclose(
+        [b["kink_angle_deg"] for b in data["entities"][0]["breakpoints"]], CHAIN_ANGLES, atol=1e-7
+    )

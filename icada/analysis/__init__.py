@@ -17,5 +17,14 @@ from icada.analysis.junctions import L_RANGE_DEG, End, Group
 from icada.analysis.report import EntityReport, Report, analyse
 from icada.analysis.table import format_table
 
-__all__ = ["End", "EntityReport", "Flag", "Group", "KnotRecord", "L_RANGE_DEG", "Report", "analyse",
-           "format_table"]
+__all__ = [
+    "End",
+    "EntityReport",
+    "Flag",
+    "Group",
+    "KnotRecord",
+    "L_RANGE_DEG",
+    "Report",
+    "analyse",
+    "format_table",
+]

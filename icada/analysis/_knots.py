@@ -50,7 +50,9 @@ def n_spans(knots: np.ndarray, p: int) -> int:
     return int(breakpoints(knots, p)[0].size + 1)
 
 
-def insertion_matrix(knots: np.ndarray, p: int, u: float, times: int) -> tuple[np.ndarray, np.ndarray]:
+def insertion_matrix(
+    knots: np.ndarray, p: int, u: float, times: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Boehm knot insertion as a matrix acting on (homogeneous) control points.
 
     Parameters

@@ -11,12 +11,17 @@ derivative when control points repeat.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.interpolate import BSpline
 
 from icada.analysis._knots import breakpoints, full_index, homogeneous, insertion_matrix
 from icada.tolerances import ANGLE_TOL_DEG
+
+if TYPE_CHECKING:
+    from icada.geometry.curve import BSplineCurve
+    from icada.geometry.surface import BSplineSurface
 
 __all__ = [
     "KnotRecord",
@@ -111,7 +116,9 @@ def _leg(P: np.ndarray, i: int, step: int, tol: float) -> np.ndarray:
     return out
 
 
-def _one_sided(Pw: np.ndarray, knots: np.ndarray, p: int, u: float, m: int, tol: float):
+def _one_sided(
+    Pw: np.ndarray, knots: np.ndarray, p: int, u: float, m: int, tol: float
+) -> tuple[np.ndarray, int, int]:
     """Refine `Pw` (first axis = the parameter direction) to multiplicity p at `u`.
 
     Returns the Cartesian refined polygon and the left/right interpolated-point indices.
@@ -122,7 +129,7 @@ def _one_sided(Pw: np.ndarray, knots: np.ndarray, p: int, u: float, m: int, tol:
     return P, il, ir
 
 
-def curve_knots(curve, tol: float) -> list[KnotRecord]:
+def curve_knots(curve: BSplineCurve, tol: float) -> list[KnotRecord]:
     """Continuity records of every interior breakpoint of a curve.
 
     Parameters
@@ -144,12 +151,16 @@ def curve_knots(curve, tol: float) -> list[KnotRecord]:
         angle = float(angle_deg(_leg(P, il, -1, tol), _leg(P, ir, +1, tol)))
         gap = np.linalg.norm(P[il] - P[ir]) > tol
         records.append(
-            KnotRecord(float(u), int(m), p - int(m), bool(angle <= ANGLE_TOL_DEG and not gap), angle)
+            KnotRecord(
+                float(u), int(m), p - int(m), bool(angle <= ANGLE_TOL_DEG and not gap), angle
+            )
         )
     return records
 
 
-def curve_end_tangents(curve, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def curve_end_tangents(
+    curve: BSplineCurve, tol: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """End points and tangent directions at the start (right limit) and end (left limit).
 
     Returns
@@ -179,7 +190,7 @@ def _samples(knots: np.ndarray, q: int, per_span: int = 4) -> np.ndarray:
     return np.unique((brk[:-1, None] + np.diff(brk)[:, None] * s[None, :]).ravel())
 
 
-def surface_knot_lines(surface, direction: int, tol: float) -> list[KnotRecord]:
+def surface_knot_lines(surface: BSplineSurface, direction: int, tol: float) -> list[KnotRecord]:
     """Tangent-plane continuity along every interior knot line of one parameter direction.
 
     Parameters
@@ -209,8 +220,18 @@ def surface_knot_lines(surface, direction: int, tol: float) -> list[KnotRecord]:
     return records
 
 
-def _crease(Pw, ku, kv, p, q, u, m, vs, tol) -> tuple[float, bool]:
-    """Largest angle between the left and right normals along the line ``u``, and whether it gaps."""
+def _crease(
+    Pw: np.ndarray,
+    ku: np.ndarray,
+    kv: np.ndarray,
+    p: int,
+    q: int,
+    u: float,
+    m: int,
+    vs: np.ndarray,
+    tol: float,
+) -> tuple[float, bool]:
+    """Largest angle between the left and right normals along the line ``u``; whether it gaps."""
     A, t = insertion_matrix(ku, p, u, max(p - m, 0))
     rows = np.tensordot(A, Pw, axes=(1, 0))  # (n_rows, nv+1, d+1), homogeneous
     il, ir = full_index(t, p, u)

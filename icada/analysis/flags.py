@@ -14,9 +14,14 @@ unit                       info      the file's length unit is not metres, or un
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from icada.analysis.junctions import Group
+    from icada.analysis.report import EntityReport
+    from icada.geometry.model import CadModel
 
 __all__ = ["Flag", "all_flags"]
 
@@ -41,64 +46,91 @@ class Flag:
 
     def to_json(self) -> dict[str, Any]:
         """The flag object of the ``--json`` schema."""
-        return {"code": self.code, "severity": self.severity, "entity": self.entity, "u": self.u,
-                "message": self.message}
+        return {
+            "code": self.code,
+            "severity": self.severity,
+            "entity": self.entity,
+            "u": self.u,
+            "message": self.message,
+        }
 
 
-_PIN = ("to a B-spline this is a pin with a free relative rotation; a rigid corner needs an ANCF "
-        "gradient transformation (thesis Eq. 3.7)")
+_PIN = (
+    "to a B-spline this is a pin with a free relative rotation; a rigid corner needs an ANCF "
+    "gradient transformation (thesis Eq. 3.7)"
+)
 
 
 def _unit_flags(model) -> Iterator[Flag]:
-    unit = str(model.length_unit).strip()
+    unit, mpu = str(model.length_unit).strip(), model.metres_per_unit
     if unit.lower() in _UNDECLARED:
-        yield Flag("unit", "info", "", None,
-                   f"The file declares no length unit; lengths assume {model.metres_per_unit:g} m per unit.")
+        msg = f"The file declares no length unit; lengths assume {mpu:g} m per unit."
+        yield Flag("unit", "info", "", None, msg)
     elif unit.lower() not in ("m", "metre", "metres", "meter", "meters"):
-        yield Flag("unit", "info", "", None,
-                   f"The file's length unit is {unit} ({model.metres_per_unit:g} m); reports are in metres.")
+        msg = f"The file's length unit is {unit} ({mpu:g} m); reports are in metres."
+        yield Flag("unit", "info", "", None, msg)
+
+
+def _knot_flags(rep, name: str) -> Iterator[Flag]:
+    what = "kinks" if rep.kind == "curve" else "creases"
+    for direction, records in zip("uv", rep.knots, strict=False):
+        line = "knot u" if rep.kind == "curve" else f"knot line {direction}"
+        for k in records:
+            if k.continuity <= 0 and not k.tangent_continuous:
+                angle = f"{k.kink_angle_deg:.6g}"
+                msg = f"{name} {what} by {angle} deg at the C0 {line} = {k.u:g}; {_PIN}."
+                yield Flag("structural-discontinuity", "warning", rep.id, k.u, msg)
+    if rep.seam_kink_deg:
+        msg = f"Closed {name.lower()} kinks by {rep.seam_kink_deg:.6g} deg at its seam; {_PIN}."
+        yield Flag("structural-discontinuity", "warning", rep.id, None, msg)
 
 
 def _entity_flags(rep) -> Iterator[Flag]:
+    name = f"{rep.kind.capitalize()} {rep.id}"
     if rep.rational:
-        yield Flag("rational", "info", rep.id, None,
-                   f"{rep.kind.capitalize()} {rep.id} is rational; polynomial ANCF elements will approximate it.")
-    high = [p for p in rep.degree if p > 3]
-    if high:
-        yield Flag("degree", "warning", rep.id, None,
-                   f"{rep.kind.capitalize()} {rep.id} has degree {max(high)} > 3; cubic ANCF elements will approximate it.")
-    elif any(p < 3 for p in rep.degree):
-        yield Flag("degree", "info", rep.id, None,
-                   f"{rep.kind.capitalize()} {rep.id} has degree {min(rep.degree)} < 3; it will be elevated to cubic exactly.")
-    for direction, records in zip("uv", rep.knots):
-        for k in records:
-            if k.continuity <= 0 and not k.tangent_continuous:
-                where = f"knot u = {k.u:g}" if rep.kind == "curve" else f"knot line {direction} = {k.u:g}"
-                what = "kinks" if rep.kind == "curve" else "creases"
-                yield Flag("structural-discontinuity", "warning", rep.id, k.u,
-                           f"{rep.kind.capitalize()} {rep.id} {what} by {k.kink_angle_deg:.6g} deg at the C0 "
-                           f"{where}; {_PIN}.")
-    if rep.seam_kink_deg is not None and rep.seam_kink_deg > 0.0:
-        yield Flag("structural-discontinuity", "warning", rep.id, None,
-                   f"Closed curve {rep.id} kinks by {rep.seam_kink_deg:.6g} deg at its seam; {_PIN}.")
+        msg = f"{name} is rational; polynomial ANCF elements will approximate it."
+        yield Flag("rational", "info", rep.id, None, msg)
+    high = max(rep.degree)
+    if high > 3:
+        msg = f"{name} has degree {high} > 3; cubic ANCF elements will approximate it."
+        yield Flag("degree", "warning", rep.id, None, msg)
+    elif min(rep.degree) < 3:
+        msg = f"{name} has degree {min(rep.degree)} < 3; it will be elevated to cubic exactly."
+        yield Flag("degree", "info", rep.id, None, msg)
+    yield from _knot_flags(rep, name)
 
 
 def _junction_flags(junction, mpu: float) -> Iterator[Flag]:
     at = ", ".join(f"{x * mpu:.6g}" for x in junction.point)
     names = [m.entity for m in junction.members]
     if junction.kind == "T":
-        through = [m.entity for m in junction.members if m not in junction.branches]
+        through = " and ".join(m.entity for m in junction.members if m not in junction.branches)
         for b in junction.branches:
-            yield Flag("t-junction", "warning", b.entity, b.u,
-                       f"The {b.at} of {b.entity} meets {' and '.join(through)} at ({at}) m in a T-junction; "
-                       "the mesh needs a joint there.")
+            msg = (
+                f"The {b.at} of {b.entity} meets {through} at ({at}) m in a T-junction; "
+                "the mesh needs a joint there."
+            )
+            yield Flag("t-junction", "warning", b.entity, b.u, msg)
     elif junction.kind in ("L", "V") and len(set(names)) > 1:
-        yield Flag("corner", "info", names[0], junction.members[0].u,
-                   f"{' and '.join(names)} meet in a {junction.kind} corner at ({at}) m.")
+        msg = f"{' and '.join(names)} meet in a {junction.kind} corner at ({at}) m."
+        yield Flag("corner", "info", names[0], junction.members[0].u, msg)
 
 
-def all_flags(model, entities, junctions) -> list[Flag]:
-    """Every flag of a model, model-level first, then per entity, then per junction."""
+def all_flags(
+    model: CadModel, entities: Sequence[EntityReport], junctions: Sequence[Group]
+) -> list[Flag]:
+    """Every flag of a model: model-level first, then per entity, then per junction.
+
+    Parameters
+    ----------
+    model : CadModel
+    entities : sequence of EntityReport
+    junctions : sequence of Group
+
+    Returns
+    -------
+    list of Flag
+    """
     out = list(_unit_flags(model))
     for rep in entities:
         out.extend(_entity_flags(rep))

@@ -14,13 +14,18 @@ For three or more ends without a collinear pair, the smallest pairwise angle dec
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import combinations
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from icada.analysis.continuity import angle_deg, curve_end_tangents
 from icada.tolerances import ANGLE_TOL_DEG, KNOT_TOL
+
+if TYPE_CHECKING:
+    from icada.geometry.model import CadModel, Entity, Vertex
 
 __all__ = ["End", "Group", "find_junctions", "classify", "L_RANGE_DEG"]
 
@@ -71,7 +76,7 @@ def _unit(x: np.ndarray) -> np.ndarray:
     return x / n if n > 0 else x
 
 
-def curve_ends(entities, point_tol: float) -> list[End]:
+def curve_ends(entities: Sequence[Entity], point_tol: float) -> list[End]:
     """Start and end members of every curve entity (surfaces are skipped)."""
     ends = []
     for ent in entities:
@@ -85,7 +90,7 @@ def curve_ends(entities, point_tol: float) -> list[End]:
     return ends
 
 
-def _cluster(ends: list[End], vertices, tol: float) -> list[list[End]]:
+def _cluster(ends: list[End], vertices: Sequence[Vertex] | None, tol: float) -> list[list[End]]:
     """Group coincident ends: the kernel's vertices when given, then merged geometrically."""
     seeds = [[e] for e in ends]
     if vertices is not None:
@@ -106,7 +111,7 @@ def _cluster(ends: list[End], vertices, tol: float) -> list[list[End]]:
     return groups
 
 
-def _interior_hits(group: list[End], curves: dict, tol: float) -> list[End]:
+def _interior_hits(group: list[End], curves: dict[str, Any], tol: float) -> list[End]:
     """Interior points of other curves on which an end of this group lies (closest point)."""
     hits = []
     own = {e.entity for e in group}
@@ -132,7 +137,10 @@ def classify(members: list[End]) -> Group:
     ends = [m for m in members if m.at != "interior"]
     if len(ends) < len(members):
         return Group("T", tuple(members), tuple(ends))
-    pairs = {(i, j): float(angle_deg(ends[i].away, ends[j].away)) for i, j in combinations(range(len(ends)), 2)}
+    pairs = {
+        (i, j): float(angle_deg(ends[i].away, ends[j].away))
+        for i, j in combinations(range(len(ends)), 2)
+    }
     collinear = [ij for ij, ang in pairs.items() if ang >= 180.0 - ANGLE_TOL_DEG]
     if len(ends) >= 3 and collinear:
         through = set(collinear[0])
@@ -144,7 +152,7 @@ def classify(members: list[End]) -> Group:
     return Group("L" if lo <= theta <= hi else "V", tuple(members), ())
 
 
-def find_junctions(model, point_tol: float, junction_tol: float) -> list[Group]:
+def find_junctions(model: CadModel, point_tol: float, junction_tol: float) -> list[Group]:
     """All junctions of a model's curves.
 
     Parameters

@@ -7,12 +7,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from icada.analysis._knots import full_index, homogeneous, insertion_matrix, n_spans
-from icada.analysis.flags import Flag, all_flags
 from icada.analysis.continuity import (
     KnotRecord,
     angle_deg,
@@ -20,13 +19,24 @@ from icada.analysis.continuity import (
     curve_knots,
     surface_knot_lines,
 )
+from icada.analysis.flags import Flag, all_flags
 from icada.analysis.junctions import Group, find_junctions
 from icada.tolerances import ANGLE_TOL_DEG, JUNCTION_TOL, POINT_TOL
+
+if TYPE_CHECKING:
+    from icada.geometry.model import CadModel, Entity
 
 __all__ = ["EntityReport", "Flag", "Report", "analyse", "FORMAT_NAMES"]
 
 #: CadModel.format -> the name reported by ``icada inspect``.
-FORMAT_NAMES = {"step": "STEP", "iges": "IGES", "brep": "BREP", "3dm": "3DM", "dxf": "DXF", "json": "JSON"}
+FORMAT_NAMES = {
+    "step": "STEP",
+    "iges": "IGES",
+    "brep": "BREP",
+    "3dm": "3DM",
+    "dxf": "DXF",
+    "json": "JSON",
+}
 
 
 @dataclass(frozen=True)
@@ -34,8 +44,8 @@ class EntityReport:
     """Continuity summary of one entity.
 
     Curves carry scalars/one knot list; surfaces carry pairs ``(u, v)`` and two knot lists.
-    ``length`` is in metres (None for surfaces); ``seam_kink_deg`` is the tangent jump at the seam of
-    a closed, non-periodic curve (None otherwise).
+    ``length`` is in metres (None for surfaces); ``seam_kink_deg`` is the tangent jump at the seam
+    of a closed, non-periodic curve (None otherwise).
     """
 
     id: str
@@ -122,12 +132,12 @@ class Report:
         }
 
 
-def _declared(entity, key: str, kernel):
+def _declared(entity: Entity, key: str, kernel: Any) -> bool | tuple[bool, ...]:
     value = entity.declared.get(key, kernel)
     return tuple(bool(v) for v in value) if isinstance(value, (tuple, list)) else bool(value)
 
 
-def _curve_report(entity, tol: float, mpu: float) -> EntityReport:
+def _curve_report(entity: Entity, tol: float, mpu: float) -> EntityReport:
     g = entity.geometry
     p = int(g.degree)
     x0, t0, x1, t1 = curve_end_tangents(g, tol)
@@ -138,9 +148,16 @@ def _curve_report(entity, tol: float, mpu: float) -> EntityReport:
         kink = float(angle_deg(t1, t0))
         seam = kink if kink > ANGLE_TOL_DEG else 0.0
     return EntityReport(
-        id=entity.id, kind="curve", degree=(p,), rational=bool(g.rational), periodic=periodic,
-        closed=closed, n_bezier_segments=n_spans(g.knots, p), knots=(tuple(curve_knots(g, tol)),),
-        length=float(g.length()) * mpu, seam_kink_deg=seam,
+        id=entity.id,
+        kind="curve",
+        degree=(p,),
+        rational=bool(g.rational),
+        periodic=periodic,
+        closed=closed,
+        n_bezier_segments=n_spans(g.knots, p),
+        knots=(tuple(curve_knots(g, tol)),),
+        length=float(g.length()) * mpu,
+        seam_kink_deg=seam,
     )
 
 
@@ -164,18 +181,22 @@ def _surface_closed(g, tol: float) -> tuple[bool, bool]:
     return out[0], out[1]
 
 
-def _surface_report(entity, tol: float) -> EntityReport:
+def _surface_report(entity: Entity, tol: float) -> EntityReport:
     g = entity.geometry
     p, q = (int(x) for x in g.degree)
     return EntityReport(
-        id=entity.id, kind="surface", degree=(p, q), rational=bool(g.rational),
-        periodic=_declared(entity, "periodic", tuple(g.periodic)), closed=_surface_closed(g, tol),
+        id=entity.id,
+        kind="surface",
+        degree=(p, q),
+        rational=bool(g.rational),
+        periodic=_declared(entity, "periodic", tuple(g.periodic)),
+        closed=_surface_closed(g, tol),
         n_bezier_segments=(n_spans(g.knots[0], p), n_spans(g.knots[1], q)),
         knots=(tuple(surface_knot_lines(g, 0, tol)), tuple(surface_knot_lines(g, 1, tol))),
     )
 
 
-def analyse(model) -> Report:
+def analyse(model: CadModel) -> Report:
     """Continuity, junctions and flags of every entity of a CAD model.
 
     Parameters
@@ -190,13 +211,19 @@ def analyse(model) -> Report:
     diag = model.diagonal if model.entities else 1.0
     point_tol = POINT_TOL * diag
     entities = tuple(
-        _curve_report(e, point_tol, model.metres_per_unit) if e.kind == "curve" else _surface_report(e, point_tol)
+        _curve_report(e, point_tol, model.metres_per_unit)
+        if e.kind == "curve"
+        else _surface_report(e, point_tol)
         for e in model.entities
     )
     junctions = tuple(find_junctions(model, point_tol, JUNCTION_TOL * diag))
     flags = tuple(all_flags(model, entities, junctions))
     return Report(
-        file=str(model.file), format=FORMAT_NAMES.get(str(model.format).lower(), str(model.format).upper()),
-        length_unit=str(model.length_unit), metres_per_unit=float(model.metres_per_unit),
-        entities=entities, junctions=junctions, flags=flags,
+        file=str(model.file),
+        format=FORMAT_NAMES.get(str(model.format).lower(), str(model.format).upper()),
+        length_unit=str(model.length_unit),
+        metres_per_unit=float(model.metres_per_unit),
+        entities=entities,
+        junctions=junctions,
+        flags=flags,
     )

@@ -12,16 +12,20 @@ from collections.abc import Iterator
 __all__ = ["add_parser", "run"]
 
 
-def add_parser(subparsers) -> None:
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``inspect`` on the dispatcher's subparsers."""
     p = subparsers.add_parser(
         "inspect",
         help="report continuity, kinks, junctions and flags of a CAD file",
-        description="Report per-entity breakpoints and continuity, junctions between curves and flags "
-        "that matter for ANCF conversion.",
+        description="Report per-entity breakpoints and continuity, junctions between curves "
+        "and flags that matter for ANCF conversion.",
     )
     p.add_argument("file", help="CAD file: .step/.stp, .iges/.igs, .brep, .3dm, .dxf or .json")
-    p.add_argument("--json", action="store_true", help="print exactly one JSON object (schema in docs/inspect.md)")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print exactly one JSON object (schema in docs/inspect.md)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
