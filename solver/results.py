@@ -1,14 +1,14 @@
 """Versioned HDF5 results: streamed in blocks, readable after a crash, renamed atomically.
 
-Layout (docs/results-format.md): ``/times (k,)``, ``/q (k, n)``, ``/v (k, n)``,
-``/probes/<name>/t (k,)`` and ``/value (k, ...)``, ``/settings`` (one JSON string attribute per key),
-``/mesh`` (written by the mesh module through the ``mesh_writer`` hook) and root attributes
-``format``, ``format_version``, versions, ``status`` and the work counters.
+Layout (docs/results-format.md): ``/times (k,)``, ``/q (k, n)``, ``/v (k, n)``, ``/probes/<name>/t
+(k,)`` and ``/value (k, ...)``, ``/settings`` (one JSON string attribute per key), ``/mesh``
+(written by the mesh module through the ``mesh_writer`` hook) and root attributes ``format``,
+``format_version``, versions, ``status`` and the work counters.
 
-While running, the file is ``<path>.tmp-<pid>`` opened in HDF5 SWMR mode: every block is flushed with
-ordered metadata writes, so a killed process leaves a file any reader can open holding all outputs up
-to the last flush (``status = "running"``). :meth:`ResultWriter.close` records ``"complete"`` or
-``"failed: <message>"`` and moves the file to ``path`` with :func:`os.replace`.
+While running, the file is ``<path>.tmp-<pid>`` opened in HDF5 SWMR mode: every block is flushed
+with ordered metadata writes, so a killed process leaves a file any reader can open holding all
+outputs up to the last flush (``status = "running"``). :meth:`ResultWriter.close` records
+``"complete"`` or ``"failed: <message>"`` and moves the file to ``path`` with :func:`os.replace`.
 """
 
 from __future__ import annotations
@@ -50,12 +50,17 @@ class ResultWriter:
     block : int
         Outputs buffered in memory before a write + flush.
     flush_interval : float
-        Also write + flush when this many seconds [wall] have passed since the last flush, so a crash
-        loses at most that much of a slow run.
+        Also write + flush when this many seconds [wall] have passed since the last flush, so a
+        crash loses at most that much of a slow run.
     """
 
-    def __init__(self, path, mesh_writer: Callable[[h5py.Group], None] | None = None,
-                 block: int = 256, flush_interval: float = 1.0) -> None:
+    def __init__(
+        self,
+        path,
+        mesh_writer: Callable[[h5py.Group], None] | None = None,
+        block: int = 256,
+        flush_interval: float = 1.0,
+    ) -> None:
         self.path = Path(path)
         self.partial_path = self.path.with_name(f"{self.path.name}.tmp-{os.getpid()}")
         self.mesh_writer = mesh_writer
@@ -71,18 +76,31 @@ class ResultWriter:
         """True between :meth:`open` and :meth:`close`."""
         return self._file is not None and not self.closed
 
-    def open(self, n: int, probe_shapes: dict[str, tuple[int, ...]] | None = None,
-             settings: dict | None = None) -> None:
+    def open(
+        self,
+        n: int,
+        probe_shapes: dict[str, tuple[int, ...]] | None = None,
+        settings: dict | None = None,
+    ) -> None:
         """Create the partial file with empty, resizable datasets and start SWMR streaming."""
         from solver import __version__
 
         f = h5py.File(self.partial_path, "w", libver="latest")
-        f.attrs.update({
-            "format": FORMAT, "format_version": FORMAT_VERSION, "solver_version": __version__,
-            "h5py_version": h5py.version.version, "hdf5_version": h5py.version.hdf5_version,
-            "numpy_version": np.__version__, "status": "running", "n_coordinates": n,
-            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        })
+        f.attrs.update(
+            {
+                "format": FORMAT,
+                "format_version": FORMAT_VERSION,
+                "solver_version": __version__,
+                "h5py_version": h5py.version.version,
+                "hdf5_version": h5py.version.hdf5_version,
+                "numpy_version": np.__version__,
+                "status": "running",
+                "n_coordinates": n,
+                "created": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                    timespec="seconds"
+                ),
+            }
+        )
         rows = _chunk_rows(n)
         f.create_dataset("times", (0,), "f8", maxshape=(None,), chunks=(256,))
         for name in ("q", "v"):
@@ -92,8 +110,13 @@ class ResultWriter:
             g = probes.create_group(name)
             g.create_dataset("t", (0,), "f8", maxshape=(None,), chunks=(256,))
             width = int(np.prod(shape))
-            g.create_dataset("value", (0, *shape), "f8", maxshape=(None, *shape),
-                             chunks=(_chunk_rows(width), *shape))
+            g.create_dataset(
+                "value",
+                (0, *shape),
+                "f8",
+                maxshape=(None, *shape),
+                chunks=(_chunk_rows(width), *shape),
+            )
             self._probe_names.append(name)
         s = f.create_group("settings")
         for key, value in (settings or {}).items():
@@ -109,10 +132,13 @@ class ResultWriter:
         values = {k: np.asarray(x, dtype=float) for k, x in (probes or {}).items()}
         for name, x in (("q", q), ("v", v), *values.items()):
             if not np.all(np.isfinite(x)):
-                raise SolverError(f"results {self.path}: non-finite {name} at t = {t:.9g} not written")
+                raise SolverError(
+                    f"results {self.path}: non-finite {name} at t = {t:.9g} not written"
+                )
         self._buffer.append((float(t), np.array(q, dtype=float), np.array(v, dtype=float), values))
         if len(self._buffer) >= self.block or (
-                time.monotonic() - self._last_flush >= self.flush_interval):
+            time.monotonic() - self._last_flush >= self.flush_interval
+        ):
             self.flush()
 
     def flush(self) -> None:
@@ -121,9 +147,11 @@ class ResultWriter:
         if f is None or not self._buffer:
             return
         k0, k = f["times"].shape[0], len(self._buffer)
-        columns = {"times": np.array([b[0] for b in self._buffer]),
-                   "q": np.stack([b[1] for b in self._buffer]),
-                   "v": np.stack([b[2] for b in self._buffer])}
+        columns = {
+            "times": np.array([b[0] for b in self._buffer]),
+            "q": np.stack([b[1] for b in self._buffer]),
+            "v": np.stack([b[2] for b in self._buffer]),
+        }
         for name in self._probe_names:
             columns[f"probes/{name}/t"] = columns["times"]
             columns[f"probes/{name}/value"] = np.stack([b[3][name] for b in self._buffer])
@@ -219,10 +247,14 @@ def read_results(path) -> Results:
             raise SolverError(f"results {path}: not an {FORMAT} file")
         version = int(f.attrs["format_version"])
         if version > FORMAT_VERSION:
-            raise SolverError(f"results {path}: format_version {version} is newer than {FORMAT_VERSION}")
+            raise SolverError(
+                f"results {path}: format_version {version} is newer than {FORMAT_VERSION}"
+            )
         k = min(f["times"].shape[0], f["q"].shape[0], f["v"].shape[0])
         probes = {name: (g["t"][:k], g["value"][:k]) for name, g in f["probes"].items()}
         settings = {key: json.loads(value) for key, value in f["settings"].attrs.items()}
-        attrs = {key: (value.item() if isinstance(value, np.generic) else value)
-                 for key, value in f.attrs.items()}
+        attrs = {
+            key: (value.item() if isinstance(value, np.generic) else value)
+            for key, value in f.attrs.items()
+        }
         return Results(path, f["times"][:k], f["q"][:k], f["v"][:k], probes, settings, attrs)

@@ -116,9 +116,18 @@ class _Progress:
         self.callback(t, steps / elapsed, eta)
 
 
-def simulate(system: MechanicalSystem, t_span, q0, v0=None, method="hht", output_times=None,
-             probes: Mapping[str, Callable] | None = None, writer=None,
-             progress: Callable[[float, float, float], None] | None = None, **options) -> Result:
+def simulate(
+    system: MechanicalSystem,
+    t_span,
+    q0,
+    v0=None,
+    method="hht",
+    output_times=None,
+    probes: Mapping[str, Callable] | None = None,
+    writer=None,
+    progress: Callable[[float, float, float], None] | None = None,
+    **options,
+) -> Result:
     """Integrate ``system`` over ``t_span`` and record the state at ``output_times``.
 
     Parameters
@@ -158,16 +167,23 @@ def simulate(system: MechanicalSystem, t_span, q0, v0=None, method="hht", output
         for k, t_out in enumerate(ts):
             try:
                 q, v = integrator.advance_to(t_out) if t_out > t0 else (integrator.q, integrator.v)
-                values = {name: np.asarray(fn(t_out, q, v), dtype=float) for name, fn in probes.items()}
+                values = {
+                    name: np.asarray(fn(t_out, q, v), dtype=float) for name, fn in probes.items()
+                }
                 for name, x in values.items():
                     if not np.all(np.isfinite(x)):
-                        raise DivergenceError(f"divergence at t = {t_out:.9g}: non-finite probe {name}")
+                        raise DivergenceError(
+                            f"divergence at t = {t_out:.9g}: non-finite probe {name}"
+                        )
             except DivergenceError as exc:
                 message, ok = str(exc), False
                 break
             if k == 0 and writer is not None:
-                writer.open(system.n, {n: x.shape for n, x in values.items()},
-                            {"method": cls.__name__, "t_span": [t0, t1], **options})
+                writer.open(
+                    system.n,
+                    {n: x.shape for n, x in values.items()},
+                    {"method": cls.__name__, "t_span": [t0, t1], **options},
+                )
             if writer is not None:
                 writer.append(t_out, q, v, values)
             rec_t.append(t_out), rec_q.append(q.copy()), rec_v.append(v.copy())
@@ -184,9 +200,14 @@ def simulate(system: MechanicalSystem, t_span, q0, v0=None, method="hht", output
         writer.close("complete" if ok else f"failed: {message}", counters)
     n = system.n
     return Result(
-        success=ok, status=0 if ok else -1, message=message, t=np.array(rec_t),
-        q=np.array(rec_q).reshape(-1, n), v=np.array(rec_v).reshape(-1, n),
-        probes={name: np.array(x) for name, x in rec_p.items()}, counters=counters,
+        success=ok,
+        status=0 if ok else -1,
+        message=message,
+        t=np.array(rec_t),
+        q=np.array(rec_q).reshape(-1, n),
+        v=np.array(rec_v).reshape(-1, n),
+        probes={name: np.array(x) for name, x in rec_p.items()},
+        counters=counters,
     )
 
 

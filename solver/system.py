@@ -5,12 +5,12 @@ eliminated) and obeys
 
 .. math:: M \\ddot q = Q(t, q, \\dot q) - \\Phi_q^T \\lambda, \\qquad \\Phi(t, q) = 0,
 
-with a constant sparse SPD mass matrix ``M (n, n)``, the generalized forces ``Q`` (external + elastic +
-damping) and ``m`` optional nonlinear constraints ``Φ``. Tangents are ``K = -∂Q/∂q`` and
+with a constant sparse SPD mass matrix ``M (n, n)``, the generalized forces ``Q`` (external +
+elastic + damping) and ``m`` optional nonlinear constraints ``Φ``. Tangents are ``K = -∂Q/∂q`` and
 ``C = -∂Q/∂v``. For static problems ``t`` plays the load factor: ``forces(t=λ, q, 0)``.
 
-Subclasses implement the underscored hooks (``_forces``, ``_tangent``, ...); the public methods count
-calls (``nfev``, ``njev``) so integrators can report work.
+Subclasses implement the underscored hooks (``_forces``, ``_tangent``, ...); the public methods
+count calls (``nfev``, ``njev``) so integrators can report work.
 """
 
 from __future__ import annotations
@@ -36,8 +36,9 @@ __all__ = [
 ]
 
 #: Up to this many coordinates the mass matrix is factorised densely (LAPACK Cholesky): below a few
-#: thousand unknowns a dense ``cho_factor`` is faster than SuperLU and exact SPD. Above it, SuperLU on
-#: the sparse (banded for ANCF meshes) matrix keeps memory linear. scipy has no sparse Cholesky.
+#: thousand unknowns a dense ``cho_factor`` is faster than SuperLU and exact SPD. Above it,
+#: SuperLU on the sparse (banded for ANCF meshes) matrix keeps memory linear. scipy has no sparse
+#: Cholesky.
 DENSE_MASS_LIMIT = 1500
 
 
@@ -129,7 +130,8 @@ class MechanicalSystem:
     def constraint_acceleration_rhs(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Right side ``γ (m,)`` of ``Φ_q a = γ`` for scleronomic constraints: ``γ = −(Φ_q v)_q v``.
 
-        The default takes the directional derivative of ``Φ_q v`` along ``v`` by central differences;
+        The default takes the directional derivative of ``Φ_q v`` along ``v`` by central
+        differences;
         subclasses with rheonomic constraints or a closed form override it.
         """
         if self.n_constraints == 0:
@@ -230,7 +232,8 @@ class DuffingSystem(MechanicalSystem):
 
 
 class CartesianPendulum(MechanicalSystem):
-    """Rigid planar pendulum in Cartesian coordinates ``q = (x, y)``, constraint ``½(x²+y²−L²) = 0``.
+    """Rigid planar pendulum in Cartesian coordinates ``q = (x, y)``, constraint ``½(x²+y²−L²) =
+    0``.
 
     Point mass ``m`` [kg] on a massless rod ``L`` [m], gravity ``g`` [m/s²] along −y.
     """
@@ -300,7 +303,8 @@ class VonMisesTruss(MechanicalSystem):
         return sp.csr_matrix(S @ Kx @ S), sp.csr_matrix((2, 2))
 
     def load_at(self, w: float) -> float:
-        """Closed-form load ``P(w)`` [N] in equilibrium at sag ``w`` [m] (symmetric branch, u = 0)."""
+        """Closed-form load ``P(w)`` [N] in equilibrium at sag ``w`` [m] (symmetric branch, u =
+        0)."""
         y = self.h - w
         ell = np.hypot(self.a, y)
         return float(2.0 * self.EA * (self.l0 - ell) / self.l0 * y / ell)

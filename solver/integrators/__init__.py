@@ -1,4 +1,6 @@
-"""Time integrators (OdeSolver-shaped) and static load stepping for :class:`solver.system.MechanicalSystem`.
+"""Time integrators (OdeSolver-shaped) and static load stepping.
+
+They drive a :class:`solver.system.MechanicalSystem`.
 
 >>> import numpy as np
 >>> from solver.system import LinearSystem

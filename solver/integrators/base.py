@@ -21,7 +21,9 @@ def warn_extraneous(extraneous: dict, cls: type) -> None:
     """Warn about options the integrator does not know (as scipy's ``solve_ivp`` does)."""
     if extraneous:
         names = ", ".join(f"`{k}`" for k in extraneous)
-        warnings.warn(f"{cls.__name__}: ignoring unknown options: {names}", UserWarning, stacklevel=3)
+        warnings.warn(
+            f"{cls.__name__}: ignoring unknown options: {names}", UserWarning, stacklevel=3
+        )
 
 
 def check_finite(t: float, **arrays: np.ndarray) -> None:
@@ -136,7 +138,9 @@ class FixedStepIntegrator(Integrator):
         self.h = float(h)
         self.min_step = self.h / 2**12 if min_step is None else float(min_step)
         if not 0 < self.min_step <= self.h:
-            raise SolverError(f"{type(self).__name__}: `min_step` must be in (0, h], got {min_step}")
+            raise SolverError(
+                f"{type(self).__name__}: `min_step` must be in (0, h], got {min_step}"
+            )
         self._h_land = self.h  # step that lands on the current stop time
         self._h_cap = np.inf  # cap left by step halving, relaxed again after successes
         self._t_stop = self.t_bound

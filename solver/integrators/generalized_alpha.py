@@ -10,9 +10,9 @@ Both are the one-step family (convention of ancf-reference.md §7, weights on th
     q_{n+1} = q_n + h v_n + h^2[(½-β) a_n + β a_{n+1}], \\quad
     v_{n+1} = v_n + h[(1-γ) a_n + γ a_{n+1}].
 
-HHT-α is ``α_m = 0, α_f = −α``; weighting the constraint forces like the applied forces and enforcing
-``Φ = 0`` at position level is the HHT-I3 scheme of Negrut et al. (2007, JCND 2:73–85). Newton solves
-for ``(a_{n+1}, λ_{n+1})`` on the sparse matrix
+HHT-α is ``α_m = 0, α_f = −α``; weighting the constraint forces like the applied forces and
+enforcing ``Φ = 0`` at position level is the HHT-I3 scheme of Negrut et al. (2007, JCND 2:73–85).
+Newton solves for ``(a_{n+1}, λ_{n+1})`` on the sparse matrix
 
 .. math::
 
@@ -34,8 +34,8 @@ from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extr
 
 __all__ = ["GeneralizedAlphaBase", "HHT", "GeneralizedAlpha"]
 
-#: Up to this many unknowns (n + m) Newton uses dense LAPACK solves: for small systems scipy.sparse's
-#: per-call overhead (~50 µs per operation) exceeds the O(n³) dense cost.
+#: Up to this many unknowns (n + m) Newton uses dense LAPACK solves: for small systems
+#: scipy.sparse's per-call overhead (~50 µs per operation) exceeds the O(n³) dense cost.
 DENSE_NEWTON_LIMIT = 200
 
 #: An update of ``q`` below this many units of round-off (relative to ``|q|∞``) ends Newton.
@@ -62,12 +62,25 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
     beta = 0.25
     gamma = 0.5
 
-    def __init__(self, system, t0, q0, v0, t_bound, h, min_step=None, newton_tol=1e-8,
-                 newton_max_iter=10, **extraneous):
+    def __init__(
+        self,
+        system,
+        t0,
+        q0,
+        v0,
+        t_bound,
+        h,
+        min_step=None,
+        newton_tol=1e-8,
+        newton_max_iter=10,
+        **extraneous,
+    ):
         warn_extraneous(extraneous, type(self))
         super().__init__(system, t0, q0, v0, t_bound, h, min_step)
         if not 0 < newton_tol < 1:
-            raise SolverError(f"{type(self).__name__}: `newton_tol` must be in (0, 1), got {newton_tol}")
+            raise SolverError(
+                f"{type(self).__name__}: `newton_tol` must be in (0, 1), got {newton_tol}"
+            )
         self.newton_tol = float(newton_tol)
         self.newton_max_iter = int(newton_max_iter)
         self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
@@ -88,7 +101,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         rhs = np.concatenate([Q, sys_.constraint_acceleration_rhs(t, q, v)])
         x = spla.spsolve(A, rhs)
         self.nlu += 1
-        a, lam = x[: sys_.n], x[sys_.n:]
+        a, lam = x[: sys_.n], x[sys_.n :]
         return a, lam, Phi_q.T @ lam - Q
 
     def _state(self, h, a):
@@ -128,7 +141,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             a -= dx[:n]
             lam -= dx[n:]
             dq_small = bh2 * np.abs(dx[:n]).max() <= _ROUNDOFF_STEPS * np.finfo(float).eps * max(
-                np.abs(q).max(), np.finfo(float).tiny)
+                np.abs(q).max(), np.finfo(float).tiny
+            )
         raise DivergenceError(
             f"divergence at t = {t_new:.9g}: Newton did not converge in {self.newton_max_iter}"
             f" iterations (relative force residual {np.abs(r1).max() / max(scale, 1e-300):.3g})"
@@ -142,7 +156,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         self.nlu += 1
         if self._dense:
             S = (1.0 - self.alpha_m) * self._M_dense + (1.0 - af) * (
-                self.gamma * h * _dense(C) + bh2 * _dense(K))
+                self.gamma * h * _dense(C) + bh2 * _dense(K)
+            )
             if Phi_q is None:
                 return np.linalg.solve(S, r1)
             if H is not None:

@@ -1,9 +1,10 @@
 """Adapters to scipy's ODE integrators on the first-order form ``y = [q, v]``.
 
 ``ẏ = [v, M⁻¹ Q(t, q, v)]`` with the mass factorisation cached on the system. The implicit methods
-(Radau, BDF, LSODA) get the exact Jacobian ``[[0, I], [−M⁻¹K, −M⁻¹C]]``, formed densely (fine for the
-few thousand coordinates these methods are meant for; HHT/gen-α are the sparse workhorses). Systems with
-nonlinear constraints cannot be written in this form, so these adapters refuse them with a clear error.
+(Radau, BDF, LSODA) get the exact Jacobian ``[[0, I], [−M⁻¹K, −M⁻¹C]]``, formed densely (fine for
+the few thousand coordinates these methods are meant for; HHT/gen-α are the sparse workhorses).
+Systems with nonlinear constraints cannot be written in this form, so these adapters refuse them
+with a clear error.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ class _FirstOrder:
         self.n = system.n
 
     def fun(self, t, y):
-        q, v = y[: self.n], y[self.n:]
+        q, v = y[: self.n], y[self.n :]
         Q = self.system.forces(t, q, v)
         # Non-finite forces end the run (scipy would otherwise keep shrinking the step).
         check_finite(t, forces=Q)
@@ -66,17 +67,18 @@ class IvpAdapter(Integrator):
         if self.implicit:
             kwargs["jac"] = self._rhs.jac
         y0 = np.concatenate([self.q, self.v])
-        self._solver = self.scipy_method(self._rhs.fun, self.t, y0, self.t_bound, rtol=rtol,
-                                         atol=atol, **kwargs)
+        self._solver = self.scipy_method(
+            self._rhs.fun, self.t, y0, self.t_bound, rtol=rtol, atol=atol, **kwargs
+        )
 
     def _step_impl(self):
         s = self._solver
         message = s.step()
         if s.status == "failed":
             return False, f"divergence at t = {s.t:.9g}: {message}"
-        check_finite(s.t, q=s.y[: self.system.n], v=s.y[self.system.n:])
+        check_finite(s.t, q=s.y[: self.system.n], v=s.y[self.system.n :])
         self.t = s.t
-        self.q, self.v = s.y[: self.system.n].copy(), s.y[self.system.n:].copy()
+        self.q, self.v = s.y[: self.system.n].copy(), s.y[self.system.n :].copy()
         self.nlu = getattr(s, "nlu", 0)
         return True, None
 
@@ -145,8 +147,19 @@ class AdamsVODE(Integrator):
         Internal steps allowed per call before VODE gives up.
     """
 
-    def __init__(self, system, t0, q0, v0, t_bound, rtol=1e-6, atol=1e-9, max_order=12,
-                 nsteps=100000, **extraneous):
+    def __init__(
+        self,
+        system,
+        t0,
+        q0,
+        v0,
+        t_bound,
+        rtol=1e-6,
+        atol=1e-9,
+        max_order=12,
+        nsteps=100000,
+        **extraneous,
+    ):
         super().__init__(system, t0, q0, v0, t_bound)
         warn_extraneous(extraneous, type(self))
         if not 1 <= max_order <= 12:
@@ -154,8 +167,9 @@ class AdamsVODE(Integrator):
         self._rhs = _FirstOrder(system)
         self._error: DivergenceError | None = None
         self._ode = scipy.integrate.ode(self._fun)
-        self._ode.set_integrator("vode", method="adams", rtol=rtol, atol=atol, order=max_order,
-                                 nsteps=nsteps)
+        self._ode.set_integrator(
+            "vode", method="adams", rtol=rtol, atol=atol, order=max_order, nsteps=nsteps
+        )
         self._ode.set_initial_value(np.concatenate([self.q, self.v]), self.t)
 
     def _fun(self, t, y):
@@ -177,25 +191,26 @@ class AdamsVODE(Integrator):
         if not self._ode.successful():
             raise DivergenceError(
                 f"divergence at t = {self._ode.t:.9g}: VODE Adams failed"
-                f" (istate {self._ode.get_return_code()}: {'; '.join(str(w.message) for w in caught)})"
+                f" (istate {self._ode.get_return_code()}:"
+                f" {'; '.join(str(w.message) for w in caught)})"
             )
-        check_finite(self._ode.t, q=y[: self.system.n], v=y[self.system.n:])
+        check_finite(self._ode.t, q=y[: self.system.n], v=y[self.system.n :])
         return y
 
     def _step_impl(self):
         # One internal VODE step (it may pass t_bound; ``advance_to`` interpolates instead).
         y = self._integrate(self.t_bound, step=True)
         self.t = min(self._ode.t, self.t_bound)
-        self.q, self.v = y[: self.system.n].copy(), y[self.system.n:].copy()
+        self.q, self.v = y[: self.system.n].copy(), y[self.system.n :].copy()
         return True, None
 
     def advance_to(self, t_out):
         t_out = min(float(t_out), self.t_bound)
         if t_out > self.t:
-            # VODE steps past t_out internally and interpolates (itask 1): outputs cost no extra steps.
+            # VODE steps past t_out internally and interpolates (itask 1): outputs cost no steps.
             y = self._integrate(t_out, step=False)
             self.t = t_out
-            self.q, self.v = y[: self.system.n].copy(), y[self.system.n:].copy()
+            self.q, self.v = y[: self.system.n].copy(), y[self.system.n :].copy()
             self.steps = int(self._ode._integrator.iwork[10])
             if self.t >= self.t_bound:
                 self.status = "finished"

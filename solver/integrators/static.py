@@ -1,9 +1,9 @@
 """Static equilibrium by load stepping: ``Q(λ, q, 0) − Φ_qᵀμ = 0``, ``Φ(λ, q) = 0``.
 
 The time argument of the system is the load factor ``λ`` ∈ [t0, t_bound] (usually [0, 1]); the load
-is raised in equal increments and each equilibrium is found by Newton's method with a backtracking line
-search on ``½‖R‖²``, starting from the previous equilibrium. Failing increments are halved (as in the
-dynamic integrators), which is what lets the path approach a limit point.
+is raised in equal increments and each equilibrium is found by Newton's method with a backtracking
+line search on ``½‖R‖²``, starting from the previous equilibrium. Failing increments are halved (as
+in the dynamic integrators), which is what lets the path approach a limit point.
 """
 
 from __future__ import annotations
@@ -37,13 +37,27 @@ class StaticLoadStepping(FixedStepIntegrator):
 
     supports_constraints = True
 
-    def __init__(self, system, t0, q0, v0, t_bound, h=None, min_step=None, newton_tol=1e-10,
-                 newton_max_iter=30, max_backtrack=10, **extraneous):
+    def __init__(
+        self,
+        system,
+        t0,
+        q0,
+        v0,
+        t_bound,
+        h=None,
+        min_step=None,
+        newton_tol=1e-10,
+        newton_max_iter=30,
+        max_backtrack=10,
+        **extraneous,
+    ):
         warn_extraneous(extraneous, type(self))
         h = (t_bound - t0) / 10.0 if h is None else h
         super().__init__(system, t0, q0, np.zeros(system.n), t_bound, h, min_step)
         if not 0 < newton_tol < 1:
-            raise SolverError(f"StaticLoadStepping: `newton_tol` must be in (0, 1), got {newton_tol}")
+            raise SolverError(
+                f"StaticLoadStepping: `newton_tol` must be in (0, 1), got {newton_tol}"
+            )
         self.newton_tol = float(newton_tol)
         self.newton_max_iter = int(newton_max_iter)
         self.max_backtrack = int(max_backtrack)
@@ -90,13 +104,16 @@ class StaticLoadStepping(FixedStepIntegrator):
             try:
                 dx = spla.splu(A).solve(rhs)
             except RuntimeError:  # exactly singular tangent (a limit or bifurcation point)
-                raise DivergenceError(f"divergence at load factor {t_new:.9g}: singular tangent") from None
+                raise DivergenceError(
+                    f"divergence at load factor {t_new:.9g}: singular tangent"
+                ) from None
             self.nlu += 1
             self.n_newton += 1
             q, mu, R, Phi, Phi_q = self._line_search(t_new, q, mu, R, Phi, dx)
         raise DivergenceError(
             f"divergence at load factor {t_new:.9g}: Newton did not converge in"
-            f" {self.newton_max_iter} iterations (relative residual {np.abs(R).max() / self._scale:.3g})"
+            f" {self.newton_max_iter} iterations"
+            f" (relative residual {np.abs(R).max() / self._scale:.3g})"
         )
 
     def _line_search(self, lam, q, mu, R, Phi, dx):

@@ -60,8 +60,12 @@ def test_hht_constants(alpha, gamma, beta, rho):
 
 @pytest.mark.parametrize(
     ("rho", "am", "af", "gamma", "beta"),
-    [(0.9, 0.4211, 0.4737, 0.5526, 0.2770), (0.8, 0.3333, 0.4444, 0.6111, 0.3086),
-     (0.6, 0.125, 0.375, 0.75, 0.3906), (0.5, 0.0, 0.3333, 0.8333, 0.4444)],
+    [
+        (0.9, 0.4211, 0.4737, 0.5526, 0.2770),
+        (0.8, 0.3333, 0.4444, 0.6111, 0.3086),
+        (0.6, 0.125, 0.375, 0.75, 0.3906),
+        (0.5, 0.0, 0.3333, 0.8333, 0.4444),
+    ],
 )
 def test_generalized_alpha_constants(rho, am, af, gamma, beta):
     g = GeneralizedAlpha(oscillator(), 0.0, [1.0], [0.0], 1.0, 0.1, rho_inf=rho)
@@ -80,9 +84,15 @@ def test_parameter_ranges_are_checked():
 # --- accuracy order and numerical dissipation -------------------------------------------------
 
 
-@pytest.mark.parametrize(("cls", "kw"), [(HHT, {"alpha": -0.2}), (HHT, {"alpha": 0.0}),
-                                         (GeneralizedAlpha, {"rho_inf": 0.8}),
-                                         (GeneralizedAlpha, {"rho_inf": 0.5})])
+@pytest.mark.parametrize(
+    ("cls", "kw"),
+    [
+        (HHT, {"alpha": -0.2}),
+        (HHT, {"alpha": 0.0}),
+        (GeneralizedAlpha, {"rho_inf": 0.8}),
+        (GeneralizedAlpha, {"rho_inf": 0.5}),
+    ],
+)
 def test_second_order_on_undamped_oscillator(cls, kw):
     hs = np.array([0.02, 0.01, 0.005, 0.0025])
     errors = []
@@ -115,8 +125,14 @@ def closed_form_amplification(am, af, beta, gamma, h, k):
     return np.array(cols).T
 
 
-@pytest.mark.parametrize(("cls", "kw"), [(HHT, {"alpha": -0.2}), (GeneralizedAlpha, {"rho_inf": 0.8}),
-                                         (GeneralizedAlpha, {"rho_inf": 0.3})])
+@pytest.mark.parametrize(
+    ("cls", "kw"),
+    [
+        (HHT, {"alpha": -0.2}),
+        (GeneralizedAlpha, {"rho_inf": 0.8}),
+        (GeneralizedAlpha, {"rho_inf": 0.3}),
+    ],
+)
 def test_amplification_matrix_matches_closed_form(cls, kw):
     k, h = 7.0, 0.3
     integ = cls(oscillator(np.sqrt(k)), 0.0, [1.0], [0.0], 1e3, h, **kw)
@@ -139,8 +155,10 @@ def test_hht_dissipation_over_many_periods():
     """α = −0.2 at hω = 100: the amplitude decays per step by the spectral radius (≈ ρ∞ = 2/3)."""
     omega = 100.0
     integ = HHT(oscillator(omega), 0.0, [1.0], [0.0], 1e3, 1.0)
-    amplitude = [np.hypot(*(x[0] / s for x, s in zip(integ.advance_to(float(t)), (1.0, omega),
-                                                       strict=True))) for t in range(1, 201)]
+    amplitude = [
+        np.hypot(*(x[0] / s for x, s in zip(integ.advance_to(float(t)), (1.0, omega), strict=True)))
+        for t in range(1, 201)
+    ]
     rate = np.exp(np.polyfit(np.arange(20, 200), np.log(amplitude[19:199]), 1)[0])
     A = closed_form_amplification(0.0, 0.2, 0.36, 0.7, 1.0, omega**2)
     assert rate == pytest.approx(np.abs(np.linalg.eigvals(A)).max(), abs=1e-3)  # 0.66759
@@ -158,7 +176,9 @@ def test_generalized_alpha_spectral_radius(rho):
     assert np.abs(np.linalg.eigvals(A)).max() == pytest.approx(rho, abs=5e-3)
 
 
-@pytest.mark.parametrize(("cls", "kw"), [(HHT, {"alpha": 0.0}), (GeneralizedAlpha, {"rho_inf": 1.0})])
+@pytest.mark.parametrize(
+    ("cls", "kw"), [(HHT, {"alpha": 0.0}), (GeneralizedAlpha, {"rho_inf": 1.0})]
+)
 def test_trapezoidal_conserves_energy_of_duffing(cls, kw):
     duffing = DuffingSystem(mass=1.0, k=1.0, k3=1.0)
     integ = cls(duffing, 0.0, [1.0], [0.0], 30.0, 0.01, **kw)
@@ -176,8 +196,15 @@ def test_trapezoidal_conserves_energy_of_duffing(cls, kw):
 
 def pendulum_reference(times, g=9.81, L=1.0):
     """Minimal-coordinate θ (from the downward vertical), released at θ = π/2, DOP853 rtol 1e-10."""
-    sol = scipy.integrate.solve_ivp(lambda t, y: [y[1], -g / L * np.sin(y[0])], (0, times[-1]),
-                                    [np.pi / 2, 0.0], "DOP853", t_eval=times, rtol=1e-10, atol=1e-12)
+    sol = scipy.integrate.solve_ivp(
+        lambda t, y: [y[1], -g / L * np.sin(y[0])],
+        (0, times[-1]),
+        [np.pi / 2, 0.0],
+        "DOP853",
+        t_eval=times,
+        rtol=1e-10,
+        atol=1e-12,
+    )
     return sol.y[0]
 
 
@@ -189,8 +216,16 @@ def zero_crossings(t, x):
 @pytest.mark.parametrize(("method", "kw"), [("hht", {}), ("genalpha", {"rho_inf": 0.8})])
 def test_cartesian_pendulum_against_minimal_coordinates(method, kw):
     times = np.linspace(0.0, 2.2, 2201)
-    res = simulate(CartesianPendulum(), (0.0, 2.2), [1.0, 0.0], [0.0, 0.0], method,
-                   output_times=times, h=1e-3, **kw)
+    res = simulate(
+        CartesianPendulum(),
+        (0.0, 2.2),
+        [1.0, 0.0],
+        [0.0, 0.0],
+        method,
+        output_times=times,
+        h=1e-3,
+        **kw,
+    )
     assert res.success, res.message
     x, y = res.q.T
     np.testing.assert_allclose(np.hypot(x, y), 1.0, atol=1e-9)  # the constraint, at position level
@@ -284,8 +319,9 @@ class BreaksAt(LinearSystem):
 @pytest.mark.parametrize("method", ["hht", "genalpha", "RK45", "adams", "Radau"])
 def test_divergence_is_reported_with_time_and_quantity(method):
     kw = {"h": 0.01} if method in ("hht", "genalpha") else {}
-    res = simulate(BreaksAt(0.5), (0.0, 1.0), [1.0], [0.0], method,
-                   output_times=np.linspace(0, 1, 21), **kw)
+    res = simulate(
+        BreaksAt(0.5), (0.0, 1.0), [1.0], [0.0], method, output_times=np.linspace(0, 1, 21), **kw
+    )
     assert not res.success and res.status == -1
     assert "non-finite forces" in res.message
     t_named = float(res.message.split("t = ")[1].split(":")[0])
@@ -335,9 +371,17 @@ def test_interface(name):
 def test_simulate_lands_on_irregular_output_times_and_records_probes():
     times = np.array([0.0, 0.0137, 0.3, 0.31, 1.0])
     seen = []
-    res = simulate(oscillator(), (0.0, 1.0), [1.0], [0.0], "genalpha", output_times=times,
-                   probes={"energy": lambda t, q, v: 0.5 * v @ v + 0.5 * OMEGA**2 * q @ q},
-                   progress=lambda *args: seen.append(args), h=1e-3)
+    res = simulate(
+        oscillator(),
+        (0.0, 1.0),
+        [1.0],
+        [0.0],
+        "genalpha",
+        output_times=times,
+        probes={"energy": lambda t, q, v: 0.5 * v @ v + 0.5 * OMEGA**2 * q @ q},
+        progress=lambda *args: seen.append(args),
+        h=1e-3,
+    )
     np.testing.assert_array_equal(res.t, times)
     assert np.max(oscillator_error(res.q[:, 0], res.v[:, 0], times)) < 1e-5
     np.testing.assert_allclose(res.probes["energy"], 2.0, rtol=1e-5)

@@ -23,8 +23,9 @@ def test_round_trip_is_exact(tmp_path):
     times = np.cumsum(rng.random(300))
     q, v, p = rng.normal(size=(300, 5)), rng.normal(size=(300, 5)), rng.normal(size=(300, 2, 3))
     path = tmp_path / "r.h5"
-    with ResultWriter(path, mesh_writer=lambda g: g.create_dataset("nodes", data=np.eye(3)),
-                      block=64) as w:
+    with ResultWriter(
+        path, mesh_writer=lambda g: g.create_dataset("nodes", data=np.eye(3)), block=64
+    ) as w:
         w.open(5, {"tip": (2, 3)}, {"method": "HHT", "h": 1e-3, "alpha": -0.2})
         for k in range(300):
             w.append(times[k], q[k], v[k], {"tip": p[k]})
@@ -47,8 +48,17 @@ def test_simulate_writes_a_complete_file(tmp_path):
     path = tmp_path / "sim.h5"
     system = chain_system(4, damping=0.05)
     q0 = np.array([0.0, 0.0, 0.0, 0.1])
-    res = simulate(system, (0.0, 2.0), q0, None, "hht", output_times=np.linspace(0, 2, 41),
-                   writer=ResultWriter(path, block=16), probes={"tip": lambda t, q, v: q[-1]}, h=0.01)
+    res = simulate(
+        system,
+        (0.0, 2.0),
+        q0,
+        None,
+        "hht",
+        output_times=np.linspace(0, 2, 41),
+        writer=ResultWriter(path, block=16),
+        probes={"tip": lambda t, q, v: q[-1]},
+        h=0.01,
+    )
     r = read_results(path)
     assert r.status == "complete"
     np.testing.assert_array_equal(r.times, res.t)
@@ -65,8 +75,16 @@ class Breaks(LinearSystem):
 
 def test_failed_run_is_labelled_and_holds_no_nonfinite_values(tmp_path):
     path = tmp_path / "fail.h5"
-    res = simulate(Breaks(np.eye(2), np.diag([1.0, 4.0])), (0.0, 1.0), [1.0, 1.0], None,
-                   "genalpha", output_times=np.linspace(0, 1, 11), writer=ResultWriter(path), h=0.01)
+    res = simulate(
+        Breaks(np.eye(2), np.diag([1.0, 4.0])),
+        (0.0, 1.0),
+        [1.0, 1.0],
+        None,
+        "genalpha",
+        output_times=np.linspace(0, 1, 11),
+        writer=ResultWriter(path),
+        h=0.01,
+    )
     assert not res.success
     r = read_results(path)
     # Non-finite forces also halve the step (down to the minimum) before the run gives up.
@@ -85,9 +103,17 @@ def test_interrupt_leaves_a_labelled_final_file(tmp_path):
         return q
 
     with pytest.raises(KeyboardInterrupt):
-        simulate(chain_system(2), (0.0, 1.0), [0.0, 1.0], None, "hht",
-                 output_times=np.linspace(0, 1, 11), writer=ResultWriter(path), probes={"q": probe},
-                 h=0.01)
+        simulate(
+            chain_system(2),
+            (0.0, 1.0),
+            [0.0, 1.0],
+            None,
+            "hht",
+            output_times=np.linspace(0, 1, 11),
+            writer=ResultWriter(path),
+            probes={"q": probe},
+            h=0.01,
+        )
     r = read_results(path)
     assert r.status == "failed: KeyboardInterrupt: "
     np.testing.assert_allclose(r.times, [0.0, 0.1, 0.2, 0.3])
@@ -110,8 +136,9 @@ WRITER = textwrap.dedent("""
 
 def test_file_is_readable_after_the_writer_is_killed(tmp_path):
     path = tmp_path / "crash.h5"
-    proc = subprocess.Popen([sys.executable, "-c", WRITER, str(path)], stdout=subprocess.PIPE,
-                            text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", WRITER, str(path)], stdout=subprocess.PIPE, text=True
+    )
     partial = proc.stdout.readline().strip()
     assert proc.stdout.readline().strip() == "ready"
     os.kill(proc.pid, signal.SIGKILL)

@@ -1,0 +1,149 @@
+"""Work–precision of every integrator: error against a reference vs wall time.
+
+Problems
+--------
+oscillator
+    ``q̈ = −4 q``, ``q(0) = 1``, t ∈ [0, 10] (≈ 3 periods); error = max state error at 10 outputs
+    against the analytic solution (velocity scaled by 1/ω).
+pendulum
+    Rigid pendulum released horizontally, t ∈ [0, 2]; error = max angle error [rad] at 21 outputs
+    against DOP853 at rtol 1e-12 on the minimal coordinate θ. HHT/gen-α run the Cartesian index-3
+    form (``x² + y² = L²``, Lagrange multiplier); the ODE methods run the θ form.
+
+Usage: ``python benchmarks/bench_integrators.py [--quick] [--json PATH]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+import scipy.integrate
+import scipy.sparse as sp
+
+from solver.simulate import simulate
+from solver.system import CartesianPendulum, LinearSystem, MechanicalSystem
+
+G, L = 9.81, 1.0
+FIXED = {"hht": {}, "genalpha": {"rho_inf": 0.8}}
+ADAPTIVE = ["adams", "RK45", "DOP853", "Radau", "BDF", "LSODA"]
+
+
+class PendulumTheta(MechanicalSystem):
+    """The same pendulum in the minimal coordinate θ (from the downward vertical), unit mass."""
+
+    def __init__(self):
+        super().__init__(sp.csr_matrix([[L * L]]))
+
+    def _forces(self, t, q, v):
+        return -G * L * np.sin(q)
+
+    def _tangent(self, t, q, v):
+        return sp.csr_matrix([[G * L * np.cos(q[0])]]), sp.csr_matrix((1, 1))
+
+
+def oscillator_case(method, setting):
+    times = np.linspace(1.0, 10.0, 10)
+    res = simulate(
+        LinearSystem(np.eye(1), [[4.0]]),
+        (0.0, 10.0),
+        [1.0],
+        [0.0],
+        method,
+        output_times=times,
+        **setting,
+    )
+    err = np.hypot(res.q[:, 0] - np.cos(2 * times), (res.v[:, 0] + 2 * np.sin(2 * times)) / 2)
+    return res, float(err.max())
+
+
+def pendulum_case(method, setting, reference):
+    times = np.linspace(0.0, 2.0, 21)
+    if method in FIXED:
+        res = simulate(
+            CartesianPendulum(L, 1.0, G),
+            (0.0, 2.0),
+            [L, 0.0],
+            [0.0, 0.0],
+            method,
+            output_times=times,
+            **setting,
+        )
+        theta = np.arctan2(res.q[:, 0], -res.q[:, 1])
+    else:
+        res = simulate(
+            PendulumTheta(), (0.0, 2.0), [np.pi / 2], [0.0], method, output_times=times, **setting
+        )
+        theta = res.q[:, 0]
+    return res, float(np.abs(theta - reference).max())
+
+
+def settings(method, quick):
+    if method in FIXED:
+        hs = [4e-3, 1e-3] if quick else [8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
+        return [{"h": h, **FIXED[method]} for h in hs]
+    rtols = [1e-5, 1e-8] if quick else [1e-4, 1e-6, 1e-8, 1e-10]
+    return [{"rtol": r, "atol": r * 1e-2} for r in rtols]
+
+
+def run(quick=False):
+    ref = scipy.integrate.solve_ivp(
+        lambda t, y: [y[1], -G / L * np.sin(y[0])],
+        (0, 2),
+        [np.pi / 2, 0.0],
+        "DOP853",
+        t_eval=np.linspace(0, 2, 21),
+        rtol=1e-12,
+        atol=1e-14,
+    ).y[0]
+    rows = []
+    for problem in ("oscillator", "pendulum"):
+        for method in [*FIXED, *ADAPTIVE]:
+            for setting in settings(method, quick):
+                t0 = time.perf_counter()
+                if problem == "oscillator":
+                    res, err = oscillator_case(method, setting)
+                else:
+                    res, err = pendulum_case(method, setting, ref)
+                wall = time.perf_counter() - t0
+                rows.append(
+                    {
+                        "problem": problem,
+                        "method": method,
+                        "setting": setting,
+                        "error": err,
+                        "wall_s": wall,
+                        "steps": res.counters["steps"],
+                        "nfev": res.counters["nfev"],
+                        "success": res.success,
+                    }
+                )
+    return rows
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="two settings per method")
+    parser.add_argument("--json", metavar="PATH", help="also write the rows as JSON")
+    args = parser.parse_args(argv)
+    rows = run(args.quick)
+    print(
+        f"{'problem':<11} {'method':<9} {'setting':<26} {'error':>10} {'wall [s]':>9} "
+        f"{'steps':>7} {'nfev':>8}"
+    )
+    for r in rows:
+        setting = ", ".join(f"{k}={v:g}" for k, v in r["setting"].items())
+        print(
+            f"{r['problem']:<11} {r['method']:<9} {setting:<26} {r['error']:>10.2e} "
+            f"{r['wall_s']:>9.4f} {r['steps']:>7d} {r['nfev']:>8d}"
+        )
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"benchmark": "integrators", "rows": rows}, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
