@@ -31,15 +31,18 @@ def chain(el, n, L=1.0):
     return np.full(n, L / n), E0.reshape(n, -1)
 
 
-def timeit(fn, min_time=0.3):
+def timeit(fn, repeats=5, min_time=0.1):
+    """Best (minimum) seconds per call over ``repeats`` runs of at least ``min_time`` each; the
+    minimum is the least disturbed by other processes on a shared machine."""
     fn()
-    reps, t = 0, 0.0
-    t0 = time.perf_counter()
-    while t < min_time:
-        fn()
-        reps += 1
-        t = time.perf_counter() - t0
-    return t / reps
+    best = np.inf
+    for _ in range(repeats):
+        reps, t0 = 0, time.perf_counter()
+        while (t := time.perf_counter() - t0) < min_time:
+            fn()
+            reps += 1
+        best = min(best, t / reps)
+    return best
 
 
 def cases(dim):

@@ -62,6 +62,7 @@ def stvk_law(lam: float, mu: float, gamma: float = 0.0):
               + mu * (np.einsum("ik,jl->ijkl", I, I) + np.einsum("il,jk->ijkl", I, I)) + gamma * dd)
         return W, S, np.broadcast_to(Cm, C.shape[:-2] + Cm.shape)
 
+    law.params = (lam, mu, gamma)  # lets Continuum use the closed-form tangent
     return law
 
 
@@ -95,6 +96,25 @@ def neo_hookean_law(mu: float, k: float):
         return W, S, Cm
 
     return law
+
+
+def _stvk_material(wt, D, F, lam, mu, gamma):
+    """Closed-form material tangent of the St VK law, ``(n_el, n_shape, d, n_shape, d)``.
+
+    With ``G_ki = (F ∇S_k)_i``: ``λ G_ki G_lj + μ[(FFᵀ)_ij ∇S_k·∇S_l + G_li G_kj]
+    + γ Σ_I F_iI ∂_I S_k F_jI ∂_I S_l`` — avoids contracting the 4th-order tensor.
+    """
+    G = np.einsum("eqiI,eqIk->eqki", F, D, optimize=True)
+    Gw = G * wt[..., None, None]
+    FF = np.einsum("eqiI,eqjI->eqij", F, F, optimize=True)
+    DD = np.einsum("eq,eqIk,eqIl->eqkl", wt, D, D, optimize=True)
+    K = lam * np.einsum("eqki,eqlj->ekilj", Gw, G, optimize=True)
+    K += mu * (np.einsum("eqij,eqkl->ekilj", FF, DD, optimize=True)
+               + np.einsum("eqli,eqkj->ekilj", Gw, G, optimize=True))
+    if gamma:
+        P = np.einsum("eqiI,eqIk->eqkiI", F, D, optimize=True)
+        K += gamma * np.einsum("eq,eqkiI,eqljI->ekilj", wt, P, P, optimize=True)
+    return K
 
 
 def _section_extent(section) -> tuple[float, float]:
@@ -208,9 +228,11 @@ class Continuum(ElasticForce):
             _, S, Cm = law(C, True)
             geo = np.einsum("eq,eqIk,eqIJ,eqJl->ekl", wt, D, S, D, optimize=True)
             K += geo[:, :, None, :, None] * np.eye(d)[None, None, :, None, :]
-            A = np.einsum("eqiI,eqJk->eqkiIJ", F, D, optimize=True)
-            AC = np.einsum("eq,eqkiIJ,eqIJKL->eqkiKL", wt, A, Cm, optimize=True)
-            K += np.einsum("eqkiKL,eqljKL->ekilj", AC, A, optimize=True)
+            params = getattr(law, "params", None)
+            if params is None:
+                K += self._pair(wt, D, F, F, Cm)
+            else:
+                K += _stvk_material(wt, D, F, *params)
         return K.reshape(self.n_el, ns * d, ns * d)
 
     # -- Kelvin–Voigt damping (main point set) -----------------------------------------------------
@@ -246,5 +268,6 @@ class Continuum(ElasticForce):
         D, wt, F, Fd, Sv, Cv = self._viscous(e, edot)
         d, n = self.d, self.element.n_coords
         geo = np.einsum("eq,eqIk,eqIJ,eqJl->ekl", wt, D, Sv, D, optimize=True)
-        K = geo[:, :, None, :, None] * np.eye(d)[None, None, :, None, :] + self._pair(wt, D, F, Fd, Cv)
+        K = geo[:, :, None, :, None] * np.eye(d)[None, None, :, None, :]
+        K = K + self._pair(wt, D, F, Fd, Cv)
         return K.reshape(self.n_el, n, n)
