@@ -38,9 +38,12 @@ def cases(rng: np.random.Generator) -> list[tuple[str, int, Callable[[], object]
     c, cw = cubic_curve(rng, 100, False), cubic_curve(rng, 100, True)
     u = rng.random(10**6)
     u5 = u[: 10**5]
-    s = BSplineSurface((3, 3), tuple(np.concatenate([[0.0] * 3, np.linspace(0, 1, 21), [1.0] * 3])
-                                     for _ in range(2)),
-                       rng.normal(size=(23, 23, 3)), rng.uniform(0.5, 2, (23, 23)))
+    s = BSplineSurface(
+        (3, 3),
+        tuple(np.concatenate([[0.0] * 3, np.linspace(0, 1, 21), [1.0] * 3]) for _ in range(2)),
+        rng.normal(size=(23, 23, 3)),
+        rng.uniform(0.5, 2, (23, 23)),
+    )
     v5 = rng.random(10**5)
     new_knots = np.sort(rng.random(100))
     return [

@@ -1,10 +1,10 @@
-"""BSplineCurve against geomdl (independent implementation), analytic circles and finite differences."""
+"""BSplineCurve against geomdl (an independent implementation), analytic circles and FD."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from geomdl import BSpline, NURBS
+from geomdl import NURBS, BSpline
 from scipy.special import comb
 
 from icada.errors import GeometryError
@@ -71,8 +71,13 @@ def dense(c: BSplineCurve, k: int = 401):
     return np.linspace(*c.domain, k)
 
 
-CASES = [(p, d, rat, kind) for p in range(1, 6) for d in (2, 3) for rat in (False, True)
-         for kind in ("clamped", "periodic", "unclamped")]
+CASES = [
+    (p, d, rat, kind)
+    for p in range(1, 6)
+    for d in (2, 3)
+    for rat in (False, True)
+    for kind in ("clamped", "periodic", "unclamped")
+]
 
 
 @pytest.mark.parametrize("p,d,rational,kind", CASES)
@@ -88,7 +93,8 @@ def test_matches_geomdl(p, d, rational, kind):
     assert np.abs(c.evaluate(u) - ref[0]).max() < 1e-12 * np.abs(ref[0]).max()
     for m in range(order + 1):  # the sparse basis gives the same derivatives
         assert np.abs(c.basis_matrix(u, m) @ c.control_points - ref[m]).max() <= 1e-11 * max(
-            np.abs(ref[m]).max(), 1.0)
+            np.abs(ref[m]).max(), 1.0
+        )
 
 
 def test_scalar_and_partition_of_unity():
@@ -143,8 +149,10 @@ def test_knot_insertion_is_exact(kind):
         ci = c.insert_knot(x, times)
         assert ci.n_control_points == c.n_control_points + times
         assert ci.periodic == c.periodic and ci.domain == c.domain
-        assert np.count_nonzero(np.abs(ci.knots - x) < 1e-14) == np.count_nonzero(
-            np.abs(c.knots - x) < 1e-14) + times
+        assert (
+            np.count_nonzero(np.abs(ci.knots - x) < 1e-14)
+            == np.count_nonzero(np.abs(c.knots - x) < 1e-14) + times
+        )
         assert np.abs(ci.evaluate(u) - c.evaluate(u)).max() < 1e-12
     cr = c.refine([a + 0.1 * (b - a), a + 0.2 * (b - a), a + 0.2 * (b - a)])
     assert cr.n_control_points == c.n_control_points + 3
@@ -199,7 +207,9 @@ def test_bezier_segments_and_extraction(kind, p):
 
 def test_extraction_reference_example():
     # ancf-reference.md §1.2 (Borden et al. 2011): element 0 of knots [0^4, 0.2, 0.5, 0.55, 1^4].
-    c = BSplineCurve(3, [0, 0, 0, 0, 0.2, 0.5, 0.55, 1, 1, 1, 1], np.random.default_rng(0).normal(size=(7, 2)))
+    c = BSplineCurve(
+        3, [0, 0, 0, 0, 0.2, 0.5, 0.55, 1, 1, 1, 1], np.random.default_rng(0).normal(size=(7, 2))
+    )
     ref = [[1, 0, 0, 0], [0, 1, 0.6, 0.36], [0, 0, 0.4, 0.4945454545], [0, 0, 0, 0.1454545455]]
     C = c.bezier_extraction()
     assert np.allclose(C[0], ref, atol=1e-10)
@@ -270,7 +280,9 @@ def test_closest_point_matches_brute_force(kind):
 
 def test_length_polynomial_exact():
     # A straight line with non-uniform speed: length is the chord, whatever the parameterisation.
-    c = BSplineCurve(3, [0, 0, 0, 0, 1, 1, 1, 1], [[0, 0, 0], [0.1, 0.2, 0.2], [0.5, 1, 1], [1, 2, 2]])
+    c = BSplineCurve(
+        3, [0, 0, 0, 0, 1, 1, 1, 1], [[0, 0, 0], [0.1, 0.2, 0.2], [0.5, 1, 1], [1, 2, 2]]
+    )
     assert abs(c.length() - 3.0) < 1e-12
 
 
@@ -294,12 +306,18 @@ BAD = [
     (dict(knots=[0, 0, 0, 0.5, 0.4, 1, 1, 1]), "knots must be non-decreasing"),
     (dict(knots=[0, 0, 0, np.nan, 1, 1, 1, 1]), "finite"),
     (dict(knots=[0, 0, 0, 1, 1, 1, 1]), "knots has 7 entries, expected 8"),
-    (dict(knots=[0, 0, 0, 0.5, 0.5, 0.5, 1, 1, 1], control_points=np.eye(6, 2)), "interior knot 0.5 has multiplicity 3"),
+    (
+        dict(knots=[0, 0, 0, 0.5, 0.5, 0.5, 1, 1, 1], control_points=np.eye(6, 2)),
+        "interior knot 0.5 has multiplicity 3",
+    ),
     (dict(knots=[0, 0, 0, 0, 1, 1, 1, 1]), "end knot has multiplicity"),
     (dict(weights=[1, 1, 0, 1, 1]), "weights must be finite and > 0"),
     (dict(weights=[1, 1, 1]), "weights must have shape (5,)"),
     (dict(control_points=np.ones((5, 4))), "shape (n+1, 2|3)"),
-    (dict(control_points=[[0, 0], [1, np.inf], [2, 0], [3, 0], [4, 0]]), "control points must be finite"),
+    (
+        dict(control_points=[[0, 0], [1, np.inf], [2, 0], [3, 0], [4, 0]]),
+        "control points must be finite",
+    ),
     (dict(degree=5, knots=np.linspace(0, 1, 11)), "needs at least 6 control points"),
     (dict(periodic=True), "last 2 control points must repeat"),
 ]
@@ -307,8 +325,13 @@ BAD = [
 
 @pytest.mark.parametrize("change,message", BAD)
 def test_validation(change, message):
-    args = dict(degree=2, knots=[0, 0, 0, 0.3, 0.6, 1, 1, 1],
-                control_points=[[0, 0], [1, 1], [2, 0], [3, 1], [4, 0]], weights=None, name="arc7")
+    args = dict(
+        degree=2,
+        knots=[0, 0, 0, 0.3, 0.6, 1, 1, 1],
+        control_points=[[0, 0], [1, 1], [2, 0], [3, 1], [4, 0]],
+        weights=None,
+        name="arc7",
+    )
     args.update(change)
     with pytest.raises(GeometryError) as info:
         BSplineCurve(**args)
@@ -318,7 +341,9 @@ def test_validation(change, message):
 
 def test_validation_periodic_knots_and_default_name():
     cps = np.array([[0, 0], [1, 0], [1, 1], [0, 0], [1, 0]], dtype=float)
-    with pytest.raises(GeometryError, match="^curve: periodic curve: knot spacing is not periodic$"):
+    with pytest.raises(
+        GeometryError, match="^curve: periodic curve: knot spacing is not periodic$"
+    ):
         BSplineCurve(2, [0, 1, 2, 3, 4, 5, 6, 8], cps, periodic=True)
     with pytest.raises(GeometryError, match="^curve: periodic curve: last 2 weights"):
         BSplineCurve(2, np.arange(8.0), cps, [1, 2, 1, 1, 1], periodic=True)

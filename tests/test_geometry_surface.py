@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from geomdl import BSpline, NURBS
+from geomdl import NURBS, BSpline
 from scipy.special import comb
 
 from icada.errors import GeometryError
@@ -23,12 +23,12 @@ def knot_vector(rng, p, n_cp, kind):
 
 def random_surface(rng, p, q, d, rational, kinds=("clamped", "clamped")):
     sizes = []
-    for deg, kind in zip((p, q), kinds):
+    for deg, kind in zip((p, q), kinds, strict=True):
         n = deg + 2 + int(rng.integers(0, 3))
         sizes.append(max(n, 2 * deg + 1) if kind == "periodic" else n)
     net = rng.normal(size=(sizes[0], sizes[1], d))
     w = rng.uniform(0.5, 2.0, sizes)
-    for k, (deg, kind) in enumerate(zip((p, q), kinds)):
+    for k, (deg, kind) in enumerate(zip((p, q), kinds, strict=True)):
         if kind == "periodic":  # make the last deg rows repeat the first deg rows
             m = sizes[k] - deg
             net = np.moveaxis(net, k, 0)
@@ -37,9 +37,12 @@ def random_surface(rng, p, q, d, rational, kinds=("clamped", "clamped")):
             w = np.moveaxis(w, k, 0)
             w[m:] = w[:deg]
             w = np.moveaxis(w, 0, k)
-    knots = tuple(knot_vector(rng, deg, n, kind) for deg, n, kind in zip((p, q), sizes, kinds))
-    return BSplineSurface((p, q), knots, net, w if rational else None,
-                          tuple(kind == "periodic" for kind in kinds))
+    knots = tuple(
+        knot_vector(rng, deg, n, kind) for deg, n, kind in zip((p, q), sizes, kinds, strict=True)
+    )
+    return BSplineSurface(
+        (p, q), knots, net, w if rational else None, tuple(kind == "periodic" for kind in kinds)
+    )
 
 
 def geomdl_surface(s: BSplineSurface):
@@ -61,9 +64,13 @@ def grid(s: BSplineSurface, nu=17, nv=19):
     return u.ravel(), v.ravel()
 
 
-CASES = [(p, q, d, rat, kinds) for p, q in [(1, 1), (2, 3), (3, 2), (4, 5), (5, 1)] for d in (2, 3)
-         for rat in (False, True) for kinds in [("clamped", "clamped"), ("periodic", "clamped"),
-                                                ("clamped", "periodic")]]
+CASES = [
+    (p, q, d, rat, kinds)
+    for p, q in [(1, 1), (2, 3), (3, 2), (4, 5), (5, 1)]
+    for d in (2, 3)
+    for rat in (False, True)
+    for kinds in [("clamped", "clamped"), ("periodic", "clamped"), ("clamped", "periodic")]
+]
 
 
 @pytest.mark.parametrize("p,q,d,rational,kinds", CASES)
@@ -75,7 +82,11 @@ def test_matches_geomdl(p, q, d, rational, kinds):
     u = np.concatenate([rng.uniform(a, b, 6), [a, b]])
     v = np.concatenate([rng.uniform(c, e, 6), [e, c]])
     order = 3
-    ref = np.moveaxis(np.array([g.derivatives(float(x), float(y), order) for x, y in zip(u, v)]), 0, 2)
+    ref = np.moveaxis(
+        np.array([g.derivatives(float(x), float(y), order) for x, y in zip(u, v, strict=True)]),
+        0,
+        2,
+    )
     got = s.derivatives(u, v, order)
     assert got.shape == ref.shape == (order + 1, order + 1, u.size, d)
     for i in range(order + 1):
@@ -120,14 +131,21 @@ def test_cylinder_points_and_normals():
     assert np.abs(np.linalg.norm(n, axis=1) - 1).max() < 1e-14
 
 
-@pytest.mark.parametrize("kinds", [("clamped", "clamped"), ("periodic", "clamped"), ("clamped", "periodic")])
+@pytest.mark.parametrize(
+    "kinds", [("clamped", "clamped"), ("periodic", "clamped"), ("clamped", "periodic")]
+)
 def test_knot_insertion_elevation_clamping_exact(kinds):
     s = random_surface(np.random.default_rng(9), 3, 2, 3, True, kinds)
     u, v = grid(s)
     ref = s.evaluate(u, v)
     (a, b), (c, d) = s.domain
-    variants = [s.insert_knot(0, a + 0.4 * (b - a), 2), s.insert_knot(1, c + 0.7 * (d - c), 1),
-                s.elevate_degree(0, 1), s.elevate_degree(1, 2), s.clamped()]
+    variants = [
+        s.insert_knot(0, a + 0.4 * (b - a), 2),
+        s.insert_knot(1, c + 0.7 * (d - c), 1),
+        s.elevate_degree(0, 1),
+        s.elevate_degree(1, 2),
+        s.clamped(),
+    ]
     for t in variants:
         assert np.abs(t.evaluate(u, v) - ref).max() < 1e-12 * np.abs(ref).max()
     assert variants[0].periodic == s.periodic and variants[1].periodic == s.periodic
@@ -139,15 +157,25 @@ def test_knot_insertion_elevation_clamping_exact(kinds):
         assert np.allclose(bu, be) and (me == mu + (1 if k == 0 else 2)).all()
 
 
-@pytest.mark.parametrize("kinds", [("clamped", "clamped"), ("periodic", "clamped"), ("clamped", "periodic")])
+@pytest.mark.parametrize(
+    "kinds", [("clamped", "clamped"), ("periodic", "clamped"), ("clamped", "periodic")]
+)
 def test_bezier_patches_reproduce_surface(kinds):
     s = random_surface(np.random.default_rng(12), 2, 3, 3, True, kinds)
     su, sv, pts = s.bezier_patches()
     p, q = s.degree
     assert pts.shape == (su.shape[0], sv.shape[0], p + 1, q + 1, 4)
     t = np.linspace(0, 1, 7)
-    Bu = comb(p, np.arange(p + 1)) * t[:, None] ** np.arange(p + 1) * (1 - t[:, None]) ** (p - np.arange(p + 1))
-    Bv = comb(q, np.arange(q + 1)) * t[:, None] ** np.arange(q + 1) * (1 - t[:, None]) ** (q - np.arange(q + 1))
+    Bu = (
+        comb(p, np.arange(p + 1))
+        * t[:, None] ** np.arange(p + 1)
+        * (1 - t[:, None]) ** (p - np.arange(p + 1))
+    )
+    Bv = (
+        comb(q, np.arange(q + 1))
+        * t[:, None] ** np.arange(q + 1)
+        * (1 - t[:, None]) ** (q - np.arange(q + 1))
+    )
     for i, (ua, ub) in enumerate(su):
         for j, (va, vb) in enumerate(sv):
             h = np.einsum("ai,bj,ijm->abm", Bu, Bv, pts[i, j])
@@ -207,8 +235,12 @@ BAD = [
 
 @pytest.mark.parametrize("change,message", BAD)
 def test_validation(change, message):
-    args = dict(degree=(2, 1), knots=([0, 0, 0, 1, 1, 1], [0, 0, 1, 1]),
-                control_points=np.random.default_rng(0).normal(size=(3, 2, 3)), name="patch9")
+    args = dict(
+        degree=(2, 1),
+        knots=([0, 0, 0, 1, 1, 1], [0, 0, 1, 1]),
+        control_points=np.random.default_rng(0).normal(size=(3, 2, 3)),
+        name="patch9",
+    )
     args.update(change)
     with pytest.raises(GeometryError) as info:
         BSplineSurface(**args)

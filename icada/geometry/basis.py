@@ -1,7 +1,7 @@
 """Vectorised B-spline basis kernels shared by curves and surfaces.
 
-Everything here works on plain arrays (no validation): the knot vector ``knots (n+p+2,)``, the degree
-``p`` and parameter arrays ``u (k,)``. Loops run over the degree only, never over parameters.
+Everything here works on plain arrays (no validation): the knot vector ``knots (n+p+2,)``, the
+degree ``p`` and parameter arrays ``u (k,)``. Loops run over the degree only, never over parameters.
 Algorithms follow Piegl & Tiller, *The NURBS Book* (2nd ed.): A2.1 (span), A2.2 (basis), A2.3
 (derivatives), A5.1 (Boehm insertion).
 """
@@ -84,7 +84,7 @@ def basis_functions(knots: FloatArray, p: int, spans: IntArray, u: FloatArray) -
     return N
 
 
-#: Parameters per block in :func:`evaluate_points`; blocks of this size keep the work arrays in cache.
+#: Parameters per block in :func:`evaluate_points`: blocks this size keep work arrays in cache.
 CHUNK = 1 << 14
 
 
@@ -124,7 +124,7 @@ def evaluate_points(knots: FloatArray, p: int, pts: FloatArray, u: FloatArray) -
 
 
 def _ndu_table(knots: FloatArray, p: int, spans: IntArray, u: FloatArray) -> FloatArray:
-    """A2.3 table: upper triangle basis functions of rising degree, lower triangle knot differences."""
+    """A2.3 table: upper triangle basis functions of rising degree, lower one knot differences."""
     k = u.shape[0]
     ndu = np.empty((p + 1, p + 1, k))
     ndu[0, 0] = 1.0
@@ -265,8 +265,11 @@ def insert_periodic_array(
     if u >= b - tol:  # the seam: b and a are the same point of the period
         u = a
     reps = -(-p // m) + 1
-    ext_k = np.concatenate([knots[:m] - k * T for k in range(reps, 0, -1)] + [knots]
-                           + [knots[-m:] + k * T for k in range(1, reps + 1)])
+    ext_k = np.concatenate(
+        [knots[:m] - k * T for k in range(reps, 0, -1)]
+        + [knots]
+        + [knots[-m:] + k * T for k in range(1, reps + 1)]
+    )
     ext_p = np.concatenate([pts[:m]] * reps + [pts] + [pts[p : p + m]] * reps)
     for k in range(-reps, reps + 1):
         ext_k, ext_p = insert_knot_array(ext_k, p, ext_p, u + k * T, times)

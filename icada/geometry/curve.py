@@ -71,7 +71,9 @@ def validate_knots(label: str, knots: FloatArray, p: int, n_cp: int, what: str =
     if np.any(np.diff(knots) < 0):
         raise GeometryError(f"{label}: {what} must be non-decreasing")
     if n_cp < p + 1:
-        raise GeometryError(f"{label}: degree {p} needs at least {p + 1} control points, got {n_cp}")
+        raise GeometryError(
+            f"{label}: degree {p} needs at least {p + 1} control points, got {n_cp}"
+        )
     if knots.size != n_cp + p + 1:
         raise GeometryError(
             f"{label}: {what} has {knots.size} entries, expected {n_cp + p + 1} "
@@ -131,9 +133,13 @@ class BSplineCurve:
             knots = readonly(self.knots)
             cps = readonly(self.control_points)
         except (TypeError, ValueError) as exc:
-            raise GeometryError(f"{label}: knots/control points are not numeric arrays ({exc})") from None
+            raise GeometryError(
+                f"{label}: knots/control points are not numeric arrays ({exc})"
+            ) from None
         if cps.ndim != 2 or cps.shape[1] not in (2, 3):
-            raise GeometryError(f"{label}: control points must have shape (n+1, 2|3), got {cps.shape}")
+            raise GeometryError(
+                f"{label}: control points must have shape (n+1, 2|3), got {cps.shape}"
+            )
         if not np.all(np.isfinite(cps)):
             raise GeometryError(f"{label}: control points must be finite")
         validate_knots(label, knots, self.degree, cps.shape[0])
@@ -143,7 +149,9 @@ class BSplineCurve:
         if self.weights is not None:
             w = readonly(self.weights)
             if w.shape != (cps.shape[0],):
-                raise GeometryError(f"{label}: weights must have shape ({cps.shape[0]},), got {w.shape}")
+                raise GeometryError(
+                    f"{label}: weights must have shape ({cps.shape[0]},), got {w.shape}"
+                )
             if not np.all(np.isfinite(w)) or np.any(w <= 0):
                 raise GeometryError(f"{label}: weights must be finite and > 0")
             set_(self, "weights", w)
@@ -156,11 +164,15 @@ class BSplineCurve:
     def _check_periodic(self) -> None:
         p, cps, knots = self.degree, self.control_points, self.knots
         m = cps.shape[0] - p  # distinct control points
-        scale = max(float(np.ptp(cps, axis=0).max()), 1.0)
+        scale = float(np.linalg.norm(np.ptp(cps, axis=0)))  # bounding-box diagonal
         if not np.allclose(cps[:p], cps[m:], rtol=0.0, atol=POINT_TOL * scale):
-            raise GeometryError(f"{self.label}: periodic curve: last {p} control points must repeat the first {p}")
+            raise GeometryError(
+                f"{self.label}: periodic curve: last {p} control points must repeat the first {p}"
+            )
         if not np.allclose(self._w[:p], self._w[m:], rtol=1e-12, atol=0.0):
-            raise GeometryError(f"{self.label}: periodic curve: last {p} weights must repeat the first {p}")
+            raise GeometryError(
+                f"{self.label}: periodic curve: last {p} weights must repeat the first {p}"
+            )
         a, b = self.domain
         if not np.allclose(knots[m:] - knots[:-m], b - a, rtol=0.0, atol=KNOT_TOL * (b - a)):
             raise GeometryError(f"{self.label}: periodic curve: knot spacing is not periodic")
@@ -223,7 +235,9 @@ class BSplineCurve:
         # Written so that NaN (all comparisons False) is rejected too.
         if not (lo >= a - tol and hi <= b + tol):
             bad = flat[~((flat >= a - tol) & (flat <= b + tol))][0]
-            raise GeometryError(f"{self.label}: parameter {float(bad):g} outside the domain [{a:g}, {b:g}]")
+            raise GeometryError(
+                f"{self.label}: parameter {float(bad):g} outside the domain [{a:g}, {b:g}]"
+            )
         if lo < a or hi > b:
             flat = np.clip(flat, a, b)
         return flat, arr.ndim == 0, arr.shape
@@ -263,7 +277,9 @@ class BSplineCurve:
         A = np.empty((order + 1, flat.size, pts.shape[1]))
         # Blocks keep the (p+1)^2 work arrays of A2.3 in cache.
         for start in range(0, flat.size, bs.CHUNK):
-            A[:, start : start + bs.CHUNK] = self._block_derivatives(pts, flat[start : start + bs.CHUNK], order)
+            A[:, start : start + bs.CHUNK] = self._block_derivatives(
+                pts, flat[start : start + bs.CHUNK], order
+            )
         if self.rational:
             A = _rational_quotient(A)
         return A[:, 0] if scalar else A
@@ -295,7 +311,8 @@ class BSplineCurve:
             D = bs.rational_basis_derivatives(D, self.weights[idx])
         rows = np.broadcast_to(np.arange(flat.size), idx.shape)
         return sp.csr_matrix(
-            (D[order].ravel(), (rows.ravel(), idx.ravel())), shape=(flat.size, self.n_control_points)
+            (D[order].ravel(), (rows.ravel(), idx.ravel())),
+            shape=(flat.size, self.n_control_points),
         )
 
     # ------------------------------------------------------------------ knots
@@ -308,12 +325,19 @@ class BSplineCurve:
         u, m = bs.distinct_knots(self.knots, self.degree, self.n_control_points - 1, self._tol)
         return u, m.astype(int)
 
-    def _from_homogeneous(self, knots: FloatArray, hom: FloatArray, periodic: bool = False,
-                          degree: int | None = None) -> BSplineCurve:
+    def _from_homogeneous(
+        self, knots: FloatArray, hom: FloatArray, periodic: bool = False, degree: int | None = None
+    ) -> BSplineCurve:
         w = hom[:, -1]
         cps = hom[:, :-1] / w[:, None]
-        return BSplineCurve(self.degree if degree is None else degree, knots, cps,
-                            w if self.rational else None, periodic, self.name)
+        return BSplineCurve(
+            self.degree if degree is None else degree,
+            knots,
+            cps,
+            w if self.rational else None,
+            periodic,
+            self.name,
+        )
 
     def insert_knot(self, u: float, times: int = 1) -> BSplineCurve:
         """Equal curve with ``u`` inserted ``times`` times (Boehm).
@@ -324,7 +348,9 @@ class BSplineCurve:
         a, b = self.domain
         u = float(u)
         if not (a <= u <= b):
-            raise GeometryError(f"{self.label}: cannot insert knot {u:g} outside the domain [{a:g}, {b:g}]")
+            raise GeometryError(
+                f"{self.label}: cannot insert knot {u:g} outside the domain [{a:g}, {b:g}]"
+            )
         if times < 0:
             raise GeometryError(f"{self.label}: insertion count must be >= 0, got {times}")
         m = int(np.count_nonzero(np.abs(self.knots - u) <= self._tol))
@@ -343,7 +369,7 @@ class BSplineCurve:
         return self._from_homogeneous(knots, hom)
 
     def refine(self, knots: ArrayLike) -> BSplineCurve:
-        """Equal curve with every knot of ``knots`` inserted once (repeat a value to insert it twice)."""
+        """Equal curve with each value of ``knots`` inserted once (repeat it to insert twice)."""
         out = self
         for u in np.sort(np.asarray(knots, dtype=float).ravel()):
             out = out.insert_knot(float(u))
@@ -364,7 +390,9 @@ class BSplineCurve:
         points : (nseg, p+1, d+1) float
             Homogeneous Bézier control points ``[w·P, w]`` of each segment.
         """
-        breaks, _, hom = bs.bezier_decompose_array(self.knots, self.degree, self.homogeneous, self._tol)
+        breaks, _, hom = bs.bezier_decompose_array(
+            self.knots, self.degree, self.homogeneous, self._tol
+        )
         return self._segments(breaks, hom)
 
     def _segments(self, breaks: FloatArray, rows: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -379,9 +407,9 @@ class BSplineCurve:
         Returns
         -------
         (nseg, p+1, p+1) float
-            ``C[e]`` with rows = the p+1 B-spline functions non-zero on span e (global control points
-            ``s-p .. s`` for span index s), columns = Bernstein polynomials; the homogeneous Bézier
-            points of span e are ``C[e].T @ homogeneous[s-p : s+1]``.
+            ``C[e]`` with rows = the p+1 B-spline functions non-zero on span e (global
+            control points ``s-p .. s`` for span index s), columns = Bernstein polynomials;
+            the homogeneous Bézier points of span e are ``C[e].T @ homogeneous[s-p : s+1]``.
         """
         p, n1 = self.degree, self.n_control_points
         breaks, _, R = bs.bezier_decompose_array(self.knots, p, np.eye(n1), self._tol)
@@ -395,8 +423,8 @@ class BSplineCurve:
         """Equal curve of degree p+times; every multiplicity rises by ``times``.
 
         Unclamped and periodic curves are clamped first. The control points are the unique solution
-        of collocation in the elevated space (which contains the curve), so the result is exact up to
-        rounding.
+        of collocation in the elevated space (which contains the curve), so the result is exact up
+        to rounding.
         """
         if times < 0:
             raise GeometryError(f"{self.label}: elevation count must be >= 0, got {times}")
@@ -444,7 +472,9 @@ class BSplineCurve:
         """
         x = np.asarray(x, dtype=float)
         if x.shape != (self.dim,) or not np.all(np.isfinite(x)):
-            raise GeometryError(f"{self.label}: closest_point needs a finite point of shape ({self.dim},)")
+            raise GeometryError(
+                f"{self.label}: closest_point needs a finite point of shape ({self.dim},)"
+            )
         a, b = self.domain
         edges = np.unique(np.concatenate([[a], self.breakpoints()[0], [b]]))
         t = np.linspace(0.0, 1.0, 8 * (self.degree + 1) + 1)
@@ -497,7 +527,7 @@ class BSplineCurve:
 
 
 def _rational_quotient(A: FloatArray) -> FloatArray:
-    """Cartesian derivatives from homogeneous ones (A4.2): ``A (m+1, ..., d+1) -> (m+1, ..., d)``."""
+    """Cartesian derivatives from homogeneous ones (A4.2): ``(m+1, ..., d+1) -> (m+1, ..., d)``."""
     w = A[..., -1:]
     Aw = A[..., :-1]
     C = np.empty_like(Aw)

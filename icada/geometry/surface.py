@@ -59,11 +59,15 @@ class BSplineSurface:
             cps = readonly(self.control_points)
             periodic = tuple(bool(x) for x in self.periodic)
         except (TypeError, ValueError) as exc:
-            raise GeometryError(f"{label}: degree/knots/control points/periodic malformed ({exc})") from None
+            raise GeometryError(
+                f"{label}: degree/knots/control points/periodic malformed ({exc})"
+            ) from None
         if len(degree) != 2 or len(knots) != 2 or len(periodic) != 2:
             raise GeometryError(f"{label}: degree, knots and periodic must each be a pair (u, v)")
         if cps.ndim != 3 or cps.shape[2] not in (2, 3):
-            raise GeometryError(f"{label}: control points must have shape (nu+1, nv+1, 2|3), got {cps.shape}")
+            raise GeometryError(
+                f"{label}: control points must have shape (nu+1, nv+1, 2|3), got {cps.shape}"
+            )
         if not np.all(np.isfinite(cps)):
             raise GeometryError(f"{label}: control points must be finite")
         for k in range(2):
@@ -75,7 +79,9 @@ class BSplineSurface:
         if self.weights is not None:
             w = readonly(self.weights)
             if w.shape != cps.shape[:2]:
-                raise GeometryError(f"{label}: weights must have shape {cps.shape[:2]}, got {w.shape}")
+                raise GeometryError(
+                    f"{label}: weights must have shape {cps.shape[:2]}, got {w.shape}"
+                )
             if not np.all(np.isfinite(w)) or np.any(w <= 0):
                 raise GeometryError(f"{label}: weights must be finite and > 0")
             set_(self, "weights", w)
@@ -89,14 +95,17 @@ class BSplineSurface:
         p, knots = self.degree[k], self.knots[k]
         net = np.moveaxis(self.homogeneous, k, 0)
         m = net.shape[0] - p
-        scale = max(float(np.ptp(self.control_points.reshape(-1, self.dim), axis=0).max()), 1.0)
+        scale = float(np.linalg.norm(np.ptp(self.control_points.reshape(-1, self.dim), axis=0)))
         if not np.allclose(net[:p], net[m:], rtol=1e-12, atol=POINT_TOL * scale):
             raise GeometryError(
-                f"{self.label}: periodic in direction {k}: last {p} control rows must repeat the first {p}"
+                f"{self.label}: periodic in direction {k}: "
+                f"last {p} control rows must repeat the first {p}"
             )
         a, b = self.domain[k]
         if not np.allclose(knots[m:] - knots[:-m], b - a, rtol=0.0, atol=KNOT_TOL * (b - a)):
-            raise GeometryError(f"{self.label}: periodic in direction {k}: knot spacing is not periodic")
+            raise GeometryError(
+                f"{self.label}: periodic in direction {k}: knot spacing is not periodic"
+            )
 
     # ------------------------------------------------------------------ properties
     @property
@@ -128,7 +137,8 @@ class BSplineSurface:
     def domain(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """``((u0, u1), (v0, v1))``."""
         return tuple(  # type: ignore[return-value]
-            (float(k[p]), float(k[n])) for k, p, n in zip(self.knots, self.degree, self.n_control_points)
+            (float(k[p]), float(k[n]))
+            for k, p, n in zip(self.knots, self.degree, self.n_control_points, strict=True)
         )
 
     def _tol(self, k: int) -> float:
@@ -157,7 +167,9 @@ class BSplineSurface:
     def _hom_derivatives(self, u: ArrayLike, v: ArrayLike, order: int) -> tuple[FloatArray, bool]:
         uu, vv = np.asarray(u, dtype=float), np.asarray(v, dtype=float)
         if uu.shape != vv.shape:
-            raise GeometryError(f"{self.label}: u and v must have equal shapes, got {uu.shape} and {vv.shape}")
+            raise GeometryError(
+                f"{self.label}: u and v must have equal shapes, got {uu.shape} and {vv.shape}"
+            )
         fu, fv = self._params(0, uu), self._params(1, vv)
         Du, iu = self._local(0, fu, order)
         Dv, iv = self._local(1, fv, order)
@@ -212,16 +224,25 @@ class BSplineSurface:
     def breakpoints(self, direction: int) -> tuple[FloatArray, NDArray[np.int_]]:
         """Interior distinct knots of one direction and their multiplicities (see BSplineCurve)."""
         k = self._direction(direction)
-        u, m = bs.distinct_knots(self.knots[k], self.degree[k], self.n_control_points[k] - 1, self._tol(k))
+        u, m = bs.distinct_knots(
+            self.knots[k], self.degree[k], self.n_control_points[k] - 1, self._tol(k)
+        )
         return u, m.astype(int)
 
     def _direction(self, direction: int) -> int:
         if direction not in (0, 1):
-            raise GeometryError(f"{self.label}: direction must be 0 (u) or 1 (v), got {direction!r}")
+            raise GeometryError(
+                f"{self.label}: direction must be 0 (u) or 1 (v), got {direction!r}"
+            )
         return int(direction)
 
-    def _apply(self, k: int, op: Callable[[FloatArray, int, FloatArray], tuple[FloatArray, FloatArray]],
-               degree: int | None = None, keep_periodic: bool = False) -> BSplineSurface:
+    def _apply(
+        self,
+        k: int,
+        op: Callable[[FloatArray, int, FloatArray], tuple[FloatArray, FloatArray]],
+        degree: int | None = None,
+        keep_periodic: bool = False,
+    ) -> BSplineSurface:
         """Run a 1-D operation ``op(knots, p, rows) -> (knots, rows)`` along direction k."""
         net = np.moveaxis(self.homogeneous, k, 0)
         shape = net.shape
@@ -234,8 +255,14 @@ class BSplineSurface:
         periodic = list(self.periodic)
         periodic[k] = periodic[k] and keep_periodic
         w = net[..., -1]
-        return BSplineSurface(tuple(degrees), tuple(all_knots), net[..., :-1] / w[..., None],
-                              w if self.rational else None, tuple(periodic), self.name)
+        return BSplineSurface(
+            tuple(degrees),
+            tuple(all_knots),
+            net[..., :-1] / w[..., None],
+            w if self.rational else None,
+            tuple(periodic),
+            self.name,
+        )
 
     def insert_knot(self, direction: int, u: float, times: int = 1) -> BSplineSurface:
         """Equal surface with knot ``u`` inserted ``times`` times in ``direction`` (Boehm).
@@ -243,39 +270,52 @@ class BSplineSurface:
         A periodic direction stays periodic (the periodic images are inserted too).
         """
         k = self._direction(direction)
-        self._direction_curve(k).insert_knot(u, times)  # checks value and multiplicity, same messages
+        self._direction_curve(k).insert_knot(
+            u, times
+        )  # checks value and multiplicity, same messages
         if self.periodic[k]:
             tol = self._tol(k)
             return self._apply(
-                k, lambda kn, p, rows: bs.insert_periodic_array(kn, p, rows, float(u), times, tol),
+                k,
+                lambda kn, p, rows: bs.insert_periodic_array(kn, p, rows, float(u), times, tol),
                 keep_periodic=True,
             )
-        return self._apply(k, lambda kn, p, rows: bs.insert_knot_array(kn, p, rows, float(u), times))
+        return self._apply(
+            k, lambda kn, p, rows: bs.insert_knot_array(kn, p, rows, float(u), times)
+        )
 
     def _direction_curve(self, k: int) -> BSplineCurve:
         """A stand-in curve carrying direction k's knots (for validation messages and checks)."""
         n = self.n_control_points[k]
-        return BSplineCurve(self.degree[k], self.knots[k], np.zeros((n, 2)),
-                            periodic=self.periodic[k], name=self.label)
+        return BSplineCurve(
+            self.degree[k],
+            self.knots[k],
+            np.zeros((n, 2)),
+            periodic=self.periodic[k],
+            name=self.label,
+        )
 
     def clamped(self) -> BSplineSurface:
         """Equal surface clamped in both directions."""
         out = self
         for k in range(2):
             tol = self._tol(k)
-            out = out._apply(k, lambda kn, p, rows: bs.clamp_array(kn, p, rows, tol))
+            out = out._apply(k, lambda kn, p, rows, tol=tol: bs.clamp_array(kn, p, rows, tol))
         return out
 
     def elevate_degree(self, direction: int, times: int = 1) -> BSplineSurface:
-        """Equal surface with degree raised by ``times`` in ``direction`` (that direction is clamped)."""
+        """Equal surface with degree raised by ``times`` in ``direction`` (which gets clamped)."""
         k = self._direction(direction)
         if times < 0:
             raise GeometryError(f"{self.label}: elevation count must be >= 0, got {times}")
         if times == 0:
             return self
         tol = self._tol(k)
-        return self._apply(k, lambda kn, p, rows: bs.elevate_array(kn, p, rows, times, tol),
-                           degree=self.degree[k] + times)
+        return self._apply(
+            k,
+            lambda kn, p, rows: bs.elevate_array(kn, p, rows, times, tol),
+            degree=self.degree[k] + times,
+        )
 
     def bezier_patches(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Bézier form of every knot-span patch.
@@ -289,7 +329,9 @@ class BSplineSurface:
         """
         breaks: list[FloatArray] = []
 
-        def split(kn: FloatArray, p: int, rows: FloatArray, tol: float) -> tuple[FloatArray, FloatArray]:
+        def split(
+            kn: FloatArray, p: int, rows: FloatArray, tol: float
+        ) -> tuple[FloatArray, FloatArray]:
             br, kn2, rows2 = bs.bezier_decompose_array(kn, p, rows, tol)
             breaks.append(br)
             return kn2, rows2
@@ -297,7 +339,7 @@ class BSplineSurface:
         out = self
         for k in range(2):
             tol = self._tol(k)
-            out = out._apply(k, lambda kn, p, rows: split(kn, p, rows, tol))
+            out = out._apply(k, lambda kn, p, rows, tol=tol: split(kn, p, rows, tol))
         (p, q), net = self.degree, out.homogeneous
         bu, bv = breaks
         iu = np.arange(bu.size - 1)[:, None] * p + np.arange(p + 1)
@@ -317,18 +359,28 @@ class BSplineSurface:
         net = np.moveaxis(self.homogeneous, other, 0)  # (n_other, n_k, d+1)
         hom = np.einsum("j,jnm->nm", D[0, :, 0], net[idx[:, 0]])
         w = hom[:, -1]
-        return BSplineCurve(self.degree[k], self.knots[k], hom[:, :-1] / w[:, None],
-                            w if self.rational else None, self.periodic[k], self.name)
+        return BSplineCurve(
+            self.degree[k],
+            self.knots[k],
+            hom[:, :-1] / w[:, None],
+            w if self.rational else None,
+            self.periodic[k],
+            self.name,
+        )
 
-    def transformed(self, matrix: ArrayLike | None = None, translation: ArrayLike | None = None,
-                    scale: float | None = None) -> BSplineSurface:
-        """New surface with control points ``scale * (matrix @ P) + translation`` (weights unchanged)."""
+    def transformed(
+        self,
+        matrix: ArrayLike | None = None,
+        translation: ArrayLike | None = None,
+        scale: float | None = None,
+    ) -> BSplineSurface:
+        """New surface with control points ``scale * (matrix @ P) + translation`` (same weights)."""
         P = affine(self.label, self.control_points, matrix, translation, scale)
         return BSplineSurface(self.degree, self.knots, P, self.weights, self.periodic, self.name)
 
 
 def _rational_quotient_2d(A: FloatArray) -> FloatArray:
-    """Cartesian mixed partials from homogeneous ones (A4.4): ``(o+1, o+1, k, d+1) -> (o+1, o+1, k, d)``."""
+    """Cartesian mixed partials from homogeneous ones (A4.4): ``(o+1, o+1, k, d+1) -> (..., d)``."""
     w = A[..., -1:]
     Aw = A[..., :-1]
     S = np.empty_like(Aw)
