@@ -144,6 +144,8 @@ class LinearConstraints:
     slave_joint : ndarray of int, shape (n_coordinates,)
         Index in ``joints`` of the joint that eliminated each coordinate, −1 for masters.
     joints : tuple of Joint
+    joint_elements : tuple of tuple of int
+        For each joint, the elements that use its nodes (or its ``elements`` for ``c2``).
     """
 
     B: sp.csr_matrix
@@ -151,6 +153,7 @@ class LinearConstraints:
     masters: np.ndarray
     slave_joint: np.ndarray
     joints: tuple[Joint, ...] = field(default=())
+    joint_elements: tuple[tuple[int, ...], ...] = field(default=())
 
     def __post_init__(self) -> None:
         n, m = self.B.shape
@@ -158,6 +161,15 @@ class LinearConstraints:
             raise SolverError(
                 "LinearConstraints: inconsistent shapes of B, b, masters, slave_joint"
             )
+
+    def slaves_of(self, joint: int) -> np.ndarray:
+        """Coordinate indices eliminated by joint number ``joint`` (rows of B it produced)."""
+        return np.flatnonzero(self.slave_joint == joint)
+
+    def kind_of_coordinates(self) -> np.ndarray:
+        """Joint kind that eliminated each coordinate, ``""`` for masters, ``(n_coordinates,)``."""
+        kinds = np.array([""] + [j.kind for j in self.joints], dtype=object)
+        return kinds[self.slave_joint + 1]
 
     @property
     def n_coordinates(self) -> int:
@@ -513,4 +525,11 @@ def build_constraints(
             )
         elim.add(jn, joint.label, idx, c, rhs, prefer)
     bmat, b, masters, owner = elim.result()
-    return LinearConstraints(bmat, b, masters, owner, tuple(joints))
+    conn = np.asarray(connectivity)
+    used = tuple(
+        tuple(int(e) for e in j.elements)
+        if j.kind == "c2"
+        else tuple(int(e) for e in np.flatnonzero(np.isin(conn, j.nodes).any(axis=1)))
+        for j in joints
+    )
+    return LinearConstraints(bmat, b, masters, owner, tuple(joints), used)

@@ -177,7 +177,13 @@ def test_eight_link_chain_of_thesis_2_6_1():
     assert chain.n_coordinates == 96 and chain.n_dof == 82
     based = chain.with_joints([Joint("prescribed", (0,), kinds=("r",), name="base")])
     assert based.n_dof == 80 == 8 * 1 + 8 * 9
-    assert np.all(based.constraints.slave_joint[:2] == len(based.joints) - 1)
+    lc = based.constraints
+    assert np.all(lc.slave_joint[:2] == len(based.joints) - 1)
+    np.testing.assert_array_equal(lc.slaves_of(len(based.joints) - 1), [0, 1])
+    assert lc.joint_elements[0] == (0, 1) and lc.joint_elements[-1] == (0,)
+    kinds = lc.kind_of_coordinates()
+    assert (kinds == "pin").sum() == 14 and (kinds == "prescribed").sum() == 2
+    assert (kinds == "").sum() == 80
 
 
 def _move_element_nodes(mesh, nodes, rot, pivot):

@@ -127,7 +127,7 @@ def test_hdf5_errors(tmp_path):
         Mesh.load(tmp_path / "missing.h5")
 
 
-def test_meshio_export_keeps_element_copies(tmp_path):
+def test_meshio_export_keeps_element_copies(tmp_path, monkeypatch):
     # pinned chain: each element k stretched uniformly by lam[k] (gradients jump at the pins)
     m = Mesh.straight(Cable2D(SEC), 2.0, 4, joint="pin")
     lam = np.array([1.0, 1.1, 1.2, 1.3])
@@ -141,12 +141,8 @@ def test_meshio_export_keeps_element_copies(tmp_path):
     assert m.constraints.residual(q) < 1e-12
     for suffix in ("vtu", "xdmf"):
         path = tmp_path / f"chain.{suffix}"
-        cwd = os.getcwd()
-        os.chdir(tmp_path)  # meshio writes the XDMF heavy data next to the current directory
-        try:
-            m.export(path.name, e=q, n_samples=5)
-        finally:
-            os.chdir(cwd)
+        monkeypatch.chdir(tmp_path)  # meshio writes XDMF heavy data into the current directory
+        m.export(path.name, e=q, n_samples=5)
         back = meshio.read(path)
         assert back.points.shape == (4 * 5, 3)
         assert back.cells[0].type == "line" and back.cells[0].data.shape == (16, 2)
