@@ -346,3 +346,59 @@ def test_element_attributes_and_errors():
         CubicLinear(dim=4)
     with pytest.raises(SolverError, match="rho"):
         Cable2D().mass_matrix(1.0, 0.0)
+
+
+def test_cubiclinear_converts_a_cubic_by_linear_bspline_surface_exactly():
+    """geomdl (independent evaluator) degree (3, 1) Bézier patch in 3-D → nodal data → same surface.
+
+    Map x = l u, y = h (v − ½); at u = 0: r = ½(P00 + P01), r_x = 3(P10 − P00 + P11 − P01)/(2l),
+    r_y = (P01 − P00)/h, r_xy = 3(P11 − P10 − P01 + P00)/(l h); mirrored at u = 1.
+    """
+    from geomdl import BSpline
+
+    l, h = 1.4, 0.3
+    p = RNG.normal(size=(4, 2, 3))
+    surf = BSpline.Surface()
+    surf.degree_u, surf.degree_v = 3, 1
+    surf.ctrlpts2d = p.tolist()
+    surf.knotvector_u = [0, 0, 0, 0, 1, 1, 1, 1]
+    surf.knotvector_v = [0, 0, 1, 1]
+    a0, a1, b0, b1 = p[0], p[1], p[2], p[3]  # rows along u, columns v = 0, 1
+    node_a = [
+        0.5 * (a0[0] + a0[1]),
+        1.5 * (a1[0] - a0[0] + a1[1] - a0[1]) / l,
+        (a0[1] - a0[0]) / h,
+        3 * (a1[1] - a1[0] - a0[1] + a0[0]) / (l * h),
+    ]
+    node_b = [
+        0.5 * (b1[0] + b1[1]),
+        1.5 * (b1[0] - b0[0] + b1[1] - b0[1]) / l,
+        (b1[1] - b1[0]) / h,
+        3 * (b1[1] - b0[1] - b1[0] + b0[0]) / (l * h),
+    ]
+    e = np.concatenate(node_a + node_b)
+    uv = RNG.random((20, 2))
+    ref = np.array(surf.evaluate_list(uv.tolist()))
+    x = np.c_[uv[:, 0] * l, (uv[:, 1] - 0.5) * h, np.zeros(20)]
+    el = CubicLinear(Section.rectangle(0.01, h), dim=3)
+    np.testing.assert_allclose(el.shape(x, l)[0] @ e.reshape(-1, 3), ref, atol=1e-12)
+
+
+def test_plate_is_a_bicubic_bezier_patch():
+    """Nodal data from geomdl corner derivatives (S, S_u/a, S_v/b, S_uv/(ab)) give the patch."""
+    from geomdl import BSpline
+
+    a, b = 0.9, 0.6
+    surf = BSpline.Surface()
+    surf.degree_u = surf.degree_v = 3
+    surf.ctrlpts2d = RNG.normal(size=(4, 4, 3)).tolist()
+    surf.knotvector_u = surf.knotvector_v = [0, 0, 0, 0, 1, 1, 1, 1]
+    e = []
+    for u, v in ((0, 0), (1, 0), (1, 1), (0, 1)):  # corners A, B, C, D
+        d = np.array(surf.derivatives(u, v, order=1))
+        e += [d[0, 0], d[1, 0] / a, d[0, 1] / b, d[1, 1] / (a * b)]
+    uv = RNG.random((15, 2))
+    ref = np.array(surf.evaluate_list(uv.tolist()))
+    x = np.c_[uv[:, 0] * a, uv[:, 1] * b, np.zeros(15)]
+    r = Plate(thickness=0.01).shape(x, [[a, b]])[0] @ np.concatenate(e).reshape(-1, 3)
+    np.testing.assert_allclose(r, ref, atol=1e-12)
