@@ -312,3 +312,16 @@ def test_material_and_model_validation():
         CableEB(el, *straight(el, 1), MAT, SEC)
     with pytest.raises(SolverError, match="reference coordinates have shape"):
         CableEB(Cable2D(section=SEC), np.ones(2), np.zeros((2, 3)), MAT, SEC)
+
+
+@pytest.mark.parametrize("El", [Beam2D, Beam3D])
+def test_neo_hookean_linearises_to_st_venant_kirchhoff(El):
+    # Small strains: μ/2(J^{-2/d} tr C − d) + k/2 (J−1)² → μ ε_dev:ε_dev·2/2 + k/2 (tr ε)², i.e. the
+    # St VK law with the same μ when the bulk modulus is k = λ + 2μ/d (λ = plane-stress λ* in 2-D).
+    el = El(section=SEC)
+    l, e0 = curved(el, 2)
+    lam = MAT.lam if El.dim == 3 else MAT.lam_plane_stress
+    nh = Material(E=MAT.E, nu=MAT.nu, mu_nh=MAT.G, k_nh=lam + 2 * MAT.G / El.dim)
+    K_nh = Continuum(el, l, e0, nh, law="neo-hookean").tangent(e0)
+    K_sv = Continuum(el, l, e0, MAT).tangent(e0)
+    np.testing.assert_allclose(K_nh, K_sv, atol=1e-9 * np.abs(K_sv).max())

@@ -159,3 +159,26 @@ def test_model_input_errors():
         AncfModel(mesh, "cable-eb", MAT, prescribed=[PrescribedMotion((8,), lambda t: [0.0])])
     with pytest.raises(SolverError, match="PointLoad: element 5"):
         AncfModel(mesh, "cable-eb", MAT, loads=[PointLoad(5, (0, 0, 0), (1.0, 0.0))])
+
+
+@pytest.mark.parametrize("model,tol", [("cable-eb", 1e-4), ("simplified-eb", 1e-4)])
+def test_large_deflection_cantilever_matches_elastica(model, tol):
+    # Dead tip load k = PL²/EI = 3 on a slender cable (EA/(EI/L²) = 4.8e5, axial strain ~ 6e-6):
+    # inextensible elastica (Mattiasson 1981 / ancf-reference §4.1) u/L = 0.25442, w/L = 0.60325.
+    L, n, sec = 2.0, 16, Section.rectangle(0.01, 0.01)
+    mat = Material(E=2.07e11, rho=7800.0)
+    P = 3.0 * mat.E * sec.iz / L**2
+    mesh = Mesh.straight(Cable2D(section=sec), L, n).with_joints([Joint("prescribed", nodes=(0,))])
+    m = AncfModel(mesh, model, mat, loads=[PointLoad(n - 1, (L / n, 0, 0), (0.0, -P), scale=float)])
+    q, v = mesh.q0.copy(), np.zeros(mesh.n_dof)
+    for lam in np.linspace(0.1, 1.0, 10):  # load stepping with full Newton
+        for _ in range(30):
+            r = m.forces(lam, q, v)
+            if np.abs(r).max() < 1e-8 * P:
+                break
+            q += np.linalg.solve(m.tangent(lam, q, v)[0].toarray(), r)
+        assert np.abs(m.forces(lam, q, v)).max() < 1e-8 * P
+    e, _ = m.coordinates(1.0, q)
+    tip = e[mesh.dof_map[-1]].reshape(4, 2)[2]
+    assert (L - tip[0]) / L == pytest.approx(0.25442, abs=tol)
+    assert -tip[1] / L == pytest.approx(0.60325, abs=tol)
