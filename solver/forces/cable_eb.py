@@ -124,17 +124,27 @@ class CableEB(ElasticForce):
 
     accepts = ("cable2d", "cable3d")
 
-    def __init__(self, element, size, e0, material: Material, section, n_gauss: int = 5,
-                 damping: tuple[float, float] = (0.0, 0.0),
-                 damping_model: str = "kelvin-voigt") -> None:
+    def __init__(
+        self,
+        element,
+        size,
+        e0,
+        material: Material,
+        section,
+        n_gauss: int = 5,
+        damping: tuple[float, float] = (0.0, 0.0),
+        damping_model: str = "kelvin-voigt",
+    ) -> None:
         super().__init__(element, size, e0)
         self.EA = material.E * section.area
         self.EI = material.E * section.iz
         if len(damping) != 2 or min(damping) < 0:
             raise SolverError(f"CableEB: damping must be two factors (ν1, ν2) >= 0, got {damping}")
         if damping_model not in ("kelvin-voigt", "viscoelastic"):
-            raise SolverError(f"CableEB: unknown damping_model {damping_model!r} "
-                              "(use 'kelvin-voigt' or 'viscoelastic')")
+            raise SolverError(
+                f"CableEB: unknown damping_model {damping_model!r} "
+                "(use 'kelvin-voigt' or 'viscoelastic')"
+            )
         self.eta = (float(damping[0]) * section.area, float(damping[1]) * section.iz)
         self.viscoelastic = damping_model == "viscoelastic"
         xi, wq = gauss_legendre(n_gauss)
@@ -179,7 +189,8 @@ class CableEB(ElasticForce):
             W = W + 0.5 * self.EI * c0 * dev**2
             Wi += (self.EI * c0 * dev)[..., None] * dk
             Wij += (self.EI * c0)[..., None, None] * (
-                dk[..., :, None] * dk[..., None, :] + dev[..., None, None] * hk)
+                dk[..., :, None] * dk[..., None, :] + dev[..., None, None] * hk
+            )
             return W, Wi, Wij
         q, dq, hq = _curvature2_3d(m, inv[..., 1], inv[..., 2])
         t = np.sqrt(q)
@@ -190,8 +201,9 @@ class CableEB(ElasticForce):
         W = W + 0.5 * self.EI * c0 * (t - self.kappa0) ** 2
         Wi += (0.5 * self.EI * c0 * (1 - r1))[..., None] * dq
         Wij += (self.EI * c0)[..., None, None] * (
-            0.5 * (1 - r1)[..., None, None] * hq + 0.25 * r3[..., None, None]
-            * dq[..., :, None] * dq[..., None, :])
+            0.5 * (1 - r1)[..., None, None] * hq
+            + 0.25 * r3[..., None, None] * dq[..., :, None] * dq[..., None, :]
+        )
         return W, Wi, Wij
 
     def _grad_hess(self, e, hessian: bool):
@@ -218,9 +230,10 @@ class CableEB(ElasticForce):
         return contract_tangent(self.G, self._grad_hess(e, True)[2], self.w)
 
     # -- Kelvin–Voigt damping ----------------------------------------------------------------------
-    def _rates(self, e):
-        """Gradients of (ε, κ) w.r.t. y = (a, b), (n_el, n_qp, 2, 2, d), and the coefficients
-        (n_el, n_qp, 2) of the damping law (N·s, N·m²·s per unit reference length)."""
+    def _rates(self, e, hessians: bool = False):
+        """Gradients of (ε, κ) w.r.t. y = (a, b), ``J (n_el, n_qp, 2, 2, d)``, the damping-law
+        coefficients ``(n_el, n_qp, 2)`` (N·s, N·m²·s per unit length) and, on request, the
+        Hessians ``(n_el, n_qp, 2, 2, d, 2, d)`` and the coefficient gradients ``(.., 2, 2, d)``."""
         a, b = self._point_vectors(e)
         inv, dinv = cable_invariants(a, b)
         m = inv[..., 0]
@@ -231,14 +244,28 @@ class CableEB(ElasticForce):
             coef[..., 0] *= self.c0**2 / m
         de = (0.5 / self.c0**2)[..., None, None] * dinv[:, :, 0]
         if self.d == 2:
-            _, dk, _ = _curvature2d(m, inv[..., 1])
-            dkap = np.einsum("eqk,eqkai->eqai", dk, dinv)
+            _, kd, kh = _curvature2d(m, inv[..., 1])
         else:
-            q, dq, _ = _curvature2_3d(m, inv[..., 1], inv[..., 2])
-            # ∂κ = ∂q / (2κ): bounded in magnitude, undefined only exactly at κ = 0 (set to 0).
-            scale = np.where(q > 1e-30 * m**-2, 0.5 / np.sqrt(np.maximum(q, _TINY)), 0.0)
-            dkap = np.einsum("eqk,eqkai->eqai", dq * scale[..., None], dinv)
-        return np.stack([de, dkap], axis=2), coef
+            q, dq, hq = _curvature2_3d(m, inv[..., 1], inv[..., 2])
+            # κ = √q: ∂κ = ∂q/(2κ) is bounded but undefined exactly at κ = 0 (set to 0 there).
+            ok = q > 1e-30 * m**-2
+            t = np.sqrt(np.where(ok, q, 1.0))
+            kd = np.where(ok[..., None], dq / (2 * t[..., None]), 0.0)
+            t2 = t[..., None, None]
+            kh = hq / (2 * t2) - dq[..., :, None] * dq[..., None, :] / (4 * t2**3)
+            kh = np.where(ok[..., None, None], kh, 0.0)
+        dkap = np.einsum("eqk,eqkai->eqai", kd, dinv)
+        J = np.stack([de, dkap], axis=2)
+        if not hessians:
+            return J, coef
+        He = np.broadcast_to((0.5 / self.c0**2)[..., None, None, None, None] * self.H_inv[0],
+                             m.shape + self.H_inv.shape[1:])
+        Hk = np.einsum("eqkl,eqkai,eqlbj->eqaibj", kh, dinv, dinv, optimize=True)
+        Hk += np.einsum("eqk,kaibj->eqaibj", kd, self.H_inv, optimize=True)
+        dcoef = np.zeros(J.shape)
+        if self.viscoelastic:
+            dcoef[:, :, 0] = -(coef[..., 0] / m)[..., None, None] * dinv[:, :, 0]
+        return J, coef, np.stack([He, Hk], axis=2), dcoef
 
     def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """Damping force ``Q_d = −∫ Σ η_s σ̇_s ∂σ_s/∂e c0 dx``, ``(n_el, n_coords)`` (N)."""
@@ -252,4 +279,15 @@ class CableEB(ElasticForce):
         """``C = −∂Q_d/∂ė``, ``(n_el, n_coords, n_coords)`` (N·s/m)."""
         J, coef = self._rates(e)
         H = np.einsum("eqs,eqsai,eqsbj->eqaibj", coef, J, J, optimize=True)
+        return contract_tangent(self.G, H, self.w)
+
+    def damping_stiffness(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
+        """``−∂Q_d/∂e`` at fixed ė, ``(n_el, n_coords, n_coords)`` (N/m)."""
+        J, coef, Hs, dcoef = self._rates(e, hessians=True)
+        ydot = np.einsum("eqak,eki->eqai", self.G, self._nodal(edot), optimize=True)
+        rate = np.einsum("eqsai,eqai->eqs", J, ydot)
+        Hyd = np.einsum("eqsaibj,eqbj->eqsai", Hs, ydot)  # ∂(σ̇_s)/∂y
+        H = np.einsum("eqs,eqsai,eqsbj->eqaibj", coef, J, Hyd, optimize=True)
+        H += np.einsum("eqs,eqsaibj->eqaibj", coef * rate, Hs, optimize=True)
+        H += np.einsum("eqs,eqsai,eqsbj->eqaibj", rate, J, dcoef, optimize=True)
         return contract_tangent(self.G, H, self.w)

@@ -269,10 +269,14 @@ def test_viscoelastic_axial_damping_closed_form():
         assert Qd[0] == pytest.approx(expected, rel=1e-12)
 
 
-@pytest.mark.parametrize("model,kw", [(ElasticLine, {"damping": 0.01}),
-                                      (Continuum, {"damping": (2e3, 1e3)})])
-def test_damping_stiffness_fd(model, kw):
-    el = Beam2D(section=SEC)
+@pytest.mark.parametrize("model,kw,El", [
+    (ElasticLine, {"damping": 0.01}, Beam2D),
+    (Continuum, {"damping": (2e3, 1e3)}, Beam2D),
+    (CableEB, {"damping": (1e3, 2e3)}, Cable2D),
+    (CableEB, {"damping": (1e3, 2e3), "damping_model": "viscoelastic"}, Cable3D),
+])
+def test_damping_stiffness_fd(model, kw, El):
+    el = El(section=SEC)
     l, e0 = curved(el, 2)
     m = model(el, l, e0, MAT, SEC, **kw)
     rng = np.random.default_rng(5)
