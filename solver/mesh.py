@@ -27,7 +27,7 @@ FORMAT_NAME = "icada-ancf-mesh"
 FORMAT_VERSION = 1
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Mesh:
     """An ANCF mesh of one element type.
 
@@ -233,11 +233,9 @@ class Mesh:
                     nodes.append(_node_vectors(element, pts[s] + u * seg, frame))
                     joints.append(_joint(joint, len(nodes) - 1, len(nodes), frame))
                 nodes.append(_node_vectors(element, pts[s] + u * seg, frame))
-            n_seg_nodes = len(nodes) - base
-            step = 1 if joint is None else 2
+            step = 1 if joint is None else 2  # copies: end of element k, start of element k+1
             starts = base + np.arange(n_per_segment) * step
             conn += [[a, a + 1] for a in starts]
-            assert starts[-1] + 1 == base + n_seg_nodes - 1
             sizes += [seg_len / n_per_segment] * n_per_segment
             if s > 0:
                 joints.append(_joint(corner, base - 1, base, frame))

@@ -99,15 +99,14 @@ def hermite_basis(xi: np.ndarray, l: np.ndarray, order: int = 2) -> np.ndarray:
         ``[k]`` is d^k/dx^k (1/m^k), columns (value A, slope A, value B, slope B).
     """
     x1, x2, x3 = xi, xi * xi, xi**3
-    one, zero = np.ones_like(xi), np.zeros_like(xi)
+    one = np.ones_like(xi)
     rows = [
         [1 - 3 * x2 + 2 * x3, l * (x1 - 2 * x2 + x3), 3 * x2 - 2 * x3, l * (x3 - x2)],
         [(-6 * x1 + 6 * x2) / l, 1 - 4 * x1 + 3 * x2, (6 * x1 - 6 * x2) / l, 3 * x2 - 2 * x1],
         [(-6 + 12 * x1) / l**2, (-4 + 6 * x1) / l, (6 - 12 * x1) / l**2, (6 * x1 - 2) / l],
         [12 * one / l**3, 6 * one / l**2, -12 * one / l**3, 6 * one / l**2],
     ]
-    out = np.stack([np.stack(np.broadcast_arrays(*r), axis=-1) for r in rows[: order + 1]])
-    return out + zero[None, ..., None]
+    return np.stack([np.stack(np.broadcast_arrays(*r), axis=-1) for r in rows[: order + 1]])
 
 
 def linear_basis(xi: np.ndarray, l: np.ndarray, order: int = 2) -> np.ndarray:
@@ -236,25 +235,24 @@ class Element:
         """
         raise NotImplementedError
 
-    def mass_matrix(self, size: np.ndarray | float, rho: float) -> np.ndarray:
-        """Constant consistent mass matrix ``(n_el, n_coords, n_coords)`` in kg (SI units).
+    def scalar_mass_matrix(self, size: np.ndarray | float, rho: float) -> np.ndarray:
+        """Mass matrix per direction ``(n_el, n_shape, n_shape)`` in kg, so that M = M̂ ⊗ I_dim.
 
         Integrated with a 4-point Gauss rule per in-plane direction (exact for the degree-6
-        products of cubic functions) times the exact section rule, then expanded ``⊗ I_dim``.
+        products of cubic functions) times the exact section rule.
         """
         if not (np.isfinite(rho) and rho > 0):
             raise SolverError(f"{self.name}: density rho must be positive, got {rho!r}")
         x, w = self.volume_rule(size)
         s = self._basis(x, self.check_size(size), 0)[0]
-        scalar = rho * np.einsum("eq,eqa,eqb->eab", w, s, s)
+        return rho * np.einsum("eq,eqa,eqb->eab", w, s, s)
+
+    def mass_matrix(self, size: np.ndarray | float, rho: float) -> np.ndarray:
+        """Constant consistent mass matrix ``(n_el, n_coords, n_coords)`` in kg, ``M̂ ⊗ I_dim``."""
+        scalar = self.scalar_mass_matrix(size, rho)
         return np.einsum("eab,ij->eaibj", scalar, np.eye(self.dim)).reshape(
             scalar.shape[0], self.n_coords, self.n_coords
         )
-
-    def scalar_mass_matrix(self, size: np.ndarray | float, rho: float) -> np.ndarray:
-        """Mass matrix per direction ``(n_el, n_shape, n_shape)``, so that M = M̂ ⊗ I_dim."""
-        m = self.mass_matrix(size, rho)
-        return m[:, :: self.dim, :: self.dim]
 
 
 def line_rule(size: np.ndarray, section: Section, n: int = 4) -> tuple[np.ndarray, np.ndarray]:

@@ -93,6 +93,7 @@ class Cable2D(LineElement):
     name: ClassVar[str] = "cable2d"
     dim: ClassVar[int] = 2
     node_kinds: ClassVar[tuple[str, ...]] = ("r", "r_x")
+    _kind_table: ClassVar[dict[str, tuple[str, int, int]]] = _HERMITE_KINDS
 
 
 @dataclass(frozen=True)
@@ -102,6 +103,7 @@ class Cable3D(LineElement):
     name: ClassVar[str] = "cable3d"
     dim: ClassVar[int] = 3
     node_kinds: ClassVar[tuple[str, ...]] = ("r", "r_x")
+    _kind_table: ClassVar[dict[str, tuple[str, int, int]]] = _HERMITE_KINDS
 
 
 @dataclass(frozen=True)
@@ -151,8 +153,3 @@ class CubicLinear(LineElement):
     def fully_parameterised(self) -> bool:  # type: ignore[override]
         """Planar: (r_x, r_y) span the plane; spatial: a surface strip has no r_z."""
         return self.dim == 2
-
-
-# Cables use the Hermite kinds only; the table lookup is shared.
-Cable2D._kind_table = _HERMITE_KINDS
-Cable3D._kind_table = _HERMITE_KINDS
