@@ -10,6 +10,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from solver.errors import DivergenceError, SolverError
 from solver.system import MechanicalSystem
@@ -59,7 +60,14 @@ class Integrator:
     #: True for methods that handle the nonlinear constraints ``Φ(t, q) = 0``.
     supports_constraints = False
 
-    def __init__(self, system: MechanicalSystem, t0: float, q0, v0, t_bound: float) -> None:
+    def __init__(
+        self,
+        system: MechanicalSystem,
+        t0: float,
+        q0: ArrayLike,
+        v0: ArrayLike | None,
+        t_bound: float,
+    ) -> None:
         self.system = system
         self.t = float(t0)
         self.t_bound = float(t_bound)
@@ -131,7 +139,16 @@ class FixedStepIntegrator(Integrator):
         Smallest step allowed when halving; default ``h / 2**12``.
     """
 
-    def __init__(self, system, t0, q0, v0, t_bound, h: float, min_step: float | None = None):
+    def __init__(
+        self,
+        system: MechanicalSystem,
+        t0: float,
+        q0: ArrayLike,
+        v0: ArrayLike | None,
+        t_bound: float,
+        h: float,
+        min_step: float | None = None,
+    ) -> None:
         super().__init__(system, t0, q0, v0, t_bound)
         if not (np.isfinite(h) and h > 0):
             raise SolverError(f"{type(self).__name__}: step `h` must be positive, got {h}")

@@ -28,9 +28,11 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from numpy.typing import ArrayLike
 
 from solver.errors import DivergenceError, SolverError
 from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extraneous
+from solver.system import MechanicalSystem
 
 __all__ = ["GeneralizedAlphaBase", "HHT", "GeneralizedAlpha"]
 
@@ -64,17 +66,17 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
 
     def __init__(
         self,
-        system,
-        t0,
-        q0,
-        v0,
-        t_bound,
-        h,
-        min_step=None,
-        newton_tol=1e-8,
-        newton_max_iter=10,
+        system: MechanicalSystem,
+        t0: float,
+        q0: ArrayLike,
+        v0: ArrayLike | None,
+        t_bound: float,
+        h: float,
+        min_step: float | None = None,
+        newton_tol: float = 1e-8,
+        newton_max_iter: int = 10,
         **extraneous,
-    ):
+    ) -> None:
         warn_extraneous(extraneous, type(self))
         super().__init__(system, t0, q0, v0, t_bound, h, min_step)
         if not 0 < newton_tol < 1:
@@ -190,7 +192,17 @@ class HHT(GeneralizedAlphaBase):
         See :class:`GeneralizedAlphaBase`.
     """
 
-    def __init__(self, system, t0, q0, v0, t_bound, h, alpha=-0.2, **options):
+    def __init__(
+        self,
+        system: MechanicalSystem,
+        t0: float,
+        q0: ArrayLike,
+        v0: ArrayLike | None,
+        t_bound: float,
+        h: float,
+        alpha: float = -0.2,
+        **options,
+    ) -> None:
         if not -1.0 / 3.0 - 1e-15 <= alpha <= 0.0:
             raise SolverError(f"HHT: `alpha` must be in [-1/3, 0], got {alpha}")
         self.alpha = float(alpha)
@@ -218,7 +230,17 @@ class GeneralizedAlpha(GeneralizedAlphaBase):
         See :class:`GeneralizedAlphaBase`.
     """
 
-    def __init__(self, system, t0, q0, v0, t_bound, h, rho_inf=0.8, **options):
+    def __init__(
+        self,
+        system: MechanicalSystem,
+        t0: float,
+        q0: ArrayLike,
+        v0: ArrayLike | None,
+        t_bound: float,
+        h: float,
+        rho_inf: float = 0.8,
+        **options,
+    ) -> None:
         if not 0.0 <= rho_inf <= 1.0:
             raise SolverError(f"GeneralizedAlpha: `rho_inf` must be in [0, 1], got {rho_inf}")
         self.rho_inf = float(rho_inf)

@@ -14,9 +14,11 @@ import warnings
 import numpy as np
 import scipy.integrate
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from solver.errors import DivergenceError, SolverError
 from solver.integrators.base import Integrator, check_finite, warn_extraneous
+from solver.system import MechanicalSystem
 
 __all__ = ["IvpAdapter", "RK45", "DOP853", "Radau", "BDF", "LSODA", "AdamsVODE"]
 
@@ -24,7 +26,7 @@ __all__ = ["IvpAdapter", "RK45", "DOP853", "Radau", "BDF", "LSODA", "AdamsVODE"]
 class _FirstOrder:
     """The first-order right side and its Jacobian for a :class:`MechanicalSystem`."""
 
-    def __init__(self, system):
+    def __init__(self, system: MechanicalSystem) -> None:
         self.system = system
         self.n = system.n
 
@@ -59,7 +61,17 @@ class IvpAdapter(Integrator):
     implicit = False
     _passed = ("first_step", "max_step")
 
-    def __init__(self, system, t0, q0, v0, t_bound, rtol=1e-6, atol=1e-9, **options):
+    def __init__(
+        self,
+        system: MechanicalSystem,
+        t0: float,
+        q0: ArrayLike,
+        v0: ArrayLike | None,
+        t_bound: float,
+        rtol: float = 1e-6,
+        atol: float = 1e-9,
+        **options,
+    ) -> None:
         super().__init__(system, t0, q0, v0, t_bound)
         warn_extraneous({k: v for k, v in options.items() if k not in self._passed}, type(self))
         kwargs = {k: v for k, v in options.items() if k in self._passed}
@@ -149,17 +161,17 @@ class AdamsVODE(Integrator):
 
     def __init__(
         self,
-        system,
-        t0,
-        q0,
-        v0,
-        t_bound,
-        rtol=1e-6,
-        atol=1e-9,
-        max_order=12,
-        nsteps=100000,
+        system: MechanicalSystem,
+        t0: float,
+        q0: ArrayLike,
+        v0: ArrayLike | None,
+        t_bound: float,
+        rtol: float = 1e-6,
+        atol: float = 1e-9,
+        max_order: int = 12,
+        nsteps: int = 100000,
         **extraneous,
-    ):
+    ) -> None:
         super().__init__(system, t0, q0, v0, t_bound)
         warn_extraneous(extraneous, type(self))
         if not 1 <= max_order <= 12:

@@ -11,9 +11,11 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from numpy.typing import ArrayLike
 
 from solver.errors import DivergenceError, SolverError
 from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extraneous
+from solver.system import MechanicalSystem
 
 __all__ = ["StaticLoadStepping"]
 
@@ -39,18 +41,18 @@ class StaticLoadStepping(FixedStepIntegrator):
 
     def __init__(
         self,
-        system,
-        t0,
-        q0,
-        v0,
-        t_bound,
-        h=None,
-        min_step=None,
-        newton_tol=1e-10,
-        newton_max_iter=30,
-        max_backtrack=10,
+        system: MechanicalSystem,
+        t0: float,
+        q0: ArrayLike,
+        v0: ArrayLike | None,
+        t_bound: float,
+        h: float | None = None,
+        min_step: float | None = None,
+        newton_tol: float = 1e-10,
+        newton_max_iter: int = 30,
+        max_backtrack: int = 10,
         **extraneous,
-    ):
+    ) -> None:
         warn_extraneous(extraneous, type(self))
         h = (t_bound - t0) / 10.0 if h is None else h
         super().__init__(system, t0, q0, np.zeros(system.n), t_bound, h, min_step)

@@ -388,3 +388,35 @@ def test_simulate_lands_on_irregular_output_times_and_records_probes():
     assert seen[-1][0] == 1.0 and res.counters["steps"] >= 1000
     with pytest.raises(SolverError, match="unknown method"):
         simulate(oscillator(), (0.0, 1.0), [1.0], [0.0], "euler")
+
+
+# --- integration with the ANCF model ----------------------------------------------------------
+
+
+def test_flexible_pendulum_matches_reference_tip_positions():
+    """Berzeri–Shabana flexible pendulum, 16 Cable2D elements (Green strain + curvature), pinned,
+    released horizontally: tip vs the independent DOP853 (rtol 1e-9) reference of
+    ancf-reference.md §4.6, t = 0.2 s → (1.17903, −0.19614), t = 0.4 s → (0.84332, −0.78283)."""
+    from solver.constraints import Joint
+    from solver.elements import Cable2D, Section
+    from solver.forces import Material
+    from solver.mesh import Mesh
+    from solver.model import AncfModel
+
+    mesh = Mesh.straight(Cable2D(section=Section.rectangle(0.2, 0.009)), 1.2, 16)
+    mesh = mesh.with_joints([Joint("prescribed", nodes=(0,), kinds=("r",))])
+    model = AncfModel(mesh, "cable-eb", Material(E=0.7e6, nu=0.3, rho=5540.0), gravity=[0, -9.81])
+    res = simulate(
+        model,
+        (0.0, 0.4),
+        mesh.q0,
+        None,
+        "hht",
+        output_times=[0.2, 0.4],
+        h=1e-3,
+        probes={"tip": lambda t, q, v: model.coordinates(t, q)[0][-4:-2]},
+    )
+    assert res.success, res.message
+    np.testing.assert_allclose(
+        res.probes["tip"], [[1.17903, -0.19614], [0.84332, -0.78283]], atol=1e-4
+    )
