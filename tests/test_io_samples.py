@@ -66,8 +66,8 @@ def _check_file(path: Path, name: str, fmt: str) -> None:
     assert model.format == fmt
     assert (model.length_unit, model.metres_per_unit) == ("m", 1.0)
     _assert_same(model, ref, name, fmt)
-    if fmt in ("json", "3dm"):
-        assert model.ids == ref.ids  # names survive; STEP/BREP/IGES/DXF ids are file order
+    if fmt in ("json", "3dm", "step"):
+        assert model.ids == ref.ids  # names survive (STEP: product names); others: file order
     if fmt in ("json", "3dm", "dxf", "iges"):
         assert model.vertices is None
     else:
@@ -89,7 +89,8 @@ def regenerated(tmp_path_factory):
 def test_generator_writes_every_format(regenerated):
     out, paths = regenerated
     assert len(paths) == len(CASES) + 1  # + chain_mm.step
-    committed = {p.name for p in SAMPLES.iterdir() if p.suffix != ".py"}
+    suffixes = {".step", ".iges", ".brep", ".3dm", ".dxf", ".json"}
+    committed = {p.name for p in SAMPLES.iterdir() if p.is_file() and p.suffix in suffixes}
     assert {p.name for p in paths} == committed
 
 
@@ -120,7 +121,8 @@ def test_closed_curves_share_one_vertex(name):
     for fmt in ("brep", "step"):
         model = read(SAMPLES / f"{name}.{fmt}")
         (vertex,) = model.vertices
-        assert set(vertex.members) == {("edge1", "start"), ("edge1", "end")}
+        eid = name if fmt == "step" else "edge1"
+        assert set(vertex.members) == {(eid, "start"), (eid, "end")}
 
 
 @pytest.mark.parametrize("name", ["belt", "circle", "chain"])

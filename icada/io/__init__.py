@@ -35,12 +35,12 @@ def _lazy(module: str, name: str) -> Callable[..., CadModel]:
 
 
 READERS: dict[str, Callable[[str | Path], CadModel]] = {
-    ".step": _lazy("occ", "read_step"), ".stp": _lazy("occ", "read_step"),
+    ".step": _lazy("step", "read_step"), ".stp": _lazy("step", "read_step"),
     ".iges": _lazy("occ", "read_iges"), ".igs": _lazy("occ", "read_iges"),
     ".brep": _lazy("occ", "read_brep"), ".3dm": _lazy("rhino", "read_3dm"),
     ".dxf": _lazy("dxf", "read_dxf"), ".json": read_json,
 }
-write_step = _lazy("occ", "write_step")
+write_step = _lazy("step", "write_step")
 write_iges = _lazy("occ", "write_iges")
 write_brep = _lazy("occ", "write_brep")
 write_3dm = _lazy("rhino", "write_3dm")

@@ -1,4 +1,5 @@
-"""STEP, IGES and BREP through OpenCascade (``OCP``, package cadquery-ocp-novtk 8).
+"""IGES and BREP (and the shared OpenCascade machinery of STEP, see :mod:`icada.io.step`) through
+OpenCascade (``OCP``, package cadquery-ocp-novtk 8).
 
 Reading keeps every entity as the file wrote it:
 
@@ -25,7 +26,9 @@ from icada.geometry.model import CadModel, Entity, Vertex
 from icada.io._atomic import atomic_write_with
 from icada.io._build import fail, make_curve, make_surface, unit_metres
 
-__all__ = ["read_step", "read_iges", "read_brep", "write_step", "write_iges", "write_brep"]
+__all__ = ["read_iges", "read_brep", "write_iges", "write_brep", "model_shape", "entity_shapes",
+           "curve_to_occ",
+           "surface_to_occ"]
 
 #: STEP/IGES unit names -> icada unit symbols.
 _UNIT_NAMES = {"metre": "m", "millimetre": "mm", "centimetre": "cm", "kilometre": "km",
@@ -176,12 +179,14 @@ def _face_surface(face: Any) -> tuple[Any, dict[str, Any]]:
     if not isinstance(s, Geom_BSplineSurface):
         declared["type"] = s.DynamicType().Name().removeprefix("Geom_").lower()
         s = GeomConvert.SurfaceToBSplineSurface_s(s)
-    for per, undo, key in ((s.IsUPeriodic(), "SetUNotPeriodic", "u_periodic"),
-                           (s.IsVPeriodic(), "SetVNotPeriodic", "v_periodic")):
-        if per:
-            s = s.Copy()
-            getattr(s, undo)()
-            declared[key] = False
+    flags = [bool(s.IsUPeriodic()), bool(s.IsVPeriodic())]
+    if any(flags):
+        # As for curves: the translator's periodic surfaces are written clamped in the file.
+        s = s.Copy()
+        for per, undo in zip(flags, ("SetUNotPeriodic", "SetVNotPeriodic"), strict=True):
+            if per:
+                getattr(s, undo)()
+        declared["periodic"] = [False, False]
     return s, declared
 
 
@@ -191,8 +196,22 @@ def _check_poles(file: str, eid: str, cp: np.ndarray) -> None:
         raise fail(file, eid, "control points are missing or all zero (truncated file?)")
 
 
-def _shape_entities(file: str, shape: Any) -> tuple[tuple[Entity, ...], tuple[Vertex, ...]]:
-    """Free edges and faces of `shape` as entities, plus the vertices the free edges share."""
+def _shape_entities(file: str, shape: Any, names: Any = None
+                    ) -> tuple[tuple[Entity, ...], tuple[Vertex, ...]]:
+    """Free edges and faces of `shape` as entities, plus the vertices the free edges share.
+
+    `names` maps a sub-shape to its name in the file (or None); unnamed entities are
+    ``"edge<k>"`` / ``"face<k>"`` with k the index in OpenCascade's shape map (file order).
+    """
+    names = names or (lambda s: None)
+    used: set[str] = set()
+
+    def _id(sub: Any, default: str) -> str:
+        name = names(sub)
+        eid = name if name and name not in used else default
+        used.add(eid)
+        return eid
+
     from OCP.collections import (
         IndexedDataMap_TopoDS_Shape_List_TopoDS_Shape_TopTools_ShapeMapHasher as ShapeListMap,
     )
@@ -215,7 +234,7 @@ def _shape_entities(file: str, shape: Any) -> tuple[tuple[Entity, ...], tuple[Ve
         c, declared = _edge_curve(edge)
         if c is None:
             continue
-        eid = f"edge{i}"
+        eid = _id(edge, f"edge{i}")
         data = _curve_data(c)
         if declared.get("periodic") is False:
             # SetNotPeriodic leaves one spare knot outside the seam (multiplicity p there), which
@@ -229,8 +248,9 @@ def _shape_entities(file: str, shape: Any) -> tuple[tuple[Entity, ...], tuple[Ve
             if not v.IsNull():
                 members.setdefault(vmap.FindIndex(v), []).append((eid, end))
     for i in range(1, faces.Extent() + 1):
-        s, declared = _face_surface(TopoDS.Face(faces.FindKey(i)))
-        eid = f"face{i}"
+        face = TopoDS.Face(faces.FindKey(i))
+        s, declared = _face_surface(face)
+        eid = _id(face, f"face{i}")
         data = _surface_data(s)
         _check_poles(file, eid, data["control_points"])
         entities.append(Entity(eid, make_surface(file, eid, **data), declared))
@@ -306,29 +326,6 @@ def _check_step_entities(file: str, model: Any) -> None:
             if np.any(~(w > 0.0)):
                 j = int(np.flatnonzero(~(w > 0.0))[0])
                 raise fail(file, eid, f"weight {j} is {float(w[j])!r}, weights must be positive")
-
-
-def read_step(path: str | Path) -> CadModel:
-    """Read a STEP file (AP203/AP214/AP242) into a :class:`CadModel` in the file's unit."""
-    from OCP.collections import Sequence_TCollection_AsciiString as Seq
-    from OCP.IFSelect import IFSelect_RetDone
-    from OCP.STEPControl import STEPControl_Reader
-
-    file = _exists(Path(path))
-    reader = STEPControl_Reader()
-    if reader.ReadFile(file) != IFSelect_RetDone:
-        raise fail(file, None, "not a readable STEP file (syntax error or truncated)")
-    _check_step_entities(file, reader.StepModel())
-    lengths, angles, solids = Seq(), Seq(), Seq()
-    reader.FileUnits(lengths, angles, solids)
-    name = lengths.Value(1).ToCString().strip().lower() if lengths.Length() else "millimetre"
-    unit = _UNIT_NAMES.get(name)
-    if unit is None:
-        raise fail(file, None, f"unknown length unit {name!r}")
-    _set_unit(_OCC_CODES[unit])  # keep coordinates in the file's unit
-    reader.TransferRoots()
-    entities, vertices = _shape_entities(file, reader.OneShape())
-    return _model(file, "step", unit, entities, vertices)
 
 
 def read_brep(path: str | Path) -> CadModel:
@@ -441,25 +438,33 @@ def read_iges(path: str | Path) -> CadModel:
 
 
 # --------------------------------------------------------------------------- writers
-def model_shape(model: CadModel) -> Any:
-    """A ``TopoDS_Compound`` of the model: one edge per curve (sharing the model's vertices) and
-    one untrimmed face per surface."""
-    from OCP.BRep import BRep_Builder
+def entity_shapes(model: CadModel) -> list[Any]:
+    """One OpenCascade shape per entity, in order: an edge per curve (edges share the model's
+    vertices) and an untrimmed face per surface."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeVertex
-    from OCP.TopoDS import TopoDS_Compound
 
     ends: dict[tuple[str, str], Any] = {}
     for vertex in model.vertices or ():
         v = BRepBuilderAPI_MakeVertex(_pnt(vertex.point)).Vertex()
         ends.update({m: v for m in vertex.members})
-    builder, compound = BRep_Builder(), TopoDS_Compound()
-    builder.MakeCompound(compound)
+    shapes = []
     for e in model.entities:
         if e.kind == "surface":
-            shape = BRepBuilderAPI_MakeFace(surface_to_occ(e.geometry), 1e-9).Face()
+            shapes.append(BRepBuilderAPI_MakeFace(surface_to_occ(e.geometry), 1e-9).Face())
         else:
             c = curve_to_occ(e.geometry)
-            shape = _edge(c, ends.get((e.id, "start")), ends.get((e.id, "end")))
+            shapes.append(_edge(c, ends.get((e.id, "start")), ends.get((e.id, "end"))))
+    return shapes
+
+
+def model_shape(model: CadModel) -> Any:
+    """A ``TopoDS_Compound`` of :func:`entity_shapes`."""
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    builder, compound = BRep_Builder(), TopoDS_Compound()
+    builder.MakeCompound(compound)
+    for shape in entity_shapes(model):
         builder.Add(compound, shape)
     return compound
 
@@ -485,25 +490,6 @@ def _code(model: CadModel) -> str:
         return _OCC_CODES[model.length_unit]
     except KeyError:
         raise fail(model.file, None, f"cannot write length unit {model.length_unit!r}") from None
-
-
-def write_step(model: CadModel, path: str | Path) -> Path:
-    """Write `model` as a STEP AP214 file in the model's length unit (atomic)."""
-    from OCP.IFSelect import IFSelect_RetDone
-    from OCP.Interface import Interface_Static
-    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Writer
-
-    code, shape = _code(model), model_shape(model)
-
-    def _write(tmp: Path) -> None:
-        writer = STEPControl_Writer()  # the first writer resets the static parameters: set after
-        Interface_Static.SetCVal_s("write.step.unit", code)
-        _set_unit(code)
-        writer.Transfer(shape, STEPControl_AsIs)
-        if writer.Write(str(tmp)) != IFSelect_RetDone:
-            raise fail(str(path), None, "OpenCascade could not write the STEP file")
-
-    return atomic_write_with(Path(path), _write)
 
 
 def write_iges(model: CadModel, path: str | Path) -> Path:
