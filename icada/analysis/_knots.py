@@ -7,10 +7,19 @@ matrix independent of the control points, so one matrix serves every isocurve of
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from icada.tolerances import KNOT_TOL
 
-__all__ = ["breakpoints", "n_spans", "insertion_matrix", "homogeneous", "full_index"]
+__all__ = [
+    "breakpoints",
+    "full_index",
+    "homogeneous",
+    "insertion_matrix",
+    "multiplicity",
+    "n_spans",
+    "refined_window",
+]
 
 
 def _domain(knots: np.ndarray, p: int) -> tuple[float, float]:
@@ -52,8 +61,8 @@ def n_spans(knots: np.ndarray, p: int) -> int:
 
 def insertion_matrix(
     knots: np.ndarray, p: int, u: float, times: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Boehm knot insertion as a matrix acting on (homogeneous) control points.
+) -> tuple[sp.csr_matrix, np.ndarray]:
+    """Boehm knot insertion as a sparse matrix acting on (homogeneous) control points.
 
     Parameters
     ----------
@@ -67,29 +76,69 @@ def insertion_matrix(
 
     Returns
     -------
-    A : ndarray, shape (n+1+times, n+1)
-        New control points ``A @ P`` for the refined knot vector.
+    A : scipy.sparse.csr_matrix, shape (n+1+times, n+1)
+        New control points ``A @ P`` for the refined knot vector; each insertion is bidiagonal, so
+        A has at most ``times + 1`` entries per row.
     new_knots : ndarray, shape (n+p+2+times,)
     """
     t = np.asarray(knots, dtype=float)
-    A = np.eye(len(t) - p - 1)
+    A = sp.identity(len(t) - p - 1, format="csr")
     for _ in range(times):
         k = int(np.searchsorted(t, u, side="right")) - 1  # span t[k] <= u < t[k+1]
         n_old = A.shape[0]
         i = np.arange(n_old + 1)
-        den = t[np.clip(i + p, 0, len(t) - 1)] - t[np.clip(i, 0, len(t) - 1)]
         alpha = np.where(i <= k - p, 1.0, 0.0)
         mid = (i > k - p) & (i <= k)
-        alpha[mid] = (u - t[i[mid]]) / den[mid]
+        alpha[mid] = (u - t[i[mid]]) / (t[i[mid] + p] - t[i[mid]])
         # Row i of the new polygon mixes old rows i-1 and i with weights (1-alpha, alpha).
-        M = np.zeros((n_old + 1, n_old))
-        keep = i < n_old
-        M[i[keep], i[keep]] = alpha[keep]
-        prev = i >= 1
-        M[i[prev], i[prev] - 1] += 1.0 - alpha[prev]
+        keep, prev = i < n_old, i >= 1
+        rows = np.concatenate([i[keep], i[prev]])
+        cols = np.concatenate([i[keep], i[prev] - 1])
+        vals = np.concatenate([alpha[keep], 1.0 - alpha[prev]])
+        M = sp.csr_matrix((vals, (rows, cols)), shape=(n_old + 1, n_old))
         A = M @ A
         t = np.insert(t, k + 1, u)
-    return A, t
+    return A.tocsr(), t
+
+
+def refined_window(
+    Pw: np.ndarray, knots: np.ndarray, p: int, u: float, m: int
+) -> tuple[np.ndarray, int, int]:
+    """Control rows around `u` after raising its multiplicity from `m` to (at least) p.
+
+    Parameters
+    ----------
+    Pw : ndarray, shape (n+1, ...)
+        Homogeneous control data; the first axis is the parameter direction of `knots`.
+    knots : ndarray, shape (n+p+2,)
+    p : int
+        Degree.
+    u : float
+        The knot (or a domain end).
+    m : int
+        Its current multiplicity.
+
+    Returns
+    -------
+    rows : ndarray, shape (w, ...)
+        Refined homogeneous rows of the two Bezier segments next to `u` (only these are formed,
+        so the cost does not grow with the number of control points).
+    i_left, i_right : int
+        Indices in `rows` of the left and right limit points (equal unless `u` is a gap).
+    """
+    A, t = insertion_matrix(knots, p, u, max(p - m, 0))
+    il, ir = full_index(t, p, u)
+    lo, hi = max(il - p, 0), min(ir + p + 1, A.shape[0])
+    flat = np.asarray(Pw, dtype=float).reshape(Pw.shape[0], -1)
+    rows = (A[lo:hi] @ flat).reshape((hi - lo,) + Pw.shape[1:])
+    return rows, il - lo, ir - lo
+
+
+def multiplicity(knots: np.ndarray, u: float) -> int:
+    """How many knots equal `u` (within :data:`~icada.tolerances.KNOT_TOL` of the knot span)."""
+    t = np.asarray(knots, dtype=float)
+    tol = KNOT_TOL * max(float(t[-1] - t[0]), 1.0)
+    return int(np.count_nonzero(np.abs(t - u) <= tol))
 
 
 def full_index(knots: np.ndarray, p: int, u: float) -> tuple[int, int]:

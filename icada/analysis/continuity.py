@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.interpolate import BSpline
 
-from icada.analysis._knots import breakpoints, full_index, homogeneous, insertion_matrix
+from icada.analysis._knots import breakpoints, homogeneous, multiplicity, refined_window
 from icada.tolerances import ANGLE_TOL_DEG
 
 if TYPE_CHECKING:
@@ -123,10 +123,8 @@ def _one_sided(
 
     Returns the Cartesian refined polygon and the left/right interpolated-point indices.
     """
-    A, t = insertion_matrix(knots, p, u, max(p - m, 0))
-    P = _cartesian(np.tensordot(A, Pw, axes=(1, 0)))
-    il, ir = full_index(t, p, u)
-    return P, il, ir
+    rows, il, ir = refined_window(Pw, knots, p, u, m)
+    return _cartesian(rows), il, ir
 
 
 def curve_knots(curve: BSplineCurve, tol: float) -> list[KnotRecord]:
@@ -173,13 +171,9 @@ def curve_end_tangents(
     Pw = homogeneous(curve.control_points, curve.weights)
     a, b = float(knots[p]), float(knots[len(knots) - p - 1])
     # Clamp both ends by insertion (a no-op for clamped curves) so the polygon ends on the curve.
-    P0, _, i0 = _one_sided(Pw, knots, p, a, _mult(knots, a), tol)
-    P1, i1, _ = _one_sided(Pw, knots, p, b, _mult(knots, b), tol)
+    P0, _, i0 = _one_sided(Pw, knots, p, a, multiplicity(knots, a), tol)
+    P1, i1, _ = _one_sided(Pw, knots, p, b, multiplicity(knots, b), tol)
     return P0[i0], _leg(P0, i0, +1, tol), P1[i1], _leg(P1, i1, -1, tol)
-
-
-def _mult(knots: np.ndarray, u: float) -> int:
-    return int(np.count_nonzero(np.isclose(knots, u, rtol=0.0, atol=1e-10 * max(1.0, abs(u)))))
 
 
 def _samples(knots: np.ndarray, q: int, per_span: int = 4) -> np.ndarray:
@@ -232,9 +226,7 @@ def _crease(
     tol: float,
 ) -> tuple[float, bool]:
     """Largest angle between the left and right normals along the line ``u``; whether it gaps."""
-    A, t = insertion_matrix(ku, p, u, max(p - m, 0))
-    rows = np.tensordot(A, Pw, axes=(1, 0))  # (n_rows, nv+1, d+1), homogeneous
-    il, ir = full_index(t, p, u)
+    rows, il, ir = refined_window(Pw, ku, p, u, m)  # (n_rows, nv+1, d+1), homogeneous
     n_rows, n_v, c = rows.shape
     # Every refined row is a v-curve: evaluate them all at the samples in one call.
     spline = BSpline(kv, rows.transpose(1, 0, 2).reshape(n_v, n_rows * c), q)

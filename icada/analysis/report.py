@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from icada.analysis._knots import full_index, homogeneous, insertion_matrix, n_spans
+from icada.analysis._knots import homogeneous, multiplicity, n_spans, refined_window
 from icada.analysis.continuity import (
     KnotRecord,
     angle_deg,
@@ -171,10 +171,7 @@ def _surface_closed(g, tol: float) -> tuple[bool, bool]:
         a, b = float(k[p]), float(k[len(k) - p - 1])
         rows = []
         for u in (a, b):  # clamp this direction at the end so the boundary row lies on the surface
-            m = int(np.count_nonzero(np.abs(k - u) <= 1e-10 * max(1.0, abs(u))))
-            A, t = insertion_matrix(k, int(p), u, max(int(p) - m, 0))
-            il, ir = full_index(t, int(p), u)
-            ref = np.tensordot(A, net, axes=(1, 0))
+            ref, il, ir = refined_window(net, k, int(p), u, multiplicity(k, u))
             rows.append(ref[ir if u == a else il])
         c0, c1 = (r[..., :-1] / r[..., -1:] for r in rows)
         out.append(bool(np.all(np.linalg.norm(c0 - c1, axis=-1) <= tol)))
