@@ -153,6 +153,22 @@ class Mesh:
         x[:, self.element.node_kinds.index("r")] += np.asarray(translation, dtype=float)
         return x.reshape(-1)
 
+    def moved(self, rotation: np.ndarray, translation: np.ndarray) -> Mesh:
+        """A new mesh rigidly moved by ``r → R r + t`` (joint axes rotated with it)."""
+        rot = np.asarray(rotation, dtype=float)
+        if rot.shape != (self.element.dim,) * 2 or not np.allclose(
+            rot.T @ rot, np.eye(rot.shape[0])
+        ):
+            raise SolverError(
+                f"Mesh.moved: rotation must be an orthogonal {rot.shape[0]}×{rot.shape[0]} matrix"
+            )
+        joints = tuple(
+            replace(j, axis=tuple(rot @ np.asarray(j.axis))) if j.kind == "spatial_pin" else j
+            for j in self.joints
+        )
+        nodes = self.rigidly_moved(rot, translation).reshape(self.nodes.shape)
+        return Mesh(self.element, nodes, self.connectivity, self.sizes, joints)
+
     def with_joints(self, joints: tuple[Joint, ...] | list[Joint]) -> Mesh:
         """A new mesh with ``joints`` appended."""
         return replace(self, joints=self.joints + tuple(joints))

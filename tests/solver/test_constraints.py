@@ -90,7 +90,7 @@ def cases():
             Mesh(base.element, base.nodes, base.connectivity, base.sizes, spj),
         )
     )
-    for el in (Cable2D(SEC), Beam2D(SEC), Cable3D(SEC), Beam3D(SEC)):
+    for el in (Cable2D(SEC), Beam2D(SEC), Cable3D(SEC), Beam3D(SEC), CubicLinear(SEC, dim=3)):
         m = Mesh.polyline(
             el,
             np.array([[0.0] * el.dim, [0.25] + [0.0] * (el.dim - 1), [1.0] + [0.0] * (el.dim - 1)]),
@@ -202,6 +202,18 @@ def test_pins_allow_relative_rotation_rigid_joints_do_not():
     assert m.constraints.residual(e) < 1e-12
     r = Mesh.polyline(Beam2D(SEC), KINKED2, 1, corner="rigid")
     assert r.constraints.residual(_move_element_nodes(r, second, rot, KINKED2[1])) > 1e-2
+
+
+def test_moved_mesh_has_the_same_constraint_structure():
+    mesh = next(c[1] for c in CASES if c[0] == "beam3d-spatial_pin-any")
+    rot, t = rotation(3), np.array([0.3, -1.0, 2.0])
+    moved = mesh.moved(rot, t)
+    np.testing.assert_allclose(moved.e0, mesh.rigidly_moved(rot, t), atol=0)
+    assert moved.n_dof == mesh.n_dof
+    np.testing.assert_array_equal(moved.constraints.masters, mesh.constraints.masters)
+    np.testing.assert_allclose(moved.joints[0].axis, rot @ np.array(mesh.joints[0].axis))
+    with pytest.raises(SolverError, match="orthogonal"):
+        mesh.moved(2 * np.eye(3), t)
 
 
 def test_spatial_pin_allows_rotation_about_its_axis_only():
