@@ -124,6 +124,10 @@ def test_outside_domain_raises():
         c.evaluate([0.2, 1.5])
     with pytest.raises(GeometryError, match="circle"):
         c.derivatives(-0.1, 1)
+    with pytest.raises(GeometryError, match="^circle: derivative order must be an integer >= 0"):
+        c.derivatives(0.1, -1)
+    with pytest.raises(GeometryError, match="^circle: derivative order"):
+        c.basis_matrix(0.1, 1.5)
 
 
 def test_domain_end_belongs_to_last_span():

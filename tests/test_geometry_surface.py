@@ -211,6 +211,8 @@ def test_shapes_and_errors():
         s.evaluate([0.5], [1.5])
     with pytest.raises(GeometryError, match="^cyl: u and v must have equal shapes"):
         s.evaluate([0.1, 0.2], [0.5])
+    with pytest.raises(GeometryError, match="^cyl: derivative order must be"):
+        s.derivatives(0.5, 0.5, -2)
     with pytest.raises(GeometryError, match="^cyl: direction must be 0"):
         s.breakpoints(2)
     with pytest.raises(GeometryError, match="^cyl: knot 0 would reach multiplicity 4"):

@@ -19,7 +19,7 @@ from icada.errors import GeometryError
 from icada.geometry import basis as bs
 from icada.tolerances import KNOT_TOL, POINT_TOL
 
-__all__ = ["BSplineCurve", "validate_knots", "readonly", "affine"]
+__all__ = ["BSplineCurve", "validate_knots", "readonly", "affine", "check_order"]
 
 FloatArray = NDArray[np.float64]
 
@@ -54,6 +54,12 @@ def affine(
             raise GeometryError(f"{label}: translation must have shape ({d},), got {T.shape}")
         P = P + T
     return P
+
+
+def check_order(label: str, order: int) -> None:
+    """Raise GeometryError unless ``order`` is an integer >= 0."""
+    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
+        raise GeometryError(f"{label}: derivative order must be an integer >= 0, got {order!r}")
 
 
 def validate_knots(label: str, knots: FloatArray, p: int, n_cp: int, what: str = "knots") -> None:
@@ -273,6 +279,7 @@ class BSplineCurve:
             Units [length]/[u]^m; of the rational curve when weighted.
         """
         flat, scalar, _ = self._params(u)
+        check_order(self.label, order)
         pts = self.homogeneous if self.rational else self.control_points
         A = np.empty((order + 1, flat.size, pts.shape[1]))
         # Blocks keep the (p+1)^2 work arrays of A2.3 in cache.
@@ -303,6 +310,7 @@ class BSplineCurve:
         scipy.sparse.csr_matrix (k, n+1)
         """
         flat, _, _ = self._params(u)
+        check_order(self.label, order)
         p = self.degree
         spans = self._spans(flat)
         D = bs.basis_derivatives(self.knots, p, spans, flat, order)

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from icada.errors import GeometryError
 from icada.geometry import basis as bs
-from icada.geometry.curve import BSplineCurve, affine, readonly, validate_knots
+from icada.geometry.curve import BSplineCurve, affine, check_order, readonly, validate_knots
 from icada.tolerances import KNOT_TOL, POINT_TOL
 
 __all__ = ["BSplineSurface"]
@@ -199,6 +199,7 @@ class BSplineSurface:
         (order+1, order+1, k, d) float, or (order+1, order+1, d) for scalars
             Of the rational surface when weighted (A4.4); units [length]/([u]^a [v]^b).
         """
+        check_order(self.label, order)
         A, scalar = self._hom_derivatives(u, v, order)
         if self.rational:
             A = _rational_quotient_2d(A)
