@@ -113,6 +113,10 @@ class Mesh:
         """Reference independent coordinates, ``B q0 + b = e0``."""
         return self.constraints.reduce(self.e0)
 
+    def reference_coordinates(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(e0 (n_coordinates,), q0 (n_dof,))`` with ``B q0 + b = e0``."""
+        return self.e0, self.q0
+
     @property
     def dof_map(self) -> np.ndarray:
         """Global coordinate index of each element coordinate, ``(n_el, n_coords)``."""

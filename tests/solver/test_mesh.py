@@ -72,6 +72,8 @@ def test_reduced_mass_is_constant_and_spd():
     m = Mesh.straight(Beam2D(SEC), 1.0, 8, joint="pin").with_joints(
         [Joint("prescribed", (0,), kinds=("r",))]
     )
+    e0, q0 = m.reference_coordinates()
+    np.testing.assert_allclose(m.constraints.B @ q0 + m.constraints.b, e0, atol=1e-15)
     b = m.constraints.B
     mr = (b.T @ m.mass_matrix(2000.0) @ b).toarray()
     assert mr.shape == (80, 80)
