@@ -182,3 +182,24 @@ def test_large_deflection_cantilever_matches_elastica(model, tol):
     tip = e[mesh.dof_map[-1]].reshape(4, 2)[2]
     assert (L - tip[0]) / L == pytest.approx(0.25442, abs=tol)
     assert -tip[1] / L == pytest.approx(0.60325, abs=tol)
+
+
+@pytest.mark.parametrize("model,ref", [
+    ("simplified-eb", [(1.17896, -0.19620), (0.84266, -0.78333)]),
+    ("cable-eb", [(1.17903, -0.19614), (0.84332, -0.78283)]),
+])
+def test_berzeri_flexible_pendulum_through_hht(model, ref):
+    # Berzeri–Shabana pendulum (L = 1.2 m, A = 0.0018 m², I = 1.215e-8 m⁴, ρ = 5540, E = 0.7 MPa),
+    # pinned, released horizontally; tip (x, y) at t = 0.2, 0.4 s from ancf-reference §4.6
+    # (independent DOP853 code, 16 elements; Berzeri resp. Green strain + exact curvature).
+    from solver.simulate import simulate
+
+    sec = Section(area=0.0018, iz=1.215e-8, iy=1.215e-8)
+    mesh = Mesh.straight(Cable2D(section=sec), 1.2, 16).with_joints(
+        [Joint("prescribed", nodes=(0,), kinds=("r",))])
+    m = AncfModel(mesh, model, Material(E=0.7e6, rho=5540.0), gravity=[0.0, -9.81])
+    res = simulate(m, (0.0, 0.4), mesh.q0, method="hht", output_times=[0.2, 0.4], h=2e-3)
+    assert res.success
+    for q, (x, y) in zip(res.q, ref, strict=True):
+        tip = m.coordinates(0.0, q)[0][-4:-2]
+        assert np.abs(tip - [x, y]).max() < 5e-4  # m; HHT h = 2 ms vs the converged reference
