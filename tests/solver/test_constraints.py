@@ -290,3 +290,19 @@ def test_prescribed_values_and_partial_components():
     row = 2 * 3 * 2 + 1  # node 2, kind r, component y
     assert fixed.constraints.b[row] == -1.0 and fixed.constraints.B[row].nnz == 0
     assert fixed.constraints.slave_joint[row] == 0
+
+
+def test_euler_bernoulli_pin_allows_rotation_about_its_axis_only():
+    m = Mesh.straight(Cable3D(SEC), 1.0, 2, joint="eb_pin")  # axis α = 2 (global z)
+    second = np.unique(m.connectivity[1])
+    pivot = np.array([0.5, 0.0, 0.0])
+    assert (
+        m.constraints.residual(_move_element_nodes(m, second, axis_rotation([0, 0, 1], 0.8), pivot))
+        < 1e-12
+    )
+    assert (
+        m.constraints.residual(_move_element_nodes(m, second, axis_rotation([0, 1, 0], 0.8), pivot))
+        > 1e-2
+    )
+    s = Mesh.straight(Cable3D(SEC), 1.0, 2, joint="spherical")
+    assert s.constraints.residual(_move_element_nodes(s, second, rotation(3), pivot)) < 1e-12
