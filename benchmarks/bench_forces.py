@@ -62,6 +62,26 @@ def cases(dim):
     ]
 
 
+def assembled_rows(dim, n):
+    """Whole-model cost through :class:`AncfModel` (gather, element kernels, scatter, Bᵀ)."""
+    from solver.constraints import Joint
+    from solver.mesh import Mesh
+    from solver.model import AncfModel
+
+    sec, mat = Section.rectangle(0.02, 0.01), Material(E=2e9, nu=0.3)
+    rows = []
+    for name, El, model in (("AncfModel cable-eb", Cable3D if dim == 3 else Cable2D, "cable-eb"),
+                            ("AncfModel CM full", Beam3D if dim == 3 else Beam2D, "continuum")):
+        mesh = Mesh.straight(El(section=sec), 1.0, n).with_joints([Joint("prescribed", nodes=(0,))])
+        m = AncfModel(mesh, model, mat, gravity=[0.0] * (dim - 1) + [-9.81])
+        q = mesh.q0 + 1e-4 * np.random.default_rng(0).normal(size=mesh.n_dof)
+        v = np.zeros_like(q)
+        tf = timeit(lambda m=m, q=q, v=v: m.forces(0.0, q, v)) / n * 1e6
+        tk = timeit(lambda m=m, q=q, v=v: m.tangent(0.0, q, v)) / n * 1e6
+        rows.append({"model": name, "element": El.name, "force_us": tf, "tangent_us": tk})
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--elements", type=int, default=200)
@@ -77,6 +97,7 @@ def main(argv=None) -> int:
         tf = timeit(lambda m=model, x=e: m.forces(x)) / n * 1e6
         tk = timeit(lambda m=model, x=e: m.tangent(x)) / n * 1e6
         rows.append({"model": name, "element": el.name, "force_us": tf, "tangent_us": tk})
+    rows += assembled_rows(args.dim, n)
     base = rows[0]["force_us"]
     print(f"{n} elements, dim {args.dim}; µs per element per call")
     print(f"{'model':24s} {'element':8s} {'force':>9s} {'tangent':>9s} {'rel':>7s} {'thesis':>7s}")
