@@ -203,3 +203,23 @@ def test_berzeri_flexible_pendulum_through_hht(model, ref):
     for q, (x, y) in zip(res.q, ref, strict=True):
         tip = m.coordinates(0.0, q)[0][-4:-2]
         assert np.abs(tip - [x, y]).max() < 5e-4  # m; HHT h = 2 ms vs the converged reference
+
+
+def test_l_frame_rigid_corner_linear():
+    # Column L1 clamped at its base, arm L2 rigidly joined (mesh gradient-transformation joint),
+    # load P at the arm tip parallel to the column (ancf-reference §4.8):
+    # δ_∥ = PL2³/3EI + PL2²L1/EI + PL1/EA, δ_⊥ = PL2L1²/2EI. The cable corner joint
+    # r_x,j = A r_x,i also ties the two axial stretches at the corner, which costs ~1e-6 here.
+    L1, L2, P = 1.0, 0.7, 5.0
+    mesh = Mesh.polyline(Cable2D(section=SEC), np.array([[0.0, 0.0], [0.0, L1], [L2, L1]]), 2,
+                         corner="rigid").with_joints([Joint("prescribed", nodes=(0,))])
+    m = AncfModel(mesh, "cable-eb", MAT,
+                  loads=[PointLoad(mesh.n_elements - 1, (L2 / 2, 0, 0), (0.0, -P))])
+    q, v = mesh.q0, np.zeros(mesh.n_dof)
+    u = np.linalg.solve(m.tangent(0.0, q, v)[0].toarray(), m.forces(0.0, q, v))
+    d = m.coordinates(0.0, q + u)[0] - mesh.e0
+    tip = d[mesh.dof_map[-1]].reshape(4, 2)[2]
+    EI, EA = MAT.E * SEC.iz, MAT.E * SEC.area
+    assert -tip[1] == pytest.approx(P * L2**3 / (3 * EI) + P * L2**2 * L1 / EI + P * L1 / EA,
+                                    rel=1e-5)
+    assert tip[0] == pytest.approx(P * L2 * L1**2 / (2 * EI), rel=1e-5)
