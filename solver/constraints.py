@@ -444,7 +444,8 @@ class _Eliminator:
                 acc[m] = acc[m] + c[:, k] * t if m in acc else c[:, k] * t
         cols = np.array(sorted(acc))
         dd = np.stack([acc[m] for m in cols], axis=1) if cols.size else np.zeros((c.shape[0], 0))
-        rank_pref = np.where(np.isin(cols, prefer), 0, 1)
+        preferred = set(np.asarray(prefer).tolist())
+        rank_pref = np.array([0 if c in preferred else 1 for c in cols.tolist()], dtype=int)
         order = np.lexsort((np.arange(cols.size), rank_pref))
         s_local = _pick_slaves(dd, order, label, r)
         m_local = np.setdiff1d(np.arange(cols.size), s_local)
@@ -526,10 +527,17 @@ def build_constraints(
         elim.add(jn, joint.label, idx, c, rhs, prefer)
     bmat, b, masters, owner = elim.result()
     conn = np.asarray(connectivity)
+    node_elements: dict[int, set[int]] = {}
+    for e, n in zip(
+        np.repeat(np.arange(conn.shape[0]), conn.shape[1]).tolist(),
+        conn.ravel().tolist(),
+        strict=True,
+    ):
+        node_elements.setdefault(n, set()).add(e)
     used = tuple(
         tuple(int(e) for e in j.elements)
         if j.kind == "c2"
-        else tuple(int(e) for e in np.flatnonzero(np.isin(conn, j.nodes).any(axis=1)))
+        else tuple(sorted(set().union(*(node_elements.get(n, set()) for n in j.nodes))))
         for j in joints
     )
     return LinearConstraints(bmat, b, masters, owner, tuple(joints), used)
