@@ -17,6 +17,10 @@ OpenCascade imports are lazy: ``import icada.io`` stays fast.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -265,6 +269,28 @@ def _vertices(vmap: Any, members: dict[int, list[tuple[str, str]]]) -> tuple[Ver
                  for k, m in sorted(members.items()))
 
 
+def quiet() -> None:
+    """Remove OpenCascade's default message printer (it writes transfer statistics to stdout,
+    which would corrupt e.g. ``icada inspect --json`` output). Idempotent."""
+    from OCP.Message import Message, Message_PrinterOStream
+
+    Message.DefaultMessenger_s().RemovePrinters(Message_PrinterOStream.get_type_descriptor_s())
+
+
+@contextlib.contextmanager
+def _stdout_silenced() -> Iterator[None]:
+    """Send file descriptor 1 to /dev/null: the BREP parser reports errors on std::cout."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def _set_unit(code: str) -> None:
     from OCP.Interface import Interface_Static
 
@@ -272,8 +298,10 @@ def _set_unit(code: str) -> None:
 
 
 def _exists(path: Path) -> str:
+    """Check the file exists and silence OpenCascade before it is used; return the path text."""
     if not path.is_file():
         raise fail(str(path), None, "no such file")
+    quiet()
     return str(path)
 
 
@@ -337,7 +365,8 @@ def read_brep(path: str | Path) -> CadModel:
     file = _exists(Path(path))
     shape = TopoDS_Shape()
     try:
-        ok = BRepTools.Read_s(shape, file, BRep_Builder())
+        with _stdout_silenced():
+            ok = BRepTools.Read_s(shape, file, BRep_Builder())
     except Exception as exc:  # OCC raises Standard_Failure subclasses on garbage input
         raise fail(file, None, f"not a readable BREP file ({exc})") from None
     if not ok or shape.IsNull():
@@ -486,6 +515,7 @@ def _edge(c: Any, a: Any, b: Any) -> Any:
 
 
 def _code(model: CadModel) -> str:
+    quiet()  # every writer starts here
     try:
         return _OCC_CODES[model.length_unit]
     except KeyError:
