@@ -395,6 +395,8 @@ def _save(mesh: Mesh, path: Path) -> None:
     import h5py
 
     tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
+    if not path.parent.is_dir():
+        raise SolverError(f"{path}: cannot write the mesh, directory {path.parent} does not exist")
     try:
         with h5py.File(tmp, "w") as f:
             f.attrs["format"] = FORMAT_NAME

@@ -113,6 +113,25 @@ def test_hdf5_round_trip_is_exact(tmp_path):
     assert sorted(os.listdir(tmp_path)) == sorted([f"{e.name}.h5" for e in elements] + ["plate.h5"])
 
 
+def test_hdf5_write_is_atomic(tmp_path, monkeypatch):
+    import solver.mesh as mesh_module
+
+    good = Mesh.straight(Cable2D(SEC), 1.0, 2)
+    path = tmp_path / "m.h5"
+    good.save(path)
+    before = path.read_bytes()
+
+    def broken(el):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(mesh_module, "_element_attrs", broken)
+    with pytest.raises(RuntimeError, match="disk full"):
+        Mesh.straight(Cable2D(SEC), 2.0, 3).save(path)
+    assert path.read_bytes() == before and os.listdir(tmp_path) == ["m.h5"]
+    with pytest.raises(SolverError, match="does not exist"):
+        good.save(tmp_path / "missing" / "m.h5")
+
+
 def test_hdf5_errors(tmp_path):
     m = Mesh.straight(Cable2D(SEC), 1.0, 2)
     path = tmp_path / "m.h5"
