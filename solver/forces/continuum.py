@@ -158,9 +158,11 @@ class Continuum(ElasticForce):
             raise SolverError(f"Continuum: damping must be (η_vol, η_dev) >= 0, got {damping}")
         self.viscous = stvk_law(float(damping[0]), float(damping[1]))
         section = element.section if section is None else section
-        orders = RULES[rule][self.d] if isinstance(rule, str) else tuple(rule)
-        if len(orders) != self.d or (isinstance(rule, str) and rule not in RULES):
-            raise SolverError(f"Continuum: rule {rule!r} needs {self.d} point counts")
+        if isinstance(rule, str) and rule not in RULES:
+            raise SolverError(f"Continuum: unknown rule {rule!r}, expected one of {sorted(RULES)}")
+        orders = RULES[rule][self.d] if isinstance(rule, str) else tuple(int(n) for n in rule)
+        if len(orders) != self.d or min(orders) < 1:
+            raise SolverError(f"Continuum: rule {rule!r} needs {self.d} positive point counts")
         h, w = _section_extent(section)
         mu, lam = material.G, (material.lam if self.d == 3 else material.lam_plane_stress)
         if law == "stvk" and poisson_fix:

@@ -314,6 +314,13 @@ def test_material_and_model_validation():
     with pytest.raises(SolverError, match="element type 'beam2d' not supported"):
         el = Beam2D(section=SEC)
         CableEB(el, *straight(el, 1), MAT, SEC)
+    with pytest.raises(SolverError, match="unknown rule '333'"):
+        el = Beam2D(section=SEC)
+        Continuum(el, *straight(el, 1), MAT, rule="333")
+    with pytest.raises(SolverError, match=r"rule \(5, 3, 3\) needs 2 positive point counts"):
+        Continuum(el, *straight(el, 1), MAT, rule=(5, 3, 3))
+    with pytest.raises(SolverError, match="unknown law 'hooke'"):
+        Continuum(el, *straight(el, 1), MAT, law="hooke")
     with pytest.raises(SolverError, match="reference coordinates have shape"):
         CableEB(Cable2D(section=SEC), np.ones(2), np.zeros((2, 3)), MAT, SEC)
 
