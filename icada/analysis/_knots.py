@@ -126,12 +126,18 @@ def refined_window(
     i_left, i_right : int
         Indices in `rows` of the left and right limit points (equal unless `u` is a gap).
     """
-    A, t = insertion_matrix(knots, p, u, max(p - m, 0))
-    il, ir = full_index(t, p, u)
-    lo, hi = max(il - p, 0), min(ir + p + 1, A.shape[0])
-    flat = np.asarray(Pw, dtype=float).reshape(Pw.shape[0], -1)
-    rows = (A[lo:hi] @ flat).reshape((hi - lo,) + Pw.shape[1:])
-    return rows, il - lo, ir - lo
+    t = np.asarray(knots, dtype=float)
+    n = len(t) - p - 2
+    tol = KNOT_TOL * max(float(t[-1] - t[0]), 1.0)
+    s = int(np.flatnonzero(np.abs(t - u) <= tol)[0])
+    # Only P[s-1-p .. s+m-1] act on the two spans next to u; cut that sub-spline out first so the
+    # cost per knot does not grow with the number of control points.
+    lo, hi = max(s - 1 - p, 0), min(s + m - 1, n)
+    A, t_new = insertion_matrix(t[lo : hi + p + 2], p, u, max(p - m, 0))
+    il, ir = full_index(t_new, p, u)
+    flat = np.asarray(Pw, dtype=float)[lo : hi + 1].reshape(hi + 1 - lo, -1)
+    rows = (A @ flat).reshape((A.shape[0],) + Pw.shape[1:])
+    return rows, il, ir
 
 
 def multiplicity(knots: np.ndarray, u: float) -> int:

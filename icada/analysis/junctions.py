@@ -112,12 +112,16 @@ def _cluster(ends: list[End], vertices: Sequence[Vertex] | None, tol: float) -> 
 
 
 def _interior_hits(group: list[End], curves: dict[str, Any], tol: float) -> list[End]:
-    """Interior points of other curves on which an end of this group lies (closest point)."""
+    """Interior points of other curves on which an end of this group lies (closest point).
+
+    `curves` maps id -> (curve, box low, box high).
+    """
     hits = []
     own = {e.entity for e in group}
     x = group[0].point
-    for cid, curve in curves.items():
-        if cid in own:
+    for cid, (curve, lo, hi) in curves.items():
+        # Convex-hull property: a curve cannot pass within tol of x unless its box does.
+        if cid in own or np.any(x < lo - tol) or np.any(x > hi + tol):
             continue
         u, _, dist = curve.closest_point(x[: curve.dim])
         a, b = (float(v) for v in curve.domain)
@@ -125,6 +129,13 @@ def _interior_hits(group: list[End], curves: dict[str, Any], tol: float) -> list
         if float(dist) <= tol and inside:
             hits.append(End(cid, "interior", float(u), x, np.zeros(3)))
     return hits
+
+
+def _box(curve: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Axis-aligned box of the control points, padded to 3-D."""
+    pts = np.asarray(curve.control_points, dtype=float)
+    pts = np.hstack([pts, np.zeros((pts.shape[0], 3 - pts.shape[1]))])
+    return pts.min(axis=0), pts.max(axis=0)
 
 
 def _is_self_seam(group: list[End]) -> bool:
@@ -169,7 +180,7 @@ def find_junctions(model: CadModel, point_tol: float, junction_tol: float) -> li
         In order of first appearance of their members in the file.
     """
     ends = curve_ends(model.entities, point_tol)
-    curves = {e.id: e.geometry for e in model.entities if e.kind == "curve"}
+    curves = {e.id: (e.geometry, *_box(e.geometry)) for e in model.entities if e.kind == "curve"}
     out = []
     for group in _cluster(ends, model.vertices, junction_tol):
         if _is_self_seam(group):
