@@ -302,3 +302,36 @@ def test_nurbs_cylinder_is_tangent_plane_continuous_and_closed_in_u():
     ]
     assert max(k.kink_angle_deg for k in rep.knots[0]) < 1e-9
     assert rep.closed == (True, False) and rep.rational
+
+
+def test_kink_angles_match_geometry_bezier_segments():
+    # Independent route: the Bezier segments of icada.geometry (its own extraction) give the
+    # one-sided tangents as the end legs of neighbouring segments.
+    rng = np.random.default_rng(7)
+    knots = np.array([0, 0, 0, 0, 0.2, 0.4, 0.4, 0.5, 0.5, 0.5, 0.7, 0.9, 0.9, 0.9, 1, 1, 1, 1])
+    c = BSplineCurve(3, knots, rng.normal(size=(14, 3)), weights=rng.uniform(0.5, 2.0, 14))
+    _, seg = c.bezier_segments()
+    cart = seg[..., :-1] / seg[..., -1:]
+    expected = angle_deg(cart[:-1, -1] - cart[:-1, -2], cart[1:, 1] - cart[1:, 0])
+    (bps,) = analyse(model(c)).entities[0].knots
+    assert [b.u for b in bps] == [0.2, 0.4, 0.5, 0.7, 0.9]
+    assert [b.continuity for b in bps] == [2, 1, 0, 2, 0]
+    np.testing.assert_allclose([b.kink_angle_deg for b in bps], expected, atol=1e-8)
+    assert expected[2] > 1.0 and expected[4] > 1.0  # random C0 joints do kink
+    assert [b.tangent_continuous for b in bps] == [True, True, False, True, False]
+
+
+def test_crease_in_v_and_junction_point_in_metres():
+    s = sheet([(FOLD, 0.0), (FOLD, 1.0)], [0, 0, 1, 1])
+    t = _surface_class()(
+        (1, 2),
+        (s.knots[1], s.knots[0]),
+        np.swapaxes(s.control_points, 0, 1),
+    )
+    rep = analyse(model(Entity("t", t))).entities[0]
+    assert rep.knots[0] == () and len(rep.knots[1]) == 1
+    assert rep.knots[1][0].kink_angle_deg == pytest.approx(45.0, abs=1e-10)
+    report = analyse(
+        model(line([0, 0], [1000, 0]), line([1000, 0], [1000, 500]), unit="mm", mpu=1e-3)
+    )
+    np.testing.assert_allclose(report.to_json()["junctions"][0]["point"], [1.0, 0.0, 0.0])
