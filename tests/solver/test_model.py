@@ -223,3 +223,26 @@ def test_l_frame_rigid_corner_linear():
     assert -tip[1] == pytest.approx(P * L2**3 / (3 * EI) + P * L2**2 * L1 / EI + P * L1 / EA,
                                     rel=1e-5)
     assert tip[0] == pytest.approx(P * L2 * L1**2 / (2 * EI), rel=1e-5)
+
+
+@pytest.mark.parametrize("model,order", [("continuum", 2), ("elastic-line", 4)])
+def test_shear_deformable_cantilever_convergence(model, order):
+    # Nachbagauer/ancf-reference §4.3 beam (L = 2, h = 0.5, w = 0.1, F = 62500 N), ν = 0:
+    # continuum mechanics converges to Timoshenko with k_s = 1, FL³/3EI + FL/GA, at O(h²) (r_y
+    # linear in x); the elastic line measures bending on the centre line (κ = r_y·r0_xx), so shear
+    # does not add to the deflection and it converges to Euler–Bernoulli FL³/3EI at O(h⁴).
+    sec, mat, L, F = Section.rectangle(0.1, 0.5), Material(E=2.07e11, nu=0.0), 2.0, 62500.0
+    EI, GA = mat.E * sec.iz, mat.G * sec.area
+    exact = F * L**3 / (3 * EI) + (F * L / GA if model == "continuum" else 0.0)
+    errs = []
+    for n in (2, 4, 8):
+        mesh = Mesh.straight(Beam2D(section=sec), L, n)
+        mesh = mesh.with_joints([Joint("prescribed", nodes=(0,))])
+        m = AncfModel(mesh, model, mat, loads=[PointLoad(n - 1, (L / n, 0, 0), (0.0, F))])
+        q, v = mesh.q0, np.zeros(mesh.n_dof)
+        u = np.linalg.solve(m.tangent(0.0, q, v)[0].toarray(), m.forces(0.0, q, v))
+        tip = (m.coordinates(0.0, q + u)[0] - mesh.e0)[mesh.dof_map[-1]].reshape(2, 3, 2)[1, 0, 1]
+        errs.append(abs(tip / exact - 1))
+    rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(np.abs(rates - order) < 0.5), rates
+    assert errs[-1] < (5e-3 if order == 2 else 2e-4)
