@@ -12,6 +12,7 @@ from solver.forces.cable_eb import CableEB
 from solver.forces.continuum import RULES, Continuum, neo_hookean_law, stvk_law
 from solver.forces.elastic_line import ElasticLine
 from solver.forces.loads import distributed_load, gravity_forces, point_load
+from solver.forces.neo_hookean import NeoHookean
 from solver.forces.simplified_eb import SimplifiedEB
 
 #: Elastic force models by name (used by :class:`solver.model.AncfModel` and the scene files).
@@ -20,6 +21,7 @@ FORCE_MODELS = {
     "simplified-eb": SimplifiedEB,
     "continuum": Continuum,
     "elastic-line": ElasticLine,
+    "neo-hookean": NeoHookean,
 }
 
 __all__ = [
@@ -30,6 +32,7 @@ __all__ = [
     "ElasticForce",
     "ElasticLine",
     "Material",
+    "NeoHookean",
     "SimplifiedEB",
     "distributed_load",
     "gravity_forces",

@@ -13,6 +13,7 @@ from solver.forces import (
     Continuum,
     ElasticLine,
     Material,
+    NeoHookean,
     SimplifiedEB,
     distributed_load,
     gravity_forces,
@@ -336,3 +337,7 @@ def test_neo_hookean_linearises_to_st_venant_kirchhoff(El):
     K_nh = Continuum(el, l, e0, nh, law="neo-hookean").tangent(e0)
     K_sv = Continuum(el, l, e0, MAT).tangent(e0)
     np.testing.assert_allclose(K_nh, K_sv, atol=1e-9 * np.abs(K_sv).max())
+    # The named model is the same law.
+    e = e0 + 0.01 * np.random.default_rng(6).normal(size=e0.shape)
+    np.testing.assert_allclose(NeoHookean(el, l, e0, nh).forces(e),
+                               Continuum(el, l, e0, nh, law="neo-hookean").forces(e), rtol=1e-14)
