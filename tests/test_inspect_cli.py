@@ -38,8 +38,7 @@ def inspect_json(path: Path, capsys) -> dict:
 
 def sample(name: str, ext: str) -> Path:
     path = SAMPLES / f"{name}.{ext}"
-    if not path.exists():
-        pytest.skip(f"{path.name} not generated yet")
+    assert path.exists(), f"{path} is missing (python samples/make_samples.py regenerates it)"
     return path
 
 
@@ -198,8 +197,6 @@ def test_bad_paths_exit_2(argv, capsys, tmp_path):
 @pytest.mark.parametrize("name", ["truncated.json", "truncated.iges"])
 def test_subprocess_has_no_traceback(name):
     bad = ROOT / "tests" / "data" / "malformed" / name
-    if not bad.exists():
-        pytest.skip(f"{name} not landed yet")
     proc = subprocess.run(
         [sys.executable, "-m", "icada.cli", "inspect", str(bad)],
         capture_output=True,
