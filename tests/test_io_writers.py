@@ -91,3 +91,62 @@ def test_opencascade_prints_nothing(tmp_path, capfd, fmt):
         read(bad)
     out, _ = capfd.readouterr()
     assert out == ""
+
+
+def _analytic_shape():
+    """A full circle of radius 2 about (1, 0, 0) and a line segment, as OpenCascade edges."""
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+    from OCP.gp import gp_Ax2, gp_Circ, gp_Dir, gp_Pnt
+    from OCP.TopoDS import TopoDS_Compound
+
+    builder, compound = BRep_Builder(), TopoDS_Compound()
+    builder.MakeCompound(compound)
+    circ = gp_Circ(gp_Ax2(gp_Pnt(1, 0, 0), gp_Dir(0, 0, 1)), 2.0)
+    builder.Add(compound, BRepBuilderAPI_MakeEdge(circ).Edge())
+    builder.Add(compound, BRepBuilderAPI_MakeEdge(gp_Pnt(0, 0, 5), gp_Pnt(3, 4, 5)).Edge())
+    return compound
+
+
+@pytest.mark.parametrize("fmt", ["brep", "step"])
+def test_analytic_curves_become_bsplines_with_declared_type(tmp_path, fmt):
+    from OCP.BRepTools import BRepTools
+    from OCP.Interface import Interface_Static
+    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Writer
+
+    path = tmp_path / f"analytic.{fmt}"
+    if fmt == "brep":
+        BRepTools.Write_s(_analytic_shape(), str(path))
+    else:
+        writer = STEPControl_Writer()
+        Interface_Static.SetCVal_s("write.step.unit", "M")
+        Interface_Static.SetCVal_s("xstep.cascade.unit", "M")
+        writer.Transfer(_analytic_shape(), STEPControl_AsIs)
+        writer.Write(str(path))
+    circle, line = read(path).entities
+    assert circle.declared["type"] == "circle" and line.declared["type"] == "line"
+    g = circle.geometry
+    pts = g.evaluate(np.linspace(*g.domain, 50))
+    np.testing.assert_allclose(np.hypot(pts[:, 0] - 1.0, pts[:, 1]), 2.0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(pts[:, 2], 0.0, atol=1e-15)
+    np.testing.assert_allclose(pts[0], pts[-1], atol=1e-12)  # the whole circle
+    ends = line.geometry.evaluate(np.array(line.geometry.domain))
+    np.testing.assert_allclose(ends, [[0, 0, 5], [3, 4, 5]], atol=1e-12)
+
+
+def test_3dm_non_nurbs_curves_are_converted(tmp_path):
+    import rhino3dm
+
+    doc = rhino3dm.File3dm()
+    doc.Settings.ModelUnitSystem = rhino3dm.UnitSystem.Millimeters
+    doc.Objects.AddCurve(rhino3dm.LineCurve(rhino3dm.Point3d(0, 0, 0), rhino3dm.Point3d(3, 4, 0)))
+    doc.Objects.AddCircle(rhino3dm.Circle(rhino3dm.Point3d(0, 0, 0), 5.0))
+    doc.Write(str(tmp_path / "a.3dm"), 7)
+    model = read(tmp_path / "a.3dm")
+    assert model.length_unit == "mm" and model.ids == ("object0", "object1")
+    line, circle = model.entities
+    assert line.declared == {"type": "LineCurve"}
+    np.testing.assert_allclose(line.geometry.evaluate(np.array(line.geometry.domain)),
+                               [[0, 0, 0], [3, 4, 0]], atol=1e-15)
+    pts = circle.geometry.evaluate(np.linspace(*circle.geometry.domain, 40))
+    np.testing.assert_allclose(np.linalg.norm(pts, axis=1), 5.0, rtol=1e-14)
