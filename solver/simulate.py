@@ -161,54 +161,79 @@ def simulate(
     wall0 = time.perf_counter()
     integrator = cls(system, t0, q0, v0, t1, **options)
     report = _Progress(progress, t0, t1)
-    rec_t, rec_q, rec_v, rec_p = [], [], [], {name: [] for name in probes}
+    settings = {"method": cls.__name__, "t_span": [t0, t1], **options}
+    recorder = _Recorder(system.n, list(probes), writer, settings)
     message, ok = "the end of t_span was reached", True
     try:
-        for k, t_out in enumerate(ts):
+        for t_out in ts:
             try:
-                q, v = integrator.advance_to(t_out) if t_out > t0 else (integrator.q, integrator.v)
-                values = {
-                    name: np.asarray(fn(t_out, q, v), dtype=float) for name, fn in probes.items()
-                }
-                for name, x in values.items():
-                    if not np.all(np.isfinite(x)):
-                        raise DivergenceError(
-                            f"divergence at t = {t_out:.9g}: non-finite probe {name}"
-                        )
+                q, v, values = _output(integrator, t_out, t0, probes)
             except DivergenceError as exc:
                 message, ok = str(exc), False
                 break
-            if k == 0 and writer is not None:
-                writer.open(
-                    system.n,
-                    {n: x.shape for n, x in values.items()},
-                    {"method": cls.__name__, "t_span": [t0, t1], **options},
-                )
-            if writer is not None:
-                writer.append(t_out, q, v, values)
-            rec_t.append(t_out), rec_q.append(q.copy()), rec_v.append(v.copy())
-            for name, x in values.items():
-                rec_p[name].append(x)
+            recorder.add(t_out, q, v, values)
             report(t_out, integrator.steps)
     except BaseException as exc:  # Ctrl-C or a bug: still leave a complete, labelled file
-        if writer is not None and getattr(writer, "is_open", False):
-            writer.close(f"failed: {type(exc).__name__}: {exc}", _counters(integrator, wall0))
+        recorder.close(f"failed: {type(exc).__name__}: {exc}", _counters(integrator, wall0))
         raise
-    report(rec_t[-1] if rec_t else t0, integrator.steps, force=True)
+    report(recorder.t[-1] if recorder.t else t0, integrator.steps, force=True)
     counters = _counters(integrator, wall0)
-    if writer is not None and getattr(writer, "is_open", False):
-        writer.close("complete" if ok else f"failed: {message}", counters)
-    n = system.n
-    return Result(
-        success=ok,
-        status=0 if ok else -1,
-        message=message,
-        t=np.array(rec_t),
-        q=np.array(rec_q).reshape(-1, n),
-        v=np.array(rec_v).reshape(-1, n),
-        probes={name: np.array(x) for name, x in rec_p.items()},
-        counters=counters,
-    )
+    recorder.close("complete" if ok else f"failed: {message}", counters)
+    return recorder.result(ok, message, counters)
+
+
+def _output(integrator: Integrator, t_out: float, t0: float, probes: dict) -> tuple:
+    """State and probe values at ``t_out``; :class:`DivergenceError` if anything is non-finite."""
+    # Compare with t0, not integrator.t: adaptive methods may already have stepped past t_out.
+    if t_out > t0:
+        q, v = integrator.advance_to(t_out)
+    else:  # the initial time
+        q, v = integrator.q.copy(), integrator.v.copy()
+    values = {name: np.asarray(fn(t_out, q, v), dtype=float) for name, fn in probes.items()}
+    for name, x in values.items():
+        if not np.all(np.isfinite(x)):
+            raise DivergenceError(f"divergence at t = {t_out:.9g}: non-finite probe {name}")
+    return q, v, values
+
+
+class _Recorder:
+    """Collects outputs in memory and forwards them to the results writer (opened lazily, once
+    the probe shapes are known from the first output)."""
+
+    def __init__(self, n: int, probe_names: list, writer, settings: dict) -> None:
+        self.n, self.writer, self.settings = n, writer, settings
+        self.t: list[float] = []
+        self.q: list[np.ndarray] = []
+        self.v: list[np.ndarray] = []
+        self.probes: dict[str, list] = {name: [] for name in probe_names}
+
+    def add(self, t: float, q: np.ndarray, v: np.ndarray, values: dict) -> None:
+        if self.writer is not None:
+            if not self.t:
+                shapes = {name: x.shape for name, x in values.items()}
+                self.writer.open(self.n, shapes, self.settings)
+            self.writer.append(t, q, v, values)
+        self.t.append(t)
+        self.q.append(q)
+        self.v.append(v)
+        for name, x in values.items():
+            self.probes[name].append(x)
+
+    def close(self, status: str, counters: dict) -> None:
+        if self.writer is not None and getattr(self.writer, "is_open", False):
+            self.writer.close(status, counters)
+
+    def result(self, ok: bool, message: str, counters: dict) -> Result:
+        return Result(
+            success=ok,
+            status=0 if ok else -1,
+            message=message,
+            t=np.array(self.t),
+            q=np.array(self.q).reshape(-1, self.n),
+            v=np.array(self.v).reshape(-1, self.n),
+            probes={name: np.array(x) for name, x in self.probes.items()},
+            counters=counters,
+        )
 
 
 def _counters(integrator: Integrator, wall0: float) -> dict:

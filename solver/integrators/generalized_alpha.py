@@ -26,6 +26,7 @@ independent of ``h``).
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike
@@ -56,6 +57,10 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         ``‖Φ‖∞ ≤ newton_tol · ‖Φ_q‖∞ ‖q‖∞``.
     newton_max_iter : int
         Iterations before the step counts as failed (and is halved).
+    newton : {"full", "modified"}
+        ``"full"`` refactorises the tangent every iteration; ``"modified"`` keeps the last
+        factorisation (across steps) while the residual at least halves per iteration and the step
+        is unchanged — far fewer tangents and factorisations for mildly nonlinear problems.
     """
 
     supports_constraints = True
@@ -75,6 +80,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         min_step: float | None = None,
         newton_tol: float = 1e-8,
         newton_max_iter: int = 10,
+        newton: str = "full",
         **extraneous,
     ) -> None:
         warn_extraneous(extraneous, type(self))
@@ -85,6 +91,10 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             )
         self.newton_tol = float(newton_tol)
         self.newton_max_iter = int(newton_max_iter)
+        if newton not in ("full", "modified"):
+            raise SolverError(f"{type(self).__name__}: `newton` must be 'full' or 'modified'")
+        self.newton = newton
+        self._lu = None  # (h, solve) of the last Newton matrix
         self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
         self._M_dense = system.M.toarray() if self._dense else None
         self.a, self.lam, self._G = self._initial_acceleration()
@@ -111,33 +121,42 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         vn = self.v + h * ((1.0 - self.gamma) * self.a + self.gamma * a)
         return qn, vn
 
+    def _residual(self, h, t_new, a, lam, base):
+        """State at ``a`` and the residuals; returns ``(q, v, G, Φ_q, r1, Φ, converged)``."""
+        sys_, am, af, m = self.system, self.alpha_m, self.alpha_f, self.system.n_constraints
+        q, v = self._state(h, a)
+        Q = sys_.forces(t_new, q, v)
+        check_finite(t_new, forces=Q, q=q, v=v)
+        Phi_q = sys_.constraint_jacobian(t_new, q) if m else None
+        G = (Phi_q.T @ lam - Q) if m else -Q
+        Ma = sys_.M @ a
+        r1 = (1.0 - am) * Ma + base + (1.0 - af) * G
+        self._res_scale = max(np.abs(Ma).max(), np.abs(Q).max(), np.abs(self._G).max())
+        ok = np.abs(r1).max() <= self.newton_tol * self._res_scale
+        Phi = sys_.constraints(t_new, q) if m else np.zeros(0)
+        if m:
+            phi_scale = abs(Phi_q).max() * np.abs(q).max()  # works for dense and sparse
+            ok = ok and np.abs(Phi).max() <= self.newton_tol * phi_scale
+        return q, v, G, Phi_q, r1, Phi, ok
+
     def _advance(self, h, t_new):
-        sys_, am, af = self.system, self.alpha_m, self.alpha_f
-        n, m = sys_.n, sys_.n_constraints
-        bh2 = self.beta * h * h
+        n, bh2 = self.system.n, self.beta * h * h
         a, lam = self.a.copy(), self.lam.copy()
-        base = sys_.M @ (am * self.a) + af * self._G  # old-value part of the residual
-        dq_small = False
+        base = self.system.M @ (self.alpha_m * self.a) + self.alpha_f * self._G  # old values
+        dq_small, norm_old = False, np.inf
         for it in range(self.newton_max_iter + 1):
-            q, v = self._state(h, a)
-            Q = sys_.forces(t_new, q, v)
-            check_finite(t_new, forces=Q, q=q, v=v)
-            Phi_q = sys_.constraint_jacobian(t_new, q) if m else None
-            G = (Phi_q.T @ lam - Q) if m else -Q
-            Ma = sys_.M @ a
-            r1 = (1.0 - am) * Ma + base + (1.0 - af) * G
-            Phi = sys_.constraints(t_new, q) if m else np.zeros(0)
-            scale = max(np.abs(Ma).max(), np.abs(Q).max(), np.abs(self._G).max())
-            ok = np.abs(r1).max() <= self.newton_tol * scale
-            if m:
-                phi_scale = abs(Phi_q).max() * np.abs(q).max()  # works for dense and sparse
-                ok = ok and np.abs(Phi).max() <= self.newton_tol * phi_scale
+            q, v, G, Phi_q, r1, Phi, ok = self._residual(h, t_new, a, lam, base)
             if ok or dq_small:
                 self.q, self.v, self.a, self.lam, self._G, self.t = q, v, a, lam, G, t_new
                 return
             if it == self.newton_max_iter:
                 break
-            dx = self._newton_solve(t_new, h, q, v, lam, Phi_q, r1, Phi / bh2)
+            norm = np.abs(r1).max()
+            # Modified Newton keeps the factorisation while it contracts fast (ratio < 1/2).
+            if self.newton == "full" or self._lu is None or self._lu[0] != h or norm > norm_old / 2:
+                self._lu = (h, self._factor(t_new, h, q, v, lam, Phi_q))
+            norm_old = norm
+            dx = self._lu[1](np.concatenate([r1, Phi / bh2]))
             self.n_newton += 1
             check_finite(t_new, **{"Newton update": dx})
             a -= dx[:n]
@@ -145,12 +164,14 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             dq_small = bh2 * np.abs(dx[:n]).max() <= _ROUNDOFF_STEPS * np.finfo(float).eps * max(
                 np.abs(q).max(), np.finfo(float).tiny
             )
+        self._lu = None
         raise DivergenceError(
             f"divergence at t = {t_new:.9g}: Newton did not converge in {self.newton_max_iter}"
-            f" iterations (relative force residual {np.abs(r1).max() / max(scale, 1e-300):.3g})"
+            f" iterations (relative force residual {norm / max(self._res_scale, 1e-300):.3g})"
         )
 
-    def _newton_solve(self, t, h, q, v, lam, Phi_q, r1, r2):
+    def _factor(self, t, h, q, v, lam, Phi_q):
+        """Factorise the Newton matrix at ``(q, v, λ)``; return its solve function."""
         sys_, af = self.system, self.alpha_f
         K, C = sys_.tangent(t, q, v)
         H = None if Phi_q is None else sys_.constraint_force_jacobian(t, q, lam)
@@ -160,20 +181,22 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             S = (1.0 - self.alpha_m) * self._M_dense + (1.0 - af) * (
                 self.gamma * h * _dense(C) + bh2 * _dense(K)
             )
-            if Phi_q is None:
-                return np.linalg.solve(S, r1)
-            if H is not None:
-                S += (1.0 - af) * bh2 * _dense(H)
-            P = _dense(Phi_q)
-            A = np.block([[S, (1.0 - af) * P.T], [P, np.zeros((P.shape[0], P.shape[0]))]])
-            return np.linalg.solve(A, np.concatenate([r1, r2]))
+            if Phi_q is not None:
+                if H is not None:
+                    S += (1.0 - af) * bh2 * _dense(H)
+                P = _dense(Phi_q)
+                S = np.block([[S, (1.0 - af) * P.T], [P, np.zeros((P.shape[0], P.shape[0]))]])
+            lu = scipy.linalg.lu_factor(S, check_finite=False)
+            return lambda rhs: scipy.linalg.lu_solve(lu, rhs, check_finite=False)
         S = (1.0 - self.alpha_m) * sys_.M + (1.0 - af) * (self.gamma * h * C + bh2 * K)
-        if Phi_q is None:
-            return spla.splu(sp.csc_matrix(S)).solve(r1)
-        if H is not None:
-            S = S + (1.0 - af) * bh2 * H
-        A = sp.bmat([[S, (1.0 - af) * sp.csr_matrix(Phi_q).T], [Phi_q, None]], format="csc")
-        return spla.splu(A).solve(np.concatenate([r1, r2]))
+        if Phi_q is not None:
+            if H is not None:
+                S = S + (1.0 - af) * bh2 * H
+            S = sp.bmat([[S, (1.0 - af) * sp.csr_matrix(Phi_q).T], [Phi_q, None]])
+        try:
+            return spla.splu(sp.csc_matrix(S)).solve
+        except RuntimeError:  # exactly singular
+            raise DivergenceError(f"divergence at t = {t:.9g}: singular Newton matrix") from None
 
 
 def _dense(A) -> np.ndarray:

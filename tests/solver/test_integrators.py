@@ -247,6 +247,21 @@ def test_sparse_and_dense_newton_agree(monkeypatch):
     np.testing.assert_allclose(runs[0], runs[1], rtol=1e-10, atol=1e-12)
 
 
+@pytest.mark.parametrize("cls", [HHT, GeneralizedAlpha])
+def test_modified_newton_gives_the_same_solution_with_fewer_factorisations(cls):
+    runs = {}
+    for newton in ("full", "modified"):
+        integ = cls(
+            DuffingSystem(k3=50.0), 0.0, [1.0], [0.0], 2.0, 1e-2, newton=newton, newton_tol=1e-12
+        )
+        runs[newton] = (integ.advance_to(2.0), integ.nlu, integ.n_newton)
+    np.testing.assert_allclose(runs["modified"][0], runs["full"][0], rtol=1e-9)
+    assert runs["modified"][1] < runs["full"][1] / 3  # factorisations
+    assert runs["modified"][2] > runs["full"][2]  # paid for with more (cheap) iterations
+    with pytest.raises(SolverError, match="`newton`"):
+        cls(DuffingSystem(), 0.0, [1.0], [0.0], 2.0, 1e-2, newton="quasi")
+
+
 # --- scipy adapters ---------------------------------------------------------------------------
 
 
@@ -258,6 +273,16 @@ def test_scipy_methods_match_analytic_oscillator(cls):
     # Global error after ~3 periods: a few tens of local tolerances.
     assert max(errors) < 100 * rtol
     assert max(errors) > 1e-14  # they are not exact (guards against comparing with themselves)
+
+
+@pytest.mark.parametrize("method", ["adams", "RK45", "DOP853", "Radau", "BDF", "LSODA"])
+def test_simulate_interpolates_adaptive_methods_at_dense_outputs(method):
+    times = np.linspace(0.0, 10.0, 2001)  # several outputs per internal step
+    res = simulate(
+        oscillator(), (0.0, 10.0), [1.0], [0.0], method, output_times=times, rtol=1e-9, atol=1e-12
+    )
+    assert res.counters["steps"] < 2000
+    assert np.max(oscillator_error(res.q[:, 0], res.v[:, 0], times)) < 1e-6
 
 
 @pytest.mark.parametrize("method", ["adams", "RK45", "DOP853", "Radau", "BDF", "LSODA"])
