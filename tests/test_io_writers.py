@@ -40,8 +40,8 @@ def _by_kind(model):
 
 
 def _compare(got, want, rtol):
-    if got.format == "brep":  # BREP declares no unit: read as metres
-        assert (got.length_unit, got.metres_per_unit) == ("m", 1.0)
+    if got.format == "brep":  # BREP declares no unit: metres assumed
+        assert (got.length_unit, got.metres_per_unit) == ("unitless", 1.0)
     else:
         assert (got.length_unit, got.metres_per_unit) == (want.length_unit, want.metres_per_unit)
     for a, b in zip(_by_kind(got), _by_kind(want), strict=True):
@@ -150,3 +150,17 @@ def test_3dm_non_nurbs_curves_are_converted(tmp_path):
                                [[0, 0, 0], [3, 4, 0]], atol=1e-15)
     pts = circle.geometry.evaluate(np.linspace(*circle.geometry.domain, 40))
     np.testing.assert_allclose(np.linalg.norm(pts, axis=1), 5.0, rtol=1e-14)
+
+
+@pytest.mark.parametrize(("fmt", "unit", "mpu"), [("dxf", "in", 0.0254), ("dxf", "unitless", 1.0),
+                                                  ("3dm", "ft", 0.3048), ("iges", "in", 0.0254),
+                                                  ("step", "in", 0.0254), ("json", "yd", 0.9144)])
+def test_declared_units(tmp_path, fmt, unit, mpu):
+    curve = BSplineCurve(1, [0, 0, 1, 1.0], [[0.0, 0.0, 0.0], [1.5, 2.0, 0.0]])
+    model = CadModel("u", "json", unit, mpu, (Entity("c", curve),))
+    writer = {"dxf": write_dxf, **WRITERS}[fmt]
+    back = read(writer(model, tmp_path / f"u.{fmt}"))
+    assert (back.length_unit, back.metres_per_unit) == (unit, mpu)
+    # coordinates stay in the file's unit (no conversion to mm by OpenCascade)
+    np.testing.assert_allclose(back.entities[0].geometry.control_points[1], [1.5, 2.0, 0.0],
+                               rtol=1e-15)

@@ -16,8 +16,10 @@ from icada.errors import CadReadError
 
 __all__ = ["make_curve", "make_surface", "fail", "UNIT_METRES", "unit_metres"]
 
-#: Length units the readers understand, in metres per unit.
+#: Length units the readers understand, in metres per unit. ``"unitless"``: the file declares no
+#: unit (BREP, DXF with $INSUNITS = 0, Rhino "None"); icada then assumes metres.
 UNIT_METRES: dict[str, float] = {
+    "unitless": 1.0,
     "m": 1.0, "mm": 1e-3, "cm": 1e-2, "dm": 1e-1, "km": 1e3, "um": 1e-6, "nm": 1e-9,
     "in": 0.0254, "ft": 0.3048, "yd": 0.9144, "mi": 1609.344, "mil": 2.54e-5, "uin": 2.54e-8,
 }

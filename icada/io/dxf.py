@@ -16,10 +16,10 @@ from icada.io._build import fail, make_curve, unit_metres
 
 __all__ = ["read_dxf", "write_dxf"]
 
-#: $INSUNITS codes -> icada unit symbols (0 = unitless is read as metres).
-_INSUNITS = {0: "m", 1: "in", 2: "ft", 3: "mi", 4: "mm", 5: "cm", 6: "m", 7: "km", 8: "uin",
+#: $INSUNITS codes -> icada unit symbols (0 = unitless: icada assumes metres).
+_INSUNITS = {0: "unitless", 1: "in", 2: "ft", 3: "mi", 4: "mm", 5: "cm", 6: "m", 7: "km", 8: "uin",
              9: "mil", 10: "yd", 13: "um"}
-_CODES = {v: k for k, v in _INSUNITS.items() if k}
+_CODES = {v: k for k, v in _INSUNITS.items()}
 _CLOSED, _PERIODIC, _RATIONAL = 1, 2, 4
 
 

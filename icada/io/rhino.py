@@ -19,7 +19,8 @@ from icada.io._build import fail, make_curve, make_surface, unit_metres
 __all__ = ["read_3dm", "write_3dm"]
 
 _UNITS = {"Meters": "m", "Millimeters": "mm", "Centimeters": "cm", "Kilometers": "km",
-          "Microns": "um", "Inches": "in", "Feet": "ft", "Miles": "mi", "Mils": "mil"}
+          "Microns": "um", "Inches": "in", "Feet": "ft", "Miles": "mi", "Mils": "mil",
+          "None": "unitless"}
 _SYSTEMS = {v: k for k, v in _UNITS.items()}
 
 
