@@ -12,6 +12,7 @@ scatter, and the constant gravity / dead loads.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -112,8 +113,11 @@ class AncfModel(MechanicalSystem):
     gravity : array_like (dim,) or None
         Gravitational acceleration (m/s²); constant exact forces.
     loads : sequence of PointLoad / DistributedLoad
-    damping : dict or None
-        Keyword ``damping`` for the force model (Kelvin–Voigt coefficients), None for none.
+    damping : float, tuple or None
+        The force model's ``damping`` keyword, None for none: (ν₁, ν₂) Pa·s for ``cable-eb``
+        (``options={"damping_model": "viscoelastic"}`` for thesis Eq. 4.16–4.21), retardation time
+        η (s) for ``elastic-line``, (η_vol, η_dev) Pa·s for ``continuum`` / ``neo-hookean``.
+        ``simplified-eb`` has no damping.
     prescribed : sequence of PrescribedMotion
     options : dict
         Further keywords of the force model (``rule``, ``poisson_fix``, ``law``, ``n_gauss``).
@@ -132,6 +136,10 @@ class AncfModel(MechanicalSystem):
         kw = dict(options or {})
         if damping is not None:
             kw["damping"] = damping
+        accepted = inspect.signature(cls).parameters
+        unknown = sorted(set(kw) - set(accepted))
+        if unknown:
+            raise SolverError(f"AncfModel: force model {cls.__name__} does not take {unknown}")
         self.elastic = cls(el, mesh.sizes, mesh.element_coordinates(), material, section, **kw)
         self.damped = damping is not None and hasattr(self.elastic, "damping_forces")
         self.dof_map = mesh.dof_map

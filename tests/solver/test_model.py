@@ -157,6 +157,10 @@ def test_model_input_errors():
         AncfModel(mesh, "nope", MAT)
     with pytest.raises(SolverError, match="not eliminated by a 'prescribed' joint"):
         AncfModel(mesh, "cable-eb", MAT, prescribed=[PrescribedMotion((8,), lambda t: [0.0])])
+    with pytest.raises(SolverError, match=r"SimplifiedEB does not take \['damping'\]"):
+        AncfModel(mesh, "simplified-eb", MAT, damping=(1.0, 1.0))
+    with pytest.raises(SolverError, match=r"CableEB does not take \['rule'\]"):
+        AncfModel(mesh, "cable-eb", MAT, options={"rule": "422"})
     with pytest.raises(SolverError, match="PointLoad: element 5"):
         AncfModel(mesh, "cable-eb", MAT, loads=[PointLoad(5, (0, 0, 0), (1.0, 0.0))])
 
