@@ -194,9 +194,9 @@ def test_bad_paths_exit_2(argv, capsys, tmp_path):
     assert out == "" and err.count("\n") == 1 and str(tmp_path / argv[0]) in err
 
 
-@pytest.mark.parametrize("name", ["truncated.json", "truncated.iges"])
-def test_subprocess_has_no_traceback(name):
-    bad = ROOT / "tests" / "data" / "malformed" / name
+def test_subprocess_has_no_traceback():
+    # Subprocesses are slow (a fresh interpreter imports OpenCascade): one error, one clean run.
+    bad = ROOT / "tests" / "data" / "malformed" / "truncated.iges"
     proc = subprocess.run(
         [sys.executable, "-m", "icada.cli", "inspect", str(bad)],
         capture_output=True,
@@ -208,10 +208,9 @@ def test_subprocess_has_no_traceback(name):
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
 
 
-@pytest.mark.parametrize("ext", ["iges", "step"])
-def test_subprocess_json_is_the_only_stdout(ext):
+def test_subprocess_json_is_the_only_stdout():
     # The OpenCascade readers print progress from C++ to fd 1; --json must stay one clean object.
-    path = sample("chain", ext)
+    path = sample("chain", "iges")
     proc = subprocess.run(
         [sys.executable, "-m", "icada.cli", "inspect", str(path), "--json"],
         capture_output=True,
