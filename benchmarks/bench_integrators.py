@@ -10,7 +10,12 @@ pendulum
     against DOP853 at rtol 1e-12 on the minimal coordinate θ. HHT/gen-α run the Cartesian index-3
     form (``x² + y² = L²``, Lagrange multiplier); the ODE methods run the θ form.
 
-Usage: ``python benchmarks/bench_integrators.py [--quick] [--json PATH]``.
+ancf (with ``--ancf``)
+    Berzeri–Shabana flexible pendulum, 16 Cable2D elements (66 reduced coordinates), t ∈ [0, 0.4];
+    error = max tip distance [m] at t = 0.2, 0.4 against the ancf-reference.md §4.6 table
+    (independent DOP853, rtol 1e-9). Shows full vs modified Newton on a real ANCF model.
+
+Usage: ``python benchmarks/bench_integrators.py [--quick] [--ancf] [--json PATH]``.
 """
 
 from __future__ import annotations
@@ -80,6 +85,51 @@ def pendulum_case(method, setting, reference):
     return res, float(np.abs(theta - reference).max())
 
 
+ANCF_TIP = np.array([[1.17903, -0.19614], [0.84332, -0.78283]])
+
+
+def ancf_cases(quick):
+    """Rows for the flexible pendulum (imports the model stack only when asked for)."""
+    from solver.constraints import Joint
+    from solver.elements import Cable2D, Section
+    from solver.forces import Material
+    from solver.mesh import Mesh
+    from solver.model import AncfModel
+
+    mesh = Mesh.straight(Cable2D(section=Section.rectangle(0.2, 0.009)), 1.2, 16)
+    mesh = mesh.with_joints([Joint("prescribed", nodes=(0,), kinds=("r",))])
+    model = AncfModel(mesh, "cable-eb", Material(E=0.7e6, nu=0.3, rho=5540.0), gravity=[0, -9.81])
+    tip = {"tip": lambda t, q, v: model.coordinates(t, q)[0][-4:-2]}
+    hs = [2e-3] if quick else [2e-3, 1e-3]
+    cases = [("hht", {"h": h, "newton": nw}) for h in hs for nw in ("full", "modified")]
+    cases += [("genalpha", {"h": h, "rho_inf": 0.8, "newton": "modified"}) for h in hs]
+    cases += [(m, {"rtol": 1e-6, "atol": 1e-9}) for m in ("adams", "DOP853", "LSODA")]
+    rows = []
+    for method, setting in cases:
+        t0 = time.perf_counter()
+        res = simulate(
+            model, (0.0, 0.4), mesh.q0, None, method, output_times=[0.2, 0.4], probes=tip, **setting
+        )
+        wall = time.perf_counter() - t0
+        err = float(np.linalg.norm(res.probes["tip"] - ANCF_TIP, axis=1).max())
+        rows.append(_row("ancf", method, setting, err, wall, res))
+    return rows
+
+
+def _row(problem, method, setting, err, wall, res):
+    return {
+        "problem": problem,
+        "method": method,
+        "setting": setting,
+        "error": err,
+        "wall_s": wall,
+        "steps": res.counters["steps"],
+        "nfev": res.counters["nfev"],
+        "nlu": res.counters["nlu"],
+        "success": res.success,
+    }
+
+
 def settings(method, quick):
     if method in FIXED:
         hs = [4e-3, 1e-3] if quick else [8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
@@ -108,36 +158,28 @@ def run(quick=False):
                 else:
                     res, err = pendulum_case(method, setting, ref)
                 wall = time.perf_counter() - t0
-                rows.append(
-                    {
-                        "problem": problem,
-                        "method": method,
-                        "setting": setting,
-                        "error": err,
-                        "wall_s": wall,
-                        "steps": res.counters["steps"],
-                        "nfev": res.counters["nfev"],
-                        "success": res.success,
-                    }
-                )
+                rows.append(_row(problem, method, setting, err, wall, res))
     return rows
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="two settings per method")
+    parser.add_argument("--ancf", action="store_true", help="add the ANCF flexible pendulum")
     parser.add_argument("--json", metavar="PATH", help="also write the rows as JSON")
     args = parser.parse_args(argv)
-    rows = run(args.quick)
+    rows = run(args.quick) + (ancf_cases(args.quick) if args.ancf else [])
     print(
-        f"{'problem':<11} {'method':<9} {'setting':<26} {'error':>10} {'wall [s]':>9} "
-        f"{'steps':>7} {'nfev':>8}"
+        f"{'problem':<11} {'method':<9} {'setting':<34} {'error':>10} {'wall [s]':>9} "
+        f"{'steps':>7} {'nfev':>8} {'nlu':>6}"
     )
     for r in rows:
-        setting = ", ".join(f"{k}={v:g}" for k, v in r["setting"].items())
+        setting = ", ".join(
+            f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in r["setting"].items()
+        )
         print(
-            f"{r['problem']:<11} {r['method']:<9} {setting:<26} {r['error']:>10.2e} "
-            f"{r['wall_s']:>9.4f} {r['steps']:>7d} {r['nfev']:>8d}"
+            f"{r['problem']:<11} {r['method']:<9} {setting:<34} {r['error']:>10.2e} "
+            f"{r['wall_s']:>9.4f} {r['steps']:>7d} {r['nfev']:>8d} {r['nlu']:>6d}"
         )
     if args.json:
         with open(args.json, "w") as f:
