@@ -95,7 +95,8 @@ def test_belt_reports_declared_periodic(ext, capsys):
     (e,) = data["entities"]
     assert e["periodic"] is True and e["closed"] is True
     assert all(b["tangent_continuous"] for b in e["breakpoints"])
-    assert data["flags"] == [] and data["junctions"] == []
+    # BREP declares no unit, so a unit flag may appear; nothing else is worth saying.
+    assert [c for c in codes(data) if c[0] != "unit"] == [] and data["junctions"] == []
 
 
 def crease_angle() -> float:
