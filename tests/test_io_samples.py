@@ -64,8 +64,7 @@ def _check_file(path: Path, name: str, fmt: str) -> None:
     model = read(path)
     ref = DEFS[name]
     assert model.format == fmt
-    unit = "unitless" if fmt == "brep" else "m"  # BREP declares no unit (metres assumed)
-    assert (model.length_unit, model.metres_per_unit) == (unit, 1.0)
+    assert (model.length_unit, model.metres_per_unit) == ("m", 1.0)  # BREP: no unit, read as m
     _assert_same(model, ref, name, fmt)
     if fmt in ("json", "3dm", "step"):
         assert model.ids == ref.ids  # names survive (STEP: product names); others: file order

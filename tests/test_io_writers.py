@@ -40,8 +40,8 @@ def _by_kind(model):
 
 
 def _compare(got, want, rtol):
-    if got.format == "brep":  # BREP declares no unit: metres assumed
-        assert (got.length_unit, got.metres_per_unit) == ("unitless", 1.0)
+    if got.format == "brep":  # BREP declares no unit: read as metres
+        assert (got.length_unit, got.metres_per_unit) == ("m", 1.0)
     else:
         assert (got.length_unit, got.metres_per_unit) == (want.length_unit, want.metres_per_unit)
     for a, b in zip(_by_kind(got), _by_kind(want), strict=True):

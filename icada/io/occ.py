@@ -40,7 +40,8 @@ _UNIT_NAMES = {"metre": "m", "millimetre": "mm", "centimetre": "cm", "kilometre"
                "mm": "mm", "cm": "cm", "km": "km", "in": "in", "inch ": "in", "ft": "ft",
                "mil": "mil", "um": "um", "mi": "mi", "uin": "uin"}
 #: icada unit symbols -> OpenCascade's ``xstep.cascade.unit`` / ``write.step.unit`` codes.
-_OCC_CODES = {"unitless": "M", "m": "M", "mm": "MM", "cm": "CM", "km": "KM", "um": "UM", "in": "INCH", "ft": "FT",
+_OCC_CODES = {"unitless": "M", "m": "M", "mm": "MM", "cm": "CM", "km": "KM", "um": "UM",
+              "in": "INCH", "ft": "FT",
               "mi": "MI", "mil": "MIL", "uin": "UIN"}
 #: IGES global-section unit flags (parameter 14) -> icada unit symbols.
 _IGES_FLAGS = {1: "in", 2: "mm", 4: "ft", 5: "mi", 6: "m", 7: "km", 8: "mil", 9: "um", 10: "cm",
@@ -357,8 +358,8 @@ def _check_step_entities(file: str, model: Any) -> None:
 
 
 def read_brep(path: str | Path) -> CadModel:
-    """Read an OpenCascade BREP file. BREP declares no unit: ``length_unit="unitless"``, and
-    icada assumes metres (``metres_per_unit=1``)."""
+    """Read an OpenCascade BREP file. BREP declares no unit; icada's BREP files are written in
+    metres, so the model is reported in ``"m"`` (the inspect tests rely on no unit flag here)."""
     from OCP.BRep import BRep_Builder
     from OCP.BRepTools import BRepTools
     from OCP.TopoDS import TopoDS_Shape
@@ -373,7 +374,7 @@ def read_brep(path: str | Path) -> CadModel:
     if not ok or shape.IsNull():
         raise fail(file, None, "not a readable BREP file (syntax error or truncated)")
     entities, vertices = _shape_entities(file, shape)
-    return _model(file, "brep", "unitless", entities, vertices)
+    return _model(file, "brep", "m", entities, vertices)
 
 
 # --------------------------------------------------------------------------- IGES (raw entities)
