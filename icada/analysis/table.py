@@ -63,7 +63,7 @@ def _knot_rows(data: dict) -> list[list[str]]:
                         str(k["multiplicity"]),
                         f"C{k['continuity']}",
                         _fmt(smooth),
-                        f"{k['kink_angle_deg']:.4g}",
+                        f"{k['kink_angle_deg']:.4f}",
                     ]
                 )
     return rows
@@ -76,7 +76,7 @@ def format_table(report: Report) -> str:
     """
     data = report.to_json()
     out = [
-        f"{data['file']}  ({data['format']}, unit {data['length_unit']}"
+        f"{data['file']}  ({data['format']}, unit {data['length_unit'] or 'undeclared'}"
         f" = {data['metres_per_unit']:g} m)",
         "",
     ]
