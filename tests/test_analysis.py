@@ -335,3 +335,18 @@ def test_crease_in_v_and_junction_point_in_metres():
         model(line([0, 0], [1000, 0]), line([1000, 0], [1000, 500]), unit="mm", mpu=1e-3)
     )
     np.testing.assert_allclose(report.to_json()["junctions"][0]["point"], [1.0, 0.0, 0.0])
+
+
+def test_package_doctest_and_record_validation():
+    import doctest
+
+    import icada.analysis
+    from icada.analysis import Flag, KnotRecord
+
+    assert doctest.testmod(icada.analysis).failed == 0
+    with pytest.raises(ValueError, match="severity"):
+        Flag("x", "fatal", "e", None, "m")
+    with pytest.raises(ValueError, match="one line"):
+        Flag("x", "info", "e", None, "two\nlines")
+    with pytest.raises(ValueError, match="multiplicity"):
+        KnotRecord(0.5, 0, 3, True, 0.0)
