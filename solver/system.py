@@ -111,7 +111,7 @@ class MechanicalSystem:
         return self._forces(t, q, v)
 
     def tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[sp.spmatrix, sp.spmatrix]:
-        """Tangents ``(K, C)`` = ``(−∂Q/∂q, −∂Q/∂v)``, sparse ``(n, n)``."""
+        """Tangents ``(K, C)`` = ``(−∂Q/∂q, −∂Q/∂v)``, sparse ``(n, n)`` (dense accepted)."""
         self.njev += 1
         return self._tangent(t, q, v)
 
@@ -119,8 +119,8 @@ class MechanicalSystem:
         """Constraint values ``Φ (m,)``."""
         return np.zeros(0)
 
-    def constraint_jacobian(self, t: float, q: np.ndarray) -> sp.spmatrix:
-        """Constraint Jacobian ``Φ_q (m, n)``."""
+    def constraint_jacobian(self, t: float, q: np.ndarray) -> sp.spmatrix | np.ndarray:
+        """Constraint Jacobian ``Φ_q (m, n)``, sparse (or dense for small blocks)."""
         return sp.csr_matrix((0, self.n))
 
     def constraint_velocity_rhs(self, t: float, q: np.ndarray) -> np.ndarray:
@@ -241,7 +241,7 @@ class CartesianPendulum(MechanicalSystem):
     def __init__(self, length: float = 1.0, mass: float = 1.0, g: float = 9.81) -> None:
         super().__init__(mass * sp.identity(2, format="csr"), n_constraints=1)
         self.L, self.m, self.g = length, mass, g
-        self._zero = sp.csr_matrix((2, 2))  # gravity is constant: no stiffness, no damping
+        self._zero = np.zeros((2, 2))  # gravity is constant: no stiffness, no damping
 
     def _forces(self, t, q, v):
         return np.array([0.0, -self.m * self.g])
@@ -253,13 +253,13 @@ class CartesianPendulum(MechanicalSystem):
         return np.array([0.5 * (q @ q - self.L**2)])
 
     def constraint_jacobian(self, t, q):
-        return sp.csr_matrix(q.reshape(1, 2))
+        return q.reshape(1, 2)  # dense is fine (and cheaper) for tiny blocks
 
     def constraint_acceleration_rhs(self, t, q, v):
         return np.array([-(v @ v)])
 
     def constraint_force_jacobian(self, t, q, lam):
-        return lam[0] * sp.identity(2, format="csr")
+        return lam[0] * np.eye(2)
 
     def potential(self, q):
         """``m g y`` [J]."""

@@ -136,7 +136,8 @@ class FixedStepIntegrator(Integrator):
     h : float
         Nominal step [s]. :meth:`advance_to` shortens it to land on output times.
     min_step : float, optional
-        Smallest step allowed when halving; default ``h / 2**12``.
+        Smallest step allowed when halving; default ``h / 2**12``; ``min_step = h`` turns
+        halving off (the first failure ends the run).
     """
 
     def __init__(

@@ -99,6 +99,22 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         self._M_dense = system.M.toarray() if self._dense else None
         self.a, self.lam, self._G = self._initial_acceleration()
 
+    def _check_initial_constraints(self) -> None:
+        """Refuse initial states off the constraint manifold (position and velocity level)."""
+        sys_, t, q, v = self.system, self.t, self.q, self.v
+        Phi_q = sys_.constraint_jacobian(t, q)
+        scale = abs(Phi_q).max()
+        phi = np.abs(sys_.constraints(t, q))
+        if phi.max() > 1e-8 * scale * max(np.abs(q).max(), 1e-300):
+            k = int(phi.argmax())
+            raise SolverError(f"initial coordinates violate constraint {k}: |Φ| = {phi[k]:.3g}")
+        dphi = np.abs(Phi_q @ v - sys_.constraint_velocity_rhs(t, q))
+        if dphi.max() > 1e-8 * scale * max(np.abs(v).max(), 1.0):
+            k = int(dphi.argmax())
+            raise SolverError(
+                f"initial velocities violate constraint {k}: |Φ_q v − ν| = {dphi[k]:.3g}"
+            )
+
     def _initial_acceleration(self):
         """Consistent ``a0, λ0`` from ``M a + Φ_qᵀ λ = Q``, ``Φ_q a = γ``; also ``G0``."""
         sys_, t, q, v = self.system, self.t, self.q, self.v
@@ -108,6 +124,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         if m == 0:
             a = sys_.mass_factor.solve(Q)
             return a, np.zeros(0), -Q
+        self._check_initial_constraints()
         Phi_q = sp.csr_matrix(sys_.constraint_jacobian(t, q))
         A = sp.bmat([[sys_.M, Phi_q.T], [Phi_q, None]], format="csc")
         rhs = np.concatenate([Q, sys_.constraint_acceleration_rhs(t, q, v)])

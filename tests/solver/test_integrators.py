@@ -215,10 +215,10 @@ def zero_crossings(t, x):
 
 @pytest.mark.parametrize(("method", "kw"), [("hht", {}), ("genalpha", {"rho_inf": 0.8})])
 def test_cartesian_pendulum_against_minimal_coordinates(method, kw):
-    times = np.linspace(0.0, 2.2, 2201)
+    times = np.linspace(0.0, 1.9, 191)  # x crosses zero at T/4 = 0.59 s and 3T/4 = 1.78 s
     res = simulate(
         CartesianPendulum(),
-        (0.0, 2.2),
+        (0.0, 1.9),
         [1.0, 0.0],
         [0.0, 0.0],
         method,
@@ -235,6 +235,29 @@ def test_cartesian_pendulum_against_minimal_coordinates(method, kw):
     t1, t2 = zero_crossings(times, x)[:2]
     period = 4 * np.sqrt(1 / 9.81) * scipy.special.ellipk(0.5)
     assert 2 * (t2 - t1) == pytest.approx(period, rel=1e-5)
+
+
+def test_inconsistent_initial_state_is_refused():
+    with pytest.raises(SolverError, match="initial coordinates violate constraint 0"):
+        HHT(CartesianPendulum(), 0.0, [1.1, 0.0], [0.0, 0.0], 1.0, 1e-3)
+    with pytest.raises(SolverError, match="initial velocities violate constraint 0"):
+        HHT(CartesianPendulum(), 0.0, [1.0, 0.0], [0.5, 0.0], 1.0, 1e-3)
+
+
+def test_trapezoidal_rule_conserves_energy_of_a_large_linear_chain_exactly():
+    """Average acceleration conserves ½vᵀMv + ½qᵀKq exactly for linear undamped systems; n = 400
+    exercises the sparse (SuperLU) Newton path."""
+    system = chain_system(400, stiffness=1e4)
+    q0 = np.sin(np.linspace(0, 3 * np.pi, 400))
+    integ = GeneralizedAlpha(system, 0.0, q0, None, 1.0, 1e-2, rho_inf=1.0)
+    assert not integ._dense
+    e0 = system.potential(q0)
+    q, v = integ.advance_to(1.0)
+    assert system.kinetic(v) + system.potential(q) == pytest.approx(e0, rel=1e-9)
+    assert integ.n_newton == 100 and integ.nlu == 100  # linear: one Newton update per step
+    damped = chain_system(400, stiffness=1e4, damping=10.0)
+    q, v = HHT(damped, 0.0, q0, None, 1.0, 1e-2).advance_to(1.0)
+    assert damped.kinetic(v) + damped.potential(q) < 0.99 * e0  # 0.974 e0: dissipates
 
 
 def test_sparse_and_dense_newton_agree(monkeypatch):
