@@ -117,7 +117,7 @@ def _leg(P: np.ndarray, i: int, step: int, tol: float) -> np.ndarray:
 
 
 def _one_sided(
-    Pw: np.ndarray, knots: np.ndarray, p: int, u: float, m: int, tol: float
+    Pw: np.ndarray, knots: np.ndarray, p: int, u: float, m: int
 ) -> tuple[np.ndarray, int, int]:
     """Refine `Pw` (first axis = the parameter direction) to multiplicity p at `u`.
 
@@ -145,7 +145,7 @@ def curve_knots(curve: BSplineCurve, tol: float) -> list[KnotRecord]:
     Pw = homogeneous(curve.control_points, curve.weights)
     records = []
     for u, m in zip(*breakpoints(knots, p), strict=True):
-        P, il, ir = _one_sided(Pw, knots, p, float(u), int(m), tol)
+        P, il, ir = _one_sided(Pw, knots, p, float(u), int(m))
         angle = float(angle_deg(_leg(P, il, -1, tol), _leg(P, ir, +1, tol)))
         gap = np.linalg.norm(P[il] - P[ir]) > tol
         records.append(
@@ -171,8 +171,8 @@ def curve_end_tangents(
     Pw = homogeneous(curve.control_points, curve.weights)
     a, b = float(knots[p]), float(knots[len(knots) - p - 1])
     # Clamp both ends by insertion (a no-op for clamped curves) so the polygon ends on the curve.
-    P0, _, i0 = _one_sided(Pw, knots, p, a, multiplicity(knots, a), tol)
-    P1, i1, _ = _one_sided(Pw, knots, p, b, multiplicity(knots, b), tol)
+    P0, _, i0 = _one_sided(Pw, knots, p, a, multiplicity(knots, a))
+    P1, i1, _ = _one_sided(Pw, knots, p, b, multiplicity(knots, b))
     return P0[i0], _leg(P0, i0, +1, tol), P1[i1], _leg(P1, i1, -1, tol)
 
 
