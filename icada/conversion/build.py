@@ -280,6 +280,9 @@ def _assemble(model, el_name, dim, curves, meshes, jrec, kinks, junctions, tol, 
         for ni, nj, br in m.split_pairs:
             where = f"entity {m.id} at u={br.u:g}"
             kind, ax = joint_kind(br.kind, kinks, el_name, dim, where, br.angle_deg, axis)
+            if kind == "belt":  # the joint shares r_y: both copies start with the same section vector
+                iy = el.node_kinds.index("r_y")
+                nodes[nj + node_off[k], iy] = nodes[ni + node_off[k], iy]
             joints.append(_joint(Joint, kind, ax, nodes, el, int(ni + node_off[k]), int(nj + node_off[k]), where))
     records = []
     for ki, ni, kj, nj, kind, ang, where, g in jrec:
@@ -304,7 +307,9 @@ def _assemble(model, el_name, dim, curves, meshes, jrec, kinks, junctions, tol, 
     flags = _flags(meshes, el_name, relax_c2)
     return Conversion(model.file, el_name, mesh, tuple(meshes), tuple(int(v) for v in node_off[:-1]),
                       tuple(int(v) for v in el_off[:-1]), map_e, err, max(bound, err), exact, tol,
-                      tuple(records), flags, plane_z, model.metres_per_unit)
+                      tuple(records), flags, plane_z, model.metres_per_unit,
+                      info={"dims": [e.geometry.dim for e in model.entities],
+                            "length_unit": model.length_unit})
 
 
 def _joint(Joint, kind, ax, nodes, el, gi, gj, where):

@@ -27,6 +27,8 @@ FloatArray = NDArray[np.float64]
 N_ERROR_SAMPLES = 24
 #: Bisection levels before a tolerance counts as unreachable.
 MAX_LEVELS = 30
+#: Elements per curve before a tolerance counts as unreachable.
+MAX_ELEMENTS = 20000
 
 
 @dataclass(frozen=True, eq=False)
@@ -215,6 +217,10 @@ def approximate_segments(curve: BSplineCurve, tol: float, splits: FloatArray | N
     """
     if not (np.isfinite(tol) and tol > 0):
         raise ConversionError(f"{curve.label}: tolerance must be a positive length in metres, got {tol!r}")
+    size = float(np.ptp(curve.control_points, axis=0).max())
+    if tol < 1e-13 * size:
+        raise ConversionError(f"{curve.label}: tolerance {tol:g} m is below the rounding floor "
+                              f"(1e-13 × the curve size {size:.3g} m)")
     ev = _RationalBezier(curve)
     edges = [ev.spans[:, 0], ev.spans[:, 1]]
     seg = np.arange(ev.spans.shape[0])
@@ -232,6 +238,11 @@ def approximate_segments(curve: BSplineCurve, tol: float, splits: FloatArray | N
             store.append(v[ok])
         if ok.all():
             break
+        if sum(v.size for v in done_a) + 2 * int(np.count_nonzero(~ok)) > MAX_ELEMENTS:
+            raise ConversionError(
+                f"{curve.label}: tolerance {tol:g} m not reached with {MAX_ELEMENTS} elements "
+                f"(remaining error {float(err.max()):.3g} m)"
+            )
         mid = 0.5 * (ua[~ok] + ub[~ok])
         ua, ub, seg = (np.concatenate([ua[~ok], mid]), np.concatenate([mid, ub[~ok]]),
                        np.concatenate([seg[~ok], seg[~ok]]))
