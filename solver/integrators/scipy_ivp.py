@@ -157,6 +157,8 @@ class AdamsVODE(Integrator):
         Highest Adams order (≤ 12).
     nsteps : int
         Internal steps allowed per call before VODE gives up.
+    first_step, max_step : float, optional
+        Initial and largest internal step [s] (0 / None: VODE's own choice).
     """
 
     def __init__(
@@ -170,6 +172,8 @@ class AdamsVODE(Integrator):
         atol: float = 1e-9,
         max_order: int = 12,
         nsteps: int = 100000,
+        first_step: float | None = None,
+        max_step: float | None = None,
         **extraneous,
     ) -> None:
         super().__init__(system, t0, q0, v0, t_bound)
@@ -180,7 +184,14 @@ class AdamsVODE(Integrator):
         self._error: DivergenceError | None = None
         self._ode = scipy.integrate.ode(self._fun)
         self._ode.set_integrator(
-            "vode", method="adams", rtol=rtol, atol=atol, order=max_order, nsteps=nsteps
+            "vode",
+            method="adams",
+            rtol=rtol,
+            atol=atol,
+            order=max_order,
+            nsteps=nsteps,
+            first_step=first_step or 0.0,
+            max_step=max_step or 0.0,
         )
         self._ode.set_initial_value(np.concatenate([self.q, self.v]), self.t)
 

@@ -309,6 +309,22 @@ def test_simulate_interpolates_adaptive_methods_at_dense_outputs(method):
 
 
 @pytest.mark.parametrize("method", ["adams", "RK45", "DOP853", "Radau", "BDF", "LSODA"])
+def test_max_step_is_honoured(method):
+    res = simulate(
+        oscillator(),
+        (0.0, 1.0),
+        [1.0],
+        [0.0],
+        method,
+        output_times=[0.0, 1.0],
+        rtol=1e-3,
+        atol=1e-6,
+        max_step=0.01,
+    )
+    assert res.success and res.counters["steps"] >= 100
+
+
+@pytest.mark.parametrize("method", ["adams", "RK45", "DOP853", "Radau", "BDF", "LSODA"])
 def test_ode_methods_refuse_nonlinear_constraints(method):
     with pytest.raises(SolverError, match="nonlinear constraints"):
         simulate(CartesianPendulum(), (0, 1), [1.0, 0.0], [0.0, 0.0], method)
