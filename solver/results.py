@@ -85,7 +85,10 @@ class ResultWriter:
         """Create the partial file with empty, resizable datasets and start SWMR streaming."""
         from solver import __version__
 
-        f = h5py.File(self.partial_path, "w", libver="latest")
+        try:
+            f = h5py.File(self.partial_path, "w", libver="latest")
+        except OSError as exc:
+            raise SolverError(f"results {self.path}: cannot create the file ({exc})") from None
         f.attrs.update(
             {
                 "format": FORMAT,
@@ -250,7 +253,10 @@ def read_results(path) -> Results:
             raise SolverError(
                 f"results {path}: format_version {version} is newer than {FORMAT_VERSION}"
             )
-        k = min(f["times"].shape[0], f["q"].shape[0], f["v"].shape[0])
+        # A killed writer may leave datasets of different lengths: keep the common prefix.
+        lengths = [f[name].shape[0] for name in ("times", "q", "v")]
+        lengths += [g[x].shape[0] for g in f["probes"].values() for x in ("t", "value")]
+        k = min(lengths)
         probes = {name: (g["t"][:k], g["value"][:k]) for name, g in f["probes"].items()}
         settings = {key: json.loads(value) for key, value in f["settings"].attrs.items()}
         attrs = {

@@ -164,6 +164,11 @@ def test_writer_refuses_nonfinite_values(tmp_path):
     assert read_results(tmp_path / "nan.h5").times.size == 0
 
 
+def test_unwritable_location_is_a_one_line_error(tmp_path):
+    with pytest.raises(SolverError, match="no-such-dir/r.h5: cannot create the file"):
+        ResultWriter(tmp_path / "no-such-dir" / "r.h5").open(2)
+
+
 def test_reader_rejects_other_files(tmp_path):
     with h5py.File(tmp_path / "other.h5", "w") as f:
         f.attrs["format"] = "something"
