@@ -1,0 +1,93 @@
+"""``icada convert`` on the committed samples: JSON summary, mesh file, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from icada.cli import main
+from solver.mesh import Mesh
+
+KEYS = {"file", "element", "n_elements", "n_nodes", "n_coordinates", "n_dof", "geometry_error", "exact",
+        "tolerance", "constraints", "junctions", "flags"}
+
+
+def run_json(capsys, *argv):
+    assert main(["convert", *argv, "--json"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1
+    return json.loads(out)
+
+
+@pytest.mark.parametrize("name", ["belt.json", "belt.dxf", "chain.json", "chain.3dm", "tframe.json", "circle.json"])
+def test_samples_json(tmp_path, capsys, name):
+    out = tmp_path / "m.h5"
+    s = run_json(capsys, f"samples/{name}", "-o", str(out), "--tol", "1e-5")
+    assert set(s) == KEYS
+    mesh = Mesh.load(out)
+    assert (s["n_dof"], s["n_nodes"], s["n_elements"]) == (mesh.n_dof, mesh.n_nodes, mesh.n_elements)
+    assert s["n_coordinates"] == mesh.n_coordinates
+    assert s["element"] == mesh.element.name == "cable2d"
+    if name.startswith("circle"):
+        assert not s["exact"] and s["geometry_error"] <= 1e-5
+    else:
+        assert s["exact"] and s["geometry_error"] < 1e-12
+
+
+def test_expected_numbers(tmp_path, capsys):
+    belt = run_json(capsys, "samples/belt.json", "-o", str(tmp_path / "b.h5"))
+    assert belt["n_dof"] == 2 * 8 and belt["constraints"] == {"c2": 8}  # 8 distinct control points
+    relaxed = run_json(capsys, "samples/belt.json", "-o", str(tmp_path / "b.h5"), "--relax-c2")
+    assert relaxed["n_dof"] == 4 * 8 and relaxed["constraints"] == {"c1": 8}
+    chain = run_json(capsys, "samples/chain.json", "-o", str(tmp_path / "c.h5"), "--kinks", "pin")
+    assert chain["n_dof"] == 2 * 10 and chain["constraints"] == {"pin": 2}
+    beam = run_json(capsys, "samples/chain.json", "-o", str(tmp_path / "c.h5"), "--element", "beam3d")
+    assert beam["element"] == "beam3d" and beam["constraints"] == {"rigid": 2}
+    frame = run_json(capsys, "samples/tframe.json", "-o", str(tmp_path / "t.h5"), "--junctions", "pin")
+    assert sorted(j["joint"] for j in frame["junctions"]) == ["pin", "rigid"]  # the smooth pair stays rigid
+
+
+def test_mm_file_is_converted_to_metres(tmp_path, capsys):
+    m = run_json(capsys, "samples/chain.json", "-o", str(tmp_path / "a.h5"))
+    mm = run_json(capsys, "samples/chain_mm.step", "-o", str(tmp_path / "b.h5"))
+    a, b = Mesh.load(tmp_path / "a.h5"), Mesh.load(tmp_path / "b.h5")
+    np.testing.assert_allclose(b.sizes, a.sizes, rtol=1e-9)
+    assert mm["n_dof"] == m["n_dof"]
+
+
+@pytest.mark.parametrize(
+    "argv,needle",
+    [
+        (["samples/circle.json"], "give a tolerance"),
+        (["samples/circle.json", "--tol", "-1"], "--tol"),
+        (["samples/chain.json", "--kinks", "glue"], "--kinks"),
+        (["samples/chain.json", "--kinks", "error"], "kink discontinuity"),
+        (["samples/chain.json", "--element", "cable3d"], "beam3d"),
+        (["samples/strip.json"], "surface"),
+        (["samples/missing.json"], "no such file"),
+    ],
+)
+def test_errors_are_one_line_exit_2(tmp_path, capsys, argv, needle):
+    assert main(["convert", *argv, "-o", str(tmp_path / "x.h5")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("icada: error: ") and err.count("\n") == 1 and needle in err
+    assert not (tmp_path / "x.h5").exists()
+
+
+def test_output_suffix_and_table(tmp_path, capsys):
+    assert main(["convert", "samples/chain.json", "-o", str(tmp_path / "x.txt")]) == 2
+    assert "must end in .h5" in capsys.readouterr().err
+    assert main(["convert", "samples/chain.json", "-o", str(tmp_path / "x.h5")]) == 0
+    text = capsys.readouterr().out
+    assert "cable2d" in text and "rigid 2" in text
+
+
+def test_subprocess_entry_point(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "icada.cli", "convert", "samples/belt.json", "-o",
+                          str(tmp_path / "m.h5"), "--json"], capture_output=True, text=True, check=False)
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["n_dof"] == 16
