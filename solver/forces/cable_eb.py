@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from solver.errors import SolverError
-from solver.forces.base import ElasticForce, Material, contract_force, contract_tangent
+from solver.forces.base import ElasticForce, Material, contract_force, contract_tangent, ein
 from solver.quadrature import gauss_legendre
 
 __all__ = ["CableEB", "cable_invariants"]
@@ -55,7 +55,7 @@ def cable_invariants(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarr
     dinv : ndarray, shape (..., k, 2, d)
     """
     zero = np.zeros_like(a)
-    m = np.einsum("...i,...i->...", a, a)
+    m = ein("...i,...i->...", a, a)
     dm = np.stack([2 * a, zero], axis=-2)
     if a.shape[-1] == 2:
         n = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
@@ -63,8 +63,8 @@ def cable_invariants(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarr
         dn_b = np.stack([-a[..., 1], a[..., 0]], -1)
         dn = np.stack([dn_a, dn_b], -2)
         return np.stack([m, n], -1), np.stack([dm, dn], -3)
-    p = np.einsum("...i,...i->...", a, b)
-    s = np.einsum("...i,...i->...", b, b)
+    p = ein("...i,...i->...", a, b)
+    s = ein("...i,...i->...", b, b)
     dp = np.stack([b, a], axis=-2)
     ds = np.stack([zero, 2 * b], axis=-2)
     return np.stack([m, p, s], -1), np.stack([dm, dp, ds], -3)
@@ -164,7 +164,7 @@ class CableEB(ElasticForce):
         self.kappa0 = self._kappa(inv0)
 
     def _point_vectors(self, e):
-        y = np.einsum("eqak,eki->eqai", self.G, self._nodal(e), optimize=True)
+        y = ein("eqak,eki->eqai", self.G, self._nodal(e))
         return y[:, :, 0], y[:, :, 1]
 
     def _kappa(self, inv):
@@ -210,16 +210,16 @@ class CableEB(ElasticForce):
         a, b = self._point_vectors(e)
         inv, dinv = cable_invariants(a, b)
         W, Wi, Wij = self._density(inv)
-        g = np.einsum("eqk,eqkai->eqai", Wi, dinv)
+        g = ein("eqk,eqkai->eqai", Wi, dinv)
         if not hessian:
             return W, g, None
-        H = np.einsum("eqkl,eqkai,eqlbj->eqaibj", Wij, dinv, dinv, optimize=True)
-        H += np.einsum("eqk,kaibj->eqaibj", Wi, self.H_inv, optimize=True)
+        H = ein("eqkl,eqkai,eqlbj->eqaibj", Wij, dinv, dinv)
+        H += ein("eqk,kaibj->eqaibj", Wi, self.H_inv)
         return W, g, H
 
     def energy(self, e: np.ndarray) -> np.ndarray:
         """Strain energy per element ``(n_el,)`` (J)."""
-        return np.einsum("eq,eq->e", self.w, self._grad_hess(e, False)[0])
+        return ein("eq,eq->e", self.w, self._grad_hess(e, False)[0])
 
     def forces(self, e: np.ndarray) -> np.ndarray:
         """``Q = −∂U/∂e``, ``(n_el, n_coords)`` (N)."""
@@ -254,14 +254,14 @@ class CableEB(ElasticForce):
             t2 = t[..., None, None]
             kh = hq / (2 * t2) - dq[..., :, None] * dq[..., None, :] / (4 * t2**3)
             kh = np.where(ok[..., None, None], kh, 0.0)
-        dkap = np.einsum("eqk,eqkai->eqai", kd, dinv)
+        dkap = ein("eqk,eqkai->eqai", kd, dinv)
         J = np.stack([de, dkap], axis=2)
         if not hessians:
             return J, coef
         He = np.broadcast_to((0.5 / self.c0**2)[..., None, None, None, None] * self.H_inv[0],
                              m.shape + self.H_inv.shape[1:])
-        Hk = np.einsum("eqkl,eqkai,eqlbj->eqaibj", kh, dinv, dinv, optimize=True)
-        Hk += np.einsum("eqk,kaibj->eqaibj", kd, self.H_inv, optimize=True)
+        Hk = ein("eqkl,eqkai,eqlbj->eqaibj", kh, dinv, dinv)
+        Hk += ein("eqk,kaibj->eqaibj", kd, self.H_inv)
         dcoef = np.zeros(J.shape)
         if self.viscoelastic:
             dcoef[:, :, 0] = -(coef[..., 0] / m)[..., None, None] * dinv[:, :, 0]
@@ -270,24 +270,24 @@ class CableEB(ElasticForce):
     def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """Damping force ``Q_d = −∫ Σ η_s σ̇_s ∂σ_s/∂e c0 dx``, ``(n_el, n_coords)`` (N)."""
         J, coef = self._rates(e)
-        ydot = np.einsum("eqak,eki->eqai", self.G, self._nodal(edot), optimize=True)
-        rate = np.einsum("eqsai,eqai->eqs", J, ydot)
-        g = np.einsum("eqs,eqs,eqsai->eqai", coef, rate, J)
+        ydot = ein("eqak,eki->eqai", self.G, self._nodal(edot))
+        rate = ein("eqsai,eqai->eqs", J, ydot)
+        g = ein("eqs,eqs,eqsai->eqai", coef, rate, J)
         return contract_force(self.G, g, self.w)
 
     def damping_matrix(self, e: np.ndarray) -> np.ndarray:
         """``C = −∂Q_d/∂ė``, ``(n_el, n_coords, n_coords)`` (N·s/m)."""
         J, coef = self._rates(e)
-        H = np.einsum("eqs,eqsai,eqsbj->eqaibj", coef, J, J, optimize=True)
+        H = ein("eqs,eqsai,eqsbj->eqaibj", coef, J, J)
         return contract_tangent(self.G, H, self.w)
 
     def damping_stiffness(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """``−∂Q_d/∂e`` at fixed ė, ``(n_el, n_coords, n_coords)`` (N/m)."""
         J, coef, Hs, dcoef = self._rates(e, hessians=True)
-        ydot = np.einsum("eqak,eki->eqai", self.G, self._nodal(edot), optimize=True)
-        rate = np.einsum("eqsai,eqai->eqs", J, ydot)
-        Hyd = np.einsum("eqsaibj,eqbj->eqsai", Hs, ydot)  # ∂(σ̇_s)/∂y
-        H = np.einsum("eqs,eqsai,eqsbj->eqaibj", coef, J, Hyd, optimize=True)
-        H += np.einsum("eqs,eqsaibj->eqaibj", coef * rate, Hs, optimize=True)
-        H += np.einsum("eqs,eqsai,eqsbj->eqaibj", rate, J, dcoef, optimize=True)
+        ydot = ein("eqak,eki->eqai", self.G, self._nodal(edot))
+        rate = ein("eqsai,eqai->eqs", J, ydot)
+        Hyd = ein("eqsaibj,eqbj->eqsai", Hs, ydot)  # ∂(σ̇_s)/∂y
+        H = ein("eqs,eqsai,eqsbj->eqaibj", coef, J, Hyd)
+        H += ein("eqs,eqsaibj->eqaibj", coef * rate, Hs)
+        H += ein("eqs,eqsai,eqsbj->eqaibj", rate, J, dcoef)
         return contract_tangent(self.G, H, self.w)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from solver.errors import SolverError
-from solver.forces.base import ElasticForce, Material
+from solver.forces.base import ElasticForce, Material, ein
 from solver.quadrature import gauss_legendre, tensor_rule
 
 __all__ = ["Continuum", "RULES", "stvk_law", "neo_hookean_law"]
@@ -33,8 +33,8 @@ RULES = {
 
 def _sym_identity_inv(Ci: np.ndarray) -> np.ndarray:
     """𝕀_{C⁻¹}_IJKL = ½(C⁻¹_IK C⁻¹_JL + C⁻¹_IL C⁻¹_JK), shape (..., d, d, d, d)."""
-    a = np.einsum("...ik,...jl->...ijkl", Ci, Ci)
-    return 0.5 * (a + np.einsum("...il,...jk->...ijkl", Ci, Ci))
+    a = ein("...ik,...jl->...ijkl", Ci, Ci)
+    return 0.5 * (a + ein("...il,...jk->...ijkl", Ci, Ci))
 
 
 def stvk_law(lam: float, mu: float, gamma: float = 0.0):
@@ -50,7 +50,7 @@ def stvk_law(lam: float, mu: float, gamma: float = 0.0):
         E = 0.5 * (C - I)
         tr = np.trace(E, axis1=-2, axis2=-1)
         dg = np.diagonal(E, axis1=-2, axis2=-1)
-        W = (0.5 * lam * tr**2 + mu * np.einsum("...ij,...ij->...", E, E)
+        W = (0.5 * lam * tr**2 + mu * ein("...ij,...ij->...", E, E)
              + 0.5 * gamma * np.sum(dg**2, -1))
         S = lam * tr[..., None, None] * I + 2 * mu * E + gamma * dg[..., None] * I
         if not tangent:
@@ -58,8 +58,8 @@ def stvk_law(lam: float, mu: float, gamma: float = 0.0):
         dd = np.zeros((d,) * 4)
         idx = np.arange(d)
         dd[idx, idx, idx, idx] = 1.0
-        Cm = (lam * np.einsum("ij,kl->ijkl", I, I)
-              + mu * (np.einsum("ik,jl->ijkl", I, I) + np.einsum("il,jk->ijkl", I, I)) + gamma * dd)
+        Cm = (lam * ein("ij,kl->ijkl", I, I)
+              + mu * (ein("ik,jl->ijkl", I, I) + ein("il,jk->ijkl", I, I)) + gamma * dd)
         return W, S, np.broadcast_to(Cm, C.shape[:-2] + Cm.shape)
 
     law.params = (lam, mu, gamma)  # lets Continuum use the closed-form tangent
@@ -87,8 +87,8 @@ def neo_hookean_law(mu: float, k: float):
         if not tangent:
             return W, S, None
         y = lambda s: s[..., None, None, None, None]  # noqa: E731
-        CiCi = np.einsum("...ij,...kl->...ijkl", Ci, Ci)
-        ICi = np.einsum("ij,...kl->...ijkl", I, Ci)
+        CiCi = ein("...ij,...kl->...ijkl", Ci, Ci)
+        ICi = ein("ij,...kl->...ijkl", I, Ci)
         sym = _sym_identity_inv(Ci)
         Cm = 2 * mu * y(a) * (-(ICi + np.swapaxes(np.swapaxes(ICi, -4, -2), -3, -1)) / d
                               + y(trC / d**2) * CiCi + y(trC / d) * sym)
@@ -104,16 +104,16 @@ def _stvk_material(wt, D, F, lam, mu, gamma):
     With ``G_ki = (F ∇S_k)_i``: ``λ G_ki G_lj + μ[(FFᵀ)_ij ∇S_k·∇S_l + G_li G_kj]
     + γ Σ_I F_iI ∂_I S_k F_jI ∂_I S_l`` — avoids contracting the 4th-order tensor.
     """
-    G = np.einsum("eqiI,eqIk->eqki", F, D, optimize=True)
+    G = ein("eqiI,eqIk->eqki", F, D)
     Gw = G * wt[..., None, None]
-    FF = np.einsum("eqiI,eqjI->eqij", F, F, optimize=True)
-    DD = np.einsum("eq,eqIk,eqIl->eqkl", wt, D, D, optimize=True)
-    K = lam * np.einsum("eqki,eqlj->ekilj", Gw, G, optimize=True)
-    K += mu * (np.einsum("eqij,eqkl->ekilj", FF, DD, optimize=True)
-               + np.einsum("eqli,eqkj->ekilj", Gw, G, optimize=True))
+    FF = ein("eqiI,eqjI->eqij", F, F)
+    DD = ein("eq,eqIk,eqIl->eqkl", wt, D, D)
+    K = lam * ein("eqki,eqlj->ekilj", Gw, G)
+    K += mu * (ein("eqij,eqkl->ekilj", FF, DD)
+               + ein("eqli,eqkj->ekilj", Gw, G))
     if gamma:
-        P = np.einsum("eqiI,eqIk->eqkiI", F, D, optimize=True)
-        K += gamma * np.einsum("eq,eqkiI,eqljI->ekilj", wt, P, P, optimize=True)
+        P = ein("eqiI,eqIk->eqkiI", F, D)
+        K += gamma * ein("eq,eqkiI,eqljI->ekilj", wt, P, P)
     return K
 
 
@@ -191,25 +191,25 @@ class Continuum(ElasticForce):
         if d == 3:
             x[..., 2] = w * (pts[None, :, 2] - 0.5)
         dS = self.element.shape_derivatives(x, self.size, 1)[:, :, :d]
-        J0 = np.einsum("eki,eqak->eqia", self._nodal(self.e0), dS)
+        J0 = ein("eki,eqak->eqia", self._nodal(self.e0), dS)
         det = np.linalg.det(J0)
         if np.any(det <= 0):
             bad = int(np.argwhere(det <= 0)[0, 0])
             raise SolverError(f"Continuum: element {bad} has a degenerate reference (det J0 <= 0)")
-        D = np.einsum("eqai,eqak->eqik", np.linalg.inv(J0), dS)
+        D = ein("eqai,eqak->eqik", np.linalg.inv(J0), dS)
         wt = det * (self.size[:, None] * h * w * wq[None])
         return D, wt, law
 
     def _kin(self, D, e):
-        F = np.einsum("eki,eqIk->eqiI", self._nodal(e), D, optimize=True)
-        return F, np.einsum("eqiI,eqiJ->eqIJ", F, F)
+        F = ein("eki,eqIk->eqiI", self._nodal(e), D)
+        return F, ein("eqiI,eqiJ->eqIJ", F, F)
 
     def energy(self, e: np.ndarray) -> np.ndarray:
         """Strain energy per element ``(n_el,)`` (J)."""
         U = np.zeros(self.n_el)
         for D, wt, law in self.sets:
             W = law(self._kin(D, e)[1], False)[0]
-            U += np.einsum("eq,eq->e", wt, W)
+            U += ein("eq,eq->e", wt, W)
         return U
 
     def forces(self, e: np.ndarray) -> np.ndarray:
@@ -218,7 +218,7 @@ class Continuum(ElasticForce):
         for D, wt, law in self.sets:
             F, C = self._kin(D, e)
             S = law(C, False)[1]
-            Q -= np.einsum("eq,eqiI,eqIJ,eqJk->eki", wt, F, S, D, optimize=True)
+            Q -= ein("eq,eqiI,eqIJ,eqJk->eki", wt, F, S, D)
         return Q.reshape(self.n_el, -1)
 
     def tangent(self, e: np.ndarray) -> np.ndarray:
@@ -228,7 +228,7 @@ class Continuum(ElasticForce):
         for D, wt, law in self.sets:
             F, C = self._kin(D, e)
             _, S, Cm = law(C, True)
-            geo = np.einsum("eq,eqIk,eqIJ,eqJl->ekl", wt, D, S, D, optimize=True)
+            geo = ein("eq,eqIk,eqIJ,eqJl->ekl", wt, D, S, D)
             K += geo[:, :, None, :, None] * np.eye(d)[None, None, :, None, :]
             params = getattr(law, "params", None)
             if params is None:
@@ -241,8 +241,8 @@ class Continuum(ElasticForce):
     def _viscous(self, e, edot):
         D, wt, _ = self.sets[0]
         F = self._kin(D, e)[0]
-        Fd = np.einsum("eki,eqIk->eqiI", self._nodal(edot), D, optimize=True)
-        Edot = 0.5 * (np.einsum("eqiI,eqiJ->eqIJ", Fd, F) + np.einsum("eqiI,eqiJ->eqIJ", F, Fd))
+        Fd = ein("eki,eqIk->eqiI", self._nodal(edot), D)
+        Edot = 0.5 * (ein("eqiI,eqiJ->eqIJ", Fd, F) + ein("eqiI,eqiJ->eqIJ", F, Fd))
         # S_v = 𝒞_v : Ė with the St VK-shaped viscosity tensor (law evaluated at C = I + 2Ė).
         _, Sv, Cv = self.viscous(np.eye(self.d) + 2 * Edot, True)
         return D, wt, F, Fd, Sv, Cv
@@ -250,14 +250,14 @@ class Continuum(ElasticForce):
     def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """``Q_d = −∫ F S_v ∇S dV``, ``(n_el, n_coords)`` (N)."""
         D, wt, F, _, Sv, _ = self._viscous(e, edot)
-        Q = -np.einsum("eq,eqiI,eqIJ,eqJk->eki", wt, F, Sv, D, optimize=True)
+        Q = -ein("eq,eqiI,eqIJ,eqJk->eki", wt, F, Sv, D)
         return Q.reshape(self.n_el, -1)
 
     def _pair(self, wt, D, F1, F2, Cm):
-        A1 = np.einsum("eqiI,eqJk->eqkiIJ", F1, D, optimize=True)
-        A2 = np.einsum("eqiI,eqJk->eqkiIJ", F2, D, optimize=True)
-        AC = np.einsum("eq,eqkiIJ,eqIJKL->eqkiKL", wt, A1, Cm, optimize=True)
-        return np.einsum("eqkiKL,eqljKL->ekilj", AC, A2, optimize=True)
+        A1 = ein("eqiI,eqJk->eqkiIJ", F1, D)
+        A2 = ein("eqiI,eqJk->eqkiIJ", F2, D)
+        AC = ein("eq,eqkiIJ,eqIJKL->eqkiKL", wt, A1, Cm)
+        return ein("eqkiKL,eqljKL->ekilj", AC, A2)
 
     def damping_matrix(self, e: np.ndarray) -> np.ndarray:
         """``C = −∂Q_d/∂ė = ∫ (F∇S) : 𝒞_v : (F∇S) dV`` (N·s/m)."""
@@ -269,7 +269,7 @@ class Continuum(ElasticForce):
         """``−∂Q_d/∂e`` at fixed ė (N/m)."""
         D, wt, F, Fd, Sv, Cv = self._viscous(e, edot)
         d, n = self.d, self.element.n_coords
-        geo = np.einsum("eq,eqIk,eqIJ,eqJl->ekl", wt, D, Sv, D, optimize=True)
+        geo = ein("eq,eqIk,eqIJ,eqJl->ekl", wt, D, Sv, D)
         K = geo[:, :, None, :, None] * np.eye(d)[None, None, :, None, :]
         K = K + self._pair(wt, D, F, Fd, Cv)
         return K.reshape(self.n_el, n, n)

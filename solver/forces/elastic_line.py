@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from solver.forces.base import ElasticForce, Material, contract_force, contract_tangent
+from solver.forces.base import ElasticForce, Material, contract_force, contract_tangent, ein
 from solver.quadrature import gauss_legendre
 
 __all__ = ["ElasticLine"]
@@ -98,51 +98,57 @@ class ElasticLine(ElasticForce):
         self.w = self.size[:, None] * wq[None]
         self.sigma0 = self._strains(e0)[0]
 
+    def _apply_P(self, v):
+        """``(P_s v)_a = Σ_b P_s[a, b] v_b``, ``(n_el, n_qp, n_s, n_v, d)`` (one batched matmul)."""
+        ns, nv, _ = self.P.shape
+        out = np.matmul(self.P.reshape(ns * nv, nv), v)
+        return out.reshape(v.shape[:2] + (ns, nv, v.shape[-1]))
+
     def _strains(self, e):
-        v = np.einsum("eqak,eki->eqai", self.G, self._nodal(e), optimize=True)
-        Pv = np.einsum("sab,eqbi->eqsai", self.P, v)  # ∂σ_s/∂v_a
-        sigma = 0.5 * np.einsum("eqai,eqsai->eqs", v, Pv)
+        v = ein("eqak,eki->eqai", self.G, self._nodal(e))
+        Pv = self._apply_P(v)  # ∂σ_s/∂v_a
+        sigma = 0.5 * ein("eqai,eqsai->eqs", v, Pv)
         return sigma, Pv, v
 
     def energy(self, e: np.ndarray) -> np.ndarray:
         """Strain energy ``(n_el,)`` (J)."""
         ds = self._strains(e)[0] - self.sigma0
-        return 0.5 * np.einsum("eq,eqs,st,eqt->e", self.w, ds, self.C, ds)
+        return 0.5 * ein("eq,eqs,st,eqt->e", self.w, ds, self.C, ds)
 
     def forces(self, e: np.ndarray) -> np.ndarray:
         """``Q = −∫ (∂σ/∂e)ᵀ C Δσ dx``, ``(n_el, n_coords)`` (N)."""
         sigma, Pv, _ = self._strains(e)
         tau = (sigma - self.sigma0) @ self.C
-        return contract_force(self.G, np.einsum("eqs,eqsai->eqai", tau, Pv), self.w)
+        return contract_force(self.G, ein("eqs,eqsai->eqai", tau, Pv), self.w)
 
     def tangent(self, e: np.ndarray) -> np.ndarray:
         """``K = ∫ [∂σᵀ C ∂σ + Σ τ_s P_s ⊗ I] dx`` (N/m)."""
         sigma, Pv, _ = self._strains(e)
         tau = (sigma - self.sigma0) @ self.C
-        H = np.einsum("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pv, optimize=True)
-        H += np.einsum("eqs,sab,ij->eqaibj", tau, self.P, np.eye(self.d), optimize=True)
+        H = ein("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pv)
+        H += ein("eqs,sab,ij->eqaibj", tau, self.P, np.eye(self.d))
         return contract_tangent(self.G, H, self.w)
 
     def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """Kelvin–Voigt force ``−∫ ∂σᵀ (ηC) σ̇ dx``, ``σ̇ = ∂σ/∂e ė`` (N)."""
         _, Pv, _ = self._strains(e)
-        vdot = np.einsum("eqak,eki->eqai", self.G, self._nodal(edot), optimize=True)
-        rate = np.einsum("eqsai,eqai->eqs", Pv, vdot)
-        g = np.einsum("eqs,eqsai->eqai", self.eta * rate @ self.C, Pv)
+        vdot = ein("eqak,eki->eqai", self.G, self._nodal(edot))
+        rate = ein("eqsai,eqai->eqs", Pv, vdot)
+        g = ein("eqs,eqsai->eqai", self.eta * rate @ self.C, Pv)
         return contract_force(self.G, g, self.w)
 
     def damping_matrix(self, e: np.ndarray) -> np.ndarray:
         """``C_d = −∂Q_d/∂ė`` (N·s/m)."""
         _, Pv, _ = self._strains(e)
-        H = self.eta * np.einsum("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pv, optimize=True)
+        H = self.eta * ein("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pv)
         return contract_tangent(self.G, H, self.w)
 
     def damping_stiffness(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """``−∂Q_d/∂e`` at fixed ė (N/m): the damping force's dependence on the configuration."""
         _, Pv, _ = self._strains(e)
-        vdot = np.einsum("eqak,eki->eqai", self.G, self._nodal(edot), optimize=True)
-        rate = np.einsum("eqsai,eqai->eqs", Pv, vdot)
-        Pvdot = np.einsum("sab,eqbi->eqsai", self.P, vdot)
-        H = np.einsum("eqs,sab,ij->eqaibj", self.eta * rate @ self.C, self.P, np.eye(self.d))
-        H += self.eta * np.einsum("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pvdot, optimize=True)
+        vdot = ein("eqak,eki->eqai", self.G, self._nodal(edot))
+        rate = ein("eqsai,eqai->eqs", Pv, vdot)
+        Pvdot = self._apply_P(vdot)
+        H = ein("eqs,sab,ij->eqaibj", self.eta * rate @ self.C, self.P, np.eye(self.d))
+        H += self.eta * ein("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pvdot)
         return contract_tangent(self.G, H, self.w)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from solver.errors import SolverError
-from solver.forces.base import ElasticForce, Material
+from solver.forces.base import ElasticForce, Material, ein
 from solver.quadrature import gauss_legendre
 
 __all__ = ["SimplifiedEB"]
@@ -50,16 +50,16 @@ class SimplifiedEB(ElasticForce):
         sx = element.shape_derivatives(x, self.size, 1)[:, :, 0]
         sxx = element.shape_derivatives(x, self.size, 2)[:, :, 0, 0]
         w = self.size[:, None] * wq[None]
-        self.Sl = np.einsum("eq,eqa,eqb->eab", w, sx, sx)  # (n_el, n_shape, n_shape) per direction
-        self.St = np.einsum("eq,eqa,eqb->eab", w, sxx, sxx)
+        self.Sl = ein("eq,eqa,eqb->eab", w, sx, sx)  # (n_el, n_shape, n_shape) per direction
+        self.St = ein("eq,eqa,eqb->eab", w, sxx, sxx)
         self._check_straight(sx, sxx)
         E0 = self._nodal(e0)
-        self.ref = np.einsum("eki,ekl,eli->e", E0, self.Sl, E0)
+        self.ref = ein("eki,ekl,eli->e", E0, self.Sl, E0)
 
     def _check_straight(self, sx, sxx):
         E0 = self._nodal(self.e0)
-        a = np.einsum("eqk,eki->eqi", sx, E0)
-        b = np.einsum("eqk,eki->eqi", sxx, E0)
+        a = ein("eqk,eki->eqi", sx, E0)
+        b = ein("eqk,eki->eqi", sxx, E0)
         ratio = np.linalg.norm(b, axis=-1) * self.size[:, None] / np.linalg.norm(a, axis=-1)
         bad = np.flatnonzero(np.max(ratio, axis=1) > STRAIGHT_TOL)
         if bad.size:
@@ -69,22 +69,22 @@ class SimplifiedEB(ElasticForce):
             )
 
     def _strain(self, E):
-        SlE = np.einsum("ekl,eli->eki", self.Sl, E)
-        eps = (np.einsum("eki,eki->e", E, SlE) - self.ref) / (2 * self.size)
+        SlE = ein("ekl,eli->eki", self.Sl, E)
+        eps = (ein("eki,eki->e", E, SlE) - self.ref) / (2 * self.size)
         return eps, SlE
 
     def energy(self, e: np.ndarray) -> np.ndarray:
         """``U = ½EA l ε̄² + ½EI eᵀS_t e`` per element (J)."""
         E = self._nodal(e)
         eps, _ = self._strain(E)
-        return 0.5 * self.EA * self.size * eps**2 + 0.5 * self.EI * np.einsum(
+        return 0.5 * self.EA * self.size * eps**2 + 0.5 * self.EI * ein(
             "eki,ekl,eli->e", E, self.St, E)
 
     def forces(self, e: np.ndarray) -> np.ndarray:
         """``Q = −(EA ε̄ S_l e + EI S_t e)``, ``(n_el, n_coords)`` (N)."""
         E = self._nodal(e)
         eps, SlE = self._strain(E)
-        Q = -(self.EA * eps)[:, None, None] * SlE - self.EI * np.einsum("ekl,eli->eki", self.St, E)
+        Q = -(self.EA * eps)[:, None, None] * SlE - self.EI * ein("ekl,eli->eki", self.St, E)
         return Q.reshape(self.n_el, -1)
 
     def tangent(self, e: np.ndarray) -> np.ndarray:
@@ -93,7 +93,7 @@ class SimplifiedEB(ElasticForce):
         eps, SlE = self._strain(E)
         I = np.eye(self.d)
         scalar = (self.EA * eps)[:, None, None] * self.Sl + self.EI * self.St
-        lin = np.einsum("ekl,ij->ekilj", scalar, I)
+        lin = ein("ekl,ij->ekilj", scalar, I)
         v = SlE.reshape(self.n_el, -1)
         K = lin.reshape(self.n_el, v.shape[1], v.shape[1])
         return K + (self.EA / self.size)[:, None, None] * v[:, :, None] * v[:, None, :]
