@@ -127,7 +127,7 @@ def _section_extent(section) -> tuple[float, float]:
 
 
 class Continuum(ElasticForce):
-    """Continuum-mechanics forces for ``beam2d`` / ``beam3d`` elements.
+    """Continuum-mechanics forces for ``beam2d`` / ``beam3d`` / planar ``cubiclinear`` elements.
 
     Parameters
     ----------
@@ -148,12 +148,15 @@ class Continuum(ElasticForce):
         in this linear form), Ė = sym(FᵀḞ).
     """
 
-    accepts = ("beam2d", "beam3d")
+    accepts = ("beam2d", "beam3d", "cubiclinear")
 
     def __init__(self, element, size, e0, material: Material, section=None, rule="full",
                  law: str = "stvk", poisson_fix: bool = False,
                  damping: tuple[float, float] = (0.0, 0.0)) -> None:
         super().__init__(element, size, e0)
+        if not element.fully_parameterised:
+            raise SolverError(f"Continuum: element type {element.name!r} (dim {element.dim}) is "
+                              "gradient deficient; continuum mechanics needs all gradients")
         if len(damping) != 2 or min(damping) < 0:
             raise SolverError(f"Continuum: damping must be (η_vol, η_dev) >= 0, got {damping}")
         self.viscous = stvk_law(float(damping[0]), float(damping[1]))

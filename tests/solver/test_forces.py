@@ -341,3 +341,22 @@ def test_neo_hookean_linearises_to_st_venant_kirchhoff(El):
     e = e0 + 0.01 * np.random.default_rng(6).normal(size=e0.shape)
     np.testing.assert_allclose(NeoHookean(el, l, e0, nh).forces(e),
                                Continuum(el, l, e0, nh, law="neo-hookean").forces(e), rtol=1e-14)
+
+
+@pytest.mark.parametrize("kw", [{}, {"rule": "422"}, {"law": "neo-hookean"}])
+def test_continuum_on_planar_cubic_linear_element(kw):
+    from solver.elements import CubicLinear
+    from solver.mesh import Mesh
+
+    el = CubicLinear(section=SEC)
+    mesh = Mesh.straight(el, 1.0, 2)
+    rng = np.random.default_rng(7)
+    e0 = mesh.element_coordinates() + 0.02 * rng.normal(size=(2, el.n_coords))  # distorted ref
+    m = Continuum(el, mesh.sizes, e0, MAT, **kw)
+    kerr, qerr = fd_check(m, e0 + 0.02 * rng.normal(size=e0.shape))
+    assert kerr < 1e-6 and qerr < 1e-6
+    typical = np.abs(m.forces(e0 + 0.01 * rng.normal(size=e0.shape))).max()
+    assert np.abs(m.forces(rigid(el, e0))).max() < 1e-10 * typical
+    with pytest.raises(SolverError, match="gradient deficient"):
+        el3 = CubicLinear(section=SEC, dim=3)
+        Continuum(el3, np.ones(1), np.zeros((1, el3.n_coords)), MAT)
