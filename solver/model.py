@@ -109,7 +109,8 @@ class AncfModel(MechanicalSystem):
         ``"cable-eb"``, ``"simplified-eb"``, ``"continuum"``, ``"elastic-line"`` or a class.
     material : Material
     section : Section or None
-        Defaults to the element's section.
+        Stiffness section, default the element's; mass and gravity always integrate over the
+        element's own section.
     gravity : array_like (dim,) or None
         Gravitational acceleration (m/s²); constant exact forces.
     loads : sequence of PointLoad / DistributedLoad
