@@ -21,19 +21,22 @@ _PATHS: dict = {}
 _PATH_MIN_SIZE = 4096
 
 
-def ein(subscripts: str, *operands: np.ndarray) -> np.ndarray:
+def ein(subscripts: str, *operands: np.ndarray, pairwise: bool = False) -> np.ndarray:
     """``np.einsum`` with the contraction strategy fixed once per (subscripts, shapes).
 
     Force kernels are called thousands of times with the same shapes. For small operands numpy's
     path search (``optimize=True``) costs more than the arithmetic and plain ``c_einsum`` wins
-    (10 cable elements: 9 µs vs 67 µs); for large ones the cached pairwise (BLAS) path wins
-    (1000 elements: 1.0 ms vs 2.2 ms). The rule is deterministic, so results are reproducible.
+    (10 cable elements: 9 µs vs 67 µs); for large ones a cached pairwise (BLAS) path wins
+    (1000 elements: 1.0 ms vs 2.2 ms). Two-operand products use ``c_einsum`` unless the call site
+    says ``pairwise=True`` (a large summed index, e.g. Σ over quadrature points in a tangent).
+    The rule is deterministic, so results are reproducible.
     """
-    key = (subscripts,) + tuple(o.shape for o in operands)
+    key = (subscripts, pairwise) + tuple(o.shape for o in operands)
     choice = _PATHS.get(key)
     if choice is None:
         choice = False
-        if len(operands) > 2 and max(o.size for o in operands) >= _PATH_MIN_SIZE:
+        big = max(o.size for o in operands) >= _PATH_MIN_SIZE
+        if big and (len(operands) > 2 or (pairwise and len(operands) == 2)):
             choice = np.einsum_path(subscripts, *operands, optimize="greedy")[0]
         _PATHS[key] = choice
     return np.einsum(subscripts, *operands, optimize=choice)

@@ -108,9 +108,9 @@ def _stvk_material(wt, D, F, lam, mu, gamma):
     Gw = G * wt[..., None, None]
     FF = ein("eqiI,eqjI->eqij", F, F)
     DD = ein("eq,eqIk,eqIl->eqkl", wt, D, D)
-    K = lam * ein("eqki,eqlj->ekilj", Gw, G)
-    K += mu * (ein("eqij,eqkl->ekilj", FF, DD)
-               + ein("eqli,eqkj->ekilj", Gw, G))
+    K = lam * ein("eqki,eqlj->ekilj", Gw, G, pairwise=True)
+    K += mu * (ein("eqij,eqkl->ekilj", FF, DD, pairwise=True)
+               + ein("eqli,eqkj->ekilj", Gw, G, pairwise=True))
     if gamma:
         P = ein("eqiI,eqIk->eqkiI", F, D)
         K += gamma * ein("eq,eqkiI,eqljI->ekilj", wt, P, P)
@@ -204,7 +204,7 @@ class Continuum(ElasticForce):
         return D, wt, law
 
     def _kin(self, D, e):
-        F = ein("eki,eqIk->eqiI", self._nodal(e), D)
+        F = ein("eki,eqIk->eqiI", self._nodal(e), D, pairwise=True)
         return F, ein("eqiI,eqiJ->eqIJ", F, F)
 
     def energy(self, e: np.ndarray) -> np.ndarray:
@@ -260,7 +260,7 @@ class Continuum(ElasticForce):
         A1 = ein("eqiI,eqJk->eqkiIJ", F1, D)
         A2 = ein("eqiI,eqJk->eqkiIJ", F2, D)
         AC = ein("eq,eqkiIJ,eqIJKL->eqkiKL", wt, A1, Cm)
-        return ein("eqkiKL,eqljKL->ekilj", AC, A2)
+        return ein("eqkiKL,eqljKL->ekilj", AC, A2, pairwise=True)
 
     def damping_matrix(self, e: np.ndarray) -> np.ndarray:
         """``C = −∂Q_d/∂ė = ∫ (F∇S) : 𝒞_v : (F∇S) dV`` (N·s/m)."""
