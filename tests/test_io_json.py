@@ -75,7 +75,9 @@ def _doc(**changes):
     ({"schema_version": 2}, "schema_version 2"),
     ({"format": "other"}, "not an icada JSON file"),
     ({"extra": 1}, "unknown key 'extra'"),
-    ({"length_unit": "furlong"}, "unknown length unit 'furlong'"),
+    ({"length_unit": "furlong", "metres_per_unit": None}, "unknown length unit 'furlong'"),
+    ({"length_unit": "mm"}, "'metres_per_unit' 1.0 contradicts length_unit 'mm'"),
+    ({"metres_per_unit": -1.0}, "'metres_per_unit' must be a positive number"),
     ({"kind": "solid"}, "a: 'kind' must be"),
     ({"degree": 0}, "a: degree must be a positive integer"),
     ({"periodic": "yes"}, "a: 'periodic' must be true or false"),
@@ -92,6 +94,13 @@ def test_malformed_documents(tmp_path, changes, needle):
         read(path)
     msg = str(info.value)
     assert msg.startswith(f"{path}: ") and needle in msg and "\n" not in msg
+
+
+def test_unknown_unit_with_explicit_scale_is_accepted(tmp_path):
+    doc = _doc(length_unit="furlong", metres_per_unit=201.168)
+    (tmp_path / "f.json").write_text(json.dumps(doc))
+    model = read(tmp_path / "f.json")
+    assert (model.length_unit, model.metres_per_unit) == ("furlong", 201.168)
 
 
 def test_duplicate_ids_are_a_read_error(tmp_path):

@@ -14,7 +14,7 @@ import numpy as np
 
 from icada.geometry.model import CadModel, Entity
 from icada.io._atomic import atomic_write_text
-from icada.io._build import fail, make_curve, make_surface, unit_metres
+from icada.io._build import UNIT_METRES, fail, make_curve, make_surface, unit_metres
 
 __all__ = ["FORMAT_NAME", "SCHEMA_VERSION", "dumps", "model_to_dict", "read_json", "write_json"]
 
@@ -129,6 +129,20 @@ def _pair(file: str, eid: str, value: Any, key: str) -> list[Any]:
     return value
 
 
+def _metres_per_unit(file: str, unit: str, mpu: Any) -> float:
+    """`metres_per_unit` of the document: required for a unit icada does not know, else optional
+    and then it must agree with the unit."""
+    if mpu is None:
+        return unit_metres(file, unit)
+    if not isinstance(mpu, (int, float)) or isinstance(mpu, bool) or not mpu > 0:
+        raise fail(file, None, f"'metres_per_unit' must be a positive number, got {mpu!r}")
+    known = UNIT_METRES.get(unit)
+    if known is not None and abs(mpu - known) > 1e-12 * known:
+        raise fail(file, None, f"'metres_per_unit' {mpu!r} contradicts length_unit {unit!r} "
+                               f"({known!r} m)")
+    return float(mpu)
+
+
 def read_json(path: str | Path) -> CadModel:
     """Read a native JSON CAD file.
 
@@ -156,9 +170,7 @@ def read_json(path: str | Path) -> CadModel:
     unit = doc.get("length_unit")
     if not isinstance(unit, str):
         raise fail(file, None, "'length_unit' must be a string")
-    mpu = doc.get("metres_per_unit", unit_metres(file, unit))
-    if not isinstance(mpu, (int, float)) or isinstance(mpu, bool) or not mpu > 0:
-        raise fail(file, None, f"'metres_per_unit' must be a positive number, got {mpu!r}")
+    mpu = _metres_per_unit(file, unit, doc.get("metres_per_unit"))
     ents = doc.get("entities")
     if not isinstance(ents, list):
         raise fail(file, None, "'entities' must be a list")
