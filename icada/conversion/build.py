@@ -238,7 +238,8 @@ def convert(
     for ent, curve in zip(model.entities, curves, strict=True):
         seg = segments(curve, tol, np.array(splits.get(ent.id, []), dtype=float))
         a, b = curve.domain
-        scale = curve.length() / (b - a)
+        # exact chains: their own length (cheap, vectorised); approximations: the exact NURBS length
+        scale = (seg.length() if seg.exact else curve.length()) / (b - a)
         closed = curve.is_closed(POINT_TOL * diag_m)
         meshes.append(entity_nodes(ent.id, seg, scale, closed, curve.periodic, relax_c2))
     index = {m.id: k for k, m in enumerate(meshes)}

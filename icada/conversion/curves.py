@@ -56,8 +56,8 @@ class EntityMesh:
     split_pairs: tuple[tuple[int, int, Break], ...]
     #: (element_i, element_j) for every C² break (local element numbers)
     c2_pairs: tuple[tuple[int, int], ...]
-    #: node-level rows into the entity's control points: (n_nodes, 2, n_cp) or None
-    rows: FloatArray | None = field(default=None, repr=False)
+    #: sparse map control points -> node vectors [r, r_x], (n_nodes·2, n_cp), or None
+    rows: sp.csr_matrix | None = field(default=None, repr=False)
     segments: CubicSegments | None = field(default=None, repr=False)
 
     @property
@@ -152,14 +152,7 @@ def entity_nodes(
     rx[end_node] = 3 * (b[:, 3] - b[:, 2]) / l[:, None]
     r[start_node] = b[:, 0]  # start values win at shared nodes (equal there up to rounding)
     rx[start_node] = 3 * (b[:, 1] - b[:, 0]) / l[:, None]
-    rows = None
-    if seg.rows is not None:
-        R = seg.rows
-        rows = np.zeros((n_nodes, 2, R.shape[2]))
-        rows[end_node, 0] = R[:, 3]
-        rows[end_node, 1] = 3 * (R[:, 3] - R[:, 2]) / l[:, None]
-        rows[start_node, 0] = R[:, 0]
-        rows[start_node, 1] = 3 * (R[:, 1] - R[:, 0]) / l[:, None]
+    rows = None if seg.rows is None else _node_rows(seg.rows, start_node, end_node, l, n_nodes)
     split = [(int(end_node[k]), int(start_node[k + 1]), br) for k, br in enumerate(breaks) if not shared[k]]
     c2 = [(k, k + 1) for k, br in enumerate(breaks) if br.kind == "c2"]
     if seam is not None and not seam_shared:
@@ -169,6 +162,28 @@ def entity_nodes(
     all_breaks = tuple(breaks) + ((seam,) if seam is not None else ())
     return EntityMesh(entity_id, scale, r, rx, np.column_stack([start_node, end_node]), l,
                       all_breaks, tuple(split), tuple(c2), rows, seg)
+
+
+def _node_rows(rows: sp.csr_matrix, start: NDArray[np.int_], end: NDArray[np.int_], l: FloatArray,
+               n_nodes: int) -> sp.csr_matrix:
+    """Sparse ``(n_nodes·2, n_cp)`` map control points -> [r, r_x] per node (reference §1.1)."""
+    nseg = l.size
+    b = [rows[np.arange(nseg) * 4 + k] for k in range(4)]
+    inv_l = sp.diags(3.0 / l)
+    r_end, rx_end = b[3], inv_l @ (b[3] - b[2])
+    r_start, rx_start = b[0], inv_l @ (b[1] - b[0])
+    # start values win at shared nodes (they are equal there up to rounding)
+    last = np.full(n_nodes, -1)
+    last[end] = np.arange(nseg)
+    only_end = np.flatnonzero(~np.isin(np.arange(n_nodes), start))
+    pick = sp.vstack([r_start, rx_start, r_end[last[only_end]], rx_end[last[only_end]]]).tocsr()
+    node = np.concatenate([start, start, only_end, only_end])
+    kind = np.concatenate([np.zeros(nseg, int), np.ones(nseg, int), np.zeros(only_end.size, int),
+                           np.ones(only_end.size, int)])
+    # rows of a closed shared seam appear twice in ``start``; keep the first occurrence
+    target, first = np.unique(node * 2 + kind, return_index=True)
+    perm = sp.csr_matrix((np.ones(target.size), (target, first)), shape=(n_nodes * 2, pick.shape[0]))
+    return (perm @ pick).tocsr()
 
 
 def _renumber(shared: NDArray[np.bool_]) -> tuple[NDArray[np.int_], NDArray[np.int_]]:
@@ -185,8 +200,7 @@ def rows_matrix(meshes: list[EntityMesh], d: int, metres_per_unit: float, n_kind
     entity order) to the mesh nodal coordinates ``e`` (only for exact cable meshes)."""
     if any(m.rows is None for m in meshes) or n_kinds != 2:
         return None
-    blocks = [sp.csr_matrix(m.rows.reshape(-1, m.rows.shape[2])) for m in meshes]
-    scalar = sp.block_diag(blocks, format="csr")
+    scalar = sp.block_diag([m.rows for m in meshes], format="csr")
     scalar.data[np.abs(scalar.data) < 1e-14 * np.abs(scalar.data).max(initial=1.0)] = 0.0
     scalar.eliminate_zeros()
     return (sp.kron(scalar, sp.identity(d), format="csr") * metres_per_unit).tocsr()

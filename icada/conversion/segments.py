@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from math import comb
 
 import numpy as np
+import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from icada.errors import ConversionError
@@ -43,8 +44,8 @@ class CubicSegments:
         Bézier control points of each segment (metres).
     multiplicity : (nseg-1,) int
         Knot multiplicity of each interior break in the cubic B-spline (1: C², 2: C¹, 3: C⁰).
-    rows : (nseg, 4, n_cp) float or None
-        Exact conversions: ``bezier[s] = rows[s] @ control_points``; None for approximations.
+    rows : scipy.sparse.csr_matrix (nseg·4, n_cp) or None
+        Exact conversions: ``bezier.reshape(-1, d) = rows @ control_points``; None for approximations.
     exact : bool
     error : float
         Maximum distance from the segments to the exact curve (metres; 0 for exact).
@@ -55,7 +56,7 @@ class CubicSegments:
     breaks: FloatArray
     bezier: FloatArray
     multiplicity: NDArray[np.int_]
-    rows: FloatArray | None
+    rows: sp.csr_matrix | None
     exact: bool
     error: float = 0.0
     bound: float = 0.0
@@ -66,6 +67,14 @@ class CubicSegments:
             raise ConversionError("CubicSegments: inconsistent breaks/bezier/multiplicity shapes")
         if np.any(np.diff(self.breaks) <= 0):
             raise ConversionError("CubicSegments: breaks must increase strictly")
+
+    def length(self) -> float:
+        """Arc length of the chain (16-point Gauss–Legendre per segment), metres."""
+        xg, wg = np.polynomial.legendre.leggauss(16)
+        t = (xg + 1) / 2
+        d = np.stack([3 * (1 - t) ** 2, 6 * t * (1 - t), 3 * t**2], axis=1)  # hodograph basis
+        hod = np.einsum("mj,kjd->kmd", d, np.diff(self.bezier, axis=1))
+        return float(np.sum(np.linalg.norm(hod, axis=-1) * wg) / 2)
 
     @property
     def n_segments(self) -> int:
@@ -80,6 +89,40 @@ class CubicSegments:
 
 
 # ------------------------------------------------------------------------------------ exact path
+def local_extraction(knots: FloatArray, p: int, tol: float) -> tuple[FloatArray, NDArray[np.intp], FloatArray]:
+    """Bézier extraction of a clamped B-spline, span by span, from blossoms (vectorised over spans).
+
+    The k-th Bézier point of span ``[t_s, t_{s+1})`` is the blossom ``b(t_s^(p−k), t_{s+1}^k)`` of the
+    local control points ``P_{s−p..s}``: de Boor's triangle with the argument of level r taken from
+    that list. Applied to the local identity it gives the extraction operator without touching the
+    other control points (linear cost in the number of spans).
+
+    Returns
+    -------
+    rows : (nseg, p+1, p+1) float
+        ``bezier[e] = rows[e] @ P[first[e] : first[e] + p + 1]``.
+    first : (nseg,) int
+    breaks : (nseg+1,) float
+    """
+    n = knots.size - p - 2
+    s = np.flatnonzero(np.diff(knots) > tol)
+    s = s[(s >= p) & (s <= n)]
+    breaks = np.append(knots[s], knots[s[-1] + 1])
+    nseg = s.size
+    rows = np.empty((nseg, p + 1, p + 1))
+    for k in range(p + 1):
+        args = [knots[s]] * (p - k) + [knots[s + 1]] * k
+        d = np.broadcast_to(np.eye(p + 1), (nseg, p + 1, p + 1)).copy()  # d[:, i] = P_{s-p+i}
+        for r in range(1, p + 1):
+            x = args[r - 1][:, None]
+            i = s[:, None] - p + np.arange(r, p + 1)[None, :]  # global indices of level r points
+            lo, hi = knots[i], knots[i + p + 1 - r]
+            alpha = ((x - lo) / (hi - lo))[..., None]
+            d[:, r:] = (1 - alpha) * d[:, r - 1 : -1] + alpha * d[:, r:]
+        rows[:, k] = d[:, p]
+    return rows, s - p, breaks
+
+
 def exact_segments(curve: BSplineCurve, splits: FloatArray | None = None) -> CubicSegments:
     """Exact cubic Bézier chain of a polynomial curve of degree <= 3.
 
@@ -93,23 +136,33 @@ def exact_segments(curve: BSplineCurve, splits: FloatArray | None = None) -> Cub
     if curve.rational or curve.degree > 3:
         raise ConversionError(f"{curve.label}: exact conversion needs a polynomial curve of degree <= 3")
     tol = curve._tol
-    knots, rows = bs.clamp_array(curve.knots, curve.degree, np.eye(curve.n_control_points), tol)
-    p = curve.degree
-    if p < 3:
-        knots, rows = bs.elevate_array(knots, p, rows, 3 - p, tol)
-    a, b = knots[0], knots[-1]
-    for u in np.unique(np.asarray([] if splits is None else splits, dtype=float)):
-        if a + tol < u < b - tol:
+    p, n_cp = curve.degree, curve.n_control_points
+    knots = curve.knots
+    a, b = curve.domain
+    wanted = np.unique(np.asarray([] if splits is None else splits, dtype=float))
+    wanted = wanted[(wanted > a + tol) & (wanted < b - tol)]
+    clamped = np.all(np.abs(knots[: p + 1] - a) <= tol) and np.all(np.abs(knots[-p - 1 :] - b) <= tol)
+    if p == 3 and clamped and wanted.size == 0:
+        pre = sp.identity(n_cp, format="csr")
+    else:  # rare and small: clamping, elevation, insertion applied to the identity
+        knots, dense = bs.clamp_array(knots, p, np.eye(n_cp), tol)
+        if p < 3:
+            knots, dense = bs.elevate_array(knots, p, dense, 3 - p, tol)
+        for u in wanted:
             have = int(np.count_nonzero(np.abs(knots - u) <= tol))
-            knots, rows = bs.insert_knot_array(knots, 3, rows, float(u), max(0, 3 - have))
-    n = rows.shape[0] - 1
-    _, mult = bs.distinct_knots(knots, 3, n, tol)
-    breaks, _, bez_rows = bs.bezier_decompose_array(knots, 3, rows, tol)
+            knots, dense = bs.insert_knot_array(knots, 3, dense, float(u), max(0, 3 - have))
+        dense[np.abs(dense) < 1e-15] = 0.0
+        pre = sp.csr_matrix(dense)
+    _, mult = bs.distinct_knots(knots, 3, knots.size - 5, tol)
+    local, first, breaks = local_extraction(knots, 3, tol)
     nseg = breaks.size - 1
-    idx = np.arange(nseg)[:, None] * 3 + np.arange(4)[None, :]
-    seg_rows = bez_rows[idx]  # (nseg, 4, n_cp)
-    bez = seg_rows @ curve.control_points
-    return CubicSegments(breaks, bez, mult.astype(int), seg_rows, True)
+    # global rows: (nseg·4, n_pre) sparse extraction, composed with the pre-map
+    cols = first[:, None, None] + np.arange(4)[None, None, :]
+    ext = sp.csr_matrix((local.ravel(), (np.repeat(np.arange(nseg * 4), 4), np.broadcast_to(
+        cols, local.shape).ravel())), shape=(nseg * 4, pre.shape[0]))
+    rows = (ext @ pre).tocsr()
+    bez = (rows @ curve.control_points).reshape(nseg, 4, -1)
+    return CubicSegments(breaks, bez, mult.astype(int), rows, True)
 
 
 # ------------------------------------------------------------------------------ rational Bézier
