@@ -42,7 +42,8 @@ def _available_commands() -> dict[str, str]:
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's default prints usage too; keep one line
-        raise IcadaError(f"{self.prog}: {message}")
+        sub = self.prog.removeprefix("icada").strip()
+        raise IcadaError(f"{sub}: {message}" if sub else message)
 
 
 def build_parser() -> argparse.ArgumentParser:
