@@ -1,0 +1,117 @@
+"""Animations of a run: one PyVista frame per output time, written as GIF or MP4.
+
+GIFs are written with Pillow (a matplotlib dependency, so always present); MP4 needs
+``imageio`` with ``imageio-ffmpeg``. A missing writer is a one-line :class:`IcadaError` naming the
+package to install. All frames share one colour range, so colours compare across time.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from icada.errors import IcadaError
+from icada.viz._fields import field_values
+from icada.viz._surface import element_surface
+
+__all__ = ["animate_run", "write_frames"]
+
+
+def _check_writer(out: Path) -> str:
+    suffix = out.suffix.lower()
+    if suffix == ".gif":
+        if importlib.util.find_spec("PIL") is None:
+            raise IcadaError(f"{out}: writing GIF needs the package 'pillow' (pip install pillow)")
+        return "gif"
+    if suffix == ".mp4":
+        for pkg, mod in (("imageio", "imageio"), ("imageio-ffmpeg", "imageio_ffmpeg")):
+            if importlib.util.find_spec(mod) is None:
+                raise IcadaError(f"{out}: writing MP4 needs the package '{pkg}' "
+                                 f"(pip install imageio imageio-ffmpeg)")
+        return "mp4"
+    raise IcadaError(f"{out}: animations are written as .gif or .mp4, not {suffix or 'no suffix'}")
+
+
+def write_frames(frames: Sequence[np.ndarray], out: str | os.PathLike, fps: float = 10.0) -> Path:
+    """Write RGB frames ``(height, width, 3)`` uint8 as GIF or MP4 (by suffix), atomically."""
+    out = Path(out)
+    kind = _check_writer(out)
+    if not frames:
+        raise IcadaError(f"{out}: no frames to write")
+    if not out.parent.is_dir():
+        raise IcadaError(f"{out}: directory {out.parent} does not exist")
+    if not (np.isfinite(fps) and fps > 0):
+        raise IcadaError(f"{out}: frames per second must be positive, got {fps}")
+    tmp = out.with_name(f"{out.stem}.tmp-{os.getpid()}{out.suffix}")
+    try:
+        if kind == "gif":
+            from PIL import Image
+
+            images = [Image.fromarray(np.asarray(f, dtype=np.uint8)) for f in frames]
+            images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                           duration=int(round(1000.0 / fps)), loop=0)
+        else:
+            import imageio.v2 as imageio
+
+            with imageio.get_writer(tmp, fps=fps, macro_block_size=1) as w:
+                for f in frames:
+                    w.append_data(np.asarray(f, dtype=np.uint8))
+        os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return out
+
+
+def _frame_times(run, max_frames: int) -> np.ndarray:
+    k = run.times.size
+    if max_frames < 1:
+        raise IcadaError(f"max_frames must be >= 1, got {max_frames}")
+    return np.unique(np.linspace(0, k - 1, min(k, max_frames)).round().astype(int))
+
+
+def animate_run(run, out: str | os.PathLike, field: str = "exx", magnify: float = 1.0,
+                fps: float = 10.0, max_frames: int = 100, n_samples: int = 9,
+                window_size: tuple[int, int] = (800, 500)) -> Path:
+    """Animate a run: one frame per output time (at most ``max_frames``, evenly picked).
+
+    Parameters
+    ----------
+    run : icada.viz.data.Run
+    out : path
+        ``.gif`` (Pillow) or ``.mp4`` (imageio + imageio-ffmpeg).
+    field, magnify, n_samples, window_size
+        As :func:`icada.viz.render.render_configurations`.
+    fps : float
+        Frames per second.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    from icada.viz.render import render_configurations
+
+    _check_writer(Path(out))  # fail before rendering anything
+    idx = _frame_times(run, max_frames)
+    surfs = [element_surface(run.mesh, run.e[k], n_samples, magnify) for k in idx]
+    values = [field_values(run.mesh, run.e[k], field, s.x)
+              for k, s in zip(idx, surfs, strict=True)]
+    pts = np.concatenate([s.points.reshape(-1, 3) for s in surfs])
+    bounds = tuple(np.column_stack([pts.min(axis=0), pts.max(axis=0)]).ravel())
+    lo = min(float(v.min()) for v in values)
+    hi = max(float(v.max()) for v in values)
+    clim = None if hi <= lo else (lo, hi)
+    if clim is not None and field in ("exx", "eyy", "ezz", "exy", "exz", "eyz", "kappa"):
+        m = max(abs(lo), abs(hi))
+        clim = (-m, m)
+    frames = [render_configurations(run.mesh, [run.e[k]], field, magnify=magnify,
+                                    n_samples=n_samples, clim=clim,
+                                    title=f"t = {run.times[k]:.4g} s", window_size=window_size,
+                                    bounds=bounds)
+              for k in idx]
+    return write_frames(frames, out, fps)

@@ -1,0 +1,268 @@
+"""Read what the pictures need from a mesh file or a results file.
+
+A mesh file (``icada convert``, docs/mesh-format.md) gives one configuration, the reference. A
+results file (``icada simulate``, docs/results-format.md) gives the mesh from its ``/mesh`` group
+(the mesh-format layout inside a group) and the reduced coordinates ``q(t)``, expanded here to the
+mesh coordinates ``e(t) = B q(t) + b`` with the mesh's joint elimination.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from icada.errors import IcadaError
+
+__all__ = ["Run", "load_run", "mesh_from_group", "write_mesh_group"]
+
+_MESH_FORMAT = "icada-ancf-mesh"
+_RESULTS_FORMAT = "icada-results"
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    """Configurations of one mesh at output times.
+
+    Attributes
+    ----------
+    path : Path
+    mesh : solver.mesh.Mesh
+    times : ndarray, shape (k,)
+        Output times in s (load factors for static runs); ``[0.0]`` for a mesh file.
+    e : ndarray, shape (k, n_coordinates)
+        Mesh nodal coordinates (SI) at each output time.
+    probes : dict
+        name -> ``(t (k,), value (k, ...))``.
+    kind : str
+        ``"mesh"`` or ``"results"``.
+    status : str
+        The results' status (``"complete"``, ``"running"``, ``"failed: ..."``), ``""`` for meshes.
+    notes : tuple of str
+        What the reader had to assume (e.g. prescribed motions held at their reference values).
+    settings : dict
+        The run's ``/settings`` (integrator method and options, the scene).
+    """
+
+    path: Path
+    mesh: object
+    times: np.ndarray
+    e: np.ndarray
+    probes: dict = field(default_factory=dict)
+    kind: str = "results"
+    status: str = ""
+    notes: tuple[str, ...] = ()
+    settings: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        t, e = np.asarray(self.times, dtype=float), np.asarray(self.e, dtype=float)
+        if t.ndim != 1 or t.size == 0 or e.shape != (t.size, self.mesh.n_coordinates):
+            raise IcadaError(f"{self.path}: {t.size} output times but configurations of shape "
+                             f"{e.shape} for {self.mesh.n_coordinates} mesh coordinates")
+        if self.kind not in ("mesh", "results"):
+            raise IcadaError(f"{self.path}: unknown run kind {self.kind!r}")
+        object.__setattr__(self, "times", t)
+        object.__setattr__(self, "e", e)
+
+    @property
+    def static(self) -> bool:
+        """True for load stepping (the times are load factors)."""
+        return "static" in str(self.settings.get("method", "")).lower()
+
+    @property
+    def label(self) -> str:
+        """The file name without its suffix (legend entries)."""
+        return self.path.stem
+
+    def index(self, time: float | None) -> int:
+        """Index of the output nearest to ``time`` (None: the last output)."""
+        if time is None:
+            return self.times.size - 1
+        if not np.isfinite(time):
+            raise IcadaError(f"{self.path}: time {time} is not a finite number")
+        span = (self.times[0], self.times[-1])
+        step = np.min(np.diff(self.times)) if self.times.size > 1 else 0.0
+        if time < span[0] - step or time > span[1] + step:
+            raise IcadaError(f"{self.path}: time {time:g} is outside the output times "
+                             f"{span[0]:g} .. {span[1]:g} s")
+        return int(np.argmin(np.abs(self.times - time)))
+
+    def configuration(self, time: float | None = None) -> tuple[float, np.ndarray]:
+        """``(t, e (n_coordinates,))`` at the output nearest to ``time`` (None: last)."""
+        k = self.index(time)
+        return float(self.times[k]), self.e[k]
+
+    def probe(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """``(t (k,), value (k, ...))`` of probe ``name``; one-line error listing the probes."""
+        if name not in self.probes:
+            have = ", ".join(sorted(self.probes)) or "none"
+            raise IcadaError(f"{self.path}: no probe {name!r} (probes: {have})")
+        return self.probes[name]
+
+
+# ------------------------------------------------------------------------------------ mesh group
+def _element(attrs: dict, where: str):
+    from solver.elements import ELEMENTS, Plate, Section
+
+    name = str(attrs.get("name", ""))
+    if name not in ELEMENTS:
+        raise IcadaError(f"{where}: unknown element type {name!r}")
+    cls = ELEMENTS[name]
+    if cls is Plate:
+        return Plate(thickness=float(attrs["thickness"]))
+    w, h = float(attrs.get("width", np.nan)), float(attrs.get("height", np.nan))
+    sec = Section(float(attrs["area"]), float(attrs["iy"]), float(attrs["iz"]),
+                  None if np.isnan(w) else w, None if np.isnan(h) else h)
+    if name == "cubiclinear":
+        return cls(sec, dim=int(attrs["dim"]))
+    return cls(sec)
+
+
+def mesh_from_group(group, where: str):
+    """A :class:`solver.mesh.Mesh` from an HDF5 group in the docs/mesh-format.md layout.
+
+    Parameters
+    ----------
+    group : h5py.Group
+        The file root of a mesh file or the ``/mesh`` group of a results file.
+    where : str
+        File (and group) for error messages.
+    """
+    from solver.constraints import Joint
+    from solver.errors import SolverError
+    from solver.mesh import Mesh
+
+    missing = [k for k in ("element", "nodes", "connectivity", "sizes") if k not in group]
+    if missing:
+        raise IcadaError(f"{where}: no mesh stored (missing {', '.join(missing)})")
+    version = int(group.attrs.get("format_version", 1))
+    if version != 1:
+        raise IcadaError(f"{where}: mesh format_version {version} is not supported (expected 1)")
+    try:
+        el = _element(dict(group["element"].attrs), where)
+        joints = tuple(Joint.from_dict(d) for d in json.loads(group.attrs.get("joints", "[]")))
+        return Mesh(el, group["nodes"][()], group["connectivity"][()], group["sizes"][()], joints)
+    except (SolverError, KeyError, ValueError) as exc:
+        raise IcadaError(f"{where}: cannot rebuild the mesh ({exc})") from None
+
+
+def write_mesh_group(mesh, group) -> None:
+    """Write ``mesh`` into an HDF5 group in the docs/mesh-format.md layout (nodes, connectivity,
+    sizes, element attributes, joint records), e.g. as the ``mesh_writer`` of
+    :class:`solver.results.ResultWriter`; :func:`mesh_from_group` reads it back."""
+    from solver.elements import LineElement, Plate
+
+    group.attrs["format"] = _MESH_FORMAT
+    group.attrs["format_version"] = 1
+    el = mesh.element
+    g = group.create_group("element")
+    g.attrs.update({"name": el.name, "dim": el.dim,
+                    "node_kinds": json.dumps(list(el.node_kinds))})
+    if isinstance(el, LineElement):
+        s = el.section
+        g.attrs.update({"area": s.area, "iy": s.iy, "iz": s.iz,
+                        "width": np.nan if s.width is None else s.width,
+                        "height": np.nan if s.height is None else s.height})
+    if isinstance(el, Plate):
+        g.attrs["thickness"] = el.thickness
+    for key in ("nodes", "connectivity", "sizes"):
+        group[key] = getattr(mesh, key)
+    group.attrs["joints"] = mesh.constraints.joints_json()
+
+
+# --------------------------------------------------------------------------------------- readers
+def _open(path: Path):
+    import h5py
+
+    try:
+        return h5py.File(path, "r")
+    except OSError:
+        try:  # a results file whose writer died still carries the SWMR flag
+            return h5py.File(path, "r", libver="latest", swmr=True)
+        except OSError as exc:
+            raise IcadaError(f"{path}: not a readable HDF5 file ({exc})") from None
+
+
+def _expand(mesh, q: np.ndarray, where: str) -> np.ndarray:
+    c = mesh.constraints
+    if q.shape[1] != c.B.shape[1]:
+        raise IcadaError(f"{where}: /q has {q.shape[1]} coordinates but the mesh has "
+                         f"{c.B.shape[1]} independent ones")
+    return np.asarray((c.B @ q.T).T) + c.b[None, :]
+
+
+def _stored_prescribed(f, k: int) -> np.ndarray | None:
+    """``b(t) (k, n_coordinates)`` if the writer stored the prescribed values per output."""
+    for name in ("mesh/b_t", "b_t"):
+        if name in f and f[name].shape[0] >= k:
+            return f[name][:k]
+    return None
+
+
+def _moving_joints(mesh) -> bool:
+    """True if prescribed joints exist (their values may follow time functions)."""
+    return any(j.kind == "prescribed" for j in mesh.joints)
+
+
+def _results_run(path: Path, f) -> Run:
+    from solver.results import read_results
+
+    res = read_results(path)
+    if "mesh" not in f:
+        raise IcadaError(f"{path}: the results file holds no /mesh group; pass the mesh file")
+    mesh = mesh_from_group(f["mesh"], f"{path}:/mesh")
+    e = _expand(mesh, res.q, str(path))
+    notes: list[str] = []
+    b_t = _stored_prescribed(f, res.times.size)
+    if b_t is not None:
+        e = e - mesh.constraints.b[None, :] + b_t
+    else:
+        e, note = _scene_motions(path, res, mesh, e)
+        notes += [note] if note else []
+    return Run(path, mesh, res.times, e, dict(res.probes), "results", res.status, tuple(notes),
+               dict(res.settings))
+
+
+def _scene_motions(path: Path, res, mesh, e: np.ndarray) -> tuple[np.ndarray, str]:
+    """Prescribed motions b(t) rebuilt from the scene recorded in the settings, if any."""
+    if not _moving_joints(mesh):
+        return e, ""
+    doc, scene_path = res.settings.get("scene"), res.settings.get("scene_path", str(path))
+    if not isinstance(doc, dict):
+        return e, "prescribed coordinates drawn at their reference values (no scene in /settings)"
+    try:
+        from icada.scenes import parse_scene
+        from icada.scenes.builder import build
+
+        model = build(parse_scene(doc, scene_path)).model
+    except Exception as exc:  # the scene may refer to files that moved; the run stays usable
+        return e, f"prescribed coordinates drawn at their reference values ({exc})"
+    b0 = mesh.constraints.b
+    b_t = np.stack([model.prescribed_state(float(t))[0] for t in res.times])
+    if b_t.shape != e.shape:
+        return e, "prescribed coordinates drawn at their reference values (scene/mesh mismatch)"
+    return e - b0[None, :] + b_t, ""
+
+
+def load_run(path: str | os.PathLike) -> Run:
+    """Read a mesh file or a results file (final or partial) into a :class:`Run`."""
+    from solver.errors import SolverError
+
+    p = Path(path)
+    if not p.is_file():
+        raise IcadaError(f"{p}: no such file")
+    with _open(p) as f:
+        fmt = f.attrs.get("format")
+        try:
+            if fmt == _MESH_FORMAT:
+                mesh = mesh_from_group(f, str(p))
+                return Run(p, mesh, np.zeros(1), mesh.e0[None, :], kind="mesh")
+            if fmt == _RESULTS_FORMAT:
+                return _results_run(p, f)
+        except SolverError as exc:
+            raise IcadaError(str(exc)) from None
+    raise IcadaError(f"{p}: neither an {_MESH_FORMAT} nor an {_RESULTS_FORMAT} file "
+                     f"(attribute 'format' is {fmt!r})")

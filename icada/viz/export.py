@@ -1,0 +1,151 @@
+"""ParaView export: XDMF/HDF5 time series (meshio) and single VTU snapshots.
+
+Every element is sampled on its own points (the centre line for line elements, the mid-surface
+grid for plates, or with ``surface=True`` the section surface of :mod:`icada.viz._surface`), so
+fields that jump at joints stay discontinuous. meshio's time series store the geometry once:
+the points are the reference configuration and every step carries ``displacement`` (3 components,
+m); in ParaView apply *Warp By Vector* (displacement) to see the motion.
+
+meshio 5.3 writes the ``.h5`` of a time series into the current directory (meshio issue #1442), so
+the files are written from inside a private folder next to the target and then moved over the
+targets with :func:`os.replace`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from icada.errors import IcadaError
+from icada.viz._fields import available_fields, field_values
+from icada.viz._surface import element_surface, quad_faces
+
+__all__ = ["export_run", "sample_cells"]
+
+
+def sample_cells(mesh, n_samples: int = 9, surface: bool = False):
+    """Local sample points and cells of every element.
+
+    Returns
+    -------
+    x : ndarray, shape (n_el, n_pts, 3)
+        Local points (m) where fields are evaluated.
+    cells : (str, ndarray)
+        meshio cell block: ``("line", (n, 2))`` or ``("quad", (n, 4))`` point indices into the
+        element-by-element flattened points.
+    """
+    if int(n_samples) != n_samples or n_samples < 2:
+        raise IcadaError(f"n_samples must be an integer >= 2, got {n_samples}")
+    n, n_el, el = int(n_samples), mesh.n_elements, mesh.element
+    if surface or el.size_width == 2:
+        surf = element_surface(mesh, mesh.e0, n)
+        quads = quad_faces(n_el, *surf.points.shape[1:3]).reshape(-1, 5)[:, 1:]
+        return surf.x, ("quad", quads)
+    x = np.zeros((n_el, n, 3))
+    x[..., 0] = np.linspace(0.0, 1.0, n)[None] * mesh.sizes[:, None]
+    seg = np.stack([np.arange(n - 1), np.arange(1, n)], axis=1)
+    lines = (seg[None] + (np.arange(n_el) * n)[:, None, None]).reshape(-1, 2)
+    return x, ("line", lines)
+
+
+def _points(mesh, e: np.ndarray, x: np.ndarray, surface: bool, n: int) -> np.ndarray:
+    """Picture points ``(n_el·n_pts, 3)`` of configuration ``e``."""
+    from solver.kinematics import position
+
+    if surface or mesh.element.size_width == 2:
+        return element_surface(mesh, e, n).points.reshape(-1, 3)
+    p = position(mesh.element, mesh.element_coordinates(e), mesh.sizes, x)
+    p = p.reshape(-1, mesh.element.dim)
+    return np.hstack([p, np.zeros((p.shape[0], 3 - p.shape[1]))])
+
+
+def _fields(run, fields: Sequence[str] | None) -> list[str]:
+    names = available_fields(run.mesh.element)
+    if fields is None:
+        return [f for f in names if f not in ("ux", "uy", "uz")]
+    bad = [f for f in fields if f not in names]
+    if bad:
+        raise IcadaError(f"{run.path}: field {bad[0]!r} is not defined for "
+                         f"{run.mesh.element.name} elements (choose from {', '.join(names)})")
+    return list(fields)
+
+
+def _step_data(run, k: int, x, names, p0, surface: bool, n: int) -> dict[str, np.ndarray]:
+    e = run.e[k]
+    data = {"displacement": _points(run.mesh, e, x, surface, n) - p0}
+    for name in names:
+        data[name] = field_values(run.mesh, e, name, x).reshape(-1)
+    return data
+
+
+@contextlib.contextmanager
+def _private_dir(target: Path) -> Iterator[Path]:
+    """A fresh folder beside ``target``, the current directory while inside; removed after."""
+    if not target.parent.is_dir():
+        raise IcadaError(f"{target}: directory {target.parent} does not exist")
+    work = target.parent / f".{target.name}.tmp-{os.getpid()}"
+    work.mkdir()
+    cwd = os.getcwd()
+    try:
+        os.chdir(work)
+        yield work
+    finally:
+        os.chdir(cwd)
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence[str] | None = None,
+               surface: bool = False, time: float | None = None) -> list[Path]:
+    """Write a run for ParaView.
+
+    Parameters
+    ----------
+    run : icada.viz.data.Run
+    out : path
+        ``.xdmf``: time series of every output (with ``<stem>.h5`` beside it); ``.vtu``/``.vtk``:
+        the deformed configuration at ``time`` (nearest output, default last).
+    n_samples : int
+        Points per element axis.
+    fields : sequence of str, optional
+        Point fields (default: every field of the element except the displacement components).
+    surface : bool
+        Write the section surfaces (quads, fibre strains) instead of centre lines.
+    time : float, optional
+        Output time for single-file formats.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    import meshio
+
+    out = Path(out).resolve()
+    names = _fields(run, fields)
+    x, cells = sample_cells(run.mesh, n_samples, surface)
+    p0 = _points(run.mesh, run.mesh.e0, x, surface, int(n_samples))
+    suffix = out.suffix.lower()
+    if suffix in (".vtu", ".vtk"):
+        k = run.index(time)
+        data = _step_data(run, k, x, names, p0, surface, int(n_samples))
+        with _private_dir(out) as work:
+            meshio.write(out.name, meshio.Mesh(p0 + data["displacement"], [cells], point_data=data))
+            os.replace(work / out.name, out)
+        return [out]
+    if suffix != ".xdmf":
+        raise IcadaError(f"{out}: export writes .xdmf (time series), .vtu or .vtk, not {suffix}")
+    h5 = out.with_suffix(".h5")
+    with _private_dir(out) as work:
+        with meshio.xdmf.TimeSeriesWriter(out.name) as w:
+            w.write_points_cells(p0, [cells])
+            for k, t in enumerate(run.times):
+                w.write_data(float(t), point_data=_step_data(run, k, x, names, p0, surface,
+                                                             int(n_samples)))
+        os.replace(work / h5.name, h5)  # data first: the .xdmf never points at a missing .h5
+        os.replace(work / out.name, out)
+    return [out, h5]
