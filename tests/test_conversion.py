@@ -291,7 +291,7 @@ def test_t_junction_splits_the_through_curve():
         ({"kinks": "glue"}, "kinks 'glue' is unknown"),
         ({"kinks": "error"}, "kink discontinuity"),
         ({"element": "cable3d"}, "use --element beam3d"),
-        ({"element": "plate"}, "surface conversion"),
+        ({"element": "plate"}, "is for surfaces"),
     ],
 )
 def test_malformed_or_impossible_requests(kwargs, match):

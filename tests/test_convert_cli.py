@@ -51,6 +51,15 @@ def test_expected_numbers(tmp_path, capsys):
     assert sorted(j["joint"] for j in frame["junctions"]) == ["pin", "rigid"]  # the smooth pair stays rigid
 
 
+def test_surface_samples(tmp_path, capsys):
+    strip = run_json(capsys, "samples/strip.step", "-o", str(tmp_path / "s.h5"))
+    assert strip["element"] == "beam3d" and strip["exact"]
+    assert any("reduced element" in f for f in strip["flags"])
+    crease = run_json(capsys, "samples/crease.json", "-o", str(tmp_path / "c.h5"), "--kinks", "pin")
+    assert crease["element"] == "plate" and crease["constraints"] == {"belt": 2} and crease["exact"]
+    assert Mesh.load(tmp_path / "c.h5").n_dof == crease["n_dof"] == 84
+
+
 def test_mm_file_is_converted_to_metres(tmp_path, capsys):
     m = run_json(capsys, "samples/chain.json", "-o", str(tmp_path / "a.h5"))
     mm = run_json(capsys, "samples/chain_mm.step", "-o", str(tmp_path / "b.h5"))
@@ -67,7 +76,8 @@ def test_mm_file_is_converted_to_metres(tmp_path, capsys):
         (["samples/chain.json", "--kinks", "glue"], "--kinks"),
         (["samples/chain.json", "--kinks", "error"], "kink discontinuity"),
         (["samples/chain.json", "--element", "cable3d"], "beam3d"),
-        (["samples/strip.json"], "surface"),
+        (["samples/crease.json"], "structural crease"),
+        (["samples/strip.json", "--element", "cable2d"], "cannot represent a surface"),
         (["samples/missing.json"], "no such file"),
     ],
 )

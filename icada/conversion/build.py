@@ -187,6 +187,7 @@ def convert(
     relax_c2: bool = False,
     section=None,
     axis: tuple = (),
+    thickness: float = 1.0,
 ) -> Conversion:
     """Convert the curves of a CAD model to one ANCF mesh.
 
@@ -196,7 +197,9 @@ def convert(
     element : str
         ``"auto"`` (fewest coordinates: cable2d for planar data, cable3d in space, beam3d when
         structural kinks/junctions in 3-D need it), ``"cable2d"``, ``"cable3d"``, ``"beam2d"``,
-        ``"beam3d"``. Surfaces (``"plate"``, ``"cubiclinear"``) are not supported yet.
+        ``"beam3d"``; for a single polynomial surface: ``"plate"`` (bicubic), ``"cubiclinear"`` or
+        the reduced ``"beam3d"`` (cubic×linear strips; auto picks beam3d when the strip condition
+        holds, see :mod:`icada.conversion.surfaces`).
     tol : float, optional
         Geometric tolerance in metres for curves without an exact cubic mesh (NURBS, degree > 3).
     kinks, junctions : str
@@ -207,6 +210,8 @@ def convert(
         Cross section of the line elements (default 1 m × 1 m: mass per metre = ρ).
     axis : tuple
         Axis of ``spatial_pin`` (3 floats) or ``eb_pin`` (``(α,)``) joint models.
+    thickness : float
+        Plate thickness / strip thickness in metres (surfaces only).
 
     Returns
     -------
@@ -223,9 +228,15 @@ def convert(
     if not model.entities:
         raise ConversionError(f"{label}: the model has no entities to convert")
     surf = [e.id for e in model.entities if e.kind != "curve"]
-    if surf or element in ("plate", "cubiclinear"):
-        what = f"entity {surf[0]} is a surface" if surf else f"element {element}"
-        raise ConversionError(f"{label}: {what}: surface conversion (plate/cubiclinear) is not available yet")
+    if surf:
+        if len(model.entities) > 1:
+            raise ConversionError(f"{label}: entity {surf[0]}: a surface converts on its own; the model has "
+                                  f"{len(model.entities)} entities (junctions of surfaces are not supported)")
+        from icada.conversion.surface_mesh import convert_surface
+
+        return convert_surface(model, element, kinks, thickness)
+    if element in ("plate", "cubiclinear"):
+        raise ConversionError(f"{label}: element {element} is for surfaces; the model holds curves")
     diag_m = max(model.diagonal_m, 1e-300)
     plane_z = _planar_z([e.geometry for e in model.entities], POINT_TOL * model.diagonal)
     dim = 2 if element in ("cable2d", "beam2d") else 3 if element != "auto" else (2 if plane_z is not None else 3)

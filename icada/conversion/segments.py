@@ -123,22 +123,22 @@ def local_extraction(knots: FloatArray, p: int, tol: float) -> tuple[FloatArray,
     return rows, s - p, breaks
 
 
-def exact_segments(curve: BSplineCurve, splits: FloatArray | None = None) -> CubicSegments:
-    """Exact cubic Bézier chain of a polynomial curve of degree <= 3.
+def extraction_rows(
+    knots: FloatArray, p: int, n_cp: int, tol: float, splits: FloatArray | None = None
+) -> tuple[sp.csr_matrix, FloatArray, NDArray[np.int_]]:
+    """Cubic Bézier rows of one parametric direction: ``bezier.reshape(nseg·4, ...) = rows @ P``.
 
-    Parameters
-    ----------
-    curve : BSplineCurve
-        Non-rational, degree 1..3 (lengths already in metres).
-    splits : (k,) float, optional
-        Extra parameters where the chain must have a break (T-junctions); inserted to multiplicity 3.
+    Clamps, elevates to degree 3 and inserts ``splits`` (to multiplicity 3) on the identity when
+    needed; the extraction itself is span-local (:func:`local_extraction`).
+
+    Returns
+    -------
+    rows : csr_matrix (nseg·4, n_cp)
+    breaks : (nseg+1,) float
+    multiplicity : (nseg-1,) int
+        Of each interior break in the cubic knot vector.
     """
-    if curve.rational or curve.degree > 3:
-        raise ConversionError(f"{curve.label}: exact conversion needs a polynomial curve of degree <= 3")
-    tol = curve._tol
-    p, n_cp = curve.degree, curve.n_control_points
-    knots = curve.knots
-    a, b = curve.domain
+    a, b = float(knots[p]), float(knots[n_cp])
     wanted = np.unique(np.asarray([] if splits is None else splits, dtype=float))
     wanted = wanted[(wanted > a + tol) & (wanted < b - tol)]
     clamped = np.all(np.abs(knots[: p + 1] - a) <= tol) and np.all(np.abs(knots[-p - 1 :] - b) <= tol)
@@ -156,13 +156,27 @@ def exact_segments(curve: BSplineCurve, splits: FloatArray | None = None) -> Cub
     _, mult = bs.distinct_knots(knots, 3, knots.size - 5, tol)
     local, first, breaks = local_extraction(knots, 3, tol)
     nseg = breaks.size - 1
-    # global rows: (nseg·4, n_pre) sparse extraction, composed with the pre-map
-    cols = first[:, None, None] + np.arange(4)[None, None, :]
-    ext = sp.csr_matrix((local.ravel(), (np.repeat(np.arange(nseg * 4), 4), np.broadcast_to(
-        cols, local.shape).ravel())), shape=(nseg * 4, pre.shape[0]))
-    rows = (ext @ pre).tocsr()
-    bez = (rows @ curve.control_points).reshape(nseg, 4, -1)
-    return CubicSegments(breaks, bez, mult.astype(int), rows, True)
+    cols = np.broadcast_to(first[:, None, None] + np.arange(4)[None, None, :], local.shape)
+    ext = sp.csr_matrix((local.ravel(), (np.repeat(np.arange(nseg * 4), 4), cols.ravel())),
+                        shape=(nseg * 4, pre.shape[0]))
+    return (ext @ pre).tocsr(), breaks, mult.astype(int)
+
+
+def exact_segments(curve: BSplineCurve, splits: FloatArray | None = None) -> CubicSegments:
+    """Exact cubic Bézier chain of a polynomial curve of degree <= 3.
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        Non-rational, degree 1..3 (lengths already in metres).
+    splits : (k,) float, optional
+        Extra parameters where the chain must have a break (T-junctions); inserted to multiplicity 3.
+    """
+    if curve.rational or curve.degree > 3:
+        raise ConversionError(f"{curve.label}: exact conversion needs a polynomial curve of degree <= 3")
+    rows, breaks, mult = extraction_rows(curve.knots, curve.degree, curve.n_control_points, curve._tol, splits)
+    bez = (rows @ curve.control_points).reshape(breaks.size - 1, 4, -1)
+    return CubicSegments(breaks, bez, mult, rows, True)
 
 
 # ------------------------------------------------------------------------------ rational Bézier

@@ -1,0 +1,137 @@
+"""``convert`` for a model made of one polynomial B-spline surface: plate, cubiclinear or reduced beam3d."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from icada.conversion.surfaces import surface_parts
+from icada.errors import ConversionError
+from icada.tolerances import EXACT_TOL
+
+__all__ = ["convert_surface", "surface_kind"]
+
+
+def surface_kind(surface) -> str:
+    """``"strip"`` for degree (p, 1) with one span in v, else ``"plate"``."""
+    return "strip" if surface.degree[1] == 1 and surface.control_points.shape[1] == 2 else "plate"
+
+
+def _element_for(surface, element: str, parts) -> str:
+    kind = surface_kind(surface)
+    if element == "auto":
+        if kind == "plate":
+            return "plate"
+        return "beam3d" if parts.reduced else "cubiclinear"
+    if element == "plate":
+        return "plate"
+    if kind != "strip":
+        raise ConversionError(f"{surface.label}: element {element} needs a cubic×linear strip (degree "
+                              "(p, 1), one span in v); use plate")
+    if element == "beam3d" and not parts.reduced:
+        raise ConversionError(f"{surface.label}: beam3d (reduced, no x²y/x³y terms) cannot represent this "
+                              "strip: r_y is not linear along its elements; use cubiclinear")
+    if element not in ("beam3d", "cubiclinear"):
+        raise ConversionError(f"{surface.label}: element {element} cannot represent a surface; use "
+                              "plate, cubiclinear or beam3d")
+    return element
+
+
+def _joint_kind(option: str, el_name: str, where: str) -> str:
+    if option == "error":
+        raise ConversionError(f"{where}: crease (C0 knot line with a tangent-plane jump) and the joint "
+                              "model is 'error'; choose pin or structural")
+    if option == "structural":
+        if el_name != "beam3d":
+            raise ConversionError(f"{where}: {el_name} cannot express a structural crease linearly and "
+                                  "invariantly; use --element beam3d (strips) or --kinks pin")
+        return "rigid"
+    if option in ("pin", "belt"):
+        return "belt"  # r and r_y (the direction along the crease) stay continuous
+    raise ConversionError(f"{where}: joint model {option!r} is not available for surface creases")
+
+
+def _nodes_for(el_name: str, nodes: np.ndarray) -> np.ndarray:
+    if el_name != "beam3d":
+        return nodes
+    r, rx, ry = nodes[:, 0], nodes[:, 1], nodes[:, 2]
+    rz = np.cross(rx, ry)
+    rz /= np.linalg.norm(rz, axis=1, keepdims=True)
+    return np.stack([r, rx, ry, rz], axis=1)
+
+
+def convert_surface(model, element: str, kinks: str, thickness: float):
+    """Convert the single surface entity of ``model`` (see :func:`icada.conversion.convert`)."""
+    from icada.conversion.build import Conversion
+    from solver.constraints import Joint
+    from solver.elements import ELEMENTS, Section
+    from solver.errors import SolverError
+    from solver.mesh import Mesh
+
+    ent = model.entities[0]
+    surface = ent.geometry
+    if max(surface.degree) > 3:
+        raise ConversionError(f"entity {ent.id}: surface degree {surface.degree} > 3 has no exact ANCF "
+                              "mesh; surface approximation is not available")
+    kind = "plate" if element == "plate" else surface_kind(surface)
+    parts = surface_parts(surface, model.metres_per_unit, kind)
+    el_name = _element_for(surface, element, parts)
+    if el_name == "plate":
+        el = ELEMENTS["plate"](thickness=thickness)
+    elif el_name == "cubiclinear":
+        el = ELEMENTS["cubiclinear"](section=Section.rectangle(thickness, parts.width), dim=3)
+    else:
+        el = ELEMENTS["beam3d"](section=Section.rectangle(thickness, parts.width))
+    nodes = _nodes_for(el_name, parts.nodes)
+    joints = []
+    for ni, nj, u in parts.pairs:
+        where = f"entity {ent.id}: crease at u={u:g}"
+        joints.append(Joint(_joint_kind(kinks, el_name, where), nodes=(int(ni), int(nj)), name=where))
+    try:
+        mesh = Mesh(el, nodes, parts.conn, parts.sizes, tuple(joints))
+    except SolverError as exc:
+        raise ConversionError(f"{model.file or 'model'}: {exc}") from None
+    err = _surface_error(mesh, surface, parts, model.metres_per_unit)
+    flags = list(parts.flags)
+    if el_name == "beam3d":
+        flags.append(f"{ent.id}: reduced element: beam3d represents the strip exactly (r_y linear along "
+                     "each element; no x²y, x³y terms)")
+    map_e = None
+    if el_name != "beam3d":
+        map_e = sp.kron(parts.scalar, sp.identity(3), format="csr") * model.metres_per_unit
+        if surface.dim == 2:  # the control vector holds x, y only
+            keep = np.flatnonzero(np.arange(map_e.shape[1]) % 3 < 2)
+            map_e = map_e[:, keep].tocsr()
+    exact = err <= EXACT_TOL * max(model.diagonal_m, 1e-300)
+    return Conversion(model.file, el_name, mesh, (), (0,), (0,), map_e, err, err, exact, None, (),
+                      tuple(flags), None, model.metres_per_unit, reduced=el_name == "beam3d",
+                      info={"dims": [surface.dim], "length_unit": model.length_unit, "surface": parts})
+
+
+def _surface_error(mesh, surface, parts, metres: float) -> float:
+    """Max |mesh(x, y) − S(u, v)| at a 5×5 grid of every element (metres)."""
+    from solver.kinematics import position
+
+    t = np.linspace(0.0, 1.0, 5)
+    s_, t_ = [g.ravel() for g in np.meshgrid(t, t, indexing="ij")]
+    bu, bv = parts.breaks
+    n_el = mesh.n_elements
+    x = np.zeros((n_el, s_.size, 3))
+    if mesh.element.name == "plate":
+        nsv = bv.size - 1
+        eu, ev = np.divmod(np.arange(n_el), nsv)
+        x[..., 0] = mesh.sizes[:, 0:1] * s_
+        x[..., 1] = mesh.sizes[:, 1:2] * t_
+        u = bu[eu][:, None] + np.diff(bu)[eu][:, None] * s_
+        v = bv[ev][:, None] + np.diff(bv)[ev][:, None] * t_
+    else:
+        eu = np.arange(n_el)
+        x[..., 0] = mesh.sizes[:, None] * s_
+        x[..., 1] = parts.width * (t_ - 0.5)
+        u = bu[eu][:, None] + np.diff(bu)[eu][:, None] * s_
+        v = np.broadcast_to(bv[0] + (bv[1] - bv[0]) * t_, u.shape)
+    r = position(mesh.element, mesh.element_coordinates(), mesh.sizes, x)
+    ref = surface.evaluate(u.ravel(), v.ravel()).reshape(n_el, s_.size, -1) * metres
+    if ref.shape[-1] == 2:
+        ref = np.concatenate([ref, np.zeros(ref.shape[:-1] + (1,))], axis=-1)
+    return float(np.abs(r - ref).max())

@@ -1,0 +1,173 @@
+"""Surface conversion: bicubic plates, cubic×linear strips (cubiclinear, reduced beam3d), creases."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from geomdl import BSpline
+from scipy.spatial.transform import Rotation
+
+from icada.conversion import convert
+from icada.errors import ConversionError
+from icada.geometry import BSplineSurface
+from icada.geometry.model import CadModel, Entity
+from solver import kinematics as kin
+
+RNG = np.random.default_rng(3)
+KU = [0, 0, 0, 0, 0.4, 0.4, 1, 1, 1, 1]  # C1 knot
+KV = [0, 0, 0, 0, 0.5, 1, 1, 1, 1]  # C2 knot (relaxed to C1 nodes)
+
+
+def model(s, mpu=1.0):
+    return CadModel("srf", "json", "m", mpu, (Entity("s", s),))
+
+
+def plate_surface():
+    u = np.linspace(0, 2, 6)[:, None]
+    v = np.linspace(0, 1, 5)[None, :]
+    net = np.stack(np.broadcast_arrays(u, v, 0.3 * np.sin(u + 2 * v)), axis=-1) + 0.05 * RNG.random((6, 5, 3))
+    return BSplineSurface((3, 3), (KU, KV), net)
+
+
+def geomdl_surface(s):
+    g = BSpline.Surface()
+    g.degree_u, g.degree_v = s.degree
+    g.ctrlpts2d = s.control_points.tolist()
+    g.knotvector_u, g.knotvector_v = [list(map(float, k)) for k in s.knots]
+    return g
+
+
+def mesh_vs_geomdl(conv, s, n=6):
+    """Max |mesh − geomdl| at interior points of every element (plates)."""
+    mesh = conv.mesh
+    parts = conv.info["surface"]
+    bu, bv = parts.breaks
+    rng = np.random.default_rng(0)
+    st = rng.random((n, 2))
+    x = np.zeros((mesh.n_elements, n, 3))
+    x[..., 0] = mesh.sizes[:, 0:1] * st[:, 0]
+    x[..., 1] = mesh.sizes[:, 1:2] * st[:, 1]
+    r = kin.position(mesh.element, mesh.element_coordinates(), mesh.sizes, x)
+    eu, ev = np.divmod(np.arange(mesh.n_elements), bv.size - 1)
+    u = bu[eu][:, None] + np.diff(bu)[eu][:, None] * st[:, 0]
+    v = bv[ev][:, None] + np.diff(bv)[ev][:, None] * st[:, 1]
+    ref = np.array(geomdl_surface(s).evaluate_list(np.column_stack([u.ravel(), v.ravel()]).tolist()))
+    return np.abs(r.reshape(-1, 3) - ref).max()
+
+
+def test_bicubic_plate_is_exact_against_geomdl():
+    s = plate_surface()
+    conv = convert(model(s))
+    assert conv.element == "plate" and conv.exact
+    assert conv.mesh.n_elements == 2 * 2
+    assert mesh_vs_geomdl(conv, s) < 1e-12
+    np.testing.assert_allclose(conv.map_e @ s.control_points.ravel(), conv.mesh.e0, atol=1e-14)
+    # C1 in u and (relaxed) C2 in v: 3 × 3 shared nodes, 4 vectors of 3 components each
+    assert conv.mesh.n_dof == 3 * 3 * 4 * 3
+    assert any("C2 knot lines relaxed" in f for f in conv.flags)
+
+
+def test_plate_mass_closed_form_and_control_point_form():
+    s = plate_surface()
+    rho, t = 2700.0, 0.004
+    conv = convert(model(s), thickness=t)
+    mesh = conv.mesh
+    m = mesh.mass_matrix(rho)
+    a, b = mesh.sizes[0]
+    i = mesh.dof_map[0][0]
+    # element 0 corner A is not shared with any other element: its (r, r) entry is the closed form
+    assert m[i, i] == pytest.approx(169 / 1225 * rho * t * a * b, rel=1e-12)
+    # AᵀMA = ρ t c_u c_v (∫N_i N_k du)(∫N_j N_l dv) ⊗ I3 (x = c_u u, y = c_v v)
+    amat = conv.map_e.toarray()
+    cu, cv = conv.info["surface"].scales
+    gram = []
+    for k, kn in enumerate(s.knots):
+        from icada.geometry import BSplineCurve
+
+        curve = BSplineCurve(3, kn, np.zeros((len(kn) - 4, 2)))
+        xg, wg = np.polynomial.legendre.leggauss(4)
+        br = np.unique(kn)
+        u = ((br[:-1, None] + br[1:, None]) / 2 + np.diff(br)[:, None] / 2 * xg).ravel()
+        w = (np.diff(br)[:, None] / 2 * wg).ravel()
+        n = curve.basis_matrix(u).toarray()
+        gram.append(n.T @ (w[:, None] * n))
+    ref = rho * t * cu * cv * np.kron(np.kron(gram[0], gram[1]), np.eye(3))
+    got = amat.T @ m.toarray() @ amat
+    np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
+
+
+def ruled_strip(twist):
+    u = np.linspace(0, 3, 5)
+    a = np.column_stack([u, 0.4 * np.sin(u), 0 * u])
+    g = np.array([0, 1 / 6, 1 / 2, 5 / 6, 1])  # Greville abscissae: these coefficients are linear in u
+    width = np.column_stack([0 * u, 0 * u + 0.3, 0.3 * g])  # strip condition
+    if twist:
+        width = width + np.column_stack([0 * u, 0 * u, 0.2 * np.sin(2 * u)])
+    net = np.stack([a, a + width], axis=1)
+    return BSplineSurface((3, 1), ([0, 0, 0, 0, 0.5, 1, 1, 1, 1], [0, 0, 1, 1]), net)
+
+
+def strip_error(conv, s):
+    mesh, parts = conv.mesh, conv.info["surface"]
+    bu, bv = parts.breaks
+    st = np.random.default_rng(1).random((7, 2))
+    x = np.zeros((mesh.n_elements, 7, 3))
+    x[..., 0] = mesh.sizes[:, None] * st[:, 0]
+    x[..., 1] = parts.width * (st[:, 1] - 0.5)
+    r = kin.position(mesh.element, mesh.element_coordinates(), mesh.sizes, x)
+    u = bu[:-1, None] + np.diff(bu)[:, None] * st[:, 0]
+    v = np.broadcast_to(st[:, 1], u.shape)
+    return np.abs(r - s.evaluate(u.ravel(), v.ravel()).reshape(r.shape)).max()
+
+
+def test_strip_condition_selects_reduced_beam3d():
+    s = ruled_strip(twist=False)
+    conv = convert(model(s))
+    assert conv.element == "beam3d" and conv.reduced
+    assert any("reduced element" in f for f in conv.flags)
+    assert strip_error(conv, s) < 1e-12
+    twisted = ruled_strip(twist=True)
+    conv = convert(model(twisted))
+    assert conv.element == "cubiclinear" and not conv.reduced
+    assert strip_error(conv, twisted) < 1e-12
+    np.testing.assert_allclose(conv.map_e @ twisted.control_points.ravel(), conv.mesh.e0, atol=1e-14)
+    with pytest.raises(ConversionError, match="r_y is not linear"):
+        convert(model(twisted), element="beam3d")
+    # the reduced beam misses the x²y, x³y terms: forcing it on the twisted strip would be wrong
+    beam_like = convert(model(twisted), element="cubiclinear")
+    assert beam_like.mesh.n_dof == 3 * 4 * 3
+
+
+def creased_plate():
+    u = np.array([0, 0.3, 0.6, 1.0, 1.3, 1.6, 2.0])[:, None]
+    v = np.linspace(0, 1, 4)[None, :]
+    z = np.where(u <= 1.0, 0.0, (u - 1.0) * 0.8) + 0 * v
+    net = np.stack(np.broadcast_arrays(u, v, z), axis=-1)
+    return BSplineSurface((3, 3), ([0, 0, 0, 0, 0.5, 0.5, 0.5, 1, 1, 1, 1], [0, 0, 0, 0, 1, 1, 1, 1]), net)
+
+
+def test_crease_pin_keeps_r_and_r_y_and_is_invariant():
+    s = creased_plate()
+    with pytest.raises(ConversionError, match="plate cannot express a structural crease") as info:
+        convert(model(s))
+    assert "\n" not in str(info.value)
+    conv = convert(model(s), kinks="pin")
+    mesh = conv.mesh
+    assert conv.constraint_counts() == {"belt": 2}
+    assert mesh_vs_geomdl(conv, s) < 1e-12
+    rot = Rotation.from_rotvec([0.5, -0.2, 0.9]).as_matrix()
+    e = mesh.rigidly_moved(rot, [0.1, 0.2, 0.3])
+    assert mesh.constraints.residual(e) < 1e-13
+    x = np.array([[0.1, 0.2, 0], [0.3, 0.05, 0]])
+    strain = kin.green_lagrange(mesh.element, mesh.element_coordinates(e), mesh.element_coordinates(),
+                                mesh.sizes, np.broadcast_to(x, (mesh.n_elements, 2, 3)))
+    assert np.abs(strain).max() < 1e-12
+
+
+def test_surface_refusals():
+    with pytest.raises(ConversionError, match="needs a cubic×linear strip"):
+        convert(model(plate_surface()), element="cubiclinear")
+    weights = np.ones((6, 5))
+    rational = BSplineSurface((3, 3), (KU, KV), plate_surface().control_points, weights)
+    with pytest.raises(ConversionError, match="rational"):
+        convert(model(rational))
