@@ -1,0 +1,93 @@
+"""``icada plot``: every mode through icada.cli.main in-process, outputs checked for content."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from icada.cli import main
+from tests.test_viz import jump_mesh, stretched, write_results
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("plot")
+    mesh = jump_mesh()
+    mesh.save(d / "mesh.h5")
+    times = np.array([0.0, 0.5, 1.0])
+    es = [stretched(mesh, (1 + t * 0.01, 1 + t * 0.03)) for t in times]
+    omega = np.stack([times, -times], axis=1)
+    write_results(d / "run.h5", mesh, es, times, {"driven_omega": omega[:, :1],
+                                                  "tip": omega})
+    return d
+
+
+def _png(path) -> np.ndarray:
+    from PIL import Image
+
+    with Image.open(path) as im:
+        return np.asarray(im.convert("RGB"))
+
+
+def test_field_picture_at_a_time(files, capsys):
+    out = files / "strain.png"
+    assert main(["plot", str(files / "run.h5"), "--field", "exx", "--time", "0.4",
+                 "-o", str(out), "--size", "400x250"]) == 0
+    assert "exx at t = 0.5 s" in capsys.readouterr().out  # nearest output time
+    img = _png(out)
+    assert img.shape == (250, 400, 3)
+    row = img[125]
+    fg = np.flatnonzero(np.any(row != 255, axis=-1))
+    mid = 0.5 * (fg[0] + fg[-1])
+    left, right = row[int(fg[0] + mid) // 2], row[int(mid + fg[-1]) // 2]
+    assert np.abs(left.astype(int) - right.astype(int)).max() > 40  # the jump shows
+
+
+def test_mesh_picture_and_snapshots(files, capsys):
+    assert main(["plot", str(files / "mesh.h5"), "-o", str(files / "mesh.png")]) == 0
+    assert "mesh of 2 cable2d elements" in capsys.readouterr().out
+    assert np.any(_png(files / "mesh.png") != 255)
+    assert main(["plot", str(files / "run.h5"), "--snapshots", "2", "--magnify", "10",
+                 "--field", "disp", "-o", str(files / "snap.png"), "--size", "300x200"]) == 0
+    assert "disp at t = 0, 1 s" in capsys.readouterr().out
+
+
+def test_probe_and_along_plots(files, capsys):
+    run = str(files / "run.h5")
+    assert main(["plot", run, "--probe", "driven_omega", "-o", str(files / "w.png")]) == 0
+    assert _png(files / "w.png").shape == (500, 800, 3)
+    assert main(["plot", run, run, run, "--along", "exx", "--time", "1.0", "--labels",
+                 "C1,C0,chain", "-o", str(files / "cmp.svg")]) == 0
+    svg = (files / "cmp.svg").read_text()
+    assert svg.count("<path") > 10 and all(k in svg for k in ("C1", "C0", "chain"))
+    assert "exx along the arc length, t = 1 s" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--field", "eyy"], "field 'eyy' is not defined for cable2d elements"),
+        (["--probe", "nope"], "no probe 'nope' (probes: driven_omega, tip)"),
+        (["--time", "9"], "time 9 is outside the output times 0 .. 1 s"),
+        (["--field", "exx", "-o", "x.jpg"], "pictures are written as .png"),
+        (["-o", "x.mp4"], "MP4 needs the package 'imageio'"),
+    ],
+)
+def test_errors_are_one_line(files, capsys, argv, message):
+    import importlib.util
+
+    if "mp4" in argv[-1] and importlib.util.find_spec("imageio_ffmpeg") is not None:
+        pytest.skip("imageio-ffmpeg is installed")
+    if "-o" not in argv:
+        argv = [*argv, "-o", str(files / "err.png")]
+    else:
+        argv = [a if a not in ("x.jpg", "x.mp4") else str(files / a) for a in argv]
+    assert main(["plot", str(files / "run.h5"), *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("icada: error: ") and message in err and err.count("\n") == 1
+
+
+def test_two_files_need_a_line_plot(files, capsys):
+    run = str(files / "run.h5")
+    assert main(["plot", run, run, "-o", str(files / "two.png")]) == 2
+    assert "pictures take one file, got 2" in capsys.readouterr().err
