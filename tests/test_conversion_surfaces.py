@@ -171,3 +171,26 @@ def test_surface_refusals():
     rational = BSplineSurface((3, 3), (KU, KV), plate_surface().control_points, weights)
     with pytest.raises(ConversionError, match="rational"):
         convert(model(rational))
+
+
+def test_plate_way_back_is_exact_and_strip_refuses():
+    from icada.conversion.inverse import to_bspline_surface
+
+    s = creased_plate()
+    conv = convert(model(s), kinks="pin")
+    back = to_bspline_surface(conv)
+    for k in range(2):
+        np.testing.assert_allclose(back.knots[k], s.knots[k], atol=1e-15)
+    np.testing.assert_allclose(back.control_points, s.control_points, atol=1e-13)
+    # a rigidly moved configuration comes back as the moved surface
+    rot = Rotation.from_rotvec([0.1, 0.7, -0.3]).as_matrix()
+    moved = to_bspline_surface(conv, conv.mesh.rigidly_moved(rot, [1.0, 0.0, -1.0]))
+    np.testing.assert_allclose(moved.control_points, s.control_points @ rot.T + [1, 0, -1], atol=1e-13)
+    # C2 knot lines come back as double knots (relaxed), same surface
+    p = plate_surface()
+    back = to_bspline_surface(convert(model(p)))
+    assert back.breakpoints(1)[1].tolist() == [2]
+    uv = np.random.default_rng(5).random((50, 2))
+    assert np.abs(back.evaluate(uv[:, 0], uv[:, 1]) - p.evaluate(uv[:, 0], uv[:, 1])).max() < 1e-13
+    with pytest.raises(ConversionError, match="lacks the x²y, x³y"):
+        to_bspline_surface(convert(model(ruled_strip(twist=False))))

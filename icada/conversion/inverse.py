@@ -19,7 +19,7 @@ from icada.geometry import basis as bs
 from icada.geometry.curve import BSplineCurve
 from icada.geometry.model import CadModel, Entity
 
-__all__ = ["to_bsplines", "to_cad_model"]
+__all__ = ["to_bspline_surface", "to_bsplines", "to_cad_model"]
 
 FloatArray = NDArray[np.float64]
 _MULT = {"c2": 1, "c1": 2, "g1": 3, "kink": 3}
@@ -130,3 +130,89 @@ def to_cad_model(conv, e: FloatArray | None = None) -> CadModel:
     ents = tuple(Entity(c.name, c) for c in curves)
     unit = conv.info.get("length_unit", "m")
     return CadModel(conv.file, "json", unit, conv.metres_per_unit, ents)
+
+
+# ------------------------------------------------------------------------------------ surfaces
+def _basis(knots: FloatArray, u: FloatArray) -> FloatArray:
+    return BSplineCurve(3, knots, np.zeros((knots.size - 4, 2))).basis_matrix(u).toarray()
+
+
+def _reduction(bez_knots: FloatArray, knots: FloatArray) -> FloatArray:
+    """``(n_target, n_bezier)`` coefficients map by collocation at the target's Greville points."""
+    grev = np.convolve(knots[1:-1], np.ones(3) / 3, mode="valid")
+    return np.linalg.solve(_basis(knots, grev), _basis(bez_knots, grev))
+
+
+def _direction_knots(breaks: FloatArray, crease: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Bézier-form and target knot vectors (crease breaks multiplicity 3, others 2)."""
+    inner = breaks[1:-1]
+    mult = np.where(np.isin(np.arange(inner.size), crease), 3, 2)
+    end = (np.full(4, breaks[0]), np.full(4, breaks[-1]))
+    return (np.concatenate([end[0], np.repeat(inner, 3), end[1]]),
+            np.concatenate([end[0], np.repeat(inner, mult), end[1]]))
+
+
+def to_bspline_surface(conv, e: FloatArray | None = None):
+    """Exact bicubic B-spline surface of a converted plate mesh (model units).
+
+    Interior knot lines come back with multiplicity 2 (shared nodes) or 3 (creases).
+
+    Raises
+    ------
+    ConversionError
+        The mesh is not a plate (the reduced beam3d strip of thesis §3.2 lacks x²y, x³y and
+        cubiclinear strips are not handled), or ``e`` has the wrong size.
+    """
+    from icada.geometry.surface import BSplineSurface
+
+    mesh = conv.mesh
+    parts = conv.info.get("surface")
+    if parts is None or mesh.element.name != "plate":
+        why = ("the reduced beam3d strip (thesis §3.2) lacks the x²y, x³y terms of a B-spline surface"
+               if conv.reduced else f"element {mesh.element.name} is not a plate")
+        raise ConversionError(f"{conv.file}: no B-spline surface for this mesh: {why}")
+    e = mesh.e0 if e is None else np.asarray(e, dtype=float)
+    if e.shape != (mesh.n_coordinates,):
+        raise ConversionError(f"{conv.file}: configuration must have {mesh.n_coordinates} coordinates, got {e.shape}")
+    nodes = e.reshape(mesh.nodes.shape)[mesh.connectivity]  # (n_el, 4 corners, 4 kinds, 3)
+    bu, bv = parts.breaks
+    nsu, nsv = bu.size - 1, bv.size - 1
+    a, b = mesh.sizes[:, 0, None], mesh.sizes[:, 1, None]
+    # E[α, β]: α over (value A, slope A, value B, slope B) in x, β likewise in y; corners A B C D
+    corner = {(0, 0): 0, (1, 0): 1, (1, 1): 2, (0, 1): 3}
+    E = np.zeros((mesh.n_elements, 4, 4, 3))
+    for (sx, sy), c in corner.items():
+        for kind, (dx, dy) in enumerate(((0, 0), (1, 0), (0, 1), (1, 1))):
+            E[:, 2 * sx + dx, 2 * sy + dy] = nodes[:, c, kind]
+    ta = _bezier_T(a)
+    tb = _bezier_T(b)
+    patch = np.einsum("eai,eijd,ebj->eabd", ta, E, tb)  # P = T_a E T_bᵀ
+    net = np.zeros((3 * nsu + 1, 3 * nsv + 1, 3))
+    eu, ev = np.divmod(np.arange(mesh.n_elements), nsv)
+    iu = 3 * eu[:, None] + np.arange(4)
+    iv = 3 * ev[:, None] + np.arange(4)
+    net[iu[:, :, None], iv[:, None, :]] = patch
+    crease_u = [k for k in range(nsu - 1) if any(abs(p[2] - bu[k + 1]) < 1e-12 for p in parts.pairs)]
+    ku_bez, ku = _direction_knots(bu, np.array(crease_u, dtype=int))
+    kv_bez, kv = _direction_knots(bv, np.array([], dtype=int))
+    qu, qv = _reduction(ku_bez, ku), _reduction(kv_bez, kv)
+    cps = np.einsum("ia,abd,jb->ijd", qu, net, qv) / conv.metres_per_unit
+    if conv.info.get("dims", [3])[0] == 2:
+        cps = cps[..., :2]
+    out = BSplineSurface((3, 3), (ku, kv), cps)
+    bez = BSplineSurface((3, 3), (ku_bez, kv_bez), net[..., : cps.shape[2]] / conv.metres_per_unit)
+    uu, vv = [g.ravel() for g in np.meshgrid(np.linspace(bu[0], bu[-1], 23), np.linspace(bv[0], bv[-1], 19))]
+    if np.abs(out.evaluate(uu, vv) - bez.evaluate(uu, vv)).max() > 1e-9 * max(np.abs(cps).max(), 1e-300):
+        raise ConversionError(f"{conv.file}: the configuration is not C1 across the shared knot lines")
+    return out
+
+
+def _bezier_T(size: FloatArray) -> FloatArray:
+    """Per element ``(n_el, 4, 4)``: Bézier points from [f(0), f_x(0), f(1), f_x(1)] (reference §1.1)."""
+    t = np.zeros((size.shape[0], 4, 4))
+    s = size[:, 0] / 3
+    t[:, 0, 0] = 1
+    t[:, 1, 0], t[:, 1, 1] = 1, s
+    t[:, 2, 2], t[:, 2, 3] = 1, -s
+    t[:, 3, 2] = 1
+    return t
