@@ -1,4 +1,4 @@
-"""Curve conversion B-spline -> ANCF: DOF counts, invertible maps, reproduction, constraints, mass."""
+"""Curve conversion B-spline -> ANCF: DOF counts, invertible maps, reproduction, joints, mass."""
 
 from __future__ import annotations
 
@@ -20,7 +20,9 @@ N_CP = len(KNOTS) - 4
 
 
 def model(*curves, mpu=1.0, unit="m"):
-    return CadModel("test", "json", unit, mpu, tuple(Entity(f"c{i}", c) for i, c in enumerate(curves)))
+    return CadModel(
+        "test", "json", unit, mpu, tuple(Entity(f"c{i}", c) for i, c in enumerate(curves))
+    )
 
 
 def wiggly(d, knots=KNOTS):
@@ -72,7 +74,9 @@ def test_scale_gives_mean_unit_gradient_and_shared_gradients():
     np.testing.assert_allclose(m.sizes.sum(), c.length(), rtol=1e-12)
     # r_x at each element's start node is C'(u)/c (right-sided at the kink, as the curve evaluates)
     starts = m.segments.breaks[:-1]
-    np.testing.assert_allclose(m.rx[m.conn[:, 0]], c.derivatives(starts, 1)[1] / m.scale, atol=1e-12)
+    np.testing.assert_allclose(
+        m.rx[m.conn[:, 0]], c.derivatives(starts, 1)[1] / m.scale, atol=1e-12
+    )
     # c = length / parameter length makes the length-average of |r_x| exactly one
     xg, wg = np.polynomial.legendre.leggauss(12)
     x = np.zeros((m.sizes.size, 12, 3))
@@ -109,16 +113,22 @@ def test_lower_degree_is_elevated_exactly():
     assert np.abs(r - quad.evaluate(u)).max() < 1e-13
     line = BSplineCurve(1, [0, 0, 1, 2, 3, 3], [[0, 0, 0], [1, 0, 0], [1, 1, 0], [1, 1, 1]])
     conv = convert(model(line), kinks="pin")
-    assert conv.element == "cable3d" and conv.mesh.n_dof == 3 * line.elevate_degree(2).n_control_points
+    assert (
+        conv.element == "cable3d" and conv.mesh.n_dof == 3 * line.elevate_degree(2).n_control_points
+    )
     r, u = mesh_points(conv, 0, 5)
     assert np.abs(r - line.evaluate(u)).max() < 1e-14
 
 
 def circle(radius=1.0):
     s = np.sqrt(0.5)
-    pts = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1], [1, 0]]) * radius
-    return BSplineCurve(2, [0, 0, 0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1, 1, 1], pts,
-                        [1, s, 1, s, 1, s, 1, s, 1])
+    pts = (
+        np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1], [1, 0]])
+        * radius
+    )
+    return BSplineCurve(
+        2, [0, 0, 0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1, 1, 1], pts, [1, s, 1, s, 1, s, 1, s, 1]
+    )
 
 
 def radial_error(conv, radius):
@@ -197,7 +207,9 @@ def test_constraints_and_strain_invariant_under_rigid_motion(d, element, kinks, 
     if kinks == "eb_pin":
         # Eq. 4.2 equates one global component of r_x: a planar chain pinned about z, invariant
         # under the motions of its plane (rotations about z)
-        curve = BSplineCurve(3, curve.knots, np.column_stack([curve.control_points[:, :2], np.zeros(N_CP)]))
+        curve = BSplineCurve(
+            3, curve.knots, np.column_stack([curve.control_points[:, :2], np.zeros(N_CP)])
+        )
         rot = np.eye(3)
         rot[:2, :2] = rotation(2)
         element = "cable3d"
@@ -209,21 +221,25 @@ def test_constraints_and_strain_invariant_under_rigid_motion(d, element, kinks, 
     assert mesh.constraints.residual(e) < 1e-13 * scale
     x = np.array([[0.0, 0, 0], [0.37, 0, 0], [0.81, 0, 0]])
     xs = x[None] * np.concatenate([mesh.sizes[:, None, None], np.ones((mesh.n_elements, 1, 2))], 2)
-    strain = kin.green_lagrange(mesh.element, mesh.element_coordinates(e), mesh.element_coordinates(),
-                                mesh.sizes, xs)
+    strain = kin.green_lagrange(
+        mesh.element, mesh.element_coordinates(e), mesh.element_coordinates(), mesh.sizes, xs
+    )
     assert np.abs(strain).max() < 1e-12
     # a non-rigid change of one independent coordinate does strain it
     q = mesh.q0.copy()
     q[3] += 0.05
     e_def = mesh.constraints.expand(q)
-    strain = kin.green_lagrange(mesh.element, mesh.element_coordinates(e_def), mesh.element_coordinates(),
-                                mesh.sizes, xs)
+    strain = kin.green_lagrange(
+        mesh.element, mesh.element_coordinates(e_def), mesh.element_coordinates(), mesh.sizes, xs
+    )
     assert np.abs(strain).max() > 1e-4
 
 
 def test_g1_break_of_3d_cable_is_tangent_pin():
     # C0 knot with collinear one-sided tangents of different speed
-    pts = np.array([[0, 0, 0], [1, 0, 0.1], [2, 0.5, 0.2], [3, 1, 0.3], [5, 2, 0.5], [6, 3, 1], [7, 3, 2]])
+    pts = np.array(
+        [[0, 0, 0], [1, 0, 0.1], [2, 0.5, 0.2], [3, 1, 0.3], [5, 2, 0.5], [6, 3, 1], [7, 3, 2]]
+    )
     conv = convert(model(BSplineCurve(3, [0, 0, 0, 0, 1, 1, 1, 2, 2, 2, 2], pts)), kinks="error")
     assert conv.element == "cable3d" and [j.kind for j in conv.mesh.joints] == ["spatial_pin"]
     # r_x,j = s r_x,i with the reference speed ratio s: three conditions, one more than the
@@ -242,8 +258,20 @@ def test_mass_matrix_closed_form_and_control_point_form():
     # closed form: rho A l/420 [[156, 22l, 54, -13l], ...] per element, ⊗ I2
     ref = np.zeros_like(m)
     for k, l in enumerate(mesh.sizes):
-        mh = rho * sec.area * l / 420 * np.array([[156, 22 * l, 54, -13 * l], [22 * l, 4 * l * l, 13 * l, -3 * l * l],
-                                                  [54, 13 * l, 156, -22 * l], [-13 * l, -3 * l * l, -22 * l, 4 * l * l]])
+        mh = (
+            rho
+            * sec.area
+            * l
+            / 420
+            * np.array(
+                [
+                    [156, 22 * l, 54, -13 * l],
+                    [22 * l, 4 * l * l, 13 * l, -3 * l * l],
+                    [54, 13 * l, 156, -22 * l],
+                    [-13 * l, -3 * l * l, -22 * l, 4 * l * l],
+                ]
+            )
+        )
         idx = mesh.dof_map[k]
         ref[np.ix_(idx, idx)] += np.kron(mh, np.eye(2))
     np.testing.assert_allclose(m, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
@@ -271,7 +299,9 @@ def test_t_junction_splits_the_through_curve():
     through = BSplineCurve(3, [0, 0, 0, 0, 1, 1, 1, 1], [[0, 0], [1, 0.5], [2, 0.5], [3, 0]])
     u = 0.37
     foot = through.evaluate(u)
-    branch = BSplineCurve(3, [0, 0, 0, 0, 1, 1, 1, 1], foot + np.array([[0, 0], [0.1, -0.5], [0.2, -1], [0, -1.5]]))
+    branch = BSplineCurve(
+        3, [0, 0, 0, 0, 1, 1, 1, 1], foot + np.array([[0, 0], [0.1, -0.5], [0.2, -1], [0, -1.5]])
+    )
     for option, joint in (("structural", "rigid"), ("pin", "pin")):
         conv = convert(model(through, branch), junctions=option)
         m0 = conv.entities[0]
@@ -309,8 +339,11 @@ def test_nurbs_needs_a_tolerance_and_3d_curve_refuses_cable2d():
         convert(model(circle()), tol=1e-300)
 
 
-@pytest.mark.xfail(strict=True, reason="solver/constraints.py eliminates each C2 joint through r_x of the far "
-                   "node: the recurrence has the root -2-sqrt(3), so B grows like 3.73^n (reported)")
+@pytest.mark.xfail(
+    strict=True,
+    reason="solver/constraints.py eliminates each C2 joint through r_x of the far "
+    "node: the recurrence has the root -2-sqrt(3), so B grows like 3.73^n (reported)",
+)
 def test_long_c2_chain_constraints_stay_accurate():
     n = 40
     knots = np.concatenate([[0.0] * 4, np.linspace(0, 1, n - 2)[1:-1], [1.0] * 4])

@@ -1,4 +1,4 @@
-"""The way back: ANCF mesh (reference or deformed) -> exact B-spline, and CAD -> mesh -> CAD files."""
+"""The way back: ANCF mesh (reference or deformed) -> exact B-spline; CAD -> mesh -> CAD files."""
 
 from __future__ import annotations
 
@@ -18,7 +18,9 @@ KNOTS = np.array([0, 0, 0, 0, 0.15, 0.3, 0.3, 0.5, 0.7, 0.7, 0.7, 0.85, 1, 1, 1,
 
 
 def model(*curves, mpu=1.0, unit="m"):
-    return CadModel("rt", "json", unit, mpu, tuple(Entity(f"c{i}", c) for i, c in enumerate(curves)))
+    return CadModel(
+        "rt", "json", unit, mpu, tuple(Entity(f"c{i}", c) for i, c in enumerate(curves))
+    )
 
 
 def curve(d):
@@ -26,8 +28,15 @@ def curve(d):
     return BSplineCurve(3, KNOTS, np.cumsum(RNG.normal(size=(n, d)), axis=0))
 
 
-@pytest.mark.parametrize("d,kinks,element", [(2, "pin", "auto"), (2, "structural", "auto"),
-                                              (3, "pin", "auto"), (3, "structural", "beam3d")])
+@pytest.mark.parametrize(
+    "d,kinks,element",
+    [
+        (2, "pin", "auto"),
+        (2, "structural", "auto"),
+        (3, "pin", "auto"),
+        (3, "structural", "beam3d"),
+    ],
+)
 def test_round_trip_is_exact_for_cubic_input(d, kinks, element):
     c = curve(d)
     conv = convert(model(c, mpu=0.001, unit="mm"), kinks=kinks, element=element)
@@ -53,14 +62,17 @@ def test_deformed_configuration_converts_back():
     mesh = conv.mesh
     rot = Rotation.from_rotvec([0.2, 0.4, -1.1]).as_matrix()
     (moved,) = to_bsplines(conv, mesh.rigidly_moved(rot, [1.0, 2.0, 3.0]))
-    np.testing.assert_allclose(moved.control_points, c.control_points @ rot.T + [1, 2, 3], atol=1e-12)
+    np.testing.assert_allclose(
+        moved.control_points, c.control_points @ rot.T + [1, 2, 3], atol=1e-12
+    )
     # any q (not just rigid motions): the spline space of the joints contains the deformed mesh
     q = mesh.q0 + 0.01 * RNG.normal(size=mesh.n_dof)
     (bent,) = to_bsplines(conv, mesh.constraints.expand(q))
     assert bent.n_control_points == c.n_control_points
     # and its control points are the inverse map of q
-    np.testing.assert_allclose(bent.control_points.ravel(),
-                               np.linalg.solve(conv.map_q.toarray(), q), atol=1e-10)
+    np.testing.assert_allclose(
+        bent.control_points.ravel(), np.linalg.solve(conv.map_q.toarray(), q), atol=1e-10
+    )
 
 
 def test_configuration_violating_c2_is_refused():
@@ -105,7 +117,9 @@ def test_round_trip_through_cad_writers(tmp_path, suffix):
 def test_structural_t_junction_has_no_bspline():
     through = BSplineCurve(3, [0, 0, 0, 0, 1, 1, 1, 1], [[0, 0], [1, 0.5], [2, 0.5], [3, 0]])
     foot = through.evaluate(0.4)
-    branch = BSplineCurve(3, [0, 0, 0, 0, 1, 1, 1, 1], foot + np.array([[0, 0], [0, -0.5], [0, -1], [0, -1.5]]))
+    branch = BSplineCurve(
+        3, [0, 0, 0, 0, 1, 1, 1, 1], foot + np.array([[0, 0], [0, -0.5], [0, -1], [0, -1.5]])
+    )
     conv = convert(model(through, branch))
     with pytest.raises(ConversionError, match="T-junction"):
         to_bsplines(conv)

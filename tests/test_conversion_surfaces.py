@@ -1,4 +1,4 @@
-"""Surface conversion: bicubic plates, cubic×linear strips (cubiclinear, reduced beam3d), creases."""
+"""Surface conversion: bicubic plates, cubic×linear strips (cubiclinear, beam3d), creases."""
 
 from __future__ import annotations
 
@@ -25,7 +25,9 @@ def model(s, mpu=1.0):
 def plate_surface():
     u = np.linspace(0, 2, 6)[:, None]
     v = np.linspace(0, 1, 5)[None, :]
-    net = np.stack(np.broadcast_arrays(u, v, 0.3 * np.sin(u + 2 * v)), axis=-1) + 0.05 * RNG.random((6, 5, 3))
+    net = np.stack(np.broadcast_arrays(u, v, 0.3 * np.sin(u + 2 * v)), axis=-1) + 0.05 * RNG.random(
+        (6, 5, 3)
+    )
     return BSplineSurface((3, 3), (KU, KV), net)
 
 
@@ -51,7 +53,9 @@ def mesh_vs_geomdl(conv, s, n=6):
     eu, ev = np.divmod(np.arange(mesh.n_elements), bv.size - 1)
     u = bu[eu][:, None] + np.diff(bu)[eu][:, None] * st[:, 0]
     v = bv[ev][:, None] + np.diff(bv)[ev][:, None] * st[:, 1]
-    ref = np.array(geomdl_surface(s).evaluate_list(np.column_stack([u.ravel(), v.ravel()]).tolist()))
+    ref = np.array(
+        geomdl_surface(s).evaluate_list(np.column_stack([u.ravel(), v.ravel()]).tolist())
+    )
     return np.abs(r.reshape(-1, 3) - ref).max()
 
 
@@ -81,7 +85,7 @@ def test_plate_mass_closed_form_and_control_point_form():
     amat = conv.map_e.toarray()
     cu, cv = conv.info["surface"].scales
     gram = []
-    for k, kn in enumerate(s.knots):
+    for kn in s.knots:
         from icada.geometry import BSplineCurve
 
         curve = BSplineCurve(3, kn, np.zeros((len(kn) - 4, 2)))
@@ -99,7 +103,9 @@ def test_plate_mass_closed_form_and_control_point_form():
 def ruled_strip(twist):
     u = np.linspace(0, 3, 5)
     a = np.column_stack([u, 0.4 * np.sin(u), 0 * u])
-    g = np.array([0, 1 / 6, 1 / 2, 5 / 6, 1])  # Greville abscissae: these coefficients are linear in u
+    g = np.array(
+        [0, 1 / 6, 1 / 2, 5 / 6, 1]
+    )  # Greville abscissae: these coefficients are linear in u
     width = np.column_stack([0 * u, 0 * u + 0.3, 0.3 * g])  # strip condition
     if twist:
         width = width + np.column_stack([0 * u, 0 * u, 0.2 * np.sin(2 * u)])
@@ -130,7 +136,9 @@ def test_strip_condition_selects_reduced_beam3d():
     conv = convert(model(twisted))
     assert conv.element == "cubiclinear" and not conv.reduced
     assert strip_error(conv, twisted) < 1e-12
-    np.testing.assert_allclose(conv.map_e @ twisted.control_points.ravel(), conv.mesh.e0, atol=1e-14)
+    np.testing.assert_allclose(
+        conv.map_e @ twisted.control_points.ravel(), conv.mesh.e0, atol=1e-14
+    )
     with pytest.raises(ConversionError, match="r_y is not linear"):
         convert(model(twisted), element="beam3d")
     # the reduced beam misses the x²y, x³y terms: forcing it on the twisted strip would be wrong
@@ -143,7 +151,9 @@ def creased_plate():
     v = np.linspace(0, 1, 4)[None, :]
     z = np.where(u <= 1.0, 0.0, (u - 1.0) * 0.8) + 0 * v
     net = np.stack(np.broadcast_arrays(u, v, z), axis=-1)
-    return BSplineSurface((3, 3), ([0, 0, 0, 0, 0.5, 0.5, 0.5, 1, 1, 1, 1], [0, 0, 0, 0, 1, 1, 1, 1]), net)
+    return BSplineSurface(
+        (3, 3), ([0, 0, 0, 0, 0.5, 0.5, 0.5, 1, 1, 1, 1], [0, 0, 0, 0, 1, 1, 1, 1]), net
+    )
 
 
 def test_crease_pin_keeps_r_and_r_y_and_is_invariant():
@@ -159,8 +169,13 @@ def test_crease_pin_keeps_r_and_r_y_and_is_invariant():
     e = mesh.rigidly_moved(rot, [0.1, 0.2, 0.3])
     assert mesh.constraints.residual(e) < 1e-13
     x = np.array([[0.1, 0.2, 0], [0.3, 0.05, 0]])
-    strain = kin.green_lagrange(mesh.element, mesh.element_coordinates(e), mesh.element_coordinates(),
-                                mesh.sizes, np.broadcast_to(x, (mesh.n_elements, 2, 3)))
+    strain = kin.green_lagrange(
+        mesh.element,
+        mesh.element_coordinates(e),
+        mesh.element_coordinates(),
+        mesh.sizes,
+        np.broadcast_to(x, (mesh.n_elements, 2, 3)),
+    )
     assert np.abs(strain).max() < 1e-12
 
 
@@ -185,7 +200,9 @@ def test_plate_way_back_is_exact_and_strip_refuses():
     # a rigidly moved configuration comes back as the moved surface
     rot = Rotation.from_rotvec([0.1, 0.7, -0.3]).as_matrix()
     moved = to_bspline_surface(conv, conv.mesh.rigidly_moved(rot, [1.0, 0.0, -1.0]))
-    np.testing.assert_allclose(moved.control_points, s.control_points @ rot.T + [1, 0, -1], atol=1e-13)
+    np.testing.assert_allclose(
+        moved.control_points, s.control_points @ rot.T + [1, 0, -1], atol=1e-13
+    )
     # C2 knot lines come back as double knots (relaxed), same surface
     p = plate_surface()
     back = to_bspline_surface(convert(model(p)))

@@ -12,8 +12,20 @@ import pytest
 from icada.cli import main
 from solver.mesh import Mesh
 
-KEYS = {"file", "element", "n_elements", "n_nodes", "n_coordinates", "n_dof", "geometry_error", "exact",
-        "tolerance", "constraints", "junctions", "flags"}
+KEYS = {
+    "file",
+    "element",
+    "n_elements",
+    "n_nodes",
+    "n_coordinates",
+    "n_dof",
+    "geometry_error",
+    "exact",
+    "tolerance",
+    "constraints",
+    "junctions",
+    "flags",
+}
 
 
 def run_json(capsys, *argv):
@@ -23,13 +35,19 @@ def run_json(capsys, *argv):
     return json.loads(out)
 
 
-@pytest.mark.parametrize("name", ["belt.json", "belt.dxf", "chain.json", "chain.3dm", "tframe.json", "circle.json"])
+@pytest.mark.parametrize(
+    "name", ["belt.json", "belt.dxf", "chain.json", "chain.3dm", "tframe.json", "circle.json"]
+)
 def test_samples_json(tmp_path, capsys, name):
     out = tmp_path / "m.h5"
     s = run_json(capsys, f"samples/{name}", "-o", str(out), "--tol", "1e-5")
     assert set(s) == KEYS
     mesh = Mesh.load(out)
-    assert (s["n_dof"], s["n_nodes"], s["n_elements"]) == (mesh.n_dof, mesh.n_nodes, mesh.n_elements)
+    assert (s["n_dof"], s["n_nodes"], s["n_elements"]) == (
+        mesh.n_dof,
+        mesh.n_nodes,
+        mesh.n_elements,
+    )
     assert s["n_coordinates"] == mesh.n_coordinates
     assert s["element"] == mesh.element.name == "cable2d"
     if name.startswith("circle"):
@@ -45,10 +63,17 @@ def test_expected_numbers(tmp_path, capsys):
     assert relaxed["n_dof"] == 4 * 8 and relaxed["constraints"] == {"c1": 8}
     chain = run_json(capsys, "samples/chain.json", "-o", str(tmp_path / "c.h5"), "--kinks", "pin")
     assert chain["n_dof"] == 2 * 10 and chain["constraints"] == {"pin": 2}
-    beam = run_json(capsys, "samples/chain.json", "-o", str(tmp_path / "c.h5"), "--element", "beam3d")
+    beam = run_json(
+        capsys, "samples/chain.json", "-o", str(tmp_path / "c.h5"), "--element", "beam3d"
+    )
     assert beam["element"] == "beam3d" and beam["constraints"] == {"rigid": 2}
-    frame = run_json(capsys, "samples/tframe.json", "-o", str(tmp_path / "t.h5"), "--junctions", "pin")
-    assert sorted(j["joint"] for j in frame["junctions"]) == ["pin", "rigid"]  # the smooth pair stays rigid
+    frame = run_json(
+        capsys, "samples/tframe.json", "-o", str(tmp_path / "t.h5"), "--junctions", "pin"
+    )
+    assert sorted(j["joint"] for j in frame["junctions"]) == [
+        "pin",
+        "rigid",
+    ]  # the smooth pair stays rigid
 
 
 def test_surface_samples(tmp_path, capsys):
@@ -97,7 +122,20 @@ def test_output_suffix_and_table(tmp_path, capsys):
 
 
 def test_subprocess_entry_point(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "icada.cli", "convert", "samples/belt.json", "-o",
-                          str(tmp_path / "m.h5"), "--json"], capture_output=True, text=True, check=False)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "icada.cli",
+            "convert",
+            "samples/belt.json",
+            "-o",
+            str(tmp_path / "m.h5"),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["n_dof"] == 16

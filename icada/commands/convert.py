@@ -19,23 +19,40 @@ def add_parser(subparsers) -> None:
         "convert",
         help="convert the B-spline/NURBS curves of a CAD file to an ANCF mesh (HDF5)",
         description="Convert CAD curves to an ANCF mesh by linear transformation (exact for cubic "
-        "and lower-degree B-splines, within --tol for NURBS and higher degrees) and write it to HDF5.",
+        "and lower-degree B-splines, within --tol for NURBS and higher degrees) and write it "
+        "to HDF5.",
     )
     p.add_argument("file", help="CAD file: .step/.stp, .iges/.igs, .brep, .3dm, .dxf or .json")
-    p.add_argument("-o", "--output", required=True, metavar="MESH.h5", help="mesh file to write (atomic)")
-    p.add_argument("--element", default="auto", choices=_ELEMENTS,
-                   help="element type (auto: fewest coordinates that represent the geometry)")
-    p.add_argument("--tol", type=positive_metres, default=None, metavar="T",
-                   help="geometric tolerance in metres for NURBS and degree > 3 curves")
+    p.add_argument(
+        "-o", "--output", required=True, metavar="MESH.h5", help="mesh file to write (atomic)"
+    )
+    p.add_argument(
+        "--element",
+        default="auto",
+        choices=_ELEMENTS,
+        help="element type (auto: fewest coordinates that represent the geometry)",
+    )
+    p.add_argument(
+        "--tol",
+        type=positive_metres,
+        default=None,
+        metavar="T",
+        help="geometric tolerance in metres for NURBS and degree > 3 curves",
+    )
     p.add_argument("--kinks", default="structural", choices=_JOINTS, help="joint model at C0 kinks")
-    p.add_argument("--junctions", default="structural", choices=_JOINTS,
-                   help="joint model where curves meet")
-    p.add_argument("--relax-c2", action="store_true", help="C2 knots become plain C1 nodes (more DOF)")
-    p.add_argument("--json", action="store_true", help="print exactly one JSON object (docs/conversion.md)")
+    p.add_argument(
+        "--junctions", default="structural", choices=_JOINTS, help="joint model where curves meet"
+    )
+    p.add_argument(
+        "--relax-c2", action="store_true", help="C2 knots become plain C1 nodes (more DOF)"
+    )
+    p.add_argument(
+        "--json", action="store_true", help="print exactly one JSON object (docs/conversion.md)"
+    )
 
 
 def positive_metres(text: str) -> float:
-    """argparse type: a positive finite float (argparse turns the ValueError into a one-line error)."""
+    """argparse type: a positive finite float (argparse makes the ValueError one line)."""
     value = float(text)
     if not (math.isfinite(value) and value > 0):
         raise ValueError(text)
@@ -52,8 +69,14 @@ def run(args: argparse.Namespace) -> int:
     if not str(args.output).endswith((".h5", ".hdf5")):
         raise ConversionError(f"output {args.output}: the mesh file must end in .h5 or .hdf5")
     model = read(args.file)
-    conv = convert(model, element=args.element, tol=args.tol, kinks=args.kinks,
-                   junctions=args.junctions, relax_c2=args.relax_c2)
+    conv = convert(
+        model,
+        element=args.element,
+        tol=args.tol,
+        kinks=args.kinks,
+        junctions=args.junctions,
+        relax_c2=args.relax_c2,
+    )
     try:
         conv.mesh.save(args.output)
     except (OSError, SolverError) as exc:
@@ -75,7 +98,8 @@ def _table(s: dict, output: str) -> str:
         f"  coordinates    {s['n_coordinates']}   dof after constraints {s['n_dof']}",
         f"  geometry error {s['geometry_error']:.3e} m ({'exact' if s['exact'] else 'approximate'}"
         + (f", tol {s['tolerance']:g} m)" if s["tolerance"] is not None else ")"),
-        "  constraints    " + (", ".join(f"{k} {v}" for k, v in s["constraints"].items()) or "none"),
+        "  constraints    "
+        + (", ".join(f"{k} {v}" for k, v in s["constraints"].items()) or "none"),
     ]
     for j in s["junctions"]:
         lines.append(f"  junction       {j['kind']} {' / '.join(j['entities'])} -> {j['joint']}")

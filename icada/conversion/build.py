@@ -1,10 +1,10 @@
-"""``convert(model, ...)``: a CAD model's curves -> one ANCF mesh with joints and the CAD -> mesh map.
+"""``convert(model, ...)``: a CAD model's curves -> one ANCF mesh with joints and the CAD->mesh map.
 
 Pipeline per entity: lengths to metres, cubic Bézier chain (exact or within ``tol``), one global
 scale ``c = length / parameter length``, nodes shared where the chain is C¹, C² joints (Eq. 2.10)
 where it is C², and user-chosen joints at kinks. Junctions between entities come from
-:func:`icada.analysis.junctions.find_junctions`; a branch end on another curve's interior splits that
-curve there (knot insertion) and is joined to the new node.
+:func:`icada.analysis.junctions.find_junctions`; a branch end on another curve's interior splits
+that curve there (knot insertion) and is joined to the new node.
 """
 
 from __future__ import annotations
@@ -90,23 +90,34 @@ class Conversion:
         """The ``icada convert --json`` object (docs/conversion.md)."""
         m = self.mesh
         return {
-            "file": self.file, "element": self.element, "n_elements": int(m.n_elements),
-            "n_nodes": int(m.n_nodes), "n_coordinates": int(m.n_coordinates), "n_dof": int(m.n_dof),
-            "geometry_error": float(self.geometry_error), "exact": bool(self.exact),
-            "tolerance": self.tolerance, "constraints": self.constraint_counts(),
-            "junctions": list(self.junctions), "flags": list(self.flags),
+            "file": self.file,
+            "element": self.element,
+            "n_elements": int(m.n_elements),
+            "n_nodes": int(m.n_nodes),
+            "n_coordinates": int(m.n_coordinates),
+            "n_dof": int(m.n_dof),
+            "geometry_error": float(self.geometry_error),
+            "exact": bool(self.exact),
+            "tolerance": self.tolerance,
+            "constraints": self.constraint_counts(),
+            "junctions": list(self.junctions),
+            "flags": list(self.flags),
         }
 
 
 # ------------------------------------------------------------------------------------ options
 def _check_options(element: str, tol: float | None, kinks: str, junctions: str) -> None:
     if element not in ELEMENT_CHOICES:
-        raise ConversionError(f"element {element!r} is unknown (expected one of {', '.join(ELEMENT_CHOICES)})")
+        raise ConversionError(
+            f"element {element!r} is unknown (expected one of {', '.join(ELEMENT_CHOICES)})"
+        )
     if tol is not None and not (np.isfinite(tol) and tol > 0):
         raise ConversionError(f"tolerance must be a positive length in metres, got {tol!r}")
     for key, v in (("kinks", kinks), ("junctions", junctions)):
         if v not in JOINT_MODELS:
-            raise ConversionError(f"{key} {v!r} is unknown (expected one of {', '.join(JOINT_MODELS)})")
+            raise ConversionError(
+                f"{key} {v!r} is unknown (expected one of {', '.join(JOINT_MODELS)})"
+            )
 
 
 def _planar_z(curves: list[BSplineCurve], tol: float) -> float | None:
@@ -125,9 +136,16 @@ def _prepared(model, planar: bool) -> list[BSplineCurve]:
     out = []
     for ent in model.entities:
         c = ent.geometry
-        pts = c.control_points[:, :2] if planar else np.pad(c.control_points, ((0, 0), (0, 3 - c.dim)))
-        out.append(BSplineCurve(c.degree, c.knots, pts * model.metres_per_unit, c.weights,
-                                c.periodic, ent.id))
+        pts = (
+            c.control_points[:, :2]
+            if planar
+            else np.pad(c.control_points, ((0, 0), (0, 3 - c.dim)))
+        )
+        out.append(
+            BSplineCurve(
+                c.degree, c.knots, pts * model.metres_per_unit, c.weights, c.periodic, ent.id
+            )
+        )
     return out
 
 
@@ -166,14 +184,38 @@ def _junction_records(groups, meshes, index, option):
         members = sorted(g.members, key=lambda m: m.at != "interior")  # a through-curve is the hub
         hub = members[0]
         for m in members[1:]:
-            ang = 180.0 - float(np.degrees(np.arccos(np.clip(
-                np.dot(hub.away, m.away) / max(np.linalg.norm(hub.away) * np.linalg.norm(m.away), 1e-300),
-                -1, 1)))) if hub.at != "interior" else 90.0
+            ang = (
+                180.0
+                - float(
+                    np.degrees(
+                        np.arccos(
+                            np.clip(
+                                np.dot(hub.away, m.away)
+                                / max(np.linalg.norm(hub.away) * np.linalg.norm(m.away), 1e-300),
+                                -1,
+                                1,
+                            )
+                        )
+                    )
+                )
+                if hub.at != "interior"
+                else 90.0
+            )
             smooth = hub.at != "interior" and ang <= ANGLE_TOL_DEG
             kind = "smooth" if smooth else g.kind
             where = f"junction {hub.entity}:{hub.at} - {m.entity}:{m.at}"
-            out.append((index[hub.entity], _member_node(meshes[index[hub.entity]], hub),
-                        index[m.entity], _member_node(meshes[index[m.entity]], m), kind, ang, where, g))
+            out.append(
+                (
+                    index[hub.entity],
+                    _member_node(meshes[index[hub.entity]], hub),
+                    index[m.entity],
+                    _member_node(meshes[index[m.entity]], m),
+                    kind,
+                    ang,
+                    where,
+                    g,
+                )
+            )
     return out
 
 
@@ -203,7 +245,7 @@ def convert(
     tol : float, optional
         Geometric tolerance in metres for curves without an exact cubic mesh (NURBS, degree > 3).
     kinks, junctions : str
-        Joint model at C⁰ kinks / at junctions between entities (see :mod:`icada.conversion.joints`).
+        Joint model at C⁰ kinks / at junctions between entities (:mod:`icada.conversion.joints`).
     relax_c2 : bool
         Convert C² knots to plain shared C¹ nodes (no Eq. 2.10 constraint; more DOF).
     section : solver.elements.Section, optional
@@ -230,8 +272,10 @@ def convert(
     surf = [e.id for e in model.entities if e.kind != "curve"]
     if surf:
         if len(model.entities) > 1:
-            raise ConversionError(f"{label}: entity {surf[0]}: a surface converts on its own; the model has "
-                                  f"{len(model.entities)} entities (junctions of surfaces are not supported)")
+            raise ConversionError(
+                f"{label}: entity {surf[0]}: a surface converts on its own; the model has "
+                f"{len(model.entities)} entities (junctions of surfaces are not supported)"
+            )
         from icada.conversion.surface_mesh import convert_surface
 
         return convert_surface(model, element, kinks, thickness)
@@ -239,9 +283,17 @@ def convert(
         raise ConversionError(f"{label}: element {element} is for surfaces; the model holds curves")
     diag_m = max(model.diagonal_m, 1e-300)
     plane_z = _planar_z([e.geometry for e in model.entities], POINT_TOL * model.diagonal)
-    dim = 2 if element in ("cable2d", "beam2d") else 3 if element != "auto" else (2 if plane_z is not None else 3)
+    dim = (
+        2
+        if element in ("cable2d", "beam2d")
+        else 3
+        if element != "auto"
+        else (2 if plane_z is not None else 3)
+    )
     if dim == 2 and plane_z is None:
-        raise ConversionError(f"{label}: element {element} needs planar curves (z = const); use cable3d or beam3d")
+        raise ConversionError(
+            f"{label}: element {element} needs planar curves (z = const); use cable3d or beam3d"
+        )
     curves = _prepared(model, dim == 2)
     groups = _junction_groups(model) if len(model.entities) > 1 else []
     splits = _splits(groups)
@@ -256,8 +308,21 @@ def convert(
     index = {m.id: k for k, m in enumerate(meshes)}
     jrec = _junction_records(groups, meshes, index, junctions)
     el_name = _choose_element(element, dim, meshes, jrec, kinks, junctions)
-    return _assemble(model, el_name, dim, curves, meshes, jrec, kinks, junctions, tol, section, axis,
-                     plane_z if dim == 2 else None, relax_c2)
+    return _assemble(
+        model,
+        el_name,
+        dim,
+        curves,
+        meshes,
+        jrec,
+        kinks,
+        junctions,
+        tol,
+        section,
+        axis,
+        plane_z if dim == 2 else None,
+        relax_c2,
+    )
 
 
 def _choose_element(element, dim, meshes, jrec, kinks, junctions) -> str:
@@ -270,8 +335,21 @@ def _choose_element(element, dim, meshes, jrec, kinks, junctions) -> str:
     return "beam3d" if rigid else "cable3d"
 
 
-def _assemble(model, el_name, dim, curves, meshes, jrec, kinks, junctions, tol, section, axis, plane_z,
-              relax_c2) -> Conversion:
+def _assemble(
+    model,
+    el_name,
+    dim,
+    curves,
+    meshes,
+    jrec,
+    kinks,
+    junctions,
+    tol,
+    section,
+    axis,
+    plane_z,
+    relax_c2,
+) -> Conversion:
     from solver.constraints import Joint
     from solver.elements import ELEMENTS, Section
     from solver.errors import SolverError
@@ -287,17 +365,24 @@ def _assemble(model, el_name, dim, curves, meshes, jrec, kinks, junctions, tol, 
     joints, snap = [], 0.0
     for k, m in enumerate(meshes):
         for ei, ej in m.c2_pairs:
-            joints.append(Joint("c2", elements=(int(ei + el_off[k]), int(ej + el_off[k])),
-                                name=f"{m.id} C2"))
+            joints.append(
+                Joint("c2", elements=(int(ei + el_off[k]), int(ej + el_off[k])), name=f"{m.id} C2")
+            )
         for ni, nj, br in m.split_pairs:
             where = f"entity {m.id} at u={br.u:g}"
             kind, ax = joint_kind(br.kind, kinks, el_name, dim, where, br.angle_deg, axis)
-            if kind == "belt":  # the joint shares r_y: both copies start with the same section vector
+            if (
+                kind == "belt"
+            ):  # the joint shares r_y: both copies start with the same section vector
                 iy = el.node_kinds.index("r_y")
                 nodes[nj + node_off[k], iy] = nodes[ni + node_off[k], iy]
-            joints.append(_joint(Joint, kind, ax, nodes, el, int(ni + node_off[k]), int(nj + node_off[k]), where))
+            joints.append(
+                _joint(
+                    Joint, kind, ax, nodes, el, int(ni + node_off[k]), int(nj + node_off[k]), where
+                )
+            )
     records = []
-    for ki, ni, kj, nj, kind, ang, where, g in jrec:
+    for ki, ni, kj, nj, kind, ang, where, _group in jrec:
         gi, gj = int(ni + node_off[ki]), int(nj + node_off[kj])
         jk, ax = joint_kind(kind, junctions, el_name, dim, where, ang, axis)
         gap = float(np.linalg.norm(nodes[gi, 0] - nodes[gj, 0]))
@@ -305,8 +390,15 @@ def _assemble(model, el_name, dim, curves, meshes, jrec, kinks, junctions, tol, 
             nodes[gj, 0] = nodes[gi, 0]  # snap the member onto the hub (gap <= JUNCTION_TOL · diag)
             snap = max(snap, gap)
         joints.append(_joint(Joint, jk, ax, nodes, el, gi, gj, where))
-        records.append({"kind": kind, "joint": jk, "entities": [meshes[ki].id, meshes[kj].id],
-                        "nodes": [gi, gj], "angle_deg": round(float(ang), 9)})
+        records.append(
+            {
+                "kind": kind,
+                "joint": jk,
+                "entities": [meshes[ki].id, meshes[kj].id],
+                "nodes": [gi, gj],
+                "angle_deg": round(float(ang), 9),
+            }
+        )
     try:
         mesh = Mesh(el, nodes, conn, sizes, tuple(joints))
     except SolverError as exc:
@@ -315,13 +407,28 @@ def _assemble(model, el_name, dim, curves, meshes, jrec, kinks, junctions, tol, 
     err = max(err, snap)
     diag_m = max(model.diagonal_m, 1e-300)
     exact = all(m.segments.exact for m in meshes) and err <= EXACT_TOL * diag_m
-    map_e = rows_matrix(meshes, dim, model.metres_per_unit, len(el.node_kinds)) if snap == 0 else None
+    map_e = (
+        rows_matrix(meshes, dim, model.metres_per_unit, len(el.node_kinds)) if snap == 0 else None
+    )
     flags = _flags(meshes, el_name, relax_c2)
-    return Conversion(model.file, el_name, mesh, tuple(meshes), tuple(int(v) for v in node_off[:-1]),
-                      tuple(int(v) for v in el_off[:-1]), map_e, err, max(bound, err), exact, tol,
-                      tuple(records), flags, plane_z, model.metres_per_unit,
-                      info={"dims": [e.geometry.dim for e in model.entities],
-                            "length_unit": model.length_unit})
+    return Conversion(
+        model.file,
+        el_name,
+        mesh,
+        tuple(meshes),
+        tuple(int(v) for v in node_off[:-1]),
+        tuple(int(v) for v in el_off[:-1]),
+        map_e,
+        err,
+        max(bound, err),
+        exact,
+        tol,
+        tuple(records),
+        flags,
+        plane_z,
+        model.metres_per_unit,
+        info={"dims": [e.geometry.dim for e in model.entities], "length_unit": model.length_unit},
+    )
 
 
 def _joint(Joint, kind, ax, nodes, el, gi, gj, where):
@@ -335,8 +442,10 @@ def _flags(meshes, el_name, relax_c2) -> tuple[str, ...]:
     out = []
     for m in meshes:
         if not m.segments.exact:
-            out.append(f"{m.id}: approximated by {m.segments.n_segments} cubic elements "
-                       f"(error {m.segments.error:.3g} m)")
+            out.append(
+                f"{m.id}: approximated by {m.segments.n_segments} cubic elements "
+                f"(error {m.segments.error:.3g} m)"
+            )
         if relax_c2 and any(b.kind == "c1" for b in m.breaks):
             out.append(f"{m.id}: C2 knots relaxed to C1 nodes")
     if el_name in ("beam2d", "beam3d"):

@@ -111,7 +111,9 @@ def _seam(seg: CubicSegments, closed: bool, relax_c2: bool, periodic: bool) -> B
         b = seg.bezier
         acc_l = 6 * (b[-1, 3] - 2 * b[-1, 2] + b[-1, 1]) / du[-1] ** 2
         acc_r = 6 * (b[0, 2] - 2 * b[0, 1] + b[0, 0]) / du[0] ** 2
-        ref = max(np.linalg.norm(acc_l), scale / min(du[0], du[-1]), 1e-300)  # curvature-free seams too
+        ref = max(
+            np.linalg.norm(acc_l), scale / min(du[0], du[-1]), 1e-300
+        )  # curvature-free seams too
         if np.linalg.norm(acc_l - acc_r) <= 1e-8 * ref:
             return Break(u, "c2")
     return Break(u, "c1")
@@ -153,19 +155,35 @@ def entity_nodes(
     r[start_node] = b[:, 0]  # start values win at shared nodes (equal there up to rounding)
     rx[start_node] = 3 * (b[:, 1] - b[:, 0]) / l[:, None]
     rows = None if seg.rows is None else _node_rows(seg.rows, start_node, end_node, l, n_nodes)
-    split = [(int(end_node[k]), int(start_node[k + 1]), br) for k, br in enumerate(breaks) if not shared[k]]
+    split = [
+        (int(end_node[k]), int(start_node[k + 1]), br)
+        for k, br in enumerate(breaks)
+        if not shared[k]
+    ]
     c2 = [(k, k + 1) for k, br in enumerate(breaks) if br.kind == "c2"]
     if seam is not None and not seam_shared:
         split.append((int(end_node[-1]), 0, seam))
     if seam is not None and seam.kind == "c2":
         c2.append((nseg - 1, 0))
     all_breaks = tuple(breaks) + ((seam,) if seam is not None else ())
-    return EntityMesh(entity_id, scale, r, rx, np.column_stack([start_node, end_node]), l,
-                      all_breaks, tuple(split), tuple(c2), rows, seg)
+    return EntityMesh(
+        entity_id,
+        scale,
+        r,
+        rx,
+        np.column_stack([start_node, end_node]),
+        l,
+        all_breaks,
+        tuple(split),
+        tuple(c2),
+        rows,
+        seg,
+    )
 
 
-def _node_rows(rows: sp.csr_matrix, start: NDArray[np.int_], end: NDArray[np.int_], l: FloatArray,
-               n_nodes: int) -> sp.csr_matrix:
+def _node_rows(
+    rows: sp.csr_matrix, start: NDArray[np.int_], end: NDArray[np.int_], l: FloatArray, n_nodes: int
+) -> sp.csr_matrix:
     """Sparse ``(n_nodes·2, n_cp)`` map control points -> [r, r_x] per node (reference §1.1)."""
     nseg = l.size
     b = [rows[np.arange(nseg) * 4 + k] for k in range(4)]
@@ -178,11 +196,19 @@ def _node_rows(rows: sp.csr_matrix, start: NDArray[np.int_], end: NDArray[np.int
     only_end = np.flatnonzero(~np.isin(np.arange(n_nodes), start))
     pick = sp.vstack([r_start, rx_start, r_end[last[only_end]], rx_end[last[only_end]]]).tocsr()
     node = np.concatenate([start, start, only_end, only_end])
-    kind = np.concatenate([np.zeros(nseg, int), np.ones(nseg, int), np.zeros(only_end.size, int),
-                           np.ones(only_end.size, int)])
+    kind = np.concatenate(
+        [
+            np.zeros(nseg, int),
+            np.ones(nseg, int),
+            np.zeros(only_end.size, int),
+            np.ones(only_end.size, int),
+        ]
+    )
     # rows of a closed shared seam appear twice in ``start``; keep the first occurrence
     target, first = np.unique(node * 2 + kind, return_index=True)
-    perm = sp.csr_matrix((np.ones(target.size), (target, first)), shape=(n_nodes * 2, pick.shape[0]))
+    perm = sp.csr_matrix(
+        (np.ones(target.size), (target, first)), shape=(n_nodes * 2, pick.shape[0])
+    )
     return (perm @ pick).tocsr()
 
 
@@ -195,7 +221,9 @@ def _renumber(shared: NDArray[np.bool_]) -> tuple[NDArray[np.int_], NDArray[np.i
     return start, start + 1
 
 
-def rows_matrix(meshes: list[EntityMesh], d: int, metres_per_unit: float, n_kinds: int) -> sp.csr_matrix | None:
+def rows_matrix(
+    meshes: list[EntityMesh], d: int, metres_per_unit: float, n_kinds: int
+) -> sp.csr_matrix | None:
     """Sparse map from all control points (model units, flattened ``(n_cp, d)`` per entity, in
     entity order) to the mesh nodal coordinates ``e`` (only for exact cable meshes)."""
     if any(m.rows is None for m in meshes) or n_kinds != 2:

@@ -1,8 +1,8 @@
 """Nodal vectors of curve meshes per element type, with cross-section gradients for beams.
 
-Cables carry ``(r, r_x)``. Beams add unit cross-section gradients: planar ``r_y`` = the in-plane unit
-normal (``r_x`` turned by +90°); spatial ``r_y, r_z`` from a rotation-minimising frame carried from
-node to node by the smallest rotation between successive tangents (for a planar curve in space
+Cables carry ``(r, r_x)``. Beams add unit cross-section gradients: planar ``r_y`` = the in-plane
+unit normal (``r_x`` turned by +90°); spatial ``r_y, r_z`` from a rotation-minimising frame carried
+from node to node by the smallest rotation between successive tangents (for a planar curve in space
 ``r_z`` stays the plane normal). The reference configuration is the stress-free state, so these
 need not be orthogonal to ``r_x`` where the parameterisation is not arc length.
 """

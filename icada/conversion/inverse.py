@@ -1,6 +1,7 @@
 """The way back: a converted cubic cable/beam mesh (reference or deformed) -> exact B-spline curves.
 
-Each element is a cubic Bézier segment (``P0 = r_A``, ``P1 = r_A + l r_xA/3``, ``P2 = r_B − l r_xB/3``,
+Each element is a cubic Bézier segment (``P0 = r_A``, ``P1 = r_A + l r_xA/3``,
+``P2 = r_B − l r_xB/3``,
 ``P3 = r_B``); the parameter is ``u = u_a + x/c``, so the breaks come back as the original knots.
 Knot multiplicities follow the joints: C² joint -> 1, shared (C¹) node -> 2, any other joint -> 3.
 The control points solve collocation at the Greville abscissae of that knot vector, which is exact
@@ -53,7 +54,9 @@ def _knots(conv, k: int, breaks: FloatArray) -> FloatArray:
     kinds = [b.kind for b in m.breaks[: breaks.size - 2]]
     has_c2 = bool(m.c2_pairs)
     mult = [_MULT["c1"] if (kd == "c2" and not has_c2) else _MULT[kd] for kd in kinds]
-    return np.concatenate([np.full(4, breaks[0]), np.repeat(breaks[1:-1], mult), np.full(4, breaks[-1])])
+    return np.concatenate(
+        [np.full(4, breaks[0]), np.repeat(breaks[1:-1], mult), np.full(4, breaks[-1])]
+    )
 
 
 def _bezier_at(breaks: FloatArray, bez: FloatArray, u: FloatArray) -> FloatArray:
@@ -74,13 +77,17 @@ def _fit(knots: FloatArray, breaks: FloatArray, bez: FloatArray, label: str) -> 
     mat = sp.csc_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(n1, n1))
     cps = spla.splu(mat).solve(_bezier_at(breaks, bez, grev))
     # the chain must lie in the spline space: compare at points between the Greville abscissae
-    mid = 0.5 * (breaks[:-1, None] + breaks[1:, None]) + np.diff(breaks)[:, None] * np.array([-0.3, 0.1, 0.35])
+    mid = 0.5 * (breaks[:-1, None] + breaks[1:, None]) + np.diff(breaks)[:, None] * np.array(
+        [-0.3, 0.1, 0.35]
+    )
     got = BSplineCurve(3, knots, cps).evaluate(mid.ravel())
     want = _bezier_at(breaks, bez, mid.ravel())
     scale = max(float(np.abs(bez).max()), 1e-300)
     if np.abs(got - want).max() > 1e-9 * scale:
-        raise ConversionError(f"{label}: the configuration is not continuous enough for the knot "
-                              "multiplicities of its joints (does e satisfy the mesh constraints?)")
+        raise ConversionError(
+            f"{label}: the configuration is not continuous enough for the knot "
+            "multiplicities of its joints (does e satisfy the mesh constraints?)"
+        )
     return cps
 
 
@@ -109,7 +116,9 @@ def to_bsplines(conv, e: FloatArray | None = None) -> tuple[BSplineCurve, ...]:
     mesh = conv.mesh
     e = mesh.e0 if e is None else np.asarray(e, dtype=float)
     if e.shape != (mesh.n_coordinates,):
-        raise ConversionError(f"{conv.file}: configuration must have {mesh.n_coordinates} coordinates, got {e.shape}")
+        raise ConversionError(
+            f"{conv.file}: configuration must have {mesh.n_coordinates} coordinates, got {e.shape}"
+        )
     nodes = e.reshape(mesh.nodes.shape)
     out = []
     for k, m in enumerate(conv.entities):
@@ -148,8 +157,10 @@ def _direction_knots(breaks: FloatArray, crease: FloatArray) -> tuple[FloatArray
     inner = breaks[1:-1]
     mult = np.where(np.isin(np.arange(inner.size), crease), 3, 2)
     end = (np.full(4, breaks[0]), np.full(4, breaks[-1]))
-    return (np.concatenate([end[0], np.repeat(inner, 3), end[1]]),
-            np.concatenate([end[0], np.repeat(inner, mult), end[1]]))
+    return (
+        np.concatenate([end[0], np.repeat(inner, 3), end[1]]),
+        np.concatenate([end[0], np.repeat(inner, mult), end[1]]),
+    )
 
 
 def to_bspline_surface(conv, e: FloatArray | None = None):
@@ -168,12 +179,17 @@ def to_bspline_surface(conv, e: FloatArray | None = None):
     mesh = conv.mesh
     parts = conv.info.get("surface")
     if parts is None or mesh.element.name != "plate":
-        why = ("the reduced beam3d strip (thesis §3.2) lacks the x²y, x³y terms of a B-spline surface"
-               if conv.reduced else f"element {mesh.element.name} is not a plate")
+        why = (
+            "the reduced beam3d strip (thesis §3.2) lacks the x²y, x³y terms of a B-spline surface"
+            if conv.reduced
+            else f"element {mesh.element.name} is not a plate"
+        )
         raise ConversionError(f"{conv.file}: no B-spline surface for this mesh: {why}")
     e = mesh.e0 if e is None else np.asarray(e, dtype=float)
     if e.shape != (mesh.n_coordinates,):
-        raise ConversionError(f"{conv.file}: configuration must have {mesh.n_coordinates} coordinates, got {e.shape}")
+        raise ConversionError(
+            f"{conv.file}: configuration must have {mesh.n_coordinates} coordinates, got {e.shape}"
+        )
     nodes = e.reshape(mesh.nodes.shape)[mesh.connectivity]  # (n_el, 4 corners, 4 kinds, 3)
     bu, bv = parts.breaks
     nsu, nsv = bu.size - 1, bv.size - 1
@@ -192,7 +208,9 @@ def to_bspline_surface(conv, e: FloatArray | None = None):
     iu = 3 * eu[:, None] + np.arange(4)
     iv = 3 * ev[:, None] + np.arange(4)
     net[iu[:, :, None], iv[:, None, :]] = patch
-    crease_u = [k for k in range(nsu - 1) if any(abs(p[2] - bu[k + 1]) < 1e-12 for p in parts.pairs)]
+    crease_u = [
+        k for k in range(nsu - 1) if any(abs(p[2] - bu[k + 1]) < 1e-12 for p in parts.pairs)
+    ]
     ku_bez, ku = _direction_knots(bu, np.array(crease_u, dtype=int))
     kv_bez, kv = _direction_knots(bv, np.array([], dtype=int))
     qu, qv = _reduction(ku_bez, ku), _reduction(kv_bez, kv)
@@ -201,14 +219,21 @@ def to_bspline_surface(conv, e: FloatArray | None = None):
         cps = cps[..., :2]
     out = BSplineSurface((3, 3), (ku, kv), cps)
     bez = BSplineSurface((3, 3), (ku_bez, kv_bez), net[..., : cps.shape[2]] / conv.metres_per_unit)
-    uu, vv = [g.ravel() for g in np.meshgrid(np.linspace(bu[0], bu[-1], 23), np.linspace(bv[0], bv[-1], 19))]
-    if np.abs(out.evaluate(uu, vv) - bez.evaluate(uu, vv)).max() > 1e-9 * max(np.abs(cps).max(), 1e-300):
-        raise ConversionError(f"{conv.file}: the configuration is not C1 across the shared knot lines")
+    uu, vv = [
+        g.ravel()
+        for g in np.meshgrid(np.linspace(bu[0], bu[-1], 23), np.linspace(bv[0], bv[-1], 19))
+    ]
+    if np.abs(out.evaluate(uu, vv) - bez.evaluate(uu, vv)).max() > 1e-9 * max(
+        np.abs(cps).max(), 1e-300
+    ):
+        raise ConversionError(
+            f"{conv.file}: the configuration is not C1 across the shared knot lines"
+        )
     return out
 
 
 def _bezier_T(size: FloatArray) -> FloatArray:
-    """Per element ``(n_el, 4, 4)``: Bézier points from [f(0), f_x(0), f(1), f_x(1)] (reference §1.1)."""
+    """Per element ``(n_el, 4, 4)``: Bézier points from [f(0), f_x(0), f(1), f_x(1)] (ref. §1.1)."""
     t = np.zeros((size.shape[0], 4, 4))
     s = size[:, 0] / 3
     t[:, 0, 0] = 1

@@ -67,8 +67,10 @@ def joint_kind(
             return "spatial_pin", ("tangent",)  # r_x/|R_x| continuous: invariant for cables
         return "rigid", ()
     if option == "error":
-        raise ConversionError(f"{where}: {kind} discontinuity (tangent jump {angle:.3g}°) and "
-                              f"the joint model is 'error'; choose structural or pin")
+        raise ConversionError(
+            f"{where}: {kind} discontinuity (tangent jump {angle:.3g}°) and "
+            f"the joint model is 'error'; choose structural or pin"
+        )
     if option == "structural":
         if element == "cable3d":
             raise ConversionError(
@@ -85,11 +87,16 @@ def joint_kind(
         return "spatial_pin", tuple(float(a) for a in axis)
     if option == "eb_pin":
         if len(axis) != 1 or axis[0] not in range(dim):
-            raise ConversionError(f"{where}: eb_pin needs axis=(α,) with α in 0..{dim - 1}, got {axis!r}")
+            raise ConversionError(
+                f"{where}: eb_pin needs axis=(α,) with α in 0..{dim - 1}, got {axis!r}"
+            )
         return "eb_pin", (int(axis[0]),)
     if option == "belt":
         if element not in ("beam2d", "beam3d"):
-            raise ConversionError(f"{where}: the belt joint (r_y continuous) needs beam2d or beam3d, "
-                                  f"not {element}")
+            raise ConversionError(
+                f"{where}: the belt joint (r_y continuous) needs beam2d or beam3d, not {element}"
+            )
         return "belt", ()
-    raise ConversionError(f"{where}: unknown joint model {option!r} (expected one of {', '.join(JOINT_MODELS)})")
+    raise ConversionError(
+        f"{where}: unknown joint model {option!r} (expected one of {', '.join(JOINT_MODELS)})"
+    )

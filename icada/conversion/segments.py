@@ -45,7 +45,7 @@ class CubicSegments:
     multiplicity : (nseg-1,) int
         Knot multiplicity of each interior break in the cubic B-spline (1: C², 2: C¹, 3: C⁰).
     rows : scipy.sparse.csr_matrix (nseg·4, n_cp) or None
-        Exact conversions: ``bezier.reshape(-1, d) = rows @ control_points``; None for approximations.
+        Exact conversions: ``bezier.reshape(-1, d) = rows @ control_points``; None otherwise.
     exact : bool
     error : float
         Maximum distance from the segments to the exact curve (metres; 0 for exact).
@@ -82,19 +82,21 @@ class CubicSegments:
         return int(self.bezier.shape[0])
 
     def end_tangents(self) -> tuple[FloatArray, FloatArray]:
-        """Parameter derivatives dC/du ``(nseg, d)`` at the start and at the end of every segment."""
+        """Parameter derivatives dC/du ``(nseg, d)`` at the start and the end of every segment."""
         du = np.diff(self.breaks)[:, None]
         b = self.bezier
         return 3.0 * (b[:, 1] - b[:, 0]) / du, 3.0 * (b[:, 3] - b[:, 2]) / du
 
 
 # ------------------------------------------------------------------------------------ exact path
-def local_extraction(knots: FloatArray, p: int, tol: float) -> tuple[FloatArray, NDArray[np.intp], FloatArray]:
+def local_extraction(
+    knots: FloatArray, p: int, tol: float
+) -> tuple[FloatArray, NDArray[np.intp], FloatArray]:
     """Bézier extraction of a clamped B-spline, span by span, from blossoms (vectorised over spans).
 
-    The k-th Bézier point of span ``[t_s, t_{s+1})`` is the blossom ``b(t_s^(p−k), t_{s+1}^k)`` of the
-    local control points ``P_{s−p..s}``: de Boor's triangle with the argument of level r taken from
-    that list. Applied to the local identity it gives the extraction operator without touching the
+    The k-th Bézier point of span ``[t_s, t_{s+1})`` is the blossom ``b(t_s^(p−k), t_{s+1}^k)`` of
+    the local control points ``P_{s−p..s}``: de Boor's triangle with the argument of level r taken
+    from that list. Applied to the local identity it gives the extraction operator without touching the
     other control points (linear cost in the number of spans).
 
     Returns
@@ -141,7 +143,9 @@ def extraction_rows(
     a, b = float(knots[p]), float(knots[n_cp])
     wanted = np.unique(np.asarray([] if splits is None else splits, dtype=float))
     wanted = wanted[(wanted > a + tol) & (wanted < b - tol)]
-    clamped = np.all(np.abs(knots[: p + 1] - a) <= tol) and np.all(np.abs(knots[-p - 1 :] - b) <= tol)
+    clamped = np.all(np.abs(knots[: p + 1] - a) <= tol) and np.all(
+        np.abs(knots[-p - 1 :] - b) <= tol
+    )
     if p == 3 and clamped and wanted.size == 0:
         pre = sp.identity(n_cp, format="csr")
     else:  # rare and small: clamping, elevation, insertion applied to the identity
@@ -157,8 +161,10 @@ def extraction_rows(
     local, first, breaks = local_extraction(knots, 3, tol)
     nseg = breaks.size - 1
     cols = np.broadcast_to(first[:, None, None] + np.arange(4)[None, None, :], local.shape)
-    ext = sp.csr_matrix((local.ravel(), (np.repeat(np.arange(nseg * 4), 4), cols.ravel())),
-                        shape=(nseg * 4, pre.shape[0]))
+    ext = sp.csr_matrix(
+        (local.ravel(), (np.repeat(np.arange(nseg * 4), 4), cols.ravel())),
+        shape=(nseg * 4, pre.shape[0]),
+    )
     return (ext @ pre).tocsr(), breaks, mult.astype(int)
 
 
@@ -170,18 +176,22 @@ def exact_segments(curve: BSplineCurve, splits: FloatArray | None = None) -> Cub
     curve : BSplineCurve
         Non-rational, degree 1..3 (lengths already in metres).
     splits : (k,) float, optional
-        Extra parameters where the chain must have a break (T-junctions); inserted to multiplicity 3.
+        Extra parameters where the chain must break (T-junctions); inserted to multiplicity 3.
     """
     if curve.rational or curve.degree > 3:
-        raise ConversionError(f"{curve.label}: exact conversion needs a polynomial curve of degree <= 3")
-    rows, breaks, mult = extraction_rows(curve.knots, curve.degree, curve.n_control_points, curve._tol, splits)
+        raise ConversionError(
+            f"{curve.label}: exact conversion needs a polynomial curve of degree <= 3"
+        )
+    rows, breaks, mult = extraction_rows(
+        curve.knots, curve.degree, curve.n_control_points, curve._tol, splits
+    )
     bez = (rows @ curve.control_points).reshape(breaks.size - 1, 4, -1)
     return CubicSegments(breaks, bez, mult, rows, True)
 
 
 # ------------------------------------------------------------------------------ rational Bézier
 class _RationalBezier:
-    """Vectorised evaluation of the (rational) Bézier segments of a curve in the curve parameter u."""
+    """Vectorised evaluation of the (rational) Bézier segments of a curve in its parameter u."""
 
     def __init__(self, curve: BSplineCurve) -> None:
         spans, hom = curve.bezier_segments()
@@ -211,7 +221,11 @@ class _RationalBezier:
             if q < 0:
                 continue
             i = np.arange(q + 1)
-            bern = np.array([comb(q, k) for k in i])[None, :] * t[:, None] ** i * (1 - t[:, None]) ** (q - i)
+            bern = (
+                np.array([comb(q, k) for k in i])[None, :]
+                * t[:, None] ** i
+                * (1 - t[:, None]) ** (q - i)
+            )
             fac = np.prod(np.arange(q + 1, p + 1, dtype=float))
             A[m] = fac * np.einsum("ki,kid->kd", bern, diff) / du[:, None] ** m
         return _quotient(A)
@@ -230,8 +244,10 @@ def _quotient(A: FloatArray) -> FloatArray:
 
 
 # ------------------------------------------------------------------------------ approximation
-def _hermite(ev: _RationalBezier, seg: NDArray[np.intp], ua: FloatArray, ub: FloatArray) -> FloatArray:
-    """Cubic Hermite Bézier points ``(k, 4, d)`` of the exact curve on ``[ua, ub]`` inside ``seg``."""
+def _hermite(
+    ev: _RationalBezier, seg: NDArray[np.intp], ua: FloatArray, ub: FloatArray
+) -> FloatArray:
+    """Cubic Hermite Bézier points ``(k, 4, d)`` of the exact curve on ``[ua, ub]`` in ``seg``."""
     da = ev.derivatives(seg, ua, 1)
     db = ev.derivatives(seg, ub, 1)
     h = (ub - ua)[:, None] / 3.0
@@ -270,7 +286,9 @@ def _distance(ev: _RationalBezier, seg, ua, ub, bez) -> tuple[FloatArray, FloatA
     return dist.reshape(k, m).max(axis=1), bound.reshape(k, m).max(axis=1)
 
 
-def approximate_segments(curve: BSplineCurve, tol: float, splits: FloatArray | None = None) -> CubicSegments:
+def approximate_segments(
+    curve: BSplineCurve, tol: float, splits: FloatArray | None = None
+) -> CubicSegments:
     """Cubic Hermite approximation within ``tol`` of the exact curve (metres), refined adaptively.
 
     Starts from the curve's own Bézier spans (plus ``splits``) and bisects only the spans whose
@@ -283,11 +301,15 @@ def approximate_segments(curve: BSplineCurve, tol: float, splits: FloatArray | N
         If ``tol`` is not positive or is not reached after :data:`MAX_LEVELS` bisections.
     """
     if not (np.isfinite(tol) and tol > 0):
-        raise ConversionError(f"{curve.label}: tolerance must be a positive length in metres, got {tol!r}")
+        raise ConversionError(
+            f"{curve.label}: tolerance must be a positive length in metres, got {tol!r}"
+        )
     size = float(np.ptp(curve.control_points, axis=0).max())
     if tol < 1e-13 * size:
-        raise ConversionError(f"{curve.label}: tolerance {tol:g} m is below the rounding floor "
-                              f"(1e-13 × the curve size {size:.3g} m)")
+        raise ConversionError(
+            f"{curve.label}: tolerance {tol:g} m is below the rounding floor "
+            f"(1e-13 × the curve size {size:.3g} m)"
+        )
     ev = _RationalBezier(curve)
     edges = [ev.spans[:, 0], ev.spans[:, 1]]
     seg = np.arange(ev.spans.shape[0])
@@ -300,8 +322,11 @@ def approximate_segments(curve: BSplineCurve, tol: float, splits: FloatArray | N
         bez = _hermite(ev, seg, ua, ub)
         err, bnd = _distance(ev, seg, ua, ub, bez)
         ok = err <= tol
-        for store, v in zip((done_a, done_b, done_s, done_bez, err_all, bnd_all),
-                            (ua, ub, seg, bez, err, bnd), strict=True):
+        for store, v in zip(
+            (done_a, done_b, done_s, done_bez, err_all, bnd_all),
+            (ua, ub, seg, bez, err, bnd),
+            strict=True,
+        ):
             store.append(v[ok])
         if ok.all():
             break
@@ -311,8 +336,11 @@ def approximate_segments(curve: BSplineCurve, tol: float, splits: FloatArray | N
                 f"(remaining error {float(err.max()):.3g} m)"
             )
         mid = 0.5 * (ua[~ok] + ub[~ok])
-        ua, ub, seg = (np.concatenate([ua[~ok], mid]), np.concatenate([mid, ub[~ok]]),
-                       np.concatenate([seg[~ok], seg[~ok]]))
+        ua, ub, seg = (
+            np.concatenate([ua[~ok], mid]),
+            np.concatenate([mid, ub[~ok]]),
+            np.concatenate([seg[~ok], seg[~ok]]),
+        )
     else:
         raise ConversionError(
             f"{curve.label}: tolerance {tol:g} m not reached after {MAX_LEVELS} bisections "
@@ -327,8 +355,15 @@ def approximate_segments(curve: BSplineCurve, tol: float, splits: FloatArray | N
     t_in = 3 * (bez[1:, 1] - bez[1:, 0]) / np.diff(breaks)[1:, None]
     scale = np.maximum(np.linalg.norm(t_out, axis=1), np.linalg.norm(t_in, axis=1))
     mult[np.linalg.norm(t_out - t_in, axis=1) > 1e-9 * scale] = 3
-    return CubicSegments(breaks, bez, mult, None, False,
-                         float(np.concatenate(err_all).max()), float(np.concatenate(bnd_all).max()))
+    return CubicSegments(
+        breaks,
+        bez,
+        mult,
+        None,
+        False,
+        float(np.concatenate(err_all).max()),
+        float(np.concatenate(bnd_all).max()),
+    )
 
 
 def _split(ua, ub, seg, splits):
@@ -342,7 +377,9 @@ def _split(ua, ub, seg, splits):
     return a, b, s
 
 
-def segments(curve: BSplineCurve, tol: float | None, splits: FloatArray | None = None) -> CubicSegments:
+def segments(
+    curve: BSplineCurve, tol: float | None, splits: FloatArray | None = None
+) -> CubicSegments:
     """Exact chain when possible (polynomial, degree <= 3), else the Hermite approximation.
 
     ``tol`` (metres) is required for rational or degree > 3 curves.
@@ -352,6 +389,7 @@ def segments(curve: BSplineCurve, tol: float | None, splits: FloatArray | None =
     if tol is None:
         kind = "rational (NURBS)" if curve.rational else f"degree {curve.degree}"
         raise ConversionError(
-            f"{curve.label}: a {kind} curve has no exact cubic ANCF mesh; give a tolerance (--tol METRES)"
+            f"{curve.label}: a {kind} curve has no exact cubic ANCF mesh; "
+            "give a tolerance (--tol METRES)"
         )
     return approximate_segments(curve, tol, splits)

@@ -1,4 +1,4 @@
-"""``convert`` for a model made of one polynomial B-spline surface: plate, cubiclinear or reduced beam3d."""
+"""``convert`` for one polynomial B-spline surface: plate, cubiclinear or the reduced beam3d."""
 
 from __future__ import annotations
 
@@ -26,25 +26,35 @@ def _element_for(surface, element: str, parts) -> str:
     if element == "plate":
         return "plate"
     if kind != "strip":
-        raise ConversionError(f"{surface.label}: element {element} needs a cubic×linear strip (degree "
-                              "(p, 1), one span in v); use plate")
+        raise ConversionError(
+            f"{surface.label}: element {element} needs a cubic×linear strip (degree "
+            "(p, 1), one span in v); use plate"
+        )
     if element == "beam3d" and not parts.reduced:
-        raise ConversionError(f"{surface.label}: beam3d (reduced, no x²y/x³y terms) cannot represent this "
-                              "strip: r_y is not linear along its elements; use cubiclinear")
+        raise ConversionError(
+            f"{surface.label}: beam3d (reduced, no x²y/x³y terms) cannot represent this "
+            "strip: r_y is not linear along its elements; use cubiclinear"
+        )
     if element not in ("beam3d", "cubiclinear"):
-        raise ConversionError(f"{surface.label}: element {element} cannot represent a surface; use "
-                              "plate, cubiclinear or beam3d")
+        raise ConversionError(
+            f"{surface.label}: element {element} cannot represent a surface; use "
+            "plate, cubiclinear or beam3d"
+        )
     return element
 
 
 def _joint_kind(option: str, el_name: str, where: str) -> str:
     if option == "error":
-        raise ConversionError(f"{where}: crease (C0 knot line with a tangent-plane jump) and the joint "
-                              "model is 'error'; choose pin or structural")
+        raise ConversionError(
+            f"{where}: crease (C0 knot line with a tangent-plane jump) and the joint "
+            "model is 'error'; choose pin or structural"
+        )
     if option == "structural":
         if el_name != "beam3d":
-            raise ConversionError(f"{where}: {el_name} cannot express a structural crease linearly and "
-                                  "invariantly; use --element beam3d (strips) or --kinks pin")
+            raise ConversionError(
+                f"{where}: {el_name} cannot express a structural crease linearly and "
+                "invariantly; use --element beam3d (strips) or --kinks pin"
+            )
         return "rigid"
     if option in ("pin", "belt"):
         return "belt"  # r and r_y (the direction along the crease) stay continuous
@@ -71,8 +81,10 @@ def convert_surface(model, element: str, kinks: str, thickness: float):
     ent = model.entities[0]
     surface = ent.geometry
     if max(surface.degree) > 3:
-        raise ConversionError(f"entity {ent.id}: surface degree {surface.degree} > 3 has no exact ANCF "
-                              "mesh; surface approximation is not available")
+        raise ConversionError(
+            f"entity {ent.id}: surface degree {surface.degree} > 3 has no exact ANCF "
+            "mesh; surface approximation is not available"
+        )
     kind = "plate" if element == "plate" else surface_kind(surface)
     parts = surface_parts(surface, model.metres_per_unit, kind)
     el_name = _element_for(surface, element, parts)
@@ -86,7 +98,9 @@ def convert_surface(model, element: str, kinks: str, thickness: float):
     joints = []
     for ni, nj, u in parts.pairs:
         where = f"entity {ent.id}: crease at u={u:g}"
-        joints.append(Joint(_joint_kind(kinks, el_name, where), nodes=(int(ni), int(nj)), name=where))
+        joints.append(
+            Joint(_joint_kind(kinks, el_name, where), nodes=(int(ni), int(nj)), name=where)
+        )
     try:
         mesh = Mesh(el, nodes, parts.conn, parts.sizes, tuple(joints))
     except SolverError as exc:
@@ -94,8 +108,10 @@ def convert_surface(model, element: str, kinks: str, thickness: float):
     err = _surface_error(mesh, surface, parts, model.metres_per_unit)
     flags = list(parts.flags)
     if el_name == "beam3d":
-        flags.append(f"{ent.id}: reduced element: beam3d represents the strip exactly (r_y linear along "
-                     "each element; no x²y, x³y terms)")
+        flags.append(
+            f"{ent.id}: reduced element: beam3d represents the strip exactly (r_y linear along "
+            "each element; no x²y, x³y terms)"
+        )
     map_e = None
     if el_name != "beam3d":
         map_e = sp.kron(parts.scalar, sp.identity(3), format="csr") * model.metres_per_unit
@@ -103,9 +119,25 @@ def convert_surface(model, element: str, kinks: str, thickness: float):
             keep = np.flatnonzero(np.arange(map_e.shape[1]) % 3 < 2)
             map_e = map_e[:, keep].tocsr()
     exact = err <= EXACT_TOL * max(model.diagonal_m, 1e-300)
-    return Conversion(model.file, el_name, mesh, (), (0,), (0,), map_e, err, err, exact, None, (),
-                      tuple(flags), None, model.metres_per_unit, reduced=el_name == "beam3d",
-                      info={"dims": [surface.dim], "length_unit": model.length_unit, "surface": parts})
+    return Conversion(
+        model.file,
+        el_name,
+        mesh,
+        (),
+        (0,),
+        (0,),
+        map_e,
+        err,
+        err,
+        exact,
+        None,
+        (),
+        tuple(flags),
+        None,
+        model.metres_per_unit,
+        reduced=el_name == "beam3d",
+        info={"dims": [surface.dim], "length_unit": model.length_unit, "surface": parts},
+    )
 
 
 def _surface_error(mesh, surface, parts, metres: float) -> float:

@@ -1,11 +1,11 @@
-"""Polynomial B-spline surfaces -> ANCF plates (bicubic) and cubic×linear strips (cubiclinear/beam3d).
+"""Polynomial B-spline surfaces -> ANCF plates (bicubic), cubic×linear strips (cubiclinear/beam3d).
 
 Each parametric direction gets the curve treatment (extraction rows, one global scale, nodes shared
 where C¹) and the node maps are tensor products: a plate node (r, r_x, r_y, r_xy) is
 ``H_u[kind_u] ⊗ H_v[kind_v]`` applied to the control net (reference §1.4, ``P = T_a E T_bᵀ``).
 A strip ``S(u, t) = (1−t) A(u) + t B(u)`` becomes a line element on its centre line
-``M = (A + B)/2`` with ``r_y = (B − A)/w`` (w the mean width, y ∈ [−w/2, w/2]); when ``r_y`` is linear
-along each element (reference §1.4 strip condition) the reduced beam3d represents it exactly.
+``M = (A + B)/2`` with ``r_y = (B − A)/w`` (w the mean width, y ∈ [−w/2, w/2]); when ``r_y`` is
+linear along each element (reference §1.4 strip condition) the reduced beam3d represents it exactly.
 C² knot lines become shared C¹ nodes (no surface C² constraint exists); a crease (C⁰ line with a
 tangent-plane jump) along constant u keeps r and r_y continuous (the belt joint of §3.4) with
 ``kinks="pin"``; structural creases need a fully parameterised element (refused for plates).
@@ -35,8 +35,9 @@ class SurfaceParts:
 
 def _direction(surface, k: int, net_axis_first: FloatArray):
     """Extraction rows, breaks, crease mask and 1-D Hermite node rows of direction k."""
-    rows, breaks, mult = extraction_rows(surface.knots[k], surface.degree[k],
-                                         surface.control_points.shape[k], surface._tol(k))
+    rows, breaks, mult = extraction_rows(
+        surface.knots[k], surface.degree[k], surface.control_points.shape[k], surface._tol(k)
+    )
     du = np.diff(breaks)
     flat = net_axis_first.reshape(net_axis_first.shape[0], -1)
     left = 3 * (rows[np.arange(du.size - 1) * 4 + 3] - rows[np.arange(du.size - 1) * 4 + 2]) @ flat
@@ -56,7 +57,7 @@ def _scale(surface, k: int, metres: float) -> float:
 
 
 def strip_condition(d_bez: FloatArray, tol: float = 1e-12) -> bool:
-    """True when each element's cross vector is linear along it: ``d1 = (2d0+d3)/3, d2 = (d0+2d3)/3``.
+    """True when each element's cross vector is linear: ``d1 = (2d0+d3)/3, d2 = (d0+2d3)/3``.
 
     ``d_bez`` is ``(nseg, 4, 3)`` Bézier points of r_y(u).
     """
@@ -88,8 +89,10 @@ def surface_parts(surface, metres: float, kind: str) -> SurfaceParts:
     """
     label = surface.label
     if surface.rational:
-        raise ConversionError(f"{label}: rational (NURBS) surfaces have no exact ANCF mesh; "
-                              "surface approximation is not available")
+        raise ConversionError(
+            f"{label}: rational (NURBS) surfaces have no exact ANCF mesh; "
+            "surface approximation is not available"
+        )
     net = np.asarray(surface.control_points, dtype=float) * metres
     if net.shape[2] == 2:
         net = np.concatenate([net, np.zeros(net.shape[:2] + (1,))], axis=2)
@@ -103,34 +106,59 @@ def _plate(surface, net, metres) -> SurfaceParts:
     ru, bu, cu, mu = _direction(surface, 0, net)
     rv, bv, cv, mv = _direction(surface, 1, np.moveaxis(net, 1, 0))
     if cv.any():
-        raise ConversionError(f"{surface.label}: creases along constant v are not supported for "
-                              "plates (exchange u and v in the CAD file)")
+        raise ConversionError(
+            f"{surface.label}: creases along constant v are not supported for "
+            "plates (exchange u and v in the CAD file)"
+        )
     hu, su, eu, lu, nnu, pu = _hermite_nodes(ru, bu, cu, _scale(surface, 0, metres))
     hv, sv, ev, lv, nnv, _ = _hermite_nodes(rv, bv, cv, _scale(surface, 1, metres))
     big = sp.kron(hu, hv, format="csr")  # rows (iu·2 + ku)·(2 nnv) + iv·2 + kv
-    iu, ku, iv, kv = np.meshgrid(np.arange(nnu), np.arange(2), np.arange(nnv), np.arange(2), indexing="ij")
+    iu, ku, iv, kv = np.meshgrid(
+        np.arange(nnu), np.arange(2), np.arange(nnv), np.arange(2), indexing="ij"
+    )
     target = ((iu * nnv + iv) * 4 + ku + 2 * kv).ravel()  # kinds (r, r_x, r_y, r_xy)
-    perm = sp.csr_matrix((np.ones(target.size), (target, np.arange(target.size))), shape=(target.size,) * 2)
+    perm = sp.csr_matrix(
+        (np.ones(target.size), (target, np.arange(target.size))), shape=(target.size,) * 2
+    )
     scalar = (perm @ big).tocsr()
     nodes = (scalar @ net.reshape(nu * nv, 3)).reshape(nnu * nnv, 4, 3)
     gu, gv = np.meshgrid(np.arange(su.size), np.arange(sv.size), indexing="ij")
-    a, b, c_, d = (su[gu] * nnv + sv[gv], eu[gu] * nnv + sv[gv], eu[gu] * nnv + ev[gv], su[gu] * nnv + ev[gv])
+    a, b, c_, d = (
+        su[gu] * nnv + sv[gv],
+        eu[gu] * nnv + sv[gv],
+        eu[gu] * nnv + ev[gv],
+        su[gu] * nnv + ev[gv],
+    )
     conn = np.stack([a.ravel(), b.ravel(), c_.ravel(), d.ravel()], axis=1)
     sizes = np.column_stack([np.repeat(lu, sv.size), np.tile(lv, su.size)])
     pairs = [(i * nnv + j, k * nnv + j, u) for i, k, u in pu for j in range(nnv)]
     flags = []
     if (mu == 1).any() or (mv == 1).any():
-        flags.append(f"{surface.label}: C2 knot lines relaxed to C1 nodes (no surface C2 constraint)")
-    return SurfaceParts(nodes=nodes, conn=conn, sizes=sizes, pairs=pairs, scalar=scalar, flags=flags,
-                        breaks=(bu, bv), scales=(lu.sum() / (bu[-1] - bu[0]), lv.sum() / (bv[-1] - bv[0])),
-                        width=None, reduced=False, d_bez=None)
+        flags.append(
+            f"{surface.label}: C2 knot lines relaxed to C1 nodes (no surface C2 constraint)"
+        )
+    return SurfaceParts(
+        nodes=nodes,
+        conn=conn,
+        sizes=sizes,
+        pairs=pairs,
+        scalar=scalar,
+        flags=flags,
+        breaks=(bu, bv),
+        scales=(lu.sum() / (bu[-1] - bu[0]), lv.sum() / (bv[-1] - bv[0])),
+        width=None,
+        reduced=False,
+        d_bez=None,
+    )
 
 
 def _strip(surface, net, metres) -> SurfaceParts:
-    (p, q), (nu, nv) = surface.degree, net.shape[:2]
+    q, (nu, nv) = surface.degree[1], net.shape[:2]
     if q != 1 or nv != 2:
-        raise ConversionError(f"{surface.label}: a cubic×linear strip needs degree 1 with one span in v, "
-                              f"got degree {q} with {nv} control points; use --element plate")
+        raise ConversionError(
+            f"{surface.label}: a cubic×linear strip needs degree 1 with one span in v, "
+            f"got degree {q} with {nv} control points; use --element plate"
+        )
     ru, bu, cu, mu = _direction(surface, 0, net)
     a_pts, b_pts = net[:, 0], net[:, 1]
     width = float(np.mean(np.linalg.norm((ru @ (b_pts - a_pts)), axis=1)))
@@ -141,15 +169,26 @@ def _strip(surface, net, metres) -> SurfaceParts:
     big = sp.kron(hu, sp.csr_matrix(comb), format="csr")  # rows (iu·2+ku)·2 + kv, cols i·2 + side
     iu, ku, kv = np.meshgrid(np.arange(nnu), np.arange(2), np.arange(2), indexing="ij")
     target = (iu * 4 + ku + 2 * kv).ravel()
-    perm = sp.csr_matrix((np.ones(target.size), (target, np.arange(target.size))), shape=(target.size,) * 2)
+    perm = sp.csr_matrix(
+        (np.ones(target.size), (target, np.arange(target.size))), shape=(target.size,) * 2
+    )
     scalar = (perm @ big).tocsr()
     nodes = (scalar @ net.reshape(nu * 2, 3)).reshape(nnu, 4, 3)
     d_bez = (ru @ ((b_pts - a_pts) / width)).reshape(-1, 4, 3)
     flags = [f"{surface.label}: C2 knots relaxed to C1 nodes"] if (mu == 1).any() else []
-    return SurfaceParts(nodes=nodes, conn=np.column_stack([su, eu]), sizes=lu,
-                        pairs=pu, scalar=scalar, flags=flags,
-                        breaks=(bu, surface.knots[1][[1, 2]]), scales=(lu.sum() / (bu[-1] - bu[0]), width),
-                        width=width, reduced=strip_condition(d_bez), d_bez=d_bez)
+    return SurfaceParts(
+        nodes=nodes,
+        conn=np.column_stack([su, eu]),
+        sizes=lu,
+        pairs=pu,
+        scalar=scalar,
+        flags=flags,
+        breaks=(bu, surface.knots[1][[1, 2]]),
+        scales=(lu.sum() / (bu[-1] - bu[0]), width),
+        width=width,
+        reduced=strip_condition(d_bez),
+        d_bez=d_bez,
+    )
 
 
 def _centre_scale(rows, breaks, centre_cps) -> float:

@@ -1,0 +1,115 @@
+"""Conversion time and geometric error vs tolerance: NURBS circle and a large cubic curve.
+
+Usage: ``python benchmarks/bench_conversion.py [--json PATH] [--repeat N]``. Prints a table;
+times are
+the best of ``--repeat`` runs of :func:`icada.conversion.convert` (wall clock, seconds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from icada.conversion import convert
+from icada.geometry import BSplineCurve
+from icada.geometry.model import CadModel, Entity
+
+
+def _model(curve: BSplineCurve) -> CadModel:
+    return CadModel("bench", "json", "m", 1.0, (Entity("c", curve),))
+
+
+def circle(radius: float = 1.0) -> BSplineCurve:
+    """The 9-point quadratic NURBS circle."""
+    s = np.sqrt(0.5)
+    pts = (
+        np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1], [1, 0]])
+        * radius
+    )
+    return BSplineCurve(
+        2, [0, 0, 0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1, 1, 1], pts, [1, s, 1, s, 1, s, 1, s, 1]
+    )
+
+
+def large_curve(n: int, seed: int = 0) -> BSplineCurve:
+    """A C2 cubic random walk in 3-D with n control points (uniform clamped knots)."""
+    rng = np.random.default_rng(seed)
+    inner = np.linspace(0, 1, n - 2)[1:-1]
+    knots = np.concatenate([[0.0] * 4, inner, [1.0] * 4])
+    return BSplineCurve(3, knots, np.cumsum(rng.normal(size=(n, 3)), axis=0))
+
+
+def _time(fn, repeat: int):
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def run(repeat: int) -> list[dict]:
+    """All benchmark rows."""
+    rows = []
+    for tol in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8):
+        t, conv = _time(lambda tol=tol: convert(_model(circle()), tol=tol), repeat)
+        rows.append(
+            {
+                "case": "nurbs circle R=1",
+                "tol": tol,
+                "n_elements": conv.mesh.n_elements,
+                "n_dof": conv.mesh.n_dof,
+                "error": conv.geometry_error,
+                "time_s": t,
+            }
+        )
+    for n in (100, 400, 1000):
+        for relax in (False, True):
+            t, conv = _time(
+                lambda n=n, relax=relax: convert(_model(large_curve(n)), relax_c2=relax), repeat
+            )
+            rows.append(
+                {
+                    "case": f"cubic C2 3-D, {n} cps" + (" relax-c2" if relax else ""),
+                    "tol": None,
+                    "n_elements": conv.mesh.n_elements,
+                    "n_dof": conv.mesh.n_dof,
+                    "error": conv.geometry_error,
+                    "time_s": t,
+                }
+            )
+    return rows
+
+
+def table(rows: list[dict]) -> str:
+    """Plain-text table of the rows."""
+    head = (f"{'case':32s} {'tol (m)':>9s} {'elements':>8s} {'dof':>6s} {'error (m)':>10s} "
+            f"{'time (s)':>9s}")
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        tol = "exact" if r["tol"] is None else f"{r['tol']:.0e}"
+        lines.append(
+            f"{r['case']:32s} {tol:>9s} {r['n_elements']:8d} {r['n_dof']:6d} "
+            f"{r['error']:10.3e} {r['time_s']:9.4f}"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", metavar="PATH", help="also write the rows as JSON")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    rows = run(args.repeat)
+    print(table(rows))
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump({"benchmark": "conversion", "rows": rows}, fh, indent=1)
+
+
+if __name__ == "__main__":
+    main()
