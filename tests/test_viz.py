@@ -305,3 +305,20 @@ def test_mesh_file_and_bad_files(tmp_path):
         load_run(tmp_path / "x.h5")
     with pytest.raises(IcadaError, match="nope.h5: no such file"):
         load_run(tmp_path / "nope.h5")
+
+
+def test_sampler_matches_the_kinematics_module():
+    from icada.viz._fields import FieldSampler
+    from solver.kinematics import curvature
+
+    mesh = Mesh.straight(Beam2D(Section.rectangle(0.1, 0.2)), 1.0, 3)
+    rng = np.random.default_rng(7)
+    e = mesh.e0 + 0.03 * rng.standard_normal(mesh.n_coordinates)
+    x = np.array([[0.05, 0.0, 0.0], [0.2, 0.0, 0.0]])
+    ee, e0 = mesh.element_coordinates(e), mesh.element_coordinates()
+    sampler = FieldSampler(mesh, x)
+    kappa = curvature(mesh.element, ee, mesh.sizes, x) - curvature(mesh.element, e0, mesh.sizes, x)
+    assert np.allclose(sampler.values(e, "kappa"), kappa, rtol=1e-12, atol=1e-12)
+    many = sampler.many(e, ["exx", "exy", "disp"])
+    for name, v in many.items():
+        assert np.allclose(v, field_values(mesh, e, name, x), atol=1e-15)

@@ -22,6 +22,7 @@ from icada.errors import IcadaError
 __all__ = [
     "FIELDS",
     "FieldInfo",
+    "FieldSampler",
     "arc_length",
     "available_fields",
     "field_values",
@@ -131,21 +132,113 @@ def local_strain(element, e: np.ndarray, e0: np.ndarray, size: np.ndarray,
     return 0.5 * np.swapaxes(linv, -1, -2) @ diff @ linv
 
 
-def _area_ratio(element, e, e0, size, x) -> np.ndarray:
-    """Fully parameterised: Nanson ``da/dA = det F |F⁻ᵀ N|``, section normal ``N = R_x/|R_x|``;
-    surfaces (plates, strips): the mid-surface ratio ``√(det JᵀJ / det J0ᵀJ0)``."""
-    from solver.kinematics import deformation_gradient, jacobian
+class FieldSampler:
+    """Fields of many configurations at fixed local points ``x``.
 
-    if not element.fully_parameterised:
-        j, j0 = jacobian(element, e, size, x), jacobian(element, e0, size, x)
-        gram = np.linalg.det(np.swapaxes(j, -1, -2) @ j)
-        gram0 = np.linalg.det(np.swapaxes(j0, -1, -2) @ j0)
-        return np.sqrt(gram / gram0)
-    f = deformation_gradient(element, e, e0, size, x)
-    n = jacobian(element, e0, size, x)[..., 0]
-    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
-    cof_n = np.linalg.solve(np.swapaxes(f, -1, -2), n[..., None])[..., 0]
-    return np.linalg.det(f) * np.linalg.norm(cof_n, axis=-1)
+    The shape functions and every reference quantity (``J0`` and its QR factor, ``R``, ``κ0``)
+    depend on the points only, so they are computed once here and each configuration costs a few
+    batched products (exports and animations evaluate every field at every output time).
+
+    Parameters
+    ----------
+    mesh : solver.mesh.Mesh
+    x : ndarray, shape (n_pts, 3) or (n_el, n_pts, 3)
+        Local points (m).
+    """
+
+    def __init__(self, mesh, x: np.ndarray) -> None:
+        el, size = mesh.element, mesh.sizes
+        self.mesh, self.k = mesh, _strain_rank(el)
+        self.n_pts = np.asarray(x).shape[-2]
+        self._x = x
+        self._s = el.shape(x, size)
+        self._ds = el.shape_derivatives(x, size)[..., : self.k, :]
+        self._d2s = None
+        e0 = self._nodal(mesh.e0)
+        self._r0 = self._position(e0)
+        self._j0 = self._jacobian(e0)
+        _, l = np.linalg.qr(self._j0)
+        # QR is unique up to the signs of L's rows; positive diagonal puts axis 1 along +R_x.
+        sign = np.sign(np.diagonal(l, axis1=-2, axis2=-1))
+        self._linv = np.linalg.inv(l * sign[..., :, None])
+        self._gram0 = np.swapaxes(self._j0, -1, -2) @ self._j0
+        self._kappa0 = None
+
+    def _nodal(self, e: np.ndarray) -> np.ndarray:
+        el = self.mesh.element
+        return self.mesh.element_coordinates(e).reshape(self.mesh.n_elements, el.n_shape, el.dim)
+
+    def _position(self, en: np.ndarray) -> np.ndarray:
+        return np.einsum("eps,esi->epi", self._s, en)
+
+    def _jacobian(self, en: np.ndarray) -> np.ndarray:
+        """``(n_el, n_pts, dim, k)``: gradients along the parameterised directions."""
+        return np.einsum("epjs,esi->epij", self._ds, en)
+
+    def _curvature(self, en: np.ndarray) -> np.ndarray:
+        """Centre-line curvature as :func:`solver.kinematics.curvature` (signed in 2-D)."""
+        if self._d2s is None:
+            self._d2s = self.mesh.element.shape_second(self._x, self.mesh.sizes)[..., 0, 0, :]
+        rx = np.einsum("eps,esi->epi", self._ds[..., 0, :], en)
+        rxx = np.einsum("eps,esi->epi", self._d2s, en)
+        norm3 = np.einsum("epi,epi->ep", rx, rx) ** 1.5
+        if rx.shape[-1] == 2:
+            return (rx[..., 0] * rxx[..., 1] - rx[..., 1] * rxx[..., 0]) / norm3
+        return np.linalg.norm(np.cross(rx, rxx), axis=-1) / norm3
+
+    def positions(self, e: np.ndarray) -> np.ndarray:
+        """Positions ``(n_el, n_pts, dim)`` (m) of configuration ``e`` at the points."""
+        return self._position(self._nodal(e))
+
+    def strain(self, e: np.ndarray) -> np.ndarray:
+        """Local-frame Green–Lagrange strain ``(n_el, n_pts, k, k)`` of configuration ``e``."""
+        j = self._jacobian(self._nodal(e))
+        diff = np.swapaxes(j, -1, -2) @ j - self._gram0
+        return 0.5 * np.swapaxes(self._linv, -1, -2) @ diff @ self._linv
+
+    def area_ratio(self, e: np.ndarray) -> np.ndarray:
+        """Fully parameterised: Nanson ``da/dA = det F |F⁻ᵀ N|`` with ``F = J J0⁻¹`` and the
+        section normal ``N = R_x/|R_x|``; surfaces (plates, strips): ``√(det JᵀJ / det J0ᵀJ0)``."""
+        j, j0 = self._jacobian(self._nodal(e)), self._j0
+        if not self.mesh.element.fully_parameterised:
+            gram = np.linalg.det(np.swapaxes(j, -1, -2) @ j)
+            return np.sqrt(gram / np.linalg.det(self._gram0))
+        n = j0[..., 0] / np.linalg.norm(j0[..., 0], axis=-1, keepdims=True)
+        # F⁻ᵀ N = J⁻ᵀ (J0ᵀ N), det F = det J / det J0
+        cof_n = np.linalg.solve(np.swapaxes(j, -1, -2), (np.swapaxes(j0, -1, -2) @ n[..., None]))
+        return np.linalg.det(j) / np.linalg.det(j0) * np.linalg.norm(cof_n[..., 0], axis=-1)
+
+    def values(self, e: np.ndarray, name: str) -> np.ndarray:
+        """Field ``name`` of configuration ``e (n_coordinates,)``, ``(n_el, n_pts)``."""
+        check_field(self.mesh.element, name)
+        if name in _STRAIN_INDEX:
+            i, j = _STRAIN_INDEX[name]
+            return self.strain(e)[..., i, j]
+        if name == "area_ratio":
+            return self.area_ratio(e)
+        if name == "element":
+            return np.repeat(np.arange(self.mesh.n_elements, dtype=float)[:, None], self.n_pts, 1)
+        en = self._nodal(e)
+        if name == "kappa":
+            if self._kappa0 is None:
+                self._kappa0 = self._curvature(self._nodal(self.mesh.e0))
+            return self._curvature(en) - self._kappa0
+        u = self._position(en) - self._r0
+        if name == "disp":
+            return np.linalg.norm(u, axis=-1)
+        return u[..., "xyz".index(name[1])]
+
+    def many(self, e: np.ndarray, names) -> dict[str, np.ndarray]:
+        """Several fields of one configuration; the strain tensor is computed once."""
+        out, strain = {}, None
+        for name in names:
+            if name in _STRAIN_INDEX:
+                check_field(self.mesh.element, name)
+                strain = self.strain(e) if strain is None else strain
+                out[name] = strain[(..., *_STRAIN_INDEX[name])]
+            else:
+                out[name] = self.values(e, name)
+        return out
 
 
 def field_values(mesh, e: np.ndarray, name: str, x: np.ndarray) -> np.ndarray:
@@ -161,25 +254,7 @@ def field_values(mesh, e: np.ndarray, name: str, x: np.ndarray) -> np.ndarray:
     x : ndarray, shape (n_pts, 3) or (n_el, n_pts, 3)
         Local points (m).
     """
-    from solver.kinematics import curvature, position
-
-    el = mesh.element
-    check_field(el, name)
-    ee, e0, size = mesh.element_coordinates(e), mesh.element_coordinates(), mesh.sizes
-    n_pts = np.asarray(x).shape[-2]
-    if name in _STRAIN_INDEX:
-        i, j = _STRAIN_INDEX[name]
-        return local_strain(el, ee, e0, size, x)[..., i, j]
-    if name == "area_ratio":
-        return _area_ratio(el, ee, e0, size, x)
-    if name == "kappa":
-        return curvature(el, ee, size, x) - curvature(el, e0, size, x)
-    if name == "element":
-        return np.repeat(np.arange(mesh.n_elements, dtype=float)[:, None], n_pts, axis=1)
-    u = position(el, ee, size, x) - position(el, e0, size, x)
-    if name == "disp":
-        return np.linalg.norm(u, axis=-1)
-    return u[..., "xyz".index(name[1])]
+    return FieldSampler(mesh, x).values(e, name)
 
 
 def section_extent(element) -> tuple[float, float]:

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from icada.errors import IcadaError
-from icada.viz._fields import field_values
+from icada.viz._fields import FieldSampler
 from icada.viz._surface import element_surface
 
 __all__ = ["animate_run", "write_frames"]
@@ -99,8 +99,8 @@ def animate_run(run, out: str | os.PathLike, field: str = "exx", magnify: float 
     _check_writer(Path(out))  # fail before rendering anything
     idx = _frame_times(run, max_frames)
     surfs = [element_surface(run.mesh, run.e[k], n_samples, magnify) for k in idx]
-    values = [field_values(run.mesh, run.e[k], field, s.x)
-              for k, s in zip(idx, surfs, strict=True)]
+    sampler = FieldSampler(run.mesh, surfs[0].x)  # same local points in every frame
+    values = [sampler.values(run.e[k], field) for k in idx]
     pts = np.concatenate([s.points.reshape(-1, 3) for s in surfs])
     bounds = tuple(np.column_stack([pts.min(axis=0), pts.max(axis=0)]).ravel())
     lo = min(float(v.min()) for v in values)

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from icada.errors import IcadaError
-from icada.viz._fields import available_fields, field_values
+from icada.viz._fields import FieldSampler, available_fields
 from icada.viz._surface import element_surface, quad_faces
 
 __all__ = ["export_run", "sample_cells"]
@@ -53,14 +53,12 @@ def sample_cells(mesh, n_samples: int = 9, surface: bool = False):
     return x, ("line", lines)
 
 
-def _points(mesh, e: np.ndarray, x: np.ndarray, surface: bool, n: int) -> np.ndarray:
+def _points(sampler: FieldSampler, e: np.ndarray, surface: bool, n: int) -> np.ndarray:
     """Picture points ``(n_el·n_pts, 3)`` of configuration ``e``."""
-    from solver.kinematics import position
-
+    mesh = sampler.mesh
     if surface or mesh.element.size_width == 2:
         return element_surface(mesh, e, n).points.reshape(-1, 3)
-    p = position(mesh.element, mesh.element_coordinates(e), mesh.sizes, x)
-    p = p.reshape(-1, mesh.element.dim)
+    p = sampler.positions(e).reshape(-1, mesh.element.dim)
     return np.hstack([p, np.zeros((p.shape[0], 3 - p.shape[1]))])
 
 
@@ -75,11 +73,11 @@ def _fields(run, fields: Sequence[str] | None) -> list[str]:
     return list(fields)
 
 
-def _step_data(run, k: int, x, names, p0, surface: bool, n: int) -> dict[str, np.ndarray]:
+def _step_data(run, k: int, sampler, names, p0, surface: bool, n: int) -> dict[str, np.ndarray]:
     e = run.e[k]
-    data = {"displacement": _points(run.mesh, e, x, surface, n) - p0}
-    for name in names:
-        data[name] = field_values(run.mesh, e, name, x).reshape(-1)
+    data = {"displacement": _points(sampler, e, surface, n) - p0}
+    for name, v in sampler.many(e, names).items():
+        data[name] = v.reshape(-1)
     return data
 
 
@@ -128,11 +126,12 @@ def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence
     out = Path(out).resolve()
     names = _fields(run, fields)
     x, cells = sample_cells(run.mesh, n_samples, surface)
-    p0 = _points(run.mesh, run.mesh.e0, x, surface, int(n_samples))
+    sampler = FieldSampler(run.mesh, x)
+    p0 = _points(sampler, run.mesh.e0, surface, int(n_samples))
     suffix = out.suffix.lower()
     if suffix in (".vtu", ".vtk"):
         k = run.index(time)
-        data = _step_data(run, k, x, names, p0, surface, int(n_samples))
+        data = _step_data(run, k, sampler, names, p0, surface, int(n_samples))
         with _private_dir(out) as work:
             meshio.write(out.name, meshio.Mesh(p0 + data["displacement"], [cells], point_data=data))
             os.replace(work / out.name, out)
@@ -144,8 +143,8 @@ def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence
         with meshio.xdmf.TimeSeriesWriter(out.name) as w:
             w.write_points_cells(p0, [cells])
             for k, t in enumerate(run.times):
-                w.write_data(float(t), point_data=_step_data(run, k, x, names, p0, surface,
-                                                             int(n_samples)))
+                w.write_data(float(t), point_data=_step_data(run, k, sampler, names, p0,
+                                                             surface, int(n_samples)))
         os.replace(work / h5.name, h5)  # data first: the .xdmf never points at a missing .h5
         os.replace(work / out.name, out)
     return [out, h5]
