@@ -1,0 +1,398 @@
+"""Rigid bodies and drivers for drive scenes: pulleys, sprockets, idlers and planar links.
+
+Only what a scene needs is modelled (issue 5):
+
+* :class:`Rotor` — a body turning about an axis whose centre is fixed or follows a prescribed
+  motion (the pretension ramp of thesis §3.4). One rotational coordinate θ [rad] with inertia
+  ``J`` about the axis, or none at all when its angular velocity is prescribed (the driver of
+  Eq. 3.12); an applied torque (Eq. 3.13) and a viscous bearing torque act on it.
+* :class:`PlanarBody` — a free rigid body in the plane, coordinates ``(x, y, θ)`` of its centre of
+  mass. The mass matrix ``diag(m, m, J)`` is constant and exact, so no velocity-dependent inertia
+  terms arise; joints to it are nonlinear (:mod:`solver.joints`, Lagrange multipliers).
+* Drivers: :class:`Ramp` (piecewise-linear profile, exact integral and rate) and
+  :class:`VectorRamp` (a translation ramp for a rotor centre).
+* :func:`mesh_mass_properties` — mass, centre and inertia tensor of a closed triangle mesh
+  (divergence theorem over signed tetrahedra), so inertia can come from CAD/STL geometry.
+
+Every body exposes ``n_coordinates``, ``mass_matrix()``, ``initial()``, ``forces(t, q, v)`` and
+``tangent(t, q, v)`` in its own coordinates; :class:`solver.multibody.MultibodySystem` places them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from solver.errors import SolverError
+
+__all__ = [
+    "PlanarBody",
+    "Ramp",
+    "Rotor",
+    "VectorRamp",
+    "mesh_mass_properties",
+    "rotation2d",
+]
+
+
+def _finite(name: str, key: str, v: float, positive: bool = False) -> float:
+    v = float(v)
+    if not math.isfinite(v) or (positive and v <= 0):
+        need = "positive and finite" if positive else "finite"
+        raise SolverError(f"{name}: {key} must be {need}, got {v!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """Piecewise-linear profile: ``start`` until ``t0``, linear to ``value`` at ``t1``, then held.
+
+    Thesis Eq. 3.12 (driver ω, rad/s) is ``Ramp(0.3, 1.0, 100.0)`` and Eq. 3.13 (resistance
+    moment, N·m) ``Ramp(0.3, 1.0, -1.1)``.
+
+    Parameters
+    ----------
+    t0, t1 : float
+        Start and end of the ramp [s], ``t1 > t0``.
+    value : float
+        Value held after ``t1`` (any unit).
+    start : float
+        Value held before ``t0``.
+    """
+
+    t0: float
+    t1: float
+    value: float
+    start: float = 0.0
+
+    def __post_init__(self) -> None:
+        for key in ("t0", "t1", "value", "start"):
+            object.__setattr__(self, key, _finite("Ramp", key, getattr(self, key)))
+        if not self.t1 > self.t0:
+            raise SolverError(f"Ramp: t1 ({self.t1}) must exceed t0 ({self.t0})")
+
+    @property
+    def slope(self) -> float:
+        """Rate during the ramp (unit/s)."""
+        return (self.value - self.start) / (self.t1 - self.t0)
+
+    def __call__(self, t: float) -> float:
+        """Profile value at ``t``."""
+        s = min(max(float(t), self.t0), self.t1) - self.t0
+        return self.start + self.slope * s
+
+    def rate(self, t: float) -> float:
+        """Time derivative at ``t`` (right-continuous at the corners)."""
+        return self.slope if self.t0 <= t < self.t1 else 0.0
+
+    def integral(self, t: float) -> float:
+        """``∫_0^t`` of the profile (e.g. the driver angle in rad for an ω profile)."""
+        t = float(t)
+        s = min(max(t, self.t0), self.t1) - self.t0  # time spent on the ramp
+        before = self.start * min(t, self.t0) if t > 0 else self.start * t
+        after = self.value * max(t - self.t1, 0.0)
+        return before + self.start * s + 0.5 * self.slope * s * s + after
+
+
+@dataclass(frozen=True)
+class VectorRamp:
+    """Translation ``offset · s(τ)``, ``τ = (t − t0)/(t1 − t0)`` clipped to [0, 1].
+
+    Parameters
+    ----------
+    offset : array_like (2,) or (3,)
+        Total displacement [m] reached at ``t1``.
+    t0, t1 : float
+        Ramp interval [s] (thesis §3.4 pretension: 0 → 0.2 s).
+    shape : {"smooth", "linear"}
+        ``"smooth"``: ``s = 3τ² − 2τ³`` (velocity continuous, so the pulley does not strike the
+        belt at ``t0``); ``"linear"``: ``s = τ`` (velocity jumps at both ends).
+    """
+
+    offset: tuple[float, ...]
+    t0: float = 0.0
+    t1: float = 0.2
+    shape: str = "smooth"
+
+    def __post_init__(self) -> None:
+        off = np.asarray(self.offset, dtype=float).reshape(-1)
+        if off.size not in (2, 3) or not np.all(np.isfinite(off)):
+            raise SolverError(
+                f"VectorRamp: offset must be 2 or 3 finite numbers, got {self.offset}"
+            )
+        if self.shape not in ("smooth", "linear"):
+            raise SolverError(f"VectorRamp: shape must be 'smooth' or 'linear', got {self.shape!r}")
+        Ramp(self.t0, self.t1, 1.0)  # validates the interval
+        object.__setattr__(self, "offset", tuple(np.pad(off, (0, 3 - off.size))))
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Displacement [m], velocity [m/s] and acceleration [m/s²] ``(3,)`` each at ``t``."""
+        T = self.t1 - self.t0
+        tau = min(max((float(t) - self.t0) / T, 0.0), 1.0)
+        inside = self.t0 <= t < self.t1
+        if self.shape == "linear":
+            s, ds, dds = tau, (1.0 / T if inside else 0.0), 0.0
+        else:
+            s = tau * tau * (3.0 - 2.0 * tau)
+            ds = 6.0 * tau * (1.0 - tau) / T if inside else 0.0
+            dds = (6.0 - 12.0 * tau) / T**2 if inside else 0.0
+        off = np.asarray(self.offset)
+        return off * s, off * ds, off * dds
+
+
+def _profile(fn) -> tuple[Callable[[float], float], Callable[[float], float] | None]:
+    """(value, rate) callables of a Ramp or a plain callable (rate by central differences)."""
+    if fn is None:
+        return (lambda t: 0.0), (lambda t: 0.0)
+    if isinstance(fn, Ramp):
+        return fn, fn.rate
+    if isinstance(fn, (int, float)):
+        c = float(fn)
+        return (lambda t: c), (lambda t: 0.0)
+    if not callable(fn):
+        raise SolverError(f"profile must be a Ramp, a number or a callable, got {fn!r}")
+    h = 1e-6
+    return fn, (lambda t: (float(fn(t + h)) - float(fn(t - h))) / (2 * h))
+
+
+@dataclass(frozen=True)
+class Rotor:
+    """A pulley, sprocket or idler turning about an axis through a fixed or moving centre.
+
+    Parameters
+    ----------
+    name : str
+    inertia : float
+        Mass moment of inertia about the axis [kg·m²] (thesis §3.4 driven pulley: 0.0075).
+    radius, width : float
+        Contact radius and width [m] (0.058, 0.01 in §3.4).
+    centre : array_like (2,) or (3,)
+        Reference centre [m].
+    axis : array_like (3,)
+        Rotation axis (normalised here); planar scenes use +z.
+    omega : Ramp, number, callable or None
+        Prescribed angular velocity [rad/s] (a driver: no coordinate). None: θ is a coordinate.
+    torque : Ramp, number, callable or None
+        Applied torque about the axis [N·m] (Eq. 3.13), for a free rotor.
+    damping : float
+        Viscous bearing torque ``−c θ̇`` [N·m·s].
+    motion : VectorRamp or None
+        Prescribed centre translation (pretension ramp).
+    theta0, omega0 : float
+        Initial angle [rad] and angular velocity [rad/s] of a free rotor.
+    """
+
+    name: str
+    inertia: float
+    radius: float
+    width: float = math.inf
+    centre: tuple[float, ...] = (0.0, 0.0, 0.0)
+    axis: tuple[float, ...] = (0.0, 0.0, 1.0)
+    omega: object = None
+    torque: object = None
+    damping: float = 0.0
+    motion: VectorRamp | None = None
+    theta0: float = 0.0
+    omega0: float = 0.0
+    _omega_fn: tuple = field(init=False, repr=False, compare=False)
+    _torque_fn: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        label = f"rotor {self.name!r}"
+        _finite(label, "inertia", self.inertia, positive=True)
+        _finite(label, "radius", self.radius, positive=True)
+        if not self.width > 0:
+            raise SolverError(f"{label}: width must be positive, got {self.width!r}")
+        _finite(label, "damping", self.damping)
+        c = np.asarray(self.centre, dtype=float).reshape(-1)
+        a = np.asarray(self.axis, dtype=float).reshape(-1)
+        if c.size not in (2, 3) or not np.all(np.isfinite(c)):
+            raise SolverError(f"{label}: centre must be 2 or 3 finite numbers, got {self.centre}")
+        if a.shape != (3,) or not np.linalg.norm(a) > 0:
+            raise SolverError(f"{label}: axis must be a non-zero 3-vector, got {self.axis}")
+        if self.motion is not None and not isinstance(self.motion, VectorRamp):
+            raise SolverError(f"{label}: motion must be a VectorRamp, got {self.motion!r}")
+        object.__setattr__(self, "centre", tuple(np.pad(c, (0, 3 - c.size))))
+        object.__setattr__(self, "axis", tuple(a / np.linalg.norm(a)))
+        object.__setattr__(self, "_omega_fn", _profile(self.omega))
+        object.__setattr__(self, "_torque_fn", _profile(self.torque))
+        if self.omega is not None and self.torque is not None:
+            raise SolverError(f"{label}: a driven rotor (omega given) takes no applied torque")
+
+    # -- coordinates -------------------------------------------------------------------------------
+    @property
+    def driven(self) -> bool:
+        """True when the angular velocity is prescribed (no coordinate)."""
+        return self.omega is not None
+
+    @property
+    def n_coordinates(self) -> int:
+        """0 for a driver, 1 (θ) otherwise."""
+        return 0 if self.driven else 1
+
+    def mass_matrix(self) -> np.ndarray:
+        """``[[J]]`` or ``(0, 0)`` [kg·m²]."""
+        return np.full((self.n_coordinates,) * 2, float(self.inertia))
+
+    def initial(self) -> tuple[np.ndarray, np.ndarray]:
+        """Initial ``(θ,), (θ̇,)`` (empty for a driver)."""
+        if self.driven:
+            return np.zeros(0), np.zeros(0)
+        return np.array([self.theta0]), np.array([self.omega0])
+
+    def applied_torque(self, t: float, omega: float) -> float:
+        """Applied plus bearing torque about the axis [N·m]."""
+        return float(self._torque_fn[0](t)) - self.damping * omega
+
+    def forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Generalized force on θ ``(n_coordinates,)`` [N·m] (contact excluded)."""
+        if self.driven:
+            return np.zeros(0)
+        return np.array([self.applied_torque(t, float(v[0]))])
+
+    def tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(K, C)`` of :meth:`forces` in the rotor's coordinates."""
+        n = self.n_coordinates
+        return np.zeros((n, n)), np.full((n, n), float(self.damping))
+
+    # -- kinematics --------------------------------------------------------------------------------
+    def angular_state(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[float, float, float]:
+        """``(θ, ω, α)`` at ``t``; α is the prescribed acceleration (0 for a free rotor)."""
+        if self.driven:
+            w = self.omega
+            value, rate = self._omega_fn
+            theta = w.integral(t) if isinstance(w, Ramp) else float("nan")
+            return theta, float(value(t)), float(rate(t))
+        return float(q[0]), float(v[0]), 0.0
+
+    def centre_state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Centre position and velocity ``(3,)`` [m, m/s] at ``t``."""
+        c = np.asarray(self.centre, dtype=float)
+        if self.motion is None:
+            return c, np.zeros(3)
+        d, dv, _ = self.motion.state(t)
+        return c + d, dv
+
+
+def rotation2d(theta: float) -> np.ndarray:
+    """Planar rotation matrix ``(2, 2)`` of angle ``theta`` [rad]."""
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+@dataclass(frozen=True)
+class PlanarBody:
+    """Free rigid body in the plane: coordinates ``(x, y, θ)`` of the centre of mass.
+
+    Parameters
+    ----------
+    name : str
+    mass : float
+        [kg].
+    inertia : float
+        Moment of inertia about the centre of mass [kg·m²].
+    position : array_like (2,)
+        Initial centre of mass [m].
+    angle : float
+        Initial angle [rad].
+    velocity : array_like (2,), omega : float
+        Initial velocities [m/s, rad/s].
+    gravity : array_like (2,) or None
+        Gravitational acceleration [m/s²].
+    """
+
+    name: str
+    mass: float
+    inertia: float
+    position: tuple[float, float] = (0.0, 0.0)
+    angle: float = 0.0
+    velocity: tuple[float, float] = (0.0, 0.0)
+    omega: float = 0.0
+    gravity: tuple[float, float] | None = None
+
+    n_coordinates = 3
+
+    def __post_init__(self) -> None:
+        label = f"body {self.name!r}"
+        _finite(label, "mass", self.mass, positive=True)
+        _finite(label, "inertia", self.inertia, positive=True)
+        for key in ("position", "velocity") + (("gravity",) if self.gravity is not None else ()):
+            v = np.asarray(getattr(self, key), dtype=float).reshape(-1)
+            if v.shape != (2,) or not np.all(np.isfinite(v)):
+                raise SolverError(
+                    f"{label}: {key} must be 2 finite numbers, got {getattr(self, key)}"
+                )
+            object.__setattr__(self, key, tuple(v))
+
+    def mass_matrix(self) -> np.ndarray:
+        """``diag(m, m, J)`` (constant and exact in these coordinates)."""
+        return np.diag([self.mass, self.mass, self.inertia])
+
+    def initial(self) -> tuple[np.ndarray, np.ndarray]:
+        """Initial ``(x, y, θ)`` and velocities."""
+        return (np.array([*self.position, self.angle]), np.array([*self.velocity, self.omega]))
+
+    def forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Gravity ``(m g_x, m g_y, 0)`` [N]."""
+        g = np.zeros(2) if self.gravity is None else np.asarray(self.gravity)
+        return np.array([self.mass * g[0], self.mass * g[1], 0.0])
+
+    def tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Gravity is constant: zero ``(K, C)``."""
+        return np.zeros((3, 3)), np.zeros((3, 3))
+
+    def point(self, q: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Global position ``x + R(θ) s`` of body point ``s (2,)`` (m, body frame)."""
+        return q[:2] + rotation2d(q[2]) @ np.asarray(s, dtype=float)
+
+
+def mesh_mass_properties(
+    vertices: np.ndarray, faces: np.ndarray, density: float
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass, centre of mass and inertia tensor of a closed, outward-oriented triangle mesh.
+
+    Each face and the origin span a signed tetrahedron; its exact second moments are summed
+    (Tonon 2004), so the result is exact for the polyhedron.
+
+    Parameters
+    ----------
+    vertices : ndarray (n_v, 3)
+        [m].
+    faces : ndarray of int (n_f, 3)
+        Counter-clockwise seen from outside.
+    density : float
+        [kg/m³].
+
+    Returns
+    -------
+    mass : float
+        [kg].
+    centre : ndarray (3,)
+        [m].
+    inertia : ndarray (3, 3)
+        About the centre of mass [kg·m²].
+    """
+    v = np.asarray(vertices, dtype=float)
+    f = np.asarray(faces, dtype=np.int64)
+    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
+        raise SolverError("mesh_mass_properties: vertices (n, 3) and faces (m, 3) expected")
+    _finite("mesh_mass_properties", "density", density, positive=True)
+    tri = v[f]  # (n_f, 3 vertices, 3)
+    det = np.einsum("fi,fi->f", tri[:, 0], np.cross(tri[:, 1], tri[:, 2]))  # 6 × signed volume
+    vol = det.sum() / 6.0
+    if not vol > 0:
+        raise SolverError(
+            "mesh_mass_properties: the mesh encloses no positive volume (open or inward-oriented)"
+        )
+    centre = np.einsum("f,fi->i", det, tri.sum(axis=1)) / (24.0 * vol)
+    # ∫ x_i x_j dV over a tetrahedron with a vertex at the origin: det/120 (Σ_a x_ai x_aj + s_i s_j)
+    s = tri.sum(axis=1)
+    second = (
+        np.einsum("f,fai,faj->ij", det, tri, tri) + np.einsum("f,fi,fj->ij", det, s, s)
+    ) / 120.0
+    second = density * second - density * vol * np.outer(centre, centre)  # about the centre
+    inertia = np.trace(second) * np.eye(3) - second
+    return density * vol, centre, inertia

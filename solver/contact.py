@@ -1,0 +1,367 @@
+"""Compliant belt/chain–pulley contact with regularised Coulomb friction (thesis §3.4).
+
+Contact points sit on the belt's inner surface: at Gauss points ``x`` along each element, at the
+surface offset ``y_s`` across the height (``r = S(x, y_s, z) e`` uses the cross-section gradient
+``r_y`` of fully parameterised elements) and at Gauss points ``z`` across the belt width. Each point
+carries the reference area ``dA = |R_x| w_x · w_z``. For a point ``p`` and a pulley with centre
+``c``, unit axis ``a``, radius ``R``, width ``w`` and angular velocity ``ω``:
+
+.. math::
+
+    d = p - c, \\quad s = a·d, \\quad ρ = |d - s a|, \\quad n = (d - s a)/ρ, \\quad δ = R - ρ,
+
+    v = \\dot p - \\dot c - ω\\, a × d, \\quad \\dot δ = -n·v, \\quad
+    p_n = k δ + c_d \\dot δ \\;(\\text{active if } δ > 0,\\ |s| ≤ w/2,\\ p_n > 0),
+
+    v_t = v - n (n·v), \\quad
+    f = dA\\,[p_n n - μ p_n \\tanh(σ)\\, v_t/|v_t|], \\quad σ = c_t |v_t| / (μ p_n),
+
+with ``k`` [N/m³] and ``c_d`` [N·s/m³] the compliant pressure law, ``μ`` the dry friction
+coefficient and ``c_t`` [N·s/m³] the slope of the smooth transition (``f_t ≈ −dA c_t v_t``
+near sticking, ``|f_t| → μ dA p_n`` when sliding). The pulley receives ``−f`` at ``p``: torque
+``τ = −(a × d)·f`` about its axis. Everything is vectorised over (elements, points, pulleys), and
+:meth:`BeltContact.evaluate` returns the exact derivatives with respect to the point positions,
+velocities and the pulley angular velocities, assembled on the mesh coordinates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from solver.bodies import Rotor
+from solver.errors import SolverError
+from solver.quadrature import gauss_legendre
+
+__all__ = ["BeltContact", "ContactLaw", "ContactResult"]
+
+_SERIES_SIGMA = 1e-3  # below it h'(σ)/σ uses its Taylor series (the closed form cancels)
+
+
+@dataclass(frozen=True)
+class ContactLaw:
+    """Compliant normal pressure and regularised friction parameters.
+
+    Parameters
+    ----------
+    stiffness : float
+        Pressure per unit penetration ``k`` [N/m³] (thesis: 9e7).
+    damping : float
+        Pressure per unit penetration rate ``c_d`` [N·s/m³] (2e3).
+    mu : float
+        Coefficient of dry friction (1.2).
+    slope : float
+        Friction traction per unit slip velocity in the transition ``c_t`` [N·s/m³] (1e6).
+    """
+
+    stiffness: float = 9.0e7
+    damping: float = 2.0e3
+    mu: float = 1.2
+    slope: float = 1.0e6
+
+    def __post_init__(self) -> None:
+        for key in ("stiffness", "damping", "mu", "slope"):
+            v = float(getattr(self, key))
+            if not math.isfinite(v) or v < 0 or (key in ("stiffness", "slope") and v == 0):
+                raise SolverError(
+                    f"ContactLaw: {key} must be finite and "
+                    f"{'positive' if key in ('stiffness', 'slope') else '>= 0'}, got {v!r}"
+                )
+            object.__setattr__(self, key, v)
+
+
+@dataclass(frozen=True)
+class ContactResult:
+    """Contact state and generalized forces on the mesh coordinates.
+
+    Attributes
+    ----------
+    points : ndarray (n_el, n_pts, dim)
+        Contact point positions [m].
+    force : ndarray (n_el, n_pts, dim)
+        Force on the belt at each point [N] (sum over pulleys).
+    pressure, slip : ndarray (n_el, n_pts, n_pulleys)
+        Normal pressure [Pa] (0 where inactive) and tangential slip speed ``|v_t|`` [m/s].
+    Q : ndarray (n_coordinates,)
+        Generalized contact force on the mesh coordinates [N].
+    torque : ndarray (n_pulleys,)
+        Reaction torque of the belt on each pulley about its axis [N·m].
+    tangential : ndarray (n_pulleys,)
+        ``Σ ρ (a × n)·(−f)``: tangential force on each pulley times the lever [N·m] — equals
+        ``torque`` (a check that the normal pressure carries no moment).
+    dQ_de, dQ_dedot : scipy.sparse.csr_matrix (n_coordinates, n_coordinates) or None
+    dQ_domega : ndarray (n_coordinates, n_pulleys) or None
+    dtau_de, dtau_dedot : ndarray (n_pulleys, n_coordinates) or None
+    dtau_domega : ndarray (n_pulleys, n_pulleys) or None
+        Exact derivatives (when requested).
+    """
+
+    points: np.ndarray
+    force: np.ndarray
+    pressure: np.ndarray
+    slip: np.ndarray
+    Q: np.ndarray
+    torque: np.ndarray
+    tangential: np.ndarray
+    dQ_de: sp.csr_matrix | None = None
+    dQ_dedot: sp.csr_matrix | None = None
+    dQ_domega: np.ndarray | None = None
+    dtau_de: np.ndarray | None = None
+    dtau_dedot: np.ndarray | None = None
+    dtau_domega: np.ndarray | None = None
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def _friction_shape(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``h = tanh(σ)/σ`` and ``g = h'(σ)/σ`` (both smooth and even in σ)."""
+    small = sigma < _SERIES_SIGMA
+    s = np.where(small, 1.0, sigma)
+    th = np.tanh(s)
+    h = np.where(small, 1.0 - sigma**2 / 3.0, th / s)
+    g = np.where(small, -2.0 / 3.0 + 8.0 * sigma**2 / 15.0, (s * (1.0 - th**2) - th) / s**3)
+    return h, g
+
+
+class BeltContact:
+    """Contact between the inner surface of a line-element mesh and a set of rotors.
+
+    Parameters
+    ----------
+    mesh : solver.mesh.Mesh
+        Line-element mesh (``beam3d``, ``beam2d``; cables with ``surface = 0``).
+    rotors : sequence of Rotor
+        Pulleys / sprockets / idlers (radius, width, axis, centre motion).
+    law : ContactLaw
+    surface : float
+        Local ``y`` of the contact surface [m], e.g. ``+h/2`` when ``r_y`` points to the pulleys.
+    n_points : int
+        Gauss points per element along the axis.
+    n_width : int
+        Gauss points across the belt width (3-D); the width is the section's ``width``.
+    """
+
+    def __init__(
+        self,
+        mesh,
+        rotors,
+        law: ContactLaw | None = None,
+        surface: float = 0.0,
+        n_points: int = 5,
+        n_width: int = 1,
+    ) -> None:
+        el = mesh.element
+        self.mesh, self.law = mesh, ContactLaw() if law is None else law
+        self.rotors = tuple(rotors)
+        self.dim = el.dim
+        if not self.rotors or not all(isinstance(r, Rotor) for r in self.rotors):
+            raise SolverError("BeltContact: rotors must be a non-empty sequence of Rotor")
+        if "r_y" not in el.node_kinds and surface != 0.0:
+            raise SolverError(
+                f"BeltContact: {el.name} has no r_y gradient; use surface = 0 and "
+                "add the half thickness to the pulley radius"
+            )
+        if self.dim == 2 and any(abs(r.axis[2]) != 1.0 for r in self.rotors):
+            raise SolverError("BeltContact: planar meshes need rotor axes along z")
+        if n_points < 1 or n_width < 1:
+            raise SolverError(
+                f"BeltContact: n_points, n_width must be >= 1, got {n_points}, {n_width}"
+            )
+        self.dof_map = mesh.dof_map  # (n_el, n_coords), cached: the mesh recomputes it per call
+        self._set_points(surface, int(n_points), int(n_width))
+
+    def _set_points(self, surface: float, n_points: int, n_width: int) -> None:
+        mesh, el = self.mesh, self.mesh.element
+        sec = el.section
+        width = sec.width if sec.width is not None else 1.0
+        xi, wx = gauss_legendre(n_points)  # on [0, 1]
+        if self.dim == 3:
+            zi, wz = gauss_legendre(n_width)
+            zi, wz = width * (zi - 0.5), width * wz
+        else:  # planar: the whole width at z = 0
+            zi, wz = np.zeros(1), np.array([width])
+        l = mesh.sizes
+        x = np.zeros((l.size, xi.size * zi.size, 3))
+        x[..., 0] = l[:, None] * np.repeat(xi, zi.size)[None]
+        x[..., 1] = surface
+        x[..., 2] = np.tile(zi, xi.size)[None]
+        self.x = x
+        self.S = el.shape(x, l)  # (n_el, n_pts, n_shape)
+        e0 = mesh.element_coordinates().reshape(l.size, el.n_shape, el.dim)
+        rx0 = np.einsum("eps,esi->epi", el.shape_derivatives(x, l)[:, :, 0], e0)
+        w = l[:, None] * (np.repeat(wx, zi.size) * np.tile(wz, xi.size))[None]
+        self.area = w * np.linalg.norm(rx0, axis=-1)  # (n_el, n_pts) [m²]
+
+    # -- geometry of the point set -----------------------------------------------------------------
+    def _points(self, e: np.ndarray) -> np.ndarray:
+        el = self.mesh.element
+        en = e[self.dof_map].reshape(-1, el.n_shape, el.dim)
+        return np.einsum("eps,esi->epi", self.S, en)
+
+    def _pad(self, x: np.ndarray) -> np.ndarray:
+        return x if self.dim == 3 else np.concatenate([x, np.zeros(x.shape[:-1] + (1,))], -1)
+
+    def _rotor_state(self, t: float, omega: np.ndarray):
+        c, cd = zip(*(r.centre_state(t) for r in self.rotors), strict=True)
+        a = np.array([r.axis for r in self.rotors])
+        R = np.array([r.radius for r in self.rotors])
+        w = np.array([r.width for r in self.rotors])
+        return np.array(c), np.array(cd), a, R, w, np.asarray(omega, dtype=float).reshape(-1)
+
+    def evaluate(
+        self, t: float, e: np.ndarray, edot: np.ndarray, omega: np.ndarray, jacobian: bool = False
+    ) -> ContactResult:
+        """Contact forces at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (rotor centre motions).
+        e, edot : ndarray (n_coordinates,)
+            Mesh coordinates and velocities.
+        omega : ndarray (n_pulleys,)
+            Angular velocities of the rotors about their axes [rad/s].
+        jacobian : bool
+            Also return the exact derivatives.
+        """
+        c, cd, a, R, w, om = self._rotor_state(t, omega)
+        if om.shape != (len(self.rotors),):
+            raise SolverError(f"BeltContact: omega must have {len(self.rotors)} values")
+        p, pd = self._points(e), self._points(edot)
+        k = self._pairs(self._pad(p), self._pad(pd), c, cd, a, R, w, om, jacobian)
+        return self._assemble(p, k, jacobian)
+
+    def _pairs(self, p, pd, c, cd, a, R, w, om, jacobian):
+        """Per (element, point, pulley) forces (and derivatives) in 3-D."""
+        law = self.law
+        d = p[:, :, None, :] - c  # (E, P, K, 3)
+        s = np.einsum("epki,ki->epk", d, a)
+        dr = d - s[..., None] * a
+        rho = np.linalg.norm(dr, axis=-1)
+        n = dr / np.maximum(rho, 1e-300)[..., None]
+        wv = np.cross(a, d)  # a × d
+        v = pd[:, :, None, :] - cd - om[:, None] * wv
+        nv = np.einsum("epki,epki->epk", n, v)
+        delta = R - rho
+        pn = law.stiffness * delta - law.damping * nv
+        active = (delta > 0) & (np.abs(s) <= 0.5 * w) & (pn > 0)
+        pn = np.where(active, pn, 0.0)
+        vt = v - nv[..., None] * n
+        tm = np.linalg.norm(vt, axis=-1)
+        mpn = law.mu * np.where(active, pn, 1.0)
+        sigma = law.slope * tm / mpn
+        h, g = _friction_shape(sigma)
+        A = np.where(active, self.area[:, :, None], 0.0)
+        f = A[..., None] * (pn[..., None] * n - law.slope * h[..., None] * vt)
+        out = {"f": f, "pn": pn, "slip": tm, "wv": wv, "n": n, "rho": rho, "a": a}
+        if jacobian:
+            # derivatives on the active pairs only (flattened, index m): the rest is zero
+            idx = np.nonzero(active)
+            z = dict(
+                n=n[idx],
+                v=v[idx],
+                rho=rho[idx],
+                a=a[idx[2]],
+                om=om[idx[2]],
+                pn=pn[idx],
+                vt=vt[idx],
+                nv=nv[idx],
+                h=h[idx],
+                g=g[idx],
+                A=A[idx],
+                sigma=sigma[idx],
+            )
+            out.update(self._pair_jacobian(z), idx=idx)
+        return out
+
+    def _pair_jacobian(self, z: dict) -> dict:
+        """∂f/∂p, ∂f/∂ṗ ``(m, 3, 3)`` and ∂f/∂ω ``(m, 3)`` on the ``m`` active pairs."""
+        law, n, v, rho, a, om = self.law, z["n"], z["v"], z["rho"], z["a"], z["om"]
+        pn, vt, nv, h, g, A, sigma = z["pn"], z["vt"], z["nv"], z["h"], z["g"], z["A"], z["sigma"]
+        eye = np.eye(3)
+        outer = lambda x, y: np.einsum("mi,mj->mij", x, y)  # noqa: E731
+        nn = outer(n, n)
+        N = (eye - outer(a, a) - nn) / rho[:, None, None]  # ∂n/∂p
+        ax = np.cross(a[:, None, :], -eye[None])  # [a]ₓ: ax[m] @ x = a × x
+        dv = {"p": -om[:, None, None] * ax, "pd": np.broadcast_to(eye, N.shape)}
+        Pt = eye - nn
+        nvT = outer(n, v) + nv[:, None, None] * eye
+        kap = law.slope / (law.mu * pn)
+        Mt = h[:, None, None] * eye + (g * kap**2)[:, None, None] * outer(vt, vt)
+        hp_pn = g * sigma**2 / pn
+        out = {}
+        for key in ("p", "pd"):
+            dvx = dv[key]
+            dnx = N if key == "p" else np.zeros_like(N)
+            dnv = np.einsum("mij,mi->mj", dnx, v) + np.einsum("mi,mij->mj", n, dvx)
+            dpn = -law.damping * dnv - (law.stiffness * n if key == "p" else 0.0)
+            dvt = Pt @ dvx - nvT @ dnx
+            dfn = pn[:, None, None] * dnx + outer(n, dpn)
+            dft = -law.slope * (Mt @ dvt - hp_pn[:, None, None] * outer(vt, dpn))
+            out["F" + key] = A[:, None, None] * (dfn + dft)
+        # ∂v/∂ω = −(a × d) = −w: enters like a velocity, ∂f/∂ω = −F_ṗ w
+        out["ax"] = ax
+        return out
+
+    def _assemble(self, p, k, jacobian) -> ContactResult:
+        mesh, d = self.mesh, self.dim
+        f3 = k["f"]
+        f = f3.sum(axis=2)[..., :d]
+        Qe = np.einsum("eps,epi->esi", self.S, f).reshape(mesh.n_elements, -1)
+        tau_pts = -np.einsum("epki,epki->epk", k["wv"], f3)
+        tang = -k["rho"] * np.einsum("epki,epki->epk", np.cross(k["a"], k["n"]), f3)
+        res = dict(
+            points=p,
+            force=f,
+            pressure=k["pn"],
+            slip=k["slip"],
+            Q=mesh.assemble_vector(Qe),
+            torque=tau_pts.sum(axis=(0, 1)),
+            tangential=tang.sum(axis=(0, 1)),
+        )
+        if jacobian:
+            res.update(self._assemble_jacobian(k, f3))
+        return ContactResult(**res)
+
+    def _assemble_jacobian(self, k, f3) -> dict:
+        """Scatter the active-pair derivatives onto the mesh coordinates (COO → CSR)."""
+        mesh, d, nk = self.mesh, self.dim, len(self.rotors)
+        ie, ip, ik = k["idx"]
+        nc = mesh.n_coordinates
+        S = self.S[ie, ip]  # (m, n_shape)
+        w = k["wv"][ie, ip, ik]  # a × d per pair
+        f = f3[ie, ip, ik]
+        Fp, Fpd = k["Fp"], k["Fpd"]
+        Fw = -np.einsum("mij,mj->mi", Fpd, w)
+        dofs = self.dof_map[ie]  # (m, n_coords)
+
+        def block(F):  # Σ_pairs Sᵀ F S on the element's coordinates
+            ke = np.einsum("ms,mij,mt->msitj", S, F[:, :d, :d], S).reshape(len(ie), -1)
+            rows = np.repeat(dofs, dofs.shape[1], axis=1).ravel()
+            cols = np.tile(dofs, (1, dofs.shape[1])).ravel()
+            return sp.coo_matrix((ke.ravel(), (rows, cols)), shape=(nc, nc)).tocsr()
+
+        def rows(G):  # per pair G (m, 3) -> (n_pulleys, nc) of Σ G·S
+            ge = np.einsum("ms,mi->msi", S, G[:, :d]).reshape(len(ie), -1)
+            out = np.zeros((nk, nc))
+            np.add.at(out, (np.repeat(ik, dofs.shape[1]), dofs.ravel()), ge.ravel())
+            return out
+
+        # τ = −(a×d)·f: ∂τ/∂p = −(a×d)ᵀ F_p − fᵀ[a]ₓ
+        dtau_p = -np.einsum("mi,mij->mj", w, Fp) - np.einsum("mi,mij->mj", f, k["ax"])
+        dtau_pd = -np.einsum("mi,mij->mj", w, Fpd)
+        dtau_w = np.zeros((nk, nk))
+        np.add.at(dtau_w, (ik, ik), -np.einsum("mi,mi->m", w, Fw))
+        return dict(
+            dQ_de=block(Fp),
+            dQ_dedot=block(Fpd),
+            dQ_domega=rows(Fw).T,
+            dtau_de=rows(dtau_p),
+            dtau_dedot=rows(dtau_pd),
+            dtau_domega=dtau_w,
+        )

@@ -1,0 +1,259 @@
+"""A composite mechanical system: ANCF mesh + rigid bodies + belt contact + nonlinear joints.
+
+Coordinates ``q = [q_mesh | q_body_1 | … | q_body_k | extra_joint_1 | …]``: the reduced mesh
+coordinates of an :class:`~solver.model.AncfModel` (linear joints eliminated), each body's own
+coordinates (:mod:`solver.bodies`: 0 for a driven rotor, 1 for a free rotor, 3 for a planar body)
+and the non-generalized coordinates of nonlinear joints (:mod:`solver.joints`, e.g. ``u, m`` of
+the sliding joint, massless). The mass matrix is block diagonal and constant; the generalized
+forces add the contact forces ``Bᵀ Q_c`` on the mesh and the reaction torques on the rotors, and
+the tangents add their exact derivatives (contact couples the mesh velocities with the rotor
+angular velocities). Nonlinear joints become ``Φ(t, q) = 0`` for the index-3 HHT / generalized-α
+integrators.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+from solver.bodies import PlanarBody, Rotor
+from solver.contact import BeltContact, ContactResult
+from solver.errors import DivergenceError, SolverError
+from solver.joints import JointContext
+from solver.system import MechanicalSystem
+
+__all__ = ["MultibodySystem"]
+
+
+class MultibodySystem(MechanicalSystem):
+    """ANCF model, rigid bodies, contact and nonlinear joints as one :class:`MechanicalSystem`.
+
+    Parameters
+    ----------
+    model : AncfModel or None
+        The flexible mesh (None: rigid bodies only).
+    bodies : sequence of Rotor / PlanarBody
+        Names must be unique.
+    contact : BeltContact or None
+        Its rotors must be among ``bodies``.
+    joints : sequence of PinJoint / SlidingJoint
+    """
+
+    def __init__(
+        self,
+        model=None,
+        bodies: Sequence = (),
+        contact: BeltContact | None = None,
+        joints: Sequence = (),
+    ) -> None:
+        self.model, self.bodies, self.contact = model, tuple(bodies), contact
+        self.joints = tuple(joints)
+        names = [b.name for b in self.bodies]
+        if len(set(names)) != len(names):
+            raise SolverError(f"MultibodySystem: body names must be unique, got {names}")
+        for b in self.bodies:
+            if not isinstance(b, (Rotor, PlanarBody)):
+                raise SolverError(f"MultibodySystem: {b!r} is not a Rotor or PlanarBody")
+        n_mesh = 0 if model is None else model.n
+        self.mesh_slice = slice(0, n_mesh)
+        self.body_slices, k = {}, n_mesh
+        for b in self.bodies:
+            self.body_slices[b.name] = slice(k, k + b.n_coordinates)
+            k += b.n_coordinates
+        self.extra_slices = []
+        for j in self.joints:
+            self.extra_slices.append(slice(k, k + j.n_extra))
+            k += j.n_extra
+        self.dim = model.mesh.element.dim if model is not None else 2
+        blocks = (
+            ([model.M] if model is not None else [])
+            + [sp.csr_matrix(b.mass_matrix()) for b in self.bodies if b.n_coordinates]
+            + [sp.csr_matrix((j.n_extra, j.n_extra)) for j in self.joints if j.n_extra]
+        )
+        M = sp.block_diag(blocks, format="csr") if blocks else sp.csr_matrix((0, 0))
+        self._rows = np.cumsum([0] + [j.n_equations(self.dim) for j in self.joints])
+        super().__init__(M, n_constraints=int(self._rows[-1]))
+        self._contexts = [
+            JointContext(self.n, self.mesh_slice, self.body_slices, s, model)
+            for s in self.extra_slices
+        ]
+        self._contact_index = self._check_contact()
+
+    def _check_contact(self) -> list[int | None]:
+        if self.contact is None:
+            return []
+        if self.model is None or self.contact.mesh is not self.model.mesh:
+            raise SolverError("MultibodySystem: the contact must use the model's mesh")
+        index = []
+        for r in self.contact.rotors:
+            if r not in self.bodies:
+                raise SolverError(f"MultibodySystem: contact rotor {r.name!r} is not a body")
+            sl = self.body_slices[r.name]
+            index.append(sl.start if r.n_coordinates else None)
+        return index
+
+    # -- state -------------------------------------------------------------------------------------
+    def initial_state(
+        self, q_mesh: np.ndarray | None = None, v_mesh: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Initial ``(q, v)``: the mesh's reference (or given) state, bodies' and joints' own."""
+        q, v = np.zeros(self.n), np.zeros(self.n)
+        if self.model is not None:
+            q[self.mesh_slice] = self.model.mesh.q0 if q_mesh is None else q_mesh
+            if v_mesh is not None:
+                v[self.mesh_slice] = v_mesh
+        for b in self.bodies:
+            q[self.body_slices[b.name]], v[self.body_slices[b.name]] = b.initial()
+        for j, ctx, sl in zip(self.joints, self._contexts, self.extra_slices, strict=True):
+            q[sl] = j.initial_extra(ctx, q)
+        return q, v
+
+    def rotor_state(
+        self, name: str, t: float, q: np.ndarray, v: np.ndarray
+    ) -> tuple[float, float, float]:
+        """``(θ, ω, α_prescribed)`` of rotor ``name``."""
+        b = self._body(name)
+        sl = self.body_slices[name]
+        return b.angular_state(t, q[sl], v[sl])
+
+    def _body(self, name: str):
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise SolverError(f"MultibodySystem: no body named {name!r}")
+
+    def _omegas(self, t, q, v) -> np.ndarray:
+        return np.array([self.rotor_state(r.name, t, q, v)[1] for r in self.contact.rotors])
+
+    def contact_state(
+        self, t: float, q: np.ndarray, v: np.ndarray, jacobian: bool = False
+    ) -> ContactResult:
+        """The :class:`~solver.contact.ContactResult` at ``(t, q, v)``."""
+        qm, vm = q[self.mesh_slice], v[self.mesh_slice]
+        e, ed = self.model.coordinates(t, qm, vm)
+        return self.contact.evaluate(t, e, ed, self._omegas(t, q, v), jacobian)
+
+    def driver_torque(self, name: str, t: float, q: np.ndarray, v: np.ndarray) -> float:
+        """Torque [N·m] the drive must apply to a driven rotor: ``J α − τ_contact``."""
+        b = self._body(name)
+        _, _, alpha = self.rotor_state(name, t, q, v)
+        tau = 0.0
+        if self.contact is not None and b in self.contact.rotors:
+            tau = float(self.contact_state(t, q, v).torque[self.contact.rotors.index(b)])
+        return b.inertia * alpha - tau
+
+    # -- MechanicalSystem hooks --------------------------------------------------------------------
+    def _forces(self, t, q, v):
+        Q = np.zeros(self.n)
+        ms = self.mesh_slice
+        if self.model is not None:
+            try:
+                Q[ms] = self.model.forces(t, q[ms], v[ms])
+            except DivergenceError:
+                raise
+            except SolverError as exc:  # e.g. an inverted element in a Newton trial: halve the step
+                raise DivergenceError(f"divergence at t = {t:.9g}: {exc}") from None
+        for b in self.bodies:
+            sl = self.body_slices[b.name]
+            Q[sl] += b.forces(t, q[sl], v[sl])
+        if self.contact is not None:
+            r = self.contact_state(t, q, v)
+            Q[ms] += self.model.Bt @ r.Q
+            for k, i in enumerate(self._contact_index):
+                if i is not None:
+                    Q[i] += r.torque[k]
+        return Q
+
+    def _tangent(self, t, q, v):
+        n, ms = self.n, self.mesh_slice
+        K, C = self._body_tangents(t, q, v)
+        if self.model is not None:
+            Km, Cm = self.model.tangent(t, q[ms], v[ms])
+            K = K + _embed(Km, ms.start, ms.start, n)
+            C = C + _embed(Cm, ms.start, ms.start, n)
+        if self.contact is not None:
+            Kc, Cc = self._contact_tangent(t, q, v)
+            K, C = K + Kc, C + Cc
+        return sp.csr_matrix(K), sp.csr_matrix(C)
+
+    def _body_tangents(self, t, q, v):
+        n = self.n
+        K, C = sp.csr_matrix((n, n)), sp.csr_matrix((n, n))
+        for b in self.bodies:
+            sl = self.body_slices[b.name]
+            if b.n_coordinates:
+                kb, cb = b.tangent(t, q[sl], v[sl])
+                K = K + _embed(sp.csr_matrix(kb), sl.start, sl.start, n)
+                C = C + _embed(sp.csr_matrix(cb), sl.start, sl.start, n)
+        return K, C
+
+    def _contact_tangent(self, t, q, v):
+        """``−∂/∂(q, v)`` of the contact forces and torques in system coordinates."""
+        n, ms, B, Bt = self.n, self.mesh_slice, self.model.B, self.model.Bt
+        r = self.contact_state(t, q, v, jacobian=True)
+        K = _embed(-(Bt @ r.dQ_de @ B), ms.start, ms.start, n)
+        C = _embed(-(Bt @ r.dQ_dedot @ B), ms.start, ms.start, n)
+        free = [(k, i) for k, i in enumerate(self._contact_index) if i is not None]
+        if free:
+            ks, idx = [k for k, _ in free], np.array([i for _, i in free])
+            rows_K = -(sp.csr_matrix(r.dtau_de[ks]) @ B)  # (n_free, n_mesh)
+            rows_C = -(sp.csr_matrix(r.dtau_dedot[ks]) @ B)
+            cols_C = -(Bt @ sp.csr_matrix(r.dQ_domega[:, ks]))  # (n_mesh, n_free)
+            K = K + _scatter(rows_K, idx, ms, n, rows=True)
+            C = (
+                C
+                + _scatter(rows_C, idx, ms, n, rows=True)
+                + _scatter(cols_C, idx, ms, n, rows=False)
+            )
+            ww = -r.dtau_domega[np.ix_(ks, ks)]
+            C = (
+                C
+                + sp.coo_matrix(
+                    (ww.ravel(), (np.repeat(idx, idx.size), np.tile(idx, idx.size))), shape=(n, n)
+                ).tocsr()
+            )
+        return K, C
+
+    # -- nonlinear joints --------------------------------------------------------------------------
+    def constraints(self, t, q):
+        if not self.joints:
+            return np.zeros(0)
+        return np.concatenate(
+            [j.constraints(c, t, q) for j, c in zip(self.joints, self._contexts, strict=True)]
+        )
+
+    def constraint_jacobian(self, t, q):
+        if not self.joints:
+            return sp.csr_matrix((0, self.n))
+        return sp.csr_matrix(
+            np.vstack(
+                [j.jacobian(c, t, q) for j, c in zip(self.joints, self._contexts, strict=True)]
+            )
+        )
+
+    def constraint_force_jacobian(self, t, q, lam):
+        rows, cols, vals = [], [], []
+        for j, c, a, b in zip(
+            self.joints, self._contexts, self._rows[:-1], self._rows[1:], strict=True
+        ):
+            r_, c_, v_ = j.force_jacobian(c, t, q, lam[a:b])
+            rows.extend(r_)
+            cols.extend(c_)
+            vals.extend(v_)
+        return sp.coo_matrix((vals, (rows, cols)), shape=(self.n, self.n)).tocsr()
+
+
+def _embed(A, r0: int, c0: int, n: int) -> sp.csr_matrix:
+    """Place ``A`` at ``(r0, c0)`` of an ``(n, n)`` sparse matrix."""
+    A = sp.coo_matrix(A)
+    return sp.coo_matrix((A.data, (A.row + r0, A.col + c0)), shape=(n, n)).tocsr()
+
+
+def _scatter(A, idx: np.ndarray, ms: slice, n: int, rows: bool) -> sp.csr_matrix:
+    """Rows (``rows=True``: ``A (k, n_mesh)`` to rows ``idx``) or columns of mesh couplings."""
+    A = sp.coo_matrix(A)
+    if rows:
+        return sp.coo_matrix((A.data, (idx[A.row], A.col + ms.start)), shape=(n, n)).tocsr()
+    return sp.coo_matrix((A.data, (A.row + ms.start, idx[A.col])), shape=(n, n)).tocsr()

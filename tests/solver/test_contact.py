@@ -1,0 +1,176 @@
+"""Belt–pulley contact: exact Jacobians (central differences), torque identities, friction law
+limits and the capstan (Euler–Eytelwein) equation as an independent reference."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from solver.bodies import Rotor, VectorRamp
+from solver.constraints import Joint
+from solver.contact import BeltContact, ContactLaw
+from solver.elements import Beam2D, Beam3D, Cable2D, Section
+from solver.errors import SolverError
+from solver.forces import Material
+from solver.mesh import Mesh
+from solver.model import AncfModel, PointLoad
+from solver.multibody import MultibodySystem
+from solver.simulate import simulate
+
+
+def _fd(fun, x0, h):
+    cols = []
+    for i in range(x0.size):
+        xp, xm = x0.copy(), x0.copy()
+        xp[i] += h
+        xm[i] -= h
+        cols.append((fun(xp) - fun(xm)) / (2 * h))
+    return np.array(cols).T
+
+
+def _strip(El, dim, seed=0):
+    """A straight belt strip lying across two pulleys, perturbed, with random velocities."""
+    rng = np.random.default_rng(seed)
+    el = El(section=Section.rectangle(0.01, 0.004))
+    mesh = Mesh.straight(el, 0.2, 4, origin=np.r_[-0.1, 0.0577, 0.0][:dim])
+    e = mesh.e0 + 1e-4 * rng.standard_normal(mesh.n_coordinates)
+    ed = 0.5 * rng.standard_normal(mesh.n_coordinates)
+    rotors = [
+        Rotor("a", 0.01, 0.058, 0.01, (0.0, 0.0, 0.0), motion=VectorRamp((0.01, 0, 0))),
+        Rotor("b", 0.01, 0.058, 0.01, (0.1, 0.05, 0.0)),
+    ]
+    # the pairs span the sticking (σ < 1) and the sliding (σ > 1) regime
+    contact = BeltContact(
+        mesh, rotors, ContactLaw(slope=1e6), surface=-0.002, n_points=5, n_width=2
+    )
+    return contact, e, ed, np.array([3.0, -2.0])
+
+
+@pytest.mark.parametrize("El, dim", [(Beam3D, 3), (Beam2D, 2)])
+def test_jacobians_match_central_differences(El, dim):
+    contact, e, ed, om = _strip(El, dim)
+    t = 0.05
+    r = contact.evaluate(t, e, ed, om, jacobian=True)
+    assert (r.pressure > 0).sum() >= 10  # both pulleys touch the strip
+    slip = r.slip[r.pressure > 0]
+    sigma_range = 1e6 * slip / (1.2 * r.pressure[r.pressure > 0])
+    assert sigma_range.min() < 1.0 < sigma_range.max()  # both friction regimes are exercised
+    checks = [
+        (lambda x: contact.evaluate(t, x, ed, om).Q, e, 1e-8, r.dQ_de.toarray()),
+        (lambda x: contact.evaluate(t, e, x, om).Q, ed, 1e-6, r.dQ_dedot.toarray()),
+        (lambda x: contact.evaluate(t, e, ed, x).Q, om, 1e-6, r.dQ_domega),
+        (lambda x: contact.evaluate(t, x, ed, om).torque, e, 1e-8, r.dtau_de),
+        (lambda x: contact.evaluate(t, e, x, om).torque, ed, 1e-6, r.dtau_dedot),
+        (lambda x: contact.evaluate(t, e, ed, x).torque, om, 1e-6, r.dtau_domega),
+    ]
+    for fun, x0, h, exact in checks:
+        J = _fd(fun, x0, h)
+        assert np.abs(J - exact).max() <= 1e-6 * np.abs(J).max()
+
+
+def test_torque_is_tangential_force_times_lever():
+    """τ = −Σ (a × d)·f equals Σ ρ (a × n)·(−f): the normal pressure carries no moment."""
+    contact, e, ed, om = _strip(Beam3D, 3, seed=3)
+    r = contact.evaluate(0.05, e, ed, om)
+    assert np.all(np.abs(r.torque) > 1e-3)
+    np.testing.assert_allclose(r.torque, r.tangential, rtol=1e-12, atol=1e-14)
+
+
+def test_friction_regimes():
+    """Sticking: f = dA(p_n n − c_t v_t); sliding: |f_t| = μ p_n dA; none beside the pulley."""
+    law = ContactLaw(stiffness=1e8, damping=0.0, mu=0.5, slope=1e6)
+    el = Cable2D(section=Section.rectangle(0.01, 0.002))
+    mesh = Mesh.straight(el, 0.02, 1, origin=(-0.01, 0.0995))
+    c = BeltContact(mesh, [Rotor("p", 1.0, 0.1, centre=(0.0, 0.0))], law, n_points=3)
+    e = mesh.e0
+    for speed in (1e-5, 10.0):
+        ed = np.zeros_like(e)
+        ed[0::4] = speed  # x velocity of r at both nodes (kinds r, r_x): uniform along the strip
+        r = c.evaluate(0.0, e, ed, np.zeros(1))
+        pn = r.pressure[0, :, 0]
+        assert np.all(pn > 0)
+        p = r.points[0]
+        n = p / np.linalg.norm(p, axis=1, keepdims=True)
+        v = np.array([speed, 0.0])
+        vt = v - n * (n @ v)[:, None]
+        ft = r.force[0] - (c.area[0] * pn)[:, None] * n
+        if speed < 1e-3:  # σ = c_t |v_t| / (μ p_n) ≈ 1e-3: linear (viscous) transition
+            np.testing.assert_allclose(ft, -law.slope * c.area[0][:, None] * vt, rtol=1e-6)
+        else:  # σ ≈ 400: Coulomb
+            np.testing.assert_allclose(
+                np.linalg.norm(ft, axis=1), law.mu * pn * c.area[0], rtol=1e-9
+            )
+            assert np.all(np.einsum("pi,pi->p", ft, vt) < 0)
+    beside = Rotor("n", 1.0, 0.1, width=0.01, centre=(0.0, 0.0, 0.02))
+    m3 = Mesh.straight(
+        Beam3D(section=Section.rectangle(0.01, 0.002)), 0.02, 1, origin=(-0.01, 0.0995, 0.0)
+    )
+    r3 = BeltContact(m3, [beside], law).evaluate(0.0, m3.e0, np.zeros(m3.n_coordinates), [0.0])
+    assert np.all(r3.pressure == 0)  # |s| = 0.02 > w/2
+
+
+def _capstan_mesh(R, tail, n_arc, n_tail):
+    """Cable2D path: left tail up, half circle over the top (clockwise), right tail down."""
+    th = np.linspace(math.pi, 0.0, n_arc + 1)
+    arc_p = np.c_[R * np.cos(th), R * np.sin(th)]
+    arc_t = np.c_[np.sin(th), -np.cos(th)]
+    y = np.linspace(-tail, 0.0, n_tail + 1)
+    left_p, left_t = np.c_[np.full_like(y, -R), y], np.tile([0.0, 1.0], (y.size, 1))
+    right_p, right_t = np.c_[np.full_like(y, R), y[::-1]], np.tile([0.0, -1.0], (y.size, 1))
+    p = np.concatenate([left_p, arc_p[1:], right_p[1:]])
+    t = np.concatenate([left_t, arc_t[1:], right_t[1:]])
+    n = p.shape[0]
+    el = Cable2D(section=Section.rectangle(0.01, 0.001))
+    sizes = np.concatenate(
+        [
+            np.full(n_tail, tail / n_tail),
+            np.full(n_arc, math.pi * R / n_arc),
+            np.full(n_tail, tail / n_tail),
+        ]
+    )
+    nodes = np.stack([p, t], axis=1)
+    conn = np.c_[np.arange(n - 1), np.arange(1, n)]
+    return Mesh(el, nodes, conn, sizes, (Joint("prescribed", (0,), name="clamp"),))
+
+
+@pytest.mark.parametrize("omega, sign", [(-10.0, 1.0), (10.0, -1.0)])
+def test_capstan_euler_eytelwein(omega, sign):
+    """Static belt held at one end, loaded by T at the other, over a pulley sliding beneath it:
+    the clamp tension is T e^{±μφ} (φ = π) depending on the sliding direction; the pulley torque is
+    the tension difference times R."""
+    R, mu, T = 0.1, 0.3, 10.0
+    mesh = _capstan_mesh(R, 0.05, 16, 2)
+    mat = Material(E=1e9, rho=1000.0)  # EI/(T R²) = 8e-3: close to a perfectly flexible rope
+    load = PointLoad(mesh.n_elements - 1, (mesh.sizes[-1], 0.0, 0.0), (0.0, -T))
+    model = AncfModel(mesh, "cable-eb", mat, loads=[load])
+    pulley = Rotor("pulley", 1.0, R, omega=omega)
+    law = ContactLaw(stiffness=9e7, damping=0.0, mu=mu, slope=1e6)
+    contact = BeltContact(mesh, [pulley], law, n_points=4)
+    system = MultibodySystem(model, [pulley], contact)
+    q0, v0 = system.initial_state()
+    res = simulate(system, (0.0, 1.0), q0, v0, method="static", h=0.25, output_times=[0.0, 1.0])
+    assert res.success, res.message
+    qm = res.q[-1][system.mesh_slice]
+    _, reaction = model.reactions(1.0, qm)
+    r = contact.evaluate(1.0, *model.coordinates(1.0, qm, np.zeros(model.n)), np.array([omega]))
+    T_clamp = reaction[1]  # the belt pulls the clamp up with its tension there
+    # ω > 0 drags the belt toward its loaded end: tension falls toward the clamp
+    assert T_clamp / T == pytest.approx(math.exp(sign * mu * math.pi), rel=2e-3)
+    assert abs(r.torque[0]) == pytest.approx(abs(T_clamp - T) * R, rel=5e-3)
+    assert np.all(r.slip[r.pressure > 0] > 0.9)  # sliding everywhere in contact (|v| = ωR = 1)
+
+
+def test_input_errors():
+    el = Cable2D(section=Section.rectangle(0.01, 0.002))
+    mesh = Mesh.straight(el, 0.02, 1)
+    rotor = Rotor("p", 1.0, 0.1)
+    with pytest.raises(SolverError, match="no r_y gradient"):
+        BeltContact(mesh, [rotor], surface=0.001)
+    with pytest.raises(SolverError, match="axes along z"):
+        BeltContact(mesh, [Rotor("x", 1.0, 0.1, axis=(1, 0, 0))])
+    with pytest.raises(SolverError, match="mu must be"):
+        ContactLaw(mu=-1.0)
+    with pytest.raises(SolverError, match="omega must have 1"):
+        BeltContact(mesh, [rotor]).evaluate(0.0, mesh.e0, mesh.e0 * 0, [1.0, 2.0])
