@@ -30,6 +30,92 @@ __all__ = ["AncfModel", "DistributedLoad", "PointLoad", "PrescribedMotion"]
 _FD_STEP = 1e-4  # s; central-difference step for prescribed velocities/accelerations not given
 
 
+class _Gather:
+    """``y = A x`` and ``z = Aᵀ y`` for a constant sparse ``A (m, n)``.
+
+    ANCF joint matrices are selections (pins, prescribed and shared coordinates give at most one
+    entry per row of ``B``); then the products are an index take and a ``bincount`` (≈2 µs for
+    1000 rows) instead of scipy's sparse matvec (≈8 µs of call overhead each). Rows with couplings
+    (rigid, gradient-transformed or C² joints) keep the CSR product.
+    """
+
+    def __init__(self, A: sp.spmatrix) -> None:
+        A = sp.csr_matrix(A, dtype=float)
+        A.sum_duplicates()
+        A.eliminate_zeros()
+        self.shape = A.shape
+        counts = np.diff(A.indptr)
+        self.select = A.shape[0] > 0 and counts.max() <= 1
+        if self.select:
+            rows = np.repeat(np.arange(A.shape[0]), counts)
+            self.idx = np.zeros(A.shape[0], dtype=np.intp)
+            self.val = np.zeros(A.shape[0])
+            self.idx[rows], self.val[rows] = A.indices, A.data
+            # pure selection: no multiply needed
+            self.unit = bool(counts.min() == 1 and np.all(A.data == 1.0))
+        self.A, self.At = A, A.T.tocsr()
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        if not self.select:
+            return self.A @ x
+        return x[self.idx] if self.unit else x[self.idx] * self.val
+
+    def transpose(self, y: np.ndarray) -> np.ndarray:
+        """``Aᵀ y`` for ``y (m,)``."""
+        if not self.select:
+            return self.At @ y
+        w = y if self.unit else y * self.val
+        return np.bincount(self.idx, weights=w, minlength=self.shape[1])
+
+
+class _Projector:
+    """``K̄ = Σ_e B_eᵀ K_e B_e`` into a fixed CSR pattern, ``B_e`` the element rows of ``B``.
+
+    ``K̄.data`` is linear in the element matrices, ``K̄.data = T · vec(K_e)`` with a constant
+    ``T (nnz, n_el·n_c²)`` built once; for selection ``B`` each column of ``T`` has at most one entry
+    and the product is one ``bincount``. Replaces COO → CSR assembly plus two sparse products
+    (≈1–2 ms for a 16-element cable) by one pass over the element entries.
+    """
+
+    def __init__(self, Bg: _Gather, n_el: int, nc: int) -> None:
+        A = Bg.A.tocoo()
+        order = np.lexsort((A.col, A.row))
+        r, a, w = A.row[order], A.col[order], A.data[order]
+        el, loc = r // nc, r % nc
+        counts = np.bincount(el, minlength=n_el)
+        starts = np.cumsum(counts) - counts
+        # every ordered pair (k1, k2) of B entries whose rows lie in the same element
+        rep = counts[el]
+        k1 = np.repeat(np.arange(r.size), rep)
+        pos = np.arange(k1.size) - np.repeat(np.cumsum(rep) - rep, rep)
+        k2 = starts[el[k1]] + pos
+        src = el[k1] * nc * nc + loc[k1] * nc + loc[k2]
+        n = Bg.shape[1]
+        key, inv = np.unique(a[k1] * n + a[k2], return_inverse=True)
+        self.n, self.nnz = n, key.size
+        self.indices = (key % n).astype(np.int32)
+        self.indptr = np.searchsorted(key // n, np.arange(n + 1)).astype(np.int32)
+        vals = w[k1] * w[k2]
+        size = n_el * nc * nc
+        self.select = Bg.select and np.unique(src).size == src.size
+        if self.select:
+            self.pos = np.full(size, 0, dtype=np.intp)
+            self.wt = np.zeros(size)
+            self.pos[src], self.wt[src] = inv, vals
+            self.unit = bool(src.size == size and np.all(vals == 1.0))
+        else:
+            self.T = sp.csr_matrix((vals, (inv, src)), shape=(self.nnz, size))
+
+    def __call__(self, ke: np.ndarray) -> sp.csr_matrix:
+        x = ke.reshape(-1)
+        if not self.select:
+            data = self.T @ x
+        else:
+            data = np.bincount(self.pos, weights=x if self.unit else x * self.wt,
+                               minlength=self.nnz)
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+
+
 def _scale(fn: Callable[[float], float] | None, t: float) -> float:
     return 1.0 if fn is None else float(fn(t))
 
@@ -156,8 +242,28 @@ class AncfModel(MechanicalSystem):
         self._loads = [self._load_vector(ld) for ld in loads]
         self.prescribed = tuple(prescribed)
         self._check_prescribed()
+        self._setup_fast_paths()
 
     # -- set-up ------------------------------------------------------------------------------------
+    def _setup_fast_paths(self) -> None:
+        """Everything constant in the force/tangent calls: gather, scatter and Bᵀ·B maps, the
+        reduced external loads, an empty damping matrix."""
+        mesh, dof = self.mesh, self.dof_map
+        n_el, nc = dof.shape
+        self._dof_flat = dof.ravel()
+        self._gather = _Gather(self.B[self._dof_flat])  # q -> element coordinates
+        self._project = _Projector(self._gather, n_el, nc)
+        self._b_el = self.b[self._dof_flat]
+        self._Qg_red = self.Bt @ self.Q_gravity
+        self._loads_red = [(self.Bt @ vec, fn) for vec, fn in self._loads]
+        self._BtM = (self.Bt @ self.M_full).tocsr() if self.prescribed else None
+        self._C0 = sp.csr_matrix((self.n, self.n))
+        self._zeros_b = np.zeros_like(self.b)
+        # a subclass that changes the mesh or external forces keeps the generic path
+        cls = type(self)
+        self._fast_mesh_forces = cls.mesh_forces is AncfModel.mesh_forces
+        self._fast_external = cls.external_forces is AncfModel.external_forces
+
     def _load_vector(self, load):
         mesh, el = self.mesh, self.mesh.element
         n_el = mesh.n_elements
@@ -214,29 +320,60 @@ class AncfModel(MechanicalSystem):
         Qe = self.elastic.forces(ee)
         if self.damped and edot is not None:
             Qe = Qe + self.elastic.damping_forces(ee, edot[self.dof_map])
-        return self.mesh.assemble_vector(Qe) + self.external_forces(t)
+        Q = np.bincount(self._dof_flat, weights=Qe.ravel(), minlength=self.mesh.n_coordinates)
+        return Q + self.external_forces(t)
 
     # -- MechanicalSystem hooks --------------------------------------------------------------------
-    def _forces(self, t, q, v):
-        b, bd, bdd = self.prescribed_state(t)
-        e, ed = self.B @ q + b, self.B @ v + bd
-        Q = self.mesh_forces(t, e, ed)
+    def _prescribed_fast(self, t):
+        """``b(t), ḃ(t), b̈(t)`` for internal use (shared read-only arrays when nothing moves)."""
+        if not self.prescribed:
+            return self.b, self._zeros_b, self._zeros_b
+        return self.prescribed_state(t)
+
+    def _element_state(self, t, q, v, b, bd):
+        """Element coordinates ``(n_el, n_c)`` and velocities (None when undamped)."""
+        shape = self.dof_map.shape
+        b_el = self._b_el if not self.prescribed else b[self._dof_flat]
+        ee = (self._gather(q) + b_el).reshape(shape)
+        if not self.damped:
+            return ee, None
+        ed = self._gather(v)
         if self.prescribed:
-            Q = Q - self.M_full @ bdd
-        return self.Bt @ Q
+            ed = ed + bd[self._dof_flat]
+        return ee, ed.reshape(shape)
+
+    def _forces(self, t, q, v):
+        b, bd, bdd = self._prescribed_fast(t)
+        if not self._fast_mesh_forces:  # subclass hook: full mesh vectors
+            e, ed = self.B @ q + b, self.B @ v + bd
+            Q = self.mesh_forces(t, e, ed)
+            if self.prescribed:
+                Q = Q - self.M_full @ bdd
+            return self.Bt @ Q
+        ee, ed = self._element_state(t, q, v, b, bd)
+        Qe = self.elastic.forces(ee)
+        if ed is not None:
+            Qe = Qe + self.elastic.damping_forces(ee, ed)
+        Q = self._gather.transpose(Qe.reshape(-1))
+        if self._fast_external:
+            Q += self._Qg_red
+            for vec, fn in self._loads_red:
+                Q += _scale(fn, t) * vec
+        else:
+            Q += self.Bt @ self.external_forces(t)
+        if self.prescribed:
+            Q -= self._BtM @ bdd
+        return Q
 
     def _tangent(self, t, q, v):
-        b, bd, _ = self.prescribed_state(t)
-        ee = (self.B @ q + b)[self.dof_map]
+        b, bd, _ = self._prescribed_fast(t)
+        ee, ed = self._element_state(t, q, v, b, bd)
         Ke = self.elastic.tangent(ee)
-        if self.damped:
-            ed = (self.B @ v + bd)[self.dof_map]
-            if hasattr(self.elastic, "damping_stiffness"):
-                Ke = Ke + self.elastic.damping_stiffness(ee, ed)
-            C = self.Bt @ self.mesh.assemble_matrix(self.elastic.damping_matrix(ee)) @ self.B
-        else:
-            C = sp.csr_matrix((self.n, self.n))
-        return (self.Bt @ self.mesh.assemble_matrix(Ke) @ self.B).tocsr(), C.tocsr()
+        if not self.damped:
+            return self._project(Ke), self._C0
+        if hasattr(self.elastic, "damping_stiffness"):
+            Ke = Ke + self.elastic.damping_stiffness(ee, ed)
+        return self._project(Ke), self._project(self.elastic.damping_matrix(ee))
 
     # -- energies and reactions --------------------------------------------------------------------
     def strain_energy(self, q: np.ndarray, t: float = 0.0) -> float:

@@ -250,3 +250,54 @@ def test_shear_deformable_cantilever_convergence(model, order):
     rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(np.abs(rates - order) < 0.5), rates
     assert errs[-1] < (5e-3 if order == 2 else 2e-4)
+
+
+def _textbook(m, t, q, v):
+    """Q̄ and K̄, C̄ from the definitions: Bᵀ(Σ Q_e + Q_ext − M b̈) and Bᵀ (Σ K_e) B (COO sums)."""
+    mesh, B = m.mesh, m.mesh.constraints.B
+    b, bd, bdd = m.prescribed_state(t)
+    e, ed = B @ q + b, B @ v + bd
+    ee, eed = e[mesh.dof_map], ed[mesh.dof_map]
+    Qe, Ke = m.elastic.forces(ee), m.elastic.tangent(ee)
+    Ce = np.zeros_like(Ke)
+    if m.damped:
+        Qe = Qe + m.elastic.damping_forces(ee, eed)
+        Ke = Ke + m.elastic.damping_stiffness(ee, eed)
+        Ce = m.elastic.damping_matrix(ee)
+    Q = mesh.assemble_vector(Qe) + m.external_forces(t) - mesh.mass_matrix(MAT.rho) @ bdd
+    K = (B.T @ mesh.assemble_matrix(Ke) @ B).toarray()
+    return B.T @ Q, K, (B.T @ mesh.assemble_matrix(Ce) @ B).toarray()
+
+
+def _fast_cases():
+    sec = Section.rectangle(0.02, 0.01)
+    kinked = np.array([[0.0, 0.0], [0.6, 0.1], [0.9, 0.7]])
+    rigid = Mesh.polyline(Cable2D(section=sec), kinked, 2, joint="rigid")
+    rigid = rigid.with_joints([Joint("prescribed", nodes=(0,), kinds=("r",))])
+    chain = Mesh.straight(Beam2D(sec), 1.0, 3, joint="pin")
+    chain = chain.with_joints([Joint("prescribed", (0,), kinds=("r",))])
+    base = PrescribedMotion((0, 1), lambda t: np.array([0.1 * np.sin(3 * t), 0.02 * t]))
+    return [
+        ("rigid corners (coupled B)", rigid, "cable-eb", {"damping": (1e3, 1e2)}, ()),
+        ("pins + moving base", chain, "continuum", {"damping": (1e3, 2e3)}, (base,)),
+        ("selection + loads", clamped(Cable2D, 3), "simplified-eb",
+         {"loads": [PointLoad(2, (0.3, 0, 0), (1.0, -2.0), scale=lambda t: 2 * t)]}, ()),
+    ]
+
+
+@pytest.mark.parametrize("name,mesh,model,kw,prescribed", _fast_cases(),
+                         ids=[c[0] for c in _fast_cases()])
+def test_precomputed_maps_reproduce_the_textbook_assembly(name, mesh, model, kw, prescribed):
+    m = AncfModel(mesh, model, MAT, gravity=[0.0, -9.81], prescribed=prescribed, **kw)
+    if name.startswith("rigid"):  # the fast path must also handle B rows with couplings
+        assert not m._gather.select
+    else:
+        assert m._gather.select
+    rng = np.random.default_rng(3)
+    q, v, t = m.mesh.q0 + 1e-3 * rng.normal(size=m.n), 0.1 * rng.normal(size=m.n), 0.7
+    Q_ref, K_ref, C_ref = _textbook(m, t, q, v)
+    K, C = m.tangent(t, q, v)
+    np.testing.assert_allclose(m.forces(t, q, v), Q_ref, rtol=1e-12, atol=1e-12 * abs(Q_ref).max())
+    np.testing.assert_allclose(K.toarray(), K_ref, rtol=1e-12, atol=1e-12 * abs(K_ref).max())
+    np.testing.assert_allclose(C.toarray(), C_ref, atol=1e-12 * max(abs(C_ref).max(), 1.0))
+    assert K.shape == C.shape == (m.n, m.n)
