@@ -66,8 +66,9 @@ def run(repeat: int) -> list[dict]:
                 "time_s": t,
             }
         )
-    for n in (100, 400, 1000):
-        for relax in (False, True):
+    for n in (12, 100, 1000, 5000):
+        # C2 elimination in solver.constraints is unstable beyond ~12 elements (docs/conversion.md)
+        for relax in (False, True) if n <= 12 else (True,):
             t, conv = _time(
                 lambda n=n, relax=relax: convert(_model(large_curve(n)), relax_c2=relax), repeat
             )

@@ -403,6 +403,7 @@ def _assemble(
         mesh = Mesh(el, nodes, conn, sizes, tuple(joints))
     except SolverError as exc:
         raise ConversionError(f"{model.file or 'model'}: {exc}") from None
+    _check_elimination(mesh, model.file or "model")
     err, bound = _geometry_error(mesh, curves, meshes, node_off, el_off, plane_z)
     err = max(err, snap)
     diag_m = max(model.diagonal_m, 1e-300)
@@ -429,6 +430,21 @@ def _assemble(
         model.metres_per_unit,
         info={"dims": [e.geometry.dim for e in model.entities], "length_unit": model.length_unit},
     )
+
+
+def _check_elimination(mesh, label: str) -> None:
+    """Refuse a mesh whose eliminated constraints no longer reproduce its own reference.
+
+    The master–slave elimination of long C² chains can lose all accuracy (see docs/conversion.md,
+    known limits); a simulation on such a B would be meaningless.
+    """
+    res = mesh.constraints.residual(mesh.e0)
+    scale = max(float(np.abs(mesh.e0).max()), 1e-300)
+    if not res <= 1e-9 * scale:
+        raise ConversionError(
+            f"{label}: eliminating the {sum(j.kind == 'c2' for j in mesh.joints)} C2 joints lost "
+            f"accuracy (reference residual {res:.3g} m); use --relax-c2"
+        )
 
 
 def _joint(Joint, kind, ax, nodes, el, gi, gj, where):

@@ -96,8 +96,8 @@ def local_extraction(
 
     The k-th Bézier point of span ``[t_s, t_{s+1})`` is the blossom ``b(t_s^(p−k), t_{s+1}^k)`` of
     the local control points ``P_{s−p..s}``: de Boor's triangle with the argument of level r taken
-    from that list. Applied to the local identity it gives the extraction operator without touching the
-    other control points (linear cost in the number of spans).
+    from that list. Applied to the local identity it gives the extraction operator without
+    touching the other control points (linear cost in the number of spans).
 
     Returns
     -------
