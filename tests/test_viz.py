@@ -322,3 +322,29 @@ def test_sampler_matches_the_kinematics_module():
     many = sampler.many(e, ["exx", "exy", "disp"])
     for name, v in many.items():
         assert np.allclose(v, field_values(mesh, e, name, x), atol=1e-15)
+
+
+def test_prescribed_motion_rebuilt_from_the_recorded_scene(tmp_path):
+    """A base excitation x(t) = 0.01 sin(2π t) is not in q: the reader rebuilds b(t)."""
+    from icada.scenes import parse_scene
+    from icada.scenes.builder import build
+
+    doc = {
+        "geometry": {"type": "straight", "length": 1.0, "n_elements": 2},
+        "element": {"type": "cable2d"},
+        "material": {"E": 2e7, "rho": 1000.0},
+        "section": {"width": 0.01, "height": 0.01},
+        "force": {"model": "cable_eb"},
+        "functions": {"shake": {"type": "sine", "amplitude": 0.01, "frequency": 1.0}},
+        "joints": {"base": {"type": "prescribed", "at": "start", "x": "shake", "y": 0.0}},
+        "integrator": {"method": "hht", "step": 0.01},
+        "output": {"t_end": 1.0, "n_outputs": 5},
+    }
+    mesh = build(parse_scene(doc, tmp_path / "s.toml")).mesh
+    times = np.array([0.0, 0.25, 0.5])
+    es = [mesh.e0] * 3  # q stays at q0; only b(t) moves the base
+    settings = {"method": "HHT", "scene": doc, "scene_path": str(tmp_path / "s.toml")}
+    run = load_run(write_results(tmp_path / "r.h5", mesh, es, times, settings=settings))
+    assert run.notes == ()
+    assert np.allclose(run.e[:, 0], 0.01 * np.sin(2 * np.pi * times), atol=1e-15)
+    assert np.allclose(run.e[:, 2:], mesh.e0[2:])

@@ -226,25 +226,40 @@ def _results_run(path: Path, f) -> Run:
                dict(res.settings))
 
 
+def _scene_doc(settings: dict) -> dict | None:
+    """The scene document recorded in ``/settings``: under ``scene`` or as its top-level tables."""
+    doc = settings.get("scene")
+    if isinstance(doc, dict) and "geometry" in doc:
+        return doc
+    if "geometry" in settings and "element" in settings:
+        from icada.scenes.schema import SCHEMA
+
+        return {k: v for k, v in settings.items() if k in SCHEMA}
+    return None
+
+
 def _scene_motions(path: Path, res, mesh, e: np.ndarray) -> tuple[np.ndarray, str]:
-    """Prescribed motions b(t) rebuilt from the scene recorded in the settings, if any."""
-    if not _moving_joints(mesh):
+    """Prescribed motions b(t) rebuilt from the scene recorded in the settings, if any.
+
+    Without a recorded scene, prescribed joints are taken as fixed (clamps and pins are); only
+    scene joints of type ``prescribed`` move, so only those trigger a rebuild.
+    """
+    doc = _scene_doc(res.settings) if _moving_joints(mesh) else None
+    joints = (doc or {}).get("joints", {})
+    if not any(isinstance(j, dict) and j.get("type") == "prescribed" for j in joints.values()):
         return e, ""
-    doc, scene_path = res.settings.get("scene"), res.settings.get("scene_path", str(path))
-    if not isinstance(doc, dict):
-        return e, "prescribed coordinates drawn at their reference values (no scene in /settings)"
+    scene_path = res.settings.get("scene_path", str(path))
     try:
         from icada.scenes import parse_scene
         from icada.scenes.builder import build
 
         model = build(parse_scene(doc, scene_path)).model
     except Exception as exc:  # the scene may refer to files that moved; the run stays usable
-        return e, f"prescribed coordinates drawn at their reference values ({exc})"
-    b0 = mesh.constraints.b
+        return e, f"prescribed motions drawn at their reference values ({exc})"
     b_t = np.stack([model.prescribed_state(float(t))[0] for t in res.times])
     if b_t.shape != e.shape:
-        return e, "prescribed coordinates drawn at their reference values (scene/mesh mismatch)"
-    return e - b0[None, :] + b_t, ""
+        return e, "prescribed motions drawn at their reference values (scene and mesh differ)"
+    return e - mesh.constraints.b[None, :] + b_t, ""
 
 
 def load_run(path: str | os.PathLike) -> Run:
