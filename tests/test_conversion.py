@@ -307,6 +307,10 @@ def test_t_junction_splits_the_through_curve():
         m0 = conv.entities[0]
         assert m0.segments.breaks.tolist() == pytest.approx([0, u, 1], abs=1e-12)
         assert [j["joint"] for j in conv.junctions] == [joint]
+        tangent = through.derivatives(u, 1)[1]
+        away = branch.control_points[1] - branch.control_points[0]
+        cos = abs(tangent @ away) / np.linalg.norm(tangent) / np.linalg.norm(away)
+        assert conv.junctions[0]["angle_deg"] == pytest.approx(np.degrees(np.arccos(cos)), abs=1e-7)
         gi, gj = conv.junctions[0]["nodes"]
         np.testing.assert_allclose(conv.mesh.nodes[gi, 0], foot, atol=1e-14)
         assert conv.exact

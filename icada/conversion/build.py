@@ -177,45 +177,37 @@ def _member_node(mesh: EntityMesh, member) -> int:
     return int(mesh.conn[k, 0]) if k < mesh.conn.shape[0] else int(mesh.conn[-1, 1])
 
 
-def _junction_records(groups, meshes, index, option):
-    """(entity_i, node_i, entity_j, node_j, kind, angle, where) for every junction pair."""
+def _turn_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle between the directions a and b in degrees."""
+    cos = np.dot(a, b) / max(float(np.linalg.norm(a) * np.linalg.norm(b)), 1e-300)
+    return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+
+
+def _junction_angle(hub, member, model) -> float:
+    """Tangent jump at a junction: 0 for a smooth pair of ends; for a branch on a through-curve
+    the angle between the branch and the through tangent (0..90°)."""
+    if hub.at != "interior":
+        return 180.0 - _turn_deg(hub.away, member.away)  # away directions opposite = smooth
+    curve = model.entity(hub.entity).geometry
+    t = np.zeros(3)
+    t[: curve.dim] = curve.derivatives(hub.u, 1)[1]
+    ang = _turn_deg(t, member.away)
+    return min(ang, 180.0 - ang)
+
+
+def _junction_records(groups, meshes, index, model):
+    """(entity_i, node_i, entity_j, node_j, kind, angle, where, group) for every junction pair."""
     out = []
     for g in groups:
         members = sorted(g.members, key=lambda m: m.at != "interior")  # a through-curve is the hub
         hub = members[0]
         for m in members[1:]:
-            ang = (
-                180.0
-                - float(
-                    np.degrees(
-                        np.arccos(
-                            np.clip(
-                                np.dot(hub.away, m.away)
-                                / max(np.linalg.norm(hub.away) * np.linalg.norm(m.away), 1e-300),
-                                -1,
-                                1,
-                            )
-                        )
-                    )
-                )
-                if hub.at != "interior"
-                else 90.0
-            )
-            smooth = hub.at != "interior" and ang <= ANGLE_TOL_DEG
-            kind = "smooth" if smooth else g.kind
+            ang = _junction_angle(hub, m, model)
+            kind = "smooth" if hub.at != "interior" and ang <= ANGLE_TOL_DEG else g.kind
             where = f"junction {hub.entity}:{hub.at} - {m.entity}:{m.at}"
-            out.append(
-                (
-                    index[hub.entity],
-                    _member_node(meshes[index[hub.entity]], hub),
-                    index[m.entity],
-                    _member_node(meshes[index[m.entity]], m),
-                    kind,
-                    ang,
-                    where,
-                    g,
-                )
-            )
+            hub_node = _member_node(meshes[index[hub.entity]], hub)
+            node = _member_node(meshes[index[m.entity]], m)
+            out.append((index[hub.entity], hub_node, index[m.entity], node, kind, ang, where, g))
     return out
 
 
@@ -306,7 +298,7 @@ def convert(
         closed = curve.is_closed(POINT_TOL * diag_m)
         meshes.append(entity_nodes(ent.id, seg, scale, closed, curve.periodic, relax_c2))
     index = {m.id: k for k, m in enumerate(meshes)}
-    jrec = _junction_records(groups, meshes, index, junctions)
+    jrec = _junction_records(groups, meshes, index, model)
     el_name = _choose_element(element, dim, meshes, jrec, kinks, junctions)
     return _assemble(
         model,
