@@ -89,3 +89,10 @@ def test_export_errors(run_file, tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
     assert main(["export", str(run_file), "-o", str(tmp_path / "x.xdmf"), "--fields", "eyy"]) == 2
     assert "field 'eyy' is not defined for cable2d" in capsys.readouterr().err
+
+
+def test_export_never_overwrites_the_results(run_file, capsys):
+    before = run_file.read_bytes()
+    assert main(["export", str(run_file), "-o", str(run_file.with_suffix(".xdmf"))]) == 2
+    assert "would overwrite this icada-results file" in capsys.readouterr().err
+    assert run_file.read_bytes() == before

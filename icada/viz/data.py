@@ -70,7 +70,9 @@ class Run:
     @property
     def static(self) -> bool:
         """True for load stepping (the times are load factors)."""
-        return "static" in str(self.settings.get("method", "")).lower()
+        method = self.settings.get("method") or (self.settings.get("integrator") or {}).get(
+            "method", "")  # solver.simulate records it at the top, icada simulate nests it
+        return "static" in str(method).lower()
 
     @property
     def label(self) -> str:
@@ -248,7 +250,7 @@ def _scene_motions(path: Path, res, mesh, e: np.ndarray) -> tuple[np.ndarray, st
     joints = (doc or {}).get("joints", {})
     if not any(isinstance(j, dict) and j.get("type") == "prescribed" for j in joints.values()):
         return e, ""
-    scene_path = res.settings.get("scene_path", str(path))
+    scene_path = res.settings.get("scene_file") or res.settings.get("scene_path") or str(path)
     try:
         from icada.scenes import parse_scene
         from icada.scenes.builder import build

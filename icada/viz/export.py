@@ -97,6 +97,22 @@ def _private_dir(target: Path) -> Iterator[Path]:
         shutil.rmtree(work, ignore_errors=True)
 
 
+def _refuse_overwrite(h5: Path, source: Path) -> None:
+    """The series' data file must not replace the run itself or another icada file."""
+    if h5.exists():
+        import h5py
+
+        same = h5.resolve() == Path(source).resolve()
+        try:
+            with h5py.File(h5, "r") as f:
+                fmt = f.attrs.get("format")
+        except OSError:
+            fmt = None
+        if same or fmt in ("icada-results", "icada-ancf-mesh"):
+            raise IcadaError(f"{h5}: exporting to {h5.with_suffix('.xdmf').name} would overwrite "
+                             f"this {fmt or 'input'} file; choose another output name")
+
+
 def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence[str] | None = None,
                surface: bool = False, time: float | None = None) -> list[Path]:
     """Write a run for ParaView.
@@ -139,6 +155,7 @@ def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence
     if suffix != ".xdmf":
         raise IcadaError(f"{out}: export writes .xdmf (time series), .vtu or .vtk, not {suffix}")
     h5 = out.with_suffix(".h5")
+    _refuse_overwrite(h5, run.path)
     with _private_dir(out) as work:
         with meshio.xdmf.TimeSeriesWriter(out.name) as w:
             w.write_points_cells(p0, [cells])
