@@ -329,8 +329,11 @@ def _c2(lay: _Layout, j: Joint) -> tuple:
 
     idx = np.concatenate([gidx(ei), gidx(ej)])
     c = np.hstack([np.kron(s_i, np.eye(d)), -np.kron(s_j, np.eye(d))])
-    # natural slave: the r_x vector at the far node of element j
-    slaves = lay.idx(int(lay.conn[ej][-1]), "r_x")
+    # slave: r_x at the shared node. Its coefficient 4/l_i + 4/l_j dominates those of the
+    # neighbouring slopes (2/l_i, 2/l_j), so a chain of C2 joints eliminates like the diagonally
+    # dominant tridiagonal system of cubic-spline slopes (coefficients decay along the chain).
+    # The far node's r_x would instead follow a recurrence with root -2-sqrt(3): B grows as 3.73^n.
+    slaves = lay.idx(int(lay.conn[ej][0]), "r_x")
     return idx, c, np.zeros(d), slaves
 
 

@@ -343,12 +343,8 @@ def test_nurbs_needs_a_tolerance_and_3d_curve_refuses_cable2d():
         convert(model(circle()), tol=1e-300)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="solver/constraints.py eliminates each C2 joint through r_x of the far "
-    "node: the recurrence has the root -2-sqrt(3), so B grows like 3.73^n (reported)",
-)
 def test_long_c2_chain_constraints_stay_accurate():
+    # eliminating r_x at the far node instead made B grow like 3.73^n (root -2-sqrt(3))
     n = 40
     knots = np.concatenate([[0.0] * 4, np.linspace(0, 1, n - 2)[1:-1], [1.0] * 4])
     c = BSplineCurve(3, knots, np.cumsum(RNG.normal(size=(n, 2)), axis=0))
