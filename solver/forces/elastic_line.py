@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from solver.forces.base import ElasticForce, Material, contract_force, contract_tangent, ein
+from solver.forces.base import ElasticForce, Material, PointContraction, ein
 from solver.quadrature import gauss_legendre
 
 __all__ = ["ElasticLine"]
@@ -96,6 +96,7 @@ class ElasticLine(ElasticForce):
                     d2[:, :, 0, 0]]
         self.G = np.stack(rows, axis=2)  # (n_el, n_qp, n_v, n_shape)
         self.w = self.size[:, None] * wq[None]
+        self._pc = PointContraction(self.G, self.w, self.d)
         self.sigma0 = self._strains(e0)[0]
 
     def _apply_P(self, v):
@@ -105,7 +106,7 @@ class ElasticLine(ElasticForce):
         return out.reshape(v.shape[:2] + (ns, nv, v.shape[-1]))
 
     def _strains(self, e):
-        v = ein("eqak,eki->eqai", self.G, self._nodal(e))
+        v = self._pc.points(self._nodal(e))
         Pv = self._apply_P(v)  # ∂σ_s/∂v_a
         sigma = 0.5 * ein("eqai,eqsai->eqs", v, Pv)
         return sigma, Pv, v
@@ -119,7 +120,7 @@ class ElasticLine(ElasticForce):
         """``Q = −∫ (∂σ/∂e)ᵀ C Δσ dx``, ``(n_el, n_coords)`` (N)."""
         sigma, Pv, _ = self._strains(e)
         tau = (sigma - self.sigma0) @ self.C
-        return contract_force(self.G, ein("eqs,eqsai->eqai", tau, Pv), self.w)
+        return self._pc.force(ein("eqs,eqsai->eqai", tau, Pv))
 
     def tangent(self, e: np.ndarray) -> np.ndarray:
         """``K = ∫ [∂σᵀ C ∂σ + Σ τ_s P_s ⊗ I] dx`` (N/m)."""
@@ -127,28 +128,28 @@ class ElasticLine(ElasticForce):
         tau = (sigma - self.sigma0) @ self.C
         H = ein("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pv)
         H += ein("eqs,sab,ij->eqaibj", tau, self.P, np.eye(self.d))
-        return contract_tangent(self.G, H, self.w)
+        return self._pc.tangent(H)
 
     def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """Kelvin–Voigt force ``−∫ ∂σᵀ (ηC) σ̇ dx``, ``σ̇ = ∂σ/∂e ė`` (N)."""
         _, Pv, _ = self._strains(e)
-        vdot = ein("eqak,eki->eqai", self.G, self._nodal(edot))
+        vdot = self._pc.points(self._nodal(edot))
         rate = ein("eqsai,eqai->eqs", Pv, vdot)
         g = ein("eqs,eqsai->eqai", self.eta * rate @ self.C, Pv)
-        return contract_force(self.G, g, self.w)
+        return self._pc.force(g)
 
     def damping_matrix(self, e: np.ndarray) -> np.ndarray:
         """``C_d = −∂Q_d/∂ė`` (N·s/m)."""
         _, Pv, _ = self._strains(e)
         H = self.eta * ein("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pv)
-        return contract_tangent(self.G, H, self.w)
+        return self._pc.tangent(H)
 
     def damping_stiffness(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """``−∂Q_d/∂e`` at fixed ė (N/m): the damping force's dependence on the configuration."""
         _, Pv, _ = self._strains(e)
-        vdot = ein("eqak,eki->eqai", self.G, self._nodal(edot))
+        vdot = self._pc.points(self._nodal(edot))
         rate = ein("eqsai,eqai->eqs", Pv, vdot)
         Pvdot = self._apply_P(vdot)
         H = ein("eqs,sab,ij->eqaibj", self.eta * rate @ self.C, self.P, np.eye(self.d))
         H += self.eta * ein("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pvdot)
-        return contract_tangent(self.G, H, self.w)
+        return self._pc.tangent(H)

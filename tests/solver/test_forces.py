@@ -360,3 +360,31 @@ def test_continuum_on_planar_cubic_linear_element(kw):
     with pytest.raises(SolverError, match="gradient deficient"):
         el3 = CubicLinear(section=SEC, dim=3)
         Continuum(el3, np.ones(1), np.zeros((1, el3.n_coords)), MAT)
+
+
+def test_point_contraction_matches_the_einsum_contractions():
+    from solver.forces.base import PointContraction, contract_force, contract_tangent
+
+    rng = np.random.default_rng(7)
+    for ne, nq, na, ns, d in ((3, 5, 2, 4, 2), (2, 4, 6, 8, 3)):
+        G, w = rng.normal(size=(ne, nq, na, ns)), rng.random((ne, nq))
+        g, H = rng.normal(size=(ne, nq, na, d)), rng.normal(size=(ne, nq, na, d, na, d))
+        E = rng.normal(size=(ne, ns, d))
+        pc = PointContraction(G, w, d)
+        np.testing.assert_allclose(pc.points(E), np.einsum("eqak,eki->eqai", G, E), rtol=1e-13)
+        np.testing.assert_allclose(pc.force(g), contract_force(G, g, w), rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(pc.tangent(H), contract_tangent(G, H, w), rtol=1e-12,
+                                   atol=1e-12)
+
+
+@pytest.mark.parametrize("curved_ref", [False, True])
+def test_planar_cable_closed_form_equals_the_invariant_chain_rule(curved_ref):
+    """CableEB's planar closed forms against the generic (m, n) chain rule it replaces."""
+    from solver.forces.base import contract_force, contract_tangent
+
+    el, l, e0, model = make(("cable2d", CableEB, {}), curved_ref, n=3)
+    e = e0 + 0.05 * np.random.default_rng(2).normal(size=e0.shape)
+    _, g, H = model._grad_hess(e, True)
+    Q, K = contract_force(model.G, g, model.w), contract_tangent(model.G, H, model.w)
+    np.testing.assert_allclose(model.forces(e), Q, rtol=1e-12, atol=1e-12 * np.abs(Q).max())
+    np.testing.assert_allclose(model.tangent(e), K, rtol=1e-12, atol=1e-12 * np.abs(K).max())
