@@ -1,0 +1,151 @@
+"""``icada simulate SCENE -o RESULT.h5 [--json] [--quiet]``: run a scene file (docs/scenes.md).
+
+Exit codes: 0 the run reached ``t_end``; 2 a user error (scene file, option, CAD file) — one line on
+stderr, no results file; 3 a numerical failure (divergence, Newton failure at the minimum step) — one
+line naming the time and the quantity on stderr, and the results file holds every output up to the
+failure with ``status = "failed: ..."``; 130 interrupted (Ctrl-C), the file likewise readable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["EXIT_NUMERICAL", "add_parser", "run"]
+
+#: Exit code of a numerical failure (divergence).
+EXIT_NUMERICAL = 3
+
+
+def add_parser(subparsers) -> None:
+    """Register ``simulate`` on the dispatcher's subparsers."""
+    p = subparsers.add_parser(
+        "simulate",
+        help="build and run a scene file, streaming results to HDF5",
+        description="Build the model of a scene file (TOML, docs/scenes.md), integrate it and stream "
+        "times, reduced coordinates and probes to an HDF5 results file.",
+    )
+    p.add_argument("scene", help="scene file (.toml)")
+    p.add_argument("-o", "--output", required=True, help="results file to write (.h5)")
+    p.add_argument("--json", action="store_true", help="print one JSON summary object on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
+def _mesh_writer(mesh):
+    """Fill ``/mesh`` with the mesh file layout (docs/mesh-format.md), via a temporary mesh file."""
+    import h5py
+
+    def write(group) -> None:
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "mesh.h5"
+            mesh.save(path)
+            with h5py.File(path, "r") as src:
+                for key in src:
+                    src.copy(key, group)
+                group.attrs.update(dict(src.attrs))
+
+    return write
+
+
+def _writer(path: Path, build):
+    from icada import __version__
+    from solver.results import ResultWriter
+
+    scene = build.scene
+
+    class SceneWriter(ResultWriter):
+        """Records the scene (as parsed TOML) and the versions beside the integrator settings."""
+
+        def open(self, n, probe_shapes=None, settings=None):
+            super().open(n, probe_shapes, {
+                "scene": scene.raw, "scene_file": str(scene.path), "icada_version": __version__,
+                "integrator": settings or {}, "n_elements": int(build.mesh.n_elements),
+            })
+
+    return SceneWriter(path, mesh_writer=_mesh_writer(build.mesh))
+
+
+class _ProgressBar:
+    """One self-overwriting line on stderr: simulated time, steps/s, ETA."""
+
+    def __init__(self, t_end: float, unit: str) -> None:
+        self.t_end, self.unit = t_end, unit
+
+    def __call__(self, t: float, rate: float, eta: float) -> None:
+        frac = min(max(t / self.t_end, 0.0), 1.0)
+        bar = "#" * int(30 * frac)
+        eta_s = "--" if not math.isfinite(eta) else f"{eta:.1f} s"
+        sys.stderr.write(f"\r[{bar:<30}] {self.unit} {t:.4g}/{self.t_end:.4g}  "
+                         f"{rate:.0f} steps/s  ETA {eta_s}   ")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def summary(build, result) -> dict:
+    """The ``--json`` object (keys documented in docs/scenes.md)."""
+    c = result.counters
+    return {
+        "scene": build.scene.name,
+        "n_elements": int(build.mesh.n_elements),
+        "n_dof": int(build.mesh.n_dof),
+        "n_constraints_eliminated": build.n_constraints_eliminated,
+        "wall_time_s": float(c.get("wall_time", 0.0)),
+        "steps": int(c.get("steps", 0)),
+        "newton_iterations": int(c.get("n_newton", 0)),
+        "function_evaluations": int(c.get("nfev", 0)),
+        "t_end": float(result.t[-1]) if result.t.size else 0.0,
+        "probes": {name: {"t": result.t.tolist(), "value": np.asarray(v).reshape(len(v), -1).tolist()}
+                   for name, v in result.probes.items()},
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build, simulate, stream; returns 0, or 3 on a numerical failure."""
+    from icada.errors import IcadaError
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run as run_build
+    from solver.errors import DivergenceError, SolverError
+
+    scene = load_scene(args.scene)
+    out = Path(args.output)
+    if out.parent and not out.parent.exists():
+        raise IcadaError(f"{out}: output folder {out.parent} does not exist")
+    try:
+        b = build(scene)
+    except SolverError as exc:
+        raise IcadaError(f"{scene.path}: {exc}") from None
+    show = not args.quiet and sys.stderr.isatty()
+    bar = _ProgressBar(scene.output.t_end, "λ" if scene.static else "t [s]") if show else None
+    try:
+        result = run_build(b, writer=_writer(out, b), progress=bar)
+    except DivergenceError as exc:
+        result = None
+        message = str(exc)
+    except SolverError as exc:
+        raise IcadaError(f"{scene.path}: {exc}") from None
+    finally:
+        if bar is not None:
+            bar.close()
+    if result is not None and not result.success:
+        message = result.message
+    if result is None or not result.success:
+        print(f"icada: error: {scene.path}: {message} (partial results in {out})", file=sys.stderr)
+        return EXIT_NUMERICAL
+    if args.json:
+        json.dump(summary(b, result), sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+    elif not args.quiet:
+        print(f"{scene.name}: {b.mesh.n_elements} elements, {b.mesh.n_dof} dof, "
+              f"{result.counters.get('steps', 0)} steps in {result.counters.get('wall_time', 0):.2f} s "
+              f"-> {os.fspath(out)}")
+    return 0

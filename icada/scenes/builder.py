@@ -1,0 +1,358 @@
+"""Scene → mesh → :class:`~icada.scenes.model.SceneModel` → ready-to-run simulation.
+
+:func:`build` makes the mesh (generated or converted from CAD), adds the scene's joints as
+``prescribed`` solver joints (clamp: r and every gradient; pin: r; prescribed: chosen components,
+following time functions through :class:`solver.model.PrescribedMotion`), the loads, the force model
+and the probes. In statics (``method = "static"``) the time is the load factor λ ∈ [0, t_end] and
+loads and gravity without a function grow linearly with it. Mesh-dependent checks (indices, curved
+references) raise :class:`~icada.errors.SceneError` naming the file and the table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from icada.errors import SceneError
+from icada.scenes.model import PointMoment, SceneModel
+from icada.scenes.scene import JointSpec, LoadSpec, Location, Scene, TimeFunction
+
+__all__ = ["Build", "build", "resolve_location", "run"]
+
+#: Scene force model → (solver force model, options).
+_FORCE = {
+    "cable_eb": ("cable-eb", {}),
+    "simplified_eb": ("simplified-eb", {}),
+    "continuum_full": ("continuum", {"rule": "full"}),
+    "continuum_522": ("continuum", {"rule": "522"}),
+    "continuum_422": ("continuum", {"rule": "422"}),
+    "elastic_line": ("elastic-line", {}),
+    "neo_hookean": ("continuum", {"rule": "full", "law": "neo-hookean"}),
+}
+#: Scene integrator key → solver option name.
+_OPTION_NAMES = {"step": "h", "alpha": "alpha", "rho_inf": "rho_inf", "rtol": "rtol",
+                 "atol": "atol", "newton_tol": "newton_tol", "max_iterations": "newton_max_iter"}
+
+
+@dataclass
+class Build:
+    """Everything needed to run a scene.
+
+    Attributes
+    ----------
+    scene : Scene
+    mesh : solver.mesh.Mesh
+        With the scene's joints eliminated.
+    model : SceneModel
+    q0, v0 : ndarray (n_dof,)
+        Initial reduced coordinates and velocities.
+    method : str or solver integrator class
+    options : dict
+        Integrator options for :func:`solver.simulate.simulate`.
+    times : ndarray (k,)
+        Output times (load factors in statics).
+    probes : dict name -> callable ``(t, q, v) -> ndarray``
+    """
+
+    scene: Scene
+    mesh: object
+    model: SceneModel
+    q0: np.ndarray
+    v0: np.ndarray
+    method: object
+    options: dict
+    times: np.ndarray
+    probes: dict = field(default_factory=dict)
+
+    @property
+    def n_constraints_eliminated(self) -> int:
+        """Mesh coordinates eliminated by joints, ``n_coordinates − n_dof``."""
+        return int(self.mesh.n_coordinates - self.mesh.n_dof)
+
+
+def _err(scene: Scene, table: str, message: str) -> SceneError:
+    return SceneError(f"{scene.path}: [{table}] {message}")
+
+
+# ------------------------------------------------------------------------------------------ mesh
+def _element(scene: Scene):
+    from solver.elements import ELEMENTS, Section
+
+    s = scene.section
+    if "width" in s:
+        section = Section.rectangle(s["width"], s["height"])
+    else:
+        section = Section(s["A"], s.get("Iy", s["I"]), s["I"])
+    return ELEMENTS[scene.element](section=section)
+
+
+def _cad_mesh(scene: Scene, element):
+    from icada.conversion import convert
+    from icada.io import read
+
+    g = scene.geometry
+    conv = convert(read(g.file), element=scene.element, tol=g.tolerance, kinks=g.kinks,
+                   junctions=g.junctions, relax_c2=g.relax_c2, section=element.section)
+    return conv.mesh
+
+
+def _base_mesh(scene: Scene, element):
+    from solver.errors import SolverError
+    from solver.mesh import Mesh
+
+    g = scene.geometry
+    try:
+        if g.type == "straight":
+            return Mesh.straight(element, g.length, g.n_elements, origin=g.origin,
+                                 direction=g.direction, joint=None if g.connection == "c1" else "pin")
+        if g.type == "polyline":
+            return Mesh.polyline(element, np.asarray(g.points), g.n_per_segment, corner=g.corner)
+    except SolverError as exc:
+        raise _err(scene, "geometry", str(exc)) from None
+    return _cad_mesh(scene, element)
+
+
+def _end_nodes(mesh) -> tuple[int, int]:
+    return int(mesh.connectivity[0, 0]), int(mesh.connectivity[-1, -1])
+
+
+def resolve_location(scene: Scene, mesh, loc: Location, table: str) -> tuple[int, float]:
+    """``(element, x)``: the element and its local axial coordinate (m) of a location."""
+    n_el = mesh.n_elements
+    if loc.at is not None:
+        return (0, 0.0) if loc.at == "start" else (n_el - 1, float(mesh.sizes[-1]))
+    if loc.node is not None:
+        hit = np.argwhere(mesh.connectivity == loc.node)
+        if hit.size == 0:
+            raise _err(scene, table, f"node {loc.node} is not in the mesh (0..{mesh.n_nodes - 1})")
+        el, col = (int(v) for v in hit[0])
+        return el, 0.0 if col == 0 else float(mesh.sizes[el])
+    if loc.fraction is not None:
+        ends = np.cumsum(mesh.sizes)
+        s = loc.fraction * ends[-1]
+        el = min(int(np.searchsorted(ends, s, side="left")), n_el - 1)
+        return el, float(s - (ends[el] - mesh.sizes[el]))
+    if not 0 <= loc.element < n_el:
+        raise _err(scene, table, f"element {loc.element} is not in the mesh (0..{n_el - 1})")
+    return int(loc.element), float(loc.xi) * float(mesh.sizes[loc.element])
+
+
+def _joint_node(scene: Scene, mesh, spec: JointSpec) -> int:
+    loc = spec.location
+    if loc.at is not None:
+        return _end_nodes(mesh)[0 if loc.at == "start" else 1]
+    if not 0 <= loc.node < mesh.n_nodes:
+        raise _err(scene, f"joints.{spec.name}", f"node {loc.node} is not in the mesh "
+                   f"(0..{mesh.n_nodes - 1})")
+    return int(loc.node)
+
+
+def _clamp(mesh, node: int, name: str) -> list:
+    """Joints of a clamp: what a clamped face of the continuum fixes.
+
+    The position and the cross-section gradients (r_y, r_z) are fixed, the axial gradient r_x is
+    not: the face may stretch. A gradient-deficient cable has no section gradients, so the clamp
+    fixes the *direction* of r_x: its components that vanish in the reference (an axis along a
+    coordinate axis). For an oblique axis the whole r_x is fixed (the stretch at the clamp is then
+    zero, an O(h) stiffening of the first element).
+    """
+    from solver.constraints import Joint
+
+    kinds = mesh.element.node_kinds
+    fixed = tuple(k for k in kinds if k != "r_x")
+    joints = [Joint("prescribed", (node,), kinds=fixed, name=name)]
+    if "r_x" in kinds and len(fixed) == 1:
+        rx = mesh.nodes[node, kinds.index("r_x")]
+        zero = np.flatnonzero(np.abs(rx) <= 1e-12 * np.linalg.norm(rx))
+        comps = tuple(int(c) for c in zero) if zero.size == rx.size - 1 else tuple(range(rx.size))
+        joints.append(Joint("prescribed", (node,), kinds=("r_x",), components=comps, name=name))
+    return joints
+
+
+def _scene_joints(scene: Scene, mesh):
+    """Solver joints and prescribed motions for ``[joints.*]``."""
+    from solver.constraints import Joint
+    from solver.model import PrescribedMotion
+
+    kinds = mesh.element.node_kinds
+    nk, d = len(kinds), mesh.element.dim
+    joints, motions = [], []
+    for spec in scene.joints:
+        node = _joint_node(scene, mesh, spec)
+        if spec.type == "clamp":
+            joints += _clamp(mesh, node, spec.name)
+            continue
+        if spec.type == "pin":
+            joints.append(Joint("prescribed", (node,), kinds=("r",), name=spec.name))
+            continue
+        if spec.kind not in kinds:
+            raise _err(scene, f"joints.{spec.name}", f"kind '{spec.kind}' is not a nodal vector of "
+                       f"{mesh.element.name} ({', '.join(kinds)})")
+        comps = tuple(c for c, _ in spec.components)
+        joints.append(Joint("prescribed", (node,), kinds=(spec.kind,), components=comps,
+                            name=spec.name))
+        k = kinds.index(spec.kind)
+        idx = [(node * nk + k) * d + c for c in comps]
+        ref = mesh.e0[idx]
+        fns = [f for _, f in spec.components]
+        if all(f.type == "constant" and f.value == 0.0 for f in fns):
+            continue
+        motions.append(PrescribedMotion(
+            tuple(idx),
+            position=lambda t, ref=ref, fns=fns: ref + np.array([f(t) for f in fns], dtype=float),
+            velocity=lambda t, fns=fns: np.array([f(t, 1) for f in fns], dtype=float),
+            acceleration=lambda t, fns=fns: np.array([f(t, 2) for f in fns], dtype=float),
+            name=spec.name,
+        ))
+    return joints, motions
+
+
+# ----------------------------------------------------------------------------------------- loads
+def _scale(scene: Scene, fn: TimeFunction | None):
+    if fn is not None:
+        return lambda t, fn=fn: float(fn(t))
+    if scene.static:
+        return lambda t: float(t)  # the load factor
+    return None
+
+
+def _loads(scene: Scene, mesh):
+    from solver.model import DistributedLoad, PointLoad
+
+    loads, moments = [], []
+    for spec in scene.loads:
+        table = f"loads.{spec.name}"
+        scale = _scale(scene, spec.function)
+        if spec.type == "distributed":
+            els = spec.elements or ()
+            bad = [e for e in els if not 0 <= e < mesh.n_elements]
+            if bad:
+                raise _err(scene, table, f"element {bad[0]} is not in the mesh (0..{mesh.n_elements - 1})")
+            loads.append(DistributedLoad(spec.value, els, scale))
+            continue
+        el, x = resolve_location(scene, mesh, spec.location, table)
+        if spec.type == "force":
+            loads.append(PointLoad(el, (x, 0.0, 0.0), spec.value, scale))
+        else:
+            moments.append(PointMoment(el, x, spec.value, scale))
+    return loads, moments
+
+
+def _material(scene: Scene):
+    from solver.forces import Material
+
+    m = scene.material
+    return Material(m["E"], m["nu"], m["rho"], m.get("mu"), m.get("k"))
+
+
+def _force_options(scene: Scene) -> tuple[str, dict, object]:
+    name, opts = _FORCE[scene.force["model"]]
+    opts = dict(opts)
+    f = scene.force
+    if "n_gauss" in f:
+        opts["n_gauss"] = f["n_gauss"]
+    if f.get("poisson_remedy", "none") == "centreline":
+        opts["poisson_fix"] = True
+    damping = None
+    if "damping" in f:
+        damping = tuple(f["damping"]) if len(f["damping"]) > 1 else f["damping"][0]
+    return name, opts, damping
+
+
+def _model(scene: Scene, mesh, motions) -> SceneModel:
+    from solver.errors import SolverError
+
+    name, opts, damping = _force_options(scene)
+    loads, moments = _loads(scene, mesh)
+    gravity_scale = (lambda t: float(t)) if (scene.static and scene.gravity is not None) else None
+    try:
+        return SceneModel(mesh, name, _material(scene), gravity=scene.gravity, loads=loads,
+                          damping=damping, prescribed=motions, options=opts, moments=moments,
+                          gravity_scale=gravity_scale)
+    except SolverError as exc:
+        msg = str(exc)
+        if "straight" in msg or "curved" in msg:
+            raise _err(scene, "force", f"model '{scene.force['model']}' needs a straight reference "
+                       f"but geometry {scene.geometry.type} is curved ({msg})") from None
+        raise _err(scene, "force", msg) from None
+
+
+def _initial(scene: Scene, mesh, model: SceneModel) -> tuple[np.ndarray, np.ndarray]:
+    """Reference configuration at rest, plus the scene's rigid initial velocity field."""
+    q0 = mesh.q0
+    el = mesh.element
+    nodes = mesh.nodes
+    ed = np.zeros_like(nodes)
+    if scene.velocity is not None:
+        ed[:, el.node_kinds.index("r")] += np.asarray(scene.velocity)
+    if scene.angular_velocity:
+        w = scene.angular_velocity
+        ed += w * np.stack([-nodes[..., 1], nodes[..., 0]], axis=-1)  # ω e_z × (r and gradients)
+    v0 = mesh.constraints.reduce(ed.reshape(-1))
+    return q0, v0
+
+
+def _integrator_options(scene: Scene) -> dict:
+    spec = scene.integrator
+    opts = {_OPTION_NAMES[k]: v for k, v in spec.options if k in _OPTION_NAMES}
+    if spec.method == "static":
+        steps = spec.option("load_steps", 10)
+        opts["h"] = scene.output.t_end / steps
+    if spec.method in ("adams", "RK45", "DOP853", "Radau", "BDF", "LSODA") and "h" in opts:
+        opts["max_step"] = opts.pop("h")
+    return opts
+
+
+def build(scene: Scene) -> Build:
+    """Build the mesh, model, initial state and probes of ``scene``.
+
+    Raises
+    ------
+    SceneError
+        For mesh-dependent problems (an index outside the mesh, a curved reference for
+        ``simplified_eb``), naming the file and table.
+    """
+    from icada.scenes.probes import make_probes
+    from solver.errors import SolverError
+
+    element = _element(scene)
+    mesh = _base_mesh(scene, element)
+    joints, motions = _scene_joints(scene, mesh)
+    try:
+        mesh = mesh.with_joints(joints)
+    except SolverError as exc:
+        raise _err(scene, "joints", str(exc)) from None
+    model = _model(scene, mesh, motions)
+    q0, v0 = _initial(scene, mesh, model)
+    probes = make_probes(scene, mesh, model)
+    method = scene.integrator.method
+    if method == "static":
+        from icada.scenes.static import SceneStatic
+
+        method = SceneStatic
+    return Build(scene, mesh, model, q0, v0, method, _integrator_options(scene),
+                 np.asarray(scene.output.times), probes)
+
+
+def run(b: Build, writer=None, progress=None, t_end: float | None = None):
+    """Integrate a built scene; returns :class:`solver.simulate.Result`.
+
+    Parameters
+    ----------
+    b : Build
+    writer : solver.results.ResultWriter, optional
+    progress : callable ``(t, steps_per_second, eta_seconds)``, optional
+    t_end : float, optional
+        Stop earlier than the scene's ``t_end`` (output times beyond it are dropped).
+    """
+    from solver.simulate import simulate
+
+    t1 = b.scene.output.t_end if t_end is None else float(t_end)
+    times = b.times[b.times <= t1 * (1 + 1e-12)]
+    if times[-1] < t1 * (1 - 1e-12):
+        times = np.append(times, t1)
+    return simulate(b.model, (0.0, t1), b.q0, b.v0, method=b.method, output_times=times,
+                    probes=b.probes, writer=writer, progress=progress, **b.options)
+
+

@@ -1,0 +1,514 @@
+"""Belt and chain drive scenes (thesis §3.4): geometry, model assembly and probes.
+
+The drive of §3.4 is two pulleys (radius 0.058 m, width 0.01 m) and a closed belt or chain of 20
+fully parameterised elements. The driving pulley follows a prescribed angular velocity (Eq. 3.12)
+and moves along −X over 0.2 s to pretension the belt (span 0.12 → 0.18 m); the driven pulley has
+inertia 0.0075 kg·m² and a resistance moment (Eq. 3.13). Three joint models between elements:
+
+``c1``     all nodal vectors shared (smooth curve, continuous strains);
+``c0c1``   only r and r_y shared (solver joint ``belt``): the centre line is smooth at rest but
+           r_x, r_z may jump under load;
+``chain``  the same joints on straight links (a polygon): r_x and r_z jump even at rest.
+
+:func:`drive_geometry` gives the reference nodes (also what ``samples/drives`` CAD files hold);
+:func:`build_drive` assembles the :class:`solver.multibody.MultibodySystem` with probes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from icada.errors import SceneError
+
+__all__ = [
+    "DriveSpec",
+    "DriveBuild",
+    "build_drive",
+    "drive_geometry",
+    "drive_mesh",
+    "span_tension",
+    "strain_profile",
+]
+
+JOINT_MODELS = ("c1", "c0c1", "chain")
+
+
+@dataclass(frozen=True)
+class DriveSpec:
+    """Parameters of a two-pulley drive (defaults: thesis §3.4).
+
+    Lengths in metres, times in seconds; see the module docstring. ``dim`` 3 uses ``beam3d``
+    elements, 2 the planar ``beam2d`` variant. ``gap`` is the initial clearance between the belt's
+    inner surface and the pulleys.
+    """
+
+    joint_model: str = "c1"
+    dim: int = 3
+    radius: float = 0.058
+    width: float = 0.01
+    span: float = 0.12
+    span_final: float = 0.18
+    ramp_time: float = 0.2
+    n_elements: int = 20
+    section: tuple[float, float] = (0.01, 0.004)  # width (z) × height (y)
+    rho: float = 3500.0
+    mu: float = 2.0e6
+    k: float = 1.0e8
+    dissipation: tuple[float, float] = (1.0e-4, 5.0e-5)  # dilatation, deviatoric [s]
+    inertia_driven: float = 0.0075
+    inertia_driving: float = 0.0075
+    omega: tuple[float, float, float] = (0.3, 1.0, 100.0)  # Eq. 3.12: t0, t1, ω_max [rad/s]
+    torque: tuple[float, float, float] = (0.3, 1.0, -1.1)  # Eq. 3.13: t0, t1, M [N·m]
+    stiffness: float = 9.0e7
+    damping: float = 2.0e3
+    friction: float = 1.2
+    slope: float = 1.0e6
+    gap: float = 2.0e-4
+    n_contact: int = 5
+    rule: str = "522"
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.joint_model not in JOINT_MODELS:
+            raise SceneError(
+                f"drive: joint_model must be one of {JOINT_MODELS}, got {self.joint_model!r}"
+            )
+        if self.dim not in (2, 3):
+            raise SceneError(f"drive: dim must be 2 or 3, got {self.dim!r}")
+        for key in ("radius", "width", "span", "span_final", "ramp_time", "rho", "mu", "k"):
+            v = getattr(self, key)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise SceneError(f"drive: {key} must be a positive number, got {v!r}")
+        if int(self.n_elements) != self.n_elements or self.n_elements < 8:
+            raise SceneError(f"drive: n_elements must be an integer >= 8, got {self.n_elements!r}")
+
+    @property
+    def centre_radius(self) -> float:
+        """Radius of the belt centre line on the pulleys at rest [m]."""
+        return self.radius + 0.5 * self.section[1] + self.gap
+
+
+def _stadium(rc: float, span: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points and unit tangents ``(k, 2)`` at arc lengths ``s`` along a counter-clockwise stadium.
+
+    Starts at the bottom of the driving pulley (centre ``(0, 0)``), bottom span toward the driven
+    pulley at ``(span, 0)``.
+    """
+    arc = math.pi * rc
+    L = 2 * span + 2 * arc
+    s = np.mod(s, L)
+    p, t = np.zeros((s.size, 2)), np.zeros((s.size, 2))
+    seg = [(0.0, span), (span, span + arc), (span + arc, 2 * span + arc), (2 * span + arc, L)]
+    for k, (a, b) in enumerate(seg):
+        m = (s >= a) & (s < b) if k < 3 else (s >= a)
+        u = s[m] - a
+        if k == 0:
+            p[m] = np.c_[u, np.full(u.size, -rc)]
+            t[m] = [1.0, 0.0]
+        elif k == 2:
+            p[m] = np.c_[span - u, np.full(u.size, rc)]
+            t[m] = [-1.0, 0.0]
+        else:
+            cx = span if k == 1 else 0.0
+            phi = -0.5 * math.pi + u / rc + (0.0 if k == 1 else math.pi)
+            p[m] = np.c_[cx + rc * np.cos(phi), rc * np.sin(phi)]
+            t[m] = np.c_[-np.sin(phi), np.cos(phi)]
+    return p, t
+
+
+def drive_geometry(spec: DriveSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Node points and tangents ``(n_elements, 2)`` of the closed belt / chain at rest.
+
+    Belts: nodes equally spaced in arc length on the stadium around the pulleys, exact tangents.
+    Chain: the links are the chords between those points (a polygon), so each link's tangent is
+    its chord direction and the tangents jump at every joint. The chain's stadium is enlarged so
+    that the chord midpoints keep the clearance ``gap``.
+    """
+    n = int(spec.n_elements)
+    rc = spec.centre_radius
+    if spec.joint_model == "chain":
+        # chords over an arc of angle α sag by rc(1 − cos(α/2)); lift the circle by that much
+        L = 2 * spec.span + 2 * math.pi * rc
+        rc = rc / math.cos(0.5 * (L / n) / rc)
+    L = 2 * spec.span + 2 * math.pi * rc
+    s = (np.arange(n) + 0.5) * L / n  # no node exactly on a line/arc junction
+    return _stadium(rc, spec.span, s)
+
+
+def drive_mesh(spec: DriveSpec):
+    """The :class:`solver.mesh.Mesh` of the belt / chain (joints per ``spec.joint_model``)."""
+    pts, tan = drive_geometry(spec)
+    if spec.joint_model == "chain":
+        chord = np.roll(pts, -1, axis=0) - pts
+        lengths = np.linalg.norm(chord, axis=1)
+        ta = tb = chord / lengths[:, None]
+    else:
+        ta, tb = tan, np.roll(tan, -1, axis=0)
+        lengths = _hermite_lengths(pts, tan)
+    return loop_mesh(spec, pts, ta, tb, lengths)
+
+
+def loop_mesh(spec: DriveSpec, r: np.ndarray, ta: np.ndarray, tb: np.ndarray, lengths):
+    """Closed loop of elements ``k: r[k] → r[k+1]`` with end tangents ``ta[k]``, ``tb[k]`` (unit,
+    in the drive plane) and ``lengths`` [m], frames and joints per ``spec.joint_model``.
+
+    Frames: planar ``r_y`` = left normal (toward the pulleys); 3-D thesis §3.4 frame with ``r_y``
+    along the pulley axes (+Z, the axis of the C⁰/C¹ joints) and ``r_z = r_x × r_y`` across the
+    thickness, away from the pulleys. ``c1`` shares every node; ``c0c1`` and ``chain`` give each
+    element its own node copies joined by ``belt`` joints (r and r_y continuous).
+    """
+    from solver.constraints import Joint
+    from solver.elements import Beam2D, Beam3D
+    from solver.mesh import Mesh
+
+    d = spec.dim
+    el = (Beam3D if d == 3 else Beam2D)(section=drive_section(spec))
+    r, ta, tb = (np.asarray(x, dtype=float)[:, :2] for x in (r, ta, tb))
+    n = r.shape[0]
+
+    def vectors(p, t):
+        if d == 2:
+            return np.stack([p, t, np.c_[-t[:, 1], t[:, 0]]], axis=1)
+        z = np.zeros((p.shape[0], 1))
+        ey = np.tile([0.0, 0.0, 1.0], (p.shape[0], 1))
+        return np.stack([np.c_[p, z], np.c_[t, z], ey, np.c_[t[:, 1], -t[:, 0], z]], axis=1)
+
+    if spec.joint_model == "c1":
+        if not np.allclose(np.roll(tb, 1, axis=0), ta, atol=1e-9):
+            raise SceneError("drive: a c1 belt needs a tangent-continuous centre line")
+        conn = np.c_[np.arange(n), (np.arange(n) + 1) % n]
+        return Mesh(el, vectors(r, ta), conn, lengths)
+    # own node copies per element: A-nodes 0..n-1, B-nodes n..2n-1, joined by 'belt' joints
+    nodes = np.concatenate([vectors(r, ta), vectors(np.roll(r, -1, axis=0), tb)])
+    conn = np.c_[np.arange(n), n + np.arange(n)]
+    joints = tuple(Joint("belt", (n + k, (k + 1) % n), name=f"belt joint {k}") for k in range(n))
+    return Mesh(el, nodes, conn, lengths, joints)
+
+
+def mesh_from_cad(spec: DriveSpec, path) -> object:
+    """Belt / chain mesh from a CAD centre line through :func:`icada.conversion.convert`.
+
+    The converter fixes the geometry (element end points, end tangents, lengths); the frames and
+    joints are then set per ``spec`` by :func:`loop_mesh` (the converter's own frame has r_y in
+    the plane, while the drive joints need r_y along the pulley axes).
+    """
+    from icada.conversion import convert
+    from icada.io import read
+
+    conv = convert(read(path), element="beam3d", kinks="pin", section=drive_section(spec))
+    mesh = conv.mesh
+    rA, rB = mesh.nodes[mesh.connectivity[:, 0], 0], mesh.nodes[mesh.connectivity[:, 1], 0]
+    order = _loop_order(rA, rB, str(path))
+    tA, tB = mesh.nodes[mesh.connectivity[:, 0], 1], mesh.nodes[mesh.connectivity[:, 1], 1]
+    scale = np.linalg.norm(tA, axis=1)[:, None]  # unit tangents; lengths absorb the scale
+    scale_b = np.linalg.norm(tB, axis=1)[:, None]
+    return loop_mesh(spec, rA[order], (tA / scale)[order], (tB / scale_b)[order],
+                     mesh.sizes[order])
+
+
+def _loop_order(rA: np.ndarray, rB: np.ndarray, label: str) -> np.ndarray:
+    """Element order along the closed loop (the converter numbers elements per entity)."""
+    n, order = rA.shape[0], [0]
+    for _ in range(n - 1):
+        nxt = np.flatnonzero(np.linalg.norm(rA - rB[order[-1]], axis=1) < 1e-9)
+        if nxt.size != 1:
+            raise SceneError(f"{label}: the drive centre line is not one closed loop")
+        order.append(int(nxt[0]))
+    if np.linalg.norm(rB[order[-1]] - rA[order[0]]) > 1e-9:
+        raise SceneError(f"{label}: the drive centre line is not closed")
+    return np.array(order)
+
+
+def drive_section(spec: DriveSpec):
+    """Cross section: 3-D belt width along y and thickness along z; planar thickness along y."""
+    from solver.elements import Section
+
+    width, thickness = spec.section
+    if spec.dim == 3:
+        return Section.rectangle(thickness, width)  # (extent along z, extent along y)
+    return Section.rectangle(width, thickness)
+
+
+def contact_surface(spec: DriveSpec) -> tuple[float, int]:
+    """``(offset, thickness axis)`` of the inner surface for :class:`solver.contact.BeltContact`."""
+    h = spec.section[1]
+    return (-0.5 * h, 2) if spec.dim == 3 else (0.5 * h, 1)
+
+
+def _hermite_lengths(pts: np.ndarray, tan: np.ndarray) -> np.ndarray:
+    """Element lengths for cubic Hermite segments with unit end tangents.
+
+    The element length ``l`` scales the end tangents (``r_x = t`` means ``dr/dξ = l t``); the arc
+    length of the Hermite cubic equals ``l`` for the chosen ``l`` (fixed point, a few iterations),
+    so ``|r_x| ≈ 1`` along the element and the reference is close to arc-length parameterised.
+    """
+    a, b = pts, np.roll(pts, -1, axis=0)
+    ta, tb = tan, np.roll(tan, -1, axis=0)
+    xi, w = np.polynomial.legendre.leggauss(8)
+    xi, w = 0.5 * (xi + 1), 0.5 * w
+    l = np.linalg.norm(b - a, axis=1)
+    for _ in range(20):
+        dh = [6 * xi**2 - 6 * xi, 3 * xi**2 - 4 * xi + 1, -6 * xi**2 + 6 * xi, 3 * xi**2 - 2 * xi]
+        dr = (
+            dh[0][None, :, None] * a[:, None]
+            + dh[1][None, :, None] * (l[:, None, None] * ta[:, None])
+            + dh[2][None, :, None] * b[:, None]
+            + dh[3][None, :, None] * (l[:, None, None] * tb[:, None])
+        )
+        l = np.einsum("q,eq->e", w, np.linalg.norm(dr, axis=-1))
+    return l
+
+
+@dataclass
+class DriveBuild:
+    """A ready-to-run drive: system, initial state, probes and the pieces.
+
+    Attributes
+    ----------
+    spec : DriveSpec
+    system : solver.multibody.MultibodySystem
+    q0, v0 : ndarray (n,)
+    probes : dict name -> callable ``(t, q, v) -> ndarray``
+    mesh, model, contact, driving, driven
+    """
+
+    spec: DriveSpec
+    system: object
+    q0: np.ndarray
+    v0: np.ndarray
+    probes: dict
+    mesh: object
+    model: object
+    contact: object
+    driving: object
+    driven: object
+
+
+def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
+    """Assemble the drive of ``spec`` (optionally on a given mesh, e.g. converted from CAD).
+
+    The damping factors are read as relaxation times: ``η_vol = 1e-4 s · k`` and
+    ``η_dev = 5e-5 s · μ`` [Pa·s] of the Kelvin–Voigt law of :class:`solver.forces.Continuum`.
+    """
+    from solver.bodies import Ramp, Rotor, VectorRamp
+    from solver.contact import BeltContact, ContactLaw
+    from solver.forces import Material
+    from solver.model import AncfModel
+    from solver.multibody import MultibodySystem
+
+    mesh = drive_mesh(spec) if mesh is None else mesh
+    mat = Material(E=3 * spec.mu, nu=0.49, rho=spec.rho, mu_nh=spec.mu, k_nh=spec.k)
+    damping = (spec.dissipation[0] * spec.k, spec.dissipation[1] * spec.mu)
+    model = AncfModel(
+        mesh, "continuum", mat, damping=damping, options={"law": "neo-hookean", "rule": spec.rule}
+    )
+    stretch = spec.span_final - spec.span
+    driving = Rotor(
+        "driving",
+        spec.inertia_driving,
+        spec.radius,
+        spec.width,
+        (0.0, 0.0, 0.0),
+        omega=Ramp(*spec.omega),
+        motion=VectorRamp((-stretch, 0.0, 0.0), 0.0, spec.ramp_time),
+    )
+    driven = Rotor(
+        "driven",
+        spec.inertia_driven,
+        spec.radius,
+        spec.width,
+        (spec.span, 0.0, 0.0),
+        torque=Ramp(*spec.torque),
+    )
+    law = ContactLaw(spec.stiffness, spec.damping, spec.friction, spec.slope)
+    surface, axis = contact_surface(spec)
+    contact = BeltContact(mesh, [driving, driven], law, surface=surface, n_points=spec.n_contact,
+                          thickness_axis=axis)
+    system = MultibodySystem(model, [driving, driven], contact)
+    q0, v0 = system.initial_state()
+    b = DriveBuild(spec, system, q0, v0, {}, mesh, model, contact, driving, driven)
+    b.probes = drive_probes(b)
+    return b
+
+
+def drive_probes(b: DriveBuild) -> dict:
+    """Probes: ``driving_omega``, ``driven_omega`` [rad/s], ``tight_tension``,
+    ``slack_tension`` [N], ``driven_torque`` (contact torque on the driven pulley) [N·m],
+    ``max_slip`` [m/s] and ``strains`` (see :func:`strain_profile`)."""
+    sys_ = b.system
+
+    def omega(name):
+        return lambda t, q, v: np.array([sys_.rotor_state(name, t, q, v)[1]])
+
+    def tension(side):
+        return lambda t, q, v: np.array([span_tension(b, t, q, side)])
+
+    def torque(t, q, v):
+        return np.array([sys_.contact_state(t, q, v).torque[1]])
+
+    def slip(t, q, v):
+        r = sys_.contact_state(t, q, v)
+        return np.array([float(np.max(np.where(r.pressure > 0, r.slip, 0.0)))])
+
+    return {
+        "driving_omega": omega("driving"),
+        "driven_omega": omega("driven"),
+        "tight_tension": tension(+1),
+        "slack_tension": tension(-1),
+        "driven_torque": torque,
+        "max_slip": slip,
+        "strains": lambda t, q, v: strain_profile(b, t, q),
+    }
+
+
+def _section_points(spec: DriveSpec) -> tuple[np.ndarray, np.ndarray]:
+    g = 0.5 / math.sqrt(3.0)
+    w, h = spec.section
+    if spec.dim == 2:
+        return np.array([[0.0, -g * h, 0.0], [0.0, g * h, 0.0]]), np.full(2, 0.5 * w * h)
+    yz = np.array([[-g * w, -g * h], [-g * w, g * h], [g * w, -g * h], [g * w, g * h]])
+    return np.c_[np.zeros(4), yz], np.full(4, 0.25 * w * h)
+
+
+def span_tension(b: DriveBuild, t: float, q: np.ndarray, side: int) -> float:
+    """Axial force [N] in the belt at the middle of the upper (``side=+1``) or lower span.
+
+    The material point nearest the spatial mid-span point (between the current pulley centres at
+    ``y = ±r_c``) is found on 9 samples per element; the force is ``∫ t·(F S) N dA`` over the
+    section (2×2 Gauss), ``P = F S`` the first Piola–Kirchhoff stress of the Neo-Hookean law, ``N``
+    the reference axis and ``t`` the current unit tangent.
+    """
+    from solver import kinematics as kin
+    from solver.forces import neo_hookean_law
+
+    spec, mesh, model = b.spec, b.mesh, b.model
+    e = model.coordinates(t, q[b.system.mesh_slice])[0]
+    ee, el = mesh.element_coordinates(e), mesh.element
+    xi = np.linspace(0.0, 1.0, 9)
+    pts = np.zeros((mesh.n_elements, xi.size, 3))
+    pts[..., 0] = mesh.sizes[:, None] * xi
+    r = kin.position(el, ee, mesh.sizes, pts)[..., :2]
+    c1 = b.driving.centre_state(t)[0][:2]
+    c2 = b.driven.centre_state(t)[0][:2]
+    target = 0.5 * (c1 + c2) + np.array([0.0, side * spec.centre_radius])
+    k, j = np.unravel_index(np.argmin(np.linalg.norm(r - target, axis=-1)), r.shape[:2])
+    sec, w = _section_points(spec)
+    x = sec + np.array([mesh.sizes[k] * xi[j], 0.0, 0.0])
+    e0 = mesh.element_coordinates()[k : k + 1]
+    F = kin.deformation_gradient(el, ee[k : k + 1], e0, mesh.sizes[k : k + 1], x)[0]
+    J0 = kin.jacobian(el, e0, mesh.sizes[k : k + 1], x)[0]
+    N = J0[:, :, 0] / np.linalg.norm(J0[:, :, 0], axis=-1, keepdims=True)
+    _, S, _ = neo_hookean_law(spec.mu, spec.k)(np.einsum("qiI,qiJ->qIJ", F, F)[None], False)
+    P = np.einsum("qiI,qIJ->qiJ", F, S[0])
+    traction = np.einsum("qiJ,qJ->qi", P, N)
+    tangent = np.einsum("qiJ,qJ->qi", F, N)
+    tangent /= np.linalg.norm(tangent, axis=-1, keepdims=True)
+    return float(np.einsum("q,qi,qi->", w, traction, tangent))
+
+
+def strain_profile(b: DriveBuild, t: float, q: np.ndarray, n_samples: int = 5) -> np.ndarray:
+    """Centre-line strains ``(n_el, n_samples, 5)``: ε_xx, ε_yy, ε_zz, ε_xz and the area ratio.
+
+    Samples at ``x = l·linspace(0, 1, n_samples)`` of each element, so the first and last samples
+    of neighbouring elements are the two one-sided values at a node (their difference is the jump).
+    Green–Lagrange ``E = ½(FᵀF − I)`` with ``F = J J0⁻¹`` in the element's reference frame
+    ``(t, n, b)`` at the node; area ratio (Nanson) ``da/dA = det F |F⁻ᵀ N|`` for the cross section
+    with reference normal ``N`` (the reference tangent). Planar elements report ε_zz = ε_xz = 0.
+    """
+    from solver import kinematics as kin
+
+    mesh, model, d = b.mesh, b.model, b.spec.dim
+    e = model.coordinates(t, q[b.system.mesh_slice])[0]
+    ee, e0, el = mesh.element_coordinates(e), mesh.element_coordinates(), mesh.element
+    x = np.zeros((mesh.n_elements, n_samples, 3))
+    x[..., 0] = mesh.sizes[:, None] * np.linspace(0.0, 1.0, n_samples)
+    F = kin.deformation_gradient(el, ee, e0, mesh.sizes, x)
+    J0 = kin.jacobian(el, e0, mesh.sizes, x)
+    Q, _ = np.linalg.qr(J0)  # orthonormal reference frame (tangent first)
+    Q = Q * np.sign(np.einsum("epii->epi", np.swapaxes(Q, -1, -2) @ J0))[..., None, :]
+    E = 0.5 * (np.swapaxes(F, -1, -2) @ F - np.eye(d))
+    El = np.swapaxes(Q, -1, -2) @ E @ Q  # strain in the local reference frame
+    N = Q[..., :, 0]
+    Finv_T_N = np.linalg.solve(np.swapaxes(F, -1, -2), N[..., None])[..., 0]
+    area = np.linalg.det(F) * np.linalg.norm(Finv_T_N, axis=-1)
+    out = np.zeros(F.shape[:2] + (5,))
+    out[..., 0], out[..., 1] = El[..., 0, 0], El[..., 1, 1]
+    if d == 3:
+        out[..., 2], out[..., 3] = El[..., 2, 2], El[..., 0, 2]
+    out[..., 4] = area
+    return out
+
+
+# ----------------------------------------------------------------------- §2.6.2 T mechanism
+#: Reference centroid of the T (point C) and the free end of link L4 (point B) [m]; the CAD file
+#: samples/drives/t_mechanism.* and tests/references/t_mechanism.py use the same layout.
+T_CENTROID = (0.55 * 5 / 6, -0.55)
+T_POINT_B = (1.1, -1.65)
+
+
+def t_mechanism_model(path, E: float = 2.0e8, rho: float = 7200.0, side: float = 0.1,
+                      force_model: str = "elastic-line", gravity=(0.0, -9.81)):
+    """The §2.6.2 mechanism as one ANCF mesh from its CAD file.
+
+    The converter joins every meeting point with a planar pin (``junctions="pin"``); the pin where
+    the stem meets the middle of the crossbar is replaced by a rigid joint (the structural T
+    junction, thesis Eq. 3.7), and the end of L1 at the origin is pinned to the ground.
+
+    Returns
+    -------
+    model : solver.model.AncfModel
+    probes : dict ``point_c``, ``point_b`` → callable ``(t, q, v) -> (2,)``
+        Material points at the T's reference centroid (on the stem) and at L4's free end.
+    """
+    from dataclasses import replace
+
+    from icada.conversion import convert
+    from icada.io import read
+    from solver.constraints import Joint
+    from solver.elements import Section
+    from solver.forces import Material
+    from solver.mesh import Mesh
+    from solver.model import AncfModel
+
+    conv = convert(read(path), element="beam2d", junctions="pin",
+                   section=Section.rectangle(side, side))
+    mesh = conv.mesh
+    r = mesh.nodes[:, 0]
+    tj = np.array([0.55, -0.55])
+    joints = [replace(j, kind="rigid", name="T junction")
+              if j.kind == "pin" and np.allclose(r[list(j.nodes)], tj, atol=1e-9) else j
+              for j in mesh.joints]
+    ground = np.flatnonzero(np.linalg.norm(r, axis=1) < 1e-9)
+    if ground.size != 1 or not any(j.name == "T junction" for j in joints):
+        raise SceneError(f"{path}: not the §2.6.2 T mechanism layout")
+    joints.append(Joint("prescribed", (int(ground[0]),), kinds=("r",), name="ground pin"))
+    mesh = Mesh(mesh.element, mesh.nodes, mesh.connectivity, mesh.sizes, tuple(joints))
+    model = AncfModel(mesh, force_model, Material(E=E, rho=rho), gravity=gravity)
+    probes = {"point_c": _material_point(model, T_CENTROID),
+              "point_b": _material_point(model, T_POINT_B)}
+    return model, probes
+
+
+def _material_point(model, point) -> callable:
+    """Probe of the material point of the mesh centre line at reference position ``point``."""
+    from solver import kinematics as kin
+
+    mesh = model.mesh
+    el = mesh.element
+    xi = np.linspace(0.0, 1.0, 1001)
+    pts = np.zeros((mesh.n_elements, xi.size, 3))
+    pts[..., 0] = mesh.sizes[:, None] * xi
+    r0 = kin.position(el, mesh.element_coordinates(), mesh.sizes, pts)
+    k, j = np.unravel_index(np.argmin(np.linalg.norm(r0 - np.asarray(point), axis=-1)),
+                            r0.shape[:2])
+    S = el.shape(pts[k : k + 1, j : j + 1], mesh.sizes[k : k + 1])[0, 0]
+    rows = mesh.dof_map[k]
+
+    def probe(t, q, v):
+        e = model.coordinates(t, q)[0][rows].reshape(-1, el.dim)
+        return S @ e
+
+    return probe

@@ -1,0 +1,528 @@
+"""Read and validate scene files: TOML → :class:`~icada.scenes.scene.Scene`.
+
+Every problem raises :class:`~icada.errors.SceneError` with one line naming the file, the table and
+the key, e.g. ``beam.toml: [material] unknown key 'Young' (did you mean 'E'?)``. Checks run in
+three passes: keys and types per table (:data:`~icada.scenes.schema.SCHEMA`), then the contents of
+each table, then combinations across tables (element vs force model, vector lengths vs dimension,
+method vs integrator options). Checks that need the mesh (indices, curved references) are made by
+the builder with the same message format.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from icada.errors import SceneError
+from icada.scenes.schema import (
+    ELEMENT_DIMS,
+    FORCE_ELEMENTS,
+    FUNCTION_KEYS,
+    NAMED_TABLES,
+    SCHEMA,
+    Field,
+)
+from icada.scenes.scene import (
+    Geometry,
+    IntegratorSpec,
+    JointSpec,
+    LoadSpec,
+    Location,
+    OutputSpec,
+    ProbeSpec,
+    Scene,
+    TimeFunction,
+)
+
+__all__ = ["load_scene", "parse_scene"]
+
+#: Integrator keys each method accepts.
+_METHOD_KEYS = {
+    "hht": ("step", "alpha", "newton_tol", "max_iterations"),
+    "genalpha": ("step", "rho_inf", "newton_tol", "max_iterations"),
+    "static": ("load_steps", "newton_tol", "max_iterations"),
+    **{m: ("rtol", "atol", "step") for m in ("adams", "RK45", "DOP853", "Radau", "BDF", "LSODA")},
+}
+_DEFAULT_OUTPUTS = 101
+_DEFAULT_LOAD_STEPS = 10
+
+
+class _Ctx:
+    """Error-message prefix for one file."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def error(self, table: str, message: str) -> SceneError:
+        where = f" [{table}]" if table else ""
+        return SceneError(f"{self.path}:{where} {message}")
+
+
+def _suggest(key: str, valid) -> str:
+    close = difflib.get_close_matches(key, list(valid), n=1, cutoff=0.5)
+    if not close:
+        close = [v for v in valid if v.lower() == key.lower()]
+    return f" (did you mean '{close[0]}'?)" if close else f" (valid keys: {', '.join(valid)})"
+
+
+def _typename(v) -> str:
+    return {bool: "boolean", int: "integer", float: "number", str: "string", list: "array",
+            dict: "table"}.get(type(v), type(v).__name__)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _convert(ctx: _Ctx, table: str, key: str, f: Field, v):
+    """Check and normalise one value against its field."""
+
+    def bad(what: str) -> SceneError:
+        return ctx.error(table, f"{key} must be {what}, got {_typename(v)} {v!r}")
+
+    k = f.kind
+    if k in ("number", "positive", "nonnegative"):
+        if not _is_number(v):
+            raise bad("a finite number")
+        if (k == "positive" and v <= 0) or (k == "nonnegative" and v < 0):
+            raise bad("> 0" if k == "positive" else ">= 0")
+        return float(v)
+    if k in ("int", "posint"):
+        if not isinstance(v, int) or isinstance(v, bool) or (k == "posint" and v < 1):
+            raise bad("an integer" + (" >= 1" if k == "posint" else ""))
+        return int(v)
+    if k == "str":
+        if not isinstance(v, str):
+            raise bad("a string")
+        if f.choices and v not in f.choices:
+            close = difflib.get_close_matches(v, f.choices, n=1, cutoff=0.5)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ctx.error(table, f"{key} = {v!r} is not one of {', '.join(f.choices)}{hint}")
+        return v
+    if k == "bool":
+        if not isinstance(v, bool):
+            raise bad("true or false")
+        return v
+    if k in ("vector", "numbers"):
+        if not isinstance(v, list) or not all(_is_number(x) for x in v) or not v:
+            raise bad("an array of numbers")
+        if k == "vector" and len(v) not in (2, 3):
+            raise bad("an array of 2 or 3 numbers")
+        return tuple(float(x) for x in v)
+    if k == "ints":
+        if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v):
+            raise bad("an array of integers")
+        return tuple(int(x) for x in v)
+    if k == "points":
+        if (not isinstance(v, list) or len(v) < 2 or
+                not all(isinstance(p, list) and all(_is_number(x) for x in p) for p in v)
+                or len({len(p) for p in v}) != 1 or len(v[0]) not in (2, 3)):
+            raise bad("an array of at least two [x, y] or [x, y, z] points")
+        return tuple(tuple(float(x) for x in p) for p in v)
+    if k == "function":
+        if _is_number(v) or isinstance(v, (str, dict)):
+            return v
+        raise bad("a number, a function name or an inline function table")
+    raise AssertionError(f"unknown field kind {k}")  # pragma: no cover - schema bug
+
+
+def _check_table(ctx: _Ctx, table: str, data, spec: dict[str, Field]) -> dict:
+    """Keys and types of one table; returns the values with defaults filled in."""
+    if not isinstance(data, dict):
+        raise ctx.error("", f"{table} must be a table, got {_typename(data)}")
+    for key in data:
+        if key not in spec:
+            raise ctx.error(table, f"unknown key '{key}'" + _suggest(key, spec))
+    out = {}
+    for key, f in spec.items():
+        if key in data:
+            out[key] = _convert(ctx, table, key, f, data[key])
+        elif f.required:
+            raise ctx.error(table, f"missing required key '{key}'")
+        elif f.default is not None:
+            out[key] = f.default
+    return out
+
+
+def _unused(ctx: _Ctx, table: str, data: dict, allowed, why: str) -> None:
+    """Reject keys that were given but mean nothing in this context."""
+    extra = [k for k in data if k not in allowed]
+    if extra:
+        raise ctx.error(table, f"key '{extra[0]}' does not apply {why}")
+
+
+# ------------------------------------------------------------------------------- table contents
+def _function(ctx: _Ctx, table: str, key: str, v, functions: dict) -> TimeFunction:
+    if _is_number(v):
+        return TimeFunction("constant", value=float(v), name=f"{table}.{key}")
+    if isinstance(v, str):
+        if v not in functions:
+            raise ctx.error(table, f"{key} = '{v}' names no [functions.{v}] table"
+                            + (_suggest(v, functions) if functions else ""))
+        return functions[v]
+    return _make_function(ctx, f"{table}.{key}", v)
+
+
+def _make_function(ctx: _Ctx, table: str, data) -> TimeFunction:
+    vals = _check_table(ctx, table, data, SCHEMA["functions"])
+    need, allow = FUNCTION_KEYS[vals["type"]]
+    for key in need:
+        if key not in vals:
+            raise ctx.error(table, f"type '{vals['type']}' needs key '{key}'")
+    given = set(data) - {"type"}
+    extra = sorted(given - set(need) - set(allow))
+    if extra:
+        raise ctx.error(table, f"key '{extra[0]}' does not apply to type '{vals['type']}'")
+    if vals["type"] == "ramp":
+        t = np.asarray(vals["times"])
+        if len(vals["times"]) != len(vals["values"]):
+            raise ctx.error(table, "times and values must have the same length")
+        if np.any(np.diff(t) <= 0):
+            raise ctx.error(table, "times must be strictly increasing")
+    return TimeFunction(**{k: v for k, v in vals.items() if k in TimeFunction.__dataclass_fields__},
+                        name=table)
+
+
+def _location(ctx: _Ctx, table: str, vals: dict, allow_point: bool) -> Location | None:
+    keys = [k for k in ("at", "node", "element", "fraction") if k in vals]
+    if len(keys) > 1:
+        raise ctx.error(table, f"give one of at, node, element, fraction (got {', '.join(keys)})")
+    if not keys:
+        return None
+    for k in ("element", "fraction"):
+        if k in vals and not allow_point:
+            raise ctx.error(table, f"key '{k}' is not allowed here (joints act on nodes: use at or node)")
+    if "xi" in vals and "element" not in vals:
+        raise ctx.error(table, "key 'xi' needs 'element'")
+    for k in ("node", "element"):
+        if vals.get(k, 0) < 0:
+            raise ctx.error(table, f"{k} must be >= 0, got {vals[k]}")
+    xi = vals.get("xi", 0.0 if "element" in vals else None)
+    if xi is not None and not 0.0 <= xi <= 1.0:
+        raise ctx.error(table, f"xi must lie in [0, 1], got {xi}")
+    if not 0.0 <= vals.get("fraction", 0.0) <= 1.0:
+        raise ctx.error(table, f"fraction must lie in [0, 1], got {vals['fraction']}")
+    return Location(vals.get("at"), vals.get("node"), vals.get("element"), xi, vals.get("fraction"))
+
+
+def _geometry(ctx: _Ctx, data: dict, dim: int) -> Geometry:
+    vals = _check_table(ctx, "geometry", data, SCHEMA["geometry"])
+    kind = vals["type"]
+    keys = {"straight": ("length", "n_elements", "origin", "direction", "connection"),
+            "polyline": ("points", "n_per_segment", "corner"),
+            "cad": ("file", "tolerance", "kinks", "junctions", "relax_c2")}[kind]
+    _unused(ctx, "geometry", data, ("type", *keys), f"to type '{kind}'")
+    need = {"straight": ("length", "n_elements"), "polyline": ("points",), "cad": ("file",)}[kind]
+    for key in need:
+        if key not in vals:
+            raise ctx.error("geometry", f"type '{kind}' needs key '{key}'")
+    for key in ("origin", "direction"):
+        if key in vals and len(vals[key]) != dim:
+            raise ctx.error("geometry", f"{key} has {len(vals[key])} components, the element is {dim}-D")
+    if "direction" in vals and np.linalg.norm(vals["direction"]) == 0:
+        raise ctx.error("geometry", "direction must not be the zero vector")
+    pts = vals.get("points", ())
+    if pts:
+        if len(pts[0]) != dim:
+            raise ctx.error("geometry", f"points have {len(pts[0])} components, the element is {dim}-D")
+        seg = np.linalg.norm(np.diff(np.asarray(pts), axis=0), axis=1)
+        if np.any(seg <= 0):
+            raise ctx.error("geometry", f"points {int(np.argmin(seg))} and {int(np.argmin(seg)) + 1} coincide")
+    file = None
+    if kind == "cad":
+        file = (ctx.path.parent / vals["file"]).resolve()
+        if not file.exists():
+            raise ctx.error("geometry", f"file '{vals['file']}' not found (looked for {file})")
+    return Geometry(kind, vals.get("length"), vals.get("n_elements"), vals.get("origin"),
+                    vals.get("direction"), vals["connection"], pts, vals["n_per_segment"],
+                    vals["corner"], file, vals.get("tolerance"), vals["kinks"], vals["junctions"],
+                    vals["relax_c2"])
+
+
+def _section(ctx: _Ctx, data: dict, element: str) -> dict:
+    vals = _check_table(ctx, "section", data, SCHEMA["section"])
+    rect = "width" in vals or "height" in vals
+    if rect and ("A" in vals or "I" in vals or "Iy" in vals):
+        raise ctx.error("section", "give either width and height or A and I, not both")
+    if rect and not ("width" in vals and "height" in vals):
+        raise ctx.error("section", "a rectangle needs both width and height")
+    if not rect and not ("A" in vals and "I" in vals):
+        raise ctx.error("section", "give width and height, or A and I")
+    if element.startswith("beam") and not rect:
+        raise ctx.error("section", f"element '{element}' integrates over the section: give width and height")
+    return vals
+
+
+def _material(ctx: _Ctx, data: dict, model: str) -> dict:
+    vals = _check_table(ctx, "material", data, SCHEMA["material"])
+    if not -1.0 < vals["nu"] < 0.5:
+        raise ctx.error("material", f"nu must lie in (-1, 0.5), got {vals['nu']}")
+    extra = [k for k in ("mu", "k") if k in data]
+    if model != "neo_hookean" and extra:
+        raise ctx.error("material", f"key '{extra[0]}' is a Neo-Hookean parameter; force model "
+                        f"'{model}' does not use it")
+    return vals
+
+
+def _force(ctx: _Ctx, data: dict, element: str) -> dict:
+    vals = _check_table(ctx, "force", data, SCHEMA["force"])
+    model = vals["model"]
+    if element not in FORCE_ELEMENTS[model]:
+        ok = [m for m, els in FORCE_ELEMENTS.items() if element in els]
+        raise ctx.error("force", f"model '{model}' does not work with element '{element}' "
+                        f"(it needs {' or '.join(FORCE_ELEMENTS[model])}; for '{element}' use "
+                        f"{', '.join(ok)})")
+    allowed = {"model"}
+    if model.startswith("continuum"):
+        allowed |= {"poisson_remedy"}
+    if model in ("cable_eb", "elastic_line"):
+        allowed |= {"n_gauss", "damping"}
+    _unused(ctx, "force", data, allowed, f"to model '{model}'")
+    if "damping" in vals:
+        n = 2 if model == "cable_eb" else 1
+        if len(vals["damping"]) != n or min(vals["damping"]) < 0:
+            raise ctx.error("force", f"damping for '{model}' is {n} non-negative number(s)")
+    return vals
+
+
+def _integrator(ctx: _Ctx, data: dict) -> IntegratorSpec:
+    vals = _check_table(ctx, "integrator", data, SCHEMA["integrator"])
+    method = vals["method"]
+    _unused(ctx, "integrator", data, ("method", *_METHOD_KEYS[method]), f"to method '{method}'")
+    if method in ("hht", "genalpha") and "step" not in vals:
+        raise ctx.error("integrator", f"method '{method}' needs key 'step' (s)")
+    if "alpha" in vals and not -1.0 / 3.0 <= vals["alpha"] <= 0.0:
+        raise ctx.error("integrator", f"alpha must lie in [-1/3, 0], got {vals['alpha']}")
+    if "rho_inf" in vals and not 0.0 <= vals["rho_inf"] <= 1.0:
+        raise ctx.error("integrator", f"rho_inf must lie in [0, 1], got {vals['rho_inf']}")
+    if "newton_tol" in vals and vals["newton_tol"] >= 1:
+        raise ctx.error("integrator", f"newton_tol must be < 1, got {vals['newton_tol']}")
+    opts = tuple((k, v) for k, v in vals.items() if k != "method")
+    return IntegratorSpec(method, opts)
+
+
+def _output(ctx: _Ctx, data: dict, static: bool, load_steps: int) -> OutputSpec:
+    vals = _check_table(ctx, "output", data, SCHEMA["output"])
+    t_end = vals.get("t_end", 1.0 if static else None)
+    if t_end is None:
+        raise ctx.error("output", "missing required key 't_end'")
+    given = [k for k in ("n_outputs", "dt", "times") if k in vals]
+    if len(given) > 1:
+        raise ctx.error("output", f"give one of n_outputs, dt, times (got {', '.join(given)})")
+    if "times" in vals:
+        t = np.asarray(vals["times"])
+        if np.any(np.diff(t) <= 0) or t[0] < 0 or t[-1] > t_end:
+            raise ctx.error("output", f"times must increase inside [0, t_end = {t_end}]")
+        times = t
+    elif "dt" in vals:
+        n = round(t_end / vals["dt"])
+        if n < 1 or abs(n * vals["dt"] - t_end) > 1e-9 * t_end:
+            raise ctx.error("output", f"dt = {vals['dt']} does not divide t_end = {t_end}")
+        times = np.linspace(0.0, t_end, n + 1)
+    else:
+        # statics: one output per load step unless asked otherwise
+        default = load_steps + 1 if static else _DEFAULT_OUTPUTS
+        times = np.linspace(0.0, t_end, vals.get("n_outputs", default))
+    return OutputSpec(float(t_end), tuple(float(x) for x in times))
+
+
+_AXES = ("x", "y", "z")
+
+
+def _joint(ctx: _Ctx, name: str, data, functions: dict, dim: int) -> JointSpec:
+    table = f"joints.{name}"
+    vals = _check_table(ctx, table, data, SCHEMA["joints"])
+    loc = _location(ctx, table, vals, allow_point=False)
+    if loc is None:
+        raise ctx.error(table, "say where: at = \"start\"/\"end\" or node = <index>")
+    comps = {}
+    if vals["type"] == "prescribed":
+        for i, ax in enumerate(_AXES[:dim]):
+            if ax in vals:
+                comps[i] = _function(ctx, table, ax, vals[ax], functions)
+        if dim == 2 and "z" in vals:
+            raise ctx.error(table, "key 'z' does not apply to a 2-D element")
+        if not comps:
+            raise ctx.error(table, "prescribed needs at least one of " + ", ".join(_AXES[:dim]))
+    else:
+        _unused(ctx, table, data, ("type", "at", "node"), f"to type '{vals['type']}'")
+    return JointSpec(name, vals["type"], loc, vals["kind"], tuple(sorted(comps.items())))
+
+
+def _load(ctx: _Ctx, name: str, data, functions: dict, dim: int) -> LoadSpec:
+    table = f"loads.{name}"
+    vals = _check_table(ctx, table, data, SCHEMA["loads"])
+    kind = vals["type"]
+    n_val = (1 if dim == 2 else 3) if kind == "moment" else dim
+    if len(vals["value"]) != n_val:
+        what = "the moment about z" if kind == "moment" and dim == 2 else f"{n_val} components"
+        raise ctx.error(table, f"value must be {what} ({len(vals['value'])} given)")
+    fn = _function(ctx, table, "function", vals["function"], functions) if "function" in vals else None
+    if kind == "distributed":
+        _unused(ctx, table, data, ("type", "value", "elements", "function"), "to a distributed load")
+        return LoadSpec(name, kind, vals["value"], None, vals.get("elements"), fn)
+    if "elements" in vals:
+        raise ctx.error(table, "key 'elements' applies to distributed loads only")
+    loc = _location(ctx, table, vals, allow_point=True)
+    if loc is None:
+        raise ctx.error(table, "say where: at, node, element (+ xi) or fraction")
+    return LoadSpec(name, kind, vals["value"], loc, None, fn)
+
+
+_PROBE_KEYS = {
+    "position": ("at", "node", "element", "xi", "fraction"),
+    "displacement": ("at", "node", "element", "xi", "fraction"),
+    "velocity": ("at", "node", "element", "xi", "fraction"),
+    "strain": ("at", "element", "xi", "fraction", "component"),
+    "energy": (),
+    "reaction": ("joint",),
+    "relative_rotation": ("elements", "xis"),
+}
+
+
+def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int) -> ProbeSpec:
+    table = f"probes.{name}"
+    vals = _check_table(ctx, table, data, SCHEMA["probes"])
+    q = vals["quantity"]
+    _unused(ctx, table, data, ("quantity", *_PROBE_KEYS[q]), f"to quantity '{q}'")
+    loc = _location(ctx, table, vals, allow_point=True) if q in ("position", "displacement",
+                                                                 "velocity", "strain") else None
+    if q in ("position", "displacement", "velocity", "strain") and loc is None:
+        raise ctx.error(table, f"quantity '{q}' needs a location: at, node, element (+ xi) or fraction")
+    if q == "strain" and dim == 2 and "z" in vals.get("component", ""):
+        raise ctx.error(table, f"component '{vals['component']}' does not exist in 2-D")
+    if q == "reaction":
+        if "joint" not in vals:
+            raise ctx.error(table, "quantity 'reaction' needs key 'joint'")
+        if vals["joint"] not in joints:
+            raise ctx.error(table, f"joint = '{vals['joint']}' names no [joints.{vals['joint']}]"
+                            + (_suggest(vals["joint"], joints) if joints else ""))
+    elements, xis = vals.get("elements", ()), vals.get("xis", (1.0, 0.0))
+    if q == "relative_rotation":
+        if len(elements) != 2 or len(xis) != 2:
+            raise ctx.error(table, "relative_rotation needs elements = [i, j] and optionally xis = [xi_i, xi_j]")
+        if min(elements) < 0 or not all(0.0 <= x <= 1.0 for x in xis):
+            raise ctx.error(table, "elements must be >= 0 and xis in [0, 1]")
+        if dim != 2:
+            raise ctx.error(table, "relative_rotation is defined for planar (2-D) scenes only")
+    return ProbeSpec(name, q, loc, vals["component"], vals.get("joint"), tuple(elements),
+                     tuple(xis) if q == "relative_rotation" else ())
+
+
+def _named(ctx: _Ctx, doc: dict, table: str) -> dict:
+    entries = doc.get(table, {})
+    if not isinstance(entries, dict):
+        raise ctx.error("", f"{table} must be a table of named tables, e.g. [{table}.tip]")
+    for name, body in entries.items():
+        if not isinstance(body, dict):
+            raise ctx.error(f"{table}", f"'{name}' must be a table [{table}.{name}], got "
+                            f"{_typename(body)} (write [{table}.{name}] with keys below it)")
+    return entries
+
+
+# ------------------------------------------------------------------------------------ the scene
+def _set_override(doc: dict, dotted: str, value) -> None:
+    keys = dotted.split(".")
+    node = doc
+    for k in keys[:-1]:
+        node = node.setdefault(k, {})
+    node[keys[-1]] = value
+
+
+def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None = None) -> Scene:
+    """Validate a TOML document (as a dict) and return the :class:`Scene`.
+
+    Parameters
+    ----------
+    doc : dict
+        The parsed TOML.
+    path : str or Path
+        File name used in messages and to resolve relative CAD paths.
+    overrides : dict, optional
+        Dotted keys to set before validation, e.g. ``{"output.t_end": 0.5}``.
+
+    Raises
+    ------
+    SceneError
+        One line naming the file, table and key.
+    """
+    ctx = _Ctx(Path(path))
+    doc = copy.deepcopy(doc)
+    for key, value in (overrides or {}).items():
+        _set_override(doc, key, value)
+    valid = [*SCHEMA]
+    for key in doc:
+        if key not in valid:
+            raise ctx.error("", f"unknown table [{key}]" + _suggest(key, valid).replace("keys", "tables"))
+    for key in ("geometry", "element", "material", "section", "force", "integrator"):
+        if key not in doc:
+            raise ctx.error("", f"missing required table [{key}]")
+    head = _check_table(ctx, "scene", doc.get("scene", {}), SCHEMA["scene"])
+    element = _check_table(ctx, "element", doc["element"], SCHEMA["element"])["type"]
+    dim = ELEMENT_DIMS[element]
+    force = _force(ctx, doc["force"], element)
+    material = _material(ctx, doc["material"], force["model"])
+    section = _section(ctx, doc["section"], element)
+    geometry = _geometry(ctx, doc["geometry"], dim)
+    integrator = _integrator(ctx, doc["integrator"])
+    output = _output(ctx, doc.get("output", {}), integrator.method == "static",
+                     integrator.option("load_steps", _DEFAULT_LOAD_STEPS))
+    gravity = None
+    if "gravity" in doc:
+        gravity = _check_table(ctx, "gravity", doc["gravity"], SCHEMA["gravity"])["g"]
+        if len(gravity) != dim:
+            raise ctx.error("gravity", f"g has {len(gravity)} components, the element is {dim}-D")
+    init = _check_table(ctx, "initial", doc.get("initial", {}), SCHEMA["initial"])
+    if init and integrator.method == "static":
+        raise ctx.error("initial", "initial velocities mean nothing to method 'static'")
+    if "velocity" in init and len(init["velocity"]) != dim:
+        raise ctx.error("initial", f"velocity has {len(init['velocity'])} components, the element is {dim}-D")
+    if "angular_velocity" in init and dim != 2:
+        raise ctx.error("initial", "angular_velocity (about z) applies to 2-D scenes only")
+    functions = {name: _make_function(ctx, f"functions.{name}", body)
+                 for name, body in _named(ctx, doc, "functions").items()}
+    joints = {n: _joint(ctx, n, b, functions, dim) for n, b in _named(ctx, doc, "joints").items()}
+    loads = tuple(_load(ctx, n, b, functions, dim) for n, b in _named(ctx, doc, "loads").items())
+    probes = tuple(_probe(ctx, n, b, joints, dim) for n, b in _named(ctx, doc, "probes").items())
+    return Scene(
+        path=ctx.path, name=head.get("name", ctx.path.stem), description=head["description"],
+        geometry=geometry, element=element, dim=dim, material=material, section=section,
+        force=force, gravity=gravity, velocity=init.get("velocity"),
+        angular_velocity=init.get("angular_velocity"), integrator=integrator, output=output,
+        joints=tuple(joints.values()), loads=loads, probes=probes, raw=doc,
+    )
+
+
+def load_scene(path: str | Path, overrides: dict | None = None) -> Scene:
+    """Read and validate a scene file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.toml`` scene.
+    overrides : dict, optional
+        Dotted keys replacing values of the file, e.g. ``{"output.t_end": 0.5}`` (tests shorten runs
+        this way).
+
+    Raises
+    ------
+    SceneError
+        File missing, not TOML, or not a valid scene (one line naming the file and key).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such scene file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"{path}: cannot read ({exc})") from None
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{path}: not valid TOML: {exc}") from None
+    return parse_scene(doc, path, overrides)

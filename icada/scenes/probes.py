@@ -1,0 +1,140 @@
+"""Probe callables ``(t, q, v) -> ndarray`` for the ``[probes.<name>]`` tables.
+
+=====================  =====================================================  ==========
+quantity               value                                                  shape
+=====================  =====================================================  ==========
+position               r at the location (m)                                  (dim,)
+displacement           r − R (reference position) (m)                         (dim,)
+velocity               ṙ (m/s)                                                (dim,)
+strain                 Green–Lagrange component (beams) / axial strain        (1,)
+                       (cables, ``xx``)
+energy                 kinetic, elastic, potential, total (J)                 (4,)
+reaction               force of the support on the structure, per eliminated  (k,)
+                       coordinate of the joint, kind by kind, component by
+                       component (N for r; N·m for the gradients)
+relative_rotation      angle (rad) from element i's tangent at xi_i to         (1,)
+                       element j's at xi_j, about +z
+=====================  =====================================================  ==========
+
+The potential energy is gravity plus the dead point/distributed loads at their current magnitude
+(``−Qᵀe``); moments are not included.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from icada.scenes.builder import _err, resolve_location
+from icada.scenes.scene import ProbeSpec, Scene
+
+__all__ = ["make_probes"]
+
+_COMPONENT = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
+
+
+def _point_rows(mesh, el: int, x: float, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Shape row (value or ∂/∂x) at one point and the element's global indices (n_shape, d)."""
+    e_ = mesh.element
+    pt = np.array([[x, 0.0, 0.0]])
+    size = mesh.sizes[el : el + 1]
+    row = e_.shape(pt, size)[0, 0] if order == 0 else e_.shape_derivatives(pt, size, 1)[0, 0, 0]
+    return row, mesh.dof_map[el].reshape(e_.n_shape, e_.dim)
+
+
+def _kinematic(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
+    el, x = resolve_location(scene, mesh, spec.location, f"probes.{spec.name}")
+    row, idx = _point_rows(mesh, el, x, 0)
+    ref = row @ mesh.e0[idx]
+    if spec.quantity == "velocity":
+        return lambda t, q, v: row @ model.coordinates(t, q, v)[1][idx]
+    if spec.quantity == "displacement":
+        return lambda t, q, v: row @ model.coordinates(t, q)[0][idx] - ref
+    return lambda t, q, v: row @ model.coordinates(t, q)[0][idx]
+
+
+def _strain(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
+    from solver.kinematics import axial_strain, green_lagrange
+
+    table = f"probes.{spec.name}"
+    el, x = resolve_location(scene, mesh, spec.location, table)
+    element = mesh.element
+    full = element.fully_parameterised
+    if not full and spec.component != "xx":
+        raise _err(scene, table, f"component '{spec.component}' needs a fully parameterised "
+                   f"element; {element.name} has the axial strain 'xx' only")
+    pt = np.array([[x, 0.0, 0.0]])
+    size = mesh.sizes[el : el + 1]
+    e0 = mesh.element_coordinates()[el : el + 1]
+    i, j = _COMPONENT[spec.component]
+
+    def probe(t, q, v):
+        e = model.coordinates(t, q)[0][mesh.dof_map[el]][None]
+        if full:
+            return green_lagrange(element, e, e0, size, pt)[0, 0, i, j].reshape(1)
+        return axial_strain(element, e, e0, size, pt)[0].reshape(1)
+
+    return probe
+
+
+def _energy(model) -> Callable:
+    def probe(t, q, v):
+        e, ed = model.coordinates(t, q, v)
+        kinetic = 0.5 * float(ed @ (model.M_full @ ed))
+        elastic = float(model.elastic.energy(e[model.dof_map]).sum())
+        potential = model.gravity_energy(t, q) + model.load_potential(t, q)
+        return np.array([kinetic, elastic, potential, kinetic + elastic + potential])
+
+    return probe
+
+
+def _reaction(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
+    mine = [i for i, j in enumerate(mesh.joints) if j.name == spec.joint]
+    coords = np.flatnonzero(np.isin(mesh.constraints.slave_joint, mine))
+    static = scene.static
+
+    def probe(t, q, v):
+        a = None
+        if not static:
+            a = model.mass_factor.solve(model.forces(t, q, v))
+        idx, r = model.reactions(t, q, None if static else v, a)
+        pos = np.searchsorted(idx, coords)
+        return -r[pos]  # the support's force on the structure
+
+    return probe
+
+
+def _relative_rotation(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
+    table = f"probes.{spec.name}"
+    rows = []
+    for el, xi in zip(spec.elements, spec.xis, strict=True):
+        if not 0 <= el < mesh.n_elements:
+            raise _err(scene, table, f"element {el} is not in the mesh (0..{mesh.n_elements - 1})")
+        rows.append(_point_rows(mesh, el, xi * float(mesh.sizes[el]), 1))
+
+    def probe(t, q, v):
+        e = model.coordinates(t, q)[0]
+        (ga, ia), (gb, ib) = rows
+        a, b = ga @ e[ia], gb @ e[ib]
+        return np.array([np.arctan2(a[0] * b[1] - a[1] * b[0], a @ b)])
+
+    return probe
+
+
+def make_probes(scene: Scene, mesh, model) -> dict[str, Callable]:
+    """Callables for every probe of ``scene``, in file order."""
+    out: dict[str, Callable] = {}
+    for spec in scene.probes:
+        q = spec.quantity
+        if q in ("position", "displacement", "velocity"):
+            out[spec.name] = _kinematic(spec, scene, mesh, model)
+        elif q == "strain":
+            out[spec.name] = _strain(spec, scene, mesh, model)
+        elif q == "energy":
+            out[spec.name] = _energy(model)
+        elif q == "reaction":
+            out[spec.name] = _reaction(spec, scene, mesh, model)
+        else:
+            out[spec.name] = _relative_rotation(spec, scene, mesh, model)
+    return out

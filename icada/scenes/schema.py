@@ -1,0 +1,195 @@
+"""The scene-file schema: every table, key, type and default (documented in docs/scenes.md).
+
+A scene is a TOML file. Fixed tables (``[geometry]``, ``[material]``, ...) have fixed keys; the
+named tables ``[joints.<name>]``, ``[functions.<name>]``, ``[loads.<name>]`` and ``[probes.<name>]``
+hold one entry each. :data:`SCHEMA` lists, per table, the keys with a :class:`Field` each; the
+validator in :mod:`icada.scenes.parse` walks it, so the documentation test can check that every key
+is documented.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = [
+    "ELEMENT_DIMS",
+    "FORCE_ELEMENTS",
+    "FORCE_MODELS",
+    "JOINT_TYPES",
+    "LOAD_TYPES",
+    "METHODS",
+    "NAMED_TABLES",
+    "PROBE_QUANTITIES",
+    "SCHEMA",
+    "Field",
+]
+
+
+@dataclass(frozen=True)
+class Field:
+    """One scene key.
+
+    Parameters
+    ----------
+    kind : str
+        ``"number"`` (int or float), ``"positive"`` (> 0), ``"nonnegative"``, ``"int"``,
+        ``"posint"``, ``"str"``, ``"bool"``, ``"vector"`` (2 or 3 numbers), ``"numbers"`` (list),
+        ``"points"`` (list of vectors), ``"ints"`` (list of int), ``"function"`` (a number, the
+        name of a ``[functions.<name>]`` table or an inline function table).
+    required : bool
+    default : object
+        Value used when the key is absent (None: absent).
+    choices : tuple of str
+        Allowed values of a ``"str"`` key (empty: any).
+    """
+
+    kind: str
+    required: bool = False
+    default: object = None
+    choices: tuple[str, ...] = ()
+
+
+#: Element type -> spatial dimension.
+ELEMENT_DIMS: dict[str, int] = {"cable2d": 2, "beam2d": 2, "cable3d": 3, "beam3d": 3}
+
+#: Force model -> element types it works with (the solver's ``accepts``).
+FORCE_ELEMENTS: dict[str, tuple[str, ...]] = {
+    "cable_eb": ("cable2d", "cable3d"),
+    "simplified_eb": ("cable2d", "cable3d"),
+    "continuum_full": ("beam2d", "beam3d"),
+    "continuum_522": ("beam2d", "beam3d"),
+    "continuum_422": ("beam2d", "beam3d"),
+    "elastic_line": ("beam2d", "beam3d"),
+    "neo_hookean": ("beam2d", "beam3d"),
+}
+FORCE_MODELS = tuple(FORCE_ELEMENTS)
+
+METHODS = ("hht", "genalpha", "adams", "RK45", "DOP853", "Radau", "BDF", "LSODA", "static")
+JOINT_TYPES = ("clamp", "pin", "prescribed")
+LOAD_TYPES = ("force", "moment", "distributed")
+PROBE_QUANTITIES = (
+    "position", "displacement", "velocity", "strain", "energy", "reaction", "relative_rotation",
+)
+FUNCTION_TYPES = ("sine", "ramp", "constant")
+#: Tables whose sub-tables are user-named entries.
+NAMED_TABLES = ("joints", "functions", "loads", "probes")
+
+_LOCATION = {
+    "at": Field("str", choices=("start", "end")),
+    "node": Field("int"),
+    "element": Field("int"),
+    "xi": Field("number"),
+    "fraction": Field("number"),
+}
+
+SCHEMA: dict[str, dict[str, Field]] = {
+    "scene": {
+        "name": Field("str"),
+        "description": Field("str", default=""),
+    },
+    "geometry": {
+        "type": Field("str", required=True, choices=("straight", "polyline", "cad")),
+        "length": Field("positive"),
+        "n_elements": Field("posint"),
+        "origin": Field("vector"),
+        "direction": Field("vector"),
+        "connection": Field("str", default="c1", choices=("c1", "pin")),
+        "points": Field("points"),
+        "n_per_segment": Field("posint", default=1),
+        "corner": Field("str", default="rigid", choices=("rigid", "pin")),
+        "file": Field("str"),
+        "tolerance": Field("positive"),
+        "kinks": Field("str", default="structural", choices=("structural", "pin", "error")),
+        "junctions": Field("str", default="structural", choices=("structural", "pin", "error")),
+        "relax_c2": Field("bool", default=False),
+    },
+    "element": {
+        "type": Field("str", required=True, choices=tuple(ELEMENT_DIMS)),
+    },
+    "material": {
+        "E": Field("positive", required=True),
+        "nu": Field("number", default=0.0),
+        "rho": Field("positive", required=True),
+        "mu": Field("positive"),
+        "k": Field("positive"),
+    },
+    "section": {
+        "width": Field("positive"),
+        "height": Field("positive"),
+        "A": Field("positive"),
+        "I": Field("positive"),
+        "Iy": Field("positive"),
+    },
+    "force": {
+        "model": Field("str", required=True, choices=FORCE_MODELS),
+        "poisson_remedy": Field("str", default="none", choices=("none", "centreline")),
+        "n_gauss": Field("posint"),
+        "damping": Field("numbers"),
+    },
+    "gravity": {
+        "g": Field("vector", required=True),
+    },
+    "initial": {
+        "velocity": Field("vector"),
+        "angular_velocity": Field("number"),
+    },
+    "integrator": {
+        "method": Field("str", required=True, choices=METHODS),
+        "step": Field("positive"),
+        "alpha": Field("number"),
+        "rho_inf": Field("number"),
+        "rtol": Field("positive"),
+        "atol": Field("positive"),
+        "load_steps": Field("posint"),
+        "newton_tol": Field("positive"),
+        "max_iterations": Field("posint"),
+    },
+    "output": {
+        "t_end": Field("positive"),
+        "n_outputs": Field("posint"),
+        "dt": Field("positive"),
+        "times": Field("numbers"),
+    },
+    # named tables: one schema per entry
+    "joints": {
+        "type": Field("str", required=True, choices=JOINT_TYPES),
+        "at": _LOCATION["at"],
+        "node": _LOCATION["node"],
+        "kind": Field("str", default="r", choices=("r", "r_x", "r_y", "r_z")),
+        "x": Field("function"),
+        "y": Field("function"),
+        "z": Field("function"),
+    },
+    "functions": {
+        "type": Field("str", required=True, choices=FUNCTION_TYPES),
+        "amplitude": Field("number"),
+        "frequency": Field("number"),
+        "phase": Field("number", default=0.0),
+        "offset": Field("number", default=0.0),
+        "times": Field("numbers"),
+        "values": Field("numbers"),
+        "value": Field("number"),
+    },
+    "loads": {
+        "type": Field("str", required=True, choices=LOAD_TYPES),
+        **_LOCATION,
+        "value": Field("numbers", required=True),
+        "elements": Field("ints"),
+        "function": Field("function"),
+    },
+    "probes": {
+        "quantity": Field("str", required=True, choices=PROBE_QUANTITIES),
+        **_LOCATION,
+        "component": Field("str", default="xx", choices=("xx", "yy", "zz", "xy", "xz", "yz")),
+        "joint": Field("str"),
+        "elements": Field("ints"),
+        "xis": Field("numbers"),
+    },
+}
+
+#: Keys each function type needs and allows (beyond ``type``).
+FUNCTION_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "sine": (("amplitude", "frequency"), ("phase", "offset")),
+    "ramp": (("times", "values"), ()),
+    "constant": (("value",), ()),
+}

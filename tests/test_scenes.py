@@ -1,0 +1,190 @@
+"""Scene files: schema validation (one-line errors naming file, table, key), the builder, probes,
+moments, time functions and the ``icada simulate`` command."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from icada.cli import main
+from icada.errors import SceneError
+from icada.scenes import TimeFunction, load_scene, parse_scene
+from icada.scenes.builder import build, run
+from icada.scenes.schema import NAMED_TABLES, SCHEMA
+
+ROOT = Path(__file__).resolve().parents[1]
+VERIFICATION = ROOT / "samples" / "verification"
+SCENES = sorted(VERIFICATION.glob("*.toml"))
+
+BASE = """
+[geometry]
+type = "straight"
+length = 1.0
+n_elements = 4
+
+[element]
+type = "cable2d"
+
+[material]
+E = 1e7
+rho = 1000.0
+
+[section]
+width = 0.02
+height = 0.02
+
+[force]
+model = "cable_eb"
+
+[joints.clamp]
+type = "clamp"
+at = "start"
+
+[integrator]
+method = "static"
+load_steps = 2
+
+[probes.tip]
+quantity = "displacement"
+at = "end"
+"""
+
+
+def _doc(extra: str = "", base: str = BASE) -> dict:
+    return tomllib.loads(base + extra)
+
+
+def _error(doc: dict, **kw) -> str:
+    with pytest.raises(SceneError) as info:
+        parse_scene(doc, "beam.toml", **kw)
+    msg = str(info.value)
+    assert "\n" not in msg and msg.startswith("beam.toml:")
+    return msg
+
+
+# ----------------------------------------------------------------------------------- validation
+def test_every_sample_scene_parses_and_builds():
+    assert {p.name for p in SCENES} >= {
+        "cantilever_small.toml", "cantilever_elastica.toml", "rollup.toml",
+        "flexible_pendulum.toml", "eight_link_chain.toml", "eight_link_chain_stiff.toml"}
+    for path in SCENES:
+        b = build(load_scene(path))
+        assert b.mesh.n_dof == b.q0.size == b.v0.size
+        for name, probe in b.probes.items():
+            assert np.all(np.isfinite(probe(0.0, b.q0, b.v0))), (path.name, name)
+
+
+def test_chain_reports_the_thesis_dof_count():
+    b = build(load_scene(VERIFICATION / "eight_link_chain_stiff.toml"))
+    # 16 node copies × (r, r_x, r_y) × 2 = 96 coordinates; 7 pins (14) and the base (2) eliminated.
+    assert (b.mesh.n_coordinates, b.mesh.n_dof, b.n_constraints_eliminated) == (96, 80, 16)
+
+
+def test_unknown_key_suggests_the_closest():
+    doc = _doc()
+    doc["section"]["widht"] = doc["section"].pop("width")
+    msg = _error(doc)
+    assert "[section] unknown key 'widht'" in msg and "did you mean 'width'" in msg
+
+
+def test_unknown_table_suggests_the_closest():
+    doc = _doc()
+    doc["integrater"] = doc.pop("integrator")
+    assert "unknown table [integrater]" in _error(doc) and "'integrator'" in _error(doc)
+
+
+@pytest.mark.parametrize(
+    ("table", "key", "value", "expected"),
+    [
+        ("material", "E", "steel", "[material] E must be a finite number, got string 'steel'"),
+        ("material", "rho", -1.0, "[material] rho must be > 0"),
+        ("geometry", "n_elements", 2.5, "[geometry] n_elements must be an integer >= 1"),
+        ("force", "model", "cable_EB", "model = 'cable_EB' is not one of"),
+        ("integrator", "method", "hhtt", "did you mean 'hht'"),
+    ],
+)
+def test_wrong_types_and_values(table, key, value, expected):
+    doc = _doc()
+    doc[table][key] = value
+    assert expected in _error(doc)
+
+
+@pytest.mark.parametrize(
+    ("patch", "expected"),
+    [
+        ({"force": {"model": "continuum_full"}}, "model 'continuum_full' does not work with element 'cable2d'"),
+        ({"element": {"type": "beam2d"}, "force": {"model": "cable_eb"}}, "does not work with element 'beam2d'"),
+        ({"material": {"E": 1e7, "rho": 1.0, "mu": 3.0}}, "Neo-Hookean parameter"),
+        ({"gravity": {"g": [0.0, 0.0, -9.81]}}, "[gravity] g has 3 components, the element is 2-D"),
+        ({"section": {"width": 0.1, "A": 0.01, "I": 1e-6}}, "either width and height or A and I"),
+        ({"integrator": {"method": "hht"}}, "method 'hht' needs key 'step'"),
+        ({"integrator": {"method": "genalpha", "step": 1e-3, "alpha": -0.1}},
+         "key 'alpha' does not apply to method 'genalpha'"),
+        ({"output": {"t_end": 1.0, "dt": 0.3}}, "dt = 0.3 does not divide t_end"),
+        ({"initial": {"velocity": [1.0, 0.0]}}, "mean nothing to method 'static'"),
+        ({"probes": {"r": {"quantity": "reaction", "joint": "clmap"}}}, "did you mean 'clamp'"),
+        ({"probes": {"p": {"quantity": "position"}}}, "needs a location"),
+        ({"probes": {"p": {"quantity": "energy", "at": "end"}}}, "key 'at' does not apply to quantity 'energy'"),
+        ({"joints": {"j": {"type": "prescribed", "at": "end"}}}, "prescribed needs at least one of x, y"),
+        ({"joints": {"j": {"type": "pin", "element": 1}}}, "unknown key 'element'"),
+        ({"joints": {"j": {"type": "prescribed", "at": "end", "x": "wobble"}}}, "names no [functions.wobble]"),
+        ({"loads": {"m": {"type": "moment", "at": "end", "value": [1.0, 2.0]}}}, "value must be the moment about z"),
+        ({"functions": {"f": {"type": "sine", "amplitude": 1.0}}}, "type 'sine' needs key 'frequency'"),
+        ({"functions": {"f": {"type": "ramp", "times": [0.0, 0.0], "values": [0.0, 1.0]}}}, "strictly increasing"),
+        ({"geometry": {"type": "straight", "length": 1.0}}, "type 'straight' needs key 'n_elements'"),
+        ({"geometry": {"type": "cad", "file": "nowhere.step"}}, "file 'nowhere.step' not found"),
+    ],
+)
+def test_impossible_combinations(patch, expected):
+    doc = _doc()
+    for table, body in patch.items():
+        if table in NAMED_TABLES:
+            doc.setdefault(table, {}).update(body)
+        else:
+            doc[table] = body
+    assert expected in _error(doc)
+
+
+def test_simplified_eb_refuses_a_curved_cad_reference(tmp_path):
+    doc = _doc()
+    doc["geometry"] = {"type": "cad", "file": str(ROOT / "samples" / "circle.json"), "tolerance": 1e-5}
+    doc["force"] = {"model": "simplified_eb"}
+    doc["probes"] = {}
+    scene = parse_scene(doc, tmp_path / "s.toml")
+    with pytest.raises(SceneError, match=r"\[force\] model 'simplified_eb' needs a straight reference"):
+        build(scene)
+
+
+def test_cad_geometry_builds_through_the_converter():
+    doc = _doc()
+    doc["geometry"] = {"type": "cad", "file": str(ROOT / "samples" / "circle.json"), "tolerance": 1e-5}
+    doc["probes"] = {}
+    b = build(parse_scene(doc, "circle_scene.toml"))
+    r = b.mesh.nodes[:, 0]
+    radius = np.linalg.norm(r - r.mean(axis=0), axis=1)
+    assert b.mesh.n_elements >= 4 and np.ptp(radius) < 1e-4
+
+
+def test_mesh_dependent_indices_are_checked_at_build():
+    doc = _doc('\n[probes.p]\nquantity = "position"\nelement = 9\nxi = 0.5\n')
+    with pytest.raises(SceneError, match=r"\[probes.p\] element 9 is not in the mesh \(0..3\)"):
+        build(parse_scene(doc, "beam.toml"))
+
+
+def test_overrides_replace_values_before_validation():
+    s = load_scene(VERIFICATION / "flexible_pendulum.toml", {"output.t_end": 0.25})
+    assert s.output.t_end == 0.25 and s.output.times[-1] == pytest.approx(0.25)
+    with pytest.raises(SceneError, match="t_end must be > 0"):
+        load_scene(VERIFICATION / "flexible_pendulum.toml", {"output.t_end": -1.0})
+
+
+def test_docs_describe_every_key():
+    text = (ROOT / "docs" / "scenes.md").read_text()
+    missing = [f"{t}.{k}" for t, keys in SCHEMA.items() for k in keys if f"`{k}`" not in text]
+    assert not missing and all(f"[{t}" in text for t in SCHEMA)
