@@ -79,7 +79,7 @@ def test_vtu_snapshot_and_surface(run_file, tmp_path):
     m = meshio.read(out)
     assert m.cells[0].type == "quad" and len(m.cells[0].data) == 2 * 2
     assert np.isclose(m.points[:, 0].max(), 2.02)  # deformed at t = 0.5: 1.005 + 1.015
-    assert np.allclose(np.ptp(m.points[:, 1]), 0.2)  # the ribbon has the section height
+    assert np.allclose(np.ptp(m.points[:, 1]), 0.1)  # the ribbon has the section height
 
 
 def test_export_errors(run_file, tmp_path, capsys):

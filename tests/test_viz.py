@@ -39,8 +39,8 @@ WHITE = np.array([255, 255, 255])
 
 # ------------------------------------------------------------------------------------ helpers
 def jump_mesh(element=None) -> Mesh:
-    """Two 1 m cables joined by a pin (own node copies), ribbon height 0.2 m."""
-    el = element or Cable2D(Section.rectangle(0.1, 0.2))
+    """Two 1 m cables joined by a pin (own node copies), ribbon height 0.1 m."""
+    el = element or Cable2D(Section.rectangle(0.1, 0.1))
     return Mesh.straight(el, 2.0, 2, joint="pin")
 
 
@@ -189,8 +189,8 @@ def test_mesh_picture_colours_elements_and_marks_the_pin(tmp_path):
     img = render_mesh(mesh, tmp_path / "mesh.png")
     tab = 255 * np.array(matplotlib.colormaps["tab20"].colors)[:2]
     flat = img.reshape(-1, 3).astype(float)
-    for c in tab:  # both element colours cover a good part of the picture
-        assert np.mean(np.abs(flat - c).max(axis=1) < 3) > 0.02
+    for c in tab:  # each element (1 m × 0.1 m of a 2 m wide view) covers ~1.5 % of the picture
+        assert np.mean(np.abs(flat - c).max(axis=1) < 3) > 0.01
     red = (img[..., 0] > 200) & (img[..., 1] < 40) & (img[..., 2] < 40)
     ys, xs = np.nonzero(red)
     h, w = red.shape
@@ -348,3 +348,26 @@ def test_prescribed_motion_rebuilt_from_the_recorded_scene(tmp_path):
     assert run.notes == ()
     assert np.allclose(run.e[:, 0], 0.01 * np.sin(2 * np.pi * times), atol=1e-15)
     assert np.allclose(run.e[:, 2:], mesh.e0[2:])
+
+
+def test_bent_cable_ribbon_has_euler_bernoulli_fibre_strains():
+    """A 1 m cable bent onto an arc of radius R (arc length kept): ε(y) = ε(0) − y / R."""
+    from icada.viz._surface import element_surface
+
+    R, n = 2.0, 8
+    mesh = Mesh.straight(Cable2D(Section.rectangle(0.01, 0.02)), 1.0, n)
+    s = mesh.nodes[:, 0, 0]
+    th = s / R
+    nodes = mesh.nodes.copy()
+    nodes[:, 0] = np.stack([R * np.sin(th), R * (1 - np.cos(th))], axis=1)
+    nodes[:, 1] = np.stack([np.cos(th), np.sin(th)], axis=1)
+    x = np.array([[0.06, 0.01, 0.0], [0.06, 0.0, 0.0], [0.06, -0.01, 0.0]])
+    eps = field_values(mesh, nodes.ravel(), "exx", x)
+    assert np.allclose(eps[:, 1], 0.0, atol=2e-6)  # inextensible up to the cubic's arc error
+    # the nodal interpolation of the arc has a curvature within ~2e-4 of 1/R (l/R = 1/16)
+    assert np.allclose(eps[:, 0] - eps[:, 1], -0.01 / R, rtol=1e-3)
+    assert np.allclose(eps[:, 2] - eps[:, 1], 0.01 / R, rtol=1e-3)
+    assert np.allclose(field_values(mesh, nodes.ravel(), "kappa", x), 1 / R, rtol=1e-3)
+    surf = element_surface(mesh, nodes.ravel(), 5)
+    v = surf.values(mesh, nodes.ravel(), "exx")  # (n_el, n_u, 2): fibres y = -h/2, +h/2
+    assert np.allclose(v[..., 1] - v[..., 0], -0.02 / R, rtol=1e-3)

@@ -9,6 +9,10 @@ frame ``Q`` of the reference gradients ``J0 = Q L`` (thin QR, ``diag L > 0``), f
 reference axis ``R_x``. Then ``E = ½ L⁻ᵀ (JᵀJ − J0ᵀJ0) L⁻¹``, which for a fully parameterised
 element equals ``Qᵀ ½(FᵀF − I) Q`` with ``F = J J0⁻¹`` (so ``ε_xx`` is the axial strain of a curved
 beam too) and for a cable is ``½(|r_x|²/|R_x|² − 1)``.
+
+A planar cable has no section gradient; at a fibre ``y`` off its centre line ``ε_xx`` is that of
+its force model (thesis Eq. 4.8–4.10, Euler–Bernoulli): ``ε(y) = ε − y (κ − κ₀)`` with the signed
+curvature ``κ``, so ribbons of bent cables show tension and compression across the section.
 """
 
 from __future__ import annotations
@@ -154,6 +158,10 @@ class FieldSampler:
         self._s = el.shape(x, size)
         self._ds = el.shape_derivatives(x, size)[..., : self.k, :]
         self._d2s = None
+        self._fibre_y = None
+        if el.name == "cable2d":  # Euler–Bernoulli fibres: ε(y) = ε − y Δκ
+            y = np.broadcast_to(np.asarray(x, dtype=float)[..., 1], self._s.shape[:2])
+            self._fibre_y = y if np.any(y != 0.0) else None
         e0 = self._nodal(mesh.e0)
         self._r0 = self._position(e0)
         self._j0 = self._jacobian(e0)
@@ -192,9 +200,18 @@ class FieldSampler:
 
     def strain(self, e: np.ndarray) -> np.ndarray:
         """Local-frame Green–Lagrange strain ``(n_el, n_pts, k, k)`` of configuration ``e``."""
-        j = self._jacobian(self._nodal(e))
+        en = self._nodal(e)
+        j = self._jacobian(en)
         diff = np.swapaxes(j, -1, -2) @ j - self._gram0
-        return 0.5 * np.swapaxes(self._linv, -1, -2) @ diff @ self._linv
+        strain = 0.5 * np.swapaxes(self._linv, -1, -2) @ diff @ self._linv
+        if self._fibre_y is not None:
+            strain[..., 0, 0] -= self._fibre_y * self._kappa_change(en)
+        return strain
+
+    def _kappa_change(self, en: np.ndarray) -> np.ndarray:
+        if self._kappa0 is None:
+            self._kappa0 = self._curvature(self._nodal(self.mesh.e0))
+        return self._curvature(en) - self._kappa0
 
     def area_ratio(self, e: np.ndarray) -> np.ndarray:
         """Fully parameterised: Nanson ``da/dA = det F |F⁻ᵀ N|`` with ``F = J J0⁻¹`` and the
@@ -220,9 +237,7 @@ class FieldSampler:
             return np.repeat(np.arange(self.mesh.n_elements, dtype=float)[:, None], self.n_pts, 1)
         en = self._nodal(e)
         if name == "kappa":
-            if self._kappa0 is None:
-                self._kappa0 = self._curvature(self._nodal(self.mesh.e0))
-            return self._curvature(en) - self._kappa0
+            return self._kappa_change(en)
         u = self._position(en) - self._r0
         if name == "disp":
             return np.linalg.norm(u, axis=-1)

@@ -24,7 +24,7 @@ __all__ = ["Surface", "drawn_section", "element_surface", "quad_faces"]
 
 #: A section larger than this fraction of the mesh's extent is drawn scaled down to it (converted
 #: meshes carry a placeholder unit section that would hide the geometry).
-MAX_SECTION_FRACTION = 0.1
+MAX_SECTION_FRACTION = 0.06
 
 
 @dataclass(frozen=True)
@@ -36,7 +36,7 @@ class Surface:
     points : ndarray, shape (n_el, n_u, n_v, 3)
         Picture points in metres (magnified displacement; z = 0 for planar meshes).
     x : ndarray, shape (n_el, n_u * n_v, 3)
-        Local points where the fields are evaluated (centre line for cables).
+        Local points where the fields are evaluated (the centre line for spatial cables).
     closed : bool
         True when the v direction wraps around (beam3d, 3-D cable tubes).
     """
@@ -58,10 +58,13 @@ class Surface:
         return field_values(mesh, e, name, self.x).reshape(self.points.shape[:3])
 
 
-def drawn_section(mesh) -> tuple[float, float, float]:
+def drawn_section(mesh, limit: bool = True) -> tuple[float, float, float]:
     """``(height, width, scale)``: the section extents (m) to draw and the factor applied to the
-    real ones (1 unless the section exceeds :data:`MAX_SECTION_FRACTION` of the mesh extent)."""
+    real ones (1 unless ``limit`` and the section exceeds :data:`MAX_SECTION_FRACTION` of the mesh
+    extent)."""
     h, w = section_extent(mesh.element)
+    if not limit:
+        return h, w, 1.0
     r = mesh.nodes[:, mesh.element.node_kinds.index("r")]
     extent = float(np.linalg.norm(r.max(axis=0) - r.min(axis=0)))
     biggest = max(h, w)
@@ -71,17 +74,17 @@ def drawn_section(mesh) -> tuple[float, float, float]:
     return h, w, 1.0
 
 
-def _profile(mesh) -> tuple[np.ndarray, bool]:
+def _profile(mesh, limit: bool) -> tuple[np.ndarray, bool]:
     """Section points ``(n_v, 2)`` as (y, z) in metres and whether they close a loop."""
     element = mesh.element
-    h, w, _ = drawn_section(mesh)
+    h, w, _ = drawn_section(mesh, limit)
     if element.dim == 2 or element.name == "cubiclinear":
         return np.array([[-0.5 * h, 0.0], [0.5 * h, 0.0]]), False
     c = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]], dtype=float)
     return 0.5 * c * np.array([h, w]), True
 
 
-def _local_points(mesh, n: int) -> tuple[np.ndarray, np.ndarray, bool]:
+def _local_points(mesh, n: int, limit: bool) -> tuple[np.ndarray, np.ndarray, bool]:
     """``(x, xs, closed)``: local points ``(n_el, n_u·n_v, 3)`` where fields live, the picture
     fibres (same shape) and whether the section loop closes."""
     el, n_el = mesh.element, mesh.n_elements
@@ -92,15 +95,15 @@ def _local_points(mesh, n: int) -> tuple[np.ndarray, np.ndarray, bool]:
         x[..., 0] = gu.ravel()[None] * mesh.sizes[:, 0:1]
         x[..., 1] = gv.ravel()[None] * mesh.sizes[:, 1:2]
         return x, x, False
-    prof, closed = _profile(mesh)
+    prof, closed = _profile(mesh, limit)
     xs = np.zeros((n_el, n, prof.shape[0], 3))
     xs[..., 0] = u[None, :, None] * mesh.sizes[:, None, None]
     xs[..., 1:] = prof[None, None]
     xs = xs.reshape(n_el, -1, 3)
-    if "r_y" in el.node_kinds:
+    if "r_y" in el.node_kinds or el.name == "cable2d":  # planar cables: fibre strains
         return xs, xs, closed
     x = xs.copy()
-    x[..., 1:] = 0.0  # a cable's fields live on its centre line
+    x[..., 1:] = 0.0  # a spatial cable's fields live on its centre line (|κ| has no direction)
     return x, xs, closed
 
 
@@ -142,7 +145,8 @@ def _points(mesh, e: np.ndarray, xs: np.ndarray, n_u: int) -> np.ndarray:
     return p
 
 
-def element_surface(mesh, e: np.ndarray, n_samples: int = 9, magnify: float = 1.0) -> Surface:
+def element_surface(mesh, e: np.ndarray, n_samples: int = 9, magnify: float = 1.0,
+                    limit_section: bool = True) -> Surface:
     """Sample every element's surface in configuration ``e``.
 
     Parameters
@@ -154,12 +158,15 @@ def element_surface(mesh, e: np.ndarray, n_samples: int = 9, magnify: float = 1.
         Points along each element axis (and across plates), ≥ 2.
     magnify : float
         Deformation magnification: picture points ``P0 + magnify (P − P0)`` (thesis Figs. 49–50).
+    limit_section : bool
+        Draw a section larger than :data:`MAX_SECTION_FRACTION` of the mesh extent scaled down to
+        it (pictures); False keeps the real section (exports).
     """
     if int(n_samples) != n_samples or n_samples < 2:
         raise IcadaError(f"n_samples must be an integer >= 2, got {n_samples}")
     if not (np.isfinite(magnify) and magnify > 0):
         raise IcadaError(f"magnification must be a positive number, got {magnify}")
-    x, xs, closed = _local_points(mesh, int(n_samples))
+    x, xs, closed = _local_points(mesh, int(n_samples), limit_section)
     p = _points(mesh, e, xs, int(n_samples))
     if magnify != 1.0:
         p0 = _points(mesh, mesh.e0, xs, int(n_samples))

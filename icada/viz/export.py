@@ -43,7 +43,7 @@ def sample_cells(mesh, n_samples: int = 9, surface: bool = False):
         raise IcadaError(f"n_samples must be an integer >= 2, got {n_samples}")
     n, n_el, el = int(n_samples), mesh.n_elements, mesh.element
     if surface or el.size_width == 2:
-        surf = element_surface(mesh, mesh.e0, n)
+        surf = element_surface(mesh, mesh.e0, n, limit_section=False)
         quads = quad_faces(n_el, *surf.points.shape[1:3]).reshape(-1, 5)[:, 1:]
         return surf.x, ("quad", quads)
     x = np.zeros((n_el, n, 3))
@@ -57,7 +57,7 @@ def _points(sampler: FieldSampler, e: np.ndarray, surface: bool, n: int) -> np.n
     """Picture points ``(n_el·n_pts, 3)`` of configuration ``e``."""
     mesh = sampler.mesh
     if surface or mesh.element.size_width == 2:
-        return element_surface(mesh, e, n).points.reshape(-1, 3)
+        return element_surface(mesh, e, n, limit_section=False).points.reshape(-1, 3)
     p = sampler.positions(e).reshape(-1, mesh.element.dim)
     return np.hstack([p, np.zeros((p.shape[0], 3 - p.shape[1]))])
 
