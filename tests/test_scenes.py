@@ -4,6 +4,7 @@ moments, time functions and the ``icada simulate`` command."""
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 import tomllib
@@ -188,3 +189,124 @@ def test_docs_describe_every_key():
     text = (ROOT / "docs" / "scenes.md").read_text()
     missing = [f"{t}.{k}" for t, keys in SCHEMA.items() for k in keys if f"`{k}`" not in text]
     assert not missing and all(f"[{t}" in text for t in SCHEMA)
+
+
+# ------------------------------------------------------------------------------ time functions
+def test_time_functions_and_their_derivatives():
+    f = TimeFunction("sine", amplitude=-0.01, frequency=0.05, phase=0.3, offset=0.2)
+    t = np.linspace(0.0, 3.0, 7)
+    assert f(t) == pytest.approx(0.2 - 0.01 * np.sin(0.1 * np.pi * t + 0.3), abs=1e-15)
+    h = 1e-4
+    assert f(t, 1) == pytest.approx((f(t + h) - f(t - h)) / (2 * h), rel=1e-7)
+    assert f(t, 2) == pytest.approx((f(t + h) - 2 * f(t) + f(t - h)) / h**2, rel=1e-5)
+    ramp = TimeFunction("ramp", times=(0.0, 1.0, 3.0), values=(0.0, 2.0, 1.0))
+    assert ramp(np.array([-1.0, 0.5, 2.0, 5.0])) == pytest.approx([0.0, 1.0, 1.5, 1.0])
+    assert ramp(np.array([-1.0, 0.5, 2.0, 5.0]), 1) == pytest.approx([0.0, 2.0, -0.5, 0.0])
+
+
+# ------------------------------------------------------------------------------------- moments
+def test_moment_load_tangent_matches_finite_differences():
+    doc = _doc('\n[loads.m]\ntype = "moment"\nat = "end"\nvalue = [3.0]\n'
+               '[loads.f]\ntype = "force"\nelement = 1\nxi = 0.3\nvalue = [1.0, -2.0]\n')
+    b = build(parse_scene(doc, "beam.toml"))
+    rng = np.random.default_rng(3)
+    q = b.q0 + 0.05 * rng.standard_normal(b.q0.size)
+    v = np.zeros_like(q)
+    K = b.model.tangent(0.7, q, v)[0].toarray()
+    h = 1e-6
+    fd = np.stack([-(b.model.forces(0.7, q + h * d, v) - b.model.forces(0.7, q - h * d, v)) / (2 * h)
+                   for d in np.eye(q.size)], axis=1)
+    assert np.abs(K - fd).max() < 1e-6 * np.abs(K).max()
+
+
+def test_moment_does_the_work_of_a_rotation():
+    # 2-D: Q_a = M (−a_y, a_x)/|a|² is the gradient of M·atan2(a_y, a_x)
+    from icada.scenes.model import PointMoment
+
+    b = build(parse_scene(_doc(), "beam.toml"))
+    mo = PointMoment(3, 0.25, [2.5], None)
+    mo.bind(b.mesh)
+    e = b.mesh.e0 + 0.1 * np.random.default_rng(1).standard_normal(b.mesh.n_coordinates)
+    idx, q = mo.forces(0.0, e)
+
+    def work(ee):
+        a = mo.g @ ee[idx]
+        return 2.5 * math.atan2(a[1], a[0])
+
+    h = 1e-7
+    grad = np.zeros_like(q)
+    for i in np.ndindex(q.shape):
+        d = np.zeros_like(e)
+        d[idx[i]] = h
+        grad[i] = (work(e + d) - work(e - d)) / (2 * h)
+    assert q == pytest.approx(grad, rel=1e-6, abs=1e-9)
+
+
+# ------------------------------------------------------------------------------- icada simulate
+def _write(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_simulate_json_and_results_file(tmp_path, capsys):
+    from solver.results import read_results
+
+    scene = _write(tmp_path, BASE + '\n[loads.tip]\ntype = "force"\nat = "end"\nvalue = [0.0, -1.0]\n')
+    out = tmp_path / "r.h5"
+    assert main(["simulate", str(scene), "-o", str(out), "--json", "--quiet"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert set(summary) == {"scene", "n_elements", "n_dof", "n_constraints_eliminated", "wall_time_s",
+                            "steps", "newton_iterations", "function_evaluations", "t_end", "probes"}
+    assert (summary["n_elements"], summary["n_dof"], summary["n_constraints_eliminated"]) == (4, 17, 3)
+    assert summary["t_end"] == 1.0 and summary["steps"] == 2
+    tip = summary["probes"]["tip"]
+    assert tip["t"] == [0.0, 0.5, 1.0] and len(tip["value"][0]) == 2
+    res = read_results(out)
+    assert res.status == "complete" and res.q.shape == (3, 17)
+    assert res.probes["tip"][1].tolist() == tip["value"]
+    assert res.settings["scene"]["loads"]["tip"]["value"] == [0.0, -1.0]
+    import h5py
+
+    with h5py.File(out) as f:
+        assert f["mesh"].attrs["format"] == "icada-ancf-mesh" and f["mesh/nodes"].shape == (5, 2, 2)
+
+
+def test_simulate_user_error_is_one_line_exit_2(tmp_path, capsys):
+    scene = _write(tmp_path, BASE.replace("E = 1e7", "Young = 1e7"))
+    code = main(["simulate", str(scene), "-o", str(tmp_path / "r.h5")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert err.startswith("icada: error: ") and "[material] unknown key 'Young'" in err
+    assert not (tmp_path / "r.h5").exists()
+
+
+DIVERGING = BASE.replace('method = "static"\nload_steps = 2', 'method = "hht"\nstep = 0.01\nmax_iterations = 2') + """
+[functions.yank]
+type = "ramp"
+times = [0.0, 0.1, 0.1001]
+values = [0.0, 0.0, 1e9]
+
+[joints.end]
+type = "prescribed"
+at = "end"
+x = "yank"
+
+[output]
+t_end = 0.5
+dt = 0.02
+"""
+
+
+def test_simulate_divergence_exit_3_leaves_the_outputs_so_far(tmp_path):
+    from solver.results import read_results
+
+    scene = _write(tmp_path, DIVERGING)
+    out = tmp_path / "r.h5"
+    proc = subprocess.run([sys.executable, "-m", "icada.cli", "simulate", str(scene), "-o", str(out)],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 3, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "divergence at t = 0.1" in proc.stderr
+    res = read_results(out)
+    assert res.status.startswith("failed: divergence")
+    assert res.times.tolist() == pytest.approx([0.0, 0.02, 0.04, 0.06, 0.08, 0.1])

@@ -14,6 +14,7 @@ import math
 import os
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -127,7 +128,11 @@ def run(args: argparse.Namespace) -> int:
     show = not args.quiet and sys.stderr.isatty()
     bar = _ProgressBar(scene.output.t_end, "λ" if scene.static else "t [s]") if show else None
     try:
-        result = run_build(b, writer=_writer(out, b), progress=bar)
+        # Numerical warnings (singular Newton matrices while a step diverges, overflow) are collected,
+        # so that a failure stays one line; a successful run reports how many there were.
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = run_build(b, writer=_writer(out, b), progress=bar)
     except DivergenceError as exc:
         result = None
         message = str(exc)
@@ -141,6 +146,9 @@ def run(args: argparse.Namespace) -> int:
     if result is None or not result.success:
         print(f"icada: error: {scene.path}: {message} (partial results in {out})", file=sys.stderr)
         return EXIT_NUMERICAL
+    if caught and not args.quiet:
+        print(f"icada: warning: {len(caught)} numerical warning(s) during the run, first: "
+              f"{str(caught[0].message).splitlines()[0]}", file=sys.stderr)
     if args.json:
         json.dump(summary(b, result), sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
