@@ -371,3 +371,15 @@ def test_bent_cable_ribbon_has_euler_bernoulli_fibre_strains():
     surf = element_surface(mesh, nodes.ravel(), 5)
     v = surf.values(mesh, nodes.ravel(), "exx")  # (n_el, n_u, 2): fibres y = -h/2, +h/2
     assert np.allclose(v[..., 1] - v[..., 0], -0.02 / R, rtol=1e-3)
+
+
+def test_partial_results_of_a_crashed_run(tmp_path):
+    """A writer that never closed leaves RESULT.h5.tmp-<pid>: readable up to the last flush."""
+    mesh = jump_mesh()
+    w = ResultWriter(tmp_path / "r.h5", mesh_writer=lambda g: write_mesh_group(mesh, g), block=2)
+    w.open(mesh.n_dof, {}, {"method": "HHT"})
+    for t in (0.0, 0.1, 0.2):
+        w.append(t, mesh.q0, 0 * mesh.q0)
+    run = load_run(w.partial_path)  # two outputs flushed, the third still buffered
+    assert run.status == "running" and run.times.tolist() == [0.0, 0.1]
+    w.close()
