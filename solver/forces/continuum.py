@@ -117,6 +117,77 @@ def _stvk_material(wt, D, F, lam, mu, gamma):
     return K
 
 
+class _FastSet:
+    """Constant, pre-weighted operands of one point set for batched-matmul kernels.
+
+    With ``Fᵗ[I, i] = F_iI = Σ_k D[I, k] E[k, i]`` every contraction of the kernels is a batched
+    ``matmul`` on contiguous arrays: the force ``−(w D)ᵀ (S Fᵗ)``, the geometric stiffness
+    ``(w D)ᵀ (S D)`` and the material stiffness ``(w A)ᵀ (𝒞 A)`` with ``A_IJ,ki = F_iI D_Jk``.
+    Replaces 4-operand einsums whose per-call path handling dominated small models (8-link
+    planar chain: ≈5× fewer µs per tangent).
+    """
+
+    def __init__(self, D: np.ndarray, wt: np.ndarray) -> None:
+        ne, nq, d, ns = D.shape
+        self.dims = (ne, nq, d, ns)
+        self.wt = wt
+        self.D = np.ascontiguousarray(D)
+        self.Dm = self.D.reshape(ne, nq * d, ns)
+        Dw = D * wt[:, :, None, None]
+        self.DwT = np.ascontiguousarray(Dw.reshape(ne, nq * d, ns).transpose(0, 2, 1))
+        # Σ_q w ∇S_k·∇S_l [A_q]_ij as (k l) × q, for the μ (FFᵀ)_ij ∇S_k·∇S_l term
+        DD = np.matmul(np.swapaxes(Dw, -1, -2), D)  # (ne, nq, ns, ns)
+        self.DDwT = np.ascontiguousarray(DD.reshape(ne, nq, ns * ns).transpose(0, 2, 1))
+
+    def kinematics(self, E: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``Fᵗ (n_el, n_qp, d, d)`` (``Fᵗ[I, i] = F_iI``) and ``C = FᵀF`` for nodal ``E``."""
+        ne, nq, d, _ = self.dims
+        Ft = np.matmul(self.Dm, E).reshape(ne, nq, d, d)
+        return Ft, np.matmul(Ft, np.swapaxes(Ft, -1, -2))
+
+    def force(self, Ft: np.ndarray, S: np.ndarray) -> np.ndarray:
+        """``−∫ F S ∇S dV`` as ``(n_el, n_shape, d)``."""
+        ne, nq, d, _ = self.dims
+        return -np.matmul(self.DwT, np.matmul(S, Ft).reshape(ne, nq * d, d))
+
+    def geometric(self, S: np.ndarray) -> np.ndarray:
+        """``∫ ∇S_k · S · ∇S_l dV``, ``(n_el, n_shape, n_shape)``."""
+        ne, nq, d, ns = self.dims
+        return np.matmul(self.DwT, np.matmul(S, self.D).reshape(ne, nq * d, ns))
+
+    def _G(self, Ft):
+        """``G_ki = (F ∇S_k)_i`` as ``(n_el, n_qp, n_shape·d)``."""
+        ne, nq, d, ns = self.dims
+        return np.matmul(np.swapaxes(self.D, -1, -2), Ft).reshape(ne, nq, ns * d)
+
+    def stvk_material(self, Ft, lam, mu, gamma) -> np.ndarray:
+        """Closed-form St VK material stiffness (see :func:`_stvk_material`),
+        ``(n_el, n_shape, d, n_shape, d)``."""
+        ne, nq, d, ns = self.dims
+        G = self._G(Ft)
+        M1 = np.matmul(np.swapaxes(G * self.wt[:, :, None], -1, -2), G).reshape(ne, ns, d, ns, d)
+        FF = np.matmul(np.swapaxes(Ft, -1, -2), Ft).reshape(ne, nq, d * d)  # (F Fᵀ)_ij
+        T3 = np.matmul(self.DDwT, FF).reshape(ne, ns, ns, d, d).transpose(0, 1, 3, 2, 4)
+        K = lam * M1 + mu * (T3 + M1.transpose(0, 1, 4, 3, 2))
+        if gamma:
+            # Σ_{q,I} w (F_iI ∂_I S_k)(F_jI ∂_I S_l)
+            P = (self.D[:, :, :, :, None] * Ft[:, :, :, None, :]).reshape(ne, nq * d, ns * d)
+            Pw = P * np.repeat(self.wt, d, axis=1)[:, :, None]
+            K = K + gamma * np.matmul(np.swapaxes(Pw, -1, -2), P).reshape(ne, ns, d, ns, d)
+        return K
+
+    def material(self, Ft, Cm) -> np.ndarray:
+        """``∫ (F∇S) : 𝒞 : (F∇S) dV`` for a general 𝒞 ``(n_el, n_qp, d, d, d, d)``."""
+        ne, nq, d, ns = self.dims
+        # A[IJ, ki] = F_iI ∂_J S_k
+        A = (Ft[:, :, :, None, None, :] * self.D[:, :, None, :, :, None]).reshape(
+            ne, nq, d * d, ns * d)
+        X = np.matmul(Cm.reshape(ne, nq, d * d, d * d), A)
+        Aw = (A * self.wt[:, :, None, None]).reshape(ne, nq * d * d, ns * d)
+        K = np.matmul(np.swapaxes(Aw, -1, -2), X.reshape(ne, nq * d * d, ns * d))
+        return K.reshape(ne, ns, d, ns, d)
+
+
 def _section_extent(section) -> tuple[float, float]:
     """Rectangle (height along y, width along z) of the section, or the equivalent one from A, I."""
     h = section.height
@@ -184,6 +255,7 @@ class Continuum(ElasticForce):
             cpts = np.zeros((xi.size, self.d))
             cpts[:, 0], cpts[:, 1:] = xi, 0.5
             self.sets.append(self._set(cpts, wx, h, w, centre))
+        self._fast = [_FastSet(D, wt) for D, wt, _ in self.sets]
 
     def _set(self, pts, wq, h, w, law):
         """Precompute ∇_X S (n_el, n_qp, d, n_shape) and dV weights for one point set."""
@@ -210,34 +282,38 @@ class Continuum(ElasticForce):
     def energy(self, e: np.ndarray) -> np.ndarray:
         """Strain energy per element ``(n_el,)`` (J)."""
         U = np.zeros(self.n_el)
-        for D, wt, law in self.sets:
-            W = law(self._kin(D, e)[1], False)[0]
+        E = self._nodal(e)
+        for fs, (_, wt, law) in zip(self._fast, self.sets):
+            W = law(fs.kinematics(E)[1], False)[0]
             U += ein("eq,eq->e", wt, W)
         return U
 
     def forces(self, e: np.ndarray) -> np.ndarray:
         """``Q = −∫ F S ∇S dV``, ``(n_el, n_coords)`` (N)."""
-        Q = np.zeros((self.n_el, self.element.n_shape, self.d))
-        for D, wt, law in self.sets:
-            F, C = self._kin(D, e)
-            S = law(C, False)[1]
-            Q -= ein("eq,eqiI,eqIJ,eqJk->eki", wt, F, S, D)
+        Q = None
+        E = self._nodal(e)
+        for fs, (_, _, law) in zip(self._fast, self.sets):
+            Ft, C = fs.kinematics(E)
+            q = fs.force(Ft, law(C, False)[1])
+            Q = q if Q is None else Q + q
         return Q.reshape(self.n_el, -1)
 
     def tangent(self, e: np.ndarray) -> np.ndarray:
         """``K = −∂Q/∂e``, ``(n_el, n_coords, n_coords)`` (N/m)."""
         ns, d = self.element.n_shape, self.d
         K = np.zeros((self.n_el, ns, d, ns, d))
-        for D, wt, law in self.sets:
-            F, C = self._kin(D, e)
-            _, S, Cm = law(C, True)
-            geo = ein("eq,eqIk,eqIJ,eqJl->ekl", wt, D, S, D)
-            K += geo[:, :, None, :, None] * np.eye(d)[None, None, :, None, :]
+        E = self._nodal(e)
+        idx = np.arange(d)
+        for fs, (_, _, law) in zip(self._fast, self.sets):
+            Ft, C = fs.kinematics(E)
             params = getattr(law, "params", None)
+            _, S, Cm = law(C, params is None)
+            geo = fs.geometric(S)
+            K[:, :, idx, :, idx] += geo  # δ_ij ∇S_k·S·∇S_l
             if params is None:
-                K += self._pair(wt, D, F, F, Cm)
+                K += fs.material(Ft, Cm)
             else:
-                K += _stvk_material(wt, D, F, *params)
+                K += fs.stvk_material(Ft, *params)
         return K.reshape(self.n_el, ns * d, ns * d)
 
     # -- Kelvin–Voigt damping (main point set) -----------------------------------------------------

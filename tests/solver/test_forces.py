@@ -388,3 +388,29 @@ def test_planar_cable_closed_form_equals_the_invariant_chain_rule(curved_ref):
     Q, K = contract_force(model.G, g, model.w), contract_tangent(model.G, H, model.w)
     np.testing.assert_allclose(model.forces(e), Q, rtol=1e-12, atol=1e-12 * np.abs(Q).max())
     np.testing.assert_allclose(model.tangent(e), K, rtol=1e-12, atol=1e-12 * np.abs(K).max())
+
+
+@pytest.mark.parametrize("kind", [("beam2d", {}), ("beam3d", {"rule": "522"}),
+                                  ("beam2d", {"poisson_fix": True}),
+                                  ("beam3d", {"poisson_fix": True}),
+                                  ("beam2d", {"law": "neo-hookean"}),
+                                  ("beam3d", {"law": "neo-hookean"})], ids=str)
+def test_continuum_matmul_kernels_equal_the_einsum_formulas(kind):
+    """The batched-matmul kernels against the 4-operand einsum forms of Eq. 5.1–5.3."""
+    from solver.forces.continuum import _stvk_material
+
+    el, l, e0, model = make((kind[0], Continuum, kind[1]), True, n=3)
+    e = e0 + 0.02 * np.random.default_rng(4).normal(size=e0.shape)
+    ns, d = el.n_shape, el.dim
+    Q, K = np.zeros((3, ns, d)), np.zeros((3, ns, d, ns, d))
+    for D, wt, law in model.sets:
+        F, C = model._kin(D, e)
+        _, S, Cm = law(C, True)
+        Q -= np.einsum("eq,eqiI,eqIJ,eqJk->eki", wt, F, S, D)
+        geo = np.einsum("eq,eqIk,eqIJ,eqJl->ekl", wt, D, S, D)
+        K += np.einsum("ekl,ij->ekilj", geo, np.eye(d))
+        params = getattr(law, "params", None)
+        K += model._pair(wt, D, F, F, Cm) if params is None else _stvk_material(wt, D, F, *params)
+    Q, K = Q.reshape(3, -1), K.reshape(3, ns * d, ns * d)
+    np.testing.assert_allclose(model.forces(e), Q, rtol=1e-11, atol=1e-11 * np.abs(Q).max())
+    np.testing.assert_allclose(model.tangent(e), K, rtol=1e-11, atol=1e-11 * np.abs(K).max())
