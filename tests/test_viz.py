@@ -289,9 +289,15 @@ def test_animation_of_a_run(tmp_path):
     from icada.viz import animate_run
 
     a, _ = _runs(tmp_path)
-    out = animate_run(a, tmp_path / "run.gif", "exx", max_frames=2, window_size=(160, 100))
+    out = animate_run(a, tmp_path / "run.gif", "exx", max_frames=2, window_size=(240, 150))
     with Image.open(out) as im:
-        assert im.n_frames == 2 and im.size == (160, 100)
+        assert im.n_frames == 2 and im.size == (240, 150)
+        first = np.asarray(im.convert("RGB")).astype(int)
+        im.seek(1)
+        last = np.asarray(im.convert("RGB")).astype(int)
+    # t = 0 is unstrained (near-white ribbon), t = 1 carries the two strains: the frames differ
+    assert np.abs(first - last).max() > 60
+    assert _foreground(last.astype(np.uint8)).mean() > 0.02
 
 
 def test_mesh_file_and_bad_files(tmp_path):

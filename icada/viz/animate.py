@@ -94,8 +94,10 @@ def animate_run(run, out: str | os.PathLike, field: str = "exx", magnify: float 
     Path
         The written file.
     """
-    from icada.viz.render import render_configurations
+    from icada.viz._fields import check_field
+    from icada.viz.render import _clim
 
+    info = check_field(run.mesh.element, field)
     _check_writer(Path(out))  # fail before rendering anything
     idx = _frame_times(run, max_frames)
     surfs = [element_surface(run.mesh, run.e[k], n_samples, magnify) for k in idx]
@@ -103,15 +105,49 @@ def animate_run(run, out: str | os.PathLike, field: str = "exx", magnify: float 
     values = [sampler.values(run.e[k], field) for k in idx]
     pts = np.concatenate([s.points.reshape(-1, 3) for s in surfs])
     bounds = tuple(np.column_stack([pts.min(axis=0), pts.max(axis=0)]).ravel())
-    lo = min(float(v.min()) for v in values)
-    hi = max(float(v.max()) for v in values)
-    clim = None if hi <= lo else (lo, hi)
-    if clim is not None and field in ("exx", "eyy", "ezz", "exy", "exz", "eyz", "kappa"):
-        m = max(abs(lo), abs(hi))
-        clim = (-m, m)
-    frames = [render_configurations(run.mesh, [run.e[k]], field, magnify=magnify,
-                                    n_samples=n_samples, clim=clim,
-                                    title=f"t = {run.times[k]:.4g} s", window_size=window_size,
-                                    bounds=bounds)
+    clim = _clim(field, values, None)
+    unit = "load factor" if run.static else "t"
+    titles = [f"{run.path.name}: {unit} = {run.times[k]:.4g}" + ("" if run.static else " s")
               for k in idx]
+    frames = _render_frames(run.mesh, info, surfs, values, titles, clim, bounds, window_size)
     return write_frames(frames, out, fps)
+
+
+def _render_frames(mesh, info, surfs, values, titles, clim, bounds, window_size):
+    """One plotter for all frames: only the points, scalars and title change between them."""
+    from icada.viz.render import _BACKGROUND, _DIVERGING, _polydata, _scalar_bar, pyvista
+
+    pv = pyvista()
+    planar = mesh.element.dim == 2 or bool(np.allclose(surfs[0].points[..., 2], 0.0))
+    plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
+    plotter.set_background(_BACKGROUND)
+    poly = _polydata(pv, surfs[0], values[0], info.name)
+    plotter.add_mesh(poly, scalars=info.name, clim=clim, lighting=not planar,
+                     cmap="coolwarm" if info.name in _DIVERGING else "viridis",
+                     scalar_bar_args=_scalar_bar(info))
+    text = plotter.add_text(titles[0], position="upper_left", font_size=10, color="black")
+    if planar:
+        plotter.view_xy()
+        plotter.enable_parallel_projection()
+    else:
+        plotter.view_isometric()
+    plotter.reset_camera(bounds=bounds)
+    frames = []
+    try:
+        for surf, v, title in zip(surfs, values, titles, strict=True):
+            poly.points = surf.points.reshape(-1, 3)
+            poly.point_data[info.name] = v.reshape(-1)
+            _set_text(text, title)
+            plotter.render()
+            frames.append(plotter.screenshot(None, return_img=True))
+    finally:
+        plotter.close()
+    return frames
+
+
+def _set_text(actor, text: str) -> None:
+    """Replace the text of a pyvista corner text (a vtkCornerAnnotation or a vtkTextActor)."""
+    if hasattr(actor, "SetText") and actor.IsA("vtkCornerAnnotation"):
+        actor.SetText(2, text)  # 2 = upper left
+    else:
+        actor.SetInput(text)
