@@ -67,8 +67,8 @@ def run(repeat: int) -> list[dict]:
             }
         )
     for n in (12, 100, 1000, 5000):
-        # C2 elimination in solver.constraints is unstable beyond ~12 elements (docs/conversion.md)
-        for relax in (False, True) if n <= 12 else (True,):
+        # the C2 elimination in solver.constraints grows superlinearly (docs/conversion.md)
+        for relax in (False, True) if n <= 100 else (True,):
             t, conv = _time(
                 lambda n=n, relax=relax: convert(_model(large_curve(n)), relax_c2=relax), repeat
             )

@@ -344,9 +344,14 @@ def test_nurbs_needs_a_tolerance_and_3d_curve_refuses_cable2d():
 
 
 def test_long_c2_chain_constraints_stay_accurate():
-    # eliminating r_x at the far node instead made B grow like 3.73^n (root -2-sqrt(3))
+    # eliminating r_x at the far node instead made B grow like 3.73^n (root -2-sqrt(3));
+    # convert refuses (asks for --relax-c2) whenever the reference residual is lost
     n = 40
     knots = np.concatenate([[0.0] * 4, np.linspace(0, 1, n - 2)[1:-1], [1.0] * 4])
     c = BSplineCurve(3, knots, np.cumsum(RNG.normal(size=(n, 2)), axis=0))
-    mesh = convert(model(c)).mesh
+    conv = convert(model(c))
+    mesh = conv.mesh
+    assert mesh.n_dof == 2 * n
     assert mesh.constraints.residual(mesh.e0) < 1e-10 * np.abs(mesh.e0).max()
+    np.testing.assert_allclose(conv.map_q @ c.control_points.ravel(), mesh.q0, atol=1e-12)
+    assert np.linalg.cond(conv.map_q.toarray()) < 1e4 * n

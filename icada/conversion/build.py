@@ -342,7 +342,6 @@ def _assemble(
     plane_z,
     relax_c2,
 ) -> Conversion:
-    from solver.constraints import Joint
     from solver.elements import ELEMENTS, Section
     from solver.errors import SolverError
     from solver.mesh import Mesh
@@ -354,43 +353,9 @@ def _assemble(
     nodes = np.concatenate([node_vectors(el_name, m) for m in meshes])
     conn = np.concatenate([m.conn + node_off[k] for k, m in enumerate(meshes)])
     sizes = np.concatenate([m.sizes for m in meshes])
-    joints, snap = [], 0.0
-    for k, m in enumerate(meshes):
-        for ei, ej in m.c2_pairs:
-            joints.append(
-                Joint("c2", elements=(int(ei + el_off[k]), int(ej + el_off[k])), name=f"{m.id} C2")
-            )
-        for ni, nj, br in m.split_pairs:
-            where = f"entity {m.id} at u={br.u:g}"
-            kind, ax = joint_kind(br.kind, kinks, el_name, dim, where, br.angle_deg, axis)
-            if (
-                kind == "belt"
-            ):  # the joint shares r_y: both copies start with the same section vector
-                iy = el.node_kinds.index("r_y")
-                nodes[nj + node_off[k], iy] = nodes[ni + node_off[k], iy]
-            joints.append(
-                _joint(
-                    Joint, kind, ax, nodes, el, int(ni + node_off[k]), int(nj + node_off[k]), where
-                )
-            )
-    records = []
-    for ki, ni, kj, nj, kind, ang, where, _group in jrec:
-        gi, gj = int(ni + node_off[ki]), int(nj + node_off[kj])
-        jk, ax = joint_kind(kind, junctions, el_name, dim, where, ang, axis)
-        gap = float(np.linalg.norm(nodes[gi, 0] - nodes[gj, 0]))
-        if gap > 0:
-            nodes[gj, 0] = nodes[gi, 0]  # snap the member onto the hub (gap <= JUNCTION_TOL · diag)
-            snap = max(snap, gap)
-        joints.append(_joint(Joint, jk, ax, nodes, el, gi, gj, where))
-        records.append(
-            {
-                "kind": kind,
-                "joint": jk,
-                "entities": [meshes[ki].id, meshes[kj].id],
-                "nodes": [gi, gj],
-                "angle_deg": round(float(ang), 9),
-            }
-        )
+    joints = _break_joints(meshes, el, dim, nodes, node_off, el_off, kinks, axis)
+    more, records, snap = _junction_joints(meshes, jrec, el, dim, nodes, node_off, junctions, axis)
+    joints += more
     try:
         mesh = Mesh(el, nodes, conn, sizes, tuple(joints))
     except SolverError as exc:
@@ -422,6 +387,54 @@ def _assemble(
         model.metres_per_unit,
         info={"dims": [e.geometry.dim for e in model.entities], "length_unit": model.length_unit},
     )
+
+
+def _break_joints(meshes, el, dim, nodes, node_off, el_off, kinks, axis) -> list:
+    """C² joints and the joints at node copies inside every entity (``nodes`` may be edited)."""
+    from solver.constraints import Joint
+
+    joints = []
+    for k, m in enumerate(meshes):
+        for ei, ej in m.c2_pairs:
+            pair = (int(ei + el_off[k]), int(ej + el_off[k]))
+            joints.append(Joint("c2", elements=pair, name=f"{m.id} C2"))
+        for ni, nj, br in m.split_pairs:
+            where = f"entity {m.id} at u={br.u:g}"
+            kind, ax = joint_kind(br.kind, kinks, el.name, dim, where, br.angle_deg, axis)
+            gi, gj = int(ni + node_off[k]), int(nj + node_off[k])
+            if (
+                kind == "belt"
+            ):  # the joint shares r_y: both copies start with the same section vector
+                iy = el.node_kinds.index("r_y")
+                nodes[gj, iy] = nodes[gi, iy]
+            joints.append(_joint(Joint, kind, ax, nodes, el, gi, gj, where))
+    return joints
+
+
+def _junction_joints(meshes, jrec, el, dim, nodes, node_off, junctions, axis):
+    """Joints and JSON records of the junctions between entities, and the largest snap distance."""
+    from solver.constraints import Joint
+
+    joints, records, snap = [], [], 0.0
+    for ki, ni, kj, nj, kind, ang, where, _group in jrec:
+        gi, gj = int(ni + node_off[ki]), int(nj + node_off[kj])
+        jk, ax = joint_kind(kind, junctions, el.name, dim, where, ang, axis)
+        gap = float(np.linalg.norm(nodes[gi, 0] - nodes[gj, 0]))
+        if gap > 0:
+            nodes[gj, 0] = nodes[gi, 0]  # snap the member onto the hub (gap <= JUNCTION_TOL · diag)
+            snap = max(snap, gap)
+        joints.append(_joint(Joint, jk, ax, nodes, el, gi, gj, where))
+        ids = [meshes[ki].id, meshes[kj].id]
+        records.append(
+            {
+                "kind": kind,
+                "joint": jk,
+                "entities": ids,
+                "nodes": [gi, gj],
+                "angle_deg": round(float(ang), 9),
+            }
+        )
+    return joints, records, snap
 
 
 def _check_elimination(mesh, label: str) -> None:
