@@ -7,16 +7,16 @@ import json
 import math
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
+import tomllib
 
 from icada.cli import main
 from icada.errors import SceneError
 from icada.scenes import TimeFunction, load_scene, parse_scene
-from icada.scenes.builder import build, run
+from icada.scenes.builder import build
 from icada.scenes.schema import NAMED_TABLES, SCHEMA
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,8 +72,13 @@ def _error(doc: dict, **kw) -> str:
 # ----------------------------------------------------------------------------------- validation
 def test_every_sample_scene_parses_and_builds():
     assert {p.name for p in SCENES} >= {
-        "cantilever_small.toml", "cantilever_elastica.toml", "rollup.toml",
-        "flexible_pendulum.toml", "eight_link_chain.toml", "eight_link_chain_stiff.toml"}
+        "cantilever_small.toml",
+        "cantilever_elastica.toml",
+        "rollup.toml",
+        "flexible_pendulum.toml",
+        "eight_link_chain.toml",
+        "eight_link_chain_stiff.toml",
+    }
     for path in SCENES:
         b = build(load_scene(path))
         assert b.mesh.n_dof == b.q0.size == b.v0.size
@@ -119,26 +124,55 @@ def test_wrong_types_and_values(table, key, value, expected):
 @pytest.mark.parametrize(
     ("patch", "expected"),
     [
-        ({"force": {"model": "continuum_full"}}, "model 'continuum_full' does not work with element 'cable2d'"),
-        ({"element": {"type": "beam2d"}, "force": {"model": "cable_eb"}}, "does not work with element 'beam2d'"),
+        (
+            {"force": {"model": "continuum_full"}},
+            "model 'continuum_full' does not work with element 'cable2d'",
+        ),
+        (
+            {"element": {"type": "beam2d"}, "force": {"model": "cable_eb"}},
+            "does not work with element 'beam2d'",
+        ),
         ({"material": {"E": 1e7, "rho": 1.0, "mu": 3.0}}, "Neo-Hookean parameter"),
         ({"gravity": {"g": [0.0, 0.0, -9.81]}}, "[gravity] g has 3 components, the element is 2-D"),
         ({"section": {"width": 0.1, "A": 0.01, "I": 1e-6}}, "either width and height or A and I"),
         ({"integrator": {"method": "hht"}}, "method 'hht' needs key 'step'"),
-        ({"integrator": {"method": "genalpha", "step": 1e-3, "alpha": -0.1}},
-         "key 'alpha' does not apply to method 'genalpha'"),
+        (
+            {"integrator": {"method": "genalpha", "step": 1e-3, "alpha": -0.1}},
+            "key 'alpha' does not apply to method 'genalpha'",
+        ),
         ({"output": {"t_end": 1.0, "dt": 0.3}}, "dt = 0.3 does not divide t_end"),
         ({"initial": {"velocity": [1.0, 0.0]}}, "mean nothing to method 'static'"),
         ({"probes": {"r": {"quantity": "reaction", "joint": "clmap"}}}, "did you mean 'clamp'"),
         ({"probes": {"p": {"quantity": "position"}}}, "needs a location"),
-        ({"probes": {"p": {"quantity": "energy", "at": "end"}}}, "key 'at' does not apply to quantity 'energy'"),
-        ({"joints": {"j": {"type": "prescribed", "at": "end"}}}, "prescribed needs at least one of x, y"),
+        (
+            {"probes": {"p": {"quantity": "energy", "at": "end"}}},
+            "key 'at' does not apply to quantity 'energy'",
+        ),
+        (
+            {"joints": {"j": {"type": "prescribed", "at": "end"}}},
+            "prescribed needs at least one of x, y",
+        ),
         ({"joints": {"j": {"type": "pin", "element": 1}}}, "unknown key 'element'"),
-        ({"joints": {"j": {"type": "prescribed", "at": "end", "x": "wobble"}}}, "names no [functions.wobble]"),
-        ({"loads": {"m": {"type": "moment", "at": "end", "value": [1.0, 2.0]}}}, "value must be the moment about z"),
-        ({"functions": {"f": {"type": "sine", "amplitude": 1.0}}}, "type 'sine' needs key 'frequency'"),
-        ({"functions": {"f": {"type": "ramp", "times": [0.0, 0.0], "values": [0.0, 1.0]}}}, "strictly increasing"),
-        ({"geometry": {"type": "straight", "length": 1.0}}, "type 'straight' needs key 'n_elements'"),
+        (
+            {"joints": {"j": {"type": "prescribed", "at": "end", "x": "wobble"}}},
+            "names no [functions.wobble]",
+        ),
+        (
+            {"loads": {"m": {"type": "moment", "at": "end", "value": [1.0, 2.0]}}},
+            "value must be the moment about z",
+        ),
+        (
+            {"functions": {"f": {"type": "sine", "amplitude": 1.0}}},
+            "type 'sine' needs key 'frequency'",
+        ),
+        (
+            {"functions": {"f": {"type": "ramp", "times": [0.0, 0.0], "values": [0.0, 1.0]}}},
+            "strictly increasing",
+        ),
+        (
+            {"geometry": {"type": "straight", "length": 1.0}},
+            "type 'straight' needs key 'n_elements'",
+        ),
         ({"geometry": {"type": "cad", "file": "nowhere.step"}}, "file 'nowhere.step' not found"),
     ],
 )
@@ -154,17 +188,27 @@ def test_impossible_combinations(patch, expected):
 
 def test_simplified_eb_refuses_a_curved_cad_reference(tmp_path):
     doc = _doc()
-    doc["geometry"] = {"type": "cad", "file": str(ROOT / "samples" / "circle.json"), "tolerance": 1e-5}
+    doc["geometry"] = {
+        "type": "cad",
+        "file": str(ROOT / "samples" / "circle.json"),
+        "tolerance": 1e-5,
+    }
     doc["force"] = {"model": "simplified_eb"}
     doc["probes"] = {}
     scene = parse_scene(doc, tmp_path / "s.toml")
-    with pytest.raises(SceneError, match=r"\[force\] model 'simplified_eb' needs a straight reference"):
+    with pytest.raises(
+        SceneError, match=r"\[force\] model 'simplified_eb' needs a straight reference"
+    ):
         build(scene)
 
 
 def test_cad_geometry_builds_through_the_converter():
     doc = _doc()
-    doc["geometry"] = {"type": "cad", "file": str(ROOT / "samples" / "circle.json"), "tolerance": 1e-5}
+    doc["geometry"] = {
+        "type": "cad",
+        "file": str(ROOT / "samples" / "circle.json"),
+        "tolerance": 1e-5,
+    }
     doc["probes"] = {}
     b = build(parse_scene(doc, "circle_scene.toml"))
     r = b.mesh.nodes[:, 0]
@@ -206,16 +250,23 @@ def test_time_functions_and_their_derivatives():
 
 # ------------------------------------------------------------------------------------- moments
 def test_moment_load_tangent_matches_finite_differences():
-    doc = _doc('\n[loads.m]\ntype = "moment"\nat = "end"\nvalue = [3.0]\n'
-               '[loads.f]\ntype = "force"\nelement = 1\nxi = 0.3\nvalue = [1.0, -2.0]\n')
+    doc = _doc(
+        '\n[loads.m]\ntype = "moment"\nat = "end"\nvalue = [3.0]\n'
+        '[loads.f]\ntype = "force"\nelement = 1\nxi = 0.3\nvalue = [1.0, -2.0]\n'
+    )
     b = build(parse_scene(doc, "beam.toml"))
     rng = np.random.default_rng(3)
     q = b.q0 + 0.05 * rng.standard_normal(b.q0.size)
     v = np.zeros_like(q)
     K = b.model.tangent(0.7, q, v)[0].toarray()
     h = 1e-6
-    fd = np.stack([-(b.model.forces(0.7, q + h * d, v) - b.model.forces(0.7, q - h * d, v)) / (2 * h)
-                   for d in np.eye(q.size)], axis=1)
+    fd = np.stack(
+        [
+            -(b.model.forces(0.7, q + h * d, v) - b.model.forces(0.7, q - h * d, v)) / (2 * h)
+            for d in np.eye(q.size)
+        ],
+        axis=1,
+    )
     assert np.abs(K - fd).max() < 1e-6 * np.abs(K).max()
 
 
@@ -252,13 +303,29 @@ def _write(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
 def test_simulate_json_and_results_file(tmp_path, capsys):
     from solver.results import read_results
 
-    scene = _write(tmp_path, BASE + '\n[loads.tip]\ntype = "force"\nat = "end"\nvalue = [0.0, -1.0]\n')
+    scene = _write(
+        tmp_path, BASE + '\n[loads.tip]\ntype = "force"\nat = "end"\nvalue = [0.0, -1.0]\n'
+    )
     out = tmp_path / "r.h5"
     assert main(["simulate", str(scene), "-o", str(out), "--json", "--quiet"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert set(summary) == {"scene", "n_elements", "n_dof", "n_constraints_eliminated", "wall_time_s",
-                            "steps", "newton_iterations", "function_evaluations", "t_end", "probes"}
-    assert (summary["n_elements"], summary["n_dof"], summary["n_constraints_eliminated"]) == (4, 17, 3)
+    assert set(summary) == {
+        "scene",
+        "n_elements",
+        "n_dof",
+        "n_constraints_eliminated",
+        "wall_time_s",
+        "steps",
+        "newton_iterations",
+        "function_evaluations",
+        "t_end",
+        "probes",
+    }
+    assert (summary["n_elements"], summary["n_dof"], summary["n_constraints_eliminated"]) == (
+        4,
+        17,
+        3,
+    )
     assert summary["t_end"] == 1.0 and summary["steps"] == 2
     tip = summary["probes"]["tip"]
     assert tip["t"] == [0.0, 0.5, 1.0] and len(tip["value"][0]) == 2
@@ -281,7 +348,11 @@ def test_simulate_user_error_is_one_line_exit_2(tmp_path, capsys):
     assert not (tmp_path / "r.h5").exists()
 
 
-DIVERGING = BASE.replace('method = "static"\nload_steps = 2', 'method = "hht"\nstep = 0.01\nmax_iterations = 2') + """
+DIVERGING = (
+    BASE.replace(
+        'method = "static"\nload_steps = 2', 'method = "hht"\nstep = 0.01\nmax_iterations = 2'
+    )
+    + """
 [functions.yank]
 type = "ramp"
 times = [0.0, 0.1, 0.1001]
@@ -296,6 +367,7 @@ x = "yank"
 t_end = 0.5
 dt = 0.02
 """
+)
 
 
 def test_simulate_divergence_exit_3_leaves_the_outputs_so_far(tmp_path):
@@ -303,10 +375,49 @@ def test_simulate_divergence_exit_3_leaves_the_outputs_so_far(tmp_path):
 
     scene = _write(tmp_path, DIVERGING)
     out = tmp_path / "r.h5"
-    proc = subprocess.run([sys.executable, "-m", "icada.cli", "simulate", str(scene), "-o", str(out)],
-                          capture_output=True, text=True, cwd=tmp_path)
+    proc = subprocess.run(
+        [sys.executable, "-m", "icada.cli", "simulate", str(scene), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert proc.returncode == 3, proc.stderr
     assert proc.stderr.count("\n") == 1 and "divergence at t = 0.1" in proc.stderr
     res = read_results(out)
     assert res.status.startswith("failed: divergence")
     assert res.times.tolist() == pytest.approx([0.0, 0.02, 0.04, 0.06, 0.08, 0.1])
+
+
+def test_simulate_ctrl_c_leaves_a_readable_file(tmp_path):
+    import signal
+    import time
+
+    from solver.results import read_results
+
+    out = tmp_path / "r.h5"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "icada.cli",
+            "simulate",
+            str(VERIFICATION / "flexible_pendulum.toml"),
+            "-o",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+    )
+    deadline = time.monotonic() + 60
+    # the first flush happens one second of wall time after the first output
+    while time.monotonic() < deadline and not list(tmp_path.glob("r.h5.tmp-*")):
+        time.sleep(0.05)
+    time.sleep(2.5)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    res = read_results(out)
+    assert res.status.startswith("failed: KeyboardInterrupt")
+    assert res.times.size >= 1 and res.times[0] == 0.0 and np.all(np.diff(res.times) > 0)

@@ -39,8 +39,12 @@ def _at(r, name: str, t: float) -> np.ndarray:
 # ------------------------------------------------------------------------- the references first
 def test_inextensible_elastica_reproduces_mattiasson():
     # Mattiasson (1981) Table 1 as quoted in ancf-reference §4.1: k -> (w/L, u/L)
-    for k, w, u in ((1, 0.30172, 0.05643), (2, 0.49346, 0.16064), (5, 0.71379, 0.38763),
-                    (10, 0.81061, 0.55500)):
+    for k, w, u in (
+        (1, 0.30172, 0.05643),
+        (2, 0.49346, 0.16064),
+        (5, 0.71379, 0.38763),
+        (10, 0.81061, 0.55500),
+    ):
         d = inextensible_elastica(L, EI, k * EI / L**2).displacement / L
         assert d == pytest.approx([-u, -w], abs=6e-6)
 
@@ -133,10 +137,15 @@ def test_flexible_pendulum_matches_the_table_and_conserves_energy():
 
     mesh, model = b.mesh, b.model
     m = 5540 * 0.0018 * 1.2
-    unit = [mesh.assemble_vector(gravity_forces(mesh.element, mesh.sizes, 5540.0, g))
-            for g in ([1.0, 0.0], [0.0, 1.0])]
+    unit = [
+        mesh.assemble_vector(gravity_forces(mesh.element, mesh.sizes, 5540.0, g))
+        for g in ([1.0, 0.0], [0.0, 1.0])
+    ]
     k = int(np.argmin(np.abs(r.t - 0.2)))
-    p = [np.array([u @ model.coordinates(r.t[i], r.q[i], r.v[i])[1] for u in unit]) for i in (k - 1, k + 1)]
+    p = [
+        np.array([u @ model.coordinates(r.t[i], r.q[i], r.v[i])[1] for u in unit])
+        for i in (k - 1, k + 1)
+    ]
     dpdt = (p[1] - p[0]) / (r.t[k + 1] - r.t[k - 1])
     assert r.probes["reaction"][k] + [0.0, -m * 9.81] == pytest.approx(dpdt, abs=2e-3 * m * 9.81)
 
@@ -145,8 +154,15 @@ def _rigid_chain(ts: np.ndarray):
     l = 0.125
     m = 7200 * 0.01 * 0.01 * l
     w = 0.1 * math.pi
-    chain = RigidChain(8, l, m, 0.01, 9.81, base_acc=lambda t: 0.01 * w * w * math.sin(w * t),
-                       base_pos=lambda t: -0.01 * math.sin(w * t))
+    chain = RigidChain(
+        8,
+        l,
+        m,
+        0.01,
+        9.81,
+        base_acc=lambda t: 0.01 * w * w * math.sin(w * t),
+        base_pos=lambda t: -0.01 * math.sin(w * t),
+    )
     th, _ = chain.solve(ts)
     return chain.points(ts, th, 1.0), chain.points(ts, th, 0.5), th[:, 7] - th[:, 6]
 
@@ -180,7 +196,9 @@ def test_mass_matrix_is_constant_and_reproduces_rigid_inertia_in_any_configurati
     exact = 0.5 * w * w * np.sum(m * (l * l + h * h) / 12 + m * centres**2)
     for angle in (0.0, 0.6):
         c, s = math.cos(angle), math.sin(angle)
-        nodes = mesh.rigidly_moved(np.array([[c, -s], [s, c]]), np.zeros(2)).reshape(mesh.nodes.shape)
+        nodes = mesh.rigidly_moved(np.array([[c, -s], [s, c]]), np.zeros(2)).reshape(
+            mesh.nodes.shape
+        )
         ed = w * np.stack([-nodes[..., 1], nodes[..., 0]], axis=-1).reshape(-1)
         assert 0.5 * ed @ (model.M_full @ ed) == pytest.approx(exact, rel=1e-12)
 

@@ -1,9 +1,10 @@
 """``icada simulate SCENE -o RESULT.h5 [--json] [--quiet]``: run a scene file (docs/scenes.md).
 
-Exit codes: 0 the run reached ``t_end``; 2 a user error (scene file, option, CAD file) — one line on
-stderr, no results file; 3 a numerical failure (divergence, Newton failure at the minimum step) — one
-line naming the time and the quantity on stderr, and the results file holds every output up to the
-failure with ``status = "failed: ..."``; 130 interrupted (Ctrl-C), the file likewise readable.
+Exit codes: 0 the run reached ``t_end``; 2 a user error (scene file, option, CAD file): one line
+on stderr, no results file; 3 a numerical failure (divergence, Newton failure at the minimum
+step): one line naming the time and the quantity on stderr, and the results file holds every
+output up to the failure with ``status = "failed: ..."``; 130 interrupted (Ctrl-C), the file
+likewise readable.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ def add_parser(subparsers) -> None:
     p = subparsers.add_parser(
         "simulate",
         help="build and run a scene file, streaming results to HDF5",
-        description="Build the model of a scene file (TOML, docs/scenes.md), integrate it and stream "
+        description="Build the model of a scene file (TOML, docs/scenes.md), integrate it and "
+        "stream "
         "times, reduced coordinates and probes to an HDF5 results file.",
     )
     p.add_argument("scene", help="scene file (.toml)")
@@ -65,10 +67,17 @@ def _writer(path: Path, build):
         """Records the scene (as parsed TOML) and the versions beside the integrator settings."""
 
         def open(self, n, probe_shapes=None, settings=None):
-            super().open(n, probe_shapes, {
-                "scene": scene.raw, "scene_file": str(scene.path), "icada_version": __version__,
-                "integrator": settings or {}, "n_elements": int(build.mesh.n_elements),
-            })
+            super().open(
+                n,
+                probe_shapes,
+                {
+                    "scene": scene.raw,
+                    "scene_file": str(scene.path),
+                    "icada_version": __version__,
+                    "integrator": settings or {},
+                    "n_elements": int(build.mesh.n_elements),
+                },
+            )
 
     return SceneWriter(path, mesh_writer=_mesh_writer(build.mesh))
 
@@ -83,8 +92,10 @@ class _ProgressBar:
         frac = min(max(t / self.t_end, 0.0), 1.0)
         bar = "#" * int(30 * frac)
         eta_s = "--" if not math.isfinite(eta) else f"{eta:.1f} s"
-        sys.stderr.write(f"\r[{bar:<30}] {self.unit} {t:.4g}/{self.t_end:.4g}  "
-                         f"{rate:.0f} steps/s  ETA {eta_s}   ")
+        sys.stderr.write(
+            f"\r[{bar:<30}] {self.unit} {t:.4g}/{self.t_end:.4g}  "
+            f"{rate:.0f} steps/s  ETA {eta_s}   "
+        )
         sys.stderr.flush()
 
     def close(self) -> None:
@@ -105,8 +116,10 @@ def summary(build, result) -> dict:
         "newton_iterations": int(c.get("n_newton", 0)),
         "function_evaluations": int(c.get("nfev", 0)),
         "t_end": float(result.t[-1]) if result.t.size else 0.0,
-        "probes": {name: {"t": result.t.tolist(), "value": np.asarray(v).reshape(len(v), -1).tolist()}
-                   for name, v in result.probes.items()},
+        "probes": {
+            name: {"t": result.t.tolist(), "value": np.asarray(v).reshape(len(v), -1).tolist()}
+            for name, v in result.probes.items()
+        },
     }
 
 
@@ -114,7 +127,8 @@ def run(args: argparse.Namespace) -> int:
     """Build, simulate, stream; returns 0, or 3 on a numerical failure."""
     from icada.errors import IcadaError
     from icada.scenes import load_scene
-    from icada.scenes.builder import build, run as run_build
+    from icada.scenes.builder import build
+    from icada.scenes.builder import run as run_build
     from solver.errors import DivergenceError, SolverError
 
     scene = load_scene(args.scene)
@@ -128,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
     show = not args.quiet and sys.stderr.isatty()
     bar = _ProgressBar(scene.output.t_end, "λ" if scene.static else "t [s]") if show else None
     try:
-        # Numerical warnings (singular Newton matrices while a step diverges, overflow) are collected,
+        # Numerical warnings (singular Newton matrices while a step diverges, overflow) are
+        # collected,
         # so that a failure stays one line; a successful run reports how many there were.
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -147,13 +162,19 @@ def run(args: argparse.Namespace) -> int:
         print(f"icada: error: {scene.path}: {message} (partial results in {out})", file=sys.stderr)
         return EXIT_NUMERICAL
     if caught and not args.quiet:
-        print(f"icada: warning: {len(caught)} numerical warning(s) during the run, first: "
-              f"{str(caught[0].message).splitlines()[0]}", file=sys.stderr)
+        print(
+            f"icada: warning: {len(caught)} numerical warning(s) during the run, first: "
+            f"{str(caught[0].message).splitlines()[0]}",
+            file=sys.stderr,
+        )
     if args.json:
         json.dump(summary(b, result), sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
     elif not args.quiet:
-        print(f"{scene.name}: {b.mesh.n_elements} elements, {b.mesh.n_dof} dof, "
-              f"{result.counters.get('steps', 0)} steps in {result.counters.get('wall_time', 0):.2f} s "
-              f"-> {os.fspath(out)}")
+        print(
+            f"{scene.name}: {b.mesh.n_elements} elements, {b.mesh.n_dof} dof, "
+            f"{result.counters.get('steps', 0)} steps in "
+            f"{result.counters.get('wall_time', 0):.2f} s "
+            f"-> {os.fspath(out)}"
+        )
     return 0

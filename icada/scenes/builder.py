@@ -16,7 +16,7 @@ import numpy as np
 
 from icada.errors import SceneError
 from icada.scenes.model import PointMoment, SceneModel
-from icada.scenes.scene import JointSpec, LoadSpec, Location, Scene, TimeFunction
+from icada.scenes.scene import JointSpec, Location, Scene, TimeFunction
 
 __all__ = ["Build", "build", "resolve_location", "run"]
 
@@ -31,8 +31,15 @@ _FORCE = {
     "neo_hookean": ("continuum", {"rule": "full", "law": "neo-hookean"}),
 }
 #: Scene integrator key → solver option name.
-_OPTION_NAMES = {"step": "h", "alpha": "alpha", "rho_inf": "rho_inf", "rtol": "rtol",
-                 "atol": "atol", "newton_tol": "newton_tol", "max_iterations": "newton_max_iter"}
+_OPTION_NAMES = {
+    "step": "h",
+    "alpha": "alpha",
+    "rho_inf": "rho_inf",
+    "rtol": "rtol",
+    "atol": "atol",
+    "newton_tol": "newton_tol",
+    "max_iterations": "newton_max_iter",
+}
 
 
 @dataclass
@@ -92,8 +99,15 @@ def _cad_mesh(scene: Scene, element):
     from icada.io import read
 
     g = scene.geometry
-    conv = convert(read(g.file), element=scene.element, tol=g.tolerance, kinks=g.kinks,
-                   junctions=g.junctions, relax_c2=g.relax_c2, section=element.section)
+    conv = convert(
+        read(g.file),
+        element=scene.element,
+        tol=g.tolerance,
+        kinks=g.kinks,
+        junctions=g.junctions,
+        relax_c2=g.relax_c2,
+        section=element.section,
+    )
     return conv.mesh
 
 
@@ -104,8 +118,14 @@ def _base_mesh(scene: Scene, element):
     g = scene.geometry
     try:
         if g.type == "straight":
-            return Mesh.straight(element, g.length, g.n_elements, origin=g.origin,
-                                 direction=g.direction, joint=None if g.connection == "c1" else "pin")
+            return Mesh.straight(
+                element,
+                g.length,
+                g.n_elements,
+                origin=g.origin,
+                direction=g.direction,
+                joint=None if g.connection == "c1" else "pin",
+            )
         if g.type == "polyline":
             return Mesh.polyline(element, np.asarray(g.points), g.n_per_segment, corner=g.corner)
     except SolverError as exc:
@@ -143,8 +163,11 @@ def _joint_node(scene: Scene, mesh, spec: JointSpec) -> int:
     if loc.at is not None:
         return _end_nodes(mesh)[0 if loc.at == "start" else 1]
     if not 0 <= loc.node < mesh.n_nodes:
-        raise _err(scene, f"joints.{spec.name}", f"node {loc.node} is not in the mesh "
-                   f"(0..{mesh.n_nodes - 1})")
+        raise _err(
+            scene,
+            f"joints.{spec.name}",
+            f"node {loc.node} is not in the mesh (0..{mesh.n_nodes - 1})",
+        )
     return int(loc.node)
 
 
@@ -187,24 +210,33 @@ def _scene_joints(scene: Scene, mesh):
             joints.append(Joint("prescribed", (node,), kinds=("r",), name=spec.name))
             continue
         if spec.kind not in kinds:
-            raise _err(scene, f"joints.{spec.name}", f"kind '{spec.kind}' is not a nodal vector of "
-                       f"{mesh.element.name} ({', '.join(kinds)})")
+            raise _err(
+                scene,
+                f"joints.{spec.name}",
+                f"kind '{spec.kind}' is not a nodal vector of "
+                f"{mesh.element.name} ({', '.join(kinds)})",
+            )
         comps = tuple(c for c, _ in spec.components)
-        joints.append(Joint("prescribed", (node,), kinds=(spec.kind,), components=comps,
-                            name=spec.name))
+        joints.append(
+            Joint("prescribed", (node,), kinds=(spec.kind,), components=comps, name=spec.name)
+        )
         k = kinds.index(spec.kind)
         idx = [(node * nk + k) * d + c for c in comps]
         ref = mesh.e0[idx]
         fns = [f for _, f in spec.components]
         if all(f.type == "constant" and f.value == 0.0 for f in fns):
             continue
-        motions.append(PrescribedMotion(
-            tuple(idx),
-            position=lambda t, ref=ref, fns=fns: ref + np.array([f(t) for f in fns], dtype=float),
-            velocity=lambda t, fns=fns: np.array([f(t, 1) for f in fns], dtype=float),
-            acceleration=lambda t, fns=fns: np.array([f(t, 2) for f in fns], dtype=float),
-            name=spec.name,
-        ))
+        motions.append(
+            PrescribedMotion(
+                tuple(idx),
+                position=lambda t, ref=ref, fns=fns: (
+                    ref + np.array([f(t) for f in fns], dtype=float)
+                ),
+                velocity=lambda t, fns=fns: np.array([f(t, 1) for f in fns], dtype=float),
+                acceleration=lambda t, fns=fns: np.array([f(t, 2) for f in fns], dtype=float),
+                name=spec.name,
+            )
+        )
     return joints, motions
 
 
@@ -228,7 +260,9 @@ def _loads(scene: Scene, mesh):
             els = spec.elements or ()
             bad = [e for e in els if not 0 <= e < mesh.n_elements]
             if bad:
-                raise _err(scene, table, f"element {bad[0]} is not in the mesh (0..{mesh.n_elements - 1})")
+                raise _err(
+                    scene, table, f"element {bad[0]} is not in the mesh (0..{mesh.n_elements - 1})"
+                )
             loads.append(DistributedLoad(spec.value, els, scale))
             continue
         el, x = resolve_location(scene, mesh, spec.location, table)
@@ -267,14 +301,27 @@ def _model(scene: Scene, mesh, motions) -> SceneModel:
     loads, moments = _loads(scene, mesh)
     gravity_scale = (lambda t: float(t)) if (scene.static and scene.gravity is not None) else None
     try:
-        return SceneModel(mesh, name, _material(scene), gravity=scene.gravity, loads=loads,
-                          damping=damping, prescribed=motions, options=opts, moments=moments,
-                          gravity_scale=gravity_scale)
+        return SceneModel(
+            mesh,
+            name,
+            _material(scene),
+            gravity=scene.gravity,
+            loads=loads,
+            damping=damping,
+            prescribed=motions,
+            options=opts,
+            moments=moments,
+            gravity_scale=gravity_scale,
+        )
     except SolverError as exc:
         msg = str(exc)
         if "straight" in msg or "curved" in msg:
-            raise _err(scene, "force", f"model '{scene.force['model']}' needs a straight reference "
-                       f"but geometry {scene.geometry.type} is curved ({msg})") from None
+            raise _err(
+                scene,
+                "force",
+                f"model '{scene.force['model']}' needs a straight reference "
+                f"but geometry {scene.geometry.type} is curved ({msg})",
+            ) from None
         raise _err(scene, "force", msg) from None
 
 
@@ -331,8 +378,17 @@ def build(scene: Scene) -> Build:
         from icada.scenes.static import SceneStatic
 
         method = SceneStatic
-    return Build(scene, mesh, model, q0, v0, method, _integrator_options(scene),
-                 np.asarray(scene.output.times), probes)
+    return Build(
+        scene,
+        mesh,
+        model,
+        q0,
+        v0,
+        method,
+        _integrator_options(scene),
+        np.asarray(scene.output.times),
+        probes,
+    )
 
 
 def run(b: Build, writer=None, progress=None, t_end: float | None = None):
@@ -352,7 +408,15 @@ def run(b: Build, writer=None, progress=None, t_end: float | None = None):
     times = b.times[b.times <= t1 * (1 + 1e-12)]
     if times[-1] < t1 * (1 - 1e-12):
         times = np.append(times, t1)
-    return simulate(b.model, (0.0, t1), b.q0, b.v0, method=b.method, output_times=times,
-                    probes=b.probes, writer=writer, progress=progress, **b.options)
-
-
+    return simulate(
+        b.model,
+        (0.0, t1),
+        b.q0,
+        b.v0,
+        method=b.method,
+        output_times=times,
+        probes=b.probes,
+        writer=writer,
+        progress=progress,
+        **b.options,
+    )

@@ -205,8 +205,7 @@ def mesh_from_cad(spec: DriveSpec, path) -> object:
     tA, tB = mesh.nodes[mesh.connectivity[:, 0], 1], mesh.nodes[mesh.connectivity[:, 1], 1]
     scale = np.linalg.norm(tA, axis=1)[:, None]  # unit tangents; lengths absorb the scale
     scale_b = np.linalg.norm(tB, axis=1)[:, None]
-    return loop_mesh(spec, rA[order], (tA / scale)[order], (tB / scale_b)[order],
-                     mesh.sizes[order])
+    return loop_mesh(spec, rA[order], (tA / scale)[order], (tB / scale_b)[order], mesh.sizes[order])
 
 
 def _loop_order(rA: np.ndarray, rB: np.ndarray, label: str) -> np.ndarray:
@@ -325,8 +324,9 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
     )
     law = ContactLaw(spec.stiffness, spec.damping, spec.friction, spec.slope)
     surface, axis = contact_surface(spec)
-    contact = BeltContact(mesh, [driving, driven], law, surface=surface, n_points=spec.n_contact,
-                          thickness_axis=axis)
+    contact = BeltContact(
+        mesh, [driving, driven], law, surface=surface, n_points=spec.n_contact, thickness_axis=axis
+    )
     system = MultibodySystem(model, [driving, driven], contact)
     q0, v0 = system.initial_state()
     b = DriveBuild(spec, system, q0, v0, {}, mesh, model, contact, driving, driven)
@@ -336,18 +336,22 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
 
 def drive_probes(b: DriveBuild) -> dict:
     """Probes: ``driving_omega``, ``driven_omega`` [rad/s], ``tight_tension``,
-    ``slack_tension`` [N], ``driven_torque`` (contact torque on the driven pulley) [N·m],
-    ``max_slip`` [m/s] and ``strains`` (see :func:`strain_profile`)."""
+    ``slack_tension`` [N] (:func:`span_tension`), ``driven_torque`` (contact torque on the driven
+    pulley) and ``driving_torque`` (torque the drive applies) [N·m], ``max_slip`` [m/s] and
+    ``strains`` (:func:`strain_profile`)."""
     sys_ = b.system
 
     def omega(name):
         return lambda t, q, v: np.array([sys_.rotor_state(name, t, q, v)[1]])
 
     def tension(side):
-        return lambda t, q, v: np.array([span_tension(b, t, q, side)])
+        return lambda t, q, v: np.array([span_tension(b, t, q, side, v)])
 
     def torque(t, q, v):
         return np.array([sys_.contact_state(t, q, v).torque[1]])
+
+    def driving_torque(t, q, v):
+        return np.array([sys_.driver_torque("driving", t, q, v)])
 
     def slip(t, q, v):
         r = sys_.contact_state(t, q, v)
@@ -359,54 +363,37 @@ def drive_probes(b: DriveBuild) -> dict:
         "tight_tension": tension(+1),
         "slack_tension": tension(-1),
         "driven_torque": torque,
+        "driving_torque": driving_torque,
         "max_slip": slip,
         "strains": lambda t, q, v: strain_profile(b, t, q),
     }
 
 
-def _section_points(spec: DriveSpec) -> tuple[np.ndarray, np.ndarray]:
-    g = 0.5 / math.sqrt(3.0)
-    w, h = spec.section
-    if spec.dim == 2:
-        return np.array([[0.0, -g * h, 0.0], [0.0, g * h, 0.0]]), np.full(2, 0.5 * w * h)
-    yz = np.array([[-g * w, -g * h], [-g * w, g * h], [g * w, -g * h], [g * w, g * h]])
-    return np.c_[np.zeros(4), yz], np.full(4, 0.25 * w * h)
-
-
-def span_tension(b: DriveBuild, t: float, q: np.ndarray, side: int) -> float:
+def span_tension(
+    b: DriveBuild, t: float, q: np.ndarray, side: int, v: np.ndarray | None = None
+) -> float:
     """Axial force [N] in the belt at the middle of the upper (``side=+1``) or lower span.
 
-    The material point nearest the spatial mid-span point (between the current pulley centres at
-    ``y = ±r_c``) is found on 9 samples per element; the force is ``∫ t·(F S) N dA`` over the
-    section (2×2 Gauss), ``P = F S`` the first Piola–Kirchhoff stress of the Neo-Hookean law, ``N``
-    the reference axis and ``t`` the current unit tangent.
+    Taken at the element end node nearest the spatial mid-span point (between the current pulley
+    centres, at ``y = ±r_c``) as ``N = −Q_B·t_B``: the element's elastic (+ viscous, when ``v``
+    is given) generalized force on its end position, projected on the unit tangent there. Nodal
+    forces are the consistent section forces of the discretisation; point values of the stress
+    of fully parameterised elements oscillate within an element.
     """
-    from solver import kinematics as kin
-    from solver.forces import neo_hookean_law
-
-    spec, mesh, model = b.spec, b.mesh, b.model
-    e = model.coordinates(t, q[b.system.mesh_slice])[0]
-    ee, el = mesh.element_coordinates(e), mesh.element
-    xi = np.linspace(0.0, 1.0, 9)
-    pts = np.zeros((mesh.n_elements, xi.size, 3))
-    pts[..., 0] = mesh.sizes[:, None] * xi
-    r = kin.position(el, ee, mesh.sizes, pts)[..., :2]
+    spec, mesh, model, sl = b.spec, b.mesh, b.model, b.system.mesh_slice
+    e, ed = model.coordinates(t, q[sl], None if v is None else v[sl])
+    ee, el, d = mesh.element_coordinates(e), mesh.element, spec.dim
+    nk = len(el.node_kinds)
+    rB = ee[:, nk * d : nk * d + 2]
     c1 = b.driving.centre_state(t)[0][:2]
     c2 = b.driven.centre_state(t)[0][:2]
     target = 0.5 * (c1 + c2) + np.array([0.0, side * spec.centre_radius])
-    k, j = np.unravel_index(np.argmin(np.linalg.norm(r - target, axis=-1)), r.shape[:2])
-    sec, w = _section_points(spec)
-    x = sec + np.array([mesh.sizes[k] * xi[j], 0.0, 0.0])
-    e0 = mesh.element_coordinates()[k : k + 1]
-    F = kin.deformation_gradient(el, ee[k : k + 1], e0, mesh.sizes[k : k + 1], x)[0]
-    J0 = kin.jacobian(el, e0, mesh.sizes[k : k + 1], x)[0]
-    N = J0[:, :, 0] / np.linalg.norm(J0[:, :, 0], axis=-1, keepdims=True)
-    _, S, _ = neo_hookean_law(spec.mu, spec.k)(np.einsum("qiI,qiJ->qIJ", F, F)[None], False)
-    P = np.einsum("qiI,qIJ->qiJ", F, S[0])
-    traction = np.einsum("qiJ,qJ->qi", P, N)
-    tangent = np.einsum("qiJ,qJ->qi", F, N)
-    tangent /= np.linalg.norm(tangent, axis=-1, keepdims=True)
-    return float(np.einsum("q,qi,qi->", w, traction, tangent))
+    k = int(np.argmin(np.linalg.norm(rB - target, axis=-1)))
+    Q = model.elastic.forces(ee)[k]
+    if ed is not None and model.damped:
+        Q = Q + model.elastic.damping_forces(ee, mesh.element_coordinates(ed))[k]
+    tB = ee[k, (nk + 1) * d : (nk + 2) * d]
+    return float(-Q[nk * d : (nk + 1) * d] @ tB / np.linalg.norm(tB))
 
 
 def strain_profile(b: DriveBuild, t: float, q: np.ndarray, n_samples: int = 5) -> np.ndarray:
@@ -449,8 +436,14 @@ T_CENTROID = (0.55 * 5 / 6, -0.55)
 T_POINT_B = (1.1, -1.65)
 
 
-def t_mechanism_model(path, E: float = 2.0e8, rho: float = 7200.0, side: float = 0.1,
-                      force_model: str = "elastic-line", gravity=(0.0, -9.81)):
+def t_mechanism_model(
+    path,
+    E: float = 2.0e8,
+    rho: float = 7200.0,
+    side: float = 0.1,
+    force_model: str = "elastic-line",
+    gravity=(0.0, -9.81),
+):
     """The §2.6.2 mechanism as one ANCF mesh from its CAD file.
 
     The converter joins every meeting point with a planar pin (``junctions="pin"``); the pin where
@@ -473,22 +466,28 @@ def t_mechanism_model(path, E: float = 2.0e8, rho: float = 7200.0, side: float =
     from solver.mesh import Mesh
     from solver.model import AncfModel
 
-    conv = convert(read(path), element="beam2d", junctions="pin",
-                   section=Section.rectangle(side, side))
+    conv = convert(
+        read(path), element="beam2d", junctions="pin", section=Section.rectangle(side, side)
+    )
     mesh = conv.mesh
     r = mesh.nodes[:, 0]
     tj = np.array([0.55, -0.55])
-    joints = [replace(j, kind="rigid", name="T junction")
-              if j.kind == "pin" and np.allclose(r[list(j.nodes)], tj, atol=1e-9) else j
-              for j in mesh.joints]
+    joints = [
+        replace(j, kind="rigid", name="T junction")
+        if j.kind == "pin" and np.allclose(r[list(j.nodes)], tj, atol=1e-9)
+        else j
+        for j in mesh.joints
+    ]
     ground = np.flatnonzero(np.linalg.norm(r, axis=1) < 1e-9)
     if ground.size != 1 or not any(j.name == "T junction" for j in joints):
         raise SceneError(f"{path}: not the §2.6.2 T mechanism layout")
     joints.append(Joint("prescribed", (int(ground[0]),), kinds=("r",), name="ground pin"))
     mesh = Mesh(mesh.element, mesh.nodes, mesh.connectivity, mesh.sizes, tuple(joints))
     model = AncfModel(mesh, force_model, Material(E=E, rho=rho), gravity=gravity)
-    probes = {"point_c": _material_point(model, T_CENTROID),
-              "point_b": _material_point(model, T_POINT_B)}
+    probes = {
+        "point_c": _material_point(model, T_CENTROID),
+        "point_b": _material_point(model, T_POINT_B),
+    }
     return model, probes
 
 
@@ -502,8 +501,9 @@ def _material_point(model, point) -> callable:
     pts = np.zeros((mesh.n_elements, xi.size, 3))
     pts[..., 0] = mesh.sizes[:, None] * xi
     r0 = kin.position(el, mesh.element_coordinates(), mesh.sizes, pts)
-    k, j = np.unravel_index(np.argmin(np.linalg.norm(r0 - np.asarray(point), axis=-1)),
-                            r0.shape[:2])
+    k, j = np.unravel_index(
+        np.argmin(np.linalg.norm(r0 - np.asarray(point), axis=-1)), r0.shape[:2]
+    )
     S = el.shape(pts[k : k + 1, j : j + 1], mesh.sizes[k : k + 1])[0, 0]
     rows = mesh.dof_map[k]
 
@@ -512,3 +512,208 @@ def _material_point(model, point) -> callable:
         return S @ e
 
     return probe
+
+
+# ------------------------------------------------------------------------------ scene files
+#: Keys of the ``[drive]`` table (and sub-tables) → DriveSpec fields.
+_DRIVE_KEYS = {"joint_model", "span", "span_final", "ramp_time", "gap", "radius", "width"}
+_PULLEY_KEYS = {"radius", "width", "inertia", "omega", "torque"}
+_CONTACT_KEYS = {
+    "stiffness": "stiffness",
+    "damping": "damping",
+    "mu": "friction",
+    "slope": "slope",
+    "points_per_element": "n_contact",
+}
+
+
+@dataclass(frozen=True)
+class DriveScene:
+    """A validated drive scene file (``[drive]`` or ``[mechanism]`` plus the base tables).
+
+    Attributes
+    ----------
+    path : Path
+    kind : {"drive", "mechanism"}
+    spec : DriveSpec or None
+    cad : Path
+        The CAD file the mesh is converted from.
+    E : float
+        Young's modulus of the mechanism [Pa].
+    method : str
+    options : dict
+        Integrator options (``h``, ...).
+    times : ndarray
+        Output times [s].
+    """
+
+    path: object
+    kind: str
+    spec: DriveSpec | None
+    cad: object
+    E: float
+    method: str
+    options: dict
+    times: np.ndarray
+
+
+def _table(doc: dict, path, name: str, allowed) -> dict:
+    t = doc.get(name, {})
+    if not isinstance(t, dict):
+        raise SceneError(f"{path}: [{name}] must be a table")
+    bad = sorted(set(t) - set(allowed))
+    if bad:
+        raise SceneError(
+            f"{path}: [{name}] unknown key {bad[0]!r}; expected one of {sorted(allowed)}"
+        )
+    return t
+
+
+def _ramp(path, table: str, key: str, v) -> tuple[float, float, float]:
+    """``{type = "ramp", times = [t0, t1], values = [0, v]}`` → ``(t0, t1, v)``."""
+    ok = (
+        isinstance(v, dict)
+        and v.get("type") == "ramp"
+        and len(v.get("times", ())) == 2
+        and len(v.get("values", ())) == 2
+        and float(v["values"][0]) == 0.0
+    )
+    if not ok:
+        raise SceneError(
+            f'{path}: [{table}] {key} must be {{type = "ramp", times = [t0, t1], '
+            f"values = [0, value]}}, got {v!r}"
+        )
+    return float(v["times"][0]), float(v["times"][1]), float(v["values"][1])
+
+
+def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
+    """Read a drive / mechanism scene (samples/drives/*.toml; keys in docs/drives.md).
+
+    ``overrides`` maps dotted keys to values (``{"output.t_end": 0.05}``) before validation.
+    """
+    from pathlib import Path
+
+    import tomllib
+
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such scene file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{path}: not valid TOML ({exc})") from None
+    for key, value in (overrides or {}).items():
+        *head, last = key.split(".")
+        node = doc
+        for h in head:
+            node = node.setdefault(h, {})
+        node[last] = value
+    kind = "drive" if "drive" in doc else "mechanism" if "mechanism" in doc else None
+    if kind is None:
+        raise SceneError(f"{path}: a drive scene needs a [drive] or [mechanism] table")
+    geo = _table(doc, path, "geometry", {"type", "file"})
+    if geo.get("type") != "cad" or "file" not in geo:
+        raise SceneError(f'{path}: [geometry] needs type = "cad" and a file')
+    cad = (path.parent / geo["file"]).resolve()
+    integ = _table(
+        doc, path, "integrator", {"method", "step", "alpha", "newton_tol", "max_iterations"}
+    )
+    out = _table(doc, path, "output", {"t_end", "dt"})
+    t_end, dt = float(out.get("t_end", 1.0)), float(out.get("dt", 0.01))
+    if not (t_end > 0 and dt > 0):
+        raise SceneError(f"{path}: [output] t_end and dt must be positive")
+    times = np.linspace(0.0, t_end, int(round(t_end / dt)) + 1)
+    names = {
+        "step": "h",
+        "alpha": "alpha",
+        "newton_tol": "newton_tol",
+        "max_iterations": "newton_max_iter",
+    }
+    options = {names[k]: v for k, v in integ.items() if k in names}
+    method = integ.get("method", "hht")
+    if method not in ("hht", "genalpha"):
+        raise SceneError(
+            f"{path}: [integrator] method must be 'hht' or 'genalpha' (contact and "
+            f"nonlinear joints need the implicit index-3 methods), got {method!r}"
+        )
+    mat = _table(doc, path, "material", {"E", "rho", "mu", "k", "nu"})
+    if kind == "mechanism":
+        _table(doc, path, "mechanism", {"description"})
+        if "E" not in mat:
+            raise SceneError(f"{path}: [material] E is required")
+        return DriveScene(path, kind, None, cad, float(mat["E"]), method, options, times)
+    spec = _drive_spec(doc, path, mat)
+    return DriveScene(path, kind, spec, cad, 3.0 * spec.mu, method, options, times)
+
+
+def _drive_spec(doc: dict, path, mat: dict) -> DriveSpec:
+    drive = _table(doc, path, "drive", _DRIVE_KEYS | {"driving", "driven", "contact"})
+    elem = _table(doc, path, "element", {"type"}).get("type", "beam3d")
+    if elem not in ("beam3d", "beam2d"):
+        raise SceneError(f"{path}: [element] type must be beam3d or beam2d, got {elem!r}")
+    sec = _table(doc, path, "section", {"width", "thickness"})
+    force = _table(doc, path, "force", {"model", "damping", "rule"})
+    if force.get("model", "neo_hookean") != "neo_hookean":
+        raise SceneError(f"{path}: [force] model must be 'neo_hookean' for drives")
+    kw = {k: drive[k] for k in _DRIVE_KEYS if k in drive}
+    kw.update(dim=3 if elem == "beam3d" else 2, rule=force.get("rule", "522"))
+    for key in ("rho", "mu", "k"):
+        if key in mat:
+            kw[key] = float(mat[key])
+    if sec:
+        kw["section"] = (float(sec.get("width", 0.01)), float(sec.get("thickness", 0.004)))
+    if "damping" in force:
+        kw["dissipation"] = tuple(float(x) for x in force["damping"])
+    for side in ("driving", "driven"):
+        p = _table(drive, path, f"drive.{side}", _PULLEY_KEYS)
+        if "inertia" in p:
+            kw[f"inertia_{side}"] = float(p["inertia"])
+        for key in ("radius", "width"):
+            if key in p:
+                kw[key] = float(p[key])
+    drv = drive.get("driving", {})
+    if "omega" in drv:
+        kw["omega"] = _ramp(path, "drive.driving", "omega", drv["omega"])
+    if "torque" in drive.get("driven", {}):
+        kw["torque"] = _ramp(path, "drive.driven", "torque", drive["driven"]["torque"])
+    contact = _table(drive, path, "drive.contact", set(_CONTACT_KEYS))
+    kw.update({_CONTACT_KEYS[k]: v for k, v in contact.items()})
+    try:
+        return DriveSpec(**kw)
+    except (TypeError, ValueError) as exc:
+        raise SceneError(f"{path}: [drive] {exc}") from None
+
+
+def build_drive_scene(scene: DriveScene):
+    """``(system, q0, v0, probes)`` of a loaded drive / mechanism scene (mesh from its CAD file)."""
+    if scene.kind == "mechanism":
+        model, probes = t_mechanism_model(scene.cad, E=scene.E)
+        return model, model.mesh.q0, np.zeros(model.n), probes
+    b = build_drive(scene.spec, mesh=mesh_from_cad(scene.spec, scene.cad))
+    return b.system, b.q0, b.v0, b.probes
+
+
+def run_drive_scene(path, out=None, overrides: dict | None = None, progress=None):
+    """Load, build and run a drive scene; stream to the HDF5 results file ``out`` if given.
+
+    Returns :class:`solver.simulate.Result`.
+    """
+    from solver.results import ResultWriter
+    from solver.simulate import simulate
+
+    scene = load_drive_scene(path, overrides)
+    system, q0, v0, probes = build_drive_scene(scene)
+    writer = None if out is None else ResultWriter(out)
+    t_end = float(scene.times[-1])
+    return simulate(
+        system,
+        (0.0, t_end),
+        q0,
+        v0,
+        method=scene.method,
+        output_times=scene.times,
+        probes=probes,
+        writer=writer,
+        progress=progress,
+        **scene.options,
+    )

@@ -33,7 +33,9 @@ class PointMoment:
     scale : callable or None
     """
 
-    def __init__(self, element: int, x: float, moment, scale: Callable[[float], float] | None) -> None:
+    def __init__(
+        self, element: int, x: float, moment, scale: Callable[[float], float] | None
+    ) -> None:
         self.element, self.x = int(element), float(x)
         self.moment = np.asarray(moment, dtype=float).reshape(-1)
         self.scale = scale
@@ -117,8 +119,9 @@ class SceneModel(AncfModel):
             idx, k = mo.tangent(t, e)
             rows.append(np.repeat(idx, idx.size)), cols.append(np.tile(idx, idx.size))
             vals.append(k.ravel())
-        Km = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                           shape=(n, n)).tocsr()
+        Km = sp.coo_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        ).tocsr()
         return (K + self.Bt @ Km @ self.B).tocsr(), C
 
     def load_potential(self, t: float, q: np.ndarray) -> float:

@@ -13,20 +13,12 @@ from __future__ import annotations
 import copy
 import difflib
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
+import tomllib
 
 from icada.errors import SceneError
-from icada.scenes.schema import (
-    ELEMENT_DIMS,
-    FORCE_ELEMENTS,
-    FUNCTION_KEYS,
-    NAMED_TABLES,
-    SCHEMA,
-    Field,
-)
 from icada.scenes.scene import (
     Geometry,
     IntegratorSpec,
@@ -37,6 +29,13 @@ from icada.scenes.scene import (
     ProbeSpec,
     Scene,
     TimeFunction,
+)
+from icada.scenes.schema import (
+    ELEMENT_DIMS,
+    FORCE_ELEMENTS,
+    FUNCTION_KEYS,
+    SCHEMA,
+    Field,
 )
 
 __all__ = ["load_scene", "parse_scene"]
@@ -71,8 +70,14 @@ def _suggest(key: str, valid) -> str:
 
 
 def _typename(v) -> str:
-    return {bool: "boolean", int: "integer", float: "number", str: "string", list: "array",
-            dict: "table"}.get(type(v), type(v).__name__)
+    return {
+        bool: "boolean",
+        int: "integer",
+        float: "number",
+        str: "string",
+        list: "array",
+        dict: "table",
+    }.get(type(v), type(v).__name__)
 
 
 def _is_number(v) -> bool:
@@ -115,13 +120,19 @@ def _convert(ctx: _Ctx, table: str, key: str, f: Field, v):
             raise bad("an array of 2 or 3 numbers")
         return tuple(float(x) for x in v)
     if k == "ints":
-        if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v):
+        if not isinstance(v, list) or not all(
+            isinstance(x, int) and not isinstance(x, bool) for x in v
+        ):
             raise bad("an array of integers")
         return tuple(int(x) for x in v)
     if k == "points":
-        if (not isinstance(v, list) or len(v) < 2 or
-                not all(isinstance(p, list) and all(_is_number(x) for x in p) for p in v)
-                or len({len(p) for p in v}) != 1 or len(v[0]) not in (2, 3)):
+        if (
+            not isinstance(v, list)
+            or len(v) < 2
+            or not all(isinstance(p, list) and all(_is_number(x) for x in p) for p in v)
+            or len({len(p) for p in v}) != 1
+            or len(v[0]) not in (2, 3)
+        ):
             raise bad("an array of at least two [x, y] or [x, y, z] points")
         return tuple(tuple(float(x) for x in p) for p in v)
     if k == "function":
@@ -162,8 +173,11 @@ def _function(ctx: _Ctx, table: str, key: str, v, functions: dict) -> TimeFuncti
         return TimeFunction("constant", value=float(v), name=f"{table}.{key}")
     if isinstance(v, str):
         if v not in functions:
-            raise ctx.error(table, f"{key} = '{v}' names no [functions.{v}] table"
-                            + (_suggest(v, functions) if functions else ""))
+            raise ctx.error(
+                table,
+                f"{key} = '{v}' names no [functions.{v}] table"
+                + (_suggest(v, functions) if functions else ""),
+            )
         return functions[v]
     return _make_function(ctx, f"{table}.{key}", v)
 
@@ -184,8 +198,9 @@ def _make_function(ctx: _Ctx, table: str, data) -> TimeFunction:
             raise ctx.error(table, "times and values must have the same length")
         if np.any(np.diff(t) <= 0):
             raise ctx.error(table, "times must be strictly increasing")
-    return TimeFunction(**{k: v for k, v in vals.items() if k in TimeFunction.__dataclass_fields__},
-                        name=table)
+    return TimeFunction(
+        **{k: v for k, v in vals.items() if k in TimeFunction.__dataclass_fields__}, name=table
+    )
 
 
 def _location(ctx: _Ctx, table: str, vals: dict, allow_point: bool) -> Location | None:
@@ -196,7 +211,9 @@ def _location(ctx: _Ctx, table: str, vals: dict, allow_point: bool) -> Location 
         return None
     for k in ("element", "fraction"):
         if k in vals and not allow_point:
-            raise ctx.error(table, f"key '{k}' is not allowed here (joints act on nodes: use at or node)")
+            raise ctx.error(
+                table, f"key '{k}' is not allowed here (joints act on nodes: use at or node)"
+            )
     if "xi" in vals and "element" not in vals:
         raise ctx.error(table, "key 'xi' needs 'element'")
     for k in ("node", "element"):
@@ -213,9 +230,11 @@ def _location(ctx: _Ctx, table: str, vals: dict, allow_point: bool) -> Location 
 def _geometry(ctx: _Ctx, data: dict, dim: int) -> Geometry:
     vals = _check_table(ctx, "geometry", data, SCHEMA["geometry"])
     kind = vals["type"]
-    keys = {"straight": ("length", "n_elements", "origin", "direction", "connection"),
-            "polyline": ("points", "n_per_segment", "corner"),
-            "cad": ("file", "tolerance", "kinks", "junctions", "relax_c2")}[kind]
+    keys = {
+        "straight": ("length", "n_elements", "origin", "direction", "connection"),
+        "polyline": ("points", "n_per_segment", "corner"),
+        "cad": ("file", "tolerance", "kinks", "junctions", "relax_c2"),
+    }[kind]
     _unused(ctx, "geometry", data, ("type", *keys), f"to type '{kind}'")
     need = {"straight": ("length", "n_elements"), "polyline": ("points",), "cad": ("file",)}[kind]
     for key in need:
@@ -223,25 +242,43 @@ def _geometry(ctx: _Ctx, data: dict, dim: int) -> Geometry:
             raise ctx.error("geometry", f"type '{kind}' needs key '{key}'")
     for key in ("origin", "direction"):
         if key in vals and len(vals[key]) != dim:
-            raise ctx.error("geometry", f"{key} has {len(vals[key])} components, the element is {dim}-D")
+            raise ctx.error(
+                "geometry", f"{key} has {len(vals[key])} components, the element is {dim}-D"
+            )
     if "direction" in vals and np.linalg.norm(vals["direction"]) == 0:
         raise ctx.error("geometry", "direction must not be the zero vector")
     pts = vals.get("points", ())
     if pts:
         if len(pts[0]) != dim:
-            raise ctx.error("geometry", f"points have {len(pts[0])} components, the element is {dim}-D")
+            raise ctx.error(
+                "geometry", f"points have {len(pts[0])} components, the element is {dim}-D"
+            )
         seg = np.linalg.norm(np.diff(np.asarray(pts), axis=0), axis=1)
         if np.any(seg <= 0):
-            raise ctx.error("geometry", f"points {int(np.argmin(seg))} and {int(np.argmin(seg)) + 1} coincide")
+            raise ctx.error(
+                "geometry", f"points {int(np.argmin(seg))} and {int(np.argmin(seg)) + 1} coincide"
+            )
     file = None
     if kind == "cad":
         file = (ctx.path.parent / vals["file"]).resolve()
         if not file.exists():
             raise ctx.error("geometry", f"file '{vals['file']}' not found (looked for {file})")
-    return Geometry(kind, vals.get("length"), vals.get("n_elements"), vals.get("origin"),
-                    vals.get("direction"), vals["connection"], pts, vals["n_per_segment"],
-                    vals["corner"], file, vals.get("tolerance"), vals["kinks"], vals["junctions"],
-                    vals["relax_c2"])
+    return Geometry(
+        kind,
+        vals.get("length"),
+        vals.get("n_elements"),
+        vals.get("origin"),
+        vals.get("direction"),
+        vals["connection"],
+        pts,
+        vals["n_per_segment"],
+        vals["corner"],
+        file,
+        vals.get("tolerance"),
+        vals["kinks"],
+        vals["junctions"],
+        vals["relax_c2"],
+    )
 
 
 def _section(ctx: _Ctx, data: dict, element: str) -> dict:
@@ -254,7 +291,9 @@ def _section(ctx: _Ctx, data: dict, element: str) -> dict:
     if not rect and not ("A" in vals and "I" in vals):
         raise ctx.error("section", "give width and height, or A and I")
     if element.startswith("beam") and not rect:
-        raise ctx.error("section", f"element '{element}' integrates over the section: give width and height")
+        raise ctx.error(
+            "section", f"element '{element}' integrates over the section: give width and height"
+        )
     return vals
 
 
@@ -264,8 +303,10 @@ def _material(ctx: _Ctx, data: dict, model: str) -> dict:
         raise ctx.error("material", f"nu must lie in (-1, 0.5), got {vals['nu']}")
     extra = [k for k in ("mu", "k") if k in data]
     if model != "neo_hookean" and extra:
-        raise ctx.error("material", f"key '{extra[0]}' is a Neo-Hookean parameter; force model "
-                        f"'{model}' does not use it")
+        raise ctx.error(
+            "material",
+            f"key '{extra[0]}' is a Neo-Hookean parameter; force model '{model}' does not use it",
+        )
     return vals
 
 
@@ -274,9 +315,12 @@ def _force(ctx: _Ctx, data: dict, element: str) -> dict:
     model = vals["model"]
     if element not in FORCE_ELEMENTS[model]:
         ok = [m for m, els in FORCE_ELEMENTS.items() if element in els]
-        raise ctx.error("force", f"model '{model}' does not work with element '{element}' "
-                        f"(it needs {' or '.join(FORCE_ELEMENTS[model])}; for '{element}' use "
-                        f"{', '.join(ok)})")
+        raise ctx.error(
+            "force",
+            f"model '{model}' does not work with element '{element}' "
+            f"(it needs {' or '.join(FORCE_ELEMENTS[model])}; for '{element}' use "
+            f"{', '.join(ok)})",
+        )
     allowed = {"model"}
     if model.startswith("continuum"):
         allowed |= {"poisson_remedy"}
@@ -339,7 +383,7 @@ def _joint(ctx: _Ctx, name: str, data, functions: dict, dim: int) -> JointSpec:
     vals = _check_table(ctx, table, data, SCHEMA["joints"])
     loc = _location(ctx, table, vals, allow_point=False)
     if loc is None:
-        raise ctx.error(table, "say where: at = \"start\"/\"end\" or node = <index>")
+        raise ctx.error(table, 'say where: at = "start"/"end" or node = <index>')
     comps = {}
     if vals["type"] == "prescribed":
         for i, ax in enumerate(_AXES[:dim]):
@@ -362,9 +406,15 @@ def _load(ctx: _Ctx, name: str, data, functions: dict, dim: int) -> LoadSpec:
     if len(vals["value"]) != n_val:
         what = "the moment about z" if kind == "moment" and dim == 2 else f"{n_val} components"
         raise ctx.error(table, f"value must be {what} ({len(vals['value'])} given)")
-    fn = _function(ctx, table, "function", vals["function"], functions) if "function" in vals else None
+    fn = (
+        _function(ctx, table, "function", vals["function"], functions)
+        if "function" in vals
+        else None
+    )
     if kind == "distributed":
-        _unused(ctx, table, data, ("type", "value", "elements", "function"), "to a distributed load")
+        _unused(
+            ctx, table, data, ("type", "value", "elements", "function"), "to a distributed load"
+        )
         return LoadSpec(name, kind, vals["value"], None, vals.get("elements"), fn)
     if "elements" in vals:
         raise ctx.error(table, "key 'elements' applies to distributed loads only")
@@ -390,28 +440,45 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int) -> ProbeSpec:
     vals = _check_table(ctx, table, data, SCHEMA["probes"])
     q = vals["quantity"]
     _unused(ctx, table, data, ("quantity", *_PROBE_KEYS[q]), f"to quantity '{q}'")
-    loc = _location(ctx, table, vals, allow_point=True) if q in ("position", "displacement",
-                                                                 "velocity", "strain") else None
+    loc = (
+        _location(ctx, table, vals, allow_point=True)
+        if q in ("position", "displacement", "velocity", "strain")
+        else None
+    )
     if q in ("position", "displacement", "velocity", "strain") and loc is None:
-        raise ctx.error(table, f"quantity '{q}' needs a location: at, node, element (+ xi) or fraction")
+        raise ctx.error(
+            table, f"quantity '{q}' needs a location: at, node, element (+ xi) or fraction"
+        )
     if q == "strain" and dim == 2 and "z" in vals.get("component", ""):
         raise ctx.error(table, f"component '{vals['component']}' does not exist in 2-D")
     if q == "reaction":
         if "joint" not in vals:
             raise ctx.error(table, "quantity 'reaction' needs key 'joint'")
         if vals["joint"] not in joints:
-            raise ctx.error(table, f"joint = '{vals['joint']}' names no [joints.{vals['joint']}]"
-                            + (_suggest(vals["joint"], joints) if joints else ""))
+            raise ctx.error(
+                table,
+                f"joint = '{vals['joint']}' names no [joints.{vals['joint']}]"
+                + (_suggest(vals["joint"], joints) if joints else ""),
+            )
     elements, xis = vals.get("elements", ()), vals.get("xis", (1.0, 0.0))
     if q == "relative_rotation":
         if len(elements) != 2 or len(xis) != 2:
-            raise ctx.error(table, "relative_rotation needs elements = [i, j] and optionally xis = [xi_i, xi_j]")
+            raise ctx.error(
+                table, "relative_rotation needs elements = [i, j] and optionally xis = [xi_i, xi_j]"
+            )
         if min(elements) < 0 or not all(0.0 <= x <= 1.0 for x in xis):
             raise ctx.error(table, "elements must be >= 0 and xis in [0, 1]")
         if dim != 2:
             raise ctx.error(table, "relative_rotation is defined for planar (2-D) scenes only")
-    return ProbeSpec(name, q, loc, vals["component"], vals.get("joint"), tuple(elements),
-                     tuple(xis) if q == "relative_rotation" else ())
+    return ProbeSpec(
+        name,
+        q,
+        loc,
+        vals["component"],
+        vals.get("joint"),
+        tuple(elements),
+        tuple(xis) if q == "relative_rotation" else (),
+    )
 
 
 def _named(ctx: _Ctx, doc: dict, table: str) -> dict:
@@ -420,8 +487,11 @@ def _named(ctx: _Ctx, doc: dict, table: str) -> dict:
         raise ctx.error("", f"{table} must be a table of named tables, e.g. [{table}.tip]")
     for name, body in entries.items():
         if not isinstance(body, dict):
-            raise ctx.error(f"{table}", f"'{name}' must be a table [{table}.{name}], got "
-                            f"{_typename(body)} (write [{table}.{name}] with keys below it)")
+            raise ctx.error(
+                f"{table}",
+                f"'{name}' must be a table [{table}.{name}], got "
+                f"{_typename(body)} (write [{table}.{name}] with keys below it)",
+            )
     return entries
 
 
@@ -458,7 +528,9 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     valid = [*SCHEMA]
     for key in doc:
         if key not in valid:
-            raise ctx.error("", f"unknown table [{key}]" + _suggest(key, valid).replace("keys", "tables"))
+            raise ctx.error(
+                "", f"unknown table [{key}]" + _suggest(key, valid).replace("keys", "tables")
+            )
     for key in ("geometry", "element", "material", "section", "force", "integrator"):
         if key not in doc:
             raise ctx.error("", f"missing required table [{key}]")
@@ -470,8 +542,12 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     section = _section(ctx, doc["section"], element)
     geometry = _geometry(ctx, doc["geometry"], dim)
     integrator = _integrator(ctx, doc["integrator"])
-    output = _output(ctx, doc.get("output", {}), integrator.method == "static",
-                     integrator.option("load_steps", _DEFAULT_LOAD_STEPS))
+    output = _output(
+        ctx,
+        doc.get("output", {}),
+        integrator.method == "static",
+        integrator.option("load_steps", _DEFAULT_LOAD_STEPS),
+    )
     gravity = None
     if "gravity" in doc:
         gravity = _check_table(ctx, "gravity", doc["gravity"], SCHEMA["gravity"])["g"]
@@ -481,20 +557,37 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     if init and integrator.method == "static":
         raise ctx.error("initial", "initial velocities mean nothing to method 'static'")
     if "velocity" in init and len(init["velocity"]) != dim:
-        raise ctx.error("initial", f"velocity has {len(init['velocity'])} components, the element is {dim}-D")
+        raise ctx.error(
+            "initial", f"velocity has {len(init['velocity'])} components, the element is {dim}-D"
+        )
     if "angular_velocity" in init and dim != 2:
         raise ctx.error("initial", "angular_velocity (about z) applies to 2-D scenes only")
-    functions = {name: _make_function(ctx, f"functions.{name}", body)
-                 for name, body in _named(ctx, doc, "functions").items()}
+    functions = {
+        name: _make_function(ctx, f"functions.{name}", body)
+        for name, body in _named(ctx, doc, "functions").items()
+    }
     joints = {n: _joint(ctx, n, b, functions, dim) for n, b in _named(ctx, doc, "joints").items()}
     loads = tuple(_load(ctx, n, b, functions, dim) for n, b in _named(ctx, doc, "loads").items())
     probes = tuple(_probe(ctx, n, b, joints, dim) for n, b in _named(ctx, doc, "probes").items())
     return Scene(
-        path=ctx.path, name=head.get("name", ctx.path.stem), description=head["description"],
-        geometry=geometry, element=element, dim=dim, material=material, section=section,
-        force=force, gravity=gravity, velocity=init.get("velocity"),
-        angular_velocity=init.get("angular_velocity"), integrator=integrator, output=output,
-        joints=tuple(joints.values()), loads=loads, probes=probes, raw=doc,
+        path=ctx.path,
+        name=head.get("name", ctx.path.stem),
+        description=head["description"],
+        geometry=geometry,
+        element=element,
+        dim=dim,
+        material=material,
+        section=section,
+        force=force,
+        gravity=gravity,
+        velocity=init.get("velocity"),
+        angular_velocity=init.get("angular_velocity"),
+        integrator=integrator,
+        output=output,
+        joints=tuple(joints.values()),
+        loads=loads,
+        probes=probes,
+        raw=doc,
     )
 
 

@@ -62,8 +62,12 @@ def _strain(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
     element = mesh.element
     full = element.fully_parameterised
     if not full and spec.component != "xx":
-        raise _err(scene, table, f"component '{spec.component}' needs a fully parameterised "
-                   f"element; {element.name} has the axial strain 'xx' only")
+        raise _err(
+            scene,
+            table,
+            f"component '{spec.component}' needs a fully parameterised "
+            f"element; {element.name} has the axial strain 'xx' only",
+        )
     pt = np.array([[x, 0.0, 0.0]])
     size = mesh.sizes[el : el + 1]
     e0 = mesh.element_coordinates()[el : el + 1]

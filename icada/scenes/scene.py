@@ -1,7 +1,8 @@
 """Validated scene objects: what :func:`icada.scenes.load_scene` returns.
 
 Every object is a frozen dataclass; values are already checked (types, ranges, combinations) by
-:mod:`icada.scenes.parse`, and ``__post_init__`` re-checks the invariants that the builder relies on.
+:mod:`icada.scenes.parse`, and ``__post_init__`` re-checks the invariants that the builder relies
+on.
 Node and element indices are 0-based; ``xi ∈ [0, 1]`` is the element-local coordinate x / l.
 """
 
@@ -65,7 +66,8 @@ class Location:
 class TimeFunction:
     """A scalar function of time (or of the load factor in statics).
 
-    ``sine``: ``offset + amplitude · sin(2π · frequency · t + phase)`` (frequency in Hz, phase in rad);
+    ``sine``: ``offset + amplitude · sin(2π · frequency · t + phase)`` (frequency in Hz, phase in
+    rad);
     ``ramp``: piecewise linear through ``(times, values)``, constant outside;
     ``constant``: ``value``.
     """
@@ -87,7 +89,8 @@ class TimeFunction:
             t = np.asarray(self.times, dtype=float)
             if t.size < 1 or t.size != len(self.values) or np.any(np.diff(t) <= 0):
                 raise SceneError(
-                    f"function {self.name}: ramp needs equally long times/values with increasing times"
+                    f"function {self.name}: ramp needs equally long times/values with "
+                    "increasing times"
                 )
 
     def __call__(self, t: float | np.ndarray, order: int = 0) -> float | np.ndarray:

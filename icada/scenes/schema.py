@@ -68,7 +68,13 @@ METHODS = ("hht", "genalpha", "adams", "RK45", "DOP853", "Radau", "BDF", "LSODA"
 JOINT_TYPES = ("clamp", "pin", "prescribed")
 LOAD_TYPES = ("force", "moment", "distributed")
 PROBE_QUANTITIES = (
-    "position", "displacement", "velocity", "strain", "energy", "reaction", "relative_rotation",
+    "position",
+    "displacement",
+    "velocity",
+    "strain",
+    "energy",
+    "reaction",
+    "relative_rotation",
 )
 FUNCTION_TYPES = ("sine", "ramp", "constant")
 #: Tables whose sub-tables are user-named entries.

@@ -13,7 +13,8 @@ curve (per current length). Stationarity of ``∫W dx − F·r(L)`` gives, with 
 * ``θ' = m λ² / EI``,  ``m' = −λ F·n(θ)``,  ``r' = λ t(θ)``,
 
 with ``t = (cos θ, sin θ)``, ``n = dt/dθ``, ``θ(0) = 0`` (clamp) and ``m(L) = 0`` (free end).
-The missing ``m(0)`` is found by bracketed (Brent) shooting on ``m(L) = 0`` with DOP853 at rtol 1e-12.
+The missing ``m(0)`` is found by bracketed (Brent) shooting on ``m(L) = 0`` with DOP853 at
+rtol 1e-12.
 
 ``law="engineering"`` switches to Exudyn's ANCFCable2D law (``N = EA(λ − 1)``, ``m = EI θ'``), whose
 published converged tip for L = 2, k = 3 checks the shooting machinery itself.
@@ -90,8 +91,9 @@ def _rhs(P: float, EA: float | None, EI: float, law: str):
 
 
 def _shoot(L: float, P: float, EA: float | None, EI: float, m0: float, law: str):
-    sol = solve_ivp(_rhs(P, EA, EI, law), (0.0, L), [0.0, 0.0, 0.0, m0], method="DOP853",
-                    rtol=1e-12, atol=1e-14)
+    sol = solve_ivp(
+        _rhs(P, EA, EI, law), (0.0, L), [0.0, 0.0, 0.0, m0], method="DOP853", rtol=1e-12, atol=1e-14
+    )
     return sol.y[:, -1]
 
 
@@ -105,8 +107,9 @@ def _solve(L: float, P: float, EA: float | None, EI: float, law: str) -> Elastic
     return ElasticaSolution(np.array(y[:2]), float(y[2]), float(m0), L)
 
 
-def extensible_elastica(L: float, EA: float, EI: float, P: float,
-                        law: str = "green") -> ElasticaSolution:
+def extensible_elastica(
+    L: float, EA: float, EI: float, P: float, law: str = "green"
+) -> ElasticaSolution:
     """Extensible elastica with the ANCF cable energy (Green axial strain, current curvature).
 
     Parameters

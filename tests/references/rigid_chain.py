@@ -1,7 +1,7 @@
 """Planar chain of N rigid bars joined by pins, first pin driven along x: minimal coordinates.
 
-Bar ``i`` (length ``l``, mass ``m``, centroidal inertia ``J = m (l² + h²)/12`` — the ``h²`` term is the
-rotary inertia of the cross section that the fully parameterised ANCF element carries) has the
+Bar ``i`` (length ``l``, mass ``m``, centroidal inertia ``J = m (l² + h²)/12`` — the ``h²`` term is
+the rotary inertia of the cross section that the fully parameterised ANCF element carries) has the
 absolute angle ``θ_i`` from +x. Joint 0 moves as ``(X(t), 0)``; joint ``j`` is at
 ``p_0 + l Σ_{k<j} u_k`` with ``u = (cos θ, sin θ)``, ``n = (−sin θ, cos θ)``, and the centre of bar
 ``i`` at ``p_0 + l Σ_k C_ik u_k`` with ``C_ik = 1 (k < i), ½ (k = i), 0 (k > i)``.
@@ -90,8 +90,9 @@ class RigidChain:
         f = m * l * (sig * (nk @ field) + l * (CtC * np.sin(th[None, :] - th[:, None])) @ (om**2))
         return np.concatenate([om, np.linalg.solve(self.mass_matrix(th), f)])
 
-    def solve(self, t_eval: np.ndarray, theta0=None, omega0=None, rtol: float = 1e-11,
-              atol: float = 1e-12):
+    def solve(
+        self, t_eval: np.ndarray, theta0=None, omega0=None, rtol: float = 1e-11, atol: float = 1e-12
+    ):
         """Integrate from rest (horizontal bars by default) and return ``(θ, θ̇)`` at ``t_eval``.
 
         Returns
@@ -101,11 +102,18 @@ class RigidChain:
         th0 = np.zeros(self.n) if theta0 is None else np.asarray(theta0, dtype=float)
         om0 = np.zeros(self.n) if omega0 is None else np.asarray(omega0, dtype=float)
         t_eval = np.asarray(t_eval, dtype=float)
-        sol = solve_ivp(self.rhs, (0.0, float(t_eval[-1])), np.concatenate([th0, om0]),
-                        method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol)
+        sol = solve_ivp(
+            self.rhs,
+            (0.0, float(t_eval[-1])),
+            np.concatenate([th0, om0]),
+            method="DOP853",
+            t_eval=t_eval,
+            rtol=rtol,
+            atol=atol,
+        )
         if not sol.success:
             raise RuntimeError(f"RigidChain: integration failed: {sol.message}")
-        return sol.y[: self.n].T, sol.y[self.n:].T
+        return sol.y[: self.n].T, sol.y[self.n :].T
 
     def points(self, t: np.ndarray, theta: np.ndarray, s: float) -> np.ndarray:
         """Position of the point at fraction ``s ∈ [0, 1]`` along the last bar, shape (k, 2)."""
