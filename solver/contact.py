@@ -1,8 +1,9 @@
 """Compliant belt/chain–pulley contact with regularised Coulomb friction (thesis §3.4).
 
 Contact points sit on the belt's inner surface: at Gauss points ``x`` along each element, at the
-surface offset ``y_s`` across the height (``r = S(x, y_s, z) e`` uses the cross-section gradient
-``r_y`` of fully parameterised elements) and at Gauss points ``z`` across the belt width. Each point
+surface offset ``s`` along the thickness axis (local ``y`` or ``z``; ``r = S(x, y, z) e`` uses the
+cross-section gradients of fully parameterised elements) and at Gauss points across the belt width
+(the other section axis). Each point
 carries the reference area ``dA = |R_x| w_x · w_z``. For a point ``p`` and a pulley with centre
 ``c``, unit axis ``a``, radius ``R``, width ``w`` and angular velocity ``ω``:
 
@@ -139,11 +140,15 @@ class BeltContact:
         Pulleys / sprockets / idlers (radius, width, axis, centre motion).
     law : ContactLaw
     surface : float
-        Local ``y`` of the contact surface [m], e.g. ``+h/2`` when ``r_y`` points to the pulleys.
+        Offset of the contact surface along the thickness axis [m], e.g. ``−h/2`` when that
+        gradient points away from the pulleys.
     n_points : int
         Gauss points per element along the axis.
     n_width : int
-        Gauss points across the belt width (3-D); the width is the section's ``width``.
+        Gauss points across the belt width (3-D).
+    thickness_axis : {1, 2}
+        Local axis (y or z) across the thickness; the width runs along the other one (its extent
+        from the section: ``height`` along y, ``width`` along z). Planar meshes: 1.
     """
 
     def __init__(
@@ -154,6 +159,7 @@ class BeltContact:
         surface: float = 0.0,
         n_points: int = 5,
         n_width: int = 1,
+        thickness_axis: int = 1,
     ) -> None:
         el = mesh.element
         self.mesh, self.law = mesh, ContactLaw() if law is None else law
@@ -161,9 +167,14 @@ class BeltContact:
         self.dim = el.dim
         if not self.rotors or not all(isinstance(r, Rotor) for r in self.rotors):
             raise SolverError("BeltContact: rotors must be a non-empty sequence of Rotor")
-        if "r_y" not in el.node_kinds and surface != 0.0:
+        if thickness_axis not in (1, 2) or (self.dim == 2 and thickness_axis != 1):
             raise SolverError(
-                f"BeltContact: {el.name} has no r_y gradient; use surface = 0 and "
+                f"BeltContact: thickness_axis must be 1 or 2 (planar: 1), got {thickness_axis!r}"
+            )
+        grad = ("r_y", "r_z")[thickness_axis - 1]
+        if grad not in el.node_kinds and surface != 0.0:
+            raise SolverError(
+                f"BeltContact: {el.name} has no {grad} gradient; use surface = 0 and "
                 "add the half thickness to the pulley radius"
             )
         if self.dim == 2 and any(abs(r.axis[2]) != 1.0 for r in self.rotors):
@@ -173,12 +184,12 @@ class BeltContact:
                 f"BeltContact: n_points, n_width must be >= 1, got {n_points}, {n_width}"
             )
         self.dof_map = mesh.dof_map  # (n_el, n_coords), cached: the mesh recomputes it per call
-        self._set_points(surface, int(n_points), int(n_width))
+        self._set_points(surface, int(n_points), int(n_width), int(thickness_axis))
 
-    def _set_points(self, surface: float, n_points: int, n_width: int) -> None:
+    def _set_points(self, surface: float, n_points: int, n_width: int, axis: int) -> None:
         mesh, el = self.mesh, self.mesh.element
         sec = el.section
-        width = sec.width if sec.width is not None else 1.0
+        width = (sec.width if axis == 1 else sec.height) or 1.0  # extent across the belt
         xi, wx = gauss_legendre(n_points)  # on [0, 1]
         if self.dim == 3:
             zi, wz = gauss_legendre(n_width)
@@ -188,8 +199,8 @@ class BeltContact:
         l = mesh.sizes
         x = np.zeros((l.size, xi.size * zi.size, 3))
         x[..., 0] = l[:, None] * np.repeat(xi, zi.size)[None]
-        x[..., 1] = surface
-        x[..., 2] = np.tile(zi, xi.size)[None]
+        x[..., axis] = surface
+        x[..., 3 - axis] = np.tile(zi, xi.size)[None]
         self.x = x
         self.S = el.shape(x, l)  # (n_el, n_pts, n_shape)
         e0 = mesh.element_coordinates().reshape(l.size, el.n_shape, el.dim)
@@ -341,13 +352,14 @@ class BeltContact:
         dofs = self.dof_map[ie]  # (m, n_coords)
 
         def block(F):  # Σ_pairs Sᵀ F S on the element's coordinates
-            ke = np.einsum("ms,mij,mt->msitj", S, F[:, :d, :d], S).reshape(len(ie), -1)
+            nn = S.shape[1] * d
+            ke = np.einsum("ms,mij,mt->msitj", S, F[:, :d, :d], S).reshape(len(ie), nn * nn)
             rows = np.repeat(dofs, dofs.shape[1], axis=1).ravel()
             cols = np.tile(dofs, (1, dofs.shape[1])).ravel()
             return sp.coo_matrix((ke.ravel(), (rows, cols)), shape=(nc, nc)).tocsr()
 
         def rows(G):  # per pair G (m, 3) -> (n_pulleys, nc) of Σ G·S
-            ge = np.einsum("ms,mi->msi", S, G[:, :d]).reshape(len(ie), -1)
+            ge = np.einsum("ms,mi->msi", S, G[:, :d]).reshape(len(ie), S.shape[1] * d)
             out = np.zeros((nk, nc))
             np.add.at(out, (np.repeat(ik, dofs.shape[1]), dofs.ravel()), ge.ravel())
             return out

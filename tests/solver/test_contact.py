@@ -30,7 +30,7 @@ def _fd(fun, x0, h):
     return np.array(cols).T
 
 
-def _strip(El, dim, seed=0):
+def _strip(El, dim, seed=0, axis=1):
     """A straight belt strip lying across two pulleys, perturbed, with random velocities."""
     rng = np.random.default_rng(seed)
     el = El(section=Section.rectangle(0.01, 0.004))
@@ -48,9 +48,9 @@ def _strip(El, dim, seed=0):
     return contact, e, ed, np.array([3.0, -2.0])
 
 
-@pytest.mark.parametrize("El, dim", [(Beam3D, 3), (Beam2D, 2)])
-def test_jacobians_match_central_differences(El, dim):
-    contact, e, ed, om = _strip(El, dim)
+@pytest.mark.parametrize("El, dim, axis", [(Beam3D, 3, 1), (Beam3D, 3, 2), (Beam2D, 2, 1)])
+def test_jacobians_match_central_differences(El, dim, axis):
+    contact, e, ed, om = _strip(El, dim, axis=axis)
     t = 0.05
     r = contact.evaluate(t, e, ed, om, jacobian=True)
     assert (r.pressure > 0).sum() >= 10  # both pulleys touch the strip
@@ -109,6 +109,8 @@ def test_friction_regimes():
     )
     r3 = BeltContact(m3, [beside], law).evaluate(0.0, m3.e0, np.zeros(m3.n_coordinates), [0.0])
     assert np.all(r3.pressure == 0)  # |s| = 0.02 > w/2
+    r3 = BeltContact(m3, [beside], law).evaluate(0.0, m3.e0, m3.e0 * 0, [0.0], jacobian=True)
+    assert r3.dQ_de.nnz == 0 and not r3.dtau_de.any()  # no active pair: zero derivatives
 
 
 def _capstan_mesh(R, tail, n_arc, n_tail):

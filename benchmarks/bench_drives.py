@@ -1,0 +1,101 @@
+"""Drive scenes of issue 5: wall time, steps, Newton iterations, slip and tension numbers.
+
+``python benchmarks/bench_drives.py [--scenes t_junction,belt_drive_planar,...] [--t-end T]
+[--json PATH]`` runs the scene files of ``samples/drives`` (default: all, full 2 s) and prints one
+row per scene: wall time, accepted/rejected steps, Newton iterations, tangents, and at the end of
+the run the driver and driven angular velocities, the slip ``1 − ω₂/ω₁``, the span tensions, their
+difference times the radius and the two pulley torques. For the T mechanism: the gap between the
+E = 2e11 run and the rigid-body model (tests/references/t_mechanism.py) at points C and B.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = ("t_junction", "belt_drive_planar", "belt_drive_c1", "belt_drive_c0c1", "chain_drive")
+
+
+def _drive_row(name: str, res) -> dict:
+    p = {k: np.asarray(v) for k, v in res.probes.items()}
+    w1, w2 = float(p["driving_omega"][-1, 0]), float(p["driven_omega"][-1, 0])
+    tight, slack = float(p["tight_tension"][-1, 0]), float(p["slack_tension"][-1, 0])
+    strains = p["strains"][-1]
+    jumps = np.abs(np.roll(strains[:, 0], -1, axis=0) - strains[:, -1]).max(axis=0)
+    return {
+        "omega_driving": w1,
+        "omega_driven": w2,
+        "slip": 1.0 - w2 / w1 if w1 else float("nan"),
+        "T_tight": tight,
+        "T_slack": slack,
+        "dT_R": (tight - slack) * 0.058 * (1 + 0.004 / 2 / 0.058),
+        "torque_driving": float(p["driving_torque"][-1, 0]),
+        "torque_driven": float(p["driven_torque"][-1, 0]),
+        "jump_exx": float(jumps[0]),
+        "jump_eyy": float(jumps[1]),
+        "jump_ezz": float(jumps[2]),
+        "jump_exz": float(jumps[3]),
+        "jump_area": float(jumps[4]),
+    }
+
+
+def _mechanism_row(res, overrides) -> dict:
+    sys.path.insert(0, str(ROOT))
+    from tests.references.t_mechanism import point_trajectories
+
+    ref = point_trajectories(res.t)
+    return {
+        f"gap_{k}": float(np.linalg.norm(res.probes[k] - ref[k], axis=1).max())
+        for k in ("point_c", "point_b")
+    } | {"E": overrides.get("material.E", 2e8)}
+
+
+def run(names, t_end: float | None) -> list[dict]:
+    """Run the scenes and return one dict per scene."""
+    from icada.scenes.drives import run_drive_scene
+
+    rows = []
+    for name in names:
+        overrides = {} if t_end is None else {"output.t_end": t_end}
+        if name == "t_junction":
+            overrides["material.E"] = 2e11  # the rigid-body check
+        res = run_drive_scene(ROOT / "samples" / "drives" / f"{name}.toml", overrides=overrides)
+        row = {
+            "scene": name,
+            "success": res.success,
+            "t_end": float(res.t[-1]),
+            **{
+                k: res.counters[k] for k in ("wall_time", "steps", "n_rejected", "n_newton", "njev")
+            },
+        }
+        row |= _mechanism_row(res, overrides) if name == "t_junction" else _drive_row(name, res)
+        rows.append(row)
+        print(
+            " ".join(
+                f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()
+            ),
+            flush=True,
+        )
+    return rows
+
+
+def main(argv=None) -> int:
+    """Command line entry."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", default=",".join(SCENES))
+    ap.add_argument("--t-end", type=float, default=None, help="shorten the runs [s]")
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args(argv)
+    rows = run([s for s in args.scenes.split(",") if s], args.t_end)
+    if args.json is not None:
+        args.json.write_text(json.dumps(rows, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,173 @@
+"""Drive scenes (issue 5): the §2.6.2 T mechanism against an independent rigid-body model, CAD →
+converter → drive meshes, and shortened belt/chain drive runs checked for the physics statements
+of thesis §3.4 (slip, tension difference vs torque, strain continuity at element interfaces)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from icada.errors import SceneError
+from icada.scenes.drives import (
+    DriveSpec,
+    build_drive,
+    drive_mesh,
+    mesh_from_cad,
+    strain_profile,
+    t_mechanism_model,
+)
+from solver.simulate import simulate
+from tests.references.t_mechanism import point_trajectories
+
+SAMPLES = Path(__file__).resolve().parents[1] / "samples" / "drives"
+
+
+@pytest.fixture(scope="module")
+def t_reference():
+    ts = np.linspace(0.0, 1.0, 11)
+    return ts, point_trajectories(ts)
+
+
+def _run_t(E, ts):
+    model, probes = t_mechanism_model(SAMPLES / "t_mechanism.json", E=E)
+    res = simulate(
+        model,
+        (0.0, ts[-1]),
+        model.mesh.q0,
+        None,
+        method="hht",
+        h=1e-3,
+        output_times=ts,
+        probes=probes,
+    )
+    assert res.success, res.message
+    return res
+
+
+def test_stiff_t_mechanism_agrees_with_rigid_body_model(t_reference):
+    """E = 2e11: the one-mesh ANCF mechanism (4 pins + ground pin eliminated linearly, rigid T
+    junction) follows the minimal-coordinate rigid model within 0.5 mm over 1 s of ~2 m motion."""
+    ts, ref = t_reference
+    res = _run_t(2e11, ts)
+    assert res.t.size == ts.size
+    for name in ("point_c", "point_b"):
+        err = np.linalg.norm(res.probes[name] - ref[name], axis=1)
+        assert err.max() < 5e-4
+    assert np.linalg.norm(ref["point_b"][-1] - ref["point_b"][0]) > 1.5  # large motion
+
+
+def test_flexible_t_mechanism_departs_from_rigid_model(t_reference):
+    """E = 2e8 (the thesis's flexible case): the deformation is visible (> 2 cm at point B)."""
+    ts, ref = t_reference
+    res = _run_t(2e8, ts)
+    assert np.linalg.norm(res.probes["point_b"] - ref["point_b"], axis=1).max() > 0.02
+
+
+def test_t_mechanism_cad_layout_is_checked(tmp_path):
+    with pytest.raises(SceneError, match="T mechanism layout"):
+        t_mechanism_model(SAMPLES / "belt.json")
+
+
+@pytest.mark.parametrize(
+    "joint_model, name, span",
+    [("c1", "belt", 0.12), ("c0c1", "belt", 0.12), ("chain", "chain", 0.128)],
+)
+@pytest.mark.parametrize("fmt", ["json", "step"])
+def test_cad_files_convert_to_the_drive_meshes(joint_model, name, span, fmt):
+    spec = DriveSpec(joint_model=joint_model, span=span)
+    a, b = mesh_from_cad(spec, SAMPLES / f"{name}.{fmt}"), drive_mesh(spec)
+    assert a.n_elements == 20 and a.n_dof == b.n_dof
+    np.testing.assert_allclose(a.nodes, b.nodes, atol=1e-9)
+    np.testing.assert_allclose(a.sizes, b.sizes, atol=1e-9)
+    n_dof = {"c1": 20 * 12, "c0c1": 20 * 18, "chain": 20 * 18}[joint_model]  # shared r, r_y
+    assert a.n_dof == n_dof
+
+
+def test_chain_links_are_not_smooth_at_rest():
+    mesh = drive_mesh(DriveSpec(joint_model="chain", span=0.128))
+    n = mesh.n_elements
+    rx = mesh.nodes[:, 1]
+    jump = np.linalg.norm(rx[n + np.arange(n)] - rx[(np.arange(n) + 1) % n], axis=1)
+    assert np.count_nonzero(jump > 0.1) >= 10  # the links turn at the joints on the pulleys
+
+
+def _short(**kw) -> DriveSpec:
+    """Compressed time scales: pretension over 20 ms, ω ramp 20–60 ms to 20 rad/s, torque
+    −0.2 N·m, so a CI run covers pretension, ramp and a short steady phase. The driven pulley's
+    inertia is cut to 1e-4 kg·m² so that its torsional mode on the belt spans (≈ √(2 EA R²/(L J))
+    ≈ 300 rad/s) is fast against the run."""
+    base = dict(
+        ramp_time=0.02, omega=(0.02, 0.06, 20.0), torque=(0.02, 0.06, -0.2), inertia_driven=1e-4
+    )
+    base.update(kw)
+    return DriveSpec(**base)
+
+
+@pytest.fixture(scope="module")
+def planar_run():
+    b = build_drive(_short(dim=2, joint_model="c1"))
+    ts = np.linspace(0.0, 0.1, 11)
+    probes = {k: v for k, v in b.probes.items() if k != "strains"}
+    res = simulate(
+        b.system, (0.0, 0.1), b.q0, b.v0, method="hht", h=5e-4, output_times=ts, probes=probes
+    )
+    assert res.success, res.message
+    return b, res
+
+
+def test_planar_drive_follows_with_small_slip(planar_run):
+    b, res = planar_run
+    w1, w2 = res.probes["driving_omega"][:, 0], res.probes["driven_omega"][:, 0]
+    assert w1[-1] == pytest.approx(20.0)
+    late = res.t >= 0.08
+    assert abs(1.0 - np.mean(w2[late]) / np.mean(w1[late])) < 0.03  # creep slip only
+    tight, slack = res.probes["tight_tension"][:, 0], res.probes["slack_tension"][:, 0]
+    assert np.all(tight[late] > 10.0) and np.all(slack[late] > 0.0)  # pretensioned, no slack span
+
+
+def test_planar_tension_difference_is_torque_over_radius(planar_run):
+    """(T_tight − T_slack) R is the torque the spans transmit: the mean of the torque the driver
+    applies and the torque the driven pulley receives (they differ by the belt's bending
+    hysteresis at the two wraps, shared between them). The driven torque balances the
+    resistance moment."""
+    b, res = planar_run
+    late = res.t >= 0.08
+    dT = res.probes["tight_tension"][late, 0] - res.probes["slack_tension"][late, 0]
+    tau_in = res.probes["driving_torque"][late, 0]
+    tau_out = res.probes["driven_torque"][late, 0]
+    assert np.all(tau_in > tau_out) and np.all(tau_out > 0)  # losses, not gains
+    np.testing.assert_allclose(dT * b.spec.centre_radius, 0.5 * (tau_in + tau_out), rtol=0.1)
+    assert np.mean(tau_out) == pytest.approx(0.2, rel=0.15)
+
+
+def _pretensioned_3d(joint_model, span):
+    spec = _short(joint_model=joint_model, span=span, ramp_time=0.01)
+    b = build_drive(spec)
+    res = simulate(
+        b.system, (0.0, 0.012), b.q0, b.v0, method="hht", h=5e-4, output_times=[0.0, 0.012]
+    )
+    assert res.success, res.message
+    return strain_profile(b, res.t[-1], res.q[-1])
+
+
+def _jumps(prof):
+    """|value at the start of element k+1 − value at the end of element k| per component."""
+    return np.abs(np.roll(prof[:, 0], -1, axis=0) - prof[:, -1]).max(axis=0)
+
+
+@pytest.mark.parametrize("joint_model, span", [("c1", 0.12), ("c0c1", 0.12), ("chain", 0.128)])
+def test_strain_continuity_at_element_interfaces(joint_model, span):
+    """C¹ belt: ε_xx, ε_yy, ε_zz, ε_xz and the area ratio continuous at every node; C⁰/C¹ belt and
+    chain: only ε_yy (r_y shared) — the others jump by much more than round-off."""
+    prof = _pretensioned_3d(joint_model, span)
+    scale = np.abs(prof[..., :4]).max(axis=(0, 1))
+    jumps = _jumps(prof)
+    assert scale[0] > 1e-3  # the belt is stretched
+    if joint_model == "c1":
+        assert np.all(jumps[:4] <= 1e-9 * (1 + scale)) and jumps[4] < 1e-9
+    else:
+        assert jumps[1] <= 1e-9 * (1 + scale[1])
+        assert jumps[0] > 1e-3 * scale[0] and jumps[2] > 1e-3 * scale[2]
+        assert jumps[4] > 1e-6  # the Nanson area ratio jumps too
