@@ -26,10 +26,10 @@ independent of ``h``).
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike
+from scipy.linalg import lapack
 
 from solver.errors import DivergenceError, SolverError
 from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extraneous
@@ -97,6 +97,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         self._lu = None  # (h, solve) of the last Newton matrix
         self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
         self._M_dense = system.M.toarray() if self._dense else None
+        # M a in the residual: dense matvec below the limit (≈1.5 µs vs ≈8 µs sparse for n = 66)
+        self._M_apply = self._M_dense if self._dense else system.M
         self.a, self.lam, self._G = self._initial_acceleration()
 
     def _check_initial_constraints(self) -> None:
@@ -143,10 +145,13 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         sys_, am, af, m = self.system, self.alpha_m, self.alpha_f, self.system.n_constraints
         q, v = self._state(h, a)
         Q = sys_.forces(t_new, q, v)
-        check_finite(t_new, forces=Q, q=q, v=v)
+        # q and v are affine in a, which is finite (checked after every Newton update), so one
+        # check of Q (whose sum is non-finite iff an entry is) suffices here.
+        if not np.isfinite(Q.sum()):
+            check_finite(t_new, forces=Q, q=q, v=v)
         Phi_q = sys_.constraint_jacobian(t_new, q) if m else None
         G = (Phi_q.T @ lam - Q) if m else -Q
-        Ma = sys_.M @ a
+        Ma = self._M_apply @ a
         r1 = (1.0 - am) * Ma + base + (1.0 - af) * G
         self._res_scale = max(np.abs(Ma).max(), np.abs(Q).max(), np.abs(self._G).max())
         ok = np.abs(r1).max() <= self.newton_tol * self._res_scale
@@ -157,9 +162,9 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         return q, v, G, Phi_q, r1, Phi, ok
 
     def _advance(self, h, t_new):
-        n, bh2 = self.system.n, self.beta * h * h
+        n, bh2, m = self.system.n, self.beta * h * h, self.system.n_constraints
         a, lam = self.a.copy(), self.lam.copy()
-        base = self.system.M @ (self.alpha_m * self.a) + self.alpha_f * self._G  # old values
+        base = self._M_apply @ (self.alpha_m * self.a) + self.alpha_f * self._G  # old values
         dq_small, norm_old = False, np.inf
         for it in range(self.newton_max_iter + 1):
             q, v, G, Phi_q, r1, Phi, ok = self._residual(h, t_new, a, lam, base)
@@ -173,9 +178,10 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             if self.newton == "full" or self._lu is None or self._lu[0] != h or norm > norm_old / 2:
                 self._lu = (h, self._factor(t_new, h, q, v, lam, Phi_q))
             norm_old = norm
-            dx = self._lu[1](np.concatenate([r1, Phi / bh2]))
+            dx = self._lu[1](np.concatenate([r1, Phi / bh2]) if m else r1)
             self.n_newton += 1
-            check_finite(t_new, **{"Newton update": dx})
+            if not np.isfinite(dx.sum()):
+                check_finite(t_new, **{"Newton update": dx})
             a -= dx[:n]
             lam -= dx[n:]
             dq_small = bh2 * np.abs(dx[:n]).max() <= _ROUNDOFF_STEPS * np.finfo(float).eps * max(
@@ -195,16 +201,22 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         bh2 = self.beta * h * h
         self.nlu += 1
         if self._dense:
-            S = (1.0 - self.alpha_m) * self._M_dense + (1.0 - af) * (
-                self.gamma * h * _dense(C) + bh2 * _dense(K)
-            )
+            S = _dense(K)
+            S *= (1.0 - af) * bh2
+            S += (1.0 - self.alpha_m) * self._M_dense
+            if not (sp.issparse(C) and C.nnz == 0):  # undamped models return an empty C
+                S += ((1.0 - af) * self.gamma * h) * _dense(C)
             if Phi_q is not None:
                 if H is not None:
                     S += (1.0 - af) * bh2 * _dense(H)
                 P = _dense(Phi_q)
                 S = np.block([[S, (1.0 - af) * P.T], [P, np.zeros((P.shape[0], P.shape[0]))]])
-            lu = scipy.linalg.lu_factor(S, check_finite=False)
-            return lambda rhs: scipy.linalg.lu_solve(lu, rhs, check_finite=False)
+            # LAPACK getrf/getrs directly: scipy's lu_factor/lu_solve wrappers cost ≈25 µs per
+            # call on top of ≈20 µs of arithmetic for n = 66.
+            lu, piv, info = lapack.dgetrf(S, overwrite_a=True)
+            if info > 0:
+                raise DivergenceError(f"divergence at t = {t:.9g}: singular Newton matrix")
+            return lambda rhs: lapack.dgetrs(lu, piv, rhs)[0]
         S = (1.0 - self.alpha_m) * sys_.M + (1.0 - af) * (self.gamma * h * C + bh2 * K)
         if Phi_q is not None:
             if H is not None:
@@ -217,7 +229,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
 
 
 def _dense(A) -> np.ndarray:
-    return A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
+    """A float copy of ``A`` as a dense array (callers modify it in place)."""
+    return A.toarray().astype(float, copy=False) if sp.issparse(A) else np.array(A, dtype=float)
 
 
 class HHT(GeneralizedAlphaBase):
