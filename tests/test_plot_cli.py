@@ -91,3 +91,54 @@ def test_two_files_need_a_line_plot(files, capsys):
     run = str(files / "run.h5")
     assert main(["plot", run, run, "-o", str(files / "two.png")]) == 2
     assert "pictures take one file, got 2" in capsys.readouterr().err
+
+
+SHAKE = """
+[geometry]
+type = "straight"
+length = 1.0
+n_elements = 2
+[element]
+type = "cable2d"
+[material]
+E = 2e7
+rho = 1000.0
+[section]
+width = 0.01
+height = 0.01
+[force]
+model = "cable_eb"
+[functions.shake]
+type = "sine"
+amplitude = 0.05
+frequency = 2.0
+[joints.base]
+type = "prescribed"
+at = "start"
+x = "shake"
+y = 0.0
+[integrator]
+method = "hht"
+step = 0.01
+[output]
+t_end = 0.2
+n_outputs = 5
+[probes.base]
+quantity = "position"
+at = "start"
+"""
+
+
+def test_simulated_base_excitation_is_drawn_where_the_probe_saw_it(tmp_path, capsys):
+    """icada simulate records q (without the prescribed base) and a position probe of the base;
+    the reader's e(t) = B q + b(t) must put the base where the probe recorded it."""
+    from icada.viz import load_run
+
+    (tmp_path / "shake.toml").write_text(SHAKE)
+    assert main(["simulate", str(tmp_path / "shake.toml"), "-o", str(tmp_path / "r.h5"),
+                 "--quiet"]) == 0
+    run = load_run(tmp_path / "r.h5")
+    t, base = run.probe("base")
+    assert run.notes == () and np.ptp(base[:, 0]) > 0.04  # the base really moves
+    assert np.allclose(run.e[:, :2], base, atol=1e-12)
+    assert np.allclose(base[:, 0], 0.05 * np.sin(4 * np.pi * t), atol=1e-12)
