@@ -21,6 +21,7 @@ from icada.conversion.joints import JOINT_MODELS, joint_kind, needs_rigid
 from icada.conversion.segments import segments
 from icada.errors import ConversionError
 from icada.geometry.curve import BSplineCurve
+from icada.geometry.model import CadModel
 from icada.tolerances import ANGLE_TOL_DEG, EXACT_TOL, JUNCTION_TOL, POINT_TOL
 
 __all__ = ["CURVE_ELEMENTS", "Conversion", "ELEMENT_CHOICES", "convert"]
@@ -68,6 +69,17 @@ class Conversion:
     metres_per_unit: float = 1.0
     reduced: bool = False
     info: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.element not in CURVE_ELEMENTS + ("plate", "cubiclinear"):
+            raise ConversionError(f"Conversion: unknown element {self.element!r}")
+        if not (self.geometry_error >= 0 and self.error_bound >= 0):
+            raise ConversionError("Conversion: geometry error and bound must be >= 0")
+        if self.map_e is not None and self.map_e.shape[0] != self.mesh.n_coordinates:
+            raise ConversionError(
+                f"Conversion: map_e has {self.map_e.shape[0]} rows for "
+                f"{self.mesh.n_coordinates} mesh coordinates"
+            )
 
     @property
     def map_q(self) -> sp.csr_matrix | None:
@@ -213,14 +225,14 @@ def _junction_records(groups, meshes, index, model):
 
 # ------------------------------------------------------------------------------------ main
 def convert(
-    model,
+    model: CadModel,
     element: str = "auto",
     tol: float | None = None,
     kinks: str = "structural",
     junctions: str = "structural",
     relax_c2: bool = False,
-    section=None,
-    axis: tuple = (),
+    section: Any = None,
+    axis: tuple[float, ...] = (),
     thickness: float = 1.0,
 ) -> Conversion:
     """Convert the curves of a CAD model to one ANCF mesh.

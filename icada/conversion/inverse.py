@@ -10,6 +10,8 @@ because the chain lies in the spline space whenever ``e`` satisfies the mesh con
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -19,6 +21,10 @@ from icada.errors import ConversionError
 from icada.geometry import basis as bs
 from icada.geometry.curve import BSplineCurve
 from icada.geometry.model import CadModel, Entity
+from icada.geometry.surface import BSplineSurface
+
+if TYPE_CHECKING:
+    from icada.conversion.build import Conversion
 
 __all__ = ["to_bspline_surface", "to_bsplines", "to_cad_model"]
 
@@ -91,7 +97,7 @@ def _fit(knots: FloatArray, breaks: FloatArray, bez: FloatArray, label: str) -> 
     return cps
 
 
-def to_bsplines(conv, e: FloatArray | None = None) -> tuple[BSplineCurve, ...]:
+def to_bsplines(conv: Conversion, e: FloatArray | None = None) -> tuple[BSplineCurve, ...]:
     """Exact cubic B-spline of every entity of a converted mesh, in the model's length unit.
 
     Parameters
@@ -132,7 +138,7 @@ def to_bsplines(conv, e: FloatArray | None = None) -> tuple[BSplineCurve, ...]:
     return tuple(out)
 
 
-def to_cad_model(conv, e: FloatArray | None = None) -> CadModel:
+def to_cad_model(conv: Conversion, e: FloatArray | None = None) -> CadModel:
     """A :class:`CadModel` of :func:`to_bsplines` in the source model's length unit, ready for
     ``icada.io.write_json`` / ``write_step`` / ``write_3dm``."""
     curves = to_bsplines(conv, e)
@@ -163,7 +169,7 @@ def _direction_knots(breaks: FloatArray, crease: FloatArray) -> tuple[FloatArray
     )
 
 
-def to_bspline_surface(conv, e: FloatArray | None = None):
+def to_bspline_surface(conv: Conversion, e: FloatArray | None = None) -> BSplineSurface:
     """Exact bicubic B-spline surface of a converted plate mesh (model units).
 
     Interior knot lines come back with multiplicity 2 (shared nodes) or 3 (creases).
@@ -174,8 +180,6 @@ def to_bspline_surface(conv, e: FloatArray | None = None):
         The mesh is not a plate (the reduced beam3d strip of thesis §3.2 lacks x²y, x³y and
         cubiclinear strips are not handled), or ``e`` has the wrong size.
     """
-    from icada.geometry.surface import BSplineSurface
-
     mesh = conv.mesh
     parts = conv.info.get("surface")
     if parts is None or mesh.element.name != "plate":

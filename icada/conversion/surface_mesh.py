@@ -2,17 +2,24 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import scipy.sparse as sp
 
 from icada.conversion.surfaces import surface_parts
 from icada.errors import ConversionError
+from icada.geometry.model import CadModel
+from icada.geometry.surface import BSplineSurface
 from icada.tolerances import EXACT_TOL
+
+if TYPE_CHECKING:
+    from icada.conversion.build import Conversion
 
 __all__ = ["convert_surface", "surface_kind"]
 
 
-def surface_kind(surface) -> str:
+def surface_kind(surface: BSplineSurface) -> str:
     """``"strip"`` for degree (p, 1) with one span in v, else ``"plate"``."""
     return "strip" if surface.degree[1] == 1 and surface.control_points.shape[1] == 2 else "plate"
 
@@ -70,7 +77,7 @@ def _nodes_for(el_name: str, nodes: np.ndarray) -> np.ndarray:
     return np.stack([r, rx, ry, rz], axis=1)
 
 
-def convert_surface(model, element: str, kinks: str, thickness: float):
+def convert_surface(model: CadModel, element: str, kinks: str, thickness: float) -> Conversion:
     """Convert the single surface entity of ``model`` (see :func:`icada.conversion.convert`)."""
     from icada.conversion.build import Conversion
     from solver.constraints import Joint

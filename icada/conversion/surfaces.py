@@ -13,6 +13,8 @@ tangent-plane jump) along constant u keeps r and r_y continuous (the belt joint 
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
@@ -26,11 +28,48 @@ __all__ = ["SurfaceParts", "strip_condition", "surface_parts"]
 FloatArray = NDArray[np.float64]
 
 
+@dataclass(frozen=True, eq=False)
 class SurfaceParts:
-    """Nodes, connectivity, sizes, joint pairs and maps of one surface entity (plain container)."""
+    """ANCF data of one surface entity.
 
-    def __init__(self, **kw) -> None:
-        self.__dict__.update(kw)
+    Attributes
+    ----------
+    nodes : (n_nodes, 4, 3) float
+        Kinds (r, r_x, r_y, r_xy) in metres (strips: centre line and cross vector).
+    conn : (n_el, 4) int (plates, corners A B C D) or (n_el, 2) int (strips)
+    sizes : (n_el, 2) float (a, b) or (n_el,) float (l), metres
+    pairs : list of (node_i, node_j, u)
+        Node copies across creases at constant u.
+    scalar : csr_matrix (n_nodes·4, n_cp)
+        Control points (model order, flattened net) -> nodal vectors, per component.
+    flags : list of str
+    breaks : (u breaks, v breaks)
+    scales : (c_u, c_v or the strip width)
+    width : float or None
+        Strip width w (metres).
+    reduced : bool
+        The strip condition holds (beam3d represents the strip exactly).
+    d_bez : (nseg, 4, 3) float or None
+        Bézier points of the strip's cross vector r_y(u).
+    """
+
+    nodes: FloatArray
+    conn: NDArray[np.int_]
+    sizes: FloatArray
+    pairs: list
+    scalar: sp.csr_matrix
+    flags: list
+    breaks: tuple
+    scales: tuple
+    width: float | None = None
+    reduced: bool = False
+    d_bez: FloatArray | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.nodes.ndim != 3 or self.nodes.shape[1:] != (4, 3):
+            raise ConversionError(f"SurfaceParts: nodes must be (n, 4, 3), got {self.nodes.shape}")
+        if self.conn.shape[0] != np.asarray(self.sizes).shape[0]:
+            raise ConversionError("SurfaceParts: one size per element expected")
 
 
 def _direction(surface, k: int, net_axis_first: FloatArray):
