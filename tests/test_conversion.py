@@ -355,3 +355,20 @@ def test_long_c2_chain_constraints_stay_accurate():
     assert mesh.constraints.residual(mesh.e0) < 1e-10 * np.abs(mesh.e0).max()
     np.testing.assert_allclose(conv.map_q @ c.control_points.ravel(), mesh.q0, atol=1e-12)
     assert np.linalg.cond(conv.map_q.toarray()) < 1e4 * n
+
+
+def test_beam_cross_section_gradients():
+    conv = convert(model(wiggly(2)), element="beam2d", kinks="pin")
+    nodes = conv.mesh.nodes  # (r, r_x, r_y)
+    t = nodes[:, 1] / np.linalg.norm(nodes[:, 1], axis=1, keepdims=True)
+    np.testing.assert_allclose(nodes[:, 2], np.column_stack([-t[:, 1], t[:, 0]]), atol=1e-15)
+    # a planar curve in space: the rotation-minimising frame keeps r_z on the plane normal
+    planar = wiggly(2)
+    rot = rotation(3)
+    pts = np.column_stack([planar.control_points, np.zeros(N_CP)]) @ rot.T
+    conv = convert(model(BSplineCurve(3, KNOTS, pts)), element="beam3d", kinks="pin")
+    nodes = conv.mesh.nodes
+    normal = rot[:, 2]
+    assert np.abs(np.abs(nodes[:, 3] @ normal) - 1).max() < 1e-12
+    np.testing.assert_allclose(np.linalg.norm(nodes[:, 2], axis=1), 1.0, atol=1e-14)
+    assert np.abs(np.einsum("nd,nd->n", nodes[:, 2], nodes[:, 1])).max() < 1e-12

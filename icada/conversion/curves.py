@@ -60,6 +60,15 @@ class EntityMesh:
     rows: sp.csr_matrix | None = field(default=None, repr=False)
     segments: CubicSegments | None = field(default=None, repr=False)
 
+    def __post_init__(self) -> None:
+        n = self.r.shape[0]
+        if self.rx.shape != self.r.shape or self.conn.ndim != 2 or self.conn.shape[1] != 2:
+            raise ConversionError(f"entity {self.id}: inconsistent node/connectivity shapes")
+        if self.sizes.shape != (self.conn.shape[0],) or np.any(self.sizes <= 0):
+            raise ConversionError(f"entity {self.id}: one positive size per element expected")
+        if self.conn.size and (self.conn.min() < 0 or self.conn.max() >= n):
+            raise ConversionError(f"entity {self.id}: connectivity refers to missing nodes")
+
     @property
     def n_nodes(self) -> int:
         """Number of nodes of this entity."""
