@@ -215,3 +215,28 @@ def test_rigid_motion_gives_zero_elastic_force(name):
     scale = np.abs(el.forces(stretched)).max()
     assert np.abs(el.forces(ee)).max() < 1e-9 * scale
     assert abs(el.energy(ee).sum()) < 1e-12 * abs(el.energy(stretched).sum())
+
+
+def test_flexible_chain_strains_decrease_along_the_chain_with_poisson_contraction():
+    # thesis §2.6.1 (Figs. 15-16): ε_xx largest in the first links, which carry the most weight;
+    # plane-stress uniaxial tension gives ε_yy ≈ −ν ε_xx with ν = 0.3 (small strains)
+    b, r = _run("eight_link_chain", **{"output.t_end": 0.2})
+    assert b.mesh.n_dof == 80
+    exx1, exx8 = r.probes["strain_link1"][1:, 0], r.probes["strain_link8"][1:, 0]
+    eyy1 = r.probes["strain_yy_link1"][1:, 0]
+    assert np.all(exx1 > 5 * exx8) and np.all(exx8 > 0)
+    # after the first transient (t < 0.05 s: thickness vibration) measured −0.302 ... −0.312
+    late = r.t[1:] >= 0.05
+    assert eyy1[late] / exx1[late] == pytest.approx(-0.3, abs=0.015)
+
+
+def test_spatial_cable_reproduces_the_planar_cantilever():
+    over = {"geometry.n_elements": 8}
+    _, r2 = _run("cantilever_elastica", **over)
+    b3, r3 = _run(
+        "cantilever_elastica",
+        **over,
+        **{"element.type": "cable3d", "loads.tip.value": [0.0, -5 * EI / L**2, 0.0]},
+    )
+    assert b3.mesh.n_dof == 8 * 6 + 6 - 5  # clamp: r (3) and r_x,y, r_x,z
+    assert _at(r3, "tip", 1.0) == pytest.approx([*_at(r2, "tip", 1.0), 0.0], abs=1e-9 * L)
