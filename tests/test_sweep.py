@@ -23,7 +23,7 @@ import pytest
 
 from icada.cli import main
 from icada.sweep import SweepError, design, parse_vary, plan, read_table, run_id, run_study, sweep
-from icada.sweep.runner import output_columns, parse_outputs
+from icada.sweep.runner import output_columns, parse_outputs, summarise
 from icada.sweep.study import completed, resolved_document
 from icada.sweep.table import make_table, write_table
 
@@ -186,6 +186,26 @@ def test_table_round_trips_through_csv_and_hdf5(tmp_path):
     assert [float(r["tip.1.end"]) for r in rows[:1]] == [-0.0125]
     assert rows[3]["error"] == bad["error"] and rows[1]["status"] == "pending"
     assert [r["id"] for r in rows] == [r.id for r in study.runs]
+
+
+def test_summary_of_a_diverged_run_file(tmp_path):
+    """A file closed as failed (what simulate does on divergence): failed row, NaN outputs."""
+    from solver.results import ResultWriter
+
+    path = tmp_path / "run.h5"
+    w = ResultWriter(path)
+    w.open(3, {"tip": (2,)})
+    for t in (0.0, 0.1, 0.2):
+        w.append(t, np.zeros(3), np.zeros(3), {"tip": np.array([1.0, -t])})
+    w.close("failed: divergence at t = 0.25: non-finite forces\n(Newton)", {"steps": 7,
+                                                                             "wall_time": 0.5})
+    row = summarise(path, ["tip"], parse_outputs(["end"]))
+    assert row["status"] == "failed" and row["error"] == ("divergence at t = 0.25: non-finite "
+                                                          "forces (Newton)")
+    assert (row["steps"], row["wall_time"], row["t_reached"]) == (7, 0.5, 0.2)
+    assert set(row["outputs"]) == {"tip.0.end", "tip.1.end"}
+    assert all(np.isnan(v) for v in row["outputs"].values())
+    assert not completed(path, "0" * 16)
 
 
 # --------------------------------------------------------------------------- real studies (Dask)

@@ -30,7 +30,9 @@ def add_parser(subparsers) -> None:
     design.add_argument("--zip", dest="mode", action="store_const", const="zip",
                         help="the i-th values of every key together (equal lengths)")
     design.add_argument("--samples", type=int, metavar="N",
-                        help="N Latin-hypercube points over the ranges (START:STOP, log:START:STOP)")
+                        help="N Latin-hypercube points over START:STOP / log:START:STOP ranges")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="fixed",
+                   help="set a scene key in every run, e.g. output.t_end=0.2 (repeatable)")
     p.add_argument("--seed", type=int, default=0, help="seed of --samples (default 0)")
     p.add_argument(
         "--output", action="append", metavar="[PROBE[.J]:]STAT",
@@ -62,14 +64,19 @@ def _json_value(v):
 def run(args: argparse.Namespace) -> int:
     """Plan and run the study, print a summary (or JSON); returns 0, or 1 if any run failed."""
     from icada.sweep.api import run_study
+    from icada.sweep.params import SweepError, parse_vary
     from icada.sweep.study import plan
     from icada.sweep.table import TABLE_CSV
 
     mode = "samples" if args.samples is not None else (args.mode or "grid")
-    study = plan(args.scene, args.vary, mode, args.samples, args.seed, args.study_dir)
+    fixed = {}
+    for text in args.fixed:
+        p = parse_vary(text)
+        if len(p.values) != 1:
+            raise SweepError(f"--set {text!r}: give exactly one value")
+        fixed[p.key] = p.values[0]
+    study = plan(args.scene, args.vary, mode, args.samples, args.seed, args.study_dir, fixed)
     if args.workers is not None and args.workers < 1:
-        from icada.sweep.params import SweepError
-
         raise SweepError(f"--workers must be >= 1, got {args.workers}")
     table, prog = run_study(study, tuple(args.output or ("end",)), args.scheduler, args.workers,
                             None if args.json else _print_progress)

@@ -1,4 +1,4 @@
-"""``sweep(scene, vary, ...)``: plan a study, skip the finished runs, run the rest, write the table."""
+"""``sweep(scene, vary, ...)``: plan a study, skip finished runs, run the rest, write the table."""
 
 from __future__ import annotations
 
@@ -8,7 +8,6 @@ import os
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +22,10 @@ __all__ = ["Progress", "run_study", "sweep"]
 _TABLE_INTERVAL = 1.0
 #: Seconds to wait for a remote scheduler to answer.
 _CONNECT_TIMEOUT = 20.0
+#: glibc trim threshold for our local workers. Dask's nanny sets 64 KiB so that workers give memory
+#: back to the OS, but the integrators allocate many short-lived arrays per step and with 64 KiB
+#: freeing them keeps trimming the heap: runs measured ~1.5x slower than in the parent process.
+_LOCAL_WORKER_ENV = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": 128 * 2**20}
 
 
 @dataclass(frozen=True)
@@ -64,6 +67,20 @@ class Progress:
 
 
 @contextlib.contextmanager
+def _local_cluster(n: int) -> Iterator:
+    """``n`` single-threaded worker processes on loopback (the solver is numpy-bound and holds
+    the GIL, so threads would not run in parallel)."""
+    import dask.config
+    from distributed import LocalCluster
+
+    with dask.config.set(_LOCAL_WORKER_ENV), LocalCluster(
+        n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None, silence_logs=logging.ERROR,
+    ) as cluster:
+        yield cluster
+
+
+@contextlib.contextmanager
 def _client(scheduler, n_workers: int | None, n_tasks: int) -> Iterator:
     """A Dask client for ``scheduler`` (None for ``"serial"``), closed afterwards if ours."""
     if scheduler == "serial":
@@ -72,14 +89,11 @@ def _client(scheduler, n_workers: int | None, n_tasks: int) -> Iterator:
     if not isinstance(scheduler, str):  # a distributed.Client the caller manages
         yield scheduler
         return
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler == "local":
         n = max(1, min(n_workers or os.cpu_count() or 1, n_tasks))
-        # One single-threaded process per core: the solver is numpy-bound and holds the GIL.
-        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
-                Client(cluster) as client:
+        with _local_cluster(n) as cluster, Client(cluster) as client:
             yield client
         return
     try:
@@ -171,7 +185,8 @@ def run_study(study: Study, outputs=("end",), scheduler="local", n_workers: int 
 
 def sweep(scene, vary, mode: str = "grid", samples: int | None = None, seed: int = 0,
           scheduler="local", directory=None, outputs=("end",), n_workers: int | None = None,
-          progress: Callable[[Progress], None] | None = None, as_frame: bool | None = None):
+          progress: Callable[[Progress], None] | None = None, as_frame: bool | None = None,
+          fixed: dict | None = None):
     """Run a design study of a scene: one simulation per parameter point, in parallel on Dask.
 
     Parameters
@@ -202,6 +217,8 @@ def sweep(scene, vary, mode: str = "grid", samples: int | None = None, seed: int
         Called after every finished run.
     as_frame : bool, optional
         Return a pandas DataFrame (default: when pandas is installed).
+    fixed : dict, optional
+        Dotted keys set in every run, e.g. ``{"output.t_end": 0.2}``.
 
     Returns
     -------
@@ -216,11 +233,11 @@ def sweep(scene, vary, mode: str = "grid", samples: int | None = None, seed: int
 
     Examples
     --------
-    >>> from icada.sweep import sweep                                   # doctest: +SKIP
-    >>> t = sweep("beam.toml", {"material.E": "log:1e9:1e11:3"}, scheduler="serial")  # doctest: +SKIP
-    >>> t["status"], t["tip.1.end"]                                     # doctest: +SKIP
+    >>> from icada.sweep import sweep                                     # doctest: +SKIP
+    >>> t = sweep("beam.toml", {"material.E": "log:1e9:1e11:3"})          # doctest: +SKIP
+    >>> t["status"], t["tip.1.end"]                                       # doctest: +SKIP
     """
-    study = plan(scene, vary, mode, samples, seed, directory)
+    study = plan(scene, vary, mode, samples, seed, directory, fixed)
     table, _ = run_study(study, outputs, scheduler, n_workers, progress)
     if as_frame is False:
         return table

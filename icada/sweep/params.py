@@ -3,11 +3,11 @@
 A parameter is a dotted path into the scene document (``material.E``, ``geometry.n_elements``,
 ``loads.tip.value``) and a set of values written as
 
-=========================  ===========================================================================
-``1e9,2e9,4e9``            a list (numbers, ``true``/``false`` or words; ``[0,-5]`` is one array value)
-``START:STOP:NUM``         ``NUM`` equally spaced values, both ends included (``numpy.linspace``)
-``log:START:STOP:NUM``     ``NUM`` geometrically spaced values (``numpy.geomspace``), both ends > 0
-=========================  ===========================================================================
+======================  ===========================================================================
+``1e9,2e9,4e9``         a list (numbers, ``true``/``false``, words; ``[0,-5]`` is one array value)
+``START:STOP:NUM``      ``NUM`` equally spaced values, both ends included (``numpy.linspace``)
+``log:START:STOP:NUM``  ``NUM`` geometrically spaced values (``numpy.geomspace``), ends > 0
+======================  ===========================================================================
 
 Ranges whose ends are written as integers give integers when every value is one (``2:8:4`` →
 2, 4, 6, 8). Designs: ``grid`` (every combination, the last parameter varying fastest), ``zip``
@@ -135,7 +135,8 @@ def _range(key: str, text: str) -> Parameter:
     log = text.startswith("log:")
     parts = text[4:].split(":") if log else text.split(":")
     if len(parts) not in (2, 3):
-        raise SweepError(f"--vary {key}: a range is START:STOP:NUM or log:START:STOP:NUM, got {text!r}")
+        raise SweepError(f"--vary {key}: a range is START:STOP:NUM or log:START:STOP:NUM, "
+                         f"got {text!r}")
     a, b = (_number(key, p) for p in parts[:2])
     integer = not log and all(_INT.match(p.strip()) for p in parts[:2])
     values: tuple = ()
@@ -249,7 +250,8 @@ def design(params: Sequence[Parameter], mode: str = "grid", samples: int | None 
         raise SweepError(f"--samples needs the 'samples' design, not '{mode}'")
     for p in params:
         if not p.values:
-            raise SweepError(f"--vary {p.key}: a range needs NUM (START:STOP:NUM) in a {mode} study")
+            raise SweepError(f"--vary {p.key}: a range needs NUM (START:STOP:NUM) in a {mode} "
+                             "study")
     if mode == "zip":
         n = {len(p.values) for p in params}
         if len(n) > 1:

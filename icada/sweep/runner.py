@@ -59,7 +59,8 @@ def parse_outputs(outputs: Sequence[str]) -> list[tuple[str | None, int | None, 
     for text in outputs:
         m = _OUTPUT.match(text.strip())
         if not m:
-            raise SweepError(f"--output {text!r}: expected [PROBE[.COMPONENT]:]STAT, e.g. tip.1:max")
+            raise SweepError(f"--output {text!r}: expected [PROBE[.COMPONENT]:]STAT, "
+                             "e.g. tip.1:max")
         comp = None if m["comp"] is None else int(m["comp"])
         for stat in filter(None, m["stats"].split(",")):
             if stat not in STATS:
@@ -138,14 +139,17 @@ def _tag(part: Path, run: Run, doc: dict) -> None:
 
 
 def _simulate(scene_path: str, doc: dict, run: Run, path: Path) -> None:
+    # The writer of `icada simulate`: run files get the same /mesh group and scene settings, so
+    # `icada plot` and `icada export` read them (a private helper there, see docs/sweeps.md).
+    from icada.commands.simulate import _writer
     from icada.scenes import parse_scene
-    from icada.scenes.builder import build, run as run_scene
-    from solver.results import ResultWriter
+    from icada.scenes.builder import build
+    from icada.scenes.builder import run as run_scene
 
     scene = parse_scene(doc, scene_path, run.overrides)
     built = build(scene)
     part = path.with_name(path.name + ".part")
-    run_scene(built, writer=ResultWriter(part))
+    run_scene(built, writer=_writer(part, built))
     _tag(part, run, resolved_document(doc, run.overrides))
     os.replace(part, path)
 

@@ -12,11 +12,11 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import tomllib
 
 from icada.sweep.params import Parameter, SweepError, as_parameters, check_key, design
 
@@ -139,7 +139,7 @@ def _read_document(scene: Path) -> dict:
 
 
 def plan(scene, vary, mode: str = "grid", samples: int | None = None, seed: int = 0,
-         directory=None) -> Study:
+         directory=None, fixed: dict | None = None) -> Study:
     """Read the scene, check the keys and lay out the runs (nothing runs yet).
 
     Parameters
@@ -151,7 +151,10 @@ def plan(scene, vary, mode: str = "grid", samples: int | None = None, seed: int 
     mode, samples, seed
         See :func:`icada.sweep.params.design`.
     directory : str or Path, optional
-        Study directory; default ``<scene stem>-study`` next to the current directory.
+        Study directory; default ``<scene stem>-study`` in the current directory.
+    fixed : dict, optional
+        Dotted keys set in every run (``{"output.t_end": 0.2}``); they become part of the base
+        document, hence of every run id.
 
     Raises
     ------
@@ -162,6 +165,9 @@ def plan(scene, vary, mode: str = "grid", samples: int | None = None, seed: int 
 
     scene = Path(scene).resolve()
     doc = _read_document(scene)
+    for key in fixed or {}:
+        check_key(doc, key, SCHEMA, NAMED_TABLES, scene.name)
+    doc = resolved_document(doc, fixed or {})
     params = as_parameters(vary)
     for p in params:
         check_key(doc, p.key, SCHEMA, NAMED_TABLES, scene.name)
