@@ -1,0 +1,149 @@
+"""Quick hard cases (issue 7): each reaches a correct answer or stops with a diagnosis naming the
+cause — never silent NaN, never a hang. Cases that currently finish with a wrong answer are
+``xfail(strict=True)`` and listed in docs/stability.md; they turn into failures once fixed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.hard.cases import ROOT, base_doc, run_doc, thin_cantilever
+
+OK = ("correct", "diagnosed")
+
+
+@pytest.mark.parametrize(("slenderness", "model"), [
+    (1e3, "simplified_eb"),
+    (1e4, "cable_eb"),
+    (1e4, "simplified_eb"),
+])
+def test_thin_cables_correct_or_diagnosed(slenderness, model):
+    doc, ref = thin_cantilever(slenderness, model)
+    out = run_doc(doc, "tip", ref, tol=1e-4)
+    assert out.status in OK, out
+
+
+@pytest.mark.xfail(strict=True, reason="cable_eb at L/h = 1e3 finishes 2.7e-3 off the elastica "
+                   "without a diagnosis (simplified_eb: 8e-6); suspected: the relative Newton test "
+                   "is met by axial terms before bending converges (see docs/stability.md)")
+def test_thin_cable_eb_1e3():
+    doc, ref = thin_cantilever(1e3, "cable_eb")
+    assert run_doc(doc, "tip", ref, tol=1e-4).status in OK
+
+
+@pytest.mark.xfail(strict=True, reason="fully parameterised beams at L/h = 1e3 finish 50 % off "
+                   "without a diagnosis; cause not identified (locking suspected, docs/stability.md)")
+@pytest.mark.parametrize("model", ["elastic_line", "continuum_422"])
+def test_thin_beams_1e3(model):
+    doc, ref = thin_cantilever(1e3, model)
+    assert run_doc(doc, "tip", ref, tol=1e-2).status in OK
+
+
+def test_poisson_locking_and_its_remedy():
+    # Slenderness 20, ν = 0.3, linear range. Planar Poisson locking stiffens pure bending by 1/0.91
+    # (ancf-reference quick table #6), so the locked tip deflection is ~9 % short; the centre-line
+    # remedy must recover the ν = 0 answer (which carries the same shear/discretisation error).
+    runs = {}
+    for nu, remedy in ((0.3, "none"), (0.3, "centreline"), (0.0, "none")):
+        doc, ref = thin_cantilever(20, "continuum_full", k=1e-4, nu=nu, remedy=remedy,
+                                   load_steps=1)
+        runs[nu, remedy] = run_doc(doc, "tip", ref, tol=1.0)
+    locked, fixed, plain = runs[0.3, "none"], runs[0.3, "centreline"], runs[0.0, "none"]
+    assert locked.error == pytest.approx(0.09, abs=0.01)
+    assert fixed.error < 5e-3 and abs(fixed.error - plain.error) < 1e-3
+
+
+def _pendulum(step: float, t_end: float, alpha: float, n_outputs: int = 5) -> dict:
+    d = base_doc("pendulum")
+    d["integrator"] = {"method": "hht", "step": step, "alpha": alpha}
+    d["output"] = {"t_end": t_end, "n_outputs": n_outputs}
+    return d
+
+
+@pytest.mark.parametrize("step", [0.02, 0.05])
+def test_hht_large_steps_do_not_gain_energy(step):
+    # Steps 20–50x the scene's (far beyond the axial period, ~1e-4 s): HHT (α = −0.3) must either
+    # stop with a named cause or finish without gaining energy (it is dissipative).
+    out = run_doc(_pendulum(step, 0.2, -0.3), "energy", np.zeros(4), tol=np.inf,
+                  final_only=False, scale=1.0)
+    assert out.status in OK, out
+    if out.status == "correct":
+        from icada.scenes import parse_scene
+        from icada.scenes.builder import build, run
+
+        E = run(build(parse_scene(_pendulum(step, 0.2, -0.3), "hard.toml"))).probes["energy"]
+        assert np.all(E[:, 3] <= E[0, 3] + 1e-6 * np.abs(E[:, 2]).max())
+
+
+def test_long_run_energy_drift_trapezoidal():
+    # α = 0 (trapezoidal rule) conserves energy up to the Newton tolerance: 400 steps of 1 ms.
+    from icada.scenes import parse_scene
+    from icada.scenes.builder import build, run
+
+    res = run(build(parse_scene(_pendulum(1e-3, 0.4, 0.0, 9), "hard.toml")))
+    assert res.success
+    E = res.probes["energy"]
+    drift = np.abs(E[:, 3] - E[0, 3]).max() / np.abs(E[:, 2]).max()
+    assert drift < 1e-3
+
+
+def test_same_model_in_mm_and_m():
+    from icada.conversion import convert
+    from icada.io import read
+
+    m, mm = read(ROOT / "samples" / "chain.step"), read(ROOT / "samples" / "chain_mm.step")
+    assert mm.metres_per_unit == 1e-3 and m.metres_per_unit == 1.0
+    a, b = convert(m, element="cable2d").mesh, convert(mm, element="cable2d").mesh
+    assert a.n_dof == b.n_dof
+    np.testing.assert_allclose(b.nodes, a.nodes, rtol=1e-9, atol=1e-12)
+
+
+def _curve_model(curve):
+    from icada.geometry.model import CadModel, Entity
+
+    return CadModel(file="hard.json", format="json", length_unit="m", metres_per_unit=1.0,
+                    entities=(Entity("c1", curve, {}),))
+
+
+@pytest.mark.parametrize("w", [1e-3, 1e-8, 1e-14])
+def test_nurbs_weight_near_zero_is_finite_or_refused(w):
+    from icada.conversion import convert
+    from icada.errors import IcadaError
+    from icada.geometry import BSplineCurve
+
+    c = BSplineCurve(2, np.array([0, 0, 0, 1, 1, 1.0]), np.array([[0, 0], [1, 1], [2, 0.0]]),
+                     weights=np.array([1.0, w, 1.0]))
+    # A rational quadratic with middle weight w has its apex at height w/(1+w) at u = 1/2.
+    assert c.evaluate(0.5)[1] == pytest.approx(w / (1 + w), rel=1e-9)
+    with pytest.raises(IcadaError, match="c1: a rational"):
+        convert(_curve_model(c), element="cable2d")
+    with pytest.raises(IcadaError, match="weights must be finite and > 0"):
+        BSplineCurve(2, c.knots, c.control_points, weights=np.array([1.0, 0.0, 1.0]))
+
+
+@pytest.mark.parametrize("gap", [1e-6, 1e-12, 0.0])
+def test_nearly_coincident_knots(gap):
+    from icada.conversion import convert
+    from icada.errors import IcadaError
+    from icada.geometry import BSplineCurve
+
+    P = np.array([[0, 0], [1, 1], [2, 0], [3, 1], [4, 0], [5, 1.0]])
+    c = BSplineCurve(3, np.array([0, 0, 0, 0, 0.5, 0.5 + gap, 1, 1, 1, 1.0]), P)
+    try:
+        mesh = convert(_curve_model(c), element="cable2d").mesh
+    except IcadaError as exc:
+        assert "c1" in str(exc) and "\n" not in str(exc)
+        return
+    assert np.all(np.isfinite(mesh.nodes)) and np.all(mesh.sizes > 0)
+
+
+@pytest.mark.xfail(strict=True, raises=RuntimeWarning, reason="conversion divides by the zero "
+                   "element length before refusing a curve with coincident control points")
+def test_degenerate_control_polygon_is_refused_cleanly():
+    from icada.conversion import convert
+    from icada.errors import IcadaError
+    from icada.geometry import BSplineCurve
+
+    c = BSplineCurve(3, np.array([0, 0, 0, 0, 1, 1, 1, 1.0]), np.ones((4, 2)))
+    with pytest.raises(IcadaError, match="c1"):
+        convert(_curve_model(c), element="cable2d")
