@@ -389,3 +389,30 @@ def test_partial_results_of_a_crashed_run(tmp_path):
     run = load_run(w.partial_path)  # two outputs flushed, the third still buffered
     assert run.status == "running" and run.times.tolist() == [0.0, 0.1]
     w.close()
+
+
+def test_drive_pulleys_from_the_recorded_scene(tmp_path):
+    """[drive]: the driving pulley moves along −x by span_final − span over the ramp (3τ²−2τ³)."""
+    mesh = jump_mesh()
+    drive = {"span": 2.0, "span_final": 2.5, "ramp_time": 0.2,
+             "driving": {"radius": 0.3, "width": 0.01}, "driven": {"radius": 0.2}}
+    settings = {"scene": {"geometry": {"type": "cad"}, "element": {}, "drive": drive}}
+    times = np.array([0.0, 0.1, 0.2])
+    run = load_run(write_results(tmp_path / "d.h5", mesh, [mesh.e0] * 3, times,
+                                 settings=settings))
+    p0, p1 = run.pulleys(0.1)
+    assert np.allclose(p0.centre, [-0.25, 0, 0]) and p0.radius == 0.3  # s(½) = ½
+    assert np.allclose(p1.centre, [2.0, 0, 0]) and p1.radius == 0.2 and p1.width == 0.01
+    assert np.allclose(run.pulleys(None)[0].centre, [-0.5, 0, 0])
+    img = render_configurations(mesh, [mesh.e0], "exx", extras=run.pulleys(0.2),
+                                window_size=(400, 250))
+    h, w, _ = img.shape
+    row = img[h // 2].astype(int)
+    fg = np.flatnonzero(_foreground(img[h // 2]))
+    disc, ribbon = row[fg[0] + 5], row[w // 2]  # left edge of the view: the driving pulley
+    # along the middle row: the driving disc (x ∈ [−0.8, −0.2]), a white gap, then the ribbon
+    # (from x = 0, the colour of zero strain), and the discs are grey, not the ribbon's colour
+    assert np.abs(disc - ribbon).max() > 10 and np.all(disc < 250)
+    gap = np.all(row[fg[0] : w // 2] == 255, axis=-1)
+    assert 0 < gap.sum() < 0.2 * w
+    assert load_run(write_results(tmp_path / "n.h5", mesh, [mesh.e0], [0.0])).pulleys() == []

@@ -141,5 +141,6 @@ def _picture(runs, args, out: Path) -> str:
     title = f"{r.path.name}: {label} = {times}{unit}" + (
         f", displacement x{args.magnify:g}" if args.magnify != 1 else "")
     render_configurations(r.mesh, [r.e[k] for k in idx], field, out, args.magnify, args.samples,
-                          title=title, window_size=args.size)
+                          title=title, window_size=args.size,
+                          extras=r.pulleys(float(r.times[idx[-1]])))
     return f"{field} at {label} = {times}{unit}"

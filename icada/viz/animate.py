@@ -109,13 +109,15 @@ def animate_run(run, out: str | os.PathLike, field: str = "exx", magnify: float 
     unit = "load factor" if run.static else "t"
     titles = [f"{run.path.name}: {unit} = {run.times[k]:.4g}" + ("" if run.static else " s")
               for k in idx]
-    frames = _render_frames(run.mesh, info, surfs, values, titles, clim, bounds, window_size)
+    extras = [run.pulleys(float(run.times[k])) for k in idx]
+    frames = _render_frames(run.mesh, info, surfs, values, titles, clim, bounds, window_size,
+                            extras)
     return write_frames(frames, out, fps)
 
 
-def _render_frames(mesh, info, surfs, values, titles, clim, bounds, window_size):
-    """One plotter for all frames: only the points, scalars and title change between them."""
-    from icada.viz.render import _BACKGROUND, _DIVERGING, _polydata, _scalar_bar, pyvista
+def _render_frames(mesh, info, surfs, values, titles, clim, bounds, window_size, extras):
+    """One plotter for all frames: only the points, scalars, title and pulley positions change."""
+    from icada.viz.render import _BACKGROUND, _DIVERGING, _extras, _polydata, _scalar_bar, pyvista
 
     pv = pyvista()
     planar = mesh.element.dim == 2 or bool(np.allclose(surfs[0].points[..., 2], 0.0))
@@ -126,6 +128,8 @@ def _render_frames(mesh, info, surfs, values, titles, clim, bounds, window_size)
                      cmap="coolwarm" if info.name in _DIVERGING else "viridis",
                      scalar_bar_args=_scalar_bar(info))
     text = plotter.add_text(titles[0], position="upper_left", font_size=10, color="black")
+    actors = _extras(pv, plotter, extras[0], planar)
+    start = [np.asarray(x.centre) for x in extras[0]]
     if planar:
         plotter.view_xy()
         plotter.enable_parallel_projection()
@@ -134,7 +138,9 @@ def _render_frames(mesh, info, surfs, values, titles, clim, bounds, window_size)
     plotter.reset_camera(bounds=bounds)
     frames = []
     try:
-        for surf, v, title in zip(surfs, values, titles, strict=True):
+        for surf, v, title, items in zip(surfs, values, titles, extras, strict=True):
+            for actor, item, c0 in zip(actors, items, start, strict=True):
+                actor.SetPosition(*(np.asarray(item.centre) - c0))
             poly.points = surf.points.reshape(-1, 3)
             poly.point_data[info.name] = v.reshape(-1)
             _set_text(text, title)

@@ -74,6 +74,12 @@ class Run:
             "method", "")  # solver.simulate records it at the top, icada simulate nests it
         return "static" in str(method).lower()
 
+    def pulleys(self, time: float | None = None) -> list:
+        """Pulleys of a drive scene (``[drive]`` table of the recorded scene) at ``time`` as
+        :class:`icada.viz.render.Pulley` objects; empty for other runs."""
+        t = self.configuration(time)[0]
+        return _drive_pulleys(self.settings, t)
+
     @property
     def label(self) -> str:
         """The file name without its suffix (legend entries)."""
@@ -190,6 +196,8 @@ def _open(path: Path):
 
 def _expand(mesh, q: np.ndarray, where: str) -> np.ndarray:
     c = mesh.constraints
+    # Multibody runs append body and joint coordinates after the mesh's (solver.multibody).
+    q = q[:, : c.B.shape[1]]
     if q.shape[1] != c.B.shape[1]:
         raise IcadaError(f"{where}: /q has {q.shape[1]} coordinates but the mesh has "
                          f"{c.B.shape[1]} independent ones")
@@ -238,6 +246,30 @@ def _scene_doc(settings: dict) -> dict | None:
 
         return {k: v for k, v in settings.items() if k in SCHEMA}
     return None
+
+
+def _drive_pulleys(settings: dict, t: float) -> list:
+    """The two pulleys of a §3.4 drive at time ``t``: the driving one at the origin moving along
+    −x by ``span_final − span`` over ``ramp_time`` (pretension), the driven one at ``(span, 0)``."""
+    doc = _scene_doc(settings)
+    drive = (doc or {}).get("drive")
+    if not isinstance(drive, dict):
+        return []
+    from icada.scenes.drives import DriveSpec
+    from icada.viz.render import Pulley
+    from solver.bodies import VectorRamp
+
+    spec = DriveSpec()
+    span = float(drive.get("span", spec.span))
+    stretch = float(drive.get("span_final", spec.span_final)) - span
+    move = VectorRamp((-stretch, 0.0, 0.0), 0.0, float(drive.get("ramp_time", spec.ramp_time)))
+    out = []
+    for key, centre in (("driving", move.state(t)[0]), ("driven", np.array([span, 0.0, 0.0]))):
+        p = drive.get(key, {}) if isinstance(drive.get(key), dict) else {}
+        out.append(Pulley(tuple(float(c) for c in centre),
+                          float(p.get("radius", drive.get("radius", spec.radius))),
+                          (0.0, 0.0, 1.0), float(p.get("width", drive.get("width", spec.width)))))
+    return out
 
 
 def _scene_motions(path: Path, res, mesh, e: np.ndarray) -> tuple[np.ndarray, str]:

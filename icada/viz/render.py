@@ -90,23 +90,27 @@ def _clim(name: str, values: list[np.ndarray], clim) -> tuple[float, float]:
     return (lo, hi) if hi > lo else (lo - 0.5, hi + 0.5)
 
 
-def _extras(pv, plotter, extras: Sequence, planar: bool) -> None:
+def _extras(pv, plotter, extras: Sequence, planar: bool) -> list:
+    """Draw pulleys and bodies; returns their actors (animations move them)."""
+    actors = []
     for item in extras:
         if isinstance(item, Pulley):
-            if planar:
-                shape = pv.Disc(center=item.centre, inner=0.0, outer=item.radius,
-                                normal=item.axis, c_res=72)
+            if planar:  # just behind the plane of the belt, so the belt stays on top
+                c = np.asarray(item.centre, dtype=float) - [0.0, 0.0, 0.01 * item.radius]
+                shape = pv.Disc(center=c, inner=0.0, outer=item.radius, normal=item.axis,
+                                c_res=72)
             else:
                 shape = pv.Cylinder(center=item.centre, direction=item.axis, radius=item.radius,
                                     height=max(item.width, 1e-3 * item.radius), resolution=72)
-            plotter.add_mesh(shape, color="lightgrey", opacity=0.7, show_edges=False)
+            actors.append(plotter.add_mesh(shape, color="lightgrey", opacity=0.7))
         elif isinstance(item, Body):
             box = pv.Cube(center=(0, 0, 0), x_length=item.size[0], y_length=item.size[1],
                           z_length=max(item.size[2], 1e-9))
             box = box.rotate_z(np.degrees(item.angle), inplace=False).translate(item.centre)
-            plotter.add_mesh(box, color="tan", opacity=0.8)
+            actors.append(plotter.add_mesh(box, color="tan", opacity=0.8))
         else:
             raise IcadaError(f"cannot draw {type(item).__name__}: expected Pulley or Body")
+    return actors
 
 
 def _section_note(plotter, mesh) -> None:
