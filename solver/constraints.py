@@ -49,6 +49,8 @@ JOINT_KINDS = (
 )
 _RANK_TOL = 1e-10
 _REF_TOL = 1e-9
+#: Relative size below which a coefficient of B is rounding noise (see _Eliminator._prune).
+_PRUNE_TOL = 1e-16
 
 
 @dataclass(frozen=True)
@@ -468,12 +470,27 @@ class _Eliminator:
                 for m, v in terms_s.items():
                     terms[m] = terms.get(m, 0.0) + coef * v
                     self.refs.setdefault(m, set()).add(old)
+                self._prune(old, terms)
                 self.rows[old] = (terms, g_old + coef * g_s)
         for s, (terms, gs) in new.items():
             self.rows[s] = (terms, gs)
             for m in terms:
                 self.refs.setdefault(m, set()).add(s)
             self.owner[s] = jn
+
+    def _prune(self, row: int, terms: dict[int, float]) -> None:
+        """Drop terms below rounding relative to the row's largest coefficient.
+
+        Chains of coupled joints (C2) fill B with coefficients that decay geometrically along the
+        chain; pruning them as they fall below rounding keeps every row, and the set of rows that
+        reference a master, of bounded size, so the elimination stays linear in the chain length.
+        """
+        if not terms:
+            return
+        floor = _PRUNE_TOL * max(abs(v) for v in terms.values())
+        for m in [m for m, v in terms.items() if abs(v) <= floor]:
+            del terms[m]
+            self.refs.get(m, set()).discard(row)
 
     def result(self) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray, np.ndarray]:
         """``B (n, n_dof)``, ``b``, master coordinate indices, owning joint per coordinate."""
