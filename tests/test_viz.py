@@ -14,6 +14,7 @@ import pytest
 from icada.errors import IcadaError
 from icada.viz import (
     FIELDS,
+    Body,
     Pulley,
     along_figure,
     available_fields,
@@ -204,12 +205,17 @@ def test_snapshots_magnification_and_pulley_3d_not_blank():
     nodes[:, 0, 2] += 0.02 * nodes[:, 0, 0] ** 2
     nodes[:, 1, 2] += 0.04 * nodes[:, 0, 0]
     img = render_configurations(mesh, [mesh.e0, nodes.ravel()], "disp", magnify=5.0,
-                                extras=[Pulley((2.0, 0.0, -0.3), 0.2, (0, 1, 0), 0.05)],
+                                extras=[Pulley((2.0, 0.0, -0.3), 0.2, (0, 1, 0), 0.05),
+                                        Body((0.0, 0.0, 0.0), (0.2, 0.3, 0.3), 0.4)],
                                 window_size=(320, 200))
     assert img.shape == (200, 320, 3)
     assert 0.03 < _foreground(img).mean() < 0.9
     with pytest.raises(IcadaError, match="magnification"):
         render_configurations(mesh, [mesh.e0], "disp", magnify=0.0)
+    with pytest.raises(IcadaError, match="cannot draw str: expected Pulley or Body"):
+        render_configurations(mesh, [mesh.e0], "disp", extras=["wheel"])
+    with pytest.raises(IcadaError, match="Pulley: radius must be positive"):
+        Pulley((0.0, 0.0, 0.0), -1.0)
 
 
 # -------------------------------------------------------------------------------------- plots
