@@ -422,3 +422,12 @@ def test_drive_pulleys_from_the_recorded_scene(tmp_path):
     gap = np.all(row[fg[0] : w // 2] == 255, axis=-1)
     assert 0 < gap.sum() < 0.2 * w
     assert load_run(write_results(tmp_path / "n.h5", mesh, [mesh.e0], [0.0])).pulleys() == []
+
+
+def test_package_doctest():
+    import doctest
+
+    import icada.viz
+
+    result = doctest.testmod(icada.viz)
+    assert result.attempted >= 4 and result.failed == 0
