@@ -16,7 +16,7 @@ import tomllib
 from icada.cli import main
 from icada.errors import SceneError
 from icada.scenes import TimeFunction, load_scene, parse_scene
-from icada.scenes.builder import build
+from icada.scenes.builder import build, run
 from icada.scenes.schema import NAMED_TABLES, SCHEMA
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -421,3 +421,19 @@ def test_simulate_ctrl_c_leaves_a_readable_file(tmp_path):
     res = read_results(out)
     assert res.status.startswith("failed: KeyboardInterrupt")
     assert res.times.size >= 1 and res.times[0] == 0.0 and np.all(np.diff(res.times) > 0)
+
+
+def test_distributed_load_and_gravity_in_statics_match_beam_theory():
+    # cantilever L = 1, EI = 1e7 · 0.02⁴/12; uniform load w: tip deflection w L⁴ / (8 EI)
+    EI = 1e7 * 0.02**4 / 12
+    w = 1e-3 * 8 * EI  # small: linear range
+    dist = _doc(f'\n[loads.q]\ntype = "distributed"\nvalue = [0.0, {-w}]\n')
+    tip_q = run(build(parse_scene(dist, "q.toml"))).probes["tip"][-1]
+    rho = w / (9.81 * 0.02**2)  # same load per length from gravity
+    grav = _doc("\n[gravity]\ng = [0.0, -9.81]\n")
+    grav["material"]["rho"] = rho
+    res = run(build(parse_scene(grav, "g.toml")))
+    assert tip_q[1] == pytest.approx(-w / (8 * EI), rel=1e-5)
+    assert res.probes["tip"][-1] == pytest.approx(tip_q, rel=1e-9, abs=1e-12)
+    # load stepping ramps gravity with the load factor: half the load at λ = 0.5
+    assert res.probes["tip"][1][1] == pytest.approx(0.5 * tip_q[1], rel=1e-3)

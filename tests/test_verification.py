@@ -78,7 +78,7 @@ def test_cantilever_small_matches_linear_theory_and_balances_reactions():
     assert tip[1] == pytest.approx(-P * L**3 / (3 * EI), rel=1e-6)
     # support force on the structure balances the load; the r_x,y entry is the clamp moment P·L
     reaction = _at(r, "reaction", 1.0)
-    assert reaction[:2] == pytest.approx([0.0, P], abs=1e-7 * P)  # newton_tol = 1e-7
+    assert reaction[:2] == pytest.approx([0.0, P], abs=1e-7 * P)
     assert reaction[2] == pytest.approx(P * L, rel=1e-6)
 
 

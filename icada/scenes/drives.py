@@ -289,8 +289,11 @@ class DriveBuild:
 def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
     """Assemble the drive of ``spec`` (optionally on a given mesh, e.g. converted from CAD).
 
-    The damping factors are read as relaxation times: ``η_vol = 1e-4 s · k`` and
-    ``η_dev = 5e-5 s · μ`` [Pa·s] of the Kelvin–Voigt law of :class:`solver.forces.Continuum`.
+    The dissipation factors are read as relaxation times of the shear modulus:
+    ``η_vol = 1e-4 s · μ``, ``η_dev = 5e-5 s · μ`` [Pa·s] of the Kelvin–Voigt law of
+    :class:`solver.forces.Continuum` (scaling the dilatation factor with k = 1e8 Pa instead makes
+    the belt's bending hysteresis at the pulleys eat ~40 % of the transmitted torque already at
+    14 rad/s, which contradicts the thesis results).
     """
     from solver.bodies import Ramp, Rotor, VectorRamp
     from solver.contact import BeltContact, ContactLaw
@@ -300,7 +303,7 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
 
     mesh = drive_mesh(spec) if mesh is None else mesh
     mat = Material(E=3 * spec.mu, nu=0.49, rho=spec.rho, mu_nh=spec.mu, k_nh=spec.k)
-    damping = (spec.dissipation[0] * spec.k, spec.dissipation[1] * spec.mu)
+    damping = (spec.dissipation[0] * spec.mu, spec.dissipation[1] * spec.mu)
     model = AncfModel(
         mesh, "continuum", mat, damping=damping, options={"law": "neo-hookean", "rule": spec.rule}
     )

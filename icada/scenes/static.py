@@ -8,19 +8,28 @@ taken unless the residual grows by more than :data:`GROWTH` (or becomes non-fini
 halves as before.
 Newton's local quadratic convergence does the rest; the load-step halving of the base class still
 catches steps that do not converge.
+
+Convergence is also declared when the Newton correction is at round-off level
+(``‖Δq‖∞ ≤`` :data:`ROUNDOFF` ``· ε · max(‖q‖∞, 1)``): the residual test alone, relative to the
+first residual, cannot be met when a small load meets a large stiffness (the force round-off of
+EA ~ 1e9 N is ~1e-7 N; seen on cantilever_small.toml with the default tolerance).
 """
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from solver.errors import DivergenceError
 from solver.integrators.static import StaticLoadStepping
 
-__all__ = ["GROWTH", "SceneStatic"]
+__all__ = ["GROWTH", "ROUNDOFF", "SceneStatic"]
 
 #: Largest accepted growth of ‖[R, Φ]‖∞ in one full Newton step.
 GROWTH = 1.0e4
+#: A Newton correction below this many units of round-off (relative to ‖q‖∞) means converged.
+ROUNDOFF = 64.0
 
 
 class SceneStatic(StaticLoadStepping):
@@ -43,3 +52,32 @@ class SceneStatic(StaticLoadStepping):
         raise DivergenceError(
             f"divergence at load factor {lam:.9g}: the Newton step blows up the residual"
         )
+
+    def _advance(self, h, t_new):
+        if self.system.n_constraints:  # scene models have none; keep the solver's path for others
+            return super()._advance(h, t_new)
+        q, mu, phi = self.q.copy(), self.mu, np.zeros(0)
+        R = self._residual(t_new, q, mu)[0]
+        self._scale = max(self._scale, np.abs(R).max())
+        eps = np.finfo(float).eps
+        for _ in range(self.newton_max_iter):
+            if np.abs(R).max() <= self.newton_tol * self._scale:
+                break
+            K, _ = self.system.tangent(t_new, q, np.zeros_like(q))
+            try:
+                dx = spla.splu(sp.csc_matrix(K)).solve(R)
+            except RuntimeError:  # exactly singular tangent (a limit or bifurcation point)
+                msg = f"divergence at load factor {t_new:.9g}: singular tangent"
+                raise DivergenceError(msg) from None
+            self.nlu += 1
+            self.n_newton += 1
+            q, mu, R, _, _ = self._line_search(t_new, q, mu, R, phi, dx)
+            if np.abs(dx).max() <= ROUNDOFF * eps * max(np.abs(q).max(), 1.0):
+                break
+        else:
+            raise DivergenceError(
+                f"divergence at load factor {t_new:.9g}: Newton did not converge in"
+                f" {self.newton_max_iter} iterations"
+                f" (relative residual {np.abs(R).max() / self._scale:.3g})"
+            )
+        self.q, self.t = q, t_new
