@@ -222,6 +222,26 @@ class Rotor:
         if self.omega is not None and self.torque is not None:
             raise SolverError(f"{label}: a driven rotor (omega given) takes no applied torque")
 
+    @classmethod
+    def from_mesh(
+        cls,
+        name: str,
+        vertices: np.ndarray,
+        faces: np.ndarray,
+        density: float,
+        radius: float,
+        axis=(0.0, 0.0, 1.0),
+        **kwargs,
+    ) -> Rotor:
+        """A rotor whose inertia about ``axis`` through its centre of mass comes from a closed
+        triangle mesh (e.g. a pulley's STL/CAD tessellation, via :func:`mesh_mass_properties`);
+        the centre defaults to the centre of mass. Other keywords as for :class:`Rotor`."""
+        _, centre, inertia = mesh_mass_properties(vertices, faces, density)
+        a = np.asarray(axis, dtype=float)
+        a = a / np.linalg.norm(a)
+        kwargs.setdefault("centre", tuple(centre))
+        return cls(name, float(a @ inertia @ a), radius, axis=tuple(a), **kwargs)
+
     # -- coordinates -------------------------------------------------------------------------------
     @property
     def driven(self) -> bool:

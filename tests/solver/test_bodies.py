@@ -180,6 +180,12 @@ def test_mesh_mass_properties_match_trimesh():
         assert mass == pytest.approx(shape.mass, rel=1e-12)
         np.testing.assert_allclose(centre, shape.center_mass, atol=1e-14)
         np.testing.assert_allclose(inertia, shape.moment_inertia, atol=1e-12 * mass)
+    pulley = Rotor.from_mesh(
+        "p", shape.vertices, shape.faces, 7800.0, 0.058, axis=rot[:3, :3] @ [0, 0, 1.0]
+    )
+    # the cylinder's own axis (z before the rotation) through its centre of mass
+    assert pulley.inertia == pytest.approx(float(rot[:3, 2] @ shape.moment_inertia @ rot[:3, 2]))
+    np.testing.assert_allclose(pulley.centre, shape.center_mass, atol=1e-14)
     disc = trimesh.creation.cylinder(radius=0.058, height=0.01, sections=256)
     m, _, inertia = mesh_mass_properties(disc.vertices, disc.faces, 7800.0)
     assert inertia[2, 2] == pytest.approx(0.5 * m * 0.058**2, rel=2e-4)  # ½ m R² (polygon)
