@@ -41,18 +41,21 @@ def stvk_law(lam: float, mu: float, gamma: float = 0.0):
     """St Venant–Kirchhoff law ``W = λ/2 (tr E)² + μ E:E + γ/2 Σ E_II²`` as ``law(C, tangent)``.
 
     The returned callable maps right Cauchy–Green tensors ``C (..., d, d)`` to
-    ``(W, S, 𝒞 or None)``.
+    ``(W, S, 𝒞 or None)``; ``law(C, tangent, energy=False)`` skips W (returned as None).
     """
 
-    def law(C, tangent):
+    def law(C, tangent, energy=True):
         d = C.shape[-1]
         I = np.eye(d)
         E = 0.5 * (C - I)
-        tr = np.trace(E, axis1=-2, axis2=-1)
         dg = np.diagonal(E, axis1=-2, axis2=-1)
-        W = (0.5 * lam * tr**2 + mu * ein("...ij,...ij->...", E, E)
-             + 0.5 * gamma * np.sum(dg**2, -1))
-        S = lam * tr[..., None, None] * I + 2 * mu * E + gamma * dg[..., None] * I
+        tr = dg.sum(-1)
+        W = None
+        if energy:
+            W = (0.5 * lam * tr**2 + mu * ein("...ij,...ij->...", E, E)
+                 + 0.5 * gamma * np.sum(dg**2, -1))
+        S = 2 * mu * E
+        S += (lam * tr[..., None] + gamma * dg)[..., None] * I
         if not tangent:
             return W, S, None
         dd = np.zeros((d,) * 4)
@@ -69,10 +72,11 @@ def stvk_law(lam: float, mu: float, gamma: float = 0.0):
 def neo_hookean_law(mu: float, k: float):
     """Penalised incompressible Neo-Hookean law (thesis §3.4) as ``law(C, tangent)``.
 
-    ``W = μ/2 (J^{-2/d} tr C − d) + k/2 (J − 1)²`` with ``J = √det C``.
+    ``W = μ/2 (J^{-2/d} tr C − d) + k/2 (J − 1)²`` with ``J = √det C``; ``energy`` is accepted for
+    the same call shape as :func:`stvk_law` (W is cheap here and always returned).
     """
 
-    def law(C, tangent):
+    def law(C, tangent, energy=True):
         d = C.shape[-1]
         I = np.eye(d)
         J = np.sqrt(np.linalg.det(C))
@@ -132,6 +136,7 @@ class _FastSet:
         self.dims = (ne, nq, d, ns)
         self.wt = wt
         self.D = np.ascontiguousarray(D)
+        self.DT = np.ascontiguousarray(np.swapaxes(D, -1, -2))  # contiguous: matmul is 2× faster
         self.Dm = self.D.reshape(ne, nq * d, ns)
         Dw = D * wt[:, :, None, None]
         self.DwT = np.ascontiguousarray(Dw.reshape(ne, nq * d, ns).transpose(0, 2, 1))
@@ -143,7 +148,8 @@ class _FastSet:
         """``Fᵗ (n_el, n_qp, d, d)`` (``Fᵗ[I, i] = F_iI``) and ``C = FᵀF`` for nodal ``E``."""
         ne, nq, d, _ = self.dims
         Ft = np.matmul(self.Dm, E).reshape(ne, nq, d, d)
-        return Ft, np.matmul(Ft, np.swapaxes(Ft, -1, -2))
+        # a contiguous F: batched matmul with a transposed view is ≈2× slower than a copy + matmul
+        return Ft, np.matmul(Ft, np.ascontiguousarray(np.swapaxes(Ft, -1, -2)))
 
     def force(self, Ft: np.ndarray, S: np.ndarray) -> np.ndarray:
         """``−∫ F S ∇S dV`` as ``(n_el, n_shape, d)``."""
@@ -158,7 +164,7 @@ class _FastSet:
     def _G(self, Ft):
         """``G_ki = (F ∇S_k)_i`` as ``(n_el, n_qp, n_shape·d)``."""
         ne, nq, d, ns = self.dims
-        return np.matmul(np.swapaxes(self.D, -1, -2), Ft).reshape(ne, nq, ns * d)
+        return np.matmul(self.DT, Ft).reshape(ne, nq, ns * d)
 
     def stvk_material(self, Ft, lam, mu, gamma) -> np.ndarray:
         """Closed-form St VK material stiffness (see :func:`_stvk_material`),
@@ -166,7 +172,8 @@ class _FastSet:
         ne, nq, d, ns = self.dims
         G = self._G(Ft)
         M1 = np.matmul(np.swapaxes(G * self.wt[:, :, None], -1, -2), G).reshape(ne, ns, d, ns, d)
-        FF = np.matmul(np.swapaxes(Ft, -1, -2), Ft).reshape(ne, nq, d * d)  # (F Fᵀ)_ij
+        F = np.ascontiguousarray(np.swapaxes(Ft, -1, -2))
+        FF = np.matmul(F, Ft).reshape(ne, nq, d * d)  # (F Fᵀ)_ij
         T3 = np.matmul(self.DDwT, FF).reshape(ne, ns, ns, d, d).transpose(0, 1, 3, 2, 4)
         K = lam * M1 + mu * (T3 + M1.transpose(0, 1, 4, 3, 2))
         if gamma:
@@ -294,7 +301,7 @@ class Continuum(ElasticForce):
         E = self._nodal(e)
         for fs, (_, _, law) in zip(self._fast, self.sets):
             Ft, C = fs.kinematics(E)
-            q = fs.force(Ft, law(C, False)[1])
+            q = fs.force(Ft, law(C, False, energy=False)[1])
             Q = q if Q is None else Q + q
         return Q.reshape(self.n_el, -1)
 
@@ -307,7 +314,7 @@ class Continuum(ElasticForce):
         for fs, (_, _, law) in zip(self._fast, self.sets):
             Ft, C = fs.kinematics(E)
             params = getattr(law, "params", None)
-            _, S, Cm = law(C, params is None)
+            _, S, Cm = law(C, params is None, energy=False)
             geo = fs.geometric(S)
             K[:, :, idx, :, idx] += geo  # δ_ij ∇S_k·S·∇S_l
             if params is None:
