@@ -326,6 +326,14 @@ def test_interrupted_study_keeps_its_table_and_resumes(tmp_path):
     assert (prog.reused, prog.executed, prog.failed) == (1, 2, 0)
     assert list(table["status"]) == ["complete"] * 3
     np.testing.assert_array_equal(table["tip.1.end"][:1], partial["tip.1.end"][:1])
+    # the package is callable (icada.sweep(...)); everything is reused now, nothing runs
+    import icada.sweep
+
+    seen = []
+    again = icada.sweep(SCENE, vary, scheduler="serial", directory=tmp_path, as_frame=False,
+                        progress=seen.append)
+    same_table(again, table)
+    assert seen == [] and (tmp_path / "study.csv").exists()
 
 
 # ----------------------------------------------------------------------------------------- CLI

@@ -5,6 +5,11 @@ its results file is named by a hash of its resolved scene, so a study started ag
 already complete. The study table (``study.csv``, ``study.h5``) collects the parameters, status,
 one-line error, steps, wall time and chosen probe statistics of every run.
 
+The package itself is callable, ``icada.sweep(scene, vary, ...)`` being :func:`sweep`:
+
+>>> import icada.sweep
+>>> icada.sweep.__call__.__doc__.splitlines()[0]
+'Same as :func:`icada.sweep.sweep`.'
 >>> from icada.sweep import parse_vary
 >>> parse_vary("geometry.n_elements=2:8:4").values
 (2, 4, 6, 8)
@@ -13,6 +18,9 @@ one-line error, steps, wall time and chosen probe statistics of every run.
 """
 
 from __future__ import annotations
+
+import sys
+import types
 
 from icada.sweep.api import Progress, run_study, sweep
 from icada.sweep.params import DESIGNS, Parameter, SweepError, design, parse_vary
@@ -37,3 +45,15 @@ __all__ = [
     "sweep",
     "to_frame",
 ]
+
+
+class _CallableModule(types.ModuleType):
+    """This package, callable: ``icada.sweep(...)`` runs :func:`sweep` (the issue's API) while
+    ``icada.sweep.<name>`` keeps naming the package contents."""
+
+    def __call__(self, *args, **kwargs):
+        """Same as :func:`icada.sweep.sweep`."""
+        return sweep(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -21,8 +21,6 @@ from pathlib import Path
 
 import numpy as np
 
-from icada.io._atomic import atomic_write_text, atomic_write_with
-
 __all__ = ["FIXED", "TABLE_CSV", "TABLE_H5", "make_table", "read_table", "to_frame", "write_table"]
 
 TABLE_CSV = "study.csv"
@@ -107,6 +105,9 @@ def write_table(table: np.ndarray, directory: Path, meta: dict) -> None:
         JSON-serialisable study description stored as attributes of ``/table``.
     """
     import h5py
+
+    # icada.io's package imports the CAD readers: take only its atomic-write helpers, lazily
+    from icada.io._atomic import atomic_write_text, atomic_write_with
 
     atomic_write_text(directory / TABLE_CSV, _csv_text(table))
     # HDF5 compound types take fixed-length byte strings: encode the text columns as UTF-8.
