@@ -121,14 +121,16 @@ def test_rollup_closes_the_circle_within_the_geometric_error():
 
 # -------------------------------------------------------------------------------------- dynamics
 # ancf-reference §4.6, self-computed table, "Green ε + κ" model, 16 elements: tip (x, y) in m
-PENDULUM_TABLE = {0.2: (1.17903, -0.19614), 0.4: (0.84332, -0.78283)}
+PENDULUM_TABLE = {0.2: (1.17903, -0.19614), 0.4: (0.84332, -0.78283), 0.6: (-0.36484, -1.20281),
+                  0.8: (-0.91560, -0.77462), 1.0: (-1.16146, -0.11259)}
 
 
 def test_flexible_pendulum_matches_the_table_and_conserves_energy():
-    b, r = _run("flexible_pendulum", **{"output.t_end": 0.4, "output.dt": 0.002})
+    b, r = _run("flexible_pendulum", **{"output.dt": 0.002})
     for t, xy in PENDULUM_TABLE.items():
-        # the brief asks for ≈5e-3 m; measured 6e-6 (0.2 s), 3e-6 (0.4 s)
-        assert np.linalg.norm(_at(r, "tip", t) - xy) < 1e-3
+        # the table is converged to ~5e-3 m only (ancf-reference §4.6); measured 4e-6 (0.2 s),
+        # 3e-6 (0.4 s), 2e-5 (0.6 s), 2.4e-4 (0.8 s), 9.2e-4 (1.0 s)
+        assert np.linalg.norm(_at(r, "tip", t) - xy) < 2e-3
     energy = r.probes["energy"]
     drift = np.abs(energy[:, 3] - energy[0, 3]).max() / energy[:, 0].max()
     assert drift < 1e-4
