@@ -309,7 +309,13 @@ def _rigid(lay: _Layout, j: Joint) -> tuple:
         idx = np.concatenate([lay.idx(ni, "r_x"), lay.idx(nj, "r_x")])
         grad = (idx, np.hstack([-rot, np.eye(2)]), np.zeros(2), lay.idx(nj, "r_x"))
         return _stack(_equal(lay, j, ["r"]), grad)
-    better = "beam3d" if el.dim == 3 else "beam2d or cable2d"
+    # 3-D: a relation invariant under every rotation has scalar coefficients (the commutant of
+    # SO(3)); gradient-deficient nodes span only the tangent line/plane, so no such relation can
+    # carry a different tangent plane (a crease or kink) rigidly from node i to node j
+    if el.name == "plate":
+        better = "belt or pin (no fully parameterised plate element with r_z exists)"
+    else:
+        better = "beam3d" if el.dim == 3 else "beam2d or cable2d"
     raise _refuse(lay, j, "a rigid (structural) junction", better)
 
 

@@ -211,3 +211,86 @@ def test_plate_way_back_is_exact_and_strip_refuses():
     assert np.abs(back.evaluate(uv[:, 0], uv[:, 1]) - p.evaluate(uv[:, 0], uv[:, 1])).max() < 1e-13
     with pytest.raises(ConversionError, match="lacks the x²y, x³y"):
         to_bspline_surface(convert(model(ruled_strip(twist=False))))
+
+
+def _crease_pairs(conv):
+    return [j.nodes for j in conv.mesh.joints]
+
+
+def test_plate_has_no_invariant_linear_relation_that_stops_the_crease_rotation():
+    """Why structural plate creases are refused: every scalar-coefficient relation (the only
+    rotation-invariant linear ones) between the two nodes' gradients that the reference satisfies
+    is still satisfied when patch j turns about the crease line."""
+    s = creased_plate()
+    with pytest.raises(ConversionError, match="span only the tangent plane.*--kinks pin") as info:
+        convert(model(s), kinks="structural")
+    assert "\n" not in str(info.value)
+    conv = convert(model(s), kinks="pin")
+    nodes = conv.mesh.nodes
+    for ni, nj in _crease_pairs(conv):
+        g = np.stack([*nodes[ni, 1:], *nodes[nj, 1:]], axis=1)  # (3, 6): r_x r_y r_xy of i, j
+        _, sv, vt = np.linalg.svd(g)
+        null = vt[np.sum(sv > 1e-12 * sv[0]) :]
+        assert null.shape[0] == 3  # relations exist (r_y,i = r_y,j, r_xy = 0 on flat sides) ...
+        rot = axis_rotation(nodes[ni, 2], 0.6)
+        moved = np.stack([*nodes[ni, 1:], *(nodes[nj, 1:] @ rot.T)], axis=1)
+        # ... but none of them sees patch j turning about the crease (r_y) axis
+        assert np.abs(moved @ null.T).max() < 1e-12
+        assert np.abs(nodes[nj, 1] @ rot.T - nodes[nj, 1]).max() > 0.1
+
+
+def axis_rotation(axis, angle):
+    k = np.asarray(axis, float) / np.linalg.norm(axis)
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * kx @ kx
+
+
+def creased_strip():
+    """Cubic×linear strip with a crease at u = 0.5 (constant cross vector: strip condition)."""
+    x = np.array([0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2])
+    z = np.where(x <= 0.6, 0.05 * np.sin(3 * x), 0.05 * np.sin(1.8) + 0.7 * (x - 0.6))
+    a = np.column_stack([x, 0 * x, z])
+    net = np.stack([a, a + [0.0, 0.3, 0.0]], axis=1)
+    return BSplineSurface(
+        (3, 1), ([0, 0, 0, 0, 0.5, 0.5, 0.5, 1, 1, 1, 1], [0, 0, 1, 1]), net, name="strip"
+    )
+
+
+def _turn_second_patch(mesh, first_copy, pivot, rot):
+    """Configuration with every node from ``first_copy`` on rotated about ``pivot``."""
+    x = mesh.nodes.copy()
+    x[first_copy:, 0] = (x[first_copy:, 0] - pivot) @ rot.T + pivot
+    x[first_copy:, 1:] = x[first_copy:, 1:] @ rot.T
+    return x.reshape(-1)
+
+
+def test_structural_strip_crease_is_rigid_and_invariant_with_beam3d():
+    s = creased_strip()
+    with pytest.raises(ConversionError, match="cubiclinear cannot express.*--element beam3d"):
+        convert(model(s), element="cubiclinear", kinks="structural")
+    conv = convert(model(s), kinks="structural")
+    mesh = conv.mesh
+    assert conv.element == "beam3d" and conv.constraint_counts() == {"rigid": 1}
+    assert strip_error(conv, s) < 1e-12
+    # 2 nodes per side of the crease, 12 coordinates each, minus the 12 rigid equations
+    assert mesh.n_dof == 4 * 12 - 12
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        rot = Rotation.random(random_state=rng).as_matrix()
+        e = mesh.rigidly_moved(rot, rng.normal(size=3))
+        assert mesh.constraints.residual(e) < 1e-13
+        x = np.array([[0.1, 0.05, 0.0], [0.3, -0.1, 0.0]])
+        strain = kin.green_lagrange(
+            mesh.element,
+            mesh.element_coordinates(e),
+            mesh.element_coordinates(),
+            mesh.sizes,
+            np.broadcast_to(x, (mesh.n_elements, 2, 3)),
+        )
+        assert np.abs(strain).max() < 1e-12
+    ni, nj = mesh.joints[0].nodes
+    bend = _turn_second_patch(mesh, nj, mesh.nodes[ni, 0], axis_rotation(mesh.nodes[ni, 2], 0.3))
+    assert mesh.constraints.residual(bend) > 1e-2  # rigid: the relative rotation is eliminated
+    hinge = convert(model(s), kinks="pin").mesh
+    assert [j.kind for j in hinge.joints] == ["belt"]
+    assert hinge.constraints.residual(bend) < 1e-12  # the belt/hinge crease lets it turn

@@ -50,7 +50,7 @@ def _element_for(surface, element: str, parts) -> str:
     return element
 
 
-def _joint_kind(option: str, el_name: str, where: str) -> str:
+def _joint_kind(option: str, el_name: str, where: str, reduced: bool = False) -> str:
     if option == "error":
         raise ConversionError(
             f"{where}: crease (C0 knot line with a tangent-plane jump) and the joint "
@@ -58,14 +58,31 @@ def _joint_kind(option: str, el_name: str, where: str) -> str:
         )
     if option == "structural":
         if el_name != "beam3d":
-            raise ConversionError(
-                f"{where}: {el_name} cannot express a structural crease linearly and "
-                "invariantly; use --element beam3d (strips) or --kinks pin"
-            )
+            raise ConversionError(f"{where}: {_no_rigid_crease(el_name, reduced)}")
         return "rigid"
     if option in ("pin", "belt"):
         return "belt"  # r and r_y (the direction along the crease) stay continuous
     raise ConversionError(f"{where}: joint model {option!r} is not available for surface creases")
+
+
+def _no_rigid_crease(el_name: str, reduced: bool) -> str:
+    """Why a gradient-deficient surface element cannot carry a rigid crease, and what can.
+
+    A joint relation invariant under every rotation R has coefficients that commute with R, i.e.
+    scalars (the commutant of SO(3)); the plate/strip node carries r_x, r_y (tangent plane) and
+    r_xy (a twist, not a direction of the section), so no such relation maps patch i's tangent
+    plane to patch j's different one. beam3d carries r_z and uses Eq. 3.7.
+    """
+    better = (
+        "use --element beam3d (the strip condition holds) or --kinks pin"
+        if reduced
+        else "no fully parameterised surface element (with r_z) exists in solver.elements; "
+        "use --kinks pin"
+    )
+    return (
+        f"{el_name} cannot express a structural crease linearly and invariantly (its gradients "
+        f"r_x, r_y span only the tangent plane, no r_z); {better}"
+    )
 
 
 def _nodes_for(el_name: str, nodes: np.ndarray) -> np.ndarray:
@@ -105,9 +122,8 @@ def convert_surface(model: CadModel, element: str, kinks: str, thickness: float)
     joints = []
     for ni, nj, u in parts.pairs:
         where = f"entity {ent.id}: crease at u={u:g}"
-        joints.append(
-            Joint(_joint_kind(kinks, el_name, where), nodes=(int(ni), int(nj)), name=where)
-        )
+        kind = _joint_kind(kinks, el_name, where, parts.reduced)
+        joints.append(Joint(kind, nodes=(int(ni), int(nj)), name=where))
     try:
         mesh = Mesh(el, nodes, parts.conn, parts.sizes, tuple(joints))
     except SolverError as exc:

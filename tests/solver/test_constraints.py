@@ -306,3 +306,10 @@ def test_euler_bernoulli_pin_allows_rotation_about_its_axis_only():
     )
     s = Mesh.straight(Cable3D(SEC), 1.0, 2, joint="spherical")
     assert s.constraints.residual(_move_element_nodes(s, second, rotation(3), pivot)) < 1e-12
+
+
+def test_rigid_plate_junction_is_refused_with_the_joints_that_work():
+    m = plate_with_copies()
+    with pytest.raises(SolverError, match="plate cannot express a rigid.*belt or pin") as info:
+        m.with_joints([Joint("rigid", m.joints[0].nodes)])
+    assert "\n" not in str(info.value)
