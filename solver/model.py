@@ -6,8 +6,10 @@ coordinates that follow time functions. With the constant mass ``M`` of the mesh
     M̄ = BᵀMB (constant, factorised once),   Q̄(t, q, v) = Bᵀ (Q(e, ė, t) − M b̈(t)),
     K̄ = Bᵀ K B,   C̄ = Bᵀ C B,
 
-where ``Q`` sums the elastic (and damping) element forces, assembled COO → CSR through the mesh's
-scatter, and the constant gravity / dead loads.
+where ``Q`` sums the elastic (and damping) element forces and the constant gravity / dead loads.
+Everything constant is laid out at construction: ``q → e_el`` is an index take (a sparse product
+only where joints couple coordinates), ``Bᵀ Σ Q_e`` a ``bincount``, and ``Bᵀ (Σ K_e) B`` fills the
+data array of a fixed CSR pattern in one pass over the element entries.
 """
 
 from __future__ import annotations
@@ -80,7 +82,8 @@ class _Projector:
     def __init__(self, Bg: _Gather, n_el: int, nc: int) -> None:
         A = Bg.A.tocoo()
         order = np.lexsort((A.col, A.row))
-        r, a, w = A.row[order], A.col[order], A.data[order]
+        r, w = A.row[order].astype(np.int64), A.data[order]
+        a = A.col[order].astype(np.int64)  # a·n + b below overflows int32 beyond n ≈ 46 000
         el, loc = r // nc, r % nc
         counts = np.bincount(el, minlength=n_el)
         starts = np.cumsum(counts) - counts

@@ -69,8 +69,8 @@ class SimplifiedEB(ElasticForce):
             )
 
     def _strain(self, E):
-        SlE = ein("ekl,eli->eki", self.Sl, E)
-        eps = (ein("eki,eki->e", E, SlE) - self.ref) / (2 * self.size)
+        SlE = np.matmul(self.Sl, E)
+        eps = ((E * SlE).sum(axis=(1, 2)) - self.ref) / (2 * self.size)
         return eps, SlE
 
     def energy(self, e: np.ndarray) -> np.ndarray:
@@ -84,16 +84,18 @@ class SimplifiedEB(ElasticForce):
         """``Q = −(EA ε̄ S_l e + EI S_t e)``, ``(n_el, n_coords)`` (N)."""
         E = self._nodal(e)
         eps, SlE = self._strain(E)
-        Q = -(self.EA * eps)[:, None, None] * SlE - self.EI * ein("ekl,eli->eki", self.St, E)
-        return Q.reshape(self.n_el, -1)
+        Q = (self.EA * eps)[:, None, None] * SlE
+        Q += self.EI * np.matmul(self.St, E)
+        return -Q.reshape(self.n_el, -1)
 
     def tangent(self, e: np.ndarray) -> np.ndarray:
         """``K = EA ε̄ S_l + (EA/l) S_l e eᵀS_l + EI S_t`` (N/m)."""
         E = self._nodal(e)
         eps, SlE = self._strain(E)
-        I = np.eye(self.d)
+        ns, d = E.shape[1], self.d
         scalar = (self.EA * eps)[:, None, None] * self.Sl + self.EI * self.St
-        lin = ein("ekl,ij->ekilj", scalar, I)
         v = SlE.reshape(self.n_el, -1)
-        K = lin.reshape(self.n_el, v.shape[1], v.shape[1])
-        return K + (self.EA / self.size)[:, None, None] * v[:, :, None] * v[:, None, :]
+        K = (self.EA / self.size)[:, None, None] * v[:, :, None] * v[:, None, :]
+        idx = np.arange(d)
+        K.reshape(self.n_el, ns, d, ns, d)[:, :, idx, :, idx] += scalar  # scalar ⊗ I
+        return K
