@@ -294,3 +294,48 @@ def test_structural_strip_crease_is_rigid_and_invariant_with_beam3d():
     hinge = convert(model(s), kinks="pin").mesh
     assert [j.kind for j in hinge.joints] == ["belt"]
     assert hinge.constraints.residual(bend) < 1e-12  # the belt/hinge crease lets it turn
+
+
+def test_crease_along_constant_v_is_converted_by_exchanging_u_and_v():
+    from icada.conversion.inverse import to_bspline_surface
+    from icada.conversion.surfaces import transposed
+
+    s = creased_plate()
+    t = transposed(s)  # the same crease, now at v = 0.5
+    assert t.control_points.shape[:2] == (4, 7)
+    ref = convert(model(s), kinks="pin")
+    conv = convert(model(t), kinks="pin")
+    assert any("u and v exchanged" in f for f in conv.flags)
+    assert conv.constraint_counts() == {"belt": 2} and conv.exact
+    assert conv.mesh.n_dof == ref.mesh.n_dof
+    np.testing.assert_allclose(conv.mesh.e0, ref.mesh.e0, atol=1e-15)
+    # the map acts on the file's own control-point order
+    np.testing.assert_allclose(conv.map_e @ t.control_points.ravel(), conv.mesh.e0, atol=1e-14)
+    # mesh points against geomdl evaluating the file's surface at (u, v) = (v', u')
+    mesh, parts = conv.mesh, conv.info["surface"]
+    st = np.random.default_rng(2).random((6, 2))
+    x = np.zeros((mesh.n_elements, 6, 3))
+    x[..., 0], x[..., 1] = mesh.sizes[:, 0:1] * st[:, 0], mesh.sizes[:, 1:2] * st[:, 1]
+    r = kin.position(mesh.element, mesh.element_coordinates(), mesh.sizes, x)
+    bu, bv = parts.breaks
+    eu, ev = np.divmod(np.arange(mesh.n_elements), bv.size - 1)
+    mesh_u = (bu[eu][:, None] + np.diff(bu)[eu][:, None] * st[:, 0]).ravel()
+    mesh_v = (bv[ev][:, None] + np.diff(bv)[ev][:, None] * st[:, 1]).ravel()
+    pts = geomdl_surface(t).evaluate_list(np.column_stack([mesh_v, mesh_u]).tolist())
+    assert np.abs(r.reshape(-1, 3) - np.array(pts)).max() < 1e-12
+    back = to_bspline_surface(conv)
+    for k in range(2):
+        np.testing.assert_allclose(back.knots[k], t.knots[k], atol=1e-15)
+    np.testing.assert_allclose(back.control_points, t.control_points, atol=1e-13)
+    with pytest.raises(ConversionError, match="structural crease"):
+        convert(model(t))
+
+
+def test_creases_in_both_directions_are_refused():
+    s = creased_plate()
+    u = s.insert_knot(1, 0.5, 3)
+    net = np.array(u.control_points)
+    net[:, 4:, 2] += 0.3  # rows after the triple knot v = 0.5 lift: a second crease, along v
+    bent = BSplineSurface(u.degree, u.knots, net)
+    with pytest.raises(ConversionError, match="creases along both constant u and constant v"):
+        convert(model(bent), kinks="pin")

@@ -233,6 +233,10 @@ def to_bspline_surface(conv: Conversion, e: FloatArray | None = None) -> BSpline
         raise ConversionError(
             f"{conv.file}: the configuration is not C1 across the shared knot lines"
         )
+    if conv.info.get("transposed"):  # the mesh was built with u and v exchanged
+        from icada.conversion.surfaces import transposed
+
+        return transposed(out)
     return out
 
 

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 
-from icada.conversion.surfaces import surface_parts
+from icada.conversion.surfaces import creases, surface_parts, transpose_columns, transposed
 from icada.errors import ConversionError
 from icada.geometry.model import CadModel
 from icada.geometry.surface import BSplineSurface
@@ -22,6 +22,20 @@ __all__ = ["convert_surface", "surface_kind"]
 def surface_kind(surface: BSplineSurface) -> str:
     """``"strip"`` for degree (p, 1) with one span in v, else ``"plate"``."""
     return "strip" if surface.degree[1] == 1 and surface.control_points.shape[1] == 2 else "plate"
+
+
+def _oriented(surface: BSplineSurface, kind: str, where: str) -> tuple[BSplineSurface, bool]:
+    """The surface with its creases along constant u (u and v exchanged if needed), and whether
+    it was exchanged. Node copies run along one direction only, so creases in both are refused."""
+    if kind != "plate":
+        return surface, False  # a strip has one linear span in v: no crease there
+    in_u, in_v = creases(surface)
+    if in_u and in_v:
+        raise ConversionError(
+            f"{where}: creases along both constant u and constant v are not supported; "
+            "split the surface at the creases of one direction"
+        )
+    return (transposed(surface), True) if in_v else (surface, False)
 
 
 def _element_for(surface, element: str, parts) -> str:
@@ -110,6 +124,7 @@ def convert_surface(model: CadModel, element: str, kinks: str, thickness: float)
             "mesh; surface approximation is not available"
         )
     kind = "plate" if element == "plate" else surface_kind(surface)
+    surface, swap = _oriented(surface, kind, f"entity {ent.id}")
     parts = surface_parts(surface, model.metres_per_unit, kind)
     el_name = _element_for(surface, element, parts)
     if el_name == "plate":
@@ -130,6 +145,11 @@ def convert_surface(model: CadModel, element: str, kinks: str, thickness: float)
         raise ConversionError(f"{model.file or 'model'}: {exc}") from None
     err = _surface_error(mesh, surface, parts, model.metres_per_unit)
     flags = list(parts.flags)
+    if swap:
+        flags.append(
+            f"{ent.id}: creases along constant v: u and v exchanged (mesh x runs along the "
+            "CAD v direction)"
+        )
     if el_name == "beam3d":
         flags.append(
             f"{ent.id}: reduced element: beam3d represents the strip exactly (r_y linear along "
@@ -137,7 +157,10 @@ def convert_surface(model: CadModel, element: str, kinks: str, thickness: float)
         )
     map_e = None
     if el_name != "beam3d":
-        map_e = sp.kron(parts.scalar, sp.identity(3), format="csr") * model.metres_per_unit
+        scalar = parts.scalar
+        if swap:  # columns in the CAD file's control-point order
+            scalar = scalar[:, transpose_columns(*surface.control_points.shape[1::-1])]
+        map_e = sp.kron(scalar, sp.identity(3), format="csr") * model.metres_per_unit
         if surface.dim == 2:  # the control vector holds x, y only
             keep = np.flatnonzero(np.arange(map_e.shape[1]) % 3 < 2)
             map_e = map_e[:, keep].tocsr()
@@ -159,7 +182,12 @@ def convert_surface(model: CadModel, element: str, kinks: str, thickness: float)
         None,
         model.metres_per_unit,
         reduced=el_name == "beam3d",
-        info={"dims": [surface.dim], "length_unit": model.length_unit, "surface": parts},
+        info={
+            "dims": [surface.dim],
+            "length_unit": model.length_unit,
+            "surface": parts,
+            "transposed": swap,
+        },
     )
 
 

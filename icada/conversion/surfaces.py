@@ -23,7 +23,7 @@ from icada.conversion.curves import _node_rows, _renumber
 from icada.conversion.segments import extraction_rows
 from icada.errors import ConversionError
 
-__all__ = ["SurfaceParts", "strip_condition", "surface_parts"]
+__all__ = ["SurfaceParts", "creases", "strip_condition", "surface_parts", "transposed"]
 
 FloatArray = NDArray[np.float64]
 
@@ -86,6 +86,40 @@ def _direction(surface, k: int, net_axis_first: FloatArray):
     equal = np.abs(left - right).max(axis=1, initial=0) <= 1e-9 * np.maximum(scale, 1e-300)
     crease = (mult >= 3) & ~equal
     return rows, breaks, crease, mult
+
+
+def creases(surface) -> tuple[bool, bool]:
+    """Whether the surface has creases (C⁰ knot lines with a tangent-plane jump) at constant u / v."""
+    net = np.asarray(surface.control_points, dtype=float)
+    return (
+        bool(_direction(surface, 0, net)[2].any()),
+        bool(_direction(surface, 1, np.moveaxis(net, 1, 0))[2].any()),
+    )
+
+
+def transposed(surface):
+    """The same surface with u and v exchanged: ``S'(v, u) = S(u, v)``."""
+    from icada.geometry.surface import BSplineSurface
+
+    w = None if surface.weights is None else np.asarray(surface.weights).T
+    return BSplineSurface(
+        surface.degree[::-1],
+        surface.knots[::-1],
+        np.swapaxes(surface.control_points, 0, 1),
+        w,
+        surface.periodic[::-1],
+        surface.name,
+    )
+
+
+def transpose_columns(n_u: int, n_v: int) -> NDArray[np.int_]:
+    """Column order that makes a map of the transposed net act on the original net.
+
+    ``M_T[:, idx]`` with ``idx[i·n_v + j] = j·n_u + i`` (original control point (i, j) is point
+    (j, i) of the transposed net).
+    """
+    i, j = np.meshgrid(np.arange(n_u), np.arange(n_v), indexing="ij")
+    return (j * n_u + i).ravel()
 
 
 def _scale(surface, k: int, metres: float) -> float:
