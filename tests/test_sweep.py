@@ -357,3 +357,19 @@ def test_cli_json_and_exit_codes(tmp_path, capsys):
     assert len(err.splitlines()) == 1
     assert main(["sweep", str(SCENE), "--vary", "material.E=1:2:3", "--zip", "--samples", "2"]) == 2
     assert os.path.isdir(tmp_path)
+
+
+def test_cli_samples_with_a_key_set_for_every_run(tmp_path, capsys):
+    argv = ["sweep", str(SCENE), "--vary", "material.E=log:1e9:1e10", "--samples", "2",
+            "--seed", "3", "--set", "output.t_end=0.01", "--scheduler", "serial", "-o",
+            str(tmp_path), "--json"]
+    assert main(argv) == 0
+    rows = json.loads(capsys.readouterr().out)["table"]
+    assert [r["t_reached"] for r in rows] == [0.01, 0.01] and [r["steps"] for r in rows] == [10, 10]
+    strata = sorted(int(np.floor(2 * (np.log10(r["material.E"]) - 9))) for r in rows)
+    assert strata == [0, 1]  # one sample in each half of the log range
+    _, meta = read_table(tmp_path)
+    assert meta["mode"] == "samples"
+    assert meta["parameters"] == {"material.E": "log:1000000000:10000000000"}
+    assert main([*argv[:-1], "--set", "output.t_end=0.01,0.02"]) == 2
+    assert "--set 'output.t_end=0.01,0.02': give exactly one value" in capsys.readouterr().err
