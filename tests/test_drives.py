@@ -14,6 +14,7 @@ from icada.scenes.drives import (
     DriveSpec,
     build_drive,
     drive_mesh,
+    load_drive_scene,
     mesh_from_cad,
     strain_profile,
     t_mechanism_model,
@@ -177,3 +178,49 @@ def test_strain_continuity_at_element_interfaces(joint_model, span):
         assert jumps[1] <= 1e-9 * (1 + scale[1])
         assert jumps[0] > 1e-3 * scale[0] and jumps[2] > 1e-3 * scale[2]
         assert jumps[4] > 1e-6  # the Nanson area ratio jumps too
+
+
+def test_scene_file_runs_and_writes_results(tmp_path):
+    """The t_junction scene through the file loader, the CAD file and the results writer."""
+    from icada.scenes.drives import main
+    from solver.results import read_results
+
+    out = tmp_path / "t.h5"
+    code = main([str(SAMPLES / "t_junction.toml"), "-o", str(out), "--t-end", "0.05"])
+    assert code == 0
+    r = read_results(out)
+    assert r.status == "complete" and r.times[-1] == pytest.approx(0.05)
+    assert set(r.probes) == {"point_c", "point_b"}
+
+
+@pytest.mark.parametrize(
+    "name", ["belt_drive_c1", "belt_drive_c0c1", "chain_drive", "belt_drive_planar"]
+)
+def test_drive_scene_files_load(name):
+    scene = load_drive_scene(SAMPLES / f"{name}.toml")
+    spec = scene.spec
+    assert spec.omega == (0.3, 1.0, 100.0) and spec.torque == (0.3, 1.0, -1.1)  # Eq. 3.12, 3.13
+    assert (spec.radius, spec.width, spec.span_final, spec.inertia_driven) == (
+        0.058,
+        0.01,
+        0.18,
+        0.0075,
+    )
+    assert (spec.stiffness, spec.damping, spec.friction, spec.slope) == (9e7, 2e3, 1.2, 1e6)
+    assert scene.times[-1] == 2.0 and scene.cad.exists()
+
+
+def test_scene_errors_are_one_line(tmp_path):
+    bad = tmp_path / "bad.toml"
+    text = (SAMPLES / "belt_drive_c1.toml").read_text().replace("mu = 1.2", "muu = 1.2")
+    bad.write_text(text)
+    with pytest.raises(SceneError, match=r"bad.toml: \[drive.contact\] unknown key 'muu'"):
+        load_drive_scene(bad)
+    bad.write_text(
+        text.replace("muu = 1.2", "mu = 1.2").replace('method = "hht"', 'method = "RK45"')
+    )
+    with pytest.raises(SceneError, match="method must be 'hht' or 'genalpha'"):
+        load_drive_scene(bad)
+    bad.write_text(text.replace("muu = 1.2", "mu = 1.2") + "\n[gravity]\ng = [0, -9.81, 0]\n")
+    with pytest.raises(SceneError, match=r"unknown table \[gravity\] in a drive scene"):
+        load_drive_scene(bad)

@@ -17,6 +17,7 @@ inertia 0.0075 kg·m² and a resistance moment (Eq. 3.13). Three joint models be
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -561,7 +562,9 @@ class DriveScene:
 
 
 def _table(doc: dict, path, name: str, allowed) -> dict:
-    t = doc.get(name, {})
+    """Sub-table ``name`` (dotted below ``doc``'s own level: ``drive.contact`` of the ``[drive]``
+    table is looked up as ``contact``), checked for unknown keys."""
+    t = doc.get(name.split(".")[-1], {})
     if not isinstance(t, dict):
         raise SceneError(f"{path}: [{name}] must be a table")
     bad = sorted(set(t) - set(allowed))
@@ -614,6 +617,13 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
     kind = "drive" if "drive" in doc else "mechanism" if "mechanism" in doc else None
     if kind is None:
         raise SceneError(f"{path}: a drive scene needs a [drive] or [mechanism] table")
+    tables = {"scene", "geometry", "element", "material", "integrator", "output", kind}
+    tables |= {"section", "force"} if kind == "drive" else set()
+    extra = sorted(set(doc) - tables)
+    if extra:
+        raise SceneError(
+            f"{path}: unknown table [{extra[0]}] in a {kind} scene; expected {sorted(tables)}"
+        )
     geo = _table(doc, path, "geometry", {"type", "file"})
     if geo.get("type") != "cad" or "file" not in geo:
         raise SceneError(f'{path}: [geometry] needs type = "cad" and a file')
@@ -720,3 +730,48 @@ def run_drive_scene(path, out=None, overrides: dict | None = None, progress=None
         progress=progress,
         **scene.options,
     )
+
+
+def main(argv=None) -> int:
+    """``python -m icada.scenes.drives SCENE [-o RESULT.h5] [--t-end T]``: run a drive scene.
+
+    Prints one JSON summary line (success, message, counters, final probe scalars). Exit codes as
+    ``icada simulate``: 0 done, 2 user error, 3 numerical failure.
+    """
+    import argparse
+    import json
+
+    from solver.errors import SolverError
+
+    ap = argparse.ArgumentParser(prog="python -m icada.scenes.drives", description=main.__doc__)
+    ap.add_argument("scene")
+    ap.add_argument("-o", "--output", default=None)
+    ap.add_argument("--t-end", type=float, default=None)
+    args = ap.parse_args(argv)
+    overrides = {} if args.t_end is None else {"output.t_end": args.t_end}
+    try:
+        res = run_drive_scene(args.scene, args.output, overrides)
+    except (SceneError, SolverError) as exc:
+        print(f"icada: error: {exc}", file=sys.stderr)
+        return 2
+    final = {
+        k: float(np.asarray(v)[-1].ravel()[0])
+        for k, v in res.probes.items()
+        if np.asarray(v)[-1].size == 1
+    }
+    print(
+        json.dumps(
+            {
+                "success": res.success,
+                "message": res.message,
+                "t": float(res.t[-1]),
+                "counters": res.counters,
+                "final": final,
+            }
+        )
+    )
+    return 0 if res.success else 3
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
