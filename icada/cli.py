@@ -65,6 +65,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except IcadaError as exc:
         print(f"icada: error: {exc}", file=sys.stderr)
         return 2
+    except ValueError as exc:
+        # The solver's own errors (solver.errors.SolverError) are one-line user-facing messages too;
+        # a numerical failure (DivergenceError) gets exit code 3, as `icada simulate` documents.
+        from solver.errors import DivergenceError, SolverError
+
+        if not isinstance(exc, SolverError):
+            raise
+        print(f"icada: error: {exc}", file=sys.stderr)
+        return 3 if isinstance(exc, DivergenceError) else 2
     except KeyboardInterrupt:
         print("icada: interrupted", file=sys.stderr)
         return 130
