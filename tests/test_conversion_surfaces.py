@@ -339,3 +339,60 @@ def test_creases_in_both_directions_are_refused():
     bent = BSplineSurface(u.degree, u.knots, net)
     with pytest.raises(ConversionError, match="creases along both constant u and constant v"):
         convert(model(bent), kinks="pin")
+
+
+def multi(*geometries):
+    ents = tuple(Entity(f"e{k}", g) for k, g in enumerate(geometries))
+    return CadModel("multi", "json", "m", 1.0, ents)
+
+
+def test_several_plates_stack_into_one_mesh():
+    a = plate_surface()
+    b = a.transformed(np.eye(3), [0.0, 3.0, 0.0])
+    ca, cb = convert(model(a)), convert(model(b))
+    conv = convert(multi(a, b))
+    mesh = conv.mesh
+    assert conv.element == "plate" and conv.exact
+    assert mesh.n_elements == ca.mesh.n_elements + cb.mesh.n_elements
+    assert mesh.n_dof == ca.mesh.n_dof + cb.mesh.n_dof
+    np.testing.assert_allclose(mesh.e0, np.concatenate([ca.mesh.e0, cb.mesh.e0]), atol=0)
+    p = np.concatenate([a.control_points.ravel(), b.control_points.ravel()])
+    np.testing.assert_allclose(conv.map_e @ p, mesh.e0, atol=1e-14)
+    # the mass matrix is block diagonal: no coupling between the pieces
+    m = mesh.mass_matrix(1000.0).toarray()
+    n = ca.mesh.n_coordinates
+    assert np.abs(m[:n, n:]).max() == 0
+    np.testing.assert_allclose(m[:n, :n], ca.mesh.mass_matrix(1000.0).toarray(), rtol=1e-14)
+    assert not any("touch" in f for f in conv.flags)
+    # the two halves of the creased plate share the crease edge: stacked, flagged, not joined
+    net, k = creased_plate().control_points, [0.0] * 4 + [1.0] * 4
+    halves = [BSplineSurface((3, 3), (k, k), net[rows]) for rows in (slice(0, 4), slice(3, 7))]
+    touching = convert(multi(*halves))
+    assert any("e0 and e1 touch but are not joined" in f for f in touching.flags)
+    assert touching.mesh.n_dof == 2 * 4 * 4 * 3 and not touching.mesh.joints
+
+
+def test_creased_strip_and_plate_or_curve_mixtures():
+    from icada.geometry import BSplineCurve
+
+    strip = creased_strip()
+    cps = [[0, 1, 0], [1, 1.5, 0], [2, 1, 0.5], [3, 1, 0]]
+    curve = BSplineCurve(3, [0, 0, 0, 0, 1, 1, 1, 1], cps)
+    conv = convert(multi(curve, strip), kinks="structural")
+    alone_c = convert(multi(curve), element="beam3d", section=conv.mesh.element.section)
+    alone_s = convert(model(strip), kinks="structural")
+    assert conv.element == "beam3d" and conv.reduced
+    assert conv.mesh.n_dof == alone_c.mesh.n_dof + alone_s.mesh.n_dof
+    assert conv.constraint_counts() == {"rigid": 1}
+    np.testing.assert_allclose(conv.mesh.e0, np.concatenate([alone_c.mesh.e0, alone_s.mesh.e0]))
+    assert conv.geometry_error < 1e-12
+    rot = Rotation.from_rotvec([0.2, 0.4, -0.6]).as_matrix()
+    assert conv.mesh.constraints.residual(conv.mesh.rigidly_moved(rot, [1, 2, 3])) < 1e-13
+    separately = r"surfaces become plate.*convert curves \(e0\) and surface e1 separately"
+    with pytest.raises(ConversionError, match=separately) as info:
+        convert(multi(curve, plate_surface()))
+    assert "\n" not in str(info.value)
+    with pytest.raises(ConversionError, match=r"different elements \(e0 -> plate, e1 -> beam3d\)"):
+        convert(multi(plate_surface(), strip), kinks="structural")
+    with pytest.raises(ConversionError, match="element cable3d cannot represent a surface"):
+        convert(multi(curve, strip), element="cable3d")

@@ -139,3 +139,27 @@ def test_subprocess_entry_point(tmp_path):
     )
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["n_dof"] == 16
+
+
+def test_several_surfaces_in_one_file(capsys, tmp_path):
+    from icada.geometry import BSplineCurve, BSplineSurface
+    from icada.geometry.model import CadModel, Entity
+    from icada.io import read
+    from icada.io.json import write_json
+
+    crease = read("samples/crease.json").entities[0].geometry
+    net, k = crease.control_points, [0.0] * 4 + [1.0] * 4
+    halves = [BSplineSurface((3, 3), (k, k), net[rows]) for rows in (slice(0, 4), slice(3, 7))]
+    ents = tuple(Entity(f"half{i}", h) for i, h in enumerate(halves))
+    path = write_json(CadModel("two", "json", "m", 1.0, ents), tmp_path / "two.json")
+    out = run_json(capsys, str(path), "-o", str(tmp_path / "two.h5"))
+    assert out["element"] == "plate" and out["exact"] and out["n_dof"] == 2 * 48
+    assert any("half0 and half1 touch but are not joined" in f for f in out["flags"])
+    assert Mesh.load(tmp_path / "two.h5").n_elements == 2
+    line = BSplineCurve(3, [0, 0, 0, 0, 1, 1, 1, 1], [[0, 0, 1], [1, 0, 1], [2, 1, 1], [3, 1, 1]])
+    mixed = write_json(
+        CadModel("mix", "json", "m", 1.0, ents[:1] + (Entity("line", line),)), tmp_path / "m.json"
+    )
+    assert main(["convert", str(mixed), "-o", str(tmp_path / "m.h5")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "convert curves (line) and surface half0 separately" in err

@@ -276,10 +276,11 @@ def convert(
     surf = [e.id for e in model.entities if e.kind != "curve"]
     if surf:
         if len(model.entities) > 1:
-            raise ConversionError(
-                f"{label}: entity {surf[0]}: a surface converts on its own; the model has "
-                f"{len(model.entities)} entities (junctions of surfaces are not supported)"
-            )
+            from icada.conversion.merge import convert_mixed
+
+            rest = {"tol": tol, "junctions": junctions, "relax_c2": relax_c2}
+            rest.update(section=section, axis=axis)
+            return convert_mixed(model, element, kinks, thickness, rest)
         from icada.conversion.surface_mesh import convert_surface
 
         return convert_surface(model, element, kinks, thickness)

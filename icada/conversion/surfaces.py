@@ -89,7 +89,7 @@ def _direction(surface, k: int, net_axis_first: FloatArray):
 
 
 def creases(surface) -> tuple[bool, bool]:
-    """Whether the surface has creases (C⁰ knot lines with a tangent-plane jump) at constant u / v."""
+    """Whether the surface has creases (C⁰ knot lines, tangent-plane jump) at constant u / v."""
     net = np.asarray(surface.control_points, dtype=float)
     return (
         bool(_direction(surface, 0, net)[2].any()),
