@@ -1,4 +1,4 @@
-"""Timings of icada.viz: field evaluation, surface sampling, one off-screen picture, XDMF export.
+"""Timings of icada.viz: fields, surface sampling, one off-screen picture, XDMF export, GIF.
 
 Usage: ``python benchmarks/bench_viz.py [--json PATH] [--repeat N]``. Prints a table of the best of
 ``--repeat`` wall-clock times (s) for beam2d meshes of growing size (a bent configuration).
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from icada.viz import export_run, field_values, render_configurations
+from icada.viz import animate_run, export_run, field_values, render_configurations
 from icada.viz._surface import element_surface
 from icada.viz.data import Run
 from solver.elements import Beam2D, Section
@@ -53,6 +53,7 @@ def row(n: int, repeat: int = 3, outputs: int = 20) -> dict:
             "picture_s": _best(lambda: render_configurations(mesh, [e], "exx", Path(d) / "p.png"),
                                repeat),
             f"xdmf_{outputs}_outputs_s": _best(lambda: export_run(run, Path(d) / "x.xdmf"), repeat),
+            f"gif_{outputs}_frames_s": _best(lambda: animate_run(run, Path(d) / "a.gif"), repeat),
         }
 
 
