@@ -7,6 +7,11 @@ serially in this process (after one warm-up run, so imports are not counted) and
 ``icada.sweep``'s default local cluster with ``--workers`` single-threaded worker processes
 (start-up, worker imports and teardown included). It prints a table and optionally writes it as
 JSON. The cluster start-up alone is timed too.
+
+Read the speed-up with the load average printed beside it: on a shared machine with the kernel's
+autogroup scheduling (``/proc/sys/kernel/sched_autogroup_enabled`` = 1), all processes of one
+session share one CPU share, so with other sessions busy the workers together get no more CPU than
+the serial run did, and the speed-up drops towards 1 whatever the number of workers.
 """
 
 from __future__ import annotations
@@ -67,7 +72,14 @@ def run(runs: int, workers: int, t_end: float) -> dict:
             "integration_s_serial": float(t_serial["wall_time"].sum()),
             "integration_s_local": float(t_local["wall_time"].sum()),
             "max_rel_diff_tip_y": diff,
-            "load_average": os.getloadavg()[0]}
+            "load_average": os.getloadavg()[0], "sched_autogroup": _autogroup()}
+
+
+def _autogroup() -> str:
+    try:
+        return Path("/proc/sys/kernel/sched_autogroup_enabled").read_text().strip()
+    except OSError:
+        return "n/a"
 
 
 def main() -> None:

@@ -170,9 +170,9 @@ def test_table_round_trips_through_csv_and_hdf5(tmp_path):
     study = plan(SCENE, ["material.E=1e9,2e9,3e9", "force.model=cable_eb,simplified_eb"],
                  directory=tmp_path)
     ok = {"status": "complete", "error": "", "steps": 50, "wall_time": 0.25, "t_reached": 0.05,
-          "outputs": {"tip.1.end": -0.0125}}
+          "warnings": 2, "outputs": {"tip.1.end": -0.0125}}
     bad = {"status": "failed", "error": "pendulum.toml: [material] E ünicode", "steps": -1,
-           "wall_time": float("nan"), "t_reached": float("nan"), "outputs": {}}
+           "wall_time": float("nan"), "t_reached": float("nan"), "warnings": 0, "outputs": {}}
     table = make_table(study.runs, study.keys, {0: ok, 3: bad})
     assert list(table["status"]) == ["complete", "pending", "pending", "failed", "pending",
                                      "pending"]
@@ -228,7 +228,7 @@ def test_local_study_records_the_failure_and_runs_the_rest(local_study):
     assert np.isnan(bad["tip.1.end"]) and bad["steps"] == -1
     ok = table[table["status"] == "complete"]
     assert np.all(ok["steps"] == 50) and np.all(ok["t_reached"] == 0.05)
-    assert np.all(ok["wall_time"] > 0)
+    assert np.all(ok["wall_time"] > 0) and np.all(table["warnings"] == 0)
     # progress: one report per run, counting done / failed, ETA 0 at the end
     assert [p.done for p in seen] == list(range(1, 7)) and seen[-1].failed == 1
     assert seen[-1].eta == 0.0 and seen[-1].executed == 6 and seen[-1].reused == 0

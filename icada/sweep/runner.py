@@ -22,6 +22,7 @@ import os
 import re
 import time
 import uuid
+import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 
@@ -100,7 +101,8 @@ def output_columns(probes: dict[str, np.ndarray], outputs) -> dict[str, float]:
 
 
 def summarise(path: Path, probe_order: Sequence[str], outputs) -> dict:
-    """Table columns of a results file: ``status, error, wall_time, steps, t_reached`` + outputs.
+    """Table columns of a results file: ``status, error, wall_time, steps, t_reached, warnings``
+    and the outputs.
 
     Outputs of a failed run are NaN (its probe histories stop before ``t_end``).
     """
@@ -116,6 +118,7 @@ def summarise(path: Path, probe_order: Sequence[str], outputs) -> dict:
             "wall_time": float(f.attrs.get("wall_time", math.nan)),
             "steps": int(f.attrs.get("steps", -1)),
             "t_reached": float(f["times"][k - 1]) if k else math.nan,
+            "warnings": int(f.attrs.get("sweep_warnings", 0)),
         }
     cols = output_columns(probes, outputs)
     if row["status"] != "complete":
@@ -125,15 +128,16 @@ def summarise(path: Path, probe_order: Sequence[str], outputs) -> dict:
 
 def _failure(message: str) -> dict:
     return {"status": "failed", "error": _one_line(message), "wall_time": math.nan, "steps": -1,
-            "t_reached": math.nan, "outputs": {}}
+            "t_reached": math.nan, "warnings": 0, "outputs": {}}
 
 
-def _tag(part: Path, run: Run, doc: dict) -> None:
-    """Record the run id, overrides and resolved scene in the finished file."""
+def _tag(part: Path, run: Run, doc: dict, n_warnings: int) -> None:
+    """Record the run id, overrides, resolved scene and warning count in the finished file."""
     import h5py
 
     with h5py.File(part, "r+") as f:
         f.attrs["sweep_id"] = run.id
+        f.attrs["sweep_warnings"] = n_warnings
         f.attrs["sweep_overrides"] = json.dumps(run.overrides, sort_keys=True, default=str)
         f.attrs["sweep_scene"] = json.dumps(doc, sort_keys=True, default=str)
 
@@ -149,8 +153,12 @@ def _simulate(scene_path: str, doc: dict, run: Run, path: Path) -> None:
     scene = parse_scene(doc, scene_path, run.overrides)
     built = build(scene)
     part = path.with_name(path.name + ".part")
-    run_scene(built, writer=_writer(part, built))
-    _tag(part, run, resolved_document(doc, run.overrides))
+    # As `icada simulate`: numerical warnings (overflow, singular Newton matrices while a step
+    # diverges) are collected, so that a failure stays one line; the table counts them.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        run_scene(built, writer=_writer(part, built))
+    _tag(part, run, resolved_document(doc, run.overrides), len(caught))
     os.replace(part, path)
 
 

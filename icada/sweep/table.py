@@ -3,7 +3,8 @@
 Columns, in order: ``run`` (index), ``id`` (results file ``<id>.h5``), one column per varied key
 (named by the key, e.g. ``material.E``), ``status`` (``complete``, ``failed`` or ``pending``),
 ``error`` (one line, empty unless failed), ``steps``, ``wall_time`` [s] (integration), ``t_reached``
-[s] (last output time written), then the probe statistics (``tip.1.end``, ``energy.3.max``, ...;
+[s] (last output time written), ``warnings`` (numerical warnings collected during the run), then
+the probe statistics (``tip.1.end``, ``energy.3.max``, ...;
 NaN for a failed or pending run).
 
 ``study.h5`` holds the table as the compound dataset ``/table`` (strings UTF-8 encoded) with the
@@ -27,7 +28,7 @@ TABLE_CSV = "study.csv"
 TABLE_H5 = "study.h5"
 #: Columns after the parameters, with their dtypes.
 FIXED = (("status", "U8"), ("error", None), ("steps", "i8"), ("wall_time", "f8"),
-         ("t_reached", "f8"))
+         ("t_reached", "f8"), ("warnings", "i8"))
 
 
 def _param_dtype(values: Sequence) -> tuple[str, list]:
@@ -62,7 +63,7 @@ def make_table(runs, keys: Sequence[str], rows: dict[int, dict]) -> np.ndarray:
     for i in sorted(rows):  # columns in order of first appearance
         outputs.update(dict.fromkeys(rows[i].get("outputs", {})))
     pending = {"status": "pending", "error": "", "steps": -1, "wall_time": math.nan,
-               "t_reached": math.nan, "outputs": {}}
+               "t_reached": math.nan, "warnings": 0, "outputs": {}}
     full = [rows.get(r.index, pending) for r in runs]
     errors = [row["error"] for row in full]
     fields, columns = [("run", "i8"), ("id", f"U{len(runs[0].id)}")], [
