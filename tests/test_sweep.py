@@ -356,6 +356,9 @@ def test_cli_json_and_exit_codes(tmp_path, capsys):
     assert err.startswith("icada: error: ") and "'Young' is not a key" in err
     assert len(err.splitlines()) == 1
     assert main(["sweep", str(SCENE), "--vary", "material.E=1:2:3", "--zip", "--samples", "2"]) == 2
+    assert main(["sweep", str(SCENE), "--vary", "material.E=1", "--scheduler", "lcoal", "-o",
+                 str(tmp_path / "typo")]) == 2
+    assert "--scheduler 'lcoal': expected local, serial or an address" in capsys.readouterr().err
     assert os.path.isdir(tmp_path)
 
 

@@ -96,6 +96,9 @@ def _client(scheduler, n_workers: int | None, n_tasks: int) -> Iterator:
         with _local_cluster(n) as cluster, Client(cluster) as client:
             yield client
         return
+    if ":" not in scheduler:
+        raise SweepError(f"--scheduler {scheduler!r}: expected local, serial or an address such "
+                         "as tcp://host:8786")
     try:
         client = Client(scheduler, timeout=_CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as exc:
