@@ -126,9 +126,19 @@ class ElasticLine(ElasticForce):
         """``K = ∫ [∂σᵀ C ∂σ + Σ τ_s P_s ⊗ I] dx`` (N/m)."""
         sigma, Pv, _ = self._strains(e)
         tau = (sigma - self.sigma0) @ self.C
-        H = ein("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pv)
-        H += ein("eqs,sab,ij->eqaibj", tau, self.P, np.eye(self.d))
-        return self._pc.tangent(H)
+        return self._pc.tangent(self._hessian(Pv, self.C, tau))
+
+    def _hessian(self, Pv, C, tau, Pv2=None):
+        """``H = Pvᵀ C Pv₂ + Σ_s τ_s P_s ⊗ I``, ``(n_el, n_qp, n_v, d, n_v, d)``, as two batched
+        matmuls and one strided add (the 3-operand einsum it replaces cost ≈2× more)."""
+        ne, nq, ns, nv, d = Pv.shape
+        A = Pv.reshape(ne, nq, ns, nv * d)
+        B = A if Pv2 is None else Pv2.reshape(ne, nq, ns, nv * d)
+        H = np.matmul(np.swapaxes(A, -1, -2), np.matmul(C, B))
+        lin = (tau @ self.P.reshape(ns, nv * nv)).reshape(ne, nq, nv, nv)
+        idx = np.arange(d)
+        H.reshape(ne, nq, nv, d, nv, d)[:, :, :, idx, :, idx] += lin
+        return H.reshape(ne, nq, nv, d, nv, d)
 
     def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """Kelvin–Voigt force ``−∫ ∂σᵀ (ηC) σ̇ dx``, ``σ̇ = ∂σ/∂e ė`` (N)."""
@@ -141,8 +151,7 @@ class ElasticLine(ElasticForce):
     def damping_matrix(self, e: np.ndarray) -> np.ndarray:
         """``C_d = −∂Q_d/∂ė`` (N·s/m)."""
         _, Pv, _ = self._strains(e)
-        H = self.eta * ein("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pv)
-        return self._pc.tangent(H)
+        return self._pc.tangent(self._hessian(Pv, self.eta * self.C, np.zeros(Pv.shape[:3])))
 
     def damping_stiffness(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """``−∂Q_d/∂e`` at fixed ė (N/m): the damping force's dependence on the configuration."""
@@ -150,6 +159,5 @@ class ElasticLine(ElasticForce):
         vdot = self._pc.points(self._nodal(edot))
         rate = ein("eqsai,eqai->eqs", Pv, vdot)
         Pvdot = self._apply_P(vdot)
-        H = ein("eqs,sab,ij->eqaibj", self.eta * rate @ self.C, self.P, np.eye(self.d))
-        H += self.eta * ein("eqsai,st,eqtbj->eqaibj", Pv, self.C, Pvdot)
+        H = self._hessian(Pv, self.eta * self.C, self.eta * rate @ self.C, Pvdot)
         return self._pc.tangent(H)

@@ -414,3 +414,18 @@ def test_continuum_matmul_kernels_equal_the_einsum_formulas(kind):
     Q, K = Q.reshape(3, -1), K.reshape(3, ns * d, ns * d)
     np.testing.assert_allclose(model.forces(e), Q, rtol=1e-11, atol=1e-11 * np.abs(Q).max())
     np.testing.assert_allclose(model.tangent(e), K, rtol=1e-11, atol=1e-11 * np.abs(K).max())
+
+
+@pytest.mark.parametrize("kind", ["beam2d", "beam3d"])
+def test_elastic_line_matmul_hessian_equals_the_einsum_form(kind):
+    """K = ∫ Gᵀ [Pvᵀ C Pv + Σ τ_s P_s ⊗ I] G dx (Eq. 5.4–5.12) against the einsum expression."""
+    from solver.forces.base import contract_tangent
+
+    el, l, e0, model = make((kind, ElasticLine, {}), True, n=3)
+    e = e0 + 0.02 * np.random.default_rng(5).normal(size=e0.shape)
+    sigma, Pv, _ = model._strains(e)
+    tau = (sigma - model.sigma0) @ model.C
+    H = np.einsum("eqsai,st,eqtbj->eqaibj", Pv, model.C, Pv)
+    H += np.einsum("eqs,sab,ij->eqaibj", tau, model.P, np.eye(el.dim))
+    K = contract_tangent(model.G, H, model.w)
+    np.testing.assert_allclose(model.tangent(e), K, rtol=1e-12, atol=1e-12 * np.abs(K).max())
