@@ -224,3 +224,28 @@ def test_scene_errors_are_one_line(tmp_path):
     bad.write_text(text.replace("muu = 1.2", "mu = 1.2") + "\n[gravity]\ng = [0, -9.81, 0]\n")
     with pytest.raises(SceneError, match=r"unknown table \[gravity\] in a drive scene"):
         load_drive_scene(bad)
+
+
+def test_composite_tangent_matches_central_differences():
+    """K = −∂Q/∂q and C = −∂Q/∂v of mesh + free rotor + contact (couplings included)."""
+    b = build_drive(DriveSpec(dim=2, n_elements=12))
+    s = b.system
+    rng = np.random.default_rng(1)
+    q = b.q0 + 2e-4 * rng.standard_normal(s.n)  # some points penetrate, some do not
+    v = 0.3 * rng.standard_normal(s.n)
+    t = 0.1
+    r = s.contact_state(t, q, v)
+    assert np.count_nonzero(r.pressure) > 10 and np.ptp(r.slip[r.pressure > 0]) > 0
+    K, C = (A.toarray() for A in s.tangent(t, q, v))
+
+    def fd(fun, x0, h):
+        return np.array([(fun(x0 + h * e) - fun(x0 - h * e)) / (2 * h) for e in np.eye(x0.size)]).T
+
+    Kf = -fd(lambda x: s.forces(t, x, v), q, 1e-8)
+    Cf = -fd(lambda x: s.forces(t, q, x), v, 1e-5)
+    assert np.abs(K - Kf).max() <= 1e-6 * np.abs(Kf).max()
+    assert np.abs(C - Cf).max() <= 1e-6 * np.abs(Cf).max()
+    i = s.body_slices["driven"].start  # the rotor row and column are coupled to the mesh
+    assert (
+        np.abs(C[i, : s.mesh_slice.stop]).max() > 0 and np.abs(C[: s.mesh_slice.stop, i]).max() > 0
+    )
