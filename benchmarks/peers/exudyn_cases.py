@@ -1,0 +1,92 @@
+"""The peer problems set up in Exudyn (planar ANCF cable ``ObjectANCFCable2D``), same parameters as
+the icada scenes. Exudyn is installed only for these benchmarks (``pip install exudyn``; the
+``peers`` extra of pyproject); nothing in icada or solver imports it.
+
+Each function returns ``(result, wall_seconds)`` where the wall time covers the solve only (model
+assembly is reported by neither side).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+
+
+def _quiet():
+    """Exudyn prints solver progress from C++ to fd 1; keep the benchmark table readable."""
+    import exudyn as exu
+
+    import warnings
+
+    exu.config.printToConsole = False
+    # The straight-line generator and writeSolutionToFile are deprecated, not broken, in 1.13.
+    warnings.filterwarnings("ignore", category=DeprecationWarning, module=__name__)
+    return exu
+
+
+def _cable(exu, mbs, L, n, EA, EI, rhoA, fixed0, gravity=(0.0, 0.0, 0.0)):
+    from exudyn.beams import GenerateStraightLineANCFCable2D
+    from exudyn.utilities import Cable2D
+
+    tmpl = Cable2D(physicsMassPerLength=rhoA, physicsBendingStiffness=EI, physicsAxialStiffness=EA)
+    return GenerateStraightLineANCFCable2D(mbs, [0, 0, 0], [L, 0, 0], n, tmpl,
+                                           massProportionalLoad=list(gravity),
+                                           fixedConstraintsNode0=fixed0)
+
+
+def cantilever(n: int, load_steps: int, L=2.0, E=2.07e11, b=0.1, h=0.1, k=5.0, rho=7850.0):
+    """Clamped cable (position and r'_y fixed at the root, Exudyn's clamp), dead tip force
+    P = k EI/L² along −y, static solver with ``load_steps`` increments. Returns the tip
+    displacement (2,) in m and the wall time of ``SolveStatic``."""
+    exu = _quiet()
+    from exudyn.utilities import Force, MarkerNodePosition
+
+    A, I = b * h, b * h**3 / 12
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    nodes = _cable(exu, mbs, L, n, E * A, E * I, rho * A, [1, 1, 0, 1])[0]
+    m = mbs.AddMarker(MarkerNodePosition(nodeNumber=nodes[-1]))
+    mbs.AddLoad(Force(markerNumber=m, loadVector=[0, -k * E * I / L**2, 0]))
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.staticSolver.numberOfLoadSteps = load_steps
+    ss.staticSolver.newton.relativeTolerance = 1e-10
+    ss.solutionSettings.writeSolutionToFile = False
+    t0 = time.perf_counter()
+    exu.SolveStatic(mbs, ss)
+    wall = time.perf_counter() - t0
+    u = mbs.GetNodeOutput(nodes[-1], exu.OutputVariableType.Displacement)
+    return np.array(u[:2]), wall
+
+
+def pendulum(n: int, step: float, t_end=0.05, L=1.0, E=2.0e9, b=0.02, h=0.02, rho=7850.0,
+             rho_inf=0.9):
+    """Pinned cable released horizontally under gravity (9.81 m/s² along −y), generalized-α with
+    spectral radius ``rho_inf`` (icada's pendulum scene uses HHT α = −0.05, ρ∞ ≈ 0.905). Returns
+    the tip position (2,) at ``t_end`` and the wall time of ``SolveDynamic``."""
+    exu = _quiet()
+
+    A, I = b * h, b * h**3 / 12
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    nodes = _cable(exu, mbs, L, n, E * A, E * I, rho * A, [1, 1, 0, 0], (0.0, -9.81, 0.0))[0]
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.timeIntegration.endTime = t_end
+    ss.timeIntegration.numberOfSteps = int(round(t_end / step))
+    ss.timeIntegration.generalizedAlpha.spectralRadius = rho_inf
+    ss.timeIntegration.newton.relativeTolerance = 1e-10
+    ss.solutionSettings.writeSolutionToFile = False
+    ss.timeIntegration.verboseMode = 0
+    t0 = time.perf_counter()
+    exu.SolveDynamic(mbs, ss)
+    wall = time.perf_counter() - t0
+    r = mbs.GetNodeOutput(nodes[-1], exu.OutputVariableType.Position)
+    return np.array(r[:2]), wall
+
+
+if __name__ == "__main__":  # smoke run
+    print(cantilever(16, 10), pendulum(4, 1e-3), file=sys.stderr if os.environ.get("Q") else sys.stdout)
