@@ -301,12 +301,14 @@ def test_resume_runs_only_what_is_missing(local_study, tmp_path):
     (d / f"{ids[1]}.h5").unlink()  # a deleted run
     (d / f"{ids[4]}.h5").write_bytes(b"not hdf5")  # a run killed while its file was moved
     (d / f"{ids[4]}.h5.part").write_bytes(b"junk")  # leftovers of a killed writer
+    (d / f"{ids[4]}.h5.part.tmp-99999").write_bytes(b"junk")
     mtimes = {i: (d / f"{i}.h5").stat().st_mtime_ns for i in (ids[0], ids[2], ids[5])}
     table, prog = run_study(plan(SCENE, VARY, directory=d), scheduler="serial")
     assert (prog.reused, prog.executed) == (3, 3)  # runs 1, 4 and the failed run 3
     assert {i: (d / f"{i}.h5").stat().st_mtime_ns for i in mtimes} == mtimes
     same_table(table, local_table, rtol=1e-12)  # serial in this process vs worker processes
     assert completed(d / f"{ids[4]}.h5", ids[4]) and not completed(d / f"{ids[4]}.h5", ids[0])
+    assert not list(d.glob("*.part*"))  # the leftovers were removed
     _, again = run_study(plan(SCENE, VARY, directory=d), scheduler="serial")
     assert (again.reused, again.executed) == (5, 1)
 

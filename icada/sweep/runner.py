@@ -186,7 +186,10 @@ def execute(scene_path: str, doc: dict, run: Run, path: str, outputs) -> dict:
 
     t0 = time.perf_counter()
     path = Path(path)
-    path.unlink(missing_ok=True)  # a previous failed attempt must not be mistaken for this one
+    # A previous attempt must not be mistaken for this one; a killed one leaves <id>.h5.part and
+    # <id>.h5.part.tmp-<pid> files behind.
+    for old in (path, *path.parent.glob(f"{path.name}.part*")):
+        old.unlink(missing_ok=True)
     try:
         _simulate(scene_path, doc, run, path)
         row = summarise(path, list(doc.get("probes", {})), outputs)
