@@ -32,13 +32,14 @@ def chain(el, n, L=1.0):
 
 
 def timeit(fn, repeats=5, min_time=0.1):
-    """Best (minimum) seconds per call over ``repeats`` runs of at least ``min_time`` each; the
-    minimum is the least disturbed by other processes on a shared machine."""
+    """Best (minimum) CPU seconds per call over ``repeats`` runs of at least ``min_time`` each;
+    CPU time (one BLAS thread: set OPENBLAS_NUM_THREADS=1) and the minimum are the least disturbed
+    by other processes on a shared machine."""
     fn()
     best = np.inf
     for _ in range(repeats):
-        reps, t0 = 0, time.perf_counter()
-        while (t := time.perf_counter() - t0) < min_time:
+        reps, t0 = 0, time.process_time()
+        while (t := time.process_time() - t0) < min_time:
             fn()
             reps += 1
         best = min(best, t / reps)
