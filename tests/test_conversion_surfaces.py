@@ -396,3 +396,69 @@ def test_creased_strip_and_plate_or_curve_mixtures():
         convert(multi(plate_surface(), strip), kinks="structural")
     with pytest.raises(ConversionError, match="element cable3d cannot represent a surface"):
         convert(multi(curve, strip), element="cable3d")
+
+
+R_CYL, H_CYL = 2.0, 1.5
+
+
+def nurbs_cylinder():
+    """Quarter cylinder of radius 2, height 1.5: quadratic rational arc in u × linear in v."""
+    arc = np.array([[R_CYL, 0], [R_CYL, R_CYL], [0, R_CYL]])
+    cps = np.stack([np.column_stack([arc, np.full(3, z)]) for z in (0.0, H_CYL)], axis=1)
+    w = np.array([[1, 1], [np.sqrt(0.5)] * 2, [1, 1]])
+    return BSplineSurface((2, 1), ([0, 0, 0, 1, 1, 1], [0, 0, 1, 1]), cps, w, name="cyl")
+
+
+def radial_error(mesh, n=9):
+    """Max |ρ − R| of mesh points (analytic distance to the cylinder)."""
+    t = np.linspace(0, 1, n)
+    s_, t_ = [g.ravel() for g in np.meshgrid(t, t, indexing="ij")]
+    x = np.zeros((mesh.n_elements, s_.size, 3))
+    x[..., 0], x[..., 1] = mesh.sizes[:, 0:1] * s_, mesh.sizes[:, 1:2] * t_
+    r = kin.position(mesh.element, mesh.element_coordinates(), mesh.sizes, x)
+    return np.abs(np.hypot(r[..., 0], r[..., 1]) - R_CYL).max()
+
+
+def test_nurbs_cylinder_patch_converges_at_rate_h4():
+    from icada.conversion.surface_approx import approximate_plate
+    from solver.elements import Plate
+    from solver.mesh import Mesh
+
+    s = nurbs_cylinder()
+    errs, radial = [], []
+    for n in (4, 8, 16):
+        a = approximate_plate(s, 1.0, None, (np.pi, H_CYL), (np.linspace(0, 1, n + 1), [0, 1.0]))
+        errs.append(a.error)
+        radial.append(radial_error(Mesh(Plate(thickness=0.01), a.nodes, a.conn, a.sizes)))
+        assert a.error <= a.bound
+    ratios = np.array(errs[:-1]) / np.array(errs[1:])
+    assert np.all((ratios > 14) & (ratios < 18)), ratios  # O(h⁴): ×16 per halving
+    # the closest-point error equals the analytic distance to the cylinder (to sampling)
+    np.testing.assert_allclose(radial, errs, rtol=0.05)
+
+
+def test_nurbs_and_high_degree_surfaces_refine_to_the_tolerance():
+    from icada.conversion.inverse import to_bspline_surface
+
+    s = nurbs_cylinder()
+    with pytest.raises(ConversionError, match="rational.*give a tolerance"):
+        convert(model(s))
+    with pytest.raises(ConversionError, match="approximated by bicubic plates, not cubiclinear"):
+        convert(model(s), tol=1e-4, element="cubiclinear")
+    for tol in (1e-4, 1e-6):
+        conv = convert(model(s), tol=tol)
+        assert conv.element == "plate" and not conv.exact and conv.tolerance == tol
+        assert conv.geometry_error <= tol and radial_error(conv.mesh) <= tol
+        bu, bv = conv.info["surface"].breaks
+        assert bv.tolist() == [0, 1]  # linear in v: only u is refined
+        assert any("approximated by" in f for f in conv.flags)
+    # the way back gives the (polynomial) bicubic surface of the mesh, within tol of the cylinder
+    back = to_bspline_surface(conv)
+    uv = np.random.default_rng(4).random((40, 2))
+    p = back.evaluate(uv[:, 0], uv[:, 1])
+    assert np.abs(np.hypot(p[:, 0], p[:, 1]) - R_CYL).max() <= 1e-6
+    # degree 4 (an elevated bicubic): the Hermite plate is exact on the surface's own grid
+    cubic = plate_surface()
+    conv = convert(model(cubic.elevate_degree(0)), tol=1e-9)
+    assert conv.mesh.n_elements == 4 and conv.geometry_error < 1e-12
+    assert mesh_vs_geomdl(conv, cubic) < 1e-12

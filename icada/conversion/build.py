@@ -283,7 +283,7 @@ def convert(
             return convert_mixed(model, element, kinks, thickness, rest)
         from icada.conversion.surface_mesh import convert_surface
 
-        return convert_surface(model, element, kinks, thickness)
+        return convert_surface(model, element, kinks, thickness, tol)
     if element in ("plate", "cubiclinear"):
         raise ConversionError(f"{label}: element {element} is for surfaces; the model holds curves")
     diag_m = max(model.diagonal_m, 1e-300)

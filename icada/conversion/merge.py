@@ -70,7 +70,8 @@ def convert_mixed(
         raise _separately(curves, surfaces, f"element {element} cannot represent a surface", label)
     if curves and element in ("plate", "cubiclinear"):
         raise _separately(curves, surfaces, f"curves cannot be {element} elements", label)
-    pieces = [convert_surface(_sub(model, [e]), element, kinks, thickness) for e in surfaces]
+    tol = options.get("tol")
+    pieces = [convert_surface(_sub(model, [e]), element, kinks, thickness, tol) for e in surfaces]
     kinds = {p.element for p in pieces}
     if len(kinds) > 1:
         got = ", ".join(f"{e.id} -> {p.element}" for e, p in zip(surfaces, pieces, strict=True))

@@ -108,8 +108,14 @@ def _nodes_for(el_name: str, nodes: np.ndarray) -> np.ndarray:
     return np.stack([r, rx, ry, rz], axis=1)
 
 
-def convert_surface(model: CadModel, element: str, kinks: str, thickness: float) -> Conversion:
-    """Convert the single surface entity of ``model`` (see :func:`icada.conversion.convert`)."""
+def convert_surface(
+    model: CadModel, element: str, kinks: str, thickness: float, tol: float | None = None
+) -> Conversion:
+    """Convert the single surface entity of ``model`` (see :func:`icada.conversion.convert`).
+
+    NURBS and degree > 3 surfaces become bicubic plates within ``tol`` metres
+    (:mod:`icada.conversion.surface_approx`).
+    """
     from icada.conversion.build import Conversion
     from solver.constraints import Joint
     from solver.elements import ELEMENTS, Section
@@ -118,11 +124,8 @@ def convert_surface(model: CadModel, element: str, kinks: str, thickness: float)
 
     ent = model.entities[0]
     surface = ent.geometry
-    if max(surface.degree) > 3:
-        raise ConversionError(
-            f"entity {ent.id}: surface degree {surface.degree} > 3 has no exact ANCF "
-            "mesh; surface approximation is not available"
-        )
+    if surface.rational or max(surface.degree) > 3:
+        return _approximated(model, element, thickness, tol)
     kind = "plate" if element == "plate" else surface_kind(surface)
     surface, swap = _oriented(surface, kind, f"entity {ent.id}")
     parts = surface_parts(surface, model.metres_per_unit, kind)
@@ -218,3 +221,68 @@ def _surface_error(mesh, surface, parts, metres: float) -> float:
     if ref.shape[-1] == 2:
         ref = np.concatenate([ref, np.zeros(ref.shape[:-1] + (1,))], axis=-1)
     return float(np.abs(r - ref).max())
+
+
+def _approximated(model: CadModel, element: str, thickness: float, tol: float | None) -> Conversion:
+    """Bicubic plate within ``tol`` of a NURBS / degree > 3 surface (no exact map, no joints)."""
+    from icada.conversion.build import Conversion
+    from icada.conversion.surface_approx import approximate_plate
+    from icada.conversion.surfaces import SurfaceParts, _scale
+    from solver.elements import ELEMENTS
+    from solver.mesh import Mesh
+
+    ent = model.entities[0]
+    surface = ent.geometry
+    what = "rational (NURBS)" if surface.rational else f"degree {surface.degree}"
+    if tol is None:
+        raise ConversionError(
+            f"entity {ent.id}: a {what} surface has no exact ANCF mesh; give a tolerance "
+            "(--tol METRES) for a bicubic plate approximation"
+        )
+    if element not in ("auto", "plate"):
+        raise ConversionError(
+            f"entity {ent.id}: a {what} surface is approximated by bicubic plates, not "
+            f"{element}; use --element plate (or auto)"
+        )
+    metres = model.metres_per_unit
+    scales = (_scale(surface, 0, metres), _scale(surface, 1, metres))
+    approx = approximate_plate(surface, metres, tol, scales)
+    mesh = Mesh(ELEMENTS["plate"](thickness=thickness), approx.nodes, approx.conn, approx.sizes)
+    parts = SurfaceParts(
+        nodes=approx.nodes,
+        conn=approx.conn,
+        sizes=approx.sizes,
+        pairs=[],
+        scalar=sp.csr_matrix((approx.nodes.shape[0] * 4, 0)),  # no linear map from the net
+        flags=[],
+        breaks=approx.breaks,
+        scales=approx.scales,
+    )
+    nu, nv = (b.size - 1 for b in approx.breaks)
+    flag = (
+        f"{ent.id}: {what} surface approximated by {nu}×{nv} bicubic elements (error "
+        f"{approx.error:.3g} m, deviation bound {approx.bound:.3g} m)"
+    )
+    return Conversion(
+        model.file,
+        "plate",
+        mesh,
+        (),
+        (0,),
+        (0,),
+        None,
+        approx.error,
+        approx.bound,
+        False,
+        tol,
+        (),
+        (flag,),
+        None,
+        metres,
+        info={
+            "dims": [surface.dim],
+            "length_unit": model.length_unit,
+            "surface": parts,
+            "transposed": False,
+        },
+    )
