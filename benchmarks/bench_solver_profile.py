@@ -242,14 +242,15 @@ def main(argv=None) -> int:
                          for r in mrows if r["elements"] == big))
     rrows = run_rows(args.quick, args.profile)
     print("\nwhole runs; wall split into force calls, tangent calls, factorisation+solves, rest")
-    print(f"{'problem':9s} {'method':9s} {'setting':28s} {'ok':>3s} {'error[m]':>9s} {'wall[s]':>8s} "
-          f"{'cpu[s]':>7s} {'steps':>6s} {'nfev':>6s} {'njev':>5s} {'nlu':>5s} {'forces':>6s} {'tang':>6s} "
-          f"{'factor':>6s} {'rest':>6s}")
+    print(f"{'problem':9s} {'method':9s} {'setting':28s} {'ok':>3s} {'error[m]':>9s} "
+          f"{'wall[s]':>8s} {'cpu[s]':>7s} {'steps':>6s} {'nfev':>6s} {'njev':>5s} {'nlu':>5s} "
+          f"{'forces':>6s} {'tang':>6s} {'factor':>6s} {'rest':>6s}")
     for r in rrows:
         w = r["wall_s"]
         rest = w - r["forces_s"] - r["tangent_s"] - r["factor_s"]
         print(f"{r['problem']:9s} {r['method']:9s} {_fmt_setting(r['setting']):28s} "
-              f"{'y' if r['success'] else 'n':>3s} {r['error_m']:9.2e} {w:8.3f} {r['cpu_s']:7.3f} {r['steps']:6d} "
+              f"{'y' if r['success'] else 'n':>3s} {r['error_m']:9.2e} {w:8.3f} {r['cpu_s']:7.3f} "
+              f"{r['steps']:6d} "
               f"{r['nfev']:6d} {r['njev']:5d} {r['nlu']:5d} {r['forces_s'] / w:6.0%} "
               f"{r['tangent_s'] / w:6.0%} {r['factor_s'] / w:6.0%} {rest / w:6.0%}")
     if args.json:

@@ -74,8 +74,8 @@ class _Projector:
     """``K̄ = Σ_e B_eᵀ K_e B_e`` into a fixed CSR pattern, ``B_e`` the element rows of ``B``.
 
     ``K̄.data`` is linear in the element matrices, ``K̄.data = T · vec(K_e)`` with a constant
-    ``T (nnz, n_el·n_c²)`` built once; for selection ``B`` each column of ``T`` has at most one entry
-    and the product is one ``bincount``. Replaces COO → CSR assembly plus two sparse products
+    ``T (nnz, n_el·n_c²)`` built once; for selection ``B`` each column of ``T`` has at most one
+    entry and the product is one ``bincount``. Replaces COO → CSR assembly plus two sparse products
     (≈1–2 ms for a 16-element cable) by one pass over the element entries.
     """
 
@@ -251,7 +251,7 @@ class AncfModel(MechanicalSystem):
     def _setup_fast_paths(self) -> None:
         """Everything constant in the force/tangent calls: gather, scatter and Bᵀ·B maps, the
         reduced external loads, an empty damping matrix."""
-        mesh, dof = self.mesh, self.dof_map
+        dof = self.dof_map
         n_el, nc = dof.shape
         self._dof_flat = dof.ravel()
         self._gather = _Gather(self.B[self._dof_flat])  # q -> element coordinates

@@ -214,6 +214,35 @@ class CableEB(ElasticForce):
         H += Wm[..., None, None] * Hm + Wn[..., None, None] * Hn
         return g, H
 
+    def _spatial(self, e, hessian: bool):
+        """∂W/∂y and ∂²W/∂y² of the spatial density through the invariants (m, p, s).
+
+        ``g = Σ_k W_k ∂inv_k/∂y`` and ``H = Σ_k ∂inv_k ⊗ (Σ_l W_kl ∂inv_l) + Σ_k W_k ∂²inv_k``
+        written with strided assignments and outer products instead of stacked einsums.
+        """
+        y = self._pc.points(self._nodal(e))
+        a, b = y[:, :, 0], y[:, :, 1]
+        inv = np.empty(a.shape[:2] + (3,))
+        inv[..., 0] = (a * a).sum(-1)
+        inv[..., 1] = (a * b).sum(-1)
+        inv[..., 2] = (b * b).sum(-1)
+        _, Wi, Wij = self._density(inv)
+        Wm, Wp, Ws = Wi[..., 0, None], Wi[..., 1, None], Wi[..., 2, None]
+        g = np.empty_like(y)
+        g[:, :, 0] = 2 * Wm * a + Wp * b
+        g[:, :, 1] = Wp * a + 2 * Ws * b
+        if not hessian:
+            return g, None
+        D = np.zeros((3,) + a.shape[:2] + (6,))  # ∂(m, p, s)/∂y, y = (a, b)
+        D[0, ..., :3] = 2 * a
+        D[1, ..., :3], D[1, ..., 3:] = b, a
+        D[2, ..., 3:] = 2 * b
+        H = (Wi @ self.H_inv.reshape(3, 36)).reshape(a.shape[:2] + (6, 6))
+        for k in range(3):
+            u = sum(Wij[..., k, j, None] * D[j] for j in range(3))
+            H += D[k][..., :, None] * u[..., None, :]
+        return g, H
+
     def _kappa(self, inv):
         if self.d == 2:
             return _curvature2d(inv[..., 0], inv[..., 1])[0]
@@ -270,12 +299,12 @@ class CableEB(ElasticForce):
 
     def forces(self, e: np.ndarray) -> np.ndarray:
         """``Q = −∂U/∂e``, ``(n_el, n_coords)`` (N)."""
-        g = self._planar(e, False)[0] if self.d == 2 else self._grad_hess(e, False)[1]
+        g = (self._planar if self.d == 2 else self._spatial)(e, False)[0]
         return self._pc.force(g)
 
     def tangent(self, e: np.ndarray) -> np.ndarray:
         """``K = ∂²U/∂e²``, ``(n_el, n_coords, n_coords)`` (N/m)."""
-        H = self._planar(e, True)[1] if self.d == 2 else self._grad_hess(e, True)[2]
+        H = (self._planar if self.d == 2 else self._spatial)(e, True)[1]
         return self._pc.tangent(H)
 
     # -- Kelvin–Voigt damping ----------------------------------------------------------------------

@@ -290,7 +290,7 @@ class Continuum(ElasticForce):
         """Strain energy per element ``(n_el,)`` (J)."""
         U = np.zeros(self.n_el)
         E = self._nodal(e)
-        for fs, (_, wt, law) in zip(self._fast, self.sets):
+        for fs, (_, wt, law) in zip(self._fast, self.sets, strict=True):
             W = law(fs.kinematics(E)[1], False)[0]
             U += ein("eq,eq->e", wt, W)
         return U
@@ -299,7 +299,7 @@ class Continuum(ElasticForce):
         """``Q = −∫ F S ∇S dV``, ``(n_el, n_coords)`` (N)."""
         Q = None
         E = self._nodal(e)
-        for fs, (_, _, law) in zip(self._fast, self.sets):
+        for fs, (_, _, law) in zip(self._fast, self.sets, strict=True):
             Ft, C = fs.kinematics(E)
             q = fs.force(Ft, law(C, False, energy=False)[1])
             Q = q if Q is None else Q + q
@@ -311,7 +311,7 @@ class Continuum(ElasticForce):
         K = np.zeros((self.n_el, ns, d, ns, d))
         E = self._nodal(e)
         idx = np.arange(d)
-        for fs, (_, _, law) in zip(self._fast, self.sets):
+        for fs, (_, _, law) in zip(self._fast, self.sets, strict=True):
             Ft, C = fs.kinematics(E)
             params = getattr(law, "params", None)
             _, S, Cm = law(C, params is None, energy=False)

@@ -377,12 +377,13 @@ def test_point_contraction_matches_the_einsum_contractions():
                                    atol=1e-12)
 
 
+@pytest.mark.parametrize("kind", ["cable2d", "cable3d"])
 @pytest.mark.parametrize("curved_ref", [False, True])
-def test_planar_cable_closed_form_equals_the_invariant_chain_rule(curved_ref):
-    """CableEB's planar closed forms against the generic (m, n) chain rule it replaces."""
+def test_cable_closed_forms_equal_the_invariant_chain_rule(curved_ref, kind):
+    """CableEB's component-wise kernels against the generic invariant chain rule they replace."""
     from solver.forces.base import contract_force, contract_tangent
 
-    el, l, e0, model = make(("cable2d", CableEB, {}), curved_ref, n=3)
+    el, l, e0, model = make((kind, CableEB, {}), curved_ref, n=3)
     e = e0 + 0.05 * np.random.default_rng(2).normal(size=e0.shape)
     _, g, H = model._grad_hess(e, True)
     Q, K = contract_force(model.G, g, model.w), contract_tangent(model.G, H, model.w)
