@@ -13,6 +13,7 @@ import hashlib
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -336,6 +337,39 @@ def test_interrupted_study_keeps_its_table_and_resumes(tmp_path):
                         progress=seen.append)
     same_table(again, table)
     assert seen == [] and (tmp_path / "study.csv").exists()
+
+
+def test_ctrl_c_on_the_local_cluster_then_resume(tmp_path):
+    """SIGINT to a running `icada sweep` (local cluster, one worker) after its first run: exit
+    130, a table with the finished runs, and a second study runs only the others."""
+    argv = [sys.executable, "-m", "icada.cli", "sweep", str(SCENE), "--vary",
+            "material.E=2e9,4e9,8e9", "--set", "output.t_end=0.5", "--workers", "1", "-o",
+            str(tmp_path)]
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 90
+        while not list(tmp_path.glob("*.h5.part")) and not list(tmp_path.glob("[0-9a-f]*.h5")):
+            assert proc.poll() is None and time.monotonic() < deadline, "no run started"
+            time.sleep(0.1)
+        while len([p for p in tmp_path.glob("*.h5") if p.name != "study.h5"]) < 1:
+            assert proc.poll() is None and time.monotonic() < deadline, "no run finished"
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+    assert proc.returncode == 130 and "icada: interrupted" in err
+    partial, _ = read_table(tmp_path)
+    n_done = int(np.sum(partial["status"] == "complete"))
+    # (the first file may appear just before its result reaches the client: n_done may be 0)
+    assert n_done < 3 and set(partial["status"]) <= {"complete", "pending"}
+    table, prog = run_study(plan(SCENE, ["material.E=2e9,4e9,8e9"], directory=tmp_path,
+                                 fixed={"output.t_end": 0.5}), scheduler="serial")
+    # a run the worker was inside when the client stopped may still have been completed by it
+    assert prog.reused >= max(n_done, 1) and prog.reused + prog.executed == 3
+    assert list(table["status"]) == ["complete"] * 3 and np.all(table["t_reached"] == 0.5)
 
 
 # ----------------------------------------------------------------------------------------- CLI
