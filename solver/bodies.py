@@ -30,6 +30,7 @@ from solver.errors import SolverError
 
 __all__ = [
     "PlanarBody",
+    "SpatialBody",
     "Ramp",
     "Rotor",
     "VectorRamp",
@@ -367,6 +368,100 @@ class PlanarBody:
     def point(self, q: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Global position ``x + R(θ) s`` of body point ``s (2,)`` (m, body frame)."""
         return q[:2] + rotation2d(q[2]) @ np.asarray(s, dtype=float)
+
+
+@dataclass(frozen=True)
+class SpatialBody:
+    """Free rigid body in space in natural coordinates ``q = [r, u, v, w]`` (12 numbers).
+
+    ``r`` is the centre of mass and ``u, v, w`` the columns of the rotation matrix ``A``, so a
+    body point is ``r + A s`` — linear in ``q`` — and the mass matrix ``[[m I, 0], [0, Ĵ ⊗ I]]``
+    with ``Ĵ = ∫ρ s sᵀ dV = ½ tr(J) I − J`` is constant. The six orthonormality conditions of
+    ``A`` (:class:`solver.joints.RigidBodyConstraint`, added by the multibody system) leave six
+    degrees of freedom and are enforced with Lagrange multipliers by the implicit integrators.
+
+    Parameters
+    ----------
+    name : str
+    mass : float
+        [kg].
+    inertia : array_like (3, 3)
+        Inertia tensor about the centre of mass in body axes [kg·m²] (e.g. from
+        :func:`mesh_mass_properties`).
+    position : array_like (3,)
+    rotation : array_like (3, 3)
+        Initial rotation matrix (orthonormal, det +1).
+    velocity, omega : array_like (3,)
+        Initial velocity [m/s] and angular velocity in world axes [rad/s].
+    gravity : array_like (3,) or None
+    """
+
+    name: str
+    mass: float
+    inertia: tuple
+    position: tuple = (0.0, 0.0, 0.0)
+    rotation: tuple = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    velocity: tuple = (0.0, 0.0, 0.0)
+    omega: tuple = (0.0, 0.0, 0.0)
+    gravity: tuple | None = None
+
+    n_coordinates = 12
+
+    def __post_init__(self) -> None:
+        label = f"body {self.name!r}"
+        _finite(label, "mass", self.mass, positive=True)
+        J = np.asarray(self.inertia, dtype=float)
+        A = np.asarray(self.rotation, dtype=float)
+        if J.shape != (3, 3) or not np.allclose(J, J.T) or np.any(np.linalg.eigvalsh(J) <= 0):
+            raise SolverError(f"{label}: inertia must be a symmetric positive-definite 3×3 tensor")
+        if A.shape != (3, 3) or not np.allclose(A.T @ A, np.eye(3)) or np.linalg.det(A) < 0:
+            raise SolverError(f"{label}: rotation must be a proper orthonormal 3×3 matrix")
+        for key in ("position", "velocity", "omega") + (("gravity",) if self.gravity else ()):
+            x = np.asarray(getattr(self, key), dtype=float).reshape(-1)
+            if x.shape != (3,) or not np.all(np.isfinite(x)):
+                raise SolverError(f"{label}: {key} must be 3 finite numbers")
+            object.__setattr__(self, key, tuple(x))
+        object.__setattr__(self, "inertia", tuple(map(tuple, J)))
+        object.__setattr__(self, "rotation", tuple(map(tuple, A)))
+
+    def mass_matrix(self) -> np.ndarray:
+        """Constant ``(12, 12)`` mass matrix [kg, kg·m²]."""
+        J = np.asarray(self.inertia)
+        Jhat = 0.5 * np.trace(J) * np.eye(3) - J  # second moments ∫ρ s sᵀ dV
+        M = np.zeros((12, 12))
+        M[:3, :3] = self.mass * np.eye(3)
+        M[3:, 3:] = np.kron(Jhat, np.eye(3))
+        return M
+
+    def initial(self) -> tuple[np.ndarray, np.ndarray]:
+        """``q0 = [r, u, v, w]`` and ``v0 = [ṙ, ω × u, ω × v, ω × w]``."""
+        A, w = np.asarray(self.rotation), np.asarray(self.omega)
+        q = np.concatenate([self.position, A.T.ravel()])
+        v = np.concatenate([self.velocity, np.cross(w, A.T).ravel()])
+        return q, v
+
+    def forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Gravity on the centre of mass [N] (no velocity-dependent terms: M is constant)."""
+        Q = np.zeros(12)
+        if self.gravity is not None:
+            Q[:3] = self.mass * np.asarray(self.gravity)
+        return Q
+
+    def tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Zero ``(K, C)``."""
+        return np.zeros((12, 12)), np.zeros((12, 12))
+
+    @staticmethod
+    def rotation_matrix(q: np.ndarray) -> np.ndarray:
+        """``A = [u v w]`` ``(3, 3)`` from the body coordinates."""
+        return q[3:12].reshape(3, 3).T
+
+    @staticmethod
+    def body_angular_velocity(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Angular velocity in body axes: ``vee(Aᵀ Ȧ)`` ``(3,)`` [rad/s]."""
+        A, Ad = q[3:12].reshape(3, 3).T, v[3:12].reshape(3, 3).T
+        W = A.T @ Ad
+        return 0.5 * np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]])
 
 
 def mesh_mass_properties(

@@ -28,7 +28,15 @@ import numpy as np
 from solver.bodies import rotation2d
 from solver.errors import SolverError
 
-__all__ = ["BodyPoint", "GroundPoint", "JointContext", "MeshPoint", "PinJoint", "SlidingJoint"]
+__all__ = [
+    "BodyPoint",
+    "GroundPoint",
+    "JointContext",
+    "MeshPoint",
+    "PinJoint",
+    "RigidBodyConstraint",
+    "SlidingJoint",
+]
 
 
 @dataclass
@@ -323,3 +331,59 @@ class SlidingJoint:
         cc = list(cols) + [iu] * cols.size + list(colm) + [im] * colm.size + [iu]
         vals = list(row_u[0, cols]) * 2 + list(row_m[0, colm]) * 2 + [uu]
         return rows, cc, vals
+
+
+#: Pairs (a, b) of rotation columns in the six orthonormality conditions of a natural-coordinate
+#: body: ½(a·a − 1) for a = b, a·b otherwise.
+_ORTHO_PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0))
+
+
+@dataclass(frozen=True)
+class RigidBodyConstraint:
+    """Orthonormality of the rotation columns ``u, v, w`` of a :class:`~solver.bodies.SpatialBody`
+    (6 equations, quadratic: constant second derivatives)."""
+
+    body: str
+    name: str = "rigid body"
+
+    n_extra = 0
+
+    def n_equations(self, dim: int) -> int:
+        """6."""
+        return 6
+
+    def initial_extra(self, ctx: JointContext, q: np.ndarray) -> np.ndarray:
+        """No extra coordinates."""
+        return np.zeros(0)
+
+    def _cols(self, ctx, q):
+        sl = ctx.body_slices[self.body]
+        return sl.start + 3, q[sl][3:12].reshape(3, 3)  # rows of the reshape: u, v, w
+
+    def constraints(self, ctx: JointContext, t: float, q: np.ndarray) -> np.ndarray:
+        """``Φ (6,)``."""
+        _, c = self._cols(ctx, q)
+        return np.array(
+            [c[a] @ c[b] - (0.5 * (c[a] @ c[a]) + 0.5 if a == b else 0.0) for a, b in _ORTHO_PAIRS]
+        )
+
+    def jacobian(self, ctx: JointContext, t: float, q: np.ndarray) -> np.ndarray:
+        """``Φ_q (6, n)``."""
+        i0, c = self._cols(ctx, q)
+        J = np.zeros((6, ctx.n))
+        for k, (a, b) in enumerate(_ORTHO_PAIRS):
+            J[k, i0 + 3 * a : i0 + 3 * a + 3] += c[b] if a != b else c[a]
+            if a != b:
+                J[k, i0 + 3 * b : i0 + 3 * b + 3] += c[a]
+        return J
+
+    def force_jacobian(self, ctx: JointContext, t: float, q: np.ndarray, lam: np.ndarray):
+        """``Σ λ_k ∂²Φ_k/∂q²`` as COO triplets (constant blocks ``λ_k I``)."""
+        i0, _ = self._cols(ctx, q)
+        rows, cols, vals = [], [], []
+        for k, (a, b) in enumerate(_ORTHO_PAIRS):
+            for x, y in ((a, b), (b, a)) if a != b else ((a, a),):
+                for c3 in range(3):
+                    rows.append(i0 + 3 * x + c3), cols.append(i0 + 3 * y + c3)
+                    vals.append(float(lam[k]))
+        return rows, cols, vals

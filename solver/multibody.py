@@ -18,10 +18,10 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from solver.bodies import PlanarBody, Rotor
+from solver.bodies import PlanarBody, Rotor, SpatialBody
 from solver.contact import BeltContact, ContactResult
 from solver.errors import DivergenceError, SolverError
-from solver.joints import JointContext
+from solver.joints import JointContext, RigidBodyConstraint
 from solver.system import MechanicalSystem
 
 __all__ = ["MultibodySystem"]
@@ -49,13 +49,18 @@ class MultibodySystem(MechanicalSystem):
         joints: Sequence = (),
     ) -> None:
         self.model, self.bodies, self.contact = model, tuple(bodies), contact
-        self.joints = tuple(joints)
+        # natural-coordinate bodies carry their own orthonormality conditions
+        self.joints = tuple(joints) + tuple(
+            RigidBodyConstraint(b.name) for b in self.bodies if isinstance(b, SpatialBody)
+        )
         names = [b.name for b in self.bodies]
         if len(set(names)) != len(names):
             raise SolverError(f"MultibodySystem: body names must be unique, got {names}")
         for b in self.bodies:
-            if not isinstance(b, (Rotor, PlanarBody)):
-                raise SolverError(f"MultibodySystem: {b!r} is not a Rotor or PlanarBody")
+            if not isinstance(b, (Rotor, PlanarBody, SpatialBody)):
+                raise SolverError(
+                    f"MultibodySystem: {b!r} is not a Rotor, PlanarBody or SpatialBody"
+                )
         n_mesh = 0 if model is None else model.n
         self.mesh_slice = slice(0, n_mesh)
         self.body_slices, k = {}, n_mesh

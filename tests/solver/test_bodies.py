@@ -204,3 +204,43 @@ def test_input_errors():
         tet = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
         inward = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])  # normals point inside
         mesh_mass_properties(tet, inward, 1.0)
+
+
+def test_spatial_body_torque_free_motion_follows_euler_equations():
+    """Natural coordinates (constant mass matrix, 6 orthonormality multipliers): a body spinning
+    about a non-principal axis matches Euler's equations J ω̇ = −ω × Jω in body axes; angular
+    momentum and orthonormality are kept."""
+    from solver.bodies import SpatialBody
+
+    J = np.diag([0.02, 0.05, 0.08])
+    rot = np.linalg.qr(np.array([[1.0, 0.2, 0.1], [0.1, 1.0, 0.3], [0.2, 0.1, 1.0]]))[0]
+    rot *= np.sign(np.linalg.det(rot))
+    w_body0 = np.array([1.0, 8.0, 0.5])  # near the unstable intermediate axis: far from trivial
+    body = SpatialBody("top", 3.0, J, rotation=rot, omega=rot @ w_body0, velocity=(0.1, 0, 0))
+    system = MultibodySystem(None, [body])
+    assert system.n == 12 and system.n_constraints == 6
+    q0, v0 = system.initial_state()
+    ts = np.linspace(0.0, 0.5, 6)
+    res = simulate(system, (0.0, 0.5), q0, v0, method="hht", h=2.5e-4, alpha=0.0, output_times=ts)
+    assert res.success, res.message
+    ref = solve_ivp(
+        lambda t, w: np.linalg.solve(J, -np.cross(w, J @ w)),
+        (0, 0.5),
+        w_body0,
+        t_eval=ts,
+        rtol=1e-11,
+        atol=1e-12,
+    )
+    wb = np.array([SpatialBody.body_angular_velocity(q, v) for q, v in zip(res.q, res.v, strict=True)])
+    np.testing.assert_allclose(wb, ref.y.T, atol=1e-4)  # O(h²): 5.6e-5 here, 2.3e-4 at 2h
+    L0 = rot @ J @ w_body0
+    for q, w in zip(res.q, wb, strict=True):
+        A = SpatialBody.rotation_matrix(q)
+        np.testing.assert_allclose(A.T @ A, np.eye(3), atol=1e-9)
+        np.testing.assert_allclose(A @ J @ w, L0, atol=2e-6)
+    np.testing.assert_allclose(res.q[-1, :3], [0.05, 0.0, 0.0], atol=1e-12)  # free flight
+    lam = np.random.default_rng(0).standard_normal(6)
+    q = res.q[-1]
+    H = system.constraint_force_jacobian(0.0, q, lam).toarray()
+    Hfd = _fd_jacobian(lambda x: system.constraint_jacobian(0.0, x).T @ lam, q)
+    np.testing.assert_allclose(H, Hfd, atol=1e-7)
