@@ -231,7 +231,9 @@ def test_spatial_body_torque_free_motion_follows_euler_equations():
         rtol=1e-11,
         atol=1e-12,
     )
-    wb = np.array([SpatialBody.body_angular_velocity(q, v) for q, v in zip(res.q, res.v, strict=True)])
+    wb = np.array(
+        [SpatialBody.body_angular_velocity(q, v) for q, v in zip(res.q, res.v, strict=True)]
+    )
     np.testing.assert_allclose(wb, ref.y.T, atol=1e-4)  # O(h²): 5.6e-5 here, 2.3e-4 at 2h
     L0 = rot @ J @ w_body0
     for q, w in zip(res.q, wb, strict=True):
