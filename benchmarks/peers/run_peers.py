@@ -91,6 +91,22 @@ def pendulum_rows(repeats: int) -> list[dict]:
 
 L_PEND = 1.0
 
+#: Why icada is slower and what would close the gap (cProfile of the pendulum scene, 4 elements,
+#: 50 HHT steps: 0.198 s, 100 Newton iterations, 100 LU factorisations, 251 force calls).
+NOTES = """Why icada is slower at equal error (profile: `python -m cProfile` of the 4-element
+pendulum, 50 HHT steps, 0.20 s): the time is Python/numpy overhead per call, not arithmetic.
+One planar cable force evaluation of 4 elements costs ~0.3 ms (`solver/forces/cable_eb.py`
+`_planar`, dozens of numpy calls on arrays of a few dozen numbers), the Newton loop does ~5 scipy.sparse
+mat-vecs per iteration (519 `__matmul__` calls, 43 ms of 198 ms) and factorises the Jacobian at
+every iteration (full Newton, 100 LU for 50 steps). Exudyn runs the same algorithm in C++
+(36–63 µs per step for this size, measured above). The gap is largest for small models (pendulum: ~100–170×) and
+shrinks as element work dominates (elastica: 10× at 4 elements → 2× at 32). What would close it:
+(1) modified Newton by default for HHT/statics (the option exists: reuse the factorisation, ~5×
+fewer LU); (2) dense LAPACK path instead of scipy.sparse below ~300 DOF (removes the sparse call
+overhead); (3) a compiled (numba) element kernel for cable_eb forces and tangents, which removes the
+per-call numpy overhead (~0.3 ms → a few µs at 4 elements). At the finest pendulum rungs icada is
+faster (Exudyn's 8-element runs took 1.1–1.4 s on this machine; cause not investigated)."""
+
 
 def equal_error(rows: list[dict]) -> list[dict]:
     """Per problem and error level: cheapest run of each code reaching it and the time ratio."""
@@ -139,7 +155,8 @@ def main(argv=None) -> int:
     import exudyn
 
     rows = elastica_rows(args.repeats) + pendulum_rows(args.repeats)
-    doc = {"exudyn_version": exudyn.__version__, "rows": rows, "equal_error": equal_error(rows)}
+    doc = {"exudyn_version": exudyn.__version__, "rows": rows, "equal_error": equal_error(rows),
+           "notes": NOTES}
     Path(args.json).write_text(json.dumps(doc, indent=1))
     print(to_markdown(doc))
     return 0
