@@ -12,7 +12,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import sys
 import time

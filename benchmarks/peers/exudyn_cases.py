@@ -17,9 +17,9 @@ import numpy as np
 
 def _quiet():
     """Exudyn prints solver progress from C++ to fd 1; keep the benchmark table readable."""
-    import exudyn as exu
-
     import warnings
+
+    import exudyn as exu
 
     exu.config.printToConsole = False
     # The straight-line generator and writeSolutionToFile are deprecated, not broken, in 1.13.

@@ -12,12 +12,12 @@ from __future__ import annotations
 import copy
 import math
 import time
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import tomllib
 
 from icada.bench.ladders import ADAPTIVE, AXES, ELEMENT_FOR, Ladder, ladder_for
 from icada.bench.references import BenchError, Reference, scene_reference

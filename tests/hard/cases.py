@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import copy
 import time
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import tomllib
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Words a failure message must contain to count as a diagnosis that names its cause.
