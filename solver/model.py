@@ -116,7 +116,9 @@ class _Projector:
         else:
             data = np.bincount(self.pos, weights=x if self.unit else x * self.wt,
                                minlength=self.nnz)
-        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+        # own index arrays: callers may sort / prune the returned matrix in place
+        return sp.csr_matrix((data, self.indices.copy(), self.indptr.copy()),
+                             shape=(self.n, self.n))
 
 
 def _scale(fn: Callable[[float], float] | None, t: float) -> float:

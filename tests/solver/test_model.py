@@ -301,3 +301,14 @@ def test_precomputed_maps_reproduce_the_textbook_assembly(name, mesh, model, kw,
     np.testing.assert_allclose(K.toarray(), K_ref, rtol=1e-12, atol=1e-12 * abs(K_ref).max())
     np.testing.assert_allclose(C.toarray(), C_ref, atol=1e-12 * max(abs(C_ref).max(), 1.0))
     assert K.shape == C.shape == (m.n, m.n)
+
+
+def test_tangents_do_not_share_their_sparsity_pattern():
+    """Pruning one returned tangent in place must not change the next one."""
+    m = AncfModel(clamped(Cable2D, 3), "cable-eb", MAT)
+    q, v = m.mesh.q0, np.zeros(m.n)
+    K1 = m.tangent(0.0, q, v)[0]
+    ref = K1.toarray()
+    K1.data[:] = 0.0
+    K1.eliminate_zeros()
+    np.testing.assert_array_equal(m.tangent(0.0, q, v)[0].toarray(), ref)
