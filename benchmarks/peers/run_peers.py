@@ -32,6 +32,9 @@ P_TIP = 5 * EI / L**2  # the cantilever_elastica scene: PL²/EI = 5
 
 
 def _median(fn, repeats):
+    """Result and median wall time of ``repeats`` runs after one untimed warm-up (both codes pay
+    one-off costs on a first call: imports, einsum planning, Exudyn's system set-up)."""
+    fn()
     vals = [fn() for _ in range(repeats)]
     return vals[0][0], float(np.median([v[1] for v in vals]))
 
@@ -62,7 +65,7 @@ def elastica_rows(repeats: int) -> list[dict]:
                                             {"geometry.n_elements": n}, "tip"),
                 "exudyn": lambda n=n: ex.cantilever(n, 10)}
         for code, fn in runs.items():
-            u, wall = _median(fn, repeats if code == "exudyn" else 1)
+            u, wall = _median(fn, repeats)
             err = float(np.linalg.norm(u - refs[code]) / np.linalg.norm(refs[code]))
             rows.append({"problem": "cantilever elastica", "code": code, "setting": f"n={n}",
                          "error": err, "time": wall})
@@ -81,7 +84,7 @@ def pendulum_rows(repeats: int) -> list[dict]:
         runs = {"icada": lambda n=n, h=h: _icada("sweeps/pendulum.toml", over(n, h), "tip"),
                 "exudyn": lambda n=n, h=h: ex.pendulum(n, h)}
         for code, fn in runs.items():
-            r, wall = _median(fn, repeats if code == "exudyn" else 1)
+            r, wall = _median(fn, repeats)
             err = float(np.linalg.norm(r - fine[code]) / L_PEND)
             rows.append({"problem": "flexible pendulum", "code": code, "setting": f"n={n} h={h:g}",
                          "error": err, "time": wall})
@@ -98,14 +101,15 @@ pendulum, 50 HHT steps, 0.20 s): the time is Python/numpy overhead per call, not
 One planar cable force evaluation of 4 elements costs ~0.3 ms (`solver/forces/cable_eb.py`
 `_planar`, dozens of numpy calls on arrays of a few dozen numbers), the Newton loop does ~5 scipy.sparse
 mat-vecs per iteration (519 `__matmul__` calls, 43 ms of 198 ms) and factorises the Jacobian at
-every iteration (full Newton, 100 LU for 50 steps). Exudyn runs the same algorithm in C++
-(36–63 µs per step for this size, measured above). The gap is largest for small models (pendulum: ~100–170×) and
-shrinks as element work dominates (elastica: 10× at 4 elements → 2× at 32). What would close it:
-(1) modified Newton by default for HHT/statics (the option exists: reuse the factorisation, ~5×
+every iteration (full Newton, 100 LU for 50 steps). Exudyn runs a comparable implicit Newton scheme in C++
+(5–30 µs per step for this size, measured above). The gap is largest for small models (pendulum: 140–250×) and
+shrinks as element work dominates (elastica: 78× at 4 elements, 6× at 8, 1.6× at 32). What would close it:
+(1) modified Newton by default for HHT/statics (the option exists: reuse the factorisation,
 fewer LU); (2) dense LAPACK path instead of scipy.sparse below ~300 DOF (removes the sparse call
 overhead); (3) a compiled (numba) element kernel for cable_eb forces and tangents, which removes the
-per-call numpy overhead (~0.3 ms → a few µs at 4 elements). At the finest pendulum rungs icada is
-faster (Exudyn's 8-element runs took 1.1–1.4 s on this machine; cause not investigated)."""
+per-call numpy overhead (~0.3 ms per call at 4 elements). At the finest pendulum rungs icada is
+faster (Exudyn's 8-element pendulum runs take ~0.85 s, 100× its 4-element
+runs; cause not investigated)."""
 
 
 def equal_error(rows: list[dict]) -> list[dict]:
