@@ -119,8 +119,8 @@ naming the cause), **wrong** (finished with a wrong answer and no diagnosis: a d
 **nan** (non-finite values: never acceptable). Errors are relative: tip displacement against the
 extensible elastica of the cable law (thin beams, locking), or the largest change of total energy
 over the run divided by the energy exchanged (range of the potential or largest kinetic
-energy; energy cases). Times are wall times on a
-shared 2-core machine.
+energy; energy cases; the HHT rows with α = −0.3 lose energy by design and are accepted up to 5 %,
+a gain would be wrong). Times are wall times on a shared 2-core machine.
 
 | case | setting | outcome | error | time [s] | diagnosis / note |
 |---|---|---|---:|---:|---|
@@ -137,6 +137,27 @@ FOOTER = """
 | nearly coincident knots | gap 1e-12, 0 | correct: finite mesh, positive sizes |
 | degenerate control polygon | 4 equal points | **defect**: conversion divides by zero length (RuntimeWarning) before refusing ("one positive size per element expected") |
 | stacked end control points | P0 = P1, P2 = P3 | accepted silently as one element with zero end gradients (not diagnosed) |
+
+## Findings
+
+* **Static Newton criterion on thin structures.** The load-stepping test `‖R‖∞ ≤ tol·‖R0‖∞`
+  (relative to the first residual) is the common factor of the thin-beam rows: with a small
+  external load and EA/EI = 12 (L/h)² large, either the test is met while the bending solution is
+  still off (cable_eb: 2.6e-3 and 3.4e-3 wrong *without* a diagnosis, where simplified_eb, whose
+  axial term is linear, gets 8e-6), or it cannot be met above the round-off floor and the run
+  stops with "Newton did not converge" (continuum models): a diagnosis, but not of the real cause
+  (conditioning, not divergence). A displacement-increment or energy criterion with a round-off
+  floor would separate the two. Reproduce: `python benchmarks/hard/run_hard.py --only thin`.
+* **elastic_line at L/h = 1e3** finishes 50 % off the elastica with no diagnosis (at L/h = 100 it
+  is 8e-4). Cause not identified.
+* **Poisson locking** is reproduced (9.2 % too stiff at ν = 0.3, the planar factor 0.91 of the
+  shared ancf-reference, quick table #6) and removed by `poisson_remedy = "centreline"` (2.3e-3, the ν = 0 value
+  2.7e-3). No shear locking of the continuum rules at L/h = 100 in the linear range (3.9e-3, the
+  shear-flexibility difference to the Euler–Bernoulli reference).
+* **Large HHT steps** up to 100× the scene step (0.1 s, far beyond the axial period) stay
+  bounded and only dissipate; the trapezoidal rule (α = 0) conserves energy to 1.1e-7 over 10⁵
+  steps, and a spinning cable at ω = 50 rad/s to 2.4e-5 (peak radial stretch 6.4e-3 m in the first 0.02 s, twice the
+  static centrifugal elongation ρω²L³/3E = 3.3e-3 m, as for a suddenly applied load).
 
 ## Not covered yet
 
