@@ -3,8 +3,9 @@
 Linear ANCF joints are eliminated in the mesh (``e = B q + b``); what remains nonlinear is kept
 here and enforced by the index-3 implicit integrators:
 
-* :class:`PinJoint` — planar pin ``r₁ − r₂ = 0`` between points of the mesh (:class:`MeshPoint`),
-  of planar rigid bodies (:class:`BodyPoint`, ``x + R(θ) s``) or of the ground
+* :class:`PinJoint` — pin / spherical joint ``r₁ − r₂ = 0`` between points of the mesh
+  (:class:`MeshPoint`), of planar rigid bodies (:class:`BodyPoint`, ``x + R(θ) s``), of spatial
+  bodies (:class:`SpatialBodyPoint`, ``r + A s``, linear in natural coordinates) or of the ground
   (:class:`GroundPoint`).
 * :class:`SlidingJoint` — thesis §4.3.3 (Eq. 4): with the two *non-generalized coordinates*
   ``u`` (position of the joint point along the base element i) and ``m`` (ratio of the gradient
@@ -36,6 +37,7 @@ __all__ = [
     "PinJoint",
     "RigidBodyConstraint",
     "SlidingJoint",
+    "SpatialBodyPoint",
 ]
 
 
@@ -141,6 +143,8 @@ class BodyPoint:
     body: str
     s: tuple[float, float] = (0.0, 0.0)
 
+    dim = 2
+
     def evaluate(self, ctx: JointContext, t: float, q: np.ndarray):
         """Position, Jacobian ``(2, n)`` and ``(index of θ, ∂²r/∂θ² (2,))``."""
         if self.body not in ctx.body_slices:
@@ -152,6 +156,28 @@ class BodyPoint:
         J[:, sl.start : sl.start + 2] = np.eye(2)
         J[:, sl.start + 2] = [-Rs[1], Rs[0]]
         return qb[:2] + Rs, J, (sl.start + 2, -Rs)
+
+
+@dataclass(frozen=True)
+class SpatialBodyPoint:
+    """Point ``s (3,)`` [m] in the frame of a :class:`~solver.bodies.SpatialBody`:
+    ``r + A s = r + s₁u + s₂v + s₃w`` — linear in the natural coordinates."""
+
+    body: str
+    s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    dim = 3
+
+    def evaluate(self, ctx: JointContext, t: float, q: np.ndarray):
+        """Position ``(3,)``, constant Jacobian ``(3, n)``, no curvature."""
+        if self.body not in ctx.body_slices:
+            raise SolverError(f"joint: unknown body {self.body!r}")
+        i0 = ctx.body_slices[self.body].start
+        J = np.zeros((3, ctx.n))
+        J[:, i0 : i0 + 3] = np.eye(3)
+        for k in range(3):
+            J[:, i0 + 3 * (k + 1) : i0 + 3 * (k + 2)] = self.s[k] * np.eye(3)
+        return J[:, i0 : i0 + 12] @ q[i0 : i0 + 12], J, None
 
 
 @dataclass(frozen=True)
@@ -168,7 +194,8 @@ class GroundPoint:
 
 @dataclass(frozen=True)
 class PinJoint:
-    """Planar pin ``r₁ − r₂ = 0`` between two points (mesh, body or ground)."""
+    """Pin (planar) or spherical (spatial) joint ``r₁ − r₂ = 0`` between two points (mesh, body
+    or ground)."""
 
     first: object
     second: object
@@ -177,7 +204,10 @@ class PinJoint:
     n_extra = 0
 
     def n_equations(self, dim: int) -> int:
-        """``dim`` position rows (planar pins: 2)."""
+        """Position rows: 3 with a spatial body point, 2 with a planar one, else ``dim``."""
+        for p in (self.first, self.second):
+            if isinstance(p, (SpatialBodyPoint, BodyPoint)):
+                return p.dim
         return dim
 
     def initial_extra(self, ctx: JointContext, q: np.ndarray) -> np.ndarray:

@@ -246,3 +246,33 @@ def test_spatial_body_torque_free_motion_follows_euler_equations():
     H = system.constraint_force_jacobian(0.0, q, lam).toarray()
     Hfd = _fd_jacobian(lambda x: system.constraint_jacobian(0.0, x).T @ lam, q)
     np.testing.assert_allclose(H, Hfd, atol=1e-7)
+
+
+def test_spatial_body_on_a_spherical_joint_swings_like_the_planar_pendulum():
+    """A rod in natural coordinates hung from a spherical joint at its end, released horizontally,
+    swings in its plane exactly as the compound pendulum in minimal coordinates."""
+    from solver.bodies import SpatialBody
+    from solver.joints import SpatialBodyPoint
+
+    m, L = 2.0, 1.0
+    J = np.diag([1e-4, m * L**2 / 12, m * L**2 / 12])  # slender rod along body x
+    body = SpatialBody("rod", m, J, position=(L / 2, 0.0, 0.0), gravity=(0.0, -9.81, 0.0))
+    pin = PinJoint(SpatialBodyPoint("rod", (-L / 2, 0.0, 0.0)), GroundPoint((0.0, 0.0, 0.0)))
+    system = MultibodySystem(None, [body], joints=[pin])
+    assert system.n_constraints == 3 + 6
+    q0, v0 = system.initial_state()
+    ts = np.linspace(0.0, 1.0, 11)
+    res = simulate(system, (0.0, 1.0), q0, v0, method="hht", h=5e-4, output_times=ts)
+    assert res.success, res.message
+    JO = m * L**2 / 3
+    ref = solve_ivp(
+        lambda t, y: [y[1], -m * 9.81 * 0.5 * L * math.cos(y[0]) / JO],
+        (0, 1),
+        [0.0, 0.0],
+        t_eval=ts,
+        rtol=1e-11,
+        atol=1e-12,
+    )
+    angle = np.arctan2(res.q[:, 1], res.q[:, 0])  # of the centre of mass about the pin
+    np.testing.assert_allclose(angle, ref.y[0], atol=2e-5)
+    np.testing.assert_allclose(res.q[:, 2], 0.0, atol=1e-12)  # stays in its plane
