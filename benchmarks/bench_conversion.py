@@ -1,4 +1,4 @@
-"""Conversion time and geometric error vs tolerance: NURBS circle and a large cubic curve.
+"""Conversion time and geometric error: NURBS circle and cylinder vs tolerance, large C2 curves.
 
 Usage: ``python benchmarks/bench_conversion.py [--json PATH] [--repeat N]``. Prints a table;
 times are
@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from icada.conversion import convert
-from icada.geometry import BSplineCurve
+from icada.geometry import BSplineCurve, BSplineSurface
 from icada.geometry.model import CadModel, Entity
 
 
@@ -66,9 +66,9 @@ def run(repeat: int) -> list[dict]:
                 "time_s": t,
             }
         )
-    for n in (12, 100, 1000, 5000):
-        # the C2 elimination in solver.constraints grows superlinearly (docs/conversion.md)
-        for relax in (False, True) if n <= 100 else (True,):
+    for n in (12, 100, 200, 1000, 5000):
+        # exact C2 (the banded batch elimination of solver.constraints, linear) and relaxed C1
+        for relax in (False, True):
             t, conv = _time(
                 lambda n=n, relax=relax: convert(_model(large_curve(n)), relax_c2=relax), repeat
             )
@@ -82,18 +82,63 @@ def run(repeat: int) -> list[dict]:
                     "time_s": t,
                 }
             )
+    rows += _c2_before(repeat)
+    rows += _surfaces(repeat)
     return rows
+
+
+def _c2_before(repeat: int) -> list[dict]:
+    """Exact C2 curves through the joint-by-joint elimination (the path before the banded batch
+    of solver.constraints; forced by raising its batch threshold)."""
+    import solver.constraints as sc
+
+    rows, saved = [], sc._BATCH_MIN
+    try:
+        sc._BATCH_MIN = 10**9
+        for n in (100, 200):
+            t, conv = _time(lambda n=n: convert(_model(large_curve(n))), repeat)
+            rows.append(_row(f"cubic C2 3-D, {n} cps one-by-one", None, conv, t))
+    finally:
+        sc._BATCH_MIN = saved
+    return rows
+
+
+def cylinder(radius: float = 2.0, height: float = 1.5) -> BSplineSurface:
+    """Quarter of a cylinder: quadratic rational arc in u × linear in v."""
+    arc = np.array([[radius, 0], [radius, radius], [0, radius]])
+    cps = np.stack([np.column_stack([arc, np.full(3, z)]) for z in (0.0, height)], axis=1)
+    w = np.array([[1, 1], [np.sqrt(0.5)] * 2, [1, 1]])
+    return BSplineSurface((2, 1), ([0, 0, 0, 1, 1, 1], [0, 0, 1, 1]), cps, w, name="cyl")
+
+
+def _surfaces(repeat: int) -> list[dict]:
+    rows = []
+    for tol in (1e-3, 1e-5, 1e-7):
+        t, conv = _time(lambda tol=tol: convert(_model(cylinder()), tol=tol), repeat)
+        rows.append(_row("nurbs cylinder R=2 (plate)", tol, conv, t))
+    return rows
+
+
+def _row(case: str, tol, conv, t: float) -> dict:
+    return {
+        "case": case,
+        "tol": tol,
+        "n_elements": conv.mesh.n_elements,
+        "n_dof": conv.mesh.n_dof,
+        "error": conv.geometry_error,
+        "time_s": t,
+    }
 
 
 def table(rows: list[dict]) -> str:
     """Plain-text table of the rows."""
-    head = (f"{'case':32s} {'tol (m)':>9s} {'elements':>8s} {'dof':>6s} {'error (m)':>10s} "
+    head = (f"{'case':36s} {'tol (m)':>9s} {'elements':>8s} {'dof':>6s} {'error (m)':>10s} "
             f"{'time (s)':>9s}")
     lines = [head, "-" * len(head)]
     for r in rows:
         tol = "exact" if r["tol"] is None else f"{r['tol']:.0e}"
         lines.append(
-            f"{r['case']:32s} {tol:>9s} {r['n_elements']:8d} {r['n_dof']:6d} "
+            f"{r['case']:36s} {tol:>9s} {r['n_elements']:8d} {r['n_dof']:6d} "
             f"{r['error']:10.3e} {r['time_s']:9.4f}"
         )
     return "\n".join(lines)

@@ -51,6 +51,10 @@ _RANK_TOL = 1e-10
 _REF_TOL = 1e-9
 #: Relative size below which a coefficient of B is rounding noise (see _Eliminator._prune).
 _PRUNE_TOL = 1e-16
+#: Runs of at least this many consecutive C2 joints are eliminated together (_Eliminator.add_batch).
+_BATCH_MIN = 4
+#: Largest band (rows) of a C2 run's slave block that the windowed banded solve accepts.
+_MAX_BAND = 64
 
 
 @dataclass(frozen=True)
@@ -217,6 +221,15 @@ class _Layout:
     def grads(self, node: int) -> list[str]:
         return [k for k in ("r_x", "r_y", "r_z") if k in self.el.node_kinds][: self.d]
 
+    def second_at_ends(self) -> np.ndarray:
+        """∂²S/∂x² of every line element at x = l and x = 0, ``(n_el, 2, n_shape)`` (one call,
+        cached: a C² chain needs it for every joint)."""
+        if not hasattr(self, "_second"):
+            x = np.zeros((self.sizes.shape[0], 2, 3))
+            x[:, 0, 0] = self.sizes
+            self._second = self.el.shape_second(x, self.sizes)[:, :, 0, 0]
+        return self._second
+
     def g0(self, node: int) -> np.ndarray:
         """Reference gradient matrix [r_x r_y (r_z)] of a node (d, n_grad)."""
         return np.stack([self.x0[node, self.el.node_kinds.index(k)] for k in self.grads(node)], 1)
@@ -326,8 +339,8 @@ def _c2(lay: _Layout, j: Joint) -> tuple:
     ei, ej = j.elements
     d = lay.d
     # r_xx of the centre line at x = l (element i) and x = 0 (element j), Eq. 2.10
-    s_i = el.shape_second(np.array([[lay.sizes[ei], 0, 0]]), lay.sizes[ei : ei + 1])[0, 0, 0, 0]
-    s_j = el.shape_second(np.zeros((1, 3)), lay.sizes[ej : ej + 1])[0, 0, 0, 0]
+    second = lay.second_at_ends()
+    s_i, s_j = second[ei, 0], second[ej, 1]
     comps = np.arange(d)
     nk = lay.nk
 
@@ -448,13 +461,28 @@ class _Eliminator:
         # rewrite in the current free coordinates: D q_cols = r
         acc: dict[int, np.ndarray] = {}
         r = np.array(rhs, dtype=float)
+        size = np.zeros(c.shape[0])  # largest term per row before cancellation
         for k, i in enumerate(idx):
             terms, g = self._expr(int(i))
             r -= c[:, k] * g
             for m, t in terms.items():
                 acc[m] = acc[m] + c[:, k] * t if m in acc else c[:, k] * t
+                size = np.maximum(size, np.abs(c[:, k] * t))
         cols = np.array(sorted(acc))
         dd = np.stack([acc[m] for m in cols], axis=1) if cols.size else np.zeros((c.shape[0], 0))
+        # an equation that cancels to rounding in the free coordinates repeats earlier joints
+        # (the rank test below is scale-free and would accept the rounding residue)
+        gone = np.abs(dd).max(axis=1, initial=0.0) <= 1e-10 * np.maximum(size, 1e-300)
+        if gone.any():
+            what = (
+                "inconsistent with"
+                if np.abs(r[gone]).max() > 1e-9 * max(1.0, float(np.abs(rhs).max(initial=0.0)))
+                else "redundant with"
+            )
+            raise SolverError(
+                f"joint {label}: {int(gone.sum())} of its {c.shape[0]} equations are {what} "
+                "earlier joints; remove or change it"
+            )
         preferred = set(np.asarray(prefer).tolist())
         rank_pref = np.array([0 if c in preferred else 1 for c in cols.tolist()], dtype=int)
         order = np.lexsort((np.arange(cols.size), rank_pref))
@@ -479,6 +507,106 @@ class _Eliminator:
                 self._prune(old, terms)
                 self.rows[old] = (terms, g_old + coef * g_s)
         for s, (terms, gs) in new.items():
+            self.rows[s] = (terms, gs)
+            for m in terms:
+                self.refs.setdefault(m, set()).add(s)
+            self.owner[s] = jn
+
+    def add_batch(self, jns: list[int], eqs: list[tuple]) -> bool:
+        """Eliminate a run of joints together through their natural slaves; False if not banded.
+
+        A chain of C² joints couples the r_x of consecutive shared nodes like the tridiagonal
+        system of cubic-spline slopes: with the joints in chain order the slave block ``D_S`` of
+        the equations ``D_S x_S + D_M x_M = r`` is banded and diagonally dominant, and the rows
+        of ``T = −D_S⁻¹ D_M`` decay geometrically away from the diagonal. T is computed by banded
+        solves on windows around each block of master columns (:func:`_windowed_solve`), so the
+        cost is linear in the chain length; the one-by-one substitution of :meth:`add` fills
+        every older row instead. Returns False (nothing changed) when the natural slaves are not
+        free and distinct, the block is not banded, or the result fails its residual check; the
+        caller then uses :meth:`add`, which also reports redundant joints.
+        """
+        rows_i: list[int] = []
+        cols_i: list[int] = []
+        vals: list[float] = []
+        rhs_all, slaves, owner = [], [], []
+        r0 = 0
+        natural = [self._free_copy(p) for _, _, _, p in eqs]
+        if any(p is None for p in natural):
+            return False
+        # chain order (by slave coordinate) keeps the slave block banded whatever the joint order
+        order = sorted(range(len(eqs)), key=lambda k: min(natural[k]))
+        for k in order:
+            jn, (idx, c, rhs, _), prefer = jns[k], eqs[k], natural[k]
+            r = np.array(rhs, dtype=float)
+            for k, i in enumerate(idx):
+                terms, g = self._expr(int(i))
+                r -= c[:, k] * g
+                nz = np.flatnonzero(c[:, k])
+                for m, t in terms.items():
+                    rows_i.extend((r0 + nz).tolist())
+                    cols_i.extend([m] * nz.size)
+                    vals.extend((c[nz, k] * t).tolist())
+            rhs_all.append(r)
+            slaves.extend(int(x) for x in prefer)
+            owner.extend([jn] * len(prefer))
+            r0 += c.shape[0]
+        slaves_a = np.array(slaves)
+        if (
+            slaves_a.size != r0
+            or np.unique(slaves_a).size != r0
+            or any(x in self.rows for x in slaves)
+        ):
+            return False
+        dmat = sp.csc_matrix((vals, (rows_i, cols_i)), shape=(r0, self.n))
+        is_slave = np.zeros(self.n, dtype=bool)
+        is_slave[slaves_a] = True
+        used = np.flatnonzero(np.diff(dmat.indptr) > 0)
+        m_cols = used[~is_slave[used]]
+        ds, dm = dmat[:, slaves_a].tocsr(), dmat[:, m_cols].tocsc()
+        rhs_v = np.concatenate(rhs_all)
+        try:
+            t_mat, g = _windowed_solve(ds, dm, rhs_v)
+        except (np.linalg.LinAlgError, ValueError):
+            return False
+        if t_mat is None:
+            return False
+        self._install(slaves_a, np.asarray(owner), t_mat, m_cols, g)
+        return True
+
+    def _free_copy(self, prefer) -> list[int] | None:
+        """The free coordinates the preferred slaves stand for: themselves, or the coordinate an
+        earlier joint made them a plain copy of (``x_s = x_m``); None if any is neither."""
+        out = []
+        for s in np.asarray(prefer).tolist():
+            terms, g = self._expr(int(s))
+            if len(terms) != 1 or g != 0.0:
+                return None
+            ((m, t),) = terms.items()
+            if t != 1.0:
+                return None
+            out.append(int(m))
+        return out
+
+    def _install(self, slaves, owner, t_mat, m_cols, g) -> None:
+        """Register slaves ``x_s = Σ T[s, :] x_{m_cols} + g_s`` and substitute them into older
+        expressions (as :meth:`add` does for one joint)."""
+        t_csr = t_mat.tocsr()
+        new = {}
+        for a, s in enumerate(slaves.tolist()):
+            lo, hi = t_csr.indptr[a], t_csr.indptr[a + 1]
+            cols = m_cols[t_csr.indices[lo:hi]].tolist()
+            new[s] = (dict(zip(cols, t_csr.data[lo:hi].tolist(), strict=True)), float(g[a]))
+        for s in new:
+            terms_s, g_s = new[s]
+            for old in self.refs.pop(s, set()):
+                terms, g_old = self.rows[old]
+                coef = terms.pop(s)
+                for m, v in terms_s.items():
+                    terms[m] = terms.get(m, 0.0) + coef * v
+                    self.refs.setdefault(m, set()).add(old)
+                self._prune(old, terms)
+                self.rows[old] = (terms, g_old + coef * g_s)
+        for (s, (terms, gs)), jn in zip(new.items(), owner.tolist(), strict=True):
             self.rows[s] = (terms, gs)
             for m in terms:
                 self.refs.setdefault(m, set()).add(s)
@@ -518,6 +646,98 @@ class _Eliminator:
         return bmat, b, masters, self.owner.copy()
 
 
+def _checked(lay: _Layout, joint: Joint, x0: np.ndarray) -> tuple:
+    """The joint's equations, after checking that the reference satisfies them."""
+    idx, c, rhs, prefer = _equations(lay, joint)
+    if np.abs(c @ x0[idx] - rhs).max() > _REF_TOL * max(1.0, np.abs(x0[idx]).max()):
+        raise SolverError(f"joint {joint.label}: the reference configuration does not satisfy it")
+    return idx, c, rhs, prefer
+
+
+def _bandwidths(a: sp.coo_matrix) -> tuple[int, int]:
+    off = a.row - a.col
+    return int(max(off.max(initial=0), 0)), int(max(-off.min(initial=0), 0))
+
+
+def _banded_solve(a: sp.csr_matrix, lo: int, hi: int, rhs: np.ndarray) -> np.ndarray:
+    """Solve ``a[lo:hi, lo:hi] y = rhs`` with LAPACK's banded LU (gbsv through scipy)."""
+    from scipy.linalg import solve_banded
+
+    sub = a[lo:hi, lo:hi].tocoo()
+    kl, ku = _bandwidths(sub)
+    ab = np.zeros((kl + ku + 1, hi - lo))
+    ab[ku + sub.row - sub.col, sub.col] = sub.data
+    return solve_banded((kl, ku), ab, rhs, check_finite=False)
+
+
+def _windowed_solve(ds: sp.csr_matrix, dm: sp.csc_matrix, r: np.ndarray, block: int = 48):
+    """``T = −ds⁻¹ dm`` (sparse, rounding-level entries dropped) and ``g = ds⁻¹ r`` in linear time.
+
+    ``ds`` is banded (band <= :data:`_MAX_BAND`, else ``(None, None)``). The columns of ``dm`` are
+    taken in blocks; a block's solution decays away from the rows it touches, so it is solved on a
+    window of ``pad`` extra rows each side, and the window is accepted when the equations just
+    outside it are met to rounding (else ``pad`` doubles, up to the whole system). Every result
+    is checked against the full equations ``ds T + dm = 0``.
+    """
+    m = ds.shape[0]
+    kl, ku = _bandwidths(ds.tocoo())
+    if max(kl, ku) > _MAX_BAND:
+        return None, None
+    g = _banded_solve(ds, 0, m, r)
+    touched = [dm.indices[dm.indptr[j] : dm.indptr[j + 1]] for j in range(dm.shape[1])]
+    first = np.array([t.min() if t.size else 0 for t in touched])
+    order = np.argsort(first, kind="stable")
+    scale = max(float(np.abs(ds.data).max(initial=0.0)), 1e-300)
+    rows, cols, vals = [], [], []
+    band = max(kl, ku, 1)
+    for start in range(0, order.size, block):
+        blk = order[start : start + block]
+        hit = np.concatenate([touched[j] for j in blk])
+        a, b = int(hit.min()), int(hit.max()) + 1
+        rhs_full = -dm[:, blk].toarray()
+        pad = 32 * band
+        while True:
+            lo, hi = max(a - pad, 0), min(b + pad, m)
+            y = _banded_solve(ds, lo, hi, rhs_full[lo:hi])
+            ymax = max(float(np.abs(y).max(initial=0.0)), 1e-300)
+            # equations just outside the window (inside, y solves them to rounding); their
+            # right-hand side is zero there, the window covering every row the block touches
+            out = np.r_[max(lo - band, 0) : lo, hi : min(hi + band, m)]
+            res = ds[out][:, lo:hi] @ y
+            if (lo == 0 and hi == m) or np.abs(res).max(initial=0.0) <= 1e-16 * scale * ymax:
+                break
+            pad *= 2
+        keep = np.abs(y) > 1e-18 * ymax
+        rr, cc = np.nonzero(keep)
+        rows.append(rr + lo)
+        cols.append(blk[cc])
+        vals.append(y[keep])
+    t_mat = sp.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(m, dm.shape[1]),
+    )
+    t_mat = _prune_rows(t_mat)
+    check = ds @ t_mat + dm
+    if np.abs(check.data).max(initial=0.0) > 1e-12 * scale * max(np.abs(t_mat.data).max(), 1.0):
+        return None, None
+    return t_mat, g
+
+
+def _prune_rows(t: sp.csr_matrix) -> sp.csr_matrix:
+    """Drop entries below :data:`_PRUNE_TOL` times their row's largest (as _Eliminator._prune)."""
+    t = t.tocsr()
+    t.sum_duplicates()
+    counts = np.diff(t.indptr)
+    if not t.nnz:
+        return t
+    # reduceat needs valid start indices: empty rows (start = nnz) are masked out below
+    row_max = np.maximum.reduceat(np.abs(t.data), np.minimum(t.indptr[:-1], t.nnz - 1))
+    per_entry = np.repeat(np.where(counts > 0, row_max, 0.0), counts)
+    t.data[np.abs(t.data) <= _PRUNE_TOL * per_entry] = 0.0
+    t.eliminate_zeros()
+    return t
+
+
 def build_constraints(
     element: Element,
     nodes0: np.ndarray,
@@ -544,13 +764,23 @@ def build_constraints(
     n = nodes0.size
     x0 = nodes0.reshape(-1)
     elim = _Eliminator(n)
-    for jn, joint in enumerate(joints):
-        idx, c, rhs, prefer = _equations(lay, joint)
-        if np.abs(c @ x0[idx] - rhs).max() > _REF_TOL * max(1.0, np.abs(x0[idx]).max()):
-            raise SolverError(
-                f"joint {joint.label}: the reference configuration does not satisfy it"
-            )
-        elim.add(jn, joint.label, idx, c, rhs, prefer)
+    joints = tuple(joints)
+    jn = 0
+    while jn < len(joints):
+        end = jn
+        while end < len(joints) and joints[end].kind == "c2":
+            end += 1
+        if end - jn >= _BATCH_MIN:  # a run of C2 joints: one banded elimination (linear time)
+            eqs = [_checked(lay, joints[k], x0) for k in range(jn, end)]
+            if elim.add_batch(list(range(jn, end)), eqs):
+                jn = end
+                continue
+            for k, eq in zip(range(jn, end), eqs, strict=True):  # not banded: one by one
+                elim.add(k, joints[k].label, *eq)
+            jn = end
+            continue
+        elim.add(jn, joints[jn].label, *_checked(lay, joints[jn], x0))
+        jn += 1
     bmat, b, masters, owner = elim.result()
     conn = np.asarray(connectivity)
     node_elements: dict[int, set[int]] = {}

@@ -313,3 +313,71 @@ def test_rigid_plate_junction_is_refused_with_the_joints_that_work():
     with pytest.raises(SolverError, match="plate cannot express a rigid.*belt or pin") as info:
         m.with_joints([Joint("rigid", m.joints[0].nodes)])
     assert "\n" not in str(info.value)
+
+
+def _long_c2_chain(n_el=40, seed=5, copies=False):
+    """A straight cable2d chain of n_el elements of random lengths, C2 at every interior node;
+    nodes shared (as conversions build them) or, with ``copies``, node copies joined by c1."""
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([[0.0], np.cumsum(rng.uniform(0.2, 1.5, n_el))])
+    pts = np.column_stack([x, 0 * x])
+    if copies:
+        m = Mesh.polyline(Cable2D(SEC), pts, 1, corner="c1")
+        return m, c2_joints(m)
+    nodes = np.stack([pts, np.tile([1.0, 0.0], (n_el + 1, 1))], axis=1)
+    conn = np.column_stack([np.arange(n_el), np.arange(1, n_el + 1)])
+    m = Mesh(Cable2D(SEC), nodes, conn, np.diff(x))
+    return m, c2_joints(m)
+
+
+def _spline_configuration(m, seed=1):
+    """Nodal data of a C2 cubic spline y(x) through random ordinates (scipy, independent)."""
+    from scipy.interpolate import CubicSpline
+
+    e = m.nodes.copy()
+    xs = m.nodes[:, 0, 0]
+    order = np.argsort(xs, kind="stable")
+    ys = np.random.default_rng(seed).normal(size=xs.size)
+    keep = np.r_[True, np.diff(xs[order]) > 0]  # node copies share an abscissa
+    spline = CubicSpline(xs[order][keep], ys[order][keep])
+    e[:, 0, 1], e[:, 1, 1] = spline(xs), spline(xs, 1)
+    return e
+
+
+def test_c2_runs_eliminated_in_batch_equal_the_one_by_one_elimination(monkeypatch):
+    import solver.constraints as sc
+
+    m, joints = _long_c2_chain()
+    batch = m.with_joints(joints).constraints
+    monkeypatch.setattr(sc, "_BATCH_MIN", 10**9)  # the joint-by-joint path
+    single = m.with_joints(joints).constraints
+    monkeypatch.undo()
+    n_el = m.n_elements
+    assert batch.n_dof == single.n_dof == 2 * (n_el + 1 + 2)  # r per node + two end slopes
+    np.testing.assert_array_equal(batch.masters, single.masters)
+    np.testing.assert_array_equal(batch.slave_joint, single.slave_joint)
+    scale = np.abs(single.B.toarray()).max()
+    np.testing.assert_allclose(batch.B.toarray(), single.B.toarray(), rtol=0, atol=1e-13 * scale)
+    e = _spline_configuration(m)
+    assert batch.residual(e.reshape(-1)) < 1e-12
+    e[5, 1, 1] += 1e-3  # a slope that breaks the curvature continuity
+    assert batch.residual(e.reshape(-1)) > 1e-5
+
+
+def test_c2_runs_in_any_joint_order_and_on_node_copies():
+    m, joints = _long_c2_chain()
+    ref = m.with_joints(joints).constraints
+    shuffled = [joints[k] for k in np.random.default_rng(0).permutation(len(joints))]
+    c = m.with_joints(shuffled).constraints  # equations re-sorted along the chain
+    assert c.n_dof == ref.n_dof
+    scale = np.abs(ref.B.toarray()).max()
+    np.testing.assert_allclose(c.B.toarray(), ref.B.toarray(), rtol=0, atol=1e-13 * scale)
+    assert c.residual(m.rigidly_moved(rotation(2), [0.3, -0.2])) < 1e-12
+    # node copies joined by c1 first: the C2 slaves are the copies' free originals
+    mc, jc = _long_c2_chain(copies=True)
+    cc = mc.with_joints(jc).constraints
+    assert cc.n_dof == ref.n_dof
+    assert cc.residual(_spline_configuration(mc).reshape(-1)) < 1e-12
+    assert cc.residual(mc.rigidly_moved(rotation(2), [1.0, 2.0])) < 1e-12
+    with pytest.raises(SolverError, match="redundant with earlier joints"):
+        m.with_joints(joints[:6] + [joints[3]] + joints[6:])
