@@ -115,10 +115,6 @@ class ContactResult:
     dtau_domega: np.ndarray | None = None
 
 
-def _skew(a: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-
-
 def _friction_shape(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``h = tanh(σ)/σ`` and ``g = h'(σ)/σ`` (both smooth and even in σ)."""
     small = sigma < _SERIES_SIGMA
@@ -291,7 +287,8 @@ class BeltContact:
         return out
 
     def _pair_jacobian(self, z: dict) -> dict:
-        """∂f/∂p, ∂f/∂ṗ ``(m, 3, 3)`` and ∂f/∂ω ``(m, 3)`` on the ``m`` active pairs."""
+        """∂f/∂p, ∂f/∂ṗ ``(m, 3, 3)`` on the ``m`` active pairs (∂f/∂ω = −F_ṗ (a × d) follows
+        in :meth:`_assemble_jacobian`) and the axis cross-product matrices ``[a]ₓ``."""
         law, n, v, rho, a, om = self.law, z["n"], z["v"], z["rho"], z["a"], z["om"]
         pn, vt, nv, h, g, A, sigma = z["pn"], z["vt"], z["nv"], z["h"], z["g"], z["A"], z["sigma"]
         eye = np.eye(3)
