@@ -163,3 +163,23 @@ def test_several_surfaces_in_one_file(capsys, tmp_path):
     assert main(["convert", str(mixed), "-o", str(tmp_path / "m.h5")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "convert curves (line) and surface half0 separately" in err
+
+
+def test_nurbs_surface_needs_and_meets_the_tolerance(capsys, tmp_path):
+    from icada.geometry import BSplineSurface
+    from icada.geometry.model import CadModel, Entity
+    from icada.io.json import write_json
+
+    arc = np.array([[2.0, 0], [2.0, 2.0], [0, 2.0]])
+    cps = np.stack([np.column_stack([arc, np.full(3, z)]) for z in (0.0, 1.5)], axis=1)
+    w = np.array([[1, 1], [np.sqrt(0.5)] * 2, [1, 1]])
+    cyl = BSplineSurface((2, 1), ([0, 0, 0, 1, 1, 1], [0, 0, 1, 1]), cps, w)
+    path = write_json(CadModel("cyl", "json", "m", 1.0, (Entity("cyl", cyl),)), tmp_path / "c.json")
+    assert main(["convert", str(path), "-o", str(tmp_path / "c.h5")]) == 2
+    assert "give a tolerance" in capsys.readouterr().err
+    out = run_json(capsys, str(path), "-o", str(tmp_path / "c.h5"), "--tol", "1e-5")
+    assert out["element"] == "plate" and not out["exact"] and out["tolerance"] == 1e-5
+    assert out["geometry_error"] <= 1e-5 and out["n_elements"] == 16
+    mesh = Mesh.load(tmp_path / "c.h5")
+    rho = np.hypot(mesh.nodes[:, 0, 0], mesh.nodes[:, 0, 1])
+    np.testing.assert_allclose(rho, 2.0, atol=1e-12)  # Hermite nodes lie on the cylinder

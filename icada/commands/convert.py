@@ -17,10 +17,10 @@ def add_parser(subparsers) -> None:
     """Register ``convert`` on the dispatcher's subparsers."""
     p = subparsers.add_parser(
         "convert",
-        help="convert the B-spline/NURBS curves of a CAD file to an ANCF mesh (HDF5)",
-        description="Convert CAD curves to an ANCF mesh by linear transformation (exact for cubic "
-        "and lower-degree B-splines, within --tol for NURBS and higher degrees) and write it "
-        "to HDF5.",
+        help="convert the B-spline/NURBS curves and surfaces of a CAD file to an ANCF mesh (HDF5)",
+        description="Convert CAD curves and surfaces to an ANCF mesh by linear transformation "
+        "(exact for cubic and lower-degree B-splines, within --tol for NURBS and higher degrees) "
+        "and write it to HDF5.",
     )
     p.add_argument("file", help="CAD file: .step/.stp, .iges/.igs, .brep, .3dm, .dxf or .json")
     p.add_argument(
@@ -37,9 +37,14 @@ def add_parser(subparsers) -> None:
         type=positive_metres,
         default=None,
         metavar="T",
-        help="geometric tolerance in metres for NURBS and degree > 3 curves",
+        help="geometric tolerance in metres for NURBS and degree > 3 curves and surfaces",
     )
-    p.add_argument("--kinks", default="structural", choices=_JOINTS, help="joint model at C0 kinks")
+    p.add_argument(
+        "--kinks",
+        default="structural",
+        choices=_JOINTS,
+        help="joint model at C0 kinks of curves and creases of surfaces",
+    )
     p.add_argument(
         "--junctions", default="structural", choices=_JOINTS, help="joint model where curves meet"
     )
