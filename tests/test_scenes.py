@@ -395,13 +395,18 @@ def test_simulate_ctrl_c_leaves_a_readable_file(tmp_path):
     from solver.results import read_results
 
     out = tmp_path / "r.h5"
+    # the pendulum swung for 100 s: long enough that the interrupt always arrives mid-run
+    scene = tmp_path / "long_pendulum.toml"
+    text = (VERIFICATION / "flexible_pendulum.toml").read_text()
+    assert "t_end = 1.0\n" in text
+    scene.write_text(text.replace("t_end = 1.0\n", "t_end = 100.0\n"))
     proc = subprocess.Popen(
         [
             sys.executable,
             "-m",
             "icada.cli",
             "simulate",
-            str(VERIFICATION / "flexible_pendulum.toml"),
+            str(scene),
             "-o",
             str(out),
         ],
