@@ -128,3 +128,22 @@ def test_table3_chain_runs_every_model():
     # 2 cable elements pinned at one end: 3 nodes x 4 coordinates - 2 pinned = 10 DOF; beams 6 x 3 - 2.
     assert [r["n_dof"] for r in rows] == [10, 16, 16, 16, 16]
     assert rows[0]["relative"] == 1.0 and [r["thesis"] for r in rows] == [1, 37, 128, 57, 47]
+
+
+def test_refused_setting_is_a_failed_sample_and_t_end_shortens(tmp_path, monkeypatch):
+    # The eight-link chain probes element 7 (link 8): a 4-element rung is refused by the scene
+    # builder, and must come back as a failed sample naming the probe, not abort the ladder.
+    from icada.bench import ladders
+
+    text = (ROOT / "samples" / "verification" / "eight_link_chain.toml").read_text()
+    path = tmp_path / "chain.toml"
+    path.write_text(text.replace('name = "eight_link_chain"', 'name = "bench_test_chain"'))
+    monkeypatch.setitem(ladders.LADDERS, "bench_test_chain", ladders.Ladder(
+        elements=(4, 8), steps=(4e-3,), t_end=0.02, refine_elements=False))
+    res = run_bench(path, ["elements"], repeats=1)
+    bad, good = res["samples"]
+    assert not bad.success and "link8_tip" in bad.message and "not in the mesh" in bad.message
+    # n = 8 is the scene itself at the reference's resolution in space: only the time error of
+    # h = 1 ms against 0.25 ms remains, far below the 1e-3 target.
+    assert good.success and good.error < 1e-4
+    assert good.counters["steps"] == 20  # t_end 0.02 s at the scene's 1 ms step

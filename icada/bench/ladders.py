@@ -54,6 +54,11 @@ class Ladder:
         Tolerances of the adaptive methods, decreasing.
     target : float
         Relative error the recommended default must reach.
+    t_end : float or None
+        Shorter end time for benchmarking long scenes (None: the scene's).
+    refine_elements : bool
+        Whether the finest-run reference doubles the elements (False where probes name elements of
+        a fixed topology, e.g. one element per chain link).
     """
 
     elements: tuple[int, ...]
@@ -62,6 +67,8 @@ class Ladder:
     integrators: tuple[str, ...] = ("hht",)
     rtols: tuple[float, ...] = (1e-4, 1e-6, 1e-8)
     target: float = 1e-3
+    t_end: float | None = None
+    refine_elements: bool = True
 
     def __post_init__(self) -> None:
         if not self.elements or min(self.elements) < 1:
@@ -90,6 +97,16 @@ LADDERS: dict[str, Ladder] = {
     "pendulum": Ladder(elements=(2, 4, 8), steps=(5e-3, 2.5e-3, 1e-3, 5e-4),
                        force_models=("cable_eb", "simplified_eb"),
                        integrators=("hht", "genalpha", "adams", "Radau"), target=1e-3),
+    # Berzeri–Shabana pendulum (E = 0.7 MPa, strains ~10 %): first 0.2 s of the 1 s scene.
+    "flexible_pendulum": Ladder(elements=(4, 8, 16), steps=(4e-3, 2e-3, 1e-3),
+                                integrators=("DOP853", "hht", "genalpha"),
+                                rtols=(1e-4, 1e-6, 1e-8), t_end=0.2, target=1e-3),
+    # One element per link: the element count is the topology, only steps/models/methods vary.
+    **{name: Ladder(elements=(8,), steps=(4e-3, 2e-3, 1e-3),
+                    force_models=("continuum_full", "continuum_422", "elastic_line"),
+                    integrators=("genalpha", "hht"), t_end=0.1, target=1e-3,
+                    refine_elements=False)
+       for name in ("eight_link_chain", "eight_link_chain_stiff")},
 }
 
 

@@ -195,5 +195,5 @@ def scene_reference(scene, probe: str | None = None) -> Reference:
         probe = names[0]
     elif probe not in {p.name for p in scene.probes}:
         raise BenchError(f"{scene.path}: no probe named {probe!r} (probes: {', '.join(names)})")
-    return Reference(probe, "finest", None, "finest run (elements ×2, step ÷4 beyond the ladder)",
+    return Reference(probe, "finest", None, "finest run beyond the ladder",
                      final_only=scene.static)

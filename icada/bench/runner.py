@@ -140,7 +140,7 @@ def _finest(scene, doc: dict, ladder: Ladder) -> Setting:
     own method (statics: twice the most load steps). For a second-order method the reference's
     time error is then 1/16 of the finest rung's, so errors down to that rung are resolved."""
     changes: list = []
-    if scene.geometry.type == "straight":
+    if scene.geometry.type == "straight" and ladder.refine_elements:
         changes.append(("geometry.n_elements", 2 * max(ladder.elements)))
     if scene.static:
         changes += _step_changes(True, 2 * max(ladder.steps))
@@ -186,6 +186,20 @@ def _parse(path: Path, doc: dict, changes):
     return parse_scene(_apply(doc, changes), path)
 
 
+def _sample(path: Path, doc: dict, s: Setting, ref: Reference, ref_values, scale, repeats, budget):
+    """Measure one setting; a setting the scene or solver refuses becomes a failed sample."""
+    from icada.errors import IcadaError
+    from solver.errors import SolverError
+
+    try:
+        res, tb, tr, n = _measure(_parse(path, doc, s.changes), repeats, budget)
+    except (IcadaError, SolverError) as exc:
+        return Sample(s, math.nan, 0.0, 0.0, False, str(exc))
+    err = _error(res.probes[ref.probe], ref, ref_values, scale) if res.success else math.nan
+    return Sample(s, err, tr, tb, res.success, res.message, n,
+                  {k: res.counters[k] for k in ("steps", "nfev", "nlu", "n_rejected")})
+
+
 def run_bench(path, axes=AXES, repeats: int = 3, budget: float = 5.0,
               progress: Callable[[Sample], None] | None = None) -> dict:
     """Run scene ``path`` over its ladder.
@@ -214,6 +228,9 @@ def run_bench(path, axes=AXES, repeats: int = 3, budget: float = 5.0,
     scene = load_scene(path)
     doc = tomllib.loads(path.read_text(encoding="utf-8"))
     ladder = ladder_for(scene)
+    if ladder.t_end is not None:  # benchmark a shorter stretch of a long scene
+        doc = _apply(doc, (("output", {"t_end": ladder.t_end, "n_outputs": 11}),))
+        scene = _parse(path, doc, ())
     settings = settings_for(scene, doc, ladder, axes)
     ref = scene_reference(scene)
     ref_values, ref_note = ref.values, ref.description
@@ -227,10 +244,7 @@ def run_bench(path, axes=AXES, repeats: int = 3, budget: float = 5.0,
     scale = _scale(scene, ref, ref_values)
     samples = []
     for s in settings:
-        res, tb, tr, n = _measure(_parse(path, doc, s.changes), repeats, budget)
-        err = _error(res.probes[ref.probe], ref, ref_values, scale) if res.success else math.nan
-        sample = Sample(s, err, tr, tb, res.success, res.message, n,
-                        {k: res.counters[k] for k in ("steps", "nfev", "nlu", "n_rejected")})
+        sample = _sample(path, doc, s, ref, ref_values, scale, repeats, budget)
         samples.append(sample)
         if progress is not None:
             progress(sample)
