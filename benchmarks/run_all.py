@@ -105,6 +105,13 @@ by the reference's size (at least the length for position probes), against an an
 where `icada/bench/references.py` has one, else against a finer run. A setting "reaches" an error
 level when its error is at or below it; failed runs keep their message in the tables.
 
+Command: `icada bench SCENE [--ladder elements,steps,force-model,integrator] [-o report.md]
+[--json] [--repeats N]` (the Markdown report gets a work-precision plot, error against wall time,
+log–log, one line per setting, next to it as PNG). The recommended default per scene is the
+fastest setting that reaches the scene's target error: what `icada simulate` could pick when the
+user does not choose. Long scenes are benchmarked over a shorter stretch (`t_end` of the ladder).
+Drive scenes (`samples/drives/`) are not in these ladders yet.
+
 """
 
 
