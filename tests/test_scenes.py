@@ -442,3 +442,18 @@ def test_distributed_load_and_gravity_in_statics_match_beam_theory():
     assert res.probes["tip"][-1] == pytest.approx(tip_q, rel=1e-9, abs=1e-12)
     # load stepping ramps gravity with the load factor: half the load at λ = 0.5
     assert res.probes["tip"][1][1] == pytest.approx(0.5 * tip_q[1], rel=1e-3)
+
+
+def test_step_halving_that_never_recovers_stops_with_a_diagnosis():
+    # one Newton iteration against a 1e-12 tolerance only converges at h/2**12: without the
+    # attempt budget this run crawled on for more than ten minutes
+    scene = load_scene(
+        ROOT / "samples" / "sweeps" / "pendulum.toml",
+        overrides={"integrator.max_iterations": 1, "integrator.newton_tol": 1e-12},
+    )
+    result = run(build(scene))
+    assert not result.success
+    assert "step size collapsed" in result.message
+    nominal = int(np.ceil(scene.output.t_end / scene.integrator.option("step")))
+    attempts = result.counters["steps"] + result.counters["n_rejected"]
+    assert attempts <= 64 * nominal + 1000

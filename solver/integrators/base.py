@@ -159,6 +159,9 @@ class FixedStepIntegrator(Integrator):
             raise SolverError(
                 f"{type(self).__name__}: `min_step` must be in (0, h], got {min_step}"
             )
+        # Attempt budget: step halving that never recovers would otherwise crawl on at h/2**12
+        # for hours (e.g. one Newton iteration with a tight tolerance); stop with a diagnosis.
+        self.max_attempts = 64 * int(np.ceil((self.t_bound - self.t) / self.h)) + 1000
         self._h_land = self.h  # step that lands on the current stop time
         self._h_cap = np.inf  # cap left by step halving, relaxed again after successes
         self._t_stop = self.t_bound
@@ -167,6 +170,12 @@ class FixedStepIntegrator(Integrator):
         remaining = self._t_stop - self.t
         h = min(self._h_land, self._h_cap, remaining)
         while True:
+            if self.steps + self.n_rejected >= self.max_attempts:
+                return False, (
+                    f"step size collapsed at t = {self.t:.9g}: {self.steps} steps and "
+                    f"{self.n_rejected} rejected attempts for a nominal step of {self.h:.3g} s "
+                    "(Newton needs more iterations, a looser tolerance or a smaller nominal step)"
+                )
             # Land exactly on the stop time (no round-off sliver left behind).
             landing = h >= remaining * (1.0 - 1e-9)
             try:
