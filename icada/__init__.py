@@ -14,3 +14,13 @@ except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0"
 
 __all__ = ["__version__"]
+
+
+def __getattr__(name: str):
+    # ``icada.sweep(...)`` without importing the subpackage first; the subpackage is callable
+    # (see icada/sweep/__init__.py) and is imported only when used, keeping ``import icada`` light.
+    if name == "sweep":
+        import importlib
+
+        return importlib.import_module("icada.sweep")
+    raise AttributeError(f"module 'icada' has no attribute {name!r}")
