@@ -419,6 +419,18 @@ def radial_error(mesh, n=9):
     return np.abs(np.hypot(r[..., 0], r[..., 1]) - R_CYL).max()
 
 
+def strip_radial_error(conv, n=9):
+    """Max |ρ − R| of a strip mesh's points (y across the width w)."""
+    mesh, w = conv.mesh, conv.info["surface"].width
+    t = np.linspace(0, 1, n)
+    s_, t_ = [g.ravel() for g in np.meshgrid(t, t, indexing="ij")]
+    x = np.zeros((mesh.n_elements, s_.size, 3))
+    x[..., 0], x[..., 1] = mesh.sizes[:, None] * s_, w * (t_ - 0.5)
+    r = kin.position(mesh.element, mesh.element_coordinates(), mesh.sizes, x)
+    assert np.abs(r[..., 2].min()) < 1e-12 and r[..., 2].max() == pytest.approx(H_CYL, abs=1e-12)
+    return np.abs(np.hypot(r[..., 0], r[..., 1]) - R_CYL).max()
+
+
 def test_nurbs_cylinder_patch_converges_at_rate_h4():
     from icada.conversion.surface_approx import approximate_plate
     from solver.elements import Plate
@@ -443,15 +455,23 @@ def test_nurbs_and_high_degree_surfaces_refine_to_the_tolerance():
     s = nurbs_cylinder()
     with pytest.raises(ConversionError, match="rational.*give a tolerance"):
         convert(model(s))
-    with pytest.raises(ConversionError, match="approximated by bicubic plates, not cubiclinear"):
-        convert(model(s), tol=1e-4, element="cubiclinear")
+    with pytest.raises(ConversionError, match="cubic×linear strips or bicubic plates, not cable3d"):
+        convert(model(s), tol=1e-4, element="cable3d")
     for tol in (1e-4, 1e-6):
-        conv = convert(model(s), tol=tol)
+        conv = convert(model(s), tol=tol, element="plate")
         assert conv.element == "plate" and not conv.exact and conv.tolerance == tol
         assert conv.geometry_error <= tol and radial_error(conv.mesh) <= tol
         bu, bv = conv.info["surface"].breaks
         assert bv.tolist() == [0, 1]  # linear in v: only u is refined
         assert any("approximated by" in f for f in conv.flags)
+        # auto: the cylinder is a ruled strip with r_y = axis constant -> the reduced beam3d,
+        # on the same u breaks (its position equals the plate's), half the coordinates
+        strip = convert(model(s), tol=tol)
+        assert strip.element == "beam3d" and strip.reduced and strip.geometry_error <= tol
+        assert strip.mesh.n_elements == bu.size - 1 and strip.mesh.n_dof == conv.mesh.n_dof // 2
+        assert strip_radial_error(strip) == pytest.approx(radial_error(conv.mesh), rel=1e-9)
+        cl = convert(model(s), tol=tol, element="cubiclinear")
+        assert cl.element == "cubiclinear" and strip_radial_error(cl) <= tol
     # the way back gives the (polynomial) bicubic surface of the mesh, within tol of the cylinder
     back = to_bspline_surface(conv)
     uv = np.random.default_rng(4).random((40, 2))

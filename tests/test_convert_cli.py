@@ -178,8 +178,13 @@ def test_nurbs_surface_needs_and_meets_the_tolerance(capsys, tmp_path):
     assert main(["convert", str(path), "-o", str(tmp_path / "c.h5")]) == 2
     assert "give a tolerance" in capsys.readouterr().err
     out = run_json(capsys, str(path), "-o", str(tmp_path / "c.h5"), "--tol", "1e-5")
-    assert out["element"] == "plate" and not out["exact"] and out["tolerance"] == 1e-5
+    assert out["element"] == "beam3d" and not out["exact"] and out["tolerance"] == 1e-5
     assert out["geometry_error"] <= 1e-5 and out["n_elements"] == 16
+    assert any("reduced element" in f for f in out["flags"])
     mesh = Mesh.load(tmp_path / "c.h5")
     rho = np.hypot(mesh.nodes[:, 0, 0], mesh.nodes[:, 0, 1])
     np.testing.assert_allclose(rho, 2.0, atol=1e-12)  # Hermite nodes lie on the cylinder
+    plate = run_json(
+        capsys, str(path), "-o", str(tmp_path / "p.h5"), "--tol", "1e-5", "--element", "plate"
+    )
+    assert plate["element"] == "plate" and plate["n_dof"] == 2 * out["n_dof"]

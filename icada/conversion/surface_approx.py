@@ -178,6 +178,7 @@ def approximate_plate(
     tol: float | None,
     scales: tuple[float, float],
     breaks: tuple[FloatArray, FloatArray] | None = None,
+    refine: tuple[bool, bool] = (True, True),
 ) -> PlateApproximation:
     """Bicubic plate within ``tol`` (metres) of a NURBS or degree > 3 surface.
 
@@ -193,6 +194,8 @@ def approximate_plate(
         Metres per parameter unit of the global reparameterisation.
     breaks : (u breaks, v breaks), optional
         Start grid (default: the surface's own distinct knots).
+    refine : (bool, bool)
+        Directions that may be bisected (a strip linear in v keeps its single v span).
 
     Raises
     ------
@@ -213,11 +216,13 @@ def approximate_plate(
         eu, ev = np.divmod(bad, bv.size - 1)
         top = np.maximum(dev_u[bad], dev_v[bad])
         # split the direction(s) that carry the error; both when neither dominates
-        su = np.unique(eu[dev_u[bad] >= 0.25 * top])
-        sv = np.unique(ev[dev_v[bad] >= 0.25 * top])
+        su = np.unique(eu[dev_u[bad] >= 0.25 * top]) if refine[0] else eu[:0]
+        sv = np.unique(ev[dev_v[bad] >= 0.25 * top]) if refine[1] else ev[:0]
+        if su.size + sv.size == 0:
+            break
         bu, bv = _bisect(bu, su), _bisect(bv, sv)
     raise ConversionError(
-        f"{where}: tolerance {tol:g} m not reached after {MAX_ROUNDS} bisections "
+        f"{where}: tolerance {tol:g} m not reached by bisection within {MAX_ROUNDS} rounds "
         f"(error {dist.max():.3g} m); use a larger --tol"
     )
 

@@ -223,13 +223,21 @@ def _surface_error(mesh, surface, parts, metres: float) -> float:
     return float(np.abs(r - ref).max())
 
 
+def _linear_in_v(surface) -> bool:
+    """A (p, 1) surface with one v span whose weights do not vary across v is a ruled strip
+    ``(1 − t) A(u) + t B(u)`` (rational A, B): exact in t for a cubic×linear element."""
+    if surface_kind(surface) != "strip":
+        return False
+    w = surface.weights
+    return w is None or bool(np.allclose(w[:, 0], w[:, 1], rtol=1e-14, atol=0))
+
+
 def _approximated(model: CadModel, element: str, thickness: float, tol: float | None) -> Conversion:
-    """Bicubic plate within ``tol`` of a NURBS / degree > 3 surface (no exact map, no joints)."""
-    from icada.conversion.build import Conversion
+    """Within ``tol`` of a NURBS / degree > 3 surface: bicubic plates, or cubic×linear strips
+    (cubiclinear, or the reduced beam3d) when the surface is linear in v. No exact map, no
+    joints (C⁰ knot lines are refused by the approximation)."""
     from icada.conversion.surface_approx import approximate_plate
-    from icada.conversion.surfaces import SurfaceParts, _scale
-    from solver.elements import ELEMENTS
-    from solver.mesh import Mesh
+    from icada.conversion.surfaces import _scale
 
     ent = model.entities[0]
     surface = ent.geometry
@@ -237,35 +245,106 @@ def _approximated(model: CadModel, element: str, thickness: float, tol: float | 
     if tol is None:
         raise ConversionError(
             f"entity {ent.id}: a {what} surface has no exact ANCF mesh; give a tolerance "
-            "(--tol METRES) for a bicubic plate approximation"
+            "(--tol METRES) for a bicubic or cubic×linear approximation"
         )
-    if element not in ("auto", "plate"):
+    strip = _linear_in_v(surface) and element != "plate"
+    allowed = ("auto", "plate", "cubiclinear", "beam3d") if strip else ("auto", "plate")
+    if element not in allowed:
         raise ConversionError(
-            f"entity {ent.id}: a {what} surface is approximated by bicubic plates, not "
-            f"{element}; use --element plate (or auto)"
+            f"entity {ent.id}: a {what} surface is approximated by "
+            f"{'cubic×linear strips or ' if strip else ''}bicubic plates, not {element}; use "
+            f"--element {' or '.join(allowed[1:])} (or auto)"
         )
     metres = model.metres_per_unit
     scales = (_scale(surface, 0, metres), _scale(surface, 1, metres))
-    approx = approximate_plate(surface, metres, tol, scales)
-    mesh = Mesh(ELEMENTS["plate"](thickness=thickness), approx.nodes, approx.conn, approx.sizes)
-    parts = SurfaceParts(
-        nodes=approx.nodes,
-        conn=approx.conn,
-        sizes=approx.sizes,
-        pairs=[],
-        scalar=sp.csr_matrix((approx.nodes.shape[0] * 4, 0)),  # no linear map from the net
-        flags=[],
-        breaks=approx.breaks,
-        scales=approx.scales,
+    approx = approximate_plate(surface, metres, tol, scales, refine=(True, not strip))
+    if strip:
+        return _approximated_strip(model, element, thickness, approx, what, tol)
+    return _approximated_plate(model, thickness, approx, what, tol)
+
+
+def _approximated_strip(model, element, thickness, approx, what, tol) -> Conversion:
+    """Strip nodes from the two rows (v = v0, v1) of a plate approximation with one v span.
+
+    With ``A, B`` the Hermite rows: ``r = (A + B)/2``, ``r_y = (B − A)/w``, likewise their x
+    derivatives; the strip's position ``M + y r_y`` equals the plate's, so the error carries over.
+    """
+    from solver.elements import ELEMENTS, Section
+
+    n = approx.nodes.reshape(-1, 2, 4, 3)  # (u node, v side, kind, 3)
+    a, b = n[:, 0], n[:, 1]
+    width = float(np.mean(np.linalg.norm(b[:, 0] - a[:, 0], axis=1)))
+    mid, cross = (a + b) / 2, (b - a) / width
+    nodes = np.stack([mid[:, 0], mid[:, 1], cross[:, 0], cross[:, 1]], axis=1)
+    sizes = approx.sizes[:, 0]
+    conn = np.column_stack([np.arange(sizes.size), np.arange(1, sizes.size + 1)])
+    # strip condition: r_y linear along every element (Hermite slopes = chord slope)
+    chord = (nodes[1:, 2] - nodes[:-1, 2]) / sizes[:, None]
+    dev = max(np.abs(nodes[:-1, 3] - chord).max(), np.abs(nodes[1:, 3] - chord).max())
+    scale = max(float(np.abs(nodes[:, 2]).max()) / max(float(sizes.min()), 1e-300), 1e-300)
+    reduced = dev <= 1e-12 * scale
+    if element == "beam3d" and not reduced:
+        raise ConversionError(
+            f"entity {model.entities[0].id}: beam3d (reduced, no x²y/x³y terms) cannot represent "
+            "this strip: r_y is not linear along its elements; use cubiclinear"
+        )
+    name = "beam3d" if (reduced and element != "cubiclinear") else "cubiclinear"
+    section = Section.rectangle(thickness, width)
+    if name == "beam3d":
+        el = ELEMENTS["beam3d"](section=section)
+        nodes = _nodes_for("beam3d", nodes)
+    else:
+        el = ELEMENTS["cubiclinear"](section=section, dim=3)
+    flag = (
+        f"{model.entities[0].id}: {what} surface approximated by {sizes.size} cubic×linear "
+        f"elements (error {approx.error:.3g} m, deviation bound {approx.bound:.3g} m)"
     )
+    flags = [flag]
+    if name == "beam3d":
+        flags.append(
+            f"{model.entities[0].id}: reduced element: beam3d represents the approximated strip "
+            "(r_y linear along each element; no x²y, x³y terms)"
+        )
+    return _approx_conversion(model, el, nodes, conn, sizes, approx, flags, width, tol)
+
+
+def _approximated_plate(model, thickness, approx, what, tol) -> Conversion:
+    from solver.elements import ELEMENTS
+
     nu, nv = (b.size - 1 for b in approx.breaks)
     flag = (
-        f"{ent.id}: {what} surface approximated by {nu}×{nv} bicubic elements (error "
-        f"{approx.error:.3g} m, deviation bound {approx.bound:.3g} m)"
+        f"{model.entities[0].id}: {what} surface approximated by {nu}×{nv} bicubic elements "
+        f"(error {approx.error:.3g} m, deviation bound {approx.bound:.3g} m)"
+    )
+    el = ELEMENTS["plate"](thickness=thickness)
+    return _approx_conversion(
+        model, el, approx.nodes, approx.conn, approx.sizes, approx, [flag], None, tol
+    )
+
+
+def _approx_conversion(model, el, nodes, conn, sizes, approx, flags, width, tol) -> Conversion:
+    """The Conversion of an approximated surface (``width`` None for plates)."""
+    from icada.conversion.build import Conversion
+    from icada.conversion.surfaces import SurfaceParts
+    from solver.mesh import Mesh
+
+    name = el.name
+    mesh = Mesh(el, nodes, conn, sizes)
+    parts = SurfaceParts(
+        nodes=nodes,
+        conn=conn,
+        sizes=sizes,
+        pairs=[],
+        scalar=sp.csr_matrix((nodes.shape[0] * 4, 0)),  # no linear map from the net
+        flags=[],
+        breaks=approx.breaks,
+        scales=approx.scales if width is None else (approx.scales[0], width),
+        width=width,
+        reduced=name == "beam3d",
     )
     return Conversion(
         model.file,
-        "plate",
+        name,
         mesh,
         (),
         (0,),
@@ -276,11 +355,12 @@ def _approximated(model: CadModel, element: str, thickness: float, tol: float | 
         False,
         tol,
         (),
-        (flag,),
+        tuple(flags),
         None,
-        metres,
+        model.metres_per_unit,
+        reduced=name == "beam3d",
         info={
-            "dims": [surface.dim],
+            "dims": [model.entities[0].geometry.dim],
             "length_unit": model.length_unit,
             "surface": parts,
             "transposed": False,
