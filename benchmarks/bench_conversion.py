@@ -114,8 +114,11 @@ def cylinder(radius: float = 2.0, height: float = 1.5) -> BSplineSurface:
 def _surfaces(repeat: int) -> list[dict]:
     rows = []
     for tol in (1e-3, 1e-5, 1e-7):
-        t, conv = _time(lambda tol=tol: convert(_model(cylinder()), tol=tol), repeat)
-        rows.append(_row("nurbs cylinder R=2 (plate)", tol, conv, t))
+        for el in ("auto", "plate"):
+            t, conv = _time(
+                lambda tol=tol, el=el: convert(_model(cylinder()), el, tol=tol), repeat
+            )
+            rows.append(_row(f"nurbs cylinder R=2 {el} -> {conv.element}", tol, conv, t))
     return rows
 
 

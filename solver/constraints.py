@@ -525,31 +525,43 @@ class _Eliminator:
         free and distinct, the block is not banded, or the result fails its residual check; the
         caller then uses :meth:`add`, which also reports redundant joints.
         """
-        rows_i: list[int] = []
-        cols_i: list[int] = []
-        vals: list[float] = []
-        rhs_all, slaves, owner = [], [], []
-        r0 = 0
         natural = [self._free_copy(p) for _, _, _, p in eqs]
         if any(p is None for p in natural):
             return False
         # chain order (by slave coordinate) keeps the slave block banded whatever the joint order
         order = sorted(range(len(eqs)), key=lambda k: min(natural[k]))
+        rr, cc, vv, rhs_all, slaves, owner = [], [], [], [], [], []
+        r0 = 0
         for k in order:
-            jn, (idx, c, rhs, _), prefer = jns[k], eqs[k], natural[k]
-            r = np.array(rhs, dtype=float)
-            for k, i in enumerate(idx):
-                terms, g = self._expr(int(i))
-                r -= c[:, k] * g
-                nz = np.flatnonzero(c[:, k])
-                for m, t in terms.items():
-                    rows_i.extend((r0 + nz).tolist())
-                    cols_i.extend([m] * nz.size)
-                    vals.extend((c[nz, k] * t).tolist())
-            rhs_all.append(r)
-            slaves.extend(int(x) for x in prefer)
-            owner.extend([jn] * len(prefer))
-            r0 += c.shape[0]
+            idx, c, rhs, _ = eqs[k]
+            m = c.shape[0]
+            rr.append(r0 + np.repeat(np.arange(m), len(idx)))
+            cc.append(np.tile(np.asarray(idx), m))
+            vv.append(c.ravel())
+            rhs_all.append(np.array(rhs, dtype=float))
+            slaves.extend(natural[k])
+            owner.extend([jns[k]] * len(natural[k]))
+            r0 += m
+        rows_i, cols_i, vals = np.concatenate(rr), np.concatenate(cc), np.concatenate(vv)
+        rhs_v = np.concatenate(rhs_all)
+        nz = vals != 0.0
+        rows_i, cols_i, vals = rows_i[nz], cols_i[nz], vals[nz]
+        # coordinates already eliminated by earlier joints: rewrite in the free ones
+        done = np.zeros(self.n, dtype=bool)
+        done[np.fromiter(self.rows, dtype=np.int64, count=len(self.rows))] = True
+        sub = np.flatnonzero(done[cols_i])
+        extra_r, extra_c, extra_v = [], [], []
+        for a in sub.tolist():
+            terms, g = self.rows[int(cols_i[a])]
+            rhs_v[rows_i[a]] -= vals[a] * g
+            for mcol, t in terms.items():
+                extra_r.append(rows_i[a])
+                extra_c.append(mcol)
+                extra_v.append(vals[a] * t)
+        keep = ~done[cols_i]
+        rows_i = np.concatenate([rows_i[keep], np.asarray(extra_r, dtype=np.int64)])
+        cols_i = np.concatenate([cols_i[keep], np.asarray(extra_c, dtype=np.int64)])
+        vals = np.concatenate([vals[keep], np.asarray(extra_v, dtype=float)])
         slaves_a = np.array(slaves)
         if (
             slaves_a.size != r0
@@ -563,7 +575,6 @@ class _Eliminator:
         used = np.flatnonzero(np.diff(dmat.indptr) > 0)
         m_cols = used[~is_slave[used]]
         ds, dm = dmat[:, slaves_a].tocsr(), dmat[:, m_cols].tocsc()
-        rhs_v = np.concatenate(rhs_all)
         try:
             t_mat, g = _windowed_solve(ds, dm, rhs_v)
         except (np.linalg.LinAlgError, ValueError):
