@@ -19,7 +19,9 @@ Eq. 4.2)
 
 Elimination is master–slave: each joint's equations ``C x = c`` are rewritten in the current
 independent coordinates, a non-singular block is chosen (preferring the joint's natural slaves), and
-the slaves ``x_S = T x_M + g`` are substituted everywhere. Redundant or inconsistent joints raise
+the slaves ``x_S = T x_M + g`` are substituted everywhere. Runs of consecutive C² joints are
+eliminated in one banded step instead (linear in the chain length, same result; see
+``_Eliminator.add_batch``). Redundant or inconsistent joints raise
 :class:`~solver.errors.SolverError` naming the joint.
 """
 

@@ -243,11 +243,14 @@ def convert(
     element : str
         ``"auto"`` (fewest coordinates: cable2d for planar data, cable3d in space, beam3d when
         structural kinks/junctions in 3-D need it), ``"cable2d"``, ``"cable3d"``, ``"beam2d"``,
-        ``"beam3d"``; for a single polynomial surface: ``"plate"`` (bicubic), ``"cubiclinear"`` or
-        the reduced ``"beam3d"`` (cubic×linear strips; auto picks beam3d when the strip condition
-        holds, see :mod:`icada.conversion.surfaces`).
+        ``"beam3d"``; for surfaces: ``"plate"`` (bicubic), ``"cubiclinear"`` or the reduced
+        ``"beam3d"`` (cubic×linear strips; auto picks beam3d when the strip condition holds, see
+        :mod:`icada.conversion.surfaces`); NURBS / degree > 3 surfaces are approximated within
+        ``tol`` (:mod:`icada.conversion.surface_approx`); several surfaces, or strips with
+        curves, share one mesh when their elements agree (:mod:`icada.conversion.merge`).
     tol : float, optional
-        Geometric tolerance in metres for curves without an exact cubic mesh (NURBS, degree > 3).
+        Geometric tolerance in metres for curves and surfaces without an exact cubic mesh (NURBS,
+        degree > 3).
     kinks, junctions : str
         Joint model at C⁰ kinks / at junctions between entities (:mod:`icada.conversion.joints`).
     relax_c2 : bool
