@@ -788,6 +788,12 @@ def build_constraints(
             if elim.add_batch(list(range(jn, end)), eqs):
                 jn = end
                 continue
+            # a closed chain (seam joint last) is banded without its last joint, which then
+            # touches only the rows near both ends of the chain
+            if elim.add_batch(list(range(jn, end - 1)), eqs[:-1]):
+                elim.add(end - 1, joints[end - 1].label, *eqs[-1])
+                jn = end
+                continue
             for k, eq in zip(range(jn, end), eqs, strict=True):  # not banded: one by one
                 elim.add(k, joints[k].label, *eq)
             jn = end

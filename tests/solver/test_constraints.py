@@ -381,3 +381,30 @@ def test_c2_runs_in_any_joint_order_and_on_node_copies():
     assert cc.residual(mc.rigidly_moved(rotation(2), [1.0, 2.0])) < 1e-12
     with pytest.raises(SolverError, match="redundant with earlier joints"):
         m.with_joints(joints[:6] + [joints[3]] + joints[6:])
+
+
+def test_closed_c2_ring_is_batched_and_equals_the_one_by_one_elimination(monkeypatch):
+    """A periodic C2 ring (scipy periodic splines X(s), Y(s), s the element coordinate): the
+    cyclic run is batched without its seam joint, which is then added alone."""
+    import solver.constraints as sc
+    from scipy.interpolate import CubicSpline
+
+    n = 60  # 120 slave rows: the seam couples the first and last (not banded within 64)
+    s = np.concatenate([[0.0], np.cumsum(np.random.default_rng(2).uniform(0.1, 0.3, n))])
+    ang = 2 * np.pi * s / s[-1]
+    xy = np.column_stack([np.cos(ang) + 0.2 * np.cos(3 * ang), np.sin(ang)])
+    xy[-1] = xy[0]
+    spline = CubicSpline(s, xy, bc_type="periodic")
+    nodes = np.stack([spline(s[:-1]), spline(s[:-1], 1)], axis=1)
+    conn = np.column_stack([np.arange(n), (np.arange(n) + 1) % n])
+    m = Mesh(Cable2D(SEC), nodes, conn, np.diff(s))
+    ring = [Joint("c2", elements=(e, (e + 1) % n)) for e in range(n)]
+    batch = m.with_joints(ring).constraints
+    monkeypatch.setattr(sc, "_BATCH_MIN", 10**9)
+    single = m.with_joints(ring).constraints
+    assert batch.n_dof == single.n_dof == 2 * n  # one r per node (the slopes follow)
+    np.testing.assert_array_equal(batch.masters, single.masters)
+    scale = np.abs(single.B.toarray()).max()
+    np.testing.assert_allclose(batch.B.toarray(), single.B.toarray(), rtol=0, atol=1e-13 * scale)
+    assert batch.residual(m.e0) < 1e-13
+    assert batch.residual(m.rigidly_moved(rotation(2), [0.5, 0.1])) < 1e-12
