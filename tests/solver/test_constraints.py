@@ -386,8 +386,9 @@ def test_c2_runs_in_any_joint_order_and_on_node_copies():
 def test_closed_c2_ring_is_batched_and_equals_the_one_by_one_elimination(monkeypatch):
     """A periodic C2 ring (scipy periodic splines X(s), Y(s), s the element coordinate): the
     cyclic run is batched without its seam joint, which is then added alone."""
-    import solver.constraints as sc
     from scipy.interpolate import CubicSpline
+
+    import solver.constraints as sc
 
     n = 60  # 120 slave rows: the seam couples the first and last (not banded within 64)
     s = np.concatenate([[0.0], np.cumsum(np.random.default_rng(2).uniform(0.1, 0.3, n))])
