@@ -457,3 +457,26 @@ def test_step_halving_that_never_recovers_stops_with_a_diagnosis():
     nominal = int(np.ceil(scene.output.t_end / scene.integrator.option("step")))
     attempts = result.counters["steps"] + result.counters["n_rejected"]
     assert attempts <= 64 * nominal + 1000
+
+
+def test_elastic_line_clamp_converges_to_euler_bernoulli():
+    # the elastic line bends through r_xx of the centre line only: a clamp that fixed just the
+    # section gradients left a root hinge of stiffness GA·l_e, and the tip deflection grew with
+    # refinement (+1.7 %, +5.3 %, +8.8 %, +15 % at 4/8/16/32 elements)
+    E, h, L, P = 2.07e11, 0.1, 2.0, 43.125
+    exact = P * L**3 / (3 * E * h**4 / 12)
+    errors = []
+    for n in (4, 8, 16, 32):
+        scene = load_scene(
+            VERIFICATION / "cantilever_small.toml",
+            overrides={
+                "element.type": "beam2d",
+                "force.model": "elastic_line",
+                "geometry.n_elements": n,
+                "material.nu": 0.0,
+            },
+        )
+        tip = run(build(scene)).probes["tip"][-1]
+        errors.append(abs(-tip[1] - exact) / exact)
+    assert all(b < a / 4 for a, b in zip(errors, errors[1:]))
+    assert errors[-1] < 2e-5

@@ -171,7 +171,7 @@ def _joint_node(scene: Scene, mesh, spec: JointSpec) -> int:
     return int(loc.node)
 
 
-def _clamp(mesh, node: int, name: str) -> list:
+def _clamp(mesh, node: int, name: str, centreline_bending: bool = False) -> list:
     """Joints of a clamp: what a clamped face of the continuum fixes.
 
     The position and the cross-section gradients (r_y, r_z) are fixed, the axial gradient r_x is
@@ -179,13 +179,18 @@ def _clamp(mesh, node: int, name: str) -> list:
     fixes the *direction* of r_x: its components that vanish in the reference (an axis along a
     coordinate axis). For an oblique axis the whole r_x is fixed (the stretch at the clamp is then
     zero, an O(h) stiffening of the first element).
+
+    ``centreline_bending`` (the elastic-line model): bending lives on r_xx of the centre line and
+    the section gradients carry no bending energy, so a fixed section alone leaves the slope at
+    the root held only by the shear of the first element, a hinge whose stiffness GA·l_e vanishes
+    under refinement. The direction of r_x is then fixed too, as for a cable.
     """
     from solver.constraints import Joint
 
     kinds = mesh.element.node_kinds
     fixed = tuple(k for k in kinds if k != "r_x")
     joints = [Joint("prescribed", (node,), kinds=fixed, name=name)]
-    if "r_x" in kinds and len(fixed) == 1:
+    if "r_x" in kinds and (len(fixed) == 1 or centreline_bending):
         rx = mesh.nodes[node, kinds.index("r_x")]
         zero = np.flatnonzero(np.abs(rx) <= 1e-12 * np.linalg.norm(rx))
         comps = tuple(int(c) for c in zero) if zero.size == rx.size - 1 else tuple(range(rx.size))
@@ -204,7 +209,7 @@ def _scene_joints(scene: Scene, mesh):
     for spec in scene.joints:
         node = _joint_node(scene, mesh, spec)
         if spec.type == "clamp":
-            joints += _clamp(mesh, node, spec.name)
+            joints += _clamp(mesh, node, spec.name, scene.force.get("model") == "elastic_line")
             continue
         if spec.type == "pin":
             joints.append(Joint("prescribed", (node,), kinds=("r",), name=spec.name))
