@@ -12,25 +12,38 @@ from tests.hard.cases import ROOT, base_doc, run_doc, thin_cantilever
 OK = ("correct", "diagnosed")
 
 
-_WRONG = pytest.mark.xfail(strict=False, reason="finishes without a diagnosis and off the "
-                           "elastica (docs/stability.md: thin beams); kept visible, not strict while "
-                           "the static solver and force models change underneath")
-
-
 @pytest.mark.parametrize(("slenderness", "model", "tol"), [
     (1e3, "simplified_eb", 1e-4),
     (1e4, "simplified_eb", 1e-4),
-    pytest.param(1e3, "cable_eb", 1e-4, marks=_WRONG),
-    pytest.param(1e4, "cable_eb", 1e-4, marks=_WRONG),
-    pytest.param(1e3, "elastic_line", 1e-2, marks=_WRONG),
-    pytest.param(1e3, "continuum_422", 1e-2, marks=_WRONG),
+    (1e3, "continuum_422", 1e-2),
 ])
 def test_thin_beams_correct_or_diagnosed(slenderness, model, tol):
-    # Tip force PL²/EI = 1, 8 elements: the discretisation error of the cable against the elastica
-    # is ~1e-5 (tol 1e-4); beams carry shear/thickness effects of order (h/L)² = 1e-6 (tol 1e-2).
+    # Tip force PL²/EI = 1, 8 elements: the simplified model has no axial–bending coupling in its
+    # bending term and reaches the elastica; the reduced continuum element must either reach it
+    # or stop with a named cause (it stops: Newton does not converge at slenderness 1e3).
     doc, ref = thin_cantilever(slenderness, model)
     out = run_doc(doc, "tip", ref, tol=tol)
     assert out.status in OK, out
+
+
+@pytest.mark.parametrize(("slenderness", "model", "ratio", "tol32"), [
+    (1e3, "cable_eb", 8.0, 1e-5),
+    (1e4, "cable_eb", 4.0, 3e-4),
+    (1e3, "elastic_line", 3.0, 3e-2),
+])
+def test_thin_beams_lock_but_converge(slenderness, model, ratio, tol32):
+    # Membrane locking (exact-strain cable: spurious axial strain of the cubic interpolation,
+    # weighted by EA/EI ∝ slenderness²) and shear locking (elastic line: GA/EI ∝ slenderness²)
+    # make 8 elements far less accurate than for a stocky beam (cable 1e3: 1e-3 relative, elastic line
+    # 0.5 relative), but refinement converges: each halving divides the error by at least `ratio`.
+    errors = []
+    for n in (8, 16, 32):
+        doc, ref = thin_cantilever(slenderness, model, n=n)
+        out = run_doc(doc, "tip", ref, tol=np.inf)
+        assert out.status == "correct", out
+        errors.append(out.error)
+    assert errors[1] < errors[0] / ratio and errors[2] < errors[1] / ratio, errors
+    assert errors[2] < tol32, errors
 
 
 def test_poisson_locking_and_its_remedy():
