@@ -308,6 +308,7 @@ def convert(
     meshes = []
     for ent, curve in zip(model.entities, curves, strict=True):
         seg = segments(curve, tol, np.array(splits.get(ent.id, []), dtype=float))
+        _check_tangents(label, ent.id, seg, POINT_TOL * diag_m)
         a, b = curve.domain
         # exact chains: their own length (cheap, vectorised); approximations: the exact NURBS length
         scale = (seg.length() if seg.exact else curve.length()) / (b - a)
@@ -516,3 +517,22 @@ def _geometry_error(mesh, curves, meshes, node_off, el_off, plane_z) -> tuple[fl
             err = max(err, m.segments.error)
             bound = max(bound, m.segments.bound, dev)
     return err, bound
+
+
+def _check_tangents(label: str, entity: str, seg, tol_m: float) -> None:
+    """Refuse a chain whose tangent vanishes at a span end (repeated control points).
+
+    The element's nodal gradient there would be zero: the reference configuration has a singular
+    Jacobian and no strain can be measured from it, so this is a geometry error, not a mesh.
+    """
+    b = seg.bezier
+    handles = np.stack([b[:, 1] - b[:, 0], b[:, 3] - b[:, 2]], axis=1)  # (nseg, 2, d)
+    short = np.linalg.norm(handles, axis=-1) <= tol_m
+    if short.any():
+        k, side = (int(i) for i in np.argwhere(short)[0])
+        u = float(seg.breaks[k + side])
+        raise ConversionError(
+            f"{label}: entity {entity}: the curve has no tangent at u = {u:.6g} (coincident "
+            "control points); an ANCF element needs a nonzero gradient there, remove the "
+            "repeated control point"
+        )

@@ -144,13 +144,16 @@ def test_nearly_coincident_knots(gap):
     assert np.all(np.isfinite(mesh.nodes)) and np.all(mesh.sizes > 0)
 
 
-@pytest.mark.xfail(strict=True, raises=RuntimeWarning, reason="conversion divides by the zero "
-                   "element length before refusing a curve with coincident control points")
-def test_degenerate_control_polygon_is_refused_cleanly():
+@pytest.mark.parametrize("points", [
+    np.ones((4, 2)),  # every control point the same: no curve at all
+    np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0], [2.0, 0.0]]),  # doubled end: zero end tangent
+])
+def test_degenerate_control_polygon_is_refused_cleanly(points):
     from icada.conversion import convert
     from icada.errors import IcadaError
     from icada.geometry import BSplineCurve
 
-    c = BSplineCurve(3, np.array([0, 0, 0, 0, 1, 1, 1, 1.0]), np.ones((4, 2)))
-    with pytest.raises(IcadaError, match="c1"):
+    c = BSplineCurve(3, np.array([0, 0, 0, 0, 1, 1, 1, 1.0]), points)
+    with pytest.raises(IcadaError, match="no tangent at u = 0") as info:
         convert(_curve_model(c), element="cable2d")
+    assert "\n" not in str(info.value)
