@@ -341,9 +341,10 @@ def test_interrupted_study_keeps_its_table_and_resumes(tmp_path):
 
 def test_ctrl_c_on_the_local_cluster_then_resume(tmp_path):
     """SIGINT to a running `icada sweep` (local cluster, one worker) after its first run: exit
-    130, a table with the finished runs, and a second study runs only the others."""
+    130, a table with the finished runs, and a second study runs only the others. Each run swings
+    for 4 s (a few seconds of wall time) so the interrupt lands while the study is running."""
     argv = [sys.executable, "-m", "icada.cli", "sweep", str(SCENE), "--vary",
-            "material.E=2e9,4e9,8e9", "--set", "output.t_end=0.5", "--workers", "1", "-o",
+            "material.E=2e9,4e9,8e9", "--set", "output.t_end=4.0", "--workers", "1", "-o",
             str(tmp_path)]
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
@@ -366,10 +367,10 @@ def test_ctrl_c_on_the_local_cluster_then_resume(tmp_path):
     # (the first file may appear just before its result reaches the client: n_done may be 0)
     assert n_done < 3 and set(partial["status"]) <= {"complete", "pending"}
     table, prog = run_study(plan(SCENE, ["material.E=2e9,4e9,8e9"], directory=tmp_path,
-                                 fixed={"output.t_end": 0.5}), scheduler="serial")
+                                 fixed={"output.t_end": 4.0}), scheduler="serial")
     # a run the worker was inside when the client stopped may still have been completed by it
     assert prog.reused >= max(n_done, 1) and prog.reused + prog.executed == 3
-    assert list(table["status"]) == ["complete"] * 3 and np.all(table["t_reached"] == 0.5)
+    assert list(table["status"]) == ["complete"] * 3 and np.all(table["t_reached"] == 4.0)
 
 
 # ----------------------------------------------------------------------------------------- CLI
