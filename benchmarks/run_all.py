@@ -28,7 +28,8 @@ ROOT = HERE.parent
 
 def _scenes() -> list[Path]:
     return sorted((ROOT / "samples" / "verification").glob("*.toml")) + sorted(
-        (ROOT / "samples" / "sweeps").glob("*.toml"))
+        (ROOT / "samples" / "sweeps").glob("*.toml")
+    )
 
 
 def _bench_forces_rows(n: int) -> list[dict]:
@@ -45,18 +46,24 @@ def _table3_md(per_eval: list[dict], per_sim: list[dict]) -> str:
 
     ev = {r["model"]: r for r in per_eval}
     base = ev["simplified EB"]["force_us"]
-    lines = ["## Thesis Table III on a chain of straight links", "",
-             "Planar chain along x, 0.02 × 0.01 m (force evaluation) / 0.02 × 0.02 m (simulation), "
-             "E = 2 GPa. Per evaluation: µs per element per force call "
-             "(`benchmarks/bench_forces.py`, 200 elements). Per simulated second: pinned pendulum "
-             "chain of 32 elements under gravity, HHT h = 1 ms, 0.02 s, median of 3 "
-             "(`icada.bench.table3`).", "",
-             "| model | µs/element/force | ratio | s per simulated s | ratio | thesis |",
-             "|---|---:|---:|---:|---:|---:|"]
+    lines = [
+        "## Thesis Table III on a chain of straight links",
+        "",
+        "Planar chain along x, 0.02 × 0.01 m (force evaluation) / 0.02 × 0.02 m (simulation), "
+        "E = 2 GPa. Per evaluation: µs per element per force call "
+        "(`benchmarks/bench_forces.py`, 200 elements). Per simulated second: pinned pendulum "
+        "chain of 32 elements under gravity, HHT h = 1 ms, 0.02 s, median of 3 "
+        "(`icada.bench.table3`).",
+        "",
+        "| model | µs/element/force | ratio | s per simulated s | ratio | thesis |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
     for r in per_sim:
         e = ev[r["model"]]
-        lines.append(f"| {r['model']} | {e['force_us']:.2f} | {e['force_us'] / base:.1f} | "
-                     f"{r['wall_per_sim_s']:.3g} | {r['relative']:.1f} | {THESIS[r['model']]} |")
+        lines.append(
+            f"| {r['model']} | {e['force_us']:.2f} | {e['force_us'] / base:.1f} | "
+            f"{r['wall_per_sim_s']:.3g} | {r['relative']:.1f} | {THESIS[r['model']]} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -74,23 +81,38 @@ def _summary_md(results: list[dict]) -> str:
     from icada.bench import recommend
     from icada.bench.report import LEVELS, fastest
 
-    lines = ["## Summary: recommended defaults", "",
-             "| scene | target error | recommended | time [s] | error | reference |",
-             "|---|---:|---|---:|---:|---|"]
+    lines = [
+        "## Summary: recommended defaults",
+        "",
+        "| scene | target error | recommended | time [s] | error | reference |",
+        "|---|---:|---|---:|---:|---|",
+    ]
     for r in results:
         best = recommend(r)
-        rec = "none (all failed)" if best is None else (
-            f"{best.setting.line} {best.setting.label} | {best.time:.3g} | {best.error:.2e}")
-        lines.append(f"| {r['scene']} | {r['target']:g} | {rec}" + (" | |" if best is None else "")
-                     + f" | {r['reference']['kind']} |")
-    lines += ["", "Fastest setting per error level (— : no setting reached it):", "",
-              "| scene | " + " | ".join(f"≤ {lv:g}" for lv in LEVELS) + " |",
-              "|---|" + "---|" * len(LEVELS)]
+        rec = (
+            "none (all failed)"
+            if best is None
+            else (f"{best.setting.line} {best.setting.label} | {best.time:.3g} | {best.error:.2e}")
+        )
+        lines.append(
+            f"| {r['scene']} | {r['target']:g} | {rec}"
+            + (" | |" if best is None else "")
+            + f" | {r['reference']['kind']} |"
+        )
+    lines += [
+        "",
+        "Fastest setting per error level (— : no setting reached it):",
+        "",
+        "| scene | " + " | ".join(f"≤ {lv:g}" for lv in LEVELS) + " |",
+        "|---|" + "---|" * len(LEVELS),
+    ]
     for r in results:
         cells = []
         for lv in LEVELS:
             s = fastest(r["samples"], lv)
-            cells.append("—" if s is None else f"{s.setting.line} {s.setting.label} ({s.time:.2g} s)")
+            cells.append(
+                "—" if s is None else f"{s.setting.line} {s.setting.label} ({s.time:.2g} s)"
+            )
         lines.append(f"| {r['scene']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -131,17 +153,28 @@ def main(argv=None) -> int:
     results, sections = [], []
     for path in [Path(p) for p in args.scenes] if args.scenes else _scenes():
         t0 = time.perf_counter()
-        r = run_bench(path, repeats=args.repeats,
-                      progress=lambda s: print(f"  {s.setting.line:28s} {s.setting.label:16s} "
-                                               f"{s.error:10.3e} {s.time:8.3f} s", flush=True))
+        r = run_bench(
+            path,
+            repeats=args.repeats,
+            progress=lambda s: print(
+                f"  {s.setting.line:28s} {s.setting.label:16s} {s.error:10.3e} {s.time:8.3f} s",
+                flush=True,
+            ),
+        )
         png = plot(r, out / f"{r['scene']}.png")
         (out / f"{r['scene']}.md").write_text(to_markdown(r, png.name))
-        print(f"{r['scene']}: {len(r['samples'])} runs, {time.perf_counter() - t0:.1f} s", flush=True)
+        print(
+            f"{r['scene']}: {len(r['samples'])} runs, {time.perf_counter() - t0:.1f} s", flush=True
+        )
         results.append(r)
         sections.append(to_markdown(r).replace("## ", "### ", 1))
-    doc = [HEADER.format(date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-                         machine=f"{sys.platform}, Python {sys.version.split()[0]}"),
-           _summary_md(results)]
+    doc = [
+        HEADER.format(
+            date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            machine=f"{sys.platform}, Python {sys.version.split()[0]}",
+        ),
+        _summary_md(results),
+    ]
     if not args.no_table3:
         from icada.bench.table3 import per_simulated_second
 

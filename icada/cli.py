@@ -51,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="icada", description="CAD B-splines to ANCF meshes and simulations.")
     parser.add_argument("--version", action="version", version=f"icada {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for name, module in _available_commands().items():
+    for module in _available_commands().values():
         importlib.import_module(module).add_parser(sub)
     return parser
 

@@ -1,7 +1,7 @@
 """Exceptions for user errors.
 
-Every error a user can cause (a malformed CAD file, a bad option, a misspelt scene key) is raised as
-:class:`IcadaError` with a one-line message that names the file, entity or key and says what is wrong.
+Every error a user can cause (a malformed CAD file, a bad option, a misspelt scene key) is
+raised as :class:`IcadaError` with a one-line message that names the file, entity or key and says what is wrong.
 The command line prints that line on stderr and exits with code 2, without a traceback.
 """
 

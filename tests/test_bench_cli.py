@@ -90,8 +90,11 @@ def test_finest_reference_and_second_order_hht(tmp_path, monkeypatch):
     # each halving divides the error by about 4; the space error (2 vs 4 cubic elements) is the floor.
     from icada.bench import ladders
 
-    monkeypatch.setitem(ladders.LADDERS, "bench_test_pendulum",
-                        ladders.Ladder(elements=(2,), steps=(2e-2, 1e-2, 5e-3)))
+    monkeypatch.setitem(
+        ladders.LADDERS,
+        "bench_test_pendulum",
+        ladders.Ladder(elements=(2,), steps=(2e-2, 1e-2, 5e-3)),
+    )
     res = run_bench(_write_scene(tmp_path), ["steps"], repeats=1)
     assert res["reference"]["kind"] == "finest"
     errs = np.array([s.error for s in res["samples"]])
@@ -100,19 +103,24 @@ def test_finest_reference_and_second_order_hht(tmp_path, monkeypatch):
 
 def test_cli_json_and_report(tmp_path, capsys):
     out = tmp_path / "r.md"
-    assert main(["bench", str(SMALL), "--ladder", "steps", "--json", "--repeats", "1",
-                 "-o", str(out)]) == 0
+    assert (
+        main(["bench", str(SMALL), "--ladder", "steps", "--json", "--repeats", "1", "-o", str(out)])
+        == 0
+    )
     doc = json.loads(capsys.readouterr().out)
     assert doc["scene"] == "cantilever_small" and len(doc["samples"]) == 2
     assert out.read_text().startswith("## cantilever_small")
     assert out.with_suffix(".png").stat().st_size > 1000
 
 
-@pytest.mark.parametrize(("argv", "message"), [
-    (["--ladder", "bogus"], "unknown axis 'bogus'"),
-    (["--repeats", "0"], "--repeats must be >= 1"),
-    (["-o", "/nonexistent/dir/r.md"], "does not exist"),
-])
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--ladder", "bogus"], "unknown axis 'bogus'"),
+        (["--repeats", "0"], "--repeats must be >= 1"),
+        (["-o", "/nonexistent/dir/r.md"], "does not exist"),
+    ],
+)
 def test_cli_errors_are_one_line(capsys, argv, message):
     assert main(["bench", str(SMALL), *argv]) == 2
     err = capsys.readouterr().err
@@ -138,8 +146,11 @@ def test_refused_setting_is_a_failed_sample_and_t_end_shortens(tmp_path, monkeyp
     text = (ROOT / "samples" / "verification" / "eight_link_chain.toml").read_text()
     path = tmp_path / "chain.toml"
     path.write_text(text.replace('name = "eight_link_chain"', 'name = "bench_test_chain"'))
-    monkeypatch.setitem(ladders.LADDERS, "bench_test_chain", ladders.Ladder(
-        elements=(4, 8), steps=(4e-3,), t_end=0.02, refine_elements=False))
+    monkeypatch.setitem(
+        ladders.LADDERS,
+        "bench_test_chain",
+        ladders.Ladder(elements=(4, 8), steps=(4e-3,), t_end=0.02, refine_elements=False),
+    )
     res = run_bench(path, ["elements"], repeats=1)
     bad, good = res["samples"]
     assert not bad.success and "link8_tip" in bad.message and "not in the mesh" in bad.message

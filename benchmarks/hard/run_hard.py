@@ -24,16 +24,31 @@ sys.path.insert(0, str(ROOT))
 
 from tests.hard.cases import base_doc, run_doc, thin_cantilever  # noqa: E402
 
-MODELS = ("cable_eb", "simplified_eb", "elastic_line", "continuum_full", "continuum_522",
-          "continuum_422")
+MODELS = (
+    "cable_eb",
+    "simplified_eb",
+    "elastic_line",
+    "continuum_full",
+    "continuum_522",
+    "continuum_422",
+)
 
 
 def _row(case, setting, out, note=""):
-    r = {"case": case, "setting": setting, "outcome": out.status,
-         "error": None if not np.isfinite(out.error) else out.error, "time": out.time,
-         "message": out.message if out.status != "correct" else "", "note": note}
-    print(f"{case:28s} {setting:44s} {out.status:9s} {out.error:10.3e} {out.time:8.2f} s "
-          f"{r['message'][:70]}", flush=True)
+    r = {
+        "case": case,
+        "setting": setting,
+        "outcome": out.status,
+        "error": None if not np.isfinite(out.error) else out.error,
+        "time": out.time,
+        "message": out.message if out.status != "correct" else "",
+        "note": note,
+    }
+    print(
+        f"{case:28s} {setting:44s} {out.status:9s} {out.error:10.3e} {out.time:8.2f} s "
+        f"{r['message'][:70]}",
+        flush=True,
+    )
     return r
 
 
@@ -42,18 +57,27 @@ def thin() -> list[dict]:
     for s in (1e3, 1e4):
         for m in MODELS:
             doc, ref = thin_cantilever(s, m)
-            rows.append(_row("thin beam PL²/EI = 1", f"L/h = {s:g}, {m}, 8 el.",
-                             run_doc(doc, "tip", ref, tol=1e-4 if "eb" in m else 1e-2)))
+            rows.append(
+                _row(
+                    "thin beam PL²/EI = 1",
+                    f"L/h = {s:g}, {m}, 8 el.",
+                    run_doc(doc, "tip", ref, tol=1e-4 if "eb" in m else 1e-2),
+                )
+            )
     return rows
 
 
 def locking() -> list[dict]:
     rows = []
     for nu, remedy in ((0.3, "none"), (0.3, "centreline"), (0.0, "none")):
-        doc, ref = thin_cantilever(20, "continuum_full", k=1e-4, nu=nu, remedy=remedy,
-                                   load_steps=1)
-        rows.append(_row("Poisson locking, L/h = 20", f"CM full, ν = {nu}, remedy {remedy}",
-                         run_doc(doc, "tip", ref, tol=1e-2)))
+        doc, ref = thin_cantilever(20, "continuum_full", k=1e-4, nu=nu, remedy=remedy, load_steps=1)
+        rows.append(
+            _row(
+                "Poisson locking, L/h = 20",
+                f"CM full, ν = {nu}, remedy {remedy}",
+                run_doc(doc, "tip", ref, tol=1e-2),
+            )
+        )
     for m in ("continuum_full", "continuum_522", "continuum_422", "elastic_line"):
         doc, ref = thin_cantilever(100, m, k=1e-4, load_steps=1)
         rows.append(_row("shear locking, L/h = 100", f"{m}, ν = 0", run_doc(doc, "tip", ref, 1e-2)))
@@ -81,8 +105,9 @@ def _energy_case(case, setting, doc, tol):
     E = run(build(parse_scene(doc, "hard.toml"))).probes["energy"]
     scale = max(float(np.ptp(E[:, 2])), float(np.max(E[:, 0])), 1e-300)
     gain = float(np.max(np.abs(E[:, 3] - E[0, 3])) / scale)
-    return _row(case, setting, type(out)("correct" if gain <= tol else "wrong", gain, out.time,
-                                         out.message))
+    return _row(
+        case, setting, type(out)("correct" if gain <= tol else "wrong", gain, out.time, out.message)
+    )
 
 
 def hht() -> list[dict]:
@@ -107,8 +132,9 @@ def rotation() -> list[dict]:
 def drift(steps: int) -> list[dict]:
     h = 1e-4
     d = _pendulum({"method": "hht", "step": h, "alpha": 0.0}, steps * h, n=2, n_outputs=21)
-    return [_energy_case("long run energy drift", f"{steps} steps, α = 0, h = {h:g}, 2 el.", d,
-                         1e-3)]
+    return [
+        _energy_case("long run energy drift", f"{steps} steps, α = 0, h = {h:g}, 2 el.", d, 1e-3)
+    ]
 
 
 HEADER = """# Stability and hard cases
@@ -174,11 +200,20 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default="thin,locking,hht,rotation,drift")
     ap.add_argument("--doc", default=str(ROOT / "docs" / "stability.md"))
     ap.add_argument("--json", default=None)
-    ap.add_argument("--from-json", nargs="*", default=None,
-                    help="build the document from rows saved by earlier --json runs, in order")
+    ap.add_argument(
+        "--from-json",
+        nargs="*",
+        default=None,
+        help="build the document from rows saved by earlier --json runs, in order",
+    )
     args = ap.parse_args(argv)
-    groups = {"thin": thin, "locking": locking, "hht": hht, "rotation": rotation,
-              "drift": lambda: drift(args.drift_steps)}
+    groups = {
+        "thin": thin,
+        "locking": locking,
+        "hht": hht,
+        "rotation": rotation,
+        "drift": lambda: drift(args.drift_steps),
+    }
     rows = []
     if args.from_json:
         for path in args.from_json:
@@ -190,8 +225,9 @@ def main(argv=None) -> int:
     for r in rows:
         err = "—" if r["error"] is None else f"{r['error']:.2e}"
         msg = (r["message"] or r["note"]).replace("|", "/")[:160]
-        lines.append(f"| {r['case']} | {r['setting']} | {r['outcome']} | {err} | "
-                     f"{r['time']:.3g} | {msg} |\n")
+        lines.append(
+            f"| {r['case']} | {r['setting']} | {r['outcome']} | {err} | {r['time']:.3g} | {msg} |\n"
+        )
     Path(args.doc).write_text("".join(lines) + FOOTER, encoding="utf-8")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))

@@ -32,9 +32,15 @@ def _cable(exu, mbs, L, n, EA, EI, rhoA, fixed0, gravity=(0.0, 0.0, 0.0)):
     from exudyn.utilities import Cable2D
 
     tmpl = Cable2D(physicsMassPerLength=rhoA, physicsBendingStiffness=EI, physicsAxialStiffness=EA)
-    return GenerateStraightLineANCFCable2D(mbs, [0, 0, 0], [L, 0, 0], n, tmpl,
-                                           massProportionalLoad=list(gravity),
-                                           fixedConstraintsNode0=fixed0)
+    return GenerateStraightLineANCFCable2D(
+        mbs,
+        [0, 0, 0],
+        [L, 0, 0],
+        n,
+        tmpl,
+        massProportionalLoad=list(gravity),
+        fixedConstraintsNode0=fixed0,
+    )
 
 
 def cantilever(n: int, load_steps: int, L=2.0, E=2.07e11, b=0.1, h=0.1, k=5.0, rho=7850.0):
@@ -62,8 +68,9 @@ def cantilever(n: int, load_steps: int, L=2.0, E=2.07e11, b=0.1, h=0.1, k=5.0, r
     return np.array(u[:2]), wall
 
 
-def pendulum(n: int, step: float, t_end=0.05, L=1.0, E=2.0e9, b=0.02, h=0.02, rho=7850.0,
-             rho_inf=0.9):
+def pendulum(
+    n: int, step: float, t_end=0.05, L=1.0, E=2.0e9, b=0.02, h=0.02, rho=7850.0, rho_inf=0.9
+):
     """Pinned cable released horizontally under gravity (9.81 m/s² along −y), generalized-α with
     spectral radius ``rho_inf`` (icada's pendulum scene uses HHT α = −0.05, ρ∞ ≈ 0.905). Returns
     the tip position (2,) at ``t_end`` and the wall time of ``SolveDynamic``."""
@@ -89,4 +96,8 @@ def pendulum(n: int, step: float, t_end=0.05, L=1.0, E=2.0e9, b=0.02, h=0.02, rh
 
 
 if __name__ == "__main__":  # smoke run
-    print(cantilever(16, 10), pendulum(4, 1e-3), file=sys.stderr if os.environ.get("Q") else sys.stdout)
+    print(
+        cantilever(16, 10),
+        pendulum(4, 1e-3),
+        file=sys.stderr if os.environ.get("Q") else sys.stdout,
+    )

@@ -57,18 +57,30 @@ def elastica_rows(repeats: int) -> list[dict]:
 
     from icada.bench import elastica
 
-    refs = {"icada": elastica(L, EA, EI, [0, -P_TIP], law="cable_eb"),
-            "exudyn": elastica(L, EA, EI, [0, -P_TIP], law="exudyn")}
+    refs = {
+        "icada": elastica(L, EA, EI, [0, -P_TIP], law="cable_eb"),
+        "exudyn": elastica(L, EA, EI, [0, -P_TIP], law="exudyn"),
+    }
     rows = []
     for n in (2, 4, 8, 16, 32):
-        runs = {"icada": lambda n=n: _icada("verification/cantilever_elastica.toml",
-                                            {"geometry.n_elements": n}, "tip"),
-                "exudyn": lambda n=n: ex.cantilever(n, 10)}
+        runs = {
+            "icada": lambda n=n: _icada(
+                "verification/cantilever_elastica.toml", {"geometry.n_elements": n}, "tip"
+            ),
+            "exudyn": lambda n=n: ex.cantilever(n, 10),
+        }
         for code, fn in runs.items():
             u, wall = _median(fn, repeats)
             err = float(np.linalg.norm(u - refs[code]) / np.linalg.norm(refs[code]))
-            rows.append({"problem": "cantilever elastica", "code": code, "setting": f"n={n}",
-                         "error": err, "time": wall})
+            rows.append(
+                {
+                    "problem": "cantilever elastica",
+                    "code": code,
+                    "setting": f"n={n}",
+                    "error": err,
+                    "time": wall,
+                }
+            )
             print(f"elastica {code:6s} n={n:<3d} err {err:.2e}  {wall:.4f} s", flush=True)
     return rows
 
@@ -77,17 +89,28 @@ def pendulum_rows(repeats: int) -> list[dict]:
     import exudyn_cases as ex
 
     over = lambda n, h: {"geometry.n_elements": n, "integrator.step": h}  # noqa: E731
-    fine = {"icada": _icada("sweeps/pendulum.toml", over(16, 1.25e-4), "tip")[0],
-            "exudyn": ex.pendulum(16, 1.25e-4)[0]}
+    fine = {
+        "icada": _icada("sweeps/pendulum.toml", over(16, 1.25e-4), "tip")[0],
+        "exudyn": ex.pendulum(16, 1.25e-4)[0],
+    }
     rows = []
     for n, h in ((2, 5e-3), (4, 5e-3), (4, 2.5e-3), (4, 1e-3), (8, 1e-3), (8, 5e-4)):
-        runs = {"icada": lambda n=n, h=h: _icada("sweeps/pendulum.toml", over(n, h), "tip"),
-                "exudyn": lambda n=n, h=h: ex.pendulum(n, h)}
+        runs = {
+            "icada": lambda n=n, h=h: _icada("sweeps/pendulum.toml", over(n, h), "tip"),
+            "exudyn": lambda n=n, h=h: ex.pendulum(n, h),
+        }
         for code, fn in runs.items():
             r, wall = _median(fn, repeats)
             err = float(np.linalg.norm(r - fine[code]) / L_PEND)
-            rows.append({"problem": "flexible pendulum", "code": code, "setting": f"n={n} h={h:g}",
-                         "error": err, "time": wall})
+            rows.append(
+                {
+                    "problem": "flexible pendulum",
+                    "code": code,
+                    "setting": f"n={n} h={h:g}",
+                    "error": err,
+                    "time": wall,
+                }
+            )
             print(f"pendulum {code:6s} n={n} h={h:g} err {err:.2e}  {wall:.4f} s", flush=True)
     return rows
 
@@ -119,33 +142,58 @@ def equal_error(rows: list[dict]) -> list[dict]:
         for lv in LEVELS:
             best = {}
             for code in ("icada", "exudyn"):
-                ok = [r for r in rows if r["problem"] == prob and r["code"] == code
-                      and np.isfinite(r["error"]) and r["error"] <= lv]
+                ok = [
+                    r
+                    for r in rows
+                    if r["problem"] == prob
+                    and r["code"] == code
+                    and np.isfinite(r["error"])
+                    and r["error"] <= lv
+                ]
                 best[code] = min(ok, key=lambda r: r["time"]) if ok else None
             if best["icada"] and best["exudyn"]:
-                out.append({"problem": prob, "level": lv, "icada": best["icada"],
-                            "exudyn": best["exudyn"],
-                            "ratio": best["icada"]["time"] / best["exudyn"]["time"]})
+                out.append(
+                    {
+                        "problem": prob,
+                        "level": lv,
+                        "icada": best["icada"],
+                        "exudyn": best["exudyn"],
+                        "ratio": best["icada"]["time"] / best["exudyn"]["time"],
+                    }
+                )
     return out
 
 
 def to_markdown(doc: dict) -> str:
     """The peers section of docs/benchmarks.md."""
-    lines = ["## Peers: icada vs Exudyn at equal error", "",
-             f"Exudyn {doc.get('exudyn_version', '?')}, `python benchmarks/peers/run_peers.py`. "
-             "Each code against the exact solution of its own cable law (elastica) or its own "
-             "finest run (pendulum); wall time of the solve only, model building excluded.", "",
-             "| problem | error ≤ | icada (setting, s) | Exudyn (setting, s) | icada / Exudyn |",
-             "|---|---:|---|---|---:|"]
+    lines = [
+        "## Peers: icada vs Exudyn at equal error",
+        "",
+        f"Exudyn {doc.get('exudyn_version', '?')}, `python benchmarks/peers/run_peers.py`. "
+        "Each code against the exact solution of its own cable law (elastica) or its own "
+        "finest run (pendulum); wall time of the solve only, model building excluded.",
+        "",
+        "| problem | error ≤ | icada (setting, s) | Exudyn (setting, s) | icada / Exudyn |",
+        "|---|---:|---|---|---:|",
+    ]
     for e in doc["equal_error"]:
         i, x = e["icada"], e["exudyn"]
-        lines.append(f"| {e['problem']} | {e['level']:g} | {i['setting']}, {i['time']:.3g} | "
-                     f"{x['setting']}, {x['time']:.3g} | {e['ratio']:.2g} |")
-    lines += ["", "All runs:", "", "| problem | code | setting | error | time [s] |",
-              "|---|---|---|---:|---:|"]
+        lines.append(
+            f"| {e['problem']} | {e['level']:g} | {i['setting']}, {i['time']:.3g} | "
+            f"{x['setting']}, {x['time']:.3g} | {e['ratio']:.2g} |"
+        )
+    lines += [
+        "",
+        "All runs:",
+        "",
+        "| problem | code | setting | error | time [s] |",
+        "|---|---|---|---:|---:|",
+    ]
     for r in doc["rows"]:
-        lines.append(f"| {r['problem']} | {r['code']} | {r['setting']} | {r['error']:.2e} | "
-                     f"{r['time']:.3g} |")
+        lines.append(
+            f"| {r['problem']} | {r['code']} | {r['setting']} | {r['error']:.2e} | "
+            f"{r['time']:.3g} |"
+        )
     if doc.get("notes"):
         lines += ["", doc["notes"]]
     return "\n".join(lines) + "\n"
@@ -159,8 +207,12 @@ def main(argv=None) -> int:
     import exudyn
 
     rows = elastica_rows(args.repeats) + pendulum_rows(args.repeats)
-    doc = {"exudyn_version": exudyn.__version__, "rows": rows, "equal_error": equal_error(rows),
-           "notes": NOTES}
+    doc = {
+        "exudyn_version": exudyn.__version__,
+        "rows": rows,
+        "equal_error": equal_error(rows),
+        "notes": NOTES,
+    }
     Path(args.json).write_text(json.dumps(doc, indent=1))
     print(to_markdown(doc))
     return 0

@@ -30,8 +30,12 @@ AXES = ("elements", "steps", "force-model", "integrator")
 ADAPTIVE = ("adams", "RK45", "DOP853", "Radau", "BDF", "LSODA")
 #: Force model -> the planar element type it runs on.
 ELEMENT_FOR = {
-    "cable_eb": "cable2d", "simplified_eb": "cable2d", "elastic_line": "beam2d",
-    "continuum_full": "beam2d", "continuum_522": "beam2d", "continuum_422": "beam2d",
+    "cable_eb": "cable2d",
+    "simplified_eb": "cable2d",
+    "elastic_line": "beam2d",
+    "continuum_full": "beam2d",
+    "continuum_522": "beam2d",
+    "continuum_422": "beam2d",
     "neo_hookean": "beam2d",
 }
 
@@ -87,26 +91,56 @@ _STATIC_MODELS = ("cable_eb", "simplified_eb", "elastic_line", "continuum_422")
 #: Registered ladders (scene name -> ladder). Rung counts are chosen so that a whole ladder runs in
 #: well under a minute on 2 cores; the finest rungs reach the analytic references to ~1e-6.
 LADDERS: dict[str, Ladder] = {
-    "cantilever_small": Ladder(elements=(1, 2, 4, 8, 16), steps=(1, 2), target=1e-6,
-                               force_models=_STATIC_MODELS, integrators=("static",)),
-    "cantilever_elastica": Ladder(elements=(2, 4, 8, 16), steps=(5, 10, 20),
-                                  force_models=("cable_eb", "elastic_line"),
-                                  integrators=("static",), target=1e-4),
-    "rollup": Ladder(elements=(4, 8, 16, 32), steps=(10, 20, 40), force_models=("cable_eb",),
-                     integrators=("static",), target=1e-3),
-    "pendulum": Ladder(elements=(2, 4, 8), steps=(5e-3, 2.5e-3, 1e-3, 5e-4),
-                       force_models=("cable_eb", "simplified_eb"),
-                       integrators=("hht", "genalpha", "adams", "Radau"), target=1e-3),
+    "cantilever_small": Ladder(
+        elements=(1, 2, 4, 8, 16),
+        steps=(1, 2),
+        target=1e-6,
+        force_models=_STATIC_MODELS,
+        integrators=("static",),
+    ),
+    "cantilever_elastica": Ladder(
+        elements=(2, 4, 8, 16),
+        steps=(5, 10, 20),
+        force_models=("cable_eb", "elastic_line"),
+        integrators=("static",),
+        target=1e-4,
+    ),
+    "rollup": Ladder(
+        elements=(4, 8, 16, 32),
+        steps=(10, 20, 40),
+        force_models=("cable_eb",),
+        integrators=("static",),
+        target=1e-3,
+    ),
+    "pendulum": Ladder(
+        elements=(2, 4, 8),
+        steps=(5e-3, 2.5e-3, 1e-3, 5e-4),
+        force_models=("cable_eb", "simplified_eb"),
+        integrators=("hht", "genalpha", "adams", "Radau"),
+        target=1e-3,
+    ),
     # Berzeri–Shabana pendulum (E = 0.7 MPa, strains ~10 %): first 0.2 s of the 1 s scene.
-    "flexible_pendulum": Ladder(elements=(4, 8, 16), steps=(4e-3, 2e-3, 1e-3),
-                                integrators=("DOP853", "hht", "genalpha"),
-                                rtols=(1e-4, 1e-6, 1e-8), t_end=0.2, target=1e-3),
+    "flexible_pendulum": Ladder(
+        elements=(4, 8, 16),
+        steps=(4e-3, 2e-3, 1e-3),
+        integrators=("DOP853", "hht", "genalpha"),
+        rtols=(1e-4, 1e-6, 1e-8),
+        t_end=0.2,
+        target=1e-3,
+    ),
     # One element per link: the element count is the topology, only steps/models/methods vary.
-    **{name: Ladder(elements=(8,), steps=(4e-3, 2e-3, 1e-3),
-                    force_models=("continuum_full", "continuum_422", "elastic_line"),
-                    integrators=("genalpha", "hht"), t_end=0.1, target=1e-3,
-                    refine_elements=False)
-       for name in ("eight_link_chain", "eight_link_chain_stiff")},
+    **{
+        name: Ladder(
+            elements=(8,),
+            steps=(4e-3, 2e-3, 1e-3),
+            force_models=("continuum_full", "continuum_422", "elastic_line"),
+            integrators=("genalpha", "hht"),
+            t_end=0.1,
+            target=1e-3,
+            refine_elements=False,
+        )
+        for name in ("eight_link_chain", "eight_link_chain_stiff")
+    },
 }
 
 
@@ -117,8 +151,9 @@ def _derived(scene) -> Ladder:
         k = int(scene.integrator.option("load_steps", 10))
         return Ladder(elements, (max(1, k // 2), k, 2 * k), (scene.force["model"],), ("static",))
     h = float(scene.integrator.option("step", scene.output.t_end / 100))
-    return Ladder(elements, (2 * h, h, h / 2, h / 4), (scene.force["model"],),
-                  ("hht", "genalpha", "adams"))
+    return Ladder(
+        elements, (2 * h, h, h / 2, h / 4), (scene.force["model"],), ("hht", "genalpha", "adams")
+    )
 
 
 def ladder_for(scene) -> Ladder:

@@ -152,16 +152,27 @@ def _cantilever_small(scene) -> Reference:
     # measured against the elastica too; PL³/3EI is its limit (checked in tests/test_bench_cli.py).
     P = _tip_load(scene, "force")
     u = elastica(L, E * A, E * I, P, law="cable_eb")
-    return Reference("tip", "analytic", u[None], "extensible elastica (cable_eb law); linear "
-                     f"limit PL³/3EI = {P[1] * L**3 / (3 * E * I):.6e} m", final_only=True)
+    return Reference(
+        "tip",
+        "analytic",
+        u[None],
+        "extensible elastica (cable_eb law); linear "
+        f"limit PL³/3EI = {P[1] * L**3 / (3 * E * I):.6e} m",
+        final_only=True,
+    )
 
 
 def _cantilever_elastica(scene) -> Reference:
     A, I = _section(scene)
     E, L = scene.material["E"], scene.geometry.length
     u = elastica(L, E * A, E * I, _tip_load(scene, "force"), law="cable_eb")
-    return Reference("tip", "analytic", u[None], "extensible elastica (cable_eb law), shooting "
-                     "to 1e-12", final_only=True)
+    return Reference(
+        "tip",
+        "analytic",
+        u[None],
+        "extensible elastica (cable_eb law), shooting to 1e-12",
+        final_only=True,
+    )
 
 
 def _rollup(scene) -> Reference:
@@ -171,8 +182,13 @@ def _rollup(scene) -> Reference:
     a = M * L / (E * I)
     # Constant curvature M/EI, no axial force (λ = 1): tip at (L sin a / a, L (1 − cos a)/a).
     tip = L * np.array([math.sin(a) / a, (1.0 - math.cos(a)) / a])
-    return Reference("tip", "analytic", tip[None], f"exact circle of curvature M/EI (a = {a:.6g})",
-                     final_only=True)
+    return Reference(
+        "tip",
+        "analytic",
+        tip[None],
+        f"exact circle of curvature M/EI (a = {a:.6g})",
+        final_only=True,
+    )
 
 
 #: Scene name -> builder of its analytic reference.
@@ -191,9 +207,10 @@ def scene_reference(scene, probe: str | None = None) -> Reference:
     names = [p.name for p in scene.probes if p.quantity in ("position", "displacement")]
     if probe is None:
         if not names:
-            raise BenchError(f"{scene.path}: no position or displacement probe to measure errors on")
+            raise BenchError(
+                f"{scene.path}: no position or displacement probe to measure errors on"
+            )
         probe = names[0]
     elif probe not in {p.name for p in scene.probes}:
         raise BenchError(f"{scene.path}: no probe named {probe!r} (probes: {', '.join(names)})")
-    return Reference(probe, "finest", None, "finest run beyond the ladder",
-                     final_only=scene.static)
+    return Reference(probe, "finest", None, "finest run beyond the ladder", final_only=scene.static)

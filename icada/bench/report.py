@@ -44,25 +44,41 @@ def _fmt_err(s: Sample) -> str:
 def to_markdown(result: dict, plot_name: str | None = None) -> str:
     """The report of one scene as Markdown (table of every sample, fastest per error level)."""
     ref = result["reference"]
-    out = [f"## {result['scene']}", "", result["description"], "",
-           f"Reference ({ref['kind']}): {ref['description']}; error = max ‖probe {ref['probe']} − "
-           f"reference‖ / {ref['scale']:.4g}.", "",
-           "| line | setting | DOF | error | time [s] | steps | nfev | outcome |",
-           "|---|---|---:|---:|---:|---:|---:|---|"]
+    out = [
+        f"## {result['scene']}",
+        "",
+        result["description"],
+        "",
+        f"Reference ({ref['kind']}): {ref['description']}; error = max ‖probe {ref['probe']} − "
+        f"reference‖ / {ref['scale']:.4g}.",
+        "",
+        "| line | setting | DOF | error | time [s] | steps | nfev | outcome |",
+        "|---|---|---:|---:|---:|---:|---:|---|",
+    ]
     for s in result["samples"]:
         outcome = "ok" if s.success else s.message.replace("|", "/")
         c = s.counters
-        out.append(f"| {s.setting.line} | {s.setting.label} | {s.n_dof} | {_fmt_err(s)} | "
-                   f"{s.time:.3g} | {c.get('steps', '')} | {c.get('nfev', '')} | {outcome} |")
+        out.append(
+            f"| {s.setting.line} | {s.setting.label} | {s.n_dof} | {_fmt_err(s)} | "
+            f"{s.time:.3g} | {c.get('steps', '')} | {c.get('nfev', '')} | {outcome} |"
+        )
     out += ["", "| error ≤ | fastest setting | time [s] | error |", "|---:|---|---:|---:|"]
     for level in LEVELS:
         s = fastest(result["samples"], level)
-        out.append(f"| {level:g} | " + ("not reached | | |" if s is None else
-                                          f"{_name(s)} | {s.time:.3g} | {_fmt_err(s)} |"))
+        out.append(
+            f"| {level:g} | "
+            + ("not reached | | |" if s is None else f"{_name(s)} | {s.time:.3g} | {_fmt_err(s)} |")
+        )
     best = recommend(result)
-    out += ["", f"Recommended default (target error {result['target']:g}): "
-            + ("none (every run failed)" if best is None else
-               f"**{_name(best)}** ({best.time:.3g} s, error {_fmt_err(best)})")]
+    out += [
+        "",
+        f"Recommended default (target error {result['target']:g}): "
+        + (
+            "none (every run failed)"
+            if best is None
+            else f"**{_name(best)}** ({best.time:.3g} s, error {_fmt_err(best)})"
+        ),
+    ]
     if plot_name:
         out += ["", f"![work-precision {result['scene']}]({plot_name})"]
     return "\n".join(out) + "\n"
@@ -71,11 +87,15 @@ def to_markdown(result: dict, plot_name: str | None = None) -> str:
 def to_json(result: dict) -> dict:
     """Plain-JSON version of a :func:`~icada.bench.runner.run_bench` result."""
     best = recommend(result)
-    return {**{k: v for k, v in result.items() if k != "samples"},
-            "samples": [s.to_json() for s in result["samples"]],
-            "fastest": {f"{lv:g}": (None if (s := fastest(result["samples"], lv)) is None
-                                    else _name(s)) for lv in LEVELS},
-            "recommended": None if best is None else _name(best)}
+    return {
+        **{k: v for k, v in result.items() if k != "samples"},
+        "samples": [s.to_json() for s in result["samples"]],
+        "fastest": {
+            f"{lv:g}": (None if (s := fastest(result["samples"], lv)) is None else _name(s))
+            for lv in LEVELS
+        },
+        "recommended": None if best is None else _name(best),
+    }
 
 
 def plot(result: dict, path: str | Path) -> Path:

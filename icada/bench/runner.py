@@ -25,9 +25,11 @@ from icada.bench.references import BenchError, Reference, scene_reference
 __all__ = ["Sample", "Setting", "run_bench", "settings_for"]
 
 #: Integrator keys each method accepts (mirrors the scene schema's per-method keys).
-_KEEP = {"hht": ("alpha", "newton_tol", "max_iterations"),
-         "genalpha": ("rho_inf", "newton_tol", "max_iterations"),
-         "static": ("newton_tol", "max_iterations")}
+_KEEP = {
+    "hht": ("alpha", "newton_tol", "max_iterations"),
+    "genalpha": ("rho_inf", "newton_tol", "max_iterations"),
+    "static": ("newton_tol", "max_iterations"),
+}
 
 
 @dataclass(frozen=True)
@@ -64,11 +66,18 @@ class Sample:
 
     def to_json(self) -> dict:
         """Plain-JSON record (NaN error written as null)."""
-        return {"line": self.setting.line, "label": self.setting.label,
-                "changes": {k: v for k, v in self.setting.changes},
-                "error": None if math.isnan(self.error) else self.error, "time": self.time,
-                "build_time": self.build_time, "success": self.success, "message": self.message,
-                "n_dof": self.n_dof, "counters": self.counters}
+        return {
+            "line": self.setting.line,
+            "label": self.setting.label,
+            "changes": {k: v for k, v in self.setting.changes},
+            "error": None if math.isnan(self.error) else self.error,
+            "time": self.time,
+            "build_time": self.build_time,
+            "success": self.success,
+            "message": self.message,
+            "n_dof": self.n_dof,
+            "counters": self.counters,
+        }
 
 
 def _apply(doc: dict, changes) -> dict:
@@ -93,12 +102,15 @@ def _integrator_table(doc: dict, method: str, rung: float) -> dict:
 
 
 def _step_changes(static: bool, rung) -> tuple:
-    return (("integrator.load_steps", int(rung)),) if static else (("integrator.step", float(rung)),)
+    return (
+        (("integrator.load_steps", int(rung)),) if static else (("integrator.step", float(rung)),)
+    )
 
 
 def _line_over_elements(line: str, ladder: Ladder, extra=()) -> list[Setting]:
-    return [Setting(line, f"n={n}", (*extra, ("geometry.n_elements", int(n))))
-            for n in ladder.elements]
+    return [
+        Setting(line, f"n={n}", (*extra, ("geometry.n_elements", int(n)))) for n in ladder.elements
+    ]
 
 
 def settings_for(scene, doc: dict, ladder: Ladder, axes) -> list[Setting]:
@@ -114,8 +126,10 @@ def settings_for(scene, doc: dict, ladder: Ladder, axes) -> list[Setting]:
             out += _line_over_elements("elements", ladder)
         elif axis == "steps":
             label = "load steps={}" if scene.static else "h={:g}"
-            out += [Setting("steps", label.format(h), _step_changes(scene.static, h))
-                    for h in ladder.steps]
+            out += [
+                Setting("steps", label.format(h), _step_changes(scene.static, h))
+                for h in ladder.steps
+            ]
         elif axis == "force-model":
             for m in ladder.force_models:
                 extra = (("force.model", m), ("element.type", ELEMENT_FOR[m]))
@@ -125,13 +139,21 @@ def settings_for(scene, doc: dict, ladder: Ladder, axes) -> list[Setting]:
                 if scene.static != (m == "static"):
                     continue
                 if m == "static":
-                    out += [Setting("integrator=static", f"load steps={k}", _step_changes(True, k))
-                            for k in ladder.steps]
+                    out += [
+                        Setting("integrator=static", f"load steps={k}", _step_changes(True, k))
+                        for k in ladder.steps
+                    ]
                     continue
                 rungs = ladder.rtols if m in ADAPTIVE else ladder.steps
                 fmt = "rtol={:g}" if m in ADAPTIVE else "h={:g}"
-                out += [Setting(f"integrator={m}", fmt.format(r),
-                                (("integrator", _integrator_table(doc, m, r)),)) for r in rungs]
+                out += [
+                    Setting(
+                        f"integrator={m}",
+                        fmt.format(r),
+                        (("integrator", _integrator_table(doc, m, r)),),
+                    )
+                    for r in rungs
+                ]
     return out
 
 
@@ -196,12 +218,25 @@ def _sample(path: Path, doc: dict, s: Setting, ref: Reference, ref_values, scale
     except (IcadaError, SolverError) as exc:
         return Sample(s, math.nan, 0.0, 0.0, False, str(exc))
     err = _error(res.probes[ref.probe], ref, ref_values, scale) if res.success else math.nan
-    return Sample(s, err, tr, tb, res.success, res.message, n,
-                  {k: res.counters[k] for k in ("steps", "nfev", "nlu", "n_rejected")})
+    return Sample(
+        s,
+        err,
+        tr,
+        tb,
+        res.success,
+        res.message,
+        n,
+        {k: res.counters[k] for k in ("steps", "nfev", "nlu", "n_rejected")},
+    )
 
 
-def run_bench(path, axes=AXES, repeats: int = 3, budget: float = 5.0,
-              progress: Callable[[Sample], None] | None = None) -> dict:
+def run_bench(
+    path,
+    axes=AXES,
+    repeats: int = 3,
+    budget: float = 5.0,
+    progress: Callable[[Sample], None] | None = None,
+) -> dict:
     """Run scene ``path`` over its ladder.
 
     Parameters
@@ -248,10 +283,19 @@ def run_bench(path, axes=AXES, repeats: int = 3, budget: float = 5.0,
         samples.append(sample)
         if progress is not None:
             progress(sample)
-    return {"scene": scene.name, "path": str(path), "description": scene.description,
-            "reference": {"probe": ref.probe, "kind": ref.kind, "description": ref_note,
-                          "scale": scale},
-            "target": ladder.target, "samples": samples}
+    return {
+        "scene": scene.name,
+        "path": str(path),
+        "description": scene.description,
+        "reference": {
+            "probe": ref.probe,
+            "kind": ref.kind,
+            "description": ref_note,
+            "scale": scale,
+        },
+        "target": ladder.target,
+        "samples": samples,
+    }
 
 
 def _scale(scene, ref: Reference, ref_values: np.ndarray) -> float:

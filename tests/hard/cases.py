@@ -36,9 +36,16 @@ def base_doc(name: str = "cantilever_small") -> dict:
     return tomllib.loads(path.read_text(encoding="utf-8"))
 
 
-def thin_cantilever(slenderness: float, model: str, k: float = 1.0, n: int = 8,
-                    nu: float = 0.0, remedy: str = "none", width: float = 0.1,
-                    load_steps: int = 5) -> tuple[dict, np.ndarray]:
+def thin_cantilever(
+    slenderness: float,
+    model: str,
+    k: float = 1.0,
+    n: int = 8,
+    nu: float = 0.0,
+    remedy: str = "none",
+    width: float = 0.1,
+    load_steps: int = 5,
+) -> tuple[dict, np.ndarray]:
     """Cantilever L = 2 m of height L/slenderness under a tip force P = k EI/L² (statics), and the
     reference tip displacement: the extensible elastica of the cable law (shear and Poisson effects
     of a slender beam are below 1e-5 of it for slenderness ≥ 1e3)."""
@@ -59,8 +66,14 @@ def thin_cantilever(slenderness: float, model: str, k: float = 1.0, n: int = 8,
     return d, elastica(L, E * A, E * I, [0.0, -P])
 
 
-def run_doc(doc: dict, probe: str, reference, tol: float, final_only: bool = True,
-            scale: float | None = None) -> Outcome:
+def run_doc(
+    doc: dict,
+    probe: str,
+    reference,
+    tol: float,
+    final_only: bool = True,
+    scale: float | None = None,
+) -> Outcome:
     """Run ``doc`` and classify it against ``reference`` (probe values, last row if final_only)."""
     from icada.errors import IcadaError
     from icada.scenes import parse_scene
@@ -72,7 +85,9 @@ def run_doc(doc: dict, probe: str, reference, tol: float, final_only: bool = Tru
         res = run(build(parse_scene(doc, "hard-case.toml")))
     except (IcadaError, SolverError) as exc:
         msg = str(exc)
-        return Outcome("diagnosed" if "\n" not in msg else "wrong", np.nan, time.perf_counter() - t0, msg)
+        return Outcome(
+            "diagnosed" if "\n" not in msg else "wrong", np.nan, time.perf_counter() - t0, msg
+        )
     dt = time.perf_counter() - t0
     values = res.probes[probe]
     if not np.all(np.isfinite(values)) or not np.all(np.isfinite(res.q)):

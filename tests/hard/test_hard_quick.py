@@ -12,11 +12,14 @@ from tests.hard.cases import ROOT, base_doc, run_doc, thin_cantilever
 OK = ("correct", "diagnosed")
 
 
-@pytest.mark.parametrize(("slenderness", "model", "tol"), [
-    (1e3, "simplified_eb", 1e-4),
-    (1e4, "simplified_eb", 1e-4),
-    (1e3, "continuum_422", 1e-2),
-])
+@pytest.mark.parametrize(
+    ("slenderness", "model", "tol"),
+    [
+        (1e3, "simplified_eb", 1e-4),
+        (1e4, "simplified_eb", 1e-4),
+        (1e3, "continuum_422", 1e-2),
+    ],
+)
 def test_thin_beams_correct_or_diagnosed(slenderness, model, tol):
     # Tip force PL²/EI = 1, 8 elements: the simplified model has no axial–bending coupling in its
     # bending term and reaches the elastica; the reduced continuum element must either reach it
@@ -26,11 +29,14 @@ def test_thin_beams_correct_or_diagnosed(slenderness, model, tol):
     assert out.status in OK, out
 
 
-@pytest.mark.parametrize(("slenderness", "model", "ratio", "tol32"), [
-    (1e3, "cable_eb", 8.0, 1e-5),
-    (1e4, "cable_eb", 4.0, 3e-4),
-    (1e3, "elastic_line", 3.0, 3e-2),
-])
+@pytest.mark.parametrize(
+    ("slenderness", "model", "ratio", "tol32"),
+    [
+        (1e3, "cable_eb", 8.0, 1e-5),
+        (1e4, "cable_eb", 4.0, 3e-4),
+        (1e3, "elastic_line", 3.0, 3e-2),
+    ],
+)
 def test_thin_beams_lock_but_converge(slenderness, model, ratio, tol32):
     # Membrane locking (exact-strain cable: spurious axial strain of the cubic interpolation,
     # weighted by EA/EI ∝ slenderness²) and shear locking (elastic line: GA/EI ∝ slenderness²)
@@ -52,8 +58,7 @@ def test_poisson_locking_and_its_remedy():
     # remedy must recover the ν = 0 answer (which carries the same shear/discretisation error).
     runs = {}
     for nu, remedy in ((0.3, "none"), (0.3, "centreline"), (0.0, "none")):
-        doc, ref = thin_cantilever(20, "continuum_full", k=1e-4, nu=nu, remedy=remedy,
-                                   load_steps=1)
+        doc, ref = thin_cantilever(20, "continuum_full", k=1e-4, nu=nu, remedy=remedy, load_steps=1)
         runs[nu, remedy] = run_doc(doc, "tip", ref, tol=1.0)
     locked, fixed, plain = runs[0.3, "none"], runs[0.3, "centreline"], runs[0.0, "none"]
     assert locked.error == pytest.approx(0.09, abs=0.01)
@@ -71,8 +76,9 @@ def _pendulum(step: float, t_end: float, alpha: float, n_outputs: int = 5) -> di
 def test_hht_large_steps_do_not_gain_energy(step):
     # Steps 20–50x the scene's (far beyond the axial period, ~1e-4 s): HHT (α = −0.3) must either
     # stop with a named cause or finish without gaining energy (it is dissipative).
-    out = run_doc(_pendulum(step, 0.2, -0.3), "energy", np.zeros(4), tol=np.inf,
-                  final_only=False, scale=1.0)
+    out = run_doc(
+        _pendulum(step, 0.2, -0.3), "energy", np.zeros(4), tol=np.inf, final_only=False, scale=1.0
+    )
     assert out.status in OK, out
     if out.status == "correct":
         from icada.scenes import parse_scene
@@ -108,8 +114,13 @@ def test_same_model_in_mm_and_m():
 def _curve_model(curve):
     from icada.geometry.model import CadModel, Entity
 
-    return CadModel(file="hard.json", format="json", length_unit="m", metres_per_unit=1.0,
-                    entities=(Entity("c1", curve, {}),))
+    return CadModel(
+        file="hard.json",
+        format="json",
+        length_unit="m",
+        metres_per_unit=1.0,
+        entities=(Entity("c1", curve, {}),),
+    )
 
 
 @pytest.mark.parametrize("w", [1e-3, 1e-8, 1e-14])
@@ -118,8 +129,12 @@ def test_nurbs_weight_near_zero_is_finite_or_refused(w):
     from icada.errors import IcadaError
     from icada.geometry import BSplineCurve
 
-    c = BSplineCurve(2, np.array([0, 0, 0, 1, 1, 1.0]), np.array([[0, 0], [1, 1], [2, 0.0]]),
-                     weights=np.array([1.0, w, 1.0]))
+    c = BSplineCurve(
+        2,
+        np.array([0, 0, 0, 1, 1, 1.0]),
+        np.array([[0, 0], [1, 1], [2, 0.0]]),
+        weights=np.array([1.0, w, 1.0]),
+    )
     # A rational quadratic with middle weight w has its apex at height w/(1+w) at u = 1/2.
     assert c.evaluate(0.5)[1] == pytest.approx(w / (1 + w), rel=1e-9)
     with pytest.raises(IcadaError, match="c1: a rational"):
@@ -144,10 +159,13 @@ def test_nearly_coincident_knots(gap):
     assert np.all(np.isfinite(mesh.nodes)) and np.all(mesh.sizes > 0)
 
 
-@pytest.mark.parametrize("points", [
-    np.ones((4, 2)),  # every control point the same: no curve at all
-    np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0], [2.0, 0.0]]),  # doubled end: zero end tangent
-])
+@pytest.mark.parametrize(
+    "points",
+    [
+        np.ones((4, 2)),  # every control point the same: no curve at all
+        np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0], [2.0, 0.0]]),  # doubled end: zero end tangent
+    ],
+)
 def test_degenerate_control_polygon_is_refused_cleanly(points):
     from icada.conversion import convert
     from icada.errors import IcadaError
