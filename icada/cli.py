@@ -74,6 +74,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"icada: error: {exc}", file=sys.stderr)
         return 3 if isinstance(exc, DivergenceError) else 2
+    except BrokenPipeError:
+        # stdout was closed by the reader (e.g. `icada inspect --json f | head`): not our error;
+        # point stdout at devnull so the interpreter's final flush does not fail again
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print("icada: interrupted", file=sys.stderr)
         return 130

@@ -31,3 +31,29 @@ def test_sample_scene_runs(path):
     assert np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.v))
     # gravity or loads act, so the state leaves the reference configuration
     assert np.abs(result.q[-1] - result.q[0]).max() > 0
+
+
+def test_icada_simulate_runs_a_drive_scene_into_a_plottable_file(tmp_path, capsys):
+    # drive/mechanism scenes ([mechanism] / [drive] tables) go through the same command; the
+    # T mechanism of thesis §2.6.2 is cut to 0.03 s (copied beside its CAD file)
+    import json
+    import shutil
+
+    from icada.cli import main
+    from icada.viz import load_run
+
+    src = ROOT / "samples" / "drives"
+    for name in ("t_mechanism.step", "t_mechanism.json"):
+        shutil.copy(src / name, tmp_path / name)
+    text = (src / "t_junction.toml").read_text()
+    assert "t_end = 2.0\n" in text
+    scene = tmp_path / "t_junction.toml"
+    scene.write_text(text.replace("t_end = 2.0\n", "t_end = 0.03\n"))
+    out = tmp_path / "tj.h5"
+    assert main(["simulate", str(scene), "-o", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["n_elements"] == 7 and summary["t_end"] == pytest.approx(0.03)
+    assert set(summary["probes"]) >= {"point_b", "point_c"}
+    run = load_run(out)
+    assert run.mesh.n_elements == 7 and run.times[-1] == pytest.approx(0.03)
+    assert np.all(np.isfinite(run.e))

@@ -123,6 +123,95 @@ def summary(build, result) -> dict:
     }
 
 
+def _is_drive_scene(path: str) -> bool:
+    """True for scene files with a ``[drive]`` or ``[mechanism]`` table (docs/drives.md)."""
+    import tomllib
+
+    try:
+        doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return False  # load_scene reports the problem in one line
+    return "drive" in doc or "mechanism" in doc
+
+
+def _drive_writer(path: Path, scene_path: Path, mesh):
+    """Results writer that records the drive scene (pulleys are drawn from it) and the mesh."""
+    import tomllib
+
+    from icada import __version__
+    from solver.results import ResultWriter
+
+    raw = tomllib.loads(Path(scene_path).read_text(encoding="utf-8"))
+
+    class DriveWriter(ResultWriter):
+        def open(self, n, probe_shapes=None, settings=None):
+            super().open(n, probe_shapes, {
+                "scene": raw,
+                "scene_file": str(scene_path),
+                "icada_version": __version__,
+                "integrator": settings or {},
+                "n_elements": int(mesh.n_elements),
+            })
+
+    return DriveWriter(path, mesh_writer=_mesh_writer(mesh))
+
+
+def _run_drive(args: argparse.Namespace, out: Path) -> int:
+    """Drive and mechanism scenes: rigid bodies, contact and joints (icada.scenes.drives)."""
+    from icada.errors import IcadaError
+    from icada.scenes.drives import build_drive_scene, load_drive_scene
+    from solver.errors import DivergenceError, SolverError
+    from solver.simulate import simulate
+
+    scene = load_drive_scene(args.scene)
+    try:
+        system, q0, v0, probes = build_drive_scene(scene)
+    except SolverError as exc:
+        raise IcadaError(f"{scene.path}: {exc}") from None
+    mesh = getattr(system, "model", system).mesh  # a MultibodySystem wraps its AncfModel
+    t_end = float(scene.times[-1])
+    writer = _drive_writer(out, scene.path, mesh)
+    bar = _ProgressBar(t_end, "t [s]") if not args.quiet and sys.stderr.isatty() else None
+    try:
+        result = simulate(system, (0.0, t_end), q0, v0, method=scene.method,
+                          output_times=scene.times, probes=probes, writer=writer,
+                          progress=bar, **scene.options)
+        message = result.message
+    except DivergenceError as exc:
+        result, message = None, str(exc)
+    except SolverError as exc:
+        raise IcadaError(f"{scene.path}: {exc}") from None
+    finally:
+        if bar is not None:
+            bar.close()
+    if result is None or not result.success:
+        print(f"icada: error: {scene.path}: {message} (partial results in {out})", file=sys.stderr)
+        return EXIT_NUMERICAL
+    c = result.counters
+    summary_ = {
+        "scene": scene.path.stem,
+        "n_elements": int(mesh.n_elements),
+        "n_dof": int(q0.size),
+        "n_constraints_eliminated": int(mesh.n_coordinates - mesh.n_dof),
+        "wall_time_s": float(c.get("wall_time", 0.0)),
+        "steps": int(c.get("steps", 0)),
+        "newton_iterations": int(c.get("n_newton", 0)),
+        "function_evaluations": int(c.get("nfev", 0)),
+        "t_end": float(result.t[-1]),
+        "probes": {
+            name: {"t": result.t.tolist(), "value": np.asarray(v).reshape(len(v), -1).tolist()}
+            for name, v in result.probes.items()
+        },
+    }
+    if args.json:
+        json.dump(summary_, sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+    elif not args.quiet:
+        print(f"{scene.path.stem}: {mesh.n_elements} elements, {q0.size} dof, "
+              f"{summary_['steps']} steps in {summary_['wall_time_s']:.2f} s -> {os.fspath(out)}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Build, simulate, stream; returns 0, or 3 on a numerical failure."""
     from icada.errors import IcadaError
@@ -131,10 +220,12 @@ def run(args: argparse.Namespace) -> int:
     from icada.scenes.builder import run as run_build
     from solver.errors import DivergenceError, SolverError
 
-    scene = load_scene(args.scene)
     out = Path(args.output)
     if out.parent and not out.parent.exists():
         raise IcadaError(f"{out}: output folder {out.parent} does not exist")
+    if _is_drive_scene(args.scene):
+        return _run_drive(args, out)
+    scene = load_scene(args.scene)
     try:
         b = build(scene)
     except SolverError as exc:
