@@ -84,8 +84,10 @@ def run(args: argparse.Namespace) -> int:
     )
     try:
         conv.mesh.save(args.output)
-    except (OSError, SolverError) as exc:
-        raise ConversionError(f"output {args.output}: cannot write the mesh ({exc})") from None
+    except SolverError as exc:  # already names the file and the cause
+        raise ConversionError(str(exc)) from None
+    except OSError as exc:
+        raise ConversionError(f"{args.output}: cannot write the mesh ({exc.strerror})") from None
     summary = conv.summary()
     if args.json:
         json.dump(summary, sys.stdout, allow_nan=False)
