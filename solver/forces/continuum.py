@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from solver.errors import SolverError
+from solver.errors import DivergenceError, SolverError
 from solver.forces.base import ElasticForce, Material, ein
 from solver.quadrature import gauss_legendre, tensor_rule
 
@@ -81,7 +81,8 @@ def neo_hookean_law(mu: float, k: float):
         I = np.eye(d)
         J = np.sqrt(np.linalg.det(C))
         if np.any(~(J > 0)):
-            raise SolverError("NeoHookean: inverted element (det F <= 0) at a Gauss point")
+            # a state, not an input, error: the integrators halve the step on DivergenceError
+            raise DivergenceError("NeoHookean: inverted element (det F <= 0) at a Gauss point")
         Ci = np.linalg.inv(C)
         trC = np.trace(C, axis1=-2, axis2=-1)
         a = J ** (-2.0 / d)
