@@ -69,6 +69,16 @@ def stvk_law(lam: float, mu: float, gamma: float = 0.0):
     return law
 
 
+def _check_orientation(Ft: np.ndarray, law) -> None:
+    """Refuse inverted material points for the Neo-Hookean law.
+
+    The law sees only C = FᵀF, whose determinant (det F)² cannot tell an inverted point from its
+    mirror image; det F itself can. A state error: the integrators halve the step.
+    """
+    if getattr(law, "low_rank", None) is not None and np.any(~(np.linalg.det(Ft) > 0)):
+        raise DivergenceError("NeoHookean: inverted element (det F <= 0) at a Gauss point")
+
+
 def neo_hookean_law(mu: float, k: float):
     """Penalised incompressible Neo-Hookean law (thesis §3.4) as ``law(C, tangent)``.
 
@@ -346,6 +356,7 @@ class Continuum(ElasticForce):
         E = self._nodal(e)
         for fs, (_, _, law) in zip(self._fast, self.sets, strict=True):
             Ft, C = fs.kinematics(E)
+            _check_orientation(Ft, law)
             q = fs.force(Ft, law(C, False, energy=False)[1])
             Q = q if Q is None else Q + q
         return Q.reshape(self.n_el, -1)
@@ -358,6 +369,7 @@ class Continuum(ElasticForce):
         idx = np.arange(d)
         for fs, (_, _, law) in zip(self._fast, self.sets, strict=True):
             Ft, C = fs.kinematics(E)
+            _check_orientation(Ft, law)
             params, low = getattr(law, "params", None), getattr(law, "low_rank", None)
             if params is not None:
                 S = law(C, False, energy=False)[1]

@@ -430,3 +430,23 @@ def test_elastic_line_matmul_hessian_equals_the_einsum_form(kind):
     H += np.einsum("eqs,sab,ij->eqaibj", tau, model.P, np.eye(el.dim))
     K = contract_tangent(model.G, H, model.w)
     np.testing.assert_allclose(model.tangent(e), K, rtol=1e-12, atol=1e-12 * np.abs(K).max())
+
+
+@pytest.mark.parametrize("El", [Beam2D, Beam3D])
+def test_neo_hookean_refuses_an_inverted_element_as_a_divergence(El):
+    # mirroring the section gradient r_y turns det F negative while C = FᵀF (all the law sees)
+    # stays that of the reference: only det F can tell, and it must stop the step, not pass
+    from solver.errors import DivergenceError
+
+    el = El(section=SEC)
+    l, e0 = curved(el, 2)
+    nh = Material(E=MAT.E, nu=MAT.nu, mu_nh=MAT.G, k_nh=MAT.lam + MAT.G)
+    model = Continuum(el, l, e0, nh, law="neo-hookean")
+    d, nk = el.dim, len(el.node_kinds)
+    flipped = e0.reshape(e0.shape[0], el.n_nodes, nk, d).copy()
+    flipped[:, :, el.node_kinds.index("r_y"), :] *= -1
+    flipped = flipped.reshape(e0.shape)
+    for method in (model.forces, model.tangent):
+        with pytest.raises(DivergenceError, match="inverted element"):
+            method(flipped)
+    assert np.abs(model.forces(e0)).max() < 1e-6 * MAT.E * SEC.area  # the reference is stress-free
