@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.hard.contact import G, ContactRig, build, run_rig
+from tests.hard.contact import ContactRig, G, build, run_rig
 
 SLIDING = ContactRig(mu=1.2, slope=1.0e6, speed=1.0)  # slides for the whole run (μ g t < U)
 STICKING = ContactRig(mu=3.0, slope=1.0e8, speed=0.1)  # sticks at t = U/(μ g) = 3.4 ms
