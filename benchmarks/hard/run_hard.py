@@ -5,7 +5,8 @@ classified by :func:`tests.hard.cases.run_doc` (``correct`` / ``diagnosed`` / ``
 Usage::
 
     python benchmarks/hard/run_hard.py [--drift-steps 100000] [--doc docs/stability.md]
-                                       [--json hard.json] [--only thin,locking,hht,rotation,drift]
+                                       [--json hard.json]
+                                       [--only thin,locking,hht,rotation,drift,contact,chain]
                                        [--from-json part1.json part2.json]
 """
 
@@ -137,6 +138,116 @@ def drift(steps: int) -> list[dict]:
     ]
 
 
+def contact() -> list[dict]:
+    """Cable on a turning pulley (tests/hard/contact.py), k = 1e9 N/m³, 20 ms (sliding, then
+    sticking for the slower pulleys): error = max |v − min(μ g t, U)| / U."""
+    from tests.hard.contact import ContactRig, run_rig
+
+    rigs = {
+        "μ 1.2, c_t 1e6, U 1 m/s (slides)": ContactRig(mu=1.2, slope=1e6, speed=1.0),
+        "μ 2, c_t 1e7, U 0.3 m/s (sticks at 15 ms)": ContactRig(mu=2.0, slope=1e7, speed=0.3),
+        "μ 3, c_t 1e8, U 0.1 m/s (sticks at 3.4 ms)": ContactRig(mu=3.0, slope=1e8, speed=0.1),
+    }
+    runs = [("hht", {"h": h}) for h in (1e-4, 1e-3, 5e-3, 1e-2)]
+    runs += [("genalpha", {"h": h, "rho_inf": 0.8}) for h in (1e-3, 5e-3)]
+    runs += [(m, {"rtol": 1e-5, "atol": 1e-8}) for m in ("RK45", "DOP853", "adams")]
+    rows = []
+    for name, rig in rigs.items():
+        for method, opts in runs:
+            out = run_rig(rig, method, 0.02, n_outputs=11, budget=20_000, **opts)
+            setting = f"{name}, {method} " + ", ".join(f"{k} {v:g}" for k, v in opts.items())
+            rows.append(_row("stiff contact, friction", setting, out))
+    out = run_rig(
+        rigs["μ 1.2, c_t 1e6, U 1 m/s (slides)"],
+        "RK45",
+        5e-4,
+        budget=20_000,
+        tol=1e-3,
+        rtol=1e-6,
+        atol=1e-9,
+    )
+    rows.append(_row("stiff contact, friction", "μ 1.2 slides, RK45 rtol 1e-6, 0.5 ms only", out))
+    return rows
+
+
+def chain() -> list[dict]:
+    """Parallelogram four-bar as a closed ANCF ring (tests/hard/chain.py) through the aligned
+    configurations, against Newton continuation in minimal coordinates. Error: largest distance
+    of the rocker pin from the parallelogram position B + (d, 0) [m] / a."""
+    from solver.simulate import simulate
+    from tests.hard.cases import Outcome
+    from tests.hard.chain import FourBar, build, rigid_position_analysis
+
+    rows = []
+    # the ring is flexible: its rocker pin leaves the rigid parallelogram position by the elastic
+    # bending, largest at the aligned configurations (the rigid structure has its bifurcation
+    # mode there) and ∝ 1/E (the 100x stiffer rows); tolerance 5e-3 a
+    cases = [
+        (np.pi, 0.5, 2.07e11, m, h) for m, h in (("hht", 1e-3), ("hht", 1e-2), ("genalpha", 1e-3))
+    ]
+    cases += [
+        (4 * np.pi, 2.0, 2.07e11, m, h)
+        for m, h in (("hht", 1e-3), ("hht", 1e-2), ("genalpha", 1e-3))
+    ]
+    cases += [(4 * np.pi, 2.0, 2.07e13, m, 1e-3) for m in ("hht", "genalpha")]
+    for sweep, T, E, method, h in cases:
+        fb = FourBar(sweep=sweep, duration=T, E=E)
+        model, probes = build(fb)
+        ts = np.linspace(0.0, T, 81)
+        t0 = time.perf_counter()
+        res = simulate(
+            model, (0.0, T), model.mesh.q0, None, method=method, output_times=ts, probes=probes, h=h
+        )
+        dt = time.perf_counter() - t0
+        if not res.success:
+            out = Outcome("diagnosed", np.nan, dt, res.message)
+        else:
+            err = np.linalg.norm(res.probes["C"] - (fb.crank_pin(res.t) + [fb.d, 0.0]), axis=1)
+            gap = float(res.probes["pin_gap"].max())
+            worst = float(fb.theta(res.t[np.argmax(err)]) / np.pi)
+            e = float(err.max() / fb.a)
+            out = Outcome(
+                "correct" if e < 5e-3 and gap == 0 else "wrong",
+                e,
+                dt,
+                f"pin gap {gap:.1e} m; largest at θ = {worst:.3f} π",
+            )
+        setting = f"ANCF ring, {int(sweep / np.pi)} aligned passes, E = {E:.3g}, {method} h = {h:g}"
+        rows.append(_row("closed-loop chain (§4.7)", setting, out, out.message))
+    for n in (100, 101, 1000):
+        th2 = np.linspace(0.5 * np.pi, 1.5 * np.pi, n)
+        fb = FourBar()
+        t0 = time.perf_counter()
+        th3, _, status = rigid_position_analysis(fb, th2)
+        dt = time.perf_counter() - t0
+        C = fb.a * np.stack([np.cos(th2), np.sin(th2)], 1)
+        C = C + fb.d * np.stack([np.cos(th3), np.sin(th3)], 1)
+        err = float(
+            np.linalg.norm(
+                C
+                - (
+                    fb.crank_pin(0) * 0
+                    + fb.a * np.stack([np.cos(th2), np.sin(th2)], 1)
+                    + [fb.d, 0.0]
+                ),
+                axis=1,
+            ).max()
+            / fb.a
+        )
+        jump = th2[np.argmax(np.abs(th3) > 1e-6)] if np.any(np.abs(th3) > 1e-6) else np.nan
+        note = f"Newton status {status!r}; θ₃ leaves 0 at θ₂ = {jump:.4f} rad (branch jump)"
+        out = Outcome("correct" if err < 1e-3 else "wrong", err, dt, note)
+        rows.append(
+            _row(
+                "closed-loop chain (§4.7)",
+                f"rigid minimal coords, Newton continuation, {n} crank steps",
+                out,
+                note,
+            )
+        )
+    return rows
+
+
 HEADER = """# Stability and hard cases
 
 Generated by `python benchmarks/hard/run_hard.py` ({date}); the quick cases run in `tests/hard`.
@@ -185,19 +296,60 @@ FOOTER = """
   steps, and a spinning cable at ω = 50 rad/s to 2.4e-5 (peak radial stretch 6.4e-3 m in the first 0.02 s, twice the
   static centrifugal elongation ρω²L³/3E = 3.3e-3 m, as for a suddenly applied load).
 
-## Not covered yet
+## Stiff contact and high friction (tests/hard/test_hard_contact.py)
 
-* stiff contact (penalty 1e9) and high friction with explicit/implicit integrators: the contact
-  module (solver/contact.py) is not reachable from scene files yet;
-* the closed-loop ANCF chain through the configurations singular for minimal coordinates
-  (thesis §4.7).
+Rig (`tests/hard/contact.py`): a 0.1 m cable (2 elements, 1 cm square, E = 1 GPa, ρ = 1000) on
+top of a pulley of R = 10 m whose surface moves at U, pressed by gravity, k = 1e9 N/m³ (contact
+period 2π/√(k w/ρA) = 0.63 ms), started on its static penetration ρAg/(kw) along the arc.
+Reference: Coulomb sliding then sticking, v(t) = min(μ g t, U); error max |v − v_ref| / U.
+
+* **Implicit** (HHT α = −0.3, generalized-α ρ∞ = 0.8) reach the answer to 3e-5 (sliding) and
+  2e-4 / 6e-6 (sticking) with steps from 0.16x to 16x the contact period. The exception is the
+  steepest law (μ = 3, c_t = 1e8 N·s/m³) at h ≥ 5 ms: at the stick transition (t = U/μg = 3.4 ms)
+  Newton fails and step halving down to 1.2e-6 s does not recover it — a **diagnosis** naming the
+  time, but its cause (the regularised friction tangent switching from sliding to the stick
+  slope c_t w/ρA = 1e7 s⁻¹ within one step, not round-off) is not named by the solver.
+  Reproduce: `python benchmarks/hard/run_hard.py --only contact`.
+* **Explicit** (RK45, DOP853, VODE Adams) are stable but creep at their stability limit
+  (~3 µs steps, set by the cable's axial modes and the friction slope): correct on a 0.5 ms run
+  (9e-8), and over 20 ms they mostly exhaust a budget of 20 000 force evaluations. The budget is
+  the **test harness's** (`run_rig(budget=…)` wraps the system's force evaluation and raises a
+  DivergenceError naming the time); the scipy-based integrators have no step or evaluation
+  limit of their own, so a stiff explicit run is bounded only by the caller.
+* No row records a non-finite value.
+
+## Closed-loop chain (tests/hard/test_hard_chain.py, thesis §4.7)
+
+A parallelogram four-bar (crank = rocker = 0.5 m, coupler = ground = 1 m) meshed as one ring of
+8 cable elements (steel, 2 cm square), pins at the corners and a pin closing the ring on itself;
+ground corners and the crank pin prescribed (crank θ = π/2 → π/2 + sweep, smooth start/stop).
+At θ = kπ all links lie on one line: the minimal-coordinate loop-closure Jacobian has
+det = −d a sin θ₂ and cond ≈ 2.5/|θ₂ − π| (→ 2e16 at π).
+
+* **ANCF ring**: the pins and prescribed nodes are linear and eliminated once (B 48 × 34, full
+  rank, constant), M̄ = BᵀMB is constant (cond 1.27e4), the pin gap is exactly 0 throughout, and
+  the HHT iteration matrix M̄ + βh²K stays well conditioned through the aligned configuration
+  (4.6e4 → 8.2e4 at θ = π). The rocker pin follows the parallelogram branch within 1.4e-4 a
+  (one pass) and 2e-3 a (four passes, 2 s); the deviation is elastic bending, largest at the
+  aligned configurations, and falls ∝ 1/E (E ×100: 3.5e-5 a).
+* **Rigid minimal coordinates**: Newton continuation of (θ₃, θ₄) reports success at every crank
+  step but leaves the parallelogram branch just past θ₂ = π (anti-parallelogram or a wound
+  solution): the rocker pin ends 1.79 a away — wrong *without* a diagnosis; it needs branch
+  tracking (special handling) at the singular configuration, the ANCF model does not.
+* Solver defect found on the way (reported, not patched): a `PrescribedMotion` on a node that is
+  pin-joined to another copy moves only that copy; the other copy stays eliminated at its
+  reference value (`e = Bq + b` with constant b), so the pin silently opens. The ring therefore
+  prescribes both copies of the crank pin.
 """
+
+#: Sections of the document from this heading on are hand-written and kept on regeneration.
+KEEP = "## Thin beams"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--drift-steps", type=int, default=100_000)
-    ap.add_argument("--only", default="thin,locking,hht,rotation,drift")
+    ap.add_argument("--only", default="thin,locking,hht,rotation,drift,contact,chain")
     ap.add_argument("--doc", default=str(ROOT / "docs" / "stability.md"))
     ap.add_argument("--json", default=None)
     ap.add_argument(
@@ -213,6 +365,8 @@ def main(argv=None) -> int:
         "hht": hht,
         "rotation": rotation,
         "drift": lambda: drift(args.drift_steps),
+        "contact": contact,
+        "chain": chain,
     }
     rows = []
     if args.from_json:
@@ -228,7 +382,10 @@ def main(argv=None) -> int:
         lines.append(
             f"| {r['case']} | {r['setting']} | {r['outcome']} | {err} | {r['time']:.3g} | {msg} |\n"
         )
-    Path(args.doc).write_text("".join(lines) + FOOTER, encoding="utf-8")
+    doc = Path(args.doc)
+    old = doc.read_text(encoding="utf-8") if doc.exists() else ""
+    kept = old[old.index(KEEP) :] if KEEP in old else ""  # hand-written sections
+    doc.write_text("".join(lines) + FOOTER + ("\n" + kept if kept else ""), encoding="utf-8")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
     return 0

@@ -25,15 +25,17 @@ class FourBar:
     a: float = 0.5  # crank = rocker [m]
     d: float = 1.0  # coupler = ground [m]
     n_per_link: int = 2
-    duration: float = 0.5  # θ: π/2 → 3π/2 [s]
+    duration: float = 0.5  # θ: π/2 → π/2 + sweep [s]
+    sweep: float = np.pi  # crank rotation [rad]
     side: float = 0.02  # square section [m]
     E: float = 2.07e11
     rho: float = 7800.0
 
     def theta(self, t):
-        """Crank angle θ(t) = π/2 + π (τ − sin(2πτ)/(2π)), τ = t/T [rad]."""
+        """Crank angle θ(t) = π/2 + sweep (τ − sin(2πτ)/(2π)), τ = t/T [rad]: zero angular
+        velocity at both ends."""
         tau = np.asarray(t, dtype=float) / self.duration
-        return 0.5 * np.pi + np.pi * (tau - np.sin(2 * np.pi * tau) / (2 * np.pi))
+        return 0.5 * np.pi + self.sweep * (tau - np.sin(2 * np.pi * tau) / (2 * np.pi))
 
     def crank_pin(self, t) -> np.ndarray:
         th = self.theta(t)

@@ -41,7 +41,8 @@ def test_thin_beams_lock_but_converge(slenderness, model, ratio, tol32):
     # Membrane locking (exact-strain cable: spurious axial strain of the cubic interpolation,
     # weighted by EA/EI ∝ slenderness²) and shear locking (elastic line: GA/EI ∝ slenderness²)
     # make 8 elements far less accurate than for a stocky beam (cable 1e3: 2.6e-3 relative,
-    # elastic line 0.5 relative), but refinement converges: each halving divides the error by at least `ratio`.
+    # elastic line 0.5 relative), but refinement converges: each halving divides the error by at
+    # least `ratio`.
     errors = []
     for n in (8, 16, 32):
         doc, ref = thin_cantilever(slenderness, model, n=n)
