@@ -121,6 +121,7 @@ def run_rig(
     n_outputs: int = 5,
     budget: int = 20_000,
     tol: float = 0.02,
+    results=None,
     **options,
 ) -> Outcome:
     """Run the rig and classify it against ``v(t)`` (error relative to ``U``).
@@ -129,8 +130,10 @@ def run_rig(
     step limit of their own, and on the stiff friction law (stick rate ``c_t w/(ρ A)``) they would
     otherwise creep along at the explicit stability limit for hours. Exceeding it stops the run
     with a message naming the time and the step count, which counts as a diagnosis.
+    ``results``: optional HDF5 path the run streams its outputs to (solver.results).
     """
     from solver.errors import DivergenceError, SolverError
+    from solver.results import ResultWriter
     from solver.simulate import simulate
 
     system, q0, v0, probes = build(rig)
@@ -151,7 +154,15 @@ def run_rig(
     t0 = time.perf_counter()
     try:
         res = simulate(
-            system, (0.0, t_end), q0, v0, method=method, output_times=ts, probes=probes, **options
+            system,
+            (0.0, t_end),
+            q0,
+            v0,
+            method=method,
+            output_times=ts,
+            probes=probes,
+            writer=None if results is None else ResultWriter(results),
+            **options,
         )
     except SolverError as exc:
         return Outcome("diagnosed", np.nan, time.perf_counter() - t0, str(exc))

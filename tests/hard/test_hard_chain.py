@@ -96,3 +96,24 @@ def test_rigid_continuation_leaves_the_branch_without_noticing(n):
     )
     parallelogram = FB.a * np.stack([np.cos(th2), np.sin(th2)], 1) + [FB.d, 0.0]
     assert np.linalg.norm(C[-1] - parallelogram[-1]) > 0.1  # the rigid answer ends elsewhere
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="solver defect: a PrescribedMotion on one node copy does not reach its pin-joined "
+    "copy (eliminated with the constant reference value); the ring prescribes both copies",
+)
+def test_prescribed_motion_reaches_pinned_copy():
+    from solver.constraints import Joint
+    from solver.elements import Cable2D, Section
+    from solver.forces import Material
+    from solver.mesh import Mesh
+    from solver.model import AncfModel, PrescribedMotion
+
+    m = Mesh.straight(Cable2D(Section.rectangle(0.01, 0.01)), 2.0, 2, joint="pin")  # pin (1, 2)
+    joints = m.joints + (Joint("prescribed", (1,), kinds=("r",)),)
+    m = Mesh(m.element, m.nodes, m.connectivity, m.sizes, joints)
+    moved = PrescribedMotion((4, 5), lambda t: np.array([1.0 + t, 0.0]))  # node 1 position
+    model = AncfModel(m, "cable-eb", Material(E=1e9, rho=1000.0), prescribed=[moved])
+    e, _ = model.coordinates(1.0, np.zeros(model.n))
+    np.testing.assert_allclose(e[8:10], e[4:6])  # node 2 = node 1 (the pin)

@@ -69,3 +69,23 @@ def test_explicit_reaches_answer_within_budget_on_a_short_run():
     out = run_rig(SLIDING, "RK45", 5e-4, budget=20_000, tol=1e-3, rtol=1e-6, atol=1e-9)
     assert out.status == "correct", out
     assert np.isfinite(out.error)
+
+
+@pytest.mark.parametrize(
+    ("method", "options"),
+    [("hht", {"h": 5e-3}), ("RK45", {"rtol": 1e-5, "atol": 1e-8, "budget": 1500})],
+)
+def test_diagnosed_runs_write_only_finite_values(tmp_path, method, options):
+    # the results file of a stopped run is closed as "failed: <message>" and holds the outputs
+    # before the stop, all finite (nothing from the failed step is written)
+    from solver.results import read_results
+
+    path = tmp_path / "run.h5"
+    out = run_rig(STICKING, method, 0.02, n_outputs=21, results=path, **options)
+    assert out.status == "diagnosed", out
+    res = read_results(path)
+    assert res.status == f"failed: {out.message}"
+    assert 1 <= res.times.size < 21 and res.times[-1] < 0.02
+    assert np.all(np.isfinite(res.q)) and np.all(np.isfinite(res.v))
+    for _, value in res.probes.values():
+        assert np.all(np.isfinite(value))
