@@ -306,10 +306,14 @@ Reference: Coulomb sliding then sticking, v(t) = min(μ g t, U); error max |v �
 * **Implicit** (HHT α = −0.3, generalized-α ρ∞ = 0.8) reach the answer to 3e-5 (sliding) and
   2e-4 / 6e-6 (sticking) with steps from 0.16x to 16x the contact period. The exception is the
   steepest law (μ = 3, c_t = 1e8 N·s/m³) at h ≥ 5 ms: at the stick transition (t = U/μg = 3.4 ms)
-  Newton fails and step halving down to 1.2e-6 s does not recover it — a **diagnosis** naming the
-  time, but its cause (the regularised friction tangent switching from sliding to the stick
-  slope c_t w/ρA = 1e7 s⁻¹ within one step, not round-off) is not named by the solver.
-  Reproduce: `python benchmarks/hard/run_hard.py --only contact`.
+  Newton fails and step halving down to 1.2e-6 s does not recover it (same t for every h from
+  2 to 10 ms) — a **diagnosis** naming the time, not the cause. The contact Jacobians are right
+  there (finite differences: 1e-8 for ∂Q/∂ė, 6e-6 for ∂Q/∂e at slip 2e-4 m/s); the likely cause
+  is Newton cycling on the tanh of the friction law: its transition width in slip speed,
+  μ p / c_t = 2.9e-6 m/s (p = ρAg/w = 98 Pa), is below the velocity change μ g h = 3.6e-5 m/s of even the smallest
+  step, and Newton on tanh diverges from |σ| ≳ 1.09. A damped (line-searched) Newton update or a
+  smaller minimum step in `solver/integrators` would be needed. Reproduce:
+  `python -c "from tests.hard.contact import *; print(run_rig(ContactRig(mu=3.0, slope=1e8, speed=0.1), 'hht', 0.02, h=5e-3))"`.
 * **Explicit** (RK45, DOP853, VODE Adams) are stable but creep at their stability limit
   (~3 µs steps, set by the cable's axial modes and the friction slope): correct on a 0.5 ms run
   (9e-8), and over 20 ms they mostly exhaust a budget of 20 000 force evaluations. The budget is
