@@ -21,7 +21,7 @@ def _quiet():
 
     import exudyn as exu
 
-    exu.config.printToConsole = False
+    exu.config.printToConsole = bool(os.environ.get("EXU_VERBOSE"))
     # The straight-line generator and writeSolutionToFile are deprecated, not broken, in 1.13.
     warnings.filterwarnings("ignore", category=DeprecationWarning, module=__name__)
     return exu
@@ -93,6 +93,114 @@ def pendulum(
     wall = time.perf_counter() - t0
     r = mbs.GetNodeOutput(nodes[-1], exu.OutputVariableType.Position)
     return np.array(r[:2]), wall
+
+
+def chain(
+    step: float,
+    t_end: float = 1.0,
+    E: float = 2e11,
+    per_link: int = 1,
+    n_links: int = 8,
+    L: float = 1.0,
+    b: float = 0.01,
+    h: float = 0.01,
+    rho: float = 7200.0,
+    rho_inf: float = 0.8,
+    sample_dt: float = 0.25,
+):
+    """Thesis §2.6.1 eight-link chain: ``n_links`` cables of ``per_link`` ``ObjectANCFCable2D``
+    elements each (own nodes per link, so the slopes jump at the pins), consecutive links tied by
+    ``ObjectJointRevolute2D`` between end-node positions, the first node driven as
+    ``(X(t), 0)`` with ``X = −0.01 sin(0.1 π t)`` m (``CoordinateConstraint`` with a Python
+    offset user function), gravity 9.81 m/s² along −y, every node starting with ``dX/dt(0)``.
+    Generalized-α with spectral radius ``rho_inf``. Returns the last link's tip position at
+    ``t = sample_dt, 2 sample_dt, …, t_end``, shape (k, 2) in m, and the wall time of
+    ``SolveDynamic``."""
+    exu = _quiet()
+    from exudyn.utilities import (
+        Cable2D,
+        CoordinateConstraint,
+        LoadMassProportional,
+        MarkerBodyMass,
+        MarkerNodeCoordinate,
+        MarkerNodePosition,
+        NodePoint2DSlope1,
+        NodePointGround,
+        RevoluteJoint2D,
+        SensorNode,
+    )
+
+    A, I = b * h, b * h**3 / 12
+    w = 0.1 * np.pi
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    ground = mbs.AddNode(NodePointGround())
+    le = L / (n_links * per_link)
+    first = prev_end = None
+    for k in range(n_links):  # model assembly, not timed
+        x0 = k * L / n_links
+        nodes = [
+            mbs.AddNode(
+                NodePoint2DSlope1(
+                    referenceCoordinates=[x0 + j * le, 0, 1, 0],
+                    initialVelocities=[-0.01 * w, 0, 0, 0],
+                )
+            )
+            for j in range(per_link + 1)
+        ]
+        for j in range(per_link):
+            o = mbs.AddObject(
+                Cable2D(
+                    nodeNumbers=[nodes[j], nodes[j + 1]],
+                    length=le,
+                    massPerLength=rho * A,
+                    bendingStiffness=E * I,
+                    axialStiffness=E * A,
+                )
+            )
+            mm = mbs.AddMarker(MarkerBodyMass(bodyNumber=o))
+            mbs.AddLoad(LoadMassProportional(markerNumber=mm, loadVector=[0, -9.81, 0]))
+        if k == 0:
+            first = nodes[0]
+        else:
+            ma = mbs.AddMarker(MarkerNodePosition(nodeNumber=prev_end))
+            mb = mbs.AddMarker(MarkerNodePosition(nodeNumber=nodes[0]))
+            mbs.AddObject(RevoluteJoint2D(markerNumbers=[ma, mb]))
+        prev_end = nodes[-1]
+    mg = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=ground, coordinate=0))
+    mx = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=first, coordinate=0))
+    my = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=first, coordinate=1))
+
+    def base(mbs, t, item, offset):
+        # CoordinateConstraint: q(marker 1) - q(marker 0) = offset
+        return -0.01 * np.sin(w * t)
+
+    mbs.AddObject(CoordinateConstraint(markerNumbers=[mg, mx], offsetUserFunction=base))
+    mbs.AddObject(CoordinateConstraint(markerNumbers=[mg, my]))
+    sens = mbs.AddSensor(
+        SensorNode(
+            nodeNumber=prev_end,
+            storeInternal=True,
+            outputVariableType=exu.OutputVariableType.Position,
+        )
+    )
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.timeIntegration.endTime = t_end
+    ss.timeIntegration.numberOfSteps = int(round(t_end / step))
+    ss.timeIntegration.generalizedAlpha.spectralRadius = rho_inf
+    # 1e-10 sits at the round-off floor of this stiff (EA = 2e7 N) system: Newton then stalls
+    ss.timeIntegration.newton.relativeTolerance = 1e-8
+    ss.timeIntegration.verboseMode = int(os.environ.get("EXU_VERBOSE", 0))
+    ss.solutionSettings.writeSolutionToFile = False
+    ss.solutionSettings.sensorsWritePeriod = step
+    t0 = time.perf_counter()
+    exu.SolveDynamic(mbs, ss)
+    wall = time.perf_counter() - t0
+    data = np.asarray(mbs.GetSensorStoredData(sens))  # columns t, x, y, z
+    ts = sample_dt * np.arange(1, int(round(t_end / sample_dt)) + 1)
+    idx = np.searchsorted(data[:, 0], ts - 0.5 * step)
+    return data[idx, 1:3], wall
 
 
 if __name__ == "__main__":  # smoke run

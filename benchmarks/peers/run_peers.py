@@ -1,13 +1,17 @@
-"""icada and Exudyn side by side at equal error: static cantilever elastica and the flexible
-pendulum, one after the other in this process. Usage::
+"""icada and Exudyn side by side at equal error: static cantilever elastica, the flexible
+pendulum and the stiff eight-link chain, one after the other in this process. Usage::
 
     pip install exudyn            # only for this benchmark
     python benchmarks/peers/run_peers.py [--json benchmarks/peers/results.json] [--repeats 3]
+                                         [--doc docs/benchmarks.md] [--from-json results.json]
+
+``--doc`` replaces only the Peers section of the document; ``--from-json`` re-renders stored runs.
 
 Accuracy measure (the same for both codes): the relative norm of the tip error, each code against
 the exact solution of *its own* constitutive law (the two cable laws differ by O(axial strain)):
 for the elastica the extensible elastica of :func:`icada.bench.elastica` (``cable_eb`` /
-``exudyn`` law), for the pendulum the code's own finest run (16 elements, h = 1.25e-4 s). The
+``exudyn`` law), for the pendulum the code's own finest run (16 elements, h = 1.25e-4 s), for the
+stiff chain the rigid chain in minimal coordinates (tests/references/rigid_chain.py). The
 ratio column is icada's wall time over Exudyn's for the cheapest run of each reaching the level.
 """
 
@@ -15,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -115,52 +120,137 @@ def pendulum_rows(repeats: int) -> list[dict]:
     return rows
 
 
+CHAIN_T = np.array([0.25, 0.5, 0.75, 1.0])  # s: sample times of the last link's tip
+
+
+def _rigid_chain_tip(height: float) -> np.ndarray:
+    """Tip of the eighth link of the rigid minimal-coordinate chain (tests/references), (4, 2) m.
+    ``height`` = 0.01 m adds the cross-section rotary inertia that icada's beam2d element carries;
+    cable elements (icada cable2d, Exudyn ANCFCable2D) carry none, so they are compared with 0."""
+    sys.path.insert(0, str(ROOT))
+    from tests.references.rigid_chain import RigidChain
+
+    l, w = 0.125, 0.1 * np.pi
+    c = RigidChain(
+        8,
+        l,
+        7200 * 1e-4 * l,
+        height,
+        9.81,
+        base_acc=lambda t: 0.01 * w * w * np.sin(w * t),
+        base_pos=lambda t: -0.01 * np.sin(w * t),
+    )
+    th, _ = c.solve(CHAIN_T)
+    return c.points(CHAIN_T, th, 1.0)
+
+
+def _icada_chain(step: float, element: str):
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run
+
+    over = {"output.t_end": float(CHAIN_T[-1]), "integrator.step": step}
+    if element == "cable2d":
+        over |= {"element.type": "cable2d", "force.model": "cable_eb"}
+    b = build(load_scene(ROOT / "samples/verification/eight_link_chain_stiff.toml", over))
+    t0 = time.perf_counter()
+    res = run(b)
+    wall = time.perf_counter() - t0
+    if not res.success:
+        return np.full((len(CHAIN_T), 2), np.nan), wall
+    idx = [int(np.argmin(np.abs(res.t - t))) for t in CHAIN_T]
+    return np.asarray(res.probes["link8_tip"])[idx], wall
+
+
+def chain_rows(repeats: int) -> list[dict]:
+    """Stiff eight-link chain (thesis §2.6.1, E = 2e11 Pa, 1 s): error = max over t = 0.25 … 1 s
+    of the tip distance to the rigid chain, over the chain length (1 m)."""
+    import exudyn_cases as ex
+
+    ref = {0.0: _rigid_chain_tip(0.0), 0.01: _rigid_chain_tip(0.01)}
+    codes = {
+        "icada beam2d": (lambda h: _icada_chain(h, "beam2d"), 0.01),
+        "icada cable2d": (lambda h: _icada_chain(h, "cable2d"), 0.0),
+        "exudyn": (lambda h: ex.chain(h, t_end=float(CHAIN_T[-1])), 0.0),
+    }
+    rows = []
+    for h in (4e-3, 2e-3, 1e-3, 5e-4):
+        for code, (fn, height) in codes.items():
+            r, wall = _median(lambda fn=fn, h=h: fn(h), repeats)
+            err = float(np.max(np.linalg.norm(r - ref[height], axis=1)))
+            rows.append(
+                {
+                    "problem": "eight-link chain (stiff)",
+                    "code": code,
+                    "setting": f"h={h:g}",
+                    "error": err,
+                    "time": wall,
+                }
+            )
+            print(f"chain {code:13s} h={h:g} err {err:.2e}  {wall:.4f} s", flush=True)
+    return rows
+
+
 L_PEND = 1.0
 
-#: Why icada is slower and what would close the gap (cProfile of the pendulum scene, 4 elements,
-#: 50 HHT steps: 0.198 s, 100 Newton iterations, 100 LU factorisations, 251 force calls).
-NOTES = """Why icada is slower at equal error (profile: `python -m cProfile` of the 4-element
-pendulum, 50 HHT steps, 0.20 s): the time is Python/numpy overhead per call, not arithmetic.
-One planar cable force evaluation of 4 elements costs ~0.3 ms (`solver/forces/cable_eb.py`
-`_planar`, dozens of numpy calls on arrays of a few dozen numbers), the Newton loop does ~5 scipy.sparse
-mat-vecs per iteration (519 `__matmul__` calls, 43 ms of 198 ms) and factorises the Jacobian at
-every iteration (full Newton, 100 LU for 50 steps). Exudyn runs a comparable implicit Newton scheme in C++
-(5–30 µs per step for this size, measured above). The gap is largest for small models (pendulum: 140–250×) and
-shrinks as element work dominates (elastica: 78× at 4 elements, 6× at 8, 1.6× at 32). What would close it:
-(1) modified Newton by default for HHT/statics (the option exists: reuse the factorisation,
-fewer LU); (2) dense LAPACK path instead of scipy.sparse below ~300 DOF (removes the sparse call
-overhead); (3) a compiled (numba) element kernel for cable_eb forces and tangents, which removes the
-per-call numpy overhead (~0.3 ms per call at 4 elements). At the finest pendulum rungs icada is
-faster (Exudyn's 8-element pendulum runs take ~0.85 s, 100× its 4-element
-runs; cause not investigated)."""
+#: Why icada is slower and what would close the gap (cProfile, commands in the text; re-measured
+#: 2026-12-14 after the 3–8x solver speed-up, on an idle 2-CPU machine).
+NOTES = """**Where icada is slower, and why.** Since the solver speed-up the gap is 1.2–16× on the
+elastica (it closes with model size: 16× at 4 elements, 3× at 16, 1.2× at 32), 24–38× on the
+coarse pendulum rungs, and ~1.7–2.7× on the stiff eight-link chain; icada is *faster* on the fine
+pendulum rungs (Exudyn's 8-element pendulum costs 0.2 s, 100× its 4-element one; cause not
+investigated) and it is the only code that reaches 1e-4 on the chain: Exudyn's error stalls at
+1.4e-4 (h = 1e-3) and grows to 5.6e-4 at h = 5e-4 while its run time jumps to 6 s — its Newton
+cannot reach the relative tolerance 1e-8 there (1e-10, used for the other peers, stalls already
+at h = 4e-3 on this EA = 2e7 N system: Newton iterates at the round-off floor).
+
+Profile (`python -m cProfile` of `run()` on eight_link_chain_stiff with element cable2d, 1 s,
+h = 1e-3, 0.91 s without the profiler): 1000 steps, 3470 residuals (3.5 Newton iterations per
+step), 2470 tangent assemblies *and* sparse LU factorisations (full Newton refactorises at every
+iteration), 6143 planar cable force calls at ~55 µs (`solver/forces/cable_eb.py` `_planar`,
+0.34 s), 0.42 s in tangents, and 0.3 s in `solver/model.py` `prescribed_state`, which evaluates
+the scene's Python time functions 40 494 times (12 per residual) for one prescribed base
+coordinate. The pendulum profile is the same picture at smaller size: per-call numpy and
+scipy.sparse overhead on arrays of a few dozen numbers, not arithmetic. Exudyn does the same
+generalized-α Newton in C++ (0.3–1.3 ms per chain step including its own Python offset user
+function for the base excitation).
+
+**What would close it:** (1) modified Newton by default for genalpha/HHT/statics (the option
+exists): keep one factorisation per step or across steps — removes ~2 of 2.5 tangent+LU per step;
+(2) evaluate each prescribed coordinate's time function once per residual (cache by t) instead
+of 12 times; (3) a dense LAPACK path below ~300 DOF instead of scipy.sparse (the chain has 48–80
+DOF); (4) a compiled (numba) kernel for the cable_eb and beam2d forces and tangents, which removes
+the ~55 µs per-call numpy overhead. (1)+(2) alone would remove roughly half of the chain's wall
+time by the profile above.
+
+**Not done: the two-pulley belt drive with friction contact** (Exudyn
+`ObjectContactFrictionCircleCable2D`, samples/drives/belt_drive_planar.toml) — no Exudyn model yet.
+The flexible chain (E = 2e8 Pa) is not compared either; the setup is `exudyn_cases.chain(E=2e8)`
+against a fine run of each code."""
 
 
 def equal_error(rows: list[dict]) -> list[dict]:
-    """Per problem and error level: cheapest run of each code reaching it and the time ratio."""
+    """Per problem, icada variant and error level: the cheapest run of that icada variant and of
+    Exudyn reaching the level, and the time ratio."""
     out = []
     for prob in dict.fromkeys(r["problem"] for r in rows):
-        for lv in LEVELS:
-            best = {}
-            for code in ("icada", "exudyn"):
-                ok = [
-                    r
-                    for r in rows
-                    if r["problem"] == prob
-                    and r["code"] == code
-                    and np.isfinite(r["error"])
-                    and r["error"] <= lv
-                ]
-                best[code] = min(ok, key=lambda r: r["time"]) if ok else None
-            if best["icada"] and best["exudyn"]:
-                out.append(
-                    {
-                        "problem": prob,
-                        "level": lv,
-                        "icada": best["icada"],
-                        "exudyn": best["exudyn"],
-                        "ratio": best["icada"]["time"] / best["exudyn"]["time"],
-                    }
-                )
+        mine = [r for r in rows if r["problem"] == prob and np.isfinite(r["error"])]
+        variants = [c for c in dict.fromkeys(r["code"] for r in mine) if c.startswith("icada")]
+        for var in variants:
+            for lv in LEVELS:
+                best = {}
+                for code in (var, "exudyn"):
+                    ok = [r for r in mine if r["code"] == code and r["error"] <= lv]
+                    best[code] = min(ok, key=lambda r: r["time"]) if ok else None
+                if best[var] and best["exudyn"]:
+                    out.append(
+                        {
+                            "problem": prob if var == "icada" else f"{prob}, {var}",
+                            "level": lv,
+                            "icada": best[var],
+                            "exudyn": best["exudyn"],
+                            "ratio": best[var]["time"] / best["exudyn"]["time"],
+                        }
+                    )
     return out
 
 
@@ -169,9 +259,15 @@ def to_markdown(doc: dict) -> str:
     lines = [
         "## Peers: icada vs Exudyn at equal error",
         "",
-        f"Exudyn {doc.get('exudyn_version', '?')}, `python benchmarks/peers/run_peers.py`. "
-        "Each code against the exact solution of its own cable law (elastica) or its own "
-        "finest run (pendulum); wall time of the solve only, model building excluded.",
+        f"Exudyn {doc.get('exudyn_version', '?')}, `python benchmarks/peers/run_peers.py` "
+        f"({doc.get('date_utc', '?')} UTC, median of {doc.get('repeats', '?')} repeats, "
+        f"1-min load average {doc.get('load_avg_1min', '?')} on {doc.get('cpus', '?')} CPUs). "
+        "Each code against the exact solution of its own cable law (elastica), its own "
+        "finest run (pendulum) or the rigid chain in minimal coordinates with the rotary "
+        "inertia its elements carry (stiff chain, E = 2e11 Pa, 1 s, max tip distance at "
+        "t = 0.25, 0.5, 0.75, 1 s); wall time of the solve only, model building excluded. "
+        "The chain is run with icada's scene element (beam2d, shear-deformable) and, like for "
+        "like with Exudyn's ANCFCable2D + revolute joints, with icada cable2d + pins.",
         "",
         "| problem | error ≤ | icada (setting, s) | Exudyn (setting, s) | icada / Exudyn |",
         "|---|---:|---|---|---:|",
@@ -199,22 +295,52 @@ def to_markdown(doc: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def splice_section(path: Path, md: str) -> None:
+    """Replace the ``## Peers`` section of ``path`` (up to the next ``## `` heading) by ``md``, so
+    the rest of the generated document (benchmarks/run_all.py) is left as it is."""
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    start = next(i for i, x in enumerate(lines) if x.startswith("## Peers"))
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines))
+    path.write_text("".join(lines[:start]) + md + "\n" + "".join(lines[end:]), encoding="utf-8")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=str(HERE / "results.json"))
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--doc", help="also replace the Peers section of this markdown file")
+    ap.add_argument("--from-json", help="skip the runs; render this results file")
     args = ap.parse_args(argv)
+    if args.from_json:
+        doc = json.loads(Path(args.from_json).read_text())
+        doc["notes"] = NOTES
+        doc["equal_error"] = equal_error(doc["rows"])
+        Path(args.json).write_text(json.dumps(doc, indent=1))
+        md = to_markdown(doc)
+        if args.doc:
+            splice_section(Path(args.doc), md)
+        print(md)
+        return 0
     import exudyn
 
-    rows = elastica_rows(args.repeats) + pendulum_rows(args.repeats)
+    load_before = os.getloadavg()
+    rows = elastica_rows(args.repeats) + pendulum_rows(args.repeats) + chain_rows(args.repeats)
     doc = {
         "exudyn_version": exudyn.__version__,
+        "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()),
+        "repeats": args.repeats,
+        # 1-min load average before and after the runs: timings are comparable only on a quiet box
+        "load_avg_1min": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
+        "cpus": os.cpu_count(),
         "rows": rows,
         "equal_error": equal_error(rows),
         "notes": NOTES,
     }
     Path(args.json).write_text(json.dumps(doc, indent=1))
-    print(to_markdown(doc))
+    md = to_markdown(doc)
+    if args.doc:
+        splice_section(Path(args.doc), md)
+    print(md)
     return 0
 
 
