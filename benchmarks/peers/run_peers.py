@@ -194,8 +194,8 @@ L_PEND = 1.0
 
 #: Why icada is slower and what would close the gap (cProfile, commands in the text; re-measured
 #: 2026-12-14 after the 3–8x solver speed-up, on an idle 2-CPU machine).
-NOTES = """**Where icada is slower, and why.** Since the solver speed-up the gap is 1.2–16× on the
-elastica (it closes with model size: 16× at 4 elements, 3× at 16, 1.2× at 32), 24–38× on the
+NOTES = """**Where icada is slower, and why.** Since the solver speed-up the gap is 1.3–15× on the
+elastica (it closes with model size: 15× at 4 elements, 3.2× at 16, 1.3× at 32), 23–43× on the
 coarse pendulum rungs, and ~1.7–2.7× on the stiff eight-link chain; icada is *faster* on the fine
 pendulum rungs (Exudyn's 8-element pendulum costs 0.2 s, 100× its 4-element one; cause not
 investigated) and it is the only code that reaches 1e-4 on the chain: Exudyn's error stalls at
