@@ -333,7 +333,13 @@ class AncfModel(MechanicalSystem):
         """``b(t), ḃ(t), b̈(t)`` for internal use (shared read-only arrays when nothing moves)."""
         if not self.prescribed:
             return self.b, self._zeros_b, self._zeros_b
-        return self.prescribed_state(t)
+        # forces and tangent of one Newton iteration ask for the same t: evaluate the time
+        # functions (central differences when no derivatives are given) once per time
+        cached = getattr(self, "_prescribed_cache", None)
+        if cached is None or cached[0] != t:
+            cached = (t, self.prescribed_state(t))
+            self._prescribed_cache = cached
+        return cached[1]
 
     def _element_state(self, t, q, v, b, bd):
         """Element coordinates ``(n_el, n_c)`` and velocities (None when undamped)."""
