@@ -247,6 +247,7 @@ class AncfModel(MechanicalSystem):
         self._loads = [self._load_vector(ld) for ld in loads]
         self.prescribed = tuple(prescribed)
         self._check_prescribed()
+        self._moving, self._G = self._prescribed_map()
         self._setup_fast_paths()
 
     # -- set-up ------------------------------------------------------------------------------------
@@ -297,14 +298,55 @@ class AncfModel(MechanicalSystem):
                 raise SolverError(f"prescribed motion {p.name or idx.tolist()}: coordinates "
                                   "not eliminated by a 'prescribed' joint")
 
+    def _prescribed_map(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """Moving coordinates ``(k,)`` and ``G (n_coordinates, k)`` with ``b(t) = b + G (p(t) − p0)``.
+
+        A moving coordinate was eliminated as a constant, and so were the coordinates joined to
+        it (a pin partner copies it). G is a particular solution of the joints for a unit change
+        of each moving coordinate: the joints are rebuilt with the moving components left free
+        (the other components of those prescribed joints stay fixed), and ``G = B' Z`` with
+        ``B'[moving] Z = I``. Any particular solution serves, since ``B q`` spans the rest.
+        """
+        from solver.constraints import Joint
+
+        if not self.prescribed:
+            return np.zeros(0, dtype=int), None
+        mesh = self.mesh
+        moving = np.unique(np.concatenate([np.array(p.coordinates) for p in self.prescribed]))
+        kinds, d = mesh.element.node_kinds, mesh.element.dim
+        per_node = len(kinds) * d
+        nodes = set((moving // per_node).tolist())
+        joints = []
+        for j in mesh.joints:
+            if j.kind != "prescribed" or j.nodes[0] not in nodes:
+                joints.append(j)
+                continue
+            node = j.nodes[0]
+            for kind in j.kinds or kinds:
+                k = kinds.index(kind)
+                comps = range(d) if j.components is None else j.components
+                keep = tuple(c for c in comps if node * per_node + k * d + c not in moving)
+                if keep:
+                    joints.append(Joint("prescribed", (node,), kinds=(kind,), components=keep,
+                                        name=j.name))
+        free = type(mesh)(mesh.element, mesh.nodes, mesh.connectivity, mesh.sizes, tuple(joints))
+        Bf = free.constraints.B.tocsr()
+        Z = np.linalg.pinv(Bf[moving].toarray())
+        return moving, np.asarray(Bf @ Z)
+
     # -- configuration -----------------------------------------------------------------------------
     def prescribed_state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``b(t), ḃ(t), b̈(t)`` each ``(n_coordinates,)``."""
-        b, bd, bdd = self.b.copy(), np.zeros_like(self.b), np.zeros_like(self.b)
-        for p in self.prescribed:
-            idx = np.array(p.coordinates)
-            b[idx], bd[idx], bdd[idx] = p.values(t)
-        return b, bd, bdd
+        """``b(t), ḃ(t), b̈(t)`` each ``(n_coordinates,)``, joined copies included."""
+        k = self._moving.size
+        p0 = self.b[self._moving]
+        p, pd, pdd = p0.copy(), np.zeros(k), np.zeros(k)
+        where = {int(c): i for i, c in enumerate(self._moving)}
+        for pm in self.prescribed:
+            cols = [where[int(c)] for c in pm.coordinates]
+            p[cols], pd[cols], pdd[cols] = pm.values(t)
+        if self._G is None:
+            return self.b.copy(), np.zeros_like(self.b), np.zeros_like(self.b)
+        return self.b + self._G @ (p - p0), self._G @ pd, self._G @ pdd
 
     def coordinates(self, t: float, q: np.ndarray, v: np.ndarray | None = None):
         """Mesh coordinates ``e = B q + b(t)`` and velocities ``ė = B v + ḃ(t)``."""

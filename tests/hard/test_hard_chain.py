@@ -98,12 +98,9 @@ def test_rigid_continuation_leaves_the_branch_without_noticing(n):
     assert np.linalg.norm(C[-1] - parallelogram[-1]) > 0.1  # the rigid answer ends elsewhere
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="solver defect: a PrescribedMotion on one node copy does not reach its pin-joined "
-    "copy (eliminated with the constant reference value); the ring prescribes both copies",
-)
 def test_prescribed_motion_reaches_pinned_copy():
+    # the pin's copy was eliminated with the constant reference value, so a motion prescribed on
+    # one copy used to open the pin; b(t) now carries it to every joined coordinate
     from solver.constraints import Joint
     from solver.elements import Cable2D, Section
     from solver.forces import Material
