@@ -362,6 +362,8 @@ def test_ctrl_c_on_the_local_cluster_then_resume(tmp_path):
             proc.kill()
             proc.wait(timeout=10)
     assert proc.returncode == 130 and "icada: interrupted" in err
+    # no traceback on the way out (an interrupt must not be swallowed nor leave a late cancel)
+    assert "Traceback" not in err and "Exception ignored" not in err, err
     partial, _ = read_table(tmp_path)
     n_done = int(np.sum(partial["status"] == "complete"))
     # (the first file may appear just before its result reaches the client: n_done may be 0)

@@ -178,9 +178,12 @@ def run_study(study: Study, outputs=("end",), scheduler="local", n_workers: int 
         if tasks:
             with _client(scheduler, n_workers, len(tasks)) as client:
                 it = iter_serial(tasks) if client is None else iter_dask(client, tasks)
-                for run, row in it:
-                    row.pop("worker_time", None)
-                    tracker.finished(run.index, row)
+                try:
+                    for run, row in it:
+                        row.pop("worker_time", None)
+                        tracker.finished(run.index, row)
+                finally:  # cancel what is left while the client is still open
+                    it.close()
     finally:  # interrupted or not, the table on disk shows every finished run
         table = tracker.write()
     return table, tracker.progress()

@@ -20,6 +20,8 @@ import json
 import math
 import os
 import re
+import signal
+import threading
 import time
 import uuid
 import warnings
@@ -210,10 +212,14 @@ def iter_serial(tasks: Iterable[Task]) -> Iterator[tuple[Run, dict]]:
         yield run, execute(*args)
 
 
-def iter_dask(client, tasks: Sequence[Task]) -> Iterator[tuple[Run, dict]]:
+def iter_dask(client, tasks: Sequence[Task], poll: float = 0.1) -> Iterator[tuple[Run, dict]]:
     """Submit every task to ``client`` and yield ``(run, row)`` as they finish.
 
-    A task lost with its worker (killed, out of memory) is recorded as a failure.
+    A task lost with its worker (killed, out of memory) is recorded as a failure. Ctrl-C raises
+    KeyboardInterrupt here within ``poll`` seconds: while the client waits, SIGINT only sets a
+    flag, because a KeyboardInterrupt raised wherever the main thread happens to be can land in
+    one of distributed's garbage-collector callbacks, where Python swallows it ("Exception
+    ignored in ...") and the study would run on.
     """
     from distributed import as_completed
 
@@ -222,12 +228,31 @@ def iter_dask(client, tasks: Sequence[Task]) -> Iterator[tuple[Run, dict]]:
     for run, args in tasks:
         fut = client.submit(execute, *args, key=f"icada-sweep-{run.id}-{token}", retries=0)
         futures[fut.key] = (fut, run)
+    interrupted = threading.Event()
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
     try:
-        for fut in as_completed([f for f, _ in futures.values()]):
-            run = futures[fut.key][1]
-            try:
-                yield run, fut.result()
-            except Exception as exc:  # the worker died or the task could not be sent
-                yield run, _failure(f"worker: {type(exc).__name__}: {exc}")
-    finally:  # interrupted: do not leave the cluster computing runs nobody waits for
-        client.cancel([f for f, _ in futures.values()])
+        remaining = as_completed([f for f, _ in futures.values()])
+        while not remaining.is_empty():
+            if interrupted.is_set():
+                raise KeyboardInterrupt
+            if not remaining.has_ready():
+                time.sleep(poll)
+                continue
+            for fut in remaining.next_batch(block=False):
+                run = futures[fut.key][1]
+                try:
+                    row = fut.result()
+                except Exception as exc:  # the worker died or the task could not be sent
+                    row = _failure(f"worker: {type(exc).__name__}: {exc}")
+                yield run, row
+        if interrupted.is_set():
+            raise KeyboardInterrupt
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+        # interrupted: do not leave the cluster computing runs nobody waits for (the client
+        # may already be closed when this generator is collected late)
+        if client.status == "running":
+            client.cancel([f for f, _ in futures.values()])
