@@ -44,6 +44,12 @@ DENSE_NEWTON_LIMIT = 200
 #: An update of ``q`` below this many units of round-off (relative to ``|q|∞``) ends Newton.
 _ROUNDOFF_STEPS = 64.0
 
+#: Shortened steps the line search tries before it takes the last one (s ≥ 10⁻⁸).
+_LINE_SEARCH_TRIALS = 8
+
+#: Iterates the non-monotone line search compares a full Newton step against.
+_LINE_SEARCH_WINDOW = 2
+
 
 class GeneralizedAlphaBase(FixedStepIntegrator):
     """Newton driver shared by :class:`HHT` and :class:`GeneralizedAlpha`.
@@ -61,6 +67,21 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         ``"full"`` refactorises the tangent every iteration; ``"modified"`` keeps the last
         factorisation (across steps) while the residual at least halves per iteration and the step
         is unchanged — far fewer tangents and factorisations for mildly nonlinear problems.
+    line_search : bool
+        Safeguard (default on): when a full Newton update leaves ``‖F‖₂`` (``F`` the residual
+        with the constraint rows scaled by ``1/(βh²)``) at or above the larger of the last two
+        iterates' — a two-state cycle does exactly that — a kept matrix is refactorised, then
+        the update is shortened (safeguarded quadratic backtracking, Armijo test) until the
+        residual drops. Each damped iteration extends the iteration budget by one, up to
+        ``2 · newton_max_iter``. It costs nothing while Newton contracts and one force
+        evaluation per shortened trial; it ends the cycling of Newton on stiff regularised
+        friction at the stick transition, which step halving cannot (the tanh stays steeper
+        than the step even at ``h / 2¹²``).
+
+    Attributes
+    ----------
+    n_backtrack : int
+        Residual evaluations spent on shortened (line-searched) updates.
     """
 
     supports_constraints = True
@@ -81,6 +102,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         newton_tol: float = 1e-8,
         newton_max_iter: int = 10,
         newton: str = "full",
+        line_search: bool = True,
         **extraneous,
     ) -> None:
         warn_extraneous(extraneous, type(self))
@@ -94,6 +116,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         if newton not in ("full", "modified"):
             raise SolverError(f"{type(self).__name__}: `newton` must be 'full' or 'modified'")
         self.newton = newton
+        self.line_search = bool(line_search)
+        self.n_backtrack = 0
         self._lu = None  # (h, solve) of the last Newton matrix
         self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
         self._M_dense = system.M.toarray() if self._dense else None
@@ -166,32 +190,93 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         a, lam = self.a.copy(), self.lam.copy()
         base = self._M_apply @ (self.alpha_m * self.a) + self.alpha_f * self._G  # old values
         dq_small, norm_old = False, np.inf
-        for it in range(self.newton_max_iter + 1):
-            q, v, G, Phi_q, r1, Phi, ok = self._residual(h, t_new, a, lam, base)
+        res = self._residual(h, t_new, a, lam, base)
+        merit = _merit(res, bh2)  # ‖F‖₂² of the current iterate
+        recent = [merit]  # ‖F‖₂² of the accepted iterates
+        # Damped iterations (globalisation, linear convergence) do not use up the budget of
+        # Newton iterations, up to as many again.
+        it, limit = 0, self.newton_max_iter
+        while True:
+            q, v, G, Phi_q, r1, Phi, ok = res
             if ok or dq_small:
                 self.q, self.v, self.a, self.lam, self._G, self.t = q, v, a, lam, G, t_new
                 return
-            if it == self.newton_max_iter:
+            if it == limit:
                 break
+            it += 1
             norm = np.abs(r1).max()
             # Modified Newton keeps the factorisation while it contracts fast (ratio < 1/2).
-            if self.newton == "full" or self._lu is None or self._lu[0] != h or norm > norm_old / 2:
+            fresh = (
+                self.newton == "full" or self._lu is None or self._lu[0] != h or norm > norm_old / 2
+            )
+            if fresh:
                 self._lu = (h, self._factor(t_new, h, q, v, lam, Phi_q))
             norm_old = norm
-            dx = self._lu[1](np.concatenate([r1, Phi / bh2]) if m else r1)
-            self.n_newton += 1
-            if not np.isfinite(dx.sum()):
-                check_finite(t_new, **{"Newton update": dx})
-            a -= dx[:n]
-            lam -= dx[n:]
+            F = np.concatenate([r1, Phi / bh2]) if m else r1
+            dx = self._newton_update(t_new, F)
+            a_t, lam_t = a - dx[:n], lam - dx[n:]
+            res = self._residual(h, t_new, a_t, lam_t, base)
+            # Safeguard, non-monotone (Grippo et al. 1986): a full step may raise ‖F‖₂ above the
+            # current iterate's (Newton often does on its way in) but not above the larger of the
+            # last two, which a two-state cycle does. Window 2 took the fewest residuals on the
+            # stiff-friction rig (1 is monotone and 40 % dearer there; 4 lost the h = 5 ms runs).
+            # A converged trial, or an update at round-off level, is taken as it is.
+            ref, merit = max(recent[-_LINE_SEARCH_WINDOW:]), _merit(res, bh2)
             dq_small = bh2 * np.abs(dx[:n]).max() <= _ROUNDOFF_STEPS * np.finfo(float).eps * max(
                 np.abs(q).max(), np.finfo(float).tiny
             )
+            if self.line_search and merit >= ref and not (res[6] or dq_small):
+                if not fresh:  # a stale matrix may point uphill: refactorise here first
+                    self._lu = (h, self._factor(t_new, h, q, v, lam, Phi_q))
+                    dx = self._newton_update(t_new, F)
+                    a_t, lam_t = a - dx[:n], lam - dx[n:]
+                    res = self._residual(h, t_new, a_t, lam_t, base)
+                    merit = _merit(res, bh2)
+                if merit >= ref:
+                    a_t, lam_t, res = self._backtrack(h, t_new, a, lam, dx, recent[-1], base, merit)
+                    merit = _merit(res, bh2)
+                    limit = min(limit + 1, 2 * self.newton_max_iter)
+            a, lam = a_t, lam_t
+            recent.append(merit)
         self._lu = None
         raise DivergenceError(
-            f"divergence at t = {t_new:.9g}: Newton did not converge in {self.newton_max_iter}"
+            f"divergence at t = {t_new:.9g}: Newton did not converge in {it}"
             f" iterations (relative force residual {norm / max(self._res_scale, 1e-300):.3g})"
         )
+
+    def _newton_update(self, t, F):
+        """Solve the (possibly kept) Newton matrix for the residual ``F (n + m,)``."""
+        dx = self._lu[1](F)
+        self.n_newton += 1
+        if not np.isfinite(dx.sum()):
+            check_finite(t, **{"Newton update": dx})
+        return dx
+
+    def _backtrack(self, h, t_new, a, lam, dx, merit0, base, merit1):
+        """Damped update ``x − s·dx`` with the first ``s < 1`` that lowers ``‖F‖₂`` enough.
+
+        Newton on a steep saturating law (the tanh of regularised friction at the stick
+        transition) overshoots to the other branch and cycles between two states of equal
+        residual; a shorter step lowers the residual since the exact Newton direction is a
+        descent direction of ``φ(s) = ½‖F(x − s·dx)‖₂²`` with ``φ'(0) = −‖F‖₂²``. Each trial
+        ``s`` minimises the quadratic through ``φ(0), φ'(0)`` and the last ``φ(s)``, kept in
+        ``[s/10, s/2]`` (the standard safeguarded backtracking). ``merit0, merit1`` are
+        ``‖F‖₂²`` at ``s = 0`` and ``s = 1``. Returns ``(a, λ, residual)`` of the accepted (or
+        the last tried) step.
+        """
+        n, bh2 = self.system.n, self.beta * h * h
+        s, merit = 1.0, merit1
+        for _ in range(_LINE_SEARCH_TRIALS):
+            # in units of ‖F‖²: the quadratic m0 (1 − 2s) + c s² through the last trial
+            s_star = merit0 * s * s / (merit - merit0 + 2.0 * merit0 * s)
+            s = min(max(s_star, 0.1 * s), 0.5 * s)
+            a_t, lam_t = a - s * dx[:n], lam - s * dx[n:]
+            res = self._residual(h, t_new, a_t, lam_t, base)
+            self.n_backtrack += 1
+            merit = _merit(res, bh2)
+            if merit <= (1.0 - 2e-4 * s) * merit0:  # Armijo: φ(s) ≤ φ0 + 1e-4 s φ'(0)
+                break
+        return a_t, lam_t, res
 
     def _factor(self, t, h, q, v, lam, Phi_q):
         """Factorise the Newton matrix at ``(q, v, λ)``; return its solve function."""
@@ -226,6 +311,12 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             return spla.splu(sp.csc_matrix(S)).solve
         except RuntimeError:  # exactly singular
             raise DivergenceError(f"divergence at t = {t:.9g}: singular Newton matrix") from None
+
+
+def _merit(res, bh2: float) -> float:
+    """``‖F‖₂²`` of a :meth:`GeneralizedAlphaBase._residual` tuple, ``F = [r₁, Φ/(βh²)]``."""
+    r1, Phi = res[4], res[5]
+    return float(r1 @ r1 + (Phi @ Phi) / (bh2 * bh2))
 
 
 def _dense(A) -> np.ndarray:
