@@ -10,15 +10,17 @@ references) raise :class:`~icada.errors.SceneError` naming the file and the tabl
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from icada.errors import SceneError
+from icada.scenes.auto import DEFAULT_ALPHA, AutoChoice, AutoSpec, choose_step, report_stderr
 from icada.scenes.model import PointMoment, SceneModel
 from icada.scenes.scene import JointSpec, Location, Scene, TimeFunction
 
-__all__ = ["Build", "build", "resolve_location", "run"]
+__all__ = ["Build", "build", "choose", "resolve_location", "run"]
 
 #: Scene force model → (solver force model, options).
 _FORCE = {
@@ -60,6 +62,10 @@ class Build:
     times : ndarray (k,)
         Output times (load factors in statics).
     probes : dict name -> callable ``(t, q, v) -> ndarray``
+    auto : AutoSpec or None
+        Set for ``method = "auto"``: :func:`run` chooses ``options["h"]`` first.
+    choice : AutoChoice or None
+        The automatic choice once made (reused by later runs to the same end time).
     """
 
     scene: Scene
@@ -71,6 +77,8 @@ class Build:
     options: dict
     times: np.ndarray
     probes: dict = field(default_factory=dict)
+    auto: AutoSpec | None = None
+    choice: AutoChoice | None = None
 
     @property
     def n_constraints_eliminated(self) -> int:
@@ -353,7 +361,20 @@ def _integrator_options(scene: Scene) -> dict:
         opts["h"] = scene.output.t_end / steps
     if spec.method in ("adams", "RK45", "DOP853", "Radau", "BDF", "LSODA") and "h" in opts:
         opts["max_step"] = opts.pop("h")
+    if spec.auto:
+        opts.setdefault("alpha", DEFAULT_ALPHA)  # "h" is chosen by run()
     return opts
+
+
+def _auto_spec(scene: Scene) -> AutoSpec | None:
+    spec = scene.integrator
+    if not spec.auto:
+        return None
+    return AutoSpec(
+        tolerance=float(spec.option("tolerance")),
+        max_step=spec.option("max_step"),
+        alpha=float(spec.option("alpha", DEFAULT_ALPHA)),
+    )
 
 
 def build(scene: Scene) -> Build:
@@ -383,6 +404,8 @@ def build(scene: Scene) -> Build:
         from icada.scenes.static import SceneStatic
 
         method = SceneStatic
+    elif method == "auto":
+        method = "hht"
     return Build(
         scene,
         mesh,
@@ -393,10 +416,51 @@ def build(scene: Scene) -> Build:
         _integrator_options(scene),
         np.asarray(scene.output.times),
         probes,
+        _auto_spec(scene),
     )
 
 
-def run(b: Build, writer=None, progress=None, t_end: float | None = None):
+class _AutoSettingsWriter:
+    """A results writer that adds the automatic choice to the settings it is opened with."""
+
+    def __init__(self, writer, choice: AutoChoice) -> None:
+        self._writer, self._choice = writer, choice
+
+    def open(self, n, probe_shapes=None, settings=None):
+        return self._writer.open(
+            n, probe_shapes, {**(settings or {}), "auto": self._choice.to_settings()}
+        )
+
+    def __getattr__(self, name):  # everything else is the wrapped writer's
+        return getattr(self._writer, name)
+
+
+def choose(b: Build, t_end: float | None = None) -> AutoChoice:
+    """Make (or reuse) the automatic step choice of an auto scene for a run to ``t_end``.
+
+    Sets ``b.options["h"]`` and ``b.choice``.
+
+    Raises
+    ------
+    SceneError
+        The scene's integrator is not ``"auto"``.
+    """
+    if b.auto is None:
+        raise _err(b.scene, "integrator", f"method '{b.scene.integrator.method}' is not 'auto'")
+    t1 = b.scene.output.t_end if t_end is None else float(t_end)
+    if b.choice is None or abs(b.choice.t_end - t1) > 1e-12 * t1:
+        b.choice = choose_step(b, t1, b.auto)
+        b.options = {**b.options, "h": b.choice.h}
+    return b.choice
+
+
+def run(
+    b: Build,
+    writer=None,
+    progress=None,
+    t_end: float | None = None,
+    report: Callable[[str], None] | None = report_stderr,
+):
     """Integrate a built scene; returns :class:`solver.simulate.Result`.
 
     Parameters
@@ -406,10 +470,19 @@ def run(b: Build, writer=None, progress=None, t_end: float | None = None):
     progress : callable ``(t, steps_per_second, eta_seconds)``, optional
     t_end : float, optional
         Stop earlier than the scene's ``t_end`` (output times beyond it are dropped).
+    report : callable ``(line)``, optional
+        Receives the one-line report of an automatic step choice (default: stderr; None: quiet).
     """
     from solver.simulate import simulate
 
     t1 = b.scene.output.t_end if t_end is None else float(t_end)
+    if b.auto is not None:
+        fresh = b.choice is None or abs(b.choice.t_end - t1) > 1e-12 * t1
+        choice = choose(b, t1)
+        if report is not None and fresh:
+            report(choice.line())
+        if writer is not None:
+            writer = _AutoSettingsWriter(writer, choice)
     times = b.times[b.times <= t1 * (1 + 1e-12)]
     if times[-1] < t1 * (1 - 1e-12):
         times = np.append(times, t1)

@@ -19,6 +19,7 @@ import numpy as np
 import tomllib
 
 from icada.errors import SceneError
+from icada.scenes.auto import DEFAULT_TOLERANCE
 from icada.scenes.scene import (
     Geometry,
     IntegratorSpec,
@@ -42,6 +43,7 @@ __all__ = ["load_scene", "parse_scene"]
 
 #: Integrator keys each method accepts.
 _METHOD_KEYS = {
+    "auto": ("tolerance", "max_step", "alpha", "newton_tol", "max_iterations"),
     "hht": ("step", "alpha", "newton_tol", "max_iterations"),
     "genalpha": ("step", "rho_inf", "newton_tol", "max_iterations"),
     "static": ("load_steps", "newton_tol", "max_iterations"),
@@ -340,6 +342,13 @@ def _integrator(ctx: _Ctx, data: dict) -> IntegratorSpec:
     _unused(ctx, "integrator", data, ("method", *_METHOD_KEYS[method]), f"to method '{method}'")
     if method in ("hht", "genalpha") and "step" not in vals:
         raise ctx.error("integrator", f"method '{method}' needs key 'step' (s)")
+    if "tolerance" in vals and not 0.0 < vals["tolerance"] < 1.0:
+        raise ctx.error(
+            "integrator",
+            f"tolerance must lie in (0, 1) (a relative error), got {vals['tolerance']:g}",
+        )
+    if method == "auto":
+        vals.setdefault("tolerance", DEFAULT_TOLERANCE)
     if "alpha" in vals and not -1.0 / 3.0 <= vals["alpha"] <= 0.0:
         raise ctx.error("integrator", f"alpha must lie in [-1/3, 0], got {vals['alpha']}")
     if "rho_inf" in vals and not 0.0 <= vals["rho_inf"] <= 1.0:
@@ -531,7 +540,8 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
             raise ctx.error(
                 "", f"unknown table [{key}]" + _suggest(key, valid).replace("keys", "tables")
             )
-    for key in ("geometry", "element", "material", "section", "force", "integrator"):
+    # [integrator] is optional: without it the scene runs with method "auto" (docs/scenes.md)
+    for key in ("geometry", "element", "material", "section", "force"):
         if key not in doc:
             raise ctx.error("", f"missing required table [{key}]")
     head = _check_table(ctx, "scene", doc.get("scene", {}), SCHEMA["scene"])
@@ -541,7 +551,7 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     material = _material(ctx, doc["material"], force["model"])
     section = _section(ctx, doc["section"], element)
     geometry = _geometry(ctx, doc["geometry"], dim)
-    integrator = _integrator(ctx, doc["integrator"])
+    integrator = _integrator(ctx, doc.get("integrator", {}))
     output = _output(
         ctx,
         doc.get("output", {}),

@@ -185,10 +185,19 @@ class ProbeSpec:
 
 @dataclass(frozen=True)
 class IntegratorSpec:
-    """``[integrator]``: method name and the options passed to :func:`solver.simulate.simulate`."""
+    """``[integrator]``: method name and the options passed to :func:`solver.simulate.simulate`.
+
+    ``method = "auto"`` (also a scene without ``[integrator]``) carries ``tolerance`` and
+    optionally ``max_step``; the step is chosen when the scene is run (icada.scenes.auto).
+    """
 
     method: str
     options: tuple[tuple[str, float | int], ...] = ()
+
+    @property
+    def auto(self) -> bool:
+        """True when the step is chosen automatically."""
+        return self.method == "auto"
 
     def option(self, key: str, default=None):
         """The value of ``key`` or ``default``."""

@@ -64,7 +64,20 @@ FORCE_ELEMENTS: dict[str, tuple[str, ...]] = {
 }
 FORCE_MODELS = tuple(FORCE_ELEMENTS)
 
-METHODS = ("hht", "genalpha", "adams", "RK45", "DOP853", "Radau", "BDF", "LSODA", "static")
+#: Scene integrator methods; ``"auto"`` (the default) is HHT with a step chosen by a pilot run
+#: (icada.scenes.auto).
+METHODS = (
+    "auto",
+    "hht",
+    "genalpha",
+    "adams",
+    "RK45",
+    "DOP853",
+    "Radau",
+    "BDF",
+    "LSODA",
+    "static",
+)
 JOINT_TYPES = ("clamp", "pin", "prescribed")
 LOAD_TYPES = ("force", "moment", "distributed")
 PROBE_QUANTITIES = (
@@ -140,7 +153,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "angular_velocity": Field("number"),
     },
     "integrator": {
-        "method": Field("str", required=True, choices=METHODS),
+        "method": Field("str", default="auto", choices=METHODS),
         "step": Field("positive"),
         "alpha": Field("number"),
         "rho_inf": Field("number"),
@@ -149,6 +162,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "load_steps": Field("posint"),
         "newton_tol": Field("positive"),
         "max_iterations": Field("posint"),
+        "tolerance": Field("number"),
+        "max_step": Field("positive"),
     },
     "output": {
         "t_end": Field("positive"),

@@ -1,0 +1,305 @@
+"""``[integrator] method = "auto"``: HHT-α with a time step chosen by a pilot run.
+
+A scene without ``[integrator]`` (or with ``method = "auto"``) is run with HHT-α (α = −0.2, the
+solver's and the scene schema's default; the benchmarks in docs/benchmarks.md find HHT and
+generalized-α equally accurate at equal step, so the one-parameter method is used). The step is
+chosen for a relative error target ``tolerance`` (default 1e-3, the benchmarks' target):
+
+1. **Pilot.** The first ``PILOT_FRACTION`` of ``t_end`` (capped in wall time) is integrated twice,
+   with a step ``h0`` and with ``h0/2``. HHT-α is second order, so the global error of the coarse
+   run is ``e(h0) ≈ C h0²`` and the difference of the two runs is ``(1 − 1/4) C h0²``
+   (Richardson): ``e(h0) ≈ 4/3 ‖r_h0 − r_h0/2‖``.
+2. **Error measure.** Node positions only (the gradients are not lengths), the largest distance
+   over the nodes and the pilot's sample times, divided by the length of the structure's centre
+   line — the relative position error of docs/benchmarks.md.
+3. **Growth to t_end.** The error of an oscillation grows with the phase error, i.e. linearly in
+   time; the pilot's largest error *rate* ``e(t_i)/t_i`` is extrapolated linearly to ``t_end``,
+   and, because a pilot that starts at rest underestimates the rate of the later motion (the
+   first steps of a release from rest are nearly uniform acceleration, which Newmark integrates
+   exactly), the prediction is multiplied by ``SAFETY``.
+4. **Choice.** The largest ``h`` with ``SAFETY · rate · t_end · (h/h0)² ≤ tolerance``, bounded
+   above by the output spacing, ``max_step`` and ``GROWTH_LIMIT · h0`` (the h² model is only
+   trusted near the pilot's steps) and below by ``t_end / MAX_STEPS`` (the run stays finite; the
+   report then says the tolerance was not reachable). When the chosen step is far below the
+   pilot's, the pilot is repeated once near it (the coarse pilot step was outside the
+   asymptotic range).
+
+Statics are not chosen automatically: ``method = "static"`` keeps explicit load stepping.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from solver.errors import DivergenceError
+
+__all__ = [
+    "DEFAULT_ALPHA",
+    "DEFAULT_TOLERANCE",
+    "AutoChoice",
+    "AutoSpec",
+    "choose_step",
+    "position_error",
+]
+
+#: Relative error target when the scene gives none (the benchmarks' target).
+DEFAULT_TOLERANCE = 1e-3
+#: HHT α of auto runs (the solver's default; ρ∞ = 2/3 damps the stiff axial modes of ANCF).
+DEFAULT_ALPHA = -0.2
+#: Share of ``t_end`` integrated by the pilot.
+PILOT_FRACTION = 0.05
+#: Coarse pilot steps in the pilot window (the fine pilot takes twice as many).
+PILOT_STEPS = 8
+#: Sample times of the pilot error (equally spaced over the window, on coarse step ends).
+PILOT_SAMPLES = 8
+#: Wall-time budget of both pilot runs together [s]; a slow coarse pilot stops early.
+PILOT_WALL_CAP = 20.0
+#: Factor on the extrapolated error (measured in benchmarks/bench_auto.py, see docs/scenes.md).
+SAFETY = 8.0
+#: The chosen step is at most this many times the coarse pilot step.
+GROWTH_LIMIT = 2.0
+#: A chosen step this many times below the pilot's is piloted again (the h² scaling is not trusted
+#: farther: the measured global orders of the chains are 1.3–1.6, not 2).
+REPILOT = 1.5
+#: The chosen step is at least ``t_end / MAX_STEPS``.
+MAX_STEPS = 200_000
+#: A pilot that diverges is retried with a four times smaller step at most this often.
+_PILOT_RETRIES = 3
+
+
+@dataclass(frozen=True)
+class AutoSpec:
+    """What the scene asks of an automatic choice.
+
+    Parameters
+    ----------
+    tolerance : float
+        Relative position error target over the run, in (0, 1).
+    max_step : float or None
+        Largest step allowed [s].
+    alpha : float
+        HHT α in [−1/3, 0].
+    """
+
+    tolerance: float = DEFAULT_TOLERANCE
+    max_step: float | None = None
+    alpha: float = DEFAULT_ALPHA
+
+
+@dataclass(frozen=True)
+class AutoChoice:
+    """The step chosen by :func:`choose_step` and how.
+
+    Attributes
+    ----------
+    h : float
+        Chosen HHT step [s].
+    alpha : float
+    tolerance : float
+        The target.
+    t_end : float
+        End of the run the step was chosen for [s].
+    predicted_error : float
+        Predicted relative error over ``t_end`` at ``h`` (safety factor included).
+    pilot_error : float
+        Richardson estimate of the relative error of the coarse pilot run at its window's end.
+    pilot_step : float
+        Coarse pilot step ``h0`` [s] (of the last pilot when it was repeated).
+    pilot_t_end : float
+        End of the pilot window [s].
+    wall_time : float
+        Wall time of the pilot runs [s].
+    limited_by : str
+        ``"tolerance"``, ``"output spacing"``, ``"max_step"``, ``"pilot step"`` (the growth
+        limit) or ``"step floor"`` (the tolerance is not reachable within ``MAX_STEPS``).
+    """
+
+    h: float
+    alpha: float
+    tolerance: float
+    t_end: float
+    predicted_error: float
+    pilot_error: float
+    pilot_step: float
+    pilot_t_end: float
+    wall_time: float
+    limited_by: str
+
+    def line(self) -> str:
+        """The one-line report printed on stderr."""
+        extra = "" if self.limited_by == "tolerance" else f", limited by the {self.limited_by}"
+        return (
+            f"icada: integrator auto: hht h = {self.h:.3g} s, alpha = {self.alpha:g} "
+            f"(pilot error estimate {self.pilot_error:.2g} at h = {self.pilot_step:.3g} s over "
+            f"{self.pilot_t_end:.3g} s, predicted {self.predicted_error:.2g} <= tolerance "
+            f"{self.tolerance:.2g}{extra}, took {self.wall_time:.2f} s)"
+        )
+
+    def to_settings(self) -> dict:
+        """Plain-JSON record stored under ``/settings`` ``integrator.auto``."""
+        return {k: (float(v) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+
+
+def _position_rows(mesh):
+    """Rows of ``B`` that give the node positions: ``r = R q + r_b``, ``R (n_nodes·d, n_dof)``."""
+    import scipy.sparse as sp  # lazily: scene parsing imports this module
+
+    el = mesh.element
+    nk, d = len(el.node_kinds), el.dim
+    kr = el.node_kinds.index("r")
+    nodes = np.arange(mesh.n_nodes)
+    idx = ((nodes[:, None] * nk + kr) * d + np.arange(d)[None, :]).ravel()
+    return sp.csr_matrix(mesh.constraints.B)[idx]
+
+
+def _length(mesh) -> float:
+    """Length of the centre line [m] (sum of the element lengths)."""
+    return float(np.sum(np.asarray(mesh.sizes, dtype=float).reshape(mesh.n_elements, -1)[:, 0]))
+
+
+def position_error(mesh, qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+    """Largest node distance between two runs per output, relative to the centre-line length.
+
+    Parameters
+    ----------
+    mesh : solver.mesh.Mesh
+        The mesh whose reduced coordinates ``qa``, ``qb`` are (same times, so the prescribed part
+        ``b(t)`` cancels).
+    qa, qb : ndarray (k, n_dof)
+
+    Returns
+    -------
+    ndarray (k,)
+        ``max_node |r_a − r_b| / L`` (dimensionless).
+    """
+    R = _position_rows(mesh)
+    dr = (R @ (np.atleast_2d(qa) - np.atleast_2d(qb)).T).T  # (k, n_nodes·d)
+    d = mesh.element.dim
+    dist = np.linalg.norm(dr.reshape(dr.shape[0], -1, d), axis=2)
+    return dist.max(axis=1) / _length(mesh)
+
+
+def _pilot(b, h: float, times: np.ndarray, alpha: float, deadline: float) -> np.ndarray:
+    """Reduced coordinates at ``times`` (k, n) of one HHT run; stops after ``deadline``
+    (perf_counter) with the prefix reached."""
+    from solver.integrators import HHT
+
+    opts = {k: v for k, v in b.options.items() if k in ("newton_tol", "newton_max_iter")}
+    integ = HHT(b.model, 0.0, b.q0, b.v0, float(times[-1]), h=h, alpha=alpha, **opts)
+    out = []
+    for t in times:
+        out.append(integ.advance_to(float(t))[0])
+        if time.perf_counter() > deadline:
+            break
+    return np.array(out)
+
+
+def _estimate(b, h0: float, t_end: float, alpha: float):
+    """Richardson error of a coarse pilot at step ``h0``.
+
+    The window is ``PILOT_FRACTION · t_end`` rounded up to whole coarse steps (at least two),
+    sampled at most ``PILOT_SAMPLES`` times on coarse step ends so that both runs take exactly
+    ``h0`` and ``h0/2``; when two steps do not fit into ``t_end``, ``h0`` is reduced to
+    ``t_end/2``.
+
+    Returns
+    -------
+    h0 : float
+        The coarse step used [s].
+    times : ndarray (k,)
+        Sample times reached [s].
+    error : ndarray (k,)
+        Estimated relative position error of the coarse run at ``times``.
+    """
+    n_coarse = max(2, math.ceil(PILOT_FRACTION * t_end / h0 - 1e-9))
+    k = min(n_coarse, PILOT_SAMPLES)
+    n_coarse = k * math.ceil(n_coarse / k)
+    h0 = min(h0, t_end / n_coarse)
+    times = (n_coarse // k) * h0 * np.arange(1, k + 1)
+    budget = PILOT_WALL_CAP / 3.0  # the fine run costs about twice the coarse one
+    coarse = _pilot(b, h0, times, alpha, time.perf_counter() + budget)
+    times = times[: len(coarse)]
+    fine = _pilot(b, h0 / 2.0, times, alpha, math.inf)
+    return h0, times, 4.0 / 3.0 * position_error(b.mesh, coarse, fine)
+
+
+def choose_step(b, t_end: float, spec: AutoSpec | None = None, output_times=None) -> AutoChoice:
+    """Choose the HHT step of a built scene for ``spec.tolerance`` over ``[0, t_end]``.
+
+    Parameters
+    ----------
+    b : icada.scenes.builder.Build
+        The built scene (model, initial state, Newton options).
+    t_end : float
+        End of the run [s].
+    spec : AutoSpec, optional
+        Default: ``b.auto``.
+    output_times : ndarray (k,), optional
+        Output times (the step is at most their spacing); default ``b.times``.
+
+    Returns
+    -------
+    AutoChoice
+
+    Raises
+    ------
+    solver.errors.DivergenceError
+        The pilot diverged even at a 64 times smaller step.
+    """
+    spec = spec or b.auto or AutoSpec()
+    wall0 = time.perf_counter()
+    ts = np.asarray(b.times if output_times is None else output_times, dtype=float)
+    ts = np.unique(np.append(ts[ts <= t_end * (1 + 1e-12)], [0.0, t_end]))
+    h_max = float(np.max(np.diff(ts)))
+    limits = {"output spacing": h_max}
+    if spec.max_step is not None:
+        limits["max_step"] = float(spec.max_step)
+    h_cap = min(limits.values())
+    floor = t_end / MAX_STEPS
+    h0 = h_cap  # the largest step the run could take: the pilot starts there
+    for attempt in range(2):  # the second pass pilots again near the chosen step
+        for retry in range(_PILOT_RETRIES + 1):
+            try:
+                h0, times, err = _estimate(b, h0, t_end, spec.alpha)
+                break
+            except DivergenceError as exc:
+                if retry == _PILOT_RETRIES:
+                    raise DivergenceError(
+                        f"integrator auto: the pilot diverged at h = {h0:.3g} s: {exc}"
+                    ) from None
+                h0 /= 4.0
+        # quadratic growth from the window's end (motions that start at rest: see the module doc)
+        predicted0 = SAFETY * float(np.max(err)) * (t_end / times[-1]) ** 2  # at h0
+        h_tol = h0 * math.sqrt(spec.tolerance / predicted0) if predicted0 > 0 else math.inf
+        if attempt == 0 and h_tol < h0 / REPILOT and h0 > floor:
+            # far below the pilot step: the h² model is not trusted that far, pilot again there
+            h0 = max(h_tol, floor)
+            continue
+        break
+    candidates = {"tolerance": h_tol, "pilot step": GROWTH_LIMIT * h0, **limits}
+    limited_by = min(candidates, key=candidates.get)
+    h = candidates[limited_by]
+    if h < floor:
+        h, limited_by = floor, "step floor"
+    return AutoChoice(
+        h=float(h),
+        alpha=float(spec.alpha),
+        tolerance=float(spec.tolerance),
+        t_end=float(t_end),
+        predicted_error=float(predicted0 * (h / h0) ** 2),
+        pilot_error=float(err[-1]),
+        pilot_step=float(h0),
+        pilot_t_end=float(times[-1]),
+        wall_time=time.perf_counter() - wall0,
+        limited_by=limited_by,
+    )
+
+
+def report_stderr(line: str) -> None:
+    """Default report: the line on stderr."""
+    print(line, file=sys.stderr, flush=True)
