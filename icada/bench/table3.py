@@ -1,38 +1,327 @@
-"""Thesis Table III per simulated second: the same pendulum chain of straight links run with each
-force model (simplified EB on cables; elastic line and the three continuum rules on fully
-parameterised beams), HHT with a fixed step, wall time per simulated second.
+"""Thesis Table III (simplified EB : elastic line : CM full : CM 522 : CM 422) measured, explained.
 
-The per-evaluation ratios come from ``benchmarks/bench_forces.py``; ``benchmarks/run_all.py``
-prints both next to the thesis's 1 : 37 : 128 : 57 : 47.
+Three measurements of the same five force models on straight links along x:
+
+* :func:`per_evaluation`: CPU µs of one elastic force call and of one force + tangent call (what a
+  Newton iteration evaluates) on a chain of ``n`` elements, default the thesis's vehicle: two track
+  chains of 64 spatial links, 128 elements in 3-D;
+* :func:`size_sweep`: the same for 10 … 1000 elements, fitted to ``t(n) = a + b·n`` so the fixed
+  per-call cost ``a`` (Python and numpy dispatch) separates from the per-element cost ``b``;
+* :func:`per_simulated_second`: the pinned planar chain under gravity with HHT, wall and CPU
+  seconds per simulated second with the integrator's work counters (Newton iterations per step,
+  tangent evaluations, step halvings) and the highest natural frequency of the chain.
+
+:func:`to_markdown` renders the docs/benchmarks.md section with the explanation
+(:data:`EXPLANATION` plus the run's numbers); ``python -m icada.bench.table3 [--json out.json]``
+measures everything and prints it.
+
+All timings run with OpenBLAS pinned to one thread (:func:`single_blas_thread`). On this 2-core
+machine shared by other jobs, a multi-threaded 196…640-unknown LU or batched matmul waits for a
+descheduled peer thread: the same 20-step run took 0.12 s or 4.2 s (elastic line, 5 repeats, load
+1.7), which is where the earlier "CM 522 / CM 422 are 2.5× / 7× slower per simulated second" came
+from. The counters were identical for the three rules (see :data:`EXPLANATION`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import os
 import time
+from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 
-__all__ = ["MODELS", "THESIS", "per_simulated_second"]
+__all__ = [
+    "EXPLANATION",
+    "MODELS",
+    "THESIS",
+    "THESIS_POINTS",
+    "chain_case",
+    "measure",
+    "cpu_per_call",
+    "fit_linear_cost",
+    "per_evaluation",
+    "per_simulated_second",
+    "roundoff_floor",
+    "single_blas_thread",
+    "size_sweep",
+    "sweep_fit",
+    "tangent_fd_error",
+    "to_markdown",
+]
 
+#: Thesis Table III relative simulation times (tracked vehicle, EB = 1).
 THESIS = {"simplified EB": 1, "elastic line": 37, "CM full": 128, "CM 522": 57, "CM 422": 47}
-#: Table III row -> (scene force model, element type).
+#: Thesis Table III integration points (x, y, z); "-" where the model has none / no section rule.
+THESIS_POINTS = {
+    "simplified EB": "- - -",
+    "elastic line": "7 - -",
+    "CM full": "5 3 3",
+    "CM 522": "5 2 2",
+    "CM 422": "4 2 2",
+}
+#: Axial Gauss points of the elastic line, as in Table III (the solver's default is 5).
+ELASTIC_LINE_POINTS = 7
+#: Table III row -> (scene force model, element type, extra [force] keys).
 MODELS = {
-    "simplified EB": ("simplified_eb", "cable2d"),
-    "elastic line": ("elastic_line", "beam2d"),
-    "CM full": ("continuum_full", "beam2d"),
-    "CM 522": ("continuum_522", "beam2d"),
-    "CM 422": ("continuum_422", "beam2d"),
+    "simplified EB": ("simplified_eb", "cable", {}),
+    "elastic line": ("elastic_line", "beam", {"n_gauss": ELASTIC_LINE_POINTS}),
+    "CM full": ("continuum_full", "beam", {}),
+    "CM 522": ("continuum_522", "beam", {}),
+    "CM 422": ("continuum_422", "beam", {}),
 }
 
 
-def _doc(n_elements: int, t_end: float, step: float, model: str, element: str) -> dict:
+# ------------------------------------------------------------------------------- BLAS threads
+def _openblas_setters() -> list[tuple[Callable, Callable]]:
+    """``(get, set)`` thread-count functions of every OpenBLAS loaded in this process.
+
+    numpy and scipy wheels each bundle their own OpenBLAS (numpy's with 64-bit integers and a
+    ``64_`` suffix); both are used in a step (batched matmul in the force kernels, LAPACK LU in
+    Newton), so both are pinned. Found from ``/proc/self/maps``; elsewhere the list is empty.
+    """
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = {
+                ln.split()[-1] for ln in fh if "openblas" in ln and ln.rstrip().endswith(".so")
+            }
+    except OSError:
+        return []
+    out = []
+    for path in sorted(paths):
+        lib = ctypes.CDLL(path)
+        for suffix in ("64_", ""):
+            get = getattr(lib, f"scipy_openblas_get_num_threads{suffix}", None)
+            put = getattr(lib, f"scipy_openblas_set_num_threads{suffix}", None)
+            if get is None or put is None:
+                get = getattr(lib, f"openblas_get_num_threads{suffix}", None)
+                put = getattr(lib, f"openblas_set_num_threads{suffix}", None)
+            if get is not None and put is not None:
+                get.restype, put.argtypes = ctypes.c_int, [ctypes.c_int]
+                out.append((get, put))
+                break
+    return out
+
+
+@contextlib.contextmanager
+def single_blas_thread() -> Iterator[int]:
+    """Run the body with every loaded OpenBLAS on one thread; yields how many libraries were pinned.
+
+    Timing on a shared 2-core machine: a threaded BLAS call that has to wait for a descheduled
+    peer thread costs 10–80× its single-thread time, so threaded timings measure the load, not
+    the code. The previous thread counts are restored on exit.
+    """
+    import numpy  # noqa: F401  (loads numpy's OpenBLAS)
+    import scipy.linalg  # noqa: F401  (loads scipy's)
+
+    libs = _openblas_setters()
+    before = [get() for get, _ in libs]
+    for _, put in libs:
+        put(1)
+    try:
+        yield len(libs)
+    finally:
+        for (_, put), n in zip(libs, before, strict=True):
+            put(n)
+
+
+def cpu_per_call(fn: Callable[[], object], repeats: int = 5, min_time: float = 0.05) -> float:
+    """Least CPU seconds per call of ``fn`` over ``repeats`` batches of at least ``min_time`` s.
+
+    CPU time and the minimum are the least disturbed by other processes on a shared machine
+    (with one BLAS thread CPU time is the time of this thread). One untimed call first: the first
+    call pays einsum path planning and lazy imports.
+    """
+    fn()
+    best = np.inf
+    for _ in range(repeats):
+        reps, t0 = 0, time.process_time()
+        while (t := time.process_time() - t0) < min_time:
+            fn()
+            reps += 1
+        best = min(best, t / reps)
+    return float(best)
+
+
+# ------------------------------------------------------------------------- per evaluation
+def chain_case(name: str, n_elements: int, dim: int = 3, seed: int = 0):
+    """Elastic force object of a Table III model on ``n_elements`` straight links of 1/n m each.
+
+    Returns
+    -------
+    force : solver.forces.ElasticForce
+        Steel-like E = 2 GPa, ν = 0.3, section 0.02 × 0.01 m.
+    e : ndarray (n_elements, n_coords)
+        Reference coordinates plus a 1e-3 random perturbation, so every strain term is active.
+    """
+    from solver.elements import Beam2D, Beam3D, Cable2D, Cable3D, Section
+    from solver.forces import Continuum, ElasticLine, Material, SimplifiedEB
+
+    if name not in MODELS:
+        raise KeyError(f"table3: unknown model {name!r}, expected one of {list(MODELS)}")
+    sec, mat = Section.rectangle(0.02, 0.01), Material(E=2e9, nu=0.3)
+    kind = MODELS[name][1]
+    El = {("cable", 2): Cable2D, ("cable", 3): Cable3D, ("beam", 2): Beam2D, ("beam", 3): Beam3D}[
+        (kind, dim)
+    ]
+    el = El(section=sec)
+    nk = len(el.node_kinds)
+    E0 = np.zeros((n_elements, 2, nk, dim))
+    for a in range(2):
+        E0[:, a, 0, 0] = (np.arange(n_elements) + a) / n_elements
+        for j in range(1, nk):
+            E0[:, a, j, j - 1] = 1.0  # r_x = e_x, r_y = e_y, r_z = e_z
+    e0 = E0.reshape(n_elements, -1)
+    size = np.full(n_elements, 1.0 / n_elements)
+    if name == "simplified EB":
+        force = SimplifiedEB(el, size, e0, mat, sec)
+    elif name == "elastic line":
+        force = ElasticLine(el, size, e0, mat, sec, n_gauss=ELASTIC_LINE_POINTS)
+    else:
+        force = Continuum(el, size, e0, mat, sec, name.split()[1])
+    e = e0 + 1e-3 * np.random.default_rng(seed).normal(size=e0.shape)
+    return force, e
+
+
+def per_evaluation(n_elements: int = 128, dim: int = 3, repeats: int = 5) -> list[dict]:
+    """CPU cost of one force call and of one force + tangent call per Table III model.
+
+    Parameters
+    ----------
+    n_elements : int
+        Default 128: the thesis's tracked vehicle has two chains of 64 links.
+    dim : {2, 3}
+        The thesis's vehicle is spatial.
+
+    Returns
+    -------
+    list of dict
+        ``model, n_elements, dim, force_us, newton_us`` (µs per call, force + tangent),
+        ``force_us_el, newton_us_el`` (µs per element per call) and ``force_rel, newton_rel``
+        (relative to simplified EB).
+    """
+    rows = []
+    with single_blas_thread():
+        for name in MODELS:
+            f, e = chain_case(name, n_elements, dim)
+            tf = cpu_per_call(lambda f=f, e=e: f.forces(e), repeats)
+            tn = cpu_per_call(lambda f=f, e=e: (f.forces(e), f.tangent(e)), repeats)
+            rows.append(
+                {
+                    "model": name,
+                    "n_elements": n_elements,
+                    "dim": dim,
+                    "force_us": tf * 1e6,
+                    "newton_us": tn * 1e6,
+                    "force_us_el": tf * 1e6 / n_elements,
+                    "newton_us_el": tn * 1e6 / n_elements,
+                }
+            )
+    for key in ("force", "newton"):
+        base = rows[0][f"{key}_us"]
+        for r in rows:
+            r[f"{key}_rel"] = r[f"{key}_us"] / base
+    return rows
+
+
+def fit_linear_cost(n: Sequence[int], t: Sequence[float]) -> tuple[float, float]:
+    """Fit ``t = a + b·n`` weighting relative errors equally; returns ``(a, b)`` in ``t``'s units.
+
+    ``a`` is the fixed cost of a call, ``b`` the cost per element (the asymptotic slope).
+    """
+    n, t = np.asarray(n, float), np.asarray(t, float)
+    if n.size < 2 or np.unique(n).size < 2:
+        raise ValueError("fit_linear_cost: need at least two distinct sizes")
+    w = 1.0 / t  # least squares on t/t_i − 1: the small sizes are not drowned by the large ones
+    A = np.stack([np.ones_like(n), n], axis=1) * w[:, None]
+    a, b = np.linalg.lstsq(A, t * w, rcond=None)[0]
+    return float(a), float(b)
+
+
+def size_sweep(
+    sizes: Sequence[int] = (10, 30, 100, 300, 1000),
+    dim: int = 3,
+    repeats: int = 3,
+    case: Callable[[str, int, int], tuple] | None = None,
+    models: Sequence[str] | None = None,
+) -> dict:
+    """Force and force + tangent CPU time against the number of elements, with the linear fit.
+
+    Parameters
+    ----------
+    sizes : sequence of int
+        Element counts.
+    case : callable ``(model, n, dim) -> (force, e)``, optional
+        Default :func:`chain_case`; ``benchmarks/bench_forces.py`` passes its own model list.
+    models : sequence of str, optional
+        Default the Table III models.
+
+    Returns
+    -------
+    dict
+        ``sizes``, ``dim`` and ``rows``: per model ``force_us``/``newton_us`` (lists over sizes,
+        µs per call) and from :func:`sweep_fit` ``force_fixed_us, force_us_el, newton_fixed_us,
+        newton_us_el, force_rel_el, newton_rel_el``.
+    """
+    case = chain_case if case is None else case
+    models = list(MODELS) if models is None else list(models)
+    rows = []
+    with single_blas_thread():
+        for name in models:
+            tf, tn = [], []
+            for n in sizes:
+                f, e = case(name, n, dim)
+                tf.append(1e6 * cpu_per_call(lambda f=f, e=e: f.forces(e), repeats))
+                tn.append(1e6 * cpu_per_call(lambda f=f, e=e: (f.forces(e), f.tangent(e)), repeats))
+            rows.append({"model": name, "force_us": tf, "newton_us": tn})
+    return sweep_fit({"sizes": list(sizes), "dim": dim, "rows": rows})
+
+
+def sweep_fit(sweep: dict) -> dict:
+    """Add the fixed cost and the asymptotic per-element cost to :func:`size_sweep` rows.
+
+    ``*_fixed_us`` is the intercept of :func:`fit_linear_cost` over the three smallest sizes
+    (where the fixed cost shows), ``*_us_el`` the slope between the two largest sizes (the
+    asymptotic µs per element: at 1000 elements the per-element work is memory-bound and a
+    single fit over all sizes would bend the intercept negative), ``*_rel_el`` that slope
+    relative to the first model. Returns ``sweep`` (modified).
+    """
+    n = np.asarray(sweep["sizes"], float)
+    for r in sweep["rows"]:
+        for key in ("force", "newton"):
+            t = np.asarray(r[f"{key}_us"], float)
+            r[f"{key}_fixed_us"] = fit_linear_cost(n[:3], t[:3])[0]
+            r[f"{key}_us_el"] = float((t[-1] - t[-2]) / (n[-1] - n[-2]))
+    for key in ("force", "newton"):
+        base = sweep["rows"][0][f"{key}_us_el"]
+        for r in sweep["rows"]:
+            r[f"{key}_rel_el"] = r[f"{key}_us_el"] / base
+    return sweep
+
+
+# -------------------------------------------------------------------- per simulated second
+def _doc(
+    n_elements: int,
+    t_end: float,
+    step: float,
+    model: str,
+    element: str,
+    extra: dict | None = None,
+    connection: str = "c1",
+) -> dict:
     return {
         "scene": {"name": "table3_chain"},
-        "geometry": {"type": "straight", "length": 1.0, "n_elements": n_elements},
+        "geometry": {
+            "type": "straight",
+            "length": 1.0,
+            "n_elements": n_elements,
+            "connection": connection,
+        },
         "element": {"type": element},
         "material": {"E": 2e9, "rho": 7850.0},
         "section": {"width": 0.02, "height": 0.02},
-        "force": {"model": model},
+        "force": {"model": model, **(extra or {})},
         "gravity": {"g": [0.0, -9.81]},
         "joints": {"pin": {"type": "pin", "at": "start"}},
         "integrator": {"method": "hht", "step": step, "alpha": -0.05},
@@ -40,39 +329,420 @@ def _doc(n_elements: int, t_end: float, step: float, model: str, element: str) -
     }
 
 
+def _build(
+    name: str,
+    n_elements: int,
+    t_end: float,
+    step: float,
+    connection: str = "c1",
+    newton_tol: float | None = None,
+):
+    from icada.scenes import parse_scene
+    from icada.scenes.builder import build
+
+    model, kind, extra = MODELS[name]
+    doc = _doc(n_elements, t_end, step, model, f"{kind}2d", extra, connection)
+    if newton_tol is not None:
+        doc["integrator"]["newton_tol"] = newton_tol
+    return build(parse_scene(doc, "table3.toml"))
+
+
+def roundoff_floor(b, samples: int = 8, ulps: float = 4.0, seed: int = 0) -> float:
+    """Round-off level of the force residual at the chain's reference, relative to ``max |Q|``.
+
+    Perturbs every coordinate by ``±ulps`` units of round-off and measures what the linearisation
+    does not explain, ``max |Q(q + δ) − Q(q) + K δ|∞ / |Q(q)|∞`` (worst of ``samples``). The
+    elastic forces are sums of terms of size ``E·A·|r|/l`` that cancel to the gravity load, so
+    the level grows like ``n²`` with the number of elements ``n``; HHT's Newton test
+    ``|r|∞ ≤ newton_tol · max(|M a|∞, |Q|∞)`` cannot be met once it exceeds ``newton_tol``.
+    """
+    m, q = b.model, b.q0
+    v = np.zeros_like(q)
+    Q0 = m.forces(0.0, q, v)
+    K = m.tangent(0.0, q, v)[0]
+    rng = np.random.default_rng(seed)
+    worst = 0.0
+    for _ in range(samples):
+        dq = q * (ulps * np.finfo(float).eps) * rng.choice([-1.0, 1.0], size=q.size)
+        worst = max(worst, float(np.abs(m.forces(0.0, q + dq, v) - Q0 + K @ dq).max()))
+    return worst / float(np.abs(Q0).max())
+
+
+def _omega_max(b) -> float:
+    """Highest natural frequency (rad/s) of the chain linearised at rest, ``K φ = ω² M φ``."""
+    import scipy.linalg as sl
+
+    m = b.model
+    K = m.tangent(0.0, b.q0, np.zeros_like(b.q0))[0]
+    K = K.toarray() if hasattr(K, "toarray") else np.asarray(K)
+    M = m.M.toarray() if hasattr(m.M, "toarray") else np.asarray(m.M)
+    n = K.shape[0]
+    w2 = sl.eigh(0.5 * (K + K.T), M, eigvals_only=True, subset_by_index=[n - 1, n - 1])
+    return float(np.sqrt(w2[-1]))
+
+
 def per_simulated_second(
-    n_elements: int = 32, t_end: float = 0.02, step: float = 1e-3, repeats: int = 3
+    n_elements: int = 64,
+    t_end: float = 0.05,
+    step: float = 1e-3,
+    repeats: int = 3,
+    connection: str = "c1",
+    newton_tol: float | None = None,
 ) -> list[dict]:
-    """Wall seconds per simulated second for each Table III model (median of ``repeats``).
+    """Seconds per simulated second of the pinned planar chain under gravity, per Table III model.
+
+    The chain is a straight 1 m beam of ``n_elements`` links (steel-like, E = 2 GPa, 0.02 × 0.02 m)
+    pinned at its start, ``connection="c1"`` (continuous, the default) or ``"pin"`` (links joined
+    by pins); HHT α = −0.05 with a fixed step ``step`` (s) to ``t_end`` (s) and the integrator's
+    Newton tolerance (``newton_tol=None``: its default 1e-8).
 
     Returns
     -------
     list of dict
-        ``model, n_dof, wall_per_sim_s, newton, nfev, relative`` (relative to simplified EB).
+        ``model, n_dof, success, wall_per_sim_s, cpu_per_sim_s`` (median of ``repeats``, one BLAS
+        thread), ``steps, newton, newton_per_step, tangents`` (tangent evaluations), ``nfev,
+        halvings`` (rejected step attempts), ``omega_max`` (rad/s, reference configuration),
+        ``floor`` (:func:`roundoff_floor`, compare with ``newton_tol``),
+        ``relative`` / ``cpu_relative`` (wall / CPU, relative to simplified EB) and ``thesis``.
     """
-    from icada.scenes import parse_scene
-    from icada.scenes.builder import build, run
+    from icada.scenes.builder import run
 
     rows = []
-    for name, (model, element) in MODELS.items():
-        b = build(parse_scene(_doc(n_elements, t_end, step, model, element), "table3.toml"))
-        res, walls = run(b), []  # untimed warm-up: first calls pay imports and einsum planning
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            res = run(b)
-            walls.append(time.perf_counter() - t0)
-        rows.append(
-            {
-                "model": name,
-                "n_dof": int(b.mesh.n_dof),
-                "success": bool(res.success),
-                "wall_per_sim_s": float(np.median(walls)) / t_end,
-                "newton": int(res.counters["n_newton"]),
-                "nfev": int(res.counters["nfev"]),
-            }
-        )
-    base = rows[0]["wall_per_sim_s"]
+    with single_blas_thread():
+        for name in MODELS:
+            b = _build(name, n_elements, t_end, step, connection, newton_tol)
+            res = run(b)  # untimed warm-up: first calls pay imports and einsum planning
+            walls, cpus = [], []
+            for _ in range(repeats):
+                t0, c0 = time.perf_counter(), time.process_time()
+                res = run(b)
+                walls.append(time.perf_counter() - t0)
+                cpus.append(time.process_time() - c0)
+            c = res.counters
+            rows.append(
+                {
+                    "model": name,
+                    "n_elements": int(n_elements),
+                    "connection": connection,
+                    "step": float(step),
+                    "t_end": float(t_end),
+                    "n_dof": int(b.mesh.n_dof),
+                    "success": bool(res.success),
+                    "wall_per_sim_s": float(np.median(walls)) / t_end,
+                    "cpu_per_sim_s": float(np.median(cpus)) / t_end,
+                    "steps": int(c["steps"]),
+                    "newton": int(c["n_newton"]),
+                    "newton_per_step": c["n_newton"] / max(int(c["steps"]), 1),
+                    "tangents": int(c["njev"]),
+                    "nfev": int(c["nfev"]),
+                    "halvings": int(c["n_rejected"]),
+                    "omega_max": _omega_max(b),
+                    "floor": roundoff_floor(b),
+                    "newton_tol": 1e-8 if newton_tol is None else float(newton_tol),
+                }
+            )
+    base, base_cpu = rows[0]["wall_per_sim_s"], rows[0]["cpu_per_sim_s"]
     for r in rows:
         r["relative"] = r["wall_per_sim_s"] / base
+        r["cpu_relative"] = r["cpu_per_sim_s"] / base_cpu
         r["thesis"] = THESIS[r["model"]]
     return rows
+
+
+def tangent_fd_error(
+    name: str, n_elements: int = 8, t_end: float = 0.05, step: float = 1e-3, rel_step: float = 1e-6
+) -> float:
+    """Relative error of the assembled tangent against central differences of the forces.
+
+    Runs the pinned chain of :func:`per_simulated_second` to ``t_end`` (s) and compares, at the
+    final state, ``K = −∂Q/∂q`` with ``−(Q(q + δ e_j) − Q(q − δ e_j)) / 2δ`` column by column
+    (``δ = rel_step · max(1, |q_j|)``). Returns ``max |K − K_fd| / max |K|``.
+    """
+    from icada.scenes.builder import run
+
+    b = _build(name, n_elements, t_end, step)
+    res = run(b)
+    if not res.success:
+        raise RuntimeError(f"table3: {name} chain did not reach t = {t_end}: {res.message}")
+    q, m = res.q[-1], b.model
+    v = np.zeros_like(q)
+    K = m.tangent(t_end, q, v)[0]
+    K = K.toarray() if hasattr(K, "toarray") else np.asarray(K)
+    Kfd = np.empty_like(K)
+    for j in range(q.size):  # one column per coordinate: a check, not a hot path
+        d = np.zeros_like(q)
+        d[j] = rel_step * max(1.0, abs(q[j]))
+        Kfd[:, j] = -(m.forces(t_end, q + d, v) - m.forces(t_end, q - d, v)) / (2 * d[j])
+    return float(np.abs(K - Kfd).max() / np.abs(K).max())
+
+
+# ---------------------------------------------------------------------------------- markdown
+#: What is measured where (static part of the explanation; the numbers come from the run).
+EXPLANATION = """\
+**What the thesis timed.** Table III (thesis §5.4) is the whole simulation of the 3-D tracked
+vehicle (two chains of 64 spatial links joined by ANCF pins, sprockets, idlers, road wheels,
+contact, HHT) for each force model, relative to simplified EB, in compiled code: there the cost
+is the arithmetic per integration point. The simplified EB force is a constant stiffness product
+per element; the others evaluate strains and stresses at 7 (elastic line) or 45 / 20 / 16 points.
+We time the elastic force kernels alone (per evaluation) and a pinned chain with nothing else
+(per simulated second), in numpy.
+"""
+
+
+def _explain(
+    per_eval: list[dict], per_sim: list[dict], sweep: dict | None, per_sim_loose: list[dict] | None
+) -> str:
+    """The explanation paragraphs with this run's numbers."""
+    ev = {r["model"]: r for r in per_eval}
+    sim = {r["model"]: r for r in per_sim}
+    cm = ("CM full", "CM 522", "CM 422")
+    nps = " / ".join(f"{sim[m]['newton_per_step']:.2f}" for m in cm)
+    halv = " / ".join(str(sim[m]["halvings"]) for m in cm)
+    floors = ", ".join(f"{m} {sim[m]['floor']:.1e}" for m in MODELS)
+    tol = per_sim[0]["newton_tol"]
+    n = per_sim[0]["n_elements"]
+    text = [
+        f"**Why CM 522 / CM 422 looked slower than CM full.** Not the reduced rules. (1) Timing: "
+        "with OpenBLAS threaded, a 200–600-unknown LU or batched matmul on the shared 2-core "
+        "machine waits for a descheduled peer thread; the same 20-step run took 0.12 s or 4.2 s "
+        "from one repeat to the next (elastic line, load 1.7), and the earlier table (CM 522 / 422 "
+        "2.5× / 7× CM full at 32 links, where all three rules take exactly 40 Newton iterations, "
+        "40 tangents and no halvings in 20 steps) most likely measured that. Every timing here "
+        f"pins OpenBLAS to one thread. (2) Newton: at {n} links the three rules take {nps} "
+        f"iterations per step and {halv} step halvings at newton_tol = {tol:g}, because the force "
+        f"residual cannot get below its round-off floor ({floors}, relative to the force scale "
+        "of the test): the elastic forces cancel terms of size E·A·|r|/l to the gravity load, "
+        "so the floor grows like n² "
+        "(CM full: 1.5e-9 at 16 links, 7.5e-9 at 32, 3.3e-8 at 64, 1.5e-7 at 128). Newton "
+        "converges quadratically to ~2e-8 and then stagnates until its iteration limit; which "
+        "steps pass is luck, hence the scatter between models and runs. The cause is the "
+        "integrator's convergence test, not the force model (solver/integrators, reported)."
+    ]
+    if per_sim_loose:
+        lo = {r["model"]: r for r in per_sim_loose}
+        text[-1] += (
+            f" With newton_tol = {per_sim_loose[0]['newton_tol']:g} every model takes "
+            + " / ".join(f"{lo[m]['newton_per_step']:.2f}" for m in MODELS)
+            + " iterations per step, "
+            + " / ".join(str(lo[m]["halvings"]) for m in MODELS)
+            + " halvings."
+        )
+    text[-1] += (
+        " The tangents are right (assembled K = central differences of the forces to "
+        "~1e-9 on the swung chain, `tests/test_bench_table3.py`), a 4×2 / 4×2×2 rule has no "
+        "hourglass modes on these elements (a free element keeps exactly its 3 / 6 rigid "
+        "modes; 4×1×1 adds 1 / 3), and the spectrum is the same for the three rules "
+        "(at the straight reference the linearised energy is quartic along the axis and "
+        "quadratic through the section, so 3 × 2 points already integrate it exactly)."
+    )
+    para = (
+        "**Why the ratios are smaller than the thesis's.** A numpy force call costs a fixed "
+        "10–40 µs of dispatch (einsum / matmul / reshape calls) plus a vectorised per-element "
+        "part. "
+    )
+    if sweep is not None:
+        sw = {r["model"]: r for r in sweep["rows"]}
+        para += (
+            "Per element, asymptotically, the force costs "
+            + " : ".join(f"{sw[m]['force_rel_el']:.0f}" for m in MODELS)
+            + " (force + tangent "
+            + " : ".join(f"{sw[m]['newton_rel_el']:.0f}" for m in MODELS)
+            + f") against the thesis's "
+            "1 : 37 : 128 : 57 : 47, and the three CM rules scale as "
+            f"{sw['CM full']['force_us_el'] / sw['CM 422']['force_us_el']:.2f} : "
+            f"{sw['CM 522']['force_us_el'] / sw['CM 422']['force_us_el']:.2f} : 1 (thesis "
+            "2.72 : 1.21 : 1): the per-point work is close to the thesis's. "
+        )
+    e = ev
+    para += (
+        f"At {per_eval[0]['n_elements']} elements the simplified EB call "
+        f"({e['simplified EB']['force_us']:.0f} µs) is mostly fixed cost, which compresses "
+        "the per-evaluation ratios to "
+        + " : ".join(f"{e[m]['force_rel']:.0f}" for m in MODELS)
+        + ". Per simulated second they "
+        "compress further: each Newton iteration also pays the model-independent work "
+        "(assembly into the reduced sparse matrix, sparse LU of the chain, residual, "
+        "constraints), which on a planar chain is most of the step for every model."
+    )
+    return "\n\n".join([EXPLANATION.rstrip(), *text, para])
+
+
+def _fmt(x: float) -> str:
+    if x >= 100:
+        return f"{x:.0f}"
+    if x >= 10:
+        return f"{x:.1f}"
+    return f"{x:.2f}" if x >= 1 else f"{x:.3g}"
+
+
+def to_markdown(
+    per_eval: list[dict],
+    per_sim: list[dict],
+    sweep: dict | None = None,
+    load: Sequence[float] | None = None,
+    per_sim_loose: list[dict] | None = None,
+    explanation: bool = True,
+) -> str:
+    """The docs/benchmarks.md section "Thesis Table III" from the measurements.
+
+    Parameters
+    ----------
+    per_eval : rows of :func:`per_evaluation`
+    per_sim : rows of :func:`per_simulated_second` (the integrator's default Newton tolerance)
+    sweep : result of :func:`size_sweep`, optional
+        Adds the cost-against-size table (fixed cost, µs/element, asymptotic ratios).
+    load : sequence of float, optional
+        1-min load averages during the run (quoted as min–max).
+    per_sim_loose : rows of :func:`per_simulated_second` with a looser ``newton_tol``, optional
+        Adds its columns: the cost once the Newton test is above the round-off floor.
+    explanation : bool
+        Append the explanation (:data:`EXPLANATION` and this run's numbers).
+    """
+    ev = {r["model"]: r for r in per_eval}
+    sim = {r["model"]: r for r in per_sim}
+    loose = {} if per_sim_loose is None else {r["model"]: r for r in per_sim_loose}
+    sw = {} if sweep is None else {r["model"]: r for r in sweep["rows"]}
+    e0, s0 = per_eval[0], per_sim[0]
+    when = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    ld = "" if not load else f", 1-min load average {min(load):.2f}–{max(load):.2f}"
+    tol = f"newton_tol = {s0['newton_tol']:g}"
+    out = [
+        "## Thesis Table III on a chain of straight links",
+        "",
+        f"Measured {when} on 2 shared CPUs{ld}, OpenBLAS pinned to one thread, CPU time. "
+        f"Per evaluation: one elastic force call, and one force + tangent call (a Newton "
+        f"iteration's element work), on {e0['n_elements']} straight links in {e0['dim']}-D (the "
+        f"thesis vehicle: two chains of 64 links), E = 2 GPa, 0.02 × 0.01 m, least of 5 "
+        f"(`icada.bench.table3.per_evaluation`; `benchmarks/bench_forces.py` has more models). "
+        f"Per simulated second: planar chain of {s0['n_elements']} straight links "
+        f"({s0['connection']} connections, {s0['n_dof']} / {per_sim[-1]['n_dof']} DOF) pinned at "
+        f"its start under gravity, HHT α = −0.05, h = {s0['step']:g} s fixed, "
+        f"{s0['t_end']:g} s simulated, median of 3 (`icada.bench.table3.per_simulated_second`), "
+        f"with the integrator's work counters at {tol}"
+        + ("" if not loose else f" and at newton_tol = {per_sim_loose[0]['newton_tol']:g}")
+        + ". Elastic line with "
+        f"{ELASTIC_LINE_POINTS} axial points as in the thesis. "
+        f"Regenerate: `python -m icada.bench.table3`.",
+        "",
+    ]
+    head = (
+        "| model | points x y z | force µs/el | ratio | force+tangent µs/el | ratio "
+        f"| s per sim. s ({tol}) | ratio | Newton/step | tangents | halvings "
+    )
+    rule = "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    if loose:
+        head += (
+            f"| s per sim. s (newton_tol = {per_sim_loose[0]['newton_tol']:g}) | ratio "
+            "| Newton/step | halvings "
+        )
+        rule += "---:|---:|---:|---:|"
+    out += [head + "| thesis |", rule + "---:|"]
+    for name in MODELS:
+        e, s = ev[name], sim[name]
+        row = (
+            f"| {name} | {THESIS_POINTS[name]} | {_fmt(e['force_us_el'])} "
+            f"| {e['force_rel']:.1f} | {_fmt(e['newton_us_el'])} | {e['newton_rel']:.1f} "
+            f"| {_fmt(s['cpu_per_sim_s'])} | {s['cpu_relative']:.1f} "
+            f"| {s['newton_per_step']:.2f} | {s['tangents']} | {s['halvings']} "
+        )
+        if loose:
+            lo = loose[name]
+            row += (
+                f"| {_fmt(lo['cpu_per_sim_s'])} | {lo['cpu_relative']:.1f} "
+                f"| {lo['newton_per_step']:.2f} | {lo['halvings']} "
+            )
+        out.append(row + f"| {THESIS[name]} |")
+    out += [
+        "",
+        "Residual round-off floor (`roundoff_floor`, relative to the force scale of the Newton "
+        f"test) and highest natural frequency of the {s0['n_elements']}-link chain at rest: "
+        + "; ".join(
+            f"{name} {sim[name]['floor']:.1e}, {sim[name]['omega_max']:.4g} rad/s"
+            for name in MODELS
+        )
+        + ".",
+    ]
+    if not all(r["success"] for r in list(per_sim) + list(per_sim_loose or [])):
+        out += ["", "**Some runs did not reach t_end** (see the JSON)."]
+    if sweep is not None:
+        sizes = sweep["sizes"]
+        out += [
+            "",
+            f"Cost against size ({sweep['dim']}-D, CPU µs per force call at each n; a = fixed "
+            "cost per call (intercept of t = a + b·n over the 3 smallest n), b = asymptotic cost "
+            "per element (slope between the 2 largest n); F+K = force + tangent call):",
+            "",
+            "| model | "
+            + " | ".join(f"n={n}" for n in sizes)
+            + " | a (µs) | b (µs/el) | b ratio | F+K a (µs) | F+K b (µs/el) | F+K b ratio "
+            "| thesis |",
+            "|---|" + "---:|" * (len(sizes) + 7),
+        ]
+        for name in MODELS:
+            if name not in sw:
+                continue
+            r = sw[name]
+            out.append(
+                f"| {name} | "
+                + " | ".join(_fmt(t) for t in r["force_us"])
+                + f" | {_fmt(r['force_fixed_us'])} | {_fmt(r['force_us_el'])} "
+                f"| {r['force_rel_el']:.1f} | {_fmt(r['newton_fixed_us'])} "
+                f"| {_fmt(r['newton_us_el'])} | {r['newton_rel_el']:.1f} | {THESIS[name]} |"
+            )
+    if explanation:
+        out += ["", _explain(per_eval, per_sim, sweep, per_sim_loose)]
+    return "\n".join(out) + "\n"
+
+
+def measure(
+    n_eval: int = 128,
+    n_sim: int = 64,
+    t_end: float = 0.05,
+    sizes: Sequence[int] = (10, 30, 100, 300, 1000),
+    loose_tol: float | None = 1e-6,
+) -> dict:
+    """Run every Table III measurement; returns the keyword arguments of :func:`to_markdown`.
+
+    ``loose_tol=None`` skips the second per-simulated-second run. Takes a few minutes.
+    """
+    load = [os.getloadavg()[0]]
+    ev = per_evaluation(n_eval)
+    load.append(os.getloadavg()[0])
+    sw = size_sweep(sizes) if sizes else None
+    load.append(os.getloadavg()[0])
+    sim = per_simulated_second(n_sim, t_end)
+    load.append(os.getloadavg()[0])
+    lo = None if loose_tol is None else per_simulated_second(n_sim, t_end, newton_tol=loose_tol)
+    load.append(os.getloadavg()[0])
+    return {"per_eval": ev, "per_sim": sim, "sweep": sw, "load": load, "per_sim_loose": lo}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Measure everything and print the markdown section (``--json`` also writes the rows)."""
+    import argparse
+    import json
+
+    ap = argparse.ArgumentParser(description="Thesis Table III, measured")
+    ap.add_argument("--elements", type=int, default=128, help="per-evaluation chain (3-D)")
+    ap.add_argument("--sim-elements", type=int, default=64, help="per-simulated-second chain")
+    ap.add_argument("--t-end", type=float, default=0.05)
+    ap.add_argument("--sizes", default="10,30,100,300,1000", help="size sweep ('' to skip)")
+    ap.add_argument(
+        "--loose-tol",
+        type=float,
+        default=1e-6,
+        help="second per-simulated-second run at this Newton tolerance (0 to skip)",
+    )
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    sizes = [int(x) for x in args.sizes.split(",") if x]
+    data = measure(args.elements, args.sim_elements, args.t_end, sizes, args.loose_tol or None)
+    print(to_markdown(**data), end="")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({**data, "thesis": THESIS}, fh, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
