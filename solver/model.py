@@ -27,7 +27,7 @@ from solver.forces import FORCE_MODELS, ElasticForce, Material
 from solver.forces.loads import distributed_load, gravity_forces, point_load
 from solver.system import MechanicalSystem
 
-__all__ = ["AncfModel", "DistributedLoad", "PointLoad", "PrescribedMotion"]
+__all__ = ["AncfModel", "DistributedLoad", "LoadedModel", "PointLoad", "PrescribedMotion"]
 
 _FD_STEP = 1e-4  # s; central-difference step for prescribed velocities/accelerations not given
 
@@ -465,3 +465,126 @@ class AncfModel(MechanicalSystem):
     def cholesky(self) -> np.ndarray:
         """Dense lower Cholesky factor ``L`` of ``M̄ = LLᵀ`` (Cholesky coordinates ``p = Lᵀq``)."""
         return scipy.linalg.cholesky(self.M.toarray(), lower=True)
+
+    # -- diagnostics (static load stepping asks for this after each load step) -------------------
+    def transverse_strain_share(self, q: np.ndarray, t: float = 0.0) -> dict | None:
+        """Share of the strain energy in the centre-line transverse strains of section gradients.
+
+        For fully parameterised line elements (nodes carrying ``r_y`` and, in 3-D, ``r_z``), the
+        centre-line transverse normal strains ``ε_gg = (|r_g|² − 1)/2`` and shear angles
+        ``γ_g = r_x·r_g / (|r_x| |r_g|)`` (g = y, z) give the energies ``½EA∫ε_gg²`` and
+        ``½GA∫γ_g²`` (``G = E/2(1+ν)``, 5 Gauss points per element). A slender beam in bending
+        has almost none of either; an element whose linearly interpolated ``r_g`` cannot follow
+        the rotation of the section (curvature–thickness locking) or whose ``r_x`` cannot stay
+        normal to it (shear locking) stores a share of the same order as its stiffening error
+        (measured on the thin cantilevers of tests/hard: share 0.34 / 0.09 / 0.009 at tip errors
+        0.50 / 0.15 / 0.016).
+
+        Parameters
+        ----------
+        q : ndarray (n,)
+            Reduced coordinates.
+        t : float
+            Time or load factor (prescribed coordinates).
+
+        Returns
+        -------
+        dict or None
+            ``{"normal": share, "shear": share, "slenderness": ℓ/h}`` (shares of the strain
+            energy, ℓ/h of the longest element with ``h = √(12 I/A)``), or None for elements
+            without section gradients or a vanishing strain energy.
+        """
+        from solver.quadrature import gauss_legendre
+
+        el = self.mesh.element
+        kinds = [k for k in ("r_y", "r_z")[: el.dim - 1] if k in el.node_kinds]
+        section = getattr(el, "section", None)
+        if not kinds or section is None or not getattr(el, "fully_parameterised", False):
+            return None
+        energy = self.strain_energy(q, t)
+        if not energy > 0.0:
+            return None
+        size = np.asarray(self.mesh.sizes, dtype=float)
+        xi, w = gauss_legendre(5)
+        x = np.zeros((size.size, xi.size, 3))
+        x[..., 0] = size[:, None] * xi[None, :]
+        e, _ = self.coordinates(t, q)
+        E = e[self.dof_map].reshape(size.size, el.n_shape, el.dim)
+        grads = np.einsum("epdk,ekc->epdc", el.shape_derivatives(x, size, 1), E)
+        rx = grads[:, :, 0]
+        nx = np.linalg.norm(rx, axis=-1)
+        wl = size[:, None] * w[None, :]  # (n_el, n_pts) m
+        normal = shear = 0.0
+        for kind in kinds:
+            rg = grads[:, :, 1 + ("r_y", "r_z").index(kind)]
+            ng = np.linalg.norm(rg, axis=-1)
+            normal += float(np.sum(wl * (0.5 * (ng**2 - 1.0)) ** 2))
+            shear += float(np.sum(wl * (np.einsum("epc,epc->ep", rx, rg) / (nx * ng)) ** 2))
+        E_mod, A = self.material.E, section.area
+        G_mod = E_mod / (2.0 * (1.0 + self.material.nu))
+        return {
+            "normal": 0.5 * E_mod * A * normal / energy,
+            "shear": 0.5 * G_mod * A * shear / energy,
+            "slenderness": float(size.max() / np.sqrt(12.0 * section.iz / A)),
+        }
+
+
+class LoadedModel(AncfModel):
+    """:class:`AncfModel` with configuration-dependent point moments and a gravity scale.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        As :class:`AncfModel`.
+    moments : sequence of solver.forces.loads.PointMoment
+        Point moments (bound to the mesh here).
+    gravity_scale : callable ``t -> float`` or None
+        Multiplies the gravity forces (None: 1); statics ramps gravity with the load factor.
+    """
+
+    def __init__(self, *args, moments: Sequence = (), gravity_scale=None, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.moments = tuple(moments)
+        for mo in self.moments:
+            mo.bind(self.mesh)
+        self.gravity_scale = gravity_scale
+
+    def external_forces(self, t: float) -> np.ndarray:
+        """Gravity (scaled) + dead loads at time (load factor) ``t``, ``(n_coordinates,)`` in N."""
+        Q = super().external_forces(t)
+        if self.gravity_scale is not None:
+            Q += (float(self.gravity_scale(t)) - 1.0) * self.Q_gravity
+        return Q
+
+    def mesh_forces(self, t: float, e: np.ndarray, edot: np.ndarray | None) -> np.ndarray:
+        """Elastic + damping + external + moment forces on the mesh coordinates (N)."""
+        from solver.forces.loads import moment_forces
+
+        Q = super().mesh_forces(t, e, edot)
+        if self.moments:
+            idx, Qm = moment_forces(self.moments, t, e)
+            np.add.at(Q, idx, Qm)
+        return Q
+
+    def _tangent(self, t, q, v):
+        from solver.forces.loads import moment_tangents
+
+        K, C = super()._tangent(t, q, v)
+        if not self.moments:
+            return K, C
+        e, _ = self.coordinates(t, q)
+        idx, Km = moment_tangents(self.moments, t, e)
+        n, m = self.mesh.n_coordinates, idx.shape[1]
+        rows, cols = np.repeat(idx, m, axis=1), np.tile(idx, (1, m))
+        Kfull = sp.coo_matrix((Km.ravel(), (rows.ravel(), cols.ravel())), shape=(n, n)).tocsr()
+        return (K + self.Bt @ Kfull @ self.B).tocsr(), C
+
+    def load_potential(self, t: float, q: np.ndarray) -> float:
+        """``−Q_loads(t)ᵀ e`` of the dead loads at their current magnitude (J); moments excluded."""
+        e, _ = self.coordinates(t, q)
+        return float(-(AncfModel.external_forces(self, t) - self.Q_gravity) @ e)
+
+    def gravity_energy(self, t: float, q: np.ndarray) -> float:
+        """Gravity potential at the current gravity scale (J), zero at e = 0."""
+        s = 1.0 if self.gravity_scale is None else float(self.gravity_scale(t))
+        return s * self.gravity_potential(q, t)
