@@ -5,6 +5,13 @@
 the few thousand coordinates these methods are meant for; HHT/gen-α are the sparse workhorses).
 Systems with nonlinear constraints cannot be written in this form, so these adapters refuse them
 with a clear error.
+
+Every adapter has a budget of right-hand-side (force) evaluations, ``max_evaluations`` (default
+:data:`MAX_EVALUATIONS`). Past the explicit stability limit of a stiff model (axial modes of a
+cable, a stiff contact or friction law) an explicit method takes steps of a few µs whatever the
+tolerance: a 20 ms stiff-contact run needs ~10⁵–10⁶ evaluations (tests/hard/contact.py), i.e.
+minutes to hours. Exceeding the budget ends the run with a :class:`DivergenceError` naming the time
+and the count, instead of an open-ended crawl.
 """
 
 from __future__ import annotations
@@ -20,17 +27,53 @@ from solver.errors import DivergenceError, SolverError
 from solver.integrators.base import Integrator, check_finite, warn_extraneous
 from solver.system import MechanicalSystem
 
-__all__ = ["IvpAdapter", "RK45", "DOP853", "Radau", "BDF", "LSODA", "AdamsVODE"]
+__all__ = [
+    "MAX_EVALUATIONS",
+    "IvpAdapter",
+    "RK45",
+    "DOP853",
+    "Radau",
+    "BDF",
+    "LSODA",
+    "AdamsVODE",
+]
+
+#: Default budget of force evaluations per run: 12 s of a 16-element cable at ~25 µs per
+#: evaluation, ~10⁵ RK45 steps; far above what a non-stiff run needs (a 1 s pendulum at rtol 1e-6:
+#: a few thousand).
+MAX_EVALUATIONS = 500_000
+
+
+def _budget(max_evaluations: int | None, cls: type) -> int:
+    n = MAX_EVALUATIONS if max_evaluations is None else max_evaluations
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        msg = f"{cls.__name__}: `max_evaluations` must be a positive integer, got {n!r}"
+        raise SolverError(msg)
+    return int(n)
 
 
 class _FirstOrder:
     """The first-order right side and its Jacobian for a :class:`MechanicalSystem`."""
 
-    def __init__(self, system: MechanicalSystem) -> None:
+    def __init__(self, system: MechanicalSystem, budget: int, explicit: bool) -> None:
         self.system = system
         self.n = system.n
+        self.budget, self.explicit = budget, explicit
+        self.count = 0
 
     def fun(self, t, y):
+        self.count += 1
+        if self.count > self.budget:
+            cause = (
+                "explicit stability limit of a stiff model"
+                if self.explicit
+                else "evaluation budget exhausted (a stiff or very long run)"
+            )
+            raise DivergenceError(
+                f"divergence at t = {t:.9g}: {cause} ({self.budget} force evaluations, the"
+                " `max_evaluations` budget, used up); use an implicit method (hht, genalpha) or"
+                " raise `max_evaluations`"
+            )
         q, v = y[: self.n], y[self.n :]
         Q = self.system.forces(t, q, v)
         # Non-finite forces end the run (scipy would otherwise keep shrinking the step).
@@ -53,6 +96,9 @@ class IvpAdapter(Integrator):
         See :class:`solver.integrators.base.Integrator`.
     rtol, atol : float
         Tolerances passed to scipy.
+    max_evaluations : int or None
+        Budget of force evaluations (None: :data:`MAX_EVALUATIONS`); exceeding it raises
+        :class:`DivergenceError` naming the time.
     **options
         ``first_step``, ``max_step`` are passed on; anything else triggers a warning.
     """
@@ -70,12 +116,13 @@ class IvpAdapter(Integrator):
         t_bound: float,
         rtol: float = 1e-6,
         atol: float = 1e-9,
+        max_evaluations: int | None = None,
         **options,
     ) -> None:
         super().__init__(system, t0, q0, v0, t_bound)
         warn_extraneous({k: v for k, v in options.items() if k not in self._passed}, type(self))
         kwargs = {k: v for k, v in options.items() if k in self._passed}
-        self._rhs = _FirstOrder(system)
+        self._rhs = _FirstOrder(system, _budget(max_evaluations, type(self)), not self.implicit)
         if self.implicit:
             kwargs["jac"] = self._rhs.jac
         y0 = np.concatenate([self.q, self.v])
@@ -157,6 +204,8 @@ class AdamsVODE(Integrator):
         Highest Adams order (≤ 12).
     nsteps : int
         Internal steps allowed per call before VODE gives up.
+    max_evaluations : int or None
+        Budget of force evaluations over the run (None: :data:`MAX_EVALUATIONS`).
     first_step, max_step : float, optional
         Initial and largest internal step [s] (0 / None: VODE's own choice).
     """
@@ -174,13 +223,15 @@ class AdamsVODE(Integrator):
         nsteps: int = 100000,
         first_step: float | None = None,
         max_step: float | None = None,
+        max_evaluations: int | None = None,
         **extraneous,
     ) -> None:
         super().__init__(system, t0, q0, v0, t_bound)
         warn_extraneous(extraneous, type(self))
         if not 1 <= max_order <= 12:
             raise SolverError(f"AdamsVODE: `max_order` must be in 1..12, got {max_order}")
-        self._rhs = _FirstOrder(system)
+        # functional iteration (no Jacobian): explicit in its stability
+        self._rhs = _FirstOrder(system, _budget(max_evaluations, type(self)), True)
         self._error: DivergenceError | None = None
         self._ode = scipy.integrate.ode(self._fun)
         self._ode.set_integrator(
