@@ -6,6 +6,15 @@ row per scene: wall time, accepted/rejected steps, Newton iterations, tangents, 
 the run the driver and driven angular velocities, the slip ``1 − ω₂/ω₁``, the span tensions, their
 difference times the radius and the two pulley torques. For the T mechanism: the gap between the
 E = 2e11 run and the rigid-body model (tests/references/t_mechanism.py) at points C and B.
+
+``python benchmarks/bench_drives.py --ladder [--t-end 0.4] [--json PATH]`` checks the finest-run
+reference of ``icada bench samples/drives/t_junction.toml`` against an independent one: the stiff
+(E = 2e11) mechanism over the step ladder of ``icada/bench/ladders.py``, each rung's error at
+point C (relative to how far C moves) against the icada finest run (a quarter of the smallest
+step, what ``icada bench`` uses) and against the rigid-body model in minimal coordinates. Where
+the time error dominates the two agree; below it the rigid model's floor is the flexibility
+(2.3e-4 m at E = 2e11), which the finest-run reference does not see. The package cannot import
+``tests/``, hence this script.
 """
 
 from __future__ import annotations
@@ -84,13 +93,53 @@ def run(names, t_end: float | None) -> list[dict]:
     return rows
 
 
+def rigid_ladder(t_end: float = 0.4) -> list[dict]:
+    """Step ladder of the stiff T mechanism: error against the finest run and the rigid model."""
+    sys.path.insert(0, str(ROOT))
+    from icada.bench.ladders import LADDERS
+    from icada.scenes.drives import run_drive_scene
+    from tests.references.t_mechanism import point_trajectories
+
+    steps = LADDERS["t_junction"].steps
+    over = {"material.E": 2e11, "output.t_end": t_end, "output.dt": t_end / 10}
+    path = ROOT / "samples" / "drives" / "t_junction.toml"
+    fine = run_drive_scene(path, overrides={**over, "integrator.step": min(steps) / 4})
+    c_fine = np.asarray(fine.probes["point_c"])
+    c_rigid = point_trajectories(fine.t)["point_c"]
+    motion = float(np.max(np.linalg.norm(c_rigid - c_rigid[0], axis=1)))
+    gap = float(np.max(np.linalg.norm(c_fine - c_rigid, axis=1)))
+    rows = []
+    for h in steps:
+        res = run_drive_scene(path, overrides={**over, "integrator.step": h})
+        c = np.asarray(res.probes["point_c"])
+        row = {
+            "h": h,
+            "wall_time": res.counters["wall_time"],
+            "error_vs_finest": float(np.max(np.linalg.norm(c - c_fine, axis=1))) / motion,
+            "error_vs_rigid": float(np.max(np.linalg.norm(c - c_rigid, axis=1))) / motion,
+            "finest_vs_rigid": gap / motion,
+            "motion_m": motion,
+        }
+        rows.append(row)
+        print(" ".join(f"{k}={v:.4g}" for k, v in row.items()), flush=True)
+    return rows
+
+
 def main(argv=None) -> int:
     """Command line entry."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", default=",".join(SCENES))
     ap.add_argument("--t-end", type=float, default=None, help="shorten the runs [s]")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument(
+        "--ladder", action="store_true", help="stiff T mechanism: finest run vs rigid model"
+    )
     args = ap.parse_args(argv)
+    if args.ladder:
+        rows = rigid_ladder(0.4 if args.t_end is None else args.t_end)
+        if args.json is not None:
+            args.json.write_text(json.dumps(rows, indent=2))
+        return 0
     rows = run([s for s in args.scenes.split(",") if s], args.t_end)
     if args.json is not None:
         args.json.write_text(json.dumps(rows, indent=2))

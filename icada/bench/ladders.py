@@ -15,6 +15,18 @@ Axes
 ``integrator``
     One line per method over the ``steps`` rungs (fixed-step methods) or the ``rtols`` rungs
     (adaptive ones); statics has the load-stepping method only.
+``contact``
+    Drive scenes only: contact points per element along the belt
+    (``drive.contact.points_per_element``) at the scene's step.
+
+Drive and mechanism scenes (``[drive]`` / ``[mechanism]``, docs/drives.md) have ``steps``,
+``integrator`` (hht, genalpha: contact and nonlinear joints need the implicit index-3 methods),
+``contact`` (belts and chains) and ``elements`` where the topology allows it: a belt's element count
+is a discretisation of the same stadium (the generated belt of ``icada.scenes.drives.drive_mesh``,
+equal to the CAD mesh at the CAD's 20 elements), while a chain's links and the T mechanism's
+members are the structure itself. ``force-model`` does not apply (drives are Neo-Hookean
+continuum only). The 2-s drive scenes take 5–20 min per run, so every drive ladder benchmarks a
+short first stretch (``t_end``), the pretension phase of the belts.
 """
 
 from __future__ import annotations
@@ -23,9 +35,9 @@ from dataclasses import dataclass
 
 from icada.bench.references import BenchError
 
-__all__ = ["AXES", "ADAPTIVE", "ELEMENT_FOR", "LADDERS", "Ladder", "ladder_for"]
+__all__ = ["AXES", "ADAPTIVE", "ELEMENT_FOR", "LADDERS", "Ladder", "drive_ladder", "ladder_for"]
 
-AXES = ("elements", "steps", "force-model", "integrator")
+AXES = ("elements", "steps", "force-model", "integrator", "contact")
 #: Methods whose accuracy is set by rtol/atol rather than the step.
 ADAPTIVE = ("adams", "RK45", "DOP853", "Radau", "BDF", "LSODA")
 #: Force model -> the planar element type it runs on.
@@ -63,6 +75,15 @@ class Ladder:
     refine_elements : bool
         Whether the finest-run reference doubles the elements (False where probes name elements of
         a fixed topology, e.g. one element per chain link).
+    probe : str or None
+        Probe the errors are measured on (None: the scene's first position/displacement probe).
+    reference : dict or None
+        ``[integrator]`` table of the reference run (None: the scene's method at a quarter of the
+        smallest step), e.g. a tightly converged adaptive method independent of the ladder's.
+    contact_points : tuple of int
+        Contact points per element of the ``contact`` axis (drive scenes), increasing.
+    rationale : str
+        One line on why these rungs (printed in the report).
     """
 
     elements: tuple[int, ...]
@@ -73,6 +94,10 @@ class Ladder:
     target: float = 1e-3
     t_end: float | None = None
     refine_elements: bool = True
+    probe: str | None = None
+    reference: dict | None = None
+    contact_points: tuple[int, ...] = ()
+    rationale: str = ""
 
     def __post_init__(self) -> None:
         if not self.elements or min(self.elements) < 1:
@@ -84,6 +109,10 @@ class Ladder:
             raise BenchError(f"ladder: unknown force model {bad[0]!r}")
         if not 0 < self.target < 1:
             raise BenchError(f"ladder: target error must lie in (0, 1), got {self.target}")
+        if self.contact_points and min(self.contact_points) < 1:
+            raise BenchError("ladder: contact points per element must be positive integers")
+        if self.reference is not None and "method" not in self.reference:
+            raise BenchError("ladder: the reference integrator table needs a method")
 
 
 _STATIC_MODELS = ("cable_eb", "simplified_eb", "elastic_line", "continuum_422")
@@ -97,6 +126,7 @@ LADDERS: dict[str, Ladder] = {
         target=1e-6,
         force_models=_STATIC_MODELS,
         integrators=("static",),
+        rationale="small-deflection cantilever: 1–16 elements, every static force model",
     ),
     "cantilever_elastica": Ladder(
         elements=(2, 4, 8, 16),
@@ -104,6 +134,7 @@ LADDERS: dict[str, Ladder] = {
         force_models=("cable_eb", "elastic_line"),
         integrators=("static",),
         target=1e-4,
+        rationale="elastica PL²/EI = 5: 2–16 elements, 5–20 load steps, cable vs elastic line",
     ),
     "rollup": Ladder(
         elements=(4, 8, 16, 32),
@@ -111,6 +142,7 @@ LADDERS: dict[str, Ladder] = {
         force_models=("cable_eb",),
         integrators=("static",),
         target=1e-3,
+        rationale="roll-up to a full circle: 4–32 elements, 10–40 load steps",
     ),
     "pendulum": Ladder(
         elements=(2, 4, 8),
@@ -118,6 +150,7 @@ LADDERS: dict[str, Ladder] = {
         force_models=("cable_eb", "simplified_eb"),
         integrators=("hht", "genalpha", "adams", "Radau"),
         target=1e-3,
+        rationale="pinned cable pendulum: 2–8 elements, steps 5–0.5 ms, four methods",
     ),
     # Berzeri–Shabana pendulum (E = 0.7 MPa, strains ~10 %): first 0.2 s of the 1 s scene.
     "flexible_pendulum": Ladder(
@@ -127,6 +160,7 @@ LADDERS: dict[str, Ladder] = {
         rtols=(1e-4, 1e-6, 1e-8),
         t_end=0.2,
         target=1e-3,
+        rationale="Berzeri–Shabana pendulum, first 0.2 s: 4–16 elements, explicit vs implicit",
     ),
     # One element per link: the element count is the topology, only steps/models/methods vary.
     **{
@@ -138,8 +172,65 @@ LADDERS: dict[str, Ladder] = {
             t_end=0.1,
             target=1e-3,
             refine_elements=False,
+            rationale="one element per link: steps, force models and methods over 0.1 s",
         )
         for name in ("eight_link_chain", "eight_link_chain_stiff")
+    },
+    # README sample: CAD chain (fixed mesh, no elements axis). The reference is an independent
+    # method, Adams (LSODA) at rtol 1e-10: DOP853 at 1e-10 agrees to 4e-13 m, while HHT at
+    # h/4 = 62.5 µs (the former derived reference) is itself 4e-5 off, which hid every level
+    # below 1e-4. HHT then converges at second order (1.6e-4 -> 4.1e-5 m from 125 to 62.5 µs).
+    "chain_swing": Ladder(
+        elements=(1,),  # unused: the CAD conversion fixes the mesh
+        steps=(2e-3, 1e-3, 5e-4, 2.5e-4),
+        integrators=("hht", "genalpha", "adams"),
+        rtols=(1e-4, 1e-6, 1e-8),
+        reference={"method": "adams", "rtol": 1e-10, "atol": 1e-13},
+        refine_elements=False,
+        target=1e-3,
+        rationale="CAD chain, steps over 2–0.25 ms; reference Adams rtol 1e-10 (DOP853 agrees)",
+    ),
+    # §2.6.2 T mechanism released from rest: 0.4 s (C falls ~0.2 m), steps dividing the 40 ms
+    # outputs; members are CAD topology (no elements axis).
+    "t_junction": Ladder(
+        elements=(7,),
+        steps=(4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4),
+        integrators=("hht", "genalpha"),
+        t_end=0.4,
+        refine_elements=False,
+        probe="point_c",
+        target=1e-3,
+        rationale="T mechanism, 0.4 s from rest: steps 4–0.25 ms, reference 62.5 µs, point C",
+    ),
+    # Planar C1 belt, pretension phase (0.1 s: tight span 0 -> 34 N); elements and contact points
+    # are cheap enough here to be axes of their own.
+    "belt_drive_planar": Ladder(
+        elements=(12, 16, 20),
+        steps=(1e-3, 5e-4, 2.5e-4),
+        integrators=("hht", "genalpha"),
+        contact_points=(3, 5, 8),
+        t_end=0.1,
+        probe="tight_tension",
+        target=1e-2,
+        rationale="planar belt, 0.1 s of pretension: steps, 12–20 elements, 3–8 contact points",
+    ),
+    # 3-D belts and chain: ~0.5 s of wall time per simulated ms, so 60 ms (tight span 0 -> 12 N,
+    # outputs every 6 ms) and three steps; the reference (125 µs) alone is ~2–3 min. Elements
+    # stay at the CAD's 20 (a 40-element 3-D reference would take ~10 min); the chain's links
+    # are its topology.
+    **{
+        name: Ladder(
+            elements=(20,),
+            steps=(2e-3, 1e-3, 5e-4),
+            integrators=("hht", "genalpha"),
+            contact_points=(3, 5),
+            t_end=0.06,
+            refine_elements=False,
+            probe="tight_tension",
+            target=1e-2,
+            rationale="3-D drive, 60 ms of pretension: steps 2–0.5 ms, reference 125 µs",
+        )
+        for name in ("belt_drive_c1", "belt_drive_c0c1", "chain_drive")
     },
 }
 
@@ -152,10 +243,44 @@ def _derived(scene) -> Ladder:
         return Ladder(elements, (max(1, k // 2), k, 2 * k), (scene.force["model"],), ("static",))
     h = float(scene.integrator.option("step", scene.output.t_end / 100))
     return Ladder(
-        elements, (2 * h, h, h / 2, h / 4), (scene.force["model"],), ("hht", "genalpha", "adams")
+        elements,
+        (2 * h, h, h / 2, h / 4),
+        (scene.force["model"],),
+        ("hht", "genalpha", "adams"),
+        rationale="derived from the scene: elements ×½…×4, steps ×2…÷4",
     )
 
 
 def ladder_for(scene) -> Ladder:
     """The registered ladder of ``scene`` (by name) or one derived from its own settings."""
     return LADDERS.get(scene.name) or _derived(scene)
+
+
+def drive_ladder(name: str, scene) -> Ladder:
+    """The registered ladder of a drive / mechanism scene, or one derived from it.
+
+    Parameters
+    ----------
+    name : str
+        ``[scene] name`` of the file.
+    scene : icada.scenes.drives.DriveScene
+
+    Returns
+    -------
+    Ladder
+        Derived: steps ×2, ×1, ×½ of the scene's, hht and genalpha, the first 50 ms at most (a full
+        drive run takes minutes), the scene's own mesh.
+    """
+    if name in LADDERS:
+        return LADDERS[name]
+    h = float(scene.options.get("h", 1e-3))
+    n = scene.spec.n_elements if scene.spec is not None else 1
+    return Ladder(
+        elements=(int(n),),
+        steps=(2 * h, h, h / 2),
+        integrators=("hht", "genalpha"),
+        t_end=min(float(scene.times[-1]), 0.05),
+        refine_elements=False,
+        target=1e-2,
+        rationale="derived from the drive scene: steps ×2…÷2, first 50 ms",
+    )

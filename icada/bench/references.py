@@ -1,9 +1,9 @@
 """Reference solutions the benchmark errors are measured against.
 
 A :class:`Reference` names the probe it applies to and gives either closed-form values
-(``kind="analytic"``: small-deflection cantilever, roll-up circle, the extensible elastica solved here
-to 1e-11 by shooting) or nothing (``kind="finest"``), in which case :mod:`icada.bench.runner` runs a
-refinement beyond the finest ladder rung and uses that run.
+(``kind="analytic"``: small-deflection cantilever, roll-up circle, the extensible elastica solved
+here to 1e-11 by shooting) or nothing (``kind="finest"``), in which case
+:mod:`icada.bench.runner` runs a refinement beyond the finest ladder rung and uses that run.
 
 The elastica is solved for the constitutive law of ``cable_eb`` (thesis Eq. 4.8–4.10): Green axial
 strain ``ε = (λ² − 1)/2`` and curvature per *deformed* length ``κ = θ'/λ`` (``'`` = d/dX along the
@@ -28,7 +28,7 @@ import numpy as np
 
 from icada.errors import IcadaError
 
-__all__ = ["BenchError", "Reference", "elastica", "scene_reference"]
+__all__ = ["BenchError", "Reference", "drive_reference", "elastica", "scene_reference"]
 
 
 class BenchError(IcadaError):
@@ -94,8 +94,8 @@ def _rhs(EA: float, EI: float, P: np.ndarray, law: str):
 
 
 def elastica(L: float, EA: float, EI: float, P, law: str = "cable_eb") -> np.ndarray:
-    """Tip displacement ``(u_x, u_y)`` (m) of a cantilever along +x clamped at X = 0 under a dead tip
-    force ``P = (P_x, P_y)`` (N), extensible elastica, shooting on the root moment.
+    """Tip displacement ``(u_x, u_y)`` (m) of a cantilever along +x clamped at X = 0 under a dead
+    tip force ``P = (P_x, P_y)`` (N), extensible elastica, shooting on the root moment.
 
     Parameters
     ----------
@@ -122,7 +122,8 @@ def elastica(L: float, EA: float, EI: float, P, law: str = "cable_eb") -> np.nda
         sol = solve_ivp(f, (0.0, L), [0.0, m0, 0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14)
         return sol.y[:, -1]
 
-    # The root moment of the linear solution is −(P × L e_x)_z; the elastica's lies between 0 and it.
+    # The root moment of the linear solution is −(P × L e_x)_z; the elastica's lies between 0 and
+    # it.
     m_lin = L * P[1] - 0.0 * P[0]
     lo, hi = sorted((1e-9 * m_lin, 1.05 * m_lin))
     m0 = brentq(lambda m: shoot(m)[1], lo, hi, xtol=1e-14 * abs(m_lin), rtol=1e-14)
@@ -200,8 +201,8 @@ ANALYTIC = {
 
 
 def scene_reference(scene, probe: str | None = None) -> Reference:
-    """The reference of ``scene``: analytic where one is registered for its name, else the finest run
-    of the scene's first position/displacement probe (or ``probe``)."""
+    """The reference of ``scene``: analytic where one is registered for its name, else the finest
+    run of the scene's first position/displacement probe (or ``probe``)."""
     if scene.name in ANALYTIC and probe is None:
         return ANALYTIC[scene.name](scene)
     names = [p.name for p in scene.probes if p.quantity in ("position", "displacement")]
@@ -214,3 +215,38 @@ def scene_reference(scene, probe: str | None = None) -> Reference:
     elif probe not in {p.name for p in scene.probes}:
         raise BenchError(f"{scene.path}: no probe named {probe!r} (probes: {', '.join(names)})")
     return Reference(probe, "finest", None, "finest run beyond the ladder", final_only=scene.static)
+
+
+#: Probes of drive / mechanism scenes an error can be measured on (scalars or points), and the
+#: default per kind: the T mechanism's point C, a drive's tight-span tension (the pretension of
+#: the benchmark's first stretch; the pulley speeds only ramp up after 0.3 s).
+DRIVE_PROBES = {
+    "mechanism": ("point_c", "point_b"),
+    "drive": (
+        "tight_tension",
+        "slack_tension",
+        "driving_omega",
+        "driven_omega",
+        "driven_torque",
+        "driving_torque",
+        "max_slip",
+    ),
+}
+_DRIVE_DEFAULT = {"mechanism": "point_c", "drive": "tight_tension"}
+
+
+def drive_reference(scene, probe: str | None = None) -> Reference:
+    """The reference of a drive / mechanism scene (:class:`icada.scenes.drives.DriveScene`): the
+    finest run of ``probe`` (default point C of the mechanism, the tight-span tension of a drive).
+
+    No closed form exists for these scenes; the stiff T mechanism agrees with a rigid-body model
+    (``benchmarks/bench_drives.py --ladder`` compares the two, which the package cannot import).
+    """
+    allowed = DRIVE_PROBES[scene.kind]
+    probe = probe or _DRIVE_DEFAULT[scene.kind]
+    if probe not in allowed:
+        raise BenchError(
+            f"{scene.path}: no probe named {probe!r} to measure errors on "
+            f"(probes: {', '.join(allowed)})"
+        )
+    return Reference(probe, "finest", None, "finest run beyond the ladder")

@@ -41,6 +41,18 @@ def _fmt_err(s: Sample) -> str:
     return "—" if math.isnan(s.error) else f"{s.error:.2e}"
 
 
+def _ladder_lines(info: dict | None) -> list[str]:
+    """One line on the ladder: why these rungs, which axes, the benchmark horizon."""
+    if not info:
+        return []
+    text = f"Ladder ({', '.join(info['axes'])})"
+    if info.get("t_end") is not None:
+        text += f", first {info['t_end']:g} s"
+    if info.get("rationale"):
+        text += f": {info['rationale']}"
+    return [text + ". Settings giving the same scene as an earlier row reuse its run.", ""]
+
+
 def to_markdown(result: dict, plot_name: str | None = None) -> str:
     """The report of one scene as Markdown (table of every sample, fastest per error level)."""
     ref = result["reference"]
@@ -52,6 +64,7 @@ def to_markdown(result: dict, plot_name: str | None = None) -> str:
         f"Reference ({ref['kind']}): {ref['description']}; error = max ‖probe {ref['probe']} − "
         f"reference‖ / {ref['scale']:.4g}.",
         "",
+        *_ladder_lines(result.get("ladder")),
         "| line | setting | DOF | error | time [s] | steps | nfev | outcome |",
         "|---|---|---:|---:|---:|---:|---:|---|",
     ]
