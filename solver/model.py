@@ -117,8 +117,46 @@ class _Projector:
             data = np.bincount(self.pos, weights=x if self.unit else x * self.wt,
                                minlength=self.nnz)
         # own index arrays: callers may sort / prune the returned matrix in place
-        return sp.csr_matrix((data, self.indices.copy(), self.indptr.copy()),
-                             shape=(self.n, self.n))
+        return _csr(data, self.indices.copy(), self.indptr.copy(), self.n)
+
+
+def _csr_checked(data, indices, indptr, n):
+    return sp.csr_matrix((data, indices, indptr), shape=(n, n))
+
+
+def _csr_fast(data, indices, indptr, n):
+    # The (data, indices, indptr) constructor re-validates the index arrays on every call
+    # (≈15 µs, a fifth of a 2-element cable tangent); the pattern here is fixed and was valid
+    # when first built. A copy of a constructor-made matrix's state with new arrays is ≈1 µs.
+    K = object.__new__(sp.csr_matrix)
+    K.__dict__.update(_CSR_STATE)
+    K.data, K.indices, K.indptr, K._shape = data, indices, indptr, (n, n)
+    return K
+
+
+def _pick_csr():
+    """The fast constructor if it reproduces scipy's own on this scipy version, else scipy's."""
+    global _CSR_STATE
+    try:
+        ref = sp.csr_matrix((np.array([1.0, 2.0, 3.0]), np.array([0, 1, 1], dtype=np.int32),
+                             np.array([0, 1, 3], dtype=np.int32)), shape=(2, 2))
+        # the state besides the arrays (e.g. maxprint); cached format flags are left to be
+        # recomputed for each matrix
+        own = ("data", "indices", "indptr", "_shape")
+        _CSR_STATE = {k: v for k, v in ref.__dict__.items()
+                      if k not in own and not k.startswith("_has")}
+        K = _csr_fast(ref.data.copy(), ref.indices.copy(), ref.indptr.copy(), 2)
+        x = np.array([1.0, -1.0])
+        ok = (np.array_equal(K.toarray(), ref.toarray()) and np.array_equal(K @ x, ref @ x)
+              and np.array_equal((K + K.T).toarray(), (ref + ref.T).toarray())
+              and K.shape == (2, 2) and K.nnz == 3 and type(K.tocsr()) is type(ref))
+    except Exception:  # noqa: BLE001 (any difference in scipy's internals: use the constructor)
+        ok = False
+    return _csr_fast if ok else _csr_checked
+
+
+_CSR_STATE: dict = {}
+_csr = _pick_csr()
 
 
 def _scale(fn: Callable[[float], float] | None, t: float) -> float:
@@ -258,6 +296,7 @@ class AncfModel(MechanicalSystem):
         n_el, nc = dof.shape
         self._dof_flat = dof.ravel()
         self._gather = _Gather(self.B[self._dof_flat])  # q -> element coordinates
+        self._Bq = _Gather(self.B)  # q -> mesh coordinates (subclass hooks, coordinates())
         self._project = _Projector(self._gather, n_el, nc)
         self._b_el = self.b[self._dof_flat]
         self._Qg_red = self.Bt @ self.Q_gravity
@@ -350,9 +389,9 @@ class AncfModel(MechanicalSystem):
 
     def coordinates(self, t: float, q: np.ndarray, v: np.ndarray | None = None):
         """Mesh coordinates ``e = B q + b(t)`` and velocities ``ė = B v + ḃ(t)``."""
-        b, bd, _ = self.prescribed_state(t)
-        e = self.B @ q + b
-        return e, (None if v is None else self.B @ v + bd)
+        b, bd, _ = self._prescribed_fast(t)
+        e = self._Bq(q) + b
+        return e, (None if v is None else self._Bq(v) + bd)
 
     def external_forces(self, t: float) -> np.ndarray:
         """Gravity + loads at time (load factor) ``t``, ``(n_coordinates,)`` (N)."""
@@ -398,11 +437,11 @@ class AncfModel(MechanicalSystem):
     def _forces(self, t, q, v):
         b, bd, bdd = self._prescribed_fast(t)
         if not self._fast_mesh_forces:  # subclass hook: full mesh vectors
-            e, ed = self.B @ q + b, self.B @ v + bd
+            e, ed = self._Bq(q) + b, self._Bq(v) + bd
             Q = self.mesh_forces(t, e, ed)
             if self.prescribed:
                 Q = Q - self.M_full @ bdd
-            return self.Bt @ Q
+            return self._Bq.transpose(Q)
         ee, ed = self._element_state(t, q, v, b, bd)
         Qe = self.elastic.forces(ee)
         if ed is not None:

@@ -295,7 +295,19 @@ class CableEB(ElasticForce):
 
     def energy(self, e: np.ndarray) -> np.ndarray:
         """Strain energy per element ``(n_el,)`` (J)."""
-        return ein("eq,eq->e", self.w, self._grad_hess(e, False)[0])
+        # The density alone (as in _density, without its derivatives): energy probes evaluate
+        # this at every output, and the gradient path cost ≈5× more (105 → 20 µs, 2 elements).
+        y = self._pc.points(self._nodal(e))
+        a, b = y[:, :, 0], y[:, :, 1]
+        m = (a * a).sum(-1)
+        eps = 0.5 * (m * self._ic2 - 1.0)
+        if self.d == 2:
+            kap = (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]) / (m * np.sqrt(m))
+        else:
+            p, s2 = (a * b).sum(-1), (b * b).sum(-1)
+            kap = np.sqrt(np.maximum(m * s2 - p * p, 0.0) / m**3)
+        W = 0.5 * self.c0 * (self.EA * eps * eps + self.EI * (kap - self.kappa0) ** 2)
+        return (self.w * W).sum(-1)
 
     def forces(self, e: np.ndarray) -> np.ndarray:
         """``Q = −∂U/∂e``, ``(n_el, n_coords)`` (N)."""

@@ -1,0 +1,165 @@
+"""Per-step cost of the implicit solver on the icada side of the peer comparison (issue 7).
+
+The scenes and settings of benchmarks/peers/run_peers.py, icada only, through the scene builder
+(as the peers run them), with the work counters and the per-step time:
+
+* flexible pendulum (samples/sweeps/pendulum.toml, HHT, 0.05 s): n = 2, 4 at h = 5 ms,
+  n = 4 at h = 1 ms, n = 8 at h = 1 ms;
+* static cantilever elastica (samples/verification/cantilever_elastica.toml): n = 4, 8, 16;
+* stiff eight-link chain (samples/verification/eight_link_chain_stiff.toml, generalized-α,
+  1 s): h = 2 ms, 1 ms; beam2d (continuum) and cable2d (cable-eb).
+
+Each row: median wall and CPU time of ``--repeats`` runs after a warm-up (build excluded; on a
+loaded machine the CPU time of this process is the steadier figure), CPU µs per step,
+force / tangent evaluations and factorisations per step, and the last value of the scene's first
+probe (so that two runs, e.g. before and after a change or full against modified Newton, can be
+compared at equal results). ``--newton modified`` runs the dynamic rows with modified Newton.
+
+Usage::
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_step_overhead.py [--repeats 5] [--quick]
+        [--newton full|modified] [--json PATH] [--profile ROW]
+
+``--profile ROW`` (e.g. ``pendulum-n2-h0.005``) prints the pyinstrument tree of that row
+(pyinstrument is a benchmark-only tool, not a dependency).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _cases(quick: bool) -> list[tuple[str, str, dict]]:
+    pend = "sweeps/pendulum.toml"
+    elas = "verification/cantilever_elastica.toml"
+    chain = "verification/eight_link_chain_stiff.toml"
+    rows = []
+    for n, h in ((2, 5e-3), (4, 5e-3), (4, 1e-3), (8, 1e-3)):
+        rows.append(
+            (f"pendulum-n{n}-h{h:g}", pend, {"geometry.n_elements": n, "integrator.step": h})
+        )
+    for n in (4, 8, 16):
+        rows.append((f"elastica-n{n}", elas, {"geometry.n_elements": n}))
+    cable = {"element.type": "cable2d", "force.model": "cable_eb"}
+    for h in (2e-3, 1e-3):
+        over = {"output.t_end": 1.0, "integrator.step": h}
+        rows.append((f"chain-beam2d-h{h:g}", chain, over))
+        rows.append((f"chain-cable2d-h{h:g}", chain, over | cable))
+    if quick:
+        rows = [r for r in rows if not r[0].startswith("chain") or r[0].endswith("h0.002")]
+    return rows
+
+
+def _build(scene: str, over: dict, newton: str):
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build
+
+    b = build(load_scene(ROOT / "samples" / scene, over))
+    if newton != "full" and b.method in ("hht", "genalpha"):
+        b.options["newton"] = newton
+    return b
+
+
+def run_row(scene: str, over: dict, repeats: int, newton: str) -> dict:
+    """Median wall time and counters of one scene."""
+    from icada.scenes.builder import run
+
+    walls, cpus, res = [], [], None
+    for i in range(repeats + 1):
+        b = _build(scene, over, newton)
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = run(b, report=None)
+        if i:  # the first run warms caches (imports, einsum paths)
+            walls.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
+    c = res.counters
+    steps = max(int(c.get("steps", 0)), 1)
+    probe = next(iter(res.probes.values()))
+    return {
+        "success": bool(res.success),
+        "wall": float(np.median(walls)),
+        "cpu": float(np.median(cpus)),
+        "us_per_step": float(np.median(cpus)) / steps * 1e6,
+        "steps": steps,
+        "nfev": int(c.get("nfev", 0)),
+        "njev": int(c.get("njev", 0)),
+        "nlu": int(c.get("nlu", 0)),
+        "last": np.asarray(probe[-1], dtype=float).ravel().tolist(),
+    }
+
+
+def profile_row(scene: str, over: dict, newton: str, repeats: int = 20) -> str:
+    from pyinstrument import Profiler
+
+    from icada.scenes.builder import run
+
+    builds = [_build(scene, over, newton) for _ in range(repeats + 1)]
+    run(builds[0], report=None)
+    p = Profiler(interval=0.0002)
+    p.start()
+    for b in builds[1:]:
+        run(b, report=None)
+    p.stop()
+    return p.output_text(unicode=False, show_all=False)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--newton", choices=("full", "modified"), default="full")
+    ap.add_argument("--json", type=Path)
+    ap.add_argument("--profile", metavar="ROW")
+    args = ap.parse_args(argv)
+    cases = _cases(args.quick)
+    if args.profile:
+        match = [c for c in cases if c[0] == args.profile]
+        if not match:
+            ap.error(f"--profile: no row {args.profile!r}; rows: {', '.join(c[0] for c in cases)}")
+        print(profile_row(match[0][1], match[0][2], args.newton))
+        return 0
+    load0 = os.getloadavg()[0]
+    print(
+        f"{'row':24s} {'wall s':>9s} {'cpu s':>9s} {'µs/step':>9s} {'steps':>6s} {'fev/st':>7s} "
+        f"{'lu/st':>6s}  last probe value"
+    )
+    out = []
+    for name, scene, over in cases:
+        r = run_row(scene, over, args.repeats, args.newton)
+        r["row"] = name
+        out.append(r)
+        last = " ".join(f"{x:.10g}" for x in r["last"][:2])
+        print(
+            f"{name:24s} {r['wall']:9.4f} {r['cpu']:9.4f} {r['us_per_step']:9.1f} {r['steps']:6d} "
+            f"{r['nfev'] / r['steps']:7.2f} {r['nlu'] / r['steps']:6.2f}  {last}"
+            + ("" if r["success"] else "  FAILED"),
+            flush=True,
+        )
+    load = (load0, os.getloadavg()[0])
+    print(f"1-min load average {load[0]:.2f} → {load[1]:.2f}, {os.cpu_count()} CPUs")
+    if args.json:
+        args.json.write_text(
+            json.dumps(
+                {
+                    "newton": args.newton,
+                    "repeats": args.repeats,
+                    "load_avg_1min": load,
+                    "rows": out,
+                },
+                indent=1,
+            )
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
