@@ -21,7 +21,7 @@ from solver.constraints import Joint, LinearConstraints, build_constraints
 from solver.elements import ELEMENTS, Element, LineElement, Plate, Section
 from solver.errors import SolverError
 
-__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "Mesh"]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "Mesh", "write_group"]
 
 FORMAT_NAME = "icada-ancf-mesh"
 FORMAT_VERSION = 1
@@ -287,6 +287,11 @@ class Mesh:
         """Write the mesh to HDF5 atomically (``path.tmp-<pid>`` then ``os.replace``)."""
         _save(self, Path(path))
 
+    def write_group(self, group) -> None:
+        """Write the mesh into an HDF5 group (e.g. a results file's ``/mesh``); see
+        :func:`write_group`."""
+        write_group(self, group)
+
     @classmethod
     def load(cls, path: str | os.PathLike) -> Mesh:
         """Read a mesh written by :meth:`save`."""
@@ -391,6 +396,40 @@ def _element_from_attrs(attrs, path: Path) -> Element:
     return cls(sec)
 
 
+def write_group(mesh: Mesh, group) -> None:
+    """Write ``mesh`` into an HDF5 group in the docs/mesh-format.md layout.
+
+    The one writer of that layout: :meth:`Mesh.save` fills a file's root with it, and a results
+    file's ``/mesh`` group gets it through ``ResultWriter(path, mesh_writer=mesh.write_group)``.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    group : h5py.Group
+        An empty group (or a new file's root): receives the ``format``, ``format_version`` and
+        ``joints`` attributes, the ``/element`` attributes, the ``nodes`` ``(n_nodes, n_kinds,
+        dim)``, ``connectivity`` ``(n_el, n_nodes_per_el)`` and ``sizes`` ``(n_el,)`` or
+        ``(n_el, 2)`` datasets (m) and the derived ``/constraints`` group (CSR ``B``, ``b``,
+        ``masters``, ``slave_joint``).
+    """
+    group.attrs["format"] = FORMAT_NAME
+    group.attrs["format_version"] = FORMAT_VERSION
+    g = group.create_group("element")
+    for k, v in _element_attrs(mesh.element).items():
+        g.attrs[k] = v
+    g.attrs["node_kinds"] = json.dumps(list(mesh.element.node_kinds))
+    group["nodes"] = mesh.nodes
+    group["connectivity"] = mesh.connectivity
+    group["sizes"] = mesh.sizes
+    group.attrs["joints"] = mesh.constraints.joints_json()
+    c = group.create_group("constraints")
+    bm = mesh.constraints.B.tocsr()
+    c["B_data"], c["B_indices"], c["B_indptr"] = bm.data, bm.indices, bm.indptr
+    c.attrs["B_shape"] = bm.shape
+    c["b"], c["masters"] = mesh.constraints.b, mesh.constraints.masters
+    c["slave_joint"] = mesh.constraints.slave_joint
+
+
 def _save(mesh: Mesh, path: Path) -> None:
     import h5py
 
@@ -399,22 +438,7 @@ def _save(mesh: Mesh, path: Path) -> None:
         raise SolverError(f"{path}: cannot write the mesh, directory {path.parent} does not exist")
     try:
         with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = FORMAT_NAME
-            f.attrs["format_version"] = FORMAT_VERSION
-            g = f.create_group("element")
-            for k, v in _element_attrs(mesh.element).items():
-                g.attrs[k] = v
-            g.attrs["node_kinds"] = json.dumps(list(mesh.element.node_kinds))
-            f["nodes"] = mesh.nodes
-            f["connectivity"] = mesh.connectivity
-            f["sizes"] = mesh.sizes
-            f.attrs["joints"] = mesh.constraints.joints_json()
-            c = f.create_group("constraints")
-            bm = mesh.constraints.B.tocsr()
-            c["B_data"], c["B_indices"], c["B_indptr"] = bm.data, bm.indices, bm.indptr
-            c.attrs["B_shape"] = bm.shape
-            c["b"], c["masters"] = mesh.constraints.b, mesh.constraints.masters
-            c["slave_joint"] = mesh.constraints.slave_joint
+            write_group(mesh, f)
             f.flush()
         os.replace(tmp, path)
     finally:

@@ -14,7 +14,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -42,19 +41,8 @@ def add_parser(subparsers) -> None:
 
 
 def _mesh_writer(mesh):
-    """Fill ``/mesh`` with the mesh file layout (docs/mesh-format.md), via a temporary mesh file."""
-    import h5py
-
-    def write(group) -> None:
-        with tempfile.TemporaryDirectory() as tmp:
-            path = Path(tmp) / "mesh.h5"
-            mesh.save(path)
-            with h5py.File(path, "r") as src:
-                for key in src:
-                    src.copy(key, group)
-                group.attrs.update(dict(src.attrs))
-
-    return write
+    """Fill ``/mesh`` with the mesh file layout (docs/mesh-format.md): the solver's one writer."""
+    return mesh.write_group
 
 
 def _writer(path: Path, build):

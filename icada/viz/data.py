@@ -158,27 +158,12 @@ def mesh_from_group(group, where: str):
 
 
 def write_mesh_group(mesh, group) -> None:
-    """Write ``mesh`` into an HDF5 group in the docs/mesh-format.md layout (nodes, connectivity,
-    sizes, element attributes, joint records), e.g. as the ``mesh_writer`` of
-    :class:`solver.results.ResultWriter`; :func:`mesh_from_group` reads it back."""
-    from solver.elements import LineElement, Plate
+    """Write ``mesh`` into an HDF5 group in the docs/mesh-format.md layout, e.g. as the
+    ``mesh_writer`` of :class:`solver.results.ResultWriter`; :func:`mesh_from_group` reads it back.
+    The writer is :func:`solver.mesh.write_group` (also used by ``Mesh.save``)."""
+    from solver.mesh import write_group
 
-    group.attrs["format"] = _MESH_FORMAT
-    group.attrs["format_version"] = 1
-    el = mesh.element
-    g = group.create_group("element")
-    g.attrs.update({"name": el.name, "dim": el.dim,
-                    "node_kinds": json.dumps(list(el.node_kinds))})
-    if isinstance(el, LineElement):
-        s = el.section
-        g.attrs.update({"area": s.area, "iy": s.iy, "iz": s.iz,
-                        "width": np.nan if s.width is None else s.width,
-                        "height": np.nan if s.height is None else s.height})
-    if isinstance(el, Plate):
-        g.attrs["thickness"] = el.thickness
-    for key in ("nodes", "connectivity", "sizes"):
-        group[key] = getattr(mesh, key)
-    group.attrs["joints"] = mesh.constraints.joints_json()
+    write_group(mesh, group)
 
 
 # --------------------------------------------------------------------------------------- readers

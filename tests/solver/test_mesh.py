@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 
 import h5py
@@ -111,6 +112,48 @@ def test_hdf5_round_trip_is_exact(tmp_path):
     back = Mesh.load(tmp_path / "plate.h5")
     assert back.element == plate.element and np.array_equal(back.nodes, plate.nodes)
     assert sorted(os.listdir(tmp_path)) == sorted([f"{e.name}.h5" for e in elements] + ["plate.h5"])
+
+
+def _tree(group) -> dict:
+    """Every attribute and dataset below an HDF5 group, by path."""
+    out = {f"@{k}": group.attrs[k] for k in group.attrs}
+    for key, item in group.items():
+        if isinstance(item, h5py.Group):
+            out.update({f"{key}/{k}": v for k, v in _tree(item).items()})
+        else:
+            out[key] = item[()]
+    return out
+
+
+def test_mesh_group_of_a_results_file_is_the_mesh_file_layout(tmp_path):
+    # One writer (solver.mesh.write_group) for the mesh file and a results file's /mesh: the
+    # group holds exactly the docs/mesh-format.md keys, and its content equals the mesh file's.
+    from solver.results import ResultWriter
+
+    m = Mesh.polyline(Beam2D(SEC), RNG.normal(size=(3, 2)), 2, corner="pin")
+    m = m.with_joints([Joint("prescribed", (0,), kinds=("r",), name="base")])
+    m.save(tmp_path / "m.h5")
+    with ResultWriter(tmp_path / "r.h5", mesh_writer=m.write_group) as w:
+        w.open(m.n_dof)
+        w.append(0.0, m.q0, np.zeros(m.n_dof))
+    with h5py.File(tmp_path / "m.h5") as f, h5py.File(tmp_path / "r.h5") as r:
+        a, b = _tree(f), _tree(r["mesh"])
+    documented = {
+        "@format", "@format_version", "@joints", "nodes", "connectivity", "sizes",
+        "element/@name", "element/@dim", "element/@node_kinds", "element/@area", "element/@iy",
+        "element/@iz", "element/@width", "element/@height", "constraints/B_data",
+        "constraints/B_indices", "constraints/B_indptr", "constraints/@B_shape", "constraints/b",
+        "constraints/masters", "constraints/slave_joint",
+    }
+    assert set(a) == set(b) == documented
+    for key in documented:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert b["@format"] == "icada-ancf-mesh" and b["element/@width"] == SEC.width
+    # the group rebuilds the mesh: element, nodes, joints, and B from the joint records
+    back = Mesh(m.element, b["nodes"], b["connectivity"], b["sizes"],
+                tuple(Joint.from_dict(d) for d in json.loads(b["@joints"])))
+    assert (back.constraints.B != m.constraints.B).nnz == 0
+    assert b["constraints/@B_shape"].tolist() == [m.n_coordinates, m.n_dof]
 
 
 def test_hdf5_write_is_atomic(tmp_path, monkeypatch):
