@@ -25,6 +25,7 @@ def test_per_simulated_second_counts_every_model(sim_rows):
         # full Newton: at least one iteration per step and one tangent per iteration
         assert r["newton"] >= r["steps"] and r["tangents"] == r["newton"]
         assert r["newton_per_step"] == pytest.approx(r["newton"] / r["steps"])
+        assert 0 < r["kernel_share"] <= 1
     assert sim_rows[0]["relative"] == 1.0
     assert [r["thesis"] for r in sim_rows] == [1, 37, 128, 57, 47]
 
@@ -60,10 +61,10 @@ def test_reduced_rules_keep_the_chain_spectrum(sim_rows):
 @pytest.mark.parametrize("name", ["CM full", "CM 522", "CM 422"])
 def test_continuum_tangent_matches_finite_differences_on_the_swung_chain(name):
     # 8 links pinned at the start, swung for 50 ms under gravity (the Table III configuration):
-    # the assembled K must be −∂Q/∂q. Central differences have error O(δ²)·Q''' + round-off,
-    # ≈1e-9 relative here; a tangent missing the geometric term is off by ~1e-4 (the prestress
-    # of gravity), a wrong material term by O(1).
-    assert table3.tangent_fd_error(name, n_elements=8, t_end=0.05) < 1e-6
+    # the assembled K must be −∂Q/∂q. Central differences (δ = 1e-6 relative) agree to ≈1e-10
+    # here; dropping the geometric (stress) term leaves 1.9e-6 — the gravity prestress is small —
+    # and a 0.1 % error in the material term 1e-3, so 1e-8 separates right from wrong.
+    assert table3.tangent_fd_error(name, n_elements=8, t_end=0.05) < 1e-8
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -165,6 +166,7 @@ def test_size_sweep_and_markdown():
             "newton_per_step": 2.0 + i,
             "tangents": 100 + i,
             "halvings": i,
+            "kernel_share": 0.25,
             "steps": 50,
             "omega_max": 1.5e5,
             "floor": 3e-8,

@@ -5,11 +5,12 @@ Three measurements of the same five force models on straight links along x:
 * :func:`per_evaluation`: CPU µs of one elastic force call and of one force + tangent call (what a
   Newton iteration evaluates) on a chain of ``n`` elements, default the thesis's vehicle: two track
   chains of 64 spatial links, 128 elements in 3-D;
-* :func:`size_sweep`: the same for 10 … 1000 elements, fitted to ``t(n) = a + b·n`` so the fixed
-  per-call cost ``a`` (Python and numpy dispatch) separates from the per-element cost ``b``;
+* :func:`size_sweep`: the same for 10 … 1000 elements; :func:`sweep_fit` separates the fixed
+  per-call cost ``a`` (Python and numpy dispatch) from the asymptotic per-element cost ``b``;
 * :func:`per_simulated_second`: the pinned planar chain under gravity with HHT, wall and CPU
   seconds per simulated second with the integrator's work counters (Newton iterations per step,
-  tangent evaluations, step halvings) and the highest natural frequency of the chain.
+  tangent evaluations, step halvings), the round-off floor of the force residual
+  (:func:`roundoff_floor`) and the highest natural frequency of the chain.
 
 :func:`to_markdown` renders the docs/benchmarks.md section with the explanation
 (:data:`EXPLANATION` plus the run's numbers); ``python -m icada.bench.table3 [--json out.json]``
@@ -18,8 +19,10 @@ measures everything and prints it.
 All timings run with OpenBLAS pinned to one thread (:func:`single_blas_thread`). On this 2-core
 machine shared by other jobs, a multi-threaded 196…640-unknown LU or batched matmul waits for a
 descheduled peer thread: the same 20-step run took 0.12 s or 4.2 s (elastic line, 5 repeats, load
-1.7), which is where the earlier "CM 522 / CM 422 are 2.5× / 7× slower per simulated second" came
-from. The counters were identical for the three rules (see :data:`EXPLANATION`).
+1.7). That, not the rules, is the likely source of the earlier "CM 522 / CM 422 are 2.5× / 7×
+slower per simulated second" at 32 links, where the counters of the three rules are identical.
+At 64 links they differ because Newton's default test sits below the force round-off floor
+(see :func:`roundoff_floor` and the explanation :func:`to_markdown` emits).
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ __all__ = [
     "chain_case",
     "measure",
     "cpu_per_call",
+    "cpu_per_call_interleaved",
     "fit_linear_cost",
     "per_evaluation",
     "per_simulated_second",
@@ -144,6 +148,25 @@ def cpu_per_call(fn: Callable[[], object], repeats: int = 5, min_time: float = 0
     return float(best)
 
 
+def cpu_per_call_interleaved(
+    fns: Sequence[Callable[[], object]], repeats: int = 5, min_time: float = 0.05
+) -> list[float]:
+    """:func:`cpu_per_call` for several functions, round-robin: each round times every function
+    once, the least over ``repeats`` rounds is kept. A load change on the shared machine then
+    hits all functions alike instead of whichever model happened to run at the time."""
+    for fn in fns:
+        fn()
+    best = [np.inf] * len(fns)
+    for _ in range(repeats):
+        for i, fn in enumerate(fns):
+            reps, t0 = 0, time.process_time()
+            while (t := time.process_time() - t0) < min_time:
+                fn()
+                reps += 1
+            best[i] = min(best[i], t / reps)
+    return [float(b) for b in best]
+
+
 # ------------------------------------------------------------------------- per evaluation
 def chain_case(name: str, n_elements: int, dim: int = 3, seed: int = 0):
     """Elastic force object of a Table III model on ``n_elements`` straight links of 1/n m each.
@@ -203,10 +226,12 @@ def per_evaluation(n_elements: int = 128, dim: int = 3, repeats: int = 5) -> lis
     """
     rows = []
     with single_blas_thread():
-        for name in MODELS:
-            f, e = chain_case(name, n_elements, dim)
-            tf = cpu_per_call(lambda f=f, e=e: f.forces(e), repeats)
-            tn = cpu_per_call(lambda f=f, e=e: (f.forces(e), f.tangent(e)), repeats)
+        cases = [chain_case(name, n_elements, dim) for name in MODELS]
+        fns = [lambda f=f, e=e: f.forces(e) for f, e in cases]
+        fns += [lambda f=f, e=e: (f.forces(e), f.tangent(e)) for f, e in cases]
+        times = cpu_per_call_interleaved(fns, repeats)
+        for i, name in enumerate(MODELS):
+            tf, tn = times[i], times[len(MODELS) + i]
             rows.append(
                 {
                     "model": name,
@@ -266,15 +291,16 @@ def size_sweep(
     """
     case = chain_case if case is None else case
     models = list(MODELS) if models is None else list(models)
-    rows = []
+    rows = [{"model": name, "force_us": [], "newton_us": []} for name in models]
     with single_blas_thread():
-        for name in models:
-            tf, tn = [], []
-            for n in sizes:
-                f, e = case(name, n, dim)
-                tf.append(1e6 * cpu_per_call(lambda f=f, e=e: f.forces(e), repeats))
-                tn.append(1e6 * cpu_per_call(lambda f=f, e=e: (f.forces(e), f.tangent(e)), repeats))
-            rows.append({"model": name, "force_us": tf, "newton_us": tn})
+        for n in sizes:  # all models of one size together (interleaved): see cpu_per_call_...
+            cases = [case(name, n, dim) for name in models]
+            fns = [lambda f=f, e=e: f.forces(e) for f, e in cases]
+            fns += [lambda f=f, e=e: (f.forces(e), f.tangent(e)) for f, e in cases]
+            times = cpu_per_call_interleaved(fns, repeats)
+            for i, r in enumerate(rows):
+                r["force_us"].append(1e6 * times[i])
+                r["newton_us"].append(1e6 * times[len(models) + i])
     return sweep_fit({"sizes": list(sizes), "dim": dim, "rows": rows})
 
 
@@ -282,17 +308,17 @@ def sweep_fit(sweep: dict) -> dict:
     """Add the fixed cost and the asymptotic per-element cost to :func:`size_sweep` rows.
 
     ``*_fixed_us`` is the intercept of :func:`fit_linear_cost` over the three smallest sizes
-    (where the fixed cost shows), ``*_us_el`` the slope between the two largest sizes (the
-    asymptotic µs per element: at 1000 elements the per-element work is memory-bound and a
-    single fit over all sizes would bend the intercept negative), ``*_rel_el`` that slope
-    relative to the first model. Returns ``sweep`` (modified).
+    (where the fixed cost shows), ``*_us_el`` the slope of the least-squares line through the
+    three largest sizes (the asymptotic µs per element: at 1000 elements the per-element work
+    is memory-bound and one fit over all sizes would bend the intercept negative), ``*_rel_el``
+    that slope relative to the first model. Returns ``sweep`` (modified).
     """
     n = np.asarray(sweep["sizes"], float)
     for r in sweep["rows"]:
         for key in ("force", "newton"):
             t = np.asarray(r[f"{key}_us"], float)
             r[f"{key}_fixed_us"] = fit_linear_cost(n[:3], t[:3])[0]
-            r[f"{key}_us_el"] = float((t[-1] - t[-2]) / (n[-1] - n[-2]))
+            r[f"{key}_us_el"] = float(np.polyfit(n[-3:], t[-3:], 1)[0])
     for key in ("force", "newton"):
         base = sweep["rows"][0][f"{key}_us_el"]
         for r in sweep["rows"]:
@@ -402,23 +428,32 @@ def per_simulated_second(
         ``model, n_dof, success, wall_per_sim_s, cpu_per_sim_s`` (median of ``repeats``, one BLAS
         thread), ``steps, newton, newton_per_step, tangents`` (tangent evaluations), ``nfev,
         halvings`` (rejected step attempts), ``omega_max`` (rad/s, reference configuration),
-        ``floor`` (:func:`roundoff_floor`, compare with ``newton_tol``),
+        ``floor`` (:func:`roundoff_floor`, compare with ``newton_tol``), ``kernel_share``
+        (fraction of the CPU time spent in the elastic force / tangent kernels, estimated from
+        the call counts and the kernels' cost at rest),
         ``relative`` / ``cpu_relative`` (wall / CPU, relative to simplified EB) and ``thesis``.
     """
     from icada.scenes.builder import run
 
     rows = []
     with single_blas_thread():
-        for name in MODELS:
-            b = _build(name, n_elements, t_end, step, connection, newton_tol)
-            res = run(b)  # untimed warm-up: first calls pay imports and einsum planning
-            walls, cpus = [], []
-            for _ in range(repeats):
+        builds = [_build(m, n_elements, t_end, step, connection, newton_tol) for m in MODELS]
+        results = [run(b) for b in builds]  # untimed warm-up: imports, einsum planning
+        walls, cpus = [[] for _ in builds], [[] for _ in builds]
+        for _ in range(repeats):  # round-robin, so a load change hits every model alike
+            for i, b in enumerate(builds):
                 t0, c0 = time.perf_counter(), time.process_time()
-                res = run(b)
-                walls.append(time.perf_counter() - t0)
-                cpus.append(time.process_time() - c0)
+                results[i] = run(b)
+                walls[i].append(time.perf_counter() - t0)
+                cpus[i].append(time.process_time() - c0)
+        for name, b, res, wall, cpu in zip(MODELS, builds, results, walls, cpus, strict=True):
             c = res.counters
+            # CPU share of the elastic kernels: nfev force and njev tangent calls at rest cost
+            el, e = b.model.elastic, b.model.coordinates(0.0, b.q0)[0][b.model.dof_map]
+            tf, tk = cpu_per_call_interleaved(
+                [lambda el=el, e=e: el.forces(e), lambda el=el, e=e: el.tangent(e)], 3, 0.02
+            )
+            cpu_run = float(np.median(cpu))
             rows.append(
                 {
                     "model": name,
@@ -428,14 +463,15 @@ def per_simulated_second(
                     "t_end": float(t_end),
                     "n_dof": int(b.mesh.n_dof),
                     "success": bool(res.success),
-                    "wall_per_sim_s": float(np.median(walls)) / t_end,
-                    "cpu_per_sim_s": float(np.median(cpus)) / t_end,
+                    "wall_per_sim_s": float(np.median(wall)) / t_end,
+                    "cpu_per_sim_s": cpu_run / t_end,
                     "steps": int(c["steps"]),
                     "newton": int(c["n_newton"]),
                     "newton_per_step": c["n_newton"] / max(int(c["steps"]), 1),
                     "tangents": int(c["njev"]),
                     "nfev": int(c["nfev"]),
                     "halvings": int(c["n_rejected"]),
+                    "kernel_share": min(1.0, (c["nfev"] * tf + c["njev"] * tk) / cpu_run),
                     "omega_max": _omega_max(b),
                     "floor": roundoff_floor(b),
                     "newton_tol": 1e-8 if newton_tol is None else float(newton_tol),
@@ -499,6 +535,7 @@ def _explain(
     nps = " / ".join(f"{sim[m]['newton_per_step']:.2f}" for m in cm)
     halv = " / ".join(str(sim[m]["halvings"]) for m in cm)
     floors = ", ".join(f"{m} {sim[m]['floor']:.1e}" for m in MODELS)
+    kern = {r["model"]: r for r in (per_sim_loose or per_sim)}
     tol = per_sim[0]["newton_tol"]
     n = per_sim[0]["n_elements"]
     text = [
@@ -562,7 +599,9 @@ def _explain(
         + ". Per simulated second they "
         "compress further: each Newton iteration also pays the model-independent work "
         "(assembly into the reduced sparse matrix, sparse LU of the chain, residual, "
-        "constraints), which on a planar chain is most of the step for every model."
+        "constraints), and that is most of the step: the elastic kernels take "
+        + ", ".join(f"{kern[m]['kernel_share']:.0%}" for m in MODELS)
+        + " of the CPU time per simulated second (same order)."
     )
     return "\n\n".join([EXPLANATION.rstrip(), *text, para])
 
@@ -660,6 +699,9 @@ def to_markdown(
             f"{name} {sim[name]['floor']:.1e}, {sim[name]['omega_max']:.4g} rad/s"
             for name in MODELS
         )
+        + ". Share of the CPU time spent in the elastic force and tangent kernels"
+        + (f" (newton_tol = {per_sim_loose[0]['newton_tol']:g} run): " if loose else ": ")
+        + ", ".join(f"{m} {(loose or sim)[m]['kernel_share']:.0%}" for m in MODELS)
         + ".",
     ]
     if not all(r["success"] for r in list(per_sim) + list(per_sim_loose or [])):
@@ -670,7 +712,7 @@ def to_markdown(
             "",
             f"Cost against size ({sweep['dim']}-D, CPU µs per force call at each n; a = fixed "
             "cost per call (intercept of t = a + b·n over the 3 smallest n), b = asymptotic cost "
-            "per element (slope between the 2 largest n); F+K = force + tangent call):",
+            "per element (slope over the 3 largest n); F+K = force + tangent call):",
             "",
             "| model | "
             + " | ".join(f"n={n}" for n in sizes)
