@@ -28,6 +28,12 @@ _TINY = 1e-300
 _TINY_T = 1e-100  # smallest curvature (1/m) divided by where the reference is curved
 
 
+# ∂m/∂y = y ∘ (2, 2, 0, 0) and ∂n/∂y = y[(3, 2, 1, 0)] ∘ (1, −1, −1, 1) for y = (a0, a1, b0, b1)
+_DM = np.array([2.0, 2.0, 0.0, 0.0])
+_PERM_N = np.array([3, 2, 1, 0])
+_SIGN_N = np.array([1.0, -1.0, -1.0, 1.0])
+
+
 def _invariant_hessians(d: int) -> np.ndarray:
     """Constant Hessians of the invariants w.r.t. y = (a, b), shape (k, 2, d, 2, d)."""
     I = np.eye(d)
@@ -164,8 +170,11 @@ class CableEB(ElasticForce):
             raise SolverError(f"CableEB: element {bad} has a zero reference gradient r_x")
         self.kappa0 = self._kappa(inv0)
         # per-point constants of the planar closed forms
-        self._ea_2c0 = self.EA / (2 * self.c0)
+        self._ea_m = self.EA / (4 * self.c0**3)  # W_m = EA ε/(2c0) = _ea_m m − _ea_1
+        self._ea_1 = self.EA / (4 * self.c0)
         self._ea_4c03 = self.EA / (4 * self.c0**3)
+        self._H_mn = self.H_inv.reshape(self.H_inv.shape[0], -1)  # (k, (2d)²)
+        self._kept = None  # (e, point quantities) of the last planar force evaluation
         self._ic2 = 1.0 / self.c0**2
         self._ei_c0 = self.EI * self.c0
 
@@ -177,41 +186,49 @@ class CableEB(ElasticForce):
         """Closed-form ∂W/∂y and ∂²W/∂y² of the planar density, y = (a, b) = (r_x, r_xx).
 
         Same quantities as :meth:`_grad_hess` (``W(m, n)`` by the chain rule through
-        ``m = a·a``, ``n = a×b``) written out component-wise: a dozen array operations on
-        ``(n_el, n_qp)`` arrays instead of stacking the invariant gradients (≈3× faster for
-        16 elements).
+        ``m = a·a``, ``n = a×b``) written out on ``(n_el, n_qp)`` arrays instead of stacking the
+        invariant gradients (≈3× faster for 16 elements). With ``y = (a0, a1, b0, b1)`` the
+        invariant gradients are ``∂m/∂y = (2a0, 2a1, 0, 0)`` and ``∂n/∂y = (b1, −b0, −a1, a0)``,
+        so ``g = W_m ∂m + W_n ∂n`` and ``H = Dᵀ W_kl D + W_m ∂²m + W_n ∂²n`` (``D`` the two
+        gradients as rows) are a few whole-array products: for a handful of elements the cost
+        is the number of numpy calls, not the arithmetic.
         """
-        y = self._pc.points(self._nodal(e))
-        a0, a1, b0, b1 = y[..., 0, 0], y[..., 0, 1], y[..., 1, 0], y[..., 1, 1]
-        m = a0 * a0 + a1 * a1
-        mi = 1.0 / m
-        m15 = mi * np.sqrt(mi)  # m^{-3/2}
-        kap = (a0 * b1 - a1 * b0) * m15
-        dev = kap - self.kappa0
-        dkm = -1.5 * kap * mi  # ∂κ/∂m; ∂κ/∂n = m^{-3/2}
-        t = self._ei_c0 * dev
-        Wm = self._ea_2c0 * (0.5 * (m * self._ic2 - 1.0)) + t * dkm
-        Wn = t * m15
-        g = np.empty_like(y)
-        g[..., 0, 0] = 2 * Wm * a0 + Wn * b1
-        g[..., 0, 1] = 2 * Wm * a1 - Wn * b0
-        g[..., 1, 0] = -Wn * a1
-        g[..., 1, 1] = Wn * a0
+        # Full Newton asks for the tangent at the configuration whose forces it has just
+        # evaluated: the point quantities of that force call are kept (with a copy of e) and
+        # reused, which leaves only the Hessian terms to compute (tangent ≈ 33 → 15 µs for
+        # 2 elements).
+        kept = self._kept
+        if kept is not None and kept[0].shape == e.shape and np.array_equal(kept[0], e):
+            g, m, mi, m15, kap, dev, dkm, Wk, D = kept[1]
+        else:
+            y = self._pc.points(self._nodal(e))
+            y4 = y.reshape(y.shape[:2] + (4,))
+            a0, a1, b0, b1 = y4[..., 0], y4[..., 1], y4[..., 2], y4[..., 3]
+            m = a0 * a0 + a1 * a1
+            mi = 1.0 / m
+            m15 = mi * np.sqrt(mi)  # m^{-3/2}
+            kap = (a0 * b1 - a1 * b0) * m15
+            dev = kap - self.kappa0
+            dkm = -1.5 * kap * mi  # ∂κ/∂m; ∂κ/∂n = m^{-3/2}
+            t = self._ei_c0 * dev
+            Wm = self._ea_m * m - self._ea_1 + t * dkm  # EA ε/(2c0) + EI c0 (κ − κ0) ∂κ/∂m
+            Wn = t * m15
+            D = np.empty(m.shape + (2, 4))  # rows ∂m/∂y, ∂n/∂y
+            np.multiply(y4, _DM, out=D[..., 0, :])
+            np.multiply(y4[..., _PERM_N], _SIGN_N, out=D[..., 1, :])
+            Wk = np.stack([Wm, Wn], -1)  # (n_el, n_qp, 2)
+            g = np.matmul(Wk[..., None, :], D).reshape(y.shape)
+            if not hessian:
+                self._kept = (np.array(e, dtype=float), (g, m, mi, m15, kap, dev, dkm, Wk, D))
+                return g, None
         if not hessian:
             return g, None
-        Wmm = self._ea_4c03 + self._ei_c0 * (dkm * dkm + 3.75 * dev * kap * mi * mi)
-        Wmn = self._ei_c0 * m15 * (dkm - 1.5 * dev * mi)
-        Wnn = self._ei_c0 * m15 * m15
-        D = np.zeros((2,) + m.shape + (4,))  # ∂m/∂y, ∂n/∂y with y = (a0, a1, b0, b1)
-        D[0, ..., 0], D[0, ..., 1] = 2 * a0, 2 * a1
-        D[1, ..., 0], D[1, ..., 1], D[1, ..., 2], D[1, ..., 3] = b1, -b0, -a1, a0
-        dm, dn = D
-        # Σ_kl W_kl d_k d_lᵀ = d_m ⊗ (W_mm d_m + W_mn d_n) + d_n ⊗ (W_mn d_m + W_nn d_n)
-        u = Wmm[..., None] * dm + Wmn[..., None] * dn
-        v = Wmn[..., None] * dm + Wnn[..., None] * dn
-        H = dm[..., :, None] * u[..., None, :] + dn[..., :, None] * v[..., None, :]
-        Hm, Hn = self.H_inv.reshape(2, 4, 4)
-        H += Wm[..., None, None] * Hm + Wn[..., None, None] * Hn
+        Wkl = np.empty(m.shape + (2, 2))
+        Wkl[..., 0, 0] = self._ea_4c03 + self._ei_c0 * (dkm * dkm + 3.75 * dev * kap * mi * mi)
+        Wkl[..., 0, 1] = Wkl[..., 1, 0] = self._ei_c0 * m15 * (dkm - 1.5 * dev * mi)
+        Wkl[..., 1, 1] = self._ei_c0 * m15 * m15
+        H = np.matmul(D.swapaxes(-1, -2), np.matmul(Wkl, D))
+        H += np.matmul(Wk, self._H_mn).reshape(H.shape)  # W_m ∂²m + W_n ∂²n (constant)
         return g, H
 
     def _spatial(self, e, hessian: bool):
