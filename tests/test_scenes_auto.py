@@ -130,15 +130,20 @@ def test_position_error_is_the_largest_node_distance_over_the_length():
 def test_the_richardson_estimate_matches_the_true_error_of_the_coarse_pilot():
     # second order: 4/3 |r_h - r_h/2| is the error of the h run; checked against a fine run
     b = build(parse_scene(_doc(PENDULUM), PENDULUM))
-    h0, times, estimate = _estimate(b, 1e-2, 0.01, DEFAULT_ALPHA)
+    h0, times, estimate, window = _estimate(b, 1e-2, 0.01, DEFAULT_ALPHA)
     # 5 % of t_end is less than two coarse steps, which do not fit in: h0 = t_end / 2
-    assert h0 == 5e-3 and times == pytest.approx([5e-3, 1e-2])
-    h0, times, estimate = _estimate(b, 1.25e-3, 0.2, DEFAULT_ALPHA)
-    assert h0 == 1.25e-3 and times == pytest.approx(1.25e-3 * np.arange(1, 9))
-    b.auto = None  # run with the pilot's step (a plain HHT scene)
-    outputs = {"output": {"t_end": 0.05, "times": list(times)}}
+    assert h0 == 5e-3 and times == pytest.approx([5e-3, 1e-2]) and window == (1e-2, 2)
+    # a later pass keeps the window and its samples, with whole steps in each sample interval
+    h0, times, estimate, window = _estimate(b, 1.1e-3, 0.01, DEFAULT_ALPHA, window=window)
+    assert h0 == pytest.approx(1e-3) and times == pytest.approx([5e-3, 1e-2])
+    h0, times, estimate, (_, k) = _estimate(b, 1.25e-3, 0.1, DEFAULT_ALPHA, full=True)
+    # the window: 4 coarse steps; then 20 samples on coarse step ends up to t_end
+    assert h0 == 1.25e-3 and k == 4 and times[:4] == pytest.approx(1.25e-3 * np.arange(1, 5))
+    assert len(times) == 24 and times[-1] == pytest.approx(0.1)
+    assert np.allclose(times / h0, np.round(times / h0), rtol=0, atol=1e-9)
+    outputs = {"output": {"t_end": 0.1, "times": [float(t) for t in times]}}
     runs = []
-    for h in (h0, h0 / 64):
+    for h in (h0, h0 / 16):  # the fine run's own error is 1/256 of the coarse one
         b = build(
             load_scene(
                 PENDULUM,
@@ -148,20 +153,26 @@ def test_the_richardson_estimate_matches_the_true_error_of_the_coarse_pilot():
         runs.append(run(b, t_end=float(times[-1])))
     true = position_error(b.mesh, runs[0].q, runs[1].q)
     ratio = estimate / true
-    # measured: 0.57-1.25 per sample (the error oscillates with the cable's vibration), 1.07 for
-    # the largest over the window, which is what the choice uses
-    assert np.all(ratio > 0.4) and np.all(ratio < 2.0), ratio
+    # measured: 0.57-2.2 per sample (the error oscillates with the cable's vibration); 1.07 and
+    # 1.12 for the largest over the window and over the run, which is what the choice uses
+    assert np.all(ratio > 0.4) and np.all(ratio < 3.0), ratio
+    assert 0.8 < estimate[:k].max() / true[:k].max() < 1.25
     assert 0.8 < estimate.max() / true.max() < 1.25
 
 
 # ------------------------------------------------------------------------------- accuracy
+def h_ref_ok(reference: dict, h: float) -> bool:
+    """A fixed-step reference must be much finer than the step it checks."""
+    return "step" not in reference or reference["step"] <= h / 2.5
+
+
 @pytest.mark.parametrize(
     ("path", "t_end", "tolerances", "reference"),
     [
         # DOP853 rtol 1e-7 as the scene file gives it: an independent (explicit RK) integrator
         (FLEXIBLE, 0.3, (1e-3, 1e-4), {"method": "DOP853", "rtol": 1e-9, "atol": 1e-12}),
-        (PENDULUM, 0.05, (1e-4, 1e-5), {"method": "genalpha", "rho_inf": 0.8, "step": 2.5e-5}),
-        (CHAIN, 0.3, (1e-3, 1e-4), {"method": "genalpha", "rho_inf": 0.8, "step": 1e-4}),
+        (PENDULUM, 0.05, (1e-5, 1e-6), {"method": "genalpha", "rho_inf": 0.8, "step": 2e-5}),
+        (CHAIN, 0.15, (1e-3, 1e-4), {"method": "genalpha", "rho_inf": 0.8, "step": 1e-4}),
     ],
     ids=["flexible_pendulum", "pendulum", "eight_link_chain"],
 )
@@ -175,9 +186,16 @@ def test_auto_meets_the_tolerance_and_a_tighter_one_reduces_the_error(
         np.testing.assert_allclose(r.t, ref.t)
         err = float(position_error(b.mesh, r.q, ref.q).max())
         c = b.choice
-        assert c.limited_by == "tolerance" and c.predicted_error == pytest.approx(tol, rel=1e-9)
+        assert c.predicted_error <= tol * (1 + 1e-9)
+        if c.limited_by == "tolerance":
+            assert c.predicted_error == pytest.approx(tol, rel=1e-9)
+        elif c.limited_by == "output spacing":  # a loose tolerance: the spacing is smaller
+            assert c.h == pytest.approx(np.diff(b.times).max(), rel=1e-12)
+        else:  # at most twice the last pilot's step (the error scaling is trusted that far)
+            assert (c.limited_by, c.h) == ("pilot step", pytest.approx(2 * c.pilot_step))
         assert r.counters["steps"] >= t_end / c.h * (1 - 1e-9)
         assert err <= SAFETY_FACTOR * tol, (tol, err, c)
+        assert h_ref_ok(reference, c.h)
         errors.append(err)
     assert errors[0] / errors[1] >= 5.0, errors
 

@@ -57,10 +57,12 @@ PILOT_FRACTION = 0.05
 PILOT_STEPS = 8
 #: Sample times of the pilot error (equally spaced over the window, on coarse step ends).
 PILOT_SAMPLES = 8
+#: Samples of the first (full-length) pilot after its window.
+FULL_SAMPLES = 20
 #: Wall-time budget of both pilot runs together [s]; a slow coarse pilot stops early.
 PILOT_WALL_CAP = 20.0
 #: Factor on the extrapolated error (measured in benchmarks/bench_auto.py, see docs/scenes.md).
-SAFETY = 8.0
+SAFETY = 3.0
 #: The chosen step is at most this many times the coarse pilot step.
 GROWTH_LIMIT = 2.0
 #: A chosen step this many times below the pilot's is piloted again (the h² scaling is not trusted
@@ -68,6 +70,10 @@ GROWTH_LIMIT = 2.0
 REPILOT = 1.5
 #: The chosen step is at least ``t_end / MAX_STEPS``.
 MAX_STEPS = 200_000
+#: Smallest error order assumed between pilot passes.
+MIN_ORDER = 1.0
+#: Pilot passes at most (the first at the largest step, then near the chosen one).
+_PASSES = 3
 #: A pilot that diverges is retried with a four times smaller step at most this often.
 _PILOT_RETRIES = 3
 
@@ -108,6 +114,9 @@ class AutoChoice:
         Predicted relative error over ``t_end`` at ``h`` (safety factor included).
     pilot_error : float
         Richardson estimate of the relative error of the coarse pilot run at its window's end.
+    order : float
+        Order of the error in ``h`` used for the choice: 2 (HHT's), or the one observed between
+        the first and the last pilot pass, in [``MIN_ORDER``, 2].
     pilot_step : float
         Coarse pilot step ``h0`` [s] (of the last pilot when it was repeated).
     pilot_t_end : float
@@ -125,6 +134,7 @@ class AutoChoice:
     t_end: float
     predicted_error: float
     pilot_error: float
+    order: float
     pilot_step: float
     pilot_t_end: float
     wall_time: float
@@ -185,27 +195,37 @@ def position_error(mesh, qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
 
 
 def _pilot(b, h: float, times: np.ndarray, alpha: float, deadline: float) -> np.ndarray:
-    """Reduced coordinates at ``times`` (k, n) of one HHT run; stops after ``deadline``
-    (perf_counter) with the prefix reached."""
+    """Reduced coordinates at ``times`` (k, n) of one HHT run.
+
+    Stops after ``deadline`` (perf_counter) or at a divergence with the prefix reached; a
+    divergence before the first sample raises :class:`DivergenceError`.
+    """
     from solver.integrators import HHT
 
     opts = {k: v for k, v in b.options.items() if k in ("newton_tol", "newton_max_iter")}
     integ = HHT(b.model, 0.0, b.q0, b.v0, float(times[-1]), h=h, alpha=alpha, **opts)
     out = []
     for t in times:
-        out.append(integ.advance_to(float(t))[0])
+        try:
+            out.append(integ.advance_to(float(t))[0])
+        except DivergenceError:
+            if not out:
+                raise
+            break  # a large pilot step that fails late still measured the growth up to here
         if time.perf_counter() > deadline:
             break
     return np.array(out)
 
 
-def _estimate(b, h0: float, t_end: float, alpha: float):
-    """Richardson error of a coarse pilot at step ``h0``.
+def _estimate(b, h0: float, t_end: float, alpha: float, full: bool = False, window=None):
+    """Richardson error of a coarse pilot at (about) step ``h0``.
 
-    The window is ``PILOT_FRACTION · t_end`` rounded up to whole coarse steps (at least two),
-    sampled at most ``PILOT_SAMPLES`` times on coarse step ends so that both runs take exactly
-    ``h0`` and ``h0/2``; when two steps do not fit into ``t_end``, ``h0`` is reduced to
-    ``t_end/2``.
+    The window is ``PILOT_FRACTION · t_end`` rounded up to whole coarse steps (at least two), or
+    ``window = (length, n_samples)`` of an earlier pass (so that the passes compare the same
+    times). It is sampled ``n_samples ≤ PILOT_SAMPLES`` times on coarse step ends, so both runs
+    take exactly ``h0`` and ``h0/2`` (``h0`` is reduced to fit). ``full``: the runs go on to
+    ``t_end`` (``FULL_SAMPLES`` more samples, on coarse step ends) unless the wall-time budget
+    or a divergence ends them earlier.
 
     Returns
     -------
@@ -215,17 +235,30 @@ def _estimate(b, h0: float, t_end: float, alpha: float):
         Sample times reached [s].
     error : ndarray (k,)
         Estimated relative position error of the coarse run at ``times``.
+    window : (float, int)
+        Window length [s] and its number of samples.
     """
-    n_coarse = max(2, math.ceil(PILOT_FRACTION * t_end / h0 - 1e-9))
-    k = min(n_coarse, PILOT_SAMPLES)
-    n_coarse = k * math.ceil(n_coarse / k)
-    h0 = min(h0, t_end / n_coarse)
-    times = (n_coarse // k) * h0 * np.arange(1, k + 1)
+    if window is None:
+        n_coarse = max(2, math.ceil(PILOT_FRACTION * t_end / h0 - 1e-9))
+        k = min(n_coarse, PILOT_SAMPLES)
+        n_coarse = k * math.ceil(n_coarse / k)
+        h0 = min(h0, t_end / n_coarse)
+        length = n_coarse * h0
+    else:
+        length, k = window
+        n_coarse = k * math.ceil(length / h0 / k - 1e-9)
+        h0 = length / n_coarse
+    times = length * np.arange(1, k + 1) / k
+    if full:
+        last = math.floor(t_end / h0 * (1 + 1e-9))
+        m = np.unique(np.round(np.linspace(n_coarse, last, FULL_SAMPLES + 1)[1:]))
+        times = np.concatenate([times, h0 * m[m > n_coarse]])
     budget = PILOT_WALL_CAP / 3.0  # the fine run costs about twice the coarse one
     coarse = _pilot(b, h0, times, alpha, time.perf_counter() + budget)
-    times = times[: len(coarse)]
-    fine = _pilot(b, h0 / 2.0, times, alpha, math.inf)
-    return h0, times, 4.0 / 3.0 * position_error(b.mesh, coarse, fine)
+    fine = _pilot(b, h0 / 2.0, times[: len(coarse)], alpha, math.inf)
+    n = len(fine)
+    err = 4.0 / 3.0 * position_error(b.mesh, coarse[:n], fine)
+    return h0, times[:n], err, (length, k)
 
 
 def choose_step(b, t_end: float, spec: AutoSpec | None = None, output_times=None) -> AutoChoice:
@@ -262,10 +295,16 @@ def choose_step(b, t_end: float, spec: AutoSpec | None = None, output_times=None
     h_cap = min(limits.values())
     floor = t_end / MAX_STEPS
     h0 = h_cap  # the largest step the run could take: the pilot starts there
-    for attempt in range(2):  # the second pass pilots again near the chosen step
+    growth = None  # e(t_end) / e(window), measured by the first, full-length pilot
+    window = None  # (length, samples) of the first pass, kept by the later ones
+    history: list[tuple[float, float]] = []  # (h0, window error) of each pass
+    order = 2.0
+    for attempt in range(_PASSES):  # later passes pilot again near the chosen step
         for retry in range(_PILOT_RETRIES + 1):
             try:
-                h0, times, err = _estimate(b, h0, t_end, spec.alpha)
+                h0, times, err, window = _estimate(
+                    b, h0, t_end, spec.alpha, full=growth is None, window=window
+                )
                 break
             except DivergenceError as exc:
                 if retry == _PILOT_RETRIES:
@@ -273,11 +312,22 @@ def choose_step(b, t_end: float, spec: AutoSpec | None = None, output_times=None
                         f"integrator auto: the pilot diverged at h = {h0:.3g} s: {exc}"
                     ) from None
                 h0 /= 4.0
-        # quadratic growth from the window's end (motions that start at rest: see the module doc)
-        predicted0 = SAFETY * float(np.max(err)) * (t_end / times[-1]) ** 2  # at h0
-        h_tol = h0 * math.sqrt(spec.tolerance / predicted0) if predicted0 > 0 else math.inf
-        if attempt == 0 and h_tol < h0 / REPILOT and h0 > floor:
-            # far below the pilot step: the h² model is not trusted that far, pilot again there
+        e_window = float(np.max(err[: window[1]]))
+        if growth is None:
+            # quadratic growth over what the wall-time budget left unreached (module doc)
+            unreached = (t_end / times[-1]) ** 2
+            growth = unreached * (float(np.max(err)) / e_window if e_window > 0 else 1.0)
+            growth = max(growth, 1.0)
+        history.append((h0, e_window))
+        (h_a, e_a), (h_b, e_b) = history[0], history[-1]
+        if h_a > h_b * 1.2 and e_a > 0 and e_b > 0:
+            # the observed order between the passes (the chains and pendulums show 1.3-1.6, the
+            # index-3 constraints and the oscillating error keep it below the nominal 2)
+            order = float(np.clip(math.log(e_a / e_b) / math.log(h_a / h_b), MIN_ORDER, 2.0))
+        predicted0 = SAFETY * e_window * growth  # at h0
+        h_tol = h0 * (spec.tolerance / predicted0) ** (1 / order) if predicted0 > 0 else math.inf
+        if attempt < _PASSES - 1 and h_tol < h0 / REPILOT and h0 > floor:
+            # far below the pilot step: the scaling is not trusted that far, pilot again there
             h0 = max(h_tol, floor)
             continue
         break
@@ -291,8 +341,9 @@ def choose_step(b, t_end: float, spec: AutoSpec | None = None, output_times=None
         alpha=float(spec.alpha),
         tolerance=float(spec.tolerance),
         t_end=float(t_end),
-        predicted_error=float(predicted0 * (h / h0) ** 2),
-        pilot_error=float(err[-1]),
+        predicted_error=float(predicted0 * (h / h0) ** order),
+        order=order,
+        pilot_error=float(e_window),
         pilot_step=float(h0),
         pilot_t_end=float(times[-1]),
         wall_time=time.perf_counter() - wall0,
