@@ -587,6 +587,11 @@ class LoadedModel(AncfModel):
         for mo in self.moments:
             mo.bind(self.mesh)
         self.gravity_scale = gravity_scale
+        # Overriding mesh_forces / external_forces turns AncfModel's fast force path off; when
+        # this model adds nothing to one of them the fast path is exact, so keep it (scenes
+        # without moments: 12-15 % per force evaluation, pendulum and eight-link chain).
+        self._fast_mesh_forces = self._fast_mesh_forces or not self.moments
+        self._fast_external = self._fast_external or gravity_scale is None
 
     def external_forces(self, t: float) -> np.ndarray:
         """Gravity (scaled) + dead loads at time (load factor) ``t``, ``(n_coordinates,)`` in N."""

@@ -167,6 +167,16 @@ def test_moments_vectorised_forces_are_the_rotation_gradient_and_tangent_is_exac
     np.testing.assert_allclose(q1, moment_forces(mos, 0.7, e)[1][1])
     plain = AncfModel(mesh, "cable-eb", MAT, gravity=[0, 0, -9.81])
     np.testing.assert_allclose(m.external_forces(0.3), 0.25 * plain.external_forces(0.3))
+    # no moments, no scale: the same forces as AncfModel (its fast path), to rounding
+    bare = LoadedModel(mesh, "cable-eb", MAT, gravity=[0, 0, -9.81])
+    qq = mesh.q0 + 1e-3 * np.arange(bare.n)
+    np.testing.assert_allclose(bare.forces(0.3, qq, 0 * qq), plain.forces(0.3, qq, 0 * qq),
+                               rtol=1e-12, atol=1e-9)
+    # only the gravity scale: gravity scaled, elastic forces unchanged
+    scaled = LoadedModel(mesh, "cable-eb", MAT, gravity=[0, 0, -9.81], gravity_scale=lambda t: t)
+    elastic = plain.forces(0.3, qq, 0 * qq) - plain.Bt @ plain.Q_gravity
+    np.testing.assert_allclose(scaled.forces(0.3, qq, 0 * qq),
+                               elastic + 0.3 * plain.Bt @ plain.Q_gravity, rtol=1e-12, atol=1e-9)
     q = mesh.q0 + 1e-3
     Kr = m.tangent(0.7, q, np.zeros(m.n))[0].toarray()
     fd = np.stack([-(m.forces(0.7, q + h * c, 0 * q) - m.forces(0.7, q - h * c, 0 * q)) / (2 * h)
