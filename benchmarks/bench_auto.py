@@ -8,13 +8,14 @@ For each verification scene (dynamics) and the README's chain_swing the scene is
   chain_swing: the step the task notes it needs, 2.5e-4 s, with the scene's HHT α).
 
 Both are compared with a reference run of the same scene (same mesh: the time error only) by
-generalized-α (ρ∞ = 0.8, a different integrator) at an eighth of the smaller of the two steps. The
+generalized-α (ρ∞ = 0.8, a different integrator) at ``1/--ref-factor`` (default 1/4) of the
+smaller of the two steps. The
 error is the auto error measure: the largest node distance over the outputs divided by the centre
 line's length. Timings are medians of ``--repeats`` runs; the 1-min load average is printed with
 them (the machine is shared).
 
     python benchmarks/bench_auto.py [--tolerance 1e-3] [--repeats 3] [--json out.json]
-        [--scenes flexible_pendulum,chain_swing]
+        [--scenes flexible_pendulum,chain_swing] [--ref-factor 4]
 """
 
 from __future__ import annotations
@@ -101,13 +102,13 @@ def _timed(file: str, doc: dict, repeats: int):
     return statistics.median(times), out
 
 
-def bench_case(name: str, tolerance: float, repeats: int) -> dict:
+def bench_case(name: str, tolerance: float, repeats: int, ref_factor: float = 4.0) -> dict:
     """One table row: auto and recommended runs against the fine reference."""
     file, t_end, recommended, source = CASES[name]
     auto_doc = _doc(file, t_end, {"method": "auto", "tolerance": tolerance})
     t_auto, (b_auto, r_auto) = _timed(file, auto_doc, repeats)
     t_rec, (b_rec, r_rec) = _timed(file, _doc(file, t_end, recommended), repeats)
-    h_ref = min(b_auto.choice.h, recommended["step"]) / 8.0
+    h_ref = min(b_auto.choice.h, recommended["step"]) / ref_factor
     ref_doc = _doc(file, t_end, {"method": "genalpha", "rho_inf": 0.8, "step": h_ref})
     t_ref, (_, r_ref) = _timed(file, ref_doc, 1)
 
@@ -124,6 +125,7 @@ def bench_case(name: str, tolerance: float, repeats: int) -> dict:
         "auto_h": c.h,
         "auto_limited_by": c.limited_by,
         "auto_predicted": c.predicted_error,
+        "auto_order": c.order,
         "auto_error": error(r_auto),
         "auto_time": t_auto,
         "auto_pilot_time": c.wall_time,
@@ -147,11 +149,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tolerance", type=float, default=1e-3)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--scenes", default=",".join(CASES))
+    p.add_argument("--ref-factor", type=float, default=4.0, help="reference step divisor")
     p.add_argument("--json", help="write the rows to this JSON file")
     args = p.parse_args(argv)
     rows = []
     for name in args.scenes.split(","):
-        rows.append(bench_case(name, args.tolerance, args.repeats))
+        rows.append(bench_case(name, args.tolerance, args.repeats, args.ref_factor))
         print(f"# {name} done", file=sys.stderr, flush=True)
     load = os.getloadavg()[0]
     print(

@@ -1,30 +1,37 @@
-"""``[integrator] method = "auto"``: HHT-α with a time step chosen by a pilot run.
+"""``[integrator] method = "auto"``: HHT-α with a time step chosen by pilot runs.
 
 A scene without ``[integrator]`` (or with ``method = "auto"``) is run with HHT-α (α = −0.2, the
-solver's and the scene schema's default; the benchmarks in docs/benchmarks.md find HHT and
-generalized-α equally accurate at equal step, so the one-parameter method is used). The step is
-chosen for a relative error target ``tolerance`` (default 1e-3, the benchmarks' target):
+solver's and the scene schema's default; docs/benchmarks.md finds HHT and generalized-α equally
+accurate at equal step, and α hardly changes the error: on the 1 s flexible pendulum at
+h = 0.75 ms, α = −0.3 … −0.02 give 2.3e-3 … 1.7e-3). The step is chosen for a relative error
+target ``tolerance`` (default 1e-3, the benchmarks' target):
 
-1. **Pilot.** The first ``PILOT_FRACTION`` of ``t_end`` (capped in wall time) is integrated twice,
-   with a step ``h0`` and with ``h0/2``. HHT-α is second order, so the global error of the coarse
-   run is ``e(h0) ≈ C h0²`` and the difference of the two runs is ``(1 − 1/4) C h0²``
-   (Richardson): ``e(h0) ≈ 4/3 ‖r_h0 − r_h0/2‖``.
-2. **Error measure.** Node positions only (the gradients are not lengths), the largest distance
-   over the nodes and the pilot's sample times, divided by the length of the structure's centre
-   line — the relative position error of docs/benchmarks.md.
-3. **Growth to t_end.** The error of an oscillation grows with the phase error, i.e. linearly in
-   time; the pilot's largest error *rate* ``e(t_i)/t_i`` is extrapolated linearly to ``t_end``,
-   and, because a pilot that starts at rest underestimates the rate of the later motion (the
-   first steps of a release from rest are nearly uniform acceleration, which Newmark integrates
-   exactly), the prediction is multiplied by ``SAFETY``.
-4. **Choice.** The largest ``h`` with ``SAFETY · rate · t_end · (h/h0)² ≤ tolerance``, bounded
-   above by the output spacing, ``max_step`` and ``GROWTH_LIMIT · h0`` (the h² model is only
-   trusted near the pilot's steps) and below by ``t_end / MAX_STEPS`` (the run stays finite; the
-   report then says the tolerance was not reachable). When the chosen step is far below the
-   pilot's, the pilot is repeated once near it (the coarse pilot step was outside the
-   asymptotic range).
+1. **Error measure.** Node positions only (the gradients are not lengths): the largest node
+   distance over the outputs divided by the length of the structure's centre line, the relative
+   position error of docs/benchmarks.md.
+2. **Richardson pairs.** A pilot integrates with a step ``h0`` and with ``h0/2``; HHT-α is second
+   order, so the error of the coarse run is ``e(h0) ≈ 4/3 ‖r_h0 − r_h0/2‖`` (checked against fine
+   runs in tests/test_scenes_auto.py).
+3. **First pass, whole run at the largest step.** ``h0`` = the output spacing (or ``max_step``),
+   over all of ``t_end`` — cheap at that step — sampled in a *window* (the first
+   ``PILOT_FRACTION`` of ``t_end``, at least two steps) and after it. It measures how much the
+   error grows from the window to ``t_end`` (``growth``): released structures gather most of
+   their error late (the pendulums ×10³ from 5 % to 100 % of the run, a short chain run ×10), so a
+   fixed extrapolation is 100× too conservative on one scene or unsafe on another. If the pass
+   stops early (wall-time budget ``PILOT_WALL_CAP``, or a divergence of the large step), the
+   rest of the growth is taken as quadratic in time (motion from rest under constant loads).
+4. **Later passes, the window only, near the chosen step.** The step is scaled to the target by
+   ``e ∝ h^p`` — p = 2 at first, then the order observed between the first and the last pass
+   (1–2: the index-3 constraints and the vibrating error keep the pendulums near 1.5) — and,
+   while it falls more than ``REPILOT`` below the pilot step, the window is piloted again there.
+5. **Choice.** The largest ``h`` with ``SAFETY · e_window(h) · growth ≤ tolerance`` (``SAFETY``
+   covers the growth being measured at the coarse step: it grows as the step shrinks), bounded
+   above by the output spacing, ``max_step`` and ``GROWTH_LIMIT`` × the last pilot step, below by
+   ``t_end / MAX_STEPS`` (the report then says the tolerance is not reachable).
 
-Statics are not chosen automatically: ``method = "static"`` keeps explicit load stepping.
+What it cannot see: an error that a *finer* step amplifies more (the 2 s eight-link chains near
+2 s, where runs at every affordable step still differ by 4e-2 — docs/scenes.md). Statics are not
+chosen automatically: ``method = "static"`` keeps explicit load stepping.
 """
 
 from __future__ import annotations
@@ -51,22 +58,23 @@ __all__ = [
 DEFAULT_TOLERANCE = 1e-3
 #: HHT α of auto runs (the solver's default; ρ∞ = 2/3 damps the stiff axial modes of ANCF).
 DEFAULT_ALPHA = -0.2
-#: Share of ``t_end`` integrated by the pilot.
+#: Share of ``t_end`` in the pilot window.
 PILOT_FRACTION = 0.05
-#: Coarse pilot steps in the pilot window (the fine pilot takes twice as many).
-PILOT_STEPS = 8
 #: Sample times of the pilot error (equally spaced over the window, on coarse step ends).
 PILOT_SAMPLES = 8
 #: Samples of the first (full-length) pilot after its window.
 FULL_SAMPLES = 20
-#: Wall-time budget of both pilot runs together [s]; a slow coarse pilot stops early.
+#: Wall-time budget of one pilot pass (coarse and fine run) [s]: the coarse run stops after a
+#: third of it.
 PILOT_WALL_CAP = 20.0
-#: Factor on the extrapolated error (measured in benchmarks/bench_auto.py, see docs/scenes.md).
+#: Factor on the predicted error: the growth measured at the coarse step underestimates the
+#: growth at finer steps (flexible pendulum, 1 s: 2000 at 2.5 ms, 5000 at 0.25 ms); with 3 the
+#: measured errors stay within 1.2× the tolerance (benchmarks/bench_auto.py, docs/scenes.md).
 SAFETY = 3.0
 #: The chosen step is at most this many times the coarse pilot step.
 GROWTH_LIMIT = 2.0
-#: A chosen step this many times below the pilot's is piloted again (the h² scaling is not trusted
-#: farther: the measured global orders of the chains are 1.3–1.6, not 2).
+#: A chosen step this many times below the pilot's is piloted again (the error scaling is not
+#: trusted farther: the measured global orders of the pendulums are 1.3–1.6, not 2).
 REPILOT = 1.5
 #: The chosen step is at least ``t_end / MAX_STEPS``.
 MAX_STEPS = 200_000
