@@ -203,6 +203,182 @@ def chain(
     return data[idx, 1:3], wall
 
 
+def belt_drive(
+    n: int, step: float, n_seg: int = 4, par: dict | None = None, segment_normals: bool = False
+):
+    """Two-pulley planar belt drive (``belt_drive.BELT``, same parameters and geometry as
+    ``belt_drive.icada_belt``): a closed belt of ``n`` ``ObjectANCFCable2D`` elements (node
+    ``n − 1`` joined to node 0; strains relative to the curved reference, which is the
+    stress-free stadium of span ``d0``; started stretched on the stadium of span ``d``), two
+    ``NodeRigidBody2D`` pulleys held at their centres by ``CoordinateConstraint`` s — the
+    driving one's angle prescribed (offset user function = ∫ω ramp), the driven one with
+    inertia ``J`` and a resisting ``Torque`` ramp (load user function) — and one
+    ``ObjectContactFrictionCircleCable2D`` per element and pulley with ``n_seg`` contact
+    segments. The pressure law of ``BELT`` (per unit area) becomes per-segment constants
+    ``k w L_seg``, ``c_d w L_seg`` and the friction velocity penalty ``c_t w L_seg``
+    (no tangential stiffness). Generalized-α with ``rho_inf``, ``step`` [s].
+
+    Returns ``(dict, wall)``: ``t`` (k,) = ``belt_drive.SAMPLE_T`` up to ``t_end``, ``omega2``
+    (k,) [rad/s], ``tensions`` (k, 2) [N] upper/lower span (``belt_drive.span_tensions``,
+    stretch law), ``success``; and the wall time of ``SolveDynamic`` [s]."""
+    exu = _quiet()
+    from belt_drive import BELT, SAMPLE_T, belt_geometry, span_tensions
+    from exudyn.utilities import (
+        Cable2D,
+        CoordinateConstraint,
+        MarkerBodyCable2DShape,
+        MarkerNodeCoordinate,
+        MarkerNodeRigid,
+        NodeGenericData,
+        NodePoint2DSlope1,
+        NodePointGround,
+        NodeRigidBody2D,
+        ObjectContactFrictionCircleCable2D,
+        RigidBody2D,
+        SensorNode,
+        Torque,
+    )
+
+    par = BELT if par is None else par
+    g = belt_geometry(n, par)
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    ref, init = g["ref"].reshape(n, 4), g["init"].reshape(n, 4)
+    nodes = [  # model assembly, not timed
+        mbs.AddNode(
+            NodePoint2DSlope1(
+                referenceCoordinates=list(ref[k]), initialCoordinates=list(init[k] - ref[k])
+            )
+        )
+        for k in range(n)
+    ]
+    cables = [
+        mbs.AddObject(
+            Cable2D(
+                nodeNumbers=[nodes[k], nodes[(k + 1) % n]],
+                length=float(g["length"][k]),
+                massPerLength=par["rhoA"],
+                bendingStiffness=par["EI"],
+                axialStiffness=par["EA"],
+                axialDamping=par["axial_damping"],
+                strainIsRelativeToReference=1.0,
+            )
+        )
+        for k in range(n)
+    ]
+    ground = mbs.AddNode(NodePointGround())
+    mg = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=ground, coordinate=0))
+    t0, t1, w1, M = par["t0"], par["t1"], par["omega"], par["torque"]
+
+    def ramp(t):  # 0 before t0, linear to 1 at t1, then 1
+        return min(max((t - t0) / (t1 - t0), 0.0), 1.0)
+
+    def angle(mbs, t, item, offset):  # ∫ω: CoordinateConstraint q(marker 1) − q(marker 0) = offset
+        s = min(max(t, t0), t1) - t0
+        return w1 * (0.5 * s * s / (t1 - t0) + max(t - t1, 0.0))
+
+    def resist(mbs, t, vec):  # Torque user function (mbs, t, loadVector)
+        return [0.0, 0.0, -M * ramp(t)]
+
+    pulleys = []
+    for cx, J in ((0.0, par["J_driving"]), (par["d"], par["J_driven"])):
+        nd = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[cx, 0.0, 0.0]))
+        mbs.AddObject(RigidBody2D(physicsMass=1.0, physicsInertia=J, nodeNumber=nd))
+        for c in (0, 1):  # centre fixed
+            mc = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=nd, coordinate=c))
+            mbs.AddObject(CoordinateConstraint(markerNumbers=[mg, mc]))
+        pulleys.append((nd, mbs.AddMarker(MarkerNodeRigid(nodeNumber=nd))))
+    m_angle = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=pulleys[0][0], coordinate=2))
+    mbs.AddObject(CoordinateConstraint(markerNumbers=[mg, m_angle], offsetUserFunction=angle))
+    mbs.AddLoad(
+        Torque(markerNumber=pulleys[1][1], loadVector=[0.0, 0.0, -M], loadVectorUserFunction=resist)
+    )
+    scale = par["width"] * float(g["length"][0]) / n_seg  # pressure law -> per segment
+    for k in range(n):
+        for _, mp in pulleys:
+            mc = mbs.AddMarker(
+                MarkerBodyCable2DShape(
+                    bodyNumber=cables[k], numberOfSegments=n_seg, verticalOffset=0.0
+                )
+            )
+            data = mbs.AddNode(
+                NodeGenericData(
+                    initialCoordinates=[0.1] * n_seg + [-2] * n_seg + [0.0] * n_seg,
+                    numberOfDataCoordinates=3 * n_seg,
+                )
+            )
+            mbs.AddObject(
+                ObjectContactFrictionCircleCable2D(
+                    markerNumbers=[mp, mc],
+                    nodeNumber=data,
+                    numberOfContactSegments=n_seg,
+                    contactStiffness=par["k"] * scale,
+                    contactDamping=par["c_d"] * scale,
+                    frictionVelocityPenalty=par["c_t"] * scale,
+                    frictionStiffness=0.0,
+                    frictionCoefficient=par["mu"],
+                    circleRadius=par["R"],
+                    useSegmentNormals=segment_normals,
+                )
+            )
+    s_om = mbs.AddSensor(
+        SensorNode(
+            nodeNumber=pulleys[1][0],
+            storeInternal=True,
+            outputVariableType=exu.OutputVariableType.AngularVelocity,
+        )
+    )
+    s_nodes = [
+        mbs.AddSensor(
+            SensorNode(
+                nodeNumber=nd,
+                storeInternal=True,
+                outputVariableType=exu.OutputVariableType.Coordinates,
+            )
+        )
+        for nd in nodes
+    ]
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.timeIntegration.endTime = par["t_end"]
+    ss.timeIntegration.numberOfSteps = int(round(par["t_end"] / step))
+    ss.timeIntegration.generalizedAlpha.spectralRadius = par["rho_inf"]
+    ss.timeIntegration.newton.relativeTolerance = 1e-8
+    ss.timeIntegration.verboseMode = int(os.environ.get("EXU_VERBOSE", 0))
+    ss.solutionSettings.writeSolutionToFile = False
+    ss.solutionSettings.sensorsWritePeriod = step
+    # A step whose stick/slip/contact states do not settle in the discontinuous iteration is
+    # rejected and retried with a smaller step (adaptive, the default). Exudyn's default,
+    # ignoreMaxIterations = True, accepts it instead: the stale friction states then make the
+    # driven pulley oscillate by ±50 % (ω2 even reverses at h = 2 ms) and slow Newton 4–20×.
+    ss.timeIntegration.discontinuous.ignoreMaxIterations = False
+    t_start = time.perf_counter()
+    ok = True
+    try:
+        exu.SolveDynamic(mbs, ss)
+    except Exception:  # Exudyn raises on a failed solve; report it as a failed run
+        ok = False
+    wall = time.perf_counter() - t_start
+    ts = SAMPLE_T[SAMPLE_T <= par["t_end"] + 1e-12]
+    k = len(ts)
+    out = {
+        "t": ts,
+        "omega2": np.full(k, np.nan),
+        "tensions": np.full((k, 2), np.nan),
+        "success": ok,
+    }
+    om = np.asarray(mbs.GetSensorStoredData(s_om))  # columns t, ω_z
+    if not ok or om.shape[0] == 0 or om[-1, 0] < par["t_end"] - 0.5 * step:
+        out["success"] = False
+        return out, wall
+    idx = np.searchsorted(om[:, 0], ts - 0.5 * step)
+    out["omega2"] = om[idx, -1]
+    coords = np.stack([np.asarray(mbs.GetSensorStoredData(s))[idx, 1:5] for s in s_nodes], 1)
+    cur = (coords + ref[None]).reshape(k, n, 2, 2)  # displacements + reference
+    out["tensions"] = np.array([span_tensions(c, par, "stretch") for c in cur])
+    return out, wall
+
+
 if __name__ == "__main__":  # smoke run
     print(
         cantilever(16, 10),

@@ -192,6 +192,54 @@ def chain_rows(repeats: int) -> list[dict]:
 
 L_PEND = 1.0
 
+#: Belt drive ladder (elements, step [s]) and each code's reference run.
+BELT_LADDER = ((16, 2e-3), (16, 1e-3), (24, 1e-3), (32, 1e-3), (32, 5e-4))
+BELT_FINE = (48, 2.5e-4)
+
+
+def belt_rows(repeats: int) -> tuple[list[dict], list[dict]]:
+    """Two-pulley belt drive (benchmarks/peers/belt_drive.py): error = max over the sample times
+    t = 0.1 … 0.4 s of |ω2 − ω2_ref| / ω1, ω2_ref the code's own finest run (:data:`BELT_FINE`).
+
+    Runs take 1–60 s, so there is no warm-up run and ``repeats`` applies as given. Returns the
+    rows and, per code, the steady-state physics check of the reference run
+    (:func:`belt_drive.physics_check`)."""
+    import exudyn_cases as ex
+    from belt_drive import BELT, icada_belt, physics_check
+
+    codes = {"icada": (icada_belt, "green"), "exudyn": (ex.belt_drive, "stretch")}
+    fine, checks = {}, []
+    for code, (fn, law) in codes.items():
+        r, wall = fn(*BELT_FINE)
+        if not r["success"]:
+            raise RuntimeError(f"belt drive: the {code} reference run failed")
+        fine[code] = r
+        chk = physics_check(r["t"], r["omega2"], r["tensions"], BELT, law)
+        checks.append({"code": code, "setting": _belt_setting(*BELT_FINE), "time": wall, **chk})
+        print(f"belt {code:6s} reference {BELT_FINE}: {wall:.1f} s {chk}", flush=True)
+    rows = []
+    for n, h in BELT_LADDER:
+        for code, (fn, _) in codes.items():
+            vals = [fn(n, h) for _ in range(repeats)]
+            r, wall = vals[0][0], float(np.median([v[1] for v in vals]))
+            err = float(np.max(np.abs(r["omega2"] - fine[code]["omega2"])) / BELT["omega"])
+            rows.append(
+                {
+                    "problem": "belt drive (two pulleys, friction)",
+                    "code": code,
+                    "setting": _belt_setting(n, h),
+                    "error": err if r["success"] else float("nan"),
+                    "time": wall,
+                }
+            )
+            print(f"belt {code:6s} n={n} h={h:g} err {err:.2e}  {wall:.3f} s", flush=True)
+    return rows, checks
+
+
+def _belt_setting(n: int, h: float) -> str:
+    return f"n={n} h={h:g}"
+
+
 #: Why icada is slower and what would close the gap (cProfile, commands in the text; re-measured
 #: 2026-12-14 after the 3–8x solver speed-up, on an idle 2-CPU machine).
 NOTES = """**Where icada is slower, and why.** Since the solver speed-up the gap is 1.3–15× on the
@@ -256,18 +304,33 @@ def equal_error(rows: list[dict]) -> list[dict]:
 
 def to_markdown(doc: dict) -> str:
     """The peers section of docs/benchmarks.md."""
+    runs = doc.get("runs") or [_legacy_run(doc)]
+    when = "; ".join(
+        f"{', '.join(r.get('problems') or PROBLEMS)}: {r.get('date_utc', '?')} UTC, median of "
+        f"{r.get('repeats', '?')} repeats"
+        + (
+            f" ({r['belt_repeats']} for the belt drive)"
+            if "belt" in (r.get("problems") or ())
+            else ""
+        )
+        + f", 1-min load average {r.get('load_avg_1min', '?')}"
+        for r in runs
+    )
     lines = [
         "## Peers: icada vs Exudyn at equal error",
         "",
         f"Exudyn {doc.get('exudyn_version', '?')}, `python benchmarks/peers/run_peers.py` "
-        f"({doc.get('date_utc', '?')} UTC, median of {doc.get('repeats', '?')} repeats, "
-        f"1-min load average {doc.get('load_avg_1min', '?')} on {doc.get('cpus', '?')} CPUs). "
+        f"({when}; {doc.get('cpus', '?')} CPUs). "
         "Each code against the exact solution of its own cable law (elastica), its own "
-        "finest run (pendulum) or the rigid chain in minimal coordinates with the rotary "
+        "finest run (pendulum; belt drive: n = 48, h = 2.5e-4 s, error = max |Δω2|/ω1 at "
+        "t = 0.1, 0.15, …, 0.4 s) or the rigid chain in minimal coordinates with the rotary "
         "inertia its elements carry (stiff chain, E = 2e11 Pa, 1 s, max tip distance at "
         "t = 0.25, 0.5, 0.75, 1 s); wall time of the solve only, model building excluded. "
         "The chain is run with icada's scene element (beam2d, shear-deformable) and, like for "
-        "like with Exudyn's ANCFCable2D + revolute joints, with icada cable2d + pins.",
+        "like with Exudyn's ANCFCable2D + revolute joints, with icada cable2d + pins. The belt "
+        "drive (benchmarks/peers/belt_drive.py) is cable2d / ANCFCable2D in both codes "
+        "(n elements; per element 4 contact Gauss points in icada, 4 contact segments per "
+        "pulley in Exudyn).",
         "",
         "| problem | error ≤ | icada (setting, s) | Exudyn (setting, s) | icada / Exudyn |",
         "|---|---:|---|---|---:|",
@@ -290,6 +353,24 @@ def to_markdown(doc: dict) -> str:
             f"| {r['problem']} | {r['code']} | {r['setting']} | {r['error']:.2e} | "
             f"{r['time']:.3g} |"
         )
+    if doc.get("belt_physics"):
+        lines += [
+            "",
+            "Belt drive, steady transmission (mean over t = 0.3–0.4 s of each code's reference "
+            "run; ω1 = 50 rad/s, M = 0.5 N·m, pretension ≈ 40 N): speed ratio against the "
+            "elastic creep ratio (1 + ε_slack)/(1 + ε_tight) of the code's belt law, span "
+            "tensions against the capstan limit e^{μπ}, (T_tight − T_slack)·R against M:",
+            "",
+            "| code | ω2/ω1 | creep ratio | T_tight [N] | T_slack [N] | T_tight/T_slack | "
+            "e^{μπ} | (T_t − T_s)·R [N·m] | time [s] |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        ]
+        for c in doc["belt_physics"]:
+            lines.append(
+                f"| {c['code']} | {c['ratio']:.5f} | {c['creep']:.5f} | {c['tight']:.2f} | "
+                f"{c['slack']:.2f} | {c['capstan']:.3f} | {c['capstan_limit']:.3f} | "
+                f"{c['torque']:.3f} | {c['time']:.3g} |"
+            )
     if doc.get("notes"):
         lines += ["", doc["notes"]]
     return "\n".join(lines) + "\n"
@@ -304,44 +385,96 @@ def splice_section(path: Path, md: str) -> None:
     path.write_text("".join(lines[:start]) + md + "\n" + "".join(lines[end:]), encoding="utf-8")
 
 
+PROBLEMS = {
+    "elastica": "cantilever elastica",
+    "pendulum": "flexible pendulum",
+    "chain": "eight-link chain (stiff)",
+    "belt": "belt drive (two pulleys, friction)",
+}
+
+
+def run_problems(names, repeats: int, belt_repeats: int) -> tuple[list[dict], list[dict]]:
+    """Rows of the named problems (keys of :data:`PROBLEMS`) and the belt physics checks."""
+    rows, checks = [], []
+    for name in names:
+        if name == "belt":
+            r, checks = belt_rows(belt_repeats)
+        else:
+            r = {"elastica": elastica_rows, "pendulum": pendulum_rows, "chain": chain_rows}[name](
+                repeats
+            )
+        rows += r
+    return rows, checks
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=str(HERE / "results.json"))
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument(
+        "--belt-repeats",
+        type=int,
+        default=1,
+        help="timed runs per belt-drive setting (icada runs take 5-60 s)",
+    )
     ap.add_argument("--doc", help="also replace the Peers section of this markdown file")
     ap.add_argument("--from-json", help="skip the runs; render this results file")
+    ap.add_argument(
+        "--problems",
+        default=",".join(PROBLEMS),
+        help="comma-separated subset of " + ",".join(PROBLEMS) + "; the other "
+        "problems' rows are kept from --json (their run date is kept per problem)",
+    )
     args = ap.parse_args(argv)
     if args.from_json:
         doc = json.loads(Path(args.from_json).read_text())
-        doc["notes"] = NOTES
-        doc["equal_error"] = equal_error(doc["rows"])
-        Path(args.json).write_text(json.dumps(doc, indent=1))
-        md = to_markdown(doc)
-        if args.doc:
-            splice_section(Path(args.doc), md)
-        print(md)
-        return 0
-    import exudyn
+    else:
+        import exudyn
 
-    load_before = os.getloadavg()
-    rows = elastica_rows(args.repeats) + pendulum_rows(args.repeats) + chain_rows(args.repeats)
-    doc = {
-        "exudyn_version": exudyn.__version__,
-        "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()),
-        "repeats": args.repeats,
-        # 1-min load average before and after the runs: timings are comparable only on a quiet box
-        "load_avg_1min": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
-        "cpus": os.cpu_count(),
-        "rows": rows,
-        "equal_error": equal_error(rows),
-        "notes": NOTES,
-    }
+        names = [p.strip() for p in args.problems.split(",") if p.strip()]
+        bad = sorted(set(names) - set(PROBLEMS))
+        if bad:
+            ap.error(f"--problems: unknown {bad[0]!r}; expected some of {sorted(PROBLEMS)}")
+        old = json.loads(Path(args.json).read_text()) if Path(args.json).exists() else {}
+        load_before = os.getloadavg()
+        rows, checks = run_problems(names, args.repeats, args.belt_repeats)
+        run = {
+            "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()),
+            "repeats": args.repeats,
+            "belt_repeats": args.belt_repeats,
+            # 1-min load average before and after: timings are comparable only on a quiet box
+            "load_avg_1min": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
+            "problems": names,
+        }
+        kept_names = [PROBLEMS[k] for k in PROBLEMS if k not in names]
+        kept = [r for r in old.get("rows", []) if r["problem"] in kept_names]
+        runs = [
+            r
+            for r in old.get("runs", [_legacy_run(old)] if old else [])
+            if set(r.get("problems", PROBLEMS)) - set(names)
+        ]
+        doc = {
+            "exudyn_version": exudyn.__version__,
+            "cpus": os.cpu_count(),
+            **run,
+            "runs": runs + [run],
+            "rows": [r for k in PROBLEMS for r in kept + rows if r["problem"] == PROBLEMS[k]],
+            "belt_physics": checks if "belt" in names else old.get("belt_physics", []),
+        }
+    doc["notes"] = NOTES
+    doc["equal_error"] = equal_error(doc["rows"])
     Path(args.json).write_text(json.dumps(doc, indent=1))
     md = to_markdown(doc)
     if args.doc:
         splice_section(Path(args.doc), md)
     print(md)
     return 0
+
+
+def _legacy_run(old: dict) -> dict:
+    """The run record of a results file written before ``runs`` existed (all three problems)."""
+    keys = ("date_utc", "repeats", "load_avg_1min")
+    return {**{k: old.get(k) for k in keys}, "problems": ["elastica", "pendulum", "chain"]}
 
 
 if __name__ == "__main__":
