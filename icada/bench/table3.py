@@ -599,7 +599,7 @@ def _explain(
         + ". Per simulated second they "
         "compress further: each Newton iteration also pays the model-independent work "
         "(assembly into the reduced sparse matrix, sparse LU of the chain, residual, "
-        "constraints), and that is most of the step: the elastic kernels take "
+        "constraints), the same for every model; the elastic kernels take only "
         + ", ".join(f"{kern[m]['kernel_share']:.0%}" for m in MODELS)
         + " of the CPU time per simulated second (same order)."
     )
