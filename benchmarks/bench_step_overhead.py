@@ -69,15 +69,25 @@ def _build(scene: str, over: dict, newton: str):
     return b
 
 
+def _runner():
+    import inspect
+
+    from icada.scenes.builder import run
+
+    # quiet automatic-step reports where the builder has them (older checkouts do not)
+    quiet = "report" in inspect.signature(run).parameters
+    return (lambda b: run(b, report=None)) if quiet else run
+
+
 def run_row(scene: str, over: dict, repeats: int, newton: str) -> dict:
     """Median wall time and counters of one scene."""
-    from icada.scenes.builder import run
+    run = _runner()
 
     walls, cpus, res = [], [], None
     for i in range(repeats + 1):
         b = _build(scene, over, newton)
         t0, c0 = time.perf_counter(), time.process_time()
-        res = run(b, report=None)
+        res = run(b)
         if i:  # the first run warms caches (imports, einsum paths)
             walls.append(time.perf_counter() - t0)
             cpus.append(time.process_time() - c0)
@@ -100,14 +110,13 @@ def run_row(scene: str, over: dict, repeats: int, newton: str) -> dict:
 def profile_row(scene: str, over: dict, newton: str, repeats: int = 20) -> str:
     from pyinstrument import Profiler
 
-    from icada.scenes.builder import run
-
+    run = _runner()
     builds = [_build(scene, over, newton) for _ in range(repeats + 1)]
-    run(builds[0], report=None)
+    run(builds[0])
     p = Profiler(interval=0.0002)
     p.start()
     for b in builds[1:]:
-        run(b, report=None)
+        run(b)
     p.stop()
     return p.output_text(unicode=False, show_all=False)
 
