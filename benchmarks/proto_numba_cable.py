@@ -158,17 +158,17 @@ def main(argv=None) -> int:
         es = [e + 1e-12 * i for i in range(2)]
         i = [0]
 
-        def np_q():
+        def np_q(f=f, es=es, i=i):
             i[0] ^= 1
             return f.forces(es[i[0]])
 
-        def np_k():
+        def np_k(f=f, es=es, i=i):
             i[0] ^= 1
             return f.tangent(es[i[0]])
 
         tq, tk = _best(np_q), _best(np_k)
-        nq = _best(lambda: kern(E, *args_k, False))
-        nqk = _best(lambda: kern(E, *args_k, True))
+        nq = _best(lambda E=E, a=args_k: kern(E, *a, False))
+        nqk = _best(lambda E=E, a=args_k: kern(E, *a, True))
         # per HHT step: 3.1 force calls and 2 tangent calls (the tangent after a force call at
         # the same e reuses it in numpy; count the numpy tangent as measured, an upper bound)
         saving = 3.1 * (tq - nq) + 2.0 * (tk - (nqk - nq))
