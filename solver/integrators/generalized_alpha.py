@@ -44,6 +44,8 @@ DENSE_NEWTON_LIMIT = 200
 #: An update of ``q`` below this many units of round-off (relative to ``|q|∞``) ends Newton.
 _ROUNDOFF_STEPS = 64.0
 
+_EMPTY = np.zeros(0)  # Φ of unconstrained systems (read only)
+
 #: Shortened steps the line search tries before it takes the last one (s ≥ 10⁻⁸).
 _LINE_SEARCH_TRIALS = 8
 
@@ -159,15 +161,24 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         a, lam = x[: sys_.n], x[sys_.n :]
         return a, lam, Phi_q.T @ lam - Q
 
-    def _state(self, h, a):
-        qn = self.q + h * self.v + h * h * ((0.5 - self.beta) * self.a + self.beta * a)
-        vn = self.v + h * ((1.0 - self.gamma) * self.a + self.gamma * a)
-        return qn, vn
+    def _step_constants(self, h):
+        """What the residual needs of the old state, once per step attempt.
 
-    def _residual(self, h, t_new, a, lam, base):
-        """State at ``a`` and the residuals; returns ``(q, v, G, Φ_q, r1, Φ, converged)``."""
+        ``q = q̂ + βh² a``, ``v = v̂ + γh a`` (Newmark) with the predictors ``q̂, v̂`` of the old
+        values (4 array operations per residual instead of 12), the old-value part of the
+        residual and the old ``‖G‖∞`` of the residual scale.
+        """
+        q_hat = self.q + h * self.v + (h * h * (0.5 - self.beta)) * self.a
+        v_hat = self.v + (h * (1.0 - self.gamma)) * self.a
+        base = self._M_apply @ (self.alpha_m * self.a) + self.alpha_f * self._G
+        return base, q_hat, v_hat, self.beta * h * h, self.gamma * h, np.abs(self._G).max()
+
+    def _residual(self, h, t_new, a, lam, step):
+        """State at ``a`` and the residuals; returns ``(q, v, G, Φ_q, r1, Φ, converged,
+        ‖r1‖∞)``; ``step`` from :meth:`_step_constants`."""
         sys_, am, af, m = self.system, self.alpha_m, self.alpha_f, self.system.n_constraints
-        q, v = self._state(h, a)
+        base, q_hat, v_hat, cq, cv, g_old = step
+        q, v = q_hat + cq * a, v_hat + cv * a
         Q = sys_.forces(t_new, q, v)
         # q and v are affine in a, which is finite (checked after every Newton update), so one
         # check of Q (whose sum is non-finite iff an entry is) suffices here.
@@ -177,18 +188,19 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         G = (Phi_q.T @ lam - Q) if m else -Q
         Ma = self._M_apply @ a
         r1 = (1.0 - am) * Ma + base + (1.0 - af) * G
-        self._res_scale = max(np.abs(Ma).max(), np.abs(Q).max(), np.abs(self._G).max())
-        ok = np.abs(r1).max() <= self.newton_tol * self._res_scale
-        Phi = sys_.constraints(t_new, q) if m else np.zeros(0)
+        self._res_scale = max(np.abs(Ma).max(), np.abs(Q).max(), g_old)
+        norm = np.abs(r1).max()
+        ok = norm <= self.newton_tol * self._res_scale
+        Phi = sys_.constraints(t_new, q) if m else _EMPTY
         if m:
             phi_scale = abs(Phi_q).max() * np.abs(q).max()  # works for dense and sparse
             ok = ok and np.abs(Phi).max() <= self.newton_tol * phi_scale
-        return q, v, G, Phi_q, r1, Phi, ok
+        return q, v, G, Phi_q, r1, Phi, ok, norm
 
     def _advance(self, h, t_new):
         n, bh2, m = self.system.n, self.beta * h * h, self.system.n_constraints
         a, lam = self.a.copy(), self.lam.copy()
-        base = self._M_apply @ (self.alpha_m * self.a) + self.alpha_f * self._G  # old values
+        base = self._step_constants(h)  # old values
         dq_small, norm_old = False, np.inf
         res = self._residual(h, t_new, a, lam, base)
         merit = _merit(res, bh2)  # ‖F‖₂² of the current iterate
@@ -197,14 +209,13 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         # Newton iterations, up to as many again.
         it, limit = 0, self.newton_max_iter
         while True:
-            q, v, G, Phi_q, r1, Phi, ok = res
+            q, v, G, Phi_q, r1, Phi, ok, norm = res
             if ok or dq_small:
                 self.q, self.v, self.a, self.lam, self._G, self.t = q, v, a, lam, G, t_new
                 return
             if it == limit:
                 break
             it += 1
-            norm = np.abs(r1).max()
             # Modified Newton keeps the factorisation while it contracts fast (ratio < 1/2).
             fresh = (
                 self.newton == "full" or self._lu is None or self._lu[0] != h or norm > norm_old / 2
