@@ -12,8 +12,11 @@ bending stiffness ``EI/L²`` by ``12 (L/h)²`` (1.2e7 at L/h = 1000):
   inflates the residual through the axial stiffness, so a descent test on ``‖R‖²`` rejects it and
   the backtracking creeps forward by ~0.2 % per iteration (seen on a roll-up cantilever: 30
   iterations, then load-step halving down to λ = 1e-5). The full step is taken unless ``‖[R, Φ]‖∞``
-  grows by more than ``growth`` (or becomes non-finite); Newton's local quadratic convergence does
-  the rest. ``line_search="descent"`` keeps the classical Armijo-free descent test.
+  grows by more than ``growth`` (:data:`GROWTH`, above the stiffness ratio 12 (ℓ/h)² of slender
+  elements) or becomes non-finite; Newton's local quadratic convergence does the rest. A line
+  search on the potential energy along the step (accept while ``ΔqᵀR(q + sΔq) ≥ −0.8 ΔqᵀR(q)``)
+  was tried and is worse: cutting the overshooting rotation steps costs 13x the iterations on
+  the thin cantilevers. ``line_search="descent"`` keeps the classical descent test.
 * **Convergence** is declared on any of (i) the residual ``‖R‖∞ ≤ newton_tol · ‖R0‖∞`` (``R0`` the
   largest first residual of a load step), (ii) the energy norm of the correction,
   ``|Δqᵀ R| ≤ energy_tol · W0`` (``W0`` the largest first-iteration energy ``Δq₀ᵀR₀`` of a load
@@ -48,8 +51,13 @@ __all__ = [
     "StaticLoadStepping",
 ]
 
-#: Largest accepted growth of ‖[R, Φ]‖∞ in one full Newton step (``line_search="growth"``).
-GROWTH = 1.0e4
+#: Largest accepted growth of ‖[R, Φ]‖∞ in one full Newton step (``line_search="growth"``). A
+#: good large-rotation step of a slender element inflates the residual by up to the stiffness
+#: ratio EA·ℓ²/EI = 12 (ℓ/h)² (2e5 at ℓ/h = 125, 2e7 at 1250); 1e10 covers ℓ/h ≤ 3e4. Measured
+#: on the 8-element thin cantilevers (PL²/EI = 1, 5 load steps) and rollup.toml, Newton
+#: iterations with growth 1e4 / 1e6 / 1e8: L/h = 1e3 cable 84 / 39 / 39, L/h = 1e4 cable
+#: 921 (18 halved steps) / 202 / 52, simplified EB 920 / 124 / 49, rollup 280 / 180 / 180.
+GROWTH = 1.0e10
 #: A Newton correction below this many units of round-off (relative to ‖q‖∞) means converged.
 ROUNDOFF = 64.0
 #: Default relative energy-norm tolerance of a Newton correction, ``|Δqᵀ R| / W0``.

@@ -182,3 +182,15 @@ def test_moments_vectorised_forces_are_the_rotation_gradient_and_tangent_is_exac
     fd = np.stack([-(m.forces(0.7, q + h * c, 0 * q) - m.forces(0.7, q - h * c, 0 * q)) / (2 * h)
                    for c in np.eye(m.n)], axis=1)
     assert np.abs(Kr - fd).max() < 1e-6 * np.abs(Kr).max()
+
+
+def test_growth_limit_above_the_stiffness_ratio_takes_every_load_step_whole():
+    # 8 elements at L/h = 1e4: ℓ/h = 1250, EA·ℓ²/EI = 1.9e7. A good rotation step inflates the
+    # residual by about that much; a growth limit of 1e4 shortens it and the increments fail
+    # (halved), the default (1e10) takes every one of the 5 load steps whole.
+    mesh, m = cantilever(Cable2D, 1e4, 8)
+    small = solve(m, mesh.q0, growth=1e4)
+    res = solve(m, mesh.q0)
+    assert small.success and small.counters["n_rejected"] > 5
+    assert res.success and res.counters["n_rejected"] == 0
+    np.testing.assert_allclose(res.q[-1], small.q[-1], rtol=0, atol=1e-9)
