@@ -211,12 +211,13 @@ class CableEB(ElasticForce):
             dev = kap - self.kappa0
             dkm = -1.5 * kap * mi  # ∂κ/∂m; ∂κ/∂n = m^{-3/2}
             t = self._ei_c0 * dev
-            Wm = self._ea_m * m - self._ea_1 + t * dkm  # EA ε/(2c0) + EI c0 (κ − κ0) ∂κ/∂m
-            Wn = t * m15
+            Wk = np.empty(m.shape + (2,))  # (W_m, W_n)
+            Wm, Wn = Wk[..., 0], Wk[..., 1]
+            np.add(self._ea_m * m - self._ea_1, t * dkm, out=Wm)  # EA ε/(2c0) + EI c0 δκ κ_m
+            np.multiply(t, m15, out=Wn)
             D = np.empty(m.shape + (2, 4))  # rows ∂m/∂y, ∂n/∂y
             np.multiply(y4, _DM, out=D[..., 0, :])
             np.multiply(y4[..., _PERM_N], _SIGN_N, out=D[..., 1, :])
-            Wk = np.stack([Wm, Wn], -1)  # (n_el, n_qp, 2)
             g = np.matmul(Wk[..., None, :], D).reshape(y.shape)
             if not hessian:
                 self._kept = (np.array(e, dtype=float), (g, m, mi, m15, kap, dev, dkm, Wk, D))

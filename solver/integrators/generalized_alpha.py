@@ -45,6 +45,7 @@ DENSE_NEWTON_LIMIT = 200
 _ROUNDOFF_STEPS = 64.0
 
 _EMPTY = np.zeros(0)  # Φ of unconstrained systems (read only)
+_EPS, _TINY = float(np.finfo(float).eps), float(np.finfo(float).tiny)
 
 #: Shortened steps the line search tries before it takes the last one (s ≥ 10⁻⁸).
 _LINE_SEARCH_TRIALS = 8
@@ -233,8 +234,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             # stiff-friction rig (1 is monotone and 40 % dearer there; 4 lost the h = 5 ms runs).
             # A converged trial, or an update at round-off level, is taken as it is.
             ref, merit = max(recent[-_LINE_SEARCH_WINDOW:]), _merit(res, bh2)
-            dq_small = bh2 * np.abs(dx[:n]).max() <= _ROUNDOFF_STEPS * np.finfo(float).eps * max(
-                np.abs(q).max(), np.finfo(float).tiny
+            dq_small = bh2 * np.abs(dx[:n]).max() <= _ROUNDOFF_STEPS * _EPS * max(
+                np.abs(q).max(), _TINY
             )
             if self.line_search and merit >= ref and not (res[6] or dq_small):
                 if not fresh:  # a stale matrix may point uphill: refactorise here first
