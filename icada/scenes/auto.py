@@ -21,7 +21,7 @@ target ``tolerance`` (default 1e-3, the benchmarks' target):
    stops early (wall-time budget ``PILOT_WALL_CAP``, or a divergence of the large step), the
    rest of the growth is taken as quadratic in time (motion from rest under constant loads).
 4. **Later passes, the window only, near the chosen step.** The step is scaled to the target by
-   ``e ∝ h^p`` — p = 2 at first, then the order observed between the first and the last pass
+   ``e ∝ h^p`` — p = 2 at first, then the order observed between the last two window passes
    (1–2: the index-3 constraints and the vibrating error keep the pendulums near 1.5) — and,
    while it falls more than ``REPILOT`` below the pilot step, the window is piloted again there.
 5. **Choice.** The largest ``h`` with ``SAFETY · e_window(h) · growth ≤ tolerance`` (``SAFETY``
@@ -81,7 +81,7 @@ MAX_STEPS = 200_000
 #: Smallest error order assumed between pilot passes.
 MIN_ORDER = 1.0
 #: Pilot passes at most (the first at the largest step, then near the chosen one).
-_PASSES = 3
+_PASSES = 4
 #: A pilot that diverges is retried with a four times smaller step at most this often.
 _PILOT_RETRIES = 3
 
@@ -124,7 +124,7 @@ class AutoChoice:
         Richardson estimate of the relative error of the coarse pilot run at its window's end.
     order : float
         Order of the error in ``h`` used for the choice: 2 (HHT's), or the one observed between
-        the first and the last pilot pass, in [``MIN_ORDER``, 2].
+        the last two window passes, in [``MIN_ORDER``, 2].
     pilot_step : float
         Coarse pilot step ``h0`` [s] (of the last pilot when it was repeated).
     pilot_t_end : float
@@ -327,11 +327,14 @@ def choose_step(b, t_end: float, spec: AutoSpec | None = None, output_times=None
             growth = unreached * (float(np.max(err)) / e_window if e_window > 0 else 1.0)
             growth = max(growth, 1.0)
         history.append((h0, e_window))
-        (h_a, e_a), (h_b, e_b) = history[0], history[-1]
-        if h_a > h_b * 1.2 and e_a > 0 and e_b > 0:
-            # the observed order between the passes (the chains and pendulums show 1.3-1.6, the
-            # index-3 constraints and the oscillating error keep it below the nominal 2)
-            order = float(np.clip(math.log(e_a / e_b) / math.log(h_a / h_b), MIN_ORDER, 2.0))
+        if len(history) >= 3:
+            # the order observed between the two passes near the choice (the first, at the
+            # largest step, is often outside the asymptotic range); the pendulums show 1.3-1.6,
+            # the index-3 constraints and the vibrating error keep it below the nominal 2
+            (h_a, e_a), (h_b, e_b) = history[-2], history[-1]
+            if h_a > h_b * 1.2 and e_a > 0 and e_b > 0:
+                p = math.log(e_a / e_b) / math.log(h_a / h_b)
+                order = float(np.clip(p, MIN_ORDER, 2.0))
         predicted0 = SAFETY * e_window * growth  # at h0
         h_tol = h0 * (spec.tolerance / predicted0) ** (1 / order) if predicted0 > 0 else math.inf
         if attempt < _PASSES - 1 and h_tol < h0 / REPILOT and h0 > floor:
