@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from icada.bench.table3 import ELASTIC_LINE_POINTS, single_blas_thread, size_sweep
+from icada.bench.table3 import ELASTIC_LINE_POINTS, perturbed, single_blas_thread, size_sweep
 from solver.elements import Beam2D, Beam3D, Cable2D, Cable3D, Section
 from solver.forces import CableEB, Continuum, ElasticLine, Material, SimplifiedEB
 
@@ -112,7 +112,7 @@ def case_factory(dim):
     def case(name, n, d):
         el, build = table[name]
         l, e0 = chain(el, n)
-        return build(el, l, e0), e0 + 1e-3 * np.random.default_rng(0).normal(size=e0.shape)
+        return build(el, l, e0), perturbed(e0, el, l)
 
     return case
 
@@ -121,7 +121,8 @@ def print_sweep(sw):
     """The size sweep as a table: µs per call at each size, fixed cost a and slope b."""
     sizes = sw["sizes"]
     print(
-        f"\nsize sweep, dim {sw['dim']}: force µs per call; fit t = a + b·n (F+K: force + tangent)"
+        f"\nsize sweep, dim {sw['dim']}: force µs per call; a = fixed µs per call (3 smallest n), "
+        "b = µs per element (3 largest n); F+K: force + tangent"
     )
     head = "".join(f"{'n=' + str(n):>10s}" for n in sizes)
     print(
@@ -156,7 +157,7 @@ def main(argv=None) -> int:
         for name, el, build in cases(args.dim):
             l, e0 = chain(el, n)
             model = build(el, l, e0)
-            e = e0 + 1e-3 * np.random.default_rng(0).normal(size=e0.shape)
+            e = perturbed(e0, el, l)
             tf = timeit(lambda m=model, x=e: m.forces(x)) / n * 1e6
             tk = timeit(lambda m=model, x=e: m.tangent(x)) / n * 1e6
             tn = timeit(lambda m=model, x=e: (m.forces(x), m.tangent(x))) / n * 1e6

@@ -201,3 +201,18 @@ def test_roundoff_floor_grows_like_n_squared():
         f64 = table3.roundoff_floor(table3._build("CM full", 64, 0.05, 1e-3))
     assert 8 < f64 / f16 < 32
     assert f16 < 1e-8 < f64
+
+
+def test_perturbation_keeps_the_strain_level_at_any_size():
+    # 1 mm links: a 1e-3 m position perturbation would be 100 % strain (and invert Neo-Hookean
+    # elements); positions move by 1e-3·l, gradients by 1e-3.
+    from solver.elements import Beam3D, Section
+    from solver.forces import Continuum, Material
+
+    el = Beam3D(section=Section.rectangle(0.02, 0.01))
+    force, e = table3.chain_case("CM full", 1000, 3)
+    d = (e - force.e0).reshape(1000, 2, 4, 3)
+    assert np.std(d[:, :, 0]) == pytest.approx(1e-6, rel=0.1)
+    assert np.std(d[:, :, 1:]) == pytest.approx(1e-3, rel=0.1)
+    nh = Continuum(el, force.size, force.e0, Material(E=2e9, nu=0.3), None, law="neo-hookean")
+    assert np.isfinite(nh.forces(e)).all()

@@ -47,6 +47,7 @@ __all__ = [
     "fit_linear_cost",
     "per_evaluation",
     "per_simulated_second",
+    "perturbed",
     "roundoff_floor",
     "single_blas_thread",
     "size_sweep",
@@ -176,7 +177,8 @@ def chain_case(name: str, n_elements: int, dim: int = 3, seed: int = 0):
     force : solver.forces.ElasticForce
         Steel-like E = 2 GPa, ν = 0.3, section 0.02 × 0.01 m.
     e : ndarray (n_elements, n_coords)
-        Reference coordinates plus a 1e-3 random perturbation, so every strain term is active.
+        Reference coordinates plus a random perturbation with strains ~1e-3 (:func:`perturbed`),
+        so every strain term is active.
     """
     from solver.elements import Beam2D, Beam3D, Cable2D, Cable3D, Section
     from solver.forces import Continuum, ElasticLine, Material, SimplifiedEB
@@ -203,8 +205,19 @@ def chain_case(name: str, n_elements: int, dim: int = 3, seed: int = 0):
         force = ElasticLine(el, size, e0, mat, sec, n_gauss=ELASTIC_LINE_POINTS)
     else:
         force = Continuum(el, size, e0, mat, sec, name.split()[1])
-    e = e0 + 1e-3 * np.random.default_rng(seed).normal(size=e0.shape)
-    return force, e
+    return force, perturbed(e0, el, size, seed)
+
+
+def perturbed(e0: np.ndarray, element, size: np.ndarray, seed: int = 0) -> np.ndarray:
+    """``e0`` plus a random perturbation giving strains ~1e-3 at any element size.
+
+    Gradients (``r_x``, ``r_y``, ``r_z``: O(1)) move by 1e-3, positions by 1e-3 · l, so the
+    strain level, not the element count, is fixed (1e-3 m on 1 mm elements would invert them).
+    """
+    n, d, nk = e0.shape[0], element.dim, len(element.node_kinds)
+    noise = 1e-3 * np.random.default_rng(seed).normal(size=(n, element.n_nodes, nk, d))
+    noise[:, :, 0, :] *= np.asarray(size, float)[:, None, None]
+    return e0 + noise.reshape(e0.shape)
 
 
 def per_evaluation(n_elements: int = 128, dim: int = 3, repeats: int = 5) -> list[dict]:
