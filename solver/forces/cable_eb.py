@@ -194,11 +194,13 @@ class CableEB(ElasticForce):
         is the number of numpy calls, not the arithmetic.
         """
         # Full Newton asks for the tangent at the configuration whose forces it has just
-        # evaluated: the point quantities of that force call are kept (with a copy of e) and
-        # reused, which leaves only the Hessian terms to compute (tangent ≈ 33 → 15 µs for
-        # 2 elements).
-        kept = self._kept
-        if kept is not None and kept[0].shape == e.shape and np.array_equal(kept[0], e):
+        # evaluated: the point quantities of that force call are kept (with a copy of e) for
+        # one tangent call, which then computes only the Hessian terms (≈ 33 → 17 µs for
+        # 2 elements). Force calls never read them, and the tangent consumes them, so repeated
+        # calls (benchmarks) cost what they always did.
+        kept, self._kept = self._kept, None
+        if (hessian and kept is not None and kept[0].shape == e.shape
+                and np.array_equal(kept[0], e)):
             g, m, mi, m15, kap, dev, dkm, Wk, D = kept[1]
         else:
             y = self._pc.points(self._nodal(e))
@@ -222,8 +224,6 @@ class CableEB(ElasticForce):
             if not hessian:
                 self._kept = (np.array(e, dtype=float), (g, m, mi, m15, kap, dev, dkm, Wk, D))
                 return g, None
-        if not hessian:
-            return g, None
         Wkl = np.empty(m.shape + (2, 2))
         Wkl[..., 0, 0] = self._ea_4c03 + self._ei_c0 * (dkm * dkm + 3.75 * dev * kap * mi * mi)
         Wkl[..., 0, 1] = Wkl[..., 1, 0] = self._ei_c0 * m15 * (dkm - 1.5 * dev * mi)
