@@ -15,7 +15,7 @@ import tomllib
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Words a failure message must contain to count as a diagnosis that names its cause.
-CAUSES = ("Newton", "singular", "non-finite", "line search", "stability", "step")
+CAUSES = ("Newton", "singular", "non-finite", "line search", "stability", "step", "locking")
 
 
 @dataclass(frozen=True)

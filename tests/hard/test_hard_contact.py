@@ -38,13 +38,17 @@ def test_rig_starts_in_static_equilibrium():
         (SLIDING, "genalpha", 1e-3, "correct"),
         (STICKING, "hht", 1e-3, "correct"),
         (STICKING, "genalpha", 1e-3, "correct"),
-        # at the stick transition (σ drops through 1 with c_t = 1e8) the Newton iteration of an
-        # 8x-too-large step fails, and halving does not rescue it: a named diagnosis
+        # at the stick transition (σ drops through 1 with c_t = 1e8) the plain Newton iteration
+        # of an 8x-too-large step cycles; the line-search safeguard brings it through
+        (STICKING, "hht", 5e-3, "correct"),
+        (STICKING, "hht", 1e-2, "correct"),
+        # a Newton starved of iterations cannot: a named diagnosis at the stick time
         (STICKING, "hht", 5e-3, "diagnosed"),
     ],
 )
 def test_implicit_large_steps(rig, method, h, expected):
-    out = run_rig(rig, method, 0.02, h=h)
+    starved = {"newton_max_iter": 2} if expected == "diagnosed" else {}
+    out = run_rig(rig, method, 0.02, h=h, **starved)
     assert out.status == expected, out
     if expected == "correct":
         assert out.error < 0.02
@@ -73,7 +77,10 @@ def test_explicit_reaches_answer_within_budget_on_a_short_run():
 
 @pytest.mark.parametrize(
     ("method", "options"),
-    [("hht", {"h": 5e-3}), ("RK45", {"rtol": 1e-5, "atol": 1e-8, "budget": 1500})],
+    [
+        ("hht", {"h": 5e-3, "newton_max_iter": 2}),
+        ("RK45", {"rtol": 1e-5, "atol": 1e-8, "budget": 1500}),
+    ],
 )
 def test_diagnosed_runs_write_only_finite_values(tmp_path, method, options):
     # the results file of a stopped run is closed as "failed: <message>" and holds the outputs

@@ -23,7 +23,7 @@ OK = ("correct", "diagnosed")
 def test_thin_beams_correct_or_diagnosed(slenderness, model, tol):
     # Tip force PL²/EI = 1, 8 elements: the simplified model has no axial–bending coupling in its
     # bending term and reaches the elastica; the reduced continuum element must either reach it
-    # or stop with a named cause (it stops: Newton does not converge at slenderness 1e3).
+    # or stop with a named cause (it stops: curvature-thickness locking at slenderness 1e3).
     doc, ref = thin_cantilever(slenderness, model)
     out = run_doc(doc, "tip", ref, tol=tol)
     assert out.status in OK, out
@@ -34,15 +34,14 @@ def test_thin_beams_correct_or_diagnosed(slenderness, model, tol):
     [
         (1e3, "cable_eb", 8.0, 1e-5),
         (1e4, "cable_eb", 4.0, 3e-4),
-        (1e3, "elastic_line", 3.0, 3e-2),
     ],
 )
 def test_thin_beams_lock_but_converge(slenderness, model, ratio, tol32):
     # Membrane locking (exact-strain cable: spurious axial strain of the cubic interpolation,
-    # weighted by EA/EI ∝ slenderness²) and shear locking (elastic line: GA/EI ∝ slenderness²)
-    # make 8 elements far less accurate than for a stocky beam (cable 1e3: 2.6e-3 relative,
-    # elastic line 0.5 relative), but refinement converges: each halving divides the error by at
-    # least `ratio`.
+    # weighted by EA/EI ∝ slenderness²) makes 8 elements far less accurate than for a stocky beam
+    # (cable 1e3: 2.6e-3 relative), but refinement converges: each halving divides the error by at
+    # least `ratio`. (The fully parameterised beams lock through the transverse normal strain of
+    # their linear r_y and scenes stop them with a locking diagnosis: tests/hard/test_hard_thin.py.)
     errors = []
     for n in (8, 16, 32):
         doc, ref = thin_cantilever(slenderness, model, n=n)
