@@ -29,9 +29,11 @@ PENDULUM = ROOT / "samples" / "sweeps" / "pendulum.toml"
 FLEXIBLE = ROOT / "samples" / "verification" / "flexible_pendulum.toml"
 CHAIN = ROOT / "samples" / "verification" / "eight_link_chain.toml"
 
-#: Allowed ratio of the measured error to the tolerance. The prediction extrapolates a pilot over
-#: the first 5 % of t_end; the worst case measured (benchmarks/bench_auto.py, docs/scenes.md) is
-#: the 1 s flexible pendulum, whose error grows faster than t² after the pilot.
+#: Allowed ratio of the measured error to the tolerance. The choice scales pilot errors measured
+#: at other steps (the error growth at the coarsest, the order between two window passes), so it
+#: is a prediction, not a bound; the largest ratio measured is 1.2 (the 1 s flexible pendulum at
+#: tolerance 1e-4, whose error grows faster at finer steps); here 0.08-0.6, and a 10× tighter
+#: tolerance gives 8-20× less error.
 SAFETY_FACTOR = 3.0
 
 
