@@ -192,3 +192,17 @@ def test_cli_runs_a_drive_scene_with_json(tmp_path, capsys, monkeypatch):
     assert doc["scene"] == "t_junction" and doc["reference"]["probe"] == "point_c"
     assert [s["line"] for s in doc["samples"]] == ["steps", "integrator=hht"]
     assert out.read_text().startswith("## t_junction") and out.with_suffix(".png").exists()
+
+
+def test_drive_reference_probes():
+    from icada.bench import BenchError
+    from icada.bench.references import drive_reference
+    from icada.scenes.drives import load_drive_scene
+
+    belt = load_drive_scene(DRIVES / "belt_drive_c1.toml")
+    assert LADDERS["belt_drive_c1"].probe == "strains"  # material points, no node switching
+    assert drive_reference(belt, "strains").kind == "finest"
+    assert drive_reference(belt).probe == "tight_tension"
+    assert drive_reference(load_drive_scene(T_JUNCTION)).probe == "point_c"
+    with pytest.raises(BenchError, match="no probe named 'point_c'.*tight_tension"):
+        drive_reference(belt, "point_c")

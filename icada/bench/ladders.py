@@ -214,10 +214,13 @@ LADDERS: dict[str, Ladder] = {
         target=1e-2,
         rationale="planar belt, 0.1 s of pretension: steps, 12–20 elements, 3–8 contact points",
     ),
-    # 3-D belts and chain: ~0.5 s of wall time per simulated ms, so 60 ms (tight span 0 -> 12 N,
+    # 3-D belts and chain: ~0.5 s of wall time per simulated ms, so 60 ms (tight span 0 -> 9 N,
     # outputs every 6 ms) and three steps; the reference (125 µs) alone is ~2–3 min. Elements
     # stay at the CAD's 20 (a 40-element 3-D reference would take ~10 min); the chain's links
-    # are its topology.
+    # are its topology. Errors on the strains at every element's 5 sample points (material
+    # points, the same in every run of a fixed mesh): the span tensions are read at the node
+    # nearest the mid-span, which jumps between nodes as the belt moves, so their errors did not
+    # fall with the step (tight tension of the chain, 2–0.5 ms: 7.7, 4.9, 6.9 %).
     **{
         name: Ladder(
             elements=(20,),
@@ -226,9 +229,9 @@ LADDERS: dict[str, Ladder] = {
             contact_points=(3, 5),
             t_end=0.06,
             refine_elements=False,
-            probe="tight_tension",
+            probe="strains",
             target=1e-2,
-            rationale="3-D drive, 60 ms of pretension: steps 2–0.5 ms, reference 125 µs",
+            rationale="3-D drive, 60 ms of pretension, belt strains: steps 2–0.5 ms, ref. 125 µs",
         )
         for name in ("belt_drive_c1", "belt_drive_c0c1", "chain_drive")
     },

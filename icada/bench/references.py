@@ -230,6 +230,7 @@ DRIVE_PROBES = {
         "driven_torque",
         "driving_torque",
         "max_slip",
+        "strains",
     ),
 }
 _DRIVE_DEFAULT = {"mechanism": "point_c", "drive": "tight_tension"}
@@ -237,7 +238,8 @@ _DRIVE_DEFAULT = {"mechanism": "point_c", "drive": "tight_tension"}
 
 def drive_reference(scene, probe: str | None = None) -> Reference:
     """The reference of a drive / mechanism scene (:class:`icada.scenes.drives.DriveScene`): the
-    finest run of ``probe`` (default point C of the mechanism, the tight-span tension of a drive).
+    finest run of ``probe`` (default point C of the mechanism, the tight-span tension of a drive;
+    ``strains`` compares the whole strain field at fixed material points, meshes of equal size).
 
     No closed form exists for these scenes; the stiff T mechanism agrees with a rigid-body model
     (``benchmarks/bench_drives.py --ladder`` compares the two, which the package cannot import).

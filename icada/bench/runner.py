@@ -20,7 +20,7 @@ import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -350,7 +350,7 @@ def run_bench(
         if ladder.reference is not None:
             ref_note = "converged run of a method independent of the ladder's step rungs"
         ref_note += " [" + ", ".join(f"{k}={v}" for k, v in fine.changes) + "]"
-    if length is None and not scene.static:
+    if length is None:
         from icada.scenes.builder import build
 
         length = float(np.sum(build(scene).mesh.sizes))  # CAD / polyline: the mesh's length
@@ -385,17 +385,7 @@ def _run_settings(settings, doc: dict, sample, progress) -> list[Sample]:
     for s in settings:
         key = _key(doc, s.changes)
         if key in done:
-            prev = done[key]
-            out = Sample(
-                s,
-                prev.error,
-                prev.time,
-                prev.build_time,
-                prev.success,
-                prev.message,
-                prev.n_dof,
-                prev.counters,
-            )
+            out = replace(done[key], setting=s)
         else:
             out = done[key] = sample(s)
         samples.append(out)
@@ -500,8 +490,6 @@ def _drive_finest(scene, ladder: Ladder) -> Setting:
 def _drive_once(path: Path, base, changes):
     """Load, build and run a drive / mechanism scene with ``changes``: (result, build s, run s,
     n_dof)."""
-    from dataclasses import replace
-
     from icada.scenes.drives import build_drive, build_drive_scene, load_drive_scene
     from solver.simulate import simulate
 
