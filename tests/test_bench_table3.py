@@ -105,6 +105,13 @@ def test_chain_case_reference_is_stress_free(dim):
         assert np.abs(Q0).max() <= 1e-9 * np.abs(Q).max()
 
 
+def test_unknown_model_is_a_one_line_error():
+    from icada.errors import IcadaError
+
+    with pytest.raises(IcadaError, match=r"^table3: unknown model 'CM 333', expected one of"):
+        table3.chain_case("CM 333", 4)
+
+
 def test_per_evaluation_rows():
     rows = table3.per_evaluation(n_elements=4, dim=2, repeats=1)
     assert [r["model"] for r in rows] == list(MODELS)

@@ -184,7 +184,9 @@ def chain_case(name: str, n_elements: int, dim: int = 3, seed: int = 0):
     from solver.forces import Continuum, ElasticLine, Material, SimplifiedEB
 
     if name not in MODELS:
-        raise KeyError(f"table3: unknown model {name!r}, expected one of {list(MODELS)}")
+        from icada.errors import IcadaError
+
+        raise IcadaError(f"table3: unknown model {name!r}, expected one of {list(MODELS)}")
     sec, mat = Section.rectangle(0.02, 0.01), Material(E=2e9, nu=0.3)
     kind = MODELS[name][1]
     El = {("cable", 2): Cable2D, ("cable", 3): Cable3D, ("beam", 2): Beam2D, ("beam", 3): Beam3D}[
