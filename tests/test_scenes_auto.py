@@ -252,3 +252,14 @@ def test_simulate_reports_the_choice_and_records_it_in_settings(tmp_path, capsys
     doc["integrator"] = {"method": "hht", "step": auto["h"], "alpha": auto["alpha"]}
     again = run(build(parse_scene(doc, PENDULUM)))
     np.testing.assert_allclose(again.q, res.q, rtol=0, atol=1e-12)
+
+
+def test_a_structure_at_rest_takes_the_output_spacing():
+    # no gravity, no load: both pilot runs stay in the reference configuration, the error
+    # estimate is round-off and nothing but the output spacing bounds the step
+    doc = _doc(PENDULUM, **{"output.t_end": 0.05})
+    del doc["gravity"]
+    b = build(parse_scene(doc, PENDULUM))
+    c = choose(b)
+    assert c.pilot_error < 1e-14 and c.predicted_error < 1e-14
+    assert c.limited_by == "output spacing" and c.h == pytest.approx(5e-3)
