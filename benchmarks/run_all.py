@@ -2,8 +2,8 @@
 
 1. ``icada bench`` ladders of every sample and verification scene (work-precision tables, plots in
    ``--out``), the fastest setting per error level and the recommended default;
-2. thesis Table III: per force evaluation (``benchmarks/bench_forces.py``, reused) and per simulated
-   second (:func:`icada.bench.table3.per_simulated_second`), next to 1 : 37 : 128 : 57 : 47;
+2. thesis Table III (:func:`icada.bench.table3.measure`): per force evaluation, force + tangent,
+   cost against size and per simulated second with Newton counters, next to 1 : 37 : 128 : 57 : 47;
 3. the Exudyn peers table, if ``benchmarks/peers/results.json`` exists (``python
    benchmarks/peers/run_peers.py`` writes it; Exudyn is installed only for that).
 
@@ -39,45 +39,13 @@ def _scenes() -> list[Path]:
     )
 
 
-def _bench_forces_rows(n: int) -> list[dict]:
-    spec = importlib.util.spec_from_file_location("bench_forces", HERE / "bench_forces.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    out = Path("/tmp") / f"bench_forces_{n}.json"
-    mod.main(["--elements", str(n), "--dim", "2", "--json", str(out)])
-    return json.loads(out.read_text())["rows"]
-
-
-def _table3_md(per_eval: list[dict], per_sim: list[dict]) -> str:
-    from icada.bench.table3 import THESIS
-
-    ev = {r["model"]: r for r in per_eval}
-    base = ev["simplified EB"]["force_us"]
-    lines = [
-        "## Thesis Table III on a chain of straight links",
-        "",
-        "Planar chain along x, 0.02 × 0.01 m (force evaluation) / 0.02 × 0.02 m (simulation), "
-        "E = 2 GPa. Per evaluation: µs per element per force call "
-        "(`benchmarks/bench_forces.py`, 200 elements). Per simulated second: pinned pendulum "
-        "chain of 32 elements under gravity, HHT h = 1 ms, 0.02 s, median of 3 "
-        "(`icada.bench.table3`).",
-        "",
-        "| model | µs/element/force | ratio | s per simulated s | ratio | thesis |",
-        "|---|---:|---:|---:|---:|---:|",
-    ]
-    for r in per_sim:
-        e = ev[r["model"]]
-        lines.append(
-            f"| {r['model']} | {e['force_us']:.2f} | {e['force_us'] / base:.1f} | "
-            f"{r['wall_per_sim_s']:.3g} | {r['relative']:.1f} | {THESIS[r['model']]} |"
-        )
-    return "\n".join(lines) + "\n"
-
-
 def _peers_md() -> str:
     path = HERE / "peers" / "results.json"
     if not path.exists():
-        return "## Peers\n\nNo `benchmarks/peers/results.json` yet (run benchmarks/peers/run_peers.py).\n"
+        return (
+            "## Peers\n\nNo `benchmarks/peers/results.json` yet "
+            "(run benchmarks/peers/run_peers.py).\n"
+        )
     spec = importlib.util.spec_from_file_location("run_peers", HERE / "peers" / "run_peers.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
@@ -183,9 +151,10 @@ def main(argv=None) -> int:
         _summary_md(results),
     ]
     if not args.no_table3:
-        from icada.bench.table3 import per_simulated_second
+        from icada.bench.table3 import measure
+        from icada.bench.table3 import to_markdown as table3_markdown
 
-        doc.append(_table3_md(_bench_forces_rows(200), per_simulated_second()))
+        doc.append(table3_markdown(**measure()))
     doc.append(_peers_md())
     doc.append("## Work-precision tables per scene\n\n" + "\n".join(sections))
     Path(args.doc).write_text("\n".join(doc), encoding="utf-8")
