@@ -454,8 +454,17 @@ class AncfModel(MechanicalSystem):
         else:
             Q += self.Bt @ self.external_forces(t)
         if self.prescribed:
-            Q -= self._BtM @ bdd
+            Q -= self._motion_inertia(t, bdd)
         return Q
+
+    def _motion_inertia(self, t, bdd):
+        """``Bᵀ M b̈(t)`` (reduced), once per time: every Newton residual of a step asks for the
+        same t, and the sparse product costs as much as the gather and scatter together."""
+        cached = getattr(self, "_inertia_cache", None)
+        if cached is None or cached[0] != t or cached[1] is not bdd:
+            cached = (t, bdd, self._BtM @ bdd)
+            self._inertia_cache = cached
+        return cached[2]
 
     def _tangent(self, t, q, v):
         b, bd, _ = self._prescribed_fast(t)
