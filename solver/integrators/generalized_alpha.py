@@ -69,7 +69,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
     newton : {"full", "modified"}
         ``"full"`` refactorises the tangent every iteration; ``"modified"`` keeps the last
         factorisation (across steps) while the residual at least halves per iteration and the step
-        is unchanged — far fewer tangents and factorisations for mildly nonlinear problems.
+        is unchanged — far fewer tangents and factorisations for mildly nonlinear problems; a
+        step that fails on kept matrices is retried once with ``"full"`` before it is halved.
     line_search : bool
         Safeguard (default on): when a full Newton update leaves ``‖F‖₂`` (``F`` the residual
         with the constraint rows scaled by ``1/(βh²)``) at or above the larger of the last two
@@ -85,6 +86,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
     ----------
     n_backtrack : int
         Residual evaluations spent on shortened (line-searched) updates.
+    n_retried : int
+        Modified-Newton steps that failed on kept matrices and were retried with full Newton.
     """
 
     supports_constraints = True
@@ -120,7 +123,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             raise SolverError(f"{type(self).__name__}: `newton` must be 'full' or 'modified'")
         self.newton = newton
         self.line_search = bool(line_search)
-        self.n_backtrack = 0
+        self.n_backtrack = self.n_retried = 0
         self._lu = None  # (h, solve) of the last Newton matrix
         self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
         self._M_dense = system.M.toarray() if self._dense else None
@@ -199,6 +202,19 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         return q, v, G, Phi_q, r1, Phi, ok, norm
 
     def _advance(self, h, t_new):
+        if self.newton == "full":
+            return self._newton(h, t_new, False)
+        try:
+            return self._newton(h, t_new, True)
+        except DivergenceError:
+            # Modified Newton that stalls on a kept matrix is retried at the same h with a
+            # fresh matrix every iteration before the caller halves the step (which would
+            # change the time grid and cost more steps).
+            self.n_retried += 1
+            return self._newton(h, t_new, False)
+
+    def _newton(self, h, t_new, keep):
+        """Newton iterations of one step; ``keep``: reuse factorisations (modified Newton)."""
         n, bh2, m = self.system.n, self.beta * h * h, self.system.n_constraints
         a, lam = self.a.copy(), self.lam.copy()
         base = self._step_constants(h)  # old values
@@ -218,9 +234,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
                 break
             it += 1
             # Modified Newton keeps the factorisation while it contracts fast (ratio < 1/2).
-            fresh = (
-                self.newton == "full" or self._lu is None or self._lu[0] != h or norm > norm_old / 2
-            )
+            fresh = not keep or self._lu is None or self._lu[0] != h or norm > norm_old / 2
             if fresh:
                 self._lu = (h, self._factor(t_new, h, q, v, lam, Phi_q))
             norm_old = norm

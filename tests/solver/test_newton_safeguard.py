@@ -72,9 +72,9 @@ def test_safeguard_counts_its_residuals(newton):
     integ.advance_to(0.02)
     assert integ.n_backtrack > 0
     # every residual is one force evaluation: the initial acceleration, the start of each
-    # attempted step, one per Newton solve (a refactorised retry included), one per shortened
-    # trial
-    attempts = integ.steps + integ.n_rejected
+    # attempted step (a modified-Newton step retried with full Newton starts twice), one per
+    # Newton solve (a refactorised retry included), one per shortened trial
+    attempts = integ.steps + integ.n_rejected + integ.n_retried
     assert integ.nfev == 1 + attempts + integ.n_newton + integ.n_backtrack
 
 
