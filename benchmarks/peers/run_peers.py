@@ -195,13 +195,16 @@ L_PEND = 1.0
 #: Belt drive ladder (elements, step [s]) and each code's reference run.
 BELT_LADDER = ((16, 2e-3), (16, 1e-3), (24, 1e-3), (32, 1e-3), (32, 5e-4))
 BELT_FINE = (48, 2.5e-4)
+#: Rungs run by one code only, where it is cheap: Exudyn's n = 32, h = 5e-4 stops at 1.1e-3.
+BELT_EXTRA = {"exudyn": ((48, 5e-4),)}
 
 
-def belt_rows(repeats: int) -> tuple[list[dict], list[dict]]:
+def belt_rows(repeats: int, icada_repeats: int = 1) -> tuple[list[dict], list[dict]]:
     """Two-pulley belt drive (benchmarks/peers/belt_drive.py): error = max over the sample times
     t = 0.1 … 0.4 s of |ω2 − ω2_ref| / ω1, ω2_ref the code's own finest run (:data:`BELT_FINE`).
 
-    Runs take 1–60 s, so there is no warm-up run and ``repeats`` applies as given. Returns the
+    Runs take 1–60 s, so there is no warm-up run; Exudyn's runs (≈ 1–5 s) are repeated
+    ``repeats`` times, icada's (≈ 10–60 s) ``icada_repeats`` times. Returns the
     rows and, per code, the steady-state physics check of the reference run
     (:func:`belt_drive.physics_check`)."""
     import exudyn_cases as ex
@@ -218,21 +221,23 @@ def belt_rows(repeats: int) -> tuple[list[dict], list[dict]]:
         checks.append({"code": code, "setting": _belt_setting(*BELT_FINE), "time": wall, **chk})
         print(f"belt {code:6s} reference {BELT_FINE}: {wall:.1f} s {chk}", flush=True)
     rows = []
-    for n, h in BELT_LADDER:
-        for code, (fn, _) in codes.items():
-            vals = [fn(n, h) for _ in range(repeats)]
-            r, wall = vals[0][0], float(np.median([v[1] for v in vals]))
-            err = float(np.max(np.abs(r["omega2"] - fine[code]["omega2"])) / BELT["omega"])
-            rows.append(
-                {
-                    "problem": "belt drive (two pulleys, friction)",
-                    "code": code,
-                    "setting": _belt_setting(n, h),
-                    "error": err if r["success"] else float("nan"),
-                    "time": wall,
-                }
-            )
-            print(f"belt {code:6s} n={n} h={h:g} err {err:.2e}  {wall:.3f} s", flush=True)
+    runs = [(n, h, code) for n, h in BELT_LADDER for code in codes]
+    runs += [(n, h, code) for code, extra in BELT_EXTRA.items() for n, h in extra]
+    for n, h, code in runs:
+        fn = codes[code][0]
+        vals = [fn(n, h) for _ in range(repeats if code == "exudyn" else icada_repeats)]
+        r, wall = vals[0][0], float(np.median([v[1] for v in vals]))
+        err = float(np.max(np.abs(r["omega2"] - fine[code]["omega2"])) / BELT["omega"])
+        rows.append(
+            {
+                "problem": "belt drive (two pulleys, friction)",
+                "code": code,
+                "setting": _belt_setting(n, h),
+                "error": err if r["success"] else float("nan"),
+                "time": wall,
+            }
+        )
+        print(f"belt {code:6s} n={n} h={h:g} err {err:.2e}  {wall:.3f} s", flush=True)
     return rows, checks
 
 
@@ -240,40 +245,68 @@ def _belt_setting(n: int, h: float) -> str:
     return f"n={n} h={h:g}"
 
 
-#: Why icada is slower and what would close the gap (cProfile, commands in the text; re-measured
-#: 2026-12-14 after the 3–8x solver speed-up, on an idle 2-CPU machine).
-NOTES = """**Where icada is slower, and why.** Since the solver speed-up the gap is 1.3–15× on the
-elastica (it closes with model size: 15× at 4 elements, 3.2× at 16, 1.3× at 32), 23–43× on the
-coarse pendulum rungs, and ~1.7–2.7× on the stiff eight-link chain; icada is *faster* on the fine
-pendulum rungs (Exudyn's 8-element pendulum costs 0.2 s, 100× its 4-element one; cause not
-investigated) and it is the only code that reaches 1e-4 on the chain: Exudyn's error stalls at
-1.4e-4 (h = 1e-3) and grows to 5.6e-4 at h = 5e-4 while its run time jumps to 6 s — its Newton
-cannot reach the relative tolerance 1e-8 there (1e-10, used for the other peers, stalls already
-at h = 4e-3 on this EA = 2e7 N system: Newton iterates at the round-off floor).
+#: Why icada is slower and what would close the gap (profiles named in the text; figures from the
+#: committed run, results.json of 2026-12-14 04:10 UTC).
+NOTES = """**Where icada is slower, and why.** In this run (a machine shared with other jobs: 1-min
+load average 6–10 on 2 CPUs, so absolute times are 2–4× inflated and short runs are noisy) the gap
+is 2.1–46× (46× at 4 elements, 7.2× at 8, 2.4× at 16, 2.1× at 32) on the elastica (it closes with
+model size), 36–56× on the coarse pendulum rungs, 1.3× (icada cable2d) to 2.1–2.5× (beam2d) on the
+stiff eight-link chain and 18–35× on the belt drive; icada is *faster* on the fine pendulum rungs
+(Exudyn's 8-element pendulum costs 0.56 s, ~700× its 4-element one; cause not investigated) and it
+is the only code that reaches 1e-4 on the chain: Exudyn's error stalls at 1.4e-4 (h = 1e-3) and
+grows to 5.6e-4 at h = 5e-4 while its run time jumps to 25 s — its Newton cannot reach the relative
+tolerance 1e-8 there.
 
-Profile (`python -m cProfile` of `run()` on eight_link_chain_stiff with element cable2d, 1 s,
-h = 1e-3, 0.91 s without the profiler): 1000 steps, 3470 residuals (3.5 Newton iterations per
-step), 2470 tangent assemblies *and* sparse LU factorisations (full Newton refactorises at every
-iteration), 6143 planar cable force calls at ~55 µs (`solver/forces/cable_eb.py` `_planar`,
-0.34 s), 0.42 s in tangents, and 0.3 s in `solver/model.py` `prescribed_state`, which evaluates
-the scene's Python time functions 40 494 times (12 per residual) for one prescribed base
-coordinate. The pendulum profile is the same picture at smaller size: per-call numpy and
-scipy.sparse overhead on arrays of a few dozen numbers, not arithmetic. Exudyn does the same
-generalized-α Newton in C++ (0.3–1.3 ms per chain step including its own Python offset user
-function for the base excitation).
+Chain and pendulum profile (`python -m cProfile` of `run()` on eight_link_chain_stiff with element
+cable2d, 1 s, h = 1e-3, before the per-time caching of prescribed motions): 1000 steps, 3470
+residuals, 2470 tangent assemblies and sparse LU factorisations (full Newton), 6143 planar cable
+force calls at ~55 µs; per-call numpy and scipy.sparse overhead on arrays of a few dozen numbers,
+not arithmetic. Exudyn does the same generalized-α Newton in C++.
+
+**Belt drive** (benchmarks/peers/belt_drive.py; both codes: closed belt of cables, EA = 2 kN, EI =
+2.7e-3 N·m², ρA = 0.048 kg/m, 2 % initial stretch, pulleys R = 0.05 m at d = 0.2 m, ω1 ramp 0 → 50
+rad/s and resisting torque 0 → 0.5 N·m on t = 0.05–0.2 s, J2 = 5e-4 kg·m², thesis contact law k =
+9e7 N/m³, c_d = 2e3 N·s/m³, c_t = 1e6 N·s/m³, μ = 0.3, generalized-α ρ∞ = 0.8). Physics (table
+above): both codes keep the tensions far inside the capstan limit (T_tight/T_slack = 1.38 ≤ e^{0.3π}
+= 2.57) and transmit (T_tight − T_slack)·R = 0.469 (icada) and 0.478 (Exudyn) N·m of the 0.5 N·m
+load (a three-sample mean of spans that still ring axially). Both speed ratios lie below the elastic
+creep ratio of their belt law — icada 0.99051 vs 0.99545, Exudyn 0.99173 vs 0.99530 — by the slip of
+the regularised friction, of order traction/c_t: (M/R)/(πRw)/c_t = 6.4e-3 m/s per pulley against a
+belt speed of 2.5 m/s (0.26 % per pulley). The two codes' ratios differ by 1.2e-3; their belt laws
+(Green strain vs stretch) move the creep ratio by only 1.5e-4, the rest is the friction transition:
+icada's tanh law gives up to 24 % less traction than Exudyn's linear-then-Coulomb law at slips near
+μp/c_t ≈ 1e-2 m/s, hence more slip. Both converge slowly towards their reference (the error sits at
+the ramp's end, t = 0.2 s, where the driven pulley's ≈ 50 Hz torsional mode on the belt spans is
+excited); icada reaches 6.4e-4 at n = 32, h = 5e-4, Exudyn 9.8e-4 at n = 48, h = 5e-4 (1.1e-3 at n =
+32). Exudyn runs with `discontinuous.ignoreMaxIterations = False`: its default accepts steps whose
+stick/slip states did not settle, which at h = 2 ms made ω2 oscillate by ±50 % and even reverse.
+
+Belt profile (pyinstrument, icada n = 16, h = 1e-3: 405 steps, 2576 residuals, 2029 Newton
+iterations = 2029 tangent assemblies and dense LU solves; 51.9 s wall, 19.2 s CPU on the loaded
+machine): 85 % in the tangent — `MultibodySystem._contact_tangent` 51 % (of which
+`BeltContact.evaluate` with its Jacobian 16 % and scipy.sparse plumbing — `_scatter`, `_embed`,
+COO→CSR, sparse products and sums — the rest), `AncfModel.tangent` 11 % (the Kelvin–Voigt damping
+tangent costs 2.5× the elastic one), rotor tangents and their embedding 11 %, the final block sums 6
+%; residuals 13 %. About 60 % of icada's time builds small sparse matrices for a 65-unknown system
+that Newton then solves dense. Exudyn (solver statistics, same setting): 433 steps (it halves where
+the discontinuous iteration does not settle), 672 discontinuous iterations, 4872 Newton iterations
+but only 571 Jacobians (modified Newton); 3.3 s wall in C++.
 
 **What would close it:** (1) modified Newton by default for genalpha/HHT/statics (the option
-exists): keep one factorisation per step or across steps — removes ~2 of 2.5 tangent+LU per step;
-(2) evaluate each prescribed coordinate's time function once per residual (cache by t) instead
-of 12 times; (3) a dense LAPACK path below ~300 DOF instead of scipy.sparse (the chain has 48–80
-DOF); (4) a compiled (numba) kernel for the cable_eb and beam2d forces and tangents, which removes
-the ~55 µs per-call numpy overhead. (1)+(2) alone would remove roughly half of the chain's wall
-time by the profile above.
+exists), with a stall criterion instead of the halving rule: on the belt drive (n = 16, h = 1e-3)
+icada's `newton="modified"` is *slower* — 1929 factorisations (full Newton: 2009), 13 390 residuals
+(2521) and 586 rejected steps (6) — because it refactorises unless the residual halves per
+iteration, while Exudyn keeps one Jacobian for ~9 cheap iterations; (2) assemble the multibody
+tangent (mesh + contact + rotors) into a pattern fixed at set-up — dense below `DENSE_NEWTON_LIMIT`,
+else index arrays into one CSR pattern as `solver.model._Projector` does for the mesh — instead of
+building COO→CSR blocks and sparse sums per call (≈ 60 % of the belt run); (3) compiled (numba)
+kernels for the cable_eb/beam2d forces and the contact pairs, which removes the per-call numpy
+overhead. On the belt, (1)+(2) would remove roughly half of the run time by the profile above; the
+remaining gap is interpreted per-residual work (≈ 2.7 ms per icada residual against ≈ 0.7 ms per
+whole Exudyn Newton iteration, both wall time on the loaded machine).
 
-**Not done: the two-pulley belt drive with friction contact** (Exudyn
-`ObjectContactFrictionCircleCable2D`, samples/drives/belt_drive_planar.toml) — no Exudyn model yet.
-The flexible chain (E = 2e8 Pa) is not compared either; the setup is `exudyn_cases.chain(E=2e8)`
-against a fine run of each code."""
+The flexible chain (E = 2e8 Pa) is not compared; the setup is `exudyn_cases.chain(E=2e8)` against a
+fine run of each code."""
 
 
 def equal_error(rows: list[dict]) -> list[dict]:
@@ -309,7 +342,7 @@ def to_markdown(doc: dict) -> str:
         f"{', '.join(r.get('problems') or PROBLEMS)}: {r.get('date_utc', '?')} UTC, median of "
         f"{r.get('repeats', '?')} repeats"
         + (
-            f" ({r['belt_repeats']} for the belt drive)"
+            f" ({r['belt_repeats']} for icada's belt drive)"
             if "belt" in (r.get("problems") or ())
             else ""
         )
@@ -398,7 +431,7 @@ def run_problems(names, repeats: int, belt_repeats: int) -> tuple[list[dict], li
     rows, checks = [], []
     for name in names:
         if name == "belt":
-            r, checks = belt_rows(belt_repeats)
+            r, checks = belt_rows(repeats, belt_repeats)
         else:
             r = {"elastica": elastica_rows, "pendulum": pendulum_rows, "chain": chain_rows}[name](
                 repeats
