@@ -239,5 +239,8 @@ class _Recorder:
 def _counters(integrator: Integrator, wall0: float) -> dict:
     names = ("nfev", "njev", "nlu", "n_newton", "steps", "n_rejected")
     counters = {name: int(getattr(integrator, name)) for name in names}
+    for name in ("n_backtrack", "n_retried", "n_floor"):  # Newton safeguards, where present
+        if hasattr(integrator, name):
+            counters[name] = int(getattr(integrator, name))
     counters["wall_time"] = time.perf_counter() - wall0
     return counters

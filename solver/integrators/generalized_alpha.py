@@ -53,6 +53,14 @@ _LINE_SEARCH_TRIALS = 8
 #: Iterates the non-monotone line search compares a full Newton step against.
 _LINE_SEARCH_WINDOW = 2
 
+#: Relative residual below which a Newton iteration that stopped contracting on a fresh matrix
+#: is at the round-off floor of the assembled forces and is accepted (see ``roundoff_tol``).
+ROUNDOFF_TOL = 1e-5
+
+#: A fresh-matrix Newton update that leaves the residual above this fraction of the last one
+#: has stopped contracting (quadratic convergence would divide it by far more).
+_STAGNATION = 0.5
+
 
 class GeneralizedAlphaBase(FixedStepIntegrator):
     """Newton driver shared by :class:`HHT` and :class:`GeneralizedAlpha`.
@@ -82,8 +90,19 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         friction at the stick transition, which step halving cannot (the tanh stays steeper
         than the step even at ``h / 2¹²``).
 
+    roundoff_tol : float
+        Round-off floor acceptance: a fresh-matrix Newton update that no longer contracts the
+        residual (by ≥ 2×) while ``‖r‖∞ ≤ roundoff_tol · scale`` (and ``‖Φ‖∞`` likewise) ends the
+        iteration. The elastic forces are sums of terms of size ``E A |r| / l`` that cancel to
+        the applied loads, so the residual cannot fall below ~``ε · E A / l · n`` — relative to
+        the test's scale 3e-8 on a 64-link chain and 1.5e-7 on 128 links (n² growth), above
+        the default ``newton_tol``; without this a long chain cycles at its floor until the step
+        collapses. Default :data:`ROUNDOFF_TOL`; 0 disables it.
+
     Attributes
     ----------
+    n_floor : int
+        Steps accepted at the residual's round-off floor (``roundoff_tol``).
     n_backtrack : int
         Residual evaluations spent on shortened (line-searched) updates.
     n_retried : int
@@ -109,6 +128,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         newton_max_iter: int = 10,
         newton: str = "full",
         line_search: bool = True,
+        roundoff_tol: float = ROUNDOFF_TOL,
         **extraneous,
     ) -> None:
         warn_extraneous(extraneous, type(self))
@@ -123,7 +143,12 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             raise SolverError(f"{type(self).__name__}: `newton` must be 'full' or 'modified'")
         self.newton = newton
         self.line_search = bool(line_search)
-        self.n_backtrack = self.n_retried = 0
+        if not 0 <= roundoff_tol < 1:
+            raise SolverError(
+                f"{type(self).__name__}: `roundoff_tol` must be in [0, 1), got {roundoff_tol}"
+            )
+        self.roundoff_tol = max(float(roundoff_tol), self.newton_tol)
+        self.n_backtrack = self.n_retried = self.n_floor = 0
         self._lu = None  # (h, solve) of the last Newton matrix
         self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
         self._M_dense = system.M.toarray() if self._dense else None
@@ -179,7 +204,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
 
     def _residual(self, h, t_new, a, lam, step):
         """State at ``a`` and the residuals; returns ``(q, v, G, Φ_q, r1, Φ, converged,
-        ‖r1‖∞)``; ``step`` from :meth:`_step_constants`."""
+        ‖r1‖∞, within the round-off band)``; ``step`` from :meth:`_step_constants`."""
         sys_, am, af, m = self.system, self.alpha_m, self.alpha_f, self.system.n_constraints
         base, q_hat, v_hat, cq, cv, g_old = step
         q, v = q_hat + cq * a, v_hat + cv * a
@@ -195,11 +220,14 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         self._res_scale = max(np.abs(Ma).max(), np.abs(Q).max(), g_old)
         norm = np.abs(r1).max()
         ok = norm <= self.newton_tol * self._res_scale
+        near = norm <= self.roundoff_tol * self._res_scale
         Phi = sys_.constraints(t_new, q) if m else _EMPTY
         if m:
             phi_scale = abs(Phi_q).max() * np.abs(q).max()  # works for dense and sparse
-            ok = ok and np.abs(Phi).max() <= self.newton_tol * phi_scale
-        return q, v, G, Phi_q, r1, Phi, ok, norm
+            phi = np.abs(Phi).max()
+            ok = ok and phi <= self.newton_tol * phi_scale
+            near = near and phi <= self.roundoff_tol * phi_scale
+        return q, v, G, Phi_q, r1, Phi, ok, norm, near
 
     def _advance(self, h, t_new):
         if self.newton == "full":
@@ -226,7 +254,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         # Newton iterations, up to as many again.
         it, limit = 0, self.newton_max_iter
         while True:
-            q, v, G, Phi_q, r1, Phi, ok, norm = res
+            q, v, G, Phi_q, r1, Phi, ok, norm, _ = res
             if ok or dq_small:
                 self.q, self.v, self.a, self.lam, self._G, self.t = q, v, a, lam, G, t_new
                 return
@@ -251,6 +279,9 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             dq_small = bh2 * np.abs(dx[:n]).max() <= _ROUNDOFF_STEPS * _EPS * max(
                 np.abs(q).max(), _TINY
             )
+            if fresh and res[8] and not res[6] and res[7] > _STAGNATION * norm:
+                self.n_floor += 1  # stopped contracting at the force round-off: converged
+                dq_small = True
             if self.line_search and merit >= ref and not (res[6] or dq_small):
                 if not fresh:  # a stale matrix may point uphill: refactorise here first
                     self._lu = (h, self._factor(t_new, h, q, v, lam, Phi_q))
