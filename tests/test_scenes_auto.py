@@ -238,9 +238,11 @@ def test_simulate_reports_the_choice_and_records_it_in_settings(tmp_path, capsys
     scene.write_text(text[:start] + text[text.index("[output]") :], encoding="utf-8")
     assert "integrator" not in tomllib.loads(scene.read_text(encoding="utf-8")) and doc
     out = tmp_path / "auto.h5"
-    assert main(["simulate", str(scene), "-o", str(out), "--quiet"]) == 0
+    assert main(["simulate", str(scene), "-o", str(out)]) == 0
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("icada: integrator auto: hht h = ")
+    assert main(["simulate", str(scene), "-o", str(tmp_path / "quiet.h5"), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""  # --quiet: not even the choice
     res = read_results(out)
     integ = res.settings["integrator"]
     auto = integ["auto"]

@@ -222,11 +222,12 @@ def run(args: argparse.Namespace) -> int:
     bar = _ProgressBar(scene.output.t_end, "λ" if scene.static else "t [s]") if show else None
     try:
         # Numerical warnings (singular Newton matrices while a step diverges, overflow) are
-        # collected,
-        # so that a failure stays one line; a successful run reports how many there were.
+        # collected, so that a failure stays one line; a successful run reports how many there
+        # were. --quiet also silences the one-line report of an automatic step choice.
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            result = run_build(b, writer=_writer(out, b), progress=bar)
+            kwargs = {"report": None} if args.quiet else {}
+            result = run_build(b, writer=_writer(out, b), progress=bar, **kwargs)
     except DivergenceError as exc:
         result = None
         message = str(exc)
@@ -238,7 +239,9 @@ def run(args: argparse.Namespace) -> int:
     if result is not None and not result.success:
         message = result.message
     if result is None or not result.success:
-        print(f"icada: error: {scene.path}: {message} (partial results in {out})", file=sys.stderr)
+        # (an automatic step choice may fail in its pilot, before the results file exists)
+        where = f"partial results in {out}" if out.exists() else "no results written"
+        print(f"icada: error: {scene.path}: {message} ({where})", file=sys.stderr)
         return EXIT_NUMERICAL
     if caught and not args.quiet:
         print(
