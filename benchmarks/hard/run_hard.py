@@ -272,21 +272,23 @@ FOOTER = """
 | NURBS weight near zero | w = 1e-3, 1e-8, 1e-14 | evaluation exact (apex w/(1+w)); conversion refuses with "a rational (NURBS) curve has no exact cubic ANCF mesh; give a tolerance"; w = 0 refused by the curve |
 | nearly coincident knots | gap 1e-6 | diagnosed: "joint c1 C2: the reference configuration does not satisfy it" |
 | nearly coincident knots | gap 1e-12, 0 | correct: finite mesh, positive sizes |
-| degenerate control polygon | 4 equal points | **defect**: conversion divides by zero length (RuntimeWarning) before refusing ("one positive size per element expected") |
-| stacked end control points | P0 = P1, P2 = P3 | accepted silently as one element with zero end gradients (not diagnosed) |
+| degenerate control polygon | 4 equal points | diagnosed: "no tangent at u = 0" (one line, no warning) |
+| stacked end control points | P0 = P1 | diagnosed: "no tangent at u = 0" (a zero end gradient has no ANCF frame) |
 
 ## Findings
 
-* **Static Newton criterion on thin structures.** The load-stepping test `‖R‖∞ ≤ tol·‖R0‖∞`
-  (relative to the first residual) is the common factor of the thin-beam rows: with a small
-  external load and EA/EI = 12 (L/h)² large, either the test is met while the bending solution is
-  still off (cable_eb: 2.6e-3 and 3.4e-3 wrong *without* a diagnosis, where simplified_eb, whose
-  axial term is linear, gets 8e-6), or it cannot be met above the round-off floor and the run
-  stops with "Newton did not converge" (continuum models): a diagnosis, but not of the real cause
-  (conditioning, not divergence). A displacement-increment or energy criterion with a round-off
-  floor would separate the two. Reproduce: `python benchmarks/hard/run_hard.py --only thin`.
-* **elastic_line at L/h = 1e3** finishes 50 % off the elastica with no diagnosis (at L/h = 100 it
-  is 8e-4). Cause not identified.
+* **Thin beams: locking, diagnosed.** The static load stepping accepts an increment at the
+  residual's round-off floor (energy of the Newton correction) and lets a good Newton step raise
+  the residual up to the stiffness ratio 12 (l/h)² (solver/integrators/static.py), so the thin
+  rows no longer end in "Newton did not converge": the thin cable (L/h = 1e4) needs 52 instead
+  of 921 Newton iterations. What remains is real: the fully parameterised beams (continuum rules,
+  elastic line) lock through the transverse normal strain of their linear r_y
+  (curvature–thickness locking; the shear share is only 5e-5), and scenes stop them with a
+  "locking" diagnosis naming the energy share (L/h = 1e3: 34 % / 9 % / 0.9 % / 0.06 % at 8 / 16 /
+  32 / 64 elements against tip errors 0.50 / 0.15 / 0.016 / 1.0e-3). The exact-strain cable
+  keeps 2.6e-3 / 3.4e-3 of membrane locking at 8 elements (converging under refinement,
+  tests/hard/test_hard_quick.py), which an energy share cannot tell from real tension: not
+  diagnosed. Reproduce: `python benchmarks/hard/run_hard.py --only thin`.
 * **Poisson locking** is reproduced (9.2 % too stiff at ν = 0.3, the planar factor 0.91 of the
   shared ancf-reference, quick table #6) and removed by `poisson_remedy = "centreline"` (2.3e-3, the ν = 0 value
   2.7e-3). No shear locking of the continuum rules at L/h = 100 in the linear range (3.9e-3, the
@@ -304,22 +306,19 @@ period 2π/√(k w/ρA) = 0.63 ms), started on its static penetration ρAg/(kw) 
 Reference: Coulomb sliding then sticking, v(t) = min(μ g t, U); error max |v − v_ref| / U.
 
 * **Implicit** (HHT α = −0.3, generalized-α ρ∞ = 0.8) reach the answer to 3e-5 (sliding) and
-  2e-4 / 6e-6 (sticking) with steps from 0.16x to 16x the contact period. The exception is the
-  steepest law (μ = 3, c_t = 1e8 N·s/m³) at h ≥ 5 ms: at the stick transition (t = U/μg = 3.4 ms)
-  Newton fails and step halving down to 1.2e-6 s does not recover it (same t for every h from
-  2 to 10 ms) — a **diagnosis** naming the time, not the cause. The contact Jacobians are right
-  there (finite differences: 1e-8 for ∂Q/∂ė, 6e-6 for ∂Q/∂e at slip 2e-4 m/s); the likely cause
-  is Newton cycling on the tanh of the friction law: its transition width in slip speed,
-  μ p / c_t = 2.9e-6 m/s (p = ρAg/w = 98 Pa), is below the velocity change μ g h = 3.6e-5 m/s of even the smallest
-  step, and Newton on tanh diverges from |σ| ≳ 1.09. A damped (line-searched) Newton update or a
-  smaller minimum step in `solver/integrators` would be needed. Reproduce:
-  `python -c "from tests.hard.contact import *; print(run_rig(ContactRig(mu=3.0, slope=1e8, speed=0.1), 'hht', 0.02, h=5e-3))"`.
+  2e-4 / 5e-6 (sticking) with steps from 0.16x to 16x the contact period, including the
+  steepest law (μ = 3, c_t = 1e8 N·s/m³) at h = 5 and 10 ms. There Newton used to cycle between
+  two states of equal residual at the stick transition (t = U/μg = 3.4 ms; the tanh's transition
+  width in slip speed, μ p / c_t = 2.9e-6 m/s, is below the velocity change of even the smallest
+  step) and stopped with "Newton did not converge"; the non-monotone line search of
+  solver/integrators/generalized_alpha.py now shortens an update that does not lower ‖F‖₂ below
+  the last two iterates, and the run ends within 1.5e-5 U of the h = 1e-4 run. A Newton starved
+  of iterations (newton_max_iter = 2) still stops with a diagnosis naming the stick time.
 * **Explicit** (RK45, DOP853, VODE Adams) are stable but creep at their stability limit
-  (~3 µs steps, set by the cable's axial modes and the friction slope): correct on a 0.5 ms run
-  (9e-8), and over 20 ms they mostly exhaust a budget of 20 000 force evaluations. The budget is
-  the **test harness's** (`run_rig(budget=…)` wraps the system's force evaluation and raises a
-  DivergenceError naming the time); the scipy-based integrators have no step or evaluation
-  limit of their own, so a stiff explicit run is bounded only by the caller.
+  (~3 µs steps, set by the cable's axial modes and the friction slope): correct on a 0.5 ms run,
+  and over 20 ms they exhaust a budget of force evaluations and stop with a message naming the
+  time. The harness sets a small budget (20 000); the scipy adapters have their own
+  (`max_evaluations`, default 500 000: "explicit stability limit … (N force evaluations …)").
 * No row records a non-finite value.
 
 ## Closed-loop chain (tests/hard/test_hard_chain.py, thesis §4.7)
@@ -340,10 +339,23 @@ det = −d a sin θ₂ and cond ≈ 2.5/|θ₂ − π| (→ 2e16 at π).
   step but leaves the parallelogram branch just past θ₂ = π (anti-parallelogram or a wound
   solution): the rocker pin ends 1.79 a away — wrong *without* a diagnosis; it needs branch
   tracking (special handling) at the singular configuration, the ANCF model does not.
-* Solver defect found on the way (reported, not patched): a `PrescribedMotion` on a node that is
-  pin-joined to another copy moves only that copy; the other copy stays eliminated at its
-  reference value (`e = Bq + b` with constant b), so the pin silently opens. The ring therefore
-  prescribes both copies of the crank pin.
+* Solver defect found on the way and fixed: a `PrescribedMotion` on a node pin-joined to another
+  copy used to move only that copy (the pin opened); the prescribed values now reach every
+  coordinate joined to them, b(t) = b + G (p(t) − p0)
+  (`tests/hard/test_hard_chain.py::test_prescribed_motion_reaches_pinned_copy`).
+
+## Long chains (tests/test_newton_roundoff.py)
+
+The elastic forces of a chain cancel terms of size E·A·|r|/l down to the gravity load, so the
+HHT residual has a round-off floor that grows like n² with the links (relative to the Newton
+test's scale: 1.5e-9 at 16, 7.5e-9 at 32, 3.3e-8 at 64, 1.5e-7 at 128 links) and passes the
+default newton_tol = 1e-8 at about 64 links. Newton then stalled at the floor until its
+iteration limit: a pinned 128-link simplified-EB chain collapsed its step after 2104 halvings
+(199 s for 11 ms simulated), a 64-link pinned chain too. A fresh-matrix Newton update that no
+longer halves the residual while it is below `roundoff_tol` = 1e-5 of the scale is now
+accepted as converged: 3.0–3.7 iterations per step, no halving, 0.3 s (c1 and pinned, 32–128
+links, simplified EB and CM full); the states agree with a run converged above the floor
+(newton_tol = 1e-6) to 1e-8 of the motion.
 """
 
 #: Sections of the document from this heading on are hand-written and kept on regeneration.
