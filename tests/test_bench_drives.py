@@ -96,15 +96,15 @@ def test_generated_belt_equals_the_cad_belt():
 
 
 def test_planar_belt_steps_ladder_on_a_tiny_horizon():
-    # 20 ms: the pulley moves and the belt meets the pulleys (gap 0.2 mm) after ~15 ms, so the
-    # tight-span tension rises from 0 to ~1 N; errors against a quarter of the smallest step.
+    # 20 ms: the pulley moves and the belt meets the pulleys (gap 0.2 mm) after ~15 ms; errors on
+    # the strain field (the 3-D drives' probe) against a quarter of the smallest step.
     tiny = Ladder(
         elements=(20,),
         steps=(2e-3, 1e-3),
         integrators=("hht",),
         t_end=0.02,
         refine_elements=False,
-        probe="tight_tension",
+        probe="strains",
         target=1e-2,
     )
     with pytest.MonkeyPatch.context() as mp:
@@ -112,9 +112,11 @@ def test_planar_belt_steps_ladder_on_a_tiny_horizon():
         res = run_bench(PLANAR, ["steps"], repeats=1)
     errs = np.array([s.error for s in res["samples"]])
     assert np.all(np.isfinite(errs)) and errs[1] < errs[0]
-    assert res["reference"]["probe"] == "tight_tension"
+    assert res["reference"]["probe"] == "strains"
     assert "integrator.step=0.00025" in res["reference"]["description"]
-    assert 0.5 < res["reference"]["scale"] < 5.0  # N, the pretension at the onset of contact
+    # the scale is the change of the strain field since t = 0, not the area ratio (≈ 1 at each
+    # of the 100 sample points, which would make it ≈ 10)
+    assert 0.0 < res["reference"]["scale"] < 1.0
 
 
 @pytest.mark.parametrize(

@@ -546,8 +546,9 @@ def _run_drive_bench(path: Path, doc: dict, axes, repeats, budget, progress) -> 
         raise BenchError(f"{path}: the reference run failed: {res.message}")
     ref_values = np.asarray(res.probes[ref.probe])
     r = ref_values.reshape(ref_values.shape[0], -1)
-    if ref.probe.startswith("point_"):
-        # a body released from rest: relative to how far the point moves, not to where it is
+    if ref.probe.startswith("point_") or ref.probe == "strains":
+        # relative to the change from the start: how far a point released from rest moves, how
+        # much the belt strains (the area ratio, ≈ 1 at rest, would otherwise set the scale)
         scale = float(np.max(np.linalg.norm(r - r[:1], axis=1)))
     else:
         scale = float(np.max(np.linalg.norm(r, axis=1)))
