@@ -246,16 +246,16 @@ def _belt_setting(n: int, h: float) -> str:
 
 
 #: Why icada is slower and what would close the gap (profiles named in the text; figures from the
-#: committed run, results.json of 2026-12-14 04:10 UTC).
+#: committed run, results.json of 2026-12-14 04:18 UTC).
 NOTES = """**Where icada is slower, and why.** In this run (a machine shared with other jobs: 1-min
-load average 6–10 on 2 CPUs, so absolute times are 2–4× inflated and short runs are noisy) the gap
-is 2.1–46× (46× at 4 elements, 7.2× at 8, 2.4× at 16, 2.1× at 32) on the elastica (it closes with
-model size), 36–56× on the coarse pendulum rungs, 1.3× (icada cable2d) to 2.1–2.5× (beam2d) on the
-stiff eight-link chain and 18–35× on the belt drive; icada is *faster* on the fine pendulum rungs
-(Exudyn's 8-element pendulum costs 0.56 s, ~700× its 4-element one; cause not investigated) and it
-is the only code that reaches 1e-4 on the chain: Exudyn's error stalls at 1.4e-4 (h = 1e-3) and
-grows to 5.6e-4 at h = 5e-4 while its run time jumps to 25 s — its Newton cannot reach the relative
-tolerance 1e-8 there.
+load average 3.4–5.1 on 2 CPUs, so absolute times are inflated and the shortest runs are noisy) the
+gap is 1.1–14× on the elastica (it closes with model size: 14× at 4 elements, 5.9× at 8, 2.7× at 16,
+1.1× at 32), 15–18× on the coarse pendulum rungs, 1.5–2.1× on the stiff eight-link chain with
+icada's beam2d scene element (like for like with cable2d, icada is as fast: 0.91–1.0×) and 5.8–32×
+on the belt drive; icada is *faster* on the fine pendulum rungs (Exudyn's 8-element pendulum costs
+0.2 s, ~200× its 4-element one; cause not investigated) and it is the only code that reaches 1e-4 on
+the chain: Exudyn's error stalls at 1.4e-4 (h = 1e-3) and grows to 5.6e-4 at h = 5e-4 while its run
+time jumps to 5.3 s — its Newton cannot reach the relative tolerance 1e-8 there.
 
 Chain and pendulum profile (`python -m cProfile` of `run()` on eight_link_chain_stiff with element
 cable2d, 1 s, h = 1e-3, before the per-time caching of prescribed motions): 1000 steps, 3470
@@ -292,18 +292,20 @@ that Newton then solves dense. Exudyn (solver statistics, same setting): 433 ste
 the discontinuous iteration does not settle), 672 discontinuous iterations, 4872 Newton iterations
 but only 571 Jacobians (modified Newton); 3.3 s wall in C++.
 
-**What would close it:** (1) modified Newton by default for genalpha/HHT/statics (the option
-exists), with a stall criterion instead of the halving rule: on the belt drive (n = 16, h = 1e-3)
-icada's `newton="modified"` is *slower* — 1929 factorisations (full Newton: 2009), 13 390 residuals
-(2521) and 586 rejected steps (6) — because it refactorises unless the residual halves per
-iteration, while Exudyn keeps one Jacobian for ~9 cheap iterations; (2) assemble the multibody
-tangent (mesh + contact + rotors) into a pattern fixed at set-up — dense below `DENSE_NEWTON_LIMIT`,
-else index arrays into one CSR pattern as `solver.model._Projector` does for the mesh — instead of
-building COO→CSR blocks and sparse sums per call (≈ 60 % of the belt run); (3) compiled (numba)
-kernels for the cable_eb/beam2d forces and the contact pairs, which removes the per-call numpy
-overhead. On the belt, (1)+(2) would remove roughly half of the run time by the profile above; the
-remaining gap is interpreted per-residual work (≈ 2.7 ms per icada residual against ≈ 0.7 ms per
-whole Exudyn Newton iteration, both wall time on the loaded machine).
+**What would close it:** (1) a modified Newton that keeps one Jacobian while the residual keeps
+falling (Exudyn: 571 Jacobians for 4872 iterations). icada's `newton="modified"` refactorises unless
+the residual halves per iteration (a failed step is retried with full Newton) and does not help
+here: at n = 16, h = 1e-3 it still factorises 2022 times (full Newton: 2029) and needs 6046
+residuals instead of 2576, 1.6× the run time, because on this contact problem a kept matrix
+contracts by less than ½ per iteration; a stall criterion (keep the matrix while the residual drops
+by, say, 10 %) would allow Exudyn-like cheap iterations; (2) assemble the multibody tangent (mesh +
+contact + rotors) into a pattern fixed at set-up — dense below `DENSE_NEWTON_LIMIT`, else index
+arrays into one CSR pattern as `solver.model._Projector` does for the mesh — instead of building
+COO→CSR blocks and sparse sums per call (≈ 60 % of the belt run); (3) compiled (numba) kernels for
+the cable_eb/beam2d forces and the contact pairs, which removes the per-call numpy overhead. On the
+belt, (1)+(2) would remove roughly half of the run time by the profile above; the remaining gap is
+interpreted per-residual work (≈ 2.7 ms per icada residual against ≈ 0.7 ms per whole Exudyn Newton
+iteration, both wall time on the loaded machine).
 
 The flexible chain (E = 2e8 Pa) is not compared; the setup is `exudyn_cases.chain(E=2e8)` against a
 fine run of each code."""
