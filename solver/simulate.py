@@ -9,14 +9,17 @@ step (non-finite state or forces, Newton failure at the minimum step) ends the r
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from solver.errors import DivergenceError, SolverError
-from solver.integrators.base import Integrator
+from solver.integrators.base import INTERRUPT, Integrator
 from solver.integrators.generalized_alpha import HHT, GeneralizedAlpha
 from solver.integrators.scipy_ivp import BDF, DOP853, LSODA, RK45, AdamsVODE, Radau
 from solver.integrators.static import StaticLoadStepping
@@ -165,14 +168,17 @@ def simulate(
     recorder = _Recorder(system.n, list(probes), writer, settings)
     message, ok = "the end of t_span was reached", True
     try:
-        for t_out in ts:
-            try:
-                q, v, values = _output(integrator, t_out, t0, probes)
-            except DivergenceError as exc:
-                message, ok = str(exc), False
-                break
-            recorder.add(t_out, q, v, values)
-            report(t_out, integrator.steps)
+        with _sigint_between_steps():
+            for t_out in ts:
+                try:
+                    q, v, values = _output(integrator, t_out, t0, probes)
+                except DivergenceError as exc:
+                    message, ok = str(exc), False
+                    break
+                if INTERRUPT.is_set():  # (methods that step inside a library, e.g. VODE)
+                    raise KeyboardInterrupt
+                recorder.add(t_out, q, v, values)
+                report(t_out, integrator.steps)
     except BaseException as exc:  # Ctrl-C or a bug: still leave a complete, labelled file
         recorder.close(f"failed: {type(exc).__name__}: {exc}", _counters(integrator, wall0))
         raise
@@ -180,6 +186,29 @@ def simulate(
     counters = _counters(integrator, wall0)
     recorder.close("complete" if ok else f"failed: {message}", counters)
     return recorder.result(ok, message, counters)
+
+
+@contextlib.contextmanager
+def _sigint_between_steps() -> Iterator[None]:
+    """While integrating, the first Ctrl-C only sets :data:`INTERRUPT`; the next step (or output)
+    raises KeyboardInterrupt. A second Ctrl-C interrupts at once. Outside the main thread (Dask
+    workers, GUIs) nothing is installed."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        if INTERRUPT.is_set():  # impatient: the default behaviour, now
+            raise KeyboardInterrupt
+        INTERRUPT.set()
+
+    INTERRUPT.clear()
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        INTERRUPT.clear()
 
 
 def _output(integrator: Integrator, t_out: float, t0: float, probes: dict) -> tuple:

@@ -7,6 +7,7 @@ subclasses implement ``_step_impl() -> (success, message)``. :meth:`Integrator.a
 
 from __future__ import annotations
 
+import threading
 import warnings
 
 import numpy as np
@@ -15,7 +16,12 @@ from numpy.typing import ArrayLike
 from solver.errors import DivergenceError, SolverError
 from solver.system import MechanicalSystem
 
-__all__ = ["Integrator", "FixedStepIntegrator", "warn_extraneous", "check_finite"]
+__all__ = ["INTERRUPT", "Integrator", "FixedStepIntegrator", "warn_extraneous", "check_finite"]
+
+#: Set by :func:`solver.simulate.simulate`'s SIGINT handler: the next step raises
+#: KeyboardInterrupt. Ctrl-C thus lands between steps (never inside a results write, never in a
+#: library callback such as a garbage-collector hook, where Python would swallow it).
+INTERRUPT = threading.Event()
 
 
 def warn_extraneous(extraneous: dict, cls: type) -> None:
@@ -102,6 +108,8 @@ class Integrator:
         """Take one step; return None on success or the failure message (``status`` updated)."""
         if self.status != "running":
             raise RuntimeError("Attempt to step on a failed or finished integrator.")
+        if INTERRUPT.is_set():
+            raise KeyboardInterrupt
         try:
             success, message = self._step_impl()
         except DivergenceError as exc:

@@ -484,3 +484,37 @@ def test_flexible_pendulum_matches_reference_tip_positions():
     np.testing.assert_allclose(
         res.probes["tip"], [[1.17903, -0.19614], [0.84332, -0.78283]], atol=1e-4
     )
+
+
+@pytest.mark.parametrize("method", ["hht", "RK45", "adams"])
+def test_ctrl_c_lands_between_steps_and_the_file_is_labelled(tmp_path, method):
+    """SIGINT during a run (raised here from a probe, as a terminal would deliver it) only sets
+    a flag; the run stops with KeyboardInterrupt at the next step or output, the results file is
+    closed as failed with the outputs before the interrupt, and the previous SIGINT handler is
+    back afterwards."""
+    import signal
+
+    from solver.results import ResultWriter, read_results
+
+    system = oscillator()
+    before = signal.getsignal(signal.SIGINT)
+
+    finished = []
+
+    def probe(t, q, v):
+        if t >= 0.5:
+            signal.raise_signal(signal.SIGINT)
+            finished.append(t)  # deferred: the code around the delivery runs on
+        return q[:1]
+
+    path = tmp_path / "run.h5"
+    opts = {"h": 0.01} if method == "hht" else {}
+    with pytest.raises(KeyboardInterrupt):
+        simulate(system, (0.0, 2.0), [1.0], [0.0], method=method,
+                 output_times=np.linspace(0.0, 2.0, 21), probes={"x": probe},
+                 writer=ResultWriter(path), **opts)
+    assert signal.getsignal(signal.SIGINT) is before
+    assert finished == [0.5]
+    res = read_results(path)
+    assert res.status.startswith("failed: KeyboardInterrupt")
+    np.testing.assert_allclose(res.times, np.linspace(0.0, 0.4, 5))  # the outputs before it
