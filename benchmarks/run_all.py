@@ -28,9 +28,9 @@ ROOT = HERE.parent
 
 def _scenes() -> list[Path]:
     # The drive ladders dominate the run (icada/bench/ladders.py benchmarks their first 0.06-0.4 s).
-    # Wall times measured at a load average of 7-8 on the 2 cores: t_junction 1 min,
-    # belt_drive_planar 11 min, belt_drive_c1 / belt_drive_c0c1 / chain_drive 16-19 min each,
-    # chain_swing 4 min (about a third of that on an idle machine); the others under a minute.
+    # Wall times measured on the shared 2 cores: t_junction 1 min, chain_swing 4 min and
+    # belt_drive_planar 11 min (load average 7-8), belt_drive_c1 / belt_drive_c0c1 / chain_drive
+    # 6-7 min each (load 5; 16-19 min at load 8); the others under a minute.
     return (
         sorted((ROOT / "samples" / "verification").glob("*.toml"))
         + sorted((ROOT / "samples" / "sweeps").glob("*.toml"))

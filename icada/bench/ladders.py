@@ -220,7 +220,8 @@ LADDERS: dict[str, Ladder] = {
     # are its topology. Errors on the strains at every element's 5 sample points (material
     # points, the same in every run of a fixed mesh): the span tensions are read at the node
     # nearest the mid-span, which jumps between nodes as the belt moves, so their errors did not
-    # fall with the step (tight tension of the chain, 2–0.5 ms: 7.7, 4.9, 6.9 %).
+    # fall with the step (tight tension of the chain, 2–0.5 ms: 7.7, 4.9, 6.9 %). Strain errors
+    # measured: 1.2–7 % at 2–0.5 ms, 0.7–1.7 % at the scenes' 0.25 ms (contact points=5 row).
     **{
         name: Ladder(
             elements=(20,),
