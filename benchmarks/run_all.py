@@ -107,7 +107,9 @@ Command: `icada bench SCENE [--ladder elements,steps,force-model,integrator] [-o
 log–log, one line per setting, next to it as PNG). The recommended default per scene is the
 fastest setting that reaches the scene's target error: what `icada simulate` could pick when the
 user does not choose. Long scenes are benchmarked over a shorter stretch (`t_end` of the ladder).
-Drive scenes (`samples/drives/`) are not in these ladders yet.
+Drive and mechanism scenes (`samples/drives/`) are benchmarked over their first 0.06–0.4 s with
+one timed run per setting (a 3-D drive rung takes tens of seconds); the others take the median
+of `--repeats`.
 
 """
 
@@ -130,7 +132,7 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         r = run_bench(
             path,
-            repeats=args.repeats,
+            repeats=1 if "drives" in path.parts else args.repeats,
             progress=lambda s: print(
                 f"  {s.setting.line:28s} {s.setting.label:16s} {s.error:10.3e} {s.time:8.3f} s",
                 flush=True,

@@ -101,6 +101,26 @@ def test_finest_reference_and_second_order_hht(tmp_path, monkeypatch):
     assert 3.0 < errs[0] / errs[1] < 5.0
 
 
+def test_steps_ladder_of_a_scene_without_integrator(tmp_path, monkeypatch):
+    # A scene that leaves the integrator to icada (method auto) is benchmarked with HHT at the
+    # rung's step (auto's method): the same second-order error ratios as the explicit scene.
+    from icada.bench import ladders
+
+    monkeypatch.setitem(
+        ladders.LADDERS,
+        "bench_test_pendulum",
+        ladders.Ladder(elements=(2,), steps=(2e-2, 1e-2, 5e-3)),
+    )
+    text = _write_scene(tmp_path).read_text()
+    start = text.index("[integrator]")
+    path = tmp_path / "auto.toml"
+    path.write_text(text[:start] + text[text.index("[output]") :])
+    assert load_scene(path).integrator.auto
+    res = run_bench(path, ["steps"], repeats=1)
+    errs = np.array([s.error for s in res["samples"]])
+    assert np.all(np.isfinite(errs)) and 3.0 < errs[0] / errs[1] < 5.0
+
+
 def test_cli_json_and_report(tmp_path, capsys):
     out = tmp_path / "r.md"
     assert (

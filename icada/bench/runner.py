@@ -121,7 +121,9 @@ def _integrator_table(doc: dict, method: str, rung: float) -> dict:
     return table
 
 
-def _step_changes(static: bool, rung) -> tuple:
+def _step_changes(static: bool, rung, auto: bool = False) -> tuple:
+    if auto and not static:  # an automatic step: the rung fixes it, with the method auto uses
+        return (("integrator", {"method": "hht", "step": float(rung)}),)
     return (
         (("integrator.load_steps", int(rung)),) if static else (("integrator.step", float(rung)),)
     )
@@ -161,7 +163,9 @@ def settings_for(scene, doc: dict, ladder: Ladder, axes) -> list[Setting]:
         elif axis == "steps":
             label = "load steps={}" if scene.static else "h={:g}"
             out += [
-                Setting("steps", label.format(h), _step_changes(scene.static, h))
+                Setting(
+                    "steps", label.format(h), _step_changes(scene.static, h, scene.integrator.auto)
+                )
                 for h in ladder.steps
             ]
         elif axis == "force-model":
@@ -205,7 +209,7 @@ def _finest(scene, doc: dict, ladder: Ladder) -> Setting:
     elif scene.integrator.method in ADAPTIVE:
         changes.append(("integrator.rtol", min(ladder.rtols) * 1e-2))
     else:
-        changes += _step_changes(False, min(ladder.steps) / 4)
+        changes += _step_changes(False, min(ladder.steps) / 4, scene.integrator.auto)
     return Setting("reference", "finest", tuple(changes))
 
 
