@@ -85,6 +85,12 @@ class MultibodySystem(MechanicalSystem):
             for s in self.extra_slices
         ]
         self._contact_index = self._check_contact()
+        # Bᵀ y of the contact forces: the model's index gather (a bincount for selection B)
+        # instead of a sparse matvec per residual
+        gather = getattr(model, "_Bq", None)
+        self._Bt_apply = gather.transpose if gather is not None else (
+            (lambda y: model.Bt @ y) if model is not None else None
+        )
 
     def _check_contact(self) -> list[int | None]:
         if self.contact is None:
@@ -165,7 +171,7 @@ class MultibodySystem(MechanicalSystem):
             Q[sl] += b.forces(t, q[sl], v[sl])
         if self.contact is not None:
             r = self.contact_state(t, q, v)
-            Q[ms] += self.model.Bt @ r.Q
+            Q[ms] += self._Bt_apply(r.Q)
             for k, i in enumerate(self._contact_index):
                 if i is not None:
                     Q[i] += r.torque[k]
@@ -182,6 +188,78 @@ class MultibodySystem(MechanicalSystem):
             Kc, Cc = self._contact_tangent(t, q, v)
             K, C = K + Kc, C + Cc
         return sp.csr_matrix(K), sp.csr_matrix(C)
+
+    def dense_tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tangents ``(K, C)`` as dense ``(n, n)`` arrays, the same numbers as :meth:`tangent`.
+
+        For the small systems that the implicit integrators solve densely (``n + m`` up to
+        ``DENSE_NEWTON_LIMIT``) every block is written in place into two preallocated arrays:
+        the mesh tangents from their CSR arrays, the contact's mesh block through ``B`` (skipped
+        when ``B`` is the identity, as for a closed belt), the rotor rows and columns by fancy
+        indexing. The sparse route (:meth:`tangent`) builds ~20 COO/CSR intermediates and sparse
+        sums per call, which cost more than the arithmetic for ``n ≈ 65`` (issue 7).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        q, v : ndarray (n,)
+            Coordinates and velocities.
+
+        Returns
+        -------
+        K, C : ndarray (n, n)
+            ``−∂Q/∂q`` [N/m] and ``−∂Q/∂v`` [N·s/m] (new arrays the caller may modify).
+        """
+        self.njev += 1
+        n, ms = self.n, self.mesh_slice
+        K, C = np.zeros((n, n)), np.zeros((n, n))
+        for b in self.bodies:
+            sl = self.body_slices[b.name]
+            if b.n_coordinates:
+                kb, cb = b.tangent(t, q[sl], v[sl])
+                K[sl, sl] += kb
+                C[sl, sl] += cb
+        if self.model is not None:
+            Km, Cm = self.model.tangent(t, q[ms], v[ms])
+            _add_block(K[ms, ms], Km)
+            _add_block(C[ms, ms], Cm)
+        if self.contact is not None:
+            self._contact_dense(t, q, v, K, C)
+        return K, C
+
+    def _mesh_B(self) -> np.ndarray | None:
+        """Dense ``B (n_coordinates, n_mesh)`` of the mesh's linear joints, None if the identity."""
+        if not hasattr(self, "_B_dense"):
+            B = self.model.B
+            eye = B.shape[0] == B.shape[1] and (B != sp.identity(B.shape[0])).nnz == 0
+            self._B_dense = None if eye else B.toarray()
+        return self._B_dense
+
+    def _contact_dense(self, t, q, v, K: np.ndarray, C: np.ndarray) -> None:
+        """Add ``−∂/∂(q, v)`` of the contact forces and torques to dense ``K, C`` in place."""
+        ms = self.mesh_slice
+        r = self.contact_state(t, q, v, jacobian=True)
+        Bd = self._mesh_B()
+        Kmm, Cmm = K[ms, ms], C[ms, ms]  # views
+        if Bd is None:
+            _add_block(Kmm, r.dQ_de, -1.0)
+            _add_block(Cmm, r.dQ_dedot, -1.0)
+        else:
+            Kmm -= Bd.T @ (r.dQ_de @ Bd)
+            Cmm -= Bd.T @ (r.dQ_dedot @ Bd)
+        free = [(k, i) for k, i in enumerate(self._contact_index) if i is not None]
+        if not free:
+            return
+        ks, idx = [k for k, _ in free], np.array([i for _, i in free])
+        tau_e, tau_ed, q_w = r.dtau_de[ks], r.dtau_dedot[ks], r.dQ_domega[:, ks]
+        if Bd is not None:
+            tau_e, tau_ed, q_w = tau_e @ Bd, tau_ed @ Bd, Bd.T @ q_w
+        # rotor coordinates are distinct, so plain fancy-index updates do not collide
+        K[idx, ms] -= tau_e
+        C[idx, ms] -= tau_ed
+        C[ms, idx] -= q_w
+        C[np.ix_(idx, idx)] -= r.dtau_domega[np.ix_(ks, ks)]
 
     def _body_tangents(self, t, q, v):
         n = self.n
@@ -248,6 +326,31 @@ class MultibodySystem(MechanicalSystem):
             cols.extend(c_)
             vals.extend(v_)
         return sp.coo_matrix((vals, (rows, cols)), shape=(self.n, self.n)).tocsr()
+
+
+def _add_block(out: np.ndarray, A, scale: float = 1.0) -> None:
+    """``out += scale · A`` for a dense view ``out`` and a sparse or dense ``A`` of its shape.
+
+    Sparse ``A`` is added entry by entry (no dense copy of ``A``): a canonical CSR (unique,
+    sorted entries) by one fancy-index update, anything else by :func:`numpy.add.at`, which
+    sums duplicates.
+    """
+    if not sp.issparse(A):
+        out += scale * np.asarray(A, dtype=float)
+        return
+    if A.format == "csr":
+        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+        cols, data = A.indices, A.data
+    else:
+        A = sp.coo_matrix(A)
+        rows, cols, data = A.row, A.col, A.data
+    if not data.size:
+        return
+    vals = data if scale == 1.0 else scale * data
+    if A.format == "csr" and A.has_canonical_format:
+        out[rows, cols] += vals  # unique (row, col): the buffered update is exact and faster
+    else:
+        np.add.at(out, (rows, cols), vals)
 
 
 def _embed(A, r0: int, c0: int, n: int) -> sp.csr_matrix:

@@ -629,7 +629,8 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
         raise SceneError(f'{path}: [geometry] needs type = "cad" and a file')
     cad = (path.parent / geo["file"]).resolve()
     integ = _table(
-        doc, path, "integrator", {"method", "step", "alpha", "newton_tol", "max_iterations"}
+        doc, path, "integrator",
+        {"method", "step", "alpha", "newton_tol", "max_iterations", "newton"},
     )
     out = _table(doc, path, "output", {"t_end", "dt"})
     t_end, dt = float(out.get("t_end", 1.0)), float(out.get("dt", 0.01))
@@ -641,8 +642,13 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
         "alpha": "alpha",
         "newton_tol": "newton_tol",
         "max_iterations": "newton_max_iter",
+        "newton": "newton",
     }
     options = {names[k]: v for k, v in integ.items() if k in names}
+    if options.get("newton", "full") not in ("full", "modified"):
+        raise SceneError(
+            f"{path}: [integrator] newton must be 'full' or 'modified', got {options['newton']!r}"
+        )
     method = integ.get("method", "hht")
     if method not in ("hht", "genalpha"):
         raise SceneError(

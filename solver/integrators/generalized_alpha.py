@@ -57,6 +57,10 @@ _LINE_SEARCH_WINDOW = 2
 #: is at the round-off floor of the assembled forces and is accepted (see ``roundoff_tol``).
 ROUNDOFF_TOL = 1e-5
 
+#: Modified Newton refactorises a kept matrix whose residual contraction rate
+#: ``θ = ‖r_k+1‖∞ / ‖r_k‖∞`` exceeds this (a stalled iteration), whatever the prediction says.
+_THETA_MAX = 0.9
+
 #: A fresh-matrix Newton update that leaves the residual above this fraction of the last one
 #: has stopped contracting (quadratic convergence would divide it by far more).
 _STAGNATION = 0.5
@@ -150,8 +154,12 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         self.roundoff_tol = max(float(roundoff_tol), self.newton_tol)
         self.n_backtrack = self.n_retried = self.n_floor = 0
         self._lu = None  # (h, solve) of the last Newton matrix
+        self._theta = 1.0  # observed contraction ‖r_k+1‖/‖r_k‖ of the kept matrix (modified)
         self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
         self._M_dense = system.M.toarray() if self._dense else None
+        # Systems that can assemble their tangents as dense arrays (MultibodySystem) do so for
+        # the dense Newton path: new arrays each call, which _factor modifies in place.
+        self._dense_tangent = getattr(system, "dense_tangent", None) if self._dense else None
         # M a in the residual: dense matvec below the limit (≈1.5 µs vs ≈8 µs sparse for n = 66)
         self._M_apply = self._M_dense if self._dense else system.M
         self.a, self.lam, self._G = self._initial_acceleration()
@@ -255,16 +263,25 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         it, limit = 0, self.newton_max_iter
         while True:
             q, v, G, Phi_q, r1, Phi, ok, norm, _ = res
+            if keep and norm_old < np.inf:
+                self._theta = max(self._theta, norm / norm_old)  # the kept matrix's rate
             if ok or dq_small:
                 self.q, self.v, self.a, self.lam, self._G, self.t = q, v, a, lam, G, t_new
                 return
             if it == limit:
                 break
             it += 1
-            # Modified Newton keeps the factorisation while it contracts fast (ratio < 1/2).
-            fresh = not keep or self._lu is None or self._lu[0] != h or norm > norm_old / 2
+            fresh = not keep or self._lu is None or self._lu[0] != h
+            if not fresh:
+                # Modified Newton: keep the matrix while its contraction rate θ (the largest
+                # ‖r_k+1‖/‖r_k‖ seen since it was factorised, over steps) predicts convergence
+                # within the iterations left, ‖r‖ θ^left ≤ tol; refactorise when it stalls
+                # (θ > _THETA_MAX) or would not make it in time.
+                theta, left = self._theta, limit - it + 1
+                fresh = theta > _THETA_MAX or norm * theta**left > self.newton_tol * self._res_scale
             if fresh:
                 self._lu = (h, self._factor(t_new, h, q, v, lam, Phi_q))
+                self._theta = 0.0  # unknown until the next residual: trust a fresh matrix
             norm_old = norm
             F = np.concatenate([r1, Phi / bh2]) if m else r1
             dx = self._newton_update(t_new, F)
@@ -285,6 +302,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             if self.line_search and merit >= ref and not (res[6] or dq_small):
                 if not fresh:  # a stale matrix may point uphill: refactorise here first
                     self._lu = (h, self._factor(t_new, h, q, v, lam, Phi_q))
+                    self._theta = 0.0
                     dx = self._newton_update(t_new, F)
                     a_t, lam_t = a - dx[:n], lam - dx[n:]
                     res = self._residual(h, t_new, a_t, lam_t, base)
@@ -338,12 +356,15 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
     def _factor(self, t, h, q, v, lam, Phi_q):
         """Factorise the Newton matrix at ``(q, v, λ)``; return its solve function."""
         sys_, af = self.system, self.alpha_f
-        K, C = sys_.tangent(t, q, v)
+        if self._dense_tangent is not None:  # dense (K, C) built in place, no sparse blocks
+            K, C = self._dense_tangent(t, q, v)
+        else:
+            K, C = sys_.tangent(t, q, v)
         H = None if Phi_q is None else sys_.constraint_force_jacobian(t, q, lam)
         bh2 = self.beta * h * h
         self.nlu += 1
         if self._dense:
-            S = _dense(K)
+            S = K if self._dense_tangent is not None else _dense(K)
             S *= (1.0 - af) * bh2
             S += (1.0 - self.alpha_m) * self._M_dense
             if not (sp.issparse(C) and C.nnz == 0):  # undamped models return an empty C
