@@ -85,6 +85,9 @@ class MultibodySystem(MechanicalSystem):
             for s in self.extra_slices
         ]
         self._contact_index = self._check_contact()
+        # fixed CSR pattern of the sparse tangents (grown when an entry first appears) and the
+        # cached pattern positions of the blocks whose structure repeats
+        self._pattern, self._positions = _Pattern(self.n), {}
         # Bᵀ y of the contact forces: the model's index gather (a bincount for selection B)
         # instead of a sparse matvec per residual
         gather = getattr(model, "_Bq", None)
@@ -178,16 +181,99 @@ class MultibodySystem(MechanicalSystem):
         return Q
 
     def _tangent(self, t, q, v):
-        n, ms = self.n, self.mesh_slice
-        K, C = self._body_tangents(t, q, v)
+        """Sparse ``(K, C)`` on one fixed CSR pattern: the entries of every block are mapped to
+        their positions once (bodies, mesh, rotor rows) or by a sorted-key lookup (the contact
+        block, whose active pairs change) and summed by one ``bincount`` per matrix — no
+        COO/CSR intermediates or sparse sums (issue 7)."""
+        ms, pattern = self.mesh_slice, self._pattern
+        parts_K, parts_C = [], []  # (pattern positions, values)
+        for b in self.bodies:
+            sl = self.body_slices[b.name]
+            if b.n_coordinates:
+                kb, cb = b.tangent(t, q[sl], v[sl])
+                pos = self._block_positions(("body", b.name), sl, sl)
+                parts_K.append((pos, np.asarray(kb, dtype=float).ravel()))
+                parts_C.append((pos, np.asarray(cb, dtype=float).ravel()))
         if self.model is not None:
             Km, Cm = self.model.tangent(t, q[ms], v[ms])
-            K = K + _embed(Km, ms.start, ms.start, n)
-            C = C + _embed(Cm, ms.start, ms.start, n)
+            for A, parts, key in ((Km, parts_K, "mesh K"), (Cm, parts_C, "mesh C")):
+                A = sp.csr_matrix(A)
+                if A.nnz:
+                    parts.append((self._csr_positions(key, A, ms.start), A.data))
         if self.contact is not None:
-            Kc, Cc = self._contact_tangent(t, q, v)
-            K, C = K + Kc, C + Cc
-        return sp.csr_matrix(K), sp.csr_matrix(C)
+            self._contact_parts(t, q, v, parts_K, parts_C)
+        if self._pattern is not pattern:
+            # an entry outside the pattern grew it, and positions found before index the old
+            # one: assemble again (once per new entry in a run; all are present now)
+            return self._tangent(t, q, v)
+        return pattern.assemble(parts_K), pattern.assemble(parts_C)
+
+    def _block_positions(self, key, rows: slice, cols: slice) -> np.ndarray:
+        """Pattern positions of the dense block ``rows × cols`` (row-major order), cached."""
+        hit = self._positions.get(key)
+        if hit is None:
+            r, c = np.arange(rows.start, rows.stop), np.arange(cols.start, cols.stop)
+            hit = self._lookup(np.repeat(r, c.size), np.tile(c, r.size))
+            self._positions[key] = hit
+        return hit
+
+    def _csr_positions(self, key, A: sp.csr_matrix, r0: int) -> np.ndarray:
+        """Pattern positions of the entries of a CSR block placed at ``(r0, r0)``; cached
+        while its structure (``indptr``, ``indices``) repeats, as the mesh tangents' does."""
+        hit = self._positions.get(key)
+        if (
+            hit is not None
+            and np.array_equal(hit[0], A.indptr)
+            and np.array_equal(hit[1], A.indices)
+        ):
+            return hit[2]
+        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr)) + r0
+        pos = self._lookup(rows, A.indices + r0)
+        self._positions[key] = (A.indptr.copy(), A.indices.copy(), pos)
+        return pos
+
+    def _lookup(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Positions of ``(rows, cols)`` in the pattern; an entry outside it grows the pattern
+        (and clears the cached positions, which index the old one)."""
+        pos = self._pattern.find(rows, cols)
+        if pos is None:
+            self._pattern = self._pattern.union(rows, cols)
+            self._positions = {}
+            pos = self._pattern.find(rows, cols)
+        return pos
+
+    def _contact_parts(self, t, q, v, parts_K: list, parts_C: list) -> None:
+        """Entries of ``−∂/∂(q, v)`` of the contact forces and torques, as pattern parts."""
+        ms, B = self.mesh_slice, self.model.B
+        r = self.contact_state(t, q, v, jacobian=True)
+        eye = self._mesh_B_is_identity()
+        for A, parts in ((r.dQ_de, parts_K), (r.dQ_dedot, parts_C)):
+            A = sp.csr_matrix(A if eye else self.model.Bt @ A @ B)
+            if A.nnz:
+                rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr)) + ms.start
+                parts.append((self._lookup(rows, A.indices + ms.start), -A.data))
+        free = [(k, i) for k, i in enumerate(self._contact_index) if i is not None]
+        if not free:
+            return
+        for k, i in free:  # a free rotor couples to every mesh coordinate: dense row, column
+            one = slice(i, i + 1)
+            tau_e, tau_ed, q_w = r.dtau_de[k], r.dtau_dedot[k], r.dQ_domega[:, k]
+            if not eye:
+                tau_e, tau_ed, q_w = B.T @ tau_e, B.T @ tau_ed, B.T @ q_w
+            row = self._block_positions(("rotor row", i), one, ms)
+            parts_K.append((row, -tau_e))
+            parts_C.append((row, -tau_ed))
+            parts_C.append((self._block_positions(("rotor column", i), ms, one), -q_w))
+        ks, idx = [k for k, _ in free], np.array([i for _, i in free])
+        pos = self._lookup(np.repeat(idx, idx.size), np.tile(idx, idx.size))
+        parts_C.append((pos, -r.dtau_domega[np.ix_(ks, ks)].ravel()))
+
+    def _mesh_B_is_identity(self) -> bool:
+        """Whether the mesh's linear-joint matrix ``B`` is the identity (no eliminations)."""
+        if not hasattr(self, "_B_eye"):
+            B = self.model.B
+            self._B_eye = B.shape[0] == B.shape[1] and (B != sp.identity(B.shape[0])).nnz == 0
+        return self._B_eye
 
     def dense_tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tangents ``(K, C)`` as dense ``(n, n)`` arrays, the same numbers as :meth:`tangent`.
@@ -231,9 +317,7 @@ class MultibodySystem(MechanicalSystem):
     def _mesh_B(self) -> np.ndarray | None:
         """Dense ``B (n_coordinates, n_mesh)`` of the mesh's linear joints, None if the identity."""
         if not hasattr(self, "_B_dense"):
-            B = self.model.B
-            eye = B.shape[0] == B.shape[1] and (B != sp.identity(B.shape[0])).nnz == 0
-            self._B_dense = None if eye else B.toarray()
+            self._B_dense = None if self._mesh_B_is_identity() else self.model.B.toarray()
         return self._B_dense
 
     def _contact_dense(self, t, q, v, K: np.ndarray, C: np.ndarray) -> None:
@@ -260,44 +344,6 @@ class MultibodySystem(MechanicalSystem):
         C[idx, ms] -= tau_ed
         C[ms, idx] -= q_w
         C[np.ix_(idx, idx)] -= r.dtau_domega[np.ix_(ks, ks)]
-
-    def _body_tangents(self, t, q, v):
-        n = self.n
-        K, C = sp.csr_matrix((n, n)), sp.csr_matrix((n, n))
-        for b in self.bodies:
-            sl = self.body_slices[b.name]
-            if b.n_coordinates:
-                kb, cb = b.tangent(t, q[sl], v[sl])
-                K = K + _embed(sp.csr_matrix(kb), sl.start, sl.start, n)
-                C = C + _embed(sp.csr_matrix(cb), sl.start, sl.start, n)
-        return K, C
-
-    def _contact_tangent(self, t, q, v):
-        """``−∂/∂(q, v)`` of the contact forces and torques in system coordinates."""
-        n, ms, B, Bt = self.n, self.mesh_slice, self.model.B, self.model.Bt
-        r = self.contact_state(t, q, v, jacobian=True)
-        K = _embed(-(Bt @ r.dQ_de @ B), ms.start, ms.start, n)
-        C = _embed(-(Bt @ r.dQ_dedot @ B), ms.start, ms.start, n)
-        free = [(k, i) for k, i in enumerate(self._contact_index) if i is not None]
-        if free:
-            ks, idx = [k for k, _ in free], np.array([i for _, i in free])
-            rows_K = -(sp.csr_matrix(r.dtau_de[ks]) @ B)  # (n_free, n_mesh)
-            rows_C = -(sp.csr_matrix(r.dtau_dedot[ks]) @ B)
-            cols_C = -(Bt @ sp.csr_matrix(r.dQ_domega[:, ks]))  # (n_mesh, n_free)
-            K = K + _scatter(rows_K, idx, ms, n, rows=True)
-            C = (
-                C
-                + _scatter(rows_C, idx, ms, n, rows=True)
-                + _scatter(cols_C, idx, ms, n, rows=False)
-            )
-            ww = -r.dtau_domega[np.ix_(ks, ks)]
-            C = (
-                C
-                + sp.coo_matrix(
-                    (ww.ravel(), (np.repeat(idx, idx.size), np.tile(idx, idx.size))), shape=(n, n)
-                ).tocsr()
-            )
-        return K, C
 
     # -- nonlinear joints --------------------------------------------------------------------------
     def constraints(self, t, q):
@@ -353,15 +399,44 @@ def _add_block(out: np.ndarray, A, scale: float = 1.0) -> None:
         np.add.at(out, (rows, cols), vals)
 
 
-def _embed(A, r0: int, c0: int, n: int) -> sp.csr_matrix:
-    """Place ``A`` at ``(r0, c0)`` of an ``(n, n)`` sparse matrix."""
-    A = sp.coo_matrix(A)
-    return sp.coo_matrix((A.data, (A.row + r0, A.col + c0)), shape=(n, n)).tocsr()
+class _Pattern:
+    """A fixed CSR sparsity pattern of an ``(n, n)`` matrix, with a position lookup.
 
+    Entries are keyed ``row · n + col`` (int64) and kept sorted, which is CSR order: the
+    pattern's ``indices`` are ``key mod n``, its ``indptr`` follows from the rows of the keys,
+    and an entry's position in ``data`` is a :func:`numpy.searchsorted` of its key.
+    """
 
-def _scatter(A, idx: np.ndarray, ms: slice, n: int, rows: bool) -> sp.csr_matrix:
-    """Rows (``rows=True``: ``A (k, n_mesh)`` to rows ``idx``) or columns of mesh couplings."""
-    A = sp.coo_matrix(A)
-    if rows:
-        return sp.coo_matrix((A.data, (idx[A.row], A.col + ms.start)), shape=(n, n)).tocsr()
-    return sp.coo_matrix((A.data, (A.row + ms.start, idx[A.col])), shape=(n, n)).tocsr()
+    def __init__(self, n: int, keys: np.ndarray | None = None) -> None:
+        self.n = n
+        self.keys = np.zeros(0, dtype=np.int64) if keys is None else keys
+        self.indices = (self.keys % max(n, 1)).astype(np.int32)
+        self.indptr = np.searchsorted(self.keys // max(n, 1), np.arange(n + 1)).astype(np.int32)
+
+    def _keys(self, rows, cols) -> np.ndarray:
+        return np.asarray(rows, dtype=np.int64) * self.n + np.asarray(cols, dtype=np.int64)
+
+    def find(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray | None:
+        """Positions ``(k,)`` of the entries ``(rows, cols)``, or None if one is missing."""
+        k = self._keys(rows, cols)
+        if not self.keys.size:
+            return None if k.size else np.zeros(0, dtype=np.intp)
+        pos = np.minimum(np.searchsorted(self.keys, k), self.keys.size - 1)
+        return pos if np.array_equal(self.keys[pos], k) else None
+
+    def union(self, rows: np.ndarray, cols: np.ndarray) -> _Pattern:
+        """This pattern with the entries ``(rows, cols)`` added."""
+        return _Pattern(self.n, np.union1d(self.keys, self._keys(rows, cols)))
+
+    def assemble(self, parts: list) -> sp.csr_matrix:
+        """CSR matrix of the summed ``(positions, values)`` parts on this pattern."""
+        if parts:
+            pos = np.concatenate([p for p, _ in parts])
+            vals = np.concatenate([v for _, v in parts])
+            data = np.bincount(pos, weights=vals, minlength=self.keys.size)
+        else:
+            data = np.zeros(self.keys.size)
+        # own index arrays: callers may sort or prune the matrix in place
+        return sp.csr_matrix(
+            (data, self.indices.copy(), self.indptr.copy()), shape=(self.n, self.n)
+        )

@@ -662,6 +662,10 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
             raise SceneError(f"{path}: [material] E is required")
         return DriveScene(path, kind, None, cad, float(mat["E"]), method, options, times)
     spec = _drive_spec(doc, path, mat)
+    # Belt / chain drives default to modified Newton: their tangent (mesh + contact) costs
+    # 4-6 residuals, and the kept matrix converges on these problems (issue 7: 0.45-0.55x
+    # the factorisations and 0.6-0.8x the CPU time on belt_drive_planar and belt_drive_c1)
+    options.setdefault("newton", "modified")
     return DriveScene(path, kind, spec, cad, 3.0 * spec.mu, method, options, times)
 
 

@@ -80,9 +80,13 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         Iterations before the step counts as failed (and is halved).
     newton : {"full", "modified"}
         ``"full"`` refactorises the tangent every iteration; ``"modified"`` keeps the last
-        factorisation (across steps) while the residual at least halves per iteration and the step
-        is unchanged — far fewer tangents and factorisations for mildly nonlinear problems; a
-        step that fails on kept matrices is retried once with ``"full"`` before it is halved.
+        factorisation (across iterations and steps, while ``h`` is unchanged) as long as its
+        contraction rate ``θ`` (the largest ``‖r_k+1‖∞/‖r_k‖∞`` seen since it was factorised)
+        is at most 0.9 and predicts convergence in the iterations left,
+        ``‖r‖∞ θ^left ≤ newton_tol · scale``, and refactorises otherwise — fewer tangents
+        and factorisations for a few more residuals (belt drives: 0.4–0.6× the
+        factorisations); a step that fails on kept matrices is retried once with ``"full"``
+        before it is halved.
     line_search : bool
         Safeguard (default on): when a full Newton update leaves ``‖F‖₂`` (``F`` the residual
         with the constraint rows scaled by ``1/(βh²)``) at or above the larger of the last two
@@ -264,14 +268,16 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         while True:
             q, v, G, Phi_q, r1, Phi, ok, norm, _ = res
             if keep and norm_old < np.inf:
-                self._theta = max(self._theta, norm / norm_old)  # the kept matrix's rate
+                # the kept matrix's rate (an exact solve, norm_old = 0, has none to report)
+                self._theta = max(self._theta, norm / max(norm_old, _TINY))
             if ok or dq_small:
                 self.q, self.v, self.a, self.lam, self._G, self.t = q, v, a, lam, G, t_new
                 return
             if it == limit:
                 break
             it += 1
-            fresh = not keep or self._lu is None or self._lu[0] != h
+            # a landing step differs from h by round-off only: its matrix is as good
+            fresh = not keep or self._lu is None or abs(self._lu[0] - h) > 1e-9 * h
             if not fresh:
                 # Modified Newton: keep the matrix while its contraction rate θ (the largest
                 # ‖r_k+1‖/‖r_k‖ seen since it was factorised, over steps) predicts convergence

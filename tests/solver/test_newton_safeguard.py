@@ -134,3 +134,43 @@ def test_cable_on_pulley_sticks_at_large_steps(sticking_rig, method, h):
     assert on.success, on.message
     # measured 1.5e-5 U (hht) and 1.3e-5 U (genalpha) from the h = 1e-4 run
     np.testing.assert_allclose(on.probes["vx"][:, 0], vx_ref, rtol=0, atol=5e-5 * rig.speed)
+
+
+# -- modified Newton: keep the matrix while its contraction rate predicts convergence -----------
+
+
+@pytest.mark.parametrize("cls", [HHT, GeneralizedAlpha])
+@pytest.mark.parametrize(
+    ("system", "q0", "v0"),
+    [(DuffingSystem(k3=50.0), [1.0], [0.0]), (CartesianPendulum(), [1.0, 0.0], [0.0, 0.0])],
+)
+def test_modified_newton_agrees_with_full_on_fewer_matrices_without_retries(cls, system, q0, v0):
+    runs = {}
+    for newton in ("full", "modified"):
+        integ = cls(system, 0.0, q0, v0, 2.0, 1e-2, newton=newton, newton_tol=1e-10)
+        q, v = integ.advance_to(2.0)
+        runs[newton] = (q, v, integ)
+    (qf, vf, full), (qm, vm, mod) = runs["full"], runs["modified"]
+    # both converge to 1e-10 of the force scale each step: measured |Δq| ≤ 4e-11 after 200 steps
+    np.testing.assert_allclose(qm, qf, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(vm, vf, rtol=0, atol=1e-8)
+    assert mod.steps == full.steps and mod.n_rejected == 0
+    # measured 55 (Duffing) and 110 (pendulum) factorisations against ≈ 2 per step of full Newton
+    assert mod.nlu < 0.35 * full.nlu
+    # the rate prediction refactorises before a kept matrix fails: no step is retried (the old
+    # "refresh when the residual does not halve" rule retried 4-5 pendulum steps)
+    assert mod.n_retried == 0
+
+
+def test_modified_newton_keeps_an_exact_matrix_for_the_whole_run():
+    from solver.system import chain_system
+
+    system, q0 = chain_system(6, stiffness=40.0, damping=0.3), np.zeros(6)
+    v0 = np.linspace(0.1, 0.6, 6)
+    out = []
+    for newton in ("full", "modified"):
+        integ = HHT(system, 0.0, q0, v0, 1.0, 1e-2, newton=newton, newton_tol=1e-12)
+        out.append((*integ.advance_to(1.0), integ.nlu))
+    # linear: one exact solve converges, θ ≈ round-off, so one factorisation serves every step
+    assert out[1][2] == 1 and out[0][2] >= 100
+    np.testing.assert_allclose(out[1][0], out[0][0], rtol=0, atol=1e-12 * np.abs(out[0][0]).max())
