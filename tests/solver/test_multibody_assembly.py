@@ -138,3 +138,26 @@ def test_dense_tangent_counts_as_a_jacobian(belt):
     n0 = system.njev
     system.dense_tangent(t, q, v)
     assert system.njev == n0 + 1
+
+
+def test_sparse_pattern_grows_to_entries_outside_it():
+    # the CSR pattern of the sparse tangents comes from the first call (contact pairs lie in
+    # the mesh's element blocks, the rotor rows are dense, so it does not change in a run);
+    # an entry outside it grows the pattern and the tangent is assembled again on the new one
+    from solver.multibody import _Pattern
+
+    system, t, q, v = _belt(shared=True)
+    lifted = q.copy()
+    lifted[system.mesh_slice] *= 1.05  # 2.5 mm off both pulleys: no contact
+    assert not np.any(system.contact_state(t, lifted, v).pressure > 0)
+    system.tangent(t, lifted, v)
+    full = system._pattern.keys.size
+    Kd, Cd = system.dense_tangent(t, q, v)
+    system._pattern, system._positions = _Pattern(system.n, system._pattern.keys[::3]), {}
+    Ks, Cs = (A.toarray() for A in system.tangent(t, q, v))
+    assert system._pattern.keys.size == full
+    np.testing.assert_allclose(Ks, Kd, rtol=0, atol=1e-13 * np.abs(Kd).max())
+    np.testing.assert_allclose(Cs, Cd, rtol=0, atol=1e-13 * np.abs(Cd).max())
+    p = _Pattern(5).union(np.array([3, 0, 3]), np.array([1, 4, 1]))
+    assert p.keys.tolist() == [4, 16] and p.find(np.array([3]), np.array([2])) is None
+    assert p.indptr.tolist() == [0, 1, 1, 1, 2, 2] and p.indices.tolist() == [4, 1]
