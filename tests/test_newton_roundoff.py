@@ -52,12 +52,12 @@ def test_long_chain_steps_without_halving_and_agrees_with_a_looser_tolerance(con
 
 
 def test_without_the_acceptance_newton_stalls_at_the_floor():
+    # the same first step without it: Newton cannot meet newton_tol = 1e-8 (no halving allowed,
+    # min_step = h, so the run stops at the first failure instead of halving for nothing)
     b = _chain(128, "c1")
-    res = _run(b, 0.002, roundoff_tol=0.0, newton_max_iter=10)
-    c = res.counters
-    # stalled iterations: every step runs far past the 2–3 iterations a converging Newton needs
-    assert c["n_rejected"] > 0 or c["n_newton"] > 8 * max(c["steps"], 1), c
-    assert c["n_floor"] == 0
+    res = _run(b, 0.001, roundoff_tol=0.0, min_step=1e-3)
+    assert not res.success and "Newton did not converge" in res.message, res.message
+    assert res.counters["n_floor"] == 0
 
 
 def test_roundoff_tol_is_validated():
