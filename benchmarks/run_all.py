@@ -67,7 +67,11 @@ def _summary_md(results: list[dict]) -> str:
         rec = (
             "none (all failed)"
             if best is None
-            else (f"{best.setting.line} {best.setting.label} | {best.time:.3g} | {best.error:.2e}")
+            else (
+                f"{best.setting.line} {best.setting.label}"
+                + (" (target not reached: the most accurate)" if best.error > r["target"] else "")
+                + f" | {best.time:.3g} | {best.error:.2e}"
+            )
         )
         lines.append(
             f"| {r['scene']} | {r['target']:g} | {rec}"
