@@ -663,8 +663,9 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
         return DriveScene(path, kind, None, cad, float(mat["E"]), method, options, times)
     spec = _drive_spec(doc, path, mat)
     # Belt / chain drives default to modified Newton: their tangent (mesh + contact) costs
-    # 4-6 residuals, and the kept matrix converges on these problems (issue 7: 0.45-0.55x
-    # the factorisations and 0.6-0.8x the CPU time on belt_drive_planar and belt_drive_c1)
+    # 4-6 residuals, and the kept matrix converges on these problems (issue 7, 0.1 s of
+    # belt_drive_planar and 0.02 s of belt_drive_c1: 0.38x and 0.53x the factorisations,
+    # 0.8x the time, the same error against an h/2 run)
     options.setdefault("newton", "modified")
     return DriveScene(path, kind, spec, cad, 3.0 * spec.mu, method, options, times)
 

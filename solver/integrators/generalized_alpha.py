@@ -84,7 +84,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         contraction rate ``θ`` (the largest ``‖r_k+1‖∞/‖r_k‖∞`` seen since it was factorised)
         is at most 0.9 and predicts convergence in the iterations left,
         ``‖r‖∞ θ^left ≤ newton_tol · scale``, and refactorises otherwise — fewer tangents
-        and factorisations for a few more residuals (belt drives: 0.4–0.6× the
+        and factorisations for a few more residuals (belt drives: 0.4–0.55× the
         factorisations); a step that fails on kept matrices is retried once with ``"full"``
         before it is halved.
     line_search : bool
