@@ -251,8 +251,9 @@ NOTES = """**Where icada is slower, and why.** In this run (a machine shared wit
 load average 3.4–5.1 on 2 CPUs, so absolute times are inflated and the shortest runs are noisy) the
 gap is 1.1–14× on the elastica (it closes with model size: 14× at 4 elements, 5.9× at 8, 2.7× at 16,
 1.1× at 32), 15–18× on the coarse pendulum rungs, 1.5–2.1× on the stiff eight-link chain with
-icada's beam2d scene element (like for like with cable2d, icada is as fast: 0.91–1.0×) and 5.8–32×
-on the belt drive; icada is *faster* on the fine pendulum rungs (Exudyn's 8-element pendulum costs
+icada's beam2d scene element (like for like with cable2d, icada is as fast: 0.91–1.0×) and 3.5–17×
+on the belt drive (5.8–32× before the multibody tangent assembly below); icada is *faster* on
+the fine pendulum rungs (Exudyn's 8-element pendulum costs
 0.2 s, ~200× its 4-element one; cause not investigated) and it is the only code that reaches 1e-4 on
 the chain: Exudyn's error stalls at 1.4e-4 (h = 1e-3) and grows to 5.6e-4 at h = 5e-4 while its run
 time jumps to 5.3 s — its Newton cannot reach the relative tolerance 1e-8 there.
@@ -281,7 +282,8 @@ excited); icada reaches 6.4e-4 at n = 32, h = 5e-4, Exudyn 9.8e-4 at n = 48, h =
 32). Exudyn runs with `discontinuous.ignoreMaxIterations = False`: its default accepts steps whose
 stick/slip states did not settle, which at h = 2 ms made ω2 oscillate by ±50 % and even reverse.
 
-Belt profile (pyinstrument, icada n = 16, h = 1e-3: 405 steps, 2576 residuals, 2029 Newton
+Belt profile *before* the multibody work (pyinstrument, icada n = 16, h = 1e-3: 405 steps, 2576
+residuals, 2029 Newton
 iterations = 2029 tangent assemblies and dense LU solves; 51.9 s wall, 19.2 s CPU on the loaded
 machine): 85 % in the tangent — `MultibodySystem._contact_tangent` 51 % (of which
 `BeltContact.evaluate` with its Jacobian 16 % and scipy.sparse plumbing — `_scatter`, `_embed`,
@@ -292,20 +294,19 @@ that Newton then solves dense. Exudyn (solver statistics, same setting): 433 ste
 the discontinuous iteration does not settle), 672 discontinuous iterations, 4872 Newton iterations
 but only 571 Jacobians (modified Newton); 3.3 s wall in C++.
 
-**What would close it:** (1) a modified Newton that keeps one Jacobian while the residual keeps
-falling (Exudyn: 571 Jacobians for 4872 iterations). icada's `newton="modified"` refactorises unless
-the residual halves per iteration (a failed step is retried with full Newton) and does not help
-here: at n = 16, h = 1e-3 it still factorises 2022 times (full Newton: 2029) and needs 6046
-residuals instead of 2576, 1.6× the run time, because on this contact problem a kept matrix
-contracts by less than ½ per iteration; a stall criterion (keep the matrix while the residual drops
-by, say, 10 %) would allow Exudyn-like cheap iterations; (2) assemble the multibody tangent (mesh +
-contact + rotors) into a pattern fixed at set-up — dense below `DENSE_NEWTON_LIMIT`, else index
-arrays into one CSR pattern as `solver.model._Projector` does for the mesh — instead of building
-COO→CSR blocks and sparse sums per call (≈ 60 % of the belt run); (3) compiled (numba) kernels for
-the cable_eb/beam2d forces and the contact pairs, which removes the per-call numpy overhead. On the
-belt, (1)+(2) would remove roughly half of the run time by the profile above; the remaining gap is
-interpreted per-residual work (≈ 2.7 ms per icada residual against ≈ 0.7 ms per whole Exudyn Newton
-iteration, both wall time on the loaded machine).
+**What closed part of it, and what would close the rest.** Done since that profile
+(`python benchmarks/bench_multibody.py`, CPU time, same results to round-off): the multibody
+tangent is written in place into a dense array below `DENSE_NEWTON_LIMIT` and onto one fixed CSR
+pattern above it (no COO→CSR blocks or sparse sums per call), which took the n = 16, h = 1e-3 belt
+from 10.6 to 4.8–5.4 s CPU with full Newton (the committed rows above); and `newton = "modified"`
+now keeps the matrix while its observed contraction rate predicts convergence within the remaining
+iterations (Exudyn's idea: 571 Jacobians for 4872 iterations), 1090 instead of 2029
+factorisations and 3.8 s CPU at the same error 6.26e-3 — the default of icada's drive scenes (the
+peer rows run full Newton). What remains: about 85 % of a fresh tangent is the Kelvin–Voigt damping
+tangent of the belt model and `BeltContact.evaluate` with its own COO assembly, and every residual
+is ~200 interpreted numpy calls; compiled (numba) kernels for the cable forces and the contact pairs
+(a prototype in benchmarks/proto_numba_cable.py cuts the planar cable force call 29 → 2.7 µs) and a
+fixed pattern inside the contact Jacobian are the next steps.
 
 The flexible chain (E = 2e8 Pa) is not compared; the setup is `exudyn_cases.chain(E=2e8)` against a
 fine run of each code."""
