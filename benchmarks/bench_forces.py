@@ -17,13 +17,23 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 
 import numpy as np
 
-from icada.bench.table3 import ELASTIC_LINE_POINTS, perturbed, single_blas_thread, size_sweep
+from icada.bench.table3 import (
+    ELASTIC_LINE_POINTS,
+    cpu_per_call,
+    perturbed,
+    single_blas_thread,
+    size_sweep,
+)
 from solver.elements import Beam2D, Beam3D, Cable2D, Cable3D, Section
 from solver.forces import CableEB, Continuum, ElasticLine, Material, SimplifiedEB
+
+
+def _timeit(fn) -> float:
+    """Least CPU seconds per call (batches of at least 0.1 s, 5 repeats)."""
+    return cpu_per_call(fn, repeats=5, min_time=0.1)
 
 THESIS = {"simplified EB": 1, "elastic line": 37, "CM full": 128, "CM 522": 57, "CM 422": 47}
 
@@ -36,21 +46,6 @@ def chain(el, n, L=1.0):
         for j in range(1, nk):
             E0[:, a, j, j - 1] = 1.0
     return np.full(n, L / n), E0.reshape(n, -1)
-
-
-def timeit(fn, repeats=5, min_time=0.1):
-    """Best (minimum) CPU seconds per call over ``repeats`` runs of at least ``min_time`` each;
-    CPU time (one BLAS thread: set OPENBLAS_NUM_THREADS=1) and the minimum are the least disturbed
-    by other processes on a shared machine."""
-    fn()
-    best = np.inf
-    for _ in range(repeats):
-        reps, t0 = 0, time.process_time()
-        while (t := time.process_time() - t0) < min_time:
-            fn()
-            reps += 1
-        best = min(best, t / reps)
-    return best
 
 
 def cases(dim):
@@ -96,9 +91,9 @@ def assembled_rows(dim, n):
         m = AncfModel(mesh, model, mat, gravity=[0.0] * (dim - 1) + [-9.81])
         q = mesh.q0 + 1e-4 * np.random.default_rng(0).normal(size=mesh.n_dof)
         v = np.zeros_like(q)
-        tf = timeit(lambda m=m, q=q, v=v: m.forces(0.0, q, v)) / n * 1e6
-        tk = timeit(lambda m=m, q=q, v=v: m.tangent(0.0, q, v)) / n * 1e6
-        tn = timeit(lambda m=m, q=q, v=v: (m.forces(0.0, q, v), m.tangent(0.0, q, v))) / n * 1e6
+        tf = _timeit(lambda m=m, q=q, v=v: m.forces(0.0, q, v)) / n * 1e6
+        tk = _timeit(lambda m=m, q=q, v=v: m.tangent(0.0, q, v)) / n * 1e6
+        tn = _timeit(lambda m=m, q=q, v=v: (m.forces(0.0, q, v), m.tangent(0.0, q, v))) / n * 1e6
         rows.append(
             {"model": name, "element": El.name, "force_us": tf, "tangent_us": tk, "newton_us": tn}
         )
@@ -158,9 +153,9 @@ def main(argv=None) -> int:
             l, e0 = chain(el, n)
             model = build(el, l, e0)
             e = perturbed(e0, el, l)
-            tf = timeit(lambda m=model, x=e: m.forces(x)) / n * 1e6
-            tk = timeit(lambda m=model, x=e: m.tangent(x)) / n * 1e6
-            tn = timeit(lambda m=model, x=e: (m.forces(x), m.tangent(x))) / n * 1e6
+            tf = _timeit(lambda m=model, x=e: m.forces(x)) / n * 1e6
+            tk = _timeit(lambda m=model, x=e: m.tangent(x)) / n * 1e6
+            tn = _timeit(lambda m=model, x=e: (m.forces(x), m.tangent(x))) / n * 1e6
             rows.append(
                 {
                     "model": name,

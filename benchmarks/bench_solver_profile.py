@@ -49,18 +49,11 @@ PENDULUM_TIP = np.array([[1.17903, -0.19614], [0.84332, -0.78283], [-0.36484, -1
 
 
 def timeit(fn, repeats=5, min_time=0.05):
-    """Best CPU seconds per call over ``repeats`` batches of at least ``min_time`` s. CPU time of
-    this process (one BLAS thread) and the minimum are the least disturbed by other processes on a
-    shared machine."""
-    fn()
-    best = np.inf
-    for _ in range(repeats):
-        reps, t0 = 0, time.process_time()
-        while (t := time.process_time() - t0) < min_time:
-            fn()
-            reps += 1
-        best = min(best, t / reps)
-    return best
+    """Least CPU seconds per call (icada.bench.table3.cpu_per_call: batches of at least
+    ``min_time`` s, one BLAS thread; the minimum is the least disturbed on a shared machine)."""
+    from icada.bench.table3 import cpu_per_call
+
+    return cpu_per_call(fn, repeats=repeats, min_time=min_time)
 
 
 def model_cases(dim):

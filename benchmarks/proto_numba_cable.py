@@ -22,7 +22,6 @@ import argparse
 import json
 import os
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -120,15 +119,10 @@ def _model(n_el: int):
 
 
 def _best(fn, min_time=0.05, repeats=5) -> float:
-    fn()
-    best = np.inf
-    for _ in range(repeats):
-        reps, t0 = 0, time.process_time()
-        while (t := time.process_time() - t0) < min_time:
-            fn()
-            reps += 1
-        best = min(best, t / reps)
-    return best * 1e6
+    """Least CPU µs per call (icada.bench.table3.cpu_per_call)."""
+    from icada.bench.table3 import cpu_per_call
+
+    return cpu_per_call(fn, repeats=repeats, min_time=min_time) * 1e6
 
 
 def main(argv=None) -> int:
