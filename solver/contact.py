@@ -180,6 +180,7 @@ class BeltContact:
                 f"BeltContact: n_points, n_width must be >= 1, got {n_points}, {n_width}"
             )
         self.dof_map = mesh.dof_map  # (n_el, n_coords), cached: the mesh recomputes it per call
+        self._patterns: dict = {}  # active-element set -> CSR pattern (see _block_pattern)
         self._set_points(surface, int(n_points), int(n_width), int(thickness_axis))
 
     def _set_points(self, surface: float, n_points: int, n_width: int, axis: int) -> None:
@@ -336,36 +337,79 @@ class BeltContact:
             res.update(self._assemble_jacobian(k, f3))
         return ContactResult(**res)
 
+    def _block_pattern(self, uel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """CSR ``(indptr, indices)`` of the union of the element blocks of the elements ``uel``
+        (sorted, unique) and the data position of every block entry ``(len(uel), nn²)``.
+
+        Cached for the last few active-element sets: the set is constant over the Newton
+        iterations of a step and changes only when contact points enter or leave an element, so
+        the per-call cost is one ``bincount`` instead of a COO → CSR conversion (a sort).
+        """
+        key = uel.tobytes()
+        hit = self._patterns.get(key)
+        if hit is not None:
+            return hit
+        nc = self.mesh.n_coordinates
+        dofs = self.dof_map[uel]
+        nn = dofs.shape[1]
+        lin = (dofs[:, :, None] * nc + dofs[:, None, :]).reshape(len(uel), nn * nn)
+        uniq, inv = np.unique(lin, return_inverse=True)
+        indptr = np.zeros(nc + 1, dtype=np.intp)
+        np.cumsum(np.bincount(uniq // nc, minlength=nc), out=indptr[1:])
+        hit = (indptr, (uniq % nc).astype(np.int32), inv.reshape(lin.shape))
+        if len(self._patterns) >= 4:  # a few sets: belts entering/leaving on several pulleys
+            self._patterns.pop(next(iter(self._patterns)))
+        self._patterns[key] = hit
+        return hit
+
     def _assemble_jacobian(self, k, f3) -> dict:
-        """Scatter the active-pair derivatives onto the mesh coordinates (COO → CSR)."""
+        """Scatter the active-pair derivatives onto the mesh coordinates.
+
+        Per active element, ``Σ_p S_pᵀ F_p S_p`` is one batched matmul over its points (the pair
+        derivatives summed over pulleys into a dense ``(elements, points)`` array first), and the
+        element blocks are scattered into the cached pattern of :meth:`_block_pattern` by
+        ``bincount``.
+        """
         mesh, d, nk = self.mesh, self.dim, len(self.rotors)
         ie, ip, ik = k["idx"]
         nc = mesh.n_coordinates
-        S = self.S[ie, ip]  # (m, n_shape)
+        npt, ns = self.S.shape[1:]
+        nn = ns * d
         w = k["wv"][ie, ip, ik]  # a × d per pair
         f = f3[ie, ip, ik]
         Fp, Fpd = k["Fp"], k["Fpd"]
         Fw = -np.einsum("mij,mj->mi", Fpd, w)
-        dofs = self.dof_map[ie]  # (m, n_coords)
+        # np.nonzero is C-ordered: ie is sorted, so the active elements are its run starts
+        start = np.flatnonzero(np.r_[True, ie[1:] != ie[:-1]]) if ie.size else ie
+        uel = ie[start]
+        slot = np.cumsum(np.r_[0, (ie[1:] != ie[:-1]).astype(np.intp)]) if ie.size else ie
+        Su = self.S[uel]  # (n_act, P, ns)
+        SuT = np.ascontiguousarray(np.swapaxes(Su, -1, -2))
+        indptr, indices, pos = self._block_pattern(uel)
+        nnz = indices.size
 
-        def block(F):  # Σ_pairs Sᵀ F S on the element's coordinates
-            nn = S.shape[1] * d
-            ke = np.einsum("ms,mij,mt->msitj", S, F[:, :d, :d], S).reshape(len(ie), nn * nn)
-            rows = np.repeat(dofs, dofs.shape[1], axis=1).ravel()
-            cols = np.tile(dofs, (1, dofs.shape[1])).ravel()
-            return sp.coo_matrix((ke.ravel(), (rows, cols)), shape=(nc, nc)).tocsr()
+        def block(F):  # Σ_pairs Sᵀ F S on the active elements' coordinates, CSR
+            Fd = np.zeros((uel.size, npt, nk, d, d))
+            Fd[slot, ip, ik] = F[:, :d, :d]
+            Fd = Fd.sum(axis=2) if nk > 1 else Fd[:, :, 0]
+            # B[e, p, (i, t, j)] = F_ij S_t, then ke[e, s, (i, t, j)] = Σ_p S_s B
+            B = (Fd[:, :, :, None, :] * Su[:, :, None, :, None]).reshape(uel.size, npt, d * nn)
+            ke = np.matmul(SuT, B)  # (n_act, ns, d·ns·d) = (s, i, t, j): rows (s,i), cols (t,j)
+            data = np.bincount(pos.ravel(), weights=ke.ravel(), minlength=nnz)
+            return sp.csr_matrix((data, indices, indptr), shape=(nc, nc))
+
+        dofs = self.dof_map[ie]  # (m, n_coords)
+        flat = (ik[:, None] * nc + dofs).ravel()
+        S = self.S[ie, ip]  # (m, ns)
 
         def rows(G):  # per pair G (m, 3) -> (n_pulleys, nc) of Σ G·S
-            ge = np.einsum("ms,mi->msi", S, G[:, :d]).reshape(len(ie), S.shape[1] * d)
-            out = np.zeros((nk, nc))
-            np.add.at(out, (np.repeat(ik, dofs.shape[1]), dofs.ravel()), ge.ravel())
-            return out
+            ge = (S[:, :, None] * G[:, None, :d]).ravel()
+            return np.bincount(flat, weights=ge, minlength=nk * nc).reshape(nk, nc)
 
         # τ = −(a×d)·f: ∂τ/∂p = −(a×d)ᵀ F_p − fᵀ[a]ₓ
         dtau_p = -np.einsum("mi,mij->mj", w, Fp) - np.einsum("mi,mij->mj", f, k["ax"])
         dtau_pd = -np.einsum("mi,mij->mj", w, Fpd)
-        dtau_w = np.zeros((nk, nk))
-        np.add.at(dtau_w, (ik, ik), -np.einsum("mi,mi->m", w, Fw))
+        dtau_w = np.diag(np.bincount(ik, weights=-np.einsum("mi,mi->m", w, Fw), minlength=nk))
         return dict(
             dQ_de=block(Fp),
             dQ_dedot=block(Fpd),

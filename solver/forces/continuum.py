@@ -384,38 +384,62 @@ class Continuum(ElasticForce):
         return K.reshape(self.n_el, ns * d, ns * d)
 
     # -- Kelvin–Voigt damping (main point set) -----------------------------------------------------
+    # 𝒞_v is the constant St VK-shaped tensor (λ → η_vol, μ → η_dev), so every damping kernel is the
+    # closed-form batched matmul of :class:`_FastSet` instead of 6-index einsums over 𝒞_v (the old
+    # path formed (n_el, n_qp, n_shape, d, d, d) operands; 3-D belt: see benchmarks/bench_contact.py).
     def _viscous(self, e, edot):
-        D, wt, _ = self.sets[0]
-        F = self._kin(D, e)[0]
-        Fd = ein("eki,eqIk->eqiI", self._nodal(edot), D)
-        Edot = 0.5 * (ein("eqiI,eqiJ->eqIJ", Fd, F) + ein("eqiI,eqiJ->eqIJ", F, Fd))
-        # S_v = 𝒞_v : Ė with the St VK-shaped viscosity tensor (law evaluated at C = I + 2Ė).
-        _, Sv, Cv = self.viscous(np.eye(self.d) + 2 * Edot, True)
-        return D, wt, F, Fd, Sv, Cv
+        """``Fᵗ``, ``Ḟᵗ`` (n_el, n_qp, d, d) and ``S_v = η_vol tr Ė I + 2 η_dev Ė`` on the main set."""
+        fs = self._fast[0]
+        ne, nq, d, _ = fs.dims
+        Ft = np.matmul(fs.Dm, self._nodal(e)).reshape(ne, nq, d, d)
+        Fdt = np.matmul(fs.Dm, self._nodal(edot)).reshape(ne, nq, d, d)
+        # FᵀḞ[I, J] = Σ_i F_iI Ḟ_iJ = (Fᵗ Ḟᵗᵀ)_IJ; Ė is its symmetric part
+        L = np.matmul(Ft, np.swapaxes(Fdt, -1, -2))
+        Edot = 0.5 * (L + np.swapaxes(L, -1, -2))
+        eta_vol, eta_dev, _ = self.viscous.params
+        Sv = 2.0 * eta_dev * Edot
+        tr = np.trace(Edot, axis1=-2, axis2=-1)
+        Sv[..., np.arange(d), np.arange(d)] += eta_vol * tr[..., None]
+        return fs, Ft, Fdt, Sv
 
     def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """``Q_d = −∫ F S_v ∇S dV``, ``(n_el, n_coords)`` (N)."""
-        D, wt, F, _, Sv, _ = self._viscous(e, edot)
-        Q = -ein("eq,eqiI,eqIJ,eqJk->eki", wt, F, Sv, D)
-        return Q.reshape(self.n_el, -1)
+        fs, Ft, _, Sv = self._viscous(e, edot)
+        return fs.force(Ft, Sv).reshape(self.n_el, -1)
 
     def _pair(self, wt, D, F1, F2, Cm):
+        """Einsum reference ``∫ (F₁∇S) : 𝒞 : (F₂∇S) dV`` for a general 𝒞 (tests check the matmul
+        kernels against it; not used on the hot path)."""
         A1 = ein("eqiI,eqJk->eqkiIJ", F1, D)
         A2 = ein("eqiI,eqJk->eqkiIJ", F2, D)
         AC = ein("eq,eqkiIJ,eqIJKL->eqkiKL", wt, A1, Cm)
         return ein("eqkiKL,eqljKL->ekilj", AC, A2, pairwise=True)
 
     def damping_matrix(self, e: np.ndarray) -> np.ndarray:
-        """``C = −∂Q_d/∂ė = ∫ (F∇S) : 𝒞_v : (F∇S) dV`` (N·s/m)."""
-        D, wt, F, _, _, Cv = self._viscous(e, np.zeros_like(e))
+        """``C = −∂Q_d/∂ė = ∫ (F∇S) : 𝒞_v : (F∇S) dV``, ``(n_el, n_coords, n_coords)`` (N·s/m)."""
+        fs = self._fast[0]
+        ne, nq, d, _ = fs.dims
+        Ft = np.matmul(fs.Dm, self._nodal(e)).reshape(ne, nq, d, d)
+        eta_vol, eta_dev, _ = self.viscous.params
         n = self.element.n_coords
-        return self._pair(wt, D, F, F, Cv).reshape(self.n_el, n, n)
+        return fs.stvk_material(Ft, eta_vol, eta_dev, 0.0).reshape(self.n_el, n, n)
 
     def damping_stiffness(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
-        """``−∂Q_d/∂e`` at fixed ė (N/m)."""
-        D, wt, F, Fd, Sv, Cv = self._viscous(e, edot)
-        d, n = self.d, self.element.n_coords
-        geo = ein("eq,eqIk,eqIJ,eqJl->ekl", wt, D, Sv, D)
-        K = geo[:, :, None, :, None] * np.eye(d)[None, None, :, None, :]
-        K = K + self._pair(wt, D, F, Fd, Cv)
+        """``−∂Q_d/∂e`` at fixed ė, ``(n_el, n_coords, n_coords)`` (N/m).
+
+        ``δ_ij ∇S_k·S_v·∇S_l + (F_iI ∂_J S_k) 𝒞_v,IJKL (Ḟ_jK ∂_L S_l)``: the second term is the
+        mixed (F, Ḟ) St VK pair, ``η_vol G Ġᵀ + η_dev[(FḞᵀ)_ij (∇Sᵀ∇S)_kl + G_li Ġ_kj]`` with
+        ``G = F∇S``, ``Ġ = Ḟ∇S`` (the derivative of Ė = sym(FᵀḞ) with respect to F at fixed Ḟ).
+        """
+        fs, Ft, Fdt, Sv = self._viscous(e, edot)
+        ne, nq, d, ns = fs.dims
+        eta_vol, eta_dev, _ = self.viscous.params
+        G, Gd = fs._G(Ft), fs._G(Fdt)  # (n_el, n_qp, ns·d)
+        M1 = np.matmul(np.swapaxes(G * fs.wt[:, :, None], -1, -2), Gd).reshape(ne, ns, d, ns, d)
+        FFd = np.matmul(np.ascontiguousarray(np.swapaxes(Ft, -1, -2)), Fdt).reshape(ne, nq, d * d)
+        T3 = np.matmul(fs.DDwT, FFd).reshape(ne, ns, ns, d, d).transpose(0, 1, 3, 2, 4)
+        K = eta_vol * M1 + eta_dev * (T3 + M1.transpose(0, 3, 2, 1, 4))
+        idx = np.arange(d)
+        K[:, :, idx, :, idx] += fs.geometric(Sv)  # δ_ij ∇S_k·S_v·∇S_l
+        n = self.element.n_coords
         return K.reshape(self.n_el, n, n)

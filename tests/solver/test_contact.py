@@ -176,3 +176,35 @@ def test_input_errors():
         ContactLaw(mu=-1.0)
     with pytest.raises(SolverError, match="omega must have 1"):
         BeltContact(mesh, [rotor]).evaluate(0.0, mesh.e0, mesh.e0 * 0, [1.0, 2.0])
+
+
+def test_cached_pattern_follows_the_active_elements():
+    # One BeltContact through states whose active-element sets differ (strip slid along x, lifted
+    # clear of both pulleys, slid back): the cached CSR pattern of each set must be rebuilt or
+    # reused correctly, so every Jacobian still equals central differences of Q, and its
+    # structure is exactly the union of the active elements' blocks.
+    contact, e, ed, om = _strip(Beam3D, 3)
+    mesh, t = contact.mesh, 0.05
+    rng = np.random.default_rng(3)
+    noise = 1e-4 * rng.standard_normal(mesh.n_coordinates)
+    states = [mesh.rigidly_moved(np.eye(3), np.r_[dx, dy, 0.0]) + noise
+              for dx, dy in ((0.0, 0.0), (0.045, 0.0), (0.0, 0.3), (0.0, 0.0))]
+    sets = []
+    for x in states:
+        r = contact.evaluate(t, x, ed, om, jacobian=True)
+        act = np.flatnonzero((r.pressure > 0).any(axis=(1, 2)))
+        sets.append(tuple(act))
+        block = np.zeros((mesh.n_coordinates,) * 2, dtype=bool)
+        for i in act:
+            block[np.ix_(contact.dof_map[i], contact.dof_map[i])] = True
+        for A in (r.dQ_de, r.dQ_dedot):
+            A.sort_indices()
+            assert A.has_canonical_format
+            np.testing.assert_array_equal(A.toarray() != 0, block & (A.toarray() != 0))
+            assert A.nnz == block.sum()  # no entries outside the active blocks, none missing
+        J = _fd(lambda y, x=x: contact.evaluate(t, y, ed, om).Q, x, 1e-8)
+        assert np.abs(J - r.dQ_de.toarray()).max() <= 1e-6 * max(np.abs(J).max(), 1.0)
+        Jd = _fd(lambda y, x=x: contact.evaluate(t, x, y, om).Q, ed, 1e-6)
+        assert np.abs(Jd - r.dQ_dedot.toarray()).max() <= 1e-6 * max(np.abs(Jd).max(), 1.0)
+    assert sets[0] == sets[3] and sets[0] != sets[1] and sets[2] == ()  # the sets did change
+    assert len(sets[0]) >= 2 and len(sets[1]) >= 1

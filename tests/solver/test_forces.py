@@ -273,6 +273,8 @@ def test_viscoelastic_axial_damping_closed_form():
 @pytest.mark.parametrize("model,kw,El", [
     (ElasticLine, {"damping": 0.01}, Beam2D),
     (Continuum, {"damping": (2e3, 1e3)}, Beam2D),
+    (Continuum, {"damping": (2e3, 1e3)}, Beam3D),
+    (NeoHookean, {"damping": (3e3, 5e2)}, Beam3D),
     (CableEB, {"damping": (1e3, 2e3)}, Cable2D),
     (CableEB, {"damping": (1e3, 2e3), "damping_model": "viscoelastic"}, Cable3D),
 ])
@@ -444,6 +446,37 @@ def test_continuum_matmul_kernels_equal_the_einsum_formulas(kind):
     Q, K = Q.reshape(3, -1), K.reshape(3, ns * d, ns * d)
     np.testing.assert_allclose(model.forces(e), Q, rtol=1e-11, atol=1e-11 * np.abs(Q).max())
     np.testing.assert_allclose(model.tangent(e), K, rtol=1e-11, atol=1e-11 * np.abs(K).max())
+
+
+@pytest.mark.parametrize("kind", [("beam2d", {}), ("beam3d", {"law": "neo-hookean"}),
+                                  ("beam3d", {"poisson_fix": True})], ids=str)
+def test_kelvin_voigt_matmul_kernels_equal_the_einsum_formulas(kind):
+    """Damping force, matrix and stiffness (matmul kernels) against the explicit einsum forms
+    with the 4th-order viscosity tensor 𝒞_v = η_vol I⊗I + η_dev (δ_IK δ_JL + δ_IL δ_JK)."""
+    el, l, e0, _ = make((kind[0], Continuum, kind[1]), True, n=3)
+    eta_v, eta_d = 3e3, 7e2
+    model = Continuum(el, l, e0, MAT, el.section, damping=(eta_v, eta_d), **kind[1])
+    rng = np.random.default_rng(6)
+    e, ed = e0 + 0.02 * rng.normal(size=e0.shape), rng.normal(size=e0.shape)
+    d, n = el.dim, el.n_coords
+    D, wt, _ = model.sets[0]  # damping acts on the main point set only
+    F = np.einsum("eki,eqIk->eqiI", e.reshape(3, -1, d), D)
+    Fd = np.einsum("eki,eqIk->eqiI", ed.reshape(3, -1, d), D)
+    Ed = 0.5 * (np.einsum("eqiI,eqiJ->eqIJ", F, Fd) + np.einsum("eqiI,eqiJ->eqIJ", Fd, F))
+    I = np.eye(d)
+    Sv = eta_v * np.einsum("eqKK,IJ->eqIJ", Ed, I) + 2 * eta_d * Ed
+    Cv = eta_v * np.einsum("IJ,KL->IJKL", I, I) + eta_d * (
+        np.einsum("IK,JL->IJKL", I, I) + np.einsum("IL,JK->IJKL", I, I))
+
+    def pair(F1, F2):
+        return np.einsum("eq,eqiI,eqJk,IJKL,eqjK,eqLl->ekilj", wt, F1, D, Cv, F2, D).reshape(3, n, n)
+
+    Qd = -np.einsum("eq,eqiI,eqIJ,eqJk->eki", wt, F, Sv, D).reshape(3, -1)
+    geo = np.einsum("eq,eqIk,eqIJ,eqJl,ij->ekilj", wt, D, Sv, D, I).reshape(3, n, n)
+    Cd, Kd = pair(F, F), geo + pair(F, Fd)
+    for got, ref in ((model.damping_forces(e, ed), Qd), (model.damping_matrix(e), Cd),
+                     (model.damping_stiffness(e, ed), Kd)):
+        np.testing.assert_allclose(got, ref, rtol=1e-11, atol=1e-11 * np.abs(ref).max())
 
 
 @pytest.mark.parametrize("kind", ["beam2d", "beam3d"])
