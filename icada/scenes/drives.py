@@ -31,6 +31,7 @@ __all__ = [
     "drive_geometry",
     "drive_mesh",
     "span_tension",
+    "span_tension_point",
     "strain_profile",
 ]
 
@@ -71,6 +72,12 @@ class DriveSpec:
     n_contact: int = 5
     rule: str = "522"
     extra: dict = field(default_factory=dict)
+    #: "cable2d" for a planar cable belt (cable-eb law, E and ν below), "" for beam belts
+    element: str = ""
+    E: float = 0.0  # Young's modulus of a cable belt [Pa]
+    cable_damping: tuple[float, float] = (0.0, 0.0)  # cable-eb (ν1, ν2) [Pa·s]
+    #: initial stretch of a cable belt: stress-free on the CAD loop scaled by 1/(1 + prestretch)
+    prestretch: float = 0.0
 
     def __post_init__(self) -> None:
         if self.joint_model not in JOINT_MODELS:
@@ -83,8 +90,23 @@ class DriveSpec:
             v = getattr(self, key)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise SceneError(f"drive: {key} must be a positive number, got {v!r}")
+        if self.element not in ("", "cable2d"):
+            raise SceneError(f"drive: element must be '' or 'cable2d', got {self.element!r}")
+        if self.element == "cable2d" and (self.dim != 2 or self.joint_model != "c1"):
+            raise SceneError("drive: a cable2d belt is planar (dim 2) with joint_model 'c1'")
+        if self.element == "cable2d" and not (math.isfinite(self.E) and self.E > 0):
+            raise SceneError(f"drive: a cable2d belt needs E > 0, got {self.E!r}")
+        if not (math.isfinite(self.prestretch) and 0.0 <= self.prestretch < 1.0):
+            raise SceneError(f"drive: prestretch must be in [0, 1), got {self.prestretch!r}")
+        if self.prestretch > 0 and self.element != "cable2d":
+            raise SceneError("drive: prestretch needs a cable2d belt (beam belts use span_final)")
         if int(self.n_elements) != self.n_elements or self.n_elements < 8:
             raise SceneError(f"drive: n_elements must be an integer >= 8, got {self.n_elements!r}")
+
+    @property
+    def cable(self) -> bool:
+        """True for a cable belt (contact on the centre line, see :func:`contact_surface`)."""
+        return self.element == "cable2d"
 
     @property
     def centre_radius(self) -> float:
@@ -166,9 +188,11 @@ def loop_mesh(spec: DriveSpec, r: np.ndarray, ta: np.ndarray, tb: np.ndarray, le
     from solver.mesh import Mesh
 
     d = spec.dim
-    el = (Beam3D if d == 3 else Beam2D)(section=drive_section(spec))
     r, ta, tb = (np.asarray(x, dtype=float)[:, :2] for x in (r, ta, tb))
     n = r.shape[0]
+    if spec.cable:
+        return cable_loop(spec, r, ta, tb, lengths)[0]
+    el = (Beam3D if d == 3 else Beam2D)(section=drive_section(spec))
 
     def vectors(p, t):
         if d == 2:
@@ -187,6 +211,35 @@ def loop_mesh(spec: DriveSpec, r: np.ndarray, ta: np.ndarray, tb: np.ndarray, le
     conn = np.c_[np.arange(n), n + np.arange(n)]
     joints = tuple(Joint("belt", (n + k, (k + 1) % n), name=f"belt joint {k}") for k in range(n))
     return Mesh(el, nodes, conn, lengths, joints)
+
+
+def cable_loop(spec: DriveSpec, r: np.ndarray, ta: np.ndarray, tb: np.ndarray, lengths):
+    """Closed ``cable2d`` loop ``k: r[k] → r[k+1]`` and its prestretched initial nodal vectors.
+
+    The stress-free reference is the given loop scaled by ``s = 1/(1 + prestretch)`` about the
+    origin (nodes ``[s r, t]``, element lengths ``s l``); the initial state is the given loop
+    itself with slopes ``(1 + prestretch) t``. The Hermite interpolant of the initial state is
+    then exactly ``(1 + prestretch)`` times the reference's at every material point, so the
+    stretch is uniform, ``|r_x| / |X_x| = 1 + prestretch``, on the spans and the wraps alike.
+
+    Returns
+    -------
+    mesh : solver.mesh.Mesh
+        ``n`` elements, nodes ``(n, 2, 2)`` shared (C¹ loop).
+    q_init : ndarray (4 n,)
+        Initial nodal coordinates on the CAD geometry [m, -].
+    """
+    from solver.elements import Cable2D
+    from solver.mesh import Mesh
+
+    if not np.allclose(np.roll(tb, 1, axis=0), ta, atol=1e-9):
+        raise SceneError("drive: a cable2d belt needs a tangent-continuous centre line")
+    n = r.shape[0]
+    stretch = 1.0 + spec.prestretch
+    conn = np.c_[np.arange(n), (np.arange(n) + 1) % n]
+    ref = np.stack([r / stretch, ta], axis=1)
+    mesh = Mesh(Cable2D(section=drive_section(spec)), ref, conn, np.asarray(lengths) / stretch)
+    return mesh, np.stack([r, stretch * ta], axis=1).reshape(-1)
 
 
 def mesh_from_cad(spec: DriveSpec, path) -> object:
@@ -235,6 +288,10 @@ def drive_section(spec: DriveSpec):
 def contact_surface(spec: DriveSpec) -> tuple[float, int]:
     """``(offset, thickness axis)`` of the inner surface for :class:`solver.contact.BeltContact`."""
     h = spec.section[1]
+    if spec.cable:
+        # a cable has no thickness gradient: contact acts on its centre line, and the rotors the
+        # contact sees are the pulleys enlarged by half the thickness (build_drive)
+        return 0.0, 1
     return (-0.5 * h, 2) if spec.dim == 3 else (0.5 * h, 1)
 
 
@@ -303,16 +360,24 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
     from solver.multibody import MultibodySystem
 
     mesh = drive_mesh(spec) if mesh is None else mesh
-    mat = Material(E=3 * spec.mu, nu=0.49, rho=spec.rho, mu_nh=spec.mu, k_nh=spec.k)
-    damping = (spec.dissipation[0] * spec.mu, spec.dissipation[1] * spec.mu)
-    model = AncfModel(
-        mesh, "continuum", mat, damping=damping, options={"law": "neo-hookean", "rule": spec.rule}
-    )
+    if spec.cable:
+        mat = Material(E=spec.E, rho=spec.rho)
+        damping = spec.cable_damping if any(spec.cable_damping) else None
+        model = AncfModel(mesh, "cable-eb", mat, damping=damping)
+    else:
+        mat = Material(E=3 * spec.mu, nu=0.49, rho=spec.rho, mu_nh=spec.mu, k_nh=spec.k)
+        damping = (spec.dissipation[0] * spec.mu, spec.dissipation[1] * spec.mu)
+        model = AncfModel(
+            mesh, "continuum", mat, damping=damping,
+            options={"law": "neo-hookean", "rule": spec.rule},
+        )
     stretch = spec.span_final - spec.span
+    # cables touch on their centre line: the contact radius is the pulley's plus half the belt
+    radius = spec.radius + (0.5 * spec.section[1] if spec.cable else 0.0)
     driving = Rotor(
         "driving",
         spec.inertia_driving,
-        spec.radius,
+        radius,
         spec.width,
         (0.0, 0.0, 0.0),
         omega=Ramp(*spec.omega),
@@ -321,7 +386,7 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
     driven = Rotor(
         "driven",
         spec.inertia_driven,
-        spec.radius,
+        radius,
         spec.width,
         (spec.span, 0.0, 0.0),
         torque=Ramp(*spec.torque),
@@ -332,7 +397,10 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
         mesh, [driving, driven], law, surface=surface, n_points=spec.n_contact, thickness_axis=axis
     )
     system = MultibodySystem(model, [driving, driven], contact)
-    q0, v0 = system.initial_state()
+    # a cable belt starts at (1 + prestretch) × its stress-free nodal vectors (cable_loop)
+    q0, v0 = system.initial_state(
+        q_mesh=(1.0 + spec.prestretch) * mesh.q0 if spec.cable else None
+    )
     b = DriveBuild(spec, system, q0, v0, {}, mesh, model, contact, driving, driven)
     b.probes = drive_probes(b)
     return b
@@ -340,7 +408,8 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
 
 def drive_probes(b: DriveBuild) -> dict:
     """Probes: ``driving_omega``, ``driven_omega`` [rad/s], ``tight_tension``,
-    ``slack_tension`` [N] (:func:`span_tension`), ``driven_torque`` (contact torque on the driven
+    ``slack_tension`` [N] (:func:`span_tension`, at a node), ``tight_tension_point``,
+    ``slack_tension_point`` [N] (:func:`span_tension_point`, at a material point), ``driven_torque`` (contact torque on the driven
     pulley) and ``driving_torque`` (torque the drive applies) [N·m], ``max_slip`` [m/s] and
     ``strains`` (:func:`strain_profile`)."""
     sys_ = b.system
@@ -350,6 +419,9 @@ def drive_probes(b: DriveBuild) -> dict:
 
     def tension(side):
         return lambda t, q, v: np.array([span_tension(b, t, q, side, v)])
+
+    def point_tension(side):
+        return lambda t, q, v: np.array([span_tension_point(b, t, q, side, v)])
 
     def torque(t, q, v):
         return np.array([sys_.contact_state(t, q, v).torque[1]])
@@ -366,6 +438,8 @@ def drive_probes(b: DriveBuild) -> dict:
         "driven_omega": omega("driven"),
         "tight_tension": tension(+1),
         "slack_tension": tension(-1),
+        "tight_tension_point": point_tension(+1),
+        "slack_tension_point": point_tension(-1),
         "driven_torque": torque,
         "driving_torque": driving_torque,
         "max_slip": slip,
@@ -400,6 +474,87 @@ def span_tension(
     return float(-Q[nk * d : (nk + 1) * d] @ tB / np.linalg.norm(tB))
 
 
+def span_tension_point(
+    b: DriveBuild, t: float, q: np.ndarray, side: int, v: np.ndarray | None = None
+) -> float:
+    """Axial force [N] at the material point of the belt nearest the middle of a span.
+
+    The target is the spatial mid-span point (between the current pulley centres, at
+    ``y = ±r_c``) as in :func:`span_tension`, but the force is evaluated at the material point
+    ``x*`` of the centre line closest to it, found inside its element (nearest of 9 samples per
+    element, then Newton on ``(r(x) − p)·r_x(x) = 0``), so the value moves smoothly with the belt
+    instead of jumping from node to node. The force field is the cable-eb axial force
+    ``N = EA ε`` of the axial Green strain ``ε = ½(|r_x|²/|X_x|² − 1)`` from the element's shape
+    functions (plus its viscous part ``η ε̇`` when ``v`` is given and the model is damped; for
+    Neo-Hookean beam belts ``E = 3μ``, the small-strain modulus, and no viscous part), recovered
+    as element means at element midpoints joined linearly along the loop (point values of a
+    cubic cable's strain oscillate inside the element; see the comment in the code).
+
+    Parameters
+    ----------
+    b : DriveBuild
+    t : float
+        Time [s] (pulley centres move with the driving pulley's motion).
+    q, v : ndarray (n,)
+        System coordinates and velocities (``v`` optional).
+    side : {+1, −1}
+        Upper or lower span.
+    """
+    from solver import kinematics as kin
+
+    spec, mesh, model, sl = b.spec, b.mesh, b.model, b.system.mesh_slice
+    e, ed = model.coordinates(t, q[sl], None if v is None else v[sl])
+    ee, e0, el = mesh.element_coordinates(e), mesh.element_coordinates(), mesh.element
+    sizes = mesh.sizes
+    c1 = b.driving.centre_state(t)[0][:2]
+    c2 = b.driven.centre_state(t)[0][:2]
+    target = 0.5 * (c1 + c2) + np.array([0.0, side * spec.centre_radius])
+    x = np.zeros((mesh.n_elements, 9, 3))
+    x[..., 0] = sizes[:, None] * np.linspace(0.0, 1.0, 9)
+    dist = np.linalg.norm(kin.position(el, ee, sizes, x)[..., :2] - target, axis=-1)
+    k, j = np.unravel_index(np.argmin(dist), dist.shape)
+    ek, e0k, lk = ee[k : k + 1], e0[k : k + 1], sizes[k : k + 1]
+    xk = x[k : k + 1, j : j + 1].copy()
+    for _ in range(6):  # Newton on the distance's stationarity; quadratic, converges in 2-3
+        d = kin.position(el, ek, lk, xk)[0, 0, :2] - target
+        rx = kin.gradient(el, ek, lk, xk)[0, 0, :2, 0]
+        rxx = kin.second_gradient(el, ek, lk, xk)[0, 0, :2, 0, 0]
+        step = (d @ rx) / (rx @ rx + d @ rxx)
+        xk[..., 0] = np.clip(xk[..., 0] - step, 0.0, lk[0])
+        if abs(step) < 1e-14 * lk[0]:
+            break
+    # The pointwise strain of a cubic cable oscillates inside each element (measured on the
+    # peer belt at 16 elements: EA·ε from 14 to 58 N along one span element at t = 0.17 s), so
+    # a point value would follow that wiggle as the belt moves. Recovered field instead: the
+    # element means of the axial force (5-point Gauss, per reference length) placed at element
+    # midpoints and joined linearly across elements (elements are numbered along the loop), a
+    # continuous field along the belt that equals EA ε wherever the strain is uniform.
+    xq, wq = np.polynomial.legendre.leggauss(5)
+    xg = np.zeros((mesh.n_elements, 5, 3))
+    xg[..., 0] = sizes[:, None] * 0.5 * (xq + 1.0)
+    rx0 = kin.gradient(el, e0, sizes, xg)[..., :, 0]
+    c2 = np.einsum("eqi,eqi->eq", rx0, rx0)
+    area = el.section.area
+    if spec.cable:
+        rx = kin.gradient(el, ee, sizes, xg)[..., :, 0]
+        eps = 0.5 * (np.einsum("eqi,eqi->eq", rx, rx) / c2 - 1.0)
+        N = model.material.E * area * eps
+        eta = getattr(model.elastic, "eta", (0.0, 0.0))[0]
+        if ed is not None and model.damped and eta:
+            rxd = kin.gradient(el, mesh.element_coordinates(ed), sizes, xg)[..., :, 0]
+            rate = np.einsum("eqi,eqi->eq", rx, rxd) / c2
+            if getattr(model.elastic, "viscoelastic", False):
+                rate = rate / (1.0 + 2.0 * eps)  # the law's rate (cable_eb viscoelastic option)
+            N = N + eta * rate
+    else:
+        N = 3.0 * spec.mu * area * kin.axial_strain(el, ee, e0, sizes, xg)
+    w = wq * np.sqrt(c2)  # per reference length
+    mean = (w * N).sum(-1) / w.sum(-1)
+    u = float(xk[0, 0, 0] / lk[0]) - 0.5  # position from the element midpoint, in elements
+    nb = (k + (1 if u > 0 else -1)) % mesh.n_elements
+    return float((1.0 - abs(u)) * mean[k] + abs(u) * mean[nb])
+
+
 def strain_profile(b: DriveBuild, t: float, q: np.ndarray, n_samples: int = 5) -> np.ndarray:
     """Centre-line strains ``(n_el, n_samples, 5)``: ε_xx, ε_yy, ε_zz, ε_xz and the area ratio.
 
@@ -416,6 +571,12 @@ def strain_profile(b: DriveBuild, t: float, q: np.ndarray, n_samples: int = 5) -
     ee, e0, el = mesh.element_coordinates(e), mesh.element_coordinates(), mesh.element
     x = np.zeros((mesh.n_elements, n_samples, 3))
     x[..., 0] = mesh.sizes[:, None] * np.linspace(0.0, 1.0, n_samples)
+    if b.spec.cable:
+        # a cable has only its axial strain (no cross section): ε_xx, zeros, area ratio 1
+        out = np.zeros(x.shape[:2] + (5,))
+        out[..., 0] = kin.axial_strain(el, ee, e0, mesh.sizes, x)
+        out[..., 4] = 1.0
+        return out
     F = kin.deformation_gradient(el, ee, e0, mesh.sizes, x)
     J0 = kin.jacobian(el, e0, mesh.sizes, x)
     Q, _ = np.linalg.qr(J0)  # orthonormal reference frame (tangent first)
@@ -520,7 +681,9 @@ def _material_point(model, point) -> callable:
 
 # ------------------------------------------------------------------------------ scene files
 #: Keys of the ``[drive]`` table (and sub-tables) → DriveSpec fields.
-_DRIVE_KEYS = {"joint_model", "span", "span_final", "ramp_time", "gap", "radius", "width"}
+_DRIVE_KEYS = {
+    "joint_model", "span", "span_final", "ramp_time", "gap", "radius", "width", "prestretch"
+}
 _PULLEY_KEYS = {"radius", "width", "inertia", "omega", "torque"}
 _CONTACT_KEYS = {
     "stiffness": "stiffness",
@@ -630,7 +793,7 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
     cad = (path.parent / geo["file"]).resolve()
     integ = _table(
         doc, path, "integrator",
-        {"method", "step", "alpha", "newton_tol", "max_iterations", "newton"},
+        {"method", "step", "alpha", "rho_inf", "newton_tol", "max_iterations", "newton"},
     )
     out = _table(doc, path, "output", {"t_end", "dt"})
     t_end, dt = float(out.get("t_end", 1.0)), float(out.get("dt", 0.01))
@@ -640,6 +803,7 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
     names = {
         "step": "h",
         "alpha": "alpha",
+        "rho_inf": "rho_inf",
         "newton_tol": "newton_tol",
         "max_iterations": "newton_max_iter",
         "newton": "newton",
@@ -667,27 +831,61 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
     # belt_drive_planar and 0.02 s of belt_drive_c1: 0.38x and 0.53x the factorisations,
     # 0.8x the time, the same error against an h/2 run)
     options.setdefault("newton", "modified")
-    return DriveScene(path, kind, spec, cad, 3.0 * spec.mu, method, options, times)
+    E = spec.E if spec.cable else 3.0 * spec.mu
+    return DriveScene(path, kind, spec, cad, E, method, options, times)
 
 
 def _drive_spec(doc: dict, path, mat: dict) -> DriveSpec:
     drive = _table(doc, path, "drive", _DRIVE_KEYS | {"driving", "driven", "contact"})
     elem = _table(doc, path, "element", {"type"}).get("type", "beam3d")
-    if elem not in ("beam3d", "beam2d"):
-        raise SceneError(f"{path}: [element] type must be beam3d or beam2d, got {elem!r}")
+    if elem not in ("beam3d", "beam2d", "cable2d"):
+        raise SceneError(
+            f"{path}: [element] type must be beam3d, beam2d or cable2d, got {elem!r}"
+        )
     sec = _table(doc, path, "section", {"width", "thickness"})
     force = _table(doc, path, "force", {"model", "damping", "rule"})
-    if force.get("model", "neo_hookean") != "neo_hookean":
-        raise SceneError(f"{path}: [force] model must be 'neo_hookean' for drives")
+    model = force.get("model", "cable_eb" if elem == "cable2d" else "neo_hookean")
     kw = {k: drive[k] for k in _DRIVE_KEYS if k in drive}
-    kw.update(dim=3 if elem == "beam3d" else 2, rule=force.get("rule", "522"))
-    for key in ("rho", "mu", "k"):
-        if key in mat:
-            kw[key] = float(mat[key])
+    if elem == "cable2d":
+        if model == "simplified_eb":
+            raise SceneError(
+                f"{path}: [force] model 'simplified_eb' needs straight references; a drive belt "
+                "is curved, use 'cable_eb'"
+            )
+        if model != "cable_eb":
+            raise SceneError(f"{path}: [force] model must be 'cable_eb' for cable2d, got {model!r}")
+        if "rule" in force:
+            raise SceneError(f"{path}: [force] rule is for neo_hookean belts, not cable_eb")
+        bad = sorted({"mu", "k", "nu"} & set(mat))
+        if bad:
+            raise SceneError(f"{path}: [material] {bad[0]} is not used by cable_eb (E, rho)")
+        if "E" not in mat:
+            raise SceneError(f"{path}: [material] E is required for a cable2d belt")
+        kw.update(dim=2, element="cable2d", E=float(mat["E"]))
+        if "damping" in force:
+            kw["cable_damping"] = _pair(path, force["damping"])
+        moved = sorted({"span_final", "ramp_time"} & set(drive))
+        if drive.get("prestretch", 0.0) and moved:
+            raise SceneError(
+                f"{path}: [drive] prestretch and {moved[0]} are alternatives; give one of them"
+            )
+        if "span_final" not in drive:
+            kw["span_final"] = float(drive.get("span", DriveSpec.span))  # no pulley move
+    else:
+        if model != "neo_hookean":
+            raise SceneError(f"{path}: [force] model must be 'neo_hookean' for {elem} drives")
+        if "prestretch" in drive:
+            raise SceneError(f"{path}: [drive] prestretch needs [element] type = 'cable2d'")
+        kw.update(dim=3 if elem == "beam3d" else 2, rule=force.get("rule", "522"))
+        for key in ("mu", "k"):
+            if key in mat:
+                kw[key] = float(mat[key])
+        if "damping" in force:
+            kw["dissipation"] = _pair(path, force["damping"])
+    if "rho" in mat:
+        kw["rho"] = float(mat["rho"])
     if sec:
         kw["section"] = (float(sec.get("width", 0.01)), float(sec.get("thickness", 0.004)))
-    if "damping" in force:
-        kw["dissipation"] = tuple(float(x) for x in force["damping"])
     for side in ("driving", "driven"):
         p = _table(drive, path, f"drive.{side}", _PULLEY_KEYS)
         if "inertia" in p:
@@ -706,6 +904,17 @@ def _drive_spec(doc: dict, path, mat: dict) -> DriveSpec:
         return DriveSpec(**kw)
     except (TypeError, ValueError) as exc:
         raise SceneError(f"{path}: [drive] {exc}") from None
+
+
+def _pair(path, v) -> tuple[float, float]:
+    """``[force] damping = [a, b]`` → two non-negative floats."""
+    try:
+        a, b = (float(x) for x in v)
+    except (TypeError, ValueError):
+        raise SceneError(f"{path}: [force] damping must be two numbers, got {v!r}") from None
+    if not (a >= 0 and b >= 0):
+        raise SceneError(f"{path}: [force] damping must be non-negative, got {v!r}")
+    return a, b
 
 
 def build_drive_scene(scene: DriveScene):

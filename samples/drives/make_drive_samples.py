@@ -9,6 +9,8 @@ belt          §3.4: the closed belt centre line around two pulleys (radius 0.05
               a clamped cubic B-spline with double interior knots (C¹): one Bézier segment per
               belt element, knot spans equal to the element lengths, so the converter reproduces
               the 20-element mesh exactly. The C¹ and C⁰/C¹ belt scenes both start from it.
+belt_cable    the Exudyn peer belt (benchmarks/peers/belt_drive.py): centre line on circles of
+              radius 0.05 m (pulleys 0.048 m + half the 4 mm belt), span 0.2 m, 16 elements.
 chain         §3.4: the chain centre line, a closed polygon of 20 straight links (span 0.128 m) as a
               cubic B-spline with triple interior knots (a kink at every joint).
 
@@ -27,7 +29,7 @@ from icada.geometry.model import CadModel, Entity
 from icada.io import write_json, write_step
 from icada.scenes.drives import DriveSpec, drive_mesh
 
-__all__ = ["belt", "chain", "generate", "t_mechanism"]
+__all__ = ["belt", "belt_cable", "chain", "generate", "t_mechanism"]
 
 L = 0.55  # m, every element of the T mechanism
 
@@ -93,6 +95,12 @@ def belt() -> CadModel:
     return _from_mesh(DriveSpec(joint_model="c1", dim=3), "belt")
 
 
+def belt_cable() -> CadModel:
+    """Centre line of the peer cable belt (C¹, 16 elements, no gap to the pulleys)."""
+    spec = DriveSpec(joint_model="c1", dim=3, radius=0.048, span=0.2, gap=0.0, n_elements=16)
+    return _from_mesh(spec, "belt_cable")
+
+
 def chain() -> CadModel:
     """Chain centre line of §3.4 (20 straight links, span 0.128 m)."""
     return _from_mesh(DriveSpec(joint_model="chain", dim=3, span=0.128), "chain")
@@ -103,7 +111,7 @@ def generate(outdir: str | Path) -> list[Path]:
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    for model in (t_mechanism(), belt(), chain()):
+    for model in (t_mechanism(), belt(), belt_cable(), chain()):
         written.append(write_json(model, out / f"{model.file}.json"))
         written.append(write_step(model, out / f"{model.file}.step"))
     return written

@@ -1,0 +1,145 @@
+"""Cable belt drive scenes (samples/drives/belt_drive_cable.toml) and the material-point span
+tension probe: prestretch state, capstan / torque balance of the steady transmission, the peer
+problem's parameters (benchmarks/peers/belt_drive.py), loader errors."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from icada.errors import SceneError
+from icada.scenes.drives import (
+    build_drive,
+    load_drive_scene,
+    mesh_from_cad,
+    run_drive_scene,
+    span_tension,
+    span_tension_point,
+    strain_profile,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENE = ROOT / "samples" / "drives" / "belt_drive_cable.toml"
+EA, PRE = 2.0e3, 0.02  # N, initial stretch of the sample scene
+
+
+def _build(overrides=None):
+    scene = load_drive_scene(SCENE, overrides)
+    return build_drive(scene.spec, mesh=mesh_from_cad(scene.spec, scene.cad))
+
+
+def test_prestretch_is_uniform_and_probe_equals_EA_eps():
+    """At rest on the pulleys the belt is (1 + prestretch) × its stress-free loop: the axial Green
+    strain is ½((1.02)² − 1) = 0.0202 at every sample of every element (spans and wraps), and the
+    material-point probe gives EA ε on both spans to round-off (T0 = 40.4 N ≈ EA·0.02 + 1 %)."""
+    b = _build()
+    eps = 0.5 * ((1.0 + PRE) ** 2 - 1.0)
+    s = strain_profile(b, 0.0, b.q0, 7)
+    np.testing.assert_allclose(s[..., 0], eps, rtol=1e-12)
+    for side in (+1, -1):
+        T = span_tension_point(b, 0.0, b.q0, side, b.v0)
+        assert T == pytest.approx(EA * eps, rel=1e-12)
+        assert T == pytest.approx(EA * PRE, rel=0.015)
+    # the node probe (consistent nodal forces) includes the wraps' bending and stays near it
+    assert span_tension(b, 0.0, b.q0, +1) == pytest.approx(EA * eps, rel=0.05)
+
+
+def test_scene_has_the_peer_parameters():
+    """The scene is the Exudyn peer belt: EA, EI, ρA, radii, span and contact law of BELT."""
+    sys.path.insert(0, str(ROOT / "benchmarks" / "peers"))
+    try:
+        from belt_drive import BELT
+    finally:
+        sys.path.pop(0)
+    b = _build()
+    sec, mat = b.mesh.element.section, b.model.material
+    assert mat.E * sec.area == pytest.approx(BELT["EA"], rel=1e-12)
+    assert mat.E * sec.iz == pytest.approx(BELT["EI"], rel=1e-12)
+    assert mat.rho * sec.area == pytest.approx(BELT["rhoA"], rel=1e-12)
+    assert b.model.elastic.eta[0] == pytest.approx(BELT["axial_damping"], rel=1e-12)
+    assert b.spec.centre_radius == pytest.approx(BELT["R"], rel=1e-12)
+    assert b.driving.radius == pytest.approx(BELT["R"], rel=1e-12)  # contact on the centre line
+    assert b.driven.centre_state(0.0)[0][0] == pytest.approx(BELT["d"])
+    assert b.spec.prestretch == BELT["prestretch"]
+    law = b.contact.law
+    assert (law.stiffness, law.damping, law.mu, law.slope) == pytest.approx(
+        (BELT["k"], BELT["c_d"], BELT["mu"], BELT["c_t"])
+    )
+    L = 2 * BELT["d"] + 2 * math.pi * BELT["R"]
+    # stress-free arc length ∫|X_x| dx (16 cubic Hermite elements approximate the circle arcs)
+    from solver import kinematics as kin
+
+    xq, wq = np.polynomial.legendre.leggauss(8)
+    x = np.zeros((b.mesh.n_elements, 8, 3))
+    x[..., 0] = b.mesh.sizes[:, None] * 0.5 * (xq + 1)
+    gx = kin.gradient(b.mesh.element, b.mesh.element_coordinates(), b.mesh.sizes, x)[..., 0]
+    arc = (0.5 * b.mesh.sizes[:, None] * wq * np.linalg.norm(gx, axis=-1)).sum()
+    # measured −4.5e-4: the Hermite elements cut the 0.89 rad arcs slightly short (the CAD
+    # loop itself is that much shorter than the exact stadium; the prestretch is exact on it)
+    assert arc == pytest.approx(L / (1 + PRE), rel=1e-3)
+
+
+@pytest.fixture(scope="module")
+def run():
+    res = run_drive_scene(SCENE, overrides={"output.dt": 0.002})
+    assert res.success, res.message
+    return res
+
+
+def test_steady_tensions_balance_the_torque(run):
+    """Steady window t ≥ 0.3 s: (T_tight − T_slack) R equals the resisting torque 0.5 N·m
+    (measured 0.493) and the driven pulley's contact torque, T_tight/T_slack is within the capstan
+    limit e^{μπ} = 2.57 (measured 1.39), and the driven speed is the driving one less creep."""
+    late = run.t >= 0.3 - 1e-9
+    Tt = run.probes["tight_tension_point"][late, 0].mean()
+    Ts = run.probes["slack_tension_point"][late, 0].mean()
+    R = 0.05
+    assert (Tt - Ts) * R == pytest.approx(0.5, rel=0.04)
+    assert (Tt - Ts) * R == pytest.approx(run.probes["driven_torque"][late, 0].mean(), rel=0.04)
+    assert 1.0 < Tt / Ts <= math.exp(0.3 * math.pi)
+    # speed loss = elastic creep 1 − (1 + ε_s)/(1 + ε_t) (stretches of the Green strains) plus
+    # the regularised friction's slip: the traction (T_t − T_s)/(π R w) stays below μ p on the
+    # whole wrap, so it slips at traction / c_t on each pulley, relative to the belt speed ω1 R
+    stretch = lambda T: math.sqrt(1.0 + 2.0 * T / EA)  # noqa: E731
+    creep = 1.0 - stretch(Ts) / stretch(Tt)
+    viscous = 2.0 * (Tt - Ts) / (math.pi * R * 0.01 * 1.0e6) / (50.0 * R)
+    ratio = run.probes["driven_omega"][late, 0].mean() / 50.0
+    assert 1.0 - ratio == pytest.approx(creep + viscous, abs=1e-3)  # measured 0.0099 vs 0.0098
+
+
+def test_point_probe_is_smooth_as_the_belt_moves(run):
+    """While the belt runs (t ≥ 0.1 s, 2 ms samples) the material-point probe has no jumps
+    larger than its own spread: its largest sample-to-sample change is below half its range over
+    the window (measured ~0.2) and below the node probe's largest jump, which switches nodes."""
+    m = run.t >= 0.1
+    for side in ("tight", "slack"):
+        p = run.probes[f"{side}_tension_point"][m, 0]
+        node = run.probes[f"{side}_tension"][m, 0]
+        jump = np.abs(np.diff(p)).max()
+        assert jump < 0.5 * (p.max() - p.min())
+        assert jump < np.abs(np.diff(node)).max()
+        # both probes see the same span force on average
+        assert p[-50:].mean() == pytest.approx(node[-50:].mean(), rel=0.05)
+
+
+@pytest.mark.parametrize(
+    "overrides, match",
+    [
+        ({"force.model": "simplified_eb"}, r"\[force\] model 'simplified_eb' needs straight"),
+        ({"force.model": "neo_hookean"}, r"\[force\] model must be 'cable_eb'"),
+        ({"drive.span_final": 0.25}, r"\[drive\] prestretch and span_final are alternatives"),
+        ({"material.mu": 1e6}, r"\[material\] mu is not used by cable_eb"),
+        ({"element.type": "cable3d"}, r"\[element\] type must be"),
+        ({"element.type": "beam2d"}, r"\[force\] model must be 'neo_hookean'"),
+        ({"drive.prestretch": 1.5}, r"prestretch must be in \[0, 1\)"),
+    ],
+)
+def test_loader_errors_name_the_key(overrides, match):
+    if overrides == {"element.type": "beam2d"}:
+        overrides = {**overrides, "force.model": "cable_eb"}
+    with pytest.raises(SceneError, match=match):
+        load_drive_scene(SCENE, overrides)
