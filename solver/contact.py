@@ -27,6 +27,7 @@ velocities and the pulley angular velocities, assembled on the mesh coordinates.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -115,6 +116,14 @@ class ContactResult:
     dtau_domega: np.ndarray | None = None
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a × b`` over the last axis (broadcast): ``np.cross`` spends most of its time in axis
+    bookkeeping on these small arrays (≈3× slower here)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _friction_shape(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``h = tanh(σ)/σ`` and ``g = h'(σ)/σ`` (both smooth and even in σ)."""
     small = sigma < _SERIES_SIGMA
@@ -181,6 +190,10 @@ class BeltContact:
             )
         self.dof_map = mesh.dof_map  # (n_el, n_coords), cached: the mesh recomputes it per call
         self._patterns: dict = {}  # active-element set -> CSR pattern (see _block_pattern)
+        # Rotor is frozen: the axis, radius and width arrays are built once
+        self._axes = np.array([r.axis for r in self.rotors], dtype=float)
+        self._radii = np.array([r.radius for r in self.rotors], dtype=float)
+        self._widths = np.array([r.width for r in self.rotors], dtype=float)
         self._set_points(surface, int(n_points), int(n_width), int(thickness_axis))
 
     def _set_points(self, surface: float, n_points: int, n_width: int, axis: int) -> None:
@@ -216,10 +229,8 @@ class BeltContact:
 
     def _rotor_state(self, t: float, omega: np.ndarray):
         c, cd = zip(*(r.centre_state(t) for r in self.rotors), strict=True)
-        a = np.array([r.axis for r in self.rotors])
-        R = np.array([r.radius for r in self.rotors])
-        w = np.array([r.width for r in self.rotors])
-        return np.array(c), np.array(cd), a, R, w, np.asarray(omega, dtype=float).reshape(-1)
+        return (np.array(c), np.array(cd), self._axes, self._radii, self._widths,
+                np.asarray(omega, dtype=float).reshape(-1))
 
     def evaluate(
         self, t: float, e: np.ndarray, edot: np.ndarray, omega: np.ndarray, jacobian: bool = False
@@ -248,13 +259,13 @@ class BeltContact:
         """Per (element, point, pulley) forces (and derivatives) in 3-D."""
         law = self.law
         d = p[:, :, None, :] - c  # (E, P, K, 3)
-        s = np.einsum("epki,ki->epk", d, a)
+        s = (d * a).sum(axis=-1)
         dr = d - s[..., None] * a
         rho = np.linalg.norm(dr, axis=-1)
         n = dr / np.maximum(rho, 1e-300)[..., None]
-        wv = np.cross(a, d)  # a × d
+        wv = _cross(a, d)  # a × d
         v = pd[:, :, None, :] - cd - om[:, None] * wv
-        nv = np.einsum("epki,epki->epk", n, v)
+        nv = (n * v).sum(axis=-1)
         delta = R - rho
         pn = law.stiffness * delta - law.damping * nv
         active = (delta > 0) & (np.abs(s) <= 0.5 * w) & (pn > 0)
@@ -293,10 +304,10 @@ class BeltContact:
         law, n, v, rho, a, om = self.law, z["n"], z["v"], z["rho"], z["a"], z["om"]
         pn, vt, nv, h, g, A, sigma = z["pn"], z["vt"], z["nv"], z["h"], z["g"], z["A"], z["sigma"]
         eye = np.eye(3)
-        outer = lambda x, y: np.einsum("mi,mj->mij", x, y)  # noqa: E731
+        outer = lambda x, y: x[:, :, None] * y[:, None, :]  # noqa: E731
         nn = outer(n, n)
         N = (eye - outer(a, a) - nn) / rho[:, None, None]  # ∂n/∂p
-        ax = np.cross(a[:, None, :], -eye[None])  # [a]ₓ: ax[m] @ x = a × x
+        ax = _cross(a[:, None, :], -eye[None])  # [a]ₓ: ax[m] @ x = a × x
         dv = {"p": -om[:, None, None] * ax, "pd": np.broadcast_to(eye, N.shape)}
         Pt = eye - nn
         nvT = outer(n, v) + nv[:, None, None] * eye
@@ -306,11 +317,16 @@ class BeltContact:
         out = {}
         for key in ("p", "pd"):
             dvx = dv[key]
-            dnx = N if key == "p" else np.zeros_like(N)
-            dnv = np.einsum("mij,mi->mj", dnx, v) + np.einsum("mi,mij->mj", n, dvx)
+            dnx = N if key == "p" else None  # n does not depend on ṗ
+            dnv = (n[:, :, None] * dvx).sum(axis=1)  # nᵀ ∂v
+            if key == "p":
+                dnv = dnv + (v[:, :, None] * dnx).sum(axis=1)  # vᵀ ∂n
             dpn = -law.damping * dnv - (law.stiffness * n if key == "p" else 0.0)
-            dvt = Pt @ dvx - nvT @ dnx
-            dfn = pn[:, None, None] * dnx + outer(n, dpn)
+            dvt = Pt @ dvx
+            dfn = outer(n, dpn)
+            if dnx is not None:
+                dvt = dvt - nvT @ dnx
+                dfn = dfn + pn[:, None, None] * dnx
             dft = -law.slope * (Mt @ dvt - hp_pn[:, None, None] * outer(vt, dpn))
             out["F" + key] = A[:, None, None] * (dfn + dft)
         # ∂v/∂ω = −(a × d) = −w: enters like a velocity, ∂f/∂ω = −F_ṗ w
@@ -322,14 +338,15 @@ class BeltContact:
         f3 = k["f"]
         f = f3.sum(axis=2)[..., :d]
         Qe = np.einsum("eps,epi->esi", self.S, f).reshape(mesh.n_elements, -1)
-        tau_pts = -np.einsum("epki,epki->epk", k["wv"], f3)
-        tang = -k["rho"] * np.einsum("epki,epki->epk", np.cross(k["a"], k["n"]), f3)
+        tau_pts = -(k["wv"] * f3).sum(axis=-1)
+        tang = -k["rho"] * (_cross(k["a"], k["n"]) * f3).sum(axis=-1)
         res = dict(
             points=p,
             force=f,
             pressure=k["pn"],
             slip=k["slip"],
-            Q=mesh.assemble_vector(Qe),
+            # the cached dof map: Mesh.dof_map is recomputed per access
+            Q=np.bincount(self.dof_map.ravel(), weights=Qe.ravel(), minlength=mesh.n_coordinates),
             torque=tau_pts.sum(axis=(0, 1)),
             tangential=tang.sum(axis=(0, 1)),
         )
@@ -337,8 +354,8 @@ class BeltContact:
             res.update(self._assemble_jacobian(k, f3))
         return ContactResult(**res)
 
-    def _block_pattern(self, uel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """CSR ``(indptr, indices)`` of the union of the element blocks of the elements ``uel``
+    def _block_pattern(self, uel: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
+        """CSR template (zero data) of the union of the element blocks of the elements ``uel``
         (sorted, unique) and the data position of every block entry ``(len(uel), nn²)``.
 
         Cached for the last few active-element sets: the set is constant over the Newton
@@ -356,7 +373,12 @@ class BeltContact:
         uniq, inv = np.unique(lin, return_inverse=True)
         indptr = np.zeros(nc + 1, dtype=np.intp)
         np.cumsum(np.bincount(uniq // nc, minlength=nc), out=indptr[1:])
-        hit = (indptr, (uniq % nc).astype(np.int32), inv.reshape(lin.shape))
+        indices = (uniq % nc).astype(np.int32)
+        # a canonical template: per call only its data changes (scipy's constructor re-checks
+        # the format, ≈0.1 ms per matrix on these small drives)
+        tmpl = sp.csr_matrix((np.zeros(indices.size), indices, indptr), shape=(nc, nc))
+        tmpl.has_canonical_format = True
+        hit = (tmpl, inv.reshape(lin.shape))
         if len(self._patterns) >= 4:  # a few sets: belts entering/leaving on several pulleys
             self._patterns.pop(next(iter(self._patterns)))
         self._patterns[key] = hit
@@ -385,8 +407,8 @@ class BeltContact:
         slot = np.cumsum(np.r_[0, (ie[1:] != ie[:-1]).astype(np.intp)]) if ie.size else ie
         Su = self.S[uel]  # (n_act, P, ns)
         SuT = np.ascontiguousarray(np.swapaxes(Su, -1, -2))
-        indptr, indices, pos = self._block_pattern(uel)
-        nnz = indices.size
+        tmpl, pos = self._block_pattern(uel)
+        nnz = tmpl.nnz
 
         def block(F):  # Σ_pairs Sᵀ F S on the active elements' coordinates, CSR
             Fd = np.zeros((uel.size, npt, nk, d, d))
@@ -396,7 +418,11 @@ class BeltContact:
             B = (Fd[:, :, :, None, :] * Su[:, :, None, :, None]).reshape(uel.size, npt, d * nn)
             ke = np.matmul(SuT, B)  # (n_act, ns, d·ns·d) = (s, i, t, j): rows (s,i), cols (t,j)
             data = np.bincount(pos.ravel(), weights=ke.ravel(), minlength=nnz)
-            return sp.csr_matrix((data, indices, indptr), shape=(nc, nc))
+            # a shallow copy shares the template's (canonical) index arrays; the constructor's
+            # format checks would cost ≈10× more than the data itself here
+            out = copy.copy(tmpl)
+            out.data = data
+            return out
 
         dofs = self.dof_map[ie]  # (m, n_coords)
         flat = (ik[:, None] * nc + dofs).ravel()

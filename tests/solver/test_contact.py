@@ -189,9 +189,10 @@ def test_cached_pattern_follows_the_active_elements():
     noise = 1e-4 * rng.standard_normal(mesh.n_coordinates)
     states = [mesh.rigidly_moved(np.eye(3), np.r_[dx, dy, 0.0]) + noise
               for dx, dy in ((0.0, 0.0), (0.045, 0.0), (0.0, 0.3), (0.0, 0.0))]
-    sets = []
+    sets, kept = [], []
     for x in states:
         r = contact.evaluate(t, x, ed, om, jacobian=True)
+        kept.append((r.dQ_de, r.dQ_de.toarray()))  # later calls must not overwrite it
         act = np.flatnonzero((r.pressure > 0).any(axis=(1, 2)))
         sets.append(tuple(act))
         block = np.zeros((mesh.n_coordinates,) * 2, dtype=bool)
@@ -207,4 +208,6 @@ def test_cached_pattern_follows_the_active_elements():
         Jd = _fd(lambda y, x=x: contact.evaluate(t, x, y, om).Q, ed, 1e-6)
         assert np.abs(Jd - r.dQ_dedot.toarray()).max() <= 1e-6 * max(np.abs(Jd).max(), 1.0)
     assert sets[0] == sets[3] and sets[0] != sets[1] and sets[2] == ()  # the sets did change
+    for A, dense in kept:
+        np.testing.assert_array_equal(A.toarray(), dense)
     assert len(sets[0]) >= 2 and len(sets[1]) >= 1

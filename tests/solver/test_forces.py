@@ -469,7 +469,8 @@ def test_kelvin_voigt_matmul_kernels_equal_the_einsum_formulas(kind):
         np.einsum("IK,JL->IJKL", I, I) + np.einsum("IL,JK->IJKL", I, I))
 
     def pair(F1, F2):
-        return np.einsum("eq,eqiI,eqJk,IJKL,eqjK,eqLl->ekilj", wt, F1, D, Cv, F2, D).reshape(3, n, n)
+        K = np.einsum("eq,eqiI,eqJk,IJKL,eqjK,eqLl->ekilj", wt, F1, D, Cv, F2, D)
+        return K.reshape(3, n, n)
 
     Qd = -np.einsum("eq,eqiI,eqIJ,eqJk->eki", wt, F, Sv, D).reshape(3, -1)
     geo = np.einsum("eq,eqIk,eqIJ,eqJl,ij->ekilj", wt, D, Sv, D, I).reshape(3, n, n)

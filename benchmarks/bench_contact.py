@@ -1,0 +1,199 @@
+"""Drive tangent parts: Kelvin–Voigt damping tangent and the BeltContact Jacobian, old vs new.
+
+For each drive scene (samples/drives/*.toml) the system is built and run to a state with the belt
+in contact and moving (``--t-state``, 0.01 s), then the parts of one fresh Newton tangent are
+timed, the implementation of a git revision (``--old``, default ``d825b1e``, the commit before
+this work; its ``solver/forces/continuum.py`` and ``solver/contact.py`` loaded from ``git show``
+into throw-away modules and bound to copies of the same objects) alternated with the working
+tree:
+
+* ``elastic``: ``Continuum.tangent`` (the reference the damping tangent is compared with);
+* ``damping``: ``damping_stiffness(e, ė) + damping_matrix(e)`` (what ``AncfModel.tangent`` calls);
+* ``damping force``: ``damping_forces`` (every residual);
+* ``contact``: ``BeltContact.evaluate(..., jacobian=True)``.
+
+Times are medians of ``--repeats`` rounds of CPU time per call (``time.process_time``; run with
+``OPENBLAS_NUM_THREADS=1``), printed with the 1-min load average; the largest relative difference
+between old and new results is printed too (round-off only). ``--runs`` also times whole
+``run_drive_scene`` calls over ``--t-end`` (new code only: the old one is the previous commit).
+
+Usage::
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_contact.py [--repeats 7] [--old REV]
+        [--scenes belt_drive_c1 chain_drive belt_drive_planar] [--runs] [--t-end 0.02]
+        [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import os
+import subprocess
+import sys
+import time
+import types
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DRIVES = ROOT / "samples" / "drives"
+
+
+def _old_module(rev: str, path: str, name: str) -> types.ModuleType:
+    """Module ``name`` from the source of ``path`` at git revision ``rev``."""
+    src = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:{path}"], check=True,
+                         capture_output=True, text=True).stdout
+    mod = types.ModuleType(name)
+    mod.__file__ = f"{rev}:{path}"
+    sys.modules[name] = mod  # dataclasses resolve annotations through sys.modules
+    exec(compile(src, mod.__file__, "exec"), mod.__dict__)
+    return mod
+
+
+def _rebind(obj, cls):
+    """A shallow copy of ``obj`` whose methods are those of ``cls`` (same precomputed state)."""
+    new = copy.copy(obj)
+    new.__class__ = cls
+    return new
+
+
+def _median_cpu(fns, repeats: int, min_time: float = 0.05) -> list[float]:
+    """Median CPU s per call of each function, the functions alternated within every round."""
+    for fn in fns:
+        fn()
+    ts = [[] for _ in fns]
+    for _ in range(repeats):
+        for i, fn in enumerate(fns):
+            reps, t0 = 0, time.process_time()
+            while (t := time.process_time() - t0) < min_time:
+                fn()
+                reps += 1
+            ts[i].append(t / reps)
+    return [float(np.median(t)) for t in ts]
+
+
+def _state(scene_name: str, t_state: float):
+    """System and ``(t, q, v)`` after a short run of the scene."""
+    from icada.scenes.drives import build_drive_scene, load_drive_scene
+    from solver.simulate import simulate
+
+    scene = load_drive_scene(DRIVES / f"{scene_name}.toml", {"output.t_end": t_state})
+    system, q0, v0, _ = build_drive_scene(scene)
+    res = simulate(system, (0.0, t_state), q0, v0, method=scene.method,
+                   output_times=np.array([0.0, t_state]), **scene.options)
+    return system, (t_state, res.q[-1], res.v[-1])
+
+
+def _rel(a, b) -> float:
+    a = a.toarray() if hasattr(a, "toarray") else np.asarray(a)
+    b = b.toarray() if hasattr(b, "toarray") else np.asarray(b)
+    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
+
+
+def part_rows(scenes, rev: str, repeats: int, t_state: float) -> list[dict]:
+    old_cont = _old_module(rev, "solver/forces/continuum.py", "_old_continuum")
+    old_contact = _old_module(rev, "solver/contact.py", "_old_contact")
+    rows = []
+    for name in scenes:
+        rows += _scene_rows(name, old_cont, old_contact, repeats, t_state)
+    return rows
+
+
+def _scene_rows(name, old_cont, old_contact, repeats: int, t_state: float) -> list[dict]:
+    system, (t, q, v) = _state(name, t_state)
+    model, contact = system.model, system.contact
+    qm, vm = q[system.mesh_slice], v[system.mesh_slice]
+    b, bd, _ = model._prescribed_fast(t)
+    ee, ed = model._element_state(t, qm, vm, b, bd)
+    e, edot = model.coordinates(t, qm, vm)
+    om = system._omegas(t, q, v)
+    el = model.elastic
+    el_old = _rebind(el, old_cont.Continuum)
+    ct_old = _rebind(contact, old_contact.BeltContact)
+    n_act = int((contact.evaluate(t, e, edot, om).pressure > 0).sum())
+    cases = {
+        "elastic": (lambda: el.tangent(ee), None),
+        "damping": (lambda: (el.damping_stiffness(ee, ed), el.damping_matrix(ee)),
+                    lambda: (el_old.damping_stiffness(ee, ed), el_old.damping_matrix(ee))),
+        "damping force": (lambda: el.damping_forces(ee, ed),
+                          lambda: el_old.damping_forces(ee, ed)),
+        "contact": (lambda: contact.evaluate(t, e, edot, om, jacobian=True),
+                    lambda: ct_old.evaluate(t, e, edot, om, jacobian=True)),
+    }
+    rows = []
+    for part, (new, old) in cases.items():
+        fns = [new] if old is None else [old, new]
+        ts = _median_cpu(fns, repeats)
+        diff = None
+        if part == "damping":
+            (Kn, Cn), (Ko, Co) = new(), old()
+            diff = max(_rel(Kn, Ko), _rel(Cn, Co))
+        elif part == "damping force":
+            diff = _rel(new(), old())
+        elif part == "contact":
+            rn, ro = new(), old()
+            diff = max(_rel(getattr(rn, f), getattr(ro, f)) for f in
+                       ("Q", "dQ_de", "dQ_dedot", "dQ_domega", "dtau_de", "dtau_dedot"))
+        rows.append({
+            "scene": name, "part": part, "n_elements": model.mesh.n_elements,
+            "active_pairs": n_act,
+            "old_ms": None if old is None else 1e3 * ts[0], "new_ms": 1e3 * ts[-1],
+            "speedup": None if old is None else ts[0] / ts[-1], "max_rel_diff": diff,
+            "load1": os.getloadavg()[0],
+        })
+    return rows
+
+
+def run_rows(scenes, t_end: float, repeats: int) -> list[dict]:
+    from icada.scenes.drives import run_drive_scene
+
+    rows = []
+    for name in scenes:
+        ts = []
+        for _ in range(repeats):
+            t0 = time.process_time()
+            run_drive_scene(DRIVES / f"{name}.toml", None, {"output.t_end": t_end})
+            ts.append(time.process_time() - t0)
+        rows.append({"scene": name, "t_end": t_end, "cpu_s": float(np.median(ts)),
+                     "repeats": repeats, "load1": os.getloadavg()[0]})
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--old", default="d825b1e", help="git revision of the old implementation")
+    ap.add_argument("--scenes", nargs="+",
+                    default=["belt_drive_c1", "chain_drive", "belt_drive_planar"])
+    ap.add_argument("--t-state", type=float, default=0.01)
+    ap.add_argument("--runs", action="store_true", help="also time whole scene runs")
+    ap.add_argument("--t-end", type=float, default=0.02)
+    ap.add_argument("--run-repeats", type=int, default=3)
+    ap.add_argument("--json", type=Path)
+    args = ap.parse_args(argv)
+    rows = part_rows(args.scenes, args.old, args.repeats, args.t_state)
+    print(f"{'scene':20} {'part':14} {'n_el':>5} {'pairs':>6} {'old ms':>9} {'new ms':>9} "
+          f"{'speedup':>8} {'max rel diff':>13} {'load1':>6}")
+    for r in rows:
+        old = "" if r["old_ms"] is None else f"{r['old_ms']:.3f}"
+        sp = "" if r["speedup"] is None else f"{r['speedup']:.2f}x"
+        df = "" if r["max_rel_diff"] is None else f"{r['max_rel_diff']:.1e}"
+        print(f"{r['scene']:20} {r['part']:14} {r['n_elements']:5d} {r['active_pairs']:6d} "
+              f"{old:>9} {r['new_ms']:9.3f} {sp:>8} {df:>13} {r['load1']:6.2f}")
+    out = {"parts": rows}
+    if args.runs:
+        runs = run_rows(args.scenes, args.t_end, args.run_repeats)
+        for r in runs:
+            print(f"run {r['scene']:20} t_end {r['t_end']:.3g} s: {r['cpu_s']:.2f} CPU s "
+                  f"(median of {r['repeats']}, load1 {r['load1']:.2f})")
+        out["runs"] = runs
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
