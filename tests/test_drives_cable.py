@@ -111,18 +111,41 @@ def test_steady_tensions_balance_the_torque(run):
     assert 1.0 - ratio == pytest.approx(creep + viscous, abs=1e-3)  # measured 0.0099 vs 0.0098
 
 
-def test_point_probe_is_smooth_as_the_belt_moves(run):
-    """While the belt runs (t ≥ 0.1 s, 2 ms samples) the material-point probe has no jumps
-    larger than its own spread: its largest sample-to-sample change is below half its range over
-    the window (measured ~0.2) and below the node probe's largest jump, which switches nodes."""
+def test_point_probe_is_continuous_along_the_span():
+    """Slide the probed point along the upper span of a running belt (state at t = 0.3 s) in
+    0.5 mm steps across three element joints: the material-point probe is continuous. Its
+    largest change is within 3× its median change (measured 0.036 vs 0.020 N, 1.7×; a projection
+    that froze at clipped element ends gave 0.20 N, 10×, at each joint) and within 2 % of its
+    range along the span (measured 1.0 %)."""
+    from solver.simulate import simulate
+
+    b = _build()
+    res = simulate(
+        b.system, (0.0, 0.3), b.q0, b.v0, method="genalpha", output_times=[0.0, 0.3],
+        h=2e-3, rho_inf=0.8, newton="full",
+    )
+    assert res.success, res.message
+    q, v = res.q[-1], res.v[-1]
+    xs = np.linspace(0.04, 0.16, 241)
+    p = np.array([span_tension_point(b, 0.3, q, +1, v, at=(x, 0.05)) for x in xs])
+    steps = np.abs(np.diff(p))
+    assert steps.max() <= 3.0 * np.median(steps)
+    assert steps.max() <= 0.02 * np.ptp(p)
+    # at mid-span the probe agrees with the node probe (consistent nodal forces) to ~1 N
+    mid = span_tension_point(b, 0.3, q, +1, v)
+    assert mid == pytest.approx(span_tension(b, 0.3, q, +1, v), abs=1.5)
+
+
+def test_point_probe_time_history_has_no_switching_jumps(run):
+    """While the belt runs (t ≥ 0.1 s, 2 ms samples) the probe has no jumps larger than its own
+    variation: its largest sample-to-sample change is below 0.6 × its range (measured 0.46 and
+    0.35; the changes are the spans' axial waves, period 2L/c ≈ 7 ms, not node switches), and both
+    probes see the same span force on average."""
     m = run.t >= 0.1
     for side in ("tight", "slack"):
         p = run.probes[f"{side}_tension_point"][m, 0]
         node = run.probes[f"{side}_tension"][m, 0]
-        jump = np.abs(np.diff(p)).max()
-        assert jump < 0.5 * (p.max() - p.min())
-        assert jump < np.abs(np.diff(node)).max()
-        # both probes see the same span force on average
+        assert np.abs(np.diff(p)).max() < 0.6 * np.ptp(p)
         assert p[-50:].mean() == pytest.approx(node[-50:].mean(), rel=0.05)
 
 

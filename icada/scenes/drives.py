@@ -475,7 +475,12 @@ def span_tension(
 
 
 def span_tension_point(
-    b: DriveBuild, t: float, q: np.ndarray, side: int, v: np.ndarray | None = None
+    b: DriveBuild,
+    t: float,
+    q: np.ndarray,
+    side: int,
+    v: np.ndarray | None = None,
+    at: np.ndarray | None = None,
 ) -> float:
     """Axial force [N] at the material point of the belt nearest the middle of a span.
 
@@ -499,6 +504,8 @@ def span_tension_point(
         System coordinates and velocities (``v`` optional).
     side : {+1, −1}
         Upper or lower span.
+    at : ndarray (2,), optional
+        Spatial point [m] to probe instead of the mid-span point (``side`` is then unused).
     """
     from solver import kinematics as kin
 
@@ -509,20 +516,30 @@ def span_tension_point(
     c1 = b.driving.centre_state(t)[0][:2]
     c2 = b.driven.centre_state(t)[0][:2]
     target = 0.5 * (c1 + c2) + np.array([0.0, side * spec.centre_radius])
+    if at is not None:
+        target = np.asarray(at, dtype=float)[:2]
     x = np.zeros((mesh.n_elements, 9, 3))
     x[..., 0] = sizes[:, None] * np.linspace(0.0, 1.0, 9)
     dist = np.linalg.norm(kin.position(el, ee, sizes, x)[..., :2] - target, axis=-1)
-    k, j = np.unravel_index(np.argmin(dist), dist.shape)
-    ek, e0k, lk = ee[k : k + 1], e0[k : k + 1], sizes[k : k + 1]
-    xk = x[k : k + 1, j : j + 1].copy()
-    for _ in range(6):  # Newton on the distance's stationarity; quadratic, converges in 2-3
-        d = kin.position(el, ek, lk, xk)[0, 0, :2] - target
-        rx = kin.gradient(el, ek, lk, xk)[0, 0, :2, 0]
-        rxx = kin.second_gradient(el, ek, lk, xk)[0, 0, :2, 0, 0]
-        step = (d @ rx) / (rx @ rx + d @ rxx)
-        xk[..., 0] = np.clip(xk[..., 0] - step, 0.0, lk[0])
-        if abs(step) < 1e-14 * lk[0]:
-            break
+    k0, j = np.unravel_index(np.argmin(dist), dist.shape)
+    # Newton on the distance's stationarity in the nearest sample's element and both neighbours
+    # (elements are numbered along the loop), each clipped to its element, then the closest:
+    # a projection stuck at a clipped element end would freeze the point near element joints
+    cand = (k0 + np.array([-1, 0, 1])) % mesh.n_elements
+    ek, lk = ee[cand], sizes[cand]
+    xk = np.zeros((3, 1, 3))
+    xk[:, 0, 0] = [lk[0], x[k0, j, 0], 0.0]
+    for _ in range(8):  # quadratic convergence: 2-3 iterations from a sample 1/8 element away
+        d = kin.position(el, ek, lk, xk)[:, 0, :2] - target
+        rx = kin.gradient(el, ek, lk, xk)[:, 0, :2, 0]
+        rxx = kin.second_gradient(el, ek, lk, xk)[:, 0, :2, 0, 0]
+        step = np.einsum("ci,ci->c", d, rx) / (
+            np.einsum("ci,ci->c", rx, rx) + np.einsum("ci,ci->c", d, rxx)
+        )
+        xk[:, 0, 0] = np.clip(xk[:, 0, 0] - step, 0.0, lk)
+    d = np.linalg.norm(kin.position(el, ek, lk, xk)[:, 0, :2] - target, axis=-1)
+    c = int(np.argmin(d))
+    k, xk, lk = int(cand[c]), xk[c : c + 1], lk[c : c + 1]
     # The pointwise strain of a cubic cable oscillates inside each element (measured on the
     # peer belt at 16 elements: EA·ε from 14 to 58 N along one span element at t = 0.17 s), so
     # a point value would follow that wiggle as the belt moves. Recovered field instead: the
