@@ -121,8 +121,15 @@ def test_point_probe_is_continuous_along_the_span():
 
     b = _build()
     res = simulate(
-        b.system, (0.0, 0.3), b.q0, b.v0, method="genalpha", output_times=[0.0, 0.3],
-        h=2e-3, rho_inf=0.8, newton="full",
+        b.system,
+        (0.0, 0.3),
+        b.q0,
+        b.v0,
+        method="genalpha",
+        output_times=[0.0, 0.3],
+        h=2e-3,
+        rho_inf=0.8,
+        newton="full",
     )
     assert res.success, res.message
     q, v = res.q[-1], res.v[-1]

@@ -409,9 +409,9 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
 def drive_probes(b: DriveBuild) -> dict:
     """Probes: ``driving_omega``, ``driven_omega`` [rad/s], ``tight_tension``,
     ``slack_tension`` [N] (:func:`span_tension`, at a node), ``tight_tension_point``,
-    ``slack_tension_point`` [N] (:func:`span_tension_point`, at a material point), ``driven_torque`` (contact torque on the driven
-    pulley) and ``driving_torque`` (torque the drive applies) [N·m], ``max_slip`` [m/s] and
-    ``strains`` (:func:`strain_profile`)."""
+    ``slack_tension_point`` [N] (:func:`span_tension_point`, at a material point),
+    ``driven_torque`` (contact torque on the driven pulley) and ``driving_torque`` (torque the
+    drive applies) [N·m], ``max_slip`` [m/s] and ``strains`` (:func:`strain_profile`)."""
     sys_ = b.system
 
     def omega(name):
