@@ -202,6 +202,17 @@ LADDERS: dict[str, Ladder] = {
         target=1e-3,
         rationale="T mechanism, 0.4 s from rest: steps 4–0.25 ms, reference 62.5 µs, point C",
     ),
+    # Cable belt of the Exudyn peer (benchmarks/peers/belt_drive.py): 0.2 s covers the ramp to
+    # 50 rad/s and the load; the tension at a material point is smooth as the belt moves.
+    "belt_drive_cable": Ladder(
+        elements=(16,),
+        steps=(4e-3, 2e-3, 1e-3),
+        integrators=("genalpha",),
+        t_end=0.2,
+        probe="tight_tension_point",
+        target=1e-2,
+        rationale="cable belt (peer problem), 0.2 s: ramp to 50 rad/s, tight-span tension",
+    ),
     # Planar C1 belt, pretension phase (0.1 s: tight span 0 -> 34 N); elements and contact points
     # are cheap enough here to be axes of their own.
     "belt_drive_planar": Ladder(

@@ -225,6 +225,8 @@ DRIVE_PROBES = {
     "drive": (
         "tight_tension",
         "slack_tension",
+        "tight_tension_point",
+        "slack_tension_point",
         "driving_omega",
         "driven_omega",
         "driven_torque",

@@ -569,7 +569,8 @@ def _run_drive_bench(path: Path, doc: dict, axes, repeats, budget, progress) -> 
     desc = doc.get("mechanism", {}).get("description") if scene.kind == "mechanism" else None
     if desc is None:
         spec = scene.spec
-        desc = f"Two-pulley {kind} (thesis §3.4), {spec.dim}-D, {spec.n_elements} elements"
+        belt = "cable belt" if spec.cable else "belt"
+        desc = f"Two-pulley {kind} (thesis §3.4), {spec.dim}-D {belt} from {Path(scene.cad).name}"
     desc += f"; benchmarked over the first {t_end:g} s of {float(scene.times[-1]):g} s."
     return {
         "scene": name,
