@@ -1,5 +1,6 @@
 """icada and Exudyn side by side at equal error: static cantilever elastica, the flexible
-pendulum and the stiff eight-link chain, one after the other in this process. Usage::
+pendulum, the stiff and the flexible eight-link chain and the belt drive, one after the other in
+this process. Usage::
 
     pip install exudyn            # only for this benchmark
     python benchmarks/peers/run_peers.py [--json benchmarks/peers/results.json] [--repeats 3]
@@ -11,7 +12,8 @@ Accuracy measure (the same for both codes): the relative norm of the tip error, 
 the exact solution of *its own* constitutive law (the two cable laws differ by O(axial strain)):
 for the elastica the extensible elastica of :func:`icada.bench.elastica` (``cable_eb`` /
 ``exudyn`` law), for the pendulum the code's own finest run (16 elements, h = 1.25e-4 s), for the
-stiff chain the rigid chain in minimal coordinates (tests/references/rigid_chain.py). The
+stiff chain the rigid chain in minimal coordinates (tests/references/rigid_chain.py), for the
+flexible chain (E = 2e8 Pa) the code's own finest run (8 elements per link, h = 1.25e-4 s). The
 ratio column is icada's wall time over Exudyn's for the cheapest run of each reaching the level.
 """
 
@@ -24,7 +26,13 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# One BLAS thread, set before numpy loads OpenBLAS: on the shared 2-CPU box a second spinning
+# BLAS thread made icada's dense Newton solves (cable2d chain, 160 unknowns) 8-17x slower and
+# erratic under load (9-20 s instead of 1.2 s); Exudyn runs single-threaded too.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -190,6 +198,89 @@ def chain_rows(repeats: int) -> list[dict]:
     return rows
 
 
+#: Flexible chain (E = 2e8 Pa): ladder of (elements per link, step [s]) and each code's reference.
+#: The last rung measures the reference's own step error.
+FLEX_LADDER = (*((k, h) for k in (1, 2, 4) for h in (2e-3, 1e-3, 5e-4, 2.5e-4)), (8, 2.5e-4))
+FLEX_FINE = (8, 1.25e-4)
+
+
+def _icada_flexchain(step: float, per_link: int, element: str):
+    """The flexible chain scene (samples/verification/eight_link_chain.toml, 1 s) with
+    ``per_link`` elements per link: the straight pinned line becomes a collinear polyline of the
+    eight links whose corners are pins, so the elements inside a link share their nodes (C1) and
+    only the links are pinned — Exudyn's ``chain(per_link=...)`` topology. Only the tip probe is
+    kept (the strain_yy probe has no meaning for cable2d). Returns the last link's tip at
+    :data:`CHAIN_T`, shape (4, 2) m, and the wall time of ``run``."""
+    import tomllib
+
+    from icada.scenes.builder import build, run
+    from icada.scenes.parse import parse_scene
+
+    path = ROOT / "samples/verification/eight_link_chain.toml"
+    doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    doc["geometry"] = {
+        "type": "polyline",
+        "points": [[0.125 * i, 0.0] for i in range(9)],
+        "n_per_segment": per_link,
+        "corner": "pin",
+    }
+    doc["probes"] = {"link8_tip": {**doc["probes"]["link8_tip"], "element": 8 * per_link - 1}}
+    over = {"output.t_end": float(CHAIN_T[-1]), "integrator.step": step}
+    if element == "cable2d":
+        over |= {"element.type": "cable2d", "force.model": "cable_eb"}
+    b = build(parse_scene(doc, path, over))
+    t0 = time.perf_counter()
+    res = run(b)
+    wall = time.perf_counter() - t0
+    if not res.success:
+        return np.full((len(CHAIN_T), 2), np.nan), wall
+    idx = [int(np.argmin(np.abs(res.t - t))) for t in CHAIN_T]
+    return np.asarray(res.probes["link8_tip"])[idx], wall
+
+
+def flexchain_codes() -> dict:
+    """``code -> fn(per_link, step) -> (tip (4, 2) m, wall s)`` of the flexible chain."""
+    import exudyn_cases as ex
+
+    return {
+        "icada beam2d": lambda k, h: _icada_flexchain(h, k, "beam2d"),
+        "icada cable2d": lambda k, h: _icada_flexchain(h, k, "cable2d"),
+        "exudyn": lambda k, h: ex.chain(h, t_end=float(CHAIN_T[-1]), E=2e8, per_link=k),
+    }
+
+
+def flexchain_rows(repeats: int) -> list[dict]:
+    """Flexible eight-link chain (thesis §2.6.1, E = 2e8 Pa, 1 s): error = max over
+    t = 0.25 … 1 s of the tip distance to the code's own finest run (:data:`FLEX_FINE`), over the
+    chain length (1 m). Also prints the distances between the three references."""
+    codes = flexchain_codes()
+    ref = {}
+    for code, fn in codes.items():
+        ref[code], wall = fn(*FLEX_FINE)
+        print(
+            f"flexchain {code:13s} reference {FLEX_FINE}: {wall:.1f} s {ref[code][-1]}", flush=True
+        )
+    for a, b in (("icada cable2d", "exudyn"), ("icada beam2d", "icada cable2d")):
+        d = float(np.max(np.linalg.norm(ref[a] - ref[b], axis=1)))
+        print(f"flexchain reference distance {a} - {b}: {d:.2e} m", flush=True)
+    rows = []
+    for k, h in FLEX_LADDER:
+        for code, fn in codes.items():
+            r, wall = _median(lambda fn=fn, k=k, h=h: fn(k, h), repeats)
+            err = float(np.max(np.linalg.norm(r - ref[code], axis=1)))
+            rows.append(
+                {
+                    "problem": PROBLEMS["flexchain"],
+                    "code": code,
+                    "setting": f"{k}/link h={h:g}",
+                    "error": err,
+                    "time": wall,
+                }
+            )
+            print(f"flexchain {code:13s} {k}/link h={h:g} err {err:.2e}  {wall:.4f} s", flush=True)
+    return rows
+
+
 L_PEND = 1.0
 
 #: Belt drive ladder (elements, step [s]) and each code's reference run.
@@ -308,8 +399,46 @@ is ~200 interpreted numpy calls; compiled (numba) kernels for the cable forces a
 (a prototype in benchmarks/proto_numba_cable.py cuts the planar cable force call 29 → 2.7 µs) and a
 fixed pattern inside the contact Jacobian are the next steps.
 
-The flexible chain (E = 2e8 Pa) is not compared; the setup is `exudyn_cases.chain(E=2e8)` against a
-fine run of each code."""
+**Flexible eight-link chain** (thesis §2.6.1 with E = 2e8 Pa, 1 s; run of 2026-12-14 05:05 UTC,
+median of 2, 1-min load 2.2–3.4, one BLAS thread). Each code against its own run at 8 elements per
+link and h = 1.25e-4 s (icada: the eight_link_chain scene as a collinear polyline of the eight
+links with pin corners, so only the links are pinned, as in `exudyn_cases.chain(per_link=k)`).
+At equal error icada cable2d is 2.4× Exudyn at 1e-3 (1/link, h = 2e-3: 0.21 vs 0.086 s) and 2.5×
+at 1e-4 (4/link, h = 2.5e-4: 3.3 vs 1.3 s); icada's scene element beam2d is 4× at 1e-3 and 11×
+at 1e-4, which it reaches only at 8/link (14.8 s). The ladders are not monotonic: the tip error
+at t = 1 s mixes the mesh error with unresolved link bending (~110 Hz) and axial (~670 Hz) ringing
+that the pins excite, and they cancel at some rungs (icada cable2d and Exudyn show the *same*
+pattern, e.g. 2.9e-4 at 1/link h = 2e-3 and 1.2e-3 at h = 1e-3, so it is the physics, not one
+code). At a fixed mesh the step ladder converges (1/link levels off at the mesh error 7e-4, 2/link
+at 1.6e-4; 4/link reaches 2e-5 at h = 2.5e-4). beam2d converges slowly in the mesh (6.7e-4 at
+2/link and 6–9e-4 at 4/link even at small steps; its 1.0e-4 at 4/link, h = 1e-3 is such a
+cancellation): the fully parameterised element with continuum forces is probably too stiff in
+bending on coarse links (Poisson/shear locking; not isolated here). The references themselves
+are converged to ~3e-5 in the step (8/link, h = 2.5e-4 vs 1.25e-4: 2.7e-5 icada cable2d, 2.9e-5
+Exudyn, 5.5e-5 beam2d).
+
+Converged answers against each other: icada cable2d and Exudyn references differ by 2.1e-5 m (max
+tip distance; 2.7e-6 m at t ≤ 0.75 s, the rest at t = 1 s). At *identical* discretisations the
+difference is the same, 2.1–3.1e-5 m at 1, 2, 4 and 8 elements per link, so it is the difference
+of the two cable laws (Green axial strain and icada's curvature vs Exudyn's), not discretisation
+error: with the chain's tension of order its weight, 7 N on EA = 2e4 N, the axial strain is
+~4e-4 and the laws' O(ε) relative difference in stiffness, amplified by the swinging chain, gives
+a few 1e-5 m at the tip. beam2d's converged answer is 5.5e-4 m from cable2d's: rotary inertia of
+the 1 cm section (which the rigid-chain comparison of the stiff chain already shows at 1e-4 scale),
+shear and the continuum law with ν = 0.3 — a model difference, 25× the law difference.
+
+Why icada is slower here (pyinstrument of `_icada_flexchain(1e-3, 4, ...)`, unloaded): beam2d, 2.9
+s: 71 % in building and factorising the Newton matrix — sparse plumbing of the effective matrix
+(csr sums and scalar products of M, C, K, CSC conversion) 33 %, `splu` 19 %, the continuum tangent
+18 % — and residuals 22 %; cable2d, 1.24 s: the dense LU of the 160-unknown system 44 % (full
+Newton: a fresh factorisation at every iteration), cable forces and tangents 23 %, prescribed-base
+bookkeeping 5 %. Exudyn does modified Newton in C++ and keeps its Jacobian over several
+iterations and steps. What would close it: the `newton = "modified"` option of the drive scenes
+offered by the verification scenes too (icada/scenes, not this benchmark's files), the effective
+matrix summed in place on one fixed CSR pattern (as the multibody tangent now is), and compiled
+element kernels. Without the single BLAS thread, icada's dense solves ran 8–17× slower and
+erratically on the loaded box (9–20 s instead of 1.2 s per run): a spinning second OpenBLAS
+thread competing with other jobs; run_peers.py now pins one thread for every problem."""
 
 
 def equal_error(rows: list[dict]) -> list[dict]:
@@ -361,7 +490,9 @@ def to_markdown(doc: dict) -> str:
         "finest run (pendulum; belt drive: n = 48, h = 2.5e-4 s, error = max |Δω2|/ω1 at "
         "t = 0.1, 0.15, …, 0.4 s) or the rigid chain in minimal coordinates with the rotary "
         "inertia its elements carry (stiff chain, E = 2e11 Pa, 1 s, max tip distance at "
-        "t = 0.25, 0.5, 0.75, 1 s); wall time of the solve only, model building excluded. "
+        "t = 0.25, 0.5, 0.75, 1 s; flexible chain, E = 2e8 Pa: the same measure against the "
+        "code's own finest run, 8 elements per link, h = 1.25e-4 s; setting k/link = elements "
+        "per link); wall time of the solve only, model building excluded. "
         "The chain is run with icada's scene element (beam2d, shear-deformable) and, like for "
         "like with Exudyn's ANCFCable2D + revolute joints, with icada cable2d + pins. The belt "
         "drive (benchmarks/peers/belt_drive.py) is cable2d / ANCFCable2D in both codes "
@@ -426,6 +557,7 @@ PROBLEMS = {
     "pendulum": "flexible pendulum",
     "chain": "eight-link chain (stiff)",
     "belt": "belt drive (two pulleys, friction)",
+    "flexchain": "eight-link chain (flexible)",
 }
 
 
@@ -436,9 +568,12 @@ def run_problems(names, repeats: int, belt_repeats: int) -> tuple[list[dict], li
         if name == "belt":
             r, checks = belt_rows(repeats, belt_repeats)
         else:
-            r = {"elastica": elastica_rows, "pendulum": pendulum_rows, "chain": chain_rows}[name](
-                repeats
-            )
+            r = {
+                "elastica": elastica_rows,
+                "pendulum": pendulum_rows,
+                "chain": chain_rows,
+                "flexchain": flexchain_rows,
+            }[name](repeats)
         rows += r
     return rows, checks
 
