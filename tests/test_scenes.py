@@ -480,3 +480,22 @@ def test_elastic_line_clamp_converges_to_euler_bernoulli():
         errors.append(abs(-tip[1] - exact) / exact)
     assert all(b < a / 4 for a, b in zip(errors, errors[1:]))
     assert errors[-1] < 2e-5
+
+
+def test_newton_key_selects_modified_newton_with_the_same_answer():
+    # [integrator] newton = "modified" keeps factorisations (fewer LUs) and converges to the
+    # same states as full Newton (both to newton_tol); a misspelt value is one line naming it
+    doc = tomllib.loads((VERIFICATION / "eight_link_chain_stiff.toml").read_text())
+    doc["output"] = {"t_end": 0.1, "n_outputs": 3}
+    runs = {}
+    for newton in ("full", "modified"):
+        doc["integrator"]["newton"] = newton
+        b = build(parse_scene(doc, "chain.toml"))
+        assert b.options["newton"] == newton
+        runs[newton] = run(b)
+    full, mod = runs["full"], runs["modified"]
+    assert full.success and mod.success
+    assert mod.counters["nlu"] < full.counters["nlu"] / 2
+    np.testing.assert_allclose(mod.q, full.q, rtol=0, atol=1e-8)
+    doc["integrator"]["newton"] = "modifed"
+    assert "newton" in _error(doc) and "modifed" in _error(doc)

@@ -211,7 +211,7 @@ def _pilot(b, h: float, times: np.ndarray, alpha: float, deadline: float) -> np.
     """
     from solver.integrators import HHT
 
-    opts = {k: v for k, v in b.options.items() if k in ("newton_tol", "newton_max_iter")}
+    opts = {k: v for k, v in b.options.items() if k in ("newton_tol", "newton_max_iter", "newton")}
     integ = HHT(b.model, 0.0, b.q0, b.v0, float(times[-1]), h=h, alpha=alpha, **opts)
     out = []
     for t in times:

@@ -41,6 +41,7 @@ _OPTION_NAMES = {
     "atol": "atol",
     "newton_tol": "newton_tol",
     "max_iterations": "newton_max_iter",
+    "newton": "newton",
 }
 
 

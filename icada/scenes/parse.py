@@ -43,9 +43,9 @@ __all__ = ["load_scene", "parse_scene"]
 
 #: Integrator keys each method accepts.
 _METHOD_KEYS = {
-    "auto": ("tolerance", "max_step", "alpha", "newton_tol", "max_iterations"),
-    "hht": ("step", "alpha", "newton_tol", "max_iterations"),
-    "genalpha": ("step", "rho_inf", "newton_tol", "max_iterations"),
+    "auto": ("tolerance", "max_step", "alpha", "newton_tol", "max_iterations", "newton"),
+    "hht": ("step", "alpha", "newton_tol", "max_iterations", "newton"),
+    "genalpha": ("step", "rho_inf", "newton_tol", "max_iterations", "newton"),
     "static": ("load_steps", "newton_tol", "max_iterations"),
     **{m: ("rtol", "atol", "step") for m in ("adams", "RK45", "DOP853", "Radau", "BDF", "LSODA")},
 }

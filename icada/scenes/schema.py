@@ -162,6 +162,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "load_steps": Field("posint"),
         "newton_tol": Field("positive"),
         "max_iterations": Field("posint"),
+        "newton": Field("str", choices=("full", "modified")),
         "tolerance": Field("number"),
         "max_step": Field("positive"),
     },
