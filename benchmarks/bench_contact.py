@@ -62,17 +62,9 @@ def _rebind(obj, cls):
 
 def _median_cpu(fns, repeats: int, min_time: float = 0.05) -> list[float]:
     """Median CPU s per call of each function, the functions alternated within every round."""
-    for fn in fns:
-        fn()
-    ts = [[] for _ in fns]
-    for _ in range(repeats):
-        for i, fn in enumerate(fns):
-            reps, t0 = 0, time.process_time()
-            while (t := time.process_time() - t0) < min_time:
-                fn()
-                reps += 1
-            ts[i].append(t / reps)
-    return [float(np.median(t)) for t in ts]
+    from icada.bench.table3 import cpu_per_call_interleaved
+
+    return cpu_per_call_interleaved(fns, repeats, min_time, reduce=np.median)
 
 
 def _state(scene_name: str, t_state: float):

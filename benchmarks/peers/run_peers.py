@@ -44,6 +44,12 @@ EA, EI = E * B * H, E * B * H**3 / 12
 P_TIP = 5 * EI / L**2  # the cantilever_elastica scene: PL²/EI = 5
 
 
+def _row(problem: str, code: str, setting: str, error: float, wall: float, line: str) -> dict:
+    """One result row (and its progress line on stdout)."""
+    print(line, flush=True)
+    return {"problem": problem, "code": code, "setting": setting, "error": error, "time": wall}
+
+
 def _median(fn, repeats):
     """Result and median wall time of ``repeats`` runs after one untimed warm-up (both codes pay
     one-off costs on a first call: imports, einsum planning, Exudyn's system set-up)."""
@@ -85,16 +91,8 @@ def elastica_rows(repeats: int) -> list[dict]:
         for code, fn in runs.items():
             u, wall = _median(fn, repeats)
             err = float(np.linalg.norm(u - refs[code]) / np.linalg.norm(refs[code]))
-            rows.append(
-                {
-                    "problem": "cantilever elastica",
-                    "code": code,
-                    "setting": f"n={n}",
-                    "error": err,
-                    "time": wall,
-                }
-            )
-            print(f"elastica {code:6s} n={n:<3d} err {err:.2e}  {wall:.4f} s", flush=True)
+            line = f"elastica {code:6s} n={n:<3d} err {err:.2e}  {wall:.4f} s"
+            rows.append(_row("cantilever elastica", code, f"n={n}", err, wall, line))
     return rows
 
 
@@ -115,16 +113,8 @@ def pendulum_rows(repeats: int) -> list[dict]:
         for code, fn in runs.items():
             r, wall = _median(fn, repeats)
             err = float(np.linalg.norm(r - fine[code]) / L_PEND)
-            rows.append(
-                {
-                    "problem": "flexible pendulum",
-                    "code": code,
-                    "setting": f"n={n} h={h:g}",
-                    "error": err,
-                    "time": wall,
-                }
-            )
-            print(f"pendulum {code:6s} n={n} h={h:g} err {err:.2e}  {wall:.4f} s", flush=True)
+            line = f"pendulum {code:6s} n={n} h={h:g} err {err:.2e}  {wall:.4f} s"
+            rows.append(_row("flexible pendulum", code, f"n={n} h={h:g}", err, wall, line))
     return rows
 
 
@@ -185,16 +175,8 @@ def chain_rows(repeats: int) -> list[dict]:
         for code, (fn, height) in codes.items():
             r, wall = _median(lambda fn=fn, h=h: fn(h), repeats)
             err = float(np.max(np.linalg.norm(r - ref[height], axis=1)))
-            rows.append(
-                {
-                    "problem": "eight-link chain (stiff)",
-                    "code": code,
-                    "setting": f"h={h:g}",
-                    "error": err,
-                    "time": wall,
-                }
-            )
-            print(f"chain {code:13s} h={h:g} err {err:.2e}  {wall:.4f} s", flush=True)
+            line = f"chain {code:13s} h={h:g} err {err:.2e}  {wall:.4f} s"
+            rows.append(_row("eight-link chain (stiff)", code, f"h={h:g}", err, wall, line))
     return rows
 
 
@@ -268,16 +250,8 @@ def flexchain_rows(repeats: int) -> list[dict]:
         for code, fn in codes.items():
             r, wall = _median(lambda fn=fn, k=k, h=h: fn(k, h), repeats)
             err = float(np.max(np.linalg.norm(r - ref[code], axis=1)))
-            rows.append(
-                {
-                    "problem": PROBLEMS["flexchain"],
-                    "code": code,
-                    "setting": f"{k}/link h={h:g}",
-                    "error": err,
-                    "time": wall,
-                }
-            )
-            print(f"flexchain {code:13s} {k}/link h={h:g} err {err:.2e}  {wall:.4f} s", flush=True)
+            line = f"flexchain {code:13s} {k}/link h={h:g} err {err:.2e}  {wall:.4f} s"
+            rows.append(_row(PROBLEMS["flexchain"], code, f"{k}/link h={h:g}", err, wall, line))
     return rows
 
 

@@ -150,22 +150,26 @@ def cpu_per_call(fn: Callable[[], object], repeats: int = 5, min_time: float = 0
 
 
 def cpu_per_call_interleaved(
-    fns: Sequence[Callable[[], object]], repeats: int = 5, min_time: float = 0.05
+    fns: Sequence[Callable[[], object]],
+    repeats: int = 5,
+    min_time: float = 0.05,
+    reduce: Callable[[Sequence[float]], float] = min,
 ) -> list[float]:
     """:func:`cpu_per_call` for several functions, round-robin: each round times every function
-    once, the least over ``repeats`` rounds is kept. A load change on the shared machine then
-    hits all functions alike instead of whichever model happened to run at the time."""
+    once, and ``reduce`` (default the least; ``numpy.median`` for a typical value) of the
+    ``repeats`` rounds is kept. A load change on the shared machine then hits all functions alike
+    instead of whichever model happened to run at the time."""
     for fn in fns:
         fn()
-    best = [np.inf] * len(fns)
+    per_round: list[list[float]] = [[] for _ in fns]
     for _ in range(repeats):
         for i, fn in enumerate(fns):
             reps, t0 = 0, time.process_time()
             while (t := time.process_time() - t0) < min_time:
                 fn()
                 reps += 1
-            best[i] = min(best[i], t / reps)
-    return [float(b) for b in best]
+            per_round[i].append(t / reps)
+    return [float(reduce(ts)) for ts in per_round]
 
 
 # ------------------------------------------------------------------------- per evaluation
