@@ -144,12 +144,19 @@ def _rigid_chain_tip(height: float) -> np.ndarray:
 
 def _icada_chain(step: float, element: str):
     from icada.scenes import load_scene
-    from icada.scenes.builder import build, run
+    from icada.scenes.builder import build
 
     over = {"output.t_end": float(CHAIN_T[-1]), "integrator.step": step}
     if element == "cable2d":
         over |= {"element.type": "cable2d", "force.model": "cable_eb"}
     b = build(load_scene(ROOT / "samples/verification/eight_link_chain_stiff.toml", over))
+    return _chain_tip(b)
+
+
+def _chain_tip(b):
+    """Last link's tip at CHAIN_T (k, 2) [m] and the solve's wall time [s] of a built chain."""
+    from icada.scenes.builder import run
+
     t0 = time.perf_counter()
     res = run(b)
     wall = time.perf_counter() - t0
@@ -195,7 +202,7 @@ def _icada_flexchain(step: float, per_link: int, element: str):
     :data:`CHAIN_T`, shape (4, 2) m, and the wall time of ``run``."""
     import tomllib
 
-    from icada.scenes.builder import build, run
+    from icada.scenes.builder import build
     from icada.scenes.parse import parse_scene
 
     path = ROOT / "samples/verification/eight_link_chain.toml"
@@ -211,13 +218,7 @@ def _icada_flexchain(step: float, per_link: int, element: str):
     if element == "cable2d":
         over |= {"element.type": "cable2d", "force.model": "cable_eb"}
     b = build(parse_scene(doc, path, over))
-    t0 = time.perf_counter()
-    res = run(b)
-    wall = time.perf_counter() - t0
-    if not res.success:
-        return np.full((len(CHAIN_T), 2), np.nan), wall
-    idx = [int(np.argmin(np.abs(res.t - t))) for t in CHAIN_T]
-    return np.asarray(res.probes["link8_tip"])[idx], wall
+    return _chain_tip(b)
 
 
 def flexchain_codes() -> dict:
