@@ -469,6 +469,12 @@ class AncfModel(MechanicalSystem):
     def _tangent(self, t, q, v):
         b, bd, _ = self._prescribed_fast(t)
         ee, ed = self._element_state(t, q, v, b, bd)
+        fused = getattr(self.elastic, "tangents", None) if self.damped else None
+        if fused is not None:
+            # one pass over the shared point kinematics (Continuum, CableEB): same numbers as
+            # the three separate calls below
+            Ke, Ce, Kd = fused(ee, ed)
+            return self._project(Ke + Kd), self._project(Ce)
         Ke = self.elastic.tangent(ee)
         if not self.damped:
             return self._project(Ke), self._C0

@@ -391,11 +391,37 @@ class CableEB(ElasticForce):
 
     def damping_stiffness(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """``−∂Q_d/∂e`` at fixed ė, ``(n_el, n_coords, n_coords)`` (N/m)."""
-        J, coef, Hs, dcoef = self._rates(e, hessians=True)
+        return self._pc.tangent(self._damping_hessian(edot, *self._rates(e, hessians=True)))
+
+    def _damping_hessian(self, edot, J, coef, Hs, dcoef):
+        """Point Hessian ``(n_el, n_qp, 2, d, 2, d)`` of the damping stiffness from :meth:`_rates`."""
         ydot = self._pc.points(self._nodal(edot))
         rate = ein("eqsai,eqai->eqs", J, ydot)
         Hyd = ein("eqsaibj,eqbj->eqsai", Hs, ydot)  # ∂(σ̇_s)/∂y
         H = ein("eqs,eqsai,eqsbj->eqaibj", coef, J, Hyd)
         H += ein("eqs,eqsaibj->eqaibj", coef * rate, Hs)
         H += ein("eqs,eqsai,eqsbj->eqaibj", rate, J, dcoef)
-        return self._pc.tangent(H)
+        return H
+
+    def tangents(self, e: np.ndarray, edot: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Elastic tangent, damping matrix and damping stiffness in one pass.
+
+        Equal to ``(tangent(e), damping_matrix(e), damping_stiffness(e, edot))`` to round-off;
+        the invariants, curvature derivatives and their Hessians (:meth:`_rates`) are evaluated
+        once for both damping matrices instead of twice.
+
+        Parameters
+        ----------
+        e, edot : ndarray, shape (n_el, n_coords)
+            Element coordinates (m) and their rates (m/s).
+
+        Returns
+        -------
+        K, C, K_d : ndarray, shape (n_el, n_coords, n_coords)
+            ``−∂Q/∂e`` (N/m), ``−∂Q_d/∂ė`` (N·s/m) and ``−∂Q_d/∂e`` at fixed ė (N/m).
+        """
+        K = self.tangent(e)
+        J, coef, Hs, dcoef = self._rates(e, hessians=True)
+        C = self._pc.tangent(ein("eqs,eqsai,eqsbj->eqaibj", coef, J, J))
+        return K, C, self._pc.tangent(self._damping_hessian(edot, J, coef, Hs, dcoef))

@@ -193,15 +193,27 @@ class _FastSet:
         ne, nq, d, ns = self.dims
         return np.matmul(self.DT, Ft).reshape(ne, nq, ns * d)
 
-    def stvk_material(self, Ft, lam, mu, gamma) -> np.ndarray:
-        """Closed-form St VK material stiffness (see :func:`_stvk_material`),
-        ``(n_el, n_shape, d, n_shape, d)``."""
+    def stvk_parts(self, Ft, G=None):
+        """The F-dependent pieces of the St VK-shaped kernels, shared by the elastic tangent, the
+        damping matrix and the damping stiffness of one configuration.
+
+        Returns ``G (n_el, n_qp, n_shape·d)`` (:meth:`_G`), contiguous ``F (n_el, n_qp, d, d)``,
+        ``M1 = Σ_q w G_ki G_lj`` and ``T3 = Σ_q w (FFᵀ)_ij ∇S_k·∇S_l``, both
+        ``(n_el, n_shape, d, n_shape, d)``; ``G`` is reused when given.
+        """
         ne, nq, d, ns = self.dims
-        G = self._G(Ft)
+        G = self._G(Ft) if G is None else G
         M1 = np.matmul(np.swapaxes(G * self.wt[:, :, None], -1, -2), G).reshape(ne, ns, d, ns, d)
         F = np.ascontiguousarray(np.swapaxes(Ft, -1, -2))
         FF = np.matmul(F, Ft).reshape(ne, nq, d * d)  # (F Fᵀ)_ij
         T3 = np.matmul(self.DDwT, FF).reshape(ne, ns, ns, d, d).transpose(0, 1, 3, 2, 4)
+        return G, F, M1, T3
+
+    def stvk_material(self, Ft, lam, mu, gamma, parts=None) -> np.ndarray:
+        """Closed-form St VK material stiffness (see :func:`_stvk_material`),
+        ``(n_el, n_shape, d, n_shape, d)``; ``parts`` from :meth:`stvk_parts` of the same Ft."""
+        ne, nq, d, ns = self.dims
+        _, _, M1, T3 = self.stvk_parts(Ft) if parts is None else parts
         K = lam * M1 + mu * (T3 + M1.transpose(0, 1, 4, 3, 2))
         if gamma:
             # Σ_{q,I} w (F_iI ∂_I S_k)(F_jI ∂_I S_l)
@@ -210,18 +222,19 @@ class _FastSet:
             K = K + gamma * np.matmul(np.swapaxes(Pw, -1, -2), P).reshape(ne, ns, d, ns, d)
         return K
 
-    def low_rank_material(self, Ft, Ci, alpha, beta, gamma) -> np.ndarray:
+    def low_rank_material(self, Ft, Ci, alpha, beta, gamma, uI=None) -> np.ndarray:
         """Material stiffness of ``𝒞 = α(I⊗C⁻¹ + C⁻¹⊗I) + β C⁻¹⊗C⁻¹ + γ 𝕀_{C⁻¹}`` (Neo-Hookean)
         without forming 𝒞, ``(n_el, n_shape, d, n_shape, d)``.
 
         With ``A_IJ,ki = F_iI ∂_J S_k``: ``A:(X⊗Y):A = u_X u_Yᵀ`` for ``u_X = vec(F X ∇S)``, and
         ``A:𝕀_{C⁻¹}:A = ½[(F C⁻¹ Fᵀ)_ij (∇Sᵀ C⁻¹ ∇S)_kl + (F C⁻¹ ∇S)_il (F C⁻¹ ∇S)_jk]``, so every
         term is a rank-one or Kronecker sum over the points: d⁴ fewer operations per point than
-        contracting the 4th-order tensor (3-D, 64 elements: ≈4× faster tangent).
+        contracting the 4th-order tensor (3-D, 64 elements: ≈4× faster tangent). ``uI`` is
+        :meth:`_G` of the same Ft when the caller already has it.
         """
         ne, nq, d, ns = self.dims
         w = self.wt
-        uI = self._G(Ft)  # vec(F ∇S) as (k, i)
+        uI = self._G(Ft) if uI is None else uI  # vec(F ∇S) as (k, i)
         CiFt = np.matmul(Ci, Ft)  # (C⁻¹ Fᵀ)[J, i]
         uC = np.matmul(self.DT, CiFt).reshape(ne, nq, ns * d)  # vec(F C⁻¹ ∇S) as (k, i)
         Kuu = np.matmul(np.swapaxes(uI * (w * alpha)[..., None], -1, -2), uC)
@@ -394,6 +407,11 @@ class Continuum(ElasticForce):
         ne, nq, d, _ = fs.dims
         Ft = np.matmul(fs.Dm, self._nodal(e)).reshape(ne, nq, d, d)
         Fdt = np.matmul(fs.Dm, self._nodal(edot)).reshape(ne, nq, d, d)
+        return fs, Ft, Fdt, self._viscous_stress(Ft, Fdt)
+
+    def _viscous_stress(self, Ft, Fdt):
+        """``S_v = η_vol tr Ė I + 2 η_dev Ė`` (n_el, n_qp, d, d) from ``Fᵗ``, ``Ḟᵗ``."""
+        d = Ft.shape[-1]
         # FᵀḞ[I, J] = Σ_i F_iI Ḟ_iJ = (Fᵗ Ḟᵗᵀ)_IJ; Ė is its symmetric part
         L = np.matmul(Ft, np.swapaxes(Fdt, -1, -2))
         Edot = 0.5 * (L + np.swapaxes(L, -1, -2))
@@ -401,7 +419,7 @@ class Continuum(ElasticForce):
         Sv = 2.0 * eta_dev * Edot
         tr = np.trace(Edot, axis1=-2, axis2=-1)
         Sv[..., np.arange(d), np.arange(d)] += eta_vol * tr[..., None]
-        return fs, Ft, Fdt, Sv
+        return Sv
 
     def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """``Q_d = −∫ F S_v ∇S dV``, ``(n_el, n_coords)`` (N)."""
@@ -433,14 +451,74 @@ class Continuum(ElasticForce):
         ``G = F∇S``, ``Ġ = Ḟ∇S`` (the derivative of Ė = sym(FᵀḞ) with respect to F at fixed Ḟ).
         """
         fs, Ft, Fdt, Sv = self._viscous(e, edot)
+        F = np.ascontiguousarray(np.swapaxes(Ft, -1, -2))
+        n = self.element.n_coords
+        return self._damping_stiffness(fs, fs._G(Ft), F, Fdt, Sv).reshape(self.n_el, n, n)
+
+    def _damping_stiffness(self, fs, G, F, Fdt, Sv):
+        """Kernel of :meth:`damping_stiffness` from ``G = F∇S`` (n_el, n_qp, n_shape·d), the
+        contiguous ``F`` and ``Ḟᵗ`` (n_el, n_qp, d, d) and S_v; ``(n_el, n_shape, d, n_shape, d)``."""
         ne, nq, d, ns = fs.dims
         eta_vol, eta_dev, _ = self.viscous.params
-        G, Gd = fs._G(Ft), fs._G(Fdt)  # (n_el, n_qp, ns·d)
+        Gd = fs._G(Fdt)  # (n_el, n_qp, ns·d)
         M1 = np.matmul(np.swapaxes(G * fs.wt[:, :, None], -1, -2), Gd).reshape(ne, ns, d, ns, d)
-        FFd = np.matmul(np.ascontiguousarray(np.swapaxes(Ft, -1, -2)), Fdt).reshape(ne, nq, d * d)
+        FFd = np.matmul(F, Fdt).reshape(ne, nq, d * d)
         T3 = np.matmul(fs.DDwT, FFd).reshape(ne, ns, ns, d, d).transpose(0, 1, 3, 2, 4)
         K = eta_vol * M1 + eta_dev * (T3 + M1.transpose(0, 3, 2, 1, 4))
         idx = np.arange(d)
         K[:, :, idx, :, idx] += fs.geometric(Sv)  # δ_ij ∇S_k·S_v·∇S_l
+        return K
+
+    def tangents(self, e: np.ndarray, edot: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Elastic tangent, damping matrix and damping stiffness in one pass.
+
+        Equal to ``(tangent(e), damping_matrix(e), damping_stiffness(e, edot))`` to round-off
+        (the same kernels on the same operands), but F, C = FᵀF and ``G = F∇S`` of the main point
+        set are formed once, and for the St VK law the damping matrix is the elastic tangent's
+        own ``M1``, ``T3`` recombined with (η_vol, η_dev) instead of a second material kernel:
+        Newton asks for all three at every iteration of a damped model.
+
+        Parameters
+        ----------
+        e, edot : ndarray, shape (n_el, n_coords)
+            Element coordinates (m) and their rates (m/s).
+
+        Returns
+        -------
+        K : ndarray, shape (n_el, n_coords, n_coords)
+            ``−∂Q/∂e`` of the elastic force (N/m).
+        C : ndarray, shape (n_el, n_coords, n_coords)
+            ``−∂Q_d/∂ė`` (N·s/m).
+        K_d : ndarray, shape (n_el, n_coords, n_coords)
+            ``−∂Q_d/∂e`` at fixed ė (N/m).
+        """
+        ns, d = self.element.n_shape, self.d
         n = self.element.n_coords
-        return K.reshape(self.n_el, n, n)
+        K = np.zeros((self.n_el, ns, d, ns, d))
+        E = self._nodal(e)
+        idx = np.arange(d)
+        eta_vol, eta_dev, _ = self.viscous.params
+        Cd = Kd = None
+        for i, (fs, (_, _, law)) in enumerate(zip(self._fast, self.sets, strict=True)):
+            Ft, C = fs.kinematics(E)
+            _check_orientation(Ft, law)
+            params, low = getattr(law, "params", None), getattr(law, "low_rank", None)
+            parts = fs.stvk_parts(Ft) if i == 0 else None  # damping lives on the main set
+            if params is not None:
+                S = law(C, False, energy=False)[1]
+                K += fs.stvk_material(Ft, *params, parts=parts)
+            elif low is not None:
+                S, *scalars = low(C)
+                K += fs.low_rank_material(Ft, *scalars, uI=None if parts is None else parts[0])
+            else:
+                _, S, Cm = law(C, True, energy=False)
+                K += fs.material(Ft, Cm)
+            K[:, :, idx, :, idx] += fs.geometric(S)  # δ_ij ∇S_k·S·∇S_l
+            if i == 0:
+                G, F = parts[0], parts[1]
+                Cd = fs.stvk_material(Ft, eta_vol, eta_dev, 0.0, parts=parts)
+                Fdt = np.matmul(fs.Dm, self._nodal(edot)).reshape(Ft.shape)
+                Kd = self._damping_stiffness(fs, G, F, Fdt, self._viscous_stress(Ft, Fdt))
+        shape = (self.n_el, n, n)
+        return K.reshape(shape), Cd.reshape(shape), Kd.reshape(shape)
