@@ -158,6 +158,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         self.roundoff_tol = max(float(roundoff_tol), self.newton_tol)
         self.n_backtrack = self.n_retried = self.n_floor = 0
         self._lu = None  # (h, solve) of the last Newton matrix
+        self._pattern = None  # _NewtonPattern of the sparse Newton matrix (built on first use)
         self._theta = 1.0  # observed contraction ‖r_k+1‖/‖r_k‖ of the kept matrix (modified)
         self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
         self._M_dense = system.M.toarray() if self._dense else None
@@ -386,15 +387,166 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             if info > 0:
                 raise DivergenceError(f"divergence at t = {t:.9g}: singular Newton matrix")
             return lambda rhs: lapack.dgetrs(lu, piv, rhs)[0]
-        S = (1.0 - self.alpha_m) * sys_.M + (1.0 - af) * (self.gamma * h * C + bh2 * K)
-        if Phi_q is not None:
-            if H is not None:
-                S = S + (1.0 - af) * bh2 * H
-            S = sp.bmat([[S, (1.0 - af) * sp.csr_matrix(Phi_q).T], [Phi_q, None]])
+        parts = _csr_parts(sys_.M, C, K, H, Phi_q)
+        if self._pattern is None or not self._pattern.matches(parts):
+            self._pattern = _NewtonPattern(parts, sys_.n)
+        S = self._pattern.fill(parts, 1.0 - self.alpha_m, 1.0 - af, self.gamma * h, bh2)
         try:
-            return spla.splu(sp.csc_matrix(S)).solve
+            return spla.splu(S).solve
         except RuntimeError:  # exactly singular
             raise DivergenceError(f"divergence at t = {t:.9g}: singular Newton matrix") from None
+
+
+def _csr_parts(M, C, K, H, Phi_q) -> tuple:
+    """``(M, C, K, H, Φ_q)`` as CSR matrices (None for an absent or empty block).
+
+    Not made canonical: a copy and sort of ``M`` (whose indices are unsorted) every
+    factorisation would cost more than the sums it replaces; :class:`_NewtonPattern` sums
+    duplicate entries itself.
+    """
+    out = []
+    for k, A in enumerate((M, C, K, H, Phi_q)):
+        if A is None:
+            out.append(None)
+            continue
+        if not (sp.issparse(A) and A.format == "csr"):
+            A = sp.csr_matrix(A)
+        # M and Φ_q are kept when empty: they set the size (n + m) of the matrix
+        out.append(A if A.nnz or k in (0, 4) else None)
+    return tuple(out)
+
+
+class _NewtonPattern:
+    """The union CSC pattern of the sparse Newton matrix and where each block's entries go.
+
+    The blocks of ``[[(1−α_m) M + (1−α_f)(γh C + βh² (K + H)), (1−α_f) Φ_qᵀ], [Φ_q, 0]]``
+    (CSR, duplicates and unsorted indices allowed) keep their structure from one
+    factorisation to the next (``M`` is constant, the mesh and multibody tangents come on
+    fixed patterns), so their entries are mapped once to positions in the union pattern;
+    each factorisation then fills the data array by a few vectorised multiply-adds instead
+    of scipy sparse sums, a ``bmat`` and a CSC conversion (a third of a flexible-chain run,
+    issue 7). :meth:`matches` detects a
+    block whose structure changed (compared by ``indptr``, ``indices``), and the caller
+    builds a new pattern.
+
+    Parameters
+    ----------
+    parts : tuple
+        ``(M, C, K, H, Φ_q)`` from :func:`_csr_parts`: CSR ``(n, n)`` blocks and the
+        ``(m, n)`` constraint Jacobian, None where absent.
+    n : int
+        Number of coordinates.
+    """
+
+    def __init__(self, parts: tuple, n: int) -> None:
+        self.n = n
+        m = 0 if parts[4] is None else parts[4].shape[0]
+        N = self.N = n + m
+        self._struct = [None if A is None else (A.indptr.copy(), A.indices.copy())
+                        for A in parts]
+        rc = []  # (rows, cols) of each block's entries in the full matrix
+        for k, A in enumerate(parts):
+            if A is None:
+                rc.append(None)
+                continue
+            rows = np.repeat(np.arange(A.shape[0], dtype=np.int64), np.diff(A.indptr))
+            cols = A.indices.astype(np.int64)
+            rc.append((rows + n, cols) if k == 4 else (rows, cols))
+        if parts[4] is not None:  # the transposed block (1−α_f) Φ_qᵀ above the diagonal
+            r, c = rc[4]
+            rc.append((c, r))
+        # column-major keys: sorted unique keys are CSC order
+        keys = [c * N + r for r, c in (x for x in rc if x is not None)]
+        self.keys = np.unique(np.concatenate(keys)) if keys else np.zeros(0, dtype=np.int64)
+        self.indices = (self.keys % max(N, 1)).astype(np.int32)
+        self.indptr = np.searchsorted(self.keys // max(N, 1), np.arange(N + 1)).astype(np.int32)
+        self.pos = [None if x is None else np.searchsorted(self.keys, x[1] * N + x[0])
+                    for x in rc]
+        # blocks with duplicate entries (non-canonical CSR) are summed by bincount; the
+        # others by one fancy-index update (unique positions, order irrelevant)
+        self._dup = [p is not None and np.unique(p).size < p.size for p in self.pos]
+
+    def matches(self, parts: tuple) -> bool:
+        """Whether every block of ``parts`` has the structure this pattern was built for."""
+        for A, st in zip(parts, self._struct, strict=True):
+            if (A is None) != (st is None):
+                return False
+            # compared by value (O(nnz), ≈1 % of splu): the model's tangents come with fresh
+            # copies of their index arrays, and a block sorted in place keeps its identity
+            if A is not None and not (
+                A.indices.size == st[1].size and A.indptr.size == st[0].size
+                and np.array_equal(A.indptr, st[0]) and np.array_equal(A.indices, st[1])
+            ):
+                return False
+        return True
+
+    def fill(self, parts: tuple, wm: float, wf: float, gh: float, bh2: float) -> sp.csc_matrix:
+        """The Newton matrix ``(N, N)`` for the block values of ``parts`` (same structure).
+
+        ``wm = 1−α_m``, ``wf = 1−α_f``, ``gh = γh`` [s], ``bh2 = βh²`` [s²]. The products
+        and sums are those (and in the order) of the scipy expression they replace, so the
+        entries agree with it to the last bit.
+        """
+        M, C, K, H, P = parts
+        data = np.zeros(self.keys.size)
+        if K is not None:
+            self._add(data, 2, bh2 * K.data)
+        if C is not None:
+            self._add(data, 1, gh * C.data)
+        data *= wf
+        self._add(data, 0, wm * M.data)
+        if H is not None:
+            self._add(data, 3, (wf * bh2) * H.data)
+        if P is not None:
+            self._add(data, 4, P.data)
+            self._add(data, 5, wf * P.data)
+        return _csc(data, self.indices, self.indptr, self.N)
+
+    def _add(self, data: np.ndarray, k: int, vals: np.ndarray) -> None:
+        """``data[pos_k] += vals`` (duplicate positions summed)."""
+        if self._dup[k]:
+            data += np.bincount(self.pos[k], weights=vals, minlength=data.size)
+        else:
+            data[self.pos[k]] += vals
+
+
+def _csc_checked(data, indices, indptr, N):
+    return sp.csc_matrix((data, indices, indptr), shape=(N, N))
+
+
+def _csc_fast(data, indices, indptr, N):
+    # The (data, indices, indptr) constructor re-validates the index arrays on every call,
+    # and splu's sum_duplicates scans them again; the pattern is fixed, canonical by
+    # construction and was valid when built (the same device as solver/model.py's CSR).
+    S = object.__new__(sp.csc_matrix)
+    S.__dict__.update(_CSC_STATE)
+    S.data, S.indices, S.indptr, S._shape = data, indices, indptr, (N, N)
+    S._has_sorted_indices = S._has_canonical_format = True
+    return S
+
+
+def _pick_csc():
+    """The fast constructor if it reproduces scipy's own on this scipy version, else scipy's."""
+    global _CSC_STATE
+    try:
+        ref = sp.csc_matrix((np.array([4.0, 1.0, 3.0]), np.array([0, 0, 1], dtype=np.int32),
+                             np.array([0, 1, 3], dtype=np.int32)), shape=(2, 2))
+        own = ("data", "indices", "indptr", "_shape")
+        _CSC_STATE = {k: v for k, v in ref.__dict__.items()
+                      if k not in own and not k.startswith("_has")}
+        S = _csc_fast(ref.data.copy(), ref.indices.copy(), ref.indptr.copy(), 2)
+        b = np.array([1.0, -1.0])
+        ok = (np.array_equal(S.toarray(), ref.toarray()) and np.array_equal(S @ b, ref @ b)
+              and S.shape == (2, 2) and S.nnz == 3 and S.format == "csc"
+              and S.has_canonical_format
+              and np.array_equal(spla.splu(S).solve(b), spla.splu(ref).solve(b)))
+    except Exception:  # noqa: BLE001 (any difference in scipy's internals: use the constructor)
+        ok = False
+    return _csc_fast if ok else _csc_checked
+
+
+_CSC_STATE: dict = {}
+_csc = _pick_csc()
 
 
 def _merit(res, bh2: float) -> float:
