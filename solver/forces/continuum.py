@@ -37,6 +37,51 @@ def _sym_identity_inv(Ci: np.ndarray) -> np.ndarray:
     return 0.5 * (a + ein("...il,...jk->...ijkl", Ci, Ci))
 
 
+def _det(A: np.ndarray) -> np.ndarray:
+    """Determinant of ``(..., d, d)`` matrices, closed form for d = 2, 3.
+
+    ``np.linalg.det`` runs an LU per 3×3 point matrix; the cofactor expansion on whole arrays is
+    ≈5× cheaper for the 400 points of a 20-element 3-D belt (measured 55 → ≈10 µs).
+    """
+    d = A.shape[-1]
+    if d == 2:
+        return A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]
+    if d != 3:
+        return np.linalg.det(A)
+    return (A[..., 0, 0] * (A[..., 1, 1] * A[..., 2, 2] - A[..., 1, 2] * A[..., 2, 1])
+            - A[..., 0, 1] * (A[..., 1, 0] * A[..., 2, 2] - A[..., 1, 2] * A[..., 2, 0])
+            + A[..., 0, 2] * (A[..., 1, 0] * A[..., 2, 1] - A[..., 1, 1] * A[..., 2, 0]))
+
+
+def _det_inv(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(det A, A⁻¹)`` of ``(..., d, d)`` matrices by the adjugate, closed form for d = 2, 3.
+
+    Replaces ``np.linalg.inv`` + ``np.linalg.det`` (≈0.21 ms for 400 3×3 points, most of the
+    Neo-Hookean law's cost) by a few whole-array products; for the well-conditioned right
+    Cauchy–Green tensors of a beam the result agrees with LAPACK to round-off. The caller checks
+    det A > 0 before using the inverse.
+    """
+    d = A.shape[-1]
+    if d not in (2, 3):
+        return np.linalg.det(A), np.linalg.inv(A)
+    adj = np.empty_like(A)
+    if d == 2:
+        adj[..., 0, 0], adj[..., 1, 1] = A[..., 1, 1], A[..., 0, 0]
+        adj[..., 0, 1], adj[..., 1, 0] = -A[..., 0, 1], -A[..., 1, 0]
+        det = A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]
+    else:
+        for i in range(3):  # 9 cofactors: a fixed 3×3 unroll, not a loop over points
+            i1, i2 = (i + 1) % 3, (i + 2) % 3
+            for j in range(3):
+                j1, j2 = (j + 1) % 3, (j + 2) % 3
+                adj[..., j, i] = A[..., i1, j1] * A[..., i2, j2] - A[..., i1, j2] * A[..., i2, j1]
+        det = (A[..., 0, 0] * adj[..., 0, 0] + A[..., 0, 1] * adj[..., 1, 0]
+               + A[..., 0, 2] * adj[..., 2, 0])
+    with np.errstate(divide="ignore", invalid="ignore"):  # det <= 0 is refused by the caller
+        inv = adj / det[..., None, None]
+    return det, inv
+
+
 def stvk_law(lam: float, mu: float, gamma: float = 0.0):
     """St Venant–Kirchhoff law ``W = λ/2 (tr E)² + μ E:E + γ/2 Σ E_II²`` as ``law(C, tangent)``.
 
@@ -75,7 +120,7 @@ def _check_orientation(Ft: np.ndarray, law) -> None:
     The law sees only C = FᵀF, whose determinant (det F)² cannot tell an inverted point from its
     mirror image; det F itself can. A state error: the integrators halve the step.
     """
-    if getattr(law, "low_rank", None) is not None and np.any(~(np.linalg.det(Ft) > 0)):
+    if getattr(law, "low_rank", None) is not None and np.any(~(_det(Ft) > 0)):
         raise DivergenceError("NeoHookean: inverted element (det F <= 0) at a Gauss point")
 
 
@@ -89,11 +134,11 @@ def neo_hookean_law(mu: float, k: float):
     def parts(C):
         d = C.shape[-1]
         I = np.eye(d)
-        J = np.sqrt(np.linalg.det(C))
-        if np.any(~(J > 0)):
+        detC, Ci = _det_inv(C)
+        if np.any(~(detC > 0)):
             # a state, not an input, error: the integrators halve the step on DivergenceError
             raise DivergenceError("NeoHookean: inverted element (det F <= 0) at a Gauss point")
-        Ci = np.linalg.inv(C)
+        J = np.sqrt(detC)
         trC = np.trace(C, axis1=-2, axis2=-1)
         a = J ** (-2.0 / d)
         W = 0.5 * mu * (a * trC - d) + 0.5 * k * (J - 1) ** 2

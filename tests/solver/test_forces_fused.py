@@ -90,3 +90,30 @@ def test_model_tangent_fused_matches_fallback(force, El, damping):
     assert abs(K - K_ref).max() <= 1e-14 * abs(K_ref).max()
     assert abs(C - C_ref).max() <= 1e-14 * abs(C_ref).max()
     assert abs(C_ref).max() > 0
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_closed_form_det_inv_matches_lapack(d):
+    from solver.forces.continuum import _det, _det_inv
+
+    rng = np.random.default_rng(13)
+    A = rng.normal(size=(6, 5, d, d)) + 2.0 * np.eye(d)  # general (non-symmetric) matrices
+    det, inv = _det_inv(A)
+    ref_det, ref_inv = np.linalg.det(A), np.linalg.inv(A)
+    assert np.abs(det - ref_det).max() <= 1e-13 * np.abs(ref_det).max()
+    assert np.abs(_det(A) - ref_det).max() <= 1e-13 * np.abs(ref_det).max()
+    # the inverse really inverts: A A⁻¹ = I to round-off, and it equals LAPACK's
+    np.testing.assert_allclose(A @ inv, np.broadcast_to(np.eye(d), A.shape), atol=1e-12)
+    assert np.abs(inv - ref_inv).max() <= 1e-12 * np.abs(ref_inv).max()
+
+
+def test_neo_hookean_refuses_inverted_point():
+    from solver.errors import DivergenceError
+
+    el = Beam3D(section=SEC)
+    l, e0 = _curved(el, 2)
+    m = NeoHookean(el, l, e0, MAT, SEC, damping=(3e3, 5e2))
+    e = e0.reshape(2, 2, 4, 3).copy()
+    e[:, :, 3] *= -1.0  # flip r_z at every node: det F < 0 everywhere
+    with pytest.raises(DivergenceError, match="inverted element"):
+        m.tangents(e.reshape(e0.shape), np.zeros_like(e0))
