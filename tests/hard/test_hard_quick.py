@@ -1,6 +1,6 @@
 """Quick hard cases (issue 7): each reaches a correct answer or stops with a diagnosis naming the
-cause — never silent NaN, never a hang. Cases that currently finish with a wrong answer are
-``xfail(strict=True)`` and listed in docs/stability.md; they turn into failures once fixed."""
+cause — never silent NaN, never a hang. The long versions and the summary table are
+benchmarks/hard/run_hard.py and docs/stability.md."""
 
 from __future__ import annotations
 
