@@ -498,16 +498,7 @@ class _Eliminator:
             s: ({m: t[a, b] for b, m in enumerate(m_cols) if t[a, b] != 0.0}, g[a])
             for a, s in enumerate(s_cols)
         }
-        for s in s_cols:  # substitute the new slaves into older expressions that use them
-            terms_s, g_s = new[s]
-            for old in self.refs.pop(s, set()):
-                terms, g_old = self.rows[old]
-                coef = terms.pop(s)
-                for m, v in terms_s.items():
-                    terms[m] = terms.get(m, 0.0) + coef * v
-                    self.refs.setdefault(m, set()).add(old)
-                self._prune(old, terms)
-                self.rows[old] = (terms, g_old + coef * g_s)
+        self._substitute(new)  # into older expressions that use the new slaves
         for s, (terms, gs) in new.items():
             self.rows[s] = (terms, gs)
             for m in terms:
@@ -609,8 +600,17 @@ class _Eliminator:
             lo, hi = t_csr.indptr[a], t_csr.indptr[a + 1]
             cols = m_cols[t_csr.indices[lo:hi]].tolist()
             new[s] = (dict(zip(cols, t_csr.data[lo:hi].tolist(), strict=True)), float(g[a]))
-        for s in new:
-            terms_s, g_s = new[s]
+        self._substitute(new)
+        for (s, (terms, gs)), jn in zip(new.items(), owner.tolist(), strict=True):
+            self.rows[s] = (terms, gs)
+            for m in terms:
+                self.refs.setdefault(m, set()).add(s)
+            self.owner[s] = jn
+
+    def _substitute(self, new: dict[int, tuple[dict[int, float], float]]) -> None:
+        """Rewrite every older row that uses one of the ``new`` slaves ``s -> (terms, g)`` in
+        the new slaves' masters (keeping the master -> rows references up to date)."""
+        for s, (terms_s, g_s) in new.items():
             for old in self.refs.pop(s, set()):
                 terms, g_old = self.rows[old]
                 coef = terms.pop(s)
@@ -619,11 +619,6 @@ class _Eliminator:
                     self.refs.setdefault(m, set()).add(old)
                 self._prune(old, terms)
                 self.rows[old] = (terms, g_old + coef * g_s)
-        for (s, (terms, gs)), jn in zip(new.items(), owner.tolist(), strict=True):
-            self.rows[s] = (terms, gs)
-            for m in terms:
-                self.refs.setdefault(m, set()).add(s)
-            self.owner[s] = jn
 
     def _prune(self, row: int, terms: dict[int, float]) -> None:
         """Drop terms below rounding relative to the row's largest coefficient.

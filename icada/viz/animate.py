@@ -117,7 +117,15 @@ def animate_run(run, out: str | os.PathLike, field: str = "exx", magnify: float 
 
 def _render_frames(mesh, info, surfs, values, titles, clim, bounds, window_size, extras):
     """One plotter for all frames: only the points, scalars, title and pulley positions change."""
-    from icada.viz.render import _BACKGROUND, _DIVERGING, _extras, _polydata, _scalar_bar, pyvista
+    from icada.viz.render import (
+        _BACKGROUND,
+        _DIVERGING,
+        _extras,
+        _polydata,
+        _scalar_bar,
+        pyvista,
+        set_camera,
+    )
 
     pv = pyvista()
     planar = mesh.element.dim == 2 or bool(np.allclose(surfs[0].points[..., 2], 0.0))
@@ -130,12 +138,7 @@ def _render_frames(mesh, info, surfs, values, titles, clim, bounds, window_size,
     text = plotter.add_text(titles[0], position="upper_left", font_size=10, color="black")
     actors = _extras(pv, plotter, extras[0], planar)
     start = [np.asarray(x.centre) for x in extras[0]]
-    if planar:
-        plotter.view_xy()
-        plotter.enable_parallel_projection()
-    else:
-        plotter.view_isometric()
-    plotter.reset_camera(bounds=bounds)
+    set_camera(plotter, planar, bounds)
     frames = []
     try:
         for surf, v, title, items in zip(surfs, values, titles, extras, strict=True):

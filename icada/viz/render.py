@@ -120,15 +120,20 @@ def _section_note(plotter, mesh) -> None:
                          font_size=8, color="grey")
 
 
-def _finish(plotter, planar: bool, out, title: str | None, bounds=None) -> np.ndarray:
-    if title:
-        plotter.add_text(title, position="upper_left", font_size=10, color="black")
+def set_camera(plotter, planar: bool, bounds=None) -> None:
+    """Planar scenes: seen along z in parallel projection; 3-D: isometric; framed on ``bounds``."""
     if planar:
         plotter.view_xy()
         plotter.enable_parallel_projection()
     else:
         plotter.view_isometric()
     plotter.reset_camera(bounds=bounds)
+
+
+def _finish(plotter, planar: bool, out, title: str | None, bounds=None) -> np.ndarray:
+    if title:
+        plotter.add_text(title, position="upper_left", font_size=10, color="black")
+    set_camera(plotter, planar, bounds)
     img = plotter.screenshot(None, return_img=True)
     plotter.close()
     if out is not None:
