@@ -23,6 +23,7 @@ import scipy.linalg
 import scipy.sparse as sp
 
 from solver.errors import SolverError
+from solver.fastsparse import square_constructor
 from solver.forces import FORCE_MODELS, ElasticForce, Material
 from solver.forces.loads import distributed_load, gravity_forces, point_load
 from solver.system import MechanicalSystem
@@ -120,43 +121,7 @@ class _Projector:
         return _csr(data, self.indices.copy(), self.indptr.copy(), self.n)
 
 
-def _csr_checked(data, indices, indptr, n):
-    return sp.csr_matrix((data, indices, indptr), shape=(n, n))
-
-
-def _csr_fast(data, indices, indptr, n):
-    # The (data, indices, indptr) constructor re-validates the index arrays on every call
-    # (≈15 µs, a fifth of a 2-element cable tangent); the pattern here is fixed and was valid
-    # when first built. A copy of a constructor-made matrix's state with new arrays is ≈1 µs.
-    K = object.__new__(sp.csr_matrix)
-    K.__dict__.update(_CSR_STATE)
-    K.data, K.indices, K.indptr, K._shape = data, indices, indptr, (n, n)
-    return K
-
-
-def _pick_csr():
-    """The fast constructor if it reproduces scipy's own on this scipy version, else scipy's."""
-    global _CSR_STATE
-    try:
-        ref = sp.csr_matrix((np.array([1.0, 2.0, 3.0]), np.array([0, 1, 1], dtype=np.int32),
-                             np.array([0, 1, 3], dtype=np.int32)), shape=(2, 2))
-        # the state besides the arrays (e.g. maxprint); cached format flags are left to be
-        # recomputed for each matrix
-        own = ("data", "indices", "indptr", "_shape")
-        _CSR_STATE = {k: v for k, v in ref.__dict__.items()
-                      if k not in own and not k.startswith("_has")}
-        K = _csr_fast(ref.data.copy(), ref.indices.copy(), ref.indptr.copy(), 2)
-        x = np.array([1.0, -1.0])
-        ok = (np.array_equal(K.toarray(), ref.toarray()) and np.array_equal(K @ x, ref @ x)
-              and np.array_equal((K + K.T).toarray(), (ref + ref.T).toarray())
-              and K.shape == (2, 2) and K.nnz == 3 and type(K.tocsr()) is type(ref))
-    except Exception:  # noqa: BLE001 (any difference in scipy's internals: use the constructor)
-        ok = False
-    return _csr_fast if ok else _csr_checked
-
-
-_CSR_STATE: dict = {}
-_csr = _pick_csr()
+_csr = square_constructor("csr")
 
 
 def _scale(fn: Callable[[float], float] | None, t: float) -> float:

@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike
 from scipy.linalg import lapack
 
 from solver.errors import DivergenceError, SolverError
+from solver.fastsparse import square_constructor
 from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extraneous
 from solver.system import MechanicalSystem
 
@@ -510,43 +511,8 @@ class _NewtonPattern:
             data[self.pos[k]] += vals
 
 
-def _csc_checked(data, indices, indptr, N):
-    return sp.csc_matrix((data, indices, indptr), shape=(N, N))
-
-
-def _csc_fast(data, indices, indptr, N):
-    # The (data, indices, indptr) constructor re-validates the index arrays on every call,
-    # and splu's sum_duplicates scans them again; the pattern is fixed, canonical by
-    # construction and was valid when built (the same device as solver/model.py's CSR).
-    S = object.__new__(sp.csc_matrix)
-    S.__dict__.update(_CSC_STATE)
-    S.data, S.indices, S.indptr, S._shape = data, indices, indptr, (N, N)
-    S._has_sorted_indices = S._has_canonical_format = True
-    return S
-
-
-def _pick_csc():
-    """The fast constructor if it reproduces scipy's own on this scipy version, else scipy's."""
-    global _CSC_STATE
-    try:
-        ref = sp.csc_matrix((np.array([4.0, 1.0, 3.0]), np.array([0, 0, 1], dtype=np.int32),
-                             np.array([0, 1, 3], dtype=np.int32)), shape=(2, 2))
-        own = ("data", "indices", "indptr", "_shape")
-        _CSC_STATE = {k: v for k, v in ref.__dict__.items()
-                      if k not in own and not k.startswith("_has")}
-        S = _csc_fast(ref.data.copy(), ref.indices.copy(), ref.indptr.copy(), 2)
-        b = np.array([1.0, -1.0])
-        ok = (np.array_equal(S.toarray(), ref.toarray()) and np.array_equal(S @ b, ref @ b)
-              and S.shape == (2, 2) and S.nnz == 3 and S.format == "csc"
-              and S.has_canonical_format
-              and np.array_equal(spla.splu(S).solve(b), spla.splu(ref).solve(b)))
-    except Exception:  # noqa: BLE001 (any difference in scipy's internals: use the constructor)
-        ok = False
-    return _csc_fast if ok else _csc_checked
-
-
-_CSC_STATE: dict = {}
-_csc = _pick_csc()
+# splu then skips its duplicate scan: the union pattern is canonical by construction
+_csc = square_constructor("csc", canonical=True)
 
 
 def _merit(res, bh2: float) -> float:
