@@ -1,0 +1,37 @@
+"""Every shipped scene keeps its results: probes and state equal the recorded reference to 1e-9.
+
+The reference (tests/data/scene_probes.json, written by tests/data/make_scene_probes.py) was
+recorded before the multibody redesign of issue 11, so the redesign is checked against the
+pipelines it replaced, not against itself.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.references.scene_runs import run_scene_short
+
+ROOT = Path(__file__).resolve().parents[1]
+REF = json.loads((ROOT / "tests/data/scene_probes.json").read_text())
+RTOL = 1e-9
+
+
+def _close(a, b) -> bool:
+    a, b = np.asarray(a, dtype=float).ravel(), np.asarray(b, dtype=float).ravel()
+    scale = max(float(np.max(np.abs(b), initial=0.0)), 1e-300)
+    return a.shape == b.shape and float(np.max(np.abs(a - b), initial=0.0)) <= RTOL * scale
+
+
+@pytest.mark.parametrize("scene", sorted(REF))
+def test_scene_results_unchanged(scene):
+    ref = REF[scene]
+    t, q, probes = run_scene_short(ROOT / scene, ref["horizon"])
+    assert t == pytest.approx(ref["t"], rel=1e-12)
+    assert _close(q, ref["q"]), f"{scene}: state differs by {np.max(np.abs(q - ref['q'])):.3g}"
+    assert set(probes) == set(ref["probes"])
+    for name, value in ref["probes"].items():
+        assert _close(probes[name], value), f"{scene}: probe {name!r} differs"
