@@ -254,6 +254,11 @@ class Rotor:
         """0 for a driver, 1 (θ) otherwise."""
         return 0 if self.driven else 1
 
+    @property
+    def angle_index(self) -> int | None:
+        """Position of θ among the coordinates (None for a driver: no angle coordinate)."""
+        return None if self.driven else 0
+
     def mass_matrix(self) -> np.ndarray:
         """``[[J]]`` or ``(0, 0)`` [kg·m²]."""
         return np.full((self.n_coordinates,) * 2, float(self.inertia))
@@ -335,6 +340,8 @@ class PlanarBody:
     gravity: tuple[float, float] | None = None
 
     n_coordinates = 3
+    #: Position of the angle θ among the body's coordinates (rotational force elements use it).
+    angle_index = 2
 
     def __post_init__(self) -> None:
         label = f"body {self.name!r}"
@@ -450,6 +457,12 @@ class SpatialBody:
     def tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Zero ``(K, C)``."""
         return np.zeros((12, 12)), np.zeros((12, 12))
+
+    def own_joints(self) -> tuple:
+        """The six orthonormality conditions of ``A`` (a joint the body carries itself)."""
+        from solver.joints import RigidBodyConstraint  # joints import markers, which import us
+
+        return (RigidBodyConstraint(self.name),)
 
     @staticmethod
     def rotation_matrix(q: np.ndarray) -> np.ndarray:

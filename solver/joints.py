@@ -16,180 +16,21 @@ here and enforced by the index-3 implicit integrators:
   which removes 2 rotations and 2 translations in space (1 + 1 in the plane) without local
   frames. ``u`` and ``m`` carry no mass; the constraint rows determine them.
 
-A joint sees the system through a :class:`JointContext` (coordinate slices, the mesh and
+A joint sees the system through a :class:`SystemView` (coordinate slices, the mesh and
 ``e = B q + b(t)``) and returns ``Φ``, dense-row Jacobians and ``∂(Φ_qᵀλ)/∂q``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from solver.bodies import rotation2d
 from solver.errors import SolverError
+from solver.items import SystemView, shape_at
+from solver.markers import kron_rows
 
-__all__ = [
-    "BodyPoint",
-    "GroundPoint",
-    "JointContext",
-    "MeshPoint",
-    "PinJoint",
-    "RigidBodyConstraint",
-    "SlidingJoint",
-    "SpatialBodyPoint",
-]
-
-
-@dataclass
-class JointContext:
-    """What a joint needs of the system: layout and the mesh map.
-
-    Attributes
-    ----------
-    n : int
-        Number of system coordinates.
-    mesh_slice : slice
-        Reduced mesh coordinates in ``q``.
-    body_slices : dict name -> slice
-    extra : slice
-        The joint's own (non-generalized) coordinates.
-    model : AncfModel or None
-    """
-
-    n: int
-    mesh_slice: slice
-    body_slices: dict
-    extra: slice
-    model: object = None
-    _cache: dict = field(default_factory=dict, repr=False)
-
-    def element_rows(self, element: int) -> np.ndarray:
-        """Global mesh coordinates of ``element`` ``(n_coords,)``."""
-        if "dof" not in self._cache:
-            self._cache["dof"] = self.model.mesh.dof_map
-        return self._cache["dof"][element]
-
-    def moving_shape(self, element: int, u: float) -> tuple[np.ndarray, ...]:
-        """Shape functions and their first/second derivatives at ``(u, 0, 0)``; the last point is
-        kept because constraints, Jacobian and force Jacobian of one Newton iterate share it."""
-        key = ("U", element)
-        hit = self._cache.get(key)
-        if hit is None or hit[0] != u:
-            x = (u, 0.0, 0.0)
-            hit = (u,) + tuple(_shape(self.model, element, x, k) for k in (0, 1, 2))
-            self._cache[key] = hit
-        return hit[1:]
-
-    def fixed_shape(self, element: int, x, order: int) -> np.ndarray:
-        """:func:`_shape` at a fixed material point, memoised (joint points do not move)."""
-        key = ("S", element, tuple(x), order)
-        if key not in self._cache:
-            self._cache[key] = _shape(self.model, element, x, order)
-        return self._cache[key]
-
-    def mesh_coordinates(self, t: float, q: np.ndarray) -> np.ndarray:
-        """``e = B q_mesh + b(t)``."""
-        return self.model.coordinates(t, q[self.mesh_slice])[0]
-
-    def lift(self, element: int, rows: np.ndarray) -> np.ndarray:
-        """Map ``rows (k, n_coords)`` on element coordinates to system coordinates ``(k, n)``."""
-        key = ("B", element)
-        if key not in self._cache:  # dense rows of B for the element (n_coords, n_mesh_dof)
-            self._cache[key] = self.model.B[self.element_rows(element)].toarray()
-        out = np.zeros((rows.shape[0], self.n))
-        out[:, self.mesh_slice] = rows @ self._cache[key]
-        return out
-
-
-def _shape(model, element: int, x, order: int) -> np.ndarray:
-    """Shape functions (order 0: (n_shape,), 1: (3, n_shape), 2: (3, 3, n_shape)) at local ``x``."""
-    el, size = model.mesh.element, model.mesh.sizes[element : element + 1]
-    pts = np.asarray(x, dtype=float).reshape(1, 3)
-    if order == 0:
-        return el.shape(pts, size)[0, 0]
-    if order == 1:
-        return el.shape_derivatives(pts, size)[0, 0]
-    return el.shape_second(pts, size)[0, 0]
-
-
-def _kron(shape_row: np.ndarray, d: int) -> np.ndarray:
-    """Row of scalar shape functions → ``(d, n_shape·d)`` matrix ``S`` with ``r = S e``."""
-    return np.kron(shape_row[None, :], np.eye(d))
-
-
-@dataclass(frozen=True)
-class MeshPoint:
-    """Material point of the mesh: element index and local point ``x (3,)`` [m]."""
-
-    element: int
-    x: tuple[float, ...] = (0.0, 0.0, 0.0)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "x", tuple(float(v) for v in self.x) + (0.0,) * (3 - len(self.x)))
-
-    def evaluate(self, ctx: JointContext, t: float, q: np.ndarray):
-        """Position ``(d,)``, Jacobian ``(d, n)`` and the θθ-curvature (None: linear in q)."""
-        d = ctx.model.mesh.element.dim
-        S = _kron(ctx.fixed_shape(self.element, self.x, 0), d)
-        e = ctx.mesh_coordinates(t, q)[ctx.element_rows(self.element)]
-        return S @ e, ctx.lift(self.element, S), None
-
-
-@dataclass(frozen=True)
-class BodyPoint:
-    """Point ``s (2,)`` [m] in the frame of a :class:`~solver.bodies.PlanarBody`."""
-
-    body: str
-    s: tuple[float, float] = (0.0, 0.0)
-
-    dim = 2
-
-    def evaluate(self, ctx: JointContext, t: float, q: np.ndarray):
-        """Position, Jacobian ``(2, n)`` and ``(index of θ, ∂²r/∂θ² (2,))``."""
-        if self.body not in ctx.body_slices:
-            raise SolverError(f"joint: unknown body {self.body!r}")
-        sl = ctx.body_slices[self.body]
-        qb = q[sl]
-        Rs = rotation2d(qb[2]) @ np.asarray(self.s, dtype=float)
-        J = np.zeros((2, ctx.n))
-        J[:, sl.start : sl.start + 2] = np.eye(2)
-        J[:, sl.start + 2] = [-Rs[1], Rs[0]]
-        return qb[:2] + Rs, J, (sl.start + 2, -Rs)
-
-
-@dataclass(frozen=True)
-class SpatialBodyPoint:
-    """Point ``s (3,)`` [m] in the frame of a :class:`~solver.bodies.SpatialBody`:
-    ``r + A s = r + s₁u + s₂v + s₃w`` — linear in the natural coordinates."""
-
-    body: str
-    s: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-    dim = 3
-
-    def evaluate(self, ctx: JointContext, t: float, q: np.ndarray):
-        """Position ``(3,)``, constant Jacobian ``(3, n)``, no curvature."""
-        if self.body not in ctx.body_slices:
-            raise SolverError(f"joint: unknown body {self.body!r}")
-        i0 = ctx.body_slices[self.body].start
-        J = np.zeros((3, ctx.n))
-        J[:, i0 : i0 + 3] = np.eye(3)
-        for k in range(3):
-            J[:, i0 + 3 * (k + 1) : i0 + 3 * (k + 2)] = self.s[k] * np.eye(3)
-        return J[:, i0 : i0 + 12] @ q[i0 : i0 + 12], J, None
-
-
-@dataclass(frozen=True)
-class GroundPoint:
-    """Fixed point of the ground [m]."""
-
-    point: tuple[float, ...]
-
-    def evaluate(self, ctx: JointContext, t: float, q: np.ndarray):
-        """Constant position, zero Jacobian."""
-        p = np.asarray(self.point, dtype=float)
-        return p, np.zeros((p.size, ctx.n)), None
+__all__ = ["FixedJoint", "PinJoint", "PrismaticJoint", "RigidBodyConstraint", "SlidingJoint"]
 
 
 @dataclass(frozen=True)
@@ -203,31 +44,34 @@ class PinJoint:
 
     n_extra = 0
 
-    def n_equations(self, dim: int) -> int:
-        """Position rows: 3 with a spatial body point, 2 with a planar one, else ``dim``."""
-        for p in (self.first, self.second):
-            if isinstance(p, (SpatialBodyPoint, BodyPoint)):
-                return p.dim
-        return dim
+    def n_equations(self, view: SystemView) -> int:
+        """Position rows: the markers' dimension (they must agree)."""
+        dims = {self.first.dim(view), self.second.dim(view)}
+        if len(dims) != 1:
+            raise SolverError(
+                f"joint {self.name!r}: its markers have {' and '.join(map(str, sorted(dims)))} "
+                "position components (a planar and a spatial point cannot be pinned)"
+            )
+        return dims.pop()
 
-    def initial_extra(self, ctx: JointContext, q: np.ndarray) -> np.ndarray:
+    def initial_extra(self, ctx: SystemView, q: np.ndarray) -> np.ndarray:
         """No extra coordinates."""
         return np.zeros(0)
 
     def _parts(self, ctx, t, q):
         return self.first.evaluate(ctx, t, q), self.second.evaluate(ctx, t, q)
 
-    def constraints(self, ctx: JointContext, t: float, q: np.ndarray) -> np.ndarray:
+    def constraints(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
         """``Φ (2,)`` [m]."""
         (r1, _, _), (r2, _, _) = self._parts(ctx, t, q)
         return r1 - r2
 
-    def jacobian(self, ctx: JointContext, t: float, q: np.ndarray) -> np.ndarray:
+    def jacobian(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
         """``Φ_q (2, n)``."""
         (_, J1, _), (_, J2, _) = self._parts(ctx, t, q)
         return J1 - J2
 
-    def force_jacobian(self, ctx: JointContext, t: float, q: np.ndarray, lam: np.ndarray):
+    def force_jacobian(self, ctx: SystemView, t: float, q: np.ndarray, lam: np.ndarray):
         """``∂(Φ_qᵀλ)/∂q`` as COO triplets (rows, cols, values)."""
         rows, cols, vals = [], [], []
         for sign, (_, _, curv) in zip((1.0, -1.0), self._parts(ctx, t, q), strict=True):
@@ -235,6 +79,173 @@ class PinJoint:
                 i, r_tt = curv
                 rows.append(i), cols.append(i), vals.append(sign * float(lam @ r_tt))
         return rows, cols, vals
+
+
+def _angle(view: SystemView, marker, who: str) -> int | None:
+    """System index of the angle of the planar body carrying ``marker`` (None: the ground)."""
+    body = getattr(marker, "body", None)
+    if body is None:
+        return None
+    b = view.body(body, who)
+    k = getattr(b, "angle_index", None)
+    if k is None:
+        raise SolverError(f"{who}: body {body!r} has no free angle coordinate")
+    return view.body_slices[body].start + k
+
+
+def _perp(x: np.ndarray) -> np.ndarray:
+    """Planar vector rotated by +90°."""
+    return np.array([-x[1], x[0]])
+
+
+@dataclass(frozen=True)
+class PrismaticJoint:
+    """Planar prismatic (slider) joint: marker 2 slides along ``axis`` of marker 1's frame and
+    the relative angle stays ``angle``.
+
+    .. math:: Φ = [n(θ_1)·(r_2 - r_1),\\; θ_2 - θ_1 - φ_0], \\qquad n = R(θ_1) n_0,
+
+    with ``n₀ ⊥ axis``; the ground as marker 1 (a :class:`~solver.markers.GroundPoint`) has
+    ``θ₁ = 0``. Both markers are planar (:class:`~solver.markers.BodyPoint` or ground).
+
+    Parameters
+    ----------
+    first, second : marker
+    axis : array_like (2,)
+        Sliding direction in the frame of marker 1's body (normalised here).
+    angle : float
+        Relative angle ``φ₀ = θ₂ − θ₁`` held [rad].
+    name : str
+    """
+
+    first: object
+    second: object
+    axis: tuple[float, float] = (1.0, 0.0)
+    angle: float = 0.0
+    name: str = "prismatic"
+
+    n_extra = 0
+
+    def __post_init__(self) -> None:
+        a = np.asarray(self.axis, dtype=float).ravel()
+        if a.shape != (2,) or not np.all(np.isfinite(a)) or not np.linalg.norm(a) > 0:
+            raise SolverError(f"joint {self.name!r}: axis must be 2 finite numbers, not zero")
+        object.__setattr__(self, "axis", tuple(a / np.linalg.norm(a)))
+
+    def n_equations(self, view: SystemView) -> int:
+        """2: the offset across the axis and the relative angle."""
+        for m in (self.first, self.second):
+            if m.dim(view) != 2:
+                raise SolverError(f"joint {self.name!r}: a prismatic joint is planar")
+        return 2
+
+    def initial_extra(self, ctx: SystemView, q: np.ndarray) -> np.ndarray:
+        """No extra coordinates."""
+        return np.zeros(0)
+
+    def _parts(self, ctx, t, q):
+        who = f"joint {self.name!r}"
+        i1, i2 = _angle(ctx, self.first, who), _angle(ctx, self.second, who)
+        (r1, J1, c1), (r2, J2, c2) = self.first.evaluate(ctx, t, q), self.second.evaluate(ctx, t, q)
+        th1 = q[i1] if i1 is not None else 0.0
+        c, s = np.cos(th1), np.sin(th1)
+        n = np.array([[c, -s], [s, c]]) @ _perp(np.asarray(self.axis))
+        return i1, i2, r2 - r1, J2 - J1, n, [(sg, cv) for sg, cv in ((-1.0, c1), (1.0, c2))
+                                             if cv is not None]
+
+    def constraints(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
+        """``Φ (2,)``: offset [m] and angle [rad]."""
+        i1, i2, d, _, n, _ = self._parts(ctx, t, q)
+        th1 = q[i1] if i1 is not None else 0.0
+        th2 = q[i2] if i2 is not None else 0.0
+        return np.array([n @ d, th2 - th1 - self.angle])
+
+    def jacobian(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
+        """``Φ_q (2, n)``."""
+        i1, i2, d, Jd, n, _ = self._parts(ctx, t, q)
+        J = np.zeros((2, ctx.n))
+        J[0] = n @ Jd
+        if i1 is not None:
+            J[0, i1] += _perp(n) @ d
+            J[1, i1] -= 1.0
+        if i2 is not None:
+            J[1, i2] += 1.0
+        return J
+
+    def force_jacobian(self, ctx: SystemView, t: float, q: np.ndarray, lam: np.ndarray):
+        """``λ₀ ∂²Φ₀/∂q²`` as COO triplets (the angle row is linear)."""
+        i1, _, d, Jd, n, curv = self._parts(ctx, t, q)
+        rows, cols, vals = [], [], []
+        for sg, (i, r_tt) in curv:  # nᵀ ∂J/∂θ on the markers' angles
+            rows.append(i), cols.append(i), vals.append(float(lam[0]) * sg * float(n @ r_tt))
+        if i1 is not None:
+            g = _perp(n) @ Jd  # n_θᵀ Jd, symmetric coupling with θ₁
+            nz = np.flatnonzero(g)
+            for j in nz:
+                rows += [i1, int(j)]
+                cols += [int(j), i1]
+                vals += [float(lam[0] * g[j])] * 2
+            rows.append(i1), cols.append(i1), vals.append(-float(lam[0]) * float(n @ d))
+        return rows, cols, vals
+
+
+@dataclass(frozen=True)
+class FixedJoint:
+    """Planar fixed joint: a pin between two markers and the relative angle held,
+    ``Φ = [r₁ − r₂, θ₂ − θ₁ − φ₀]``.
+
+    Parameters
+    ----------
+    first, second : marker
+        Planar markers (body points or the ground).
+    angle : float
+        ``φ₀`` [rad].
+    name : str
+    """
+
+    first: object
+    second: object
+    angle: float = 0.0
+    name: str = "fixed"
+
+    n_extra = 0
+
+    def _pin(self) -> PinJoint:
+        return PinJoint(self.first, self.second, self.name)
+
+    def n_equations(self, view: SystemView) -> int:
+        """3 (planar)."""
+        if self._pin().n_equations(view) != 2:
+            raise SolverError(f"joint {self.name!r}: a fixed joint here is planar")
+        return 3
+
+    def initial_extra(self, ctx: SystemView, q: np.ndarray) -> np.ndarray:
+        """No extra coordinates."""
+        return np.zeros(0)
+
+    def _angles(self, ctx):
+        who = f"joint {self.name!r}"
+        return _angle(ctx, self.first, who), _angle(ctx, self.second, who)
+
+    def constraints(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
+        """``Φ (3,)``."""
+        i1, i2 = self._angles(ctx)
+        rel = (q[i2] if i2 is not None else 0.0) - (q[i1] if i1 is not None else 0.0)
+        return np.append(self._pin().constraints(ctx, t, q), rel - self.angle)
+
+    def jacobian(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
+        """``Φ_q (3, n)``."""
+        i1, i2 = self._angles(ctx)
+        row = np.zeros((1, ctx.n))
+        if i1 is not None:
+            row[0, i1] -= 1.0
+        if i2 is not None:
+            row[0, i2] += 1.0
+        return np.vstack([self._pin().jacobian(ctx, t, q), row])
+
+    def force_jacobian(self, ctx: SystemView, t: float, q: np.ndarray, lam: np.ndarray):
+        """The pin's curvature terms (the angle row is linear)."""
+        return self._pin().force_jacobian(ctx, t, q, lam[:2])
 
 
 @dataclass(frozen=True)
@@ -273,9 +284,9 @@ class SlidingJoint:
         if self.base_axis not in (0, 1, 2) or self.slider_axis not in (0, 1, 2):
             raise SolverError(f"joint {self.name}: base_axis/slider_axis must be 0, 1 or 2")
 
-    def n_equations(self, dim: int) -> int:
-        """``2 dim``: position and gradient rows."""
-        return 2 * dim
+    def n_equations(self, view: SystemView) -> int:
+        """``2 d``: position and gradient rows (``d`` the mesh dimension)."""
+        return 2 * view.model.mesh.element.dim
 
     def _vectors(self, ctx, t, q):
         d = ctx.model.mesh.element.dim
@@ -301,46 +312,48 @@ class SlidingJoint:
             Sjg=Sj1[g],
         )
 
-    def initial_extra(self, ctx: JointContext, q: np.ndarray) -> np.ndarray:
+    def initial_extra(self, ctx: SystemView, q: np.ndarray) -> np.ndarray:
         """``(u0, m0)`` from the reference: ``u`` given or projected, ``m = |r^i_ζ|/|r^j_γ|``."""
         model = ctx.model
         d = model.mesh.element.dim
         e = ctx.mesh_coordinates(0.0, q)
         ei = e[ctx.element_rows(self.base)].reshape(-1, d)
         ej = e[ctx.element_rows(self.slider)].reshape(-1, d)
-        P = _shape(model, self.slider, self.slider_x, 0) @ ej
+        P = shape_at(model, self.slider, self.slider_x, 0) @ ej
         if self.u0 is None:
             us = np.linspace(0.0, model.mesh.sizes[self.base], 201)
-            pts = np.stack([_shape(model, self.base, (x, 0, 0), 0) @ ei for x in us])
+            pts = np.stack([shape_at(model, self.base, (x, 0, 0), 0) @ ei for x in us])
             u = float(us[np.argmin(np.linalg.norm(pts - P, axis=1))])
         else:
             u = float(self.u0)
-        rz = _shape(model, self.base, (u, 0, 0), 1)[self.base_axis] @ ei
-        rg = _shape(model, self.slider, self.slider_x, 1)[self.slider_axis] @ ej
+        rz = shape_at(model, self.base, (u, 0, 0), 1)[self.base_axis] @ ei
+        rg = shape_at(model, self.slider, self.slider_x, 1)[self.slider_axis] @ ej
         return np.array([u, float(rz @ rg / (rg @ rg))])
 
-    def constraints(self, ctx: JointContext, t: float, q: np.ndarray) -> np.ndarray:
+    def constraints(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
         """``Φ (2 d,)``: position [m] then gradient (dimensionless) rows."""
         z = self._vectors(ctx, t, q)
         pos = z["Si0"] @ z["ei"] - z["Sj0"] @ z["ej"]
         grad = z["Siz"] @ z["ei"] - z["m"] * (z["Sjg"] @ z["ej"])
         return np.concatenate([pos, grad])
 
-    def jacobian(self, ctx: JointContext, t: float, q: np.ndarray) -> np.ndarray:
+    def jacobian(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
         """``Φ_q (2 d, n)`` including the ``u`` and ``m`` columns."""
         z = self._vectors(ctx, t, q)
         d, iu, im = z["d"], ctx.extra.start, ctx.extra.start + 1
         J = np.zeros((2 * d, ctx.n))
-        J[:d] = ctx.lift(self.base, _kron(z["Si0"], d)) - ctx.lift(self.slider, _kron(z["Sj0"], d))
-        J[d:] = ctx.lift(self.base, _kron(z["Siz"], d)) - z["m"] * ctx.lift(
-            self.slider, _kron(z["Sjg"], d)
+        J[:d] = ctx.lift(self.base, kron_rows(z["Si0"], d)) - ctx.lift(
+            self.slider, kron_rows(z["Sj0"], d)
+        )
+        J[d:] = ctx.lift(self.base, kron_rows(z["Siz"], d)) - z["m"] * ctx.lift(
+            self.slider, kron_rows(z["Sjg"], d)
         )
         J[:d, iu] = z["Six"] @ z["ei"]  # ∂r^i/∂u = r^i_x
         J[d:, iu] = z["Sizx"] @ z["ei"]  # ∂r^i_ζ/∂u = r^i_ζx
         J[d:, im] = -(z["Sjg"] @ z["ej"])
         return J
 
-    def force_jacobian(self, ctx: JointContext, t: float, q: np.ndarray, lam: np.ndarray):
+    def force_jacobian(self, ctx: SystemView, t: float, q: np.ndarray, lam: np.ndarray):
         """``∂(Φ_qᵀλ)/∂q`` as COO triplets: the (e, u), (u, u) and (e, m) couplings."""
         z = self._vectors(ctx, t, q)
         d, iu, im = z["d"], ctx.extra.start, ctx.extra.start + 1
@@ -349,11 +362,12 @@ class SlidingJoint:
         # cubic Hermite functions is constant, so a central difference of S_ζx is exact.
         h = 1e-3 * ctx.model.mesh.sizes[self.base]
         Szxx = (
-            _shape(ctx.model, self.base, (z["u"] + h, 0, 0), 2)[self.base_axis, 0]
-            - _shape(ctx.model, self.base, (z["u"] - h, 0, 0), 2)[self.base_axis, 0]
+            shape_at(ctx.model, self.base, (z["u"] + h, 0, 0), 2)[self.base_axis, 0]
+            - shape_at(ctx.model, self.base, (z["u"] - h, 0, 0), 2)[self.base_axis, 0]
         ) / (2 * h)
-        row_u = ctx.lift(self.base, (_kron(z["Six"], d).T @ lp + _kron(z["Sizx"], d).T @ lg)[None])
-        row_m = -ctx.lift(self.slider, (_kron(z["Sjg"], d).T @ lg)[None])
+        gu = kron_rows(z["Six"], d).T @ lp + kron_rows(z["Sizx"], d).T @ lg
+        row_u = ctx.lift(self.base, gu[None])
+        row_m = -ctx.lift(self.slider, (kron_rows(z["Sjg"], d).T @ lg)[None])
         uu = float(lp @ (z["Sixx"] @ z["ei"]) + lg @ (Szxx @ z["ei"]))
         cols = np.flatnonzero(row_u[0])
         colm = np.flatnonzero(row_m[0])
@@ -378,11 +392,11 @@ class RigidBodyConstraint:
 
     n_extra = 0
 
-    def n_equations(self, dim: int) -> int:
+    def n_equations(self, view: SystemView) -> int:
         """6."""
         return 6
 
-    def initial_extra(self, ctx: JointContext, q: np.ndarray) -> np.ndarray:
+    def initial_extra(self, ctx: SystemView, q: np.ndarray) -> np.ndarray:
         """No extra coordinates."""
         return np.zeros(0)
 
@@ -390,14 +404,14 @@ class RigidBodyConstraint:
         sl = ctx.body_slices[self.body]
         return sl.start + 3, q[sl][3:12].reshape(3, 3)  # rows of the reshape: u, v, w
 
-    def constraints(self, ctx: JointContext, t: float, q: np.ndarray) -> np.ndarray:
+    def constraints(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
         """``Φ (6,)``."""
         _, c = self._cols(ctx, q)
         return np.array(
             [c[a] @ c[b] - (0.5 * (c[a] @ c[a]) + 0.5 if a == b else 0.0) for a, b in _ORTHO_PAIRS]
         )
 
-    def jacobian(self, ctx: JointContext, t: float, q: np.ndarray) -> np.ndarray:
+    def jacobian(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
         """``Φ_q (6, n)``."""
         i0, c = self._cols(ctx, q)
         J = np.zeros((6, ctx.n))
@@ -407,7 +421,7 @@ class RigidBodyConstraint:
                 J[k, i0 + 3 * b : i0 + 3 * b + 3] += c[a]
         return J
 
-    def force_jacobian(self, ctx: JointContext, t: float, q: np.ndarray, lam: np.ndarray):
+    def force_jacobian(self, ctx: SystemView, t: float, q: np.ndarray, lam: np.ndarray):
         """``Σ λ_k ∂²Φ_k/∂q²`` as COO triplets (constant blocks ``λ_k I``)."""
         i0, _ = self._cols(ctx, q)
         rows, cols, vals = [], [], []

@@ -1,14 +1,21 @@
-"""A composite mechanical system: ANCF mesh + rigid bodies + belt contact + nonlinear joints.
+"""A multibody system: a container of items — ANCF mesh, bodies, joints, force elements, contacts.
 
 Coordinates ``q = [q_mesh | q_body_1 | … | q_body_k | extra_joint_1 | …]``: the reduced mesh
-coordinates of an :class:`~solver.model.AncfModel` (linear joints eliminated), each body's own
-coordinates (:mod:`solver.bodies`: 0 for a driven rotor, 1 for a free rotor, 3 for a planar body)
-and the non-generalized coordinates of nonlinear joints (:mod:`solver.joints`, e.g. ``u, m`` of
-the sliding joint, massless). The mass matrix is block diagonal and constant; the generalized
-forces add the contact forces ``Bᵀ Q_c`` on the mesh and the reaction torques on the rotors, and
-the tangents add their exact derivatives (contact couples the mesh velocities with the rotor
-angular velocities). Nonlinear joints become ``Φ(t, q) = 0`` for the index-3 HHT / generalized-α
-integrators.
+coordinates of an :class:`~solver.model.AncfModel` (linear joints eliminated once, ``e = B q +
+b(t)``), each body's own coordinates (:mod:`solver.bodies`) and the non-generalized coordinates of
+nonlinear joints (:mod:`solver.joints`, massless). The mass matrix is block diagonal and
+constant. Items refer to each other only through markers (:mod:`solver.markers`) and see the
+system through a :class:`~solver.items.SystemView`:
+
+* bodies give ``n_coordinates``, ``mass_matrix()``, ``initial()``, ``forces``, ``tangent`` in
+  their own coordinates and the joints they carry themselves (``own_joints()``, e.g. the
+  orthonormality of a spatial body's natural coordinates);
+* joints give ``Φ(t, q) = 0`` rows with their Jacobian and ``∂(Φ_qᵀλ)/∂q`` for the index-3
+  HHT / generalized-α integrators;
+* force items — force elements (:mod:`solver.force_elements`) and contacts
+  (:mod:`solver.contact`), any number of each — add generalized forces and their exact
+  tangents, summed on one fixed sparsity pattern (or in place into dense arrays for the small
+  systems the integrators solve densely).
 """
 
 from __future__ import annotations
@@ -18,49 +25,72 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from solver.bodies import PlanarBody, Rotor, SpatialBody
-from solver.contact import BeltContact, ContactResult
 from solver.errors import DivergenceError, SolverError
-from solver.joints import JointContext, RigidBodyConstraint
+from solver.items import SystemView, add_block
 from solver.system import MechanicalSystem
 
 __all__ = ["MultibodySystem"]
 
+#: What a body must provide (duck-typed: any class with these plugs in).
+_BODY_API = ("name", "n_coordinates", "mass_matrix", "initial", "forces", "tangent")
+#: What a force item (force element or contact) must provide.
+_FORCE_API = ("name", "bind", "add_forces", "add_tangent_parts", "add_dense_tangent")
+#: What a joint must provide.
+_JOINT_API = ("n_extra", "n_equations", "initial_extra", "constraints", "jacobian",
+              "force_jacobian")
+
+
+def _check_api(item, api: tuple[str, ...], what: str) -> None:
+    missing = [a for a in api if not hasattr(item, a)]
+    if missing:
+        raise SolverError(f"MultibodySystem: {item!r} is not a {what} (no {', '.join(missing)})")
+
 
 class MultibodySystem(MechanicalSystem):
-    """ANCF model, rigid bodies, contact and nonlinear joints as one :class:`MechanicalSystem`.
+    """ANCF model, bodies, joints, force elements and contacts as one :class:`MechanicalSystem`.
 
     Parameters
     ----------
     model : AncfModel or None
         The flexible mesh (None: rigid bodies only).
-    bodies : sequence of Rotor / PlanarBody
-        Names must be unique.
-    contact : BeltContact or None
-        Its rotors must be among ``bodies``.
-    joints : sequence of PinJoint / SlidingJoint
+    bodies : sequence of bodies
+        :class:`~solver.bodies.Rotor`, :class:`~solver.bodies.PlanarBody`,
+        :class:`~solver.bodies.SpatialBody` or any class with the body protocol; unique names.
+    contacts : sequence of contacts
+        :mod:`solver.contact` kinds (any number, each with a unique name).
+    joints : sequence of joints
+        :mod:`solver.joints` (pins, sliding joints, ...).
+    forces : sequence of force elements
+        :mod:`solver.force_elements` (spring-dampers, bushings, loads).
     """
 
     def __init__(
         self,
         model=None,
         bodies: Sequence = (),
-        contact: BeltContact | None = None,
+        contacts: Sequence = (),
         joints: Sequence = (),
+        forces: Sequence = (),
     ) -> None:
-        self.model, self.bodies, self.contact = model, tuple(bodies), contact
-        # natural-coordinate bodies carry their own orthonormality conditions
-        self.joints = tuple(joints) + tuple(
-            RigidBodyConstraint(b.name) for b in self.bodies if isinstance(b, SpatialBody)
-        )
+        self.model, self.bodies = model, tuple(bodies)
+        self.contacts, self.force_elements = tuple(contacts), tuple(forces)
+        for b in self.bodies:
+            _check_api(b, _BODY_API, "body")
         names = [b.name for b in self.bodies]
         if len(set(names)) != len(names):
             raise SolverError(f"MultibodySystem: body names must be unique, got {names}")
-        for b in self.bodies:
-            if not isinstance(b, (Rotor, PlanarBody, SpatialBody)):
-                raise SolverError(
-                    f"MultibodySystem: {b!r} is not a Rotor, PlanarBody or SpatialBody"
-                )
+        self.items = self.force_elements + self.contacts
+        for f in self.items:
+            _check_api(f, _FORCE_API, "force element or contact")
+        inames = [f.name for f in self.items]
+        if len(set(inames)) != len(inames):
+            raise SolverError(
+                f"MultibodySystem: force element and contact names must be unique, got {inames}"
+            )
+        own = tuple(j for b in self.bodies for j in getattr(b, "own_joints", tuple)())
+        self.joints = tuple(joints) + own
+        for j in self.joints:
+            _check_api(j, _JOINT_API, "joint")
         n_mesh = 0 if model is None else model.n
         self.mesh_slice = slice(0, n_mesh)
         self.body_slices, k = {}, n_mesh
@@ -78,35 +108,21 @@ class MultibodySystem(MechanicalSystem):
             + [sp.csr_matrix((j.n_extra, j.n_extra)) for j in self.joints if j.n_extra]
         )
         M = sp.block_diag(blocks, format="csr") if blocks else sp.csr_matrix((0, 0))
-        self._rows = np.cumsum([0] + [j.n_equations(self.dim) for j in self.joints])
-        super().__init__(M, n_constraints=int(self._rows[-1]))
+        self.view = SystemView(k, self.mesh_slice, self.body_slices, model=model,
+                               bodies={b.name: b for b in self.bodies}, system=self)
         self._contexts = [
-            JointContext(self.n, self.mesh_slice, self.body_slices, s, model)
+            SystemView(k, self.mesh_slice, self.body_slices, s, model, self.view.bodies, self)
             for s in self.extra_slices
         ]
-        self._contact_index = self._check_contact()
+        self._rows = np.cumsum(
+            [0] + [j.n_equations(c) for j, c in zip(self.joints, self._contexts, strict=True)]
+        )
+        super().__init__(M, n_constraints=int(self._rows[-1]))
         # fixed CSR pattern of the sparse tangents (grown when an entry first appears) and the
         # cached pattern positions of the blocks whose structure repeats
         self._pattern, self._positions = _Pattern(self.n), {}
-        # Bᵀ y of the contact forces: the model's index gather (a bincount for selection B)
-        # instead of a sparse matvec per residual
-        gather = getattr(model, "_Bq", None)
-        self._Bt_apply = gather.transpose if gather is not None else (
-            (lambda y: model.Bt @ y) if model is not None else None
-        )
-
-    def _check_contact(self) -> list[int | None]:
-        if self.contact is None:
-            return []
-        if self.model is None or self.contact.mesh is not self.model.mesh:
-            raise SolverError("MultibodySystem: the contact must use the model's mesh")
-        index = []
-        for r in self.contact.rotors:
-            if r not in self.bodies:
-                raise SolverError(f"MultibodySystem: contact rotor {r.name!r} is not a body")
-            sl = self.body_slices[r.name]
-            index.append(sl.start if r.n_coordinates else None)
-        return index
+        for f in self.items:
+            f.bind(self.view)
 
     # -- state -------------------------------------------------------------------------------------
     def initial_state(
@@ -128,34 +144,49 @@ class MultibodySystem(MechanicalSystem):
         self, name: str, t: float, q: np.ndarray, v: np.ndarray
     ) -> tuple[float, float, float]:
         """``(θ, ω, α_prescribed)`` of rotor ``name``."""
-        b = self._body(name)
+        b = self.body(name)
         sl = self.body_slices[name]
         return b.angular_state(t, q[sl], v[sl])
 
-    def _body(self, name: str):
+    def body(self, name: str):
+        """The body named ``name``."""
         for b in self.bodies:
             if b.name == name:
                 return b
         raise SolverError(f"MultibodySystem: no body named {name!r}")
 
-    def _omegas(self, t, q, v) -> np.ndarray:
-        return np.array([self.rotor_state(r.name, t, q, v)[1] for r in self.contact.rotors])
+    def item(self, name: str):
+        """The force element or contact named ``name``."""
+        for f in self.items:
+            if f.name == name:
+                return f
+        known = ", ".join(f.name for f in self.items) or "none"
+        raise SolverError(f"MultibodySystem: no force element or contact {name!r} ({known})")
 
     def contact_state(
-        self, t: float, q: np.ndarray, v: np.ndarray, jacobian: bool = False
-    ) -> ContactResult:
-        """The :class:`~solver.contact.ContactResult` at ``(t, q, v)``."""
-        qm, vm = q[self.mesh_slice], v[self.mesh_slice]
-        e, ed = self.model.coordinates(t, qm, vm)
-        return self.contact.evaluate(t, e, ed, self._omegas(t, q, v), jacobian)
+        self, t: float, q: np.ndarray, v: np.ndarray, jacobian: bool = False,
+        name: str | None = None,
+    ):
+        """The state of contact ``name`` (default: the only one) at ``(t, q, v)``."""
+        if name is None:
+            if len(self.contacts) != 1:
+                raise SolverError(
+                    f"MultibodySystem: {len(self.contacts)} contacts; name the one to evaluate"
+                )
+            c = self.contacts[0]
+        else:
+            c = self.item(name)
+        return c.state(self.view, t, q, v, jacobian)
 
     def driver_torque(self, name: str, t: float, q: np.ndarray, v: np.ndarray) -> float:
-        """Torque [N·m] the drive must apply to a driven rotor: ``J α − τ_contact``."""
-        b = self._body(name)
+        """Torque [N·m] the drive must apply to a driven rotor: ``J α − Σ τ_contact``."""
+        b = self.body(name)
         _, _, alpha = self.rotor_state(name, t, q, v)
         tau = 0.0
-        if self.contact is not None and b in self.contact.rotors:
-            tau = float(self.contact_state(t, q, v).torque[self.contact.rotors.index(b)])
+        for c in self.contacts:
+            rotors = getattr(c, "rotors", ())
+            if b in rotors:
+                tau += float(c.state(self.view, t, q, v).torque[rotors.index(b)])
         return b.inertia * alpha - tau
 
     # -- MechanicalSystem hooks --------------------------------------------------------------------
@@ -172,19 +203,15 @@ class MultibodySystem(MechanicalSystem):
         for b in self.bodies:
             sl = self.body_slices[b.name]
             Q[sl] += b.forces(t, q[sl], v[sl])
-        if self.contact is not None:
-            r = self.contact_state(t, q, v)
-            Q[ms] += self._Bt_apply(r.Q)
-            for k, i in enumerate(self._contact_index):
-                if i is not None:
-                    Q[i] += r.torque[k]
+        for f in self.items:
+            f.add_forces(self.view, t, q, v, Q)
         return Q
 
     def _tangent(self, t, q, v):
         """Sparse ``(K, C)`` on one fixed CSR pattern: the entries of every block are mapped to
-        their positions once (bodies, mesh, rotor rows) or by a sorted-key lookup (the contact
-        block, whose active pairs change) and summed by one ``bincount`` per matrix — no
-        COO/CSR intermediates or sparse sums (issue 7)."""
+        their positions once (bodies, mesh, rotor rows) or by a sorted-key lookup (blocks whose
+        structure changes, as a contact's active pairs) and summed by one ``bincount`` per
+        matrix — no COO/CSR intermediates or sparse sums (issue 7)."""
         ms, pattern = self.mesh_slice, self._pattern
         parts_K, parts_C = [], []  # (pattern positions, values)
         for b in self.bodies:
@@ -200,8 +227,8 @@ class MultibodySystem(MechanicalSystem):
                 A = sp.csr_matrix(A)
                 if A.nnz:
                     parts.append((self._csr_positions(key, A, ms.start), A.data))
-        if self.contact is not None:
-            self._contact_parts(t, q, v, parts_K, parts_C)
+        for f in self.items:
+            f.add_tangent_parts(self.view, t, q, v, parts_K, parts_C)
         if self._pattern is not pattern:
             # an entry outside the pattern grew it, and positions found before index the old
             # one: assemble again (once per new entry in a run; all are present now)
@@ -242,48 +269,16 @@ class MultibodySystem(MechanicalSystem):
             pos = self._pattern.find(rows, cols)
         return pos
 
-    def _contact_parts(self, t, q, v, parts_K: list, parts_C: list) -> None:
-        """Entries of ``−∂/∂(q, v)`` of the contact forces and torques, as pattern parts."""
-        ms, B = self.mesh_slice, self.model.B
-        r = self.contact_state(t, q, v, jacobian=True)
-        eye = self._mesh_B_is_identity()
-        for A, parts in ((r.dQ_de, parts_K), (r.dQ_dedot, parts_C)):
-            A = sp.csr_matrix(A if eye else self.model.Bt @ A @ B)
-            if A.nnz:
-                rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr)) + ms.start
-                parts.append((self._lookup(rows, A.indices + ms.start), -A.data))
-        free = [(k, i) for k, i in enumerate(self._contact_index) if i is not None]
-        if not free:
-            return
-        for k, i in free:  # a free rotor couples to every mesh coordinate: dense row, column
-            one = slice(i, i + 1)
-            tau_e, tau_ed, q_w = r.dtau_de[k], r.dtau_dedot[k], r.dQ_domega[:, k]
-            if not eye:
-                tau_e, tau_ed, q_w = B.T @ tau_e, B.T @ tau_ed, B.T @ q_w
-            row = self._block_positions(("rotor row", i), one, ms)
-            parts_K.append((row, -tau_e))
-            parts_C.append((row, -tau_ed))
-            parts_C.append((self._block_positions(("rotor column", i), ms, one), -q_w))
-        ks, idx = [k for k, _ in free], np.array([i for _, i in free])
-        pos = self._lookup(np.repeat(idx, idx.size), np.tile(idx, idx.size))
-        parts_C.append((pos, -r.dtau_domega[np.ix_(ks, ks)].ravel()))
-
-    def _mesh_B_is_identity(self) -> bool:
-        """Whether the mesh's linear-joint matrix ``B`` is the identity (no eliminations)."""
-        if not hasattr(self, "_B_eye"):
-            B = self.model.B
-            self._B_eye = B.shape[0] == B.shape[1] and (B != sp.identity(B.shape[0])).nnz == 0
-        return self._B_eye
-
-    def dense_tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def dense_tangent(
+        self, t: float, q: np.ndarray, v: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Tangents ``(K, C)`` as dense ``(n, n)`` arrays, the same numbers as :meth:`tangent`.
 
         For the small systems that the implicit integrators solve densely (``n + m`` up to
-        ``DENSE_NEWTON_LIMIT``) every block is written in place into two preallocated arrays:
-        the mesh tangents from their CSR arrays, the contact's mesh block through ``B`` (skipped
-        when ``B`` is the identity, as for a closed belt), the rotor rows and columns by fancy
-        indexing. The sparse route (:meth:`tangent`) builds ~20 COO/CSR intermediates and sparse
-        sums per call, which cost more than the arithmetic for ``n ≈ 65`` (issue 7).
+        ``DENSE_NEWTON_LIMIT``) every block is written in place into two preallocated arrays
+        (bodies, the mesh tangents from their CSR arrays, then each force item's
+        :meth:`~solver.items.ForceItem.add_dense_tangent`): the sparse route builds COO/CSR
+        intermediates that cost more than the arithmetic for ``n ≈ 65`` (issue 7).
 
         Parameters
         ----------
@@ -308,42 +303,11 @@ class MultibodySystem(MechanicalSystem):
                 C[sl, sl] += cb
         if self.model is not None:
             Km, Cm = self.model.tangent(t, q[ms], v[ms])
-            _add_block(K[ms, ms], Km)
-            _add_block(C[ms, ms], Cm)
-        if self.contact is not None:
-            self._contact_dense(t, q, v, K, C)
+            add_block(K[ms, ms], Km)
+            add_block(C[ms, ms], Cm)
+        for f in self.items:
+            f.add_dense_tangent(self.view, t, q, v, K, C)
         return K, C
-
-    def _mesh_B(self) -> np.ndarray | None:
-        """Dense ``B (n_coordinates, n_mesh)`` of the mesh's linear joints, None if the identity."""
-        if not hasattr(self, "_B_dense"):
-            self._B_dense = None if self._mesh_B_is_identity() else self.model.B.toarray()
-        return self._B_dense
-
-    def _contact_dense(self, t, q, v, K: np.ndarray, C: np.ndarray) -> None:
-        """Add ``−∂/∂(q, v)`` of the contact forces and torques to dense ``K, C`` in place."""
-        ms = self.mesh_slice
-        r = self.contact_state(t, q, v, jacobian=True)
-        Bd = self._mesh_B()
-        Kmm, Cmm = K[ms, ms], C[ms, ms]  # views
-        if Bd is None:
-            _add_block(Kmm, r.dQ_de, -1.0)
-            _add_block(Cmm, r.dQ_dedot, -1.0)
-        else:
-            Kmm -= Bd.T @ (r.dQ_de @ Bd)
-            Cmm -= Bd.T @ (r.dQ_dedot @ Bd)
-        free = [(k, i) for k, i in enumerate(self._contact_index) if i is not None]
-        if not free:
-            return
-        ks, idx = [k for k, _ in free], np.array([i for _, i in free])
-        tau_e, tau_ed, q_w = r.dtau_de[ks], r.dtau_dedot[ks], r.dQ_domega[:, ks]
-        if Bd is not None:
-            tau_e, tau_ed, q_w = tau_e @ Bd, tau_ed @ Bd, Bd.T @ q_w
-        # rotor coordinates are distinct, so plain fancy-index updates do not collide
-        K[idx, ms] -= tau_e
-        C[idx, ms] -= tau_ed
-        C[ms, idx] -= q_w
-        C[np.ix_(idx, idx)] -= r.dtau_domega[np.ix_(ks, ks)]
 
     # -- nonlinear joints --------------------------------------------------------------------------
     def constraints(self, t, q):
@@ -372,31 +336,6 @@ class MultibodySystem(MechanicalSystem):
             cols.extend(c_)
             vals.extend(v_)
         return sp.coo_matrix((vals, (rows, cols)), shape=(self.n, self.n)).tocsr()
-
-
-def _add_block(out: np.ndarray, A, scale: float = 1.0) -> None:
-    """``out += scale · A`` for a dense view ``out`` and a sparse or dense ``A`` of its shape.
-
-    Sparse ``A`` is added entry by entry (no dense copy of ``A``): a canonical CSR (unique,
-    sorted entries) by one fancy-index update, anything else by :func:`numpy.add.at`, which
-    sums duplicates.
-    """
-    if not sp.issparse(A):
-        out += scale * np.asarray(A, dtype=float)
-        return
-    if A.format == "csr":
-        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-        cols, data = A.indices, A.data
-    else:
-        A = sp.coo_matrix(A)
-        rows, cols, data = A.row, A.col, A.data
-    if not data.size:
-        return
-    vals = data if scale == 1.0 else scale * data
-    if A.format == "csr" and A.has_canonical_format:
-        out[rows, cols] += vals  # unique (row, col): the buffered update is exact and faster
-    else:
-        np.add.at(out, (rows, cols), vals)
 
 
 class _Pattern:

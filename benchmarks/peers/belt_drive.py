@@ -227,7 +227,7 @@ def icada_belt(n: int, step: float, n_points: int = 4, par: dict = BELT, newton:
     )
     law = ContactLaw(par["k"], par["c_d"], par["mu"], par["c_t"])
     contact = BeltContact(mesh, [driving, driven], law, surface=0.0, n_points=n_points)
-    system = MultibodySystem(model, [driving, driven], contact)
+    system = MultibodySystem(model, [driving, driven], contacts=[contact])
     # no linear joints: the reduced coordinates are the nodal vectors themselves
     q0, v0 = system.initial_state(q_mesh=g["init"].reshape(-1))
     sl = system.mesh_slice

@@ -396,7 +396,7 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
     contact = BeltContact(
         mesh, [driving, driven], law, surface=surface, n_points=spec.n_contact, thickness_axis=axis
     )
-    system = MultibodySystem(model, [driving, driven], contact)
+    system = MultibodySystem(model, [driving, driven], contacts=[contact])
     # a cable belt starts at (1 + prestretch) × its stress-free nodal vectors (cable_loop)
     q0, v0 = system.initial_state(
         q_mesh=(1.0 + spec.prestretch) * mesh.q0 if spec.cable else None

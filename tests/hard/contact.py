@@ -86,7 +86,7 @@ def build(rig: ContactRig):
     )
     law = ContactLaw(rig.stiffness, rig.damping, rig.mu, rig.slope)
     contact = BeltContact(mesh, [pulley], law, surface=0.0, n_points=4)
-    system = MultibodySystem(model, [pulley], contact)
+    system = MultibodySystem(model, [pulley], contacts=[contact])
     q0, v0 = system.initial_state()
     M = model.M_full
     # r-translation vector: unit x on position coordinates only (gradients unchanged)

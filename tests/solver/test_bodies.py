@@ -14,7 +14,8 @@ from solver.constraints import Joint
 from solver.elements import Cable2D, Section
 from solver.errors import SolverError
 from solver.forces import Material
-from solver.joints import BodyPoint, GroundPoint, MeshPoint, PinJoint, SlidingJoint
+from solver.joints import PinJoint, SlidingJoint
+from solver.markers import BodyPoint, GroundPoint, MeshPoint
 from solver.mesh import Mesh
 from solver.model import AncfModel
 from solver.multibody import MultibodySystem
@@ -252,7 +253,7 @@ def test_spatial_body_on_a_spherical_joint_swings_like_the_planar_pendulum():
     """A rod in natural coordinates hung from a spherical joint at its end, released horizontally,
     swings in its plane exactly as the compound pendulum in minimal coordinates."""
     from solver.bodies import SpatialBody
-    from solver.joints import SpatialBodyPoint
+    from solver.markers import SpatialBodyPoint
 
     m, L = 2.0, 1.0
     J = np.diag([1e-4, m * L**2 / 12, m * L**2 / 12])  # slender rod along body x

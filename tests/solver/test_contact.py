@@ -150,7 +150,7 @@ def test_capstan_euler_eytelwein(omega, sign):
     pulley = Rotor("pulley", 1.0, R, omega=omega)
     law = ContactLaw(stiffness=9e7, damping=0.0, mu=mu, slope=1e6)
     contact = BeltContact(mesh, [pulley], law, n_points=4)
-    system = MultibodySystem(model, [pulley], contact)
+    system = MultibodySystem(model, [pulley], contacts=[contact])
     q0, v0 = system.initial_state()
     res = simulate(system, (0.0, 1.0), q0, v0, method="static", h=0.25, output_times=[0.0, 1.0])
     assert res.success, res.message

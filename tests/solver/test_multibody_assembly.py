@@ -68,7 +68,7 @@ def _belt(shared: bool):
     driving = Rotor("driving", 1e-3, R, 0.01, (0.0, 0.0, 0.0), omega=Ramp(0.0, 0.01, SPEED / R))
     driven = Rotor("driven", 5e-4, R, 0.01, (D, 0.0, 0.0), torque=Ramp(0.0, 0.01, -0.5))
     contact = BeltContact(mesh, [driving, driven], LAW, surface=0.0, n_points=4)
-    system = MultibodySystem(model, [driving, driven], contact)
+    system = MultibodySystem(model, [driving, driven], contacts=[contact])
     rng = np.random.default_rng(7)
     k = nodes.shape[0]
     # rigid circulation at the belt speed: r moves along the tangent, r_x turns with it

@@ -28,52 +28,18 @@ velocities and the pulley angular velocities, assembled on the mesh coordinates.
 from __future__ import annotations
 
 import copy
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
 from solver.bodies import Rotor
+from solver.contact.base import Contact, ContactLaw, cross, friction_shape
 from solver.errors import SolverError
+from solver.items import SystemView, add_block
 from solver.quadrature import gauss_legendre
 
-__all__ = ["BeltContact", "ContactLaw", "ContactResult"]
-
-_SERIES_SIGMA = 1e-3  # below it h'(σ)/σ uses its Taylor series (the closed form cancels)
-
-
-@dataclass(frozen=True)
-class ContactLaw:
-    """Compliant normal pressure and regularised friction parameters.
-
-    Parameters
-    ----------
-    stiffness : float
-        Pressure per unit penetration ``k`` [N/m³] (thesis: 9e7).
-    damping : float
-        Pressure per unit penetration rate ``c_d`` [N·s/m³] (2e3).
-    mu : float
-        Coefficient of dry friction (1.2).
-    slope : float
-        Friction traction per unit slip velocity in the transition ``c_t`` [N·s/m³] (1e6).
-    """
-
-    stiffness: float = 9.0e7
-    damping: float = 2.0e3
-    mu: float = 1.2
-    slope: float = 1.0e6
-
-    def __post_init__(self) -> None:
-        for key in ("stiffness", "damping", "mu", "slope"):
-            v = float(getattr(self, key))
-            if not math.isfinite(v) or v < 0 or (key in ("stiffness", "slope") and v == 0):
-                raise SolverError(
-                    f"ContactLaw: {key} must be finite and "
-                    f"{'positive' if key in ('stiffness', 'slope') else '>= 0'}, got {v!r}"
-                )
-            object.__setattr__(self, key, v)
-
+__all__ = ["BeltContact", "ContactResult"]
 
 @dataclass(frozen=True)
 class ContactResult:
@@ -116,25 +82,7 @@ class ContactResult:
     dtau_domega: np.ndarray | None = None
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a × b`` over the last axis (broadcast): ``np.cross`` spends most of its time in axis
-    bookkeeping on these small arrays (≈3× slower here)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
-def _friction_shape(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``h = tanh(σ)/σ`` and ``g = h'(σ)/σ`` (both smooth and even in σ)."""
-    small = sigma < _SERIES_SIGMA
-    s = np.where(small, 1.0, sigma)
-    th = np.tanh(s)
-    h = np.where(small, 1.0 - sigma**2 / 3.0, th / s)
-    g = np.where(small, -2.0 / 3.0 + 8.0 * sigma**2 / 15.0, (s * (1.0 - th**2) - th) / s**3)
-    return h, g
-
-
-class BeltContact:
+class BeltContact(Contact):
     """Contact between the inner surface of a line-element mesh and a set of rotors.
 
     Parameters
@@ -154,6 +102,8 @@ class BeltContact:
     thickness_axis : {1, 2}
         Local axis (y or z) across the thickness; the width runs along the other one (its extent
         from the section: ``height`` along y, ``width`` along z). Planar meshes: 1.
+    name : str
+        The contact's name in the system (probes refer to it).
     """
 
     def __init__(
@@ -165,8 +115,10 @@ class BeltContact:
         n_points: int = 5,
         n_width: int = 1,
         thickness_axis: int = 1,
+        name: str = "belt",
     ) -> None:
         el = mesh.element
+        self.name = name
         self.mesh, self.law = mesh, ContactLaw() if law is None else law
         self.rotors = tuple(rotors)
         self.dim = el.dim
@@ -218,6 +170,95 @@ class BeltContact:
         w = l[:, None] * (np.repeat(wx, zi.size) * np.tile(wz, xi.size))[None]
         self.area = w * np.linalg.norm(rx0, axis=-1)  # (n_el, n_pts) [m²]
 
+    # -- the force-item protocol -------------------------------------------------------------------
+    def bind(self, view: SystemView) -> None:
+        """The mesh must be the system's and the rotors among its bodies; records the rotor
+        coordinates (None for a driven rotor)."""
+        if view.model is None or self.mesh is not view.model.mesh:
+            raise SolverError(f"contact {self.name!r}: the contact must use the model's mesh")
+        index = []
+        for r in self.rotors:
+            if view.bodies.get(r.name) != r:
+                raise SolverError(f"contact {self.name!r}: rotor {r.name!r} is not a body")
+            sl = view.body_slices[r.name]
+            index.append(sl.start if r.n_coordinates else None)
+        self._index = index
+
+    def omegas(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Angular velocities of the rotors ``(n_pulleys,)`` [rad/s]."""
+        out = []
+        for r in self.rotors:
+            sl = view.body_slices[r.name]
+            out.append(r.angular_state(t, q[sl], v[sl])[1])
+        return np.array(out)
+
+    def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
+              jacobian: bool = False) -> ContactResult:
+        """The :class:`ContactResult` at system state ``(t, q, v)``."""
+        e, ed = view.mesh_state(t, q, v)
+        return self.evaluate(t, e, ed, self.omegas(view, t, q, v), jacobian)
+
+    def add_forces(self, view, t, q, v, Q) -> None:
+        """``Bᵀ Q_c`` on the mesh and the reaction torques on free rotors."""
+        r = self.state(view, t, q, v)
+        Q[view.mesh_slice] += view.mesh_Bt(r.Q)
+        for k, i in enumerate(self._index):
+            if i is not None:
+                Q[i] += r.torque[k]
+
+    def add_tangent_parts(self, view, t, q, v, parts_K, parts_C) -> None:
+        """Entries of ``−∂/∂(q, v)`` of the contact forces and torques, as pattern parts: the
+        mesh block through ``B`` (skipped when ``B`` is the identity), dense rotor rows and
+        columns at cached pattern positions."""
+        ms, B = view.mesh_slice, view.model.B
+        r = self.state(view, t, q, v, jacobian=True)
+        eye = view.mesh_B_is_identity()
+        for A, parts in ((r.dQ_de, parts_K), (r.dQ_dedot, parts_C)):
+            A = sp.csr_matrix(A if eye else view.model.Bt @ A @ B)
+            if A.nnz:
+                rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr)) + ms.start
+                parts.append((view.lookup(rows, A.indices + ms.start), -A.data))
+        free = [(k, i) for k, i in enumerate(self._index) if i is not None]
+        if not free:
+            return
+        for k, i in free:  # a free rotor couples to every mesh coordinate: dense row, column
+            one = slice(i, i + 1)
+            tau_e, tau_ed, q_w = r.dtau_de[k], r.dtau_dedot[k], r.dQ_domega[:, k]
+            if not eye:
+                tau_e, tau_ed, q_w = B.T @ tau_e, B.T @ tau_ed, B.T @ q_w
+            row = view.block_positions(("rotor row", self.name, i), one, ms)
+            parts_K.append((row, -tau_e))
+            parts_C.append((row, -tau_ed))
+            parts_C.append((view.block_positions(("rotor column", self.name, i), ms, one), -q_w))
+        ks, idx = [k for k, _ in free], np.array([i for _, i in free])
+        pos = view.lookup(np.repeat(idx, idx.size), np.tile(idx, idx.size))
+        parts_C.append((pos, -r.dtau_domega[np.ix_(ks, ks)].ravel()))
+
+    def add_dense_tangent(self, view, t, q, v, K, C) -> None:
+        """Add ``−∂/∂(q, v)`` of the contact forces and torques to dense ``K, C`` in place."""
+        ms = view.mesh_slice
+        r = self.state(view, t, q, v, jacobian=True)
+        Bd = view.mesh_B_dense()
+        Kmm, Cmm = K[ms, ms], C[ms, ms]  # views
+        if Bd is None:
+            add_block(Kmm, r.dQ_de, -1.0)
+            add_block(Cmm, r.dQ_dedot, -1.0)
+        else:
+            Kmm -= Bd.T @ (r.dQ_de @ Bd)
+            Cmm -= Bd.T @ (r.dQ_dedot @ Bd)
+        free = [(k, i) for k, i in enumerate(self._index) if i is not None]
+        if not free:
+            return
+        ks, idx = [k for k, _ in free], np.array([i for _, i in free])
+        tau_e, tau_ed, q_w = r.dtau_de[ks], r.dtau_dedot[ks], r.dQ_domega[:, ks]
+        if Bd is not None:
+            tau_e, tau_ed, q_w = tau_e @ Bd, tau_ed @ Bd, Bd.T @ q_w
+        # rotor coordinates are distinct, so plain fancy-index updates do not collide
+        K[idx, ms] -= tau_e
+        C[idx, ms] -= tau_ed
+        C[ms, idx] -= q_w
+        C[np.ix_(idx, idx)] -= r.dtau_domega[np.ix_(ks, ks)]
+
     # -- geometry of the point set -----------------------------------------------------------------
     def _points(self, e: np.ndarray) -> np.ndarray:
         el = self.mesh.element
@@ -263,7 +304,7 @@ class BeltContact:
         dr = d - s[..., None] * a
         rho = np.linalg.norm(dr, axis=-1)
         n = dr / np.maximum(rho, 1e-300)[..., None]
-        wv = _cross(a, d)  # a × d
+        wv = cross(a, d)  # a × d
         v = pd[:, :, None, :] - cd - om[:, None] * wv
         nv = (n * v).sum(axis=-1)
         delta = R - rho
@@ -274,7 +315,7 @@ class BeltContact:
         tm = np.linalg.norm(vt, axis=-1)
         mpn = law.mu * np.where(active, pn, 1.0)
         sigma = law.slope * tm / mpn
-        h, g = _friction_shape(sigma)
+        h, g = friction_shape(sigma)
         A = np.where(active, self.area[:, :, None], 0.0)
         f = A[..., None] * (pn[..., None] * n - law.slope * h[..., None] * vt)
         out = {"f": f, "pn": pn, "slip": tm, "wv": wv, "n": n, "rho": rho, "a": a}
@@ -307,7 +348,7 @@ class BeltContact:
         outer = lambda x, y: x[:, :, None] * y[:, None, :]  # noqa: E731
         nn = outer(n, n)
         N = (eye - outer(a, a) - nn) / rho[:, None, None]  # ∂n/∂p
-        ax = _cross(a[:, None, :], -eye[None])  # [a]ₓ: ax[m] @ x = a × x
+        ax = cross(a[:, None, :], -eye[None])  # [a]ₓ: ax[m] @ x = a × x
         dv = {"p": -om[:, None, None] * ax, "pd": np.broadcast_to(eye, N.shape)}
         Pt = eye - nn
         nvT = outer(n, v) + nv[:, None, None] * eye
@@ -339,7 +380,7 @@ class BeltContact:
         f = f3.sum(axis=2)[..., :d]
         Qe = np.einsum("eps,epi->esi", self.S, f).reshape(mesh.n_elements, -1)
         tau_pts = -(k["wv"] * f3).sum(axis=-1)
-        tang = -k["rho"] * (_cross(k["a"], k["n"]) * f3).sum(axis=-1)
+        tang = -k["rho"] * (cross(k["a"], k["n"]) * f3).sum(axis=-1)
         res = dict(
             points=p,
             force=f,

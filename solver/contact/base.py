@@ -1,0 +1,91 @@
+"""What every contact kind shares: the item base, the compliant law and regularised friction.
+
+A contact is a :class:`~solver.items.ForceItem` between a pair of items (a belt and its pulleys,
+a chain and the ground, ...). All kinds use the thesis's linear dissipative normal law and
+regularised Coulomb friction (:class:`ContactLaw`):
+
+.. math::
+
+    p_n = k δ + c_d \\dot δ \\;(\\text{active if } δ > 0 \\text{ and } p_n > 0), \\qquad
+    f_t = -μ p_n \\tanh(σ)\\, v_t/|v_t|, \\quad σ = c_t |v_t| / (μ p_n),
+
+so ``f_t ≈ −c_t v_t`` near sticking and ``|f_t| → μ p_n`` when sliding. A kind implements
+:meth:`Contact.state` (a result object for probes and pictures) besides the force-item hooks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from solver.errors import SolverError
+from solver.items import ForceItem, SystemView
+
+__all__ = ["Contact", "ContactLaw", "cross", "friction_shape"]
+
+_SERIES_SIGMA = 1e-3  # below it h'(σ)/σ uses its Taylor series (the closed form cancels)
+
+
+@dataclass(frozen=True)
+class ContactLaw:
+    """Compliant normal pressure and regularised friction parameters.
+
+    Parameters
+    ----------
+    stiffness : float
+        Pressure per unit penetration ``k`` [N/m³] for a surface law (thesis belt: 9e7), or
+        [N/m²] per unit length for a line law.
+    damping : float
+        Pressure per unit penetration rate ``c_d`` [N·s/m³] (2e3).
+    mu : float
+        Coefficient of dry friction (1.2).
+    slope : float
+        Friction traction per unit slip velocity in the transition ``c_t`` [N·s/m³] (1e6).
+    """
+
+    stiffness: float = 9.0e7
+    damping: float = 2.0e3
+    mu: float = 1.2
+    slope: float = 1.0e6
+
+    def __post_init__(self) -> None:
+        for key in ("stiffness", "damping", "mu", "slope"):
+            v = float(getattr(self, key))
+            if not math.isfinite(v) or v < 0 or (key in ("stiffness", "slope") and v == 0):
+                raise SolverError(
+                    f"ContactLaw: {key} must be finite and "
+                    f"{'positive' if key in ('stiffness', 'slope') else '>= 0'}, got {v!r}"
+                )
+            object.__setattr__(self, key, v)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a × b`` over the last axis (broadcast): ``np.cross`` spends most of its time in axis
+    bookkeeping on these small arrays (≈3× slower here)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def friction_shape(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``h = tanh(σ)/σ`` and ``g = h'(σ)/σ`` (both smooth and even in σ), so that the friction
+    traction is ``−c_t h(σ) v_t`` and its derivative follows from ``g``."""
+    small = sigma < _SERIES_SIGMA
+    s = np.where(small, 1.0, sigma)
+    th = np.tanh(s)
+    h = np.where(small, 1.0 - sigma**2 / 3.0, th / s)
+    g = np.where(small, -2.0 / 3.0 + 8.0 * sigma**2 / 15.0, (s * (1.0 - th**2) - th) / s**3)
+    return h, g
+
+
+class Contact(ForceItem):
+    """Base of the contact kinds: a force item with a :meth:`state` for probes."""
+
+    name: str = "contact"
+
+    def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
+              jacobian: bool = False):
+        """The kind's result object at ``(t, q, v)`` (forces, pressures, ...)."""
+        raise NotImplementedError

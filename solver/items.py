@@ -1,0 +1,221 @@
+"""The item protocol of a multibody system: what an item sees of the system, and force items.
+
+A :class:`~solver.multibody.MultibodySystem` is a container of items, each with its own
+coordinates (an ANCF mesh's reduced coordinates, a body's), mass, generalized forces with their
+tangent, and constraints. Items refer to each other only through markers (:mod:`solver.markers`)
+and see the system through a :class:`SystemView`: the coordinate layout, the mesh map
+``e = B q + b(t)`` and the fixed sparsity pattern of the tangents.
+
+Force items (:class:`ForceItem`: force elements in :mod:`solver.force_elements`, contacts in
+:mod:`solver.contact`) add generalized forces and their tangents ``K = −∂Q/∂q``,
+``C = −∂Q/∂v``. A new kind writes :meth:`ForceItem.add_forces` and
+:meth:`ForceItem.tangent_entries` (COO triplets on system coordinates); the sparse and dense
+assembly come from this base class, and a kind whose blocks repeat may override them for speed
+(the belt contact does).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from solver.errors import SolverError
+
+__all__ = ["ForceItem", "SystemView", "add_block", "shape_at"]
+
+
+@dataclass
+class SystemView:
+    """What an item needs of the system: the layout, the mesh map and the tangent pattern.
+
+    Attributes
+    ----------
+    n : int
+        Number of system coordinates.
+    mesh_slice : slice
+        Reduced mesh coordinates in ``q``.
+    body_slices : dict name -> slice
+        Each body's coordinates in ``q``.
+    extra : slice
+        A joint's own (non-generalized) coordinates; empty for other items.
+    model : AncfModel or None
+        The flexible mesh.
+    bodies : dict name -> body
+    system : MultibodySystem or None
+        The owner (tangent-pattern lookups); None for a stand-alone view in tests.
+    """
+
+    n: int
+    mesh_slice: slice
+    body_slices: dict
+    extra: slice = field(default_factory=lambda: slice(0, 0))
+    model: object = None
+    bodies: dict = field(default_factory=dict)
+    system: object = None
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    # -- layout ------------------------------------------------------------------------------------
+    def body(self, name: str, who: str):
+        """The body ``name`` (a one-line error naming ``who`` refers to it if there is none)."""
+        if name not in self.body_slices:
+            known = ", ".join(sorted(self.body_slices)) or "none"
+            raise SolverError(f"{who}: unknown body {name!r} (bodies: {known})")
+        return self.bodies.get(name)
+
+    def body_state(self, name: str, q: np.ndarray, v: np.ndarray | None = None):
+        """``(slice, q_body, v_body)`` of body ``name`` (``v_body`` None if ``v`` is None)."""
+        sl = self.body_slices[name]
+        return sl, q[sl], None if v is None else v[sl]
+
+    # -- the mesh ----------------------------------------------------------------------------------
+    def element_rows(self, element: int) -> np.ndarray:
+        """Global mesh coordinates of ``element`` ``(n_coords,)``."""
+        if "dof" not in self._cache:
+            self._cache["dof"] = self.model.mesh.dof_map
+        return self._cache["dof"][element]
+
+    def moving_shape(self, element: int, u: float) -> tuple[np.ndarray, ...]:
+        """Shape functions and their first/second derivatives at ``(u, 0, 0)``; the last point is
+        kept because constraints, Jacobian and force Jacobian of one Newton iterate share it."""
+        key = ("U", element)
+        hit = self._cache.get(key)
+        if hit is None or hit[0] != u:
+            x = (u, 0.0, 0.0)
+            hit = (u,) + tuple(shape_at(self.model, element, x, k) for k in (0, 1, 2))
+            self._cache[key] = hit
+        return hit[1:]
+
+    def fixed_shape(self, element: int, x, order: int) -> np.ndarray:
+        """:func:`shape_at` a fixed material point, memoised (marker points do not move)."""
+        key = ("S", element, tuple(x), order)
+        if key not in self._cache:
+            self._cache[key] = shape_at(self.model, element, x, order)
+        return self._cache[key]
+
+    def mesh_coordinates(self, t: float, q: np.ndarray) -> np.ndarray:
+        """``e = B q_mesh + b(t)``."""
+        return self.model.coordinates(t, q[self.mesh_slice])[0]
+
+    def mesh_state(self, t: float, q: np.ndarray, v: np.ndarray):
+        """``(e, ė)`` of the mesh: ``B q + b(t)`` and ``B v + ḃ(t)``."""
+        sl = self.mesh_slice
+        return self.model.coordinates(t, q[sl], v[sl])
+
+    def lift(self, element: int, rows: np.ndarray) -> np.ndarray:
+        """Map ``rows (k, n_coords)`` on element coordinates to system coordinates ``(k, n)``."""
+        key = ("B", element)
+        if key not in self._cache:  # dense rows of B for the element (n_coords, n_mesh_dof)
+            self._cache[key] = self.model.B[self.element_rows(element)].toarray()
+        out = np.zeros((rows.shape[0], self.n))
+        out[:, self.mesh_slice] = rows @ self._cache[key]
+        return out
+
+    def mesh_Bt(self, y: np.ndarray) -> np.ndarray:
+        """``Bᵀ y`` for a force ``y`` on the mesh coordinates: the model's index gather (a
+        bincount for a selection ``B``) instead of a sparse matvec."""
+        gather = getattr(self.model, "_Bq", None)
+        return gather.transpose(y) if gather is not None else self.model.Bt @ y
+
+    def mesh_B_is_identity(self) -> bool:
+        """Whether the mesh's linear-joint matrix ``B`` is the identity (no eliminations)."""
+        if "B eye" not in self._cache:
+            B = self.model.B
+            self._cache["B eye"] = (
+                B.shape[0] == B.shape[1] and (B != sp.identity(B.shape[0])).nnz == 0
+            )
+        return self._cache["B eye"]
+
+    def mesh_B_dense(self) -> np.ndarray | None:
+        """Dense ``B (n_coordinates, n_mesh)``, None if it is the identity."""
+        if "B dense" not in self._cache:
+            self._cache["B dense"] = None if self.mesh_B_is_identity() else self.model.B.toarray()
+        return self._cache["B dense"]
+
+    # -- the tangent pattern -----------------------------------------------------------------------
+    def lookup(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Positions of the entries ``(rows, cols)`` in the system's fixed tangent pattern (the
+        pattern grows to hold new entries)."""
+        return self.system._lookup(rows, cols)
+
+    def block_positions(self, key, rows: slice, cols: slice) -> np.ndarray:
+        """Pattern positions of the dense block ``rows × cols`` (row-major), cached by ``key``."""
+        return self.system._block_positions(key, rows, cols)
+
+
+def shape_at(model, element: int, x, order: int) -> np.ndarray:
+    """Shape functions of one mesh element at local point ``x (3,)`` [m]: order 0 ``(n_shape,)``,
+    1 ``(3, n_shape)``, 2 ``(3, 3, n_shape)``."""
+    el, size = model.mesh.element, model.mesh.sizes[element : element + 1]
+    pts = np.asarray(x, dtype=float).reshape(1, 3)
+    if order == 0:
+        return el.shape(pts, size)[0, 0]
+    if order == 1:
+        return el.shape_derivatives(pts, size)[0, 0]
+    return el.shape_second(pts, size)[0, 0]
+
+
+class ForceItem:
+    """Base of the items that add generalized forces (force elements, contacts).
+
+    Subclasses set ``name`` and implement :meth:`add_forces` and :meth:`tangent_entries`;
+    :meth:`bind` checks their references once when the system is assembled.
+    """
+
+    name: str = "force"
+
+    def bind(self, view: SystemView) -> None:
+        """Check the item's references (bodies, the mesh) against the system; called once."""
+
+    def add_forces(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
+                   Q: np.ndarray) -> None:
+        """Add the generalized forces [N, N·m] of the item to ``Q (n,)`` in place."""
+        raise NotImplementedError
+
+    def tangent_entries(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray):
+        """``(rows, cols, k, c)``: COO entries of ``K = −∂Q/∂q`` and ``C = −∂Q/∂v`` on system
+        coordinates (``k``, ``c`` values on the same ``(rows, cols)``; duplicates are summed)."""
+        raise NotImplementedError
+
+    def add_tangent_parts(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
+                          parts_K: list, parts_C: list) -> None:
+        """Append ``(pattern positions, values)`` of ``K`` and ``C`` to the sparse assembly."""
+        rows, cols, k, c = self.tangent_entries(view, t, q, v)
+        if len(rows):
+            pos = view.lookup(np.asarray(rows), np.asarray(cols))
+            parts_K.append((pos, np.asarray(k, dtype=float)))
+            parts_C.append((pos, np.asarray(c, dtype=float)))
+
+    def add_dense_tangent(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
+                          K: np.ndarray, C: np.ndarray) -> None:
+        """Add ``K`` and ``C`` to dense ``(n, n)`` arrays in place."""
+        rows, cols, k, c = self.tangent_entries(view, t, q, v)
+        if len(rows):
+            np.add.at(K, (rows, cols), k)
+            np.add.at(C, (rows, cols), c)
+
+
+def add_block(out: np.ndarray, A, scale: float = 1.0) -> None:
+    """``out += scale · A`` for a dense view ``out`` and a sparse or dense ``A`` of its shape.
+
+    Sparse ``A`` is added entry by entry (no dense copy of ``A``): a canonical CSR (unique,
+    sorted entries) by one fancy-index update, anything else by :func:`numpy.add.at`, which
+    sums duplicates.
+    """
+    if not sp.issparse(A):
+        out += scale * np.asarray(A, dtype=float)
+        return
+    if A.format == "csr":
+        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+        cols, data = A.indices, A.data
+    else:
+        A = sp.coo_matrix(A)
+        rows, cols, data = A.row, A.col, A.data
+    if not data.size:
+        return
+    vals = data if scale == 1.0 else scale * data
+    if A.format == "csr" and A.has_canonical_format:
+        out[rows, cols] += vals  # unique (row, col): the buffered update is exact and faster
+    else:
+        np.add.at(out, (rows, cols), vals)

@@ -1,0 +1,131 @@
+"""Markers: the only way items refer to points of other items (mesh, bodies, ground).
+
+A marker evaluates, at ``(t, q)``, its global position ``r (d,)``, the Jacobian ``∂r/∂q (d, n)``
+and the curvature of ``r`` in ``q`` where it is not linear; with ``v`` its velocity.
+
+* :class:`MeshPoint` — a material point of the ANCF mesh, ``r = S(x) e``, ``e = B q + b(t)``;
+* :class:`BodyPoint` — a point ``s`` of a planar body's frame, ``r = x + R(θ) s``;
+* :class:`SpatialBodyPoint` — a point of a spatial body in natural coordinates, ``r + A s``,
+  linear in them;
+* :class:`GroundPoint` — a fixed point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from solver.bodies import rotation2d
+from solver.items import SystemView
+
+__all__ = ["BodyPoint", "GroundPoint", "MeshPoint", "SpatialBodyPoint", "kron_rows"]
+
+
+def kron_rows(shape_row: np.ndarray, d: int) -> np.ndarray:
+    """Row of scalar shape functions → ``(d, n_shape·d)`` matrix ``S`` with ``r = S e``."""
+    return np.kron(shape_row[None, :], np.eye(d))
+
+
+@dataclass(frozen=True)
+class MeshPoint:
+    """Material point of the mesh: element index and local point ``x (3,)`` [m]."""
+
+    element: int
+    x: tuple[float, ...] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "x", tuple(float(v) for v in self.x) + (0.0,) * (3 - len(self.x)))
+
+    def dim(self, view: SystemView) -> int:
+        """Number of position components (the mesh's)."""
+        return view.model.mesh.element.dim
+
+    def _S(self, view: SystemView) -> np.ndarray:
+        return kron_rows(view.fixed_shape(self.element, self.x, 0), self.dim(view))
+
+    def evaluate(self, view: SystemView, t: float, q: np.ndarray):
+        """Position ``(d,)``, Jacobian ``(d, n)`` and the curvature (None: linear in q)."""
+        S = self._S(view)
+        e = view.mesh_coordinates(t, q)[view.element_rows(self.element)]
+        return S @ e, view.lift(self.element, S), None
+
+    def velocity(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``ṙ = S ė`` ``(d,)`` [m/s] (includes prescribed mesh motion)."""
+        _, ed = view.mesh_state(t, q, v)
+        return self._S(view) @ ed[view.element_rows(self.element)]
+
+
+@dataclass(frozen=True)
+class BodyPoint:
+    """Point ``s (2,)`` [m] in the frame of a planar body (coordinates ``x, y, θ``)."""
+
+    body: str
+    s: tuple[float, float] = (0.0, 0.0)
+
+    def dim(self, view: SystemView) -> int:
+        """2."""
+        return 2
+
+    def evaluate(self, view: SystemView, t: float, q: np.ndarray):
+        """Position, Jacobian ``(2, n)`` and ``(index of θ, ∂²r/∂θ² (2,))``."""
+        view.body(self.body, "marker")
+        sl = view.body_slices[self.body]
+        qb = q[sl]
+        Rs = rotation2d(qb[2]) @ np.asarray(self.s, dtype=float)
+        J = np.zeros((2, view.n))
+        J[:, sl.start : sl.start + 2] = np.eye(2)
+        J[:, sl.start + 2] = [-Rs[1], Rs[0]]
+        return qb[:2] + Rs, J, (sl.start + 2, -Rs)
+
+    def velocity(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``ẋ + θ̇ R' s`` ``(2,)`` [m/s]."""
+        _, J, _ = self.evaluate(view, t, q)
+        return J @ v
+
+
+@dataclass(frozen=True)
+class SpatialBodyPoint:
+    """Point ``s (3,)`` [m] in the frame of a spatial body:
+    ``r + A s = r + s₁u + s₂v + s₃w`` — linear in the natural coordinates."""
+
+    body: str
+    s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def dim(self, view: SystemView) -> int:
+        """3."""
+        return 3
+
+    def evaluate(self, view: SystemView, t: float, q: np.ndarray):
+        """Position ``(3,)``, constant Jacobian ``(3, n)``, no curvature."""
+        view.body(self.body, "marker")
+        i0 = view.body_slices[self.body].start
+        J = np.zeros((3, view.n))
+        J[:, i0 : i0 + 3] = np.eye(3)
+        for k in range(3):
+            J[:, i0 + 3 * (k + 1) : i0 + 3 * (k + 2)] = self.s[k] * np.eye(3)
+        return J[:, i0 : i0 + 12] @ q[i0 : i0 + 12], J, None
+
+    def velocity(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``J v`` ``(3,)`` [m/s]."""
+        return self.evaluate(view, t, q)[1] @ v
+
+
+@dataclass(frozen=True)
+class GroundPoint:
+    """Fixed point of the ground [m]."""
+
+    point: tuple[float, ...]
+
+    def dim(self, view: SystemView) -> int:
+        """The number of coordinates given."""
+        return len(self.point)
+
+    def evaluate(self, view: SystemView, t: float, q: np.ndarray):
+        """Constant position, zero Jacobian."""
+        p = np.asarray(self.point, dtype=float)
+        return p, np.zeros((p.size, view.n)), None
+
+    def velocity(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Zero."""
+        return np.zeros(len(self.point))
