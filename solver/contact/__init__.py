@@ -11,7 +11,7 @@ A new kind subclasses :class:`Contact` in a file of its own (see docs/architectu
 from __future__ import annotations
 
 from solver.contact.base import Contact, ContactLaw, cross, friction_shape
-from solver.contact.belt import BeltContact, ContactResult
+from solver.contact.belt import BeltContact, ContactResult, Wheel
 from solver.contact.ground import GroundContact, GroundResult
 
 __all__ = [
@@ -21,6 +21,7 @@ __all__ = [
     "ContactResult",
     "GroundContact",
     "GroundResult",
+    "Wheel",
     "cross",
     "friction_shape",
 ]

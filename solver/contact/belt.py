@@ -28,6 +28,7 @@ velocities and the pulley angular velocities, assembled on the mesh coordinates.
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,11 +61,20 @@ class ContactResult:
     tangential : ndarray (n_pulleys,)
         ``Σ ρ (a × n)·(−f)``: tangential force on each pulley times the lever [N·m] — equals
         ``torque`` (a check that the normal pressure carries no moment).
+    wheel_force : ndarray (n_pulleys, 3)
+        Resultant force of the belt on each wheel ``−Σ f`` [N].
     dQ_de, dQ_dedot : scipy.sparse.csr_matrix (n_coordinates, n_coordinates) or None
     dQ_domega : ndarray (n_coordinates, n_pulleys) or None
     dtau_de, dtau_dedot : ndarray (n_pulleys, n_coordinates) or None
     dtau_domega : ndarray (n_pulleys, n_pulleys) or None
         Exact derivatives (when requested).
+    centre : dict or None
+        Derivatives with respect to the wheel centres ``c`` and their velocities ``ċ`` (when
+        requested and a wheel is carried by a body): ``dQ_dc``, ``dQ_dcd`` ``(n_pulleys, 3,
+        n_coordinates)`` (mesh force), ``dF_de``, ``dF_dedot`` ``(n_pulleys, 3, n_coordinates)``,
+        ``dF_dc``, ``dF_dcd`` ``(n_pulleys, 3, 3)``, ``dF_domega`` ``(n_pulleys, 3)`` (wheel
+        force), ``dtau_dc``, ``dtau_dcd`` ``(n_pulleys, 3)``. As ``f`` depends on ``p − c`` and
+        ``ṗ − ċ`` only, each follows from the pair derivatives with respect to ``p``, ``ṗ``.
     """
 
     points: np.ndarray
@@ -74,12 +84,48 @@ class ContactResult:
     Q: np.ndarray
     torque: np.ndarray
     tangential: np.ndarray
+    wheel_force: np.ndarray | None = None
     dQ_de: sp.csr_matrix | None = None
     dQ_dedot: sp.csr_matrix | None = None
     dQ_domega: np.ndarray | None = None
     dtau_de: np.ndarray | None = None
     dtau_dedot: np.ndarray | None = None
     dtau_domega: np.ndarray | None = None
+    centre: dict | None = None
+
+
+@dataclass(frozen=True)
+class Wheel:
+    """A pulley, road wheel or idler that is a planar body of the system (so it can be carried by
+    other bodies: pinned to an arm, on a slider, ...): a circle of ``radius`` about the body's
+    origin, turning with its angle θ about +z, in the plane z = 0.
+
+    Parameters
+    ----------
+    body : str
+        Name of a :class:`~solver.bodies.PlanarBody` (coordinates ``x, y, θ``).
+    radius : float
+        Contact radius [m].
+    width : float
+        Contact width along z [m] (3-D belts).
+    """
+
+    body: str
+    radius: float
+    width: float = math.inf
+
+    axis = (0.0, 0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.radius) and self.radius > 0):
+            raise SolverError(f"wheel {self.body!r}: radius must be positive, got {self.radius!r}")
+        if not self.width > 0:
+            raise SolverError(f"wheel {self.body!r}: width must be positive, got {self.width!r}")
+
+    @property
+    def name(self) -> str:
+        """The body's name."""
+        return self.body
 
 
 class BeltContact(Contact):
@@ -89,8 +135,9 @@ class BeltContact(Contact):
     ----------
     mesh : solver.mesh.Mesh
         Line-element mesh (``beam3d``, ``beam2d``; cables with ``surface = 0``).
-    rotors : sequence of Rotor
-        Pulleys / sprockets / idlers (radius, width, axis, centre motion).
+    rotors : sequence of Rotor or Wheel
+        Pulleys / sprockets / idlers: :class:`~solver.bodies.Rotor` bodies (a fixed or
+        prescribed axis) or :class:`Wheel` circles of planar bodies (carried by other bodies).
     law : ContactLaw
     surface : float
         Offset of the contact surface along the thickness axis [m], e.g. ``−h/2`` when that
@@ -122,8 +169,8 @@ class BeltContact(Contact):
         self.mesh, self.law = mesh, ContactLaw() if law is None else law
         self.rotors = tuple(rotors)
         self.dim = el.dim
-        if not self.rotors or not all(isinstance(r, Rotor) for r in self.rotors):
-            raise SolverError("BeltContact: rotors must be a non-empty sequence of Rotor")
+        if not self.rotors or not all(isinstance(r, (Rotor, Wheel)) for r in self.rotors):
+            raise SolverError("BeltContact: rotors must be a non-empty sequence of Rotor or Wheel")
         if thickness_axis not in (1, 2) or (self.dim == 2 and thickness_axis != 1):
             raise SolverError(
                 f"BeltContact: thickness_axis must be 1 or 2 (planar: 1), got {thickness_axis!r}"
@@ -172,31 +219,56 @@ class BeltContact(Contact):
 
     # -- the force-item protocol -------------------------------------------------------------------
     def bind(self, view: SystemView) -> None:
-        """The mesh must be the system's and the rotors among its bodies; records the rotor
-        coordinates (None for a driven rotor)."""
+        """The mesh must be the system's and the rotors among its bodies; records each wheel's
+        angle coordinate (None for a driven rotor) and, for a :class:`Wheel`, its centre's."""
         if view.model is None or self.mesh is not view.model.mesh:
             raise SolverError(f"contact {self.name!r}: the contact must use the model's mesh")
-        index = []
+        index, centres = [], []
         for r in self.rotors:
-            if view.bodies.get(r.name) != r:
-                raise SolverError(f"contact {self.name!r}: rotor {r.name!r} is not a body")
-            sl = view.body_slices[r.name]
-            index.append(sl.start if r.n_coordinates else None)
-        self._index = index
+            sl = view.body_slices.get(r.name)
+            if isinstance(r, Wheel):
+                b = view.body(r.body, f"contact {self.name!r}")
+                if getattr(b, "angle_index", None) != 2 or b.n_coordinates != 3:
+                    raise SolverError(
+                        f"contact {self.name!r}: wheel body {r.body!r} is not a planar body"
+                    )
+                index.append(sl.start + 2)
+                centres.append(np.array([sl.start, sl.start + 1]))
+            else:
+                if view.bodies.get(r.name) != r:
+                    raise SolverError(f"contact {self.name!r}: rotor {r.name!r} is not a body")
+                index.append(sl.start if r.n_coordinates else None)
+                centres.append(None)
+        self._index, self._centres = index, centres
+        self._carried = [k for k, c in enumerate(centres) if c is not None]
 
     def omegas(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Angular velocities of the rotors ``(n_pulleys,)`` [rad/s]."""
         out = []
-        for r in self.rotors:
-            sl = view.body_slices[r.name]
-            out.append(r.angular_state(t, q[sl], v[sl])[1])
+        for r, i in zip(self.rotors, self._index, strict=True):
+            if isinstance(r, Wheel):
+                out.append(v[i])
+            else:
+                sl = view.body_slices[r.name]
+                out.append(r.angular_state(t, q[sl], v[sl])[1])
         return np.array(out)
+
+    def centres(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray):
+        """Wheel centres and their velocities ``(n_pulleys, 3)`` each [m, m/s]."""
+        c, cd = np.zeros((len(self.rotors), 3)), np.zeros((len(self.rotors), 3))
+        for k, (r, ic) in enumerate(zip(self.rotors, self._centres, strict=True)):
+            if ic is None:
+                c[k], cd[k] = r.centre_state(t)
+            else:
+                c[k, :2], cd[k, :2] = q[ic], v[ic]
+        return c, cd
 
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> ContactResult:
         """The :class:`ContactResult` at system state ``(t, q, v)``."""
         e, ed = view.mesh_state(t, q, v)
-        return self.evaluate(t, e, ed, self.omegas(view, t, q, v), jacobian)
+        centres = self.centres(view, t, q, v) if self._carried else None
+        return self.evaluate(t, e, ed, self.omegas(view, t, q, v), jacobian, centres)
 
     def add_forces(self, view, t, q, v, Q) -> None:
         """``Bᵀ Q_c`` on the mesh and the reaction torques on free rotors."""
@@ -205,6 +277,8 @@ class BeltContact(Contact):
         for k, i in enumerate(self._index):
             if i is not None:
                 Q[i] += r.torque[k]
+        for k in self._carried:
+            Q[self._centres[k]] += r.wheel_force[k, :2]
 
     def add_tangent_parts(self, view, t, q, v, parts_K, parts_C) -> None:
         """Entries of ``−∂/∂(q, v)`` of the contact forces and torques, as pattern parts: the
@@ -233,6 +307,10 @@ class BeltContact(Contact):
         ks, idx = [k for k, _ in free], np.array([i for _, i in free])
         pos = view.lookup(np.repeat(idx, idx.size), np.tile(idx, idx.size))
         parts_C.append((pos, -r.dtau_domega[np.ix_(ks, ks)].ravel()))
+        for rows_, cols_, kb, cb in self._centre_blocks(view, r):
+            pos = view.lookup(np.repeat(rows_, cols_.size), np.tile(cols_, rows_.size))
+            parts_K.append((pos, kb.ravel()))
+            parts_C.append((pos, cb.ravel()))
 
     def add_dense_tangent(self, view, t, q, v, K, C) -> None:
         """Add ``−∂/∂(q, v)`` of the contact forces and torques to dense ``K, C`` in place."""
@@ -258,6 +336,33 @@ class BeltContact(Contact):
         C[idx, ms] -= tau_ed
         C[ms, idx] -= q_w
         C[np.ix_(idx, idx)] -= r.dtau_domega[np.ix_(ks, ks)]
+        for rows_, cols_, kb, cb in self._centre_blocks(view, r):
+            K[np.ix_(rows_, cols_)] += kb
+            C[np.ix_(rows_, cols_)] += cb
+
+    def _centre_blocks(self, view: SystemView, r: ContactResult) -> list:
+        """Dense blocks ``(rows, cols, K, C)`` of ``−∂/∂(q, v)`` that couple the centres of
+        wheels carried by bodies to the mesh, to themselves and to their angles."""
+        if not self._carried:
+            return []
+        c, B = r.centre, view.mesh_B_dense()
+        mesh = np.arange(view.mesh_slice.start, view.mesh_slice.stop)
+
+        def on_mesh(X):  # (k, n_coordinates) rows -> (k, n_mesh) through B
+            return X if B is None else X @ B
+
+        out = []
+        for k in self._carried:
+            ic, ia = self._centres[k], np.array([self._index[k]])
+            z = np.zeros((2, 1))
+            out += [
+                (ic, mesh, -on_mesh(c["dF_de"][k, :2]), -on_mesh(c["dF_dedot"][k, :2])),
+                (mesh, ic, -on_mesh(c["dQ_dc"][k, :2]).T, -on_mesh(c["dQ_dcd"][k, :2]).T),
+                (ic, ic, -c["dF_dc"][k, :2, :2], -c["dF_dcd"][k, :2, :2]),
+                (ic, ia, z, -c["dF_domega"][k, :2, None]),
+                (ia, ic, -c["dtau_dc"][k, None, :2], -c["dtau_dcd"][k, None, :2]),
+            ]
+        return out
 
     # -- geometry of the point set -----------------------------------------------------------------
     def _points(self, e: np.ndarray) -> np.ndarray:
@@ -268,13 +373,23 @@ class BeltContact(Contact):
     def _pad(self, x: np.ndarray) -> np.ndarray:
         return x if self.dim == 3 else np.concatenate([x, np.zeros(x.shape[:-1] + (1,))], -1)
 
-    def _rotor_state(self, t: float, omega: np.ndarray):
-        c, cd = zip(*(r.centre_state(t) for r in self.rotors), strict=True)
-        return (np.array(c), np.array(cd), self._axes, self._radii, self._widths,
+    def _rotor_state(self, t: float, omega: np.ndarray, centres=None):
+        if centres is None:
+            c, cd = zip(*(r.centre_state(t) for r in self.rotors), strict=True)
+            c, cd = np.array(c), np.array(cd)
+        else:
+            c, cd = centres
+        return (c, cd, self._axes, self._radii, self._widths,
                 np.asarray(omega, dtype=float).reshape(-1))
 
     def evaluate(
-        self, t: float, e: np.ndarray, edot: np.ndarray, omega: np.ndarray, jacobian: bool = False
+        self,
+        t: float,
+        e: np.ndarray,
+        edot: np.ndarray,
+        omega: np.ndarray,
+        jacobian: bool = False,
+        centres: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> ContactResult:
         """Contact forces at time ``t``.
 
@@ -288,8 +403,10 @@ class BeltContact(Contact):
             Angular velocities of the rotors about their axes [rad/s].
         jacobian : bool
             Also return the exact derivatives.
+        centres : (ndarray (n_pulleys, 3), ndarray (n_pulleys, 3)), optional
+            Wheel centres and velocities [m, m/s] (default: each rotor's prescribed centre).
         """
-        c, cd, a, R, w, om = self._rotor_state(t, omega)
+        c, cd, a, R, w, om = self._rotor_state(t, omega, centres)
         if om.shape != (len(self.rotors),):
             raise SolverError(f"BeltContact: omega must have {len(self.rotors)} values")
         p, pd = self._points(e), self._points(edot)
@@ -390,6 +507,7 @@ class BeltContact(Contact):
             Q=np.bincount(self.dof_map.ravel(), weights=Qe.ravel(), minlength=mesh.n_coordinates),
             torque=tau_pts.sum(axis=(0, 1)),
             tangential=tang.sum(axis=(0, 1)),
+            wheel_force=-f3.sum(axis=(0, 1)),
         )
         if jacobian:
             res.update(self._assemble_jacobian(k, f3))
@@ -477,11 +595,36 @@ class BeltContact(Contact):
         dtau_p = -np.einsum("mi,mij->mj", w, Fp) - np.einsum("mi,mij->mj", f, k["ax"])
         dtau_pd = -np.einsum("mi,mij->mj", w, Fpd)
         dtau_w = np.diag(np.bincount(ik, weights=-np.einsum("mi,mi->m", w, Fw), minlength=nk))
-        return dict(
+        out = dict(
             dQ_de=block(Fp),
             dQ_dedot=block(Fpd),
             dQ_domega=rows(Fw).T,
             dtau_de=rows(dtau_p),
             dtau_dedot=rows(dtau_pd),
             dtau_domega=dtau_w,
+        )
+        if getattr(self, "_carried", None):
+            out["centre"] = self._centre_jacobian(rows, ik, Fp, Fpd, Fw, dtau_p, dtau_pd)
+        return out
+
+    def _centre_jacobian(self, rows, ik, Fp, Fpd, Fw, dtau_p, dtau_pd) -> dict:
+        """Derivatives with respect to the wheel centres (see :class:`ContactResult`): with
+        ``∂f/∂c = −∂f/∂p`` and ``∂f/∂ċ = −∂f/∂ṗ`` per pair, summed per wheel."""
+        nk = len(self.rotors)
+
+        def per_wheel(X):  # (m, ...) -> (nk, ...) sums over each wheel's pairs
+            out = np.zeros((nk,) + X.shape[1:])
+            np.add.at(out, ik, X)
+            return out
+
+        return dict(
+            dQ_dc=np.stack([rows(-Fp[:, :, j]) for j in range(3)], axis=1),
+            dQ_dcd=np.stack([rows(-Fpd[:, :, j]) for j in range(3)], axis=1),
+            dF_de=np.stack([rows(-Fp[:, i, :]) for i in range(3)], axis=1),
+            dF_dedot=np.stack([rows(-Fpd[:, i, :]) for i in range(3)], axis=1),
+            dF_dc=per_wheel(Fp),
+            dF_dcd=per_wheel(Fpd),
+            dF_domega=per_wheel(-Fw),
+            dtau_dc=per_wheel(-dtau_p),
+            dtau_dcd=per_wheel(-dtau_pd),
         )

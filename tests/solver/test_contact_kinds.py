@@ -149,3 +149,92 @@ def test_a_toy_contact_kind_plugs_in():
     np.testing.assert_allclose(res.q[:, 0], 1.0 + a * np.cos(w * ts), atol=2e-5 * a / 0.05)
     with pytest.raises(SolverError, match="contact 'magnet': unknown body 'rock'"):
         MultibodySystem(None, [body], contacts=[Magnet("rock", (0, 0), k, 1.0)])
+
+
+# -- wheels carried by bodies -------------------------------------------------------------------
+LAW_K = 1e8
+
+
+def _three_pulley_drive(preload: float = 100.0, n: int = 24):
+    """A cable belt on a fixed pulley, a free pulley and an idler on a slider pushed outward
+    (−y) by a preloaded spring: the tensioner."""
+    from solver.bodies import Rotor
+    from solver.contact import BeltContact, Wheel
+    from solver.force_elements import SpringDamper
+    from solver.joints import PrismaticJoint
+    from solver.markers import BodyPoint, GroundPoint
+    from tests.references.belt_loop import cable_loop_mesh
+
+    R, Ri = 0.05, 0.03
+    rc = 0.5e-3 / 2  # the cable touches on its centre line: radii grow by half its thickness
+    centres = [(0.0, 0.0), (0.3, 0.0), (0.15, -0.12)]
+    el = Cable2D(section=Section.rectangle(0.05, 0.5e-3))
+    mesh, total = cable_loop_mesh(el, centres[::-1], [Ri + rc, R + rc, R + rc], n)
+    model = AncfModel(mesh, "cable-eb", Material(E=2e9, rho=1200.0), damping=(5e-4, 0.0))
+    fixed = Rotor("fixed", 1e-3, R + rc, centre=centres[0], omega=0.0)
+    free = Rotor("free", 1e-3, R + rc, centre=centres[1], damping=1e-3)
+    idler = PlanarBody("idler", 0.2, 1e-4, position=centres[2])
+    law = ContactLaw(LAW_K, 2e4, 0.5, 1e5)
+    belt = BeltContact(mesh, [fixed, free, Wheel("idler", Ri + rc)], law, n_points=4)
+    slider = PrismaticJoint(GroundPoint((0.15, 0.0)), BodyPoint("idler"), (0.0, 1.0))
+    spring = SpringDamper(GroundPoint((0.15, 0.0)), BodyPoint("idler"), 1e3, 20.0,
+                          free_length=0.12 + preload / 1e3, name="tensioner")
+    system = MultibodySystem(model, [fixed, free, idler], contacts=[belt], joints=[slider],
+                             forces=[spring])
+    return system, belt, spring, model
+
+
+def test_carried_wheel_tangents_are_exact():
+    system, belt, _, _ = _three_pulley_drive(n=24)
+    rng = np.random.default_rng(3)
+    q, _ = system.initial_state()
+    q = q + 1e-5 * rng.standard_normal(system.n)
+    q[system.body_slices["idler"]] += [2e-4, -3e-4, 0.1]  # pressed into the belt, turned
+    v = 0.02 * rng.standard_normal(system.n)
+    r = belt.state(system.view, 0.0, q, v)
+    assert (r.pressure[..., 2] > 0).sum() > 3  # the idler touches
+    K, C = (A.toarray() for A in system.tangent(0.0, q, v))
+    Kfd = -_fd(lambda x: system.forces(0.0, x, v), q, h=1e-8)
+    Cfd = -_fd(lambda x: system.forces(0.0, q, x), v)
+    np.testing.assert_allclose(K, Kfd, atol=2e-6 * np.abs(Kfd).max())
+    np.testing.assert_allclose(C, Cfd, atol=1e-6 * np.abs(Cfd).max())
+    Kd, Cd = system.dense_tangent(0.0, q, v)
+    np.testing.assert_allclose(Kd, K, atol=1e-10 * np.abs(K).max())
+    np.testing.assert_allclose(Cd, C, atol=1e-10 * np.abs(C).max())
+
+
+def test_spring_loaded_idler_sets_the_belt_tension():
+    """Settled, every span carries T = F_spring / ((t₁ + t₂)·u): the idler's force balance
+    along its slider, with the span directions of the settled geometry."""
+    from solver import kinematics as kin
+    from tests.references.belt_loop import loop_path
+
+    system, belt, spring, model = _three_pulley_drive(n=24)
+    q0, v0 = system.initial_state()
+    res = simulate(system, (0.0, 0.1), q0, v0, method="hht", alpha=-0.3, h=2e-3,
+                   output_times=[0.1])  # settled within 1e-4 relative by then
+    assert res.success, res.message
+    q, v = res.q[-1], res.v[-1]
+    force = -spring.tension(system.view, 0.1, q, v)  # compression pushes the idler down
+    assert force == pytest.approx(100.0, rel=0.05)
+    ci = q[system.body_slices["idler"]][:2]
+    R, Ri, rc = 0.05, 0.03, 0.25e-3
+    pieces = loop_path([ci, (0.3, 0.0), (0.0, 0.0)], [Ri + rc, R + rc, R + rc])
+    spans = [p for p in pieces if p[0] == "line"]
+    t_out = (spans[0][2] - spans[0][1]) / np.linalg.norm(spans[0][2] - spans[0][1])
+    t_in = (spans[2][1] - spans[2][2]) / np.linalg.norm(spans[2][1] - spans[2][2])
+    T = force / float((t_out + t_in) @ np.array([0.0, 1.0]))
+    # the axial force EA ε at the middle of each span
+    mesh = model.mesh
+    e = model.coordinates(0.1, q[system.mesh_slice])[0]
+    ee, e0 = mesh.element_coordinates(e), mesh.element_coordinates()
+    x = np.zeros((mesh.n_elements, 1, 3))
+    x[..., 0] = 0.5 * mesh.sizes[:, None]
+    mid = kin.position(mesh.element, ee, mesh.sizes, x)[:, 0]
+    rx = kin.gradient(mesh.element, ee, mesh.sizes, x)[:, 0, :, 0]
+    rx0 = kin.gradient(mesh.element, e0, mesh.sizes, x)[:, 0, :, 0]
+    N = 2e9 * 0.05 * 0.5e-3 * 0.5 * ((rx**2).sum(-1) / (rx0**2).sum(-1) - 1.0)
+    for p in spans:
+        k = int(np.argmin(np.linalg.norm(mid - 0.5 * (p[1] + p[2]), axis=1)))
+        # measured: 87.1–87.3 N against 88.3 N (bending stiffness, 24 elements)
+        assert N[k] == pytest.approx(T, rel=0.02)
