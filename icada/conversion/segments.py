@@ -228,19 +228,7 @@ class _RationalBezier:
             )
             fac = np.prod(np.arange(q + 1, p + 1, dtype=float))
             A[m] = fac * np.einsum("ki,kid->kd", bern, diff) / du[:, None] ** m
-        return _quotient(A)
-
-
-def _quotient(A: FloatArray) -> FloatArray:
-    """Cartesian derivatives of a rational curve from homogeneous ones (Piegl & Tiller A4.2)."""
-    w, Aw = A[..., -1:], A[..., :-1]
-    C = np.empty_like(Aw)
-    for m in range(A.shape[0]):
-        acc = Aw[m].copy()
-        for i in range(1, m + 1):
-            acc -= comb(m, i) * w[i] * C[m - i]
-        C[m] = acc / w[0]
-    return C
+        return bs.quotient_rule(A[..., :-1], A[..., -1:])
 
 
 # ------------------------------------------------------------------------------ approximation

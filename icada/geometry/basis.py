@@ -8,6 +8,8 @@ Algorithms follow Piegl & Tiller, *The NURBS Book* (2nd ed.): A2.1 (span), A2.2 
 
 from __future__ import annotations
 
+from math import comb
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -17,6 +19,8 @@ __all__ = [
     "evaluate_points",
     "basis_derivatives",
     "rational_basis_derivatives",
+    "quotient_rule",
+    "quotient_rule_2d",
     "insert_knot_array",
     "insert_periodic_array",
     "clamp_array",
@@ -200,17 +204,62 @@ def rational_basis_derivatives(ders: FloatArray, w_local: FloatArray) -> FloatAr
     -------
     (order+1, p+1, k) float
     """
-    from math import comb
-
     nw = ders * w_local[None]
-    W = nw.sum(axis=1)  # (order+1, k): derivatives of the weight function
-    R = np.empty_like(ders)
-    for m in range(ders.shape[0]):
-        acc = nw[m].copy()
+    return quotient_rule(nw, nw.sum(axis=1)[:, None])  # W: derivatives of the weight function
+
+
+def quotient_rule(num: FloatArray, w: FloatArray) -> FloatArray:
+    """Derivatives of ``num / w`` from the derivatives of both (Piegl & Tiller Eq. 4.8, A4.2).
+
+    The one quotient rule of icada: rational curves, rational basis functions and rational Bézier
+    segments all divide through it.
+
+    Parameters
+    ----------
+    num : (m+1, ...) float
+        ``d^i num / du^i`` for i = 0..m (e.g. the homogeneous ``w·P`` part, shape (m+1, k, d)).
+    w : (m+1, ...) float
+        ``d^i w / du^i``, broadcastable against ``num`` (e.g. shape (m+1, k, 1)).
+
+    Returns
+    -------
+    (m+1, ...) float
+        ``d^i (num/w) / du^i``; units those of ``num/w`` per [u]^i.
+    """
+    C = np.empty(np.broadcast_shapes(num.shape, w.shape))
+    for m in range(num.shape[0]):
+        acc = np.array(num[m], dtype=float, copy=True)
         for i in range(1, m + 1):
-            acc -= comb(m, i) * W[i] * R[m - i]
-        R[m] = acc / W[0]
-    return R
+            acc -= comb(m, i) * w[i] * C[m - i]
+        C[m] = acc / w[0]
+    return C
+
+
+def quotient_rule_2d(num: FloatArray, w: FloatArray) -> FloatArray:
+    """Mixed partials of ``num / w`` from those of both (Piegl & Tiller Eq. 4.20, A4.4).
+
+    Parameters
+    ----------
+    num : (o+1, o+1, ...) float
+        ``d^(a+b) num / du^a dv^b``.
+    w : (o+1, o+1, ...) float
+        The same of the weight function, broadcastable against ``num``.
+
+    Returns
+    -------
+    (o+1, o+1, ...) float
+    """
+    S = np.empty(np.broadcast_shapes(num.shape, w.shape))
+    n = num.shape[0]
+    for a in range(n):
+        for b in range(n):
+            acc = np.array(num[a, b], dtype=float, copy=True)
+            for i in range(a + 1):
+                for j in range(b + 1):
+                    if i or j:
+                        acc -= comb(a, i) * comb(b, j) * w[i, j] * S[a - i, b - j]
+            S[a, b] = acc / w[0, 0]
+    return S
 
 
 def insert_knot_array(

@@ -8,7 +8,6 @@ polynomial curve is evaluated and divided, derivatives follow the quotient-rule 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from math import comb
 from typing import Any
 
 import numpy as np
@@ -288,7 +287,7 @@ class BSplineCurve:
                 pts, flat[start : start + bs.CHUNK], order
             )
         if self.rational:
-            A = _rational_quotient(A)
+            A = bs.quotient_rule(A[..., :-1], A[..., -1:])
         return A[:, 0] if scalar else A
 
     def _block_derivatives(self, pts: FloatArray, u: FloatArray, order: int) -> FloatArray:
@@ -533,15 +532,3 @@ class BSplineCurve:
         ends = self.evaluate(np.array(self.domain))
         return bool(np.linalg.norm(ends[1] - ends[0]) <= tol)
 
-
-def _rational_quotient(A: FloatArray) -> FloatArray:
-    """Cartesian derivatives from homogeneous ones (A4.2): ``(m+1, ..., d+1) -> (m+1, ..., d)``."""
-    w = A[..., -1:]
-    Aw = A[..., :-1]
-    C = np.empty_like(Aw)
-    for m in range(A.shape[0]):
-        acc = Aw[m].copy()
-        for i in range(1, m + 1):
-            acc -= comb(m, i) * w[i] * C[m - i]
-        C[m] = acc / w[0]
-    return C

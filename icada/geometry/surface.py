@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from math import comb
 from typing import Any
 
 import numpy as np
@@ -202,7 +201,7 @@ class BSplineSurface:
         check_order(self.label, order)
         A, scalar = self._hom_derivatives(u, v, order)
         if self.rational:
-            A = _rational_quotient_2d(A)
+            A = bs.quotient_rule_2d(A[..., :-1], A[..., -1:])
         return A[:, :, 0] if scalar else A
 
     def normals(self, u: ArrayLike, v: ArrayLike) -> FloatArray:
@@ -379,19 +378,3 @@ class BSplineSurface:
         P = affine(self.label, self.control_points, matrix, translation, scale)
         return BSplineSurface(self.degree, self.knots, P, self.weights, self.periodic, self.name)
 
-
-def _rational_quotient_2d(A: FloatArray) -> FloatArray:
-    """Cartesian mixed partials from homogeneous ones (A4.4): ``(o+1, o+1, k, d+1) -> (..., d)``."""
-    w = A[..., -1:]
-    Aw = A[..., :-1]
-    S = np.empty_like(Aw)
-    n = A.shape[0]
-    for a in range(n):
-        for b in range(n):
-            acc = Aw[a, b].copy()
-            for i in range(a + 1):
-                for j in range(b + 1):
-                    if i or j:
-                        acc -= comb(a, i) * comb(b, j) * w[i, j] * S[a - i, b - j]
-            S[a, b] = acc / w[0, 0]
-    return S
