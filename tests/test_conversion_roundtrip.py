@@ -127,3 +127,27 @@ def test_structural_t_junction_has_no_bspline():
     u = np.linspace(0, 1, 50)
     assert np.abs(pinned[0].evaluate(u) - through.evaluate(u)).max() < 1e-14
     assert pinned[0].breakpoints()[0].tolist() == pytest.approx([0.4])
+
+
+def test_simplify_gives_back_the_fewest_knots_after_a_rigid_motion():
+    """A C2 cubic meshed with relaxed C2 comes back with double knots; ``tol`` removes them."""
+    inner = np.array([0.1, 0.25, 0.4, 0.55, 0.7, 0.9]) * 4.0 + 1.0
+    knots = np.concatenate([np.full(4, 1.0), inner, np.full(4, 5.0)])
+    c = BSplineCurve(3, knots, np.cumsum(RNG.normal(size=(inner.size + 4, 3)), axis=0))
+    conv = convert(model(c, mpu=0.001, unit="mm"), relax_c2=True, kinks="pin")
+    rot = Rotation.from_rotvec([0.3, -0.2, 0.9]).as_matrix()
+    e = conv.mesh.rigidly_moved(rot, [0.01, -0.02, 0.03])  # metres
+    (exact,) = to_bsplines(conv, e)
+    assert exact.breakpoints()[1].tolist() == [2] * inner.size
+    (back,) = to_bsplines(conv, e, tol=1e-9)  # 1e-9 m = 1e-6 mm
+    np.testing.assert_allclose(back.knots, knots, atol=1e-14)
+    want = c.control_points @ rot.T + np.array([10.0, -20.0, 30.0])  # mm
+    assert np.abs(back.control_points - want).max() < 1e-11 * np.abs(want).max()
+    # a bending deformation: the same path keeps what the shape needs within tol
+    mesh = conv.mesh
+    bent_e = mesh.constraints.expand(mesh.q0 + 1e-4 * RNG.normal(size=mesh.n_dof))
+    (bent_exact,) = to_bsplines(conv, bent_e)
+    (bent,) = to_bsplines(conv, bent_e, tol=1e-4)
+    u = np.linspace(*c.domain, 2001)
+    assert np.abs(bent.evaluate(u) - bent_exact.evaluate(u)).max() <= 1e-4 / 0.001
+    assert bent.n_control_points < bent_exact.n_control_points

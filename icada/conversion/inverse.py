@@ -97,7 +97,9 @@ def _fit(knots: FloatArray, breaks: FloatArray, bez: FloatArray, label: str) -> 
     return cps
 
 
-def to_bsplines(conv: Conversion, e: FloatArray | None = None) -> tuple[BSplineCurve, ...]:
+def to_bsplines(
+    conv: Conversion, e: FloatArray | None = None, tol: float | None = None
+) -> tuple[BSplineCurve, ...]:
     """Exact cubic B-spline of every entity of a converted mesh, in the model's length unit.
 
     Parameters
@@ -105,6 +107,11 @@ def to_bsplines(conv: Conversion, e: FloatArray | None = None) -> tuple[BSplineC
     conv : Conversion
     e : (n_coordinates,) float, optional
         Nodal coordinates (metres); default the reference configuration.
+    tol : float, optional
+        Simplify within this distance (metres): every knot copy the curve does not need within
+        ``tol`` is removed (:meth:`BSplineCurve.simplified`), so a mesh from a C² cubic converted
+        with ``relax_c2`` and moved rigidly comes back with its original knots. Default: the knots
+        of the joints, exact.
 
     Returns
     -------
@@ -134,7 +141,8 @@ def to_bsplines(conv: Conversion, e: FloatArray | None = None) -> tuple[BSplineC
         dims = conv.info.get("dims", ())
         if conv.plane_z is not None and k < len(dims) and dims[k] == 3:
             cps = np.column_stack([cps, np.full(cps.shape[0], conv.plane_z)])
-        out.append(BSplineCurve(3, knots, cps, name=m.id))
+        c = BSplineCurve(3, knots, cps, name=m.id)
+        out.append(c if tol is None else c.simplified(tol / conv.metres_per_unit))
     return tuple(out)
 
 

@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 from icada.geometry.curve import BSplineCurve
+from icada.geometry.fitting import chord_parameters, fit_points
 from icada.geometry.surface import BSplineSurface
 
-__all__ = ["BSplineCurve", "BSplineSurface"]
+__all__ = ["BSplineCurve", "BSplineSurface", "chord_parameters", "fit_points"]

@@ -16,7 +16,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from icada.errors import GeometryError
 from icada.geometry import basis as bs
-from icada.tolerances import KNOT_TOL, POINT_TOL
+from icada.geometry import bernstein as bz
+from icada.geometry import knots as kt
+from icada.tolerances import EXACT_TOL, KNOT_TOL, POINT_TOL
 
 __all__ = ["BSplineCurve", "validate_knots", "readonly", "affine", "check_order"]
 
@@ -237,6 +239,11 @@ class BSplineCurve:
         if flat.size == 0:
             return flat, arr.ndim == 0, arr.shape
         lo, hi = flat.min(), flat.max()
+        if self.periodic and np.all(np.isfinite(flat)) and not (lo >= a - tol and hi <= b + tol):
+            # A periodic curve is defined everywhere: wrap parameters onto the base interval.
+            out = (flat < a - tol) | (flat > b + tol)
+            flat = np.where(out, a + np.mod(flat - a, b - a), flat)
+            lo, hi = flat.min(), flat.max()
         # Written so that NaN (all comparisons False) is rejected too.
         if not (lo >= a - tol and hi <= b + tol):
             bad = flat[~((flat >= a - tol) & (flat <= b + tol))][0]
@@ -256,7 +263,7 @@ class BSplineCurve:
         Parameters
         ----------
         u : float or (k,) array_like
-            Parameters in the domain.
+            Parameters in the domain; a periodic curve takes any finite u (wrapped onto the domain).
 
         Returns
         -------
@@ -532,3 +539,182 @@ class BSplineCurve:
         ends = self.evaluate(np.array(self.domain))
         return bool(np.linalg.norm(ends[1] - ends[0]) <= tol)
 
+    # ------------------------------------------------------------------ tools
+    def _removal_tol(self, tol: float | None) -> float:
+        if tol is None:  # "exact": the removal changes the curve by rounding only
+            return EXACT_TOL * max(float(np.linalg.norm(np.ptp(self.control_points, axis=0))), 1.0)
+        if not tol >= 0:
+            raise GeometryError(f"{self.label}: removal tolerance must be >= 0, got {tol!r}")
+        return float(tol)
+
+    def _no_periodic(self, what: str) -> None:
+        if self.periodic:
+            raise GeometryError(
+                f"{self.label}: {what} of a periodic curve is not supported; call clamped() first"
+            )
+
+    def _bound(self, original: FloatArray, candidate: FloatArray) -> float:
+        return kt.deviation_bound(original, candidate, self.rational)
+
+    def remove_knot(self, u: float, times: int = 1, tol: float | None = None) -> BSplineCurve:
+        """Curve with ``times`` copies of the interior knot ``u`` removed, within ``tol``.
+
+        The new control points solve the inverse of knot insertion in the least-squares sense
+        (homogeneous coordinates for NURBS); the error is bounded over the whole curve by comparing
+        control points on the original knot vector (:func:`icada.geometry.knots.deviation_bound`).
+
+        Parameters
+        ----------
+        u : float
+            An interior knot.
+        times : int
+            Copies to remove (at most its multiplicity).
+        tol : float, optional
+            Largest allowed distance between the curves, in [length]; default ``EXACT_TOL`` times
+            the control-polygon diagonal (removal only where the knot is not needed at all).
+
+        Raises
+        ------
+        GeometryError
+            ``u`` is not an interior knot of that multiplicity, the curve is periodic, or the
+            removal would move the curve by more than ``tol`` (the curve is then kept as it is).
+        """
+        self._no_periodic("knot removal")
+        tol = self._removal_tol(tol)
+        knots, hom = self.knots, self.homogeneous
+        for _ in range(times):
+            cand = kt.remove_knot_array(knots, self.degree, hom, float(u), self._tol)
+            if cand is None:
+                raise GeometryError(
+                    f"{self.label}: {u:g} is not an interior knot of multiplicity >= {times}"
+                )
+            knots, hom = cand
+        back = kt.refine_to_array(knots, self.degree, hom, self.knots, self._tol)
+        err = self._bound(self.homogeneous, back)
+        if not err <= tol:
+            raise GeometryError(
+                f"{self.label}: knot {u:g} cannot be removed {times} time(s) within {tol:g} "
+                f"(the curve would move by up to {err:.3g})"
+            )
+        return self._from_homogeneous(knots, hom)
+
+    def simplified(self, tol: float | None = None) -> BSplineCurve:
+        """Curve with every interior knot copy removed that the curve does not need within ``tol``.
+
+        Greedy passes over the interior knots (:func:`icada.geometry.knots.simplify_array`); the
+        distance to the original curve stays within ``tol`` [length] for all removals together.
+        The default ``tol`` removes only knots that are not needed at all (``EXACT_TOL``).
+        """
+        self._no_periodic("knot removal")
+        knots, hom = kt.simplify_array(
+            self.knots, self.degree, self.homogeneous, self._removal_tol(tol), self._tol,
+            self._bound,
+        )
+        return self._from_homogeneous(knots, hom)
+
+    def split(self, u: float) -> tuple[BSplineCurve, BSplineCurve]:
+        """The two clamped pieces on ``[a, u]`` and ``[u, b]`` (same parameter, same geometry).
+
+        A periodic curve is split like its clamped twin on the stored domain.
+        """
+        a, b = self.domain
+        u = float(u)
+        if not (a + self._tol < u < b - self._tol):
+            raise GeometryError(
+                f"{self.label}: split parameter {u:g} must lie inside the domain ({a:g}, {b:g})"
+            )
+        left, right = kt.split_array(self.knots, self.degree, self.homogeneous, u, self._tol)
+        return self._from_homogeneous(*left), self._from_homogeneous(*right)
+
+    def reversed(self) -> BSplineCurve:
+        """The same curve run backwards on the same domain: ``reversed()(a + b - u) == self(u)``.
+
+        A periodic curve stays periodic.
+        """
+        knots, hom = kt.reverse_array(self.knots, self.degree, self.homogeneous)
+        return self._from_homogeneous(knots, hom, periodic=self.periodic)
+
+    def reparametrized(self, a: float = 0.0, b: float = 1.0) -> BSplineCurve:
+        """The same curve on the domain ``[a, b]`` by the affine map of the parameter.
+
+        Derivatives scale by ``(b0 - a0) / (b - a)`` per order; a periodic curve stays periodic.
+        """
+        a, b = float(a), float(b)
+        if not (np.isfinite(a) and np.isfinite(b) and b > a):
+            raise GeometryError(f"{self.label}: new domain [{a:g}, {b:g}] must have b > a")
+        a0, b0 = self.domain
+        knots = a + (self.knots - a0) * ((b - a) / (b0 - a0))
+        knots[self.degree], knots[self.n_control_points] = a, b
+        knots = np.maximum.accumulate(knots)  # rounding must not unsort coincident knots
+        return self._from_homogeneous(knots, self.homogeneous, periodic=self.periodic)
+
+    def hodograph(self) -> BSplineCurve:
+        """The derivative curve ``u -> dC/du`` as a B-spline on the same domain, in [length]/[u].
+
+        Polynomial: degree p-1 (Piegl & Tiller Eq. 3.8), periodic stays periodic. Rational: the
+        quotient ``(A' w - A w') / w²`` is a NURBS of degree 2p with weights ``w²``, assembled
+        from exact Bézier products (clamped, knots of multiplicity 2p at the breakpoints).
+
+        Raises
+        ------
+        GeometryError
+            Degree 1 (a piecewise-constant derivative is no B-spline here) or a derivative that
+            jumps at a knot (split the curve there first).
+        """
+        if self.degree == 1:
+            raise GeometryError(
+                f"{self.label}: hodograph of a degree-1 curve is piecewise constant; "
+                "elevate_degree() first"
+            )
+        if self.rational:
+            return self._rational_hodograph()
+        p = self.degree
+        knots, Q = kt.hodograph_array(self.knots, p, self.control_points)
+        u_in, mult = self.breakpoints()
+        scale = max(float(np.abs(Q).max()), 1e-300)
+        for u in u_in[mult >= p]:  # degree p-1 allows multiplicity p-1: the copy must go exactly
+            cand = kt.remove_knot_array(knots, p - 1, Q, float(u), self._tol)
+            assert cand is not None
+            back = kt.refine_to_array(cand[0], p - 1, cand[1], knots, self._tol)
+            if np.abs(back - Q).max() > POINT_TOL * scale:
+                self._jump(float(u))
+            knots, Q = cand
+        return BSplineCurve(p - 1, knots, Q, None, self.periodic, self.name)
+
+    def _jump(self, u: float) -> None:
+        raise GeometryError(
+            f"{self.label}: hodograph is discontinuous at the knot {u:g}; split the curve there"
+        )
+
+    def _rational_hodograph(self) -> BSplineCurve:
+        spans, H = self.bezier_segments()
+        pts, w = bz.rational_hodograph(spans, H)
+        jump = np.linalg.norm(pts[1:, 0] - pts[:-1, -1], axis=1)
+        scale = max(float(np.abs(pts).max()), 1e-300)
+        if np.any(jump > POINT_TOL * scale):
+            self._jump(float(spans[1 + int(np.argmax(jump)), 0]))
+        q = 2 * self.degree
+        cps = np.concatenate([pts[:, :-1].reshape(-1, self.dim), pts[-1, -1:]])
+        ws = np.concatenate([w[:, :-1].ravel(), w[-1, -1:]])
+        knots = np.concatenate(
+            [np.full(q + 1, spans[0, 0]), np.repeat(spans[1:, 0], q), np.full(q + 1, spans[-1, 1])]
+        )
+        return BSplineCurve(q, knots, cps, ws, False, self.name)
+
+    def bounding_box(self) -> FloatArray:
+        """The exact axis-aligned box of the curve on its domain.
+
+        Every coordinate is extreme at a segment end or at a root of its derivative numerator
+        (``A'`` for polynomial, ``A' w - A w'`` for rational segments), found per Bézier segment.
+
+        Returns
+        -------
+        (2, d) float
+            Row 0 the minimum, row 1 the maximum corner, in [length].
+        """
+        spans, H = self.bezier_segments()
+        num, _ = bz.derivative_numerator(H, self.rational)
+        ts = bz.extreme_parameters(num)
+        u = np.concatenate([s0 + t * (s1 - s0) for (s0, s1), t in zip(spans, ts, strict=True)])
+        pts = self.evaluate(np.clip(u, *self.domain))
+        return np.stack([pts.min(axis=0), pts.max(axis=0)])

@@ -17,8 +17,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from icada.errors import GeometryError
 from icada.geometry import basis as bs
+from icada.geometry import knots as kt
 from icada.geometry.curve import BSplineCurve, affine, check_order, readonly, validate_knots
-from icada.tolerances import KNOT_TOL, POINT_TOL
+from icada.tolerances import EXACT_TOL, KNOT_TOL, POINT_TOL
 
 __all__ = ["BSplineSurface"]
 
@@ -149,6 +150,10 @@ class BSplineSurface:
         flat = np.asarray(t, dtype=np.float64).ravel()
         a, b = self.domain[k]
         tol = self._tol(k)
+        if self.periodic[k] and np.all(np.isfinite(flat)):
+            # A periodic direction is defined everywhere: wrap onto the base interval.
+            out = (flat < a - tol) | (flat > b + tol)
+            flat = np.where(out, a + np.mod(flat - a, b - a), flat)
         ok = np.isfinite(flat) & (flat >= a - tol) & (flat <= b + tol)
         if not ok.all():
             bad = float(flat[~ok][0])
@@ -183,6 +188,7 @@ class BSplineSurface:
         Parameters
         ----------
         u, v : float or array_like of equal shape (k,)
+            A periodic direction takes any finite value (wrapped onto its domain).
 
         Returns
         -------
@@ -378,3 +384,119 @@ class BSplineSurface:
         P = affine(self.label, self.control_points, matrix, translation, scale)
         return BSplineSurface(self.degree, self.knots, P, self.weights, self.periodic, self.name)
 
+    # ------------------------------------------------------------------ tools
+    def _bound(self, original: FloatArray, candidate: FloatArray) -> float:
+        d1 = self.dim + 1
+        return kt.deviation_bound(
+            original.reshape(-1, d1), candidate.reshape(-1, d1), self.rational
+        )
+
+    def _removal_setup(self, k: int, tol: float | None) -> float:
+        if self.periodic[k]:
+            raise GeometryError(
+                f"{self.label}: knot removal in periodic direction {k} is not supported; "
+                "call clamped() first"
+            )
+        if tol is None:
+            box = np.ptp(self.control_points.reshape(-1, self.dim), axis=0)
+            return EXACT_TOL * max(float(np.linalg.norm(box)), 1.0)
+        if not tol >= 0:
+            raise GeometryError(f"{self.label}: removal tolerance must be >= 0, got {tol!r}")
+        return float(tol)
+
+    def remove_knot(
+        self, direction: int, u: float, times: int = 1, tol: float | None = None
+    ) -> BSplineSurface:
+        """Surface with ``times`` copies of the interior knot ``u`` of ``direction`` removed.
+
+        As :meth:`BSplineCurve.remove_knot`, for all control rows across the other direction at
+        once; ``tol`` [length] bounds the distance between the surfaces everywhere.
+
+        Raises
+        ------
+        GeometryError
+            Not an interior knot of that multiplicity, a periodic direction, or not removable
+            within ``tol`` (the surface is then kept as it is).
+        """
+        k = self._direction(direction)
+        tol = self._removal_setup(k, tol)
+        ktol, label = self._tol(k), self.label
+
+        def op(kn: FloatArray, p: int, rows: FloatArray) -> tuple[FloatArray, FloatArray]:
+            knots, cur = kn, rows
+            for _ in range(times):
+                cand = kt.remove_knot_array(knots, p, cur, float(u), ktol)
+                if cand is None:
+                    raise GeometryError(
+                        f"{label}: {u:g} is not an interior knot of multiplicity >= {times} "
+                        f"in direction {k}"
+                    )
+                knots, cur = cand
+            err = self._bound(rows, kt.refine_to_array(knots, p, cur, kn, ktol))
+            if not err <= tol:
+                raise GeometryError(
+                    f"{label}: knot {u:g} of direction {k} cannot be removed {times} time(s) "
+                    f"within {tol:g} (the surface would move by up to {err:.3g})"
+                )
+            return knots, cur
+
+        return self._apply(k, op)
+
+    def simplified(self, tol: float | None = None) -> BSplineSurface:
+        """Surface with every knot copy removed (u, then v) that it does not need within ``tol``.
+
+        ``tol`` [length] bounds the distance to the original for all removals of both directions
+        together (the u pass and the v pass share it: each gets half).
+        """
+        out = self
+        for k in range(2):
+            t = self._removal_setup(k, tol) / 2
+            ktol = self._tol(k)
+            out = out._apply(
+                k, lambda kn, p, rows, t=t, ktol=ktol: kt.simplify_array(
+                    kn, p, rows, t, ktol, self._bound
+                )
+            )
+        return out
+
+    def split(self, direction: int, u: float) -> tuple[BSplineSurface, BSplineSurface]:
+        """The two pieces of the surface on either side of the knot line ``u`` of ``direction``.
+
+        Both are clamped in ``direction``; a periodic direction is split like its clamped twin.
+        """
+        k = self._direction(direction)
+        (a, b), tol = self.domain[k], self._tol(k)
+        if not (a + tol < float(u) < b - tol):
+            raise GeometryError(
+                f"{self.label}: split parameter {u:g} must lie inside ({a:g}, {b:g}) "
+                f"of direction {k}"
+            )
+        parts = []
+        for side in range(2):
+            parts.append(
+                self._apply(
+                    k,
+                    lambda kn, p, rows, side=side: kt.split_array(kn, p, rows, float(u), tol)[side],
+                )
+            )
+        return parts[0], parts[1]
+
+    def reversed(self, direction: int) -> BSplineSurface:
+        """The same surface with ``direction`` run backwards: ``S'(a + b - u, v) == S(u, v)``."""
+        k = self._direction(direction)
+        return self._apply(k, kt.reverse_array, keep_periodic=True)
+
+    def bounding_box(self) -> FloatArray:
+        """An axis-aligned box containing the surface: the box of its Bézier patch nets.
+
+        By the convex-hull property of each patch it contains the surface; it is exact at the patch
+        corners and never larger than the box of the control net.
+
+        Returns
+        -------
+        (2, d) float
+            Minimum and maximum corners, in [length].
+        """
+        pts = self.bezier_patches()[2]
+        X = (pts[..., :-1] / pts[..., -1:]).reshape(-1, self.dim)
+        return np.stack([X.min(axis=0), X.max(axis=0)])
