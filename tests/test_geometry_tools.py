@@ -270,6 +270,8 @@ def test_fit_errors():
         fit_points(x)
     with pytest.raises(GeometryError, match="not determined by the 5 points"):
         fit_points(x, 3, knots=[0, 0, 0, 0, 0.2, 0.4, 0.6, 1, 1, 1, 1])
+    with pytest.raises(GeometryError, match="not determined by the 4 points"):  # square case
+        fit_points(np.zeros((4, 2)), 3, knots=[0, 0, 0, 0, 1, 1, 1, 1], params=np.zeros(4))
     wiggle = np.column_stack([np.linspace(0, 1, 6), [0, 1, -1, 1, -1, 0]])
     with pytest.raises(GeometryError, match="cannot fit 6 points within 1e-09"):
         fit_points(wiggle, 3, tol=1e-9)

@@ -13,13 +13,11 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
 from icada.errors import ConversionError
-from icada.geometry import basis as bs
 from icada.geometry.curve import BSplineCurve
+from icada.geometry.fitting import fit_points
 from icada.geometry.model import CadModel, Entity
 from icada.geometry.surface import BSplineSurface
 
@@ -74,19 +72,13 @@ def _bezier_at(breaks: FloatArray, bez: FloatArray, u: FloatArray) -> FloatArray
 
 def _fit(knots: FloatArray, breaks: FloatArray, bez: FloatArray, label: str) -> FloatArray:
     """Control points of the cubic spline on ``knots`` equal to the Bézier chain."""
-    n1 = knots.size - 4
     grev = np.convolve(knots[1:-1], np.ones(3) / 3, mode="valid")
-    spans = bs.find_spans(knots, 3, n1 - 1, grev)
-    vals = bs.basis_functions(knots, 3, spans, grev)  # (p+1, k)
-    cols = spans[None, :] + np.arange(-3, 1)[:, None]
-    rows = np.broadcast_to(np.arange(n1)[None, :], cols.shape)
-    mat = sp.csc_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(n1, n1))
-    cps = spla.splu(mat).solve(_bezier_at(breaks, bez, grev))
+    fitted = fit_points(_bezier_at(breaks, bez, grev), 3, knots=knots, params=grev, name=label)
     # the chain must lie in the spline space: compare at points between the Greville abscissae
     mid = 0.5 * (breaks[:-1, None] + breaks[1:, None]) + np.diff(breaks)[:, None] * np.array(
         [-0.3, 0.1, 0.35]
     )
-    got = BSplineCurve(3, knots, cps).evaluate(mid.ravel())
+    got = fitted.evaluate(mid.ravel())
     want = _bezier_at(breaks, bez, mid.ravel())
     scale = max(float(np.abs(bez).max()), 1e-300)
     if np.abs(got - want).max() > 1e-9 * scale:
@@ -94,7 +86,7 @@ def _fit(knots: FloatArray, breaks: FloatArray, bez: FloatArray, label: str) -> 
             f"{label}: the configuration is not continuous enough for the knot "
             "multiplicities of its joints (does e satisfy the mesh constraints?)"
         )
-    return cps
+    return np.array(fitted.control_points)
 
 
 def to_bsplines(

@@ -1,7 +1,7 @@
 """Least-squares B-spline fitting of points, on given knots or within a tolerance.
 
 With knots given, the control points minimise ``sum_k |C(u_k) - x_k|²`` (one linear least-squares
-solve on the sparse basis matrix). With a tolerance instead, the fit starts from one Bézier segment
+solve on the basis matrix; as many points as control points is interpolation, solved by sparse LU). With a tolerance instead, the fit starts from one Bézier segment
 and adds knots where the error is largest (a knot at the median parameter of the points in every
 span whose worst point misses the tolerance) until every point is within it. The error is measured
 at the given parameters, ``|C(u_k) - x_k|``, which bounds the distance of each point to the curve.
@@ -10,6 +10,7 @@ at the given parameters, ``|C(u_k) - x_k|``, which bounds the distance of each p
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
 from icada.errors import GeometryError
@@ -47,13 +48,20 @@ def chord_parameters(points: ArrayLike, centripetal: bool = False) -> FloatArray
 
 def _solve(p: int, knots: FloatArray, u: FloatArray, x: FloatArray, name: str) -> BSplineCurve:
     n1 = knots.size - p - 1
-    B = BSplineCurve(p, knots, np.zeros((n1, x.shape[1])), name=name).basis_matrix(u).toarray()
-    cps, _, rank, _ = np.linalg.lstsq(B, x, rcond=None)
-    if rank < n1:
-        raise GeometryError(
-            f"{name or 'fit'}: {n1} control points are not determined by the {u.size} points "
-            "(too few parameters in some knot span; Schoenberg–Whitney fails)"
-        )
+    B = BSplineCurve(p, knots, np.zeros((n1, x.shape[1])), name=name).basis_matrix(u)
+    why = (
+        f"{name or 'fit'}: {n1} control points are not determined by the {u.size} points "
+        "(too few parameters in some knot span; Schoenberg–Whitney fails)"
+    )
+    if u.size == n1:  # interpolation: banded, sparse LU keeps long chains fast
+        try:
+            cps = spla.splu(B.tocsc()).solve(x)
+        except RuntimeError:  # exactly singular
+            raise GeometryError(why) from None
+    else:
+        cps, _, rank, _ = np.linalg.lstsq(B.toarray(), x, rcond=None)
+        if rank < n1:
+            raise GeometryError(why)
     return BSplineCurve(p, knots, cps, name=name)
 
 
