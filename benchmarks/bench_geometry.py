@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from icada.geometry import BSplineCurve, BSplineSurface
+from icada.geometry import BSplineCurve, BSplineSurface, fit_points
 
 
 def best_time(fn: Callable[[], object], repeat: int) -> float:
@@ -46,6 +46,9 @@ def cases(rng: np.random.Generator) -> list[tuple[str, int, Callable[[], object]
     )
     v5 = rng.random(10**5)
     new_knots = np.sort(rng.random(100))
+    doubled = c.refine(c.breakpoints()[0])  # every interior knot twice: 100 copies removable
+    t = np.linspace(0, np.pi, 1000)
+    arc = np.column_stack([np.cos(t), np.sin(t), 0.1 * t])
     return [
         ("curve evaluate, cubic, 100 spans", u.size, lambda: c.evaluate(u)),
         ("NURBS curve evaluate, cubic, 100 spans", u.size, lambda: cw.evaluate(u)),
@@ -56,6 +59,10 @@ def cases(rng: np.random.Generator) -> list[tuple[str, int, Callable[[], object]
         ("curve refine, 100 knots", 100, lambda: c.refine(new_knots)),
         ("curve bezier_segments", 100, lambda: cw.bezier_segments()),
         ("curve elevate_degree(1)", 100, lambda: cw.elevate_degree(1)),
+        ("curve simplified(1e-9), 99 removable", 99, lambda: doubled.simplified(1e-9)),
+        ("NURBS curve bounding_box (exact)", 100, lambda: cw.bounding_box()),
+        ("NURBS curve hodograph", 100, lambda: cw.hodograph()),
+        ("fit_points tol 1e-6, 1000 points", 1000, lambda: fit_points(arc, 3, tol=1e-6)),
         ("NURBS surface evaluate, bicubic 20x20", u5.size, lambda: s.evaluate(u5, v5)),
         ("NURBS surface derivatives order 1", u5.size, lambda: s.derivatives(u5, v5, 1)),
     ]

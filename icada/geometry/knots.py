@@ -7,10 +7,12 @@ wrap these kernels; the kernels do not validate.
 
 Knot removal is the inverse of Boehm insertion solved in the least-squares sense: removing one copy
 of ``u`` changes only ``p - s`` control rows (``s`` the multiplicity of ``u``), which must reproduce
-``p - s + 1`` old rows. The error of a removal (or of many) is measured exactly in the coefficient
-space of the original knot vector: the candidate is refined back by Boehm insertion and its rows are
-compared with the original ones; by the convex-hull property this bounds the distance between the
-two curves (or surfaces) everywhere (:func:`deviation_bound`).
+``p - s + 1`` old rows. The error of removals from one knot (``remove_knot``) is measured in the
+coefficient space of the original knot vector: the candidate is refined back by Boehm insertion and
+its rows are compared with the original ones; by the convex-hull property this bounds the distance
+between the two curves (or surfaces) everywhere (:func:`deviation_bound`). Many removals
+(:func:`simplify_array`) bound each step the same way near its knot and add the bounds per knot
+interval, which keeps the work local.
 """
 
 from __future__ import annotations
@@ -57,6 +59,15 @@ def remove_knot_array(
         Exact (to rounding) when the spline lies in the smaller space; otherwise the least-squares
         best rows with the neighbours kept.
     """
+    step = _removal(knots, p, rows, u, tol)
+    return None if step is None else (step[0], step[1])
+
+
+def _removal(
+    knots: FloatArray, p: int, rows: FloatArray, u: float, tol: float
+) -> tuple[FloatArray, FloatArray, int, int, FloatArray] | None:
+    """:func:`remove_knot_array` plus ``lo, hi, alpha``: old rows ``lo..hi`` are
+    ``alpha_i Q_i + (1 - alpha_i) Q_{i-1}`` of the new rows Q; all others are copies."""
     n1 = rows.shape[0]
     a, b = knots[p], knots[n1]
     hit = np.flatnonzero(np.abs(knots - u) <= tol)
@@ -80,7 +91,7 @@ def remove_knot_array(
         rhs[0] -= (1.0 - alpha[0]) * rows[lo - 1]
         rhs[-1] -= alpha[-1] * new[hi]
         new[lo:hi] = np.linalg.lstsq(M, rhs, rcond=None)[0]
-    return new_k, new
+    return new_k, new, lo, hi, alpha
 
 
 def refine_to_array(
@@ -138,28 +149,37 @@ def simplify_array(
 ) -> tuple[FloatArray, FloatArray]:
     """Remove every interior knot copy that can go with the result within ``tol`` of the original.
 
-    Greedy passes over the distinct interior knots, each copy tried in turn; a removal is kept when
-    ``bound(original_rows, candidate refined back to the original knots) <= tol``, so the error is
-    always that of all removals together, never a sum of per-step estimates.
+    Greedy passes over the distinct interior knots, each copy tried in turn. A removal changes the
+    spline only where the rows it recomputes act, ``[t_lo, t_{hi+p+1}]``; its own error there is
+    bounded exactly (``bound`` of the rows refined back, which differ only in rows ``lo..hi``).
+    Every interval of the original knot vector keeps the sum of the bounds of the removals that
+    touched it, and a removal is kept only while that sum stays within ``tol`` (as Piegl & Tiller
+    do), so the final spline is within ``tol`` of the original everywhere. Local work only: the
+    cost per try is O(p + n) (one copy of the rows).
 
     Returns
     -------
     (knots, rows) of the simplified spline.
     """
+    breaks = np.unique(knots[p : rows.shape[0] + 1])
+    spent = np.zeros(breaks.size - 1)  # error bound already used on each original interval
     cur_k, cur_r = knots, rows
     changed = True
     while changed:
         changed = False
-        inner, _ = bs.distinct_knots(cur_k, p, cur_r.shape[0] - 1, knot_tol)
-        for u in inner:
-            while True:
-                cand = remove_knot_array(cur_k, p, cur_r, float(u), knot_tol)
-                if cand is None:
+        for u in bs.distinct_knots(cur_k, p, cur_r.shape[0] - 1, knot_tol)[0]:
+            while (step := _removal(cur_k, p, cur_r, float(u), knot_tol)) is not None:
+                new_k, new_r, lo, hi, alpha = step
+                w0, w1 = max(lo - p, 0), min(hi + p + 1, cur_r.shape[0])
+                back = cur_r[w0:w1].copy()  # the candidate on the current knots, near u
+                a_ = alpha[:, None]
+                back[lo - w0 : hi + 1 - w0] = a_ * new_r[lo : hi + 1] + (1 - a_) * new_r[lo - 1 : hi]
+                err = bound(cur_r[w0:w1], back)
+                touched = (breaks[:-1] < cur_k[hi + p + 1]) & (breaks[1:] > cur_k[lo])
+                if not spent[touched].max(initial=0.0) + err <= tol:
                     break
-                back = refine_to_array(cand[0], p, cand[1], knots, knot_tol)
-                if back.shape != rows.shape or not bound(rows, back) <= tol:
-                    break
-                cur_k, cur_r = cand
+                spent[touched] += err
+                cur_k, cur_r = new_k, new_r
                 changed = True
     return cur_k, cur_r
 
