@@ -213,6 +213,21 @@ def test_plate_way_back_is_exact_and_strip_refuses():
         to_bspline_surface(convert(model(ruled_strip(twist=False))))
 
 
+def test_plate_way_back_simplified_after_a_rigid_motion_has_the_original_knots():
+    from icada.conversion.inverse import to_bspline_surface
+
+    p = plate_surface()
+    conv = convert(model(p))
+    rot = Rotation.from_rotvec([0.4, -0.2, 0.5]).as_matrix()
+    e = conv.mesh.rigidly_moved(rot, [0.5, 1.0, -2.0])
+    assert to_bspline_surface(conv, e).breakpoints(1)[1].tolist() == [2]
+    back = to_bspline_surface(conv, e, tol=1e-10)
+    for k in range(2):
+        np.testing.assert_allclose(back.knots[k], p.knots[k], atol=1e-15)
+    np.testing.assert_allclose(back.control_points, p.control_points @ rot.T + [0.5, 1, -2],
+                               atol=1e-12)
+
+
 def _crease_pairs(conv):
     return [j.nodes for j in conv.mesh.joints]
 

@@ -169,10 +169,22 @@ def _direction_knots(breaks: FloatArray, crease: FloatArray) -> tuple[FloatArray
     )
 
 
-def to_bspline_surface(conv: Conversion, e: FloatArray | None = None) -> BSplineSurface:
+def to_bspline_surface(
+    conv: Conversion, e: FloatArray | None = None, tol: float | None = None
+) -> BSplineSurface:
     """Exact bicubic B-spline surface of a converted plate mesh (model units).
 
     Interior knot lines come back with multiplicity 2 (shared nodes) or 3 (creases).
+
+    Parameters
+    ----------
+    conv : Conversion
+    e : (n_coordinates,) float, optional
+        Nodal coordinates (metres); default the reference configuration.
+    tol : float, optional
+        Simplify within this distance (metres, :meth:`BSplineSurface.simplified`): knot lines the
+        surface does not need within ``tol`` go, so a rigidly moved plate of a C² surface comes
+        back with the original knots. Default: the exact knots of the joints.
 
     Raises
     ------
@@ -180,6 +192,12 @@ def to_bspline_surface(conv: Conversion, e: FloatArray | None = None) -> BSpline
         The mesh is not a plate (the reduced beam3d strip of thesis §3.2 lacks x²y, x³y and
         cubiclinear strips are not handled), or ``e`` has the wrong size.
     """
+    out = _exact_surface(conv, e)
+    return out if tol is None else out.simplified(tol / conv.metres_per_unit)
+
+
+def _exact_surface(conv: Conversion, e: FloatArray | None) -> BSplineSurface:
+    """:func:`to_bspline_surface` with the knots of the joints."""
     mesh = conv.mesh
     parts = conv.info.get("surface")
     if parts is None or mesh.element.name != "plate":
