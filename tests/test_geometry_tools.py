@@ -36,14 +36,18 @@ def inner_param(rng, c: BSplineCurve) -> float:
 
 
 # ------------------------------------------------------------------------------ knot removal
-@pytest.mark.parametrize("p,rational,kind", KINDS)
+PERIODIC = [(p, rat, "periodic") for p in (2, 3) for rat in (False, True)]
+
+
+@pytest.mark.parametrize("p,rational,kind", KINDS + PERIODIC)
 def test_insert_then_remove_returns_the_original(p, rational, kind):
     rng = np.random.default_rng(10 * p + rational)
     c = random_curve(rng, p, 3, rational, kind)
     u = inner_param(rng, c)
     for times in range(1, p + 1):
         back = c.insert_knot(u, times).remove_knot(u, times)
-        assert np.array_equal(back.knots, c.knots)
+        assert back.periodic == c.periodic
+        assert np.abs(back.knots - c.knots).max() <= 1e-15
         assert np.abs(back.homogeneous - c.homogeneous).max() <= 1e-12 * np.abs(c.homogeneous).max()
     # simplified() finds the same: the inserted copies are exactly the removable ones
     assert c.insert_knot(u, p).simplified().n_control_points == c.n_control_points
@@ -77,8 +81,27 @@ def test_needed_knot_is_refused_and_kept(rational):
     assert c.simplified(1e-6).n_control_points == c.n_control_points
     with pytest.raises(GeometryError, match="is not an interior knot of multiplicity >= 2"):
         c.remove_knot(u, 2, tol=10.0)
-    with pytest.raises(GeometryError, match="not supported; call clamped"):
-        random_curve(rng, 3, 2, False, "periodic").remove_knot(0.5)
+    per = random_curve(rng, 3, 2, False, "periodic")
+    with pytest.raises(GeometryError, match="is not an interior knot"):  # the seam stays
+        per.remove_knot(per.domain[0], tol=10.0)
+
+
+@pytest.mark.parametrize("rational", [False, True])
+def test_periodic_simplification_stays_periodic_within_tol(rational):
+    c = random_curve(np.random.default_rng(12), 3, 3, rational, "periodic")
+    a, b = c.domain
+    fine = c.refine(np.linspace(a, b, 9)[1:-1])
+    m = fine.n_control_points - 3
+    bump = 1e-4 * np.random.default_rng(2).normal(size=(m, 3))
+    noisy = BSplineCurve(3, fine.knots, fine.control_points + np.vstack([bump, bump[:3]]),
+                         fine.weights, periodic=True)
+    u = np.linspace(a, b, 4001)
+    assert fine.simplified().n_control_points == c.n_control_points
+    for tol in (1e-5, 1e-2):
+        s = noisy.simplified(tol)
+        assert s.periodic and s.domain == noisy.domain
+        assert close(s, noisy, u) <= tol
+    assert noisy.simplified(1e-2).n_control_points < noisy.n_control_points
 
 
 @pytest.mark.parametrize("rational", [False, True])

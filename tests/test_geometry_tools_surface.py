@@ -105,9 +105,20 @@ def test_removal_refused_and_bounded():
     u, v = grid(noisy, 61)
     assert np.abs(simple.evaluate(u, v) - noisy.evaluate(u, v)).max() <= 1e-3
     assert sum(simple.n_control_points) < sum(noisy.n_control_points)
-    per = random_surface(rng, 2, 2, 3, False, ("periodic", "clamped"))
-    with pytest.raises(GeometryError, match="periodic direction 0 is not supported"):
-        per.remove_knot(0, 0.5)
+
+
+@pytest.mark.parametrize("rational", [False, True])
+def test_periodic_direction_removal_stays_periodic(rational):
+    s = random_surface(np.random.default_rng(23), 3, 2, 3, rational, ("periodic", "clamped"))
+    (a, b), _ = s.domain
+    u0 = a + 0.37 * (b - a)
+    back = s.insert_knot(0, u0, 2).remove_knot(0, u0, 2)
+    assert back.periodic == (True, False)
+    assert np.abs(back.knots[0] - s.knots[0]).max() < 1e-15
+    assert np.abs(back.homogeneous - s.homogeneous).max() < 1e-12 * np.abs(s.homogeneous).max()
+    assert s.insert_knot(0, u0).simplified().n_control_points == s.n_control_points
+    with pytest.raises(GeometryError, match="is not an interior knot"):  # the seam stays
+        s.remove_knot(0, a, tol=10.0)
 
 
 def test_periodic_direction_wraps_around():

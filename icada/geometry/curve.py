@@ -547,12 +547,6 @@ class BSplineCurve:
             raise GeometryError(f"{self.label}: removal tolerance must be >= 0, got {tol!r}")
         return float(tol)
 
-    def _no_periodic(self, what: str) -> None:
-        if self.periodic:
-            raise GeometryError(
-                f"{self.label}: {what} of a periodic curve is not supported; call clamped() first"
-            )
-
     def _bound(self, original: FloatArray, candidate: FloatArray) -> float:
         return kt.deviation_bound(original, candidate, self.rational)
 
@@ -576,41 +570,49 @@ class BSplineCurve:
         Raises
         ------
         GeometryError
-            ``u`` is not an interior knot of that multiplicity, the curve is periodic, or the
-            removal would move the curve by more than ``tol`` (the curve is then kept as it is).
+            ``u`` is not a knot of that multiplicity strictly inside the domain (the seam of a
+            periodic curve stays), or the removal would move the curve by more than ``tol`` (the
+            curve is then kept as it is).
+
+        Notes
+        -----
+        A periodic curve stays periodic: ``u`` goes with its periodic images, the new distinct
+        control points solve the periodic insertion equations in the least-squares sense.
         """
-        self._no_periodic("knot removal")
         tol = self._removal_tol(tol)
+        remove = kt.remove_periodic_array if self.periodic else kt.remove_knot_array
         knots, hom = self.knots, self.homogeneous
         for _ in range(times):
-            cand = kt.remove_knot_array(knots, self.degree, hom, float(u), self._tol)
+            cand = remove(knots, self.degree, hom, float(u), self._tol)
             if cand is None:
                 raise GeometryError(
                     f"{self.label}: {u:g} is not an interior knot of multiplicity >= {times}"
+                    + (" (or fewer than p spans per period would be left)" if self.periodic else "")
                 )
             knots, hom = cand
-        back = kt.refine_to_array(knots, self.degree, hom, self.knots, self._tol)
+        back = kt.refine_to_array(knots, self.degree, hom, self.knots, self._tol, self.periodic)
         err = self._bound(self.homogeneous, back)
         if not err <= tol:
             raise GeometryError(
                 f"{self.label}: knot {u:g} cannot be removed {times} time(s) within {tol:g} "
                 f"(the curve would move by up to {err:.3g})"
             )
-        return self._from_homogeneous(knots, hom)
+        return self._from_homogeneous(knots, hom, periodic=self.periodic)
 
     def simplified(self, tol: float | None = None) -> BSplineCurve:
         """Curve with every interior knot copy removed that the curve does not need within ``tol``.
 
         Greedy passes over the interior knots (:func:`icada.geometry.knots.simplify_array`); the
         distance to the original curve stays within ``tol`` [length] for all removals together.
-        The default ``tol`` removes only knots that are not needed at all (``EXACT_TOL``).
+        The default ``tol`` removes only knots that are not needed at all (``EXACT_TOL``). A
+        periodic curve stays periodic (its seam knot stays).
         """
-        self._no_periodic("knot removal")
-        knots, hom = kt.simplify_array(
+        simplify = kt.simplify_periodic_array if self.periodic else kt.simplify_array
+        knots, hom = simplify(
             self.knots, self.degree, self.homogeneous, self._removal_tol(tol), self._tol,
             self._bound,
         )
-        return self._from_homogeneous(knots, hom)
+        return self._from_homogeneous(knots, hom, periodic=self.periodic)
 
     def split(self, u: float) -> tuple[BSplineCurve, BSplineCurve]:
         """The two clamped pieces on ``[a, u]`` and ``[u, b]`` (same parameter, same geometry).

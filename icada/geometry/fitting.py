@@ -1,9 +1,10 @@
 """Least-squares B-spline fitting of points, on given knots or within a tolerance.
 
 With knots given, the control points minimise ``sum_k |C(u_k) - x_k|²`` (one linear least-squares
-solve on the basis matrix; as many points as control points is interpolation, solved by sparse LU). With a tolerance instead, the fit starts from one Bézier segment
-and adds knots where the error is largest (a knot at the median parameter of the points in every
-span whose worst point misses the tolerance) until every point is within it. The error is measured
+solve on the basis matrix; as many points as control points is interpolation, solved by sparse
+LU). With a tolerance instead, the fit starts from one Bézier segment and adds knots where the
+error is largest (a knot at the median parameter of the points in every span whose worst point
+misses the tolerance) until every point is within it. The error is measured
 at the given parameters, ``|C(u_k) - x_k|``, which bounds the distance of each point to the curve.
 """
 

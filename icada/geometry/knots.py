@@ -27,8 +27,11 @@ from icada.geometry import basis as bs
 __all__ = [
     "remove_knot_array",
     "refine_to_array",
+    "periodic_knots",
+    "remove_periodic_array",
     "deviation_bound",
     "simplify_array",
+    "simplify_periodic_array",
     "split_array",
     "reverse_array",
     "hodograph_array",
@@ -95,20 +98,82 @@ def _removal(
 
 
 def refine_to_array(
-    knots: FloatArray, p: int, rows: FloatArray, target: FloatArray, tol: float
+    knots: FloatArray,
+    p: int,
+    rows: FloatArray,
+    target: FloatArray,
+    tol: float,
+    periodic: bool = False,
 ) -> FloatArray:
     """Rows of the same spline on the finer knot vector ``target`` (a superset of ``knots``).
+
+    A periodic spline (stored unwrapped) gets the missing knots of one period inserted with their
+    periodic images (:func:`icada.geometry.basis.insert_periodic_array`).
 
     Returns
     -------
     (target.size - p - 1, m) float
     """
+    if periodic:  # the knots over one period decide; the rest follows from them
+        a, b = target[p], target[target.size - p - 1]
+        target = target[(target > a + tol) & (target < b - tol)]
     values, counts = np.unique(target, return_counts=True)
     for u, c in zip(values, counts, strict=True):
         missing = int(c) - int(np.count_nonzero(np.abs(knots - u) <= tol))
-        if missing > 0:
+        if missing > 0 and periodic:
+            knots, rows = bs.insert_periodic_array(knots, p, rows, float(u), missing, tol)
+        elif missing > 0:
             knots, rows = bs.insert_knot_array(knots, p, rows, float(u), missing)
     return rows
+
+
+def periodic_knots(period_knots: FloatArray, p: int) -> FloatArray:
+    """Unwrapped knot vector of a periodic spline from its knots over one period.
+
+    Parameters
+    ----------
+    period_knots : (m+1,) float
+        Knots from the domain start a to its end b = a + T, both included; m >= p.
+
+    Returns
+    -------
+    (m + 2p + 1,) float
+        ``p`` knots continued periodically on each side.
+    """
+    m, T = period_knots.size - 1, period_knots[-1] - period_knots[0]
+    return np.concatenate(
+        [period_knots[m - p : m] - T, period_knots, period_knots[1 : p + 1] + T]
+    )
+
+
+def remove_periodic_array(
+    knots: FloatArray, p: int, rows: FloatArray, u: float, tol: float
+) -> tuple[FloatArray, FloatArray] | None:
+    """Remove one copy of the interior knot ``u`` (and its images) from a periodic spline.
+
+    Periodic insertion is linear in the rows, ``P = A Q`` with A (m, m-1) found by inserting ``u``
+    into the identity; the new distinct rows solve it in the least-squares sense (global, O(m³):
+    meant for the closed curves CAD writes, with tens of control points).
+
+    Returns
+    -------
+    (knots (n+p+1,), rows (n, m)) or None when ``u`` is not a knot strictly inside the domain (the
+    seam stays: the domain starts there) or fewer than p distinct rows would be left.
+    """
+    n1 = rows.shape[0]
+    m = n1 - p
+    a, b = knots[p], knots[n1]
+    period = knots[p : n1 + 1]
+    hit = np.flatnonzero(np.abs(period - u) <= tol)
+    if hit.size == 0 or not (a + tol < u < b - tol) or m - 1 < p:
+        return None
+    new_k = periodic_knots(np.delete(period, hit[-1]), p)
+    m2 = m - 1
+    eye = np.eye(m2)
+    ident = np.vstack([eye, eye[:p]])  # the periodic rows of the identity
+    _, A = bs.insert_periodic_array(new_k, p, ident, float(period[hit[-1]]), 1, tol)
+    Q = np.linalg.lstsq(A[:m], rows[:m], rcond=None)[0]
+    return new_k, np.vstack([Q, Q[:p]])
 
 
 def deviation_bound(original: FloatArray, candidate: FloatArray, rational: bool) -> float:
@@ -173,13 +238,36 @@ def simplify_array(
                 w0, w1 = max(lo - p, 0), min(hi + p + 1, cur_r.shape[0])
                 back = cur_r[w0:w1].copy()  # the candidate on the current knots, near u
                 a_ = alpha[:, None]
-                back[lo - w0 : hi + 1 - w0] = a_ * new_r[lo : hi + 1] + (1 - a_) * new_r[lo - 1 : hi]
+                mix = a_ * new_r[lo : hi + 1] + (1 - a_) * new_r[lo - 1 : hi]
+                back[lo - w0 : hi + 1 - w0] = mix
                 err = bound(cur_r[w0:w1], back)
                 touched = (breaks[:-1] < cur_k[hi + p + 1]) & (breaks[1:] > cur_k[lo])
                 if not spent[touched].max(initial=0.0) + err <= tol:
                     break
                 spent[touched] += err
                 cur_k, cur_r = new_k, new_r
+                changed = True
+    return cur_k, cur_r
+
+
+def simplify_periodic_array(
+    knots: FloatArray, p: int, rows: FloatArray, tol: float, knot_tol: float, bound: Bound
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`simplify_array` for an unwrapped periodic spline.
+
+    Every try is bounded exactly against the original (the candidate refined back with all its
+    periodic images), so the work per try is global; periodic CAD curves are small.
+    """
+    cur_k, cur_r = knots, rows
+    changed = True
+    while changed:
+        changed = False
+        for u in bs.distinct_knots(cur_k, p, cur_r.shape[0] - 1, knot_tol)[0]:
+            while (cand := remove_periodic_array(cur_k, p, cur_r, float(u), knot_tol)) is not None:
+                back = refine_to_array(cand[0], p, cand[1], knots, knot_tol, periodic=True)
+                if back.shape != rows.shape or not bound(rows, back) <= tol:
+                    break
+                cur_k, cur_r = cand
                 changed = True
     return cur_k, cur_r
 

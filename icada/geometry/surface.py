@@ -391,12 +391,7 @@ class BSplineSurface:
             original.reshape(-1, d1), candidate.reshape(-1, d1), self.rational
         )
 
-    def _removal_setup(self, k: int, tol: float | None) -> float:
-        if self.periodic[k]:
-            raise GeometryError(
-                f"{self.label}: knot removal in periodic direction {k} is not supported; "
-                "call clamped() first"
-            )
+    def _removal_tol(self, tol: float | None) -> float:
         if tol is None:
             box = np.ptp(self.control_points.reshape(-1, self.dim), axis=0)
             return EXACT_TOL * max(float(np.linalg.norm(box)), 1.0)
@@ -415,24 +410,25 @@ class BSplineSurface:
         Raises
         ------
         GeometryError
-            Not an interior knot of that multiplicity, a periodic direction, or not removable
-            within ``tol`` (the surface is then kept as it is).
+            Not a knot of that multiplicity strictly inside the domain (a periodic direction keeps
+            its seam), or not removable within ``tol`` (the surface is then kept as it is).
         """
         k = self._direction(direction)
-        tol = self._removal_setup(k, tol)
-        ktol, label = self._tol(k), self.label
+        tol = self._removal_tol(tol)
+        ktol, label, per = self._tol(k), self.label, self.periodic[k]
+        remove = kt.remove_periodic_array if per else kt.remove_knot_array
 
         def op(kn: FloatArray, p: int, rows: FloatArray) -> tuple[FloatArray, FloatArray]:
             knots, cur = kn, rows
             for _ in range(times):
-                cand = kt.remove_knot_array(knots, p, cur, float(u), ktol)
+                cand = remove(knots, p, cur, float(u), ktol)
                 if cand is None:
                     raise GeometryError(
                         f"{label}: {u:g} is not an interior knot of multiplicity >= {times} "
                         f"in direction {k}"
                     )
                 knots, cur = cand
-            err = self._bound(rows, kt.refine_to_array(knots, p, cur, kn, ktol))
+            err = self._bound(rows, kt.refine_to_array(knots, p, cur, kn, ktol, per))
             if not err <= tol:
                 raise GeometryError(
                     f"{label}: knot {u:g} of direction {k} cannot be removed {times} time(s) "
@@ -440,7 +436,7 @@ class BSplineSurface:
                 )
             return knots, cur
 
-        return self._apply(k, op)
+        return self._apply(k, op, keep_periodic=True)
 
     def simplified(self, tol: float | None = None) -> BSplineSurface:
         """Surface with every knot copy removed (u, then v) that it does not need within ``tol``.
@@ -448,14 +444,14 @@ class BSplineSurface:
         ``tol`` [length] bounds the distance to the original for all removals of both directions
         together (the u pass and the v pass share it: each gets half).
         """
-        out = self
+        out, t = self, self._removal_tol(tol) / 2
         for k in range(2):
-            t = self._removal_setup(k, tol) / 2
+            simplify = kt.simplify_periodic_array if self.periodic[k] else kt.simplify_array
             ktol = self._tol(k)
             out = out._apply(
-                k, lambda kn, p, rows, t=t, ktol=ktol: kt.simplify_array(
-                    kn, p, rows, t, ktol, self._bound
-                )
+                k,
+                lambda kn, p, rows, f=simplify, ktol=ktol: f(kn, p, rows, t, ktol, self._bound),
+                keep_periodic=True,
             )
         return out
 
