@@ -27,6 +27,7 @@ __all__ = [
     "bezier_decompose_array",
     "elevate_array",
     "distinct_knots",
+    "wrap",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -412,6 +413,16 @@ def elevate_array(
         new, q, spans, grev
     )
     return new, np.linalg.solve(M, evaluate_points(knots, p, pts, grev))
+
+
+def wrap(u: FloatArray, a: float, b: float, tol: float) -> FloatArray:
+    """Parameters of a periodic spline mapped onto its base interval ``[a, b]``.
+
+    Values within ``tol`` of the interval (and NaN, left for the caller's domain check) stay as
+    they are; every other finite value moves by whole periods ``b - a``.
+    """
+    out = np.isfinite(u) & ((u < a - tol) | (u > b + tol))
+    return np.where(out, a + np.mod(u - a, b - a), u)
 
 
 def _distinct(sorted_knots: FloatArray, tol: float) -> FloatArray:

@@ -20,7 +20,7 @@ from icada.geometry import bernstein as bz
 from icada.geometry import knots as kt
 from icada.tolerances import EXACT_TOL, KNOT_TOL, POINT_TOL
 
-__all__ = ["BSplineCurve", "validate_knots", "readonly", "affine", "check_order"]
+__all__ = ["BSplineCurve", "validate_knots", "readonly", "affine", "check_order", "removal_tol"]
 
 FloatArray = NDArray[np.float64]
 
@@ -61,6 +61,24 @@ def check_order(label: str, order: int) -> None:
     """Raise GeometryError unless ``order`` is an integer >= 0."""
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
         raise GeometryError(f"{label}: derivative order must be an integer >= 0, got {order!r}")
+
+
+def removal_tol(label: str, tol: float | None, points: FloatArray) -> float:
+    """Knot-removal tolerance: ``tol`` checked, or ``EXACT_TOL`` times the size of ``points``.
+
+    Parameters
+    ----------
+    points : (..., d) float
+        Control points; the default scales with the larger of their bounding-box diagonal and
+        their largest coordinate (rounding grows with the coordinates), in [length].
+    """
+    if tol is None:  # "exact": a removal may change the geometry by rounding only
+        P = points.reshape(-1, points.shape[-1])
+        size = max(float(np.linalg.norm(np.ptp(P, axis=0))), float(np.abs(P).max()))
+        return EXACT_TOL * size
+    if not tol >= 0:
+        raise GeometryError(f"{label}: removal tolerance must be >= 0, got {tol!r}")
+    return float(tol)
 
 
 def validate_knots(label: str, knots: FloatArray, p: int, n_cp: int, what: str = "knots") -> None:
@@ -239,10 +257,8 @@ class BSplineCurve:
         if flat.size == 0:
             return flat, arr.ndim == 0, arr.shape
         lo, hi = flat.min(), flat.max()
-        if self.periodic and np.all(np.isfinite(flat)) and not (lo >= a - tol and hi <= b + tol):
-            # A periodic curve is defined everywhere: wrap parameters onto the base interval.
-            out = (flat < a - tol) | (flat > b + tol)
-            flat = np.where(out, a + np.mod(flat - a, b - a), flat)
+        if self.periodic and not (lo >= a - tol and hi <= b + tol):
+            flat = bs.wrap(flat, a, b, tol)
             lo, hi = flat.min(), flat.max()
         # Written so that NaN (all comparisons False) is rejected too.
         if not (lo >= a - tol and hi <= b + tol):
@@ -540,13 +556,6 @@ class BSplineCurve:
         return bool(np.linalg.norm(ends[1] - ends[0]) <= tol)
 
     # ------------------------------------------------------------------ tools
-    def _removal_tol(self, tol: float | None) -> float:
-        if tol is None:  # "exact": the removal changes the curve by rounding only
-            return EXACT_TOL * max(float(np.linalg.norm(np.ptp(self.control_points, axis=0))), 1.0)
-        if not tol >= 0:
-            raise GeometryError(f"{self.label}: removal tolerance must be >= 0, got {tol!r}")
-        return float(tol)
-
     def _bound(self, original: FloatArray, candidate: FloatArray) -> float:
         return kt.deviation_bound(original, candidate, self.rational)
 
@@ -565,7 +574,7 @@ class BSplineCurve:
             Copies to remove (at most its multiplicity).
         tol : float, optional
             Largest allowed distance between the curves, in [length]; default ``EXACT_TOL`` times
-            the control-polygon diagonal (removal only where the knot is not needed at all).
+            the control polygon's size (:func:`removal_tol`: only where the knot is not needed).
 
         Raises
         ------
@@ -579,7 +588,7 @@ class BSplineCurve:
         A periodic curve stays periodic: ``u`` goes with its periodic images, the new distinct
         control points solve the periodic insertion equations in the least-squares sense.
         """
-        tol = self._removal_tol(tol)
+        tol = removal_tol(self.label, tol, self.control_points)
         remove = kt.remove_periodic_array if self.periodic else kt.remove_knot_array
         knots, hom = self.knots, self.homogeneous
         for _ in range(times):
@@ -609,7 +618,7 @@ class BSplineCurve:
         """
         simplify = kt.simplify_periodic_array if self.periodic else kt.simplify_array
         knots, hom = simplify(
-            self.knots, self.degree, self.homogeneous, self._removal_tol(tol), self._tol,
+            self.knots, self.degree, self.homogeneous, removal_tol(self.label, tol, self.control_points), self._tol,
             self._bound,
         )
         return self._from_homogeneous(knots, hom, periodic=self.periodic)

@@ -18,8 +18,15 @@ from numpy.typing import ArrayLike, NDArray
 from icada.errors import GeometryError
 from icada.geometry import basis as bs
 from icada.geometry import knots as kt
-from icada.geometry.curve import BSplineCurve, affine, check_order, readonly, validate_knots
-from icada.tolerances import EXACT_TOL, KNOT_TOL, POINT_TOL
+from icada.geometry.curve import (
+    BSplineCurve,
+    affine,
+    check_order,
+    readonly,
+    removal_tol,
+    validate_knots,
+)
+from icada.tolerances import KNOT_TOL, POINT_TOL
 
 __all__ = ["BSplineSurface"]
 
@@ -150,10 +157,8 @@ class BSplineSurface:
         flat = np.asarray(t, dtype=np.float64).ravel()
         a, b = self.domain[k]
         tol = self._tol(k)
-        if self.periodic[k] and np.all(np.isfinite(flat)):
-            # A periodic direction is defined everywhere: wrap onto the base interval.
-            out = (flat < a - tol) | (flat > b + tol)
-            flat = np.where(out, a + np.mod(flat - a, b - a), flat)
+        if self.periodic[k]:
+            flat = bs.wrap(flat, a, b, tol)
         ok = np.isfinite(flat) & (flat >= a - tol) & (flat <= b + tol)
         if not ok.all():
             bad = float(flat[~ok][0])
@@ -391,14 +396,6 @@ class BSplineSurface:
             original.reshape(-1, d1), candidate.reshape(-1, d1), self.rational
         )
 
-    def _removal_tol(self, tol: float | None) -> float:
-        if tol is None:
-            box = np.ptp(self.control_points.reshape(-1, self.dim), axis=0)
-            return EXACT_TOL * max(float(np.linalg.norm(box)), 1.0)
-        if not tol >= 0:
-            raise GeometryError(f"{self.label}: removal tolerance must be >= 0, got {tol!r}")
-        return float(tol)
-
     def remove_knot(
         self, direction: int, u: float, times: int = 1, tol: float | None = None
     ) -> BSplineSurface:
@@ -414,7 +411,7 @@ class BSplineSurface:
             its seam), or not removable within ``tol`` (the surface is then kept as it is).
         """
         k = self._direction(direction)
-        tol = self._removal_tol(tol)
+        tol = removal_tol(self.label, tol, self.control_points)
         ktol, label, per = self._tol(k), self.label, self.periodic[k]
         remove = kt.remove_periodic_array if per else kt.remove_knot_array
 
@@ -444,7 +441,7 @@ class BSplineSurface:
         ``tol`` [length] bounds the distance to the original for all removals of both directions
         together (the u pass and the v pass share it: each gets half).
         """
-        out, t = self, self._removal_tol(tol) / 2
+        out, t = self, removal_tol(self.label, tol, self.control_points) / 2
         for k in range(2):
             simplify = kt.simplify_periodic_array if self.periodic[k] else kt.simplify_array
             ktol = self._tol(k)
