@@ -617,9 +617,9 @@ class BSplineCurve:
         periodic curve stays periodic (its seam knot stays).
         """
         simplify = kt.simplify_periodic_array if self.periodic else kt.simplify_array
+        tol = removal_tol(self.label, tol, self.control_points)
         knots, hom = simplify(
-            self.knots, self.degree, self.homogeneous, removal_tol(self.label, tol, self.control_points), self._tol,
-            self._bound,
+            self.knots, self.degree, self.homogeneous, tol, self._tol, self._bound
         )
         return self._from_homogeneous(knots, hom, periodic=self.periodic)
 
