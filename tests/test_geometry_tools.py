@@ -217,6 +217,13 @@ def test_hodograph_against_geomdl_circle_and_refusals():
     # a C0 knot that is really smooth (inserted p times) still gives a hodograph
     smooth = c.insert_knot(0.5, 3)
     assert np.abs(smooth.hodograph().evaluate(u) - h.evaluate(u)).max() < 1e-11
+    per = random_curve(np.random.default_rng(13), 3, 2, False, "periodic")
+    u0 = float(np.mean(per.domain))
+    hp = per.insert_knot(u0, 3).hodograph()
+    assert hp.periodic and hp.n_control_points == per.hodograph().n_control_points + 2
+    up = np.linspace(*per.domain, 51)
+    ref = per.derivatives(up, 1)[1]
+    assert np.abs(hp.evaluate(up) - ref).max() < 1e-12 * np.abs(ref).max()
     kinked = BSplineCurve(2, [0, 0, 0, 1, 1, 2, 2, 2], [[0, 0], [1, 0], [1, 1], [2, 1], [2, 2]])
     with pytest.raises(GeometryError, match="hodograph is discontinuous at the knot 1"):
         kinked.hodograph()

@@ -683,10 +683,12 @@ class BSplineCurve:
         knots, Q = kt.hodograph_array(self.knots, p, self.control_points)
         u_in, mult = self.breakpoints()
         scale = max(float(np.abs(Q).max()), 1e-300)
+        remove = kt.remove_periodic_array if self.periodic else kt.remove_knot_array
         for u in u_in[mult >= p]:  # degree p-1 allows multiplicity p-1: the copy must go exactly
-            cand = kt.remove_knot_array(knots, p - 1, Q, float(u), self._tol)
-            assert cand is not None
-            back = kt.refine_to_array(cand[0], p - 1, cand[1], knots, self._tol)
+            cand = remove(knots, p - 1, Q, float(u), self._tol)
+            if cand is None:  # a periodic hodograph with too few spans left
+                self._jump(float(u))
+            back = kt.refine_to_array(cand[0], p - 1, cand[1], knots, self._tol, self.periodic)
             if np.abs(back - Q).max() > POINT_TOL * scale:
                 self._jump(float(u))
             knots, Q = cand
