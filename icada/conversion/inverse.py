@@ -13,13 +13,11 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
 from icada.errors import ConversionError
-from icada.geometry import basis as bs
 from icada.geometry.curve import BSplineCurve
+from icada.geometry.fitting import fit_points
 from icada.geometry.model import CadModel, Entity
 from icada.geometry.surface import BSplineSurface
 
@@ -74,19 +72,13 @@ def _bezier_at(breaks: FloatArray, bez: FloatArray, u: FloatArray) -> FloatArray
 
 def _fit(knots: FloatArray, breaks: FloatArray, bez: FloatArray, label: str) -> FloatArray:
     """Control points of the cubic spline on ``knots`` equal to the Bézier chain."""
-    n1 = knots.size - 4
     grev = np.convolve(knots[1:-1], np.ones(3) / 3, mode="valid")
-    spans = bs.find_spans(knots, 3, n1 - 1, grev)
-    vals = bs.basis_functions(knots, 3, spans, grev)  # (p+1, k)
-    cols = spans[None, :] + np.arange(-3, 1)[:, None]
-    rows = np.broadcast_to(np.arange(n1)[None, :], cols.shape)
-    mat = sp.csc_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(n1, n1))
-    cps = spla.splu(mat).solve(_bezier_at(breaks, bez, grev))
+    fitted = fit_points(_bezier_at(breaks, bez, grev), 3, knots=knots, params=grev, name=label)
     # the chain must lie in the spline space: compare at points between the Greville abscissae
     mid = 0.5 * (breaks[:-1, None] + breaks[1:, None]) + np.diff(breaks)[:, None] * np.array(
         [-0.3, 0.1, 0.35]
     )
-    got = BSplineCurve(3, knots, cps).evaluate(mid.ravel())
+    got = fitted.evaluate(mid.ravel())
     want = _bezier_at(breaks, bez, mid.ravel())
     scale = max(float(np.abs(bez).max()), 1e-300)
     if np.abs(got - want).max() > 1e-9 * scale:
@@ -94,10 +86,12 @@ def _fit(knots: FloatArray, breaks: FloatArray, bez: FloatArray, label: str) -> 
             f"{label}: the configuration is not continuous enough for the knot "
             "multiplicities of its joints (does e satisfy the mesh constraints?)"
         )
-    return cps
+    return np.array(fitted.control_points)
 
 
-def to_bsplines(conv: Conversion, e: FloatArray | None = None) -> tuple[BSplineCurve, ...]:
+def to_bsplines(
+    conv: Conversion, e: FloatArray | None = None, tol: float | None = None
+) -> tuple[BSplineCurve, ...]:
     """Exact cubic B-spline of every entity of a converted mesh, in the model's length unit.
 
     Parameters
@@ -105,6 +99,11 @@ def to_bsplines(conv: Conversion, e: FloatArray | None = None) -> tuple[BSplineC
     conv : Conversion
     e : (n_coordinates,) float, optional
         Nodal coordinates (metres); default the reference configuration.
+    tol : float, optional
+        Simplify within this distance (metres): every knot copy the curve does not need within
+        ``tol`` is removed (:meth:`BSplineCurve.simplified`), so a mesh from a C² cubic converted
+        with ``relax_c2`` and moved rigidly comes back with its original knots. Default: the knots
+        of the joints, exact.
 
     Returns
     -------
@@ -134,7 +133,8 @@ def to_bsplines(conv: Conversion, e: FloatArray | None = None) -> tuple[BSplineC
         dims = conv.info.get("dims", ())
         if conv.plane_z is not None and k < len(dims) and dims[k] == 3:
             cps = np.column_stack([cps, np.full(cps.shape[0], conv.plane_z)])
-        out.append(BSplineCurve(3, knots, cps, name=m.id))
+        c = BSplineCurve(3, knots, cps, name=m.id)
+        out.append(c if tol is None else c.simplified(tol / conv.metres_per_unit))
     return tuple(out)
 
 
@@ -169,10 +169,22 @@ def _direction_knots(breaks: FloatArray, crease: FloatArray) -> tuple[FloatArray
     )
 
 
-def to_bspline_surface(conv: Conversion, e: FloatArray | None = None) -> BSplineSurface:
+def to_bspline_surface(
+    conv: Conversion, e: FloatArray | None = None, tol: float | None = None
+) -> BSplineSurface:
     """Exact bicubic B-spline surface of a converted plate mesh (model units).
 
     Interior knot lines come back with multiplicity 2 (shared nodes) or 3 (creases).
+
+    Parameters
+    ----------
+    conv : Conversion
+    e : (n_coordinates,) float, optional
+        Nodal coordinates (metres); default the reference configuration.
+    tol : float, optional
+        Simplify within this distance (metres, :meth:`BSplineSurface.simplified`): knot lines the
+        surface does not need within ``tol`` go, so a rigidly moved plate of a C² surface comes
+        back with the original knots. Default: the exact knots of the joints.
 
     Raises
     ------
@@ -180,6 +192,12 @@ def to_bspline_surface(conv: Conversion, e: FloatArray | None = None) -> BSpline
         The mesh is not a plate (the reduced beam3d strip of thesis §3.2 lacks x²y, x³y and
         cubiclinear strips are not handled), or ``e`` has the wrong size.
     """
+    out = _exact_surface(conv, e)
+    return out if tol is None else out.simplified(tol / conv.metres_per_unit)
+
+
+def _exact_surface(conv: Conversion, e: FloatArray | None) -> BSplineSurface:
+    """:func:`to_bspline_surface` with the knots of the joints."""
     mesh = conv.mesh
     parts = conv.info.get("surface")
     if parts is None or mesh.element.name != "plate":

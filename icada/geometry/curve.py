@@ -8,7 +8,6 @@ polynomial curve is evaluated and divided, derivatives follow the quotient-rule 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from math import comb
 from typing import Any
 
 import numpy as np
@@ -17,9 +16,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from icada.errors import GeometryError
 from icada.geometry import basis as bs
-from icada.tolerances import KNOT_TOL, POINT_TOL
+from icada.geometry import bernstein as bz
+from icada.geometry import knots as kt
+from icada.tolerances import EXACT_TOL, KNOT_TOL, POINT_TOL
 
-__all__ = ["BSplineCurve", "validate_knots", "readonly", "affine", "check_order"]
+__all__ = ["BSplineCurve", "validate_knots", "readonly", "affine", "check_order", "removal_tol"]
 
 FloatArray = NDArray[np.float64]
 
@@ -60,6 +61,24 @@ def check_order(label: str, order: int) -> None:
     """Raise GeometryError unless ``order`` is an integer >= 0."""
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
         raise GeometryError(f"{label}: derivative order must be an integer >= 0, got {order!r}")
+
+
+def removal_tol(label: str, tol: float | None, points: FloatArray) -> float:
+    """Knot-removal tolerance: ``tol`` checked, or ``EXACT_TOL`` times the size of ``points``.
+
+    Parameters
+    ----------
+    points : (..., d) float
+        Control points; the default scales with the larger of their bounding-box diagonal and
+        their largest coordinate (rounding grows with the coordinates), in [length].
+    """
+    if tol is None:  # "exact": a removal may change the geometry by rounding only
+        P = points.reshape(-1, points.shape[-1])
+        size = max(float(np.linalg.norm(np.ptp(P, axis=0))), float(np.abs(P).max()))
+        return EXACT_TOL * size
+    if not tol >= 0:
+        raise GeometryError(f"{label}: removal tolerance must be >= 0, got {tol!r}")
+    return float(tol)
 
 
 def validate_knots(label: str, knots: FloatArray, p: int, n_cp: int, what: str = "knots") -> None:
@@ -238,6 +257,9 @@ class BSplineCurve:
         if flat.size == 0:
             return flat, arr.ndim == 0, arr.shape
         lo, hi = flat.min(), flat.max()
+        if self.periodic and not (lo >= a - tol and hi <= b + tol):
+            flat = bs.wrap(flat, a, b, tol)
+            lo, hi = flat.min(), flat.max()
         # Written so that NaN (all comparisons False) is rejected too.
         if not (lo >= a - tol and hi <= b + tol):
             bad = flat[~((flat >= a - tol) & (flat <= b + tol))][0]
@@ -257,7 +279,7 @@ class BSplineCurve:
         Parameters
         ----------
         u : float or (k,) array_like
-            Parameters in the domain.
+            Parameters in the domain; a periodic curve takes any finite u (wrapped onto the domain).
 
         Returns
         -------
@@ -288,7 +310,7 @@ class BSplineCurve:
                 pts, flat[start : start + bs.CHUNK], order
             )
         if self.rational:
-            A = _rational_quotient(A)
+            A = bs.quotient_rule(A[..., :-1], A[..., -1:])
         return A[:, 0] if scalar else A
 
     def _block_derivatives(self, pts: FloatArray, u: FloatArray, order: int) -> FloatArray:
@@ -533,15 +555,179 @@ class BSplineCurve:
         ends = self.evaluate(np.array(self.domain))
         return bool(np.linalg.norm(ends[1] - ends[0]) <= tol)
 
+    # ------------------------------------------------------------------ tools
+    def _bound(self, original: FloatArray, candidate: FloatArray) -> float:
+        return kt.deviation_bound(original, candidate, self.rational)
 
-def _rational_quotient(A: FloatArray) -> FloatArray:
-    """Cartesian derivatives from homogeneous ones (A4.2): ``(m+1, ..., d+1) -> (m+1, ..., d)``."""
-    w = A[..., -1:]
-    Aw = A[..., :-1]
-    C = np.empty_like(Aw)
-    for m in range(A.shape[0]):
-        acc = Aw[m].copy()
-        for i in range(1, m + 1):
-            acc -= comb(m, i) * w[i] * C[m - i]
-        C[m] = acc / w[0]
-    return C
+    def remove_knot(self, u: float, times: int = 1, tol: float | None = None) -> BSplineCurve:
+        """Curve with ``times`` copies of the interior knot ``u`` removed, within ``tol``.
+
+        The new control points solve the inverse of knot insertion in the least-squares sense
+        (homogeneous coordinates for NURBS); the error is bounded over the whole curve by comparing
+        control points on the original knot vector (:func:`icada.geometry.knots.deviation_bound`).
+
+        Parameters
+        ----------
+        u : float
+            An interior knot.
+        times : int
+            Copies to remove (at most its multiplicity).
+        tol : float, optional
+            Largest allowed distance between the curves, in [length]; default ``EXACT_TOL`` times
+            the control polygon's size (:func:`removal_tol`: only where the knot is not needed).
+
+        Raises
+        ------
+        GeometryError
+            ``u`` is not a knot of that multiplicity strictly inside the domain (the seam of a
+            periodic curve stays), or the removal would move the curve by more than ``tol`` (the
+            curve is then kept as it is).
+
+        Notes
+        -----
+        A periodic curve stays periodic: ``u`` goes with its periodic images, the new distinct
+        control points solve the periodic insertion equations in the least-squares sense.
+        """
+        tol = removal_tol(self.label, tol, self.control_points)
+        remove = kt.remove_periodic_array if self.periodic else kt.remove_knot_array
+        knots, hom = self.knots, self.homogeneous
+        for _ in range(times):
+            cand = remove(knots, self.degree, hom, float(u), self._tol)
+            if cand is None:
+                raise GeometryError(
+                    f"{self.label}: {u:g} is not an interior knot of multiplicity >= {times}"
+                    + (" (or fewer than p spans per period would be left)" if self.periodic else "")
+                )
+            knots, hom = cand
+        back = kt.refine_to_array(knots, self.degree, hom, self.knots, self._tol, self.periodic)
+        err = self._bound(self.homogeneous, back)
+        if not err <= tol:
+            raise GeometryError(
+                f"{self.label}: knot {u:g} cannot be removed {times} time(s) within {tol:g} "
+                f"(the curve would move by up to {err:.3g})"
+            )
+        return self._from_homogeneous(knots, hom, periodic=self.periodic)
+
+    def simplified(self, tol: float | None = None) -> BSplineCurve:
+        """Curve with every interior knot copy removed that the curve does not need within ``tol``.
+
+        Greedy passes over the interior knots (:func:`icada.geometry.knots.simplify_array`); the
+        distance to the original curve stays within ``tol`` [length] for all removals together.
+        The default ``tol`` removes only knots that are not needed at all (``EXACT_TOL``). A
+        periodic curve stays periodic (its seam knot stays).
+        """
+        simplify = kt.simplify_periodic_array if self.periodic else kt.simplify_array
+        tol = removal_tol(self.label, tol, self.control_points)
+        knots, hom = simplify(
+            self.knots, self.degree, self.homogeneous, tol, self._tol, self._bound
+        )
+        return self._from_homogeneous(knots, hom, periodic=self.periodic)
+
+    def split(self, u: float) -> tuple[BSplineCurve, BSplineCurve]:
+        """The two clamped pieces on ``[a, u]`` and ``[u, b]`` (same parameter, same geometry).
+
+        A periodic curve is split like its clamped twin on the stored domain.
+        """
+        a, b = self.domain
+        u = float(u)
+        if not (a + self._tol < u < b - self._tol):
+            raise GeometryError(
+                f"{self.label}: split parameter {u:g} must lie inside the domain ({a:g}, {b:g})"
+            )
+        left, right = kt.split_array(self.knots, self.degree, self.homogeneous, u, self._tol)
+        return self._from_homogeneous(*left), self._from_homogeneous(*right)
+
+    def reversed(self) -> BSplineCurve:
+        """The same curve run backwards on the same domain: ``reversed()(a + b - u) == self(u)``.
+
+        A periodic curve stays periodic.
+        """
+        knots, hom = kt.reverse_array(self.knots, self.degree, self.homogeneous)
+        return self._from_homogeneous(knots, hom, periodic=self.periodic)
+
+    def reparametrized(self, a: float = 0.0, b: float = 1.0) -> BSplineCurve:
+        """The same curve on the domain ``[a, b]`` by the affine map of the parameter.
+
+        Derivatives scale by ``(b0 - a0) / (b - a)`` per order; a periodic curve stays periodic.
+        """
+        a, b = float(a), float(b)
+        if not (np.isfinite(a) and np.isfinite(b) and b > a):
+            raise GeometryError(f"{self.label}: new domain [{a:g}, {b:g}] must have b > a")
+        a0, b0 = self.domain
+        knots = a + (self.knots - a0) * ((b - a) / (b0 - a0))
+        knots[self.degree], knots[self.n_control_points] = a, b
+        knots = np.maximum.accumulate(knots)  # rounding must not unsort coincident knots
+        return self._from_homogeneous(knots, self.homogeneous, periodic=self.periodic)
+
+    def hodograph(self) -> BSplineCurve:
+        """The derivative curve ``u -> dC/du`` as a B-spline on the same domain, in [length]/[u].
+
+        Polynomial: degree p-1 (Piegl & Tiller Eq. 3.8), periodic stays periodic. Rational: the
+        quotient ``(A' w - A w') / w²`` is a NURBS of degree 2p with weights ``w²``, assembled
+        from exact Bézier products (clamped, knots of multiplicity 2p at the breakpoints).
+
+        Raises
+        ------
+        GeometryError
+            Degree 1 (a piecewise-constant derivative is no B-spline here) or a derivative that
+            jumps at a knot (split the curve there first).
+        """
+        if self.degree == 1:
+            raise GeometryError(
+                f"{self.label}: hodograph of a degree-1 curve is piecewise constant; "
+                "elevate_degree() first"
+            )
+        if self.rational:
+            return self._rational_hodograph()
+        p = self.degree
+        knots, Q = kt.hodograph_array(self.knots, p, self.control_points)
+        u_in, mult = self.breakpoints()
+        scale = max(float(np.abs(Q).max()), 1e-300)
+        remove = kt.remove_periodic_array if self.periodic else kt.remove_knot_array
+        for u in u_in[mult >= p]:  # degree p-1 allows multiplicity p-1: the copy must go exactly
+            cand = remove(knots, p - 1, Q, float(u), self._tol)
+            if cand is None:  # a periodic hodograph with too few spans left
+                self._jump(float(u))
+            back = kt.refine_to_array(cand[0], p - 1, cand[1], knots, self._tol, self.periodic)
+            if np.abs(back - Q).max() > POINT_TOL * scale:
+                self._jump(float(u))
+            knots, Q = cand
+        return BSplineCurve(p - 1, knots, Q, None, self.periodic, self.name)
+
+    def _jump(self, u: float) -> None:
+        raise GeometryError(
+            f"{self.label}: hodograph is discontinuous at the knot {u:g}; split the curve there"
+        )
+
+    def _rational_hodograph(self) -> BSplineCurve:
+        spans, H = self.bezier_segments()
+        pts, w = bz.rational_hodograph(spans, H)
+        jump = np.linalg.norm(pts[1:, 0] - pts[:-1, -1], axis=1)
+        scale = max(float(np.abs(pts).max()), 1e-300)
+        if np.any(jump > POINT_TOL * scale):
+            self._jump(float(spans[1 + int(np.argmax(jump)), 0]))
+        q = 2 * self.degree
+        cps = np.concatenate([pts[:, :-1].reshape(-1, self.dim), pts[-1, -1:]])
+        ws = np.concatenate([w[:, :-1].ravel(), w[-1, -1:]])
+        knots = np.concatenate(
+            [np.full(q + 1, spans[0, 0]), np.repeat(spans[1:, 0], q), np.full(q + 1, spans[-1, 1])]
+        )
+        return BSplineCurve(q, knots, cps, ws, False, self.name)
+
+    def bounding_box(self) -> FloatArray:
+        """The exact axis-aligned box of the curve on its domain.
+
+        Every coordinate is extreme at a segment end or at a root of its derivative numerator
+        (``A'`` for polynomial, ``A' w - A w'`` for rational segments), found per Bézier segment.
+
+        Returns
+        -------
+        (2, d) float
+            Row 0 the minimum, row 1 the maximum corner, in [length].
+        """
+        spans, H = self.bezier_segments()
+        num, _ = bz.derivative_numerator(H, self.rational)
+        ts = bz.extreme_parameters(num)
+        u = np.concatenate([s0 + t * (s1 - s0) for (s0, s1), t in zip(spans, ts, strict=True)])
+        pts = self.evaluate(np.clip(u, *self.domain))
+        return np.stack([pts.min(axis=0), pts.max(axis=0)])
