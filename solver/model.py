@@ -200,14 +200,16 @@ class AncfModel(MechanicalSystem):
     ----------
     mesh : solver.mesh.Mesh
     force_model : str or ElasticForce subclass
-        ``"cable-eb"``, ``"simplified-eb"``, ``"continuum"``, ``"elastic-line"`` or a class.
+        ``"cable-eb"``, ``"simplified-eb"``, ``"continuum"``, ``"elastic-line"``, ``"plate-kl"``,
+        ``"simplified-plate"`` (:data:`solver.forces.FORCE_MODELS`) or a class.
     material : Material
     section : Section or None
         Stiffness section, default the element's; mass and gravity always integrate over the
         element's own section.
     gravity : array_like (dim,) or None
         Gravitational acceleration (m/s²); constant exact forces.
-    loads : sequence of PointLoad / DistributedLoad
+    loads : sequence of PointLoad / DistributedLoad, or constant loads with
+        ``element_forces(mesh) -> (n_el, n_coords)`` and ``scale`` (``solver.forces.plate_loads``)
     damping : float, tuple or None
         The force model's ``damping`` keyword, None for none: (ν₁, ν₂) Pa·s for ``cable-eb``
         (``options={"damping_model": "viscoelastic"}`` for thesis Eq. 4.16–4.21), retardation time
@@ -288,8 +290,12 @@ class AncfModel(MechanicalSystem):
             if idx.min() < 0 or idx.max() >= n_el:
                 raise SolverError(f"DistributedLoad: elements {load.elements} not in 0..{n_el - 1}")
             Qe[idx] = distributed_load(el, mesh.sizes[idx], load.q)
+        elif callable(getattr(load, "element_forces", None)):
+            # constant loads that integrate themselves (plate surface, pressure and edge loads)
+            Qe = np.asarray(load.element_forces(mesh), dtype=float)
         else:
-            raise SolverError(f"AncfModel: unknown load {load!r} (PointLoad or DistributedLoad)")
+            raise SolverError(f"AncfModel: unknown load {load!r} (PointLoad, DistributedLoad or "
+                              "a load with element_forces(mesh))")
         return mesh.assemble_vector(Qe), load.scale
 
     def _check_prescribed(self) -> None:

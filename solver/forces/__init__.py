@@ -13,6 +13,7 @@ from solver.forces.continuum import RULES, Continuum, neo_hookean_law, stvk_law
 from solver.forces.elastic_line import ElasticLine
 from solver.forces.loads import distributed_load, gravity_forces, point_load
 from solver.forces.neo_hookean import NeoHookean
+from solver.forces.plate_kl import PlateKL, SimplifiedPlate
 from solver.forces.simplified_eb import SimplifiedEB
 
 #: Elastic force models by name (used by :class:`solver.model.AncfModel` and the scene files).
@@ -22,6 +23,8 @@ FORCE_MODELS = {
     "continuum": Continuum,
     "elastic-line": ElasticLine,
     "neo-hookean": NeoHookean,
+    "plate-kl": PlateKL,
+    "simplified-plate": SimplifiedPlate,
 }
 
 __all__ = [
@@ -33,7 +36,9 @@ __all__ = [
     "ElasticLine",
     "Material",
     "NeoHookean",
+    "PlateKL",
     "SimplifiedEB",
+    "SimplifiedPlate",
     "distributed_load",
     "gravity_forces",
     "neo_hookean_law",
