@@ -18,7 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from solver.constraints import Joint, LinearConstraints, build_constraints
-from solver.elements import ELEMENTS, Element, LineElement, Plate, Section
+from solver.elements import ELEMENTS, Element, FullPlate, LineElement, Plate, Section
 from solver.errors import SolverError
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "Mesh", "write_group"]
@@ -263,20 +263,23 @@ class Mesh:
 
     @classmethod
     def rectangle(
-        cls, element: Plate, a: float, b: float, na: int, nb: int, origin: np.ndarray | None = None
+        cls, element: Plate | FullPlate, a: float, b: float, na: int, nb: int,
+        origin: np.ndarray | None = None
     ) -> Mesh:
         """Flat ``a × b`` plate mesh in the z = const plane with ``na × nb`` elements, shared
-        nodes."""
-        if not isinstance(element, Plate):
+        nodes (a ``fullplate`` gets r_z = e_z)."""
+        if not isinstance(element, (Plate, FullPlate)):
             raise SolverError(f"Mesh.rectangle: needs a plate element, got {element.name}")
         o = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
         xs, ys = np.linspace(0, a, na + 1), np.linspace(0, b, nb + 1)
         gx, gy = np.meshgrid(xs, ys, indexing="ij")
         n = gx.size
-        nodes = np.zeros((n, 4, 3))
+        nodes = np.zeros((n, len(element.node_kinds), 3))
         nodes[:, 0] = o + np.stack([gx.ravel(), gy.ravel(), np.zeros(n)], 1)
         nodes[:, 1] = [1.0, 0.0, 0.0]
         nodes[:, 2] = [0.0, 1.0, 0.0]
+        if "r_z" in element.node_kinds:
+            nodes[:, element.node_kinds.index("r_z")] = [0.0, 0.0, 1.0]
         nid = np.arange(n).reshape(na + 1, nb + 1)
         conn = np.stack([nid[:-1, :-1], nid[1:, :-1], nid[1:, 1:], nid[:-1, 1:]], -1).reshape(-1, 4)
         sizes = np.tile([a / na, b / nb], (na * nb, 1))
@@ -371,7 +374,7 @@ def _element_attrs(el: Element) -> dict:
             width=np.nan if s.width is None else s.width,
             height=np.nan if s.height is None else s.height,
         )
-    if isinstance(el, Plate):
+    if isinstance(el, (Plate, FullPlate)):
         attrs["thickness"] = el.thickness
     return attrs
 
@@ -381,8 +384,8 @@ def _element_from_attrs(attrs, path: Path) -> Element:
     if name not in ELEMENTS:
         raise SolverError(f"{path}: unknown element type {name!r}")
     cls = ELEMENTS[name]
-    if cls is Plate:
-        return Plate(thickness=float(attrs["thickness"]))
+    if cls in (Plate, FullPlate):
+        return cls(thickness=float(attrs["thickness"]))
     w, h = float(attrs["width"]), float(attrs["height"])
     sec = Section(
         float(attrs["area"]),

@@ -159,7 +159,7 @@ def creased_plate():
 def test_crease_pin_keeps_r_and_r_y_and_is_invariant():
     s = creased_plate()
     with pytest.raises(ConversionError, match="plate cannot express a structural crease") as info:
-        convert(model(s))
+        convert(model(s), element="plate")
     assert "\n" not in str(info.value)
     conv = convert(model(s), kinks="pin")
     mesh = conv.mesh
@@ -223,7 +223,7 @@ def test_plate_has_no_invariant_linear_relation_that_stops_the_crease_rotation()
     is still satisfied when patch j turns about the crease line."""
     s = creased_plate()
     with pytest.raises(ConversionError, match="span only the tangent plane.*--kinks pin") as info:
-        convert(model(s), kinks="structural")
+        convert(model(s), element="plate", kinks="structural")
     assert "\n" not in str(info.value)
     conv = convert(model(s), kinks="pin")
     nodes = conv.mesh.nodes
@@ -328,7 +328,7 @@ def test_crease_along_constant_v_is_converted_by_exchanging_u_and_v():
         np.testing.assert_allclose(back.knots[k], t.knots[k], atol=1e-15)
     np.testing.assert_allclose(back.control_points, t.control_points, atol=1e-13)
     with pytest.raises(ConversionError, match="structural crease"):
-        convert(model(t))
+        convert(model(t), element="plate")
 
 
 def test_creases_in_both_directions_are_refused():

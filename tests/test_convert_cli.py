@@ -101,7 +101,7 @@ def test_mm_file_is_converted_to_metres(tmp_path, capsys):
         (["samples/chain.json", "--kinks", "glue"], "--kinks"),
         (["samples/chain.json", "--kinks", "error"], "kink discontinuity"),
         (["samples/chain.json", "--element", "cable3d"], "beam3d"),
-        (["samples/crease.json"], "structural crease"),
+        (["samples/crease.json", "--element", "plate"], "structural crease"),
         (["samples/strip.json", "--element", "cable2d"], "cannot represent a surface"),
         (["samples/missing.json"], "no such file"),
     ],

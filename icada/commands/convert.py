@@ -9,7 +9,7 @@ import sys
 
 __all__ = ["add_parser", "run"]
 
-_ELEMENTS = ("auto", "cable2d", "cable3d", "beam2d", "beam3d", "plate", "cubiclinear")
+_ELEMENTS = ("auto", "cable2d", "cable3d", "beam2d", "beam3d", "plate", "fullplate", "cubiclinear")
 _JOINTS = ("structural", "pin", "error")
 
 

@@ -27,7 +27,7 @@ from icada.tolerances import ANGLE_TOL_DEG, EXACT_TOL, JUNCTION_TOL, POINT_TOL
 __all__ = ["CURVE_ELEMENTS", "Conversion", "ELEMENT_CHOICES", "convert"]
 
 CURVE_ELEMENTS = ("cable2d", "cable3d", "beam2d", "beam3d")
-ELEMENT_CHOICES = ("auto",) + CURVE_ELEMENTS + ("plate", "cubiclinear")
+ELEMENT_CHOICES = ("auto",) + CURVE_ELEMENTS + ("plate", "fullplate", "cubiclinear")
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,7 +71,7 @@ class Conversion:
     info: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.element not in CURVE_ELEMENTS + ("plate", "cubiclinear"):
+        if self.element not in CURVE_ELEMENTS + ("plate", "fullplate", "cubiclinear"):
             raise ConversionError(f"Conversion: unknown element {self.element!r}")
         if not (self.geometry_error >= 0 and self.error_bound >= 0):
             raise ConversionError("Conversion: geometry error and bound must be >= 0")
@@ -243,7 +243,8 @@ def convert(
     element : str
         ``"auto"`` (fewest coordinates: cable2d for planar data, cable3d in space, beam3d when
         structural kinks/junctions in 3-D need it), ``"cable2d"``, ``"cable3d"``, ``"beam2d"``,
-        ``"beam3d"``; for surfaces: ``"plate"`` (bicubic), ``"cubiclinear"`` or the reduced
+        ``"beam3d"``; for surfaces: ``"plate"`` (bicubic), ``"fullplate"`` (bicubic with r_z, picked
+        by auto for structural creases), ``"cubiclinear"`` or the reduced
         ``"beam3d"`` (cubic×linear strips; auto picks beam3d when the strip condition holds, see
         :mod:`icada.conversion.surfaces`); NURBS / degree > 3 surfaces are approximated within
         ``tol`` (:mod:`icada.conversion.surface_approx`); several surfaces, or strips with
@@ -287,7 +288,7 @@ def convert(
         from icada.conversion.surface_mesh import convert_surface
 
         return convert_surface(model, element, kinks, thickness, tol)
-    if element in ("plate", "cubiclinear"):
+    if element in ("plate", "fullplate", "cubiclinear"):
         raise ConversionError(f"{label}: element {element} is for surfaces; the model holds curves")
     diag_m = max(model.diagonal_m, 1e-300)
     plane_z = _planar_z([e.geometry for e in model.entities], POINT_TOL * model.diagonal)

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 __all__ = ["convert_mixed"]
 
 #: Elements a surface can become (icada.conversion.surface_mesh).
-SURFACE_ELEMENTS = ("plate", "cubiclinear", "beam3d")
+SURFACE_ELEMENTS = ("plate", "fullplate", "cubiclinear", "beam3d")
 
 
 def _sub(model: CadModel, entities) -> CadModel:
@@ -68,7 +68,7 @@ def convert_mixed(
     surfaces = [e for e in model.entities if e.kind != "curve"]
     if element not in ("auto",) + SURFACE_ELEMENTS:
         raise _separately(curves, surfaces, f"element {element} cannot represent a surface", label)
-    if curves and element in ("plate", "cubiclinear"):
+    if curves and element in ("plate", "fullplate", "cubiclinear"):
         raise _separately(curves, surfaces, f"curves cannot be {element} elements", label)
     tol = options.get("tol")
     pieces = [convert_surface(_sub(model, [e]), element, kinks, thickness, tol) for e in surfaces]

@@ -1,4 +1,5 @@
-"""``convert`` for one polynomial B-spline surface: plate, cubiclinear or the reduced beam3d."""
+"""``convert`` for one polynomial B-spline surface: plate, fullplate (rigid creases), cubiclinear or
+the reduced beam3d."""
 
 from __future__ import annotations
 
@@ -38,14 +39,15 @@ def _oriented(surface: BSplineSurface, kind: str, where: str) -> tuple[BSplineSu
     return (transposed(surface), True) if in_v else (surface, False)
 
 
-def _element_for(surface, element: str, parts) -> str:
+def _element_for(surface, element: str, parts, kinks: str = "pin") -> str:
     kind = surface_kind(surface)
     if element == "auto":
         if kind == "plate":
-            return "plate"
+            # a structural crease needs r_z (Eq. 3.7): the fully parameterised plate carries it
+            return "fullplate" if parts.pairs and kinks == "structural" else "plate"
         return "beam3d" if parts.reduced else "cubiclinear"
-    if element == "plate":
-        return "plate"
+    if element in ("plate", "fullplate"):
+        return element
     if kind != "strip":
         raise ConversionError(
             f"{surface.label}: element {element} needs a cubic×linear strip (degree "
@@ -59,7 +61,7 @@ def _element_for(surface, element: str, parts) -> str:
     if element not in ("beam3d", "cubiclinear"):
         raise ConversionError(
             f"{surface.label}: element {element} cannot represent a surface; use "
-            "plate, cubiclinear or beam3d"
+            "plate, fullplate, cubiclinear or beam3d"
         )
     return element
 
@@ -71,7 +73,7 @@ def _joint_kind(option: str, el_name: str, where: str, reduced: bool = False) ->
             "model is 'error'; choose pin or structural"
         )
     if option == "structural":
-        if el_name != "beam3d":
+        if el_name not in ("beam3d", "fullplate"):
             raise ConversionError(f"{where}: {_no_rigid_crease(el_name, reduced)}")
         return "rigid"
     if option in ("pin", "belt"):
@@ -85,13 +87,12 @@ def _no_rigid_crease(el_name: str, reduced: bool) -> str:
     A joint relation invariant under every rotation R has coefficients that commute with R, i.e.
     scalars (the commutant of SO(3)); the plate/strip node carries r_x, r_y (tangent plane) and
     r_xy (a twist, not a direction of the section), so no such relation maps patch i's tangent
-    plane to patch j's different one. beam3d carries r_z and uses Eq. 3.7.
+    plane to patch j's different one. beam3d and fullplate carry r_z and use Eq. 3.7.
     """
     better = (
-        "use --element beam3d (the strip condition holds) or --kinks pin"
+        "use --element beam3d (the strip condition holds), --element fullplate or --kinks pin"
         if reduced
-        else "no fully parameterised surface element (with r_z) exists in solver.elements; "
-        "use --kinks pin"
+        else "use --element fullplate (the fully parameterised plate, with r_z) or --kinks pin"
     )
     return (
         f"{el_name} cannot express a structural crease linearly and invariantly (its gradients "
@@ -100,12 +101,15 @@ def _no_rigid_crease(el_name: str, reduced: bool) -> str:
 
 
 def _nodes_for(el_name: str, nodes: np.ndarray) -> np.ndarray:
-    if el_name != "beam3d":
+    """Nodal vectors for the element: beam3d and fullplate add r_z = the unit surface normal."""
+    if el_name not in ("beam3d", "fullplate"):
         return nodes
-    r, rx, ry = nodes[:, 0], nodes[:, 1], nodes[:, 2]
+    rx, ry = nodes[:, 1], nodes[:, 2]
     rz = np.cross(rx, ry)
     rz /= np.linalg.norm(rz, axis=1, keepdims=True)
-    return np.stack([r, rx, ry, rz], axis=1)
+    if el_name == "fullplate":  # (r, r_x, r_y, r_xy) of the plate, then r_z
+        return np.concatenate([nodes, rz[:, None]], axis=1)
+    return np.stack([nodes[:, 0], rx, ry, rz], axis=1)
 
 
 def convert_surface(
@@ -126,22 +130,24 @@ def convert_surface(
     surface = ent.geometry
     if surface.rational or max(surface.degree) > 3:
         return _approximated(model, element, thickness, tol)
-    kind = "plate" if element == "plate" else surface_kind(surface)
+    kind = "plate" if element in ("plate", "fullplate") else surface_kind(surface)
     surface, swap = _oriented(surface, kind, f"entity {ent.id}")
     parts = surface_parts(surface, model.metres_per_unit, kind)
-    el_name = _element_for(surface, element, parts)
-    if el_name == "plate":
-        el = ELEMENTS["plate"](thickness=thickness)
+    el_name = _element_for(surface, element, parts, kinks)
+    if el_name in ("plate", "fullplate"):
+        el = ELEMENTS[el_name](thickness=thickness)
     elif el_name == "cubiclinear":
         el = ELEMENTS["cubiclinear"](section=Section.rectangle(thickness, parts.width), dim=3)
     else:
         el = ELEMENTS["beam3d"](section=Section.rectangle(thickness, parts.width))
     nodes = _nodes_for(el_name, parts.nodes)
-    joints = []
+    joints, modelled = [], []
     for ni, nj, u in parts.pairs:
         where = f"entity {ent.id}: crease at u={u:g}"
         kind = _joint_kind(kinks, el_name, where, parts.reduced)
         joints.append(Joint(kind, nodes=(int(ni), int(nj)), name=where))
+        if kind == "rigid" and f"u={u:g}" not in modelled:
+            modelled.append(f"u={u:g}")
     try:
         mesh = Mesh(el, nodes, parts.conn, parts.sizes, tuple(joints))
     except SolverError as exc:
@@ -158,8 +164,13 @@ def convert_surface(
             f"{ent.id}: reduced element: beam3d represents the strip exactly (r_y linear along "
             "each element; no x²y, x³y terms)"
         )
+    if modelled:
+        flags.append(
+            f"{ent.id}: structural discontinuity modelled: crease at {', '.join(modelled)} is a "
+            f"rigid junction of {el_name} elements (constant gradient transformation, Eq. 3.7)"
+        )
     map_e = None
-    if el_name != "beam3d":
+    if el_name not in ("beam3d", "fullplate"):  # r_z (the unit normal) is not linear in P
         scalar = parts.scalar
         if swap:  # columns in the CAD file's control-point order
             scalar = scalar[:, transpose_columns(*surface.control_points.shape[1::-1])]
@@ -203,7 +214,7 @@ def _surface_error(mesh, surface, parts, metres: float) -> float:
     bu, bv = parts.breaks
     n_el = mesh.n_elements
     x = np.zeros((n_el, s_.size, 3))
-    if mesh.element.name == "plate":
+    if mesh.element.name in ("plate", "fullplate"):
         nsv = bv.size - 1
         eu, ev = np.divmod(np.arange(n_el), nsv)
         x[..., 0] = mesh.sizes[:, 0:1] * s_

@@ -13,6 +13,7 @@ from solver.forces.continuum import RULES, Continuum, neo_hookean_law, stvk_law
 from solver.forces.elastic_line import ElasticLine
 from solver.forces.loads import distributed_load, gravity_forces, point_load
 from solver.forces.neo_hookean import NeoHookean
+from solver.forces.plate_director import PlateDirector
 from solver.forces.plate_kl import PlateKL, SimplifiedPlate
 from solver.forces.simplified_eb import SimplifiedEB
 
@@ -25,6 +26,7 @@ FORCE_MODELS = {
     "neo-hookean": NeoHookean,
     "plate-kl": PlateKL,
     "simplified-plate": SimplifiedPlate,
+    "plate-director": PlateDirector,
 }
 
 __all__ = [
@@ -36,6 +38,7 @@ __all__ = [
     "ElasticLine",
     "Material",
     "NeoHookean",
+    "PlateDirector",
     "PlateKL",
     "SimplifiedEB",
     "SimplifiedPlate",
