@@ -29,7 +29,7 @@ import numpy as np
 from solver.constraints import Joint
 from solver.errors import SolverError
 
-__all__ = ["SUPPORTS", "edge_nodes", "edge_supports"]
+__all__ = ["SUPPORTS", "edge_nodes", "edge_supports", "rectangle_supports"]
 
 SUPPORTS = ("pinned", "simply", "clamped", "fixed")
 _AXIS_TOL = 1e-9
@@ -120,3 +120,14 @@ def edge_supports(mesh, edges: Iterable[tuple[np.ndarray, str, str]],
         for node, slot in sorted(per_node.items())
         for kind, comps in ((k, slot[k]) for k in kinds if k in slot)
     )
+
+
+def rectangle_supports(mesh, support: str, tol: float = 1e-9) -> tuple[Joint, ...]:
+    """The same ``support`` on all four edges of a flat rectangular plate in a z = const plane
+    (``Mesh.rectangle``): edges of constant y run along ``r_x``, edges of constant x along
+    ``r_y``."""
+    r = mesh.nodes[:, mesh.element.node_kinds.index("r")]
+    lo, hi = r.min(axis=0), r.max(axis=0)
+    edges = [(edge_nodes(mesh, 1, v, tol), "r_x", support) for v in (lo[1], hi[1])]
+    edges += [(edge_nodes(mesh, 0, v, tol), "r_y", support) for v in (lo[0], hi[0])]
+    return edge_supports(mesh, edges, name=f"{support} edge")

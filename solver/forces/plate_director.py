@@ -33,9 +33,11 @@ import numpy as np
 
 from solver.errors import SolverError
 from solver.forces.base import ElasticForce, Material, ein
+from solver.forces.continuum import Continuum, _FastSet, stvk_law
 from solver.forces.plate_kl import PlateKL
+from solver.quadrature import tensor_rule
 
-__all__ = ["PlateDirector", "SHEAR_FACTOR"]
+__all__ = ["PlateContinuum", "PlateDirector", "SHEAR_FACTOR"]
 
 #: Transverse shear correction factor κ_s of a homogeneous plate.
 SHEAR_FACTOR = 5.0 / 6.0
@@ -138,3 +140,57 @@ class PlateDirector(ElasticForce):
         for c in range(4):
             K[:, idx[c][:, None], idx[c][None, :]] += H[:, c].reshape(ne, 9, 9)
         return K
+
+
+class PlateContinuum(Continuum):
+    """3-D continuum (St Venant–Kirchhoff) forces of the ``fullplate``, for comparison.
+
+    The beams' continuum machinery (:class:`~solver.forces.continuum.Continuum`: F = J J0⁻¹,
+    Green–Lagrange strain, the batched kernels) on an in-plane × thickness Gauss rule, with the
+    beams' Poisson-locking remedy (``poisson_fix``: the λ part on the mid-surface only). It
+    still shear-locks for thin plates (see the module docstring and docs/plates.md for the
+    measured stiffening); :class:`PlateDirector` is the model to use.
+
+    Parameters
+    ----------
+    element, size, e0, material, section
+        As :class:`PlateDirector`.
+    rule : tuple of int
+        Gauss points (x, y, z), default (4, 4, 2).
+    poisson_fix : bool
+        Integrate the λ part of the law on the mid-surface only (default True).
+    """
+
+    accepts = ("fullplate",)
+
+    def __init__(self, element, size, e0, material: Material, section=None,
+                 rule: tuple[int, int, int] = (4, 4, 2), poisson_fix: bool = True) -> None:
+        ElasticForce.__init__(self, element, size, e0)
+        self.viscous = stvk_law(0.0, 0.0)
+        mu, lam, E = material.G, material.lam, material.E
+        if poisson_fix:
+            main, centre = stvk_law(0.0, mu, E - 2 * mu), stvk_law(lam, 0.0, 2 * mu - E)
+        else:
+            main, centre = stvk_law(lam, mu), None
+        pts, wq = tensor_rule(*rule)
+        self.sets = [self._plate_set(pts, wq, main)]
+        if centre is not None:
+            mid, wm = tensor_rule(rule[0], rule[1])
+            self.sets.append(self._plate_set(np.column_stack([mid, 0.5 + 0 * wm]), wm, centre))
+        self._fast = [_FastSet(D, wt) for D, wt, _ in self.sets]
+
+    def _plate_set(self, pts, wq, law):
+        """∇_X S (n_el, n_qp, 3, n_shape) and dV weights at points ``pts`` of the unit cell."""
+        h = float(self.element.thickness)
+        x = np.zeros((self.n_el, pts.shape[0], 3))
+        x[..., :2] = pts[None, :, :2] * self.size[:, None, :]
+        x[..., 2] = h * (pts[None, :, 2] - 0.5)
+        dS = self.element.shape_derivatives(x, self.size, 1)
+        J0 = ein("eki,eqak->eqia", self._nodal(self.e0), dS)
+        det = np.linalg.det(J0)
+        if np.any(det <= 0):
+            bad = int(np.argwhere(det <= 0)[0, 0])
+            raise SolverError(f"PlateContinuum: element {bad} has a degenerate reference")
+        D = ein("eqai,eqak->eqik", np.linalg.inv(J0), dS)
+        wt = det * (np.prod(self.size, axis=1)[:, None] * h * wq[None])
+        return D, wt, law

@@ -18,33 +18,23 @@ from solver.forces.plate_loads import EdgeLoad, Pressure, SurfaceLoad
 from solver.integrators.static import StaticLoadStepping
 from solver.mesh import Mesh
 from solver.model import AncfModel
-from solver.plate_edges import edge_nodes, edge_supports
+from solver.plate_edges import edge_nodes, edge_supports, rectangle_supports
 from solver.simulate import simulate
 from tests.references.elastica import extensible_elastica
+from tests.references.plates import (
+    CLAMPED_SQUARE_CENTRE,
+    flexural_rigidity,
+    navier_centre,
+    ss_frequency,
+)
 
 A, H, E, NU, RHO = 1.0, 0.01, 2.0e11, 0.3, 7800.0
-D = E * H**3 / (12 * (1 - NU**2))
+D = flexural_rigidity(E, H, NU)
 MAT = Material(E=E, nu=NU, rho=RHO)
 MODELS = ("plate-kl", "simplified-plate")
-#: Clamped square plate, uniform load: w/(q a⁴/D) to 6 digits (Taylor & Govindjee 2004,
-#: Int. J. Numer. Meth. Biomed. Eng. 20:757, Table 1); Timoshenko & Woinowsky-Krieger give 0.00126.
-CLAMPED_REF = 0.00126532
-
-
-def navier_centre(terms: int = 199) -> float:
-    """Simply supported square plate, uniform load: centre w/(q a⁴/D) from Navier's double series
-    ``16/π⁶ Σ_{m,n odd} sin(mπ/2) sin(nπ/2) / (m n (m² + n²)²)`` (Timoshenko's 0.00406)."""
-    k = np.arange(1, terms + 1, 2, dtype=float)
-    m, n = np.meshgrid(k, k, indexing="ij")
-    s = np.sin(m * np.pi / 2) * np.sin(n * np.pi / 2)
-    return float(16 / np.pi**6 * np.sum(s / (m * n * (m * m + n * n) ** 2)))
-
-
-def square(n: int, support: str, nu: float = NU) -> Mesh:
+def square(n: int, support: str) -> Mesh:
     m = Mesh.rectangle(Plate(thickness=H), A, A, n, n)
-    edges = [(edge_nodes(m, 1, 0.0), "r_x", support), (edge_nodes(m, 1, A), "r_x", support),
-             (edge_nodes(m, 0, 0.0), "r_y", support), (edge_nodes(m, 0, A), "r_y", support)]
-    return m.with_joints(edge_supports(m, edges))
+    return m.with_joints(rectangle_supports(m, support))
 
 
 def node_at(mesh: Mesh, x: float, y: float) -> int:
@@ -89,7 +79,7 @@ def test_simply_supported_square_plate_converges_to_navier_at_order_four(model_n
 def test_clamped_square_plate_matches_the_table(model_name):
     ns = np.array([2, 4, 8])
     w = np.array([centre_deflection(model_name, n, "clamped") for n in ns])
-    err = np.abs(w - CLAMPED_REF) / CLAMPED_REF
+    err = np.abs(w - CLAMPED_SQUARE_CENTRE) / CLAMPED_SQUARE_CENTRE
     order = np.polyfit(np.log(ns), -np.log(err), 1)[0]
     print(f"{model_name} clamped: errors {err}, observed order {order:.2f}")
     assert abs(w[-1] / 0.00126 - 1) < 0.01 and err[-1] < 2e-4
@@ -155,8 +145,8 @@ def test_simply_supported_plate_frequencies(model_name):
     K = model.tangent(0.0, q0, np.zeros_like(q0))[0].toarray()
     w2 = scipy.linalg.eigh(K, model.M.toarray(), eigvals_only=True, subset_by_index=[0, 3])
     omega = np.sqrt(w2)
-    ref = np.array([np.pi**2 * (m * m + n * n) / A**2 * np.sqrt(D / (RHO * H))
-                    for m, n in ((1, 1), (1, 2), (2, 1), (2, 2))])
+    ref = np.array([ss_frequency(m, n, A, A, D, RHO * H) for m, n in ((1, 1), (1, 2), (2, 1),
+                                                                       (2, 2))])
     print(model_name, "ω/ω_mn − 1:", omega / ref - 1)
     assert np.abs(omega / ref - 1).max() < 1e-2
 

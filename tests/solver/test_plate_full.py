@@ -18,7 +18,7 @@ from solver.forces import FORCE_MODELS, Material, PlateDirector
 from solver.forces.plate_loads import Pressure
 from solver.mesh import Mesh
 from solver.model import AncfModel
-from solver.plate_edges import edge_nodes, edge_supports
+from solver.plate_edges import edge_nodes, edge_supports, rectangle_supports
 
 H, RHO = 0.02, 2700.0
 MAT = Material(E=7.0e10, nu=0.3, rho=RHO)
@@ -169,3 +169,38 @@ def test_rigid_junction_is_accepted_and_holds_the_angle_under_rigid_motion():
     turn = Rotation.from_rotvec(0.2 * ey).as_matrix()
     folded[4:, 1:] = folded[4:, 1:] @ turn.T
     assert mesh.constraints.residual(folded.ravel()) > 0.1
+
+
+def test_continuum_plate_tangent_and_its_shear_locking():
+    from solver.forces.plate_director import PlateContinuum
+
+    mesh = curved()
+    f = PlateContinuum(mesh.element, mesh.sizes, mesh.element_coordinates(),
+                       Material(E=1e3, nu=0.3))
+    rng = np.random.default_rng(11)
+    e = mesh.element_coordinates() + 0.02 * rng.standard_normal((4, 60))
+    K = f.tangent(e)
+    step = 1e-6
+    Kfd = np.zeros_like(K)
+    for k in range(60):
+        dp, dm = e.copy(), e.copy()
+        dp[:, k] += step
+        dm[:, k] -= step
+        Kfd[:, :, k] = -(f.forces(dp) - f.forces(dm)) / (2 * step)
+    assert np.abs(K - Kfd).max() < 1e-7 * np.abs(K).max()
+    R = Rotation.from_rotvec([0.2, -0.4, 0.3]).as_matrix()
+    moved = mesh.element_coordinates(mesh.rigidly_moved(R, [0.0, 1.0, 0.0]))
+    assert np.abs(f.forces(moved)).max() < 1e-12 * np.abs(f.forces(e)).max()
+    # thin (h/a = 0.01) simply supported plate, 4×4: the continuum locks, the director does not
+    w = {}
+    for model in (PlateContinuum, "plate-director"):
+        m = Mesh.rectangle(FullPlate(thickness=0.01), 1.0, 1.0, 4, 4)
+        am = AncfModel(m.with_joints(rectangle_supports(m, "simply")), model, MAT,
+                       loads=[Pressure(1.0)])
+        q0 = am.mesh.q0
+        K, _ = am.tangent(0.0, q0, np.zeros_like(q0))
+        q = q0 + spla.spsolve(K.tocsc(), am.forces(0.0, q0, np.zeros_like(q0)))
+        w[model] = am.coordinates(0.0, q)[0].reshape(m.nodes.shape)[12, 0, 2]  # centre node
+    D = MAT.E * 0.01**3 / (12 * (1 - MAT.nu**2))
+    assert w["plate-director"] * D == pytest.approx(0.00406235, rel=1e-3)
+    assert w[PlateContinuum] < 0.6 * w["plate-director"]
