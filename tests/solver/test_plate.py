@@ -122,19 +122,21 @@ def test_plate_strip_cantilever_matches_the_beam(model_name):
     assert w == pytest.approx(-P / (3 * EI), rel=1e-9)  # cubic Hermite: exact for a tip load
 
 
-def test_plate_strip_large_deflection_matches_the_elastica():
+@pytest.mark.parametrize("model_name", MODELS)
+def test_plate_strip_large_deflection_matches_the_elastica(model_name):
+    # large rotation at small strain: also inside the simplified model's range
     b, L = 0.1, 1.0
     EI, EA = E * b * H**3 / 12, E * b * H
     P = 3.0 * EI / L**2  # PL²/EI = 3: tip rotation ≈ 70°
-    mesh, model = strip(8, "plate-kl", P)
+    mesh, model = strip(8, model_name, P)
     res = simulate(model, (0.0, 1.0), mesh.q0, None, method=StaticLoadStepping,
                    output_times=[1.0], h=0.25)
     assert res.success, res.message
     u = tip(mesh, model.coordinates(1.0, res.q[-1])[0])
     ref = extensible_elastica(L, EA, EI, P).displacement  # (x, y) with the force along −y
-    print("strip tip", u, "elastica", ref)
+    print(model_name, "strip tip", u, "elastica", ref)
     assert u[1] == pytest.approx(0.0, abs=1e-12)
-    assert np.abs(u[[0, 2]] - ref).max() < 2e-3 * L
+    assert np.abs(u[[0, 2]] - ref).max() < 5e-4 * L
 
 
 @pytest.mark.parametrize("model_name", MODELS)
@@ -271,3 +273,35 @@ def test_edge_supports_and_their_errors():
         edge_supports(tilted, [(np.array([0]), "r_x", "clamped")])
     with pytest.raises(SolverError, match="no node with r"):
         edge_nodes(mesh, 0, 5.0)
+
+
+def quarter_circle_strip(n: int, R: float = 1.0, b: float = 0.1) -> Mesh:
+    """A curved reference: the quarter-cylinder strip r = (R cos θ, y, R sin θ), θ = x/R ∈ [0, π/2],
+    nodes with the exact position and unit tangent (Hermite arcs in between), clamped at θ = 0."""
+    m = Mesh.rectangle(Plate(thickness=H), np.pi * R / 2, b, n, 1)
+    nodes = np.array(m.nodes)
+    th, y = nodes[:, 0, 0] / R, nodes[:, 0, 1].copy()
+    nodes[:, 0] = np.stack([R * np.cos(th), y, R * np.sin(th)], 1)
+    nodes[:, 1] = np.stack([-np.sin(th), 0 * th, np.cos(th)], 1)
+    m = Mesh(m.element, nodes, m.connectivity, m.sizes)
+    return m.with_joints(edge_supports(m, [(edge_nodes(m, 2, 0.0), "r_y", "clamped")]))
+
+
+def test_curved_strip_matches_castigliano():
+    # quarter-circle cantilever (ν = 0), tip line load P/b along −z at θ = π/2: Castigliano with
+    # M(θ) = P R cos θ gives δ_z = −π P R³/(4EI), δ_x = −P R³/(2EI) (axial strain energy is
+    # h²/(12R²) ≈ 1e-5 of it and ignored)
+    R, b, P = 1.0, 0.1, 1.0
+    EI = E * b * H**3 / 12
+    err = []
+    for n in (4, 8, 16):
+        mesh = quarter_circle_strip(n, R, b)
+        load = EdgeLoad((0.0, 0.0, -P / b), ((n - 1, 1),))
+        model = AncfModel(mesh, "plate-kl", Material(E=E, nu=0.0), loads=[load])
+        e = linear_solution(model).reshape(mesh.nodes.shape)
+        tip = np.flatnonzero(np.abs(mesh.nodes[:, 0, 0]) < 1e-12)
+        u = (e[tip, 0] - mesh.nodes[tip, 0]).mean(axis=0)
+        ref = np.array([-P * R**3 / (2 * EI), 0.0, -np.pi * P * R**3 / (4 * EI)])
+        err.append(np.abs(u - ref).max() / np.abs(ref).max())
+    print("curved strip errors", err)
+    assert err[2] < 1e-4 and err[2] < err[1] < err[0]
