@@ -11,7 +11,7 @@ import scipy.linalg
 import scipy.sparse.linalg as spla
 from scipy.spatial.transform import Rotation
 
-from solver.elements import Plate
+from solver.elements import FullPlate, Plate
 from solver.errors import SolverError
 from solver.forces import FORCE_MODELS, Material, PlateKL, SimplifiedPlate
 from solver.forces.plate_loads import EdgeLoad, Pressure, SurfaceLoad
@@ -32,6 +32,7 @@ A, H, E, NU, RHO = 1.0, 0.01, 2.0e11, 0.3, 7800.0
 D = flexural_rigidity(E, H, NU)
 MAT = Material(E=E, nu=NU, rho=RHO)
 MODELS = ("plate-kl", "simplified-plate")
+FORCE_MODELS_BY_ELEMENT = {"plate": "plate-kl", "fullplate": "plate-director"}
 def square(n: int, support: str) -> Mesh:
     m = Mesh.rectangle(Plate(thickness=H), A, A, n, n)
     return m.with_joints(rectangle_supports(m, support))
@@ -305,3 +306,11 @@ def test_curved_strip_matches_castigliano():
         err.append(np.abs(u - ref).max() / np.abs(ref).max())
     print("curved strip errors", err)
     assert err[2] < 1e-4 and err[2] < err[1] < err[0]
+
+
+@pytest.mark.parametrize("element", [Plate(thickness=H), FullPlate(thickness=H)])
+def test_gravity_resultant_is_the_weight(element):
+    mesh = Mesh.rectangle(element, 1.2, 0.5, 3, 2)
+    model = AncfModel(mesh, FORCE_MODELS_BY_ELEMENT[element.name], MAT, gravity=[0, 0, -9.81])
+    total = model.Q_gravity.reshape(mesh.nodes.shape)[:, 0].sum(axis=0)
+    assert total == pytest.approx([0.0, 0.0, -9.81 * RHO * H * 1.2 * 0.5], rel=1e-13, abs=1e-12)
