@@ -563,20 +563,24 @@ class LoadedModel(AncfModel):
         As :class:`AncfModel`.
     moments : sequence of solver.forces.loads.PointMoment
         Point moments (bound to the mesh here).
+    followers : sequence of solver.forces.plate_loads.FollowerPressure
+        Configuration-dependent plate pressures (bound to the mesh here).
     gravity_scale : callable ``t -> float`` or None
         Multiplies the gravity forces (None: 1); statics ramps gravity with the load factor.
     """
 
-    def __init__(self, *args, moments: Sequence = (), gravity_scale=None, **kwargs) -> None:
+    def __init__(self, *args, moments: Sequence = (), gravity_scale=None,
+                 followers: Sequence = (), **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self.moments = tuple(moments)
-        for mo in self.moments:
+        self.followers = tuple(followers)
+        for mo in self.moments + self.followers:
             mo.bind(self.mesh)
         self.gravity_scale = gravity_scale
         # Overriding mesh_forces / external_forces turns AncfModel's fast force path off; when
         # this model adds nothing to one of them the fast path is exact, so keep it (scenes
         # without moments: 12-15 % per force evaluation, pendulum and eight-link chain).
-        self._fast_mesh_forces = self._fast_mesh_forces or not self.moments
+        self._fast_mesh_forces = self._fast_mesh_forces or not (self.moments or self.followers)
         self._fast_external = self._fast_external or gravity_scale is None
 
     def external_forces(self, t: float) -> np.ndarray:
@@ -594,19 +598,29 @@ class LoadedModel(AncfModel):
         if self.moments:
             idx, Qm = moment_forces(self.moments, t, e)
             np.add.at(Q, idx, Qm)
+        for fo in self.followers:
+            idx, Qf = fo.forces(t, e)
+            np.add.at(Q, idx, Qf)
         return Q
 
     def _tangent(self, t, q, v):
         from solver.forces.loads import moment_tangents
 
         K, C = super()._tangent(t, q, v)
-        if not self.moments:
+        if not (self.moments or self.followers):
             return K, C
         e, _ = self.coordinates(t, q)
-        idx, Km = moment_tangents(self.moments, t, e)
-        n, m = self.mesh.n_coordinates, idx.shape[1]
-        rows, cols = np.repeat(idx, m, axis=1), np.tile(idx, (1, m))
-        Kfull = sp.coo_matrix((Km.ravel(), (rows.ravel(), cols.ravel())), shape=(n, n)).tocsr()
+        parts = [moment_tangents(self.moments, t, e)] if self.moments else []
+        parts += [fo.tangent(t, e) for fo in self.followers]
+        n = self.mesh.n_coordinates
+        rows, cols, vals = [], [], []
+        for idx, Km in parts:
+            m = idx.shape[1]
+            rows.append(np.repeat(idx, m, axis=1).ravel())
+            cols.append(np.tile(idx, (1, m)).ravel())
+            vals.append(Km.ravel())
+        Kfull = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                              shape=(n, n)).tocsr()
         return (K + self.Bt @ Kfull @ self.B).tocsr(), C
 
     def load_potential(self, t: float, q: np.ndarray) -> float:

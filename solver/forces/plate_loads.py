@@ -1,19 +1,22 @@
 """Dead surface, pressure and edge loads on plate elements (constant generalized forces).
 
-Every load here has a **fixed direction**: it is integrated once over the reference configuration
-and does not follow the deformation (a follower pressure, whose direction is the current normal,
-is not provided). Loads are given per unit *reference* area or length, so a curved or
-non-arc-length parameterised reference carries the load its CAD surface would:
+The constant loads have a **fixed direction**: they are integrated once over the reference
+configuration and do not follow the deformation; they are given per unit *reference* area or
+length, so a curved or non-arc-length parameterised reference carries the load its CAD surface
+would:
 
     surface load   Q = ∫ Sᵀ q |R_x × R_y| dx dy               (q in N/m², a fixed vector)
     pressure       Q = ∫ Sᵀ p (R_x × R_y) dx dy               (p in Pa along the reference normal
                                                                N = R_x×R_y/|R_x×R_y|)
     edge load      Q = ∫ Sᵀ f |R_t| dt  along element sides   (f in N/m, a fixed vector)
 
-(``R`` the reference mid-surface, ``t`` the side's coordinate). Each load object has
+(``R`` the reference mid-surface, ``t`` the side's coordinate). Each has
 ``element_forces(mesh) -> (n_el, n_coords)`` and a ``scale`` function of time / load factor, which
 is what :class:`solver.model.AncfModel` asks of a load. Integration: 4×4 (areas) and 4 (sides) Gauss
 points, exact for a flat affine reference (integrands of degree ≤ 6 per direction).
+
+:class:`FollowerPressure` is the configuration-dependent alternative (current normal, current
+area, with its load stiffness), taken by :class:`solver.model.LoadedModel` as ``followers``.
 """
 
 from __future__ import annotations
@@ -24,9 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from solver.errors import SolverError
+from solver.forces.plate_kl import _skew
 from solver.quadrature import gauss_legendre, tensor_rule
 
-__all__ = ["EdgeLoad", "Pressure", "SurfaceLoad", "SIDES"]
+__all__ = ["EdgeLoad", "FollowerPressure", "Pressure", "SurfaceLoad", "SIDES"]
 
 #: Element sides of a plate: (start corner, end corner) in local coordinates, counter-clockwise.
 SIDES = {0: ((0, 0), (1, 0)), 1: ((1, 0), (1, 1)), 2: ((1, 1), (0, 1)), 3: ((0, 1), (0, 0))}
@@ -144,3 +148,60 @@ class EdgeLoad:
         rt = np.einsum("ea,eqak,eki->eqi", tdir / np.linalg.norm(tdir, axis=1)[:, None], dS, E0)
         ds = np.linalg.norm(rt, axis=-1) * np.linalg.norm(tdir, axis=1)[:, None] * wq[None]
         return _assemble(mesh, idx, S, ds[..., None] * f)
+
+
+class FollowerPressure:
+    """Pressure ``p·scale(t)`` (Pa) along the *current* normal on the *current* area (a follower
+    load, configuration dependent): ``Q = p ∫ Sᵀ (r_x × r_y) dx dy`` on ``elements`` (all when
+    empty), p > 0 along ``r_x × r_y``.
+
+    Its load stiffness ``K = −∂Q/∂e = −p ∫ Sᵀ (−[r_y]× S_x + [r_x]× S_y) dx dy`` is not symmetric
+    in general. :meth:`bind` to a mesh first; :class:`solver.model.LoadedModel` takes these as
+    ``followers`` and adds their forces and tangents.
+    """
+
+    def __init__(self, p: float, elements: tuple[int, ...] = (),
+                 scale: Callable[[float], float] | None = None) -> None:
+        if not np.isfinite(p):
+            raise SolverError(f"FollowerPressure: p must be finite, got {p!r}")
+        self.p, self.elements, self.scale = float(p), tuple(int(i) for i in elements), scale
+
+    def bind(self, mesh) -> None:
+        """Precompute shape rows ``S, S_x, S_y (k, n_qp, n_shape)``, weights and the element
+        coordinate indices ``dof (k, n_coords)``."""
+        idx = _elements(mesh, self.elements, "FollowerPressure")
+        el, size = mesh.element, mesh.sizes[idx]
+        p, wq = tensor_rule(4, 4)
+        x = np.zeros((idx.size, p.shape[0], 3))
+        x[..., :2] = p[None] * size[:, None, :]
+        dS = el.shape_derivatives(x, size, 1)
+        w = np.prod(size, axis=1)[:, None] * wq[None]
+        self.S = el.shape(x, size) * w[..., None]
+        self.Sx, self.Sy = dS[:, :, 0], dS[:, :, 1]
+        self.dof = mesh.dof_map[idx]
+        self.shape = (idx.size, el.n_shape, el.dim)
+
+    def factor(self, t: float) -> float:
+        """``scale(t)`` (1 without a scale)."""
+        return 1.0 if self.scale is None else float(self.scale(t))
+
+    def _vectors(self, e: np.ndarray):
+        E = np.asarray(e, dtype=float)[self.dof].reshape(self.shape)
+        return np.matmul(self.Sx, E), np.matmul(self.Sy, E)
+
+    def forces(self, t: float, e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(dof (k, n_coords), Q (k, n_coords))`` in N for mesh coordinates ``e``; scatter with
+        ``np.add.at``."""
+        rx, ry = self._vectors(e)
+        Q = np.matmul(np.swapaxes(self.S, 1, 2), np.cross(rx, ry))
+        return self.dof, self.p * self.factor(t) * Q.reshape(self.dof.shape)
+
+    def tangent(self, t: float, e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(dof (k, n_coords), K (k, n_coords, n_coords))``, ``K = −∂Q/∂e`` in N/m."""
+        rx, ry = self._vectors(e)
+        k, ns, d = self.shape
+        # ∂(r_x × r_y) = −[r_y]× δr_x + [r_x]× δr_y,  [v]× u = v × u
+        A = np.einsum("eqk,eqij,eql->ekilj", self.S, -_skew(ry), self.Sx)
+        A += np.einsum("eqk,eqij,eql->ekilj", self.S, _skew(rx), self.Sy)
+        return self.dof, -self.p * self.factor(t) * A.reshape(k, ns * d, ns * d)
+

@@ -11,14 +11,23 @@
   ``ω_mn = π² (m²/a² + n²/b²) √(D / (ρ h))`` (Leissa, *Vibration of Plates*, NASA SP-160, 1969,
   ch. 4).
 
+* The inextensible cantilever under a uniform *follower* load q (N/m) along the current normal
+  ``n = (−sin θ, cos θ)``: ``r' = t``, ``θ' = m/EI``, ``N' = −q n``, ``m' = −t × N`` with
+  ``N(L) = 0``, ``m(L) = 0``, ``θ(0) = 0``, integrated from the tip (DOP853, rtol 1e-12) with the
+  tip angle found by bracketed shooting; a plate strip of width b under a follower pressure p
+  is this beam with ``q = p b``, ``EI = E b h³/12`` (ν = 0).
+
 ``D = E h³ / (12 (1 − ν²))`` throughout.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
-__all__ = ["CLAMPED_SQUARE_CENTRE", "flexural_rigidity", "navier_centre", "ss_frequency"]
+__all__ = ["CLAMPED_SQUARE_CENTRE", "flexural_rigidity", "follower_cantilever", "navier_centre",
+           "ss_frequency"]
 
 #: Clamped square plate, uniform load: centre w / (q a⁴ / D).
 CLAMPED_SQUARE_CENTRE = 0.00126532
@@ -43,3 +52,27 @@ def ss_frequency(m: int, n: int, a: float, b: float, D: float, rho_h: float) -> 
     """Natural circular frequency ``ω_mn`` (rad/s) of the simply supported a × b plate with
     flexural rigidity ``D`` (N·m) and mass per area ``ρh`` (kg/m²)."""
     return float(np.pi**2 * (m * m / a**2 + n * n / b**2) * np.sqrt(D / rho_h))
+
+
+def _from_tip(L: float, EI: float, q: float, theta_tip: float) -> np.ndarray:
+    """State (x, y, θ, N_x, N_y, m) at the root, integrating from the tip (x = y = 0 there)."""
+
+    def rhs(s, z):
+        c, sn = np.cos(z[2]), np.sin(z[2])
+        return [c, sn, z[5] / EI, q * sn, -q * c, -(c * z[4] - sn * z[3])]
+
+    sol = solve_ivp(rhs, (L, 0.0), [0.0, 0.0, theta_tip, 0.0, 0.0, 0.0], method="DOP853",
+                    rtol=1e-12, atol=1e-14)
+    return sol.y[:, -1]
+
+
+def follower_cantilever(L: float, EI: float, q: float) -> np.ndarray:
+    """Tip displacement ``(u_x, u_y)`` (m) of a cantilever clamped along +x at the origin under a
+    uniform follower load ``q`` (N/m, along the current normal; q > 0 bends it towards +y)."""
+    root = lambda th: _from_tip(L, EI, q, th)[2]  # noqa: E731  θ(0) for a tip angle th
+    hi = 0.1
+    while root(hi) < 0.0:  # θ(0) < 0 until the tip angle is large enough
+        hi *= 1.5
+    th = brentq(root, 0.0, hi, xtol=1e-14)
+    x0, y0 = _from_tip(L, EI, q, th)[:2]
+    return np.array([-x0 - L, -y0])

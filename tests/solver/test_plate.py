@@ -14,16 +14,17 @@ from scipy.spatial.transform import Rotation
 from solver.elements import FullPlate, Plate
 from solver.errors import SolverError
 from solver.forces import FORCE_MODELS, Material, PlateKL, SimplifiedPlate
-from solver.forces.plate_loads import EdgeLoad, Pressure, SurfaceLoad
+from solver.forces.plate_loads import EdgeLoad, FollowerPressure, Pressure, SurfaceLoad
 from solver.integrators.static import StaticLoadStepping
 from solver.mesh import Mesh
-from solver.model import AncfModel
+from solver.model import AncfModel, LoadedModel
 from solver.plate_edges import edge_nodes, edge_supports, rectangle_supports
 from solver.simulate import simulate
 from tests.references.elastica import extensible_elastica
 from tests.references.plates import (
     CLAMPED_SQUARE_CENTRE,
     flexural_rigidity,
+    follower_cantilever,
     navier_centre,
     ss_frequency,
 )
@@ -146,7 +147,16 @@ def test_simply_supported_plate_frequencies(model_name):
     model = AncfModel(mesh, model_name, MAT)
     q0 = mesh.q0
     K = model.tangent(0.0, q0, np.zeros_like(q0))[0].toarray()
-    w2 = scipy.linalg.eigh(K, model.M.toarray(), eigvals_only=True, subset_by_index=[0, 3])
+    M = model.M.toarray()
+    # flat plate, linearised: bending (z components) decouples from the in-plane motion, so the
+    # eigenproblem splits; the bending block is a third of the size (and of BLAS threads' cost)
+    B = model.B.tocsc()
+    z = np.array([np.all(B.indices[B.indptr[j]:B.indptr[j + 1]] % 3 == 2)
+                  for j in range(B.shape[1])])
+    assert np.abs(K[np.ix_(z, ~z)]).max() < 1e-12 * np.abs(K).max()
+    assert np.abs(M[np.ix_(z, ~z)]).max() == 0.0
+    w2 = scipy.linalg.eigh(K[np.ix_(z, z)], M[np.ix_(z, z)], eigvals_only=True,
+                           subset_by_index=[0, 3])
     omega = np.sqrt(w2)
     ref = np.array([ss_frequency(m, n, A, A, D, RHO * H) for m, n in ((1, 1), (1, 2), (2, 1),
                                                                        (2, 2))])
@@ -314,3 +324,45 @@ def test_gravity_resultant_is_the_weight(element):
     model = AncfModel(mesh, FORCE_MODELS_BY_ELEMENT[element.name], MAT, gravity=[0, 0, -9.81])
     total = model.Q_gravity.reshape(mesh.nodes.shape)[:, 0].sum(axis=0)
     assert total == pytest.approx([0.0, 0.0, -9.81 * RHO * H * 1.2 * 0.5], rel=1e-13, abs=1e-12)
+
+
+def test_follower_pressure_tangent_matches_central_differences():
+    mesh, _ = curved_reference()
+    fp = FollowerPressure(3.0, scale=lambda t: 2 * t)
+    fp.bind(mesh)
+    e = mesh.e0 + 0.05 * np.random.default_rng(4).standard_normal(mesh.n_coordinates)
+    dof, K = fp.tangent(0.5, e)
+    step = 1e-6
+    for el in range(mesh.n_elements):
+        fd = np.zeros((48, 48))
+        for k, c in enumerate(dof[el]):
+            dp, dm = e.copy(), e.copy()
+            dp[c] += step
+            dm[c] -= step
+            fd[:, k] = -(fp.forces(0.5, dp)[1][el] - fp.forces(0.5, dm)[1][el]) / (2 * step)
+        assert np.abs(K[el] - fd).max() < 1e-8 * np.abs(K[el]).max()
+    # at the reference the follower and the fixed-direction pressure agree
+    Qf = mesh.assemble_vector(fp.forces(0.5, mesh.e0)[1])
+    assert np.abs(Qf - mesh.assemble_vector(Pressure(3.0).element_forces(mesh))).max() < 1e-14
+
+
+def test_plate_strip_under_follower_pressure_matches_the_follower_beam():
+    b, L, n = 0.1, 1.0, 16
+    EI = E * b * H**3 / 12
+    p = 6.0 * EI / (b * L**3)  # q L³/EI = 6: tip rotation ≈ 1.4 rad
+    mesh = Mesh.rectangle(Plate(thickness=H), L, b, n, 1)
+    mesh = mesh.with_joints(edge_supports(mesh, [(edge_nodes(mesh, 0, 0.0), "r_y", "clamped")]))
+    mat = Material(E=E, nu=0.0, rho=RHO)
+    model = LoadedModel(mesh, "plate-kl", mat, followers=[FollowerPressure(p, scale=lambda t: t)])
+    res = simulate(model, (0.0, 1.0), mesh.q0, None, method=StaticLoadStepping,
+                   output_times=[1.0], h=0.25)
+    assert res.success, res.message
+    u = tip(mesh, model.coordinates(1.0, res.q[-1])[0])
+    ref = follower_cantilever(L, EI, p * b)
+    dead = AncfModel(mesh, "plate-kl", mat, loads=[Pressure(p, scale=lambda t: t)])
+    res_dead = simulate(dead, (0.0, 1.0), mesh.q0, None, method=StaticLoadStepping,
+                        output_times=[1.0], h=0.25)
+    u_dead = tip(mesh, dead.coordinates(1.0, res_dead.q[-1])[0])
+    print("follower tip", u[[0, 2]], "reference", ref, "dead load tip", u_dead[[0, 2]])
+    assert np.abs(u[[0, 2]] - ref).max() < 1e-4 * L
+    assert np.abs(u_dead[[0, 2]] - ref).max() > 2e-2 * L  # a dead pressure is a different load
