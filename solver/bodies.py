@@ -1,16 +1,13 @@
-"""Rigid bodies and drivers for drive scenes: pulleys, sprockets, idlers and planar links.
+"""Rigid bodies and the time profiles drivers use.
 
-Only what a scene needs is modelled (issue 5):
-
-* :class:`Rotor` — a body turning about an axis whose centre is fixed or follows a prescribed
-  motion (the pretension ramp of thesis §3.4). One rotational coordinate θ [rad] with inertia
-  ``J`` about the axis, or none at all when its angular velocity is prescribed (the driver of
-  Eq. 3.12); an applied torque (Eq. 3.13) and a viscous bearing torque act on it.
-* :class:`PlanarBody` — a free rigid body in the plane, coordinates ``(x, y, θ)`` of its centre of
+* :class:`PlanarBody` — a rigid body in the plane, coordinates ``(x, y, θ)`` of its centre of
   mass. The mass matrix ``diag(m, m, J)`` is constant and exact, so no velocity-dependent inertia
-  terms arise; joints to it are nonlinear (:mod:`solver.joints`, Lagrange multipliers).
-* Drivers: :class:`Ramp` (piecewise-linear profile, exact integral and rate) and
-  :class:`VectorRamp` (a translation ramp for a rotor centre).
+  terms arise; joints to it are nonlinear (:mod:`solver.joints`, Lagrange multipliers) unless
+  linear (a driver, :mod:`solver.drivers`, is eliminated). A pulley on a fixed or moving axis is
+  a planar body with drivers (:func:`solver.presets.pulley`).
+* :class:`SpatialBody` — a rigid body in space in natural coordinates.
+* Profiles: :class:`Ramp` (piecewise-linear, exact integral and rate) and :class:`VectorRamp`
+  (a translation ramp, e.g. of a pulley axis).
 * :func:`mesh_mass_properties` — mass, centre and inertia tensor of a closed triangle mesh
   (divergence theorem over signed tetrahedra), so inertia can come from CAD/STL geometry.
 
@@ -21,8 +18,7 @@ Every body exposes ``n_coordinates``, ``mass_matrix()``, ``initial()``, ``forces
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -32,7 +28,6 @@ __all__ = [
     "PlanarBody",
     "SpatialBody",
     "Ramp",
-    "Rotor",
     "VectorRamp",
     "mesh_mass_properties",
     "rotation2d",
@@ -142,165 +137,6 @@ class VectorRamp:
             dds = (6.0 - 12.0 * tau) / T**2 if inside else 0.0
         off = np.asarray(self.offset)
         return off * s, off * ds, off * dds
-
-
-def _profile(fn) -> tuple[Callable[[float], float], Callable[[float], float] | None]:
-    """(value, rate) callables of a Ramp or a plain callable (rate by central differences)."""
-    if fn is None:
-        return (lambda t: 0.0), (lambda t: 0.0)
-    if isinstance(fn, Ramp):
-        return fn, fn.rate
-    if isinstance(fn, (int, float)):
-        c = float(fn)
-        return (lambda t: c), (lambda t: 0.0)
-    if not callable(fn):
-        raise SolverError(f"profile must be a Ramp, a number or a callable, got {fn!r}")
-    h = 1e-6
-    return fn, (lambda t: (float(fn(t + h)) - float(fn(t - h))) / (2 * h))
-
-
-@dataclass(frozen=True)
-class Rotor:
-    """A pulley, sprocket or idler turning about an axis through a fixed or moving centre.
-
-    Parameters
-    ----------
-    name : str
-    inertia : float
-        Mass moment of inertia about the axis [kg·m²] (thesis §3.4 driven pulley: 0.0075).
-    radius, width : float
-        Contact radius and width [m] (0.058, 0.01 in §3.4).
-    centre : array_like (2,) or (3,)
-        Reference centre [m].
-    axis : array_like (3,)
-        Rotation axis (normalised here); planar scenes use +z.
-    omega : Ramp, number, callable or None
-        Prescribed angular velocity [rad/s] (a driver: no coordinate). None: θ is a coordinate.
-    torque : Ramp, number, callable or None
-        Applied torque about the axis [N·m] (Eq. 3.13), for a free rotor.
-    damping : float
-        Viscous bearing torque ``−c θ̇`` [N·m·s].
-    motion : VectorRamp or None
-        Prescribed centre translation (pretension ramp).
-    theta0, omega0 : float
-        Initial angle [rad] and angular velocity [rad/s] of a free rotor.
-    """
-
-    name: str
-    inertia: float
-    radius: float
-    width: float = math.inf
-    centre: tuple[float, ...] = (0.0, 0.0, 0.0)
-    axis: tuple[float, ...] = (0.0, 0.0, 1.0)
-    omega: object = None
-    torque: object = None
-    damping: float = 0.0
-    motion: VectorRamp | None = None
-    theta0: float = 0.0
-    omega0: float = 0.0
-    _omega_fn: tuple = field(init=False, repr=False, compare=False)
-    _torque_fn: tuple = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        label = f"rotor {self.name!r}"
-        _finite(label, "inertia", self.inertia, positive=True)
-        _finite(label, "radius", self.radius, positive=True)
-        if not self.width > 0:
-            raise SolverError(f"{label}: width must be positive, got {self.width!r}")
-        _finite(label, "damping", self.damping)
-        c = np.asarray(self.centre, dtype=float).reshape(-1)
-        a = np.asarray(self.axis, dtype=float).reshape(-1)
-        if c.size not in (2, 3) or not np.all(np.isfinite(c)):
-            raise SolverError(f"{label}: centre must be 2 or 3 finite numbers, got {self.centre}")
-        if a.shape != (3,) or not np.linalg.norm(a) > 0:
-            raise SolverError(f"{label}: axis must be a non-zero 3-vector, got {self.axis}")
-        if self.motion is not None and not isinstance(self.motion, VectorRamp):
-            raise SolverError(f"{label}: motion must be a VectorRamp, got {self.motion!r}")
-        object.__setattr__(self, "centre", tuple(np.pad(c, (0, 3 - c.size))))
-        object.__setattr__(self, "axis", tuple(a / np.linalg.norm(a)))
-        object.__setattr__(self, "_omega_fn", _profile(self.omega))
-        object.__setattr__(self, "_torque_fn", _profile(self.torque))
-        if self.omega is not None and self.torque is not None:
-            raise SolverError(f"{label}: a driven rotor (omega given) takes no applied torque")
-
-    @classmethod
-    def from_mesh(
-        cls,
-        name: str,
-        vertices: np.ndarray,
-        faces: np.ndarray,
-        density: float,
-        radius: float,
-        axis=(0.0, 0.0, 1.0),
-        **kwargs,
-    ) -> Rotor:
-        """A rotor whose inertia about ``axis`` through its centre of mass comes from a closed
-        triangle mesh (e.g. a pulley's STL/CAD tessellation, via :func:`mesh_mass_properties`);
-        the centre defaults to the centre of mass. Other keywords as for :class:`Rotor`."""
-        _, centre, inertia = mesh_mass_properties(vertices, faces, density)
-        a = np.asarray(axis, dtype=float)
-        a = a / np.linalg.norm(a)
-        kwargs.setdefault("centre", tuple(centre))
-        return cls(name, float(a @ inertia @ a), radius, axis=tuple(a), **kwargs)
-
-    # -- coordinates -------------------------------------------------------------------------------
-    @property
-    def driven(self) -> bool:
-        """True when the angular velocity is prescribed (no coordinate)."""
-        return self.omega is not None
-
-    @property
-    def n_coordinates(self) -> int:
-        """0 for a driver, 1 (θ) otherwise."""
-        return 0 if self.driven else 1
-
-    @property
-    def angle_index(self) -> int | None:
-        """Position of θ among the coordinates (None for a driver: no angle coordinate)."""
-        return None if self.driven else 0
-
-    def mass_matrix(self) -> np.ndarray:
-        """``[[J]]`` or ``(0, 0)`` [kg·m²]."""
-        return np.full((self.n_coordinates,) * 2, float(self.inertia))
-
-    def initial(self) -> tuple[np.ndarray, np.ndarray]:
-        """Initial ``(θ,), (θ̇,)`` (empty for a driver)."""
-        if self.driven:
-            return np.zeros(0), np.zeros(0)
-        return np.array([self.theta0]), np.array([self.omega0])
-
-    def applied_torque(self, t: float, omega: float) -> float:
-        """Applied plus bearing torque about the axis [N·m]."""
-        return float(self._torque_fn[0](t)) - self.damping * omega
-
-    def forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Generalized force on θ ``(n_coordinates,)`` [N·m] (contact excluded)."""
-        if self.driven:
-            return np.zeros(0)
-        return np.array([self.applied_torque(t, float(v[0]))])
-
-    def tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(K, C)`` of :meth:`forces` in the rotor's coordinates."""
-        n = self.n_coordinates
-        return np.zeros((n, n)), np.full((n, n), float(self.damping))
-
-    # -- kinematics --------------------------------------------------------------------------------
-    def angular_state(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[float, float, float]:
-        """``(θ, ω, α)`` at ``t``; α is the prescribed acceleration (0 for a free rotor)."""
-        if self.driven:
-            w = self.omega
-            value, rate = self._omega_fn
-            theta = w.integral(t) if isinstance(w, Ramp) else float("nan")
-            return theta, float(value(t)), float(rate(t))
-        return float(q[0]), float(v[0]), 0.0
-
-    def centre_state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Centre position and velocity ``(3,)`` [m, m/s] at ``t``."""
-        c = np.asarray(self.centre, dtype=float)
-        if self.motion is None:
-            return c, np.zeros(3)
-        d, dv, _ = self.motion.state(t)
-        return c + d, dv
 
 
 def rotation2d(theta: float) -> np.ndarray:

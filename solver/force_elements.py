@@ -222,7 +222,7 @@ def _angle_index(view: SystemView, body: str | None, who: str) -> int | None:
     k = getattr(b, "angle_index", None)
     if k is None:
         raise SolverError(f"{who}: body {body!r} has no free angle coordinate")
-    return view.body_slices[body].start + k
+    return int(view.body_index[body][k])
 
 
 @dataclass(eq=False)

@@ -33,11 +33,12 @@ class SystemView:
     Attributes
     ----------
     n : int
-        Number of system coordinates.
+        Number of full system coordinates ``x`` (items see all of them: the coordinates that
+        drivers prescribe are eliminated by the system, ``x = T y + g(t)``).
     mesh_slice : slice
-        Reduced mesh coordinates in ``q``.
-    body_slices : dict name -> slice
-        Each body's coordinates in ``q``.
+        Reduced mesh coordinates in ``x``.
+    body_index : dict name -> ndarray of int
+        Each body's coordinates in the full coordinates ``x`` (driven ones included).
     extra : slice
         A joint's own (non-generalized) coordinates; empty for other items.
     model : AncfModel or None
@@ -49,7 +50,7 @@ class SystemView:
 
     n: int
     mesh_slice: slice
-    body_slices: dict
+    body_index: dict
     extra: slice = field(default_factory=lambda: slice(0, 0))
     model: object = None
     bodies: dict = field(default_factory=dict)
@@ -59,15 +60,14 @@ class SystemView:
     # -- layout ------------------------------------------------------------------------------------
     def body(self, name: str, who: str):
         """The body ``name`` (a one-line error naming ``who`` refers to it if there is none)."""
-        if name not in self.body_slices:
-            known = ", ".join(sorted(self.body_slices)) or "none"
+        if name not in self.body_index:
+            known = ", ".join(sorted(self.body_index)) or "none"
             raise SolverError(f"{who}: unknown body {name!r} (bodies: {known})")
         return self.bodies.get(name)
 
-    def body_state(self, name: str, q: np.ndarray, v: np.ndarray | None = None):
-        """``(slice, q_body, v_body)`` of body ``name`` (``v_body`` None if ``v`` is None)."""
-        sl = self.body_slices[name]
-        return sl, q[sl], None if v is None else v[sl]
+    def is_free(self, i: int) -> bool:
+        """Whether full coordinate ``i`` is a coordinate of the system (not driven)."""
+        return self.system is None or self.system.root[i] >= 0
 
     # -- the mesh ----------------------------------------------------------------------------------
     def element_rows(self, element: int) -> np.ndarray:
@@ -140,7 +140,8 @@ class SystemView:
         return self.system._lookup(rows, cols)
 
     def block_positions(self, key, rows: slice, cols: slice) -> np.ndarray:
-        """Pattern positions of the dense block ``rows × cols`` (row-major), cached by ``key``."""
+        """Pattern positions of the dense block ``rows × cols`` (slices or index arrays of full
+        coordinates, row-major), cached by ``key``."""
         return self.system._block_positions(key, rows, cols)
 
 

@@ -90,7 +90,7 @@ def _angle(view: SystemView, marker, who: str) -> int | None:
     k = getattr(b, "angle_index", None)
     if k is None:
         raise SolverError(f"{who}: body {body!r} has no free angle coordinate")
-    return view.body_slices[body].start + k
+    return int(view.body_index[body][k])
 
 
 def _perp(x: np.ndarray) -> np.ndarray:
@@ -401,8 +401,8 @@ class RigidBodyConstraint:
         return np.zeros(0)
 
     def _cols(self, ctx, q):
-        sl = ctx.body_slices[self.body]
-        return sl.start + 3, q[sl][3:12].reshape(3, 3)  # rows of the reshape: u, v, w
+        idx = ctx.body_index[self.body][3:12]
+        return idx, q[idx].reshape(3, 3)  # rows of the reshape: u, v, w
 
     def constraints(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
         """``Φ (6,)``."""
@@ -413,21 +413,21 @@ class RigidBodyConstraint:
 
     def jacobian(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
         """``Φ_q (6, n)``."""
-        i0, c = self._cols(ctx, q)
+        idx, c = self._cols(ctx, q)
         J = np.zeros((6, ctx.n))
         for k, (a, b) in enumerate(_ORTHO_PAIRS):
-            J[k, i0 + 3 * a : i0 + 3 * a + 3] += c[b] if a != b else c[a]
+            J[k, idx[3 * a : 3 * a + 3]] += c[b] if a != b else c[a]
             if a != b:
-                J[k, i0 + 3 * b : i0 + 3 * b + 3] += c[a]
+                J[k, idx[3 * b : 3 * b + 3]] += c[a]
         return J
 
     def force_jacobian(self, ctx: SystemView, t: float, q: np.ndarray, lam: np.ndarray):
         """``Σ λ_k ∂²Φ_k/∂q²`` as COO triplets (constant blocks ``λ_k I``)."""
-        i0, _ = self._cols(ctx, q)
+        idx, _ = self._cols(ctx, q)
         rows, cols, vals = [], [], []
         for k, (a, b) in enumerate(_ORTHO_PAIRS):
             for x, y in ((a, b), (b, a)) if a != b else ((a, a),):
                 for c3 in range(3):
-                    rows.append(i0 + 3 * x + c3), cols.append(i0 + 3 * y + c3)
+                    rows.append(int(idx[3 * x + c3])), cols.append(int(idx[3 * y + c3]))
                     vals.append(float(lam[k]))
         return rows, cols, vals

@@ -70,13 +70,12 @@ class BodyPoint:
     def evaluate(self, view: SystemView, t: float, q: np.ndarray):
         """Position, Jacobian ``(2, n)`` and ``(index of θ, ∂²r/∂θ² (2,))``."""
         view.body(self.body, "marker")
-        sl = view.body_slices[self.body]
-        qb = q[sl]
-        Rs = rotation2d(qb[2]) @ np.asarray(self.s, dtype=float)
+        ix, iy, it = view.body_index[self.body]
+        Rs = rotation2d(q[it]) @ np.asarray(self.s, dtype=float)
         J = np.zeros((2, view.n))
-        J[:, sl.start : sl.start + 2] = np.eye(2)
-        J[:, sl.start + 2] = [-Rs[1], Rs[0]]
-        return qb[:2] + Rs, J, (sl.start + 2, -Rs)
+        J[0, ix] = J[1, iy] = 1.0
+        J[:, it] = [-Rs[1], Rs[0]]
+        return np.array([q[ix], q[iy]]) + Rs, J, (it, -Rs)
 
     def velocity(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """``ẋ + θ̇ R' s`` ``(2,)`` [m/s]."""
@@ -99,12 +98,10 @@ class SpatialBodyPoint:
     def evaluate(self, view: SystemView, t: float, q: np.ndarray):
         """Position ``(3,)``, constant Jacobian ``(3, n)``, no curvature."""
         view.body(self.body, "marker")
-        i0 = view.body_slices[self.body].start
+        idx = view.body_index[self.body]
         J = np.zeros((3, view.n))
-        J[:, i0 : i0 + 3] = np.eye(3)
-        for k in range(3):
-            J[:, i0 + 3 * (k + 1) : i0 + 3 * (k + 2)] = self.s[k] * np.eye(3)
-        return J[:, i0 : i0 + 12] @ q[i0 : i0 + 12], J, None
+        J[:, idx] = np.hstack([np.eye(3)] + [self.s[k] * np.eye(3) for k in range(3)])
+        return J[:, idx] @ q[idx], J, None
 
     def velocity(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """``J v`` ``(3,)`` [m/s]."""

@@ -1,11 +1,15 @@
 """A multibody system: a container of items — ANCF mesh, bodies, joints, force elements, contacts.
 
-Coordinates ``q = [q_mesh | q_body_1 | … | q_body_k | extra_joint_1 | …]``: the reduced mesh
-coordinates of an :class:`~solver.model.AncfModel` (linear joints eliminated once, ``e = B q +
-b(t)``), each body's own coordinates (:mod:`solver.bodies`) and the non-generalized coordinates of
-nonlinear joints (:mod:`solver.joints`, massless). The mass matrix is block diagonal and
-constant. Items refer to each other only through markers (:mod:`solver.markers`) and see the
-system through a :class:`~solver.items.SystemView`:
+Full coordinates ``x = [q_mesh | free body coordinates | joint extras | driven coordinates]``:
+the reduced mesh coordinates of an :class:`~solver.model.AncfModel` (its linear joints eliminated
+once, ``e = B q + b(t)``), the bodies' own coordinates (:mod:`solver.bodies`), the
+non-generalized coordinates of nonlinear joints (:mod:`solver.joints`, massless) and, last, the
+body coordinates that drivers prescribe (:mod:`solver.drivers`). The drivers are linear
+constraints and are eliminated once as well: ``x = T y + g(t)`` with ``T`` a selection (a driven
+coordinate follows its master's coordinate, or nothing), so the system's coordinates are
+``y = x[:n]`` and its constant mass matrix ``Tᵀ M_x T``. Items refer to each other only through
+markers (:mod:`solver.markers`) and see the full coordinates through a
+:class:`~solver.items.SystemView`:
 
 * bodies give ``n_coordinates``, ``mass_matrix()``, ``initial()``, ``forces``, ``tangent`` in
   their own coordinates and the joints they carry themselves (``own_joints()``, e.g. the
@@ -47,21 +51,23 @@ def _check_api(item, api: tuple[str, ...], what: str) -> None:
 
 
 class MultibodySystem(MechanicalSystem):
-    """ANCF model, bodies, joints, force elements and contacts as one :class:`MechanicalSystem`.
+    """ANCF model, bodies, joints, force elements, contacts and drivers as one system.
 
     Parameters
     ----------
     model : AncfModel or None
         The flexible mesh (None: rigid bodies only).
     bodies : sequence of bodies
-        :class:`~solver.bodies.Rotor`, :class:`~solver.bodies.PlanarBody`,
-        :class:`~solver.bodies.SpatialBody` or any class with the body protocol; unique names.
+        :class:`~solver.bodies.PlanarBody`, :class:`~solver.bodies.SpatialBody` or any class
+        with the body protocol; unique names.
     contacts : sequence of contacts
         :mod:`solver.contact` kinds (any number, each with a unique name).
     joints : sequence of joints
-        :mod:`solver.joints` (pins, sliding joints, ...).
+        :mod:`solver.joints` (pins, prismatic, fixed, sliding joints, ...).
     forces : sequence of force elements
-        :mod:`solver.force_elements` (spring-dampers, bushings, loads).
+        :mod:`solver.force_elements` (spring-dampers, bushings, loads, torques).
+    drivers : sequence of Driver
+        Prescribed body coordinates (:mod:`solver.drivers`), eliminated.
     """
 
     def __init__(
@@ -71,9 +77,11 @@ class MultibodySystem(MechanicalSystem):
         contacts: Sequence = (),
         joints: Sequence = (),
         forces: Sequence = (),
+        drivers: Sequence = (),
     ) -> None:
         self.model, self.bodies = model, tuple(bodies)
         self.contacts, self.force_elements = tuple(contacts), tuple(forces)
+        self.drivers = tuple(drivers)
         for b in self.bodies:
             _check_api(b, _BODY_API, "body")
         names = [b.name for b in self.bodies]
@@ -91,62 +99,197 @@ class MultibodySystem(MechanicalSystem):
         self.joints = tuple(joints) + own
         for j in self.joints:
             _check_api(j, _JOINT_API, "joint")
-        n_mesh = 0 if model is None else model.n
-        self.mesh_slice = slice(0, n_mesh)
-        self.body_slices, k = {}, n_mesh
-        for b in self.bodies:
-            self.body_slices[b.name] = slice(k, k + b.n_coordinates)
-            k += b.n_coordinates
-        self.extra_slices = []
-        for j in self.joints:
-            self.extra_slices.append(slice(k, k + j.n_extra))
-            k += j.n_extra
-        self.dim = model.mesh.element.dim if model is not None else 2
-        blocks = (
-            ([model.M] if model is not None else [])
-            + [sp.csr_matrix(b.mass_matrix()) for b in self.bodies if b.n_coordinates]
-            + [sp.csr_matrix((j.n_extra, j.n_extra)) for j in self.joints if j.n_extra]
-        )
-        M = sp.block_diag(blocks, format="csr") if blocks else sp.csr_matrix((0, 0))
-        self.view = SystemView(k, self.mesh_slice, self.body_slices, model=model,
+        self._layout()
+        self.view = SystemView(self.n_full, self.mesh_slice, self.body_index, model=self.model,
                                bodies={b.name: b for b in self.bodies}, system=self)
         self._contexts = [
-            SystemView(k, self.mesh_slice, self.body_slices, s, model, self.view.bodies, self)
+            SystemView(self.n_full, self.mesh_slice, self.body_index, s, self.model,
+                       self.view.bodies, self)
             for s in self.extra_slices
         ]
         self._rows = np.cumsum(
             [0] + [j.n_equations(c) for j, c in zip(self.joints, self._contexts, strict=True)]
         )
-        super().__init__(M, n_constraints=int(self._rows[-1]))
-        # fixed CSR pattern of the sparse tangents (grown when an entry first appears) and the
-        # cached pattern positions of the blocks whose structure repeats
+        super().__init__(self._reduced_mass(), n_constraints=int(self._rows[-1]))
+        # fixed CSR pattern of the sparse tangents on the system coordinates (grown when an
+        # entry first appears); position 0 of its data is a trash slot for entries that fall on
+        # driven coordinates, so positions are offset by one
         self._pattern, self._positions = _Pattern(self.n), {}
         for f in self.items:
             f.bind(self.view)
+
+    # -- layout and elimination --------------------------------------------------------------------
+    def _layout(self) -> None:
+        """Full coordinates and the selection ``x = T y + g(t)`` of the drivers."""
+        n_mesh = 0 if self.model is None else self.model.n
+        self.mesh_slice = slice(0, n_mesh)
+        bodies = {b.name: b for b in self.bodies}
+        driven, order = {}, []
+        for d in self.drivers:
+            if d.body not in bodies or (d.relative_to is not None and d.relative_to not in bodies):
+                known = ", ".join(bodies) or "none"
+                missing = d.body if d.body not in bodies else d.relative_to
+                raise SolverError(f"{d.label}: unknown body {missing!r} (bodies: {known})")
+            key = (d.body, d.index(bodies[d.body]))
+            if key in driven:
+                raise SolverError(f"{d.label}: coordinate {key[1]} of {d.body!r} is driven twice")
+            driven[key] = d
+            order.append(key)
+        k, index = n_mesh, {b.name: np.zeros(b.n_coordinates, dtype=np.intp) for b in self.bodies}
+        for b in self.bodies:
+            for c in range(b.n_coordinates):
+                if (b.name, c) not in driven:
+                    index[b.name][c] = k
+                    k += 1
+        self.extra_slices = []
+        for j in self.joints:
+            self.extra_slices.append(slice(k, k + j.n_extra))
+            k += j.n_extra
+        n_free = k
+        for key in order:
+            index[key[0]][key[1]] = k
+            k += 1
+        self.body_index, self.n_full, self.n_free = index, k, n_free
+        self.root = np.arange(k)  # the system coordinate each full coordinate follows, or −1
+        self._driven = []  # (slave, master or −1, driver) with masters before their slaves
+        pending = list(order)
+        while pending:
+            progressed = False
+            for key in list(pending):
+                d = driven[key]
+                s = int(index[key[0]][key[1]])
+                m = -1
+                if d.relative_to is not None:
+                    mk = (d.relative_to, key[1])
+                    if mk in pending:
+                        continue
+                    m = int(index[mk[0]][mk[1]])
+                self.root[s] = -1 if m < 0 else self.root[m]
+                self._driven.append((s, m, d))
+                pending.remove(key)
+                progressed = True
+            if not progressed:
+                label = driven[pending[0]].label
+                raise SolverError(f"{label}: drivers refer to each other in a loop")
+        x0 = self._full_initial()[0]
+        # x_s(t) = x_m(t) + (x_s(0) − x_m(0)) + f(t) − f(0)   (x_m ≡ 0 for an absolute driver)
+        self._offset = np.array(
+            [x0[s] - (x0[m] if m >= 0 else 0.0) - d.state(0.0)[0] for s, m, d in self._driven]
+        )
+        self._x0_driven = x0[n_free:]
+
+    def _full_initial(self) -> tuple[np.ndarray, np.ndarray]:
+        x, v = np.zeros(self.n_full), np.zeros(self.n_full)
+        if self.model is not None:
+            x[self.mesh_slice] = self.model.mesh.q0
+        for b in self.bodies:
+            x[self.body_index[b.name]], v[self.body_index[b.name]] = b.initial()
+        return x, v
+
+    def _reduced_mass(self) -> sp.csr_matrix:
+        """``Tᵀ M_x T`` of the block-diagonal full mass matrix (constant)."""
+        rows, cols, vals = [], [], []
+        if self.model is not None:
+            Mm = sp.coo_matrix(self.model.M)
+            rows.append(Mm.row), cols.append(Mm.col), vals.append(Mm.data)
+        for b in self.bodies:
+            if b.n_coordinates:
+                idx = self.body_index[b.name]
+                Mb = np.asarray(b.mass_matrix(), dtype=float)
+                rows.append(np.repeat(idx, idx.size)), cols.append(np.tile(idx, idx.size))
+                vals.append(Mb.ravel())
+        self.M_full = sp.csr_matrix(
+            (np.concatenate(vals) if vals else np.zeros(0),
+             (np.concatenate(rows) if rows else np.zeros(0, int),
+              np.concatenate(cols) if cols else np.zeros(0, int))),
+            shape=(self.n_full, self.n_full),
+        )
+        keep = self.root >= 0
+        T = sp.csr_matrix(
+            (np.ones(int(keep.sum())), (np.flatnonzero(keep), self.root[keep])),
+            shape=(self.n_full, self.n_free),
+        )
+        self._T = T
+        return sp.csr_matrix(T.T @ self.M_full @ T)
+
+    def driver_states(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(g, ġ, g̈)`` of the driven coordinates at ``t``: their values, rates and
+        accelerations with every master held still (``x = T y + g``), each ``(n_driven,)``."""
+        nd = len(self._driven)
+        g, gd, gdd = np.zeros(nd), np.zeros(nd), np.zeros(nd)
+        pos = {s: k for k, (s, _, _) in enumerate(self._driven)}
+        for k, (_, m, d) in enumerate(self._driven):
+            f, fd, fdd = d.state(t)
+            g[k], gd[k], gdd[k] = self._offset[k] + f, fd, fdd
+            if m >= 0 and m in pos:  # a chain: the master is driven too
+                g[k] += g[pos[m]]
+                gd[k] += gd[pos[m]]
+                gdd[k] += gdd[pos[m]]
+        return g, gd, gdd
+
+    def expand(self, t: float, q: np.ndarray, v: np.ndarray | None = None):
+        """Full coordinates ``x (n_full,)`` (and velocities, if ``v`` is given) of ``q``."""
+        if not self._driven:
+            return q, v
+        g, gd, _ = self.driver_states(t)
+        roots = self.root[self.n_free :]
+        x = np.empty(self.n_full)
+        x[: self.n_free] = q
+        x[self.n_free :] = g + np.where(roots >= 0, q[np.maximum(roots, 0)], 0.0)
+        if v is None:
+            return x, None
+        xd = np.empty(self.n_full)
+        xd[: self.n_free] = v
+        xd[self.n_free :] = gd + np.where(roots >= 0, v[np.maximum(roots, 0)], 0.0)
+        return x, xd
+
+    def _fold(self, Qx: np.ndarray) -> np.ndarray:
+        """``Tᵀ Q_x``: forces on driven coordinates go to their masters (or are dropped)."""
+        if not self._driven:
+            return Qx
+        Q = Qx[: self.n_free].copy()
+        roots = self.root[self.n_free :]
+        rel = roots >= 0
+        if rel.any():
+            np.add.at(Q, roots[rel], Qx[self.n_free :][rel])
+        return Q
 
     # -- state -------------------------------------------------------------------------------------
     def initial_state(
         self, q_mesh: np.ndarray | None = None, v_mesh: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Initial ``(q, v)``: the mesh's reference (or given) state, bodies' and joints' own."""
-        q, v = np.zeros(self.n), np.zeros(self.n)
-        if self.model is not None:
-            q[self.mesh_slice] = self.model.mesh.q0 if q_mesh is None else q_mesh
-            if v_mesh is not None:
-                v[self.mesh_slice] = v_mesh
-        for b in self.bodies:
-            q[self.body_slices[b.name]], v[self.body_slices[b.name]] = b.initial()
+        """Initial ``(q, v)``: the mesh's reference (or given) state, bodies' and joints' own
+        (a driven coordinate's initial value sets its driver's offset)."""
+        x, v = self._full_initial()
+        if q_mesh is not None:
+            x[self.mesh_slice] = q_mesh
+        if v_mesh is not None:
+            v[self.mesh_slice] = v_mesh
         for j, ctx, sl in zip(self.joints, self._contexts, self.extra_slices, strict=True):
-            q[sl] = j.initial_extra(ctx, q)
-        return q, v
+            x[sl] = j.initial_extra(ctx, x)
+        return x[: self.n_free].copy(), v[: self.n_free].copy()
+
+    def body_coordinates(self, name: str, t: float, q: np.ndarray, v: np.ndarray):
+        """``(x_body, v_body)``: the coordinates and velocities of body ``name``, driven ones
+        included."""
+        x, xd = self.expand(t, q, v)
+        idx = self.body_index[self.body(name).name]
+        return x[idx], xd[idx]
 
     def rotor_state(
         self, name: str, t: float, q: np.ndarray, v: np.ndarray
     ) -> tuple[float, float, float]:
-        """``(θ, ω, α_prescribed)`` of rotor ``name``."""
+        """``(θ, ω, α_prescribed)`` of the planar body ``name`` (α is 0 unless θ is driven)."""
         b = self.body(name)
-        sl = self.body_slices[name]
-        return b.angular_state(t, q[sl], v[sl])
+        k = getattr(b, "angle_index", None)
+        if k is None:
+            raise SolverError(f"MultibodySystem: body {name!r} has no angle coordinate")
+        xb, vb = self.body_coordinates(name, t, q, v)
+        i = int(self.body_index[name][k])
+        alpha = 0.0
+        if i >= self.n_free:
+            alpha = float(self.driver_states(t)[2][i - self.n_free])
+        return float(xb[k]), float(vb[k]), alpha
 
     def body(self, name: str):
         """The body named ``name``."""
@@ -176,70 +319,101 @@ class MultibodySystem(MechanicalSystem):
             c = self.contacts[0]
         else:
             c = self.item(name)
-        return c.state(self.view, t, q, v, jacobian)
+        x, xd = self.expand(t, q, v)
+        return c.state(self.view, t, x, xd, jacobian)
+
+    def driver_reaction(self, body: str, coordinate, t: float, q: np.ndarray,
+                        v: np.ndarray) -> float:
+        """Generalized force [N or N·m] the driver of ``body``'s ``coordinate`` applies:
+        ``(M_x ẍ − Q_x)`` in that coordinate, with ``ẍ`` the driven accelerations (masters'
+        accelerations not included: exact for absolute drivers)."""
+        k = self._coordinate(body, coordinate)
+        hits = [s for s, _, d in self._driven if d.body == body and d.index(self.body(body)) == k]
+        if not hits:
+            raise SolverError(f"MultibodySystem: {body!r} {coordinate!r} is not driven")
+        s = hits[0]
+        x, xd = self.expand(t, q, v)
+        Qx = self._full_forces(t, x, xd)
+        acc = np.zeros(self.n_full)
+        acc[self.n_free :] = self.driver_states(t)[2]
+        return float((self.M_full @ acc)[s] - Qx[s])
+
+    def _coordinate(self, body: str, coordinate) -> int:
+        from solver.drivers import Driver
+
+        return Driver(body, coordinate).index(self.body(body))
 
     def driver_torque(self, name: str, t: float, q: np.ndarray, v: np.ndarray) -> float:
-        """Torque [N·m] the drive must apply to a driven rotor: ``J α − Σ τ_contact``."""
-        b = self.body(name)
-        _, _, alpha = self.rotor_state(name, t, q, v)
-        tau = 0.0
-        for c in self.contacts:
-            rotors = getattr(c, "rotors", ())
-            if b in rotors:
-                tau += float(c.state(self.view, t, q, v).torque[rotors.index(b)])
-        return b.inertia * alpha - tau
+        """Torque [N·m] the drive applies to the driven angle of body ``name``."""
+        k = getattr(self.body(name), "angle_index", None)
+        return self.driver_reaction(name, k, t, q, v)
 
     # -- MechanicalSystem hooks --------------------------------------------------------------------
-    def _forces(self, t, q, v):
-        Q = np.zeros(self.n)
+    def _full_forces(self, t, x, xd) -> np.ndarray:
+        Q = np.zeros(self.n_full)
         ms = self.mesh_slice
         if self.model is not None:
             try:
-                Q[ms] = self.model.forces(t, q[ms], v[ms])
+                Q[ms] = self.model.forces(t, x[ms], xd[ms])
             except DivergenceError:
                 raise
             except SolverError as exc:  # e.g. an inverted element in a Newton trial: halve the step
                 raise DivergenceError(f"divergence at t = {t:.9g}: {exc}") from None
         for b in self.bodies:
-            sl = self.body_slices[b.name]
-            Q[sl] += b.forces(t, q[sl], v[sl])
+            idx = self.body_index[b.name]
+            Q[idx] += b.forces(t, x[idx], xd[idx])
         for f in self.items:
-            f.add_forces(self.view, t, q, v, Q)
+            f.add_forces(self.view, t, x, xd, Q)
         return Q
 
+    def _forces(self, t, q, v):
+        x, xd = self.expand(t, q, v)
+        Q = self._full_forces(t, x, xd)
+        if self._driven:
+            gdd = self.driver_states(t)[2]
+            if gdd.any():  # the inertia of the prescribed accelerations: −Tᵀ M_x g̈
+                acc = np.zeros(self.n_full)
+                acc[self.n_free :] = gdd
+                Q = Q - self.M_full @ acc
+        return self._fold(Q)
+
     def _tangent(self, t, q, v):
-        """Sparse ``(K, C)`` on one fixed CSR pattern: the entries of every block are mapped to
-        their positions once (bodies, mesh, rotor rows) or by a sorted-key lookup (blocks whose
-        structure changes, as a contact's active pairs) and summed by one ``bincount`` per
-        matrix — no COO/CSR intermediates or sparse sums (issue 7)."""
+        """Sparse ``(K, C)`` on one fixed CSR pattern of the system coordinates: the entries of
+        every block are mapped to their positions once (bodies, mesh, rotor rows) or by a
+        sorted-key lookup (blocks whose structure changes, as a contact's active pairs) — the
+        lookup also folds driven coordinates onto their masters (``Tᵀ K T``) — and summed by
+        one ``bincount`` per matrix (issue 7)."""
+        x, xd = self.expand(t, q, v)
         ms, pattern = self.mesh_slice, self._pattern
         parts_K, parts_C = [], []  # (pattern positions, values)
         for b in self.bodies:
-            sl = self.body_slices[b.name]
+            idx = self.body_index[b.name]
             if b.n_coordinates:
-                kb, cb = b.tangent(t, q[sl], v[sl])
-                pos = self._block_positions(("body", b.name), sl, sl)
+                kb, cb = b.tangent(t, x[idx], xd[idx])
+                pos = self._block_positions(("body", b.name), idx, idx)
                 parts_K.append((pos, np.asarray(kb, dtype=float).ravel()))
                 parts_C.append((pos, np.asarray(cb, dtype=float).ravel()))
         if self.model is not None:
-            Km, Cm = self.model.tangent(t, q[ms], v[ms])
+            Km, Cm = self.model.tangent(t, x[ms], xd[ms])
             for A, parts, key in ((Km, parts_K, "mesh K"), (Cm, parts_C, "mesh C")):
                 A = sp.csr_matrix(A)
                 if A.nnz:
                     parts.append((self._csr_positions(key, A, ms.start), A.data))
         for f in self.items:
-            f.add_tangent_parts(self.view, t, q, v, parts_K, parts_C)
+            f.add_tangent_parts(self.view, t, x, xd, parts_K, parts_C)
         if self._pattern is not pattern:
             # an entry outside the pattern grew it, and positions found before index the old
             # one: assemble again (once per new entry in a run; all are present now)
             return self._tangent(t, q, v)
         return pattern.assemble(parts_K), pattern.assemble(parts_C)
 
-    def _block_positions(self, key, rows: slice, cols: slice) -> np.ndarray:
-        """Pattern positions of the dense block ``rows × cols`` (row-major order), cached."""
+    def _block_positions(self, key, rows, cols) -> np.ndarray:
+        """Pattern positions of the dense block ``rows × cols`` (slices or index arrays of full
+        coordinates, row-major order), cached."""
         hit = self._positions.get(key)
         if hit is None:
-            r, c = np.arange(rows.start, rows.stop), np.arange(cols.start, cols.stop)
+            r = np.arange(rows.start, rows.stop) if isinstance(rows, slice) else np.asarray(rows)
+            c = np.arange(cols.start, cols.stop) if isinstance(cols, slice) else np.asarray(cols)
             hit = self._lookup(np.repeat(r, c.size), np.tile(c, r.size))
             self._positions[key] = hit
         return hit
@@ -260,14 +434,20 @@ class MultibodySystem(MechanicalSystem):
         return pos
 
     def _lookup(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        """Positions of ``(rows, cols)`` in the pattern; an entry outside it grows the pattern
-        (and clears the cached positions, which index the old one)."""
-        pos = self._pattern.find(rows, cols)
+        """Positions (offset by the trash slot) of the full-coordinate entries ``(rows, cols)``
+        in the pattern of the system coordinates: driven coordinates fold onto their masters,
+        or into the trash slot 0. An entry outside the pattern grows it (and clears the cached
+        positions, which index the old one)."""
+        r, c = self.root[np.asarray(rows)], self.root[np.asarray(cols)]
+        keep = (r >= 0) & (c >= 0)
+        out = np.zeros(r.size, dtype=np.intp)
+        pos = self._pattern.find(r[keep], c[keep])
         if pos is None:
-            self._pattern = self._pattern.union(rows, cols)
+            self._pattern = self._pattern.union(r[keep], c[keep])
             self._positions = {}
-            pos = self._pattern.find(rows, cols)
-        return pos
+            pos = self._pattern.find(r[keep], c[keep])
+        out[keep] = pos + 1
+        return out
 
     def dense_tangent(
         self, t: float, q: np.ndarray, v: np.ndarray
@@ -275,10 +455,11 @@ class MultibodySystem(MechanicalSystem):
         """Tangents ``(K, C)`` as dense ``(n, n)`` arrays, the same numbers as :meth:`tangent`.
 
         For the small systems that the implicit integrators solve densely (``n + m`` up to
-        ``DENSE_NEWTON_LIMIT``) every block is written in place into two preallocated arrays
-        (bodies, the mesh tangents from their CSR arrays, then each force item's
-        :meth:`~solver.items.ForceItem.add_dense_tangent`): the sparse route builds COO/CSR
-        intermediates that cost more than the arithmetic for ``n ≈ 65`` (issue 7).
+        ``DENSE_NEWTON_LIMIT``) every block is written in place into two preallocated arrays of
+        the full coordinates (bodies, the mesh tangents from their CSR arrays, then each force
+        item's :meth:`~solver.items.ForceItem.add_dense_tangent`), and the driven coordinates
+        (last) fold onto their masters: the sparse route builds COO/CSR intermediates that cost
+        more than the arithmetic for ``n ≈ 65`` (issue 7).
 
         Parameters
         ----------
@@ -290,52 +471,85 @@ class MultibodySystem(MechanicalSystem):
         Returns
         -------
         K, C : ndarray (n, n)
-            ``−∂Q/∂q`` [N/m] and ``−∂Q/∂v`` [N·s/m] (new arrays the caller may modify).
+            ``−∂Q/∂q`` [N/m] and ``−∂Q/∂v`` [N·s/m] (arrays the caller may modify).
         """
         self.njev += 1
-        n, ms = self.n, self.mesh_slice
+        x, xd = self.expand(t, q, v)
+        n, ms = self.n_full, self.mesh_slice
         K, C = np.zeros((n, n)), np.zeros((n, n))
         for b in self.bodies:
-            sl = self.body_slices[b.name]
+            idx = self.body_index[b.name]
             if b.n_coordinates:
-                kb, cb = b.tangent(t, q[sl], v[sl])
-                K[sl, sl] += kb
-                C[sl, sl] += cb
+                kb, cb = b.tangent(t, x[idx], xd[idx])
+                K[np.ix_(idx, idx)] += kb
+                C[np.ix_(idx, idx)] += cb
         if self.model is not None:
-            Km, Cm = self.model.tangent(t, q[ms], v[ms])
+            Km, Cm = self.model.tangent(t, x[ms], xd[ms])
             add_block(K[ms, ms], Km)
             add_block(C[ms, ms], Cm)
         for f in self.items:
-            f.add_dense_tangent(self.view, t, q, v, K, C)
-        return K, C
+            f.add_dense_tangent(self.view, t, x, xd, K, C)
+        return self._fold_matrix(K), self._fold_matrix(C)
+
+    def _fold_matrix(self, A: np.ndarray) -> np.ndarray:
+        """``Tᵀ A T`` of a dense full-coordinate matrix."""
+        nf = self.n_free
+        out = A[:nf, :nf]
+        for s in range(nf, self.n_full):
+            r = self.root[s]
+            if r >= 0:
+                out[r, :] += A[s, :nf]
+                out[:, r] += A[:nf, s]
+                for s2 in range(nf, self.n_full):
+                    if self.root[s2] >= 0:
+                        out[r, self.root[s2]] += A[s, s2]
+        return out
 
     # -- nonlinear joints --------------------------------------------------------------------------
     def constraints(self, t, q):
         if not self.joints:
             return np.zeros(0)
+        x = self.expand(t, q)[0]
         return np.concatenate(
-            [j.constraints(c, t, q) for j, c in zip(self.joints, self._contexts, strict=True)]
+            [j.constraints(c, t, x) for j, c in zip(self.joints, self._contexts, strict=True)]
+        )
+
+    def _full_jacobian(self, t, x) -> np.ndarray:
+        return np.vstack(
+            [j.jacobian(c, t, x) for j, c in zip(self.joints, self._contexts, strict=True)]
         )
 
     def constraint_jacobian(self, t, q):
         if not self.joints:
             return sp.csr_matrix((0, self.n))
-        return sp.csr_matrix(
-            np.vstack(
-                [j.jacobian(c, t, q) for j, c in zip(self.joints, self._contexts, strict=True)]
-            )
-        )
+        J = self._full_jacobian(t, self.expand(t, q)[0])
+        if self._driven:
+            J = J @ self._T
+        return sp.csr_matrix(J)
+
+    def constraint_velocity_rhs(self, t, q):
+        """``ν = −Φ_t``: the drivers move the driven coordinates, ``Φ_t = Φ_x ġ``."""
+        if not self.joints or not self._driven:
+            return np.zeros(self.n_constraints)
+        J = self._full_jacobian(t, self.expand(t, q)[0])
+        return -(J[:, self.n_free :] @ self.driver_states(t)[1])
 
     def constraint_force_jacobian(self, t, q, lam):
+        x = self.expand(t, q)[0]
         rows, cols, vals = [], [], []
         for j, c, a, b in zip(
             self.joints, self._contexts, self._rows[:-1], self._rows[1:], strict=True
         ):
-            r_, c_, v_ = j.force_jacobian(c, t, q, lam[a:b])
+            r_, c_, v_ = j.force_jacobian(c, t, x, lam[a:b])
             rows.extend(r_)
             cols.extend(c_)
             vals.extend(v_)
-        return sp.coo_matrix((vals, (rows, cols)), shape=(self.n, self.n)).tocsr()
+        r = self.root[np.asarray(rows, dtype=np.intp)]
+        c = self.root[np.asarray(cols, dtype=np.intp)]
+        keep = (r >= 0) & (c >= 0)
+        return sp.coo_matrix(
+            (np.asarray(vals, dtype=float)[keep], (r[keep], c[keep])), shape=(self.n, self.n)
+        ).tocsr()
 
 
 class _Pattern:
@@ -368,11 +582,12 @@ class _Pattern:
         return _Pattern(self.n, np.union1d(self.keys, self._keys(rows, cols)))
 
     def assemble(self, parts: list) -> sp.csr_matrix:
-        """CSR matrix of the summed ``(positions, values)`` parts on this pattern."""
+        """CSR matrix of the summed ``(positions, values)`` parts on this pattern (positions
+        offset by one: 0 is the trash slot of entries on driven coordinates)."""
         if parts:
             pos = np.concatenate([p for p, _ in parts])
             vals = np.concatenate([v for _, v in parts])
-            data = np.bincount(pos, weights=vals, minlength=self.keys.size)
+            data = np.bincount(pos, weights=vals, minlength=self.keys.size + 1)[1:]
         else:
             data = np.zeros(self.keys.size)
         # own index arrays: callers may sort or prune the matrix in place

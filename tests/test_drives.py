@@ -245,7 +245,7 @@ def test_composite_tangent_matches_central_differences():
     Cf = -fd(lambda x: s.forces(t, q, x), v, 1e-5)
     assert np.abs(K - Kf).max() <= 1e-6 * np.abs(Kf).max()
     assert np.abs(C - Cf).max() <= 1e-6 * np.abs(Cf).max()
-    i = s.body_slices["driven"].start  # the rotor row and column are coupled to the mesh
+    i = int(s.body_index["driven"][2])  # the pulley's row and column are coupled to the mesh
     assert (
         np.abs(C[i, : s.mesh_slice.stop]).max() > 0 and np.abs(C[: s.mesh_slice.stop, i]).max() > 0
     )

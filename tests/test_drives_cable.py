@@ -62,8 +62,8 @@ def test_scene_has_the_peer_parameters():
     assert mat.rho * sec.area == pytest.approx(BELT["rhoA"], rel=1e-12)
     assert b.model.elastic.eta[0] == pytest.approx(BELT["axial_damping"], rel=1e-12)
     assert b.spec.centre_radius == pytest.approx(BELT["R"], rel=1e-12)
-    assert b.driving.radius == pytest.approx(BELT["R"], rel=1e-12)  # contact on the centre line
-    assert b.driven.centre_state(0.0)[0][0] == pytest.approx(BELT["d"])
+    assert b.contact.wheels[0].radius == pytest.approx(BELT["R"], rel=1e-12)  # the centre line
+    assert b.centre(b.driven, 0.0, b.q0)[0] == pytest.approx(BELT["d"])
     assert b.spec.prestretch == BELT["prestretch"]
     law = b.contact.law
     assert (law.stiffness, law.damping, law.mu, law.slope) == pytest.approx(

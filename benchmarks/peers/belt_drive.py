@@ -2,7 +2,7 @@
 
 One set of physical parameters (:data:`BELT`) and one belt geometry (:func:`belt_geometry`) for
 both codes; :func:`icada_belt` runs it in icada (solver API: ``cable2d`` elements with the
-``cable-eb`` law, :class:`solver.contact.BeltContact`, two :class:`solver.bodies.Rotor`) and
+``cable-eb`` law, :class:`solver.contact.BeltContact`, two :func:`solver.presets.pulley`) and
 ``exudyn_cases.belt_drive`` in Exudyn (``ANCFCable2D`` + ``ObjectContactFrictionCircleCable2D``).
 The scene document loader (``icada.scenes.drives``) is not used: it builds ``beam2d`` /
 ``beam3d`` Neo-Hookean belts only, while Exudyn's contact object needs ANCF cables, so the
@@ -191,13 +191,14 @@ def icada_belt(n: int, step: float, n_points: int = 4, par: dict = BELT, newton:
         (k, 2) [N] upper and lower span (:func:`span_tensions`, Green law), ``success``; and
         the wall time of ``simulate`` [s] (assembly excluded).
     """
-    from solver.bodies import Ramp, Rotor
+    from solver.bodies import Ramp
     from solver.contact import BeltContact, ContactLaw
     from solver.elements import Cable2D, Section
     from solver.forces import Material
     from solver.mesh import Mesh
     from solver.model import AncfModel
     from solver.multibody import MultibodySystem
+    from solver.presets import pulley
     from solver.simulate import simulate
 
     g = belt_geometry(n, par)
@@ -209,25 +210,17 @@ def icada_belt(n: int, step: float, n_points: int = 4, par: dict = BELT, newton:
     mesh = Mesh(Cable2D(section=sec), g["ref"], conn, g["length"])
     model = AncfModel(mesh, "cable-eb", mat, damping=(par["axial_damping"] / sec.area, 0.0))
     t0, t1 = par["t0"], par["t1"]
-    driving = Rotor(
-        "driving",
-        par["J_driving"],
-        par["R"],
-        par["width"],
-        (0.0, 0.0, 0.0),
+    parts = pulley(
+        "driving", par["J_driving"], par["R"], (0.0, 0.0, 0.0), width=par["width"],
         omega=Ramp(t0, t1, par["omega"]),
-    )
-    driven = Rotor(
-        "driven",
-        par["J_driven"],
-        par["R"],
-        par["width"],
-        (par["d"], 0.0, 0.0),
+    ) + pulley(
+        "driven", par["J_driven"], par["R"], (par["d"], 0.0, 0.0), width=par["width"],
         torque=Ramp(t0, t1, -par["torque"]),
     )
     law = ContactLaw(par["k"], par["c_d"], par["mu"], par["c_t"])
-    contact = BeltContact(mesh, [driving, driven], law, surface=0.0, n_points=n_points)
-    system = MultibodySystem(model, [driving, driven], contacts=[contact])
+    contact = BeltContact(mesh, parts.wheels, law, surface=0.0, n_points=n_points)
+    system = MultibodySystem(model, parts.bodies, contacts=[contact], forces=parts.forces,
+                             drivers=parts.drivers)
     # no linear joints: the reduced coordinates are the nodal vectors themselves
     q0, v0 = system.initial_state(q_mesh=g["init"].reshape(-1))
     sl = system.mesh_slice

@@ -329,7 +329,9 @@ class DriveBuild:
     system : solver.multibody.MultibodySystem
     q0, v0 : ndarray (n,)
     probes : dict name -> callable ``(t, q, v) -> ndarray``
-    mesh, model, contact, driving, driven
+    mesh, model, contact
+    driving, driven : str
+        Names of the two pulleys (planar bodies of the system).
     """
 
     spec: DriveSpec
@@ -340,8 +342,12 @@ class DriveBuild:
     mesh: object
     model: object
     contact: object
-    driving: object
-    driven: object
+    driving: str
+    driven: str
+
+    def centre(self, name: str, t: float, q: np.ndarray) -> np.ndarray:
+        """Centre ``(2,)`` [m] of pulley ``name`` at ``(t, q)`` (its axis may be driven)."""
+        return self.system.body_coordinates(name, t, q, np.zeros_like(q))[0][:2]
 
 
 def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
@@ -353,11 +359,12 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
     the belt's bending hysteresis at the pulleys eat ~40 % of the transmitted torque already at
     14 rad/s, which contradicts the thesis results).
     """
-    from solver.bodies import Ramp, Rotor, VectorRamp
+    from solver.bodies import Ramp, VectorRamp
     from solver.contact import BeltContact, ContactLaw
     from solver.forces import Material
     from solver.model import AncfModel
     from solver.multibody import MultibodySystem
+    from solver.presets import pulley
 
     mesh = drive_mesh(spec) if mesh is None else mesh
     if spec.cable:
@@ -374,34 +381,36 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
     stretch = spec.span_final - spec.span
     # cables touch on their centre line: the contact radius is the pulley's plus half the belt
     radius = spec.radius + (0.5 * spec.section[1] if spec.cable else 0.0)
-    driving = Rotor(
+    driving = pulley(
         "driving",
         spec.inertia_driving,
         radius,
-        spec.width,
         (0.0, 0.0, 0.0),
+        width=spec.width,
         omega=Ramp(*spec.omega),
         motion=VectorRamp((-stretch, 0.0, 0.0), 0.0, spec.ramp_time),
     )
-    driven = Rotor(
+    driven = pulley(
         "driven",
         spec.inertia_driven,
         radius,
-        spec.width,
         (spec.span, 0.0, 0.0),
+        width=spec.width,
         torque=Ramp(*spec.torque),
     )
+    parts = driving + driven
     law = ContactLaw(spec.stiffness, spec.damping, spec.friction, spec.slope)
     surface, axis = contact_surface(spec)
     contact = BeltContact(
-        mesh, [driving, driven], law, surface=surface, n_points=spec.n_contact, thickness_axis=axis
+        mesh, parts.wheels, law, surface=surface, n_points=spec.n_contact, thickness_axis=axis
     )
-    system = MultibodySystem(model, [driving, driven], contacts=[contact])
+    system = MultibodySystem(model, parts.bodies, contacts=[contact], forces=parts.forces,
+                             drivers=parts.drivers)
     # a cable belt starts at (1 + prestretch) × its stress-free nodal vectors (cable_loop)
     q0, v0 = system.initial_state(
         q_mesh=(1.0 + spec.prestretch) * mesh.q0 if spec.cable else None
     )
-    b = DriveBuild(spec, system, q0, v0, {}, mesh, model, contact, driving, driven)
+    b = DriveBuild(spec, system, q0, v0, {}, mesh, model, contact, "driving", "driven")
     b.probes = drive_probes(b)
     return b
 
@@ -463,8 +472,7 @@ def span_tension(
     ee, el, d = mesh.element_coordinates(e), mesh.element, spec.dim
     nk = len(el.node_kinds)
     rB = ee[:, nk * d : nk * d + 2]
-    c1 = b.driving.centre_state(t)[0][:2]
-    c2 = b.driven.centre_state(t)[0][:2]
+    c1, c2 = b.centre(b.driving, t, q), b.centre(b.driven, t, q)
     target = 0.5 * (c1 + c2) + np.array([0.0, side * spec.centre_radius])
     k = int(np.argmin(np.linalg.norm(rB - target, axis=-1)))
     Q = model.elastic.forces(ee)[k]
@@ -513,8 +521,7 @@ def span_tension_point(
     e, ed = model.coordinates(t, q[sl], None if v is None else v[sl])
     ee, e0, el = mesh.element_coordinates(e), mesh.element_coordinates(), mesh.element
     sizes = mesh.sizes
-    c1 = b.driving.centre_state(t)[0][:2]
-    c2 = b.driven.centre_state(t)[0][:2]
+    c1, c2 = b.centre(b.driving, t, q), b.centre(b.driven, t, q)
     target = 0.5 * (c1 + c2) + np.array([0.0, side * spec.centre_radius])
     if at is not None:
         target = np.asarray(at, dtype=float)[:2]

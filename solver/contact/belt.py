@@ -34,7 +34,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from solver.bodies import Rotor
 from solver.contact.base import Contact, ContactLaw, cross, friction_shape
 from solver.errors import SolverError
 from solver.items import SystemView, add_block
@@ -96,9 +95,12 @@ class ContactResult:
 
 @dataclass(frozen=True)
 class Wheel:
-    """A pulley, road wheel or idler that is a planar body of the system (so it can be carried by
-    other bodies: pinned to an arm, on a slider, ...): a circle of ``radius`` about the body's
-    origin, turning with its angle θ about +z, in the plane z = 0.
+    """A pulley, sprocket, road wheel or idler: a circle of ``radius`` about the origin of a
+    planar body of the system, turning with its angle θ about +z, in the plane ``z``.
+
+    The body may be carried by others (pinned to an arm, on a slider) or have its coordinates
+    prescribed by drivers (a pulley on a fixed or moving axis, a driven sprocket): the contact
+    sees the body's full coordinates either way.
 
     Parameters
     ----------
@@ -108,11 +110,14 @@ class Wheel:
         Contact radius [m].
     width : float
         Contact width along z [m] (3-D belts).
+    z : float
+        Plane of the wheel [m] (3-D belts).
     """
 
     body: str
     radius: float
     width: float = math.inf
+    z: float = 0.0
 
     axis = (0.0, 0.0, 1.0)
 
@@ -129,15 +134,14 @@ class Wheel:
 
 
 class BeltContact(Contact):
-    """Contact between the inner surface of a line-element mesh and a set of rotors.
+    """Contact between the inner surface of a line-element mesh and a set of wheels.
 
     Parameters
     ----------
     mesh : solver.mesh.Mesh
         Line-element mesh (``beam3d``, ``beam2d``; cables with ``surface = 0``).
-    rotors : sequence of Rotor or Wheel
-        Pulleys / sprockets / idlers: :class:`~solver.bodies.Rotor` bodies (a fixed or
-        prescribed axis) or :class:`Wheel` circles of planar bodies (carried by other bodies).
+    wheels : sequence of Wheel
+        Pulleys, sprockets, idlers: circles of planar bodies.
     law : ContactLaw
     surface : float
         Offset of the contact surface along the thickness axis [m], e.g. ``−h/2`` when that
@@ -156,7 +160,7 @@ class BeltContact(Contact):
     def __init__(
         self,
         mesh,
-        rotors,
+        wheels,
         law: ContactLaw | None = None,
         surface: float = 0.0,
         n_points: int = 5,
@@ -167,10 +171,10 @@ class BeltContact(Contact):
         el = mesh.element
         self.name = name
         self.mesh, self.law = mesh, ContactLaw() if law is None else law
-        self.rotors = tuple(rotors)
+        self.wheels = tuple(wheels)
         self.dim = el.dim
-        if not self.rotors or not all(isinstance(r, (Rotor, Wheel)) for r in self.rotors):
-            raise SolverError("BeltContact: rotors must be a non-empty sequence of Rotor or Wheel")
+        if not self.wheels or not all(isinstance(r, Wheel) for r in self.wheels):
+            raise SolverError("BeltContact: wheels must be a non-empty sequence of Wheel")
         if thickness_axis not in (1, 2) or (self.dim == 2 and thickness_axis != 1):
             raise SolverError(
                 f"BeltContact: thickness_axis must be 1 or 2 (planar: 1), got {thickness_axis!r}"
@@ -181,18 +185,17 @@ class BeltContact(Contact):
                 f"BeltContact: {el.name} has no {grad} gradient; use surface = 0 and "
                 "add the half thickness to the pulley radius"
             )
-        if self.dim == 2 and any(abs(r.axis[2]) != 1.0 for r in self.rotors):
-            raise SolverError("BeltContact: planar meshes need rotor axes along z")
         if n_points < 1 or n_width < 1:
             raise SolverError(
                 f"BeltContact: n_points, n_width must be >= 1, got {n_points}, {n_width}"
             )
         self.dof_map = mesh.dof_map  # (n_el, n_coords), cached: the mesh recomputes it per call
         self._patterns: dict = {}  # active-element set -> CSR pattern (see _block_pattern)
-        # Rotor is frozen: the axis, radius and width arrays are built once
-        self._axes = np.array([r.axis for r in self.rotors], dtype=float)
-        self._radii = np.array([r.radius for r in self.rotors], dtype=float)
-        self._widths = np.array([r.width for r in self.rotors], dtype=float)
+        # Wheel is frozen: the axis, radius and width arrays are built once
+        self._axes = np.array([r.axis for r in self.wheels], dtype=float)
+        self._radii = np.array([r.radius for r in self.wheels], dtype=float)
+        self._widths = np.array([r.width for r in self.wheels], dtype=float)
+        self._z = np.array([r.z for r in self.wheels], dtype=float)
         self._set_points(surface, int(n_points), int(n_width), int(thickness_axis))
 
     def _set_points(self, surface: float, n_points: int, n_width: int, axis: int) -> None:
@@ -219,66 +222,53 @@ class BeltContact(Contact):
 
     # -- the force-item protocol -------------------------------------------------------------------
     def bind(self, view: SystemView) -> None:
-        """The mesh must be the system's and the rotors among its bodies; records each wheel's
-        angle coordinate (None for a driven rotor) and, for a :class:`Wheel`, its centre's."""
+        """The mesh must be the system's and the wheels planar bodies of it; records each
+        wheel's coordinates: the angle and the centre where they are system coordinates (or
+        follow one through a relative driver), None where a driver prescribes them."""
         if view.model is None or self.mesh is not view.model.mesh:
             raise SolverError(f"contact {self.name!r}: the contact must use the model's mesh")
-        index, centres = [], []
-        for r in self.rotors:
-            sl = view.body_slices.get(r.name)
-            if isinstance(r, Wheel):
-                b = view.body(r.body, f"contact {self.name!r}")
-                if getattr(b, "angle_index", None) != 2 or b.n_coordinates != 3:
-                    raise SolverError(
-                        f"contact {self.name!r}: wheel body {r.body!r} is not a planar body"
-                    )
-                index.append(sl.start + 2)
-                centres.append(np.array([sl.start, sl.start + 1]))
-            else:
-                if view.bodies.get(r.name) != r:
-                    raise SolverError(f"contact {self.name!r}: rotor {r.name!r} is not a body")
-                index.append(sl.start if r.n_coordinates else None)
-                centres.append(None)
+        index, centres, full = [], [], []
+        for r in self.wheels:
+            b = view.body(r.body, f"contact {self.name!r}")
+            if getattr(b, "angle_index", None) != 2 or b.n_coordinates != 3:
+                raise SolverError(
+                    f"contact {self.name!r}: wheel body {r.body!r} is not a planar body"
+                )
+            idx = np.asarray(view.body_index[r.body])
+            full.append(idx)
+            index.append(int(idx[2]) if view.is_free(int(idx[2])) else None)
+            free = view.is_free(int(idx[0])) or view.is_free(int(idx[1]))
+            centres.append(idx[:2] if free else None)
         self._index, self._centres = index, centres
+        self._full = np.array(full)  # (n_wheels, 3) full coordinates of each wheel body
         self._carried = [k for k, c in enumerate(centres) if c is not None]
 
     def omegas(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Angular velocities of the rotors ``(n_pulleys,)`` [rad/s]."""
-        out = []
-        for r, i in zip(self.rotors, self._index, strict=True):
-            if isinstance(r, Wheel):
-                out.append(v[i])
-            else:
-                sl = view.body_slices[r.name]
-                out.append(r.angular_state(t, q[sl], v[sl])[1])
-        return np.array(out)
+        """Angular velocities of the wheels ``(n_wheels,)`` [rad/s] from full velocities."""
+        return v[self._full[:, 2]]
 
     def centres(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray):
-        """Wheel centres and their velocities ``(n_pulleys, 3)`` each [m, m/s]."""
-        c, cd = np.zeros((len(self.rotors), 3)), np.zeros((len(self.rotors), 3))
-        for k, (r, ic) in enumerate(zip(self.rotors, self._centres, strict=True)):
-            if ic is None:
-                c[k], cd[k] = r.centre_state(t)
-            else:
-                c[k, :2], cd[k, :2] = q[ic], v[ic]
+        """Wheel centres and their velocities ``(n_wheels, 3)`` each [m, m/s]."""
+        c, cd = np.zeros((len(self.wheels), 3)), np.zeros((len(self.wheels), 3))
+        c[:, :2], cd[:, :2] = q[self._full[:, :2]], v[self._full[:, :2]]
+        c[:, 2] = self._z
         return c, cd
 
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> ContactResult:
         """The :class:`ContactResult` at system state ``(t, q, v)``."""
         e, ed = view.mesh_state(t, q, v)
-        centres = self.centres(view, t, q, v) if self._carried else None
-        return self.evaluate(t, e, ed, self.omegas(view, t, q, v), jacobian, centres)
+        return self.evaluate(t, e, ed, self.omegas(view, t, q, v), jacobian,
+                             self.centres(view, t, q, v))
 
     def add_forces(self, view, t, q, v, Q) -> None:
-        """``Bᵀ Q_c`` on the mesh and the reaction torques on free rotors."""
+        """``Bᵀ Q_c`` on the mesh, the reaction forces and torques on the wheels."""
         r = self.state(view, t, q, v)
         Q[view.mesh_slice] += view.mesh_Bt(r.Q)
-        for k, i in enumerate(self._index):
-            if i is not None:
-                Q[i] += r.torque[k]
-        for k in self._carried:
-            Q[self._centres[k]] += r.wheel_force[k, :2]
+        # on every wheel, driven ones included: the system drops (or folds onto a master) what
+        # falls on driven coordinates, and a driver's reaction is read from them
+        Q[self._full[:, 2]] += r.torque
+        Q[self._full[:, :2]] += r.wheel_force[:, :2]
 
     def add_tangent_parts(self, view, t, q, v, parts_K, parts_C) -> None:
         """Entries of ``−∂/∂(q, v)`` of the contact forces and torques, as pattern parts: the
@@ -293,8 +283,6 @@ class BeltContact(Contact):
                 rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr)) + ms.start
                 parts.append((view.lookup(rows, A.indices + ms.start), -A.data))
         free = [(k, i) for k, i in enumerate(self._index) if i is not None]
-        if not free:
-            return
         for k, i in free:  # a free rotor couples to every mesh coordinate: dense row, column
             one = slice(i, i + 1)
             tau_e, tau_ed, q_w = r.dtau_de[k], r.dtau_dedot[k], r.dQ_domega[:, k]
@@ -304,9 +292,10 @@ class BeltContact(Contact):
             parts_K.append((row, -tau_e))
             parts_C.append((row, -tau_ed))
             parts_C.append((view.block_positions(("rotor column", self.name, i), ms, one), -q_w))
-        ks, idx = [k for k, _ in free], np.array([i for _, i in free])
-        pos = view.lookup(np.repeat(idx, idx.size), np.tile(idx, idx.size))
-        parts_C.append((pos, -r.dtau_domega[np.ix_(ks, ks)].ravel()))
+        if free:
+            ks, idx = [k for k, _ in free], np.array([i for _, i in free])
+            pos = view.lookup(np.repeat(idx, idx.size), np.tile(idx, idx.size))
+            parts_C.append((pos, -r.dtau_domega[np.ix_(ks, ks)].ravel()))
         for rows_, cols_, kb, cb in self._centre_blocks(view, r):
             pos = view.lookup(np.repeat(rows_, cols_.size), np.tile(cols_, rows_.size))
             parts_K.append((pos, kb.ravel()))
@@ -325,17 +314,16 @@ class BeltContact(Contact):
             Kmm -= Bd.T @ (r.dQ_de @ Bd)
             Cmm -= Bd.T @ (r.dQ_dedot @ Bd)
         free = [(k, i) for k, i in enumerate(self._index) if i is not None]
-        if not free:
-            return
-        ks, idx = [k for k, _ in free], np.array([i for _, i in free])
-        tau_e, tau_ed, q_w = r.dtau_de[ks], r.dtau_dedot[ks], r.dQ_domega[:, ks]
-        if Bd is not None:
-            tau_e, tau_ed, q_w = tau_e @ Bd, tau_ed @ Bd, Bd.T @ q_w
-        # rotor coordinates are distinct, so plain fancy-index updates do not collide
-        K[idx, ms] -= tau_e
-        C[idx, ms] -= tau_ed
-        C[ms, idx] -= q_w
-        C[np.ix_(idx, idx)] -= r.dtau_domega[np.ix_(ks, ks)]
+        if free:
+            ks, idx = [k for k, _ in free], np.array([i for _, i in free])
+            tau_e, tau_ed, q_w = r.dtau_de[ks], r.dtau_dedot[ks], r.dQ_domega[:, ks]
+            if Bd is not None:
+                tau_e, tau_ed, q_w = tau_e @ Bd, tau_ed @ Bd, Bd.T @ q_w
+            # wheel coordinates are distinct, so plain fancy-index updates do not collide
+            K[idx, ms] -= tau_e
+            C[idx, ms] -= tau_ed
+            C[ms, idx] -= q_w
+            C[np.ix_(idx, idx)] -= r.dtau_domega[np.ix_(ks, ks)]
         for rows_, cols_, kb, cb in self._centre_blocks(view, r):
             K[np.ix_(rows_, cols_)] += kb
             C[np.ix_(rows_, cols_)] += cb
@@ -373,12 +361,8 @@ class BeltContact(Contact):
     def _pad(self, x: np.ndarray) -> np.ndarray:
         return x if self.dim == 3 else np.concatenate([x, np.zeros(x.shape[:-1] + (1,))], -1)
 
-    def _rotor_state(self, t: float, omega: np.ndarray, centres=None):
-        if centres is None:
-            c, cd = zip(*(r.centre_state(t) for r in self.rotors), strict=True)
-            c, cd = np.array(c), np.array(cd)
-        else:
-            c, cd = centres
+    def _wheel_state(self, omega: np.ndarray, centres):
+        c, cd = (np.asarray(x, dtype=float).reshape(len(self.wheels), 3) for x in centres)
         return (c, cd, self._axes, self._radii, self._widths,
                 np.asarray(omega, dtype=float).reshape(-1))
 
@@ -389,7 +373,7 @@ class BeltContact(Contact):
         edot: np.ndarray,
         omega: np.ndarray,
         jacobian: bool = False,
-        centres: tuple[np.ndarray, np.ndarray] | None = None,
+        centres: tuple[np.ndarray, np.ndarray] = None,
     ) -> ContactResult:
         """Contact forces at time ``t``.
 
@@ -399,16 +383,19 @@ class BeltContact(Contact):
             Time [s] (rotor centre motions).
         e, edot : ndarray (n_coordinates,)
             Mesh coordinates and velocities.
-        omega : ndarray (n_pulleys,)
-            Angular velocities of the rotors about their axes [rad/s].
+        omega : ndarray (n_wheels,)
+            Angular velocities of the wheels about their axes [rad/s].
         jacobian : bool
             Also return the exact derivatives.
-        centres : (ndarray (n_pulleys, 3), ndarray (n_pulleys, 3)), optional
-            Wheel centres and velocities [m, m/s] (default: each rotor's prescribed centre).
+        centres : (ndarray (n_wheels, 3), ndarray (n_wheels, 3))
+            Wheel centres and their velocities [m, m/s].
         """
-        c, cd, a, R, w, om = self._rotor_state(t, omega, centres)
-        if om.shape != (len(self.rotors),):
-            raise SolverError(f"BeltContact: omega must have {len(self.rotors)} values")
+        if centres is None:
+            raise SolverError("BeltContact.evaluate: the wheel centres and velocities are needed")
+        om = np.asarray(omega, dtype=float).reshape(-1)
+        if om.shape != (len(self.wheels),):
+            raise SolverError(f"BeltContact: omega must have {len(self.wheels)} values")
+        c, cd, a, R, w, om = self._wheel_state(om, centres)
         p, pd = self._points(e), self._points(edot)
         k = self._pairs(self._pad(p), self._pad(pd), c, cd, a, R, w, om, jacobian)
         return self._assemble(p, k, jacobian)
@@ -551,7 +538,7 @@ class BeltContact(Contact):
         element blocks are scattered into the cached pattern of :meth:`_block_pattern` by
         ``bincount``.
         """
-        mesh, d, nk = self.mesh, self.dim, len(self.rotors)
+        mesh, d, nk = self.mesh, self.dim, len(self.wheels)
         ie, ip, ik = k["idx"]
         nc = mesh.n_coordinates
         npt, ns = self.S.shape[1:]
@@ -610,7 +597,7 @@ class BeltContact(Contact):
     def _centre_jacobian(self, rows, ik, Fp, Fpd, Fw, dtau_p, dtau_pd) -> dict:
         """Derivatives with respect to the wheel centres (see :class:`ContactResult`): with
         ``∂f/∂c = −∂f/∂p`` and ``∂f/∂ċ = −∂f/∂ṗ`` per pair, summed per wheel."""
-        nk = len(self.rotors)
+        nk = len(self.wheels)
 
         def per_wheel(X):  # (m, ...) -> (nk, ...) sums over each wheel's pairs
             out = np.zeros((nk,) + X.shape[1:])

@@ -56,13 +56,13 @@ class ContactRig:
 def build(rig: ContactRig):
     """``(system, q0, v0, probes)``: probes ``vx`` (mean horizontal velocity, m/s), ``gap``
     (largest penetration / δ₀) and ``energy`` (kinetic, J)."""
-    from solver.bodies import Rotor
     from solver.contact import BeltContact, ContactLaw
     from solver.elements import Cable2D, Section
     from solver.forces import Material
     from solver.mesh import Mesh
     from solver.model import AncfModel
     from solver.multibody import MultibodySystem
+    from solver.presets import pulley
 
     a = rig.section
     el = Cable2D(Section.rectangle(a, a))
@@ -81,12 +81,12 @@ def build(rig: ContactRig):
     mesh = Mesh(el, nodes, conn, np.full(rig.n_elements, rig.length / rig.n_elements))
     model = AncfModel(mesh, "cable-eb", Material(E=rig.E, nu=0.0, rho=rig.rho), gravity=[0.0, -G])
     # ω about +z: the top surface moves at ω a × d = −ω R x̂, so ω = −U/R drives toward +x
-    pulley = Rotor(
-        "pulley", 1.0, rig.radius, a, (0.0, -rig.radius, 0.0), omega=-rig.speed / rig.radius
+    parts = pulley(
+        "pulley", 1.0, rig.radius, (0.0, -rig.radius, 0.0), width=a, omega=-rig.speed / rig.radius
     )
     law = ContactLaw(rig.stiffness, rig.damping, rig.mu, rig.slope)
-    contact = BeltContact(mesh, [pulley], law, surface=0.0, n_points=4)
-    system = MultibodySystem(model, [pulley], contacts=[contact])
+    contact = BeltContact(mesh, parts.wheels, law, surface=0.0, n_points=4)
+    system = MultibodySystem(model, parts.bodies, contacts=[contact], drivers=parts.drivers)
     q0, v0 = system.initial_state()
     M = model.M_full
     # r-translation vector: unit x on position coordinates only (gradients unchanged)

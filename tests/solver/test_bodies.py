@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from solver.bodies import PlanarBody, Ramp, Rotor, VectorRamp, mesh_mass_properties
+from solver.bodies import PlanarBody, Ramp, VectorRamp, mesh_mass_properties
 from solver.constraints import Joint
+from solver.drivers import Driver
 from solver.elements import Cable2D, Section
 from solver.errors import SolverError
 from solver.forces import Material
@@ -19,6 +20,7 @@ from solver.markers import BodyPoint, GroundPoint, MeshPoint
 from solver.mesh import Mesh
 from solver.model import AncfModel
 from solver.multibody import MultibodySystem
+from solver.presets import pulley
 from solver.simulate import simulate
 
 OMEGA = Ramp(0.3, 1.0, 100.0)  # thesis Eq. 3.12
@@ -49,11 +51,15 @@ def test_vector_ramp_derivatives(shape):
         )
 
 
-def test_rotors_follow_prescribed_and_applied_torque_analytically():
-    driver = Rotor("driving", 0.01, 0.058, omega=OMEGA)
-    driven = Rotor("driven", 0.0075, 0.058, torque=MOMENT)
-    system = MultibodySystem(None, [driver, driven])
-    assert system.n == 1  # the driver has no coordinate
+def _system(parts):
+    return MultibodySystem(None, parts.bodies, forces=parts.forces, drivers=parts.drivers)
+
+
+def test_pulleys_follow_prescribed_and_applied_torque_analytically():
+    parts = pulley("driving", 0.01, 0.058, omega=OMEGA) + pulley("driven", 0.0075, 0.058,
+                                                                    torque=MOMENT)
+    system = _system(parts)
+    assert system.n == 1  # the driver's and both axes' coordinates are eliminated
     q0, v0 = system.initial_state()
     ts = np.linspace(0.0, 1.5, 7)
     # trapezoidal rule (α = 0) with the ramp corners on the grid: exact for the piecewise-linear
@@ -73,9 +79,8 @@ def test_rotors_follow_prescribed_and_applied_torque_analytically():
     )  # J α with no contact
 
 
-def test_rotor_bearing_damping_decays_exponentially():
-    r = Rotor("idler", 0.02, 0.05, damping=0.01, omega0=30.0)
-    system = MultibodySystem(None, [r])
+def test_pulley_bearing_damping_decays_exponentially():
+    system = _system(pulley("idler", 0.02, 0.05, damping=0.01, omega0=30.0))
     q0, v0 = system.initial_state()
     res = simulate(system, (0.0, 2.0), q0, v0, method="hht", h=1e-3, alpha=0.0, output_times=[2.0])
     assert res.v[-1, 0] == pytest.approx(30.0 * math.exp(-0.01 / 0.02 * 2.0), rel=1e-6)
@@ -181,26 +186,27 @@ def test_mesh_mass_properties_match_trimesh():
         assert mass == pytest.approx(shape.mass, rel=1e-12)
         np.testing.assert_allclose(centre, shape.center_mass, atol=1e-14)
         np.testing.assert_allclose(inertia, shape.moment_inertia, atol=1e-12 * mass)
-    pulley = Rotor.from_mesh(
-        "p", shape.vertices, shape.faces, 7800.0, 0.058, axis=rot[:3, :3] @ [0, 0, 1.0]
-    )
-    # the cylinder's own axis (z before the rotation) through its centre of mass
-    assert pulley.inertia == pytest.approx(float(rot[:3, 2] @ shape.moment_inertia @ rot[:3, 2]))
-    np.testing.assert_allclose(pulley.centre, shape.center_mass, atol=1e-14)
     disc = trimesh.creation.cylinder(radius=0.058, height=0.01, sections=256)
     m, _, inertia = mesh_mass_properties(disc.vertices, disc.faces, 7800.0)
     assert inertia[2, 2] == pytest.approx(0.5 * m * 0.058**2, rel=2e-4)  # ½ m R² (polygon)
 
 
 def test_input_errors():
-    with pytest.raises(SolverError, match="driven rotor"):
-        Rotor("x", 1.0, 0.1, omega=1.0, torque=1.0)
+    with pytest.raises(SolverError, match="driven pulley"):
+        pulley("x", 1.0, 0.1, omega=1.0, torque=1.0)
     with pytest.raises(SolverError, match="inertia must be positive"):
-        Rotor("x", -1.0, 0.1)
+        pulley("x", -1.0, 0.1)
     with pytest.raises(SolverError, match="t1"):
         Ramp(1.0, 0.5, 1.0)
     with pytest.raises(SolverError, match="unique"):
-        MultibodySystem(None, [Rotor("x", 1.0, 0.1), Rotor("x", 1.0, 0.1)])
+        _system(pulley("x", 1.0, 0.1) + pulley("x", 1.0, 0.1))
+    body = PlanarBody("b", 1.0, 1.0)
+    with pytest.raises(SolverError, match="driven twice"):
+        MultibodySystem(None, [body], drivers=[Driver("b", "x"), Driver("b", 0)])
+    with pytest.raises(SolverError, match="no coordinate 'z'"):
+        MultibodySystem(None, [body], drivers=[Driver("b", "z")])
+    with pytest.raises(SolverError, match="unknown body 'c'"):
+        MultibodySystem(None, [body], drivers=[Driver("b", "x", relative_to="c")])
     with pytest.raises(SolverError, match="no positive volume"):
         tet = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
         inward = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])  # normals point inside

@@ -8,15 +8,18 @@ import math
 import numpy as np
 import pytest
 
-from solver.bodies import Rotor, VectorRamp
+import functools
+
+from solver.bodies import VectorRamp
 from solver.constraints import Joint
-from solver.contact import BeltContact, ContactLaw
+from solver.contact import BeltContact, ContactLaw, Wheel
 from solver.elements import Beam2D, Beam3D, Cable2D, Section
 from solver.errors import SolverError
 from solver.forces import Material
 from solver.mesh import Mesh
 from solver.model import AncfModel, PointLoad
 from solver.multibody import MultibodySystem
+from solver.presets import pulley
 from solver.simulate import simulate
 
 
@@ -37,14 +40,15 @@ def _strip(El, dim, seed=0, axis=1):
     mesh = Mesh.straight(el, 0.2, 4, origin=np.r_[-0.1, 0.0577, 0.0][:dim])
     e = mesh.e0 + 1e-4 * rng.standard_normal(mesh.n_coordinates)
     ed = 0.5 * rng.standard_normal(mesh.n_coordinates)
-    rotors = [
-        Rotor("a", 0.01, 0.058, 0.01, (0.0, 0.0, 0.0), motion=VectorRamp((0.01, 0, 0))),
-        Rotor("b", 0.01, 0.058, 0.01, (0.1, 0.05, 0.0)),
-    ]
+    wheels = [Wheel("a", 0.058, 0.01), Wheel("b", 0.058, 0.01)]
     # the pairs span the sticking (σ < 1) and the sliding (σ > 1) regime
     contact = BeltContact(
-        mesh, rotors, ContactLaw(slope=1e6), surface=-0.002, n_points=5, n_width=2
+        mesh, wheels, ContactLaw(slope=1e6), surface=-0.002, n_points=5, n_width=2
     )
+    # wheel a's axis moves (a pretension ramp at t = 0.05 s), b's is fixed
+    d, dv, _ = VectorRamp((0.01, 0, 0)).state(0.05)
+    centres = (np.array([d, [0.1, 0.05, 0.0]]), np.array([dv, np.zeros(3)]))
+    contact.evaluate = functools.partial(contact.evaluate, centres=centres)
     return contact, e, ed, np.array([3.0, -2.0])
 
 
@@ -83,12 +87,13 @@ def test_friction_regimes():
     law = ContactLaw(stiffness=1e8, damping=0.0, mu=0.5, slope=1e6)
     el = Cable2D(section=Section.rectangle(0.01, 0.002))
     mesh = Mesh.straight(el, 0.02, 1, origin=(-0.01, 0.0995))
-    c = BeltContact(mesh, [Rotor("p", 1.0, 0.1, centre=(0.0, 0.0))], law, n_points=3)
+    c = BeltContact(mesh, [Wheel("p", 0.1)], law, n_points=3)
+    at_rest = (np.zeros((1, 3)), np.zeros((1, 3)))
     e = mesh.e0
     for speed in (1e-5, 10.0):
         ed = np.zeros_like(e)
         ed[0::4] = speed  # x velocity of r at both nodes (kinds r, r_x): uniform along the strip
-        r = c.evaluate(0.0, e, ed, np.zeros(1))
+        r = c.evaluate(0.0, e, ed, np.zeros(1), centres=at_rest)
         pn = r.pressure[0, :, 0]
         assert np.all(pn > 0)
         p = r.points[0]
@@ -103,13 +108,16 @@ def test_friction_regimes():
                 np.linalg.norm(ft, axis=1), law.mu * pn * c.area[0], rtol=1e-9
             )
             assert np.all(np.einsum("pi,pi->p", ft, vt) < 0)
-    beside = Rotor("n", 1.0, 0.1, width=0.01, centre=(0.0, 0.0, 0.02))
+    beside = Wheel("n", 0.1, width=0.01, z=0.02)
+    off = (np.array([[0.0, 0.0, 0.02]]), np.zeros((1, 3)))
     m3 = Mesh.straight(
         Beam3D(section=Section.rectangle(0.01, 0.002)), 0.02, 1, origin=(-0.01, 0.0995, 0.0)
     )
-    r3 = BeltContact(m3, [beside], law).evaluate(0.0, m3.e0, np.zeros(m3.n_coordinates), [0.0])
+    r3 = BeltContact(m3, [beside], law).evaluate(0.0, m3.e0, np.zeros(m3.n_coordinates), [0.0],
+                                               centres=off)
     assert np.all(r3.pressure == 0)  # |s| = 0.02 > w/2
-    r3 = BeltContact(m3, [beside], law).evaluate(0.0, m3.e0, m3.e0 * 0, [0.0], jacobian=True)
+    r3 = BeltContact(m3, [beside], law).evaluate(0.0, m3.e0, m3.e0 * 0, [0.0], jacobian=True,
+                                               centres=off)
     assert r3.dQ_de.nnz == 0 and not r3.dtau_de.any()  # no active pair: zero derivatives
 
 
@@ -147,16 +155,16 @@ def test_capstan_euler_eytelwein(omega, sign):
     mat = Material(E=1e9, rho=1000.0)  # EI/(T R²) = 8e-3: close to a perfectly flexible rope
     load = PointLoad(mesh.n_elements - 1, (mesh.sizes[-1], 0.0, 0.0), (0.0, -T))
     model = AncfModel(mesh, "cable-eb", mat, loads=[load])
-    pulley = Rotor("pulley", 1.0, R, omega=omega)
+    parts = pulley("pulley", 1.0, R, omega=omega)
     law = ContactLaw(stiffness=9e7, damping=0.0, mu=mu, slope=1e6)
-    contact = BeltContact(mesh, [pulley], law, n_points=4)
-    system = MultibodySystem(model, [pulley], contacts=[contact])
+    contact = BeltContact(mesh, parts.wheels, law, n_points=4)
+    system = MultibodySystem(model, parts.bodies, contacts=[contact], drivers=parts.drivers)
     q0, v0 = system.initial_state()
     res = simulate(system, (0.0, 1.0), q0, v0, method="static", h=0.25, output_times=[0.0, 1.0])
     assert res.success, res.message
     qm = res.q[-1][system.mesh_slice]
     _, reaction = model.reactions(1.0, qm)
-    r = contact.evaluate(1.0, *model.coordinates(1.0, qm, np.zeros(model.n)), np.array([omega]))
+    r = system.contact_state(1.0, res.q[-1], np.zeros(system.n))
     T_clamp = reaction[1]  # the belt pulls the clamp up with its tension there
     # ω > 0 drags the belt toward its loaded end: tension falls toward the clamp
     assert T_clamp / T == pytest.approx(math.exp(sign * mu * math.pi), rel=2e-3)
@@ -167,15 +175,18 @@ def test_capstan_euler_eytelwein(omega, sign):
 def test_input_errors():
     el = Cable2D(section=Section.rectangle(0.01, 0.002))
     mesh = Mesh.straight(el, 0.02, 1)
-    rotor = Rotor("p", 1.0, 0.1)
+    wheel = Wheel("p", 0.1)
     with pytest.raises(SolverError, match="no r_y gradient"):
-        BeltContact(mesh, [rotor], surface=0.001)
-    with pytest.raises(SolverError, match="axes along z"):
-        BeltContact(mesh, [Rotor("x", 1.0, 0.1, axis=(1, 0, 0))])
+        BeltContact(mesh, [wheel], surface=0.001)
+    with pytest.raises(SolverError, match="wheels must be a non-empty sequence of Wheel"):
+        BeltContact(mesh, [])
     with pytest.raises(SolverError, match="mu must be"):
         ContactLaw(mu=-1.0)
     with pytest.raises(SolverError, match="omega must have 1"):
-        BeltContact(mesh, [rotor]).evaluate(0.0, mesh.e0, mesh.e0 * 0, [1.0, 2.0])
+        BeltContact(mesh, [wheel]).evaluate(0.0, mesh.e0, mesh.e0 * 0, [1.0, 2.0],
+                                            centres=(np.zeros((1, 3)), np.zeros((1, 3))))
+    with pytest.raises(SolverError, match="radius must be positive"):
+        Wheel("p", 0.0)
 
 
 def test_cached_pattern_follows_the_active_elements():

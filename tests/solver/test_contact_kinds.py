@@ -122,7 +122,7 @@ class Magnet(Contact):
 
     def bind(self, view):
         view.body(self.body, f"contact {self.name!r}")
-        self._i = view.body_slices[self.body].start
+        self._i = view.body_index[self.body][0]  # x, y: the first two coordinates
 
     def state(self, view, t, q, v, jacobian=False):
         d = q[self._i : self._i + 2] - self.point
@@ -158,8 +158,8 @@ LAW_K = 1e8
 def _three_pulley_drive(preload: float = 100.0, n: int = 24):
     """A cable belt on a fixed pulley, a free pulley and an idler on a slider pushed outward
     (−y) by a preloaded spring: the tensioner."""
-    from solver.bodies import Rotor
     from solver.contact import BeltContact, Wheel
+    from solver.presets import pulley
     from solver.force_elements import SpringDamper
     from solver.joints import PrismaticJoint
     from solver.markers import BodyPoint, GroundPoint
@@ -171,16 +171,16 @@ def _three_pulley_drive(preload: float = 100.0, n: int = 24):
     el = Cable2D(section=Section.rectangle(0.05, 0.5e-3))
     mesh, total = cable_loop_mesh(el, centres[::-1], [Ri + rc, R + rc, R + rc], n)
     model = AncfModel(mesh, "cable-eb", Material(E=2e9, rho=1200.0), damping=(5e-4, 0.0))
-    fixed = Rotor("fixed", 1e-3, R + rc, centre=centres[0], omega=0.0)
-    free = Rotor("free", 1e-3, R + rc, centre=centres[1], damping=1e-3)
+    parts = pulley("fixed", 1e-3, R + rc, centres[0], omega=0.0)
+    parts += pulley("free", 1e-3, R + rc, centres[1], damping=1e-3)
     idler = PlanarBody("idler", 0.2, 1e-4, position=centres[2])
     law = ContactLaw(LAW_K, 2e4, 0.5, 1e5)
-    belt = BeltContact(mesh, [fixed, free, Wheel("idler", Ri + rc)], law, n_points=4)
+    belt = BeltContact(mesh, parts.wheels + (Wheel("idler", Ri + rc),), law, n_points=4)
     slider = PrismaticJoint(GroundPoint((0.15, 0.0)), BodyPoint("idler"), (0.0, 1.0))
     spring = SpringDamper(GroundPoint((0.15, 0.0)), BodyPoint("idler"), 1e3, 20.0,
                           free_length=0.12 + preload / 1e3, name="tensioner")
-    system = MultibodySystem(model, [fixed, free, idler], contacts=[belt], joints=[slider],
-                             forces=[spring])
+    system = MultibodySystem(model, parts.bodies + (idler,), contacts=[belt], joints=[slider],
+                             forces=parts.forces + (spring,), drivers=parts.drivers)
     return system, belt, spring, model
 
 
@@ -189,9 +189,9 @@ def test_carried_wheel_tangents_are_exact():
     rng = np.random.default_rng(3)
     q, _ = system.initial_state()
     q = q + 1e-5 * rng.standard_normal(system.n)
-    q[system.body_slices["idler"]] += [2e-4, -3e-4, 0.1]  # pressed into the belt, turned
+    q[system.body_index["idler"]] += [2e-4, -3e-4, 0.1]  # pressed into the belt, turned
     v = 0.02 * rng.standard_normal(system.n)
-    r = belt.state(system.view, 0.0, q, v)
+    r = system.contact_state(0.0, q, v)
     assert (r.pressure[..., 2] > 0).sum() > 3  # the idler touches
     K, C = (A.toarray() for A in system.tangent(0.0, q, v))
     Kfd = -_fd(lambda x: system.forces(0.0, x, v), q, h=1e-8)
@@ -215,9 +215,10 @@ def test_spring_loaded_idler_sets_the_belt_tension():
                    output_times=[0.1])  # settled within 1e-4 relative by then
     assert res.success, res.message
     q, v = res.q[-1], res.v[-1]
-    force = -spring.tension(system.view, 0.1, q, v)  # compression pushes the idler down
+    # items see the full coordinates (the fixed pulleys' driven ones included)
+    force = -spring.tension(system.view, 0.1, *system.expand(0.1, q, v))  # pushes the idler down
     assert force == pytest.approx(100.0, rel=0.05)
-    ci = q[system.body_slices["idler"]][:2]
+    ci = q[system.body_index["idler"]][:2]
     R, Ri, rc = 0.05, 0.03, 0.25e-3
     pieces = loop_path([ci, (0.3, 0.0), (0.0, 0.0)], [Ri + rc, R + rc, R + rc])
     spans = [p for p in pieces if p[0] == "line"]

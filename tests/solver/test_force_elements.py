@@ -218,3 +218,33 @@ def test_wheel_on_arm_on_chassis_motion_and_period():
     measured = 2.0 * np.mean(np.diff(tc))
     assert len(tc) >= 3
     assert measured == pytest.approx(2.0 * math.pi / lam[k].imag, rel=0.01)
+
+
+def test_relative_driver_is_eliminated_and_carries_its_inertia():
+    """A wheel B driven relative to a free body A (a sprocket turning on a chassis): one
+    coordinate remains, ``(J_A + J_B) θ̈_A = τ − J_B α_rel``; B's angle follows θ_A + ∫ω_rel."""
+    from solver.bodies import Ramp
+    from solver.drivers import Driver
+
+    JA, JB, tau = 2.0, 0.5, 3.0
+    rel = Ramp(0.0, 1.0, 5.0)  # relative speed 0 → 5 rad/s over 1 s: α_rel = 5 rad/s²
+    a, b = PlanarBody("a", 10.0, JA), PlanarBody("b", 1.0, JB)
+    drivers = [Driver(n, c) for n in "ab" for c in ("x", "y")]
+    drivers.append(Driver("b", "theta", velocity=rel, relative_to="a"))
+    system = MultibodySystem(None, [a, b], forces=[BodyTorque("b", tau)], drivers=drivers)
+    assert system.n == 1
+    q0, v0 = system.initial_state()
+    ts = np.array([0.5, 1.0, 1.5])
+    res = simulate(system, (0.0, 1.5), q0, v0, method="hht", alpha=0.0, h=1e-3, output_times=ts)
+    # θ_A: constant acceleration until 1 s, then τ/(J_A + J_B)
+    a1, a2 = (tau - JB * 5.0) / (JA + JB), tau / (JA + JB)
+    th_a = np.where(ts <= 1.0, 0.5 * a1 * ts**2, 0.5 * a1 + a1 * (ts - 1) + 0.5 * a2 * (ts - 1) ** 2)
+    # the trapezoidal rule is exact for piecewise-constant accelerations but for the step that
+    # ends on the ramp's corner (α_rel is right-continuous): h/2 Δa of velocity, 0.5 s long
+    tol = np.where(ts < 1.0, 1e-9, 1e-3 / 2 * (a2 - a1) * np.maximum(ts - 1.0, 1e-3 / 2) * 1.01)
+    assert np.all(np.abs(res.q[:, 0] - th_a) <= tol)
+    th_b = [system.rotor_state("b", t, q, v)[0] for t, q, v in zip(res.t, res.q, res.v,
+                                                                   strict=True)]
+    assert np.all(np.abs(th_b - th_a - [rel.integral(t) for t in ts]) <= tol)
+    # the absolute driver of a's x holds it: its reaction balances nothing (no force on x)
+    assert system.driver_reaction("a", "x", 0.5, res.q[0], res.v[0]) == pytest.approx(0.0)

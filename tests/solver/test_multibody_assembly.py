@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from solver.bodies import Ramp, Rotor
+from solver.bodies import Ramp
 from solver.constraints import Joint
 from solver.contact import BeltContact, ContactLaw
 from solver.elements import Cable2D, Section
@@ -24,6 +24,7 @@ from solver.integrators.generalized_alpha import DENSE_NEWTON_LIMIT
 from solver.mesh import Mesh
 from solver.model import AncfModel
 from solver.multibody import MultibodySystem
+from solver.presets import pulley
 
 R, D, N_EL, SPEED = 0.05, 0.2, 10, 1.0  # belt radius and span [m], elements, belt speed [m/s]
 LAW = ContactLaw(9.0e7, 2.0e3, 0.3, 1.0e6)  # k [N/m³], c_d, μ, c_t [N·s/m³] (slope)
@@ -65,10 +66,12 @@ def _belt(shared: bool):
     mesh = Mesh(Cable2D(section=sec), nodes, conn, np.full(N_EL, L / N_EL), joints)
     model = AncfModel(mesh, "cable-eb", Material(E=5e7, rho=1200.0), damping=(500.0, 0.0))
     # driving: prescribed at the belt speed (sticks); driven: free and at rest (slides)
-    driving = Rotor("driving", 1e-3, R, 0.01, (0.0, 0.0, 0.0), omega=Ramp(0.0, 0.01, SPEED / R))
-    driven = Rotor("driven", 5e-4, R, 0.01, (D, 0.0, 0.0), torque=Ramp(0.0, 0.01, -0.5))
-    contact = BeltContact(mesh, [driving, driven], LAW, surface=0.0, n_points=4)
-    system = MultibodySystem(model, [driving, driven], contacts=[contact])
+    parts = pulley("driving", 1e-3, R, (0.0, 0.0, 0.0), width=0.01,
+                   omega=Ramp(0.0, 0.01, SPEED / R))
+    parts += pulley("driven", 5e-4, R, (D, 0.0, 0.0), width=0.01, torque=Ramp(0.0, 0.01, -0.5))
+    contact = BeltContact(mesh, parts.wheels, LAW, surface=0.0, n_points=4)
+    system = MultibodySystem(model, parts.bodies, contacts=[contact], forces=parts.forces,
+                             drivers=parts.drivers)
     rng = np.random.default_rng(7)
     k = nodes.shape[0]
     # rigid circulation at the belt speed: r moves along the tangent, r_x turns with it
@@ -113,7 +116,7 @@ def test_dense_tangent_equals_sparse_assembly(belt):
     # same entries summed in another order: round-off only
     np.testing.assert_allclose(Kd, Ks, rtol=0, atol=1e-13 * np.abs(Ks).max())
     np.testing.assert_allclose(Cd, Cs, rtol=0, atol=1e-13 * np.abs(Cs).max())
-    i = system.body_slices["driven"].start  # the free rotor couples to the mesh both ways
+    i = int(system.body_index["driven"][2])  # the free pulley couples to the mesh both ways
     mesh = system.mesh_slice
     assert np.abs(Cd[i, mesh]).max() > 0 and np.abs(Cd[mesh, i]).max() > 0
     assert np.abs(Kd[i, mesh]).max() > 0 and Cd[i, i] != 0
