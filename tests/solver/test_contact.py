@@ -3,12 +3,11 @@ limits and the capstan (Euler–Eytelwein) equation as an independent reference.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 import pytest
-
-import functools
 
 from solver.bodies import VectorRamp
 from solver.constraints import Joint
