@@ -147,17 +147,6 @@ def test_cli_errors_are_one_line(capsys, argv, message):
     assert message in err and err.count("\n") == 1
 
 
-def test_table3_chain_runs_every_model():
-    from icada.bench.table3 import MODELS, per_simulated_second
-
-    rows = per_simulated_second(n_elements=2, t_end=2e-3, step=1e-3, repeats=1)
-    assert [r["model"] for r in rows] == list(MODELS)
-    assert all(r["success"] and r["wall_per_sim_s"] > 0 for r in rows)
-    # 2 cable elements pinned at one end: 3 nodes x 4 coordinates - 2 pinned = 10 DOF; beams 6 x 3 - 2.
-    assert [r["n_dof"] for r in rows] == [10, 16, 16, 16, 16]
-    assert rows[0]["relative"] == 1.0 and [r["thesis"] for r in rows] == [1, 37, 128, 57, 47]
-
-
 def test_refused_setting_is_a_failed_sample_and_t_end_shortens(tmp_path, monkeypatch):
     # The eight-link chain probes element 7 (link 8): a 4-element rung is refused by the scene
     # builder, and must come back as a failed sample naming the probe, not abort the ladder.

@@ -1,12 +1,14 @@
-"""Thesis Table III runner (icada.bench.table3): counters, tangents, hourglass modes, rendering."""
+"""Thesis Table III runner (benchmarks/scenes/bench_table3.py): counters, tangents, hourglass modes,
+rendering."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from icada.bench import table3
-from icada.bench.table3 import MODELS, THESIS
+from benchmarks import harness
+from benchmarks.scenes import bench_table3 as table3
+from benchmarks.scenes.bench_table3 import MODELS, THESIS
 
 
 @pytest.fixture(scope="module")
@@ -130,11 +132,11 @@ def test_fit_linear_cost_recovers_fixed_and_per_element_cost():
 
 
 def test_single_blas_thread_pins_and_restores():
-    libs = table3._openblas_setters()
+    libs = harness._openblas_setters()
     if not libs:
         pytest.skip("no OpenBLAS found in /proc/self/maps")
     before = [get() for get, _ in libs]
-    with table3.single_blas_thread() as n:
+    with harness.single_blas_thread() as n:
         assert n == len(libs) and [get() for get, _ in libs] == [1] * n
     assert [get() for get, _ in libs] == before
 

@@ -1,7 +1,8 @@
 """Verification scenes (samples/verification) against independent references (tests/references).
 
 Runs are shortened for CI by overriding the scene's ``output.t_end`` (and, where said, the step or
-mesh) through ``load_scene(path, overrides)``; benchmarks/bench_verification.py runs them in full.
+mesh) through ``load_scene(path, overrides)``; benchmarks/scenes/bench_verification.py runs them
+in full.
 """
 
 from __future__ import annotations

@@ -361,7 +361,7 @@ the discontinuous iteration does not settle), 672 discontinuous iterations, 4872
 but only 571 Jacobians (modified Newton); 3.3 s wall in C++.
 
 **What closed part of it, and what would close the rest.** Done since that profile
-(`python benchmarks/bench_multibody.py`, CPU time, same results to round-off): the multibody
+(`python benchmarks/scenes/bench_multibody.py`, CPU time, same results to round-off): the multibody
 tangent is written in place into a dense array below `DENSE_NEWTON_LIMIT` and onto one fixed CSR
 pattern above it (no COO→CSR blocks or sparse sums per call), which took the n = 16, h = 1e-3 belt
 from 10.6 to 4.8–5.4 s CPU with full Newton (the committed rows above); and `newton = "modified"`
@@ -371,8 +371,8 @@ factorisations and 3.8 s CPU at the same error 6.26e-3 — the default of icada'
 peer rows run full Newton). What remains: about 85 % of a fresh tangent is the Kelvin–Voigt damping
 tangent of the belt model and `BeltContact.evaluate` with its own COO assembly, and every residual
 is ~200 interpreted numpy calls; compiled (numba) kernels for the cable forces and the contact pairs
-(a prototype in benchmarks/proto_numba_cable.py cuts the planar cable force call 29 → 2.7 µs) and a
-fixed pattern inside the contact Jacobian are the next steps.
+(a prototype in benchmarks/kernels/proto_numba_cable.py cuts the planar cable force call 29 → 2.7 µs)
+and a fixed pattern inside the contact Jacobian are the next steps.
 
 **Flexible eight-link chain** (thesis §2.6.1 with E = 2e8 Pa, 1 s; run of 2026-12-14 05:05 UTC,
 median of 2, 1-min load 2.2–3.4, one BLAS thread). Each code against its own run at 8 elements per

@@ -244,7 +244,8 @@ def drive_reference(scene, probe: str | None = None) -> Reference:
     ``strains`` compares the whole strain field at fixed material points, meshes of equal size).
 
     No closed form exists for these scenes; the stiff T mechanism agrees with a rigid-body model
-    (``benchmarks/bench_drives.py --ladder`` compares the two, which the package cannot import).
+    (``benchmarks/scenes/bench_drives.py --ladder`` compares the two; the package cannot import
+    the rigid model from tests/).
     """
     allowed = DRIVE_PROBES[scene.kind]
     probe = probe or _DRIVE_DEFAULT[scene.kind]

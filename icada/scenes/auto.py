@@ -70,7 +70,7 @@ PILOT_WALL_CAP = 20.0
 #: Factor on the predicted error: the growth measured at the coarse step underestimates the
 #: growth at finer steps (flexible pendulum, 1 s: 2000 at 2.5 ms, 5000 at 0.25 ms); with 3 the
 #: measured errors are 0.02-0.8 × the tolerance 1e-3 on the scenes whose error a pilot can see
-#: (benchmarks/bench_auto.py, docs/scenes.md; not the 2 s eight-link chains).
+#: (benchmarks/scenes/bench_auto.py, docs/scenes.md; not the 2 s eight-link chains).
 SAFETY = 3.0
 #: The chosen step is at most this many times the coarse pilot step.
 GROWTH_LIMIT = 2.0

@@ -17,7 +17,7 @@ compared at equal results). ``--newton modified`` runs the dynamic rows with mod
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_step_overhead.py [--repeats 5] [--quick]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/kernels/bench_step_overhead.py [--repeats 5] [--quick]
         [--newton full|modified] [--json PATH] [--profile ROW]
 
 ``--profile ROW`` (e.g. ``pendulum-n2-h0.005``) prints the pyinstrument tree of that row
@@ -26,16 +26,21 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import (  # noqa: E402
+    ROOT,
+    load_average,
+    parser,
+    print_table,
+    timed,
+    write_json,
+)
 
 
 def _cases(quick: bool) -> list[tuple[str, str, dict]]:
@@ -86,11 +91,11 @@ def run_row(scene: str, over: dict, repeats: int, newton: str) -> dict:
     walls, cpus, res = [], [], None
     for i in range(repeats + 1):
         b = _build(scene, over, newton)
-        t0, c0 = time.perf_counter(), time.process_time()
-        res = run(b)
+        t = timed(lambda b=b: run(b))
+        res = t.value
         if i:  # the first run warms caches (imports, einsum paths)
-            walls.append(time.perf_counter() - t0)
-            cpus.append(time.process_time() - c0)
+            walls.append(t.wall)
+            cpus.append(t.cpu)
     c = res.counters
     steps = max(int(c.get("steps", 0)), 1)
     probe = next(iter(res.probes.values()))
@@ -122,53 +127,38 @@ def profile_row(scene: str, over: dict, newton: str, repeats: int = 20) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--quick", action="store_true")
+    ap = parser(__doc__, repeats=5)
     ap.add_argument("--newton", choices=("full", "modified"), default="full")
-    ap.add_argument("--json", type=Path)
     ap.add_argument("--profile", metavar="ROW")
     args = ap.parse_args(argv)
     cases = _cases(args.quick)
+    if args.quick:
+        cases, args.repeats = cases[:1], 1
     if args.profile:
         match = [c for c in cases if c[0] == args.profile]
         if not match:
             ap.error(f"--profile: no row {args.profile!r}; rows: {', '.join(c[0] for c in cases)}")
         print(profile_row(match[0][1], match[0][2], args.newton))
         return 0
-    load0 = os.getloadavg()[0]
-    print(
-        f"{'row':24s} {'wall s':>9s} {'cpu s':>9s} {'µs/step':>9s} {'steps':>6s} {'fev/st':>7s} "
-        f"{'lu/st':>6s}  last probe value"
-    )
+    load0 = load_average()
     out = []
     for name, scene, over in cases:
         r = run_row(scene, over, args.repeats, args.newton)
-        r["row"] = name
-        out.append(r)
-        last = " ".join(f"{x:.10g}" for x in r["last"][:2])
-        print(
-            f"{name:24s} {r['wall']:9.4f} {r['cpu']:9.4f} {r['us_per_step']:9.1f} {r['steps']:6d} "
-            f"{r['nfev'] / r['steps']:7.2f} {r['nlu'] / r['steps']:6.2f}  {last}"
-            + ("" if r["success"] else "  FAILED"),
-            flush=True,
-        )
-    load = (load0, os.getloadavg()[0])
-    print(f"1-min load average {load[0]:.2f} → {load[1]:.2f}, {os.cpu_count()} CPUs")
-    if args.json:
-        args.json.write_text(
-            json.dumps(
-                {
-                    "newton": args.newton,
-                    "repeats": args.repeats,
-                    "load_avg_1min": load,
-                    "rows": out,
-                },
-                indent=1,
-            )
-        )
+        out.append({"row": name, **r, "fev_per_step": r["nfev"] / r["steps"],
+                    "lu_per_step": r["nlu"] / r["steps"],
+                    "probe": " ".join(f"{x:.10g}" for x in r["last"][:2])
+                    + ("" if r["success"] else "  FAILED")})
+        print(f"# {name} done", file=sys.stderr, flush=True)
+    print_table(out, [("row", "row", ""), ("wall", "wall s", ".4f"), ("cpu", "cpu s", ".4f"),
+                      ("us_per_step", "µs/step", ".1f"), ("steps", "steps", "d"),
+                      ("fev_per_step", "fev/st", ".2f"), ("lu_per_step", "lu/st", ".2f"),
+                      ("probe", "last probe value", "")])
+    load = (load0, load_average())
+    print(f"1-min load average {load[0]:.2f} → {load[1]:.2f}")
+    write_json(args.json, {"newton": args.newton, "repeats": args.repeats,
+                           "load_avg_1min": load, "rows": out}, "step_overhead")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

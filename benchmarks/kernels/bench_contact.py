@@ -12,33 +12,41 @@ tree:
 * ``damping force``: ``damping_forces`` (every residual);
 * ``contact``: ``BeltContact.evaluate(..., jacobian=True)``.
 
-Times are medians of ``--repeats`` rounds of CPU time per call (``time.process_time``; run with
-``OPENBLAS_NUM_THREADS=1``), printed with the 1-min load average; the largest relative difference
-between old and new results is printed too (round-off only). ``--runs`` also times whole
+Times are medians of ``--repeats`` rounds of CPU time per call
+(:func:`benchmarks.harness.cpu_per_call_interleaved`; run with ``OPENBLAS_NUM_THREADS=1``), printed
+with the 1-min load average; the largest relative difference between old and new results is printed
+too (round-off only). ``--runs`` also times whole
 ``run_drive_scene`` calls over ``--t-end`` (new code only: the old one is the previous commit).
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_contact.py [--repeats 7] [--old REV]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/kernels/bench_contact.py [--repeats 7] [--old REV]
         [--scenes belt_drive_c1 chain_drive belt_drive_planar] [--runs] [--t-end 0.02]
-        [--json PATH]
+        [--quick] [--json PATH]
 """
 
 from __future__ import annotations
 
-import argparse
 import copy
-import json
-import os
 import subprocess
 import sys
-import time
 import types
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import (  # noqa: E402
+    ROOT,
+    cpu_per_call_interleaved,
+    load_average,
+    parser,
+    print_table,
+    timed,
+    write_json,
+)
+
 DRIVES = ROOT / "samples" / "drives"
 
 
@@ -62,8 +70,6 @@ def _rebind(obj, cls):
 
 def _median_cpu(fns, repeats: int, min_time: float = 0.05) -> list[float]:
     """Median CPU s per call of each function, the functions alternated within every round."""
-    from icada.bench.table3 import cpu_per_call_interleaved
-
     return cpu_per_call_interleaved(fns, repeats, min_time, reduce=np.median)
 
 
@@ -134,7 +140,7 @@ def _scene_rows(name, old_cont, old_contact, repeats: int, t_state: float) -> li
             "active_pairs": n_act,
             "old_ms": None if old is None else 1e3 * ts[0], "new_ms": 1e3 * ts[-1],
             "speedup": None if old is None else ts[0] / ts[-1], "max_rel_diff": diff,
-            "load1": os.getloadavg()[0],
+            "load1": load_average(),
         })
     return rows
 
@@ -146,17 +152,15 @@ def run_rows(scenes, t_end: float, repeats: int) -> list[dict]:
     for name in scenes:
         ts = []
         for _ in range(repeats):
-            t0 = time.process_time()
-            run_drive_scene(DRIVES / f"{name}.toml", None, {"output.t_end": t_end})
-            ts.append(time.process_time() - t0)
+            path = DRIVES / f"{name}.toml"
+            ts.append(timed(lambda p=path: run_drive_scene(p, None, {"output.t_end": t_end})).cpu)
         rows.append({"scene": name, "t_end": t_end, "cpu_s": float(np.median(ts)),
-                     "repeats": repeats, "load1": os.getloadavg()[0]})
+                     "repeats": repeats, "load1": load_average()})
     return rows
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--repeats", type=int, default=7)
+    ap = parser(__doc__, repeats=7)
     ap.add_argument("--old", default="d825b1e", help="git revision of the old implementation")
     ap.add_argument("--scenes", nargs="+",
                     default=["belt_drive_c1", "chain_drive", "belt_drive_planar"])
@@ -164,17 +168,14 @@ def main(argv=None) -> int:
     ap.add_argument("--runs", action="store_true", help="also time whole scene runs")
     ap.add_argument("--t-end", type=float, default=0.02)
     ap.add_argument("--run-repeats", type=int, default=3)
-    ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
+    if args.quick:
+        args.scenes, args.repeats, args.t_state = ["belt_drive_planar"], 1, 0.002
     rows = part_rows(args.scenes, args.old, args.repeats, args.t_state)
-    print(f"{'scene':20} {'part':14} {'n_el':>5} {'pairs':>6} {'old ms':>9} {'new ms':>9} "
-          f"{'speedup':>8} {'max rel diff':>13} {'load1':>6}")
-    for r in rows:
-        old = "" if r["old_ms"] is None else f"{r['old_ms']:.3f}"
-        sp = "" if r["speedup"] is None else f"{r['speedup']:.2f}x"
-        df = "" if r["max_rel_diff"] is None else f"{r['max_rel_diff']:.1e}"
-        print(f"{r['scene']:20} {r['part']:14} {r['n_elements']:5d} {r['active_pairs']:6d} "
-              f"{old:>9} {r['new_ms']:9.3f} {sp:>8} {df:>13} {r['load1']:6.2f}")
+    print_table(rows, [("scene", "scene", ""), ("part", "part", ""), ("n_elements", "n_el", "d"),
+                       ("active_pairs", "pairs", "d"), ("old_ms", "old ms", ".3f"),
+                       ("new_ms", "new ms", ".3f"), ("speedup", "speedup", ".2f"),
+                       ("max_rel_diff", "max rel diff", ".1e"), ("load1", "load1", ".2f")])
     out = {"parts": rows}
     if args.runs:
         runs = run_rows(args.scenes, args.t_end, args.run_repeats)
@@ -182,8 +183,7 @@ def main(argv=None) -> int:
             print(f"run {r['scene']:20} t_end {r['t_end']:.3g} s: {r['cpu_s']:.2f} CPU s "
                   f"(median of {r['repeats']}, load1 {r['load1']:.2f})")
         out["runs"] = runs
-    if args.json:
-        args.json.write_text(json.dumps(out, indent=2))
+    write_json(args.json, out, "contact")
     return 0
 
 

@@ -1,14 +1,14 @@
 """Drive scenes of issue 5: wall time, steps, Newton iterations, slip and tension numbers.
 
-``python benchmarks/bench_drives.py [--scenes t_junction,belt_drive_planar,...] [--t-end T]
-[--json PATH]`` runs the scene files of ``samples/drives`` (default: all, full 2 s) and prints one
-row per scene: wall time, accepted/rejected steps, Newton iterations, tangents, and at the end of
+``python benchmarks/scenes/bench_drives.py [--scenes t_junction,belt_drive_planar,...] [--t-end T]
+[--quick] [--json PATH]`` runs the scene files of ``samples/drives`` (default: all, full 2 s) and
+prints one row per scene: wall time, accepted/rejected steps, Newton iterations, tangents, and at the end of
 the run the driver and driven angular velocities, the slip ``1 − ω₂/ω₁``, the span tensions, their
 difference times the radius and the two pulley torques. For the T mechanism: the gap between the
 E = 2e11 run and the rigid-body model (tests/references/t_mechanism.py) at points C and B.
 
-``python benchmarks/bench_drives.py --ladder [--t-end 0.4] [--json PATH]`` checks the finest-run
-reference of ``icada bench samples/drives/t_junction.toml`` against an independent one: the stiff
+``python benchmarks/scenes/bench_drives.py --ladder [--t-end 0.4] [--json PATH]`` checks the
+finest-run reference of ``icada bench samples/drives/t_junction.toml`` against an independent one: the stiff
 (E = 2e11) mechanism over the step ladder of ``icada/bench/ladders.py``, each rung's error at
 point C (relative to how far C moves) against the icada finest run (a quarter of the smallest
 step, what ``icada bench`` uses) and against the rigid-body model in minimal coordinates. Where
@@ -19,14 +19,15 @@ the time error dominates the two agree; below it the rigid model's floor is the 
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import ROOT, parser, write_json  # noqa: E402
+
 SCENES = ("t_junction", "belt_drive_planar", "belt_drive_c1", "belt_drive_c0c1", "chain_drive")
 
 
@@ -54,7 +55,6 @@ def _drive_row(name: str, res) -> dict:
 
 
 def _mechanism_row(res, overrides) -> dict:
-    sys.path.insert(0, str(ROOT))
     from tests.references.t_mechanism import point_trajectories
 
     ref = point_trajectories(res.t)
@@ -95,7 +95,6 @@ def run(names, t_end: float | None) -> list[dict]:
 
 def rigid_ladder(t_end: float = 0.4) -> list[dict]:
     """Step ladder of the stiff T mechanism: error against the finest run and the rigid model."""
-    sys.path.insert(0, str(ROOT))
     from icada.bench.ladders import LADDERS
     from icada.scenes.drives import run_drive_scene
     from tests.references.t_mechanism import point_trajectories
@@ -127,22 +126,20 @@ def rigid_ladder(t_end: float = 0.4) -> list[dict]:
 
 def main(argv=None) -> int:
     """Command line entry."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__, repeats=None)
     ap.add_argument("--scenes", default=",".join(SCENES))
     ap.add_argument("--t-end", type=float, default=None, help="shorten the runs [s]")
-    ap.add_argument("--json", type=Path, default=None)
     ap.add_argument(
         "--ladder", action="store_true", help="stiff T mechanism: finest run vs rigid model"
     )
     args = ap.parse_args(argv)
+    if args.quick:
+        args.scenes, args.t_end = "belt_drive_planar", 0.01
     if args.ladder:
         rows = rigid_ladder(0.4 if args.t_end is None else args.t_end)
-        if args.json is not None:
-            args.json.write_text(json.dumps(rows, indent=2))
-        return 0
-    rows = run([s for s in args.scenes.split(",") if s], args.t_end)
-    if args.json is not None:
-        args.json.write_text(json.dumps(rows, indent=2))
+    else:
+        rows = run([s for s in args.scenes.split(",") if s], args.t_end)
+    write_json(args.json, rows, "drives")
     return 0
 
 

@@ -14,26 +14,23 @@ error is the auto error measure: the largest node distance over the outputs divi
 line's length. Timings are medians of ``--repeats`` runs; the 1-min load average is printed with
 them (the machine is shared).
 
-    python benchmarks/bench_auto.py [--tolerance 1e-3] [--repeats 3] [--json out.json]
+    python benchmarks/scenes/bench_auto.py [--tolerance 1e-3] [--repeats 3] [--quick]
+        [--json out.json]
         [--scenes flexible_pendulum,chain_swing] [--ref-factor 4]
 """
 
 from __future__ import annotations
 
-import argparse
 import copy
-import json
-import os
 import statistics
 import sys
-import time
 from pathlib import Path
 
 import tomllib
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
+from benchmarks.harness import ROOT, load_average, parser, timed, write_json  # noqa: E402
 from icada.scenes import parse_scene  # noqa: E402
 from icada.scenes.auto import position_error  # noqa: E402
 from icada.scenes.builder import build, run  # noqa: E402
@@ -95,10 +92,9 @@ def _timed(file: str, doc: dict, repeats: int):
     times, out = [], None
     for _ in range(repeats):
         b = build(parse_scene(doc, ROOT / file))
-        t0 = time.perf_counter()
-        r = run(b, report=None)
-        times.append(time.perf_counter() - t0)
-        out = (b, r)
+        t = timed(lambda b=b: run(b, report=None))
+        times.append(t.wall)
+        out = (b, t.value)
     return statistics.median(times), out
 
 
@@ -145,21 +141,20 @@ def _fmt(x, spec: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = parser(__doc__, repeats=3)
     p.add_argument("--tolerance", type=float, default=1e-3)
-    p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--scenes", default=",".join(CASES))
     p.add_argument("--ref-factor", type=float, default=4.0, help="reference step divisor")
-    p.add_argument("--json", help="write the rows to this JSON file")
     args = p.parse_args(argv)
+    if args.quick:
+        args.scenes, args.repeats = "flexible_pendulum", 1
     rows = []
     for name in args.scenes.split(","):
         rows.append(bench_case(name, args.tolerance, args.repeats, args.ref_factor))
         print(f"# {name} done", file=sys.stderr, flush=True)
-    load = os.getloadavg()[0]
     print(
         f"tolerance {args.tolerance:g}, median of {args.repeats}, "
-        f"1-min load average {load:.2f} on {os.cpu_count()} CPUs"
+        f"1-min load average {load_average():.2f}"
     )
     print(
         "| scene | t_end [s] | auto h [s] (limited by) | auto error | auto time [s] (pilot) "
@@ -173,10 +168,7 @@ def main(argv: list[str] | None = None) -> int:
             f"| {r['recommended']} | {_fmt(r['recommended_error'], '.2e')} "
             f"| {r['recommended_time']:.3g} |"
         )
-    if args.json:
-        Path(args.json).write_text(
-            json.dumps({"load_average_1min": load, "repeats": args.repeats, "rows": rows}, indent=1)
-        )
+    write_json(args.json, {"repeats": args.repeats, "rows": rows}, "auto")
     return 0
 
 

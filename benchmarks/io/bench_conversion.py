@@ -1,21 +1,22 @@
 """Conversion time and geometric error: NURBS circle and cylinder vs tolerance, large C2 curves.
 
-Usage: ``python benchmarks/bench_conversion.py [--json PATH] [--repeat N]``. Prints a table;
-times are
-the best of ``--repeat`` runs of :func:`icada.conversion.convert` (wall clock, seconds).
+Usage: ``python benchmarks/io/bench_conversion.py [--json PATH] [--repeats N] [--quick]``. Prints a
+table; times are the least CPU seconds of ``--repeats`` runs of :func:`icada.conversion.convert`.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import time
+import sys
+from pathlib import Path
 
 import numpy as np
 
-from icada.conversion import convert
-from icada.geometry import BSplineCurve, BSplineSurface
-from icada.geometry.model import CadModel, Entity
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import best_of, format_table, parser, write_json  # noqa: E402
+from icada.conversion import convert  # noqa: E402
+from icada.geometry import BSplineCurve, BSplineSurface  # noqa: E402
+from icada.geometry.model import CadModel, Entity  # noqa: E402
 
 
 def _model(curve: BSplineCurve) -> CadModel:
@@ -43,18 +44,14 @@ def large_curve(n: int, seed: int = 0) -> BSplineCurve:
 
 
 def _time(fn, repeat: int):
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
+    t = best_of(fn, repeat)
+    return t.cpu, t.value
 
 
-def run(repeat: int) -> list[dict]:
-    """All benchmark rows."""
+def run(repeat: int, quick: bool = False) -> list[dict]:
+    """All benchmark rows (``quick``: two tolerances and sizes, no before/after or surfaces)."""
     rows = []
-    for tol in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8):
+    for tol in (1e-2, 1e-4) if quick else (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8):
         t, conv = _time(lambda tol=tol: convert(_model(circle()), tol=tol), repeat)
         rows.append(
             {
@@ -66,7 +63,7 @@ def run(repeat: int) -> list[dict]:
                 "time_s": t,
             }
         )
-    for n in (12, 100, 200, 1000, 5000):
+    for n in (12, 100) if quick else (12, 100, 200, 1000, 5000):
         # exact C2 (the banded batch elimination of solver.constraints, linear) and relaxed C1
         for relax in (False, True):
             t, conv = _time(
@@ -82,8 +79,8 @@ def run(repeat: int) -> list[dict]:
                     "time_s": t,
                 }
             )
-    rows += _c2_before(repeat)
-    rows += _surfaces(repeat)
+    if not quick:
+        rows += _c2_before(repeat) + _surfaces(repeat)
     return rows
 
 
@@ -135,30 +132,21 @@ def _row(case: str, tol, conv, t: float) -> dict:
 
 def table(rows: list[dict]) -> str:
     """Plain-text table of the rows."""
-    head = (f"{'case':36s} {'tol (m)':>9s} {'elements':>8s} {'dof':>6s} {'error (m)':>10s} "
-            f"{'time (s)':>9s}")
-    lines = [head, "-" * len(head)]
-    for r in rows:
-        tol = "exact" if r["tol"] is None else f"{r['tol']:.0e}"
-        lines.append(
-            f"{r['case']:36s} {tol:>9s} {r['n_elements']:8d} {r['n_dof']:6d} "
-            f"{r['error']:10.3e} {r['time_s']:9.4f}"
-        )
-    return "\n".join(lines)
+    shown = [{**r, "tol": "exact" if r["tol"] is None else f"{r['tol']:.0e}"} for r in rows]
+    return format_table(shown, [("case", "case", ""), ("tol", "tol (m)", ">"),
+                                ("n_elements", "elements", "d"), ("n_dof", "dof", "d"),
+                                ("error", "error (m)", ".3e"), ("time_s", "CPU (s)", ".4f")])
 
 
-def main() -> None:
+def main(argv=None) -> int:
     """Command-line entry point."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", metavar="PATH", help="also write the rows as JSON")
-    ap.add_argument("--repeat", type=int, default=3)
-    args = ap.parse_args()
-    rows = run(args.repeat)
+    ap = parser(__doc__, repeats=3)
+    args = ap.parse_args(argv)
+    rows = run(1 if args.quick else args.repeats, args.quick)
     print(table(rows))
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"benchmark": "conversion", "rows": rows}, fh, indent=1)
+    write_json(args.json, rows, "conversion")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

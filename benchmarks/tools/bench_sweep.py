@@ -1,7 +1,7 @@
 """Speed-up of a design study on the local Dask cluster over running the same runs one by one.
 
-``python benchmarks/bench_sweep.py [--runs 16] [--workers N] [--t-end 1] [--json PATH]`` runs a
-study of ``samples/sweeps/pendulum.toml`` (``material.E`` over a log range of ``--runs`` values,
+``python benchmarks/tools/bench_sweep.py [--runs 16] [--workers N] [--t-end 1] [--quick]
+[--json PATH]`` runs a study of ``samples/sweeps/pendulum.toml`` (``material.E`` over a log range of ``--runs`` values,
 ``output.t_end`` set for every run, default 1 s = 1000 steps) twice into fresh directories:
 serially in this process (after one warm-up run, so imports are not counted) and on
 ``icada.sweep``'s default local cluster with ``--workers`` single-threaded worker processes
@@ -11,23 +11,32 @@ JSON. The cluster start-up alone is timed too.
 Read the speed-up with the load average printed beside it: on a shared machine with the kernel's
 autogroup scheduling (``/proc/sys/kernel/sched_autogroup_enabled`` = 1), all processes of one
 session share one CPU share, so with other sessions busy the workers together get no more CPU than
-the serial run did, and the speed-up drops towards 1 whatever the number of workers.
+the serial run did, and the speed-up drops towards 1 whatever the number of workers. Wall time, not CPU time: the runs
+are in other processes.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
+import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
-from icada.sweep import plan, run_study
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-SCENE = Path(__file__).resolve().parents[1] / "samples" / "sweeps" / "pendulum.toml"
+from benchmarks.harness import (  # noqa: E402
+    ROOT,
+    load_average,
+    parser,
+    print_table,
+    timed,
+    write_json,
+)
+from icada.sweep import plan, run_study  # noqa: E402
+
+SCENE = ROOT / "samples" / "sweeps" / "pendulum.toml"
 
 
 def _study(directory: Path, runs: int, t_end: float):
@@ -36,9 +45,8 @@ def _study(directory: Path, runs: int, t_end: float):
 
 
 def _timed(study, scheduler, workers=None) -> tuple[float, np.ndarray]:
-    t0 = time.perf_counter()
-    table, prog = run_study(study, scheduler=scheduler, n_workers=workers)
-    wall = time.perf_counter() - t0
+    t = timed(lambda: run_study(study, scheduler=scheduler, n_workers=workers))
+    (table, prog), wall = t.value, t.wall
     if prog.executed != len(study.runs) or prog.failed:
         raise RuntimeError(f"benchmark study: {prog.line()}")
     return wall, table
@@ -50,10 +58,11 @@ def _startup(workers: int) -> float:
 
     from icada.sweep.api import _local_cluster
 
-    t0 = time.perf_counter()
-    with _local_cluster(workers) as cluster, Client(cluster) as client:
-        client.run(lambda: __import__("icada.sweep.runner") and None)
-    return time.perf_counter() - t0
+    def start_stop():
+        with _local_cluster(workers) as cluster, Client(cluster) as client:
+            client.run(lambda: __import__("icada.sweep.runner") and None)
+
+    return timed(start_stop).wall
 
 
 def run(runs: int, workers: int, t_end: float) -> dict:
@@ -72,7 +81,7 @@ def run(runs: int, workers: int, t_end: float) -> dict:
             "integration_s_serial": float(t_serial["wall_time"].sum()),
             "integration_s_local": float(t_local["wall_time"].sum()),
             "max_rel_diff_tip_y": diff,
-            "load_average": os.getloadavg()[0], "sched_autogroup": _autogroup()}
+            "load_average": load_average(), "sched_autogroup": _autogroup()}
 
 
 def _autogroup() -> str:
@@ -82,23 +91,25 @@ def _autogroup() -> str:
         return "n/a"
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=16)
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--t-end", type=float, default=1.0, help="simulated seconds per run")
-    parser.add_argument("--json", type=Path, default=None)
-    args = parser.parse_args()
+def main(argv=None) -> int:
+    ap = parser(__doc__, repeats=None)
+    ap.add_argument("--runs", type=int, default=16)
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--t-end", type=float, default=1.0, help="simulated seconds per run")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.runs, args.workers, args.t_end = 2, 1, 0.01
     r = run(args.runs, args.workers, args.t_end)
-    print(f"{'runs':>5}{'workers':>8}{'steps/run':>10}{'serial s':>10}{'local s':>9}"
-          f"{'speed-up':>9}{'start-up s':>11}{'Σ integ. ser/loc s':>20}{'Δtip/tip':>10}{'load':>6}")
-    print(f"{r['runs']:>5}{r['workers']:>8}{r['steps_per_run']:>10}{r['serial_s']:>10.2f}"
-          f"{r['local_s']:>9.2f}{r['speedup']:>9.2f}{r['startup_s']:>11.2f}"
-          f"{r['integration_s_serial']:>10.2f}/{r['integration_s_local']:<9.2f}"
-          f"{r['max_rel_diff_tip_y']:>10.1e}{r['load_average']:>6.1f}")
-    if args.json:
-        args.json.write_text(json.dumps(r, indent=2))
+    print_table([r], [("runs", "runs", "d"), ("workers", "workers", "d"),
+                      ("steps_per_run", "steps/run", "d"), ("serial_s", "serial s", ".2f"),
+                      ("local_s", "local s", ".2f"), ("speedup", "speed-up", ".2f"),
+                      ("startup_s", "start-up s", ".2f"),
+                      ("integration_s_serial", "Σ integ. serial s", ".2f"),
+                      ("integration_s_local", "Σ integ. local s", ".2f"),
+                      ("max_rel_diff_tip_y", "Δtip/tip", ".1e"), ("load_average", "load", ".1f")])
+    write_json(args.json, r, "sweep")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -1,24 +1,26 @@
 """Timings of icada.viz: fields, surface sampling, one off-screen picture, XDMF export, GIF.
 
-Usage: ``python benchmarks/bench_viz.py [--json PATH] [--repeat N]``. Prints a table of the best of
-``--repeat`` wall-clock times (s) for beam2d meshes of growing size (a bent configuration).
+Usage: ``python benchmarks/tools/bench_viz.py [--json PATH] [--repeats N] [--quick]``. Prints a
+table of the least CPU seconds per call (:func:`benchmarks.harness.cpu_per_call`, ``--repeats`` batches)
+for beam2d meshes of growing size (a bent configuration).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
+import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
-from icada.viz import animate_run, export_run, field_values, render_configurations
-from icada.viz._surface import element_surface
-from icada.viz.data import Run
-from solver.elements import Beam2D, Section
-from solver.mesh import Mesh
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import cpu_per_call, parser, print_table, write_json  # noqa: E402
+from icada.viz import animate_run, export_run, field_values, render_configurations  # noqa: E402
+from icada.viz._surface import element_surface  # noqa: E402
+from icada.viz.data import Run  # noqa: E402
+from solver.elements import Beam2D, Section  # noqa: E402
+from solver.mesh import Mesh  # noqa: E402
 
 
 def _bent(n_el: int) -> tuple[Mesh, np.ndarray]:
@@ -31,12 +33,7 @@ def _bent(n_el: int) -> tuple[Mesh, np.ndarray]:
 
 
 def _best(fn, repeat: int) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+    return cpu_per_call(fn, repeats=repeat)
 
 
 def row(n: int, repeat: int = 3, outputs: int = 20) -> dict:
@@ -62,21 +59,14 @@ def rows(sizes=(10, 100, 1000), repeat: int = 3, outputs: int = 20) -> list[dict
     return [row(n, repeat, outputs) for n in sizes]
 
 
-def main() -> None:
+def main(argv=None) -> int:
     """Print the table (and write JSON with ``--json``)."""
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--json", metavar="PATH")
-    ap.add_argument("--repeat", type=int, default=3)
-    args = ap.parse_args()
-    table = rows(repeat=args.repeat)
-    keys = list(table[0])
-    print("  ".join(f"{k:>18}" for k in keys))
-    for r in table:
-        print("  ".join(f"{r[k]:>18.4g}" if isinstance(r[k], float) else f"{r[k]:>18}"
-                        for k in keys))
-    if args.json:
-        Path(args.json).write_text(json.dumps(table, indent=1))
+    args = parser(__doc__, repeats=3).parse_args(argv)
+    table = rows((10,), 1, 4) if args.quick else rows(repeat=args.repeats)
+    print_table(table, list(table[0]))
+    write_json(args.json, table, "viz")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

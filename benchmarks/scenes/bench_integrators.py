@@ -15,21 +15,23 @@ ancf (with ``--ancf``)
     error = max tip distance [m] at t = 0.2, 0.4 against the ancf-reference.md §4.6 table
     (independent DOP853, rtol 1e-9). Shows full vs modified Newton on a real ANCF model.
 
-Usage: ``python benchmarks/bench_integrators.py [--quick] [--ancf] [--json PATH]``.
+Usage: ``python benchmarks/scenes/bench_integrators.py [--quick] [--ancf] [--json PATH]``.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import time
+import sys
+from pathlib import Path
 
 import numpy as np
 import scipy.integrate
 import scipy.sparse as sp
 
-from solver.simulate import simulate
-from solver.system import CartesianPendulum, LinearSystem, MechanicalSystem
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import parser, print_table, timed, write_json  # noqa: E402
+from solver.simulate import simulate  # noqa: E402
+from solver.system import CartesianPendulum, LinearSystem, MechanicalSystem  # noqa: E402
 
 G, L = 9.81, 1.0
 FIXED = {"hht": {}, "genalpha": {"rho_inf": 0.8}}
@@ -106,11 +108,10 @@ def ancf_cases(quick):
     cases += [(m, {"rtol": 1e-6, "atol": 1e-9}) for m in ("adams", "DOP853", "LSODA")]
     rows = []
     for method, setting in cases:
-        t0 = time.perf_counter()
-        res = simulate(
+        t = timed(lambda method=method, setting=setting: simulate(
             model, (0.0, 0.4), mesh.q0, None, method, output_times=[0.2, 0.4], probes=tip, **setting
-        )
-        wall = time.perf_counter() - t0
+        ))
+        res, wall = t.value, t.wall
         err = float(np.linalg.norm(res.probes["tip"] - ANCF_TIP, axis=1).max())
         rows.append(_row("ancf", method, setting, err, wall, res))
     return rows
@@ -152,38 +153,33 @@ def run(quick=False):
     for problem in ("oscillator", "pendulum"):
         for method in [*FIXED, *ADAPTIVE]:
             for setting in settings(method, quick):
-                t0 = time.perf_counter()
-                if problem == "oscillator":
-                    res, err = oscillator_case(method, setting)
-                else:
-                    res, err = pendulum_case(method, setting, ref)
-                wall = time.perf_counter() - t0
+                case = (
+                    (lambda m=method, s=setting: oscillator_case(m, s))
+                    if problem == "oscillator"
+                    else (lambda m=method, s=setting: pendulum_case(m, s, ref))
+                )
+                t = timed(case)
+                (res, err), wall = t.value, t.wall
                 rows.append(_row(problem, method, setting, err, wall, res))
     return rows
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="two settings per method")
-    parser.add_argument("--ancf", action="store_true", help="add the ANCF flexible pendulum")
-    parser.add_argument("--json", metavar="PATH", help="also write the rows as JSON")
-    args = parser.parse_args(argv)
+    ap = parser(__doc__, repeats=None)  # --quick: two settings per method
+    ap.add_argument("--ancf", action="store_true", help="add the ANCF flexible pendulum")
+    args = ap.parse_args(argv)
     rows = run(args.quick) + (ancf_cases(args.quick) if args.ancf else [])
-    print(
-        f"{'problem':<11} {'method':<9} {'setting':<34} {'error':>10} {'wall [s]':>9} "
-        f"{'steps':>7} {'nfev':>8} {'nlu':>6}"
-    )
-    for r in rows:
-        setting = ", ".join(
+    shown = [
+        {**r, "setting": ", ".join(
             f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in r["setting"].items()
-        )
-        print(
-            f"{r['problem']:<11} {r['method']:<9} {setting:<34} {r['error']:>10.2e} "
-            f"{r['wall_s']:>9.4f} {r['steps']:>7d} {r['nfev']:>8d} {r['nlu']:>6d}"
-        )
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump({"benchmark": "integrators", "rows": rows}, f, indent=1)
+        )}
+        for r in rows
+    ]
+    print_table(shown, [("problem", "problem", ""), ("method", "method", ""),
+                        ("setting", "setting", ""), ("error", "error", ".2e"),
+                        ("wall_s", "wall [s]", ".4f"), ("steps", "steps", "d"),
+                        ("nfev", "nfev", "d"), ("nlu", "nlu", "d")])
+    write_json(args.json, rows, "integrators")
     return 0
 
 

@@ -18,35 +18,39 @@ average (the machine is shared: CPU time of this process is the steadier figure)
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_multibody.py [--repeats 3] [--json PATH]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_multibody.py [--repeats 3] [--quick]
+        [--json PATH]
         [--reference REF.json | --write-reference REF.json] [--skip-planar]
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import os
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import (  # noqa: E402
+    ROOT,
+    cpu_per_call_interleaved,
+    format_table,
+    load_average,
+    parser,
+    timed,
+    write_json,
+)
+
 sys.path.insert(0, str(ROOT / "benchmarks" / "peers"))
 
 PLANAR = ROOT / "samples" / "drives" / "belt_drive_planar.toml"
 
 
-def _median_us(fn, inner: int = 20, repeats: int = 7) -> float:
-    ts = []
-    for _ in range(repeats):
-        c = time.process_time()
-        for _ in range(inner):
-            fn()
-        ts.append((time.process_time() - c) / inner)
-    return float(np.median(ts) * 1e6)
+def _median_us(fn, repeats: int = 7) -> float:
+    """Median CPU µs per call over ``repeats`` batches of at least 20 ms."""
+    return 1e6 * cpu_per_call_interleaved([fn], repeats, 0.02, reduce=np.median)[0]
 
 
 def _belt_system(n: int):
@@ -94,7 +98,7 @@ def assembly_rows(sizes=(16, 32)) -> list[dict]:
                 "mesh_us": _median_us(lambda: system.model.tangent(t, q[ms], v[ms])),
                 "contact_us": _median_us(lambda: system.contact_state(t, q, v, True)),
                 "max_rel_diff": float(np.abs(Kd - Ks).max() / np.abs(Ks).max()),
-                "load_1min": os.getloadavg()[0],
+                "load_1min": load_average(),
             }
         )
     return rows
@@ -113,7 +117,7 @@ def _counters_row(name, newton, cpu, wall, c) -> dict:
         "newton_solves": c["n_newton"],
         "rejected": c["n_rejected"],
         "retried": c.get("n_retried", 0),
-        "load_1min": os.getloadavg()[0],
+        "load_1min": load_average(),
     }
 
 
@@ -123,9 +127,9 @@ def belt_rows(n: int, h: float, repeats: int, ref: np.ndarray | None) -> list[di
     runs: dict[str, list] = {"full": [], "modified": []}
     for _ in range(repeats):
         for newton in runs:  # alternate, so that load changes hit both alike
-            c = time.process_time()
-            r, wall = icada_belt(n, h, newton=newton)
-            runs[newton].append((time.process_time() - c, wall, r))
+            t = timed(lambda newton=newton: icada_belt(n, h, newton=newton))
+            r, wall = t.value
+            runs[newton].append((t.cpu, wall, r))
     rows = []
     for newton, vals in runs.items():
         r = vals[0][2]
@@ -149,11 +153,9 @@ def planar_rows(t_end: float, repeats: int) -> list[dict]:
     runs: dict[str, list] = {"full": [], "modified": []}
     for _ in range(repeats):
         for newton in runs:
-            c, w = time.process_time(), time.perf_counter()
-            res = run_drive_scene(
-                PLANAR, None, {"output.t_end": t_end, "integrator.newton": newton}
-            )
-            runs[newton].append((time.process_time() - c, time.perf_counter() - w, res))
+            t = timed(lambda newton=newton: run_drive_scene(
+                PLANAR, None, {"output.t_end": t_end, "integrator.newton": newton}))
+            runs[newton].append((t.cpu, t.wall, t.value))
     final = {k: {p: np.asarray(v)[-1].ravel() for p, v in x[0][2].probes.items()}
              for k, x in runs.items()}
     rows = []
@@ -175,26 +177,17 @@ def planar_rows(t_end: float, repeats: int) -> list[dict]:
     return rows
 
 
-def _table(rows: list[dict], keys: list[str]) -> str:
-    def fmt(x):
-        return f"{x:.4g}" if isinstance(x, float) else str(x)
-
-    lines = [" | ".join(keys)]
-    lines += [" | ".join(fmt(r.get(k, "")) for k in keys) for r in rows]
-    return "\n".join(lines)
-
-
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=3)
+    ap = parser(__doc__, repeats=3)
     ap.add_argument("--n", type=int, default=16)
     ap.add_argument("--h", type=float, default=1e-3)
     ap.add_argument("--t-end", type=float, default=0.1, help="planar drive run length [s]")
     ap.add_argument("--reference", type=Path, help="JSON with the reference omega2")
     ap.add_argument("--write-reference", type=Path, help="run n=48, h=2.5e-4 and save it")
     ap.add_argument("--skip-planar", action="store_true")
-    ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
+    if args.quick:
+        args.n, args.h, args.t_end, args.repeats = 4, 4e-3, 0.01, 1
 
     ref = None
     if args.write_reference:
@@ -207,18 +200,17 @@ def main(argv=None) -> int:
     elif args.reference:
         ref = np.array(json.loads(args.reference.read_text())["omega2"])
 
-    out = {"load_1min_start": os.getloadavg()[0]}
-    out["assembly"] = assembly_rows()
-    print(_table(out["assembly"], list(out["assembly"][0])), flush=True)
+    out = {"load_1min_start": load_average()}
+    out["assembly"] = assembly_rows((8,) if args.quick else (16, 32))
+    print(format_table(out["assembly"], list(out["assembly"][0])), flush=True)
     out["belt"] = belt_rows(args.n, args.h, args.repeats, ref)
     keys = ["case", "newton", "cpu_s", "wall_s", "cpu_ms_per_step", "steps", "factorisations",
             "residuals", "rejected", "retried", "error", "load_1min"]
-    print(_table(out["belt"], keys), flush=True)
+    print(format_table(out["belt"], keys), flush=True)
     if not args.skip_planar:
         out["planar"] = planar_rows(args.t_end, args.repeats)
-        print(_table(out["planar"], keys[:-2] + ["probe_diff", "load_1min"]), flush=True)
-    if args.json:
-        args.json.write_text(json.dumps(out, indent=1))
+        print(format_table(out["planar"], keys[:-2] + ["probe_diff", "load_1min"]), flush=True)
+    write_json(args.json, out, "multibody")
     return 0
 
 

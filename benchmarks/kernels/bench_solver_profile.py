@@ -18,7 +18,7 @@ factorisation + solves and the rest (integrator Python):
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_solver_profile.py [--quick] [--dim 2|3]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/kernels/bench_solver_profile.py [--quick] [--dim 2|3]
         [--json PATH] [--profile]
 
 ``--profile`` prints the 15 most expensive functions (cProfile, internal time) of the pendulum run.
@@ -26,34 +26,29 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import cProfile
-import json
 import os
 import pstats
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from solver.constraints import Joint
-from solver.elements import Beam2D, Beam3D, Cable2D, Cable3D, Section
-from solver.forces import Material
-from solver.mesh import Mesh
-from solver.model import AncfModel, PrescribedMotion
-from solver.simulate import simulate
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import cpu_per_call, load_average, parser, timed, write_json  # noqa: E402
+from solver.constraints import Joint  # noqa: E402
+from solver.elements import Beam2D, Beam3D, Cable2D, Cable3D, Section  # noqa: E402
+from solver.forces import Material  # noqa: E402
+from solver.mesh import Mesh  # noqa: E402
+from solver.model import AncfModel, PrescribedMotion  # noqa: E402
+from solver.simulate import simulate  # noqa: E402
 
 SIZES = (8, 64, 512)
 #: ancf-reference.md §4.6, Green ε + κ = r'×r''/|r'|³, n = 16: tip (x, y) at t = 0.2, 0.4, …, 1.0.
 PENDULUM_TIP = np.array([[1.17903, -0.19614], [0.84332, -0.78283], [-0.36484, -1.20281],
                          [-0.91560, -0.77462], [-1.16146, -0.11259]])
-
-
-def timeit(fn, repeats=5, min_time=0.05):
-    """Least CPU seconds per call (icada.bench.table3.cpu_per_call: batches of at least
-    ``min_time`` s, one BLAS thread; the minimum is the least disturbed on a shared machine)."""
-    from icada.bench.table3 import cpu_per_call
-
-    return cpu_per_call(fn, repeats=repeats, min_time=min_time)
 
 
 def model_cases(dim):
@@ -81,10 +76,10 @@ def model_rows(dim, sizes):
             q = mesh.q0 + 1e-4 * np.random.default_rng(0).normal(size=mesh.n_dof)
             v = np.zeros_like(q)
             ee = m.coordinates(0.0, q)[0][mesh.dof_map]
-            tf = timeit(lambda m=m, q=q, v=v: m.forces(0.0, q, v)) * 1e6
-            tk = timeit(lambda m=m, q=q, v=v: m.tangent(0.0, q, v)) * 1e6
-            kf = timeit(lambda m=m, e=ee: m.elastic.forces(e)) * 1e6
-            kk = timeit(lambda m=m, e=ee: m.elastic.tangent(e)) * 1e6
+            tf = cpu_per_call(lambda m=m, q=q, v=v: m.forces(0.0, q, v)) * 1e6
+            tk = cpu_per_call(lambda m=m, q=q, v=v: m.tangent(0.0, q, v)) * 1e6
+            kf = cpu_per_call(lambda m=m, e=ee: m.elastic.forces(e)) * 1e6
+            kk = cpu_per_call(lambda m=m, e=ee: m.elastic.tangent(e)) * 1e6
             rows.append({"model": name, "elements": n, "n_dof": mesh.n_dof, "forces_us": tf,
                          "tangent_us": tk, "kernel_forces_us": kf, "kernel_tangent_us": kk})
     return rows
@@ -157,10 +152,9 @@ def run_case(build, t1, times, method, setting, profile=False):
     try:
         if prof:
             prof.enable()
-        t0, c0 = time.perf_counter(), time.process_time()
-        res = simulate(model, (0.0, t1), q0, None, method, output_times=times, probes=probes,
-                       **setting)
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        t = timed(lambda: simulate(model, (0.0, t1), q0, None, method, output_times=times,
+                                   probes=probes, **setting))
+        res, wall, cpu = t.value, t.wall, t.cpu
     finally:
         if prof:
             prof.disable()
@@ -208,14 +202,12 @@ def _fmt_setting(s):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="8/64 elements, short runs")
+    ap = parser(__doc__, repeats=None)  # --quick: 8/64 elements, short runs
     ap.add_argument("--dim", type=int, choices=(2, 3), default=2)
-    ap.add_argument("--json", default=None)
     ap.add_argument("--profile", action="store_true", help="cProfile the first pendulum run")
     ap.add_argument("--skip-models", action="store_true")
     args = ap.parse_args(argv)
-    load = os.getloadavg()[0]
+    load = load_average()
     print(f"load average {load:.2f}, OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
     mrows = [] if args.skip_models else model_rows(args.dim, SIZES[:2] if args.quick else SIZES)
     if mrows:
@@ -246,10 +238,8 @@ def main(argv=None) -> int:
               f"{r['steps']:6d} "
               f"{r['nfev']:6d} {r['njev']:5d} {r['nlu']:5d} {r['forces_s'] / w:6.0%} "
               f"{r['tangent_s'] / w:6.0%} {r['factor_s'] / w:6.0%} {rest / w:6.0%}")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"benchmark": "solver_profile", "load_average": load, "dim": args.dim,
-                       "model_rows": mrows, "run_rows": rrows}, fh, indent=1)
+    write_json(args.json, {"dim": args.dim, "model_rows": mrows, "run_rows": rrows},
+               "solver_profile")
     return 0
 
 

@@ -1,38 +1,33 @@
 """Timings of the element catalogue, mesh gather/assembly and constraint elimination.
 
-Run ``python benchmarks/bench_elements.py [--json PATH]``; prints a table (best of 5, µs per element
-where it applies).
+Run ``python benchmarks/kernels/bench_elements.py [--n 2000] [--repeats 5] [--quick]
+[--json PATH]``; prints a table (least CPU time per call of 5 batches, µs per element where it applies).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import time
+import sys
+from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import cpu_per_call, parser, print_table, write_json  # noqa: E402
 from solver.constraints import Joint
 from solver.elements import Beam2D, Beam3D, Cable2D, Cable3D, CubicLinear, Plate, Section
 from solver.mesh import Mesh
 from solver.quadrature import tensor_rule
 
 
-def best(f, repeat=5):
-    t = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        f()
-        t.append(time.perf_counter() - t0)
-    return min(t)
-
-
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--json", help="write the results to this JSON file")
+def main(argv=None) -> int:
+    ap = parser(__doc__)
     ap.add_argument("--n", type=int, default=2000, help="number of elements")
-    args = ap.parse_args()
-    n = args.n
+    args = ap.parse_args(argv)
+    n = 50 if args.quick else args.n
+
+    def best(f, repeats=args.repeats):
+        return cpu_per_call(f, repeats=1 if args.quick else repeats)
     sec = Section.rectangle(0.02, 0.04)
     rows = []
     p, _ = tensor_rule(5, 2, 2)
@@ -86,13 +81,12 @@ def main() -> None:
             / nj,
         }
     )
-    print(f"{'element':<12} {'operation':<28} {'µs/element':>12}   (n = {n})")
-    for r in rows:
-        print(f"{r['element']:<12} {r['operation']:<28} {r['us_per_element']:>12.3f}")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"n_elements": n, "rows": rows}, fh, indent=1)
+    cols = [("element", "element", ""), ("operation", "operation", ""),
+            ("us_per_element", "µs/element", ".3f")]
+    print_table(rows, cols, f"n = {n} elements")
+    write_json(args.json, {"n_elements": n, "rows": rows}, "elements")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

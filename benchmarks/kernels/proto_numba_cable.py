@@ -7,11 +7,11 @@ strain + signed curvature, thesis Eq. 4.8–4.10) and contracts them with the sh
 checks it against ``CableEB.forces`` / ``CableEB.tangent`` (relative difference at round-off),
 and prints µs per call for both at several mesh sizes, next to the numpy kernel. The last column
 estimates the per-step saving in the flexible-pendulum scene (3.1 force and 2 tangent calls per
-HHT step, docs of benchmarks/bench_step_overhead.py).
+HHT step, docs of benchmarks/kernels/bench_step_overhead.py).
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/proto_numba_cable.py [--json PATH]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/kernels/proto_numba_cable.py [--json PATH]
 
 Prints "numba not installed" and exits 0 when numba is missing.
 """
@@ -119,8 +119,8 @@ def _model(n_el: int):
 
 
 def _best(fn, min_time=0.05, repeats=5) -> float:
-    """Least CPU µs per call (icada.bench.table3.cpu_per_call)."""
-    from icada.bench.table3 import cpu_per_call
+    """Least CPU µs per call (benchmarks.harness.cpu_per_call)."""
+    from benchmarks.harness import cpu_per_call
 
     return cpu_per_call(fn, repeats=repeats, min_time=min_time) * 1e6
 

@@ -1,38 +1,27 @@
 """Timings of the continuity analysis (``icada.analysis.analyse``) and of ``icada inspect``.
 
-Usage: ``python benchmarks/bench_inspect.py [--json PATH] [--repeat N]``. Prints one row per case
-with the best wall time of N repeats: long kinked curves (every knot C0, so every breakpoint is
-refined and tested), a creased bicubic surface, a frame of many line junctions, and the whole
-command on the committed STEP samples.
+Usage: ``python benchmarks/io/bench_inspect.py [--json PATH] [--repeats N] [--quick]``. Prints one
+row per case with the least CPU time per call (:func:`benchmarks.harness.case_rows`): long kinked
+curves (every knot C0, so every breakpoint is refined and tested), a creased bicubic surface, a
+frame of many line junctions, and the whole command on the committed STEP samples.
 """
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
-import json
-import time
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from icada.analysis import analyse
-from icada.geometry import BSplineCurve, BSplineSurface
-from icada.geometry.model import CadModel, Entity
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def best_time(fn: Callable[[], object], repeat: int) -> float:
-    """Best wall time of ``repeat`` calls, in seconds."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+from benchmarks.harness import ROOT, case_rows, parser, print_case_rows, write_json  # noqa: E402
+from icada.analysis import analyse  # noqa: E402
+from icada.geometry import BSplineCurve, BSplineSurface  # noqa: E402
+from icada.geometry.model import CadModel, Entity  # noqa: E402
 
 
 def kinked_curve(rng: np.random.Generator, spans: int) -> CadModel:
@@ -91,21 +80,13 @@ def cases(rng: np.random.Generator) -> list[tuple[str, int, Callable[[], object]
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", metavar="PATH", help="also write the results as JSON")
-    parser.add_argument("--repeat", type=int, default=3)
-    args = parser.parse_args(argv)
-    rows = []
-    for name, count, fn in cases(np.random.default_rng(0)):
-        fn()  # warm-up (imports, OpenCascade start-up)
-        t = best_time(fn, args.repeat)
-        rows.append({"case": name, "count": count, "seconds": t, "per_item_ms": 1e3 * t / count})
-    print(f"{'case':42s} {'count':>6s} {'time [s]':>10s} {'ms/item':>10s}")
-    for r in rows:
-        print(f"{r['case']:42s} {r['count']:6d} {r['seconds']:10.4f} {r['per_item_ms']:10.3f}")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=2)
+    args = parser(__doc__, repeats=3).parse_args(argv)
+    todo = cases(np.random.default_rng(0))
+    if args.quick:
+        todo, args.repeats = todo[:2], 1
+    rows = case_rows(todo, args.repeats, "ms")
+    print_case_rows(rows, "ms")
+    write_json(args.json, rows, "inspect")
     return 0
 
 

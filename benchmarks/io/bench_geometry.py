@@ -1,30 +1,22 @@
 """Timings of the geometry kernels: curve evaluation/derivatives, knot insertion, surfaces.
 
-Usage: ``python benchmarks/bench_geometry.py [--json PATH] [--repeat N]``. Prints one row per case
-with the best wall time of N repeats. Target (issue 2): 10^6 evaluations of a cubic curve with 100
-spans in <= 0.2 s.
+Usage: ``python benchmarks/io/bench_geometry.py [--json PATH] [--repeats N] [--quick]``. Prints one
+row per case with the least CPU time per call (:func:`benchmarks.harness.case_rows`). Target (issue
+2): 10^6 evaluations of a cubic curve with 100 spans in <= 0.2 s.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import time
+import sys
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
-from icada.geometry import BSplineCurve, BSplineSurface
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-
-def best_time(fn: Callable[[], object], repeat: int) -> float:
-    """Best wall time of ``repeat`` calls, in seconds."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+from benchmarks.harness import case_rows, parser, print_case_rows, write_json  # noqa: E402
+from icada.geometry import BSplineCurve, BSplineSurface  # noqa: E402
 
 
 def cubic_curve(rng: np.random.Generator, spans: int, rational: bool) -> BSplineCurve:
@@ -62,22 +54,13 @@ def cases(rng: np.random.Generator) -> list[tuple[str, int, Callable[[], object]
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", metavar="PATH", help="also write the results as JSON")
-    parser.add_argument("--repeat", type=int, default=5)
-    args = parser.parse_args(argv)
-    rng = np.random.default_rng(0)
-    rows = []
-    for name, count, fn in cases(rng):
-        fn()  # warm-up
-        t = best_time(fn, args.repeat)
-        rows.append({"case": name, "count": count, "seconds": t, "per_item_ns": 1e9 * t / count})
-    print(f"{'case':42s} {'count':>9s} {'time [s]':>10s} {'ns/item':>10s}")
-    for r in rows:
-        print(f"{r['case']:42s} {r['count']:9d} {r['seconds']:10.4f} {r['per_item_ns']:10.1f}")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=2)
+    args = parser(__doc__, repeats=3).parse_args(argv)
+    todo = cases(np.random.default_rng(0))
+    if args.quick:
+        todo, args.repeats = todo[:2], 1
+    rows = case_rows(todo, args.repeats, "ns")
+    print_case_rows(rows, "ns")
+    write_json(args.json, rows, "geometry")
     return 0
 
 

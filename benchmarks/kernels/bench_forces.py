@@ -6,36 +6,39 @@ relative cost simplified EB : elastic line : CM full : CM 522 : CM 422 (thesis 1
 47; the elastic line with the thesis's 7 axial points). ``--sweep`` times 10 … 1000 elements and
 fits ``t = a + b·n`` per model: ``a`` is the fixed cost of a call (Python / numpy dispatch), ``b``
 the per-element cost, whose ratios are the asymptotic Table III ratios. OpenBLAS runs on one
-thread (:func:`icada.bench.table3.single_blas_thread`: threaded BLAS on a loaded 2-core machine
+thread (:func:`benchmarks.harness.single_blas_thread`: threaded BLAS on a loaded 2-core machine
 measures the load). Usage::
 
-    python benchmarks/bench_forces.py [--elements 200] [--dim 3] [--sweep 10,30,100,300,1000]
-                                      [--json out.json]
+    python benchmarks/kernels/bench_forces.py [--elements 200] [--dim 3] [--repeats 5]
+        [--sweep 10,30,100,300,1000] [--quick] [--json out.json]
 """
 
 from __future__ import annotations
 
-import argparse
-import json
+import sys
+from pathlib import Path
 
 import numpy as np
 
-from icada.bench.table3 import (
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import cpu_per_call, parser, single_blas_thread, write_json  # noqa: E402
+from benchmarks.scenes.bench_table3 import (  # noqa: E402
     ELASTIC_LINE_POINTS,
-    cpu_per_call,
+    THESIS,
     perturbed,
-    single_blas_thread,
     size_sweep,
 )
-from solver.elements import Beam2D, Beam3D, Cable2D, Cable3D, Section
-from solver.forces import CableEB, Continuum, ElasticLine, Material, SimplifiedEB
+from solver.elements import Beam2D, Beam3D, Cable2D, Cable3D, Section  # noqa: E402
+from solver.forces import CableEB, Continuum, ElasticLine, Material, SimplifiedEB  # noqa: E402
+
+#: Timer settings (:func:`benchmarks.harness.cpu_per_call`); ``--quick`` and ``--repeats`` set them.
+TIMER = {"repeats": 5, "min_time": 0.1}
 
 
 def _timeit(fn) -> float:
-    """Least CPU seconds per call (batches of at least 0.1 s, 5 repeats)."""
-    return cpu_per_call(fn, repeats=5, min_time=0.1)
-
-THESIS = {"simplified EB": 1, "elastic line": 37, "CM full": 128, "CM 522": 57, "CM 422": 47}
+    """Least CPU seconds per call (batches of at least ``TIMER['min_time']`` s)."""
+    return cpu_per_call(fn, **TIMER)
 
 
 def chain(el, n, L=1.0):
@@ -135,7 +138,7 @@ def print_sweep(sw):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__)
     ap.add_argument("--elements", type=int, default=200)
     ap.add_argument("--dim", type=int, choices=(2, 3), default=3)
     ap.add_argument(
@@ -144,9 +147,9 @@ def main(argv=None) -> int:
         metavar="N,N,...",
         help="also time these element counts and fit t = a + b·n",
     )
-    ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
-    n = args.elements
+    n = 10 if args.quick else args.elements
+    TIMER.update({"repeats": 1, "min_time": 0.01} if args.quick else {"repeats": args.repeats})
     rows = []
     with single_blas_thread():
         for name, el, build in cases(args.dim):
@@ -191,9 +194,7 @@ def main(argv=None) -> int:
             models=[name for name, _, _ in cases(args.dim)],
         )
         print_sweep(out["sweep"])
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(out, fh, indent=2)
+    write_json(args.json, out, "forces")
     return 0
 
 

@@ -14,25 +14,23 @@ error, wall time, steps and force evaluations.
 
 Usage::
 
-    python benchmarks/bench_verification.py [--cases chain,pendulum,statics] [--quick] [--json PATH]
+    python benchmarks/scenes/bench_verification.py [--cases chain,pendulum,statics] [--quick]
+        [--json PATH]
 
 ``--quick`` shortens the dynamic runs (chain 0.5 s, pendulum 0.2 s) and the ladders.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
+from benchmarks.harness import ROOT, parser, timed, write_json  # noqa: E402
 from icada.scenes import load_scene  # noqa: E402
 from icada.scenes.builder import build, run  # noqa: E402
 from tests.references import (  # noqa: E402
@@ -68,9 +66,8 @@ def _go(name: str, overrides: dict):
         raw["integrator"] = table
         scene = parse_scene(raw, scene.path)
     b = build(scene)
-    t0 = time.perf_counter()
-    r = run(b)
-    return b, r, time.perf_counter() - t0
+    t = timed(lambda: run(b))
+    return b, t.value, t.wall
 
 
 def _near(r, t):
@@ -216,10 +213,8 @@ def _fmt(row: dict) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = parser(__doc__, repeats=None)
     p.add_argument("--cases", default="statics,pendulum,chain")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", metavar="PATH")
     args = p.parse_args(argv)
     cases = {"chain": chain_case, "pendulum": pendulum_case, "statics": statics_case}
     rows = []
@@ -229,16 +224,9 @@ def main(argv=None) -> int:
     )
     for name in args.cases.split(","):
         rows += cases[name.strip()](args.quick)
-    if args.json:
-        Path(args.json).write_text(
-            json.dumps(
-                {"benchmark": "verification", "quick": args.quick, "rows": rows},
-                indent=1,
-                allow_nan=True,
-            )
-        )
+    write_json(args.json, {"quick": args.quick, "rows": rows}, "verification")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

@@ -16,25 +16,31 @@ the largest difference of the final probe values between the variants. Prints th
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_newton_pattern.py [--repeats 3] [--json PATH]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/kernels/bench_newton_pattern.py [--repeats 3] [--quick]
+        [--json PATH]
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-import solver.integrators.generalized_alpha as ga
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-ROOT = Path(__file__).resolve().parents[1]
+import solver.integrators.generalized_alpha as ga  # noqa: E402
+from benchmarks.harness import (  # noqa: E402
+    ROOT,
+    load_average,
+    parser,
+    print_table,
+    timed,
+    write_json,
+)
+
 sys.path.insert(0, str(ROOT / "benchmarks" / "peers"))
 
 NEW_FACTOR = ga.GeneralizedAlphaBase._factor
@@ -92,20 +98,19 @@ def _belt():
 
 def _time(fn, variant):
     ga.GeneralizedAlphaBase._factor = NEW_FACTOR if variant == "new" else _old_factor
-    c0 = time.process_time()
-    val = fn()
-    return time.process_time() - c0, val
+    t = timed(fn)
+    return t.cpu, t.value
 
 
 def main(argv=None) -> list[dict]:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--json", type=Path)
+    p = parser(__doc__, repeats=3)
     args = p.parse_args(argv)
     ga._csr_parts = _recording_parts
     rows = []
-    for name, fn in (("flexchain beam2d 4/link h=1ms 1s", _flexchain),
-                     ("belt_drive_c1 0.02 s", _belt)):
+    cases = [("flexchain beam2d 4/link h=1ms 1s", _flexchain), ("belt_drive_c1 0.02 s", _belt)]
+    if args.quick:
+        cases, args.repeats = cases[1:], 1
+    for name, fn in cases:
         _SEEN.clear()
         fn()  # warm-up (imports, caches)
         cpu = {"old": [], "new": []}
@@ -120,16 +125,15 @@ def main(argv=None) -> list[dict]:
                 if vals["old"].size and vals["old"].shape == vals["new"].shape else float("nan"))
         rows.append({"case": name, "cpu_old_s": old, "cpu_new_s": new,
                      "speedup": old / new, "max_abs_diff": diff,
-                     "blocks": sorted(_SEEN), "load1": os.getloadavg()[0]})
+                     "blocks": sorted(_SEEN), "load1": load_average()})
     ga._csr_parts = _parts
-    print(f"{'case':36s} {'old CPU s':>10s} {'new CPU s':>10s} {'speedup':>8s} "
-          f"{'max |Δ|':>9s} {'load1':>6s}  blocks reaching _factor")
-    for r in rows:
-        print(f"{r['case']:36s} {r['cpu_old_s']:10.3f} {r['cpu_new_s']:10.3f} "
-              f"{r['speedup']:8.2f} {r['max_abs_diff']:9.2e} {r['load1']:6.2f}  "
-              f"{'; '.join(r['blocks'])}")
-    if args.json:
-        args.json.write_text(json.dumps(rows, indent=2), encoding="utf-8")
+    print_table(
+        [{**r, "blocks": "; ".join(r["blocks"])} for r in rows],
+        [("case", "case", ""), ("cpu_old_s", "old CPU s", ".3f"), ("cpu_new_s", "new CPU s", ".3f"),
+         ("speedup", "speedup", ".2f"), ("max_abs_diff", "max |Δ|", ".2e"),
+         ("load1", "load1", ".2f"), ("blocks", "blocks reaching _factor", "")],
+    )
+    write_json(args.json, rows, "newton_pattern")
     return rows
 
 

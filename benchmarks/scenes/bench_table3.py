@@ -13,11 +13,11 @@ Three measurements of the same five force models on straight links along x:
   (:func:`roundoff_floor`) and the highest natural frequency of the chain.
 
 :func:`to_markdown` renders the docs/benchmarks.md section with the explanation
-(:data:`EXPLANATION` plus the run's numbers); ``python -m icada.bench.table3 [--json out.json]``
-measures everything and prints it.
+(:data:`EXPLANATION` plus the run's numbers); ``python benchmarks/scenes/bench_table3.py [--quick]
+[--json out.json]`` measures everything and prints it.
 
-All timings run with OpenBLAS pinned to one thread (:func:`single_blas_thread`). On this 2-core
-machine shared by other jobs, a multi-threaded 196…640-unknown LU or batched matmul waits for a
+All timings run with OpenBLAS pinned to one thread (:func:`benchmarks.harness.single_blas_thread`).
+On this 2-core machine shared by other jobs, a multi-threaded 196…640-unknown LU or batched matmul waits for a
 descheduled peer thread: the same 20-step run took 0.12 s or 4.2 s (elastic line, 5 repeats, load
 1.7). That, not the rules, is the likely source of the earlier "CM 522 / CM 422 are 2.5× / 7×
 slower per simulated second" at 32 links, where the counters of the three rules are identical.
@@ -27,13 +27,23 @@ At 64 links they differ because Newton's default test sits below the force round
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
-import os
+import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import (  # noqa: E402
+    cpu_per_call_interleaved,
+    load_average,
+    parser,
+    single_blas_thread,
+    timed,
+    write_json,
+)
 
 __all__ = [
     "EXPLANATION",
@@ -42,14 +52,11 @@ __all__ = [
     "THESIS_POINTS",
     "chain_case",
     "measure",
-    "cpu_per_call",
-    "cpu_per_call_interleaved",
     "fit_linear_cost",
     "per_evaluation",
     "per_simulated_second",
     "perturbed",
     "roundoff_floor",
-    "single_blas_thread",
     "size_sweep",
     "sweep_fit",
     "tangent_fd_error",
@@ -76,100 +83,6 @@ MODELS = {
     "CM 522": ("continuum_522", "beam", {}),
     "CM 422": ("continuum_422", "beam", {}),
 }
-
-
-# ------------------------------------------------------------------------------- BLAS threads
-def _openblas_setters() -> list[tuple[Callable, Callable]]:
-    """``(get, set)`` thread-count functions of every OpenBLAS loaded in this process.
-
-    numpy and scipy wheels each bundle their own OpenBLAS (numpy's with 64-bit integers and a
-    ``64_`` suffix); both are used in a step (batched matmul in the force kernels, LAPACK LU in
-    Newton), so both are pinned. Found from ``/proc/self/maps``; elsewhere the list is empty.
-    """
-    try:
-        with open("/proc/self/maps") as fh:
-            paths = {
-                ln.split()[-1] for ln in fh if "openblas" in ln and ln.rstrip().endswith(".so")
-            }
-    except OSError:
-        return []
-    out = []
-    for path in sorted(paths):
-        lib = ctypes.CDLL(path)
-        for suffix in ("64_", ""):
-            get = getattr(lib, f"scipy_openblas_get_num_threads{suffix}", None)
-            put = getattr(lib, f"scipy_openblas_set_num_threads{suffix}", None)
-            if get is None or put is None:
-                get = getattr(lib, f"openblas_get_num_threads{suffix}", None)
-                put = getattr(lib, f"openblas_set_num_threads{suffix}", None)
-            if get is not None and put is not None:
-                get.restype, put.argtypes = ctypes.c_int, [ctypes.c_int]
-                out.append((get, put))
-                break
-    return out
-
-
-@contextlib.contextmanager
-def single_blas_thread() -> Iterator[int]:
-    """Run the body with every loaded OpenBLAS on one thread; yields how many libraries were pinned.
-
-    Timing on a shared 2-core machine: a threaded BLAS call that has to wait for a descheduled
-    peer thread costs 10–80× its single-thread time, so threaded timings measure the load, not
-    the code. The previous thread counts are restored on exit.
-    """
-    import numpy  # noqa: F401  (loads numpy's OpenBLAS)
-    import scipy.linalg  # noqa: F401  (loads scipy's)
-
-    libs = _openblas_setters()
-    before = [get() for get, _ in libs]
-    for _, put in libs:
-        put(1)
-    try:
-        yield len(libs)
-    finally:
-        for (_, put), n in zip(libs, before, strict=True):
-            put(n)
-
-
-def cpu_per_call(fn: Callable[[], object], repeats: int = 5, min_time: float = 0.05) -> float:
-    """Least CPU seconds per call of ``fn`` over ``repeats`` batches of at least ``min_time`` s.
-
-    CPU time and the minimum are the least disturbed by other processes on a shared machine
-    (with one BLAS thread CPU time is the time of this thread). One untimed call first: the first
-    call pays einsum path planning and lazy imports.
-    """
-    fn()
-    best = np.inf
-    for _ in range(repeats):
-        reps, t0 = 0, time.process_time()
-        while (t := time.process_time() - t0) < min_time:
-            fn()
-            reps += 1
-        best = min(best, t / reps)
-    return float(best)
-
-
-def cpu_per_call_interleaved(
-    fns: Sequence[Callable[[], object]],
-    repeats: int = 5,
-    min_time: float = 0.05,
-    reduce: Callable[[Sequence[float]], float] = min,
-) -> list[float]:
-    """:func:`cpu_per_call` for several functions, round-robin: each round times every function
-    once, and ``reduce`` (default the least; ``numpy.median`` for a typical value) of the
-    ``repeats`` rounds is kept. A load change on the shared machine then hits all functions alike
-    instead of whichever model happened to run at the time."""
-    for fn in fns:
-        fn()
-    per_round: list[list[float]] = [[] for _ in fns]
-    for _ in range(repeats):
-        for i, fn in enumerate(fns):
-            reps, t0 = 0, time.process_time()
-            while (t := time.process_time() - t0) < min_time:
-                fn()
-                reps += 1
-            per_round[i].append(t / reps)
-    return [float(reduce(ts)) for ts in per_round]
 
 
 # ------------------------------------------------------------------------- per evaluation
@@ -297,7 +210,7 @@ def size_sweep(
     sizes : sequence of int
         Element counts.
     case : callable ``(model, n, dim) -> (force, e)``, optional
-        Default :func:`chain_case`; ``benchmarks/bench_forces.py`` passes its own model list.
+        Default :func:`chain_case`; ``benchmarks/kernels/bench_forces.py`` passes its own models.
     models : sequence of str, optional
         Default the Table III models.
 
@@ -461,10 +374,10 @@ def per_simulated_second(
         walls, cpus = [[] for _ in builds], [[] for _ in builds]
         for _ in range(repeats):  # round-robin, so a load change hits every model alike
             for i, b in enumerate(builds):
-                t0, c0 = time.perf_counter(), time.process_time()
-                results[i] = run(b)
-                walls[i].append(time.perf_counter() - t0)
-                cpus[i].append(time.process_time() - c0)
+                t = timed(lambda b=b: run(b))
+                results[i] = t.value
+                walls[i].append(t.wall)
+                cpus[i].append(t.cpu)
         for name, b, res, wall, cpu in zip(MODELS, builds, results, walls, cpus, strict=True):
             c = res.counters
             # CPU share of the elastic kernels: nfev force and njev tangent calls at rest cost
@@ -673,16 +586,17 @@ def to_markdown(
         f"Per evaluation: one elastic force call, and one force + tangent call (a Newton "
         f"iteration's element work), on {e0['n_elements']} straight links in {e0['dim']}-D (the "
         f"thesis vehicle: two chains of 64 links), E = 2 GPa, 0.02 × 0.01 m, least of 5 "
-        f"(`icada.bench.table3.per_evaluation`; `benchmarks/bench_forces.py` has more models). "
+        f"(per_evaluation of `benchmarks/scenes/bench_table3.py`; "
+        f"`benchmarks/kernels/bench_forces.py` has more models). "
         f"Per simulated second: planar chain of {s0['n_elements']} straight links "
         f"({s0['connection']} connections, {s0['n_dof']} / {per_sim[-1]['n_dof']} DOF) pinned at "
         f"its start under gravity, HHT α = −0.05, h = {s0['step']:g} s fixed, "
-        f"{s0['t_end']:g} s simulated, median of 3 (`icada.bench.table3.per_simulated_second`), "
+        f"{s0['t_end']:g} s simulated, median of 3 (per_simulated_second), "
         f"with the integrator's work counters at {tol}"
         + ("" if not loose else f" and at newton_tol = {per_sim_loose[0]['newton_tol']:g}")
         + ". Elastic line with "
         f"{ELASTIC_LINE_POINTS} axial points as in the thesis. "
-        f"Regenerate: `python -m icada.bench.table3`.",
+        f"Regenerate: `python benchmarks/scenes/bench_table3.py`.",
         "",
     ]
     head = (
@@ -768,24 +682,21 @@ def measure(
 
     ``loose_tol=None`` skips the second per-simulated-second run. Takes a few minutes.
     """
-    load = [os.getloadavg()[0]]
+    load = [load_average()]
     ev = per_evaluation(n_eval)
-    load.append(os.getloadavg()[0])
+    load.append(load_average())
     sw = size_sweep(sizes) if sizes else None
-    load.append(os.getloadavg()[0])
+    load.append(load_average())
     sim = per_simulated_second(n_sim, t_end)
-    load.append(os.getloadavg()[0])
+    load.append(load_average())
     lo = None if loose_tol is None else per_simulated_second(n_sim, t_end, newton_tol=loose_tol)
-    load.append(os.getloadavg()[0])
+    load.append(load_average())
     return {"per_eval": ev, "per_sim": sim, "sweep": sw, "load": load, "per_sim_loose": lo}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Measure everything and print the markdown section (``--json`` also writes the rows)."""
-    import argparse
-    import json
-
-    ap = argparse.ArgumentParser(description="Thesis Table III, measured")
+    ap = parser(__doc__, repeats=None)
     ap.add_argument("--elements", type=int, default=128, help="per-evaluation chain (3-D)")
     ap.add_argument("--sim-elements", type=int, default=64, help="per-simulated-second chain")
     ap.add_argument("--t-end", type=float, default=0.05)
@@ -796,14 +707,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=1e-6,
         help="second per-simulated-second run at this Newton tolerance (0 to skip)",
     )
-    ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
+    if args.quick:  # smoke size: 8 links, 4 steps, two sweep sizes
+        args.elements, args.sim_elements, args.t_end, args.sizes = 8, 8, 4e-3, "4,8"
     sizes = [int(x) for x in args.sizes.split(",") if x]
     data = measure(args.elements, args.sim_elements, args.t_end, sizes, args.loose_tol or None)
     print(to_markdown(**data), end="")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({**data, "thesis": THESIS}, fh, indent=2)
+    write_json(args.json, {**data, "thesis": THESIS}, "table3")
     return 0
 
 

@@ -1,0 +1,1 @@
+"""Input/output and preprocessing: CAD readers/writers, inspect, conversion, geometry kernels."""

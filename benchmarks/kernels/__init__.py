@@ -1,0 +1,1 @@
+"""Kernel timings: elements, force models, contact, Newton matrix, step overhead, solver profile."""

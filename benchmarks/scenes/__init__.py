@@ -1,0 +1,1 @@
+"""Whole runs: verification scenes, drives, auto step, multibody, thesis Table III, integrators."""

@@ -1,0 +1,1 @@
+"""Tools around a run: visualisation and parameter sweeps."""
