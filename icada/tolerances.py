@@ -12,6 +12,7 @@ __all__ = [
     "ANGLE_TOL_DEG",
     "JUNCTION_TOL",
     "EXACT_TOL",
+    "PLANAR_TOL",
 ]
 
 #: Two knots closer than this (relative to the domain length) are the same knot.
@@ -24,3 +25,6 @@ ANGLE_TOL_DEG = 1e-6
 JUNCTION_TOL = 1e-6
 #: Geometric error (relative to the bounding-box diagonal) below which a conversion is "exact".
 EXACT_TOL = 1e-12
+#: A point set is planar when its smallest principal extent is below this share of its largest
+#: (the frames of converted spatial beams then keep r_z on the plane normal).
+PLANAR_TOL = 1e-9

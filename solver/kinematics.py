@@ -13,6 +13,7 @@ import numpy as np
 
 from solver.elements.base import Element
 from solver.errors import SolverError
+from solver.tolerances import PARALLEL_TOL
 
 __all__ = [
     "axial_strain",
@@ -22,8 +23,59 @@ __all__ = [
     "green_lagrange",
     "jacobian",
     "position",
+    "reference_axis",
     "second_gradient",
+    "tangent_frame",
 ]
+
+
+def reference_axis(t: np.ndarray) -> np.ndarray:
+    """The coordinate axis least aligned with each tangent, ``(..., 3)`` unit vectors.
+
+    The default up-vector of :func:`tangent_frame`: it is never parallel to ``t`` (its angle to
+    ``t`` is at least arccos(1/√3) ≈ 54.7°), so the frame built from it is well conditioned.
+    """
+    t = np.asarray(t, dtype=float)
+    return np.eye(t.shape[-1])[np.argmin(np.abs(t), axis=-1)]
+
+
+def tangent_frame(t: np.ndarray, up: np.ndarray | None = None, name: str = "frame") -> np.ndarray:
+    """Orthonormal frame from a tangent and a reference up-vector, vectorised.
+
+    The one construction of reference frames of the project (mesh node vectors, converted beams,
+    pictures of cable sections).
+
+    Parameters
+    ----------
+    t : (..., d) float, d = 2 or 3
+        Tangents, any non-zero length.
+    up : (..., 3) float, optional
+        3-D only: the frame's second axis is the unit part of ``up`` normal to ``t`` (Gram–Schmidt).
+        None: :func:`reference_axis` of ``t``.
+    name : str
+        Names the caller in the error message.
+
+    Returns
+    -------
+    (..., d, d) float
+        Rows ``t̂, n̂`` (2-D: ``n̂`` is ``t̂`` turned by +90°) and in 3-D ``b̂ = t̂ × n̂``.
+
+    Raises
+    ------
+    SolverError
+        If ``up`` is parallel to ``t`` (within :data:`~solver.tolerances.PARALLEL_TOL`).
+    """
+    t = np.asarray(t, dtype=float)
+    t = t / np.linalg.norm(t, axis=-1, keepdims=True)
+    if t.shape[-1] == 2:
+        return np.stack([t, np.stack([-t[..., 1], t[..., 0]], axis=-1)], axis=-2)
+    up = reference_axis(t) if up is None else np.asarray(up, dtype=float)
+    n = up - np.sum(up * t, axis=-1, keepdims=True) * t
+    size = np.linalg.norm(n, axis=-1, keepdims=True)
+    if np.any(size <= PARALLEL_TOL * np.linalg.norm(up, axis=-1, keepdims=True)):
+        raise SolverError(f"{name}: the reference vector is parallel to the tangent")
+    n = n / size
+    return np.stack([t, n, np.cross(t, n)], axis=-2)
 
 
 def _nodal(element: Element, e: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ import scipy.sparse as sp
 from solver.constraints import Joint, LinearConstraints, build_constraints
 from solver.elements import ELEMENTS, Element, LineElement, Plate, Section
 from solver.errors import SolverError
+from solver.kinematics import tangent_frame
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "Mesh", "write_group"]
 
@@ -326,18 +327,7 @@ def _line_points(element, length, origin, direction) -> np.ndarray:
 
 def _frame(element: Element, t: np.ndarray, normal) -> np.ndarray:
     """Orthonormal columns (t, n[, b]) of the element axes in the reference configuration."""
-    if element.dim == 2:
-        return np.stack([t, np.array([-t[1], t[0]])], 1)
-    if normal is None:
-        trial = np.eye(3)[np.argmin(np.abs(t))]
-        n = trial - (trial @ t) * t
-    else:
-        n = np.asarray(normal, dtype=float)
-        n = n - (n @ t) * t
-        if np.linalg.norm(n) < 1e-12:
-            raise SolverError("Mesh: normal is parallel to the element axis")
-    n = n / np.linalg.norm(n)
-    return np.stack([t, n, np.cross(t, n)], 1)
+    return tangent_frame(t, None if element.dim == 2 else normal, "Mesh: normal").T
 
 
 def _node_vectors(element: Element, r: np.ndarray, frame: np.ndarray) -> np.ndarray:

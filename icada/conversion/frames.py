@@ -13,6 +13,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from icada.conversion.curves import EntityMesh
+from icada.tolerances import PLANAR_TOL
+from solver.kinematics import tangent_frame
 
 __all__ = ["node_vectors", "transport_frames"]
 
@@ -28,10 +30,11 @@ def _initial_normal(t0: FloatArray, points: FloatArray) -> FloatArray:
     centred = points - points.mean(axis=0)
     if points.shape[0] >= 3:
         _, s, vt = np.linalg.svd(centred, full_matrices=False)
-        if s[-1] <= 1e-9 * max(s[0], 1e-300) and s[1] > 1e-9 * s[0]:
-            return _unit(np.cross(vt[2], t0))  # r_y in the plane, so r_z = plane normal
-    helper = np.eye(3)[int(np.argmin(np.abs(t0)))]
-    return _unit(np.cross(t0, helper))
+        if s[-1] <= PLANAR_TOL * max(s[0], 1e-300) and s[1] > PLANAR_TOL * s[0]:
+            # r_y in the plane (up = plane normal × t0), so r_z = t0 × r_y is the plane normal
+            return tangent_frame(t0, np.cross(vt[2], t0))[1]
+    # the binormal of the default frame (t0 × its reference axis), as converted meshes always had
+    return tangent_frame(t0)[2]
 
 
 def _rotate_min(v: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
@@ -71,15 +74,12 @@ def node_vectors(element: str, mesh: EntityMesh) -> FloatArray:
     if element in ("cable2d", "cable3d"):
         return np.stack([r, rx], axis=1)
     if element == "beam2d":
-        t = _unit(rx)
-        ry = np.column_stack([-t[:, 1], t[:, 0]])
-        return np.stack([r, rx, ry], axis=1)
+        return np.stack([r, rx, tangent_frame(rx)[:, 1]], axis=1)
     if element == "beam3d":
         order = _chain_order(mesh)
         ny = np.empty_like(r)
         ny[order] = transport_frames(rx[order], r)
-        nz = _unit(np.cross(_unit(rx), ny))
-        return np.stack([r, rx, ny, nz], axis=1)
+        return np.stack([r, rx, ny, tangent_frame(rx, ny, "beam3d frame")[:, 2]], axis=1)
     raise ValueError(f"no nodal layout for element {element!r}")
 
 

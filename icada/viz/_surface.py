@@ -109,7 +109,7 @@ def _local_points(mesh, n: int, limit: bool) -> tuple[np.ndarray, np.ndarray, bo
 
 def _cable_points(mesh, e: np.ndarray, xs: np.ndarray, n_u: int) -> np.ndarray:
     """Section fibres of a cable placed around its centre line, ``(n_el, n_u, n_v, dim)``."""
-    from solver.kinematics import gradient, position
+    from solver.kinematics import gradient, position, reference_axis, tangent_frame
 
     el = mesh.element
     ee = mesh.element_coordinates(e)
@@ -119,16 +119,12 @@ def _cable_points(mesh, e: np.ndarray, xs: np.ndarray, n_u: int) -> np.ndarray:
     centre[..., 1:] = 0.0
     r = position(el, ee, mesh.sizes, centre).reshape(*shape, el.dim)
     t = gradient(el, ee, mesh.sizes, centre)[..., 0].reshape(*shape, el.dim)
-    t = t / np.linalg.norm(t, axis=-1, keepdims=True)
     if el.dim == 2:
-        n = np.stack([-t[..., 1], t[..., 0]], axis=-1)
-        return r + yz[..., 0:1] * n
+        return r + yz[..., 0:1] * tangent_frame(t)[..., 1, :]
+    # one up-vector per element (from its mean reference tangent), so sections do not twist inside
     mean = mesh.element_coordinates()[:, 3:6] + mesh.element_coordinates()[:, 9:12]
-    trial = np.eye(3)[np.argmin(np.abs(mean), axis=1)][:, None, None, :]
-    n = trial - np.sum(trial * t, axis=-1, keepdims=True) * t
-    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
-    b = np.cross(t, n)
-    return r + yz[..., 0:1] * n + yz[..., 1:2] * b
+    frame = tangent_frame(t, reference_axis(mean)[:, None, None, :], "viz: cable section")
+    return r + yz[..., 0:1] * frame[..., 1, :] + yz[..., 1:2] * frame[..., 2, :]
 
 
 def _points(mesh, e: np.ndarray, xs: np.ndarray, n_u: int) -> np.ndarray:
