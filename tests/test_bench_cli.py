@@ -46,7 +46,7 @@ def test_settings_cover_every_axis_with_valid_scene_documents():
     settings = settings_for(scene, doc, ladder, ["elements", "steps", "force-model", "integrator"])
     n = len(ladder.elements)
     assert len(settings) == n + len(ladder.steps) + n * len(ladder.force_models) + len(ladder.steps)
-    assert {s.line for s in settings} >= {"elements", "steps", "force-model=elastic_line"}
+    assert {s.line for s in settings} >= {"elements", "steps", "force-model=elastic-line"}
     with pytest.raises(BenchError, match="unknown axis 'mesh'"):
         settings_for(scene, doc, ladder, ["mesh"])
 

@@ -21,7 +21,7 @@ def _chain(n: int, connection: str):
         "element": {"type": "cable2d"},
         "material": {"E": 2e9, "rho": 7850.0},
         "section": {"width": 0.02, "height": 0.02},
-        "force": {"model": "simplified_eb"},
+        "force": {"model": "simplified-eb"},
         "gravity": {"g": [0.0, -9.81]},
         "joints": {"pin": {"type": "pin", "at": "start"}},
         "integrator": {"method": "hht", "step": 1e-3, "alpha": -0.05},

@@ -107,7 +107,7 @@ rho = 1000.0
 width = 0.01
 height = 0.01
 [force]
-model = "cable_eb"
+model = "cable-eb"
 [functions.shake]
 type = "sine"
 amplitude = 0.05

@@ -41,7 +41,7 @@ width = 0.02
 height = 0.02
 
 [force]
-model = "cable_eb"
+model = "cable-eb"
 
 [joints.clamp]
 type = "clamp"
@@ -125,11 +125,11 @@ def test_wrong_types_and_values(table, key, value, expected):
     ("patch", "expected"),
     [
         (
-            {"force": {"model": "continuum_full"}},
-            "model 'continuum_full' does not work with element 'cable2d'",
+            {"force": {"model": "continuum"}},
+            "model 'continuum' does not work with element 'cable2d'",
         ),
         (
-            {"element": {"type": "beam2d"}, "force": {"model": "cable_eb"}},
+            {"element": {"type": "beam2d"}, "force": {"model": "cable-eb"}},
             "does not work with element 'beam2d'",
         ),
         ({"material": {"E": 1e7, "rho": 1.0, "mu": 3.0}}, "Neo-Hookean parameter"),
@@ -193,11 +193,11 @@ def test_simplified_eb_refuses_a_curved_cad_reference(tmp_path):
         "file": str(ROOT / "samples" / "circle.json"),
         "tolerance": 1e-5,
     }
-    doc["force"] = {"model": "simplified_eb"}
+    doc["force"] = {"model": "simplified-eb"}
     doc["probes"] = {}
     scene = parse_scene(doc, tmp_path / "s.toml")
     with pytest.raises(
-        SceneError, match=r"\[force\] model 'simplified_eb' needs a straight reference"
+        SceneError, match=r"\[force\] model 'simplified-eb' needs a straight reference"
     ):
         build(scene)
 
@@ -471,7 +471,7 @@ def test_elastic_line_clamp_converges_to_euler_bernoulli():
             VERIFICATION / "cantilever_small.toml",
             overrides={
                 "element.type": "beam2d",
-                "force.model": "elastic_line",
+                "force.model": "elastic-line",
                 "geometry.n_elements": n,
                 "material.nu": 0.0,
             },

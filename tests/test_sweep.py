@@ -68,7 +68,7 @@ def test_parse_vary_lists_ranges_logs():
                                rtol=1e-14)
     p = parse_vary("loads.tip.value=[0,-5],[0,-10]")
     assert p.values == ([0, -5], [0, -10])
-    assert parse_vary("force.model=cable_eb,simplified_eb").values == ("cable_eb", "simplified_eb")
+    assert parse_vary("force.model=cable-eb,simplified-eb").values == ("cable-eb", "simplified-eb")
     assert parse_vary("a.b", [np.float64(1.5), 2]).values == (1.5, 2)
     assert type(parse_vary("a.b", [np.float64(1.5)]).values[0]) is float
 
@@ -168,7 +168,7 @@ def test_output_statistics_against_numpy():
 
 
 def test_table_round_trips_through_csv_and_hdf5(tmp_path):
-    study = plan(SCENE, ["material.E=1e9,2e9,3e9", "force.model=cable_eb,simplified_eb"],
+    study = plan(SCENE, ["material.E=1e9,2e9,3e9", "force.model=cable-eb,simplified-eb"],
                  directory=tmp_path)
     ok = {"status": "complete", "error": "", "steps": 50, "wall_time": 0.25, "t_reached": 0.05,
           "warnings": 2, "outputs": {"tip.1.end": -0.0125}}

@@ -346,7 +346,7 @@ def test_prescribed_motion_rebuilt_from_the_recorded_scene(tmp_path):
         "element": {"type": "cable2d"},
         "material": {"E": 2e7, "rho": 1000.0},
         "section": {"width": 0.01, "height": 0.01},
-        "force": {"model": "cable_eb"},
+        "force": {"model": "cable-eb"},
         "functions": {"shake": {"type": "sine", "amplitude": 0.01, "frequency": 1.0}},
         "joints": {"base": {"type": "prescribed", "at": "start", "x": "shake", "y": 0.0}},
         "integrator": {"method": "hht", "step": 0.01},

@@ -26,12 +26,12 @@ sys.path.insert(0, str(ROOT))
 from tests.hard.cases import base_doc, run_doc, thin_cantilever  # noqa: E402
 
 MODELS = (
-    "cable_eb",
-    "simplified_eb",
-    "elastic_line",
-    "continuum_full",
-    "continuum_522",
-    "continuum_422",
+    "cable-eb",
+    "simplified-eb",
+    "elastic-line",
+    "continuum",
+    "continuum rule=522",
+    "continuum rule=422",
 )
 
 
@@ -71,7 +71,7 @@ def thin() -> list[dict]:
 def locking() -> list[dict]:
     rows = []
     for nu, remedy in ((0.3, "none"), (0.3, "centreline"), (0.0, "none")):
-        doc, ref = thin_cantilever(20, "continuum_full", k=1e-4, nu=nu, remedy=remedy, load_steps=1)
+        doc, ref = thin_cantilever(20, "continuum", k=1e-4, nu=nu, remedy=remedy, load_steps=1)
         rows.append(
             _row(
                 "Poisson locking, L/h = 20",
@@ -79,7 +79,7 @@ def locking() -> list[dict]:
                 run_doc(doc, "tip", ref, tol=1e-2),
             )
         )
-    for m in ("continuum_full", "continuum_522", "continuum_422", "elastic_line"):
+    for m in ("continuum", "continuum rule=522", "continuum rule=422", "elastic-line"):
         doc, ref = thin_cantilever(100, m, k=1e-4, load_steps=1)
         rows.append(_row("shear locking, L/h = 100", f"{m}, ν = 0", run_doc(doc, "tip", ref, 1e-2)))
     return rows

@@ -54,7 +54,7 @@ def _cases(quick: bool) -> list[tuple[str, str, dict]]:
         )
     for n in (4, 8, 16):
         rows.append((f"elastica-n{n}", elas, {"geometry.n_elements": n}))
-    cable = {"element.type": "cable2d", "force.model": "cable_eb"}
+    cable = {"element.type": "cable2d", "force.model": "cable-eb"}
     for h in (2e-3, 1e-3):
         over = {"output.t_end": 1.0, "integrator.step": h}
         rows.append((f"chain-beam2d-h{h:g}", chain, over))

@@ -10,7 +10,7 @@ this process. Usage::
 
 Accuracy measure (the same for both codes): the relative norm of the tip error, each code against
 the exact solution of *its own* constitutive law (the two cable laws differ by O(axial strain)):
-for the elastica the extensible elastica of :func:`icada.bench.elastica` (``cable_eb`` /
+for the elastica the extensible elastica of :func:`icada.bench.elastica` (``cable-eb`` /
 ``exudyn`` law), for the pendulum the code's own finest run (16 elements, h = 1.25e-4 s), for the
 stiff chain the rigid chain in minimal coordinates (tests/references/rigid_chain.py), for the
 flexible chain (E = 2e8 Pa) the code's own finest run (8 elements per link, h = 1.25e-4 s). The
@@ -77,7 +77,7 @@ def elastica_rows(repeats: int) -> list[dict]:
     from icada.bench import elastica
 
     refs = {
-        "icada": elastica(L, EA, EI, [0, -P_TIP], law="cable_eb"),
+        "icada": elastica(L, EA, EI, [0, -P_TIP], law="cable-eb"),
         "exudyn": elastica(L, EA, EI, [0, -P_TIP], law="exudyn"),
     }
     rows = []
@@ -148,7 +148,7 @@ def _icada_chain(step: float, element: str):
 
     over = {"output.t_end": float(CHAIN_T[-1]), "integrator.step": step}
     if element == "cable2d":
-        over |= {"element.type": "cable2d", "force.model": "cable_eb"}
+        over |= {"element.type": "cable2d", "force.model": "cable-eb"}
     b = build(load_scene(ROOT / "samples/verification/eight_link_chain_stiff.toml", over))
     return _chain_tip(b)
 
@@ -216,7 +216,7 @@ def _icada_flexchain(step: float, per_link: int, element: str):
     doc["probes"] = {"link8_tip": {**doc["probes"]["link8_tip"], "element": 8 * per_link - 1}}
     over = {"output.t_end": float(CHAIN_T[-1]), "integrator.step": step}
     if element == "cable2d":
-        over |= {"element.type": "cable2d", "force.model": "cable_eb"}
+        over |= {"element.type": "cable2d", "force.model": "cable-eb"}
     b = build(parse_scene(doc, path, over))
     return _chain_tip(b)
 

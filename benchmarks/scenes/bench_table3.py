@@ -77,11 +77,11 @@ THESIS_POINTS = {
 ELASTIC_LINE_POINTS = 7
 #: Table III row -> (scene force model, element type, extra [force] keys).
 MODELS = {
-    "simplified EB": ("simplified_eb", "cable", {}),
-    "elastic line": ("elastic_line", "beam", {"n_gauss": ELASTIC_LINE_POINTS}),
-    "CM full": ("continuum_full", "beam", {}),
-    "CM 522": ("continuum_522", "beam", {}),
-    "CM 422": ("continuum_422", "beam", {}),
+    "simplified EB": ("simplified-eb", "cable", {}),
+    "elastic line": ("elastic-line", "beam", {"n_gauss": ELASTIC_LINE_POINTS}),
+    "CM full": ("continuum", "beam", {"rule": "full"}),
+    "CM 522": ("continuum", "beam", {"rule": "522"}),
+    "CM 422": ("continuum", "beam", {"rule": "422"}),
 }
 
 

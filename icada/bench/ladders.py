@@ -35,21 +35,34 @@ from dataclasses import dataclass
 
 from icada.bench.references import BenchError
 
-__all__ = ["AXES", "ADAPTIVE", "ELEMENT_FOR", "LADDERS", "Ladder", "drive_ladder", "ladder_for"]
+__all__ = ["AXES", "ADAPTIVE", "FORCE_LINES", "LADDERS", "Ladder", "drive_ladder", "ladder_for"]
 
 AXES = ("elements", "steps", "force-model", "integrator", "contact")
 #: Methods whose accuracy is set by rtol/atol rather than the step.
 ADAPTIVE = ("adams", "RK45", "DOP853", "Radau", "BDF", "LSODA")
-#: Force model -> the planar element type it runs on.
-ELEMENT_FOR = {
-    "cable_eb": "cable2d",
-    "simplified_eb": "cable2d",
-    "elastic_line": "beam2d",
-    "continuum_full": "beam2d",
-    "continuum_522": "beam2d",
-    "continuum_422": "beam2d",
-    "neo_hookean": "beam2d",
-}
+
+
+def _force_lines() -> dict[str, tuple[tuple[str, object], ...]]:
+    """Lines of the ``force-model`` axis, derived from the registries (icada.scenes.schema).
+
+    Label -> dotted-key overrides: the force model, its rule where the model takes one (labelled
+    ``"<model> rule=<rule>"`` unless it is the default) and the planar element it runs on.
+    """
+    from icada.scenes.schema import ELEMENT_DIMS, FORCE_ELEMENTS, FORCE_RULES, RULE_MODELS
+
+    lines = {}
+    for model, elements in FORCE_ELEMENTS.items():
+        element = next(e for e in elements if ELEMENT_DIMS[e] == 2)
+        for rule in FORCE_RULES if model in RULE_MODELS else (None,):
+            label = model if rule in (None, FORCE_RULES[0]) else f"{model} rule={rule}"
+            rule_key = () if rule is None else (("force.rule", rule),)
+            lines[label] = (("force.model", model), *rule_key, ("element.type", element))
+    return lines
+
+
+#: Force-model ladder lines: label -> overrides (``force.model`` [, ``force.rule``],
+#: ``element.type``).
+FORCE_LINES = _force_lines()
 
 
 @dataclass(frozen=True)
@@ -63,7 +76,7 @@ class Ladder:
     steps : tuple of float
         Time steps in s, decreasing (dynamics), or load-step counts, increasing (statics).
     force_models : tuple of str
-        Scene force-model names (keys of :data:`ELEMENT_FOR`).
+        Force-model lines (keys of :data:`FORCE_LINES`).
     integrators : tuple of str
         Scene method names.
     rtols : tuple of float
@@ -88,7 +101,7 @@ class Ladder:
 
     elements: tuple[int, ...]
     steps: tuple[float, ...]
-    force_models: tuple[str, ...] = ("cable_eb",)
+    force_models: tuple[str, ...] = ("cable-eb",)
     integrators: tuple[str, ...] = ("hht",)
     rtols: tuple[float, ...] = (1e-4, 1e-6, 1e-8)
     target: float = 1e-3
@@ -104,7 +117,7 @@ class Ladder:
             raise BenchError("ladder: elements must be positive integers")
         if not self.steps or min(self.steps) <= 0:
             raise BenchError("ladder: steps must be positive")
-        bad = [m for m in self.force_models if m not in ELEMENT_FOR]
+        bad = [m for m in self.force_models if m not in FORCE_LINES]
         if bad:
             raise BenchError(f"ladder: unknown force model {bad[0]!r}")
         if not 0 < self.target < 1:
@@ -115,7 +128,7 @@ class Ladder:
             raise BenchError("ladder: the reference integrator table needs a method")
 
 
-_STATIC_MODELS = ("cable_eb", "simplified_eb", "elastic_line", "continuum_422")
+_STATIC_MODELS = ("cable-eb", "simplified-eb", "elastic-line", "continuum rule=422")
 
 #: Registered ladders (scene name -> ladder). Rung counts are chosen so that a whole ladder runs in
 #: well under a minute on 2 cores; the finest rungs reach the analytic references to ~1e-6.
@@ -131,7 +144,7 @@ LADDERS: dict[str, Ladder] = {
     "cantilever_elastica": Ladder(
         elements=(2, 4, 8, 16),
         steps=(5, 10, 20),
-        force_models=("cable_eb", "elastic_line"),
+        force_models=("cable-eb", "elastic-line"),
         integrators=("static",),
         target=1e-4,
         rationale="elastica PL²/EI = 5: 2–16 elements, 5–20 load steps, cable vs elastic line",
@@ -139,7 +152,7 @@ LADDERS: dict[str, Ladder] = {
     "rollup": Ladder(
         elements=(4, 8, 16, 32),
         steps=(10, 20, 40),
-        force_models=("cable_eb",),
+        force_models=("cable-eb",),
         integrators=("static",),
         target=1e-3,
         rationale="roll-up to a full circle: 4–32 elements, 10–40 load steps",
@@ -147,7 +160,7 @@ LADDERS: dict[str, Ladder] = {
     "pendulum": Ladder(
         elements=(2, 4, 8),
         steps=(5e-3, 2.5e-3, 1e-3, 5e-4),
-        force_models=("cable_eb", "simplified_eb"),
+        force_models=("cable-eb", "simplified-eb"),
         integrators=("hht", "genalpha", "adams", "Radau"),
         target=1e-3,
         rationale="pinned cable pendulum: 2–8 elements, steps 5–0.5 ms, four methods",
@@ -167,7 +180,7 @@ LADDERS: dict[str, Ladder] = {
         name: Ladder(
             elements=(8,),
             steps=(4e-3, 2e-3, 1e-3),
-            force_models=("continuum_full", "continuum_422", "elastic_line"),
+            force_models=("continuum", "continuum rule=422", "elastic-line"),
             integrators=("genalpha", "hht"),
             t_end=0.1,
             target=1e-3,

@@ -5,7 +5,7 @@ A :class:`Reference` names the probe it applies to and gives either closed-form 
 here to 1e-11 by shooting) or nothing (``kind="finest"``), in which case
 :mod:`icada.bench.runner` runs a refinement beyond the finest ladder rung and uses that run.
 
-The elastica is solved for the constitutive law of ``cable_eb`` (thesis Eq. 4.8–4.10): Green axial
+The elastica is solved for the constitutive law of ``cable-eb`` (thesis Eq. 4.8–4.10): Green axial
 strain ``ε = (λ² − 1)/2`` and curvature per *deformed* length ``κ = θ'/λ`` (``'`` = d/dX along the
 reference, ``λ = |r'|``), energy ``½∫(EA ε² + EI κ²) dX``. Its Euler–Lagrange equations with a dead
 tip force ``P`` (no distributed load, so the section force is ``P`` everywhere) are
@@ -87,13 +87,13 @@ def _rhs(EA: float, EI: float, P: np.ndarray, law: str):
         theta, m = y[0], y[1]
         c, s = math.cos(theta), math.sin(theta)
         lam = _stretch(EA, EI, m, P[0] * c + P[1] * s, law)
-        dtheta = m * lam * lam / EI if law == "cable_eb" else m / EI
+        dtheta = m * lam * lam / EI if law == "cable-eb" else m / EI
         return [dtheta, lam * (P[0] * s - P[1] * c), lam * c, lam * s]
 
     return f
 
 
-def elastica(L: float, EA: float, EI: float, P, law: str = "cable_eb") -> np.ndarray:
+def elastica(L: float, EA: float, EI: float, P, law: str = "cable-eb") -> np.ndarray:
     """Tip displacement ``(u_x, u_y)`` (m) of a cantilever along +x clamped at X = 0 under a dead
     tip force ``P = (P_x, P_y)`` (N), extensible elastica, shooting on the root moment.
 
@@ -105,7 +105,7 @@ def elastica(L: float, EA: float, EI: float, P, law: str = "cable_eb") -> np.nda
         Axial (N) and bending (N·m²) stiffness.
     P : array_like (2,)
     law : str
-        ``"cable_eb"`` (Green strain, curvature per deformed length) or ``"exudyn"``
+        ``"cable-eb"`` (Green strain, curvature per deformed length) or ``"exudyn"``
         (``N = EA(λ − 1)``, ``M = EI dθ/dX``).
 
     Returns
@@ -152,12 +152,12 @@ def _cantilever_small(scene) -> Reference:
     # second-order axial shortening (2e-5 of the deflection at PL²/EI = 1e-4), so the small case is
     # measured against the elastica too; PL³/3EI is its limit (checked in tests/test_bench_cli.py).
     P = _tip_load(scene, "force")
-    u = elastica(L, E * A, E * I, P, law="cable_eb")
+    u = elastica(L, E * A, E * I, P, law="cable-eb")
     return Reference(
         "tip",
         "analytic",
         u[None],
-        "extensible elastica (cable_eb law); linear "
+        "extensible elastica (cable-eb law); linear "
         f"limit PL³/3EI = {P[1] * L**3 / (3 * E * I):.6e} m",
         final_only=True,
     )
@@ -166,12 +166,12 @@ def _cantilever_small(scene) -> Reference:
 def _cantilever_elastica(scene) -> Reference:
     A, I = _section(scene)
     E, L = scene.material["E"], scene.geometry.length
-    u = elastica(L, E * A, E * I, _tip_load(scene, "force"), law="cable_eb")
+    u = elastica(L, E * A, E * I, _tip_load(scene, "force"), law="cable-eb")
     return Reference(
         "tip",
         "analytic",
         u[None],
-        "extensible elastica (cable_eb law), shooting to 1e-12",
+        "extensible elastica (cable-eb law), shooting to 1e-12",
         final_only=True,
     )
 

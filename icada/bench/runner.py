@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import tomllib
 
-from icada.bench.ladders import ADAPTIVE, AXES, ELEMENT_FOR, Ladder, drive_ladder, ladder_for
+from icada.bench.ladders import ADAPTIVE, AXES, FORCE_LINES, Ladder, drive_ladder, ladder_for
 from icada.bench.references import BenchError, Reference, drive_reference, scene_reference
 
 __all__ = [
@@ -170,8 +170,7 @@ def settings_for(scene, doc: dict, ladder: Ladder, axes) -> list[Setting]:
             ]
         elif axis == "force-model":
             for m in ladder.force_models:
-                extra = (("force.model", m), ("element.type", ELEMENT_FOR[m]))
-                out += _line_over_elements(f"force-model={m}", ladder, extra)
+                out += _line_over_elements(f"force-model={m}", ladder, FORCE_LINES[m])
         else:
             for m in ladder.integrators:
                 if scene.static != (m == "static"):

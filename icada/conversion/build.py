@@ -23,11 +23,12 @@ from icada.errors import ConversionError
 from icada.geometry.curve import BSplineCurve
 from icada.geometry.model import CadModel
 from icada.tolerances import ANGLE_TOL_DEG, EXACT_TOL, JUNCTION_TOL, POINT_TOL
+from solver.elements import CURVE_ELEMENTS, ELEMENTS
 
 __all__ = ["CURVE_ELEMENTS", "Conversion", "ELEMENT_CHOICES", "convert"]
 
-CURVE_ELEMENTS = ("cable2d", "cable3d", "beam2d", "beam3d")
-ELEMENT_CHOICES = ("auto",) + CURVE_ELEMENTS + ("plate", "cubiclinear")
+#: ``element=`` choices of :func:`convert`: "auto" and the solver's element registry.
+ELEMENT_CHOICES = ("auto", *ELEMENTS)
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,7 +72,7 @@ class Conversion:
     info: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.element not in CURVE_ELEMENTS + ("plate", "cubiclinear"):
+        if self.element not in ELEMENTS:
             raise ConversionError(f"Conversion: unknown element {self.element!r}")
         if not (self.geometry_error >= 0 and self.error_bound >= 0):
             raise ConversionError("Conversion: geometry error and bound must be >= 0")

@@ -22,16 +22,6 @@ from icada.scenes.scene import JointSpec, Location, Scene, TimeFunction
 
 __all__ = ["Build", "build", "choose", "resolve_location", "run"]
 
-#: Scene force model → (solver force model, options).
-_FORCE = {
-    "cable_eb": ("cable-eb", {}),
-    "simplified_eb": ("simplified-eb", {}),
-    "continuum_full": ("continuum", {"rule": "full"}),
-    "continuum_522": ("continuum", {"rule": "522"}),
-    "continuum_422": ("continuum", {"rule": "422"}),
-    "elastic_line": ("elastic-line", {}),
-    "neo_hookean": ("continuum", {"rule": "full", "law": "neo-hookean"}),
-}
 #: Scene integrator key → solver option name.
 _OPTION_NAMES = {
     "step": "h",
@@ -218,7 +208,7 @@ def _scene_joints(scene: Scene, mesh):
     for spec in scene.joints:
         node = _joint_node(scene, mesh, spec)
         if spec.type == "clamp":
-            joints += _clamp(mesh, node, spec.name, scene.force.get("model") == "elastic_line")
+            joints += _clamp(mesh, node, spec.name, scene.force.get("model") == "elastic-line")
             continue
         if spec.type == "pin":
             joints.append(Joint("prescribed", (node,), kinds=("r",), name=spec.name))
@@ -295,9 +285,9 @@ def _material(scene: Scene):
 
 
 def _force_options(scene: Scene) -> tuple[str, dict, object]:
-    name, opts = _FORCE[scene.force["model"]]
-    opts = dict(opts)
     f = scene.force
+    name = f["model"]  # the solver registry's key (solver.forces.FORCE_MODELS)
+    opts = {"rule": f["rule"]} if "rule" in f else {}
     if "n_gauss" in f:
         opts["n_gauss"] = f["n_gauss"]
     if f.get("poisson_remedy", "none") == "centreline":
@@ -385,7 +375,7 @@ def build(scene: Scene) -> Build:
     ------
     SceneError
         For mesh-dependent problems (an index outside the mesh, a curved reference for
-        ``simplified_eb``), naming the file and table.
+        ``simplified-eb``), naming the file and table.
     """
     from icada.scenes.probes import make_probes
     from solver.errors import SolverError

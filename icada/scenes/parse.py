@@ -34,6 +34,7 @@ from icada.scenes.scene import (
 from icada.scenes.schema import (
     ELEMENT_DIMS,
     FORCE_ELEMENTS,
+    RULE_MODELS,
     FUNCTION_KEYS,
     SCHEMA,
     Field,
@@ -304,7 +305,7 @@ def _material(ctx: _Ctx, data: dict, model: str) -> dict:
     if not -1.0 < vals["nu"] < 0.5:
         raise ctx.error("material", f"nu must lie in (-1, 0.5), got {vals['nu']}")
     extra = [k for k in ("mu", "k") if k in data]
-    if model != "neo_hookean" and extra:
+    if model != "neo-hookean" and extra:
         raise ctx.error(
             "material",
             f"key '{extra[0]}' is a Neo-Hookean parameter; force model '{model}' does not use it",
@@ -324,13 +325,17 @@ def _force(ctx: _Ctx, data: dict, element: str) -> dict:
             f"{', '.join(ok)})",
         )
     allowed = {"model"}
-    if model.startswith("continuum"):
+    if model in RULE_MODELS:
+        allowed |= {"rule"}
+    if model == "continuum":
         allowed |= {"poisson_remedy"}
-    if model in ("cable_eb", "elastic_line"):
+    if model in ("cable-eb", "elastic-line"):
         allowed |= {"n_gauss", "damping"}
     _unused(ctx, "force", data, allowed, f"to model '{model}'")
+    if model not in RULE_MODELS:
+        vals.pop("rule", None)  # the schema default applies to the rule models only
     if "damping" in vals:
-        n = 2 if model == "cable_eb" else 1
+        n = 2 if model == "cable-eb" else 1
         if len(vals["damping"]) != n or min(vals["damping"]) < 0:
             raise ctx.error("force", f"damping for '{model}' is {n} non-negative number(s)")
     return vals

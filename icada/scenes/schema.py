@@ -11,10 +11,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from solver.elements import CURVE_ELEMENTS, ELEMENTS
+from solver.forces import FORCE_MODELS as _SOLVER_FORCE_MODELS
+from solver.forces import RULES
+
 __all__ = [
     "ELEMENT_DIMS",
     "FORCE_ELEMENTS",
     "FORCE_MODELS",
+    "FORCE_RULES",
+    "RULE_MODELS",
     "JOINT_TYPES",
     "LOAD_TYPES",
     "METHODS",
@@ -49,20 +55,28 @@ class Field:
     choices: tuple[str, ...] = ()
 
 
-#: Element type -> spatial dimension.
-ELEMENT_DIMS: dict[str, int] = {"cable2d": 2, "beam2d": 2, "cable3d": 3, "beam3d": 3}
+# Names users see are the solver registries' keys (solver.elements.ELEMENTS,
+# solver.forces.FORCE_MODELS, solver.forces.RULES); nothing here spells a name of its own.
 
-#: Force model -> element types it works with (the solver's ``accepts``).
+#: Element type -> spatial dimension: the curve elements (plates and cubiclinear meshes come from
+#: ``icada convert`` only).
+ELEMENT_DIMS: dict[str, int] = {name: ELEMENTS[name].dim for name in CURVE_ELEMENTS}
+
+#: Force model -> scene element types it works with (the solver model's ``accepts``).
 FORCE_ELEMENTS: dict[str, tuple[str, ...]] = {
-    "cable_eb": ("cable2d", "cable3d"),
-    "simplified_eb": ("cable2d", "cable3d"),
-    "continuum_full": ("beam2d", "beam3d"),
-    "continuum_522": ("beam2d", "beam3d"),
-    "continuum_422": ("beam2d", "beam3d"),
-    "elastic_line": ("beam2d", "beam3d"),
-    "neo_hookean": ("beam2d", "beam3d"),
+    name: tuple(e for e in ELEMENT_DIMS if not cls.accepts or e in cls.accepts)
+    for name, cls in _SOLVER_FORCE_MODELS.items()
 }
+#: Scene force models: the keys of ``solver.forces.FORCE_MODELS``.
 FORCE_MODELS = tuple(FORCE_ELEMENTS)
+#: Gauss rules of the continuum models (``[force] rule``): the keys of ``solver.forces.RULES``.
+FORCE_RULES = tuple(RULES)
+#: Force models that take a ``rule`` (those whose class has a ``rule`` parameter).
+RULE_MODELS = tuple(
+    name
+    for name, cls in _SOLVER_FORCE_MODELS.items()
+    if "rule" in cls.__init__.__code__.co_varnames[: cls.__init__.__code__.co_argcount]
+)
 
 #: Scene integrator methods; ``"auto"`` (the default) is HHT with a step chosen by a pilot run
 #: (icada.scenes.auto).
@@ -141,6 +155,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     "force": {
         "model": Field("str", required=True, choices=FORCE_MODELS),
+        "rule": Field("str", default="full", choices=FORCE_RULES),
         "poisson_remedy": Field("str", default="none", choices=("none", "centreline")),
         "n_gauss": Field("posint"),
         "damping": Field("numbers"),

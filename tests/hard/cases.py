@@ -48,8 +48,10 @@ def thin_cantilever(
 ) -> tuple[dict, np.ndarray]:
     """Cantilever L = 2 m of height L/slenderness under a tip force P = k EI/L² (statics), and the
     reference tip displacement: the extensible elastica of the cable law (shear and Poisson effects
-    of a slender beam are below 1e-5 of it for slenderness ≥ 1e3)."""
+    of a slender beam are below 1e-5 of it for slenderness ≥ 1e3). ``model`` is a force-model
+    line of ``icada bench`` (``"cable-eb"``, ``"continuum rule=422"``, ...: model, rule, element)."""
     from icada.bench import elastica
+    from icada.bench.ladders import FORCE_LINES
 
     d = copy.deepcopy(base_doc())
     L, E = 2.0, 2.07e11
@@ -58,8 +60,13 @@ def thin_cantilever(
     P = k * E * I / L**2
     d["section"] = {"width": width, "height": h}
     d["loads"]["tip"]["value"] = [0.0, -P]
-    d["force"] = {"model": model, **({"poisson_remedy": remedy} if remedy != "none" else {})}
-    d["element"] = {"type": "cable2d" if model in ("cable_eb", "simplified_eb") else "beam2d"}
+    line = dict(FORCE_LINES[model])
+    d["force"] = {
+        "model": line["force.model"],
+        **({"rule": line["force.rule"]} if "force.rule" in line else {}),
+        **({"poisson_remedy": remedy} if remedy != "none" else {}),
+    }
+    d["element"] = {"type": line["element.type"]}
     d["material"]["nu"] = nu
     d["geometry"]["n_elements"] = n
     d["integrator"]["load_steps"] = load_steps

@@ -15,9 +15,9 @@ OK = ("correct", "diagnosed")
 @pytest.mark.parametrize(
     ("slenderness", "model", "tol"),
     [
-        (1e3, "simplified_eb", 1e-4),
-        (1e4, "simplified_eb", 1e-4),
-        (1e3, "continuum_422", 1e-2),
+        (1e3, "simplified-eb", 1e-4),
+        (1e4, "simplified-eb", 1e-4),
+        (1e3, "continuum rule=422", 1e-2),
     ],
 )
 def test_thin_beams_correct_or_diagnosed(slenderness, model, tol):
@@ -32,8 +32,8 @@ def test_thin_beams_correct_or_diagnosed(slenderness, model, tol):
 @pytest.mark.parametrize(
     ("slenderness", "model", "ratio", "tol32"),
     [
-        (1e3, "cable_eb", 8.0, 1e-5),
-        (1e4, "cable_eb", 4.0, 3e-4),
+        (1e3, "cable-eb", 8.0, 1e-5),
+        (1e4, "cable-eb", 4.0, 3e-4),
     ],
 )
 def test_thin_beams_lock_but_converge(slenderness, model, ratio, tol32):
@@ -58,7 +58,7 @@ def test_poisson_locking_and_its_remedy():
     # remedy must recover the ν = 0 answer (which carries the same shear/discretisation error).
     runs = {}
     for nu, remedy in ((0.3, "none"), (0.3, "centreline"), (0.0, "none")):
-        doc, ref = thin_cantilever(20, "continuum_full", k=1e-4, nu=nu, remedy=remedy, load_steps=1)
+        doc, ref = thin_cantilever(20, "continuum", k=1e-4, nu=nu, remedy=remedy, load_steps=1)
         runs[nu, remedy] = run_doc(doc, "tip", ref, tol=1.0)
     locked, fixed, plain = runs[0.3, "none"], runs[0.3, "centreline"], runs[0.0, "none"]
     assert locked.error == pytest.approx(0.09, abs=0.01)

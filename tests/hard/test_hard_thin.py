@@ -11,7 +11,7 @@ from tests.hard.cases import run_doc, thin_cantilever
 
 
 @pytest.mark.parametrize("slenderness", [1e3, 1e4])
-@pytest.mark.parametrize("model", ["continuum_full", "continuum_422", "elastic_line"])
+@pytest.mark.parametrize("model", ["continuum", "continuum rule=422", "elastic-line"])
 def test_locked_beams_are_diagnosed_as_locking(slenderness, model):
     # 8 elements: a third (L/h = 1e3) to three quarters (1e4) of the strain energy is spurious
     # transverse normal strain; before, Newton "did not converge" on the round-off floor.
@@ -23,7 +23,7 @@ def test_locked_beams_are_diagnosed_as_locking(slenderness, model):
 
 def test_refined_continuum_beam_reaches_the_elastica():
     # 64 elements at L/h = 1e3: ℓ/h = 15.6, transverse share 6e-4, tip within 2e-3.
-    doc, ref = thin_cantilever(1e3, "continuum_full", n=64)
+    doc, ref = thin_cantilever(1e3, "continuum", n=64)
     out = run_doc(doc, "tip", ref, tol=2e-3)
     assert out.status == "correct", out
 
@@ -36,7 +36,7 @@ def test_locking_error_falls_with_refinement_when_the_check_is_off(monkeypatch):
     monkeypatch.setattr(static, "SCENE_LOCKING_TOL", None)
     errors = []
     for n in (8, 16, 32):
-        doc, ref = thin_cantilever(1e3, "elastic_line", n=n)
+        doc, ref = thin_cantilever(1e3, "elastic-line", n=n)
         out = run_doc(doc, "tip", ref, tol=np.inf)
         assert out.status == "correct", out
         errors.append(out.error)
@@ -45,8 +45,8 @@ def test_locking_error_falls_with_refinement_when_the_check_is_off(monkeypatch):
 
 
 def test_slender_cable_converges_to_the_elastica_under_refinement():
-    # cable_eb at L/h = 1e4: membrane locking, no transverse gradients to check; 32 elements
+    # cable-eb at L/h = 1e4: membrane locking, no transverse gradients to check; 32 elements
     # reach 1.4e-4 (8 elements: 3.4e-3).
-    doc, ref = thin_cantilever(1e4, "cable_eb", n=32)
+    doc, ref = thin_cantilever(1e4, "cable-eb", n=32)
     out = run_doc(doc, "tip", ref, tol=3e-4)
     assert out.status == "correct", out
