@@ -35,6 +35,17 @@ import scipy.sparse as sp
 
 from solver.elements.base import Element
 from solver.errors import SolverError
+from solver.tolerances import (
+    AXIS_COS_TOL,
+    BAND_CHECK_TOL,
+    BAND_DROP_TOL,
+    BAND_RESIDUAL_TOL,
+    CONSISTENCY_TOL,
+    PRUNE_TOL,
+    RANK_TOL,
+    REFERENCE_TOL,
+    ZERO_COEFF_TOL,
+)
 
 __all__ = ["JOINT_KINDS", "Joint", "LinearConstraints", "build_constraints"]
 
@@ -49,10 +60,6 @@ JOINT_KINDS = (
     "belt",
     "prescribed",
 )
-_RANK_TOL = 1e-10
-_REF_TOL = 1e-9
-#: Relative size below which a coefficient of B is rounding noise (see _Eliminator._prune).
-_PRUNE_TOL = 1e-16
 #: Runs of at least this many consecutive C2 joints are eliminated together (_Eliminator.add_batch).
 _BATCH_MIN = 4
 #: Largest band (rows) of a C2 run's slave block that the windowed banded solve accepts.
@@ -292,7 +299,7 @@ def _spatial_pin(lay: _Layout, j: Joint, kinds_extra=()) -> tuple:
     if not el.fully_parameterised:
         # a cable can only carry its own x direction: axis ∥ r_x at both nodes (then it is C1-like)
         t = [lay.x0[n, 1] / np.linalg.norm(lay.x0[n, 1]) for n in (ni, nj)]
-        if not all(abs(abs(ti @ axis) - 1) < 1e-9 for ti in t):
+        if not all(abs(abs(ti @ axis) - 1) < AXIS_COS_TOL for ti in t):
             raise _refuse(lay, j, "a pin about an axis other than the cable axis", "beam3d")
     kinds = lay.grads(ni)
     # Eq. 3.11: r_α = [r_x r_y r_z] a with a = G0⁻¹ n (so that r_α0 = n at both nodes)
@@ -423,7 +430,7 @@ def _pick_slaves(d: np.ndarray, order: np.ndarray, label: str, rhs: np.ndarray) 
     for col in order:
         v = d[:, col]
         resid = v - basis @ (basis.T @ v)
-        if np.linalg.norm(resid) > _RANK_TOL * scale:
+        if np.linalg.norm(resid) > RANK_TOL * scale:
             basis = np.hstack([basis, (resid / np.linalg.norm(resid))[:, None]])
             chosen.append(int(col))
             if len(chosen) == m:
@@ -432,7 +439,7 @@ def _pick_slaves(d: np.ndarray, order: np.ndarray, label: str, rhs: np.ndarray) 
     res = rhs - basis @ (basis.T @ rhs)
     what = (
         "inconsistent with"
-        if np.linalg.norm(res) > 1e-9 * max(1.0, np.abs(rhs).max())
+        if np.linalg.norm(res) > CONSISTENCY_TOL * max(1.0, np.abs(rhs).max())
         else "redundant with"
     )
     raise SolverError(
@@ -474,11 +481,13 @@ class _Eliminator:
         dd = np.stack([acc[m] for m in cols], axis=1) if cols.size else np.zeros((c.shape[0], 0))
         # an equation that cancels to rounding in the free coordinates repeats earlier joints
         # (the rank test below is scale-free and would accept the rounding residue)
-        gone = np.abs(dd).max(axis=1, initial=0.0) <= 1e-10 * np.maximum(size, 1e-300)
+        gone = np.abs(dd).max(axis=1, initial=0.0) <= RANK_TOL * np.maximum(size, 1e-300)
         if gone.any():
             what = (
                 "inconsistent with"
-                if np.abs(r[gone]).max() > 1e-9 * max(1.0, float(np.abs(rhs).max(initial=0.0)))
+                if np.abs(r[gone]).max() > CONSISTENCY_TOL * max(
+                    1.0, float(np.abs(rhs).max(initial=0.0))
+                )
                 else "redundant with"
             )
             raise SolverError(
@@ -629,7 +638,7 @@ class _Eliminator:
         """
         if not terms:
             return
-        floor = _PRUNE_TOL * max(abs(v) for v in terms.values())
+        floor = PRUNE_TOL * max(abs(v) for v in terms.values())
         for m in [m for m, v in terms.items() if abs(v) <= floor]:
             del terms[m]
             self.refs.get(m, set()).discard(row)
@@ -643,7 +652,7 @@ class _Eliminator:
         b = np.zeros(self.n)
         for s, (terms, g) in self.rows.items():
             b[s] = g
-            keep = [(m, v) for m, v in terms.items() if abs(v) > 1e-15]
+            keep = [(m, v) for m, v in terms.items() if abs(v) > ZERO_COEFF_TOL]
             rows.append(np.full(len(keep), s))
             cols.append(col[[m for m, _ in keep]].astype(np.int64))
             vals.append(np.array([v for _, v in keep], dtype=float))
@@ -657,7 +666,7 @@ class _Eliminator:
 def _checked(lay: _Layout, joint: Joint, x0: np.ndarray) -> tuple:
     """The joint's equations, after checking that the reference satisfies them."""
     idx, c, rhs, prefer = _equations(lay, joint)
-    if np.abs(c @ x0[idx] - rhs).max() > _REF_TOL * max(1.0, np.abs(x0[idx]).max()):
+    if np.abs(c @ x0[idx] - rhs).max() > REFERENCE_TOL * max(1.0, np.abs(x0[idx]).max()):
         raise SolverError(f"joint {joint.label}: the reference configuration does not satisfy it")
     return idx, c, rhs, prefer
 
@@ -712,10 +721,11 @@ def _windowed_solve(ds: sp.csr_matrix, dm: sp.csc_matrix, r: np.ndarray, block: 
             # right-hand side is zero there, the window covering every row the block touches
             out = np.r_[max(lo - band, 0) : lo, hi : min(hi + band, m)]
             res = ds[out][:, lo:hi] @ y
-            if (lo == 0 and hi == m) or np.abs(res).max(initial=0.0) <= 1e-16 * scale * ymax:
+            small = np.abs(res).max(initial=0.0) <= BAND_RESIDUAL_TOL * scale * ymax
+            if (lo == 0 and hi == m) or small:
                 break
             pad *= 2
-        keep = np.abs(y) > 1e-18 * ymax
+        keep = np.abs(y) > BAND_DROP_TOL * ymax
         rr, cc = np.nonzero(keep)
         rows.append(rr + lo)
         cols.append(blk[cc])
@@ -726,13 +736,16 @@ def _windowed_solve(ds: sp.csr_matrix, dm: sp.csc_matrix, r: np.ndarray, block: 
     )
     t_mat = _prune_rows(t_mat)
     check = ds @ t_mat + dm
-    if np.abs(check.data).max(initial=0.0) > 1e-12 * scale * max(np.abs(t_mat.data).max(), 1.0):
+    if np.abs(check.data).max(initial=0.0) > BAND_CHECK_TOL * scale * max(
+        np.abs(t_mat.data).max(), 1.0
+    ):
         return None, None
     return t_mat, g
 
 
 def _prune_rows(t: sp.csr_matrix) -> sp.csr_matrix:
-    """Drop entries below :data:`_PRUNE_TOL` times their row's largest (as _Eliminator._prune)."""
+    """Drop entries below :data:`~solver.tolerances.PRUNE_TOL` times their row's largest (as
+    _Eliminator._prune)."""
     t = t.tocsr()
     t.sum_duplicates()
     counts = np.diff(t.indptr)
@@ -741,7 +754,7 @@ def _prune_rows(t: sp.csr_matrix) -> sp.csr_matrix:
     # reduceat needs valid start indices: empty rows (start = nnz) are masked out below
     row_max = np.maximum.reduceat(np.abs(t.data), np.minimum(t.indptr[:-1], t.nnz - 1))
     per_entry = np.repeat(np.where(counts > 0, row_max, 0.0), counts)
-    t.data[np.abs(t.data) <= _PRUNE_TOL * per_entry] = 0.0
+    t.data[np.abs(t.data) <= PRUNE_TOL * per_entry] = 0.0
     t.eliminate_zeros()
     return t
 

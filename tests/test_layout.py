@@ -22,3 +22,35 @@ def test_solver_never_imports_icada():
     assert files, "solver/ has no modules"
     offenders = [str(f.relative_to(ROOT)) for f in files if "icada" in _imported_modules(f)]
     assert offenders == []
+
+
+#: Modules that keep their own tolerances for now (being rewritten; see solver/tolerances.py).
+_OWN_TOLERANCES = {"multibody.py", "contact.py", "bodies.py", "joints.py", "system.py"}
+
+
+def _threshold_literals(path: Path) -> list[tuple[int, float]]:
+    """Float literals below 1e-6 inside comparisons (tolerances written in place), except the
+    1e-300 guards against division by zero."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            for sub in ast.walk(node):
+                if (
+                    isinstance(sub, ast.Constant)
+                    and isinstance(sub.value, float)
+                    and 0 < sub.value < 1e-6
+                    and sub.value != 1e-300
+                ):
+                    out.append((sub.lineno, sub.value))
+    return out
+
+
+def test_solver_tolerances_live_in_solver_tolerances():
+    files = [
+        f
+        for f in sorted((ROOT / "solver").rglob("*.py"))
+        if f.name not in _OWN_TOLERANCES and "forces" not in f.parts
+    ]
+    offenders = {str(f.relative_to(ROOT)): lits for f in files if (lits := _threshold_literals(f))}
+    assert offenders == {}

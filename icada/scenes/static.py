@@ -9,9 +9,10 @@ and constructor for :mod:`icada.scenes.builder`.
 
 from __future__ import annotations
 
-from solver.integrators.static import GROWTH, LOCKING_TOL, ROUNDOFF, StaticLoadStepping
+from solver.integrators.static import GROWTH, StaticLoadStepping
+from solver.tolerances import LOCKING_TOL
 
-__all__ = ["GROWTH", "ROUNDOFF", "SCENE_LOCKING_TOL", "SceneStatic"]
+__all__ = ["GROWTH", "SCENE_LOCKING_TOL", "SceneStatic"]
 
 #: ``locking_tol`` of scene statics: a scene whose beam elements lock stops with a diagnosis that
 #: names the locking instead of finishing with an answer that is too stiff (tests/hard thin rows:

@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike
 
 from solver.errors import DivergenceError, SolverError
 from solver.system import MechanicalSystem
+from solver.tolerances import LANDING_TOL, MIN_STEP_SLACK
 
 __all__ = ["INTERRUPT", "Integrator", "FixedStepIntegrator", "warn_extraneous", "check_finite"]
 
@@ -185,12 +186,12 @@ class FixedStepIntegrator(Integrator):
                     "(Newton needs more iterations, a looser tolerance or a smaller nominal step)"
                 )
             # Land exactly on the stop time (no round-off sliver left behind).
-            landing = h >= remaining * (1.0 - 1e-9)
+            landing = h >= remaining * (1.0 - LANDING_TOL)
             try:
                 self._advance(remaining if landing else h, self._t_stop if landing else self.t + h)
             except DivergenceError as exc:
                 self.n_rejected += 1
-                if h / 2 < self.min_step * (1.0 - 1e-12):
+                if h / 2 < self.min_step * (1.0 - MIN_STEP_SLACK):
                     return False, f"{exc} (step halved down to the minimum {h:.3g} s)"
                 h /= 2
                 self._h_cap = h
@@ -203,7 +204,7 @@ class FixedStepIntegrator(Integrator):
         while self.t < self._t_stop and self.status == "running":
             # Equal steps over the interval so that the last one lands on the output time.
             remaining = self._t_stop - self.t
-            self._h_land = remaining / max(1, int(np.ceil(remaining / self.h - 1e-9)))
+            self._h_land = remaining / max(1, int(np.ceil(remaining / self.h - LANDING_TOL)))
             message = self.step()
             if message is not None:
                 raise DivergenceError(message)

@@ -35,15 +35,20 @@ from solver.errors import DivergenceError, SolverError
 from solver.fastsparse import square_constructor
 from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extraneous
 from solver.system import MechanicalSystem
+from solver.tolerances import (
+    INITIAL_CONSTRAINT_TOL,
+    NEWTON_TOL,
+    RANGE_SLACK,
+    ROUNDOFF_TOL,
+    ROUNDOFF_ULPS,
+    STEP_MATCH_TOL,
+)
 
 __all__ = ["GeneralizedAlphaBase", "HHT", "GeneralizedAlpha"]
 
 #: Up to this many unknowns (n + m) Newton uses dense LAPACK solves: for small systems
 #: scipy.sparse's per-call overhead (~50 µs per operation) exceeds the O(n³) dense cost.
 DENSE_NEWTON_LIMIT = 200
-
-#: An update of ``q`` below this many units of round-off (relative to ``|q|∞``) ends Newton.
-_ROUNDOFF_STEPS = 64.0
 
 _EMPTY = np.zeros(0)  # Φ of unconstrained systems (read only)
 _EPS, _TINY = float(np.finfo(float).eps), float(np.finfo(float).tiny)
@@ -53,10 +58,6 @@ _LINE_SEARCH_TRIALS = 8
 
 #: Iterates the non-monotone line search compares a full Newton step against.
 _LINE_SEARCH_WINDOW = 2
-
-#: Relative residual below which a Newton iteration that stopped contracting on a fresh matrix
-#: is at the round-off floor of the assembled forces and is accepted (see ``roundoff_tol``).
-ROUNDOFF_TOL = 1e-5
 
 #: Modified Newton refactorises a kept matrix whose residual contraction rate
 #: ``θ = ‖r_k+1‖∞ / ‖r_k‖∞`` exceeds this (a stalled iteration), whatever the prediction says.
@@ -106,7 +107,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         the applied loads, so the residual cannot fall below ~``ε · E A / l · n`` — relative to
         the test's scale 3e-8 on a 64-link chain and 1.5e-7 on 128 links (n² growth), above
         the default ``newton_tol``; without this a long chain cycles at its floor until the step
-        collapses. Default :data:`ROUNDOFF_TOL`; 0 disables it.
+        collapses. Default :data:`~solver.tolerances.ROUNDOFF_TOL`; 0 disables it.
 
     Attributes
     ----------
@@ -133,7 +134,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         t_bound: float,
         h: float,
         min_step: float | None = None,
-        newton_tol: float = 1e-8,
+        newton_tol: float = NEWTON_TOL,
         newton_max_iter: int = 10,
         newton: str = "full",
         line_search: bool = True,
@@ -176,11 +177,11 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         Phi_q = sys_.constraint_jacobian(t, q)
         scale = abs(Phi_q).max()
         phi = np.abs(sys_.constraints(t, q))
-        if phi.max() > 1e-8 * scale * max(np.abs(q).max(), 1e-300):
+        if phi.max() > INITIAL_CONSTRAINT_TOL * scale * max(np.abs(q).max(), 1e-300):
             k = int(phi.argmax())
             raise SolverError(f"initial coordinates violate constraint {k}: |Φ| = {phi[k]:.3g}")
         dphi = np.abs(Phi_q @ v - sys_.constraint_velocity_rhs(t, q))
-        if dphi.max() > 1e-8 * scale * max(np.abs(v).max(), 1.0):
+        if dphi.max() > INITIAL_CONSTRAINT_TOL * scale * max(np.abs(v).max(), 1.0):
             k = int(dphi.argmax())
             raise SolverError(
                 f"initial velocities violate constraint {k}: |Φ_q v − ν| = {dphi[k]:.3g}"
@@ -279,7 +280,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
                 break
             it += 1
             # a landing step differs from h by round-off only: its matrix is as good
-            fresh = not keep or self._lu is None or abs(self._lu[0] - h) > 1e-9 * h
+            fresh = not keep or self._lu is None or abs(self._lu[0] - h) > STEP_MATCH_TOL * h
             if not fresh:
                 # Modified Newton: keep the matrix while its contraction rate θ (the largest
                 # ‖r_k+1‖/‖r_k‖ seen since it was factorised, over steps) predicts convergence
@@ -301,7 +302,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             # stiff-friction rig (1 is monotone and 40 % dearer there; 4 lost the h = 5 ms runs).
             # A converged trial, or an update at round-off level, is taken as it is.
             ref, merit = max(recent[-_LINE_SEARCH_WINDOW:]), _merit(res, bh2)
-            dq_small = bh2 * np.abs(dx[:n]).max() <= _ROUNDOFF_STEPS * _EPS * max(
+            dq_small = bh2 * np.abs(dx[:n]).max() <= ROUNDOFF_ULPS * _EPS * max(
                 np.abs(q).max(), _TINY
             )
             if fresh and res[8] and not res[6] and res[7] > _STAGNATION * norm:
@@ -549,7 +550,7 @@ class HHT(GeneralizedAlphaBase):
         alpha: float = -0.2,
         **options,
     ) -> None:
-        if not -1.0 / 3.0 - 1e-15 <= alpha <= 0.0:
+        if not -1.0 / 3.0 - RANGE_SLACK <= alpha <= 0.0:
             raise SolverError(f"HHT: `alpha` must be in [-1/3, 0], got {alpha}")
         self.alpha = float(alpha)
         self.alpha_m, self.alpha_f = 0.0, -self.alpha

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike
 from solver.errors import DivergenceError, SolverError
 from solver.integrators.base import Integrator, check_finite, warn_extraneous
 from solver.system import MechanicalSystem
+from solver.tolerances import IVP_ATOL, IVP_RTOL
 
 __all__ = [
     "MAX_EVALUATIONS",
@@ -114,8 +115,8 @@ class IvpAdapter(Integrator):
         q0: ArrayLike,
         v0: ArrayLike | None,
         t_bound: float,
-        rtol: float = 1e-6,
-        atol: float = 1e-9,
+        rtol: float = IVP_RTOL,
+        atol: float = IVP_ATOL,
         max_evaluations: int | None = None,
         **options,
     ) -> None:
@@ -217,8 +218,8 @@ class AdamsVODE(Integrator):
         q0: ArrayLike,
         v0: ArrayLike | None,
         t_bound: float,
-        rtol: float = 1e-6,
-        atol: float = 1e-9,
+        rtol: float = IVP_RTOL,
+        atol: float = IVP_ATOL,
         max_order: int = 12,
         nsteps: int = 100000,
         first_step: float | None = None,

@@ -40,16 +40,15 @@ from numpy.typing import ArrayLike
 from solver.errors import DivergenceError, SolverError
 from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extraneous
 from solver.system import MechanicalSystem
+from solver.tolerances import (
+    ENERGY_TOL,
+    LSQR_TOL,
+    ROUNDOFF_ULPS,
+    STAGNATION_TOL,
+    STATIC_NEWTON_TOL,
+)
 
-__all__ = [
-    "ENERGY_TOL",
-    "GROWTH",
-    "LINE_SEARCHES",
-    "LOCKING_TOL",
-    "ROUNDOFF",
-    "STAGNATION_TOL",
-    "StaticLoadStepping",
-]
+__all__ = ["GROWTH", "LINE_SEARCHES", "StaticLoadStepping"]
 
 #: Largest accepted growth of ‖[R, Φ]‖∞ in one full Newton step (``line_search="growth"``). A
 #: good large-rotation step of a slender element inflates the residual by up to the stiffness
@@ -58,14 +57,6 @@ __all__ = [
 #: iterations with growth 1e4 / 1e6 / 1e8: L/h = 1e3 cable 84 / 39 / 39, L/h = 1e4 cable
 #: 921 (18 halved steps) / 202 / 52, simplified EB 920 / 124 / 49, rollup 280 / 180 / 180.
 GROWTH = 1.0e10
-#: A Newton correction below this many units of round-off (relative to ‖q‖∞) means converged.
-ROUNDOFF = 64.0
-#: Default relative energy-norm tolerance of a Newton correction, ``|Δqᵀ R| / W0``.
-ENERGY_TOL = 1.0e-16
-#: Default share of the strain energy in transverse section strains that diagnoses locking.
-LOCKING_TOL = 1.0e-2
-#: A correction energy below this share of W0 that no longer halves is the round-off floor.
-STAGNATION_TOL = 1.0e-10
 #: Line-search rules of :class:`StaticLoadStepping`.
 LINE_SEARCHES = ("growth", "descent")
 
@@ -99,7 +90,8 @@ class StaticLoadStepping(FixedStepIntegrator):
         After each load step, stop with a locking diagnosis when the system reports (method
         ``transverse_strain_share``, see :meth:`solver.model.AncfModel.transverse_strain_share`)
         more than this share of its strain energy in the transverse strains of the section
-        gradients (:data:`LOCKING_TOL` = 1e-2 is a good value); None (default): no check.
+        gradients (``solver.tolerances.LOCKING_TOL`` = 1e-2 is a good value); None (default): no
+        check.
     """
 
     supports_constraints = True
@@ -113,13 +105,13 @@ class StaticLoadStepping(FixedStepIntegrator):
         t_bound: float,
         h: float | None = None,
         min_step: float | None = None,
-        newton_tol: float = 1e-10,
+        newton_tol: float = STATIC_NEWTON_TOL,
         newton_max_iter: int = 30,
         max_backtrack: int = 10,
         line_search: str = "growth",
         growth: float = GROWTH,
         energy_tol: float | None = ENERGY_TOL,
-        roundoff: float | None = ROUNDOFF,
+        roundoff: float | None = ROUNDOFF_ULPS,
         locking_tol: float | None = None,
         **extraneous,
     ) -> None:
@@ -162,7 +154,7 @@ class StaticLoadStepping(FixedStepIntegrator):
             return np.zeros(0)
         Q = sys_.forces(self.t, self.q, np.zeros(sys_.n))
         Phi_q = sp.csr_matrix(sys_.constraint_jacobian(self.t, self.q))
-        return spla.lsqr(Phi_q.T, Q, atol=1e-14, btol=1e-14)[0]
+        return spla.lsqr(Phi_q.T, Q, atol=LSQR_TOL, btol=LSQR_TOL)[0]
 
     def _residual(self, lam, q, mu):
         sys_, zero = self.system, np.zeros(self.system.n)

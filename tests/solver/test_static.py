@@ -14,7 +14,8 @@ from solver.elements import Beam2D, Cable2D, Cable3D, Section
 from solver.errors import SolverError
 from solver.forces import Material
 from solver.forces.loads import PointMoment, moment_forces, moment_tangents
-from solver.integrators.static import LOCKING_TOL, StaticLoadStepping
+from solver.integrators.static import StaticLoadStepping
+from solver.tolerances import LOCKING_TOL
 from solver.mesh import Mesh
 from solver.model import AncfModel, LoadedModel, PointLoad
 from solver.simulate import simulate
