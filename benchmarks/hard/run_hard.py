@@ -23,6 +23,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.harness import timed  # noqa: E402
 from tests.hard.cases import base_doc, run_doc, thin_cantilever  # noqa: E402
 
 MODELS = (
@@ -194,11 +195,13 @@ def chain() -> list[dict]:
         fb = FourBar(sweep=sweep, duration=T, E=E)
         model, probes = build(fb)
         ts = np.linspace(0.0, T, 81)
-        t0 = time.perf_counter()
-        res = simulate(
-            model, (0.0, T), model.mesh.q0, None, method=method, output_times=ts, probes=probes, h=h
+        t = timed(
+            lambda model=model, T=T, method=method, ts=ts, probes=probes, h=h: simulate(
+                model, (0.0, T), model.mesh.q0, None, method=method, output_times=ts,
+                probes=probes, h=h,
+            )
         )
-        dt = time.perf_counter() - t0
+        res, dt = t.value, t.wall
         if not res.success:
             out = Outcome("diagnosed", np.nan, dt, res.message)
         else:
@@ -217,9 +220,8 @@ def chain() -> list[dict]:
     for n in (100, 101, 1000):
         th2 = np.linspace(0.5 * np.pi, 1.5 * np.pi, n)
         fb = FourBar()
-        t0 = time.perf_counter()
-        th3, _, status = rigid_position_analysis(fb, th2)
-        dt = time.perf_counter() - t0
+        t = timed(lambda fb=fb, th2=th2: rigid_position_analysis(fb, th2))
+        (th3, _, status), dt = t.value, t.wall
         C = fb.a * np.stack([np.cos(th2), np.sin(th2)], 1)
         C = C + fb.d * np.stack([np.cos(th3), np.sin(th3)], 1)
         err = float(

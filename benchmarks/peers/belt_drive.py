@@ -32,9 +32,14 @@ the transmitted torque ``M``.
 from __future__ import annotations
 
 import math
-import time
+import sys
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import timed  # noqa: E402
 
 #: Physical parameters shared by both codes.
 BELT = dict(
@@ -239,20 +244,21 @@ def icada_belt(n: int, step: float, n_points: int = 4, par: dict = BELT, newton:
         return np.array(span_tensions(q[sl].reshape(n, 2, 2), par, "green"))
 
     ts = SAMPLE_T[SAMPLE_T <= par["t_end"] + 1e-12]
-    t_start = time.perf_counter()
-    res = simulate(
-        system,
-        (0.0, par["t_end"]),
-        q0,
-        v0,
-        method="genalpha",
-        output_times=np.r_[0.0, ts],
-        probes={"omega2": omega2, "T": tensions},
-        h=step,
-        rho_inf=par["rho_inf"],
-        newton=newton,
+    run = timed(
+        lambda: simulate(
+            system,
+            (0.0, par["t_end"]),
+            q0,
+            v0,
+            method="genalpha",
+            output_times=np.r_[0.0, ts],
+            probes={"omega2": omega2, "T": tensions},
+            h=step,
+            rho_inf=par["rho_inf"],
+            newton=newton,
+        )
     )
-    wall = time.perf_counter() - t_start
+    res, wall = run.value, run.wall
     k = len(ts)
     out = {
         "t": ts,

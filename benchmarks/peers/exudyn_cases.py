@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import os
 import sys
-import time
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import timed  # noqa: E402
 
 
 def _quiet():
@@ -61,9 +65,7 @@ def cantilever(n: int, load_steps: int, L=2.0, E=2.07e11, b=0.1, h=0.1, k=5.0, r
     ss.staticSolver.numberOfLoadSteps = load_steps
     ss.staticSolver.newton.relativeTolerance = 1e-10
     ss.solutionSettings.writeSolutionToFile = False
-    t0 = time.perf_counter()
-    exu.SolveStatic(mbs, ss)
-    wall = time.perf_counter() - t0
+    wall = timed(lambda: exu.SolveStatic(mbs, ss)).wall
     u = mbs.GetNodeOutput(nodes[-1], exu.OutputVariableType.Displacement)
     return np.array(u[:2]), wall
 
@@ -88,9 +90,7 @@ def pendulum(
     ss.timeIntegration.newton.relativeTolerance = 1e-10
     ss.solutionSettings.writeSolutionToFile = False
     ss.timeIntegration.verboseMode = 0
-    t0 = time.perf_counter()
-    exu.SolveDynamic(mbs, ss)
-    wall = time.perf_counter() - t0
+    wall = timed(lambda: exu.SolveDynamic(mbs, ss)).wall
     r = mbs.GetNodeOutput(nodes[-1], exu.OutputVariableType.Position)
     return np.array(r[:2]), wall
 
@@ -194,9 +194,7 @@ def chain(
     ss.timeIntegration.verboseMode = int(os.environ.get("EXU_VERBOSE", 0))
     ss.solutionSettings.writeSolutionToFile = False
     ss.solutionSettings.sensorsWritePeriod = step
-    t0 = time.perf_counter()
-    exu.SolveDynamic(mbs, ss)
-    wall = time.perf_counter() - t0
+    wall = timed(lambda: exu.SolveDynamic(mbs, ss)).wall
     data = np.asarray(mbs.GetSensorStoredData(sens))  # columns t, x, y, z
     ts = sample_dt * np.arange(1, int(round(t_end / sample_dt)) + 1)
     idx = np.searchsorted(data[:, 0], ts - 0.5 * step)
@@ -352,13 +350,15 @@ def belt_drive(
     # ignoreMaxIterations = True, accepts it instead: the stale friction states then make the
     # driven pulley oscillate by ±50 % (ω2 even reverses at h = 2 ms) and slow Newton 4–20×.
     ss.timeIntegration.discontinuous.ignoreMaxIterations = False
-    t_start = time.perf_counter()
-    ok = True
-    try:
-        exu.SolveDynamic(mbs, ss)
-    except Exception:  # Exudyn raises on a failed solve; report it as a failed run
-        ok = False
-    wall = time.perf_counter() - t_start
+    def solve() -> bool:
+        try:
+            exu.SolveDynamic(mbs, ss)
+        except Exception:  # Exudyn raises on a failed solve; report it as a failed run
+            return False
+        return True
+
+    run = timed(solve)
+    ok, wall = run.value, run.wall
     ts = SAMPLE_T[SAMPLE_T <= par["t_end"] + 1e-12]
     k = len(ts)
     out = {

@@ -35,8 +35,10 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parents[1]
+sys.path.insert(0, str(HERE.parents[1]))  # the repository root
 sys.path.insert(0, str(HERE))
+
+from benchmarks.harness import ROOT, load_average, timed  # noqa: E402
 LEVELS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 
 E, B, H, L = 2.07e11, 0.1, 0.1, 2.0
@@ -63,9 +65,8 @@ def _icada(scene: str, overrides: dict, probe: str):
     from icada.scenes.builder import build, run
 
     b = build(load_scene(ROOT / "samples" / scene, overrides))
-    t0 = time.perf_counter()
-    res = run(b)
-    wall = time.perf_counter() - t0
+    t = timed(lambda: run(b))
+    res, wall = t.value, t.wall
     if not res.success:
         return np.full(2, np.nan), wall
     return res.probes[probe][-1], wall
@@ -157,9 +158,8 @@ def _chain_tip(b):
     """Last link's tip at CHAIN_T (k, 2) [m] and the solve's wall time [s] of a built chain."""
     from icada.scenes.builder import run
 
-    t0 = time.perf_counter()
-    res = run(b)
-    wall = time.perf_counter() - t0
+    t = timed(lambda: run(b))
+    res, wall = t.value, t.wall
     if not res.success:
         return np.full((len(CHAIN_T), 2), np.nan), wall
     idx = [int(np.argmin(np.abs(res.t - t))) for t in CHAIN_T]
@@ -582,14 +582,14 @@ def main(argv=None) -> int:
         if bad:
             ap.error(f"--problems: unknown {bad[0]!r}; expected some of {sorted(PROBLEMS)}")
         old = json.loads(Path(args.json).read_text()) if Path(args.json).exists() else {}
-        load_before = os.getloadavg()
+        load_before = load_average()
         rows, checks = run_problems(names, args.repeats, args.belt_repeats)
         run = {
             "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()),
             "repeats": args.repeats,
             "belt_repeats": args.belt_repeats,
             # 1-min load average before and after: timings are comparable only on a quiet box
-            "load_avg_1min": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
+            "load_avg_1min": [round(load_before, 2), round(load_average(), 2)],
             "problems": names,
         }
         kept_names = [PROBLEMS[k] for k in PROBLEMS if k not in names]
