@@ -17,16 +17,32 @@ from icada.bench.ladders import FORCE_LINES
 from icada.conversion import ELEMENT_CHOICES
 from icada.errors import SceneError
 from icada.scenes import load_scene, parse_scene
-from icada.scenes.schema import ELEMENT_DIMS, FORCE_ELEMENTS, FORCE_RULES, RULE_MODELS, SCHEMA
+from icada.scenes.schema import (
+    ELEMENT_DIMS,
+    FORCE_ELEMENTS,
+    FORCE_RULES,
+    RULE_MODELS,
+    SCHEMA,
+    scene_force_elements,
+)
 from solver.elements import CURVE_ELEMENTS, ELEMENTS
 from solver.forces import FORCE_MODELS, RULES
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = ROOT / "samples" / "verification" / "cantilever_small.toml"
+#: Registry models that run on a curve element (plate models are not scene models).
+SCENE_MODELS = tuple(
+    name
+    for name, cls in FORCE_MODELS.items()
+    if not cls.accepts or set(cls.accepts) & set(CURVE_ELEMENTS)
+)
 
 
 def test_scene_choices_are_the_registry_keys():
-    assert SCHEMA["force"]["model"].choices == tuple(FORCE_MODELS)
+    assert SCHEMA["force"]["model"].choices == SCENE_MODELS
+    assert {"cable-eb", "simplified-eb", "continuum", "elastic-line", "neo-hookean"} <= set(
+        SCENE_MODELS
+    )
     assert SCHEMA["force"]["rule"].choices == tuple(RULES) == FORCE_RULES
     assert SCHEMA["element"]["type"].choices == tuple(ELEMENT_DIMS) == CURVE_ELEMENTS
     # written out here, independently of how the registries are built
@@ -44,6 +60,18 @@ def test_force_elements_follow_what_each_solver_model_accepts():
     assert FORCE_ELEMENTS["continuum"] == ("beam2d", "beam3d")
 
 
+def test_a_plate_only_model_is_not_a_scene_model():
+    class PlateOnly:
+        accepts = ("plate",)
+
+    class AnyElement:
+        accepts = ()
+
+    out = scene_force_elements({**FORCE_MODELS, "plate-only": PlateOnly, "any": AnyElement})
+    assert "plate-only" not in out and out["any"] == tuple(ELEMENT_DIMS)
+    assert {k: v for k, v in out.items() if k != "any"} == FORCE_ELEMENTS
+
+
 def test_convert_element_choices_are_the_element_registry():
     from icada.commands import convert
 
@@ -55,8 +83,8 @@ def test_convert_element_choices_are_the_element_registry():
 def test_every_force_model_and_rule_has_one_bench_line_that_parses():
     doc = tomllib.loads(SMALL.read_text())
     models = {dict(over)["force.model"] for over in FORCE_LINES.values()}
-    assert models == set(FORCE_MODELS)
-    assert len(FORCE_LINES) == len(FORCE_MODELS) + len(RULE_MODELS) * (len(RULES) - 1)
+    assert models == set(SCENE_MODELS)
+    assert len(FORCE_LINES) == len(SCENE_MODELS) + len(RULE_MODELS) * (len(RULES) - 1)
     for label, over in FORCE_LINES.items():
         keys = dict(over)
         assert label.split(" ")[0] == keys["force.model"]
@@ -75,7 +103,7 @@ def test_other_spellings_are_refused_with_the_registry_list(old):
         load_scene(SMALL, {"force.model": old})
     msg = str(err.value)
     assert msg.startswith(f"{SMALL}: [force] model = '{old}' is not one of ")
-    assert ", ".join(FORCE_MODELS) in msg and "\n" not in msg
+    assert ", ".join(SCENE_MODELS) in msg and "\n" not in msg
 
 
 def test_every_scene_file_uses_the_registry_spelling():

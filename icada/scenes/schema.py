@@ -9,6 +9,7 @@ is documented.
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 
 from solver.elements import CURVE_ELEMENTS, ELEMENTS
@@ -28,6 +29,7 @@ __all__ = [
     "PROBE_QUANTITIES",
     "SCHEMA",
     "Field",
+    "scene_force_elements",
 ]
 
 
@@ -62,20 +64,32 @@ class Field:
 #: ``icada convert`` only).
 ELEMENT_DIMS: dict[str, int] = {name: ELEMENTS[name].dim for name in CURVE_ELEMENTS}
 
-#: Force model -> scene element types it works with (the solver model's ``accepts``).
-FORCE_ELEMENTS: dict[str, tuple[str, ...]] = {
-    name: tuple(e for e in ELEMENT_DIMS if not cls.accepts or e in cls.accepts)
-    for name, cls in _SOLVER_FORCE_MODELS.items()
-}
-#: Scene force models: the keys of ``solver.forces.FORCE_MODELS``.
+
+
+def scene_force_elements(models: dict[str, type]) -> dict[str, tuple[str, ...]]:
+    """Force model -> the scene element types it works with (its class's ``accepts``).
+
+    Models that accept none of the curve elements (plates) are not scene models.
+    """
+    out = {}
+    for name, cls in models.items():
+        elements = tuple(e for e in ELEMENT_DIMS if not cls.accepts or e in cls.accepts)
+        if elements:
+            out[name] = elements
+    return out
+
+
+#: Scene force model -> element types (from ``solver.forces.FORCE_MODELS``).
+FORCE_ELEMENTS: dict[str, tuple[str, ...]] = scene_force_elements(_SOLVER_FORCE_MODELS)
+#: Scene force models: the keys of ``solver.forces.FORCE_MODELS`` that work on curve elements.
 FORCE_MODELS = tuple(FORCE_ELEMENTS)
 #: Gauss rules of the continuum models (``[force] rule``): the keys of ``solver.forces.RULES``.
 FORCE_RULES = tuple(RULES)
-#: Force models that take a ``rule`` (those whose class has a ``rule`` parameter).
+#: Scene force models that take a ``rule`` (their class has a ``rule`` parameter).
 RULE_MODELS = tuple(
     name
-    for name, cls in _SOLVER_FORCE_MODELS.items()
-    if "rule" in cls.__init__.__code__.co_varnames[: cls.__init__.__code__.co_argcount]
+    for name in FORCE_MODELS
+    if "rule" in inspect.signature(_SOLVER_FORCE_MODELS[name]).parameters
 )
 
 #: Scene integrator methods; ``"auto"`` (the default) is HHT with a step chosen by a pilot run
