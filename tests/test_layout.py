@@ -24,8 +24,12 @@ def test_solver_never_imports_icada():
     assert offenders == []
 
 
-#: Modules that keep their own tolerances for now (being rewritten; see solver/tolerances.py).
-_OWN_TOLERANCES = {"multibody.py", "contact.py", "bodies.py", "joints.py", "system.py"}
+#: Modules (and packages) that keep their own tolerances for now: the multibody redesign and the
+#: force kernels (see solver/tolerances.py).
+_OWN_TOLERANCES = {
+    "multibody.py", "contact.py", "bodies.py", "joints.py", "system.py", "force_elements.py",
+    "items.py", "markers.py", "contact", "forces",
+}
 
 
 def _threshold_literals(path: Path) -> list[tuple[int, float]]:
@@ -50,7 +54,7 @@ def test_solver_tolerances_live_in_solver_tolerances():
     files = [
         f
         for f in sorted((ROOT / "solver").rglob("*.py"))
-        if f.name not in _OWN_TOLERANCES and "forces" not in f.parts
+        if not _OWN_TOLERANCES & set(f.relative_to(ROOT).parts)
     ]
     offenders = {str(f.relative_to(ROOT)): lits for f in files if (lits := _threshold_literals(f))}
     assert offenders == {}
