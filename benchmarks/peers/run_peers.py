@@ -10,7 +10,7 @@ this process. Usage::
 
 Accuracy measure (the same for both codes): the relative norm of the tip error, each code against
 the exact solution of *its own* constitutive law (the two cable laws differ by O(axial strain)):
-for the elastica the extensible elastica of :func:`icada.bench.elastica` (``cable_eb`` /
+for the elastica the extensible elastica of :func:`icada.bench.elastica` (``cable-eb`` /
 ``exudyn`` law), for the pendulum the code's own finest run (16 elements, h = 1.25e-4 s), for the
 stiff chain the rigid chain in minimal coordinates (tests/references/rigid_chain.py), for the
 flexible chain (E = 2e8 Pa) the code's own finest run (8 elements per link, h = 1.25e-4 s). The
@@ -35,8 +35,10 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parents[1]
+sys.path.insert(0, str(HERE.parents[1]))  # the repository root
 sys.path.insert(0, str(HERE))
+
+from benchmarks.harness import ROOT, load_average, timed  # noqa: E402
 LEVELS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 
 E, B, H, L = 2.07e11, 0.1, 0.1, 2.0
@@ -63,9 +65,8 @@ def _icada(scene: str, overrides: dict, probe: str):
     from icada.scenes.builder import build, run
 
     b = build(load_scene(ROOT / "samples" / scene, overrides))
-    t0 = time.perf_counter()
-    res = run(b)
-    wall = time.perf_counter() - t0
+    t = timed(lambda: run(b))
+    res, wall = t.value, t.wall
     if not res.success:
         return np.full(2, np.nan), wall
     return res.probes[probe][-1], wall
@@ -77,7 +78,7 @@ def elastica_rows(repeats: int) -> list[dict]:
     from icada.bench import elastica
 
     refs = {
-        "icada": elastica(L, EA, EI, [0, -P_TIP], law="cable_eb"),
+        "icada": elastica(L, EA, EI, [0, -P_TIP], law="cable-eb"),
         "exudyn": elastica(L, EA, EI, [0, -P_TIP], law="exudyn"),
     }
     rows = []
@@ -148,7 +149,7 @@ def _icada_chain(step: float, element: str):
 
     over = {"output.t_end": float(CHAIN_T[-1]), "integrator.step": step}
     if element == "cable2d":
-        over |= {"element.type": "cable2d", "force.model": "cable_eb"}
+        over |= {"element.type": "cable2d", "force.model": "cable-eb"}
     b = build(load_scene(ROOT / "samples/verification/eight_link_chain_stiff.toml", over))
     return _chain_tip(b)
 
@@ -157,9 +158,8 @@ def _chain_tip(b):
     """Last link's tip at CHAIN_T (k, 2) [m] and the solve's wall time [s] of a built chain."""
     from icada.scenes.builder import run
 
-    t0 = time.perf_counter()
-    res = run(b)
-    wall = time.perf_counter() - t0
+    t = timed(lambda: run(b))
+    res, wall = t.value, t.wall
     if not res.success:
         return np.full((len(CHAIN_T), 2), np.nan), wall
     idx = [int(np.argmin(np.abs(res.t - t))) for t in CHAIN_T]
@@ -216,7 +216,7 @@ def _icada_flexchain(step: float, per_link: int, element: str):
     doc["probes"] = {"link8_tip": {**doc["probes"]["link8_tip"], "element": 8 * per_link - 1}}
     over = {"output.t_end": float(CHAIN_T[-1]), "integrator.step": step}
     if element == "cable2d":
-        over |= {"element.type": "cable2d", "force.model": "cable_eb"}
+        over |= {"element.type": "cable2d", "force.model": "cable-eb"}
     b = build(parse_scene(doc, path, over))
     return _chain_tip(b)
 
@@ -361,7 +361,7 @@ the discontinuous iteration does not settle), 672 discontinuous iterations, 4872
 but only 571 Jacobians (modified Newton); 3.3 s wall in C++.
 
 **What closed part of it, and what would close the rest.** Done since that profile
-(`python benchmarks/bench_multibody.py`, CPU time, same results to round-off): the multibody
+(`python benchmarks/scenes/bench_multibody.py`, CPU time, same results to round-off): the multibody
 tangent is written in place into a dense array below `DENSE_NEWTON_LIMIT` and onto one fixed CSR
 pattern above it (no COO→CSR blocks or sparse sums per call), which took the n = 16, h = 1e-3 belt
 from 10.6 to 4.8–5.4 s CPU with full Newton (the committed rows above); and `newton = "modified"`
@@ -371,8 +371,8 @@ factorisations and 3.8 s CPU at the same error 6.26e-3 — the default of icada'
 peer rows run full Newton). What remains: about 85 % of a fresh tangent is the Kelvin–Voigt damping
 tangent of the belt model and `BeltContact.evaluate` with its own COO assembly, and every residual
 is ~200 interpreted numpy calls; compiled (numba) kernels for the cable forces and the contact pairs
-(a prototype in benchmarks/proto_numba_cable.py cuts the planar cable force call 29 → 2.7 µs) and a
-fixed pattern inside the contact Jacobian are the next steps.
+(a prototype in benchmarks/kernels/proto_numba_cable.py cuts the planar cable force call 29 → 2.7 µs)
+and a fixed pattern inside the contact Jacobian are the next steps.
 
 **Flexible eight-link chain** (thesis §2.6.1 with E = 2e8 Pa, 1 s; run of 2026-12-14 05:05 UTC,
 median of 2, 1-min load 2.2–3.4, one BLAS thread). Each code against its own run at 8 elements per
@@ -582,14 +582,14 @@ def main(argv=None) -> int:
         if bad:
             ap.error(f"--problems: unknown {bad[0]!r}; expected some of {sorted(PROBLEMS)}")
         old = json.loads(Path(args.json).read_text()) if Path(args.json).exists() else {}
-        load_before = os.getloadavg()
+        load_before = load_average()
         rows, checks = run_problems(names, args.repeats, args.belt_repeats)
         run = {
             "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()),
             "repeats": args.repeats,
             "belt_repeats": args.belt_repeats,
             # 1-min load average before and after: timings are comparable only on a quiet box
-            "load_avg_1min": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
+            "load_avg_1min": [round(load_before, 2), round(load_average(), 2)],
             "problems": names,
         }
         kept_names = [PROBLEMS[k] for k in PROBLEMS if k not in names]

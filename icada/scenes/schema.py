@@ -9,12 +9,19 @@ is documented.
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
+
+from solver.elements import CURVE_ELEMENTS, ELEMENTS
+from solver.forces import FORCE_MODELS as _SOLVER_FORCE_MODELS
+from solver.forces import RULES
 
 __all__ = [
     "ELEMENT_DIMS",
     "FORCE_ELEMENTS",
     "FORCE_MODELS",
+    "FORCE_RULES",
+    "RULE_MODELS",
     "JOINT_TYPES",
     "LOAD_TYPES",
     "METHODS",
@@ -22,6 +29,7 @@ __all__ = [
     "PROBE_QUANTITIES",
     "SCHEMA",
     "Field",
+    "scene_force_elements",
 ]
 
 
@@ -49,20 +57,40 @@ class Field:
     choices: tuple[str, ...] = ()
 
 
-#: Element type -> spatial dimension.
-ELEMENT_DIMS: dict[str, int] = {"cable2d": 2, "beam2d": 2, "cable3d": 3, "beam3d": 3}
+# Names users see are the solver registries' keys (solver.elements.ELEMENTS,
+# solver.forces.FORCE_MODELS, solver.forces.RULES); nothing here spells a name of its own.
 
-#: Force model -> element types it works with (the solver's ``accepts``).
-FORCE_ELEMENTS: dict[str, tuple[str, ...]] = {
-    "cable_eb": ("cable2d", "cable3d"),
-    "simplified_eb": ("cable2d", "cable3d"),
-    "continuum_full": ("beam2d", "beam3d"),
-    "continuum_522": ("beam2d", "beam3d"),
-    "continuum_422": ("beam2d", "beam3d"),
-    "elastic_line": ("beam2d", "beam3d"),
-    "neo_hookean": ("beam2d", "beam3d"),
-}
+#: Element type -> spatial dimension: the curve elements (plates and cubiclinear meshes come from
+#: ``icada convert`` only).
+ELEMENT_DIMS: dict[str, int] = {name: ELEMENTS[name].dim for name in CURVE_ELEMENTS}
+
+
+
+def scene_force_elements(models: dict[str, type]) -> dict[str, tuple[str, ...]]:
+    """Force model -> the scene element types it works with (its class's ``accepts``).
+
+    Models that accept none of the curve elements (plates) are not scene models.
+    """
+    out = {}
+    for name, cls in models.items():
+        elements = tuple(e for e in ELEMENT_DIMS if not cls.accepts or e in cls.accepts)
+        if elements:
+            out[name] = elements
+    return out
+
+
+#: Scene force model -> element types (from ``solver.forces.FORCE_MODELS``).
+FORCE_ELEMENTS: dict[str, tuple[str, ...]] = scene_force_elements(_SOLVER_FORCE_MODELS)
+#: Scene force models: the keys of ``solver.forces.FORCE_MODELS`` that work on curve elements.
 FORCE_MODELS = tuple(FORCE_ELEMENTS)
+#: Gauss rules of the continuum models (``[force] rule``): the keys of ``solver.forces.RULES``.
+FORCE_RULES = tuple(RULES)
+#: Scene force models that take a ``rule`` (their class has a ``rule`` parameter).
+RULE_MODELS = tuple(
+    name
+    for name in FORCE_MODELS
+    if "rule" in inspect.signature(_SOLVER_FORCE_MODELS[name]).parameters
+)
 
 #: Scene integrator methods; ``"auto"`` (the default) is HHT with a step chosen by a pilot run
 #: (icada.scenes.auto).
@@ -141,6 +169,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     "force": {
         "model": Field("str", required=True, choices=FORCE_MODELS),
+        "rule": Field("str", default="full", choices=FORCE_RULES),
         "poisson_remedy": Field("str", default="none", choices=("none", "centreline")),
         "n_gauss": Field("posint"),
         "damping": Field("numbers"),

@@ -11,18 +11,17 @@ of the unit square plate (h = 0.01 m, E = 200 GPa, ν = 0.3, ρ = 7800 kg/m³):
   solution ``K̄(q0) Δq = Q̄``;
 * ``f11``, ``f22``: relative error of ω₁₁ and ω₂₂ of the simply supported plate (shift-invert
   Lanczos on the reduced K̄, M̄; the 4 lowest modes are (1,1), (1,2), (2,1), (2,2));
-* ``dof``; ``Q µs``, ``K ms``: median CPU time of one element-force and one element-tangent
-  evaluation of the whole mesh; ``solve s``: CPU time of model set-up + tangent + sparse solve.
+* ``dof``; ``Q µs``, ``K ms``: least CPU time per call of one element-force and one
+  element-tangent evaluation of the whole mesh (``benchmarks.harness.cpu_per_call``);
+  ``solve s``: CPU time of model set-up + tangent + sparse solve.
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_plate.py [--quick] [--json PATH]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/kernels/bench_plate.py [--quick] [--json PATH]
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import sys
 import time
@@ -30,21 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import cpu_per_call, parser, print_table, write_json  # noqa: E402
 
 A, H, E, NU, RHO = 1.0, 0.01, 2.0e11, 0.3, 7800.0
 MODELS = {"plate-kl": "plate", "simplified-plate": "plate", "plate-director": "fullplate",
           "continuum-plate": "fullplate"}
-
-
-def _cpu(fn, repeats: int = 5) -> float:
-    ts = []
-    for _ in range(repeats):
-        c = time.process_time()
-        fn()
-        ts.append(time.process_time() - c)
-    return float(np.median(ts))
 
 
 def _model(force: str, n: int, support: str, pressure: bool):
@@ -115,41 +106,35 @@ def row(force: str, n: int) -> dict:
         "cl": abs(cl / CLAMPED_SQUARE_CENTRE - 1),
         "f11": abs(om[0] / ref11 - 1),
         "f22": abs(om[3] / ref22 - 1),
-        "force_us": 1e6 * _cpu(lambda: el.forces(e)),
-        "tangent_ms": 1e3 * _cpu(lambda: el.tangent(e)),
+        "force_us": 1e6 * cpu_per_call(lambda: el.forces(e)),
+        "tangent_ms": 1e3 * cpu_per_call(lambda: el.tangent(e)),
         "solve_s": solve,
     }
 
 
+COLUMNS = [("model", "model", ""), ("n", "n", "d"), ("dof", "dof", "d"), ("ss", "ss", ".2e"),
+           ("cl", "cl", ".2e"), ("f11", "f11", ".2e"), ("f22", "f22", ".2e"),
+           ("force_us", "Q µs", ".0f"), ("tangent_ms", "K ms", ".2f"),
+           ("solve_s", "solve s", ".3f")]
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print the table; ``--json PATH`` also writes the rows."""
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--quick", action="store_true", help="meshes 2, 4, 8 only")
-    p.add_argument("--json", type=Path, help="write the rows to this JSON file")
-    args = p.parse_args(argv)
+    args = parser(__doc__, repeats=None).parse_args(argv)
     sizes = (2, 4, 8) if args.quick else (2, 4, 8, 16)
-    load = os.getloadavg()[0]
-    print(f"load average {load:.2f}, OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
-    head = (f"{'model':17s} {'n':>3s} {'dof':>5s} {'ss':>9s} {'cl':>9s} {'f11':>9s} {'f22':>9s}"
-            f" {'Q µs':>8s} {'K ms':>7s} {'solve s':>8s}")
-    print(head)
-    rows = []
-    for force in MODELS:
-        for n in sizes:
-            r = row(force, n)
-            rows.append(r)
-            print(f"{r['model']:17s} {n:3d} {r['dof']:5d} {r['ss']:9.2e} {r['cl']:9.2e} "
-                  f"{r['f11']:9.2e} {r['f22']:9.2e} {r['force_us']:8.0f} {r['tangent_ms']:7.2f}"
-                  f" {r['solve_s']:8.3f}")
+    print(f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
+    rows = [row(force, n) for force in MODELS for n in sizes]
+    print_table(rows, COLUMNS)
+    orders = []
     for force in MODELS:
         sel = [r for r in rows if r["model"] == force]
         ns = np.array([r["n"] for r in sel], dtype=float)
         for key in ("ss", "cl", "f11"):
             err = np.array([max(r[key], 1e-300) for r in sel])
-            order = np.polyfit(np.log(1 / ns), np.log(err), 1)[0]
+            order = float(np.polyfit(np.log(1 / ns), np.log(err), 1)[0])
+            orders.append({"model": force, "quantity": key, "order": order})
             print(f"{force:17s} observed order of {key}: {order:.2f}")
-    if args.json:
-        args.json.write_text(json.dumps({"load": load, "rows": rows}, indent=1))
+    write_json(args.json, {"rows": rows, "orders": orders}, "bench_plate")
     return 0
 
 
