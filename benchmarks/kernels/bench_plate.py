@@ -24,14 +24,13 @@ from __future__ import annotations
 
 import os
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-from benchmarks.harness import cpu_per_call, parser, print_table, write_json  # noqa: E402
+from benchmarks.harness import cpu_per_call, parser, print_table, timed, write_json  # noqa: E402
 
 A, H, E, NU, RHO = 1.0, 0.01, 2.0e11, 0.3, 7800.0
 MODELS = {"plate-kl": "plate", "simplified-plate": "plate", "plate-director": "fullplate",
@@ -88,9 +87,8 @@ def row(force: str, n: int) -> dict:
         ss_frequency,
     )
 
-    c = time.process_time()
-    ss = _centre(force, n, "simply")
-    solve = time.process_time() - c
+    run = timed(lambda: _centre(force, n, "simply"))
+    ss, solve = run.value, run.cpu
     cl = _centre(force, n, "clamped")
     om = _frequencies(force, n)
     D = flexural_rigidity(E, H, NU)
