@@ -3,7 +3,10 @@
 Layout (docs/results-format.md): ``/times (k,)``, ``/q (k, n)``, ``/v (k, n)``, ``/probes/<name>/t
 (k,)`` and ``/value (k, ...)``, ``/settings`` (one JSON string attribute per key), ``/mesh``
 (written by the mesh module through the ``mesh_writer`` hook) and root attributes ``format``,
-``format_version``, versions, ``status`` and the work counters.
+``format_version``, versions, ``status`` and the work counters. Format 2 adds ``/outputs/<name>
+(k, ...)`` (arrays the caller computes at each output, e.g. the prescribed part ``b(t)`` of the mesh
+coordinates) and ``/bodies/<name>`` (drawn rigid bodies: radius, width, axis and their centre and
+angle at each output), so pictures never need the scene that produced the run.
 
 While running, the file is ``<path>.tmp-<pid>`` opened in HDF5 SWMR mode: every block is flushed
 with ordered metadata writes, so a killed process leaves a file any reader can open holding all
@@ -17,7 +20,7 @@ import datetime
 import json
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,17 +28,66 @@ import h5py
 import numpy as np
 
 from solver.errors import SolverError
+from solver.h5safe import H5_ERRORS, json_attribute, open_checked
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "ResultWriter", "Results", "read_results"]
+__all__ = [
+    "FORMAT", "FORMAT_VERSION", "DrawnBody", "ResultWriter", "Results", "is_complete", "read_results",
+]
 
 FORMAT = "icada-results"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: ``(t, q, v) -> array`` evaluated at every output.
+OutputFunction = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
 #: Chunks hold at most this many bytes (HDF5's default chunk cache is 1 MiB).
 _CHUNK_BYTES = 2**20
 
 
 def _chunk_rows(width: int) -> int:
     return int(np.clip(_CHUNK_BYTES // (8 * max(width, 1)), 1, 256))
+
+
+@dataclass(frozen=True)
+class DrawnBody:
+    """A rigid body pictures draw (a pulley, a wheel): static description and its motion.
+
+    Attributes
+    ----------
+    name : str
+    radius, width : float
+        Drawn disc radius and width [m].
+    axis : tuple of 3 float
+        Unit axis of the disc.
+    centre : callable ``(t, q, v) -> (3,)``
+        Centre [m] at an output.
+    angle : callable ``(t, q, v) -> float``
+        Rotation angle [rad] about ``axis`` at an output.
+    """
+
+    name: str
+    radius: float
+    width: float
+    axis: tuple[float, float, float]
+    centre: OutputFunction
+    angle: Callable[[float, np.ndarray, np.ndarray], float]
+
+    def __post_init__(self) -> None:
+        if not self.name or "/" in self.name:
+            raise SolverError(f"DrawnBody: name {self.name!r} must be non-empty without '/'")
+        if not (np.isfinite(self.radius) and self.radius > 0 and np.isfinite(self.width)):
+            raise SolverError(f"DrawnBody {self.name}: radius and width must be finite, radius > 0")
+
+
+def _series(outputs, bodies) -> list[tuple[str, OutputFunction, tuple[int, ...]]]:
+    """(dataset path, function, value shape) of every per-output array besides q, v, probes."""
+    out = []
+    for name, (fn, shape) in (outputs or {}).items():
+        if not name or "/" in name:
+            raise SolverError(f"ResultWriter: output name {name!r} must be non-empty without '/'")
+        out.append((f"outputs/{name}", fn, tuple(int(n) for n in shape)))
+    for b in bodies or ():
+        out.append((f"bodies/{b.name}/centre", b.centre, (3,)))
+        out.append((f"bodies/{b.name}/angle", b.angle, ()))
+    return out
 
 
 class ResultWriter:
@@ -52,6 +104,12 @@ class ResultWriter:
     flush_interval : float
         Also write + flush when this many seconds [wall] have passed since the last flush, so a
         crash loses at most that much of a slow run.
+    outputs : mapping name -> ``(callable (t, q, v) -> array, shape)``, optional
+        Arrays computed at every output and stored as ``/outputs/<name> (k, *shape)``; e.g.
+        ``{"b": (lambda t, q, v: model.prescribed_state(t)[0], (n_coordinates,))}``.
+    bodies : sequence of DrawnBody, optional
+        Stored under ``/bodies/<name>``: attributes ``radius``, ``width``, ``axis`` and the
+        datasets ``centre (k, 3)`` and ``angle (k,)``.
     """
 
     def __init__(
@@ -60,14 +118,19 @@ class ResultWriter:
         mesh_writer: Callable[[h5py.Group], None] | None = None,
         block: int = 256,
         flush_interval: float = 1.0,
+        outputs: Mapping[str, tuple[OutputFunction, tuple[int, ...]]] | None = None,
+        bodies: Sequence[DrawnBody] = (),
     ) -> None:
         self.path = Path(path)
+        self.bodies = tuple(bodies)
+        self._series = _series(outputs, self.bodies)
         self.partial_path = self.path.with_name(f"{self.path.name}.tmp-{os.getpid()}")
         self.mesh_writer = mesh_writer
+        self.written = self.path
         self.block = int(block)
         self.flush_interval = float(flush_interval)
         self._file: h5py.File | None = None
-        self._buffer: list[tuple[float, np.ndarray, np.ndarray, dict]] = []
+        self._buffer: list[tuple[float, np.ndarray, np.ndarray, dict, list]] = []
         self._probe_names: list[str] = []
         self.closed = False
 
@@ -121,6 +184,7 @@ class ResultWriter:
                 chunks=(_chunk_rows(width), *shape),
             )
             self._probe_names.append(name)
+        self._create_series(f)
         s = f.create_group("settings")
         for key, value in (settings or {}).items():
             s.attrs[key] = json.dumps(value, default=str)
@@ -130,15 +194,34 @@ class ResultWriter:
         self._file = f
         self._last_flush = time.monotonic()
 
+    def _create_series(self, f) -> None:
+        f.create_group("outputs")
+        bodies = f.create_group("bodies")
+        for i, b in enumerate(self.bodies):
+            g = bodies.create_group(b.name)
+            g.attrs.update({"kind": "disc", "index": i, "radius": float(b.radius), "width": float(b.width),
+                            "axis": np.asarray(b.axis, dtype=float)})
+        for name, _, shape in self._series:
+            f.create_dataset(name, (0, *shape), "f8", maxshape=(None, *shape),
+                             chunks=(_chunk_rows(int(np.prod(shape))), *shape))
+
     def append(self, t: float, q: np.ndarray, v: np.ndarray, probes: dict | None = None) -> None:
         """Buffer one output; refuses non-finite values so none ever reach the file."""
         values = {k: np.asarray(x, dtype=float) for k, x in (probes or {}).items()}
-        for name, x in (("q", q), ("v", v), *values.items()):
+        extra = [np.asarray(fn(t, q, v), dtype=float) for _, fn, _ in self._series]
+        for (name, _, shape), x in zip(self._series, extra, strict=True):
+            if x.shape != shape:
+                raise SolverError(f"results {self.path}: {name} has shape {x.shape} at t = "
+                                  f"{t:.9g}, declared {shape}")
+        named = [(name, x) for (name, _, _), x in zip(self._series, extra, strict=True)]
+        for name, x in (("q", q), ("v", v), *values.items(), *named):
             if not np.all(np.isfinite(x)):
                 raise SolverError(
                     f"results {self.path}: non-finite {name} at t = {t:.9g} not written"
                 )
-        self._buffer.append((float(t), np.array(q, dtype=float), np.array(v, dtype=float), values))
+        self._buffer.append(
+            (float(t), np.array(q, dtype=float), np.array(v, dtype=float), values, extra)
+        )
         if len(self._buffer) >= self.block or (
             time.monotonic() - self._last_flush >= self.flush_interval
         ):
@@ -158,6 +241,8 @@ class ResultWriter:
         for name in self._probe_names:
             columns[f"probes/{name}/t"] = columns["times"]
             columns[f"probes/{name}/value"] = np.stack([b[3][name] for b in self._buffer])
+        for i, (name, _, _) in enumerate(self._series):
+            columns[name] = np.stack([b[4][i] for b in self._buffer])
         # Data first, then the new extents: a reader never sees rows that are not yet written.
         for name, data in columns.items():
             ds = f[name]
@@ -168,9 +253,14 @@ class ResultWriter:
         self._last_flush = time.monotonic()
 
     def close(self, status: str = "complete", attrs: dict | None = None) -> Path:
-        """Write what is left, record ``status`` (and ``attrs``), move to the final name."""
+        """Write what is left, record ``status`` (and ``attrs``), move to the final name.
+
+        A run that did not complete never replaces a complete result already at ``path``: it
+        goes to :attr:`kept_path` beside it (``R.partial.h5``). Returns the path written
+        (also :attr:`written`).
+        """
         if self.closed:
-            return self.path
+            return self.written
         self.closed = True
         if self._file is None:
             raise SolverError(f"results {self.path}: closed before it was opened")
@@ -183,8 +273,17 @@ class ResultWriter:
             f.attrs["status"] = status
             for key, value in (attrs or {}).items():
                 f.attrs[key] = value
-        os.replace(self.partial_path, self.path)
-        return self.path
+        target = self.path
+        if status != "complete" and is_complete(self.path):
+            target = self.kept_path
+        os.replace(self.partial_path, target)
+        self.written = target
+        return target
+
+    @property
+    def kept_path(self) -> Path:
+        """Where an incomplete run goes when ``path`` holds a complete result: ``R.partial.h5``."""
+        return self.path.with_name(f"{self.path.stem}.partial{self.path.suffix}")
 
     def __enter__(self) -> ResultWriter:
         return self
@@ -208,6 +307,11 @@ class Results:
         Decoded from the JSON attributes of ``/settings``.
     attrs : dict
         Root attributes (format, versions, status, counters).
+    outputs : dict name -> ndarray (k, ...)
+        ``/outputs`` (format 2), e.g. ``b`` the prescribed mesh coordinates at each output.
+    bodies : dict name -> dict
+        ``/bodies`` (format 2): ``radius``, ``width`` [m], ``axis (3,)``, ``centre (k, 3)`` [m],
+        ``angle (k,)`` [rad].
     """
 
     path: Path
@@ -217,6 +321,8 @@ class Results:
     probes: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
     attrs: dict = field(default_factory=dict)
+    outputs: dict = field(default_factory=dict)
+    bodies: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         k = self.times.shape[0]
@@ -228,39 +334,113 @@ class Results:
         """``"running"`` (crashed or still being written), ``"complete"`` or ``"failed: ..."``."""
         return str(self.attrs.get("status", ""))
 
+    @property
+    def version(self) -> int:
+        """The file's ``format_version``."""
+        return int(self.attrs.get("format_version", 1))
 
-def _open(path: Path) -> h5py.File:
+
+def is_complete(path) -> bool:
+    """True if ``path`` is an icada results file with ``status = "complete"`` (never raises)."""
     try:
-        return h5py.File(path, "r")
-    except OSError:
-        # A file whose writer died still carries the SWMR-writer flag; SWMR readers may open it.
-        try:
-            return h5py.File(path, "r", libver="latest", swmr=True)
-        except OSError as exc:
-            raise SolverError(f"results {path}: cannot open ({exc})") from None
+        with open_checked(path) as f:
+            return f.attrs.get("format") == FORMAT and f.attrs.get("status") == "complete"
+    except SolverError:
+        return False
+
+
+def _dataset(f, name: str, ndim: int, where: str, width: int | None = None):
+    """The float dataset ``name`` checked for its rank (and second extent)."""
+    import h5py
+
+    ds = f.get(name)
+    if not isinstance(ds, h5py.Dataset):
+        raise SolverError(f"{where}: /{name} is missing or not a dataset")
+    if ds.ndim != ndim or ds.dtype.kind not in "fiu":
+        raise SolverError(f"{where}: /{name} must be a {ndim}-D numeric array, got shape "
+                          f"{ds.shape} of {ds.dtype}")
+    if width is not None and ds.shape[1] != width:
+        raise SolverError(f"{where}: /{name} has {ds.shape[1]} columns, n_coordinates = {width}")
+    return ds
+
+
+def _group(f, name: str, where: str, required: bool = True):
+    import h5py
+
+    g = f.get(name)
+    if g is None and not required:
+        return {}
+    if not isinstance(g, h5py.Group):
+        raise SolverError(f"{where}: /{name} is missing or not a group")
+    return g
+
+
+def _root_attrs(f, where: str) -> dict:
+    version = f.attrs.get("format_version")
+    if not isinstance(version, (int, np.integer)) or not 1 <= int(version) <= FORMAT_VERSION:
+        raise SolverError(f"{where}: format_version {version!r} is not supported "
+                          f"(1 .. {FORMAT_VERSION})")
+    return {key: (value.item() if isinstance(value, np.generic) else value)
+            for key, value in f.attrs.items()}
+
+
+def _bodies(f, k: int, where: str) -> dict:
+    out = {}
+    groups = _group(f, "bodies", where, required=False)
+    # in the writer's order (HDF5 lists groups by name)
+    order = sorted(groups, key=lambda x: (int(groups[x].attrs.get("index", 0)), x))
+    for name in order:
+        g = groups[name]
+        a = g.attrs
+        axis = np.asarray(a.get("axis", ()), dtype=float)
+        radius, width = a.get("radius"), a.get("width")
+        if axis.shape != (3,) or not isinstance(radius, (float, np.floating)):
+            raise SolverError(f"{where}: /bodies/{name} lacks radius or a 3-vector axis")
+        out[name] = {"radius": float(radius), "width": float(width or 0.0), "axis": axis,
+                     "centre": _dataset(g, "centre", 2, where)[:k],
+                     "angle": _dataset(g, "angle", 1, where)[:k]}
+    return out
+
+
+def _read(path: Path, f) -> Results:
+    where = f"results {path}"
+    if f.attrs.get("format") != FORMAT:
+        raise SolverError(f"{where}: not an {FORMAT} file")
+    attrs = _root_attrs(f, where)
+    n = attrs.get("n_coordinates")
+    n = int(n) if isinstance(n, int) else None
+    series = {"times": _dataset(f, "times", 1, where), "q": _dataset(f, "q", 2, where, n),
+              "v": _dataset(f, "v", 2, where, n)}
+    probes = _group(f, "probes", where)
+    for name, g in probes.items():
+        series[f"probes/{name}/t"] = _dataset(g, "t", 1, where)
+        series[f"probes/{name}/value"] = g.get("value")
+    outputs = _group(f, "outputs", where, required=False)
+    series.update({f"outputs/{x}": ds for x, ds in outputs.items()})
+    for name, ds in series.items():
+        if not hasattr(ds, "shape") or len(ds.shape) < 1 or ds.dtype.kind not in "fiu":
+            raise SolverError(f"{where}: /{name} is not an array of output values")
+    # A killed writer may leave datasets of different lengths: keep the common prefix.
+    k = min(ds.shape[0] for ds in series.values())
+    settings = {key: json_attribute(value, f"{where}: /settings attribute {key!r}")
+                for key, value in _group(f, "settings", where).attrs.items()}
+    return Results(
+        path, series["times"][:k].astype(float), series["q"][:k], series["v"][:k],
+        {name: (g["t"][:k], g["value"][:k]) for name, g in probes.items()}, settings, attrs,
+        {x: ds[:k] for x, ds in outputs.items()}, _bodies(f, k, where),
+    )
 
 
 def read_results(path) -> Results:
-    """Read a results file (final or partial ``.tmp-<pid>``) into :class:`Results`."""
+    """Read a results file (final or partial ``.tmp-<pid>``) into :class:`Results`.
+
+    The file is untrusted input (:func:`solver.h5safe.open_checked`): links to other files,
+    virtual datasets, soft links, oversized datasets, truncation and damaged metadata are
+    refused with one-line :class:`SolverError` messages.
+    """
     path = Path(path)
-    if not path.exists():
-        raise SolverError(f"results {path}: no such file")
-    with _open(path) as f:
-        if f.attrs.get("format") != FORMAT:
-            raise SolverError(f"results {path}: not an {FORMAT} file")
-        version = int(f.attrs["format_version"])
-        if version > FORMAT_VERSION:
-            raise SolverError(
-                f"results {path}: format_version {version} is newer than {FORMAT_VERSION}"
-            )
-        # A killed writer may leave datasets of different lengths: keep the common prefix.
-        lengths = [f[name].shape[0] for name in ("times", "q", "v")]
-        lengths += [g[x].shape[0] for g in f["probes"].values() for x in ("t", "value")]
-        k = min(lengths)
-        probes = {name: (g["t"][:k], g["value"][:k]) for name, g in f["probes"].items()}
-        settings = {key: json.loads(value) for key, value in f["settings"].attrs.items()}
-        attrs = {
-            key: (value.item() if isinstance(value, np.generic) else value)
-            for key, value in f.attrs.items()
-        }
-        return Results(path, f["times"][:k], f["q"][:k], f["v"][:k], probes, settings, attrs)
+    with open_checked(path) as f:
+        try:
+            return _read(path, f)
+        except H5_ERRORS as exc:  # damaged metadata found while reading the arrays
+            raise SolverError(f"results {path}: damaged file ({str(exc).splitlines()[0]})") from None

@@ -190,9 +190,10 @@ def simulate(
 
 @contextlib.contextmanager
 def _sigint_between_steps() -> Iterator[None]:
-    """While integrating, the first Ctrl-C only sets :data:`INTERRUPT`; the next step (or output)
-    raises KeyboardInterrupt. A second Ctrl-C interrupts at once. Outside the main thread (Dask
-    workers, GUIs) nothing is installed."""
+    """While integrating, the first Ctrl-C (SIGINT) or SIGTERM (``timeout``, batch systems) only
+    sets :data:`INTERRUPT`; the next step (or output) raises KeyboardInterrupt, so the results file
+    is closed with its status either way. A second signal interrupts at once. Outside the main
+    thread (Dask workers, GUIs) nothing is installed."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -203,11 +204,12 @@ def _sigint_between_steps() -> Iterator[None]:
         INTERRUPT.set()
 
     INTERRUPT.clear()
-    previous = signal.signal(signal.SIGINT, handler)
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, old in previous.items():
+            signal.signal(sig, old)
         INTERRUPT.clear()
 
 

@@ -57,9 +57,10 @@ def stretched(mesh: Mesh, lams=LAMBDA) -> np.ndarray:
     return nodes.ravel()
 
 
-def write_results(path, mesh: Mesh, es: list[np.ndarray], times, probes=None, settings=None):
+def write_results(path, mesh: Mesh, es: list[np.ndarray], times, probes=None, settings=None,
+                  **writer):
     """A results file through solver.results with the mesh in /mesh (write_mesh_group)."""
-    w = ResultWriter(path, mesh_writer=lambda g: write_mesh_group(mesh, g))
+    w = ResultWriter(path, mesh_writer=lambda g: write_mesh_group(mesh, g), **writer)
     shapes = {k: np.shape(v[0]) for k, v in (probes or {}).items()}
     w.open(mesh.n_dof, shapes, settings or {"method": "HHT"})
     for k, (t, e) in enumerate(zip(times, es, strict=True)):
@@ -313,7 +314,7 @@ def test_mesh_file_and_bad_files(tmp_path):
     assert r.kind == "mesh" and r.times.tolist() == [0.0] and np.allclose(r.e[0], mesh.e0)
     assert [j.kind for j in r.mesh.joints] == ["pin"]
     (tmp_path / "x.h5").write_text("not hdf5")
-    with pytest.raises(IcadaError, match="x.h5: not a readable HDF5 file"):
+    with pytest.raises(IcadaError, match="x.h5: not an HDF5 file"):
         load_run(tmp_path / "x.h5")
     with pytest.raises(IcadaError, match="nope.h5: no such file"):
         load_run(tmp_path / "nope.h5")
@@ -336,8 +337,12 @@ def test_sampler_matches_the_kinematics_module():
         assert np.allclose(v, field_values(mesh, e, name, x), atol=1e-15)
 
 
-def test_prescribed_motion_rebuilt_from_the_recorded_scene(tmp_path):
-    """A base excitation x(t) = 0.01 sin(2π t) is not in q: the reader rebuilds b(t)."""
+def test_prescribed_motion_stored_by_the_scene_writer(tmp_path):
+    """A base excitation x(t) = 0.01 sin(2π t) is not in q: the writer stores b(t) (/outputs/b),
+    the reader adds it; a format-1 file of the same scene is refused with a re-run message."""
+    import h5py
+
+    from icada.commands.simulate import drawn
     from icada.scenes import parse_scene
     from icada.scenes.builder import build
 
@@ -352,14 +357,36 @@ def test_prescribed_motion_rebuilt_from_the_recorded_scene(tmp_path):
         "integrator": {"method": "hht", "step": 0.01},
         "output": {"t_end": 1.0, "n_outputs": 5},
     }
-    mesh = build(parse_scene(doc, tmp_path / "s.toml")).mesh
+    b = build(parse_scene(doc, tmp_path / "s.toml"))
+    mesh = b.mesh
     times = np.array([0.0, 0.25, 0.5])
     es = [mesh.e0] * 3  # q stays at q0; only b(t) moves the base
-    settings = {"method": "HHT", "scene": doc, "scene_path": str(tmp_path / "s.toml")}
-    run = load_run(write_results(tmp_path / "r.h5", mesh, es, times, settings=settings))
-    assert run.notes == ()
+    settings = {"method": "HHT", "scene": doc}
+    path = write_results(tmp_path / "r.h5", mesh, es, times, settings=settings, **drawn(b.model))
+    run = load_run(path)
+    assert run.notes == () and run.pulleys() == []
     assert np.allclose(run.e[:, 0], 0.01 * np.sin(2 * np.pi * times), atol=1e-15)
     assert np.allclose(run.e[:, 2:], mesh.e0[2:])
+    old = write_results(tmp_path / "old.h5", mesh, es, times, settings=settings)
+    with h5py.File(old, "a") as f:
+        del f["outputs"], f["bodies"]
+        f.attrs["format_version"] = 1
+    with pytest.raises(IcadaError, match=r"old.h5: written by an older icada .* re-run the scene"):
+        load_run(old)
+
+
+def test_viz_never_imports_the_scenes():
+    """Pictures come from the results file alone: no module of icada.viz imports icada.scenes."""
+    import ast
+    import pathlib
+
+    import icada.viz
+
+    for p in pathlib.Path(icada.viz.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(p.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(n.startswith("icada.scenes") for n in names), p.name
 
 
 def test_bent_cable_ribbon_has_euler_bernoulli_fibre_strains():
@@ -397,19 +424,26 @@ def test_partial_results_of_a_crashed_run(tmp_path):
     w.close()
 
 
-def test_drive_pulleys_from_the_recorded_scene(tmp_path):
-    """[drive]: the driving pulley moves along −x by span_final − span over the ramp (3τ²−2τ³)."""
+def test_drive_pulleys_stored_by_the_writer(tmp_path):
+    """The driving rotor moves along −x by 0.5 m over a 0.2 s ramp (3τ²−2τ³): the writer stores
+    each rotor's centre at each output (/bodies), the reader draws them there."""
+    from types import SimpleNamespace
+
+    from icada.commands.simulate import drawn
+    from solver.bodies import Rotor, VectorRamp
+
     mesh = jump_mesh()
-    drive = {"span": 2.0, "span_final": 2.5, "ramp_time": 0.2,
-             "driving": {"radius": 0.3, "width": 0.01}, "driven": {"radius": 0.2}}
-    settings = {"scene": {"geometry": {"type": "cad"}, "element": {}, "drive": drive}}
+    rotors = [Rotor("driving", 1e-3, 0.3, 0.01, motion=VectorRamp((-0.5, 0.0, 0.0), 0.0, 0.2)),
+              Rotor("driven", 1e-3, 0.2, centre=(2.0, 0.0))]
+    system = SimpleNamespace(bodies=rotors, rotor_state=lambda name, t, q, v: (7.0 * t, 7.0, 0))
     times = np.array([0.0, 0.1, 0.2])
     run = load_run(write_results(tmp_path / "d.h5", mesh, [mesh.e0] * 3, times,
-                                 settings=settings))
+                                 **drawn(system)))
     p0, p1 = run.pulleys(0.1)
     assert np.allclose(p0.centre, [-0.25, 0, 0]) and p0.radius == 0.3  # s(½) = ½
-    assert np.allclose(p1.centre, [2.0, 0, 0]) and p1.radius == 0.2 and p1.width == 0.01
+    assert np.allclose(p1.centre, [2.0, 0, 0]) and p1.radius == 0.2 and p1.width == 0.0
     assert np.allclose(run.pulleys(None)[0].centre, [-0.5, 0, 0])
+    assert np.allclose(run.bodies["driving"]["angle"], 7.0 * times)
     img = render_configurations(mesh, [mesh.e0], "exx", extras=run.pulleys(0.2),
                                 window_size=(400, 250))
     h, w, _ = img.shape

@@ -1,10 +1,11 @@
 """``icada simulate SCENE -o RESULT.h5 [--json] [--quiet]``: run a scene file (docs/scenes.md).
 
-Exit codes: 0 the run reached ``t_end``; 2 a user error (scene file, option, CAD file): one line
-on stderr, no results file; 3 a numerical failure (divergence, Newton failure at the minimum
-step): one line naming the time and the quantity on stderr, and the results file holds every
-output up to the failure with ``status = "failed: ..."``; 130 interrupted (Ctrl-C), the file
-likewise readable.
+Exit codes: 0 the run reached ``t_end``; 2 a user error (scene file, option, CAD file, an output
+that would overwrite an input, a directory or a file icada did not write): one line on stderr, no
+results file; 3 a numerical failure (divergence, Newton failure at the minimum step): one line
+naming the time, the quantity and where the partial results are, ``status = "failed: ..."``; 130
+interrupted (Ctrl-C or SIGTERM), the file likewise readable. A run that does not complete never
+replaces a complete result already at ``-o R.h5``: it is written to ``R.partial.h5`` beside it.
 """
 
 from __future__ import annotations
@@ -18,6 +19,9 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+
+from icada.commands._output import check_output
+from icada.commands._progress import check_estimates, progress_bar
 
 __all__ = ["EXIT_NUMERICAL", "add_parser", "run"]
 
@@ -37,12 +41,44 @@ def add_parser(subparsers) -> None:
     p.add_argument("scene", help="scene file (.toml)")
     p.add_argument("-o", "--output", required=True, help="results file to write (.h5)")
     p.add_argument("--json", action="store_true", help="print one JSON summary object on stdout")
-    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar, notes or summary on stderr/stdout")
 
 
 def _mesh_writer(mesh):
     """Fill ``/mesh`` with the mesh file layout (docs/mesh-format.md): the solver's one writer."""
     return mesh.write_group
+
+
+def drawn(system) -> dict:
+    """Writer keywords that store what pictures need (docs/results-format.md, format 2).
+
+    ``outputs={"b": ...}``: the prescribed part ``b(t)`` of the mesh coordinates at each output,
+    when the model has prescribed motions; ``bodies``: every rotor (pulley, sprocket) with its
+    centre and angle at each output.
+    """
+    from solver.results import DrawnBody
+
+    model = getattr(system, "model", system)  # a MultibodySystem wraps its AncfModel
+    kw: dict = {"bodies": []}
+    if getattr(model, "prescribed", ()):
+        n = int(model.mesh.n_coordinates)
+        kw["outputs"] = {"b": (lambda t, q, v: model.prescribed_state(t)[0], (n,))}
+    for body in getattr(system, "bodies", ()):
+        if not hasattr(body, "centre_state"):
+            continue  # only rotors are drawn as discs
+
+        def centre(t, q, v, body=body):
+            return body.centre_state(t)[0]
+
+        def angle(t, q, v, name=body.name):
+            theta = system.rotor_state(name, t, q, v)[0]
+            return theta if math.isfinite(theta) else 0.0  # a rotor driven by a table: unknown
+
+        width = body.width if math.isfinite(body.width) else 0.0
+        kw["bodies"].append(DrawnBody(body.name, body.radius, width, tuple(body.axis),
+                                      centre, angle))
+    return kw
 
 
 def _writer(path: Path, build):
@@ -67,28 +103,7 @@ def _writer(path: Path, build):
                 },
             )
 
-    return SceneWriter(path, mesh_writer=_mesh_writer(build.mesh))
-
-
-class _ProgressBar:
-    """One self-overwriting line on stderr: simulated time, steps/s, ETA."""
-
-    def __init__(self, t_end: float, unit: str) -> None:
-        self.t_end, self.unit = t_end, unit
-
-    def __call__(self, t: float, rate: float, eta: float) -> None:
-        frac = min(max(t / self.t_end, 0.0), 1.0)
-        bar = "#" * int(30 * frac)
-        eta_s = "--" if not math.isfinite(eta) else f"{eta:.1f} s"
-        sys.stderr.write(
-            f"\r[{bar:<30}] {self.unit} {t:.4g}/{self.t_end:.4g}  "
-            f"{rate:.0f} steps/s  ETA {eta_s}   "
-        )
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        sys.stderr.write("\n")
-        sys.stderr.flush()
+    return SceneWriter(path, mesh_writer=_mesh_writer(build.mesh), **drawn(build.model))
 
 
 def summary(build, result) -> dict:
@@ -122,14 +137,15 @@ def _is_drive_scene(path: str) -> bool:
     return "drive" in doc or "mechanism" in doc
 
 
-def _drive_writer(path: Path, scene_path: Path, mesh):
-    """Results writer that records the drive scene (pulleys are drawn from it) and the mesh."""
+def _drive_writer(path: Path, scene_path: Path, system):
+    """Results writer that records the drive scene, the mesh and the pulleys at each output."""
     import tomllib
 
     from icada import __version__
     from solver.results import ResultWriter
 
     raw = tomllib.loads(Path(scene_path).read_text(encoding="utf-8"))
+    mesh = getattr(system, "model", system).mesh
 
     class DriveWriter(ResultWriter):
         def open(self, n, probe_shapes=None, settings=None):
@@ -141,40 +157,80 @@ def _drive_writer(path: Path, scene_path: Path, mesh):
                 "n_elements": int(mesh.n_elements),
             })
 
-    return DriveWriter(path, mesh_writer=_mesh_writer(mesh))
+    return DriveWriter(path, mesh_writer=_mesh_writer(mesh), **drawn(system))
+
+
+def _where(writer, out: Path) -> str:
+    """Where a run that did not complete left its outputs (for the one-line message)."""
+    written = getattr(writer, "written", None)
+    if writer is not None and getattr(writer, "closed", False) and written is not None:
+        kept = f"; {out} kept" if written != out else ""
+        return f"partial results in {written}{kept}"
+    return "no results written"
+
+
+def _integrate(label, writer, out: Path, call):
+    """Run ``call()`` with numerical warnings collected; returns ``(result, message, caught)``.
+
+    A numerical failure gives ``(None or result, message, ...)``; an interrupt (Ctrl-C, SIGTERM)
+    prints where the partial results are and raises SystemExit(130).
+    """
+    from icada.errors import IcadaError
+    from solver.errors import DivergenceError, SolverError
+
+    try:
+        # Numerical warnings (singular Newton matrices while a step diverges, overflow) are
+        # collected, so that a failure stays one line; a successful run reports how many.
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = call()
+    except DivergenceError as exc:
+        return None, str(exc), []
+    except SolverError as exc:
+        raise IcadaError(f"{label}: {exc}") from None
+    except KeyboardInterrupt:
+        print(f"icada: interrupted: {label} ({_where(writer, out)})", file=sys.stderr)
+        raise SystemExit(130) from None
+    return result, result.message, caught
+
+
+def _failed(label, result, message, writer, out: Path) -> int | None:
+    """Exit code 3 with one line if the run did not reach its end, else None."""
+    if result is not None and result.success:
+        return None
+    print(f"icada: error: {label}: {message} ({_where(writer, out)})", file=sys.stderr)
+    return EXIT_NUMERICAL
 
 
 def _run_drive(args: argparse.Namespace, out: Path) -> int:
     """Drive and mechanism scenes: rigid bodies, contact and joints (icada.scenes.drives)."""
     from icada.errors import IcadaError
     from icada.scenes.drives import build_drive_scene, load_drive_scene
-    from solver.errors import DivergenceError, SolverError
+    from solver.errors import SolverError
     from solver.simulate import simulate
 
     scene = load_drive_scene(args.scene)
+    check_output(out, (args.scene, scene.cad), quiet=args.quiet)
     try:
         system, q0, v0, probes = build_drive_scene(scene)
     except SolverError as exc:
         raise IcadaError(f"{scene.path}: {exc}") from None
     mesh = getattr(system, "model", system).mesh  # a MultibodySystem wraps its AncfModel
     t_end = float(scene.times[-1])
-    writer = _drive_writer(out, scene.path, mesh)
-    bar = _ProgressBar(t_end, "t [s]") if not args.quiet and sys.stderr.isatty() else None
+    check_estimates(scene.path, t_end, scene.options.get("h"), scene.times.size, q0.size,
+                    probes)
+    writer = _drive_writer(out, scene.path, system)
+    bar = progress_bar(t_end, "t [s]", args.quiet)
     try:
-        result = simulate(system, (0.0, t_end), q0, v0, method=scene.method,
-                          output_times=scene.times, probes=probes, writer=writer,
-                          progress=bar, **scene.options)
-        message = result.message
-    except DivergenceError as exc:
-        result, message = None, str(exc)
-    except SolverError as exc:
-        raise IcadaError(f"{scene.path}: {exc}") from None
+        result, message, caught = _integrate(scene.path, writer, out, lambda: simulate(
+            system, (0.0, t_end), q0, v0, method=scene.method, output_times=scene.times,
+            probes=probes, writer=writer, progress=bar, **scene.options))
     finally:
         if bar is not None:
             bar.close()
-    if result is None or not result.success:
-        print(f"icada: error: {scene.path}: {message} (partial results in {out})", file=sys.stderr)
-        return EXIT_NUMERICAL
+    code = _failed(scene.path, result, message, writer, out)
+    if code is not None:
+        return code
     c = result.counters
     summary_ = {
         "scene": scene.path.stem,
@@ -191,13 +247,20 @@ def _run_drive(args: argparse.Namespace, out: Path) -> int:
             for name, v in result.probes.items()
         },
     }
+    _report(args, summary_, caught, out)
+    return 0
+
+
+def _report(args, summary_: dict, caught: list, out: Path) -> None:
+    if caught and not args.quiet:
+        print(f"icada: warning: {len(caught)} numerical warning(s) during the run, first: "
+              f"{str(caught[0].message).splitlines()[0]}", file=sys.stderr)
     if args.json:
         json.dump(summary_, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
     elif not args.quiet:
-        print(f"{scene.path.stem}: {mesh.n_elements} elements, {q0.size} dof, "
+        print(f"{summary_['scene']}: {summary_['n_elements']} elements, {summary_['n_dof']} dof, "
               f"{summary_['steps']} steps in {summary_['wall_time_s']:.2f} s -> {os.fspath(out)}")
-    return 0
 
 
 def run(args: argparse.Namespace) -> int:
@@ -206,57 +269,32 @@ def run(args: argparse.Namespace) -> int:
     from icada.scenes import load_scene
     from icada.scenes.builder import build
     from icada.scenes.builder import run as run_build
-    from solver.errors import DivergenceError, SolverError
+    from solver.errors import SolverError
 
-    out = Path(args.output)
-    if out.parent and not out.parent.exists():
-        raise IcadaError(f"{out}: output folder {out.parent} does not exist")
+    out = check_output(args.output, (args.scene,), first=True)  # before reading the scene
     if _is_drive_scene(args.scene):
         return _run_drive(args, out)
     scene = load_scene(args.scene)
+    check_output(out, (args.scene, scene.geometry.file), quiet=args.quiet)
     try:
         b = build(scene)
     except SolverError as exc:
         raise IcadaError(f"{scene.path}: {exc}") from None
-    show = not args.quiet and sys.stderr.isatty()
-    bar = _ProgressBar(scene.output.t_end, "λ" if scene.static else "t [s]") if show else None
+    check_estimates(scene.path, scene.output.t_end, b.options.get("h"), b.times.size,
+                    b.q0.size, b.probes)
+    bar = progress_bar(scene.output.t_end, "λ" if scene.static else "t [s]", args.quiet)
+    writer = _writer(out, b)
+    # --quiet also silences the one-line report of an automatic step choice.
+    kwargs = {"report": None} if args.quiet else {}
     try:
-        # Numerical warnings (singular Newton matrices while a step diverges, overflow) are
-        # collected, so that a failure stays one line; a successful run reports how many there
-        # were. --quiet also silences the one-line report of an automatic step choice.
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            kwargs = {"report": None} if args.quiet else {}
-            result = run_build(b, writer=_writer(out, b), progress=bar, **kwargs)
-    except DivergenceError as exc:
-        result = None
-        message = str(exc)
-    except SolverError as exc:
-        raise IcadaError(f"{scene.path}: {exc}") from None
+        result, message, caught = _integrate(scene.path, writer, out, lambda: run_build(
+            b, writer=writer, progress=bar, **kwargs))
     finally:
         if bar is not None:
             bar.close()
-    if result is not None and not result.success:
-        message = result.message
-    if result is None or not result.success:
-        # (an automatic step choice may fail in its pilot, before the results file exists)
-        where = f"partial results in {out}" if out.exists() else "no results written"
-        print(f"icada: error: {scene.path}: {message} ({where})", file=sys.stderr)
-        return EXIT_NUMERICAL
-    if caught and not args.quiet:
-        print(
-            f"icada: warning: {len(caught)} numerical warning(s) during the run, first: "
-            f"{str(caught[0].message).splitlines()[0]}",
-            file=sys.stderr,
-        )
-    if args.json:
-        json.dump(summary(b, result), sys.stdout, allow_nan=False)
-        sys.stdout.write("\n")
-    elif not args.quiet:
-        print(
-            f"{scene.name}: {b.mesh.n_elements} elements, {b.mesh.n_dof} dof, "
-            f"{result.counters.get('steps', 0)} steps in "
-            f"{result.counters.get('wall_time', 0):.2f} s "
-            f"-> {os.fspath(out)}"
-        )
+    # (an automatic step choice may fail in its pilot, before the results file exists)
+    code = _failed(scene.path, result, message, writer, out)
+    if code is not None:
+        return code
+    _report(args, summary(b, result), caught, out)
     return 0

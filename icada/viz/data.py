@@ -3,12 +3,14 @@
 A mesh file (``icada convert``, docs/mesh-format.md) gives one configuration, the reference. A
 results file (``icada simulate``, docs/results-format.md) gives the mesh from its ``/mesh`` group
 (the mesh-format layout inside a group) and the reduced coordinates ``q(t)``, expanded here to the
-mesh coordinates ``e(t) = B q(t) + b`` with the mesh's joint elimination.
+mesh coordinates ``e(t) = B q(t) + b(t)`` with the mesh's joint elimination; the prescribed part
+``b(t)`` and the drawn bodies (pulleys) at each output come from the file's ``/outputs`` and
+``/bodies`` groups. Both files are untrusted input (:mod:`solver.h5safe`); nothing here rebuilds a
+scene from ``/settings`` or opens a file the results name.
 """
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,6 +47,9 @@ class Run:
         What the reader had to assume (e.g. prescribed motions held at their reference values).
     settings : dict
         The run's ``/settings`` (integrator method and options, the scene).
+    bodies : dict
+        name -> ``{"radius", "width", "axis" (3,), "centre" (k, 3), "angle" (k,)}`` of the
+        drawn rigid bodies (``/bodies`` of a results file).
     """
 
     path: Path
@@ -56,6 +61,7 @@ class Run:
     status: str = ""
     notes: tuple[str, ...] = ()
     settings: dict = field(default_factory=dict)
+    bodies: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         t, e = np.asarray(self.times, dtype=float), np.asarray(self.e, dtype=float)
@@ -75,10 +81,14 @@ class Run:
         return "static" in str(method).lower()
 
     def pulleys(self, time: float | None = None) -> list:
-        """Pulleys of a drive scene (``[drive]`` table of the recorded scene) at ``time`` as
-        :class:`icada.viz.render.Pulley` objects; empty for other runs."""
-        t = self.configuration(time)[0]
-        return _drive_pulleys(self.settings, t)
+        """The drawn bodies (``/bodies``) at the output nearest to ``time`` as
+        :class:`icada.viz.render.Pulley` objects; empty for runs without any."""
+        from icada.viz.render import Pulley
+
+        k = self.index(time)
+        return [Pulley(tuple(float(c) for c in b["centre"][k]), b["radius"],
+                       tuple(float(a) for a in b["axis"]), b["width"])
+                for b in self.bodies.values()]
 
     @property
     def label(self) -> str:
@@ -141,6 +151,7 @@ def mesh_from_group(group, where: str):
     """
     from solver.constraints import Joint
     from solver.errors import SolverError
+    from solver.h5safe import json_attribute
     from solver.mesh import Mesh
 
     missing = [k for k in ("element", "nodes", "connectivity", "sizes") if k not in group]
@@ -151,9 +162,11 @@ def mesh_from_group(group, where: str):
         raise IcadaError(f"{where}: mesh format_version {version} is not supported (expected 1)")
     try:
         el = _element(dict(group["element"].attrs), where)
-        joints = tuple(Joint.from_dict(d) for d in json.loads(group.attrs.get("joints", "[]")))
+        joints = tuple(Joint.from_dict(d) for d in json_attribute(
+            group.attrs.get("joints", "[]"), f"{where}: attribute 'joints'"))
         return Mesh(el, group["nodes"][()], group["connectivity"][()], group["sizes"][()], joints)
-    except (SolverError, KeyError, ValueError) as exc:
+    except (SolverError, KeyError, ValueError, TypeError, AttributeError, OSError,
+            RuntimeError) as exc:
         raise IcadaError(f"{where}: cannot rebuild the mesh ({exc})") from None
 
 
@@ -167,18 +180,6 @@ def write_mesh_group(mesh, group) -> None:
 
 
 # --------------------------------------------------------------------------------------- readers
-def _open(path: Path):
-    import h5py
-
-    try:
-        return h5py.File(path, "r")
-    except OSError:
-        try:  # a results file whose writer died still carries the SWMR flag
-            return h5py.File(path, "r", libver="latest", swmr=True)
-        except OSError as exc:
-            raise IcadaError(f"{path}: not a readable HDF5 file ({exc})") from None
-
-
 def _expand(mesh, q: np.ndarray, where: str) -> np.ndarray:
     c = mesh.constraints
     # Multibody runs append body and joint coordinates after the mesh's (solver.multibody).
@@ -189,17 +190,15 @@ def _expand(mesh, q: np.ndarray, where: str) -> np.ndarray:
     return np.asarray((c.B @ q.T).T) + c.b[None, :]
 
 
-def _stored_prescribed(f, k: int) -> np.ndarray | None:
-    """``b(t) (k, n_coordinates)`` if the writer stored the prescribed values per output."""
-    for name in ("mesh/b_t", "b_t"):
-        if name in f and f[name].shape[0] >= k:
-            return f[name][:k]
-    return None
-
-
-def _moving_joints(mesh) -> bool:
-    """True if prescribed joints exist (their values may follow time functions)."""
-    return any(j.kind == "prescribed" for j in mesh.joints)
+def _needs_rerun(res, mesh) -> bool:
+    """A format-1 file of a run with moving parts: its pictures need what it did not store."""
+    if res.version >= 2:
+        return False
+    scene = res.settings.get("scene")
+    scene = scene if isinstance(scene, dict) else {}
+    joints = scene.get("joints") if isinstance(scene.get("joints"), dict) else {}
+    moving = any(isinstance(j, dict) and j.get("type") == "prescribed" for j in joints.values())
+    return moving or "drive" in scene or "mechanism" in scene
 
 
 def _results_run(path: Path, f) -> Run:
@@ -209,94 +208,42 @@ def _results_run(path: Path, f) -> Run:
     if "mesh" not in f:
         raise IcadaError(f"{path}: the results file holds no /mesh group; pass the mesh file")
     mesh = mesh_from_group(f["mesh"], f"{path}:/mesh")
+    if _needs_rerun(res, mesh):
+        raise IcadaError(f"{path}: written by an older icada (results format_version 1) without "
+                         f"the prescribed motions and bodies pictures need; re-run the scene "
+                         f"(icada simulate SCENE -o {path.name})")
     e = _expand(mesh, res.q, str(path))
-    notes: list[str] = []
-    b_t = _stored_prescribed(f, res.times.size)
+    b_t = res.outputs.get("b")
     if b_t is not None:
+        if b_t.shape != e.shape:
+            raise IcadaError(f"{path}: /outputs/b has shape {b_t.shape}, the mesh needs {e.shape}")
         e = e - mesh.constraints.b[None, :] + b_t
-    else:
-        e, note = _scene_motions(path, res, mesh, e)
-        notes += [note] if note else []
-    return Run(path, mesh, res.times, e, dict(res.probes), "results", res.status, tuple(notes),
-               dict(res.settings))
-
-
-def _scene_doc(settings: dict) -> dict | None:
-    """The scene document recorded in ``/settings``: under ``scene`` or as its top-level tables."""
-    doc = settings.get("scene")
-    if isinstance(doc, dict) and "geometry" in doc:
-        return doc
-    if "geometry" in settings and "element" in settings:
-        from icada.scenes.schema import SCHEMA
-
-        return {k: v for k, v in settings.items() if k in SCHEMA}
-    return None
-
-
-def _drive_pulleys(settings: dict, t: float) -> list:
-    """The two pulleys of a §3.4 drive at time ``t``: the driving one at the origin moving along
-    −x by ``span_final − span`` over ``ramp_time`` (pretension), the driven one at ``(span, 0)``."""
-    doc = _scene_doc(settings)
-    drive = (doc or {}).get("drive")
-    if not isinstance(drive, dict):
-        return []
-    from icada.scenes.drives import DriveSpec
-    from icada.viz.render import Pulley
-    from solver.bodies import VectorRamp
-
-    spec = DriveSpec()
-    span = float(drive.get("span", spec.span))
-    stretch = float(drive.get("span_final", spec.span_final)) - span
-    move = VectorRamp((-stretch, 0.0, 0.0), 0.0, float(drive.get("ramp_time", spec.ramp_time)))
-    out = []
-    for key, centre in (("driving", move.state(t)[0]), ("driven", np.array([span, 0.0, 0.0]))):
-        p = drive.get(key, {}) if isinstance(drive.get(key), dict) else {}
-        out.append(Pulley(tuple(float(c) for c in centre),
-                          float(p.get("radius", drive.get("radius", spec.radius))),
-                          (0.0, 0.0, 1.0), float(p.get("width", drive.get("width", spec.width)))))
-    return out
-
-
-def _scene_motions(path: Path, res, mesh, e: np.ndarray) -> tuple[np.ndarray, str]:
-    """Prescribed motions b(t) rebuilt from the scene recorded in the settings, if any.
-
-    Without a recorded scene, prescribed joints are taken as fixed (clamps and pins are); only
-    scene joints of type ``prescribed`` move, so only those trigger a rebuild.
-    """
-    doc = _scene_doc(res.settings) if _moving_joints(mesh) else None
-    joints = (doc or {}).get("joints", {})
-    if not any(isinstance(j, dict) and j.get("type") == "prescribed" for j in joints.values()):
-        return e, ""
-    scene_path = res.settings.get("scene_file") or res.settings.get("scene_path") or str(path)
-    try:
-        from icada.scenes import parse_scene
-        from icada.scenes.builder import build
-
-        model = build(parse_scene(doc, scene_path)).model
-    except Exception as exc:  # the scene may refer to files that moved; the run stays usable
-        return e, f"prescribed motions drawn at their reference values ({exc})"
-    b_t = np.stack([model.prescribed_state(float(t))[0] for t in res.times])
-    if b_t.shape != e.shape:
-        return e, "prescribed motions drawn at their reference values (scene and mesh differ)"
-    return e - mesh.constraints.b[None, :] + b_t, ""
+    return Run(path, mesh, res.times, e, dict(res.probes), "results", res.status, (),
+               dict(res.settings), dict(res.bodies))
 
 
 def load_run(path: str | os.PathLike) -> Run:
     """Read a mesh file or a results file (final or partial) into a :class:`Run`."""
     from solver.errors import SolverError
+    from solver.h5safe import H5_ERRORS, open_checked
 
     p = Path(path)
     if not p.is_file():
         raise IcadaError(f"{p}: no such file")
-    with _open(p) as f:
-        fmt = f.attrs.get("format")
-        try:
-            if fmt == _MESH_FORMAT:
-                mesh = mesh_from_group(f, str(p))
-                return Run(p, mesh, np.zeros(1), mesh.e0[None, :], kind="mesh")
-            if fmt == _RESULTS_FORMAT:
-                return _results_run(p, f)
-        except SolverError as exc:
-            raise IcadaError(str(exc)) from None
+    try:
+        with open_checked(p, "") as f:
+            fmt = f.attrs.get("format")
+            try:
+                if fmt == _MESH_FORMAT:
+                    mesh = mesh_from_group(f, str(p))
+                    return Run(p, mesh, np.zeros(1), mesh.e0[None, :], kind="mesh")
+                if fmt == _RESULTS_FORMAT:
+                    return _results_run(p, f)
+            except H5_ERRORS as exc:
+                if isinstance(exc, (IcadaError, SolverError)):
+                    raise
+                raise IcadaError(f"{p}: damaged file ({str(exc).splitlines()[0]})") from None
+    except SolverError as exc:
+        raise IcadaError(str(exc)) from None
     raise IcadaError(f"{p}: neither an {_MESH_FORMAT} nor an {_RESULTS_FORMAT} file "
                      f"(attribute 'format' is {fmt!r})")

@@ -1,0 +1,133 @@
+"""Output guard shared by the commands: ``-o`` never destroys an input or a file icada did not write.
+
+:func:`check_output` runs before any work: it refuses an output equal to an input (the scene, its
+CAD file, the results being exported), an existing directory, a missing folder and an existing
+file that is not an icada file of the expected kind, and it removes the partial files
+``NAME.tmp-PID`` (and ``.NAME.tmp-PID`` folders) left by processes that no longer exist. It says
+on stderr (one line, unless ``quiet``) when an existing result will be replaced.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+from collections.abc import Iterable
+from pathlib import Path
+
+from icada.errors import IcadaError
+
+__all__ = ["RESULTS", "MESH", "check_output", "icada_format", "stale_partials"]
+
+#: ``format`` attributes of the HDF5 files icada writes.
+RESULTS, MESH = "icada-results", "icada-ancf-mesh"
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return a.resolve() == b.resolve()
+
+
+def icada_format(path: Path) -> str | None:
+    """The ``format`` attribute of an HDF5 file icada wrote, None for anything else (unread data)."""
+    from solver.errors import SolverError
+    from solver.h5safe import H5_ERRORS, check_superblock
+
+    try:
+        check_superblock(path, "")
+        import h5py
+
+        try:
+            f = h5py.File(path, "r")
+        except OSError:  # a result whose writer died keeps the SWMR flag
+            f = h5py.File(path, "r", libver="latest", swmr=True)
+        with f:
+            fmt = f.attrs.get("format")
+    except (SolverError, *H5_ERRORS):
+        return None
+    return fmt if fmt in (RESULTS, MESH) else None
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def stale_partials(out: Path) -> list[Path]:
+    """``OUT.tmp-PID`` files and ``.OUT.tmp-PID`` folders beside ``out`` whose process is gone."""
+    found = []
+    for prefix in (f"{out.name}.tmp-", f".{out.name}.tmp-"):
+        for p in out.parent.glob(f"{prefix}*"):
+            pid = p.name[len(prefix):]
+            if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+                found.append(p)
+    return sorted(found)
+
+
+def _clean(out: Path, quiet: bool) -> None:
+    stale = stale_partials(out)
+    for p in stale:
+        if p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)
+    if stale and not quiet:
+        names = ", ".join(p.name for p in stale)
+        print(f"icada: note: removed {len(stale)} partial file(s) of runs that no longer exist "
+              f"({names})", file=sys.stderr)
+
+
+def check_output(out, inputs: Iterable = (), kinds: tuple[str, ...] = (RESULTS,),
+                 quiet: bool = False, option: str = "-o", first: bool = False) -> Path:
+    """Check the output path ``out`` before any work; returns it as a Path.
+
+    Parameters
+    ----------
+    out : path-like
+    inputs : iterable of path-like
+        Files the command reads (must not be overwritten).
+    kinds : tuple of str
+        icada ``format`` values an existing ``out`` may have (it is then replaced); ``()``
+        refuses every existing file.
+    quiet : bool
+        No note on stderr about replaced results or removed partial files.
+    option : str
+        The option name for messages.
+    first : bool
+        Only the checks that need no input read yet (equal to ``inputs``, a directory, a missing
+        folder); the command calls again with every input once it knows them.
+
+    Raises
+    ------
+    IcadaError
+        One line naming the path and what is wrong.
+    """
+    out = Path(out)
+    for src in inputs:
+        if src is not None and _same(out, Path(src)):
+            raise IcadaError(f"{option} {out}: is an input of this command ({src}); choose "
+                             f"another output name")
+    if out.is_dir():
+        raise IcadaError(f"{option} {out}: is a directory; give a file name")
+    if not out.parent.is_dir():
+        raise IcadaError(f"{option} {out}: folder {out.parent} does not exist")
+    if first:
+        return out
+    if out.exists() or out.is_symlink():
+        fmt = icada_format(out) if out.is_file() else None
+        if fmt not in kinds:
+            what = f"an {fmt} file" if fmt else "not a file icada wrote"
+            raise IcadaError(f"{option} {out}: exists and is {what}; not overwritten (remove it "
+                             f"or choose another name)")
+        if not quiet:
+            print(f"icada: note: {out} exists; it is replaced when the command completes",
+                  file=sys.stderr)
+    _clean(out, quiet)
+    return out

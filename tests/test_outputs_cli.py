@@ -1,0 +1,93 @@
+"""``-o`` never destroys an input or a file icada did not write; one flag vocabulary; exits.
+
+Each refusal must come before any work (no results file, the refused path unchanged byte for
+byte) in one stderr line with exit code 2.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from icada.cli import main
+from tests.test_plot_cli import SHAKE
+
+SAMPLES = Path(__file__).resolve().parents[1] / "samples"
+
+
+@pytest.fixture
+def scene(tmp_path):
+    p = tmp_path / "shake.toml"
+    p.write_text(SHAKE)
+    return p
+
+
+def _refused(capsys, argv, match: str) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("icada: error: ") and match in err, err
+
+
+def test_output_equal_to_an_input_is_refused(tmp_path, scene, capsys):
+    before = scene.read_bytes()
+    _refused(capsys, ["simulate", str(scene), "-o", str(scene)], "is an input of this command")
+    assert scene.read_bytes() == before
+    chain = tmp_path / "chain_swing.toml"
+    shutil.copy(SAMPLES / "chain_swing.toml", chain)
+    shutil.copy(SAMPLES / "chain.step", tmp_path / "chain.step")
+    cad = (tmp_path / "chain.step").read_bytes()
+    _refused(capsys, ["simulate", str(chain), "-o", str(tmp_path / "chain.step")],
+             "is an input of this command")
+    assert (tmp_path / "chain.step").read_bytes() == cad
+
+
+def test_directory_foreign_file_and_missing_folder_are_refused(tmp_path, scene, capsys):
+    _refused(capsys, ["simulate", str(scene), "-o", str(tmp_path)], "is a directory")
+    notes = tmp_path / "notes.h5"
+    notes.write_text("my notes")
+    _refused(capsys, ["simulate", str(scene), "-o", str(notes)], "not a file icada wrote")
+    assert notes.read_text() == "my notes"
+    _refused(capsys, ["simulate", str(scene), "-o", str(tmp_path / "no" / "r.h5")],
+             "does not exist")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.h5", "shake.toml"]
+
+
+def test_replacing_a_result_is_said_and_stale_partials_are_removed(tmp_path, scene, capsys):
+    out = tmp_path / "r.h5"
+    assert main(["simulate", str(scene), "-o", str(out), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()
+    stale = tmp_path / f"r.h5.tmp-{dead}"
+    stale.write_bytes(b"partial")
+    mine = tmp_path / f"r.h5.tmp-{os.getpid()}x"  # not a PID suffix: left alone
+    mine.write_bytes(b"x")
+    assert main(["simulate", str(scene), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert f"{out} exists; it is replaced" in err and f"removed 1 partial file(s)" in err
+    assert not stale.exists() and mine.exists()
+    with h5py.File(out) as f:
+        assert f.attrs["status"] == "complete"
+
+
+def test_python_dash_m_icada(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "icada", "--version"], capture_output=True,
+                       text=True, env={**os.environ, "PYTHONPATH": str(SAMPLES.parent)})
+    assert r.returncode == 0 and r.stdout.startswith("icada ")
+
+
+def test_step_and_output_estimates_refuse_before_the_run(tmp_path, capsys):
+    for key, value, match in [("step = 0.01", "step = 1e-300", "step = 1e-300 needs"),
+                              ("step = 0.01", "step = 1e-12", "step = 1e-12 needs 2e+11 steps")]:
+        p = tmp_path / "s.toml"
+        p.write_text(SHAKE.replace(key, value))
+        _refused(capsys, ["simulate", str(p), "-o", str(tmp_path / "r.h5")], match)
+    assert not (tmp_path / "r.h5").exists()
+    assert np.isfinite(1.0)
