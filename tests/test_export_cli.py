@@ -31,7 +31,7 @@ def test_xdmf_time_series_reads_back_with_meshio(run_file, tmp_path, monkeypatch
     out.parent.mkdir()
     assert main(["export", str(run_file), "-o", str(out), "--samples", "5"]) == 0
     assert "3 output(s), 2 elements" in capsys.readouterr().out
-    assert sorted(os.listdir(out.parent)) == ["out.h5", "out.xdmf"]
+    assert sorted(os.listdir(out.parent)) == ["out-data.h5", "out.xdmf"]
     assert os.listdir(work) == [] and os.getcwd() == str(work)
     with meshio.xdmf.TimeSeriesReader(str(out)) as r:
         points, cells = r.read_points_cells()
@@ -91,8 +91,29 @@ def test_export_errors(run_file, tmp_path, capsys):
     assert "field 'eyy' is not defined for cable2d" in capsys.readouterr().err
 
 
-def test_export_never_overwrites_the_results(run_file, capsys):
+def test_export_next_to_the_results_never_overwrites_them(run_file, tmp_path, capsys):
+    """``export r.h5 -o r.xdmf`` works (the heavy data go to r-data.h5) and leaves r.h5 as it
+    was; an unrelated X-data.h5, an HDF5 target and --time with .xdmf are refused in one line."""
+    import meshio
+
     before = run_file.read_bytes()
-    assert main(["export", str(run_file), "-o", str(run_file.with_suffix(".xdmf"))]) == 2
-    assert "would overwrite this icada-results file" in capsys.readouterr().err
+    out = run_file.with_suffix(".xdmf")
+    assert main(["export", str(run_file), "-o", str(out), "--quiet"]) == 0
+    assert capsys.readouterr().out == ""
+    assert run_file.read_bytes() == before
+    with meshio.xdmf.TimeSeriesReader(str(out)) as r:
+        r.read_points_cells()
+        assert r.num_steps == 3
+    assert main(["export", str(run_file), "-o", str(out)]) == 0  # its own data file: replaced
+    assert f"{out} exists; it is replaced" in capsys.readouterr().err
+    (tmp_path / "x-data.h5").write_bytes(b"precious")
+    for argv, match in [(["-o", str(tmp_path / "x.xdmf")], "not the data file of an icada export"),
+                        (["-o", str(run_file)], "is an input of this command"),
+                        (["-o", str(tmp_path / "y.xdmf"), "--time", "0.5"],
+                         "a time applies to .vtu/.vtk snapshots"),
+                        (["-o", str(tmp_path)], "is a directory")]:
+        assert main(["export", str(run_file), *argv]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and match in err, err
+    assert (tmp_path / "x-data.h5").read_bytes() == b"precious"
     assert run_file.read_bytes() == before

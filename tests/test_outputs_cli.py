@@ -91,3 +91,30 @@ def test_step_and_output_estimates_refuse_before_the_run(tmp_path, capsys):
         _refused(capsys, ["simulate", str(p), "-o", str(tmp_path / "r.h5")], match)
     assert not (tmp_path / "r.h5").exists()
     assert np.isfinite(1.0)
+
+
+def test_sigterm_keeps_the_complete_result_and_says_where_the_partial_one_is(tmp_path, scene,
+                                                                             capsys):
+    import signal
+    import time
+
+    out = tmp_path / "r.h5"
+    assert main(["simulate", str(scene), "-o", str(out), "--quiet"]) == 0
+    good = out.read_bytes()
+    long = tmp_path / "long.toml"
+    long.write_text(SHAKE.replace("t_end = 0.2", "t_end = 500.0").replace("n_outputs = 5",
+                                                                          "n_outputs = 50001"))
+    proc = subprocess.Popen([sys.executable, "-m", "icada", "simulate", str(long), "-o", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONPATH": str(SAMPLES.parent)})
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not list(tmp_path.glob("r.h5.tmp-*")):
+        time.sleep(0.05)
+    time.sleep(1.5)  # past the first flush
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    partial = tmp_path / "r.partial.h5"
+    assert f"icada: interrupted: {long} (partial results in {partial}; {out} kept)" in err
+    assert out.read_bytes() == good and partial.exists()
+    assert not list(tmp_path.glob("*.tmp-*"))

@@ -17,7 +17,9 @@ from pathlib import Path
 
 from icada.errors import IcadaError
 
-__all__ = ["RESULTS", "MESH", "check_output", "icada_format", "stale_partials"]
+__all__ = [
+    "MESH", "RESULTS", "check_output", "icada_format", "remove_stale", "stale_partials",
+]
 
 #: ``format`` attributes of the HDF5 files icada writes.
 RESULTS, MESH = "icada-results", "icada-ancf-mesh"
@@ -71,7 +73,8 @@ def stale_partials(out: Path) -> list[Path]:
     return sorted(found)
 
 
-def _clean(out: Path, quiet: bool) -> None:
+def remove_stale(out: Path, quiet: bool) -> None:
+    """Remove :func:`stale_partials` of ``out``, saying so on stderr unless ``quiet``."""
     stale = stale_partials(out)
     for p in stale:
         if p.is_dir():
@@ -129,5 +132,5 @@ def check_output(out, inputs: Iterable = (), kinds: tuple[str, ...] = (RESULTS,)
         if not quiet:
             print(f"icada: note: {out} exists; it is replaced when the command completes",
                   file=sys.stderr)
-    _clean(out, quiet)
+    remove_stale(out, quiet)
     return out

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
+
+from icada.commands._output import MESH, check_output
+from icada.commands._types import positive_float
 
 __all__ = ["add_parser", "run"]
 
@@ -34,7 +36,7 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument(
         "--tol",
-        type=positive_metres,
+        type=positive_float("metres"),
         default=None,
         metavar="T",
         help="geometric tolerance in metres for NURBS and degree > 3 curves and surfaces",
@@ -54,14 +56,7 @@ def add_parser(subparsers) -> None:
     p.add_argument(
         "--json", action="store_true", help="print exactly one JSON object (docs/conversion.md)"
     )
-
-
-def positive_metres(text: str) -> float:
-    """argparse type: a positive finite float (argparse makes the ValueError one line)."""
-    value = float(text)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(text)
-    return value
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -73,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
 
     if not str(args.output).endswith((".h5", ".hdf5")):
         raise ConversionError(f"output {args.output}: the mesh file must end in .h5 or .hdf5")
+    check_output(args.output, (args.file,), kinds=(MESH,), quiet=args.quiet)
     model = read(args.file)
     conv = convert(
         model,
@@ -92,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         json.dump(summary, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
-    else:
+    elif not args.quiet:
         print(_table(summary, args.output))
     return 0
 

@@ -1,6 +1,6 @@
 """``icada export RESULT.h5 -o out.xdmf``: results (or a mesh) for ParaView.
 
-``.xdmf`` writes a time series of every output time (``out.h5`` beside it; geometry = reference,
+``.xdmf`` writes a time series of every output time (``out-data.h5`` beside it; geometry = reference,
 point data ``displacement`` plus the strain fields: apply *Warp By Vector* in ParaView); ``.vtu`` /
 ``.vtk`` write the deformed configuration at ``--time`` (default: the last output).
 """
@@ -8,6 +8,10 @@ point data ``displacement`` plus the strain fields: apply *Warp By Vector* in Pa
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+from icada.commands._output import check_output, remove_stale
+from icada.commands._types import count_at_least, finite_float
 
 __all__ = ["add_parser", "run"]
 
@@ -20,13 +24,16 @@ def add_parser(subparsers) -> None:
         "with displacement and strain fields for ParaView.")
     p.add_argument("file", help="results (.h5 from simulate) or mesh (.h5 from convert)")
     p.add_argument("-o", "--output", required=True, metavar="OUT", help=".xdmf, .vtu or .vtk")
-    p.add_argument("--samples", type=int, default=9, metavar="N", help="points per element axis")
+    p.add_argument("--samples", type=count_at_least(2), default=9, metavar="N",
+                   help="points per element axis (>= 2)")
     p.add_argument("--fields", type=lambda s: [v for v in s.split(",") if v], metavar="A,B,...",
                    help="point fields to write (default: all strain fields, area_ratio, kappa, "
                    "disp, element)")
     p.add_argument("--surface", action="store_true",
                    help="write section surfaces (quads with fibre strains) instead of centre lines")
-    p.add_argument("--time", type=float, metavar="T", help="output time for .vtu/.vtk")
+    p.add_argument("--time", type=finite_float, metavar="T",
+                   help="output time for .vtu/.vtk (refused for .xdmf, which writes every output)")
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -34,8 +41,28 @@ def run(args: argparse.Namespace) -> int:
     from icada.viz.data import load_run
     from icada.viz.export import export_run
 
+    out = check_output(args.output, (args.file,), first=True)
+    _check_existing(out, args.quiet)
     r = load_run(args.file)
     files = export_run(r, args.output, args.samples, args.fields, args.surface, args.time)
-    print(f"{args.file} -> {', '.join(str(f) for f in files)} ({r.times.size} output(s), "
-          f"{r.mesh.n_elements} elements)")
+    if not args.quiet:
+        print(f"{args.file} -> {', '.join(str(f) for f in files)} ({r.times.size} output(s), "
+              f"{r.mesh.n_elements} elements)")
     return 0
+
+
+def _check_existing(out: Path, quiet: bool) -> None:
+    """An existing .xdmf/.vtu/.vtk target is replaced (said on stderr), an HDF5 one refused;
+    partial folders of dead exports are removed."""
+    import sys
+
+    from icada.errors import IcadaError
+
+    remove_stale(out, quiet)
+    if not out.exists():
+        return
+    head = out.read_bytes()[:8]
+    if head.startswith(b"\x89HDF"):
+        raise IcadaError(f"-o {out}: exists and is an HDF5 file; not overwritten")
+    if not quiet:
+        print(f"icada: note: {out} exists; it is replaced", file=sys.stderr)

@@ -16,6 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
+from icada.commands._output import check_output
+from icada.commands._types import (
+    count_at_least,
+    finite_float,
+    finite_floats,
+    picture_size,
+    positive_float,
+)
+
 __all__ = ["add_parser", "run"]
 
 _PICTURES = (".png",)
@@ -33,36 +42,56 @@ def add_parser(subparsers) -> None:
     p.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="picture .png, plot .png/.pdf/.svg, or animation .gif/.mp4")
     what = p.add_mutually_exclusive_group()
-    what.add_argument("--field", metavar="NAME", help="colour by this field: exx eyy ezz exy exz "
+    what.add_argument("--field", action=_Once, metavar="NAME", help="colour by this field: exx eyy ezz exy exz "
                       "eyz area_ratio kappa disp ux uy uz element (default: exx; meshes: element)")
-    what.add_argument("--probe", metavar="NAME", help="plot this probe against time")
-    what.add_argument("--along", metavar="NAME", help="plot this field along the arc length")
+    what.add_argument("--probe", action=_Once, metavar="NAME",
+                      help="plot this probe against time")
+    what.add_argument("--along", action=_Once, metavar="NAME",
+                      help="plot this field along the arc length")
     when = p.add_mutually_exclusive_group()
-    when.add_argument("--time", type=float, metavar="T", help="output time (nearest; default last)")
-    when.add_argument("--times", type=_floats, metavar="T1,T2,...",
+    when.add_argument("--time", type=finite_float, action=_Once, metavar="T",
+                      help="output time (nearest; default last)")
+    when.add_argument("--times", type=finite_floats, metavar="T1,T2,...",
                       help="several output times on one picture")
-    when.add_argument("--snapshots", type=int, metavar="N",
+    when.add_argument("--snapshots", type=count_at_least(1), metavar="N",
                       help="N evenly spaced output times on one picture")
-    p.add_argument("--component", type=int, metavar="I", help="probe component (default: all)")
+    p.add_argument("--component", type=count_at_least(0), metavar="I",
+                   help="probe component (with --probe; default: all)")
     p.add_argument("--labels", type=lambda s: s.split(","), metavar="A,B,...",
                    help="legend entries, one per file")
-    p.add_argument("--magnify", type=float, default=1.0, metavar="M",
+    p.add_argument("--magnify", type=finite_float, default=1.0, metavar="M",
                    help="displacement magnification of pictures (default 1)")
-    p.add_argument("--samples", type=int, default=9, metavar="N", help="points per element")
-    p.add_argument("--size", type=_size, default=(800, 500), metavar="WxH", help="picture size")
-    p.add_argument("--fps", type=float, default=10.0, help="animation frames per second")
-    p.add_argument("--max-frames", type=int, default=100, help="animation frames at most")
+    p.add_argument("--samples", type=count_at_least(2), default=9, metavar="N",
+                   help="points per element (>= 2)")
+    p.add_argument("--size", type=picture_size, default=(800, 500), metavar="WxH",
+                   help="picture size in pixels")
+    p.add_argument("--fps", type=positive_float(), default=10.0,
+                   help="animation frames per second")
+    p.add_argument("--max-frames", type=count_at_least(1), default=100,
+                   help="animation frames at most")
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
 
 
-def _floats(text: str) -> list[float]:
-    return [float(v) for v in text.split(",") if v.strip()]
+class _Once(argparse.Action):
+    """An option that may be given once (a repeated ``--probe`` would silently keep the last)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if getattr(namespace, self.dest, None) is not None:
+            parser.error(f"{option_string} given twice; give it once")
+        setattr(namespace, self.dest, values)
 
 
-def _size(text: str) -> tuple[int, int]:
-    w, h = (int(v) for v in text.lower().split("x"))
-    if w < 16 or h < 16:
-        raise ValueError(text)
-    return w, h
+def _check_combinations(args) -> None:
+    from icada.errors import IcadaError
+
+    if args.component is not None and not args.probe:
+        raise IcadaError("--component selects a probe component; it needs --probe")
+    if (args.times or args.snapshots) and (args.probe or args.along):
+        raise IcadaError("--times/--snapshots draw several configurations on a picture; "
+                         "line plots take --time (--along) or no time (--probe)")
+    if args.time is not None and args.probe:
+        raise IcadaError("--probe plots every output time; --time applies to pictures and "
+                         "--along")
 
 
 def _check_suffix(out: Path, allowed: tuple[str, ...], what: str) -> None:
@@ -76,16 +105,18 @@ def run(args: argparse.Namespace) -> int:
     """Load the files, draw, write ``args.output``; returns 0 (IcadaError → exit 2)."""
     from icada.viz.data import load_run
 
+    _check_combinations(args)
+    out = check_output(args.output, args.files, kinds=(), first=True)
     runs = [load_run(f) for f in args.files]
     for r in runs:
         for note in r.notes:
             print(f"icada: note: {r.path}: {note}", file=sys.stderr)
-    out = Path(args.output)
     if args.probe or args.along:
         text = _line_plot(runs, args, out)
     else:
         text = _picture(runs, args, out)
-    print(f"{out}: {text}")
+    if not args.quiet:
+        print(f"{out}: {text}")
     return 0
 
 
@@ -97,7 +128,7 @@ def _line_plot(runs, args, out: Path) -> str:
         fig = probe_figure(runs, args.probe, args.component, args.labels)
         what = f"probe {args.probe} of {len(runs)} file(s)"
     else:
-        fig = along_figure(runs, args.along, args.time, args.labels, max(args.samples, 2))
+        fig = along_figure(runs, args.along, args.time, args.labels, args.samples)
         what = f"{args.along} along the arc length, {fig.axes[0].get_title()}"
     save_figure(fig, out)
     return what
@@ -106,11 +137,7 @@ def _line_plot(runs, args, out: Path) -> str:
 def _times(r, args) -> list[int]:
     if args.times:
         return [r.index(t) for t in args.times]
-    if args.snapshots:
-        from icada.errors import IcadaError
-
-        if args.snapshots < 1:
-            raise IcadaError(f"--snapshots must be >= 1, got {args.snapshots}")
+    if args.snapshots is not None:
         n = min(args.snapshots, r.times.size)
         return sorted(set(np.linspace(0, r.times.size - 1, n).round().astype(int).tolist()))
     return [r.index(args.time)]

@@ -27,6 +27,9 @@ __all__ = ["EXIT_NUMERICAL", "add_parser", "run"]
 
 #: Exit code of a numerical failure (divergence).
 EXIT_NUMERICAL = 3
+#: Exit code of an interrupted run (Ctrl-C, SIGTERM), as the shell's 128 + SIGINT.
+EXIT_INTERRUPTED = 130
+INTERRUPTED = "interrupted"
 
 
 def add_parser(subparsers) -> None:
@@ -173,7 +176,7 @@ def _integrate(label, writer, out: Path, call):
     """Run ``call()`` with numerical warnings collected; returns ``(result, message, caught)``.
 
     A numerical failure gives ``(None or result, message, ...)``; an interrupt (Ctrl-C, SIGTERM)
-    prints where the partial results are and raises SystemExit(130).
+    prints where the partial results are and gives ``(None, INTERRUPTED, [])``.
     """
     from icada.errors import IcadaError
     from solver.errors import DivergenceError, SolverError
@@ -190,14 +193,16 @@ def _integrate(label, writer, out: Path, call):
         raise IcadaError(f"{label}: {exc}") from None
     except KeyboardInterrupt:
         print(f"icada: interrupted: {label} ({_where(writer, out)})", file=sys.stderr)
-        raise SystemExit(130) from None
+        return None, INTERRUPTED, []
     return result, result.message, caught
 
 
 def _failed(label, result, message, writer, out: Path) -> int | None:
-    """Exit code 3 with one line if the run did not reach its end, else None."""
+    """Exit code 3 (130 interrupted) with one line if the run did not reach its end, else None."""
     if result is not None and result.success:
         return None
+    if message is INTERRUPTED:  # (the line is printed)
+        return EXIT_INTERRUPTED
     print(f"icada: error: {label}: {message} ({_where(writer, out)})", file=sys.stderr)
     return EXIT_NUMERICAL
 

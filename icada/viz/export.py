@@ -6,9 +6,12 @@ fields that jump at joints stay discontinuous. meshio's time series store the ge
 the points are the reference configuration and every step carries ``displacement`` (3 components,
 m); in ParaView apply *Warp By Vector* (displacement) to see the motion.
 
-meshio 5.3 writes the ``.h5`` of a time series into the current directory (meshio issue #1442), so
-the files are written from inside a private folder next to the target and then moved over the
-targets with :func:`os.replace`.
+meshio 5.3 writes the ``.h5`` of a time series into the current directory under the stem of the
+``.xdmf`` (meshio issue #1442), so the files are written from inside a private folder next to the
+target and then moved over the targets with :func:`os.replace`. The heavy data go to
+``<stem>-data.h5`` (the ``.xdmf`` is rewritten to point there), so ``export r.h5 -o r.xdmf`` works and
+never touches a ``r.h5``; the data file carries ``format = "icada-xdmf-data"`` so that a later
+export may replace it and nothing else.
 """
 
 from __future__ import annotations
@@ -25,7 +28,16 @@ from icada.errors import IcadaError
 from icada.viz._fields import FieldSampler, available_fields
 from icada.viz._surface import element_surface, quad_faces
 
-__all__ = ["export_run", "sample_cells"]
+__all__ = ["DATA_FORMAT", "data_file", "export_run", "sample_cells"]
+
+#: ``format`` attribute of the heavy-data file of an XDMF series.
+DATA_FORMAT = "icada-xdmf-data"
+
+
+def data_file(out: str | os.PathLike) -> Path:
+    """The heavy-data file of the XDMF series ``out``: ``<stem>-data.h5`` beside it."""
+    out = Path(out)
+    return out.with_name(f"{out.stem}-data.h5")
 
 
 def sample_cells(mesh, n_samples: int = 9, surface: bool = False):
@@ -98,19 +110,31 @@ def _private_dir(target: Path) -> Iterator[Path]:
 
 
 def _refuse_overwrite(h5: Path, source: Path) -> None:
-    """The series' data file must not replace the run itself or another icada file."""
-    if h5.exists():
+    """The series' data file may replace only the data file of an earlier export."""
+    from icada.commands._output import check_output
+
+    if h5.exists() and Path(source).exists() and os.path.samefile(h5, source):
+        raise IcadaError(f"{h5}: exporting to {h5.name} would overwrite the input; choose another "
+                         f"output name")
+    if h5.is_dir() or not h5.exists():
+        check_output(h5, (source,), kinds=(), first=True)
+        return
+    try:
         import h5py
 
-        same = h5.resolve() == Path(source).resolve()
-        try:
-            with h5py.File(h5, "r") as f:
-                fmt = f.attrs.get("format")
-        except OSError:
-            fmt = None
-        if same or fmt in ("icada-results", "icada-ancf-mesh"):
-            raise IcadaError(f"{h5}: exporting to {h5.with_suffix('.xdmf').name} would overwrite "
-                             f"this {fmt or 'input'} file; choose another output name")
+        with h5py.File(h5, "r") as f:
+            fmt = f.attrs.get("format")
+    except OSError:
+        fmt = None
+    if fmt != DATA_FORMAT:
+        raise IcadaError(f"{h5}: exists and is not the data file of an icada export; not "
+                         f"overwritten (remove it or choose another output name)")
+
+
+def _point_to(xdmf: Path, old: str, new: str) -> None:
+    """Make the series' DataItems name the renamed data file."""
+    text = xdmf.read_text(encoding="utf-8")
+    xdmf.write_text(text.replace(f">{old}:/", f">{new}:/"), encoding="utf-8")
 
 
 def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence[str] | None = None,
@@ -121,7 +145,7 @@ def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence
     ----------
     run : icada.viz.data.Run
     out : path
-        ``.xdmf``: time series of every output (with ``<stem>.h5`` beside it); ``.vtu``/``.vtk``:
+        ``.xdmf``: time series of every output (with ``<stem>-data.h5`` beside it); ``.vtu``/``.vtk``:
         the deformed configuration at ``time`` (nearest output, default last).
     n_samples : int
         Points per element axis.
@@ -154,7 +178,10 @@ def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence
         return [out]
     if suffix != ".xdmf":
         raise IcadaError(f"{out}: export writes .xdmf (time series), .vtu or .vtk, not {suffix}")
-    h5 = out.with_suffix(".h5")
+    if time is not None:
+        raise IcadaError(f"{out}: a time applies to .vtu/.vtk snapshots; .xdmf writes every "
+                         f"output")
+    h5 = data_file(out)
     _refuse_overwrite(h5, run.path)
     with _private_dir(out) as work:
         with meshio.xdmf.TimeSeriesWriter(out.name) as w:
@@ -162,6 +189,11 @@ def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence
             for k, t in enumerate(run.times):
                 w.write_data(float(t), point_data=_step_data(run, k, sampler, names, p0,
                                                              surface, int(n_samples)))
-        os.replace(work / h5.name, h5)  # data first: the .xdmf never points at a missing .h5
+        import h5py
+
+        with h5py.File(work / f"{out.stem}.h5", "a") as f:
+            f.attrs["format"] = DATA_FORMAT
+        _point_to(work / out.name, f"{out.stem}.h5", h5.name)
+        os.replace(work / f"{out.stem}.h5", h5)  # data first: the .xdmf never points at nothing
         os.replace(work / out.name, out)
     return [out, h5]
