@@ -137,7 +137,7 @@ def test_cli_json_and_report(tmp_path, capsys):
     ("argv", "message"),
     [
         (["--ladder", "bogus"], "unknown axis 'bogus'"),
-        (["--repeats", "0"], "--repeats must be >= 1"),
+        (["--repeats", "0"], "argument --repeats: must be an integer >= 1, got '0'"),
         (["-o", "/nonexistent/dir/r.md"], "does not exist"),
     ],
 )

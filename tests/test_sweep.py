@@ -99,7 +99,7 @@ def test_grid_and_zip_designs():
         design([a, b], "zip")
     with pytest.raises(SweepError, match="needs NUM"):
         design([parse_vary("x.a=0:1")], "grid")
-    with pytest.raises(SweepError, match="--samples needs the 'samples' design"):
+    with pytest.raises(SweepError, match="--lhs needs the 'samples' design"):
         design([a], "grid", samples=3)
 
 
@@ -378,7 +378,7 @@ def test_ctrl_c_on_the_local_cluster_then_resume(tmp_path):
 # ----------------------------------------------------------------------------------------- CLI
 def test_cli_json_and_exit_codes(tmp_path, capsys):
     argv = ["sweep", str(SCENE), "--vary", "material.E=2e9,-1", "--scheduler", "serial",
-            "--output", "tip.1:end,min", "-o", str(tmp_path), "--json"]
+            "--stat", "tip.1:end,min", "-o", str(tmp_path), "--json"]
     assert main(argv) == 1  # one run failed
     out = json.loads(capsys.readouterr().out)
     assert (out["runs"], out["failed"], out["executed"]) == (2, 1, 2)
@@ -394,7 +394,7 @@ def test_cli_json_and_exit_codes(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith("icada: error: ") and "'Young' is not a key" in err
     assert len(err.splitlines()) == 1
-    assert main(["sweep", str(SCENE), "--vary", "material.E=1:2:3", "--zip", "--samples", "2"]) == 2
+    assert main(["sweep", str(SCENE), "--vary", "material.E=1:2:3", "--zip", "--lhs", "2"]) == 2
     assert main(["sweep", str(SCENE), "--vary", "material.E=1", "--scheduler", "lcoal", "-o",
                  str(tmp_path / "typo")]) == 2
     assert "--scheduler 'lcoal': expected local, serial or an address" in capsys.readouterr().err
@@ -402,7 +402,7 @@ def test_cli_json_and_exit_codes(tmp_path, capsys):
 
 
 def test_cli_samples_with_a_key_set_for_every_run(tmp_path, capsys):
-    argv = ["sweep", str(SCENE), "--vary", "material.E=log:1e9:1e10", "--samples", "2",
+    argv = ["sweep", str(SCENE), "--vary", "material.E=log:1e9:1e10", "--lhs", "2",
             "--seed", "3", "--set", "output.t_end=0.01", "--scheduler", "serial", "-o",
             str(tmp_path), "--json"]
     assert main(argv) == 0
@@ -415,3 +415,22 @@ def test_cli_samples_with_a_key_set_for_every_run(tmp_path, capsys):
     assert meta["parameters"] == {"material.E": "log:1000000000:10000000000"}
     assert main([*argv[:-1], "--set", "output.t_end=0.01,0.02"]) == 2
     assert "--set 'output.t_end=0.01,0.02': give exactly one value" in capsys.readouterr().err
+
+
+def test_runs_finished_while_interrupted_are_not_pending(tmp_path):
+    """A worker may finish a run while the client is interrupted, before its row arrives: the
+    table written on the way out reads the complete file and marks that run complete."""
+    from icada.sweep.runner import execute, parse_outputs
+
+    study = plan(SCENE, {"material.E": [2e9, 4e9, 8e9]}, directory=tmp_path)
+    last = study.runs[2]
+
+    def a_worker_finishes_the_last_then_ctrl_c(p):
+        execute(str(study.scene), study.document, last, str(study.path(last)),
+                parse_outputs(("end",)))
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(study, scheduler="serial", progress=a_worker_finishes_the_last_then_ctrl_c)
+    partial, _ = read_table(tmp_path)
+    assert list(partial["status"]) == ["complete", "pending", "complete"]

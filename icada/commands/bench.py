@@ -9,13 +9,19 @@ import json
 import sys
 from pathlib import Path
 
+from icada.commands._output import check_output
+from icada.commands._types import count_at_least
+
 __all__ = ["add_parser", "run"]
 
 
 def add_parser(subparsers) -> None:
     """Register ``bench``."""
-    p = subparsers.add_parser("bench", help="error against wall time over a ladder of settings",
-                              description=__doc__.splitlines()[0])
+    p = subparsers.add_parser(
+        "bench", help="error against wall time over a ladder of settings",
+        description="Work-precision benchmark of a scene: the error against wall time over a "
+        "ladder of discretisations and settings (docs/benchmarks.md). Drive and mechanism "
+        "scenes (samples/drives) run over a short first stretch of their motion.")
     p.add_argument("scene", help="scene .toml file")
     p.add_argument("--ladder", default=None,
                    help="comma-separated axes: elements, steps, force-model, integrator, contact "
@@ -23,7 +29,10 @@ def add_parser(subparsers) -> None:
     p.add_argument("-o", "--output", default=None,
                    help="Markdown report path; the plot is written next to it as .png")
     p.add_argument("--json", action="store_true", help="print the results as one JSON object")
-    p.add_argument("--repeats", type=int, default=3, help="timed repeats per setting (median)")
+    p.add_argument("--repeats", type=count_at_least(1), default=3,
+                   help="timed repeats per setting (median)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress lines on stderr and no table on stdout")
 
 
 def _progress(sample) -> None:
@@ -42,12 +51,13 @@ def run(args: argparse.Namespace) -> int:
         axes = [a.strip() for a in args.ladder.split(",") if a.strip()]
         if not axes:
             raise BenchError("--ladder: give at least one axis")
-    if args.repeats < 1:
-        raise BenchError(f"--repeats must be >= 1, got {args.repeats}")
-    if args.output is not None and not Path(args.output).parent.is_dir():
-        raise BenchError(f"-o {args.output}: directory {Path(args.output).parent} does not exist")
+    if args.output is not None:
+        out = check_output(args.output, (args.scene,), first=True)
+        for path in (out, out.with_suffix(".png")):
+            _refuse_foreign(path, args.scene)
+    show = sys.stderr.isatty() and not args.quiet
     result = run_bench(args.scene, axes, repeats=args.repeats,
-                       progress=_progress if sys.stderr.isatty() else None)
+                       progress=_progress if show else None)
     plot_name = None
     if args.output is not None:
         out = Path(args.output)
@@ -57,6 +67,15 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         json.dump(to_json(result), sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
-    else:
+    elif not args.quiet:
         sys.stdout.write(to_markdown(result, plot_name))
     return 0
+
+
+def _refuse_foreign(path: Path, scene: str) -> None:
+    """The report and its plot may replace a Markdown report or a PNG, never an input or HDF5."""
+    from icada.errors import IcadaError
+
+    check_output(path, (scene,), first=True)
+    if path.is_file() and path.read_bytes()[:8].startswith(b"\x89HDF"):
+        raise IcadaError(f"-o {path}: exists and is an HDF5 file; not overwritten")

@@ -6,6 +6,9 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
+
+from icada.commands._types import count_at_least
 
 __all__ = ["add_parser", "run"]
 
@@ -29,13 +32,13 @@ def add_parser(subparsers) -> None:
                         help="every combination of the values (default)")
     design.add_argument("--zip", dest="mode", action="store_const", const="zip",
                         help="the i-th values of every key together (equal lengths)")
-    design.add_argument("--samples", type=int, metavar="N",
+    design.add_argument("--lhs", dest="samples", type=count_at_least(1), metavar="N",
                         help="N Latin-hypercube points over START:STOP / log:START:STOP ranges")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="fixed",
                    help="set a scene key in every run, e.g. output.t_end=0.2 (repeatable)")
-    p.add_argument("--seed", type=int, default=0, help="seed of --samples (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="seed of --lhs (default 0)")
     p.add_argument(
-        "--output", action="append", metavar="[PROBE[.J]:]STAT",
+        "--stat", action="append", dest="stats", metavar="[PROBE[.J]:]STAT",
         help="probe statistics in the table: end, min, max, absmax, mean (default: end of every "
         "probe; repeatable)",
     )
@@ -44,12 +47,14 @@ def add_parser(subparsers) -> None:
         help="local: a Dask cluster with one worker per core (default); serial: in this process; "
         "or a scheduler address such as tcp://host:8786",
     )
-    p.add_argument("--workers", type=int, default=None, metavar="N",
+    p.add_argument("--workers", type=count_at_least(1), default=None, metavar="N",
                    help="worker processes of the local cluster (default: one per core)")
-    p.add_argument("-o", "--study-dir", default=None, metavar="STUDY_DIR",
+    p.add_argument("-o", "--output", default=None, metavar="STUDY_DIR",
                    help="study directory (default: <scene name>-study)")
     p.add_argument("--json", action="store_true",
                    help="print exactly one JSON object: counts and the table rows")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress lines on stderr and no summary on stdout")
 
 
 def _print_progress(p) -> None:
@@ -75,17 +80,19 @@ def run(args: argparse.Namespace) -> int:
         if len(p.values) != 1:
             raise SweepError(f"--set {text!r}: give exactly one value")
         fixed[p.key] = p.values[0]
-    study = plan(args.scene, args.vary, mode, args.samples, args.seed, args.study_dir, fixed)
-    if args.workers is not None and args.workers < 1:
-        raise SweepError(f"--workers must be >= 1, got {args.workers}")
-    table, prog = run_study(study, tuple(args.output or ("end",)), args.scheduler, args.workers,
-                            None if args.json else _print_progress)
+    if args.output is not None:
+        out = Path(args.output)
+        if out.exists() and not out.is_dir():
+            raise SweepError(f"-o {out}: exists and is not a directory; the study writes a folder")
+    study = plan(args.scene, args.vary, mode, args.samples, args.seed, args.output, fixed)
+    table, prog = run_study(study, tuple(args.stats or ("end",)), args.scheduler, args.workers,
+                            None if args.json or args.quiet else _print_progress)
     if args.json:
         rows = [{n: _json_value(rec[n]) for n in table.dtype.names} for rec in table]
         print(json.dumps({"study": str(study.directory), "runs": prog.total,
                           "failed": prog.failed, "reused": prog.reused,
                           "executed": prog.executed, "table": rows}))
-    else:
+    elif not args.quiet:
         print(f"{prog.total} runs: {prog.total - prog.failed} complete, {prog.failed} failed, "
               f"{prog.reused} reused, {prog.executed} executed in {prog.elapsed:.1f} s; "
               f"table {study.directory / TABLE_CSV}")

@@ -185,8 +185,17 @@ def run_study(study: Study, outputs=("end",), scheduler="local", n_workers: int 
                 finally:  # cancel what is left while the client is still open
                     it.close()
     finally:  # interrupted or not, the table on disk shows every finished run
+        _collect_finished(study, tracker.rows, probe_order, spec)
         table = tracker.write()
     return table, tracker.progress()
+
+
+def _collect_finished(study: Study, rows: dict, probe_order, spec) -> None:
+    """Add the runs whose complete file exists but whose row never reached this process (a
+    worker finished while the client was interrupted): they are not pending."""
+    for r in study.runs:
+        if r.index not in rows and completed(study.path(r), r.id):
+            rows[r.index] = summarise(study.path(r), probe_order, spec)
 
 
 def sweep(scene, vary, mode: str = "grid", samples: int | None = None, seed: int = 0,

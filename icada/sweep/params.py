@@ -240,14 +240,14 @@ def design(params: Sequence[Parameter], mode: str = "grid", samples: int | None 
     keys = [p.key for p in params]
     if mode == "samples":
         if samples is None or samples < 1:
-            raise SweepError(f"--samples must be an integer >= 1, got {samples}")
+            raise SweepError(f"--lhs must be an integer >= 1, got {samples}")
         from scipy.stats import qmc
 
         u = qmc.LatinHypercube(d=len(params), seed=seed).random(samples)  # (samples, n_params)
         cols = [_sample_column(p, u[:, j]) for j, p in enumerate(params)]
         return [dict(zip(keys, row, strict=True)) for row in zip(*cols, strict=True)]
     if samples is not None:
-        raise SweepError(f"--samples needs the 'samples' design, not '{mode}'")
+        raise SweepError(f"--lhs needs the 'samples' design, not '{mode}'")
     for p in params:
         if not p.values:
             raise SweepError(f"--vary {p.key}: a range needs NUM (START:STOP:NUM) in a {mode} "

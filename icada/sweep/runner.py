@@ -62,12 +62,12 @@ def parse_outputs(outputs: Sequence[str]) -> list[tuple[str | None, int | None, 
     for text in outputs:
         m = _OUTPUT.match(text.strip())
         if not m:
-            raise SweepError(f"--output {text!r}: expected [PROBE[.COMPONENT]:]STAT, "
+            raise SweepError(f"--stat {text!r}: expected [PROBE[.COMPONENT]:]STAT, "
                              "e.g. tip.1:max")
         comp = None if m["comp"] is None else int(m["comp"])
         for stat in filter(None, m["stats"].split(",")):
             if stat not in STATS:
-                raise SweepError(f"--output {text!r}: unknown statistic '{stat}' "
+                raise SweepError(f"--stat {text!r}: unknown statistic '{stat}' "
                                  f"(choose from {', '.join(STATS)})")
             out.append((m["probe"], comp, stat))
     return out
