@@ -26,6 +26,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="print exactly one JSON object (schema in docs/inspect.md)",
     )
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="print nothing: the exit code says whether the file reads (0) or not (2)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -40,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         json.dump(report.to_json(), sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
-    else:
+    elif not args.quiet:
         print(format_table(report))
     return 0
 
