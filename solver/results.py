@@ -110,6 +110,9 @@ class ResultWriter:
     bodies : sequence of DrawnBody, optional
         Stored under ``/bodies/<name>``: attributes ``radius``, ``width``, ``axis`` and the
         datasets ``centre (k, 3)`` and ``angle (k,)``.
+    probe_info : mapping name -> dict, optional
+        ``{"unit": str, "components": [str, ...]}`` of a probe, stored as the attributes ``unit``
+        and ``components`` (JSON) of ``/probes/<name>`` (axis labels and legends of plots).
     """
 
     def __init__(
@@ -120,8 +123,10 @@ class ResultWriter:
         flush_interval: float = 1.0,
         outputs: Mapping[str, tuple[OutputFunction, tuple[int, ...]]] | None = None,
         bodies: Sequence[DrawnBody] = (),
+        probe_info: Mapping[str, dict] | None = None,
     ) -> None:
         self.path = Path(path)
+        self.probe_info = dict(probe_info or {})
         self.bodies = tuple(bodies)
         self._series = _series(outputs, self.bodies)
         self.partial_path = self.path.with_name(f"{self.path.name}.tmp-{os.getpid()}")
@@ -183,6 +188,11 @@ class ResultWriter:
                 maxshape=(None, *shape),
                 chunks=(_chunk_rows(width), *shape),
             )
+            info = self.probe_info.get(name, {})
+            if "unit" in info:
+                g.attrs["unit"] = str(info["unit"])
+            if "components" in info:
+                g.attrs["components"] = json.dumps([str(c) for c in info["components"]])
             self._probe_names.append(name)
         self._create_series(f)
         s = f.create_group("settings")
@@ -312,6 +322,8 @@ class Results:
     bodies : dict name -> dict
         ``/bodies`` (format 2): ``radius``, ``width`` [m], ``axis (3,)``, ``centre (k, 3)`` [m],
         ``angle (k,)`` [rad].
+    probe_info : dict name -> dict
+        ``unit`` (str) and ``components`` (list of str) of the probes that have them.
     """
 
     path: Path
@@ -323,6 +335,7 @@ class Results:
     attrs: dict = field(default_factory=dict)
     outputs: dict = field(default_factory=dict)
     bodies: dict = field(default_factory=dict)
+    probe_info: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         k = self.times.shape[0]
@@ -402,6 +415,21 @@ def _bodies(f, k: int, where: str) -> dict:
     return out
 
 
+def _probe_info(probes, where: str) -> dict:
+    out = {}
+    for name, g in probes.items():
+        info = {}
+        if "unit" in g.attrs:
+            info["unit"] = str(g.attrs["unit"])
+        if "components" in g.attrs:
+            comps = json_attribute(g.attrs["components"], f"{where}: /probes/{name} components")
+            if not isinstance(comps, list):
+                raise SolverError(f"{where}: /probes/{name} components must be a JSON list")
+            info["components"] = [str(c) for c in comps]
+        out[name] = info
+    return out
+
+
 def _read(path: Path, f) -> Results:
     where = f"results {path}"
     if f.attrs.get("format") != FORMAT:
@@ -428,6 +456,7 @@ def _read(path: Path, f) -> Results:
         path, series["times"][:k].astype(float), series["q"][:k], series["v"][:k],
         {name: (g["t"][:k], g["value"][:k]) for name, g in probes.items()}, settings, attrs,
         {x: ds[:k] for x, ds in outputs.items()}, _bodies(f, k, where),
+        _probe_info(probes, where),
     )
 
 

@@ -142,3 +142,47 @@ def test_simulated_base_excitation_is_drawn_where_the_probe_saw_it(tmp_path, cap
     assert run.notes == () and np.ptp(base[:, 0]) > 0.04  # the base really moves
     assert np.allclose(run.e[:, :2], base, atol=1e-12)
     assert np.allclose(base[:, 0], 0.05 * np.sin(4 * np.pi * t), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--snapshots", "0"], "argument --snapshots: must be an integer >= 1, got '0'"),
+        (["--along", "exx", "--component", "1"], "--component selects a probe component"),
+        (["--probe", "tip", "--probe", "driven_omega"], "--probe given twice"),
+        (["--probe", "tip", "--time", "0.5"], "--probe plots every output time"),
+        (["--size", "big"], "argument --size: must be WIDTHxHEIGHT in pixels"),
+        (["--magnify", "nan"], "argument --magnify: must be a finite number, got 'nan'"),
+    ],
+)
+def test_ignored_options_are_refused_with_readable_names(files, capsys, argv, message):
+    out = files / "never.png"
+    assert main(["plot", str(files / "run.h5"), *argv, "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and "_size" not in err, err
+    assert not out.exists()
+
+
+def test_probe_plot_has_units_component_names_and_an_envelope_when_crowded(tmp_path):
+    """Recorded unit and component names label the plot; 400 unnamed values become one band
+    whose edges are the per-time min and max and whose line is the mean (numpy reference)."""
+    from icada.viz import load_run, probe_figure
+    from tests.test_viz import jump_mesh
+
+    mesh = jump_mesh()
+    times = np.linspace(0.0, 1.0, 4)
+    rng = np.random.default_rng(0)
+    many = rng.normal(size=(4, 400))
+    info = {"tip": {"unit": "m", "components": ["x", "y"]}, "many": {"unit": "-"}}
+    path = write_results(tmp_path / "r.h5", mesh, [mesh.e0] * 4, times,
+                         {"tip": np.stack([times, -times], 1), "many": many}, probe_info=info)
+    run = load_run(path)
+    ax = probe_figure([run], "tip").axes[0]
+    assert ax.get_ylabel() == "tip [m]"
+    assert [ln.get_label() for ln in ax.lines] == ["r x", "r y"]
+    ax = probe_figure([run], "many").axes[0]
+    assert len(ax.lines) == 1 and np.allclose(ax.lines[0].get_ydata(), many.mean(axis=1))
+    band = ax.collections[0].get_paths()[0].vertices[:, 1]
+    assert np.isclose(band.max(), many.max()) and np.isclose(band.min(), many.min())
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["r mean of 400", "r min..max"]

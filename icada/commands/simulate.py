@@ -84,6 +84,44 @@ def drawn(system) -> dict:
     return kw
 
 
+#: Units and component names of the scene probe quantities (icada/scenes/probes.py).
+_QUANTITIES = {"position": ("m", "xyz"), "displacement": ("m", "xyz"), "velocity": ("m/s", "xyz"),
+               "energy": ("J", ("kinetic", "elastic", "potential", "total")),
+               "relative_rotation": ("rad", ("angle",))}
+#: Units of the drive probes by name ending (icada/scenes/drives.py drive_probes).
+_DRIVE_UNITS = (("_omega", "rad/s"), ("_tension", "N"), ("_tension_point", "N"),
+                ("_torque", "N·m"), ("_slip", "m/s"), ("strains", "-"), ("point_", "m"))
+
+
+def scene_probe_info(scene, dim: int) -> dict:
+    """``{name: {"unit", "components"}}`` of a scene's probes for the results writer."""
+    info = {}
+    for p in scene.probes:
+        if p.quantity == "strain":
+            info[p.name] = {"unit": "-", "components": [p.component]}
+        elif p.quantity == "reaction":
+            info[p.name] = {"unit": "N"}  # N for r, N·m for gradients: one unit is the force
+        elif p.quantity in _QUANTITIES:
+            unit, comps = _QUANTITIES[p.quantity]
+            info[p.name] = {"unit": unit, "components": list(comps[:dim] if comps == "xyz"
+                                                             else comps)}
+    return info
+
+
+def drive_probe_info(names, dim: int) -> dict:
+    """Units of the drive and mechanism probes, from their names."""
+    info = {}
+    for name in names:
+        for part, unit in _DRIVE_UNITS:
+            if name.endswith(part) or name.startswith(part) or name == part:
+                info[name] = {"unit": unit}
+                if part == "point_":
+                    info[name]["components"] = list("xyz"[:dim])
+                if part == "strains":  # strain_profile: (n_el, n_samples, 5)
+                    info[name]["components"] = ["exx", "eyy", "ezz", "exz", "area_ratio"]
+    return info
+
+
 def _writer(path: Path, build):
     from icada import __version__
     from solver.results import ResultWriter
@@ -106,7 +144,9 @@ def _writer(path: Path, build):
                 },
             )
 
-    return SceneWriter(path, mesh_writer=_mesh_writer(build.mesh), **drawn(build.model))
+    info = scene_probe_info(scene, build.mesh.element.dim)
+    return SceneWriter(path, mesh_writer=_mesh_writer(build.mesh), probe_info=info,
+                       **drawn(build.model))
 
 
 def summary(build, result) -> dict:
@@ -140,7 +180,7 @@ def _is_drive_scene(path: str) -> bool:
     return "drive" in doc or "mechanism" in doc
 
 
-def _drive_writer(path: Path, scene_path: Path, system):
+def _drive_writer(path: Path, scene_path: Path, system, probes=()):
     """Results writer that records the drive scene, the mesh and the pulleys at each output."""
     import tomllib
 
@@ -160,7 +200,8 @@ def _drive_writer(path: Path, scene_path: Path, system):
                 "n_elements": int(mesh.n_elements),
             })
 
-    return DriveWriter(path, mesh_writer=_mesh_writer(mesh), **drawn(system))
+    info = drive_probe_info(probes, mesh.element.dim)
+    return DriveWriter(path, mesh_writer=_mesh_writer(mesh), probe_info=info, **drawn(system))
 
 
 def _where(writer, out: Path) -> str:
@@ -224,7 +265,7 @@ def _run_drive(args: argparse.Namespace, out: Path) -> int:
     t_end = float(scene.times[-1])
     check_estimates(scene.path, t_end, scene.options.get("h"), scene.times.size, q0.size,
                     probes)
-    writer = _drive_writer(out, scene.path, system)
+    writer = _drive_writer(out, scene.path, system, list(probes))
     bar = progress_bar(t_end, "t [s]", args.quiet)
     try:
         result, message, caught = _integrate(scene.path, writer, out, lambda: simulate(

@@ -50,6 +50,8 @@ class Run:
     bodies : dict
         name -> ``{"radius", "width", "axis" (3,), "centre" (k, 3), "angle" (k,)}`` of the
         drawn rigid bodies (``/bodies`` of a results file).
+    probe_info : dict
+        name -> ``{"unit": str, "components": [str, ...]}`` where the writer recorded them.
     """
 
     path: Path
@@ -62,6 +64,7 @@ class Run:
     notes: tuple[str, ...] = ()
     settings: dict = field(default_factory=dict)
     bodies: dict = field(default_factory=dict)
+    probe_info: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         t, e = np.asarray(self.times, dtype=float), np.asarray(self.e, dtype=float)
@@ -219,7 +222,7 @@ def _results_run(path: Path, f) -> Run:
             raise IcadaError(f"{path}: /outputs/b has shape {b_t.shape}, the mesh needs {e.shape}")
         e = e - mesh.constraints.b[None, :] + b_t
     return Run(path, mesh, res.times, e, dict(res.probes), "results", res.status, (),
-               dict(res.settings), dict(res.bodies))
+               dict(res.settings), dict(res.bodies), dict(res.probe_info))
 
 
 def load_run(path: str | os.PathLike) -> Run:

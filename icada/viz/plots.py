@@ -17,10 +17,12 @@ import numpy as np
 from icada.errors import IcadaError
 from icada.viz._fields import arc_length, check_field, field_values
 
-__all__ = ["along_figure", "along_values", "probe_figure", "save_figure"]
+__all__ = ["MAX_LINES", "along_figure", "along_values", "probe_figure", "save_figure"]
 
 _SIZE_IN, _DPI = (8.0, 5.0), 100  # 800 × 500 pixels
 _COMPONENTS = "xyz"
+#: More lines than this on a probe plot: each run is drawn as its envelope and mean instead.
+MAX_LINES = 10
 _JOINT_GID = "joint"
 
 
@@ -56,20 +58,47 @@ def _labels(runs: Sequence, labels: Sequence[str] | None) -> list[str]:
     return list(labels)
 
 
-def _probe_columns(name: str, value: np.ndarray, component: int | None):
+def _probe_columns(name: str, value: np.ndarray, component: int | None,
+                   names: Sequence[str] | None = None):
     """``[(suffix, column (k,))]`` of a probe: scalars as is, vectors per component."""
     flat = value.reshape(value.shape[0], -1)
     if component is not None:
         if not 0 <= component < flat.shape[1]:
             raise IcadaError(f"probe {name!r}: component {component} not in 0..{flat.shape[1] - 1}")
-        return [(_suffix(component, flat.shape[1]), flat[:, component])]
-    return [(_suffix(j, flat.shape[1]), flat[:, j]) for j in range(flat.shape[1])]
+        return [(_suffix(component, flat.shape[1], names), flat[:, component])]
+    return [(_suffix(j, flat.shape[1], names), flat[:, j]) for j in range(flat.shape[1])]
 
 
-def _suffix(j: int, n: int) -> str:
+def _suffix(j: int, n: int, names: Sequence[str] | None = None) -> str:
     if n == 1:
-        return ""
+        return f" {names[0]}" if names and len(names) == 1 and names[0] else ""
+    if names is not None and len(names) == n:
+        return f" {names[j]}"
     return f" {_COMPONENTS[j]}" if n <= 3 else f" [{j}]"
+
+
+def _groups(name: str, value: np.ndarray, component: int | None, names) -> list:
+    """``[(suffix, values (k, m))]``: one group per named last-axis component (``m`` = the other
+    axes, e.g. the sample points of a strain profile), else one per flat column."""
+    if component is None and names and value.ndim > 2 and value.shape[-1] == len(names):
+        k = value.shape[0]
+        return [(f" {n}", value[..., j].reshape(k, -1)) for j, n in enumerate(names)]
+    return [(suffix, col[:, None]) for suffix, col in
+            _probe_columns(name, value, component, names if value.ndim <= 2 else None)]
+
+
+def _draw(ax, t, groups, label: str, envelope: bool) -> None:
+    """Each group as its lines, or (``envelope``) as its mean and min..max band."""
+    if envelope and len(groups) > 1 and all(g.shape[1] == 1 for _, g in groups):
+        groups = [("", np.hstack([g for _, g in groups]))]  # many unnamed columns: one band
+    for suffix, g in groups:
+        if g.shape[1] == 1 or not envelope:
+            for j in range(g.shape[1]):
+                ax.plot(t, g[:, j], label=f"{label}{suffix}" if j == 0 else None)
+            continue
+        line = ax.plot(t, g.mean(axis=1), label=f"{label}{suffix} mean of {g.shape[1]}")[0]
+        ax.fill_between(t, g.min(axis=1), g.max(axis=1), color=line.get_color(), alpha=0.25,
+                        label=f"{label}{suffix} min..max")
 
 
 def probe_figure(runs: Sequence, probe: str, component: int | None = None,
@@ -90,20 +119,29 @@ def probe_figure(runs: Sequence, probe: str, component: int | None = None,
     Returns
     -------
     matplotlib.figure.Figure
-        One axis with ``len(runs) × n_components`` lines.
+        One axis with ``len(runs) × n_components`` lines named by the recorded component names;
+        beyond :data:`MAX_LINES` lines each run is drawn as the mean line and the min..max band
+        of its components. The y label carries the recorded unit.
     """
     fig = _figure()
     ax = fig.add_subplot()
+    parts = []
     for run, label in zip(runs, _labels(runs, labels), strict=True):
         t, value = run.probe(probe)
-        for suffix, col in _probe_columns(probe, np.asarray(value), component):
-            ax.plot(t, col, label=f"{label}{suffix}")
+        info = getattr(run, "probe_info", {}).get(probe, {})
+        parts.append((t, label, _groups(probe, np.asarray(value), component,
+                                        info.get("components"))))
+    many = sum(g.shape[1] for _, _, gs in parts for _, g in gs) > MAX_LINES
+    for t, label, groups in parts:
+        _draw(ax, t, groups, label, many)
     static = all(r.static for r in runs)
     ax.set_xlabel("load factor λ [-]" if static else "time t [s]")
-    ax.set_ylabel(ylabel or probe)
+    units = {getattr(r, "probe_info", {}).get(probe, {}).get("unit") for r in runs}
+    unit = units.pop() if len(units) == 1 else None
+    ax.set_ylabel(ylabel or (f"{probe} [{unit}]" if unit else probe))
     ax.grid(True, alpha=0.3)
-    if len(ax.lines) > 1:
-        ax.legend()
+    if len(ax.lines) > 1 or many:
+        ax.legend(fontsize="small")
     return fig
 
 
