@@ -84,13 +84,30 @@ def test_python_dash_m_icada(tmp_path):
 
 
 def test_step_and_output_estimates_refuse_before_the_run(tmp_path, capsys):
-    for key, value, match in [("step = 0.01", "step = 1e-300", "step = 1e-300 needs"),
-                              ("step = 0.01", "step = 1e-12", "step = 1e-12 needs 2e+11 steps")]:
+    for key, value, match in [
+        ("step = 0.01", "step = 1e-300", "[integrator] step = 1e-300 needs"),
+        ("step = 0.01", "step = 1e-12", "[integrator] step = 1e-12 needs 2e+11 steps"),
+        ("n_outputs = 5", "n_outputs = 1000000000", "[output] n_outputs = 1e+09 is too large"),
+        ("n_outputs = 5", "n_outputs = 9223372036854775807", "[output] n_outputs = 9.22337e+18"),
+        ("n_outputs = 5", "dt = 1e-300", "[output] dt = 1e-300 gives 2e+299 outputs"),
+        ("n_elements = 2", "n_elements = 10000000", "[geometry] n_elements = 1e+07 is too large"),
+        ("t_end = 0.2", "t_end = 1e308", "needs inf steps to t_end = 1e+308"),
+    ]:
         p = tmp_path / "s.toml"
         p.write_text(SHAKE.replace(key, value))
         _refused(capsys, ["simulate", str(p), "-o", str(tmp_path / "r.h5")], match)
     assert not (tmp_path / "r.h5").exists()
-    assert np.isfinite(1.0)
+
+
+def test_output_memory_estimate_against_the_machine(monkeypatch, tmp_path):
+    """n_outputs × 2 n × 8 bytes (kept and buffered) against a quarter of the memory."""
+    from icada.commands import _progress
+    from icada.errors import IcadaError
+
+    monkeypatch.setattr(_progress, "_budget", lambda: 10**6)
+    _progress.check_estimates("s.toml", 1.0, 0.01, 1041, 30)  # 2·1041·60·8 = 999 360 B: fits
+    with pytest.raises(IcadaError, match=r"s.toml: \[output\] n_outputs = 1042 keeps"):
+        _progress.check_estimates("s.toml", 1.0, 0.01, 1042, 30)
 
 
 def test_sigterm_keeps_the_complete_result_and_says_where_the_partial_one_is(tmp_path, scene,

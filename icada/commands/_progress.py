@@ -12,7 +12,7 @@ import sys
 
 from icada.errors import IcadaError
 
-__all__ = ["MAX_STEPS", "check_estimates", "progress_bar"]
+__all__ = ["COUNT_LIMITS", "MAX_STEPS", "check_document", "check_estimates", "progress_bar"]
 
 #: Time steps a run may ask for (10⁸ steps take about a day at 1000 steps/s).
 MAX_STEPS = 10**8
@@ -84,3 +84,41 @@ def check_estimates(label, t_end: float, step: float | None, n_outputs: int, n: 
         raise IcadaError(f"{label}: [output] n_outputs = {n_outputs} keeps {need / 2**30:.3g} "
                          f"GiB of states in memory, more than a quarter of this machine's "
                          f"({4 * _budget() / 2**30:.3g} GiB); record fewer outputs")
+
+
+#: Upper bounds of counts in a scene document (beyond them the parser or the build would run out
+#: of memory or time before any estimate): key -> limit.
+COUNT_LIMITS = {("geometry", "n_elements"): 10**6, ("geometry", "n_per_segment"): 10**5,
+                ("force", "n_gauss"): 64, ("integrator", "load_steps"): 10**6,
+                ("integrator", "max_iterations"): 10**4, ("output", "n_outputs"): 10**7}
+
+
+def _number(doc: dict, table: str, key: str):
+    value = doc.get(table, {}).get(key) if isinstance(doc.get(table), dict) else None
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    return value if ok and math.isfinite(value) else None  # the parser reports the others
+
+
+def check_document(label, doc: dict) -> None:
+    """Bounds on the counts and the step of a raw scene document, before it is parsed.
+
+    Refuses in one line naming the key: a count beyond :data:`COUNT_LIMITS`, ``[output] dt`` or
+    ``[integrator] step`` giving more than ``n_outputs`` limit outputs or :data:`MAX_STEPS` steps to
+    ``t_end``. Values of the wrong type are left to the parser's own message.
+    """
+    for (table, key), limit in COUNT_LIMITS.items():
+        value = _number(doc, table, key)
+        if value is not None and value > limit:
+            raise IcadaError(f"{label}: [{table}] {key} = {value:.6g} is too large (at most "
+                             f"{limit:g})")
+    t_end = _number(doc, "output", "t_end")
+    if t_end is None:
+        return
+    dt = _number(doc, "output", "dt")
+    limit = COUNT_LIMITS[("output", "n_outputs")]
+    if dt is not None and dt > 0 and t_end / dt > limit:
+        raise IcadaError(f"{label}: [output] dt = {dt:g} gives {t_end / dt:.3g} outputs to "
+                         f"t_end = {t_end:g} (at most {limit:g})")
+    step = _number(doc, "integrator", "step")
+    if step is not None and step > 0:
+        check_estimates(label, t_end, step, 1, 0)

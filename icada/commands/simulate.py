@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from icada.commands._output import check_output
-from icada.commands._progress import check_estimates, progress_bar
+from icada.commands._progress import check_document, check_estimates, progress_bar
 
 __all__ = ["EXIT_NUMERICAL", "add_parser", "run"]
 
@@ -170,13 +170,15 @@ def summary(build, result) -> dict:
 
 
 def _is_drive_scene(path: str) -> bool:
-    """True for scene files with a ``[drive]`` or ``[mechanism]`` table (docs/drives.md)."""
+    """True for scene files with a ``[drive]`` or ``[mechanism]`` table (docs/drives.md); checks
+    the document's counts and step before anything is parsed (:func:`check_document`)."""
     import tomllib
 
     try:
         doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         return False  # load_scene reports the problem in one line
+    check_document(path, doc)
     return "drive" in doc or "mechanism" in doc
 
 
