@@ -135,3 +135,26 @@ def test_sigterm_keeps_the_complete_result_and_says_where_the_partial_one_is(tmp
     assert f"icada: interrupted: {long} (partial results in {partial}; {out} kept)" in err
     assert out.read_bytes() == good and partial.exists()
     assert not list(tmp_path.glob("*.tmp-*"))
+
+
+def test_progress_bar_only_on_a_terminal_and_never_quiet(monkeypatch):
+    """Pipes and --quiet get no bar (no control characters); a terminal gets rich's bar, which
+    reaches t_end and is closed cleanly."""
+    import io
+
+    from icada.commands._progress import progress_bar
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    assert progress_bar(1.0, "t [s]", quiet=False) is None
+    monkeypatch.setattr(sys, "stderr", Tty())
+    assert progress_bar(1.0, "t [s]", quiet=True) is None
+    bar = progress_bar(2.0, "t [s]", quiet=False)
+    bar(1.0, 50.0, 3.0)
+    bar(2.0, 50.0, 0.0)
+    bar.close()
+    task = bar._progress.tasks[0]
+    assert task.completed == 2.0 and task.total == 2.0 and task.fields["rate"] == "50 steps/s"
