@@ -18,7 +18,8 @@ from pathlib import Path
 from icada.errors import IcadaError
 
 __all__ = [
-    "MESH", "RESULTS", "check_output", "icada_format", "remove_stale", "stale_partials",
+    "MESH", "RESULTS", "check_file_output", "check_output", "icada_format", "remove_stale",
+    "stale_partials",
 ]
 
 #: ``format`` attributes of the HDF5 files icada writes.
@@ -133,4 +134,20 @@ def check_output(out, inputs: Iterable = (), kinds: tuple[str, ...] = (RESULTS,)
             print(f"icada: note: {out} exists; it is replaced when the command completes",
                   file=sys.stderr)
     remove_stale(out, quiet)
+    return out
+
+
+def check_file_output(out, inputs: Iterable = (), quiet: bool = False) -> Path:
+    """Outputs that are not HDF5 (pictures, plots, ParaView files, reports): the checks of
+    :func:`check_output` that need no format, an existing HDF5 file refused (a result or mesh
+    named by mistake), any other existing file replaced with a note; stale partials removed."""
+    out = check_output(out, inputs, first=True)
+    remove_stale(out, quiet)
+    if not out.exists():
+        return out
+    with open(out, "rb") as fh:
+        if fh.read(8) == b"\x89HDF\r\n\x1a\n":
+            raise IcadaError(f"-o {out}: exists and is an HDF5 file; not overwritten")
+    if not quiet:
+        print(f"icada: note: {out} exists; it is replaced", file=sys.stderr)
     return out

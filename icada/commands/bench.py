@@ -9,7 +9,7 @@ import json
 import sys
 from pathlib import Path
 
-from icada.commands._output import check_output
+from icada.commands._output import check_file_output
 from icada.commands._types import count_at_least
 
 __all__ = ["add_parser", "run"]
@@ -52,9 +52,9 @@ def run(args: argparse.Namespace) -> int:
         if not axes:
             raise BenchError("--ladder: give at least one axis")
     if args.output is not None:
-        out = check_output(args.output, (args.scene,), first=True)
+        out = Path(args.output)
         for path in (out, out.with_suffix(".png")):
-            _refuse_foreign(path, args.scene)
+            check_file_output(path, (args.scene,), args.quiet)
     show = sys.stderr.isatty() and not args.quiet
     result = run_bench(args.scene, axes, repeats=args.repeats,
                        progress=_progress if show else None)
@@ -70,12 +70,3 @@ def run(args: argparse.Namespace) -> int:
     elif not args.quiet:
         sys.stdout.write(to_markdown(result, plot_name))
     return 0
-
-
-def _refuse_foreign(path: Path, scene: str) -> None:
-    """The report and its plot may replace a Markdown report or a PNG, never an input or HDF5."""
-    from icada.errors import IcadaError
-
-    check_output(path, (scene,), first=True)
-    if path.is_file() and path.read_bytes()[:8].startswith(b"\x89HDF"):
-        raise IcadaError(f"-o {path}: exists and is an HDF5 file; not overwritten")

@@ -8,9 +8,8 @@ point data ``displacement`` plus the strain fields: apply *Warp By Vector* in Pa
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from icada.commands._output import check_output, remove_stale
+from icada.commands._output import check_file_output
 from icada.commands._types import count_at_least, finite_float
 
 __all__ = ["add_parser", "run"]
@@ -41,28 +40,10 @@ def run(args: argparse.Namespace) -> int:
     from icada.viz.data import load_run
     from icada.viz.export import export_run
 
-    out = check_output(args.output, (args.file,), first=True)
-    _check_existing(out, args.quiet)
+    check_file_output(args.output, (args.file,), args.quiet)
     r = load_run(args.file)
     files = export_run(r, args.output, args.samples, args.fields, args.surface, args.time)
     if not args.quiet:
         print(f"{args.file} -> {', '.join(str(f) for f in files)} ({r.times.size} output(s), "
               f"{r.mesh.n_elements} elements)")
     return 0
-
-
-def _check_existing(out: Path, quiet: bool) -> None:
-    """An existing .xdmf/.vtu/.vtk target is replaced (said on stderr), an HDF5 one refused;
-    partial folders of dead exports are removed."""
-    import sys
-
-    from icada.errors import IcadaError
-
-    remove_stale(out, quiet)
-    if not out.exists():
-        return
-    head = out.read_bytes()[:8]
-    if head.startswith(b"\x89HDF"):
-        raise IcadaError(f"-o {out}: exists and is an HDF5 file; not overwritten")
-    if not quiet:
-        print(f"icada: note: {out} exists; it is replaced", file=sys.stderr)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from icada.commands._output import check_output
+from icada.commands._output import check_file_output
 from icada.commands._types import (
     count_at_least,
     finite_float,
@@ -106,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     from icada.viz.data import load_run
 
     _check_combinations(args)
-    out = check_output(args.output, args.files, kinds=(), first=True)
+    out = check_file_output(args.output, args.files, args.quiet)
     runs = [load_run(f) for f in args.files]
     for r in runs:
         for note in r.notes:
