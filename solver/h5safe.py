@@ -9,7 +9,8 @@ A results or mesh file may come from anywhere. Before its data are read, :func:`
   external links and user-defined links, and visits at most :data:`MAX_OBJECTS` of them;
 * refuses virtual datasets and datasets with external raw storage (both read other files) and
   datasets or attributes whose declared size exceeds a share of the machine's memory;
-* turns h5py's errors on damaged metadata (``KeyError``, ``RuntimeError``, ``OSError``) into one line.
+* turns h5py's errors on damaged metadata (``KeyError``, ``RuntimeError``, ``OSError``) into one
+  line.
 
 :func:`json_attribute` decodes a JSON string attribute with limits on length and nesting.
 """

@@ -31,7 +31,8 @@ from solver.errors import SolverError
 from solver.h5safe import H5_ERRORS, json_attribute, open_checked
 
 __all__ = [
-    "FORMAT", "FORMAT_VERSION", "DrawnBody", "ResultWriter", "Results", "is_complete", "read_results",
+    "FORMAT", "FORMAT_VERSION", "DrawnBody", "ResultWriter", "Results", "is_complete",
+    "read_results",
 ]
 
 FORMAT = "icada-results"
@@ -209,7 +210,8 @@ class ResultWriter:
         bodies = f.create_group("bodies")
         for i, b in enumerate(self.bodies):
             g = bodies.create_group(b.name)
-            g.attrs.update({"kind": "disc", "index": i, "radius": float(b.radius), "width": float(b.width),
+            g.attrs.update({"kind": "disc", "index": i, "radius": float(b.radius),
+                            "width": float(b.width),
                             "axis": np.asarray(b.axis, dtype=float)})
         for name, _, shape in self._series:
             f.create_dataset(name, (0, *shape), "f8", maxshape=(None, *shape),
@@ -472,4 +474,5 @@ def read_results(path) -> Results:
         try:
             return _read(path, f)
         except H5_ERRORS as exc:  # damaged metadata found while reading the arrays
-            raise SolverError(f"results {path}: damaged file ({str(exc).splitlines()[0]})") from None
+            line = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise SolverError(f"results {path}: damaged file ({line})") from None

@@ -13,7 +13,6 @@ import sys
 from pathlib import Path
 
 import h5py
-import numpy as np
 import pytest
 
 from icada.cli import main
@@ -71,7 +70,7 @@ def test_replacing_a_result_is_said_and_stale_partials_are_removed(tmp_path, sce
     mine.write_bytes(b"x")
     assert main(["simulate", str(scene), "-o", str(out)]) == 0
     err = capsys.readouterr().err
-    assert f"{out} exists; it is replaced" in err and f"removed 1 partial file(s)" in err
+    assert f"{out} exists; it is replaced" in err and "removed 1 partial file(s)" in err
     assert not stale.exists() and mine.exists()
     with h5py.File(out) as f:
         assert f.attrs["status"] == "complete"

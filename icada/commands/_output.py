@@ -1,4 +1,4 @@
-"""Output guard shared by the commands: ``-o`` never destroys an input or a file icada did not write.
+"""The commands' output guard: ``-o`` never destroys an input or a file icada did not write.
 
 :func:`check_output` runs before any work: it refuses an output equal to an input (the scene, its
 CAD file, the results being exported), an existing directory, a missing folder and an existing
@@ -34,7 +34,7 @@ def _same(a: Path, b: Path) -> bool:
 
 
 def icada_format(path: Path) -> str | None:
-    """The ``format`` attribute of an HDF5 file icada wrote, None for anything else (unread data)."""
+    """The ``format`` of an HDF5 file icada wrote, None for anything else (data unread)."""
     from solver.errors import SolverError
     from solver.h5safe import H5_ERRORS, check_superblock
 

@@ -1,8 +1,9 @@
 """``icada export RESULT.h5 -o out.xdmf``: results (or a mesh) for ParaView.
 
-``.xdmf`` writes a time series of every output time (``out-data.h5`` beside it; geometry = reference,
-point data ``displacement`` plus the strain fields: apply *Warp By Vector* in ParaView); ``.vtu`` /
-``.vtk`` write the deformed configuration at ``--time`` (default: the last output).
+``.xdmf`` writes a time series of every output time (``out-data.h5`` beside it; geometry =
+reference, point data ``displacement`` plus the strain fields: apply *Warp By Vector* in
+ParaView); ``.vtu`` / ``.vtk`` write the deformed configuration at ``--time`` (default: the last
+output; ``--time`` with ``.xdmf`` is refused).
 """
 
 from __future__ import annotations

@@ -42,7 +42,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="picture .png, plot .png/.pdf/.svg, or animation .gif/.mp4")
     what = p.add_mutually_exclusive_group()
-    what.add_argument("--field", action=_Once, metavar="NAME", help="colour by this field: exx eyy ezz exy exz "
+    what.add_argument("--field", action=_Once, metavar="NAME",
+                      help="colour by this field: exx eyy ezz exy exz "
                       "eyz area_ratio kappa disp ux uy uz element (default: exx; meshes: element)")
     what.add_argument("--probe", action=_Once, metavar="NAME",
                       help="plot this probe against time")

@@ -115,7 +115,8 @@ class Study:
         ids = [r.id for r in self.runs]
         if len(set(ids)) != len(ids):
             dup = next(r for r in self.runs if ids.count(r.id) > 1)
-            hint = (" (lists and integer ranges have few distinct points: use fewer --lhs points or "
+            hint = (" (lists and integer ranges have few distinct points: use fewer --lhs points "
+                    "or "
                     "--grid)" if self.mode == "samples" else " (a value is listed twice)")
             raise SweepError(f"{self.scene}: runs repeat the same parameters {dup.overrides}"
                              + hint)

@@ -9,9 +9,9 @@ m); in ParaView apply *Warp By Vector* (displacement) to see the motion.
 meshio 5.3 writes the ``.h5`` of a time series into the current directory under the stem of the
 ``.xdmf`` (meshio issue #1442), so the files are written from inside a private folder next to the
 target and then moved over the targets with :func:`os.replace`. The heavy data go to
-``<stem>-data.h5`` (the ``.xdmf`` is rewritten to point there), so ``export r.h5 -o r.xdmf`` works and
-never touches a ``r.h5``; the data file carries ``format = "icada-xdmf-data"`` so that a later
-export may replace it and nothing else.
+``<stem>-data.h5`` (the ``.xdmf`` is rewritten to point there), so ``export r.h5 -o r.xdmf``
+works and never touches a ``r.h5``; the data file carries ``format = "icada-xdmf-data"`` so
+that a later export may replace it and nothing else.
 """
 
 from __future__ import annotations
@@ -145,8 +145,8 @@ def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence
     ----------
     run : icada.viz.data.Run
     out : path
-        ``.xdmf``: time series of every output (with ``<stem>-data.h5`` beside it); ``.vtu``/``.vtk``:
-        the deformed configuration at ``time`` (nearest output, default last).
+        ``.xdmf``: time series of every output (with ``<stem>-data.h5`` beside it);
+        ``.vtu``/``.vtk``: the deformed configuration at ``time`` (nearest output, default last).
     n_samples : int
         Points per element axis.
     fields : sequence of str, optional
