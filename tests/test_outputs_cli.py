@@ -157,3 +157,32 @@ def test_progress_bar_only_on_a_terminal_and_never_quiet(monkeypatch):
     bar.close()
     task = bar._progress.tasks[0]
     assert task.completed == 2.0 and task.total == 2.0 and task.fields["rate"] == "50 steps/s"
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["convert", str(SAMPLES / "circle.json"), "-o", "x.h5", "--tol", "-1"],
+     "convert: argument --tol: must be a positive number of metres, got '-1'"),
+    (["export", "r.h5", "-o", "r.xdmf", "--samples", "1"],
+     "export: argument --samples: must be an integer >= 2, got '1'"),
+    (["sweep", "s.toml", "--vary", "a=1", "--workers", "0"],
+     "sweep: argument --workers: must be an integer >= 1, got '0'"),
+])
+def test_argument_errors_name_no_internal_function(capsys, argv, message):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err == f"icada: error: {message}\n"
+
+
+def test_every_command_has_quiet_and_bench_help_is_plain(capsys):
+    from icada.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    for name, p in sub.choices.items():
+        flags = {s for a in p._actions for s in a.option_strings}
+        assert {"-q", "--quiet"} <= flags, name
+        if name != "inspect":
+            assert {"-o", "--output"} <= flags, name
+    with pytest.raises(SystemExit):
+        main(["bench", "--help"])
+    out = capsys.readouterr().out
+    assert "``" not in out and "first stretch of their motion." in out
