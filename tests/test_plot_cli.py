@@ -186,3 +186,28 @@ def test_probe_plot_has_units_component_names_and_an_envelope_when_crowded(tmp_p
     assert np.isclose(band.max(), many.max()) and np.isclose(band.min(), many.min())
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert labels == ["r mean of 400", "r min..max"]
+
+
+def test_crafted_results_are_refused_by_plot_and_export(tmp_path, capsys):
+    """An external link into another file, a truncated file: one line, exit 2, nothing drawn."""
+    import h5py
+
+    from tests.test_viz import jump_mesh
+
+    mesh = jump_mesh()
+    secret = tmp_path / "secret.h5"
+    with h5py.File(secret, "w") as f:
+        f["q"] = np.zeros((1, mesh.n_dof))
+    linked = write_results(tmp_path / "l.h5", mesh, [mesh.e0], [0.0])
+    with h5py.File(linked, "a") as f:
+        f["mesh/extra"] = h5py.ExternalLink(str(secret), "q")
+    cut = tmp_path / "cut.h5"
+    data = write_results(tmp_path / "full.h5", mesh, [mesh.e0] * 3, [0.0, 0.5, 1.0]).read_bytes()
+    cut.write_bytes(data[: len(data) // 2])
+    for path, match in [(linked, "/mesh/extra is an external link"), (cut, "truncated file")]:
+        for argv in (["plot", str(path), "-o", str(tmp_path / "p.png")],
+                     ["export", str(path), "-o", str(tmp_path / "p.xdmf")]):
+            assert main(argv) == 2
+            err = capsys.readouterr().err
+            assert err.count("\n") == 1 and match in err, err
+    assert not (tmp_path / "p.png").exists() and not (tmp_path / "p.xdmf").exists()

@@ -132,13 +132,21 @@ def test_truncated_file_is_refused_at_once(tmp_path):
     p = tmp_path / "r.h5"
     good(p, k=200)
     data = p.read_bytes()
-    for cut in (700, len(data) // 2, len(data) - 1):
-        t = tmp_path / f"cut{cut}.h5"
-        t.write_bytes(data[:cut])
-        code = f"from solver.results import read_results; read_results({str(t)!r})"
-        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                           timeout=30)
-        assert r.returncode == 1 and f"truncated file ({cut} of {len(data)} bytes)" in r.stderr
+    cuts = (700, len(data) // 2, len(data) - 1)
+    for cut in cuts:
+        (tmp_path / f"cut{cut}.h5").write_bytes(data[:cut])
+    # one child process for all cuts: a hang would be killed by the timeout, not hang the suite
+    code = ("from solver.results import read_results\n"
+            f"for cut in {cuts!r}:\n"
+            "    try:\n"
+            f"        read_results({str(tmp_path)!r} + f'/cut{{cut}}.h5')\n"
+            "    except ValueError as exc:\n"
+            "        print(exc)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=30)
+    lines = r.stdout.splitlines()
+    assert r.returncode == 0 and len(lines) == 3, r.stderr
+    for cut, line in zip(cuts, lines, strict=True):
+        assert line.endswith(f"cut{cut}.h5: truncated file ({cut} of {len(data)} bytes)")
 
 
 def test_damaged_metadata_gives_one_line(tmp_path):
