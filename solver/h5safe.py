@@ -34,6 +34,8 @@ __all__ = [
     "MAX_OBJECTS",
     "H5_ERRORS",
     "check_superblock",
+    "format_of",
+    "is_hdf5",
     "json_attribute",
     "memory_budget",
     "open_checked",
@@ -202,6 +204,26 @@ def open_checked(path: str | os.PathLike, what: str = "results") -> Iterator:
     finally:
         with contextlib.suppress(*H5_ERRORS):
             f.close()
+
+
+def is_hdf5(path: str | os.PathLike) -> bool:
+    """True if the file starts with the HDF5 signature (no user block)."""
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(8) == _SIGNATURE
+    except OSError:
+        return False
+
+
+def format_of(path: str | os.PathLike) -> str | None:
+    """The root ``format`` attribute of a checked HDF5 file; None if it has none or cannot be read
+    as :func:`open_checked` requires (never raises)."""
+    try:
+        with open_checked(path, "") as f:
+            fmt = f.attrs.get("format")
+    except SolverError:
+        return None
+    return fmt if isinstance(fmt, str) else None
 
 
 def _depth(value, limit: int) -> int:

@@ -35,21 +35,9 @@ def _same(a: Path, b: Path) -> bool:
 
 def icada_format(path: Path) -> str | None:
     """The ``format`` of an HDF5 file icada wrote, None for anything else (data unread)."""
-    from solver.errors import SolverError
-    from solver.h5safe import H5_ERRORS, check_superblock
+    from solver.h5safe import format_of
 
-    try:
-        check_superblock(path, "")
-        import h5py
-
-        try:
-            f = h5py.File(path, "r")
-        except OSError:  # a result whose writer died keeps the SWMR flag
-            f = h5py.File(path, "r", libver="latest", swmr=True)
-        with f:
-            fmt = f.attrs.get("format")
-    except (SolverError, *H5_ERRORS):
-        return None
+    fmt = format_of(path)
     return fmt if fmt in (RESULTS, MESH) else None
 
 
@@ -145,9 +133,10 @@ def check_file_output(out, inputs: Iterable = (), quiet: bool = False) -> Path:
     remove_stale(out, quiet)
     if not out.exists():
         return out
-    with open(out, "rb") as fh:
-        if fh.read(8) == b"\x89HDF\r\n\x1a\n":
-            raise IcadaError(f"-o {out}: exists and is an HDF5 file; not overwritten")
+    from solver.h5safe import is_hdf5
+
+    if is_hdf5(out):
+        raise IcadaError(f"-o {out}: exists and is an HDF5 file; not overwritten")
     if not quiet:
         print(f"icada: note: {out} exists; it is replaced", file=sys.stderr)
     return out

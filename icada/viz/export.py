@@ -111,22 +111,14 @@ def _private_dir(target: Path) -> Iterator[Path]:
 
 def _refuse_overwrite(h5: Path, source: Path) -> None:
     """The series' data file may replace only the data file of an earlier export."""
-    from icada.commands._output import check_output
+    from solver.h5safe import format_of
 
     if h5.exists() and Path(source).exists() and os.path.samefile(h5, source):
         raise IcadaError(f"{h5}: exporting to {h5.name} would overwrite the input; choose another "
                          f"output name")
-    if h5.is_dir() or not h5.exists():
-        check_output(h5, (source,), kinds=(), first=True)
-        return
-    try:
-        import h5py
-
-        with h5py.File(h5, "r") as f:
-            fmt = f.attrs.get("format")
-    except OSError:
-        fmt = None
-    if fmt != DATA_FORMAT:
+    if h5.is_dir():
+        raise IcadaError(f"{h5}: the series' data file would replace a directory")
+    if h5.exists() and format_of(h5) != DATA_FORMAT:
         raise IcadaError(f"{h5}: exists and is not the data file of an icada export; not "
                          f"overwritten (remove it or choose another output name)")
 
