@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import datetime
 import json
+import math
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -32,7 +33,7 @@ from solver.h5safe import H5_ERRORS, json_attribute, open_checked
 
 __all__ = [
     "FORMAT", "FORMAT_VERSION", "DrawnBody", "ResultWriter", "Results", "is_complete",
-    "read_results",
+    "picture_outputs", "read_results",
 ]
 
 FORMAT = "icada-results"
@@ -89,6 +90,40 @@ def _series(outputs, bodies) -> list[tuple[str, OutputFunction, tuple[int, ...]]
         out.append((f"bodies/{b.name}/centre", b.centre, (3,)))
         out.append((f"bodies/{b.name}/angle", b.angle, ()))
     return out
+
+
+def picture_outputs(system) -> dict:
+    """:class:`ResultWriter` keywords that store what pictures need (docs/results-format.md).
+
+    ``outputs={"b": ...}``: the prescribed part ``b(t)`` of the mesh coordinates at each output,
+    when the model has prescribed motions; ``bodies``: every rotor (pulley, sprocket) with its
+    centre and angle at each output.
+
+    Parameters
+    ----------
+    system : AncfModel or MultibodySystem
+        ``ResultWriter(path, mesh_writer=..., **picture_outputs(system))``.
+    """
+    model = getattr(system, "model", system)  # a MultibodySystem wraps its AncfModel
+    kw: dict = {"bodies": []}
+    if getattr(model, "prescribed", ()):
+        n = int(model.mesh.n_coordinates)
+        kw["outputs"] = {"b": (lambda t, q, v: model.prescribed_state(t)[0], (n,))}
+    for body in getattr(system, "bodies", ()):
+        if not hasattr(body, "centre_state"):
+            continue  # only rotors are drawn as discs
+
+        def centre(t, q, v, body=body):
+            return body.centre_state(t)[0]
+
+        def angle(t, q, v, name=body.name):
+            theta = system.rotor_state(name, t, q, v)[0]
+            return theta if math.isfinite(theta) else 0.0  # a rotor driven by a table: unknown
+
+        width = body.width if math.isfinite(body.width) else 0.0
+        kw["bodies"].append(DrawnBody(body.name, body.radius, width, tuple(body.axis),
+                                      centre, angle))
+    return kw
 
 
 class ResultWriter:

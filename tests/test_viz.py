@@ -342,9 +342,9 @@ def test_prescribed_motion_stored_by_the_scene_writer(tmp_path):
     the reader adds it; a format-1 file of the same scene is refused with a re-run message."""
     import h5py
 
-    from icada.commands.simulate import drawn
     from icada.scenes import parse_scene
     from icada.scenes.builder import build
+    from solver.results import picture_outputs
 
     doc = {
         "geometry": {"type": "straight", "length": 1.0, "n_elements": 2},
@@ -362,7 +362,8 @@ def test_prescribed_motion_stored_by_the_scene_writer(tmp_path):
     times = np.array([0.0, 0.25, 0.5])
     es = [mesh.e0] * 3  # q stays at q0; only b(t) moves the base
     settings = {"method": "HHT", "scene": doc}
-    path = write_results(tmp_path / "r.h5", mesh, es, times, settings=settings, **drawn(b.model))
+    path = write_results(tmp_path / "r.h5", mesh, es, times, settings=settings,
+                         **picture_outputs(b.model))
     run = load_run(path)
     assert run.notes == () and run.pulleys() == []
     assert np.allclose(run.e[:, 0], 0.01 * np.sin(2 * np.pi * times), atol=1e-15)
@@ -429,8 +430,8 @@ def test_drive_pulleys_stored_by_the_writer(tmp_path):
     each rotor's centre at each output (/bodies), the reader draws them there."""
     from types import SimpleNamespace
 
-    from icada.commands.simulate import drawn
     from solver.bodies import Rotor, VectorRamp
+    from solver.results import picture_outputs
 
     mesh = jump_mesh()
     rotors = [Rotor("driving", 1e-3, 0.3, 0.01, motion=VectorRamp((-0.5, 0.0, 0.0), 0.0, 0.2)),
@@ -438,7 +439,7 @@ def test_drive_pulleys_stored_by_the_writer(tmp_path):
     system = SimpleNamespace(bodies=rotors, rotor_state=lambda name, t, q, v: (7.0 * t, 7.0, 0))
     times = np.array([0.0, 0.1, 0.2])
     run = load_run(write_results(tmp_path / "d.h5", mesh, [mesh.e0] * 3, times,
-                                 **drawn(system)))
+                                 **picture_outputs(system)))
     p0, p1 = run.pulleys(0.1)
     assert np.allclose(p0.centre, [-0.25, 0, 0]) and p0.radius == 0.3  # s(½) = ½
     assert np.allclose(p1.centre, [2.0, 0, 0]) and p1.radius == 0.2 and p1.width == 0.0

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 import warnings
@@ -22,6 +21,7 @@ import numpy as np
 
 from icada.commands._output import check_output
 from icada.commands._progress import check_document, check_estimates, progress_bar
+from solver.results import picture_outputs
 
 __all__ = ["EXIT_NUMERICAL", "add_parser", "run"]
 
@@ -51,37 +51,6 @@ def add_parser(subparsers) -> None:
 def _mesh_writer(mesh):
     """Fill ``/mesh`` with the mesh file layout (docs/mesh-format.md): the solver's one writer."""
     return mesh.write_group
-
-
-def drawn(system) -> dict:
-    """Writer keywords that store what pictures need (docs/results-format.md, format 2).
-
-    ``outputs={"b": ...}``: the prescribed part ``b(t)`` of the mesh coordinates at each output,
-    when the model has prescribed motions; ``bodies``: every rotor (pulley, sprocket) with its
-    centre and angle at each output.
-    """
-    from solver.results import DrawnBody
-
-    model = getattr(system, "model", system)  # a MultibodySystem wraps its AncfModel
-    kw: dict = {"bodies": []}
-    if getattr(model, "prescribed", ()):
-        n = int(model.mesh.n_coordinates)
-        kw["outputs"] = {"b": (lambda t, q, v: model.prescribed_state(t)[0], (n,))}
-    for body in getattr(system, "bodies", ()):
-        if not hasattr(body, "centre_state"):
-            continue  # only rotors are drawn as discs
-
-        def centre(t, q, v, body=body):
-            return body.centre_state(t)[0]
-
-        def angle(t, q, v, name=body.name):
-            theta = system.rotor_state(name, t, q, v)[0]
-            return theta if math.isfinite(theta) else 0.0  # a rotor driven by a table: unknown
-
-        width = body.width if math.isfinite(body.width) else 0.0
-        kw["bodies"].append(DrawnBody(body.name, body.radius, width, tuple(body.axis),
-                                      centre, angle))
-    return kw
 
 
 #: Units and component names of the scene probe quantities (icada/scenes/probes.py).
@@ -146,7 +115,7 @@ def _writer(path: Path, build):
 
     info = scene_probe_info(scene, build.mesh.element.dim)
     return SceneWriter(path, mesh_writer=_mesh_writer(build.mesh), probe_info=info,
-                       **drawn(build.model))
+                       **picture_outputs(build.model))
 
 
 def summary(build, result) -> dict:
@@ -203,7 +172,8 @@ def _drive_writer(path: Path, scene_path: Path, system, probes=()):
             })
 
     info = drive_probe_info(probes, mesh.element.dim)
-    return DriveWriter(path, mesh_writer=_mesh_writer(mesh), probe_info=info, **drawn(system))
+    return DriveWriter(path, mesh_writer=_mesh_writer(mesh), probe_info=info,
+                       **picture_outputs(system))
 
 
 def _where(writer, out: Path) -> str:
