@@ -21,7 +21,6 @@ import numpy as np
 
 from icada.commands._output import check_output
 from icada.commands._progress import check_document, check_estimates, progress_bar
-from solver.results import picture_outputs
 
 __all__ = ["EXIT_NUMERICAL", "add_parser", "run"]
 
@@ -93,7 +92,7 @@ def drive_probe_info(names, dim: int) -> dict:
 
 def _writer(path: Path, build):
     from icada import __version__
-    from solver.results import ResultWriter
+    from solver.results import ResultWriter, picture_outputs
 
     scene = build.scene
 
@@ -156,7 +155,7 @@ def _drive_writer(path: Path, scene_path: Path, system, probes=()):
     import tomllib
 
     from icada import __version__
-    from solver.results import ResultWriter
+    from solver.results import ResultWriter, picture_outputs
 
     raw = tomllib.loads(Path(scene_path).read_text(encoding="utf-8"))
     mesh = getattr(system, "model", system).mesh
