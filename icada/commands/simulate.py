@@ -1,17 +1,17 @@
 """``icada simulate SCENE -o RESULT.h5 [--json] [--quiet]``: run a scene file (docs/scenes.md).
 
-Exit codes: 0 the run reached ``t_end``; 2 a user error (scene file, option, CAD file): one line
-on stderr, no results file; 3 a numerical failure (divergence, Newton failure at the minimum
-step): one line naming the time and the quantity on stderr, and the results file holds every
-output up to the failure with ``status = "failed: ..."``; 130 interrupted (Ctrl-C), the file
-likewise readable.
+Exit codes: 0 the run reached ``t_end``; 2 a user error (scene file, option, CAD file, an output
+that would overwrite an input, a directory or a file icada did not write): one line on stderr, no
+results file; 3 a numerical failure (divergence, Newton failure at the minimum step): one line
+naming the time, the quantity and where the partial results are, ``status = "failed: ..."``; 130
+interrupted (Ctrl-C or SIGTERM), the file likewise readable. A run that does not complete never
+replaces a complete result already at ``-o R.h5``: it is written to ``R.partial.h5`` beside it.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 import warnings
@@ -19,10 +19,16 @@ from pathlib import Path
 
 import numpy as np
 
+from icada.commands._output import check_output
+from icada.commands._progress import check_document, check_estimates, progress_bar
+
 __all__ = ["EXIT_NUMERICAL", "add_parser", "run"]
 
 #: Exit code of a numerical failure (divergence).
 EXIT_NUMERICAL = 3
+#: Exit code of an interrupted run (Ctrl-C, SIGTERM), as the shell's 128 + SIGINT.
+EXIT_INTERRUPTED = 130
+INTERRUPTED = "interrupted"
 
 
 def add_parser(subparsers) -> None:
@@ -37,7 +43,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("scene", help="scene file (.toml)")
     p.add_argument("-o", "--output", required=True, help="results file to write (.h5)")
     p.add_argument("--json", action="store_true", help="print one JSON summary object on stdout")
-    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar, notes or summary on stderr/stdout")
 
 
 def _mesh_writer(mesh):
@@ -45,9 +52,47 @@ def _mesh_writer(mesh):
     return mesh.write_group
 
 
+#: Units and component names of the scene probe quantities (icada/scenes/probes.py).
+_QUANTITIES = {"position": ("m", "xyz"), "displacement": ("m", "xyz"), "velocity": ("m/s", "xyz"),
+               "energy": ("J", ("kinetic", "elastic", "potential", "total")),
+               "relative_rotation": ("rad", ("angle",))}
+#: Units of the drive probes by name ending (icada/scenes/drives.py drive_probes).
+_DRIVE_UNITS = (("_omega", "rad/s"), ("_tension", "N"), ("_tension_point", "N"),
+                ("_torque", "N·m"), ("_slip", "m/s"), ("strains", "-"), ("point_", "m"))
+
+
+def scene_probe_info(scene, dim: int) -> dict:
+    """``{name: {"unit", "components"}}`` of a scene's probes for the results writer."""
+    info = {}
+    for p in scene.probes:
+        if p.quantity == "strain":
+            info[p.name] = {"unit": "-", "components": [p.component]}
+        elif p.quantity == "reaction":
+            info[p.name] = {"unit": "N"}  # N for r, N·m for gradients: one unit is the force
+        elif p.quantity in _QUANTITIES:
+            unit, comps = _QUANTITIES[p.quantity]
+            info[p.name] = {"unit": unit, "components": list(comps[:dim] if comps == "xyz"
+                                                             else comps)}
+    return info
+
+
+def drive_probe_info(names, dim: int) -> dict:
+    """Units of the drive and mechanism probes, from their names."""
+    info = {}
+    for name in names:
+        for part, unit in _DRIVE_UNITS:
+            if name.endswith(part) or name.startswith(part) or name == part:
+                info[name] = {"unit": unit}
+                if part == "point_":
+                    info[name]["components"] = list("xyz"[:dim])
+                if part == "strains":  # strain_profile: (n_el, n_samples, 5)
+                    info[name]["components"] = ["exx", "eyy", "ezz", "exz", "area_ratio"]
+    return info
+
+
 def _writer(path: Path, build):
     from icada import __version__
-    from solver.results import ResultWriter
+    from solver.results import ResultWriter, picture_outputs
 
     scene = build.scene
 
@@ -67,28 +112,9 @@ def _writer(path: Path, build):
                 },
             )
 
-    return SceneWriter(path, mesh_writer=_mesh_writer(build.mesh))
-
-
-class _ProgressBar:
-    """One self-overwriting line on stderr: simulated time, steps/s, ETA."""
-
-    def __init__(self, t_end: float, unit: str) -> None:
-        self.t_end, self.unit = t_end, unit
-
-    def __call__(self, t: float, rate: float, eta: float) -> None:
-        frac = min(max(t / self.t_end, 0.0), 1.0)
-        bar = "#" * int(30 * frac)
-        eta_s = "--" if not math.isfinite(eta) else f"{eta:.1f} s"
-        sys.stderr.write(
-            f"\r[{bar:<30}] {self.unit} {t:.4g}/{self.t_end:.4g}  "
-            f"{rate:.0f} steps/s  ETA {eta_s}   "
-        )
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        sys.stderr.write("\n")
-        sys.stderr.flush()
+    info = scene_probe_info(scene, build.mesh.element.dim)
+    return SceneWriter(path, mesh_writer=_mesh_writer(build.mesh), probe_info=info,
+                       **picture_outputs(build.model))
 
 
 def summary(build, result) -> dict:
@@ -112,24 +138,27 @@ def summary(build, result) -> dict:
 
 
 def _is_drive_scene(path: str) -> bool:
-    """True for scene files with a ``[drive]`` or ``[mechanism]`` table (docs/drives.md)."""
+    """True for scene files with a ``[drive]`` or ``[mechanism]`` table (docs/drives.md); checks
+    the document's counts and step before anything is parsed (:func:`check_document`)."""
     import tomllib
 
     try:
         doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         return False  # load_scene reports the problem in one line
+    check_document(path, doc)
     return "drive" in doc or "mechanism" in doc
 
 
-def _drive_writer(path: Path, scene_path: Path, mesh):
-    """Results writer that records the drive scene (pulleys are drawn from it) and the mesh."""
+def _drive_writer(path: Path, scene_path: Path, system, probes=()):
+    """Results writer that records the drive scene, the mesh and the pulleys at each output."""
     import tomllib
 
     from icada import __version__
-    from solver.results import ResultWriter
+    from solver.results import ResultWriter, picture_outputs
 
     raw = tomllib.loads(Path(scene_path).read_text(encoding="utf-8"))
+    mesh = getattr(system, "model", system).mesh
 
     class DriveWriter(ResultWriter):
         def open(self, n, probe_shapes=None, settings=None):
@@ -141,40 +170,84 @@ def _drive_writer(path: Path, scene_path: Path, mesh):
                 "n_elements": int(mesh.n_elements),
             })
 
-    return DriveWriter(path, mesh_writer=_mesh_writer(mesh))
+    info = drive_probe_info(probes, mesh.element.dim)
+    return DriveWriter(path, mesh_writer=_mesh_writer(mesh), probe_info=info,
+                       **picture_outputs(system))
+
+
+def _where(writer, out: Path) -> str:
+    """Where a run that did not complete left its outputs (for the one-line message)."""
+    written = getattr(writer, "written", None)
+    if writer is not None and getattr(writer, "closed", False) and written is not None:
+        kept = f"; {out} kept" if written != out else ""
+        return f"partial results in {written}{kept}"
+    return "no results written"
+
+
+def _integrate(label, writer, out: Path, call):
+    """Run ``call()`` with numerical warnings collected; returns ``(result, message, caught)``.
+
+    A numerical failure gives ``(None or result, message, ...)``; an interrupt (Ctrl-C, SIGTERM)
+    prints where the partial results are and gives ``(None, INTERRUPTED, [])``.
+    """
+    from icada.errors import IcadaError
+    from solver.errors import DivergenceError, SolverError
+
+    try:
+        # Numerical warnings (singular Newton matrices while a step diverges, overflow) are
+        # collected, so that a failure stays one line; a successful run reports how many.
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = call()
+    except DivergenceError as exc:
+        return None, str(exc), []
+    except SolverError as exc:
+        raise IcadaError(f"{label}: {exc}") from None
+    except KeyboardInterrupt:
+        print(f"icada: interrupted: {label} ({_where(writer, out)})", file=sys.stderr)
+        return None, INTERRUPTED, []
+    return result, result.message, caught
+
+
+def _failed(label, result, message, writer, out: Path) -> int | None:
+    """Exit code 3 (130 interrupted) with one line if the run did not reach its end, else None."""
+    if result is not None and result.success:
+        return None
+    if message is INTERRUPTED:  # (the line is printed)
+        return EXIT_INTERRUPTED
+    print(f"icada: error: {label}: {message} ({_where(writer, out)})", file=sys.stderr)
+    return EXIT_NUMERICAL
 
 
 def _run_drive(args: argparse.Namespace, out: Path) -> int:
     """Drive and mechanism scenes: rigid bodies, contact and joints (icada.scenes.drives)."""
     from icada.errors import IcadaError
     from icada.scenes.drives import build_drive_scene, load_drive_scene
-    from solver.errors import DivergenceError, SolverError
+    from solver.errors import SolverError
     from solver.simulate import simulate
 
     scene = load_drive_scene(args.scene)
+    check_output(out, (args.scene, scene.cad), quiet=args.quiet)
     try:
         system, q0, v0, probes = build_drive_scene(scene)
     except SolverError as exc:
         raise IcadaError(f"{scene.path}: {exc}") from None
     mesh = getattr(system, "model", system).mesh  # a MultibodySystem wraps its AncfModel
     t_end = float(scene.times[-1])
-    writer = _drive_writer(out, scene.path, mesh)
-    bar = _ProgressBar(t_end, "t [s]") if not args.quiet and sys.stderr.isatty() else None
+    check_estimates(scene.path, t_end, scene.options.get("h"), scene.times.size, q0.size,
+                    probes)
+    writer = _drive_writer(out, scene.path, system, list(probes))
+    bar = progress_bar(t_end, "t [s]", args.quiet)
     try:
-        result = simulate(system, (0.0, t_end), q0, v0, method=scene.method,
-                          output_times=scene.times, probes=probes, writer=writer,
-                          progress=bar, **scene.options)
-        message = result.message
-    except DivergenceError as exc:
-        result, message = None, str(exc)
-    except SolverError as exc:
-        raise IcadaError(f"{scene.path}: {exc}") from None
+        result, message, caught = _integrate(scene.path, writer, out, lambda: simulate(
+            system, (0.0, t_end), q0, v0, method=scene.method, output_times=scene.times,
+            probes=probes, writer=writer, progress=bar, **scene.options))
     finally:
         if bar is not None:
             bar.close()
-    if result is None or not result.success:
-        print(f"icada: error: {scene.path}: {message} (partial results in {out})", file=sys.stderr)
-        return EXIT_NUMERICAL
+    code = _failed(scene.path, result, message, writer, out)
+    if code is not None:
+        return code
     c = result.counters
     summary_ = {
         "scene": scene.path.stem,
@@ -191,13 +264,20 @@ def _run_drive(args: argparse.Namespace, out: Path) -> int:
             for name, v in result.probes.items()
         },
     }
+    _report(args, summary_, caught, out)
+    return 0
+
+
+def _report(args, summary_: dict, caught: list, out: Path) -> None:
+    if caught and not args.quiet:
+        print(f"icada: warning: {len(caught)} numerical warning(s) during the run, first: "
+              f"{str(caught[0].message).splitlines()[0]}", file=sys.stderr)
     if args.json:
         json.dump(summary_, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
     elif not args.quiet:
-        print(f"{scene.path.stem}: {mesh.n_elements} elements, {q0.size} dof, "
+        print(f"{summary_['scene']}: {summary_['n_elements']} elements, {summary_['n_dof']} dof, "
               f"{summary_['steps']} steps in {summary_['wall_time_s']:.2f} s -> {os.fspath(out)}")
-    return 0
 
 
 def run(args: argparse.Namespace) -> int:
@@ -206,57 +286,32 @@ def run(args: argparse.Namespace) -> int:
     from icada.scenes import load_scene
     from icada.scenes.builder import build
     from icada.scenes.builder import run as run_build
-    from solver.errors import DivergenceError, SolverError
+    from solver.errors import SolverError
 
-    out = Path(args.output)
-    if out.parent and not out.parent.exists():
-        raise IcadaError(f"{out}: output folder {out.parent} does not exist")
+    out = check_output(args.output, (args.scene,), first=True)  # before reading the scene
     if _is_drive_scene(args.scene):
         return _run_drive(args, out)
     scene = load_scene(args.scene)
+    check_output(out, (args.scene, scene.geometry.file), quiet=args.quiet)
     try:
         b = build(scene)
     except SolverError as exc:
         raise IcadaError(f"{scene.path}: {exc}") from None
-    show = not args.quiet and sys.stderr.isatty()
-    bar = _ProgressBar(scene.output.t_end, "λ" if scene.static else "t [s]") if show else None
+    check_estimates(scene.path, scene.output.t_end, b.options.get("h"), b.times.size,
+                    b.q0.size, b.probes)
+    bar = progress_bar(scene.output.t_end, "λ" if scene.static else "t [s]", args.quiet)
+    writer = _writer(out, b)
+    # --quiet also silences the one-line report of an automatic step choice.
+    kwargs = {"report": None} if args.quiet else {}
     try:
-        # Numerical warnings (singular Newton matrices while a step diverges, overflow) are
-        # collected, so that a failure stays one line; a successful run reports how many there
-        # were. --quiet also silences the one-line report of an automatic step choice.
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            kwargs = {"report": None} if args.quiet else {}
-            result = run_build(b, writer=_writer(out, b), progress=bar, **kwargs)
-    except DivergenceError as exc:
-        result = None
-        message = str(exc)
-    except SolverError as exc:
-        raise IcadaError(f"{scene.path}: {exc}") from None
+        result, message, caught = _integrate(scene.path, writer, out, lambda: run_build(
+            b, writer=writer, progress=bar, **kwargs))
     finally:
         if bar is not None:
             bar.close()
-    if result is not None and not result.success:
-        message = result.message
-    if result is None or not result.success:
-        # (an automatic step choice may fail in its pilot, before the results file exists)
-        where = f"partial results in {out}" if out.exists() else "no results written"
-        print(f"icada: error: {scene.path}: {message} ({where})", file=sys.stderr)
-        return EXIT_NUMERICAL
-    if caught and not args.quiet:
-        print(
-            f"icada: warning: {len(caught)} numerical warning(s) during the run, first: "
-            f"{str(caught[0].message).splitlines()[0]}",
-            file=sys.stderr,
-        )
-    if args.json:
-        json.dump(summary(b, result), sys.stdout, allow_nan=False)
-        sys.stdout.write("\n")
-    elif not args.quiet:
-        print(
-            f"{scene.name}: {b.mesh.n_elements} elements, {b.mesh.n_dof} dof, "
-            f"{result.counters.get('steps', 0)} steps in "
-            f"{result.counters.get('wall_time', 0):.2f} s "
-            f"-> {os.fspath(out)}"
-        )
+    # (an automatic step choice may fail in its pilot, before the results file exists)
+    code = _failed(scene.path, result, message, writer, out)
+    if code is not None:
+        return code
+    _report(args, summary(b, result), caught, out)
     return 0
