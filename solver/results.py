@@ -96,8 +96,8 @@ def picture_outputs(system) -> dict:
     """:class:`ResultWriter` keywords that store what pictures need (docs/results-format.md).
 
     ``outputs={"b": ...}``: the prescribed part ``b(t)`` of the mesh coordinates at each output,
-    when the model has prescribed motions; ``bodies``: every rotor (pulley, sprocket) with its
-    centre and angle at each output.
+    when the model has prescribed motions; ``bodies``: every wheel of a contact (pulley,
+    sprocket, idler) with its centre and angle at each output.
 
     Parameters
     ----------
@@ -109,20 +109,19 @@ def picture_outputs(system) -> dict:
     if getattr(model, "prescribed", ()):
         n = int(model.mesh.n_coordinates)
         kw["outputs"] = {"b": (lambda t, q, v: model.prescribed_state(t)[0], (n,))}
-    for body in getattr(system, "bodies", ()):
-        if not hasattr(body, "centre_state"):
-            continue  # only rotors are drawn as discs
+    for contact in getattr(system, "contacts", ()):
+        for wheel in getattr(contact, "wheels", ()):  # pulleys, sprockets, idlers: discs
 
-        def centre(t, q, v, body=body):
-            return body.centre_state(t)[0]
+            def centre(t, q, v, wheel=wheel):
+                x = system.body_coordinates(wheel.body, t, q, v)[0]
+                return np.array([x[0], x[1], wheel.z])
 
-        def angle(t, q, v, name=body.name):
-            theta = system.rotor_state(name, t, q, v)[0]
-            return theta if math.isfinite(theta) else 0.0  # a rotor driven by a table: unknown
+            def angle(t, q, v, wheel=wheel):
+                return float(system.body_coordinates(wheel.body, t, q, v)[0][2])
 
-        width = body.width if math.isfinite(body.width) else 0.0
-        kw["bodies"].append(DrawnBody(body.name, body.radius, width, tuple(body.axis),
-                                      centre, angle))
+            width = wheel.width if math.isfinite(wheel.width) else 0.0
+            kw["bodies"].append(DrawnBody(wheel.body, wheel.radius, width, tuple(wheel.axis),
+                                          centre, angle))
     return kw
 
 

@@ -426,17 +426,25 @@ def test_partial_results_of_a_crashed_run(tmp_path):
 
 
 def test_drive_pulleys_stored_by_the_writer(tmp_path):
-    """The driving rotor moves along −x by 0.5 m over a 0.2 s ramp (3τ²−2τ³): the writer stores
-    each rotor's centre at each output (/bodies), the reader draws them there."""
-    from types import SimpleNamespace
-
-    from solver.bodies import Rotor, VectorRamp
+    """The driving pulley's axis moves along −x by 0.5 m over a 0.2 s ramp (3τ²−2τ³) while it
+    turns at 7 rad/s: the writer stores each wheel's centre and angle at each output
+    (/bodies), the reader draws them there."""
+    from solver.bodies import VectorRamp
+    from solver.contact import BeltContact
+    from solver.forces import Material
+    from solver.model import AncfModel
+    from solver.multibody import MultibodySystem
+    from solver.presets import pulley
     from solver.results import picture_outputs
 
     mesh = jump_mesh()
-    rotors = [Rotor("driving", 1e-3, 0.3, 0.01, motion=VectorRamp((-0.5, 0.0, 0.0), 0.0, 0.2)),
-              Rotor("driven", 1e-3, 0.2, centre=(2.0, 0.0))]
-    system = SimpleNamespace(bodies=rotors, rotor_state=lambda name, t, q, v: (7.0 * t, 7.0, 0))
+    parts = pulley("driving", 1e-3, 0.3, width=0.01, omega=7.0,
+                   motion=VectorRamp((-0.5, 0.0, 0.0), 0.0, 0.2))
+    parts += pulley("driven", 1e-3, 0.2, (2.0, 0.0), omega=0.0)
+    model = AncfModel(mesh, "cable-eb", Material(E=1e7, rho=1000.0))
+    system = MultibodySystem(model, parts.bodies, contacts=[BeltContact(mesh, parts.wheels)],
+                             drivers=parts.drivers)
+    assert system.n == model.n  # every pulley coordinate is driven: q is the mesh's
     times = np.array([0.0, 0.1, 0.2])
     run = load_run(write_results(tmp_path / "d.h5", mesh, [mesh.e0] * 3, times,
                                  **picture_outputs(system)))
