@@ -13,6 +13,15 @@ beam too) and for a cable is ``½(|r_x|²/|R_x|² − 1)``.
 A planar cable has no section gradient; at a fibre ``y`` off its centre line ``ε_xx`` is that of
 its force model (thesis Eq. 4.8–4.10, Euler–Bernoulli): ``ε(y) = ε − y (κ − κ₀)`` with the signed
 curvature ``κ``, so ribbons of bent cables show tension and compression across the section.
+
+Plates (``plate``, ``fullplate``) are sampled on their mid-surface. ``exx, eyy, exy`` are its
+membrane Green strains in the reference local frame (the first two columns of ``Q``: x along
+``R_x``, y normal to it in the tangent plane; for ``fullplate`` the in-plane block of the 3-D strain
+above, which is the same, since ``L`` is upper triangular). ``kxx, kyy, kxy`` are the bending
+curvature changes of the Kirchhoff–Love model (docs/plates.md, ``plate-kl``),
+``κ_ab = r_,ab·n − R_,ab·N`` with ``n = r_x×r_y/|r_x×r_y|``, turned into the same frame,
+``K = L⁻ᵀ κ L⁻¹`` (1/m); ``kxx = 1/R`` for a flat plate bent to a cylinder of radius R about y,
+towards ``+n``.
 """
 
 from __future__ import annotations
@@ -36,6 +45,7 @@ __all__ = [
 
 _STRAIN_INDEX = {"exx": (0, 0), "eyy": (1, 1), "ezz": (2, 2), "exy": (0, 1), "exz": (0, 2),
                  "eyz": (1, 2)}
+_BENDING_INDEX = {"kxx": (0, 0), "kyy": (1, 1), "kxy": (0, 1)}
 
 
 @dataclass(frozen=True)
@@ -75,6 +85,9 @@ FIELDS: dict[str, FieldInfo] = {
         FieldInfo("eyz", "strain ε_yz", "-", "strain e_yz"),
         FieldInfo("area_ratio", "Nanson area ratio da/dA", "-"),
         FieldInfo("kappa", "curvature change κ − κ₀", "1/m", "curvature change k - k0"),
+        FieldInfo("kxx", "curvature change κ_xx", "1/m", "curvature change k_xx"),
+        FieldInfo("kyy", "curvature change κ_yy", "1/m", "curvature change k_yy"),
+        FieldInfo("kxy", "curvature change κ_xy", "1/m", "curvature change k_xy"),
         FieldInfo("disp", "displacement |u|", "m", "displacement magnitude"),
         FieldInfo("ux", "displacement u_x", "m"),
         FieldInfo("uy", "displacement u_y", "m"),
@@ -99,6 +112,8 @@ def available_fields(element) -> tuple[str, ...]:
         names.append("area_ratio")
     if element.size_width == 1:
         names.append("kappa")
+    else:  # plates: bending curvature changes of the mid-surface
+        names += list(_BENDING_INDEX)
     names += ["disp", "ux", "uy"] + (["uz"] if element.dim == 3 else []) + ["element"]
     return tuple(names)
 
@@ -171,6 +186,8 @@ class FieldSampler:
         self._linv = np.linalg.inv(l * sign[..., :, None])
         self._gram0 = np.swapaxes(self._j0, -1, -2) @ self._j0
         self._kappa0 = None
+        self._d2_plate = None  # plates: rows of (r_xx, r_yy, r_xy), (n_el, n_pts, 3, n_shape)
+        self._b0 = None  # plates: reference r_,ab·N, (n_el, n_pts, 3)
 
     def _nodal(self, e: np.ndarray) -> np.ndarray:
         el = self.mesh.element
@@ -213,6 +230,30 @@ class FieldSampler:
             self._kappa0 = self._curvature(self._nodal(self.mesh.e0))
         return self._curvature(en) - self._kappa0
 
+    def _normal_curvature(self, en: np.ndarray) -> np.ndarray:
+        """Plates: ``b_I = r_,I·n`` for I = (xx, yy, xy), ``(n_el, n_pts, 3)`` in 1/m."""
+        from solver.forces.plate_kl import PlateKL
+
+        if self._d2_plate is None:
+            d2 = self.mesh.element.shape_second(self._x, self.mesh.sizes)
+            self._d2_plate = np.stack([d2[..., 0, 0, :], d2[..., 1, 1, :], d2[..., 0, 1, :]], 2)
+        y = np.concatenate([self._jacobian(en)[..., :2].swapaxes(-1, -2),
+                            np.einsum("epIs,esi->epIi", self._d2_plate, en)], axis=2)
+        return PlateKL._curvature(y)[0]  # the plate-kl definition, not a second one
+
+    def bending(self, e: np.ndarray) -> np.ndarray:
+        """Plates: curvature change ``K = L⁻ᵀ κ L⁻¹`` in the reference local frame,
+        ``(n_el, n_pts, 2, 2)`` in 1/m, of configuration ``e`` (see module)."""
+        if self.mesh.element.size_width != 2:
+            raise IcadaError(f"bending curvatures: {self.mesh.element.name} is not a plate")
+        if self._b0 is None:
+            self._b0 = self._normal_curvature(self._nodal(self.mesh.e0))
+        db = self._normal_curvature(self._nodal(e)) - self._b0
+        kappa = np.stack([db[..., [0, 2]], db[..., [2, 1]]], axis=-2)
+        # L⁻¹ is upper triangular: its in-plane block is the inverse of the tangent-plane factor
+        linv = self._linv[..., :2, :2]
+        return np.swapaxes(linv, -1, -2) @ kappa @ linv
+
     def area_ratio(self, e: np.ndarray) -> np.ndarray:
         """Fully parameterised: Nanson ``da/dA = det F |F⁻ᵀ N|`` with ``F = J J0⁻¹`` and the
         section normal ``N = R_x/|R_x|``; surfaces (plates, strips): ``√(det JᵀJ / det J0ᵀJ0)``."""
@@ -231,6 +272,8 @@ class FieldSampler:
         if name in _STRAIN_INDEX:
             i, j = _STRAIN_INDEX[name]
             return self.strain(e)[..., i, j]
+        if name in _BENDING_INDEX:
+            return self.bending(e)[(..., *_BENDING_INDEX[name])]
         if name == "area_ratio":
             return self.area_ratio(e)
         if name == "element":
@@ -244,13 +287,17 @@ class FieldSampler:
         return u[..., "xyz".index(name[1])]
 
     def many(self, e: np.ndarray, names) -> dict[str, np.ndarray]:
-        """Several fields of one configuration; the strain tensor is computed once."""
-        out, strain = {}, None
+        """Several fields of one configuration; the strain and bending tensors are computed once."""
+        out, tensors = {}, {}
         for name in names:
-            if name in _STRAIN_INDEX:
-                check_field(self.mesh.element, name)
-                strain = self.strain(e) if strain is None else strain
-                out[name] = strain[(..., *_STRAIN_INDEX[name])]
+            for kind, index, fn in (("strain", _STRAIN_INDEX, self.strain),
+                                    ("bending", _BENDING_INDEX, self.bending)):
+                if name in index:
+                    check_field(self.mesh.element, name)
+                    if kind not in tensors:
+                        tensors[kind] = fn(e)
+                    out[name] = tensors[kind][(..., *index[name])]
+                    break
             else:
                 out[name] = self.values(e, name)
         return out

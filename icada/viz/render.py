@@ -24,7 +24,8 @@ __all__ = ["Body", "Pulley", "pyvista", "render_configurations", "render_mesh",
 
 #: Joint kinds at which the mesh is (or may be) less than C¹: drawn as markers on mesh pictures.
 DISCONTINUOUS_JOINTS = ("pin", "spherical", "spatial_pin", "eb_pin", "rigid", "belt")
-_DIVERGING = {"exx", "eyy", "ezz", "exy", "exz", "eyz", "kappa", "ux", "uy", "uz"}
+_DIVERGING = {"exx", "eyy", "ezz", "exy", "exz", "eyz", "kappa", "kxx", "kyy", "kxy", "ux", "uy",
+              "uz"}
 _BACKGROUND = "white"
 
 
@@ -114,6 +115,8 @@ def _extras(pv, plotter, extras: Sequence, planar: bool) -> list:
 
 
 def _section_note(plotter, mesh) -> None:
+    if mesh.element.size_width == 2:  # plates are drawn as their mid-surface: no section
+        return
     h, w, scale = drawn_section(mesh)
     if scale != 1.0:
         plotter.add_text(f"section drawn at {scale:.2g} x its size", position="lower_right",
