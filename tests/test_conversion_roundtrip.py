@@ -151,3 +151,39 @@ def test_simplify_gives_back_the_fewest_knots_after_a_rigid_motion():
     u = np.linspace(*c.domain, 2001)
     assert np.abs(bent.evaluate(u) - bent_exact.evaluate(u)).max() <= 1e-4 / 0.001
     assert bent.n_control_points < bent_exact.n_control_points
+
+
+def test_creased_fullplate_mesh_comes_back_with_its_crease_as_a_c0_knot_line():
+    """samples/crease.json converts to fullplate (rigid crease); the way back is the mid-surface
+    (r, r_x, r_y, r_xy), the crease a triple knot: the file's surface to 1e-12."""
+    from icada.conversion.inverse import to_bspline_surface
+    from solver.kinematics import position
+
+    m = read("samples/crease.json")
+    s = m.entities[0].geometry
+    conv = convert(m)
+    assert conv.mesh.element.name == "fullplate" and conv.constraint_counts() == {"rigid": 2}
+    scale = np.abs(s.control_points).max()
+    back = to_bspline_surface(conv)
+    for k in range(2):
+        np.testing.assert_allclose(back.knots[k], s.knots[k], atol=1e-15)
+    assert back.breakpoints(0)[1].tolist() == [3]  # C0 at u = 0.5
+    assert np.abs(back.control_points - s.control_points).max() < 1e-12 * scale
+    rot = Rotation.from_rotvec([-0.4, 0.3, 1.2]).as_matrix()
+    moved = to_bspline_surface(conv, conv.mesh.rigidly_moved(rot, [0.2, -0.1, 0.5]))
+    want = s.control_points @ rot.T + [0.2, -0.1, 0.5]
+    assert np.abs(moved.control_points - want).max() < 1e-12 * np.abs(want).max()
+    # any configuration of the constrained mesh: its mid-surface, point by point
+    mesh = conv.mesh
+    e = mesh.constraints.expand(mesh.q0 + 0.01 * RNG.normal(size=mesh.n_dof))
+    bent = to_bspline_surface(conv, e)
+    assert bent.breakpoints(0)[1].tolist() == [3]
+    st = RNG.random((9, 2))
+    x = np.zeros((mesh.n_elements, 9, 3))
+    x[..., :2] = st[None] * mesh.sizes[:, None, :]
+    r = position(mesh.element, mesh.element_coordinates(e), mesh.sizes, x)
+    bu, bv = conv.info["surface"].breaks
+    eu, ev = np.divmod(np.arange(mesh.n_elements), bv.size - 1)
+    u = bu[eu][:, None] + np.diff(bu)[eu][:, None] * st[None, :, 0]
+    v = bv[ev][:, None] + np.diff(bv)[ev][:, None] * st[None, :, 1]
+    assert np.abs(bent.evaluate(u.ravel(), v.ravel()) - r.reshape(-1, 3)).max() < 1e-12 * scale

@@ -195,6 +195,7 @@ def test_crease_picture_renders_headless(tmp_path):
     out = tmp_path / "crease.png"
     img = render_configurations(mesh, [e], "kxy", out=out, magnify=20.0, window_size=(400, 300))
     png = np.asarray(Image.open(out).convert("RGB")).astype(float)
+    assert np.array_equal(png, img)
     fg = np.any(png != WHITE, axis=-1)
     assert png.shape == (300, 400, 3) and 0.1 < fg.mean() < 0.8
     # coloured, not grey: the diverging map's blue and red both appear on the surface

@@ -28,6 +28,9 @@ __all__ = ["to_bspline_surface", "to_bsplines", "to_cad_model"]
 
 FloatArray = NDArray[np.float64]
 _MULT = {"c2": 1, "c1": 2, "g1": 3, "kink": 3}
+#: Plate elements and the node kinds of their bicubic mid-surface, in the Bézier form's order.
+_PLATES = ("plate", "fullplate")
+_MID_SURFACE_KINDS = ("r", "r_x", "r_y", "r_xy")
 
 
 def _check_invertible(conv) -> None:
@@ -174,7 +177,10 @@ def to_bspline_surface(
 ) -> BSplineSurface:
     """Exact bicubic B-spline surface of a converted plate mesh (model units).
 
-    Interior knot lines come back with multiplicity 2 (shared nodes) or 3 (creases).
+    Interior knot lines come back with multiplicity 2 (shared nodes) or 3 (creases). A
+    ``fullplate`` mesh (a crease converted as a rigid junction) gives its mid-surface, the
+    ``plate`` part (r, r_x, r_y, r_xy) of every node; the director r_z is not geometry of the
+    mid-surface. The crease stays a C⁰ knot line (multiplicity 3) whether it was a hinge or rigid.
 
     Parameters
     ----------
@@ -189,8 +195,8 @@ def to_bspline_surface(
     Raises
     ------
     ConversionError
-        The mesh is not a plate (the reduced beam3d strip of thesis §3.2 lacks x²y, x³y and
-        cubiclinear strips are not handled), or ``e`` has the wrong size.
+        The mesh is not a plate or fullplate (the reduced beam3d strip of thesis §3.2 lacks
+        x²y, x³y and cubiclinear strips are not handled), or ``e`` has the wrong size.
     """
     out = _exact_surface(conv, e)
     return out if tol is None else out.simplified(tol / conv.metres_per_unit)
@@ -200,7 +206,7 @@ def _exact_surface(conv: Conversion, e: FloatArray | None) -> BSplineSurface:
     """:func:`to_bspline_surface` with the knots of the joints."""
     mesh = conv.mesh
     parts = conv.info.get("surface")
-    if parts is None or mesh.element.name != "plate":
+    if parts is None or mesh.element.name not in _PLATES:
         why = (
             "the reduced beam3d strip (thesis §3.2) lacks the x²y, x³y terms of a B-spline surface"
             if conv.reduced
@@ -212,7 +218,9 @@ def _exact_surface(conv: Conversion, e: FloatArray | None) -> BSplineSurface:
         raise ConversionError(
             f"{conv.file}: configuration must have {mesh.n_coordinates} coordinates, got {e.shape}"
         )
-    nodes = e.reshape(mesh.nodes.shape)[mesh.connectivity]  # (n_el, 4 corners, 4 kinds, 3)
+    # (n_el, 4 corners, 4 kinds, 3): the bicubic mid-surface, r_z of a fullplate left out
+    kinds = [mesh.element.node_kinds.index(k) for k in _MID_SURFACE_KINDS]
+    nodes = e.reshape(mesh.nodes.shape)[mesh.connectivity][:, :, kinds]
     bu, bv = parts.breaks
     nsu, nsv = bu.size - 1, bv.size - 1
     a, b = mesh.sizes[:, 0, None], mesh.sizes[:, 1, None]
