@@ -218,3 +218,39 @@ def test_plot_cli_draws_a_plate_mesh_field(tmp_path, capsys):
     assert img.shape == (200, 320, 3) and 0.05 < fg.mean() < 0.8
     assert main(["plot", str(mesh_file), "--field", "kappa", "-o", str(out)]) == 2
     assert "field 'kappa' is not defined for plate elements" in capsys.readouterr().err
+
+
+def test_plate_results_animate_and_plot(tmp_path, capsys):
+    from PIL import Image
+
+    from icada.viz import animate_run, load_run, write_mesh_group
+    from solver.results import ResultWriter
+
+    mesh = Mesh.rectangle(Plate(thickness=0.01), 1.0, 0.4, 4, 2)
+    bent = cylinder(mesh, 0.8)
+    path = tmp_path / "bend.h5"
+    w = ResultWriter(path, mesh_writer=lambda g: write_mesh_group(mesh, g))
+    w.open(mesh.n_dof, {}, {"method": "static"})
+    for t in (0.0, 0.5, 1.0):  # load factors: flat, half way, the cylinder
+        q = mesh.constraints.reduce(mesh.e0 + t * (bent - mesh.e0))
+        w.append(t, q, 0 * q, {})
+    w.close()
+    run = load_run(path)
+    out = animate_run(run, tmp_path / "bend.gif", "kxx", max_frames=2, window_size=(240, 150))
+    with Image.open(out) as im:
+        assert im.n_frames == 2 and im.size == (240, 150)
+        first = np.asarray(im.convert("RGB")).astype(int)
+        im.seek(1)
+        last = np.asarray(im.convert("RGB")).astype(int)
+    assert np.abs(first - last).max() > 60  # flat (κ = 0) against the bent plate (κ = 1/R)
+    # flat at the reference, bent later: drawn in 3-D, not seen from above
+    from icada.viz._surface import element_surface
+    from icada.viz.render import is_planar
+
+    flat, curved = (element_surface(mesh, e, 5) for e in (mesh.e0, bent))
+    assert is_planar(mesh, [flat]) and not is_planar(mesh, [flat, curved])
+    png = tmp_path / "snap.png"
+    assert main(["plot", str(path), "--field", "kxx", "--snapshots", "3", "-o", str(png)]) == 0
+    assert "kxx at load factor = 0, 0.5, 1" in capsys.readouterr().out
+    img = np.asarray(Image.open(png).convert("RGB"))
+    assert 0.05 < np.any(img != WHITE, axis=-1).mean() < 0.8

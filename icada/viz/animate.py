@@ -123,12 +123,13 @@ def _render_frames(mesh, info, surfs, values, titles, clim, bounds, window_size,
         _extras,
         _polydata,
         _scalar_bar,
+        is_planar,
         pyvista,
         set_camera,
     )
 
     pv = pyvista()
-    planar = mesh.element.dim == 2 or bool(np.allclose(surfs[0].points[..., 2], 0.0))
+    planar = is_planar(mesh, surfs)
     plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
     plotter.set_background(_BACKGROUND)
     poly = _polydata(pv, surfs[0], values[0], info.name)

@@ -19,7 +19,7 @@ from icada.errors import IcadaError
 from icada.viz._fields import check_field
 from icada.viz._surface import drawn_section, element_surface, quad_faces
 
-__all__ = ["Body", "Pulley", "pyvista", "render_configurations", "render_mesh",
+__all__ = ["Body", "Pulley", "pyvista", "is_planar", "render_configurations", "render_mesh",
            "DISCONTINUOUS_JOINTS"]
 
 #: Joint kinds at which the mesh is (or may be) less than C¹: drawn as markers on mesh pictures.
@@ -70,6 +70,12 @@ class Body:
     def __post_init__(self) -> None:
         if len(self.centre) != 3 or len(self.size) != 3 or min(self.size) < 0:
             raise IcadaError("Body: centre and size must have 3 components, size >= 0")
+
+
+def is_planar(mesh, surfs: Sequence) -> bool:
+    """True when every drawn surface lies in the plane z = 0 (seen from above, unlit); a plate
+    that is flat at the reference but bends later is drawn in 3-D."""
+    return mesh.element.dim == 2 or all(bool(np.allclose(s.points[..., 2], 0.0)) for s in surfs)
 
 
 def _polydata(pv, surf, values: np.ndarray | None, name: str):
@@ -216,7 +222,7 @@ def render_configurations(
     surfs = [element_surface(mesh, np.asarray(e), n_samples, magnify) for e in configurations]
     values = [s.values(mesh, e, field) for s, e in zip(surfs, configurations, strict=True)]
     lo_hi = _clim(field, values, clim)
-    planar = mesh.element.dim == 2 or bool(np.allclose(surfs[0].points[..., 2], 0.0))
+    planar = is_planar(mesh, surfs)
     plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
     plotter.set_background(_BACKGROUND)
     cmap = cmap or ("coolwarm" if field in _DIVERGING else "viridis")
@@ -268,7 +274,7 @@ def render_mesh(
     info = check_field(mesh.element, "element")
     surf = element_surface(mesh, mesh.e0, n_samples)
     vals = surf.values(mesh, mesh.e0, "element")
-    planar = mesh.element.dim == 2 or bool(np.allclose(surf.points[..., 2], 0.0))
+    planar = is_planar(mesh, [surf])
     plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
     plotter.set_background(_BACKGROUND)
     n = mesh.n_elements
