@@ -105,6 +105,7 @@ def test_cylindrical_bending_gives_the_curvature_of_the_cylinder(element):
     assert abs(order - 2.0) < 0.1
 
 
+@pytest.fixture(scope="module")
 def crease_static():
     """The creased sample (h = 2 mm, steel), first patch's far edge fixed, 10 N/m along −z on the
     second patch's free edge, static equilibrium of ``plate-director``."""
@@ -126,10 +127,10 @@ def crease_static():
     return mesh, model.coordinates(1.0, res.q[-1])[0]
 
 
-def test_crease_strain_jumps_across_the_crease_in_the_element_values():
+def test_crease_strain_jumps_across_the_crease_in_the_element_values(crease_static):
     from solver.kinematics import gradient
 
-    mesh, e = crease_static()
+    mesh, e = crease_static
     assert mesh.element.name == "fullplate" and mesh.n_elements == 2
     # the crease: the far edge x = a of element 0 and the near edge x = 0 of element 1
     t = np.linspace(0.0, 1.0, 7)
@@ -188,10 +189,10 @@ def test_flat_plate_picture_has_the_colour_map_colours(tmp_path):
     assert np.abs(img[row, lo].astype(float) - img[row, hi]).max() > 60  # 0 against the max
 
 
-def test_crease_picture_renders_headless(tmp_path):
+def test_crease_picture_renders_headless(tmp_path, crease_static):
     from PIL import Image
 
-    mesh, e = crease_static()
+    mesh, e = crease_static
     out = tmp_path / "crease.png"
     img = render_configurations(mesh, [e], "kxy", out=out, magnify=20.0, window_size=(400, 300))
     png = np.asarray(Image.open(out).convert("RGB")).astype(float)
