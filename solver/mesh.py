@@ -22,7 +22,7 @@ from solver.elements import ELEMENTS, Element, FullPlate, LineElement, Plate, Se
 from solver.errors import SolverError
 from solver.kinematics import tangent_frame
 
-__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "Mesh", "write_group"]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "Mesh", "element_from_attrs", "write_group"]
 
 FORMAT_NAME = "icada-ancf-mesh"
 FORMAT_VERSION = 1
@@ -369,14 +369,16 @@ def _element_attrs(el: Element) -> dict:
     return attrs
 
 
-def _element_from_attrs(attrs, path: Path) -> Element:
-    name = str(attrs["name"])
+def element_from_attrs(attrs, where) -> Element:
+    """The element type stored as the attributes of a mesh file's ``element`` group
+    (docs/mesh-format.md); ``where`` names the file or group in the one-line error."""
+    name = str(attrs.get("name", ""))
     if name not in ELEMENTS:
-        raise SolverError(f"{path}: unknown element type {name!r}")
+        raise SolverError(f"{where}: unknown element type {name!r}")
     cls = ELEMENTS[name]
     if cls in (Plate, FullPlate):
         return cls(thickness=float(attrs["thickness"]))
-    w, h = float(attrs["width"]), float(attrs["height"])
+    w, h = float(attrs.get("width", np.nan)), float(attrs.get("height", np.nan))
     sec = Section(
         float(attrs["area"]),
         float(attrs["iy"]),
@@ -453,7 +455,7 @@ def _load(path: Path) -> Mesh:
                 f"{path}: mesh format_version {version} is not supported "
                 f"(expected {FORMAT_VERSION})"
             )
-        el = _element_from_attrs(dict(f["element"].attrs), path)
+        el = element_from_attrs(dict(f["element"].attrs), path)
         joints = tuple(Joint.from_dict(d) for d in json.loads(f.attrs["joints"]))
         return Mesh(el, f["nodes"][()], f["connectivity"][()], f["sizes"][()], joints)
 

@@ -955,12 +955,15 @@ def run_drive_scene(path, out=None, overrides: dict | None = None, progress=None
 
     Returns :class:`solver.simulate.Result`.
     """
-    from solver.results import ResultWriter
+    from solver.results import ResultWriter, picture_outputs
     from solver.simulate import simulate
 
     scene = load_drive_scene(path, overrides)
     system, q0, v0, probes = build_drive_scene(scene)
-    writer = None if out is None else ResultWriter(out)
+    model = getattr(system, "model", system)
+    writer = None if out is None else ResultWriter(
+        out, mesh_writer=model.mesh.write_group, **picture_outputs(system)
+    )
     t_end = float(scene.times[-1])
     return simulate(
         system,

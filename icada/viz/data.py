@@ -126,20 +126,15 @@ class Run:
 
 # ------------------------------------------------------------------------------------ mesh group
 def _element(attrs: dict, where: str):
-    from solver.elements import ELEMENTS, Plate, Section
+    from solver.errors import SolverError
+    from solver.mesh import element_from_attrs
 
-    name = str(attrs.get("name", ""))
-    if name not in ELEMENTS:
-        raise IcadaError(f"{where}: unknown element type {name!r}")
-    cls = ELEMENTS[name]
-    if cls is Plate:
-        return Plate(thickness=float(attrs["thickness"]))
-    w, h = float(attrs.get("width", np.nan)), float(attrs.get("height", np.nan))
-    sec = Section(float(attrs["area"]), float(attrs["iy"]), float(attrs["iz"]),
-                  None if np.isnan(w) else w, None if np.isnan(h) else h)
-    if name == "cubiclinear":
-        return cls(sec, dim=int(attrs["dim"]))
-    return cls(sec)
+    try:
+        return element_from_attrs(attrs, where)
+    except SolverError as exc:
+        raise IcadaError(str(exc)) from None
+    except (KeyError, ValueError, TypeError) as exc:
+        raise IcadaError(f"{where}: cannot rebuild the element type ({exc})") from None
 
 
 def mesh_from_group(group, where: str):
