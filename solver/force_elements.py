@@ -196,6 +196,10 @@ class Bushing(_TwoMarkers):
         dd = self._velocity(view, t, q, v)
         return Jd, curv, k, c, k * (d - d0) + c * dd
 
+    def force(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``K (d − d₀) + C ḋ`` [N]: the force on marker 1 (marker 2 gets its opposite)."""
+        return self._force(view, t, q, v)[-1]
+
     def add_forces(self, view, t, q, v, Q) -> None:
         """``Q = −Jdᵀ F``."""
         Jd, _, _, _, F = self._force(view, t, q, v)

@@ -230,9 +230,12 @@ def test_overrides_replace_values_before_validation():
 
 
 def test_docs_describe_every_key():
+    from icada.scenes.system import SYSTEM_SCHEMA
+
     text = (ROOT / "docs" / "scenes.md").read_text()
-    missing = [f"{t}.{k}" for t, keys in SCHEMA.items() for k in keys if f"`{k}`" not in text]
-    assert not missing and all(f"[{t}" in text for t in SCHEMA)
+    tables = {**SCHEMA, **SYSTEM_SCHEMA}
+    missing = [f"{t}.{k}" for t, keys in tables.items() for k in keys if f"`{k}`" not in text]
+    assert not missing and all(f"[{t}" in text for t in tables)
 
 
 # ------------------------------------------------------------------------------ time functions

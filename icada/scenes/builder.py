@@ -129,7 +129,29 @@ def _base_mesh(scene: Scene, element):
             return Mesh.polyline(element, np.asarray(g.points), g.n_per_segment, corner=g.corner)
     except SolverError as exc:
         raise _err(scene, "geometry", str(exc)) from None
+    if g.type == "mesh":
+        return _file_mesh(scene, element)
     return _cad_mesh(scene, element)
+
+
+def _file_mesh(scene: Scene, element):
+    """A mesh written by ``icada convert``; its element and section must be the scene's."""
+    from solver.errors import SolverError
+    from solver.mesh import Mesh
+
+    try:
+        mesh = Mesh.load(scene.geometry.file)
+    except (SolverError, OSError) as exc:
+        raise _err(scene, "geometry", f"cannot read the mesh file: {exc}") from None
+    el = mesh.element
+    if el.name != element.name:
+        raise _err(scene, "element", f"type '{element.name}' but the mesh file "
+                   f"'{scene.geometry.file.name}' holds {el.name} elements")
+    a, b = el.section, element.section
+    mine, theirs = (a.area, a.iy, a.iz), (b.area, b.iy, b.iz)
+    if not np.allclose(mine, theirs, rtol=1e-9, atol=0.0):
+        raise _err(scene, "section", f"A, Iy, Iz = {theirs} differ from the mesh file's {mine}")
+    return mesh
 
 
 def _end_nodes(mesh) -> tuple[int, int]:
@@ -390,6 +412,8 @@ def build(scene: Scene) -> Build:
     model = _model(scene, mesh, motions)
     q0, v0 = _initial(scene, mesh, model)
     probes = make_probes(scene, mesh, model)
+    if scene.system is not None:
+        model, q0, v0, probes = _with_system(scene, mesh, model, q0, v0, probes)
     method = scene.integrator.method
     if method == "static":
         from icada.scenes.static import SceneStatic
@@ -409,6 +433,41 @@ def build(scene: Scene) -> Build:
         probes,
         _auto_spec(scene),
     )
+
+
+def _profile(scene: Scene, fn: TimeFunction, table: str, velocity: bool):
+    """A scene time function as a driver profile (a velocity must integrate exactly: a constant
+    or a two-point ramp)."""
+    from solver.bodies import Ramp
+
+    if fn.type == "constant":
+        return float(fn.value)
+    if velocity:
+        if fn.type == "ramp" and len(fn.times) == 2:
+            return Ramp(fn.times[0], fn.times[1], fn.values[1], start=fn.values[0])
+        raise _err(scene, table, "a velocity driver takes a constant or a two-point ramp "
+                   f"(its angle is the exact integral), not a {fn.type} function")
+    return fn
+
+
+def _with_system(scene: Scene, mesh, model, q0, v0, probes):
+    """The scene's bodies, drivers, forces and contacts around the model: the system, its
+    initial state and the probes (mesh probes read the mesh part of the coordinates)."""
+    from icada.scenes.probes import system_probes
+    from icada.scenes.system import build_system
+
+    system = build_system(
+        scene,
+        scene.system,
+        model,
+        lambda loc, table: resolve_location(scene, mesh, loc, table),
+        lambda fn, table, velocity: _profile(scene, fn, table, velocity),
+    )
+    ms = system.mesh_slice
+    q0, v0 = system.initial_state(q_mesh=q0, v_mesh=v0)
+    wrapped = {n: (lambda t, q, v, f=f: f(t, q[ms], v[ms])) for n, f in probes.items()}
+    wrapped.update(system_probes(scene, system))
+    return system, q0, v0, wrapped
 
 
 class _AutoSettingsWriter:

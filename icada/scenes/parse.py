@@ -32,13 +32,17 @@ from icada.scenes.scene import (
     TimeFunction,
 )
 from icada.scenes.schema import (
+    _LOCATION as _MARKER_LOCATION,
+)
+from icada.scenes.schema import (
     ELEMENT_DIMS,
     FORCE_ELEMENTS,
-    RULE_MODELS,
     FUNCTION_KEYS,
+    RULE_MODELS,
     SCHEMA,
     Field,
 )
+from icada.scenes.system import MARKER_JOINTS, SYSTEM_TABLES, parse_system
 
 __all__ = ["load_scene", "parse_scene"]
 
@@ -142,6 +146,14 @@ def _convert(ctx: _Ctx, table: str, key: str, f: Field, v):
         if _is_number(v) or isinstance(v, (str, dict)):
             return v
         raise bad("a number, a function name or an inline function table")
+    if k == "marker":  # parsed by icada.scenes.system, which knows the bodies
+        if isinstance(v, (str, dict)):
+            return v
+        raise bad("a body name or a marker table")
+    if k == "strs":
+        if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
+            raise bad("an array of names")
+        return tuple(v)
     raise AssertionError(f"unknown field kind {k}")  # pragma: no cover - schema bug
 
 
@@ -237,9 +249,11 @@ def _geometry(ctx: _Ctx, data: dict, dim: int) -> Geometry:
         "straight": ("length", "n_elements", "origin", "direction", "connection"),
         "polyline": ("points", "n_per_segment", "corner"),
         "cad": ("file", "tolerance", "kinks", "junctions", "relax_c2"),
+        "mesh": ("file",),
     }[kind]
     _unused(ctx, "geometry", data, ("type", *keys), f"to type '{kind}'")
-    need = {"straight": ("length", "n_elements"), "polyline": ("points",), "cad": ("file",)}[kind]
+    need = {"straight": ("length", "n_elements"), "polyline": ("points",), "cad": ("file",),
+            "mesh": ("file",)}[kind]
     for key in need:
         if key not in vals:
             raise ctx.error("geometry", f"type '{kind}' needs key '{key}'")
@@ -262,7 +276,7 @@ def _geometry(ctx: _Ctx, data: dict, dim: int) -> Geometry:
                 "geometry", f"points {int(np.argmin(seg))} and {int(np.argmin(seg)) + 1} coincide"
             )
     file = None
-    if kind == "cad":
+    if kind in ("cad", "mesh"):
         file = (ctx.path.parent / vals["file"]).resolve()
         if not file.exists():
             raise ctx.error("geometry", f"file '{vals['file']}' not found (looked for {file})")
@@ -446,14 +460,29 @@ _PROBE_KEYS = {
     "energy": (),
     "reaction": ("joint",),
     "relative_rotation": ("elements", "xis"),
+    "body": ("body",),
+    "force": ("item",),
+    "contact": ("item",),
+    "driver": ("item",),
 }
+#: The multibody tables a probe's ``body`` / ``item`` must name.
+_PROBE_TARGETS = {"body": "bodies", "force": "forces", "contact": "contacts", "driver": "drivers"}
 
 
-def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int) -> ProbeSpec:
+def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> ProbeSpec:
     table = f"probes.{name}"
     vals = _check_table(ctx, table, data, SCHEMA["probes"])
     q = vals["quantity"]
     _unused(ctx, table, data, ("quantity", *_PROBE_KEYS[q]), f"to quantity '{q}'")
+    if q in _PROBE_TARGETS:
+        key, tab = _PROBE_KEYS[q][0], _PROBE_TARGETS[q]
+        names = getattr(system, tab, None) or {}
+        if key not in vals:
+            raise ctx.error(table, f"quantity '{q}' needs key '{key}' (a [{tab}.*] name)")
+        if vals[key] not in names:
+            raise ctx.error(table, f"{key} = '{vals[key]}' names no [{tab}.{vals[key]}]"
+                            + (_suggest(vals[key], names) if names else ""))
+        return ProbeSpec(name, q, target=vals[key])
     loc = (
         _location(ctx, table, vals, allow_point=True)
         if q in ("position", "displacement", "velocity", "strain")
@@ -539,7 +568,7 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     doc = copy.deepcopy(doc)
     for key, value in (overrides or {}).items():
         _set_override(doc, key, value)
-    valid = [*SCHEMA]
+    valid = [*SCHEMA, *SYSTEM_TABLES]
     for key in doc:
         if key not in valid:
             raise ctx.error(
@@ -581,9 +610,19 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
         name: _make_function(ctx, f"functions.{name}", body)
         for name, body in _named(ctx, doc, "functions").items()
     }
-    joints = {n: _joint(ctx, n, b, functions, dim) for n, b in _named(ctx, doc, "joints").items()}
+    raw_joints = _named(ctx, doc, "joints")
+    between = {n: b for n, b in raw_joints.items() if b.get("type") in MARKER_JOINTS}
+    joints = {
+        n: _joint(ctx, n, b, functions, dim) for n, b in raw_joints.items() if n not in between
+    }
+    system = _system(ctx, doc, dim, functions, between)
+    if system and integrator.method == "static":
+        raise ctx.error("integrator", "method 'static' does not take bodies, drivers, forces "
+                        "or contacts (use hht or genalpha)")
     loads = tuple(_load(ctx, n, b, functions, dim) for n, b in _named(ctx, doc, "loads").items())
-    probes = tuple(_probe(ctx, n, b, joints, dim) for n, b in _named(ctx, doc, "probes").items())
+    probes = tuple(
+        _probe(ctx, n, b, joints, dim, system) for n, b in _named(ctx, doc, "probes").items()
+    )
     return Scene(
         path=ctx.path,
         name=head.get("name", ctx.path.stem),
@@ -603,7 +642,21 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
         loads=loads,
         probes=probes,
         raw=doc,
+        system=system if system else None,
     )
+
+
+def _system(ctx: _Ctx, doc: dict, dim: int, functions: dict, joints: dict):
+    """The multibody tables (icada.scenes.system) with this parser's checkers."""
+
+    def location(table, key, v):
+        vals = _check_table(ctx, f"{table}] [{key}", v, _MARKER_LOCATION)
+        return _location(ctx, table, vals, allow_point=True)
+
+    def function(ctx_, table, key, v):
+        return _function(ctx_, table, key, v, functions)
+
+    return parse_system(ctx, doc, dim, _check_table, _named, function, location, joints)
 
 
 def load_scene(path: str | Path, overrides: dict | None = None) -> Scene:

@@ -14,6 +14,13 @@ reaction               force of the support on the structure, per eliminated  (k
                        component (N for r; N·m for the gradients)
 relative_rotation      angle (rad) from element i's tangent at xi_i to         (1,)
                        element j's at xi_j, about +z
+body                   x, y (m), θ (rad), ẋ, ẏ (m/s), θ̇ (rad/s) of a body      (6,)
+force                  a force element's force: tension of a spring-damper    (1,) / (2,)
+                       (N), moment of a rotational one (N·m), force of a
+                       bushing on its second marker (N)
+contact                belt: torque of the belt on each wheel (N·m);          (k,) / (2,)
+                       ground: resultant force of the ground (N)
+driver                 generalized force the driver applies (N or N·m)        (1,)
 =====================  =====================================================  ==========
 
 The potential energy is gravity plus the dead point/distributed loads at their current magnitude
@@ -26,10 +33,11 @@ from collections.abc import Callable
 
 import numpy as np
 
+from icada.errors import SceneError
 from icada.scenes.builder import _err, resolve_location
 from icada.scenes.scene import ProbeSpec, Scene
 
-__all__ = ["make_probes"]
+__all__ = ["make_probes", "system_probes"]
 
 _COMPONENT = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
@@ -142,3 +150,36 @@ def make_probes(scene: Scene, mesh, model) -> dict[str, Callable]:
         else:
             out[spec.name] = _relative_rotation(spec, scene, mesh, model)
     return out
+
+
+def system_probes(scene: Scene, system) -> dict:
+    """Probes of the multibody tables (``body``, ``force``, ``contact``, ``driver``)."""
+    out = {}
+    for spec in scene.probes:
+        if spec.quantity in ("body", "force", "contact", "driver"):
+            out[spec.name] = _system_probe(spec, system, scene.path)
+    return out
+
+
+def _system_probe(spec: ProbeSpec, system, scene_path) -> Callable:
+    name = spec.target
+    if spec.quantity == "body":
+        return lambda t, q, v: np.concatenate(system.body_coordinates(name, t, q, v))
+    if spec.quantity == "driver":
+        d = next(d for d in system.drivers if d.name == name)
+        return lambda t, q, v: np.array([system.driver_reaction(d.body, d.coordinate, t, q, v)])
+    item = system.item(name)
+    if spec.quantity == "contact":
+        if hasattr(item, "wheels"):
+            return lambda t, q, v: system.contact_state(t, q, v, name=name).torque
+        return lambda t, q, v: system.contact_state(t, q, v, name=name).total
+
+    def force(t, q, v):
+        x, xd = system.expand(t, q, v)
+        for method in ("tension", "moment", "force"):
+            if hasattr(item, method):
+                return np.atleast_1d(getattr(item, method)(system.view, t, x, xd))
+        raise SceneError(f"{scene_path}: [probes.{spec.name}] force element '{name}' has no "
+                         "force to probe (a load is its own value)")
+
+    return force

@@ -181,6 +181,7 @@ class ProbeSpec:
     joint: str | None = None
     elements: tuple[int, ...] = ()
     xis: tuple[float, ...] = ()
+    target: str | None = None  # the body, force element, contact or driver probed
 
 
 @dataclass(frozen=True)
@@ -249,6 +250,7 @@ class Scene:
     loads: tuple[LoadSpec, ...] = ()
     probes: tuple[ProbeSpec, ...] = ()
     raw: dict = field(default_factory=dict)
+    system: object = None  # icada.scenes.system.SystemSpec: bodies, drivers, forces, contacts
 
     @property
     def static(self) -> bool:

@@ -106,7 +106,8 @@ METHODS = (
     "LSODA",
     "static",
 )
-JOINT_TYPES = ("clamp", "pin", "prescribed")
+#: Joints on mesh nodes, then the joints between markers (icada.scenes.system).
+JOINT_TYPES = ("clamp", "pin", "prescribed", "revolute", "prismatic", "fixed")
 LOAD_TYPES = ("force", "moment", "distributed")
 PROBE_QUANTITIES = (
     "position",
@@ -116,6 +117,10 @@ PROBE_QUANTITIES = (
     "energy",
     "reaction",
     "relative_rotation",
+    "body",
+    "force",
+    "contact",
+    "driver",
 )
 FUNCTION_TYPES = ("sine", "ramp", "constant")
 #: Tables whose sub-tables are user-named entries.
@@ -135,7 +140,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "description": Field("str", default=""),
     },
     "geometry": {
-        "type": Field("str", required=True, choices=("straight", "polyline", "cad")),
+        "type": Field("str", required=True, choices=("straight", "polyline", "cad", "mesh")),
         "length": Field("positive"),
         "n_elements": Field("posint"),
         "origin": Field("vector"),
@@ -235,6 +240,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "joint": Field("str"),
         "elements": Field("ints"),
         "xis": Field("numbers"),
+        "body": Field("str"),
+        "item": Field("str"),
     },
 }
 

@@ -1,0 +1,451 @@
+"""The multibody tables of a scene, built into one :class:`solver.multibody.MultibodySystem`.
+
+Around the flexible part (``[geometry]``, ``[element]``, ... of docs/scenes.md) a scene may hold
+rigid bodies and what acts between items, each a named table:
+
+* ``[bodies.NAME]`` — a planar rigid body (mass, inertia, position, angle, velocities; a
+  ``radius`` makes it a wheel that contacts can use);
+* ``[drivers.NAME]`` — a prescribed coordinate of a body (eliminated, not a multiplier);
+* ``[forces.NAME]`` — spring-dampers, bushings, rotational spring-dampers, forces and torques
+  between markers;
+* ``[contacts.NAME]`` — a belt on wheels, or the mesh on a ground plane;
+* ``[joints.NAME]`` of type ``revolute``, ``prismatic`` or ``fixed`` between two markers.
+
+A marker is ``"BODY"`` (the body's origin), ``{body = "BODY", point = [x, y]}`` (a point of its
+frame), ``{ground = [x, y]}``, or a point of the mesh: ``{at = "end"}``, ``{node = 3}``,
+``{element = 2, xi = 0.5}``. Every problem is one line naming the file, the table and the key.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from icada.errors import SceneError
+from icada.scenes.schema import Field
+
+__all__ = ["SYSTEM_SCHEMA", "SYSTEM_TABLES", "SystemSpec", "build_system", "parse_system"]
+
+#: Named tables of the multibody system.
+SYSTEM_TABLES = ("bodies", "drivers", "forces", "contacts")
+#: Joint types between markers (the others in [joints.*] act on mesh nodes).
+MARKER_JOINTS = ("revolute", "prismatic", "fixed")
+FORCE_TYPES = ("spring_damper", "bushing", "rotational", "force", "torque")
+CONTACT_TYPES = ("belt", "ground")
+
+SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
+    "bodies": {
+        "type": Field("str", default="planar", choices=("planar",)),
+        "mass": Field("positive", required=True),
+        "inertia": Field("positive", required=True),
+        "position": Field("vector", default=(0.0, 0.0)),
+        "angle": Field("number", default=0.0),
+        "velocity": Field("vector", default=(0.0, 0.0)),
+        "omega": Field("number", default=0.0),
+        "gravity": Field("bool", default=True),
+        "radius": Field("positive"),
+        "width": Field("positive"),
+    },
+    "drivers": {
+        "body": Field("str", required=True),
+        "coordinate": Field("str", required=True, choices=("x", "y", "theta")),
+        "position": Field("function"),
+        "velocity": Field("function"),
+        "relative_to": Field("str"),
+    },
+    "forces": {
+        "type": Field("str", required=True, choices=FORCE_TYPES),
+        "first": Field("marker"),
+        "second": Field("marker"),
+        "body": Field("str"),
+        "stiffness": Field("numbers"),
+        "damping": Field("numbers"),
+        "free_length": Field("nonnegative"),
+        "free_angle": Field("number", default=0.0),
+        "preload": Field("number", default=0.0),
+        "value": Field("numbers"),
+        "function": Field("function"),
+    },
+    "contacts": {
+        "type": Field("str", required=True, choices=CONTACT_TYPES),
+        "wheels": Field("strs"),
+        "stiffness": Field("positive", required=True),
+        "damping": Field("nonnegative", default=0.0),
+        "mu": Field("nonnegative", default=0.0),
+        "slope": Field("positive", default=1.0e6),
+        "points_per_element": Field("posint", default=4),
+        "surface": Field("number", default=0.0),
+        "normal": Field("vector"),
+        "point": Field("vector"),
+        "offset": Field("nonnegative", default=0.0),
+        "width": Field("positive"),
+    },
+}
+
+#: Keys each force type needs and allows (beyond ``type``).
+_FORCE_KEYS = {
+    "spring_damper": (("first", "second", "stiffness"), ("damping", "free_length", "preload")),
+    "bushing": (("first", "second", "stiffness"), ("damping",)),
+    "rotational": (("body", "stiffness"), ("damping", "free_angle", "preload", "first")),
+    "force": (("first", "value"), ("function",)),
+    "torque": (("body", "value"), ("function",)),
+}
+_CONTACT_KEYS = {
+    "belt": (("wheels",), ("damping", "mu", "slope", "points_per_element", "surface")),
+    "ground": ((), ("damping", "mu", "slope", "points_per_element", "normal", "point",
+                    "offset", "width")),
+}
+
+
+@dataclass(frozen=True)
+class Marker:
+    """A parsed marker: ``kind`` ``"body"``, ``"ground"`` or ``"mesh"``."""
+
+    kind: str
+    body: str | None = None
+    point: tuple[float, ...] = (0.0, 0.0)
+    location: object = None
+
+
+@dataclass(frozen=True)
+class SystemSpec:
+    """The validated multibody tables: dicts name -> values (markers parsed)."""
+
+    bodies: dict = field(default_factory=dict)
+    drivers: dict = field(default_factory=dict)
+    forces: dict = field(default_factory=dict)
+    contacts: dict = field(default_factory=dict)
+    joints: dict = field(default_factory=dict)
+
+    def __bool__(self) -> bool:
+        return any((self.bodies, self.drivers, self.forces, self.contacts, self.joints))
+
+
+# ------------------------------------------------------------------------------------- parsing
+def _marker(ctx, table: str, key: str, v, bodies: dict, location) -> Marker:
+    """A marker value (see the module docstring)."""
+    if isinstance(v, str):
+        if v not in bodies:
+            raise ctx.error(table, f"{key} = '{v}' names no [bodies.{v}] table"
+                            + (f" (bodies: {', '.join(bodies)})" if bodies else ""))
+        return Marker("body", v)
+    if not isinstance(v, dict) or not v:
+        raise ctx.error(table, f"{key} must be a body name or a marker table, got {v!r}")
+    if "ground" in v:
+        if set(v) != {"ground"}:
+            raise ctx.error(table, f"{key}: a ground marker has only 'ground = [x, y]'")
+        return Marker("ground", point=_point(ctx, table, key, v["ground"]))
+    if "body" in v:
+        extra = set(v) - {"body", "point"}
+        if extra:
+            raise ctx.error(table, f"{key}: unknown marker key '{sorted(extra)[0]}' "
+                            "(a body marker has 'body' and 'point')")
+        if v["body"] not in bodies:
+            raise ctx.error(table, f"{key}: body '{v['body']}' names no [bodies.*] table")
+        return Marker("body", v["body"], _point(ctx, table, key, v.get("point", [0.0, 0.0])))
+    return Marker("mesh", location=location(table, key, v))
+
+
+def _point(ctx, table: str, key: str, v) -> tuple[float, float]:
+    if not (isinstance(v, list) and len(v) == 2 and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+            for x in v)):
+        raise ctx.error(table, f"{key}: a point is [x, y] (2 finite numbers), got {v!r}")
+    return (float(v[0]), float(v[1]))
+
+
+def _keys(ctx, table: str, data: dict, need, allow, kind: str) -> None:
+    for k in need:
+        if k not in data:
+            raise ctx.error(table, f"type '{kind}' needs key '{k}'")
+    extra = sorted(set(data) - {"type"} - set(need) - set(allow))
+    if extra:
+        raise ctx.error(table, f"key '{extra[0]}' does not apply to type '{kind}'")
+
+
+def parse_system(ctx, doc: dict, dim: int, check, named, function, location,
+                 joints: dict) -> SystemSpec:
+    """Validate the multibody tables of ``doc``.
+
+    Parameters
+    ----------
+    ctx
+        The parser's error context (``ctx.error(table, message)``).
+    dim : int
+        The scene's dimension (bodies are planar: 2-D scenes only).
+    check, named, function, location : callables
+        The parser's table checker, named-table reader, function and location parsers.
+    joints : dict name -> raw table
+        The ``[joints.*]`` tables of a marker type (``revolute``, ``prismatic``, ``fixed``).
+    """
+    raw = {t: named(ctx, doc, t) for t in SYSTEM_TABLES}
+    if not any(raw.values()) and not joints:
+        return SystemSpec()
+    if dim != 2:
+        raise ctx.error("bodies", "rigid bodies, drivers, forces and contacts are planar: "
+                        "use a 2-D element (cable2d, beam2d)")
+    bodies = {n: check(ctx, f"bodies.{n}", b, SYSTEM_SCHEMA["bodies"])
+              for n, b in raw["bodies"].items()}
+    for n, b in bodies.items():
+        for key in ("position", "velocity"):
+            if len(b[key]) != 2:
+                raise ctx.error(f"bodies.{n}", f"{key} must have 2 components (planar body)")
+    drivers = {n: _driver(ctx, n, d, bodies, check, function) for n, d in raw["drivers"].items()}
+    forces = {n: _force(ctx, n, f, bodies, check, function, location)
+              for n, f in raw["forces"].items()}
+    contacts = {n: _contact(ctx, n, c, bodies, check) for n, c in raw["contacts"].items()}
+    mj = {n: _marker_joint(ctx, n, j, bodies, location) for n, j in joints.items()}
+    names = [*bodies, *forces, *contacts]
+    dup = {x for x in names if names.count(x) > 1}
+    if dup:
+        raise ctx.error("", f"the name '{sorted(dup)[0]}' is used by two tables of bodies, "
+                        "forces or contacts")
+    return SystemSpec(bodies, drivers, forces, contacts, mj)
+
+
+def _driver(ctx, name, data, bodies, check, function) -> dict:
+    table = f"drivers.{name}"
+    d = check(ctx, table, data, SYSTEM_SCHEMA["drivers"])
+    for key in ("body", "relative_to"):
+        if key in d and d[key] not in bodies:
+            raise ctx.error(table, f"{key} = '{d[key]}' names no [bodies.{d[key]}] table")
+    if "position" in d and "velocity" in d:
+        raise ctx.error(table, "give position or velocity, not both")
+    for key in ("position", "velocity"):
+        if key in d:
+            d[key] = function(ctx, table, key, d[key])
+    return d
+
+
+def _force(ctx, name, data, bodies, check, function, location) -> dict:
+    table = f"forces.{name}"
+    f = check(ctx, table, data, SYSTEM_SCHEMA["forces"])
+    need, allow = _FORCE_KEYS[f["type"]]
+    _keys(ctx, table, data, need, allow, f["type"])
+    for key in ("first", "second"):
+        if key in f:
+            f[key] = _marker(ctx, table, key, f[key], bodies, location)
+    for key in ("body",):
+        if key in f and f[key] not in bodies:
+            raise ctx.error(table, f"body = '{f[key]}' names no [bodies.{f[key]}] table")
+    if f["type"] == "rotational" and "first" in f and f["first"].kind != "body":
+        raise ctx.error(table, "first of a rotational spring-damper is a body (or absent: ground)")
+    if "function" in f:
+        f["function"] = function(ctx, table, "function", f["function"])
+    for key, n in (("stiffness", (1, 2)), ("damping", (1, 2)), ("value", (1, 2))):
+        if key in f and len(f[key]) not in n:
+            raise ctx.error(table, f"{key} has {len(f[key])} values (1, or 2 per axis)")
+    if f["type"] in ("spring_damper", "rotational", "torque") and any(
+            len(f.get(k, (0,))) != 1 for k in ("stiffness", "damping", "value")):
+        raise ctx.error(table, f"type '{f['type']}' takes one stiffness, damping and value")
+    if f["type"] == "force" and len(f["value"]) != 2:
+        raise ctx.error(table, "value of a force is [Fx, Fy] [N]")
+    return f
+
+
+def _contact(ctx, name, data, bodies, check) -> dict:
+    table = f"contacts.{name}"
+    c = check(ctx, table, data, SYSTEM_SCHEMA["contacts"])
+    need, allow = _CONTACT_KEYS[c["type"]]
+    _keys(ctx, table, data, need, allow + ("stiffness",), c["type"])
+    for w in c.get("wheels", ()):
+        if w not in bodies:
+            raise ctx.error(table, f"wheel '{w}' names no [bodies.{w}] table")
+        if "radius" not in bodies[w]:
+            raise ctx.error(f"bodies.{w}", f"is a wheel of [contacts.{name}]: it needs a radius")
+    if c["type"] == "belt" and not c.get("wheels"):
+        raise ctx.error(table, "a belt needs at least one wheel")
+    for key in ("normal", "point"):
+        if key in c and len(c[key]) != 2:
+            raise ctx.error(table, f"{key} must have 2 components (planar scene)")
+    return c
+
+
+def _marker_joint(ctx, name, data, bodies, location) -> dict:
+    table = f"joints.{name}"
+    allowed = {"type", "first", "second", "axis", "angle"}
+    extra = sorted(set(data) - allowed)
+    if extra:
+        raise ctx.error(table, f"key '{extra[0]}' does not apply to type '{data['type']}'")
+    for key in ("first", "second"):
+        if key not in data:
+            raise ctx.error(table, f"type '{data['type']}' needs key '{key}'")
+    j = {"type": data["type"], "name": name}
+    for key in ("first", "second"):
+        j[key] = _marker(ctx, table, key, data[key], bodies, location)
+    if data["type"] != "revolute" and any(j[k].kind == "mesh" for k in ("first", "second")):
+        raise ctx.error(table, f"a {data['type']} joint is between bodies or a body and ground")
+    if "axis" in data:
+        if data["type"] != "prismatic":
+            raise ctx.error(table, "key 'axis' applies to prismatic joints only")
+        j["axis"] = _point(ctx, table, "axis", data["axis"])
+    angle = data.get("angle", 0.0)
+    if not (isinstance(angle, (int, float)) and math.isfinite(angle)):
+        raise ctx.error(table, f"angle must be a finite number [rad], got {angle!r}")
+    j["angle"] = float(angle)
+    return j
+
+
+# ------------------------------------------------------------------------------------ building
+def build_system(scene, spec: SystemSpec, model, resolve, profile):
+    """The :class:`~solver.multibody.MultibodySystem` of ``spec`` around ``model``.
+
+    Parameters
+    ----------
+    scene : Scene
+    spec : SystemSpec
+    model : AncfModel
+    resolve : callable ``(Location, table) -> (element, x)``
+        Mesh locations to element-local points.
+    profile : callable ``(TimeFunction, table, velocity: bool) -> solver profile``
+    """
+    from solver.bodies import PlanarBody
+    from solver.contact import BeltContact, ContactLaw, GroundContact, Wheel
+    from solver.drivers import Driver
+    from solver.errors import SolverError
+    from solver.multibody import MultibodySystem
+
+    g = tuple(scene.gravity) if scene.gravity is not None else None
+    bodies = [
+        PlanarBody(n, b["mass"], b["inertia"], tuple(b["position"]), b["angle"],
+                   tuple(b["velocity"]), b["omega"], g if b["gravity"] else None)
+        for n, b in spec.bodies.items()
+    ]
+    drivers = []
+    for n, d in spec.drivers.items():
+        kw = {}
+        if "position" in d:
+            kw["position"] = profile(d["position"], f"drivers.{n}", False)
+        if "velocity" in d:
+            kw["velocity"] = profile(d["velocity"], f"drivers.{n}", True)
+        drivers.append(Driver(d["body"], d["coordinate"], relative_to=d.get("relative_to"),
+                              name=n, **kw))
+    markers = _Markers(scene, resolve, spec.bodies, model.mesh)
+    forces = [_force_item(n, f, markers, profile) for n, f in spec.forces.items()]
+    joints = [_joint_item(j, markers) for j in spec.joints.values()]
+    contacts = []
+    for n, c in spec.contacts.items():
+        law = ContactLaw(c["stiffness"], c["damping"], c["mu"], c["slope"])
+        if c["type"] == "belt":
+            wheels = [Wheel(w, spec.bodies[w]["radius"], spec.bodies[w].get("width", math.inf))
+                      for w in c["wheels"]]
+            check_wheels(scene, n, wheels, spec.bodies, model.mesh, c["surface"])
+            contacts.append(BeltContact(model.mesh, wheels, law, surface=c["surface"],
+                                        n_points=c["points_per_element"], name=n))
+        else:
+            contacts.append(GroundContact(model.mesh, law, c.get("normal"), c.get("point"),
+                                          c["offset"], c.get("width"),
+                                          c["points_per_element"], name=n))
+    try:
+        return MultibodySystem(model, bodies, contacts=contacts, joints=joints, forces=forces,
+                               drivers=drivers)
+    except SolverError as exc:
+        raise SceneError(f"{scene.path}: {exc}") from None
+
+
+class _Markers:
+    """Scene markers → solver markers, and their initial positions."""
+
+    def __init__(self, scene, resolve, bodies: dict, mesh) -> None:
+        self.scene, self.resolve, self.bodies, self.mesh = scene, resolve, bodies, mesh
+
+    def initial(self, m: Marker, table: str) -> np.ndarray:
+        """Position ``(2,)`` [m] of marker ``m`` in the initial configuration."""
+        if m.kind == "ground":
+            return np.asarray(m.point)
+        if m.kind == "body":
+            b = self.bodies[m.body]
+            c, s_ = math.cos(b["angle"]), math.sin(b["angle"])
+            x, y = m.point
+            return np.asarray(b["position"]) + np.array([c * x - s_ * y, s_ * x + c * y])
+        el, x = self.resolve(m.location, table)
+        mesh = self.mesh
+        S = mesh.element.shape(np.array([[x, 0.0, 0.0]]), mesh.sizes[el : el + 1])[0, 0]
+        e = mesh.e0[mesh.dof_map[el]].reshape(mesh.element.n_shape, mesh.element.dim)
+        return S @ e
+
+    def __call__(self, m: Marker, table: str):
+        from solver.markers import BodyPoint, GroundPoint, MeshPoint
+
+        if m.kind == "body":
+            return BodyPoint(m.body, m.point)
+        if m.kind == "ground":
+            return GroundPoint(m.point)
+        el, x = self.resolve(m.location, table)
+        return MeshPoint(el, (x, 0.0, 0.0))
+
+
+def _force_item(name: str, f: dict, markers: _Markers, profile):
+    from solver.force_elements import (
+        BodyTorque,
+        Bushing,
+        PointForce,
+        RotationalSpringDamper,
+        SpringDamper,
+    )
+
+    table = f"forces.{name}"
+    t = f["type"]
+    scale = profile(f["function"], table, False) if "function" in f else None
+    if t == "spring_damper":
+        free = f.get("free_length")
+        if free is None:  # the spring-damper is unstretched in the initial configuration
+            free = float(np.linalg.norm(markers.initial(f["second"], table)
+                                        - markers.initial(f["first"], table)))
+        return SpringDamper(markers(f["first"], table), markers(f["second"], table),
+                            f["stiffness"][0], f.get("damping", (0.0,))[0], free, f["preload"],
+                            name=name)
+    if t == "bushing":
+        return Bushing(markers(f["first"], table), markers(f["second"], table), f["stiffness"],
+                       f.get("damping", (0.0,)), name=name)
+    if t == "rotational":
+        first = f["first"].body if "first" in f else None
+        return RotationalSpringDamper(first, f["body"], f["stiffness"][0],
+                                      f.get("damping", (0.0,))[0], f["free_angle"], f["preload"],
+                                      name=name)
+    if t == "force":
+        return PointForce(markers(f["first"], table), f["value"], scale=scale, name=name)
+    return BodyTorque(f["body"], f["value"][0], scale=scale, name=name)
+
+
+def _joint_item(j: dict, markers: _Markers):
+    from solver.joints import FixedJoint, PinJoint, PrismaticJoint
+
+    table = f"joints.{j['name']}"
+    a, b = markers(j["first"], table), markers(j["second"], table)
+    if j["type"] == "revolute":
+        return PinJoint(a, b, j["name"])
+    if j["type"] == "prismatic":
+        return PrismaticJoint(a, b, j.get("axis", (1.0, 0.0)), j["angle"], j["name"])
+    return FixedJoint(a, b, j["angle"], j["name"])
+
+
+def check_wheels(scene, contact: str, wheels, bodies: dict, mesh, surface: float) -> None:
+    """Impossible belt geometry, refused in one line: wheels that overlap, or a belt that does not
+    wrap its wheels (a wheel's rim more than 5 % of its radius inside or off the belt)."""
+    c = np.array([bodies[w.body]["position"] for w in wheels], dtype=float)
+    r = np.array([w.radius for w in wheels])
+    for i in range(len(wheels)):
+        for k in range(i + 1, len(wheels)):
+            gap = np.linalg.norm(c[i] - c[k]) - r[i] - r[k]
+            if gap < 0:
+                raise SceneError(
+                    f"{scene.path}: [contacts.{contact}] wheels '{wheels[i].body}' and "
+                    f"'{wheels[k].body}' overlap by {-gap:.4g} m"
+                )
+    pts = mesh.e0.reshape(mesh.n_nodes, -1, mesh.element.dim)[:, 0, :2]
+    for w, ci, ri in zip(wheels, c, r, strict=True):
+        d = np.linalg.norm(pts - ci, axis=1)
+        inside = ri - d.min() - abs(surface)
+        if inside > 0.05 * ri:
+            raise SceneError(
+                f"{scene.path}: [contacts.{contact}] the belt runs {inside:.4g} m inside wheel "
+                f"'{w.body}' (radius {ri:g} m): the geometry does not wrap the wheels"
+            )
+        if d.min() - ri > 0.05 * ri + abs(surface):
+            raise SceneError(
+                f"{scene.path}: [contacts.{contact}] the belt passes {d.min() - ri:.4g} m off "
+                f"wheel '{w.body}' (radius {ri:g} m): it does not touch it"
+            )
