@@ -79,3 +79,131 @@ def test_track_arcs_are_exact_circles(curve):
             assert np.abs(d[:, k]).max() <= 1e-12
         n_arcs += 1
     assert n_arcs == 2 + 1 + 1 + 2  # sprocket 154° and idler 167° in two pieces, wheels 1 and 5
+
+
+# ------------------------------------------------------------------------ links (icada convert)
+#: (element, link joint, equations per pin from the thesis: Eq. 2.11 planar pin 2, spherical
+#: Eq. 4.1 3, Euler–Bernoulli pin Eq. 4.2 3 + 1, spatial pin Eq. 3.10 3 + 3), coordinates per node
+LINK_CASES = [
+    ("cable2d", "pin", "pin", 2, 4),
+    ("cable3d", "eb_pin", "eb_pin", 4, 6),
+    ("cable3d", "pin", "spherical", 3, 6),
+    ("beam3d", "spatial_pin", "spatial_pin", 6, 12),
+]
+TOL = 1e-3  # m: the links that straddle a line-arc tangent point deviate 0.79 mm (docs/vehicle.md)
+
+
+@pytest.fixture(scope="module")
+def track_model():
+    return read(TRACK)
+
+
+def _convert(model, element, joint):
+    from icada.conversion import convert
+
+    return convert(model, element=element, links=N_LINKS, link_joint=joint, tol=TOL)
+
+
+def _hermite(mesh, t):
+    """Reference centre line of every element at local t (n_el, m, d), and d/dx there."""
+    e = mesh.element_coordinates()
+    d = mesh.element.dim
+    nk = len(mesh.element.node_kinds)
+    v = e.reshape(e.shape[0], 2, nk, d)
+    l = mesh.sizes[:, None, None]
+    ra, xa, rb, xb = v[:, 0, 0, None], v[:, 0, 1, None], v[:, 1, 0, None], v[:, 1, 1, None]
+    t = t[None, :, None]
+    h = [2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2]
+    dh = [6 * t**2 - 6 * t, 3 * t**2 - 4 * t + 1, -6 * t**2 + 6 * t, 3 * t**2 - 2 * t]
+    r = h[0] * ra + h[1] * l * xa + h[2] * rb + h[3] * l * xb
+    dr = (dh[0] * ra + dh[1] * l * xa + dh[2] * rb + dh[3] * l * xb) / l
+    return r, dr
+
+
+def _to_cad(points, dim):
+    """Mesh points -> CAD (x, z) of the drawing plane (2-D meshes are (x, y) = CAD (x, z))."""
+    return points[..., :2] if dim == 2 else points[..., [0, 2]]
+
+
+def _nearest_on_curve(curve, p, n=20001):
+    """Distance and parameter of the closest curve points to p (k, 2): dense samples + Newton."""
+    from scipy.spatial import cKDTree
+
+    u = np.linspace(*curve.domain, n)
+    s = u[cKDTree(curve.evaluate(u)[:, [0, 2]]).query(p)[1]]
+    for _ in range(8):
+        c = curve.derivatives(s, 2)[:, :, [0, 2]]
+        r = c[0] - p
+        f = np.sum(c[1] * r, axis=1)
+        df = np.sum(c[2] * r, axis=1) + np.sum(c[1] ** 2, axis=1)
+        s = np.clip(s - f / df, *curve.domain)
+    return np.linalg.norm(curve.evaluate(s)[:, [0, 2]] - p, axis=1), s
+
+
+@pytest.mark.parametrize(("element", "joint", "kind", "n_eq", "per_node"), LINK_CASES)
+def test_links_mesh_counts_and_closed_loop(track_model, element, joint, kind, n_eq, per_node):
+    conv = _convert(track_model, element, joint)
+    m = conv.mesh
+    assert m.n_elements == N_LINKS and m.n_nodes == 2 * N_LINKS
+    assert [j.kind for j in m.joints] == [kind] * N_LINKS
+    pairs = {tuple(j.nodes) for j in m.joints}
+    conn = m.connectivity
+    # closed: the end node of link k is pinned to the start node of link k+1, the last to the first
+    assert pairs == {(int(conn[k, 1]), int(conn[(k + 1) % N_LINKS, 0])) for k in range(N_LINKS)}
+    assert m.n_coordinates == 2 * N_LINKS * per_node
+    assert m.n_coordinates - m.n_dof == N_LINKS * n_eq
+    assert all(m.constraints.slaves_of(k).size == n_eq for k in range(N_LINKS))
+    assert conv.constraint_counts() == {kind: N_LINKS}
+
+
+@pytest.mark.parametrize(("element", "joint"), [("cable2d", "pin"), ("beam3d", "spatial_pin")])
+def test_links_follow_the_curve_with_pitch_long_elements(track_model, curve, element, joint):
+    conv = _convert(track_model, element, joint)
+    m = conv.mesh
+    np.testing.assert_allclose(m.sizes, PITCH, rtol=1e-12)
+    xg, wg = np.polynomial.legendre.leggauss(20)
+    _, dr = _hermite(m, (xg + 1) / 2)
+    arc = np.sum(np.linalg.norm(dr, axis=2) * wg, axis=1) * m.sizes / 2
+    np.testing.assert_allclose(arc, PITCH, rtol=1e-9)  # each link's own length is one pitch
+    pins = _to_cad(m.nodes[0::2, 0], m.element.dim)  # start node of every link
+    dist, s = _nearest_on_curve(curve, pins)
+    assert dist.max() <= 1e-12
+    s = np.sort(s)
+    gaps = [curve.length(a, b) for a, b in zip(s, np.append(s[1:], s[0] + np.ptp(curve.domain)),
+                                                strict=True) if b <= curve.domain[1]]
+    np.testing.assert_allclose(gaps, PITCH, rtol=1e-9)  # pins one pitch apart along the CAD curve
+    r, _ = _hermite(m, np.linspace(0, 1, 41))
+    dev, _ = _nearest_on_curve(curve, _to_cad(r.reshape(-1, r.shape[-1]), m.element.dim))
+    dev = dev.reshape(N_LINKS, -1).max(axis=1)
+    assert conv.geometry_error == pytest.approx(dev.max(), rel=1e-3)
+    assert 5e-4 < dev.max() <= TOL  # the 6 links over a line-arc tangent point
+    assert np.sort(dev)[-7] < 1e-6  # all others: arcs 2.4e-7 m, lines to rounding
+
+
+@pytest.mark.parametrize(("element", "joint"), [("cable3d", "eb_pin"), ("beam3d", "spatial_pin")])
+def test_link_pins_are_invariant_under_motions_in_the_track_plane(track_model, element, joint):
+    """The joints hold after any rotation about the pin axis y and a translation (Eq. 4.2/3.10)."""
+    m = _convert(track_model, element, joint).mesh
+    a = 0.7
+    rot = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+    moved = m.nodes @ rot.T
+    moved[:, 0] += [1.0, 2.0, -0.5]
+    assert m.constraints.residual(moved.ravel()) <= 1e-12
+    if element == "cable3d":  # Eq. 4.2 holds only for rotations about the pin axis
+        tilt = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+        assert m.constraints.residual((m.nodes @ tilt.T).ravel()) > 1e-3
+
+
+def test_convert_cli_links(capsys, tmp_path):
+    import json
+
+    from icada.cli import main
+
+    out = tmp_path / "track.h5"
+    argv = ["convert", str(TRACK), "--links", "64", "--tol", "1e-3", "-o", str(out), "--json"]
+    assert main(argv) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert (s["element"], s["n_elements"], s["n_dof"]) == ("cable3d", 64, 2 * 64 * 6 - 64 * 4)
+    assert s["constraints"] == {"eb_pin": 64} and out.is_file()
+    assert main(["convert", str(TRACK), "--links", "64", "-o", str(out)]) == 2
+    assert "give a tolerance" in capsys.readouterr().err

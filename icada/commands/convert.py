@@ -52,6 +52,19 @@ def add_parser(subparsers) -> None:
         "--relax-c2", action="store_true", help="C2 knots become plain C1 nodes (more DOF)"
     )
     p.add_argument(
+        "--links",
+        type=int,
+        default=None,
+        metavar="N",
+        help="cut one closed curve into N equal links, one element each (needs --tol)",
+    )
+    p.add_argument(
+        "--link-joint",
+        default=None,
+        choices=("pin", "eb_pin", "spatial_pin"),
+        help="joint at the link ends (default: pin 2-D, eb_pin cable3d, spatial_pin beam3d)",
+    )
+    p.add_argument(
         "--json", action="store_true", help="print exactly one JSON object (docs/conversion.md)"
     )
 
@@ -81,6 +94,8 @@ def run(args: argparse.Namespace) -> int:
         kinks=args.kinks,
         junctions=args.junctions,
         relax_c2=args.relax_c2,
+        links=args.links,
+        link_joint=args.link_joint,
     )
     try:
         conv.mesh.save(args.output)

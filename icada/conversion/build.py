@@ -234,6 +234,8 @@ def convert(
     section: Any = None,
     axis: tuple[float, ...] = (),
     thickness: float = 1.0,
+    links: int | None = None,
+    link_joint: str | None = None,
 ) -> Conversion:
     """Convert the curves of a CAD model to one ANCF mesh.
 
@@ -261,6 +263,11 @@ def convert(
         Axis of ``spatial_pin`` (3 floats) or ``eb_pin`` (``(α,)``) joint models.
     thickness : float
         Plate thickness / strip thickness in metres (surfaces only).
+    links : int, optional
+        Cut one closed planar curve into this many links of equal arc length, one element each,
+        joined by ``link_joint`` pins (:mod:`icada.conversion.links`; needs ``tol``).
+    link_joint : str, optional
+        ``pin``, ``eb_pin`` or ``spatial_pin`` (default: the element's thesis pin).
 
     Returns
     -------
@@ -274,6 +281,12 @@ def convert(
     """
     _check_options(element, tol, kinks, junctions)
     label = model.file or "model"
+    if links is not None:
+        from icada.conversion.links import convert_links
+
+        return convert_links(model, links, element, link_joint, tol, section)
+    if link_joint is not None:
+        raise ConversionError(f"{label}: a link joint needs links (--links N)")
     if not model.entities:
         raise ConversionError(f"{label}: the model has no entities to convert")
     surf = [e.id for e in model.entities if e.kind != "curve"]
