@@ -207,3 +207,85 @@ def test_convert_cli_links(capsys, tmp_path):
     assert s["constraints"] == {"eb_pin": 64} and out.is_file()
     assert main(["convert", str(TRACK), "--links", "64", "-o", str(out)]) == 2
     assert "give a tolerance" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------ static reference
+@pytest.fixture(scope="module")
+def static():
+    from tests.references import vehicle_static as vs
+
+    return vs, vs.settlement(), vs.static_equilibrium()
+
+
+def test_reference_belt_length_matches_the_sheet_and_the_cad_curve(static, curve):
+    from scipy.spatial import ConvexHull
+
+    vs, _, _ = static
+    p = vs.DEFAULTS
+    wheels = np.column_stack([p["WHEEL_X"], np.full(5, p["WHEEL_Z"])])
+    circ = vs._circles(p, wheels, np.full(5, p["PIN_RADIUS_WHEEL"]), -3.9645)
+    assert vs.belt_length(circ)[0] == pytest.approx(9.716, abs=5e-4)  # sheet §1.3 check, CH15
+    circ[-1, 0] = p["IDLER_X"]
+    length = vs.belt_length(circ)[0]
+    assert length == pytest.approx(N_LINKS * PITCH, rel=1e-11)
+    assert length == pytest.approx(curve.length(), rel=1e-11)  # the STEP curve
+    phi = np.linspace(0, 2 * np.pi, 20000, endpoint=False)
+    pts = np.concatenate([c[:2] + c[2] * np.column_stack([np.cos(phi), np.sin(phi)]) for c in circ])
+    hull = pts[ConvexHull(pts).vertices]
+    perimeter = np.linalg.norm(np.diff(np.vstack([hull, hull[:1]]), axis=0), axis=1).sum()
+    assert perimeter == pytest.approx(length, rel=1e-7)  # polygon of the circles' hull
+
+
+def test_reference_settlement_balances(static):
+    vs, s, _ = static
+    p, g = vs.DEFAULTS, vs.G
+    loads, q = s["wheel_loads"], s["pose"]
+    carried = vs.N_LINKS - vs.GROUND_LINKS
+    weight = (vs.CHASSIS_MASS + vs.SPROCKET_MASS + vs.IDLER_MASS + carried * vs.LINK_MASS
+              + 5 * (vs.WHEEL_MASS + vs.ARM_MASS)) * g
+    assert loads.sum() == pytest.approx(weight, rel=1e-10)
+    assert np.all(loads > 0) and np.all(s["spring_forces"] > 0)
+    for i in range(5):  # each arm: moments about its pivot (belt tension off)
+        piv = q["pivot"][i]
+
+        def m(at, f, piv=piv):
+            r = at - piv
+            return r[0] * f[1] - r[1] * f[0]
+
+        spring_dir = (q["attach"][i] - q["anchor"][i]) / np.linalg.norm(q["attach"][i]
+                                                                        - q["anchor"][i])
+        total = (m(q["wheel"][i], [0.0, loads[i] - vs.WHEEL_MASS * g])
+                 + m(q["arm"][i], [0.0, -vs.ARM_MASS * g])
+                 + m(q["attach"][i], s["spring_forces"][i] * spring_dir))
+        assert abs(total) <= 1e-8 * loads[i]
+        compression = vs.SPRING_LENGTH - np.linalg.norm(q["attach"][i] - q["anchor"][i])
+        assert s["spring_forces"][i] == pytest.approx(vs.K_SUSPENSION * compression, rel=1e-12)
+    # hand estimate, exact in the small-deflection limit (every spring 100x stiffer): contact
+    # springs in series + the suspension spring seen through the lever ratio n = 0.2034 / 0.17
+    w = weight / 5
+    n = p["ARM_PIVOT"][0] / vs.SPRING_LEVER
+    unsprung = (vs.WHEEL_MASS + vs.ARM_MASS * vs.ARM_COM_FRACTION) * g
+    hand = (w + vs.LINK_MASS * g) / vs.K_CONTACT + w / vs.K_CONTACT + n**2 * (w - unsprung) / (
+        vs.K_SUSPENSION)
+    stiff = vs.settlement({"K_CONTACT": 100 * vs.K_CONTACT, "K_SUSPENSION": 100 * vs.K_SUSPENSION})
+    assert stiff["settlement"] == pytest.approx(hand / 100, rel=1e-2)
+    assert s["settlement"] == pytest.approx(hand, rel=0.06)  # finite arm rotation (4°)
+    assert s["settlement"] == pytest.approx(0.03, rel=0.05)  # the thesis's settlement (Fig. 44)
+
+
+def test_reference_tension_is_consistent(static):
+    vs, _, eq = static
+    for t in (eq["design_tension"], eq["tension"]):
+        assert t["spring_force"] == pytest.approx(t["tension"] * t["pull"], rel=1e-12)
+        assert t["length"] == pytest.approx(N_LINKS * PITCH * (1 + t["tension"] / vs.LINK_EA),
+                                            rel=1e-12)
+        assert t["spring_force"] == pytest.approx(
+            vs.K_TENSIONER * (t["free_length"] - vs.TENSIONER_LENGTH - t["idler_shift"]),
+            rel=1e-9)
+    s = eq["settlement"]
+    assert s["tension"] == pytest.approx(eq["tension"]["tension"], rel=1e-8)  # fixed point
+    assert s["wheel_loads"].sum() == pytest.approx(eq["free"]["wheel_loads"].sum(), rel=1e-10)
+    forces = vs._belt_forces(vs.DEFAULTS, s["tension"], s["pitch"])
+    net = forces["sprocket"] + forces["wheels"].sum(axis=0) + forces["idler"]
+    assert np.abs(net).max() <= 1e-9 * s["tension"]  # a closed belt exerts no net force
+    assert 0 < eq["tension"]["tension"] < eq["design_tension"]["tension"]  # settling slackens
