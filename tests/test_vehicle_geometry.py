@@ -194,6 +194,46 @@ def test_link_pins_are_invariant_under_motions_in_the_track_plane(track_model, e
         assert m.constraints.residual((m.nodes @ tilt.T).ravel()) > 1e-3
 
 
+@pytest.mark.parametrize(
+    ("file", "kwargs", "message"),
+    [
+        ("vehicle/track.step", {"tol": 1e-4}, "deviate up to 0.000791 m"),
+        ("vehicle/track.step", {"tol": None}, "give a tolerance"),
+        ("vehicle/track.step", {"tol": TOL, "links": 1}, "integer >= 2"),
+        ("vehicle/track.step", {"tol": TOL, "element": "cable2d", "link_joint": "eb_pin"},
+         "cable2d uses pin"),
+        ("vehicle/track.step", {"tol": TOL, "element": "cable3d", "link_joint": "spatial_pin"},
+         "needs the fully parameterised beam3d"),
+        ("chain.json", {"tol": TOL, "links": 4}, "needs a closed curve"),
+        ("chain.json", {"links": None, "link_joint": "pin"}, "needs links"),
+    ],
+)
+def test_links_refusals_name_the_file(file, kwargs, message):
+    from icada.conversion import convert
+    from icada.errors import ConversionError
+
+    args = {"links": N_LINKS} | kwargs
+    with pytest.raises(ConversionError, match=message) as err:
+        convert(read(ROOT / "samples" / file), **args)
+    assert file.split("/")[-1] in str(err.value) and "\n" not in str(err.value)
+
+
+def test_links_of_a_curve_in_the_xy_plane_keep_its_coordinates():
+    """belt.json lies in z = 0: cable2d mesh (x, y) = CAD (x, y); C² periodic cubic, 20 links."""
+    from icada.conversion import convert
+
+    model = read(ROOT / "samples" / "belt.json")
+    curve = model.entities[0].geometry
+    conv = convert(model, links=20, tol=1e-5)
+    assert conv.element == "cable2d" and conv.mesh.n_dof == 40 * 4 - 20 * 2
+    pins = conv.mesh.nodes[0::2, 0]
+    u = np.linspace(*curve.domain, 20001)
+    x = curve.evaluate(u)[:, :2]
+    assert np.linalg.norm(x[None] - pins[:, None], axis=2).min(axis=1).max() < 1e-4
+    assert conv.mesh.sizes.sum() == pytest.approx(curve.length(), rel=1e-10)
+    assert conv.geometry_error < 1e-5
+
+
 def test_convert_cli_links(capsys, tmp_path):
     import json
 
