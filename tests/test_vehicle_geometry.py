@@ -234,6 +234,19 @@ def test_links_of_a_curve_in_the_xy_plane_keep_its_coordinates():
     assert conv.geometry_error < 1e-5
 
 
+def test_links_way_back_is_the_link_chain(track_model, curve):
+    from scipy.spatial import cKDTree
+
+    from icada.conversion.inverse import to_bsplines
+
+    conv = _convert(track_model, "cable3d", "eb_pin")
+    (back,) = to_bsplines(conv)
+    assert back.length() == pytest.approx(N_LINKS * PITCH, rel=1e-9)
+    x = back.evaluate(np.linspace(*back.domain, 6401))
+    dist = cKDTree(curve.evaluate(np.linspace(*curve.domain, 100001))).query(x)[0]
+    assert dist.max() == pytest.approx(conv.geometry_error, rel=2e-2)
+
+
 def test_convert_cli_links(capsys, tmp_path):
     import json
 
