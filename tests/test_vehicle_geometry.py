@@ -62,6 +62,20 @@ def test_track_is_the_belt_around_sprocket_wheels_and_idler(curve):
     assert x[np.argmax(x[:, 1]), 0] < 0 and np.diff(x[:2, 0])[0] > 0  # top span runs forward
 
 
+def test_committed_track_files_match_the_generator(curve):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_track", TRACK.with_name("make_track.py"))
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    want = gen.track_curve()
+    for got in (curve, read(TRACK.with_suffix(".json")).entities[0].geometry):
+        np.testing.assert_allclose(got.knots, want.knots, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got.control_points, want.control_points, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got.weights, want.weights, rtol=1e-12)
+    assert gen.idler_x() - gen.IDLER_X_CH15 == pytest.approx(0.006366, abs=1e-6)  # docs/vehicle.md
+
+
 def test_track_arcs_are_exact_circles(curve):
     """Every rational span lies on one of the pin circles to rounding (exact quadratic arcs)."""
     spans, hom = curve.bezier_segments()
