@@ -1,0 +1,358 @@
+"""The tracked vehicle's track pin line (samples/vehicle), its link mesh and the static reference.
+
+References: the parameter sheet (shared/reference/tracked-vehicle.md §1.3) and geometric facts
+that do not come from the generator: a belt around circles is convex, touches every circle at its
+radius and stays outside all of them; 64 links of pitch 0.15162 m close a loop of 9.70368 m.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from icada.io import read
+
+ROOT = Path(__file__).resolve().parents[1]
+TRACK = ROOT / "samples" / "vehicle" / "track.step"
+PITCH, N_LINKS = 0.15162, 64
+#: sheet §1.3: sprocket pitch circle (10 teeth), road wheels and idler rims + 0.04 m pin offset
+WHEELS = [(x, -0.2172, 0.345) for x in (-0.6439, -1.3107, -1.9775, -2.6457, -3.3143)]
+SPROCKET = (0.0, 0.0, PITCH / (2 * np.sin(np.pi / 10)))
+
+
+@pytest.fixture(scope="module")
+def curve():
+    return read(TRACK).entities[0].geometry
+
+
+def _samples(curve, n=4001):
+    a, b = curve.domain
+    return curve.evaluate(np.linspace(a, b, n))
+
+
+def test_track_is_a_closed_planar_loop_of_64_pitches(curve):
+    assert curve.degree == 2 and curve.rational
+    assert curve.is_closed(1e-12)
+    x = _samples(curve)
+    assert np.abs(x[:, 1]).max() == 0.0  # the plane y = 0
+    assert curve.length() == pytest.approx(N_LINKS * PITCH, rel=1e-12)
+    assert SPROCKET[2] == pytest.approx(0.2453, abs=5e-5)  # the sheet's pitch radius
+
+
+def test_track_is_the_belt_around_sprocket_wheels_and_idler(curve):
+    x = _samples(curve)[:, [0, 2]]
+    idler_z, idler_r = -0.1344, 0.295
+    # idler x is the design choice (tensioner); recover it from the curve's rearmost point
+    idler_x = x[:, 0].min() + idler_r
+    assert idler_x == pytest.approx(-3.9645, abs=0.01)
+    for cx, cz, r, tol in [*(c + (1e-10,) for c in [SPROCKET, *WHEELS]),
+                           (idler_x, idler_z, idler_r, 1e-6)]:  # idler centre from samples
+        d = np.linalg.norm(x - [cx, cz], axis=1)
+        assert d.min() >= r - 1e-12 - tol  # never inside a pin circle
+        k = int(np.argmin(d))  # touches: resample around the nearest sample
+        u = np.linspace(*np.linspace(*curve.domain, x.shape[0])[[max(k - 1, 0), k + 1]], 2001)
+        near = np.linalg.norm(curve.evaluate(u)[:, [0, 2]] - [cx, cz], axis=1).min()
+        assert near == pytest.approx(r, abs=tol)
+    # convex and traversed clockwise in the (x right, z up) view: positive rotation about +y
+    t = np.diff(x, axis=0)
+    cross = t[:-1, 0] * t[1:, 1] - t[:-1, 1] * t[1:, 0]
+    assert cross.max() <= 1e-15
+    assert x[np.argmax(x[:, 1]), 0] < 0 and np.diff(x[:2, 0])[0] > 0  # top span runs forward
+
+
+def test_committed_track_files_match_the_generator(curve):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_track", TRACK.with_name("make_track.py"))
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    want = gen.track_curve()
+    for got in (curve, read(TRACK.with_suffix(".json")).entities[0].geometry):
+        np.testing.assert_allclose(got.knots, want.knots, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got.control_points, want.control_points, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got.weights, want.weights, rtol=1e-12)
+    assert gen.idler_x() - gen.IDLER_X_CH15 == pytest.approx(0.006366, abs=1e-6)  # docs/vehicle.md
+
+
+def test_track_arcs_are_exact_circles(curve):
+    """Every rational span lies on one of the pin circles to rounding (exact quadratic arcs)."""
+    spans, hom = curve.bezier_segments()
+    idler_x = _samples(curve)[:, 0].min() + 0.295
+    circles = np.array([SPROCKET, *WHEELS, (idler_x, -0.1344, 0.295)])
+    n_arcs = 0
+    for (a, b), h in zip(spans, hom, strict=True):
+        if np.allclose(h[:, -1], 1.0):
+            continue  # a line span
+        p = curve.evaluate(np.linspace(a, b, 33))[:, [0, 2]]
+        d = np.linalg.norm(p[:, None, :] - circles[None, :, :2], axis=2) - circles[None, :, 2]
+        assert np.abs(d).max(axis=0).min() <= 1e-6  # idler centre recovered from samples
+        k = int(np.argmin(np.abs(d).max(axis=0)))
+        if k < len(circles) - 1:
+            assert np.abs(d[:, k]).max() <= 1e-12
+        n_arcs += 1
+    assert n_arcs == 2 + 1 + 1 + 2  # sprocket 154° and idler 167° in two pieces, wheels 1 and 5
+
+
+# ------------------------------------------------------------------------ links (icada convert)
+#: (element, link joint, equations per pin from the thesis: Eq. 2.11 planar pin 2, spherical
+#: Eq. 4.1 3, Euler–Bernoulli pin Eq. 4.2 3 + 1, spatial pin Eq. 3.10 3 + 3), coordinates per node
+LINK_CASES = [
+    ("cable2d", "pin", "pin", 2, 4),
+    ("cable3d", "eb_pin", "eb_pin", 4, 6),
+    ("cable3d", "pin", "spherical", 3, 6),
+    ("beam3d", "spatial_pin", "spatial_pin", 6, 12),
+]
+TOL = 1e-3  # m: the links that straddle a line-arc tangent point deviate 0.79 mm (docs/vehicle.md)
+
+
+@pytest.fixture(scope="module")
+def track_model():
+    return read(TRACK)
+
+
+def _convert(model, element, joint):
+    from icada.conversion import convert
+
+    return convert(model, element=element, links=N_LINKS, link_joint=joint, tol=TOL)
+
+
+def _hermite(mesh, t):
+    """Reference centre line of every element at local t (n_el, m, d), and d/dx there."""
+    e = mesh.element_coordinates()
+    d = mesh.element.dim
+    nk = len(mesh.element.node_kinds)
+    v = e.reshape(e.shape[0], 2, nk, d)
+    l = mesh.sizes[:, None, None]
+    ra, xa, rb, xb = v[:, 0, 0, None], v[:, 0, 1, None], v[:, 1, 0, None], v[:, 1, 1, None]
+    t = t[None, :, None]
+    h = [2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2]
+    dh = [6 * t**2 - 6 * t, 3 * t**2 - 4 * t + 1, -6 * t**2 + 6 * t, 3 * t**2 - 2 * t]
+    r = h[0] * ra + h[1] * l * xa + h[2] * rb + h[3] * l * xb
+    dr = (dh[0] * ra + dh[1] * l * xa + dh[2] * rb + dh[3] * l * xb) / l
+    return r, dr
+
+
+def _to_cad(points, dim):
+    """Mesh points -> CAD (x, z) of the drawing plane (2-D meshes are (x, y) = CAD (x, z))."""
+    return points[..., :2] if dim == 2 else points[..., [0, 2]]
+
+
+def _nearest_on_curve(curve, p, n=20001):
+    """Distance and parameter of the closest curve points to p (k, 2): dense samples + Newton."""
+    from scipy.spatial import cKDTree
+
+    u = np.linspace(*curve.domain, n)
+    s = u[cKDTree(curve.evaluate(u)[:, [0, 2]]).query(p)[1]]
+    for _ in range(8):
+        c = curve.derivatives(s, 2)[:, :, [0, 2]]
+        r = c[0] - p
+        f = np.sum(c[1] * r, axis=1)
+        df = np.sum(c[2] * r, axis=1) + np.sum(c[1] ** 2, axis=1)
+        s = np.clip(s - f / df, *curve.domain)
+    return np.linalg.norm(curve.evaluate(s)[:, [0, 2]] - p, axis=1), s
+
+
+@pytest.mark.parametrize(("element", "joint", "kind", "n_eq", "per_node"), LINK_CASES)
+def test_links_mesh_counts_and_closed_loop(track_model, element, joint, kind, n_eq, per_node):
+    conv = _convert(track_model, element, joint)
+    m = conv.mesh
+    assert m.n_elements == N_LINKS and m.n_nodes == 2 * N_LINKS
+    assert [j.kind for j in m.joints] == [kind] * N_LINKS
+    pairs = {tuple(j.nodes) for j in m.joints}
+    conn = m.connectivity
+    # closed: the end node of link k is pinned to the start node of link k+1, the last to the first
+    assert pairs == {(int(conn[k, 1]), int(conn[(k + 1) % N_LINKS, 0])) for k in range(N_LINKS)}
+    assert m.n_coordinates == 2 * N_LINKS * per_node
+    assert m.n_coordinates - m.n_dof == N_LINKS * n_eq
+    assert all(m.constraints.slaves_of(k).size == n_eq for k in range(N_LINKS))
+    assert conv.constraint_counts() == {kind: N_LINKS}
+
+
+@pytest.mark.parametrize(("element", "joint"), [("cable2d", "pin"), ("beam3d", "spatial_pin")])
+def test_links_follow_the_curve_with_pitch_long_elements(track_model, curve, element, joint):
+    conv = _convert(track_model, element, joint)
+    m = conv.mesh
+    np.testing.assert_allclose(m.sizes, PITCH, rtol=1e-12)
+    xg, wg = np.polynomial.legendre.leggauss(20)
+    _, dr = _hermite(m, (xg + 1) / 2)
+    arc = np.sum(np.linalg.norm(dr, axis=2) * wg, axis=1) * m.sizes / 2
+    np.testing.assert_allclose(arc, PITCH, rtol=1e-9)  # each link's own length is one pitch
+    pins = _to_cad(m.nodes[0::2, 0], m.element.dim)  # start node of every link
+    dist, s = _nearest_on_curve(curve, pins)
+    assert dist.max() <= 1e-12
+    s = np.sort(s)
+    gaps = [curve.length(a, b) for a, b in zip(s, np.append(s[1:], s[0] + np.ptp(curve.domain)),
+                                                strict=True) if b <= curve.domain[1]]
+    np.testing.assert_allclose(gaps, PITCH, rtol=1e-9)  # pins one pitch apart along the CAD curve
+    r, _ = _hermite(m, np.linspace(0, 1, 41))
+    dev, _ = _nearest_on_curve(curve, _to_cad(r.reshape(-1, r.shape[-1]), m.element.dim))
+    dev = dev.reshape(N_LINKS, -1).max(axis=1)
+    assert conv.geometry_error == pytest.approx(dev.max(), rel=1e-3)
+    assert 5e-4 < dev.max() <= TOL  # the 6 links over a line-arc tangent point
+    assert np.sort(dev)[-7] < 1e-6  # all others: arcs 2.4e-7 m, lines to rounding
+
+
+@pytest.mark.parametrize(("element", "joint"), [("cable3d", "eb_pin"), ("beam3d", "spatial_pin")])
+def test_link_pins_are_invariant_under_motions_in_the_track_plane(track_model, element, joint):
+    """The joints hold after any rotation about the pin axis y and a translation (Eq. 4.2/3.10)."""
+    m = _convert(track_model, element, joint).mesh
+    a = 0.7
+    rot = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+    moved = m.nodes @ rot.T
+    moved[:, 0] += [1.0, 2.0, -0.5]
+    assert m.constraints.residual(moved.ravel()) <= 1e-12
+    if element == "cable3d":  # Eq. 4.2 holds only for rotations about the pin axis
+        tilt = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+        assert m.constraints.residual((m.nodes @ tilt.T).ravel()) > 1e-3
+
+
+@pytest.mark.parametrize(
+    ("file", "kwargs", "message"),
+    [
+        ("vehicle/track.step", {"tol": 1e-4}, "deviate up to 0.000791 m"),
+        ("vehicle/track.step", {"tol": None}, "give a tolerance"),
+        ("vehicle/track.step", {"tol": TOL, "links": 1}, "integer >= 2"),
+        ("vehicle/track.step", {"tol": TOL, "element": "cable2d", "link_joint": "eb_pin"},
+         "cable2d uses pin"),
+        ("vehicle/track.step", {"tol": TOL, "element": "cable3d", "link_joint": "spatial_pin"},
+         "needs the fully parameterised beam3d"),
+        ("chain.json", {"tol": TOL, "links": 4}, "needs a closed curve"),
+        ("chain.json", {"links": None, "link_joint": "pin"}, "needs links"),
+    ],
+)
+def test_links_refusals_name_the_file(file, kwargs, message):
+    from icada.conversion import convert
+    from icada.errors import ConversionError
+
+    args = {"links": N_LINKS} | kwargs
+    with pytest.raises(ConversionError, match=message) as err:
+        convert(read(ROOT / "samples" / file), **args)
+    assert file.split("/")[-1] in str(err.value) and "\n" not in str(err.value)
+
+
+def test_links_of_a_curve_in_the_xy_plane_keep_its_coordinates():
+    """belt.json lies in z = 0: cable2d mesh (x, y) = CAD (x, y); C² periodic cubic, 20 links."""
+    from icada.conversion import convert
+
+    model = read(ROOT / "samples" / "belt.json")
+    curve = model.entities[0].geometry
+    conv = convert(model, links=20, tol=1e-5)
+    assert conv.element == "cable2d" and conv.mesh.n_dof == 40 * 4 - 20 * 2
+    pins = conv.mesh.nodes[0::2, 0]
+    u = np.linspace(*curve.domain, 20001)
+    x = curve.evaluate(u)[:, :2]
+    assert np.linalg.norm(x[None] - pins[:, None], axis=2).min(axis=1).max() < 1e-4
+    assert conv.mesh.sizes.sum() == pytest.approx(curve.length(), rel=1e-10)
+    assert conv.geometry_error < 1e-5
+
+
+def test_links_way_back_is_the_link_chain(track_model, curve):
+    from scipy.spatial import cKDTree
+
+    from icada.conversion.inverse import to_bsplines
+
+    conv = _convert(track_model, "cable3d", "eb_pin")
+    (back,) = to_bsplines(conv)
+    assert back.length() == pytest.approx(N_LINKS * PITCH, rel=1e-9)
+    x = back.evaluate(np.linspace(*back.domain, 6401))
+    dist = cKDTree(curve.evaluate(np.linspace(*curve.domain, 100001))).query(x)[0]
+    assert dist.max() == pytest.approx(conv.geometry_error, rel=2e-2)
+
+
+def test_convert_cli_links(capsys, tmp_path):
+    import json
+
+    from icada.cli import main
+
+    out = tmp_path / "track.h5"
+    argv = ["convert", str(TRACK), "--links", "64", "--tol", "1e-3", "-o", str(out), "--json"]
+    assert main(argv) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert (s["element"], s["n_elements"], s["n_dof"]) == ("cable3d", 64, 2 * 64 * 6 - 64 * 4)
+    assert s["constraints"] == {"eb_pin": 64} and out.is_file()
+    assert main(["convert", str(TRACK), "--links", "64", "-o", str(out)]) == 2
+    assert "give a tolerance" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------ static reference
+@pytest.fixture(scope="module")
+def static():
+    from tests.references import vehicle_static as vs
+
+    return vs, vs.settlement(), vs.static_equilibrium()
+
+
+def test_reference_belt_length_matches_the_sheet_and_the_cad_curve(static, curve):
+    from scipy.spatial import ConvexHull
+
+    vs, _, _ = static
+    p = vs.DEFAULTS
+    wheels = np.column_stack([p["WHEEL_X"], np.full(5, p["WHEEL_Z"])])
+    circ = vs._circles(p, wheels, np.full(5, p["PIN_RADIUS_WHEEL"]), -3.9645)
+    assert vs.belt_length(circ)[0] == pytest.approx(9.716, abs=5e-4)  # sheet §1.3 check, CH15
+    circ[-1, 0] = p["IDLER_X"]
+    length = vs.belt_length(circ)[0]
+    assert length == pytest.approx(N_LINKS * PITCH, rel=1e-11)
+    assert length == pytest.approx(curve.length(), rel=1e-11)  # the STEP curve
+    phi = np.linspace(0, 2 * np.pi, 20000, endpoint=False)
+    pts = np.concatenate([c[:2] + c[2] * np.column_stack([np.cos(phi), np.sin(phi)]) for c in circ])
+    hull = pts[ConvexHull(pts).vertices]
+    perimeter = np.linalg.norm(np.diff(np.vstack([hull, hull[:1]]), axis=0), axis=1).sum()
+    assert perimeter == pytest.approx(length, rel=1e-7)  # polygon of the circles' hull
+
+
+def test_reference_settlement_balances(static):
+    vs, s, _ = static
+    p, g = vs.DEFAULTS, vs.G
+    loads, q = s["wheel_loads"], s["pose"]
+    carried = vs.N_LINKS - vs.GROUND_LINKS
+    weight = (vs.CHASSIS_MASS + vs.SPROCKET_MASS + vs.IDLER_MASS + carried * vs.LINK_MASS
+              + 5 * (vs.WHEEL_MASS + vs.ARM_MASS)) * g
+    assert loads.sum() == pytest.approx(weight, rel=1e-10)
+    assert np.all(loads > 0) and np.all(s["spring_forces"] > 0)
+    for i in range(5):  # each arm: moments about its pivot (belt tension off)
+        piv = q["pivot"][i]
+
+        def m(at, f, piv=piv):
+            r = at - piv
+            return r[0] * f[1] - r[1] * f[0]
+
+        spring_dir = (q["attach"][i] - q["anchor"][i]) / np.linalg.norm(q["attach"][i]
+                                                                        - q["anchor"][i])
+        total = (m(q["wheel"][i], [0.0, loads[i] - vs.WHEEL_MASS * g])
+                 + m(q["arm"][i], [0.0, -vs.ARM_MASS * g])
+                 + m(q["attach"][i], s["spring_forces"][i] * spring_dir))
+        assert abs(total) <= 1e-8 * loads[i]
+        compression = vs.SPRING_LENGTH - np.linalg.norm(q["attach"][i] - q["anchor"][i])
+        assert s["spring_forces"][i] == pytest.approx(vs.K_SUSPENSION * compression, rel=1e-12)
+    # hand estimate, exact in the small-deflection limit (every spring 100x stiffer): contact
+    # springs in series + the suspension spring seen through the lever ratio n = 0.2034 / 0.17
+    w = weight / 5
+    n = p["ARM_PIVOT"][0] / vs.SPRING_LEVER
+    unsprung = (vs.WHEEL_MASS + vs.ARM_MASS * vs.ARM_COM_FRACTION) * g
+    hand = (w + vs.LINK_MASS * g) / vs.K_CONTACT + w / vs.K_CONTACT + n**2 * (w - unsprung) / (
+        vs.K_SUSPENSION)
+    stiff = vs.settlement({"K_CONTACT": 100 * vs.K_CONTACT, "K_SUSPENSION": 100 * vs.K_SUSPENSION})
+    assert stiff["settlement"] == pytest.approx(hand / 100, rel=1e-2)
+    assert s["settlement"] == pytest.approx(hand, rel=0.06)  # finite arm rotation (4°)
+    assert s["settlement"] == pytest.approx(0.03, rel=0.05)  # the thesis's settlement (Fig. 44)
+
+
+def test_reference_tension_is_consistent(static):
+    vs, _, eq = static
+    for t in (eq["design_tension"], eq["tension"]):
+        assert t["spring_force"] == pytest.approx(t["tension"] * t["pull"], rel=1e-12)
+        assert t["length"] == pytest.approx(N_LINKS * PITCH * (1 + t["tension"] / vs.LINK_EA),
+                                            rel=1e-12)
+        assert t["spring_force"] == pytest.approx(
+            vs.K_TENSIONER * (t["free_length"] - vs.TENSIONER_LENGTH - t["idler_shift"]),
+            rel=1e-9)
+    s = eq["settlement"]
+    assert s["tension"] == pytest.approx(eq["tension"]["tension"], rel=1e-8)  # fixed point
+    assert s["wheel_loads"].sum() == pytest.approx(eq["free"]["wheel_loads"].sum(), rel=1e-10)
+    forces = vs._belt_forces(vs.DEFAULTS, s["tension"], s["pitch"])
+    net = forces["sprocket"] + forces["wheels"].sum(axis=0) + forces["idler"]
+    assert np.abs(net).max() <= 1e-9 * s["tension"]  # a closed belt exerts no net force
+    assert 0 < eq["tension"]["tension"] < eq["design_tension"]["tension"]  # settling slackens
