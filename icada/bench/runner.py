@@ -15,7 +15,6 @@ same scene document (``steps`` and ``integrator=hht`` of an HHT scene) are run o
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 import time
@@ -101,14 +100,9 @@ class Sample:
 
 
 def _apply(doc: dict, changes) -> dict:
-    doc = copy.deepcopy(doc)
-    for key, value in changes:
-        *head, last = key.split(".")
-        node = doc
-        for k in head:
-            node = node.setdefault(k, {})
-        node[last] = copy.deepcopy(value)
-    return doc
+    from icada.scenes.parse import apply_overrides
+
+    return apply_overrides(doc, changes)
 
 
 def _integrator_table(doc: dict, method: str, rung: float) -> dict:
@@ -302,6 +296,7 @@ def run_bench(
     repeats: int = 3,
     budget: float = 5.0,
     progress: Callable[[Sample], None] | None = None,
+    overrides: dict | None = None,
 ) -> dict:
     """Run scene ``path`` over its ladder.
 
@@ -318,6 +313,8 @@ def run_bench(
         Seconds after which a setting is not repeated further.
     progress : callable, optional
         Called with every finished :class:`Sample`.
+    overrides : dict, optional
+        Dotted keys changed before anything runs (``icada bench --set``).
 
     Returns
     -------
@@ -332,9 +329,11 @@ def run_bench(
         doc = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         doc = None  # load_scene reports the problem in one line
+    overrides = dict(overrides or {})
     if doc is not None and ("drive" in doc or "mechanism" in doc):
-        return _run_drive_bench(path, doc, axes, repeats, budget, progress)
-    scene = load_scene(path)
+        return _run_drive_bench(path, doc, axes, repeats, budget, progress, overrides)
+    scene = load_scene(path, overrides)
+    doc = _apply(doc, overrides.items())
     ladder = ladder_for(scene)
     if ladder.t_end is not None:  # benchmark a shorter stretch of a long scene
         doc = _apply(doc, (("output", {"t_end": ladder.t_end, "n_outputs": 11}),))
@@ -530,16 +529,17 @@ def _drive_measure(path: Path, base, repeats: int, budget: float):
     return measure
 
 
-def _run_drive_bench(path: Path, doc: dict, axes, repeats, budget, progress) -> dict:
+def _run_drive_bench(path: Path, doc: dict, axes, repeats, budget, progress,
+                     overrides: dict) -> dict:
     """:func:`run_bench` of a drive / mechanism scene."""
     from icada.scenes.drives import load_drive_scene
 
-    scene = load_drive_scene(path)
+    scene = load_drive_scene(path, overrides)
     name = str(doc.get("scene", {}).get("name", path.stem))
     ladder = drive_ladder(name, scene)
     t_end = float(scene.times[-1]) if ladder.t_end is None else float(ladder.t_end)
     # ten output intervals: the ladders' steps divide t_end / 10, so no step is cut at an output
-    base = (("output.t_end", t_end), ("output.dt", t_end / 10))
+    base = (*overrides.items(), ("output.t_end", t_end), ("output.dt", t_end / 10))
     axes = drive_axes(scene, ladder) if axes is None else tuple(axes)
     settings = drive_settings(scene, ladder, axes)
     ref = drive_reference(scene, ladder.probe)

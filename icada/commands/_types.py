@@ -10,7 +10,35 @@ import argparse
 import math
 from collections.abc import Callable
 
-__all__ = ["count_at_least", "finite_float", "finite_floats", "picture_size", "positive_float"]
+__all__ = [
+    "count_at_least",
+    "finite_float",
+    "finite_floats",
+    "key_value",
+    "picture_size",
+    "positive_float",
+]
+
+
+def key_value(text: str) -> tuple[str, object]:
+    """``KEY=VALUE`` of ``--set``: a dotted scene key and a TOML value (``0.5``, ``true``,
+    ``[0.0, -9.81]``, ``"pin"``); a value that is not TOML is taken as a string."""
+    import tomllib
+
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    parts = key.split(".")
+    if not sep or not key or not all(p.strip() for p in parts):
+        raise argparse.ArgumentTypeError(
+            f"must be KEY=VALUE with a dotted scene key (e.g. output.t_end=0.5), got {text!r}"
+        )
+    try:
+        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value.strip()
+    if isinstance(parsed, float) and not math.isfinite(parsed):
+        raise argparse.ArgumentTypeError(f"{key}: the value must be finite, got {value!r}")
+    return key, parsed
 
 
 def _number(text: str) -> float:

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from icada.commands._output import check_file_output
-from icada.commands._types import count_at_least
+from icada.commands._types import count_at_least, key_value
 
 __all__ = ["add_parser", "run"]
 
@@ -29,6 +29,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("-o", "--output", default=None,
                    help="Markdown report path; the plot is written next to it as .png")
     p.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    p.add_argument("--set", action="append", default=[], type=key_value, metavar="KEY=VALUE",
+                   help="change a scene value before the ladder runs, as in icada simulate")
     p.add_argument("--repeats", type=count_at_least(1), default=3,
                    help="timed repeats per setting (median)")
     p.add_argument("-q", "--quiet", action="store_true",
@@ -57,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
             check_file_output(path, (args.scene,), args.quiet)
     show = sys.stderr.isatty() and not args.quiet
     result = run_bench(args.scene, axes, repeats=args.repeats,
-                       progress=_progress if show else None)
+                       progress=_progress if show else None, overrides=dict(args.set))
     plot_name = None
     if args.output is not None:
         out = Path(args.output)

@@ -21,6 +21,7 @@ import numpy as np
 
 from icada.commands._output import check_output
 from icada.commands._progress import check_document, check_estimates, progress_bar
+from icada.commands._types import key_value
 
 __all__ = ["EXIT_NUMERICAL", "add_parser", "run"]
 
@@ -43,6 +44,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("scene", help="scene file (.toml)")
     p.add_argument("-o", "--output", required=True, help="results file to write (.h5)")
     p.add_argument("--json", action="store_true", help="print one JSON summary object on stdout")
+    p.add_argument("--set", action="append", default=[], type=key_value, metavar="KEY=VALUE",
+                   help="change a scene value without editing the file, e.g. output.t_end=0.5 "
+                        "or contacts.belt.mu=0.8 (repeatable; the value is TOML)")
     p.add_argument("-q", "--quiet", action="store_true",
                    help="no progress bar, notes or summary on stderr/stdout")
 
@@ -137,16 +141,19 @@ def summary(build, result) -> dict:
     }
 
 
-def _is_drive_scene(path: str) -> bool:
+def _is_drive_scene(path: str, overrides: dict | None = None) -> bool:
     """True for scene files with a ``[drive]`` or ``[mechanism]`` table (docs/drives.md); checks
-    the document's counts and step before anything is parsed (:func:`check_document`)."""
+    the document's counts and step (with the ``--set`` values) before anything is parsed
+    (:func:`check_document`)."""
     import tomllib
+
+    from icada.scenes.parse import apply_overrides
 
     try:
         doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         return False  # load_scene reports the problem in one line
-    check_document(path, doc)
+    check_document(path, apply_overrides(doc, overrides or {}))
     return "drive" in doc or "mechanism" in doc
 
 
@@ -226,7 +233,7 @@ def _run_drive(args: argparse.Namespace, out: Path) -> int:
     from solver.errors import SolverError
     from solver.simulate import simulate
 
-    scene = load_drive_scene(args.scene)
+    scene = load_drive_scene(args.scene, dict(args.set))
     check_output(out, (args.scene, scene.cad), quiet=args.quiet)
     try:
         system, q0, v0, probes = build_drive_scene(scene)
@@ -289,9 +296,9 @@ def run(args: argparse.Namespace) -> int:
     from solver.errors import SolverError
 
     out = check_output(args.output, (args.scene,), first=True)  # before reading the scene
-    if _is_drive_scene(args.scene):
+    if _is_drive_scene(args.scene, dict(args.set)):
         return _run_drive(args, out)
-    scene = load_scene(args.scene)
+    scene = load_scene(args.scene, dict(args.set))
     check_output(out, (args.scene, scene.geometry.file), quiet=args.quiet)
     try:
         b = build(scene)

@@ -44,7 +44,7 @@ from icada.scenes.schema import (
 )
 from icada.scenes.system import MARKER_JOINTS, SYSTEM_TABLES, parse_system
 
-__all__ = ["load_scene", "parse_scene"]
+__all__ = ["apply_overrides", "load_scene", "parse_scene"]
 
 #: Integrator keys each method accepts.
 _METHOD_KEYS = {
@@ -539,12 +539,21 @@ def _named(ctx: _Ctx, doc: dict, table: str) -> dict:
 
 
 # ------------------------------------------------------------------------------------ the scene
-def _set_override(doc: dict, dotted: str, value) -> None:
-    keys = dotted.split(".")
-    node = doc
-    for k in keys[:-1]:
-        node = node.setdefault(k, {})
-    node[keys[-1]] = value
+def apply_overrides(doc: dict, overrides) -> dict:
+    """A copy of the TOML document ``doc`` with dotted keys set: ``overrides`` is a mapping or
+    ``(key, value)`` pairs, e.g. ``{"output.t_end": 0.5}`` (``--set``, sweeps, ladders)."""
+    doc = copy.deepcopy(doc)
+    items = overrides.items() if isinstance(overrides, dict) else overrides
+    for dotted, value in items:
+        keys = dotted.split(".")
+        node = doc
+        for k in keys[:-1]:
+            nxt = node.setdefault(k, {})
+            if not isinstance(nxt, dict):
+                raise SceneError(f"--set {dotted}: '{k}' is a value, not a table")
+            node = nxt
+        node[keys[-1]] = copy.deepcopy(value)
+    return doc
 
 
 def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None = None) -> Scene:
@@ -565,9 +574,7 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
         One line naming the file, table and key.
     """
     ctx = _Ctx(Path(path))
-    doc = copy.deepcopy(doc)
-    for key, value in (overrides or {}).items():
-        _set_override(doc, key, value)
+    doc = apply_overrides(doc, overrides or {})
     valid = [*SCHEMA, *SYSTEM_TABLES]
     for key in doc:
         if key not in valid:
