@@ -249,3 +249,31 @@ def test_composite_tangent_matches_central_differences():
     assert (
         np.abs(C[i, : s.mesh_slice.stop]).max() > 0 and np.abs(C[: s.mesh_slice.stop, i]).max() > 0
     )
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (("radius = 0.058\nwidth = 0.01\ninertia = 0.0075\ntorque",
+          "radius = 0.07\nwidth = 0.01\ninertia = 0.0075\ntorque"),
+         r"\[drive.driven\] radius = 0.07 differs from \[drive.driving\] radius = 0.058"),
+        (("rho = 3500.0", 'rho = "3500"'), r"\[material\] rho must be a positive number"),
+        (("rho = 3500.0", "rho = nan"), r"\[material\] rho must be a positive number"),
+        (('name = "belt_drive_planar"', 'name = "x"\nnmae = "y"'),
+         r"\[scene\] unknown key 'nmae'"),
+        (("span = 0.12\n", "span = 0.2\n"), r"\[drive\] the belt (runs|passes) .* wheel 'driven'"),
+    ],
+)
+def test_drive_nonsense_is_refused(tmp_path, change, message):
+    """Values the dialect used to take (a string for a number, NaN, a second pulley radius that
+    silently won, a span the CAD belt does not have) are refused in one line."""
+    from icada.scenes.drives import build_drive_scene
+
+    bad = tmp_path / "bad.toml"
+    text = (SAMPLES / "belt_drive_planar.toml").read_text()
+    assert change[0] in text
+    bad.write_text(text.replace(*change, 1))
+    (tmp_path / "belt.step").write_bytes((SAMPLES / "belt.step").read_bytes())
+    with pytest.raises(SceneError, match=message) as info:
+        build_drive_scene(load_drive_scene(bad))
+    assert "\n" not in str(info.value)

@@ -327,3 +327,14 @@ def test_velocity_drivers_integrate_exactly(tmp_path):
     with pytest.raises(SceneError, match=r"\[drivers.fixed_turn\] a velocity driver takes a "
                        "constant or a two-point ramp"):
         build(load_scene(path))
+
+
+def test_a_spatial_cable_refuses_a_section_it_cannot_represent(tmp_path):
+    """A 20 × 10 mm section has Iy = 4 Iz: a cable3d (one EI) would bend 4× too soft one way."""
+    text = CABLE.replace('type = "cable2d"', 'type = "cable3d"').replace(
+        "origin = [-1.0, 0.0]", "origin = [0.0, 0.0, 0.0]").replace(
+        "g = [0.0, -9.81]", "g = [0.0, -9.81, 0.0]").replace("width = 0.01", "width = 0.02")
+    with pytest.raises(SceneError, match=r"\[section\] a cable3d has one bending stiffness"):
+        load_scene(_scene(tmp_path, text))
+    ok = text.replace("width = 0.02", "width = 0.01") + "\n[output]\nt_end = 0.1\n"
+    assert load_scene(_scene(tmp_path, ok, "ok.toml")).element == "cable3d"

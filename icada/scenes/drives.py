@@ -762,6 +762,17 @@ def _table(doc: dict, path, name: str, allowed) -> dict:
     return t
 
 
+def _num(path, table: str, key: str, v, positive: bool = True) -> float:
+    """A finite (positive) number of the scene, or one line naming the table and key."""
+    import math
+
+    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    if not ok or (positive and v <= 0):
+        need = "a positive number" if positive else "a finite number"
+        raise SceneError(f"{path}: [{table}] {key} must be {need}, got {v!r}")
+    return float(v)
+
+
 def _ramp(path, table: str, key: str, v) -> tuple[float, float, float]:
     """``{type = "ramp", times = [t0, t1], values = [0, v]}`` → ``(t0, t1, v)``."""
     ok = (
@@ -795,12 +806,9 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
         raise SceneError(f"{path}: no such scene file") from None
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: not valid TOML ({exc})") from None
-    for key, value in (overrides or {}).items():
-        *head, last = key.split(".")
-        node = doc
-        for h in head:
-            node = node.setdefault(h, {})
-        node[last] = value
+    from icada.scenes.parse import apply_overrides
+
+    doc = apply_overrides(doc, overrides or {})
     kind = "drive" if "drive" in doc else "mechanism" if "mechanism" in doc else None
     if kind is None:
         raise SceneError(f"{path}: a drive scene needs a [drive] or [mechanism] table")
@@ -811,6 +819,7 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
         raise SceneError(
             f"{path}: unknown table [{extra[0]}] in a {kind} scene; expected {sorted(tables)}"
         )
+    _table(doc, path, "scene", {"name", "description"})
     geo = _table(doc, path, "geometry", {"type", "file"})
     if geo.get("type") != "cad" or "file" not in geo:
         raise SceneError(f'{path}: [geometry] needs type = "cad" and a file')
@@ -820,7 +829,8 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
         {"method", "step", "alpha", "rho_inf", "newton_tol", "max_iterations", "newton"},
     )
     out = _table(doc, path, "output", {"t_end", "dt"})
-    t_end, dt = float(out.get("t_end", 1.0)), float(out.get("dt", 0.01))
+    t_end = _num(path, "output", "t_end", out.get("t_end", 1.0))
+    dt = _num(path, "output", "dt", out.get("dt", 0.01))
     if not (t_end > 0 and dt > 0):
         raise SceneError(f"{path}: [output] t_end and dt must be positive")
     times = np.linspace(0.0, t_end, int(round(t_end / dt)) + 1)
@@ -844,6 +854,9 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
             f"nonlinear joints need the implicit index-3 methods), got {method!r}"
         )
     mat = _table(doc, path, "material", {"E", "rho", "mu", "k", "nu"})
+    mat = {k: _num(path, "material", k, v, positive=k != "nu") for k, v in mat.items()}
+    if "step" in integ:
+        _num(path, "integrator", "step", integ["step"])
     if kind == "mechanism":
         _table(doc, path, "mechanism", {"description"})
         if "E" not in mat:
@@ -909,14 +922,24 @@ def _drive_spec(doc: dict, path, mat: dict) -> DriveSpec:
     if "rho" in mat:
         kw["rho"] = float(mat["rho"])
     if sec:
-        kw["section"] = (float(sec.get("width", 0.01)), float(sec.get("thickness", 0.004)))
+        kw["section"] = (_num(path, "section", "width", sec.get("width", 0.01)),
+                         _num(path, "section", "thickness", sec.get("thickness", 0.004)))
+    given: dict = {}  # radius / width of each pulley: the drive has one of each
     for side in ("driving", "driven"):
         p = _table(drive, path, f"drive.{side}", _PULLEY_KEYS)
         if "inertia" in p:
-            kw[f"inertia_{side}"] = float(p["inertia"])
+            kw[f"inertia_{side}"] = _num(path, f"drive.{side}", "inertia", p["inertia"])
         for key in ("radius", "width"):
             if key in p:
-                kw[key] = float(p[key])
+                value = _num(path, f"drive.{side}", key, p[key])
+                other = given.setdefault(key, (side, value))
+                if other[1] != value:
+                    raise SceneError(
+                        f"{path}: [drive.{side}] {key} = {value:g} differs from "
+                        f"[drive.{other[0]}] {key} = {other[1]:g}: a drive's two pulleys have "
+                        f"one {key} (give it once in [drive])"
+                    )
+                kw[key] = value
     drv = drive.get("driving", {})
     if "omega" in drv:
         kw["omega"] = _ramp(path, "drive.driving", "omega", drv["omega"])
@@ -947,7 +970,21 @@ def build_drive_scene(scene: DriveScene):
         model, probes = t_mechanism_model(scene.cad, E=scene.E)
         return model, model.mesh.q0, np.zeros(model.n), probes
     b = build_drive(scene.spec, mesh=mesh_from_cad(scene.spec, scene.cad))
+    _check_pulleys(scene, b)
     return b.system, b.q0, b.v0, b.probes
+
+
+def _check_pulleys(scene: DriveScene, b: DriveBuild) -> None:
+    """The CAD belt must wrap the pulleys the scene places (``span``, ``radius``): refused in
+    one line otherwise (a pulley overlapping the other, a belt inside a pulley or off it)."""
+    from icada.scenes.system import check_wheels
+
+    wheels = b.contact.wheels
+    centres = [b.centre(w.body, 0.0, b.q0) for w in wheels]
+    e = b.model.coordinates(0.0, b.q0[b.system.mesh_slice])[0]  # the initial belt (prestretched)
+    nodes = e.reshape(b.mesh.n_nodes, -1, b.mesh.element.dim)[:, 0, :2]
+    surface = contact_surface(scene.spec)[0]
+    check_wheels(scene.path, "drive", wheels, centres, nodes, surface)
 
 
 def run_drive_scene(path, out=None, overrides: dict | None = None, progress=None):

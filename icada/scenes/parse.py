@@ -311,6 +311,15 @@ def _section(ctx: _Ctx, data: dict, element: str) -> dict:
         raise ctx.error(
             "section", f"element '{element}' integrates over the section: give width and height"
         )
+    if element == "cable3d":
+        # a spatial cable has one bending stiffness EI (its r_x carries no section orientation)
+        iy = vals["height"] * vals["width"] ** 3 / 12 if rect else vals.get("Iy", vals["I"])
+        iz = vals["width"] * vals["height"] ** 3 / 12 if rect else vals["I"]
+        if not math.isclose(iy, iz, rel_tol=1e-12):
+            raise ctx.error(
+                "section", f"a cable3d has one bending stiffness, but this section has Iy = "
+                f"{iy:.4g} and Iz = {iz:.4g} m⁴ (use a square or round section, or beam3d)"
+            )
     return vals
 
 

@@ -331,7 +331,10 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile):
         if c["type"] == "belt":
             wheels = [Wheel(w, spec.bodies[w]["radius"], spec.bodies[w].get("width", math.inf))
                       for w in c["wheels"]]
-            check_wheels(scene, n, wheels, spec.bodies, model.mesh, c["surface"])
+            mesh = model.mesh
+            nodes = mesh.e0.reshape(mesh.n_nodes, -1, mesh.element.dim)[:, 0, :2]
+            centres = [spec.bodies[w.body]["position"] for w in wheels]
+            check_wheels(scene.path, f"contacts.{n}", wheels, centres, nodes, c["surface"])
             contacts.append(BeltContact(model.mesh, wheels, law, surface=c["surface"],
                                         n_points=c["points_per_element"], name=n))
         else:
@@ -422,30 +425,44 @@ def _joint_item(j: dict, markers: _Markers):
     return FixedJoint(a, b, j["angle"], j["name"])
 
 
-def check_wheels(scene, contact: str, wheels, bodies: dict, mesh, surface: float) -> None:
+def check_wheels(path, table: str, wheels, centres, points, surface: float) -> None:
     """Impossible belt geometry, refused in one line: wheels that overlap, or a belt that does not
-    wrap its wheels (a wheel's rim more than 5 % of its radius inside or off the belt)."""
-    c = np.array([bodies[w.body]["position"] for w in wheels], dtype=float)
+    wrap its wheels (a wheel's rim more than 5 % of its radius inside or off the belt).
+
+    Parameters
+    ----------
+    path : Path
+        The scene (named in the message).
+    table : str
+        The scene table of the contact.
+    wheels : sequence of solver.contact.Wheel
+    centres : ndarray (n_wheels, 2)
+        Wheel centres [m].
+    points : ndarray (n, 2)
+        The belt's nodes in the initial configuration [m].
+    surface : float
+        Offset of the contact surface from the centre line [m].
+    """
+    c, pts = np.asarray(centres, dtype=float), np.asarray(points, dtype=float)
     r = np.array([w.radius for w in wheels])
     for i in range(len(wheels)):
         for k in range(i + 1, len(wheels)):
             gap = np.linalg.norm(c[i] - c[k]) - r[i] - r[k]
             if gap < 0:
                 raise SceneError(
-                    f"{scene.path}: [contacts.{contact}] wheels '{wheels[i].body}' and "
+                    f"{path}: [{table}] wheels '{wheels[i].body}' and "
                     f"'{wheels[k].body}' overlap by {-gap:.4g} m"
                 )
-    pts = mesh.e0.reshape(mesh.n_nodes, -1, mesh.element.dim)[:, 0, :2]
     for w, ci, ri in zip(wheels, c, r, strict=True):
         d = np.linalg.norm(pts - ci, axis=1)
         inside = ri - d.min() - abs(surface)
         if inside > 0.05 * ri:
             raise SceneError(
-                f"{scene.path}: [contacts.{contact}] the belt runs {inside:.4g} m inside wheel "
+                f"{path}: [{table}] the belt runs {inside:.4g} m inside wheel "
                 f"'{w.body}' (radius {ri:g} m): the geometry does not wrap the wheels"
             )
         if d.min() - ri > 0.05 * ri + abs(surface):
             raise SceneError(
-                f"{scene.path}: [contacts.{contact}] the belt passes {d.min() - ri:.4g} m off "
+                f"{path}: [{table}] the belt passes {d.min() - ri:.4g} m off "
                 f"wheel '{w.body}' (radius {ri:g} m): it does not touch it"
             )
