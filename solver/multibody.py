@@ -438,7 +438,16 @@ class MultibodySystem(MechanicalSystem):
         in the pattern of the system coordinates: driven coordinates fold onto their masters,
         or into the trash slot 0. An entry outside the pattern grows it (and clears the cached
         positions, which index the old one)."""
-        r, c = self.root[np.asarray(rows)], self.root[np.asarray(cols)]
+        rows, cols = np.asarray(rows), np.asarray(cols)
+        nf = self.n_free
+        if rows.size and max(rows.max(), cols.max()) < nf:  # no driven coordinate: no folding
+            pos = self._pattern.find(rows, cols)
+            if pos is None:
+                self._pattern = self._pattern.union(rows, cols)
+                self._positions = {}
+                pos = self._pattern.find(rows, cols)
+            return pos + 1
+        r, c = self.root[rows], self.root[cols]
         keep = (r >= 0) & (c >= 0)
         out = np.zeros(r.size, dtype=np.intp)
         pos = self._pattern.find(r[keep], c[keep])
