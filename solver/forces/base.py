@@ -210,8 +210,9 @@ class ElasticForce:
         self.d = element.dim
 
     def _nodal(self, e: np.ndarray) -> np.ndarray:
-        """``(n_el, n_coords)`` → nodal vectors ``(n_el, n_shape, d)``."""
-        return np.asarray(e, dtype=float).reshape(self.n_el, -1, self.d)
+        """``(n_el, n_coords)`` → nodal vectors ``(n_el, n_shape, d)``, C-contiguous float64 (the
+        one array type the compiled kernels are specialised for)."""
+        return np.ascontiguousarray(e, dtype=float).reshape(self.n_el, -1, self.d)
 
     def energy(self, e: np.ndarray) -> np.ndarray:
         """Strain energy per element ``(n_el,)`` in J."""

@@ -12,33 +12,31 @@ may be curved and need not be parameterised by arc length (``c0 = |X_x| ≠ 1``)
 
 Gradients and Hessians with respect to ``(a, b)`` are assembled from the scalar derivatives of the
 density with respect to the invariants (their own Hessians with respect to (a, b) are constant).
+The kernels are compiled (numba, :mod:`solver._jit`): one loop over elements and Gauss points per
+call; the numpy kernels they replaced are kept as test oracles in ``tests/solver/forces_oracle``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from solver._jit import njit
 from solver.errors import SolverError
-from solver.forces.base import ElasticForce, Material, PointContraction, ein
+from solver.forces._contract import add_force, add_tangent, mirror_upper, point_vectors
+from solver.forces.base import ElasticForce, Material
 from solver.quadrature import gauss_legendre
 
-__all__ = ["CableEB", "cable_invariants"]
+__all__ = ["CableEB"]
 
-_TINY = 1e-300
 _TINY_T = 1e-100  # smallest curvature (1/m) divided by where the reference is curved
-
-
-# ∂m/∂y = y ∘ (2, 2, 0, 0) and ∂n/∂y = y[(3, 2, 1, 0)] ∘ (1, −1, −1, 1) for y = (a0, a1, b0, b1)
-_DM = np.array([2.0, 2.0, 0.0, 0.0])
-_PERM_N = np.array([3, 2, 1, 0])
-_SIGN_N = np.array([1.0, -1.0, -1.0, 1.0])
+_WANT_C, _WANT_KD = 1, 2  # outputs of _cable_damping_tangents
 
 
 def _invariant_hessians(d: int) -> np.ndarray:
-    """Constant Hessians of the invariants w.r.t. y = (a, b), shape (k, 2, d, 2, d)."""
+    """Constant Hessians of the invariants w.r.t. y = (a, b), shape (k, 2d, 2d)."""
     I = np.eye(d)
     Z = np.zeros((d, d))
-    blocks = lambda aa, ab, ba, bb: np.array([[aa, ab], [ba, bb]]).transpose(0, 2, 1, 3)  # noqa: E731
+    blocks = lambda aa, ab, ba, bb: np.block([[aa, ab], [ba, bb]])  # noqa: E731
     m = blocks(2 * I, Z, Z, Z)
     if d == 2:
         N = np.array([[0.0, 1.0], [-1.0, 0.0]])  # ∂²(a0 b1 − a1 b0)/∂a_i ∂b_j
@@ -46,61 +44,293 @@ def _invariant_hessians(d: int) -> np.ndarray:
     return np.stack([m, blocks(Z, I, I, Z), blocks(Z, Z, Z, 2 * I)])
 
 
-def cable_invariants(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Invariants and their gradients w.r.t. ``(a, b)``.
+def _reference_curvature(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """κ0 of the reference from r_x, r_xx ``(..., d)``: signed (planar) or |a×b|/|a|³.
 
-    Parameters
-    ----------
-    a, b : ndarray, shape (..., d)
-        r_x and r_xx at the points.
-
-    Returns
-    -------
-    inv : ndarray, shape (..., k)
-        (m, n) for d = 2 or (m, p, s) for d = 3.
-    dinv : ndarray, shape (..., k, 2, d)
+    The spatial |a×b| is taken from the cross product itself, not from ``√(m s − p²)``: for a
+    straight reference that difference is round-off (e.g. 1e-23 1/m) of either sign, which the
+    density would treat as a curved reference (κ0 > 0, where its ``κ0/t³`` term is singular at
+    the straight state) and the tangent would be off by percents there.
     """
-    zero = np.zeros_like(a)
-    m = ein("...i,...i->...", a, a)
-    dm = np.stack([2 * a, zero], axis=-2)
+    m = (a * a).sum(-1)
     if a.shape[-1] == 2:
-        n = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-        dn_a = np.stack([b[..., 1], -b[..., 0]], -1)
-        dn_b = np.stack([-a[..., 1], a[..., 0]], -1)
-        dn = np.stack([dn_a, dn_b], -2)
-        return np.stack([m, n], -1), np.stack([dm, dn], -3)
-    p = ein("...i,...i->...", a, b)
-    s = ein("...i,...i->...", b, b)
-    dp = np.stack([b, a], axis=-2)
-    ds = np.stack([zero, 2 * b], axis=-2)
-    return np.stack([m, p, s], -1), np.stack([dm, dp, ds], -3)
+        return (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]) * m**-1.5
+    return np.linalg.norm(np.cross(a, b), axis=-1) * m**-1.5
 
 
-def _curvature2d(m, n):
-    """κ = n m^{-3/2} with first and second derivatives w.r.t. (m, n)."""
-    k = n * m**-1.5
-    dk = np.stack([-1.5 * n * m**-2.5, m**-1.5], -1)
-    h_mm = 3.75 * n * m**-3.5
-    h_mn = -1.5 * m**-2.5
-    hk = np.stack([np.stack([h_mm, h_mn], -1), np.stack([h_mn, 0 * m], -1)], -2)
-    return k, dk, hk
+# -- compiled point functions -------------------------------------------------------------------
+@njit
+def _invariants(y, inv, dinv):
+    """Invariants of ``y = (a, b) (2, d)``: (m, n) planar or (m, p, s) spatial, and their
+    gradients ``dinv (k, 2d)`` w.r.t. y (index α·d + i)."""
+    d = y.shape[1]
+    dinv[:] = 0.0
+    m = 0.0
+    for i in range(d):
+        m += y[0, i] * y[0, i]
+        dinv[0, i] = 2.0 * y[0, i]
+    inv[0] = m
+    if d == 2:
+        a0, a1, b0, b1 = y[0, 0], y[0, 1], y[1, 0], y[1, 1]
+        inv[1] = a0 * b1 - a1 * b0
+        dinv[1, 0], dinv[1, 1], dinv[1, 2], dinv[1, 3] = b1, -b0, -a1, a0
+        return 2
+    p = 0.0
+    s = 0.0
+    for i in range(3):
+        p += y[0, i] * y[1, i]
+        s += y[1, i] * y[1, i]
+        dinv[1, i], dinv[1, 3 + i] = y[1, i], y[0, i]
+        dinv[2, 3 + i] = 2.0 * y[1, i]
+    inv[1], inv[2] = p, s
+    return 3
 
 
-def _curvature2_3d(m, p, s):
-    """q = κ² = (ms − p²)/m³ with derivatives w.r.t. (m, p, s)."""
-    cr = np.maximum(m * s - p * p, 0.0)
-    q = cr / m**3
-    dq = np.stack([(3 * p * p - 2 * m * s) / m**4, -2 * p / m**3, 1 / m**2], -1)
-    z = 0 * m
-    hq = np.stack(
-        [
-            np.stack([(6 * m * s - 12 * p * p) / m**5, 6 * p / m**4, -2 / m**3], -1),
-            np.stack([6 * p / m**4, -2 / m**3, z], -1),
-            np.stack([-2 / m**3, z, z], -1),
-        ],
-        -2,
-    )
-    return q, dq, hq
+@njit
+def _curvature2d(m, n, dk, hk):
+    """κ = n m^{-3/2} with its first and second derivatives w.r.t. (m, n) into dk, hk."""
+    m15, m25 = m**-1.5, m**-2.5
+    dk[0], dk[1] = -1.5 * n * m25, m15
+    hk[0, 0], hk[0, 1], hk[1, 0], hk[1, 1] = 3.75 * n * m**-3.5, -1.5 * m25, -1.5 * m25, 0.0
+    return n * m15
+
+
+@njit
+def _curvature2_3d(m, p, s, dq, hq):
+    """q = κ² = (ms − p²)/m³ with its derivatives w.r.t. (m, p, s) into dq, hq."""
+    q = max(m * s - p * p, 0.0) / m**3
+    dq[0], dq[1], dq[2] = (3 * p * p - 2 * m * s) / m**4, -2 * p / m**3, 1 / m**2
+    hq[0, 0], hq[0, 1], hq[0, 2] = (6 * m * s - 12 * p * p) / m**5, 6 * p / m**4, -2 / m**3
+    hq[1, 0], hq[1, 1], hq[1, 2] = 6 * p / m**4, -2 / m**3, 0.0
+    hq[2, 0], hq[2, 1], hq[2, 2] = -2 / m**3, 0.0, 0.0
+    return q
+
+
+@njit
+def _density(k, inv, c0, kap0, EA, EI, Wi, Wij, dk, hk):
+    """Derivatives ``Wi (k,)``, ``Wij (k, k)`` of the density (per dx) w.r.t. the invariants."""
+    m = inv[0]
+    Wi[:] = 0.0
+    Wij[:] = 0.0
+    Wi[0] = EA * 0.5 * (m / (c0 * c0) - 1.0) / (2 * c0)
+    Wij[0, 0] = EA / (4 * c0**3)
+    if k == 2:
+        dev = _curvature2d(m, inv[1], dk, hk) - kap0
+        t = EI * c0
+        for r in range(2):
+            Wi[r] += t * dev * dk[r]
+            for c in range(2):
+                Wij[r, c] += t * (dk[r] * dk[c] + dev * hk[r, c])
+        return
+    tq = np.sqrt(_curvature2_3d(m, inv[1], inv[2], dk, hk))
+    # κ0/t and κ0/t³ vanish where the reference is straight, which keeps ½EI q smooth there.
+    ts = max(tq, _TINY_T) if kap0 > 0 else 1.0
+    r1, r3 = kap0 / ts, kap0 / ts**3
+    t = EI * c0
+    for r in range(3):
+        Wi[r] += 0.5 * t * (1 - r1) * dk[r]
+        for c in range(3):
+            Wij[r, c] += t * (0.5 * (1 - r1) * hk[r, c] + 0.25 * r3 * dk[r] * dk[c])
+
+
+@njit
+def _chain(k, Wi, Wij, dinv, Hinv, g, H, hessian):
+    """``g = Σ_k Wi_k ∂inv_k`` and (on request) ``H = Σ_kl Wij ∂inv_k ∂inv_lᵀ + Σ_k Wi_k ∂²inv_k``."""
+    n = dinv.shape[1]
+    for r in range(n):
+        s = 0.0
+        for a in range(k):
+            s += Wi[a] * dinv[a, r]
+        g[r] = s
+    if not hessian:
+        return
+    for r in range(n):
+        for c in range(n):
+            s = 0.0
+            for a in range(k):
+                s += Wi[a] * Hinv[a, r, c]
+                u = 0.0
+                for b in range(k):
+                    u += Wij[a, b] * dinv[b, c]
+                s += dinv[a, r] * u
+            H[r, c] = s
+
+
+@njit
+def _rates(k, inv, dinv, Hinv, c0, eta0, eta1, visco, J, coef, Hs, dcoef, hessian, dk, hk,
+           kd, kh):
+    """Strain-rate gradients ``J (2, 2d)`` of (ε, κ) w.r.t. y, damping coefficients ``coef (2,)``
+    and, on request, their Hessians ``Hs (2, 2d, 2d)`` and coefficient gradients ``dcoef``."""
+    m = inv[0]
+    n = dinv.shape[1]
+    coef[0], coef[1] = eta0 * c0, eta1 * c0
+    if visco:  # 1/(1 + 2ε) = c0²/|r_x|²
+        coef[0] *= c0 * c0 / m
+    if k == 2:
+        _curvature2d(m, inv[1], kd, kh)
+    else:
+        q = _curvature2_3d(m, inv[1], inv[2], dk, hk)
+        # κ = √q: ∂κ = ∂q/(2κ) is bounded but undefined exactly at κ = 0 (set to 0 there).
+        ok = q > 1e-30 * m**-2
+        t = np.sqrt(q) if ok else 1.0
+        for r in range(3):
+            kd[r] = dk[r] / (2 * t) if ok else 0.0
+            for c in range(3):
+                kh[r, c] = (hk[r, c] / (2 * t) - dk[r] * dk[c] / (4 * t**3)) if ok else 0.0
+    for r in range(n):
+        J[0, r] = 0.5 / (c0 * c0) * dinv[0, r]
+    _chain(k, kd, kh, dinv, Hinv, J[1], Hs[1], hessian)
+    if not hessian:
+        return
+    for r in range(n):
+        for c in range(n):
+            Hs[0, r, c] = 0.5 / (c0 * c0) * Hinv[0, r, c]
+        dcoef[0, r] = -(coef[0] / m) * dinv[0, r] if visco else 0.0
+        dcoef[1, r] = 0.0
+
+
+# -- compiled element kernels -------------------------------------------------------------------
+@njit
+def _cable_forces(G, w, E, c0, kap0, Hinv, EA, EI):
+    """Elastic forces ``Q (n_el, n_shape·d)`` of nodal vectors ``E (n_el, n_shape, d)``."""
+    ne, nq, _, ns = G.shape
+    d = E.shape[2]
+    Q = np.zeros((ne, ns * d))
+    y, g = np.empty((2, d)), np.empty(2 * d)
+    inv, dinv = np.empty(3), np.empty((3, 2 * d))
+    Wi, Wij, dk, hk = np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((3, 3))
+    for e in range(ne):
+        for q in range(nq):
+            point_vectors(G, E, e, q, y)
+            k = _invariants(y, inv, dinv)
+            _density(k, inv, c0[e, q], kap0[e, q], EA, EI, Wi, Wij, dk, hk)
+            _chain(k, Wi, Wij, dinv, Hinv, g, Hinv[0], False)
+            add_force(Q, e, G, q, w[e, q], g)
+    return Q
+
+
+@njit
+def _cable_damping_forces(G, w, E, Ed, c0, Hinv, eta0, eta1, visco):
+    """Damping forces ``−∫ Σ_s coef_s σ̇_s ∂σ_s/∂y`` ``(n_el, n_shape·d)``."""
+    ne, nq, _, ns = G.shape
+    d = E.shape[2]
+    Q = np.zeros((ne, ns * d))
+    y, yd, g = np.empty((2, d)), np.empty((2, d)), np.empty(2 * d)
+    inv, dinv = np.empty(3), np.empty((3, 2 * d))
+    J, coef, dk, hk = np.empty((2, 2 * d)), np.empty(2), np.empty(3), np.empty((3, 3))
+    kd, kh = np.empty(3), np.empty((3, 3))
+    for e in range(ne):
+        for q in range(nq):
+            point_vectors(G, E, e, q, y)
+            point_vectors(G, Ed, e, q, yd)
+            k = _invariants(y, inv, dinv)
+            _rates(k, inv, dinv, Hinv, c0[e, q], eta0, eta1, visco, J, coef, Hinv, J, False,
+                   dk, hk, kd, kh)
+            g[:] = 0.0
+            for s in range(2):
+                rate = 0.0
+                for r in range(2 * d):
+                    rate += J[s, r] * yd[r // d, r % d]
+                for r in range(2 * d):
+                    g[r] += coef[s] * rate * J[s, r]
+            add_force(Q, e, G, q, w[e, q], g)
+    return Q
+
+
+@njit
+def _cable_tangent(G, w, E, c0, kap0, Hinv, EA, EI):
+    """Elastic tangent ``K (n_el, n_shape·d, n_shape·d)`` of nodal vectors ``E``."""
+    ne, nq, _, ns = G.shape
+    d = E.shape[2]
+    n, nv = ns * d, 2 * d
+    K = np.zeros((ne, n, n))
+    y, g = np.empty((2, d)), np.empty(nv)
+    inv, dinv, H, X = np.empty(3), np.empty((3, nv)), np.empty((nv, nv)), np.empty((nv, n))
+    Wi, Wij, dk, hk = np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((3, 3))
+    for e in range(ne):
+        for q in range(nq):
+            point_vectors(G, E, e, q, y)
+            k = _invariants(y, inv, dinv)
+            _density(k, inv, c0[e, q], kap0[e, q], EA, EI, Wi, Wij, dk, hk)
+            _chain(k, Wi, Wij, dinv, Hinv, g, H, True)
+            add_tangent(K, e, G, q, w[e, q], H, X, True)
+        mirror_upper(K, e)
+    return K
+
+
+@njit
+def _cable_damping_tangents(G, w, E, Ed, c0, Hinv, eta0, eta1, visco, want):
+    """Damping matrix ``C = −∂Q_d/∂ė`` and damping stiffness ``K_d = −∂Q_d/∂e`` (each
+    ``(n_el, n, n)``, or ``(0, n, n)`` when its bit of ``want`` is unset)."""
+    ne, nq, _, ns = G.shape
+    d = E.shape[2]
+    n, nv = ns * d, 2 * d
+    C = np.zeros((ne if want & _WANT_C else 0, n, n))
+    Kd = np.zeros((ne if want & _WANT_KD else 0, n, n))
+    y, yd = np.empty((2, d)), np.empty((2, d))
+    inv, dinv, H, X = np.empty(3), np.empty((3, nv)), np.empty((nv, nv)), np.empty((nv, n))
+    dk, hk, kd, kh = np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((3, 3))
+    J, coef, Hs, dcoef = np.empty((2, nv)), np.empty(2), np.empty((2, nv, nv)), np.empty((2, nv))
+    rate, Hyd = np.empty(2), np.empty((2, nv))
+    for e in range(ne):
+        for q in range(nq):
+            point_vectors(G, E, e, q, y)
+            k = _invariants(y, inv, dinv)
+            wq = w[e, q]
+            _rates(k, inv, dinv, Hinv, c0[e, q], eta0, eta1, visco, J, coef, Hs, dcoef,
+                   want & _WANT_KD != 0, dk, hk, kd, kh)
+            if want & _WANT_C:
+                for r in range(nv):
+                    for c in range(nv):
+                        H[r, c] = coef[0] * J[0, r] * J[0, c] + coef[1] * J[1, r] * J[1, c]
+                add_tangent(C, e, G, q, wq, H, X, True)
+            if not want & _WANT_KD:
+                continue
+            point_vectors(G, Ed, e, q, yd)
+            for s in range(2):
+                rate[s] = 0.0
+                for r in range(nv):
+                    rate[s] += J[s, r] * yd[r // d, r % d]
+                    u = 0.0
+                    for c in range(nv):
+                        u += Hs[s, r, c] * yd[c // d, c % d]
+                    Hyd[s, r] = u
+            for r in range(nv):
+                for c in range(nv):
+                    h = 0.0
+                    for s in range(2):
+                        h += (coef[s] * (J[s, r] * Hyd[s, c] + rate[s] * Hs[s, r, c])
+                              + rate[s] * J[s, r] * dcoef[s, c])
+                    H[r, c] = h
+            add_tangent(Kd, e, G, q, wq, H, X, False)
+        if want & _WANT_C:
+            mirror_upper(C, e)
+    return C, Kd
+
+
+@njit
+def _cable_energy(G, w, E, c0, kap0, EA, EI):
+    """Strain energy per element ``(n_el,)``: ``½ ∫ [EA ε² + EI (κ − κ0)²] c0 dx``."""
+    ne, nq, _, _ = G.shape
+    d = E.shape[2]
+    U = np.zeros(ne)
+    y = np.empty((2, d))
+    for e in range(ne):
+        for q in range(nq):
+            point_vectors(G, E, e, q, y)
+            m = p = s = 0.0
+            for i in range(d):
+                m += y[0, i] * y[0, i]
+                p += y[0, i] * y[1, i]
+                s += y[1, i] * y[1, i]
+            if d == 2:
+                kap = (y[0, 0] * y[1, 1] - y[0, 1] * y[1, 0]) / (m * np.sqrt(m))
+            else:
+                kap = np.sqrt(max(m * s - p * p, 0.0) / m**3)
+            eps = 0.5 * (m / c0[e, q] ** 2 - 1.0)
+            dev = kap - kap0[e, q]
+            U[e] += w[e, q] * 0.5 * c0[e, q] * (EA * eps * eps + EI * dev * dev)
+    return U
 
 
 class CableEB(ElasticForce):
@@ -160,256 +390,55 @@ class CableEB(ElasticForce):
         d2 = element.shape_derivatives(x, self.size, 2)[:, :, 0, 0]
         self.G = np.stack([d1, d2], axis=2)  # (n_el, n_qp, 2, n_shape)
         self.w = self.size[:, None] * wq[None]  # dx weights (m)
-        self._pc = PointContraction(self.G, self.w, self.d)
         self.H_inv = _invariant_hessians(self.d)
-        a0, b0 = self._point_vectors(e0)
-        inv0, _ = cable_invariants(a0, b0)
-        self.c0 = np.sqrt(inv0[..., 0])
+        y0 = np.einsum("eqak,eki->eqai", self.G, self._nodal(e0))
+        self.c0 = np.sqrt((y0[:, :, 0] ** 2).sum(-1))
         if np.any(self.c0 <= 0):
             bad = int(np.argwhere(self.c0 <= 0)[0, 0])
             raise SolverError(f"CableEB: element {bad} has a zero reference gradient r_x")
-        self.kappa0 = self._kappa(inv0)
-        # per-point constants of the planar closed forms
-        self._ea_m = self.EA / (4 * self.c0**3)  # W_m = EA ε/(2c0) = _ea_m m − _ea_1
-        self._ea_1 = self.EA / (4 * self.c0)
-        self._ea_4c03 = self.EA / (4 * self.c0**3)
-        self._H_mn = self.H_inv.reshape(self.H_inv.shape[0], -1)  # (k, (2d)²)
-        self._kept = None  # (e, point quantities) of the last planar force evaluation
-        self._ic2 = 1.0 / self.c0**2
-        self._ei_c0 = self.EI * self.c0
+        self.kappa0 = _reference_curvature(y0[:, :, 0], y0[:, :, 1])
 
-    def _point_vectors(self, e):
-        y = self._pc.points(self._nodal(e))
-        return y[:, :, 0], y[:, :, 1]
-
-    def _planar(self, e, hessian: bool):
-        """Closed-form ∂W/∂y and ∂²W/∂y² of the planar density, y = (a, b) = (r_x, r_xx).
-
-        Same quantities as :meth:`_grad_hess` (``W(m, n)`` by the chain rule through
-        ``m = a·a``, ``n = a×b``) written out on ``(n_el, n_qp)`` arrays instead of stacking the
-        invariant gradients (≈3× faster for 16 elements). With ``y = (a0, a1, b0, b1)`` the
-        invariant gradients are ``∂m/∂y = (2a0, 2a1, 0, 0)`` and ``∂n/∂y = (b1, −b0, −a1, a0)``,
-        so ``g = W_m ∂m + W_n ∂n`` and ``H = Dᵀ W_kl D + W_m ∂²m + W_n ∂²n`` (``D`` the two
-        gradients as rows) are a few whole-array products: for a handful of elements the cost
-        is the number of numpy calls, not the arithmetic.
-        """
-        # Full Newton asks for the tangent at the configuration whose forces it has just
-        # evaluated: the point quantities of that force call are kept (with a copy of e) for
-        # one tangent call, which then computes only the Hessian terms (≈ 33 → 17 µs for
-        # 2 elements). Force calls never read them, and the tangent consumes them, so repeated
-        # calls (benchmarks) cost what they always did.
-        kept, self._kept = self._kept, None
-        if (hessian and kept is not None and kept[0].shape == e.shape
-                and np.array_equal(kept[0], e)):
-            g, m, mi, m15, kap, dev, dkm, Wk, D = kept[1]
-        else:
-            y = self._pc.points(self._nodal(e))
-            y4 = y.reshape(y.shape[:2] + (4,))
-            a0, a1, b0, b1 = y4[..., 0], y4[..., 1], y4[..., 2], y4[..., 3]
-            m = a0 * a0 + a1 * a1
-            mi = 1.0 / m
-            m15 = mi * np.sqrt(mi)  # m^{-3/2}
-            kap = (a0 * b1 - a1 * b0) * m15
-            dev = kap - self.kappa0
-            dkm = -1.5 * kap * mi  # ∂κ/∂m; ∂κ/∂n = m^{-3/2}
-            t = self._ei_c0 * dev
-            Wk = np.empty(m.shape + (2,))  # (W_m, W_n)
-            Wm, Wn = Wk[..., 0], Wk[..., 1]
-            np.add(self._ea_m * m - self._ea_1, t * dkm, out=Wm)  # EA ε/(2c0) + EI c0 δκ κ_m
-            np.multiply(t, m15, out=Wn)
-            D = np.empty(m.shape + (2, 4))  # rows ∂m/∂y, ∂n/∂y
-            np.multiply(y4, _DM, out=D[..., 0, :])
-            np.multiply(y4[..., _PERM_N], _SIGN_N, out=D[..., 1, :])
-            g = np.matmul(Wk[..., None, :], D).reshape(y.shape)
-            if not hessian:
-                self._kept = (np.array(e, dtype=float), (g, m, mi, m15, kap, dev, dkm, Wk, D))
-                return g, None
-        Wkl = np.empty(m.shape + (2, 2))
-        Wkl[..., 0, 0] = self._ea_4c03 + self._ei_c0 * (dkm * dkm + 3.75 * dev * kap * mi * mi)
-        Wkl[..., 0, 1] = Wkl[..., 1, 0] = self._ei_c0 * m15 * (dkm - 1.5 * dev * mi)
-        Wkl[..., 1, 1] = self._ei_c0 * m15 * m15
-        H = np.matmul(D.swapaxes(-1, -2), np.matmul(Wkl, D))
-        H += np.matmul(Wk, self._H_mn).reshape(H.shape)  # W_m ∂²m + W_n ∂²n (constant)
-        return g, H
-
-    def _spatial(self, e, hessian: bool):
-        """∂W/∂y and ∂²W/∂y² of the spatial density through the invariants (m, p, s).
-
-        ``g = Σ_k W_k ∂inv_k/∂y`` and ``H = Σ_k ∂inv_k ⊗ (Σ_l W_kl ∂inv_l) + Σ_k W_k ∂²inv_k``
-        written with strided assignments and outer products instead of stacked einsums.
-        """
-        y = self._pc.points(self._nodal(e))
-        a, b = y[:, :, 0], y[:, :, 1]
-        inv = np.empty(a.shape[:2] + (3,))
-        inv[..., 0] = (a * a).sum(-1)
-        inv[..., 1] = (a * b).sum(-1)
-        inv[..., 2] = (b * b).sum(-1)
-        _, Wi, Wij = self._density(inv)
-        Wm, Wp, Ws = Wi[..., 0, None], Wi[..., 1, None], Wi[..., 2, None]
-        g = np.empty_like(y)
-        g[:, :, 0] = 2 * Wm * a + Wp * b
-        g[:, :, 1] = Wp * a + 2 * Ws * b
-        if not hessian:
-            return g, None
-        D = np.zeros((3,) + a.shape[:2] + (6,))  # ∂(m, p, s)/∂y, y = (a, b)
-        D[0, ..., :3] = 2 * a
-        D[1, ..., :3], D[1, ..., 3:] = b, a
-        D[2, ..., 3:] = 2 * b
-        H = (Wi @ self.H_inv.reshape(3, 36)).reshape(a.shape[:2] + (6, 6))
-        for k in range(3):
-            u = sum(Wij[..., k, j, None] * D[j] for j in range(3))
-            H += D[k][..., :, None] * u[..., None, :]
-        return g, H
-
-    def _kappa(self, inv):
-        if self.d == 2:
-            return _curvature2d(inv[..., 0], inv[..., 1])[0]
-        return np.sqrt(_curvature2_3d(inv[..., 0], inv[..., 1], inv[..., 2])[0])
-
-    def _density(self, inv):
-        """W (per dx) and its derivatives w.r.t. the invariants: (W, W_i, W_ij)."""
-        m = inv[..., 0]
-        c0, c2 = self.c0, self.c0**2
-        eps = 0.5 * (m / c2 - 1.0)
-        W = 0.5 * self.EA * c0 * eps**2
-        k = inv.shape[-1]
-        Wi = np.zeros(inv.shape)
-        Wij = np.zeros(inv.shape + (k,))
-        Wi[..., 0] = self.EA * eps / (2 * c0)
-        Wij[..., 0, 0] = self.EA / (4 * c0**3)
-        if self.d == 2:
-            kap, dk, hk = _curvature2d(m, inv[..., 1])
-            dev = kap - self.kappa0
-            W = W + 0.5 * self.EI * c0 * dev**2
-            Wi += (self.EI * c0 * dev)[..., None] * dk
-            Wij += (self.EI * c0)[..., None, None] * (
-                dk[..., :, None] * dk[..., None, :] + dev[..., None, None] * hk
-            )
-            return W, Wi, Wij
-        q, dq, hq = _curvature2_3d(m, inv[..., 1], inv[..., 2])
-        t = np.sqrt(q)
-        # κ0/t and κ0/t³ vanish where the reference is straight, which keeps ½EI q smooth there.
-        ts = np.where(self.kappa0 > 0, np.maximum(t, _TINY_T), 1.0)
-        r1 = self.kappa0 / ts
-        r3 = self.kappa0 / ts**3
-        W = W + 0.5 * self.EI * c0 * (t - self.kappa0) ** 2
-        Wi += (0.5 * self.EI * c0 * (1 - r1))[..., None] * dq
-        Wij += (self.EI * c0)[..., None, None] * (
-            0.5 * (1 - r1)[..., None, None] * hq
-            + 0.25 * r3[..., None, None] * dq[..., :, None] * dq[..., None, :]
-        )
-        return W, Wi, Wij
-
-    def _grad_hess(self, e, hessian: bool):
-        a, b = self._point_vectors(e)
-        inv, dinv = cable_invariants(a, b)
-        W, Wi, Wij = self._density(inv)
-        g = ein("eqk,eqkai->eqai", Wi, dinv)
-        if not hessian:
-            return W, g, None
-        H = ein("eqkl,eqkai,eqlbj->eqaibj", Wij, dinv, dinv)
-        H += ein("eqk,kaibj->eqaibj", Wi, self.H_inv)
-        return W, g, H
+    def _damping_tangents(self, e, edot, want):
+        E = self._nodal(e)
+        Ed = E if edot is None else self._nodal(edot)
+        return _cable_damping_tangents(self.G, self.w, E, Ed, self.c0, self.H_inv, self.eta[0],
+                                       self.eta[1], self.viscoelastic, want)
 
     def energy(self, e: np.ndarray) -> np.ndarray:
         """Strain energy per element ``(n_el,)`` (J)."""
-        # The density alone (as in _density, without its derivatives): energy probes evaluate
-        # this at every output, and the gradient path cost ≈5× more (105 → 20 µs, 2 elements).
-        y = self._pc.points(self._nodal(e))
-        a, b = y[:, :, 0], y[:, :, 1]
-        m = (a * a).sum(-1)
-        eps = 0.5 * (m * self._ic2 - 1.0)
-        if self.d == 2:
-            kap = (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]) / (m * np.sqrt(m))
-        else:
-            p, s2 = (a * b).sum(-1), (b * b).sum(-1)
-            kap = np.sqrt(np.maximum(m * s2 - p * p, 0.0) / m**3)
-        W = 0.5 * self.c0 * (self.EA * eps * eps + self.EI * (kap - self.kappa0) ** 2)
-        return (self.w * W).sum(-1)
+        return _cable_energy(self.G, self.w, self._nodal(e), self.c0, self.kappa0, self.EA,
+                             self.EI)
 
     def forces(self, e: np.ndarray) -> np.ndarray:
         """``Q = −∂U/∂e``, ``(n_el, n_coords)`` (N)."""
-        g = (self._planar if self.d == 2 else self._spatial)(e, False)[0]
-        return self._pc.force(g)
+        return _cable_forces(self.G, self.w, self._nodal(e), self.c0, self.kappa0, self.H_inv,
+                             self.EA, self.EI)
 
     def tangent(self, e: np.ndarray) -> np.ndarray:
         """``K = ∂²U/∂e²``, ``(n_el, n_coords, n_coords)`` (N/m)."""
-        H = (self._planar if self.d == 2 else self._spatial)(e, True)[1]
-        return self._pc.tangent(H)
+        return _cable_tangent(self.G, self.w, self._nodal(e), self.c0, self.kappa0, self.H_inv,
+                              self.EA, self.EI)
 
-    # -- Kelvin–Voigt damping ----------------------------------------------------------------------
-    def _rates(self, e, hessians: bool = False):
-        """Gradients of (ε, κ) w.r.t. y = (a, b), ``J (n_el, n_qp, 2, 2, d)``, the damping-law
-        coefficients ``(n_el, n_qp, 2)`` (N·s, N·m²·s per unit length) and, on request, the
-        Hessians ``(n_el, n_qp, 2, 2, d, 2, d)`` and the coefficient gradients ``(.., 2, 2, d)``."""
-        a, b = self._point_vectors(e)
-        inv, dinv = cable_invariants(a, b)
-        m = inv[..., 0]
-        coef = np.empty(m.shape + (2,))
-        coef[..., 0] = self.eta[0] * self.c0
-        coef[..., 1] = self.eta[1] * self.c0
-        if self.viscoelastic:  # 1/(1 + 2ε) = c0²/|r_x|²
-            coef[..., 0] *= self.c0**2 / m
-        de = (0.5 / self.c0**2)[..., None, None] * dinv[:, :, 0]
-        if self.d == 2:
-            _, kd, kh = _curvature2d(m, inv[..., 1])
-        else:
-            q, dq, hq = _curvature2_3d(m, inv[..., 1], inv[..., 2])
-            # κ = √q: ∂κ = ∂q/(2κ) is bounded but undefined exactly at κ = 0 (set to 0 there).
-            ok = q > 1e-30 * m**-2
-            t = np.sqrt(np.where(ok, q, 1.0))
-            kd = np.where(ok[..., None], dq / (2 * t[..., None]), 0.0)
-            t2 = t[..., None, None]
-            kh = hq / (2 * t2) - dq[..., :, None] * dq[..., None, :] / (4 * t2**3)
-            kh = np.where(ok[..., None, None], kh, 0.0)
-        dkap = ein("eqk,eqkai->eqai", kd, dinv)
-        J = np.stack([de, dkap], axis=2)
-        if not hessians:
-            return J, coef
-        He = np.broadcast_to((0.5 / self.c0**2)[..., None, None, None, None] * self.H_inv[0],
-                             m.shape + self.H_inv.shape[1:])
-        Hk = ein("eqkl,eqkai,eqlbj->eqaibj", kh, dinv, dinv)
-        Hk += ein("eqk,kaibj->eqaibj", kd, self.H_inv)
-        dcoef = np.zeros(J.shape)
-        if self.viscoelastic:
-            dcoef[:, :, 0] = -(coef[..., 0] / m)[..., None, None] * dinv[:, :, 0]
-        return J, coef, np.stack([He, Hk], axis=2), dcoef
-
+    # -- Kelvin–Voigt / viscoelastic damping -------------------------------------------------------
     def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """Damping force ``Q_d = −∫ Σ η_s σ̇_s ∂σ_s/∂e c0 dx``, ``(n_el, n_coords)`` (N)."""
-        J, coef = self._rates(e)
-        ydot = self._pc.points(self._nodal(edot))
-        rate = ein("eqsai,eqai->eqs", J, ydot)
-        g = ein("eqs,eqs,eqsai->eqai", coef, rate, J)
-        return self._pc.force(g)
+        return _cable_damping_forces(self.G, self.w, self._nodal(e), self._nodal(edot), self.c0,
+                                     self.H_inv, self.eta[0], self.eta[1], self.viscoelastic)
 
     def damping_matrix(self, e: np.ndarray) -> np.ndarray:
         """``C = −∂Q_d/∂ė``, ``(n_el, n_coords, n_coords)`` (N·s/m)."""
-        J, coef = self._rates(e)
-        H = ein("eqs,eqsai,eqsbj->eqaibj", coef, J, J)
-        return self._pc.tangent(H)
+        return self._damping_tangents(e, None, _WANT_C)[0]
 
     def damping_stiffness(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """``−∂Q_d/∂e`` at fixed ė, ``(n_el, n_coords, n_coords)`` (N/m)."""
-        return self._pc.tangent(self._damping_hessian(edot, *self._rates(e, hessians=True)))
-
-    def _damping_hessian(self, edot, J, coef, Hs, dcoef):
-        """Point Hessian ``(n_el, n_qp, 2, d, 2, d)`` of the damping stiffness from :meth:`_rates`."""
-        ydot = self._pc.points(self._nodal(edot))
-        rate = ein("eqsai,eqai->eqs", J, ydot)
-        Hyd = ein("eqsaibj,eqbj->eqsai", Hs, ydot)  # ∂(σ̇_s)/∂y
-        H = ein("eqs,eqsai,eqsbj->eqaibj", coef, J, Hyd)
-        H += ein("eqs,eqsaibj->eqaibj", coef * rate, Hs)
-        H += ein("eqs,eqsai,eqsbj->eqaibj", rate, J, dcoef)
-        return H
+        return self._damping_tangents(e, edot, _WANT_KD)[1]
 
     def tangents(self, e: np.ndarray, edot: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Elastic tangent, damping matrix and damping stiffness in one pass.
+        """Elastic tangent, damping matrix and damping stiffness.
 
-        Equal to ``(tangent(e), damping_matrix(e), damping_stiffness(e, edot))`` to round-off;
-        the invariants, curvature derivatives and their Hessians (:meth:`_rates`) are evaluated
-        once for both damping matrices instead of twice.
+        Equal to ``(tangent(e), damping_matrix(e), damping_stiffness(e, edot))``; the damping
+        rates and their Hessians are evaluated once for both damping matrices.
 
         Parameters
         ----------
@@ -421,7 +450,4 @@ class CableEB(ElasticForce):
         K, C, K_d : ndarray, shape (n_el, n_coords, n_coords)
             ``−∂Q/∂e`` (N/m), ``−∂Q_d/∂ė`` (N·s/m) and ``−∂Q_d/∂e`` at fixed ė (N/m).
         """
-        K = self.tangent(e)
-        J, coef, Hs, dcoef = self._rates(e, hessians=True)
-        C = self._pc.tangent(ein("eqs,eqsai,eqsbj->eqaibj", coef, J, J))
-        return K, C, self._pc.tangent(self._damping_hessian(edot, J, coef, Hs, dcoef))
+        return (self.tangent(e), *self._damping_tangents(e, edot, _WANT_C | _WANT_KD))

@@ -379,49 +379,6 @@ def test_point_contraction_matches_the_einsum_contractions():
                                    atol=1e-12)
 
 
-@pytest.mark.parametrize("kind", ["cable2d", "cable3d"])
-@pytest.mark.parametrize("curved_ref", [False, True])
-def test_cable_closed_forms_equal_the_invariant_chain_rule(curved_ref, kind):
-    """CableEB's component-wise kernels against the generic invariant chain rule they replace."""
-    from solver.forces.base import contract_force, contract_tangent
-
-    el, l, e0, model = make((kind, CableEB, {}), curved_ref, n=3)
-    e = e0 + 0.05 * np.random.default_rng(2).normal(size=e0.shape)
-    _, g, H = model._grad_hess(e, True)
-    Q, K = contract_force(model.G, g, model.w), contract_tangent(model.G, H, model.w)
-    np.testing.assert_allclose(model.forces(e), Q, rtol=1e-12, atol=1e-12 * np.abs(Q).max())
-    np.testing.assert_allclose(model.tangent(e), K, rtol=1e-12, atol=1e-12 * np.abs(K).max())
-
-
-@pytest.mark.parametrize("curved_ref", [False, True])
-def test_cable_tangent_after_forces_reuses_only_that_configuration(curved_ref):
-    """The planar tangent reuses the point quantities of a force call at the same e only: at
-    another e, or after e was changed in place, it is the fresh tangent, and the kept values
-    serve one tangent call."""
-    el, l, e0, model = make(("cable2d", CableEB, {}), curved_ref, n=3)
-    rng = np.random.default_rng(5)
-    e1 = e0 + 0.05 * rng.normal(size=e0.shape)
-    e2 = e0 + 0.05 * rng.normal(size=e0.shape)
-    fresh = make(("cable2d", CableEB, {}), curved_ref, n=3)[3]  # never called before
-    K1, K2 = fresh.tangent(e1), fresh.tangent(e2)
-    model.forces(e1)
-    np.testing.assert_array_equal(model.tangent(e1), K1)  # reused: the same operations
-    assert model._kept is None
-    model.forces(e1)
-    np.testing.assert_array_equal(model.tangent(e2), K2)  # not reused
-    model.forces(e1)
-    e1[:] = e2  # the kept copy does not follow the caller's array
-    np.testing.assert_array_equal(model.tangent(e1), K2)
-    # the reuse is a cache, not an approximation: the kept values equal a fresh evaluation
-    # and the chain-rule reference
-    _, g, H = model._grad_hess(e2, True)
-    from solver.forces.base import contract_tangent
-
-    K = contract_tangent(model.G, H, model.w)
-    model.forces(e2)
-    np.testing.assert_allclose(model.tangent(e2), K, rtol=1e-12, atol=1e-12 * np.abs(K).max())
-
-
 @pytest.mark.parametrize("kind", [("beam2d", {}), ("beam3d", {"rule": "522"}),
                                   ("beam2d", {"poisson_fix": True}),
                                   ("beam3d", {"poisson_fix": True}),

@@ -131,6 +131,20 @@ def test_cable_at_a_straight_configuration_equals_the_oracle(kind):
     e = e0 * 1.01
     ed = np.random.default_rng(4).normal(size=e0.shape)
     _close(m.forces(e), ref.forces(e))
-    _close(m.tangent(e), ref.tangent(e))
     _close(m.damping_forces(e, ed), ref.damping_forces(e, ed))
     _close(m.damping_stiffness(e, ed), ref.damping_stiffness(e, ed))
+    if kind == "cable2d":
+        _close(m.tangent(e), ref.tangent(e))
+        return
+    # The oracle's spatial κ0 = √(m s − p²)/m^{3/2} of this straight reference is round-off
+    # (≈ 4e-23 1/m at one point), which its density treats as curved: its tangent is off by 2 %
+    # there. The compiled model takes κ0 from |a×b| (exactly 0): check it against differences.
+    assert np.all(m.kappa0 == 0.0) and np.any(ref.kappa0 != 0.0)
+    K, h = m.tangent(e), 1e-6
+    Kfd = np.empty_like(K)
+    for j in range(e.shape[1]):
+        ep, em = e.copy(), e.copy()
+        ep[:, j] += h
+        em[:, j] -= h
+        Kfd[:, :, j] = -(m.forces(ep) - m.forces(em)) / (2 * h)
+    assert np.abs(K - Kfd).max() <= 1e-6 * np.abs(K).max()
