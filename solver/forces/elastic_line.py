@@ -10,13 +10,16 @@ bilinear in them, ``σ_s = ½ vᵀ P_s v``, so their Hessians are the constant `
 
 (planar: ε11, ε22 with the plane-stress matrix, γ12 with GA, κ = r_y·r0_xx with E I_z). Strains are
 measured from the reference, Δσ = σ(e) − σ(e0), so curved stress-free references are allowed.
+The kernels are compiled (numba, :mod:`solver._jit`): one loop over elements and Gauss points.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from solver.forces.base import ElasticForce, Material, PointContraction, ein
+from solver._jit import njit
+from solver.forces._contract import add_force, add_tangent, mirror_upper, point_vectors
+from solver.forces.base import ElasticForce, Material
 from solver.quadrature import gauss_legendre
 
 __all__ = ["ElasticLine"]
@@ -58,6 +61,170 @@ def _stiffness(material: Material, section, d: int) -> np.ndarray:
     return C
 
 
+# -- compiled kernels ---------------------------------------------------------------------------
+@njit
+def _strains(P, v, Pv, sig):
+    """``Pv[s, a] = Σ_b P_s[a, b] v_b`` (= ∂σ_s/∂v_a) and ``σ_s = ½ Σ_a v_a·Pv[s, a]``."""
+    n_s, nv, _ = P.shape
+    d = v.shape[1]
+    for s in range(n_s):
+        t = 0.0
+        for a in range(nv):
+            for i in range(d):
+                u = 0.0
+                for b in range(nv):
+                    u += P[s, a, b] * v[b, i]
+                Pv[s, a, i] = u
+                t += v[a, i] * u
+        sig[s] = 0.5 * t
+
+
+@njit
+def _times_C(x, C, out, scale):
+    """``out_t = scale Σ_s x_s C[s, t]``."""
+    n_s = C.shape[0]
+    for t in range(n_s):
+        u = 0.0
+        for s in range(n_s):
+            u += x[s] * C[s, t]
+        out[t] = scale * u
+
+
+@njit
+def _grad(Pv, tau, g):
+    """``g[a·d + i] = Σ_s τ_s Pv[s, a, i]``."""
+    n_s, nv, d = Pv.shape
+    for a in range(nv):
+        for i in range(d):
+            u = 0.0
+            for s in range(n_s):
+                u += tau[s] * Pv[s, a, i]
+            g[a * d + i] = u
+
+
+@njit
+def _hessian(Pv, C, Pv2, tau, P, scale, CPv, H):
+    """``H = scale Pvᵀ C Pv₂ + Σ_s τ_s P_s ⊗ I`` (n_v·d, n_v·d); ``CPv`` is scratch."""
+    n_s, nv, d = Pv.shape
+    for s in range(n_s):
+        for b in range(nv):
+            for j in range(d):
+                u = 0.0
+                for t in range(n_s):
+                    u += C[s, t] * Pv2[t, b, j]
+                CPv[s, b, j] = scale * u
+    for a in range(nv):
+        for i in range(d):
+            for b in range(nv):
+                lin = 0.0
+                for s in range(n_s):
+                    lin += tau[s] * P[s, a, b]
+                for j in range(d):
+                    u = lin if i == j else 0.0
+                    for s in range(n_s):
+                        u += Pv[s, a, i] * CPv[s, b, j]
+                    H[a * d + i, b * d + j] = u
+
+
+@njit
+def _line_forces(G, w, E, Ed, P, C, sigma0, eta, damping):
+    """Elastic (``damping`` False) or Kelvin–Voigt damping forces ``(n_el, n_shape·d)``."""
+    ne, nq, nv, ns = G.shape
+    d = E.shape[2]
+    n_s = P.shape[0]
+    Q = np.zeros((ne, ns * d))
+    v, vd, g = np.empty((nv, d)), np.empty((nv, d)), np.empty(nv * d)
+    Pv, sig, tau = np.empty((n_s, nv, d)), np.empty(n_s), np.empty(n_s)
+    for e in range(ne):
+        for q in range(nq):
+            point_vectors(G, E, e, q, v)
+            _strains(P, v, Pv, sig)
+            if damping:  # σ̇_s = Σ_a Pv[s, a]·v̇_a, stresses η C σ̇
+                point_vectors(G, Ed, e, q, vd)
+                for s in range(n_s):
+                    u = 0.0
+                    for a in range(nv):
+                        for i in range(d):
+                            u += Pv[s, a, i] * vd[a, i]
+                    sig[s] = u
+                _times_C(sig, C, tau, eta)
+            else:
+                for s in range(n_s):
+                    sig[s] -= sigma0[e, q, s]
+                _times_C(sig, C, tau, 1.0)
+            _grad(Pv, tau, g)
+            add_force(Q, e, G, q, w[e, q], g)
+    return Q
+
+
+@njit
+def _line_tangents(G, w, E, Ed, P, C, sigma0, eta, want):
+    """Elastic tangent K (``want`` bit 1), damping matrix C_d (bit 2) and damping stiffness
+    K_d (bit 4), each ``(n_el, n, n)`` or ``(0, n, n)`` when not wanted."""
+    ne, nq, nv, ns = G.shape
+    d = E.shape[2]
+    n_s, n, m = P.shape[0], ns * d, nv * d
+    K = np.zeros((ne if want & 1 else 0, n, n))
+    Cd = np.zeros((ne if want & 2 else 0, n, n))
+    Kd = np.zeros((ne if want & 4 else 0, n, n))
+    v, vd, H, X = np.empty((nv, d)), np.empty((nv, d)), np.empty((m, m)), np.empty((m, n))
+    Pv, Pvd, CPv = np.empty((n_s, nv, d)), np.empty((n_s, nv, d)), np.empty((n_s, nv, d))
+    sig, tau, zero = np.empty(n_s), np.empty(n_s), np.zeros(n_s)
+    for e in range(ne):
+        for q in range(nq):
+            point_vectors(G, E, e, q, v)
+            _strains(P, v, Pv, sig)
+            wq = w[e, q]
+            if want & 1:
+                for s in range(n_s):
+                    sig[s] -= sigma0[e, q, s]
+                _times_C(sig, C, tau, 1.0)
+                _hessian(Pv, C, Pv, tau, P, 1.0, CPv, H)
+                add_tangent(K, e, G, q, wq, H, X, True)
+            if want & 2:
+                _hessian(Pv, C, Pv, zero, P, eta, CPv, H)
+                add_tangent(Cd, e, G, q, wq, H, X, True)
+            if want & 4:
+                point_vectors(G, Ed, e, q, vd)
+                _strains(P, vd, Pvd, sig)
+                for s in range(n_s):
+                    u = 0.0
+                    for a in range(nv):
+                        for i in range(d):
+                            u += Pv[s, a, i] * vd[a, i]
+                    sig[s] = u
+                _times_C(sig, C, tau, eta)
+                _hessian(Pv, C, Pvd, tau, P, eta, CPv, H)
+                add_tangent(Kd, e, G, q, wq, H, X, False)
+        if want & 1:
+            mirror_upper(K, e)
+        if want & 2:
+            mirror_upper(Cd, e)
+    return K, Cd, Kd
+
+
+@njit
+def _line_energy(G, w, E, P, C, sigma0):
+    """``U = ½ ∫ Δσᵀ C Δσ dx`` per element ``(n_el,)``."""
+    ne, nq, nv, _ = G.shape
+    d = E.shape[2]
+    n_s = P.shape[0]
+    U = np.zeros(ne)
+    v, Pv, sig, tau = np.empty((nv, d)), np.empty((n_s, nv, d)), np.empty(n_s), np.empty(n_s)
+    for e in range(ne):
+        for q in range(nq):
+            point_vectors(G, E, e, q, v)
+            _strains(P, v, Pv, sig)
+            for s in range(n_s):
+                sig[s] -= sigma0[e, q, s]
+            _times_C(sig, C, tau, 1.0)
+            u = 0.0
+            for s in range(n_s):
+                u += sig[s] * tau[s]
+            U[e] += 0.5 * w[e, q] * u
+    return U
+
+
 class ElasticLine(ElasticForce):
     """Elastic-line (centre-line strain) forces for ``beam2d`` / ``beam3d``.
 
@@ -96,68 +263,42 @@ class ElasticLine(ElasticForce):
                     d2[:, :, 0, 0]]
         self.G = np.stack(rows, axis=2)  # (n_el, n_qp, n_v, n_shape)
         self.w = self.size[:, None] * wq[None]
-        self._pc = PointContraction(self.G, self.w, self.d)
-        self.sigma0 = self._strains(e0)[0]
+        v0 = np.einsum("eqak,eki->eqai", self.G, self._nodal(e0))
+        self.sigma0 = np.ascontiguousarray(0.5 * np.einsum("eqai,sab,eqbi->eqs", v0, self.P, v0))
 
-    def _apply_P(self, v):
-        """``(P_s v)_a = Σ_b P_s[a, b] v_b``, ``(n_el, n_qp, n_s, n_v, d)`` (one batched matmul)."""
-        ns, nv, _ = self.P.shape
-        out = np.matmul(self.P.reshape(ns * nv, nv), v)
-        return out.reshape(v.shape[:2] + (ns, nv, v.shape[-1]))
-
-    def _strains(self, e):
-        v = self._pc.points(self._nodal(e))
-        Pv = self._apply_P(v)  # ∂σ_s/∂v_a
-        sigma = 0.5 * ein("eqai,eqsai->eqs", v, Pv)
-        return sigma, Pv, v
+    def _tangents(self, e, edot, want):
+        E = self._nodal(e)
+        Ed = E if edot is None else self._nodal(edot)
+        return _line_tangents(self.G, self.w, E, Ed, self.P, self.C, self.sigma0, self.eta, want)
 
     def energy(self, e: np.ndarray) -> np.ndarray:
         """Strain energy ``(n_el,)`` (J)."""
-        ds = self._strains(e)[0] - self.sigma0
-        return 0.5 * ein("eq,eqs,st,eqt->e", self.w, ds, self.C, ds)
+        return _line_energy(self.G, self.w, self._nodal(e), self.P, self.C, self.sigma0)
 
     def forces(self, e: np.ndarray) -> np.ndarray:
         """``Q = −∫ (∂σ/∂e)ᵀ C Δσ dx``, ``(n_el, n_coords)`` (N)."""
-        sigma, Pv, _ = self._strains(e)
-        tau = (sigma - self.sigma0) @ self.C
-        return self._pc.force(ein("eqs,eqsai->eqai", tau, Pv))
+        E = self._nodal(e)
+        return _line_forces(self.G, self.w, E, E, self.P, self.C, self.sigma0, self.eta, False)
 
     def tangent(self, e: np.ndarray) -> np.ndarray:
         """``K = ∫ [∂σᵀ C ∂σ + Σ τ_s P_s ⊗ I] dx`` (N/m)."""
-        sigma, Pv, _ = self._strains(e)
-        tau = (sigma - self.sigma0) @ self.C
-        return self._pc.tangent(self._hessian(Pv, self.C, tau))
-
-    def _hessian(self, Pv, C, tau, Pv2=None):
-        """``H = Pvᵀ C Pv₂ + Σ_s τ_s P_s ⊗ I``, ``(n_el, n_qp, n_v, d, n_v, d)``, as two batched
-        matmuls and one strided add (the 3-operand einsum it replaces cost ≈2× more)."""
-        ne, nq, ns, nv, d = Pv.shape
-        A = Pv.reshape(ne, nq, ns, nv * d)
-        B = A if Pv2 is None else Pv2.reshape(ne, nq, ns, nv * d)
-        H = np.matmul(np.swapaxes(A, -1, -2), np.matmul(C, B))
-        lin = (tau @ self.P.reshape(ns, nv * nv)).reshape(ne, nq, nv, nv)
-        idx = np.arange(d)
-        H.reshape(ne, nq, nv, d, nv, d)[:, :, :, idx, :, idx] += lin
-        return H.reshape(ne, nq, nv, d, nv, d)
+        return self._tangents(e, None, 1)[0]
 
     def damping_forces(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """Kelvin–Voigt force ``−∫ ∂σᵀ (ηC) σ̇ dx``, ``σ̇ = ∂σ/∂e ė`` (N)."""
-        _, Pv, _ = self._strains(e)
-        vdot = self._pc.points(self._nodal(edot))
-        rate = ein("eqsai,eqai->eqs", Pv, vdot)
-        g = ein("eqs,eqsai->eqai", self.eta * rate @ self.C, Pv)
-        return self._pc.force(g)
+        return _line_forces(self.G, self.w, self._nodal(e), self._nodal(edot), self.P, self.C,
+                            self.sigma0, self.eta, True)
 
     def damping_matrix(self, e: np.ndarray) -> np.ndarray:
         """``C_d = −∂Q_d/∂ė`` (N·s/m)."""
-        _, Pv, _ = self._strains(e)
-        return self._pc.tangent(self._hessian(Pv, self.eta * self.C, np.zeros(Pv.shape[:3])))
+        return self._tangents(e, None, 2)[1]
 
     def damping_stiffness(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
         """``−∂Q_d/∂e`` at fixed ė (N/m): the damping force's dependence on the configuration."""
-        _, Pv, _ = self._strains(e)
-        vdot = self._pc.points(self._nodal(edot))
-        rate = ein("eqsai,eqai->eqs", Pv, vdot)
-        Pvdot = self._apply_P(vdot)
-        H = self._hessian(Pv, self.eta * self.C, self.eta * rate @ self.C, Pvdot)
-        return self._pc.tangent(H)
+        return self._tangents(e, edot, 4)[2]
+
+    def tangents(self, e: np.ndarray, edot: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(tangent(e), damping_matrix(e), damping_stiffness(e, edot))`` in one pass over the
+        points, each ``(n_el, n_coords, n_coords)`` (N/m, N·s/m, N/m)."""
+        return self._tangents(e, edot, 7)

@@ -3,13 +3,15 @@ Berzeri & Shabana): ``ε̄ = (eᵀS_l e − l)/(2l)``, ``Q = −(EA ε̄ S_l e +
 
 ``S_l = ∫ S_xᵀS_x dx`` and ``S_t = ∫ S_xxᵀS_xx dx`` are integrated once (exactly, 3-point Gauss for
 the degree-4 integrands) from the element's own shape functions. The bending term ``EI S_t e`` is
-objective only for an initially straight element, so curved references are refused.
+objective only for an initially straight element, so curved references are refused. The
+kernels are compiled (numba, :mod:`solver._jit`), one loop over the elements per call.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from solver._jit import njit
 from solver.errors import SolverError
 from solver.forces.base import ElasticForce, Material, ein
 from solver.quadrature import gauss_legendre
@@ -18,6 +20,76 @@ __all__ = ["SimplifiedEB"]
 
 #: Relative size of |r0_xx|·l / |r0_x| above which a reference element counts as curved.
 STRAIGHT_TOL = 1e-8
+
+
+@njit
+def _strain(Sl, ref, size, E, e, SlE):
+    """ε̄ of element ``e`` and ``S_l E`` into ``SlE (n_shape, d)``."""
+    ns, d = E.shape[1], E.shape[2]
+    s = 0.0
+    for k in range(ns):
+        for i in range(d):
+            u = 0.0
+            for l in range(ns):
+                u += Sl[e, k, l] * E[e, l, i]
+            SlE[k, i] = u
+            s += E[e, k, i] * u
+    return (s - ref[e]) / (2 * size[e])
+
+
+@njit
+def _seb_forces(Sl, St, ref, size, E, EA, EI):
+    """``Q = −(EA ε̄ S_l E + EI S_t E)``, ``(n_el, n_shape·d)``."""
+    ne, ns, d = E.shape
+    Q = np.empty((ne, ns * d))
+    SlE = np.empty((ns, d))
+    for e in range(ne):
+        a = EA * _strain(Sl, ref, size, E, e, SlE)
+        for k in range(ns):
+            for i in range(d):
+                u = 0.0
+                for l in range(ns):
+                    u += St[e, k, l] * E[e, l, i]
+                Q[e, k * d + i] = -(a * SlE[k, i] + EI * u)
+    return Q
+
+
+@njit
+def _seb_tangent(Sl, St, ref, size, E, EA, EI):
+    """``K = (EA ε̄ S_l + EI S_t) ⊗ I + (EA/l) S_l e eᵀS_l``, ``(n_el, n, n)``."""
+    ne, ns, d = E.shape
+    n = ns * d
+    K = np.empty((ne, n, n))
+    SlE = np.empty((ns, d))
+    for e in range(ne):
+        a = EA * _strain(Sl, ref, size, E, e, SlE)
+        c = EA / size[e]
+        for r in range(n):
+            for col in range(n):
+                K[e, r, col] = c * SlE[r // d, r % d] * SlE[col // d, col % d]
+        for k in range(ns):
+            for l in range(ns):
+                s = a * Sl[e, k, l] + EI * St[e, k, l]
+                for i in range(d):
+                    K[e, k * d + i, l * d + i] += s
+    return K
+
+
+@njit
+def _seb_energy(Sl, St, ref, size, E, EA, EI):
+    """``U = ½EA l ε̄² + ½EI eᵀS_t e`` per element ``(n_el,)``."""
+    ne, ns, d = E.shape
+    U = np.empty(ne)
+    SlE = np.empty((ns, d))
+    for e in range(ne):
+        eps = _strain(Sl, ref, size, E, e, SlE)
+        b = 0.0
+        for k in range(ns):
+            for l in range(ns):
+                for i in range(d):
+                    b += E[e, k, i] * St[e, k, l] * E[e, l, i]
+        U[e] = 0.5 * EA * size[e] * eps * eps + 0.5 * EI * b
+    return U
 
 
 class SimplifiedEB(ElasticForce):
@@ -50,8 +122,9 @@ class SimplifiedEB(ElasticForce):
         sx = element.shape_derivatives(x, self.size, 1)[:, :, 0]
         sxx = element.shape_derivatives(x, self.size, 2)[:, :, 0, 0]
         w = self.size[:, None] * wq[None]
-        self.Sl = ein("eq,eqa,eqb->eab", w, sx, sx)  # (n_el, n_shape, n_shape) per direction
-        self.St = ein("eq,eqa,eqb->eab", w, sxx, sxx)
+        # (n_el, n_shape, n_shape) per direction, contiguous for the compiled kernels
+        self.Sl = np.ascontiguousarray(ein("eq,eqa,eqb->eab", w, sx, sx))
+        self.St = np.ascontiguousarray(ein("eq,eqa,eqb->eab", w, sxx, sxx))
         self._check_straight(sx, sxx)
         E0 = self._nodal(e0)
         self.ref = ein("eki,ekl,eli->e", E0, self.Sl, E0)
@@ -68,34 +141,17 @@ class SimplifiedEB(ElasticForce):
                 f"(|r0_xx| l/|r0_x| = {np.max(ratio[bad[0]]):.3g}); use CableEB for curved elements"
             )
 
-    def _strain(self, E):
-        SlE = np.matmul(self.Sl, E)
-        eps = ((E * SlE).sum(axis=(1, 2)) - self.ref) / (2 * self.size)
-        return eps, SlE
+    def _args(self, e):
+        return self.Sl, self.St, self.ref, self.size, self._nodal(e), self.EA, self.EI
 
     def energy(self, e: np.ndarray) -> np.ndarray:
         """``U = ½EA l ε̄² + ½EI eᵀS_t e`` per element (J)."""
-        E = self._nodal(e)
-        eps, _ = self._strain(E)
-        return 0.5 * self.EA * self.size * eps**2 + 0.5 * self.EI * ein(
-            "eki,ekl,eli->e", E, self.St, E)
+        return _seb_energy(*self._args(e))
 
     def forces(self, e: np.ndarray) -> np.ndarray:
         """``Q = −(EA ε̄ S_l e + EI S_t e)``, ``(n_el, n_coords)`` (N)."""
-        E = self._nodal(e)
-        eps, SlE = self._strain(E)
-        Q = (self.EA * eps)[:, None, None] * SlE
-        Q += self.EI * np.matmul(self.St, E)
-        return -Q.reshape(self.n_el, -1)
+        return _seb_forces(*self._args(e))
 
     def tangent(self, e: np.ndarray) -> np.ndarray:
         """``K = EA ε̄ S_l + (EA/l) S_l e eᵀS_l + EI S_t`` (N/m)."""
-        E = self._nodal(e)
-        eps, SlE = self._strain(E)
-        ns, d = E.shape[1], self.d
-        scalar = (self.EA * eps)[:, None, None] * self.Sl + self.EI * self.St
-        v = SlE.reshape(self.n_el, -1)
-        K = (self.EA / self.size)[:, None, None] * v[:, :, None] * v[:, None, :]
-        idx = np.arange(d)
-        K.reshape(self.n_el, ns, d, ns, d)[:, :, idx, :, idx] += scalar  # scalar ⊗ I
-        return K
+        return _seb_tangent(*self._args(e))

@@ -444,7 +444,9 @@ def test_elastic_line_matmul_hessian_equals_the_einsum_form(kind):
 
     el, l, e0, model = make((kind, ElasticLine, {}), True, n=3)
     e = e0 + 0.02 * np.random.default_rng(5).normal(size=e0.shape)
-    sigma, Pv, _ = model._strains(e)
+    v = np.einsum("eqak,eki->eqai", model.G, e.reshape(3, -1, el.dim))
+    Pv = np.einsum("sab,eqbi->eqsai", model.P, v)
+    sigma = 0.5 * np.einsum("eqai,eqsai->eqs", v, Pv)
     tau = (sigma - model.sigma0) @ model.C
     H = np.einsum("eqsai,st,eqtbj->eqaibj", Pv, model.C, Pv)
     H += np.einsum("eqs,sab,ij->eqaibj", tau, model.P, np.eye(el.dim))
