@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from solver.forces.base import ElasticForce, Material
 from solver.forces.cable_eb import CableEB
-from solver.forces.continuum import RULES, Continuum, neo_hookean_law, stvk_law
+from solver.forces.continuum import RULES, Continuum
 from solver.forces.elastic_line import ElasticLine
 from solver.forces.loads import distributed_load, gravity_forces, point_load
 from solver.forces.neo_hookean import NeoHookean
@@ -36,7 +36,5 @@ __all__ = [
     "SimplifiedEB",
     "distributed_load",
     "gravity_forces",
-    "neo_hookean_law",
     "point_load",
-    "stvk_law",
 ]

@@ -385,21 +385,24 @@ def test_point_contraction_matches_the_einsum_contractions():
                                   ("beam2d", {"law": "neo-hookean"}),
                                   ("beam3d", {"law": "neo-hookean"})], ids=str)
 def test_continuum_matmul_kernels_equal_the_einsum_formulas(kind):
-    """The batched-matmul kernels against the 4-operand einsum forms of Eq. 5.1–5.3."""
-    from solver.forces.continuum import _stvk_material
+    """The compiled kernels against the 4-operand einsum forms of Eq. 5.1–5.3 (point sets,
+    laws and the general 𝒞 contraction from the numpy oracle in tests/solver/forces_oracle)."""
+    from tests.solver.forces_oracle import Continuum as NumpyContinuum
+    from tests.solver.forces_oracle.continuum import _stvk_material
 
     el, l, e0, model = make((kind[0], Continuum, kind[1]), True, n=3)
+    ref = NumpyContinuum(el, l, e0, MAT, SEC, **kind[1])
     e = e0 + 0.02 * np.random.default_rng(4).normal(size=e0.shape)
     ns, d = el.n_shape, el.dim
     Q, K = np.zeros((3, ns, d)), np.zeros((3, ns, d, ns, d))
-    for D, wt, law in model.sets:
-        F, C = model._kin(D, e)
+    for D, wt, law in ref.sets:
+        F, C = ref._kin(D, e)
         _, S, Cm = law(C, True)
         Q -= np.einsum("eq,eqiI,eqIJ,eqJk->eki", wt, F, S, D)
         geo = np.einsum("eq,eqIk,eqIJ,eqJl->ekl", wt, D, S, D)
         K += np.einsum("ekl,ij->ekilj", geo, np.eye(d))
         params = getattr(law, "params", None)
-        K += model._pair(wt, D, F, F, Cm) if params is None else _stvk_material(wt, D, F, *params)
+        K += ref._pair(wt, D, F, F, Cm) if params is None else _stvk_material(wt, D, F, *params)
     Q, K = Q.reshape(3, -1), K.reshape(3, ns * d, ns * d)
     np.testing.assert_allclose(model.forces(e), Q, rtol=1e-11, atol=1e-11 * np.abs(Q).max())
     np.testing.assert_allclose(model.tangent(e), K, rtol=1e-11, atol=1e-11 * np.abs(K).max())

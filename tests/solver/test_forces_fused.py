@@ -97,11 +97,12 @@ def test_closed_form_det_inv_matches_lapack(d):
     from solver.forces.continuum import _det, _det_inv
 
     rng = np.random.default_rng(13)
-    A = rng.normal(size=(6, 5, d, d)) + 2.0 * np.eye(d)  # general (non-symmetric) matrices
-    det, inv = _det_inv(A)
+    A = rng.normal(size=(30, d, d)) + 2.0 * np.eye(d)  # general (non-symmetric) matrices
+    inv = np.empty_like(A)
+    det = np.array([_det_inv(a, x) for a, x in zip(A, inv, strict=True)])
     ref_det, ref_inv = np.linalg.det(A), np.linalg.inv(A)
     assert np.abs(det - ref_det).max() <= 1e-13 * np.abs(ref_det).max()
-    assert np.abs(_det(A) - ref_det).max() <= 1e-13 * np.abs(ref_det).max()
+    assert np.abs(np.array([_det(a) for a in A]) - ref_det).max() <= 1e-13 * np.abs(ref_det).max()
     # the inverse really inverts: A A⁻¹ = I to round-off, and it equals LAPACK's
     np.testing.assert_allclose(A @ inv, np.broadcast_to(np.eye(d), A.shape), atol=1e-12)
     assert np.abs(inv - ref_inv).max() <= 1e-12 * np.abs(ref_inv).max()
