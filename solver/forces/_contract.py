@@ -49,7 +49,7 @@ def add_force(Q, e, G, q, w, g):
 @njit
 def add_tangent(K, e, G, q, w, H, X, symmetric):
     """``K[e] += w (G ⊗ I)ᵀ H (G ⊗ I)`` for ``H (n_α·d, n_α·d)``; ``X (n_α·d, n_shape·d)`` is
-    scratch. With ``symmetric`` only the upper triangle is accumulated (see :func:`mirror_upper`)."""
+    scratch. With ``symmetric`` only the upper triangle is accumulated (:func:`mirror_upper`)."""
     na, ns = G.shape[2], G.shape[3]
     nad = H.shape[0]
     d = nad // na

@@ -135,7 +135,8 @@ def _density(k, inv, c0, kap0, EA, EI, Wi, Wij, dk, hk):
 
 @njit
 def _chain(k, Wi, Wij, dinv, Hinv, g, H, hessian):
-    """``g = Σ_k Wi_k ∂inv_k`` and (on request) ``H = Σ_kl Wij ∂inv_k ∂inv_lᵀ + Σ_k Wi_k ∂²inv_k``."""
+    """``g = Σ_k Wi_k ∂inv_k`` and, on request, ``H = Σ_kl Wij ∂inv_k ∂inv_lᵀ + Σ_k Wi_k ∂²inv_k``
+    (the chain rule through the invariants; also used for κ by :func:`_rates`)."""
     n = dinv.shape[1]
     for r in range(n):
         s = 0.0
