@@ -8,20 +8,20 @@ and contracts them into the element force and stiffness
     Q[k·d + i] −= w Σ_α G[α, k] g[α, i],
     K[k·d + i, l·d + j] += w Σ_{α,β} G[α, k] H[α·d + i, β·d + j] G[β, l].
 
-The model kernels loop over elements and points and call these helpers, which numba inlines; the
-tangent contraction goes through ``X = H (G ⊗ I)`` (n_α·d × n_shape·d) so each point costs
-``(n_α d)² n_shape + n_α (n_shape d)²`` multiply-adds, halved in the second stage for symmetric
-``H`` (elastic tangents, damping matrices).
+The model kernels loop over elements and points and call these helpers, inlined by numba (a call
+per point with a dozen array arguments cost more than the point's arithmetic); the tangent
+contraction goes through ``X = H (G ⊗ I)`` (n_α·d × n_shape·d), ``(n_α d)² n_shape + n_α (n_shape
+d)²`` multiply-adds per point.
 """
 
 from __future__ import annotations
 
 from solver._jit import njit
 
-__all__ = ["add_force", "add_tangent", "mirror_upper", "point_vectors"]
+__all__ = ["add_force", "add_tangent", "point_vectors"]
 
 
-@njit
+@njit(inline="always")
 def point_vectors(G, E, e, q, y):
     """``y[α, i] = Σ_k G[e, q, α, k] E[e, k, i]`` into ``y (n_α, d)``."""
     na, ns = G.shape[2], G.shape[3]
@@ -34,7 +34,7 @@ def point_vectors(G, E, e, q, y):
             y[a, i] = s
 
 
-@njit
+@njit(inline="always")
 def add_force(Q, e, G, q, w, g):
     """``Q[e, k·d + i] −= w Σ_α G[e, q, α, k] g[α·d + i]`` for ``g (n_α·d,)``."""
     na, ns = G.shape[2], G.shape[3]
@@ -46,38 +46,36 @@ def add_force(Q, e, G, q, w, g):
                 Q[e, k * d + i] -= c * g[a * d + i]
 
 
-@njit
-def add_tangent(K, e, G, q, w, H, X, symmetric):
+@njit(inline="always")
+def add_tangent(K, e, G, q, w, H, X):
     """``K[e] += w (G ⊗ I)ᵀ H (G ⊗ I)`` for ``H (n_α·d, n_α·d)``; ``X (n_α·d, n_shape·d)`` is
-    scratch. With ``symmetric`` only the upper triangle is accumulated (:func:`mirror_upper`)."""
+    scratch.
+
+    Both stages are axpys over whole contiguous rows (``X[r] += H[r, β·d + j] G[β] ⊗ e_j``, then
+    ``K[e, k·d + i] += w G[α, k] X[α·d + i]``), which LLVM vectorises: 2–3× faster than
+    reductions in the inner loop or accumulating only the upper triangle (whose varying row start
+    defeats the vectoriser), although the triangle has half the multiply-adds.
+    """
     na, ns = G.shape[2], G.shape[3]
     nad = H.shape[0]
     d = nad // na
     n = ns * d
+    Gq = G[e, q]
+    Ke = K[e]
     for r in range(nad):
-        for l in range(ns):
+        Xr = X[r]
+        Xr[:] = 0.0
+        for b in range(na):
+            Gb = Gq[b]
             for j in range(d):
-                s = 0.0
-                for b in range(na):
-                    s += H[r, b * d + j] * G[e, q, b, l]
-                X[r, l * d + j] = s
+                h = H[r, b * d + j]
+                for l in range(ns):
+                    Xr[l * d + j] += h * Gb[l]
     for a in range(na):
-        for k in range(ns):
-            c = w * G[e, q, a, k]
-            if c == 0.0:
-                continue
-            for i in range(d):
-                row = k * d + i
-                xr = a * d + i
-                start = row if symmetric else 0
-                for col in range(start, n):
-                    K[e, row, col] += c * X[xr, col]
-
-
-@njit
-def mirror_upper(K, e):
-    """Copy the upper triangle of ``K[e]`` into its lower triangle."""
-    n = K.shape[1]
-    for r in range(n):
-        for c in range(r + 1, n):
-            K[e, c, r] = K[e, r, c]
+        for i in range(d):
+            Xr = X[a * d + i]
+            for k in range(ns):
+                c = w * Gq[a, k]
+                Kr = Ke[k * d + i]
+                for col in range(n):
+                    Kr[col] += c * Xr[col]

@@ -22,7 +22,7 @@ import numpy as np
 
 from solver._jit import njit
 from solver.errors import SolverError
-from solver.forces._contract import add_force, add_tangent, mirror_upper, point_vectors
+from solver.forces._contract import add_force, add_tangent, point_vectors
 from solver.forces.base import ElasticForce, Material
 from solver.quadrature import gauss_legendre
 
@@ -59,7 +59,7 @@ def _reference_curvature(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 # -- compiled point functions -------------------------------------------------------------------
-@njit
+@njit(inline="always")
 def _invariants(y, inv, dinv):
     """Invariants of ``y = (a, b) (2, d)``: (m, n) planar or (m, p, s) spatial, and their
     gradients ``dinv (k, 2d)`` w.r.t. y (index α·d + i)."""
@@ -86,16 +86,18 @@ def _invariants(y, inv, dinv):
     return 3
 
 
-@njit
+@njit(inline="always")
 def _curvature2d(m, n, dk, hk):
     """κ = n m^{-3/2} with its first and second derivatives w.r.t. (m, n) into dk, hk."""
-    m15, m25 = m**-1.5, m**-2.5
+    mi = 1.0 / m
+    m15 = mi * np.sqrt(mi)  # m^{-3/2} without pow (a pow costs as much as the rest of a point)
+    m25 = m15 * mi
     dk[0], dk[1] = -1.5 * n * m25, m15
-    hk[0, 0], hk[0, 1], hk[1, 0], hk[1, 1] = 3.75 * n * m**-3.5, -1.5 * m25, -1.5 * m25, 0.0
+    hk[0, 0], hk[0, 1], hk[1, 0], hk[1, 1] = 3.75 * n * m25 * mi, -1.5 * m25, -1.5 * m25, 0.0
     return n * m15
 
 
-@njit
+@njit(inline="always")
 def _curvature2_3d(m, p, s, dq, hq):
     """q = κ² = (ms − p²)/m³ with its derivatives w.r.t. (m, p, s) into dq, hq."""
     q = max(m * s - p * p, 0.0) / m**3
@@ -106,7 +108,7 @@ def _curvature2_3d(m, p, s, dq, hq):
     return q
 
 
-@njit
+@njit(inline="always")
 def _density(k, inv, c0, kap0, EA, EI, Wi, Wij, dk, hk):
     """Derivatives ``Wi (k,)``, ``Wij (k, k)`` of the density (per dx) w.r.t. the invariants."""
     m = inv[0]
@@ -133,7 +135,7 @@ def _density(k, inv, c0, kap0, EA, EI, Wi, Wij, dk, hk):
             Wij[r, c] += t * (0.5 * (1 - r1) * hk[r, c] + 0.25 * r3 * dk[r] * dk[c])
 
 
-@njit
+@njit(inline="always")
 def _chain(k, Wi, Wij, dinv, Hinv, g, H, hessian):
     """``g = Σ_k Wi_k ∂inv_k`` and, on request, ``H = Σ_kl Wij ∂inv_k ∂inv_lᵀ + Σ_k Wi_k ∂²inv_k``
     (the chain rule through the invariants; also used for κ by :func:`_rates`)."""
@@ -157,7 +159,7 @@ def _chain(k, Wi, Wij, dinv, Hinv, g, H, hessian):
             H[r, c] = s
 
 
-@njit
+@njit(inline="always")
 def _rates(k, inv, dinv, Hinv, c0, eta0, eta1, visco, J, coef, Hs, dcoef, hessian, dk, hk,
            kd, kh):
     """Strain-rate gradients ``J (2, 2d)`` of (ε, κ) w.r.t. y, damping coefficients ``coef (2,)``
@@ -254,8 +256,7 @@ def _cable_tangent(G, w, E, c0, kap0, Hinv, EA, EI):
             k = _invariants(y, inv, dinv)
             _density(k, inv, c0[e, q], kap0[e, q], EA, EI, Wi, Wij, dk, hk)
             _chain(k, Wi, Wij, dinv, Hinv, g, H, True)
-            add_tangent(K, e, G, q, w[e, q], H, X, True)
-        mirror_upper(K, e)
+            add_tangent(K, e, G, q, w[e, q], H, X)
     return K
 
 
@@ -284,7 +285,7 @@ def _cable_damping_tangents(G, w, E, Ed, c0, Hinv, eta0, eta1, visco, want):
                 for r in range(nv):
                     for c in range(nv):
                         H[r, c] = coef[0] * J[0, r] * J[0, c] + coef[1] * J[1, r] * J[1, c]
-                add_tangent(C, e, G, q, wq, H, X, True)
+                add_tangent(C, e, G, q, wq, H, X)
             if not want & _WANT_KD:
                 continue
             point_vectors(G, Ed, e, q, yd)
@@ -303,9 +304,7 @@ def _cable_damping_tangents(G, w, E, Ed, c0, Hinv, eta0, eta1, visco, want):
                         h += (coef[s] * (J[s, r] * Hyd[s, c] + rate[s] * Hs[s, r, c])
                               + rate[s] * J[s, r] * dcoef[s, c])
                     H[r, c] = h
-            add_tangent(Kd, e, G, q, wq, H, X, False)
-        if want & _WANT_C:
-            mirror_upper(C, e)
+            add_tangent(Kd, e, G, q, wq, H, X)
     return C, Kd
 
 

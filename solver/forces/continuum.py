@@ -24,7 +24,7 @@ import numpy as np
 
 from solver._jit import njit
 from solver.errors import DivergenceError, SolverError
-from solver.forces._contract import add_force, add_tangent, mirror_upper, point_vectors
+from solver.forces._contract import add_force, add_tangent, point_vectors
 from solver.forces.base import ElasticForce, Material
 from solver.quadrature import gauss_legendre, tensor_rule
 
@@ -44,7 +44,7 @@ _INVERTED = "NeoHookean: inverted element (det F <= 0) at a Gauss point"
 
 
 # -- compiled point functions (Fᵗ[I, i] = F_iI: the point vectors are the rows of Fᵗ) ---------
-@njit
+@njit(inline="always")
 def _gram(A, B, out):
     """``out[I, J] = Σ_i A[I, i] B[J, i]`` (``C = FᵀF`` for A = B = Fᵗ, ``FᵀḞ`` for B = Ḟᵗ)."""
     d = A.shape[0]
@@ -56,7 +56,7 @@ def _gram(A, B, out):
             out[I, J] = s
 
 
-@njit
+@njit(inline="always")
 def _det_inv(A, inv):
     """``det A`` and, by the adjugate, ``A⁻¹`` into ``inv`` (d = 2, 3; the caller checks
     det > 0 before using the inverse)."""
@@ -77,7 +77,7 @@ def _det_inv(A, inv):
     return det
 
 
-@njit
+@njit(inline="always")
 def _det(A):
     """Determinant of a 2×2 or 3×3 matrix (cofactor expansion)."""
     if A.shape[0] == 2:
@@ -87,7 +87,7 @@ def _det(A):
             + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]))
 
 
-@njit
+@njit(inline="always")
 def _stress(law, par, Cg, S, Ci, low):
     """Second Piola–Kirchhoff stress ``S`` of ``C = Cg`` and the energy density W; Neo-Hookean:
     also ``C⁻¹`` and the low-rank tangent scalars ``low = (α, β, γ)``. Returns (W, ok)."""
@@ -124,7 +124,7 @@ def _stress(law, par, Cg, S, Ci, low):
     return 0.5 * mu * (a * tr - d) + 0.5 * k * (J - 1) ** 2, True
 
 
-@njit
+@njit(inline="always")
 def _viscous_stress(Ft, Fdt, eta_v, eta_d, L, Sv):
     """``S_v = η_vol tr Ė I + 2 η_dev Ė``, ``Ė = sym(FᵀḞ)``; ``L`` is scratch."""
     d = Ft.shape[0]
@@ -138,7 +138,7 @@ def _viscous_stress(Ft, Fdt, eta_v, eta_d, L, Sv):
         Sv[I, I] += eta_v * tr
 
 
-@njit
+@njit(inline="always")
 def _stress_grad(S, Ft, g):
     """``g[J·d + i] = (F S)_iJ = Σ_I S[J, I] Fᵗ[I, i]``."""
     d = Ft.shape[0]
@@ -150,7 +150,7 @@ def _stress_grad(S, Ft, g):
             g[J * d + i] = s
 
 
-@njit
+@njit(inline="always")
 def _stvk_pair(A, B, lam, mu, gam, H):
     """``H[(J,i),(L,j)] += λ A_Ji B_Lj + μ(A_Li B_Jj + δ_JL Σ_I A_Ii B_Ij) + γ δ_JL A_Ji B_Jj``
     (the St VK material term for A = B = Fᵗ; the mixed (F, Ḟ) pair of the damping stiffness)."""
@@ -168,7 +168,7 @@ def _stvk_pair(A, B, lam, mu, gam, H):
                     H[J * d + i, L * d + j] += h
 
 
-@njit
+@njit(inline="always")
 def _neo_hookean_material(Ft, Ci, low, Bt, H):
     """``H += A:𝒞:A`` for ``𝒞 = α(I⊗C⁻¹ + C⁻¹⊗I) + β C⁻¹⊗C⁻¹ + γ 𝕀_{C⁻¹}`` without forming 𝒞;
     ``Bt[J, i] = (F C⁻¹)_iJ`` is scratch."""
@@ -193,7 +193,7 @@ def _neo_hookean_material(Ft, Ci, low, Bt, H):
                         + ga * (X * Ci[J, L] + Bt[L, i] * Bt[J, j]))
 
 
-@njit
+@njit(inline="always")
 def _add_geometric(S, H):
     """``H[(J,i),(L,i)] += S[J, L]`` (the δ_ij ∇S_k·S·∇S_l term)."""
     d = S.shape[0]
@@ -251,8 +251,7 @@ def _cm_tangent(D, wt, E, law, par, K):
             else:
                 _neo_hookean_material(Ft, Ci, low, Bt, H)
             _add_geometric(S, H)
-            add_tangent(K, e, D, q, wt[e, q], H, X, True)
-        mirror_upper(K, e)
+            add_tangent(K, e, D, q, wt[e, q], H, X)
     return True
 
 
@@ -270,16 +269,14 @@ def _cm_damping_tangents(D, wt, E, Ed, eta_v, eta_d, want, C, Kd):
             if want & 1:
                 H[:] = 0.0
                 _stvk_pair(Ft, Ft, eta_v, eta_d, 0.0, H)
-                add_tangent(C, e, D, q, wt[e, q], H, X, True)
+                add_tangent(C, e, D, q, wt[e, q], H, X)
             if want & 2:
                 point_vectors(D, Ed, e, q, Fdt)
                 _viscous_stress(Ft, Fdt, eta_v, eta_d, L, Sv)
                 H[:] = 0.0
                 _stvk_pair(Ft, Fdt, eta_v, eta_d, 0.0, H)
                 _add_geometric(Sv, H)
-                add_tangent(Kd, e, D, q, wt[e, q], H, X, False)
-        if want & 1:
-            mirror_upper(C, e)
+                add_tangent(Kd, e, D, q, wt[e, q], H, X)
 
 
 @njit

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from solver._jit import njit
-from solver.forces._contract import add_force, add_tangent, mirror_upper, point_vectors
+from solver.forces._contract import add_force, add_tangent, point_vectors
 from solver.forces.base import ElasticForce, Material
 from solver.quadrature import gauss_legendre
 
@@ -62,7 +62,7 @@ def _stiffness(material: Material, section, d: int) -> np.ndarray:
 
 
 # -- compiled kernels ---------------------------------------------------------------------------
-@njit
+@njit(inline="always")
 def _strains(P, v, Pv, sig):
     """``Pv[s, a] = Σ_b P_s[a, b] v_b`` (= ∂σ_s/∂v_a) and ``σ_s = ½ Σ_a v_a·Pv[s, a]``."""
     n_s, nv, _ = P.shape
@@ -79,7 +79,7 @@ def _strains(P, v, Pv, sig):
         sig[s] = 0.5 * t
 
 
-@njit
+@njit(inline="always")
 def _times_C(x, C, out, scale):
     """``out_t = scale Σ_s x_s C[s, t]``."""
     n_s = C.shape[0]
@@ -90,7 +90,7 @@ def _times_C(x, C, out, scale):
         out[t] = scale * u
 
 
-@njit
+@njit(inline="always")
 def _grad(Pv, tau, g):
     """``g[a·d + i] = Σ_s τ_s Pv[s, a, i]``."""
     n_s, nv, d = Pv.shape
@@ -102,7 +102,7 @@ def _grad(Pv, tau, g):
             g[a * d + i] = u
 
 
-@njit
+@njit(inline="always")
 def _hessian(Pv, C, Pv2, tau, P, scale, CPv, H):
     """``H = scale Pvᵀ C Pv₂ + Σ_s τ_s P_s ⊗ I`` (n_v·d, n_v·d); ``CPv`` is scratch."""
     n_s, nv, d = Pv.shape
@@ -180,10 +180,10 @@ def _line_tangents(G, w, E, Ed, P, C, sigma0, eta, want):
                     sig[s] -= sigma0[e, q, s]
                 _times_C(sig, C, tau, 1.0)
                 _hessian(Pv, C, Pv, tau, P, 1.0, CPv, H)
-                add_tangent(K, e, G, q, wq, H, X, True)
+                add_tangent(K, e, G, q, wq, H, X)
             if want & 2:
                 _hessian(Pv, C, Pv, zero, P, eta, CPv, H)
-                add_tangent(Cd, e, G, q, wq, H, X, True)
+                add_tangent(Cd, e, G, q, wq, H, X)
             if want & 4:
                 point_vectors(G, Ed, e, q, vd)
                 _strains(P, vd, Pvd, sig)
@@ -195,11 +195,7 @@ def _line_tangents(G, w, E, Ed, P, C, sigma0, eta, want):
                     sig[s] = u
                 _times_C(sig, C, tau, eta)
                 _hessian(Pv, C, Pvd, tau, P, eta, CPv, H)
-                add_tangent(Kd, e, G, q, wq, H, X, False)
-        if want & 1:
-            mirror_upper(K, e)
-        if want & 2:
-            mirror_upper(Cd, e)
+                add_tangent(Kd, e, G, q, wq, H, X)
     return K, Cd, Kd
 
 

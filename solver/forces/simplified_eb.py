@@ -22,7 +22,7 @@ __all__ = ["SimplifiedEB"]
 STRAIGHT_TOL = 1e-8
 
 
-@njit
+@njit(inline="always")
 def _strain(Sl, ref, size, E, e, SlE):
     """ε̄ of element ``e`` and ``S_l E`` into ``SlE (n_shape, d)``."""
     ns, d = E.shape[1], E.shape[2]
