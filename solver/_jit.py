@@ -15,10 +15,17 @@ same files and removed by ``git clean``); unless ``NUMBA_CACHE_DIR`` is set, :da
 ``$XDG_CACHE_HOME/icada/numba`` (``~/.cache/icada/numba``), or a per-user folder in the temporary
 directory when that is not writable. numba keys each entry by the source file's path, so two
 worktrees never share (or overwrite) each other's machine code.
+
+numba checks only the timestamp of the file that defines a kernel, not of the files whose
+functions it inlines (``solver.forces._contract``): an edit there would leave stale machine code
+in the cache. The cache therefore lives in a subfolder named by a hash of numba's version and the
+text of every ``solver`` module that uses this policy, so any edit to kernel code starts a fresh
+cache (one cold start) and a stale kernel is never loaded.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from pathlib import Path
@@ -28,13 +35,28 @@ import numba
 __all__ = ["CACHE_DIR", "njit"]
 
 
+def _source_key() -> str:
+    """Hash of numba's version and of every solver module that compiles kernels with this policy."""
+    h = hashlib.sha1(numba.__version__.encode())
+    root = Path(__file__).resolve().parent
+    for path in sorted(root.rglob("*.py")):
+        text = path.read_bytes()
+        if path.name == "_jit.py" or b"solver._jit" in text:
+            h.update(path.relative_to(root).as_posix().encode() + b"\0" + text)
+    return h.hexdigest()[:16]
+
+
 def _cache_dir() -> str:
-    """The numba cache folder: ``NUMBA_CACHE_DIR`` if set, else a user cache outside the repo."""
+    """The numba cache folder: ``NUMBA_CACHE_DIR`` (or a user cache outside the repo) / key."""
+    key = _source_key()
     if numba.config.CACHE_DIR:
-        return numba.config.CACHE_DIR
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    for path in (Path(base) / "icada" / "numba",
-                 Path(tempfile.gettempdir()) / f"icada-numba-{os.getuid()}"):
+        bases = [Path(numba.config.CACHE_DIR)]
+    else:
+        home = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        bases = [Path(home) / "icada" / "numba",
+                 Path(tempfile.gettempdir()) / f"icada-numba-{os.getuid()}"]
+    for base in bases:
+        path = base / key
         try:
             path.mkdir(parents=True, exist_ok=True)
         except OSError:

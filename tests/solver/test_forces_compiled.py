@@ -148,3 +148,14 @@ def test_cable_at_a_straight_configuration_equals_the_oracle(kind):
         em[:, j] -= h
         Kfd[:, :, j] = -(m.forces(ep) - m.forces(em)) / (2 * h)
     assert np.abs(K - Kfd).max() <= 1e-6 * np.abs(K).max()
+
+
+def test_kernel_cache_lives_outside_the_repository_under_a_source_key():
+    from pathlib import Path
+
+    from solver import _jit
+
+    repo = Path(__file__).resolve().parents[2]
+    cache = Path(_jit.CACHE_DIR).resolve()
+    assert cache.name == _jit._source_key() and len(cache.name) == 16
+    assert repo not in cache.parents  # machine code never lands in the working tree
