@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from solver._jit import njit
 
-__all__ = ["add_force", "add_tangent", "point_vectors"]
+__all__ = ["add_force", "add_tangent", "point_vectors", "store_tangent"]
 
 
 @njit(inline="always")
@@ -47,21 +47,21 @@ def add_force(Q, e, G, q, w, g):
 
 
 @njit(inline="always")
-def add_tangent(K, e, G, q, w, H, X):
-    """``K[e] += w (G ⊗ I)ᵀ H (G ⊗ I)`` for ``H (n_α·d, n_α·d)``; ``X (n_α·d, n_shape·d)`` is
-    scratch.
+def add_tangent(Kp, G, e, q, w, H, X):
+    """``Kp += w (G ⊗ I)ᵀ H (G ⊗ I)`` for ``H (n_α·d, n_α·d)`` into the element scratch
+    ``Kp (n_shape·d, d·n_shape)`` whose columns are ordered ``j·n_shape + l`` (see
+    :func:`store_tangent`); ``X (n_α·d, d·n_shape)`` is scratch.
 
-    Both stages are axpys over whole contiguous rows (``X[r] += H[r, β·d + j] G[β] ⊗ e_j``, then
-    ``K[e, k·d + i] += w G[α, k] X[α·d + i]``), which LLVM vectorises: 2–3× faster than
-    reductions in the inner loop or accumulating only the upper triangle (whose varying row start
-    defeats the vectoriser), although the triangle has half the multiply-adds.
+    Both stages are axpys over contiguous rows (``X[r, j·n_s:] += H[r, β·d + j] G[β]``, then
+    ``Kp[k·d + i] += w G[α, k] X[α·d + i]``), which LLVM vectorises: the column order puts the
+    shape index innermost (3-D continuum: 1.45× faster than the element's own column order,
+    2–3× faster than reductions in the inner loop or an upper-triangle accumulation).
     """
     na, ns = G.shape[2], G.shape[3]
     nad = H.shape[0]
     d = nad // na
     n = ns * d
     Gq = G[e, q]
-    Ke = K[e]
     for r in range(nad):
         Xr = X[r]
         Xr[:] = 0.0
@@ -69,13 +69,33 @@ def add_tangent(K, e, G, q, w, H, X):
             Gb = Gq[b]
             for j in range(d):
                 h = H[r, b * d + j]
+                if h == 0.0:  # block-sparse Hessians (elastic line, cables)
+                    continue
+                o = j * ns
                 for l in range(ns):
-                    Xr[l * d + j] += h * Gb[l]
+                    Xr[o + l] += h * Gb[l]
     for a in range(na):
         for i in range(d):
             Xr = X[a * d + i]
             for k in range(ns):
                 c = w * Gq[a, k]
-                Kr = Ke[k * d + i]
+                if c == 0.0:  # e.g. ∂/∂y of the shape functions of r and r_x
+                    continue
+                Kr = Kp[k * d + i]
                 for col in range(n):
                     Kr[col] += c * Xr[col]
+
+
+@njit(inline="always")
+def store_tangent(K, e, Kp, d):
+    """``K[e, r, l·d + j] += Kp[r, j·n_shape + l]`` (the element's column order), then ``Kp = 0``
+    for the next element."""
+    n = Kp.shape[0]
+    ns = n // d
+    Ke = K[e]
+    for r in range(n):
+        Kr, Pr = Ke[r], Kp[r]
+        for j in range(d):
+            for l in range(ns):
+                Kr[l * d + j] += Pr[j * ns + l]
+        Pr[:] = 0.0

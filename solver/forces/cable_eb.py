@@ -22,7 +22,7 @@ import numpy as np
 
 from solver._jit import njit
 from solver.errors import SolverError
-from solver.forces._contract import add_force, add_tangent, point_vectors
+from solver.forces._contract import add_force, add_tangent, point_vectors, store_tangent
 from solver.forces.base import ElasticForce, Material
 from solver.quadrature import gauss_legendre
 
@@ -250,13 +250,15 @@ def _cable_tangent(G, w, E, c0, kap0, Hinv, EA, EI):
     y, g = np.empty((2, d)), np.empty(nv)
     inv, dinv, H, X = np.empty(3), np.empty((3, nv)), np.empty((nv, nv)), np.empty((nv, n))
     Wi, Wij, dk, hk = np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((3, 3))
+    PK = np.zeros((n, n))  # element scratch
     for e in range(ne):
         for q in range(nq):
             point_vectors(G, E, e, q, y)
             k = _invariants(y, inv, dinv)
             _density(k, inv, c0[e, q], kap0[e, q], EA, EI, Wi, Wij, dk, hk)
             _chain(k, Wi, Wij, dinv, Hinv, g, H, True)
-            add_tangent(K, e, G, q, w[e, q], H, X)
+            add_tangent(PK, G, e, q, w[e, q], H, X)
+        store_tangent(K, e, PK, d)
     return K
 
 
@@ -274,6 +276,7 @@ def _cable_damping_tangents(G, w, E, Ed, c0, Hinv, eta0, eta1, visco, want):
     dk, hk, kd, kh = np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((3, 3))
     J, coef, Hs, dcoef = np.empty((2, nv)), np.empty(2), np.empty((2, nv, nv)), np.empty((2, nv))
     rate, Hyd = np.empty(2), np.empty((2, nv))
+    PC, PKd = np.zeros((n, n)), np.zeros((n, n))  # element scratch
     for e in range(ne):
         for q in range(nq):
             point_vectors(G, E, e, q, y)
@@ -285,7 +288,7 @@ def _cable_damping_tangents(G, w, E, Ed, c0, Hinv, eta0, eta1, visco, want):
                 for r in range(nv):
                     for c in range(nv):
                         H[r, c] = coef[0] * J[0, r] * J[0, c] + coef[1] * J[1, r] * J[1, c]
-                add_tangent(C, e, G, q, wq, H, X)
+                add_tangent(PC, G, e, q, wq, H, X)
             if not want & _WANT_KD:
                 continue
             point_vectors(G, Ed, e, q, yd)
@@ -304,7 +307,11 @@ def _cable_damping_tangents(G, w, E, Ed, c0, Hinv, eta0, eta1, visco, want):
                         h += (coef[s] * (J[s, r] * Hyd[s, c] + rate[s] * Hs[s, r, c])
                               + rate[s] * J[s, r] * dcoef[s, c])
                     H[r, c] = h
-            add_tangent(Kd, e, G, q, wq, H, X)
+            add_tangent(PKd, G, e, q, wq, H, X)
+        if want & _WANT_C:
+            store_tangent(C, e, PC, d)
+        if want & _WANT_KD:
+            store_tangent(Kd, e, PKd, d)
     return C, Kd
 
 

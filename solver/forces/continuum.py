@@ -24,7 +24,7 @@ import numpy as np
 
 from solver._jit import njit
 from solver.errors import DivergenceError, SolverError
-from solver.forces._contract import add_force, add_tangent, point_vectors
+from solver.forces._contract import add_force, add_tangent, point_vectors, store_tangent
 from solver.forces.base import ElasticForce, Material
 from solver.quadrature import gauss_legendre, tensor_rule
 
@@ -237,6 +237,7 @@ def _cm_tangent(D, wt, E, law, par, K):
     Ft, Cg, S, Ci, Bt = (np.empty((d, d)), np.empty((d, d)), np.empty((d, d)),
                          np.empty((d, d)), np.empty((d, d)))
     low, H, X = np.empty(3), np.empty((m, m)), np.empty((m, ns * d))
+    PK = np.zeros((ns * d, ns * d))  # element scratch
     for e in range(ne):
         for q in range(nq):
             point_vectors(D, E, e, q, Ft)
@@ -251,7 +252,8 @@ def _cm_tangent(D, wt, E, law, par, K):
             else:
                 _neo_hookean_material(Ft, Ci, low, Bt, H)
             _add_geometric(S, H)
-            add_tangent(K, e, D, q, wt[e, q], H, X)
+            add_tangent(PK, D, e, q, wt[e, q], H, X)
+        store_tangent(K, e, PK, d)
     return True
 
 
@@ -263,20 +265,25 @@ def _cm_damping_tangents(D, wt, E, Ed, eta_v, eta_d, want, C, Kd):
     m = d * d
     Ft, Fdt, L, Sv = np.empty((d, d)), np.empty((d, d)), np.empty((d, d)), np.empty((d, d))
     H, X = np.empty((m, m)), np.empty((m, ns * d))
+    PC, PKd = np.zeros((ns * d, ns * d)), np.zeros((ns * d, ns * d))  # element scratch
     for e in range(ne):
         for q in range(nq):
             point_vectors(D, E, e, q, Ft)
             if want & 1:
                 H[:] = 0.0
                 _stvk_pair(Ft, Ft, eta_v, eta_d, 0.0, H)
-                add_tangent(C, e, D, q, wt[e, q], H, X)
+                add_tangent(PC, D, e, q, wt[e, q], H, X)
             if want & 2:
                 point_vectors(D, Ed, e, q, Fdt)
                 _viscous_stress(Ft, Fdt, eta_v, eta_d, L, Sv)
                 H[:] = 0.0
                 _stvk_pair(Ft, Fdt, eta_v, eta_d, 0.0, H)
                 _add_geometric(Sv, H)
-                add_tangent(Kd, e, D, q, wt[e, q], H, X)
+                add_tangent(PKd, D, e, q, wt[e, q], H, X)
+        if want & 1:
+            store_tangent(C, e, PC, d)
+        if want & 2:
+            store_tangent(Kd, e, PKd, d)
 
 
 @njit

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from solver._jit import njit
-from solver.forces._contract import add_force, add_tangent, point_vectors
+from solver.forces._contract import add_force, add_tangent, point_vectors, store_tangent
 from solver.forces.base import ElasticForce, Material
 from solver.quadrature import gauss_legendre
 
@@ -104,26 +104,42 @@ def _grad(Pv, tau, g):
 
 @njit(inline="always")
 def _hessian(Pv, C, Pv2, tau, P, scale, CPv, H):
-    """``H = scale Pvᵀ C Pv₂ + Σ_s τ_s P_s ⊗ I`` (n_v·d, n_v·d); ``CPv`` is scratch."""
+    """``H = scale Pvᵀ C Pv₂ + Σ_s τ_s P_s ⊗ I`` (n_v·d, n_v·d); ``CPv`` is scratch.
+
+    Every strain involves one or two of the n_v point vectors and C couples few strains, so the
+    zero entries of C, Pv and P are skipped (3-D: ≈5× fewer multiply-adds than dense loops).
+    """
     n_s, nv, d = Pv.shape
+    CPv[:] = 0.0
     for s in range(n_s):
-        for b in range(nv):
-            for j in range(d):
-                u = 0.0
-                for t in range(n_s):
-                    u += C[s, t] * Pv2[t, b, j]
-                CPv[s, b, j] = scale * u
-    for a in range(nv):
-        for i in range(d):
+        for t in range(n_s):
+            c = scale * C[s, t]
+            if c == 0.0:
+                continue
             for b in range(nv):
-                lin = 0.0
-                for s in range(n_s):
-                    lin += tau[s] * P[s, a, b]
                 for j in range(d):
-                    u = lin if i == j else 0.0
-                    for s in range(n_s):
-                        u += Pv[s, a, i] * CPv[s, b, j]
-                    H[a * d + i, b * d + j] = u
+                    CPv[s, b, j] += c * Pv2[t, b, j]
+    H[:] = 0.0
+    for s in range(n_s):
+        for a in range(nv):
+            for i in range(d):
+                p = Pv[s, a, i]
+                if p == 0.0:
+                    continue
+                r = a * d + i
+                for b in range(nv):
+                    for j in range(d):
+                        H[r, b * d + j] += p * CPv[s, b, j]
+        t = tau[s]
+        if t == 0.0:
+            continue
+        for a in range(nv):
+            for b in range(nv):
+                c = t * P[s, a, b]
+                if c == 0.0:
+                    continue
+                for i in range(d):
+                    H[a * d + i, b * d + i] += c
 
 
 @njit
@@ -170,6 +186,7 @@ def _line_tangents(G, w, E, Ed, P, C, sigma0, eta, want):
     v, vd, H, X = np.empty((nv, d)), np.empty((nv, d)), np.empty((m, m)), np.empty((m, n))
     Pv, Pvd, CPv = np.empty((n_s, nv, d)), np.empty((n_s, nv, d)), np.empty((n_s, nv, d))
     sig, tau, zero = np.empty(n_s), np.empty(n_s), np.zeros(n_s)
+    PK, PCd, PKd = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))  # element scratch
     for e in range(ne):
         for q in range(nq):
             point_vectors(G, E, e, q, v)
@@ -180,10 +197,10 @@ def _line_tangents(G, w, E, Ed, P, C, sigma0, eta, want):
                     sig[s] -= sigma0[e, q, s]
                 _times_C(sig, C, tau, 1.0)
                 _hessian(Pv, C, Pv, tau, P, 1.0, CPv, H)
-                add_tangent(K, e, G, q, wq, H, X)
+                add_tangent(PK, G, e, q, wq, H, X)
             if want & 2:
                 _hessian(Pv, C, Pv, zero, P, eta, CPv, H)
-                add_tangent(Cd, e, G, q, wq, H, X)
+                add_tangent(PCd, G, e, q, wq, H, X)
             if want & 4:
                 point_vectors(G, Ed, e, q, vd)
                 _strains(P, vd, Pvd, sig)
@@ -195,7 +212,13 @@ def _line_tangents(G, w, E, Ed, P, C, sigma0, eta, want):
                     sig[s] = u
                 _times_C(sig, C, tau, eta)
                 _hessian(Pv, C, Pvd, tau, P, eta, CPv, H)
-                add_tangent(Kd, e, G, q, wq, H, X)
+                add_tangent(PKd, G, e, q, wq, H, X)
+        if want & 1:
+            store_tangent(K, e, PK, d)
+        if want & 2:
+            store_tangent(Cd, e, PCd, d)
+        if want & 4:
+            store_tangent(Kd, e, PKd, d)
     return K, Cd, Kd
 
 
