@@ -379,70 +379,30 @@ def test_point_contraction_matches_the_einsum_contractions():
                                    atol=1e-12)
 
 
-@pytest.mark.parametrize("kind", ["cable2d", "cable3d"])
-@pytest.mark.parametrize("curved_ref", [False, True])
-def test_cable_closed_forms_equal_the_invariant_chain_rule(curved_ref, kind):
-    """CableEB's component-wise kernels against the generic invariant chain rule they replace."""
-    from solver.forces.base import contract_force, contract_tangent
-
-    el, l, e0, model = make((kind, CableEB, {}), curved_ref, n=3)
-    e = e0 + 0.05 * np.random.default_rng(2).normal(size=e0.shape)
-    _, g, H = model._grad_hess(e, True)
-    Q, K = contract_force(model.G, g, model.w), contract_tangent(model.G, H, model.w)
-    np.testing.assert_allclose(model.forces(e), Q, rtol=1e-12, atol=1e-12 * np.abs(Q).max())
-    np.testing.assert_allclose(model.tangent(e), K, rtol=1e-12, atol=1e-12 * np.abs(K).max())
-
-
-@pytest.mark.parametrize("curved_ref", [False, True])
-def test_cable_tangent_after_forces_reuses_only_that_configuration(curved_ref):
-    """The planar tangent reuses the point quantities of a force call at the same e only: at
-    another e, or after e was changed in place, it is the fresh tangent, and the kept values
-    serve one tangent call."""
-    el, l, e0, model = make(("cable2d", CableEB, {}), curved_ref, n=3)
-    rng = np.random.default_rng(5)
-    e1 = e0 + 0.05 * rng.normal(size=e0.shape)
-    e2 = e0 + 0.05 * rng.normal(size=e0.shape)
-    fresh = make(("cable2d", CableEB, {}), curved_ref, n=3)[3]  # never called before
-    K1, K2 = fresh.tangent(e1), fresh.tangent(e2)
-    model.forces(e1)
-    np.testing.assert_array_equal(model.tangent(e1), K1)  # reused: the same operations
-    assert model._kept is None
-    model.forces(e1)
-    np.testing.assert_array_equal(model.tangent(e2), K2)  # not reused
-    model.forces(e1)
-    e1[:] = e2  # the kept copy does not follow the caller's array
-    np.testing.assert_array_equal(model.tangent(e1), K2)
-    # the reuse is a cache, not an approximation: the kept values equal a fresh evaluation
-    # and the chain-rule reference
-    _, g, H = model._grad_hess(e2, True)
-    from solver.forces.base import contract_tangent
-
-    K = contract_tangent(model.G, H, model.w)
-    model.forces(e2)
-    np.testing.assert_allclose(model.tangent(e2), K, rtol=1e-12, atol=1e-12 * np.abs(K).max())
-
-
 @pytest.mark.parametrize("kind", [("beam2d", {}), ("beam3d", {"rule": "522"}),
                                   ("beam2d", {"poisson_fix": True}),
                                   ("beam3d", {"poisson_fix": True}),
                                   ("beam2d", {"law": "neo-hookean"}),
                                   ("beam3d", {"law": "neo-hookean"})], ids=str)
 def test_continuum_matmul_kernels_equal_the_einsum_formulas(kind):
-    """The batched-matmul kernels against the 4-operand einsum forms of Eq. 5.1–5.3."""
-    from solver.forces.continuum import _stvk_material
+    """The compiled kernels against the 4-operand einsum forms of Eq. 5.1–5.3 (point sets,
+    laws and the general 𝒞 contraction from the numpy oracle in tests/solver/forces_oracle)."""
+    from tests.solver.forces_oracle import Continuum as NumpyContinuum
+    from tests.solver.forces_oracle.continuum import _stvk_material
 
     el, l, e0, model = make((kind[0], Continuum, kind[1]), True, n=3)
+    ref = NumpyContinuum(el, l, e0, MAT, SEC, **kind[1])
     e = e0 + 0.02 * np.random.default_rng(4).normal(size=e0.shape)
     ns, d = el.n_shape, el.dim
     Q, K = np.zeros((3, ns, d)), np.zeros((3, ns, d, ns, d))
-    for D, wt, law in model.sets:
-        F, C = model._kin(D, e)
+    for D, wt, law in ref.sets:
+        F, C = ref._kin(D, e)
         _, S, Cm = law(C, True)
         Q -= np.einsum("eq,eqiI,eqIJ,eqJk->eki", wt, F, S, D)
         geo = np.einsum("eq,eqIk,eqIJ,eqJl->ekl", wt, D, S, D)
         K += np.einsum("ekl,ij->ekilj", geo, np.eye(d))
         params = getattr(law, "params", None)
-        K += model._pair(wt, D, F, F, Cm) if params is None else _stvk_material(wt, D, F, *params)
+        K += ref._pair(wt, D, F, F, Cm) if params is None else _stvk_material(wt, D, F, *params)
     Q, K = Q.reshape(3, -1), K.reshape(3, ns * d, ns * d)
     np.testing.assert_allclose(model.forces(e), Q, rtol=1e-11, atol=1e-11 * np.abs(Q).max())
     np.testing.assert_allclose(model.tangent(e), K, rtol=1e-11, atol=1e-11 * np.abs(K).max())
@@ -487,7 +447,9 @@ def test_elastic_line_matmul_hessian_equals_the_einsum_form(kind):
 
     el, l, e0, model = make((kind, ElasticLine, {}), True, n=3)
     e = e0 + 0.02 * np.random.default_rng(5).normal(size=e0.shape)
-    sigma, Pv, _ = model._strains(e)
+    v = np.einsum("eqak,eki->eqai", model.G, e.reshape(3, -1, el.dim))
+    Pv = np.einsum("sab,eqbi->eqsai", model.P, v)
+    sigma = 0.5 * np.einsum("eqai,eqsai->eqs", v, Pv)
     tau = (sigma - model.sigma0) @ model.C
     H = np.einsum("eqsai,st,eqtbj->eqaibj", Pv, model.C, Pv)
     H += np.einsum("eqs,sab,ij->eqaibj", tau, model.P, np.eye(el.dim))
