@@ -33,7 +33,7 @@ import numpy as np
 
 from solver.errors import SolverError
 from solver.forces.base import ElasticForce, Material, ein
-from solver.forces.continuum import Continuum, _FastSet, stvk_law
+from solver.forces.continuum import STVK, Continuum
 from solver.forces.plate_kl import PlateKL
 from solver.quadrature import tensor_rule
 
@@ -166,18 +166,17 @@ class PlateContinuum(Continuum):
     def __init__(self, element, size, e0, material: Material, section=None,
                  rule: tuple[int, int, int] = (4, 4, 2), poisson_fix: bool = True) -> None:
         ElasticForce.__init__(self, element, size, e0)
-        self.viscous = stvk_law(0.0, 0.0)
+        self.eta = (0.0, 0.0)  # no Kelvin–Voigt damping
         mu, lam, E = material.G, material.lam, material.E
         if poisson_fix:
-            main, centre = stvk_law(0.0, mu, E - 2 * mu), stvk_law(lam, 0.0, 2 * mu - E)
+            main, centre = (STVK, (0.0, mu, E - 2 * mu)), (STVK, (lam, 0.0, 2 * mu - E))
         else:
-            main, centre = stvk_law(lam, mu), None
+            main, centre = (STVK, (lam, mu, 0.0)), None
         pts, wq = tensor_rule(*rule)
         self.sets = [self._plate_set(pts, wq, main)]
         if centre is not None:
             mid, wm = tensor_rule(rule[0], rule[1])
             self.sets.append(self._plate_set(np.column_stack([mid, 0.5 + 0 * wm]), wm, centre))
-        self._fast = [_FastSet(D, wt) for D, wt, _ in self.sets]
 
     def _plate_set(self, pts, wq, law):
         """∇_X S (n_el, n_qp, 3, n_shape) and dV weights at points ``pts`` of the unit cell."""
@@ -191,6 +190,6 @@ class PlateContinuum(Continuum):
         if np.any(det <= 0):
             bad = int(np.argwhere(det <= 0)[0, 0])
             raise SolverError(f"PlateContinuum: element {bad} has a degenerate reference")
-        D = ein("eqai,eqak->eqik", np.linalg.inv(J0), dS)
+        D = np.ascontiguousarray(ein("eqai,eqak->eqik", np.linalg.inv(J0), dS))
         wt = det * (np.prod(self.size, axis=1)[:, None] * h * wq[None])
-        return D, wt, law
+        return D, wt, (law[0], np.array(law[1], dtype=float))
