@@ -806,8 +806,23 @@ def load_drive_scene(path, overrides: dict | None = None) -> DriveScene:
         raise SceneError(f"{path}: no such scene file") from None
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: not valid TOML ({exc})") from None
+    return parse_drive_scene(doc, path, overrides)
+
+
+def is_drive_document(doc: dict) -> bool:
+    """True for a TOML document of a drive or mechanism scene (a ``[drive]`` or ``[mechanism]``
+    table, docs/drives.md)."""
+    return "drive" in doc or "mechanism" in doc
+
+
+def parse_drive_scene(doc: dict, path, overrides: dict | None = None) -> DriveScene:
+    """Validate a drive / mechanism scene document (its file ``path`` names messages and
+    resolves the CAD path); ``overrides`` are dotted keys set first."""
+    from pathlib import Path
+
     from icada.scenes.parse import apply_overrides
 
+    path = Path(path)
     doc = apply_overrides(doc, overrides or {})
     kind = "drive" if "drive" in doc else "mechanism" if "mechanism" in doc else None
     if kind is None:
