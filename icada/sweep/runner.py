@@ -166,7 +166,6 @@ def _simulate(scene_path: str, doc: dict, run: Run, path: Path) -> None:
     from icada.scenes import parse_scene
     from icada.scenes.builder import build
     from icada.scenes.builder import run as run_scene
-
     from icada.scenes.drives import is_drive_document
 
     part = path.with_name(path.name + ".part")

@@ -177,9 +177,8 @@ def plan(scene, vary, mode: str = "grid", samples: int | None = None, seed: int 
     SweepError
         Unreadable scene, bad ``vary``, a key that names nothing in the scene.
     """
-    from icada.scenes.schema import NAMED_TABLES, SCHEMA
-
     from icada.scenes.drives import is_drive_document
+    from icada.scenes.schema import NAMED_TABLES, SCHEMA
 
     scene = Path(scene).resolve()
     doc = _read_document(scene)
