@@ -31,7 +31,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository r
 
 from benchmarks.harness import parser, print_table, timed, write_json  # noqa: E402
 from solver.simulate import simulate  # noqa: E402
-from solver.system import CartesianPendulum, LinearSystem, MechanicalSystem  # noqa: E402
+from solver.system import LinearSystem, MechanicalSystem  # noqa: E402
+from tests.references.toy_systems import CartesianPendulum  # noqa: E402
 
 G, L = 9.81, 1.0
 FIXED = {"hht": {}, "genalpha": {"rho_inf": 0.8}}

@@ -22,11 +22,10 @@ from solver.integrators import (
     StaticLoadStepping,
 )
 from solver.simulate import METHODS, simulate
-from solver.system import (
+from solver.system import LinearSystem, MassFactor
+from tests.references.toy_systems import (
     CartesianPendulum,
     DuffingSystem,
-    LinearSystem,
-    MassFactor,
     VonMisesTruss,
     chain_system,
 )

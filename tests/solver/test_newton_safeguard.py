@@ -17,7 +17,8 @@ import scipy.sparse as sp
 
 from solver.integrators import HHT, GeneralizedAlpha
 from solver.simulate import simulate
-from solver.system import CartesianPendulum, DuffingSystem, MechanicalSystem
+from solver.system import MechanicalSystem
+from tests.references.toy_systems import CartesianPendulum, DuffingSystem
 
 G = 9.81
 
@@ -163,7 +164,7 @@ def test_modified_newton_agrees_with_full_on_fewer_matrices_without_retries(cls,
 
 
 def test_modified_newton_keeps_an_exact_matrix_for_the_whole_run():
-    from solver.system import chain_system
+    from tests.references.toy_systems import chain_system
 
     system, q0 = chain_system(6, stiffness=40.0, damping=0.3), np.zeros(6)
     v0 = np.linspace(0.1, 0.6, 6)

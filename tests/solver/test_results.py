@@ -15,7 +15,8 @@ import pytest
 from solver.errors import SolverError
 from solver.results import FORMAT_VERSION, ResultWriter, read_results
 from solver.simulate import simulate
-from solver.system import LinearSystem, chain_system
+from solver.system import LinearSystem
+from tests.references.toy_systems import chain_system
 
 
 def test_round_trip_is_exact(tmp_path):
