@@ -2,7 +2,10 @@
 
 The reference (tests/data/scene_probes.json, written by tests/data/make_scene_probes.py) was
 recorded before the multibody redesign of issue 11, so the redesign is checked against the
-pipelines it replaced, not against itself.
+pipelines it replaced, not against itself. The state must agree to 1e-9 relative; a probe to
+1e-8 of its largest value: the compiled force kernels (issue 13) sum in another order, and the
+probes that difference internal forces (a span tension of mN out of element forces of tens of N,
+a support reaction, a strain of 1e-6) keep fewer digits than the state (measured ≤ 6e-9).
 """
 
 from __future__ import annotations
@@ -18,12 +21,13 @@ from tests.references.scene_runs import run_scene_short
 ROOT = Path(__file__).resolve().parents[1]
 REF = json.loads((ROOT / "tests/data/scene_probes.json").read_text())
 RTOL = 1e-9
+PROBE_RTOL = 1e-8
 
 
-def _close(a, b) -> bool:
+def _close(a, b, rtol: float = RTOL) -> bool:
     a, b = np.asarray(a, dtype=float).ravel(), np.asarray(b, dtype=float).ravel()
     scale = max(float(np.max(np.abs(b), initial=0.0)), 1e-300)
-    return a.shape == b.shape and float(np.max(np.abs(a - b), initial=0.0)) <= RTOL * scale
+    return a.shape == b.shape and float(np.max(np.abs(a - b), initial=0.0)) <= rtol * scale
 
 
 @pytest.mark.parametrize("scene", sorted(REF))
@@ -34,4 +38,4 @@ def test_scene_results_unchanged(scene):
     assert _close(q, ref["q"]), f"{scene}: state differs by {np.max(np.abs(q - ref['q'])):.3g}"
     assert set(probes) == set(ref["probes"])
     for name, value in ref["probes"].items():
-        assert _close(probes[name], value), f"{scene}: probe {name!r} differs"
+        assert _close(probes[name], value, PROBE_RTOL), f"{scene}: probe {name!r} differs"

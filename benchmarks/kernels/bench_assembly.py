@@ -12,12 +12,20 @@ projector + element tangent. Usage::
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import (  # noqa: E402
+    cpu_per_call,
+    parser,
+    print_table,
+    single_blas_thread,
+    write_json,
+)
 
 
 def _scatter_kernel():
@@ -38,43 +46,47 @@ def _scatter_kernel():
     return scatter
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--json", type=Path)
-    args = ap.parse_args(argv)
-    from icada.bench.table3 import cpu_per_call, single_blas_thread
-    from solver.elements import Beam3D, Cable2D, Section
+def _row(El, force: str, n: int, scatter) -> dict:
+    """µs per call of the projector, its bincount, the numba scatter and the element tangent."""
+    from solver.elements import Section
     from solver.forces import Material
     from solver.mesh import Mesh
     from solver.model import AncfModel
 
-    single_blas_thread()
+    mesh = Mesh.straight(El(section=Section.rectangle(0.02, 0.01)), 1.0, n)
+    m = AncfModel(mesh, force, Material(E=2e9, nu=0.3))
+    P = m._project
+    nc = mesh.element_coordinates().shape[1]
+    ke = np.random.default_rng(0).normal(size=(n, nc, nc))
+    x = ke.reshape(-1)
+    ref = np.bincount(P.pos, weights=x if P.unit else x * P.wt, minlength=P.nnz)
+    assert np.allclose(scatter(P.pos, P.wt, x, P.nnz, P.unit), ref, rtol=1e-13, atol=0)
+    t_proj = cpu_per_call(lambda: P(ke)) * 1e6
+    t_bc = cpu_per_call(lambda: np.bincount(
+        P.pos, weights=x if P.unit else x * P.wt, minlength=P.nnz)) * 1e6
+    t_nb = cpu_per_call(lambda: scatter(P.pos, P.wt, x, P.nnz, P.unit)) * 1e6
+    t_el = cpu_per_call(lambda: m.elastic.tangent(m.elastic.e0)) * 1e6
+    return {"case": f"{El.__name__} {force} {n}", "projector_us": t_proj, "bincount_us": t_bc,
+            "numba_us": t_nb, "element_tangent_us": t_el,
+            "saving_pct": 100 * (t_bc - t_nb) / (t_proj + t_el)}
+
+
+def main(argv=None) -> int:
+    """Print the table; ``--json PATH`` also writes the rows."""
+    from solver.elements import Beam3D, Cable2D
+
+    args = parser(__doc__, repeats=None).parse_args(argv)
     scatter = _scatter_kernel()
-    rows = []
-    print(f"{'case':22s} {'projector':>10s} {'bincount':>9s} {'numba':>8s} {'el. tangent':>12s} "
-          f"{'saving %':>9s}")
-    for El, force, n in ((Cable2D, "cable-eb", 16), (Cable2D, "cable-eb", 512),
-                         (Beam3D, "continuum", 64)):
-        mesh = Mesh.straight(El(section=Section.rectangle(0.02, 0.01)), 1.0, n)
-        m = AncfModel(mesh, force, Material(E=2e9, nu=0.3))
-        P = m._project
-        nc = mesh.element_coordinates().shape[1]
-        ke = np.random.default_rng(0).normal(size=(n, nc, nc))
-        x = ke.reshape(-1)
-        ref = np.bincount(P.pos, weights=x if P.unit else x * P.wt, minlength=P.nnz)
-        assert np.allclose(scatter(P.pos, P.wt, x, P.nnz, P.unit), ref, rtol=1e-13, atol=0)
-        t_proj = cpu_per_call(lambda P=P, ke=ke: P(ke)) * 1e6
-        t_bc = cpu_per_call(lambda P=P, x=x: np.bincount(
-            P.pos, weights=x if P.unit else x * P.wt, minlength=P.nnz)) * 1e6
-        t_nb = cpu_per_call(lambda P=P, x=x: scatter(P.pos, P.wt, x, P.nnz, P.unit)) * 1e6
-        t_el = cpu_per_call(lambda m=m: m.elastic.tangent(m.elastic.e0)) * 1e6
-        saving = 100 * (t_bc - t_nb) / (t_proj + t_el)
-        name = f"{El.__name__} {force} {n}"
-        rows.append({"case": name, "projector_us": t_proj, "bincount_us": t_bc,
-                     "numba_us": t_nb, "element_tangent_us": t_el, "saving_pct": saving})
-        print(f"{name:22s} {t_proj:10.1f} {t_bc:9.1f} {t_nb:8.1f} {t_el:12.1f} {saving:9.1f}")
-    if args.json:
-        args.json.write_text(json.dumps(rows, indent=1))
+    cases = [(Cable2D, "cable-eb", 16)]
+    if not args.quick:
+        cases += [(Cable2D, "cable-eb", 512), (Beam3D, "continuum", 64)]
+    with single_blas_thread():
+        rows = [_row(*case, scatter) for case in cases]
+    print_table(rows, [("case", "case", ""), ("projector_us", "projector µs", ".1f"),
+                       ("bincount_us", "bincount µs", ".1f"), ("numba_us", "numba µs", ".1f"),
+                       ("element_tangent_us", "el. tangent µs", ".1f"),
+                       ("saving_pct", "saving %", ".1f")])
+    write_json(args.json, rows, "bench_assembly")
     return 0
 
 

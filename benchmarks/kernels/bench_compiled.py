@@ -24,7 +24,6 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import resource
@@ -37,8 +36,10 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:  # the oracle copies live in the test tree
+if str(ROOT) not in sys.path:  # the harness, and the oracle copies in the test tree
     sys.path.insert(0, str(ROOT))
+
+from benchmarks.harness import cpu_per_call, parser, single_blas_thread, write_json  # noqa: E402
 
 SIZES = (8, 64, 512)
 
@@ -74,7 +75,7 @@ def pairs():
 
 def _case(El, model, ref_model, kw, n):
     """Both implementations on a perturbed straight chain of ``n`` elements: (new, old, e, ė)."""
-    from icada.bench.table3 import perturbed
+    from benchmarks.scenes.bench_table3 import perturbed
     from solver.elements import Section
     from solver.forces import Material
     from solver.mesh import Mesh
@@ -107,8 +108,6 @@ def _rel(a, b):
 
 def kernel_rows(sizes, min_time):
     """Part 1 rows (one per pair, size and call)."""
-    from icada.bench.table3 import cpu_per_call
-
     rows = []
     for name, El, model, ref_model, kw in pairs():
         for n in sizes:
@@ -224,27 +223,21 @@ def print_start(rows):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true", help="8 and 64 elements, short batches")
+    ap = parser(__doc__, repeats=None)
     ap.add_argument("--skip-kernels", action="store_true")
     ap.add_argument("--skip-start", action="store_true")
-    ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
-    from icada.bench.table3 import single_blas_thread
-
-    single_blas_thread()
-    result = {"load_avg_1min": os.getloadavg()[0], "cpus": os.cpu_count()}
-    if not args.skip_kernels:
-        print(f"{'pair':28s} {'n_el':>4s} {'call':15s} {'numpy µs':>10s} {'numba µs':>10s} "
-              f"{'speedup':>7s} {'rel diff':>9s}")
-        sizes = SIZES[:2] if args.quick else SIZES
-        result["kernels"] = kernel_rows(sizes, 0.02 if args.quick else 0.05)
+    result = {"cpus": os.cpu_count()}
+    with single_blas_thread():
+        if not args.skip_kernels:
+            print(f"{'pair':28s} {'n_el':>4s} {'call':15s} {'numpy µs':>10s} {'numba µs':>10s} "
+                  f"{'speedup':>7s} {'rel diff':>9s}")
+            sizes = SIZES[:2] if args.quick else SIZES
+            result["kernels"] = kernel_rows(sizes, 0.02 if args.quick else 0.05)
     if not args.skip_start:
         result["start"] = start_rows()
         print_start(result["start"])
-    print(f"1-min load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs")
-    if args.json:
-        args.json.write_text(json.dumps(result, indent=1))
+    write_json(args.json, result, "bench_compiled")
     return 0
 
 
