@@ -218,17 +218,6 @@ class Bushing(_TwoMarkers):
         return _entries(cols, K, J.T @ (c[:, None] * J))
 
 
-def _angle_index(view: SystemView, body: str | None, who: str) -> int | None:
-    """System index of the angle coordinate of ``body`` (None for the ground)."""
-    if body is None:
-        return None
-    b = view.body(body, who)
-    k = getattr(b, "angle_index", None)
-    if k is None:
-        raise SolverError(f"{who}: body {body!r} has no free angle coordinate")
-    return int(view.body_index[body][k])
-
-
 @dataclass(eq=False)
 class RotationalSpringDamper(ForceItem):
     """Rotational spring-damper between the angles of two planar bodies (or a body and ground).
@@ -265,7 +254,7 @@ class RotationalSpringDamper(ForceItem):
 
     def bind(self, view: SystemView) -> None:
         who = f"rotational spring-damper {self.name!r}"
-        self._idx = (_angle_index(view, self.first, who), _angle_index(view, self.second, who))
+        self._idx = (view.angle(self.first, who), view.angle(self.second, who))
         if self._idx == (None, None):
             raise SolverError(f"{who}: needs at least one body")
 
@@ -358,7 +347,7 @@ class BodyTorque(ForceItem):
 
     def bind(self, view: SystemView) -> None:
         self.torque = _number(f"torque {self.name!r}", "torque", self.torque)
-        self._i = _angle_index(view, self.body, f"torque {self.name!r}")
+        self._i = view.angle(self.body, f"torque {self.name!r}")
 
     def add_forces(self, view, t, q, v, Q) -> None:
         Q[self._i] += self.torque * _scaled(self.scale, t)

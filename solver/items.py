@@ -65,6 +65,17 @@ class SystemView:
             raise SolverError(f"{who}: unknown body {name!r} (bodies: {known})")
         return self.bodies.get(name)
 
+    def angle(self, body: str | None, who: str) -> int | None:
+        """Full-coordinate index of the angle of planar body ``body`` (None for the ground,
+        ``body`` None); one line naming ``who`` if the body has no angle coordinate."""
+        if body is None:
+            return None
+        b = self.body(body, who)
+        k = getattr(b, "angle_index", None)
+        if k is None:
+            raise SolverError(f"{who}: body {body!r} has no angle coordinate")
+        return int(self.body_index[body][k])
+
     def is_free(self, i: int) -> bool:
         """Whether full coordinate ``i`` is a coordinate of the system (not driven)."""
         return self.system is None or self.system.root[i] >= 0

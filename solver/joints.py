@@ -82,15 +82,9 @@ class PinJoint:
 
 
 def _angle(view: SystemView, marker, who: str) -> int | None:
-    """System index of the angle of the planar body carrying ``marker`` (None: the ground)."""
-    body = getattr(marker, "body", None)
-    if body is None:
-        return None
-    b = view.body(body, who)
-    k = getattr(b, "angle_index", None)
-    if k is None:
-        raise SolverError(f"{who}: body {body!r} has no free angle coordinate")
-    return int(view.body_index[body][k])
+    """Full-coordinate index of the angle of the planar body carrying ``marker`` (None: the
+    ground)."""
+    return view.angle(getattr(marker, "body", None), who)
 
 
 def _perp(x: np.ndarray) -> np.ndarray:
