@@ -8,8 +8,9 @@
 * :class:`SpatialBody` — a rigid body in space in natural coordinates.
 * Profiles: :class:`Ramp` (piecewise-linear, exact integral and rate) and :class:`VectorRamp`
   (a translation ramp, e.g. of a pulley axis).
-* :func:`mesh_mass_properties` — mass, centre and inertia tensor of a closed triangle mesh
-  (divergence theorem over signed tetrahedra), so inertia can come from CAD/STL geometry.
+* Mass properties from a closed triangle mesh (a CAD/STL tessellation): trimesh's
+  ``Trimesh.mass_properties`` (``mass``, ``center_mass``, ``moment_inertia``) is the library
+  that does it; solver keeps no copy of its own.
 
 Every body exposes ``n_coordinates``, ``mass_matrix()``, ``initial()``, ``forces(t, q, v)`` and
 ``tangent(t, q, v)`` in its own coordinates; :class:`solver.multibody.MultibodySystem` places them.
@@ -29,7 +30,6 @@ __all__ = [
     "SpatialBody",
     "Ramp",
     "VectorRamp",
-    "mesh_mass_properties",
     "rotation2d",
 ]
 
@@ -230,7 +230,7 @@ class SpatialBody:
         [kg].
     inertia : array_like (3, 3)
         Inertia tensor about the centre of mass in body axes [kg·m²] (e.g. from
-        :func:`mesh_mass_properties`).
+        ``trimesh.Trimesh(...).moment_inertia``).
     position : array_like (3,)
     rotation : array_like (3, 3)
         Initial rotation matrix (orthonormal, det +1).
@@ -311,52 +311,3 @@ class SpatialBody:
         A, Ad = q[3:12].reshape(3, 3).T, v[3:12].reshape(3, 3).T
         W = A.T @ Ad
         return 0.5 * np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]])
-
-
-def mesh_mass_properties(
-    vertices: np.ndarray, faces: np.ndarray, density: float
-) -> tuple[float, np.ndarray, np.ndarray]:
-    """Mass, centre of mass and inertia tensor of a closed, outward-oriented triangle mesh.
-
-    Each face and the origin span a signed tetrahedron; its exact second moments are summed
-    (Tonon 2004), so the result is exact for the polyhedron.
-
-    Parameters
-    ----------
-    vertices : ndarray (n_v, 3)
-        [m].
-    faces : ndarray of int (n_f, 3)
-        Counter-clockwise seen from outside.
-    density : float
-        [kg/m³].
-
-    Returns
-    -------
-    mass : float
-        [kg].
-    centre : ndarray (3,)
-        [m].
-    inertia : ndarray (3, 3)
-        About the centre of mass [kg·m²].
-    """
-    v = np.asarray(vertices, dtype=float)
-    f = np.asarray(faces, dtype=np.int64)
-    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
-        raise SolverError("mesh_mass_properties: vertices (n, 3) and faces (m, 3) expected")
-    _finite("mesh_mass_properties", "density", density, positive=True)
-    tri = v[f]  # (n_f, 3 vertices, 3)
-    det = np.einsum("fi,fi->f", tri[:, 0], np.cross(tri[:, 1], tri[:, 2]))  # 6 × signed volume
-    vol = det.sum() / 6.0
-    if not vol > 0:
-        raise SolverError(
-            "mesh_mass_properties: the mesh encloses no positive volume (open or inward-oriented)"
-        )
-    centre = np.einsum("f,fi->i", det, tri.sum(axis=1)) / (24.0 * vol)
-    # ∫ x_i x_j dV over a tetrahedron with a vertex at the origin: det/120 (Σ_a x_ai x_aj + s_i s_j)
-    s = tri.sum(axis=1)
-    second = (
-        np.einsum("f,fai,faj->ij", det, tri, tri) + np.einsum("f,fi,fj->ij", det, s, s)
-    ) / 120.0
-    second = density * second - density * vol * np.outer(centre, centre)  # about the centre
-    inertia = np.trace(second) * np.eye(3) - second
-    return density * vol, centre, inertia

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from solver.bodies import PlanarBody, Ramp, VectorRamp, mesh_mass_properties
+from solver.bodies import PlanarBody, Ramp, VectorRamp
 from solver.constraints import Joint
 from solver.drivers import Driver
 from solver.elements import Cable2D, Section
@@ -172,25 +172,6 @@ def test_nonlinear_mesh_pin_equals_eliminated_pin():
     assert abs(ea[-4] - 0.5) > 0.05  # it really swung
 
 
-def test_mesh_mass_properties_match_trimesh():
-    trimesh = pytest.importorskip("trimesh")
-    rot = trimesh.transformations.rotation_matrix(0.7, [1, 2, 3])
-    rot[:3, 3] = [0.1, -0.2, 0.3]
-    for shape in (
-        trimesh.creation.box((0.1, 0.2, 0.3)),
-        trimesh.creation.cylinder(radius=0.058, height=0.01, sections=64),
-    ):
-        shape.apply_transform(rot)
-        shape.density = 7800.0
-        mass, centre, inertia = mesh_mass_properties(shape.vertices, shape.faces, 7800.0)
-        assert mass == pytest.approx(shape.mass, rel=1e-12)
-        np.testing.assert_allclose(centre, shape.center_mass, atol=1e-14)
-        np.testing.assert_allclose(inertia, shape.moment_inertia, atol=1e-12 * mass)
-    disc = trimesh.creation.cylinder(radius=0.058, height=0.01, sections=256)
-    m, _, inertia = mesh_mass_properties(disc.vertices, disc.faces, 7800.0)
-    assert inertia[2, 2] == pytest.approx(0.5 * m * 0.058**2, rel=2e-4)  # ½ m R² (polygon)
-
-
 def test_input_errors():
     with pytest.raises(SolverError, match="driven pulley"):
         pulley("x", 1.0, 0.1, omega=1.0, torque=1.0)
@@ -207,10 +188,6 @@ def test_input_errors():
         MultibodySystem(None, [body], drivers=[Driver("b", "z")])
     with pytest.raises(SolverError, match="unknown body 'c'"):
         MultibodySystem(None, [body], drivers=[Driver("b", "x", relative_to="c")])
-    with pytest.raises(SolverError, match="no positive volume"):
-        tet = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
-        inward = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])  # normals point inside
-        mesh_mass_properties(tet, inward, 1.0)
 
 
 def test_spatial_body_torque_free_motion_follows_euler_equations():
