@@ -127,7 +127,7 @@ def summary(build, result) -> dict:
     return {
         "scene": build.scene.name,
         "n_elements": int(build.mesh.n_elements),
-        "n_dof": int(build.mesh.n_dof),
+        "n_dof": int(build.q0.size),  # the system's (mesh and bodies), after the eliminations
         "n_constraints_eliminated": build.n_constraints_eliminated,
         "wall_time_s": float(c.get("wall_time", 0.0)),
         "steps": int(c.get("steps", 0)),
