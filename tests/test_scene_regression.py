@@ -6,6 +6,8 @@ pipelines it replaced, not against itself. The state must agree to 1e-9 relative
 1e-8 of its largest value: the compiled force kernels (issue 13) sum in another order, and the
 probes that difference internal forces (a span tension of mN out of element forces of tens of N,
 a support reaction, a strain of 1e-6) keep fewer digits than the state (measured ≤ 6e-9).
+The two eight-link chains (continuum beams with ν = 0.3) were recorded again when the Poisson
+remedy became the default for ν ≠ 0 (issue 15): their entries say so (``recorded``).
 """
 
 from __future__ import annotations

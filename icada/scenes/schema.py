@@ -175,7 +175,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
     "force": {
         "model": Field("str", required=True, choices=FORCE_MODELS),
         "rule": Field("str", default="full", choices=FORCE_RULES),
-        "poisson_remedy": Field("str", default="none", choices=("none", "centreline")),
+        # default: "centreline" when nu != 0 (icada.scenes.builder._force_options)
+        "poisson_remedy": Field("str", choices=("none", "centreline")),
         "n_gauss": Field("posint"),
         "damping": Field("numbers"),
     },

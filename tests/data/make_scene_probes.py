@@ -4,7 +4,8 @@ Run from the repository root: ``python tests/data/make_scene_probes.py``. Writte
 pipelines as they were at commit 3ca68fc (before the multibody redesign of issue 11), so
 ``tests/test_scene_regression.py`` can check that the redesign keeps every scene's results to
 1e-9 relative. Re-running it after a deliberate change of results replaces the reference: say so
-in the commit message.
+in the commit message. (The eight-link chains were recorded again, alone, when the Poisson remedy
+became the scene default for ν ≠ 0; their entries carry a ``recorded`` note.)
 """
 
 from __future__ import annotations

@@ -64,7 +64,8 @@ def thin_cantilever(
     d["force"] = {
         "model": line["force.model"],
         **({"rule": line["force.rule"]} if "force.rule" in line else {}),
-        **({"poisson_remedy": remedy} if remedy != "none" else {}),
+        # explicit: the scene default is the remedy whenever ν ≠ 0
+        **({"poisson_remedy": remedy} if line["force.model"] == "continuum" else {}),
     }
     d["element"] = {"type": line["element.type"]}
     d["material"]["nu"] = nu
