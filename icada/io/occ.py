@@ -29,6 +29,8 @@ import numpy as np
 from icada.geometry.model import CadModel, Entity, Vertex
 from icada.io._atomic import atomic_write_with
 from icada.io._build import fail, make_curve, make_surface, unit_metres
+from icada.io._kernel import run_isolated
+from icada.io._precheck import check_brep, check_counts, check_iges, compare_iges
 
 __all__ = ["read_iges", "read_brep", "write_iges", "write_brep", "model_shape", "entity_shapes",
            "curve_to_occ",
@@ -237,9 +239,9 @@ def _shape_entities(file: str, shape: Any, names: Any = None
             continue  # a face boundary, not a free curve
         edge = TopoDS.Edge(edge_faces.FindKey(i))
         c, declared = _edge_curve(edge)
-        if c is None:
-            continue
         eid = _id(edge, f"edge{i}")
+        if c is None:  # a free edge without a curve: the file lost its geometry
+            raise fail(file, eid, "a free edge has no 3-D curve (malformed file)")
         data = _curve_data(c)
         if declared.get("periodic") is False:
             # SetNotPeriodic leaves one spare knot outside the seam (multiplicity p there), which
@@ -296,6 +298,13 @@ def _set_unit(code: str) -> None:
     from OCP.Interface import Interface_Static
 
     Interface_Static.SetCVal_s("xstep.cascade.unit", code)
+
+
+def _plain(path: Path) -> str:
+    """Check the file exists; return the path text (no kernel import)."""
+    if not path.is_file():
+        raise fail(str(path), None, "no such file")
+    return str(path)
 
 
 def _exists(path: Path) -> str:
@@ -359,12 +368,25 @@ def _check_step_entities(file: str, model: Any) -> None:
 
 def read_brep(path: str | Path) -> CadModel:
     """Read an OpenCascade BREP file. BREP declares no unit; icada's BREP files are written in
-    metres, so the model is reported in ``"m"`` (the inspect tests rely on no unit flag here)."""
+    metres, so the model is reported in ``"m"`` (the inspect tests rely on no unit flag here).
+
+    The geometry and vertex records are checked first (:func:`~icada.io._precheck.check_brep`),
+    the kernel runs in a child process (:mod:`icada.io._kernel`), and no face may be dropped.
+    """
+    file = _plain(Path(path))
+    counts = check_brep(file)
+    model = run_isolated(file, "BREP", _read_brep_kernel)
+    check_counts(file, counts, model)
+    return model
+
+
+def _read_brep_kernel(file: str) -> CadModel:
+    """The kernel part of :func:`read_brep` (runs in the child)."""
     from OCP.BRep import BRep_Builder
     from OCP.BRepTools import BRepTools
     from OCP.TopoDS import TopoDS_Shape
 
-    file = _exists(Path(path))
+    _exists(Path(file))
     shape = TopoDS_Shape()
     try:
         with _stdout_silenced():
@@ -399,50 +421,39 @@ def _iges_surface(file: str, eid: str, e: Any) -> Entity:
     return Entity(eid, make_surface(file, eid, (p, q), (ku, kv), cp, w, per))
 
 
-def _check_iges_sections(file: str) -> None:
-    """Check the IGES section structure before OpenCascade parses it.
-
-    OpenCascade's IGES parser crashes the process (segmentation fault) on some truncated files,
-    so the line counts are checked against the Terminate section first: every record is 80
-    columns with the section letter in column 73, and the T record holds the S, G, D, P counts.
-    """
-    try:
-        lines = Path(file).read_text(encoding="ascii", errors="strict").splitlines()
-    except UnicodeDecodeError:
-        raise fail(file, None, "not an IGES file (non-ASCII bytes)") from None
-    lines = [line for line in lines if line.strip()]
-    if not lines or any(len(line) < 73 or line[72] not in "SGDPT" for line in lines):
-        raise fail(file, None, "not an IGES file (records must be 80 columns with a section "
-                               "letter in column 73)")
-    counts = {c: sum(line[72] == c for line in lines) for c in "SGDP"}
-    term = lines[-1]
-    if term[72] != "T":
-        raise fail(file, None, "truncated IGES file (no Terminate section)")
-    try:
-        declared = {term[8 * i]: int(term[8 * i + 1: 8 * i + 8]) for i in range(4)}
-    except ValueError:
-        raise fail(file, None, "malformed IGES Terminate section") from None
-    for letter, n in counts.items():
-        if declared.get(letter) != n:
-            raise fail(file, None, f"truncated IGES file: section {letter} has {n} records, "
-                                   f"the Terminate section declares {declared.get(letter)}")
-    if counts["D"] % 2:
-        raise fail(file, None, "truncated IGES file: odd number of Directory Entry records")
-
-
 def read_iges(path: str | Path) -> CadModel:
     """Read the B-spline entities (types 126 and 128) of an IGES file exactly as written.
 
     Entity ids are ``"DE<n>"`` with the directory-entry sequence number of the entity. IGES
-    carries no shared topology for loose curves, so ``vertices`` is None.
+    carries no shared topology for loose curves, so ``vertices`` is None. The file's records are
+    checked first (:func:`~icada.io._precheck.check_iges`), the kernel runs in a child process
+    (:mod:`icada.io._kernel`), and its result must match the file's B-spline records: every
+    126/128 entity is returned or used by another entity, with the numbers the file wrote.
+
+    Raises
+    ------
+    CadReadError
+        Malformed records, a kernel crash or hang, or a kernel result that differs from them.
     """
+    file = _plain(Path(path))
+    counts = check_iges(file)
+    model, skipped = run_isolated(file, "IGES", _read_iges_kernel)
+    compare_iges(file, counts.iges, model)
+    missing = sorted(set(counts.iges) - {int(e.id[2:]) for e in model.entities} - set(skipped))
+    if missing:
+        raise fail(file, f"DE{missing[0]}", "the CAD kernel dropped this B-spline entity")
+    return model
+
+
+def _read_iges_kernel(file: str) -> tuple[CadModel, list[int]]:
+    """The kernel part of :func:`read_iges` (runs in the child): the model and the DE numbers
+    of the B-spline curves skipped because other entities use them."""
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.IGESControl import IGESControl_Reader
     from OCP.IGESGeom import IGESGeom_BSplineCurve, IGESGeom_BSplineSurface
     from OCP.Interface import Interface_Graph, Interface_Static
 
-    file = _exists(Path(path))
-    _check_iges_sections(file)
+    _exists(Path(file))
     reader = IGESControl_Reader()
     Interface_Static.SetIVal_s("read.iges.bspline.continuity", 0)
     try:
@@ -457,15 +468,17 @@ def read_iges(path: str | Path) -> CadModel:
     if unit is None:
         raise fail(file, None, f"unsupported IGES unit flag {flag}")
     graph = Interface_Graph(model)  # curves used by other entities (trims, boundaries) are skipped
-    entities = []
+    entities, skipped = [], []
     for i in range(1, model.NbEntities() + 1):
         ent = model.Entity(i)
         eid = f"DE{2 * i - 1}"
         if isinstance(ent, IGESGeom_BSplineCurve) and graph.Sharings(ent).NbEntities() == 0:
             entities.append(_iges_curve(file, eid, ent))
+        elif isinstance(ent, IGESGeom_BSplineCurve):
+            skipped.append(2 * i - 1)
         elif isinstance(ent, IGESGeom_BSplineSurface):
             entities.append(_iges_surface(file, eid, ent))
-    return _model(file, "iges", unit, tuple(entities), None)
+    return _model(file, "iges", unit, tuple(entities), None), skipped
 
 
 # --------------------------------------------------------------------------- writers

@@ -16,6 +16,8 @@ from typing import Any
 from icada.geometry.model import CadModel
 from icada.io._atomic import atomic_write_with
 from icada.io._build import fail
+from icada.io._kernel import run_isolated
+from icada.io._precheck import check_counts, check_step
 from icada.io.occ import (
     _OCC_CODES,
     _UNIT_NAMES,
@@ -23,6 +25,7 @@ from icada.io.occ import (
     _code,
     _exists,
     _model,
+    _plain,
     _set_unit,
     _shape_entities,
     entity_shapes,
@@ -86,18 +89,32 @@ def _named_shapes(doc: Any) -> tuple[Any, Any]:
 def read_step(path: str | Path) -> CadModel:
     """Read a STEP file (AP203/AP214/AP242) into a :class:`CadModel` in the file's unit.
 
+    The data section is checked first (:func:`~icada.io._precheck.check_step`: duplicate ids,
+    undefined references, reference loops), the kernel runs in a child process
+    (:mod:`icada.io._kernel`), and the result must hold every face and curve-set member.
+
     Raises
     ------
     CadReadError
         Missing, truncated or malformed file; invalid B-spline entities (knot count, decreasing
-        knots, non-positive weights); unknown unit; no curves or surfaces.
+        knots, non-positive weights); unknown unit; no curves or surfaces; a kernel crash or
+        hang; an entity the kernel dropped.
     """
+    file = _plain(Path(path))
+    counts = check_step(file)
+    model = run_isolated(file, "STEP", _read_step_kernel)
+    check_counts(file, counts, model)
+    return model
+
+
+def _read_step_kernel(file: str) -> CadModel:
+    """The kernel part of :func:`read_step` (runs in the child)."""
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.STEPCAFControl import STEPCAFControl_Reader
     from OCP.TCollection import TCollection_ExtendedString
     from OCP.TDocStd import TDocStd_Document
 
-    file = _exists(Path(path))
+    _exists(Path(file))
     reader = STEPCAFControl_Reader()
     reader.SetNameMode(True)
     if reader.ReadFile(file) != IFSelect_RetDone:

@@ -1,0 +1,476 @@
+"""Checks of STEP, IGES and BREP text before the CAD kernel sees it, and of what it returns.
+
+OpenCascade crashes, hangs or silently misreads on defects that a plain reading of the file's
+records finds (issue 15): counts that do not fit the record, unknown entity types, index ranges,
+duplicate ids, references that loop. Each ``check_*`` function reads the file independently of
+the kernel, refuses such defects with one line, and returns what the file's own records say
+(entity counts, IGES B-spline data) so that :func:`compare_iges` and :func:`check_counts` can
+refuse a kernel result that dropped or changed an entity.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from icada.io._build import fail
+
+__all__ = ["FileCounts", "IgesRecord", "check_brep", "check_counts", "check_iges", "check_step",
+           "compare_iges"]
+
+#: Largest B-spline degree the kernel supports (Geom_BSplineCurve::MaxDegree()).
+MAX_DEGREE = 25
+
+
+@dataclass
+class IgesRecord:
+    """An IGES B-spline entity (126 or 128) as its parameter record writes it."""
+
+    etype: int
+    degree: tuple[int, ...]
+    knots: tuple[np.ndarray, ...]
+    poles: np.ndarray
+    weights: np.ndarray | None
+
+
+@dataclass
+class FileCounts:
+    """What the file's records hold: free curves and faces (at least), IGES B-spline records."""
+
+    curves: int = 0
+    surfaces: int = 0
+    iges: dict[int, IgesRecord] = field(default_factory=dict)
+
+
+def check_counts(file: str, counts: FileCounts, model: Any) -> None:
+    """Refuse a kernel result with fewer curves or surfaces than the file's records hold."""
+    got = {"curve": 0, "surface": 0}
+    for e in model.entities:
+        got[e.kind] += 1
+    for kind, want in (("curve", counts.curves), ("surface", counts.surfaces)):
+        if got[kind] < want:
+            raise fail(file, None, f"the CAD kernel returned {got[kind]} {kind}(s) but the file's "
+                                   f"records hold {want}: an entity was dropped (malformed?)")
+
+
+# --------------------------------------------------------------------------- STEP
+_STRING = re.compile(r"'(?:[^']|'')*'")
+_INSTANCE = re.compile(r"\s*#(\d+)\s*=\s*([A-Z0-9_]*)", re.I)
+_REF = re.compile(r"#(\d+)")
+_CURVE_TYPES = ("B_SPLINE_CURVE", "BEZIER_CURVE", "TRIMMED_CURVE", "LINE", "CIRCLE", "ELLIPSE",
+                "POLYLINE", "PARABOLA", "HYPERBOLA", "COMPOSITE_CURVE", "OFFSET_CURVE_3D")
+
+
+def _step_instances(file: str, text: str) -> tuple[dict[int, str], dict[int, list[int]]]:
+    """Entity id -> type name (``"("`` starts a complex entity) and id -> referenced ids."""
+    start, end = text.find("DATA;"), text.rfind("ENDSEC;")
+    if start < 0 or end < start:
+        raise fail(file, None, "not a readable STEP file (no DATA section; truncated?)")
+    body = _STRING.sub("''", text[start + 5:end])
+    types: dict[int, str] = {}
+    refs: dict[int, list[int]] = {}
+    for stmt in body.split(";"):
+        if not stmt.strip():
+            continue
+        m = _INSTANCE.match(stmt)
+        if m is None:
+            raise fail(file, None, f"not a readable STEP file (statement {stmt.strip()[:40]!r} "
+                                   "is not '#id = ...')")
+        eid = int(m.group(1))
+        if eid in types:
+            raise fail(file, f"entity #{eid}", "is defined twice (duplicate entity id)")
+        rest = stmt[m.end():].lstrip()
+        types[eid] = m.group(2).upper() if m.group(2) else rest[:1]
+        if types[eid] == "(":  # complex entity: its first member's name and the others
+            types[eid] = "(" + " ".join(re.findall(r"[A-Z_][A-Z0-9_]*(?=\s*\()", rest, re.I))
+        refs[eid] = [int(r) for r in _REF.findall(rest)]
+    return types, refs
+
+
+def _check_references(file: str, refs: dict[int, list[int]]) -> None:
+    """Every reference names a defined entity, and no chain of references loops (iterative
+    depth-first search, linear in the number of references)."""
+    for eid, out in refs.items():
+        for r in out:
+            if r not in refs:
+                raise fail(file, f"entity #{eid}", f"refers to #{r}, which the file does not "
+                                                   "define")
+    state: dict[int, int] = {}  # 1 on the current path, 2 finished
+    for root in refs:
+        if root in state:
+            continue
+        stack = [(root, iter(refs[root]))]
+        state[root] = 1
+        while stack:
+            node, it = stack[-1]
+            nxt = next(it, None)
+            if nxt is None:
+                state[node] = 2
+                stack.pop()
+            elif state.get(nxt) == 1:
+                raise fail(file, f"entity #{nxt}", f"refers back to itself (a reference loop "
+                                                   f"through #{node})")
+            elif nxt not in state:
+                state[nxt] = 1
+                stack.append((nxt, iter(refs[nxt])))
+
+
+def check_step(file: str) -> FileCounts:
+    """Check a STEP file's data section; return its face and curve-set member counts."""
+    try:
+        text = Path(file).read_text(encoding="latin-1")
+    except OSError as exc:
+        raise fail(file, None, f"cannot read the file ({exc.strerror})") from None
+    types, refs = _step_instances(file, text)
+    _check_references(file, refs)
+    counts = FileCounts()
+    for eid, name in types.items():
+        if name in ("ADVANCED_FACE", "FACE_SURFACE"):
+            counts.surfaces += 1
+        elif name in ("GEOMETRIC_CURVE_SET", "GEOMETRIC_SET"):
+            counts.curves += sum(
+                1 for r in refs[eid]
+                if any(t in types[r] for t in _CURVE_TYPES) and "SURFACE" not in types[r])
+    return counts
+
+
+# --------------------------------------------------------------------------- BREP
+_BREP_SECTIONS = ("Locations", "Curve2ds", "Curves", "Polygon3D", "PolygonOnTriangulations",
+                  "Surfaces", "Triangulations", "TShapes")
+
+
+class _Tokens:
+    """Numbers of one BREP section, consumed record by record."""
+
+    def __init__(self, file: str, section: str, words: list[str]) -> None:
+        self.file, self.section, self.words, self.pos = file, section, words, 0
+
+    def take(self, n: int) -> list[float]:
+        if n < 0 or self.pos + n > len(self.words):
+            raise fail(self.file, None, f"BREP {self.section} section: a record needs {n} more "
+                                        f"numbers, {len(self.words) - self.pos} remain "
+                                        "(count out of range or truncated)")
+        try:
+            out = [float(w) for w in self.words[self.pos:self.pos + n]]
+        except ValueError:
+            raise fail(self.file, None, f"BREP {self.section} section: non-numeric value "
+                                        "in a record") from None
+        self.pos += n
+        if not all(np.isfinite(out)):
+            raise fail(self.file, None, f"BREP {self.section} section: a value is not finite")
+        return out
+
+    def count(self, what: str, low: int, high: int | None = None) -> int:
+        (x,) = self.take(1)
+        top = len(self.words) if high is None else high
+        if x != int(x) or not low <= x <= top:
+            raise fail(self.file, None, f"BREP {self.section} section: {what} {x:g} is out "
+                                        f"of range [{low}, {top}]")
+        return int(x)
+
+
+#: Numbers of the analytic curve records by dimension and type (line, circle, ellipse,
+#: parabola, hyperbola): location and axes, then radii/focal lengths.
+_CONIC_SIZES = {3: {1: 6, 2: 13, 3: 14, 4: 13, 5: 14}, 2: {1: 4, 2: 7, 3: 8, 4: 7, 5: 8}}
+
+
+def _brep_spline(t: _Tokens, dim: int, surface: bool) -> None:
+    if surface:
+        ur, vr, _, _ = (t.count("flag", 0, 1) for _ in range(4))
+        p, q = (t.count("degree", 1, MAX_DEGREE) for _ in range(2))
+        nu, nv, ku, kv = (t.count("count", 2) for _ in range(4))
+        t.take(nu * nv * (dim + (1 if ur or vr else 0)))
+        t.take(2 * ku)
+        t.take(2 * kv)
+        return
+    rational, _ = t.count("flag", 0, 1), t.count("flag", 0, 1)
+    t.count("degree", 1, MAX_DEGREE)
+    n, k = t.count("pole count", 2), t.count("knot count", 2)
+    t.take(n * (dim + rational))
+    t.take(2 * k)
+
+
+def _brep_curve(t: _Tokens, dim: int) -> None:
+    """Consume one curve record (GeomTools/GeomTools_Curve2dSet layout) of dimension `dim`."""
+    kind = t.count("curve type", 1, 9)
+    if kind <= 5:  # line, circle, ellipse, parabola, hyperbola: axes, then radii
+        t.take(_CONIC_SIZES[dim][kind])
+    elif kind == 6:
+        rational = t.count("flag", 0, 1)
+        t.take((t.count("degree", 1, MAX_DEGREE) + 1) * (dim + rational))
+    elif kind == 7:
+        _brep_spline(t, dim, surface=False)
+    elif kind == 8:
+        t.take(2)
+        _brep_curve(t, dim)
+    else:
+        t.take(1 + (3 if dim == 3 else 0))
+        _brep_curve(t, dim)
+
+
+def _brep_surface(t: _Tokens) -> None:
+    """Consume one surface record (GeomTools_SurfaceSet layout)."""
+    kind = t.count("surface type", 1, 11)
+    if kind <= 5:
+        t.take(12 + {1: 0, 2: 1, 3: 2, 4: 1, 5: 2}[kind])
+    elif kind in (6, 7):
+        t.take(3 if kind == 6 else 6)
+        _brep_curve(t, 3)
+    elif kind == 8:
+        ur, vr = t.count("flag", 0, 1), t.count("flag", 0, 1)
+        p, q = (t.count("degree", 1, MAX_DEGREE) for _ in range(2))
+        t.take((p + 1) * (q + 1) * (3 + (1 if ur or vr else 0)))
+    elif kind == 9:
+        _brep_spline(t, 3, surface=True)
+    else:
+        t.take(4 if kind == 10 else 1)
+        _brep_surface(t)
+
+
+def _brep_sections(file: str, lines: list[str]) -> dict[str, tuple[int, int, int]]:
+    """Section name -> (declared count, first line, end line)."""
+    found: dict[str, list[int]] = {}
+    for i, line in enumerate(lines):
+        head = line.split()
+        if len(head) == 2 and head[0] in _BREP_SECTIONS and head[0] not in found:
+            try:
+                found[head[0]] = [int(head[1]), i + 1]
+            except ValueError:
+                raise fail(file, None, f"BREP {head[0]} count {head[1]!r} is not an integer"
+                           ) from None
+    if "TShapes" not in found:
+        raise fail(file, None, "not a readable BREP file (no TShapes section; truncated?)")
+    order = sorted(found.items(), key=lambda kv: kv[1][1])
+    out = {}
+    for k, (name, (n, first)) in enumerate(order):
+        end = order[k + 1][1][1] - 1 if k + 1 < len(order) else len(lines)
+        if not 0 <= n <= end - first + (name == "Locations"):
+            raise fail(file, None, f"BREP {name} count {n} does not fit its {end - first} lines")
+        out[name] = (n, first, end)
+    return out
+
+
+def _brep_vertices(file: str, lines: list[str], first: int) -> int:
+    """Check every vertex record has a tolerance and a 3-D point; return the face count."""
+    faces = 0
+    for i in range(first, len(lines)):
+        word = lines[i].strip()
+        if word == "Fa":
+            faces += 1
+        elif word == "Ve":
+            tol = lines[i + 1].split() if i + 1 < len(lines) else []
+            pnt = lines[i + 2].split() if i + 2 < len(lines) else []
+            if len(tol) != 1 or len(pnt) != 3:
+                raise fail(file, None, f"BREP vertex record at line {i + 1}: needs a tolerance "
+                                       "line and a point line of 3 numbers")
+    return faces
+
+
+def check_brep(file: str) -> FileCounts:
+    """Check the geometry records of a BREP file (counts, degrees, record lengths) and its
+    vertex records; return its face count."""
+    try:
+        lines = Path(file).read_text(encoding="latin-1").splitlines()
+    except OSError as exc:
+        raise fail(file, None, f"cannot read the file ({exc.strerror})") from None
+    sections = _brep_sections(file, lines)
+    for name, dim in (("Curve2ds", 2), ("Curves", 3), ("Surfaces", 3)):
+        if name not in sections:
+            continue
+        n, first, end = sections[name]
+        t = _Tokens(file, name, " ".join(lines[first:end]).split())
+        for _ in range(n):
+            if name == "Surfaces":
+                _brep_surface(t)
+            else:
+                _brep_curve(t, dim)
+        if t.pos != len(t.words):
+            raise fail(file, None, f"BREP {name} section: {len(t.words) - t.pos} numbers left "
+                                   f"after its {n} records (a count is wrong)")
+    return FileCounts(surfaces=_brep_vertices(file, lines, sections["TShapes"][1]))
+
+
+def compare_iges(file: str, records: dict[int, IgesRecord], model: Any) -> None:
+    """Refuse a kernel result whose IGES B-spline data differ from the file's records."""
+    for e in model.entities:
+        rec = records.get(int(e.id.removeprefix("DE")))
+        g = e.geometry
+        knots = (g.knots,) if e.kind == "curve" else tuple(g.knots)
+        same = rec is not None and all(
+            np.array_equal(np.asarray(a), b) for a, b in zip(knots, rec.knots, strict=True))
+        same = same and np.array_equal(np.asarray(g.control_points)[..., :3],
+                                       rec.poles[..., : np.asarray(g.control_points).shape[-1]])
+        if same and g.weights is not None:
+            same = rec.weights is not None and np.array_equal(np.asarray(g.weights), rec.weights)
+        if not same:
+            raise fail(file, e.id, "the CAD kernel's knots, poles or weights differ from the "
+                                   "file's parameter record (misread)")
+
+
+# --------------------------------------------------------------------------- IGES
+#: Entity types of IGES 5.3 (and 0, the null entity); others are refused before the kernel.
+IGES_TYPES = frozenset(
+    [0, 100, 102, 104, 106, 108, 110, 112, 114, 116, 118, 120, 122, 123, 124, 125, 126, 128,
+     130, 132, 134, 136, 138, 140, 141, 142, 143, 144, 146, 148, 150, 152, 154, 156, 158, 160,
+     162, 164, 168, 180, 182, 184, 186, 190, 192, 194, 196, 198, 202, 204, 206, 208, 210, 212,
+     213, 214, 216, 218, 220, 222, 228, 230, 302, 304, 306, 308, 310, 312, 314, 316, 320, 322,
+     402, 404, 406, 408, 410, 412, 414, 416, 418, 420, 422, 430, 502, 504, 508, 510, 514])
+
+
+def _iges_lines(file: str) -> list[str]:
+    """The file's records, checked: 80 columns, section letters, counts of the T record."""
+    try:
+        lines = Path(file).read_text(encoding="ascii", errors="strict").splitlines()
+    except UnicodeDecodeError:
+        raise fail(file, None, "not an IGES file (non-ASCII bytes)") from None
+    except OSError as exc:
+        raise fail(file, None, f"cannot read the file ({exc.strerror})") from None
+    lines = [line for line in lines if line.strip()]
+    if not lines or any(len(line) < 73 or line[72] not in "SGDPT" for line in lines):
+        raise fail(file, None, "not an IGES file (records must be 80 columns with a section "
+                               "letter in column 73)")
+    counts = {c: sum(line[72] == c for line in lines) for c in "SGDP"}
+    term = lines[-1]
+    if term[72] != "T":
+        raise fail(file, None, "truncated IGES file (no Terminate section)")
+    try:
+        declared = {term[8 * i]: int(term[8 * i + 1: 8 * i + 8]) for i in range(4)}
+    except ValueError:
+        raise fail(file, None, "malformed IGES Terminate section") from None
+    for letter, n in counts.items():
+        if declared.get(letter) != n:
+            raise fail(file, None, f"truncated IGES file: section {letter} has {n} records, "
+                                   f"the Terminate section declares {declared.get(letter)}")
+    if counts["D"] % 2:
+        raise fail(file, None, "truncated IGES file: odd number of Directory Entry records")
+    return lines
+
+
+def _delimiters(glob: str) -> tuple[str, str]:
+    """Parameter and record delimiters of the Global section (defaults ``,`` and ``;``)."""
+    pd = glob[2] if glob.startswith("1H") and len(glob) > 2 else ","
+    rest = glob[3:] if glob.startswith("1H") else glob[1:]
+    rd = rest[2] if rest.startswith("1H") and len(rest) > 2 else ";"
+    return pd, rd
+
+
+def _iges_int(file: str, de: int, field_: str, what: str) -> int:
+    try:
+        return int(field_.strip() or "0")
+    except ValueError:
+        raise fail(file, f"DE{de}", f"{what} {field_.strip()!r} is not an integer") from None
+
+
+def _iges_numbers(file: str, de: int, fields: list[str]) -> np.ndarray:
+    """The numeric fields of a B-spline record; empty (defaulted), non-numeric or non-finite
+    values are refused (the kernel reads them as 0)."""
+    out = np.empty(len(fields))
+    for i, f in enumerate(fields):
+        text = f.strip().upper().replace("D", "E")
+        try:
+            out[i] = float(text) if text and text[0] in "+-.0123456789" else np.nan
+        except ValueError:
+            out[i] = np.nan
+        if not np.isfinite(out[i]):
+            what = "is empty" if not text else f"{f.strip()!r} is not a finite number"
+            raise fail(file, f"DE{de}", f"parameter {i + 2} of the B-spline record {what}")
+    return out
+
+
+def _trailing_ok(extra: np.ndarray) -> bool:
+    """Extra parameters must be the optional pointer groups ``n, n pointers[, m, m pointers]``."""
+    k = 0
+    for _ in range(2):
+        if k == extra.size:
+            return True
+        n = extra[k]
+        if n != int(n) or n < 0 or k + 1 + int(n) > extra.size:
+            return False
+        k += 1 + int(n)
+    return k == extra.size
+
+
+def _spline_record(file: str, de: int, etype: int, v: np.ndarray) -> IgesRecord:
+    """Decode a 126/128 parameter record (`v`: the numbers after the type), checking counts."""
+    nk = 2 if etype == 126 else 4
+    head = v[:nk]
+    if head.size < nk or np.any(head != np.round(head)):
+        raise fail(file, f"DE{de}", "upper indices and degrees must be integers")
+    if etype == 126:
+        (k1, m1), dims = head.astype(int), 1
+        ks, ms = [k1], [m1]
+    else:
+        k1, k2, m1, m2 = head.astype(int)
+        ks, ms, dims = [k1, k2], [m1, m2], 2
+    for k, m in zip(ks, ms, strict=True):
+        if not 1 <= m <= MAX_DEGREE or not m <= k <= v.size:
+            raise fail(file, f"DE{de}", f"degree {m} and upper index {k} out of range (degree "
+                                        f"1..{MAX_DEGREE}, upper index >= degree, and the record "
+                                        f"has {v.size + 1} parameters)")
+    n_cp = int(np.prod([k + 1 for k in ks]))
+    nprop = 4 if etype == 126 else 5
+    need = nk + nprop + sum(k + m + 2 for k, m in zip(ks, ms, strict=True)) + 4 * n_cp + 2 * dims
+    tail = v[need:]
+    normal = etype == 126 and tail.size >= 3 and _trailing_ok(tail[3:])  # 126 ends with a normal
+    if v.size < need or not (normal or _trailing_ok(tail)):
+        raise fail(file, f"DE{de}", f"the B-spline record has {v.size + 1} parameters; upper "
+                                    f"index {ks} and degree {ms} need {need + 1}")
+    pos = nk + nprop
+    knots = []
+    for k, m in zip(ks, ms, strict=True):
+        knots.append(v[pos:pos + k + m + 2])
+        pos += k + m + 2
+    shape = tuple(k + 1 for k in ks)
+    # IGES stores surface weights and poles with the u index fastest
+    w = v[pos:pos + n_cp].reshape(shape[::-1]).T
+    pts = v[pos + n_cp:pos + 4 * n_cp].reshape(*shape[::-1], 3).transpose(*range(dims)[::-1],
+                                                                           dims)
+    polynomial = bool(v[nk + 2])  # PROP3
+    return IgesRecord(etype, tuple(ms), tuple(knots), np.ascontiguousarray(pts),
+                      None if polynomial else np.ascontiguousarray(w))
+
+
+def _directory(file: str, lines: list[str], n_p: int) -> list[tuple[int, int, int, int]]:
+    """(DE number, type, first P line, P line count) of every directory entry, checked."""
+    dirs = [line for line in lines if line[72] == "D"]
+    out = []
+    for k in range(0, len(dirs), 2):
+        de = k + 1
+        a, b = dirs[k], dirs[k + 1]
+        etype = _iges_int(file, de, a[0:8], "entity type")
+        if etype not in IGES_TYPES:
+            raise fail(file, f"DE{de}", f"unknown IGES entity type {etype}")
+        first = _iges_int(file, de, a[8:16], "parameter pointer")
+        count = _iges_int(file, de, b[24:32], "parameter line count")
+        if not (1 <= first and count >= 1 and first + count - 1 <= n_p):
+            raise fail(file, f"DE{de}", f"parameter lines {first}..{first + count - 1} out of "
+                                        f"range 1..{n_p}")
+        out.append((de, etype, first, count))
+    return out
+
+
+def check_iges(file: str) -> FileCounts:
+    """Check an IGES file's sections, directory and B-spline parameter records; return the
+    records of its 126/128 entities (keyed by DE number) for :func:`compare_iges`."""
+    lines = _iges_lines(file)
+    glob = "".join(line[:72] for line in lines if line[72] == "G")
+    pd, rd = _delimiters(glob)
+    params = [line for line in lines if line[72] == "P"]
+    counts = FileCounts()
+    for de, etype, first, count in _directory(file, lines, len(params)):
+        chunk = params[first - 1:first - 1 + count]
+        if any(_iges_int(file, de, line[64:72], "back pointer") != de for line in chunk):
+            raise fail(file, f"DE{de}", "its parameter lines point to another directory entry")
+        text = "".join(line[:64] for line in chunk)
+        fields = text.split(rd, 1)[0].split(pd)
+        if _iges_int(file, de, fields[0], "parameter record type") != etype:
+            raise fail(file, f"DE{de}", f"parameter record type {fields[0].strip()!r} != "
+                                        f"directory entity type {etype}")
+        if etype in (126, 128):
+            values = _iges_numbers(file, de, fields[1:])
+            counts.iges[de] = _spline_record(file, de, etype, values)
+    return counts
