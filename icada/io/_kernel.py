@@ -69,8 +69,10 @@ def _child(wfd: int, target: Callable[[str], Any], file: str, memory: float) -> 
     """Body of the forked child: limits, the read, the pickled outcome; never returns."""
     code = 3
     try:
+        import faulthandler
         import resource
 
+        faulthandler.disable()  # a kernel crash is reported by the parent, not dumped here
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
         null = os.open(os.devnull, os.O_WRONLY)
         os.dup2(null, 1)  # the kernel prints on std::cout / std::cerr

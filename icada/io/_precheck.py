@@ -401,10 +401,10 @@ def _spline_record(file: str, de: int, etype: int, v: np.ndarray) -> IgesRecord:
     if head.size < nk or np.any(head != np.round(head)):
         raise fail(file, f"DE{de}", "upper indices and degrees must be integers")
     if etype == 126:
-        (k1, m1), dims = head.astype(int), 1
+        (k1, m1), dims = (int(x) for x in head), 1
         ks, ms = [k1], [m1]
     else:
-        k1, k2, m1, m2 = head.astype(int)
+        k1, k2, m1, m2 = (int(x) for x in head)
         ks, ms, dims = [k1, k2], [m1, m2], 2
     for k, m in zip(ks, ms, strict=True):
         if not 1 <= m <= MAX_DEGREE or not m <= k <= v.size:
@@ -417,8 +417,10 @@ def _spline_record(file: str, de: int, etype: int, v: np.ndarray) -> IgesRecord:
     tail = v[need:]
     normal = etype == 126 and tail.size >= 3 and _trailing_ok(tail[3:])  # 126 ends with a normal
     if v.size < need or not (normal or _trailing_ok(tail)):
+        sizes = "x".join(str(int(k)) for k in ks)
         raise fail(file, f"DE{de}", f"the B-spline record has {v.size + 1} parameters; upper "
-                                    f"index {ks} and degree {ms} need {need + 1}")
+                                    f"index {sizes} and degree {max(ms)} need {need + 1}"
+                                    f"{' (+3 for the normal)' if etype == 126 else ''}")
     pos = nk + nprop
     knots = []
     for k, m in zip(ks, ms, strict=True):
