@@ -15,6 +15,14 @@ import numpy as np
 from icada.geometry.model import CadModel, Entity
 from icada.io._atomic import atomic_write_text
 from icada.io._build import UNIT_METRES, fail, make_curve, make_surface, unit_metres
+from icada.io._json_schema import (
+    LIMITS,
+    check_spans,
+    check_weights,
+    loads,
+    numbers,
+    text_value,
+)
 
 __all__ = ["FORMAT_NAME", "SCHEMA_VERSION", "dumps", "model_to_dict", "read_json", "write_json"]
 
@@ -90,9 +98,7 @@ def dumps(model: CadModel) -> str:
 def _entity_from_dict(file: str, index: int, d: Any) -> Entity:
     if not isinstance(d, dict):
         raise fail(file, f"entity {index}", "is not a JSON object")
-    eid = d.get("id")
-    if not isinstance(eid, str) or not eid:
-        raise fail(file, f"entity {index}", "'id' must be a non-empty string")
+    eid = text_value(file, f"entity {index}", "id", d.get("id"))
     missing = sorted({"id", "kind", "degree", "knots", "control_points"} - d.keys())
     unknown = sorted(d.keys() - _ENTITY_KEYS)
     if missing or unknown:
@@ -100,21 +106,58 @@ def _entity_from_dict(file: str, index: int, d: Any) -> Entity:
         raise fail(file, eid, what)
     kind = d["kind"]
     if kind == "curve":
-        geom = make_curve(file, eid, d["degree"], d["knots"], d["control_points"],
-                          d.get("weights"), _flag(file, eid, d.get("periodic", False)))
+        geom = _curve(file, eid, d)
     elif kind == "surface":
-        per = d.get("periodic", [False, False])
-        if not isinstance(per, list) or len(per) != 2:
-            raise fail(file, eid, "'periodic' of a surface must be a list of two booleans")
-        geom = make_surface(file, eid, _pair(file, eid, d["degree"], "degree"),
-                            _pair(file, eid, d["knots"], "knots"), d["control_points"],
-                            d.get("weights"), [_flag(file, eid, b) for b in per])
+        geom = _surface(file, eid, d)
     else:
         raise fail(file, eid, f"'kind' must be 'curve' or 'surface', got {kind!r}")
     declared = d.get("declared", {})
     if not isinstance(declared, dict):
         raise fail(file, eid, "'declared' must be a JSON object")
     return Entity(eid, geom, declared)
+
+
+def _degree(file: str, eid: str, value: Any, label: str = "") -> int:
+    top = int(LIMITS["degree"])
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) \
+            or not 1 <= value <= top:
+        raise fail(file, eid, f"{label}degree must be a positive integer <= {top}, got "
+                              f"{value!r}")
+    return int(value)
+
+
+def _weights(file: str, eid: str, value: Any, ndim: int) -> np.ndarray | None:
+    if value is None:
+        return None
+    w = numbers(file, eid, "weights", value, ndim)
+    check_weights(file, eid, w)
+    return w
+
+
+def _curve(file: str, eid: str, d: dict[str, Any]) -> Any:
+    """A curve entity: schema checks of every array, then the validated constructor."""
+    p = _degree(file, eid, d["degree"])
+    knots = numbers(file, eid, "knots", d["knots"], 1)
+    cp = numbers(file, eid, "control_points", d["control_points"], 2)
+    w = _weights(file, eid, d.get("weights"), 1)
+    check_spans(file, eid, knots)
+    return make_curve(file, eid, p, knots, cp, w, _flag(file, eid, d.get("periodic", False)))
+
+
+def _surface(file: str, eid: str, d: dict[str, Any]) -> Any:
+    """A surface entity: schema checks of every array, then the validated constructor."""
+    per = d.get("periodic", [False, False])
+    if not isinstance(per, list) or len(per) != 2:
+        raise fail(file, eid, "'periodic' of a surface must be a list of two booleans")
+    degrees = [_degree(file, eid, x, lab)
+               for x, lab in zip(_pair(file, eid, d["degree"], "degree"), ("u ", "v "),
+                                 strict=True)]
+    knots = [numbers(file, eid, "knots", k, 1) for k in _pair(file, eid, d["knots"], "knots")]
+    cp = numbers(file, eid, "control_points", d["control_points"], 3)
+    w = _weights(file, eid, d.get("weights"), 2)
+    for k, lab in zip(knots, ("u ", "v "), strict=True):
+        check_spans(file, eid, k, lab)
+    return make_surface(file, eid, degrees, knots, cp, w, [_flag(file, eid, b) for b in per])
 
 
 def _flag(file: str, eid: str, value: Any) -> bool:
@@ -134,8 +177,9 @@ def _metres_per_unit(file: str, unit: str, mpu: Any) -> float:
     and then it must agree with the unit."""
     if mpu is None:
         return unit_metres(file, unit)
-    if not isinstance(mpu, (int, float)) or isinstance(mpu, bool) or not mpu > 0:
-        raise fail(file, None, f"'metres_per_unit' must be a positive number, got {mpu!r}")
+    if not isinstance(mpu, (int, float)) or isinstance(mpu, bool) or not 1e-12 <= mpu <= 1e12:
+        raise fail(file, None, f"'metres_per_unit' must be a positive number in [1e-12, 1e12], "
+                               f"got {mpu!r}")
     known = UNIT_METRES.get(unit)
     if known is not None and abs(mpu - known) > 1e-12 * known:
         raise fail(file, None, f"'metres_per_unit' {mpu!r} contradicts length_unit {unit!r} "
@@ -152,11 +196,11 @@ def read_json(path: str | Path) -> CadModel:
         Malformed JSON, wrong format name or schema version, unknown keys, or invalid entities.
     """
     file = str(path)
+    if Path(path).stat().st_size > LIMITS["file_bytes"]:
+        raise fail(file, None, f"larger than the JSON reader's limit of "
+                               f"{LIMITS['file_bytes'] / 1e6:g} MB")
     try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise fail(file, None, f"not valid JSON (line {exc.lineno}, column {exc.colno}: "
-                               f"{exc.msg})") from None
+        doc = loads(file, Path(path).read_text(encoding="utf-8"))
     except UnicodeDecodeError:
         raise fail(file, None, "not a UTF-8 text file") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT_NAME:
@@ -167,13 +211,13 @@ def read_json(path: str | Path) -> CadModel:
     unknown = sorted(doc.keys() - _TOP_KEYS)
     if unknown:
         raise fail(file, None, f"unknown key {unknown[0]!r}")
-    unit = doc.get("length_unit")
-    if not isinstance(unit, str):
-        raise fail(file, None, "'length_unit' must be a string")
+    unit = text_value(file, None, "length_unit", doc.get("length_unit"))
     mpu = _metres_per_unit(file, unit, doc.get("metres_per_unit"))
     ents = doc.get("entities")
     if not isinstance(ents, list):
         raise fail(file, None, "'entities' must be a list")
+    if len(ents) > LIMITS["entities"]:
+        raise fail(file, None, f"more than {LIMITS['entities']:g} entities")
     entities = tuple(_entity_from_dict(file, i, d) for i, d in enumerate(ents))
     try:
         return CadModel(file, "json", unit, float(mpu), entities)
