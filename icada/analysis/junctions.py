@@ -100,18 +100,60 @@ def _cluster(ends: list[End], vertices: Sequence[Vertex] | None, tol: float) -> 
         seeds = [g for g in seeds if g] + [[e] for e in ends if id(e) not in listed]
     # Coincident groups merge even when the kernel gave them separate vertices: files written as
     # separate wires still meet physically, and every format must give the same junctions.
+    # A seed joins the earliest group whose first point lies within tol (a KD-tree finds the
+    # candidates, so this is near-linear rather than a scan of all groups per seed).
+    if not seeds:
+        return []
+    from scipy.spatial import cKDTree
+
+    pts = np.array([s[0].point for s in seeds])
+    near = cKDTree(pts).query_ball_point(pts, r=tol)
+    group_of: dict[int, int] = {}  # leading seed -> its group
     groups: list[list[End]] = []
-    for seed in seeds:
-        for g in groups:
-            if np.linalg.norm(g[0].point - seed[0].point) <= tol:
-                g.extend(seed)
-                break
+    for i, seed in enumerate(seeds):
+        leaders = [j for j in near[i] if j < i and j in group_of]
+        if leaders:
+            groups[group_of[min(leaders)]].extend(seed)
         else:
+            group_of[i] = len(groups)
             groups.append(list(seed))
     return groups
 
 
-def _interior_hits(group: list[End], curves: dict[str, Any], tol: float) -> list[End]:
+class _BoxIndex:
+    """The curves' control-point boxes, for "which boxes contain this point" queries.
+
+    Boxes are put in size classes (half-diagonal in ``(2**(k-1), 2**k]``) with a KD-tree of
+    their centres each, so a query costs one ball query per class instead of a scan of every
+    curve. `curves` maps id -> (curve, box low, box high), in file order.
+    """
+
+    def __init__(self, curves: dict[str, Any]) -> None:
+        from scipy.spatial import cKDTree
+
+        self.ids = list(curves)
+        self.lo = np.array([curves[c][1] for c in self.ids]).reshape(-1, 3)
+        self.hi = np.array([curves[c][2] for c in self.ids]).reshape(-1, 3)
+        radius = 0.5 * np.linalg.norm(self.hi - self.lo, axis=1)
+        size = np.ceil(np.log2(np.maximum(radius, 1e-300)))
+        self.classes = []
+        for k in np.unique(size):
+            idx = np.flatnonzero(size == k)
+            centres = 0.5 * (self.lo[idx] + self.hi[idx])
+            self.classes.append((2.0 ** k, idx, cKDTree(centres)))
+
+    def containing(self, x: np.ndarray, tol: float) -> list[str]:
+        """Ids of the curves whose box padded by `tol` contains `x`, in file order."""
+        found: list[int] = []
+        for r, idx, tree in self.classes:
+            found.extend(idx[tree.query_ball_point(x, r + tol)])
+        found.sort()
+        return [self.ids[i] for i in found
+                if np.all(x >= self.lo[i] - tol) and np.all(x <= self.hi[i] + tol)]
+
+
+def _interior_hits(group: list[End], curves: dict[str, Any], boxes: _BoxIndex,
+                   tol: float) -> list[End]:
     """Interior points of other curves on which an end of this group lies (closest point).
 
     `curves` maps id -> (curve, box low, box high).
@@ -119,10 +161,11 @@ def _interior_hits(group: list[End], curves: dict[str, Any], tol: float) -> list
     hits = []
     own = {e.entity for e in group}
     x = group[0].point
-    for cid, (curve, lo, hi) in curves.items():
-        # Convex-hull property: a curve cannot pass within tol of x unless its box does.
-        if cid in own or np.any(x < lo - tol) or np.any(x > hi + tol):
+    # Convex-hull property: a curve cannot pass within tol of x unless its box does.
+    for cid in boxes.containing(x, tol):
+        if cid in own:
             continue
+        curve = curves[cid][0]
         u, _, dist = curve.closest_point(x[: curve.dim])
         a, b = (float(v) for v in curve.domain)
         inside = KNOT_TOL * (b - a) < float(u) - a and float(u) < b - KNOT_TOL * (b - a)
@@ -181,11 +224,12 @@ def find_junctions(model: CadModel, point_tol: float, junction_tol: float) -> li
     """
     ends = curve_ends(model.entities, point_tol)
     curves = {e.id: (e.geometry, *_box(e.geometry)) for e in model.entities if e.kind == "curve"}
+    boxes = _BoxIndex(curves)
     out = []
     for group in _cluster(ends, model.vertices, junction_tol):
         if _is_self_seam(group):
             continue
-        members = group + _interior_hits(group, curves, junction_tol)
+        members = group + _interior_hits(group, curves, boxes, junction_tol)
         if len(members) >= 2:
             out.append(classify(members))
     return out
