@@ -58,83 +58,128 @@ def check_counts(file: str, counts: FileCounts, model: Any) -> None:
 
 
 # --------------------------------------------------------------------------- STEP
-_STRING = re.compile(r"'(?:[^']|'')*'")
-_INSTANCE = re.compile(r"\s*#(\d+)\s*=\s*([A-Z0-9_]*)", re.I)
-_REF = re.compile(r"#(\d+)")
+_STRING = re.compile(rb"'(?:[^']|'')*'")
+_TYPE = re.compile(rb"#\d+\s*=\s*([A-Za-z0-9_]*)")
 _CURVE_TYPES = ("B_SPLINE_CURVE", "BEZIER_CURVE", "TRIMMED_CURVE", "LINE", "CIRCLE", "ELLIPSE",
                 "POLYLINE", "PARABOLA", "HYPERBOLA", "COMPOSITE_CURVE", "OFFSET_CURVE_3D")
+_DIGITS = 18  # longest entity id read (int64)
 
 
-def _step_instances(file: str, text: str) -> tuple[dict[int, str], dict[int, list[int]]]:
-    """Entity id -> type name (``"("`` starts a complex entity) and id -> referenced ids."""
-    start, end = text.find("DATA;"), text.rfind("ENDSEC;")
+@dataclass
+class _StepGraph:
+    """The data section as arrays: ids and type names of the instances in file order, where
+    each starts in `body`, and the references as (source index, target id) pairs."""
+
+    body: bytes
+    ids: np.ndarray
+    types: list[str]
+    starts: np.ndarray
+    src: np.ndarray
+    dst: np.ndarray
+
+
+def _hash_tokens(b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every ``#<digits>`` of the byte array: position, number, and whether ``=`` follows
+    (a definition rather than a reference); numpy only, so 200 MB take about a second."""
+    pos = np.flatnonzero(b == ord("#"))
+    pad = np.concatenate([b, np.zeros(_DIGITS + 16, np.uint8)])
+    win = pad[pos[:, None] + 1 + np.arange(_DIGITS)]
+    digit = (win >= ord("0")) & (win <= ord("9"))
+    length = np.argmin(np.hstack([digit, np.zeros((pos.size, 1), bool)]), axis=1)
+    power = length[:, None] - 1 - np.arange(_DIGITS)
+    value = np.where(power >= 0, (win.astype(np.int64) - ord("0"))
+                     * 10 ** np.maximum(power, 0), 0).sum(axis=1)
+    after = pos + 1 + length
+    for _ in range(8):  # skip blanks between the id and a '='
+        blank = np.isin(pad[after], np.frombuffer(b" \t\r\n", np.uint8))
+        if not blank.any():
+            break
+        after = after + blank
+    return pos[length > 0], value[length > 0], (pad[after] == ord("="))[length > 0]
+
+
+def _step_graph(file: str, text: bytes) -> _StepGraph:
+    """Parse the data section into arrays (linear in the file size)."""
+    start, end = text.find(b"DATA;"), text.rfind(b"ENDSEC;")
     if start < 0 or end < start:
         raise fail(file, None, "not a readable STEP file (no DATA section; truncated?)")
-    body = _STRING.sub("''", text[start + 5:end])
-    types: dict[int, str] = {}
-    refs: dict[int, list[int]] = {}
-    for stmt in body.split(";"):
-        if not stmt.strip():
-            continue
-        m = _INSTANCE.match(stmt)
-        if m is None:
-            raise fail(file, None, f"not a readable STEP file (statement {stmt.strip()[:40]!r} "
-                                   "is not '#id = ...')")
-        eid = int(m.group(1))
-        if eid in types:
-            raise fail(file, f"entity #{eid}", "is defined twice (duplicate entity id)")
-        rest = stmt[m.end():].lstrip()
-        types[eid] = m.group(2).upper() if m.group(2) else rest[:1]
-        if types[eid] == "(":  # complex entity: its first member's name and the others
-            types[eid] = "(" + " ".join(re.findall(r"[A-Z_][A-Z0-9_]*(?=\s*\()", rest, re.I))
-        refs[eid] = [int(r) for r in _REF.findall(rest)]
-    return types, refs
+    body = _STRING.sub(b"''", text[start + 5:end])  # strings may hold '#', '=' or ';'
+    b = np.frombuffer(body, np.uint8)
+    semis = np.flatnonzero(b == ord(";"))
+    pos, value, is_def = _hash_tokens(b)
+    stmt = np.searchsorted(semis, pos)  # the statement each token is in
+    if not np.array_equal(stmt[is_def], np.arange(semis.size)):
+        raise fail(file, None, "not a readable STEP file (every statement must be one "
+                               "'#id = ...;')")
+    types = [t.decode("ascii").upper() for t in _TYPE.findall(body)]
+    return _StepGraph(body, value[is_def], types, pos[is_def], stmt[~is_def], value[~is_def])
 
 
-def _check_references(file: str, refs: dict[int, list[int]]) -> None:
-    """Every reference names a defined entity, and no chain of references loops (iterative
-    depth-first search, linear in the number of references)."""
-    for eid, out in refs.items():
-        for r in out:
-            if r not in refs:
-                raise fail(file, f"entity #{eid}", f"refers to #{r}, which the file does not "
-                                                   "define")
-    state: dict[int, int] = {}  # 1 on the current path, 2 finished
-    for root in refs:
-        if root in state:
-            continue
-        stack = [(root, iter(refs[root]))]
-        state[root] = 1
-        while stack:
-            node, it = stack[-1]
-            nxt = next(it, None)
-            if nxt is None:
-                state[node] = 2
-                stack.pop()
-            elif state.get(nxt) == 1:
-                raise fail(file, f"entity #{nxt}", f"refers back to itself (a reference loop "
-                                                   f"through #{node})")
-            elif nxt not in state:
-                state[nxt] = 1
-                stack.append((nxt, iter(refs[nxt])))
+def _check_ids(file: str, g: _StepGraph) -> np.ndarray:
+    """Refuse duplicate ids and references to undefined ids; return reference targets as
+    instance indices."""
+    order = np.argsort(g.ids, kind="stable")
+    sid = g.ids[order]
+    dup = np.flatnonzero(sid[1:] == sid[:-1])
+    if dup.size:
+        raise fail(file, f"entity #{int(sid[dup[0]])}", "is defined twice (duplicate entity id)")
+    k = np.minimum(np.searchsorted(sid, g.dst), max(sid.size - 1, 0))
+    undefined = np.flatnonzero(sid[k] != g.dst) if sid.size else np.arange(g.dst.size)
+    if undefined.size:
+        i = int(undefined[0])
+        raise fail(file, f"entity #{int(g.ids[g.src[i]])}",
+                   f"refers to #{int(g.dst[i])}, which the file does not define")
+    return order[k]
+
+
+def _check_loops(file: str, g: _StepGraph, tgt: np.ndarray) -> None:
+    """Refuse reference loops: a self-reference or a strongly connected set of instances."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    selfref = np.flatnonzero(g.src == tgt)
+    if selfref.size:
+        eid = int(g.ids[g.src[selfref[0]]])
+        raise fail(file, f"entity #{eid}", f"refers back to itself (a reference loop through "
+                                           f"#{eid})")
+    n = g.ids.size
+    graph = coo_matrix((np.ones(tgt.size), (g.src, tgt)), shape=(n, n)).tocsr()
+    _, label = connected_components(graph, directed=True, connection="strong")
+    sizes = np.bincount(label)
+    if np.any(sizes > 1):
+        members = np.flatnonzero(sizes[label] > 1)
+        first = members[np.argmin(g.ids[members])]
+        via = [int(g.ids[t]) for s, t in zip(g.src, tgt, strict=True)
+               if s == first and label[t] == label[first]]
+        raise fail(file, f"entity #{int(g.ids[first])}", f"refers back to itself (a reference "
+                                                         f"loop through #{min(via)})")
+
+
+def _is_curve(g: _StepGraph, i: int) -> bool:
+    name = g.types[i]
+    if not name:  # a complex instance: look at its member names
+        stop = g.body.find(b";", int(g.starts[i]))
+        name = g.body[int(g.starts[i]):stop].decode("latin-1").upper()
+    return any(t in name for t in _CURVE_TYPES) and "SURFACE" not in name
 
 
 def check_step(file: str) -> FileCounts:
-    """Check a STEP file's data section; return its face and curve-set member counts."""
+    """Check a STEP file's data section (statements, duplicate ids, undefined references,
+    reference loops); return its face count and the number of curves in its curve sets."""
     try:
-        text = Path(file).read_text(encoding="latin-1")
+        text = Path(file).read_bytes()
     except OSError as exc:
         raise fail(file, None, f"cannot read the file ({exc.strerror})") from None
-    types, refs = _step_instances(file, text)
-    _check_references(file, refs)
+    g = _step_graph(file, text)
+    tgt = _check_ids(file, g)
+    _check_loops(file, g, tgt)
     counts = FileCounts()
-    for eid, name in types.items():
-        if name in ("ADVANCED_FACE", "FACE_SURFACE"):
-            counts.surfaces += 1
-        elif name in ("GEOMETRIC_CURVE_SET", "GEOMETRIC_SET"):
-            counts.curves += sum(
-                1 for r in refs[eid]
-                if any(t in types[r] for t in _CURVE_TYPES) and "SURFACE" not in types[r])
+    sets = {i for i, name in enumerate(g.types) if name in ("GEOMETRIC_CURVE_SET",
+                                                           "GEOMETRIC_SET")}
+    counts.surfaces = sum(name in ("ADVANCED_FACE", "FACE_SURFACE") for name in g.types)
+    for s, t in zip(g.src[np.isin(g.src, list(sets))], tgt[np.isin(g.src, list(sets))],
+                    strict=True):
+        counts.curves += _is_curve(g, int(t))
     return counts
 
 
