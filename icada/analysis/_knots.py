@@ -82,7 +82,10 @@ def insertion_matrix(
     new_knots : ndarray, shape (n+p+2+times,)
     """
     t = np.asarray(knots, dtype=float)
-    A = sp.identity(len(t) - p - 1, format="csr")
+    # Built dense and converted once: the callers pass the few control points next to one knot
+    # (refined_window), where scipy.sparse construction per insertion cost more than the
+    # arithmetic (issue 15: it dominated `icada inspect` on many curves).
+    A = np.eye(len(t) - p - 1)
     for _ in range(times):
         k = int(np.searchsorted(t, u, side="right")) - 1  # span t[k] <= u < t[k+1]
         n_old = A.shape[0]
@@ -91,14 +94,12 @@ def insertion_matrix(
         mid = (i > k - p) & (i <= k)
         alpha[mid] = (u - t[i[mid]]) / (t[i[mid] + p] - t[i[mid]])
         # Row i of the new polygon mixes old rows i-1 and i with weights (1-alpha, alpha).
-        keep, prev = i < n_old, i >= 1
-        rows = np.concatenate([i[keep], i[prev]])
-        cols = np.concatenate([i[keep], i[prev] - 1])
-        vals = np.concatenate([alpha[keep], 1.0 - alpha[prev]])
-        M = sp.csr_matrix((vals, (rows, cols)), shape=(n_old + 1, n_old))
+        M = np.zeros((n_old + 1, n_old))
+        M[i[:-1], i[:-1]] = alpha[:-1]
+        M[i[1:], i[1:] - 1] = 1.0 - alpha[1:]
         A = M @ A
         t = np.insert(t, k + 1, u)
-    return A.tocsr(), t
+    return sp.csr_matrix(A), t
 
 
 def refined_window(
