@@ -29,7 +29,7 @@ FILES = sorted(HOSTILE.iterdir())
 NEEDLES = {
     "pole_count_negative.brep": "pole count -1 is out of range",
     "pole_count_huge.brep": "pole count 1e+09 is out of range",
-    "no_vertex_tolerance.brep": "vertex record at line 15",
+    "no_vertex_tolerance.brep": "TShapes record at line 15: needs a tolerance line",
     "upper_index_huge.iges": "DE1: degree 3 and upper index 1000000 out of range",
     "record_cut_short.iges": "DE1: the B-spline record has 51 parameters",
     "unknown_entity_type.iges": "DE1: unknown IGES entity type 999",

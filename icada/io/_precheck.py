@@ -155,12 +155,17 @@ def _check_loops(file: str, g: _StepGraph, tgt: np.ndarray) -> None:
                                                          f"loop through #{min(via)})")
 
 
-def _is_curve(g: _StepGraph, i: int) -> bool:
+def _member_kind(g: _StepGraph, i: int) -> str:
+    """"curve", "point", "surface" or "" (unknown) for a member of a geometric set."""
     name = g.types[i]
     if not name:  # a complex instance: look at its member names
         stop = g.body.find(b";", int(g.starts[i]))
         name = g.body[int(g.starts[i]):stop].decode("latin-1").upper()
-    return any(t in name for t in _CURVE_TYPES) and "SURFACE" not in name
+    if "SURFACE" in name:
+        return "surface"
+    if any(t in name for t in _CURVE_TYPES):
+        return "curve"
+    return "point" if "POINT" in name else ""
 
 
 def check_step(file: str) -> FileCounts:
@@ -177,9 +182,14 @@ def check_step(file: str) -> FileCounts:
     sets = {i for i, name in enumerate(g.types) if name in ("GEOMETRIC_CURVE_SET",
                                                            "GEOMETRIC_SET")}
     counts.surfaces = sum(name in ("ADVANCED_FACE", "FACE_SURFACE") for name in g.types)
-    for s, t in zip(g.src[np.isin(g.src, list(sets))], tgt[np.isin(g.src, list(sets))],
-                    strict=True):
-        counts.curves += _is_curve(g, int(t))
+    in_set = np.isin(g.src, list(sets))
+    for src, t in zip(g.src[in_set], tgt[in_set], strict=True):
+        kind = _member_kind(g, int(t))
+        if not kind:  # the kernel would skip it without a word
+            raise fail(file, f"entity #{int(g.ids[src])}", f"set member #{int(g.ids[t])} of type "
+                                                           f"{g.types[t][:40]!r} is not a curve, "
+                                                           "point or surface")
+        counts.curves += kind == "curve"
     return counts
 
 
@@ -299,19 +309,63 @@ def _brep_sections(file: str, lines: list[str]) -> dict[str, tuple[int, int, int
     return out
 
 
-def _brep_vertices(file: str, lines: list[str], first: int) -> int:
-    """Check every vertex record has a tolerance and a 3-D point; return the face count."""
-    faces = 0
-    for i in range(first, len(lines)):
-        word = lines[i].strip()
-        if word == "Fa":
-            faces += 1
-        elif word == "Ve":
-            tol = lines[i + 1].split() if i + 1 < len(lines) else []
-            pnt = lines[i + 2].split() if i + 2 < len(lines) else []
-            if len(tol) != 1 or len(pnt) != 3:
-                raise fail(file, None, f"BREP vertex record at line {i + 1}: needs a tolerance "
-                                       "line and a point line of 3 numbers")
+_TSHAPE_TYPES = ("Ve", "Ed", "Wi", "Fa", "Sh", "So", "CS", "Co")
+#: The line that ends the geometry lines of a vertex / edge record.
+_GEOMETRY_END = {"Ve": "0 0", "Ed": "0"}
+
+
+def _tshape_record(file: str, lines: list[str], i: int, n: int) -> tuple[int, str]:
+    """Check the record starting at line `i` (type, numeric geometry lines up to a blank line,
+    a flag line, sub-shape references ending in '*'); return the next line and its type."""
+    where = f"BREP TShapes record at line {i + 1}"
+    kind = lines[i].strip()
+    if kind not in _TSHAPE_TYPES:
+        raise fail(file, None, f"{where}: unknown shape type {kind[:8]!r}")
+    j = i + 1
+    while j < len(lines) and lines[j].strip():
+        try:
+            [float(w) for w in lines[j].split()]
+        except ValueError:
+            raise fail(file, None, f"{where}: non-numeric geometry at line {j + 1}") from None
+        j += 1
+    geometry = [x.strip() for x in lines[i + 1:j]]
+    if kind == "Ve" and (len(geometry) < 3 or len(geometry[0].split()) != 1
+                         or len(geometry[1].split()) != 3):
+        raise fail(file, None, f"{where}: needs a tolerance line and a point line of 3 numbers")
+    end = _GEOMETRY_END.get(kind)
+    if end is not None and (not geometry or geometry[-1].split() != end.split()):
+        raise fail(file, None, f"{where}: its geometry does not end with {end!r} (truncated?)")
+    if j + 1 >= len(lines) or not re.fullmatch(r"[01]{7}", lines[j + 1].strip()):
+        raise fail(file, None, f"{where}: no flag line after its geometry (truncated?)")
+    j, words = j + 2, []
+    while j < len(lines) and "*" not in words:
+        words += lines[j].split()
+        j += 1
+    if "*" not in words:
+        raise fail(file, None, f"{where}: its sub-shape list does not end with '*'")
+    refs = words[: words.index("*")]
+    try:
+        index = [abs(int(w)) for w in refs[::2]]
+        [int(w) for w in refs[1::2]]
+    except ValueError:
+        raise fail(file, None, f"{where}: a sub-shape reference is not an integer") from None
+    if len(refs) % 2 or any(not 1 <= k <= n for k in index):
+        raise fail(file, None, f"{where}: a sub-shape reference is out of range 1..{n}")
+    return j, kind
+
+
+def _brep_tshapes(file: str, lines: list[str], n: int, first: int) -> int:
+    """Check the `n` records of the TShapes section (OpenCascade's reader loops forever on
+    some malformed ones); return the number of faces."""
+    i, faces = first, 0
+    for _ in range(n):
+        while i < len(lines) and not lines[i].strip():
+            i += 1
+        if i >= len(lines):
+            raise fail(file, None, f"BREP TShapes section: fewer than the declared {n} records "
+                                   "(truncated?)")
+        i, kind = _tshape_record(file, lines, i, n)
+        faces += kind == "Fa"
     return faces
 
 
@@ -336,7 +390,8 @@ def check_brep(file: str) -> FileCounts:
         if t.pos != len(t.words):
             raise fail(file, None, f"BREP {name} section: {len(t.words) - t.pos} numbers left "
                                    f"after its {n} records (a count is wrong)")
-    return FileCounts(surfaces=_brep_vertices(file, lines, sections["TShapes"][1]))
+    n, first, _ = sections["TShapes"]
+    return FileCounts(surfaces=_brep_tshapes(file, lines, n, first))
 
 
 def compare_iges(file: str, records: dict[int, IgesRecord], model: Any) -> None:
