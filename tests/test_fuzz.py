@@ -236,13 +236,16 @@ def _short_kernel_limit(monkeypatch):
 
 
 @pytest.mark.parametrize("sample", SAMPLES, ids=[p.name for p in SAMPLES])
-def test_mutants_are_refused_in_one_line_or_read_correctly(tmp_path, sample):
+def test_mutants_are_refused_in_one_line_or_read_correctly(tmp_path, capfd, sample):
     count = len(read(sample).entities)
     problems = []
     for name, data in mutants(sample):
         path = tmp_path / name
         path.write_bytes(data)
         why = check_mutant(path, data, count)
+        printed = capfd.readouterr()  # the CLI adds one line; a reader must print nothing
+        if printed.out or printed.err:
+            why = why or f"the reader printed {(printed.out + printed.err)[:80]!r}"
         if why:
             problems.append(f"{name}: {why}")
     assert not problems, "\n".join(problems)

@@ -43,8 +43,14 @@ def read_dxf(path: str | Path) -> CadModel:
     CadReadError
         Missing, truncated or malformed file, or an invalid spline.
     """
+    import logging
+
     import ezdxf
 
+    # ezdxf logs each skipped malformed tag; without a handler Python prints them on stderr,
+    # around icada's one-line error (the CLI promises exactly one line).
+    logging.getLogger("ezdxf").addHandler(logging.NullHandler())
+    logging.getLogger("ezdxf").propagate = False
     file = str(path)
     if not Path(path).is_file():
         raise fail(file, None, "no such file")
