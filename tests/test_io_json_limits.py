@@ -49,7 +49,8 @@ CASES = {
     "deeply_nested": (_text(_with()).replace('"weights": null',
                                              '"weights": ' + "[" * DEEP + "]" * DEEP),
                       "arrays or objects nested deeper than 16 levels"),
-    "nested_within_recursion_limit": (_text(_with(declared={"x": [[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]})),
+    "nested_within_recursion_limit": (_text(_with(declared={"x": [[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]}
+                                                    )),
                                       "nested deeper than 16 levels"),
     "degree_infinity": (_text(_with()).replace('"degree": 1', '"degree": Infinity'),
                         "Infinity is not a JSON number (NaN and Infinity are not allowed)"),

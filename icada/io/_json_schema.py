@@ -144,5 +144,5 @@ def check_spans(file: str, eid: str, knots: np.ndarray, label: str = "") -> None
 def check_weights(file: str, eid: str, w: np.ndarray) -> None:
     """Refuse weight ratios above ``LIMITS["weight_ratio"]`` (positivity: make_curve)."""
     if w.size and np.all(w > 0) and w.max() > LIMITS["weight_ratio"] * w.min():
-        raise fail(file, eid, f"weights range from {float(w.min())!r} to {float(w.max())!r}, a ratio above "
-                              f"{LIMITS['weight_ratio']:g}")
+        raise fail(file, eid, f"weights range from {float(w.min())!r} to {float(w.max())!r}, "
+                              f"a ratio above {LIMITS['weight_ratio']:g}")

@@ -60,6 +60,7 @@ def check_counts(file: str, counts: FileCounts, model: Any) -> None:
 # --------------------------------------------------------------------------- STEP
 _STRING = re.compile(rb"'(?:[^']|'')*'")
 _TYPE = re.compile(rb"#\d+\s*=\s*([A-Za-z0-9_]*)")
+_COMMENT = re.compile(rb"/\*.*?\*/", re.S)
 _CURVE_TYPES = ("B_SPLINE_CURVE", "BEZIER_CURVE", "TRIMMED_CURVE", "LINE", "CIRCLE", "ELLIPSE",
                 "POLYLINE", "PARABOLA", "HYPERBOLA", "COMPOSITE_CURVE", "OFFSET_CURVE_3D")
 _DIGITS = 18  # longest entity id read (int64)
@@ -103,7 +104,10 @@ def _step_graph(file: str, text: bytes) -> _StepGraph:
     start, end = text.find(b"DATA;"), text.rfind(b"ENDSEC;")
     if start < 0 or end < start:
         raise fail(file, None, "not a readable STEP file (no DATA section; truncated?)")
-    body = _STRING.sub(b"''", text[start + 5:end])  # strings may hold '#', '=' or ';'
+    body = text[start + 5:end]
+    if b"/*" in body:  # comments may hold anything
+        body = _COMMENT.sub(b" ", body)
+    body = _STRING.sub(b"''", body)  # strings may hold '#', '=' or ';'
     b = np.frombuffer(body, np.uint8)
     semis = np.flatnonzero(b == ord(";"))
     pos, value, is_def = _hash_tokens(b)
@@ -112,6 +116,9 @@ def _step_graph(file: str, text: bytes) -> _StepGraph:
         raise fail(file, None, "not a readable STEP file (every statement must be one "
                                "'#id = ...;')")
     types = [t.decode("ascii").upper() for t in _TYPE.findall(body)]
+    if len(types) != semis.size:
+        raise fail(file, None, "not a readable STEP file (every statement must be one "
+                               "'#id = ...;')")
     return _StepGraph(body, value[is_def], types, pos[is_def], stmt[~is_def], value[~is_def])
 
 
