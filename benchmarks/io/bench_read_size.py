@@ -32,6 +32,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from icada.analysis import analyse  # noqa: E402
+from icada.errors import CadReadError  # noqa: E402
 from icada.geometry import BSplineCurve  # noqa: E402
 from icada.geometry.model import CadModel, Entity  # noqa: E402
 from icada.io import read, write_json  # noqa: E402
@@ -190,12 +191,14 @@ def size_rows(sizes_mb: list[float], tmp: Path) -> list[dict]:
         t0 = time.perf_counter()
         check_step(str(path))
         t1 = time.perf_counter()
-        model = read(path)
+        try:
+            got = len(read(path).entities)
+        except CadReadError as exc:  # e.g. over the kernel's time limit: say so in the table
+            got = str(exc).rsplit(": ", 1)[-1][:40]
         t2 = time.perf_counter()
         peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
         rows.append({"MB": path.stat().st_size / 1e6, "curves": n, "checks_s": t1 - t0,
-                     "read_s": t2 - t1, "child_peak_GB": peak / 2**30,
-                     "entities": len(model.entities)})
+                     "read_s": t2 - t1, "child_peak_GB": peak / 2**30, "entities": got})
         path.unlink()
     return rows
 

@@ -10,6 +10,7 @@ instance) the reader undoes the change and records what the file declared in
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -136,7 +137,7 @@ class CadModel:
         if not all(isinstance(e, Entity) for e in entities):
             raise GeometryError(f"{self.file}: entities must be Entity objects")
         ids = [e.id for e in entities]
-        dup = sorted({i for i in ids if ids.count(i) > 1})
+        dup = sorted(i for i, n in Counter(ids).items() if n > 1)  # linear: files hold 1e5+
         if dup:
             raise GeometryError(f"{self.file}: entity id {dup[0]!r} is not unique")
         object.__setattr__(self, "entities", entities)

@@ -31,9 +31,10 @@ from icada.io._build import fail
 __all__ = ["KERNEL_LIMITS", "kernel_limits", "preload", "run_isolated"]
 
 #: Limits of one kernel read: wall time ``timeout_s + timeout_s_per_mb * size`` and address
-#: space ``memory_bytes + memory_per_file_byte * size`` on top of what the child inherits
-#: (a 200 MB STEP file needs ~2 GB and ~19 s, see docs/inspect.md). Tests lower them.
-KERNEL_LIMITS: dict[str, float] = {"timeout_s": 30.0, "timeout_s_per_mb": 0.5,
+#: space ``memory_bytes + memory_per_file_byte * size`` on top of what the child inherits.
+#: A STEP file of many small curves reads at ~1.5 s per MB on a loaded 2-core machine
+#: (docs/inspect.md, "Speed"), so the time limit leaves a factor ~3. Tests lower them.
+KERNEL_LIMITS: dict[str, float] = {"timeout_s": 30.0, "timeout_s_per_mb": 5.0,
                                    "memory_bytes": 4.0 * 2**30, "memory_per_file_byte": 40.0}
 
 _PRELOAD = ("OCP.BRep", "OCP.BRepTools", "OCP.BRepBuilderAPI", "OCP.Geom", "OCP.GeomConvert",
