@@ -285,3 +285,18 @@ def test_cli_on_a_refused_mutant_exits_2_with_one_line(tmp_path, sample, k, comm
     lines = run.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"icada: error: {path}: ")
     assert run.stdout == "" and not out.exists()
+
+
+def test_a_corrupt_3dm_that_hangs_opennurbs_is_stopped(tmp_path, monkeypatch):
+    """Mutant 16 of circle.3dm (a duplicated byte block) makes rhino3dm loop forever in C++;
+    the isolated read stops it at the time limit with one line."""
+    monkeypatch.setattr(sys.modules[__name__], "MUTANTS_PER_FILE", 17)
+    monkeypatch.setitem(KERNEL_LIMITS, "timeout_s", 2.0)
+    name, data = [m for m in mutants(ROOT / "samples" / "circle.3dm") if "-16-" in m[0]][0]
+    path = tmp_path / name
+    path.write_bytes(data)
+    with pytest.raises(CadReadError) as info:
+        read(path)
+    assert re.fullmatch(re.escape(f"{path}: the CAD kernel did not finish reading the 3dm file "
+                                  "within ") + r"2\.0\d s \(stopped; it hangs on some malformed "
+                        r"files\)", str(info.value)), str(info.value)

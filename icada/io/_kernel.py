@@ -43,9 +43,10 @@ _PRELOAD = ("OCP.BRep", "OCP.BRepTools", "OCP.BRepBuilderAPI", "OCP.Geom", "OCP.
             "OCP.TopExp", "OCP.TopoDS", "OCP.XCAFDoc", "OCP.collections", "OCP.gp")
 
 
-def preload() -> None:
-    """Import the OpenCascade modules the readers use, once, in the parent (no kernel call)."""
-    for name in _PRELOAD:
+def preload(modules: tuple[str, ...] = _PRELOAD) -> None:
+    """Import the kernel modules (default: OpenCascade's the readers use) once, in the parent,
+    so that no child pays the import; no kernel call happens here."""
+    for name in modules:
         import_module(name)
 
 
@@ -147,7 +148,8 @@ def _explain(file: str, what: str, status: int, data: bytes, memory: float) -> A
 
 
 def run_isolated(file: str, what: str, target: Callable[[str], Any],
-                 limits: tuple[float, float] | None = None) -> Any:
+                 limits: tuple[float, float] | None = None,
+                 modules: tuple[str, ...] = _PRELOAD) -> Any:
     """Run ``target(file)`` (a kernel read) in a forked child with a time and memory limit.
 
     Parameters
@@ -160,6 +162,8 @@ def run_isolated(file: str, what: str, target: Callable[[str], Any],
         Reads `file` and returns a picklable result, or raises CadReadError.
     limits : (float, float), optional
         Wall time in s and extra address space in bytes; default :func:`kernel_limits`.
+    modules : tuple of str
+        Kernel modules imported in the parent first (:func:`preload`).
 
     Raises
     ------
@@ -170,7 +174,7 @@ def run_isolated(file: str, what: str, target: Callable[[str], Any],
     if not hasattr(os, "fork"):
         return target(file)
     timeout, memory = limits if limits is not None else kernel_limits(file)
-    preload()
+    preload(modules)
     rfd, wfd = os.pipe()
     try:
         pid = os.fork()

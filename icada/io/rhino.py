@@ -15,6 +15,7 @@ import numpy as np
 from icada.geometry.model import CadModel, Entity
 from icada.io._atomic import atomic_write_with
 from icada.io._build import fail, make_curve, make_surface, unit_metres
+from icada.io._kernel import run_isolated
 
 __all__ = ["read_3dm", "write_3dm"]
 
@@ -65,12 +66,22 @@ def _surface(file: str, eid: str, s: Any) -> Any:
 
 
 def read_3dm(path: str | Path) -> CadModel:
-    """Read the NURBS curves and surfaces of a Rhino .3dm file (ids: object names, else order)."""
-    import rhino3dm
+    """Read the NURBS curves and surfaces of a Rhino .3dm file (ids: object names, else order).
 
+    openNURBS (rhino3dm) loops forever on some corrupt files (tests/test_fuzz.py), so the read runs
+    in a child process with a time and memory limit like the OpenCascade readers
+    (:mod:`icada.io._kernel`).
+    """
     file = str(path)
     if not Path(path).is_file():
         raise fail(file, None, "no such file")
+    return run_isolated(file, "3dm", _read_3dm_kernel, modules=("rhino3dm",))
+
+
+def _read_3dm_kernel(file: str) -> CadModel:
+    """The openNURBS part of :func:`read_3dm` (runs in the child)."""
+    import rhino3dm
+
     doc = rhino3dm.File3dm.Read(file)
     if doc is None:
         raise fail(file, None, "not a readable .3dm file (corrupt or truncated)")
