@@ -40,6 +40,8 @@ NEEDLES = {
     "self_referencing_trim.step": "entity #16: refers back to itself",
     "reference_loop.step": "entity #16: refers back to itself (a reference loop through #17)",
     "dropped_entity.step": "returned 2 curve(s) but the file's records hold 3",
+    "duplicated_subshape_line.brep": "one root shape reference '+k 0' (k in 1..8) must end",
+    "infinite_edge_range.brep": "non-numeric or non-finite geometry at line 49",
 }
 
 

@@ -331,9 +331,12 @@ def _tshape_record(file: str, lines: list[str], i: int, n: int) -> tuple[int, st
     j = i + 1
     while j < len(lines) and lines[j].strip():
         try:
-            [float(w) for w in lines[j].split()]
+            finite = all(np.isfinite([float(w) for w in lines[j].split()]))
         except ValueError:
-            raise fail(file, None, f"{where}: non-numeric geometry at line {j + 1}") from None
+            finite = False
+        if not finite:
+            raise fail(file, None, f"{where}: non-numeric or non-finite geometry at line "
+                                   f"{j + 1}")
         j += 1
     geometry = [x.strip() for x in lines[i + 1:j]]
     if kind == "Ve" and (len(geometry) < 3 or len(geometry[0].split()) != 1
@@ -373,6 +376,11 @@ def _brep_tshapes(file: str, lines: list[str], n: int, first: int) -> int:
                                    "(truncated?)")
         i, kind = _tshape_record(file, lines, i, n)
         faces += kind == "Fa"
+    root = [x.split() for x in lines[i:] if x.strip()]
+    if len(root) != 1 or len(root[0]) != 2 or not re.fullmatch(r"[+-]?\d+", root[0][0]) \
+            or not 1 <= abs(int(root[0][0])) <= n:
+        raise fail(file, None, f"BREP file: after the {n} TShapes records, one root shape "
+                               f"reference '+k 0' (k in 1..{n}) must end the file")
     return faces
 
 

@@ -23,7 +23,8 @@ KERNEL_FATE = {
     "knot_count_off_by_one.iges": "refuse", "missing_points.iges": "misread",
     "nan_coordinate.iges": "misread", "duplicate_entity_id.step": "refuse",
     "self_referencing_trim.step": "crash", "reference_loop.step": "refuse",
-    "dropped_entity.step": "misread",
+    "dropped_entity.step": "misread", "duplicated_subshape_line.brep": "misread",
+    "infinite_edge_range.brep": "hang",
 }
 
 
@@ -39,6 +40,11 @@ def _brep() -> None:
     (OUT / "pole_count_negative.brep").write_text(_replace(text, head, "7 0 0  3 -1 4"))
     (OUT / "pole_count_huge.brep").write_text(_replace(text, head, "7 0 0  3 1000000000 4"))
     (OUT / "no_vertex_tolerance.brep").write_text(_replace(text, "Ve\n1e-07\n", "Ve\n"))
+    frame = (SAMPLES / "tframe.brep").read_text()  # found by tests/test_fuzz.py
+    (OUT / "duplicated_subshape_line.brep").write_text(
+        _replace(frame, "+6 0 +4 0 +2 0 *\n", "+6 0 +4 0 +2 0 *\n+6 0 +4 0 +2 0 *\n"))
+    (OUT / "infinite_edge_range.brep").write_text(
+        _replace(frame, "1  2 0 0 1", "1  2 -Infinity 0 1"))
 
 
 def _iges_with(fields: list[str], etype: str = "126") -> str:
