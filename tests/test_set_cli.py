@@ -34,13 +34,22 @@ def test_simulate_set_changes_the_scene_not_the_file(tmp_path, capsys):
     with h5py.File(out) as f:
         t = f["times"][:]
         assert t[-1] == pytest.approx(0.05) and t.size == 6
-    # a drive scene takes the same syntax
-    drive = SAMPLES / "drives" / "belt_drive_planar.toml"
+    # a drive scene takes the same syntax; its results draw with no scene file present
+    work = tmp_path / "work"
+    work.mkdir()
+    for name in ("belt_drive_planar.toml", "belt.step"):
+        (work / name).write_bytes((SAMPLES / "drives" / name).read_bytes())
     out2 = tmp_path / "d.h5"
-    assert main(["simulate", str(drive), "-o", str(out2), "-q", "--set", "output.t_end=0.002",
-                 "--set", "output.dt=0.001"]) == 0
+    assert main(["simulate", str(work / "belt_drive_planar.toml"), "-o", str(out2), "-q",
+                 "--set", "output.t_end=0.002", "--set", "output.dt=0.001"]) == 0
     with h5py.File(out2) as f:
         assert np.asarray(f["times"])[-1] == pytest.approx(0.002)
+    for p in work.iterdir():
+        p.unlink()
+    work.rmdir()
+    png = tmp_path / "d.png"
+    assert main(["plot", str(out2), "--field", "exx", "-o", str(png), "-q"]) == 0
+    assert png.stat().st_size > 1000
 
 
 def test_set_with_a_misspelt_key_is_refused_in_one_line(tmp_path, capsys):
