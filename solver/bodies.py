@@ -208,6 +208,10 @@ class PlanarBody:
         """Gravity is constant: zero ``(K, C)``."""
         return np.zeros((3, 3)), np.zeros((3, 3))
 
+    def potential(self, q: np.ndarray) -> float:
+        """Gravity potential ``−m g·x`` [J], zero at the origin."""
+        return 0.0 if self.gravity is None else -self.mass * float(np.dot(self.gravity, q[:2]))
+
     def point(self, q: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Global position ``x + R(θ) s`` of body point ``s (2,)`` (m, body frame)."""
         return q[:2] + rotation2d(q[2]) @ np.asarray(s, dtype=float)
@@ -293,6 +297,10 @@ class SpatialBody:
     def tangent(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Zero ``(K, C)``."""
         return np.zeros((12, 12)), np.zeros((12, 12))
+
+    def potential(self, q: np.ndarray) -> float:
+        """Gravity potential ``−m g·r`` [J], zero at the origin."""
+        return 0.0 if self.gravity is None else -self.mass * float(np.dot(self.gravity, q[:3]))
 
     def own_joints(self) -> tuple:
         """The six orthonormality conditions of ``A`` (a joint the body carries itself)."""

@@ -118,6 +118,12 @@ class SpringDamper(_TwoMarkers):
         f = self.stiffness * (ell - self.free_length) + self.damping * rate + self.preload
         return d, Jd, curv, ell, u, dd, rate, f
 
+    def energy(self, view, t, q) -> tuple[float, float]:
+        """``½ k (ℓ − ℓ₀)² + f₀ (ℓ − ℓ₀)`` [J] (elastic): the potential of the spring and its
+        preload."""
+        stretch = self.length(view, t, q) - self.free_length
+        return 0.5 * self.stiffness * stretch**2 + self.preload * stretch, 0.0
+
     def tension(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> float:
         """Spring-damper force [N] (positive in tension)."""
         return self._state(view, t, q, v)[-1]
@@ -196,6 +202,12 @@ class Bushing(_TwoMarkers):
         dd = self._velocity(view, t, q, v)
         return Jd, curv, k, c, k * (d - d0) + c * dd
 
+    def energy(self, view, t, q) -> tuple[float, float]:
+        """``½ Σ k (d − d₀)²`` [J] (elastic)."""
+        d = self._pair(view, t, q)[0]
+        d0 = np.zeros(d.size) if self.offset is None else np.asarray(self.offset, dtype=float)
+        return 0.5 * float(self._diag("stiffness", d.size) @ (d - d0) ** 2), 0.0
+
     def force(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """``K (d − d₀) + C ḋ`` [N]: the force on marker 1 (marker 2 gets its opposite)."""
         return self._force(view, t, q, v)[-1]
@@ -264,6 +276,13 @@ class RotationalSpringDamper(ForceItem):
         rate = (v[i2] if i2 is not None else 0.0) - (v[i1] if i1 is not None else 0.0)
         return self.stiffness * (phi - self.free_angle) + self.damping * rate + self.preload
 
+    def energy(self, view, t, q) -> tuple[float, float]:
+        """``½ k (φ − φ₀)² + m₀ (φ − φ₀)`` [J] (elastic)."""
+        i1, i2 = self._idx
+        phi = (q[i2] if i2 is not None else 0.0) - (q[i1] if i1 is not None else 0.0)
+        turn = phi - self.free_angle
+        return 0.5 * self.stiffness * turn**2 + self.preload * turn, 0.0
+
     def moment(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> float:
         """The spring-damper moment ``m`` [N·m] (acts as −m on the second body)."""
         return self._moment(q, v)
@@ -319,6 +338,11 @@ class PointForce(ForceItem):
         _, J, _ = self.marker.evaluate(view, t, q)
         Q += J.T @ (_scaled(self.scale, t) * self._F)
 
+    def energy(self, view, t, q) -> tuple[float, float]:
+        """``−F(t)·r`` [J] (potential of a force of fixed direction at its current size)."""
+        r = self.marker.evaluate(view, t, q)[0]
+        return 0.0, -float(_scaled(self.scale, t) * self._F @ r)
+
     def tangent_entries(self, view, t, q, v):
         _, _, curv = self.marker.evaluate(view, t, q)
         if curv is None:  # linear marker: a constant force has no tangent
@@ -351,6 +375,10 @@ class BodyTorque(ForceItem):
 
     def add_forces(self, view, t, q, v, Q) -> None:
         Q[self._i] += self.torque * _scaled(self.scale, t)
+
+    def energy(self, view, t, q) -> tuple[float, float]:
+        """``−τ(t) θ`` [J] (potential)."""
+        return 0.0, -float(self.torque * _scaled(self.scale, t) * q[self._i])
 
     def tangent_entries(self, view, t, q, v):
         return [], [], [], []

@@ -185,6 +185,12 @@ class ForceItem:
         """Add the generalized forces [N, N·m] of the item to ``Q (n,)`` in place."""
         raise NotImplementedError
 
+    def energy(self, view: SystemView, t: float, q: np.ndarray) -> tuple[float, float]:
+        """``(elastic, potential)`` energy [J] stored by the item at full coordinates ``q``:
+        springs are elastic, loads of fixed direction potential (``−F·r``); 0 for items whose
+        forces are not conservative (dampers, friction)."""
+        return 0.0, 0.0
+
     def tangent_entries(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray):
         """``(rows, cols, k, c)``: COO entries of ``K = −∂Q/∂q`` and ``C = −∂Q/∂v`` on system
         coordinates (``k``, ``c`` values on the same ``(rows, cols)``; duplicates are summed)."""

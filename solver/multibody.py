@@ -322,6 +322,28 @@ class MultibodySystem(MechanicalSystem):
         x, xd = self.expand(t, q, v)
         return c.state(self.view, t, x, xd, jacobian)
 
+    def energies(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[float, float, float]:
+        """``(kinetic, elastic, potential)`` [J]: ``½ ẋᵀ M_x ẋ`` of the full velocities (driven
+        motion included); the mesh's strain energy and the force elements' springs; gravity (mesh
+        and bodies) and the loads of fixed direction. Dampers, friction and contact penalties
+        store nothing here."""
+        x, xd = self.expand(t, q, v)
+        kinetic = 0.5 * float(xd @ (self.M_full @ xd))
+        elastic = potential = 0.0
+        if self.model is not None:
+            ms = self.mesh_slice
+            elastic += self.model.strain_energy(x[ms], t)
+            potential += self.model.gravity_potential(x[ms], t)
+        for b in self.bodies:
+            pot = getattr(b, "potential", None)
+            if pot is not None:
+                potential += float(pot(x[self.body_index[b.name]]))
+        for f in self.items:
+            el, pot = f.energy(self.view, t, x)
+            elastic += el
+            potential += pot
+        return kinetic, elastic, potential
+
     def driver_reaction(self, body: str, coordinate, t: float, q: np.ndarray,
                         v: np.ndarray) -> float:
         """Generalized force [N or N·m] the driver of ``body``'s ``coordinate`` applies:

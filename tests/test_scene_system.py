@@ -338,3 +338,16 @@ def test_a_spatial_cable_refuses_a_section_it_cannot_represent(tmp_path):
         load_scene(_scene(tmp_path, text))
     ok = text.replace("width = 0.02", "width = 0.01") + "\n[output]\nt_end = 0.1\n"
     assert load_scene(_scene(tmp_path, ok, "ok.toml")).element == "cable3d"
+
+
+def test_energy_probe_of_a_system_scene(tmp_path):
+    """The energy probe of a scene with bodies covers the whole system: with the dampers off the
+    wheel-arm-chassis keeps its total to 1e-5 of its largest kinetic energy."""
+    y, phi = ref._equilibrium()
+    text = _corner(y + 0.02, phi + 0.05).replace(f"damping = [{ref.CS}]", "damping = [0.0]")
+    text = text.replace(f"damping = [{ref.C}]", "damping = [0.0]")
+    text += '\n[probes.energy]\nquantity = "energy"\n'
+    res = run(build(load_scene(_scene(tmp_path, text))), report=None)
+    E = res.probes["energy"]
+    assert E[:, 0].max() > 1.0
+    assert np.abs(E[:, 3] - E[0, 3]).max() < 1e-5 * E[:, 0].max()

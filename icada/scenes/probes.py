@@ -8,7 +8,9 @@ displacement           r − R (reference position) (m)                         
 velocity               ṙ (m/s)                                                (dim,)
 strain                 Green–Lagrange component (beams) / axial strain        (1,)
                        (cables, ``xx``)
-energy                 kinetic, elastic, potential, total (J)                 (4,)
+energy                 kinetic, elastic, potential, total (J); with bodies:    (4,)
+                       of the whole system (springs elastic, gravity of the
+                       bodies and fixed-direction loads potential)
 reaction               force of the support on the structure, per eliminated  (k,)
                        coordinate of the joint, kind by kind, component by
                        component (N for r; N·m for the gradients)
@@ -153,12 +155,26 @@ def make_probes(scene: Scene, mesh, model) -> dict[str, Callable]:
 
 
 def system_probes(scene: Scene, system) -> dict:
-    """Probes of the multibody tables (``body``, ``force``, ``contact``, ``driver``)."""
+    """Probes of the multibody tables (``body``, ``force``, ``contact``, ``driver``), and the
+    ``energy`` of the whole system (bodies and force elements included)."""
     out = {}
     for spec in scene.probes:
         if spec.quantity in ("body", "force", "contact", "driver"):
             out[spec.name] = _system_probe(spec, system, scene.path)
+        elif spec.quantity == "energy":
+            out[spec.name] = _system_energy(system)
     return out
+
+
+def _system_energy(system) -> Callable:
+    model, ms = system.model, system.mesh_slice
+
+    def probe(t, q, v):
+        kinetic, elastic, potential = system.energies(t, q, v)
+        potential += model.load_potential(t, q[ms])  # the mesh's dead loads
+        return np.array([kinetic, elastic, potential, kinetic + elastic + potential])
+
+    return probe
 
 
 def _system_probe(spec: ProbeSpec, system, scene_path) -> Callable:

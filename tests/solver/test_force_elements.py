@@ -238,7 +238,8 @@ def test_relative_driver_is_eliminated_and_carries_its_inertia():
     res = simulate(system, (0.0, 1.5), q0, v0, method="hht", alpha=0.0, h=1e-3, output_times=ts)
     # θ_A: constant acceleration until 1 s, then τ/(J_A + J_B)
     a1, a2 = (tau - JB * 5.0) / (JA + JB), tau / (JA + JB)
-    th_a = np.where(ts <= 1.0, 0.5 * a1 * ts**2, 0.5 * a1 + a1 * (ts - 1) + 0.5 * a2 * (ts - 1) ** 2)
+    late = 0.5 * a1 + a1 * (ts - 1) + 0.5 * a2 * (ts - 1) ** 2
+    th_a = np.where(ts <= 1.0, 0.5 * a1 * ts**2, late)
     # the trapezoidal rule is exact for piecewise-constant accelerations but for the step that
     # ends on the ramp's corner (α_rel is right-continuous): h/2 Δa of velocity, 0.5 s long
     tol = np.where(ts < 1.0, 1e-9, 1e-3 / 2 * (a2 - a1) * np.maximum(ts - 1.0, 1e-3 / 2) * 1.01)
@@ -248,3 +249,23 @@ def test_relative_driver_is_eliminated_and_carries_its_inertia():
     assert np.all(np.abs(th_b - th_a - [rel.integral(t) for t in ts]) <= tol)
     # the absolute driver of a's x holds it: its reaction balances nothing (no force on x)
     assert system.driver_reaction("a", "x", 0.5, res.q[0], res.v[0]) == pytest.approx(0.0)
+
+
+def test_undamped_mechanism_conserves_its_energy():
+    """With the dampers off, the wheel on the arm on the chassis keeps kinetic + spring +
+    gravity energy (the trapezoidal rule: bounded oscillation of O((ωh)²), no drift)."""
+    import dataclasses
+
+    y, phi = _equilibrium()
+    system = _vehicle_corner(y + 0.02, phi + 0.05, psid=2.0)
+    forces = [dataclasses.replace(f, damping=0.0) for f in system.force_elements]
+    system = MultibodySystem(None, system.bodies, joints=system.joints[:3], forces=forces)
+    q0, v0 = system.initial_state()
+    ts = np.linspace(0.0, 0.5, 26)
+    res = simulate(system, (0.0, 0.5), q0, v0, method="hht", alpha=0.0, h=1e-3, output_times=ts)
+    E = np.array([sum(system.energies(t, q, v)) for t, q, v in zip(res.t, res.q, res.v,
+                                                                   strict=True)])
+    kin = np.array([system.energies(t, q, v)[0] for t, q, v in zip(res.t, res.q, res.v,
+                                                                   strict=True)])
+    assert kin.max() > 2.0  # the motion is not trivial (J)
+    assert np.abs(E - E[0]).max() < 1e-5 * kin.max()  # measured 1e-6
