@@ -1,6 +1,6 @@
 """Read and inspect time against entity count and file size; the cost of isolating the kernel.
 
-``python benchmarks/io/bench_read_size.py [--quick] [--big] [--repeat N] [--json PATH]`` prints
+``python benchmarks/io/bench_read_size.py [--quick] [--big] [--repeats N] [--json PATH]`` prints
 three tables (issue 15):
 
 1. *isolation*: one read of a small sample through the bare kernel in this process, through the
@@ -15,8 +15,6 @@ three tables (issue 15):
 
 from __future__ import annotations
 
-import argparse
-import json
 import multiprocessing as mp
 import resource
 import statistics
@@ -31,6 +29,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.harness import parser, print_table  # noqa: E402
+from benchmarks.harness import write_json as write_table_json  # noqa: E402
 from icada.analysis import analyse  # noqa: E402
 from icada.errors import CadReadError  # noqa: E402
 from icada.geometry import BSplineCurve  # noqa: E402
@@ -203,33 +203,23 @@ def size_rows(sizes_mb: list[float], tmp: Path) -> list[dict]:
     return rows
 
 
-def _table(title: str, rows: list[dict]) -> None:
-    print(f"\n{title}")
-    keys = list(rows[0])
-    print("  ".join(f"{k:>14}" if i else f"{k:<40}" for i, k in enumerate(keys)))
-    for r in rows:
-        print("  ".join((f"{v:>14.3f}" if isinstance(v, float) else f"{v!s:>14}") if i
-                        else f"{v!s:<40}" for i, v in enumerate(r.values())))
-
-
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="fewer and smaller cases")
+    ap = parser(__doc__, repeats=9)
     ap.add_argument("--big", action="store_true", help="add a 200 MB STEP file")
-    ap.add_argument("--repeat", type=int, default=9, help="repeats of the isolation timings")
-    ap.add_argument("--json", type=Path, help="also write the tables as JSON to this file")
     args = ap.parse_args(argv)
     counts = [250, 500, 1000, 2000] + ([] if args.quick else [4000])
     sizes = [1.0, 10.0] + ([] if args.quick else [50.0]) + ([200.0] if args.big else [])
     with tempfile.TemporaryDirectory() as tmp:
-        out = {"isolation": isolation_rows(args.repeat),
+        out = {"isolation": isolation_rows(args.repeats),
                "entities": entity_rows(counts, Path(tmp)),
                "file_size": size_rows(sizes, Path(tmp))}
-    _table("isolation of the kernel (samples/chain.step, ms per read)", out["isolation"])
-    _table("read + analyse against the number of curves", out["entities"])
-    _table("STEP read against file size", out["file_size"])
-    if args.json:
-        args.json.write_text(json.dumps(out, indent=1))
+    for title, key in (("isolation of the kernel (samples/chain.step, ms per read)", "isolation"),
+                       ("read + analyse against the number of curves", "entities"),
+                       ("STEP read against file size", "file_size")):
+        rows = out[key]
+        print_table(rows, [(k, k, ".3f" if isinstance(rows[0][k], float) else "")
+                           for k in rows[0]], title="\n" + title)
+    write_table_json(args.json, out, "bench_read_size")
     return 0
 
 
