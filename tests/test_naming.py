@@ -8,10 +8,10 @@ registry spelling, and the other spellings are refused with the registry's list.
 from __future__ import annotations
 
 import inspect
-import tomllib
 from pathlib import Path
 
 import pytest
+import tomllib
 
 from icada.bench.ladders import FORCE_LINES
 from icada.conversion import ELEMENT_CHOICES
@@ -30,11 +30,13 @@ from solver.forces import FORCE_MODELS, RULES
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = ROOT / "samples" / "verification" / "cantilever_small.toml"
-#: Registry models that run on a curve element (plate models are not scene models).
+#: Registry models that run on a scene element.
+#: Scene elements, written out here: the curve elements and the plates (icada.scenes.plates).
+SCENE_ELEMENTS = (*CURVE_ELEMENTS, "plate", "fullplate")
 SCENE_MODELS = tuple(
     name
     for name, cls in FORCE_MODELS.items()
-    if not cls.accepts or set(cls.accepts) & set(CURVE_ELEMENTS)
+    if not cls.accepts or set(cls.accepts) & set(SCENE_ELEMENTS)
 )
 
 
@@ -44,10 +46,11 @@ def test_scene_choices_are_the_registry_keys():
         SCENE_MODELS
     )
     assert SCHEMA["force"]["rule"].choices == tuple(RULES) == FORCE_RULES
-    assert SCHEMA["element"]["type"].choices == tuple(ELEMENT_DIMS) == CURVE_ELEMENTS
+    assert SCHEMA["element"]["type"].choices == tuple(ELEMENT_DIMS) == SCENE_ELEMENTS
     # written out here, independently of how the registries are built
     assert set(CURVE_ELEMENTS) == {"cable2d", "beam2d", "cable3d", "beam3d"}
-    assert {n: ELEMENTS[n].dim for n in CURVE_ELEMENTS} == ELEMENT_DIMS
+    assert {n: ELEMENTS[n].dim for n in SCENE_ELEMENTS} == ELEMENT_DIMS
+    assert {"plate-kl", "simplified-plate", "plate-director"} <= set(SCENE_MODELS)
     assert set(RULE_MODELS) == {"continuum", "neo-hookean"}
 
 
@@ -60,15 +63,15 @@ def test_force_elements_follow_what_each_solver_model_accepts():
     assert FORCE_ELEMENTS["continuum"] == ("beam2d", "beam3d")
 
 
-def test_a_plate_only_model_is_not_a_scene_model():
-    class PlateOnly:
-        accepts = ("plate",)
+def test_a_model_of_no_scene_element_is_not_a_scene_model():
+    class MeshOnly:  # cubiclinear meshes come from icada convert only
+        accepts = ("cubiclinear",)
 
     class AnyElement:
         accepts = ()
 
-    out = scene_force_elements({**FORCE_MODELS, "plate-only": PlateOnly, "any": AnyElement})
-    assert "plate-only" not in out and out["any"] == tuple(ELEMENT_DIMS)
+    out = scene_force_elements({**FORCE_MODELS, "mesh-only": MeshOnly, "any": AnyElement})
+    assert "mesh-only" not in out and out["any"] == tuple(ELEMENT_DIMS)
     assert {k: v for k, v in out.items() if k != "any"} == FORCE_ELEMENTS
 
 
@@ -83,8 +86,11 @@ def test_convert_element_choices_are_the_element_registry():
 def test_every_force_model_and_rule_has_one_bench_line_that_parses():
     doc = tomllib.loads(SMALL.read_text())
     models = {dict(over)["force.model"] for over in FORCE_LINES.values()}
-    assert models == set(SCENE_MODELS)
-    assert len(FORCE_LINES) == len(SCENE_MODELS) + len(RULE_MODELS) * (len(RULES) - 1)
+    # the force-model axis of a line scene: every model with a planar curve element
+    line_models = {m for m in SCENE_MODELS
+                   if any(ELEMENT_DIMS.get(e) == 2 for e in FORCE_ELEMENTS[m])}
+    assert models == line_models and {"plate-kl", "plate-director"}.isdisjoint(models)
+    assert len(FORCE_LINES) == len(line_models) + len(RULE_MODELS) * (len(RULES) - 1)
     for label, over in FORCE_LINES.items():
         keys = dict(over)
         assert label.split(" ")[0] == keys["force.model"]

@@ -52,7 +52,9 @@ def _force_lines() -> dict[str, tuple[tuple[str, object], ...]]:
 
     lines = {}
     for model, elements in FORCE_ELEMENTS.items():
-        element = next(e for e in elements if ELEMENT_DIMS[e] == 2)
+        element = next((e for e in elements if ELEMENT_DIMS[e] == 2), None)
+        if element is None:  # the plate models: no planar element to run a line scene on
+            continue
         for rule in FORCE_RULES if model in RULE_MODELS else (None,):
             label = model if rule in (None, FORCE_RULES[0]) else f"{model} rule={rule}"
             rule_key = () if rule is None else (("force.rule", rule),)

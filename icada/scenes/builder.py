@@ -406,16 +406,21 @@ def build(scene: Scene) -> Build:
     from icada.scenes.probes import make_probes
     from solver.errors import SolverError
 
-    element = _element(scene)
-    mesh = _base_mesh(scene, element)
-    joints, motions = _scene_joints(scene, mesh)
-    try:
-        mesh = mesh.with_joints(joints)
-    except SolverError as exc:
-        raise _err(scene, "joints", str(exc)) from None
-    model = _model(scene, mesh, motions)
-    q0, v0 = _initial(scene, mesh, model)
-    probes = make_probes(scene, mesh, model)
+    if scene.plate is not None:
+        from icada.scenes.plates import build_plate
+
+        mesh, model, q0, v0, probes = build_plate(scene, lambda fn: _scale(scene, fn))
+    else:
+        element = _element(scene)
+        mesh = _base_mesh(scene, element)
+        joints, motions = _scene_joints(scene, mesh)
+        try:
+            mesh = mesh.with_joints(joints)
+        except SolverError as exc:
+            raise _err(scene, "joints", str(exc)) from None
+        model = _model(scene, mesh, motions)
+        q0, v0 = _initial(scene, mesh, model)
+        probes = make_probes(scene, mesh, model)
     if scene.system is not None:
         model, q0, v0, probes = _with_system(scene, mesh, model, q0, v0, probes)
     method = scene.integrator.method

@@ -20,6 +20,7 @@ import tomllib
 
 from icada.errors import SceneError
 from icada.scenes.auto import DEFAULT_TOLERANCE
+from icada.scenes.plates import PLATE_ELEMENTS, parse_plate
 from icada.scenes.scene import (
     Geometry,
     IntegratorSpec,
@@ -599,8 +600,9 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     dim = ELEMENT_DIMS[element]
     force = _force(ctx, doc["force"], element)
     material = _material(ctx, doc["material"], force["model"])
-    section = _section(ctx, doc["section"], element)
-    geometry = _geometry(ctx, doc["geometry"], dim)
+    plate = element in PLATE_ELEMENTS
+    section = {} if plate else _section(ctx, doc["section"], element)
+    geometry = None if plate else _geometry(ctx, doc["geometry"], dim)
     integrator = _integrator(ctx, doc.get("integrator", {}))
     output = _output(
         ctx,
@@ -626,6 +628,19 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
         name: _make_function(ctx, f"functions.{name}", body)
         for name, body in _named(ctx, doc, "functions").items()
     }
+    if plate:
+        if init:
+            raise ctx.error("initial", "a plate scene starts at rest in its reference")
+        spec = parse_plate(
+            ctx, doc, _check_table, _named,
+            lambda c, table, key, v: _function(c, table, key, v, functions), SCHEMA,
+        )
+        geometry = Geometry(spec.geometry["type"], file=spec.geometry.get("file"))
+        return Scene(path=ctx.path, name=head.get("name", ctx.path.stem),
+                     description=head["description"], geometry=geometry, element=element,
+                     dim=dim, material=material, section={"thickness": spec.thickness},
+                     force=force, gravity=gravity, integrator=integrator, output=output,
+                     raw=doc, plate=spec)
     raw_joints = _named(ctx, doc, "joints")
     between = {n: b for n, b in raw_joints.items() if b.get("type") in MARKER_JOINTS}
     joints = {

@@ -251,6 +251,7 @@ class Scene:
     probes: tuple[ProbeSpec, ...] = ()
     raw: dict = field(default_factory=dict)
     system: object = None  # icada.scenes.system.SystemSpec: bodies, drivers, forces, contacts
+    plate: object = None  # icada.scenes.plates.PlateSpec of a plate scene
 
     @property
     def static(self) -> bool:

@@ -60,9 +60,11 @@ class Field:
 # Names users see are the solver registries' keys (solver.elements.ELEMENTS,
 # solver.forces.FORCE_MODELS, solver.forces.RULES); nothing here spells a name of its own.
 
-#: Element type -> spatial dimension: the curve elements (plates and cubiclinear meshes come from
-#: ``icada convert`` only).
-ELEMENT_DIMS: dict[str, int] = {name: ELEMENTS[name].dim for name in CURVE_ELEMENTS}
+#: Element type -> spatial dimension: the curve elements and the plates (icada.scenes.plates;
+#: cubiclinear meshes come from ``icada convert`` only).
+ELEMENT_DIMS: dict[str, int] = {
+    name: ELEMENTS[name].dim for name in (*CURVE_ELEMENTS, "plate", "fullplate")
+}
 
 
 
@@ -107,8 +109,8 @@ METHODS = (
     "static",
 )
 #: Joints on mesh nodes, then the joints between markers (icada.scenes.system).
-JOINT_TYPES = ("clamp", "pin", "prescribed", "revolute", "prismatic", "fixed")
-LOAD_TYPES = ("force", "moment", "distributed")
+JOINT_TYPES = ("clamp", "pin", "prescribed", "revolute", "prismatic", "fixed", "edge")
+LOAD_TYPES = ("force", "moment", "distributed", "pressure")
 PROBE_QUANTITIES = (
     "position",
     "displacement",
@@ -140,7 +142,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "description": Field("str", default=""),
     },
     "geometry": {
-        "type": Field("str", required=True, choices=("straight", "polyline", "cad", "mesh")),
+        "type": Field("str", required=True,
+                      choices=("straight", "polyline", "cad", "mesh", "rectangle")),
         "length": Field("positive"),
         "n_elements": Field("posint"),
         "origin": Field("vector"),
@@ -154,6 +157,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "kinks": Field("str", default="structural", choices=("structural", "pin", "error")),
         "junctions": Field("str", default="structural", choices=("structural", "pin", "error")),
         "relax_c2": Field("bool", default=False),
+        "lengths": Field("numbers"),
+        "divisions": Field("ints"),
     },
     "element": {
         "type": Field("str", required=True, choices=tuple(ELEMENT_DIMS)),
@@ -171,6 +176,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "A": Field("positive"),
         "I": Field("positive"),
         "Iy": Field("positive"),
+        "thickness": Field("positive"),
     },
     "force": {
         "model": Field("str", required=True, choices=FORCE_MODELS),
@@ -216,6 +222,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "x": Field("function"),
         "y": Field("function"),
         "z": Field("function"),
+        "support": Field("str", choices=("pinned", "simply", "clamped", "fixed")),
     },
     "functions": {
         "type": Field("str", required=True, choices=FUNCTION_TYPES),
@@ -233,6 +240,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "value": Field("numbers", required=True),
         "elements": Field("ints"),
         "function": Field("function"),
+        "point": Field("vector"),
     },
     "probes": {
         "quantity": Field("str", required=True, choices=PROBE_QUANTITIES),
@@ -243,6 +251,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "xis": Field("numbers"),
         "body": Field("str"),
         "item": Field("str"),
+        "point": Field("vector"),
     },
 }
 
