@@ -29,6 +29,15 @@ def test_square_plate_under_pressure_against_timoshenko(support, coefficient):
     assert w / (Q / D) == pytest.approx(coefficient, rel=0.01)
 
 
+def test_a_distributed_load_equals_the_pressure_on_a_flat_plate():
+    """On the flat plate in z = 0 the reference normal is +z: q = (0, 0, −p) is the pressure −p."""
+    res = run(build(load_scene(SAMPLES / "square_simply.toml", {
+        "loads.pressure.type": "distributed", "loads.pressure.value": [0.0, 0.0, -Q]})),
+        report=None)
+    w = -res.probes["centre"][-1][2]
+    assert w / (Q / D) == pytest.approx(0.00406, rel=0.01)
+
+
 def test_a_rigid_crease_holds_where_a_hinge_folds():
     """The sheet fixed on one side under gravity: with the crease rigid (the default, fullplate)
     the free panel only sags; as a hinge (kinks = "pin") it falls like a free body."""

@@ -6,7 +6,8 @@ The tables are the scene language's (docs/scenes.md, "Plates"): ``[geometry]`` a
 ``[section] thickness``; ``[force] model`` one of the plate models of the registry;
 ``[joints.NAME] type = "edge"`` with ``x = VALUE`` or ``y = VALUE`` (the edge of reference nodes on
 that line) and ``support`` (``pinned``, ``simply``, ``clamped``, ``fixed``: solver/plate_edges.py);
-``[loads.NAME] type = "pressure"`` (Pa along the reference normal) or ``"force"`` at a ``point``;
+``[loads.NAME] type = "pressure"`` (Pa along the reference normal), ``"distributed"`` (N/m² of
+fixed direction) or ``"force"`` at a ``point``;
 ``[probes.NAME]`` ``position``, ``displacement``, ``velocity`` at a reference ``point`` and
 ``energy``.
 """
@@ -98,12 +99,15 @@ def parse_plate(ctx, doc: dict, check, named, function, schema) -> PlateSpec:
         table = f"loads.{name}"
         vals_l = check(ctx, table, body, schema["loads"])
         fn = function(ctx, table, "function", vals_l["function"]) if "function" in vals_l else None
-        if vals_l["type"] == "pressure":
+        if vals_l["type"] in ("pressure", "distributed"):
+            n = 1 if vals_l["type"] == "pressure" else 3
             extra = sorted(set(body) - {"type", "value", "elements", "function"})
-            if extra or len(vals_l["value"]) != 1:
-                raise ctx.error(table, "a pressure is value = [p] (Pa), optionally elements and "
-                                "function")
-            pressures.append((name, vals_l["value"][0], tuple(vals_l.get("elements", ())), fn))
+            if extra or len(vals_l["value"]) != n:
+                what = "[p] (Pa)" if n == 1 else "[qx, qy, qz] (N/m²)"
+                raise ctx.error(table, f"a {vals_l['type']} load is value = {what}, optionally "
+                                "elements and function")
+            value = vals_l["value"][0] if n == 1 else tuple(vals_l["value"])
+            pressures.append((name, value, tuple(vals_l.get("elements", ())), fn))
         elif vals_l["type"] == "force":
             extra = sorted(set(body) - {"type", "value", "point", "function"})
             if extra or "point" not in vals_l:
@@ -113,7 +117,7 @@ def parse_plate(ctx, doc: dict, check, named, function, schema) -> PlateSpec:
                            _vec3(ctx, table, "value", vals_l["value"]), fn))
         else:
             raise ctx.error(table, f"type '{vals_l['type']}' does not apply to a plate "
-                            "(pressure or force)")
+                            "(pressure, distributed or force)")
     probes = []
     for name, body in named(ctx, doc, "probes").items():
         table = f"probes.{name}"
@@ -230,7 +234,7 @@ def build_plate(scene, scale):
     from solver.elements import ELEMENTS
     from solver.errors import SolverError
     from solver.forces import Material
-    from solver.forces.plate_loads import Pressure
+    from solver.forces.plate_loads import Pressure, SurfaceLoad
     from solver.model import PointLoad
 
     spec = scene.plate
@@ -242,7 +246,10 @@ def build_plate(scene, scale):
         if bad:
             raise _err(scene, f"loads.{name}", f"element {bad[0]} is not in the mesh "
                        f"(0..{mesh.n_elements - 1})")
-        loads.append(Pressure(p, elements, scale(fn)))
+        if isinstance(p, tuple):  # a distributed load of fixed direction, per reference area
+            loads.append(SurfaceLoad(p, elements, scale(fn)))
+        else:
+            loads.append(Pressure(p, elements, scale(fn)))
     for name, point, value, fn in spec.forces:
         k, x = _locate(scene, mesh, point, f"loads.{name}")
         loads.append(PointLoad(k, tuple(x), value, scale(fn)))
