@@ -14,7 +14,7 @@ fixed direction) or ``"force"`` at a ``point``;
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -34,11 +34,9 @@ class PlateSpec:
     thickness: float
     geometry: dict
     edges: tuple = ()  # (name, axis 0/1, value, support)
-    pressures: tuple = ()  # (name, p, elements, function)
+    pressures: tuple = ()  # (name, p or (qx, qy, qz), elements, function)
     forces: tuple = ()  # (name, point (3,), value (3,), function)
     probes: tuple = ()  # (name, quantity, point (3,) or None)
-    velocity: tuple | None = None
-    extra: dict = field(default_factory=dict)
 
 
 def _vec3(ctx, table: str, key: str, v) -> tuple[float, float, float]:
