@@ -1,0 +1,288 @@
+"""The planar half vehicle of the thesis APC (one track) as a scene of the one scene language.
+
+``python samples/vehicle/make_vehicle.py [OUTDIR]`` writes, next to this file (deterministic):
+
+* ``track_links.h5`` — ``icada convert`` of ``track.step`` (Python API, the same call as
+  ``icada convert track.step --links 64 --link-joint pin --element cable2d --tol 1e-3`` with the
+  link section below): 64 cable2d links, the 64 pins of the closed loop eliminated;
+* ``half_vehicle.toml`` — chassis, sprocket, five road arms and wheels, idler on a carrier, the
+  suspension and tensioner spring-dampers, the sprocket driver, belt and ground contacts.
+
+Frame: the solver's x–y plane = the CAD x–z plane (docs/vehicle.md §2.2): x forward, y up, origin
+at the sprocket axis; body positions are centres of mass. Every number is from the parameter sheet
+(``shared/reference/tracked-vehicle.md``: [T] thesis, [F] CH15) or chosen here; docs/vehicle.md §4
+gives the reasons. A forward drive turns the sprocket clockwise in the x–y view: ω < 0.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import make_track as mt  # noqa: E402
+
+__all__ = ["contact_pressure_stiffness", "main", "scene_text", "write_mesh"]
+
+G = 9.81  # m/s² [T]
+# masses [kg] and in-plane (spin / pitch) inertias [kg m²], Table I [T]; chassis halved (§3)
+CHASSIS = (5489.24 / 2, 10721.22 / 2)
+CHASSIS_COM = (-2.0105, 0.4879)  # m [F]
+SPROCKET = (436.67, 13.87)
+IDLER = (429.57, 14.70)
+CARRIER = (1.0, 0.01)  # chosen: a light slide carrying the idler axle (the idler must spin)
+WHEEL = (561.07, 26.06)
+ARM = (75.26, 0.77)  # the in-plane axis is across the arm: 0.77 [T]
+ARM_PIVOT = (0.2034, 0.2271)  # m, pivot from the wheel centre [F]
+SPRING_LEVER = 0.17  # m behind the pivot, chosen (docs/vehicle.md §3: lever ratio 1.20)
+SPRING_LENGTH = 0.25  # m, vertical, design = free length, chosen
+K_SUSP, C_SUSP = 1e6, 1.5e4  # N/m, N s/m [T]
+K_TENS, C_TENS = 1e6, 1.4e4  # N/m, N s/m [T]
+TENS_PRELOAD, TENS_LENGTH = 2e4, 0.75  # N, m at the design idler position, chosen (Chrono)
+# link: E, rho [T]; section 0.38 m wide (CH15 shoe) x A/0.38 high, A = m / (rho L) [C]
+E_LINK, RHO_LINK, LINK_MASS = 200e9, 7800.0, 18.02
+AREA = LINK_MASS / (RHO_LINK * mt.PITCH)  # 0.015237 m² (sheet: 0.01524)
+WIDTH = 0.38
+HEIGHT = AREA / WIDTH
+# contact, Table II [T]: per contact k [N/m], c [N s/m], mu
+K_CONTACT, C_CONTACT = 2e6, 5e3
+MU_SPROCKET, MU_ROLLER, MU_GROUND = 0.15, 0.10, 0.30
+WHEEL_LOAD = 15.0e3  # N, a road wheel's static load (tests/references/vehicle_static: 14.1-15.9 kN)
+SLOPE = 1e7  # N s/m³, friction transition (chosen: sticking creep mu p / c_t of mm/s)
+GROUND_OFFSET = HEIGHT / 2  # m, the link's lower face below the pin line
+PIN_LINE_Y = mt.WHEEL_Z - (mt.WHEEL_R + mt.PIN_OFFSET)  # -0.5622 m: the bottom span
+# sprocket speed relative to the chassis: rest to settle, ramp, cruise (shape of Fig. 41)
+DRIVE_TIMES = (1.0, 1.5)  # s
+DRIVE_OMEGA = -4.0  # rad/s (forward): 0.98 m/s at the pitch radius
+
+
+def contact_pressure_stiffness(kind: str) -> tuple[float, float]:
+    """The solver's pressure law ``p = k δ + c δ̇`` [N/m³, N s/m³] equivalent to Table II's
+    per-contact ``k`` [N/m], ``c`` [N s/m].
+
+    ``"ground"``: a link lying flat on the ground with penetration δ carries ``k_p w L δ``, so
+    ``k_p = k / (w L)`` (exact, linear). ``"wheel"``: a straight link under a wheel of radius R
+    penetrated δ at the centre carries ``F = k_p w (4/3) √(2R) δ^{3/2}`` (the pressure integrated
+    over the chord); ``k_p`` is the secant match ``F = k δ`` at the static wheel load
+    (δ = W/k = 7.5 mm): the settlement equals the linear law's there. ``c_p`` scales like ``k_p``.
+    """
+    if kind == "ground":
+        factor = 1.0 / (WIDTH * mt.PITCH)
+    else:
+        r = mt.WHEEL_R + mt.PIN_OFFSET
+        delta = WHEEL_LOAD / K_CONTACT
+        factor = K_CONTACT * delta / (WIDTH * 4.0 / 3.0 * math.sqrt(2 * r) * delta**1.5) / K_CONTACT
+    return K_CONTACT * factor, C_CONTACT * factor
+
+
+def write_mesh(path: Path) -> dict:
+    """``icada convert`` of track.step into 64 pinned cable2d links; returns the summary."""
+    from icada.conversion import convert
+    from icada.io import read
+    from solver.elements import Section
+
+    conv = convert(read(str(HERE / "track.step")), element="cable2d", tol=1e-3, links=mt.N_LINKS,
+                   link_joint="pin", section=Section.rectangle(WIDTH, HEIGHT))
+    conv.mesh.save(str(path))
+    return conv.summary()
+
+
+def _body(name: str, mi: tuple[float, float], pos, radius: float | None = None) -> str:
+    s = f"\n[bodies.{name}]\nmass = {mi[0]!r}\ninertia = {mi[1]!r}\nposition = [{pos[0]!r}, {pos[1]!r}]\n"
+    return s + (f"radius = {radius!r}\nwidth = {WIDTH!r}\n" if radius else "")
+
+
+def _rel(p, origin) -> str:
+    return f"[{p[0] - origin[0]!r}, {p[1] - origin[1]!r}]"
+
+
+def _revolute(name: str, a: str, pa, b: str, pb) -> str:
+    return (f"\n[joints.{name}]\ntype = \"revolute\"\nfirst = {{body = \"{a}\", point = {pa}}}\n"
+            f"second = {{body = \"{b}\", point = {pb}}}\n")
+
+
+def _suspension(i: int) -> str:
+    """Road arm i: pivot on the chassis, wheel on the arm end, vertical spring-damper."""
+    wx, wy = mt.WHEEL_X[i], mt.WHEEL_Z
+    pivot = (wx + ARM_PIVOT[0], wy + ARM_PIVOT[1])
+    arm = ((pivot[0] + wx) / 2, (pivot[1] + wy) / 2)
+    f = SPRING_LEVER / ARM_PIVOT[0]
+    attach = (pivot[0] + f * (wx - pivot[0]), pivot[1] + f * (wy - pivot[1]))
+    anchor = (attach[0], attach[1] + SPRING_LENGTH)
+    n = i + 1
+    s = _body(f"arm{n}", ARM, arm) + _body(f"wheel{n}", WHEEL, (wx, wy), mt.WHEEL_R + mt.PIN_OFFSET)
+    s += _revolute(f"arm{n}_pivot", "chassis", _rel(pivot, CHASSIS_COM), f"arm{n}", _rel(pivot, arm))
+    s += _revolute(f"wheel{n}_axle", f"arm{n}", _rel((wx, wy), arm), f"wheel{n}", "[0.0, 0.0]")
+    s += (f"\n[forces.spring{n}]\ntype = \"spring_damper\"\n"
+          f"first = {{body = \"chassis\", point = {_rel(anchor, CHASSIS_COM)}}}\n"
+          f"second = {{body = \"arm{n}\", point = {_rel(attach, arm)}}}\n"
+          f"stiffness = [{K_SUSP!r}]\ndamping = [{C_SUSP!r}]\nfree_length = {SPRING_LENGTH!r}\n")
+    return s
+
+
+HEAD = """# The planar half vehicle of the thesis APC (Hamed 2014 §4.7): one track of 64 flexible ANCF
+# links (closed loop, 64 pins eliminated), chassis, sprocket, 5 road arms and wheels, idler on a
+# tensioner. Written by samples/vehicle/make_vehicle.py; reasons in docs/vehicle.md §4.
+# Solver frame: x forward, y up (CAD z), origin at the sprocket axis.
+
+[scene]
+name = "half_vehicle"
+description = "thesis APC, one track, settle under gravity then drive"
+
+[geometry]
+type = "mesh"
+file = "track_links.h5"
+
+[element]
+type = "cable2d"
+
+[material]
+E = {E!r}
+rho = {rho!r}
+
+[section]
+width = {w!r}
+height = {h!r}
+
+[force]
+model = "cable-eb"
+
+[gravity]
+g = [0.0, {g!r}]
+"""
+
+
+def _belt(name: str, wheel: str, mu: float) -> str:
+    kw, cw = contact_pressure_stiffness("wheel")
+    return (f"\n[contacts.{name}]\ntype = \"belt\"\nwheels = [\"{wheel}\"]\nstiffness = {kw!r}\n"
+            f"damping = {cw!r}\nmu = {mu!r}\nslope = {SLOPE!r}\n")
+
+
+def _contacts() -> str:
+    """One belt contact per wheel: the scene refuses wheels of one belt whose contact radii
+    overlap, and a cable's contact radius includes the pin-line offset (0.345 m road wheels
+    0.6668 m apart overlap by 0.023 m while their rims are 0.062 m apart)."""
+    kg, cg = contact_pressure_stiffness("ground")
+    s = _belt("sprocket_belt", "sprocket", MU_SPROCKET)
+    s += "".join(_belt(f"wheel{i + 1}_belt", f"wheel{i + 1}", MU_ROLLER) for i in range(5))
+    s += _belt("idler_belt", "idler", MU_ROLLER)
+    return s + f"""
+[contacts.ground]
+type = "ground"
+normal = [0.0, 1.0]
+point = [0.0, {PIN_LINE_Y - GROUND_OFFSET!r}]
+offset = {GROUND_OFFSET!r}
+stiffness = {kg!r}
+damping = {cg!r}
+mu = {MU_GROUND!r}
+slope = {SLOPE!r}
+"""
+
+
+def _tensioner() -> str:
+    ix = float(mt.idler_x())
+    idler = (ix, mt.IDLER_Z)
+    anchor = (ix + TENS_LENGTH, mt.IDLER_Z)
+    return (_body("carrier", CARRIER, idler) + _body("idler", IDLER, idler, mt.IDLER_R + mt.PIN_OFFSET)
+            + f"""
+[joints.idler_slide]
+type = "prismatic"
+first = {{body = "chassis", point = {_rel(idler, CHASSIS_COM)}}}
+second = "carrier"
+axis = [1.0, 0.0]
+
+[joints.idler_axle]
+type = "revolute"
+first = "carrier"
+second = "idler"
+
+[forces.tensioner]
+type = "spring_damper"
+first = {{body = "chassis", point = {_rel(anchor, CHASSIS_COM)}}}
+second = "carrier"
+stiffness = [{K_TENS!r}]
+damping = [{C_TENS!r}]
+free_length = {TENS_LENGTH + TENS_PRELOAD / K_TENS!r}
+""")
+
+
+def _drive_and_probes() -> str:
+    s = f"""
+[drivers.sprocket_drive]
+body = "sprocket"
+coordinate = "theta"
+relative_to = "chassis"
+velocity = {{type = "ramp", times = [{DRIVE_TIMES[0]!r}, {DRIVE_TIMES[1]!r}], values = [0.0, {DRIVE_OMEGA!r}]}}
+
+[probes.chassis]
+quantity = "body"
+body = "chassis"
+
+[probes.sprocket]
+quantity = "body"
+body = "sprocket"
+
+[probes.carrier]
+quantity = "body"
+body = "carrier"
+
+[probes.tensioner]
+quantity = "force"
+item = "tensioner"
+
+[probes.sprocket_torque]
+quantity = "contact"
+item = "sprocket_belt"
+
+[probes.idler_torque]
+quantity = "contact"
+item = "idler_belt"
+
+[probes.ground]
+quantity = "contact"
+item = "ground"
+
+[probes.drive]
+quantity = "driver"
+item = "sprocket_drive"
+"""
+    for i in range(5):
+        s += f"\n[probes.spring{i + 1}]\nquantity = \"force\"\nitem = \"spring{i + 1}\"\n"
+    return s
+
+
+def scene_text() -> str:
+    """The whole ``half_vehicle.toml``."""
+    s = HEAD.format(E=E_LINK, rho=RHO_LINK, w=WIDTH, h=HEIGHT, g=-G)
+    s += _body("chassis", CHASSIS, CHASSIS_COM)
+    s += _body("sprocket", SPROCKET, (0.0, 0.0), float(mt.SPROCKET_PITCH_RADIUS))
+    s += _revolute("sprocket_axle", "chassis", _rel((0.0, 0.0), CHASSIS_COM), "sprocket", "[0.0, 0.0]")
+    s += "".join(_suspension(i) for i in range(5))
+    s += _tensioner() + _contacts() + _drive_and_probes()
+    s += """
+[integrator]
+method = "hht"
+step = 2e-3
+alpha = -0.3
+newton = "full"
+
+[output]
+t_end = 2.5
+dt = 0.01
+"""
+    return s
+
+
+def main(outdir: Path = HERE) -> None:
+    outdir.mkdir(parents=True, exist_ok=True)
+    summary = write_mesh(outdir / "track_links.h5")
+    (outdir / "half_vehicle.toml").write_text(scene_text())
+    print(f"track_links.h5: {summary['n_elements']} links, {summary['n_coordinates']} coordinates,"
+          f" {summary['n_dof']} after the pins; half_vehicle.toml written to {outdir}")
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else HERE)
