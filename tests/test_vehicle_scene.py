@@ -5,7 +5,7 @@ counted the way the thesis counts (coordinates, eliminated pin equations, remain
 numbers derived here by hand) and run for a short settle under gravity, checked against the
 independent quasi-static model tests/references/vehicle_static.py (no icada/solver import) and
 the free response of a damped oscillator released from rest. One run, shared by the tests
-(module fixture); about 30-45 s on the shared 2-core machine.
+(module fixture); about 40-55 s on the shared 2-core machine.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ sys.path.insert(0, str(HERE))
 
 import vehicle_results as vr  # noqa: E402
 
-T_END = 0.24  # s: past the first peak of the settling oscillation (about 0.2 s)
+T_END = 0.36  # s: the first peak (about 0.16 s) and the trough after it (about 0.32 s)
 STEP = 2e-3  # s: HHT step of the scene (docs/vehicle.md §4.6)
 
 
@@ -97,3 +97,94 @@ def test_contact_laws_are_table_ii_per_contact(built):
     s = np.linspace(-np.sqrt(2 * r * delta), np.sqrt(2 * r * delta), 20001)
     force = kw * w * trapezoid(delta - s**2 / (2 * r), s)
     assert force == pytest.approx(15e3, rel=1e-6)
+
+
+def _chassis_drop(res) -> np.ndarray:
+    c = res.probes["chassis"]
+    return c[0, 1] - c[:, 1]
+
+
+def _extremes(res) -> tuple[int, int]:
+    """Indices of the first maximum of the drop and of the minimum after it (the trough)."""
+    vy = res.probes["chassis"][:, 4]
+    peak = int(np.flatnonzero((vy[:-1] < 0) & (vy[1:] >= 0))[0])  # downward -> upward
+    peak += int(np.argmax(_chassis_drop(res)[peak : peak + 2]))
+    trough = peak + int(np.argmin(_chassis_drop(res)[peak:]))
+    return peak, trough
+
+
+def test_the_vehicle_settles_down_on_compressed_springs(settled, reference):
+    drop = _chassis_drop(settled)
+    assert np.all(drop[1:] > 0), "the chassis must go down (gravity -y)"
+    peak, trough = _extremes(settled)
+    assert 0 < peak < trough < len(drop) - 1, "the run must pass the peak and turn back up"
+    for k in (peak, trough, -1):
+        springs = np.array([settled.probes[f"spring{i}"][k, 0] for i in range(1, 6)])
+        assert np.all(springs < 0), f"suspension springs compressed (tension < 0): {springs}"
+        assert settled.probes["tensioner"][k, 0] < 0  # the tensioner stays compressed
+    # at the peak the springs carry more than the static load (overshoot), summed over the arms
+    at_peak = -sum(settled.probes[f"spring{i}"][peak, 0] for i in range(1, 6))
+    assert at_peak > reference["settlement"]["spring_forces"].sum()
+
+
+def test_the_damped_settling_tends_to_the_static_reference(settled, reference):
+    """A damped oscillator released from rest at the unloaded position, equilibrium s: the first
+    peak is s (1 + r), the trough after it s (1 − r²) with 0 < r < 1 the decay per half period.
+    So s < peak < 2 s and trough < s, and the two extremes give s = peak² / (2 peak − trough).
+    The reference's settlement with the track tension is 30.6 mm; the way the wheel load reaches
+    the ground is the largest modelling difference (the reference puts each wheel on one link:
+    two links give 25.4 mm, docs/vehicle.md §3), hence 15 %."""
+    s_ref = reference["settlement"]["settlement"]
+    drop = _chassis_drop(settled)
+    peak, trough = _extremes(settled)
+    d1, d2 = drop[peak], drop[trough]
+    assert s_ref < d1 < 2 * s_ref
+    assert 0 < d2 < s_ref
+    s = d1**2 / (2 * d1 - d2)
+    r = d1 / s - 1
+    assert 0.2 < r < 0.9  # damped, not overdamped: ζ ≈ 0.1-0.45
+    assert s == pytest.approx(s_ref, rel=0.15)
+    # the drop at the end is on its way back from the trough towards s
+    assert abs(drop[-1] - s) < abs(d2 - s)
+
+
+def test_ground_impulse_equals_weight_and_momentum(built, settled):
+    """Only gravity and the ground act from outside: ∫ F_ground,y dt − W T = P_y(T) (the
+    system's vertical momentum, P_y(0) = 0), with P_y = u_yᵀ M v for the vertical translation
+    u_y of the reduced coordinates. Trapezoid over the 0.01 s outputs (0.3 % of an oscillation
+    of 0.3 s period)."""
+    model, mesh = built.model, built.mesh
+    u = np.zeros(model.n)
+    translation = np.zeros(mesh.n_coordinates)
+    translation.reshape(mesh.n_nodes, -1, 2)[:, 0, 1] = 1.0  # the r_y of every node
+    u[model.mesh_slice] = translation[mesh.constraints.masters]
+    for name in model.body_index:
+        u[model.body_index[name][1]] = 1.0
+    masses = sum(b.mass for b in model.bodies) + 64 * 18.02
+    weight = 9.81 * masses
+    momentum = u @ (model.M @ settled.v[-1])
+    assert u @ (model.M @ u) == pytest.approx(masses, rel=1e-3)  # the link mass: ρ A L = 18.02
+    impulse = trapezoid(settled.probes["ground"][:, 1], settled.t)
+    assert impulse - weight * settled.t[-1] == pytest.approx(momentum, abs=0.01 * weight
+                                                             * settled.t[-1])
+
+
+def test_the_spans_carry_the_tensioner_preload(built, settled, reference):
+    """The track is stress-free at t = 0; the tensioner's 20 kN preload tensions it. At the end
+    of the short run every span is in tension, of the order of the reference's loop tension
+    (5.8 kN settled, 10.1 kN at the design geometry). The idler carrier balances the tensioner
+    with the tension of the two spans at the idler times the pull factor of its wrap (the
+    reference's 1.98): on average over the run, where the carrier's inertia drops out (it
+    oscillates on its spring during the settle)."""
+    spans = vr.span_tensions(built, settled.t[-1], settled.q[-1])
+    low, high = reference["tension"]["tension"], reference["design_tension"]["tension"]
+    for name, (force, count) in spans.items():
+        assert count >= 3, name
+        assert 0.5 * low < force < 1.5 * high, (name, force)
+    near = []
+    for t, q in zip(settled.t, settled.q, strict=True):
+        force, mid = vr.link_tensions(built, t, q)
+        near.append(force[np.hypot(mid[:, 0] + 3.958, mid[:, 1] + 0.1344) < 0.6].mean())
+    pull = reference["tension"]["pull"]
+    tensioner = trapezoid(-settled.probes["tensioner"][:, 0], settled.t)
+    assert tensioner == pytest.approx(pull * trapezoid(near, settled.t), rel=0.1)

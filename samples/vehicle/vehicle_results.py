@@ -32,7 +32,10 @@ def link_tensions(b, t: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     x, _ = system.expand(t, q, np.zeros_like(q))
     e = system.view.mesh_state(t, x, np.zeros_like(x))[0]
     el = mesh.element
-    pts = np.array([[0.5, 0.0, 0.0]])
+    size = float(mesh.sizes[0])  # element-local points are in metres; the links are equal
+    if np.ptp(mesh.sizes) > 1e-12 * size:
+        raise ValueError("link_tensions: the links differ in length")
+    pts = np.array([[0.5 * size, 0.0, 0.0]])
     e_el = e[mesh.dof_map]  # (n_el, n_coords)
     eps = axial_strain(el, e_el, mesh.element_coordinates(), mesh.sizes, pts)[:, 0]
     S = el.shape(pts, mesh.sizes)[:, 0]  # (n_el, n_shape)

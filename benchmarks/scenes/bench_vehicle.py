@@ -1,0 +1,147 @@
+"""The planar half vehicle (samples/vehicle/half_vehicle.toml): settle under gravity, then drive.
+
+The scene rests until the sprocket driver's ramp starts (1 s), ramps the sprocket speed relative
+to the chassis to −4 rad/s over 0.5 s and cruises. Printed, with the wall time and the work:
+
+* ``settle``: chassis centre-of-mass drop at the end of the rest (mean over its last 0.2 s and
+  the value at 1 s) against the static reference (tests/references/vehicle_static.py, the fixed
+  point with the track tension), the tensioner and suspension spring forces against it;
+* ``tension``: mean axial force of the top (tight), front (slack) and bottom spans at the end of
+  the rest and at the end of the run (samples/vehicle/vehicle_results.py);
+* ``drive``: mean forward speed of the chassis over the last 0.3 s against |ω| × pitch radius,
+  and the slip ``1 − v / (|ω| R)``.
+
+Usage::
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle.py [--t-end 2.5] [--step 2e-3]
+        [--quick] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import ROOT, load_average, parser, print_table, timed, write_json  # noqa: E402
+
+sys.path.insert(0, str(ROOT / "samples" / "vehicle"))
+
+SCENE = ROOT / "samples" / "vehicle" / "half_vehicle.toml"
+SETTLE = 1.0  # s: the driver's ramp starts here (make_vehicle.DRIVE_TIMES)
+
+
+def _run(t_end: float, step: float):
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run
+
+    b = build(load_scene(SCENE, {"output.t_end": t_end, "integrator.step": step,
+                                 "output.dt": 0.01}))
+    return b, timed(lambda: run(b, report=None))
+
+
+def _settle_rows(res, ref) -> list[dict]:
+    t, c = res.t, res.probes["chassis"]
+    drop = c[0, 1] - c[:, 1]
+    window = (t > SETTLE - 0.2 - 1e-9) & (t <= SETTLE + 1e-9)
+    at = np.argmin(np.abs(t - min(SETTLE, t[-1])))
+    s = ref["settlement"]
+    rows = [{"quantity": "settlement (mean 0.8-1 s) [mm]", "scene": 1e3 * drop[window].mean()
+             if window.any() else None, "reference": 1e3 * s["settlement"]},
+            {"quantity": f"settlement at {t[at]:.2f} s [mm]", "scene": 1e3 * drop[at],
+             "reference": 1e3 * s["settlement"]},
+            {"quantity": "largest settlement [mm]", "scene": 1e3 * drop.max(), "reference": None},
+            {"quantity": "pitch [mrad]", "scene": 1e3 * (c[at, 2] - c[0, 2]),
+             "reference": 1e3 * s["pitch"]},
+            {"quantity": "tensioner [kN]", "scene": -1e-3 * res.probes["tensioner"][at, 0],
+             "reference": 1e-3 * ref["tension"]["spring_force"]}]
+    for i in range(5):
+        rows.append({"quantity": f"spring {i + 1} compression force [kN]",
+                     "scene": -1e-3 * res.probes[f"spring{i + 1}"][at, 0],
+                     "reference": 1e-3 * s["spring_forces"][i]})
+    return rows
+
+
+def _history_rows(res) -> list[dict]:
+    """Chassis drop, pitch, forward position and speed every 0.1 s."""
+    c, rows = res.probes["chassis"], []
+    for k in range(0, len(res.t), max(1, int(round(0.1 / (res.t[1] - res.t[0]))))):
+        rows.append({"t": res.t[k], "drop_mm": 1e3 * (c[0, 1] - c[k, 1]),
+                     "pitch_mrad": 1e3 * (c[k, 2] - c[0, 2]), "x_mm": 1e3 * (c[k, 0] - c[0, 0]),
+                     "vx": c[k, 3], "tensioner_kN": -1e-3 * res.probes["tensioner"][k, 0]})
+    return rows
+
+
+def _tension_rows(b, res, ref) -> list[dict]:
+    import vehicle_results as vr
+
+    rows = []
+    for when in sorted({min(SETTLE, res.t[-1]), res.t[-1]}):
+        k = int(np.argmin(np.abs(res.t - when)))
+        spans = vr.span_tensions(b, res.t[k], res.q[k])
+        rows.append({"t": res.t[k], **{f"{n}_kN": 1e-3 * v[0] for n, v in spans.items()},
+                     **{f"{n}_links": v[1] for n, v in spans.items()},
+                     "reference_kN": 1e-3 * ref["tension"]["tension"]})
+    return rows
+
+
+def _drive_row(res) -> dict | None:
+    from make_vehicle import DRIVE_OMEGA, DRIVE_TIMES
+
+    import make_track as mt
+
+    t = res.t
+    cruise = t > max(DRIVE_TIMES[1], t[-1] - 0.3) - 1e-9
+    if t[-1] <= DRIVE_TIMES[1] or cruise.sum() < 2:
+        return None
+    v = res.probes["chassis"][cruise, 3].mean()
+    omega = res.probes["sprocket"][cruise, 5].mean() - res.probes["chassis"][cruise, 5].mean()
+    want = abs(DRIVE_OMEGA) * mt.SPROCKET_PITCH_RADIUS
+    return {"window_s": f"{t[cruise][0]:.2f}-{t[-1]:.2f}", "v_mps": v, "omega_rel": omega,
+            "omega_R_mps": want, "slip": 1.0 - v / want,
+            "x_travel_m": res.probes["chassis"][-1, 0] - res.probes["chassis"][0, 0]}
+
+
+def main(argv=None) -> None:
+    ap = parser(__doc__, repeats=None)
+    ap.add_argument("--t-end", type=float, default=2.5, help="simulated time [s] (default 2.5)")
+    ap.add_argument("--step", type=float, default=2e-3, help="HHT step [s] (default 2e-3)")
+    args = ap.parse_args(argv)
+    t_end = 0.02 if args.quick else args.t_end
+    from tests.references import vehicle_static as vs
+
+    ref = vs.static_equilibrium()
+    b, run = _run(t_end, args.step)
+    res = run.value
+    res.raise_for_status()
+    cnt = res.counters
+    work = {"t_end": t_end, "step": args.step, "wall_s": run.wall, "cpu_s": run.cpu,
+            "steps": cnt["steps"], "newton": cnt["n_newton"], "lu": cnt["nlu"],
+            "residuals": cnt["nfev"], "load_1min": load_average()}
+    print_table([work], list(work), title="work")
+    history = _history_rows(res)
+    print_table(history, [("t", "t [s]", ".2f"), ("drop_mm", "drop mm", ".2f"),
+                          ("pitch_mrad", "pitch mrad", ".3f"), ("x_mm", "x mm", ".2f"),
+                          ("vx", "vx m/s", ".4f"), ("tensioner_kN", "tensioner kN", ".2f")],
+                title="chassis history")
+    settle = _settle_rows(res, ref)
+    print_table(settle, [("quantity", "quantity", ""), ("scene", "scene", ".3f"),
+                         ("reference", "static reference", ".3f")], title="settle")
+    tension = _tension_rows(b, res, ref)
+    print_table(tension, [("t", "t [s]", ".2f"), ("top_kN", "top (tight) kN", ".2f"),
+                          ("front_kN", "front (slack) kN", ".2f"), ("bottom_kN", "bottom kN", ".2f"),
+                          ("reference_kN", "static ref kN", ".2f"), ("top_links", "n top", "d"),
+                          ("front_links", "n front", "d"), ("bottom_links", "n bottom", "d")],
+                title="span tension (mean axial force of the links in each span)")
+    drive = _drive_row(res)
+    if drive:
+        print_table([drive], list(drive), title="drive")
+    write_json(args.json, {"work": work, "history": history, "settle": settle, "tension": tension, "drive": drive},
+               "bench_vehicle")
+
+
+if __name__ == "__main__":
+    main()
