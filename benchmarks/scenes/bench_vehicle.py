@@ -89,9 +89,8 @@ def _tension_rows(b, res, ref) -> list[dict]:
 
 
 def _drive_row(res) -> dict | None:
-    from make_vehicle import DRIVE_OMEGA, DRIVE_TIMES
-
     import make_track as mt
+    from make_vehicle import DRIVE_OMEGA, DRIVE_TIMES
 
     t = res.t
     cruise = t > max(DRIVE_TIMES[1], t[-1] - 0.3) - 1e-9
@@ -132,14 +131,16 @@ def main(argv=None) -> None:
                          ("reference", "static reference", ".3f")], title="settle")
     tension = _tension_rows(b, res, ref)
     print_table(tension, [("t", "t [s]", ".2f"), ("top_kN", "top (tight) kN", ".2f"),
-                          ("front_kN", "front (slack) kN", ".2f"), ("bottom_kN", "bottom kN", ".2f"),
+                          ("front_kN", "front (slack) kN", ".2f"),
+                          ("bottom_kN", "bottom kN", ".2f"),
                           ("reference_kN", "static ref kN", ".2f"), ("top_links", "n top", "d"),
                           ("front_links", "n front", "d"), ("bottom_links", "n bottom", "d")],
                 title="span tension (mean axial force of the links in each span)")
     drive = _drive_row(res)
     if drive:
         print_table([drive], list(drive), title="drive")
-    write_json(args.json, {"work": work, "history": history, "settle": settle, "tension": tension, "drive": drive},
+    write_json(args.json, {"work": work, "history": history, "settle": settle,
+                           "tension": tension, "drive": drive},
                "bench_vehicle")
 
 

@@ -91,7 +91,8 @@ def write_mesh(path: Path) -> dict:
 
 
 def _body(name: str, mi: tuple[float, float], pos, radius: float | None = None) -> str:
-    s = f"\n[bodies.{name}]\nmass = {mi[0]!r}\ninertia = {mi[1]!r}\nposition = [{pos[0]!r}, {pos[1]!r}]\n"
+    s = (f"\n[bodies.{name}]\nmass = {mi[0]!r}\ninertia = {mi[1]!r}\n"
+         f"position = [{pos[0]!r}, {pos[1]!r}]\n")
     return s + (f"radius = {radius!r}\nwidth = {WIDTH!r}\n" if radius else "")
 
 
@@ -114,7 +115,8 @@ def _suspension(i: int) -> str:
     anchor = (attach[0], attach[1] + SPRING_LENGTH)
     n = i + 1
     s = _body(f"arm{n}", ARM, arm) + _body(f"wheel{n}", WHEEL, (wx, wy), mt.WHEEL_R + mt.PIN_OFFSET)
-    s += _revolute(f"arm{n}_pivot", "chassis", _rel(pivot, CHASSIS_COM), f"arm{n}", _rel(pivot, arm))
+    s += _revolute(f"arm{n}_pivot", "chassis", _rel(pivot, CHASSIS_COM), f"arm{n}",
+                   _rel(pivot, arm))
     s += _revolute(f"wheel{n}_axle", f"arm{n}", _rel((wx, wy), arm), f"wheel{n}", "[0.0, 0.0]")
     s += (f"\n[forces.spring{n}]\ntype = \"spring_damper\"\n"
           f"first = {{body = \"chassis\", point = {_rel(anchor, CHASSIS_COM)}}}\n"
@@ -123,9 +125,9 @@ def _suspension(i: int) -> str:
     return s
 
 
-HEAD = """# The planar half vehicle of the thesis APC (Hamed 2014 §4.7): one track of 64 flexible ANCF
-# links (closed loop, 64 pins eliminated), chassis, sprocket, 5 road arms and wheels, idler on a
-# tensioner. Written by samples/vehicle/make_vehicle.py; reasons in docs/vehicle.md §4.
+HEAD = """# The planar half vehicle of the thesis APC (Hamed 2014 §4.7): one track of 64 flexible
+# ANCF links (closed loop, 64 pins eliminated), chassis, sprocket, 5 road arms and wheels,
+# idler on a tensioner. Written by samples/vehicle/make_vehicle.py; reasons in docs/vehicle.md §4.
 # Solver frame: x forward, y up (CAD z), origin at the sprocket axis.
 
 [scene]
@@ -186,7 +188,8 @@ def _tensioner() -> str:
     ix = float(mt.idler_x())
     idler = (ix, mt.IDLER_Z)
     anchor = (ix + TENS_LENGTH, mt.IDLER_Z)
-    return (_body("carrier", CARRIER, idler) + _body("idler", IDLER, idler, mt.IDLER_R + mt.PIN_OFFSET)
+    return (_body("carrier", CARRIER, idler)
+            + _body("idler", IDLER, idler, mt.IDLER_R + mt.PIN_OFFSET)
             + f"""
 [joints.idler_slide]
 type = "prismatic"
@@ -215,7 +218,8 @@ def _drive_and_probes() -> str:
 body = "sprocket"
 coordinate = "theta"
 relative_to = "chassis"
-velocity = {{type = "ramp", times = [{DRIVE_TIMES[0]!r}, {DRIVE_TIMES[1]!r}], values = [0.0, {DRIVE_OMEGA!r}]}}
+velocity = {{type = "ramp", times = [{DRIVE_TIMES[0]!r}, {DRIVE_TIMES[1]!r}], \
+values = [0.0, {DRIVE_OMEGA!r}]}}
 
 [probes.chassis]
 quantity = "body"
@@ -259,7 +263,8 @@ def scene_text() -> str:
     s = HEAD.format(E=E_LINK, rho=RHO_LINK, w=WIDTH, h=HEIGHT, g=-G)
     s += _body("chassis", CHASSIS, CHASSIS_COM)
     s += _body("sprocket", SPROCKET, (0.0, 0.0), float(mt.SPROCKET_PITCH_RADIUS))
-    s += _revolute("sprocket_axle", "chassis", _rel((0.0, 0.0), CHASSIS_COM), "sprocket", "[0.0, 0.0]")
+    s += _revolute("sprocket_axle", "chassis", _rel((0.0, 0.0), CHASSIS_COM), "sprocket",
+                   "[0.0, 0.0]")
     s += "".join(_suspension(i) for i in range(5))
     s += _tensioner() + _contacts() + _drive_and_probes()
     s += """

@@ -1,5 +1,6 @@
-"""Post-processing of a half-vehicle run (samples/vehicle/half_vehicle.toml): span tensions,
-settlement, forward speed. Used by tests/test_vehicle_scene.py and benchmarks/scenes/bench_vehicle.py.
+"""Post-processing of a half-vehicle run (samples/vehicle/half_vehicle.toml): the links' axial
+forces and the span tensions. Used by tests/test_vehicle_scene.py and
+benchmarks/scenes/bench_vehicle.py.
 
 Frame of the scene: x forward, y up, origin at the sprocket axis in the design configuration.
 """
