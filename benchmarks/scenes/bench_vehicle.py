@@ -9,7 +9,8 @@ to the chassis to −4 rad/s over 0.5 s and cruises. Printed, with the wall time
 * ``tension``: mean axial force of the top (tight), front (slack) and bottom spans at the end of
   the rest and at the end of the run (samples/vehicle/vehicle_results.py);
 * ``drive``: mean forward speed of the chassis over the last 0.3 s against |ω| × pitch radius,
-  and the slip ``1 − v / (|ω| R)``.
+  the slip ``1 − v / (|ω| R)``, and at the end the driver's torque, the belt's torque on the
+  sprocket and (tight − slack span tension) × pitch radius.
 
 Usage::
 
@@ -88,7 +89,7 @@ def _tension_rows(b, res, ref) -> list[dict]:
     return rows
 
 
-def _drive_row(res) -> dict | None:
+def _drive_row(b, res) -> dict | None:
     import make_track as mt
     from make_vehicle import DRIVE_OMEGA, DRIVE_TIMES
 
@@ -99,9 +100,15 @@ def _drive_row(res) -> dict | None:
     v = res.probes["chassis"][cruise, 3].mean()
     omega = res.probes["sprocket"][cruise, 5].mean() - res.probes["chassis"][cruise, 5].mean()
     want = abs(DRIVE_OMEGA) * mt.SPROCKET_PITCH_RADIUS
+    import vehicle_results as vr
+
+    spans = vr.span_tensions(b, t[-1], res.q[-1])
     return {"window_s": f"{t[cruise][0]:.2f}-{t[-1]:.2f}", "v_mps": v, "omega_rel": omega,
             "omega_R_mps": want, "slip": 1.0 - v / want,
-            "x_travel_m": res.probes["chassis"][-1, 0] - res.probes["chassis"][0, 0]}
+            "x_travel_m": res.probes["chassis"][-1, 0] - res.probes["chassis"][0, 0],
+            "driver_Nm": res.probes["drive"][-1, 0],
+            "belt_on_sprocket_Nm": res.probes["sprocket_torque"][-1, 0],
+            "dT_R_Nm": (spans["top"][0] - spans["front"][0]) * mt.SPROCKET_PITCH_RADIUS}
 
 
 def main(argv=None) -> None:
@@ -136,7 +143,7 @@ def main(argv=None) -> None:
                           ("reference_kN", "static ref kN", ".2f"), ("top_links", "n top", "d"),
                           ("front_links", "n front", "d"), ("bottom_links", "n bottom", "d")],
                 title="span tension (mean axial force of the links in each span)")
-    drive = _drive_row(res)
+    drive = _drive_row(b, res)
     if drive:
         print_table([drive], list(drive), title="drive")
     write_json(args.json, {"work": work, "history": history, "settle": settle,
