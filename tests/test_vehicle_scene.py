@@ -49,12 +49,24 @@ def reference():
     return vs.static_equilibrium()
 
 
-def test_the_scene_is_what_the_generator_writes(tmp_path):
-    spec = __import__("importlib.util").util.spec_from_file_location(
-        "make_vehicle", HERE / "make_vehicle.py")
-    gen = __import__("importlib.util").util.module_from_spec(spec)
-    spec.loader.exec_module(gen)
-    assert gen.scene_text() == SCENE.read_text()
+def test_the_scene_is_what_the_generator_writes():
+    import make_vehicle
+
+    assert make_vehicle.scene_text() == SCENE.read_text()
+
+
+def test_the_link_mesh_is_what_icada_convert_writes(tmp_path):
+    """track_links.h5 = ``icada convert`` of track.step (64 cable2d links, pins), rewritten."""
+    import make_vehicle
+
+    from solver.mesh import Mesh
+
+    summary = make_vehicle.write_mesh(tmp_path / "links.h5")
+    assert summary["constraints"] == {"pin": 64} and summary["n_elements"] == 64
+    new, old = Mesh.load(tmp_path / "links.h5"), Mesh.load(HERE / "track_links.h5")
+    np.testing.assert_array_equal(new.e0, old.e0)
+    assert new.element.section.area == old.element.section.area == pytest.approx(0.015237, 1e-4)
+    assert len(new.constraints.joints) == len(old.constraints.joints) == 64
 
 
 def test_counts_as_the_thesis_reports_them(built):
