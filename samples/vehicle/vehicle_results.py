@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["link_tensions", "span_tensions"]
+__all__ = ["link_tensions", "span_tensions", "sprocket_tensions"]
 
 #: Spans of the design pin line in the chassis frame (x range, y range) [m]: the top span (tight
 #: when the front sprocket drives forward: "before the sprocket"), the front span from the
@@ -59,3 +59,17 @@ def span_tensions(b, t: float, q: np.ndarray) -> dict:
         out[name] = (float(force[inside].mean()) if inside.any() else float("nan"),
                      int(inside.sum()))
     return out
+
+
+def sprocket_tensions(b, t: float, q: np.ndarray, radius: float) -> tuple[float, float]:
+    """Axial force [N] of the link arriving at the sprocket over its top (the first link off the
+    arc above the axis: tight when driving forward) and of the link leaving it below (slack):
+    of the links whose middles lie more than 1 cm outside the pitch circle ``radius`` [m] (off
+    the arc; chords on the arc have their middles inside it), the closest above and below."""
+    force, mid = link_tensions(b, t, q)
+    d = np.hypot(mid[:, 0], mid[:, 1])
+    off = d > radius + 0.01
+    up, down = off & (mid[:, 1] > 0), off & (mid[:, 1] < 0)
+    arriving = np.flatnonzero(up)[np.argmin(d[up])]
+    leaving = np.flatnonzero(down)[np.argmin(d[down])]
+    return float(force[arriving]), float(force[leaving])
