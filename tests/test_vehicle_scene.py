@@ -28,7 +28,7 @@ sys.path.insert(0, str(HERE))
 import vehicle_results as vr  # noqa: E402
 
 T_END = 0.36  # s: the first peak (about 0.16 s) and the trough after it (about 0.32 s)
-STEP = 2e-3  # s: HHT step of the scene (docs/vehicle.md §4.6)
+STEP = 2e-3  # s: HHT step of the scene (docs/vehicle.md §4.5)
 
 
 @pytest.fixture(scope="module")
