@@ -426,8 +426,9 @@ def _joint_item(j: dict, markers: _Markers):
 
 
 def check_wheels(path, table: str, wheels, centres, points, surface: float) -> None:
-    """Impossible belt geometry, refused in one line: wheels that overlap, or a belt that does not
-    wrap its wheels (a wheel's rim more than 5 % of its radius inside or off the belt).
+    """Impossible belt geometry, refused in one line: a wheel whose centre lies inside another
+    wheel, or a belt that does not wrap its wheels (a wheel's rim more than 5 % of its radius
+    inside or off the belt).
 
     Parameters
     ----------
@@ -447,11 +448,14 @@ def check_wheels(path, table: str, wheels, centres, points, surface: float) -> N
     r = np.array([w.radius for w in wheels])
     for i in range(len(wheels)):
         for k in range(i + 1, len(wheels)):
-            gap = np.linalg.norm(c[i] - c[k]) - r[i] - r[k]
-            if gap < 0:
+            # contact radii include the belt's offset (a chain's pin line), so the circles of
+            # neighbouring road wheels may overlap; a wheel's centre inside another may not
+            dist = float(np.linalg.norm(c[i] - c[k]))
+            if dist < max(r[i], r[k]):
                 raise SceneError(
-                    f"{path}: [{table}] wheels '{wheels[i].body}' and "
-                    f"'{wheels[k].body}' overlap by {-gap:.4g} m"
+                    f"{path}: [{table}] wheels '{wheels[i].body}' and '{wheels[k].body}' "
+                    f"overlap: their centres are {dist:.4g} m apart, inside the radius "
+                    f"{max(r[i], r[k]):g} m"
                 )
     for w, ci, ri in zip(wheels, c, r, strict=True):
         d = np.linalg.norm(pts - ci, axis=1)
