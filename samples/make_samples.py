@@ -12,8 +12,12 @@ circle  NURBS circle, quadratic, 9 control points, weights 1/sqrt(2) at the corn
 strip   cubic x linear strip surface (a wavy band).
 crease  bicubic surface with a C0 knot line at u = 0.5 where the tangent plane jumps (a roof).
 chain_mm.step  the chain in millimetres, to exercise unit handling.
+sheet   two trimmed bicubic faces (IGES 144/142/126, STEP/BREP faces with wires) sharing the edge
+        x = 0.3: a flat face and one rising at 36.87 deg (a C0 crease along the edge).
+sheet_c1  the same with the second face leaving the edge tangentially (a C1 join).
 
-Every shape is written in every format that supports it (DXF has no surfaces):
+Every shape is written in every format that supports it (DXF has no surfaces; the sheets only in
+the formats with trimmed faces: STEP, IGES, BREP):
 ``python samples/make_samples.py [OUTDIR]`` (default: this directory).
 """
 
@@ -28,10 +32,12 @@ from icada.geometry.curve import BSplineCurve
 from icada.geometry.model import CadModel, Entity, Vertex
 from icada.io import write_3dm, write_brep, write_dxf, write_iges, write_json, write_step
 
-__all__ = ["CURVE_FORMATS", "SURFACE_FORMATS", "definitions", "generate"]
+__all__ = ["CURVE_FORMATS", "SURFACE_FORMATS", "definitions", "generate", "sheet", "sheet_c1",
+           "TRIMMED_FORMATS", "trimmed"]
 
 CURVE_FORMATS = ("step", "iges", "brep", "3dm", "dxf", "json")
 SURFACE_FORMATS = ("step", "iges", "brep", "3dm", "json")
+TRIMMED_FORMATS = ("step", "iges", "brep")  # the writers that write trimmed faces
 PULLEY_RADIUS = 0.058  # m
 CENTRE_DISTANCE = 0.18  # m
 
@@ -118,6 +124,39 @@ def crease() -> CadModel:
     return _model("crease", [Entity("crease", BSplineSurface((3, 3), (ku, kv), cp, name="crease"))])
 
 
+def _face(name: str, x: list[float], z: list[float]) -> Entity:
+    """A bicubic face over y in [0, 0.3] whose u control rows are at (x[i], z[i]), trimmed by its
+    four boundary isocurves."""
+    from icada.geometry.surface import BSplineSurface
+
+    y = np.array([0.0, 0.1, 0.2, 0.3])
+    cp = np.stack(np.broadcast_arrays(np.array(x)[:, None], y[None, :], np.array(z)[:, None]),
+                  axis=-1)
+    k = np.array([0, 0, 0, 0, 1, 1, 1, 1], dtype=float)
+    s = BSplineSurface((3, 3), (k, k), cp, name=name)
+    loop = [s.isocurve(0, 0.0), s.isocurve(1, 1.0), s.isocurve(0, 1.0), s.isocurve(1, 0.0)]
+    return Entity(name, s, trim=tuple(Entity(f"{name}_b{i}", c) for i, c in enumerate(loop)))
+
+
+def sheet() -> CadModel:
+    """A flat face and a face rising at atan(0.6/0.8) = 36.87 deg, sharing the edge x = 0.3."""
+    flat = _face("flat", [0.0, 0.1, 0.2, 0.3], [0.0] * 4)
+    bent = _face("bent", [0.3, 0.38, 0.46, 0.54], [0.0, 0.06, 0.12, 0.18])
+    return _model("sheet", [flat, bent])
+
+
+def sheet_c1() -> CadModel:
+    """The flat face and a face leaving the shared edge tangentially (equal spans: C1)."""
+    flat = _face("flat", [0.0, 0.1, 0.2, 0.3], [0.0] * 4)
+    rise = _face("rise", [0.3, 0.4, 0.5, 0.6], [0.0, 0.0, 0.02, 0.06])
+    return _model("sheet_c1", [flat, rise])
+
+
+def trimmed() -> dict[str, CadModel]:
+    """The models of trimmed faces by name (written in :data:`TRIMMED_FORMATS` only)."""
+    return {f.__name__: f() for f in (sheet, sheet_c1)}
+
+
 def chain_mm() -> CadModel:
     """The chain in millimetres (for the STEP unit test)."""
     g = chain().entities[0].geometry
@@ -145,6 +184,9 @@ def generate(outdir: str | Path) -> list[Path]:
         for fmt in SURFACE_FORMATS if surface else CURVE_FORMATS:
             written.append(_WRITERS[fmt](model, out / f"{name}.{fmt}"))
     written.append(write_step(chain_mm(), out / "chain_mm.step"))
+    for name, model in trimmed().items():
+        for fmt in TRIMMED_FORMATS:
+            written.append(_WRITERS[fmt](model, out / f"{name}.{fmt}"))
     return written
 
 

@@ -88,7 +88,8 @@ def regenerated(tmp_path_factory):
 
 def test_generator_writes_every_format(regenerated):
     out, paths = regenerated
-    assert len(paths) == len(CASES) + 1  # + chain_mm.step
+    n_trimmed = len(GEN.trimmed()) * len(GEN.TRIMMED_FORMATS)
+    assert len(paths) == len(CASES) + 1 + n_trimmed  # + chain_mm.step + the trimmed sheets
     suffixes = {".step", ".iges", ".brep", ".3dm", ".dxf", ".json"}
     committed = {p.name for p in SAMPLES.iterdir() if p.is_file() and p.suffix in suffixes}
     assert {p.name for p in paths} == committed

@@ -20,7 +20,7 @@ import numpy as np
 
 from icada.errors import GeometryError
 
-__all__ = ["CadModel", "Entity", "Vertex", "entity_kind"]
+__all__ = ["CadModel", "Entity", "SharedEdge", "Vertex", "entity_kind"]
 
 _ENDS = ("start", "end")
 
@@ -69,6 +69,27 @@ class Vertex:
 
 
 @dataclass(frozen=True)
+class SharedEdge:
+    """A boundary curve two trimmed faces share (found by the reader, see
+    :func:`icada.io._build.shared_edges`).
+
+    Parameters
+    ----------
+    members : tuple of (str, int)
+        ``(face_id, k)`` for each face along the edge: curve ``k`` of that face's
+        :attr:`Entity.trim` loop. Two members.
+    """
+
+    members: tuple[tuple[str, int], ...]
+
+    def __post_init__(self) -> None:
+        members = tuple((str(f), int(k)) for f, k in self.members)
+        if len(members) != 2 or members[0][0] == members[1][0]:
+            raise GeometryError(f"shared edge: needs two different faces, got {members!r}")
+        object.__setattr__(self, "members", members)
+
+
+@dataclass(frozen=True)
 class Entity:
     """One B-spline curve or surface of a CAD file.
 
@@ -81,11 +102,16 @@ class Entity:
     declared : mapping
         What the file declared where the import kernel changed it, e.g. ``{"periodic": False}``
         or ``{"type": "circle"}`` for an entity converted to a B-spline. Empty when unchanged.
+    trim : tuple of Entity or None
+        A trimmed face's outer loop: its boundary curves as curve entities (3-D, model unit, in
+        loop order, ids as in the file). None for an untrimmed surface and for curves. The loop
+        curves are part of the face, not entities of the model.
     """
 
     id: str
     geometry: Any
     declared: Mapping[str, Any] = field(default_factory=dict)
+    trim: tuple[Entity, ...] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.id, str) or not self.id:
@@ -93,6 +119,13 @@ class Entity:
         if not hasattr(self.geometry, "control_points") or not hasattr(self.geometry, "degree"):
             raise GeometryError(f"entity {self.id}: geometry is not a B-spline curve or surface")
         object.__setattr__(self, "declared", dict(self.declared))
+        if self.trim is not None:
+            trim = tuple(self.trim)
+            if self.kind != "surface" or not trim or not all(
+                    isinstance(c, Entity) and c.kind == "curve" for c in trim):
+                raise GeometryError(f"entity {self.id}: a trim loop is a non-empty tuple of "
+                                    "curve entities of a surface")
+            object.__setattr__(self, "trim", trim)
 
     @property
     def kind(self) -> str:
@@ -118,6 +151,8 @@ class CadModel:
         In file order; ids are unique.
     vertices : tuple of Vertex or None
         Shared vertices from the kernel's topology, or None when the format carries no topology.
+    edges : tuple of SharedEdge
+        Trim-loop curves shared by two faces (faces joined along an edge).
     """
 
     file: str
@@ -126,6 +161,7 @@ class CadModel:
     metres_per_unit: float
     entities: tuple[Entity, ...]
     vertices: tuple[Vertex, ...] | None = None
+    edges: tuple[SharedEdge, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "file", str(Path(self.file)) if self.file else "")
@@ -143,6 +179,17 @@ class CadModel:
         object.__setattr__(self, "entities", entities)
         if self.vertices is not None:
             self._check_vertices(set(ids))
+        self._check_edges()
+
+    def _check_edges(self) -> None:
+        edges = tuple(self.edges)
+        loops = {e.id: len(e.trim) for e in self.entities if e.trim is not None}
+        for edge in edges:
+            for face, k in edge.members:
+                if not 0 <= k < loops.get(face, 0):
+                    raise GeometryError(f"{self.file}: shared edge refers to curve {k} of the "
+                                        f"trim loop of {face!r}, which has none")
+        object.__setattr__(self, "edges", edges)
 
     def _check_vertices(self, ids: set[str]) -> None:
         vertices = tuple(self.vertices or ())

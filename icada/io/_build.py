@@ -14,7 +14,7 @@ import numpy as np
 
 from icada.errors import CadReadError
 
-__all__ = ["make_curve", "make_surface", "fail", "UNIT_METRES", "unit_metres"]
+__all__ = ["make_curve", "make_surface", "fail", "shared_edges", "UNIT_METRES", "unit_metres"]
 
 #: Length units the readers understand, in metres per unit. ``"unitless"``: the file declares no
 #: unit (BREP, DXF with $INSUNITS = 0, Rhino "None"); icada then assumes metres.
@@ -145,3 +145,37 @@ def make_surface(file: Any, eid: str, degree: Sequence[Any], knots: Sequence[Any
     w = _weights(file, eid, weights, cp.shape[:2])
     return _construct(file, eid, BSplineSurface, degree=(p, q), knots=(ku, kv), control_points=cp,
                       weights=w, periodic=(bool(periodic[0]), bool(periodic[1])))
+
+
+def _edge_samples(curve: Any) -> np.ndarray:
+    """Points at 0, 1/3, 1/2, 2/3 and 1 of the curve's domain, shape (5, 3)."""
+    a, b = curve.domain
+    pts = np.asarray(curve.evaluate(a + (b - a) * np.array([0.0, 1 / 3, 0.5, 2 / 3, 1.0])))
+    return np.pad(pts, ((0, 0), (0, 3 - pts.shape[1])))
+
+
+def shared_edges(entities: Sequence[Any], tol: float) -> tuple[Any, ...]:
+    """Trim-loop curves of two different faces that are the same curve (either direction).
+
+    Two curves are one edge when their ends and three interior points (at 1/3, 1/2 and 2/3 of
+    the domain) coincide within `tol` (model unit), the second curve possibly reversed. STEP
+    products and IGES faces do not share edges in the file, so the join is found here for every
+    format in the same way.
+
+    Returns
+    -------
+    tuple of SharedEdge
+    """
+    from icada.geometry.model import SharedEdge
+
+    loops = [(e.id, k, _edge_samples(c.geometry)) for e in entities if e.trim is not None
+             for k, c in enumerate(e.trim)]
+    edges, taken = [], set()
+    for i, (fa, ka, pa) in enumerate(loops):
+        for fb, kb, pb in loops[i + 1:]:
+            if fa == fb or (fb, kb) in taken or (fa, ka) in taken:
+                continue
+            if min(np.abs(pa - pb).max(), np.abs(pa - pb[::-1]).max()) <= tol:
+                edges.append(SharedEdge(((fa, ka), (fb, kb))))
+                taken.update({(fa, ka), (fb, kb)})
+    return tuple(edges)

@@ -410,8 +410,10 @@ def check_brep(file: str) -> FileCounts:
 
 
 def compare_iges(file: str, records: dict[int, IgesRecord], model: Any) -> None:
-    """Refuse a kernel result whose IGES B-spline data differ from the file's records."""
-    for e in model.entities:
+    """Refuse a kernel result whose IGES B-spline data differ from the file's records (entities
+    and the B-spline curves of trim loops)."""
+    loops = [c for e in model.entities for c in (e.trim or ()) if not c.declared]
+    for e in list(model.entities) + loops:
         rec = records.get(int(e.id.removeprefix("DE")))
         g = e.geometry
         knots = (g.knots,) if e.kind == "curve" else tuple(g.knots)

@@ -18,6 +18,7 @@ OpenCascade imports are lazy: ``import icada.io`` stays fast.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import sys
 from collections.abc import Iterator
@@ -28,9 +29,10 @@ import numpy as np
 
 from icada.geometry.model import CadModel, Entity, Vertex
 from icada.io._atomic import atomic_write_with
-from icada.io._build import fail, make_curve, make_surface, unit_metres
+from icada.io._build import fail, make_curve, make_surface, shared_edges, unit_metres
 from icada.io._kernel import run_isolated
 from icada.io._precheck import check_brep, check_counts, check_iges, compare_iges
+from icada.tolerances import POINT_TOL
 
 __all__ = ["read_iges", "read_brep", "write_iges", "write_brep", "model_shape", "entity_shapes",
            "curve_to_occ",
@@ -172,6 +174,17 @@ def _edge_curve(edge: Any) -> tuple[Any, dict[str, Any]]:
     return c, declared
 
 
+def _edge_data(c: Any, declared: dict[str, Any]) -> dict[str, Any]:
+    """:func:`_curve_data` of an edge curve from :func:`_edge_curve`."""
+    data = _curve_data(c)
+    if declared.get("periodic") is False:
+        # SetNotPeriodic leaves one spare knot outside the seam (multiplicity p there), which
+        # does not affect the curve: restore the clamped ends the file wrote.
+        k, p = data["knots"], data["degree"]
+        k[: p + 1], k[-p - 1:] = k[p], k[-p - 1]
+    return data
+
+
 def _face_surface(face: Any) -> tuple[Any, dict[str, Any]]:
     from OCP.BRep import BRep_Tool
     from OCP.Geom import Geom_BSplineSurface, Geom_RectangularTrimmedSurface
@@ -242,12 +255,7 @@ def _shape_entities(file: str, shape: Any, names: Any = None
         eid = _id(edge, f"edge{i}")
         if c is None:  # a free edge without a curve: the file lost its geometry
             raise fail(file, eid, "a free edge has no 3-D curve (malformed file)")
-        data = _curve_data(c)
-        if declared.get("periodic") is False:
-            # SetNotPeriodic leaves one spare knot outside the seam (multiplicity p there), which
-            # does not affect the curve: restore the clamped ends the file wrote.
-            k, p = data["knots"], data["degree"]
-            k[: p + 1], k[-p - 1:] = k[p], k[-p - 1]
+        data = _edge_data(c, declared)
         _check_poles(file, eid, data["control_points"])
         entities.append(Entity(eid, make_curve(file, eid, **data), declared))
         for end, v in (("start", TopExp.FirstVertex_s(edge, True)),
@@ -260,8 +268,38 @@ def _shape_entities(file: str, shape: Any, names: Any = None
         eid = _id(face, f"face{i}")
         data = _surface_data(s)
         _check_poles(file, eid, data["control_points"])
-        entities.append(Entity(eid, make_surface(file, eid, **data), declared))
+        trim = _outer_loop(file, face, edge_faces)
+        entities.append(Entity(eid, make_surface(file, eid, **data), declared, trim))
     return tuple(entities), _vertices(vmap, members)
+
+
+def _outer_loop(file: str, face: Any, edge_faces: Any) -> tuple[Entity, ...] | None:
+    """The face's outer wire as curve entities in wire order (ids ``"edge<k>"``, k the edge's
+    index in the shape's edge map), each the part of its 3-D curve the edge uses."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
+
+    wire = BRepTools.OuterWire_s(face)
+    if wire.IsNull():
+        return None
+    loop = []
+    explorer = BRepTools_WireExplorer(wire, face)
+    while explorer.More():
+        edge = explorer.Current()
+        explorer.Next()
+        c, declared = _edge_curve(edge)
+        if c is None:  # a degenerate edge (a pole of the surface) has no 3-D curve
+            continue
+        first, last = BRep_Tool.Range_s(edge)
+        if not declared and (c.FirstParameter() < first - 1e-12
+                             or c.LastParameter() > last + 1e-12):
+            c = c.Copy()  # the face uses part of the curve
+            c.Segment(first, last)
+        eid = f"edge{edge_faces.FindIndex(edge)}"
+        data = _edge_data(c, declared)
+        _check_poles(file, eid, data["control_points"])
+        loop.append(Entity(eid, make_curve(file, eid, **data)))
+    return tuple(loop) or None
 
 
 def _vertices(vmap: Any, members: dict[int, list[tuple[str, str]]]) -> tuple[Vertex, ...]:
@@ -316,10 +354,13 @@ def _exists(path: Path) -> str:
 
 
 def _model(file: str, fmt: str, unit: str, entities: Any, vertices: Any) -> CadModel:
+    """The read model; trim-loop curves two faces share become its edges."""
     if not entities:
         raise fail(file, None, "no B-spline curves or surfaces found (empty, truncated or "
                                "invalid file)")
-    return CadModel(file, fmt, unit, unit_metres(file, unit), entities, vertices)
+    model = CadModel(file, fmt, unit, unit_metres(file, unit), entities, vertices)
+    edges = shared_edges(entities, POINT_TOL * model.diagonal)
+    return dataclasses.replace(model, edges=edges) if edges else model
 
 
 def _harr(a: Any) -> list[Any]:
@@ -409,7 +450,7 @@ def _iges_curve(file: str, eid: str, e: Any) -> Entity:
     return Entity(eid, make_curve(file, eid, p, knots, cp, w, bool(e.IsPeriodic())))
 
 
-def _iges_surface(file: str, eid: str, e: Any) -> Entity:
+def _iges_surface(file: str, eid: str, e: Any, trim: tuple[Entity, ...] | None = None) -> Entity:
     p, q, nu, nv = e.DegreeU(), e.DegreeV(), e.UpperIndexU(), e.UpperIndexV()
     ku = np.array([e.KnotU(i) for i in range(-p, nu + 2)])
     kv = np.array([e.KnotV(i) for i in range(-q, nv + 2)])
@@ -418,17 +459,63 @@ def _iges_surface(file: str, eid: str, e: Any) -> Entity:
     w = None if e.IsPolynomial() else np.array(
         [[e.Weight(i, j) for j in range(nv + 1)] for i in range(nu + 1)])
     per = (bool(e.IsPeriodicU()), bool(e.IsPeriodicV()))
-    return Entity(eid, make_surface(file, eid, (p, q), (ku, kv), cp, w, per))
+    return Entity(eid, make_surface(file, eid, (p, q), (ku, kv), cp, w, per), trim=trim)
+
+
+def _iges_members(curve: Any) -> list[Any]:
+    """The curves of a composite curve (102), flattened; a single curve alone."""
+    from OCP.IGESGeom import IGESGeom_CompositeCurve
+
+    if curve is None:  # a null pointer (142 without a 3-D or parameter curve)
+        return []
+    if isinstance(curve, IGESGeom_CompositeCurve):
+        return [c for k in range(1, curve.NbCurves() + 1) for c in _iges_members(curve.Curve(k))]
+    return [curve]
+
+
+def _iges_trims(file: str, model: Any) -> tuple[dict[int, tuple[Entity, ...]], set[int]]:
+    """Outer loops of the trimmed surfaces (144 -> 142): surface DE number -> loop curves (their
+    3-D B-spline 126 and line 110 curves), and the DE numbers of every curve a 142 uses (these
+    are parts of a face, not curve entities)."""
+    from OCP.IGESGeom import IGESGeom_BSplineCurve, IGESGeom_Line, IGESGeom_TrimmedSurface
+
+    loops: dict[int, tuple[Entity, ...]] = {}
+    used: set[int] = set()
+    for i in range(1, model.NbEntities() + 1):
+        ent = model.Entity(i)
+        if not isinstance(ent, IGESGeom_TrimmedSurface):
+            continue
+        contours = [ent.OuterContour()] if ent.HasOuterContour() else []
+        contours += [ent.InnerContour(k) for k in range(1, ent.NbInnerContours() + 1)]
+        for k, cos in enumerate(contours):
+            used.update(model.DNum(c) for c in _iges_members(cos.CurveUV()))
+            loop = []
+            for c in _iges_members(cos.Curve3D()):
+                de = model.DNum(c)
+                used.add(de)
+                if isinstance(c, IGESGeom_BSplineCurve):
+                    loop.append(_iges_curve(file, f"DE{de}", c))
+                elif isinstance(c, IGESGeom_Line):
+                    ends = np.array([_xyz(c.StartPoint()), _xyz(c.EndPoint())])
+                    loop.append(Entity(f"DE{de}", make_curve(file, f"DE{de}", 1, [0, 0, 1, 1],
+                                                             ends), {"type": "line"}))
+            if k == 0 and loop and ent.HasOuterContour():  # inner loops (holes): not kept
+                loops[model.DNum(ent.Surface())] = tuple(loop)
+    return loops, used
 
 
 def read_iges(path: str | Path) -> CadModel:
     """Read the B-spline entities (types 126 and 128) of an IGES file exactly as written.
 
     Entity ids are ``"DE<n>"`` with the directory-entry sequence number of the entity. IGES
-    carries no shared topology for loose curves, so ``vertices`` is None. The file's records are
-    checked first (:func:`~icada.io._precheck.check_iges`), the kernel runs in a child process
-    (:mod:`icada.io._kernel`), and its result must match the file's B-spline records: every
-    126/128 entity is returned or used by another entity, with the numbers the file wrote.
+    carries no shared topology for loose curves, so ``vertices`` is None. A trimmed surface
+    (144) is its 128 surface with the 3-D curves of its outer boundary (142) as
+    :attr:`~icada.geometry.model.Entity.trim`; the boundary curves (3-D and parameter space) are
+    not curve entities, and boundary curves two faces share are the model's ``edges``. The
+    file's records are checked first (:func:`~icada.io._precheck.check_iges`), the kernel runs in
+    a child process (:mod:`icada.io._kernel`), and its result must match the file's B-spline
+    records: every 126/128 entity is returned, in a trim loop or used by a trimmed face, with
+    the numbers the file wrote.
 
     Raises
     ------
@@ -447,11 +534,11 @@ def read_iges(path: str | Path) -> CadModel:
 
 def _read_iges_kernel(file: str) -> tuple[CadModel, list[int]]:
     """The kernel part of :func:`read_iges` (runs in the child): the model and the DE numbers
-    of the B-spline curves skipped because other entities use them."""
+    of the curves trimmed faces use (their 3-D B-splines are in the faces' trim loops)."""
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.IGESControl import IGESControl_Reader
     from OCP.IGESGeom import IGESGeom_BSplineCurve, IGESGeom_BSplineSurface
-    from OCP.Interface import Interface_Graph, Interface_Static
+    from OCP.Interface import Interface_Static
 
     _exists(Path(file))
     reader = IGESControl_Reader()
@@ -467,24 +554,22 @@ def _read_iges_kernel(file: str) -> tuple[CadModel, list[int]]:
     unit = _IGES_FLAGS.get(flag)
     if unit is None:
         raise fail(file, None, f"unsupported IGES unit flag {flag}")
-    graph = Interface_Graph(model)  # curves used by other entities (trims, boundaries) are skipped
-    entities, skipped = [], []
+    loops, skipped = _iges_trims(file, model)
+    entities = []
     for i in range(1, model.NbEntities() + 1):
         ent = model.Entity(i)
         eid = f"DE{2 * i - 1}"
-        if isinstance(ent, IGESGeom_BSplineCurve) and graph.Sharings(ent).NbEntities() == 0:
+        if isinstance(ent, IGESGeom_BSplineCurve) and 2 * i - 1 not in skipped:
             entities.append(_iges_curve(file, eid, ent))
-        elif isinstance(ent, IGESGeom_BSplineCurve):
-            skipped.append(2 * i - 1)
         elif isinstance(ent, IGESGeom_BSplineSurface):
-            entities.append(_iges_surface(file, eid, ent))
+            entities.append(_iges_surface(file, eid, ent, loops.get(2 * i - 1)))
     return _model(file, "iges", unit, tuple(entities), None), skipped
 
 
 # --------------------------------------------------------------------------- writers
 def entity_shapes(model: CadModel) -> list[Any]:
     """One OpenCascade shape per entity, in order: an edge per curve (edges share the model's
-    vertices) and an untrimmed face per surface."""
+    vertices) and a face per surface (bounded by its trim loop, if it has one)."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeVertex
 
     ends: dict[tuple[str, str], Any] = {}
@@ -493,12 +578,51 @@ def entity_shapes(model: CadModel) -> list[Any]:
         ends.update({m: v for m in vertex.members})
     shapes = []
     for e in model.entities:
-        if e.kind == "surface":
+        if e.kind == "surface" and e.trim is not None:
+            shapes.append(_trimmed_face(model.file, e))
+        elif e.kind == "surface":
             shapes.append(BRepBuilderAPI_MakeFace(surface_to_occ(e.geometry), 1e-9).Face())
         else:
             c = curve_to_occ(e.geometry)
             shapes.append(_edge(c, ends.get((e.id, "start")), ends.get((e.id, "end"))))
     return shapes
+
+
+def _trimmed_face(file: str, entity: Entity) -> Any:
+    """The face of `entity`'s surface bounded by its trim loop: curve ends that coincide share
+    a vertex (curves may run either way); OpenCascade's face fixer adds the parameter-space
+    curves."""
+    from OCP.BRepBuilderAPI import (
+        BRepBuilderAPI_MakeFace,
+        BRepBuilderAPI_MakeVertex,
+        BRepBuilderAPI_MakeWire,
+    )
+    from OCP.ShapeFix import ShapeFix_Face
+
+    curves = [curve_to_occ(c.geometry) for c in entity.trim or ()]
+    scale = max((c.StartPoint().Distance(c.EndPoint()) for c in curves), default=1.0)
+    points: list[Any] = []
+    vertices: list[Any] = []
+
+    def vertex(p: Any) -> Any:
+        for q, v in zip(points, vertices, strict=True):
+            if p.Distance(q) <= POINT_TOL * max(scale, 1e-300):
+                return v
+        points.append(p)
+        vertices.append(BRepBuilderAPI_MakeVertex(p).Vertex())
+        return vertices[-1]
+
+    wire = BRepBuilderAPI_MakeWire()
+    for c in curves:
+        wire.Add(_edge(c, vertex(c.StartPoint()), vertex(c.EndPoint())))
+    if not wire.IsDone():
+        raise fail(file, entity.id, "the trim loop is not a closed chain of curves")
+    mk = BRepBuilderAPI_MakeFace(surface_to_occ(entity.geometry), wire.Wire(), True)
+    if not mk.IsDone():
+        raise fail(file, entity.id, "OpenCascade could not bound the surface by its trim loop")
+    fix = ShapeFix_Face(mk.Face())
+    fix.Perform()
+    return fix.Face()
 
 
 def model_shape(model: CadModel) -> Any:
