@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 from icada.analysis.continuity import KnotRecord
+from icada.analysis.faces import FaceJoin, face_joins
 from icada.analysis.flags import Flag
 from icada.analysis.junctions import L_RANGE_DEG, End, Group
 from icada.analysis.report import EntityReport, Report, analyse

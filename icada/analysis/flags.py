@@ -116,16 +116,35 @@ def _junction_flags(junction, mpu: float) -> Iterator[Flag]:
         yield Flag("corner", "info", names[0], junction.members[0].u, msg)
 
 
+def _edge_flags(join) -> Iterator[Flag]:
+    faces = " and ".join(join.faces)
+    along = f"along the shared edge {join.curves[0]}"
+    if join.continuity == "C0":
+        msg = (f"Faces {faces} meet at a crease of {join.angle_deg:.6g} deg {along}; a rigid "
+               "corner needs an ANCF gradient transformation (thesis Eq. 3.7), a pin lets it "
+               "rotate freely.")
+        yield Flag("structural-discontinuity", "warning", join.faces[0], None, msg)
+    elif join.continuity == "-":
+        msg = (f"Faces {faces} share an edge ({join.curves[0]}) that is not a whole boundary "
+               "line of both patches; their continuity is not computed and they convert apart.")
+        yield Flag("face-join", "warning", join.faces[0], None, msg)
+    else:
+        msg = f"Faces {faces} are joined {along} ({join.continuity})."
+        yield Flag("face-join", "info", join.faces[0], None, msg)
+
+
 def all_flags(
-    model: CadModel, entities: Sequence[EntityReport], junctions: Sequence[Group]
+    model: CadModel, entities: Sequence[EntityReport], junctions: Sequence[Group],
+    edges: Sequence[Any] = (),
 ) -> list[Flag]:
-    """Every flag of a model: model-level first, then per entity, then per junction.
+    """Every flag of a model: model-level first, then per entity, per junction, per shared edge.
 
     Parameters
     ----------
     model : CadModel
     entities : sequence of EntityReport
     junctions : sequence of Group
+    edges : sequence of FaceJoin
 
     Returns
     -------
@@ -136,4 +155,6 @@ def all_flags(
         out.extend(_entity_flags(rep))
     for j in junctions:
         out.extend(_junction_flags(j, model.metres_per_unit))
+    for join in edges:
+        out.extend(_edge_flags(join))
     return out

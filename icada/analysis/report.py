@@ -19,6 +19,7 @@ from icada.analysis.continuity import (
     curve_knots,
     surface_knot_lines,
 )
+from icada.analysis.faces import FaceJoin, face_joins
 from icada.analysis.flags import Flag, all_flags
 from icada.analysis.junctions import Group, find_junctions
 from icada.tolerances import ANGLE_TOL_DEG, JUNCTION_TOL, POINT_TOL
@@ -110,6 +111,7 @@ class Report:
     entities: tuple[EntityReport, ...]
     junctions: tuple[Group, ...]
     flags: tuple[Flag, ...]
+    edges: tuple[FaceJoin, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """The single JSON object printed by ``icada inspect --json`` (plain Python types)."""
@@ -128,6 +130,7 @@ class Report:
                 }
                 for j in self.junctions
             ],
+            "edges": [e.to_json() for e in self.edges],
             "flags": [f.to_json() for f in self.flags],
         }
 
@@ -214,7 +217,8 @@ def analyse(model: CadModel) -> Report:
         for e in model.entities
     )
     junctions = tuple(find_junctions(model, point_tol, JUNCTION_TOL * diag))
-    flags = tuple(all_flags(model, entities, junctions))
+    edges = tuple(face_joins(model, point_tol))
+    flags = tuple(all_flags(model, entities, junctions, edges))
     return Report(
         file=str(model.file),
         format=FORMAT_NAMES.get(str(model.format).lower(), str(model.format).upper()),
@@ -223,4 +227,5 @@ def analyse(model: CadModel) -> Report:
         entities=entities,
         junctions=junctions,
         flags=flags,
+        edges=edges,
     )

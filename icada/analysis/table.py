@@ -72,7 +72,8 @@ def _knot_rows(data: dict) -> list[list[str]]:
 def format_table(report: Report) -> str:
     """Readable multi-section table of a :class:`~icada.analysis.Report`.
 
-    Sections: header (file, format, unit), entities, breakpoints, junctions (metres), flags.
+    Sections: header (file, format, unit), entities, breakpoints, junctions (metres), shared
+    edges, flags.
     """
     data = report.to_json()
     out = [
@@ -100,6 +101,13 @@ def format_table(report: Report) -> str:
                 ]
                 for j in data["junctions"]
             ],
+        )
+    if data["edges"]:
+        out += ["", "shared edges"]
+        out += _rows(
+            ["faces", "curves", "cont", "crease [deg]"],
+            [[" + ".join(e["faces"]), " = ".join(e["curves"]), e["continuity"],
+              f"{e['angle_deg']:.4f}"] for e in data["edges"]],
         )
     out += ["", "flags" if data["flags"] else "flags: none"]
     out += [f"  [{f['severity']}] {f['code']}: {f['message']}" for f in data["flags"]]

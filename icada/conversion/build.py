@@ -282,6 +282,11 @@ def convert(
         tolerance that is missing or not reached.
     """
     _check_options(element, tol, kinks, junctions)
+    if model.edges:  # trimmed faces joined along edges: one surface per joined pair first
+        from icada.conversion.faces import convert_joined
+
+        args = (element, tol, kinks, junctions, relax_c2, section, axis, thickness, links)
+        return convert_joined(model, lambda joined: convert(joined, *args, link_joint))
     label = model.file or "model"
     if links is not None:
         from icada.conversion.links import convert_links
