@@ -23,7 +23,7 @@ CREASE = np.arccos(0.8)  # rad, between normals (0, 0, 1) and (-0.6, 0, 0.8)
 
 
 def _file_points(model) -> np.ndarray:
-    return np.concatenate([np.asarray(e.geometry.control_points).reshape(-1) for e in model.entities])
+    return np.concatenate([np.asarray(e.geometry.control_points).ravel() for e in model.entities])
 
 
 def _normal_angles(nodes: np.ndarray, pairs) -> np.ndarray:

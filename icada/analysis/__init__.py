@@ -21,11 +21,13 @@ from icada.analysis.table import format_table
 __all__ = [
     "End",
     "EntityReport",
+    "FaceJoin",
     "Flag",
     "Group",
     "KnotRecord",
     "L_RANGE_DEG",
     "Report",
     "analyse",
+    "face_joins",
     "format_table",
 ]

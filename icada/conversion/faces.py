@@ -14,8 +14,8 @@ file's, so ``map_e`` stays exact (:func:`selection`).
 
 from __future__ import annotations
 
-from dataclasses import replace
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
