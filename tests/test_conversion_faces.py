@@ -81,3 +81,16 @@ def test_convert_cli_joins_the_iges_sheet(tmp_path, capsys):
     assert main(["convert", str(SAMPLES / "sheet.iges"), "-o", str(tmp_path / "s.h5")]) == 0
     text = capsys.readouterr().out
     assert "fullplate" in text and "rigid 2" in text and "joined into one mesh" in text
+
+
+def test_a_trim_inside_the_patch_is_flagged_not_applied():
+    model = read(SAMPLES / "sheet.step")
+    face = model.entities[0]
+    loop = tuple(type(c)(c.id, c.geometry.split(0.5)[0]) for c in face.trim)
+    inner = CadModel(model.file, "step", "m", 1.0, (type(face)(face.id, face.geometry, trim=loop),))
+    conv = convert(inner)
+    assert conv.mesh.n_elements == 1
+    assert conv.flags == (f"{face.id}: the trim loop is not the patch boundary; the untrimmed "
+                          "patch is converted",)
+    plain = convert(read(SAMPLES / "crease.step"))  # a face whose loop is its boundary: no flag
+    assert not any("trim loop" in f for f in plain.flags)

@@ -282,7 +282,8 @@ def convert(
         tolerance that is missing or not reached.
     """
     _check_options(element, tol, kinks, junctions)
-    if model.edges:  # trimmed faces joined along edges: one surface per joined pair first
+    if model.edges or any(e.trim is not None for e in model.entities):
+        # trimmed faces: joined pairs become one surface first, trims inside a patch are flagged
         from icada.conversion.faces import convert_joined
 
         args = (element, tol, kinks, junctions, relax_c2, section, axis, thickness, links)

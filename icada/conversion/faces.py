@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from icada.analysis.faces import Side, face_joins
+from icada.analysis.faces import Side, boundary_side, face_joins
 from icada.conversion.surfaces import transposed
 from icada.geometry.model import CadModel, Entity
 from icada.tolerances import POINT_TOL
@@ -92,7 +92,8 @@ def join_faces(model: CadModel) -> tuple[CadModel, list[str], np.ndarray]:
     Returns
     -------
     model : CadModel
-        The joined surfaces (ids ``"A+B"``) in place of the first face, other entities unchanged.
+        The joined surfaces (ids ``"A+B"``) in place of the first face, other entities unchanged
+        but without their trim loops; no edges.
     flags : list of str
         One line per shared edge: joined (with its continuity) or why not.
     index : ndarray of int
@@ -131,18 +132,28 @@ def join_faces(model: CadModel) -> tuple[CadModel, list[str], np.ndarray]:
         done |= {fa, fb}
         angle = f" crease of {join.angle_deg:.6g} deg" if join.continuity == "C0" else ""
         flags.append(f"{what}: joined into one mesh along the edge ({join.continuity}{angle})")
-    out = replace(model, entities=tuple(entities), edges=())
+    # the trims are spent here (conversion meshes the untrimmed patches, :func:`_trim_flags`)
+    out = replace(model, entities=tuple(replace(e, trim=None) for e in entities), edges=())
     index = np.concatenate([grids[e.id].ravel() if e.id in grids else
                             first[e.id] + np.arange(starts[1 + model.ids.index(e.id)]
                                                     - first[e.id]) for e in entities])
     return out, flags, index
 
 
+def _trim_flags(model: CadModel) -> list[str]:
+    """A flag for every face whose trim loop is not its patch's boundary (not applied)."""
+    tol = POINT_TOL * max(model.diagonal, 1e-300)
+    return [f"{e.id}: the trim loop is not the patch boundary; the untrimmed patch is converted"
+            for e in model.entities if e.trim is not None
+            and any(boundary_side(e.geometry, c.geometry, tol) is None for c in e.trim)]
+
+
 def convert_joined(model: CadModel, convert: Callable[[CadModel], Any]) -> Any:
     """``convert`` (:func:`icada.conversion.convert` with its options) of the model with its
-    joined faces (:func:`join_faces`); the flags say what was joined, ``map_e`` acts on the
-    file's control points."""
+    joined faces (:func:`join_faces`); the flags say what was joined and which trim loops are
+    not applied, ``map_e`` acts on the file's control points."""
     joined, flags, index = join_faces(model)
+    flags += _trim_flags(model)
     conv = convert(joined)
     map_e = conv.map_e
     dims = {e.geometry.control_points.shape[-1] for e in model.entities}

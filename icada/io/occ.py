@@ -488,6 +488,8 @@ def _iges_trims(file: str, model: Any) -> tuple[dict[int, tuple[Entity, ...]], s
         contours = [ent.OuterContour()] if ent.HasOuterContour() else []
         contours += [ent.InnerContour(k) for k in range(1, ent.NbInnerContours() + 1)]
         for k, cos in enumerate(contours):
+            if cos is None:  # a null pointer in the 144: nothing to trim with
+                continue
             used.update(model.DNum(c) for c in _iges_members(cos.CurveUV()))
             loop = []
             for c in _iges_members(cos.Curve3D()):
@@ -499,7 +501,7 @@ def _iges_trims(file: str, model: Any) -> tuple[dict[int, tuple[Entity, ...]], s
                     ends = np.array([_xyz(c.StartPoint()), _xyz(c.EndPoint())])
                     loop.append(Entity(f"DE{de}", make_curve(file, f"DE{de}", 1, [0, 0, 1, 1],
                                                              ends), {"type": "line"}))
-            if k == 0 and loop and ent.HasOuterContour():  # inner loops (holes): not kept
+            if k == 0 and loop and ent.Surface() is not None:  # inner loops (holes): not kept
                 loops[model.DNum(ent.Surface())] = tuple(loop)
     return loops, used
 
