@@ -94,3 +94,33 @@ def test_a_trim_inside_the_patch_is_flagged_not_applied():
                           "patch is converted",)
     plain = convert(read(SAMPLES / "crease.step"))  # a face whose loop is its boundary: no flag
     assert not any("trim loop" in f for f in plain.flags)
+
+
+def _fold(kinks: str, T: float = 0.03) -> float:
+    """Largest crease-angle change (rad) of the joined IGES sheet after T s of a 10 N/m edge load
+    (-z) on the bent face's free edge, the flat face's far edge x = 0 fixed (HHT, 15 steps)."""
+    from solver.forces import Material
+    from solver.forces.plate_loads import EdgeLoad
+    from solver.model import AncfModel
+    from solver.plate_edges import edge_nodes, edge_supports
+    from solver.simulate import simulate
+
+    conv = convert(read(SAMPLES / "sheet.iges"), kinks=kinks, thickness=0.002)
+    pairs = [j.nodes for j in conv.mesh.joints]
+    mesh = conv.mesh.with_joints(edge_supports(conv.mesh, [(edge_nodes(conv.mesh, 0, 0.0),
+                                                            "r_y", "fixed")]))
+    force = "plate-director" if mesh.element.name == "fullplate" else "plate-kl"
+    model = AncfModel(mesh, force, Material(E=2.0e11, nu=0.3, rho=7800.0),
+                      loads=[EdgeLoad((0.0, 0.0, -10.0), ((1, 1),))])
+    res = simulate(model, (0.0, T), mesh.q0, None, method="hht", output_times=[T], h=T / 15)
+    assert res.success, res.message
+    e = model.coordinates(T, res.q[-1])[0].reshape(mesh.nodes.shape)
+    tip = edge_nodes(mesh, 0, 0.54)
+    assert tip.size == 2 and (e[tip, 0, 2] - mesh.nodes[tip, 0, 2]).max() < -1e-4
+    return float(np.abs(_normal_angles(e, pairs) - _normal_angles(mesh.nodes, pairs)).max())
+
+
+def test_joined_sheet_crease_is_rigid_where_the_pin_folds():
+    rigid, hinge = _fold("structural"), _fold("pin")
+    print(f"crease angle change: rigid {rigid:.3g} rad, pin {hinge:.3g} rad")
+    assert rigid < 1e-6 and hinge > 5e-3  # measured: pin 7.1e-3 rad

@@ -501,7 +501,8 @@ def _iges_trims(file: str, model: Any) -> tuple[dict[int, tuple[Entity, ...]], s
                     ends = np.array([_xyz(c.StartPoint()), _xyz(c.EndPoint())])
                     loop.append(Entity(f"DE{de}", make_curve(file, f"DE{de}", 1, [0, 0, 1, 1],
                                                              ends), {"type": "line"}))
-            if k == 0 and loop and ent.Surface() is not None:  # inner loops (holes): not kept
+            outer = k == 0 and ent.HasOuterContour()  # inner loops (holes) are not kept
+            if outer and loop and ent.Surface() is not None:
                 loops[model.DNum(ent.Surface())] = tuple(loop)
     return loops, used
 
