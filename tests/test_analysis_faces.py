@@ -36,6 +36,8 @@ def test_creased_sheet_reports_one_c0_join_with_its_angle(fmt):
     assert codes == ["structural-discontinuity"]
     data = report.to_json()
     assert data["edges"][0]["continuity"] == "C0" and len(data["entities"]) == 2
+    assert [len(e["trim"]) for e in data["entities"]] == [4, 4]
+    assert data["edges"][0]["curves"][0] in data["entities"][0]["trim"]
     assert "shared edges" in format_table(report) and "36.8699" in format_table(report)
 
 

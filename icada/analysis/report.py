@@ -46,7 +46,8 @@ class EntityReport:
 
     Curves carry scalars/one knot list; surfaces carry pairs ``(u, v)`` and two knot lists.
     ``length`` is in metres (None for surfaces); ``seam_kink_deg`` is the tangent jump at the seam
-    of a closed, non-periodic curve (None otherwise).
+    of a closed, non-periodic curve (None otherwise); ``trim`` the ids of a trimmed face's loop
+    curves (None: untrimmed).
     """
 
     id: str
@@ -59,6 +60,7 @@ class EntityReport:
     knots: tuple[tuple[KnotRecord, ...], ...]
     length: float | None = None
     seam_kink_deg: float | None = None
+    trim: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in ("curve", "surface"):
@@ -83,6 +85,7 @@ class EntityReport:
         else:
             for name, recs in zip(("breakpoints_u", "breakpoints_v"), self.knots, strict=True):
                 out[name] = [_knot_json(k, "tangent_plane_continuous") for k in recs]
+            out["trim"] = None if self.trim is None else list(self.trim)
         return out
 
 
@@ -193,6 +196,7 @@ def _surface_report(entity: Entity, tol: float) -> EntityReport:
         closed=_surface_closed(g, tol),
         n_bezier_segments=(n_spans(g.knots[0], p), n_spans(g.knots[1], q)),
         knots=(tuple(surface_knot_lines(g, 0, tol)), tuple(surface_knot_lines(g, 1, tol))),
+        trim=None if entity.trim is None else tuple(c.id for c in entity.trim),
     )
 
 
