@@ -95,7 +95,8 @@ def boundary_side(surface: Any, curve: Any, tol: float) -> Side | None:
     must lie on the line, all within `tol` (model unit).
     """
     a, b = curve.domain
-    inner = np.asarray(curve.evaluate(a + (b - a) * np.array([0.25, 0.5, 0.75])))
+    frac = np.array([0.25, 0.5, 0.75])
+    inner = np.asarray(curve.evaluate(a + (b - a) * frac))
     ends = _ends(curve)
     for direction in (0, 1):
         for at_end in (False, True):
@@ -104,9 +105,24 @@ def boundary_side(surface: Any, curve: Any, tol: float) -> Side | None:
             e = _ends(line)
             if min(np.abs(e - ends).max(), np.abs(e[::-1] - ends).max()) > tol:
                 continue
-            if all(line.closest_point(p)[2] <= tol for p in inner):
+            if _on_line(line, inner, frac, tol) is not None:
                 return side
     return None
+
+
+def _on_line(line: Any, points: np.ndarray, frac: np.ndarray, tol: float) -> np.ndarray | None:
+    """Parameters of `points` (k, d) on the curve `line`, or None when one is off it by > tol.
+
+    `frac` (k,) are the points' fractions along their own curve: where the line has the same
+    parametrisation (either way) the points are found without a search, else each is projected
+    (:meth:`BSplineCurve.closest_point`).
+    """
+    a, b = line.domain
+    for t in (a + (b - a) * frac, b - (b - a) * frac):
+        if np.abs(np.asarray(line.evaluate(t)) - points).max() <= tol:
+            return t
+    found = [line.closest_point(p) for p in points]
+    return None if max(f[2] for f in found) > tol else np.array([f[0] for f in found])
 
 
 def _inward(surface: Any, side: Side, free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -119,11 +135,12 @@ def _inward(surface: Any, side: Side, free: np.ndarray) -> tuple[np.ndarray, np.
     return d[0, 0], (-cross if side.at_end else cross)
 
 
-def _continuity(sa: Any, side_a: Side, sb: Any, side_b: Side) -> tuple[str, float]:
+def _continuity(sa: Any, side_a: Side, sb: Any, side_b: Side, tol: float) -> tuple[str, float]:
     lo, hi = sa.domain[1 - side_a.direction]
     pa, da = _inward(sa, side_a, np.linspace(lo, hi, N_SAMPLES))
-    line_b = _iso(sb, side_b)
-    free_b = np.array([line_b.closest_point(p)[0] for p in pa])
+    free_b = _on_line(_iso(sb, side_b), pa, np.linspace(0.0, 1.0, N_SAMPLES), tol)
+    if free_b is None:  # cannot happen for a boundary line found by boundary_side
+        return "-", 0.0
     _, db = _inward(sb, side_b, free_b)
     angle = float(np.max(angle_deg(-da, db)))
     if angle > ANGLE_TOL_DEG:
@@ -148,15 +165,16 @@ def face_joins(model: CadModel, tol: float) -> list[FaceJoin]:
         In the order of ``model.edges``.
     """
     out = []
+    faces = {e.id: e for e in model.entities if e.trim is not None}
     for edge in model.edges:
         (fa, ka), (fb, kb) = edge.members
-        ea, eb = model.entity(fa), model.entity(fb)
+        ea, eb = faces[fa], faces[fb]
         ca, cb = ea.trim[ka], eb.trim[kb]
         sides = (boundary_side(ea.geometry, ca.geometry, tol),
                  boundary_side(eb.geometry, cb.geometry, tol))
         if sides[0] is None or sides[1] is None:
             cont, angle = "-", 0.0
         else:
-            cont, angle = _continuity(ea.geometry, sides[0], eb.geometry, sides[1])
+            cont, angle = _continuity(ea.geometry, sides[0], eb.geometry, sides[1], tol)
         out.append(FaceJoin((fa, fb), (ca.id, cb.id), sides, cont, angle))
     return out

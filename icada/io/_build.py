@@ -170,12 +170,27 @@ def shared_edges(entities: Sequence[Any], tol: float) -> tuple[Any, ...]:
 
     loops = [(e.id, k, _edge_samples(c.geometry)) for e in entities if e.trim is not None
              for k, c in enumerate(e.trim)]
+    # The midpoint (parameter 1/2) is the same point either way: hash it on a grid of cells
+    # larger than tol, so that only curves in neighbouring cells are compared (files hold 1e4+
+    # faces).
+    cell = 4.0 * max(tol, 1e-300)
+    keys = [tuple(np.floor(pts[2] / cell).astype(np.int64)) for _, _, pts in loops]
+    grid: dict[tuple[int, ...], list[int]] = {}
+    for i, key in enumerate(keys):
+        grid.setdefault(key, []).append(i)
+    near = [(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)]
     edges, taken = [], set()
     for i, (fa, ka, pa) in enumerate(loops):
-        for fb, kb, pb in loops[i + 1:]:
-            if fa == fb or (fb, kb) in taken or (fa, ka) in taken:
+        if (fa, ka) in taken:
+            continue
+        kx, ky, kz = keys[i]
+        for j in sorted(j for dx, dy, dz in near for j in grid.get((kx + dx, ky + dy, kz + dz), ())
+                        if j > i):
+            fb, kb, pb = loops[j]
+            if fa == fb or (fb, kb) in taken:
                 continue
             if min(np.abs(pa - pb).max(), np.abs(pa - pb[::-1]).max()) <= tol:
                 edges.append(SharedEdge(((fa, ka), (fb, kb))))
                 taken.update({(fa, ka), (fb, kb)})
+                break
     return tuple(edges)
