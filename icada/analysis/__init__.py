@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 from icada.analysis.continuity import KnotRecord
+from icada.analysis.faces import FaceJoin, face_joins
 from icada.analysis.flags import Flag
 from icada.analysis.junctions import L_RANGE_DEG, End, Group
 from icada.analysis.report import EntityReport, Report, analyse
@@ -20,11 +21,13 @@ from icada.analysis.table import format_table
 __all__ = [
     "End",
     "EntityReport",
+    "FaceJoin",
     "Flag",
     "Group",
     "KnotRecord",
     "L_RANGE_DEG",
     "Report",
     "analyse",
+    "face_joins",
     "format_table",
 ]

@@ -19,6 +19,7 @@ from icada.analysis.continuity import (
     curve_knots,
     surface_knot_lines,
 )
+from icada.analysis.faces import FaceJoin, face_joins
 from icada.analysis.flags import Flag, all_flags
 from icada.analysis.junctions import Group, find_junctions
 from icada.tolerances import ANGLE_TOL_DEG, JUNCTION_TOL, POINT_TOL
@@ -45,7 +46,8 @@ class EntityReport:
 
     Curves carry scalars/one knot list; surfaces carry pairs ``(u, v)`` and two knot lists.
     ``length`` is in metres (None for surfaces); ``seam_kink_deg`` is the tangent jump at the seam
-    of a closed, non-periodic curve (None otherwise).
+    of a closed, non-periodic curve (None otherwise); ``trim`` the ids of a trimmed face's loop
+    curves (None: untrimmed).
     """
 
     id: str
@@ -58,6 +60,7 @@ class EntityReport:
     knots: tuple[tuple[KnotRecord, ...], ...]
     length: float | None = None
     seam_kink_deg: float | None = None
+    trim: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in ("curve", "surface"):
@@ -82,6 +85,7 @@ class EntityReport:
         else:
             for name, recs in zip(("breakpoints_u", "breakpoints_v"), self.knots, strict=True):
                 out[name] = [_knot_json(k, "tangent_plane_continuous") for k in recs]
+            out["trim"] = None if self.trim is None else list(self.trim)
         return out
 
 
@@ -110,6 +114,7 @@ class Report:
     entities: tuple[EntityReport, ...]
     junctions: tuple[Group, ...]
     flags: tuple[Flag, ...]
+    edges: tuple[FaceJoin, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """The single JSON object printed by ``icada inspect --json`` (plain Python types)."""
@@ -128,6 +133,7 @@ class Report:
                 }
                 for j in self.junctions
             ],
+            "edges": [e.to_json() for e in self.edges],
             "flags": [f.to_json() for f in self.flags],
         }
 
@@ -190,6 +196,7 @@ def _surface_report(entity: Entity, tol: float) -> EntityReport:
         closed=_surface_closed(g, tol),
         n_bezier_segments=(n_spans(g.knots[0], p), n_spans(g.knots[1], q)),
         knots=(tuple(surface_knot_lines(g, 0, tol)), tuple(surface_knot_lines(g, 1, tol))),
+        trim=None if entity.trim is None else tuple(c.id for c in entity.trim),
     )
 
 
@@ -214,7 +221,8 @@ def analyse(model: CadModel) -> Report:
         for e in model.entities
     )
     junctions = tuple(find_junctions(model, point_tol, JUNCTION_TOL * diag))
-    flags = tuple(all_flags(model, entities, junctions))
+    edges = tuple(face_joins(model, point_tol))
+    flags = tuple(all_flags(model, entities, junctions, edges))
     return Report(
         file=str(model.file),
         format=FORMAT_NAMES.get(str(model.format).lower(), str(model.format).upper()),
@@ -223,4 +231,5 @@ def analyse(model: CadModel) -> Report:
         entities=entities,
         junctions=junctions,
         flags=flags,
+        edges=edges,
     )
