@@ -20,7 +20,8 @@ carries the reference area ``dA = |R_x| w_x · w_z``. For a point ``p`` and a pu
 with ``k`` [N/m³] and ``c_d`` [N·s/m³] the compliant pressure law, ``μ`` the dry friction
 coefficient and ``c_t`` [N·s/m³] the slope of the smooth transition (``f_t ≈ −dA c_t v_t``
 near sticking, ``|f_t| → μ dA p_n`` when sliding). The pulley receives ``−f`` at ``p``: torque
-``τ = −(a × d)·f`` about its axis. Everything is vectorised over (elements, points, pulleys), and
+``τ = −(a × d)·f`` about its axis. The pairs (elements, points, pulleys) are evaluated by the
+compiled kernels of :mod:`solver.contact._belt_jit`, and
 :meth:`BeltContact.evaluate` returns the exact derivatives with respect to the point positions,
 velocities and the pulley angular velocities, assembled on the mesh coordinates.
 """
@@ -34,7 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from solver.contact.base import Contact, ContactLaw, cross, friction_shape
+from solver.contact._belt_jit import belt_pair_jacobian, belt_pairs
+from solver.contact.base import Contact, ContactLaw, cross
 from solver.errors import SolverError
 from solver.items import SystemView, add_block
 from solver.quadrature import gauss_legendre
@@ -362,7 +364,7 @@ class BeltContact(Contact):
         return x if self.dim == 3 else np.concatenate([x, np.zeros(x.shape[:-1] + (1,))], -1)
 
     def _wheel_state(self, omega: np.ndarray, centres):
-        c, cd = (np.asarray(x, dtype=float).reshape(len(self.wheels), 3) for x in centres)
+        c, cd = (np.ascontiguousarray(x, dtype=float).reshape(len(self.wheels), 3) for x in centres)
         return (c, cd, self._axes, self._radii, self._widths,
                 np.asarray(omega, dtype=float).reshape(-1))
 
@@ -401,81 +403,18 @@ class BeltContact(Contact):
         return self._assemble(p, k, jacobian)
 
     def _pairs(self, p, pd, c, cd, a, R, w, om, jacobian):
-        """Per (element, point, pulley) forces (and derivatives) in 3-D."""
+        """Per (element, point, pulley) forces and, on the active pairs, their derivatives
+        ``Fp = ∂f/∂p``, ``Fpd = ∂f/∂ṗ`` ``(m, 3, 3)`` with the axis matrices ``ax = [a]ₓ`` and the
+        pair indices ``idx`` (C order): the compiled kernels of :mod:`solver.contact._belt_jit`."""
         law = self.law
-        d = p[:, :, None, :] - c  # (E, P, K, 3)
-        s = (d * a).sum(axis=-1)
-        dr = d - s[..., None] * a
-        rho = np.linalg.norm(dr, axis=-1)
-        n = dr / np.maximum(rho, 1e-300)[..., None]
-        wv = cross(a, d)  # a × d
-        v = pd[:, :, None, :] - cd - om[:, None] * wv
-        nv = (n * v).sum(axis=-1)
-        delta = R - rho
-        pn = law.stiffness * delta - law.damping * nv
-        active = (delta > 0) & (np.abs(s) <= 0.5 * w) & (pn > 0)
-        pn = np.where(active, pn, 0.0)
-        vt = v - nv[..., None] * n
-        tm = np.linalg.norm(vt, axis=-1)
-        mpn = law.mu * np.where(active, pn, 1.0)
-        sigma = law.slope * tm / mpn
-        h, g = friction_shape(sigma)
-        A = np.where(active, self.area[:, :, None], 0.0)
-        f = A[..., None] * (pn[..., None] * n - law.slope * h[..., None] * vt)
-        out = {"f": f, "pn": pn, "slip": tm, "wv": wv, "n": n, "rho": rho, "a": a}
+        args = (np.ascontiguousarray(p), np.ascontiguousarray(pd), c, cd, a, R)
+        lw = (law.stiffness, law.damping, law.mu, law.slope)
+        f, pn, slip, wv, n, rho, active = belt_pairs(*args, w, om, self.area, *lw)
+        out = {"f": f, "pn": pn, "slip": slip, "wv": wv, "n": n, "rho": rho, "a": a,
+               "active": active}
         if jacobian:
-            # derivatives on the active pairs only (flattened, index m): the rest is zero
-            idx = np.nonzero(active)
-            z = dict(
-                n=n[idx],
-                v=v[idx],
-                rho=rho[idx],
-                a=a[idx[2]],
-                om=om[idx[2]],
-                pn=pn[idx],
-                vt=vt[idx],
-                nv=nv[idx],
-                h=h[idx],
-                g=g[idx],
-                A=A[idx],
-                sigma=sigma[idx],
-            )
-            out.update(self._pair_jacobian(z), idx=idx)
-        return out
-
-    def _pair_jacobian(self, z: dict) -> dict:
-        """∂f/∂p, ∂f/∂ṗ ``(m, 3, 3)`` on the ``m`` active pairs (∂f/∂ω = −F_ṗ (a × d) follows
-        in :meth:`_assemble_jacobian`) and the axis cross-product matrices ``[a]ₓ``."""
-        law, n, v, rho, a, om = self.law, z["n"], z["v"], z["rho"], z["a"], z["om"]
-        pn, vt, nv, h, g, A, sigma = z["pn"], z["vt"], z["nv"], z["h"], z["g"], z["A"], z["sigma"]
-        eye = np.eye(3)
-        outer = lambda x, y: x[:, :, None] * y[:, None, :]  # noqa: E731
-        nn = outer(n, n)
-        N = (eye - outer(a, a) - nn) / rho[:, None, None]  # ∂n/∂p
-        ax = cross(a[:, None, :], -eye[None])  # [a]ₓ: ax[m] @ x = a × x
-        dv = {"p": -om[:, None, None] * ax, "pd": np.broadcast_to(eye, N.shape)}
-        Pt = eye - nn
-        nvT = outer(n, v) + nv[:, None, None] * eye
-        kap = law.slope / (law.mu * pn)
-        Mt = h[:, None, None] * eye + (g * kap**2)[:, None, None] * outer(vt, vt)
-        hp_pn = g * sigma**2 / pn
-        out = {}
-        for key in ("p", "pd"):
-            dvx = dv[key]
-            dnx = N if key == "p" else None  # n does not depend on ṗ
-            dnv = (n[:, :, None] * dvx).sum(axis=1)  # nᵀ ∂v
-            if key == "p":
-                dnv = dnv + (v[:, :, None] * dnx).sum(axis=1)  # vᵀ ∂n
-            dpn = -law.damping * dnv - (law.stiffness * n if key == "p" else 0.0)
-            dvt = Pt @ dvx
-            dfn = outer(n, dpn)
-            if dnx is not None:
-                dvt = dvt - nvT @ dnx
-                dfn = dfn + pn[:, None, None] * dnx
-            dft = -law.slope * (Mt @ dvt - hp_pn[:, None, None] * outer(vt, dpn))
-            out["F" + key] = A[:, None, None] * (dfn + dft)
-        # ∂v/∂ω = −(a × d) = −w: enters like a velocity, ∂f/∂ω = −F_ṗ w
-        out["ax"] = ax
+            idx, Fp, Fpd, ax = belt_pair_jacobian(*args, om, self.area, active, *lw)
+            out.update(Fp=Fp, Fpd=Fpd, ax=ax, idx=tuple(idx))
         return out
 
     def _assemble(self, p, k, jacobian) -> ContactResult:

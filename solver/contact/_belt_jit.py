@@ -1,0 +1,195 @@
+"""Compiled per-pair kernels of the belt–pulley contact (:mod:`solver.contact.belt`).
+
+Every (element, point, wheel) pair is evaluated in one compiled loop: the geometry ``d, s, ρ, n``,
+the relative velocity ``v``, the compliant pressure ``p_n``, the regularised friction (``h, g`` of
+:func:`solver.contact.base.friction_shape`, here per scalar) and the force ``f``. The derivatives
+``∂f/∂p``, ``∂f/∂ṗ`` of the active pairs are a second loop over those pairs only (in the C order
+of ``np.nonzero`` of the active mask, which :meth:`BeltContact._assemble_jacobian` relies on).
+The formulas are those of the belt module's docstring; the numpy implementation they replaced is
+the test oracle ``tests/solver/contact_oracle.py``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from solver._jit import njit
+from solver.contact.base import _SERIES_SIGMA
+
+__all__ = ["belt_pair_jacobian", "belt_pairs"]
+
+
+@njit(inline="always")
+def _friction_shape(sigma):
+    """Scalar ``h = tanh(σ)/σ`` and ``g = h'(σ)/σ`` (Taylor series below ``_SERIES_SIGMA``)."""
+    if sigma < _SERIES_SIGMA:
+        return 1.0 - sigma**2 / 3.0, -2.0 / 3.0 + 8.0 * sigma**2 / 15.0
+    th = math.tanh(sigma)
+    return th / sigma, (sigma * (1.0 - th * th) - th) / sigma**3
+
+
+@njit(inline="always")
+def _pair(p, pd, c, cd, a, R, om, k_n, c_n, n, wv, v):
+    """Geometry and kinematics of one pair; fills ``n``, ``wv = a × d``, ``v`` (3,) in place and
+    returns ``(s, ρ, n·v, p_n)`` (``p_n`` before the activity test)."""
+    d0, d1, d2 = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+    s = d0 * a[0] + d1 * a[1] + d2 * a[2]
+    r0, r1, r2 = d0 - s * a[0], d1 - s * a[1], d2 - s * a[2]
+    rho = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    inv = 1.0 / max(rho, 1e-300)
+    n[0], n[1], n[2] = r0 * inv, r1 * inv, r2 * inv
+    wv[0] = a[1] * d2 - a[2] * d1
+    wv[1] = a[2] * d0 - a[0] * d2
+    wv[2] = a[0] * d1 - a[1] * d0
+    for i in range(3):
+        v[i] = pd[i] - cd[i] - om * wv[i]
+    nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2]
+    return s, rho, nv, k_n * (R - rho) - c_n * nv
+
+
+@njit
+def belt_pairs(p, pd, c, cd, a, R, w, om, area, k_n, c_n, mu, c_t):
+    """Forces and state of every pair.
+
+    Parameters
+    ----------
+    p, pd : ndarray (E, P, 3)
+        Contact point positions and velocities [m, m/s] (planar meshes padded with z = 0).
+    c, cd, a : ndarray (K, 3)
+        Wheel centres, their velocities and unit axes.
+    R, w, om : ndarray (K,)
+        Radii [m], widths [m], angular velocities [rad/s].
+    area : ndarray (E, P)
+        Reference area of each point [m²].
+    k_n, c_n, mu, c_t : float
+        The :class:`~solver.contact.base.ContactLaw` (stiffness, damping, mu, slope).
+
+    Returns
+    -------
+    f : ndarray (E, P, K, 3)
+        Force on the belt [N] (zero on inactive pairs).
+    pn, slip, rho : ndarray (E, P, K)
+        Pressure [Pa] (zero where inactive), ``|v_t|`` [m/s], distance from the axis [m].
+    wv, n : ndarray (E, P, K, 3)
+        ``a × d`` and the unit normal.
+    active : ndarray (E, P, K) of bool
+    """
+    E, P, K = p.shape[0], p.shape[1], c.shape[0]
+    f = np.zeros((E, P, K, 3))
+    wv = np.empty((E, P, K, 3))
+    n = np.empty((E, P, K, 3))
+    pn = np.zeros((E, P, K))
+    slip = np.empty((E, P, K))
+    rho = np.empty((E, P, K))
+    active = np.zeros((E, P, K), dtype=np.bool_)
+    v = np.empty(3)
+    for ie in range(E):
+        for ip in range(P):
+            for ik in range(K):
+                nn, ww = n[ie, ip, ik], wv[ie, ip, ik]
+                s, r, nv, pnk = _pair(p[ie, ip], pd[ie, ip], c[ik], cd[ik], a[ik], R[ik],
+                                      om[ik], k_n, c_n, nn, ww, v)
+                rho[ie, ip, ik] = r
+                vt0, vt1, vt2 = v[0] - nv * nn[0], v[1] - nv * nn[1], v[2] - nv * nn[2]
+                tm = math.sqrt(vt0 * vt0 + vt1 * vt1 + vt2 * vt2)
+                slip[ie, ip, ik] = tm
+                if not (R[ik] - r > 0 and abs(s) <= 0.5 * w[ik] and pnk > 0):
+                    continue
+                active[ie, ip, ik] = True
+                pn[ie, ip, ik] = pnk
+                h, _ = _friction_shape(c_t * tm / (mu * pnk))
+                A = area[ie, ip]
+                ch = c_t * h
+                f[ie, ip, ik, 0] = A * (pnk * nn[0] - ch * vt0)
+                f[ie, ip, ik, 1] = A * (pnk * nn[1] - ch * vt1)
+                f[ie, ip, ik, 2] = A * (pnk * nn[2] - ch * vt2)
+    return f, pn, slip, wv, n, rho, active
+
+
+@njit
+def belt_pair_jacobian(p, pd, c, cd, a, R, om, area, active, k_n, c_n, mu, c_t):
+    """``∂f/∂p``, ``∂f/∂ṗ`` and ``[a]ₓ`` ``(m, 3, 3)`` on the ``m`` active pairs, with their
+    indices ``(ie, ip, ik)`` in C order (arguments as :func:`belt_pairs`, ``active`` its mask).
+
+    ``∂f/∂ω = −F_ṗ (a × d)`` follows in the caller (``ω`` enters like a velocity).
+    """
+    E, P, K = active.shape
+    m = 0
+    for ie in range(E):
+        for ip in range(P):
+            for ik in range(K):
+                m += active[ie, ip, ik]
+    idx = np.empty((3, m), dtype=np.intp)
+    Fp, Fpd, ax = np.empty((m, 3, 3)), np.empty((m, 3, 3)), np.zeros((m, 3, 3))
+    n, wv, v, vt = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    j = 0
+    for ie in range(E):
+        for ip in range(P):
+            for ik in range(K):
+                if not active[ie, ip, ik]:
+                    continue
+                idx[0, j], idx[1, j], idx[2, j] = ie, ip, ik
+                _, rho, nv, pn = _pair(p[ie, ip], pd[ie, ip], c[ik], cd[ik], a[ik], R[ik],
+                                       om[ik], k_n, c_n, n, wv, v)
+                _pair_derivatives(a[ik], om[ik], area[ie, ip], n, v, rho, nv, pn,
+                                  k_n, c_n, mu, c_t, vt, Fp[j], Fpd[j], ax[j])
+                j += 1
+    return idx, Fp, Fpd, ax
+
+
+@njit(inline="always")
+def _pair_derivatives(a, om, A, n, v, rho, nv, pn, k_n, c_n, mu, c_t, vt, Fp, Fpd, ax):
+    """Fill ``Fp = ∂f/∂p``, ``Fpd = ∂f/∂ṗ`` and ``ax = [a]ₓ`` (3, 3) of one active pair.
+
+    With ``N = ∂n/∂p = (I − a aᵀ − n nᵀ)/ρ``, ``∂v/∂p = −ω [a]ₓ``, ``∂v/∂ṗ = I``,
+    ``P_t = I − n nᵀ``, ``M_t = h I + g κ² v_t v_tᵀ`` (``κ = c_t/(μ p_n)``):
+    ``∂p_n = −c_d ∂(n·v) − k ∂ρ``, ``∂v_t = P_t ∂v − (n vᵀ + (n·v) I) ∂n``,
+    ``∂f = A [n ∂p_nᵀ + p_n ∂n − c_t (M_t ∂v_t − (g σ²/p_n) v_t ∂p_nᵀ)]``.
+    """
+    for i in range(3):
+        vt[i] = v[i] - nv * n[i]
+    tm = math.sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2])
+    sigma = c_t * tm / (mu * pn)
+    h, g = _friction_shape(sigma)
+    kap = c_t / (mu * pn)
+    gk2, hp_pn = g * kap**2, g * sigma**2 / pn
+    ax[0, 1], ax[0, 2], ax[1, 0] = -a[2], a[1], a[2]
+    ax[1, 2], ax[2, 0], ax[2, 1] = -a[0], -a[1], a[0]
+    N, dvp, dvt, tmp = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    for i in range(3):
+        for k in range(3):
+            eye = 1.0 if i == k else 0.0
+            N[i, k] = (eye - a[i] * a[k] - n[i] * n[k]) / rho
+            dvp[i, k] = -om * ax[i, k]
+    dpn_p, dpn_pd = np.empty(3), np.empty(3)
+    for k in range(3):
+        dnv = 0.0
+        for i in range(3):
+            dnv += n[i] * dvp[i, k]
+        for i in range(3):
+            dnv += v[i] * N[i, k]
+        dpn_p[k] = -c_n * dnv - k_n * n[k]
+        dpn_pd[k] = -c_n * n[k]
+    # ∂v_t/∂p = P_t ∂v/∂p − (n vᵀ + (n·v) I) N
+    for i in range(3):
+        for k in range(3):
+            acc = 0.0
+            for l in range(3):
+                acc += ((1.0 if i == l else 0.0) - n[i] * n[l]) * dvp[l, k]
+                acc -= (n[i] * v[l] + (nv if i == l else 0.0)) * N[l, k]
+            dvt[i, k] = acc
+    for key in range(2):  # 0: p, 1: ṗ (∂v_t/∂ṗ = P_t, n independent of ṗ)
+        dpn = dpn_p if key == 0 else dpn_pd
+        for i in range(3):
+            for k in range(3):
+                tmp[i, k] = dvt[i, k] if key == 0 else (1.0 if i == k else 0.0) - n[i] * n[k]
+        out = Fp if key == 0 else Fpd
+        for i in range(3):
+            for k in range(3):
+                mt = h * tmp[i, k]
+                for l in range(3):
+                    mt += gk2 * vt[i] * vt[l] * tmp[l, k]
+                dfn = n[i] * dpn[k] + (pn * N[i, k] if key == 0 else 0.0)
+                out[i, k] = A * (dfn - c_t * (mt - hp_pn * vt[i] * dpn[k]))
