@@ -2,27 +2,33 @@
 
 For each drive scene (samples/drives/*.toml) the system is built and run to a state with the belt
 in contact and moving (``--t-state``, 0.01 s), then the parts of one fresh Newton tangent are
-timed, the implementation of a git revision (``--old``, default ``d825b1e``, the commit before
-this work; its ``solver/forces/continuum.py`` and ``solver/contact.py`` loaded from ``git show``
-into throw-away modules and bound to copies of the same objects) alternated with the working
-tree:
+timed, the implementation of a git revision (``--old``, default ``25b5fea``, the commit before the
+compiled contact kernel; ``d825b1e`` is the one before the damping tangent work; its
+``solver/forces/continuum.py`` and ``solver/contact/belt.py`` (or, before the split,
+``solver/contact.py``) loaded from ``git show`` into throw-away modules and bound to copies of the
+same objects) alternated with the working tree:
 
 * ``elastic``: ``Continuum.tangent`` (the reference the damping tangent is compared with);
 * ``damping``: ``damping_stiffness(e, ė) + damping_matrix(e)`` (what ``AncfModel.tangent`` calls);
 * ``damping force``: ``damping_forces`` (every residual);
-* ``contact``: ``BeltContact.evaluate(..., jacobian=True)``.
+* ``contact``: ``BeltContact.evaluate(..., jacobian=True)``;
+* ``contact force``: ``BeltContact.evaluate`` without the Jacobian (every residual).
 
 Times are medians of ``--repeats`` rounds of CPU time per call
 (:func:`benchmarks.harness.cpu_per_call_interleaved`; run with ``OPENBLAS_NUM_THREADS=1``), printed
 with the 1-min load average; the largest relative difference between old and new results is printed
 too (round-off only). ``--runs`` also times whole
 ``run_drive_scene`` calls over ``--t-end`` (new code only: the old one is the previous commit).
+``--simulate`` times the CPU seconds of ``simulate`` alone (scene loaded with ``output.t_end =
+--sim-t-end``, ``output.dt = --sim-dt``, then built), old and new contact alternated within each
+of ``--run-repeats`` rounds (the old class bound to the built system's belt contacts), with the
+largest relative difference of the final states.
 
 Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/kernels/bench_contact.py [--repeats 7] [--old REV]
         [--scenes belt_drive_c1 chain_drive belt_drive_planar] [--runs] [--t-end 0.02]
-        [--quick] [--json PATH]
+        [--simulate belt_drive_cable] [--sim-t-end 0.1] [--sim-dt 0.02] [--quick] [--json PATH]
 """
 
 from __future__ import annotations
@@ -91,9 +97,21 @@ def _rel(a, b) -> float:
     return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
 
 
+def _old_contact(rev: str) -> types.ModuleType:
+    """The belt contact module at ``rev`` (``solver/contact/belt.py``, before the split of the
+    contact kinds ``solver/contact.py``)."""
+    try:
+        return _old_module(rev, "solver/contact/belt.py", "_old_contact")
+    except subprocess.CalledProcessError:
+        return _old_module(rev, "solver/contact.py", "_old_contact")
+
+
 def part_rows(scenes, rev: str, repeats: int, t_state: float) -> list[dict]:
-    old_cont = _old_module(rev, "solver/forces/continuum.py", "_old_continuum")
-    old_contact = _old_module(rev, "solver/contact.py", "_old_contact")
+    try:
+        old_cont = _old_module(rev, "solver/forces/continuum.py", "_old_continuum")
+    except RuntimeError:  # compiled (numba cannot cache code from git show): time it new only
+        old_cont = None
+    old_contact = _old_contact(rev)
     rows = []
     for name in scenes:
         rows += _scene_rows(name, old_cont, old_contact, repeats, t_state)
@@ -101,32 +119,43 @@ def part_rows(scenes, rev: str, repeats: int, t_state: float) -> list[dict]:
 
 
 def _scene_rows(name, old_cont, old_contact, repeats: int, t_state: float) -> list[dict]:
+    from solver.contact import BeltContact
+
     system, (t, q, v) = _state(name, t_state)
-    model, contact = system.model, system.contact
-    qm, vm = q[system.mesh_slice], v[system.mesh_slice]
+    x, xd = system.expand(t, q, v)  # full coordinates
+    view = system.view
+    model = system.model
+    contact = next(c for c in system.contacts if isinstance(c, BeltContact))
+    qm, vm = x[system.mesh_slice], xd[system.mesh_slice]
     b, bd, _ = model._prescribed_fast(t)
     ee, ed = model._element_state(t, qm, vm, b, bd)
-    e, edot = model.coordinates(t, qm, vm)
-    om = system._omegas(t, q, v)
+    e, edot = view.mesh_state(t, x, xd)
+    om = contact.omegas(view, t, x, xd)
+    cen = contact.centres(view, t, x, xd)
     el = model.elastic
-    el_old = _rebind(el, old_cont.Continuum)
+    el_old = None if old_cont is None else _rebind(el, old_cont.Continuum)
     ct_old = _rebind(contact, old_contact.BeltContact)
-    n_act = int((contact.evaluate(t, e, edot, om).pressure > 0).sum())
+    n_act = int((contact.evaluate(t, e, edot, om, centres=cen).pressure > 0).sum())
     cases = {
         "elastic": (lambda: el.tangent(ee), None),
         "damping": (lambda: (el.damping_stiffness(ee, ed), el.damping_matrix(ee)),
-                    lambda: (el_old.damping_stiffness(ee, ed), el_old.damping_matrix(ee))),
+                    el_old and (lambda: (el_old.damping_stiffness(ee, ed),
+                                         el_old.damping_matrix(ee)))),
         "damping force": (lambda: el.damping_forces(ee, ed),
-                          lambda: el_old.damping_forces(ee, ed)),
-        "contact": (lambda: contact.evaluate(t, e, edot, om, jacobian=True),
-                    lambda: ct_old.evaluate(t, e, edot, om, jacobian=True)),
+                          el_old and (lambda: el_old.damping_forces(ee, ed))),
+        "contact": (lambda: contact.evaluate(t, e, edot, om, jacobian=True, centres=cen),
+                    lambda: ct_old.evaluate(t, e, edot, om, jacobian=True, centres=cen)),
+        "contact force": (lambda: contact.evaluate(t, e, edot, om, centres=cen),
+                          lambda: ct_old.evaluate(t, e, edot, om, centres=cen)),
     }
     rows = []
     for part, (new, old) in cases.items():
         fns = [new] if old is None else [old, new]
         ts = _median_cpu(fns, repeats)
         diff = None
-        if part == "damping":
+        if old is None:
+            pass
+        elif part == "damping":
             (Kn, Cn), (Ko, Co) = new(), old()
             diff = max(_rel(Kn, Ko), _rel(Cn, Co))
         elif part == "damping force":
@@ -135,6 +164,9 @@ def _scene_rows(name, old_cont, old_contact, repeats: int, t_state: float) -> li
             rn, ro = new(), old()
             diff = max(_rel(getattr(rn, f), getattr(ro, f)) for f in
                        ("Q", "dQ_de", "dQ_dedot", "dQ_domega", "dtau_de", "dtau_dedot"))
+        elif part == "contact force":
+            rn, ro = new(), old()
+            diff = max(_rel(getattr(rn, f), getattr(ro, f)) for f in ("Q", "torque"))
         rows.append({
             "scene": name, "part": part, "n_elements": model.mesh.n_elements,
             "active_pairs": n_act,
@@ -159,15 +191,53 @@ def run_rows(scenes, t_end: float, repeats: int) -> list[dict]:
     return rows
 
 
+def sim_rows(scenes, rev: str, t_end: float, dt: float, repeats: int) -> list[dict]:
+    """CPU s of ``simulate`` per scene, old (``rev``) and new belt contact alternated."""
+    import time
+
+    from icada.scenes.drives import build_drive_scene, load_drive_scene
+    from solver.contact import BeltContact
+    from solver.simulate import simulate
+
+    old_cls = _old_contact(rev).BeltContact
+    rows = []
+    for name in scenes:
+        ts, finals = {"old": [], "new": []}, {}
+        for _ in range(repeats):
+            for variant in ("old", "new"):
+                scene = load_drive_scene(DRIVES / f"{name}.toml",
+                                         {"output.t_end": t_end, "output.dt": dt})
+                system, q0, v0, _ = build_drive_scene(scene)
+                if variant == "old":
+                    for c in system.contacts:
+                        if isinstance(c, BeltContact):
+                            c.__class__ = old_cls
+                t0 = time.process_time()
+                res = simulate(system, (0.0, t_end), q0, v0, method=scene.method,
+                               output_times=scene.times, **scene.options)
+                ts[variant].append(time.process_time() - t0)
+                finals[variant] = res.q[-1]
+        rows.append({"scene": name, "t_end": t_end, "old_cpu_s": float(np.median(ts["old"])),
+                     "new_cpu_s": float(np.median(ts["new"])),
+                     "speedup": float(np.median(ts["old"]) / np.median(ts["new"])),
+                     "max_rel_diff": _rel(finals["new"], finals["old"]), "repeats": repeats,
+                     "load1": load_average()})
+    return rows
+
+
 def main(argv=None) -> int:
     ap = parser(__doc__, repeats=7)
-    ap.add_argument("--old", default="d825b1e", help="git revision of the old implementation")
+    ap.add_argument("--old", default="25b5fea", help="git revision of the old implementation")
     ap.add_argument("--scenes", nargs="+",
                     default=["belt_drive_c1", "chain_drive", "belt_drive_planar"])
     ap.add_argument("--t-state", type=float, default=0.01)
     ap.add_argument("--runs", action="store_true", help="also time whole scene runs")
     ap.add_argument("--t-end", type=float, default=0.02)
     ap.add_argument("--run-repeats", type=int, default=3)
+    ap.add_argument("--simulate", nargs="*", default=None, metavar="SCENE",
+                    help="time simulate alone, old vs new contact (default: belt_drive_cable)")
+    ap.add_argument("--sim-t-end", type=float, default=0.1)
+    ap.add_argument("--sim-dt", type=float, default=0.02)
     args = ap.parse_args(argv)
     if args.quick:
         args.scenes, args.repeats, args.t_state = ["belt_drive_planar"], 1, 0.002
@@ -183,6 +253,14 @@ def main(argv=None) -> int:
             print(f"run {r['scene']:20} t_end {r['t_end']:.3g} s: {r['cpu_s']:.2f} CPU s "
                   f"(median of {r['repeats']}, load1 {r['load1']:.2f})")
         out["runs"] = runs
+    if args.simulate is not None:
+        sims = sim_rows(args.simulate or ["belt_drive_cable"], args.old, args.sim_t_end,
+                        args.sim_dt, args.run_repeats)
+        print_table(sims, [("scene", "scene", ""), ("t_end", "t_end s", ".3g"),
+                           ("old_cpu_s", "old CPU s", ".3f"), ("new_cpu_s", "new CPU s", ".3f"),
+                           ("speedup", "speedup", ".2f"), ("max_rel_diff", "max rel diff", ".1e"),
+                           ("load1", "load1", ".2f")])
+        out["simulate"] = sims
     write_json(args.json, out, "contact")
     return 0
 

@@ -28,7 +28,7 @@ def _compare(contact, args):
     ref = oracle.pairs(contact, *args, jacobian=True)
     new = contact._pairs(*args, jacobian=True)
     np.testing.assert_array_equal(new["active"], ref["active"])
-    for a, b in zip(new["idx"], ref["idx"]):
+    for a, b in zip(new["idx"], ref["idx"], strict=True):
         np.testing.assert_array_equal(a, b)
     for key in ("f", "pn", "slip", "wv", "n", "rho", "Fp", "Fpd", "ax"):
         x, y = new[key], ref[key]
