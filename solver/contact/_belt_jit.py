@@ -16,18 +16,9 @@ import math
 import numpy as np
 
 from solver._jit import njit
-from solver.contact.base import _SERIES_SIGMA
+from solver.contact.base import friction_scalar as _friction_shape
 
 __all__ = ["belt_pair_jacobian", "belt_pairs"]
-
-
-@njit(inline="always")
-def _friction_shape(sigma):
-    """Scalar ``h = tanh(σ)/σ`` and ``g = h'(σ)/σ`` (Taylor series below ``_SERIES_SIGMA``)."""
-    if sigma < _SERIES_SIGMA:
-        return 1.0 - sigma**2 / 3.0, -2.0 / 3.0 + 8.0 * sigma**2 / 15.0
-    th = math.tanh(sigma)
-    return th / sigma, (sigma * (1.0 - th * th) - th) / sigma**3
 
 
 @njit(inline="always")

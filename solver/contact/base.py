@@ -20,10 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from solver._jit import njit
 from solver.errors import SolverError
 from solver.items import ForceItem, SystemView
 
-__all__ = ["Contact", "ContactLaw", "cross", "friction_shape"]
+__all__ = ["Contact", "ContactLaw", "cross", "friction_scalar", "friction_shape"]
 
 _SERIES_SIGMA = 1e-3  # below it h'(σ)/σ uses its Taylor series (the closed form cancels)
 
@@ -69,14 +70,29 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
+@njit(inline="always")
+def friction_scalar(sigma: float) -> tuple[float, float]:
+    """``h = tanh(σ)/σ`` and ``g = h'(σ)/σ`` of one ``σ ≥ 0`` (both smooth and even in σ; the
+    Taylor series below ``_SERIES_SIGMA``, where the closed form cancels), so that the friction
+    traction is ``−c_t h(σ) v_t`` and its derivative follows from ``g``. Compiled: the belt
+    kernels inline it."""
+    if sigma < _SERIES_SIGMA:
+        return 1.0 - sigma**2 / 3.0, -2.0 / 3.0 + 8.0 * sigma**2 / 15.0
+    th = math.tanh(sigma)
+    return th / sigma, (sigma * (1.0 - th * th) - th) / sigma**3
+
+
+@njit
+def _friction_array(sigma, h, g) -> None:
+    for i in range(sigma.size):
+        h[i], g[i] = friction_scalar(sigma[i])
+
+
 def friction_shape(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``h = tanh(σ)/σ`` and ``g = h'(σ)/σ`` (both smooth and even in σ), so that the friction
-    traction is ``−c_t h(σ) v_t`` and its derivative follows from ``g``."""
-    small = sigma < _SERIES_SIGMA
-    s = np.where(small, 1.0, sigma)
-    th = np.tanh(s)
-    h = np.where(small, 1.0 - sigma**2 / 3.0, th / s)
-    g = np.where(small, -2.0 / 3.0 + 8.0 * sigma**2 / 15.0, (s * (1.0 - th**2) - th) / s**3)
+    """:func:`friction_scalar` over an array ``σ`` of any shape: ``(h, g)`` of its shape."""
+    s = np.ascontiguousarray(sigma, dtype=float)
+    h, g = np.empty_like(s), np.empty_like(s)
+    _friction_array(s.reshape(-1), h.reshape(-1), g.reshape(-1))
     return h, g
 
 

@@ -10,7 +10,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from solver.contact.base import cross, friction_shape
+from solver.contact.base import cross
+
+
+def friction_shape(sigma):
+    """The numpy formula the compiled ``friction_scalar`` replaced (an independent oracle)."""
+    small = sigma < 1e-3
+    s = np.where(small, 1.0, sigma)
+    th = np.tanh(s)
+    h = np.where(small, 1.0 - sigma**2 / 3.0, th / s)
+    g = np.where(small, -2.0 / 3.0 + 8.0 * sigma**2 / 15.0, (s * (1.0 - th**2) - th) / s**3)
+    return h, g
 
 __all__ = ["pair_jacobian", "pairs"]
 

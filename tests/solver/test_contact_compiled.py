@@ -61,3 +61,19 @@ def test_pairs_equal_the_numpy_oracle_in_the_series_branch():
     ref = _compare(contact, _inputs(contact, mesh.e0, ed, np.array([1e-6]), centres))
     sigma = law.slope * ref["slip"] / (law.mu * np.where(ref["active"], ref["pn"], 1.0))
     assert ref["active"].all() and sigma.max() < 1e-3
+
+
+def test_friction_shape_against_the_numpy_formula():
+    """The compiled h(σ), g(σ) on both sides of the series threshold and in the Coulomb range."""
+    from solver.contact import friction_shape
+    from tests.solver.contact_oracle import friction_shape as numpy_shape
+
+    sigma = np.concatenate([np.linspace(0.0, 2e-3, 41), np.geomspace(2e-3, 1e3, 60)]).reshape(
+        -1, 1, 1)
+    h, g = friction_shape(sigma)
+    h0, g0 = numpy_shape(sigma)
+    assert h.shape == sigma.shape
+    np.testing.assert_allclose(h, h0, rtol=1e-13, atol=0)
+    # just above the series threshold the closed form of g cancels (relative error ≈ ε/σ² ≈ 2e-10
+    # at σ = 1e-3), so two correct implementations (math.tanh, np.tanh) agree only that well there
+    np.testing.assert_allclose(g, g0, rtol=1e-9, atol=0)
