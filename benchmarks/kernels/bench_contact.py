@@ -193,8 +193,6 @@ def run_rows(scenes, t_end: float, repeats: int) -> list[dict]:
 
 def sim_rows(scenes, rev: str, t_end: float, dt: float, repeats: int) -> list[dict]:
     """CPU s of ``simulate`` per scene, old (``rev``) and new belt contact alternated."""
-    import time
-
     from icada.scenes.drives import build_drive_scene, load_drive_scene
     from solver.contact import BeltContact
     from solver.simulate import simulate
@@ -212,11 +210,11 @@ def sim_rows(scenes, rev: str, t_end: float, dt: float, repeats: int) -> list[di
                     for c in system.contacts:
                         if isinstance(c, BeltContact):
                             c.__class__ = old_cls
-                t0 = time.process_time()
-                res = simulate(system, (0.0, t_end), q0, v0, method=scene.method,
-                               output_times=scene.times, **scene.options)
-                ts[variant].append(time.process_time() - t0)
-                finals[variant] = res.q[-1]
+                run = timed(lambda system=system, q0=q0, v0=v0, scene=scene: simulate(
+                    system, (0.0, t_end), q0, v0, method=scene.method,
+                    output_times=scene.times, **scene.options))
+                ts[variant].append(run.cpu)
+                finals[variant] = run.value.q[-1]
         rows.append({"scene": name, "t_end": t_end, "old_cpu_s": float(np.median(ts["old"])),
                      "new_cpu_s": float(np.median(ts["new"])),
                      "speedup": float(np.median(ts["old"]) / np.median(ts["new"])),
