@@ -164,9 +164,8 @@ def _belt(name: str, wheel: str, mu: float) -> str:
 
 
 def _contacts() -> str:
-    """One belt contact per wheel: the scene refuses wheels of one belt whose contact radii
-    overlap, and a cable's contact radius includes the pin-line offset (0.345 m road wheels
-    0.6668 m apart overlap by 0.023 m while their rims are 0.062 m apart)."""
+    """One belt contact per wheel (docs/vehicle.md §4.3: written when the scene refused
+    overlapping contact circles; one contact with every wheel gives the same forces)."""
     kg, cg = contact_pressure_stiffness("ground")
     s = _belt("sprocket_belt", "sprocket", MU_SPROCKET)
     s += "".join(_belt(f"wheel{i + 1}_belt", f"wheel{i + 1}", MU_ROLLER) for i in range(5))
