@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -453,7 +453,8 @@ contact, HHT) for each force model, relative to simplified EB, in compiled code:
 is the arithmetic per integration point. The simplified EB force is a constant stiffness product
 per element; the others evaluate strains and stresses at 7 (elastic line) or 45 / 20 / 16 points.
 We time the elastic force kernels alone (per evaluation) and a pinned chain with nothing else
-(per simulated second), in numpy.
+(per simulated second); the kernels are compiled (numba, solver/_jit.py), the rest of a step is
+interpreted numpy/scipy.
 """
 
 
@@ -507,9 +508,8 @@ def _explain(
         "quadratic through the section, so 3 × 2 points already integrate it exactly)."
     )
     para = (
-        "**Why the ratios are smaller than the thesis's.** A numpy force call costs a fixed "
-        "10–40 µs of dispatch (einsum / matmul / reshape calls) plus a vectorised per-element "
-        "part. "
+        "**How the ratios compare with the thesis's.** A force call costs a fixed part (the "
+        "call into the compiled kernel and its array set-up, a few µs) plus a per-element part. "
     )
     if sweep is not None:
         sw = {r["model"]: r for r in sweep["rows"]}
@@ -522,13 +522,12 @@ def _explain(
             "1 : 37 : 128 : 57 : 47, and the three CM rules scale as "
             f"{sw['CM full']['force_us_el'] / sw['CM 422']['force_us_el']:.2f} : "
             f"{sw['CM 522']['force_us_el'] / sw['CM 422']['force_us_el']:.2f} : 1 (thesis "
-            "2.72 : 1.21 : 1): the per-point work is close to the thesis's. "
+            "2.72 : 1.21 : 1). "
         )
     e = ev
     para += (
-        f"At {per_eval[0]['n_elements']} elements the simplified EB call "
-        f"({e['simplified EB']['force_us']:.0f} µs) is mostly fixed cost, which compresses "
-        "the per-evaluation ratios to "
+        f"At {per_eval[0]['n_elements']} elements the simplified EB call takes "
+        f"{e['simplified EB']['force_us']:.0f} µs, and the per-evaluation ratios are "
         + " : ".join(f"{e[m]['force_rel']:.0f}" for m in MODELS)
         + ". Per simulated second they "
         "compress further: each Newton iteration also pays the model-independent work "
