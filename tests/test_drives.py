@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 
 from icada.errors import SceneError
+from icada.scenes.drive_probes import strain_profile
 from icada.scenes.drives import (
     DriveSpec,
     build_drive,
     drive_mesh,
     load_drive_scene,
     mesh_from_cad,
-    strain_profile,
-    t_mechanism_model,
 )
+from icada.scenes.mechanism import t_mechanism_model
 from solver.simulate import simulate
 from tests.references.t_mechanism import point_trajectories
 

@@ -12,15 +12,8 @@ import numpy as np
 import pytest
 
 from icada.errors import SceneError
-from icada.scenes.drives import (
-    build_drive,
-    load_drive_scene,
-    mesh_from_cad,
-    run_drive_scene,
-    span_tension,
-    span_tension_point,
-    strain_profile,
-)
+from icada.scenes.drive_probes import span_tension, span_tension_point, strain_profile
+from icada.scenes.drives import build_drive, load_drive_scene, mesh_from_cad, run_drive_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "samples" / "drives" / "belt_drive_cable.toml"

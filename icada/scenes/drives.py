@@ -11,7 +11,9 @@ inertia 0.0075 kg·m² and a resistance moment (Eq. 3.13). Three joint models be
 ``chain``  the same joints on straight links (a polygon): r_x and r_z jump even at rest.
 
 :func:`drive_geometry` gives the reference nodes (also what ``samples/drives`` CAD files hold);
-:func:`build_drive` assembles the :class:`solver.multibody.MultibodySystem` with probes.
+:func:`build_drive` assembles the :class:`solver.multibody.MultibodySystem` with the probes of
+:mod:`icada.scenes.drive_probes`; the ``[drive]`` / ``[mechanism]`` scene files (docs/drives.md) are
+read here too (the T mechanism itself: :mod:`icada.scenes.mechanism`).
 """
 
 from __future__ import annotations
@@ -28,11 +30,13 @@ __all__ = [
     "DriveSpec",
     "DriveBuild",
     "build_drive",
+    "build_drive_scene",
     "drive_geometry",
     "drive_mesh",
-    "span_tension",
-    "span_tension_point",
-    "strain_profile",
+    "is_drive_document",
+    "load_drive_scene",
+    "parse_drive_scene",
+    "run_drive_scene",
 ]
 
 JOINT_MODELS = ("c1", "c0c1", "chain")
@@ -411,296 +415,10 @@ def build_drive(spec: DriveSpec, mesh=None) -> DriveBuild:
         q_mesh=(1.0 + spec.prestretch) * mesh.q0 if spec.cable else None
     )
     b = DriveBuild(spec, system, q0, v0, {}, mesh, model, contact, "driving", "driven")
+    from icada.scenes.drive_probes import drive_probes
+
     b.probes = drive_probes(b)
     return b
-
-
-def drive_probes(b: DriveBuild) -> dict:
-    """Probes: ``driving_omega``, ``driven_omega`` [rad/s], ``tight_tension``,
-    ``slack_tension`` [N] (:func:`span_tension`, at a node), ``tight_tension_point``,
-    ``slack_tension_point`` [N] (:func:`span_tension_point`, at a material point),
-    ``driven_torque`` (contact torque on the driven pulley) and ``driving_torque`` (torque the
-    drive applies) [N·m], ``max_slip`` [m/s] and ``strains`` (:func:`strain_profile`)."""
-    sys_ = b.system
-
-    def omega(name):
-        return lambda t, q, v: np.array([sys_.rotor_state(name, t, q, v)[1]])
-
-    def tension(side):
-        return lambda t, q, v: np.array([span_tension(b, t, q, side, v)])
-
-    def point_tension(side):
-        return lambda t, q, v: np.array([span_tension_point(b, t, q, side, v)])
-
-    def torque(t, q, v):
-        return np.array([sys_.contact_state(t, q, v).torque[1]])
-
-    def driving_torque(t, q, v):
-        return np.array([sys_.driver_torque("driving", t, q, v)])
-
-    def slip(t, q, v):
-        r = sys_.contact_state(t, q, v)
-        return np.array([float(np.max(np.where(r.pressure > 0, r.slip, 0.0)))])
-
-    return {
-        "driving_omega": omega("driving"),
-        "driven_omega": omega("driven"),
-        "tight_tension": tension(+1),
-        "slack_tension": tension(-1),
-        "tight_tension_point": point_tension(+1),
-        "slack_tension_point": point_tension(-1),
-        "driven_torque": torque,
-        "driving_torque": driving_torque,
-        "max_slip": slip,
-        "strains": lambda t, q, v: strain_profile(b, t, q),
-    }
-
-
-def span_tension(
-    b: DriveBuild, t: float, q: np.ndarray, side: int, v: np.ndarray | None = None
-) -> float:
-    """Axial force [N] in the belt at the middle of the upper (``side=+1``) or lower span.
-
-    Taken at the element end node nearest the spatial mid-span point (between the current pulley
-    centres, at ``y = ±r_c``) as ``N = −Q_B·t_B``: the element's elastic (+ viscous, when ``v``
-    is given) generalized force on its end position, projected on the unit tangent there. Nodal
-    forces are the consistent section forces of the discretisation; point values of the stress
-    of fully parameterised elements oscillate within an element.
-    """
-    spec, mesh, model, sl = b.spec, b.mesh, b.model, b.system.mesh_slice
-    e, ed = model.coordinates(t, q[sl], None if v is None else v[sl])
-    ee, el, d = mesh.element_coordinates(e), mesh.element, spec.dim
-    nk = len(el.node_kinds)
-    rB = ee[:, nk * d : nk * d + 2]
-    c1, c2 = b.centre(b.driving, t, q), b.centre(b.driven, t, q)
-    target = 0.5 * (c1 + c2) + np.array([0.0, side * spec.centre_radius])
-    k = int(np.argmin(np.linalg.norm(rB - target, axis=-1)))
-    Q = model.elastic.forces(ee)[k]
-    if ed is not None and model.damped:
-        Q = Q + model.elastic.damping_forces(ee, mesh.element_coordinates(ed))[k]
-    tB = ee[k, (nk + 1) * d : (nk + 2) * d]
-    return float(-Q[nk * d : (nk + 1) * d] @ tB / np.linalg.norm(tB))
-
-
-def span_tension_point(
-    b: DriveBuild,
-    t: float,
-    q: np.ndarray,
-    side: int,
-    v: np.ndarray | None = None,
-    at: np.ndarray | None = None,
-) -> float:
-    """Axial force [N] at the material point of the belt nearest the middle of a span.
-
-    The target is the spatial mid-span point (between the current pulley centres, at
-    ``y = ±r_c``) as in :func:`span_tension`, but the force is evaluated at the material point
-    ``x*`` of the centre line closest to it, found inside its element (nearest of 9 samples per
-    element, then Newton on ``(r(x) − p)·r_x(x) = 0``), so the value moves smoothly with the belt
-    instead of jumping from node to node. The force field is the cable-eb axial force
-    ``N = EA ε`` of the axial Green strain ``ε = ½(|r_x|²/|X_x|² − 1)`` from the element's shape
-    functions (plus its viscous part ``η ε̇`` when ``v`` is given and the model is damped; for
-    Neo-Hookean beam belts ``E = 3μ``, the small-strain modulus, and no viscous part), recovered
-    as element means at element midpoints joined linearly along the loop (point values of a
-    cubic cable's strain oscillate inside the element; see the comment in the code).
-
-    Parameters
-    ----------
-    b : DriveBuild
-    t : float
-        Time [s] (pulley centres move with the driving pulley's motion).
-    q, v : ndarray (n,)
-        System coordinates and velocities (``v`` optional).
-    side : {+1, −1}
-        Upper or lower span.
-    at : ndarray (2,), optional
-        Spatial point [m] to probe instead of the mid-span point (``side`` is then unused).
-    """
-    from solver import kinematics as kin
-
-    spec, mesh, model, sl = b.spec, b.mesh, b.model, b.system.mesh_slice
-    e, ed = model.coordinates(t, q[sl], None if v is None else v[sl])
-    ee, e0, el = mesh.element_coordinates(e), mesh.element_coordinates(), mesh.element
-    sizes = mesh.sizes
-    c1, c2 = b.centre(b.driving, t, q), b.centre(b.driven, t, q)
-    target = 0.5 * (c1 + c2) + np.array([0.0, side * spec.centre_radius])
-    if at is not None:
-        target = np.asarray(at, dtype=float)[:2]
-    x = np.zeros((mesh.n_elements, 9, 3))
-    x[..., 0] = sizes[:, None] * np.linspace(0.0, 1.0, 9)
-    dist = np.linalg.norm(kin.position(el, ee, sizes, x)[..., :2] - target, axis=-1)
-    k0, j = np.unravel_index(np.argmin(dist), dist.shape)
-    # Newton on the distance's stationarity in the nearest sample's element and both neighbours
-    # (elements are numbered along the loop), each clipped to its element, then the closest:
-    # a projection stuck at a clipped element end would freeze the point near element joints
-    cand = (k0 + np.array([-1, 0, 1])) % mesh.n_elements
-    ek, lk = ee[cand], sizes[cand]
-    xk = np.zeros((3, 1, 3))
-    xk[:, 0, 0] = [lk[0], x[k0, j, 0], 0.0]
-    for _ in range(8):  # quadratic convergence: 2-3 iterations from a sample 1/8 element away
-        d = kin.position(el, ek, lk, xk)[:, 0, :2] - target
-        rx = kin.gradient(el, ek, lk, xk)[:, 0, :2, 0]
-        rxx = kin.second_gradient(el, ek, lk, xk)[:, 0, :2, 0, 0]
-        step = np.einsum("ci,ci->c", d, rx) / (
-            np.einsum("ci,ci->c", rx, rx) + np.einsum("ci,ci->c", d, rxx)
-        )
-        xk[:, 0, 0] = np.clip(xk[:, 0, 0] - step, 0.0, lk)
-    d = np.linalg.norm(kin.position(el, ek, lk, xk)[:, 0, :2] - target, axis=-1)
-    c = int(np.argmin(d))
-    k, xk, lk = int(cand[c]), xk[c : c + 1], lk[c : c + 1]
-    # The pointwise strain of a cubic cable oscillates inside each element (measured on the
-    # peer belt at 16 elements: EA·ε from 14 to 58 N along one span element at t = 0.17 s), so
-    # a point value would follow that wiggle as the belt moves. Recovered field instead: the
-    # element means of the axial force (5-point Gauss, per reference length) placed at element
-    # midpoints and joined linearly across elements (elements are numbered along the loop), a
-    # continuous field along the belt that equals EA ε wherever the strain is uniform.
-    xq, wq = np.polynomial.legendre.leggauss(5)
-    xg = np.zeros((mesh.n_elements, 5, 3))
-    xg[..., 0] = sizes[:, None] * 0.5 * (xq + 1.0)
-    rx0 = kin.gradient(el, e0, sizes, xg)[..., :, 0]
-    c2 = np.einsum("eqi,eqi->eq", rx0, rx0)
-    area = el.section.area
-    if spec.cable:
-        rx = kin.gradient(el, ee, sizes, xg)[..., :, 0]
-        eps = 0.5 * (np.einsum("eqi,eqi->eq", rx, rx) / c2 - 1.0)
-        N = model.material.E * area * eps
-        eta = getattr(model.elastic, "eta", (0.0, 0.0))[0]
-        if ed is not None and model.damped and eta:
-            rxd = kin.gradient(el, mesh.element_coordinates(ed), sizes, xg)[..., :, 0]
-            rate = np.einsum("eqi,eqi->eq", rx, rxd) / c2
-            if getattr(model.elastic, "viscoelastic", False):
-                rate = rate / (1.0 + 2.0 * eps)  # the law's rate (cable_eb viscoelastic option)
-            N = N + eta * rate
-    else:
-        N = 3.0 * spec.mu * area * kin.axial_strain(el, ee, e0, sizes, xg)
-    w = wq * np.sqrt(c2)  # per reference length
-    mean = (w * N).sum(-1) / w.sum(-1)
-    u = float(xk[0, 0, 0] / lk[0]) - 0.5  # position from the element midpoint, in elements
-    nb = (k + (1 if u > 0 else -1)) % mesh.n_elements
-    return float((1.0 - abs(u)) * mean[k] + abs(u) * mean[nb])
-
-
-def strain_profile(b: DriveBuild, t: float, q: np.ndarray, n_samples: int = 5) -> np.ndarray:
-    """Centre-line strains ``(n_el, n_samples, 5)``: ε_xx, ε_yy, ε_zz, ε_xz and the area ratio.
-
-    Samples at ``x = l·linspace(0, 1, n_samples)`` of each element, so the first and last samples
-    of neighbouring elements are the two one-sided values at a node (their difference is the jump).
-    Green–Lagrange ``E = ½(FᵀF − I)`` with ``F = J J0⁻¹`` in the element's reference frame
-    ``(t, n, b)`` at the node; area ratio (Nanson) ``da/dA = det F |F⁻ᵀ N|`` for the cross section
-    with reference normal ``N`` (the reference tangent). Planar elements report ε_zz = ε_xz = 0.
-    """
-    from solver import kinematics as kin
-
-    mesh, model, d = b.mesh, b.model, b.spec.dim
-    e = model.coordinates(t, q[b.system.mesh_slice])[0]
-    ee, e0, el = mesh.element_coordinates(e), mesh.element_coordinates(), mesh.element
-    x = np.zeros((mesh.n_elements, n_samples, 3))
-    x[..., 0] = mesh.sizes[:, None] * np.linspace(0.0, 1.0, n_samples)
-    if b.spec.cable:
-        # a cable has only its axial strain (no cross section): ε_xx, zeros, area ratio 1
-        out = np.zeros(x.shape[:2] + (5,))
-        out[..., 0] = kin.axial_strain(el, ee, e0, mesh.sizes, x)
-        out[..., 4] = 1.0
-        return out
-    F = kin.deformation_gradient(el, ee, e0, mesh.sizes, x)
-    J0 = kin.jacobian(el, e0, mesh.sizes, x)
-    Q, _ = np.linalg.qr(J0)  # orthonormal reference frame (tangent first)
-    Q = Q * np.sign(np.einsum("epii->epi", np.swapaxes(Q, -1, -2) @ J0))[..., None, :]
-    E = 0.5 * (np.swapaxes(F, -1, -2) @ F - np.eye(d))
-    El = np.swapaxes(Q, -1, -2) @ E @ Q  # strain in the local reference frame
-    N = Q[..., :, 0]
-    Finv_T_N = np.linalg.solve(np.swapaxes(F, -1, -2), N[..., None])[..., 0]
-    area = np.linalg.det(F) * np.linalg.norm(Finv_T_N, axis=-1)
-    out = np.zeros(F.shape[:2] + (5,))
-    out[..., 0], out[..., 1] = El[..., 0, 0], El[..., 1, 1]
-    if d == 3:
-        out[..., 2], out[..., 3] = El[..., 2, 2], El[..., 0, 2]
-    out[..., 4] = area
-    return out
-
-
-# ----------------------------------------------------------------------- §2.6.2 T mechanism
-#: Reference centroid of the T (point C) and the free end of link L4 (point B) [m]; the CAD file
-#: samples/drives/t_mechanism.* and tests/references/t_mechanism.py use the same layout.
-T_CENTROID = (0.55 * 5 / 6, -0.55)
-T_POINT_B = (1.1, -1.65)
-
-
-def t_mechanism_model(
-    path,
-    E: float = 2.0e8,
-    rho: float = 7200.0,
-    side: float = 0.1,
-    force_model: str = "elastic-line",
-    gravity=(0.0, -9.81),
-):
-    """The §2.6.2 mechanism as one ANCF mesh from its CAD file.
-
-    The converter joins every meeting point with a planar pin (``junctions="pin"``); the pin where
-    the stem meets the middle of the crossbar is replaced by a rigid joint (the structural T
-    junction, thesis Eq. 3.7), and the end of L1 at the origin is pinned to the ground.
-
-    Returns
-    -------
-    model : solver.model.AncfModel
-    probes : dict ``point_c``, ``point_b`` → callable ``(t, q, v) -> (2,)``
-        Material points at the T's reference centroid (on the stem) and at L4's free end.
-    """
-    from dataclasses import replace
-
-    from icada.conversion import convert
-    from icada.io import read
-    from solver.constraints import Joint
-    from solver.elements import Section
-    from solver.forces import Material
-    from solver.mesh import Mesh
-    from solver.model import AncfModel
-
-    conv = convert(
-        read(path), element="beam2d", junctions="pin", section=Section.rectangle(side, side)
-    )
-    mesh = conv.mesh
-    r = mesh.nodes[:, 0]
-    tj = np.array([0.55, -0.55])
-    joints = [
-        replace(j, kind="rigid", name="T junction")
-        if j.kind == "pin" and np.allclose(r[list(j.nodes)], tj, atol=1e-9)
-        else j
-        for j in mesh.joints
-    ]
-    ground = np.flatnonzero(np.linalg.norm(r, axis=1) < 1e-9)
-    if ground.size != 1 or not any(j.name == "T junction" for j in joints):
-        raise SceneError(f"{path}: not the §2.6.2 T mechanism layout")
-    joints.append(Joint("prescribed", (int(ground[0]),), kinds=("r",), name="ground pin"))
-    mesh = Mesh(mesh.element, mesh.nodes, mesh.connectivity, mesh.sizes, tuple(joints))
-    model = AncfModel(mesh, force_model, Material(E=E, rho=rho), gravity=gravity)
-    probes = {
-        "point_c": _material_point(model, T_CENTROID),
-        "point_b": _material_point(model, T_POINT_B),
-    }
-    return model, probes
-
-
-def _material_point(model, point) -> callable:
-    """Probe of the material point of the mesh centre line at reference position ``point``."""
-    from solver import kinematics as kin
-
-    mesh = model.mesh
-    el = mesh.element
-    xi = np.linspace(0.0, 1.0, 1001)
-    pts = np.zeros((mesh.n_elements, xi.size, 3))
-    pts[..., 0] = mesh.sizes[:, None] * xi
-    r0 = kin.position(el, mesh.element_coordinates(), mesh.sizes, pts)
-    k, j = np.unravel_index(
-        np.argmin(np.linalg.norm(r0 - np.asarray(point), axis=-1)), r0.shape[:2]
-    )
-    S = el.shape(pts[k : k + 1, j : j + 1], mesh.sizes[k : k + 1])[0, 0]
-    rows = mesh.dof_map[k]
-
-    def probe(t, q, v):
-        e = model.coordinates(t, q)[0][rows].reshape(-1, el.dim)
-        return S @ e
-
-    return probe
 
 
 # ------------------------------------------------------------------------------ scene files
@@ -982,6 +700,8 @@ def _pair(path, v) -> tuple[float, float]:
 def build_drive_scene(scene: DriveScene):
     """``(system, q0, v0, probes)`` of a loaded drive / mechanism scene (mesh from its CAD file)."""
     if scene.kind == "mechanism":
+        from icada.scenes.mechanism import t_mechanism_model
+
         model, probes = t_mechanism_model(scene.cad, E=scene.E)
         return model, model.mesh.q0, np.zeros(model.n), probes
     b = build_drive(scene.spec, mesh=mesh_from_cad(scene.spec, scene.cad))
