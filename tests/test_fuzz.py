@@ -187,7 +187,7 @@ def _finite(model) -> bool:  # type: ignore[no-untyped-def]
 
 
 class _Alarm(Exception):
-    pass
+    """Raised by the SIGALRM handler: a mutant ran past its time limit."""
 
 
 def _on_alarm(signum, frame):  # type: ignore[no-untyped-def]
@@ -255,16 +255,16 @@ def test_the_suite_has_a_few_hundred_distinct_mutants_some_of_them_readable(tmp_
     """As big as documented; both outcomes occur (the agreement checks are exercised)."""
     names = [n for s in SAMPLES for n, _ in mutants(s)]
     assert 250 <= len(names) <= 400 and len(set(names)) == len(names)
-    readable = 0
+    outcomes = {"read": 0, "refused": 0}
     for sample in SAMPLES[::5]:
         for name, data in mutants(sample):
             (tmp_path / name).write_bytes(data)
             try:
                 read(tmp_path / name)
-                readable += 1
+                outcomes["read"] += 1
             except CadReadError:
-                pass
-    assert readable > 0
+                outcomes["refused"] += 1
+    assert outcomes["read"] > 0 and outcomes["refused"] > 0
 
 
 CLI_CASES = [("chain.step", 0, "inspect"), ("chain.iges", 4, "inspect"),

@@ -152,21 +152,8 @@ def _scene_rows(name, old_cont, old_contact, repeats: int, t_state: float) -> li
     for part, (new, old) in cases.items():
         fns = [new] if old is None else [old, new]
         ts = _median_cpu(fns, repeats)
-        diff = None
-        if old is None:
-            pass
-        elif part == "damping":
-            (Kn, Cn), (Ko, Co) = new(), old()
-            diff = max(_rel(Kn, Ko), _rel(Cn, Co))
-        elif part == "damping force":
-            diff = _rel(new(), old())
-        elif part == "contact":
-            rn, ro = new(), old()
-            diff = max(_rel(getattr(rn, f), getattr(ro, f)) for f in
-                       ("Q", "dQ_de", "dQ_dedot", "dQ_domega", "dtau_de", "dtau_dedot"))
-        elif part == "contact force":
-            rn, ro = new(), old()
-            diff = max(_rel(getattr(rn, f), getattr(ro, f)) for f in ("Q", "torque"))
+        # None: the old code has no such part (the damping of a compiled old model): new only
+        diff = None if old is None else _diff(part, new(), old())
         rows.append({
             "scene": name, "part": part, "n_elements": model.mesh.n_elements,
             "active_pairs": n_act,
@@ -189,6 +176,17 @@ def run_rows(scenes, t_end: float, repeats: int) -> list[dict]:
         rows.append({"scene": name, "t_end": t_end, "cpu_s": float(np.median(ts)),
                      "repeats": repeats, "load1": load_average()})
     return rows
+
+
+def _diff(part: str, new, old) -> float:
+    """Largest relative difference of a part's new and old results."""
+    if part == "damping":
+        return max(_rel(new[0], old[0]), _rel(new[1], old[1]))
+    if part == "damping force":
+        return _rel(new, old)
+    fields = ("Q", "torque") if part == "contact force" else (
+        "Q", "dQ_de", "dQ_dedot", "dQ_domega", "dtau_de", "dtau_dedot")
+    return max(_rel(getattr(new, f), getattr(old, f)) for f in fields)
 
 
 def sim_rows(scenes, rev: str, t_end: float, dt: float, repeats: int) -> list[dict]:
