@@ -16,6 +16,7 @@ assembly come from this base class, and a kind whose blocks repeat may override 
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,7 +24,7 @@ import scipy.sparse as sp
 
 from solver.errors import SolverError
 
-__all__ = ["ForceItem", "SystemView", "add_block", "shape_at"]
+__all__ = ["ForceItem", "SystemView", "add_block", "shape_at", "tangent_hooks"]
 
 
 @dataclass
@@ -168,7 +169,7 @@ def shape_at(model, element: int, x, order: int) -> np.ndarray:
     return el.shape_second(pts, size)[0, 0]
 
 
-class ForceItem:
+class ForceItem(ABC):
     """Base of the items that add generalized forces (force elements, contacts).
 
     Subclasses set ``name`` and implement :meth:`add_forces` and :meth:`tangent_entries`;
@@ -177,13 +178,13 @@ class ForceItem:
 
     name: str = "force"
 
-    def bind(self, view: SystemView) -> None:
+    def bind(self, view: SystemView) -> None:  # noqa: B027  (optional hook: no references)
         """Check the item's references (bodies, the mesh) against the system; called once."""
 
+    @abstractmethod
     def add_forces(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
                    Q: np.ndarray) -> None:
         """Add the generalized forces [N, N·m] of the item to ``Q (n,)`` in place."""
-        raise NotImplementedError
 
     def energy(self, view: SystemView, t: float, q: np.ndarray) -> tuple[float, float]:
         """``(elastic, potential)`` energy [J] stored by the item at full coordinates ``q``:
@@ -193,8 +194,12 @@ class ForceItem:
 
     def tangent_entries(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray):
         """``(rows, cols, k, c)``: COO entries of ``K = −∂Q/∂q`` and ``C = −∂Q/∂v`` on system
-        coordinates (``k``, ``c`` values on the same ``(rows, cols)``; duplicates are summed)."""
-        raise NotImplementedError
+        coordinates (``k``, ``c`` values on the same ``(rows, cols)``; duplicates are summed).
+
+        A kind defines this, or (for speed) both :meth:`add_tangent_parts` and
+        :meth:`add_dense_tangent` itself, as the belt contact does; :func:`tangent_hooks` checks
+        it when the system is assembled."""
+        raise TypeError(f"{type(self).__name__} defines no tangent (see tangent_hooks)")
 
     def add_tangent_parts(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
                           parts_K: list, parts_C: list) -> None:
@@ -237,3 +242,12 @@ def add_block(out: np.ndarray, A, scale: float = 1.0) -> None:
         out[rows, cols] += vals  # unique (row, col): the buffered update is exact and faster
     else:
         np.add.at(out, (rows, cols), vals)
+
+
+def tangent_hooks(item: ForceItem) -> bool:
+    """Whether a force item provides its tangent: its own :meth:`ForceItem.tangent_entries`, or
+    both assembly hooks of its own (the system refuses an item with neither)."""
+    cls = type(item)
+    own = [getattr(cls, h) is not getattr(ForceItem, h)
+           for h in ("tangent_entries", "add_tangent_parts", "add_dense_tangent")]
+    return own[0] or (own[1] and own[2])

@@ -30,7 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from solver.errors import DivergenceError, SolverError
-from solver.items import SystemView, add_block
+from solver.items import ForceItem, SystemView, add_block, tangent_hooks
 from solver.system import MechanicalSystem
 
 __all__ = ["MultibodySystem"]
@@ -90,6 +90,9 @@ class MultibodySystem(MechanicalSystem):
         self.items = self.force_elements + self.contacts
         for f in self.items:
             _check_api(f, _FORCE_API, "force element or contact")
+            if isinstance(f, ForceItem) and not tangent_hooks(f):
+                raise SolverError(f"MultibodySystem: {type(f).__name__} {f.name!r} defines no "
+                                  "tangent (tangent_entries, or both assembly hooks)")
         inames = [f.name for f in self.items]
         if len(set(inames)) != len(inames):
             raise SolverError(

@@ -16,6 +16,7 @@ so ``f_t ≈ −c_t v_t`` near sticking and ``|f_t| → μ p_n`` when sliding. A
 from __future__ import annotations
 
 import math
+from abc import abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -101,7 +102,7 @@ class Contact(ForceItem):
 
     name: str = "contact"
 
+    @abstractmethod
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False):
         """The kind's result object at ``(t, q, v)`` (forces, pressures, ...)."""
-        raise NotImplementedError

@@ -159,10 +159,10 @@ def _three_pulley_drive(preload: float = 100.0, n: int = 24):
     """A cable belt on a fixed pulley, a free pulley and an idler on a slider pushed outward
     (−y) by a preloaded spring: the tensioner."""
     from solver.contact import BeltContact, Wheel
-    from solver.presets import pulley
     from solver.force_elements import SpringDamper
     from solver.joints import PrismaticJoint
     from solver.markers import BodyPoint, GroundPoint
+    from solver.presets import pulley
     from tests.references.belt_loop import cable_loop_mesh
 
     R, Ri = 0.05, 0.03
@@ -239,3 +239,22 @@ def test_spring_loaded_idler_sets_the_belt_tension():
         k = int(np.argmin(np.linalg.norm(mid - 0.5 * (p[1] + p[2]), axis=1)))
         # measured: 87.1–87.3 N against 88.3 N (bending stiffness, 24 elements)
         assert N[k] == pytest.approx(T, rel=0.02)
+
+
+def test_a_kind_must_give_its_forces_state_and_tangent():
+    """The protocol is enforced: no forces or state → the class cannot be made; no tangent → the
+    system refuses it at assembly, naming it."""
+
+    class NoState(Contact):
+        def add_forces(self, view, t, q, v, Q):
+            return None  # the class is refused (no state) before it could be used
+
+    with pytest.raises(TypeError, match="abstract"):
+        NoState()
+
+    class NoTangent(Magnet):
+        tangent_entries = Contact.tangent_entries
+
+    body = PlanarBody("puck", 1.0, 0.01)
+    with pytest.raises(SolverError, match="NoTangent 'magnet' defines no tangent"):
+        MultibodySystem(None, [body], contacts=[NoTangent("puck", (0.0, 0.0), 1.0, 1.0)])
