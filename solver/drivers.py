@@ -16,12 +16,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from solver.bodies import Ramp, VectorRamp
 from solver.errors import SolverError
 
-__all__ = ["Driver", "profile_state", "stack_states"]
+__all__ = ["Driver", "profile_state"]
 
 #: Names of the coordinates of the body kinds (a driver may also give an index).
 COORDINATE_NAMES = {3: ("x", "y", "theta")}
@@ -128,12 +126,3 @@ class Driver:
         if self.velocity is not None:
             return profile_state(self.velocity, t, integrate=True)
         return profile_state(self.position, t)
-
-
-def stack_states(drivers, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(f, ḟ, f̈)`` of a sequence of drivers, each ``(k,)``."""
-    if not drivers:
-        z = np.zeros(0)
-        return z, z, z
-    return tuple(np.array(v) for v in zip(*(d.state(t) for d in drivers), strict=True))
-

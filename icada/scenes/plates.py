@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from icada.errors import SceneError
+from icada.scenes.builder import _err
 
 __all__ = ["PLATE_ELEMENTS", "PlateSpec", "build_plate", "parse_plate"]
 
@@ -136,10 +136,6 @@ def parse_plate(ctx, doc: dict, check, named, function, schema) -> PlateSpec:
 
 
 # ------------------------------------------------------------------------------------ building
-def _err(scene, table: str, message: str) -> SceneError:
-    return SceneError(f"{scene.path}: [{table}] {message}")
-
-
 def plate_mesh(scene, element):
     """The plate mesh of the scene's geometry, with its edge supports eliminated."""
     from solver.errors import SolverError
