@@ -17,7 +17,7 @@ assembly come from this base class, and a kind whose blocks repeat may override 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -43,10 +43,13 @@ class SystemView:
     extra : slice
         A joint's own (non-generalized) coordinates; empty for other items.
     model : AncfModel or None
-        The flexible mesh.
+        The flexible mesh this view shows (one of the system's parts).
     bodies : dict name -> body
     system : MultibodySystem or None
         The owner (tangent-pattern lookups); None for a stand-alone view in tests.
+    parts : tuple of (AncfModel, slice)
+        Every flexible part of the system and its reduced coordinates in ``x`` (empty: the one
+        part ``(model, mesh_slice)``); :meth:`part` gives the view of one of them.
     """
 
     n: int
@@ -56,6 +59,7 @@ class SystemView:
     model: object = None
     bodies: dict = field(default_factory=dict)
     system: object = None
+    parts: tuple = ()
     _cache: dict = field(default_factory=dict, repr=False)
 
     # -- layout ------------------------------------------------------------------------------------
@@ -82,6 +86,27 @@ class SystemView:
         return self.system is None or self.system.root[i] >= 0
 
     # -- the mesh ----------------------------------------------------------------------------------
+    def part(self, key=0) -> SystemView:
+        """The view of one flexible part: ``key`` its index or its mesh (items that hold a mesh
+        find their part by it). The view shares the layout and the pattern and has its own
+        cache (element rows, shapes and ``B`` are per mesh)."""
+        parts = self.parts or ((self.model, self.mesh_slice),)
+        if not isinstance(key, (int, np.integer)):
+            hits = [k for k, (m, _) in enumerate(parts) if m is not None and m.mesh is key]
+            if not hits:
+                raise SolverError("the mesh is not a part of the system")
+            key = hits[0]
+        if not 0 <= key < len(parts) or parts[key][0] is None:
+            raise SolverError(f"no flexible part {key} (the system has {len(self.parts)})")
+        model, sl = parts[key]
+        if model is self.model and sl == self.mesh_slice:
+            return self
+        view = self._cache.get(("part", int(key)))
+        if view is None:
+            view = replace(self, model=model, mesh_slice=sl, _cache={})
+            self._cache[("part", int(key))] = view
+        return view
+
     def element_rows(self, element: int) -> np.ndarray:
         """Global mesh coordinates of ``element`` ``(n_coords,)``."""
         if "dof" not in self._cache:

@@ -29,29 +29,34 @@ def kron_rows(shape_row: np.ndarray, d: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class MeshPoint:
-    """Material point of the mesh: element index and local point ``x (3,)`` [m]."""
+    """Material point of a mesh: element index, local point ``x (3,)`` [m] and the index of the
+    system's flexible part the mesh is (0: the first)."""
 
     element: int
     x: tuple[float, ...] = (0.0, 0.0, 0.0)
+    part: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "x", tuple(float(v) for v in self.x) + (0.0,) * (3 - len(self.x)))
 
     def dim(self, view: SystemView) -> int:
         """Number of position components (the mesh's)."""
-        return view.model.mesh.element.dim
+        return view.part(self.part).model.mesh.element.dim
 
     def _S(self, view: SystemView) -> np.ndarray:
+        view = view.part(self.part)
         return kron_rows(view.fixed_shape(self.element, self.x, 0), self.dim(view))
 
     def evaluate(self, view: SystemView, t: float, q: np.ndarray):
         """Position ``(d,)``, Jacobian ``(d, n)`` and the curvature (None: linear in q)."""
+        view = view.part(self.part)
         S = self._S(view)
         e = view.mesh_coordinates(t, q)[view.element_rows(self.element)]
         return S @ e, view.lift(self.element, S), None
 
     def velocity(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """``ṙ = S ė`` ``(d,)`` [m/s] (includes prescribed mesh motion)."""
+        view = view.part(self.part)
         _, ed = view.mesh_state(t, q, v)
         return self._S(view) @ ed[view.element_rows(self.element)]
 

@@ -55,8 +55,10 @@ class MultibodySystem(MechanicalSystem):
 
     Parameters
     ----------
-    model : AncfModel or None
-        The flexible mesh (None: rigid bodies only).
+    model : AncfModel, sequence of AncfModel or None
+        The flexible parts, each an ANCF mesh with its own element, material and linear joints
+        (None: rigid bodies only). Their reduced coordinates come first, part after part; items
+        that hold a mesh act on that part, markers name theirs (``MeshPoint.part``).
     bodies : sequence of bodies
         :class:`~solver.bodies.PlanarBody`, :class:`~solver.bodies.SpatialBody` or any class
         with the body protocol; unique names.
@@ -79,7 +81,10 @@ class MultibodySystem(MechanicalSystem):
         forces: Sequence = (),
         drivers: Sequence = (),
     ) -> None:
-        self.model, self.bodies = model, tuple(bodies)
+        models = () if model is None else (model,) if hasattr(model, "mesh") else tuple(model)
+        self.models, self.bodies = models, tuple(bodies)
+        # the first part: what single-mesh callers (probes, results) mean by "the mesh"
+        self.model = models[0] if models else None
         self.contacts, self.force_elements = tuple(contacts), tuple(forces)
         self.drivers = tuple(drivers)
         for b in self.bodies:
@@ -103,13 +108,17 @@ class MultibodySystem(MechanicalSystem):
         for j in self.joints:
             _check_api(j, _JOINT_API, "joint")
         self._layout()
+        parts = tuple(zip(self.models, self.mesh_slices, strict=True))
         self.view = SystemView(self.n_full, self.mesh_slice, self.body_index, model=self.model,
-                               bodies={b.name: b for b in self.bodies}, system=self)
+                               bodies={b.name: b for b in self.bodies}, system=self, parts=parts)
         self._contexts = [
             SystemView(self.n_full, self.mesh_slice, self.body_index, s, self.model,
-                       self.view.bodies, self)
+                       self.view.bodies, self, parts)
             for s in self.extra_slices
         ]
+        # an item that holds a mesh sees that part; the others see the first part and reach
+        # other parts through their markers
+        self._views = [self._item_view(f) for f in self.items]
         self._rows = np.cumsum(
             [0] + [j.n_equations(c) for j, c in zip(self.joints, self._contexts, strict=True)]
         )
@@ -118,14 +127,26 @@ class MultibodySystem(MechanicalSystem):
         # entry first appears); position 0 of its data is a trash slot for entries that fall on
         # driven coordinates, so positions are offset by one
         self._pattern, self._positions = _Pattern(self.n), {}
-        for f in self.items:
-            f.bind(self.view)
+        for f, view in zip(self.items, self._views, strict=True):
+            f.bind(view)
+
+    def _item_view(self, item) -> SystemView:
+        mesh = getattr(item, "mesh", None)
+        if mesh is None:
+            return self.view
+        if not any(m.mesh is mesh for m in self.models):
+            raise SolverError(
+                f"{type(item).__name__} {item.name!r}: its mesh is none of the system's parts"
+            )
+        return self.view.part(mesh)
 
     # -- layout and elimination --------------------------------------------------------------------
     def _layout(self) -> None:
         """Full coordinates and the selection ``x = T y + g(t)`` of the drivers."""
-        n_mesh = 0 if self.model is None else self.model.n
-        self.mesh_slice = slice(0, n_mesh)
+        ends = np.cumsum([0] + [m.n for m in self.models])
+        self.mesh_slices = [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:])]
+        self.mesh_slice = self.mesh_slices[0] if self.models else slice(0, 0)
+        n_mesh = int(ends[-1])
         bodies = {b.name: b for b in self.bodies}
         driven, order = {}, []
         for d in self.drivers:
@@ -183,8 +204,8 @@ class MultibodySystem(MechanicalSystem):
 
     def _full_initial(self) -> tuple[np.ndarray, np.ndarray]:
         x, v = np.zeros(self.n_full), np.zeros(self.n_full)
-        if self.model is not None:
-            x[self.mesh_slice] = self.model.mesh.q0
+        for m, sl in zip(self.models, self.mesh_slices, strict=True):
+            x[sl] = m.mesh.q0
         for b in self.bodies:
             x[self.body_index[b.name]], v[self.body_index[b.name]] = b.initial()
         return x, v
@@ -192,9 +213,9 @@ class MultibodySystem(MechanicalSystem):
     def _reduced_mass(self) -> sp.csr_matrix:
         """``Tᵀ M_x T`` of the block-diagonal full mass matrix (constant)."""
         rows, cols, vals = [], [], []
-        if self.model is not None:
-            Mm = sp.coo_matrix(self.model.M)
-            rows.append(Mm.row), cols.append(Mm.col), vals.append(Mm.data)
+        for m, sl in zip(self.models, self.mesh_slices, strict=True):
+            Mm = sp.coo_matrix(m.M)
+            rows.append(Mm.row + sl.start), cols.append(Mm.col + sl.start), vals.append(Mm.data)
         for b in self.bodies:
             if b.n_coordinates:
                 idx = self.body_index[b.name]
@@ -323,7 +344,7 @@ class MultibodySystem(MechanicalSystem):
         else:
             c = self.item(name)
         x, xd = self.expand(t, q, v)
-        return c.state(self.view, t, x, xd, jacobian)
+        return c.state(self._views[self.items.index(c)], t, x, xd, jacobian)
 
     def energies(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[float, float, float]:
         """``(kinetic, elastic, potential)`` [J]: ``½ ẋᵀ M_x ẋ`` of the full velocities (driven
@@ -333,16 +354,15 @@ class MultibodySystem(MechanicalSystem):
         x, xd = self.expand(t, q, v)
         kinetic = 0.5 * float(xd @ (self.M_full @ xd))
         elastic = potential = 0.0
-        if self.model is not None:
-            ms = self.mesh_slice
-            elastic += self.model.strain_energy(x[ms], t)
-            potential += self.model.gravity_potential(x[ms], t)
+        for m, ms in zip(self.models, self.mesh_slices, strict=True):
+            elastic += m.strain_energy(x[ms], t)
+            potential += m.gravity_potential(x[ms], t)
         for b in self.bodies:
             pot = getattr(b, "potential", None)
             if pot is not None:
                 potential += float(pot(x[self.body_index[b.name]]))
-        for f in self.items:
-            el, pot = f.energy(self.view, t, x)
+        for f, view in zip(self.items, self._views, strict=True):
+            el, pot = f.energy(view, t, x)
             elastic += el
             potential += pot
         return kinetic, elastic, potential
@@ -376,10 +396,9 @@ class MultibodySystem(MechanicalSystem):
     # -- MechanicalSystem hooks --------------------------------------------------------------------
     def _full_forces(self, t, x, xd) -> np.ndarray:
         Q = np.zeros(self.n_full)
-        ms = self.mesh_slice
-        if self.model is not None:
+        for m, ms in zip(self.models, self.mesh_slices, strict=True):
             try:
-                Q[ms] = self.model.forces(t, x[ms], xd[ms])
+                Q[ms] = m.forces(t, x[ms], xd[ms])
             except DivergenceError:
                 raise
             except SolverError as exc:  # e.g. an inverted element in a Newton trial: halve the step
@@ -387,8 +406,8 @@ class MultibodySystem(MechanicalSystem):
         for b in self.bodies:
             idx = self.body_index[b.name]
             Q[idx] += b.forces(t, x[idx], xd[idx])
-        for f in self.items:
-            f.add_forces(self.view, t, x, xd, Q)
+        for f, view in zip(self.items, self._views, strict=True):
+            f.add_forces(view, t, x, xd, Q)
         return Q
 
     def _forces(self, t, q, v):
@@ -409,7 +428,7 @@ class MultibodySystem(MechanicalSystem):
         lookup also folds driven coordinates onto their masters (``Tᵀ K T``) — and summed by
         one ``bincount`` per matrix (issue 7)."""
         x, xd = self.expand(t, q, v)
-        ms, pattern = self.mesh_slice, self._pattern
+        pattern = self._pattern
         parts_K, parts_C = [], []  # (pattern positions, values)
         for b in self.bodies:
             idx = self.body_index[b.name]
@@ -418,14 +437,14 @@ class MultibodySystem(MechanicalSystem):
                 pos = self._block_positions(("body", b.name), idx, idx)
                 parts_K.append((pos, np.asarray(kb, dtype=float).ravel()))
                 parts_C.append((pos, np.asarray(cb, dtype=float).ravel()))
-        if self.model is not None:
-            Km, Cm = self.model.tangent(t, x[ms], xd[ms])
-            for A, parts, key in ((Km, parts_K, "mesh K"), (Cm, parts_C, "mesh C")):
+        for k, (m, ms) in enumerate(zip(self.models, self.mesh_slices, strict=True)):
+            Km, Cm = m.tangent(t, x[ms], xd[ms])
+            for A, parts, key in ((Km, parts_K, ("mesh K", k)), (Cm, parts_C, ("mesh C", k))):
                 A = sp.csr_matrix(A)
                 if A.nnz:
                     parts.append((self._csr_positions(key, A, ms.start), A.data))
-        for f in self.items:
-            f.add_tangent_parts(self.view, t, x, xd, parts_K, parts_C)
+        for f, view in zip(self.items, self._views, strict=True):
+            f.add_tangent_parts(view, t, x, xd, parts_K, parts_C)
         if self._pattern is not pattern:
             # an entry outside the pattern grew it, and positions found before index the old
             # one: assemble again (once per new entry in a run; all are present now)
@@ -509,7 +528,7 @@ class MultibodySystem(MechanicalSystem):
         """
         self.njev += 1
         x, xd = self.expand(t, q, v)
-        n, ms = self.n_full, self.mesh_slice
+        n = self.n_full
         K, C = np.zeros((n, n)), np.zeros((n, n))
         for b in self.bodies:
             idx = self.body_index[b.name]
@@ -517,12 +536,12 @@ class MultibodySystem(MechanicalSystem):
                 kb, cb = b.tangent(t, x[idx], xd[idx])
                 K[np.ix_(idx, idx)] += kb
                 C[np.ix_(idx, idx)] += cb
-        if self.model is not None:
-            Km, Cm = self.model.tangent(t, x[ms], xd[ms])
+        for m, ms in zip(self.models, self.mesh_slices, strict=True):
+            Km, Cm = m.tangent(t, x[ms], xd[ms])
             add_block(K[ms, ms], Km)
             add_block(C[ms, ms], Cm)
-        for f in self.items:
-            f.add_dense_tangent(self.view, t, x, xd, K, C)
+        for f, view in zip(self.items, self._views, strict=True):
+            f.add_dense_tangent(view, t, x, xd, K, C)
         return self._fold_matrix(K), self._fold_matrix(C)
 
     def _fold_matrix(self, A: np.ndarray) -> np.ndarray:
