@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from solver.bodies import rotation2d
+from solver.errors import SolverError
 from solver.items import SystemView
 
 __all__ = ["BodyPoint", "GroundPoint", "MeshPoint", "SpatialBodyPoint", "kron_rows"]
@@ -53,6 +54,23 @@ class MeshPoint:
         S = self._S(view)
         e = view.mesh_coordinates(t, q)[view.element_rows(self.element)]
         return S @ e, view.lift(self.element, S), None
+
+    def frame(self, view: SystemView, t: float, q: np.ndarray):
+        """Gradients ``F = [r_x r_y r_z]`` ``(3, 3)`` at the point and ``∂F/∂q`` ``(3, 3, n)``
+        (constant: the gradients are linear in ``q``). Spatial elements with the three
+        gradients only (``beam3d``): a cable has no section to carry a frame."""
+        view = view.part(self.part)
+        el = view.model.mesh.element
+        if el.dim != 3 or len(el.node_kinds) < 4:
+            raise SolverError(
+                f"marker on element {self.element}: a {el.name} element has no frame "
+                "(r_x, r_y, r_z); spatial joints need beam3d"
+            )
+        dS = view.fixed_shape(self.element, self.x, 1)  # (3 derivatives, n_shape)
+        e = view.mesh_coordinates(t, q)[view.element_rows(self.element)]
+        F = np.stack([kron_rows(dS[k], 3) @ e for k in range(3)], axis=1)
+        J = np.stack([view.lift(self.element, kron_rows(dS[k], 3)) for k in range(3)], axis=1)
+        return F, J
 
     def velocity(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """``ṙ = S ė`` ``(d,)`` [m/s] (includes prescribed mesh motion)."""
@@ -112,6 +130,15 @@ class SpatialBodyPoint:
         """``J v`` ``(3,)`` [m/s]."""
         return self.evaluate(view, t, q)[1] @ v
 
+    def frame(self, view: SystemView, t: float, q: np.ndarray):
+        """``A = [u v w]`` ``(3, 3)`` and ``∂A/∂q`` ``(3, 3, n)`` (constant)."""
+        view.body(self.body, "marker")
+        idx = view.body_index[self.body]
+        J = np.zeros((3, 3, view.n))
+        for k in range(3):
+            J[:, k, idx[3 + 3 * k : 6 + 3 * k]] = np.eye(3)
+        return q[idx[3:12]].reshape(3, 3).T, J
+
 
 @dataclass(frozen=True)
 class GroundPoint:
@@ -127,6 +154,10 @@ class GroundPoint:
         """Constant position, zero Jacobian."""
         p = np.asarray(self.point, dtype=float)
         return p, np.zeros((p.size, view.n)), None
+
+    def frame(self, view: SystemView, t: float, q: np.ndarray):
+        """The world axes and a zero derivative ``(3, 3, n)``."""
+        return np.eye(3), np.zeros((3, 3, view.n))
 
     def velocity(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Zero."""

@@ -144,7 +144,7 @@ class MultibodySystem(MechanicalSystem):
     def _layout(self) -> None:
         """Full coordinates and the selection ``x = T y + g(t)`` of the drivers."""
         ends = np.cumsum([0] + [m.n for m in self.models])
-        self.mesh_slices = [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:])]
+        self.mesh_slices = [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:], strict=True)]
         self.mesh_slice = self.mesh_slices[0] if self.models else slice(0, 0)
         n_mesh = int(ends[-1])
         bodies = {b.name: b for b in self.bodies}
@@ -201,6 +201,11 @@ class MultibodySystem(MechanicalSystem):
             [x0[s] - (x0[m] if m >= 0 else 0.0) - d.state(0.0)[0] for s, m, d in self._driven]
         )
         self._x0_driven = x0[n_free:]
+
+    def reference_coordinates(self) -> np.ndarray:
+        """Full coordinates ``(n_full,)`` of the reference configuration: every mesh's
+        reference and the bodies' initial poses (what joints measure their local axes in)."""
+        return self._full_initial()[0]
 
     def _full_initial(self) -> tuple[np.ndarray, np.ndarray]:
         x, v = np.zeros(self.n_full), np.zeros(self.n_full)

@@ -16,6 +16,7 @@ __all__ = [
     "BAND_RESIDUAL_TOL",
     "CONSISTENCY_TOL",
     "ENERGY_TOL",
+    "FRAME_SINGULAR_TOL",
     "INITIAL_CONSTRAINT_TOL",
     "IVP_ATOL",
     "IVP_RTOL",
@@ -41,6 +42,9 @@ __all__ = [
 #: Two directions are parallel when the part of one normal to the other is below this share of
 #: its length (a frame cannot be built from a tangent and an up-vector along it).
 PARALLEL_TOL = 1e-12
+#: A marker frame ``[f₁ f₂ f₃]`` is singular when ``|det| / (|f₁| |f₂| |f₃|)`` is below this (a
+#: spatial joint cannot express its axis in it).
+FRAME_SINGULAR_TOL = 1e-9
 #: A pin axis is along a cable when ``1 − |cos θ|`` is below this (θ ≲ 4.5e-5 rad): a cable has
 #: no section gradients, so it can only turn about its own axis.
 AXIS_COS_TOL = 1e-9
