@@ -372,6 +372,24 @@ class MultibodySystem(MechanicalSystem):
             potential += pot
         return kinetic, elastic, potential
 
+    def momentum(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Linear and angular momentum ``(p (d,), L)`` [kg·m/s, kg·m²/s] of every part and body
+        about the world origin (driven motion included; :mod:`solver.momentum`). ``L`` is
+        ``(3,)`` in space, ``(1,)`` (its z component) in the plane."""
+        from solver.momentum import body_momentum, mesh_momentum
+
+        x, xd = self.expand(t, q, v)
+        terms = [mesh_momentum(m, t, x[ms], xd[ms])
+                 for m, ms in zip(self.models, self.mesh_slices, strict=True)]
+        terms += [body_momentum(b, x[self.body_index[b.name]], xd[self.body_index[b.name]])
+                  for b in self.bodies if b.n_coordinates]
+        if not terms:
+            raise SolverError("MultibodySystem: no parts or bodies have momentum")
+        if len({t_[0].size for t_ in terms}) != 1:
+            raise SolverError("MultibodySystem: planar and spatial items mixed; momentum of one "
+                              "kind only")
+        return sum(t_[0] for t_ in terms), sum(t_[1] for t_ in terms)
+
     def driver_reaction(self, body: str, coordinate, t: float, q: np.ndarray,
                         v: np.ndarray) -> float:
         """Generalized force [N or N·m] the driver of ``body``'s ``coordinate`` applies:
