@@ -22,10 +22,11 @@ A joint sees the system through a :class:`SystemView` (coordinate slices, the me
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from solver.bodies import rotation2d
 from solver.errors import SolverError
 from solver.items import SystemView, shape_at
 from solver.markers import kron_rows
@@ -131,6 +132,9 @@ class PrismaticJoint:
         for m in (self.first, self.second):
             if m.dim(view) != 2:
                 raise SolverError(f"joint {self.name!r}: a prismatic joint is planar")
+            if hasattr(m, "gradient"):
+                raise SolverError(f"joint {self.name!r}: a prismatic joint is between bodies "
+                                  "or a body and the ground, not a mesh point")
         return 2
 
     def initial_extra(self, ctx: SystemView, q: np.ndarray) -> np.ndarray:
@@ -185,13 +189,19 @@ class PrismaticJoint:
 
 @dataclass(frozen=True)
 class FixedJoint:
-    """Planar fixed joint: a pin between two markers and the relative angle held,
-    ``Φ = [r₁ − r₂, θ₂ − θ₁ − φ₀]``.
+    """Planar fixed joint: a pin between two markers and the relative orientation held.
+
+    Between bodies (or a body and the ground) ``Φ = [r₁ − r₂, θ₂ − θ₁ − φ₀]``. A mesh point
+    (an ANCF node attached rigidly to a body or the ground) has no angle: its orientation is
+    its gradient ``g = r_x``, kept along the direction it has in the reference in the other
+    marker's frame, ``Φ₃ = u(θ) × g`` with ``u = R(θ) d₀`` (``φ₀`` must then be 0: the
+    reference orientation is the one held). Two mesh points are joined by the mesh's own
+    linear ``rigid`` joint instead.
 
     Parameters
     ----------
     first, second : marker
-        Planar markers (body points or the ground).
+        Planar markers (body points, mesh points or the ground).
     angle : float
         ``φ₀`` [rad].
     name : str
@@ -201,17 +211,48 @@ class FixedJoint:
     second: object
     angle: float = 0.0
     name: str = "fixed"
+    _local: dict = field(default_factory=dict, compare=False, repr=False)
 
     n_extra = 0
 
     def _pin(self) -> PinJoint:
         return PinJoint(self.first, self.second, self.name)
 
+    def _mesh(self):
+        """``(mesh marker, other marker)`` for an attachment, else None."""
+        meshes = [m for m in (self.first, self.second) if hasattr(m, "gradient")]
+        if not meshes:
+            return None
+        if len(meshes) == 2:
+            raise SolverError(f"joint {self.name!r}: two mesh points are joined by the mesh's "
+                              "rigid joint, not a fixed joint between markers")
+        if self.angle != 0.0:
+            raise SolverError(f"joint {self.name!r}: a fixed joint to a mesh point holds its "
+                              "reference orientation; angle must be 0")
+        m = meshes[0]
+        return m, self.second if m is self.first else self.first
+
     def n_equations(self, view: SystemView) -> int:
         """3 (planar)."""
         if self._pin().n_equations(view) != 2:
             raise SolverError(f"joint {self.name!r}: a fixed joint here is planar")
+        pair = self._mesh()
+        if pair is not None and "d0" not in self._local:
+            x0 = view.system.reference_coordinates()
+            g0 = pair[0].gradient(view, 0.0, x0)[0]
+            i = _angle(view, pair[1], f"joint {self.name!r}")
+            th0 = x0[i] if i is not None else 0.0
+            self._local["d0"] = rotation2d(-th0) @ (g0 / np.linalg.norm(g0))
         return 3
+
+    def _attachment(self, ctx, q):
+        """``(i, u, g, J_g)``: the other marker's angle index (None: ground), the held
+        direction ``u = R(θ) d₀`` and the mesh point's gradient with its Jacobian."""
+        mesh, other = self._mesh()
+        i = _angle(ctx, other, f"joint {self.name!r}")
+        u = rotation2d(q[i] if i is not None else 0.0) @ self._local["d0"]
+        g, Jg = mesh.gradient(ctx, 0.0, q)
+        return i, u, g, Jg
 
     def initial_extra(self, ctx: SystemView, q: np.ndarray) -> np.ndarray:
         """No extra coordinates."""
@@ -223,23 +264,41 @@ class FixedJoint:
 
     def constraints(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
         """``Φ (3,)``."""
+        if "d0" in self._local:
+            _, u, g, _ = self._attachment(ctx, q)
+            return np.append(self._pin().constraints(ctx, t, q), _perp(u) @ g)
         i1, i2 = self._angles(ctx)
         rel = (q[i2] if i2 is not None else 0.0) - (q[i1] if i1 is not None else 0.0)
         return np.append(self._pin().constraints(ctx, t, q), rel - self.angle)
 
     def jacobian(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
         """``Φ_q (3, n)``."""
-        i1, i2 = self._angles(ctx)
         row = np.zeros((1, ctx.n))
-        if i1 is not None:
-            row[0, i1] -= 1.0
-        if i2 is not None:
-            row[0, i2] += 1.0
+        if "d0" in self._local:  # u × g: ∂/∂g = perp(u), ∂/∂θ = perp(u) × g = −u·g
+            i, u, g, Jg = self._attachment(ctx, q)
+            row[0] = _perp(u) @ Jg
+            if i is not None:
+                row[0, i] -= u @ g
+        else:
+            i1, i2 = self._angles(ctx)
+            if i1 is not None:
+                row[0, i1] -= 1.0
+            if i2 is not None:
+                row[0, i2] += 1.0
         return np.vstack([self._pin().jacobian(ctx, t, q), row])
 
     def force_jacobian(self, ctx: SystemView, t: float, q: np.ndarray, lam: np.ndarray):
-        """The pin's curvature terms (the angle row is linear)."""
-        return self._pin().force_jacobian(ctx, t, q, lam[:2])
+        """The pin's curvature terms; an attachment's ``λ₃ (Φ_θθ = −u × g, Φ_θg = −u)``."""
+        rows, cols, vals = self._pin().force_jacobian(ctx, t, q, lam[:2])
+        if "d0" in self._local:
+            i, u, g, Jg = self._attachment(ctx, q)
+            if i is not None:
+                cross = -lam[2] * (u @ Jg)
+                nz = np.flatnonzero(cross)
+                rows += [i] + [int(j) for j in nz] + [i] * nz.size
+                cols += [i] + [i] * nz.size + [int(j) for j in nz]
+                vals += [-float(lam[2] * (_perp(u) @ g))] + [float(c) for c in cross[nz]] * 2
+        return rows, cols, vals
 
 
 @dataclass(frozen=True)

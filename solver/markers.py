@@ -55,6 +55,15 @@ class MeshPoint:
         e = view.mesh_coordinates(t, q)[view.element_rows(self.element)]
         return S @ e, view.lift(self.element, S), None
 
+    def gradient(self, view: SystemView, t: float, q: np.ndarray):
+        """``r_x`` ``(d,)`` at the point and its constant Jacobian ``(d, n)`` (a mesh point's
+        orientation: what a fixed joint to a body holds)."""
+        view = view.part(self.part)
+        d = self.dim(view)
+        Sx = kron_rows(view.fixed_shape(self.element, self.x, 1)[0], d)
+        e = view.mesh_coordinates(t, q)[view.element_rows(self.element)]
+        return Sx @ e, view.lift(self.element, Sx)
+
     def frame(self, view: SystemView, t: float, q: np.ndarray):
         """Gradients ``F = [r_x r_y r_z]`` ``(3, 3)`` at the point and ``∂F/∂q`` ``(3, 3, n)``
         (constant: the gradients are linear in ``q``). Spatial elements with the three
