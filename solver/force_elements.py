@@ -9,7 +9,8 @@ the markers' Jacobians, :mod:`solver.markers`) and the exact tangents ``K = −�
 * :class:`RotationalSpringDamper` — between the angles of two planar bodies (or a body and the
   ground): moment ``m = k (φ − φ₀) + c φ̇ + m₀``, ``φ = θ₂ − θ₁``;
 * :class:`Bushing` — a linear spring-damper per global axis between two markers;
-* :class:`PointForce` — a force at a marker, :class:`BodyTorque` — a torque on a body's angle;
+* :class:`PointForce` — a force at a marker, :class:`BodyTorque` — a torque on a body's angle,
+  :class:`AxialTorque` — a torque about a beam's own axis at a mesh point;
   both scaled by a time function.
 """
 
@@ -24,7 +25,14 @@ import numpy as np
 from solver.errors import DivergenceError, SolverError
 from solver.items import ForceItem, SystemView
 
-__all__ = ["BodyTorque", "Bushing", "PointForce", "RotationalSpringDamper", "SpringDamper"]
+__all__ = [
+    "AxialTorque",
+    "BodyTorque",
+    "Bushing",
+    "PointForce",
+    "RotationalSpringDamper",
+    "SpringDamper",
+]
 
 
 def _number(who: str, key: str, v, minimum: float | None = None) -> float:
@@ -382,3 +390,83 @@ class BodyTorque(ForceItem):
 
     def tangent_entries(self, view, t, q, v):
         return [], [], [], []
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    """``[a]×`` with ``[a]× b = a × b``."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+@dataclass(eq=False)
+class AxialTorque(ForceItem):
+    """Torque ``T s(t)`` [N·m] about a beam's own axis at a mesh point (a follower torque: a
+    shaft's motor torque, the twist a cross section feels).
+
+    The torque acts through the section gradients ``r_y, r_z`` (a cable has none) as forces
+    ``Q_k = T (a × r_k) / (2 |r_k|²)`` on them, with ``a = A⁻¹ t``, ``t = r_x/|r_x|`` and
+    ``A = I − ½ Σ_k r_k r_kᵀ/|r_k|²``: their moment ``Σ_k r_k × Q_k`` is exactly ``T t`` for
+    any deformation of the section, and for a rigid section normal to ``t`` (``a = t``) the
+    work ``T δφ`` of its rotation. Needs a ``beam3d`` mesh point (moments about other axes:
+    :class:`solver.forces.loads.PointMoment`). Not conservative: no potential; the tangent is
+    exact (and non-symmetric).
+
+    Parameters
+    ----------
+    marker : solver.markers.MeshPoint
+    torque : float
+        [N·m], positive about ``+t``.
+    scale : callable ``s(t)`` or None
+    name : str
+    """
+
+    marker: object
+    torque: float
+    scale: Callable[[float], float] | None = None
+    name: str = "axial torque"
+
+    def bind(self, view: SystemView) -> None:
+        self.torque = _number(f"torque {self.name!r}", "torque", self.torque)
+        if not hasattr(self.marker, "frame"):
+            raise SolverError(f"torque {self.name!r}: an axial torque acts on a beam3d mesh point")
+        self.marker.frame(view, 0.0, np.zeros(view.n))  # refuses elements without a frame
+
+    def _parts(self, view, t, q):
+        """Frame, its Jacobian on the used columns, and ``(τ, |r_x|, t, A⁻¹, a, Q_y, Q_z)``."""
+        F, dF = self.marker.frame(view, t, q)
+        cols = np.flatnonzero(np.any(dF != 0.0, axis=(0, 1)))
+        tau = self.torque * _scaled(self.scale, t)
+        nx = np.linalg.norm(F[:, 0])
+        tan = F[:, 0] / nx
+        A = np.eye(3) - 0.5 * sum(np.outer(F[:, k], F[:, k]) / (F[:, k] @ F[:, k]) for k in (1, 2))
+        Ainv = np.linalg.inv(A)
+        a = Ainv @ tan
+        Qs = [0.5 * tau * np.cross(a, F[:, k]) / (F[:, k] @ F[:, k]) for k in (1, 2)]
+        return F, dF[:, :, cols], cols, (tau, nx, tan, Ainv, a, Qs)
+
+    def add_forces(self, view, t, q, v, Q) -> None:
+        _, dF, cols, (*_, Qs) = self._parts(view, t, q)
+        for k, Qk in zip((1, 2), Qs, strict=True):
+            Q[cols] += dF[:, k].T @ Qk
+
+    def energy(self, view, t, q) -> tuple[float, float]:
+        """None stored: a follower torque has no potential."""
+        return 0.0, 0.0
+
+    def tangent_entries(self, view, t, q, v):
+        F, dF, cols, (tau, nx, tan, Ainv, a, Qs) = self._parts(view, t, q)
+        # δa = A⁻¹ (δt + ½ Σ_k δP_k a), P_k = r_k r_kᵀ/|r_k|²
+        da = Ainv @ ((np.eye(3) - np.outer(tan, tan)) / nx) @ dF[:, 0]
+        for k in (1, 2):
+            rk = F[:, k]
+            m2 = rk @ rk
+            ra = rk @ a
+            G = (ra * np.eye(3) + np.outer(rk, a)) / m2 - 2.0 * ra * np.outer(rk, rk) / m2**2
+            da = da + 0.5 * Ainv @ G @ dF[:, k]
+        dQ = np.zeros((cols.size, cols.size))
+        for k, Qk in zip((1, 2), Qs, strict=True):
+            rk = F[:, k]
+            m2 = rk @ rk
+            direct = 0.5 * tau / m2 * _skew(a) - 2.0 * np.outer(Qk, rk) / m2
+            dQk = -0.5 * tau / m2 * _skew(rk) @ da + direct @ dF[:, k]
+            dQ += dF[:, k].T @ dQk
+        return _entries(cols, -dQ, np.zeros_like(dQ))

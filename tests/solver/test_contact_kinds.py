@@ -108,7 +108,7 @@ def test_two_contacts_and_the_refusals():
     with pytest.raises(SolverError, match="offset must be >= 0"):
         GroundContact(mesh, offset=-1.0)
     other, _ = _cable(2)
-    with pytest.raises(SolverError, match="GroundContact 'ground': its mesh is none of the system's parts"):
+    with pytest.raises(SolverError, match="'ground': its mesh is none of the system's parts"):
         MultibodySystem(model, contacts=[GroundContact(other)])
 
 
