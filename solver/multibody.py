@@ -390,6 +390,20 @@ class MultibodySystem(MechanicalSystem):
                               "kind only")
         return sum(t_[0] for t_ in terms), sum(t_[1] for t_ in terms)
 
+    def joint_multipliers(self, name: str) -> np.ndarray:
+        """The multipliers ``λ`` of joint ``name`` at the current output (``multipliers``, set
+        by :func:`solver.simulate.simulate`). ``−Φ_qᵀ λ`` is the joint's force on the
+        coordinates: a pin ``Φ = r₁ − r₂`` pushes its first marker with ``−λ`` [N] and its
+        second with ``+λ``."""
+        if self.multipliers is None:
+            raise SolverError(f"joint {name!r}: no multipliers (the method has none, or no "
+                              "output has been computed yet)")
+        for j, a, b in zip(self.joints, self._rows[:-1], self._rows[1:], strict=True):
+            if getattr(j, "name", None) == name:
+                return self.multipliers[a:b].copy()
+        known = ", ".join(str(getattr(j, "name", "?")) for j in self.joints) or "none"
+        raise SolverError(f"MultibodySystem: no joint named {name!r} ({known})")
+
     def driver_reaction(self, body: str, coordinate, t: float, q: np.ndarray,
                         v: np.ndarray) -> float:
         """Generalized force [N or N·m] the driver of ``body``'s ``coordinate`` applies:

@@ -220,6 +220,9 @@ def _output(integrator: Integrator, t_out: float, t0: float, probes: dict) -> tu
         q, v = integrator.advance_to(t_out)
     else:  # the initial time
         q, v = integrator.q.copy(), integrator.v.copy()
+    # fixed-step methods land on t_out, so their multipliers are λ(t_out): joint-force probes
+    lam = getattr(integrator, "lam", None)
+    integrator.system.multipliers = None if lam is None else np.array(lam, dtype=float)
     values = {name: np.asarray(fn(t_out, q, v), dtype=float) for name, fn in probes.items()}
     for name, x in values.items():
         if not np.all(np.isfinite(x)):

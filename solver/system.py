@@ -82,7 +82,12 @@ class MechanicalSystem:
     ----------
     nfev, njev : int
         Calls of :meth:`forces` and :meth:`tangent` so far.
+    multipliers : ndarray (m,) or None
+        The Lagrange multipliers ``λ`` at the current output time, set by
+        :func:`solver.simulate.simulate` before the probes run (None for methods without them).
     """
+
+    multipliers: np.ndarray | None = None
 
     def __init__(self, M: sp.spmatrix | np.ndarray, n_constraints: int = 0) -> None:
         M = sp.csr_matrix(M, dtype=float)
