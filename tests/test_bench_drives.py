@@ -1,6 +1,6 @@
-"""icada bench on drive and mechanism scenes (samples/drives) and on the README chain sample:
+"""icada bench on the drive and mechanism scenes (samples/drives) and on the README chain sample:
 step ladders converge at the integrator's order, errors equal independent runs of the scene
-loader, a generated belt equals the CAD belt, axes that do not apply are one-line errors."""
+builder, the contact axis varies the belt's points, axes that do not apply are one-line errors."""
 
 from __future__ import annotations
 
@@ -32,6 +32,7 @@ def t_result():
         t_end=0.02,
         refine_elements=False,
         probe="point_c",
+        from_start=True,
     )
     with pytest.MonkeyPatch.context() as mp:
         mp.setitem(ladders.LADDERS, "t_junction", tiny)
@@ -54,20 +55,25 @@ def test_t_mechanism_steps_converge_at_second_order(t_result):
     assert np.all(np.diff(gen) < 0) and gen[0] / gen[-1] > 8.0
 
 
-def test_t_mechanism_report_names_the_reference_and_errors_are_the_loaders(t_result):
-    from icada.scenes.drives import run_drive_scene
+def _run(path, overrides):
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run
 
+    return run(build(load_scene(path, overrides)), report=None)
+
+
+def test_t_mechanism_report_names_the_reference_and_errors_are_the_loaders(t_result):
     ref = t_result["reference"]
     assert ref["kind"] == "finest" and ref["probe"] == "point_c"
     assert "integrator.step=6.25e-05" in ref["description"]
     md = to_markdown(t_result)
     assert "Reference (finest): finest run beyond the ladder [integrator.step=6.25e-05]" in md
     assert "first 0.02 s" in md
-    # Independent of the bench plumbing: the scene loader's own runs, error relative to the
+    # Independent of the bench plumbing: the scene builder's own runs, error relative to the
     # motion of point C (it starts at rest, so its position is not the scale).
     over = {"output.t_end": 0.02, "output.dt": 0.002}
-    fine = run_drive_scene(T_JUNCTION, overrides={**over, "integrator.step": 6.25e-5})
-    run = run_drive_scene(T_JUNCTION, overrides={**over, "integrator.step": 1e-3})
+    fine = _run(T_JUNCTION, {**over, "integrator.step": 6.25e-5})
+    run = _run(T_JUNCTION, {**over, "integrator.step": 1e-3})
     c_ref, c = fine.probes["point_c"], run.probes["point_c"]
     motion = np.max(np.linalg.norm(c_ref - c_ref[0], axis=1))
     assert ref["scale"] == pytest.approx(motion, rel=1e-12)
@@ -81,18 +87,23 @@ def test_t_mechanism_report_names_the_reference_and_errors_are_the_loaders(t_res
     assert doc["ladder"]["axes"] == ["steps", "integrator"] and doc["ladder"]["t_end"] == 0.02
 
 
-def test_generated_belt_equals_the_cad_belt():
-    # The elements axis of a belt runs icada.scenes.drives.drive_mesh of n elements; at the CAD
-    # file's 20 elements it is the same mesh (to 1e-11 m), so the same run to round-off.
-    from icada.bench.runner import N_KEY, _drive_once
-
-    base = (("output.t_end", 0.004), ("output.dt", 0.001))
-    cad, _, _, n_cad = _drive_once(PLANAR, base, ())
-    gen, _, _, n_gen = _drive_once(PLANAR, base, ((N_KEY, 20),))
-    assert n_cad == n_gen and cad.success and gen.success
-    assert np.max(np.abs(gen.q - cad.q)) < 1e-9
-    coarse, _, _, n12 = _drive_once(PLANAR, base, ((N_KEY, 12),))
-    assert coarse.success and n12 < n_cad
+def test_contact_axis_varies_the_belt_points():
+    # The contact axis sets [contacts.belt] points_per_element, and the reference run takes the
+    # most points of the ladder: a run of the scene builder with those keys gives the errors.
+    tiny = Ladder(elements=(20,), steps=(1e-3,), integrators=("hht",), contact_points=(3, 8),
+                  t_end=0.004, refine_elements=False, probe="tight_tension", target=1e-2)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setitem(ladders.LADDERS, "belt_drive_planar", tiny)
+        res = run_bench(PLANAR, ["contact"], repeats=1)
+    assert [s.setting.changes for s in res["samples"]] == [
+        (("contacts.belt.points_per_element", 3),), (("contacts.belt.points_per_element", 8),)]
+    assert "contacts.belt.points_per_element=8" in res["reference"]["description"]
+    over = {"output": {"t_end": 0.004, "n_outputs": 11}}
+    fine = _run(PLANAR, {**over, "integrator.step": 2.5e-4, "contacts.belt.points_per_element": 8})
+    coarse = _run(PLANAR, {**over, "contacts.belt.points_per_element": 3})
+    ref = fine.probes["tight_tension"]
+    err = np.max(np.abs(coarse.probes["tight_tension"] - ref)) / np.max(np.abs(ref))
+    assert res["samples"][0].error == pytest.approx(err, rel=1e-9)
 
 
 def test_planar_belt_steps_ladder_on_a_tiny_horizon():
@@ -122,14 +133,14 @@ def test_planar_belt_steps_ladder_on_a_tiny_horizon():
 @pytest.mark.parametrize(
     ("scene", "axis", "message"),
     [
-        (T_JUNCTION, "elements", "axis elements does not apply: the mechanism's members"),
-        (T_JUNCTION, "contact", "axis contact does not apply"),
-        (DRIVES / "chain_drive.toml", "elements", "a chain's links are its topology"),
-        (DRIVES / "belt_drive_c1.toml", "elements", "keeps the CAD mesh"),
-        (PLANAR, "force-model", "axis force-model does not apply"),
+        (T_JUNCTION, "elements", "axis elements needs a generated straight geometry"),
+        (T_JUNCTION, "contact", "axis contact needs a belt contact"),
+        (DRIVES / "chain_drive.toml", "elements", "axis elements needs a generated straight"),
+        (DRIVES / "belt_drive_c1.toml", "elements", "axis elements needs a generated straight"),
+        (PLANAR, "force-model", "axis force-model needs a generated straight geometry"),
         (T_JUNCTION, "bogus", "unknown axis 'bogus'"),
         (CHAIN_SWING, "elements", "needs a generated straight geometry"),
-        (CHAIN_SWING, "contact", "applies to drive scenes only"),
+        (CHAIN_SWING, "contact", "axis contact needs a belt contact"),
     ],
 )
 def test_axes_that_do_not_apply_are_one_line_errors(capsys, scene, axis, message):
@@ -139,8 +150,8 @@ def test_axes_that_do_not_apply_are_one_line_errors(capsys, scene, axis, message
 
 
 def test_every_drive_scene_has_a_registered_ladder_with_dividing_steps():
-    from icada.bench.runner import drive_axes
-    from icada.scenes.drives import load_drive_scene
+    from icada.bench.runner import scene_axes
+    from icada.scenes import load_scene
 
     for path in sorted(DRIVES.glob("*.toml")):
         ladder = LADDERS[path.stem]
@@ -149,8 +160,9 @@ def test_every_drive_scene_has_a_registered_ladder_with_dividing_steps():
         # every rung and the reference step hit the output times exactly
         for h in (*ladder.steps, min(ladder.steps) / 4):
             assert abs(dt / h - round(dt / h)) < 1e-9, (path.stem, h)
-        axes = drive_axes(load_drive_scene(path), ladder)
+        axes = scene_axes(load_scene(path), ladder)
         assert {"steps", "integrator"} <= set(axes) and "force-model" not in axes
+        assert ("contact" in axes) == bool(ladder.contact_points)  # belts and chains
 
 
 def test_chain_swing_reference_is_an_independent_converged_method(monkeypatch):
@@ -198,13 +210,12 @@ def test_cli_runs_a_drive_scene_with_json(tmp_path, capsys, monkeypatch):
 
 def test_drive_reference_probes():
     from icada.bench import BenchError
-    from icada.bench.references import drive_reference
-    from icada.scenes.drives import load_drive_scene
+    from icada.bench.references import scene_reference
+    from icada.scenes import load_scene
 
-    belt = load_drive_scene(DRIVES / "belt_drive_c1.toml")
+    belt = load_scene(DRIVES / "belt_drive_c1.toml")
     assert LADDERS["belt_drive_c1"].probe == "strains"  # material points, no node switching
-    assert drive_reference(belt, "strains").kind == "finest"
-    assert drive_reference(belt).probe == "tight_tension"
-    assert drive_reference(load_drive_scene(T_JUNCTION)).probe == "point_c"
+    assert scene_reference(belt, "strains").kind == "finest"
+    assert scene_reference(load_scene(T_JUNCTION)).probe == "point_c"  # the first position
     with pytest.raises(BenchError, match="no probe named 'point_c'.*tight_tension"):
-        drive_reference(belt, "point_c")
+        scene_reference(belt, "point_c")

@@ -12,17 +12,39 @@ import numpy as np
 import pytest
 
 from icada.errors import SceneError
-from icada.scenes.drive_probes import span_tension, span_tension_point, strain_profile
-from icada.scenes.drives import build_drive, load_drive_scene, mesh_from_cad, run_drive_scene
+from icada.scenes import load_scene
+from icada.scenes.belt_probes import strain_profile, tension, tension_field
+from icada.scenes.builder import build
+from icada.scenes.builder import run as run_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "samples" / "drives" / "belt_drive_cable.toml"
 EA, PRE = 2.0e3, 0.02  # N, initial stretch of the sample scene
+R = 0.05  # m, the belt's centre line on the pulleys (the wheels' contact radius)
 
 
 def _build(overrides=None):
-    scene = load_drive_scene(SCENE, overrides)
-    return build_drive(scene.spec, mesh=mesh_from_cad(scene.spec, scene.cad))
+    return build(load_scene(SCENE, overrides))
+
+
+def _mid(b, q, side: int, at=None) -> np.ndarray:
+    """The middle of the upper (+1) or lower span between the pulley centres, or ``at``."""
+    if at is not None:
+        return np.asarray(at, dtype=float)
+    s = b.model
+    c = [s.body_coordinates(w, 0.0, q, np.zeros_like(q))[0][:2] for w in ("driving", "driven")]
+    return 0.5 * (c[0] + c[1]) + np.array([0.0, side * R])
+
+
+def _point(b, t, q, side, v=None, at=None) -> float:
+    ms = b.model.mesh_slice
+    return tension_field(b.model.model, t, q[ms], _mid(b, q, side, at),
+                         None if v is None else v[ms])
+
+
+def _node(b, t, q, side, v=None) -> float:
+    ms = b.model.mesh_slice
+    return tension(b.model.model, t, q[ms], _mid(b, q, side), None if v is None else v[ms])
 
 
 def test_prestretch_is_uniform_and_probe_equals_EA_eps():
@@ -31,14 +53,14 @@ def test_prestretch_is_uniform_and_probe_equals_EA_eps():
     material-point probe gives EA ε on both spans to round-off (T0 = 40.4 N ≈ EA·0.02 + 1 %)."""
     b = _build()
     eps = 0.5 * ((1.0 + PRE) ** 2 - 1.0)
-    s = strain_profile(b, 0.0, b.q0, 7)
+    s = strain_profile(b.model.model, 0.0, b.q0[b.model.mesh_slice], 7)
     np.testing.assert_allclose(s[..., 0], eps, rtol=1e-12)
     for side in (+1, -1):
-        T = span_tension_point(b, 0.0, b.q0, side, b.v0)
+        T = _point(b, 0.0, b.q0, side, b.v0)
         assert T == pytest.approx(EA * eps, rel=1e-12)
         assert T == pytest.approx(EA * PRE, rel=0.015)
     # the node probe (consistent nodal forces) includes the wraps' bending and stays near it
-    assert span_tension(b, 0.0, b.q0, +1) == pytest.approx(EA * eps, rel=0.05)
+    assert _node(b, 0.0, b.q0, +1) == pytest.approx(EA * eps, rel=0.05)
 
 
 def test_scene_has_the_peer_parameters():
@@ -49,16 +71,19 @@ def test_scene_has_the_peer_parameters():
     finally:
         sys.path.pop(0)
     b = _build()
-    sec, mat = b.mesh.element.section, b.model.material
+    system, model = b.model, b.model.model
+    sec, mat = b.mesh.element.section, model.material
     assert mat.E * sec.area == pytest.approx(BELT["EA"], rel=1e-12)
     assert mat.E * sec.iz == pytest.approx(BELT["EI"], rel=1e-12)
     assert mat.rho * sec.area == pytest.approx(BELT["rhoA"], rel=1e-12)
-    assert b.model.elastic.eta[0] == pytest.approx(BELT["axial_damping"], rel=1e-12)
-    assert b.spec.centre_radius == pytest.approx(BELT["R"], rel=1e-12)
-    assert b.contact.wheels[0].radius == pytest.approx(BELT["R"], rel=1e-12)  # the centre line
-    assert b.centre(b.driven, 0.0, b.q0)[0] == pytest.approx(BELT["d"])
-    assert b.spec.prestretch == BELT["prestretch"]
-    law = b.contact.law
+    assert model.elastic.eta[0] == pytest.approx(BELT["axial_damping"], rel=1e-12)
+    contact = system.contacts[0]
+    for w in contact.wheels:  # the belt's centre line on both pulleys
+        assert w.radius == pytest.approx(BELT["R"], rel=1e-12)
+    centre = system.body_coordinates("driven", 0.0, b.q0, np.zeros_like(b.q0))[0]
+    assert centre[0] == pytest.approx(BELT["d"])
+    assert b.scene.prestretch == BELT["prestretch"]
+    law = contact.law
     assert (law.stiffness, law.damping, law.mu, law.slope) == pytest.approx(
         (BELT["k"], BELT["c_d"], BELT["mu"], BELT["c_t"])
     )
@@ -78,7 +103,7 @@ def test_scene_has_the_peer_parameters():
 
 @pytest.fixture(scope="module")
 def run():
-    res = run_drive_scene(SCENE, overrides={"output.dt": 0.002})
+    res = run_scene(_build({"output.dt": 0.002}), report=None)
     assert res.success, res.message
     return res
 
@@ -90,7 +115,6 @@ def test_steady_tensions_balance_the_torque(run):
     late = run.t >= 0.3 - 1e-9
     Tt = run.probes["tight_tension_point"][late, 0].mean()
     Ts = run.probes["slack_tension_point"][late, 0].mean()
-    R = 0.05
     assert (Tt - Ts) * R == pytest.approx(0.5, rel=0.04)
     assert (Tt - Ts) * R == pytest.approx(run.probes["driven_torque"][late, 0].mean(), rel=0.04)
     assert 1.0 < Tt / Ts <= math.exp(0.3 * math.pi)
@@ -110,30 +134,18 @@ def test_point_probe_is_continuous_along_the_span():
     largest change is within 3× its median change (measured 0.036 vs 0.020 N, 1.7×; a projection
     that froze at clipped element ends gave 0.20 N, 10×, at each joint) and within 2 % of its
     range along the span (measured 1.0 %)."""
-    from solver.simulate import simulate
-
-    b = _build()
-    res = simulate(
-        b.system,
-        (0.0, 0.3),
-        b.q0,
-        b.v0,
-        method="genalpha",
-        output_times=[0.0, 0.3],
-        h=2e-3,
-        rho_inf=0.8,
-        newton="full",
-    )
+    b = _build({"output": {"t_end": 0.3, "dt": 0.3}})
+    res = run_scene(b, report=None)
     assert res.success, res.message
     q, v = res.q[-1], res.v[-1]
     xs = np.linspace(0.04, 0.16, 241)
-    p = np.array([span_tension_point(b, 0.3, q, +1, v, at=(x, 0.05)) for x in xs])
+    p = np.array([_point(b, 0.3, q, +1, v, at=(x, 0.05)) for x in xs])
     steps = np.abs(np.diff(p))
     assert steps.max() <= 3.0 * np.median(steps)
     assert steps.max() <= 0.02 * np.ptp(p)
     # at mid-span the probe agrees with the node probe (consistent nodal forces) to ~1 N
-    mid = span_tension_point(b, 0.3, q, +1, v)
-    assert mid == pytest.approx(span_tension(b, 0.3, q, +1, v), abs=1.5)
+    mid = _point(b, 0.3, q, +1, v)
+    assert mid == pytest.approx(_node(b, 0.3, q, +1, v), abs=1.5)
 
 
 def test_point_probe_time_history_has_no_switching_jumps(run):
@@ -152,17 +164,22 @@ def test_point_probe_time_history_has_no_switching_jumps(run):
 @pytest.mark.parametrize(
     "overrides, match",
     [
-        ({"force.model": "simplified_eb"}, r"\[force\] model 'simplified_eb' needs straight"),
-        ({"force.model": "neo_hookean"}, r"\[force\] model must be 'cable_eb'"),
-        ({"drive.span_final": 0.25}, r"\[drive\] prestretch and span_final are alternatives"),
-        ({"material.mu": 1e6}, r"\[material\] mu is not used by cable_eb"),
-        ({"element.type": "cable3d"}, r"\[element\] type must be"),
-        ({"element.type": "beam2d"}, r"\[force\] model must be 'neo_hookean'"),
-        ({"drive.prestretch": 1.5}, r"prestretch must be in \[0, 1\)"),
+        ({"force": {"model": "simplified-eb"}},
+         r"\[force\] model 'simplified-eb' needs a straight reference but geometry cad is curved"),
+        ({"force.model": "neo-hookean"},
+         r"\[force\] model 'neo-hookean' does not work with element 'cable2d'"),
+        ({"material.mu": 1e6}, r"\[material\] key 'mu' is a Neo-Hookean parameter"),
+        ({"element.type": "cable3d"}, r"\[bodies.driving\] position must have 2 components|"
+                                      r"\[section\] a cable3d has one bending stiffness"),
+        ({"element.type": "beam2d"}, r"\[force\] model 'cable-eb' does not work with element "
+                                     "'beam2d'"),
+        ({"initial.prestretch": 1.5}, r"\[initial\] prestretch is a cable's initial stretch in "
+                                      r"\[0, 1\)"),
+        ({"element.type": "beam2d", "force.model": "neo-hookean", "material.mu": 1e6},
+         r"\[initial\] prestretch is a cable's initial stretch .* on beam2d"),
     ],
 )
 def test_loader_errors_name_the_key(overrides, match):
-    if overrides == {"element.type": "beam2d"}:
-        overrides = {**overrides, "force.model": "cable_eb"}
-    with pytest.raises(SceneError, match=match):
-        load_drive_scene(SCENE, overrides)
+    with pytest.raises(SceneError, match=match) as info:
+        build(load_scene(SCENE, overrides))
+    assert "\n" not in str(info.value)

@@ -117,8 +117,6 @@ def test_every_scene_file_uses_the_registry_spelling():
     checked = 0
     for path in files:
         doc = tomllib.loads(path.read_text())
-        if "drive" in doc or "mechanism" in doc:
-            continue  # the drive dialect (icada/scenes/drives.py) has its own loader for now
         scene = parse_scene(doc, path)
         assert scene.force["model"] in FORCE_MODELS, path
         checked += 1

@@ -34,8 +34,8 @@ def test_sample_scene_runs(path):
 
 
 def test_icada_simulate_runs_a_drive_scene_into_a_plottable_file(tmp_path, capsys):
-    # drive/mechanism scenes ([mechanism] / [drive] tables) go through the same command; the
-    # T mechanism of thesis §2.6.2 is cut to 0.03 s (copied beside its CAD file)
+    # the drive and mechanism scenes are scenes like any other; the T mechanism of thesis
+    # §2.6.2 is cut to 0.03 s (copied beside its CAD file)
     import json
     import shutil
 

@@ -16,17 +16,13 @@ Axes
     One line per method over the ``steps`` rungs (fixed-step methods) or the ``rtols`` rungs
     (adaptive ones); statics has the load-stepping method only.
 ``contact``
-    Drive scenes only: contact points per element along the belt
-    (``drive.contact.points_per_element``) at the scene's step.
+    Scenes with belt contacts: contact points per element along the belt
+    (``contacts.<name>.points_per_element``) at the scene's step.
 
-Drive and mechanism scenes (``[drive]`` / ``[mechanism]``, docs/drives.md) have ``steps``,
-``integrator`` (hht, genalpha: contact and nonlinear joints need the implicit index-3 methods),
-``contact`` (belts and chains) and ``elements`` where the topology allows it: a belt's element count
-is a discretisation of the same stadium (the generated belt of ``icada.scenes.drives.drive_mesh``,
-equal to the CAD mesh at the CAD's 20 elements), while a chain's links and the T mechanism's
-members are the structure itself. ``force-model`` does not apply (drives are Neo-Hookean
-continuum only). The 2-s drive scenes take 5–20 min per run, so every drive ladder benchmarks a
-short first stretch (``t_end``), the pretension phase of the belts.
+The drive scenes of samples/drives (docs/drives.md) are CAD meshes, so they have ``steps``,
+``integrator`` (hht, genalpha: contact and nonlinear joints need the implicit index-3 methods) and
+``contact`` (belts and chains). The 2-s drive scenes take 5–20 min per run, so every drive ladder
+benchmarks a short first stretch (``t_end``), the pretension phase of the belts.
 """
 
 from __future__ import annotations
@@ -35,7 +31,7 @@ from dataclasses import dataclass
 
 from icada.bench.references import BenchError
 
-__all__ = ["AXES", "ADAPTIVE", "FORCE_LINES", "LADDERS", "Ladder", "drive_ladder", "ladder_for"]
+__all__ = ["AXES", "ADAPTIVE", "FORCE_LINES", "LADDERS", "Ladder", "ladder_for"]
 
 AXES = ("elements", "steps", "force-model", "integrator", "contact")
 #: Methods whose accuracy is set by rtol/atol rather than the step.
@@ -96,7 +92,10 @@ class Ladder:
         ``[integrator]`` table of the reference run (None: the scene's method at a quarter of the
         smallest step), e.g. a tightly converged adaptive method independent of the ladder's.
     contact_points : tuple of int
-        Contact points per element of the ``contact`` axis (drive scenes), increasing.
+        Contact points per element of the ``contact`` axis (belt contacts), increasing.
+    from_start : bool
+        Errors relative to the probe's change since t = 0 (a point released from rest) instead
+        of its size.
     rationale : str
         One line on why these rungs (printed in the report).
     """
@@ -112,6 +111,7 @@ class Ladder:
     probe: str | None = None
     reference: dict | None = None
     contact_points: tuple[int, ...] = ()
+    from_start: bool = False
     rationale: str = ""
 
     def __post_init__(self) -> None:
@@ -214,6 +214,7 @@ LADDERS: dict[str, Ladder] = {
         t_end=0.4,
         refine_elements=False,
         probe="point_c",
+        from_start=True,
         target=1e-3,
         rationale="T mechanism, 0.4 s from rest: steps 4–0.25 ms, reference 62.5 µs, point C",
     ),
@@ -228,17 +229,18 @@ LADDERS: dict[str, Ladder] = {
         target=1e-2,
         rationale="cable belt (peer problem), 0.2 s: ramp to 50 rad/s, tight-span tension",
     ),
-    # Planar C1 belt, pretension phase (0.1 s: tight span 0 -> 34 N); elements and contact points
-    # are cheap enough here to be axes of their own.
+    # Planar C1 belt, pretension phase (0.1 s: tight span 0 -> 34 N); contact points are cheap
+    # enough here to be an axis of their own (the CAD mesh fixes the elements).
     "belt_drive_planar": Ladder(
-        elements=(12, 16, 20),
+        elements=(20,),
         steps=(1e-3, 5e-4, 2.5e-4),
         integrators=("hht", "genalpha"),
         contact_points=(3, 5, 8),
         t_end=0.1,
+        refine_elements=False,
         probe="tight_tension",
         target=1e-2,
-        rationale="planar belt, 0.1 s of pretension: steps, 12–20 elements, 3–8 contact points",
+        rationale="planar belt, 0.1 s of pretension: steps, 3–8 contact points",
     ),
     # 3-D belts and chain: ~0.5 s of wall time per simulated ms, so 60 ms (tight span 0 -> 9 N,
     # outputs every 6 ms) and three steps; the reference (125 µs) alone is ~2–3 min. Elements
@@ -284,33 +286,3 @@ def _derived(scene) -> Ladder:
 def ladder_for(scene) -> Ladder:
     """The registered ladder of ``scene`` (by name) or one derived from its own settings."""
     return LADDERS.get(scene.name) or _derived(scene)
-
-
-def drive_ladder(name: str, scene) -> Ladder:
-    """The registered ladder of a drive / mechanism scene, or one derived from it.
-
-    Parameters
-    ----------
-    name : str
-        ``[scene] name`` of the file.
-    scene : icada.scenes.drives.DriveScene
-
-    Returns
-    -------
-    Ladder
-        Derived: steps ×2, ×1, ×½ of the scene's, hht and genalpha, the first 50 ms at most (a full
-        drive run takes minutes), the scene's own mesh.
-    """
-    if name in LADDERS:
-        return LADDERS[name]
-    h = float(scene.options.get("h", 1e-3))
-    n = scene.spec.n_elements if scene.spec is not None else 1
-    return Ladder(
-        elements=(int(n),),
-        steps=(2 * h, h, h / 2),
-        integrators=("hht", "genalpha"),
-        t_end=min(float(scene.times[-1]), 0.05),
-        refine_elements=False,
-        target=1e-2,
-        rationale="derived from the drive scene: steps ×2…÷2, first 50 ms",
-    )

@@ -28,7 +28,7 @@ import numpy as np
 
 from icada.errors import IcadaError
 
-__all__ = ["BenchError", "Reference", "drive_reference", "elastica", "scene_reference"]
+__all__ = ["BenchError", "Reference", "elastica", "scene_reference"]
 
 
 class BenchError(IcadaError):
@@ -213,45 +213,6 @@ def scene_reference(scene, probe: str | None = None) -> Reference:
             )
         probe = names[0]
     elif probe not in {p.name for p in scene.probes}:
-        raise BenchError(f"{scene.path}: no probe named {probe!r} (probes: {', '.join(names)})")
+        every = ", ".join(p.name for p in scene.probes)
+        raise BenchError(f"{scene.path}: no probe named {probe!r} (probes: {every})")
     return Reference(probe, "finest", None, "finest run beyond the ladder", final_only=scene.static)
-
-
-#: Probes of drive / mechanism scenes an error can be measured on (scalars or points), and the
-#: default per kind: the T mechanism's point C, a drive's tight-span tension (the pretension of
-#: the benchmark's first stretch; the pulley speeds only ramp up after 0.3 s).
-DRIVE_PROBES = {
-    "mechanism": ("point_c", "point_b"),
-    "drive": (
-        "tight_tension",
-        "slack_tension",
-        "tight_tension_point",
-        "slack_tension_point",
-        "driving_omega",
-        "driven_omega",
-        "driven_torque",
-        "driving_torque",
-        "max_slip",
-        "strains",
-    ),
-}
-_DRIVE_DEFAULT = {"mechanism": "point_c", "drive": "tight_tension"}
-
-
-def drive_reference(scene, probe: str | None = None) -> Reference:
-    """The reference of a drive / mechanism scene (:class:`icada.scenes.drives.DriveScene`): the
-    finest run of ``probe`` (default point C of the mechanism, the tight-span tension of a drive;
-    ``strains`` compares the whole strain field at fixed material points, meshes of equal size).
-
-    No closed form exists for these scenes; the stiff T mechanism agrees with a rigid-body model
-    (``benchmarks/scenes/bench_drives.py --ladder`` compares the two; the package cannot import
-    the rigid model from tests/).
-    """
-    allowed = DRIVE_PROBES[scene.kind]
-    probe = probe or _DRIVE_DEFAULT[scene.kind]
-    if probe not in allowed:
-        raise BenchError(
-            f"{scene.path}: no probe named {probe!r} to measure errors on "
-            f"(probes: {', '.join(allowed)})"
-        )
-    return Reference(probe, "finest", None, "finest run beyond the ladder")

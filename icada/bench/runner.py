@@ -6,11 +6,9 @@ by :func:`icada.scenes.parse_scene`, built and run. The wall time is the median 
 integration alone (mesh and model building are reported separately); a run that fails is kept as
 a sample with its message and no error, so the table shows where a setting stops working.
 
-Drive and mechanism scenes (``[drive]`` / ``[mechanism]`` tables) go through their own loader,
-:func:`icada.scenes.drives.load_drive_scene`, with the same dotted keys as overrides; the
-``elements`` rungs of a belt replace the CAD mesh by the generated belt of that many elements
-(pseudo key ``bench.n_elements``, equal to the CAD mesh at its 20 elements). Settings that give the
-same scene document (``steps`` and ``integrator=hht`` of an HHT scene) are run once.
+Scenes with belt contacts (the drives of samples/drives) have a ``contact`` axis too: the contact
+points per element of every belt contact (``contacts.<name>.points_per_element``). Settings that
+give the same scene document (``steps`` and ``integrator=hht`` of an HHT scene) are run once.
 """
 
 from __future__ import annotations
@@ -25,28 +23,22 @@ from pathlib import Path
 import numpy as np
 import tomllib
 
-from icada.bench.ladders import ADAPTIVE, AXES, FORCE_LINES, Ladder, drive_ladder, ladder_for
-from icada.bench.references import BenchError, Reference, drive_reference, scene_reference
+from icada.bench.ladders import ADAPTIVE, AXES, FORCE_LINES, Ladder, ladder_for
+from icada.bench.references import BenchError, Reference, scene_reference
 
 __all__ = [
     "Sample",
     "Setting",
-    "drive_axes",
-    "drive_settings",
     "run_bench",
     "scene_axes",
     "settings_for",
 ]
 
-#: Pseudo key of the drive ``elements`` axis: a generated belt of that many elements.
-N_KEY = "bench.n_elements"
-#: Methods a drive / mechanism scene accepts (contact and nonlinear joints need index-3 methods).
-DRIVE_METHODS = ("hht", "genalpha")
-
-#: Integrator keys each method accepts (mirrors the scene schema's per-method keys).
+#: Integrator keys each method keeps from the scene (mirrors the scene schema's per-method keys;
+#: the Newton variant is not the method: a drive's ``newton = "modified"`` stays).
 _KEEP = {
-    "hht": ("alpha", "newton_tol", "max_iterations"),
-    "genalpha": ("rho_inf", "newton_tol", "max_iterations"),
+    "hht": ("alpha", "newton_tol", "max_iterations", "newton"),
+    "genalpha": ("rho_inf", "newton_tol", "max_iterations", "newton"),
     "static": ("newton_tol", "max_iterations"),
 }
 
@@ -129,12 +121,22 @@ def _line_over_elements(line: str, ladder: Ladder, extra=()) -> list[Setting]:
     ]
 
 
-def scene_axes(scene) -> tuple[str, ...]:
-    """Axes that apply to a (non-drive) scene: all but ``contact`` on a generated straight
-    geometry, ``steps`` and ``integrator`` on CAD and polyline meshes (fixed by the conversion)."""
-    if scene.geometry.type == "straight":
-        return ("elements", "steps", "force-model", "integrator")
-    return ("steps", "integrator")
+def _belts(scene) -> list[str]:
+    """Names of the scene's belt contacts (the ``contact`` axis varies their points)."""
+    contacts = scene.system.contacts if scene.system is not None else {}
+    return [n for n, c in contacts.items() if c["type"] == "belt"]
+
+
+def scene_axes(scene, ladder: Ladder | None = None) -> tuple[str, ...]:
+    """Axes that apply to a scene: ``elements`` and ``force-model`` on a generated straight
+    geometry (a CAD or polyline mesh is fixed by the conversion), ``steps`` and ``integrator``
+    always, ``contact`` where the scene has a belt contact and ``ladder`` contact-point rungs."""
+    axes = ("elements", "steps", "force-model", "integrator")
+    if scene.geometry.type != "straight":
+        axes = ("steps", "integrator")
+    if _belts(scene) and ladder is not None and ladder.contact_points:
+        axes += ("contact",)
+    return axes
 
 
 def _unknown(axis: str) -> BenchError:
@@ -148,8 +150,9 @@ def settings_for(scene, doc: dict, ladder: Ladder, axes) -> list[Setting]:
     for axis in axes:
         if axis not in AXES:
             raise _unknown(axis)
-        if axis == "contact":
-            raise BenchError(f"{scene.path}: axis contact applies to drive scenes only")
+        if axis == "contact" and not (_belts(scene) and ladder.contact_points):
+            raise BenchError(f"{scene.path}: axis contact needs a belt contact ([contacts.*] "
+                             "type = \"belt\") and contact-point rungs in its ladder")
         if axis in ("elements", "force-model") and not straight:
             raise BenchError(f"{scene.path}: axis {axis} needs a generated straight geometry")
         if axis == "elements":
@@ -161,6 +164,12 @@ def settings_for(scene, doc: dict, ladder: Ladder, axes) -> list[Setting]:
                     "steps", label.format(h), _step_changes(scene.static, h, scene.integrator.auto)
                 )
                 for h in ladder.steps
+            ]
+        elif axis == "contact":
+            out += [
+                Setting("contact", f"points={k}",
+                        tuple((f"contacts.{c}.points_per_element", int(k)) for c in _belts(scene)))
+                for k in ladder.contact_points
             ]
         elif axis == "force-model":
             for m in ladder.force_models:
@@ -203,6 +212,10 @@ def _finest(scene, doc: dict, ladder: Ladder) -> Setting:
         changes.append(("integrator.rtol", min(ladder.rtols) * 1e-2))
     else:
         changes += _step_changes(False, min(ladder.steps) / 4, scene.integrator.auto)
+    for c in _belts(scene) if ladder.contact_points else ():  # the most contact points
+        k = max(max(ladder.contact_points), scene.system.contacts[c]["points_per_element"])
+        if k != scene.system.contacts[c]["points_per_element"]:
+            changes.append((f"contacts.{c}.points_per_element", int(k)))
     return Setting("reference", "finest", tuple(changes))
 
 
@@ -223,7 +236,7 @@ def _run_once(scene):
     b = build(scene)
     t1 = time.perf_counter()
     res = run(b)
-    return res, t1 - t0, time.perf_counter() - t1, b.mesh.n_dof
+    return res, t1 - t0, time.perf_counter() - t1, int(b.q0.size)
 
 
 def _measure(scene, repeats: int, budget: float):
@@ -303,10 +316,10 @@ def run_bench(
     Parameters
     ----------
     path : str or Path
-        Scene TOML file (a scene of the builder, or a drive / mechanism scene).
+        Scene TOML file.
     axes : sequence of str, optional
         Ladder axes to run (names of :data:`~icada.bench.ladders.AXES`; default: every axis that
-        applies to the scene, :func:`scene_axes` / :func:`drive_axes`).
+        applies to the scene, :func:`scene_axes`).
     repeats : int
         Timed repeats per setting (the median is reported).
     budget : float
@@ -330,15 +343,13 @@ def run_bench(
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         doc = None  # load_scene reports the problem in one line
     overrides = dict(overrides or {})
-    if doc is not None and ("drive" in doc or "mechanism" in doc):
-        return _run_drive_bench(path, doc, axes, repeats, budget, progress, overrides)
     scene = load_scene(path, overrides)
     doc = _apply(doc, overrides.items())
     ladder = ladder_for(scene)
     if ladder.t_end is not None:  # benchmark a shorter stretch of a long scene
         doc = _apply(doc, (("output", {"t_end": ladder.t_end, "n_outputs": 11}),))
         scene = _parse(path, doc, ())
-    axes = scene_axes(scene) if axes is None else tuple(axes)
+    axes = scene_axes(scene, ladder) if axes is None else tuple(axes)
     settings = settings_for(scene, doc, ladder, axes)
     ref = scene_reference(scene, ladder.probe)
     ref_values, ref_note = ref.values, ref.description
@@ -356,7 +367,7 @@ def run_bench(
         from icada.scenes.builder import build
 
         length = float(np.sum(build(scene).mesh.sizes))  # CAD / polyline: the mesh's length
-    scale = _scale(scene, ref, ref_values, length)
+    scale = _scale(scene, ref, ref_values, length, ladder.from_start)
     samples = _run_settings(
         settings,
         doc,
@@ -366,7 +377,7 @@ def run_bench(
     return {
         "scene": scene.name,
         "path": str(path),
-        "description": scene.description,
+        "description": scene.description or scene.name,
         "reference": {
             "probe": ref.probe,
             "kind": ref.kind,
@@ -396,208 +407,23 @@ def _run_settings(settings, doc: dict, sample, progress) -> list[Sample]:
     return samples
 
 
-# ------------------------------------------------------------------------ drive / mechanism scenes
-
-
-def drive_axes(scene, ladder: Ladder) -> tuple[str, ...]:
-    """Axes that apply to a drive / mechanism scene (see :func:`_drive_axis_error`)."""
-    return tuple(a for a in AXES if _drive_axis_error(scene, ladder, a) is None)
-
-
-def _drive_axis_error(scene, ladder: Ladder, axis: str) -> str | None:
-    """Why ``axis`` does not apply to the drive / mechanism ``scene`` (None: it does)."""
-    if axis == "force-model":
-        return "drive scenes are Neo-Hookean continuum, the mechanism elastic line, only"
-    if axis == "elements":
-        if scene.kind == "mechanism":
-            return "the mechanism's members are its topology (mesh of the CAD file)"
-        if scene.spec.joint_model == "chain":
-            return "a chain's links are its topology"
-        if not ladder.refine_elements or len(ladder.elements) < 2:
-            return "this ladder keeps the CAD mesh (a refined reference is too slow in 3-D)"
-    if axis == "contact" and (scene.kind != "drive" or not ladder.contact_points):
-        return "no contact-points rungs (belts and chains only)"
-    return None
-
-
-def drive_settings(scene, ladder: Ladder, axes) -> list[Setting]:
-    """Settings of a drive / mechanism scene for ``axes``: dotted keys of its loader
-    (``integrator.step``, the ``[integrator]`` table, ``drive.contact.points_per_element``) and
-    :data:`N_KEY` for the element count of a generated belt."""
-    out: list[Setting] = []
-    keep = {k: v for k, v in _drive_integrator(scene).items() if k != "method"}
-    for axis in axes:
-        if axis not in AXES:
-            raise _unknown(axis)
-        why = _drive_axis_error(scene, ladder, axis)
-        if why is not None:
-            raise BenchError(
-                f"{scene.path}: axis {axis} does not apply: {why} "
-                f"(axes here: {', '.join(drive_axes(scene, ladder))})"
-            )
-        if axis == "elements":
-            out += [Setting("elements", f"n={n}", ((N_KEY, int(n)),)) for n in ladder.elements]
-        elif axis == "contact":
-            out += [
-                Setting("contact", f"points={k}", (("drive.contact.points_per_element", int(k)),))
-                for k in ladder.contact_points
-            ]
-        elif axis == "steps":
-            out += [
-                Setting("steps", f"h={h:g}", (("integrator.step", float(h)),)) for h in ladder.steps
-            ]
-        else:
-            for m in ladder.integrators:
-                if m not in DRIVE_METHODS:
-                    raise BenchError(
-                        f"{scene.path}: ladder method {m!r} cannot run a drive scene "
-                        f"(choose from {', '.join(DRIVE_METHODS)})"
-                    )
-                table = {k: v for k, v in keep.items() if m == "hht" or k != "alpha"}
-                out += [
-                    Setting(
-                        f"integrator={m}",
-                        f"h={h:g}",
-                        (("integrator", {"method": m, **table, "step": float(h)}),),
-                    )
-                    for h in ladder.steps
-                ]
-    return out
-
-
-def _drive_integrator(scene) -> dict:
-    """The scene's ``[integrator]`` table in file keys (the loader renames them)."""
-    names = {
-        "h": "step",
-        "alpha": "alpha",
-        "newton_tol": "newton_tol",
-        "newton_max_iter": "max_iterations",
-    }
-    return {"method": scene.method, **{names[k]: v for k, v in scene.options.items() if k in names}}
-
-
-def _drive_finest(scene, ladder: Ladder) -> Setting:
-    """Reference of a drive ladder: a quarter of the smallest step with the scene's method, twice
-    the most elements where the elements axis applies, the most contact points of the ladder."""
-    changes: list = [("integrator.step", min(ladder.steps) / 4)]
-    if _drive_axis_error(scene, ladder, "elements") is None:
-        changes.append((N_KEY, 2 * max(ladder.elements)))
-    if _drive_axis_error(scene, ladder, "contact") is None:
-        k = max(max(ladder.contact_points), scene.spec.n_contact)
-        if k != scene.spec.n_contact:
-            changes.append(("drive.contact.points_per_element", int(k)))
-    return Setting("reference", "finest", tuple(changes))
-
-
-def _drive_once(path: Path, base, changes):
-    """Load, build and run a drive / mechanism scene with ``changes``: (result, build s, run s,
-    n_dof)."""
-    from icada.scenes.drives import build_drive, build_drive_scene, load_drive_scene
-    from solver.simulate import simulate
-
-    over = {k: v for k, v in (*base, *changes) if k != N_KEY}
-    scene = load_drive_scene(path, over)
-    n = dict(changes).get(N_KEY)
-    t0 = time.perf_counter()
-    if n is None:
-        system, q0, v0, probes = build_drive_scene(scene)
-    else:  # generated belt of n elements (the same stadium the CAD file holds at 20)
-        b = build_drive(replace(scene.spec, n_elements=int(n)))
-        system, q0, v0, probes = b.system, b.q0, b.v0, b.probes
-    t1 = time.perf_counter()
-    res = simulate(
-        system,
-        (0.0, float(scene.times[-1])),
-        q0,
-        v0,
-        method=scene.method,
-        output_times=scene.times,
-        probes=probes,
-        **scene.options,
-    )
-    return res, t1 - t0, time.perf_counter() - t1, int(q0.size)
-
-
-def _drive_measure(path: Path, base, repeats: int, budget: float):
-    def measure(changes):
-        res, tb, tr, n = _drive_once(path, base, changes)
-        times = [tr]
-        while len(times) < repeats and sum(times) < budget and res.success:
-            times.append(_drive_once(path, base, changes)[2])
-        return res, tb, float(np.median(times)), n
-
-    return measure
-
-
-def _run_drive_bench(path: Path, doc: dict, axes, repeats, budget, progress,
-                     overrides: dict) -> dict:
-    """:func:`run_bench` of a drive / mechanism scene."""
-    from icada.scenes.drives import load_drive_scene
-
-    scene = load_drive_scene(path, overrides)
-    name = str(doc.get("scene", {}).get("name", path.stem))
-    ladder = drive_ladder(name, scene)
-    t_end = float(scene.times[-1]) if ladder.t_end is None else float(ladder.t_end)
-    # ten output intervals: the ladders' steps divide t_end / 10, so no step is cut at an output
-    base = (*overrides.items(), ("output.t_end", t_end), ("output.dt", t_end / 10))
-    axes = drive_axes(scene, ladder) if axes is None else tuple(axes)
-    settings = drive_settings(scene, ladder, axes)
-    ref = drive_reference(scene, ladder.probe)
-    fine = _drive_finest(scene, ladder)
-    res, _, _, _ = _drive_once(path, base, fine.changes)
-    if not res.success:
-        raise BenchError(f"{path}: the reference run failed: {res.message}")
-    ref_values = np.asarray(res.probes[ref.probe])
-    r = ref_values.reshape(ref_values.shape[0], -1)
-    if ref.probe.startswith("point_") or ref.probe == "strains":
-        # relative to the change from the start: how far a point released from rest moves, how
-        # much the belt strains (the area ratio, ≈ 1 at rest, would otherwise set the scale)
-        scale = float(np.max(np.linalg.norm(r - r[:1], axis=1)))
-    else:
-        scale = float(np.max(np.linalg.norm(r, axis=1)))
-    if not scale > 0:
-        raise BenchError(f"{path}: reference probe {ref.probe} is zero; no relative error")
-    measure = _drive_measure(path, base, repeats, budget)
-    samples = _run_settings(
-        settings,
-        doc,
-        lambda s: _sample(path, doc, s, ref, ref_values, scale, repeats, budget, measure),
-        progress,
-    )
-    kind = "mechanism" if scene.kind == "mechanism" else f"{scene.spec.joint_model} drive"
-    desc = doc.get("mechanism", {}).get("description") if scene.kind == "mechanism" else None
-    if desc is None:
-        spec = scene.spec
-        belt = "cable belt" if spec.cable else "belt"
-        desc = f"Two-pulley {kind} (thesis §3.4), {spec.dim}-D {belt} from {Path(scene.cad).name}"
-    desc += f"; benchmarked over the first {t_end:g} s of {float(scene.times[-1]):g} s."
-    return {
-        "scene": name,
-        "path": str(path),
-        "description": desc,
-        "reference": {
-            "probe": ref.probe,
-            "kind": ref.kind,
-            "description": ref.description
-            + " ["
-            + ", ".join(f"{k}={v}" for k, v in fine.changes)
-            + "]",
-            "scale": scale,
-        },
-        "target": ladder.target,
-        "ladder": _ladder_info(ladder, axes),
-        "samples": samples,
-    }
-
-
-def _scale(scene, ref: Reference, ref_values: np.ndarray, length: float | None = None) -> float:
+def _scale(scene, ref: Reference, ref_values: np.ndarray, length: float | None = None,
+           from_start: bool = False) -> float:
     """Error normaliser: the largest reference value, at least the structure's length (``length``,
-    m; the mesh's for CAD geometry) for position probes (a roll-up tip returns to the origin)."""
+    m; the mesh's for CAD geometry) for position probes (a roll-up tip returns to the origin).
+
+    Relative to the change since the first output instead (``from_start``, and always for a
+    ``strain_profile``, whose area ratio ≈ 1 would otherwise set the scale): how far a point
+    released from rest moves, how much a belt strains.
+    """
     r = np.asarray(ref_values).reshape(np.shape(ref_values)[0], -1)
-    big = float(np.max(np.linalg.norm(r[-1:] if ref.final_only else r, axis=1)))
     quantity = {p.name: p.quantity for p in scene.probes}.get(ref.probe)
-    if quantity == "position":
-        big = max(big, float(length or scene.geometry.length or 1.0))
+    if from_start or quantity == "strain_profile":
+        big = float(np.max(np.linalg.norm(r - r[:1], axis=1)))
+    else:
+        big = float(np.max(np.linalg.norm(r[-1:] if ref.final_only else r, axis=1)))
+        if quantity == "position":
+            big = max(big, float(length or scene.geometry.length or 1.0))
     if big <= 0:
         raise BenchError(f"{scene.path}: reference probe {ref.probe} is zero; no relative error")
     return big

@@ -59,12 +59,11 @@ def _mesh_writer(mesh):
 #: Units and component names of the scene probe quantities (icada/scenes/probes.py).
 _QUANTITIES = {"position": ("m", "xyz"), "displacement": ("m", "xyz"), "velocity": ("m/s", "xyz"),
                "energy": ("J", ("kinetic", "elastic", "potential", "total")),
-               "relative_rotation": ("rad", ("angle",))}
-#: Units of the drive probes by name ending (icada/scenes/drives.py drive_probes).
-_DRIVE_UNITS = (("_omega", "rad/s"), ("_tension", "N"), ("_tension_point", "N"),
-                ("_torque", "N·m"), ("_slip", "m/s"), ("strains", "-"), ("point_", "m"))
-
-
+               "relative_rotation": ("rad", ("angle",)), "tension": ("N", ("N",)),
+               "tension_field": ("N", ("N",)), "slip": ("m/s", ("slip",)),
+               "strain_profile": ("-", ("exx", "eyy", "ezz", "exz", "area_ratio"))}
+#: Units of a body probe's coordinates (``coordinate``: one of them).
+_BODY = {"x": "m", "y": "m", "theta": "rad", "vx": "m/s", "vy": "m/s", "omega": "rad/s"}
 def scene_probe_info(scene, dim: int) -> dict:
     """``{name: {"unit", "components"}}`` of a scene's probes for the results writer."""
     info = {}
@@ -73,24 +72,12 @@ def scene_probe_info(scene, dim: int) -> dict:
             info[p.name] = {"unit": "-", "components": [p.component]}
         elif p.quantity == "reaction":
             info[p.name] = {"unit": "N"}  # N for r, N·m for gradients: one unit is the force
+        elif p.quantity == "body" and p.coordinate is not None:
+            info[p.name] = {"unit": _BODY[p.coordinate], "components": [p.coordinate]}
         elif p.quantity in _QUANTITIES:
             unit, comps = _QUANTITIES[p.quantity]
             info[p.name] = {"unit": unit, "components": list(comps[:dim] if comps == "xyz"
                                                              else comps)}
-    return info
-
-
-def drive_probe_info(names, dim: int) -> dict:
-    """Units of the drive and mechanism probes, from their names."""
-    info = {}
-    for name in names:
-        for part, unit in _DRIVE_UNITS:
-            if name.endswith(part) or name.startswith(part) or name == part:
-                info[name] = {"unit": unit}
-                if part == "point_":
-                    info[name]["components"] = list("xyz"[:dim])
-                if part == "strains":  # strain_profile: (n_el, n_samples, 5)
-                    info[name]["components"] = ["exx", "eyy", "ezz", "exz", "area_ratio"]
     return info
 
 
@@ -141,10 +128,9 @@ def summary(build, result) -> dict:
     }
 
 
-def _is_drive_scene(path: str, overrides: dict | None = None) -> bool:
-    """True for scene files with a ``[drive]`` or ``[mechanism]`` table (docs/drives.md); checks
-    the document's counts and step (with the ``--set`` values) before anything is parsed
-    (:func:`check_document`)."""
+def _check_counts(path: str, overrides: dict | None = None) -> None:
+    """The document's counts and step (with the ``--set`` values) checked before anything is
+    parsed (:func:`check_document`); an unreadable file is left to the loader's one line."""
     import tomllib
 
     from icada.scenes.parse import apply_overrides
@@ -152,34 +138,8 @@ def _is_drive_scene(path: str, overrides: dict | None = None) -> bool:
     try:
         doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
-        return False  # load_scene reports the problem in one line
+        return
     check_document(path, apply_overrides(doc, overrides or {}))
-    return "drive" in doc or "mechanism" in doc
-
-
-def _drive_writer(path: Path, scene_path: Path, system, probes=()):
-    """Results writer that records the drive scene, the mesh and the pulleys at each output."""
-    import tomllib
-
-    from icada import __version__
-    from solver.results import ResultWriter, picture_outputs
-
-    raw = tomllib.loads(Path(scene_path).read_text(encoding="utf-8"))
-    mesh = getattr(system, "model", system).mesh
-
-    class DriveWriter(ResultWriter):
-        def open(self, n, probe_shapes=None, settings=None):
-            super().open(n, probe_shapes, {
-                "scene": raw,
-                "scene_file": str(scene_path),
-                "icada_version": __version__,
-                "integrator": settings or {},
-                "n_elements": int(mesh.n_elements),
-            })
-
-    info = drive_probe_info(probes, mesh.element.dim)
-    return DriveWriter(path, mesh_writer=_mesh_writer(mesh), probe_info=info,
-                       **picture_outputs(system))
 
 
 def _where(writer, out: Path) -> str:
@@ -226,55 +186,6 @@ def _failed(label, result, message, writer, out: Path) -> int | None:
     return EXIT_NUMERICAL
 
 
-def _run_drive(args: argparse.Namespace, out: Path) -> int:
-    """Drive and mechanism scenes: rigid bodies, contact and joints (icada.scenes.drives)."""
-    from icada.errors import IcadaError
-    from icada.scenes.drives import build_drive_scene, load_drive_scene
-    from solver.errors import SolverError
-    from solver.simulate import simulate
-
-    scene = load_drive_scene(args.scene, dict(args.set))
-    check_output(out, (args.scene, scene.cad), quiet=args.quiet)
-    try:
-        system, q0, v0, probes = build_drive_scene(scene)
-    except SolverError as exc:
-        raise IcadaError(f"{scene.path}: {exc}") from None
-    mesh = getattr(system, "model", system).mesh  # a MultibodySystem wraps its AncfModel
-    t_end = float(scene.times[-1])
-    check_estimates(scene.path, t_end, scene.options.get("h"), scene.times.size, q0.size,
-                    probes)
-    writer = _drive_writer(out, scene.path, system, list(probes))
-    bar = progress_bar(t_end, "t [s]", args.quiet)
-    try:
-        result, message, caught = _integrate(scene.path, writer, out, lambda: simulate(
-            system, (0.0, t_end), q0, v0, method=scene.method, output_times=scene.times,
-            probes=probes, writer=writer, progress=bar, **scene.options))
-    finally:
-        if bar is not None:
-            bar.close()
-    code = _failed(scene.path, result, message, writer, out)
-    if code is not None:
-        return code
-    c = result.counters
-    summary_ = {
-        "scene": scene.path.stem,
-        "n_elements": int(mesh.n_elements),
-        "n_dof": int(q0.size),
-        "n_constraints_eliminated": int(mesh.n_coordinates - mesh.n_dof),
-        "wall_time_s": float(c.get("wall_time", 0.0)),
-        "steps": int(c.get("steps", 0)),
-        "newton_iterations": int(c.get("n_newton", 0)),
-        "function_evaluations": int(c.get("nfev", 0)),
-        "t_end": float(result.t[-1]),
-        "probes": {
-            name: {"t": result.t.tolist(), "value": np.asarray(v).reshape(len(v), -1).tolist()}
-            for name, v in result.probes.items()
-        },
-    }
-    _report(args, summary_, caught, out)
-    return 0
-
-
 def _report(args, summary_: dict, caught: list, out: Path) -> None:
     if caught and not args.quiet:
         print(f"icada: warning: {len(caught)} numerical warning(s) during the run, first: "
@@ -296,8 +207,7 @@ def run(args: argparse.Namespace) -> int:
     from solver.errors import SolverError
 
     out = check_output(args.output, (args.scene,), first=True)  # before reading the scene
-    if _is_drive_scene(args.scene, dict(args.set)):
-        return _run_drive(args, out)
+    _check_counts(args.scene, dict(args.set))
     scene = load_scene(args.scene, dict(args.set))
     check_output(out, (args.scene, scene.geometry.file), quiet=args.quiet)
     try:

@@ -174,15 +174,54 @@ def resolve_location(scene: Scene, mesh, loc: Location, table: str) -> tuple[int
         s = loc.fraction * ends[-1]
         el = min(int(np.searchsorted(ends, s, side="left")), n_el - 1)
         return el, float(s - (ends[el] - mesh.sizes[el]))
+    if loc.point is not None:
+        return _material_point(scene, mesh, loc.point, table)
     if not 0 <= loc.element < n_el:
         raise _err(scene, table, f"element {loc.element} is not in the mesh (0..{n_el - 1})")
     return int(loc.element), float(loc.xi) * float(mesh.sizes[loc.element])
+
+
+def _point_tol(mesh) -> float:
+    """Distance [m] within which a given point lies on the reference mesh."""
+    from icada.tolerances import JUNCTION_TOL
+
+    r = mesh.nodes[:, 0]
+    return JUNCTION_TOL * max(float(np.linalg.norm(np.ptp(r, axis=0))), 1e-300)
+
+
+def _material_point(scene: Scene, mesh, point, table: str) -> tuple[int, float]:
+    """``(element, x)`` of the material point of the reference centre line at ``point``: the
+    nearest of 64 samples per element, then Newton on ``(r(x) − p)·r_x(x) = 0`` in its element
+    (clipped to it); refused when the centre line passes farther than the tolerance."""
+    from solver import kinematics as kin
+
+    el, e0, sizes = mesh.element, mesh.element_coordinates(), mesh.sizes
+    p = np.asarray(point, dtype=float)
+    x = np.zeros((mesh.n_elements, 64, 3))
+    x[..., 0] = sizes[:, None] * np.linspace(0.0, 1.0, 64)
+    dist = np.linalg.norm(kin.position(el, e0, sizes, x) - p, axis=-1)
+    k, j = np.unravel_index(np.argmin(dist), dist.shape)
+    ek, lk, xk = e0[k : k + 1], sizes[k : k + 1], x[k : k + 1, j : j + 1].copy()
+    for _ in range(20):
+        d = kin.position(el, ek, lk, xk)[0, 0] - p
+        rx = kin.gradient(el, ek, lk, xk)[0, 0, :, 0]
+        rxx = kin.second_gradient(el, ek, lk, xk)[0, 0, :, 0, 0]
+        step = float(d @ rx) / float(rx @ rx + d @ rxx)
+        xk[0, 0, 0] = np.clip(xk[0, 0, 0] - step, 0.0, lk[0])
+        if abs(step) <= 1e-15 * lk[0]:
+            break
+    gap = float(np.linalg.norm(kin.position(el, ek, lk, xk)[0, 0] - p))
+    if gap > _point_tol(mesh):
+        raise _err(scene, table, f"point {list(point)} is {gap:.3g} m off the mesh")
+    return int(k), float(xk[0, 0, 0])
 
 
 def _joint_node(scene: Scene, mesh, spec: JointSpec) -> int:
     loc = spec.location
     if loc.at is not None:
         return _end_nodes(mesh)[0 if loc.at == "start" else 1]
+    if loc.point is not None:
+        return _nodes_at(scene, mesh, loc.point, f"joints.{spec.name}")[0]
     if not 0 <= loc.node < mesh.n_nodes:
         raise _err(
             scene,
@@ -190,6 +229,49 @@ def _joint_node(scene: Scene, mesh, spec: JointSpec) -> int:
             f"node {loc.node} is not in the mesh (0..{mesh.n_nodes - 1})",
         )
     return int(loc.node)
+
+
+def _nodes_at(scene: Scene, mesh, point, table: str) -> list[int]:
+    """The nodes whose reference position is ``point`` (several where elements meet)."""
+    d = np.linalg.norm(mesh.nodes[:, 0] - np.asarray(point, dtype=float), axis=1)
+    hit = [int(i) for i in np.flatnonzero(d <= _point_tol(mesh))]
+    if not hit:
+        raise _err(scene, table, f"no node at point {list(point)} (nearest {d.min():.3g} m off)")
+    return hit
+
+
+def _rigid_joints(scene: Scene, mesh):
+    """``mesh`` with the converter's pin at every ``rigid`` joint's point made rigid (a
+    structural junction, thesis Eq. 3.7), in place so that the joint order stays."""
+    from dataclasses import replace
+
+    rigid = [s for s in scene.joints if s.type == "rigid"]
+    if not rigid:
+        return mesh
+    joints = list(mesh.joints)
+    for spec in rigid:
+        table = f"joints.{spec.name}"
+        at = set(_nodes_at(scene, mesh, spec.location.point, table))
+        hit = [i for i, j in enumerate(joints) if j.kind == "pin" and set(j.nodes) <= at]
+        if not hit:
+            raise _err(scene, table, f"no pin of the converter at point "
+                       f"{list(spec.location.point)} to make rigid (give [geometry] "
+                       "junctions = \"pin\" or kinks = \"pin\")")
+        for i in hit:
+            joints[i] = replace(joints[i], kind="rigid", name=spec.name)
+    return replace(mesh, joints=tuple(joints))
+
+
+def _loop_mesh(scene: Scene, mesh):
+    """Section frames along ``[geometry] axis`` and the ``c0c1`` interface joints."""
+    from icada.scenes.loops import axis_frames, interface_joints
+
+    g = scene.geometry
+    if g.type != "cad" or g.axis is None:
+        return mesh
+    if g.connection == "c0c1":
+        return interface_joints(mesh, g.axis, str(scene.path))
+    return axis_frames(mesh, g.axis, str(scene.path))
 
 
 def _clamp(mesh, node: int, name: str, centreline_bending: bool = False) -> list:
@@ -228,6 +310,8 @@ def _scene_joints(scene: Scene, mesh):
     nk, d = len(kinds), mesh.element.dim
     joints, motions = [], []
     for spec in scene.joints:
+        if spec.type == "rigid":
+            continue  # made in the converter's joint list (_rigid_joints)
         node = _joint_node(scene, mesh, spec)
         if spec.type == "clamp":
             joints += _clamp(mesh, node, spec.name, scene.force.get("model") == "elastic-line")
@@ -356,8 +440,10 @@ def _model(scene: Scene, mesh, motions) -> SceneModel:
 
 
 def _initial(scene: Scene, mesh, model: SceneModel) -> tuple[np.ndarray, np.ndarray]:
-    """Reference configuration at rest, plus the scene's rigid initial velocity field."""
-    q0 = mesh.q0
+    """Reference configuration at rest (stretched by ``1 + prestretch``: the geometry itself),
+    plus the scene's rigid initial velocity field."""
+    q0 = mesh.q0 if not scene.prestretch else mesh.constraints.reduce(
+        (1.0 + scene.prestretch) * mesh.e0)
     el = mesh.element
     nodes = mesh.nodes
     ed = np.zeros_like(nodes)
@@ -411,8 +497,12 @@ def build(scene: Scene) -> Build:
 
         mesh, model, q0, v0, probes = build_plate(scene, lambda fn: _scale(scene, fn))
     else:
+        from icada.scenes.loops import prestretched
+
         element = _element(scene)
-        mesh = _base_mesh(scene, element)
+        mesh = _rigid_joints(scene, _loop_mesh(scene, _base_mesh(scene, element)))
+        if scene.prestretch:
+            mesh = prestretched(mesh, scene.prestretch)[0]
         joints, motions = _scene_joints(scene, mesh)
         try:
             mesh = mesh.with_joints(joints)
@@ -447,10 +537,13 @@ def build(scene: Scene) -> Build:
 def _profile(scene: Scene, fn: TimeFunction, table: str, velocity: bool):
     """A scene time function as a driver profile (a velocity must integrate exactly: a constant
     or a two-point ramp)."""
-    from solver.bodies import Ramp
+    from solver.bodies import Ramp, VectorRamp
 
     if fn.type == "constant":
         return float(fn.value)
+    if fn.type == "smooth" and not velocity:  # exact rate and acceleration (no differences)
+        shift = fn.values[1] - fn.values[0]
+        return (VectorRamp((shift, 0.0, 0.0), fn.times[0], fn.times[1], "smooth"), 0)
     if velocity:
         if fn.type == "ramp" and len(fn.times) == 2:
             return Ramp(fn.times[0], fn.times[1], fn.values[1], start=fn.values[0])

@@ -208,7 +208,9 @@ def _make_function(ctx: _Ctx, table: str, data) -> TimeFunction:
     extra = sorted(given - set(need) - set(allow))
     if extra:
         raise ctx.error(table, f"key '{extra[0]}' does not apply to type '{vals['type']}'")
-    if vals["type"] == "ramp":
+    if vals["type"] == "smooth" and (len(vals["times"]) != 2 or len(vals["values"]) != 2):
+        raise ctx.error(table, "a smooth function has times = [t0, t1] and values = [v0, v1]")
+    if vals["type"] in ("ramp", "smooth"):
         t = np.asarray(vals["times"])
         if len(vals["times"]) != len(vals["values"]):
             raise ctx.error(table, "times and values must have the same length")
@@ -219,10 +221,13 @@ def _make_function(ctx: _Ctx, table: str, data) -> TimeFunction:
     )
 
 
-def _location(ctx: _Ctx, table: str, vals: dict, allow_point: bool) -> Location | None:
-    keys = [k for k in ("at", "node", "element", "fraction") if k in vals]
+def _location(ctx: _Ctx, table: str, vals: dict, allow_point: bool, dim: int = 0
+              ) -> Location | None:
+    keys = [k for k in ("at", "node", "element", "fraction", "point") if k in vals]
     if len(keys) > 1:
-        raise ctx.error(table, f"give one of at, node, element, fraction (got {', '.join(keys)})")
+        raise ctx.error(
+            table, f"give one of at, node, element, fraction, point (got {', '.join(keys)})"
+        )
     if not keys:
         return None
     for k in ("element", "fraction"):
@@ -240,16 +245,34 @@ def _location(ctx: _Ctx, table: str, vals: dict, allow_point: bool) -> Location 
         raise ctx.error(table, f"xi must lie in [0, 1], got {xi}")
     if not 0.0 <= vals.get("fraction", 0.0) <= 1.0:
         raise ctx.error(table, f"fraction must lie in [0, 1], got {vals['fraction']}")
-    return Location(vals.get("at"), vals.get("node"), vals.get("element"), xi, vals.get("fraction"))
+    if "point" in vals and dim and len(vals["point"]) != dim:
+        raise ctx.error(table, f"point has {len(vals['point'])} components, the element is {dim}-D")
+    return Location(vals.get("at"), vals.get("node"), vals.get("element"), xi, vals.get("fraction"),
+                    vals.get("point"))
 
 
-def _geometry(ctx: _Ctx, data: dict, dim: int) -> Geometry:
+def _loop_keys(ctx: _Ctx, vals: dict, kind: str, element: str) -> None:
+    """``connection = "c0c1"`` and ``axis`` (icada.scenes.loops): beam3d section frames."""
+    if kind == "straight" and vals["connection"] == "c0c1":
+        raise ctx.error("geometry", "connection 'c0c1' applies to type 'cad' (a closed loop)")
+    if "axis" in vals:
+        if element != "beam3d":
+            raise ctx.error("geometry", f"axis sets the section frame of beam3d elements, not "
+                            f"{element}")
+        if len(vals["axis"]) != 3 or np.linalg.norm(vals["axis"]) == 0:
+            raise ctx.error("geometry", f"axis must be a non-zero [x, y, z], got {list(vals['axis'])}")
+    if vals["connection"] == "c0c1" and "axis" not in vals:
+        raise ctx.error("geometry", "connection 'c0c1' shares r_y: give the axis it runs along "
+                        "(beam3d), e.g. axis = [0.0, 0.0, 1.0]")
+
+
+def _geometry(ctx: _Ctx, data: dict, dim: int, element: str = "") -> Geometry:
     vals = _check_table(ctx, "geometry", data, SCHEMA["geometry"])
     kind = vals["type"]
     keys = {
         "straight": ("length", "n_elements", "origin", "direction", "connection"),
         "polyline": ("points", "n_per_segment", "corner"),
-        "cad": ("file", "tolerance", "kinks", "junctions", "relax_c2"),
+        "cad": ("file", "tolerance", "kinks", "junctions", "relax_c2", "connection", "axis"),
         "mesh": ("file",),
     }[kind]
     _unused(ctx, "geometry", data, ("type", *keys), f"to type '{kind}'")
@@ -265,6 +288,7 @@ def _geometry(ctx: _Ctx, data: dict, dim: int) -> Geometry:
             )
     if "direction" in vals and np.linalg.norm(vals["direction"]) == 0:
         raise ctx.error("geometry", "direction must not be the zero vector")
+    _loop_keys(ctx, vals, kind, element)
     pts = vals.get("points", ())
     if pts:
         if len(pts[0]) != dim:
@@ -296,6 +320,7 @@ def _geometry(ctx: _Ctx, data: dict, dim: int) -> Geometry:
         vals["kinks"],
         vals["junctions"],
         vals["relax_c2"],
+        vals.get("axis"),
     )
 
 
@@ -355,11 +380,13 @@ def _force(ctx: _Ctx, data: dict, element: str) -> dict:
         allowed |= {"poisson_remedy"}
     if model in ("cable-eb", "elastic-line"):
         allowed |= {"n_gauss", "damping"}
+    if model in ("continuum", "neo-hookean"):
+        allowed |= {"damping"}
     _unused(ctx, "force", data, allowed, f"to model '{model}'")
     if model not in RULE_MODELS:
         vals.pop("rule", None)  # the schema default applies to the rule models only
     if "damping" in vals:
-        n = 2 if model == "cable-eb" else 1
+        n = 1 if model == "elastic-line" else 2
         if len(vals["damping"]) != n or min(vals["damping"]) < 0:
             raise ctx.error("force", f"damping for '{model}' is {n} non-negative number(s)")
     return vals
@@ -419,9 +446,11 @@ _AXES = ("x", "y", "z")
 def _joint(ctx: _Ctx, name: str, data, functions: dict, dim: int) -> JointSpec:
     table = f"joints.{name}"
     vals = _check_table(ctx, table, data, SCHEMA["joints"])
-    loc = _location(ctx, table, vals, allow_point=False)
+    loc = _location(ctx, table, vals, allow_point=False, dim=dim)
     if loc is None:
-        raise ctx.error(table, 'say where: at = "start"/"end" or node = <index>')
+        raise ctx.error(table, 'say where: at = "start"/"end", node = <index> or point = [x, y]')
+    if vals["type"] == "rigid" and loc.point is None:
+        raise ctx.error(table, "a rigid joint replaces the converter's pin at point = [x, y]")
     comps = {}
     if vals["type"] == "prescribed":
         for i, ax in enumerate(_AXES[:dim]):
@@ -432,7 +461,7 @@ def _joint(ctx: _Ctx, name: str, data, functions: dict, dim: int) -> JointSpec:
         if not comps:
             raise ctx.error(table, "prescribed needs at least one of " + ", ".join(_AXES[:dim]))
     else:
-        _unused(ctx, table, data, ("type", "at", "node"), f"to type '{vals['type']}'")
+        _unused(ctx, table, data, ("type", "at", "node", "point"), f"to type '{vals['type']}'")
     return JointSpec(name, vals["type"], loc, vals["kind"], tuple(sorted(comps.items())))
 
 
@@ -456,27 +485,32 @@ def _load(ctx: _Ctx, name: str, data, functions: dict, dim: int) -> LoadSpec:
         return LoadSpec(name, kind, vals["value"], None, vals.get("elements"), fn)
     if "elements" in vals:
         raise ctx.error(table, "key 'elements' applies to distributed loads only")
-    loc = _location(ctx, table, vals, allow_point=True)
+    loc = _location(ctx, table, vals, allow_point=True, dim=dim)
     if loc is None:
-        raise ctx.error(table, "say where: at, node, element (+ xi) or fraction")
+        raise ctx.error(table, "say where: at, node, element (+ xi), fraction or point")
     return LoadSpec(name, kind, vals["value"], loc, None, fn)
 
 
 _PROBE_KEYS = {
-    "position": ("at", "node", "element", "xi", "fraction"),
-    "displacement": ("at", "node", "element", "xi", "fraction"),
-    "velocity": ("at", "node", "element", "xi", "fraction"),
-    "strain": ("at", "element", "xi", "fraction", "component"),
+    "position": ("at", "node", "element", "xi", "fraction", "point"),
+    "displacement": ("at", "node", "element", "xi", "fraction", "point"),
+    "velocity": ("at", "node", "element", "xi", "fraction", "point"),
+    "strain": ("at", "element", "xi", "fraction", "point", "component"),
     "energy": (),
     "reaction": ("joint",),
     "relative_rotation": ("elements", "xis"),
-    "body": ("body",),
+    "body": ("body", "coordinate"),
     "force": ("item",),
-    "contact": ("item",),
+    "contact": ("item", "body"),
     "driver": ("item",),
+    "slip": ("item",),
+    "tension": ("between", "offset", "point"),
+    "tension_field": ("between", "offset", "point"),
+    "strain_profile": (),
 }
 #: The multibody tables a probe's ``body`` / ``item`` must name.
-_PROBE_TARGETS = {"body": "bodies", "force": "forces", "contact": "contacts", "driver": "drivers"}
+_PROBE_TARGETS = {"body": "bodies", "force": "forces", "contact": "contacts", "driver": "drivers",
+                  "slip": "contacts"}
 
 
 def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> ProbeSpec:
@@ -492,9 +526,13 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> P
         if vals[key] not in names:
             raise ctx.error(table, f"{key} = '{vals[key]}' names no [{tab}.{vals[key]}]"
                             + (_suggest(vals[key], names) if names else ""))
-        return ProbeSpec(name, q, target=vals[key])
+        return _target_probe(ctx, table, name, q, vals, system)
+    if q in ("tension", "tension_field"):
+        return _tension_probe(ctx, table, name, q, vals, system, dim)
+    if q == "strain_profile":
+        return ProbeSpec(name, q)
     loc = (
-        _location(ctx, table, vals, allow_point=True)
+        _location(ctx, table, vals, allow_point=True, dim=dim)
         if q in ("position", "displacement", "velocity", "strain")
         else None
     )
@@ -532,6 +570,44 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> P
         tuple(elements),
         tuple(xis) if q == "relative_rotation" else (),
     )
+
+
+def _target_probe(ctx: _Ctx, table: str, name: str, q: str, vals: dict, system) -> ProbeSpec:
+    """A probe of a multibody item; ``coordinate`` picks one of a body's, ``body`` one wheel of
+    a belt contact."""
+    target = vals[_PROBE_KEYS[q][0]]
+    if q == "contact" and "body" in vals:
+        contact = system.contacts[target]
+        if vals["body"] not in contact.get("wheels", ()):
+            raise ctx.error(table, f"body = '{vals['body']}' is not a wheel of [contacts.{target}]"
+                            + _suggest(vals["body"], contact.get("wheels", ())))
+    if q == "slip" and system.contacts[target]["type"] != "belt":
+        raise ctx.error(table, f"quantity 'slip' is the slip of a belt; [contacts.{target}] is "
+                        f"a {system.contacts[target]['type']} contact")
+    return ProbeSpec(name, q, target=target, coordinate=vals.get("coordinate"),
+                     body=vals.get("body") if q == "contact" else None)
+
+
+def _tension_probe(ctx: _Ctx, table: str, name: str, q: str, vals: dict, system, dim: int
+                   ) -> ProbeSpec:
+    """The axial force near a spatial point: ``point``, or the midpoint of the centres of the
+    two ``between`` bodies plus ``offset`` (a span's middle)."""
+    if ("point" in vals) == ("between" in vals):
+        raise ctx.error(table, f"quantity '{q}' needs point = [x, y] or between = [BODY, BODY]")
+    if "offset" in vals and "between" not in vals:
+        raise ctx.error(table, "key 'offset' goes with 'between'")
+    bodies = getattr(system, "bodies", None) or {}
+    for b in vals.get("between", ()):
+        if b not in bodies:
+            raise ctx.error(table, f"between names '{b}', no [bodies.{b}]"
+                            + (_suggest(b, bodies) if bodies else ""))
+    if "between" in vals and len(vals["between"]) != 2:
+        raise ctx.error(table, f"between names two bodies, got {len(vals['between'])}")
+    for key in ("point", "offset"):
+        if key in vals and len(vals[key]) not in (2, dim):
+            raise ctx.error(table, f"{key} must have 2 components (the wheels' plane)")
+    return ProbeSpec(name, q, between=tuple(vals.get("between", ())),
+                     offset=tuple(vals.get("offset", vals.get("point", (0.0, 0.0))))[:2])
 
 
 def _named(ctx: _Ctx, doc: dict, table: str) -> dict:
@@ -602,7 +678,7 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     material = _material(ctx, doc["material"], force["model"])
     plate = element in PLATE_ELEMENTS
     section = {} if plate else _section(ctx, doc["section"], element)
-    geometry = None if plate else _geometry(ctx, doc["geometry"], dim)
+    geometry = None if plate else _geometry(ctx, doc["geometry"], dim, element)
     integrator = _integrator(ctx, doc.get("integrator", {}))
     output = _output(
         ctx,
@@ -624,6 +700,10 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
         )
     if "angular_velocity" in init and dim != 2:
         raise ctx.error("initial", "angular_velocity (about z) applies to 2-D scenes only")
+    if "prestretch" in init and not (init["prestretch"] < 1.0 and element.startswith("cable")):
+        raise ctx.error("initial", "prestretch is a cable's initial stretch in [0, 1) (a beam's "
+                        f"section gradients would stretch too), got {init['prestretch']:g} on "
+                        f"{element}")
     functions = {
         name: _make_function(ctx, f"functions.{name}", body)
         for name, body in _named(ctx, doc, "functions").items()
@@ -667,6 +747,7 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
         gravity=gravity,
         velocity=init.get("velocity"),
         angular_velocity=init.get("angular_velocity"),
+        prestretch=init.get("prestretch", 0.0),
         integrator=integrator,
         output=output,
         joints=tuple(joints.values()),

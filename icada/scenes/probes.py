@@ -36,11 +36,14 @@ from collections.abc import Callable
 import numpy as np
 
 from icada.errors import SceneError
+from icada.scenes.belt_probes import slip_probe, strain_profile, tension_probe
 from icada.scenes.builder import _err, resolve_location
 from icada.scenes.scene import ProbeSpec, Scene
 
 __all__ = ["make_probes", "system_probes"]
 
+#: A body probe's ``coordinate``: position, angle and their rates, in the probe's order.
+_BODY_COORDINATES = ("x", "y", "theta", "vx", "vy", "omega")
 _COMPONENT = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
 
@@ -149,8 +152,12 @@ def make_probes(scene: Scene, mesh, model) -> dict[str, Callable]:
             out[spec.name] = _energy(model)
         elif q == "reaction":
             out[spec.name] = _reaction(spec, scene, mesh, model)
-        else:
+        elif q == "relative_rotation":
             out[spec.name] = _relative_rotation(spec, scene, mesh, model)
+        elif q == "strain_profile":
+            out[spec.name] = lambda t, q, v: strain_profile(model, t, q)
+        elif q in ("tension", "tension_field") and not spec.between:
+            out[spec.name] = tension_probe(spec, model)
     return out
 
 
@@ -163,6 +170,10 @@ def system_probes(scene: Scene, system) -> dict:
             out[spec.name] = _system_probe(spec, system, scene.path)
         elif spec.quantity == "energy":
             out[spec.name] = _system_energy(system)
+        elif spec.quantity == "slip":
+            out[spec.name] = slip_probe(system, spec.target)
+        elif spec.quantity in ("tension", "tension_field") and spec.between:
+            out[spec.name] = tension_probe(spec, system.model, system)
     return out
 
 
@@ -180,12 +191,18 @@ def _system_energy(system) -> Callable:
 def _system_probe(spec: ProbeSpec, system, scene_path) -> Callable:
     name = spec.target
     if spec.quantity == "body":
+        if spec.coordinate is not None:
+            k = _BODY_COORDINATES.index(spec.coordinate)
+            return lambda t, q, v: np.concatenate(system.body_coordinates(name, t, q, v))[k : k + 1]
         return lambda t, q, v: np.concatenate(system.body_coordinates(name, t, q, v))
     if spec.quantity == "driver":
         d = next(d for d in system.drivers if d.name == name)
         return lambda t, q, v: np.array([system.driver_reaction(d.body, d.coordinate, t, q, v)])
     item = system.item(name)
     if spec.quantity == "contact":
+        if spec.body is not None:
+            w = [wh.body for wh in item.wheels].index(spec.body)
+            return lambda t, q, v: system.contact_state(t, q, v, name=name).torque[w : w + 1]
         if hasattr(item, "wheels"):
             return lambda t, q, v: system.contact_state(t, q, v, name=name).torque
         return lambda t, q, v: system.contact_state(t, q, v, name=name).total

@@ -31,19 +31,23 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Location:
-    """A place on the mesh: an end, a node, a material point ``(element, xi)`` or a fraction of the
-    total element length (elements in mesh order, e.g. 0.5 = the middle of a straight beam)."""
+    """A place on the mesh: an end, a node, a material point ``(element, xi)``, a fraction of the
+    total element length (elements in mesh order, e.g. 0.5 = the middle of a straight beam) or
+    the material point at a reference ``point`` (m; for a joint: the node there)."""
 
     at: str | None = None
     node: int | None = None
     element: int | None = None
     xi: float | None = None
     fraction: float | None = None
+    point: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
-        given = sum(x is not None for x in (self.at, self.node, self.element, self.fraction))
+        given = sum(
+            x is not None for x in (self.at, self.node, self.element, self.fraction, self.point)
+        )
         if given != 1:
-            raise SceneError("location: give exactly one of at, node, element, fraction")
+            raise SceneError("location: give exactly one of at, node, element, fraction, point")
         if self.fraction is not None and not 0.0 <= self.fraction <= 1.0:
             raise SceneError(f"location: fraction must lie in [0, 1], got {self.fraction}")
         if self.xi is not None and self.element is None:
@@ -59,6 +63,8 @@ class Location:
             return f"node {self.node}"
         if self.fraction is not None:
             return f"fraction {self.fraction} of the length"
+        if self.point is not None:
+            return f"point {list(self.point)}"
         return f"element {self.element}, xi {0.0 if self.xi is None else self.xi}"
 
 
@@ -69,6 +75,8 @@ class TimeFunction:
     ``sine``: ``offset + amplitude · sin(2π · frequency · t + phase)`` (frequency in Hz, phase in
     rad);
     ``ramp``: piecewise linear through ``(times, values)``, constant outside;
+    ``smooth``: from ``values[0]`` at ``times[0]`` to ``values[1]`` at ``times[1]`` along
+    ``3τ² − 2τ³`` (rate continuous: a pulley axis moved without a blow), constant outside;
     ``constant``: ``value``.
     """
 
@@ -83,8 +91,12 @@ class TimeFunction:
     name: str = ""
 
     def __post_init__(self) -> None:
-        if self.type not in ("sine", "ramp", "constant"):
+        if self.type not in ("sine", "ramp", "constant", "smooth"):
             raise SceneError(f"function {self.name}: unknown type {self.type!r}")
+        if self.type == "smooth" and (len(self.times) != 2 or len(self.values) != 2
+                                      or not self.times[1] > self.times[0]):
+            raise SceneError(f"function {self.name}: smooth needs times = [t0, t1] with t1 > t0 "
+                             "and values = [v0, v1]")
         if self.type == "ramp":
             t = np.asarray(self.times, dtype=float)
             if t.size < 1 or t.size != len(self.values) or np.any(np.diff(t) <= 0):
@@ -105,6 +117,8 @@ class TimeFunction:
             if order == 1:
                 return self.amplitude * w * np.cos(arg)
             return -self.amplitude * w * w * np.sin(arg)
+        if self.type == "smooth":
+            return self._smooth(np.asarray(t, dtype=float), order)
         tt, vv = np.asarray(self.times), np.asarray(self.values)
         t = np.asarray(t, dtype=float)
         if order == 0:
@@ -115,6 +129,17 @@ class TimeFunction:
         k = np.clip(np.searchsorted(tt, t, side="right") - 1, 0, slopes.size - 1)
         inside = (t >= tt[0]) & (t < tt[-1])
         return np.where(inside, slopes[k], 0.0)
+
+    def _smooth(self, t: np.ndarray, order: int) -> np.ndarray:
+        (t0, t1), (v0, v1) = self.times, self.values
+        T, dv = t1 - t0, v1 - v0
+        tau = np.clip((t - t0) / T, 0.0, 1.0)
+        inside = (t >= t0) & (t < t1)
+        if order == 0:
+            return v0 + dv * tau * tau * (3.0 - 2.0 * tau)
+        if order == 1:
+            return np.where(inside, dv * 6.0 * tau * (1.0 - tau) / T, 0.0)
+        return np.where(inside, dv * (6.0 - 12.0 * tau) / T**2, 0.0)
 
 
 @dataclass(frozen=True)
@@ -135,11 +160,13 @@ class Geometry:
     kinks: str = "structural"
     junctions: str = "structural"
     relax_c2: bool = False
+    axis: tuple[float, ...] | None = None  # section y axis of every node (icada.scenes.loops)
 
 
 @dataclass(frozen=True)
 class JointSpec:
-    """``[joints.<name>]``: clamp (r and all gradients), pin (r) or prescribed components.
+    """``[joints.<name>]``: clamp (r and all gradients), pin (r), prescribed components, or rigid
+    (the converter's pin at the location made a rigid joint).
 
     ``components`` maps a component index (0 = x, 1 = y, 2 = z) of the nodal vector ``kind`` to the
     function giving its displacement from the reference value.
@@ -182,6 +209,10 @@ class ProbeSpec:
     elements: tuple[int, ...] = ()
     xis: tuple[float, ...] = ()
     target: str | None = None  # the body, force element, contact or driver probed
+    coordinate: str | None = None  # one coordinate of a body probe
+    body: str | None = None  # one wheel of a contact probe
+    between: tuple[str, ...] = ()  # tension probes: the midpoint of these bodies' centres ...
+    offset: tuple[float, ...] = ()  # ... plus this offset [m], or a fixed point (location)
 
 
 @dataclass(frozen=True)
@@ -244,6 +275,7 @@ class Scene:
     gravity: tuple[float, ...] | None = None
     velocity: tuple[float, ...] | None = None
     angular_velocity: float | None = None
+    prestretch: float = 0.0
     integrator: IntegratorSpec = field(default_factory=lambda: IntegratorSpec("hht"))
     output: OutputSpec = field(default_factory=lambda: OutputSpec(1.0, (0.0, 1.0)))
     joints: tuple[JointSpec, ...] = ()

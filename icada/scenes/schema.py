@@ -109,7 +109,7 @@ METHODS = (
     "static",
 )
 #: Joints on mesh nodes, then the joints between markers (icada.scenes.system).
-JOINT_TYPES = ("clamp", "pin", "prescribed", "revolute", "prismatic", "fixed", "edge")
+JOINT_TYPES = ("clamp", "pin", "prescribed", "rigid", "revolute", "prismatic", "fixed", "edge")
 LOAD_TYPES = ("force", "moment", "distributed", "pressure")
 PROBE_QUANTITIES = (
     "position",
@@ -123,8 +123,12 @@ PROBE_QUANTITIES = (
     "force",
     "contact",
     "driver",
+    "tension",
+    "tension_field",
+    "slip",
+    "strain_profile",
 )
-FUNCTION_TYPES = ("sine", "ramp", "constant")
+FUNCTION_TYPES = ("sine", "ramp", "constant", "smooth")
 #: Tables whose sub-tables are user-named entries.
 NAMED_TABLES = ("joints", "functions", "loads", "probes")
 
@@ -134,6 +138,7 @@ _LOCATION = {
     "element": Field("int"),
     "xi": Field("number"),
     "fraction": Field("number"),
+    "point": Field("vector"),
 }
 
 SCHEMA: dict[str, dict[str, Field]] = {
@@ -148,7 +153,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "n_elements": Field("posint"),
         "origin": Field("vector"),
         "direction": Field("vector"),
-        "connection": Field("str", default="c1", choices=("c1", "pin")),
+        "connection": Field("str", default="c1", choices=("c1", "pin", "c0c1")),
+        "axis": Field("vector"),
         "points": Field("points"),
         "n_per_segment": Field("posint", default=1),
         "corner": Field("str", default="rigid", choices=("rigid", "pin")),
@@ -192,6 +198,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
     "initial": {
         "velocity": Field("vector"),
         "angular_velocity": Field("number"),
+        "prestretch": Field("nonnegative"),
     },
     "integrator": {
         "method": Field("str", default="auto", choices=METHODS),
@@ -218,6 +225,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "type": Field("str", required=True, choices=JOINT_TYPES),
         "at": _LOCATION["at"],
         "node": _LOCATION["node"],
+        "point": _LOCATION["point"],
         "kind": Field("str", default="r", choices=("r", "r_x", "r_y", "r_z")),
         "x": Field("function"),
         "y": Field("function"),
@@ -251,7 +259,9 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "xis": Field("numbers"),
         "body": Field("str"),
         "item": Field("str"),
-        "point": Field("vector"),
+        "coordinate": Field("str", choices=("x", "y", "theta", "vx", "vy", "omega")),
+        "between": Field("strs"),
+        "offset": Field("vector"),
     },
 }
 
@@ -260,4 +270,5 @@ FUNCTION_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "sine": (("amplitude", "frequency"), ("phase", "offset")),
     "ramp": (("times", "values"), ()),
     "constant": (("value",), ()),
+    "smooth": (("times", "values"), ()),
 }

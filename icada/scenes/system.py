@@ -184,8 +184,7 @@ def parse_system(ctx, doc: dict, dim: int, check, named, function, location,
     if not any(raw.values()) and not joints:
         return SystemSpec()
     if dim != 2:
-        raise ctx.error("bodies", "rigid bodies, drivers, forces and contacts are planar: "
-                        "use a 2-D element (cable2d, beam2d)")
+        _spatial_scene(ctx, raw, joints)
     bodies = {n: check(ctx, f"bodies.{n}", b, SYSTEM_SCHEMA["bodies"])
               for n, b in raw["bodies"].items()}
     for n, b in bodies.items():
@@ -203,6 +202,22 @@ def parse_system(ctx, doc: dict, dim: int, check, named, function, location,
         raise ctx.error("", f"the name '{sorted(dup)[0]}' is used by two tables of bodies, "
                         "forces or contacts")
     return SystemSpec(bodies, drivers, forces, contacts, mj)
+
+
+def _spatial_scene(ctx, raw: dict, joints: dict) -> None:
+    """A 3-D mesh with planar bodies: wheels turning in the x–y plane (a belt's pulleys) with
+    their drivers, torques and belt contacts; what joins a body to a mesh point is planar."""
+    if joints:
+        raise ctx.error(f"joints.{next(iter(joints))}", "joints between markers are planar: "
+                        "use a 2-D element (cable2d, beam2d)")
+    for name, f in raw["forces"].items():
+        if f.get("type") not in ("torque", "rotational"):
+            raise ctx.error(f"forces.{name}", "in a 3-D scene the force elements are torques "
+                            "and rotational spring-dampers on the planar bodies")
+    for name, c in raw["contacts"].items():
+        if c.get("type") != "belt":
+            raise ctx.error(f"contacts.{name}", "in a 3-D scene a contact is a belt on wheels "
+                            "turning in the x–y plane")
 
 
 def _driver(ctx, name, data, bodies, check, function) -> dict:
@@ -332,11 +347,17 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile):
             wheels = [Wheel(w, spec.bodies[w]["radius"], spec.bodies[w].get("width", math.inf))
                       for w in c["wheels"]]
             mesh = model.mesh
-            nodes = mesh.e0.reshape(mesh.n_nodes, -1, mesh.element.dim)[:, 0, :2]
+            # the initial belt: the reference stretched by 1 + prestretch ([initial])
+            e = (1.0 + scene.prestretch) * mesh.e0
+            nodes = e.reshape(mesh.n_nodes, -1, mesh.element.dim)[:, 0, :2]
             centres = [spec.bodies[w.body]["position"] for w in wheels]
             check_wheels(scene.path, f"contacts.{n}", wheels, centres, nodes, c["surface"])
+            # the surface offset runs along the section's thickness: local y of a planar
+            # element, local z of a beam3d framed along the wheels' axis ([geometry] axis)
             contacts.append(BeltContact(model.mesh, wheels, law, surface=c["surface"],
-                                        n_points=c["points_per_element"], name=n))
+                                        n_points=c["points_per_element"],
+                                        thickness_axis=2 if mesh.element.dim == 3 else 1,
+                                        name=n))
         else:
             contacts.append(GroundContact(model.mesh, law, c.get("normal"), c.get("point"),
                                           c["offset"], c.get("width"),
@@ -392,6 +413,8 @@ def _force_item(name: str, f: dict, markers: _Markers, profile):
     table = f"forces.{name}"
     t = f["type"]
     scale = profile(f["function"], table, False) if "function" in f else None
+    if isinstance(scale, tuple):  # a driver's exact profile of a smooth function: the function
+        scale = f["function"]
     if t == "spring_damper":
         free = f.get("free_length")
         if free is None:  # the spring-damper is unstretched in the initial configuration

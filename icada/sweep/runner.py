@@ -104,8 +104,7 @@ def output_columns(probes: dict[str, np.ndarray], outputs) -> dict[str, float]:
 
 def summarise(path: Path, probe_order: Sequence[str] | None, outputs) -> dict:
     """Table columns of a results file: ``status, error, wall_time, steps, t_reached, warnings``
-    and the outputs (of the probes in ``probe_order``; None: every probe of the file, as a drive
-    scene's builder names them).
+    and the outputs (of the probes in ``probe_order``; None: every probe of the file).
 
     Outputs of a failed run are NaN (its probe histories stop before ``t_end``).
     """
@@ -146,19 +145,6 @@ def _tag(part: Path, run: Run, doc: dict, n_warnings: int) -> None:
         f.attrs["sweep_scene"] = json.dumps(doc, sort_keys=True, default=str)
 
 
-def _simulate_drive(scene_path: str, doc: dict, run: Run, part: Path) -> None:
-    """A run of a drive / mechanism scene (docs/drives.md), with the writer of `icada simulate`."""
-    from icada.commands.simulate import _drive_writer
-    from icada.scenes.drives import build_drive_scene, parse_drive_scene
-    from solver.simulate import simulate
-
-    scene = parse_drive_scene(doc, scene_path, run.overrides)
-    system, q0, v0, probes = build_drive_scene(scene)
-    writer = _drive_writer(part, scene.path, system, list(probes))
-    simulate(system, (0.0, float(scene.times[-1])), q0, v0, method=scene.method,
-             output_times=scene.times, probes=probes, writer=writer, **scene.options)
-
-
 def _simulate(scene_path: str, doc: dict, run: Run, path: Path) -> None:
     # The writer of `icada simulate`: run files get the same /mesh group and scene settings, so
     # `icada plot` and `icada export` read them (a private helper there, see docs/sweeps.md).
@@ -166,18 +152,14 @@ def _simulate(scene_path: str, doc: dict, run: Run, path: Path) -> None:
     from icada.scenes import parse_scene
     from icada.scenes.builder import build
     from icada.scenes.builder import run as run_scene
-    from icada.scenes.drives import is_drive_document
 
     part = path.with_name(path.name + ".part")
     # As `icada simulate`: numerical warnings (overflow, singular Newton matrices while a step
     # diverges) are collected, so that a failure stays one line; the table counts them.
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        if is_drive_document(doc):
-            _simulate_drive(scene_path, doc, run, part)
-        else:
-            built = build(parse_scene(doc, scene_path, run.overrides))
-            run_scene(built, writer=_writer(part, built))
+        built = build(parse_scene(doc, scene_path, run.overrides))
+        run_scene(built, writer=_writer(part, built))
     _tag(part, run, resolved_document(doc, run.overrides), len(caught))
     os.replace(part, path)
 
@@ -211,11 +193,8 @@ def execute(scene_path: str, doc: dict, run: Run, path: str, outputs) -> dict:
     for old in (path, *path.parent.glob(f"{path.name}.part*")):
         old.unlink(missing_ok=True)
     try:
-        from icada.scenes.drives import is_drive_document
-
         _simulate(scene_path, doc, run, path)
-        order = None if is_drive_document(doc) else list(doc.get("probes", {}))
-        row = summarise(path, order, outputs)
+        row = summarise(path, list(doc.get("probes", {})), outputs)
     except (IcadaError, SolverError) as exc:
         row = _failure(str(exc))
     except Exception as exc:  # a bug in one run must not end the study: record it

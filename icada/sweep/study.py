@@ -142,18 +142,6 @@ def _read_document(scene: Path) -> dict:
         raise SweepError(f"{scene}: not valid TOML: {exc}") from None
 
 
-def _check_drive_points(scene: Path, doc: dict, points) -> None:
-    """Every design point of a drive scene must load (one line naming the key otherwise)."""
-    from icada.errors import SceneError
-    from icada.scenes.drives import parse_drive_scene
-
-    for overrides in points:
-        try:
-            parse_drive_scene(doc, scene, overrides)
-        except SceneError as exc:
-            raise SweepError(str(exc)) from None
-
-
 def plan(scene, vary, mode: str = "grid", samples: int | None = None, seed: int = 0,
          directory=None, fixed: dict | None = None) -> Study:
     """Read the scene, check the keys and lay out the runs (nothing runs yet).
@@ -177,23 +165,19 @@ def plan(scene, vary, mode: str = "grid", samples: int | None = None, seed: int 
     SweepError
         Unreadable scene, bad ``vary``, a key that names nothing in the scene.
     """
-    from icada.scenes.drives import is_drive_document
     from icada.scenes.schema import NAMED_TABLES, SCHEMA
+    from icada.scenes.system import SYSTEM_SCHEMA, SYSTEM_TABLES
 
+    schema, named = {**SCHEMA, **SYSTEM_SCHEMA}, (*NAMED_TABLES, *SYSTEM_TABLES)
     scene = Path(scene).resolve()
     doc = _read_document(scene)
-    drive = is_drive_document(doc)
     for key in fixed or {}:
-        if not drive:
-            check_key(doc, key, SCHEMA, NAMED_TABLES, scene.name)
+        check_key(doc, key, schema, named, scene.name)
     doc = resolved_document(doc, fixed or {})
     params = as_parameters(vary)
     for p in params:
-        if not drive:
-            check_key(doc, p.key, SCHEMA, NAMED_TABLES, scene.name)
+        check_key(doc, p.key, schema, named, scene.name)
     points = design(params, mode, samples, seed)
-    if drive:  # the drive dialect's own validator names a key that names nothing
-        _check_drive_points(scene, doc, points)
     runs = tuple(Run(i, run_id(doc, ov), ov) for i, ov in enumerate(points))
     directory = Path(directory if directory is not None else f"{scene.stem}-study").resolve()
     return Study(scene, doc, tuple(params), mode, runs, directory)

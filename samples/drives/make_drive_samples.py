@@ -19,6 +19,7 @@ Each is written as JSON and STEP (through :mod:`icada.io`).
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -27,9 +28,8 @@ import numpy as np
 from icada.geometry.curve import BSplineCurve
 from icada.geometry.model import CadModel, Entity
 from icada.io import write_json, write_step
-from icada.scenes.drives import DriveSpec, drive_mesh
 
-__all__ = ["belt", "belt_cable", "chain", "generate", "t_mechanism"]
+__all__ = ["belt", "belt_cable", "chain", "generate", "stadium_loop", "t_mechanism"]
 
 L = 0.55  # m, every element of the T mechanism
 
@@ -80,30 +80,105 @@ def _hermite_bspline(
     return BSplineCurve(3, knots, np.array(cp), name=name)
 
 
-def _from_mesh(spec: DriveSpec, name: str) -> CadModel:
-    mesh = drive_mesh(spec)
-    nodes, conn = mesh.nodes, mesh.connectivity
-    rA, rB = nodes[conn[:, 0], 0], nodes[conn[:, 1], 0]
-    assert np.allclose(np.roll(rA, -1, axis=0), rB)  # a closed chain of elements
-    tA, tB = nodes[conn[:, 0], 1], nodes[conn[:, 1], 1]
-    curve = _hermite_bspline(rA, tA, tB, mesh.sizes, name, spec.joint_model != "chain")
+def _stadium(rc: float, span: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points and unit tangents ``(k, 2)`` at arc lengths ``s`` along a counter-clockwise stadium.
+
+    Starts at the bottom of the driving pulley (centre ``(0, 0)``), bottom span toward the driven
+    pulley at ``(span, 0)``.
+    """
+    arc = math.pi * rc
+    L = 2 * span + 2 * arc
+    s = np.mod(s, L)
+    p, t = np.zeros((s.size, 2)), np.zeros((s.size, 2))
+    seg = [(0.0, span), (span, span + arc), (span + arc, 2 * span + arc), (2 * span + arc, L)]
+    for k, (a, b) in enumerate(seg):
+        m = (s >= a) & (s < b) if k < 3 else (s >= a)
+        u = s[m] - a
+        if k == 0:
+            p[m] = np.c_[u, np.full(u.size, -rc)]
+            t[m] = [1.0, 0.0]
+        elif k == 2:
+            p[m] = np.c_[span - u, np.full(u.size, rc)]
+            t[m] = [-1.0, 0.0]
+        else:
+            cx = span if k == 1 else 0.0
+            phi = -0.5 * math.pi + u / rc + (0.0 if k == 1 else math.pi)
+            p[m] = np.c_[cx + rc * np.cos(phi), rc * np.sin(phi)]
+            t[m] = np.c_[-np.sin(phi), np.cos(phi)]
+    return p, t
+
+
+def _hermite_lengths(pts: np.ndarray, tan: np.ndarray) -> np.ndarray:
+    """Element lengths of cubic Hermite segments with unit end tangents whose arc length equals
+    the length (fixed point), so that ``|r_x| ≈ 1`` along each element."""
+    a, b = pts, np.roll(pts, -1, axis=0)
+    ta, tb = tan, np.roll(tan, -1, axis=0)
+    xi, w = np.polynomial.legendre.leggauss(8)
+    xi, w = 0.5 * (xi + 1), 0.5 * w
+    l = np.linalg.norm(b - a, axis=1)
+    for _ in range(20):
+        dh = [6 * xi**2 - 6 * xi, 3 * xi**2 - 4 * xi + 1, -6 * xi**2 + 6 * xi, 3 * xi**2 - 2 * xi]
+        dr = (
+            dh[0][None, :, None] * a[:, None]
+            + dh[1][None, :, None] * (l[:, None, None] * ta[:, None])
+            + dh[2][None, :, None] * b[:, None]
+            + dh[3][None, :, None] * (l[:, None, None] * tb[:, None])
+        )
+        l = np.einsum("q,eq->e", w, np.linalg.norm(dr, axis=-1))
+    return l
+
+
+def stadium_loop(rc: float, span: float, n: int, chain: bool = False):
+    """The closed loop of ``n`` elements around two pulleys ``span`` apart (thesis §3.4).
+
+    Belts: nodes equally spaced in arc length on the stadium of centre-line radius ``rc``, exact
+    tangents, Hermite lengths. Chain (``chain``): straight links, the chords between those
+    points, on a stadium enlarged so that the chord midpoints keep the radius ``rc``.
+
+    Returns
+    -------
+    r, tA, tB : ndarray (n, 2)
+        Start point and unit end tangents of element ``k: r[k] → r[k + 1]`` [m, -].
+    lengths : ndarray (n,)
+        Element lengths [m].
+    """
+    if chain:  # chords over an arc of angle α sag by rc(1 − cos(α/2)): lift the circle
+        L = 2 * span + 2 * math.pi * rc
+        rc = rc / math.cos(0.5 * (L / n) / rc)
+    L = 2 * span + 2 * math.pi * rc
+    pts, tan = _stadium(rc, span, (np.arange(n) + 0.5) * L / n)  # no node on a junction
+    if chain:
+        chord = np.roll(pts, -1, axis=0) - pts
+        lengths = np.linalg.norm(chord, axis=1)
+        unit = chord / lengths[:, None]
+        return pts, unit, unit, lengths
+    return pts, tan, np.roll(tan, -1, axis=0), _hermite_lengths(pts, tan)
+
+
+def _from_loop(name: str, rc: float, span: float, n: int, chain: bool) -> CadModel:
+    r, tA, tB, lengths = stadium_loop(rc, span, n, chain)
+    z = np.zeros((n, 1))
+    curve = _hermite_bspline(np.c_[r, z], np.c_[tA, z], np.c_[tB, z], lengths, name, not chain)
     return _model(name, [Entity(name, curve)])
 
 
+#: Belt centre line on the pulleys of §3.4: radius 0.058 m + half the 4 mm belt + a 0.2 mm gap.
+RC = 0.058 + 0.5 * 0.004 + 2.0e-4
+
+
 def belt() -> CadModel:
-    """Belt centre line of §3.4 (C¹, 20 elements)."""
-    return _from_mesh(DriveSpec(joint_model="c1", dim=3), "belt")
+    """Belt centre line of §3.4 (C¹, 20 elements, span 0.12 m)."""
+    return _from_loop("belt", RC, 0.12, 20, False)
 
 
 def belt_cable() -> CadModel:
-    """Centre line of the peer cable belt (C¹, 16 elements, no gap to the pulleys)."""
-    spec = DriveSpec(joint_model="c1", dim=3, radius=0.048, span=0.2, gap=0.0, n_elements=16)
-    return _from_mesh(spec, "belt_cable")
+    """Centre line of the peer cable belt (C¹, 16 elements, radius 0.05 m, span 0.2 m)."""
+    return _from_loop("belt_cable", 0.048 + 0.5 * 0.004, 0.2, 16, False)
 
 
 def chain() -> CadModel:
     """Chain centre line of §3.4 (20 straight links, span 0.128 m)."""
-    return _from_mesh(DriveSpec(joint_model="chain", dim=3, span=0.128), "chain")
+    return _from_loop("chain", RC, 0.128, 20, True)
 
 
 def generate(outdir: str | Path) -> list[Path]:
