@@ -18,7 +18,7 @@ Times are medians of ``--repeats`` rounds of CPU time per call
 (:func:`benchmarks.harness.cpu_per_call_interleaved`; run with ``OPENBLAS_NUM_THREADS=1``), printed
 with the 1-min load average; the largest relative difference between old and new results is printed
 too (round-off only). ``--runs`` also times whole
-``run_drive_scene`` calls over ``--t-end`` (new code only: the old one is the previous commit).
+scene runs (``icada.scenes.builder.run``) over ``--t-end`` (new code only: the old one is the previous commit).
 ``--simulate`` times the CPU seconds of ``simulate`` alone (scene loaded with ``output.t_end =
 --sim-t-end``, ``output.dt = --sim-dt``, then built), old and new contact alternated within each
 of ``--run-repeats`` rounds (the old class bound to the built system's belt contacts), with the
@@ -81,14 +81,12 @@ def _median_cpu(fns, repeats: int, min_time: float = 0.05) -> list[float]:
 
 def _state(scene_name: str, t_state: float):
     """System and ``(t, q, v)`` after a short run of the scene."""
-    from icada.scenes.drives import build_drive_scene, load_drive_scene
-    from solver.simulate import simulate
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run
 
-    scene = load_drive_scene(DRIVES / f"{scene_name}.toml", {"output.t_end": t_state})
-    system, q0, v0, _ = build_drive_scene(scene)
-    res = simulate(system, (0.0, t_state), q0, v0, method=scene.method,
-                   output_times=np.array([0.0, t_state]), **scene.options)
-    return system, (t_state, res.q[-1], res.v[-1])
+    b = build(load_scene(DRIVES / f"{scene_name}.toml"))
+    res = run(b, t_end=t_state, report=None)
+    return b.model, (t_state, res.q[-1], res.v[-1])
 
 
 def _rel(a, b) -> float:
@@ -165,14 +163,16 @@ def _scene_rows(name, old_cont, old_contact, repeats: int, t_state: float) -> li
 
 
 def run_rows(scenes, t_end: float, repeats: int) -> list[dict]:
-    from icada.scenes.drives import run_drive_scene
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run
 
     rows = []
     for name in scenes:
         ts = []
         for _ in range(repeats):
             path = DRIVES / f"{name}.toml"
-            ts.append(timed(lambda p=path: run_drive_scene(p, None, {"output.t_end": t_end})).cpu)
+            ts.append(timed(lambda p=path: run(build(load_scene(p)), t_end=t_end,
+                                               report=None)).cpu)
         rows.append({"scene": name, "t_end": t_end, "cpu_s": float(np.median(ts)),
                      "repeats": repeats, "load1": load_average()})
     return rows
@@ -191,9 +191,9 @@ def _diff(part: str, new, old) -> float:
 
 def sim_rows(scenes, rev: str, t_end: float, dt: float, repeats: int) -> list[dict]:
     """CPU s of ``simulate`` per scene, old (``rev``) and new belt contact alternated."""
-    from icada.scenes.drives import build_drive_scene, load_drive_scene
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run
     from solver.contact import BeltContact
-    from solver.simulate import simulate
 
     old_cls = _old_contact(rev).BeltContact
     rows = []
@@ -201,18 +201,15 @@ def sim_rows(scenes, rev: str, t_end: float, dt: float, repeats: int) -> list[di
         ts, finals = {"old": [], "new": []}, {}
         for _ in range(repeats):
             for variant in ("old", "new"):
-                scene = load_drive_scene(DRIVES / f"{name}.toml",
-                                         {"output.t_end": t_end, "output.dt": dt})
-                system, q0, v0, _ = build_drive_scene(scene)
+                b = build(load_scene(DRIVES / f"{name}.toml",
+                                     {"output.t_end": t_end, "output.dt": dt}))
                 if variant == "old":
-                    for c in system.contacts:
+                    for c in b.model.contacts:
                         if isinstance(c, BeltContact):
                             c.__class__ = old_cls
-                run = timed(lambda system=system, q0=q0, v0=v0, scene=scene: simulate(
-                    system, (0.0, t_end), q0, v0, method=scene.method,
-                    output_times=scene.times, **scene.options))
-                ts[variant].append(run.cpu)
-                finals[variant] = run.value.q[-1]
+                out = timed(lambda b=b: run(b, report=None))
+                ts[variant].append(out.cpu)
+                finals[variant] = out.value.q[-1]
         rows.append({"scene": name, "t_end": t_end, "old_cpu_s": float(np.median(ts["old"])),
                      "new_cpu_s": float(np.median(ts["new"])),
                      "speedup": float(np.median(ts["old"]) / np.median(ts["new"])),

@@ -8,7 +8,7 @@ old and new alternated, on
 
 * the flexible eight-link chain, beam2d, 4 elements per link, h = 1 ms, 1 s
   (benchmarks/peers/run_peers.py ``_icada_flexchain``);
-* samples/drives/belt_drive_c1.toml for 0.02 s (``run_drive_scene``).
+* samples/drives/belt_drive_c1.toml for 0.02 s (``icada.scenes.builder.run``).
 
 Each row: median CPU time of ``--repeats`` runs per variant (process CPU: the steadier figure on
 a loaded machine), factorisations, the formats of the tangent blocks that reach ``_factor``, and
@@ -87,13 +87,12 @@ def _flexchain():
 
 
 def _belt():
-    from icada.scenes.drives import run_drive_scene
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run
 
-    out = run_drive_scene(ROOT / "samples/drives/belt_drive_c1.toml", None,
-                          {"output.t_end": 0.02})
-    res = out[0] if isinstance(out, tuple) else out
-    q = getattr(res, "q", None)
-    return np.asarray(q[-1] if q is not None else [], dtype=float).ravel()
+    res = run(build(load_scene(ROOT / "samples/drives/belt_drive_c1.toml")), t_end=0.02,
+              report=None)
+    return np.asarray(res.q[-1], dtype=float).ravel()
 
 
 def _time(fn, variant):

@@ -4,9 +4,9 @@ One set of physical parameters (:data:`BELT`) and one belt geometry (:func:`belt
 both codes; :func:`icada_belt` runs it in icada (solver API: ``cable2d`` elements with the
 ``cable-eb`` law, :class:`solver.contact.BeltContact`, two :func:`solver.presets.pulley`) and
 ``exudyn_cases.belt_drive`` in Exudyn (``ANCFCable2D`` + ``ObjectContactFrictionCircleCable2D``).
-The scene document loader (``icada.scenes.drives``) is not used: it builds ``beam2d`` /
-``beam3d`` Neo-Hookean belts only, while Exudyn's contact object needs ANCF cables, so the
-like-for-like model is a cable with the same EA, EI and ρA in both codes.
+Exudyn's contact object needs ANCF cables, so the like-for-like model is a cable with the same
+EA, EI and ρA in both codes; ``samples/drives/belt_drive_cable.toml`` is the same problem as a
+scene (on the CAD loop scaled by the prestretch, see docs/drives.md).
 
 Problem (SI units). Two pulleys of equal radius, centres ``(0, 0)`` and ``(d, 0)``, the belt's
 centre line runs on circles of radius ``R`` (pulley radius plus half the belt thickness; the

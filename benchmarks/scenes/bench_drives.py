@@ -43,7 +43,7 @@ def _drive_row(name: str, res) -> dict:
         "slip": 1.0 - w2 / w1 if w1 else float("nan"),
         "T_tight": tight,
         "T_slack": slack,
-        "dT_R": (tight - slack) * 0.058 * (1 + 0.004 / 2 / 0.058),
+        "dT_R": (tight - slack) * (0.058 + 0.004 / 2),
         "torque_driving": float(p["driving_torque"][-1, 0]),
         "torque_driven": float(p["driven_torque"][-1, 0]),
         "jump_exx": float(jumps[0]),
@@ -64,16 +64,23 @@ def _mechanism_row(res, overrides) -> dict:
     } | {"E": overrides.get("material.E", 2e8)}
 
 
+def _run_scene(path: Path, overrides: dict):
+    """A scene file run through the one loader and builder (``icada simulate`` without a file)."""
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build
+    from icada.scenes.builder import run as run_build
+
+    return run_build(build(load_scene(path, overrides)), report=None)
+
+
 def run(names, t_end: float | None) -> list[dict]:
     """Run the scenes and return one dict per scene."""
-    from icada.scenes.drives import run_drive_scene
-
     rows = []
     for name in names:
         overrides = {} if t_end is None else {"output.t_end": t_end}
         if name == "t_junction":
             overrides["material.E"] = 2e11  # the rigid-body check
-        res = run_drive_scene(ROOT / "samples" / "drives" / f"{name}.toml", overrides=overrides)
+        res = _run_scene(ROOT / "samples" / "drives" / f"{name}.toml", overrides)
         row = {
             "scene": name,
             "success": res.success,
@@ -96,20 +103,19 @@ def run(names, t_end: float | None) -> list[dict]:
 def rigid_ladder(t_end: float = 0.4) -> list[dict]:
     """Step ladder of the stiff T mechanism: error against the finest run and the rigid model."""
     from icada.bench.ladders import LADDERS
-    from icada.scenes.drives import run_drive_scene
     from tests.references.t_mechanism import point_trajectories
 
     steps = LADDERS["t_junction"].steps
     over = {"material.E": 2e11, "output.t_end": t_end, "output.dt": t_end / 10}
     path = ROOT / "samples" / "drives" / "t_junction.toml"
-    fine = run_drive_scene(path, overrides={**over, "integrator.step": min(steps) / 4})
+    fine = _run_scene(path, {**over, "integrator.step": min(steps) / 4})
     c_fine = np.asarray(fine.probes["point_c"])
     c_rigid = point_trajectories(fine.t)["point_c"]
     motion = float(np.max(np.linalg.norm(c_rigid - c_rigid[0], axis=1)))
     gap = float(np.max(np.linalg.norm(c_fine - c_rigid, axis=1)))
     rows = []
     for h in steps:
-        res = run_drive_scene(path, overrides={**over, "integrator.step": h})
+        res = _run_scene(path, {**over, "integrator.step": h})
         c = np.asarray(res.probes["point_c"])
         row = {
             "h": h,

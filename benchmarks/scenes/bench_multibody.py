@@ -148,13 +148,15 @@ def belt_rows(n: int, h: float, repeats: int, ref: np.ndarray | None) -> list[di
 
 
 def planar_rows(t_end: float, repeats: int) -> list[dict]:
-    from icada.scenes.drives import run_drive_scene
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run
 
     runs: dict[str, list] = {"full": [], "modified": []}
     for _ in range(repeats):
         for newton in runs:
-            t = timed(lambda newton=newton: run_drive_scene(
-                PLANAR, None, {"output.t_end": t_end, "integrator.newton": newton}))
+            t = timed(lambda newton=newton: run(
+                build(load_scene(PLANAR, {"integrator.newton": newton})), t_end=t_end,
+                report=None))
             runs[newton].append((t.cpu, t.wall, t.value))
     final = {k: {p: np.asarray(v)[-1].ravel() for p, v in x[0][2].probes.items()}
              for k, x in runs.items()}

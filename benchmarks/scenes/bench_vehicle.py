@@ -148,7 +148,7 @@ def main(argv=None) -> None:
                 title="span tension (mean axial force of the links in each span)")
     drive = _drive_row(b, res)
     if drive:
-        print_table([drive], list(drive), title="drive")
+        print_table((drive,), list(drive), title="drive")
     write_json(args.json, {"work": work, "history": history, "settle": settle,
                            "tension": tension, "drive": drive},
                "bench_vehicle")

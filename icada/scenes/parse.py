@@ -255,12 +255,11 @@ def _loop_keys(ctx: _Ctx, vals: dict, kind: str, element: str) -> None:
     """``connection = "c0c1"`` and ``axis`` (icada.scenes.loops): beam3d section frames."""
     if kind == "straight" and vals["connection"] == "c0c1":
         raise ctx.error("geometry", "connection 'c0c1' applies to type 'cad' (a closed loop)")
-    if "axis" in vals:
-        if element != "beam3d":
-            raise ctx.error("geometry", f"axis sets the section frame of beam3d elements, not "
-                            f"{element}")
-        if len(vals["axis"]) != 3 or np.linalg.norm(vals["axis"]) == 0:
-            raise ctx.error("geometry", f"axis must be a non-zero [x, y, z], got {list(vals['axis'])}")
+    axis = vals.get("axis")
+    if axis is not None and element != "beam3d":
+        raise ctx.error("geometry", f"axis sets the frames of beam3d elements, not {element}")
+    if axis is not None and (len(axis) != 3 or np.linalg.norm(axis) == 0):
+        raise ctx.error("geometry", f"axis must be a non-zero [x, y, z], got {list(axis)}")
     if vals["connection"] == "c0c1" and "axis" not in vals:
         raise ctx.error("geometry", "connection 'c0c1' shares r_y: give the axis it runs along "
                         "(beam3d), e.g. axis = [0.0, 0.0, 1.0]")
@@ -596,17 +595,16 @@ def _tension_probe(ctx: _Ctx, table: str, name: str, q: str, vals: dict, system,
         raise ctx.error(table, f"quantity '{q}' needs point = [x, y] or between = [BODY, BODY]")
     if "offset" in vals and "between" not in vals:
         raise ctx.error(table, "key 'offset' goes with 'between'")
-    bodies = getattr(system, "bodies", None) or {}
-    for b in vals.get("between", ()):
-        if b not in bodies:
-            raise ctx.error(table, f"between names '{b}', no [bodies.{b}]"
-                            + (_suggest(b, bodies) if bodies else ""))
-    if "between" in vals and len(vals["between"]) != 2:
-        raise ctx.error(table, f"between names two bodies, got {len(vals['between'])}")
+    bodies, between = getattr(system, "bodies", None) or {}, vals.get("between", ())
+    for b in (b for b in between if b not in bodies):
+        raise ctx.error(table, f"between names '{b}', no [bodies.{b}]"
+                        + (_suggest(b, bodies) if bodies else ""))
+    if between and len(between) != 2:
+        raise ctx.error(table, f"between names two bodies, got {len(between)}")
     for key in ("point", "offset"):
         if key in vals and len(vals[key]) not in (2, dim):
             raise ctx.error(table, f"{key} must have 2 components (the wheels' plane)")
-    return ProbeSpec(name, q, between=tuple(vals.get("between", ())),
+    return ProbeSpec(name, q, between=tuple(between),
                      offset=tuple(vals.get("offset", vals.get("point", (0.0, 0.0))))[:2])
 
 

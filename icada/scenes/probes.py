@@ -23,7 +23,16 @@ force                  a force element's force: tension of a spring-damper    (1
 contact                belt: torque of the belt on each wheel (N·m);          (k,) / (2,)
                        ground: resultant force of the ground (N)
 driver                 generalized force the driver applies (N or N·m)        (1,)
+slip                   a belt contact's largest slip speed (m/s)              (1,)
+tension                axial force at the node nearest a spatial point (N)    (1,)
+tension_field          recovered axial force at the nearest material point    (1,)
+                       (N; icada.scenes.belt_probes)
+strain_profile         ε_xx, ε_yy, ε_zz, ε_xz, area ratio at 5 points of      (n_el, 5, 5)
+                       every element
 =====================  =====================================================  ==========
+
+A ``body`` probe with ``coordinate`` gives that one coordinate ``(1,)``; a belt ``contact`` probe
+with ``body`` the torque on that wheel ``(1,)``.
 
 The potential energy is gravity plus the dead point/distributed loads at their current magnitude
 (``−Qᵀe``); moments are not included.

@@ -11,6 +11,9 @@ rigid bodies and what acts between items, each a named table:
 * ``[contacts.NAME]`` — a belt on wheels, or the mesh on a ground plane;
 * ``[joints.NAME]`` of type ``revolute``, ``prismatic`` or ``fixed`` between two markers.
 
+A 3-D scene may hold planar bodies turning in the x–y plane, their drivers, torques and belt
+contacts (a spatial belt on its pulleys); joints and force elements between markers are planar.
+
 A marker is ``"BODY"`` (the body's origin), ``{body = "BODY", point = [x, y]}`` (a point of its
 frame), ``{ground = [x, y]}``, or a point of the mesh: ``{at = "end"}``, ``{node = 3}``,
 ``{element = 2, xi = 0.5}``. Every problem is one line naming the file, the table and the key.

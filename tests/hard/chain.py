@@ -70,10 +70,10 @@ def build(fb: FourBar):
     # both node copies at B: the pin-joined copy of a prescribed node is eliminated with the
     # reference value, and a PrescribedMotion on one copy does not reach it (see the report)
     ib = (node["B"][:, None] * per + 2 * kinds.index("r") + np.arange(2)).ravel()
-    drive = PrescribedMotion(
+    crank = PrescribedMotion(
         tuple(int(i) for i in ib), lambda t: np.tile(fb.crank_pin(t), 2), name="crank pin B"
     )
-    model = AncfModel(mesh, "cable-eb", Material(E=fb.E, nu=0.0, rho=fb.rho), prescribed=[drive])
+    model = AncfModel(mesh, "cable-eb", Material(E=fb.E, nu=0.0, rho=fb.rho), prescribed=(crank,))
     ic = int(node["C"][0]) * per + 2 * kinds.index("r") + np.arange(2)
     pairs = np.array([j.nodes for j in joints if j.kind == "pin"])
     pos = lambda n: (n[:, None] * per + 2 * kinds.index("r") + np.arange(2)).ravel()  # noqa: E731
