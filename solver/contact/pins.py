@@ -1,0 +1,491 @@
+"""Chain pins on wheels: a sprocket's teeth, rollers and road wheels, acting at discrete points.
+
+The points are markers (:class:`~solver.markers.MeshPoint` — e.g. the link ends of an ANCF
+chain —, :class:`~solver.markers.BodyPoint` — the pins of a rigid-link chain); the wheels are
+profiles carried by planar bodies (any body: a sprocket on a chassis, a road wheel on an arm):
+
+* :class:`Roller` — a circle: a pin centre closer than ``radius`` to the wheel centre is pushed
+  out, ``δ = R − |p − c|`` (the radius is the pin line's: rim plus the pin's offset);
+* :class:`Sprocket` — ``teeth`` tooth gaps, each a circular arc (radius ``R_a``) that forms both
+  flanks and the root, between teeth whose tips lie on the circle ``R_t``. The arc centres sit
+  at ``R_c = R_s + R_a − r_p`` so a pin of radius ``r_p`` seats with its centre on the pitch
+  radius ``R_s``. The pin centre's clearance to the tooth material (the disc ``R_t`` minus the
+  gap discs) is ``max(|u| − R_t, R_a − |u − c_k|)`` for the nearest gap centre ``c_k``, so
+
+.. math::
+
+    δ = \\min(R_t + r_p - |p - c|,\\; |p - c - b_k| - (R_a - r_p)), \\qquad
+    b_k = R_c\\,(\\cos ψ_k, \\sin ψ_k), \\quad ψ_k = θ + φ_0 + 2πk/N,
+
+the first the tooth tip (convex: pushes outward), the second the gap's flanks and root
+(concave: pushes towards the arc centre, so a pin under load rides up the driving flank).
+Each pin–wheel pair is a point contact with the thesis's law (:class:`ContactLaw` in point
+units: ``k`` [N/m], ``c_d`` [N·s/m], ``c_t`` [N·s/m]; Table II: 2e6 N/m, 5e3 N·s/m):
+
+.. math::
+
+    f_n = k δ + c_d \\dot δ \\;(δ > 0,\\ f_n > 0), \\quad
+    v = \\dot p - \\dot c - ω\\, e_z × (p - c), \\quad \\dot δ = -n·v,
+
+    f = f_n n - c_t h(σ)\\, v_t, \\quad σ = c_t |v_t| / (μ f_n),
+
+on the pin at its centre; the wheel takes ``−f`` there (force on its centre, torque
+``−(p − c) × f``). Both are evaluated for all pins × wheels at once, and the exact derivatives
+with respect to the pins' and wheels' coordinates (the gap's curvature, the wheel's angle and the
+rigid-body pins' rotation included) are returned as COO entries on the system coordinates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from solver.contact.base import Contact, ContactLaw, friction_shape
+from solver.errors import SolverError
+from solver.items import SystemView
+from solver.markers import BodyPoint, MeshPoint, kron_rows
+
+__all__ = ["PinContact", "PinResult", "Roller", "Sprocket", "seat_phase"]
+
+_J = np.array([[0.0, -1.0], [1.0, 0.0]])  # e_z × (rotation by +90°)
+
+
+@dataclass(frozen=True)
+class Roller:
+    """A road wheel, idler or support roller: a circle of ``radius`` [m] about the origin of
+    planar body ``body``, on which pin centres run (the rim plus the pins' offset from it)."""
+
+    body: str
+    radius: float
+
+    teeth = 0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.radius) and self.radius > 0):
+            raise SolverError(f"roller {self.body!r}: radius must be positive, "
+                              f"got {self.radius!r}")
+
+    @property
+    def reach(self) -> float:
+        """Largest pin-centre distance from the wheel centre that touches [m]."""
+        return self.radius
+
+
+@dataclass(frozen=True)
+class Sprocket:
+    """A toothed wheel of planar body ``body`` (see the module docstring for the profile).
+
+    Parameters
+    ----------
+    body : str
+    pitch_radius : float
+        ``R_s`` [m]: radius of a pin centre seated at the root of a gap.
+    teeth : int
+        ``N`` (>= 3).
+    pin_radius : float
+        ``r_p`` [m].
+    tip_radius : float
+        ``R_t`` [m]: the teeth's addendum circle.
+    arc_radius : float
+        ``R_a`` [m]: radius of the gap arc (flanks and root), > ``r_p``.
+    phase : float
+        ``φ₀`` [rad]: angle of the first gap centre in the body frame.
+    """
+
+    body: str
+    pitch_radius: float
+    teeth: int
+    pin_radius: float
+    tip_radius: float
+    arc_radius: float
+    phase: float = 0.0
+
+    def __post_init__(self) -> None:
+        who = f"sprocket {self.body!r}"
+        for key in ("pitch_radius", "pin_radius", "tip_radius", "arc_radius"):
+            v = float(getattr(self, key))
+            if not (math.isfinite(v) and v > 0):
+                raise SolverError(f"{who}: {key} must be positive [m], got {v!r}")
+            object.__setattr__(self, key, v)
+        if int(self.teeth) != self.teeth or self.teeth < 3:
+            raise SolverError(f"{who}: teeth must be an integer >= 3, got {self.teeth!r}")
+        object.__setattr__(self, "teeth", int(self.teeth))
+        if not math.isfinite(self.phase):
+            raise SolverError(f"{who}: phase must be finite [rad], got {self.phase!r}")
+        Rc, Ra, Rt = self.arc_centre, self.arc_radius, self.tip_radius
+        if not Ra > self.pin_radius:
+            raise SolverError(f"{who}: arc_radius {Ra:g} m must exceed the pin radius "
+                              f"{self.pin_radius:g} m (the gap holds the pin)")
+        if not Rc - Ra < Rt < Rc + Ra:
+            raise SolverError(f"{who}: tip_radius {Rt:g} m must lie between the gap's root "
+                              f"{Rc - Ra:.4g} m and top {Rc + Ra:.4g} m (the gap opens at the tips)")
+        half = math.acos((Rc * Rc + Rt * Rt - Ra * Ra) / (2.0 * Rc * Rt))
+        if not half < math.pi / self.teeth:
+            raise SolverError(f"{who}: the gaps ({2 * half:.4g} rad wide at the tips) leave no "
+                              f"tooth between them ({2 * math.pi / self.teeth:.4g} rad apart)")
+
+    @property
+    def arc_centre(self) -> float:
+        """``R_c = R_s + R_a − r_p`` [m]: radius of the gap arcs' centres."""
+        return self.pitch_radius + self.arc_radius - self.pin_radius
+
+    @property
+    def reach(self) -> float:
+        """Largest pin-centre distance from the wheel centre that touches (the tips) [m]."""
+        return self.tip_radius + self.pin_radius
+
+    @property
+    def chord(self) -> float:
+        """Distance between pins seated in neighbouring gaps [m]: the chain pitch that fits."""
+        return 2.0 * self.pitch_radius * math.sin(math.pi / self.teeth)
+
+    @property
+    def flank_travel(self) -> float:
+        """How far a pin centre can move along the gap (tangentially, from the root) before its
+        contact point reaches the tip [m]: the play that absorbs a pitch mismatch."""
+        Rc, Ra, Rt = self.arc_centre, self.arc_radius, self.tip_radius
+        cos_b = (Rc * Rc + Ra * Ra - Rt * Rt) / (2.0 * Rc * Ra)
+        return (Ra - self.pin_radius) * math.sqrt(max(0.0, 1.0 - cos_b * cos_b))
+
+    def check_pitch(self, pitch: float, who: str) -> None:
+        """Refuse a chain of ``pitch`` [m] whose pins drift off the teeth: over half a turn
+        (``N // 2`` pins) the drift ``|pitch − chord|`` adds up past the flank travel."""
+        drift = (self.teeth // 2) * abs(pitch - self.chord)
+        if not drift <= self.flank_travel:
+            raise SolverError(
+                f"{who}: chain pitch {pitch:.6g} m does not fit {self.teeth} teeth on pitch "
+                f"radius {self.pitch_radius:.6g} m (tooth chord {self.chord:.6g} m): "
+                f"{self.teeth // 2} pins drift {drift:.3g} m, more than the "
+                f"{self.flank_travel:.3g} m a pin can ride on a flank"
+            )
+
+
+def seat_phase(teeth: int, angles: np.ndarray) -> float:
+    """The gap phase ``φ₀`` [rad] that centres the gaps on pins at body-frame ``angles`` [rad]
+    (the circular mean of ``N φ``): a sprocket assembled into its chain."""
+    a = np.asarray(angles, dtype=float).ravel()
+    if not a.size:
+        return 0.0
+    return float(np.angle(np.exp(1j * teeth * a).sum()) / teeth)
+
+
+@dataclass(frozen=True)
+class PinResult:
+    """Contact state of the pins on the wheels.
+
+    Attributes
+    ----------
+    points : ndarray (n_pins, 2)
+        Pin centres [m].
+    force : ndarray (n_pins, 2)
+        Force of the wheels on each pin [N].
+    penetration, normal_force, slip : ndarray (n_pins, n_wheels)
+        ``δ`` [m] (negative: clear), ``f_n`` [N] (0 where inactive), ``|v_t|`` [m/s].
+    torque : ndarray (n_wheels,)
+        Torque of the pins on each wheel about its centre [N·m].
+    wheel_force : ndarray (n_wheels, 2)
+        Force of the pins on each wheel [N].
+    total : ndarray (2,)
+        Resultant force of the wheels on the pins [N].
+    """
+
+    points: np.ndarray
+    force: np.ndarray
+    penetration: np.ndarray
+    normal_force: np.ndarray
+    slip: np.ndarray
+    torque: np.ndarray
+    wheel_force: np.ndarray
+    total: np.ndarray
+
+
+class PinContact(Contact):
+    """Point contacts of chain pins with sprockets and rollers carried by planar bodies.
+
+    Parameters
+    ----------
+    points : sequence of marker
+        The pins: :class:`~solver.markers.MeshPoint` (planar mesh) or
+        :class:`~solver.markers.BodyPoint`; each pin once (two link ends joined by a pin are
+        one point).
+    wheels : sequence of Sprocket or Roller
+        Profiles of planar bodies (``x, y, θ``).
+    law : ContactLaw
+        Point units: ``stiffness`` [N/m], ``damping`` [N·s/m], ``slope`` [N·s/m], ``mu``.
+    pitch : float or None
+        The chain's pitch [m] (pin to pin); checked against every sprocket's teeth
+        (:meth:`Sprocket.check_pitch`). None: not checked.
+    name : str
+    """
+
+    def __init__(self, points, wheels, law: ContactLaw | None = None,
+                 pitch: float | None = None, name: str = "pins") -> None:
+        self.name, self.law = name, ContactLaw() if law is None else law
+        self.points, self.wheels = tuple(points), tuple(wheels)
+        who = f"contact {name!r}"
+        if not self.points:
+            raise SolverError(f"{who}: no pins")
+        if not self.wheels or not all(isinstance(w, (Sprocket, Roller)) for w in self.wheels):
+            raise SolverError(f"{who}: wheels must be a non-empty sequence of Sprocket or Roller")
+        bad = [p for p in self.points if not isinstance(p, (MeshPoint, BodyPoint))]
+        if bad:
+            raise SolverError(f"{who}: a pin is a MeshPoint or a BodyPoint, got {bad[0]!r}")
+        if pitch is not None:
+            if not (math.isfinite(pitch) and pitch > 0):
+                raise SolverError(f"{who}: pitch must be positive [m], got {pitch!r}")
+            for w in self.wheels:
+                if isinstance(w, Sprocket):
+                    w.check_pitch(float(pitch), f"{who}: wheel {w.body!r}")
+        ws = self.wheels
+        self._teeth = np.array([w.teeth for w in ws], dtype=float)
+        self._reach = np.array([w.reach for w in ws])
+        self._rc = np.array([getattr(w, "arc_centre", 0.0) for w in ws])
+        self._free = np.array([w.arc_radius - w.pin_radius if w.teeth else 0.0 for w in ws])
+        self._phase = np.array([getattr(w, "phase", 0.0) for w in ws])
+        self._toothed = self._teeth > 0
+
+    # -- binding: the pins' and wheels' coordinates ------------------------------------------------
+    def bind(self, view: SystemView) -> None:
+        """Resolve the wheels' bodies and the pins' coordinates: per pin the system coordinates
+        it depends on (``cols (n_pins, w)``) and, for mesh pins, the constant lift ``S B`` onto
+        them (``p = S e``, ``e = B q + b``); body pins follow their bodies' ``x, y, θ``."""
+        who = f"contact {self.name!r}"
+        self._wheel_idx = np.array([self._planar(view, w.body, who) for w in self.wheels])
+        mesh = [k for k, p in enumerate(self.points) if isinstance(p, MeshPoint)]
+        body = [k for k, p in enumerate(self.points) if isinstance(p, BodyPoint)]
+        self._mesh_pins, self._body_pins = np.array(mesh, int), np.array(body, int)
+        cm, Lm = self._mesh_lifts(view, mesh, who) if mesh else (np.zeros((0, 1), int), None)
+        width = max(cm.shape[1], 3 if body else 1)
+        cols = np.zeros((len(self.points), width), dtype=np.intp)
+        self._L0 = np.zeros((len(self.points), 2, width))
+        if mesh:  # pad with the pin's first column: zero coefficients add nothing
+            cols[mesh] = np.concatenate([cm, np.repeat(cm[:, :1], width - cm.shape[1], 1)], 1)
+            self._L0[mesh, :, : cm.shape[1]] = Lm
+        if body:
+            idx = np.array([self._planar(view, self.points[k].body, who) for k in body])
+            cols[body] = np.concatenate([idx, np.repeat(idx[:, :1], width - 3, 1)], 1)
+            self._body_idx = idx
+            self._body_s = np.array([self.points[k].s for k in body], dtype=float)
+            self._L0[body, 0, 0] = self._L0[body, 1, 1] = 1.0
+        self._cols, self._width = cols, width
+
+    @staticmethod
+    def _planar(view: SystemView, body: str, who: str) -> np.ndarray:
+        b = view.body(body, who)
+        if getattr(b, "angle_index", None) != 2 or b.n_coordinates != 3:
+            raise SolverError(f"{who}: body {body!r} is not a planar body")
+        return np.asarray(view.body_index[body], dtype=np.intp)
+
+    def _mesh_lifts(self, view: SystemView, pins: list, who: str):
+        """``S (2 m, n_e)`` with ``p = S e``, and per pin its nonzero columns of ``S B`` (on the
+        system coordinates) and their dense ``(2, w)`` values."""
+        model = view.model
+        if model is None or model.mesh.element.dim != 2:
+            raise SolverError(f"{who}: mesh pins need a planar mesh in the system")
+        rows, cols, vals = [], [], []
+        for i, k in enumerate(pins):
+            pt = self.points[k]
+            if not 0 <= pt.element < model.mesh.n_elements:
+                raise SolverError(f"{who}: pin {k} names element {pt.element} of "
+                                  f"{model.mesh.n_elements}")
+            S = kron_rows(view.fixed_shape(pt.element, pt.x, 0), 2)
+            r = view.element_rows(pt.element)
+            rows.append(np.repeat([2 * i, 2 * i + 1], r.size))
+            cols.append(np.tile(r, 2))
+            vals.append(S.ravel())
+        n_e = model.B.shape[0]
+        self._S = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
+                                np.concatenate(cols))), shape=(2 * len(pins), n_e))
+        SB = sp.csr_matrix(self._S @ model.B)
+        SB.eliminate_zeros()
+        per = [np.union1d(SB[2 * i].indices, SB[2 * i + 1].indices) for i in range(len(pins))]
+        w = max(1, max(c.size for c in per))
+        C = np.zeros((len(pins), w), dtype=np.intp)
+        L = np.zeros((len(pins), 2, w))
+        for i, c in enumerate(per):  # once, at assembly
+            c = c if c.size else np.zeros(1, dtype=np.intp)
+            C[i, : c.size], C[i, c.size :] = c, c[0]
+            L[i, :, : c.size] = SB[2 * i : 2 * i + 2][:, c].toarray()
+        return C + view.mesh_slice.start, L
+
+    # -- kinematics ---------------------------------------------------------------------------------
+    def _pins(self, view: SystemView, t: float, x: np.ndarray, xd: np.ndarray):
+        """Pin centres and velocities ``(n_pins, 2)`` and the lifts ``∂p/∂x[cols]``
+        ``(n_pins, 2, w)`` at full coordinates ``x``, velocities ``xd``."""
+        P, Pd, L = np.zeros((len(self.points), 2)), np.zeros((len(self.points), 2)), self._L0
+        if self._mesh_pins.size:
+            e, ed = view.mesh_state(t, x, xd)
+            P[self._mesh_pins] = (self._S @ e).reshape(-1, 2)
+            Pd[self._mesh_pins] = (self._S @ ed).reshape(-1, 2)
+        if self._body_pins.size:
+            idx, s = self._body_idx, self._body_s
+            th = x[idx[:, 2]]
+            c, sn = np.cos(th), np.sin(th)
+            Rs = np.stack([c * s[:, 0] - sn * s[:, 1], sn * s[:, 0] + c * s[:, 1]], axis=1)
+            JRs = np.stack([-Rs[:, 1], Rs[:, 0]], axis=1)
+            P[self._body_pins] = x[idx[:, :2]] + Rs
+            Pd[self._body_pins] = xd[idx[:, :2]] + xd[idx[:, 2], None] * JRs
+            L = L.copy()
+            L[self._body_pins, :, 2] = JRs
+            self._Rs = Rs  # the rotation terms of the tangent
+        return P, Pd, L
+
+    def _pairs(self, P, Pd, x, xd) -> dict:
+        """Per (pin, wheel): the active feature (tip/rim or gap), penetration, normal, relative
+        velocity, forces; arrays ``(n_pins, n_wheels, ...)``."""
+        law, iw = self.law, self._wheel_idx
+        c, cd = x[iw[:, :2]], xd[iw[:, :2]]
+        th, om = x[iw[:, 2]], xd[iw[:, 2]]
+        d = P[:, None, :] - c[None]
+        rho = np.linalg.norm(d, axis=-1)
+        delta, W, s = self._reach - rho, d.copy(), np.ones(rho.shape)
+        b = np.zeros(d.shape)
+        if self._toothed.any():
+            pitch = 2.0 * np.pi / np.where(self._toothed, self._teeth, 1.0)
+            psi = np.arctan2(d[..., 1], d[..., 0]) - th - self._phase
+            ang = th + self._phase + pitch * np.round(psi / pitch)
+            bk = self._rc[..., None] * np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+            Wk = d - bk
+            gap = np.linalg.norm(Wk, axis=-1) - self._free
+            use = self._toothed & (gap < delta)
+            delta = np.where(use, gap, delta)
+            W, b = np.where(use[..., None], Wk, W), np.where(use[..., None], bk, b)
+            s = np.where(use, -1.0, s)
+        r = np.linalg.norm(W, axis=-1)
+        n = s[..., None] * W / np.maximum(r, 1e-300)[..., None]
+        Jd = np.stack([-d[..., 1], d[..., 0]], axis=-1)
+        v = Pd[:, None, :] - cd[None] - om[None, :, None] * Jd
+        vn = (n * v).sum(-1)
+        fn = law.stiffness * delta - law.damping * vn
+        active = (delta > 0) & (fn > 0)
+        fn = np.where(active, fn, 0.0)
+        vt = v - n * vn[..., None]
+        slip = np.linalg.norm(vt, axis=-1)
+        f = fn[..., None] * n
+        out = dict(d=d, W=W, r=r, s=s, b=b, n=n, v=v, vn=vn, vt=vt, om=om, delta=delta,
+                   fn=fn, slip=slip, active=active)
+        if law.mu > 0:
+            sigma = law.slope * slip / (law.mu * np.where(active, fn, 1.0))
+            h, g = friction_shape(sigma)
+            f = f - law.slope * np.where(active, h, 0.0)[..., None] * vt
+            out.update(sigma=sigma, h=h, g=g)
+        out["f"] = np.where(active[..., None], f, 0.0)
+        return out
+
+    def _evaluate(self, view, t, x, xd):
+        P, Pd, L = self._pins(view, t, x, xd)
+        return P, L, self._pairs(P, Pd, x, xd)
+
+    # -- the force-item protocol --------------------------------------------------------------------
+    def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
+              jacobian: bool = False) -> PinResult:
+        """The :class:`PinResult` at full coordinates ``(t, q, v)``."""
+        P, _, k = self._evaluate(view, t, q, v)
+        f, d = k["f"], k["d"]
+        tau = (d[..., 1] * f[..., 0] - d[..., 0] * f[..., 1]).sum(axis=0)
+        return PinResult(points=P, force=f.sum(axis=1), penetration=k["delta"],
+                         normal_force=k["fn"], slip=k["slip"], torque=tau,
+                         wheel_force=-f.sum(axis=0), total=f.sum(axis=(0, 1)))
+
+    def add_forces(self, view, t, q, v, Q) -> None:
+        """``Lᵀ f`` on the pins' coordinates, ``−Σ f`` and the torques on the wheels'."""
+        P, L, k = self._evaluate(view, t, q, v)
+        f = k["f"]
+        fp = f.sum(axis=1)
+        np.add.at(Q, self._cols, np.einsum("piw,pi->pw", L, fp))
+        d = k["d"]
+        np.add.at(Q, self._wheel_idx[:, :2], -f.sum(axis=0))
+        np.add.at(Q, self._wheel_idx[:, 2],
+                  (d[..., 1] * f[..., 0] - d[..., 0] * f[..., 1]).sum(axis=0))
+
+    def tangent_entries(self, view, t, q, v):
+        """``K = −∂Q/∂q``, ``C = −∂Q/∂v`` of the active pairs as COO entries: each pair's
+        ``(5, 5)`` derivatives in ``(p, c, θ)`` and ``(ṗ, ċ, ω)`` lifted onto the pin's and the
+        wheel's coordinates, with the rotation terms of body pins (``∂ṗ/∂θ``, ``∂Lᵀ/∂θ f``)."""
+        P, L, k = self._evaluate(view, t, q, v)
+        ip, iw = np.nonzero(k["active"])
+        if not ip.size:
+            return (np.zeros(0, np.intp),) * 2 + (np.zeros(0),) * 2
+        Az, Av = self._pair_jacobians(k, ip, iw)
+        w = self._width
+        Lz = np.zeros((ip.size, 5, w + 3))
+        Lz[:, :2, :w] = L[ip]
+        Lz[:, 2, w] = Lz[:, 3, w + 1] = Lz[:, 4, w + 2] = 1.0
+        Kl = -np.einsum("mai,mab,mbj->mij", Lz, Az, Lz)
+        Cl = -np.einsum("mai,mab,mbj->mij", Lz, Av, Lz)
+        if self._body_pins.size:
+            self._body_rotation_terms(ip, iw, k, Lz, Av, q, v, Kl)
+        cols = np.concatenate([self._cols[ip], self._wheel_idx[iw]], axis=1)
+        n = w + 3
+        rows_ = np.repeat(cols, n, axis=1).ravel()
+        cols_ = np.tile(cols, (1, n)).ravel()
+        return rows_, cols_, Kl.ravel(), Cl.ravel()
+
+    def _body_rotation_terms(self, ip, iw, k, Lz, Av, q, v, Kl) -> None:
+        """Body pins ``p = x_b + R s``: ``ṗ`` depends on ``θ_b`` (``∂ṗ/∂θ_b = −R s θ̇_b``) and
+        so does the lift (``∂(J R s)/∂θ_b = −R s``); both land in the ``θ_b`` column (local 2)."""
+        slot = np.full(len(self.points), -1)
+        slot[self._body_pins] = np.arange(self._body_pins.size)
+        j = slot[ip]
+        on = j >= 0
+        if not on.any():
+            return
+        m, jb = np.flatnonzero(on), j[on]
+        Rs = self._Rs[jb]
+        wdot = v[self._body_idx[jb, 2]]
+        # K ∋ −∂Q/∂ṗ ∂ṗ/∂θ_b = Lzᵀ Av[:, :, :2] R s θ̇_b
+        Kl[m, :, 2] += np.einsum("mai,mab,mb->mi", Lz[m], Av[m][:, :, :2], Rs) * wdot[:, None]
+        # K ∋ −∂(Lᵀ)/∂θ_b f = (R s)·f on (θ_b, θ_b)
+        Kl[m, 2, 2] += (Rs * k["f"][ip[m], iw[m]]).sum(-1)
+
+    def _pair_jacobians(self, k, ip, iw):
+        """``∂Q_z/∂z`` and ``∂Q_z/∂ż`` ``(m, 5, 5)`` of the pair forces ``Q_z = (f, −f, τ)`` on
+        ``z = (p, c, θ)``; ``f`` depends on ``W = p − c − b(θ)`` through the feature and on
+        ``v = ṗ − ċ − ω J (p − c)``."""
+        law = self.law
+        g_ = {key: k[key][ip, iw] for key in ("d", "W", "r", "s", "b", "n", "v", "vn", "vt",
+                                                 "fn", "f")}
+        d, W, r, s, b, n, v, vn, vt, fn, f = (g_[key] for key in
+                                                ("d", "W", "r", "s", "b", "n", "v", "vn", "vt",
+                                                 "fn", "f"))
+        om = k["om"][iw]
+        m, eye = ip.size, np.eye(2)
+        Wh = W / r[:, None]
+        Nn = s[:, None, None] * (eye - Wh[:, :, None] * Wh[:, None, :]) / r[:, None, None]
+        dW = np.zeros((m, 2, 5))
+        dW[:, :, 0:2], dW[:, :, 2:4] = eye, -eye
+        dW[:, :, 4] = -(b @ _J.T)  # −J b
+        dd = np.zeros((2, 5))
+        dd[:, 0:2], dd[:, 2:4] = eye, -eye
+        dvz = np.zeros((m, 2, 5))
+        dvz[:, :, 0:2] = -om[:, None, None] * _J
+        dvz[:, :, 2:4] = om[:, None, None] * _J
+        dvv = np.zeros((m, 2, 5))
+        dvv[:, :, 0:2], dvv[:, :, 2:4] = eye, -eye
+        dvv[:, :, 4] = -(d @ _J.T)  # −J d
+        ddel = -np.einsum("mi,mij->mj", n, dW)
+        dnz = Nn @ dW
+        out = []
+        for dn, dv, dl in ((dnz, dvz, ddel), (np.zeros((m, 2, 5)), dvv, np.zeros((m, 5)))):
+            dvn = np.einsum("mi,mij->mj", v, dn) + np.einsum("mi,mij->mj", n, dv)
+            dfn = law.stiffness * dl - law.damping * dvn
+            df = n[:, :, None] * dfn[:, None, :] + fn[:, None, None] * dn
+            if law.mu > 0:
+                h, g, sig = (k[key][ip, iw] for key in ("h", "g", "sigma"))
+                kap = law.slope / (law.mu * fn)
+                Mt = h[:, None, None] * eye + (g * kap**2)[:, None, None] * (
+                    vt[:, :, None] * vt[:, None, :])
+                dvt = dv - n[:, :, None] * dvn[:, None, :] - dn * vn[:, None, None]
+                hp = g * sig**2 / fn
+                df = df - law.slope * (Mt @ dvt - (hp[:, None] * vt)[:, :, None] * dfn[:, None, :])
+            A = np.zeros((m, 5, 5))
+            A[:, 0:2], A[:, 2:4] = df, -df
+            # τ = dᵀ J f: ∂τ = (J f)ᵀ ∂d + dᵀ J ∂f
+            A[:, 4] = np.einsum("mi,mij->mj", d @ _J, df)
+            if dn is dnz:
+                A[:, 4] += (f @ _J.T) @ dd
+            out.append(A)
+        return out[0], out[1]
