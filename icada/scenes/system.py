@@ -8,7 +8,8 @@ rigid bodies and what acts between items, each a named table:
 * ``[drivers.NAME]`` — a prescribed coordinate of a body (eliminated, not a multiplier);
 * ``[forces.NAME]`` — spring-dampers, bushings, rotational spring-dampers, forces and torques
   between markers;
-* ``[contacts.NAME]`` — a belt on wheels, or the mesh on a ground plane;
+* ``[contacts.NAME]`` — a belt on wheels, the mesh on a ground plane, or chain pins on a
+  sprocket's teeth or on rollers;
 * ``[joints.NAME]`` of type ``revolute``, ``prismatic`` or ``fixed`` between two markers.
 
 A marker is ``"BODY"`` (the body's origin), ``{body = "BODY", point = [x, y]}`` (a point of its
@@ -33,7 +34,7 @@ SYSTEM_TABLES = ("bodies", "drivers", "forces", "contacts")
 #: Joint types between markers (the others in [joints.*] act on mesh nodes).
 MARKER_JOINTS = ("revolute", "prismatic", "fixed")
 FORCE_TYPES = ("spring_damper", "bushing", "rotational", "force", "torque")
-CONTACT_TYPES = ("belt", "ground")
+CONTACT_TYPES = ("belt", "ground", "sprocket", "roller")
 
 SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
     "bodies": {
@@ -81,6 +82,13 @@ SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
         "point": Field("vector"),
         "offset": Field("nonnegative", default=0.0),
         "width": Field("positive"),
+        "teeth": Field("posint"),
+        "pin_radius": Field("positive"),
+        "tip_radius": Field("positive"),
+        "arc_radius": Field("positive"),
+        "phase": Field("number"),
+        "links": Field("strs"),
+        "pin": Field("vector"),
     },
 }
 
@@ -96,6 +104,9 @@ _CONTACT_KEYS = {
     "belt": (("wheels",), ("damping", "mu", "slope", "points_per_element", "surface")),
     "ground": ((), ("damping", "mu", "slope", "points_per_element", "normal", "point",
                     "offset", "width")),
+    "sprocket": (("wheels", "teeth", "pin_radius", "tip_radius", "arc_radius"),
+                 ("damping", "mu", "slope", "points_per_element", "phase", "links", "pin")),
+    "roller": (("wheels",), ("damping", "mu", "slope", "points_per_element", "links", "pin")),
 }
 
 
@@ -257,10 +268,29 @@ def _contact(ctx, name, data, bodies, check) -> dict:
             raise ctx.error(f"bodies.{w}", f"is a wheel of [contacts.{name}]: it needs a radius")
     if c["type"] == "belt" and not c.get("wheels"):
         raise ctx.error(table, "a belt needs at least one wheel")
+    if c["type"] in ("sprocket", "roller"):
+        _pin_keys(ctx, table, data, c, bodies)
     for key in ("normal", "point"):
         if key in c and len(c[key]) != 2:
             raise ctx.error(table, f"{key} must have 2 components (planar scene)")
     return c
+
+
+def _pin_keys(ctx, table: str, data: dict, c: dict, bodies: dict) -> None:
+    """Pins of a sprocket or roller contact: the mesh's (``points_per_element``, default 1:
+    the link ends) or a rigid-link chain's (``links`` and the ``pin`` in each link's frame)."""
+    c["points_per_element"] = data.get("points_per_element", 1)
+    if "links" in c:
+        if "points_per_element" in data:
+            raise ctx.error(table, "give links (a rigid-link chain) or points_per_element "
+                            "(the mesh), not both")
+        for b in c["links"]:
+            if b not in bodies:
+                raise ctx.error(table, f"link '{b}' names no [bodies.{b}] table")
+        if len(c.get("pin", (0.0, 0.0))) != 2:
+            raise ctx.error(table, "pin must have 2 components (a point of each link's frame)")
+    elif "pin" in c:
+        raise ctx.error(table, "key 'pin' applies with links (a rigid-link chain)")
 
 
 def _marker_joint(ctx, name, data, bodies, location) -> dict:
@@ -337,6 +367,8 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile):
             check_wheels(scene.path, f"contacts.{n}", wheels, centres, nodes, c["surface"])
             contacts.append(BeltContact(model.mesh, wheels, law, surface=c["surface"],
                                         n_points=c["points_per_element"], name=n))
+        elif c["type"] in ("sprocket", "roller"):
+            contacts.append(_pin_contact(scene, n, c, spec.bodies, model.mesh, law))
         else:
             contacts.append(GroundContact(model.mesh, law, c.get("normal"), c.get("point"),
                                           c["offset"], c.get("width"),
@@ -346,6 +378,67 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile):
                                drivers=drivers)
     except SolverError as exc:
         raise SceneError(f"{scene.path}: {exc}") from None
+
+
+def _pin_contact(scene, name: str, c: dict, bodies: dict, mesh, law):
+    """A :class:`solver.contact.PinContact` of a ``sprocket`` or ``roller`` table: the pins,
+    their chain pitch (median pin-to-pin distance, checked against the teeth) and, unless given,
+    the gap phase that seats the pins starting on each sprocket."""
+    from solver.contact import PinContact, Roller, Sprocket, seat_phase
+    from solver.errors import SolverError
+    from solver.markers import BodyPoint
+
+    if "links" in c:
+        s = tuple(c.get("pin", (0.0, 0.0)))
+        points = [BodyPoint(b, s) for b in c["links"]]
+        xy = np.array([_Markers.body_point(bodies[b], s) for b in c["links"]])
+    else:
+        points, xy = _mesh_pins(mesh, c["points_per_element"])
+    pitch = None
+    if len(xy) > 1 and ("links" in c or c["points_per_element"] == 1):
+        pitch = float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+    wheels = []
+    for w in c["wheels"]:
+        b = bodies[w]
+        if c["type"] == "roller":
+            wheels.append(Roller(w, b["radius"]))
+            continue
+        phase = c.get("phase")
+        if phase is None:  # the gaps centred on the pins that start on the sprocket
+            d = xy - np.asarray(b["position"])
+            near = np.linalg.norm(d, axis=1) < c["tip_radius"] + c["pin_radius"]
+            phase = seat_phase(c["teeth"], np.arctan2(d[near, 1], d[near, 0]) - b["angle"])
+        wheels.append((w, b["radius"], c["teeth"], c["pin_radius"], c["tip_radius"],
+                       c["arc_radius"], phase))
+    try:
+        wheels = [Sprocket(*w) if isinstance(w, tuple) else w for w in wheels]
+        return PinContact(points, wheels, law, pitch=pitch, name=name)
+    except SolverError as exc:
+        raise SceneError(f"{scene.path}: [contacts.{name}] {exc}") from None
+
+
+def _mesh_pins(mesh, per_element: int):
+    """``per_element`` equally spaced points of every element from its start, and the ends of
+    open chains (an element end that starts no element): markers and initial positions."""
+    from solver.markers import MeshPoint
+
+    el, l = mesh.element, mesh.sizes
+    e = mesh.e0[mesh.dof_map].reshape(mesh.n_elements, el.n_shape, el.dim)
+    xi = np.arange(per_element + 1) / per_element
+    x = np.zeros((l.size, xi.size, 3))
+    x[..., 0] = l[:, None] * xi[None]
+    r = np.einsum("eps,esi->epi", el.shape(x, l), e)[..., :2]
+    starts = r[:, 0]
+    scale = float(np.ptp(r.reshape(-1, 2), axis=0).max()) or 1.0
+    points, xy = [], []
+    for k in range(l.size):
+        for j in range(per_element):
+            points.append(MeshPoint(k, (float(x[k, j, 0]), 0.0, 0.0)))
+            xy.append(r[k, j])
+        if np.linalg.norm(starts - r[k, -1], axis=1).min() > 1e-9 * scale:
+            points.append(MeshPoint(k, (float(l[k]), 0.0, 0.0)))
+            xy.append(r[k, -1])
+    return points, np.array(xy)
 
 
 class _Markers:
@@ -359,15 +452,19 @@ class _Markers:
         if m.kind == "ground":
             return np.asarray(m.point)
         if m.kind == "body":
-            b = self.bodies[m.body]
-            c, s_ = math.cos(b["angle"]), math.sin(b["angle"])
-            x, y = m.point
-            return np.asarray(b["position"]) + np.array([c * x - s_ * y, s_ * x + c * y])
+            return self.body_point(self.bodies[m.body], m.point)
         el, x = self.resolve(m.location, table)
         mesh = self.mesh
         S = mesh.element.shape(np.array([[x, 0.0, 0.0]]), mesh.sizes[el : el + 1])[0, 0]
         e = mesh.e0[mesh.dof_map[el]].reshape(mesh.element.n_shape, mesh.element.dim)
         return S @ e
+
+    @staticmethod
+    def body_point(b: dict, point) -> np.ndarray:
+        """Initial position ``(2,)`` [m] of the point ``point`` of body table ``b``'s frame."""
+        c, s_ = math.cos(b["angle"]), math.sin(b["angle"])
+        x, y = point
+        return np.asarray(b["position"]) + np.array([c * x - s_ * y, s_ * x + c * y])
 
     def __call__(self, m: Marker, table: str):
         from solver.markers import BodyPoint, GroundPoint, MeshPoint

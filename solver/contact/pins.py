@@ -62,6 +62,8 @@ class Roller:
     radius: float
 
     teeth = 0
+    # what pictures of the wheels read (solver.results.picture_outputs): a disc in the plane
+    width, z, axis = math.inf, 0.0, (0.0, 0.0, 1.0)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.radius) and self.radius > 0):
@@ -103,6 +105,8 @@ class Sprocket:
     arc_radius: float
     phase: float = 0.0
 
+    width, z, axis = math.inf, 0.0, (0.0, 0.0, 1.0)  # as Roller
+
     def __post_init__(self) -> None:
         who = f"sprocket {self.body!r}"
         for key in ("pitch_radius", "pin_radius", "tip_radius", "arc_radius"):
@@ -126,6 +130,11 @@ class Sprocket:
         if not half < math.pi / self.teeth:
             raise SolverError(f"{who}: the gaps ({2 * half:.4g} rad wide at the tips) leave no "
                               f"tooth between them ({2 * math.pi / self.teeth:.4g} rad apart)")
+
+    @property
+    def radius(self) -> float:
+        """The outline drawn in pictures: the tip circle ``R_t`` [m]."""
+        return self.tip_radius
 
     @property
     def arc_centre(self) -> float:

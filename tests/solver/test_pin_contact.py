@@ -64,13 +64,13 @@ def test_a_pin_pressed_into_a_gap_sinks_F_over_k():
     system = MultibodySystem(None, [pin, wheel], contacts=[contact], forces=[push],
                              joints=[guide], drivers=hold)
     q0, v0 = system.initial_state()
-    res = simulate(system, (0.0, 0.3), q0, v0, method="hht", alpha=-0.3, h=1e-3,
-                   output_times=[0.3])
+    res = simulate(system, (0.0, 0.08), q0, v0, method="hht", alpha=-0.3, h=1e-3,
+                   output_times=[0.08])  # ζ = 0.7: settled to 1e-9 by then
     assert res.success, res.message
     q = res.q[-1]
     y = q[system.body_index["pin"][1]]
     assert RS - y == pytest.approx(F / K, rel=1e-6)
-    r = contact.state(system.view, 0.3, *system.expand(0.3, q, res.v[-1]))
+    r = contact.state(system.view, 0.08, *system.expand(0.08, q, res.v[-1]))
     assert r.penetration[0, 0] == pytest.approx(F / K, rel=1e-6)
     np.testing.assert_allclose(r.force[0], [0.0, F], rtol=1e-6, atol=1e-6 * F)
 
@@ -131,3 +131,94 @@ def test_tips_flanks_and_roots_are_all_used():
     k = contact._evaluate(system.view, 0.0, x, xd)[2]
     s = k["s"][:, 0][k["active"][:, 0]]
     assert (s < 0).any() and (s > 0).any()
+
+
+def _held(body):
+    return [Driver(body, c, name=f"hold_{body}_{c}") for c in ("x", "y", "theta")]
+
+
+def test_sprocket_torque_is_the_pitch_radius_moment_of_the_pin_forces():
+    """A torque T on a sprocket pinned at the origin, two pins of a fixed rack seated in its gaps
+    on the pitch circle: the sprocket turns until its flanks carry T (the gaps ride up under
+    the pins). Then the pins' tangential forces times the pitch radius equal T (moment balance
+    of the sprocket, its inertia torque being negligible) and the contact's torque on the
+    sprocket is −T."""
+    from solver.force_elements import BodyTorque
+
+    T = 3.0e3  # [N·m]: ≈ 6 kN per pin
+    a = math.pi / 2
+    pins = [BodyPoint("rack", (RS * math.cos(a + da), RS * math.sin(a + da)))
+            for da in (0.0, 2 * math.pi / N)]
+    bodies = [PlanarBody("sprocket", 5.0, 0.05), PlanarBody("rack", 1.0, 1.0)]
+    axle = PinJoint(GroundPoint((0.0, 0.0)), BodyPoint("sprocket"), "axle")
+    law = ContactLaw(K, 4e3, 0.15, 1e5)
+    contact = PinContact(pins, [_sprocket()], law, pitch=PITCH)
+    system = MultibodySystem(None, bodies, contacts=[contact], joints=[axle],
+                             forces=[BodyTorque("sprocket", T)], drivers=_held("rack"))
+    q0, v0 = system.initial_state()
+    res = simulate(system, (0.0, 0.2), q0, v0, method="hht", alpha=-0.3, h=2e-3,
+                   output_times=[0.2])
+    assert res.success, res.message
+    x, xd = system.expand(0.2, res.q[-1], res.v[-1])
+    i = system.body_index["sprocket"][2]
+    assert x[i] > 0.05 and abs(xd[i]) < 5e-3  # turned onto the flanks, nearly at rest
+    r = contact.state(system.view, 0.2, x, xd)
+    assert r.torque[0] == pytest.approx(-T, rel=1e-5)
+    p, f = r.points, r.force
+    np.testing.assert_allclose(np.linalg.norm(p, axis=1), RS, rtol=1e-12)  # the pitch circle
+    ft = (f * np.stack([-p[:, 1], p[:, 0]], 1)).sum(1) / RS  # tangential (counter-clockwise)
+    assert RS * ft.sum() == pytest.approx(T, rel=1e-5)
+    assert (r.normal_force[:, 0] > 0).all() and (ft > 0).all()  # both teeth carry
+
+
+def test_a_driven_sprocket_moves_a_rack_one_pitch_per_tooth():
+    """Rack and pinion: a rack of pins at the tooth chord, pressed down by a force W on a
+    sprocket turned at ω and pulled back by a load F, moves one pitch per tooth — mean speed
+    ω N p / (2π) — although F is 1.4 times what friction alone (μ W) could carry. (W keeps the
+    rack on the teeth against the polygon's lift, ≈ R (1 − cos π/N) per tooth.)"""
+    from solver.force_elements import PointForce
+
+    omega, mu, W = 3.0, 0.15, 4.0e3
+    T = 2 * math.pi / (N * omega)  # one tooth [s]
+    pins = [BodyPoint("rack", (k * PITCH, 0.0)) for k in range(-2, 6)]
+    bodies = [PlanarBody("sprocket", 5.0, 0.05), PlanarBody("rack", 50.0, 1.0, position=(0.0, RS))]
+    drive = [Driver("sprocket", "x"), Driver("sprocket", "y"),
+             Driver("sprocket", "theta", velocity=omega), Driver("rack", "theta")]
+    load = PointForce(BodyPoint("rack"), (1.4 * mu * W, -W))  # F against the motion (−x)
+    law = ContactLaw(K, CD, mu, 1e5)
+    contact = PinContact(pins, [_sprocket()], law, pitch=PITCH)
+    system = MultibodySystem(None, bodies, contacts=[contact], drivers=drive, forces=[load])
+    q0, v0 = system.initial_state()
+    ts = [T, 3 * T]
+    res = simulate(system, (0.0, ts[1]), q0, v0, method="hht", alpha=-0.3, h=1e-3,
+                   output_times=ts)
+    assert res.success, res.message
+    x = [system.expand(t, q, v)[0][system.body_index["rack"][0]]
+         for t, q, v in zip(res.t, res.q, res.v, strict=True)]
+    assert x[1] - x[0] == pytest.approx(-2 * PITCH, rel=0.01)
+
+
+def test_geometry_is_checked_on_input():
+    with pytest.raises(SolverError, match=r"chain pitch 0\.17 m does not fit 10 teeth"):
+        PinContact([BodyPoint("rack")], [_sprocket()], pitch=0.17, name="teeth")
+    PinContact([BodyPoint("rack")], [_sprocket()], pitch=PITCH * 1.01)  # within the play
+    with pytest.raises(SolverError, match="arc_radius 0.02 m must exceed the pin radius"):
+        Sprocket("s", RS, N, RP, RT, 0.02)
+    with pytest.raises(SolverError, match="leave no tooth"):
+        Sprocket("s", RS, 16, RP, RT, RA)
+    with pytest.raises(SolverError, match="teeth must be an integer >= 3"):
+        Sprocket("s", RS, 2, RP, RT, RA)
+    with pytest.raises(SolverError, match="roller 'w': radius must be positive"):
+        Roller("w", 0.0)
+    with pytest.raises(SolverError, match="a pin is a MeshPoint or a BodyPoint"):
+        PinContact([GroundPoint((0.0, 0.0))], [Roller("w", 0.1)])
+    body = PlanarBody("w", 1.0, 1.0)
+    with pytest.raises(SolverError, match="contact 'pins': unknown body 'rack'"):
+        MultibodySystem(None, [body], contacts=[PinContact([BodyPoint("rack")],
+                                                             [Roller("w", 0.1)])])
+
+
+def test_seat_phase_centres_the_gaps_on_the_pins():
+    a = 0.3 + 2 * math.pi / N * np.arange(4) + np.array([0.01, -0.01, 0.005, -0.005])
+    assert seat_phase(N, a) == pytest.approx(0.3, abs=1e-4)
+    assert seat_phase(N, a + 2 * math.pi / N) == pytest.approx(0.3, abs=1e-4)
