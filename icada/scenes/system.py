@@ -413,8 +413,9 @@ def _pin_contact(scene, name: str, c: dict, bodies: dict, mesh, law):
     try:
         wheels = [Sprocket(*w) if isinstance(w, tuple) else w for w in wheels]
         return PinContact(points, wheels, law, pitch=pitch, name=name)
-    except SolverError as exc:
-        raise SceneError(f"{scene.path}: [contacts.{name}] {exc}") from None
+    except SolverError as exc:  # the table names the contact
+        why = str(exc).removeprefix(f"contact {name!r}: ")
+        raise SceneError(f"{scene.path}: [contacts.{name}] {why}") from None
 
 
 def _mesh_pins(mesh, per_element: int):
