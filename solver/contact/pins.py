@@ -125,7 +125,7 @@ class Sprocket:
                               f"{self.pin_radius:g} m (the gap holds the pin)")
         if not Rc - Ra < Rt < Rc + Ra:
             raise SolverError(f"{who}: tip_radius {Rt:g} m must lie between the gap's root "
-                              f"{Rc - Ra:.4g} m and top {Rc + Ra:.4g} m (the gap opens at the tips)")
+                              f"{Rc - Ra:.4g} m and top {Rc + Ra:.4g} m (gaps open at the tips)")
         half = math.acos((Rc * Rc + Rt * Rt - Ra * Ra) / (2.0 * Rc * Rt))
         if not half < math.pi / self.teeth:
             raise SolverError(f"{who}: the gaps ({2 * half:.4g} rad wide at the tips) leave no "
@@ -256,7 +256,7 @@ class PinContact(Contact):
         self._phase = np.array([getattr(w, "phase", 0.0) for w in ws])
         self._toothed = self._teeth > 0
 
-    # -- binding: the pins' and wheels' coordinates ------------------------------------------------
+    # -- binding: the pins' and wheels' coordinates ---------------------------------------------
     def bind(self, view: SystemView) -> None:
         """Resolve the wheels' bodies and the pins' coordinates: per pin the system coordinates
         it depends on (``cols (n_pins, w)``) and, for mesh pins, the constant lift ``S B`` onto
@@ -320,7 +320,7 @@ class PinContact(Contact):
             L[i, :, : c.size] = SB[2 * i : 2 * i + 2][:, c].toarray()
         return C + view.mesh_slice.start, L
 
-    # -- kinematics ---------------------------------------------------------------------------------
+    # -- kinematics ------------------------------------------------------------------------------
     def _pins(self, view: SystemView, t: float, x: np.ndarray, xd: np.ndarray):
         """Pin centres and velocities ``(n_pins, 2)`` and the lifts ``∂p/∂x[cols]``
         ``(n_pins, 2, w)`` at full coordinates ``x``, velocities ``xd``."""
@@ -388,7 +388,7 @@ class PinContact(Contact):
         P, Pd, L = self._pins(view, t, x, xd)
         return P, L, self._pairs(P, Pd, x, xd)
 
-    # -- the force-item protocol --------------------------------------------------------------------
+    # -- the force-item protocol -----------------------------------------------------------------
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> PinResult:
         """The :class:`PinResult` at full coordinates ``(t, q, v)``."""
