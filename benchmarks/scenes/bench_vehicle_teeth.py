@@ -1,0 +1,81 @@
+"""Slip of the half vehicle driven through its sprocket's teeth instead of by friction.
+
+Runs samples/vehicle/half_vehicle.toml with the sprocket's belt contact switched to the teeth
+(:data:`benchmarks.kernels.bench_pin_contact.TEETH`, the same ``--set`` keys ``icada simulate``
+takes; ``--arc-radius`` the gap arc) to ``--t-end`` and prints, per time window, the chassis
+travel against the sprocket's pitch-line travel ``∫ |ω_rel| R_s dt`` and the slip
+``1 − travel / pitch-line travel``, with the mean forward speed and the run's cost. The scene
+rests 1 s, ramps ω to −4 rad/s over 1.0–1.5 s and cruises (docs/vehicle.md §4.1).
+
+Usage::
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_teeth.py [--t-end 2.5]
+        [--arc-radius 0.089] [--quick] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from benchmarks.harness import load_average, parser, print_table, write_json  # noqa: E402
+from benchmarks.kernels.bench_pin_contact import SCENE, TEETH  # noqa: E402
+
+WINDOWS = ((1.0, 1.5), (1.5, 2.5), (1.0, 2.5), (2.2, 2.5), (2.5, 5.0), (1.0, 5.0))
+
+
+def slip_rows(t: np.ndarray, chassis: np.ndarray, sprocket: np.ndarray, radius: float) -> list:
+    """Per window inside ``t``: chassis travel, pitch-line travel, slip, mean speed.
+
+    ``chassis``, ``sprocket``: ``body`` probe values ``(k, 6)`` (x, y, θ, ẋ, ẏ, θ̇)."""
+    omega = np.abs(sprocket[:, 5] - chassis[:, 5])  # the drive: relative to the chassis
+    rows = []
+    for a, b in WINDOWS:
+        m = (t >= a - 1e-9) & (t <= b + 1e-9)
+        if t[-1] < b - 1e-9 or m.sum() < 2:
+            continue
+        line = float(np.trapezoid(omega[m], t[m])) * radius
+        travel = float(chassis[m][-1, 0] - chassis[m][0, 0])
+        rows.append({"window": f"{a:g}-{b:g} s", "travel": travel, "pitch_line": line,
+                     "slip": 1.0 - travel / line if line > 0 else float("nan"),
+                     "speed": float(chassis[m, 3].mean())})
+    return rows
+
+
+def main(argv=None) -> int:
+    """Run, print the table (and write JSON with ``--json``)."""
+    ap = parser(__doc__, repeats=None)
+    ap.add_argument("--t-end", type=float, default=2.5)
+    ap.add_argument("--arc-radius", type=float, default=TEETH["contacts.sprocket_belt.arc_radius"])
+    args = ap.parse_args(argv)
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run
+
+    t_end = 0.1 if args.quick else args.t_end
+    over = {**TEETH, "contacts.sprocket_belt.arc_radius": args.arc_radius, "output.t_end": t_end}
+    b = build(load_scene(SCENE, over))
+    c0, w0 = time.process_time(), time.perf_counter()
+    res = run(b, report=None)
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    radius = b.model.item("sprocket_belt").wheels[0].pitch_radius
+    rows = slip_rows(np.asarray(res.t), res.probes["chassis"], res.probes["sprocket"], radius)
+    print(f"half vehicle, sprocket teeth (arc radius {args.arc_radius:g} m), {t_end:g} s: "
+          f"{cpu:.0f} s CPU, {wall:.0f} s wall, {res.counters['nfev']} residuals "
+          f"(load {load_average():.1f})")
+    print_table(rows, [("window", "window", ""), ("travel", "travel m", ".4f"),
+                       ("pitch_line", "ω R_s dt m", ".4f"), ("slip", "slip", ".3f"),
+                       ("speed", "mean v m/s", ".3f")])
+    write_json(args.json, {"rows": rows, "cpu_s": cpu, "wall_s": wall, "t_end": t_end,
+                           "arc_radius": args.arc_radius}, "bench_vehicle_teeth")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
