@@ -339,7 +339,6 @@ class PinContact(Contact):
             Pd[self._body_pins] = xd[idx[:, :2]] + xd[idx[:, 2], None] * JRs
             L = L.copy()
             L[self._body_pins, :, 2] = JRs
-            self._Rs = Rs  # the rotation terms of the tangent
         return P, Pd, L
 
     def _pairs(self, P, Pd, x, xd) -> dict:
@@ -426,14 +425,14 @@ class PinContact(Contact):
         Kl = -np.einsum("mai,mab,mbj->mij", Lz, Az, Lz)
         Cl = -np.einsum("mai,mab,mbj->mij", Lz, Av, Lz)
         if self._body_pins.size:
-            self._body_rotation_terms(ip, iw, k, Lz, Av, q, v, Kl)
+            self._body_rotation_terms(ip, iw, k, Lz, Av, v, Kl)
         cols = np.concatenate([self._cols[ip], self._wheel_idx[iw]], axis=1)
         n = w + 3
         rows_ = np.repeat(cols, n, axis=1).ravel()
         cols_ = np.tile(cols, (1, n)).ravel()
         return rows_, cols_, Kl.ravel(), Cl.ravel()
 
-    def _body_rotation_terms(self, ip, iw, k, Lz, Av, q, v, Kl) -> None:
+    def _body_rotation_terms(self, ip, iw, k, Lz, Av, v, Kl) -> None:
         """Body pins ``p = x_b + R s``: ``ṗ`` depends on ``θ_b`` (``∂ṗ/∂θ_b = −R s θ̇_b``) and
         so does the lift (``∂(J R s)/∂θ_b = −R s``); both land in the ``θ_b`` column (local 2)."""
         slot = np.full(len(self.points), -1)
@@ -443,7 +442,8 @@ class PinContact(Contact):
         if not on.any():
             return
         m, jb = np.flatnonzero(on), j[on]
-        Rs = self._Rs[jb]
+        JRs = Lz[m, :2, 2]  # the lift's θ_b column J R s, so R s = −J (J R s)
+        Rs = np.stack([JRs[:, 1], -JRs[:, 0]], axis=1)
         wdot = v[self._body_idx[jb, 2]]
         # K ∋ −∂Q/∂ṗ ∂ṗ/∂θ_b = Lzᵀ Av[:, :, :2] R s θ̇_b
         Kl[m, :, 2] += np.einsum("mai,mab,mb->mi", Lz[m], Av[m][:, :, :2], Rs) * wdot[:, None]
