@@ -17,8 +17,8 @@ same objects) alternated with the working tree:
 Times are medians of ``--repeats`` rounds of CPU time per call
 (:func:`benchmarks.harness.cpu_per_call_interleaved`; run with ``OPENBLAS_NUM_THREADS=1``), printed
 with the 1-min load average; the largest relative difference between old and new results is printed
-too (round-off only). ``--runs`` also times whole
-scene runs (``icada.scenes.builder.run``) over ``--t-end`` (new code only: the old one is the previous commit).
+too (round-off only). ``--runs`` also times whole scene runs (``icada.scenes.builder.run``)
+over ``--t-end`` (new code only: the old one is the previous commit).
 ``--simulate`` times the CPU seconds of ``simulate`` alone (scene loaded with ``output.t_end =
 --sim-t-end``, ``output.dt = --sim-dt``, then built), old and new contact alternated within each
 of ``--run-repeats`` rounds (the old class bound to the built system's belt contacts), with the
