@@ -8,7 +8,7 @@ probes that difference internal forces (a span tension of mN out of element forc
 a support reaction, a strain of 1e-6) keep fewer digits than the state (measured ≤ 6e-9).
 The two eight-link chains (continuum beams with ν = 0.3) were recorded again when the Poisson
 remedy became the default for ν ≠ 0 (issue 15): their entries say so (``recorded``).
-The drive and T-mechanism samples, recorded with their former ``[drive]`` / ``[mechanism]``
+The drive and T-mechanism samples, recorded with their former drive-dialect
 loader, now run through the one scene language. Their probes keep their names; one value moved:
 ``point_c`` of t_junction is the material point at the T's exact reference centroid (element 1,
 ξ = 5/6), where the former loader snapped to the nearest of 1001 samples (ξ = 0.833, 0.18 mm
