@@ -72,6 +72,11 @@ def scene_probe_info(scene, dim: int) -> dict:
             info[p.name] = {"unit": "-", "components": [p.component]}
         elif p.quantity == "reaction":
             info[p.name] = {"unit": "N"}  # N for r, N·m for gradients: one unit is the force
+        elif p.quantity == "momentum":
+            comps = ["px", "py", "Lz"] if dim == 2 else ["px", "py", "pz", "Lx", "Ly", "Lz"]
+            info[p.name] = {"unit": "kg·m/s, kg·m²/s", "components": comps}
+        elif p.quantity == "joint_force":
+            info[p.name] = {"unit": "N"}  # the force on the second marker (+ a fixed joint's row)
         elif p.quantity == "body" and p.coordinate is not None:
             info[p.name] = {"unit": _BODY[p.coordinate], "components": [p.coordinate]}
         elif p.quantity in _QUANTITIES:

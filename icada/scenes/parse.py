@@ -506,10 +506,12 @@ _PROBE_KEYS = {
     "tension": ("between", "offset", "point"),
     "tension_field": ("between", "offset", "point"),
     "strain_profile": (),
+    "momentum": (),
+    "joint_force": ("joint",),
 }
 #: The multibody tables a probe's ``body`` / ``item`` must name.
 _PROBE_TARGETS = {"body": "bodies", "force": "forces", "contact": "contacts", "driver": "drivers",
-                  "slip": "contacts"}
+                  "slip": "contacts", "joint_force": "joints"}
 
 
 def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> ProbeSpec:
@@ -517,6 +519,9 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> P
     vals = _check_table(ctx, table, data, SCHEMA["probes"])
     q = vals["quantity"]
     _unused(ctx, table, data, ("quantity", *_PROBE_KEYS[q]), f"to quantity '{q}'")
+    if q == "joint_force" and vals.get("joint") in joints:
+        raise ctx.error(table, f"[joints.{vals['joint']}] is a joint of the mesh, eliminated "
+                        "with no multiplier: its force is quantity 'reaction' or 'pin_force'")
     if q in _PROBE_TARGETS:
         key, tab = _PROBE_KEYS[q][0], _PROBE_TARGETS[q]
         names = getattr(system, tab, None) or {}
@@ -528,7 +533,7 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> P
         return _target_probe(ctx, table, name, q, vals, system)
     if q in ("tension", "tension_field"):
         return _tension_probe(ctx, table, name, q, vals, system, dim)
-    if q == "strain_profile":
+    if q in ("strain_profile", "momentum"):
         return ProbeSpec(name, q)
     loc = (
         _location(ctx, table, vals, allow_point=True, dim=dim)

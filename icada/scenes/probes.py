@@ -165,6 +165,8 @@ def make_probes(scene: Scene, mesh, model) -> dict[str, Callable]:
             out[spec.name] = _relative_rotation(spec, scene, mesh, model)
         elif q == "strain_profile":
             out[spec.name] = lambda t, q, v: strain_profile(model, t, q)
+        elif q == "momentum":
+            out[spec.name] = _mesh_momentum(model)
         elif q in ("tension", "tension_field") and not spec.between:
             out[spec.name] = tension_probe(spec, model)
     return out
@@ -181,9 +183,27 @@ def system_probes(scene: Scene, system) -> dict:
             out[spec.name] = _system_energy(system)
         elif spec.quantity == "slip":
             out[spec.name] = slip_probe(system, spec.target)
+        elif spec.quantity == "momentum":
+            out[spec.name] = lambda t, q, v: np.concatenate(system.momentum(t, q, v))
+        elif spec.quantity == "joint_force":
+            out[spec.name] = _joint_force(system, spec.target)
         elif spec.quantity in ("tension", "tension_field") and spec.between:
             out[spec.name] = tension_probe(spec, system.model, system)
     return out
+
+
+def _mesh_momentum(model) -> Callable:
+    """``[p, L]``: linear and angular momentum of the mesh about the origin (exact, from its
+    mass matrix: :mod:`solver.momentum`)."""
+    from solver.momentum import mesh_momentum
+
+    return lambda t, q, v: np.concatenate(mesh_momentum(model, t, q, v))
+
+
+def _joint_force(system, name: str) -> Callable:
+    """The multipliers of a joint between markers at the output time: the force [N] the joint
+    applies to its second marker, then (fixed joints) the moment or alignment multiplier."""
+    return lambda t, q, v: system.joint_multipliers(name)
 
 
 def _system_energy(system) -> Callable:

@@ -127,6 +127,8 @@ PROBE_QUANTITIES = (
     "tension_field",
     "slip",
     "strain_profile",
+    "momentum",
+    "joint_force",
 )
 FUNCTION_TYPES = ("sine", "ramp", "constant", "smooth")
 #: Tables whose sub-tables are user-named entries.

@@ -36,7 +36,7 @@ __all__ = ["SYSTEM_SCHEMA", "SYSTEM_TABLES", "SystemSpec", "build_system", "pars
 SYSTEM_TABLES = ("bodies", "drivers", "forces", "contacts")
 #: Joint types between markers (the others in [joints.*] act on mesh nodes).
 MARKER_JOINTS = ("revolute", "prismatic", "fixed")
-FORCE_TYPES = ("spring_damper", "bushing", "rotational", "force", "torque")
+FORCE_TYPES = ("spring_damper", "bushing", "rotational", "force", "torque", "axial_torque")
 CONTACT_TYPES = ("belt", "ground", "sprocket", "roller")
 
 SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
@@ -102,6 +102,7 @@ _FORCE_KEYS = {
     "rotational": (("body", "stiffness"), ("damping", "free_angle", "preload", "first")),
     "force": (("first", "value"), ("function",)),
     "torque": (("body", "value"), ("function",)),
+    "axial_torque": (("first", "value"), ("function",)),
 }
 _CONTACT_KEYS = {
     "belt": (("wheels",), ("damping", "mu", "slope", "points_per_element", "surface")),
@@ -225,9 +226,10 @@ def _spatial_scene(ctx, raw: dict, joints: dict) -> None:
         raise ctx.error(f"joints.{next(iter(joints))}", "joints between markers are planar: "
                         "use a 2-D element (cable2d, beam2d)")
     for name, f in raw["forces"].items():
-        if f.get("type") not in ("torque", "rotational"):
+        if f.get("type") not in ("torque", "rotational", "axial_torque"):
             raise ctx.error(f"forces.{name}", "in a 3-D scene the force elements are torques "
-                            "and rotational spring-dampers on the planar bodies")
+                            "and rotational spring-dampers on the planar bodies, and torques "
+                            "about the beam's axis")
     for name, c in raw["contacts"].items():
         if c.get("type") != "belt":
             raise ctx.error(f"contacts.{name}", "in a 3-D scene a contact is a belt on wheels "
@@ -261,12 +263,15 @@ def _force(ctx, name, data, bodies, check, function, location) -> dict:
             raise ctx.error(table, f"body = '{f[key]}' names no [bodies.{f[key]}] table")
     if f["type"] == "rotational" and "first" in f and f["first"].kind != "body":
         raise ctx.error(table, "first of a rotational spring-damper is a body (or absent: ground)")
+    if f["type"] == "axial_torque" and f["first"].kind != "mesh":
+        raise ctx.error(table, "first of an axial torque is a point of the mesh (a beam3d's "
+                        "section: at, node, element + xi)")
     if "function" in f:
         f["function"] = function(ctx, table, "function", f["function"])
     for key, n in (("stiffness", (1, 2)), ("damping", (1, 2)), ("value", (1, 2))):
         if key in f and len(f[key]) not in n:
             raise ctx.error(table, f"{key} has {len(f[key])} values (1, or 2 per axis)")
-    if f["type"] in ("spring_damper", "rotational", "torque") and any(
+    if f["type"] in ("spring_damper", "rotational", "torque", "axial_torque") and any(
             len(f.get(k, (0,))) != 1 for k in ("stiffness", "damping", "value")):
         raise ctx.error(table, f"type '{f['type']}' takes one stiffness, damping and value")
     if f["type"] == "force" and len(f["value"]) != 2:
@@ -323,8 +328,15 @@ def _marker_joint(ctx, name, data, bodies, location) -> dict:
     j = {"type": data["type"], "name": name}
     for key in ("first", "second"):
         j[key] = _marker(ctx, table, key, data[key], bodies, location)
-    if data["type"] != "revolute" and any(j[k].kind == "mesh" for k in ("first", "second")):
-        raise ctx.error(table, f"a {data['type']} joint is between bodies or a body and ground")
+    on_mesh = sum(j[k].kind == "mesh" for k in ("first", "second"))
+    if data["type"] == "prismatic" and on_mesh:
+        raise ctx.error(table, "a prismatic joint is between bodies or a body and ground")
+    if data["type"] == "fixed" and on_mesh == 2:
+        raise ctx.error(table, "two points of the mesh are joined by the mesh's own joints "
+                        "(a rigid junction), not a fixed joint between markers")
+    if data["type"] == "fixed" and on_mesh and data.get("angle", 0.0) != 0.0:
+        raise ctx.error(table, "a fixed joint to a point of the mesh holds its initial "
+                        "orientation: angle must be 0")
     if "axis" in data:
         if data["type"] != "prismatic":
             raise ctx.error(table, "key 'axis' applies to prismatic joints only")
@@ -504,6 +516,7 @@ class _Markers:
 
 def _force_item(name: str, f: dict, markers: _Markers, profile):
     from solver.force_elements import (
+        AxialTorque,
         BodyTorque,
         Bushing,
         PointForce,
@@ -534,6 +547,8 @@ def _force_item(name: str, f: dict, markers: _Markers, profile):
                                       name=name)
     if t == "force":
         return PointForce(markers(f["first"], table), f["value"], scale=scale, name=name)
+    if t == "axial_torque":
+        return AxialTorque(markers(f["first"], table), f["value"][0], scale=scale, name=name)
     return BodyTorque(f["body"], f["value"][0], scale=scale, name=name)
 
 
