@@ -11,7 +11,7 @@ references) raise :class:`~icada.errors.SceneError` naming the file and the tabl
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -151,7 +151,12 @@ def _file_mesh(scene: Scene, element):
     mine, theirs = (a.area, a.iy, a.iz), (b.area, b.iy, b.iz)
     if not np.allclose(mine, theirs, rtol=1e-9, atol=0.0):
         raise _err(scene, "section", f"A, Iy, Iz = {theirs} differ from the mesh file's {mine}")
-    return mesh
+    omit = scene.geometry.omit_joints
+    for name in omit:
+        if sum(j.name == name for j in mesh.joints) != 1:
+            raise _err(scene, "geometry", f"omit_joints: '{name}' names no single joint of the "
+                       f"mesh file '{scene.geometry.file.name}'")
+    return replace(mesh, joints=tuple(j for j in mesh.joints if j.name not in omit))
 
 
 def _end_nodes(mesh) -> tuple[int, int]:

@@ -250,7 +250,7 @@ def _geometry(ctx: _Ctx, data: dict, dim: int) -> Geometry:
         "straight": ("length", "n_elements", "origin", "direction", "connection"),
         "polyline": ("points", "n_per_segment", "corner"),
         "cad": ("file", "tolerance", "kinks", "junctions", "relax_c2"),
-        "mesh": ("file",),
+        "mesh": ("file", "omit_joints"),
     }[kind]
     _unused(ctx, "geometry", data, ("type", *keys), f"to type '{kind}'")
     need = {"straight": ("length", "n_elements"), "polyline": ("points",), "cad": ("file",),
@@ -277,6 +277,9 @@ def _geometry(ctx: _Ctx, data: dict, dim: int) -> Geometry:
                 "geometry", f"points {int(np.argmin(seg))} and {int(np.argmin(seg)) + 1} coincide"
             )
     file = None
+    omit = vals.get("omit_joints", ())
+    if len(set(omit)) != len(omit):
+        raise ctx.error("geometry", f"omit_joints names a joint twice: {list(omit)}")
     if kind in ("cad", "mesh"):
         file = (ctx.path.parent / vals["file"]).resolve()
         if not file.exists():
@@ -296,6 +299,7 @@ def _geometry(ctx: _Ctx, data: dict, dim: int) -> Geometry:
         vals["kinks"],
         vals["junctions"],
         vals["relax_c2"],
+        omit,
     )
 
 
@@ -469,6 +473,7 @@ _PROBE_KEYS = {
     "strain": ("at", "element", "xi", "fraction", "component"),
     "energy": (),
     "reaction": ("joint",),
+    "pin_force": ("joint",),  # a joint of the mesh, checked when the mesh is built
     "relative_rotation": ("elements", "xis"),
     "body": ("body",),
     "force": ("item",),
@@ -504,6 +509,8 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> P
         )
     if q == "strain" and dim == 2 and "z" in vals.get("component", ""):
         raise ctx.error(table, f"component '{vals['component']}' does not exist in 2-D")
+    if q == "pin_force" and "joint" not in vals:
+        raise ctx.error(table, "quantity 'pin_force' needs key 'joint' (a joint of the mesh)")
     if q == "reaction":
         if "joint" not in vals:
             raise ctx.error(table, "quantity 'reaction' needs key 'joint'")

@@ -16,6 +16,9 @@ reaction               force of the support on the structure, per eliminated  (k
                        component (N for r; N·m for the gradients)
 relative_rotation      angle (rad) from element i's tangent at xi_i to         (1,)
                        element j's at xi_j, about +z
+pin_force              force (N) of an eliminated two-node mesh joint          (2 dim,)
+                       (``joint`` = its name in the mesh file) on the element
+                       of its first node, then on that of its second
 body                   x, y (m), θ (rad), ẋ, ẏ (m/s), θ̇ (rad/s) of a body      (6,)
 force                  a force element's force: tension of a spring-damper    (1,) / (2,)
                        (N), moment of a rotational one (N·m), force of a
@@ -136,6 +139,38 @@ def _relative_rotation(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
     return probe
 
 
+def _pin_force(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
+    """The force of a pin on each of its two elements, from the element's side.
+
+    An eliminated joint has no multiplier. The node of element k obeys M ë = Q_k + f_k + λ_k
+    (Q_k its elastic + viscous generalized force on the node's r, f_k the consistent share of
+    the loads on element k, λ_k the joint's force), so the joint's force from the element's side
+    is −Q_k: exact in statics for elements without loads of their own; otherwise it differs by
+    f_k and the node's inertia. The two sides are equal and opposite up to those terms.
+    """
+    table = f"probes.{spec.name}"
+    joint = next((j for j in mesh.joints if j.name == spec.joint), None)
+    if joint is None or len(joint.nodes) != 2:
+        names = [j.name for j in mesh.joints if j.name and len(j.nodes) == 2]
+        raise _err(scene, table, f"joint = '{spec.joint}' names no two-node joint of the mesh"
+                   + (f" (e.g. '{names[0]}' .. '{names[-1]}')" if names else ""))
+    d, nk = mesh.element.dim, len(mesh.element.node_kinds)
+    sides = []
+    for node in joint.nodes:
+        el, slot = (int(a[0]) for a in np.nonzero(mesh.connectivity == node))
+        sides.append((el, slice(slot * nk * d, slot * nk * d + d)))
+
+    def probe(t, q, v):
+        e, ed = model.coordinates(t, q, v)
+        ee = mesh.element_coordinates(e)
+        Q = model.elastic.forces(ee)
+        if model.damped and ed is not None:
+            Q = Q + model.elastic.damping_forces(ee, mesh.element_coordinates(ed))
+        return -np.concatenate([Q[el, sl] for el, sl in sides])
+
+    return probe
+
+
 def make_probes(scene: Scene, mesh, model) -> dict[str, Callable]:
     """Callables for every probe of ``scene``, in file order."""
     out: dict[str, Callable] = {}
@@ -149,6 +184,8 @@ def make_probes(scene: Scene, mesh, model) -> dict[str, Callable]:
             out[spec.name] = _energy(model)
         elif q == "reaction":
             out[spec.name] = _reaction(spec, scene, mesh, model)
+        elif q == "pin_force":
+            out[spec.name] = _pin_force(spec, scene, mesh, model)
         else:
             out[spec.name] = _relative_rotation(spec, scene, mesh, model)
     return out

@@ -135,6 +135,7 @@ class Geometry:
     kinks: str = "structural"
     junctions: str = "structural"
     relax_c2: bool = False
+    omit_joints: tuple[str, ...] = ()  # type "mesh": joints of the file left out, by name
 
 
 @dataclass(frozen=True)

@@ -118,6 +118,7 @@ PROBE_QUANTITIES = (
     "strain",
     "energy",
     "reaction",
+    "pin_force",
     "relative_rotation",
     "body",
     "force",
@@ -153,6 +154,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "n_per_segment": Field("posint", default=1),
         "corner": Field("str", default="rigid", choices=("rigid", "pin")),
         "file": Field("str"),
+        "omit_joints": Field("strs"),  # type "mesh": joints of the file left out, by name
         "tolerance": Field("positive"),
         "kinks": Field("str", default="structural", choices=("structural", "pin", "error")),
         "junctions": Field("str", default="structural", choices=("structural", "pin", "error")),

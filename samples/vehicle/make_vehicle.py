@@ -251,6 +251,13 @@ item = "ground"
 [probes.drive]
 quantity = "driver"
 item = "sprocket_drive"
+
+[probes.pin1]
+quantity = "pin_force"
+joint = "track pin 1"
+
+[probes.energy]
+quantity = "energy"
 """
     for i in range(5):
         s += f"\n[probes.spring{i + 1}]\nquantity = \"force\"\nitem = \"spring{i + 1}\"\n"

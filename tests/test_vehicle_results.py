@@ -1,0 +1,176 @@
+"""Post-processing of half-vehicle results (samples/vehicle/vehicle_results.py) and the
+``pin_force`` probe (icada/scenes/probes.py) that gives the first pin joint's force.
+
+The pins of the track are linear ANCF joints eliminated before the simulation (no multipliers):
+the probe recovers a pin's force from the elastic force of each of its two elements on the
+shared node. Checked on a static two-bar frame against the statics written here by hand, and
+the results functions on configurations whose answers are known in closed form (a rigid motion:
+no strain, the chassis frame undoes it; a uniform scaling: the Green strain ((1+s)² − 1)/2).
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from icada.errors import SceneError
+from icada.scenes import load_scene
+from icada.scenes.builder import build, run
+from icada.viz.data import Run
+from solver.elements import Cable2D, Section
+from solver.mesh import Mesh
+
+HERE = Path(__file__).resolve().parents[1] / "samples" / "vehicle"
+sys.path.insert(0, str(HERE))
+
+import vehicle_results as vr  # noqa: E402
+
+P = 1000.0  # N, the frame's load
+
+FRAME = """
+[geometry]
+type = "mesh"
+file = "frame.h5"
+[element]
+type = "cable2d"
+[material]
+E = 200e9
+rho = 7800.0
+[section]
+width = 0.1
+height = 0.1
+[force]
+model = "cable-eb"
+[joints.a]
+type = "pin"
+at = "start"
+[joints.c]
+type = "pin"
+at = "end"
+[loads.p]
+type = "force"
+element = 0
+xi = 1.0
+value = [0.0, -1000.0]
+[integrator]
+method = "static"
+load_steps = 2
+[probes.pin]
+quantity = "pin_force"
+joint = "{joint}"
+"""
+
+
+def _frame(tmp_path: Path, joint: str = "pin B") -> Path:
+    """Bar AB (A = (0, 0) to B = (2, 0), two elements) pinned to the ground at A, bar BC (to
+    C = (3, −1), two elements) pinned to the ground at C, the bars pinned together at B (an
+    eliminated mesh joint named "pin B"), a downward load P at AB's middle node."""
+    m = Mesh.polyline(Cable2D(section=Section.rectangle(0.1, 0.1)),
+                      np.array([[0.0, 0.0], [2.0, 0.0], [3.0, -1.0]]), 2, corner="pin")
+    m = replace(m, joints=(replace(m.joints[0], name="pin B"),))
+    m.save(str(tmp_path / "frame.h5"))
+    (tmp_path / "frame.toml").write_text(FRAME.format(joint=joint))
+    return tmp_path / "frame.toml"
+
+
+def test_pin_force_of_a_static_frame_is_the_hand_statics(tmp_path):
+    """By hand: BC carries no load between its pins, so it is a two-force member and pushes on
+    AB at B along C → B, f = s (−1, 1)/√2. Moments about A of the forces on AB: P × 1 m
+    (clockwise, from the load at x = 1) = 2 m × f_y, so f = (−P/2, P/2) on AB, and on BC the
+    opposite. Small deflections (EI = 1.7e6 N m², P L³ / 48 EI = 0.1 mm): geometric change of
+    the lever arms ≈ 1e-4, hence rel 1e-3 (measured 1e-6)."""
+    res = run(build(load_scene(_frame(tmp_path))), report=None)
+    assert res.success, res.message
+    f = res.probes["pin"][-1]
+    np.testing.assert_allclose(f[:2], [-P / 2, P / 2], rtol=1e-3)  # the pin on AB
+    np.testing.assert_allclose(f[2:], [P / 2, -P / 2], rtol=1e-3)  # the pin on BC
+    # no load on either element at B: the two sides are equal and opposite (statics, exact)
+    np.testing.assert_allclose(f[:2], -f[2:], atol=1e-8 * P)
+    # half the load at half the load factor (linear statics at these deflections)
+    np.testing.assert_allclose(res.probes["pin"][1], 0.5 * f, rtol=1e-3)
+
+
+def test_pin_force_names_a_joint_of_the_mesh(tmp_path):
+    with pytest.raises(SceneError, match=r"probes.pin.*'pin X' names no two-node joint.*pin B"):
+        build(load_scene(_frame(tmp_path, "pin X")))
+    text = (tmp_path / "frame.toml").read_text().replace('joint = "pin X"\n', "")
+    (tmp_path / "frame.toml").write_text(text)
+    with pytest.raises(SceneError, match="quantity 'pin_force' needs key 'joint'"):
+        load_scene(tmp_path / "frame.toml")
+
+
+# --------------------------------------------------------------------------- results functions
+MESH = Mesh.load(HERE / "track_links.h5")
+DESIGN = np.array([-2.0105, 0.4879])  # the chassis's design centre of mass (the scene's)
+E = 200e9
+
+
+def _rotation(a: float) -> np.ndarray:
+    return np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+
+
+def _vehicle_run(configs: list[np.ndarray], poses: list[np.ndarray]) -> vr.VehicleRun:
+    t = np.arange(len(configs), dtype=float)
+    chassis = np.zeros((len(t), 6))
+    chassis[:, :3] = poses
+    run_ = Run(Path("synthetic.h5"), MESH, t, np.array(configs), {"chassis": (t, chassis)})
+    return vr.VehicleRun(run_, E, MESH.element.section.area, DESIGN)
+
+
+def test_a_rigid_motion_of_vehicle_and_chain_is_undone_in_the_chassis_frame():
+    """Chain and chassis turned by 0.05 rad about the sprocket axis and moved by (1.3, −0.02):
+    no strain, the link middles and a link point in the chassis frame are the design ones,
+    the magnified deformation (× 1e5) is none, travel and drop are the translation."""
+    rot, shift = _rotation(0.05), np.array([1.3, -0.02])
+    moved = MESH.rigidly_moved(rot, shift)
+    pose = np.array([*(rot @ DESIGN + shift), 0.05])
+    r = _vehicle_run([MESH.e0, moved], [np.array([*DESIGN, 0.0]), pose])
+    p0, p1 = vr.chain_profile(r, 0.0), vr.chain_profile(r, 1.0)
+    assert np.max(np.abs(p1["strain"])) < 1e-13
+    np.testing.assert_allclose(p1["middle"], p0["middle"], atol=1e-12)
+    assert list(p1["region"]) == list(p0["region"])
+    path = vr.link_point_trajectory(r, element=5, xi=0.3)
+    np.testing.assert_allclose(path[1], path[0], atol=1e-12)
+    lines = vr.magnified_links(MESH, moved, 1e5)
+    ref = vr.magnified_links(MESH, MESH.e0, 1.0)
+    np.testing.assert_allclose(lines, ref @ rot.T + shift, atol=1e-9)
+    motion = vr.chassis_motion(r)
+    np.testing.assert_allclose([motion["travel"][1], motion["drop"][1], motion["pitch"][1]],
+                               [pose[0] - DESIGN[0], DESIGN[1] - pose[1], 0.05], atol=1e-15)
+
+
+def test_a_uniform_stretch_gives_the_green_strain_and_the_magnified_stretch():
+    """Every coordinate scaled by 1 + s (s = 1e-6; gradients too): r_x scales by 1 + s, the
+    Green strain is ((1 + s)² − 1)/2 everywhere, the force EA ε, the stress E ε; each link
+    drawn with its deformation × 1e5 is its reference shape scaled by 1 + 1e5 s about its chord
+    midpoint, which itself moves to (1 + s) × its reference place."""
+    s = 1e-6
+    r = _vehicle_run([MESH.e0, (1 + s) * MESH.e0], [np.array([*DESIGN, 0.0])] * 2)
+    p = vr.chain_profile(r, 1.0)
+    green = ((1 + s) ** 2 - 1) / 2
+    np.testing.assert_allclose(p["strain"], green, rtol=1e-7)
+    np.testing.assert_allclose(p["stress"], E * green, rtol=1e-7)
+    np.testing.assert_allclose(p["force"], E * MESH.element.section.area * green, rtol=1e-7)
+    ref = vr.magnified_links(MESH, MESH.e0, 1.0)
+    mid = 0.5 * (ref[:, :1] + ref[:, -1:])
+    lines = vr.magnified_links(MESH, (1 + s) * MESH.e0, 1e5)
+    np.testing.assert_allclose(lines, (1 + s) * mid + (1 + 1e5 * s) * (ref - mid), atol=1e-9)
+
+
+def test_the_profile_runs_tight_sprocket_slack_ground_in_the_running_order():
+    """The design chain: the profile starts at the top span's first link after the idler and
+    follows the running order (element numbers increasing: top span → sprocket → front span →
+    bottom); each region is one contiguous run, in that order; 26 of 64 links lie on the
+    3.96 m top span (3.6 − 0.3 m of it inside the box: 21.8 pitches) and 18 … 15 on the ground."""
+    r = _vehicle_run([MESH.e0], [np.array([*DESIGN, 0.0])])
+    p = vr.chain_profile(r)
+    assert np.all(np.diff(p["link"]) % 64 == 1)
+    runs = [g for k, g in enumerate(p["region"]) if k == 0 or g != p["region"][k - 1]]
+    named = [g for g in runs if g != "other"]
+    assert named == ["tight", "sprocket", "slack", "ground"]
+    counts = {g: int(np.sum(p["region"] == g)) for g in named}
+    assert 20 <= counts["tight"] <= 22 and 15 <= counts["ground"] <= 18
