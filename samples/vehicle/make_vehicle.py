@@ -6,7 +6,10 @@
   ``icada convert track.step --links 64 --link-joint pin --element cable2d --tol 1e-3`` with the
   link section below): 64 cable2d links, the 64 pins of the closed loop eliminated;
 * ``half_vehicle.toml`` — chassis, sprocket, five road arms and wheels, idler on a carrier, the
-  suspension and tensioner spring-dampers, the sprocket driver, belt and ground contacts.
+  suspension and tensioner spring-dampers, the sprocket driver, belt and ground contacts: the
+  thesis's model (3), the closed ANCF loop (all 64 pins eliminated);
+* ``half_vehicle_cut.toml`` — the thesis's model (2): the same with the loop cut at its last pin
+  (``omit_joints``) and closed by a very stiff bushing between the two link ends.
 
 Frame: the solver's x–y plane = the CAD x–z plane (docs/vehicle.md §2.2): x forward, y up, origin
 at the sprocket axis; body positions are centres of mass. Every number is from the parameter sheet
@@ -25,7 +28,7 @@ sys.path.insert(0, str(HERE))
 
 import make_track as mt  # noqa: E402
 
-__all__ = ["contact_pressure_stiffness", "main", "scene_text", "write_mesh"]
+__all__ = ["CUT_PIN", "K_CUT", "contact_pressure_stiffness", "main", "scene_text", "write_mesh"]
 
 G = 9.81  # m/s² [T]
 # masses [kg] and in-plane (spin / pitch) inertias [kg m²], Table I [T]; chassis halved (§3)
@@ -57,6 +60,9 @@ PIN_LINE_Y = mt.WHEEL_Z - (mt.WHEEL_R + mt.PIN_OFFSET)  # -0.5622 m: the bottom 
 # sprocket speed relative to the chassis: rest to settle, ramp, cruise (shape of Fig. 41)
 DRIVE_TIMES = (1.0, 1.5)  # s
 DRIVE_OMEGA = -4.0  # rad/s (forward): 0.98 m/s at the pitch radius
+# model (2): the loop cut at its closing pin (nodes 127 = end of link 63, 0 = start of link 0)
+CUT_PIN, CUT_NODES = "track pin 64", (127, 0)
+K_CUT = 1e10  # N/m per component, chosen: half a link's EA/L (2.0e10): 1 µm gap at 10 kN
 
 
 def contact_pressure_stiffness(kind: str) -> tuple[float, float]:
@@ -137,7 +143,7 @@ description = "thesis APC, one track, settle under gravity then drive"
 [geometry]
 type = "mesh"
 file = "track_links.h5"
-
+{omit}
 [element]
 type = "cable2d"
 
@@ -264,15 +270,35 @@ quantity = "energy"
     return s
 
 
-def scene_text() -> str:
-    """The whole ``half_vehicle.toml``."""
-    s = HEAD.format(E=E_LINK, rho=RHO_LINK, w=WIDTH, h=HEIGHT, g=-G)
+def _cut() -> str:
+    """The stiff bushing that closes the cut loop, and its probe (model (2))."""
+    a, b = CUT_NODES
+    return f"""
+[forces.cut_spring]
+type = "bushing"
+first = {{node = {a}}}
+second = {{node = {b}}}
+stiffness = [{K_CUT!r}, {K_CUT!r}]
+
+[probes.cut_spring]
+quantity = "force"
+item = "cut_spring"
+"""
+
+
+def scene_text(cut: bool = False) -> str:
+    """The whole ``half_vehicle.toml`` (``cut``: ``half_vehicle_cut.toml``)."""
+    omit = f"omit_joints = [\"{CUT_PIN}\"]\n" if cut else ""
+    s = HEAD.format(E=E_LINK, rho=RHO_LINK, w=WIDTH, h=HEIGHT, g=-G, omit=omit)
+    if cut:
+        s = s.replace('name = "half_vehicle"', 'name = "half_vehicle_cut"').replace(
+            "(closed loop, 64 pins eliminated)", "(loop cut at 1 pin, 63 eliminated)")
     s += _body("chassis", CHASSIS, CHASSIS_COM)
     s += _body("sprocket", SPROCKET, (0.0, 0.0), float(mt.SPROCKET_PITCH_RADIUS))
     s += _revolute("sprocket_axle", "chassis", _rel((0.0, 0.0), CHASSIS_COM), "sprocket",
                    "[0.0, 0.0]")
     s += "".join(_suspension(i) for i in range(5))
-    s += _tensioner() + _contacts() + _drive_and_probes()
+    s += _tensioner() + _contacts() + _drive_and_probes() + (_cut() if cut else "")
     s += """
 [integrator]
 method = "hht"
@@ -291,8 +317,9 @@ def main(outdir: Path = HERE) -> None:
     outdir.mkdir(parents=True, exist_ok=True)
     summary = write_mesh(outdir / "track_links.h5")
     (outdir / "half_vehicle.toml").write_text(scene_text())
+    (outdir / "half_vehicle_cut.toml").write_text(scene_text(cut=True))
     print(f"track_links.h5: {summary['n_elements']} links, {summary['n_coordinates']} coordinates,"
-          f" {summary['n_dof']} after the pins; half_vehicle.toml written to {outdir}")
+          f" {summary['n_dof']} after the pins; half_vehicle.toml, half_vehicle_cut.toml written to {outdir}")
 
 
 if __name__ == "__main__":
