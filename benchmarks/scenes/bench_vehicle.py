@@ -13,10 +13,19 @@ to the chassis to −4 rad/s over 0.5 s and cruises. Printed, with the wall time
   sprocket and (tight − slack tension) × pitch radius, from the span means and from the links
   arriving at and leaving the sprocket.
 
+With ``--results FILE`` nothing is run: a results file of ``icada simulate`` is analysed
+(samples/vehicle/vehicle_results.py, reading only the file): the chassis history, the first pin
+joint's force every 0.5 s, the axial force and stress by region along the chain at ``--time``,
+a link point's path in the chassis frame and the system energy; ``--pictures DIR`` writes the
+stress pictures there. ``--compare CLOSED CUT`` compares two results files of the closed (model
+3) and cut (model 2) loops output by output.
+
 Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle.py [--t-end 2.5] [--step 2e-3]
         [--quick] [--json PATH]
+    python benchmarks/scenes/bench_vehicle.py --results FILE [--time 5.0] [--pictures DIR]
+    python benchmarks/scenes/bench_vehicle.py --compare CLOSED CUT
 """
 
 from __future__ import annotations
@@ -114,11 +123,81 @@ def _drive_row(b, res) -> dict | None:
                 b, t[-1], res.q[-1], mt.SPROCKET_PITCH_RADIUS))) * mt.SPROCKET_PITCH_RADIUS}
 
 
+def _results_tables(path: str, time: float, pictures: str | None) -> dict:
+    """Tables of a results file (no run): chassis, pin force, chain profile, link path, energy."""
+    import vehicle_results as vr
+
+    r = vr.open_results(path)
+    m, p = vr.chassis_motion(r), vr.pin_force(r)
+    t, every = m["t"], max(1, int(round(0.5 / (m["t"][1] - m["t"][0]))))
+    path_ = vr.link_point_trajectory(r, 0, 0.5)
+    energy = r.run.probes["energy"][1] if "energy" in r.run.probes else None
+    rows = [{"t": t[k], "travel_m": m["travel"][k], "vx": m["vx"][k],
+             "drop_mm": 1e3 * m["drop"][k], "pitch_mrad": 1e3 * m["pitch"][k],
+             "pin_x_kN": 1e-3 * p["estimate"][k, 0], "pin_y_kN": 1e-3 * p["estimate"][k, 1],
+             "first_x_kN": 1e-3 * p["first"][k, 0], "first_y_kN": 1e-3 * p["first"][k, 1],
+             "link_x": path_[k, 0], "link_y": path_[k, 1],
+             "E_total_J": None if energy is None else energy[k, 3]} for k in range(0, len(t), every)]
+    print_table(rows, [("t", "t s", ".2f"), ("travel_m", "x m", ".4f"), ("vx", "vx m/s", ".4f"),
+                       ("drop_mm", "drop mm", ".2f"), ("pitch_mrad", "pitch mrad", ".3f"),
+                       ("pin_x_kN", "pin1 x kN", ".3f"), ("pin_y_kN", "pin1 y kN", ".3f"),
+                       ("first_x_kN", "link0 side x", ".3f"), ("first_y_kN", "link0 side y", ".3f"),
+                       ("link_x", "link0 mid x", ".3f"), ("link_y", "link0 mid y", ".3f"),
+                       ("E_total_J", "E total J", ".1f")],
+                title="chassis, first pin's force (x forward, y up), link 0's middle (chassis frame)")
+    prof = vr.chain_profile(r, time)
+    regions = []
+    for name in ("tight", "sprocket", "slack", "ground", "other"):
+        sel = prof["region"] == name
+        f = prof["force"][sel]
+        regions.append({"region": name, "links": int(sel.sum()), "mean_kN": 1e-3 * f.mean(),
+                        "min_kN": 1e-3 * f.min(), "max_kN": 1e-3 * f.max(),
+                        "stress_MPa": 1e-6 * prof["stress"][sel].mean()})
+    print_table(regions, [("region", "region", ""), ("links", "links", "d"),
+                          ("mean_kN", "mean EA e kN", ".2f"), ("min_kN", "min kN", ".2f"),
+                          ("max_kN", "max kN", ".2f"), ("stress_MPa", "mean stress MPa", ".3f")],
+                title=f"axial force along the chain at t = {prof['t']:.2f} s")
+    if pictures:
+        out = Path(pictures)
+        vr.chain_picture(r, out / "vehicle_stress.png", time)
+        vr.chain_picture(r, out / "vehicle_links_1e5.png", time, magnify=1e5,
+                         window=(-1.1, 0.5, -0.75, 0.45))
+        vr.profile_figure(prof, out / "vehicle_stress_profile.png")
+    return {"history": rows, "regions": regions,
+            "profile": {k: np.asarray(v).tolist() for k, v in prof.items()}}
+
+
+def _compare(closed: str, cut: str) -> dict:
+    """Models (3) and (2) output by output: chassis travel and height differences."""
+    import vehicle_results as vr
+
+    a, c = (vr.chassis_motion(vr.open_results(p)) for p in (closed, cut))
+    if a["t"].shape != c["t"].shape:
+        raise SystemExit("bench_vehicle: the two results files have different output times")
+    dx, dy = c["travel"] - a["travel"], c["drop"] - a["drop"]
+    row = {"t_end": a["t"][-1], "travel_closed_m": a["travel"][-1], "travel_cut_m": c["travel"][-1],
+           "max_dx_mm": 1e3 * np.abs(dx).max(), "max_dheight_mm": 1e3 * np.abs(dy).max(),
+           "max_dx_rel_travel": np.abs(dx).max() / max(np.abs(a["travel"]).max(), 1e-12),
+           "max_dpitch_mrad": 1e3 * np.abs(c["pitch"] - a["pitch"]).max()}
+    print_table([row], list(row), title="model (2) cut loop - model (3) closed loop")
+    return row
+
+
 def main(argv=None) -> None:
     ap = parser(__doc__, repeats=None)
     ap.add_argument("--t-end", type=float, default=2.5, help="simulated time [s] (default 2.5)")
     ap.add_argument("--step", type=float, default=2e-3, help="HHT step [s] (default 2e-3)")
+    ap.add_argument("--results", help="analyse this results file instead of running")
+    ap.add_argument("--time", type=float, default=None, help="profile time [s] (default last)")
+    ap.add_argument("--pictures", help="with --results: write the pictures into this folder")
+    ap.add_argument("--compare", nargs=2, metavar=("CLOSED", "CUT"),
+                    help="compare results files of models (3) and (2)")
     args = ap.parse_args(argv)
+    if args.results or args.compare:
+        out = (_results_tables(args.results, args.time, args.pictures) if args.results
+               else _compare(*args.compare))
+        write_json(args.json, out, "bench_vehicle")
+        return
     t_end = 0.02 if args.quick else args.t_end
     from tests.references import vehicle_static as vs
 

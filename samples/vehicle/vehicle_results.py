@@ -250,7 +250,8 @@ def chain_picture(vr: VehicleRun, out: str | Path, time: float | None = None,
     """Planar picture (PNG/PDF/SVG) of the chain at the output nearest ``time``, each link's
     centre line coloured by its axial stress E ε at the middle [MPa] (:func:`chain_profile`),
     the wheels as circles; ``magnify`` draws the link deformation magnified
-    (:func:`magnified_links`); ``window = (xmin, xmax, ymin, ymax)`` [m] zooms."""
+    (:func:`magnified_links`); ``window = (xmin, xmax, ymin, ymax)`` [m] zooms on a region of
+    the design frame carried along by the chassis's translation (e.g. the sprocket at 0, 0)."""
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Circle
 
@@ -263,14 +264,18 @@ def chain_picture(vr: VehicleRun, out: str | Path, time: float | None = None,
         ax.add_patch(Circle(body["centre"][k][:2], body["radius"], color="0.85", zorder=0))
     stress = 1e-6 * vr.E * eps
     lim = float(np.max(np.abs(stress))) or 1.0
-    coll = LineCollection(lines, array=stress, cmap="coolwarm", clim=(-lim, lim), linewidths=2.5)
+    # all in tension (the usual case): a sequential map over the range shows the differences
+    cmap, clim = (("viridis", (float(stress.min()), lim)) if stress.min() > 0
+                  else ("coolwarm", (-lim, lim)))
+    coll = LineCollection(lines, array=stress, cmap=cmap, clim=clim, linewidths=2.5)
     ax.add_collection(coll)
-    fig.colorbar(coll, ax=ax, label="axial stress E ε at the link middle [MPa]")
+    fig.colorbar(coll, ax=ax, label="axial stress E ε at the link middle [MPa]", shrink=0.8)
     ax.set_aspect("equal")
     ax.autoscale_view()
     if window is not None:
-        ax.set_xlim(window[:2])
-        ax.set_ylim(window[2:])
+        shift = vr.pose(k)[:2] - vr.design
+        ax.set_xlim(np.add(window[:2], shift[0]))
+        ax.set_ylim(np.add(window[2:], shift[1]))
     what = f", link deformation × {magnify:g}" if magnify != 1.0 else ""
     ax.set_title(f"half vehicle at t = {vr.run.times[k]:.2f} s{what}")
     ax.set_xlabel("x [m]")
