@@ -163,6 +163,7 @@ def _results_tables(path: str, time: float, pictures: str | None) -> dict:
         vr.chain_picture(r, out / "vehicle_links_1e5.png", time, magnify=1e5,
                          window=(-1.1, 0.5, -0.75, 0.45))
         vr.profile_figure(prof, out / "vehicle_stress_profile.png")
+        vr.pin_figure(r, out / "vehicle_pin1.png")
     return {"history": rows, "regions": regions,
             "profile": {k: np.asarray(v).tolist() for k, v in prof.items()}}
 

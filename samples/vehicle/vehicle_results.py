@@ -22,7 +22,7 @@ import numpy as np
 
 __all__ = ["SPANS", "VehicleRun", "chain_picture", "chain_profile", "chassis_motion",
            "link_point_trajectory", "link_tensions", "magnified_links", "open_results",
-           "pin_force", "profile_figure", "span_tensions", "sprocket_tensions", "to_chassis"]
+           "pin_figure", "pin_force", "profile_figure", "span_tensions", "sprocket_tensions", "to_chassis"]
 
 #: Spans of the design pin line in the chassis frame (x range, y range) [m]: the top span (tight
 #: when the front sprocket drives forward: "before the sprocket"), the front span from the
@@ -242,6 +242,22 @@ def profile_figure(profile: dict, out: str | Path) -> Path:
     ax.set_xlabel("arc position of the link middle from the tight span's start [m]")
     ax.set_ylabel("axial stress E ε [MPa]")
     ax.set_title(f"axial stress along the chain at t = {profile['t']:.2f} s")
+    return save_figure(fig, out)
+
+
+def pin_figure(vr: VehicleRun, out: str | Path, probe: str = "pin1") -> Path:
+    """Longitudinal and vertical force [kN] of a pin on the link before it over time
+    (:func:`pin_force`: the estimate, and the one-sided value of that link, thin)."""
+    from icada.viz.plots import save_figure
+
+    p = pin_force(vr, probe)
+    fig, ax = _figure((8.0, 4.0))
+    for i, (name, colour) in enumerate((("longitudinal x", "C0"), ("vertical y", "C3"))):
+        ax.plot(p["t"], 1e-3 * p["estimate"][:, i], color=colour, label=name)
+        ax.plot(p["t"], 1e-3 * p["first"][:, i], color=colour, lw=0.5, alpha=0.6)
+    ax.legend()
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(f"force of {probe} on the link before it [kN]")
     return save_figure(fig, out)
 
 
