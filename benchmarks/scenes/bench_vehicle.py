@@ -137,14 +137,16 @@ def _results_tables(path: str, time: float, pictures: str | None) -> dict:
              "pin_x_kN": 1e-3 * p["estimate"][k, 0], "pin_y_kN": 1e-3 * p["estimate"][k, 1],
              "first_x_kN": 1e-3 * p["first"][k, 0], "first_y_kN": 1e-3 * p["first"][k, 1],
              "link_x": path_[k, 0], "link_y": path_[k, 1],
-             "E_total_J": None if energy is None else energy[k, 3]} for k in range(0, len(t), every)]
+             "E_total_J": None if energy is None else energy[k, 3]}
+            for k in range(0, len(t), every)]
     print_table(rows, [("t", "t s", ".2f"), ("travel_m", "x m", ".4f"), ("vx", "vx m/s", ".4f"),
                        ("drop_mm", "drop mm", ".2f"), ("pitch_mrad", "pitch mrad", ".3f"),
                        ("pin_x_kN", "pin1 x kN", ".3f"), ("pin_y_kN", "pin1 y kN", ".3f"),
-                       ("first_x_kN", "link0 side x", ".3f"), ("first_y_kN", "link0 side y", ".3f"),
+                       ("first_x_kN", "link0 side x", ".3f"),
+                       ("first_y_kN", "link0 side y", ".3f"),
                        ("link_x", "link0 mid x", ".3f"), ("link_y", "link0 mid y", ".3f"),
                        ("E_total_J", "E total J", ".1f")],
-                title="chassis, first pin's force (x forward, y up), link 0's middle (chassis frame)")
+                title="chassis, first pin's force (x forward, y up), link 0's middle")
     prof = vr.chain_profile(r, time)
     regions = []
     for name in ("tight", "sprocket", "slack", "ground", "other"):
@@ -164,6 +166,7 @@ def _results_tables(path: str, time: float, pictures: str | None) -> dict:
                          window=(-1.1, 0.5, -0.75, 0.45))
         vr.profile_figure(prof, out / "vehicle_stress_profile.png")
         vr.pin_figure(r, out / "vehicle_pin1.png")
+        vr.chassis_figure(r, out / "vehicle_chassis.png")
     return {"history": rows, "regions": regions,
             "profile": {k: np.asarray(v).tolist() for k, v in prof.items()}}
 

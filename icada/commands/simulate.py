@@ -74,7 +74,8 @@ def scene_probe_info(scene, dim: int) -> dict:
         elif p.quantity == "reaction":
             info[p.name] = {"unit": "N"}  # N for r, N·m for gradients: one unit is the force
         elif p.quantity == "pin_force":  # on the first node's element, then the second's
-            info[p.name] = {"unit": "N", "components": [f"{side} {c}" for side in ("first", "second")
+            sides = ("first", "second")
+            info[p.name] = {"unit": "N", "components": [f"{s} {c}" for s in sides
                                                         for c in "xyz"[:dim]]}
         elif p.quantity in _QUANTITIES:
             unit, comps = _QUANTITIES[p.quantity]

@@ -319,7 +319,8 @@ def main(outdir: Path = HERE) -> None:
     (outdir / "half_vehicle.toml").write_text(scene_text())
     (outdir / "half_vehicle_cut.toml").write_text(scene_text(cut=True))
     print(f"track_links.h5: {summary['n_elements']} links, {summary['n_coordinates']} coordinates,"
-          f" {summary['n_dof']} after the pins; half_vehicle.toml, half_vehicle_cut.toml written to {outdir}")
+          f" {summary['n_dof']} after the pins; half_vehicle.toml, half_vehicle_cut.toml written to"
+          f" {outdir}")
 
 
 if __name__ == "__main__":

@@ -20,9 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SPANS", "VehicleRun", "chain_picture", "chain_profile", "chassis_motion",
-           "link_point_trajectory", "link_tensions", "magnified_links", "open_results",
-           "pin_figure", "pin_force", "profile_figure", "span_tensions", "sprocket_tensions", "to_chassis"]
+__all__ = ["SPANS", "VehicleRun", "chain_picture", "chain_profile", "chassis_figure",
+           "chassis_motion", "link_point_trajectory", "link_tensions", "magnified_links",
+           "open_results", "pin_figure", "pin_force", "profile_figure", "span_tensions",
+           "sprocket_tensions", "to_chassis"]
 
 #: Spans of the design pin line in the chassis frame (x range, y range) [m]: the top span (tight
 #: when the front sprocket drives forward: "before the sprocket"), the front span from the
@@ -258,6 +259,32 @@ def pin_figure(vr: VehicleRun, out: str | Path, probe: str = "pin1") -> Path:
     ax.legend()
     ax.set_xlabel("time t [s]")
     ax.set_ylabel(f"force of {probe} on the link before it [kN]")
+    return save_figure(fig, out)
+
+
+def chassis_figure(vr: VehicleRun, out: str | Path, element: int = 0, xi: float = 0.5) -> Path:
+    """Chassis forward position, speed, settlement and pitch over time (:func:`chassis_motion`)
+    and the path of link ``element``'s point ``xi`` in the chassis frame
+    (:func:`link_point_trajectory`), on one figure of five panels."""
+    from icada.viz.plots import save_figure
+
+    m = chassis_motion(vr)
+    fig, _ = _figure((11.0, 6.0))
+    fig.clear()
+    axes = fig.subplot_mosaic([["x", "path"], ["v", "path"], ["drop", "path"], ["pitch", "path"]])
+    for key, value, label in (("x", m["travel"], "travel x [m]"), ("v", m["vx"], "vx [m/s]"),
+                              ("drop", 1e3 * m["drop"], "settlement [mm]"),
+                              ("pitch", 1e3 * m["pitch"], "pitch [mrad]")):
+        axes[key].plot(m["t"], value)
+        axes[key].set_ylabel(label)
+    axes["pitch"].set_xlabel("time t [s]")
+    path = link_point_trajectory(vr, element, xi)
+    axes["path"].plot(path[:, 0], path[:, 1])
+    axes["path"].plot(*path[0], "go", label="start")
+    axes["path"].plot(*path[-1], "rs", label=f"t = {m['t'][-1]:.2f} s")
+    axes["path"].set_aspect("equal")
+    axes["path"].legend()
+    axes["path"].set_title(f"link {element} at xi = {xi:g} in the chassis frame [m]")
     return save_figure(fig, out)
 
 
