@@ -79,6 +79,8 @@ def test_the_cut_loop_moves_like_the_closed_loop(models):
     assert pa[-1, 1] < pa[0, 1] - 3e-3  # it settles: more than 3 mm down in 0.03 s
     np.testing.assert_allclose(pc[:, :2], pa[:, :2], atol=1e-6)
     spring, pin = c.probes["cut_spring"][-1], a.probes["pin64"][-1, :2]
+    print(f"at {T_END} s: cut spring {spring} N, closed loop's pin on link 63 {pin} N, chassis "
+          f"|dx|, |dy| {np.abs(pc[-1, :2] - pa[-1, :2])} m")
     assert np.linalg.norm(spring) > 5e3  # the chain is in tension
     assert np.linalg.norm(spring) == pytest.approx(np.linalg.norm(pin), rel=0.02)
     assert spring @ pin / (np.linalg.norm(spring) * np.linalg.norm(pin)) > 0.99  # 8° at most
