@@ -79,6 +79,10 @@ def scene_probe_info(scene, dim: int) -> dict:
             info[p.name] = {"unit": "N"}  # the force on the second marker (+ a fixed joint's row)
         elif p.quantity == "body" and p.coordinate is not None:
             info[p.name] = {"unit": _BODY[p.coordinate], "components": [p.coordinate]}
+        elif p.quantity == "pin_force":  # on the first node's element, then the second's
+            sides = ("first", "second")
+            info[p.name] = {"unit": "N", "components": [f"{s} {c}" for s in sides
+                                                        for c in "xyz"[:dim]]}
         elif p.quantity in _QUANTITIES:
             unit, comps = _QUANTITIES[p.quantity]
             info[p.name] = {"unit": unit, "components": list(comps[:dim] if comps == "xyz"

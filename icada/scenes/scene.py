@@ -161,6 +161,7 @@ class Geometry:
     junctions: str = "structural"
     relax_c2: bool = False
     axis: tuple[float, ...] | None = None  # section y axis of every node (icada.scenes.loops)
+    omit_joints: tuple[str, ...] = ()  # type "mesh": joints of the file left out, by name
 
 
 @dataclass(frozen=True)
