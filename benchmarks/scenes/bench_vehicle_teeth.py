@@ -6,11 +6,14 @@ takes; ``--arc-radius`` the gap arc) to ``--t-end`` and prints, per time window,
 travel against the sprocket's pitch-line travel ``∫ |ω_rel| R_s dt`` and the slip
 ``1 − travel / pitch-line travel``, with the mean forward speed and the run's cost. The scene
 rests 1 s, ramps ω to −4 rad/s over 1.0–1.5 s and cruises (docs/vehicle.md §4.1).
+``--rollers N`` also replaces the six belt contacts of the road wheels and the idler by one
+``roller`` table (:data:`ROLLERS`) with N points per link: every contact of the track with a
+wheel then acts at discrete points.
 
 Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_teeth.py [--t-end 2.5]
-        [--arc-radius 0.089] [--quick] [--json PATH]
+        [--arc-radius 0.089] [--rollers 3] [--quick] [--json PATH]
 """
 
 from __future__ import annotations
@@ -28,6 +31,9 @@ if str(ROOT) not in sys.path:
 from benchmarks.harness import load_average, parser, print_table, write_json  # noqa: E402
 from benchmarks.kernels.bench_pin_contact import SCENE, TEETH  # noqa: E402
 
+#: Table II's roller–track law per point, on the road wheels and the idler (radii: pin line).
+ROLLERS = {"type": "roller", "wheels": ["wheel1", "wheel2", "wheel3", "wheel4", "wheel5", "idler"],
+           "stiffness": 2.0e6, "damping": 5.0e3, "mu": 0.1, "slope": 1.0e6}
 WINDOWS = ((1.0, 1.5), (1.5, 2.5), (1.0, 2.5), (2.2, 2.5), (2.5, 5.0), (1.0, 5.0))
 
 
@@ -54,26 +60,40 @@ def main(argv=None) -> int:
     ap = parser(__doc__, repeats=None)
     ap.add_argument("--t-end", type=float, default=2.5)
     ap.add_argument("--arc-radius", type=float, default=TEETH["contacts.sprocket_belt.arc_radius"])
+    ap.add_argument("--rollers", type=int, default=0, metavar="N",
+                    help="the wheels' belt contacts replaced by a roller table, N points per link")
     args = ap.parse_args(argv)
-    from icada.scenes import load_scene
+    import tomllib
+
+    from icada.scenes import parse_scene
     from icada.scenes.builder import build, run
 
     t_end = 0.1 if args.quick else args.t_end
     over = {**TEETH, "contacts.sprocket_belt.arc_radius": args.arc_radius, "output.t_end": t_end}
-    b = build(load_scene(SCENE, over))
+    doc = tomllib.loads(SCENE.read_text())
+    if args.rollers:
+        contacts = doc["contacts"]
+        wheels = set(ROLLERS["wheels"])
+        for name in [n for n, c in contacts.items() if wheels & set(c.get("wheels", ()))]:
+            del contacts[name]
+        contacts["rollers"] = {**ROLLERS, "points_per_element": args.rollers}
+        doc["probes"]["idler_torque"]["item"] = "rollers"
+    b = build(parse_scene(doc, SCENE, over))
     c0, w0 = time.process_time(), time.perf_counter()
     res = run(b, report=None)
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     radius = b.model.item("sprocket_belt").wheels[0].pitch_radius
     rows = slip_rows(np.asarray(res.t), res.probes["chassis"], res.probes["sprocket"], radius)
-    print(f"half vehicle, sprocket teeth (arc radius {args.arc_radius:g} m), {t_end:g} s: "
+    rollers = f", rollers with {args.rollers} points per link" if args.rollers else ""
+    print(f"half vehicle, sprocket teeth (arc radius {args.arc_radius:g} m){rollers}, {t_end:g} s: "
           f"{cpu:.0f} s CPU, {wall:.0f} s wall, {res.counters['nfev']} residuals "
           f"(load {load_average():.1f})")
     print_table(rows, [("window", "window", ""), ("travel", "travel m", ".4f"),
                        ("pitch_line", "ω R_s dt m", ".4f"), ("slip", "slip", ".3f"),
                        ("speed", "mean v m/s", ".3f")])
     write_json(args.json, {"rows": rows, "cpu_s": cpu, "wall_s": wall, "t_end": t_end,
-                           "arc_radius": args.arc_radius}, "bench_vehicle_teeth")
+                           "arc_radius": args.arc_radius, "rollers": args.rollers},
+               "bench_vehicle_teeth")
     return 0
 
 
