@@ -19,7 +19,6 @@ Usage::
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +27,13 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from benchmarks.harness import load_average, parser, print_table, write_json  # noqa: E402
+from benchmarks.harness import (  # noqa: E402
+    load_average,
+    parser,
+    print_table,
+    timed,
+    write_json,
+)
 from benchmarks.kernels.bench_pin_contact import SCENE, TEETH  # noqa: E402
 
 #: Table II's roller–track law per point, on the road wheels and the idler (radii: pin line).
@@ -79,9 +84,8 @@ def main(argv=None) -> int:
         contacts["rollers"] = {**ROLLERS, "points_per_element": args.rollers}
         doc["probes"]["idler_torque"]["item"] = "rollers"
     b = build(parse_scene(doc, SCENE, over))
-    c0, w0 = time.process_time(), time.perf_counter()
-    res = run(b, report=None)
-    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    timing = timed(lambda: run(b, report=None))
+    res, cpu, wall = timing.value, timing.cpu, timing.wall
     radius = b.model.item("sprocket_belt").wheels[0].pitch_radius
     rows = slip_rows(np.asarray(res.t), res.probes["chassis"], res.probes["sprocket"], radius)
     rollers = f", rollers with {args.rollers} points per link" if args.rollers else ""
