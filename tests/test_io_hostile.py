@@ -73,6 +73,8 @@ def test_bare_kernel_fate(path):
     limits = (1.0 if fate == "hang" else 20.0, 2.0**30)
     try:
         out = run_isolated(str(path), path.suffix, _kernel(path), limits)
+        out = out[0] if isinstance(out, tuple) else out
+        model = out.model() if hasattr(out, "curves") else out  # a RawModel: built in the parent
     except CadReadError as exc:
         msg = str(exc)
         assert "\n" not in msg and msg.startswith(f"{path}: ")
@@ -80,7 +82,6 @@ def test_bare_kernel_fate(path):
                "hang" if "did not finish" in msg else "refuse")
     else:
         got = "misread"  # the kernel returned geometry for a defective file
-        model = out[0] if isinstance(out, tuple) else out
         assert model.entities
     assert got == fate
 

@@ -9,14 +9,19 @@ three tables (issue 15):
    overhead per read is the difference to the bare kernel (median of N, ms);
 2. *entities*: read and ``analyse`` (the work of ``icada inspect``) of N cubic curves in JSON
    and STEP, N = 250 ... 2000 (4000 without ``--quick``): linear time doubles with N;
-3. *file size*: a STEP file of 1 ... 50 MB (200 MB with ``--big``): the record checks, the
-   isolated kernel read and the child's peak memory (``ru_maxrss`` of the children).
+3. *file size*: a STEP file of 1 ... 50 MB (200 MB with ``--big``), each read in a fresh
+   ``python``: the record checks, the whole read (checks, isolated kernel, building the model)
+   (wall and CPU time of the process and its child; the imports before) and the peak memory
+   of the reading process and of its kernel child (``ru_maxrss``).
+   ``--sizes MB ...`` prints only this table; ``--icada DIR`` reads with another checkout's
+   icada (``--icada /work/main`` for a before/after).
 """
 
 from __future__ import annotations
 
+import json
 import multiprocessing as mp
-import resource
+import os
 import statistics
 import subprocess
 import sys
@@ -32,12 +37,10 @@ sys.path.insert(0, str(ROOT))
 from benchmarks.harness import parser, print_table  # noqa: E402
 from benchmarks.harness import write_json as write_table_json  # noqa: E402
 from icada.analysis import analyse  # noqa: E402
-from icada.errors import CadReadError  # noqa: E402
 from icada.geometry import BSplineCurve  # noqa: E402
 from icada.geometry.model import CadModel, Entity  # noqa: E402
 from icada.io import read, write_json  # noqa: E402
 from icada.io._kernel import _PRELOAD, preload, run_isolated  # noqa: E402
-from icada.io._precheck import check_step  # noqa: E402
 
 _HEADER = """ISO-10303-21;
 HEADER;
@@ -180,25 +183,50 @@ def entity_rows(counts: list[int], tmp: Path) -> list[dict]:
     return rows
 
 
-def size_rows(sizes_mb: list[float], tmp: Path) -> list[dict]:
-    """Record checks, isolated kernel read and the child's peak memory for big STEP files."""
+_MEASURE = """
+import json, resource, sys, time
+from icada.io import read
+from icada.io._kernel import preload
+from icada.io._precheck import check_step
+preload()  # the imports are not the read's
+
+
+def cpu():
+    return sum(r.ru_utime + r.ru_stime for r in map(resource.getrusage, (
+        resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)))
+
+
+t0 = time.perf_counter()
+check_step(sys.argv[1])
+t1, c1 = time.perf_counter(), cpu()
+try:
+    got = len(read(sys.argv[1]).entities)
+except Exception as exc:  # e.g. over the kernel's time limit: say so in the table
+    got = str(exc).rsplit(": ", 1)[-1][:40]
+t2, c2 = time.perf_counter(), cpu()
+peak = [resource.getrusage(w).ru_maxrss * 1024 / 2**30
+        for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)]
+print(json.dumps([t1 - t0, t2 - t1, c2 - c1, *peak, got]))
+"""
+
+
+def size_rows(sizes_mb: list[float], tmp: Path, icada_dir: Path = ROOT) -> list[dict]:
+    """Record checks, whole read and peak memory (the reading process and its kernel child)
+    for big STEP files, each read in a fresh ``python`` importing icada from `icada_dir`."""
     per_curve = len(step_text(10)) / 10
     rows = []
     for mb in sizes_mb:
         n = max(1, int(mb * 1e6 / per_curve))
         path = tmp / f"big{mb:g}.step"
         path.write_text(step_text(n))
-        t0 = time.perf_counter()
-        check_step(str(path))
-        t1 = time.perf_counter()
-        try:
-            got = len(read(path).entities)
-        except CadReadError as exc:  # e.g. over the kernel's time limit: say so in the table
-            got = str(exc).rsplit(": ", 1)[-1][:40]
-        t2 = time.perf_counter()
-        peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
-        rows.append({"MB": path.stat().st_size / 1e6, "curves": n, "checks_s": t1 - t0,
-                     "read_s": t2 - t1, "child_peak_GB": peak / 2**30, "entities": got})
+        run = subprocess.run([sys.executable, "-c", _MEASURE, str(path)], check=True,
+                             capture_output=True, text=True, cwd=icada_dir,
+                             env={**os.environ, "PYTHONPATH": str(icada_dir)})
+        checks, whole, cpu, parent, child, got = json.loads(run.stdout.splitlines()[-1])
+        rows.append({"MB": path.stat().st_size / 1e6, "curves": n, "checks_s": checks,
+                     "read_s": whole, "read_cpu_s": cpu, "parent_peak_GB": parent,
+                     "child_peak_GB": child,
+                     "entities": got})
         path.unlink()
     return rows
 
@@ -206,7 +234,18 @@ def size_rows(sizes_mb: list[float], tmp: Path) -> list[dict]:
 def main(argv: list[str] | None = None) -> int:
     ap = parser(__doc__, repeats=9)
     ap.add_argument("--big", action="store_true", help="add a 200 MB STEP file")
+    ap.add_argument("--sizes", type=float, nargs="+", metavar="MB",
+                    help="only the file-size table, for these sizes")
+    ap.add_argument("--icada", type=Path, default=ROOT, metavar="DIR",
+                    help="read the files with the icada of this checkout (before/after)")
     args = ap.parse_args(argv)
+    if args.sizes:
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = size_rows(args.sizes, Path(tmp), args.icada.resolve())
+        print_table(rows, [(k, k, ".3f" if isinstance(rows[0][k], float) else "")
+                           for k in rows[0]], title=f"STEP read against file size ({args.icada})")
+        write_table_json(args.json, {"file_size": rows}, "bench_read_size")
+        return 0
     counts = [250, 500, 1000, 2000] + ([] if args.quick else [4000])
     sizes = [1.0, 10.0] + ([] if args.quick else [50.0]) + ([200.0] if args.big else [])
     with tempfile.TemporaryDirectory() as tmp:

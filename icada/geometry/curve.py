@@ -91,9 +91,11 @@ def validate_knots(label: str, knots: FloatArray, p: int, n_cp: int, what: str =
     """
     if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or p < 1:
         raise GeometryError(f"{label}: degree must be an integer >= 1, got {p!r}")
-    if knots.ndim != 1 or not np.all(np.isfinite(knots)):
+    # Method calls and slices, not np.all/np.diff: this runs once per curve read (10⁵ in a
+    # large STEP file, issue 15), where the wrappers' overhead was most of its cost.
+    if knots.ndim != 1 or not np.isfinite(knots).all():
         raise GeometryError(f"{label}: {what} must be a 1-D array of finite numbers")
-    if np.any(np.diff(knots) < 0):
+    if (knots[1:] < knots[:-1]).any():
         raise GeometryError(f"{label}: {what} must be non-decreasing")
     if n_cp < p + 1:
         raise GeometryError(
@@ -110,16 +112,18 @@ def validate_knots(label: str, knots: FloatArray, p: int, n_cp: int, what: str =
     tol = KNOT_TOL * (b - a)
     inside = knots[p + 1 : n_cp]
     if inside.size:
-        breaks = np.flatnonzero(np.concatenate([[True], np.diff(knots) > tol, [True]]))
-        mult = np.diff(breaks)
+        jump = np.ones(knots.size + 1, dtype=bool)
+        jump[1:-1] = (knots[1:] - knots[:-1]) > tol
+        breaks = np.flatnonzero(jump)
+        mult = breaks[1:] - breaks[:-1]
         starts = knots[breaks[:-1]]
         interior = (starts > a + tol) & (starts < b - tol)
-        if np.any(mult[interior] > p):
+        if (mult[interior] > p).any():
             u = starts[interior][np.argmax(mult[interior])]
             raise GeometryError(
                 f"{label}: interior knot {u:g} has multiplicity {mult[interior].max()} > degree {p}"
             )
-        if np.any(mult > p + 1):
+        if (mult > p + 1).any():
             raise GeometryError(f"{label}: an end knot has multiplicity > degree + 1 = {p + 1}")
 
 
@@ -165,7 +169,7 @@ class BSplineCurve:
             raise GeometryError(
                 f"{label}: control points must have shape (n+1, 2|3), got {cps.shape}"
             )
-        if not np.all(np.isfinite(cps)):
+        if not np.isfinite(cps).all():
             raise GeometryError(f"{label}: control points must be finite")
         validate_knots(label, knots, self.degree, cps.shape[0])
         set_(self, "degree", int(self.degree))
@@ -177,7 +181,7 @@ class BSplineCurve:
                 raise GeometryError(
                     f"{label}: weights must have shape ({cps.shape[0]},), got {w.shape}"
                 )
-            if not np.all(np.isfinite(w)) or np.any(w <= 0):
+            if not np.isfinite(w).all() or (w <= 0).any():
                 raise GeometryError(f"{label}: weights must be finite and > 0")
             set_(self, "weights", w)
         set_(self, "periodic", bool(self.periodic))

@@ -79,24 +79,41 @@ class _StepGraph:
     dst: np.ndarray
 
 
+def _at(b: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """``b[idx]`` with 0 past the end of `b`."""
+    out = b[np.minimum(idx, b.size - 1)]
+    out[idx >= b.size] = 0
+    return out
+
+
 def _hash_tokens(b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every ``#<digits>`` of the byte array: position, number, and whether ``=`` follows
-    (a definition rather than a reference); numpy only, so 200 MB take about a second."""
+    (a definition rather than a reference); numpy only, so 200 MB take about a second.
+
+    One pass per digit position over the tokens, stopping when no id is that long: a few
+    arrays of one number per token, where a (tokens × 18 digits) table of int64 took 15 times
+    the file's size in memory (issue 15).
+    """
     pos = np.flatnonzero(b == ord("#"))
-    pad = np.concatenate([b, np.zeros(_DIGITS + 16, np.uint8)])
-    win = pad[pos[:, None] + 1 + np.arange(_DIGITS)]
-    digit = (win >= ord("0")) & (win <= ord("9"))
-    length = np.argmin(np.hstack([digit, np.zeros((pos.size, 1), bool)]), axis=1)
-    power = length[:, None] - 1 - np.arange(_DIGITS)
-    value = np.where(power >= 0, (win.astype(np.int64) - ord("0"))
-                     * 10 ** np.maximum(power, 0), 0).sum(axis=1)
+    value = np.zeros(pos.size, np.int64)
+    length = np.zeros(pos.size, np.int64)
+    alive = np.ones(pos.size, bool)
+    for j in range(_DIGITS):
+        c = _at(b, pos + 1 + j)
+        alive &= (c >= ord("0")) & (c <= ord("9"))
+        if not alive.any():
+            break
+        value[alive] = value[alive] * 10 + (c[alive] - ord("0"))
+        length += alive
     after = pos + 1 + length
+    blanks = np.frombuffer(b" \t\r\n", np.uint8)
     for _ in range(8):  # skip blanks between the id and a '='
-        blank = np.isin(pad[after], np.frombuffer(b" \t\r\n", np.uint8))
+        blank = np.isin(_at(b, after), blanks)
         if not blank.any():
             break
         after = after + blank
-    return pos[length > 0], value[length > 0], (pad[after] == ord("="))[length > 0]
+    ok = length > 0
+    return pos[ok], value[ok], (_at(b, after) == ord("="))[ok]
 
 
 def _step_graph(file: str, text: bytes) -> _StepGraph:

@@ -18,7 +18,6 @@ OpenCascade imports are lazy: ``import icada.io`` stays fast.
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import os
 import sys
 from collections.abc import Iterator
@@ -27,9 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from icada.geometry.model import CadModel, Entity, Vertex
+from icada.geometry.model import CadModel, Entity
 from icada.io._atomic import atomic_write_with
-from icada.io._build import fail, make_curve, make_surface, shared_edges, unit_metres
+from icada.io._batch import CurveBatch, PackedVertices, RawModel, build_model, check_poles
+from icada.io._build import fail, make_curve, make_surface
 from icada.io._kernel import run_isolated
 from icada.io._precheck import check_brep, check_counts, check_iges, compare_iges
 from icada.tolerances import POINT_TOL
@@ -119,18 +119,20 @@ def _xyz(p: Any) -> list[float]:
     return [p.X(), p.Y(), p.Z()]
 
 
-def _curve_data(c: Any) -> dict[str, Any]:
-    """Degree, expanded knots, poles, weights and periodic flag of a ``Geom_BSplineCurve``."""
+def _curve_raw(c: Any) -> tuple[int, list[float], list[tuple[float, ...]], list[float] | None,
+                                bool]:
+    """Degree, expanded knots, poles, weights (None: polynomial) and periodic flag of a
+    ``Geom_BSplineCurve`` as plain lists (cheap to gather for 10⁵ curves)."""
     p, n = c.Degree(), c.NbPoles()
     ks = c.KnotSequence()  # periodic curves: the unwrapped sequence of length n + 2p + 1
-    knots = np.array([ks.Value(i) for i in range(ks.Lower(), ks.Upper() + 1)])
+    knots = [ks.Value(i) for i in range(ks.Lower(), ks.Upper() + 1)]
     idx = list(range(1, n + 1))
     periodic = bool(c.IsPeriodic())
     if periodic:
         idx += idx[:p]  # unwrapped storage repeats the first p poles
-    cp = np.array([_xyz(c.Pole(i)) for i in idx])
-    w = np.array([c.Weight(i) for i in idx]) if c.IsRational() else None
-    return {"degree": p, "knots": knots, "control_points": cp, "weights": w, "periodic": periodic}
+    poles = [c.Pole(i).Coord() for i in idx]
+    w = [c.Weight(i) for i in idx] if c.IsRational() else None
+    return p, knots, poles, w, periodic
 
 
 def _surface_data(s: Any) -> dict[str, Any]:
@@ -174,15 +176,16 @@ def _edge_curve(edge: Any) -> tuple[Any, dict[str, Any]]:
     return c, declared
 
 
-def _edge_data(c: Any, declared: dict[str, Any]) -> dict[str, Any]:
-    """:func:`_curve_data` of an edge curve from :func:`_edge_curve`."""
-    data = _curve_data(c)
+def _edge_raw(c: Any, declared: dict[str, Any]) -> tuple[int, list[float], list[Any],
+                                                        list[float] | None, bool]:
+    """:func:`_curve_raw` of an edge curve from :func:`_edge_curve`."""
+    p, knots, poles, w, periodic = _curve_raw(c)
     if declared.get("periodic") is False:
         # SetNotPeriodic leaves one spare knot outside the seam (multiplicity p there), which
         # does not affect the curve: restore the clamped ends the file wrote.
-        k, p = data["knots"], data["degree"]
-        k[: p + 1], k[-p - 1:] = k[p], k[-p - 1]
-    return data
+        a, b = knots[p], knots[-p - 1]
+        knots[: p + 1], knots[-p - 1:] = [a] * (p + 1), [b] * (p + 1)
+    return p, knots, poles, w, periodic
 
 
 def _face_surface(face: Any) -> tuple[Any, dict[str, Any]]:
@@ -210,15 +213,9 @@ def _face_surface(face: Any) -> tuple[Any, dict[str, Any]]:
     return s, declared
 
 
-def _check_poles(file: str, eid: str, cp: np.ndarray) -> None:
-    # Truncated files can come back with every pole at the origin and no error.
-    if cp.size == 0 or not np.all(np.isfinite(cp)) or not np.any(cp):
-        raise fail(file, eid, "control points are missing or all zero (truncated file?)")
-
-
-def _shape_entities(file: str, shape: Any, names: Any = None
-                    ) -> tuple[tuple[Entity, ...], tuple[Vertex, ...]]:
-    """Free edges and faces of `shape` as entities, plus the vertices the free edges share.
+def _shape_entities(file: str, fmt: str, unit: str, shape: Any, names: Any = None) -> RawModel:
+    """Free edges and faces of `shape` with the vertices the free edges share, as the
+    :class:`~icada.io._batch.RawModel` a kernel child sends back.
 
     `names` maps a sub-shape to its name in the file (or None); unnamed entities are
     ``"edge<k>"`` / ``"face<k>"`` with k the index in OpenCascade's shape map (file order).
@@ -245,7 +242,7 @@ def _shape_entities(file: str, shape: Any, names: Any = None
     TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, edge_faces)
     vmap = ShapeMap()
     TopExp.MapShapes_s(shape, TopAbs_VERTEX, vmap)
-    entities: list[Entity] = []
+    curves = CurveBatch()
     members: dict[int, list[tuple[str, str]]] = {}
     for i in range(1, edge_faces.Extent() + 1):
         if edge_faces.FindFromIndex(i).Size() > 0:
@@ -255,22 +252,22 @@ def _shape_entities(file: str, shape: Any, names: Any = None
         eid = _id(edge, f"edge{i}")
         if c is None:  # a free edge without a curve: the file lost its geometry
             raise fail(file, eid, "a free edge has no 3-D curve (malformed file)")
-        data = _edge_data(c, declared)
-        _check_poles(file, eid, data["control_points"])
-        entities.append(Entity(eid, make_curve(file, eid, **data), declared))
+        p, knots, poles, w, periodic = _edge_raw(c, declared)
+        curves.add(eid, p, knots, poles, w, periodic, declared)
         for end, v in (("start", TopExp.FirstVertex_s(edge, True)),
                        ("end", TopExp.LastVertex_s(edge, True))):
             if not v.IsNull():
                 members.setdefault(vmap.FindIndex(v), []).append((eid, end))
+    surfaces = []
     for i in range(1, faces.Extent() + 1):
         face = TopoDS.Face(faces.FindKey(i))
         s, declared = _face_surface(face)
         eid = _id(face, f"face{i}")
         data = _surface_data(s)
-        _check_poles(file, eid, data["control_points"])
+        check_poles(file, eid, data["control_points"])
         trim = _outer_loop(file, face, edge_faces)
-        entities.append(Entity(eid, make_surface(file, eid, **data), declared, trim))
-    return tuple(entities), _vertices(vmap, members)
+        surfaces.append(Entity(eid, make_surface(file, eid, **data), declared, trim))
+    return RawModel(file, fmt, unit, curves, tuple(surfaces), _vertices(vmap, members))
 
 
 def _outer_loop(file: str, face: Any, edge_faces: Any) -> tuple[Entity, ...] | None:
@@ -296,18 +293,20 @@ def _outer_loop(file: str, face: Any, edge_faces: Any) -> tuple[Entity, ...] | N
             c = c.Copy()  # the face uses part of the curve
             c.Segment(first, last)
         eid = f"edge{edge_faces.FindIndex(edge)}"
-        data = _edge_data(c, declared)
-        _check_poles(file, eid, data["control_points"])
-        loop.append(Entity(eid, make_curve(file, eid, **data)))
+        p, knots, poles, w, periodic = _edge_raw(c, declared)
+        cp = np.array(poles, dtype=float).reshape(-1, 3)
+        check_poles(file, eid, cp)
+        loop.append(Entity(eid, make_curve(file, eid, p, knots, cp, w, periodic)))
     return tuple(loop) or None
 
 
-def _vertices(vmap: Any, members: dict[int, list[tuple[str, str]]]) -> tuple[Vertex, ...]:
+def _vertices(vmap: Any, members: dict[int, list[tuple[str, str]]]) -> PackedVertices:
     from OCP.BRep import BRep_Tool
     from OCP.TopoDS import TopoDS
 
-    return tuple(Vertex(_xyz(BRep_Tool.Pnt_s(TopoDS.Vertex(vmap.FindKey(k)))), tuple(m))
-                 for k, m in sorted(members.items()))
+    keys = sorted(members)
+    return PackedVertices([BRep_Tool.Pnt_s(TopoDS.Vertex(vmap.FindKey(k))).Coord() for k in keys],
+                          [members[k] for k in keys])
 
 
 def quiet() -> None:
@@ -353,58 +352,74 @@ def _exists(path: Path) -> str:
     return str(path)
 
 
-def _model(file: str, fmt: str, unit: str, entities: Any, vertices: Any) -> CadModel:
-    """The read model; trim-loop curves two faces share become its edges."""
-    if not entities:
-        raise fail(file, None, "no B-spline curves or surfaces found (empty, truncated or "
-                               "invalid file)")
-    model = CadModel(file, fmt, unit, unit_metres(file, unit), entities, vertices)
-    edges = shared_edges(entities, POINT_TOL * model.diagonal)
-    return dataclasses.replace(model, edges=edges) if edges else model
-
-
-def _harr(a: Any) -> list[Any]:
-    return [] if a is None else [a.Value(i) for i in range(a.Lower(), a.Upper() + 1)]
-
-
-def _check_knot_data(file: str, eid: str, degree: int, n_cp: int, mults: list[int],
-                     knots: list[float], label: str = "") -> None:
+def _knot_defect(degree: int, n_cp: int, mults: list[int], knots: list[float],
+                 label: str = "") -> str | None:
+    """What is wrong with one direction's knot data (None: nothing)."""
     if len(mults) != len(knots) or any(m < 1 for m in mults):
-        raise fail(file, eid, f"{label}knot multiplicities {mults} do not match knots {knots}")
+        return f"{label}knot multiplicities {mults} do not match knots {knots}"
     if sum(mults) != n_cp + degree + 1:
-        raise fail(file, eid, f"{label}knot count {sum(mults)} != control points {n_cp} + degree "
-                              f"{degree} + 1 = {n_cp + degree + 1}")
+        return (f"{label}knot count {sum(mults)} != control points {n_cp} + degree "
+                f"{degree} + 1 = {n_cp + degree + 1}")
     bad = [i for i in range(1, len(knots)) if knots[i] <= knots[i - 1]]
     if bad:
         i = bad[0]
-        raise fail(file, eid, f"{label}knots decrease at index {i} ({knots[i - 1]!r} >= "
-                              f"{knots[i]!r})")
+        return f"{label}knots decrease at index {i} ({knots[i - 1]!r} >= {knots[i]!r})"
+    return None
+
+
+def _values(e: Any, name: str) -> list[Any]:
+    """The list attribute `name` of a STEP entity, read through its ``<name>Value`` accessor
+    (eight times cheaper than the array's own ``Value``); [] for a null list."""
+    a = getattr(e, name)()
+    if a is None:
+        return []
+    get = getattr(e, name + "Value")
+    return [get(i) for i in range(a.Lower(), a.Upper() + 1)]
+
+
+def _spline_defect(e: Any) -> str | None:
+    """What is wrong with a raw STEP B-spline entity with knots (None: nothing or not one)."""
+    name = type(e).__name__
+    if not name.startswith("StepGeom_BSpline") or "WithKnots" not in name:
+        return None
+    if "Curve" in name:
+        what = _knot_defect(e.Degree(), e.NbControlPointsList(),
+                            _values(e, "KnotMultiplicities"), _values(e, "Knots"))
+    else:
+        what = (_knot_defect(e.UDegree(), e.NbControlPointsListI(),
+                             _values(e, "UMultiplicities"), _values(e, "UKnots"), "u ")
+                or _knot_defect(e.VDegree(), e.NbControlPointsListJ(),
+                                _values(e, "VMultiplicities"), _values(e, "VKnots"), "v "))
+    if what is None and hasattr(e, "WeightsData"):
+        w = np.array(_values(e, "WeightsData") if "Curve" in name else [
+            [e.WeightsDataValue(a, b) for b in range(1, e.NbControlPointsListJ() + 1)]
+            for a in range(1, e.NbControlPointsListI() + 1)], dtype=float).reshape(-1)
+        if np.any(~(w > 0.0)):
+            j = int(np.flatnonzero(~(w > 0.0))[0])
+            what = f"weight {j} is {float(w[j])!r}, weights must be positive"
+    return what
 
 
 def _check_step_entities(file: str, model: Any) -> None:
-    """Validate the raw STEP B-spline entities: OpenCascade drops invalid ones silently."""
-    for i in range(1, model.NbEntities() + 1):
-        e = model.Value(i)
-        name = type(e).__name__
-        if not name.startswith("StepGeom_BSpline") or "WithKnots" not in name:
-            continue
-        eid = f"B-spline entity {i} of the data section"
-        if "Curve" in name:
-            _check_knot_data(file, eid, e.Degree(), e.NbControlPointsList(),
-                             _harr(e.KnotMultiplicities()), _harr(e.Knots()))
-        else:
-            for lab, deg, n, m, k in (("u ", e.UDegree(), e.NbControlPointsListI(),
-                                       e.UMultiplicities(), e.UKnots()),
-                                      ("v ", e.VDegree(), e.NbControlPointsListJ(),
-                                       e.VMultiplicities(), e.VKnots())):
-                _check_knot_data(file, eid, deg, n, _harr(m), _harr(k), lab)
-        if hasattr(e, "WeightsData"):
-            w = np.array(_harr(e.WeightsData()) if "Curve" in name else [
-                [e.WeightsDataValue(a, b) for b in range(1, e.NbControlPointsListJ() + 1)]
-                for a in range(1, e.NbControlPointsListI() + 1)], dtype=float).reshape(-1)
-            if np.any(~(w > 0.0)):
-                j = int(np.flatnonzero(~(w > 0.0))[0])
-                raise fail(file, eid, f"weight {j} is {float(w[j])!r}, weights must be positive")
+    """Validate the raw STEP B-spline entities: OpenCascade drops invalid ones silently.
+
+    Only the B-spline entities are visited (filtered by type in the kernel: wrapping each of
+    the file's 10⁶ entities for Python cost 0.1 ms per curve); the message names the entity's
+    rank in the data section, searched for only when one is bad.
+    """
+    from OCP.StepGeom import StepGeom_BSplineCurve, StepGeom_BSplineSurface
+
+    for kind in (StepGeom_BSplineCurve, StepGeom_BSplineSurface):
+        it = model.Entities()
+        it.SelectType(kind.get_type_descriptor_s(), True)
+        it.Start()
+        while it.More():
+            e = it.Value()
+            what = _spline_defect(e)
+            if what is not None:
+                i = next((k for k in range(1, model.NbEntities() + 1) if model.Value(k) is e), 0)
+                raise fail(file, f"B-spline entity {i} of the data section", what)
+            it.Next()
 
 
 def read_brep(path: str | Path) -> CadModel:
@@ -416,12 +431,12 @@ def read_brep(path: str | Path) -> CadModel:
     """
     file = _plain(Path(path))
     counts = check_brep(file)
-    model = run_isolated(file, "BREP", _read_brep_kernel)
+    model = run_isolated(file, "BREP", _read_brep_kernel).model()
     check_counts(file, counts, model)
     return model
 
 
-def _read_brep_kernel(file: str) -> CadModel:
+def _read_brep_kernel(file: str) -> RawModel:
     """The kernel part of :func:`read_brep` (runs in the child)."""
     from OCP.BRep import BRep_Builder
     from OCP.BRepTools import BRepTools
@@ -436,8 +451,7 @@ def _read_brep_kernel(file: str) -> CadModel:
         raise fail(file, None, f"not a readable BREP file ({exc})") from None
     if not ok or shape.IsNull():
         raise fail(file, None, "not a readable BREP file (syntax error or truncated)")
-    entities, vertices = _shape_entities(file, shape)
-    return _model(file, "brep", "m", entities, vertices)
+    return _shape_entities(file, "brep", "m", shape)
 
 
 # --------------------------------------------------------------------------- IGES (raw entities)
@@ -445,7 +459,7 @@ def _iges_curve(file: str, eid: str, e: Any) -> Entity:
     p, n = e.Degree(), e.UpperIndex()
     knots = np.array([e.Knot(i) for i in range(-p, n + 2)])
     cp = np.array([_xyz(e.Pole(i)) for i in range(n + 1)])
-    _check_poles(file, eid, cp)
+    check_poles(file, eid, cp)
     w = None if e.IsPolynomial() else np.array([e.Weight(i) for i in range(n + 1)])
     return Entity(eid, make_curve(file, eid, p, knots, cp, w, bool(e.IsPeriodic())))
 
@@ -455,7 +469,7 @@ def _iges_surface(file: str, eid: str, e: Any, trim: tuple[Entity, ...] | None =
     ku = np.array([e.KnotU(i) for i in range(-p, nu + 2)])
     kv = np.array([e.KnotV(i) for i in range(-q, nv + 2)])
     cp = np.array([[_xyz(e.Pole(i, j)) for j in range(nv + 1)] for i in range(nu + 1)])
-    _check_poles(file, eid, cp)
+    check_poles(file, eid, cp)
     w = None if e.IsPolynomial() else np.array(
         [[e.Weight(i, j) for j in range(nv + 1)] for i in range(nu + 1)])
     per = (bool(e.IsPeriodicU()), bool(e.IsPeriodicV()))
@@ -566,7 +580,7 @@ def _read_iges_kernel(file: str) -> tuple[CadModel, list[int]]:
             entities.append(_iges_curve(file, eid, ent))
         elif isinstance(ent, IGESGeom_BSplineSurface):
             entities.append(_iges_surface(file, eid, ent, loops.get(2 * i - 1)))
-    return _model(file, "iges", unit, tuple(entities), None), skipped
+    return build_model(file, "iges", unit, entities, None), skipped
 
 
 # --------------------------------------------------------------------------- writers

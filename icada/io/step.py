@@ -15,6 +15,7 @@ from typing import Any
 
 from icada.geometry.model import CadModel
 from icada.io._atomic import atomic_write_with
+from icada.io._batch import RawModel
 from icada.io._build import fail
 from icada.io._kernel import run_isolated
 from icada.io._precheck import check_counts, check_step
@@ -24,7 +25,6 @@ from icada.io.occ import (
     _check_step_entities,
     _code,
     _exists,
-    _model,
     _plain,
     _set_unit,
     _shape_entities,
@@ -102,13 +102,13 @@ def read_step(path: str | Path) -> CadModel:
     """
     file = _plain(Path(path))
     counts = check_step(file)
-    model = run_isolated(file, "STEP", _read_step_kernel)
+    model = run_isolated(file, "STEP", _read_step_kernel).model()
     check_counts(file, counts, model)
     return model
 
 
-def _read_step_kernel(file: str) -> CadModel:
-    """The kernel part of :func:`read_step` (runs in the child)."""
+def _read_step_kernel(file: str) -> RawModel:
+    """The kernel part of :func:`read_step` (runs in the child; the parent builds the model)."""
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.STEPCAFControl import STEPCAFControl_Reader
     from OCP.TCollection import TCollection_ExtendedString
@@ -126,8 +126,7 @@ def _read_step_kernel(file: str) -> CadModel:
     if not reader.Transfer(doc):
         raise fail(file, None, "OpenCascade could not translate the STEP file")
     compound, names = _named_shapes(doc)
-    entities, vertices = _shape_entities(file, compound, names)
-    return _model(file, "step", unit, entities, vertices)
+    return _shape_entities(file, "step", unit, compound, names)
 
 
 def write_step(model: CadModel, path: str | Path) -> Path:
