@@ -690,8 +690,12 @@ def _system(ctx: _Ctx, doc: dict, dim: int, functions: dict, joints: dict):
     return parse_system(ctx, doc, dim, _check_table, _named, function, location, joints)
 
 
+#: Largest scene file read (scenes are a few kB; /dev/zero or a stray large file is refused).
+MAX_SCENE_BYTES = 16 * 2**20
+
+
 def load_scene(path: str | Path, overrides: dict | None = None) -> Scene:
-    """Read and validate a scene file.
+    """Read and validate a scene file, bounded as ``icada simulate`` bounds it.
 
     Parameters
     ----------
@@ -704,11 +708,21 @@ def load_scene(path: str | Path, overrides: dict | None = None) -> Scene:
     Raises
     ------
     SceneError
-        File missing, not TOML, or not a valid scene (one line naming the file and key).
+        File missing, larger than :data:`MAX_SCENE_BYTES`, not TOML, a count or step beyond the
+        bounds of :func:`icada.commands._progress.check_document`, or not a valid scene (one line
+        naming the file and key).
     """
+    from icada.commands._progress import check_document  # the bounds the CLI applies
+    from icada.errors import IcadaError
+
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with path.open("rb") as fh:
+            raw = fh.read(MAX_SCENE_BYTES + 1)
+        if len(raw) > MAX_SCENE_BYTES:
+            raise SceneError(f"{path}: larger than {MAX_SCENE_BYTES // 2**20} MiB, not a scene "
+                             "file")
+        text = raw.decode("utf-8")
     except FileNotFoundError:
         raise SceneError(f"{path}: no such scene file") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -717,4 +731,10 @@ def load_scene(path: str | Path, overrides: dict | None = None) -> Scene:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: not valid TOML: {exc}") from None
+    try:
+        check_document(path, apply_overrides(doc, overrides or {}))
+    except SceneError:
+        raise
+    except IcadaError as exc:
+        raise SceneError(str(exc)) from None
     return parse_scene(doc, path, overrides)
