@@ -186,8 +186,21 @@ def run_study(study: Study, outputs=("end",), scheduler="local", n_workers: int 
                     it.close()
     finally:  # interrupted or not, the table on disk shows every finished run
         _collect_finished(study, tracker.rows, probe_order, spec)
+        if scheduler in ("local", "serial"):  # our workers are gone: nothing writes any more
+            _remove_partials(study, tracker.rows)
         table = tracker.write()
     return table, tracker.progress()
+
+
+def _remove_partials(study: Study, rows: dict) -> None:
+    """Delete the ``<id>.h5.part*`` files of the runs an interrupt left pending (a worker killed
+    while writing); the next study runs them again from the start (:func:`execute` does the
+    same). A remote cluster's workers may still finish cancelled runs: theirs are left alone."""
+    for r in study.runs:
+        if r.index not in rows:
+            path = study.path(r)
+            for part in path.parent.glob(f"{path.name}.part*"):
+                part.unlink(missing_ok=True)
 
 
 def _collect_finished(study: Study, rows: dict, probe_order, spec) -> None:

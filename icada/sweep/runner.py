@@ -236,11 +236,11 @@ def iter_serial(tasks: Iterable[Task]) -> Iterator[tuple[Run, dict]]:
 def iter_dask(client, tasks: Sequence[Task], poll: float = 0.1) -> Iterator[tuple[Run, dict]]:
     """Submit every task to ``client`` and yield ``(run, row)`` as they finish.
 
-    A task lost with its worker (killed, out of memory) is recorded as a failure. Ctrl-C raises
-    KeyboardInterrupt here within ``poll`` seconds: while the client waits, SIGINT only sets a
-    flag, because a KeyboardInterrupt raised wherever the main thread happens to be can land in
-    one of distributed's garbage-collector callbacks, where Python swallows it ("Exception
-    ignored in ...") and the study would run on.
+    A task lost with its worker (killed, out of memory) is recorded as a failure. Ctrl-C or
+    SIGTERM (``timeout``, batch systems) raises KeyboardInterrupt here within ``poll`` seconds:
+    while the client waits, either signal only sets a flag, because a KeyboardInterrupt raised
+    wherever the main thread happens to be can land in one of distributed's garbage-collector
+    callbacks, where Python swallows it ("Exception ignored in ...") and the study would run on.
     """
     from distributed import as_completed
 
@@ -250,9 +250,10 @@ def iter_dask(client, tasks: Sequence[Task], poll: float = 0.1) -> Iterator[tupl
         fut = client.submit(execute, *args, key=f"icada-sweep-{run.id}-{token}", retries=0)
         futures[fut.key] = (fut, run)
     interrupted = threading.Event()
-    previous = None
-    if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
+    previous = {}
+    if threading.current_thread() is threading.main_thread():  # SIGTERM as `icada simulate`
+        previous = {sig: signal.signal(sig, lambda *_: interrupted.set())
+                    for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         remaining = as_completed([f for f, _ in futures.values()])
         while not remaining.is_empty():
@@ -271,8 +272,8 @@ def iter_dask(client, tasks: Sequence[Task], poll: float = 0.1) -> Iterator[tupl
         if interrupted.is_set():
             raise KeyboardInterrupt
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
+        for sig, old in previous.items():
+            signal.signal(sig, old)
         # interrupted: do not leave the cluster computing runs nobody waits for (the client
         # may already be closed when this generator is collected late)
         if client.status == "running":
