@@ -6,8 +6,9 @@ matrix independent of the control points, so one matrix serves every isocurve of
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
-import scipy.sparse as sp
 
 from icada.tolerances import KNOT_TOL
 
@@ -19,6 +20,7 @@ __all__ = [
     "multiplicity",
     "n_spans",
     "refined_window",
+    "refined_windows",
 ]
 
 
@@ -60,52 +62,65 @@ def n_spans(knots: np.ndarray, p: int) -> int:
 
 
 def insertion_matrix(
-    knots: np.ndarray, p: int, u: float, times: int
-) -> tuple[sp.csr_matrix, np.ndarray]:
-    """Boehm knot insertion as a sparse matrix acting on (homogeneous) control points.
+    knots: np.ndarray, p: int, u: float | np.ndarray, times: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Boehm knot insertion as a matrix acting on (homogeneous) control points.
 
     Parameters
     ----------
-    knots : ndarray, shape (n+p+2,)
+    knots : ndarray, shape (..., n+p+2)
+        Leading axes are a batch: one knot vector (window) per knot to insert.
     p : int
         Degree.
-    u : float
-        Knot to insert, inside the domain.
+    u : float or ndarray, shape (...)
+        Knot to insert, inside the domain (one per knot vector).
     times : int
         How many times (>= 0).
 
     Returns
     -------
-    A : scipy.sparse.csr_matrix, shape (n+1+times, n+1)
+    A : ndarray, shape (..., n+1+times, n+1)
         New control points ``A @ P`` for the refined knot vector; each insertion is bidiagonal, so
-        A has at most ``times + 1`` entries per row.
-    new_knots : ndarray, shape (n+p+2+times,)
+        A has at most ``times + 1`` entries per row. Dense: the callers pass the few control
+        points next to one knot (:func:`refined_windows`), where building a scipy.sparse matrix
+        cost more than all the arithmetic (issue 15: half of ``icada inspect`` per curve).
+    new_knots : ndarray, shape (..., n+p+2+times)
     """
-    t = np.asarray(knots, dtype=float)
-    # Built dense and converted once: the callers pass the few control points next to one knot
-    # (refined_window), where scipy.sparse construction per insertion cost more than the
-    # arithmetic (issue 15: it dominated `icada inspect` on many curves).
-    A = np.eye(len(t) - p - 1)
+    t0 = np.asarray(knots, dtype=float)
+    batch = t0.shape[:-1]
+    t = t0.reshape(-1, t0.shape[-1])
+    uu = np.broadcast_to(np.asarray(u, dtype=float), batch).reshape(-1, 1)
+    r = np.arange(t.shape[0])[:, None]
+    A = np.broadcast_to(np.eye(t.shape[1] - p - 1), (t.shape[0], t.shape[1] - p - 1,
+                                                     t.shape[1] - p - 1))
     for _ in range(times):
-        k = int(np.searchsorted(t, u, side="right")) - 1  # span t[k] <= u < t[k+1]
-        n_old = A.shape[0]
-        i = np.arange(n_old + 1)
-        alpha = np.where(i <= k - p, 1.0, 0.0)
+        k = np.count_nonzero(t <= uu, axis=1)[:, None] - 1  # span t[k] <= u < t[k+1]
+        n_old = A.shape[1]
+        i = np.arange(n_old + 1)[None, :]
         mid = (i > k - p) & (i <= k)
-        alpha[mid] = (u - t[i[mid]]) / (t[i[mid] + p] - t[i[mid]])
+        lo, hi = t[r, np.minimum(i, t.shape[1] - 1)], t[r, np.minimum(i + p, t.shape[1] - 1)]
+        alpha = np.where(i <= k - p, 1.0, 0.0)
+        np.divide(uu - lo, hi - lo, out=alpha, where=mid)
         # Row i of the new polygon mixes old rows i-1 and i with weights (1-alpha, alpha).
-        M = np.zeros((n_old + 1, n_old))
-        M[i[:-1], i[:-1]] = alpha[:-1]
-        M[i[1:], i[1:] - 1] = 1.0 - alpha[1:]
+        M = np.zeros((t.shape[0], n_old + 1, n_old))
+        j = np.arange(n_old)
+        M[:, j, j] = alpha[:, :-1]
+        M[:, j + 1, j] = 1.0 - alpha[:, 1:]
         A = M @ A
-        t = np.insert(t, k + 1, u)
-    return sp.csr_matrix(A), t
+        pos = np.arange(t.shape[1] + 1)[None, :]
+        t = np.where(pos <= k, t[r, np.minimum(pos, t.shape[1] - 1)],
+                     np.where(pos == k + 1, uu, t[r, np.maximum(pos - 1, 0)]))
+    return A.reshape(batch + A.shape[1:]), t.reshape(batch + t.shape[1:])
 
 
-def refined_window(
-    Pw: np.ndarray, knots: np.ndarray, p: int, u: float, m: int
-) -> tuple[np.ndarray, int, int]:
-    """Control rows around `u` after raising its multiplicity from `m` to (at least) p.
+def refined_windows(
+    Pw: np.ndarray, knots: np.ndarray, p: int, us: np.ndarray, ms: np.ndarray
+) -> Iterator[tuple[np.ndarray, np.ndarray, int, int]]:
+    """Control rows around each knot ``us[j]`` after raising its multiplicity ``ms[j]`` to (at
+    least) p, for many knots of one knot vector at once.
+
+    Knots whose windows have the same shape (the same multiplicity, not cut by an end) are
+    refined together in one batched insertion.
 
     Parameters
     ----------
@@ -114,31 +129,52 @@ def refined_window(
     knots : ndarray, shape (n+p+2,)
     p : int
         Degree.
-    u : float
-        The knot (or a domain end).
-    m : int
-        Its current multiplicity.
+    us : ndarray, shape (r,)
+        Knots (or domain ends).
+    ms : ndarray of int, shape (r,)
+        Their current multiplicities.
 
-    Returns
-    -------
-    rows : ndarray, shape (w, ...)
-        Refined homogeneous rows of the two Bezier segments next to `u` (only these are formed,
-        so the cost does not grow with the number of control points).
+    Yields
+    ------
+    index : ndarray of int, shape (g,)
+        Which of `us` this group holds.
+    rows : ndarray, shape (g, w, ...)
+        Refined homogeneous rows of the two Bezier segments next to each knot (only these are
+        formed, so the cost does not grow with the number of control points).
     i_left, i_right : int
-        Indices in `rows` of the left and right limit points (equal unless `u` is a gap).
+        Indices in `rows` of the left and right limit points (equal unless the knot is a gap).
     """
     t = np.asarray(knots, dtype=float)
+    us, ms = np.asarray(us, dtype=float).reshape(-1), np.asarray(ms, dtype=int).reshape(-1)
     n = len(t) - p - 2
     tol = KNOT_TOL * max(float(t[-1] - t[0]), 1.0)
-    s = int(np.flatnonzero(np.abs(t - u) <= tol)[0])
+    s = np.argmax(np.abs(t[None, :] - us[:, None]) <= tol, axis=1)
     # Only P[s-1-p .. s+m-1] act on the two spans next to u; cut that sub-spline out first so the
     # cost per knot does not grow with the number of control points.
-    lo, hi = max(s - 1 - p, 0), min(s + m - 1, n)
-    A, t_new = insertion_matrix(t[lo : hi + p + 2], p, u, max(p - m, 0))
-    il, ir = full_index(t_new, p, u)
-    flat = np.asarray(Pw, dtype=float)[lo : hi + 1].reshape(hi + 1 - lo, -1)
-    rows = (A @ flat).reshape((A.shape[0],) + Pw.shape[1:])
-    return rows, il, ir
+    lo, hi = np.maximum(s - 1 - p, 0), np.minimum(s + ms - 1, n)
+    Pw = np.asarray(Pw, dtype=float)
+    flat = Pw.reshape(Pw.shape[0], -1)
+    groups: dict[tuple[int, int, int], list[int]] = {}
+    for j, shape in enumerate(zip(ms.tolist(), (s - lo).tolist(), (hi - lo).tolist(),
+                                  strict=True)):
+        groups.setdefault(shape, []).append(j)
+    for (m, _, span), members in groups.items():
+        index, width = np.array(members), span + 1
+        g = lo[index][:, None]
+        A, t_new = insertion_matrix(t[g + np.arange(width + p + 1)], p, us[index],
+                                    max(p - m, 0))
+        il, ir = full_index(t_new[0], p, float(us[index[0]]))
+        rows = A @ flat[g + np.arange(width)]
+        yield index, rows.reshape(rows.shape[:2] + Pw.shape[1:]), il, ir
+
+
+def refined_window(
+    Pw: np.ndarray, knots: np.ndarray, p: int, u: float, m: int
+) -> tuple[np.ndarray, int, int]:
+    """:func:`refined_windows` of the one knot `u` (multiplicity `m`): ``rows (w, ...)`` and
+    the left and right limit indices in it."""
+    ((_, rows, il, ir),) = refined_windows(Pw, knots, p, np.array([u]), np.array([m]))
+    return rows[0], il, ir
 
 
 def multiplicity(knots: np.ndarray, u: float) -> int:

@@ -16,7 +16,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.interpolate import BSpline
 
-from icada.analysis._knots import breakpoints, homogeneous, multiplicity, refined_window
+from icada.analysis._knots import (
+    breakpoints,
+    homogeneous,
+    multiplicity,
+    refined_window,
+    refined_windows,
+)
 from icada.tolerances import ANGLE_TOL_DEG
 
 if TYPE_CHECKING:
@@ -116,17 +122,6 @@ def _leg(P: np.ndarray, i: int, step: int, tol: float) -> np.ndarray:
     return out
 
 
-def _one_sided(
-    Pw: np.ndarray, knots: np.ndarray, p: int, u: float, m: int
-) -> tuple[np.ndarray, int, int]:
-    """Refine `Pw` (first axis = the parameter direction) to multiplicity p at `u`.
-
-    Returns the Cartesian refined polygon and the left/right interpolated-point indices.
-    """
-    rows, il, ir = refined_window(Pw, knots, p, u, m)
-    return _cartesian(rows), il, ir
-
-
 def curve_knots(curve: BSplineCurve, tol: float) -> list[KnotRecord]:
     """Continuity records of every interior breakpoint of a curve.
 
@@ -143,17 +138,16 @@ def curve_knots(curve: BSplineCurve, tol: float) -> list[KnotRecord]:
     """
     p, knots = int(curve.degree), np.asarray(curve.knots, dtype=float)
     Pw = homogeneous(curve.control_points, curve.weights)
-    records = []
-    for u, m in zip(*breakpoints(knots, p), strict=True):
-        P, il, ir = _one_sided(Pw, knots, p, float(u), int(m))
-        angle = float(angle_deg(_leg(P, il, -1, tol), _leg(P, ir, +1, tol)))
-        gap = np.linalg.norm(P[il] - P[ir]) > tol
-        records.append(
-            KnotRecord(
-                float(u), int(m), p - int(m), bool(angle <= ANGLE_TOL_DEG and not gap), angle
-            )
-        )
-    return records
+    us, ms = breakpoints(knots, p)
+    angles, gaps = np.zeros(us.size), np.zeros(us.size, dtype=bool)
+    # All breakpoints at once (batched per window shape): one refinement per knot was most of
+    # `icada inspect`'s time per curve (issue 15).
+    for index, rows, il, ir in refined_windows(Pw, knots, p, us, ms):
+        P = np.moveaxis(_cartesian(rows), 0, 1)  # (w, g, d): the batch as a trailing axis
+        angles[index] = angle_deg(_leg(P, il, -1, tol), _leg(P, ir, +1, tol))
+        gaps[index] = np.linalg.norm(P[il] - P[ir], axis=-1) > tol
+    return [KnotRecord(float(u), int(m), p - int(m), bool(a <= ANGLE_TOL_DEG and not gap),
+                       float(a)) for u, m, a, gap in zip(us, ms, angles, gaps, strict=True)]
 
 
 def curve_end_tangents(
@@ -171,8 +165,13 @@ def curve_end_tangents(
     Pw = homogeneous(curve.control_points, curve.weights)
     a, b = float(knots[p]), float(knots[len(knots) - p - 1])
     # Clamp both ends by insertion (a no-op for clamped curves) so the polygon ends on the curve.
-    P0, _, i0 = _one_sided(Pw, knots, p, a, multiplicity(knots, a))
-    P1, i1, _ = _one_sided(Pw, knots, p, b, multiplicity(knots, b))
+    ends = {}
+    for index, rows, il, ir in refined_windows(Pw, knots, p, np.array([a, b]),
+                                               np.array([multiplicity(knots, a),
+                                                         multiplicity(knots, b)])):
+        for j, r in zip(index.tolist(), _cartesian(rows), strict=True):
+            ends[j] = (r, ir) if j == 0 else (r, il)
+    (P0, i0), (P1, i1) = ends[0], ends[1]
     return P0[i0], _leg(P0, i0, +1, tol), P1[i1], _leg(P1, i1, -1, tol)
 
 

@@ -483,16 +483,18 @@ class BSplineCurve:
             return 0.0
         u_in, _ = self.breakpoints()
         edges = np.unique(np.concatenate([[a], u_in[(u_in > a) & (u_in < b)], [b]]))
-        x, w = np.polynomial.legendre.leggauss(2 * self.degree + 8)
+        from solver.quadrature import gauss_legendre  # cached: leggauss was 1 ms per call
+
+        x, w = gauss_legendre(2 * self.degree + 8)  # on [0, 1]
         prev = np.inf
         for level in range(14):
             t = np.linspace(0.0, 1.0, 2**level + 1)
             cuts = (edges[:-1, None] + np.diff(edges)[:, None] * t[None, :]).ravel()
             cuts = np.unique(cuts)
-            half = np.diff(cuts)[:, None] / 2
-            uq = (cuts[:-1, None] + half * (x[None, :] + 1.0)).ravel()
-            speed = np.linalg.norm(self.derivatives(uq, 1)[1], axis=1).reshape(half.shape[0], -1)
-            total = float(np.sum(speed * w[None, :] * half))
+            span = np.diff(cuts)[:, None]
+            uq = (cuts[:-1, None] + span * x[None, :]).ravel()
+            speed = np.linalg.norm(self.derivatives(uq, 1)[1], axis=1).reshape(span.shape[0], -1)
+            total = float(np.sum(speed * w[None, :] * span))
             if abs(total - prev) <= 1e-13 * total:
                 return total
             prev = total
