@@ -14,7 +14,7 @@ For three or more ends without a collinear pair, the smallest pairwise angle dec
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from itertools import combinations
 from typing import TYPE_CHECKING, Any
@@ -76,15 +76,18 @@ def _unit(x: np.ndarray) -> np.ndarray:
     return x / n if n > 0 else x
 
 
-def curve_ends(entities: Sequence[Entity], point_tol: float) -> list[End]:
-    """Start and end members of every curve entity (surfaces are skipped)."""
+def curve_ends(entities: Sequence[Entity], point_tol: float,
+               tangents: Mapping[str, tuple] | None = None) -> list[End]:
+    """Start and end members of every curve entity (surfaces are skipped); `tangents` holds
+    :func:`curve_end_tangents` already computed (by id, with the same `point_tol`)."""
     ends = []
     for ent in entities:
         if ent.kind != "curve":
             continue
         g = ent.geometry
         a, b = (float(x) for x in g.domain)
-        x0, t0, x1, t1 = curve_end_tangents(g, point_tol)
+        got = None if tangents is None else tangents.get(ent.id)
+        x0, t0, x1, t1 = got if got is not None else curve_end_tangents(g, point_tol)
         ends.append(End(ent.id, "start", a, _pad(x0), _unit(_pad(t0))))
         ends.append(End(ent.id, "end", b, _pad(x1), _unit(-_pad(t1))))
     return ends
@@ -166,12 +169,28 @@ def _interior_hits(group: list[End], curves: dict[str, Any], boxes: _BoxIndex,
         if cid in own:
             continue
         curve = curves[cid][0]
+        if not _near_a_span(curve, x, tol):
+            continue  # the whole curve's box holds x, but no span's hull comes near it
         u, _, dist = curve.closest_point(x[: curve.dim])
         a, b = (float(v) for v in curve.domain)
         inside = KNOT_TOL * (b - a) < float(u) - a and float(u) < b - KNOT_TOL * (b - a)
         if float(dist) <= tol and inside:
             hits.append(End(cid, "interior", float(u), x, np.zeros(3)))
     return hits
+
+
+def _near_a_span(curve: Any, x: np.ndarray, tol: float) -> bool:
+    """Whether `x` is within `tol` of the box of some knot span's p + 1 control points.
+
+    Each span of a B-spline (rational with positive weights too) lies in the convex hull of
+    those points, so a curve that fails this cannot pass within `tol` of `x`: the costly
+    closest-point search is skipped (issue 15: it was most of the junction search).
+    """
+    pts = np.asarray(curve.control_points, dtype=float)
+    win = np.lib.stride_tricks.sliding_window_view(pts, int(curve.degree) + 1, axis=0)
+    y = x[: pts.shape[1]]
+    inside = (y >= win.min(axis=-1) - tol) & (y <= win.max(axis=-1) + tol)
+    return bool(inside.all(axis=1).any())
 
 
 def _box(curve: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -206,7 +225,8 @@ def classify(members: list[End]) -> Group:
     return Group("L" if lo <= theta <= hi else "V", tuple(members), ())
 
 
-def find_junctions(model: CadModel, point_tol: float, junction_tol: float) -> list[Group]:
+def find_junctions(model: CadModel, point_tol: float, junction_tol: float,
+                   tangents: Mapping[str, tuple] | None = None) -> list[Group]:
     """All junctions of a model's curves.
 
     Parameters
@@ -216,13 +236,16 @@ def find_junctions(model: CadModel, point_tol: float, junction_tol: float) -> li
         Control points closer than this coincide (model unit).
     junction_tol : float
         Ends closer than this meet (model unit).
+    tangents : mapping, optional
+        :func:`~icada.analysis.continuity.curve_end_tangents` of the curves by id, when the
+        caller has them (with the same `point_tol`).
 
     Returns
     -------
     list of Group
         In order of first appearance of their members in the file.
     """
-    ends = curve_ends(model.entities, point_tol)
+    ends = curve_ends(model.entities, point_tol, tangents)
     curves = {e.id: (e.geometry, *_box(e.geometry)) for e in model.entities if e.kind == "curve"}
     boxes = _BoxIndex(curves)
     out = []

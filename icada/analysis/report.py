@@ -143,10 +143,10 @@ def _declared(entity: Entity, key: str, kernel: Any) -> bool | tuple[bool, ...]:
     return tuple(bool(v) for v in value) if isinstance(value, (tuple, list)) else bool(value)
 
 
-def _curve_report(entity: Entity, tol: float, mpu: float) -> EntityReport:
+def _curve_report(entity: Entity, tol: float, mpu: float, tangents: dict) -> EntityReport:
     g = entity.geometry
     p = int(g.degree)
-    x0, t0, x1, t1 = curve_end_tangents(g, tol)
+    x0, t0, x1, t1 = tangents[entity.id] = curve_end_tangents(g, tol)  # junctions reuse them
     closed = bool(np.linalg.norm(x0 - x1) <= tol)
     periodic = _declared(entity, "periodic", g.periodic)
     seam = None
@@ -214,13 +214,14 @@ def analyse(model: CadModel) -> Report:
     """
     diag = model.diagonal if model.entities else 1.0
     point_tol = POINT_TOL * diag
+    tangents: dict = {}
     entities = tuple(
-        _curve_report(e, point_tol, model.metres_per_unit)
+        _curve_report(e, point_tol, model.metres_per_unit, tangents)
         if e.kind == "curve"
         else _surface_report(e, point_tol)
         for e in model.entities
     )
-    junctions = tuple(find_junctions(model, point_tol, JUNCTION_TOL * diag))
+    junctions = tuple(find_junctions(model, point_tol, JUNCTION_TOL * diag, tangents))
     edges = tuple(face_joins(model, point_tol))
     flags = tuple(all_flags(model, entities, junctions, edges))
     return Report(
