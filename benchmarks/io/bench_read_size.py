@@ -14,7 +14,8 @@ three tables (issue 15):
    (wall and CPU time of the process and its child; the imports before) and the peak memory
    of the reading process and of its kernel child (``ru_maxrss``).
    ``--sizes MB ...`` prints only this table; ``--icada DIR`` reads with another checkout's
-   icada (``--icada /work/main`` for a before/after).
+   icada (``--icada /work/main`` for a before/after). ``--analyse N ...`` prints only the
+   ``analyse`` time of N JSON curves in a fresh ``python`` (least of 2; also with ``--icada``).
 """
 
 from __future__ import annotations
@@ -231,6 +232,36 @@ def size_rows(sizes_mb: list[float], tmp: Path, icada_dir: Path = ROOT) -> list[
     return rows
 
 
+_ANALYSE = """
+import json, sys, time
+from icada.analysis import analyse
+from icada.io import read
+model = read(sys.argv[1])
+best = [float("inf")] * 2
+for _ in range(2):
+    t0, c0 = time.perf_counter(), time.process_time()
+    analyse(model)
+    best = [min(best[0], time.perf_counter() - t0), min(best[1], time.process_time() - c0)]
+print(json.dumps(best))
+"""
+
+
+def analyse_rows(counts: list[int], tmp: Path, icada_dir: Path = ROOT) -> list[dict]:
+    """``analyse`` (the work of ``icada inspect``) of N cubic curves in JSON, in a fresh
+    ``python`` importing icada from `icada_dir`: least of 2 wall and CPU times, per curve."""
+    rows = []
+    for n in counts:
+        path = tmp / f"n{n}.json"
+        write_json(json_model(n), path)
+        run = subprocess.run([sys.executable, "-c", _ANALYSE, str(path)], check=True,
+                             capture_output=True, text=True, cwd=icada_dir,
+                             env={**os.environ, "PYTHONPATH": str(icada_dir)})
+        wall, cpu = json.loads(run.stdout.splitlines()[-1])
+        rows.append({"curves": n, "analyse_s": wall, "analyse_cpu_s": cpu,
+                     "cpu_ms_per_curve": 1e3 * cpu / n})
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = parser(__doc__, repeats=9)
     ap.add_argument("--big", action="store_true", help="add a 200 MB STEP file")
@@ -238,7 +269,16 @@ def main(argv: list[str] | None = None) -> int:
                     help="only the file-size table, for these sizes")
     ap.add_argument("--icada", type=Path, default=ROOT, metavar="DIR",
                     help="read the files with the icada of this checkout (before/after)")
+    ap.add_argument("--analyse", type=int, nargs="+", metavar="N",
+                    help="only analyse (inspect) of N curves, in a fresh python (with --icada)")
     args = ap.parse_args(argv)
+    if args.analyse:
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = analyse_rows(args.analyse, Path(tmp), args.icada.resolve())
+        print_table(rows, [(k, k, ".3f" if isinstance(rows[0][k], float) else "")
+                           for k in rows[0]], title=f"analyse against curves ({args.icada})")
+        write_table_json(args.json, {"analyse": rows}, "bench_read_size")
+        return 0
     if args.sizes:
         with tempfile.TemporaryDirectory() as tmp:
             rows = size_rows(args.sizes, Path(tmp), args.icada.resolve())

@@ -12,6 +12,7 @@ the same one-liner as before.
 from __future__ import annotations
 
 import dataclasses
+import gc
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -189,6 +190,14 @@ class RawModel:
 
     def model(self) -> CadModel:
         """Validate the curves and build the :class:`CadModel` (in the parent)."""
-        entities = [*self.curves.entities(self.file), *self.faces]
-        vertices = None if self.vertices is None else self.vertices.vertices()
+        # 10⁵–10⁶ new objects and no reference cycles: the cyclic collector would only rescan
+        # the growing heap (15-20 % of this build, issue 15), so it waits until the end.
+        enabled = gc.isenabled()
+        gc.disable()
+        try:
+            entities = [*self.curves.entities(self.file), *self.faces]
+            vertices = None if self.vertices is None else self.vertices.vertices()
+        finally:
+            if enabled:
+                gc.enable()
         return build_model(self.file, self.fmt, self.unit, entities, vertices)

@@ -15,6 +15,7 @@ interpreter start nor the ~0.6 s import, only the fork and the pickle of the res
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import pickle
 import select
@@ -75,6 +76,9 @@ def _child(wfd: int, target: Callable[[str], Any], file: str, memory: float) -> 
         import resource
 
         faulthandler.disable()  # a kernel crash is reported by the parent, not dumped here
+        # Short-lived, and exits without cleanup: a cyclic collection would only walk (and
+        # copy, page by page) the heap inherited from the parent.
+        gc.disable()
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
         null = os.open(os.devnull, os.O_WRONLY)
         os.dup2(null, 1)  # the kernel prints on std::cout / std::cerr

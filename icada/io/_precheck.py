@@ -116,15 +116,21 @@ def _hash_tokens(b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return pos[ok], value[ok], (_at(b, after) == ord("="))[ok]
 
 
-def _step_graph(file: str, text: bytes) -> _StepGraph:
-    """Parse the data section into arrays (linear in the file size)."""
+def _step_graph(file: str) -> _StepGraph:
+    """Read the file and parse its data section into arrays (linear in the file size; at most
+    about three times the file in memory: the text is dropped once the strings are blanked)."""
+    try:
+        text = Path(file).read_bytes()
+    except OSError as exc:
+        raise fail(file, None, f"cannot read the file ({exc.strerror})") from None
     start, end = text.find(b"DATA;"), text.rfind(b"ENDSEC;")
     if start < 0 or end < start:
         raise fail(file, None, "not a readable STEP file (no DATA section; truncated?)")
-    body = text[start + 5:end]
-    if b"/*" in body:  # comments may hold anything
+    body: bytes | memoryview = memoryview(text)[start + 5:end]  # no copy
+    if text.find(b"/*", start + 5, end) >= 0:  # comments may hold anything
         body = _COMMENT.sub(b" ", body)
     body = _STRING.sub(b"''", body)  # strings may hold '#', '=' or ';'
+    del text
     b = np.frombuffer(body, np.uint8)
     semis = np.flatnonzero(b == ord(";"))
     pos, value, is_def = _hash_tokens(b)
@@ -195,11 +201,7 @@ def _member_kind(g: _StepGraph, i: int) -> str:
 def check_step(file: str) -> FileCounts:
     """Check a STEP file's data section (statements, duplicate ids, undefined references,
     reference loops); return its face count and the number of curves in its curve sets."""
-    try:
-        text = Path(file).read_bytes()
-    except OSError as exc:
-        raise fail(file, None, f"cannot read the file ({exc.strerror})") from None
-    g = _step_graph(file, text)
+    g = _step_graph(file)
     tgt = _check_ids(file, g)
     _check_loops(file, g, tgt)
     counts = FileCounts()
