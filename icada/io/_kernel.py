@@ -2,8 +2,10 @@
 
 OpenCascade's readers crash the process (segmentation fault) or hang on some malformed files
 (issue 15). Every kernel read therefore runs in a forked child process with a wall-time and an
-address-space limit; the child sends the finished :class:`~icada.geometry.model.CadModel` back
-through a pipe (pickled). A crash, hang or memory blow-up becomes a one-line
+address-space limit; the child sends its result back through a pipe (pickled: for STEP and BREP a
+:class:`~icada.io._batch.RawModel`, the free curves as a few flat arrays that the parent checks
+and builds at once; one object per curve made large files slow to send). A crash, hang or
+memory blow-up becomes a one-line
 :class:`~icada.errors.CadReadError` naming the file and what failed.
 
 Fork is the cheapest isolation measured here (``python benchmarks/io/bench_read_size.py``):
@@ -33,8 +35,9 @@ __all__ = ["KERNEL_LIMITS", "kernel_limits", "preload", "run_isolated"]
 
 #: Limits of one kernel read: wall time ``timeout_s + timeout_s_per_mb * size`` and address
 #: space ``memory_bytes + memory_per_file_byte * size`` on top of what the child inherits.
-#: A STEP file of many small curves reads at ~1.5 s per MB on a loaded 2-core machine
-#: (docs/inspect.md, "Speed"), so the time limit leaves a factor ~3. Tests lower them.
+#: A STEP file of many small curves reads at ~0.4 s of CPU per MB (~1.7 s per MB of wall time
+#: on the loaded 2-core machine, docs/inspect.md, "Speed"), so the time limit leaves a factor
+#: ~3 even there. Tests lower them.
 KERNEL_LIMITS: dict[str, float] = {"timeout_s": 30.0, "timeout_s_per_mb": 5.0,
                                    "memory_bytes": 4.0 * 2**30, "memory_per_file_byte": 40.0}
 
