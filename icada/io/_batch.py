@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+from array import array
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -33,25 +34,34 @@ def check_poles(file: str, eid: str, cp: np.ndarray) -> None:
         raise fail(file, eid, "control points are missing or all zero (truncated file?)")
 
 
+def _doubles() -> array:
+    return array("d")
+
+
+def _ints() -> array:
+    return array("q")
+
+
 @dataclass
 class CurveBatch:
-    """Raw curves in file order: ids, what was declared, and the numbers as flat lists.
+    """Raw curves in file order: ids, what was declared, and the numbers in flat buffers.
 
     :meth:`add` takes a curve as the kernel gives it (expanded knots, poles as (x, y, z)
-    tuples, weights or None); pickling packs the lists into arrays; :meth:`entities` validates
-    and builds the :class:`~icada.geometry.model.Entity` objects.
+    tuples, weights or None) into ``array`` buffers (8 bytes a number, where Python floats in
+    lists took ~5 times that in the child); pickling sends them as numpy arrays;
+    :meth:`entities` validates and builds the :class:`~icada.geometry.model.Entity` objects.
     """
 
     ids: list[str] = field(default_factory=list)
     declared: dict[int, Mapping[str, Any]] = field(default_factory=dict)
-    degree: Any = field(default_factory=list)
-    n_knots: Any = field(default_factory=list)
-    n_poles: Any = field(default_factory=list)
-    periodic: Any = field(default_factory=list)
-    rational: Any = field(default_factory=list)
-    knots: Any = field(default_factory=list)
-    poles: Any = field(default_factory=list)
-    weights: Any = field(default_factory=list)
+    degree: Any = field(default_factory=_ints)
+    n_knots: Any = field(default_factory=_ints)
+    n_poles: Any = field(default_factory=_ints)
+    periodic: Any = field(default_factory=_ints)
+    rational: Any = field(default_factory=_ints)
+    knots: Any = field(default_factory=_doubles)
+    poles: Any = field(default_factory=_doubles)
+    weights: Any = field(default_factory=_doubles)
 
     def add(self, eid: str, degree: int, knots: Sequence[float],
             poles: Sequence[Sequence[float]], weights: Sequence[float] | None,
@@ -66,7 +76,8 @@ class CurveBatch:
         self.periodic.append(bool(periodic))
         self.rational.append(weights is not None)
         self.knots.extend(knots)
-        self.poles.extend(poles)
+        for xyz in poles:
+            self.poles.extend(xyz)
         self.weights.extend([1.0] * len(poles) if weights is None else weights)
 
     def __len__(self) -> int:
@@ -151,7 +162,7 @@ def _unpickled(batch: CurveBatch) -> CurveBatch:
 class PackedVertices:
     """Shared vertices of free edges: points (n, 3) and the curve ends at each."""
 
-    points: list[tuple[float, float, float]] = field(default_factory=list)
+    points: Any = field(default_factory=_doubles)  # x, y, z of each, flat
     members: list[list[tuple[str, str]]] = field(default_factory=list)
 
     def __getstate__(self) -> dict[str, Any]:
@@ -162,7 +173,8 @@ class PackedVertices:
         self.__dict__.update(state)
 
     def vertices(self) -> tuple[Vertex, ...]:
-        return tuple(Vertex(p, tuple(m)) for p, m in zip(self.points, self.members, strict=True))
+        points = np.asarray(self.points, dtype=float).reshape(-1, 3)
+        return tuple(Vertex(p, tuple(m)) for p, m in zip(points, self.members, strict=True))
 
 
 def build_model(file: str, fmt: str, unit: str, entities: Sequence[Entity],

@@ -305,8 +305,10 @@ def _vertices(vmap: Any, members: dict[int, list[tuple[str, str]]]) -> PackedVer
     from OCP.TopoDS import TopoDS
 
     keys = sorted(members)
-    return PackedVertices([BRep_Tool.Pnt_s(TopoDS.Vertex(vmap.FindKey(k))).Coord() for k in keys],
-                          [members[k] for k in keys])
+    packed = PackedVertices(members=[members[k] for k in keys])
+    for k in keys:
+        packed.points.extend(BRep_Tool.Pnt_s(TopoDS.Vertex(vmap.FindKey(k))).Coord())
+    return packed
 
 
 def quiet() -> None:
