@@ -35,9 +35,9 @@ __all__ = ["KERNEL_LIMITS", "kernel_limits", "preload", "run_isolated"]
 
 #: Limits of one kernel read: wall time ``timeout_s + timeout_s_per_mb * size`` and address
 #: space ``memory_bytes + memory_per_file_byte * size`` on top of what the child inherits.
-#: A STEP file of many small curves reads at ~0.4 s of CPU per MB (~1.7 s per MB of wall time
-#: on the loaded 2-core machine, docs/inspect.md, "Speed"), so the time limit leaves a factor
-#: ~3 even there. Tests lower them.
+#: A STEP file of many small curves reads at ~0.3 s of CPU per MB (~0.7 s per MB of wall time
+#: on the loaded 2-core machine, docs/inspect.md, "Speed"), most of it outside the child, so the
+#: time limit leaves a wide margin. Tests lower them.
 KERNEL_LIMITS: dict[str, float] = {"timeout_s": 30.0, "timeout_s_per_mb": 5.0,
                                    "memory_bytes": 4.0 * 2**30, "memory_per_file_byte": 40.0}
 
