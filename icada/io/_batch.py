@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from icada.geometry.model import CadModel, Entity, Vertex
-from icada.io._build import fail, make_curve, shared_edges, unit_metres
+from icada.io._build import _construct, fail, make_curve, shared_edges, unit_metres
 from icada.tolerances import POINT_TOL
 
 __all__ = ["CurveBatch", "PackedVertices", "RawModel", "build_model", "check_poles"]
@@ -142,17 +142,17 @@ class CurveBatch:
             if i == first:  # the one-line message of the single-curve path
                 check_poles(file, eid, cp)
                 geometry = make_curve(file, eid, p, knots[i], cp, w, bool(b.periodic[i]))
-            else:
-                try:
-                    geometry = BSplineCurve(p, knots[i], cp, w, bool(b.periodic[i]), eid)
-                except (ValueError, TypeError) as exc:  # GeometryError is a ValueError
-                    raise fail(file, eid, str(exc)) from None
+            else:  # checked above; the constructor's own checks still name the file
+                geometry = _construct(file, eid, BSplineCurve, degree=p, knots=knots[i],
+                                      control_points=cp, weights=w,
+                                      periodic=bool(b.periodic[i]))
             out.append(Entity(eid, geometry, b.declared.get(i, {})))
         return out
 
 
 def _unpickled(batch: CurveBatch) -> CurveBatch:
-    """A batch still holding lists (never pickled: no isolation) as arrays."""
+    """A batch still holding its ``array`` buffers (never pickled: no isolation) as numpy
+    arrays, as the parent gets it through the pipe."""
     new = CurveBatch.__new__(CurveBatch)
     new.__setstate__(batch.__getstate__())
     return new
