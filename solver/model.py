@@ -22,6 +22,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
+from solver._jit import njit
 from solver.errors import SolverError
 from solver.fastsparse import square_constructor
 from solver.forces import FORCE_MODELS, ElasticForce, Material
@@ -97,6 +98,7 @@ class _Projector:
         n = Bg.shape[1]
         key, inv = np.unique(a[k1] * n + a[k2], return_inverse=True)
         self.n, self.nnz = n, key.size
+        self.key = key  # row-major index r·n + c of each pattern entry in a dense (n, n) array
         self.indices = (key % n).astype(np.int32)
         self.indptr = np.searchsorted(key // n, np.arange(n + 1)).astype(np.int32)
         vals = w[k1] * w[k2]
@@ -107,6 +109,7 @@ class _Projector:
             self.wt = np.zeros(size)
             self.pos[src], self.wt[src] = inv, vals
             self.unit = bool(src.size == size and np.all(vals == 1.0))
+            self.dense_pos = key[self.pos]  # the same scatter into a dense (n, n) array
         else:
             self.T = sp.csr_matrix((vals, (inv, src)), shape=(self.nnz, size))
 
@@ -115,10 +118,35 @@ class _Projector:
         if not self.select:
             data = self.T @ x
         else:
-            data = np.bincount(self.pos, weights=x if self.unit else x * self.wt,
-                               minlength=self.nnz)
+            data = np.zeros(self.nnz)
+            scatter_add(data, self.pos, x, self.wt, self.unit)
         # own index arrays: callers may sort / prune the returned matrix in place
         return _csr(data, self.indices.copy(), self.indptr.copy(), self.n)
+
+    def dense(self, ke: np.ndarray) -> np.ndarray:
+        """``K̄`` as a dense ``(n, n)`` array (the same sums, in the same order, as
+        :meth:`__call__`): for the dense Newton path, without a CSR matrix and its ``toarray``."""
+        x = ke.reshape(-1)
+        out = np.zeros(self.n * self.n)
+        if not self.select:
+            out[self.key] = self.T @ x
+        else:
+            scatter_add(out, self.dense_pos, x, self.wt, self.unit)
+        return out.reshape(self.n, self.n)
+
+
+@njit
+def scatter_add(out: np.ndarray, pos: np.ndarray, x: np.ndarray, wt: np.ndarray,
+                unit: bool) -> None:
+    """``out[pos[i]] += x[i]`` (``unit``) or ``x[i] · wt[i]``, in the order of ``i``: what
+    ``np.bincount(pos, weights)`` sums, to the last bit, without its index checks and into an
+    array of the caller's (a CSR data array or a flattened dense matrix)."""
+    if unit:
+        for i in range(x.size):
+            out[pos[i]] += x[i]
+    else:
+        for i in range(x.size):
+            out[pos[i]] += x[i] * wt[i]
 
 
 _csr = square_constructor("csr")
@@ -275,6 +303,7 @@ class AncfModel(MechanicalSystem):
         cls = type(self)
         self._fast_mesh_forces = cls.mesh_forces is AncfModel.mesh_forces
         self._fast_external = cls.external_forces is AncfModel.external_forces
+        self._fast_tangent = cls._tangent is AncfModel._tangent
 
     def _load_vector(self, load):
         mesh, el = self.mesh, self.mesh.element
@@ -437,7 +466,9 @@ class AncfModel(MechanicalSystem):
             self._inertia_cache = cached
         return cached[2]
 
-    def _tangent(self, t, q, v):
+    def _element_tangents(self, t, q, v):
+        """Element stiffness and damping matrices ``(n_el, n_c, n_c)`` (damping None when
+        undamped)."""
         b, bd, _ = self._prescribed_fast(t)
         ee, ed = self._element_state(t, q, v, b, bd)
         fused = getattr(self.elastic, "tangents", None) if self.damped else None
@@ -445,13 +476,45 @@ class AncfModel(MechanicalSystem):
             # one pass over the shared point kinematics (Continuum, CableEB): same numbers as
             # the three separate calls below
             Ke, Ce, Kd = fused(ee, ed)
-            return self._project(Ke + Kd), self._project(Ce)
+            return Ke + Kd, Ce
         Ke = self.elastic.tangent(ee)
         if not self.damped:
-            return self._project(Ke), self._C0
+            return Ke, None
         if hasattr(self.elastic, "damping_stiffness"):
             Ke = Ke + self.elastic.damping_stiffness(ee, ed)
-        return self._project(Ke), self._project(self.elastic.damping_matrix(ee))
+        return Ke, self.elastic.damping_matrix(ee)
+
+    def _tangent(self, t, q, v):
+        Ke, Ce = self._element_tangents(t, q, v)
+        return self._project(Ke), (self._C0 if Ce is None else self._project(Ce))
+
+    def dense_tangent(self, t: float, q: np.ndarray, v: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray | sp.csr_matrix]:
+        """Tangents ``(K, C)`` for the dense Newton path of the implicit integrators.
+
+        The same numbers as :meth:`~solver.system.MechanicalSystem.tangent`, scattered from the
+        element matrices straight into dense arrays (no CSR matrix, no ``toarray``).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        q, v : ndarray (n,)
+            Reduced coordinates and velocities.
+
+        Returns
+        -------
+        K : ndarray (n, n)
+            ``−∂Q/∂q`` [N/m], a new array the caller may modify.
+        C : ndarray (n, n) or sparse (n, n)
+            ``−∂Q/∂v`` [N·s/m]; the empty sparse matrix when the model is undamped.
+        """
+        self.njev += 1
+        if not self._fast_tangent:  # a subclass adds tangent terms of its own
+            K, C = self._tangent(t, q, v)
+            return K.toarray(), C
+        Ke, Ce = self._element_tangents(t, q, v)
+        return self._project.dense(Ke), (self._C0 if Ce is None else self._project.dense(Ce))
 
     # -- energies and reactions --------------------------------------------------------------------
     def strain_energy(self, q: np.ndarray, t: float = 0.0) -> float:
@@ -582,6 +645,8 @@ class LoadedModel(AncfModel):
         # without moments: 12-15 % per force evaluation, pendulum and eight-link chain).
         self._fast_mesh_forces = self._fast_mesh_forces or not (self.moments or self.followers)
         self._fast_external = self._fast_external or gravity_scale is None
+        self._fast_tangent = (not (self.moments or self.followers)
+                              and type(self)._tangent is LoadedModel._tangent)
 
     def external_forces(self, t: float) -> np.ndarray:
         """Gravity (scaled) + dead loads at time (load factor) ``t``, ``(n_coordinates,)`` in N."""

@@ -144,13 +144,18 @@ def _rigid_chain_tip(height: float) -> np.ndarray:
 
 
 def _icada_chain(step: float, element: str):
-    from icada.scenes import load_scene
-    from icada.scenes.builder import build
+    import tomllib
 
+    from icada.scenes.builder import build
+    from icada.scenes.parse import parse_scene
+
+    path = ROOT / "samples/verification/eight_link_chain_stiff.toml"
+    doc = tomllib.loads(path.read_text(encoding="utf-8"))
     over = {"output.t_end": float(CHAIN_T[-1]), "integrator.step": step}
     if element == "cable2d":
+        doc["force"].pop("rule", None)  # a continuum quadrature key the cable model refuses
         over |= {"element.type": "cable2d", "force.model": "cable-eb"}
-    b = build(load_scene(ROOT / "samples/verification/eight_link_chain_stiff.toml", over))
+    b = build(parse_scene(doc, path, over))
     return _chain_tip(b)
 
 

@@ -301,6 +301,42 @@ def test_precomputed_maps_reproduce_the_textbook_assembly(name, mesh, model, kw,
     np.testing.assert_allclose(K.toarray(), K_ref, rtol=1e-12, atol=1e-12 * abs(K_ref).max())
     np.testing.assert_allclose(C.toarray(), C_ref, atol=1e-12 * max(abs(C_ref).max(), 1.0))
     assert K.shape == C.shape == (m.n, m.n)
+    # the dense Newton path's hook: the same sums in the same order, so equal to the last bit
+    Kd, Cd = m.dense_tangent(t, q, v)
+    assert isinstance(Kd, np.ndarray) and Kd.shape == (m.n, m.n)
+    np.testing.assert_array_equal(Kd, K.toarray())
+    np.testing.assert_array_equal(Cd if isinstance(Cd, np.ndarray) else Cd.toarray(), C.toarray())
+
+
+def test_dense_tangent_keeps_the_tangent_terms_of_point_moments():
+    """LoadedModel adds the moment's configuration-dependent tangent: the dense hook has it too
+    (checked against central differences of the forces)."""
+    from solver.forces.loads import PointMoment
+    from solver.model import LoadedModel
+
+    m = LoadedModel(clamped(Cable2D, 3), "cable-eb", MAT, moments=[PointMoment(2, 0.5, [3.0])])
+    rng = np.random.default_rng(5)
+    q, v = m.mesh.q0 + 1e-2 * rng.normal(size=m.n), np.zeros(m.n)
+    Kd, _ = m.dense_tangent(0.0, q, v)
+    eps, fd = 1e-6, np.zeros((m.n, m.n))
+    for j in range(m.n):
+        dq = np.zeros(m.n)
+        dq[j] = eps
+        fd[:, j] = -(m.forces(0.0, q + dq, v) - m.forces(0.0, q - dq, v)) / (2 * eps)
+    np.testing.assert_allclose(Kd, fd, atol=1e-6 * abs(fd).max())
+    Km = Kd - m._project.dense(m._element_tangents(0.0, q, v)[0])
+    assert abs(Km).max() > 1e-3  # the moment's own tangent is in it, not only the elastic one
+
+
+def test_scatter_add_sums_like_bincount():
+    from solver.model import scatter_add
+
+    rng = np.random.default_rng(2)
+    pos, x, wt = rng.integers(0, 7, size=50), rng.normal(size=50), rng.normal(size=50)
+    for unit in (True, False):
+        out = np.zeros(7)
+        scatter_add(out, pos, x, wt, unit)
+        np.testing.assert_array_equal(out, np.bincount(pos, x if unit else x * wt, minlength=7))
 
 
 def test_tangents_do_not_share_their_sparsity_pattern():
