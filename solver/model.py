@@ -39,7 +39,7 @@ class _Gather:
 
     ANCF joint matrices are selections (pins, prescribed and shared coordinates give at most one
     entry per row of ``B``); then the products are an index take and a ``bincount`` (≈2 µs for
-    1000 rows) instead of scipy's sparse matvec (≈8 µs of call overhead each). Rows with couplings
+    1000 rows; the sum is the compiled :func:`scatter_add`) instead of scipy's sparse matvec (≈8 µs of call overhead each). Rows with couplings
     (rigid, gradient-transformed or C² joints) keep the CSR product.
     """
 
@@ -68,8 +68,9 @@ class _Gather:
         """``Aᵀ y`` for ``y (m,)``."""
         if not self.select:
             return self.At @ y
-        w = y if self.unit else y * self.val
-        return np.bincount(self.idx, weights=w, minlength=self.shape[1])
+        out = np.zeros(self.shape[1])
+        scatter_add(out, self.idx, y, self.val, self.unit)
+        return out
 
 
 class _Projector:

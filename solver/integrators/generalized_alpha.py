@@ -33,6 +33,7 @@ from scipy.linalg import lapack
 
 from solver.errors import DivergenceError, SolverError
 from solver.fastsparse import square_constructor
+from solver.integrators._newton_jit import balance, newton_matrix, predict, subtract_update
 from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extraneous
 from solver.system import MechanicalSystem
 from solver.tolerances import (
@@ -209,8 +210,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         """What the residual needs of the old state, once per step attempt.
 
         ``q = q̂ + βh² a``, ``v = v̂ + γh a`` (Newmark) with the predictors ``q̂, v̂`` of the old
-        values (4 array operations per residual instead of 12), the old-value part of the
-        residual and the old ``‖G‖∞`` of the residual scale.
+        values (one compiled pass per residual, :func:`~solver.integrators._newton_jit.predict`),
+        the old-value part of the residual and the old ``‖G‖∞`` of the residual scale.
         """
         q_hat = self.q + h * self.v + (h * h * (0.5 - self.beta)) * self.a
         v_hat = self.v + (h * (1.0 - self.gamma)) * self.a
@@ -219,30 +220,29 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
 
     def _residual(self, h, t_new, a, lam, step):
         """State at ``a`` and the residuals; returns ``(q, v, G, Φ_q, r1, Φ, converged,
-        ‖r1‖∞, within the round-off band)``; ``step`` from :meth:`_step_constants`."""
+        ‖r1‖∞, within the round-off band, ‖q‖∞)``; ``step`` from :meth:`_step_constants`."""
         sys_, am, af, m = self.system, self.alpha_m, self.alpha_f, self.system.n_constraints
         base, q_hat, v_hat, cq, cv, g_old = step
-        q, v = q_hat + cq * a, v_hat + cv * a
+        q, v, q_max = predict(q_hat, v_hat, a, cq, cv)
         Q = sys_.forces(t_new, q, v)
-        # q and v are affine in a, which is finite (checked after every Newton update), so one
-        # check of Q (whose sum is non-finite iff an entry is) suffices here.
-        if not np.isfinite(Q.sum()):
-            check_finite(t_new, forces=Q, q=q, v=v)
         Phi_q = sys_.constraint_jacobian(t_new, q) if m else None
-        G = (Phi_q.T @ lam - Q) if m else -Q
+        G = (Phi_q.T @ lam - Q) if m else np.empty(Q.size)
         Ma = self._M_apply @ a
-        r1 = (1.0 - am) * Ma + base + (1.0 - af) * G
-        self._res_scale = max(np.abs(Ma).max(), np.abs(Q).max(), g_old)
-        norm = np.abs(r1).max()
+        r1, ma, qa, norm, finite = balance(Ma, base, Q, G, 1.0 - am, 1.0 - af, not m)
+        # q and v are affine in a, which is finite (checked after every Newton update), so one
+        # check of Q suffices here.
+        if not finite:
+            check_finite(t_new, forces=Q, q=q, v=v)
+        self._res_scale = max(ma, qa, g_old)
         ok = norm <= self.newton_tol * self._res_scale
         near = norm <= self.roundoff_tol * self._res_scale
         Phi = sys_.constraints(t_new, q) if m else _EMPTY
         if m:
-            phi_scale = abs(Phi_q).max() * np.abs(q).max()  # works for dense and sparse
+            phi_scale = abs(Phi_q).max() * q_max  # works for dense and sparse
             phi = np.abs(Phi).max()
             ok = ok and phi <= self.newton_tol * phi_scale
             near = near and phi <= self.roundoff_tol * phi_scale
-        return q, v, G, Phi_q, r1, Phi, ok, norm, near
+        return q, v, G, Phi_q, r1, Phi, ok, norm, near, q_max
 
     def _advance(self, h, t_new):
         if self.newton == "full":
@@ -269,7 +269,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         # Newton iterations, up to as many again.
         it, limit = 0, self.newton_max_iter
         while True:
-            q, v, G, Phi_q, r1, Phi, ok, norm, _ = res
+            q, v, G, Phi_q, r1, Phi, ok, norm, _, q_max = res
             if keep and norm_old < np.inf:
                 # the kept matrix's rate (an exact solve, norm_old = 0, has none to report)
                 self._theta = max(self._theta, norm / max(norm_old, _TINY))
@@ -293,8 +293,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
                 self._theta = 0.0  # unknown until the next residual: trust a fresh matrix
             norm_old = norm
             F = np.concatenate([r1, Phi / bh2]) if m else r1
-            dx = self._newton_update(t_new, F)
-            a_t, lam_t = a - dx[:n], lam - dx[n:]
+            dx, a_t, dx_max = self._newton_update(t_new, F, a)
+            lam_t = lam - dx[n:] if m else lam
             res = self._residual(h, t_new, a_t, lam_t, base)
             # Safeguard, non-monotone (Grippo et al. 1986): a full step may raise ‖F‖₂ above the
             # current iterate's (Newton often does on its way in) but not above the larger of the
@@ -302,9 +302,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             # stiff-friction rig (1 is monotone and 40 % dearer there; 4 lost the h = 5 ms runs).
             # A converged trial, or an update at round-off level, is taken as it is.
             ref, merit = max(recent[-_LINE_SEARCH_WINDOW:]), _merit(res, bh2)
-            dq_small = bh2 * np.abs(dx[:n]).max() <= ROUNDOFF_ULPS * _EPS * max(
-                np.abs(q).max(), _TINY
-            )
+            dq_small = bh2 * dx_max <= ROUNDOFF_ULPS * _EPS * max(q_max, _TINY)
             if fresh and res[8] and not res[6] and res[7] > _STAGNATION * norm:
                 self.n_floor += 1  # stopped contracting at the force round-off: converged
                 dq_small = True
@@ -312,8 +310,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
                 if not fresh:  # a stale matrix may point uphill: refactorise here first
                     self._lu = (h, self._factor(t_new, h, q, v, lam, Phi_q))
                     self._theta = 0.0
-                    dx = self._newton_update(t_new, F)
-                    a_t, lam_t = a - dx[:n], lam - dx[n:]
+                    dx, a_t, _ = self._newton_update(t_new, F, a)
+                    lam_t = lam - dx[n:] if m else lam
                     res = self._residual(h, t_new, a_t, lam_t, base)
                     merit = _merit(res, bh2)
                 if merit >= ref:
@@ -328,13 +326,15 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
             f" iterations (relative force residual {norm / max(self._res_scale, 1e-300):.3g})"
         )
 
-    def _newton_update(self, t, F):
-        """Solve the (possibly kept) Newton matrix for the residual ``F (n + m,)``."""
+    def _newton_update(self, t, F, a):
+        """Solve the (possibly kept) Newton matrix for the residual ``F (n + m,)``; returns
+        ``(dx (n + m,), a − dx[:n], max |dx[:n]|)``."""
         dx = self._lu[1](F)
         self.n_newton += 1
-        if not np.isfinite(dx.sum()):
+        a_t, dx_max, finite = subtract_update(a, dx)
+        if not finite:
             check_finite(t, **{"Newton update": dx})
-        return dx
+        return dx, a_t, dx_max
 
     def _backtrack(self, h, t_new, a, lam, dx, merit0, base, merit1):
         """Damped update ``x − s·dx`` with the first ``s < 1`` that lowers ``‖F‖₂`` enough.
@@ -374,10 +374,10 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         self.nlu += 1
         if self._dense:
             S = K if self._dense_tangent is not None else _dense(K)
-            S *= (1.0 - af) * bh2
-            S += (1.0 - self.alpha_m) * self._M_dense
-            if not (sp.issparse(C) and C.nnz == 0):  # undamped models return an empty C
-                S += ((1.0 - af) * self.gamma * h) * _dense(C)
+            damped = not (sp.issparse(C) and C.nnz == 0)  # undamped models return an empty C
+            # S = (1−α_f)βh² K + (1−α_m) M + (1−α_f)γh C in one pass, in place
+            newton_matrix(S, (1.0 - af) * bh2, self._M_dense, 1.0 - self.alpha_m,
+                          _dense(C) if damped else S, (1.0 - af) * self.gamma * h, damped)
             if Phi_q is not None:
                 if H is not None:
                     S += (1.0 - af) * bh2 * _dense(H)
