@@ -29,8 +29,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike
-from scipy.linalg import lapack
 
+from solver.denselu import DENSE_NEWTON_LIMIT, as_dense, factor_dense
 from solver.errors import DivergenceError, SolverError
 from solver.fastsparse import square_constructor
 from solver.integrators._newton_jit import balance, newton_matrix, predict, subtract_update
@@ -46,10 +46,6 @@ from solver.tolerances import (
 )
 
 __all__ = ["GeneralizedAlphaBase", "HHT", "GeneralizedAlpha"]
-
-#: Up to this many unknowns (n + m) Newton uses dense LAPACK solves: for small systems
-#: scipy.sparse's per-call overhead (~50 µs per operation) exceeds the O(n³) dense cost.
-DENSE_NEWTON_LIMIT = 200
 
 _EMPTY = np.zeros(0)  # Φ of unconstrained systems (read only)
 _EPS, _TINY = float(np.finfo(float).eps), float(np.finfo(float).tiny)
@@ -373,22 +369,20 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         bh2 = self.beta * h * h
         self.nlu += 1
         if self._dense:
-            S = K if self._dense_tangent is not None else _dense(K)
+            S = K if self._dense_tangent is not None else as_dense(K)
             damped = not (sp.issparse(C) and C.nnz == 0)  # undamped models return an empty C
             # S = (1−α_f)βh² K + (1−α_m) M + (1−α_f)γh C in one pass, in place
             newton_matrix(S, (1.0 - af) * bh2, self._M_dense, 1.0 - self.alpha_m,
-                          _dense(C) if damped else S, (1.0 - af) * self.gamma * h, damped)
+                          as_dense(C) if damped else S, (1.0 - af) * self.gamma * h, damped)
             if Phi_q is not None:
                 if H is not None:
-                    S += (1.0 - af) * bh2 * _dense(H)
-                P = _dense(Phi_q)
+                    S += (1.0 - af) * bh2 * as_dense(H)
+                P = as_dense(Phi_q)
                 S = np.block([[S, (1.0 - af) * P.T], [P, np.zeros((P.shape[0], P.shape[0]))]])
-            # LAPACK getrf/getrs directly: scipy's lu_factor/lu_solve wrappers cost ≈25 µs per
-            # call on top of ≈20 µs of arithmetic for n = 66.
-            lu, piv, info = lapack.dgetrf(S, overwrite_a=True)
-            if info > 0:
+            solve = factor_dense(S)
+            if solve is None:
                 raise DivergenceError(f"divergence at t = {t:.9g}: singular Newton matrix")
-            return lambda rhs: lapack.dgetrs(lu, piv, rhs)[0]
+            return solve
         parts = _csr_parts(sys_.M, C, K, H, Phi_q)
         if self._pattern is None or not self._pattern.matches(parts):
             self._pattern = _NewtonPattern(parts, sys_.n)
@@ -520,11 +514,6 @@ def _merit(res, bh2: float) -> float:
     """``‖F‖₂²`` of a :meth:`GeneralizedAlphaBase._residual` tuple, ``F = [r₁, Φ/(βh²)]``."""
     r1, Phi = res[4], res[5]
     return float(r1 @ r1 + (Phi @ Phi) / (bh2 * bh2))
-
-
-def _dense(A) -> np.ndarray:
-    """A float copy of ``A`` as a dense array (callers modify it in place)."""
-    return A.toarray().astype(float, copy=False) if sp.issparse(A) else np.array(A, dtype=float)
 
 
 class HHT(GeneralizedAlphaBase):

@@ -37,6 +37,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike
 
+from solver.denselu import DENSE_NEWTON_LIMIT, as_dense, factor_dense
 from solver.errors import DivergenceError, SolverError
 from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extraneous
 from solver.system import MechanicalSystem
@@ -141,6 +142,7 @@ class StaticLoadStepping(FixedStepIntegrator):
         self.roundoff = None if roundoff is None else float(roundoff)
         self.locking_tol = None if locking_tol is None else float(locking_tol)
         self.mu = self._initial_multipliers()
+        self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
         self._scale = 0.0  # largest first residual ‖R0‖∞ of a load step (N)
         self._energy = 0.0  # largest first-iteration correction energy W0 = |Δq₀ᵀR₀| (J)
         #: Which test ended the last increment: "residual", "energy" or "roundoff".
@@ -167,6 +169,8 @@ class StaticLoadStepping(FixedStepIntegrator):
 
     def _newton_step(self, lam, q, mu, R, Phi, Phi_q) -> np.ndarray:
         """The Newton correction ``[Δq, Δμ]`` of ``[R, Φ]`` at ``(q, μ)``."""
+        if self._dense:
+            return self._dense_step(lam, q, mu, R, Phi, Phi_q)
         K, _ = self.system.tangent(lam, q, np.zeros_like(q))
         if self.system.n_constraints:
             H = self.system.constraint_force_jacobian(lam, q, mu)
@@ -183,6 +187,28 @@ class StaticLoadStepping(FixedStepIntegrator):
         self.nlu += 1
         self.n_newton += 1
         return dx
+
+    def _dense_step(self, lam, q, mu, R, Phi, Phi_q) -> np.ndarray:
+        """:meth:`_newton_step` by dense LU (systems of up to ``DENSE_NEWTON_LIMIT`` unknowns,
+        where scipy.sparse's conversions and SuperLU's set-up cost more than the arithmetic)."""
+        sys_, v = self.system, np.zeros_like(q)
+        hook = getattr(sys_, "dense_tangent", None)
+        K = hook(lam, q, v)[0] if hook is not None else as_dense(sys_.tangent(lam, q, v)[0])
+        if sys_.n_constraints:
+            H = sys_.constraint_force_jacobian(lam, q, mu)
+            if H is not None:
+                K += as_dense(H)
+            P = as_dense(Phi_q)
+            K = np.block([[K, P.T], [P, np.zeros((P.shape[0], P.shape[0]))]])
+            rhs = np.concatenate([R, -Phi])
+        else:
+            rhs = R
+        solve = factor_dense(K)
+        if solve is None:
+            raise DivergenceError(f"divergence at load factor {lam:.9g}: singular tangent")
+        self.nlu += 1
+        self.n_newton += 1
+        return solve(rhs)
 
     def _advance(self, h, t_new):
         n, m = self.system.n, self.system.n_constraints
