@@ -542,14 +542,22 @@ class AncfModel(MechanicalSystem):
         """
         v = np.zeros(self.n) if v is None else v
         a = np.zeros(self.n) if a is None else a
-        b, bd, bdd = self.prescribed_state(t)
-        e, ed = self.B @ q + b, self.B @ v + bd
-        r = self.mesh_forces(t, e, ed) - self.M_full @ (self.B @ a + bdd)
-        joints = self.mesh.constraints.joints
-        owner = self.mesh.constraints.slave_joint
-        kinds = np.array([j.kind == "prescribed" for j in joints] + [False])
-        idx = np.flatnonzero(kinds[owner])
+        b, bd, bdd = self._prescribed_fast(t)  # (read only)
+        e, ed = self._Bq(q) + b, self._Bq(v) + bd
+        r = self.mesh_forces(t, e, ed) - self.M_full @ (self._Bq(a) + bdd)
+        idx = self._reaction_index()
         return idx, r[idx]
+
+    def _reaction_index(self) -> np.ndarray:
+        """The coordinates eliminated by ``prescribed`` joints (constant; a probe asks for them at
+        every output)."""
+        idx = getattr(self, "_reaction_idx", None)
+        if idx is None:
+            joints = self.mesh.constraints.joints
+            owner = self.mesh.constraints.slave_joint
+            kinds = np.array([j.kind == "prescribed" for j in joints] + [False])
+            idx = self._reaction_idx = np.flatnonzero(kinds[owner])
+        return idx
 
     def cholesky(self) -> np.ndarray:
         """Dense lower Cholesky factor ``L`` of ``M̄ = LLᵀ`` (Cholesky coordinates ``p = Lᵀq``)."""
