@@ -211,14 +211,21 @@ class PrescribedMotion:
         """Position, velocity and acceleration ``(k,)`` each at time ``t``."""
         p = np.asarray(self.position(t), dtype=float).reshape(-1)
         h = _FD_STEP
+        near = None  # position(t ± h), evaluated once for both differences
+
+        def neighbours():
+            return near or (np.asarray(self.position(t + h)), np.asarray(self.position(t - h)))
+
         if self.velocity is not None:
             v = np.asarray(self.velocity(t), dtype=float).reshape(-1)
         else:
-            v = (np.asarray(self.position(t + h)) - np.asarray(self.position(t - h))) / (2 * h)
+            near = neighbours()
+            v = (near[0] - near[1]) / (2 * h)
         if self.acceleration is not None:
             a = np.asarray(self.acceleration(t), dtype=float).reshape(-1)
         else:
-            a = (np.asarray(self.position(t + h)) - 2 * p + np.asarray(self.position(t - h))) / h**2
+            near = neighbours()
+            a = (near[0] - 2 * p + near[1]) / h**2
         return p, np.reshape(v, p.shape), np.reshape(a, p.shape)
 
 
@@ -282,6 +289,9 @@ class AncfModel(MechanicalSystem):
         self.prescribed = tuple(prescribed)
         self._check_prescribed()
         self._moving, self._G = self._prescribed_map()
+        where = {int(c): i for i, c in enumerate(self._moving)}
+        # each motion's columns in the moving coordinates (prescribed_state runs once per time)
+        self._moving_cols = [[where[int(c)] for c in pm.coordinates] for pm in self.prescribed]
         self._setup_fast_paths()
 
     # -- set-up ------------------------------------------------------------------------------------
@@ -380,9 +390,7 @@ class AncfModel(MechanicalSystem):
         k = self._moving.size
         p0 = self.b[self._moving]
         p, pd, pdd = p0.copy(), np.zeros(k), np.zeros(k)
-        where = {int(c): i for i, c in enumerate(self._moving)}
-        for pm in self.prescribed:
-            cols = [where[int(c)] for c in pm.coordinates]
+        for pm, cols in zip(self.prescribed, self._moving_cols, strict=True):
             p[cols], pd[cols], pdd[cols] = pm.values(t)
         if self._G is None:
             return self.b.copy(), np.zeros_like(self.b), np.zeros_like(self.b)
