@@ -46,6 +46,7 @@ __all__ = [
     "print_case_rows",
     "print_table",
     "single_blas_thread",
+    "solve_seconds",
     "timed",
     "write_json",
 ]
@@ -155,6 +156,13 @@ def timed(fn: Callable[[], object]) -> Timing:
     t0, c0 = time.perf_counter(), time.process_time()
     value = fn()
     return Timing(time.process_time() - c0, time.perf_counter() - t0, value)
+
+
+def solve_seconds(t: Timing) -> float:
+    """The time the peer benchmarks report for a run: its wall seconds, or its process CPU seconds
+    when ``ICADA_BENCH_CLOCK=cpu`` (on a machine shared with other jobs the wall time of a
+    descheduled run says more about the load than about the code)."""
+    return t.cpu if os.environ.get("ICADA_BENCH_CLOCK") == "cpu" else t.wall
 
 
 def best_of(fn: Callable[[], object], repeats: int = 3) -> Timing:

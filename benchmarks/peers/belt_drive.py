@@ -39,7 +39,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-from benchmarks.harness import timed  # noqa: E402
+from benchmarks.harness import solve_seconds, timed  # noqa: E402
 
 #: Physical parameters shared by both codes.
 BELT = dict(
@@ -251,7 +251,7 @@ def icada_belt(n: int, step: float, n_points: int = 4, par: dict = BELT, newton:
             newton=newton,
         )
     )
-    res, wall = run.value, run.wall
+    res, wall = run.value, solve_seconds(run)
     k = len(ts)
     out = {
         "t": ts,

@@ -16,7 +16,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-from benchmarks.harness import timed  # noqa: E402
+from benchmarks.harness import solve_seconds, timed  # noqa: E402
 
 
 def _quiet():
@@ -65,7 +65,7 @@ def cantilever(n: int, load_steps: int, L=2.0, E=2.07e11, b=0.1, h=0.1, k=5.0, r
     ss.staticSolver.numberOfLoadSteps = load_steps
     ss.staticSolver.newton.relativeTolerance = 1e-10
     ss.solutionSettings.writeSolutionToFile = False
-    wall = timed(lambda: exu.SolveStatic(mbs, ss)).wall
+    wall = solve_seconds(timed(lambda: exu.SolveStatic(mbs, ss)))
     u = mbs.GetNodeOutput(nodes[-1], exu.OutputVariableType.Displacement)
     return np.array(u[:2]), wall
 
@@ -90,7 +90,7 @@ def pendulum(
     ss.timeIntegration.newton.relativeTolerance = 1e-10
     ss.solutionSettings.writeSolutionToFile = False
     ss.timeIntegration.verboseMode = 0
-    wall = timed(lambda: exu.SolveDynamic(mbs, ss)).wall
+    wall = solve_seconds(timed(lambda: exu.SolveDynamic(mbs, ss)))
     r = mbs.GetNodeOutput(nodes[-1], exu.OutputVariableType.Position)
     return np.array(r[:2]), wall
 
@@ -194,7 +194,7 @@ def chain(
     ss.timeIntegration.verboseMode = int(os.environ.get("EXU_VERBOSE", 0))
     ss.solutionSettings.writeSolutionToFile = False
     ss.solutionSettings.sensorsWritePeriod = step
-    wall = timed(lambda: exu.SolveDynamic(mbs, ss)).wall
+    wall = solve_seconds(timed(lambda: exu.SolveDynamic(mbs, ss)))
     data = np.asarray(mbs.GetSensorStoredData(sens))  # columns t, x, y, z
     ts = sample_dt * np.arange(1, int(round(t_end / sample_dt)) + 1)
     idx = np.searchsorted(data[:, 0], ts - 0.5 * step)
@@ -358,7 +358,7 @@ def belt_drive(
         return True
 
     run = timed(solve)
-    ok, wall = run.value, run.wall
+    ok, wall = run.value, solve_seconds(run)
     ts = SAMPLE_T[SAMPLE_T <= par["t_end"] + 1e-12]
     k = len(ts)
     out = {

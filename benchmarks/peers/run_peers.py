@@ -38,7 +38,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))  # the repository root
 sys.path.insert(0, str(HERE))
 
-from benchmarks.harness import ROOT, load_average, timed  # noqa: E402
+from benchmarks.harness import ROOT, load_average, solve_seconds, timed  # noqa: E402
 LEVELS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 
 E, B, H, L = 2.07e11, 0.1, 0.1, 2.0
@@ -66,7 +66,7 @@ def _icada(scene: str, overrides: dict, probe: str):
 
     b = build(load_scene(ROOT / "samples" / scene, overrides))
     t = timed(lambda: run(b))
-    res, wall = t.value, t.wall
+    res, wall = t.value, solve_seconds(t)
     if not res.success:
         return np.full(2, np.nan), wall
     return res.probes[probe][-1], wall
@@ -164,7 +164,7 @@ def _chain_tip(b):
     from icada.scenes.builder import run
 
     t = timed(lambda: run(b))
-    res, wall = t.value, t.wall
+    res, wall = t.value, solve_seconds(t)
     if not res.success:
         return np.full((len(CHAIN_T), 2), np.nan), wall
     idx = [int(np.argmin(np.abs(res.t - t))) for t in CHAIN_T]
@@ -459,6 +459,7 @@ def to_markdown(doc: dict) -> str:
             else ""
         )
         + f", 1-min load average {r.get('load_avg_1min', '?')}"
+        + (", CPU time" if r.get("clock") == "cpu" else "")
         for r in runs
     )
     lines = [
@@ -472,7 +473,8 @@ def to_markdown(doc: dict) -> str:
         "inertia its elements carry (stiff chain, E = 2e11 Pa, 1 s, max tip distance at "
         "t = 0.25, 0.5, 0.75, 1 s; flexible chain, E = 2e8 Pa: the same measure against the "
         "code's own finest run, 8 elements per link, h = 1.25e-4 s; setting k/link = elements "
-        "per link); wall time of the solve only, model building excluded. "
+        "per link); wall time (or, where the run says so, process CPU time) of the solve only, "
+        "model building excluded. "
         "The chain is run with icada's scene element (beam2d, shear-deformable) and, like for "
         "like with Exudyn's ANCFCable2D + revolute joints, with icada cable2d + pins. The belt "
         "drive (benchmarks/peers/belt_drive.py) is cable2d / ANCFCable2D in both codes "
@@ -571,12 +573,20 @@ def main(argv=None) -> int:
     ap.add_argument("--doc", help="also replace the Peers section of this markdown file")
     ap.add_argument("--from-json", help="skip the runs; render this results file")
     ap.add_argument(
+        "--clock",
+        choices=("wall", "cpu"),
+        default="wall",
+        help="time of a solve: wall seconds, or process CPU seconds (both codes; for a machine "
+        "shared with other jobs, where a descheduled run's wall time measures the load)",
+    )
+    ap.add_argument(
         "--problems",
         default=",".join(PROBLEMS),
         help="comma-separated subset of " + ",".join(PROBLEMS) + "; the other "
         "problems' rows are kept from --json (their run date is kept per problem)",
     )
     args = ap.parse_args(argv)
+    os.environ["ICADA_BENCH_CLOCK"] = args.clock  # read by harness.solve_seconds
     if args.from_json:
         doc = json.loads(Path(args.from_json).read_text())
     else:
@@ -596,6 +606,7 @@ def main(argv=None) -> int:
             # 1-min load average before and after: timings are comparable only on a quiet box
             "load_avg_1min": [round(load_before, 2), round(load_average(), 2)],
             "problems": names,
+            "clock": args.clock,
         }
         kept_names = [PROBLEMS[k] for k in PROBLEMS if k not in names]
         kept = [r for r in old.get("rows", []) if r["problem"] in kept_names]

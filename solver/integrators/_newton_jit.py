@@ -16,7 +16,26 @@ import numpy as np
 
 from solver._jit import njit
 
-__all__ = ["balance", "newton_matrix", "predict", "subtract_update"]
+__all__ = ["balance", "newton_matrix", "predict", "predictors", "subtract_update"]
+
+
+@njit
+def predictors(q, v, a, G, Ma_m, h, cqa, cva, af):
+    """Per step: ``q̂ = q + h v + cqa a``, ``v̂ = v + cva a`` (``cqa = h²(½ − β)``,
+    ``cva = h(1 − γ)``), the old-value residual part ``base = M(α_m a) + α_f G`` from
+    ``Ma_m = M(α_m a)``, and ``max |G|``."""
+    n = q.size
+    q_hat, v_hat, base = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        q_hat[i] = (q[i] + h * v[i]) + cqa * a[i]
+        v_hat[i] = v[i] + cva * a[i]
+    gmax = 0.0
+    for i in range(G.size):
+        base[i] = Ma_m[i] + af * G[i]
+        x = abs(G[i])
+        if x > gmax:
+            gmax = x
+    return q_hat, v_hat, base, gmax
 
 
 @njit

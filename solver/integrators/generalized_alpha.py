@@ -33,7 +33,13 @@ from numpy.typing import ArrayLike
 from solver.denselu import DENSE_NEWTON_LIMIT, as_dense, factor_dense
 from solver.errors import DivergenceError, SolverError
 from solver.fastsparse import square_constructor
-from solver.integrators._newton_jit import balance, newton_matrix, predict, subtract_update
+from solver.integrators._newton_jit import (
+    balance,
+    newton_matrix,
+    predict,
+    predictors,
+    subtract_update,
+)
 from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extraneous
 from solver.system import MechanicalSystem
 from solver.tolerances import (
@@ -209,10 +215,10 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         values (one compiled pass per residual, :func:`~solver.integrators._newton_jit.predict`),
         the old-value part of the residual and the old ``‖G‖∞`` of the residual scale.
         """
-        q_hat = self.q + h * self.v + (h * h * (0.5 - self.beta)) * self.a
-        v_hat = self.v + (h * (1.0 - self.gamma)) * self.a
-        base = self._M_apply @ (self.alpha_m * self.a) + self.alpha_f * self._G
-        return base, q_hat, v_hat, self.beta * h * h, self.gamma * h, np.abs(self._G).max()
+        q_hat, v_hat, base, g_old = predictors(
+            self.q, self.v, self.a, self._G, self._M_apply @ (self.alpha_m * self.a), h,
+            h * h * (0.5 - self.beta), h * (1.0 - self.gamma), self.alpha_f)
+        return base, q_hat, v_hat, self.beta * h * h, self.gamma * h, g_old
 
     def _residual(self, h, t_new, a, lam, step):
         """State at ``a`` and the residuals; returns ``(q, v, G, Φ_q, r1, Φ, converged,

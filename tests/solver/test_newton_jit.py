@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from solver.integrators._newton_jit import balance, newton_matrix, predict, subtract_update
+from solver.integrators._newton_jit import (
+    balance,
+    newton_matrix,
+    predict,
+    predictors,
+    subtract_update,
+)
 
 
 def _vectors(n=13, k=6, seed=4):
@@ -19,6 +25,16 @@ def test_predict_is_the_newmark_update():
     np.testing.assert_array_equal(q, q_hat + cq * a)
     np.testing.assert_array_equal(v, v_hat + cv * a)
     assert qmax == np.abs(q_hat + cq * a).max()
+
+
+def test_predictors_are_the_old_value_parts():
+    q, v, a, G, Ma_m = _vectors(k=5)
+    h, cqa, cva, af = 1e-3, 0.25e-6, 0.4e-3, 0.45
+    q_hat, v_hat, base, gmax = predictors(q, v, a, G, Ma_m, h, cqa, cva, af)
+    np.testing.assert_array_equal(q_hat, q + h * v + cqa * a)
+    np.testing.assert_array_equal(v_hat, v + cva * a)
+    np.testing.assert_array_equal(base, Ma_m + af * G)
+    assert gmax == np.abs(G).max()
 
 
 def test_balance_is_the_residual_and_its_norms():
