@@ -38,9 +38,10 @@ class _Gather:
     """``y = A x`` and ``z = Aᵀ y`` for a constant sparse ``A (m, n)``.
 
     ANCF joint matrices are selections (pins, prescribed and shared coordinates give at most one
-    entry per row of ``B``); then the products are an index take and a ``bincount`` (≈2 µs for
-    1000 rows; the sum is the compiled :func:`scatter_add`) instead of scipy's sparse matvec (≈8 µs of call overhead each). Rows with couplings
-    (rigid, gradient-transformed or C² joints) keep the CSR product.
+    entry per row of ``B``); then the products are an index take and the compiled
+    :func:`scatter_add` (≈2 µs for 1000 rows) instead of scipy's sparse matvec (≈8 µs of call
+    overhead each). Rows with couplings (rigid, gradient-transformed or C² joints) keep the CSR
+    product.
     """
 
     def __init__(self, A: sp.spmatrix) -> None:

@@ -65,10 +65,16 @@ def _cases(quick: bool) -> list[tuple[str, str, dict]]:
 
 
 def _build(scene: str, over: dict, newton: str):
-    from icada.scenes import load_scene
-    from icada.scenes.builder import build
+    import tomllib
 
-    b = build(load_scene(ROOT / "samples" / scene, over))
+    from icada.scenes.builder import build
+    from icada.scenes.parse import parse_scene
+
+    path = ROOT / "samples" / scene
+    doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    if over.get("force.model") == "cable-eb":
+        doc["force"].pop("rule", None)  # a continuum quadrature key the cable model refuses
+    b = build(parse_scene(doc, path, over))
     if newton != "full" and b.method in ("hht", "genalpha"):
         b.options["newton"] = newton
     return b

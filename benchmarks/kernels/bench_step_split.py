@@ -9,20 +9,19 @@ scene builder), one whole ``run`` per row, with the process CPU time split into
 * ``lapack``: the dense LU (``dgetrf``) and solves (``dgetrs``) of the Newton matrix;
 * ``python``: the rest — integrator and model bookkeeping in numpy/scipy calls, probes, output.
 
-Every compiled function is wrapped only after a warm-up run (so nothing is compiled while
-wrapped); the wrappers' own cost (a calibrated empty call each) is subtracted from the
-compiled columns and the whole run. Usage::
+The CPU time is the least of ``--repeats`` plain runs; the split comes from as many runs with
+every compiled function and LAPACK call wrapped by a CPU timer (installed after a warm-up run, so
+nothing compiles while wrapped), each call's booked time less the timer's own overhead (calibrated
+on an empty function), as shares of the plain run. Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/kernels/bench_step_split.py [--repeats 3] [--json PATH]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/kernels/bench_step_split.py [--repeats 3] [--quick]
+        [--json PATH]
 """
 
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
-
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
@@ -32,6 +31,7 @@ from benchmarks.harness import (  # noqa: E402
     parser,
     print_table,
     single_blas_thread,
+    timed,
     write_json,
 )
 
@@ -76,18 +76,8 @@ class _Split:
 
     def _wrap(self, owner, name: str, kind: str) -> None:
         fn = getattr(owner, name)
-        acc, calls, clock = self.acc, self.calls, time.process_time
-
-        def timed(*args, **kwargs):
-            t0 = clock()
-            try:
-                return fn(*args, **kwargs)
-            finally:
-                acc[kind] += clock() - t0
-                calls[kind] += 1
-
         self._undo.append((owner, name, fn))
-        setattr(owner, name, timed)
+        setattr(owner, name, _accumulating(fn, self.acc, self.calls, kind))
 
     def __enter__(self):
         from numba.core.registry import CPUDispatcher
@@ -109,69 +99,73 @@ class _Split:
             setattr(owner, name, fn)
 
 
-def _wrapper_cost() -> float:
-    """CPU seconds one accumulator wrapper adds to a call (an empty function, least of 5)."""
-    acc = {"k": 0.0}
-    clock = time.process_time
+def _accumulating(fn, acc: dict, calls: dict, kind: str):
+    """``fn`` with its CPU seconds added to ``acc[kind]`` and its calls counted in ``calls``."""
+
+    def wrapped(*args, **kwargs):
+        t = timed(lambda: fn(*args, **kwargs))
+        acc[kind] += t.cpu
+        calls[kind] += 1
+        return t.value
+
+    return wrapped
+
+
+def _inner_cost() -> float:
+    """CPU seconds the accumulating wrapper books on an empty function's call (its own timer
+    overhead inside the measured interval), least of 5 batches."""
 
     def empty():
         return None
 
-    def timed():
-        t0 = clock()
-        try:
-            return empty()
-        finally:
-            acc["k"] += clock() - t0
-
-    best = np.inf
+    best = float("inf")
     for _ in range(5):
-        t0 = clock()
+        acc, calls = {"k": 0.0}, {"k": 0}
+        wrapped = _accumulating(empty, acc, calls, "k")
         for _ in range(20000):
-            timed()
-        t1 = clock()
-        for _ in range(20000):
-            empty()
-        best = min(best, ((t1 - t0) - (clock() - t1)) / 20000)
-    return max(best, 0.0)
+            wrapped()
+        best = min(best, acc["k"] / calls["k"])
+    return best
 
 
-def run_row(scene: str, over: dict, drop_rule: bool, repeats: int, cost: float) -> dict:
+def run_row(scene: str, over: dict, drop_rule: bool, repeats: int, inner: float) -> dict:
+    """Least CPU time of ``repeats`` plain runs and the split of the fastest wrapped run."""
     from icada.scenes.builder import run
 
     run(_build(scene, over, drop_rule), report=None)  # warm-up: load every compiled function
-    best = None
+    total, split_best = float("inf"), None
     for _ in range(repeats):
         b = _build(scene, over, drop_rule)
+        t = timed(lambda b=b: run(b, report=None))
+        total, res = min(total, t.cpu), t.value
+        b = _build(scene, over, drop_rule)
         with _Split() as split:
-            t0 = time.process_time()
-            res = run(b, report=None)
-            total = time.process_time() - t0
-        n_calls = sum(split.calls.values())
-        total -= n_calls * cost
-        k = split.acc["kernels"] - split.calls["kernels"] * cost
-        la = split.acc["lapack"] - split.calls["lapack"] * cost
-        row = {"total": total, "kernels": k, "lapack": la, "python": total - k - la,
-               "calls": split.calls["kernels"], "steps": int(res.counters["steps"]),
-               "iters": int(res.counters["n_newton"])}
-        if best is None or row["total"] < best["total"]:
-            best = row
-    best["us_step"] = best["total"] / max(best["steps"], 1) * 1e6
-    best["us_iter"] = best["total"] / max(best["iters"], 1) * 1e6
-    for key in ("kernels", "lapack", "python"):
-        best[f"{key}_pct"] = 100 * best[key] / best["total"]
-    return best
+            tw = timed(lambda b=b: run(b, report=None))
+        if split_best is None or tw.cpu < split_best[0]:
+            split_best = (tw.cpu, dict(split.acc), dict(split.calls))
+    _, acc, calls = split_best
+    row = {"total": total, "steps": int(res.counters["steps"]),
+           "iters": int(res.counters["n_newton"]), "calls": calls["kernels"]}
+    for key in ("kernels", "lapack"):
+        row[key] = acc[key] - calls[key] * inner
+        row[f"{key}_pct"] = 100 * row[key] / total
+    row["python_pct"] = 100 - row["kernels_pct"] - row["lapack_pct"]
+    row["us_step"] = total / max(row["steps"], 1) * 1e6
+    row["us_iter"] = total / max(row["iters"], 1) * 1e6
+    return row
 
 
 def main(argv=None) -> int:
     ap = parser(__doc__, repeats=3)
     args = ap.parse_args(argv)
     load0 = load_average()
-    cost = _wrapper_cost()
-    rows = []
+    inner = _inner_cost()
+    rows, cases = [], _cases()
+    if args.quick:
+        cases, args.repeats = cases[:1], 1
     with single_blas_thread():
-        for name, scene, over, drop in _cases():
-            rows.append({"row": name, **run_row(scene, over, drop, args.repeats, cost)})
+        for name, scene, over, drop in cases:
+            rows.append({"row": name, **run_row(scene, over, drop, args.repeats, inner)})
             print(f"# {name} done", file=sys.stderr, flush=True)
     print_table(rows, [("row", "row", ""), ("total", "CPU s", ".4f"), ("steps", "steps", "d"),
                        ("iters", "Newton it.", "d"), ("us_step", "µs/step", ".0f"),
@@ -179,7 +173,7 @@ def main(argv=None) -> int:
                        ("kernels_pct", "compiled %", ".0f"), ("lapack_pct", "LAPACK %", ".0f"),
                        ("python_pct", "Python %", ".0f")])
     load = (load0, load_average())
-    print(f"wrapper cost {cost * 1e6:.2f} µs per call (subtracted); "
+    print(f"timer overhead {inner * 1e6:.2f} µs per wrapped call (subtracted); "
           f"1-min load average {load[0]:.2f} → {load[1]:.2f}")
     write_json(args.json, {"repeats": args.repeats, "load_avg_1min": load, "rows": rows},
                "step_split")

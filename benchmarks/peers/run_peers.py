@@ -39,6 +39,7 @@ sys.path.insert(0, str(HERE.parents[1]))  # the repository root
 sys.path.insert(0, str(HERE))
 
 from benchmarks.harness import ROOT, load_average, solve_seconds, timed  # noqa: E402
+
 LEVELS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 
 E, B, H, L = 2.07e11, 0.1, 0.1, 2.0
@@ -316,24 +317,32 @@ def _belt_setting(n: int, h: float) -> str:
     return f"n={n} h={h:g}"
 
 
-#: Why icada is slower and what would close the gap (profiles named in the text; figures from the
-#: committed run, results.json of 2026-12-14 04:18 UTC).
-NOTES = """**Where icada is slower, and why.** In this run (a machine shared with other jobs: 1-min
-load average 3.4–5.1 on 2 CPUs, so absolute times are inflated and the shortest runs are noisy) the
-gap is 1.1–14× on the elastica (it closes with model size: 14× at 4 elements, 5.9× at 8, 2.7× at 16,
-1.1× at 32), 15–18× on the coarse pendulum rungs, 1.5–2.1× on the stiff eight-link chain with
-icada's beam2d scene element (like for like with cable2d, icada is as fast: 0.91–1.0×) and 3.5–17×
-on the belt drive (5.8–32× before the multibody tangent assembly below); icada is *faster* on
-the fine pendulum rungs (Exudyn's 8-element pendulum costs
-0.2 s, ~200× its 4-element one; cause not investigated) and it is the only code that reaches 1e-4 on
-the chain: Exudyn's error stalls at 1.4e-4 (h = 1e-3) and grows to 5.6e-4 at h = 5e-4 while its run
-time jumps to 5.3 s — its Newton cannot reach the relative tolerance 1e-8 there.
+#: Why icada is slower and what would close the gap (profiles named in the text; elastica, pendulum
+#: and chain figures from the run of 2026-12-19 23:53 UTC, the others from their own runs).
+NOTES = """**Where icada is slower, and why (elastica, pendulum, stiff chain: run of 2026-12-19
+23:53 UTC).** The machine was shared with other jobs (1-min load average 4.4–6.4 on 2 CPUs); wall
+times measured the load more than the codes (Exudyn's own runs varied 2× between two runs of the
+same ladder), so these three problems are timed by each code's process CPU time (`--clock cpu`). At
+equal error icada is 1.5–6.1× Exudyn on the elastica (0.81× at 1e-6, 32 elements), 7.4–12× on the
+coarse pendulum rungs (and 18× *faster* on the fine one, where Exudyn's 8-element pendulum costs
+0.25 s, ~200× its 4-element one; cause not investigated), 1.8–2.0× on the stiff eight-link chain
+with icada's beam2d scene element and 0.68–0.84× like for like with cable2d. The same ladders on the
+commit before the compiled step work (8b81b23), run by the same script just before, in the same
+session (23:51 UTC, load 5.0–6.7): elastica 14 / 6.7 / 6.7 / 2.9 / 1.2×, pendulum 16 / 16 / 16 /
+0.087×, chain beam2d 2.0 / 2.5×, chain cable2d 1.3 / 1.3× (levels 1e-2 … 1e-6). icada is the only
+code that reaches 1e-4 on the chain: Exudyn's error stalls at 1.4e-4 (h = 1e-3) and grows to 5.6e-4
+at h = 5e-4 while its run time jumps to 7 s CPU — its Newton cannot reach the relative tolerance
+1e-8 there.
 
-Chain and pendulum profile (`python -m cProfile` of `run()` on eight_link_chain_stiff with element
-cable2d, 1 s, h = 1e-3, before the per-time caching of prescribed motions): 1000 steps, 3470
-residuals, 2470 tangent assemblies and sparse LU factorisations (full Newton), 6143 planar cable
-force calls at ~55 µs; per-call numpy and scipy.sparse overhead on arrays of a few dozen numbers,
-not arithmetic. Exudyn does the same generalized-α Newton in C++.
+Where icada's time goes now (`OPENBLAS_NUM_THREADS=1 python benchmarks/kernels/bench_step_split.py`,
+CPU time, load 4: share of a whole `run` in compiled numba calls / LAPACK getrf+getrs / the
+interpreted rest): pendulum n = 4, h = 2.5e-3: 116 µs per Newton iteration, 26 / 7 / 67 %; elastica
+n = 16: 180 µs, 26 / 20 / 53 %; stiff chain beam2d h = 4e-3 (1295 iterations, 4.3 per step): 265 µs,
+39 / 19 / 42 %; cable2d: 179 µs, 34 / 19 / 47 % (docs/compiled-core.md). The interpreted rest is
+spread over some fifty numpy calls and Python frames per iteration (model gather and scatter, the
+Newton bookkeeping, the step and output logic, probes), each 1–5 µs; Exudyn does the same
+generalized-α Newton in C++ and keeps its Jacobian over several iterations (on the stiff chain
+icada's modified Newton saves nothing: it refactorises as often and doubles the residuals).
 
 **Belt drive** (benchmarks/peers/belt_drive.py; both codes: closed belt of cables, EA = 2 kN, EI =
 2.7e-3 N·m², ρA = 0.048 kg/m, 2 % initial stretch, pulleys R = 0.05 m at d = 0.2 m, ω1 ramp 0 → 50

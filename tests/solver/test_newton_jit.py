@@ -47,7 +47,8 @@ def test_balance_is_the_residual_and_its_norms():
         np.testing.assert_array_equal(Gin, G_ref)
         ref = wm * Ma + base + wf * G_ref
         np.testing.assert_array_equal(r1, ref)
-        assert (ma, qa, norm, finite) == (np.abs(Ma).max(), np.abs(Q).max(), np.abs(ref).max(), True)
+        scales = (np.abs(Ma).max(), np.abs(Q).max(), np.abs(ref).max(), True)
+        assert (ma, qa, norm, finite) == scales
     Q[3] = np.nan
     assert not balance(Ma, base, Q, G.copy(), wm, wf, False)[4]
 
