@@ -6,7 +6,9 @@ Layout (docs/results-format.md): ``/times (k,)``, ``/q (k, n)``, ``/v (k, n)``, 
 ``format_version``, versions, ``status`` and the work counters. Format 2 adds ``/outputs/<name>
 (k, ...)`` (arrays the caller computes at each output, e.g. the prescribed part ``b(t)`` of the mesh
 coordinates) and ``/bodies/<name>`` (drawn rigid bodies: radius, width, axis and their centre and
-angle at each output), so pictures never need the scene that produced the run.
+angle at each output), so pictures never need the scene that produced the run; ``/parts/<name>``
+holds each flexible part after the first (``/mesh``): its mesh, the columns of ``/q`` that are its
+reduced coordinates and its prescribed ``b(t)``.
 
 While running, the file is ``<path>.tmp-<pid>`` opened in HDF5 SWMR mode: every block is flushed
 with ordered metadata writes, so a killed process leaves a file any reader can open holding all
@@ -32,7 +34,7 @@ from solver.errors import SolverError
 from solver.h5safe import H5_ERRORS, json_attribute, open_checked
 
 __all__ = [
-    "FORMAT", "FORMAT_VERSION", "DrawnBody", "ResultWriter", "Results", "is_complete",
+    "FORMAT", "FORMAT_VERSION", "DrawnBody", "DrawnPart", "ResultWriter", "Results", "is_complete",
     "picture_outputs", "read_results",
 ]
 
@@ -79,7 +81,37 @@ class DrawnBody:
             raise SolverError(f"DrawnBody {self.name}: radius and width must be finite, radius > 0")
 
 
-def _series(outputs, bodies) -> list[tuple[str, OutputFunction, tuple[int, ...]]]:
+@dataclass(frozen=True)
+class DrawnPart:
+    """A flexible part after the first that pictures draw (``/parts/<name>``).
+
+    Attributes
+    ----------
+    name : str
+    mesh_writer : callable ``(h5py.Group) -> None``
+        Fills ``/parts/<name>/mesh`` (the layout of ``/mesh``, docs/mesh-format.md).
+    columns : (int, int)
+        ``(start, stop)``: its reduced coordinates are ``/q[:, start:stop]``.
+    b : callable ``(t, q, v) -> (n_coordinates,)`` or None
+        Its prescribed mesh coordinates ``b(t)`` (None: constant, the mesh's own ``b``).
+    n_coordinates : int
+        Its mesh coordinates (the shape of ``b``).
+    """
+
+    name: str
+    mesh_writer: Callable
+    columns: tuple[int, int]
+    b: OutputFunction | None = None
+    n_coordinates: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.name or "/" in self.name:
+            raise SolverError(f"DrawnPart: name {self.name!r} must be non-empty without '/'")
+        if not 0 <= self.columns[0] <= self.columns[1]:
+            raise SolverError(f"DrawnPart {self.name}: columns {self.columns} are not a range")
+
+
+def _series(outputs, bodies, parts=()) -> list[tuple[str, OutputFunction, tuple[int, ...]]]:
     """(dataset path, function, value shape) of every per-output array besides q, v, probes."""
     out = []
     for name, (fn, shape) in (outputs or {}).items():
@@ -89,26 +121,41 @@ def _series(outputs, bodies) -> list[tuple[str, OutputFunction, tuple[int, ...]]
     for b in bodies or ():
         out.append((f"bodies/{b.name}/centre", b.centre, (3,)))
         out.append((f"bodies/{b.name}/angle", b.angle, ()))
+    for p in parts:
+        if p.b is not None:
+            out.append((f"parts/{p.name}/b", p.b, (int(p.n_coordinates),)))
     return out
 
 
-def picture_outputs(system) -> dict:
+def picture_outputs(system, part_names: Sequence[str] = ()) -> dict:
     """:class:`ResultWriter` keywords that store what pictures need (docs/results-format.md).
 
     ``outputs={"b": ...}``: the prescribed part ``b(t)`` of the mesh coordinates at each output,
     when the model has prescribed motions; ``bodies``: every wheel of a contact (pulley,
-    sprocket, idler) with its centre and angle at each output.
+    sprocket, idler) with its centre and angle at each output; ``parts``: every flexible part
+    after the first, named ``part_names[k]`` (default ``part1``, ``part2``, ...).
 
     Parameters
     ----------
     system : AncfModel or MultibodySystem
         ``ResultWriter(path, mesh_writer=..., **picture_outputs(system))``.
+    part_names : sequence of str, optional
+        Names of the parts after the first.
     """
     model = getattr(system, "model", system)  # a MultibodySystem wraps its AncfModel
-    kw: dict = {"bodies": []}
+    kw: dict = {"bodies": [], "parts": []}
     if getattr(model, "prescribed", ()):
         n = int(model.mesh.n_coordinates)
         kw["outputs"] = {"b": (lambda t, q, v: model.prescribed_state(t)[0], (n,))}
+    models = getattr(system, "models", (model,))
+    slices = getattr(system, "mesh_slices", ())
+    names = list(part_names) or [f"part{k}" for k in range(1, len(models))]
+    for name, m, sl in zip(names, models[1:], slices[1:], strict=True):
+        b = None
+        if getattr(m, "prescribed", ()):
+            b = (lambda t, q, v, m=m: m.prescribed_state(t)[0])
+        kw["parts"].append(DrawnPart(name, m.mesh.write_group, (sl.start, sl.stop), b,
+                                     int(m.mesh.n_coordinates)))
     for contact in getattr(system, "contacts", ()):
         for wheel in getattr(contact, "wheels", ()):  # pulleys, sprockets, idlers: discs
 
@@ -148,6 +195,9 @@ class ResultWriter:
     probe_info : mapping name -> dict, optional
         ``{"unit": str, "components": [str, ...]}`` of a probe, stored as the attributes ``unit``
         and ``components`` (JSON) of ``/probes/<name>`` (axis labels and legends of plots).
+    parts : sequence of DrawnPart, optional
+        The flexible parts after the first, under ``/parts/<name>``: attributes ``index``,
+        ``columns`` (start, stop), the group ``mesh`` and, if prescribed, the dataset ``b (k, n)``.
     """
 
     def __init__(
@@ -159,11 +209,12 @@ class ResultWriter:
         outputs: Mapping[str, tuple[OutputFunction, tuple[int, ...]]] | None = None,
         bodies: Sequence[DrawnBody] = (),
         probe_info: Mapping[str, dict] | None = None,
+        parts: Sequence[DrawnPart] = (),
     ) -> None:
         self.path = Path(path)
         self.probe_info = dict(probe_info or {})
-        self.bodies = tuple(bodies)
-        self._series = _series(outputs, self.bodies)
+        self.bodies, self.parts = tuple(bodies), tuple(parts)
+        self._series = _series(outputs, self.bodies, self.parts)
         self.partial_path = self.path.with_name(f"{self.path.name}.tmp-{os.getpid()}")
         self.mesh_writer = mesh_writer
         self.written = self.path
@@ -247,6 +298,11 @@ class ResultWriter:
             g.attrs.update({"kind": "disc", "index": i, "radius": float(b.radius),
                             "width": float(b.width),
                             "axis": np.asarray(b.axis, dtype=float)})
+        parts = f.create_group("parts")
+        for i, p in enumerate(self.parts):
+            g = parts.create_group(p.name)
+            g.attrs.update({"index": i, "columns": np.asarray(p.columns, dtype=np.int64)})
+            p.mesh_writer(g.create_group("mesh"))
         for name, _, shape in self._series:
             f.create_dataset(name, (0, *shape), "f8", maxshape=(None, *shape),
                              chunks=(_chunk_rows(int(np.prod(shape))), *shape))
@@ -360,6 +416,9 @@ class Results:
         ``angle (k,)`` [rad].
     probe_info : dict name -> dict
         ``unit`` (str) and ``components`` (list of str) of the probes that have them.
+    parts : dict name -> dict
+        ``/parts``: ``columns`` ``(start, stop)`` of ``q`` and ``b (k, n)`` or None of each
+        flexible part after the first (its mesh is the group ``/parts/<name>/mesh``).
     """
 
     path: Path
@@ -372,6 +431,7 @@ class Results:
     outputs: dict = field(default_factory=dict)
     bodies: dict = field(default_factory=dict)
     probe_info: dict = field(default_factory=dict)
+    parts: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         k = self.times.shape[0]
@@ -451,6 +511,21 @@ def _bodies(f, k: int, where: str) -> dict:
     return out
 
 
+def _parts(f, where: str) -> dict:
+    """``/parts``: name -> ``{"columns": (start, stop), "b": dataset or None}`` in writer
+    order."""
+    groups = _group(f, "parts", where, required=False)
+    out = {}
+    for name in sorted(groups, key=lambda x: (int(groups[x].attrs.get("index", 0)), x)):
+        g = groups[name]
+        cols = np.asarray(g.attrs.get("columns", ()))
+        if cols.shape != (2,) or cols.dtype.kind not in "iu" or not 0 <= cols[0] <= cols[1]:
+            raise SolverError(f"{where}: /parts/{name} lacks its columns (start, stop)")
+        b = _dataset(g, "b", 2, where) if "b" in g else None
+        out[name] = {"columns": (int(cols[0]), int(cols[1])), "b": b}
+    return out
+
+
 def _probe_info(probes, where: str) -> dict:
     out = {}
     for name, g in probes.items():
@@ -481,6 +556,8 @@ def _read(path: Path, f) -> Results:
         series[f"probes/{name}/value"] = g.get("value")
     outputs = _group(f, "outputs", where, required=False)
     series.update({f"outputs/{x}": ds for x, ds in outputs.items()})
+    parts = _parts(f, where)
+    series.update({f"parts/{x}/b": p["b"] for x, p in parts.items() if p["b"] is not None})
     for name, ds in series.items():
         if not hasattr(ds, "shape") or len(ds.shape) < 1 or ds.dtype.kind not in "fiu":
             raise SolverError(f"{where}: /{name} is not an array of output values")
@@ -493,6 +570,8 @@ def _read(path: Path, f) -> Results:
         {name: (g["t"][:k], g["value"][:k]) for name, g in probes.items()}, settings, attrs,
         {x: ds[:k] for x, ds in outputs.items()}, _bodies(f, k, where),
         _probe_info(probes, where),
+        {x: {"columns": p["columns"], "b": None if p["b"] is None else p["b"][:k]}
+         for x, p in parts.items()},
     )
 
 

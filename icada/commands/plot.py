@@ -170,5 +170,6 @@ def _picture(runs, args, out: Path) -> str:
         f", displacement x{args.magnify:g}" if args.magnify != 1 else "")
     render_configurations(r.mesh, [r.e[k] for k in idx], field, out, args.magnify, args.samples,
                           title=title, window_size=args.size,
-                          extras=r.pulleys(float(r.times[idx[-1]])))
+                          extras=r.pulleys(float(r.times[idx[-1]])),
+                          parts=[(p.mesh, [p.e[k] for k in idx]) for p in r.parts])
     return f"{field} at {label} = {times}{unit}"

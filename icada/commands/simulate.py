@@ -110,7 +110,7 @@ def _writer(path: Path, build):
 
     info = scene_probe_info(scene, build.mesh.element.dim)
     return SceneWriter(path, mesh_writer=_mesh_writer(build.mesh), probe_info=info,
-                       **picture_outputs(build.model))
+                       **picture_outputs(build.model, [name for name, *_ in build.parts]))
 
 
 def summary(build, result) -> dict:

@@ -53,6 +53,7 @@ class Build:
     times : ndarray (k,)
         Output times (load factors in statics).
     probes : dict name -> callable ``(t, q, v) -> ndarray``
+        Of the system's coordinates (every part's, bodies').
     auto : AutoSpec or None
         Set for ``method = "auto"``: :func:`run` chooses ``options["h"]`` first.
     choice : AutoChoice or None
@@ -70,6 +71,7 @@ class Build:
     probes: dict = field(default_factory=dict)
     auto: AutoSpec | None = None
     choice: AutoChoice | None = None
+    parts: tuple = ()  # (name, mesh, model) of each [parts.<name>] after the first
 
     @property
     def n_constraints_eliminated(self) -> int:
@@ -77,7 +79,13 @@ class Build:
         return int(self.mesh.n_coordinates - self.mesh.n_dof)
 
 
+#: Tables of a part's own (``[parts.<name>.<table>]`` in a part's messages).
+_PART_TABLES = ("geometry", "element", "material", "section", "force", "joints")
+
+
 def _err(scene: Scene, table: str, message: str) -> SceneError:
+    if scene.part is not None and table.split(".")[0] in _PART_TABLES:
+        table = f"parts.{scene.part}.{table}"
     return SceneError(f"{scene.path}: [{table}] {message}")
 
 
@@ -364,6 +372,8 @@ def _loads(scene: Scene, mesh):
 
     loads, moments = [], []
     for spec in scene.loads:
+        if spec.part != scene.part:
+            continue  # another part's
         table = f"loads.{spec.name}"
         scale = _scale(scene, spec.function)
         if spec.type == "distributed":
@@ -489,30 +499,15 @@ def build(scene: Scene) -> Build:
         For mesh-dependent problems (an index outside the mesh, a curved reference for
         ``simplified-eb``), naming the file and table.
     """
-    from icada.scenes.probes import make_probes
-    from solver.errors import SolverError
-
     if scene.plate is not None:
         from icada.scenes.plates import build_plate
 
         mesh, model, q0, v0, probes = build_plate(scene, lambda fn: _scale(scene, fn))
     else:
-        from icada.scenes.loops import prestretched
-
-        element = _element(scene)
-        mesh = _rigid_joints(scene, _loop_mesh(scene, _base_mesh(scene, element)))
-        if scene.prestretch:
-            mesh = prestretched(mesh, scene.prestretch)[0]
-        joints, motions = _scene_joints(scene, mesh)
-        try:
-            mesh = mesh.with_joints(joints)
-        except SolverError as exc:
-            raise _err(scene, "joints", str(exc)) from None
-        model = _model(scene, mesh, motions)
-        q0, v0 = _initial(scene, mesh, model)
-        probes = make_probes(scene, mesh, model)
-    if scene.system is not None:
-        model, q0, v0, probes = _with_system(scene, mesh, model, q0, v0, probes)
+        mesh, model, q0, v0, probes = _build_part(scene)
+    parts = [(p.name, *_build_part(scene.part_view(p))) for p in scene.parts]
+    if scene.system is not None or parts:
+        model, q0, v0, probes = _with_system(scene, (mesh, model, q0, v0, probes), parts)
     method = scene.integrator.method
     if method == "static":
         from icada.scenes.static import SceneStatic
@@ -531,7 +526,30 @@ def build(scene: Scene) -> Build:
         np.asarray(scene.output.times),
         probes,
         _auto_spec(scene),
+        parts=tuple((name, m, mdl) for name, m, mdl, *_ in parts),
     )
+
+
+def _build_part(scene: Scene):
+    """``(mesh, model, q0, v0, probes)`` of one flexible part (``scene`` or a
+    :meth:`~icada.scenes.scene.Scene.part_view`): its mesh with its joints, its model with its
+    loads, its initial state and its mesh probes (of its own coordinates)."""
+    from icada.scenes.loops import prestretched
+    from icada.scenes.probes import make_probes
+    from solver.errors import SolverError
+
+    element = _element(scene)
+    mesh = _rigid_joints(scene, _loop_mesh(scene, _base_mesh(scene, element)))
+    if scene.prestretch:
+        mesh = prestretched(mesh, scene.prestretch)[0]
+    joints, motions = _scene_joints(scene, mesh)
+    try:
+        mesh = mesh.with_joints(joints)
+    except SolverError as exc:
+        raise _err(scene, "joints", str(exc)) from None
+    model = _model(scene, mesh, motions)
+    q0, v0 = _initial(scene, mesh, model)
+    return mesh, model, q0, v0, make_probes(scene, mesh, model)
 
 
 def _profile(scene: Scene, fn: TimeFunction, table: str, velocity: bool):
@@ -552,22 +570,37 @@ def _profile(scene: Scene, fn: TimeFunction, table: str, velocity: bool):
     return fn
 
 
-def _with_system(scene: Scene, mesh, model, q0, v0, probes):
-    """The scene's bodies, drivers, forces and contacts around the model: the system, its
-    initial state and the probes (mesh probes read the mesh part of the coordinates)."""
+def _with_system(scene: Scene, first: tuple, parts: list):
+    """The scene's parts, bodies, drivers, forces and contacts as one system: the system, its
+    initial state and the probes (mesh probes read their part of the coordinates).
+
+    ``first`` is ``(mesh, model, q0, v0, probes)`` of the first part, ``parts`` the same
+    prefixed by the name of each ``[parts.<name>]``; the other parts start at their reference,
+    at rest."""
     from icada.scenes.probes import system_probes
-    from icada.scenes.system import build_system
+    from icada.scenes.system import SystemSpec, build_system
+
+    mesh, model, q0, v0, probes = first
+    meshes = {None: (scene, mesh), **{p[0]: (scene.part_view(s), p[1])
+                                      for p, s in zip(parts, scene.parts, strict=True)}}
+
+    def resolve(loc, table):
+        part_scene, part_mesh = meshes[loc.part]
+        return resolve_location(part_scene, part_mesh, loc, table)
 
     system = build_system(
         scene,
-        scene.system,
+        scene.system or SystemSpec(),
         model,
-        lambda loc, table: resolve_location(scene, mesh, loc, table),
+        resolve,
         lambda fn, table, velocity: _profile(scene, fn, table, velocity),
+        {p[0]: p[2] for p in parts},
     )
-    ms = system.mesh_slice
     q0, v0 = system.initial_state(q_mesh=q0, v_mesh=v0)
-    wrapped = {n: (lambda t, q, v, f=f: f(t, q[ms], v[ms])) for n, f in probes.items()}
+    wrapped = {}
+    for ms, probes_k in zip(system.mesh_slices, [probes, *(p[5] for p in parts)], strict=True):
+        wrapped.update({n: (lambda t, q, v, f=f, ms=ms: f(t, q[ms], v[ms]))
+                        for n, f in probes_k.items()})
     wrapped.update(system_probes(scene, system))
     return system, q0, v0, wrapped
 

@@ -28,6 +28,7 @@ from icada.scenes.scene import (
     LoadSpec,
     Location,
     OutputSpec,
+    Part,
     ProbeSpec,
     Scene,
     TimeFunction,
@@ -39,6 +40,7 @@ from icada.scenes.schema import (
     ELEMENT_DIMS,
     FORCE_ELEMENTS,
     FUNCTION_KEYS,
+    PART_TABLES,
     RULE_MODELS,
     SCHEMA,
     Field,
@@ -60,14 +62,26 @@ _DEFAULT_LOAD_STEPS = 10
 
 
 class _Ctx:
-    """Error-message prefix for one file."""
+    """Error-message prefix for one file; ``parts`` are the names of its ``[parts.*]``."""
 
-    def __init__(self, path: Path) -> None:
-        self.path = path
+    def __init__(self, path: Path, parts: tuple[str, ...] = ()) -> None:
+        self.path, self.parts = path, parts
 
     def error(self, table: str, message: str) -> SceneError:
         where = f" [{table}]" if table else ""
         return SceneError(f"{self.path}:{where} {message}")
+
+
+class _PartCtx(_Ctx):
+    """The context of one ``[parts.<name>]``: its tables are named ``[parts.<name>.<table>]``,
+    so the validators of the top-level tables serve every part."""
+
+    def __init__(self, ctx: _Ctx, name: str) -> None:
+        super().__init__(ctx.path, ctx.parts)
+        self.prefix = f"parts.{name}"
+
+    def error(self, table: str, message: str) -> SceneError:
+        return super().error(f"{self.prefix}.{table}" if table else self.prefix, message)
 
 
 def _suggest(key: str, valid) -> str:
@@ -151,6 +165,10 @@ def _convert(ctx: _Ctx, table: str, key: str, f: Field, v):
         if isinstance(v, (str, dict)):
             return v
         raise bad("a body name or a marker table")
+    if k == "table":
+        if not isinstance(v, dict):
+            raise bad("a table")
+        return v
     if k == "strs":
         if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
             raise bad("an array of names")
@@ -221,8 +239,19 @@ def _make_function(ctx: _Ctx, table: str, data) -> TimeFunction:
     )
 
 
+def _part_of(ctx: _Ctx, table: str, vals: dict) -> str | None:
+    """The ``part`` a table names (None: the first part), checked against ``[parts.*]``."""
+    part = vals.get("part")
+    if part is not None and part not in ctx.parts:
+        hint = _suggest(part, ctx.parts).replace("valid keys", "parts") if ctx.parts else ""
+        raise ctx.error(table, f"part = '{part}' names no [parts.{part}] table"
+                        + (hint or " (the scene has none)"))
+    return part
+
+
 def _location(ctx: _Ctx, table: str, vals: dict, allow_point: bool, dim: int = 0
               ) -> Location | None:
+    part = _part_of(ctx, table, vals)
     keys = [k for k in ("at", "node", "element", "fraction", "point") if k in vals]
     if len(keys) > 1:
         raise ctx.error(
@@ -248,7 +277,7 @@ def _location(ctx: _Ctx, table: str, vals: dict, allow_point: bool, dim: int = 0
     if "point" in vals and dim and len(vals["point"]) != dim:
         raise ctx.error(table, f"point has {len(vals['point'])} components, the element is {dim}-D")
     return Location(vals.get("at"), vals.get("node"), vals.get("element"), xi, vals.get("fraction"),
-                    vals.get("point"))
+                    vals.get("point"), part)
 
 
 def _loop_keys(ctx: _Ctx, vals: dict, kind: str, element: str) -> None:
@@ -477,27 +506,27 @@ def _load(ctx: _Ctx, name: str, data, functions: dict, dim: int) -> LoadSpec:
         if "function" in vals
         else None
     )
+    part = _part_of(ctx, table, vals)
     if kind == "distributed":
-        _unused(
-            ctx, table, data, ("type", "value", "elements", "function"), "to a distributed load"
-        )
-        return LoadSpec(name, kind, vals["value"], None, vals.get("elements"), fn)
+        _unused(ctx, table, data, ("type", "value", "elements", "function", "part"),
+                "to a distributed load")
+        return LoadSpec(name, kind, vals["value"], None, vals.get("elements"), fn, part)
     if "elements" in vals:
         raise ctx.error(table, "key 'elements' applies to distributed loads only")
     loc = _location(ctx, table, vals, allow_point=True, dim=dim)
     if loc is None:
         raise ctx.error(table, "say where: at, node, element (+ xi), fraction or point")
-    return LoadSpec(name, kind, vals["value"], loc, None, fn)
+    return LoadSpec(name, kind, vals["value"], loc, None, fn, part)
 
 
 _PROBE_KEYS = {
-    "position": ("at", "node", "element", "xi", "fraction", "point"),
-    "displacement": ("at", "node", "element", "xi", "fraction", "point"),
-    "velocity": ("at", "node", "element", "xi", "fraction", "point"),
-    "strain": ("at", "element", "xi", "fraction", "point", "component"),
+    "position": ("at", "node", "element", "xi", "fraction", "point", "part"),
+    "displacement": ("at", "node", "element", "xi", "fraction", "point", "part"),
+    "velocity": ("at", "node", "element", "xi", "fraction", "point", "part"),
+    "strain": ("at", "element", "xi", "fraction", "point", "component", "part"),
     "energy": (),
-    "reaction": ("joint",),
-    "relative_rotation": ("elements", "xis"),
+    "reaction": ("joint", "part"),
+    "relative_rotation": ("elements", "xis", "part"),
     "body": ("body", "coordinate"),
     "force": ("item",),
     "contact": ("item", "body"),
@@ -505,7 +534,7 @@ _PROBE_KEYS = {
     "slip": ("item",),
     "tension": ("between", "offset", "point"),
     "tension_field": ("between", "offset", "point"),
-    "strain_profile": (),
+    "strain_profile": ("part",),
     "momentum": (),
     "joint_force": ("joint",),
 }
@@ -514,11 +543,14 @@ _PROBE_TARGETS = {"body": "bodies", "force": "forces", "contact": "contacts", "d
                   "slip": "contacts", "joint_force": "joints"}
 
 
-def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> ProbeSpec:
+def _probe(ctx: _Ctx, name: str, data, part_joints: dict, dim: int, system=None) -> ProbeSpec:
+    """``part_joints``: part name (None: the first) -> its mesh joints."""
     table = f"probes.{name}"
     vals = _check_table(ctx, table, data, SCHEMA["probes"])
     q = vals["quantity"]
     _unused(ctx, table, data, ("quantity", *_PROBE_KEYS[q]), f"to quantity '{q}'")
+    part = _part_of(ctx, table, vals)
+    joints = part_joints.get(part, {})
     if q == "joint_force" and vals.get("joint") in joints:
         raise ctx.error(table, f"[joints.{vals['joint']}] is a joint of the mesh, eliminated "
                         "with no multiplier: its force is quantity 'reaction' or 'pin_force'")
@@ -534,7 +566,7 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> P
     if q in ("tension", "tension_field"):
         return _tension_probe(ctx, table, name, q, vals, system, dim)
     if q in ("strain_profile", "momentum"):
-        return ProbeSpec(name, q)
+        return ProbeSpec(name, q, part=part)
     loc = (
         _location(ctx, table, vals, allow_point=True, dim=dim)
         if q in ("position", "displacement", "velocity", "strain")
@@ -550,9 +582,10 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> P
         if "joint" not in vals:
             raise ctx.error(table, "quantity 'reaction' needs key 'joint'")
         if vals["joint"] not in joints:
+            where = f"parts.{part}.joints" if part else "joints"
             raise ctx.error(
                 table,
-                f"joint = '{vals['joint']}' names no [joints.{vals['joint']}]"
+                f"joint = '{vals['joint']}' names no [{where}.{vals['joint']}]"
                 + (_suggest(vals["joint"], joints) if joints else ""),
             )
     elements, xis = vals.get("elements", ()), vals.get("xis", (1.0, 0.0))
@@ -573,6 +606,7 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> P
         vals.get("joint"),
         tuple(elements),
         tuple(xis) if q == "relative_rotation" else (),
+        part=part,
     )
 
 
@@ -662,8 +696,9 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     SceneError
         One line naming the file, table and key.
     """
-    ctx = _Ctx(Path(path))
     doc = apply_overrides(doc, overrides or {})
+    parts = doc.get("parts")
+    ctx = _Ctx(Path(path), tuple(parts) if isinstance(parts, dict) else ())
     valid = [*SCHEMA, *SYSTEM_TABLES]
     for key in doc:
         if key not in valid:
@@ -677,11 +712,8 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     head = _check_table(ctx, "scene", doc.get("scene", {}), SCHEMA["scene"])
     element = _check_table(ctx, "element", doc["element"], SCHEMA["element"])["type"]
     dim = ELEMENT_DIMS[element]
-    force = _force(ctx, doc["force"], element)
-    material = _material(ctx, doc["material"], force["model"])
     plate = element in PLATE_ELEMENTS
-    section = {} if plate else _section(ctx, doc["section"], element)
-    geometry = None if plate else _geometry(ctx, doc["geometry"], dim, element)
+    force, material, section, geometry = _mesh_tables(ctx, doc, element, plate)
     integrator = _integrator(ctx, doc.get("integrator", {}))
     output = _output(
         ctx,
@@ -714,6 +746,8 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     if plate:
         if init:
             raise ctx.error("initial", "a plate scene starts at rest in its reference")
+        if ctx.parts:
+            raise ctx.error(f"parts.{ctx.parts[0]}", "a plate scene has one part")
         spec = parse_plate(
             ctx, doc, _check_table, _named,
             lambda c, table, key, v: _function(c, table, key, v, functions), SCHEMA,
@@ -729,13 +763,16 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     joints = {
         n: _joint(ctx, n, b, functions, dim) for n, b in raw_joints.items() if n not in between
     }
+    parts = _parts(ctx, doc, dim, functions)
     system = _system(ctx, doc, dim, functions, between)
-    if system and integrator.method == "static":
-        raise ctx.error("integrator", "method 'static' does not take bodies, drivers, forces "
-                        "or contacts (use hht or genalpha)")
+    if (system or parts) and integrator.method == "static":
+        raise ctx.error("integrator", "method 'static' does not take bodies, drivers, forces, "
+                        "contacts or parts (use hht or genalpha)")
+    _part_names(ctx, parts, system)
     loads = tuple(_load(ctx, n, b, functions, dim) for n, b in _named(ctx, doc, "loads").items())
+    part_joints = {None: joints, **{p.name: {j.name: j for j in p.joints} for p in parts}}
     probes = tuple(
-        _probe(ctx, n, b, joints, dim, system) for n, b in _named(ctx, doc, "probes").items()
+        _probe(ctx, n, b, part_joints, dim, system) for n, b in _named(ctx, doc, "probes").items()
     )
     return Scene(
         path=ctx.path,
@@ -758,7 +795,56 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
         probes=probes,
         raw=doc,
         system=system if system else None,
+        parts=parts,
     )
+
+
+def _mesh_tables(ctx: _Ctx, doc: dict, element: str, plate: bool = False):
+    """``(force, material, section, geometry)`` of one part: the top-level tables of the first,
+    the sub-tables of a ``[parts.<name>]`` (its context names them)."""
+    dim = ELEMENT_DIMS[element]
+    force = _force(ctx, doc["force"], element)
+    material = _material(ctx, doc["material"], force["model"])
+    section = {} if plate else _section(ctx, doc["section"], element)
+    geometry = None if plate else _geometry(ctx, doc["geometry"], dim, element)
+    return force, material, section, geometry
+
+
+def _parts(ctx: _Ctx, doc: dict, dim: int, functions: dict) -> tuple[Part, ...]:
+    """The ``[parts.<name>]`` tables: each a flexible part validated as the first one is."""
+    out = []
+    for name, data in _named(ctx, doc, "parts").items():
+        for key in PART_TABLES[:5]:
+            if key not in data:
+                raise ctx.error("", f"missing required table [parts.{name}.{key}]")
+        _check_table(ctx, f"parts.{name}", data, SCHEMA["parts"])
+        pctx = _PartCtx(ctx, name)
+        element = _check_table(pctx, "element", data["element"], SCHEMA["element"])["type"]
+        if element in PLATE_ELEMENTS:
+            raise pctx.error("element", f"type '{element}': a part is a line mesh (a plate is a "
+                             "scene of its own)")
+        if ELEMENT_DIMS[element] != dim:
+            raise pctx.error("element", f"type '{element}' is {ELEMENT_DIMS[element]}-D, the "
+                             f"first part ([element]) is {dim}-D")
+        force, material, section, geometry = _mesh_tables(pctx, data, element)
+        joints = []
+        for n, b in _named(pctx, data, "joints").items():
+            if b.get("type") in MARKER_JOINTS:
+                raise pctx.error(f"joints.{n}", f"type '{b['type']}' joins markers: write it "
+                                 f"as a top-level [joints.{n}] with part = '{name}' in a marker")
+            joints.append(_joint(pctx, n, b, functions, dim))
+        out.append(Part(name, geometry, element, dim, material, section, force, tuple(joints)))
+    return tuple(out)
+
+
+def _part_names(ctx: _Ctx, parts, system) -> None:
+    """A part's name is no body's, force element's or contact's (results name them all)."""
+    taken = {t: getattr(system, t, None) or {} for t in ("bodies", "forces", "contacts")}
+    for p in parts:
+        for table, names in taken.items():
+            if p.name in names:
+                raise ctx.error(f"parts.{p.name}", f"the name '{p.name}' is also a "
+                                f"[{table}.{p.name}] table: give the part its own name")
 
 
 def _system(ctx: _Ctx, doc: dict, dim: int, functions: dict, joints: dict):
@@ -766,6 +852,7 @@ def _system(ctx: _Ctx, doc: dict, dim: int, functions: dict, joints: dict):
 
     def location(table, key, v):
         vals = _check_table(ctx, f"{table}] [{key}", v, _MARKER_LOCATION)
+        _part_of(ctx, f"{table}] [{key}", vals)
         return _location(ctx, table, vals, allow_point=True)
 
     def function(ctx_, table, key, v):

@@ -149,9 +149,12 @@ def _relative_rotation(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
 
 
 def make_probes(scene: Scene, mesh, model) -> dict[str, Callable]:
-    """Callables for every probe of ``scene``, in file order."""
+    """Callables for the mesh probes of ``scene``'s part (``scene.part``: a part's view, None:
+    the first part) in file order, of that part's coordinates."""
     out: dict[str, Callable] = {}
     for spec in scene.probes:
+        if spec.part != scene.part:
+            continue  # another part's
         q = spec.quantity
         if q in ("position", "displacement", "velocity"):
             out[spec.name] = _kinematic(spec, scene, mesh, model)
@@ -207,11 +210,12 @@ def _joint_force(system, name: str) -> Callable:
 
 
 def _system_energy(system) -> Callable:
-    model, ms = system.model, system.mesh_slice
+    parts = tuple(zip(system.models, system.mesh_slices, strict=True))
 
     def probe(t, q, v):
         kinetic, elastic, potential = system.energies(t, q, v)
-        potential += model.load_potential(t, q[ms])  # the mesh's dead loads
+        # the parts' dead loads (the driven coordinates are the bodies': q holds the meshes')
+        potential += sum(m.load_potential(t, q[ms]) for m, ms in parts)
         return np.array([kinetic, elastic, potential, kinetic + elastic + potential])
 
     return probe

@@ -23,6 +23,7 @@ __all__ = [
     "LoadSpec",
     "Location",
     "OutputSpec",
+    "Part",
     "ProbeSpec",
     "Scene",
     "TimeFunction",
@@ -33,7 +34,8 @@ __all__ = [
 class Location:
     """A place on the mesh: an end, a node, a material point ``(element, xi)``, a fraction of the
     total element length (elements in mesh order, e.g. 0.5 = the middle of a straight beam) or
-    the material point at a reference ``point`` (m; for a joint: the node there)."""
+    the material point at a reference ``point`` (m; for a joint: the node there). ``part`` names
+    the ``[parts.<name>]`` mesh the place is on (None: the first part, the top-level tables)."""
 
     at: str | None = None
     node: int | None = None
@@ -41,6 +43,7 @@ class Location:
     xi: float | None = None
     fraction: float | None = None
     point: tuple[float, ...] | None = None
+    part: str | None = None
 
     def __post_init__(self) -> None:
         given = sum(
@@ -195,6 +198,7 @@ class LoadSpec:
     location: Location | None = None
     elements: tuple[int, ...] | None = None
     function: TimeFunction | None = None
+    part: str | None = None  # the [parts.<name>] loaded (None: the first part)
 
 
 @dataclass(frozen=True)
@@ -213,6 +217,23 @@ class ProbeSpec:
     body: str | None = None  # one wheel of a contact probe
     between: tuple[str, ...] = ()  # tension probes: the midpoint of these bodies' centres ...
     offset: tuple[float, ...] = ()  # ... plus this offset [m], or a fixed point (location)
+    part: str | None = None  # the [parts.<name>] of a mesh probe (None: the first part)
+
+
+@dataclass(frozen=True)
+class Part:
+    """``[parts.<name>]``: one more flexible part, with its own geometry, element, material,
+    section, force model and mesh joints (validated as the top-level tables of the first part).
+    """
+
+    name: str
+    geometry: Geometry
+    element: str
+    dim: int
+    material: dict = field(default_factory=dict)
+    section: dict = field(default_factory=dict)
+    force: dict = field(default_factory=dict)
+    joints: tuple[JointSpec, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -284,6 +305,18 @@ class Scene:
     raw: dict = field(default_factory=dict)
     system: object = None  # icada.scenes.system.SystemSpec: bodies, drivers, forces, contacts
     plate: object = None  # icada.scenes.plates.PlateSpec of a plate scene
+    parts: tuple[Part, ...] = ()  # the [parts.<name>] after the first part
+    part: str | None = None  # set on the view of one part that the builder builds
+
+    def part_view(self, part: Part) -> Scene:
+        """This scene as the builder sees part ``part``: its mesh tables, its loads and probes,
+        the scene's gravity and integrator; it starts at rest in its reference."""
+        from dataclasses import replace
+
+        return replace(self, geometry=part.geometry, element=part.element, material=part.material,
+                       section=part.section, force=part.force, joints=part.joints, velocity=None,
+                       angular_velocity=None, prestretch=0.0, system=None, parts=(),
+                       part=part.name)
 
     @property
     def static(self) -> bool:

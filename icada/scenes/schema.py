@@ -26,6 +26,7 @@ __all__ = [
     "LOAD_TYPES",
     "METHODS",
     "NAMED_TABLES",
+    "PART_TABLES",
     "PROBE_QUANTITIES",
     "SCHEMA",
     "Field",
@@ -43,7 +44,8 @@ class Field:
         ``"number"`` (int or float), ``"positive"`` (> 0), ``"nonnegative"``, ``"int"``,
         ``"posint"``, ``"str"``, ``"bool"``, ``"vector"`` (2 or 3 numbers), ``"numbers"`` (list),
         ``"points"`` (list of vectors), ``"ints"`` (list of int), ``"function"`` (a number, the
-        name of a ``[functions.<name>]`` table or an inline function table).
+        name of a ``[functions.<name>]`` table or an inline function table), ``"table"`` (a
+        sub-table, validated by its own schema).
     required : bool
     default : object
         Value used when the key is absent (None: absent).
@@ -132,7 +134,10 @@ PROBE_QUANTITIES = (
 )
 FUNCTION_TYPES = ("sine", "ramp", "constant", "smooth")
 #: Tables whose sub-tables are user-named entries.
-NAMED_TABLES = ("joints", "functions", "loads", "probes")
+NAMED_TABLES = ("joints", "functions", "loads", "probes", "parts")
+#: The tables of one flexible part: the top-level ones of the first part, the sub-tables of each
+#: ``[parts.<name>]`` of the others (``joints``: its mesh joints, ``[parts.<name>.joints.*]``).
+PART_TABLES = ("geometry", "element", "material", "section", "force", "joints")
 
 _LOCATION = {
     "at": Field("str", choices=("start", "end")),
@@ -141,6 +146,7 @@ _LOCATION = {
     "xi": Field("number"),
     "fraction": Field("number"),
     "point": Field("vector"),
+    "part": Field("str"),
 }
 
 SCHEMA: dict[str, dict[str, Field]] = {
@@ -233,6 +239,14 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "y": Field("function"),
         "z": Field("function"),
         "support": Field("str", choices=("pinned", "simply", "clamped", "fixed")),
+    },
+    "parts": {
+        "geometry": Field("table", required=True),
+        "element": Field("table", required=True),
+        "material": Field("table", required=True),
+        "section": Field("table", required=True),
+        "force": Field("table", required=True),
+        "joints": Field("table", default={}),
     },
     "functions": {
         "type": Field("str", required=True, choices=FUNCTION_TYPES),

@@ -92,6 +92,7 @@ SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
         "phase": Field("number"),
         "links": Field("strs"),
         "pin": Field("vector"),
+        "part": Field("str"),
     },
 }
 
@@ -283,7 +284,13 @@ def _contact(ctx, name, data, bodies, check) -> dict:
     table = f"contacts.{name}"
     c = check(ctx, table, data, SYSTEM_SCHEMA["contacts"])
     need, allow = _CONTACT_KEYS[c["type"]]
-    _keys(ctx, table, data, need, allow + ("stiffness",), c["type"])
+    # a belt or the ground acts on any part; a sprocket's mesh pins are the first part's
+    mesh_part = ("part",) if c["type"] in ("belt", "ground") else ()
+    _keys(ctx, table, data, need, allow + ("stiffness", *mesh_part), c["type"])
+    parts = getattr(ctx, "parts", ())
+    if "part" in c and c["part"] not in parts:  # the mesh the contact acts on (first: none)
+        raise ctx.error(table, f"part = '{c['part']}' names no [parts.{c['part']}] table"
+                        + (f" (parts: {', '.join(parts)})" if parts else " (the scene has none)"))
     for w in c.get("wheels", ()):
         if w not in bodies:
             raise ctx.error(table, f"wheel '{w}' names no [bodies.{w}] table")
@@ -349,7 +356,7 @@ def _marker_joint(ctx, name, data, bodies, location) -> dict:
 
 
 # ------------------------------------------------------------------------------------ building
-def build_system(scene, spec: SystemSpec, model, resolve, profile):
+def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict | None = None):
     """The :class:`~solver.multibody.MultibodySystem` of ``spec`` around ``model``.
 
     Parameters
@@ -357,9 +364,12 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile):
     scene : Scene
     spec : SystemSpec
     model : AncfModel
+        The first part.
     resolve : callable ``(Location, table) -> (element, x)``
-        Mesh locations to element-local points.
+        Mesh locations (on the part ``Location.part``) to element-local points.
     profile : callable ``(TimeFunction, table, velocity: bool) -> solver profile``
+    parts : dict name -> AncfModel, optional
+        The ``[parts.<name>]`` after the first, in the system's order.
     """
     from solver.bodies import PlanarBody
     from solver.contact import BeltContact, ContactLaw, GroundContact, Wheel
@@ -382,36 +392,38 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile):
             kw["velocity"] = profile(d["velocity"], f"drivers.{n}", True)
         drivers.append(Driver(d["body"], d["coordinate"], relative_to=d.get("relative_to"),
                               name=n, **kw))
-    markers = _Markers(scene, resolve, spec.bodies, model.mesh)
+    models = {None: model, **(parts or {})}
+    markers = _Markers(scene, resolve, spec.bodies, {k: m.mesh for k, m in models.items()})
     forces = [_force_item(n, f, markers, profile) for n, f in spec.forces.items()]
     joints = [_joint_item(j, markers) for j in spec.joints.values()]
     contacts = []
     for n, c in spec.contacts.items():
         law = ContactLaw(c["stiffness"], c["damping"], c["mu"], c["slope"])
+        mesh = models[c.get("part")].mesh
         if c["type"] == "belt":
             wheels = [Wheel(w, spec.bodies[w]["radius"], spec.bodies[w].get("width", math.inf))
                       for w in c["wheels"]]
-            mesh = model.mesh
-            # the initial belt: the reference stretched by 1 + prestretch ([initial])
-            e = (1.0 + scene.prestretch) * mesh.e0
+            # the initial belt: the reference stretched by 1 + prestretch ([initial], the first
+            # part's)
+            e = (1.0 + (0.0 if "part" in c else scene.prestretch)) * mesh.e0
             nodes = e.reshape(mesh.n_nodes, -1, mesh.element.dim)[:, 0, :2]
             centres = [spec.bodies[w.body]["position"] for w in wheels]
             check_wheels(scene.path, f"contacts.{n}", wheels, centres, nodes, c["surface"])
             # the surface offset runs along the section's thickness: local y of a planar
             # element, local z of a beam3d framed along the wheels' axis ([geometry] axis)
-            contacts.append(BeltContact(model.mesh, wheels, law, surface=c["surface"],
+            contacts.append(BeltContact(mesh, wheels, law, surface=c["surface"],
                                         n_points=c["points_per_element"],
                                         thickness_axis=2 if mesh.element.dim == 3 else 1,
                                         name=n))
         elif c["type"] in ("sprocket", "roller"):
-            contacts.append(_pin_contact(scene, n, c, spec.bodies, model.mesh, law))
+            contacts.append(_pin_contact(scene, n, c, spec.bodies, mesh, law))
         else:
-            contacts.append(GroundContact(model.mesh, law, c.get("normal"), c.get("point"),
+            contacts.append(GroundContact(mesh, law, c.get("normal"), c.get("point"),
                                           c["offset"], c.get("width"),
                                           c["points_per_element"], name=n))
     try:
-        return MultibodySystem(model, bodies, contacts=contacts, joints=joints, forces=forces,
-                               drivers=drivers)
+        return MultibodySystem(list(models.values()), bodies, contacts=contacts, joints=joints,
+                               forces=forces, drivers=drivers)
     except SolverError as exc:
         raise SceneError(f"{scene.path}: {exc}") from None
 
@@ -479,10 +491,12 @@ def _mesh_pins(mesh, per_element: int):
 
 
 class _Markers:
-    """Scene markers → solver markers, and their initial positions."""
+    """Scene markers → solver markers, and their initial positions; ``meshes`` maps a part's
+    name (None: the first) to its mesh, in the system's order of parts."""
 
-    def __init__(self, scene, resolve, bodies: dict, mesh) -> None:
-        self.scene, self.resolve, self.bodies, self.mesh = scene, resolve, bodies, mesh
+    def __init__(self, scene, resolve, bodies: dict, meshes: dict) -> None:
+        self.scene, self.resolve, self.bodies, self.meshes = scene, resolve, bodies, meshes
+        self.index = {name: k for k, name in enumerate(meshes)}
 
     def initial(self, m: Marker, table: str) -> np.ndarray:
         """Position ``(2,)`` [m] of marker ``m`` in the initial configuration."""
@@ -491,7 +505,7 @@ class _Markers:
         if m.kind == "body":
             return self.body_point(self.bodies[m.body], m.point)
         el, x = self.resolve(m.location, table)
-        mesh = self.mesh
+        mesh = self.meshes[m.location.part]
         S = mesh.element.shape(np.array([[x, 0.0, 0.0]]), mesh.sizes[el : el + 1])[0, 0]
         e = mesh.e0[mesh.dof_map[el]].reshape(mesh.element.n_shape, mesh.element.dim)
         return S @ e
@@ -511,7 +525,7 @@ class _Markers:
         if m.kind == "ground":
             return GroundPoint(m.point)
         el, x = self.resolve(m.location, table)
-        return MeshPoint(el, (x, 0.0, 0.0))
+        return MeshPoint(el, (x, 0.0, 0.0), part=self.index[m.location.part])
 
 
 def _force_item(name: str, f: dict, markers: _Markers, profile):

@@ -5,7 +5,8 @@ results file (``icada simulate``, docs/results-format.md) gives the mesh from it
 (the mesh-format layout inside a group) and the reduced coordinates ``q(t)``, expanded here to the
 mesh coordinates ``e(t) = B q(t) + b(t)`` with the mesh's joint elimination; the prescribed part
 ``b(t)`` and the drawn bodies (pulleys) at each output come from the file's ``/outputs`` and
-``/bodies`` groups. Both files are untrusted input (:mod:`solver.h5safe`); nothing here rebuilds a
+``/bodies`` groups; every flexible part after the first comes from ``/parts/<name>`` (its mesh, its
+columns of ``q``, its ``b(t)``). Both files are untrusted input (:mod:`solver.h5safe`); nothing here rebuilds a
 scene from ``/settings`` or opens a file the results name.
 """
 
@@ -19,10 +20,20 @@ import numpy as np
 
 from icada.errors import IcadaError
 
-__all__ = ["Run", "load_run", "mesh_from_group", "write_mesh_group"]
+__all__ = ["Run", "RunPart", "load_run", "mesh_from_group", "write_mesh_group"]
 
 _MESH_FORMAT = "icada-ancf-mesh"
 _RESULTS_FORMAT = "icada-results"
+
+
+@dataclass(frozen=True, eq=False)
+class RunPart:
+    """A flexible part after the first: ``name``, ``mesh`` and its configurations ``e (k,
+    n_coordinates)`` at the run's output times."""
+
+    name: str
+    mesh: object
+    e: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,6 +63,8 @@ class Run:
         drawn rigid bodies (``/bodies`` of a results file).
     probe_info : dict
         name -> ``{"unit": str, "components": [str, ...]}`` where the writer recorded them.
+    parts : tuple of RunPart
+        The flexible parts after the first (``mesh``, ``e``), drawn beside it.
     """
 
     path: Path
@@ -65,12 +78,14 @@ class Run:
     settings: dict = field(default_factory=dict)
     bodies: dict = field(default_factory=dict)
     probe_info: dict = field(default_factory=dict)
+    parts: tuple = ()
 
     def __post_init__(self) -> None:
         t, e = np.asarray(self.times, dtype=float), np.asarray(self.e, dtype=float)
-        if t.ndim != 1 or t.size == 0 or e.shape != (t.size, self.mesh.n_coordinates):
-            raise IcadaError(f"{self.path}: {t.size} output times but configurations of shape "
-                             f"{e.shape} for {self.mesh.n_coordinates} mesh coordinates")
+        for mesh, ek in ((self.mesh, e), *((p.mesh, p.e) for p in self.parts)):
+            if t.ndim != 1 or t.size == 0 or ek.shape != (t.size, mesh.n_coordinates):
+                raise IcadaError(f"{self.path}: {t.size} output times but configurations of "
+                                 f"shape {ek.shape} for {mesh.n_coordinates} mesh coordinates")
         if self.kind not in ("mesh", "results"):
             raise IcadaError(f"{self.path}: unknown run kind {self.kind!r}")
         object.__setattr__(self, "times", t)
@@ -178,14 +193,41 @@ def write_mesh_group(mesh, group) -> None:
 
 
 # --------------------------------------------------------------------------------------- readers
-def _expand(mesh, q: np.ndarray, where: str) -> np.ndarray:
+def _expand(mesh, q: np.ndarray, where: str, start: int = 0) -> np.ndarray:
+    """``e = B q + b`` of the mesh whose reduced coordinates start at column ``start``."""
     c = mesh.constraints
-    # Multibody runs append body and joint coordinates after the mesh's (solver.multibody).
-    q = q[:, : c.B.shape[1]]
+    # Multibody runs append the other parts', body and joint coordinates (solver.multibody).
+    q = q[:, start : start + c.B.shape[1]]
     if q.shape[1] != c.B.shape[1]:
-        raise IcadaError(f"{where}: /q has {q.shape[1]} coordinates but the mesh has "
-                         f"{c.B.shape[1]} independent ones")
+        raise IcadaError(f"{where}: /q has {q.shape[1]} coordinates from column {start} but the "
+                         f"mesh has {c.B.shape[1]} independent ones")
     return np.asarray((c.B @ q.T).T) + c.b[None, :]
+
+
+def _configurations(mesh, q, b_t, where: str, b_where: str, start: int = 0) -> np.ndarray:
+    """The mesh coordinates at every output, with the prescribed ``b(t)`` (the dataset
+    ``b_where``) when stored."""
+    e = _expand(mesh, q, where, start)
+    if b_t is not None:
+        if b_t.shape != e.shape:
+            raise IcadaError(f"{b_where} has shape {b_t.shape}, the mesh needs {e.shape}")
+        e = e - mesh.constraints.b[None, :] + b_t
+    return e
+
+
+def _parts(path: Path, f, res) -> tuple:
+    """The :class:`RunPart` of every ``/parts/<name>``."""
+    out = []
+    for name, p in res.parts.items():
+        where = f"{path}:/parts/{name}"
+        mesh = mesh_from_group(f["parts"][name]["mesh"], f"{where}/mesh")
+        start, stop = p["columns"]
+        if stop - start != mesh.constraints.B.shape[1]:
+            raise IcadaError(f"{where}: columns {start}..{stop} do not hold the mesh's "
+                             f"{mesh.constraints.B.shape[1]} independent coordinates")
+        out.append(RunPart(name, mesh, _configurations(mesh, res.q, p["b"], where, f"{where}/b",
+                                                       start)))
+    return tuple(out)
 
 
 def _needs_rerun(res, mesh) -> bool:
@@ -210,14 +252,9 @@ def _results_run(path: Path, f) -> Run:
         raise IcadaError(f"{path}: written by an older icada (results format_version 1) without "
                          f"the prescribed motions and bodies pictures need; re-run the scene "
                          f"(icada simulate SCENE -o {path.name})")
-    e = _expand(mesh, res.q, str(path))
-    b_t = res.outputs.get("b")
-    if b_t is not None:
-        if b_t.shape != e.shape:
-            raise IcadaError(f"{path}: /outputs/b has shape {b_t.shape}, the mesh needs {e.shape}")
-        e = e - mesh.constraints.b[None, :] + b_t
+    e = _configurations(mesh, res.q, res.outputs.get("b"), str(path), f"{path}: /outputs/b")
     return Run(path, mesh, res.times, e, dict(res.probes), "results", res.status, (),
-               dict(res.settings), dict(res.bodies), dict(res.probe_info))
+               dict(res.settings), dict(res.bodies), dict(res.probe_info), _parts(path, f, res))
 
 
 def load_run(path: str | os.PathLike) -> Run:

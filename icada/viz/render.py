@@ -182,6 +182,7 @@ def render_configurations(
     window_size: tuple[int, int] = (800, 500),
     cmap: str | None = None,
     bounds: tuple[float, ...] | None = None,
+    parts: Sequence = (),
 ) -> np.ndarray:
     """Draw one or several configurations of ``mesh`` on one picture, coloured by ``field``.
 
@@ -210,6 +211,9 @@ def render_configurations(
         Matplotlib colour map name (default ``coolwarm`` for signed fields, ``viridis`` otherwise).
     bounds : (xmin, xmax, ymin, ymax, zmin, zmax), optional
         Region the camera frames (default: what is drawn); fixed bounds keep animations steady.
+    parts : sequence of (mesh, configurations)
+        More flexible parts drawn on the same picture and colour scale (configurations at the
+        same times as ``configurations``).
 
     Returns
     -------
@@ -219,10 +223,14 @@ def render_configurations(
     info = check_field(mesh.element, field)
     if len(configurations) == 0:
         raise IcadaError("render: no configuration to draw")
-    surfs = [element_surface(mesh, np.asarray(e), n_samples, magnify) for e in configurations]
-    values = [s.values(mesh, e, field) for s, e in zip(surfs, configurations, strict=True)]
+    surfs, values = [], []
+    for m, confs in ((mesh, configurations), *parts):
+        check_field(m.element, field)
+        ss = [element_surface(m, np.asarray(e), n_samples, magnify) for e in confs]
+        values += [s.values(m, e, field) for s, e in zip(ss, confs, strict=True)]
+        surfs += ss
     lo_hi = _clim(field, values, clim)
-    planar = is_planar(mesh, surfs)
+    planar = all(is_planar(m, surfs) for m in (mesh, *(m for m, _ in parts)))
     plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
     plotter.set_background(_BACKGROUND)
     cmap = cmap or ("coolwarm" if field in _DIVERGING else "viridis")
