@@ -151,10 +151,11 @@ def picture_outputs(system, part_names: Sequence[str] = ()) -> dict:
     slices = getattr(system, "mesh_slices", ())
     names = list(part_names) or [f"part{k}" for k in range(1, len(models))]
     for name, m, sl in zip(names, models[1:], slices[1:], strict=True):
-        b = None
-        if getattr(m, "prescribed", ()):
-            b = (lambda t, q, v, m=m: m.prescribed_state(t)[0])
-        kw["parts"].append(DrawnPart(name, m.mesh.write_group, (sl.start, sl.stop), b,
+        def b(t, q, v, m=m):
+            return m.prescribed_state(t)[0]
+
+        kw["parts"].append(DrawnPart(name, m.mesh.write_group, (sl.start, sl.stop),
+                                     b if getattr(m, "prescribed", ()) else None,
                                      int(m.mesh.n_coordinates)))
     for contact in getattr(system, "contacts", ()):
         for wheel in getattr(contact, "wheels", ()):  # pulleys, sprockets, idlers: discs

@@ -9,10 +9,9 @@ results file draws every part; nonsense is refused in one line naming the file a
 
 from __future__ import annotations
 
-import tomllib
-
 import numpy as np
 import pytest
+import tomllib
 
 from icada.errors import SceneError
 from icada.scenes import load_scene, parse_scene
@@ -251,7 +250,10 @@ def test_the_results_file_draws_every_part(tmp_path):
     from icada.viz.render import render_configurations
 
     scene = tmp_path / "two.toml"
-    scene.write_text(TWO_PARTS.replace("t_end = 0.16", "t_end = 0.02"))
+    # the end of part b shaken: its prescribed b(t) must reach the pictures
+    shake = ('[parts.b.joints.shake]\ntype = "prescribed"\nat = "end"\n'
+             'y = {type = "sine", amplitude = 0.01, frequency = 20.0}\n')
+    scene.write_text(TWO_PARTS.replace("t_end = 0.16", "t_end = 0.02") + shake)
     out = tmp_path / "two.h5"
     assert main(["simulate", str(scene), "-o", str(out), "-q"]) == 0
     r = load_run(out)
@@ -261,11 +263,24 @@ def test_the_results_file_draws_every_part(tmp_path):
     # each part's tip (its last node's r) is what its probe recorded
     np.testing.assert_allclose(part.e[:, -4:-2], r.probes["tip"][1], atol=1e-12)
     np.testing.assert_allclose(r.e[:, -4:-2], r.probes["end_a"][1], atol=1e-12)
+    np.testing.assert_allclose(part.e[:, -3], 0.01 * np.sin(40.0 * np.pi * r.times), atol=1e-15)
     assert main(["plot", str(out), "-o", str(tmp_path / "two.png"), "--field", "uy", "-q"]) == 0
     both = render_configurations(r.mesh, [r.e[-1]], "uy", window_size=(200, 120),
                                  parts=[(part.mesh, [part.e[-1]])])
     first = render_configurations(r.mesh, [r.e[-1]], "uy", window_size=(200, 120))
     assert np.abs(both.astype(int) - first.astype(int)).sum() > 0  # the second part is drawn
+    assert main(["plot", str(out), "-o", str(tmp_path / "two.gif"), "--max-frames", "2",
+                 "-q"]) == 0
+    import meshio
+
+    vtu = tmp_path / "two.vtu"
+    assert main(["export", str(out), "-o", str(vtu), "--samples", "2", "-q"]) == 0
+    m = meshio.read(vtu)
+    part_of = m.point_data["part"]
+    assert part_of.shape == (2 * 2 * 2,) and set(part_of) == {0.0, 1.0}  # 2 elements × 2 points
+    # the last point of part b is its tip
+    np.testing.assert_allclose(m.points[part_of == 1][-1, :2], r.probes["tip"][1][-1],
+                               atol=1e-12)
 
 
 @pytest.mark.parametrize(

@@ -11,7 +11,6 @@ the builder with the same message format.
 from __future__ import annotations
 
 import copy
-import difflib
 import math
 from pathlib import Path
 
@@ -20,6 +19,13 @@ import tomllib
 
 from icada.errors import SceneError
 from icada.scenes.auto import DEFAULT_TOLERANCE
+from icada.scenes.checks import Ctx as _Ctx
+from icada.scenes.checks import PartCtx as _PartCtx
+from icada.scenes.checks import check_table as _check_table
+from icada.scenes.checks import is_number as _is_number
+from icada.scenes.checks import named as _named
+from icada.scenes.checks import suggest as _suggest
+from icada.scenes.checks import unused as _unused
 from icada.scenes.plates import PLATE_ELEMENTS, parse_plate
 from icada.scenes.scene import (
     Geometry,
@@ -43,7 +49,6 @@ from icada.scenes.schema import (
     PART_TABLES,
     RULE_MODELS,
     SCHEMA,
-    Field,
 )
 from icada.scenes.system import MARKER_JOINTS, SYSTEM_TABLES, parse_system
 
@@ -59,146 +64,6 @@ _METHOD_KEYS = {
 }
 _DEFAULT_OUTPUTS = 101
 _DEFAULT_LOAD_STEPS = 10
-
-
-class _Ctx:
-    """Error-message prefix for one file; ``parts`` are the names of its ``[parts.*]``."""
-
-    def __init__(self, path: Path, parts: tuple[str, ...] = ()) -> None:
-        self.path, self.parts = path, parts
-
-    def error(self, table: str, message: str) -> SceneError:
-        where = f" [{table}]" if table else ""
-        return SceneError(f"{self.path}:{where} {message}")
-
-
-class _PartCtx(_Ctx):
-    """The context of one ``[parts.<name>]``: its tables are named ``[parts.<name>.<table>]``,
-    so the validators of the top-level tables serve every part."""
-
-    def __init__(self, ctx: _Ctx, name: str) -> None:
-        super().__init__(ctx.path, ctx.parts)
-        self.prefix = f"parts.{name}"
-
-    def error(self, table: str, message: str) -> SceneError:
-        return super().error(f"{self.prefix}.{table}" if table else self.prefix, message)
-
-
-def _suggest(key: str, valid) -> str:
-    close = difflib.get_close_matches(key, list(valid), n=1, cutoff=0.5)
-    if not close:
-        close = [v for v in valid if v.lower() == key.lower()]
-    return f" (did you mean '{close[0]}'?)" if close else f" (valid keys: {', '.join(valid)})"
-
-
-def _typename(v) -> str:
-    return {
-        bool: "boolean",
-        int: "integer",
-        float: "number",
-        str: "string",
-        list: "array",
-        dict: "table",
-    }.get(type(v), type(v).__name__)
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _convert(ctx: _Ctx, table: str, key: str, f: Field, v):
-    """Check and normalise one value against its field."""
-
-    def bad(what: str) -> SceneError:
-        return ctx.error(table, f"{key} must be {what}, got {_typename(v)} {v!r}")
-
-    k = f.kind
-    if k in ("number", "positive", "nonnegative"):
-        if not _is_number(v):
-            raise bad("a finite number")
-        if (k == "positive" and v <= 0) or (k == "nonnegative" and v < 0):
-            raise bad("> 0" if k == "positive" else ">= 0")
-        return float(v)
-    if k in ("int", "posint"):
-        if not isinstance(v, int) or isinstance(v, bool) or (k == "posint" and v < 1):
-            raise bad("an integer" + (" >= 1" if k == "posint" else ""))
-        return int(v)
-    if k == "str":
-        if not isinstance(v, str):
-            raise bad("a string")
-        if f.choices and v not in f.choices:
-            close = difflib.get_close_matches(v, f.choices, n=1, cutoff=0.5)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise ctx.error(table, f"{key} = {v!r} is not one of {', '.join(f.choices)}{hint}")
-        return v
-    if k == "bool":
-        if not isinstance(v, bool):
-            raise bad("true or false")
-        return v
-    if k in ("vector", "numbers"):
-        if not isinstance(v, list) or not all(_is_number(x) for x in v) or not v:
-            raise bad("an array of numbers")
-        if k == "vector" and len(v) not in (2, 3):
-            raise bad("an array of 2 or 3 numbers")
-        return tuple(float(x) for x in v)
-    if k == "ints":
-        if not isinstance(v, list) or not all(
-            isinstance(x, int) and not isinstance(x, bool) for x in v
-        ):
-            raise bad("an array of integers")
-        return tuple(int(x) for x in v)
-    if k == "points":
-        if (
-            not isinstance(v, list)
-            or len(v) < 2
-            or not all(isinstance(p, list) and all(_is_number(x) for x in p) for p in v)
-            or len({len(p) for p in v}) != 1
-            or len(v[0]) not in (2, 3)
-        ):
-            raise bad("an array of at least two [x, y] or [x, y, z] points")
-        return tuple(tuple(float(x) for x in p) for p in v)
-    if k == "function":
-        if _is_number(v) or isinstance(v, (str, dict)):
-            return v
-        raise bad("a number, a function name or an inline function table")
-    if k == "marker":  # parsed by icada.scenes.system, which knows the bodies
-        if isinstance(v, (str, dict)):
-            return v
-        raise bad("a body name or a marker table")
-    if k == "table":
-        if not isinstance(v, dict):
-            raise bad("a table")
-        return v
-    if k == "strs":
-        if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
-            raise bad("an array of names")
-        return tuple(v)
-    raise AssertionError(f"unknown field kind {k}")  # pragma: no cover - schema bug
-
-
-def _check_table(ctx: _Ctx, table: str, data, spec: dict[str, Field]) -> dict:
-    """Keys and types of one table; returns the values with defaults filled in."""
-    if not isinstance(data, dict):
-        raise ctx.error("", f"{table} must be a table, got {_typename(data)}")
-    for key in data:
-        if key not in spec:
-            raise ctx.error(table, f"unknown key '{key}'" + _suggest(key, spec))
-    out = {}
-    for key, f in spec.items():
-        if key in data:
-            out[key] = _convert(ctx, table, key, f, data[key])
-        elif f.required:
-            raise ctx.error(table, f"missing required key '{key}'")
-        elif f.default is not None:
-            out[key] = f.default
-    return out
-
-
-def _unused(ctx: _Ctx, table: str, data: dict, allowed, why: str) -> None:
-    """Reject keys that were given but mean nothing in this context."""
-    extra = [k for k in data if k not in allowed]
-    if extra:
-        raise ctx.error(table, f"key '{extra[0]}' does not apply {why}")
 
 
 # ------------------------------------------------------------------------------- table contents
@@ -645,20 +510,6 @@ def _tension_probe(ctx: _Ctx, table: str, name: str, q: str, vals: dict, system,
             raise ctx.error(table, f"{key} must have 2 components (the wheels' plane)")
     return ProbeSpec(name, q, between=tuple(between),
                      offset=tuple(vals.get("offset", vals.get("point", (0.0, 0.0))))[:2])
-
-
-def _named(ctx: _Ctx, doc: dict, table: str) -> dict:
-    entries = doc.get(table, {})
-    if not isinstance(entries, dict):
-        raise ctx.error("", f"{table} must be a table of named tables, e.g. [{table}.tip]")
-    for name, body in entries.items():
-        if not isinstance(body, dict):
-            raise ctx.error(
-                f"{table}",
-                f"'{name}' must be a table [{table}.{name}], got "
-                f"{_typename(body)} (write [{table}.{name}] with keys below it)",
-            )
-    return entries
 
 
 # ------------------------------------------------------------------------------------ the scene

@@ -97,26 +97,30 @@ def animate_run(run, out: str | os.PathLike, field: str = "exx", magnify: float 
     from icada.viz._fields import check_field
     from icada.viz.render import _clim
 
-    info = check_field(run.mesh.element, field)
+    groups = [(run.mesh, run.e), *((p.mesh, p.e) for p in run.parts)]  # every part
+    info = [check_field(m.element, field) for m, _ in groups][0]
     _check_writer(Path(out))  # fail before rendering anything
     idx = _frame_times(run, max_frames)
-    surfs = [element_surface(run.mesh, run.e[k], n_samples, magnify) for k in idx]
-    sampler = FieldSampler(run.mesh, surfs[0].x)  # same local points in every frame
-    values = [sampler.values(run.e[k], field) for k in idx]
-    pts = np.concatenate([s.points.reshape(-1, 3) for s in surfs])
+    surfs = [[element_surface(m, e[k], n_samples, magnify) for m, e in groups] for k in idx]
+    # the same local points in every frame
+    samplers = [FieldSampler(m, s.x) for (m, _), s in zip(groups, surfs[0], strict=True)]
+    values = [[f.values(e[k], field) for f, (_, e) in zip(samplers, groups, strict=True)]
+              for k in idx]
+    pts = np.concatenate([s.points.reshape(-1, 3) for frame in surfs for s in frame])
     bounds = tuple(np.column_stack([pts.min(axis=0), pts.max(axis=0)]).ravel())
-    clim = _clim(field, values, None)
+    clim = _clim(field, [v for frame in values for v in frame], None)
     unit = "load factor" if run.static else "t"
     titles = [f"{run.path.name}: {unit} = {run.times[k]:.4g}" + ("" if run.static else " s")
               for k in idx]
     extras = [run.pulleys(float(run.times[k])) for k in idx]
-    frames = _render_frames(run.mesh, info, surfs, values, titles, clim, bounds, window_size,
-                            extras)
+    frames = _render_frames([m for m, _ in groups], info, surfs, values, titles, clim, bounds,
+                            window_size, extras)
     return write_frames(frames, out, fps)
 
 
-def _render_frames(mesh, info, surfs, values, titles, clim, bounds, window_size, extras):
-    """One plotter for all frames: only the points, scalars, title and pulley positions change."""
+def _render_frames(meshes, info, surfs, values, titles, clim, bounds, window_size, extras):
+    """One plotter for all frames: only the points, scalars, title and pulley positions change.
+    ``surfs`` and ``values`` hold per frame one entry per mesh of ``meshes`` (the parts)."""
     from icada.viz.render import (
         _BACKGROUND,
         _DIVERGING,
@@ -129,13 +133,14 @@ def _render_frames(mesh, info, surfs, values, titles, clim, bounds, window_size,
     )
 
     pv = pyvista()
-    planar = is_planar(mesh, surfs)
+    planar = all(is_planar(m, [frame[j] for frame in surfs]) for j, m in enumerate(meshes))
     plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
     plotter.set_background(_BACKGROUND)
-    poly = _polydata(pv, surfs[0], values[0], info.name)
-    plotter.add_mesh(poly, scalars=info.name, clim=clim, lighting=not planar,
-                     cmap="coolwarm" if info.name in _DIVERGING else "viridis",
-                     scalar_bar_args=_scalar_bar(info))
+    polys = [_polydata(pv, s, v, info.name) for s, v in zip(surfs[0], values[0], strict=True)]
+    for j, poly in enumerate(polys):
+        plotter.add_mesh(poly, scalars=info.name, clim=clim, lighting=not planar,
+                         cmap="coolwarm" if info.name in _DIVERGING else "viridis",
+                         show_scalar_bar=j == 0, scalar_bar_args=_scalar_bar(info))
     text = plotter.add_text(titles[0], position="upper_left", font_size=10, color="black")
     actors = _extras(pv, plotter, extras[0], planar)
     start = [np.asarray(x.centre) for x in extras[0]]
@@ -145,8 +150,9 @@ def _render_frames(mesh, info, surfs, values, titles, clim, bounds, window_size,
         for surf, v, title, items in zip(surfs, values, titles, extras, strict=True):
             for actor, item, c0 in zip(actors, items, start, strict=True):
                 actor.SetPosition(*(np.asarray(item.centre) - c0))
-            poly.points = surf.points.reshape(-1, 3)
-            poly.point_data[info.name] = v.reshape(-1)
+            for poly, s, vj in zip(polys, surf, v, strict=True):
+                poly.points = s.points.reshape(-1, 3)
+                poly.point_data[info.name] = vj.reshape(-1)
             _set_text(text, title)
             plotter.render()
             frames.append(plotter.screenshot(None, return_img=True))

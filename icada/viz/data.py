@@ -5,9 +5,9 @@ results file (``icada simulate``, docs/results-format.md) gives the mesh from it
 (the mesh-format layout inside a group) and the reduced coordinates ``q(t)``, expanded here to the
 mesh coordinates ``e(t) = B q(t) + b(t)`` with the mesh's joint elimination; the prescribed part
 ``b(t)`` and the drawn bodies (pulleys) at each output come from the file's ``/outputs`` and
-``/bodies`` groups; every flexible part after the first comes from ``/parts/<name>`` (its mesh, its
-columns of ``q``, its ``b(t)``). Both files are untrusted input (:mod:`solver.h5safe`); nothing here rebuilds a
-scene from ``/settings`` or opens a file the results name.
+``/bodies`` groups; every flexible part after the first comes from ``/parts/<name>`` (its mesh,
+its columns of ``q``, its ``b(t)``). Both files are untrusted input (:mod:`solver.h5safe`);
+nothing here rebuilds a scene from ``/settings`` or opens a file the results name.
 """
 
 from __future__ import annotations

@@ -2,7 +2,9 @@
 
 Every element is sampled on its own points (the centre line for line elements, the mid-surface
 grid for plates, or with ``surface=True`` the section surface of :mod:`icada.viz._surface`), so
-fields that jump at joints stay discontinuous. meshio's time series store the geometry once:
+fields that jump at joints stay discontinuous. Every flexible part of the run is written (the
+parts one after the other in one point set, with a point field ``part``: 0 the first). meshio's
+time series store the geometry once:
 the points are the reference configuration and every step carries ``displacement`` (3 components,
 m); in ParaView apply *Warp By Vector* (displacement) to see the motion.
 
@@ -75,21 +77,46 @@ def _points(sampler: FieldSampler, e: np.ndarray, surface: bool, n: int) -> np.n
 
 
 def _fields(run, fields: Sequence[str] | None) -> list[str]:
-    names = available_fields(run.mesh.element)
+    """The fields asked for (default: every field but the displacement components), defined
+    for the elements of every part."""
+    meshes = [run.mesh, *(p.mesh for p in run.parts)]
+    names = [f for f in available_fields(run.mesh.element)
+             if all(f in available_fields(m.element) for m in meshes[1:])]
     if fields is None:
         return [f for f in names if f not in ("ux", "uy", "uz")]
-    bad = [f for f in fields if f not in names]
-    if bad:
-        raise IcadaError(f"{run.path}: field {bad[0]!r} is not defined for "
-                         f"{run.mesh.element.name} elements (choose from {', '.join(names)})")
+    for m in meshes:
+        have = available_fields(m.element)
+        bad = [f for f in fields if f not in have]
+        if bad:
+            raise IcadaError(f"{run.path}: field {bad[0]!r} is not defined for "
+                             f"{m.element.name} elements (choose from {', '.join(have)})")
     return list(fields)
 
 
-def _step_data(run, k: int, sampler, names, p0, surface: bool, n: int) -> dict[str, np.ndarray]:
-    e = run.e[k]
-    data = {"displacement": _points(sampler, e, surface, n) - p0}
-    for name, v in sampler.many(e, names).items():
-        data[name] = v.reshape(-1)
+def _layout(run, n_samples: int, surface: bool) -> list:
+    """Per part: ``(configurations (k, n), sampler, reference points, cells)``, the cells'
+    point indices offset past the parts before it."""
+    out, offset = [], 0
+    for mesh, e in ((run.mesh, run.e), *((p.mesh, p.e) for p in run.parts)):
+        x, (kind, cells) = sample_cells(mesh, n_samples, surface)
+        sampler = FieldSampler(mesh, x)
+        p0 = _points(sampler, mesh.e0, surface, int(n_samples))
+        out.append((e, sampler, p0, (kind, cells + offset)))
+        offset += p0.shape[0]
+    return out
+
+
+def _step_data(layout, k: int, names, surface: bool, n: int) -> dict[str, np.ndarray]:
+    parts = []
+    for e, sampler, p0, _ in layout:
+        data = {"displacement": _points(sampler, e[k], surface, n) - p0}
+        for name, v in sampler.many(e[k], names).items():
+            data[name] = v.reshape(-1)
+        parts.append(data)
+    data = {key: np.concatenate([d[key] for d in parts]) for key in parts[0]}
+    if len(layout) > 1:  # which part a point belongs to (0: the first)
+        data["part"] = np.concatenate([np.full(p0.shape[0], float(j))
+                                       for j, (_, _, p0, _) in enumerate(layout)])
     return data
 
 
@@ -157,15 +184,15 @@ def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence
 
     out = Path(out).resolve()
     names = _fields(run, fields)
-    x, cells = sample_cells(run.mesh, n_samples, surface)
-    sampler = FieldSampler(run.mesh, x)
-    p0 = _points(sampler, run.mesh.e0, surface, int(n_samples))
+    layout = _layout(run, n_samples, surface)
+    p0 = np.concatenate([p for _, _, p, _ in layout])
+    cells = [c for _, _, _, c in layout]
     suffix = out.suffix.lower()
     if suffix in (".vtu", ".vtk"):
         k = run.index(time)
-        data = _step_data(run, k, sampler, names, p0, surface, int(n_samples))
+        data = _step_data(layout, k, names, surface, int(n_samples))
         with _private_dir(out) as work:
-            meshio.write(out.name, meshio.Mesh(p0 + data["displacement"], [cells], point_data=data))
+            meshio.write(out.name, meshio.Mesh(p0 + data["displacement"], cells, point_data=data))
             os.replace(work / out.name, out)
         return [out]
     if suffix != ".xdmf":
@@ -177,10 +204,10 @@ def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence
     _refuse_overwrite(h5, run.path)
     with _private_dir(out) as work:
         with meshio.xdmf.TimeSeriesWriter(out.name) as w:
-            w.write_points_cells(p0, [cells])
+            w.write_points_cells(p0, cells)
             for k, t in enumerate(run.times):
-                w.write_data(float(t), point_data=_step_data(run, k, sampler, names, p0,
-                                                             surface, int(n_samples)))
+                w.write_data(float(t), point_data=_step_data(layout, k, names, surface,
+                                                             int(n_samples)))
         import h5py
 
         with h5py.File(work / f"{out.stem}.h5", "a") as f:
