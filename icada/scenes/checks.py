@@ -123,6 +123,12 @@ def convert(ctx: Ctx, table: str, key: str, f: Field, v):
         if isinstance(v, (str, dict)):
             return v
         raise bad("a body name or a marker table")
+    if k == "inertia":  # a planar body's moment or a spatial body's principal moments
+        if is_number(v) and v > 0:
+            return float(v)
+        if isinstance(v, list) and len(v) == 3 and all(is_number(x) and x > 0 for x in v):
+            return tuple(float(x) for x in v)
+        raise bad("> 0 (planar) or [Jx, Jy, Jz] > 0 (spatial, body axes)")
     if k == "table":
         if not isinstance(v, dict):
             raise bad("a table")

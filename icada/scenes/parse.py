@@ -479,6 +479,9 @@ def _target_probe(ctx: _Ctx, table: str, name: str, q: str, vals: dict, system) 
     """A probe of a multibody item; ``coordinate`` picks one of a body's, ``body`` one wheel of
     a belt contact."""
     target = vals[_PROBE_KEYS[q][0]]
+    if q == "body" and "coordinate" in vals and system.bodies[target]["type"] == "spatial":
+        raise ctx.error(table, f"[bodies.{target}] is a spatial body: its probe is every "
+                        "coordinate (r, u, v, w and their rates), without 'coordinate'")
     if q == "contact" and "body" in vals:
         contact = system.contacts[target]
         if vals["body"] not in contact.get("wheels", ()):

@@ -111,7 +111,8 @@ METHODS = (
     "static",
 )
 #: Joints on mesh nodes, then the joints between markers (icada.scenes.system).
-JOINT_TYPES = ("clamp", "pin", "prescribed", "rigid", "revolute", "prismatic", "fixed", "edge")
+JOINT_TYPES = ("clamp", "pin", "prescribed", "rigid", "revolute", "prismatic", "fixed", "spherical",
+               "edge")
 LOAD_TYPES = ("force", "moment", "distributed", "pressure")
 PROBE_QUANTITIES = (
     "position",

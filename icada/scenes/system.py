@@ -4,20 +4,23 @@ Around the flexible part (``[geometry]``, ``[element]``, ... of docs/scenes.md) 
 rigid bodies and what acts between items, each a named table:
 
 * ``[bodies.NAME]`` — a planar rigid body (mass, inertia, position, angle, velocities; a
-  ``radius`` makes it a wheel that contacts can use);
+  ``radius`` makes it a wheel that contacts can use) or, in 3-D, a spatial one;
 * ``[drivers.NAME]`` — a prescribed coordinate of a body (eliminated, not a multiplier);
 * ``[forces.NAME]`` — spring-dampers, bushings, rotational spring-dampers, forces and torques
   between markers;
 * ``[contacts.NAME]`` — a belt on wheels, the mesh on a ground plane, or chain pins on a
   sprocket's teeth or on rollers;
-* ``[joints.NAME]`` of type ``revolute``, ``prismatic`` or ``fixed`` between two markers.
+* ``[joints.NAME]`` of type ``revolute``, ``prismatic``, ``fixed`` (or, in 3-D, ``spherical``)
+  between two markers.
 
 A 3-D scene may hold planar bodies turning in the x–y plane, their drivers, torques and belt
-contacts (a spatial belt on its pulleys); joints and force elements between markers are planar.
+contacts (a spatial belt on its pulleys), and spatial bodies joined by spatial joints about a
+world ``axis`` (:mod:`solver.spatial_joints`); the other force elements are planar.
 
 A marker is ``"BODY"`` (the body's origin), ``{body = "BODY", point = [x, y]}`` (a point of its
-frame), ``{ground = [x, y]}``, or a point of the mesh: ``{at = "end"}``, ``{node = 3}``,
-``{element = 2, xi = 0.5}``. Every problem is one line naming the file, the table and the key.
+frame; ``[x, y, z]`` of a spatial body), ``{ground = [x, y]}`` (``[x, y, z]`` in 3-D), or a point
+of a mesh: ``{at = "end"}``, ``{node = 3}``, ``{element = 2, xi = 0.5}``, with ``part = "NAME"``
+on a ``[parts.NAME]``. Every problem is one line naming the file, the table and the key.
 """
 
 from __future__ import annotations
@@ -35,15 +38,15 @@ __all__ = ["SYSTEM_SCHEMA", "SYSTEM_TABLES", "SystemSpec", "build_system", "pars
 #: Named tables of the multibody system.
 SYSTEM_TABLES = ("bodies", "drivers", "forces", "contacts")
 #: Joint types between markers (the others in [joints.*] act on mesh nodes).
-MARKER_JOINTS = ("revolute", "prismatic", "fixed")
+MARKER_JOINTS = ("revolute", "prismatic", "fixed", "spherical")
 FORCE_TYPES = ("spring_damper", "bushing", "rotational", "force", "torque", "axial_torque")
 CONTACT_TYPES = ("belt", "ground", "sprocket", "roller")
 
 SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
     "bodies": {
-        "type": Field("str", default="planar", choices=("planar",)),
+        "type": Field("str", default="planar", choices=("planar", "spatial")),
         "mass": Field("positive", required=True),
-        "inertia": Field("positive", required=True),
+        "inertia": Field("inertia", required=True),
         "position": Field("vector", default=(0.0, 0.0)),
         "angle": Field("number", default=0.0),
         "velocity": Field("vector", default=(0.0, 0.0)),
@@ -140,8 +143,9 @@ class SystemSpec:
 
 
 # ------------------------------------------------------------------------------------- parsing
-def _marker(ctx, table: str, key: str, v, bodies: dict, location) -> Marker:
-    """A marker value (see the module docstring)."""
+def _marker(ctx, table: str, key: str, v, bodies: dict, location, dim: int = 2) -> Marker:
+    """A marker value (see the module docstring); points have the components of the body's
+    frame (a spatial body's 3) or, for the ground, the scene's ``dim``."""
     if isinstance(v, str):
         if v not in bodies:
             raise ctx.error(table, f"{key} = '{v}' names no [bodies.{v}] table"
@@ -152,7 +156,7 @@ def _marker(ctx, table: str, key: str, v, bodies: dict, location) -> Marker:
     if "ground" in v:
         if set(v) != {"ground"}:
             raise ctx.error(table, f"{key}: a ground marker has only 'ground = [x, y]'")
-        return Marker("ground", point=_point(ctx, table, key, v["ground"]))
+        return Marker("ground", point=_point(ctx, table, key, v["ground"], dim))
     if "body" in v:
         extra = set(v) - {"body", "point"}
         if extra:
@@ -160,16 +164,18 @@ def _marker(ctx, table: str, key: str, v, bodies: dict, location) -> Marker:
                             "(a body marker has 'body' and 'point')")
         if v["body"] not in bodies:
             raise ctx.error(table, f"{key}: body '{v['body']}' names no [bodies.*] table")
-        return Marker("body", v["body"], _point(ctx, table, key, v.get("point", [0.0, 0.0])))
+        n = 3 if bodies[v["body"]]["type"] == "spatial" else 2
+        return Marker("body", v["body"], _point(ctx, table, key, v.get("point", [0.0] * n), n))
     return Marker("mesh", location=location(table, key, v))
 
 
-def _point(ctx, table: str, key: str, v) -> tuple[float, float]:
-    if not (isinstance(v, list) and len(v) == 2 and all(
+def _point(ctx, table: str, key: str, v, n: int = 2) -> tuple[float, ...]:
+    if not (isinstance(v, list) and len(v) == n and all(
             isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
             for x in v)):
-        raise ctx.error(table, f"{key}: a point is [x, y] (2 finite numbers), got {v!r}")
-    return (float(v[0]), float(v[1]))
+        what = "[x, y] (2" if n == 2 else "[x, y, z] (3"
+        raise ctx.error(table, f"{key}: a point is {what} finite numbers), got {v!r}")
+    return tuple(float(x) for x in v)
 
 
 def _keys(ctx, table: str, data: dict, need, allow, kind: str) -> None:
@@ -200,18 +206,13 @@ def parse_system(ctx, doc: dict, dim: int, check, named, function, location,
     if not any(raw.values()) and not joints:
         return SystemSpec()
     if dim != 2:
-        _spatial_scene(ctx, raw, joints)
-    bodies = {n: check(ctx, f"bodies.{n}", b, SYSTEM_SCHEMA["bodies"])
-              for n, b in raw["bodies"].items()}
-    for n, b in bodies.items():
-        for key in ("position", "velocity"):
-            if len(b[key]) != 2:
-                raise ctx.error(f"bodies.{n}", f"{key} must have 2 components (planar body)")
+        _spatial_scene(ctx, raw)
+    bodies = {n: _body(ctx, n, b, check, dim) for n, b in raw["bodies"].items()}
     drivers = {n: _driver(ctx, n, d, bodies, check, function) for n, d in raw["drivers"].items()}
     forces = {n: _force(ctx, n, f, bodies, check, function, location)
               for n, f in raw["forces"].items()}
     contacts = {n: _contact(ctx, n, c, bodies, check) for n, c in raw["contacts"].items()}
-    mj = {n: _marker_joint(ctx, n, j, bodies, location) for n, j in joints.items()}
+    mj = {n: _marker_joint(ctx, n, j, bodies, location, dim) for n, j in joints.items()}
     names = [*bodies, *forces, *contacts]
     dup = {x for x in names if names.count(x) > 1}
     if dup:
@@ -220,12 +221,35 @@ def parse_system(ctx, doc: dict, dim: int, check, named, function, location,
     return SystemSpec(bodies, drivers, forces, contacts, mj)
 
 
-def _spatial_scene(ctx, raw: dict, joints: dict) -> None:
-    """A 3-D mesh with planar bodies: wheels turning in the x–y plane (a belt's pulleys) with
-    their drivers, torques and belt contacts; what joins a body to a mesh point is planar."""
-    if joints:
-        raise ctx.error(f"joints.{next(iter(joints))}", "joints between markers are planar: "
-                        "use a 2-D element (cable2d, beam2d)")
+def _body(ctx, name: str, data, check, dim: int) -> dict:
+    """A planar body (x, y, θ) or, in a 3-D scene, a spatial one (natural coordinates, at rest
+    in the world axes: ``inertia`` its principal moments along them)."""
+    table = f"bodies.{name}"
+    b = check(ctx, table, data, SYSTEM_SCHEMA["bodies"])
+    spatial = b["type"] == "spatial"
+    n = 3 if spatial else 2
+    if spatial:
+        if dim != 3:
+            raise ctx.error(table, "a spatial body moves in a 3-D scene (a 3-D element)")
+        extra = sorted({"angle", "omega", "radius", "width"} & set(data))
+        if extra:
+            raise ctx.error(table, f"key '{extra[0]}' applies to planar bodies (a spatial body "
+                            "starts at rest in the world axes)")
+        for key in ("position", "velocity"):
+            if key not in data:
+                b[key] = (0.0, 0.0, 0.0)
+    if isinstance(b["inertia"], tuple) != spatial:
+        raise ctx.error(table, "inertia is one moment about z (kg·m²) for a planar body, "
+                        "[Jx, Jy, Jz] about the world axes for a spatial one")
+    for key in ("position", "velocity"):
+        if len(b[key]) != n:
+            raise ctx.error(table, f"{key} must have {n} components ({b['type']} body)")
+    return b
+
+
+def _spatial_scene(ctx, raw: dict) -> None:
+    """A 3-D mesh with planar bodies (wheels turning in the x–y plane: a belt's pulleys, with
+    their drivers, torques and belt contacts) and spatial bodies joined by spatial joints."""
     for name, f in raw["forces"].items():
         if f.get("type") not in ("torque", "rotational", "axial_torque"):
             raise ctx.error(f"forces.{name}", "in a 3-D scene the force elements are torques "
@@ -243,6 +267,9 @@ def _driver(ctx, name, data, bodies, check, function) -> dict:
     for key in ("body", "relative_to"):
         if key in d and d[key] not in bodies:
             raise ctx.error(table, f"{key} = '{d[key]}' names no [bodies.{d[key]}] table")
+        if key in d and bodies[d[key]]["type"] == "spatial":
+            raise ctx.error(table, f"{key} = '{d[key]}' is a spatial body: drivers prescribe "
+                            "a planar body's x, y or θ")
     if "position" in d and "velocity" in d:
         raise ctx.error(table, "give position or velocity, not both")
     for key in ("position", "velocity"):
@@ -323,7 +350,7 @@ def _pin_keys(ctx, table: str, data: dict, c: dict, bodies: dict) -> None:
         raise ctx.error(table, "key 'pin' applies with links (a rigid-link chain)")
 
 
-def _marker_joint(ctx, name, data, bodies, location) -> dict:
+def _marker_joint(ctx, name, data, bodies, location, dim: int = 2) -> dict:
     table = f"joints.{name}"
     allowed = {"type", "first", "second", "axis", "angle"}
     extra = sorted(set(data) - allowed)
@@ -334,7 +361,12 @@ def _marker_joint(ctx, name, data, bodies, location) -> dict:
             raise ctx.error(table, f"type '{data['type']}' needs key '{key}'")
     j = {"type": data["type"], "name": name}
     for key in ("first", "second"):
-        j[key] = _marker(ctx, table, key, data[key], bodies, location)
+        j[key] = _marker(ctx, table, key, data[key], bodies, location, dim)
+    if dim == 3:
+        return _spatial_joint(ctx, table, data, j, bodies)
+    if data["type"] == "spherical":
+        raise ctx.error(table, "a spherical joint joins points in space; in the plane it is "
+                        "type 'revolute'")
     on_mesh = sum(j[k].kind == "mesh" for k in ("first", "second"))
     if data["type"] == "prismatic" and on_mesh:
         raise ctx.error(table, "a prismatic joint is between bodies or a body and ground")
@@ -355,6 +387,33 @@ def _marker_joint(ctx, name, data, bodies, location) -> dict:
     return j
 
 
+def _spatial_joint(ctx, table: str, data: dict, j: dict, bodies: dict) -> dict:
+    """A joint of a 3-D scene: between spatial bodies, the ground and points of the mesh (a
+    revolute, prismatic or fixed joint on the mesh needs a beam3d's section frame); revolute and
+    prismatic about ``axis`` (world), ``spherical`` with none."""
+    for key in ("first", "second"):
+        m = j[key]
+        if m.kind == "body" and bodies[m.body]["type"] != "spatial":
+            raise ctx.error(table, f"{key}: body '{m.body}' is planar; joints in a 3-D scene "
+                            "join spatial bodies, the ground and points of the mesh")
+    if "angle" in data:
+        raise ctx.error(table, "key 'angle' applies to planar joints (a spatial joint keeps "
+                        "the initial relative orientation)")
+    kind = data["type"]
+    if kind in ("revolute", "prismatic") and "axis" not in data:
+        hint = " (type 'spherical' for a ball joint)" if kind == "revolute" else ""
+        raise ctx.error(table, f"a {kind} joint in space needs axis = [x, y, z]{hint}")
+    if "axis" in data:
+        if kind == "spherical":
+            raise ctx.error(table, "a spherical joint has no axis")
+        axis = np.asarray(_point(ctx, table, "axis", data["axis"], 3))
+        if not np.linalg.norm(axis) > 0:
+            raise ctx.error(table, "axis must not be the zero vector")
+        j["axis"] = tuple(axis / np.linalg.norm(axis))
+    j["spatial"], j["angle"] = True, 0.0
+    return j
+
+
 # ------------------------------------------------------------------------------------ building
 def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict | None = None):
     """The :class:`~solver.multibody.MultibodySystem` of ``spec`` around ``model``.
@@ -371,7 +430,7 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
     parts : dict name -> AncfModel, optional
         The ``[parts.<name>]`` after the first, in the system's order.
     """
-    from solver.bodies import PlanarBody
+    from solver.bodies import PlanarBody, SpatialBody
     from solver.contact import BeltContact, ContactLaw, GroundContact, Wheel
     from solver.drivers import Driver
     from solver.errors import SolverError
@@ -379,6 +438,9 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
 
     g = tuple(scene.gravity) if scene.gravity is not None else None
     bodies = [
+        SpatialBody(n, b["mass"], np.diag(b["inertia"]), tuple(b["position"]),
+                    velocity=tuple(b["velocity"]), gravity=g if b["gravity"] else None)
+        if b["type"] == "spatial" else
         PlanarBody(n, b["mass"], b["inertia"], tuple(b["position"]), b["angle"],
                    tuple(b["velocity"]), b["omega"], g if b["gravity"] else None)
         for n, b in spec.bodies.items()
@@ -512,16 +574,20 @@ class _Markers:
 
     @staticmethod
     def body_point(b: dict, point) -> np.ndarray:
-        """Initial position ``(2,)`` [m] of the point ``point`` of body table ``b``'s frame."""
+        """Initial position ``(2,)`` (a spatial body's ``(3,)``, at rest in the world axes) [m]
+        of the point ``point`` of body table ``b``'s frame."""
+        if b["type"] == "spatial":
+            return np.asarray(b["position"]) + np.asarray(point)
         c, s_ = math.cos(b["angle"]), math.sin(b["angle"])
         x, y = point
         return np.asarray(b["position"]) + np.array([c * x - s_ * y, s_ * x + c * y])
 
     def __call__(self, m: Marker, table: str):
-        from solver.markers import BodyPoint, GroundPoint, MeshPoint
+        from solver.markers import BodyPoint, GroundPoint, MeshPoint, SpatialBodyPoint
 
         if m.kind == "body":
-            return BodyPoint(m.body, m.point)
+            spatial = self.bodies[m.body]["type"] == "spatial"
+            return (SpatialBodyPoint if spatial else BodyPoint)(m.body, m.point)
         if m.kind == "ground":
             return GroundPoint(m.point)
         el, x = self.resolve(m.location, table)
@@ -568,9 +634,20 @@ def _force_item(name: str, f: dict, markers: _Markers, profile):
 
 def _joint_item(j: dict, markers: _Markers):
     from solver.joints import FixedJoint, PinJoint, PrismaticJoint
+    from solver.spatial_joints import (
+        SpatialFixedJoint,
+        SpatialPrismaticJoint,
+        SpatialRevoluteJoint,
+    )
 
     table = f"joints.{j['name']}"
     a, b = markers(j["first"], table), markers(j["second"], table)
+    if j["type"] == "spherical":  # a pin of two points in space
+        return PinJoint(a, b, j["name"])
+    if j.get("spatial"):
+        cls = {"revolute": SpatialRevoluteJoint, "prismatic": SpatialPrismaticJoint,
+               "fixed": SpatialFixedJoint}[j["type"]]
+        return cls(a, b, j.get("axis", (0.0, 0.0, 1.0)), j["name"])
     if j["type"] == "revolute":
         return PinJoint(a, b, j["name"])
     if j["type"] == "prismatic":
