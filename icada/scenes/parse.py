@@ -385,13 +385,13 @@ def _load(ctx: _Ctx, name: str, data, functions: dict, dim: int) -> LoadSpec:
 
 
 _PROBE_KEYS = {
-    "position": ("at", "node", "element", "xi", "fraction", "point", "part"),
-    "displacement": ("at", "node", "element", "xi", "fraction", "point", "part"),
-    "velocity": ("at", "node", "element", "xi", "fraction", "point", "part"),
-    "strain": ("at", "element", "xi", "fraction", "point", "component", "part"),
+    "position": ("at", "node", "element", "xi", "fraction", "point"),
+    "displacement": ("at", "node", "element", "xi", "fraction", "point"),
+    "velocity": ("at", "node", "element", "xi", "fraction", "point"),
+    "strain": ("at", "element", "xi", "fraction", "point", "component"),
     "energy": (),
-    "reaction": ("joint", "part"),
-    "relative_rotation": ("elements", "xis", "part"),
+    "reaction": ("joint",),
+    "relative_rotation": ("elements", "xis"),
     "body": ("body", "coordinate"),
     "force": ("item",),
     "contact": ("item", "body"),
@@ -399,10 +399,13 @@ _PROBE_KEYS = {
     "slip": ("item",),
     "tension": ("between", "offset", "point"),
     "tension_field": ("between", "offset", "point"),
-    "strain_profile": ("part",),
+    "strain_profile": (),
     "momentum": (),
     "joint_force": ("joint",),
 }
+#: Mesh probes that take ``part`` (a ``[parts.<name>]``; default the first part).
+_PART_PROBES = ("position", "displacement", "velocity", "strain", "reaction", "relative_rotation",
+                "strain_profile")
 #: The multibody tables a probe's ``body`` / ``item`` must name.
 _PROBE_TARGETS = {"body": "bodies", "force": "forces", "contact": "contacts", "driver": "drivers",
                   "slip": "contacts", "joint_force": "joints"}
@@ -413,7 +416,8 @@ def _probe(ctx: _Ctx, name: str, data, part_joints: dict, dim: int, system=None)
     table = f"probes.{name}"
     vals = _check_table(ctx, table, data, SCHEMA["probes"])
     q = vals["quantity"]
-    _unused(ctx, table, data, ("quantity", *_PROBE_KEYS[q]), f"to quantity '{q}'")
+    part_key = ("part",) if q in _PART_PROBES else ()
+    _unused(ctx, table, data, ("quantity", *_PROBE_KEYS[q], *part_key), f"to quantity '{q}'")
     part = _part_of(ctx, table, vals)
     joints = part_joints.get(part, {})
     if q == "joint_force" and vals.get("joint") in joints:
