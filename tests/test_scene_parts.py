@@ -106,6 +106,7 @@ def load_scene_text(text: str, path: str = "parts.toml"):
 def test_two_parts_joined_by_a_revolute_joint_equal_one_mesh_with_the_pin_eliminated():
     one, two = build(load_scene_text(ONE_MESH)), build(load_scene_text(TWO_PARTS))
     assert two.q0.size == one.q0.size + 2  # the doubled middle node, held by a multiplier
+    assert two.n_constraints_eliminated == one.n_constraints_eliminated - 2 == 2  # the root pin
     assert [name for name, *_ in two.parts] == ["b"]
     r1, r2 = run(one), run(two)
     assert r1.success and r2.success
@@ -325,6 +326,9 @@ def test_a_part_declared_twice_and_an_index_outside_a_part_are_refused(tmp_path)
         load_scene(scene)
     bad = TWO_PARTS.replace('part = "b"\nat = "end"', 'part = "b"\nnode = 7')
     with pytest.raises(SceneError, match=r"\[probes.tip\] node 7 is not in the mesh \(0..2\)"):
+        build(load_scene_text(bad))
+    bad = TWO_PARTS + '[parts.b.joints.hold]\ntype = "pin"\nnode = 9\n'
+    with pytest.raises(SceneError, match=r"\[parts.b.joints.hold\] node 9 is not in the mesh"):
         build(load_scene_text(bad))
     bad = TWO_PARTS.replace("origin = [0.4, 0.0]", "origin = [0.4, 0.0]\nn_per_segment = 2")
     with pytest.raises(SceneError, match=r"\[parts.b.geometry\] key 'n_per_segment' does not "

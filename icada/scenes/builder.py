@@ -19,6 +19,7 @@ from icada.errors import SceneError
 from icada.scenes.auto import DEFAULT_ALPHA, AutoChoice, AutoSpec, choose_step, report_stderr
 from icada.scenes.model import PointMoment, SceneModel
 from icada.scenes.scene import JointSpec, Location, Scene, TimeFunction
+from icada.scenes.schema import PART_TABLES
 
 __all__ = ["Build", "build", "choose", "resolve_location", "run"]
 
@@ -75,16 +76,14 @@ class Build:
 
     @property
     def n_constraints_eliminated(self) -> int:
-        """Mesh coordinates eliminated by joints, ``n_coordinates − n_dof``."""
-        return int(self.mesh.n_coordinates - self.mesh.n_dof)
-
-
-#: Tables of a part's own (``[parts.<name>.<table>]`` in a part's messages).
-_PART_TABLES = ("geometry", "element", "material", "section", "force", "joints")
+        """Mesh coordinates eliminated by joints, ``n_coordinates − n_dof`` (of every part)."""
+        meshes = [self.mesh, *(m for _, m, _ in self.parts)]
+        return int(sum(m.n_coordinates - m.n_dof for m in meshes))
 
 
 def _err(scene: Scene, table: str, message: str) -> SceneError:
-    if scene.part is not None and table.split(".")[0] in _PART_TABLES:
+    # a part's own tables are [parts.<name>.<table>] in its messages
+    if scene.part is not None and table.split(".")[0] in PART_TABLES:
         table = f"parts.{scene.part}.{table}"
     return SceneError(f"{scene.path}: [{table}] {message}")
 
