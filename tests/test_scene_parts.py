@@ -211,6 +211,9 @@ item = "spring"
 quantity = "displacement"
 part = "belt"
 at = "end"
+[probes.bob]
+quantity = "body"
+body = "bob"
 """
 
 
@@ -243,6 +246,10 @@ def test_two_parts_three_bodies_a_spring_two_contacts_and_drivers_balance_their_
     assert total == pytest.approx(first + belt + hung, rel=1e-4)
     assert abs(r.probes["hub_y"][1, 0] - hung) > 1e-2 * hung  # it was moving on the way
     assert np.abs(r.probes["belt_end"]).max() < 1e-6
+    from icada.commands.simulate import scene_probe_info
+
+    info = scene_probe_info(b.scene, 2)["bob"]
+    assert len(info["components"]) == r.probes["bob"].shape[1] == 6 and info["unit"]
 
 
 def test_the_results_file_draws_every_part(tmp_path):

@@ -98,6 +98,11 @@ def test_pendulum_about_a_tilted_axis_follows_the_one_dof_equation():
     assert np.abs(com - com_ref).max() < 2e-3 * swing
     frame = r.probes["rod"][-1, 3:12].reshape(3, 3).T  # columns u, v, w
     np.testing.assert_allclose(frame, _rodrigues(a, angle[-1]), atol=1e-3)
+    from icada.commands.simulate import scene_probe_info
+
+    info = scene_probe_info(b.scene, 3)["rod"]  # what the results file labels the probe with
+    assert info["components"][:4] == ["rx", "ry", "rz", "ux"]
+    assert len(info["components"]) == r.probes["rod"].shape[1] == 24
 
 
 def test_a_ball_joint_released_along_a_principal_axis_swings_as_the_planar_pendulum():

@@ -68,6 +68,9 @@ def scene_probe_info(scene, dim: int) -> dict:
     """``{name: {"unit", "components"}}`` of a scene's probes for the results writer."""
     info = {}
     for p in scene.probes:
+        if p.quantity == "body" and p.coordinate is None:
+            info[p.name] = _body_info(scene, p.target)
+            continue
         if p.quantity == "strain":
             info[p.name] = {"unit": "-", "components": [p.component]}
         elif p.quantity == "reaction":
@@ -84,6 +87,15 @@ def scene_probe_info(scene, dim: int) -> dict:
             info[p.name] = {"unit": unit, "components": list(comps[:dim] if comps == "xyz"
                                                              else comps)}
     return info
+
+
+def _body_info(scene, name: str) -> dict:
+    """Units and components of every coordinate of a body probe: a planar body's x, y, θ and
+    rates; a spatial body's natural coordinates r, u, v, w (the frame's columns) and rates."""
+    if scene.system.bodies[name]["type"] == "spatial":
+        coords = [f"{c}{a}" for c in "ruvw" for a in "xyz"]
+        return {"unit": "m, -, m/s, 1/s", "components": coords + [f"d{c}" for c in coords]}
+    return {"unit": "m, rad, m/s, rad/s", "components": list(_BODY)}
 
 
 def _writer(path: Path, build):
