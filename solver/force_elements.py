@@ -46,7 +46,8 @@ def _number(who: str, key: str, v, minimum: float | None = None) -> float:
 def _columns(Jd: np.ndarray, curv: list) -> np.ndarray:
     """System coordinates on which the Jacobian ``Jd (d, n)`` is non-zero, and the angles of
     curved markers (a point at a body's origin has a zero angle column but is still listed)."""
-    return np.union1d(np.flatnonzero(np.any(Jd != 0.0, axis=0)), [i for _, (i, _) in curv])
+    angles = np.array([i for _, (i, _) in curv], dtype=int)  # int even when empty (mesh points)
+    return np.union1d(np.flatnonzero(np.any(Jd != 0.0, axis=0)), angles)
 
 
 def _entries(cols: np.ndarray, k: np.ndarray, c: np.ndarray):

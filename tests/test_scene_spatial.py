@@ -122,6 +122,23 @@ def test_a_ball_joint_released_along_a_principal_axis_swings_as_the_planar_pendu
     assert np.abs(com + frames @ np.array([-0.3, 0.0, 0.0])).max() < 1e-8
 
 
+def test_a_spatial_body_on_a_spring_oscillates_with_the_spring_mass_period():
+    """Released with the spring unstretched: ``z(t) = z₀ − (m g / k)(1 − cos ω t)``,
+    ``ω = √(k/m)``."""
+    hinge = SCENE[SCENE.index("[joints.hinge]"):SCENE.index("[integrator]")]
+    spring = ('[forces.spring]\ntype = "spring_damper"\nfirst = {ground = [0.0, 0.0, 0.5]}\n'
+              'second = {body = "rod", point = [0.0, 0.0, 0.05]}\nstiffness = [200.0]\n')
+    text = SCENE.replace(hinge, spring).replace("t_end = 0.6", "t_end = 0.3")
+    b = build(_scene(text.replace("position = [0.3, 0.0, 0.0]", "position = [0.0, 0.0, 0.0]")))
+    r = run(b)
+    assert r.success, r.message
+    t, k = np.asarray(b.times), 200.0
+    z = -(M * 9.81 / k) * (1.0 - np.cos(np.sqrt(k / M) * t))
+    amplitude = M * 9.81 / k
+    np.testing.assert_allclose(r.probes["rod"][:, 2], z, atol=2e-3 * amplitude)
+    np.testing.assert_allclose(r.probes["rod"][:, :2], 0.0, atol=1e-12)
+
+
 @pytest.mark.parametrize(
     ("change", "expected"),
     [
@@ -139,6 +156,10 @@ def test_a_ball_joint_released_along_a_principal_axis_swings_as_the_planar_pendu
         (lambda t: t + '[bodies.wheel]\nmass = 1.0\ninertia = 1.0\n[joints.axle]\n'
                        'type = "spherical"\nfirst = "wheel"\nsecond = "rod"\n',
          "[joints.axle] first: body 'wheel' is planar"),
+        (lambda t: t + '[bodies.wheel]\nmass = 1.0\ninertia = 1.0\n[forces.tie]\n'
+                       'type = "spring_damper"\nfirst = "rod"\nsecond = "wheel"\n'
+                       'stiffness = [1.0]\n',
+         "[forces.tie] in a 3-D scene the force elements are torques"),
     ],
 )
 def test_nonsense_is_refused_in_one_line(change, expected):

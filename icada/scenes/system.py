@@ -15,7 +15,8 @@ rigid bodies and what acts between items, each a named table:
 
 A 3-D scene may hold planar bodies turning in the x–y plane, their drivers, torques and belt
 contacts (a spatial belt on its pulleys), and spatial bodies joined by spatial joints about a
-world ``axis`` (:mod:`solver.spatial_joints`); the other force elements are planar.
+world ``axis`` (:mod:`solver.spatial_joints`) and spring-dampers; the other force elements are
+planar.
 
 A marker is ``"BODY"`` (the body's origin), ``{body = "BODY", point = [x, y]}`` (a point of its
 frame; ``[x, y, z]`` of a spatial body), ``{ground = [x, y]}`` (``[x, y, z]`` in 3-D), or a point
@@ -209,7 +210,7 @@ def parse_system(ctx, doc: dict, dim: int, check, named, function, location,
         _spatial_scene(ctx, raw)
     bodies = {n: _body(ctx, n, b, check, dim) for n, b in raw["bodies"].items()}
     drivers = {n: _driver(ctx, n, d, bodies, check, function) for n, d in raw["drivers"].items()}
-    forces = {n: _force(ctx, n, f, bodies, check, function, location)
+    forces = {n: _force(ctx, n, f, bodies, check, function, location, dim)
               for n, f in raw["forces"].items()}
     contacts = {n: _contact(ctx, n, c, bodies, check) for n, c in raw["contacts"].items()}
     mj = {n: _marker_joint(ctx, n, j, bodies, location, dim) for n, j in joints.items()}
@@ -247,14 +248,17 @@ def _body(ctx, name: str, data, check, dim: int) -> dict:
     return b
 
 
+_SPATIAL_FORCES = ("in a 3-D scene the force elements are torques and rotational "
+                   "spring-dampers on the planar bodies, torques about the beam's axis, and "
+                   "spring-dampers between spatial bodies, the ground and points of the mesh")
+
+
 def _spatial_scene(ctx, raw: dict) -> None:
     """A 3-D mesh with planar bodies (wheels turning in the x–y plane: a belt's pulleys, with
     their drivers, torques and belt contacts) and spatial bodies joined by spatial joints."""
     for name, f in raw["forces"].items():
-        if f.get("type") not in ("torque", "rotational", "axial_torque"):
-            raise ctx.error(f"forces.{name}", "in a 3-D scene the force elements are torques "
-                            "and rotational spring-dampers on the planar bodies, and torques "
-                            "about the beam's axis")
+        if f.get("type") not in ("torque", "rotational", "axial_torque", "spring_damper"):
+            raise ctx.error(f"forces.{name}", _SPATIAL_FORCES)
     for name, c in raw["contacts"].items():
         if c.get("type") != "belt":
             raise ctx.error(f"contacts.{name}", "in a 3-D scene a contact is a belt on wheels "
@@ -278,14 +282,17 @@ def _driver(ctx, name, data, bodies, check, function) -> dict:
     return d
 
 
-def _force(ctx, name, data, bodies, check, function, location) -> dict:
+def _force(ctx, name, data, bodies, check, function, location, dim: int = 2) -> dict:
     table = f"forces.{name}"
     f = check(ctx, table, data, SYSTEM_SCHEMA["forces"])
     need, allow = _FORCE_KEYS[f["type"]]
     _keys(ctx, table, data, need, allow, f["type"])
     for key in ("first", "second"):
         if key in f:
-            f[key] = _marker(ctx, table, key, f[key], bodies, location)
+            f[key] = _marker(ctx, table, key, f[key], bodies, location, dim)
+            planar = f[key].kind == "body" and bodies[f[key].body]["type"] == "planar"
+            if dim == 3 and f["type"] == "spring_damper" and planar:
+                raise ctx.error(table, _SPATIAL_FORCES)
     for key in ("body",):
         if key in f and f[key] not in bodies:
             raise ctx.error(table, f"body = '{f[key]}' names no [bodies.{f[key]}] table")
