@@ -113,7 +113,7 @@ def test_two_parts_joined_by_a_revolute_joint_equal_one_mesh_with_the_pin_elimin
     tip1, tip2 = r1.probes["tip"], r2.probes["tip"]
     drop = abs(tip1[-1, 1])
     assert drop > 0.05  # the chain swings down
-    np.testing.assert_allclose(tip2, tip1, atol=1e-7 * drop)
+    np.testing.assert_allclose(tip2, tip1, atol=1e-10 * drop)  # measured 4e-15 (round-off)
     # the joint holds the parts together
     np.testing.assert_allclose(r2.probes["start_b"], r2.probes["end_a"], atol=1e-10)
 
