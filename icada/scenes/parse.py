@@ -11,7 +11,6 @@ the builder with the same message format.
 from __future__ import annotations
 
 import copy
-import difflib
 import math
 from pathlib import Path
 
@@ -20,6 +19,13 @@ import tomllib
 
 from icada.errors import SceneError
 from icada.scenes.auto import DEFAULT_TOLERANCE
+from icada.scenes.checks import Ctx as _Ctx
+from icada.scenes.checks import PartCtx as _PartCtx
+from icada.scenes.checks import check_table as _check_table
+from icada.scenes.checks import is_number as _is_number
+from icada.scenes.checks import named as _named
+from icada.scenes.checks import suggest as _suggest
+from icada.scenes.checks import unused as _unused
 from icada.scenes.plates import PLATE_ELEMENTS, parse_plate
 from icada.scenes.scene import (
     Geometry,
@@ -28,6 +34,7 @@ from icada.scenes.scene import (
     LoadSpec,
     Location,
     OutputSpec,
+    Part,
     ProbeSpec,
     Scene,
     TimeFunction,
@@ -39,9 +46,9 @@ from icada.scenes.schema import (
     ELEMENT_DIMS,
     FORCE_ELEMENTS,
     FUNCTION_KEYS,
+    PART_TABLES,
     RULE_MODELS,
     SCHEMA,
-    Field,
 )
 from icada.scenes.system import MARKER_JOINTS, SYSTEM_TABLES, parse_system
 
@@ -57,130 +64,6 @@ _METHOD_KEYS = {
 }
 _DEFAULT_OUTPUTS = 101
 _DEFAULT_LOAD_STEPS = 10
-
-
-class _Ctx:
-    """Error-message prefix for one file."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-
-    def error(self, table: str, message: str) -> SceneError:
-        where = f" [{table}]" if table else ""
-        return SceneError(f"{self.path}:{where} {message}")
-
-
-def _suggest(key: str, valid) -> str:
-    close = difflib.get_close_matches(key, list(valid), n=1, cutoff=0.5)
-    if not close:
-        close = [v for v in valid if v.lower() == key.lower()]
-    return f" (did you mean '{close[0]}'?)" if close else f" (valid keys: {', '.join(valid)})"
-
-
-def _typename(v) -> str:
-    return {
-        bool: "boolean",
-        int: "integer",
-        float: "number",
-        str: "string",
-        list: "array",
-        dict: "table",
-    }.get(type(v), type(v).__name__)
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _convert(ctx: _Ctx, table: str, key: str, f: Field, v):
-    """Check and normalise one value against its field."""
-
-    def bad(what: str) -> SceneError:
-        return ctx.error(table, f"{key} must be {what}, got {_typename(v)} {v!r}")
-
-    k = f.kind
-    if k in ("number", "positive", "nonnegative"):
-        if not _is_number(v):
-            raise bad("a finite number")
-        if (k == "positive" and v <= 0) or (k == "nonnegative" and v < 0):
-            raise bad("> 0" if k == "positive" else ">= 0")
-        return float(v)
-    if k in ("int", "posint"):
-        if not isinstance(v, int) or isinstance(v, bool) or (k == "posint" and v < 1):
-            raise bad("an integer" + (" >= 1" if k == "posint" else ""))
-        return int(v)
-    if k == "str":
-        if not isinstance(v, str):
-            raise bad("a string")
-        if f.choices and v not in f.choices:
-            close = difflib.get_close_matches(v, f.choices, n=1, cutoff=0.5)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise ctx.error(table, f"{key} = {v!r} is not one of {', '.join(f.choices)}{hint}")
-        return v
-    if k == "bool":
-        if not isinstance(v, bool):
-            raise bad("true or false")
-        return v
-    if k in ("vector", "numbers"):
-        if not isinstance(v, list) or not all(_is_number(x) for x in v) or not v:
-            raise bad("an array of numbers")
-        if k == "vector" and len(v) not in (2, 3):
-            raise bad("an array of 2 or 3 numbers")
-        return tuple(float(x) for x in v)
-    if k == "ints":
-        if not isinstance(v, list) or not all(
-            isinstance(x, int) and not isinstance(x, bool) for x in v
-        ):
-            raise bad("an array of integers")
-        return tuple(int(x) for x in v)
-    if k == "points":
-        if (
-            not isinstance(v, list)
-            or len(v) < 2
-            or not all(isinstance(p, list) and all(_is_number(x) for x in p) for p in v)
-            or len({len(p) for p in v}) != 1
-            or len(v[0]) not in (2, 3)
-        ):
-            raise bad("an array of at least two [x, y] or [x, y, z] points")
-        return tuple(tuple(float(x) for x in p) for p in v)
-    if k == "function":
-        if _is_number(v) or isinstance(v, (str, dict)):
-            return v
-        raise bad("a number, a function name or an inline function table")
-    if k == "marker":  # parsed by icada.scenes.system, which knows the bodies
-        if isinstance(v, (str, dict)):
-            return v
-        raise bad("a body name or a marker table")
-    if k == "strs":
-        if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
-            raise bad("an array of names")
-        return tuple(v)
-    raise AssertionError(f"unknown field kind {k}")  # pragma: no cover - schema bug
-
-
-def _check_table(ctx: _Ctx, table: str, data, spec: dict[str, Field]) -> dict:
-    """Keys and types of one table; returns the values with defaults filled in."""
-    if not isinstance(data, dict):
-        raise ctx.error("", f"{table} must be a table, got {_typename(data)}")
-    for key in data:
-        if key not in spec:
-            raise ctx.error(table, f"unknown key '{key}'" + _suggest(key, spec))
-    out = {}
-    for key, f in spec.items():
-        if key in data:
-            out[key] = _convert(ctx, table, key, f, data[key])
-        elif f.required:
-            raise ctx.error(table, f"missing required key '{key}'")
-        elif f.default is not None:
-            out[key] = f.default
-    return out
-
-
-def _unused(ctx: _Ctx, table: str, data: dict, allowed, why: str) -> None:
-    """Reject keys that were given but mean nothing in this context."""
-    extra = [k for k in data if k not in allowed]
-    if extra:
-        raise ctx.error(table, f"key '{extra[0]}' does not apply {why}")
 
 
 # ------------------------------------------------------------------------------- table contents
@@ -221,8 +104,19 @@ def _make_function(ctx: _Ctx, table: str, data) -> TimeFunction:
     )
 
 
+def _part_of(ctx: _Ctx, table: str, vals: dict) -> str | None:
+    """The ``part`` a table names (None: the first part), checked against ``[parts.*]``."""
+    part = vals.get("part")
+    if part is not None and part not in ctx.parts:
+        hint = _suggest(part, ctx.parts).replace("valid keys", "parts") if ctx.parts else ""
+        raise ctx.error(table, f"part = '{part}' names no [parts.{part}] table"
+                        + (hint or " (the scene has none)"))
+    return part
+
+
 def _location(ctx: _Ctx, table: str, vals: dict, allow_point: bool, dim: int = 0
               ) -> Location | None:
+    part = _part_of(ctx, table, vals)
     keys = [k for k in ("at", "node", "element", "fraction", "point") if k in vals]
     if len(keys) > 1:
         raise ctx.error(
@@ -248,7 +142,7 @@ def _location(ctx: _Ctx, table: str, vals: dict, allow_point: bool, dim: int = 0
     if "point" in vals and dim and len(vals["point"]) != dim:
         raise ctx.error(table, f"point has {len(vals['point'])} components, the element is {dim}-D")
     return Location(vals.get("at"), vals.get("node"), vals.get("element"), xi, vals.get("fraction"),
-                    vals.get("point"))
+                    vals.get("point"), part)
 
 
 def _loop_keys(ctx: _Ctx, vals: dict, kind: str, element: str) -> None:
@@ -481,17 +375,17 @@ def _load(ctx: _Ctx, name: str, data, functions: dict, dim: int) -> LoadSpec:
         if "function" in vals
         else None
     )
+    part = _part_of(ctx, table, vals)
     if kind == "distributed":
-        _unused(
-            ctx, table, data, ("type", "value", "elements", "function"), "to a distributed load"
-        )
-        return LoadSpec(name, kind, vals["value"], None, vals.get("elements"), fn)
+        _unused(ctx, table, data, ("type", "value", "elements", "function", "part"),
+                "to a distributed load")
+        return LoadSpec(name, kind, vals["value"], None, vals.get("elements"), fn, part)
     if "elements" in vals:
         raise ctx.error(table, "key 'elements' applies to distributed loads only")
     loc = _location(ctx, table, vals, allow_point=True, dim=dim)
     if loc is None:
         raise ctx.error(table, "say where: at, node, element (+ xi), fraction or point")
-    return LoadSpec(name, kind, vals["value"], loc, None, fn)
+    return LoadSpec(name, kind, vals["value"], loc, None, fn, part)
 
 
 _PROBE_KEYS = {
@@ -514,16 +408,23 @@ _PROBE_KEYS = {
     "momentum": (),
     "joint_force": ("joint",),
 }
+#: Mesh probes that take ``part`` (a ``[parts.<name>]``; default the first part).
+_PART_PROBES = ("position", "displacement", "velocity", "strain", "reaction", "relative_rotation",
+                "strain_profile")
 #: The multibody tables a probe's ``body`` / ``item`` must name.
 _PROBE_TARGETS = {"body": "bodies", "force": "forces", "contact": "contacts", "driver": "drivers",
                   "slip": "contacts", "joint_force": "joints"}
 
 
-def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> ProbeSpec:
+def _probe(ctx: _Ctx, name: str, data, part_joints: dict, dim: int, system=None) -> ProbeSpec:
+    """``part_joints``: part name (None: the first) -> its mesh joints."""
     table = f"probes.{name}"
     vals = _check_table(ctx, table, data, SCHEMA["probes"])
     q = vals["quantity"]
-    _unused(ctx, table, data, ("quantity", *_PROBE_KEYS[q]), f"to quantity '{q}'")
+    part_key = ("part",) if q in _PART_PROBES else ()
+    _unused(ctx, table, data, ("quantity", *_PROBE_KEYS[q], *part_key), f"to quantity '{q}'")
+    part = _part_of(ctx, table, vals)
+    joints = part_joints.get(part, {})
     if q == "joint_force" and vals.get("joint") in joints:
         raise ctx.error(table, f"[joints.{vals['joint']}] is a joint of the mesh, eliminated "
                         "with no multiplier: its force is quantity 'reaction' or 'pin_force'")
@@ -539,7 +440,7 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> P
     if q in ("tension", "tension_field"):
         return _tension_probe(ctx, table, name, q, vals, system, dim)
     if q in ("strain_profile", "momentum"):
-        return ProbeSpec(name, q)
+        return ProbeSpec(name, q, part=part)
     loc = (
         _location(ctx, table, vals, allow_point=True, dim=dim)
         if q in ("position", "displacement", "velocity", "strain")
@@ -557,9 +458,10 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> P
         if "joint" not in vals:
             raise ctx.error(table, "quantity 'reaction' needs key 'joint'")
         if vals["joint"] not in joints:
+            where = f"parts.{part}.joints" if part else "joints"
             raise ctx.error(
                 table,
-                f"joint = '{vals['joint']}' names no [joints.{vals['joint']}]"
+                f"joint = '{vals['joint']}' names no [{where}.{vals['joint']}]"
                 + (_suggest(vals["joint"], joints) if joints else ""),
             )
     elements, xis = vals.get("elements", ()), vals.get("xis", (1.0, 0.0))
@@ -580,6 +482,7 @@ def _probe(ctx: _Ctx, name: str, data, joints: dict, dim: int, system=None) -> P
         vals.get("joint"),
         tuple(elements),
         tuple(xis) if q == "relative_rotation" else (),
+        part=part,
     )
 
 
@@ -587,6 +490,9 @@ def _target_probe(ctx: _Ctx, table: str, name: str, q: str, vals: dict, system) 
     """A probe of a multibody item; ``coordinate`` picks one of a body's, ``body`` one wheel of
     a belt contact."""
     target = vals[_PROBE_KEYS[q][0]]
+    if q == "body" and "coordinate" in vals and system.bodies[target]["type"] == "spatial":
+        raise ctx.error(table, f"[bodies.{target}] is a spatial body: its probe is every "
+                        "coordinate (r, u, v, w and their rates), without 'coordinate'")
     if q == "contact" and "body" in vals:
         contact = system.contacts[target]
         if vals["body"] not in contact.get("wheels", ()):
@@ -618,20 +524,6 @@ def _tension_probe(ctx: _Ctx, table: str, name: str, q: str, vals: dict, system,
             raise ctx.error(table, f"{key} must have 2 components (the wheels' plane)")
     return ProbeSpec(name, q, between=tuple(between),
                      offset=tuple(vals.get("offset", vals.get("point", (0.0, 0.0))))[:2])
-
-
-def _named(ctx: _Ctx, doc: dict, table: str) -> dict:
-    entries = doc.get(table, {})
-    if not isinstance(entries, dict):
-        raise ctx.error("", f"{table} must be a table of named tables, e.g. [{table}.tip]")
-    for name, body in entries.items():
-        if not isinstance(body, dict):
-            raise ctx.error(
-                f"{table}",
-                f"'{name}' must be a table [{table}.{name}], got "
-                f"{_typename(body)} (write [{table}.{name}] with keys below it)",
-            )
-    return entries
 
 
 # ------------------------------------------------------------------------------------ the scene
@@ -669,8 +561,9 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     SceneError
         One line naming the file, table and key.
     """
-    ctx = _Ctx(Path(path))
     doc = apply_overrides(doc, overrides or {})
+    parts = doc.get("parts")
+    ctx = _Ctx(Path(path), tuple(parts) if isinstance(parts, dict) else ())
     valid = [*SCHEMA, *SYSTEM_TABLES]
     for key in doc:
         if key not in valid:
@@ -684,11 +577,8 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     head = _check_table(ctx, "scene", doc.get("scene", {}), SCHEMA["scene"])
     element = _check_table(ctx, "element", doc["element"], SCHEMA["element"])["type"]
     dim = ELEMENT_DIMS[element]
-    force = _force(ctx, doc["force"], element)
-    material = _material(ctx, doc["material"], force["model"])
     plate = element in PLATE_ELEMENTS
-    section = {} if plate else _section(ctx, doc["section"], element)
-    geometry = None if plate else _geometry(ctx, doc["geometry"], dim, element)
+    force, material, section, geometry = _mesh_tables(ctx, doc, element, plate)
     integrator = _integrator(ctx, doc.get("integrator", {}))
     output = _output(
         ctx,
@@ -721,6 +611,8 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     if plate:
         if init:
             raise ctx.error("initial", "a plate scene starts at rest in its reference")
+        if ctx.parts:
+            raise ctx.error(f"parts.{ctx.parts[0]}", "a plate scene has one part")
         spec = parse_plate(
             ctx, doc, _check_table, _named,
             lambda c, table, key, v: _function(c, table, key, v, functions), SCHEMA,
@@ -736,13 +628,16 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     joints = {
         n: _joint(ctx, n, b, functions, dim) for n, b in raw_joints.items() if n not in between
     }
+    parts = _parts(ctx, doc, dim, functions)
     system = _system(ctx, doc, dim, functions, between)
-    if system and integrator.method == "static":
-        raise ctx.error("integrator", "method 'static' does not take bodies, drivers, forces "
-                        "or contacts (use hht or genalpha)")
+    if (system or parts) and integrator.method == "static":
+        raise ctx.error("integrator", "method 'static' does not take bodies, drivers, forces, "
+                        "contacts or parts (use hht or genalpha)")
+    _part_names(ctx, parts, system)
     loads = tuple(_load(ctx, n, b, functions, dim) for n, b in _named(ctx, doc, "loads").items())
+    part_joints = {None: joints, **{p.name: {j.name: j for j in p.joints} for p in parts}}
     probes = tuple(
-        _probe(ctx, n, b, joints, dim, system) for n, b in _named(ctx, doc, "probes").items()
+        _probe(ctx, n, b, part_joints, dim, system) for n, b in _named(ctx, doc, "probes").items()
     )
     return Scene(
         path=ctx.path,
@@ -765,7 +660,56 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
         probes=probes,
         raw=doc,
         system=system if system else None,
+        parts=parts,
     )
+
+
+def _mesh_tables(ctx: _Ctx, doc: dict, element: str, plate: bool = False):
+    """``(force, material, section, geometry)`` of one part: the top-level tables of the first,
+    the sub-tables of a ``[parts.<name>]`` (its context names them)."""
+    dim = ELEMENT_DIMS[element]
+    force = _force(ctx, doc["force"], element)
+    material = _material(ctx, doc["material"], force["model"])
+    section = {} if plate else _section(ctx, doc["section"], element)
+    geometry = None if plate else _geometry(ctx, doc["geometry"], dim, element)
+    return force, material, section, geometry
+
+
+def _parts(ctx: _Ctx, doc: dict, dim: int, functions: dict) -> tuple[Part, ...]:
+    """The ``[parts.<name>]`` tables: each a flexible part validated as the first one is."""
+    out = []
+    for name, data in _named(ctx, doc, "parts").items():
+        for key in PART_TABLES[:5]:
+            if key not in data:
+                raise ctx.error("", f"missing required table [parts.{name}.{key}]")
+        _check_table(ctx, f"parts.{name}", data, SCHEMA["parts"])
+        pctx = _PartCtx(ctx, name)
+        element = _check_table(pctx, "element", data["element"], SCHEMA["element"])["type"]
+        if element in PLATE_ELEMENTS:
+            raise pctx.error("element", f"type '{element}': a part is a line mesh (a plate is a "
+                             "scene of its own)")
+        if ELEMENT_DIMS[element] != dim:
+            raise pctx.error("element", f"type '{element}' is {ELEMENT_DIMS[element]}-D, the "
+                             f"first part ([element]) is {dim}-D")
+        force, material, section, geometry = _mesh_tables(pctx, data, element)
+        joints = []
+        for n, b in _named(pctx, data, "joints").items():
+            if b.get("type") in MARKER_JOINTS:
+                raise pctx.error(f"joints.{n}", f"type '{b['type']}' joins markers: write it "
+                                 f"as a top-level [joints.{n}] with part = '{name}' in a marker")
+            joints.append(_joint(pctx, n, b, functions, dim))
+        out.append(Part(name, geometry, element, dim, material, section, force, tuple(joints)))
+    return tuple(out)
+
+
+def _part_names(ctx: _Ctx, parts, system) -> None:
+    """A part's name is no body's, force element's or contact's (results name them all)."""
+    taken = {t: getattr(system, t, None) or {} for t in ("bodies", "forces", "contacts")}
+    for p in parts:
+        for table, names in taken.items():
+            if p.name in names:
+                raise ctx.error(f"parts.{p.name}", f"the name '{p.name}' is also a "
+                                f"[{table}.{p.name}] table: give the part its own name")
 
 
 def _system(ctx: _Ctx, doc: dict, dim: int, functions: dict, joints: dict):
@@ -773,6 +717,7 @@ def _system(ctx: _Ctx, doc: dict, dim: int, functions: dict, joints: dict):
 
     def location(table, key, v):
         vals = _check_table(ctx, f"{table}] [{key}", v, _MARKER_LOCATION)
+        _part_of(ctx, f"{table}] [{key}", vals)
         return _location(ctx, table, vals, allow_point=True)
 
     def function(ctx_, table, key, v):
