@@ -213,3 +213,89 @@ def test_refusals_are_one_line(tmp_path, tables, message):
     path.write_text(CABLE + tables)
     with pytest.raises(SceneError, match=message):
         build(load_scene(path))
+
+
+BEAM3D = """
+[geometry]
+type = "straight"
+length = 0.5
+n_elements = 2
+
+[element]
+type = "beam3d"
+
+[material]
+E = 1e9
+rho = 1000.0
+
+[section]
+width = 0.02
+height = 0.03
+
+[force]
+model = "continuum"
+
+[integrator]
+method = "hht"
+step = 1e-3
+
+[output]
+t_end = 0.2
+n_outputs = 3
+"""
+
+
+def test_a_beam_spun_about_its_axis_turns_its_sections(tmp_path):
+    w = 2.0  # rad/s about the beam's axis (x), through the origin on it
+    res = _run(tmp_path, BEAM3D + f"""
+[initial]
+angular_velocity = [{w}, 0.0, 0.0]
+
+[probes.section]
+quantity = "gradients"
+at = "end"
+
+[probes.L]
+quantity = "momentum"
+""")
+    g = res.probes["section"].reshape(-1, 3, 3)  # r_x, r_y, r_z at the free end
+    th = w * res.t
+    np.testing.assert_allclose(g[:, 0], np.tile([1.0, 0.0, 0.0], (3, 1)), atol=1e-6)
+    np.testing.assert_allclose(g[:, 1], np.stack([0 * th, np.cos(th), np.sin(th)], 1), atol=1e-4)
+    np.testing.assert_allclose(g[:, 2], np.stack([0 * th, -np.sin(th), np.cos(th)], 1), atol=1e-4)
+    m = 1000.0 * 0.5 * 0.02 * 0.03
+    Ix = m * (0.02**2 + 0.03**2) / 12  # the box about its axis
+    np.testing.assert_allclose(res.probes["L"][0, 3], Ix * w, rtol=1e-12)  # the initial field
+    np.testing.assert_allclose(res.probes["L"][:, 3], Ix * w, rtol=1e-5)  # HHT drift 1.5e-6
+
+
+def test_a_spatial_body_keeps_its_spin(tmp_path):
+    res = _run(tmp_path, BEAM3D + """
+[bodies.top]
+type = "spatial"
+mass = 2.0
+inertia = [0.1, 0.2, 0.3]
+position = [0.0, 1.0, 0.0]
+omega = [0.0, 0.0, 3.0]
+
+[probes.L]
+quantity = "momentum"
+""")
+    L = res.probes["L"][:, 3:]  # J ω about the centre of mass (it does not move)
+    np.testing.assert_allclose(L[0], [0.0, 0.0, 0.9], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(L, np.tile([0.0, 0.0, 0.9], (3, 1)), rtol=1e-5, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("tables", "message"),
+    [
+        ("[initial]\nangular_velocity = 2.0\n", "in 3-D"),
+        ('[bodies.top]\ntype = "spatial"\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\nomega = 2.0\n',
+         "omega of a spatial body is"),
+    ],
+)
+def test_rates_of_the_wrong_kind_are_refused(tmp_path, tables, message):
+    path = tmp_path / "scene.toml"
+    path.write_text(BEAM3D + tables)
+    with pytest.raises(SceneError, match=message):
+        build(load_scene(path))

@@ -152,7 +152,7 @@ def test_a_spatial_body_on_a_spring_oscillates_with_the_spring_mass_period():
         (lambda t: t + "[drivers.spin]\nbody = \"rod\"\ncoordinate = \"x\"\nposition = 0.3\n",
          "[drivers.spin] body = 'rod' is a spatial body"),
         (lambda t: t.replace('type = "spatial"', 'type = "spatial"\nomega = 1.0'),
-         "[bodies.rod] key 'omega' applies to planar bodies"),
+         "[bodies.rod] omega of a spatial body is"),
         (lambda t: t + '[bodies.wheel]\nmass = 1.0\ninertia = 1.0\n[joints.axle]\n'
                        'type = "spherical"\nfirst = "wheel"\nsecond = "rod"\n',
          "[joints.axle] first: body 'wheel' is planar"),

@@ -78,6 +78,14 @@ def scene_probe_info(scene, dim: int) -> dict:
         elif p.quantity == "momentum":
             comps = ["px", "py", "Lz"] if dim == 2 else ["px", "py", "pz", "Lx", "Ly", "Lz"]
             info[p.name] = {"unit": "kg·m/s, kg·m²/s", "components": comps}
+        elif p.quantity == "gradients":
+            from icada.scenes.probes import gradient_axes
+            from solver.elements import ELEMENTS
+
+            name = next((q.element for q in scene.parts if q.name == p.part), scene.element)
+            comps = [f"r_{a}{c}" for a in (("x", "y", "z")[k] for k in
+                                           gradient_axes(ELEMENTS[name])) for c in "xyz"[:dim]]
+            info[p.name] = {"unit": "-", "components": comps}
         elif p.quantity == "joint_force":
             info[p.name] = {"unit": "N"}  # the force on the second marker (+ a fixed joint's row)
         elif p.quantity == "body" and p.coordinate is not None:

@@ -463,9 +463,11 @@ def _initial(scene: Scene, mesh, model: SceneModel) -> tuple[np.ndarray, np.ndar
     ed = np.zeros_like(nodes)
     if scene.velocity is not None:
         ed[:, el.node_kinds.index("r")] += np.asarray(scene.velocity)
-    if scene.angular_velocity:
-        w = scene.angular_velocity
-        ed += w * np.stack([-nodes[..., 1], nodes[..., 0]], axis=-1)  # ω e_z × (r and gradients)
+    w = scene.angular_velocity
+    if isinstance(w, tuple):  # ω × (r and gradients), rigid rotation about the origin
+        ed += np.cross(np.asarray(w), nodes)
+    elif w:
+        ed += w * np.stack([-nodes[..., 1], nodes[..., 0]], axis=-1)  # ω e_z × (r, gradients)
     v0 = mesh.constraints.reduce(ed.reshape(-1))
     return q0, v0
 

@@ -123,6 +123,12 @@ def convert(ctx: Ctx, table: str, key: str, f: Field, v):
         if isinstance(v, (str, dict)):
             return v
         raise bad("a body name or a marker table")
+    if k == "rate":  # a rotation rate about z (planar) or an angular velocity vector (3-D)
+        if is_number(v):
+            return float(v)
+        if isinstance(v, list) and len(v) == 3 and all(is_number(x) for x in v):
+            return tuple(float(x) for x in v)
+        raise bad("a number (rad/s about z, planar) or [wx, wy, wz] (rad/s, 3-D)")
     if k == "inertia":  # a planar body's moment or a spatial body's principal moments
         if is_number(v) and v > 0:
             return float(v)

@@ -393,6 +393,7 @@ _PROBE_KEYS = {
     "displacement": ("at", "node", "element", "xi", "fraction", "point"),
     "velocity": ("at", "node", "element", "xi", "fraction", "point"),
     "strain": ("at", "element", "xi", "fraction", "point", "component"),
+    "gradients": ("at", "node", "element", "xi", "fraction", "point"),
     "energy": (),
     "reaction": ("joint",),
     "pin_force": ("joint",),  # a joint of the mesh, checked when the mesh is built
@@ -409,7 +410,8 @@ _PROBE_KEYS = {
     "joint_force": ("joint",),
 }
 #: Mesh probes that take ``part`` (a ``[parts.<name>]``; default the first part).
-_PART_PROBES = ("position", "displacement", "velocity", "strain", "reaction", "relative_rotation",
+_PART_PROBES = ("position", "displacement", "velocity", "strain", "gradients", "reaction",
+                "relative_rotation",
                 "strain_profile")
 #: The multibody tables a probe's ``body`` / ``item`` must name.
 _PROBE_TARGETS = {"body": "bodies", "force": "forces", "contact": "contacts", "driver": "drivers",
@@ -443,10 +445,10 @@ def _probe(ctx: _Ctx, name: str, data, part_joints: dict, dim: int, system=None)
         return ProbeSpec(name, q, part=part)
     loc = (
         _location(ctx, table, vals, allow_point=True, dim=dim)
-        if q in ("position", "displacement", "velocity", "strain")
+        if q in ("position", "displacement", "velocity", "strain", "gradients")
         else None
     )
-    if q in ("position", "displacement", "velocity", "strain") and loc is None:
+    if q in ("position", "displacement", "velocity", "strain", "gradients") and loc is None:
         raise ctx.error(
             table, f"quantity '{q}' needs a location: at, node, element (+ xi) or fraction"
         )
@@ -598,8 +600,9 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
         raise ctx.error(
             "initial", f"velocity has {len(init['velocity'])} components, the element is {dim}-D"
         )
-    if "angular_velocity" in init and dim != 2:
-        raise ctx.error("initial", "angular_velocity (about z) applies to 2-D scenes only")
+    if "angular_velocity" in init and isinstance(init["angular_velocity"], tuple) != (dim == 3):
+        raise ctx.error("initial", "angular_velocity is a rate about z (rad/s) in 2-D, "
+                        "[wx, wy, wz] (rad/s) in 3-D")
     if "prestretch" in init and not (init["prestretch"] < 1.0 and element.startswith("cable")):
         raise ctx.error("initial", "prestretch is a cable's initial stretch in [0, 1) (a beam's "
                         f"section gradients would stretch too), got {init['prestretch']:g} on "

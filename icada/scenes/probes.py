@@ -79,6 +79,24 @@ def _kinematic(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
     return lambda t, q, v: row @ model.coordinates(t, q)[0][idx]
 
 
+def gradient_axes(element) -> tuple[int, ...]:
+    """The material directions (0 = x along the axis, 1 = y, 2 = z) whose gradients the
+    element carries as nodal vectors: what a ``gradients`` probe records."""
+    return tuple(k for k, name in enumerate(("r_x", "r_y", "r_z")) if name in element.node_kinds)
+
+
+def _gradients(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
+    """The section's gradient vectors ``[r_x, r_y, r_z]`` at a material point, flattened (those
+    the element has): a section's orientation and stretch, e.g. a beam3d's twist about r_x."""
+    el, x = resolve_location(scene, mesh, spec.location, f"probes.{spec.name}")
+    element = mesh.element
+    pt = np.array([[x, 0.0, 0.0]])
+    dS = element.shape_derivatives(pt, mesh.sizes[el : el + 1], 1)[0, 0]  # (3, n_shape)
+    rows = dS[list(gradient_axes(element))]
+    idx = mesh.dof_map[el].reshape(element.n_shape, element.dim)
+    return lambda t, q, v: (rows @ model.coordinates(t, q)[0][idx]).ravel()
+
+
 def _strain(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
     from solver.kinematics import axial_strain, green_lagrange
 
@@ -195,6 +213,8 @@ def make_probes(scene: Scene, mesh, model) -> dict[str, Callable]:
             out[spec.name] = _kinematic(spec, scene, mesh, model)
         elif q == "strain":
             out[spec.name] = _strain(spec, scene, mesh, model)
+        elif q == "gradients":
+            out[spec.name] = _gradients(spec, scene, mesh, model)
         elif q == "energy":
             out[spec.name] = _energy(model)
         elif q == "reaction":

@@ -296,7 +296,7 @@ class Scene:
     force: dict = field(default_factory=dict)
     gravity: tuple[float, ...] | None = None
     velocity: tuple[float, ...] | None = None
-    angular_velocity: float | None = None
+    angular_velocity: float | tuple[float, float, float] | None = None  # about z / vector
     prestretch: float = 0.0
     integrator: IntegratorSpec = field(default_factory=lambda: IntegratorSpec("hht"))
     output: OutputSpec = field(default_factory=lambda: OutputSpec(1.0, (0.0, 1.0)))

@@ -133,6 +133,7 @@ PROBE_QUANTITIES = (
     "strain_profile",
     "momentum",
     "joint_force",
+    "gradients",
 )
 FUNCTION_TYPES = ("sine", "ramp", "constant", "smooth")
 #: Tables whose sub-tables are user-named entries.
@@ -208,7 +209,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     "initial": {
         "velocity": Field("vector"),
-        "angular_velocity": Field("number"),
+        "angular_velocity": Field("rate"),
         "prestretch": Field("nonnegative"),
     },
     "integrator": {

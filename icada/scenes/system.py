@@ -51,7 +51,7 @@ SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
         "position": Field("vector", default=(0.0, 0.0)),
         "angle": Field("number", default=0.0),
         "velocity": Field("vector", default=(0.0, 0.0)),
-        "omega": Field("number", default=0.0),
+        "omega": Field("rate", default=0.0),
         "gravity": Field("bool", default=True),
         "radius": Field("positive"),
         "width": Field("positive"),
@@ -232,13 +232,20 @@ def _body(ctx, name: str, data, check, dim: int) -> dict:
     if spatial:
         if dim != 3:
             raise ctx.error(table, "a spatial body moves in a 3-D scene (a 3-D element)")
-        extra = sorted({"angle", "omega", "radius", "width"} & set(data))
+        extra = sorted({"angle", "radius", "width"} & set(data))
         if extra:
             raise ctx.error(table, f"key '{extra[0]}' applies to planar bodies (a spatial body "
-                            "starts at rest in the world axes)")
+                            "starts in the world axes)")
+        if not isinstance(b["omega"], tuple):
+            if "omega" in data:
+                raise ctx.error(table, "omega of a spatial body is [wx, wy, wz] (rad/s, world "
+                                "axes)")
+            b["omega"] = (0.0, 0.0, 0.0)
         for key in ("position", "velocity"):
             if key not in data:
                 b[key] = (0.0, 0.0, 0.0)
+    if not spatial and isinstance(b["omega"], tuple):
+        raise ctx.error(table, "omega of a planar body is one rate about z (rad/s)")
     if isinstance(b["inertia"], tuple) != spatial:
         raise ctx.error(table, "inertia is one moment about z (kg·m²) for a planar body, "
                         "[Jx, Jy, Jz] about the world axes for a spatial one")
@@ -446,7 +453,8 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
     g = tuple(scene.gravity) if scene.gravity is not None else None
     bodies = [
         SpatialBody(n, b["mass"], np.diag(b["inertia"]), tuple(b["position"]),
-                    velocity=tuple(b["velocity"]), gravity=g if b["gravity"] else None)
+                    velocity=tuple(b["velocity"]), omega=tuple(b["omega"]),
+                    gravity=g if b["gravity"] else None)
         if b["type"] == "spatial" else
         PlanarBody(n, b["mass"], b["inertia"], tuple(b["position"]), b["angle"],
                    tuple(b["velocity"]), b["omega"], g if b["gravity"] else None)
