@@ -589,7 +589,7 @@ class _Markers:
 
     @staticmethod
     def body_point(b: dict, point) -> np.ndarray:
-        """Initial position ``(2,)`` (a spatial body's ``(3,)``, at rest in the world axes) [m]
+        """Initial position ``(2,)`` (a spatial body's ``(3,)``, in the world axes) [m]
         of the point ``point`` of body table ``b``'s frame."""
         if b["type"] == "spatial":
             return np.asarray(b["position"]) + np.asarray(point)
