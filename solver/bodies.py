@@ -253,6 +253,8 @@ class SpatialBody:
     gravity: tuple | None = None
 
     n_coordinates = 12
+    #: names of the coordinates (drivers name them): the centre of mass, then u, v, w
+    coordinate_names = ("x", "y", "z", "ux", "uy", "uz", "vx", "vy", "vz", "wx", "wy", "wz")
 
     def __post_init__(self) -> None:
         label = f"body {self.name!r}"

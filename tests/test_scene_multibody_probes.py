@@ -299,3 +299,58 @@ def test_rates_of_the_wrong_kind_are_refused(tmp_path, tables, message):
     path.write_text(BEAM3D + tables)
     with pytest.raises(SceneError, match=message):
         build(load_scene(path))
+
+
+def test_a_spatial_body_driven_along_x_and_held_in_z(tmp_path):
+    res = _run(tmp_path, BEAM3D + """
+[gravity]
+g = [0.0, 0.0, -9.81]
+
+[joints.wall]
+type = "clamp"
+at = "start"
+
+[bodies.cart]
+type = "spatial"
+mass = 2.0
+inertia = [0.1, 0.2, 0.3]
+position = [0.0, 1.0, 0.0]
+
+[drivers.push]
+body = "cart"
+coordinate = "x"
+velocity = 0.5
+
+[drivers.hold]
+body = "cart"
+coordinate = "z"
+position = 0.0
+
+[probes.cart]
+quantity = "body"
+body = "cart"
+
+[probes.hold]
+quantity = "driver"
+item = "hold"
+""")
+    np.testing.assert_allclose(res.probes["cart"][:, 0], 0.5 * res.t, atol=1e-12)
+    np.testing.assert_allclose(res.probes["cart"][:, 2], 0.0, atol=1e-12)
+    np.testing.assert_allclose(res.probes["hold"][:, 0], 2.0 * 9.81, rtol=1e-9)  # its weight
+
+
+def test_driver_coordinates_follow_the_body_kind(tmp_path):
+    spatial = '[bodies.top]\ntype = "spatial"\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\n'
+    for tables, message in (
+        (spatial + '[drivers.d]\nbody = "top"\ncoordinate = "theta"\nposition = 0.0\n',
+         "drivers prescribe its centre of mass x, y or z"),
+    ):
+        path = tmp_path / "scene.toml"
+        path.write_text(BEAM3D + tables)
+        with pytest.raises(SceneError, match=message):
+            build(load_scene(path))
+    path = tmp_path / "planar.toml"
+    path.write_text(CABLE + '[bodies.hub]\nmass = 1.0\ninertia = 1.0\n[drivers.d]\nbody = "hub"\n'
+                    'coordinate = "z"\nposition = 0.0\n')
+    with pytest.raises(SceneError, match="its coordinates are x, y and theta"):
+        build(load_scene(path))

@@ -149,8 +149,8 @@ def test_a_spatial_body_on_a_spring_oscillates_with_the_spring_mass_period():
          "[bodies.rod] inertia is one moment about z (kg·m²) for a planar body"),
         (lambda t: t.replace("point = [-0.3, 0.0, 0.0]", "point = [-0.3, 0.0]"),
          "[joints.hinge] second: a point is [x, y, z] (3 finite numbers)"),
-        (lambda t: t + "[drivers.spin]\nbody = \"rod\"\ncoordinate = \"x\"\nposition = 0.3\n",
-         "[drivers.spin] body = 'rod' is a spatial body"),
+        (lambda t: t + "[drivers.spin]\nbody = \"rod\"\ncoordinate = \"theta\"\nposition = 0.3\n",
+         "[drivers.spin] body = 'rod' is a spatial body: drivers prescribe its centre of mass"),
         (lambda t: t.replace('type = "spatial"', 'type = "spatial"\nomega = 1.0'),
          "[bodies.rod] omega of a spatial body is"),
         (lambda t: t + '[bodies.wheel]\nmass = 1.0\ninertia = 1.0\n[joints.axle]\n'

@@ -58,7 +58,7 @@ SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
     },
     "drivers": {
         "body": Field("str", required=True),
-        "coordinate": Field("str", required=True, choices=("x", "y", "theta")),
+        "coordinate": Field("str", required=True, choices=("x", "y", "z", "theta")),
         "position": Field("function"),
         "velocity": Field("function"),
         "relative_to": Field("str"),
@@ -223,8 +223,8 @@ def parse_system(ctx, doc: dict, dim: int, check, named, function, location,
 
 
 def _body(ctx, name: str, data, check, dim: int) -> dict:
-    """A planar body (x, y, θ) or, in a 3-D scene, a spatial one (natural coordinates, at rest
-    in the world axes: ``inertia`` its principal moments along them)."""
+    """A planar body (x, y, θ) or, in a 3-D scene, a spatial one (natural coordinates, starting
+    in the world axes: ``inertia`` its principal moments along them, ``omega`` a vector)."""
     table = f"bodies.{name}"
     b = check(ctx, table, data, SYSTEM_SCHEMA["bodies"])
     spatial = b["type"] == "spatial"
@@ -278,9 +278,17 @@ def _driver(ctx, name, data, bodies, check, function) -> dict:
     for key in ("body", "relative_to"):
         if key in d and d[key] not in bodies:
             raise ctx.error(table, f"{key} = '{d[key]}' names no [bodies.{d[key]}] table")
-        if key in d and bodies[d[key]]["type"] == "spatial":
-            raise ctx.error(table, f"{key} = '{d[key]}' is a spatial body: drivers prescribe "
-                            "a planar body's x, y or θ")
+    kinds = {bodies[d[k]]["type"] for k in ("body", "relative_to") if k in d}
+    if len(kinds) > 1:
+        raise ctx.error(table, "body and relative_to are a planar and a spatial body: a driver "
+                        "relates the same coordinate of two bodies of one kind")
+    spatial = "spatial" in kinds
+    if spatial and d["coordinate"] == "theta":
+        raise ctx.error(table, f"body = '{d['body']}' is a spatial body: drivers prescribe its "
+                        "centre of mass x, y or z (its rotation is held by joints)")
+    if not spatial and d["coordinate"] == "z":
+        raise ctx.error(table, f"body = '{d['body']}' is a planar body: its coordinates are "
+                        "x, y and theta")
     if "position" in d and "velocity" in d:
         raise ctx.error(table, "give position or velocity, not both")
     for key in ("position", "velocity"):
