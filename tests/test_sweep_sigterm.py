@@ -15,9 +15,10 @@ from tests.test_sweep import SCENE
 
 
 def test_sigterm_on_the_local_cluster_keeps_the_table_and_no_temp_files(tmp_path):
-    # t_end = 0.3 s: the second run is still on the (single) worker when the first one's row
-    # arrives and this process sends itself SIGTERM (without handling it, pytest would die).
-    study = plan(SCENE, {"material.E": [2e9, 4e9, 8e9]}, directory=tmp_path,
+    # five runs of t_end = 0.3 s on one worker: when the first one's row arrives and this
+    # process sends itself SIGTERM (without handling it, pytest would die), the others are
+    # still queued or running, however loaded the machine
+    study = plan(SCENE, {"material.E": [2e9, 3e9, 4e9, 6e9, 8e9]}, directory=tmp_path,
                  fixed={"output.t_end": 0.3})
 
     def terminate_after_one(p):

@@ -242,6 +242,8 @@ def iter_dask(client, tasks: Sequence[Task], poll: float = 0.1) -> Iterator[tupl
                 time.sleep(poll)
                 continue
             for fut in remaining.next_batch(block=False):
+                if interrupted.is_set():  # runs of this batch not yet reported stay pending
+                    raise KeyboardInterrupt
                 run = futures[fut.key][1]
                 try:
                     row = fut.result()
