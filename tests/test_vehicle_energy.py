@@ -22,7 +22,7 @@ from icada.scenes.builder import build, run
 
 SCENE = Path(__file__).resolve().parents[1] / "samples" / "vehicle" / "half_vehicle.toml"
 T_END, STEP = 0.05, 2e-3  # s
-CONTACTS = ("sprocket_belt", "idler_belt", "ground", *(f"wheel{i}_belt" for i in range(1, 6)))
+CONTACTS = ("sprocket_teeth", "idler_belt", "ground", *(f"wheel{i}_belt" for i in range(1, 6)))
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +55,8 @@ def balance():
 
 def test_the_system_energy_changes_by_the_driver_and_contact_work(balance):
     """E(t) − E(0) = W_driver(t) + W_contacts(t) at every output, to 5e-3 of the larger work
-    (measured 1.5e-3 at 0.05 s: 0.51 J of 342 J; 7e-4 of the peak kinetic energy 705 J)."""
+    (measured 9.1e-4 with the sprocket teeth: 0.31 J of 401 J at 0.05 s; 4e-4 of the peak kinetic
+    energy 706 J)."""
     e = balance["energy"]
     change = e[:, 3] - e[0, 3]
     works = balance["driver"] + balance["contacts"]

@@ -154,6 +154,9 @@ def test_the_damped_settling_tends_to_the_static_reference(settled, reference):
     assert 0 < d2 < s_ref
     s = d1**2 / (2 * d1 - d2)
     r = d1 / s - 1
+    print(f"settle: peak {1e3 * d1:.2f} mm at {settled.t[peak]:.2f} s, trough {1e3 * d2:.2f} mm "
+          f"at {settled.t[trough]:.2f} s, s = {1e3 * s:.2f} mm (reference {1e3 * s_ref:.2f}), "
+          f"r = {r:.2f}")
     assert 0.2 < r < 0.9  # damped, not overdamped: ζ ≈ 0.1-0.45
     assert s == pytest.approx(s_ref, rel=0.15)
     # the drop at the end is on its way back from the trough towards s
@@ -199,4 +202,7 @@ def test_the_spans_carry_the_tensioner_preload(built, settled, reference):
         near.append(force[np.hypot(mid[:, 0] + 3.958, mid[:, 1] + 0.1344) < 0.6].mean())
     pull = reference["tension"]["pull"]
     tensioner = trapezoid(-settled.probes["tensioner"][:, 0], settled.t)
+    print("spans [kN]:", {n: round(1e-3 * f, 2) for n, (f, _) in spans.items()},
+          f"tensioner mean {1e-3 * tensioner / settled.t[-1]:.2f} kN, pull x tension at the idler "
+          f"{1e-3 * pull * trapezoid(near, settled.t) / settled.t[-1]:.2f} kN")
     assert tensioner == pytest.approx(pull * trapezoid(near, settled.t), rel=0.1)

@@ -1,7 +1,7 @@
 """Per-call cost of the pin contact (sprocket teeth) in the half vehicle, against the rest.
 
-The half vehicle (samples/vehicle/half_vehicle.toml) with its sprocket's belt contact switched to
-the teeth (:data:`TEETH`, the ``--set`` keys of ``icada simulate``) is built; at its initial state
+The half vehicle (samples/vehicle/half_vehicle.toml, whose sprocket drives through its teeth:
+``[contacts.sprocket_teeth]``, docs/vehicle.md §4.3) is built; at its initial state
 the CPU time per call of the teeth contact's forces and tangent entries
 (:class:`solver.contact.PinContact`, numpy, vectorised over pins × wheels) is printed beside one
 road wheel's belt contact and the whole system's residual and tangent: whether a compiled kernel
@@ -34,18 +34,6 @@ from benchmarks.harness import (  # noqa: E402
 )
 
 SCENE = ROOT / "samples" / "vehicle" / "half_vehicle.toml"
-#: The sprocket's teeth in place of its belt contact (docs/scenes.md, docs/vehicle.md §4):
-#: 10 teeth of the M113 sprocket, Table II's sprocket law per pin.
-TEETH = {
-    "contacts.sprocket_belt.type": "sprocket",
-    "contacts.sprocket_belt.teeth": 10,
-    "contacts.sprocket_belt.pin_radius": 0.0232,
-    "contacts.sprocket_belt.tip_radius": 0.2605,
-    "contacts.sprocket_belt.arc_radius": 0.089,
-    "contacts.sprocket_belt.stiffness": 2.0e6,
-    "contacts.sprocket_belt.damping": 5.0e3,
-    "contacts.sprocket_belt.slope": 1.0e6,
-}
 
 
 def main(argv=None) -> int:
@@ -54,10 +42,10 @@ def main(argv=None) -> int:
     from icada.scenes import load_scene
     from icada.scenes.builder import build
 
-    system = build(load_scene(SCENE, TEETH)).model
+    system = build(load_scene(SCENE)).model
     q, v = system.initial_state()
     x, xd = system.expand(0.0, q, v)
-    teeth, belt = system.item("sprocket_belt"), system.item("wheel1_belt")
+    teeth, belt = system.item("sprocket_teeth"), system.item("wheel1_belt")
     Q = np.zeros(system.n_full)
     cases = [
         ("system forces", 1, lambda: system.forces(0.0, q, v)),

@@ -9,7 +9,7 @@ to the chassis to −4 rad/s over 0.5 s and cruises. Printed, with the wall time
 * ``tension``: mean axial force of the top (tight), front (slack) and bottom spans at the end of
   the rest and at the end of the run (samples/vehicle/vehicle_results.py);
 * ``drive``: mean forward speed of the chassis over the last 0.3 s against |ω| × pitch radius,
-  the slip ``1 − v / (|ω| R)``, and at the end the driver's torque, the belt's torque on the
+  the slip ``1 − v / (|ω| R)``, and at the end the driver's torque, the teeth's torque on the
   sprocket and (tight − slack tension) × pitch radius, from the span means and from the links
   arriving at and leaving the sprocket.
 
@@ -117,7 +117,7 @@ def _drive_row(b, res) -> dict | None:
             "omega_R_mps": want, "slip": 1.0 - v / want,
             "x_travel_m": res.probes["chassis"][-1, 0] - res.probes["chassis"][0, 0],
             "driver_Nm": res.probes["drive"][-1, 0],
-            "belt_on_sprocket_Nm": res.probes["sprocket_torque"][-1, 0],
+            "teeth_on_sprocket_Nm": res.probes["sprocket_torque"][-1, 0],
             "dT_R_Nm": (spans["top"][0] - spans["front"][0]) * mt.SPROCKET_PITCH_RADIUS,
             "dT_R_at_sprocket_Nm": float(np.subtract(*vr.sprocket_tensions(
                 b, t[-1], res.q[-1], mt.SPROCKET_PITCH_RADIUS))) * mt.SPROCKET_PITCH_RADIUS}

@@ -1,14 +1,14 @@
-"""Slip of the half vehicle driven through its sprocket's teeth instead of by friction.
+"""Slip of the half vehicle driven through its sprocket's teeth.
 
-Runs samples/vehicle/half_vehicle.toml with the sprocket's belt contact switched to the teeth
-(:data:`benchmarks.kernels.bench_pin_contact.TEETH`, the same ``--set`` keys ``icada simulate``
-takes; ``--arc-radius`` the gap arc) to ``--t-end`` and prints, per time window, the chassis
+Runs samples/vehicle/half_vehicle.toml (the sprocket's teeth ``[contacts.sprocket_teeth]``;
+``--arc-radius`` overrides the gap arc, the ``--set`` key of ``icada simulate``
+``contacts.sprocket_teeth.arc_radius``) to ``--t-end`` and prints, per time window, the chassis
 travel against the sprocket's pitch-line travel ``∫ |ω_rel| R_s dt`` and the slip
 ``1 − travel / pitch-line travel``, with the mean forward speed and the run's cost. The scene
 rests 1 s, ramps ω to −4 rad/s over 1.0–1.5 s and cruises (docs/vehicle.md §4.1).
-``--rollers N`` also replaces the six belt contacts of the road wheels and the idler by one
+``--rollers N`` replaces the six belt contacts of the road wheels and the idler by one
 ``roller`` table (:data:`ROLLERS`) with N points per link: every contact of the track with a
-wheel then acts at discrete points.
+wheel then acts at discrete points (the alternative docs/vehicle.md §4.3 measured).
 
 Usage::
 
@@ -34,7 +34,9 @@ from benchmarks.harness import (  # noqa: E402
     timed,
     write_json,
 )
-from benchmarks.kernels.bench_pin_contact import SCENE, TEETH  # noqa: E402
+
+SCENE = ROOT / "samples" / "vehicle" / "half_vehicle.toml"
+TEETH = "sprocket_teeth"  # the scene's sprocket contact
 
 #: Table II's roller–track law per point, on the road wheels and the idler (radii: pin line).
 ROLLERS = {"type": "roller", "wheels": ["wheel1", "wheel2", "wheel3", "wheel4", "wheel5", "idler"],
@@ -64,7 +66,8 @@ def main(argv=None) -> int:
     """Run, print the table (and write JSON with ``--json``)."""
     ap = parser(__doc__, repeats=None)
     ap.add_argument("--t-end", type=float, default=2.5)
-    ap.add_argument("--arc-radius", type=float, default=TEETH["contacts.sprocket_belt.arc_radius"])
+    ap.add_argument("--arc-radius", type=float, default=None,
+                    help="gap arc radius [m] (default: the scene's)")
     ap.add_argument("--rollers", type=int, default=0, metavar="N",
                     help="the wheels' belt contacts replaced by a roller table, N points per link")
     args = ap.parse_args(argv)
@@ -74,8 +77,9 @@ def main(argv=None) -> int:
     from icada.scenes.builder import build, run
 
     t_end = 0.1 if args.quick else args.t_end
-    over = {**TEETH, "contacts.sprocket_belt.arc_radius": args.arc_radius, "output.t_end": t_end}
     doc = tomllib.loads(SCENE.read_text())
+    arc = doc["contacts"][TEETH]["arc_radius"] if args.arc_radius is None else args.arc_radius
+    over = {f"contacts.{TEETH}.arc_radius": arc, "output.t_end": t_end}
     if args.rollers:
         contacts = doc["contacts"]
         wheels = set(ROLLERS["wheels"])
@@ -86,17 +90,23 @@ def main(argv=None) -> int:
     b = build(parse_scene(doc, SCENE, over))
     timing = timed(lambda: run(b, report=None))
     res, cpu, wall = timing.value, timing.cpu, timing.wall
-    radius = b.model.item("sprocket_belt").wheels[0].pitch_radius
+    radius = b.model.item(TEETH).wheels[0].pitch_radius
     rows = slip_rows(np.asarray(res.t), res.probes["chassis"], res.probes["sprocket"], radius)
     rollers = f", rollers with {args.rollers} points per link" if args.rollers else ""
-    print(f"half vehicle, sprocket teeth (arc radius {args.arc_radius:g} m){rollers}, {t_end:g} s: "
+    print(f"half vehicle, sprocket teeth (arc radius {arc:g} m){rollers}, {t_end:g} s: "
           f"{cpu:.0f} s CPU, {wall:.0f} s wall, {res.counters['nfev']} residuals "
           f"(load {load_average():.1f})")
+    drop = res.probes["chassis"][0, 1] - res.probes["chassis"][:, 1]
+    peak = int(np.argmax(drop[: int(np.searchsorted(res.t, 0.25))]))  # the first (about 0.16 s)
+    trough = peak + int(np.argmin(drop[peak:]))
+    print(f"settle: first peak {1e3 * drop[peak]:.2f} mm at {res.t[peak]:.2f} s, then "
+          f"{1e3 * drop[trough]:.2f} mm at {res.t[trough]:.2f} s; steps {res.counters['steps']}, "
+          f"Newton {res.counters['n_newton']}")
     print_table(rows, [("window", "window", ""), ("travel", "travel m", ".4f"),
                        ("pitch_line", "ω R_s dt m", ".4f"), ("slip", "slip", ".3f"),
                        ("speed", "mean v m/s", ".3f")])
     write_json(args.json, {"rows": rows, "cpu_s": cpu, "wall_s": wall, "t_end": t_end,
-                           "arc_radius": args.arc_radius, "rollers": args.rollers},
+                           "arc_radius": arc, "rollers": args.rollers},
                "bench_vehicle_teeth")
     return 0
 

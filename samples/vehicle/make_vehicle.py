@@ -55,6 +55,13 @@ K_CONTACT, C_CONTACT = 2e6, 5e3
 MU_SPROCKET, MU_ROLLER, MU_GROUND = 0.15, 0.10, 0.30
 WHEEL_LOAD = 15.0e3  # N, a road wheel's static load (tests/references/vehicle_static: 14.1-15.9 kN)
 SLOPE = 1e7  # N s/m³, friction transition (chosen: sticking creep mu p / c_t of mm/s)
+# the sprocket's teeth (pin contact, docs/vehicle.md §4.3): 10 teeth [F], the CH15 pin radius,
+# Chrono M113's addendum and gap arc [F]; the body radius (pitch radius) seats the pins
+PIN_RADIUS, TIP_RADIUS, ARC_RADIUS = 0.0232, 0.2605, 0.089  # m
+SLOPE_POINT = 1e6  # N s/m per contact point, friction transition: creep mu f_n / c_t ~ mm/s
+# road wheels and idler: "belt" (pressure along the links) or "roller" (Table II per point)
+WHEEL_CONTACT = "belt"
+ROLLER_POINTS = 3  # points per link of the roller table (its ends and middle)
 GROUND_OFFSET = HEIGHT / 2  # m, the link's lower face below the pin line
 PIN_LINE_Y = mt.WHEEL_Z - (mt.WHEEL_R + mt.PIN_OFFSET)  # -0.5622 m: the bottom span
 # sprocket speed relative to the chassis: rest to settle, ramp, cruise (shape of Fig. 41)
@@ -169,13 +176,30 @@ def _belt(name: str, wheel: str, mu: float) -> str:
             f"damping = {cw!r}\nmu = {mu!r}\nslope = {SLOPE!r}\n")
 
 
-def _contacts() -> str:
-    """One belt contact per wheel (docs/vehicle.md §4.3: written when the scene refused
-    overlapping contact circles; one contact with every wheel gives the same forces)."""
+def _teeth() -> str:
+    """The sprocket's teeth: Table II's sprocket law per pin [N/m, N s/m]."""
+    return (f"\n[contacts.sprocket_teeth]\ntype = \"sprocket\"\nwheels = [\"sprocket\"]\n"
+            f"teeth = {mt.N_TEETH!r}\npin_radius = {PIN_RADIUS!r}\ntip_radius = {TIP_RADIUS!r}\n"
+            f"arc_radius = {ARC_RADIUS!r}\nstiffness = {K_CONTACT!r}\ndamping = {C_CONTACT!r}\n"
+            f"mu = {MU_SPROCKET!r}\nslope = {SLOPE_POINT!r}\n")
+
+
+def _wheels(kind: str) -> str:
+    """The road wheels' and the idler's contacts: one belt table per wheel, or one roller table
+    (Table II's law at ``ROLLER_POINTS`` points per link; docs/vehicle.md §4.3)."""
+    if kind == "belt":
+        s = "".join(_belt(f"wheel{i + 1}_belt", f"wheel{i + 1}", MU_ROLLER) for i in range(5))
+        return s + _belt("idler_belt", "idler", MU_ROLLER)
+    names = ", ".join(f'"wheel{i + 1}"' for i in range(5))
+    return (f"\n[contacts.rollers]\ntype = \"roller\"\nwheels = [{names}, \"idler\"]\n"
+            f"points_per_element = {ROLLER_POINTS!r}\nstiffness = {K_CONTACT!r}\n"
+            f"damping = {C_CONTACT!r}\nmu = {MU_ROLLER!r}\nslope = {SLOPE_POINT!r}\n")
+
+
+def _contacts(kind: str) -> str:
+    """The sprocket's teeth, the wheels' contacts (``kind``) and the ground."""
     kg, cg = contact_pressure_stiffness("ground")
-    s = _belt("sprocket_belt", "sprocket", MU_SPROCKET)
-    s += "".join(_belt(f"wheel{i + 1}_belt", f"wheel{i + 1}", MU_ROLLER) for i in range(5))
-    s += _belt("idler_belt", "idler", MU_ROLLER)
+    s = _teeth() + _wheels(kind)
     return s + f"""
 [contacts.ground]
 type = "ground"
@@ -217,7 +241,7 @@ free_length = {TENS_LENGTH + TENS_PRELOAD / K_TENS!r}
 """)
 
 
-def _drive_and_probes() -> str:
+def _drive_and_probes(kind: str) -> str:
     s = f"""
 [drivers.sprocket_drive]
 body = "sprocket"
@@ -244,11 +268,12 @@ item = "tensioner"
 
 [probes.sprocket_torque]
 quantity = "contact"
-item = "sprocket_belt"
+item = "sprocket_teeth"
 
 [probes.idler_torque]
 quantity = "contact"
-item = "idler_belt"
+item = "{"idler_belt" if kind == "belt" else "rollers"}"
+body = "idler"
 
 [probes.ground]
 quantity = "contact"
@@ -286,8 +311,10 @@ item = "cut_spring"
 """
 
 
-def scene_text(cut: bool = False) -> str:
-    """The whole ``half_vehicle.toml`` (``cut``: ``half_vehicle_cut.toml``)."""
+def scene_text(cut: bool = False, wheels: str | None = None) -> str:
+    """The whole ``half_vehicle.toml`` (``cut``: ``half_vehicle_cut.toml``; ``wheels``: the
+    wheels' contact kind, default :data:`WHEEL_CONTACT`)."""
+    kind = WHEEL_CONTACT if wheels is None else wheels
     omit = f"omit_joints = [\"{CUT_PIN}\"]\n" if cut else ""
     s = HEAD.format(E=E_LINK, rho=RHO_LINK, w=WIDTH, h=HEIGHT, g=-G, omit=omit)
     if cut:
@@ -298,7 +325,7 @@ def scene_text(cut: bool = False) -> str:
     s += _revolute("sprocket_axle", "chassis", _rel((0.0, 0.0), CHASSIS_COM), "sprocket",
                    "[0.0, 0.0]")
     s += "".join(_suspension(i) for i in range(5))
-    s += _tensioner() + _contacts() + _drive_and_probes() + (_cut() if cut else "")
+    s += _tensioner() + _contacts(kind) + _drive_and_probes(kind) + (_cut() if cut else "")
     s += """
 [integrator]
 method = "hht"
