@@ -5,7 +5,7 @@ Runs samples/vehicle/half_vehicle.toml (the sprocket's teeth ``[contacts.sprocke
 ``contacts.sprocket_teeth.arc_radius``) to ``--t-end`` and prints, per time window, the chassis
 travel against the sprocket's pitch-line travel ``∫ |ω_rel| R_s dt`` and the slip
 ``1 − travel / pitch-line travel``, with the mean forward speed and the run's cost. The scene
-rests 1 s, ramps ω to −4 rad/s over 1.0–1.5 s and cruises (docs/vehicle.md §4.1).
+rests 1 s, ramps ω to −4 rad/s over 1.0–3.5 s and cruises (docs/vehicle.md §4.1).
 ``--rollers N`` replaces the six belt contacts of the road wheels and the idler by one
 ``roller`` table (:data:`ROLLERS`) with N points per link: every contact of the track with a
 wheel then acts at discrete points (the alternative docs/vehicle.md §4.3 measured).
@@ -41,7 +41,7 @@ TEETH = "sprocket_teeth"  # the scene's sprocket contact
 #: Table II's roller–track law per point, on the road wheels and the idler (radii: pin line).
 ROLLERS = {"type": "roller", "wheels": ["wheel1", "wheel2", "wheel3", "wheel4", "wheel5", "idler"],
            "stiffness": 2.0e6, "damping": 5.0e3, "mu": 0.1, "slope": 1.0e6}
-WINDOWS = ((1.0, 1.5), (1.5, 2.5), (1.0, 2.5), (2.2, 2.5), (2.5, 5.0), (1.0, 5.0))
+WINDOWS = ((1.0, 2.5), (1.0, 3.5), (3.5, 5.0), (4.7, 5.0), (1.0, 5.0))
 
 
 def slip_rows(t: np.ndarray, chassis: np.ndarray, sprocket: np.ndarray, radius: float) -> list:
