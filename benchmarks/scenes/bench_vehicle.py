@@ -1,7 +1,7 @@
 """The planar half vehicle (samples/vehicle/half_vehicle.toml): settle under gravity, then drive.
 
 The scene rests until the sprocket driver's ramp starts (1 s), ramps the sprocket speed relative
-to the chassis to −4 rad/s over 2.5 s (two periods of the tensioner mode, docs/vehicle.md §4.6)
+to the chassis to −4 rad/s over 2.5 s (2.5 periods of the fore-aft mode, docs/vehicle.md §4.6.1)
 and cruises. Printed, with the wall time and the work:
 
 * ``settle``: chassis centre-of-mass drop at the end of the rest (mean over its last 0.2 s and

@@ -65,7 +65,7 @@ ROLLER_POINTS = 3  # points per link of the roller table (its ends and middle)
 GROUND_OFFSET = HEIGHT / 2  # m, the link's lower face below the pin line
 PIN_LINE_Y = mt.WHEEL_Z - (mt.WHEEL_R + mt.PIN_OFFSET)  # -0.5622 m: the bottom span
 # sprocket speed relative to the chassis: rest to settle, ramp, cruise (shape of Fig. 41)
-DRIVE_TIMES = (1.0, 3.5)  # s: two periods of the tensioner mode (docs/vehicle.md §4.6)
+DRIVE_TIMES = (1.0, 3.5)  # s: 2.5 periods of the fore-aft mode (docs/vehicle.md §4.6.1)
 DRIVE_OMEGA = -4.0  # rad/s (forward): 0.98 m/s at the pitch radius
 # model (2): the loop cut at its closing pin (nodes 127 = end of link 63, 0 = start of link 0)
 CUT_PIN, CUT_NODES = "track pin 64", (127, 0)
