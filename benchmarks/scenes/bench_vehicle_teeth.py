@@ -7,7 +7,8 @@ travel against the sprocket's pitch-line travel ``∫ |ω_rel| R_s dt`` and the 
 ``1 − travel / pitch-line travel``, with the mean forward speed and the run's cost. The scene
 rests 1 s, ramps ω to −4 rad/s over 1.0–3.5 s and cruises (docs/vehicle.md §4.1).
 ``--rollers N`` replaces the six belt contacts of the road wheels and the idler by one
-``roller`` table (:data:`ROLLERS`) with N points per link: every contact of the track with a
+``roller`` table (``make_vehicle.scene_text(wheels="roller")``, Table II's law per point) with N
+points per link: every contact of the track with a
 wheel then acts at discrete points (the alternative docs/vehicle.md §4.3 measured).
 
 Usage::
@@ -38,9 +39,6 @@ from benchmarks.harness import (  # noqa: E402
 SCENE = ROOT / "samples" / "vehicle" / "half_vehicle.toml"
 TEETH = "sprocket_teeth"  # the scene's sprocket contact
 
-#: Table II's roller–track law per point, on the road wheels and the idler (radii: pin line).
-ROLLERS = {"type": "roller", "wheels": ["wheel1", "wheel2", "wheel3", "wheel4", "wheel5", "idler"],
-           "stiffness": 2.0e6, "damping": 5.0e3, "mu": 0.1, "slope": 1.0e6}
 WINDOWS = ((1.0, 2.5), (1.0, 3.5), (3.5, 5.0), (4.7, 5.0), (1.0, 5.0))
 
 
@@ -77,16 +75,16 @@ def main(argv=None) -> int:
     from icada.scenes.builder import build, run
 
     t_end = 0.1 if args.quick else args.t_end
-    doc = tomllib.loads(SCENE.read_text())
+    if args.rollers:  # the generator's roller variant (make_vehicle.scene_text(wheels="roller"))
+        sys.path.insert(0, str(SCENE.parent))
+        import make_vehicle
+
+        doc = tomllib.loads(make_vehicle.scene_text(wheels="roller"))
+        doc["contacts"]["rollers"]["points_per_element"] = args.rollers
+    else:
+        doc = tomllib.loads(SCENE.read_text())
     arc = doc["contacts"][TEETH]["arc_radius"] if args.arc_radius is None else args.arc_radius
     over = {f"contacts.{TEETH}.arc_radius": arc, "output.t_end": t_end}
-    if args.rollers:
-        contacts = doc["contacts"]
-        wheels = set(ROLLERS["wheels"])
-        for name in [n for n, c in contacts.items() if wheels & set(c.get("wheels", ()))]:
-            del contacts[name]
-        contacts["rollers"] = {**ROLLERS, "points_per_element": args.rollers}
-        doc["probes"]["idler_torque"]["item"] = "rollers"
     b = build(parse_scene(doc, SCENE, over))
     timing = timed(lambda: run(b, report=None))
     res, cpu, wall = timing.value, timing.cpu, timing.wall
