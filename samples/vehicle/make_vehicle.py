@@ -7,8 +7,8 @@
   link section below): 64 cable2d links, the 64 pins of the closed loop eliminated;
 * ``half_vehicle.toml`` — chassis, sprocket, five road arms and wheels, idler on a carrier, the
   suspension and tensioner spring-dampers, the sprocket driver, the sprocket's teeth, the wheels'
-  belt contacts and the ground: the
-  thesis's model (3), the closed ANCF loop (all 64 pins eliminated);
+  belt contacts and the ground: the thesis's model (3), the closed ANCF loop (all 64 pins
+  eliminated);
 * ``half_vehicle_cut.toml`` — the thesis's model (2): the same with the loop cut at its last pin
   (``omit_joints``) and closed by a very stiff bushing between the two link ends.
 
