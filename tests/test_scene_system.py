@@ -305,7 +305,7 @@ def test_three_pulleys_and_a_tensioner_from_a_mesh_file(tmp_path):
         (('second = "idler"\naxis', 'second = "idlr"\naxis'),
          r"\[joints.slider\] second = 'idlr' names no \[bodies.idlr\] table"),
         (('coordinate = "theta"', 'coordinate = "angle"'),
-         r"\[drivers.fixed_turn\] coordinate = 'angle' is not one of x, y, theta"),
+         r"\[drivers.fixed_turn\] coordinate = 'angle' is not one of x, y, z, theta"),
         (('type = "rotational"', 'type = "rotary"'), r"\[forces.bearing\] type = 'rotary'"),
         (('method = "hht"\nstep = 2e-3\nalpha = -0.3', 'method = "static"'),
          r"\[integrator\] method 'static' does not take"),
