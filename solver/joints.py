@@ -237,7 +237,8 @@ class FixedJoint:
         if self._pin().n_equations(view) != 2:
             raise SolverError(f"joint {self.name!r}: a fixed joint here is planar")
         pair = self._mesh()
-        if pair is not None and "d0" not in self._local:
+        self._local.clear()  # measured again in each system's reference (one system per joint)
+        if pair is not None:
             x0 = view.system.reference_coordinates()
             g0 = pair[0].gradient(view, 0.0, x0)[0]
             i = _angle(view, pair[1], f"joint {self.name!r}")

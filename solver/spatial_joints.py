@@ -74,6 +74,7 @@ class _SpatialJoint:
                     f"joint {self.name!r}: spatial joints need spatial markers with a frame "
                     f"(spatial bodies, beam3d mesh points or the ground), got {marker!r}"
                 )
+        self._local.clear()  # measured again in each system's reference (one system per joint)
         self._reference(view)
         return 3 * self.pinned + len(self.pairs) + len(self.offsets)
 
