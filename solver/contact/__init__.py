@@ -15,7 +15,7 @@ from __future__ import annotations
 from solver.contact.base import Contact, ContactLaw, cross, friction_shape
 from solver.contact.belt import BeltContact, ContactResult, Wheel
 from solver.contact.ground import GroundContact, GroundResult
-from solver.contact.pins import PinContact, PinResult, Roller, Sprocket, seat_phase
+from solver.contact.pins import PinContact, PinGround, PinResult, Roller, Sprocket, seat_phase
 
 __all__ = [
     "BeltContact",
@@ -25,6 +25,7 @@ __all__ = [
     "GroundContact",
     "GroundResult",
     "PinContact",
+    "PinGround",
     "PinResult",
     "Roller",
     "Sprocket",

@@ -33,6 +33,9 @@ on the pin at its centre; the wheel takes ``−f`` there (force on its centre, t
 ``−(p − c) × f``). Both are evaluated for all pins × wheels at once, and the exact derivatives
 with respect to the pins' and wheels' coordinates (the gap's curvature, the wheel's angle and the
 rigid-body pins' rotation included) are returned as COO entries on the system coordinates.
+
+:class:`PinGround` puts the same points on a fixed ground half-plane (normal ``n``, through
+``p₀``): ``δ = (p₀ − p)·n``, ``v = ṗ``, the same law, friction along the plane.
 """
 
 from __future__ import annotations
@@ -48,7 +51,7 @@ from solver.errors import SolverError
 from solver.items import SystemView
 from solver.markers import BodyPoint, MeshPoint, kron_rows
 
-__all__ = ["PinContact", "PinResult", "Roller", "Sprocket", "seat_phase"]
+__all__ = ["PinContact", "PinGround", "PinResult", "Roller", "Sprocket", "seat_phase"]
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])  # e_z × (rotation by +90°)
 
@@ -497,4 +500,108 @@ class PinContact(Contact):
             if dn is dnz:
                 A[:, 4] += (f @ _J.T) @ dd
             out.append(A)
+        return out[0], out[1]
+
+
+class PinGround(PinContact):
+    """Chain pins (mesh or rigid-body points) on a fixed ground half-plane, with the pin law.
+
+    Parameters
+    ----------
+    points : sequence of marker
+        As :class:`PinContact`.
+    law : ContactLaw
+        Point units, as :class:`PinContact`.
+    normal : (2,) array_like
+        Outward normal of the ground (normalised here); default ``(0, 1)``.
+    point : (2,) array_like
+        A point of the ground surface [m]; default the origin.
+    name : str
+    """
+
+    def __init__(self, points, law: ContactLaw | None = None, normal=(0.0, 1.0),
+                 point=(0.0, 0.0), name: str = "pin_ground") -> None:
+        self.name, self.law = name, ContactLaw() if law is None else law
+        self.points, self.wheels = tuple(points), ()
+        who = f"contact {name!r}"
+        if not self.points:
+            raise SolverError(f"{who}: no pins")
+        bad = [p for p in self.points if not isinstance(p, (MeshPoint, BodyPoint))]
+        if bad:
+            raise SolverError(f"{who}: a pin is a MeshPoint or a BodyPoint, got {bad[0]!r}")
+        n, p0 = np.asarray(normal, dtype=float), np.asarray(point, dtype=float)
+        if n.shape != (2,) or p0.shape != (2,) or not np.isfinite([*n, *p0]).all() \
+                or np.linalg.norm(n) == 0:
+            raise SolverError(f"{who}: normal and point must be finite 2-vectors, normal nonzero")
+        self.normal, self.point = n / np.linalg.norm(n), p0
+
+    def _pairs(self, P, Pd, x, xd) -> dict:
+        """Per pin (one column, the plane): penetration, normal force, slip, force."""
+        law, n = self.law, self.normal
+        delta = ((self.point - P) @ n)[:, None]
+        v = Pd[:, None, :]
+        vn = v @ n
+        fn = law.stiffness * delta - law.damping * vn
+        active = (delta > 0) & (fn > 0)
+        fn = np.where(active, fn, 0.0)
+        vt = v - n * vn[..., None]
+        slip = np.linalg.norm(vt, axis=-1)
+        f = fn[..., None] * n
+        out = dict(vn=vn, vt=vt, delta=delta, fn=fn, slip=slip, active=active)
+        if law.mu > 0:
+            sigma = law.slope * slip / (law.mu * np.where(active, fn, 1.0))
+            h, g = friction_shape(sigma)
+            f = f - law.slope * np.where(active, h, 0.0)[..., None] * vt
+            out.update(sigma=sigma, h=h, g=g)
+        out["f"] = np.where(active[..., None], f, 0.0)
+        return out
+
+    def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
+              jacobian: bool = False) -> PinResult:
+        """The :class:`PinResult` (one "wheel": the ground, which takes no torque)."""
+        P, _, k = self._evaluate(view, t, q, v)
+        f = k["f"]
+        return PinResult(points=P, force=f.sum(axis=1), penetration=k["delta"],
+                         normal_force=k["fn"], slip=k["slip"], torque=np.zeros(1),
+                         wheel_force=-f.sum(axis=0), total=f.sum(axis=(0, 1)))
+
+    def add_forces(self, view, t, q, v, Q) -> None:
+        """``Lᵀ f`` on the pins' coordinates (the ground takes the reaction)."""
+        _, L, k = self._evaluate(view, t, q, v)
+        np.add.at(Q, self._cols, np.einsum("piw,pi->pw", L, k["f"][:, 0]))
+
+    def tangent_entries(self, view, t, q, v):
+        """``K = −Lᵀ ∂f/∂p L``, ``C = −Lᵀ ∂f/∂ṗ L`` of the active pins, with the body pins'
+        rotation terms (as :meth:`PinContact._body_rotation_terms`)."""
+        _, L, k = self._evaluate(view, t, q, v)
+        ip = np.flatnonzero(k["active"][:, 0])
+        if not ip.size:
+            return (np.zeros(0, np.intp),) * 2 + (np.zeros(0),) * 2
+        Ap, Av = self._plane_jacobians(k, ip)
+        Lz = L[ip]
+        Kl = -np.einsum("mai,mab,mbj->mij", Lz, Ap, Lz)
+        Cl = -np.einsum("mai,mab,mbj->mij", Lz, Av, Lz)
+        if self._body_pins.size:
+            self._body_rotation_terms(ip, np.zeros_like(ip), k, Lz, Av, v, Kl)
+        cols, n = self._cols[ip], self._width
+        return (np.repeat(cols, n, axis=1).ravel(), np.tile(cols, (1, n)).ravel(),
+                Kl.ravel(), Cl.ravel())
+
+    def _plane_jacobians(self, k, ip):
+        """``∂f/∂p`` and ``∂f/∂ṗ`` ``(m, 2, 2)``: ``δ = (p₀ − p)·n`` and the plane's fixed
+        normal make ``∂f_n/∂p = −k n``, ``∂f_n/∂ṗ = −c_d n``, ``∂v_t/∂ṗ = I − n nᵀ``."""
+        law, n, m = self.law, self.normal, ip.size
+        nn, eye = np.outer(n, n), np.eye(2)
+        fn, vt = k["fn"][ip, 0], k["vt"][ip, 0]
+        out = []
+        for dfn, dvt in ((-law.stiffness * n, np.zeros((2, 2))), (-law.damping * n, eye - nn)):
+            df = np.broadcast_to(np.outer(n, dfn), (m, 2, 2)).copy()
+            if law.mu > 0:
+                h, g, sig = (k[key][ip, 0] for key in ("h", "g", "sigma"))
+                kap = law.slope / (law.mu * fn)
+                Mt = h[:, None, None] * eye + (g * kap**2)[:, None, None] * (
+                    vt[:, :, None] * vt[:, None, :])
+                hp = g * sig**2 / fn
+                df -= law.slope * (Mt @ dvt - (hp[:, None] * vt)[:, :, None] * dfn[None, None, :])
+            out.append(df)
         return out[0], out[1]

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from solver.bodies import PlanarBody
-from solver.contact import ContactLaw, PinContact, Roller, Sprocket, seat_phase
+from solver.contact import ContactLaw, PinContact, PinGround, Roller, Sprocket, seat_phase
 from solver.drivers import Driver
 from solver.elements import Cable2D, Section
 from solver.errors import SolverError
@@ -222,3 +222,59 @@ def test_seat_phase_centres_the_gaps_on_the_pins():
     a = 0.3 + 2 * math.pi / N * np.arange(4) + np.array([0.01, -0.01, 0.005, -0.005])
     assert seat_phase(N, a) == pytest.approx(0.3, abs=1e-4)
     assert seat_phase(N, a + 2 * math.pi / N) == pytest.approx(0.3, abs=1e-4)
+
+
+# -- PinGround: the points on a ground half-plane ---------------------------------------------------
+def _link_on_ground(mu: float, slope: float, tilt: float = 0.0):
+    """A rigid link (two pins, gravity) and a short cable (mesh pins) resting on a plane tilted by
+    ``tilt`` [rad], both pressed a little into it."""
+    n = np.array([-math.sin(tilt), math.cos(tilt)])
+    link = PlanarBody("link", 20.0, 0.05, position=(0.1, -0.001), angle=0.02,
+                      gravity=(0.0, -9.81))
+    el = Cable2D(section=Section.rectangle(0.05, 0.01))
+    mesh = Mesh.straight(el, 0.4, 4, origin=np.array([-0.35, -0.04]))
+    model = AncfModel(mesh, "cable-eb", Material(E=1e8, rho=1000.0))
+    pins = [BodyPoint("link", (-0.075, 0.0)), BodyPoint("link", (0.075, 0.0))]
+    pins += [MeshPoint(k, (0.0, 0.0, 0.0)) for k in range(4)]
+    contact = PinGround(pins, ContactLaw(K, CD, mu, slope), normal=n, point=(0.0, 0.0))
+    return MultibodySystem(model, [link], contacts=[contact]), contact
+
+
+@pytest.mark.parametrize("regime", ["sliding", "sticking"])
+def test_ground_tangents_are_exact(regime):
+    slope, vel = (1e5, 0.5) if regime == "sliding" else (1e6, 2e-5)
+    system, contact = _link_on_ground(0.3, slope, tilt=0.1)
+    rng = np.random.default_rng(3)
+    q, _ = system.initial_state()
+    q = q + 1e-4 * rng.standard_normal(system.n)
+    v = vel * rng.standard_normal(system.n)
+    r = contact.state(system.view, 0.0, *system.expand(0.0, q, v))
+    assert (r.normal_force[:, 0] > 0).sum() >= 4
+    _check_tangent(system, q, v, h=1e-8 if regime == "sliding" else 1e-9)
+
+
+def test_a_link_resting_on_the_ground_sinks_its_weight_over_k():
+    """A level rigid link of mass m on two pins settles δ = m g / (2 k) into the ground, each pin
+    carrying half the weight; with friction the sticking link stays put."""
+    m, g = 20.0, 9.81
+    link = PlanarBody("link", m, 0.05, position=(0.0, 0.0), gravity=(0.0, -g))
+    pins = [BodyPoint("link", (-0.075, 0.0)), BodyPoint("link", (0.075, 0.0))]
+    contact = PinGround(pins, ContactLaw(K, CD, 0.5, 1e6))
+    system = MultibodySystem(None, [link], contacts=[contact])
+    q0, v0 = system.initial_state()
+    res = simulate(system, (0.0, 0.1), q0, v0, method="hht", alpha=-0.3, h=1e-3,
+                   output_times=[0.1])
+    assert res.success, res.message
+    q = res.q[-1]
+    x, y, th = q[system.body_index["link"]]
+    assert -y == pytest.approx(m * g / (2 * K), rel=1e-6)
+    assert abs(x) < 1e-9 and abs(th) < 1e-9
+    r = contact.state(system.view, 0.1, *system.expand(0.1, q, res.v[-1]))
+    np.testing.assert_allclose(r.normal_force[:, 0], m * g / 2, rtol=1e-6)
+
+
+def test_ground_input_is_checked():
+    with pytest.raises(SolverError, match="normal"):
+        PinGround([BodyPoint("link")], normal=(0.0, 0.0))
+    with pytest.raises(SolverError, match="no pins"):
+        PinGround([])
