@@ -112,7 +112,7 @@ _FORCE_KEYS = {
 _CONTACT_KEYS = {
     "belt": (("wheels",), ("damping", "mu", "slope", "points_per_element", "surface")),
     "ground": ((), ("damping", "mu", "slope", "points_per_element", "normal", "point",
-                    "offset", "width")),
+                    "offset", "width", "links", "pin")),
     "sprocket": (("wheels", "teeth", "pin_radius", "tip_radius", "arc_radius"),
                  ("damping", "mu", "slope", "points_per_element", "phase", "links", "pin")),
     "roller": (("wheels",), ("damping", "mu", "slope", "points_per_element", "links", "pin")),
@@ -347,7 +347,10 @@ def _contact(ctx, name, data, bodies, check) -> dict:
             raise ctx.error(f"bodies.{w}", f"is a wheel of [contacts.{name}]: it needs a radius")
     if c["type"] == "belt" and not c.get("wheels"):
         raise ctx.error(table, "a belt needs at least one wheel")
-    if c["type"] in ("sprocket", "roller"):
+    if c["type"] in ("sprocket", "roller") or "links" in c:
+        if "links" in c and ("width" in data or "part" in data):
+            raise ctx.error(table, "keys width and part do not apply with links "
+                            "(rigid-link pins on the ground)")
         _pin_keys(ctx, table, data, c, bodies)
     for key in ("normal", "point"):
         if key in c and len(c[key]) != 2:
@@ -502,6 +505,8 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
                                         name=n))
         elif c["type"] in ("sprocket", "roller"):
             contacts.append(_pin_contact(scene, n, c, spec.bodies, mesh, law))
+        elif "links" in c:  # rigid-link pins on the ground plane, point law
+            contacts.append(_pin_ground(n, c, law))
         else:
             contacts.append(GroundContact(mesh, law, c.get("normal"), c.get("point"),
                                           c["offset"], c.get("width"),
@@ -549,6 +554,19 @@ def _pin_contact(scene, name: str, c: dict, bodies: dict, mesh, law):
     except SolverError as exc:  # the table names the contact
         why = str(exc).removeprefix(f"contact {name!r}: ")
         raise SceneError(f"{scene.path}: [contacts.{name}] {why}") from None
+
+
+def _pin_ground(name: str, c: dict, law):
+    """A :class:`solver.contact.PinGround` of a ``ground`` table with ``links``: the links' pin
+    on the plane (``normal``, ``point`` shifted by ``offset`` along the normal)."""
+    from solver.contact import PinGround
+    from solver.markers import BodyPoint
+
+    n = np.asarray(c.get("normal", (0.0, 1.0)), dtype=float)
+    n = n / np.linalg.norm(n)
+    p0 = np.asarray(c.get("point", (0.0, 0.0)), dtype=float) + c["offset"] * n
+    s = tuple(c.get("pin", (0.0, 0.0)))
+    return PinGround([BodyPoint(b, s) for b in c["links"]], law, n, p0, name=name)
 
 
 def _mesh_pins(mesh, per_element: int):
