@@ -1,14 +1,25 @@
-"""Rigid-link chain pins on the ground (``[contacts.X] type = "ground"`` with ``links``): a link
-hinged at one end with its other end's pin on the ground carries half its weight there,
-δ = m g / (2 k), and the key's misuse is refused in one line."""
+"""The thesis's model (1) of the half vehicle (samples/vehicle/half_vehicle_rigid.toml): 64 rigid
+links on revolute joints, the loop closed by a stiff bushing — counts by hand and a few steps;
+and its ground contact (``[contacts.X] type = "ground"`` with ``links``): a link hinged at one
+end with its other end's pin on the ground carries half its weight there, δ = m g / (2 k), and
+the key's misuse is refused in one line."""
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
+import numpy as np
 import pytest
 
 from icada.errors import SceneError
 from icada.scenes import load_scene
 from icada.scenes.builder import build, run
+
+HERE = Path(__file__).resolve().parents[1] / "samples" / "vehicle"
+sys.path.insert(0, str(HERE))
+
+import make_vehicle  # noqa: E402
 
 M, K, G = 18.0, 2e6, 9.81
 
@@ -89,3 +100,49 @@ def test_a_hinged_link_rests_half_its_weight_on_its_pin(tmp_path):
 def test_misuse_is_refused(tmp_path, extra, message):
     with pytest.raises(SceneError, match=message):
         build(load_scene(_scene(tmp_path, extra)))
+
+
+@pytest.fixture(scope="module")
+def rigid():
+    return build(load_scene(HERE / "half_vehicle_rigid.toml",
+                            {"output.t_end": 0.01, "output.dt": 0.01}))
+
+
+def test_the_rigid_scene_is_what_the_generator_writes():
+    assert make_vehicle.rigid_scene_text() == (HERE / "half_vehicle_rigid.toml").read_text()
+
+
+def test_counts_of_the_rigid_links(rigid):
+    """By hand: 14 vehicle bodies + 64 links = 78 planar bodies (234 coordinates); 13 vehicle
+    joints + 63 revolute pins = 76 joints, 152 equations with multipliers; one driver: 81 DOF.
+    The scene language's placeholder mesh (1 clamped cable element: 8 coordinates, a fixed joint
+    of 3 equations) comes on top."""
+    s = rigid.model
+    links = [b for b in s.bodies if b.name.startswith("link")]
+    assert (len(s.bodies), len(links)) == (78, 64)
+    assert s.n_full == 3 * 78 + 8 and s.n == s.n_full - 1
+    pins = [j for j in s.joints if j.name.startswith("track pin ")]
+    assert (len(s.joints), len(pins), s.n_constraints) == (77, 63, 152 + 3)
+    assert s.n_full - 8 - 152 - len(s.drivers) == 81
+    assert {c.name for c in s.contacts} == {"sprocket_teeth", "rollers", "rollers_mid", "ground"}
+
+
+def test_the_rigid_chain_starts_closed_and_settles(rigid):
+    """The links start on the flexible links' pins: every revolute joint and the bushing closed
+    to 1e-12 m; five steps of the drive-free settle run and the chassis has started down while
+    the ground carries the bottom span."""
+    s = rigid.model
+    q0, v0 = s.initial_state()
+    start, u, length = make_vehicle.rigid_links()
+    x = s.expand(0.0, q0, v0)[0]
+    for k in range(64):
+        i = s.body_index[f"link{k + 1}"]
+        th = x[i[2]]
+        p = x[i[:2]] - make_vehicle.mt.PITCH / 2 * np.array([np.cos(th), np.sin(th)])
+        np.testing.assert_allclose(p, start[k], atol=1e-12)
+    res = run(rigid, report=None)
+    assert res.success, res.message
+    ch = res.probes["chassis"]
+    assert ch[-1, 1] < ch[0, 1] - 1e-4
+    g = res.probes["ground"][-1]
+    assert g[1] > 0

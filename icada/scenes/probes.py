@@ -293,7 +293,7 @@ def _system_probe(spec: ProbeSpec, system, scene_path) -> Callable:
         if spec.body is not None:
             w = [wh.body for wh in item.wheels].index(spec.body)
             return lambda t, q, v: system.contact_state(t, q, v, name=name).torque[w : w + 1]
-        if hasattr(item, "wheels"):
+        if getattr(item, "wheels", None):  # wheels: their torques; a ground: its force
             return lambda t, q, v: system.contact_state(t, q, v, name=name).torque
         return lambda t, q, v: system.contact_state(t, q, v, name=name).total
 

@@ -10,7 +10,10 @@
   belt contacts and the ground: the thesis's model (3), the closed ANCF loop (all 64 pins
   eliminated);
 * ``half_vehicle_cut.toml`` — the thesis's model (2): the same with the loop cut at its last pin
-  (``omit_joints``) and closed by a very stiff bushing between the two link ends.
+  (``omit_joints``) and closed by a very stiff bushing between the two link ends;
+* ``half_vehicle_rigid.toml`` — the thesis's model (1): 64 rigid links on the same pin line,
+  63 revolute joints (multipliers) and one stiff bushing closing the loop; rigid-link pin
+  contacts on the teeth, the wheels and idler (rollers) and the ground (docs/vehicle.md §7).
 
 Frame: the solver's x–y plane = the CAD x–z plane (docs/vehicle.md §2.2): x forward, y up, origin
 at the sprocket axis; body positions are centres of mass. Every number is from the parameter sheet
@@ -29,7 +32,8 @@ sys.path.insert(0, str(HERE))
 
 import make_track as mt  # noqa: E402
 
-__all__ = ["CUT_PIN", "K_CUT", "contact_pressure_stiffness", "main", "scene_text", "write_mesh"]
+__all__ = ["CUT_PIN", "K_CUT", "contact_pressure_stiffness", "main", "rigid_links",
+           "rigid_scene_text", "scene_text", "write_mesh"]
 
 G = 9.81  # m/s² [T]
 # masses [kg] and in-plane (spin / pitch) inertias [kg m²], Table I [T]; chassis halved (§3)
@@ -104,9 +108,10 @@ def write_mesh(path: Path) -> dict:
     return conv.summary()
 
 
-def _body(name: str, mi: tuple[float, float], pos, radius: float | None = None) -> str:
+def _body(name: str, mi: tuple[float, float], pos, radius: float | None = None,
+          angle: float = 0.0) -> str:
     s = (f"\n[bodies.{name}]\nmass = {mi[0]!r}\ninertia = {mi[1]!r}\n"
-         f"position = [{pos[0]!r}, {pos[1]!r}]\n")
+         f"position = [{pos[0]!r}, {pos[1]!r}]\n" + (f"angle = {angle!r}\n" if angle else ""))
     return s + (f"radius = {radius!r}\nwidth = {WIDTH!r}\n" if radius else "")
 
 
@@ -341,13 +346,146 @@ dt = 0.01
     return s
 
 
+# model (1): rigid links of Table I [T] (mass, inertia about the pin axis)
+LINK = (LINK_MASS, 0.04)
+RIGID_HEAD = """# The planar half vehicle of the thesis APC (Hamed 2014 §4.7), model (1): one track of 64
+# rigid links on revolute joints (multipliers), the loop cut at one joint and closed by a stiff
+# bushing; chassis, sprocket, road arms and wheels, idler and tensioner as half_vehicle.toml.
+# Written by samples/vehicle/make_vehicle.py; reasons in docs/vehicle.md §7.
+
+[scene]
+name = "half_vehicle_rigid"
+description = "thesis APC model (1), rigid links, settle under gravity then drive"
+
+# the scene language needs a mesh: one clamped cable element far off the track (inert, its
+# 8 coordinates and 3 fixed-joint equations are left out of the counts, docs/vehicle.md §7)
+[geometry]
+type = "straight"
+length = 0.1
+n_elements = 1
+origin = [0.0, 10.0]
+
+[element]
+type = "cable2d"
+
+[material]
+E = {E!r}
+rho = {rho!r}
+
+[section]
+width = 0.01
+height = 0.01
+
+[force]
+model = "cable-eb"
+
+[joints.placeholder_clamp]
+type = "fixed"
+first = {{ground = [0.0, 10.0]}}
+second = {{node = 0}}
+
+[gravity]
+g = [0.0, {g!r}]
+"""
+
+
+def rigid_links(path: Path = HERE / "track_links.h5"):
+    """The rigid links on the flexible links' pins: per link its start pin ``(64, 2)``, its
+    chord unit vector ``(64, 2)`` and chord length ``(64,)`` [m] (the mesh's link ends)."""
+    import numpy as np
+    from solver.mesh import Mesh
+
+    mesh = Mesh.load(str(path))
+    r = mesh.e0.reshape(mesh.n_nodes, -1, 2)[:, 0]
+    a, b = r[0::2], r[1::2]
+    length = np.linalg.norm(b - a, axis=1)
+    return a, (b - a) / length[:, None], length
+
+
+def _rigid_chain(path: Path) -> str:
+    """64 link bodies, their 63 revolute joints ("track pin k", link k to k+1) and the stiff
+    bushing closing link 64 to link 1. The start pin of every link is at ``(−p/2, 0)`` of its
+    frame (one ``pin`` for the contact tables); the end pin at ``(L_k − p/2, 0)``: each link spans
+    the flexible link's chord ``L_k`` (0.1492–0.1516 m) so the loop closes on the same pin line."""
+    import math as m
+
+    start, u, length = rigid_links(path)
+    half = mt.PITCH / 2
+    s = ""
+    for k in range(mt.N_LINKS):
+        c = start[k] + half * u[k]
+        s += _body(f"link{k + 1}", LINK, (float(c[0]), float(c[1])),
+                   angle=m.atan2(float(u[k, 1]), float(u[k, 0])))
+    end = [f"[{float(length[k] - half)!r}, 0.0]" for k in range(mt.N_LINKS)]
+    for k in range(mt.N_LINKS - 1):
+        s += _revolute(f"\"track pin {k + 1}\"", f"link{k + 1}", end[k], f"link{k + 2}",
+                       f"[{-half!r}, 0.0]")
+    return s + f"""
+[forces.cut_spring]
+type = "bushing"
+first = {{body = "link{mt.N_LINKS}", point = {end[-1]}}}
+second = {{body = "link1", point = [{-half!r}, 0.0]}}
+stiffness = [{K_CUT!r}, {K_CUT!r}]
+
+[probes.cut_spring]
+quantity = "force"
+item = "cut_spring"
+"""
+
+
+def _rigid_contacts() -> str:
+    """Teeth, rollers (the links' start pins and middles) and ground (start pins): Table II's
+    per-contact law; the ground plane through the pin line as the flexible models'."""
+    links = "links = [" + ", ".join(f'"link{k + 1}"' for k in range(mt.N_LINKS)) + "]\n"
+    pin = f"pin = [{-mt.PITCH / 2!r}, 0.0]\n"
+    law = f"stiffness = {K_CONTACT!r}\ndamping = {C_CONTACT!r}\n"
+    teeth = (f"\n[contacts.sprocket_teeth]\ntype = \"sprocket\"\nwheels = [\"sprocket\"]\n"
+             f"teeth = {mt.N_TEETH!r}\npin_radius = {PIN_RADIUS!r}\n"
+             f"tip_radius = {TIP_RADIUS!r}\narc_radius = {ARC_RADIUS!r}\n{law}"
+             f"mu = {MU_SPROCKET!r}\nslope = {SLOPE_POINT!r}\n{links}{pin}")
+    names = ", ".join(f'"wheel{i + 1}"' for i in range(5)) + ', "idler"'
+    s = teeth
+    for name, point in (("rollers", pin), ("rollers_mid", "pin = [0.0, 0.0]\n")):
+        s += (f"\n[contacts.{name}]\ntype = \"roller\"\nwheels = [{names}]\n{law}"
+              f"mu = {MU_ROLLER!r}\nslope = {SLOPE_POINT!r}\n{links}{point}")
+    return s + (f"\n[contacts.ground]\ntype = \"ground\"\nnormal = [0.0, 1.0]\n"
+                f"point = [0.0, {PIN_LINE_Y - GROUND_OFFSET!r}]\noffset = {GROUND_OFFSET!r}\n"
+                f"{law}mu = {MU_GROUND!r}\nslope = {SLOPE_POINT!r}\n{links}{pin}")
+
+
+def rigid_scene_text(mesh: Path = HERE / "track_links.h5") -> str:
+    """The whole ``half_vehicle_rigid.toml`` (model (1)) from the links of ``mesh``."""
+    s = RIGID_HEAD.format(E=E_LINK, rho=RHO_LINK, g=-G)
+    s += _body("chassis", CHASSIS, CHASSIS_COM)
+    s += _body("sprocket", SPROCKET, (0.0, 0.0), float(mt.SPROCKET_PITCH_RADIUS))
+    s += _revolute("sprocket_axle", "chassis", _rel((0.0, 0.0), CHASSIS_COM), "sprocket",
+                   "[0.0, 0.0]")
+    s += "".join(_suspension(i) for i in range(5))
+    s += _tensioner() + _rigid_chain(mesh) + _rigid_contacts()
+    probes = _drive_and_probes("roller")
+    probes = probes.replace('\n[probes.pin1]\nquantity = "pin_force"\njoint = "track pin 1"\n', "")
+    s += probes + """
+[integrator]
+method = "hht"
+step = 2e-3
+alpha = -0.3
+newton = "full"
+
+[output]
+t_end = 2.5
+dt = 0.01
+"""
+    return s
+
+
 def main(outdir: Path = HERE) -> None:
     outdir.mkdir(parents=True, exist_ok=True)
     summary = write_mesh(outdir / "track_links.h5")
     (outdir / "half_vehicle.toml").write_text(scene_text())
     (outdir / "half_vehicle_cut.toml").write_text(scene_text(cut=True))
+    (outdir / "half_vehicle_rigid.toml").write_text(rigid_scene_text(outdir / "track_links.h5"))
     print(f"track_links.h5: {summary['n_elements']} links, {summary['n_coordinates']} coordinates,"
-          f" {summary['n_dof']} after the pins; half_vehicle.toml, half_vehicle_cut.toml written to"
+          f" {summary['n_dof']} after the pins; half_vehicle.toml, half_vehicle_cut.toml, half_vehicle_rigid.toml written to"
           f" {outdir}")
 
 
