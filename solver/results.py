@@ -159,6 +159,8 @@ def picture_outputs(system, part_names: Sequence[str] = ()) -> dict:
                                      int(m.mesh.n_coordinates)))
     for contact in getattr(system, "contacts", ()):
         for wheel in getattr(contact, "wheels", ()):  # pulleys, sprockets, idlers: discs
+            if any(d.name == wheel.body for d in kw["bodies"]):  # a wheel of two contacts
+                continue
 
             def centre(t, q, v, wheel=wheel):
                 x = system.body_coordinates(wheel.body, t, q, v)[0]

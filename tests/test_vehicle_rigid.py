@@ -146,3 +146,16 @@ def test_the_rigid_chain_starts_closed_and_settles(rigid):
     assert ch[-1, 1] < ch[0, 1] - 1e-4
     g = res.probes["ground"][-1]
     assert g[1] > 0
+
+
+def test_the_rigid_scene_writes_results(tmp_path):
+    """A wheel of two contacts (the rollers at the link ends and middles) is drawn once."""
+    import h5py
+
+    from icada.cli import main
+
+    out = tmp_path / "r.h5"
+    assert main(["simulate", str(HERE / "half_vehicle_rigid.toml"), "-o", str(out), "-q",
+                 "--set", "output.t_end=0.004", "--set", "output.dt=0.002"]) == 0
+    with h5py.File(out, "r") as f:
+        assert set(f["bodies"]) == {"sprocket", "idler", *(f"wheel{i}" for i in range(1, 6))}
