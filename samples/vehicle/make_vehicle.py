@@ -348,9 +348,10 @@ dt = 0.01
 
 # model (1): rigid links of Table I [T] (mass, inertia about the pin axis)
 LINK = (LINK_MASS, 0.04)
-RIGID_HEAD = """# The planar half vehicle of the thesis APC (Hamed 2014 §4.7), model (1): one track of 64
-# rigid links on revolute joints (multipliers), the loop cut at one joint and closed by a stiff
-# bushing; chassis, sprocket, road arms and wheels, idler and tensioner as half_vehicle.toml.
+RIGID_HEAD = """# The planar half vehicle of the thesis APC (Hamed 2014 §4.7), model (1): one
+# track of 64 rigid links on revolute joints (multipliers), the loop cut at one joint
+# and closed by a stiff bushing; chassis, sprocket, road arms and wheels, idler and
+# tensioner as half_vehicle.toml.
 # Written by samples/vehicle/make_vehicle.py; reasons in docs/vehicle.md §7.
 
 [scene]
@@ -393,6 +394,7 @@ def rigid_links(path: Path = HERE / "track_links.h5"):
     """The rigid links on the flexible links' pins: per link its start pin ``(64, 2)``, its
     chord unit vector ``(64, 2)`` and chord length ``(64,)`` [m] (the mesh's link ends)."""
     import numpy as np
+
     from solver.mesh import Mesh
 
     mesh = Mesh.load(str(path))
@@ -485,8 +487,8 @@ def main(outdir: Path = HERE) -> None:
     (outdir / "half_vehicle_cut.toml").write_text(scene_text(cut=True))
     (outdir / "half_vehicle_rigid.toml").write_text(rigid_scene_text(outdir / "track_links.h5"))
     print(f"track_links.h5: {summary['n_elements']} links, {summary['n_coordinates']} coordinates,"
-          f" {summary['n_dof']} after the pins; half_vehicle.toml, half_vehicle_cut.toml, half_vehicle_rigid.toml written to"
-          f" {outdir}")
+          f" {summary['n_dof']} after the pins; half_vehicle.toml, half_vehicle_cut.toml,"
+          f" half_vehicle_rigid.toml written to {outdir}")
 
 
 if __name__ == "__main__":

@@ -224,7 +224,7 @@ def test_seat_phase_centres_the_gaps_on_the_pins():
     assert seat_phase(N, a + 2 * math.pi / N) == pytest.approx(0.3, abs=1e-4)
 
 
-# -- PinGround: the points on a ground half-plane ---------------------------------------------------
+# -- PinGround: the points on a ground half-plane --------------------------------------------------
 def _link_on_ground(mu: float, slope: float, tilt: float = 0.0):
     """A rigid link (two pins, gravity) and a short cable (mesh pins) resting on a plane tilted by
     ``tilt`` [rad], both pressed a little into it."""
