@@ -350,7 +350,7 @@ class AncfModel(MechanicalSystem):
                                   "not eliminated by a 'prescribed' joint")
 
     def _prescribed_map(self) -> tuple[np.ndarray, np.ndarray | None]:
-        """Moving coordinates ``(k,)`` and ``G (n_coordinates, k)`` with ``b(t) = b + G (p(t) − p0)``.
+        """Moving coordinates ``(k,)`` and ``G (n_coordinates, k)``: ``b(t) = b + G (p(t) − p0)``.
 
         A moving coordinate was eliminated as a constant, and so were the coordinates joined to
         it (a pin partner copies it). G is a particular solution of the joints for a unit change

@@ -2,7 +2,8 @@
 
 The runs are cut to a few output steps; the physics of each scene is asserted elsewhere
 (tests/test_verification.py, tests/test_drives.py). Here the checks are that a scene a user copies
-from samples/ is valid, starts from its CAD file, and moves under its loads without a non-finite value.
+from samples/ is valid, starts from its CAD file, and moves under its loads without a non-finite
+value.
 """
 
 from pathlib import Path

@@ -385,8 +385,8 @@ factorisations and 3.8 s CPU at the same error 6.26e-3 — the default of icada'
 peer rows run full Newton). What remains: about 85 % of a fresh tangent is the Kelvin–Voigt damping
 tangent of the belt model and `BeltContact.evaluate` with its own COO assembly, and every residual
 is ~200 interpreted numpy calls; compiled (numba) kernels for the cable forces and the contact pairs
-(the compiled cable kernels of benchmarks/kernels/bench_compiled.py: planar cable force call 43 → 7 µs at 8 elements)
-and a fixed pattern inside the contact Jacobian are the next steps.
+(the compiled cable kernels of benchmarks/kernels/bench_compiled.py: planar cable force call
+43 → 7 µs at 8 elements) and a fixed pattern inside the contact Jacobian are the next steps.
 
 **Flexible eight-link chain** (thesis §2.6.1 with E = 2e8 Pa, 1 s; run of 2026-12-14 05:05 UTC,
 median of 2, 1-min load 2.2–3.4, one BLAS thread). Each code against its own run at 8 elements per

@@ -93,10 +93,11 @@ def assembly_rows(sizes=(16, 32)) -> list[dict]:
             {
                 "n_elements": n,
                 "unknowns": system.n,
-                "sparse_us": _median_us(lambda: system.tangent(t, q, v)),
-                "dense_us": _median_us(lambda: system.dense_tangent(t, q, v)),
-                "mesh_us": _median_us(lambda: system.model.tangent(t, q[ms], v[ms])),
-                "contact_us": _median_us(lambda: system.contact_state(t, q, v, True)),
+                # each timed call runs inside this iteration: the loop variables are current
+                "sparse_us": _median_us(lambda: system.tangent(t, q, v)),  # noqa: B023
+                "dense_us": _median_us(lambda: system.dense_tangent(t, q, v)),  # noqa: B023
+                "mesh_us": _median_us(lambda: system.model.tangent(t, q[ms], v[ms])),  # noqa: B023
+                "contact_us": _median_us(lambda: system.contact_state(t, q, v, True)),  # noqa: B023
                 "max_rel_diff": float(np.abs(Kd - Ks).max() / np.abs(Ks).max()),
                 "load_1min": load_average(),
             }
