@@ -4,17 +4,18 @@
 [--quick] [--json PATH]`` runs the scene files of ``samples/drives`` (default: all, full 2 s) and
 prints one row per scene: wall time, accepted/rejected steps, Newton iterations, tangents, and at
 the end of the run the driver and driven angular velocities, the slip ``1 − ω₂/ω₁``, the span
-tensions, their difference times the radius and the two pulley torques. For the T mechanism: the
-gap between the E = 2e11 run and the rigid-body model (tests/references/t_mechanism.py) at points C and B.
+tensions, their difference times the radius and the two pulley torques. For the T mechanism: the gap
+between the E = 2e11 run and the rigid-body model (tests/references/t_mechanism.py) at points C and
+B.
 
 ``python benchmarks/scenes/bench_drives.py --ladder [--t-end 0.4] [--json PATH]`` checks the
 finest-run reference of ``icada bench samples/drives/t_junction.toml`` against an independent one:
-the stiff (E = 2e11) mechanism over the step ladder of ``icada/bench/ladders.py``, each rung's
-error at point C (relative to how far C moves) against the icada finest run (a quarter of the
-smallest step, what ``icada bench`` uses) and against the rigid-body model in minimal coordinates. Where
-the time error dominates the two agree; below it the rigid model's floor is the flexibility
-(2.3e-4 m at E = 2e11), which the finest-run reference does not see. The package cannot import
-``tests/``, hence this script.
+the stiff (E = 2e11) mechanism over the step ladder of ``icada/bench/ladders.py``, each rung's error
+at point C (relative to how far C moves) against the icada finest run (a quarter of the smallest
+step, what ``icada bench`` uses) and against the rigid-body model in minimal coordinates. Where the
+time error dominates the two agree; below it the rigid model's floor is the flexibility (2.3e-4 m at
+E = 2e11), which the finest-run reference does not see. The package cannot import ``tests/``, hence
+this script.
 """
 
 from __future__ import annotations
