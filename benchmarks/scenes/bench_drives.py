@@ -13,8 +13,8 @@ finest-run reference of ``icada bench samples/drives/t_junction.toml`` against a
 the stiff (E = 2e11) mechanism over the step ladder of ``icada/bench/ladders.py``, each rung's error
 at point C (relative to how far C moves) against the icada finest run (a quarter of the smallest
 step, what ``icada bench`` uses) and against the rigid-body model in minimal coordinates. Where the
-time error dominates the two agree; below it the rigid model's floor is the flexibility (2.3e-4 m at
-E = 2e11), which the finest-run reference does not see. The package cannot import ``tests/``, hence
+time error dominates the two agree; below it the rigid model's floor is the flexibility (8.5e-5 m at
+C, 2.3e-4 m at B for E = 2e11: docs/drives.md), which the finest-run reference does not see. The package cannot import ``tests/``, hence
 this script.
 """
 
