@@ -14,8 +14,8 @@ the stiff (E = 2e11) mechanism over the step ladder of ``icada/bench/ladders.py`
 at point C (relative to how far C moves) against the icada finest run (a quarter of the smallest
 step, what ``icada bench`` uses) and against the rigid-body model in minimal coordinates. Where the
 time error dominates the two agree; below it the rigid model's floor is the flexibility (8.5e-5 m at
-C, 2.3e-4 m at B for E = 2e11: docs/drives.md), which the finest-run reference does not see. The package cannot import ``tests/``, hence
-this script.
+C, 2.3e-4 m at B for E = 2e11: docs/drives.md), which the finest-run reference does not see. The
+package cannot import ``tests/``, hence this script.
 """
 
 from __future__ import annotations
