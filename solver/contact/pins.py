@@ -184,6 +184,40 @@ def seat_phase(teeth: int, angles: np.ndarray) -> float:
     return float(np.angle(np.exp(1j * teeth * a).sum()) / teeth)
 
 
+def _point_law(law: ContactLaw, delta: np.ndarray, n: np.ndarray, v: np.ndarray) -> dict:
+    """The point law on pin pairs: ``f_n = k δ − c_d n·v`` where ``δ > 0`` and ``f_n > 0``,
+    regularised friction on the slip ``v_t``; ``delta (...)``, ``n``, ``v (..., 2)``. Returns
+    ``vn, vt, delta, fn, slip, active``, the friction's ``sigma, h, g`` and the force ``f``."""
+    vn = (n * v).sum(-1)
+    fn = law.stiffness * delta - law.damping * vn
+    active = (delta > 0) & (fn > 0)
+    fn = np.where(active, fn, 0.0)
+    vt = v - n * vn[..., None]
+    slip = np.linalg.norm(vt, axis=-1)
+    f = fn[..., None] * n
+    out = dict(vn=vn, vt=vt, delta=delta, fn=fn, slip=slip, active=active)
+    if law.mu > 0:
+        sigma = law.slope * slip / (law.mu * np.where(active, fn, 1.0))
+        h, g = friction_shape(sigma)
+        f = f - law.slope * np.where(active, h, 0.0)[..., None] * vt
+        out.update(sigma=sigma, h=h, g=g)
+    out["f"] = np.where(active[..., None], f, 0.0)
+    return out
+
+
+def _friction_jacobian(law: ContactLaw, k: dict, sel, dvt: np.ndarray, dfn: np.ndarray
+                       ) -> np.ndarray:
+    """Derivative ``(m, 2, j)`` of the friction force ``−c_t h(σ) v_t`` of the active pairs
+    ``sel`` (an index into :func:`_point_law`'s arrays) from ``∂v_t (m, 2, j)`` and
+    ``∂f_n (m, j)``."""
+    h, g, sig, fn, vt = (k[key][sel] for key in ("h", "g", "sigma", "fn", "vt"))
+    kap = law.slope / (law.mu * fn)
+    Mt = h[:, None, None] * np.eye(2) + (g * kap**2)[:, None, None] * (
+        vt[:, :, None] * vt[:, None, :])
+    hp = g * sig**2 / fn
+    return -law.slope * (Mt @ dvt - (hp[:, None] * vt)[:, :, None] * dfn[:, None, :])
+
+
 @dataclass(frozen=True)
 class PinResult:
     """Contact state of the pins on the wheels.
@@ -347,7 +381,7 @@ class PinContact(Contact):
     def _pairs(self, P, Pd, x, xd) -> dict:
         """Per (pin, wheel): the active feature (tip/rim or gap), penetration, normal, relative
         velocity, forces; arrays ``(n_pins, n_wheels, ...)``."""
-        law, iw = self.law, self._wheel_idx
+        iw = self._wheel_idx
         c, cd = x[iw[:, :2]], xd[iw[:, :2]]
         th, om = x[iw[:, 2]], xd[iw[:, 2]]
         d = P[:, None, :] - c[None]
@@ -369,22 +403,7 @@ class PinContact(Contact):
         n = s[..., None] * W / np.maximum(r, 1e-300)[..., None]
         Jd = np.stack([-d[..., 1], d[..., 0]], axis=-1)
         v = Pd[:, None, :] - cd[None] - om[None, :, None] * Jd
-        vn = (n * v).sum(-1)
-        fn = law.stiffness * delta - law.damping * vn
-        active = (delta > 0) & (fn > 0)
-        fn = np.where(active, fn, 0.0)
-        vt = v - n * vn[..., None]
-        slip = np.linalg.norm(vt, axis=-1)
-        f = fn[..., None] * n
-        out = dict(d=d, W=W, r=r, s=s, b=b, n=n, v=v, vn=vn, vt=vt, om=om, delta=delta,
-                   fn=fn, slip=slip, active=active)
-        if law.mu > 0:
-            sigma = law.slope * slip / (law.mu * np.where(active, fn, 1.0))
-            h, g = friction_shape(sigma)
-            f = f - law.slope * np.where(active, h, 0.0)[..., None] * vt
-            out.update(sigma=sigma, h=h, g=g)
-        out["f"] = np.where(active[..., None], f, 0.0)
-        return out
+        return dict(_point_law(self.law, delta, n, v), d=d, W=W, r=r, s=s, b=b, n=n, v=v, om=om)
 
     def _evaluate(self, view, t, x, xd):
         P, Pd, L = self._pins(view, t, x, xd)
@@ -458,11 +477,8 @@ class PinContact(Contact):
         ``z = (p, c, θ)``; ``f`` depends on ``W = p − c − b(θ)`` through the feature and on
         ``v = ṗ − ċ − ω J (p − c)``."""
         law = self.law
-        g_ = {key: k[key][ip, iw] for key in ("d", "W", "r", "s", "b", "n", "v", "vn", "vt",
-                                                 "fn", "f")}
-        d, W, r, s, b, n, v, vn, vt, fn, f = (g_[key] for key in
-                                                ("d", "W", "r", "s", "b", "n", "v", "vn", "vt",
-                                                 "fn", "f"))
+        d, W, r, s, b, n, v, vn, fn, f = (
+            k[key][ip, iw] for key in ("d", "W", "r", "s", "b", "n", "v", "vn", "fn", "f"))
         om = k["om"][iw]
         m, eye = ip.size, np.eye(2)
         Wh = W / r[:, None]
@@ -486,13 +502,8 @@ class PinContact(Contact):
             dfn = law.stiffness * dl - law.damping * dvn
             df = n[:, :, None] * dfn[:, None, :] + fn[:, None, None] * dn
             if law.mu > 0:
-                h, g, sig = (k[key][ip, iw] for key in ("h", "g", "sigma"))
-                kap = law.slope / (law.mu * fn)
-                Mt = h[:, None, None] * eye + (g * kap**2)[:, None, None] * (
-                    vt[:, :, None] * vt[:, None, :])
                 dvt = dv - n[:, :, None] * dvn[:, None, :] - dn * vn[:, None, None]
-                hp = g * sig**2 / fn
-                df = df - law.slope * (Mt @ dvt - (hp[:, None] * vt)[:, :, None] * dfn[:, None, :])
+                df = df + _friction_jacobian(law, k, (ip, iw), dvt, dfn)
             A = np.zeros((m, 5, 5))
             A[:, 0:2], A[:, 2:4] = df, -df
             # τ = dᵀ J f: ∂τ = (J f)ᵀ ∂d + dᵀ J ∂f
@@ -537,24 +548,8 @@ class PinGround(PinContact):
 
     def _pairs(self, P, Pd, x, xd) -> dict:
         """Per pin (one column, the plane): penetration, normal force, slip, force."""
-        law, n = self.law, self.normal
-        delta = ((self.point - P) @ n)[:, None]
-        v = Pd[:, None, :]
-        vn = v @ n
-        fn = law.stiffness * delta - law.damping * vn
-        active = (delta > 0) & (fn > 0)
-        fn = np.where(active, fn, 0.0)
-        vt = v - n * vn[..., None]
-        slip = np.linalg.norm(vt, axis=-1)
-        f = fn[..., None] * n
-        out = dict(vn=vn, vt=vt, delta=delta, fn=fn, slip=slip, active=active)
-        if law.mu > 0:
-            sigma = law.slope * slip / (law.mu * np.where(active, fn, 1.0))
-            h, g = friction_shape(sigma)
-            f = f - law.slope * np.where(active, h, 0.0)[..., None] * vt
-            out.update(sigma=sigma, h=h, g=g)
-        out["f"] = np.where(active[..., None], f, 0.0)
-        return out
+        delta = ((self.point - P) @ self.normal)[:, None]
+        return _point_law(self.law, delta, self.normal, Pd[:, None, :])
 
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> PinResult:
@@ -591,17 +586,11 @@ class PinGround(PinContact):
         """``∂f/∂p`` and ``∂f/∂ṗ`` ``(m, 2, 2)``: ``δ = (p₀ − p)·n`` and the plane's fixed
         normal make ``∂f_n/∂p = −k n``, ``∂f_n/∂ṗ = −c_d n``, ``∂v_t/∂ṗ = I − n nᵀ``."""
         law, n, m = self.law, self.normal, ip.size
-        nn, eye = np.outer(n, n), np.eye(2)
-        fn, vt = k["fn"][ip, 0], k["vt"][ip, 0]
         out = []
-        for dfn, dvt in ((-law.stiffness * n, np.zeros((2, 2))), (-law.damping * n, eye - nn)):
+        for dfn, dvt in ((-law.stiffness * n, np.zeros((2, 2))),
+                         (-law.damping * n, np.eye(2) - np.outer(n, n))):
             df = np.broadcast_to(np.outer(n, dfn), (m, 2, 2)).copy()
             if law.mu > 0:
-                h, g, sig = (k[key][ip, 0] for key in ("h", "g", "sigma"))
-                kap = law.slope / (law.mu * fn)
-                Mt = h[:, None, None] * eye + (g * kap**2)[:, None, None] * (
-                    vt[:, :, None] * vt[:, None, :])
-                hp = g * sig**2 / fn
-                df -= law.slope * (Mt @ dvt - (hp[:, None] * vt)[:, :, None] * dfn[None, None, :])
+                df += _friction_jacobian(law, k, (ip, 0), dvt, np.broadcast_to(dfn, (m, 2)))
             out.append(df)
         return out[0], out[1]
