@@ -247,7 +247,24 @@ free_length = {TENS_LENGTH + TENS_PRELOAD / K_TENS!r}
 """)
 
 
-def _drive_and_probes(kind: str) -> str:
+#: The integrator and output of every vehicle scene.
+RUN = """
+[integrator]
+method = "hht"
+step = 2e-3
+alpha = -0.3
+newton = "full"
+
+[output]
+t_end = 2.5
+dt = 0.01
+"""
+
+
+def _drive_and_probes(kind: str, pin_force: bool = True) -> str:
+    """The sprocket's drive and the probes; ``pin_force`` only where the links are a mesh
+    (its joints are what the probe names)."""
+    pin = '\n[probes.pin1]\nquantity = "pin_force"\njoint = "track pin 1"\n' if pin_force else ""
     s = f"""
 [drivers.sprocket_drive]
 body = "sprocket"
@@ -288,11 +305,7 @@ item = "ground"
 [probes.drive]
 quantity = "driver"
 item = "sprocket_drive"
-
-[probes.pin1]
-quantity = "pin_force"
-joint = "track pin 1"
-
+{pin}
 [probes.energy]
 quantity = "energy"
 """
@@ -332,18 +345,7 @@ def scene_text(cut: bool = False, wheels: str | None = None) -> str:
                    "[0.0, 0.0]")
     s += "".join(_suspension(i) for i in range(5))
     s += _tensioner() + _contacts(kind) + _drive_and_probes(kind) + (_cut() if cut else "")
-    s += """
-[integrator]
-method = "hht"
-step = 2e-3
-alpha = -0.3
-newton = "full"
-
-[output]
-t_end = 2.5
-dt = 0.01
-"""
-    return s
+    return s + RUN
 
 
 # model (1): rigid links of Table I [T] (mass, inertia about the pin axis)
@@ -464,20 +466,7 @@ def rigid_scene_text(mesh: Path = HERE / "track_links.h5") -> str:
                    "[0.0, 0.0]")
     s += "".join(_suspension(i) for i in range(5))
     s += _tensioner() + _rigid_chain(mesh) + _rigid_contacts()
-    probes = _drive_and_probes("roller")
-    probes = probes.replace('\n[probes.pin1]\nquantity = "pin_force"\njoint = "track pin 1"\n', "")
-    s += probes + """
-[integrator]
-method = "hht"
-step = 2e-3
-alpha = -0.3
-newton = "full"
-
-[output]
-t_end = 2.5
-dt = 0.01
-"""
-    return s
+    return s + _drive_and_probes("roller", pin_force=False) + RUN
 
 
 def main(outdir: Path = HERE) -> None:
