@@ -410,12 +410,18 @@ class AncfModel(MechanicalSystem):
             Q += _scale(fn, t) * vec
         return Q
 
+    def element_forces(self, ee: np.ndarray, eed: np.ndarray | None = None) -> np.ndarray:
+        """Internal generalized forces ``(n_el, n_coords)`` (N) of every element: elastic, plus
+        viscous when the model is damped and element velocities ``eed`` are given; ``ee``,
+        ``eed (n_el, n_coords)``."""
+        Qe = self.elastic.forces(ee)
+        if self.damped and eed is not None:
+            Qe = Qe + self.elastic.damping_forces(ee, eed)
+        return Qe
+
     def mesh_forces(self, t: float, e: np.ndarray, edot: np.ndarray | None) -> np.ndarray:
         """Total generalized force on the mesh coordinates ``Q (n_coordinates,)`` (N)."""
-        ee = e[self.dof_map]
-        Qe = self.elastic.forces(ee)
-        if self.damped and edot is not None:
-            Qe = Qe + self.elastic.damping_forces(ee, edot[self.dof_map])
+        Qe = self.element_forces(e[self.dof_map], None if edot is None else edot[self.dof_map])
         Q = np.bincount(self._dof_flat, weights=Qe.ravel(), minlength=self.mesh.n_coordinates)
         return Q + self.external_forces(t)
 
@@ -453,9 +459,7 @@ class AncfModel(MechanicalSystem):
                 Q = Q - self.M_full @ bdd
             return self._Bq.transpose(Q)
         ee, ed = self._element_state(t, q, v, b, bd)
-        Qe = self.elastic.forces(ee)
-        if ed is not None:
-            Qe = Qe + self.elastic.damping_forces(ee, ed)
+        Qe = self.element_forces(ee, ed)
         Q = self._gather.transpose(Qe.reshape(-1))
         if self._fast_external:
             Q += self._Qg_red

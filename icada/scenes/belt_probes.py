@@ -42,9 +42,7 @@ def tension(model, t: float, e_q: np.ndarray, target: np.ndarray,
     nk, d = len(el.node_kinds), el.dim
     rB = ee[:, nk * d : nk * d + 2]
     k = int(np.argmin(np.linalg.norm(rB - target, axis=-1)))
-    Q = model.elastic.forces(ee)[k]
-    if ed is not None and model.damped:
-        Q = Q + model.elastic.damping_forces(ee, mesh.element_coordinates(ed))[k]
+    Q = model.element_forces(ee, None if ed is None else mesh.element_coordinates(ed))[k]
     tB = ee[k, (nk + 1) * d : (nk + 2) * d]
     return float(-Q[nk * d : (nk + 1) * d] @ tB / np.linalg.norm(tB))
 

@@ -192,10 +192,8 @@ def _pin_force(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
 
     def probe(t, q, v):
         e, ed = model.coordinates(t, q, v)
-        ee = mesh.element_coordinates(e)
-        Q = model.elastic.forces(ee)
-        if model.damped and ed is not None:
-            Q = Q + model.elastic.damping_forces(ee, mesh.element_coordinates(ed))
+        Q = model.element_forces(mesh.element_coordinates(e),
+                                 None if ed is None else mesh.element_coordinates(ed))
         return -np.concatenate([Q[el, sl] for el, sl in sides])
 
     return probe
