@@ -153,6 +153,7 @@ def _picture(runs, args, out: Path) -> str:
         raise IcadaError(f"pictures take one file, got {len(runs)} (use --probe or --along to "
                          "compare files)")
     r = runs[0]
+    r.require_mesh("animations" if out.suffix.lower() in _MOVIES else "pictures")
     if out.suffix.lower() in _MOVIES:
         animate_run(r, out, args.field or "exx", args.magnify, args.fps, args.max_frames,
                     args.samples, args.size)

@@ -52,8 +52,14 @@ def add_parser(subparsers) -> None:
 
 
 def _mesh_writer(mesh):
-    """Fill ``/mesh`` with the mesh file layout (docs/mesh-format.md): the solver's one writer."""
-    return mesh.write_group
+    """Fill ``/mesh`` with the mesh file layout (docs/mesh-format.md): the solver's one writer;
+    None (no ``/mesh`` group) for a scene of rigid bodies only."""
+    return None if mesh is None else mesh.write_group
+
+
+def _n_elements(build) -> int:
+    """Elements of the first part (0 for a scene of rigid bodies only)."""
+    return 0 if build.mesh is None else int(build.mesh.n_elements)
 
 
 #: Units and component names of the scene probe quantities (icada/scenes/probes.py).
@@ -128,11 +134,11 @@ def _writer(path: Path, build):
                     "scene_file": str(scene.path),
                     "icada_version": __version__,
                     "integrator": settings or {},
-                    "n_elements": int(build.mesh.n_elements),
+                    "n_elements": _n_elements(build),
                 },
             )
 
-    info = scene_probe_info(scene, build.mesh.element.dim)
+    info = scene_probe_info(scene, scene.dim)
     return SceneWriter(path, mesh_writer=_mesh_writer(build.mesh), probe_info=info,
                        **picture_outputs(build.model, [name for name, *_ in build.parts]))
 
@@ -142,7 +148,7 @@ def summary(build, result) -> dict:
     c = result.counters
     return {
         "scene": build.scene.name,
-        "n_elements": int(build.mesh.n_elements),
+        "n_elements": _n_elements(build),
         "n_dof": int(build.q0.size),  # the system's (mesh and bodies), after the eliminations
         "n_constraints_eliminated": build.n_constraints_eliminated,
         "wall_time_s": float(c.get("wall_time", 0.0)),
@@ -238,7 +244,8 @@ def run(args: argparse.Namespace) -> int:
     out = check_output(args.output, (args.scene,), first=True)  # before reading the scene
     _check_counts(args.scene, dict(args.set))
     scene = load_scene(args.scene, dict(args.set))
-    check_output(out, (args.scene, scene.geometry.file), quiet=args.quiet)
+    inputs = (args.scene,) if scene.geometry is None else (args.scene, scene.geometry.file)
+    check_output(out, inputs, quiet=args.quiet)
     try:
         b = build(scene)
     except SolverError as exc:

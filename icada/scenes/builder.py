@@ -43,8 +43,8 @@ class Build:
     Attributes
     ----------
     scene : Scene
-    mesh : solver.mesh.Mesh
-        With the scene's joints eliminated.
+    mesh : solver.mesh.Mesh or None
+        With the scene's joints eliminated; None for a scene of rigid bodies only.
     model : SceneModel
     q0, v0 : ndarray (n_dof,)
         Initial reduced coordinates and velocities.
@@ -78,7 +78,7 @@ class Build:
     def n_constraints_eliminated(self) -> int:
         """Mesh coordinates eliminated by joints, ``n_coordinates − n_dof`` (of every part)."""
         meshes = [self.mesh, *(m for _, m, _ in self.parts)]
-        return int(sum(m.n_coordinates - m.n_dof for m in meshes))
+        return int(sum(m.n_coordinates - m.n_dof for m in meshes if m is not None))
 
 
 def _err(scene: Scene, table: str, message: str) -> SceneError:
@@ -508,12 +508,15 @@ def build(scene: Scene) -> Build:
     if scene.plate is not None:
         from icada.scenes.plates import build_plate
 
-        mesh, model, q0, v0, probes = build_plate(scene, lambda fn: _scale(scene, fn))
+        first = build_plate(scene, lambda fn: _scale(scene, fn))
+    elif scene.bodies_only:  # rigid bodies only: a system without a flexible part
+        first = (None, None, None, None, {})
     else:
-        mesh, model, q0, v0, probes = _build_part(scene)
+        first = _build_part(scene)
+    mesh, model, q0, v0, probes = first
     parts = [(p.name, *_build_part(scene.part_view(p))) for p in scene.parts]
     if scene.system is not None or parts:
-        model, q0, v0, probes = _with_system(scene, (mesh, model, q0, v0, probes), parts)
+        model, q0, v0, probes = _with_system(scene, first, parts)
     method = scene.integrator.method
     if method == "static":
         from icada.scenes.static import SceneStatic
@@ -589,6 +592,7 @@ def _with_system(scene: Scene, first: tuple, parts: list):
     mesh, model, q0, v0, probes = first
     meshes = {None: (scene, mesh), **{p[0]: (scene.part_view(s), p[1])
                                       for p, s in zip(parts, scene.parts, strict=True)}}
+    part_probes = [probes, *(p[5] for p in parts)] if mesh is not None else []
 
     def resolve(loc, table):
         part_scene, part_mesh = meshes[loc.part]
@@ -604,7 +608,7 @@ def _with_system(scene: Scene, first: tuple, parts: list):
     )
     q0, v0 = system.initial_state(q_mesh=q0, v_mesh=v0)
     wrapped = {}
-    for ms, probes_k in zip(system.mesh_slices, [probes, *(p[5] for p in parts)], strict=True):
+    for ms, probes_k in zip(system.mesh_slices, part_probes, strict=True):
         wrapped.update({n: (lambda t, q, v, f=f, ms=ms: f(t, q[ms], v[ms]))
                         for n, f in probes_k.items()})
     wrapped.update(system_probes(scene, system))

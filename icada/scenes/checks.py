@@ -20,10 +20,12 @@ __all__ = ["Ctx", "PartCtx", "check_table", "convert", "is_number", "named", "su
 
 
 class Ctx:
-    """Error-message prefix for one file; ``parts`` are the names of its ``[parts.*]``."""
+    """Error-message prefix for one file; ``parts`` are the names of its ``[parts.*]``;
+    ``meshless`` is set for a scene of rigid bodies only (icada.scenes.bodies_only)."""
 
     def __init__(self, path: Path, parts: tuple[str, ...] = ()) -> None:
         self.path, self.parts = path, parts
+        self.meshless = False
 
     def error(self, table: str, message: str) -> SceneError:
         where = f" [{table}]" if table else ""

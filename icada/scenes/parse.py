@@ -19,6 +19,7 @@ import tomllib
 
 from icada.errors import SceneError
 from icada.scenes.auto import DEFAULT_TOLERANCE
+from icada.scenes.bodies_only import body_only_dim, mesh_marker_error
 from icada.scenes.checks import Ctx as _Ctx
 from icada.scenes.checks import PartCtx as _PartCtx
 from icada.scenes.checks import check_table as _check_table
@@ -572,15 +573,8 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
             raise ctx.error(
                 "", f"unknown table [{key}]" + _suggest(key, valid).replace("keys", "tables")
             )
-    # [integrator] is optional: without it the scene runs with method "auto" (docs/scenes.md)
-    for key in ("geometry", "element", "material", "section", "force"):
-        if key not in doc:
-            raise ctx.error("", f"missing required table [{key}]")
+    element, dim, plate, (force, material, section, geometry) = _first_part(ctx, doc)
     head = _check_table(ctx, "scene", doc.get("scene", {}), SCHEMA["scene"])
-    element = _check_table(ctx, "element", doc["element"], SCHEMA["element"])["type"]
-    dim = ELEMENT_DIMS[element]
-    plate = element in PLATE_ELEMENTS
-    force, material, section, geometry = _mesh_tables(ctx, doc, element, plate)
     integrator = _integrator(ctx, doc.get("integrator", {}))
     output = _output(
         ctx,
@@ -592,7 +586,8 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     if "gravity" in doc:
         gravity = _check_table(ctx, "gravity", doc["gravity"], SCHEMA["gravity"])["g"]
         if len(gravity) != dim:
-            raise ctx.error("gravity", f"g has {len(gravity)} components, the element is {dim}-D")
+            what = f"the element is {dim}-D" if element else f"the bodies are {dim}-D"
+            raise ctx.error("gravity", f"g has {len(gravity)} components, {what}")
     init = _check_table(ctx, "initial", doc.get("initial", {}), SCHEMA["initial"])
     if init and integrator.method == "static":
         raise ctx.error("initial", "initial velocities mean nothing to method 'static'")
@@ -667,6 +662,22 @@ def parse_scene(doc: dict, path: str | Path = "<scene>", overrides: dict | None 
     )
 
 
+def _first_part(ctx: _Ctx, doc: dict):
+    """``(element, dim, plate, (force, material, section, geometry))`` of the first part; a
+    scene without ``[geometry]`` and ``[parts.*]`` is one of rigid bodies (element None, empty
+    tables: icada.scenes.bodies_only)."""
+    if "geometry" not in doc and not ctx.parts:
+        ctx.meshless = True
+        return None, body_only_dim(ctx, doc), False, ({}, {}, {}, None)
+    # [integrator] is optional: without it the scene runs with method "auto" (docs/scenes.md)
+    for key in ("geometry", "element", "material", "section", "force"):
+        if key not in doc:
+            raise ctx.error("", f"missing required table [{key}]")
+    element = _check_table(ctx, "element", doc["element"], SCHEMA["element"])["type"]
+    plate = element in PLATE_ELEMENTS
+    return element, ELEMENT_DIMS[element], plate, _mesh_tables(ctx, doc, element, plate)
+
+
 def _mesh_tables(ctx: _Ctx, doc: dict, element: str, plate: bool = False):
     """``(force, material, section, geometry)`` of one part: the top-level tables of the first,
     the sub-tables of a ``[parts.<name>]`` (its context names them)."""
@@ -719,6 +730,8 @@ def _system(ctx: _Ctx, doc: dict, dim: int, functions: dict, joints: dict):
     """The multibody tables (icada.scenes.system) with this parser's checkers."""
 
     def location(table, key, v):
+        if ctx.meshless:
+            raise mesh_marker_error(ctx, table, key)
         vals = _check_table(ctx, f"{table}] [{key}", v, _MARKER_LOCATION)
         _part_of(ctx, f"{table}] [{key}", vals)
         return _location(ctx, table, vals, allow_point=True)

@@ -280,16 +280,19 @@ class Scene:
     path : Path
         The scene file (relative paths inside it are relative to its folder).
     dim : int
-        2 or 3, from the element type.
+        2 or 3, from the element type (a body-only scene: 3 with a spatial body, else 2).
     raw : dict
         The TOML document after overrides (recorded as the run's settings).
+    geometry, element : Geometry, str or None
+        The first part's mesh and element type; None for a scene of rigid bodies only
+        (:attr:`bodies_only`).
     """
 
     path: Path
     name: str
     description: str
-    geometry: Geometry
-    element: str
+    geometry: Geometry | None
+    element: str | None
     dim: int
     material: dict = field(default_factory=dict)
     section: dict = field(default_factory=dict)
@@ -318,6 +321,11 @@ class Scene:
                        section=part.section, force=part.force, joints=part.joints, velocity=None,
                        angular_velocity=None, prestretch=0.0, system=None, parts=(),
                        part=part.name)
+
+    @property
+    def bodies_only(self) -> bool:
+        """True for a scene of rigid bodies without a flexible part (no ``[geometry]``)."""
+        return self.geometry is None and self.plate is None
 
     @property
     def static(self) -> bool:

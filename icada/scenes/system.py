@@ -447,8 +447,8 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
     ----------
     scene : Scene
     spec : SystemSpec
-    model : AncfModel
-        The first part.
+    model : AncfModel or None
+        The first part (None: a scene of rigid bodies only).
     resolve : callable ``(Location, table) -> (element, x)``
         Mesh locations (on the part ``Location.part``) to element-local points.
     profile : callable ``(TimeFunction, table, velocity: bool) -> solver profile``
@@ -480,14 +480,15 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
             kw["velocity"] = profile(d["velocity"], f"drivers.{n}", True)
         drivers.append(Driver(d["body"], d["coordinate"], relative_to=d.get("relative_to"),
                               name=n, **kw))
-    models = {None: model, **(parts or {})}
+    models = {None: model, **(parts or {})} if model is not None else {}
     markers = _Markers(scene, resolve, spec.bodies, {k: m.mesh for k, m in models.items()})
     forces = [_force_item(n, f, markers, profile) for n, f in spec.forces.items()]
     joints = [_joint_item(j, markers) for j in spec.joints.values()]
     contacts = []
     for n, c in spec.contacts.items():
         law = ContactLaw(c["stiffness"], c["damping"], c["mu"], c["slope"])
-        mesh = models[c.get("part")].mesh
+        # the mesh the contact acts on (none for rigid-link pins: a body-only scene has none)
+        mesh = models[c.get("part")].mesh if "links" not in c else None
         if c["type"] == "belt":
             wheels = [Wheel(w, spec.bodies[w]["radius"], spec.bodies[w].get("width", math.inf))
                       for w in c["wheels"]]

@@ -97,6 +97,7 @@ def animate_run(run, out: str | os.PathLike, field: str = "exx", magnify: float 
     from icada.viz._fields import check_field
     from icada.viz.render import _clim
 
+    run.require_mesh("animations")
     groups = [(run.mesh, run.e), *((p.mesh, p.e) for p in run.parts)]  # every part
     info = [check_field(m.element, field) for m, _ in groups][0]
     _check_writer(Path(out))  # fail before rendering anything

@@ -6,7 +6,10 @@ results file (``icada simulate``, docs/results-format.md) gives the mesh from it
 mesh coordinates ``e(t) = B q(t) + b(t)`` with the mesh's joint elimination; the prescribed part
 ``b(t)`` and the drawn bodies (pulleys) at each output come from the file's ``/outputs`` and
 ``/bodies`` groups; every flexible part after the first comes from ``/parts/<name>`` (its mesh,
-its columns of ``q``, its ``b(t)``). Both files are untrusted input (:mod:`solver.h5safe`);
+its columns of ``q``, its ``b(t)``). A run of a scene of rigid bodies only has no ``/mesh`` (its
+settings record ``n_elements = 0``): its :class:`Run` has ``mesh = None`` and no mesh
+coordinates; its probes plot, pictures, animations and exports are refused in one line
+(:meth:`Run.require_mesh`). Both files are untrusted input (:mod:`solver.h5safe`);
 nothing here rebuilds a scene from ``/settings`` or opens a file the results name.
 """
 
@@ -43,7 +46,8 @@ class Run:
     Attributes
     ----------
     path : Path
-    mesh : solver.mesh.Mesh
+    mesh : solver.mesh.Mesh or None
+        None for a run of rigid bodies only (no ``/mesh``).
     times : ndarray, shape (k,)
         Output times in s (load factors for static runs); ``[0.0]`` for a mesh file.
     e : ndarray, shape (k, n_coordinates)
@@ -82,7 +86,10 @@ class Run:
 
     def __post_init__(self) -> None:
         t, e = np.asarray(self.times, dtype=float), np.asarray(self.e, dtype=float)
-        for mesh, ek in ((self.mesh, e), *((p.mesh, p.e) for p in self.parts)):
+        if self.mesh is None and e.shape != (t.size, 0):
+            raise IcadaError(f"{self.path}: a run without a mesh has no mesh coordinates")
+        groups = ((self.mesh, e),) if self.mesh is not None else ()
+        for mesh, ek in (*groups, *((p.mesh, p.e) for p in self.parts)):
             if t.ndim != 1 or t.size == 0 or ek.shape != (t.size, mesh.n_coordinates):
                 raise IcadaError(f"{self.path}: {t.size} output times but configurations of "
                                  f"shape {ek.shape} for {mesh.n_coordinates} mesh coordinates")
@@ -107,6 +114,18 @@ class Run:
         return [Pulley(tuple(float(c) for c in b["centre"][k]), b["radius"],
                        tuple(float(a) for a in b["axis"]), b["width"])
                 for b in self.bodies.values()]
+
+    def require_mesh(self, what: str) -> None:
+        """Refuse ``what`` (e.g. ``"pictures"``) in one line for a run of rigid bodies only.
+
+        Raises
+        ------
+        IcadaError
+            The run has no mesh.
+        """
+        if self.mesh is None:
+            raise IcadaError(f"{self.path}: a run of rigid bodies only (no /mesh group): {what} "
+                             "need a mesh; plot its probes with --probe")
 
     @property
     def label(self) -> str:
@@ -246,6 +265,10 @@ def _results_run(path: Path, f) -> Run:
 
     res = read_results(path)
     if "mesh" not in f:
+        if res.settings.get("n_elements") == 0 and not res.parts:  # rigid bodies only
+            return Run(path, None, res.times, np.zeros((res.times.size, 0)), dict(res.probes),
+                       "results", res.status, (), dict(res.settings), dict(res.bodies),
+                       dict(res.probe_info))
         raise IcadaError(f"{path}: the results file holds no /mesh group; pass the mesh file")
     mesh = mesh_from_group(f["mesh"], f"{path}:/mesh")
     if _needs_rerun(res, mesh):

@@ -182,6 +182,7 @@ def export_run(run, out: str | os.PathLike, n_samples: int = 9, fields: Sequence
     """
     import meshio
 
+    run.require_mesh("exports")
     out = Path(out).resolve()
     names = _fields(run, fields)
     layout = _layout(run, n_samples, surface)

@@ -194,6 +194,7 @@ def along_figure(runs: Sequence, field: str, time: float | None = None,
     info = None
     used = []
     for k, (run, label) in enumerate(zip(runs, _labels(runs, labels), strict=True)):
+        run.require_mesh("fields along the arc length")
         t, s, v = along_values(run, field, time, n_samples)
         info = check_field(run.mesh.element, field)
         nan = np.full((s.shape[0], 1), np.nan)
