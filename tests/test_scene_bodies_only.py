@@ -77,6 +77,54 @@ def test_mass_on_spring_matches_the_analytic_solution():
     assert np.max(np.abs(energy[:, 3])) < 1e-6 * M * G * amplitude
 
 
+GROUND = f"""
+[bodies.link]
+mass = {M}
+inertia = 0.1
+
+[contacts.ground]
+type = "ground"
+links = ["link"]
+pin = [0.0, 0.0]
+stiffness = {K}
+
+[gravity]
+g = [0.0, -{G}]
+
+[integrator]
+method = "hht"
+step = 2e-3
+alpha = 0.0
+
+[output]
+t_end = 0.5
+dt = 0.01
+
+[probes.y]
+quantity = "body"
+body = "link"
+coordinate = "y"
+
+[probes.ground]
+quantity = "contact"
+item = "ground"
+
+[probes.momentum]
+quantity = "momentum"
+"""
+
+
+def test_a_rigid_link_on_the_ground_is_the_same_oscillator():
+    """A link's pin released touching the ground (a linear point law, no damping): the pin
+    sinks by −(mg/k)(1 − cos ωt), the ground pushes 2mg at the bottom (t = T/2), p = m v."""
+    res = run(build(parse_scene(_doc(GROUND), "ground.toml")), report=None)
+    amplitude, w = M * G / K, math.sqrt(K / M)
+    exact = -amplitude * (1.0 - np.cos(w * res.t))
+    assert np.max(np.abs(res.probes["y"][:, 0] - exact)) < 1e-4 * amplitude
+    assert res.probes["ground"][-1] == pytest.approx([0.0, 2.0 * M * G], rel=1e-4, abs=1e-9)
+    assert np.allclose(res.probes["momentum"][:, :2], M * res.v[:, :2], rtol=0, atol=1e-12)
+
+
 PENDULUM = """
 [bodies.bob]
 mass = 3.0

@@ -3,8 +3,10 @@
 :func:`build` makes the mesh (generated or converted from CAD), adds the scene's joints as
 ``prescribed`` solver joints (clamp: r and every gradient; pin: r; prescribed: chosen components,
 following time functions through :class:`solver.model.PrescribedMotion`), the loads, the force model
-and the probes. In statics (``method = "static"``) the time is the load factor λ ∈ [0, t_end] and
-loads and gravity without a function grow linearly with it. Mesh-dependent checks (indices, curved
+and the probes; a scene of rigid bodies only (no ``[geometry]``) has no mesh and is a
+:class:`solver.multibody.MultibodySystem` of its bodies alone. In statics (``method =
+"static"``) the time is the load factor λ ∈ [0, t_end] and loads and gravity without a function
+grow linearly with it. Mesh-dependent checks (indices, curved
 references) raise :class:`~icada.errors.SceneError` naming the file and the table.
 """
 

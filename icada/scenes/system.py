@@ -1,7 +1,8 @@
 """The multibody tables of a scene, built into one :class:`solver.multibody.MultibodySystem`.
 
-Around the flexible part (``[geometry]``, ``[element]``, ... of docs/scenes.md) a scene may hold
-rigid bodies and what acts between items, each a named table:
+Around the flexible part (``[geometry]``, ``[element]``, ... of docs/scenes.md), or without one
+(a scene of rigid bodies only: :mod:`icada.scenes.bodies_only`), a scene may hold rigid bodies and
+what acts between items, each a named table:
 
 * ``[bodies.NAME]`` — a planar rigid body (mass, inertia, position, angle, velocities; a
   ``radius`` makes it a wheel that contacts can use) or, in 3-D, a spatial one;
