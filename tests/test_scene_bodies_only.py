@@ -201,6 +201,10 @@ def test_results_file_has_no_mesh_and_its_probes_plot(tmp_path, capsys):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and "rigid bodies only" in err and "--probe" in err
+    capsys.readouterr()
+    assert main(["bench", str(scene), "--repeats", "1"]) == 2  # its ladders refine a mesh
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "a mesh is needed" in err
 
 
 _MARKER = {"type": "spring_damper", "first": {"ground": [0.0, 1.0]}, "stiffness": [1.0]}

@@ -344,6 +344,9 @@ def run_bench(
         doc = None  # load_scene reports the problem in one line
     overrides = dict(overrides or {})
     scene = load_scene(path, overrides)
+    if scene.bodies_only:
+        raise BenchError(f"{path}: a scene of rigid bodies only (no [geometry]): the ladders "
+                         "refine and measure a mesh; a mesh is needed")
     doc = _apply(doc, overrides.items())
     ladder = ladder_for(scene)
     if ladder.t_end is not None:  # benchmark a shorter stretch of a long scene
