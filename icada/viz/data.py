@@ -8,7 +8,7 @@ mesh coordinates ``e(t) = B q(t) + b(t)`` with the mesh's joint elimination; the
 ``/bodies`` groups; every flexible part after the first comes from ``/parts/<name>`` (its mesh,
 its columns of ``q``, its ``b(t)``). A run of a scene of rigid bodies only has no ``/mesh`` (its
 settings record ``n_elements = 0``): its :class:`Run` has ``mesh = None`` and no mesh
-coordinates; its probes plot, pictures, animations and exports are refused in one line
+coordinates; its probes plot, and pictures, animations and exports are refused in one line
 (:meth:`Run.require_mesh`). Both files are untrusted input (:mod:`solver.h5safe`);
 nothing here rebuilds a scene from ``/settings`` or opens a file the results name.
 """
@@ -86,8 +86,9 @@ class Run:
 
     def __post_init__(self) -> None:
         t, e = np.asarray(self.times, dtype=float), np.asarray(self.e, dtype=float)
-        if self.mesh is None and e.shape != (t.size, 0):
-            raise IcadaError(f"{self.path}: a run without a mesh has no mesh coordinates")
+        if self.mesh is None and (t.ndim != 1 or t.size == 0 or e.shape != (t.size, 0)):
+            raise IcadaError(f"{self.path}: a run without a mesh has output times and no mesh "
+                             f"coordinates, got {t.shape} times and {e.shape} coordinates")
         groups = ((self.mesh, e),) if self.mesh is not None else ()
         for mesh, ek in (*groups, *((p.mesh, p.e) for p in self.parts)):
             if t.ndim != 1 or t.size == 0 or ek.shape != (t.size, mesh.n_coordinates):
