@@ -96,6 +96,8 @@ SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
         "phase": Field("number"),
         "links": Field("strs"),
         "pin": Field("vector"),
+        "pins": Field("points"),
+        "weights": Field("numbers"),
         "part": Field("str"),
     },
 }
@@ -112,10 +114,12 @@ _FORCE_KEYS = {
 _CONTACT_KEYS = {
     "belt": (("wheels",), ("damping", "mu", "slope", "points_per_element", "surface")),
     "ground": ((), ("damping", "mu", "slope", "points_per_element", "normal", "point",
-                    "offset", "width", "links", "pin")),
+                    "offset", "width", "links", "pin", "pins", "weights")),
     "sprocket": (("wheels", "teeth", "pin_radius", "tip_radius", "arc_radius"),
-                 ("damping", "mu", "slope", "points_per_element", "phase", "links", "pin")),
-    "roller": (("wheels",), ("damping", "mu", "slope", "points_per_element", "links", "pin")),
+                 ("damping", "mu", "slope", "points_per_element", "phase", "links", "pin",
+                  "pins", "weights")),
+    "roller": (("wheels",), ("damping", "mu", "slope", "points_per_element", "links", "pin",
+                             "pins", "weights")),
 }
 
 
@@ -360,7 +364,8 @@ def _contact(ctx, name, data, bodies, check) -> dict:
 
 def _pin_keys(ctx, table: str, data: dict, c: dict, bodies: dict) -> None:
     """Pins of a sprocket or roller contact: the mesh's (``points_per_element``, default 1:
-    the link ends) or a rigid-link chain's (``links`` and the ``pin`` in each link's frame)."""
+    the link ends) or a rigid-link chain's (``links`` and the ``pin`` in each link's frame, or
+    ``pins`` one per link, with optional ``weights`` scaling the law at each)."""
     c["points_per_element"] = data.get("points_per_element", 1)
     if "links" in c:
         if "points_per_element" in data:
@@ -371,8 +376,22 @@ def _pin_keys(ctx, table: str, data: dict, c: dict, bodies: dict) -> None:
                 raise ctx.error(table, f"link '{b}' names no [bodies.{b}] table")
         if len(c.get("pin", (0.0, 0.0))) != 2:
             raise ctx.error(table, "pin must have 2 components (a point of each link's frame)")
-    elif "pin" in c:
-        raise ctx.error(table, "key 'pin' applies with links (a rigid-link chain)")
+        if "pins" in c:
+            if "pin" in c:
+                raise ctx.error(table, "give pin (one point for every link) or pins (one per "
+                                "link), not both")
+            if len(c["pins"]) != len(c["links"]) or len(c["pins"][0]) != 2:
+                raise ctx.error(table, f"pins must be {len(c['links'])} [x, y] points, one in "
+                                f"each link's frame, got {len(c['pins'])} of "
+                                f"{len(c['pins'][0])} components")
+        w = c.get("weights")
+        if w is not None and (len(w) != len(c["links"]) or min(w) <= 0):
+            raise ctx.error(table, f"weights must be {len(c['links'])} positive numbers, one "
+                            f"per link (the law's scale at its pin), got {len(w)}")
+    else:
+        for key in ("pin", "pins", "weights"):
+            if key in c:
+                raise ctx.error(table, f"key '{key}' applies with links (a rigid-link chain)")
 
 
 def _marker_joint(ctx, name, data, bodies, location, dim: int = 2) -> dict:
@@ -524,12 +543,10 @@ def _pin_contact(scene, name: str, c: dict, bodies: dict, mesh, law):
     the gap phase that seats the pins starting on each sprocket."""
     from solver.contact import PinContact, Roller, Sprocket, seat_phase
     from solver.errors import SolverError
-    from solver.markers import BodyPoint
 
     if "links" in c:
-        s = tuple(c.get("pin", (0.0, 0.0)))
-        points = [BodyPoint(b, s) for b in c["links"]]
-        xy = np.array([_Markers.body_point(bodies[b], s) for b in c["links"]])
+        points = _link_pins(c)
+        xy = np.array([_Markers.body_point(bodies[p.body], p.s) for p in points])
     else:
         points, xy = _mesh_pins(mesh, c["points_per_element"])
     pitch = None
@@ -550,7 +567,7 @@ def _pin_contact(scene, name: str, c: dict, bodies: dict, mesh, law):
                        c["arc_radius"], phase))
     try:
         wheels = [Sprocket(*w) if isinstance(w, tuple) else w for w in wheels]
-        return PinContact(points, wheels, law, pitch=pitch, name=name)
+        return PinContact(points, wheels, law, pitch=pitch, name=name, weights=c.get("weights"))
     except SolverError as exc:  # the table names the contact
         why = str(exc).removeprefix(f"contact {name!r}: ")
         raise SceneError(f"{scene.path}: [contacts.{name}] {why}") from None
@@ -560,13 +577,20 @@ def _pin_ground(name: str, c: dict, law):
     """A :class:`solver.contact.PinGround` of a ``ground`` table with ``links``: the links' pin
     on the plane (``normal``, ``point`` shifted by ``offset`` along the normal)."""
     from solver.contact import PinGround
-    from solver.markers import BodyPoint
 
     n = np.asarray(c.get("normal", (0.0, 1.0)), dtype=float)
     n = n / np.linalg.norm(n)
     p0 = np.asarray(c.get("point", (0.0, 0.0)), dtype=float) + c["offset"] * n
-    s = tuple(c.get("pin", (0.0, 0.0)))
-    return PinGround([BodyPoint(b, s) for b in c["links"]], law, n, p0, name=name)
+    return PinGround(_link_pins(c), law, n, p0, name=name, weights=c.get("weights"))
+
+
+def _link_pins(c: dict) -> list:
+    """The pin markers of a table with ``links``: ``pin`` in every link's frame, or ``pins``
+    (one point per link, e.g. a material point of a curved link)."""
+    from solver.markers import BodyPoint
+
+    pins = c.get("pins") or [tuple(c.get("pin", (0.0, 0.0)))] * len(c["links"])
+    return [BodyPoint(b, tuple(p)) for b, p in zip(c["links"], pins)]
 
 
 def _mesh_pins(mesh, per_element: int):

@@ -67,6 +67,7 @@ SLOPE_POINT = 1e6  # N s/m per contact point, friction transition: creep mu f_n 
 # road wheels and idler: "belt" (pressure along the links) or "roller" (Table II per point)
 WHEEL_CONTACT = "belt"
 ROLLER_POINTS = 3  # points per link of the roller table (its ends and middle)
+BELT_POINTS = 4  # Gauss points per link of the belt and ground pressure laws (model (1) uses them)
 GROUND_OFFSET = HEIGHT / 2  # m, the link's lower face below the pin line
 PIN_LINE_Y = mt.WHEEL_Z - (mt.WHEEL_R + mt.PIN_OFFSET)  # -0.5622 m: the bottom span
 # sprocket speed relative to the chassis: rest to settle, ramp, cruise (shape of Fig. 41)
@@ -179,7 +180,8 @@ g = [0.0, {g!r}]
 def _belt(name: str, wheel: str, mu: float) -> str:
     kw, cw = contact_pressure_stiffness("wheel")
     return (f"\n[contacts.{name}]\ntype = \"belt\"\nwheels = [\"{wheel}\"]\nstiffness = {kw!r}\n"
-            f"damping = {cw!r}\nmu = {mu!r}\nslope = {SLOPE!r}\n")
+            f"damping = {cw!r}\nmu = {mu!r}\nslope = {SLOPE!r}\n"
+            f"points_per_element = {BELT_POINTS!r}\n")
 
 
 def _teeth() -> str:
@@ -216,6 +218,7 @@ stiffness = {kg!r}
 damping = {cg!r}
 mu = {MU_GROUND!r}
 slope = {SLOPE!r}
+points_per_element = {BELT_POINTS!r}
 """
 
 
@@ -261,10 +264,15 @@ dt = 0.01
 """
 
 
-def _drive_and_probes(kind: str, pin_force: bool = True) -> str:
+def _drive_and_probes(kind: str | None, pin_force: bool = True) -> str:
     """The sprocket's drive and the probes; ``pin_force`` only where the links are a mesh
-    (its joints are what the probe names)."""
+    (its joints are what the probe names); the idler's contact torque where one table holds
+    the idler and the ground's where one table holds each (``kind`` "belt" or "roller"; None:
+    the rigid links' Gauss-point tables)."""
     pin = '\n[probes.pin1]\nquantity = "pin_force"\njoint = "track pin 1"\n' if pin_force else ""
+    idler = ("" if kind is None else '\n[probes.idler_torque]\nquantity = "contact"\n'
+             f'item = "{"idler_belt" if kind == "belt" else "rollers"}"\nbody = "idler"\n'
+             '\n[probes.ground]\nquantity = "contact"\nitem = "ground"\n')
     s = f"""
 [drivers.sprocket_drive]
 body = "sprocket"
@@ -292,16 +300,7 @@ item = "tensioner"
 [probes.sprocket_torque]
 quantity = "contact"
 item = "sprocket_teeth"
-
-[probes.idler_torque]
-quantity = "contact"
-item = "{"idler_belt" if kind == "belt" else "rollers"}"
-body = "idler"
-
-[probes.ground]
-quantity = "contact"
-item = "ground"
-
+{idler}
 [probes.drive]
 quantity = "driver"
 item = "sprocket_drive"
@@ -392,43 +391,71 @@ g = [0.0, {g!r}]
 """
 
 
-def rigid_links(path: Path = HERE / "track_links.h5"):
-    """The rigid links on the flexible links' pins: per link its start pin ``(64, 2)``, its
-    chord unit vector ``(64, 2)`` and chord length ``(64,)`` [m] (the mesh's link ends)."""
+def rigid_links(path: Path = HERE / "track_links.h5") -> dict:
+    """The rigid counterparts of the flexible links of ``path`` (each at its link's reference
+    shape, curved on the arcs): per link the centre of mass ``com (64, 2)`` and the chord angle
+    ``angle (64,)`` (its frame), the start and end pins ``start, end (64, 2)``, the belt
+    contact's Gauss points ``gauss (64, n, 2)`` in that frame and their contact areas
+    ``area (64, n)`` [m²] (shoe width × element size × Gauss weight × |r_x|: the belt's and the
+    mesh ground's quadrature, solver.contact.BeltContact)."""
     import numpy as np
 
     from solver.mesh import Mesh
+    from solver.quadrature import gauss_legendre
 
     mesh = Mesh.load(str(path))
-    r = mesh.e0.reshape(mesh.n_nodes, -1, 2)[:, 0]
-    a, b = r[0::2], r[1::2]
-    length = np.linalg.norm(b - a, axis=1)
-    return a, (b - a) / length[:, None], length
+    el, l = mesh.element, mesh.sizes
+    e = mesh.e0[mesh.dof_map].reshape(mesh.n_elements, el.n_shape, el.dim)
+
+    def at(xi):  # positions and |r_x| of the links' reference shape at ξ (m,) in [0, 1]
+        x = np.zeros((l.size, xi.size, 3))
+        x[..., 0] = l[:, None] * xi[None]
+        r = np.einsum("eps,esi->epi", el.shape(x, l), e)
+        rx = np.einsum("eps,esi->epi", el.shape_derivatives(x, l)[:, :, 0], e)
+        return r, np.linalg.norm(rx, axis=-1)
+
+    ends, _ = at(np.array([0.0, 1.0]))
+    xi_c, w_c = gauss_legendre(8)  # centroid: a cubic's |r_x| is smooth, 8 points are exact
+    rc, sc = at(xi_c)
+    com = np.einsum("ep,epi->ei", sc * w_c, rc) / (sc * w_c).sum(1)[:, None]
+    chord = ends[:, 1] - ends[:, 0]
+    angle = np.arctan2(chord[:, 1], chord[:, 0])
+    c, s = np.cos(angle), np.sin(angle)
+
+    def local(r):  # world points (64, m, 2) -> each link's frame
+        d = r - com[:, None]
+        return np.stack([c[:, None] * d[..., 0] + s[:, None] * d[..., 1],
+                         -s[:, None] * d[..., 0] + c[:, None] * d[..., 1]], axis=-1)
+
+    xi_g, w_g = gauss_legendre(BELT_POINTS)
+    rg, sg = at(xi_g)
+    pins = local(ends)
+    return dict(com=com, angle=angle, start=pins[:, 0], end=pins[:, 1], gauss=local(rg),
+                area=WIDTH * l[:, None] * w_g[None] * sg)
 
 
-def _rigid_chain(path: Path) -> str:
-    """64 link bodies, their 63 revolute joints ("track pin k", link k to k+1) and the stiff
-    bushing closing link 64 to link 1. The start pin of every link is at ``(−p/2, 0)`` of its
-    frame (one ``pin`` for the contact tables); the end pin at ``(L_k − p/2, 0)``: each link spans
-    the flexible link's chord ``L_k`` (0.1492–0.1516 m) so the loop closes on the same pin line."""
-    import math as m
+def _points(p) -> str:
+    return "[" + ", ".join(f"[{float(x)!r}, {float(y)!r}]" for x, y in p) + "]"
 
-    start, u, length = rigid_links(path)
-    half = mt.PITCH / 2
+
+def _rigid_chain(links: dict) -> str:
+    """64 link bodies at the flexible links' centres of mass, framed along their chords, their
+    63 revolute joints ("track pin k", link k's end pin to link k+1's start pin) and the stiff
+    bushing closing link 64 to link 1: the loop closes on the same pins as the flexible one."""
     s = ""
     for k in range(mt.N_LINKS):
-        c = start[k] + half * u[k]
-        s += _body(f"link{k + 1}", LINK, (float(c[0]), float(c[1])),
-                   angle=m.atan2(float(u[k, 1]), float(u[k, 0])))
-    end = [f"[{float(length[k] - half)!r}, 0.0]" for k in range(mt.N_LINKS)]
+        s += _body(f"link{k + 1}", LINK, tuple(float(x) for x in links["com"][k]),
+                   angle=float(links["angle"][k]))
+    pt = [f"[{float(x)!r}, {float(y)!r}]" for x, y in links["start"]]
+    end = [f"[{float(x)!r}, {float(y)!r}]" for x, y in links["end"]]
     for k in range(mt.N_LINKS - 1):
         s += _revolute(f"\"track pin {k + 1}\"", f"link{k + 1}", end[k], f"link{k + 2}",
-                       f"[{-half!r}, 0.0]")
+                       pt[k + 1])
     return s + f"""
 [forces.cut_spring]
 type = "bushing"
 first = {{body = "link{mt.N_LINKS}", point = {end[-1]}}}
-second = {{body = "link1", point = [{-half!r}, 0.0]}}
+second = {{body = "link1", point = {pt[0]}}}
 stiffness = [{K_CUT!r}, {K_CUT!r}]
 
 [probes.cut_spring]
@@ -437,24 +464,32 @@ item = "cut_spring"
 """
 
 
-def _rigid_contacts() -> str:
-    """Teeth, rollers (the links' start pins and middles) and ground (start pins): Table II's
-    per-contact law; the ground plane through the pin line as the flexible models'."""
-    links = "links = [" + ", ".join(f'"link{k + 1}"' for k in range(mt.N_LINKS)) + "]\n"
-    pin = f"pin = [{-mt.PITCH / 2!r}, 0.0]\n"
+def _rigid_contacts(links: dict) -> str:
+    """The teeth on the start pins (Table II per pin, as model (3)); the wheels, idler and
+    ground on the links' Gauss points of model (3)'s belt and ground quadrature, one table per
+    Gauss point with model (3)'s pressure laws [N/m³, N s/m³] weighted by each point's contact
+    area [m²]: the point law is then model (3)'s quadrature on the same material points."""
+    names = '", "'.join(f"link{k + 1}" for k in range(mt.N_LINKS))
+    links_key = f'links = ["{names}"]\n'
     law = f"stiffness = {K_CONTACT!r}\ndamping = {C_CONTACT!r}\n"
-    teeth = (f"\n[contacts.sprocket_teeth]\ntype = \"sprocket\"\nwheels = [\"sprocket\"]\n"
-             f"teeth = {mt.N_TEETH!r}\npin_radius = {PIN_RADIUS!r}\n"
-             f"tip_radius = {TIP_RADIUS!r}\narc_radius = {ARC_RADIUS!r}\n{law}"
-             f"mu = {MU_SPROCKET!r}\nslope = {SLOPE_POINT!r}\n{links}{pin}")
-    names = ", ".join(f'"wheel{i + 1}"' for i in range(5)) + ', "idler"'
-    s = teeth
-    for name, point in (("rollers", pin), ("rollers_mid", "pin = [0.0, 0.0]\n")):
-        s += (f"\n[contacts.{name}]\ntype = \"roller\"\nwheels = [{names}]\n{law}"
-              f"mu = {MU_ROLLER!r}\nslope = {SLOPE_POINT!r}\n{links}{point}")
-    return s + (f"\n[contacts.ground]\ntype = \"ground\"\nnormal = [0.0, 1.0]\n"
-                f"point = [0.0, {PIN_LINE_Y - GROUND_OFFSET!r}]\noffset = {GROUND_OFFSET!r}\n"
-                f"{law}mu = {MU_GROUND!r}\nslope = {SLOPE_POINT!r}\n{links}{pin}")
+    s = (f"\n[contacts.sprocket_teeth]\ntype = \"sprocket\"\nwheels = [\"sprocket\"]\n"
+         f"teeth = {mt.N_TEETH!r}\npin_radius = {PIN_RADIUS!r}\n"
+         f"tip_radius = {TIP_RADIUS!r}\narc_radius = {ARC_RADIUS!r}\n{law}"
+         f"mu = {MU_SPROCKET!r}\nslope = {SLOPE_POINT!r}\n{links_key}"
+         f"pins = {_points(links['start'])}\n")
+    wheels = '", "'.join([f"wheel{i + 1}" for i in range(5)] + ["idler"])
+    kw, cw = contact_pressure_stiffness("wheel")
+    kg, cg = contact_pressure_stiffness("ground")
+    for j in range(links["area"].shape[1]):
+        at = (f"{links_key}pins = {_points(links['gauss'][:, j])}\nweights = ["
+              + ", ".join(f"{float(a)!r}" for a in links["area"][:, j]) + "]\n")
+        s += (f"\n[contacts.rollers_g{j + 1}]\ntype = \"roller\"\nwheels = [\"{wheels}\"]\n"
+              f"stiffness = {kw!r}\ndamping = {cw!r}\nmu = {MU_ROLLER!r}\nslope = {SLOPE!r}\n{at}")
+        s += (f"\n[contacts.ground_g{j + 1}]\ntype = \"ground\"\nnormal = [0.0, 1.0]\n"
+              f"point = [0.0, {PIN_LINE_Y - GROUND_OFFSET!r}]\noffset = {GROUND_OFFSET!r}\n"
+              f"stiffness = {kg!r}\ndamping = {cg!r}\nmu = {MU_GROUND!r}\nslope = {SLOPE!r}\n"
+              f"{at}")
+    return s
 
 
 def rigid_scene_text(mesh: Path = HERE / "track_links.h5") -> str:
@@ -465,8 +500,9 @@ def rigid_scene_text(mesh: Path = HERE / "track_links.h5") -> str:
     s += _revolute("sprocket_axle", "chassis", _rel((0.0, 0.0), CHASSIS_COM), "sprocket",
                    "[0.0, 0.0]")
     s += "".join(_suspension(i) for i in range(5))
-    s += _tensioner() + _rigid_chain(mesh) + _rigid_contacts()
-    return s + _drive_and_probes("roller", pin_force=False) + RUN
+    links = rigid_links(mesh)
+    s += _tensioner() + _rigid_chain(links) + _rigid_contacts(links)
+    return s + _drive_and_probes(None, pin_force=False) + RUN
 
 
 def main(outdir: Path = HERE) -> None:

@@ -184,25 +184,42 @@ def seat_phase(teeth: int, angles: np.ndarray) -> float:
     return float(np.angle(np.exp(1j * teeth * a).sum()) / teeth)
 
 
-def _point_law(law: ContactLaw, delta: np.ndarray, n: np.ndarray, v: np.ndarray) -> dict:
+def _point_law(law: ContactLaw, delta: np.ndarray, n: np.ndarray, v: np.ndarray,
+               w: np.ndarray) -> dict:
     """The point law on pin pairs: ``f_n = k δ − c_d n·v`` where ``δ > 0`` and ``f_n > 0``,
-    regularised friction on the slip ``v_t``; ``delta (...)``, ``n``, ``v (..., 2)``. Returns
-    ``vn, vt, delta, fn, slip, active``, the friction's ``sigma, h, g`` and the force ``f``."""
+    regularised friction on the slip ``v_t``; ``delta (...)``, ``n``, ``v (..., 2)``; the law's
+    ``k, c_d, c_t`` scaled by the pins' weights ``w`` (broadcast to ``delta``; the force is
+    ``w`` times the unit law's, σ does not change). Returns ``vn, vt, delta, fn, slip,
+    active``, the scaled ``k, c, ct`` per pair, the friction's ``sigma, h, g`` and the force
+    ``f``."""
+    k, c, ct = (np.broadcast_to(law.stiffness * w, delta.shape),
+                np.broadcast_to(law.damping * w, delta.shape),
+                np.broadcast_to(law.slope * w, delta.shape))
     vn = (n * v).sum(-1)
-    fn = law.stiffness * delta - law.damping * vn
+    fn = k * delta - c * vn
     active = (delta > 0) & (fn > 0)
     fn = np.where(active, fn, 0.0)
     vt = v - n * vn[..., None]
     slip = np.linalg.norm(vt, axis=-1)
     f = fn[..., None] * n
-    out = dict(vn=vn, vt=vt, delta=delta, fn=fn, slip=slip, active=active)
+    out = dict(vn=vn, vt=vt, delta=delta, fn=fn, slip=slip, active=active, k=k, c=c, ct=ct)
     if law.mu > 0:
-        sigma = law.slope * slip / (law.mu * np.where(active, fn, 1.0))
+        sigma = ct * slip / (law.mu * np.where(active, fn, 1.0))
         h, g = friction_shape(sigma)
-        f = f - law.slope * np.where(active, h, 0.0)[..., None] * vt
+        f = f - (ct * np.where(active, h, 0.0))[..., None] * vt
         out.update(sigma=sigma, h=h, g=g)
     out["f"] = np.where(active[..., None], f, 0.0)
     return out
+
+
+def _weights(weights, n: int, who: str) -> np.ndarray:
+    """The pins' law scales ``(n,)``: ones, or ``weights`` checked finite and positive."""
+    if weights is None:
+        return np.ones(n)
+    w = np.asarray(weights, dtype=float)
+    if w.shape != (n,) or not np.isfinite(w).all() or (w <= 0).any():
+        raise SolverError(f"{who}: weights must be {n} finite positive numbers, one per pin")
+    return w
 
 
 def _friction_jacobian(law: ContactLaw, k: dict, sel, dvt: np.ndarray, dfn: np.ndarray
@@ -210,12 +227,12 @@ def _friction_jacobian(law: ContactLaw, k: dict, sel, dvt: np.ndarray, dfn: np.n
     """Derivative ``(m, 2, j)`` of the friction force ``−c_t h(σ) v_t`` of the active pairs
     ``sel`` (an index into :func:`_point_law`'s arrays) from ``∂v_t (m, 2, j)`` and
     ``∂f_n (m, j)``."""
-    h, g, sig, fn, vt = (k[key][sel] for key in ("h", "g", "sigma", "fn", "vt"))
-    kap = law.slope / (law.mu * fn)
+    h, g, sig, fn, vt, ct = (k[key][sel] for key in ("h", "g", "sigma", "fn", "vt", "ct"))
+    kap = ct / (law.mu * fn)
     Mt = h[:, None, None] * np.eye(2) + (g * kap**2)[:, None, None] * (
         vt[:, :, None] * vt[:, None, :])
     hp = g * sig**2 / fn
-    return -law.slope * (Mt @ dvt - (hp[:, None] * vt)[:, :, None] * dfn[:, None, :])
+    return -ct[:, None, None] * (Mt @ dvt - (hp[:, None] * vt)[:, :, None] * dfn[:, None, :])
 
 
 @dataclass(frozen=True)
@@ -265,15 +282,19 @@ class PinContact(Contact):
         The chain's pitch [m] (pin to pin); checked against every sprocket's teeth
         (:meth:`Sprocket.check_pitch`). None: not checked.
     name : str
+    weights : (n_pins,) array_like or None
+        Positive scale of the law at each pin (``k, c_d, c_t`` times it: a quadrature weight
+        when the points sample a distributed law); None: 1.
     """
 
     def __init__(self, points, wheels, law: ContactLaw | None = None,
-                 pitch: float | None = None, name: str = "pins") -> None:
+                 pitch: float | None = None, name: str = "pins", weights=None) -> None:
         self.name, self.law = name, ContactLaw() if law is None else law
         self.points, self.wheels = tuple(points), tuple(wheels)
         who = f"contact {name!r}"
         if not self.points:
             raise SolverError(f"{who}: no pins")
+        self.weights = _weights(weights, len(self.points), who)
         if not self.wheels or not all(isinstance(w, (Sprocket, Roller)) for w in self.wheels):
             raise SolverError(f"{who}: wheels must be a non-empty sequence of Sprocket or Roller")
         bad = [p for p in self.points if not isinstance(p, (MeshPoint, BodyPoint))]
@@ -403,7 +424,8 @@ class PinContact(Contact):
         n = s[..., None] * W / np.maximum(r, 1e-300)[..., None]
         Jd = np.stack([-d[..., 1], d[..., 0]], axis=-1)
         v = Pd[:, None, :] - cd[None] - om[None, :, None] * Jd
-        return dict(_point_law(self.law, delta, n, v), d=d, W=W, r=r, s=s, b=b, n=n, v=v, om=om)
+        return dict(_point_law(self.law, delta, n, v, self.weights[:, None]), d=d, W=W, r=r, s=s,
+                    b=b, n=n, v=v, om=om)
 
     def _evaluate(self, view, t, x, xd):
         P, Pd, L = self._pins(view, t, x, xd)
@@ -477,8 +499,8 @@ class PinContact(Contact):
         ``z = (p, c, θ)``; ``f`` depends on ``W = p − c − b(θ)`` through the feature and on
         ``v = ṗ − ċ − ω J (p − c)``."""
         law = self.law
-        d, W, r, s, b, n, v, vn, fn, f = (
-            k[key][ip, iw] for key in ("d", "W", "r", "s", "b", "n", "v", "vn", "fn", "f"))
+        d, W, r, s, b, n, v, vn, fn, f, kk, cc = (k[key][ip, iw] for key in (
+            "d", "W", "r", "s", "b", "n", "v", "vn", "fn", "f", "k", "c"))
         om = k["om"][iw]
         m, eye = ip.size, np.eye(2)
         Wh = W / r[:, None]
@@ -499,7 +521,7 @@ class PinContact(Contact):
         out = []
         for dn, dv, dl in ((dnz, dvz, ddel), (np.zeros((m, 2, 5)), dvv, np.zeros((m, 5)))):
             dvn = np.einsum("mi,mij->mj", v, dn) + np.einsum("mi,mij->mj", n, dv)
-            dfn = law.stiffness * dl - law.damping * dvn
+            dfn = kk[:, None] * dl - cc[:, None] * dvn
             df = n[:, :, None] * dfn[:, None, :] + fn[:, None, None] * dn
             if law.mu > 0:
                 dvt = dv - n[:, :, None] * dvn[:, None, :] - dn * vn[:, None, None]
@@ -528,15 +550,18 @@ class PinGround(PinContact):
     point : (2,) array_like
         A point of the ground surface [m]; default the origin.
     name : str
+    weights : (n_pins,) array_like or None
+        As :class:`PinContact`.
     """
 
     def __init__(self, points, law: ContactLaw | None = None, normal=(0.0, 1.0),
-                 point=(0.0, 0.0), name: str = "pin_ground") -> None:
+                 point=(0.0, 0.0), name: str = "pin_ground", weights=None) -> None:
         self.name, self.law = name, ContactLaw() if law is None else law
         self.points, self.wheels = tuple(points), ()
         who = f"contact {name!r}"
         if not self.points:
             raise SolverError(f"{who}: no pins")
+        self.weights = _weights(weights, len(self.points), who)
         bad = [p for p in self.points if not isinstance(p, (MeshPoint, BodyPoint))]
         if bad:
             raise SolverError(f"{who}: a pin is a MeshPoint or a BodyPoint, got {bad[0]!r}")
@@ -549,7 +574,7 @@ class PinGround(PinContact):
     def _pairs(self, P, Pd, x, xd) -> dict:
         """Per pin (one column, the plane): penetration, normal force, slip, force."""
         delta = ((self.point - P) @ self.normal)[:, None]
-        return _point_law(self.law, delta, self.normal, Pd[:, None, :])
+        return _point_law(self.law, delta, self.normal, Pd[:, None, :], self.weights[:, None])
 
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> PinResult:
@@ -587,10 +612,11 @@ class PinGround(PinContact):
         normal make ``∂f_n/∂p = −k n``, ``∂f_n/∂ṗ = −c_d n``, ``∂v_t/∂ṗ = I − n nᵀ``."""
         law, n, m = self.law, self.normal, ip.size
         out = []
-        for dfn, dvt in ((-law.stiffness * n, np.zeros((2, 2))),
-                         (-law.damping * n, np.eye(2) - np.outer(n, n))):
-            df = np.broadcast_to(np.outer(n, dfn), (m, 2, 2)).copy()
+        for scale, dvt in ((k["k"][ip, 0], np.zeros((2, 2))),
+                           (k["c"][ip, 0], np.eye(2) - np.outer(n, n))):
+            dfn = -scale[:, None] * n  # (m, 2)
+            df = n[None, :, None] * dfn[:, None, :]
             if law.mu > 0:
-                df += _friction_jacobian(law, k, (ip, 0), dvt, np.broadcast_to(dfn, (m, 2)))
+                df = df + _friction_jacobian(law, k, (ip, 0), dvt, dfn)
             out.append(df)
         return out[0], out[1]

@@ -81,7 +81,7 @@ def _slider():
     return PrismaticJoint(GroundPoint((0.0, 0.0)), BodyPoint("pin"), (0.0, 1.0))
 
 
-def _mixed_system(mu: float, slope: float):
+def _mixed_system(mu: float, slope: float, weights=None):
     """Mesh pins along a cable across the top of a free sprocket (gaps, flanks, tips), two
     rigid links with a pin each on its flanks, and a free roller under the cable's end."""
     el = Cable2D(section=Section.rectangle(0.05, 0.01))
@@ -101,7 +101,8 @@ def _mixed_system(mu: float, slope: float):
         pins.append(BodyPoint(f"link{i}", (-0.05 / math.cos(0.4), 0.0)))
     law = ContactLaw(K, CD, mu, slope)
     wheels = [_sprocket(), Roller("roller", 0.1)]
-    contact = PinContact(pins, wheels, law, pitch=PITCH, name="teeth")
+    contact = PinContact(pins, wheels, law, pitch=PITCH, name="teeth",
+                         weights=None if weights is None else weights(len(pins)))
     return MultibodySystem(model, bodies, contacts=[contact]), contact
 
 
@@ -225,7 +226,7 @@ def test_seat_phase_centres_the_gaps_on_the_pins():
 
 
 # -- PinGround: the points on a ground half-plane --------------------------------------------------
-def _link_on_ground(mu: float, slope: float, tilt: float = 0.0):
+def _link_on_ground(mu: float, slope: float, tilt: float = 0.0, weights=None):
     """A rigid link (two pins, gravity) and a short cable (mesh pins) resting on a plane tilted by
     ``tilt`` [rad], both pressed a little into it."""
     n = np.array([-math.sin(tilt), math.cos(tilt)])
@@ -236,7 +237,8 @@ def _link_on_ground(mu: float, slope: float, tilt: float = 0.0):
     model = AncfModel(mesh, "cable-eb", Material(E=1e8, rho=1000.0))
     pins = [BodyPoint("link", (-0.075, 0.0)), BodyPoint("link", (0.075, 0.0))]
     pins += [MeshPoint(k, (0.0, 0.0, 0.0)) for k in range(4)]
-    contact = PinGround(pins, ContactLaw(K, CD, mu, slope), normal=n, point=(0.0, 0.0))
+    contact = PinGround(pins, ContactLaw(K, CD, mu, slope), normal=n, point=(0.0, 0.0),
+                        weights=None if weights is None else weights(len(pins)))
     return MultibodySystem(model, [link], contacts=[contact]), contact
 
 
@@ -251,6 +253,29 @@ def test_ground_tangents_are_exact(regime):
     r = contact.state(system.view, 0.0, *system.expand(0.0, q, v))
     assert (r.normal_force[:, 0] > 0).sum() >= 4
     _check_tangent(system, q, v, h=1e-8 if regime == "sliding" else 1e-9)
+
+
+def _weights(n):
+    return np.random.default_rng(11).uniform(0.3, 2.0, n)
+
+
+@pytest.mark.parametrize("make", [_mixed_system, _link_on_ground])
+def test_weights_scale_each_pins_law(make):
+    """A pin of weight w carries w times the unit law's force at the same state (σ, the
+    friction's shape, does not change), and the tangent stays exact."""
+    (plain, c1), (scaled, c2) = make(0.3, 1e5), make(0.3, 1e5, weights=_weights)
+    rng = np.random.default_rng(5)
+    q, _ = plain.initial_state()
+    q = q + 1e-4 * rng.standard_normal(plain.n)
+    v = 0.5 * rng.standard_normal(plain.n)
+    f1 = c1.state(plain.view, 0.0, *plain.expand(0.0, q, v)).force
+    f2 = c2.state(scaled.view, 0.0, *scaled.expand(0.0, q, v)).force
+    assert (np.abs(f1).sum(1) > 0).sum() >= 4
+    np.testing.assert_allclose(f2, _weights(len(c1.points))[:, None] * f1, rtol=1e-12,
+                               atol=1e-12 * np.abs(f1).max())
+    _check_tangent(scaled, q, v, h=1e-8)
+    with pytest.raises(SolverError, match="weights must be"):
+        make(0.3, 1e5, weights=lambda n: -np.ones(n))
 
 
 def test_a_link_resting_on_the_ground_sinks_its_weight_over_k():
