@@ -23,28 +23,8 @@ import make_vehicle  # noqa: E402
 
 M, K, G = 18.0, 2e6, 9.81
 
-# a short cable far from the ground: the scene language needs a mesh (docs/scenes.md)
+# a body-only scene: a rigid link hinged at one end, its other end on the ground
 SCENE = """
-[geometry]
-type = "straight"
-length = 0.3
-n_elements = 2
-origin = [5.0, 1.0]
-
-[element]
-type = "cable2d"
-
-[material]
-E = 2e9
-rho = 7800.0
-
-[section]
-width = 0.05
-height = 0.01
-
-[force]
-model = "cable-eb"
-
 [gravity]
 g = [0.0, -9.81]
 
@@ -125,16 +105,15 @@ def test_the_rigid_scene_is_what_the_generator_writes():
 def test_counts_of_the_rigid_links(rigid):
     """By hand: 14 vehicle bodies + 64 links = 78 planar bodies (234 coordinates); 13 vehicle
     joints + 63 revolute pins = 76 joints, 152 equations with multipliers; one driver: 81 DOF.
-    The scene language's placeholder mesh (1 clamped cable element: 8 coordinates, a fixed joint
-    of 3 equations) comes on top. Contacts: the teeth, and a wheel and a ground table per Gauss
-    point of model (3)'s belt and ground laws."""
+    No mesh (a scene of bodies only). Contacts: the teeth, and a wheel and a ground table per
+    Gauss point of model (3)'s belt and ground laws."""
     s = rigid.model
     links = [b for b in s.bodies if b.name.startswith("link")]
     assert (len(s.bodies), len(links)) == (78, 64)
-    assert s.n_full == 3 * 78 + 8 and s.n == s.n_full - 1
+    assert s.model is None and s.n_full == 3 * 78 and s.n == s.n_full - 1
     pins = [j for j in s.joints if j.name.startswith("track pin ")]
-    assert (len(s.joints), len(pins), s.n_constraints) == (77, 63, 152 + 3)
-    assert s.n_full - 8 - 152 - len(s.drivers) == 81
+    assert (len(s.joints), len(pins), s.n_constraints) == (76, 63, 152)
+    assert s.n_full - s.n_constraints - len(s.drivers) == 81
     n = make_vehicle.BELT_POINTS
     assert {c.name for c in s.contacts} == {"sprocket_teeth", *(f"rollers_g{j + 1}" for j in
                                             range(n)), *(f"ground_g{j + 1}" for j in range(n))}

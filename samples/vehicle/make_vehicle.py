@@ -359,33 +359,6 @@ RIGID_HEAD = """# The planar half vehicle of the thesis APC (Hamed 2014 §4.7), 
 name = "half_vehicle_rigid"
 description = "thesis APC model (1), rigid links, settle under gravity then drive"
 
-# the scene language needs a mesh: one clamped cable element far off the track (inert, its
-# 8 coordinates and 3 fixed-joint equations are left out of the counts, docs/vehicle.md §7)
-[geometry]
-type = "straight"
-length = 0.1
-n_elements = 1
-origin = [0.0, 10.0]
-
-[element]
-type = "cable2d"
-
-[material]
-E = {E!r}
-rho = {rho!r}
-
-[section]
-width = 0.01
-height = 0.01
-
-[force]
-model = "cable-eb"
-
-[joints.placeholder_clamp]
-type = "fixed"
-first = {{ground = [0.0, 10.0]}}
-second = {{node = 0}}
-
 [gravity]
 g = [0.0, {g!r}]
 """
@@ -494,7 +467,7 @@ def _rigid_contacts(links: dict) -> str:
 
 def rigid_scene_text(mesh: Path = HERE / "track_links.h5") -> str:
     """The whole ``half_vehicle_rigid.toml`` (model (1)) from the links of ``mesh``."""
-    s = RIGID_HEAD.format(E=E_LINK, rho=RHO_LINK, g=-G)
+    s = RIGID_HEAD.format(g=-G)
     s += _body("chassis", CHASSIS, CHASSIS_COM)
     s += _body("sprocket", SPROCKET, (0.0, 0.0), float(mt.SPROCKET_PITCH_RADIUS))
     s += _revolute("sprocket_axle", "chassis", _rel((0.0, 0.0), CHASSIS_COM), "sprocket",
