@@ -23,7 +23,7 @@ import numpy as np
 __all__ = ["SPANS", "VehicleRun", "chain_picture", "chain_profile", "chassis_figure",
            "chassis_motion", "link_point_trajectory", "link_tensions", "magnified_links",
            "open_results", "pin_figure", "pin_force", "profile_figure", "span_tensions",
-           "sprocket_tensions", "to_chassis"]
+           "sprocket_balance", "sprocket_tensions", "to_chassis"]
 
 #: Spans of the design pin line in the chassis frame (x range, y range) [m]: the top span (tight
 #: when the front sprocket drives forward: "before the sprocket"), the front span from the
@@ -183,6 +183,81 @@ def chain_profile(vr: VehicleRun, time: float | None = None) -> dict:
             "s": (np.arange(n) + 0.5) * float(mesh.sizes[0]), "strain": eps[order],
             "force": vr.E * vr.area * eps[order], "stress": vr.E * eps[order],
             "middle": mid[order], "region": region[order]}
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _engaged_segment(engaged: np.ndarray) -> np.ndarray:
+    """Indices of the longest cyclic run of True in ``engaged (n,)``, in loop order."""
+    n = engaged.size
+    starts = np.flatnonzero(engaged & ~np.roll(engaged, 1))
+    if not starts.size:
+        raise ValueError("vehicle_results: no link lies on the sprocket's pitch circle")
+    runs = []
+    for i0 in starts:
+        k = 0
+        while k < n and engaged[(i0 + k) % n]:
+            k += 1
+        runs.append((i0 + np.arange(k)) % n)
+    return max(runs, key=len)
+
+
+def sprocket_balance(vr: VehicleRun, time: float | None = None, tol: float = 0.01) -> dict:
+    """Moment balance about the sprocket axis of the chain segment on the sprocket, at the
+    output nearest ``time``: the engineering bookkeeping ``(T_tight − T_slack) R`` against the
+    teeth's torque, with the two terms it leaves out.
+
+    The segment: the links whose both pins lie within ``tol`` [m] of the pitch circle (the
+    longest run in loop order, which is the running order: the chain arrives over the top from
+    the tight span). At its ends the neighbouring links pull with their axial force ``EA ε`` at
+    the pin, along their centre-line tangent: ``F_in`` (tight side), ``F_out`` (slack side);
+    their moments about the axis use the actual lever arms (a pin on the pitch circle with the
+    link off the tangent has an arm below R). The links' weight on the sprocket's front half
+    (their centres of mass by 4-point Gauss) has a moment too. In equilibrium (steady cruise:
+    the segment's angular momentum about the axis constant) the teeth's torque on the sprocket
+    equals ``M_cuts + M_weight``. Moments counter-clockwise positive [N m] (a forward drive is
+    clockwise, so the teeth's torque on the sprocket is positive and the driver's negative).
+    Returns ``t``, ``links`` (the segment), ``tight``/``slack`` [N], ``arm_in``/``arm_out`` [m],
+    ``dT_R`` = (tight − slack) R, ``M_cuts``, ``M_weight``, ``teeth`` (the ``sprocket_torque``
+    probe), ``driver`` (the ``drive`` probe) and ``residual`` = teeth − (M_cuts + M_weight)."""
+    from solver.kinematics import axial_strain, gradient, position
+
+    k = vr.run.index(time)
+    mesh, e = vr.run.mesh, vr.run.e[k]
+    el, l = mesh.element, mesh.sizes
+    e_el = e[mesh.dof_map]
+    wheel = vr.run.bodies["sprocket"]
+    c, R = np.asarray(wheel["centre"][k][:2]), float(wheel["radius"])
+    ends = np.zeros((l.size, 2, 3))
+    ends[..., 0] = l[:, None] * np.array([0.0, 1.0])
+    r = position(el, e_el, l, ends)[..., :2]  # (n_el, 2, 2) start and end pins
+    on = np.abs(np.linalg.norm(r - c, axis=-1) - R) < tol
+    seg = _engaged_segment(on[:, 0] & on[:, 1])
+    n = l.size
+    before, after = (seg[0] - 1) % n, (seg[-1] + 1) % n
+    tangent = gradient(el, e_el, l, ends)[..., 0][..., :2]
+    tangent = tangent / np.linalg.norm(tangent, axis=-1)[..., None]
+    force = vr.E * vr.area * axial_strain(el, e_el, mesh.element_coordinates(), l, ends)
+    tight, slack = float(force[before, 1]), float(force[after, 0])
+    u_in, u_out = -tangent[before, 1], tangent[after, 0]  # pulling away from the segment
+    p_in, p_out = r[seg[0], 0] - c, r[seg[-1], 1] - c
+    m_cuts = tight * _cross(p_in, u_in) + slack * _cross(p_out, u_out)
+    xi, w = np.polynomial.legendre.leggauss(4)
+    gp = np.zeros((seg.size, 4, 3))
+    gp[..., 0] = l[seg, None] * (xi + 1) / 2
+    com = np.einsum("p,epi->ei", w / 2, position(el, e_el[seg], l[seg], gp)[..., :2])
+    scene = vr.run.settings["scene"]
+    g = np.asarray(scene["gravity"]["g"], dtype=float)[:2]
+    mass = float(scene["material"]["rho"]) * vr.area * l[seg]
+    m_weight = float(_cross(com - c, mass[:, None] * g[None]).sum())
+    teeth = float(vr.run.probe("sprocket_torque")[1][k, 0])
+    driver = float(vr.run.probe("drive")[1][k, 0])
+    return {"t": float(vr.run.times[k]), "links": seg, "tight": tight, "slack": slack,
+            "arm_in": float(abs(_cross(p_in, u_in))), "arm_out": float(abs(_cross(p_out, u_out))),
+            "dT_R": (tight - slack) * R, "M_cuts": float(m_cuts), "M_weight": m_weight,
+            "teeth": teeth, "driver": driver, "residual": teeth - float(m_cuts) - m_weight}
 
 
 def _point_rows(mesh, element: int, xi: float) -> tuple[np.ndarray, np.ndarray]:
