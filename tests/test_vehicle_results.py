@@ -217,5 +217,5 @@ def test_the_sprocket_balance_of_the_design_chain_by_hand():
     assert b["M_weight"] == pytest.approx(m_weight, rel=1e-4)  # the cubic links vs arcs
     # the tight side turns the segment forward (counter-clockwise), the slack side back
     assert b["M_cuts"] == pytest.approx(N * (b["arm_in"] - b["arm_out"]), abs=1e-9 * N * R)
-    assert 0 < b["arm_out"] <= b["arm_in"]
+    assert b["arm_out"] == pytest.approx((1 + s) * R, rel=1e-9)  # leaves at a tangent point too
     assert b["residual"] == pytest.approx(1234.5 - b["M_cuts"], abs=1e-4 * abs(m_weight))
