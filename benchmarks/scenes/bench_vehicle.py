@@ -18,15 +18,15 @@ With ``--results FILE`` nothing is run: a results file of ``icada simulate`` is 
 (samples/vehicle/vehicle_results.py, reading only the file): the chassis history, the first pin
 joint's force every 0.5 s, the axial force and stress by region along the chain at ``--time``,
 a link point's path in the chassis frame and the system energy; ``--pictures DIR`` writes the
-stress pictures there. ``--compare CLOSED CUT`` compares two results files of the closed (model
-3) and cut (model 2) loops output by output.
+stress pictures there. ``--compare CLOSED OTHER`` compares two results files output by output:
+the closed loop (model 3) and the cut loop (model 2) or the rigid links (model 1).
 
 Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle.py [--t-end 2.5] [--step 2e-3]
         [--quick] [--json PATH]
     python benchmarks/scenes/bench_vehicle.py --results FILE [--time 5.0] [--pictures DIR]
-    python benchmarks/scenes/bench_vehicle.py --compare CLOSED CUT
+    python benchmarks/scenes/bench_vehicle.py --compare CLOSED OTHER
 """
 
 from __future__ import annotations
@@ -160,6 +160,16 @@ def _results_tables(path: str, time: float, pictures: str | None) -> dict:
                           ("mean_kN", "mean EA e kN", ".2f"), ("min_kN", "min kN", ".2f"),
                           ("max_kN", "max kN", ".2f"), ("stress_MPa", "mean stress MPa", ".3f")],
                 title=f"axial force along the chain at t = {prof['t']:.2f} s")
+    bal = vr.sprocket_balance(r, time)
+    row = {k: v for k, v in bal.items() if k != "links"} | {"n_links": bal["links"].size}
+    print_table([row], [("t", "t s", ".2f"), ("n_links", "links on it", "d"),
+                        ("tight", "T tight N", ".0f"), ("slack", "T slack N", ".0f"),
+                        ("dT_R", "(T_t - T_s) R", ".1f"), ("arm_in", "arm in m", ".5f"),
+                        ("arm_out", "arm out m", ".5f"), ("M_cuts", "M cuts", ".1f"),
+                        ("M_weight", "M weight", ".1f"), ("teeth", "teeth torque", ".1f"),
+                        ("driver", "driver torque", ".1f"), ("residual", "residual", ".1f")],
+                title="moments about the sprocket axis of the chain on it [N m], "
+                      "counter-clockwise + (samples/vehicle/vehicle_results.sprocket_balance)")
     if pictures:
         out = Path(pictures)
         vr.chain_picture(r, out / "vehicle_stress.png", time)
@@ -168,23 +178,28 @@ def _results_tables(path: str, time: float, pictures: str | None) -> dict:
         vr.profile_figure(prof, out / "vehicle_stress_profile.png")
         vr.pin_figure(r, out / "vehicle_pin1.png")
         vr.chassis_figure(r, out / "vehicle_chassis.png")
-    return {"history": rows, "regions": regions,
+    return {"history": rows, "regions": regions, "sprocket_balance": row,
             "profile": {k: np.asarray(v).tolist() for k, v in prof.items()}}
 
 
 def _compare(closed: str, cut: str) -> dict:
-    """Models (3) and (2) output by output: chassis travel and height differences."""
+    """Two runs output by output (model (3) first, then model (2) or (1)): chassis travel,
+    height and pitch differences, the largest travel difference relative to the distance
+    travelled."""
     import vehicle_results as vr
 
     a, c = (vr.chassis_motion(vr.open_results(p)) for p in (closed, cut))
-    if a["t"].shape != c["t"].shape:
+    if a["t"].shape != c["t"].shape or np.abs(a["t"] - c["t"]).max() > 1e-9:
         raise SystemExit("bench_vehicle: the two results files have different output times")
     dx, dy = c["travel"] - a["travel"], c["drop"] - a["drop"]
-    row = {"t_end": a["t"][-1], "travel_closed_m": a["travel"][-1], "travel_cut_m": c["travel"][-1],
-           "max_dx_mm": 1e3 * np.abs(dx).max(), "max_dheight_mm": 1e3 * np.abs(dy).max(),
+    cruise = a["t"] > a["t"][-1] - 0.3 - 1e-9
+    row = {"t_end": a["t"][-1], "travel_first_m": a["travel"][-1],
+           "travel_second_m": c["travel"][-1], "max_dx_mm": 1e3 * np.abs(dx).max(),
+           "max_dheight_mm": 1e3 * np.abs(dy).max(),
            "max_dx_rel_travel": np.abs(dx).max() / max(np.abs(a["travel"]).max(), 1e-12),
-           "max_dpitch_mrad": 1e3 * np.abs(c["pitch"] - a["pitch"]).max()}
-    print_table([row], list(row), title="model (2) cut loop - model (3) closed loop")
+           "max_dpitch_mrad": 1e3 * np.abs(c["pitch"] - a["pitch"]).max(),
+           "vx_first_last_0.3s": a["vx"][cruise].mean(), "vx_second_last_0.3s": c["vx"][cruise].mean()}
+    print_table([row], list(row), title=f"{Path(cut).name} - {Path(closed).name}")
     return row
 
 
@@ -195,8 +210,8 @@ def main(argv=None) -> None:
     ap.add_argument("--results", help="analyse this results file instead of running")
     ap.add_argument("--time", type=float, default=None, help="profile time [s] (default last)")
     ap.add_argument("--pictures", help="with --results: write the pictures into this folder")
-    ap.add_argument("--compare", nargs=2, metavar=("CLOSED", "CUT"),
-                    help="compare results files of models (3) and (2)")
+    ap.add_argument("--compare", nargs=2, metavar=("CLOSED", "OTHER"),
+                    help="compare results files of model (3) and model (2) or (1)")
     args = ap.parse_args(argv)
     if args.results or args.compare:
         out = (_results_tables(args.results, args.time, args.pictures) if args.results

@@ -119,12 +119,16 @@ class VehicleRun:
 
 def open_results(path: str | Path) -> VehicleRun:
     """Read a half-vehicle results file (``icada simulate``): it must hold the ``chassis`` probe;
-    the material and the chassis's design position come from the recorded scene."""
+    the material and the chassis's design position come from the recorded scene (a run of the
+    rigid links has no mesh: modulus and area NaN, only the chassis functions apply)."""
     from icada.viz.data import load_run
 
     run = load_run(path)
     scene = run.settings["scene"]
     run.probe("chassis")  # one-line error naming the probes when missing
+    if run.mesh is None:  # rigid links (model (1)): the chassis and body probes only
+        return VehicleRun(run, float("nan"), float("nan"),
+                          np.asarray(scene["bodies"]["chassis"]["position"], dtype=float))
     return VehicleRun(run, float(scene["material"]["E"]), float(run.mesh.element.section.area),
                       np.asarray(scene["bodies"]["chassis"]["position"], dtype=float))
 
