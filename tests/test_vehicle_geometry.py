@@ -281,7 +281,8 @@ def test_convert_cli_links(capsys, tmp_path):
 def static():
     from tests.references import vehicle_static as vs
 
-    return vs, vs.settlement(), vs.static_equilibrium()
+    eq = vs.static_equilibrium()
+    return vs, eq["free"], eq
 
 
 def test_reference_belt_length_matches_the_sheet_and_the_cad_curve(static, curve):
@@ -303,41 +304,182 @@ def test_reference_belt_length_matches_the_sheet_and_the_cad_curve(static, curve
     assert perimeter == pytest.approx(length, rel=1e-7)  # polygon of the circles' hull
 
 
-def test_reference_settlement_balances(static):
-    vs, s, _ = static
+def test_reference_pins_are_the_scenes(static, track_model):
+    """The reference's own loop pins (its belt cut at 64 equal arcs) are the mesh's link starts;
+    its chain is every pin on the bottom span (the pin line 0.345 m under the wheels) + 1 each
+    side."""
+    vs, _, _ = static
+    pins, travel = vs.loop_pins()
+    mesh = _convert(track_model, "cable2d", "pin").mesh
+    np.testing.assert_allclose(pins, _to_cad(mesh.nodes[0::2, 0], 2), atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(travel, axis=1), 1.0, rtol=1e-14)
+    chain = vs._chain_pins(vs.DEFAULTS)
+    assert list(chain["index"]) == list(range(9, 29))
+    assert chain["ground"] == pytest.approx(-0.2172 - 0.345, abs=1e-12)
+    np.testing.assert_allclose(chain["z"][1:-1], chain["ground"], atol=1e-12)
+    assert np.all(chain["z"][[0, -1]] > chain["ground"] + 5e-3)  # on the wrap / rear span
+
+
+def _quad_loads(vs, p, a, b, wheels):
+    """Independent quadrature of the two pressure laws on the straight link a -> b: the force
+    on it (2,) and the moment about a, wheels' radial (R − ρ)_+ and the ground's (z_g − z)_+."""
+    from scipy.integrate import quad
+
+    length = np.linalg.norm(b - a)
+    ground = vs._chain_pins(p)["ground"]
+
+    def at(s):
+        return a + (b - a) * s / length
+
+    def density(s):
+        r = at(s)
+        f = np.array([0.0, p["K_GROUND_PRESSURE"] * max(ground - r[1], 0.0)])
+        for c in wheels:
+            rho = np.linalg.norm(r - c)
+            f = f + p["K_WHEEL_PRESSURE"] * max(p["PIN_RADIUS_WHEEL"] - rho, 0.0) * (r - c) / rho
+        return p["SHOE_WIDTH"] * f
+
+    kw = {"limit": 400, "epsabs": 1e-10}
+    fx, fz = (quad(lambda s, k=k: density(s)[k], 0, length, **kw)[0] for k in (0, 1))
+    m = quad(lambda s: float(vs._cross(at(s) - a, density(s))), 0, length, **kw)[0]
+    return np.array([fx, fz]), m
+
+
+def test_reference_chain_balances(static):
+    """Hand statics of the settled chain (with the track tension): the ground carries the whole
+    half vehicle and its 64 links; each link's forces (its pin forces, its weight, both pressure
+    laws by independent quadrature, the wheels' horizontal part held by friction at its middle)
+    balance about its first pin; the wheels carry the vehicle."""
+    vs, _, eq = static
     p, g = vs.DEFAULTS, vs.G
-    loads, q = s["wheel_loads"], s["pose"]
-    carried = vs.N_LINKS - vs.GROUND_LINKS
-    weight = (vs.CHASSIS_MASS + vs.SPROCKET_MASS + vs.IDLER_MASS + carried * vs.LINK_MASS
-              + 5 * (vs.WHEEL_MASS + vs.ARM_MASS)) * g
-    assert loads.sum() == pytest.approx(weight, rel=1e-10)
-    assert np.all(loads > 0) and np.all(s["spring_forces"] > 0)
-    for i in range(5):  # each arm: moments about its pivot (belt tension off)
-        piv = q["pivot"][i]
-
-        def m(at, f, piv=piv):
-            r = at - piv
-            return r[0] * f[1] - r[1] * f[0]
-
-        spring_dir = (q["attach"][i] - q["anchor"][i]) / np.linalg.norm(q["attach"][i]
-                                                                        - q["anchor"][i])
-        total = (m(q["wheel"][i], [0.0, loads[i] - vs.WHEEL_MASS * g])
-                 + m(q["arm"][i], [0.0, -vs.ARM_MASS * g])
-                 + m(q["attach"][i], s["spring_forces"][i] * spring_dir))
-        assert abs(total) <= 1e-8 * loads[i]
-        compression = vs.SPRING_LENGTH - np.linalg.norm(q["attach"][i] - q["anchor"][i])
+    s = eq["settlement"]
+    c, pins, wheels = s["pose"]["chain"], s["pose"]["chain"]["pins"], s["pose"]["wheel"]
+    n = len(pins) - 1
+    total = (vs.CHASSIS_MASS + vs.SPROCKET_MASS + vs.IDLER_MASS + N_LINKS * vs.LINK_MASS
+             + 5 * (vs.WHEEL_MASS + vs.ARM_MASS)) * g
+    assert s["weight"] == pytest.approx(total, rel=1e-14)
+    assert s["ground"] == pytest.approx(total, rel=1e-10)
+    rot = vs._rot(s["pitch"])
+    lift = s["tension"] * (s["chain"]["end"] - s["chain"]["start"]) @ rot.T  # ends' pulls, up
+    assert s["wheel_loads"].sum() + n * vs.LINK_MASS * g - lift[1] == pytest.approx(
+        total, rel=1e-10)
+    belt = s["pose"]["belt"]
+    carried = s["wheel_forces"][:, 1].sum() + belt["sprocket"][1] + belt["idler"][1]
+    assert carried == pytest.approx(total - n * vs.LINK_MASS * g, rel=1e-10)
+    scale = total / 5 * PITCH
+    for j in range(n):
+        a, b = pins[j], pins[j + 1]
+        f, m = _quad_loads(vs, p, a, b, wheels)
+        weight = np.array([0.0, -vs.LINK_MASS * g])
+        friction = np.array([-f[0], 0.0])  # holds the wheels' horizontal push
+        moment = (m + vs._cross((b - a) / 2, weight + friction)
+                  + vs._cross(b - a, -c["pin"][j + 1]))
+        assert abs(moment) <= 1e-7 * scale, j
+        assert c["pin"][j] - c["pin"][j + 1] + f + weight + friction == pytest.approx(
+            np.zeros(2), abs=1e-6 * total / 5)
+    assert c["pin"][0] == pytest.approx(-s["tension"] * s["chain"]["start"] @ rot.T, rel=1e-14)
+    assert abs(s["friction"]) < 0.01 * total  # what the ground's friction must add along x
+    for i in range(5):  # each arm: moments about its pivot
+        q = s["pose"]
+        r = {k: q[k][i] - q["pivot"][i] for k in ("wheel", "arm", "attach")}
+        spring = q["attach"][i] - q["anchor"][i]
+        arm = (vs._cross(r["wheel"], s["wheel_forces"][i] + [0.0, -vs.WHEEL_MASS * g])
+               + vs._cross(r["arm"], np.array([0.0, -vs.ARM_MASS * g]))
+               + vs._cross(r["attach"], s["spring_forces"][i] * spring / np.linalg.norm(spring)))
+        assert abs(arm) <= 1e-8 * s["wheel_loads"][i]
+        compression = vs.SPRING_LENGTH - np.linalg.norm(spring)
         assert s["spring_forces"][i] == pytest.approx(vs.K_SUSPENSION * compression, rel=1e-12)
-    # hand estimate, exact in the small-deflection limit (every spring 100x stiffer): contact
-    # springs in series + the suspension spring seen through the lever ratio n = 0.2034 / 0.17
-    w = weight / 5
-    n = p["ARM_PIVOT"][0] / vs.SPRING_LEVER
-    unsprung = (vs.WHEEL_MASS + vs.ARM_MASS * vs.ARM_COM_FRACTION) * g
-    hand = (w + vs.LINK_MASS * g) / vs.K_CONTACT + w / vs.K_CONTACT + n**2 * (w - unsprung) / (
-        vs.K_SUSPENSION)
-    stiff = vs.settlement({"K_CONTACT": 100 * vs.K_CONTACT, "K_SUSPENSION": 100 * vs.K_SUSPENSION})
-    assert stiff["settlement"] == pytest.approx(hand / 100, rel=1e-2)
-    assert s["settlement"] == pytest.approx(hand, rel=0.06)  # finite arm rotation (4°)
-    assert s["settlement"] == pytest.approx(0.03, rel=0.05)  # the thesis's settlement (Fig. 44)
+    assert np.all(s["wheel_loads"] > 0) and np.all(s["spring_forces"] > 0)
+
+
+def _wheel_law_delta(vs, p, load):
+    """Depth (m) a wheel sinks into a straight level line under ``load`` (N): the pressure law's
+    vertical resultant over the chord, by quadrature, inverted."""
+    from scipy.integrate import quad
+    from scipy.optimize import brentq
+
+    big_r, k = p["PIN_RADIUS_WHEEL"], p["K_WHEEL_PRESSURE"] * p["SHOE_WIDTH"]
+
+    def force(delta):
+        d = big_r - delta
+        return 2 * k * quad(lambda u: (big_r - np.hypot(d, u)) * d / np.hypot(d, u), 0,
+                            np.sqrt(big_r**2 - d**2), epsabs=1e-12)[0]
+
+    return brentq(lambda x: force(x) - load, 1e-7, 0.05, xtol=1e-15)
+
+
+def test_reference_single_link_is_the_series_answer(static):
+    """One link alone (no neighbours, no tension) under a wheel over its middle: it sinks level
+    by (W + m g) / 2e6 (one flat link is Table II's spring) and the wheel into it by the wheel
+    law's depth for W: the one-link model's answer, exactly."""
+    from scipy.optimize import fsolve
+
+    vs, _, _ = static
+    p = vs.DEFAULTS
+    ground, x = -0.5622, np.array([-1.0, -1.0 - PITCH])
+    for height in (ground + 0.345 - 0.006, ground + 0.345 - 0.010):
+        wheel = np.array([[x.mean(), height]])
+
+        def res(z, wheel=wheel):
+            return vs._chain_forces(p, z, x, wheel, (np.zeros(2), np.zeros(2)), ground)[
+                "residual"]
+
+        z = fsolve(res, np.full(2, ground - 1e-3), xtol=1e-12)
+        out = vs._chain_forces(p, z, x, wheel, (np.zeros(2), np.zeros(2)), ground)
+        load = -out["wheels"][0, 1]
+        assert z[0] == pytest.approx(z[1], abs=1e-12)  # level
+        sink = (load + vs.LINK_MASS * vs.G) / vs.K_CONTACT
+        assert ground - z[0] == pytest.approx(sink, rel=1e-9)
+        assert 0.345 - (height - z[0]) == pytest.approx(_wheel_law_delta(vs, p, load), rel=1e-8)
+        # the scene's parabola law k_p w (4/3) sqrt(2R) δ^1.5, exact to O(δ/R)
+        delta = 0.345 - (height - z[0])
+        parabola = p["K_WHEEL_PRESSURE"] * 0.38 * 4 / 3 * np.sqrt(0.69) * delta**1.5
+        assert load == pytest.approx(parabola, rel=0.02)
+
+
+def test_reference_limits_of_the_chain(static):
+    """Ground 100x stiffer: the chain stays level, and wheels 2-4 (on the straight span) drop by
+    the wheel law's depth for their load plus a ground sink of about 1 %. No tension and wheel 3
+    over a link's middle: that link stays level, but its neighbours, whose shared pins it pushes
+    into the ground, must carry part of the load (a rigid link pressed at one end presses the
+    ground there: moment-free pins do not make the one-link answer): the drop lies between the
+    one-link answer and the three-links-flat bound, measured 10 % below the former."""
+    vs, _, _ = static
+    p = vs.DEFAULTS
+    stiff = vs.settlement({"K_GROUND_PRESSURE": 100 * vs.K_GROUND_PRESSURE}, tension=6.0e3)
+    for i in (1, 2, 3):
+        delta = _wheel_law_delta(vs, p, stiff["wheel_loads"][i])
+        assert stiff["wheel_drop"][i] == pytest.approx(delta * 1.01, rel=0.005)
+    x = vs._chain_pins(p)["x"]
+    shift = 0.0
+    for _ in range(3):  # put wheel 3 (settled) over the middle of the link under it
+        s = vs.settlement({"PIN_SHIFT": shift}, tension=0.0)
+        mids = (x[:-1] + x[1:]) / 2 + shift
+        j = int(np.argmin(np.abs(mids - s["pose"]["wheel"][2, 0])))
+        shift += s["pose"]["wheel"][2, 0] - mids[j]
+    assert abs(s["pose"]["wheel"][2, 0] - mids[j]) < 1e-6
+    pins = s["pose"]["chain"]["pins"]
+    assert pins[j, 1] == pytest.approx(pins[j + 1, 1], abs=1e-7)  # level
+    load, weight = s["wheel_loads"][2], vs.LINK_MASS * vs.G
+    delta = _wheel_law_delta(vs, p, load)
+    one = delta + (load + weight) / vs.K_CONTACT
+    three = delta + (load + 3 * weight) / (3 * vs.K_CONTACT)
+    assert three < s["wheel_drop"][2] < one
+    assert s["wheel_drop"][2] == pytest.approx(0.90 * one, rel=0.02)
+    shear = s["pose"]["chain"]["pin"][[j, j + 1], 1]
+    assert shear[0] == pytest.approx(-shear[1], rel=1e-3)  # symmetric: each neighbour ~ 10 %
+    assert 0.05 * load < shear[0] < 0.15 * load
+
+
+def test_reference_settlement_is_the_thesis(static):
+    """With the track tension the chassis settles 29.4 mm (thesis Fig. 44: 0.03 m); the tension
+    adds 1.2 mm (wheel 1 pulled up, nose down)."""
+    _, free, eq = static
+    s = eq["settlement"]
+    assert s["residual"] < 1e-10
+    assert s["settlement"] == pytest.approx(0.03, rel=0.025)
+    assert free["settlement"] < s["settlement"] and s["pitch"] < free["pitch"]
+    assert s["penetration"] == pytest.approx(s["wheel_drop"] / 2, rel=0.25)  # half the drop
 
 
 def test_reference_tension_is_consistent(static):
@@ -351,7 +493,7 @@ def test_reference_tension_is_consistent(static):
             rel=1e-9)
     s = eq["settlement"]
     assert s["tension"] == pytest.approx(eq["tension"]["tension"], rel=1e-8)  # fixed point
-    assert s["wheel_loads"].sum() == pytest.approx(eq["free"]["wheel_loads"].sum(), rel=1e-10)
+    assert s["ground"] == pytest.approx(eq["free"]["ground"], rel=1e-10)  # tension is internal
     forces = vs._belt_forces(vs.DEFAULTS, s["tension"], s["pitch"])
     net = forces["sprocket"] + forces["wheels"].sum(axis=0) + forces["idler"]
     assert np.abs(net).max() <= 1e-9 * s["tension"]  # a closed belt exerts no net force

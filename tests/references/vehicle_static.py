@@ -1,23 +1,64 @@
 """Quasi-static half vehicle (one track) of the thesis APC: settlement, suspension, track tension.
 
-Written from the parameter sheet (shared/reference/tracked-vehicle.md) alone: no ``icada`` or
-``solver`` import. Planar, x forward, z up, origin at the sprocket axis in the design (CAD)
-configuration, in which every spring is at its free length except the tensioner (preloaded) and
-every contact just touches. Gravity then settles the vehicle to the equilibrium found here.
+Written from the parameter sheet (shared/reference/tracked-vehicle.md) and the declared scene
+geometry (docs/vehicle.md §1–4) alone: no ``icada`` or ``solver`` import. Planar, x forward, z up,
+origin at the sprocket axis in the design (CAD) configuration, in which every spring is at its
+free length except the tensioner (preloaded) and every contact just touches. Gravity then
+settles the vehicle to the equilibrium found here.
 
-Bodies (minimal coordinates): the chassis with sprocket and idler fixed to it (vertical
+Vehicle (minimal coordinates): the chassis with sprocket and idler fixed to it (vertical
 displacement ``dz`` of the sprocket axis and pitch ``θ``, counter-clockwise in the (x, z) view =
-nose up; x is not loaded), five road arms turning by ``α_i`` about pivots on the chassis, each
-carrying its road wheel. A vertical linear spring joins each arm (at ``SPRING_LEVER`` behind the
-pivot) to the chassis. Under each wheel the track is two springs in series: one wheel–link contact
-and the link–ground contact of the links under the wheel; the wheel load ``W_i`` is their common
-force (plus the links' own weight in the ground spring). The links of the bottom span rest on the
-ground; the other links hang on sprocket and idler (half each).
+nose up; x is not loaded: chassis x = 0), five road arms turning by ``α_i`` about pivots on the
+chassis, each carrying its road wheel. A vertical linear spring joins each arm (at
+``SPRING_LEVER`` behind the pivot) to the chassis.
+
+Bottom span (the chain): the pins of the loop at t = 0 are the pin line cut at ``N_LINKS``
+points of equal arc length, starting where the top span meets the sprocket (the scene's
+``icada convert --links``; recomputed here from :func:`belt_length`'s own geometry, equal to
+the mesh's pins to 1e-9 m in the test). The chain modelled is every pin on the straight bottom
+span (pins 10–27, 18 pins) plus one beyond each end (pin 9 on wheel 1's wrap, pin 28 just past
+wheel 5's wrap on the rear span): 20 pins, 19 straight rigid links of 18.02 kg, pinned and
+moment-free, replacing the earlier one-link-per-wheel springs. Choices:
+
+* pin x fixed at the t = 0 values (chassis x = 0, ``PIN_SHIFT`` moves the chain against the
+  wheels), pin heights unknown; the link length then changes at second order (0.4 % at most
+  settled with the tension, 1.8 % without it): the chain is not held inextensible; the wheels
+  move 17–19 mm rearwards with the arms, over the fixed pins;
+* ground: the scene's pressure law on the link's centre line, ``p = K_GROUND_PRESSURE δ`` over
+  the shoe width, ``δ`` the depth below the bottom pin line (the scene's ground plane is half a
+  link height below it with the same offset), integrated exactly (δ linear along a link,
+  unilateral: split at the zero crossing); one flat link is Table II's 2e6 N/m;
+* wheels: the scene's pressure law ``p = K_WHEEL_PRESSURE (R − ρ)`` on the link's centre line,
+  ``ρ`` the distance from the wheel centre, ``R`` the pin-line radius 0.345 m, radial
+  (frictionless), unilateral, integrated exactly along each straight link (closed forms in
+  ``_wheel_on_links``); a straight level link under a wheel carries ``k_p w (4/3) √(2R) δ^{3/2}``
+  to O(δ/R) (``K_WHEEL_PRESSURE`` = the scene's secant match at 15 kN, docs/vehicle.md §4.3);
+* a wheel's horizontal pressure on a link is held by the ground's friction under that link (at
+  its middle): with the pin x fixed it must not travel along the chain as a compression;
+* each link's weight at its middle; the other 45 links hang half on the sprocket, half on the
+  idler (their weight on the chassis, as before);
+* the tension: the chain's ends are pulled by the loop tension ``T`` along the pin line's t = 0
+  travel direction at the end pins (the wrapped chain beyond leaves along it), rotated with the
+  chassis; the force travels pin to pin through the links' equilibrium, so at each pin the
+  tension's vertical component follows from the link angles (the chain's geometric stiffness).
+  The first end's force is imposed fully, the last end's vertically: the horizontal mismatch
+  is ground friction (``friction``, −0.35 kN settled);
+* the wrapped chain's pressure on wheels 1 and 5 (and the sprocket and idler) is the belt's
+  ``T (t_out − t_in)`` with the chain's end directions replacing the bottom span; it acts at
+  the wheel centre (radial pressure), as do the wheels' pressures on the chain.
+
+Equations: five arm moments about their pivots, the vehicle's vertical force and moment (the
+chain's and belt's forces at the body centres), each link's moment about its first pin (its
+first pin's force propagated from the first end by the links' force balance), the last end's
+vertical force. Unknowns: ``dz``, ``θ``, ``α_1..α_5``, the 20 pin heights. Solved with ``fsolve``
+from the small-deflection estimate. Pinned rigid links on an elastic bed rock: a link pressed
+near one end tips up at the other (settled pin heights −9.9 … +5.9 mm about the ground line;
+−10.0 … +20.3 mm without the tension, which flattens them).
 
 Track tension: one tension T around the loop (frictionless wheels, no sprocket torque), the loop
-is ``N_LINKS × PITCH × (1 + T / EA)`` long, the idler slides along x on the tensioner spring. The
-tension's forces on sprocket, wheels and idler, ``T (t_out − t_in)`` with the unit directions of
-the spans, enter the statics; settlement and tension are iterated to a fixed point.
+is ``N_LINKS × PITCH × (1 + T / EA)`` long on the belt path around the settled wheels (radius
+reduced by each wheel's penetration into the chain), the idler slides along x on the tensioner
+spring; settlement and tension are iterated to a fixed point.
 
 Tags as in the sheet: [T] thesis, [F] public file (CH15 = Chrono M113 of 2015), [C] computed,
 "chosen" = a choice of this model (docs/vehicle.md gives the reasons).
@@ -28,7 +69,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq, fsolve
 
-__all__ = ["DEFAULTS", "belt_length", "settlement", "static_equilibrium", "track_tension"]
+__all__ = ["DEFAULTS", "belt_length", "loop_pins", "settlement", "static_equilibrium",
+           "track_tension"]
 
 G = 9.81  # m/s², [T]
 PITCH = 0.15162  # m, [F] CH15
@@ -50,13 +92,17 @@ ARM_COM_FRACTION = 0.5  # chosen: arm centre of mass half-way between pivot and 
 K_SUSPENSION = 1e6  # N/m, [T]
 SPRING_LEVER = 0.17  # m, chosen: spring 0.17 m behind the pivot (lever ratio 0.2034/0.17 = 1.20)
 SPRING_LENGTH = 0.25  # m, chosen: design length = free length (no preload, as CH15)
-K_CONTACT = 2e6  # N/m per contact, wheel–link and link–ground, [T]
-WHEEL_LINK_CONTACTS = 1  # chosen: one wheel–link contact per wheel
-GROUND_LINKS_PER_WHEEL = 1  # chosen: pinned links carry no moment: one link under each wheel
-GROUND_LINKS = 18  # chosen: bottom span 3.3143 − 0.6439 = 2.6704 m = 17.6 pitches
+K_CONTACT = 2e6  # N/m per contact [T]: Table II, the scene's pressure laws are matched to it
+SHOE_WIDTH = 0.38  # m, [F] CH15 shoe: the width the scene's pressures act over
+MATCH_LOAD = 15.0e3  # N, the scene's secant match of the wheel law (docs/vehicle.md §4.3)
+K_GROUND_PRESSURE = K_CONTACT / (SHOE_WIDTH * PITCH)  # N/m³: one flat link = 2e6 N/m [C]
+K_WHEEL_PRESSURE = K_CONTACT * (MATCH_LOAD / K_CONTACT) ** -0.5 / (
+    SHOE_WIDTH * 4 / 3 * np.sqrt(2 * PIN_RADIUS_WHEEL))  # N/m³: 5.487e7, F = 2e6 δ at 15 kN [C]
 K_TENSIONER = 1e6  # N/m, [T]
 TENSIONER_PRELOAD = 2e4  # N at the design idler position, chosen: Chrono M113 [F]
 TENSIONER_LENGTH = 0.75  # m, chosen: design length (Chrono's 0.75 m)
+PIN_SHIFT = 0.0  # m, chosen: the chain's pins where the scene has them at t = 0 (a shift along x
+#                  is the chassis's fore-aft position relative to the chain: tests, sensitivity)
 
 #: All inputs of :func:`static_equilibrium` (override any key).
 DEFAULTS = {k: v for k, v in globals().items() if k.isupper() and k != "G"} | {"G": G}
@@ -73,20 +119,36 @@ def _cross(r: np.ndarray, f: np.ndarray) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------------ the belt
-def belt_length(circles: np.ndarray) -> tuple[float, np.ndarray]:
-    """Length of the belt (m) around circles ``(n, 3)`` rows (x, z, r) in clockwise order, and
-    the unit direction ``(n, 2)`` of each span, span k leaving circle k towards circle k+1."""
+def _belt(circles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Touching-normal angle ``ψ`` of each span (span k leaves circle k towards k+1; the
+    tangent point on circle k is ``c_k + r_k (cos ψ_k, sin ψ_k)``), span lengths, wraps (rad)."""
     c = np.asarray(circles, dtype=float)
     nxt = np.roll(c, -1, axis=0)
     dx, dz = nxt[:, 0] - c[:, 0], nxt[:, 1] - c[:, 1]
     dist = np.hypot(dx, dz)
-    phi = np.arctan2(dz, dx)
-    psi = phi + np.arccos((c[:, 2] - nxt[:, 2]) / dist)  # touching normal, left of travel
+    psi = np.arctan2(dz, dx) + np.arccos((c[:, 2] - nxt[:, 2]) / dist)  # left of travel
     span = np.sqrt(dist**2 - (c[:, 2] - nxt[:, 2]) ** 2)
     wrap = np.mod(np.roll(psi, 1) - psi, 2 * np.pi)  # clockwise from arriving to leaving normal
     wrap[wrap > 2 * np.pi - 1e-12] = 0.0
-    direction = np.column_stack([np.sin(psi), -np.cos(psi)])  # normal turned clockwise by 90°
-    return float(span.sum() + (c[:, 2] * wrap).sum()), direction
+    return psi, span, wrap
+
+
+def belt_length(circles: np.ndarray) -> tuple[float, np.ndarray]:
+    """Length of the belt (m) around circles ``(n, 3)`` rows (x, z, r) in clockwise order, and
+    the unit direction ``(n, 2)`` of each span, span k leaving circle k towards circle k+1.
+    A circle the belt would have to wrap backwards (it lies inside the hull of the others, e.g.
+    a road wheel lifted off) is left out and its span direction is that of the span passing it."""
+    c = np.asarray(circles, dtype=float)
+    keep = np.ones(len(c), dtype=bool)
+    while True:
+        psi, span, wrap = _belt(c[keep])
+        back = np.flatnonzero(wrap > np.pi)
+        if not len(back):
+            break
+        keep[np.flatnonzero(keep)[back[0]]] = False
+    d = np.column_stack([np.sin(psi), -np.cos(psi)])  # normal turned clockwise by 90°
+    direction = d[np.cumsum(keep) - 1]  # a skipped circle takes the span arriving there
+    return float(span.sum() + (c[keep, 2] * wrap).sum()), direction
 
 
 def _circles(p: dict, wheels: np.ndarray, radii: np.ndarray, idler_x: float) -> np.ndarray:
@@ -94,6 +156,53 @@ def _circles(p: dict, wheels: np.ndarray, radii: np.ndarray, idler_x: float) -> 
     rows += [(w[0], w[1], r) for w, r in zip(wheels, radii, strict=True)]
     rows.append((idler_x, p["IDLER_Z"], p["PIN_RADIUS_IDLER"]))
     return np.array(rows)
+
+
+def _design_circles(p: dict) -> np.ndarray:
+    wheels = np.column_stack([p["WHEEL_X"], np.full(5, p["WHEEL_Z"])])
+    return _circles(p, wheels, np.full(5, p["PIN_RADIUS_WHEEL"]), p["IDLER_X"])
+
+
+def loop_pins(params: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The loop's pins at t = 0: the design pin line cut at ``N_LINKS`` points of equal arc
+    length, the first where the top span meets the sprocket, in the direction of travel
+    (clockwise in the x–z view), as ``icada convert --links`` cuts the CAD curve.
+
+    Returns
+    -------
+    (N_LINKS, 2) float, (N_LINKS, 2) float
+        Pin positions (m, chassis = global frame at t = 0) and the unit travel direction there.
+    """
+    p = DEFAULTS | (params or {})
+    c = _design_circles(p)
+    psi, span, wrap = _belt(c)
+    n = len(c)
+    lengths = np.column_stack([c[:, 2] * wrap, span]).ravel()  # arc k, then span k
+    ends = np.cumsum(lengths)
+    s = np.arange(p["N_LINKS"]) * ends[-1] / p["N_LINKS"]
+    seg = np.minimum(np.searchsorted(ends, s, side="right"), 2 * n - 1)
+    local = s - (ends[seg] - lengths[seg])
+    k = seg // 2
+    on_arc = seg % 2 == 0
+    angle = np.where(on_arc, np.roll(psi, 1)[k] - local / c[k, 2], psi[k])
+    normal = np.column_stack([np.cos(angle), np.sin(angle)])
+    travel = np.column_stack([np.sin(angle), -np.cos(angle)])
+    pos = c[k, :2] + c[k, 2:3] * normal + np.where(on_arc, 0.0, local)[:, None] * travel
+    return pos, travel
+
+
+def _chain_pins(p: dict) -> dict:
+    """The chain of the bottom span: pins on the straight span (spans 1–4, wheels 1 → 5) plus
+    one beyond each end; x of the pins, their t = 0 heights and the end travel directions."""
+    pos, travel = loop_pins(p)
+    c = _design_circles(p)
+    psi, _, _ = _belt(c)
+    foot = c[1, :2] + c[1, 2] * np.array([np.cos(psi[1]), np.sin(psi[1])])  # wheel 1 tangent
+    on = (np.abs(pos[:, 1] - foot[1]) < 1e-9) & (pos[:, 0] <= foot[0] + 1e-12) & (
+        pos[:, 0] >= p["WHEEL_X"][-1] - 1e-12)
+    idx = np.arange(np.flatnonzero(on)[0] - 1, np.flatnonzero(on)[-1] + 2)
+    return {"index": idx, "x": pos[idx, 0] + p["PIN_SHIFT"], "z": pos[idx, 1],
+            "start": travel[idx[0]], "end": travel[idx[-1]], "ground": float(foot[1])}
 
 
 def track_tension(params: dict | None = None, wheels=None, radii=None) -> dict:
@@ -134,6 +243,88 @@ def track_tension(params: dict | None = None, wheels=None, radii=None) -> dict:
             "free_length": p["TENSIONER_LENGTH"] + p["TENSIONER_PRELOAD"] / p["K_TENSIONER"]}
 
 
+
+
+# ------------------------------------------------------------------------------------ the chain
+def _wheel_on_links(a: np.ndarray, b: np.ndarray, centre: np.ndarray, radius: float):
+    """Exact resultant of ``p = (R − ρ)_+`` (per unit ``k_p w``), radial, from a circle on the
+    straight segments ``a → b`` ``(n, 2)``: force on each segment ``(n, 2)`` and its moment about
+    ``a`` ``(n,)``. With ``u`` along the segment from the foot of the centre, ``d`` the centre's
+    distance from the line and ``ρ = √(d² + u²)``: ∫(R − ρ)/ρ du = R asinh(u/d) − u (the normal
+    part, × d) and ∫(R − ρ) u/ρ du = R ρ − u²/2 (the tangential part and the normal moment)."""
+    ab = b - a
+    length = np.linalg.norm(ab, axis=-1)
+    t = ab / length[..., None]
+    n = np.stack([-t[..., 1], t[..., 0]], axis=-1)  # left normal, t × n = +1
+    rel = centre - a
+    uc, dn = np.sum(rel * t, axis=-1), np.sum(rel * n, axis=-1)
+    d = np.abs(dn)
+    h = np.sqrt(np.maximum(radius**2 - d**2, 0.0))
+    lo, hi = np.clip(-uc, -h, h), np.clip(length - uc, -h, h)
+
+    def normal(u):
+        return radius * np.arcsinh(u / d) - u
+
+    def tangential(u):
+        return radius * np.sqrt(d**2 + u**2) - u**2 / 2
+
+    fn = -np.sign(dn) * d * (normal(hi) - normal(lo))  # pushes the link away from the centre
+    ft = tangential(hi) - tangential(lo)
+    moment = uc * fn - np.sign(dn) * d * ft
+    return ft[..., None] * t + fn[..., None] * n, moment
+
+
+def _ground_on_links(a: np.ndarray, b: np.ndarray, ground: float):
+    """Exact resultant of ``p = (ground − z)_+`` (per unit ``k_p w``) on the straight segments
+    ``a → b`` ``(n, 2)``, z linear along each: the upward force ``(n,)`` and its moment about ``a``
+    ``(n,)``; a segment crossing the ground level is integrated over its part below."""
+    length = np.linalg.norm(b - a, axis=-1)
+    da, db = ground - a[:, 1], ground - b[:, 1]
+    cross = np.divide(da, da - db, out=np.zeros_like(da), where=da != db)
+    full = (da >= 0) & (db >= 0)
+    first = (da > 0) & (db < 0)
+    last = (da < 0) & (db > 0)
+    s0 = cross * length  # the zero crossing along the segment
+    force = np.where(full, length * (da + db) / 2, 0.0) + np.where(first, da * s0 / 2, 0.0) + \
+        np.where(last, db * (length - s0) / 2, 0.0)
+    first_moment = (np.where(full, length**2 * (da + 2 * db) / 6, 0.0)
+                    + np.where(first, da * s0**2 / 6, 0.0)
+                    + np.where(last, db * (length - s0) / 2 * (length - (length - s0) / 3), 0.0))
+    return force, first_moment * (b[:, 0] - a[:, 0]) / length
+
+
+def _chain_forces(p: dict, z: np.ndarray, x: np.ndarray, wheels: np.ndarray,
+                  pulls: tuple[np.ndarray, np.ndarray], ground: float) -> dict:
+    """Statics of the chain with pin heights ``z`` ``(m,)`` at pin x ``(m,)`` under wheels
+    ``(nw, 2)`` of pin-line radius ``PIN_RADIUS_WHEEL``; ``pulls`` = (force on the first pin,
+    force on the last pin) from the chain beyond its ends.
+
+    Returns the residuals (each link's moment about its first pin, N m; the last end's vertical
+    force, N: its horizontal part is left to the ground's friction), the force ``pin``
+    ``(m, 2)`` each link receives at its first pin from the part before it, the wheels' forces
+    on the links ``(nw, 2)``, the ground's per link ``(m − 1,)``, the friction per link."""
+    pts = np.column_stack([x, z])
+    a, b = pts[:-1], pts[1:]
+    kw = p["K_WHEEL_PRESSURE"] * p["SHOE_WIDTH"]
+    fw, mw = _wheel_on_links(a[None], b[None], wheels[:, None, :], p["PIN_RADIUS_WHEEL"])
+    fg, mg = _ground_on_links(a, b, ground)
+    fg, mg = p["K_GROUND_PRESSURE"] * p["SHOE_WIDTH"] * fg, p["K_GROUND_PRESSURE"] * p[
+        "SHOE_WIDTH"] * mg
+    weight = p["LINK_MASS"] * p["G"]
+    ext = kw * fw.sum(axis=0) + np.column_stack([np.zeros(len(a)), fg - weight])
+    # the wheels' horizontal pressure on a link is held by the ground's friction under it (at
+    # the link's middle): with pin x fixed it must not reach the next links as compression
+    friction = -ext[:, 0]
+    ext[:, 0] = 0.0
+    moment = (kw * mw.sum(axis=0) + mg - weight * (b[:, 0] - a[:, 0]) / 2
+              - (b[:, 1] - a[:, 1]) / 2 * friction)
+    pin = pulls[0] + np.vstack([np.zeros(2), np.cumsum(ext, axis=0)])  # link j gets pin[j]
+    # link j: pin[j] at a_j, −pin[j+1] at b_j (the next link receives pin[j+1] there)
+    res = np.append(moment - _cross(b - a, pin[1:]), -pin[-1, 1] - pulls[1][1])
+    return {"residual": res, "pin": pin, "wheels": kw * fw.sum(axis=1), "ground": fg,
+            "friction": friction, "pins": pts, "moment": moment}
+
+
 # ------------------------------------------------------------------------------------ suspension
 def _design(p: dict) -> dict:
     """Design positions (chassis frame): wheel centres, pivots, arm centres, spring ends."""
@@ -145,28 +336,25 @@ def _design(p: dict) -> dict:
     return {"wheel": wheel, "pivot": pivot, "arm": arm, "attach": attach, "anchor": anchor}
 
 
-def _sprung(p: dict) -> list[tuple[float, np.ndarray]]:
-    """(mass, design position) of what the chassis carries: chassis, sprocket, idler, hanging
-    links (half at the sprocket, half at the idler)."""
-    hanging = (p["N_LINKS"] - p["GROUND_LINKS"]) * p["LINK_MASS"]
+def _sprung(p: dict, chain_links: int) -> list[tuple[float, np.ndarray]]:
+    """(mass, design position) of what the chassis carries: chassis, sprocket, idler, the links
+    off the chain (half at the sprocket, half at the idler)."""
+    hanging = (p["N_LINKS"] - chain_links) * p["LINK_MASS"]
     return [(p["CHASSIS_MASS"], np.asarray(p["CHASSIS_COM"], dtype=float)),
             (p["SPROCKET_MASS"] + hanging / 2, np.zeros(2)),
             (p["IDLER_MASS"] + hanging / 2, np.array([p["IDLER_X"], p["IDLER_Z"]]))]
 
 
 def _pose(p: dict, x: np.ndarray) -> dict:
-    """Global positions for ``x = (dz, θ, α_1..α_5)``; wheel loads from the series springs."""
+    """Global positions for ``x = (dz, θ, α_1..α_5)`` (chassis x = 0) and the spring forces."""
     d = _design(p)
     rc, lift = _rot(x[1]), np.array([0.0, x[0]])
     out = {k: v @ rc.T + lift for k, v in d.items()}
     for k in ("wheel", "arm", "attach"):  # arm points turn by α_i about the pivot
-        rel = np.einsum("kij,kj->ki", np.stack([_rot(a) for a in x[2:]]), out[k] - out["pivot"])
+        rel = np.einsum("kij,kj->ki", np.stack([_rot(a) for a in x[2:7]]), out[k] - out["pivot"])
         out[k] = out["pivot"] + rel
-    drop = d["wheel"][:, 1] - out["wheel"][:, 1]
-    link_weight = p["GROUND_LINKS_PER_WHEEL"] * p["LINK_MASS"] * p["G"]
-    k_wheel = p["WHEEL_LINK_CONTACTS"] * p["K_CONTACT"]
-    k_ground = p["GROUND_LINKS_PER_WHEEL"] * p["K_CONTACT"]
-    out["load"] = np.maximum(drop - link_weight / k_ground, 0.0) / (1 / k_wheel + 1 / k_ground)
+    out["sprocket"] = lift.copy()
+    out["idler"] = np.array([p["IDLER_X"], p["IDLER_Z"]]) @ rc.T + lift
     s = out["attach"] - out["anchor"]
     length = np.linalg.norm(s, axis=1)
     out["spring_force"] = p["K_SUSPENSION"] * (p["SPRING_LENGTH"] - length)  # > 0: compressed
@@ -174,48 +362,72 @@ def _pose(p: dict, x: np.ndarray) -> dict:
     return out
 
 
-def _belt_forces(p: dict, tension: float, theta: float) -> dict:
-    """Tension forces (global) on sprocket, wheels 1..5 and idler: ``T (t_out − t_in)``."""
-    d = _design(p)
-    _, dirs = belt_length(_circles(p, d["wheel"], np.full(5, p["PIN_RADIUS_WHEEL"]),
-                                   p["IDLER_X"]))
-    f = tension * (dirs - np.roll(dirs, 1, axis=0)) @ _rot(theta).T
+def _belt_forces(p: dict, tension: float, theta: float, chain: dict | None = None) -> dict:
+    """Tension forces (global) on sprocket, wheels 1..5 and idler, ``T (t_out − t_in)`` with the
+    design span directions. With ``chain`` the bottom span is replaced by the chain's ends:
+    wheel 1 turns the belt into the chain's first travel direction, wheel 5 out of its last."""
+    _, dirs = belt_length(_design_circles(p))
+    if chain is not None:
+        dirs_in, dirs_out = np.roll(dirs, 1, axis=0), dirs.copy()
+        dirs_out[1], dirs_in[5] = chain["start"], chain["end"]
+        f = tension * (dirs_out - dirs_in) @ _rot(theta).T
+    else:
+        f = tension * (dirs - np.roll(dirs, 1, axis=0)) @ _rot(theta).T
     return {"sprocket": f[0], "wheels": f[1:6], "idler": f[6]}
 
 
-def _residual(p: dict, x: np.ndarray, tension: float) -> np.ndarray:
-    """Arm moments about their pivots (5) and the whole vehicle's vertical force and moment."""
+def _state(p: dict, x: np.ndarray, tension: float, chain: dict) -> dict:
+    """Pose, chain statics and the forces on the vehicle for ``x = (dz, θ, α_i, pin z)``."""
     q = _pose(p, x)
+    rc = _rot(x[1])
+    pulls = (-tension * chain["start"] @ rc.T, tension * chain["end"] @ rc.T)
+    c = _chain_forces(p, x[7:], chain["x"], q["wheel"], pulls, chain["ground"])
+    q["chain"] = c
+    q["belt"] = _belt_forces(p, tension, x[1], chain)
+    q["on_wheels"] = -c["wheels"] + q["belt"]["wheels"]  # chain and wrapped belt, at the centres
+    return q
+
+
+def _residual(p: dict, x: np.ndarray, tension: float, chain: dict) -> np.ndarray:
+    """Arm moments about their pivots (5), the vehicle's vertical force and moment, the chain's
+    link moments and its last end's vertical force, scaled by a wheel load (× a lever)."""
+    q = _state(p, x, tension, chain)
     g = p["G"]
-    belt = _belt_forces(p, tension, x[1])
-    up = np.column_stack([np.zeros(5), q["load"]])
     weight_w = np.array([0.0, -p["WHEEL_MASS"] * g])
     weight_a = np.array([0.0, -p["ARM_MASS"] * g])
     r_w, r_a, r_s = (q[k] - q["pivot"] for k in ("wheel", "arm", "attach"))
-    arms = (_cross(r_w, up + weight_w + belt["wheels"]) + _cross(r_a, weight_a)
+    arms = (_cross(r_w, q["on_wheels"] + weight_w) + _cross(r_a, weight_a)
             + _cross(r_s, q["spring_vector"]))
-    sprung = [(m, pos @ _rot(x[1]).T + [0.0, x[0]]) for m, pos in _sprung(p)]
+    sprung = [(m, pos @ _rot(x[1]).T + [0.0, x[0]]) for m, pos in _sprung(p, len(chain["x"]) - 1)]
     masses = [(p["WHEEL_MASS"], w) for w in q["wheel"]] + [(p["ARM_MASS"], a) for a in q["arm"]]
     total = sum(m for m, _ in sprung + masses) * g
-    moment = (np.sum(q["wheel"][:, 0] * q["load"])
-              - g * sum(m * pos[0] for m, pos in sprung + masses))
-    return np.concatenate([arms / (total * p["ARM_PIVOT"][0]),
-                           [(q["load"].sum() - total) / total, moment / total]])
+    belt = q["belt"]
+    up = q["on_wheels"][:, 1].sum() + belt["sprocket"][1] + belt["idler"][1]
+    moment = (_cross(q["wheel"], q["on_wheels"]).sum() + _cross(q["sprocket"], belt["sprocket"])
+              + _cross(q["idler"], belt["idler"]) - g * sum(m * pos[0] for m, pos in sprung
+                                                               + masses))
+    scale = total / 5
+    return np.concatenate([arms / (scale * p["ARM_PIVOT"][0]), [(up - total) / scale,
+                           moment / (scale * p["PITCH"])], q["chain"]["residual"]
+                           / (scale * p["PITCH"])])
 
 
-def _start(p: dict) -> np.ndarray:
-    """Small-deflection estimate of ``(dz, θ, α_i)``: every wheel loaded (the contact law has a
-    kink at lift-off, so the solver must start in contact)."""
+def _start(p: dict, chain: dict) -> np.ndarray:
+    """Small-deflection estimate of ``(dz, θ, α_i, pin z)``: every wheel loaded (the contact
+    laws have kinks at lift-off, so the solver must start in contact), the wheel's secant law
+    in series with about two links of ground, the span's pins sunk by the latter."""
     g, a = p["G"], p["ARM_PIVOT"][0]
-    w = (sum(m for m, _ in _sprung(p)) / 5 + p["WHEEL_MASS"] + p["ARM_MASS"]) * g
-    contact = w / (p["WHEEL_LINK_CONTACTS"] * p["K_CONTACT"]) + w / (
-        p["GROUND_LINKS_PER_WHEEL"] * p["K_CONTACT"])
+    w = (sum(m for m, _ in _sprung(p, len(chain["x"]) - 1)) / 5 + p["WHEEL_MASS"]
+         + p["ARM_MASS"]) * g
+    ground = w / (2 * p["K_GROUND_PRESSURE"] * p["SHOE_WIDTH"] * p["PITCH"])
+    contact = w / p["K_CONTACT"] + ground
     susp = (a / p["SPRING_LEVER"]) ** 2 * w / p["K_SUSPENSION"]
-    return np.array([-(contact + susp), 0.0] + [-susp / a] * 5)
+    pins = chain["z"] - np.where(chain["z"] <= chain["ground"] + 1e-12, ground, 0.0)
+    return np.concatenate([[-(contact + susp), 0.0], [-susp / a] * 5, pins])
 
 
 def settlement(params: dict | None = None, tension: float = 0.0) -> dict:
-    """Static equilibrium of the half vehicle for a given track tension (N).
+    """Static equilibrium of the half vehicle on the chain for a given track tension (N).
 
     Returns
     -------
@@ -223,28 +435,48 @@ def settlement(params: dict | None = None, tension: float = 0.0) -> dict:
         ``settlement`` (m, chassis centre of mass downward), ``dz`` (m, sprocket axis),
         ``pitch`` (rad, nose up), ``arm_angles`` (5,) rad relative to the chassis
         (counter-clockwise in the x–z view, i.e. negative = wheel up), ``spring_forces`` (5,)
-        N (compression), ``wheel_loads`` (5,) N (wheel–link contact), ``weight`` N (what
-        the wheels carry), ``wheel_drop`` (5,) m, ``pose`` (all global positions),
-        ``tension`` N, ``residual`` (largest scaled equation residual).
+        N (compression), ``wheel_loads`` (5,) N (each wheel's downward push on the chain),
+        ``wheel_forces`` (5, 2) N (chain and wrapped belt on each wheel, at its centre),
+        ``penetration`` (5,) m (wheel circle into the chain's centre line), ``weight`` N (the
+        whole half vehicle with its 64 links), ``ground`` N (the ground's force),
+        ``wheel_drop`` (5,) m, ``pose`` (global positions; ``pose["chain"]``: ``pins`` (20, 2),
+        ``pin`` forces (20, 2), ``ground`` per link (19,)), ``chain`` (the pins' indices, x,
+        t = 0 heights, end directions), ``friction`` N (horizontal force the ground must add to
+        close the chain's balance), ``tension`` N, ``residual`` (largest scaled residual).
     """
     p = DEFAULTS | (params or {})
-    x, info, ok, msg = fsolve(lambda v: _residual(p, v, tension), _start(p), full_output=True,
-                              xtol=1e-13)
+    chain = _chain_pins(p)
+    x, info, ok, msg = fsolve(lambda v: _residual(p, v, tension, chain), _start(p, chain),
+                              full_output=True, xtol=1e-13)
     if ok != 1:
         raise RuntimeError(f"static equilibrium not found: {msg}")
-    q = _pose(p, x)
+    q = _state(p, x, tension, chain)
+    c = q["chain"]
     com = np.asarray(p["CHASSIS_COM"])
     com_new = com @ _rot(x[1]).T + [0.0, x[0]]
-    masses = [m for m, _ in _sprung(p)] + [p["WHEEL_MASS"], p["ARM_MASS"]] * 5
+    beyond = -c["pin"][-1] - tension * chain["end"] @ _rot(x[1]).T  # vertical part: 0
+    pen = np.array([p["PIN_RADIUS_WHEEL"] - _distance(c["pins"], w) for w in q["wheel"]])
     return {"settlement": float(com[1] - com_new[1]), "dz": float(x[0]), "pitch": float(x[1]),
-            "arm_angles": x[2:], "spring_forces": q["spring_force"], "wheel_loads": q["load"],
-            "weight": sum(masses) * p["G"], "wheel_drop": _design(p)["wheel"][:, 1]
-            - q["wheel"][:, 1], "pose": q, "tension": tension,
-            "residual": float(np.abs(_residual(p, x, tension)).max())}
+            "arm_angles": x[2:7], "spring_forces": q["spring_force"],
+            "wheel_loads": -c["wheels"][:, 1], "wheel_forces": q["on_wheels"],
+            "penetration": pen, "ground": float(c["ground"].sum()),
+            "weight": (sum(m for m, _ in _sprung(p, 0)) + 5 * (p["WHEEL_MASS"] + p["ARM_MASS"]))
+            * p["G"], "wheel_drop": _design(p)["wheel"][:, 1] - q["wheel"][:, 1], "pose": q,
+            "chain": chain, "friction": float(beyond[0] + c["friction"].sum()),
+            "tension": tension,
+            "residual": float(np.abs(_residual(p, x, tension, chain)).max())}
+
+
+def _distance(pins: np.ndarray, centre: np.ndarray) -> float:
+    """Distance (m) from a point to the polyline through ``pins`` ``(m, 2)``."""
+    a, ab = pins[:-1], np.diff(pins, axis=0)
+    u = np.clip(np.sum((centre - a) * ab, axis=1) / np.sum(ab * ab, axis=1), 0.0, 1.0)
+    return float(np.linalg.norm(a + u[:, None] * ab - centre, axis=1).min())
 
 
 def static_equilibrium(params: dict | None = None, iterations: int = 20) -> dict:
-    """Settlement and track tension together (fixed point; tension from the settled wheels).
+    """Settlement and track tension together (fixed point; tension from the settled wheels,
+    each wheel's belt radius reduced by its penetration into the chain).
 
     Returns ``{"settlement": settlement(...), "tension": track_tension(...), "free": the
     settlement without tension, "design_tension": track_tension at the design geometry}``.
@@ -257,8 +489,7 @@ def static_equilibrium(params: dict | None = None, iterations: int = 20) -> dict
         s = settlement(p, t)
         rc = _rot(-s["pitch"])
         wheels = (s["pose"]["wheel"] - [0.0, s["dz"]]) @ rc.T  # back to the chassis frame
-        k_wheel = p["WHEEL_LINK_CONTACTS"] * p["K_CONTACT"]
-        tt = track_tension(p, wheels, p["PIN_RADIUS_WHEEL"] - s["wheel_loads"] / k_wheel)
+        tt = track_tension(p, wheels, p["PIN_RADIUS_WHEEL"] - s["penetration"])
         if abs(tt["tension"] - t) <= 1e-9 * max(abs(t), 1.0):
             break
         t = tt["tension"]
