@@ -58,7 +58,7 @@ HEIGHT = AREA / WIDTH
 # contact, Table II [T]: per contact k [N/m], c [N s/m], mu
 K_CONTACT, C_CONTACT = 2e6, 5e3
 MU_SPROCKET, MU_ROLLER, MU_GROUND = 0.15, 0.10, 0.30
-WHEEL_LOAD = 15.0e3  # N, a road wheel's static load (tests/references/vehicle_static: 14.1-15.9 kN)
+WHEEL_LOAD = 15.0e3  # N, a road wheel's static load (tests/references/vehicle_static: 14.7-16.6 kN)
 SLOPE = 1e7  # N s/m³, friction transition (chosen: sticking creep mu p / c_t of mm/s)
 # the sprocket's teeth (pin contact, docs/vehicle.md §4.3): 10 teeth [F], the CH15 pin radius,
 # Chrono M113's addendum and gap arc [F]; the body radius (pitch radius) seats the pins
