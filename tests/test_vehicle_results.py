@@ -179,24 +179,27 @@ def test_the_profile_runs_tight_sprocket_slack_ground_in_the_running_order():
 def test_the_sprocket_balance_of_the_design_chain_by_hand():
     """The design chain stretched by s = 1e-5 about the sprocket axis (a uniform tension
     N = EA ((1+s)² − 1)/2 all round, so (T_tight − T_slack) R = 0): the segment on the sprocket
-    is the links whose pins lie on its pitch circle, from link 0 (the pin line starts where the
-    top span leaves the sprocket's top, so the tight side pulls along the tangent there: arm R)
-    to the link before the front span; the weight moment is −m g Σ x of the links' centroids,
-    each link an arc of angle θ = p/R whose centroid lies at R sin(θ/2)/(θ/2) on its middle
-    radius; with the teeth's torque given as that sum plus the cut moments, the residual is 0."""
+    is the links with a pin within 4 cm of its pitch circle: from link 63, whose end pin is
+    where the pin line starts (the top span meets the sprocket), to the first link of the front
+    span; the cuts at their outer pins lie on the tangent spans, so the arms are the radius;
+    the weight moment is −m g Σ x of the links' centroids,
+    each wrapped link an arc of angle θ = p/R whose centroid lies at R sin(θ/2)/(θ/2) on its
+    middle radius, the two straight ones at their middles; with the teeth's torque given as that sum plus the cut moments, the residual is 0."""
     from icada.viz.data import Run
 
     s, R, g, rho = 1e-5, 0.15162 / (2 * np.sin(np.pi / 10)), 9.81, 7800.0
     e = (1 + s) * MESH.e0
     nodes = e.reshape(MESH.n_nodes, -1, 2)[:, 0]
     starts, ends = nodes[0::2], nodes[1::2]
-    on = (np.abs(np.linalg.norm(starts, axis=1) - (1 + s) * R) < 1e-6) & (
-        np.abs(np.linalg.norm(ends, axis=1) - (1 + s) * R) < 1e-6)
-    seg = np.flatnonzero(on)
-    assert seg[0] == 0 and np.all(np.diff(seg) == 1) and 3 <= seg.size <= 6
-    a = 0.5 * (np.arctan2(starts[seg, 1], starts[seg, 0]) + np.arctan2(ends[seg, 1], ends[seg, 0]))
+    near = [np.abs(np.linalg.norm(p, axis=1) - (1 + s) * R) < 0.04 for p in (starts, ends)]
+    on = np.flatnonzero(near[0] & near[1])  # both pins on the circle: wrapped links
+    assert on[0] == 0 and np.all(np.diff(on) == 1) and 3 <= on.size <= 6
+    seg = np.array([63, *on, on[-1] + 1])
+    assert np.array_equal(np.flatnonzero(near[0] | near[1]), np.sort(seg))
+    a = 0.5 * (np.arctan2(starts[on, 1], starts[on, 0]) + np.arctan2(ends[on, 1], ends[on, 0]))
     theta = MESH.sizes[0] / R
-    x_com = (1 + s) * R * np.sin(theta / 2) / (theta / 2) * np.cos(a)
+    x_com = (1 + s) * R * np.sin(theta / 2) / (theta / 2) * np.cos(a)  # the wrapped arcs
+    x_com = np.append(x_com, 0.5 * (starts[[63, on[-1] + 1], 0] + ends[[63, on[-1] + 1], 0]))
     m = rho * MESH.element.section.area * MESH.sizes[0]
     m_weight = -m * g * x_com.sum()
     N = E * MESH.element.section.area * ((1 + s) ** 2 - 1) / 2
@@ -207,15 +210,18 @@ def test_the_sprocket_balance_of_the_design_chain_by_hand():
     run_ = Run(Path("synthetic.h5"), MESH, t, e[None],
                {"chassis": (t, chassis), "sprocket_torque": (t, np.array([[teeth]])),
                 "drive": (t, np.array([[-teeth]]))},
-               settings={"scene": {"material": {"rho": rho}, "gravity": {"g": [0.0, -g]}}},
-               bodies={"sprocket": {"radius": R, "centre": np.zeros((1, 3))}})
+               settings={"scene": {"material": {"E": E, "rho": rho}, "force": {"model": "cable-eb"},
+                                   "gravity": {"g": [0.0, -g]},
+                                   "bodies": {"sprocket": {"radius": R}}}},
+               bodies={"sprocket": {"radius": 0.2605, "centre": np.zeros((1, 3))}})
     b = vr.sprocket_balance(vr.VehicleRun(run_, E, MESH.element.section.area, DESIGN))
     np.testing.assert_array_equal(b["links"], seg)
     assert b["tight"] == pytest.approx(N, rel=1e-9) and b["slack"] == pytest.approx(N, rel=1e-9)
     assert b["dT_R"] == pytest.approx(0.0, abs=1e-9 * N * R)
     assert b["arm_in"] == pytest.approx((1 + s) * R, rel=1e-9)
-    assert b["M_weight"] == pytest.approx(m_weight, rel=1e-4)  # the cubic links vs arcs
+    # 6e-4 apart: the link leaving the arc straddles its tangent point (not straight)
+    assert b["M_weight"] == pytest.approx(m_weight, rel=2e-3)
     # the tight side turns the segment forward (counter-clockwise), the slack side back
     assert b["M_cuts"] == pytest.approx(N * (b["arm_in"] - b["arm_out"]), abs=1e-9 * N * R)
     assert b["arm_out"] == pytest.approx((1 + s) * R, rel=1e-9)  # leaves at a tangent point too
-    assert b["residual"] == pytest.approx(1234.5 - b["M_cuts"], abs=1e-4 * abs(m_weight))
+    assert b["residual"] == pytest.approx(1234.5 - b["M_cuts"] + m_weight - b["M_weight"], rel=1e-9)

@@ -160,16 +160,29 @@ def _results_tables(path: str, time: float, pictures: str | None) -> dict:
                           ("mean_kN", "mean EA e kN", ".2f"), ("min_kN", "min kN", ".2f"),
                           ("max_kN", "max kN", ".2f"), ("stress_MPa", "mean stress MPa", ".3f")],
                 title=f"axial force along the chain at t = {prof['t']:.2f} s")
+    import make_track as mt
+    from make_vehicle import DRIVE_OMEGA
+
     bal = vr.sprocket_balance(r, time)
-    row = {k: v for k, v in bal.items() if k != "links"} | {"n_links": bal["links"].size}
-    print_table([row], [("t", "t s", ".2f"), ("n_links", "links on it", "d"),
+    keep = ("t", "tight", "slack", "dT_R", "arm_in", "arm_out", "M_cuts", "M_weight", "teeth",
+            "driver", "residual")
+    row = {k: bal[k] for k in keep} | {"n_links": bal["links"].size}
+    # the chordal action makes every term swing with the tooth passing: average one period
+    t_end = t[-1] if time is None else time
+    period = 2 * np.pi / (mt.N_TEETH * abs(DRIVE_OMEGA))
+    window = [vr.sprocket_balance(r, float(s_)) for s_ in t if t_end - period < s_ <= t_end + 1e-9]
+    mean = {k: float(np.mean([w[k] for w in window])) for k in keep} | {
+        "n_links": float(np.mean([w["links"].size for w in window])),
+        "t": f"{t_end - period:.2f}-{t_end:.2f}"}
+    print_table([row, mean], [("t", "t s", ""), ("n_links", "links on it", ".1f"),
                         ("tight", "T tight N", ".0f"), ("slack", "T slack N", ".0f"),
                         ("dT_R", "(T_t - T_s) R", ".1f"), ("arm_in", "arm in m", ".5f"),
                         ("arm_out", "arm out m", ".5f"), ("M_cuts", "M cuts", ".1f"),
                         ("M_weight", "M weight", ".1f"), ("teeth", "teeth torque", ".1f"),
                         ("driver", "driver torque", ".1f"), ("residual", "residual", ".1f")],
                 title="moments about the sprocket axis of the chain on it [N m], "
-                      "counter-clockwise + (samples/vehicle/vehicle_results.sprocket_balance)")
+                      "counter-clockwise + (vehicle_results.sprocket_balance): at the time, "
+                      "and the mean over the last tooth period")
     if pictures:
         out = Path(pictures)
         vr.chain_picture(r, out / "vehicle_stress.png", time)
@@ -178,7 +191,7 @@ def _results_tables(path: str, time: float, pictures: str | None) -> dict:
         vr.profile_figure(prof, out / "vehicle_stress_profile.png")
         vr.pin_figure(r, out / "vehicle_pin1.png")
         vr.chassis_figure(r, out / "vehicle_chassis.png")
-    return {"history": rows, "regions": regions, "sprocket_balance": row,
+    return {"history": rows, "regions": regions, "sprocket_balance": [row, mean],
             "profile": {k: np.asarray(v).tolist() for k, v in prof.items()}}
 
 

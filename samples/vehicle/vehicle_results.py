@@ -208,58 +208,71 @@ def _engaged_segment(engaged: np.ndarray) -> np.ndarray:
     return max(runs, key=len)
 
 
-def sprocket_balance(vr: VehicleRun, time: float | None = None, tol: float = 0.01) -> dict:
+def sprocket_balance(vr: VehicleRun, time: float | None = None, tol: float = 0.04) -> dict:
     """Moment balance about the sprocket axis of the chain segment on the sprocket, at the
     output nearest ``time``: the engineering bookkeeping ``(T_tight − T_slack) R`` against the
     teeth's torque, with the two terms it leaves out.
 
-    The segment: the links whose both pins lie within ``tol`` [m] of the pitch circle (the
-    longest run in loop order, which is the running order: the chain arrives over the top from
-    the tight span). At its ends the neighbouring links pull with their axial force ``EA ε`` at
-    the pin, along their centre-line tangent: ``F_in`` (tight side), ``F_out`` (slack side);
-    their moments about the axis use the actual lever arms (a pin on the pitch circle with the
-    link off the tangent has an arm below R). The links' weight on the sprocket's front half
+    The segment: the links with a pin within ``tol`` [m] of the pitch circle (the longest run
+    in loop order, which is the running order: the chain arrives over the top from the tight
+    span). ``tol`` must reach every pin a tooth can touch (a pin on a tip lies tip radius + pin
+    radius − R = 3.8 cm outside the pitch circle here), so that the pins beyond the two cut
+    pins carry no tooth force and the teeth's whole torque acts on the segment. At each cut pin
+    the neighbouring link pulls with its elastic force on that node (the element's generalized
+    force on the node's r; the ``pin_force`` probe is its opposite: along the chord of a link
+    loaded at its ends only, not along its end tangent when it is curved): ``F_in`` (tight side), ``F_out`` (slack side),
+    with their actual lever arms about the axis. The links' weight on the sprocket's front half
     (their centres of mass by 4-point Gauss) has a moment too. In equilibrium (steady cruise:
     the segment's angular momentum about the axis constant) the teeth's torque on the sprocket
     equals ``M_cuts + M_weight``. Moments counter-clockwise positive [N m] (a forward drive is
     clockwise, so the teeth's torque on the sprocket is positive and the driver's negative).
-    Returns ``t``, ``links`` (the segment), ``tight``/``slack`` [N], ``arm_in``/``arm_out`` [m],
+    Returns ``t``, ``links`` (the segment), ``tight``/``slack`` [N] (the neighbours' axial
+    force EA ε at the cut pins), ``F_in``/``F_out`` (2,) [N], ``arm_in``/``arm_out`` [m] (of
+    ``F_in``, ``F_out``),
     ``dT_R`` = (tight − slack) R, ``M_cuts``, ``M_weight``, ``teeth`` (the ``sprocket_torque``
     probe), ``driver`` (the ``drive`` probe) and ``residual`` = teeth − (M_cuts + M_weight)."""
-    from solver.kinematics import axial_strain, gradient, position
+    from solver.forces import Material
+    from solver.kinematics import axial_strain, position
+    from solver.model import AncfModel
 
     k = vr.run.index(time)
     mesh, e = vr.run.mesh, vr.run.e[k]
     el, l = mesh.element, mesh.sizes
     e_el = e[mesh.dof_map]
-    wheel = vr.run.bodies["sprocket"]
-    c, R = np.asarray(wheel["centre"][k][:2]), float(wheel["radius"])
+    scene = vr.run.settings["scene"]
+    # the pitch radius is the body's (the drawn wheel is the tips' circle)
+    c = np.asarray(vr.run.bodies["sprocket"]["centre"][k][:2])
+    R = float(scene["bodies"]["sprocket"]["radius"])
     ends = np.zeros((l.size, 2, 3))
     ends[..., 0] = l[:, None] * np.array([0.0, 1.0])
     r = position(el, e_el, l, ends)[..., :2]  # (n_el, 2, 2) start and end pins
     on = np.abs(np.linalg.norm(r - c, axis=-1) - R) < tol
-    seg = _engaged_segment(on[:, 0] & on[:, 1])
+    seg = _engaged_segment(on[:, 0] | on[:, 1])
     n = l.size
     before, after = (seg[0] - 1) % n, (seg[-1] + 1) % n
-    tangent = gradient(el, e_el, l, ends)[..., 0][..., :2]
-    tangent = tangent / np.linalg.norm(tangent, axis=-1)[..., None]
     force = vr.E * vr.area * axial_strain(el, e_el, mesh.element_coordinates(), l, ends)
     tight, slack = float(force[before, 1]), float(force[after, 0])
-    u_in, u_out = -tangent[before, 1], tangent[after, 0]  # pulling away from the segment
+    model = AncfModel(mesh, scene["force"]["model"], Material(E=vr.E, rho=float(
+        scene["material"]["rho"])))
+    Q = model.element_forces(e_el)[[before, after]]  # the force model works on all elements
+    d, nk = el.dim, len(el.node_kinds)
+    # element_forces is each element's force on its coordinates (−∂U/∂e): on the cut nodes
+    f_in, f_out = Q[0, nk * d: nk * d + d][:2], Q[1, :d][:2]  # end of before, start of after
     p_in, p_out = r[seg[0], 0] - c, r[seg[-1], 1] - c
-    m_cuts = tight * _cross(p_in, u_in) + slack * _cross(p_out, u_out)
+    m_cuts = _cross(p_in, f_in) + _cross(p_out, f_out)
     xi, w = np.polynomial.legendre.leggauss(4)
     gp = np.zeros((seg.size, 4, 3))
     gp[..., 0] = l[seg, None] * (xi + 1) / 2
     com = np.einsum("p,epi->ei", w / 2, position(el, e_el[seg], l[seg], gp)[..., :2])
-    scene = vr.run.settings["scene"]
     g = np.asarray(scene["gravity"]["g"], dtype=float)[:2]
     mass = float(scene["material"]["rho"]) * vr.area * l[seg]
     m_weight = float(_cross(com - c, mass[:, None] * g[None]).sum())
     teeth = float(vr.run.probe("sprocket_torque")[1][k, 0])
     driver = float(vr.run.probe("drive")[1][k, 0])
     return {"t": float(vr.run.times[k]), "links": seg, "tight": tight, "slack": slack,
-            "arm_in": float(abs(_cross(p_in, u_in))), "arm_out": float(abs(_cross(p_out, u_out))),
+            "F_in": f_in, "F_out": f_out,
+            "arm_in": float(abs(_cross(p_in, f_in)) / np.linalg.norm(f_in)),
+            "arm_out": float(abs(_cross(p_out, f_out)) / np.linalg.norm(f_out)),
             "dT_R": (tight - slack) * R, "M_cuts": float(m_cuts), "M_weight": m_weight,
             "teeth": teeth, "driver": driver, "residual": teeth - float(m_cuts) - m_weight}
 
