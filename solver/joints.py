@@ -29,15 +29,23 @@ import numpy as np
 from solver.bodies import rotation2d
 from solver.errors import SolverError
 from solver.items import SystemView, shape_at
-from solver.markers import kron_rows
+from solver.markers import BodyPoint, GroundPoint, kron_rows
 
-__all__ = ["FixedJoint", "PinJoint", "PrismaticJoint", "RigidBodyConstraint", "SlidingJoint"]
+__all__ = [
+    "FixedJoint", "PinJoint", "PlanarPins", "PrismaticJoint", "RigidBodyConstraint",
+    "SlidingJoint",
+]
 
 
 @dataclass(frozen=True)
 class PinJoint:
     """Pin (planar) or spherical (spatial) joint ``r₁ − r₂ = 0`` between two points (mesh, body
-    or ground)."""
+    or ground).
+
+    A pin between points of planar bodies or the ground is evaluated by :class:`PlanarPins`
+    (the system evaluates all of them at once, this joint alone as a group of one); pins with a
+    mesh or spatial-body point by their markers.
+    """
 
     first: object
     second: object
@@ -59,27 +67,162 @@ class PinJoint:
         """No extra coordinates."""
         return np.zeros(0)
 
+    @classmethod
+    def grouped(cls, joints, views, starts):
+        """The pins among ``joints`` that :class:`PlanarPins` evaluates together.
+
+        Parameters
+        ----------
+        joints : sequence of joints
+            Every joint of a system, in order.
+        views : sequence of SystemView
+            Their views.
+        starts : ndarray of int (len(joints),)
+            Each joint's first row in the system's ``Φ``.
+
+        Returns
+        -------
+        groups : list of PlanarPins
+            At most one group (none if no joint is a planar pin).
+        taken : set of int
+            Positions in ``joints`` the group evaluates.
+        """
+        taken = [k for k, j in enumerate(joints) if type(j) is cls and _planar_pin(j)]
+        if not taken:
+            return [], set()
+        group = PlanarPins([joints[k] for k in taken], views[taken[0]],
+                           np.asarray(starts)[taken])
+        return [group], set(taken)
+
+    def _alone(self, ctx: SystemView) -> PlanarPins | None:
+        return PlanarPins([self], ctx, np.zeros(1, dtype=np.intp)) if _planar_pin(self) else None
+
     def _parts(self, ctx, t, q):
         return self.first.evaluate(ctx, t, q), self.second.evaluate(ctx, t, q)
 
     def constraints(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
-        """``Φ (2,)`` [m]."""
+        """``Φ (d,)`` [m]."""
+        group = self._alone(ctx)
+        if group is not None:
+            return group.constraints(t, q)
         (r1, _, _), (r2, _, _) = self._parts(ctx, t, q)
         return r1 - r2
 
     def jacobian(self, ctx: SystemView, t: float, q: np.ndarray) -> np.ndarray:
-        """``Φ_q (2, n)``."""
+        """``Φ_q (d, n)``."""
+        group = self._alone(ctx)
+        if group is not None:
+            J = np.zeros((2, ctx.n))
+            group.add_jacobian(J, t, q)
+            return J
         (_, J1, _), (_, J2, _) = self._parts(ctx, t, q)
         return J1 - J2
 
     def force_jacobian(self, ctx: SystemView, t: float, q: np.ndarray, lam: np.ndarray):
         """``∂(Φ_qᵀλ)/∂q`` as COO triplets (rows, cols, values)."""
+        group = self._alone(ctx)
+        if group is not None:
+            return tuple(a.tolist() for a in group.force_jacobian(t, q, lam))
         rows, cols, vals = [], [], []
         for sign, (_, _, curv) in zip((1.0, -1.0), self._parts(ctx, t, q), strict=True):
-            if curv is not None:
+            if curv is not None:  # a body point pinned to a mesh point
                 i, r_tt = curv
                 rows.append(i), cols.append(i), vals.append(sign * float(lam @ r_tt))
         return rows, cols, vals
+
+
+def _planar_pin(joint: PinJoint) -> bool:
+    """Whether both markers of a pin are planar body points or planar ground points."""
+    return all(type(m) is BodyPoint or (type(m) is GroundPoint and len(m.point) == 2)
+               for m in (joint.first, joint.second))
+
+
+class PlanarPins:
+    """Planar pins ``Φ_k = r_k¹ − r_k² = 0`` between points of planar bodies
+    (``r = x + R(θ) s``) or the ground, evaluated together: no loop over the pins.
+
+    Parameters
+    ----------
+    joints : sequence of PinJoint
+        Pins whose markers are :class:`~solver.markers.BodyPoint` or planar
+        :class:`~solver.markers.GroundPoint`.
+    view : SystemView
+        The system's view (the bodies' coordinates).
+    starts : ndarray of int (k,)
+        First row of each pin in the system's ``Φ`` (its rows are ``start, start + 1``).
+
+    Notes
+    -----
+    With ``ρ = R(θ) s`` the Jacobian of a body point is ``[I, ρ⊥]`` on ``(x, y, θ)``,
+    ``ρ⊥ = (−ρ_y, ρ_x)``, and its only second derivative ``∂²r/∂θ² = −ρ``, so ``∂(Φ_qᵀλ)/∂q``
+    of pin ``k`` has one entry per body marker, ``∓ λ_k·ρ`` on ``(θ, θ)``.
+    """
+
+    def __init__(self, joints, view: SystemView, starts: np.ndarray) -> None:
+        starts = np.asarray(starts, dtype=np.intp)
+        self.rows = np.stack([starts, starts + 1], axis=1).ravel()  # (2k,) rows of Φ
+        self._sides = [self._side(joints, starts, view, a) for a in ("first", "second")]
+
+    @staticmethod
+    def _side(joints, starts, view: SystemView, attr: str) -> dict:
+        """One marker of every pin: the pins with a body point there (their rows, body
+        coordinates ``(x, y, θ)`` and local points) and the ground points of the others."""
+        body, idx, s, ground = [], [], [], np.zeros((len(joints), 2))
+        for k, j in enumerate(joints):
+            m = getattr(j, attr)
+            if type(m) is GroundPoint:
+                ground[k] = m.point
+                continue
+            view.body(m.body, "marker")
+            coords = view.body_index[m.body]
+            if len(coords) != 3:
+                raise SolverError(f"joint {j.name!r}: body {m.body!r} is not a planar body "
+                                  "(x, y, θ)")
+            body.append(k), idx.append(coords), s.append(m.s)
+        body = np.asarray(body, dtype=np.intp)
+        idx = np.asarray(idx, dtype=np.intp).reshape(-1, 3)
+        return dict(body=body, rows=starts[body], idx=idx,
+                    s=np.asarray(s, dtype=float).reshape(-1, 2), ground=ground)
+
+    @staticmethod
+    def _rho(side: dict, q: np.ndarray) -> np.ndarray:
+        """``ρ = R(θ) s`` ``(k_b, 2)`` of the side's body points [m]."""
+        th = q[side["idx"][:, 2]]
+        c, sn = np.cos(th), np.sin(th)
+        s = side["s"]
+        return np.stack([c * s[:, 0] - sn * s[:, 1], sn * s[:, 0] + c * s[:, 1]], axis=1)
+
+    def _position(self, side: dict, q: np.ndarray) -> np.ndarray:
+        r = side["ground"].copy()
+        r[side["body"]] = q[side["idx"][:, :2]] + self._rho(side, q)
+        return r
+
+    def constraints(self, t: float, q: np.ndarray) -> np.ndarray:
+        """``Φ (2k,)`` [m] on :attr:`rows`, pin after pin."""
+        first, second = self._sides
+        return (self._position(first, q) - self._position(second, q)).ravel()
+
+    def add_jacobian(self, J: np.ndarray, t: float, q: np.ndarray) -> None:
+        """Add ``Φ_q`` to the system's dense ``J (m, n)`` in place (rows :attr:`rows`)."""
+        for sign, side in zip((1.0, -1.0), self._sides, strict=True):
+            rho, r0, idx = self._rho(side, q), side["rows"], side["idx"]
+            # a pin's two markers may share a body: add side by side (within one side every
+            # (row, column) is distinct)
+            J[r0, idx[:, 0]] += sign
+            J[r0 + 1, idx[:, 1]] += sign
+            J[r0, idx[:, 2]] -= sign * rho[:, 1]
+            J[r0 + 1, idx[:, 2]] += sign * rho[:, 0]
+
+    def force_jacobian(self, t: float, q: np.ndarray, lam: np.ndarray):
+        """``∂(Φ_qᵀλ)/∂q`` as COO triplets ``(rows, cols, values)`` of arrays, ``lam`` the
+        system's multipliers (the pins' at :attr:`rows`)."""
+        rows, vals = [], []
+        for sign, side in zip((1.0, -1.0), self._sides, strict=True):
+            rho, r0 = self._rho(side, q), side["rows"]
+            rows.append(side["idx"][:, 2])
+            vals.append(-sign * (lam[r0] * rho[:, 0] + lam[r0 + 1] * rho[:, 1]))
+        rows = np.concatenate(rows)
+        return rows, rows.copy(), np.concatenate(vals)
 
 
 def _angle(view: SystemView, marker, who: str) -> int | None:

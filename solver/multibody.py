@@ -123,12 +123,39 @@ class MultibodySystem(MechanicalSystem):
             [0] + [j.n_equations(c) for j, c in zip(self.joints, self._contexts, strict=True)]
         )
         super().__init__(self._reduced_mass(), n_constraints=int(self._rows[-1]))
+        self._joint_groups, self._single_joints = self._group_joints()
         # fixed CSR pattern of the sparse tangents on the system coordinates (grown when an
         # entry first appears); position 0 of its data is a trash slot for entries that fall on
         # driven coordinates, so positions are offset by one
         self._pattern, self._positions = _Pattern(self.n), {}
         for f, view in zip(self.items, self._views, strict=True):
             f.bind(view)
+
+    def _group_joints(self) -> tuple[list, list]:
+        """Joints evaluated together and the others.
+
+        A joint kind may offer ``grouped(joints, views, starts)`` (a classmethod): it returns
+        evaluators of several of its joints at once — each with ``rows`` (its rows of ``Φ``),
+        ``constraints(t, x)`` (on those rows), ``add_jacobian(J, t, x)`` (in place into the dense
+        full Jacobian) and ``force_jacobian(t, x, λ)`` (COO arrays, ``λ`` all multipliers) — and
+        the positions of the joints they take; every other joint is evaluated on its own as
+        ``(joint, view, first row, end row)``.
+        """
+        groups, taken = [], set()
+        for kind in dict.fromkeys(type(j) for j in self.joints):
+            hook = getattr(kind, "grouped", None)
+            if hook is not None:
+                found, positions = hook(self.joints, self._contexts, self._rows[:-1])
+                groups += found
+                taken |= positions
+        single = [
+            (j, c, int(a), int(b))
+            for k, (j, c, a, b) in enumerate(
+                zip(self.joints, self._contexts, self._rows[:-1], self._rows[1:], strict=True)
+            )
+            if k not in taken
+        ]
+        return groups, single
 
     def _item_view(self, item) -> SystemView:
         mesh = getattr(item, "mesh", None)
@@ -600,14 +627,20 @@ class MultibodySystem(MechanicalSystem):
         if not self.joints:
             return np.zeros(0)
         x = self.expand(t, q)[0]
-        return np.concatenate(
-            [j.constraints(c, t, x) for j, c in zip(self.joints, self._contexts, strict=True)]
-        )
+        phi = np.empty(self.n_constraints)
+        for g in self._joint_groups:
+            phi[g.rows] = g.constraints(t, x)
+        for j, c, a, b in self._single_joints:
+            phi[a:b] = j.constraints(c, t, x)
+        return phi
 
     def _full_jacobian(self, t, x) -> np.ndarray:
-        return np.vstack(
-            [j.jacobian(c, t, x) for j, c in zip(self.joints, self._contexts, strict=True)]
-        )
+        J = np.zeros((self.n_constraints, self.n_full))
+        for g in self._joint_groups:
+            g.add_jacobian(J, t, x)
+        for j, c, a, b in self._single_joints:
+            J[a:b] = j.jacobian(c, t, x)
+        return J
 
     def constraint_jacobian(self, t, q):
         if not self.joints:
@@ -626,19 +659,16 @@ class MultibodySystem(MechanicalSystem):
 
     def constraint_force_jacobian(self, t, q, lam):
         x = self.expand(t, q)[0]
-        rows, cols, vals = [], [], []
-        for j, c, a, b in zip(
-            self.joints, self._contexts, self._rows[:-1], self._rows[1:], strict=True
-        ):
-            r_, c_, v_ = j.force_jacobian(c, t, x, lam[a:b])
-            rows.extend(r_)
-            cols.extend(c_)
-            vals.extend(v_)
-        r = self.root[np.asarray(rows, dtype=np.intp)]
-        c = self.root[np.asarray(cols, dtype=np.intp)]
+        parts = [g.force_jacobian(t, x, lam) for g in self._joint_groups]
+        parts += [j.force_jacobian(c, t, x, lam[a:b]) for j, c, a, b in self._single_joints]
+        none = np.zeros(0, dtype=np.intp)
+        rows = np.concatenate([np.asarray(p[0], dtype=np.intp) for p in parts] + [none])
+        cols = np.concatenate([np.asarray(p[1], dtype=np.intp) for p in parts] + [none])
+        vals = np.concatenate([np.asarray(p[2], dtype=float) for p in parts] + [np.zeros(0)])
+        r, c = self.root[rows], self.root[cols]
         keep = (r >= 0) & (c >= 0)
         return sp.coo_matrix(
-            (np.asarray(vals, dtype=float)[keep], (r[keep], c[keep])), shape=(self.n, self.n)
+            (vals[keep], (r[keep], c[keep])), shape=(self.n, self.n)
         ).tocsr()
 
 
