@@ -113,7 +113,8 @@ class PinJoint:
         group = self._alone(ctx)
         if group is not None:
             J = np.zeros((2, ctx.n))
-            group.add_jacobian(J, t, q)
+            rows, cols, vals = group.jacobian_entries(t, q)
+            np.add.at(J, (rows, cols), vals)
             return J
         (_, J1, _), (_, J2, _) = self._parts(ctx, t, q)
         return J1 - J2
@@ -202,16 +203,17 @@ class PlanarPins:
         first, second = self._sides
         return (self._position(first, q) - self._position(second, q)).ravel()
 
-    def add_jacobian(self, J: np.ndarray, t: float, q: np.ndarray) -> None:
-        """Add ``Φ_q`` to the system's dense ``J (m, n)`` in place (rows :attr:`rows`)."""
+    def jacobian_entries(self, t: float, q: np.ndarray):
+        """``Φ_q`` as COO triplets ``(rows, cols, values)`` of arrays (rows of the system's
+        ``Φ``); a pin whose two markers share a body repeats entries (to be summed)."""
+        rows, cols, vals = [], [], []
         for sign, side in zip((1.0, -1.0), self._sides, strict=True):
             rho, r0, idx = self._rho(side, q), side["rows"], side["idx"]
-            # a pin's two markers may share a body: add side by side (within one side every
-            # (row, column) is distinct)
-            J[r0, idx[:, 0]] += sign
-            J[r0 + 1, idx[:, 1]] += sign
-            J[r0, idx[:, 2]] -= sign * rho[:, 1]
-            J[r0 + 1, idx[:, 2]] += sign * rho[:, 0]
+            ones = np.full(r0.size, sign)
+            rows += [r0, r0 + 1, r0, r0 + 1]
+            cols += [idx[:, 0], idx[:, 1], idx[:, 2], idx[:, 2]]
+            vals += [ones, ones, -sign * rho[:, 1], sign * rho[:, 0]]
+        return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
 
     def force_jacobian(self, t: float, q: np.ndarray, lam: np.ndarray):
         """``∂(Φ_qᵀλ)/∂q`` as COO triplets ``(rows, cols, values)`` of arrays, ``lam`` the

@@ -136,8 +136,8 @@ class MultibodySystem(MechanicalSystem):
 
         A joint kind may offer ``grouped(joints, views, starts)`` (a classmethod): it returns
         evaluators of several of its joints at once — each with ``rows`` (its rows of ``Φ``),
-        ``constraints(t, x)`` (on those rows), ``add_jacobian(J, t, x)`` (in place into the dense
-        full Jacobian) and ``force_jacobian(t, x, λ)`` (COO arrays, ``λ`` all multipliers) — and
+        ``constraints(t, x)`` (on those rows), ``jacobian_entries(t, x)`` and
+        ``force_jacobian(t, x, λ)`` (COO arrays on the full coordinates, ``λ`` all multipliers) — and
         the positions of the joints they take; every other joint is evaluated on its own as
         ``(joint, view, first row, end row)``.
         """
@@ -634,28 +634,35 @@ class MultibodySystem(MechanicalSystem):
             phi[a:b] = j.constraints(c, t, x)
         return phi
 
-    def _full_jacobian(self, t, x) -> np.ndarray:
-        J = np.zeros((self.n_constraints, self.n_full))
-        for g in self._joint_groups:
-            g.add_jacobian(J, t, x)
-        for j, c, a, b in self._single_joints:
-            J[a:b] = j.jacobian(c, t, x)
-        return J
+    def _jacobian_entries(self, t, x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``Φ_x`` on the full coordinates as COO ``(rows, cols, values)``, its nonzeros only
+        (the structure a dense ``Φ_x`` would have as CSR)."""
+        parts = [g.jacobian_entries(t, x) for g in self._joint_groups]
+        for j, c, a, _ in self._single_joints:
+            Jk = j.jacobian(c, t, x)
+            r, k = np.nonzero(Jk)
+            parts.append((r + a, k, Jk[r, k]))
+        rows, cols, vals = (np.concatenate([p[i] for p in parts]) for i in range(3))
+        keep = vals != 0.0
+        return rows[keep].astype(np.intp), cols[keep].astype(np.intp), vals[keep]
 
     def constraint_jacobian(self, t, q):
         if not self.joints:
             return sp.csr_matrix((0, self.n))
-        J = self._full_jacobian(t, self.expand(t, q)[0])
-        if self._driven:
-            J = J @ self._T
-        return sp.csr_matrix(J)
+        rows, cols, vals = self._jacobian_entries(t, self.expand(t, q)[0])
+        c = self.root[cols]  # Φ_x T: a driven column goes to its master, or is dropped
+        keep = c >= 0
+        return sp.coo_matrix((vals[keep], (rows[keep], c[keep])),
+                             shape=(self.n_constraints, self.n)).tocsr()
 
     def constraint_velocity_rhs(self, t, q):
         """``ν = −Φ_t``: the drivers move the driven coordinates, ``Φ_t = Φ_x ġ``."""
         if not self.joints or not self._driven:
             return np.zeros(self.n_constraints)
-        J = self._full_jacobian(t, self.expand(t, q)[0])
-        return -(J[:, self.n_free :] @ self.driver_states(t)[1])
+        rows, cols, vals = self._jacobian_entries(t, self.expand(t, q)[0])
+        gd = np.zeros(self.n_full)
+        gd[self.n_free :] = self.driver_states(t)[1]
+        return -np.bincount(rows, weights=vals * gd[cols], minlength=self.n_constraints)
 
     def constraint_force_jacobian(self, t, q, lam):
         x = self.expand(t, q)[0]

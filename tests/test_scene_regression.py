@@ -6,6 +6,8 @@ pipelines it replaced, not against itself. The state must agree to 1e-9 relative
 1e-8 of its largest value: the compiled force kernels (issue 13) sum in another order, and the
 probes that difference internal forces (a span tension of mN out of element forces of tens of N,
 a support reaction, a strain of 1e-6) keep fewer digits than the state (measured ≤ 6e-9).
+The rigid-link half vehicle (thesis model (1), 0.02 s) was recorded at main d25bb62, before
+its 76 planar pins were evaluated together (issue 13), and is held to 1e-10 (its ``rtol``).
 The two eight-link chains (continuum beams with ν = 0.3) were recorded again when the Poisson
 remedy became the default for ν ≠ 0 (issue 15): their entries say so (``recorded``).
 The drive and T-mechanism samples, recorded with their former drive-dialect
@@ -41,9 +43,12 @@ def _close(a, b, rtol: float = RTOL) -> bool:
 @pytest.mark.parametrize("scene", sorted(REF))
 def test_scene_results_unchanged(scene):
     ref = REF[scene]
+    rtol = ref.get("rtol")  # an entry recorded to check a change of round-off only
     t, q, probes = run_scene_short(ROOT / scene, ref["horizon"])
     assert t == pytest.approx(ref["t"], rel=1e-12)
-    assert _close(q, ref["q"]), f"{scene}: state differs by {np.max(np.abs(q - ref['q'])):.3g}"
+    assert _close(q, ref["q"], rtol or RTOL), (
+        f"{scene}: state differs by {np.max(np.abs(q - ref['q'])):.3g}"
+    )
     assert set(probes) == set(ref["probes"])
     for name, value in ref["probes"].items():
-        assert _close(probes[name], value, PROBE_RTOL), f"{scene}: probe {name!r} differs"
+        assert _close(probes[name], value, rtol or PROBE_RTOL), f"{scene}: probe {name!r} differs"

@@ -5,7 +5,8 @@ pipelines as they were at commit 3ca68fc (before the multibody redesign of issue
 ``tests/test_scene_regression.py`` can check that the redesign keeps every scene's results to
 1e-9 relative. Re-running it after a deliberate change of results replaces the reference: say so
 in the commit message. (The eight-link chains were recorded again, alone, when the Poisson remedy
-became the scene default for ν ≠ 0; their entries carry a ``recorded`` note.)
+became the scene default for ν ≠ 0; their entries carry a ``recorded`` note, as does the
+rigid-link half vehicle, added at main d25bb62 with an ``rtol`` of 1e-10 for issue 13.)
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ HORIZONS = {
     "samples/drives/belt_drive_planar.toml": 0.01,
     "samples/drives/chain_drive.toml": 0.01,
     "samples/drives/t_junction.toml": 0.005,
+    "samples/vehicle/half_vehicle_rigid.toml": 0.02,
 }
 
 
