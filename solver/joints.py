@@ -17,7 +17,10 @@ here and enforced by the index-3 implicit integrators:
   frames. ``u`` and ``m`` carry no mass; the constraint rows determine them.
 
 A joint sees the system through a :class:`SystemView` (coordinate slices, the mesh and
-``e = B q + b(t)``) and returns ``Φ``, dense-row Jacobians and ``∂(Φ_qᵀλ)/∂q``.
+``e = B q + b(t)``) and returns ``Φ``, dense-row Jacobians and ``∂(Φ_qᵀλ)/∂q``. A kind may also
+evaluate many of its joints at once (``grouped``, see
+:meth:`~solver.multibody.MultibodySystem._group_joints`): the pins between planar bodies and the
+ground — a rigid-link track has one per link — are :class:`PlanarPins`, vectorised over the pins.
 """
 
 from __future__ import annotations

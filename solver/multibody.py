@@ -15,7 +15,8 @@ markers (:mod:`solver.markers`) and see the full coordinates through a
   their own coordinates and the joints they carry themselves (``own_joints()``, e.g. the
   orthonormality of a spatial body's natural coordinates);
 * joints give ``Φ(t, q) = 0`` rows with their Jacobian and ``∂(Φ_qᵀλ)/∂q`` for the index-3
-  HHT / generalized-α integrators;
+  HHT / generalized-α integrators, one by one or, for a kind that groups them (the planar
+  pins), all of a kind at once;
 * force items — force elements (:mod:`solver.force_elements`) and contacts
   (:mod:`solver.contact`), any number of each — add generalized forces and their exact
   tangents, summed on one fixed sparsity pattern (or in place into dense arrays for the small
@@ -135,10 +136,10 @@ class MultibodySystem(MechanicalSystem):
         """Joints evaluated together and the others.
 
         A joint kind may offer ``grouped(joints, views, starts)`` (a classmethod): it returns
-        evaluators of several of its joints at once — each with ``rows`` (its rows of ``Φ``),
-        ``constraints(t, x)`` (on those rows), ``jacobian_entries(t, x)`` and
-        ``force_jacobian(t, x, λ)`` (COO arrays on the full coordinates, ``λ`` all multipliers) — and
-        the positions of the joints they take; every other joint is evaluated on its own as
+        evaluators of several of its joints at once and the positions of the joints they take.
+        An evaluator has ``rows`` (its rows of ``Φ``), ``constraints(t, x)`` (on those rows),
+        ``jacobian_entries(t, x)`` and ``force_jacobian(t, x, λ)`` (COO arrays on the full
+        coordinates, ``λ`` all multipliers). Every other joint is evaluated on its own as
         ``(joint, view, first row, end row)``.
         """
         groups, taken = [], set()
