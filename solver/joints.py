@@ -177,7 +177,7 @@ class PlanarPins:
             if type(m) is GroundPoint:
                 ground[k] = m.point
                 continue
-            view.body(m.body, "marker")
+            view.body(m.body, f"joint {j.name!r}")
             coords = view.body_index[m.body]
             if len(coords) != 3:
                 raise SolverError(f"joint {j.name!r}: body {m.body!r} is not a planar body "

@@ -129,6 +129,6 @@ def test_one_pin_alone_equals_its_rows_in_the_system():
 
 
 def test_unknown_body_is_named():
-    with pytest.raises(SolverError, match="unknown body 'nope'"):
+    with pytest.raises(SolverError, match="joint 'p': unknown body 'nope'"):
         MultibodySystem(bodies=[PlanarBody("a", 1.0, 0.1)],
                         joints=[PinJoint(BodyPoint("a"), BodyPoint("nope"), "p")])
