@@ -15,7 +15,8 @@ markers (:mod:`solver.markers`) and see the full coordinates through a
   their own coordinates and the joints they carry themselves (``own_joints()``, e.g. the
   orthonormality of a spatial body's natural coordinates);
 * joints give ``Φ(t, q) = 0`` rows with their Jacobian and ``∂(Φ_qᵀλ)/∂q`` for the index-3
-  HHT / generalized-α integrators;
+  HHT / generalized-α integrators, one by one or, for a kind that groups them (the planar
+  pins), all of a kind at once;
 * force items — force elements (:mod:`solver.force_elements`) and contacts
   (:mod:`solver.contact`), any number of each — add generalized forces and their exact
   tangents, summed on one fixed sparsity pattern (or in place into dense arrays for the small
@@ -123,12 +124,39 @@ class MultibodySystem(MechanicalSystem):
             [0] + [j.n_equations(c) for j, c in zip(self.joints, self._contexts, strict=True)]
         )
         super().__init__(self._reduced_mass(), n_constraints=int(self._rows[-1]))
+        self._joint_groups, self._single_joints = self._group_joints()
         # fixed CSR pattern of the sparse tangents on the system coordinates (grown when an
         # entry first appears); position 0 of its data is a trash slot for entries that fall on
         # driven coordinates, so positions are offset by one
         self._pattern, self._positions = _Pattern(self.n), {}
         for f, view in zip(self.items, self._views, strict=True):
             f.bind(view)
+
+    def _group_joints(self) -> tuple[list, list]:
+        """Joints evaluated together and the others.
+
+        A joint kind may offer ``grouped(joints, views, starts)`` (a classmethod): it returns
+        evaluators of several of its joints at once and the positions of the joints they take.
+        An evaluator has ``rows`` (its rows of ``Φ``), ``constraints(t, x)`` (on those rows),
+        ``jacobian_entries(t, x)`` and ``force_jacobian(t, x, λ)`` (COO arrays on the full
+        coordinates, ``λ`` all multipliers). Every other joint is evaluated on its own as
+        ``(joint, view, first row, end row)``.
+        """
+        groups, taken = [], set()
+        for kind in dict.fromkeys(type(j) for j in self.joints):
+            hook = getattr(kind, "grouped", None)
+            if hook is not None:
+                found, positions = hook(self.joints, self._contexts, self._rows[:-1])
+                groups += found
+                taken |= positions
+        single = [
+            (j, c, int(a), int(b))
+            for k, (j, c, a, b) in enumerate(
+                zip(self.joints, self._contexts, self._rows[:-1], self._rows[1:], strict=True)
+            )
+            if k not in taken
+        ]
+        return groups, single
 
     def _item_view(self, item) -> SystemView:
         mesh = getattr(item, "mesh", None)
@@ -600,45 +628,55 @@ class MultibodySystem(MechanicalSystem):
         if not self.joints:
             return np.zeros(0)
         x = self.expand(t, q)[0]
-        return np.concatenate(
-            [j.constraints(c, t, x) for j, c in zip(self.joints, self._contexts, strict=True)]
-        )
+        phi = np.empty(self.n_constraints)
+        for g in self._joint_groups:
+            phi[g.rows] = g.constraints(t, x)
+        for j, c, a, b in self._single_joints:
+            phi[a:b] = j.constraints(c, t, x)
+        return phi
 
-    def _full_jacobian(self, t, x) -> np.ndarray:
-        return np.vstack(
-            [j.jacobian(c, t, x) for j, c in zip(self.joints, self._contexts, strict=True)]
-        )
+    def _jacobian_entries(self, t, x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``Φ_x`` on the full coordinates as COO ``(rows, cols, values)``, its nonzeros only
+        (the structure a dense ``Φ_x`` would have as CSR)."""
+        parts = [g.jacobian_entries(t, x) for g in self._joint_groups]
+        for j, c, a, _ in self._single_joints:
+            Jk = j.jacobian(c, t, x)
+            r, k = np.nonzero(Jk)
+            parts.append((r + a, k, Jk[r, k]))
+        rows, cols, vals = (np.concatenate([p[i] for p in parts]) for i in range(3))
+        keep = vals != 0.0
+        return rows[keep].astype(np.intp), cols[keep].astype(np.intp), vals[keep]
 
     def constraint_jacobian(self, t, q):
         if not self.joints:
             return sp.csr_matrix((0, self.n))
-        J = self._full_jacobian(t, self.expand(t, q)[0])
-        if self._driven:
-            J = J @ self._T
-        return sp.csr_matrix(J)
+        rows, cols, vals = self._jacobian_entries(t, self.expand(t, q)[0])
+        c = self.root[cols]  # Φ_x T: a driven column goes to its master, or is dropped
+        keep = c >= 0
+        return sp.coo_matrix((vals[keep], (rows[keep], c[keep])),
+                             shape=(self.n_constraints, self.n)).tocsr()
 
     def constraint_velocity_rhs(self, t, q):
         """``ν = −Φ_t``: the drivers move the driven coordinates, ``Φ_t = Φ_x ġ``."""
         if not self.joints or not self._driven:
             return np.zeros(self.n_constraints)
-        J = self._full_jacobian(t, self.expand(t, q)[0])
-        return -(J[:, self.n_free :] @ self.driver_states(t)[1])
+        rows, cols, vals = self._jacobian_entries(t, self.expand(t, q)[0])
+        gd = np.zeros(self.n_full)
+        gd[self.n_free :] = self.driver_states(t)[1]
+        return -np.bincount(rows, weights=vals * gd[cols], minlength=self.n_constraints)
 
     def constraint_force_jacobian(self, t, q, lam):
         x = self.expand(t, q)[0]
-        rows, cols, vals = [], [], []
-        for j, c, a, b in zip(
-            self.joints, self._contexts, self._rows[:-1], self._rows[1:], strict=True
-        ):
-            r_, c_, v_ = j.force_jacobian(c, t, x, lam[a:b])
-            rows.extend(r_)
-            cols.extend(c_)
-            vals.extend(v_)
-        r = self.root[np.asarray(rows, dtype=np.intp)]
-        c = self.root[np.asarray(cols, dtype=np.intp)]
+        parts = [g.force_jacobian(t, x, lam) for g in self._joint_groups]
+        parts += [j.force_jacobian(c, t, x, lam[a:b]) for j, c, a, b in self._single_joints]
+        none = np.zeros(0, dtype=np.intp)
+        rows = np.concatenate([np.asarray(p[0], dtype=np.intp) for p in parts] + [none])
+        cols = np.concatenate([np.asarray(p[1], dtype=np.intp) for p in parts] + [none])
+        vals = np.concatenate([np.asarray(p[2], dtype=float) for p in parts] + [np.zeros(0)])
+        r, c = self.root[rows], self.root[cols]
         keep = (r >= 0) & (c >= 0)
         return sp.coo_matrix(
-            (np.asarray(vals, dtype=float)[keep], (r[keep], c[keep])), shape=(self.n, self.n)
+            (vals[keep], (r[keep], c[keep])), shape=(self.n, self.n)
         ).tocsr()
 
 
