@@ -207,6 +207,19 @@ LADDERS: dict[str, Ladder] = {
     ),
     # §2.6.2 T mechanism released from rest: 0.4 s (C falls ~0.2 m), steps dividing the 40 ms
     # outputs; members are CAD topology (no elements axis).
+    # The thesis's half tracked vehicle (samples/vehicle): 0.2 s of the settle under gravity
+    # (the first drop to the 43 mm peak and back), the chassis height; the 64 links are the
+    # chain's topology. The reference is the scene's HHT at a quarter of the smallest step.
+    "half_vehicle": Ladder(
+        elements=(64,),
+        steps=(4e-3, 2e-3, 1e-3),
+        t_end=0.2,
+        refine_elements=False,
+        probe="chassis_height",
+        from_start=True,
+        target=1e-2,
+        rationale="half vehicle, 0.2 s of the settle: steps 4–1 ms, chassis height",
+    ),
     "t_junction": Ladder(
         elements=(7,),
         steps=(4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4),

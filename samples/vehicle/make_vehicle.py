@@ -285,6 +285,11 @@ values = [0.0, {DRIVE_OMEGA!r}]}}
 quantity = "body"
 body = "chassis"
 
+[probes.chassis_height]  # the settlement: what `icada bench` measures errors on
+quantity = "body"
+body = "chassis"
+coordinate = "y"
+
 [probes.sprocket]
 quantity = "body"
 body = "sprocket"
