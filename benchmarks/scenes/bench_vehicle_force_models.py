@@ -1,0 +1,357 @@
+"""Thesis Table III on the planar half vehicle: every force model the vehicle accepts, timed.
+
+The thesis (§5.4, Table III) times whole runs of the 3-D tracked vehicle with five elastic force
+models, relative to its simplified Euler–Bernoulli model (EB 1 : elastic line 37 : continuum
+mechanics 128 : CM 522 57 : CM 422 47), and shows that the axial strain along the right chain at
+5 s agrees between them (Figs. 57, 61). Here the same comparison on the planar half vehicle of
+samples/vehicle/half_vehicle.toml (64 planar links, closed loop, sprocket teeth, wheels on belt
+contacts, HHT h = 2 ms), one row per force model / element / Gauss rule it accepts:
+
+* ``cable-eb`` on cable2d (the scene's model; exact axial strain and curvature, thesis
+  Eq. 4.8–4.10) stands for the thesis's EB: the thesis's EB is the *simplified* model with
+  constant stiffness matrices (§4.6, ``simplified-eb``), which the solver refuses on this mesh
+  because the links on the arcs are curved at rest (docs/vehicle.md §2.3); its kernel is timed on
+  the links' chords instead (same element, same state; cost only, the forces are not the
+  vehicle's);
+* ``elastic-line`` on beam2d with 7 axial points (EL, as in Table III) and with the solver's 5;
+* ``continuum`` on beam2d with the rules full / 522 / 422: 5×3 / 5×2 / 4×2 points in the plane
+  (the thesis's 5×3×3 / 5×2×2 / 4×2×2 without the z direction);
+* ``neo-hookean`` on beam2d with the same three rules (no thesis label).
+
+The beam2d mesh is ``icada convert track.step --links 64 --link-joint pin --element beam2d
+--tol 1e-3`` with the scene's link section (Python API, as make_vehicle.write_mesh writes the
+cable mesh), written to a temporary folder; the scene is changed only through ``load_scene``
+overrides (``geometry.file``, ``element.type``, ``force.*``, ``output.t_end``).
+
+Measured:
+
+* ``runs``: the scene from rest for ``--t-end`` (default 0.2 s, the settle's first 100 steps) per
+  model: CPU and wall time, steps, Newton iterations, residual and tangent calls, the CPU time
+  spent inside the elastic force model's calls (forces, tangent, energy) and its share of the
+  run; the axial strain at the 64 link middles at the end against the cable-eb run (largest and
+  RMS difference, also relative to the mean |strain|);
+* ``kernels``: CPU µs of one elastic force call, one tangent call and both (a Newton iteration's
+  element work) of the 64 links, on each model's state at the end of its own run (with
+  ``--no-run`` on the reference state: the compiled kernels have no branch on the values, so the
+  cost per call does not depend on the state), round-robin over the models, least of
+  ``--repeats``; ratios against cable-eb and against simplified-eb beside the thesis's.
+
+Usage::
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_force_models.py [--t-end 0.2]
+        [--models all|cable-eb,continuum-full,...] [--no-run] [--repeats 5] [--quick] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import inspect
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import (  # noqa: E402
+    ROOT,
+    cpu_per_call_interleaved,
+    load_average,
+    parser,
+    print_table,
+    single_blas_thread,
+    timed,
+    write_json,
+)
+from benchmarks.scenes.bench_table3 import THESIS, THESIS_POINTS  # noqa: E402
+
+sys.path.insert(0, str(ROOT / "samples" / "vehicle"))
+
+__all__ = ["COMBOS", "beam_mesh", "chord_simplified_eb", "kernel_rows", "main", "run_combo"]
+
+SCENE = ROOT / "samples" / "vehicle" / "half_vehicle.toml"
+#: The elastic force model's calls timed inside a run (whatever of them the model has).
+ELASTIC_CALLS = ("forces", "tangent", "tangents", "energy", "damping_forces", "damping_matrix",
+                 "damping_stiffness")
+#: A contact item's calls timed inside a run (solver.multibody's item protocol).
+CONTACT_CALLS = ("add_forces", "add_tangent_parts", "add_dense_tangent")
+#: name -> (scene force model, element, extra [force] keys, Table III row (a key of
+#: bench_table3.THESIS) or None, label, run by default).
+COMBOS = {
+    "cable-eb": ("cable-eb", "cable2d", {}, "simplified EB", "EB: exact EB (the scene's)", True),
+    "simplified-eb": ("simplified-eb", "cable2d", {}, "simplified EB", "EB §4.6 (refused)", True),
+    "elastic-line-7": ("elastic-line", "beam2d", {"n_gauss": 7}, "elastic line", "EL", True),
+    "elastic-line-5": ("elastic-line", "beam2d", {}, None, "- (EL, 5 points)", False),
+    "continuum-full": ("continuum", "beam2d", {"rule": "full"}, "CM full", "CM", True),
+    "continuum-522": ("continuum", "beam2d", {"rule": "522"}, "CM 522", "CM522", True),
+    "continuum-422": ("continuum", "beam2d", {"rule": "422"}, "CM 422", "CM422", True),
+    "neo-hookean-full": ("neo-hookean", "beam2d", {"rule": "full"}, None, "-", True),
+    "neo-hookean-522": ("neo-hookean", "beam2d", {"rule": "522"}, None, "-", False),
+    "neo-hookean-422": ("neo-hookean", "beam2d", {"rule": "422"}, None, "-", False),
+}
+
+
+def beam_mesh(folder: Path) -> Path:
+    """The 64 pinned links as beam2d elements with the scene's section, in ``folder``."""
+    import make_track as mt
+    import make_vehicle as mv
+
+    from icada.conversion import convert
+    from icada.io import read
+    from solver.elements import Section
+
+    conv = convert(read(str(SCENE.parent / "track.step")), element="beam2d", tol=1e-3,
+                   links=mt.N_LINKS, link_joint="pin",
+                   section=Section.rectangle(mv.WIDTH, mv.HEIGHT))
+    path = folder / "track_links_beam2d.h5"
+    conv.mesh.save(str(path))
+    return path
+
+
+def _overrides(name: str, beam: Path, t_end: float) -> dict:
+    model, element, extra, *_ = COMBOS[name]
+    ov = {"output.t_end": t_end, "output.dt": min(0.01, t_end), "force.model": model,
+          **{f"force.{k}": v for k, v in extra.items()}}
+    if element != "cable2d":
+        ov.update({"geometry.file": str(beam), "element.type": element})
+    return ov
+
+
+def _points(name: str, force) -> str:
+    """Integration points x y of the model as built (Table III's columns, planar)."""
+    from solver.forces import RULES
+
+    model, _, extra, *_ = COMBOS[name]
+    if model in ("continuum", "neo-hookean"):
+        return " ".join(map(str, RULES[extra.get("rule", "full")][2]))
+    if model == "simplified-eb":
+        return "- -"
+    n = extra.get("n_gauss", inspect.signature(type(force)).parameters["n_gauss"].default)
+    return f"{n} -"
+
+
+def _instrument(obj, box: list[float], calls: tuple[str, ...] = ELASTIC_CALLS) -> None:
+    """Wrap ``calls`` of ``obj`` on the instance so their CPU time adds up in ``box[0]``."""
+    for call in calls:
+        fn = getattr(obj, call, None)
+        if fn is None:
+            continue
+
+        def timed_call(*args, _fn=fn, **kw):
+            c0 = time.process_time()
+            try:
+                return _fn(*args, **kw)
+            finally:
+                box[0] += time.process_time() - c0
+
+        setattr(obj, call, timed_call)
+
+
+def _element_state(b, t: float, q: np.ndarray) -> np.ndarray:
+    """Element coordinates ``(64, n_coords)`` of the reduced state ``q`` at ``t``."""
+    system, mesh = b.model, b.mesh
+    x, _ = system.expand(t, q, np.zeros_like(q))
+    e = system.view.mesh_state(t, x, np.zeros_like(x))[0]
+    return e[mesh.dof_map]
+
+
+def _strains(b, t: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Axial Green strain at the 64 link middles and the middles in the chassis frame [m]."""
+    import vehicle_results as vr
+
+    force, mid = vr.link_tensions(b, t, q)  # E A ε
+    return force / (b.scene.material["E"] * b.mesh.element.section.area), mid
+
+
+def run_combo(name: str, beam: Path, t_end: float) -> dict:
+    """Build and run the scene with one force model; the measured row (failures as measured).
+
+    Returns a dict with ``status`` ("ok", "refused" when the scene cannot be built, "failed" when
+    the run stops early, with ``message``), the work, the elastic CPU share and, when built, the
+    build ``b`` and the end state (``t``, ``q``) under the keys ``_b``, ``_t``, ``_q``.
+    """
+    from icada.errors import IcadaError
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run
+
+    row = {"combo": name, "thesis": COMBOS[name][4]}
+    try:
+        b = build(load_scene(SCENE, _overrides(name, beam, t_end)))
+    except IcadaError as exc:
+        return {**row, "status": "refused", "message": str(exc).split(": ", 1)[-1]}
+    ancf = b.model.model
+    row["points"] = _points(name, ancf.elastic)
+    ee0 = _element_state(b, 0.0, b.q0)
+    for call in ("forces", "tangent", "energy"):  # load the compiled kernels outside the timing
+        getattr(ancf.elastic, call)(ee0)
+    box, contact = [0.0], [0.0]
+    _instrument(ancf.elastic, box)
+    for item in b.model.contacts:
+        _instrument(item, contact, CONTACT_CALLS)
+    try:
+        tm = timed(lambda: run(b, report=None))
+    except Exception as exc:  # noqa: BLE001  (a solver failure is a measured outcome)
+        return {**row, "status": "failed", "message": f"{type(exc).__name__}: {exc}", "_b": b,
+                "_t": 0.0, "_q": b.q0}
+    res, c = tm.value, tm.value.counters
+    ok = res.status == 0
+    row.update({"status": "ok" if ok else "failed", "message": "" if ok else res.message,
+                "t_reached": float(res.t[-1]), "cpu_s": tm.cpu, "wall_s": tm.wall,
+                "steps": c["steps"], "newton": c["n_newton"], "residuals": c["nfev"],
+                "tangents": c["njev"], "rejected": c["n_rejected"], "elastic_cpu_s": box[0],
+                "elastic_share": box[0] / tm.cpu, "contact_cpu_s": contact[0],
+                "contact_share": contact[0] / tm.cpu,
+                "load_1min": load_average(), "_b": b, "_t": float(res.t[-1]), "_q": res.q[-1]})
+    row["strain"], row["middles"] = _strains(b, row["_t"], row["_q"])
+    return row
+
+
+def _compare(rows: list[dict], base: str = "cable-eb") -> None:
+    """Strain at the end against the ``base`` run, in place: largest / RMS |Δε|, relative to the
+    mean |ε| of the base, and the largest distance of the link middles [mm]."""
+    ref = next((r for r in rows if r["combo"] == base and "strain" in r), None)
+    if ref is None:
+        return
+    eb = next(r for r in rows if r["combo"] == base)
+    scale = float(np.mean(np.abs(ref["strain"])))
+    for r in rows:
+        if "cpu_s" in r:
+            r["cpu_ratio"] = r["cpu_s"] / eb["cpu_s"]
+        if "strain" not in r or abs(r["_t"] - ref["_t"]) > 1e-9:
+            continue
+        d = r["strain"] - ref["strain"]
+        r.update({"worst_link": int(np.argmax(np.abs(d))),"mean_strain": float(np.mean(r["strain"])),
+                  "max_dstrain": float(np.abs(d).max()),
+                  "rms_dstrain": float(np.sqrt(np.mean(d**2))),
+                  "max_rel": float(np.abs(d).max()) / scale,
+                  "rms_rel": float(np.sqrt(np.mean(d**2))) / scale,
+                  "max_dmid_mm": 1e3 * float(np.linalg.norm(r["middles"] - ref["middles"],
+                                                            axis=1).max())})
+
+
+def chord_simplified_eb(b, ee_shape_like: np.ndarray):
+    """SimplifiedEB on the cable links' chords (cost proxy: the solver refuses curved links).
+
+    Each link's reference keeps its pins and gets the chord ``(r_B − r_A)/l`` as both end
+    gradients, ``l`` the link's size (so the reference is straight, parameterised over ``l``).
+    """
+    from solver.forces import SimplifiedEB
+
+    mesh, ancf = b.mesh, b.model.model
+    el = mesh.element
+    e0 = mesh.element_coordinates().reshape(mesh.n_elements, el.n_nodes, -1, el.dim).copy()
+    chord = (e0[:, 1, 0] - e0[:, 0, 0]) / mesh.sizes[:, None]
+    e0[:, :, 1] = chord[:, None]
+    return SimplifiedEB(el, mesh.sizes, e0.reshape(ee_shape_like.shape), ancf.material,
+                        el.section)
+
+
+def kernel_rows(rows: list[dict], repeats: int, min_time: float) -> list[dict]:
+    """CPU µs per force, tangent and force + tangent call of each built model, interleaved."""
+    cases = []
+    for r in rows:
+        if "_b" in r:
+            cases.append((r["combo"], r["points"], r["_b"].model.model.elastic,
+                          _element_state(r["_b"], r["_t"], r["_q"])))
+    eb = next((r for r in rows if r["combo"] == "cable-eb" and "_b" in r), None)
+    if eb is not None and "simplified-eb" in {r["combo"] for r in rows}:
+        ee = _element_state(eb["_b"], eb["_t"], eb["_q"])
+        cases.append(("simplified-eb", "- - (chords)", chord_simplified_eb(eb["_b"], ee), ee))
+    fns = []
+    for _, _, f, ee in cases:
+        fns += [lambda f=f, ee=ee: f.forces(ee), lambda f=f, ee=ee: f.tangent(ee),
+                lambda f=f, ee=ee: (f.forces(ee), f.tangent(ee))]
+    with single_blas_thread():
+        t = cpu_per_call_interleaved(fns, repeats=repeats, min_time=min_time)
+    out = [{"combo": n, "thesis": COMBOS[n][4], "points": p,
+            "thesis_points": THESIS_POINTS.get(COMBOS[n][3] or "", ""),
+            "force_us": 1e6 * t[3 * i], "tangent_us": 1e6 * t[3 * i + 1],
+            "fk_us": 1e6 * t[3 * i + 2]} for i, (n, p, _, _) in enumerate(cases)]
+    for base, key in (("cable-eb", "ratio_cable_eb"), ("simplified-eb", "ratio_simplified")):
+        ref = next((r for r in out if r["combo"] == base), None)
+        for r in out:
+            r[key] = r["fk_us"] / ref["fk_us"] if ref else float("nan")
+            r["thesis_ratio"] = THESIS.get(COMBOS[r["combo"]][3] or "")
+    return out
+
+
+def _print(kernels: list[dict], runs: list[dict]) -> None:
+    print_table(kernels, [("combo", "model", ""), ("thesis", "Table III", ""),
+                          ("points", "points x y", ""),
+                          ("thesis_points", "thesis x y z", ""), ("force_us", "force µs", ".1f"),
+                          ("tangent_us", "tangent µs", ".1f"), ("fk_us", "F+K µs", ".1f"),
+                          ("ratio_cable_eb", "F+K / cable-eb", ".1f"),
+                          ("ratio_simplified", "F+K / simplified-eb", ".1f"),
+                          ("thesis_ratio", "thesis", "")],
+                title="elastic force kernels of the 64 links (CPU µs per call)")
+    print_table(runs, [("combo", "model", ""), ("thesis", "Table III", ""),
+                       ("status", "status", ""), ("cpu_s", "CPU s", ".1f"),
+                       ("wall_s", "wall s", ".1f"), ("cpu_ratio", "CPU / cable-eb", ".2f"),
+                       ("steps", "steps", "d"), ("rejected", "rejected", "d"), ("newton", "Newton", "d"),
+                       ("residuals", "residuals", "d"), ("tangents", "tangents", "d"),
+                       ("elastic_cpu_s", "elastic CPU s", ".2f"),
+                       ("elastic_share", "elastic share", ".1%"),
+                       ("contact_cpu_s", "contact CPU s", ".1f"),
+                       ("contact_share", "contact share", ".0%"),
+                       ("mean_strain", "mean ε", ".3e"), ("max_dstrain", "max |Δε|", ".2e"),
+                       ("rms_dstrain", "RMS Δε", ".2e"), ("max_rel", "max/mean|ε|", ".2%"),
+                       ("worst_link", "at link", "d"),
+                       ("rms_rel", "RMS/mean|ε|", ".2%"), ("max_dmid_mm", "max Δmid mm", ".3f")],
+                title="whole runs (strain at the link middles at the end against cable-eb)")
+    for r in runs:
+        if r.get("message"):
+            print(f"{r['combo']}: {r['status']}: {r['message']}")
+
+
+def _plain_rows(rows: list[dict]) -> list[dict]:
+    return [{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in r.items()
+             if not k.startswith("_")} for r in rows]
+
+
+def main(argv=None) -> None:
+    ap = parser(__doc__, repeats=5)
+    ap.add_argument("--t-end", type=float, default=0.2, help="simulated time [s] (default 0.2)")
+    ap.add_argument("--models", default=None,
+                    help=f"comma-separated, of {', '.join(COMBOS)}, or all (default: all but "
+                         "elastic-line-5 and neo-hookean-522/422)")
+    ap.add_argument("--no-run", action="store_true",
+                    help="time the kernels on the reference state only (no run)")
+    args = ap.parse_args(argv)
+    names = ([n for n, c in COMBOS.items() if c[5]] if args.models is None
+             else list(COMBOS) if args.models == "all" else args.models.split(","))
+    unknown = sorted(set(names) - set(COMBOS))
+    if unknown:
+        raise SystemExit(f"bench_vehicle_force_models: unknown models {unknown}")
+    t_end = 0.01 if args.quick else args.t_end
+    with tempfile.TemporaryDirectory(prefix="icada-vehicle-models-") as tmp:
+        beam = beam_mesh(Path(tmp))
+        if not args.no_run:  # load the compiled contact and integrator kernels, untimed
+            run_combo(names[0], beam, 0.004)
+        rows = [_built_only(n, beam) if args.no_run else run_combo(n, beam, t_end)
+                for n in names]
+    _compare(rows)
+    kernels = kernel_rows(rows, 1 if args.quick else args.repeats, 0.01 if args.quick else 0.05)
+    runs = [r for r in rows if not args.no_run or r["status"] == "refused"]
+    _print(kernels, runs)
+    write_json(args.json, {"t_end": t_end, "load_1min": load_average(), "kernels": kernels,
+                           "runs": _plain_rows(runs)}, "bench_vehicle_force_models")
+
+
+def _built_only(name: str, beam: Path) -> dict:
+    """The model built on the reference state (no run), or the reason it is refused."""
+    from icada.errors import IcadaError
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build
+
+    row = {"combo": name, "thesis": COMBOS[name][4]}
+    try:
+        b = build(load_scene(SCENE, _overrides(name, beam, 0.01)))
+    except IcadaError as exc:
+        return {**row, "status": "refused", "message": str(exc).split(": ", 1)[-1]}
+    return {**row, "status": "built", "points": _points(name, b.model.model.elastic), "_b": b,
+            "_t": 0.0, "_q": b.q0}
+
+
+if __name__ == "__main__":
+    main()
