@@ -47,7 +47,6 @@ from __future__ import annotations
 import inspect
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -139,11 +138,9 @@ def _instrument(obj, box: list[float], calls: tuple[str, ...] = ELASTIC_CALLS) -
             continue
 
         def timed_call(*args, _fn=fn, **kw):
-            c0 = time.process_time()
-            try:
-                return _fn(*args, **kw)
-            finally:
-                box[0] += time.process_time() - c0
+            tm = timed(lambda: _fn(*args, **kw))
+            box[0] += tm.cpu
+            return tm.value
 
         setattr(obj, call, timed_call)
 
@@ -221,7 +218,8 @@ def _compare(rows: list[dict], base: str = "cable-eb") -> None:
         if "strain" not in r or abs(r["_t"] - ref["_t"]) > 1e-9:
             continue
         d = r["strain"] - ref["strain"]
-        r.update({"worst_link": int(np.argmax(np.abs(d))),"mean_strain": float(np.mean(r["strain"])),
+        r.update({"worst_link": int(np.argmax(np.abs(d))),
+                  "mean_strain": float(np.mean(r["strain"])),
                   "max_dstrain": float(np.abs(d).max()),
                   "rms_dstrain": float(np.sqrt(np.mean(d**2))),
                   "max_rel": float(np.abs(d).max()) / scale,
@@ -288,7 +286,8 @@ def _print(kernels: list[dict], runs: list[dict]) -> None:
     print_table(runs, [("combo", "model", ""), ("thesis", "Table III", ""),
                        ("status", "status", ""), ("cpu_s", "CPU s", ".1f"),
                        ("wall_s", "wall s", ".1f"), ("cpu_ratio", "CPU / cable-eb", ".2f"),
-                       ("steps", "steps", "d"), ("rejected", "rejected", "d"), ("newton", "Newton", "d"),
+                       ("steps", "steps", "d"), ("rejected", "rejected", "d"),
+                       ("newton", "Newton", "d"),
                        ("residuals", "residuals", "d"), ("tangents", "tangents", "d"),
                        ("elastic_cpu_s", "elastic CPU s", ".2f"),
                        ("elastic_share", "elastic share", ".1%"),
