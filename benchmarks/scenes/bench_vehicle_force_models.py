@@ -32,8 +32,8 @@ Measured:
   RMS difference, also relative to the mean |strain|);
 * ``kernels``: CPU µs of one elastic force call, one tangent call and both (a Newton iteration's
   element work) of the 64 links, on each model's state at the end of its own run (with
-  ``--no-run`` on the reference state: the compiled kernels have no branch on the values, so the
-  cost per call does not depend on the state), round-robin over the models, least of
+  ``--no-run`` on the reference state: the compiled kernels do the same arithmetic for any
+  state, so the cost per call does not depend on it), round-robin over the models, least of
   ``--repeats``; ratios against cable-eb and against simplified-eb beside the thesis's.
 
 Usage::
@@ -228,7 +228,7 @@ def _compare(rows: list[dict], base: str = "cable-eb") -> None:
                                                             axis=1).max())})
 
 
-def chord_simplified_eb(b, ee_shape_like: np.ndarray):
+def chord_simplified_eb(b):
     """SimplifiedEB on the cable links' chords (cost proxy: the solver refuses curved links).
 
     Each link's reference keeps its pins and gets the chord ``(r_B − r_A)/l`` as both end
@@ -238,11 +238,11 @@ def chord_simplified_eb(b, ee_shape_like: np.ndarray):
 
     mesh, ancf = b.mesh, b.model.model
     el = mesh.element
-    e0 = mesh.element_coordinates().reshape(mesh.n_elements, el.n_nodes, -1, el.dim).copy()
+    ref = mesh.element_coordinates()  # (n_el, n_coords): per node r, r_x
+    e0 = ref.reshape(mesh.n_elements, el.n_nodes, -1, el.dim).copy()
     chord = (e0[:, 1, 0] - e0[:, 0, 0]) / mesh.sizes[:, None]
     e0[:, :, 1] = chord[:, None]
-    return SimplifiedEB(el, mesh.sizes, e0.reshape(ee_shape_like.shape), ancf.material,
-                        el.section)
+    return SimplifiedEB(el, mesh.sizes, e0.reshape(ref.shape), ancf.material, el.section)
 
 
 def kernel_rows(rows: list[dict], repeats: int, min_time: float) -> list[dict]:
@@ -255,7 +255,7 @@ def kernel_rows(rows: list[dict], repeats: int, min_time: float) -> list[dict]:
     eb = next((r for r in rows if r["combo"] == "cable-eb" and "_b" in r), None)
     if eb is not None and "simplified-eb" in {r["combo"] for r in rows}:
         ee = _element_state(eb["_b"], eb["_t"], eb["_q"])
-        cases.append(("simplified-eb", "- - (chords)", chord_simplified_eb(eb["_b"], ee), ee))
+        cases.append(("simplified-eb", "- - (chords)", chord_simplified_eb(eb["_b"]), ee))
     fns = []
     for _, _, f, ee in cases:
         fns += [lambda f=f, ee=ee: f.forces(ee), lambda f=f, ee=ee: f.tangent(ee),
