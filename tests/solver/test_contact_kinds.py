@@ -258,3 +258,36 @@ def test_a_kind_must_give_its_forces_state_and_tangent():
     body = PlanarBody("puck", 1.0, 0.01)
     with pytest.raises(SolverError, match="NoTangent 'magnet' defines no tangent"):
         MultibodySystem(None, [body], contacts=[NoTangent("puck", (0.0, 0.0), 1.0, 1.0)])
+
+
+def test_frictionless_contacts_push_along_the_normal_only():
+    """μ = 0 (the scene default) at rest and sliding: the ground's and the belt's forces are
+    finite and normal only — the tangential parts vanish (σ = c_t v_t / (μ p_n) is not formed:
+    0/0 at rest made them NaN) — and the tangents stay exact."""
+    mesh, model = _cable(2, height=T / 2 - 1e-5)
+    ground = GroundContact(mesh, ContactLaw(1e8, 2e4, 0.0, 1e6), offset=T / 2)
+    system = MultibodySystem(model, contacts=[ground])
+    q, v = system.initial_state()
+    for vel in (0.0, 0.5):  # at rest, then sliding along x
+        v = np.zeros(system.n)
+        v[system.mesh_slice][0::4] = vel
+        r = system.contact_state(0.0, q, v)
+        assert np.isfinite(r.force).all() and r.total[1] > 0
+        assert np.abs(r.force[..., 0]).max() == 0.0  # no friction along the ground
+    K, _ = (A.toarray() for A in system.tangent(0.0, q, v))
+    np.testing.assert_allclose(K, -_fd(lambda x: system.forces(0.0, x, v), q),
+                               atol=1e-6 * np.abs(K).max())
+    drive, belt, _, _ = _three_pulley_drive(n=24)
+    law = belt.law
+    object.__setattr__(belt, "law", ContactLaw(law.stiffness, law.damping, 0.0, law.slope))
+    q, v = drive.initial_state()
+    q = q.copy()
+    q[drive.body_index["idler"]] += [2e-4, -3e-4, 0.0]  # pressed into the belt
+    assert np.isfinite(drive.contact_state(0.0, q, np.zeros(drive.n)).force).all()  # at rest
+    v = 0.02 * np.random.default_rng(1).standard_normal(drive.n)
+    r = drive.contact_state(0.0, q, v)
+    assert np.isfinite(r.force).all() and (r.pressure > 0).any()
+    K, C = (A.toarray() for A in drive.tangent(0.0, q, v))
+    assert np.isfinite(K).all() and np.isfinite(C).all()
+    np.testing.assert_allclose(K, -_fd(lambda x: drive.forces(0.0, x, v), q, h=1e-8),
+                               atol=2e-6 * np.abs(K).max())
