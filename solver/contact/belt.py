@@ -193,6 +193,7 @@ class BeltContact(Contact):
             )
         self.dof_map = mesh.dof_map  # (n_el, n_coords), cached: the mesh recomputes it per call
         self._patterns: dict = {}  # active-element set -> CSR pattern (see _block_pattern)
+        self._last = None  # (inputs, points, padded points and velocities, pair forces)
         # Wheel is frozen: the axis, radius and width arrays are built once
         self._axes = np.array([r.axis for r in self.wheels], dtype=float)
         self._radii = np.array([r.radius for r in self.wheels], dtype=float)
@@ -398,23 +399,40 @@ class BeltContact(Contact):
         if om.shape != (len(self.wheels),):
             raise SolverError(f"BeltContact: omega must have {len(self.wheels)} values")
         c, cd, a, R, w, om = self._wheel_state(om, centres)
-        p, pd = self._points(e), self._points(edot)
-        k = self._pairs(self._pad(p), self._pad(pd), c, cd, a, R, w, om, jacobian)
+        # The Newton matrix is built at the state whose residual was just evaluated: the pair
+        # forces of that call are reused (the same inputs to the last bit, the same numbers).
+        law = self.law
+        key = ((law.stiffness, law.damping, law.mu, law.slope),
+               b"".join(np.ascontiguousarray(x, dtype=float).tobytes()
+                        for x in (e, edot, om, c, cd)))
+        if self._last is not None and self._last[0] == key:
+            p, pp, ppd, k = self._last[1:]
+        else:
+            p, pd = self._points(e), self._points(edot)
+            pp, ppd = self._pad(p), self._pad(pd)
+            k = self._pairs(pp, ppd, c, cd, a, R, w, om, False)
+            self._last = (key, p, pp, ppd, k)
+        if jacobian:
+            k = self._pairs(pp, ppd, c, cd, a, R, w, om, True, forces=k)
         return self._assemble(p, k, jacobian)
 
-    def _pairs(self, p, pd, c, cd, a, R, w, om, jacobian):
+    def _pairs(self, p, pd, c, cd, a, R, w, om, jacobian, forces=None):
         """Per (element, point, pulley) forces and, on the active pairs, their derivatives
         ``Fp = ∂f/∂p``, ``Fpd = ∂f/∂ṗ`` ``(m, 3, 3)`` with the axis matrices ``ax = [a]ₓ`` and the
-        pair indices ``idx`` (C order): the compiled kernels of :mod:`solver.contact._belt_jit`."""
+        pair indices ``idx`` (C order): the compiled kernels of :mod:`solver.contact._belt_jit`.
+        ``forces``: this call's pair forces from an earlier call at the same inputs (a new dict
+        is returned; that one is not modified)."""
         law = self.law
         args = (np.ascontiguousarray(p), np.ascontiguousarray(pd), c, cd, a, R)
         lw = (law.stiffness, law.damping, law.mu, law.slope)
-        f, pn, slip, wv, n, rho, active = belt_pairs(*args, w, om, self.area, *lw)
-        out = {"f": f, "pn": pn, "slip": slip, "wv": wv, "n": n, "rho": rho, "a": a,
-               "active": active}
+        out = forces
+        if out is None:
+            f, pn, slip, wv, n, rho, active = belt_pairs(*args, w, om, self.area, *lw)
+            out = {"f": f, "pn": pn, "slip": slip, "wv": wv, "n": n, "rho": rho, "a": a,
+                   "active": active}
         if jacobian:
-            idx, Fp, Fpd, ax = belt_pair_jacobian(*args, om, self.area, active, *lw)
-            out.update(Fp=Fp, Fpd=Fpd, ax=ax, idx=tuple(idx))
+            idx, Fp, Fpd, ax = belt_pair_jacobian(*args, om, self.area, out["active"], *lw)
+            out = {**out, "Fp": Fp, "Fpd": Fpd, "ax": ax, "idx": tuple(idx)}
         return out
 
     def _assemble(self, p, k, jacobian) -> ContactResult:

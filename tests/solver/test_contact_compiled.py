@@ -77,3 +77,35 @@ def test_friction_shape_against_the_numpy_formula():
     # just above the series threshold the closed form of g cancels (relative error ≈ ε/σ² ≈ 2e-10
     # at σ = 1e-3), so two correct implementations (math.tanh, np.tanh) agree only that well there
     np.testing.assert_allclose(g, g0, rtol=1e-9, atol=0)
+
+
+def _same(a, b) -> bool:
+    """Every field of two contact results equal to the last bit."""
+    for key in ("Q", "torque", "wheel_force", "pressure", "slip", "dtau_de", "dQ_domega"):
+        if not np.array_equal(getattr(a, key), getattr(b, key)):
+            return False
+    return np.array_equal(a.dQ_de.toarray(), b.dQ_de.toarray())
+
+
+def test_tangent_reuses_the_residual_pairs_only_at_the_same_state():
+    """The Jacobian call after a force call at the same state reuses its pair forces (the Newton
+    matrix is built where the residual was just evaluated); a call at any other state, also one
+    reached by changing the caller's array in place, is evaluated afresh: each result equals a
+    new contact's evaluation to the last bit."""
+    contact, e, ed, om = _strip(Beam3D, 3, seed=3)
+    e_b = e + 1e-6
+
+    def fresh(x):
+        c = _strip(Beam3D, 3, seed=3)[0]
+        return c.evaluate(0.05, x, ed, om, jacobian=True)
+
+    ref_a, ref_b = fresh(e), fresh(e_b)
+    assert not np.array_equal(ref_a.Q, ref_b.Q)
+    contact.evaluate(0.05, e, ed, om)
+    assert _same(contact.evaluate(0.05, e, ed, om, jacobian=True), ref_a)
+    contact.evaluate(0.05, e_b, ed, om)
+    assert _same(contact.evaluate(0.05, e, ed, om, jacobian=True), ref_a)
+    x = e.copy()
+    contact.evaluate(0.05, x, ed, om)
+    x += 1e-6  # the caller's array changed in place: the inputs differ
+    assert _same(contact.evaluate(0.05, x, ed, om, jacobian=True), ref_b)
