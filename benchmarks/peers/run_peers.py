@@ -14,7 +14,8 @@ for the elastica the extensible elastica of :func:`icada.bench.elastica` (``cabl
 ``exudyn`` law), for the pendulum the code's own finest run (16 elements, h = 1.25e-4 s), for the
 stiff chain the rigid chain in minimal coordinates (tests/references/rigid_chain.py), for the
 flexible chain (E = 2e8 Pa) the code's own finest run (8 elements per link, h = 1.25e-4 s). The
-ratio column is icada's wall time over Exudyn's for the cheapest run of each reaching the level.
+ratio column is icada's time (wall, or CPU with ``--clock cpu``) over Exudyn's for the cheapest
+run of each reaching the level.
 """
 
 from __future__ import annotations
@@ -222,6 +223,7 @@ def _icada_flexchain(step: float, per_link: int, element: str):
     doc["probes"] = {"link8_tip": {**doc["probes"]["link8_tip"], "element": 8 * per_link - 1}}
     over = {"output.t_end": float(CHAIN_T[-1]), "integrator.step": step}
     if element == "cable2d":
+        doc["force"].pop("rule", None)  # a continuum quadrature key the cable model refuses
         over |= {"element.type": "cable2d", "force.model": "cable-eb"}
     b = build(parse_scene(doc, path, over))
     return _chain_tip(b)
@@ -374,60 +376,97 @@ that Newton then solves dense. Exudyn (solver statistics, same setting): 433 ste
 the discontinuous iteration does not settle), 672 discontinuous iterations, 4872 Newton iterations
 but only 571 Jacobians (modified Newton); 3.3 s wall in C++.
 
-**What closed part of it, and what would close the rest.** Done since that profile
-(`python benchmarks/scenes/bench_multibody.py`, CPU time, same results to round-off): the multibody
-tangent is written in place into a dense array below `DENSE_NEWTON_LIMIT` and onto one fixed CSR
-pattern above it (no COO→CSR blocks or sparse sums per call), which took the n = 16, h = 1e-3 belt
-from 10.6 to 4.8–5.4 s CPU with full Newton (the committed rows above); and `newton = "modified"`
-now keeps the matrix while its observed contraction rate predicts convergence within the remaining
-iterations (Exudyn's idea: 571 Jacobians for 4872 iterations), 1090 instead of 2029
-factorisations and 3.8 s CPU at the same error 6.26e-3 — the default of icada's drive scenes (the
-peer rows run full Newton). What remains: about 85 % of a fresh tangent is the Kelvin–Voigt damping
-tangent of the belt model and `BeltContact.evaluate` with its own COO assembly, and every residual
-is ~200 interpreted numpy calls; compiled (numba) kernels for the cable forces and the contact pairs
-(the compiled cable kernels of benchmarks/kernels/bench_compiled.py: planar cable force call
-43 → 7 µs at 8 elements) and a fixed pattern inside the contact Jacobian are the next steps.
+**What closed part of it.** Done after that profile (`python benchmarks/scenes/bench_multibody.py`,
+CPU time, same results to round-off): the multibody tangent is written in place into a dense
+array below `DENSE_NEWTON_LIMIT` and onto one fixed CSR pattern above it (no COO→CSR blocks or
+sparse sums per call), which took the n = 16, h = 1e-3 belt from 10.6 to 4.8–5.4 s CPU with full
+Newton (the rows of 2026-12-14); and `newton = "modified"` now keeps the matrix while its observed
+contraction rate predicts convergence within the remaining iterations (Exudyn's idea: 571
+Jacobians for 4872 iterations), 1090 instead of 2029 factorisations and 3.8 s CPU at the same
+error 6.26e-3 — the default of icada's drive scenes (the peer rows run full Newton). Since then
+the cable forces and tangents, the contact pairs (solver/contact/_belt_jit.py) and the Newton
+step's vector work are compiled (docs/compiled-core.md).
 
-**Flexible eight-link chain** (thesis §2.6.1 with E = 2e8 Pa, 1 s; run of 2026-12-14 05:05 UTC,
-median of 2, 1-min load 2.2–3.4, one BLAS thread). Each code against its own run at 8 elements per
-link and h = 1.25e-4 s (icada: the eight_link_chain scene as a collinear polyline of the eight
-links with pin corners, so only the links are pinned, as in `exudyn_cases.chain(per_link=k)`).
-At equal error icada cable2d is 2.4× Exudyn at 1e-3 (1/link, h = 2e-3: 0.21 vs 0.086 s) and 2.5×
-at 1e-4 (4/link, h = 2.5e-4: 3.3 vs 1.3 s); icada's scene element beam2d is 4× at 1e-3 and 11×
-at 1e-4, which it reaches only at 8/link (14.8 s). The ladders are not monotonic: the tip error
-at t = 1 s mixes the mesh error with unresolved link bending (~110 Hz) and axial (~670 Hz) ringing
-that the pins excite, and they cancel at some rungs (icada cable2d and Exudyn show the *same*
-pattern, e.g. 2.9e-4 at 1/link h = 2e-3 and 1.2e-3 at h = 1e-3, so it is the physics, not one
-code). At a fixed mesh the step ladder converges (1/link levels off at the mesh error 7e-4, 2/link
-at 1.6e-4; 4/link reaches 2e-5 at h = 2.5e-4). beam2d converges slowly in the mesh (6.7e-4 at
-2/link and 6–9e-4 at 4/link even at small steps; its 1.0e-4 at 4/link, h = 1e-3 is such a
-cancellation): the fully parameterised element with continuum forces is probably too stiff in
-bending on coarse links (Poisson/shear locking; not isolated here). The references themselves
-are converged to ~3e-5 in the step (8/link, h = 2.5e-4 vs 1.25e-4: 2.7e-5 icada cable2d, 2.9e-5
-Exudyn, 5.5e-5 beam2d).
+**Belt drive now (run of 2026-12-20 02:19 UTC, CPU time).** Two runs of `run_peers.py --clock cpu
+--problems belt,flexchain --repeats 2` (01:41–01:56 and 01:57–02:19 UTC, 1-min load average 3.6–8.0
+on 2 CPUs from other jobs, the second run in the tables; one icada run per rung). Same errors as on
+2026-12-14 to three digits. icada: 3.9 / 4.1 / 4.2 / 5.1 / 8.4 s CPU on the five rungs (first run
+5.1 / 3.6 / 3.9 / 4.2 / 8.4 s), against 4.3 / 4.4 / 5.5 / 6.0 / 9.7 s wall on the quiet machine of
+2026-12-14: mostly 5–25 % less (the first run's 5.1 s at n = 16, h = 2e-3 is an outlier). At equal
+error icada is 10× Exudyn at 1e-2 (first run 6.4×) and 1.6× at 1e-3 (2.0×), against 17× and 3.5×
+then — but most of that change is the load, not icada: Exudyn's CPU times under this load are
+1.5–2.3× its quiet wall times (0.38–0.59 s against 0.26 s at n = 16, h = 2e-3; 4.2–5.2 against 2.8
+s at n = 48, h = 5e-4), so these ratios flatter icada; a run on a quiet machine is still to do.
+Where icada's time goes (n = 16, h = 1e-3: 406 steps, 2029 Newton iterations, each a fresh tangent
+and a dense LU of 65 unknowns, 2568 residuals; 2.9–4.7 s CPU = 1.4–2.3 ms per iteration, Exudyn
+0.55 s for the whole run; `OPENBLAS_NUM_THREADS=1 python benchmarks/peers/profile_belt.py`):
+compiled numba calls 15 %, LAPACK getrf + getrs 4 %, the interpreted rest 81 % (the timers of
+benchmarks/kernels/bench_step_split.py around `icada_belt`). By function (`--cprofile`, process
+CPU, which inflates small Python calls; before the reuse below): the Newton matrix 65 % — the
+contact's part 39 % (`BeltContact.evaluate` with the Jacobian: pair kernels, force sums, the numpy
+scatter of the active pairs' blocks in `_assemble_jacobian` 17 %, then the dense block adds), the
+belt's cable tangent 6 % (its fused damped kernel 1.4 %), `items.add_block` 10 %, `np.ix_` index
+building 7 %, state expansion and driver states 7 % —, the residuals 33 % (contact forces 16 %,
+cable forces 4 %), the LU itself 1.3 %. So what is left is numpy and Python glue around arrays of a
+few dozen numbers: dozens of calls of a few µs each per iteration in the contact and the multibody
+tangent. The tangent now reuses the residual's contact pair forces at the same state (BeltContact
+keeps the last call's inputs; results equal to the last bit): the two contact evaluations of an
+iteration went from 655–893 to 494–838 µs on belt_drive_cable and from 985–1213 to 895–1061 µs on
+belt_drive_planar (three runs, median CPU, load 4–5; `profile_belt.py --contact-pair REV`), i.e.
+about 0.1 ms of the 1.4–2.3 ms of an iteration; on whole belt runs (n = 16, h = 1e-3, 6 alternated
+runs each) 3.43–4.18 s before, 3.14–4.81 s after: below the noise of this load. What would close
+more: the contact's force sums and Jacobian scatter (`_assemble`, `_assemble_jacobian`) and the
+multibody dense tangent's block adds as one compiled pass writing into the dense matrix, and
+modified Newton for the peer rows (the drive scenes' default).
+
+**Flexible eight-link chain** (thesis §2.6.1 with E = 2e8 Pa, 1 s; the same two runs of 2026-12-20,
+median of 2, CPU time, load 3.6–8.0, one BLAS thread). Each code against its own run at 8 elements
+per link and h = 1.25e-4 s (icada: the eight_link_chain scene as a collinear polyline of the eight
+links with pin corners, so only the links are pinned, as in `exudyn_cases.chain(per_link=k)`). At
+equal error icada cable2d is 1.7× Exudyn at 1e-3 (1/link, h = 2e-3: 0.20 vs 0.12 s; first run
+0.99×) and 1.3× at 1e-4 (4/link, h = 2.5e-4: 3.1 vs 2.4 s; first run 1.4×), against 2.4× and 2.5×
+on 2026-12-14; as for the belt, Exudyn's CPU times under load are 1.4–2.3× its quiet wall times of
+then (0.12–0.20 against 0.086 s, 2.4–2.5 against 1.3 s) while icada cable2d's are about its quiet
+wall times (0.20 against 0.21 s, 3.1–3.6 against 3.3 s), so the ratios flatter icada. icada's scene
+element beam2d is 2.9× at 1e-3 (first run 2.5×; before 4×) and no longer reaches 1e-4 (it did at
+8/link, 14.8 s): its rows changed — after the run of 2026-12-14 the Poisson-locking remedy became
+the default of continuum beams with ν ≠ 0 (c2036eb), the most likely cause — its converged answer
+moved (below) and its own reference is converged in the step only to 1.7e-4 (8/link, h = 2.5e-4
+against 1.25e-4; 2.7e-5 icada cable2d, 2.9e-5 Exudyn, as before). The ladders are not monotonic:
+the tip error at t = 1 s mixes the mesh error with unresolved link bending (~110 Hz) and axial
+(~670 Hz) ringing that the pins excite, and they cancel at some rungs (icada cable2d and Exudyn
+show the *same* pattern, e.g. 2.9e-4 at 1/link h = 2e-3 and 1.2e-3 at h = 1e-3, so it is the
+physics, not one code). At a fixed mesh the step ladder converges (1/link levels off at the mesh
+error 7e-4, 2/link at 1.6e-4; 4/link reaches 2e-5 at h = 2.5e-4). beam2d now converges in the mesh
+at moderate steps (4/link: 2.9e-4 at h = 1e-3, 1.8e-4 at 5e-4) but not in the step at 2/link
+(1.5–1.8e-3 at h ≤ 1e-3).
 
 Converged answers against each other: icada cable2d and Exudyn references differ by 2.1e-5 m (max
 tip distance; 2.7e-6 m at t ≤ 0.75 s, the rest at t = 1 s). At *identical* discretisations the
-difference is the same, 2.1–3.1e-5 m at 1, 2, 4 and 8 elements per link, so it is the difference
-of the two cable laws (Green axial strain and icada's curvature vs Exudyn's), not discretisation
-error: with the chain's tension of order its weight, 7 N on EA = 2e4 N, the axial strain is
-~4e-4 and the laws' O(ε) relative difference in stiffness, amplified by the swinging chain, gives
-a few 1e-5 m at the tip. beam2d's converged answer is 5.5e-4 m from cable2d's: rotary inertia of
-the 1 cm section (which the rigid-chain comparison of the stiff chain already shows at 1e-4 scale),
-shear and the continuum law with ν = 0.3 — a model difference, 25× the law difference.
+difference is the same, 2.1–3.1e-5 m at 1, 2, 4 and 8 elements per link, so it is the difference of
+the two cable laws (Green axial strain and icada's curvature vs Exudyn's), not discretisation
+error: with the chain's tension of order its weight, 7 N on EA = 2e4 N, the axial strain is ~4e-4
+and the laws' O(ε) relative difference in stiffness, amplified by the swinging chain, gives a few
+1e-5 m at the tip. beam2d's converged answer is 3.5e-4 m from cable2d's (5.5e-4 m on 2026-12-14,
+before the Poisson remedy): rotary inertia of the 1 cm section (which the rigid-chain comparison of
+the stiff chain already shows at 1e-4 scale), shear and the continuum law with ν = 0.3 — a model
+difference, 17× the law difference.
 
-Why icada is slower here (pyinstrument of `_icada_flexchain(1e-3, 4, ...)`, unloaded): beam2d, 2.9
-s: 71 % in building and factorising the Newton matrix — sparse plumbing of the effective matrix
-(csr sums and scalar products of M, C, K, CSC conversion) 33 %, `splu` 19 %, the continuum tangent
-18 % — and residuals 22 %; cable2d, 1.24 s: the dense LU of the 160-unknown system 44 % (full
-Newton: a fresh factorisation at every iteration), cable forces and tangents 23 %, prescribed-base
-bookkeeping 5 %. Exudyn does modified Newton in C++ and keeps its Jacobian over several
-iterations and steps. What would close it: the `newton = "modified"` option of the drive scenes
-offered by the verification scenes too (icada/scenes, not this benchmark's files), the effective
-matrix summed in place on one fixed CSR pattern (as the multibody tangent now is), and compiled
-element kernels. Without the single BLAS thread, icada's dense solves ran 8–17× slower and
-erratically on the loaded box (9–20 s instead of 1.2 s per run): a spinning second OpenBLAS
-thread competing with other jobs; run_peers.py now pins one thread for every problem."""
+Why icada was slower here on 2026-12-14 (pyinstrument of `_icada_flexchain(1e-3, 4, ...)`,
+unloaded, before the compiled kernels, the dense Newton path and the compiled Newton step):
+beam2d, 2.9 s: 71 % in building and factorising the Newton matrix — sparse plumbing of the
+effective matrix (csr sums and scalar products of M, C, K, CSC conversion) 33 %, `splu` 19 %, the
+continuum tangent 18 % — and residuals 22 %; cable2d, 1.24 s: the dense LU of the 160-unknown
+system 44 % (full Newton: a fresh factorisation at every iteration), cable forces and tangents
+23 %, prescribed-base bookkeeping 5 %. The matrix is now summed in place (dense below
+`DENSE_NEWTON_LIMIT` = 200 unknowns, on one fixed CSC pattern above) and the element kernels are
+compiled; not profiled again here (the stiff chain's split, above, is the same kind of
+system). Exudyn does modified Newton in C++ and keeps its Jacobian over several iterations and
+steps; the `newton = "modified"` option of the drive scenes offered by the verification scenes
+too (icada/scenes) would be the next step. Without the single BLAS thread, icada's dense solves
+ran 8–17× slower and erratically on the loaded box (9–20 s instead of 1.2 s per run): a spinning
+second OpenBLAS thread competing with other jobs; run_peers.py pins one thread for every
+problem."""
 
 
 def equal_error(rows: list[dict]) -> list[dict]:
@@ -619,16 +658,12 @@ def main(argv=None) -> int:
         }
         kept_names = [PROBLEMS[k] for k in PROBLEMS if k not in names]
         kept = [r for r in old.get("rows", []) if r["problem"] in kept_names]
-        runs = [
-            r
-            for r in old.get("runs", [_legacy_run(old)] if old else [])
-            if set(r.get("problems", PROBLEMS)) - set(names)
-        ]
+        runs = _current_runs([*old.get("runs", [_legacy_run(old)] if old else []), run])
         doc = {
             "exudyn_version": exudyn.__version__,
             "cpus": os.cpu_count(),
             **run,
-            "runs": runs + [run],
+            "runs": runs,
             "rows": [r for k in PROBLEMS for r in kept + rows if r["problem"] == PROBLEMS[k]],
             "belt_physics": checks if "belt" in names else old.get("belt_physics", []),
         }
@@ -640,6 +675,18 @@ def main(argv=None) -> int:
         splice_section(Path(args.doc), md)
     print(md)
     return 0
+
+
+def _current_runs(runs: list[dict]) -> list[dict]:
+    """The run records, oldest first, each naming only the problems whose rows it still holds (a
+    problem re-run later belongs to the later record); records left with none are dropped."""
+    out, later = [], set()
+    for r in reversed(runs):
+        own = [p for p in r.get("problems") or PROBLEMS if p not in later]
+        later |= set(own)
+        if own:
+            out.append({**r, "problems": own})
+    return out[::-1]
 
 
 def _legacy_run(old: dict) -> dict:
