@@ -405,19 +405,20 @@ benchmarks/kernels/bench_step_split.py around `icada_belt`). By function (`--cpr
 CPU, which inflates small Python calls; before the reuse below): the Newton matrix 65 % — the
 contact's part 39 % (`BeltContact.evaluate` with the Jacobian: pair kernels, force sums, the numpy
 scatter of the active pairs' blocks in `_assemble_jacobian` 17 %, then the dense block adds), the
-belt's cable tangent 6 % (its fused damped kernel 1.4 %), `items.add_block` 10 %, `np.ix_` index
-building 7 %, state expansion and driver states 7 % —, the residuals 33 % (contact forces 16 %,
-cable forces 4 %), the LU itself 1.3 %. So what is left is numpy and Python glue around arrays of a
-few dozen numbers: dozens of calls of a few µs each per iteration in the contact and the multibody
-tangent. The tangent now reuses the residual's contact pair forces at the same state (BeltContact
-keeps the last call's inputs; results equal to the last bit): the two contact evaluations of an
-iteration went from 655–893 to 494–838 µs on belt_drive_cable and from 985–1213 to 895–1061 µs on
-belt_drive_planar (three runs, median CPU, load 4–5; `profile_belt.py --contact-pair REV`), i.e.
-about 0.1 ms of the 1.4–2.3 ms of an iteration; on whole belt runs (n = 16, h = 1e-3, 6 alternated
-runs each) 3.43–4.18 s before, 3.14–4.81 s after: below the noise of this load. What would close
-more: the contact's force sums and Jacobian scatter (`_assemble`, `_assemble_jacobian`) and the
-multibody dense tangent's block adds as one compiled pass writing into the dense matrix, and
-modified Newton for the peer rows (the drive scenes' default).
+belt's cable tangent 6 % (its fused damped kernel 1.4 %), `items.add_block` 10 % and `np.ix_` index
+building 7 % (both partly inside the contact's share), `MultibodySystem.expand` with the driver
+states 7 % —, the residuals 33 % (contact forces 16 %, cable forces 4 %), the LU itself 1.3 %. So
+what is left is numpy and Python glue around arrays of a few dozen numbers: dozens of calls of a
+few µs each per iteration in the contact and the multibody tangent. The tangent now reuses the
+residual's contact pair forces at the same state (BeltContact keeps the last call's inputs; results
+equal to the last bit): the two contact evaluations of an iteration went from 655–893 to 494–838 µs
+on belt_drive_cable and from 985–1213 to 895–1061 µs on belt_drive_planar (three runs, median CPU,
+load 4–5; `profile_belt.py --contact-pair REV`), i.e. about 0.1 ms of the 1.4–2.3 ms of an
+iteration; on whole belt runs (n = 16, h = 1e-3, 6 alternated runs each) 3.43–4.18 s before,
+3.14–4.81 s after: below the noise of this load. What would close more: the contact's force sums
+and Jacobian scatter (`_assemble`, `_assemble_jacobian`) and the multibody dense tangent's block
+adds as one compiled pass writing into the dense matrix, and modified Newton for the peer rows (the
+drive scenes' default).
 
 **Flexible eight-link chain** (thesis §2.6.1 with E = 2e8 Pa, 1 s; the same two runs of 2026-12-20,
 median of 2, CPU time, load 3.6–8.0, one BLAS thread). Each code against its own run at 8 elements
