@@ -56,7 +56,8 @@ class Material:
     rho : float
         Density (kg/m³).
     mu_nh, k_nh : float or None
-        Neo-Hookean shear modulus μ and volumetric penalty k (Pa, thesis §3.4); default from E, ν.
+        Neo-Hookean shear modulus μ and volumetric penalty k (Pa, thesis §3.4); default G and
+        the St VK bulk modulus of the element's dimension (:meth:`neo_hookean`).
     """
 
     E: float
@@ -92,12 +93,36 @@ class Material:
         """Plane-stress λ* = Eν / (1−ν²) (Pa), used by planar continuum elements."""
         return self.E * self.nu / (1.0 - self.nu**2)
 
-    @property
-    def neo_hookean(self) -> tuple[float, float]:
-        """(μ, k) of the penalised incompressible Neo-Hookean law (Pa)."""
+    def lame(self, d: int) -> float:
+        """Lamé λ of the d-dimensional continuum laws (Pa): λ in 3-D, plane-stress λ* in 2-D.
+
+        Planar (d = 2) elements are a thin plate of thickness ``section.width`` loaded in its
+        plane, so σ_zz = 0 (plane stress) and the in-plane law is σ = λ* tr ε I + 2μ ε.
+        """
+        if d not in (2, 3):
+            raise SolverError(f"Material: continuum dimension must be 2 or 3, got {d!r}")
+        return self.lam if d == 3 else self.lam_plane_stress
+
+    def neo_hookean(self, d: int) -> tuple[float, float]:
+        """(μ, k) of the penalised incompressible Neo-Hookean law in d dimensions (Pa).
+
+        ``W = μ/2 (J^{-2/d} tr C − d) + k/2 (J − 1)²`` linearises (C = I + 2ε) to
+        ``μ ε_dev:ε_dev + k/2 (tr ε)²``, ``ε_dev = ε − tr ε I/d``, i.e. to Hooke's law
+        ``σ = (k − 2μ/d) tr ε I + 2μ ε``. The defaults make it the St Venant–Kirchhoff law of
+        :meth:`lame` at small strain: μ = G and k = λ_d + 2G/d, the d-dimensional bulk modulus,
+
+        * d = 3: k = λ + 2G/3 = E / (3(1−2ν));
+        * d = 2 (plane stress): k = λ* + G = Eν/(1−ν²) + E/(2(1+ν)) = E / (2(1−ν)).
+
+        Explicit ``mu_nh`` / ``k_nh`` are returned unchanged (thesis belt: 2 MPa, 100 MPa); an
+        explicit μ alone keeps the default k (the bulk response of E, ν).
+        """
+        self.lame(d)  # checks d
         mu = self.G if self.mu_nh is None else self.mu_nh
-        k = (self.E / (3.0 * (1.0 - 2.0 * self.nu))) if self.k_nh is None else self.k_nh
-        return mu, k
+        if self.k_nh is not None:
+            return mu, self.k_nh
+        return mu, (self.E / (3.0 * (1.0 - 2.0 * self.nu)) if d == 3
+                    else self.E / (2.0 * (1.0 - self.nu)))
 
 
 def contract_force(G: np.ndarray, g: np.ndarray, w: np.ndarray) -> np.ndarray:

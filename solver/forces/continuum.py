@@ -328,7 +328,8 @@ class Continuum(ElasticForce):
     element, size, e0
         Element type, lengths ``(n_el,)`` (m), reference coordinates ``(n_el, n_coords)``.
     material : Material
-        E, ν (St VK) or μ, k (Neo-Hookean, ``Material.neo_hookean``).
+        E, ν (St VK) or μ, k (Neo-Hookean, ``Material.neo_hookean(d)``: by default the St VK
+        law's small-strain response in d = 2 and 3).
     section : Section
         Rectangle height (y) × width (z); planar elements use the width as thickness (plane stress).
     rule : str or tuple of int
@@ -361,14 +362,14 @@ class Continuum(ElasticForce):
         if len(orders) != self.d or min(orders) < 1:
             raise SolverError(f"Continuum: rule {rule!r} needs {self.d} positive point counts")
         h, w = _section_extent(section)
-        mu, lam = material.G, (material.lam if self.d == 3 else material.lam_plane_stress)
+        mu, lam = material.G, material.lame(self.d)
         if law == "stvk" and poisson_fix:
             E = material.E
             main, centre = (STVK, (0.0, mu, E - 2 * mu)), (STVK, (lam, 0.0, 2 * mu - E))
         elif law == "stvk":
             main, centre = (STVK, (lam, mu, 0.0)), None
         elif law == "neo-hookean":
-            main, centre = (NEO_HOOKEAN, (*material.neo_hookean, 0.0)), None
+            main, centre = (NEO_HOOKEAN, (*material.neo_hookean(self.d), 0.0)), None
         else:
             raise SolverError(f"Continuum: unknown law {law!r} (use 'stvk' or 'neo-hookean')")
         pts, wq = tensor_rule(*orders)

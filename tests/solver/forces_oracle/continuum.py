@@ -325,7 +325,7 @@ class Continuum(ElasticForce):
     element, size, e0
         Element type, lengths ``(n_el,)`` (m), reference coordinates ``(n_el, n_coords)``.
     material : Material
-        E, ν (St VK) or μ, k (Neo-Hookean, ``Material.neo_hookean``).
+        E, ν (St VK) or μ, k (Neo-Hookean, ``Material.neo_hookean(d)``).
     section : Section
         Rectangle height (y) × width (z); planar elements use the width as thickness (plane stress).
     rule : str or tuple of int
@@ -358,14 +358,14 @@ class Continuum(ElasticForce):
         if len(orders) != self.d or min(orders) < 1:
             raise SolverError(f"Continuum: rule {rule!r} needs {self.d} positive point counts")
         h, w = _section_extent(section)
-        mu, lam = material.G, (material.lam if self.d == 3 else material.lam_plane_stress)
+        mu, lam = material.G, material.lame(self.d)
         if law == "stvk" and poisson_fix:
             E = material.E
             main, centre = stvk_law(0.0, mu, E - 2 * mu), stvk_law(lam, 0.0, 2 * mu - E)
         elif law == "stvk":
             main, centre = stvk_law(lam, mu), None
         elif law == "neo-hookean":
-            main, centre = neo_hookean_law(*material.neo_hookean), None
+            main, centre = neo_hookean_law(*material.neo_hookean(self.d)), None
         else:
             raise SolverError(f"Continuum: unknown law {law!r} (use 'stvk' or 'neo-hookean')")
         pts, wq = tensor_rule(*orders)
