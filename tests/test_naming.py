@@ -118,6 +118,9 @@ def test_every_scene_file_uses_the_registry_spelling():
     for path in files:
         doc = tomllib.loads(path.read_text())
         scene = parse_scene(doc, path)
+        if scene.bodies_only:  # rigid bodies only (the rigid-link vehicle): no force model
+            assert "model" not in scene.force, path
+            continue
         assert scene.force["model"] in FORCE_MODELS, path
         checked += 1
     assert checked >= 10
