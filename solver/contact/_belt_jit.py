@@ -90,7 +90,8 @@ def belt_pairs(p, pd, c, cd, a, R, w, om, area, k_n, c_n, mu, c_t):
                     continue
                 active[ie, ip, ik] = True
                 pn[ie, ip, ik] = pnk
-                h, _ = _friction_shape(c_t * tm / (mu * pnk))
+                # μ = 0: no friction (σ would be ∞, or 0/0 at rest)
+                h = _friction_shape(c_t * tm / (mu * pnk))[0] if mu > 0 else 0.0
                 A = area[ie, ip]
                 ch = c_t * h
                 f[ie, ip, ik, 0] = A * (pnk * nn[0] - ch * vt0)
@@ -142,9 +143,11 @@ def _pair_derivatives(a, om, A, n, v, rho, nv, pn, k_n, c_n, mu, c_t, vt, Fp, Fp
     for i in range(3):
         vt[i] = v[i] - nv * n[i]
     tm = math.sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2])
-    sigma = c_t * tm / (mu * pn)
-    h, g = _friction_shape(sigma)
-    kap = c_t / (mu * pn)
+    h = g = sigma = kap = 0.0  # μ = 0: no friction and no friction derivatives
+    if mu > 0:
+        sigma = c_t * tm / (mu * pn)
+        h, g = _friction_shape(sigma)
+        kap = c_t / (mu * pn)
     gk2, hp_pn = g * kap**2, g * sigma**2 / pn
     ax[0, 1], ax[0, 2], ax[1, 0] = -a[2], a[1], a[2]
     ax[1, 2], ax[2, 0], ax[2, 1] = -a[0], -a[1], a[0]

@@ -256,6 +256,19 @@ class BeltContact(Contact):
         c[:, 2] = self._z
         return c, cd
 
+    def energy(self, view: SystemView, t: float, q: np.ndarray) -> tuple[float, float]:
+        """``(½ k Σ dA δ₊², 0)`` [J] over the pairs within the wheels' widths: the penalty
+        springs' stored energy (elastic), whose negative gradient is the normal force with the
+        damper off; damper and friction store nothing."""
+        p = self._pad(self._points(view.mesh_coordinates(t, q)))
+        c = self.centres(view, t, q, np.zeros_like(q))[0]
+        d = p[:, :, None, :] - c[None, None]  # (n_el, n_pts, n_wheels, 3)
+        s = np.einsum("epki,ki->epk", d, self._axes)
+        rho = np.linalg.norm(d - s[..., None] * self._axes, axis=-1)
+        delta = np.where(np.abs(s) <= 0.5 * self._widths, self._radii - rho, 0.0)
+        delta = np.maximum(delta, 0.0)
+        return 0.5 * self.law.stiffness * float((self.area[..., None] * delta**2).sum()), 0.0
+
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> ContactResult:
         """The :class:`ContactResult` at system state ``(t, q, v)``."""

@@ -137,9 +137,11 @@ class GroundContact(Contact):
         pn = np.where(active, pn, 0.0)
         vt = pd - nv[..., None] * n
         tm = np.linalg.norm(vt, axis=-1)
-        mpn = law.mu * np.where(active, pn, 1.0)
-        sigma = law.slope * tm / mpn
-        h, g = friction_shape(sigma)
+        if law.mu > 0:
+            sigma = law.slope * tm / (law.mu * np.where(active, pn, 1.0))
+            h, g = friction_shape(sigma)
+        else:  # no friction (σ would be ∞, or 0/0 at rest)
+            sigma = h = g = np.zeros_like(tm)
         A = np.where(active, self.area, 0.0)
         f = A[..., None] * (pn[..., None] * n - law.slope * h[..., None] * vt)
         Qe = np.einsum("eps,epi->esi", self.S, f).reshape(self.mesh.n_elements, -1)
@@ -156,7 +158,7 @@ class GroundContact(Contact):
         ie, ip = np.nonzero(active)
         pn, vt, h, g, s, A = pn[ie, ip], vt[ie, ip], h[ie, ip], g[ie, ip], sigma[ie, ip], A[ie, ip]
         eye = np.eye(d)
-        kap = law.slope / (law.mu * pn)
+        kap = law.slope / (law.mu * pn) if law.mu > 0 else np.zeros_like(pn)
         Mt = h[:, None, None] * eye + (g * kap**2)[:, None, None] * vt[:, :, None] * vt[:, None, :]
         hp = (g * s**2 / pn)[:, None]  # ∂f_t ∋ +c_t (g σ²/p_n) v_t ∂p_nᵀ
         # ∂p_n/∂p = −k n, ∂p_n/∂ṗ = −c_d n
@@ -182,6 +184,14 @@ class GroundContact(Contact):
         return sp.csr_matrix((ke.ravel(), (rows, cols)), shape=(nc, nc))
 
     # -- the force-item protocol -------------------------------------------------------------------
+    def energy(self, view: SystemView, t: float, q: np.ndarray) -> tuple[float, float]:
+        """``(½ k Σ dA δ₊², 0)`` [J]: the penalty springs' stored energy (elastic), whose
+        negative gradient is the normal force with the damper off; damper and friction store
+        nothing."""
+        p = self._points(view.mesh_coordinates(t, q))
+        delta = np.maximum(self.offset - (p - self.point) @ self.normal, 0.0)
+        return 0.5 * self.law.stiffness * float((self.area * delta**2).sum()), 0.0
+
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> GroundResult:
         """The :class:`GroundResult` at system state ``(t, q, v)``."""
