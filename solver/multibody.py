@@ -354,8 +354,8 @@ class MultibodySystem(MechanicalSystem):
     def energies(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[float, float, float]:
         """``(kinetic, elastic, potential)`` [J]: ``½ ẋᵀ M_x ẋ`` of the full velocities (driven
         motion included); the mesh's strain energy and the force elements' springs; gravity (mesh
-        and bodies) and the loads of fixed direction. Dampers, friction and contact penalties
-        store nothing here."""
+        and bodies) and the loads of fixed direction; the contacts' penalty springs elastic.
+        Dampers and friction store nothing."""
         x, xd = self.expand(t, q, v)
         kinetic = 0.5 * float(xd @ (self.M_full @ xd))
         elastic = potential = 0.0

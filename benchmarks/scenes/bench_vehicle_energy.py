@@ -141,7 +141,11 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=float, nargs="+", default=[4e-3, 2e-3, 1e-3])
     args = ap.parse_args(argv)
     t_end, steps = (0.02, [4e-3, 2e-3]) if args.quick else (args.t_end, sorted(args.steps)[::-1])
-    rows = [measure(t_end, h) for h in steps]
+    rows = []
+    for h in steps:  # each row as it comes (the finest steps take minutes)
+        rows.append(measure(t_end, h))
+        r = rows[-1]
+        print(f"h = {h:g} s: drift {r['drift']:.3e}, {r['cpu_s']:.0f} s CPU", flush=True)
     orders(rows)
     print(f"half vehicle, conservative, {t_end:g} s (load {load_average():.1f}); drift = "
           "max |E(t) − E(0)| / peak kinetic energy")
