@@ -7,10 +7,10 @@ kinetic, mesh strain, springs, contact potentials, gravity; minus the contacts' 
 changes by the work of the sprocket driver plus the work of the contacts (their penalty springs
 and the friction). Both works are integrated here from the forces and velocities at every step
 (the driver's torque × the sprocket's speed relative to the chassis; each contact's generalized
-force · the velocities), independently of the integrator. About 15 s.
+force · the velocities), independently of the integrator. About 7 s at load 1.
 
 Conservation (§6.1): friction, dampers and the drive off (the sprocket locked to the chassis),
-the vehicle falls onto its springs and the whole ``energy`` probe stays constant. About 15 s.
+the vehicle falls onto its springs and the whole ``energy`` probe stays constant. About 10 s.
 """
 
 from __future__ import annotations
