@@ -184,6 +184,14 @@ class GroundContact(Contact):
         return sp.csr_matrix((ke.ravel(), (rows, cols)), shape=(nc, nc))
 
     # -- the force-item protocol -------------------------------------------------------------------
+    def energy(self, view: SystemView, t: float, q: np.ndarray) -> tuple[float, float]:
+        """``(½ k Σ dA δ₊², 0)`` [J]: the penalty springs' stored energy (elastic), whose
+        negative gradient is the normal force with the damper off; damper and friction store
+        nothing."""
+        p = self._points(view.mesh_coordinates(t, q))
+        delta = np.maximum(self.offset - (p - self.point) @ self.normal, 0.0)
+        return 0.5 * self.law.stiffness * float((self.area * delta**2).sum()), 0.0
+
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> GroundResult:
         """The :class:`GroundResult` at system state ``(t, q, v)``."""
