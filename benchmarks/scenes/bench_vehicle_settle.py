@@ -21,14 +21,14 @@ Usage::
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-from benchmarks.harness import ROOT, load_average, parser, print_table, write_json  # noqa: E402
+from benchmarks.harness import (  # noqa: E402
+    ROOT, load_average, parser, print_table, timed, write_json)
 
 SCENE = ROOT / "samples" / "vehicle" / "half_vehicle.toml"
 PRESSURE = [f"wheel{i}_belt" for i in range(1, 6)] + ["idler_belt", "ground"]
@@ -39,9 +39,8 @@ def _settle(t_end: float, overrides: dict) -> dict:
     from icada.scenes.builder import build, run
 
     b = build(load_scene(SCENE, {"output.t_end": t_end, "output.dt": 0.004, **overrides}))
-    t0 = time.process_time()
-    res = run(b, report=None)
-    cpu = time.process_time() - t0
+    timing = timed(lambda: run(b, report=None))
+    res, cpu = timing.value, timing.cpu
     if not res.success:
         raise SystemExit(f"bench_vehicle_settle: the run failed: {res.message}")
     drop = res.probes["chassis"][0, 1] - res.probes["chassis"][:, 1]
