@@ -363,9 +363,10 @@ def test_reference_chain_balances(static):
     lift = s["tension"] * (s["chain"]["end"] - s["chain"]["start"]) @ rot.T  # ends' pulls, up
     assert s["wheel_loads"].sum() + n * vs.LINK_MASS * g - lift[1] == pytest.approx(
         total, rel=1e-10)
-    belt = s["pose"]["belt"]
+    belt, top = s["pose"]["belt"], s["pose"]["top"]
     carried = s["wheel_forces"][:, 1].sum() + belt["sprocket"][1] + belt["idler"][1]
-    assert carried == pytest.approx(total - n * vs.LINK_MASS * g, rel=1e-10)
+    # the top span's links push on the wheels, sprocket and idler; the rest are sprung masses
+    assert carried == pytest.approx(total - (n + top["links"]) * vs.LINK_MASS * g, rel=1e-10)
     scale = total / 5 * PITCH
     for j in range(n):
         a, b = pins[j], pins[j + 1]
@@ -472,12 +473,12 @@ def test_reference_limits_of_the_chain(static):
 
 
 def test_reference_settlement_is_the_thesis(static):
-    """With the track tension the chassis settles 29.4 mm (thesis Fig. 44: 0.03 m); the tension
-    adds 1.2 mm (wheel 1 pulled up, nose down)."""
+    """With the track tension the chassis settles 28.9 mm (thesis Fig. 44: 0.03 m, one figure);
+    the tension adds 0.7 mm (wheel 1 pulled up, nose down)."""
     _, free, eq = static
     s = eq["settlement"]
     assert s["residual"] < 1e-10
-    assert s["settlement"] == pytest.approx(0.03, rel=0.025)
+    assert s["settlement"] == pytest.approx(0.03, rel=0.04)
     assert free["settlement"] < s["settlement"] and s["pitch"] < free["pitch"]
     assert s["penetration"] == pytest.approx(s["wheel_drop"] / 2, rel=0.25)  # half the drop
 
@@ -498,3 +499,71 @@ def test_reference_tension_is_consistent(static):
     net = forces["sprocket"] + forces["wheels"].sum(axis=0) + forces["idler"]
     assert np.abs(net).max() <= 1e-9 * s["tension"]  # a closed belt exerts no net force
     assert 0 < eq["tension"]["tension"] < eq["design_tension"]["tension"]  # settling slackens
+
+
+def _parabola_reactions(x: np.ndarray, z: np.ndarray, w: float, h: float) -> np.ndarray:
+    """Vertical reactions (N) of the inner supports of a heavy string (w N/m, horizontal tension
+    h N, parabolic between point supports at ``(x, z)`` in increasing x): each takes half of its
+    two spans' weight and the chord slopes' difference times h."""
+    span, slope = np.diff(x), np.diff(z) / np.diff(x)
+    return w * (span[:-1] + span[1:]) / 2 + h * (slope[:-1] - slope[1:])
+
+
+def test_reference_top_span_rests_on_the_wheels(static):
+    """Hand statics of the settled top span (the heavy belt idler top -> wheel tops -> sprocket
+    top): its forces on sprocket, wheels and idler add up to its weight (1e-10); the wheels it
+    rests on are pushed down by the point-support string's reactions at their pin-line tops (1 %:
+    tangent chords against point supports, sin against tan); the wheel it misses lies below the
+    parabola through its neighbours. The free span would sag w L^2 / (8 T) = 0.3 m: far more
+    than the wheels' 30-100 mm below the sprocket-idler tangent, so it must rest on them."""
+    vs, _, eq = static
+    p, s = vs.DEFAULTS, eq["settlement"]
+    top, t = s["pose"]["top"], s["tension"]
+    w = vs.LINK_MASS * vs.G / PITCH
+    rc = vs._rot(s["pitch"])
+    wheels = (s["pose"]["wheel"] - [0.0, s["dz"]]) @ rc  # chassis frame
+    down = np.array([0.0, -1.0]) @ rc
+    net = top["sprocket"] + top["wheels"].sum(axis=0) + top["idler"]
+    assert net == pytest.approx(top["weight"] * down, abs=1e-10 * top["weight"])
+    span = np.hypot(-p["IDLER_X"], p["IDLER_Z"])
+    gap = (np.interp(wheels[:, 0], [p["IDLER_X"], 0.0], [p["IDLER_Z"] + p["PIN_RADIUS_IDLER"],
+                                                         p["PIN_RADIUS_SPROCKET"]])
+           - wheels[:, 1] - p["PIN_RADIUS_WHEEL"])
+    assert w * span**2 / (8 * t) > 3 * gap.max() > 0
+    on = top["contact"]
+    assert list(on) == [False, True, True, True, True]  # wheel 1: the rise to the sprocket
+    tops = wheels + [0.0, p["PIN_RADIUS_WHEEL"]]
+    ends = [np.array([p["IDLER_X"], p["IDLER_Z"]]) + p["PIN_RADIUS_IDLER"] * np.array(
+        [-top["first"][1], top["first"][0]]), vs.PIN_RADIUS_SPROCKET * np.array(
+        [-top["last"][1], top["last"][0]])]  # tangent points: the chords' left normals
+    pts = np.vstack([ends[0], tops[on][::-1], ends[1]])
+    # its links: the polygon through its ends and the tops it rests on (the tangent chords
+    # overlap near each top, the belt's negative wraps take that back)
+    assert top["weight"] == pytest.approx(w * np.linalg.norm(np.diff(pts, axis=0), axis=1).sum(),
+                                          rel=1e-4)
+    hand = _parabola_reactions(pts[:, 0], pts[:, 1], w, t)
+    assert top["wheels"][on][::-1] @ down == pytest.approx(hand, rel=0.01)
+    assert np.all(top["wheels"][~on] == 0.0)
+    # wheel 1 is missed: the string from wheel 2's top to the sprocket passes above its top
+    a, b = tops[1], ends[1]
+    u = tops[0, 0] - a[0]
+    string = a[1] + (b[1] - a[1]) * u / (b[0] - a[0]) - w * u * (b[0] - a[0] - u) / (2 * t)
+    assert string > tops[0, 1] + 0.005
+
+
+def test_reference_top_span_lifted_off_is_the_hanging_span(static):
+    """Wheels 83 mm lower and a tension that lifts the top span off every wheel top (its sag
+    below the gaps): the span's weight goes half to the sprocket, half to the idler and its
+    tension along the sprocket-idler tangent, the earlier model (``TOP_SPAN = "hanging"``), to
+    rounding. (At 150 kN on the declared geometry wheel 1 is pulled up through the span.)"""
+    vs, _, _ = static
+    low, t = {"WHEEL_Z": -0.30}, 3.0e4
+    lifted = vs.settlement(low, tension=t)
+    hanging = vs.settlement(low | {"TOP_SPAN": "hanging"}, tension=t)
+    assert not lifted["pose"]["top"]["contact"].any()
+    assert vs.settlement(low, tension=6.0e3)["pose"]["top"]["contact"].sum() >= 3  # it sags
+    assert lifted["pose"]["top"]["links"] > 25  # its links are on the span, not hanging
+    for k in ("settlement", "pitch"):
+        assert lifted[k] == pytest.approx(hanging[k], rel=1e-9)
+    for k in ("spring_forces", "wheel_loads", "arm_angles"):
+        assert lifted[k] == pytest.approx(hanging[k], rel=1e-9)

@@ -35,8 +35,9 @@ moment-free, replacing the earlier one-link-per-wheel springs. Choices:
   to O(δ/R) (``K_WHEEL_PRESSURE`` = the scene's secant match at 15 kN, docs/vehicle.md §4.3);
 * a wheel's horizontal pressure on a link is held by the ground's friction under that link (at
   its middle): with the pin x fixed it must not travel along the chain as a compression;
-* each link's weight at its middle; the other 45 links hang half on the sprocket, half on the
-  idler (their weight on the chassis, as before);
+* each link's weight at its middle; the links neither on the chain nor on the top span
+  (≈ 19: the sprocket's and idler's wraps, the front and rear spans) hang half on the sprocket,
+  half on the idler (their weight on the chassis, as before);
 * the tension: the chain's ends are pulled by the loop tension ``T`` along the pin line's t = 0
   travel direction at the end pins (the wrapped chain beyond leaves along it), rotated with the
   chassis; the force travels pin to pin through the links' equilibrium, so at each pin the
@@ -46,6 +47,36 @@ moment-free, replacing the earlier one-link-per-wheel springs. Choices:
 * the wrapped chain's pressure on wheels 1 and 5 (and the sprocket and idler) is the belt's
   ``T (t_out − t_in)`` with the chain's end directions replacing the bottom span; it acts at
   the wheel centre (radial pressure), as do the wheels' pressures on the chain.
+
+Top span (``top_span``, ``TOP_SPAN = "wheels"``): the span from the idler's top to the
+sprocket's top does not hang free. A 3.96 m span of ``w = 1166 N/m`` at 6–8 kN would sag
+``w L² / (8 T)`` ≈ 0.3 m, but the settled wheels' pin-line tops lie only 30–100 mm below the
+sprocket–idler tangent (chassis frame), so the span rests on them (docs/vehicle.md §4.7: the
+scene's does). Modelled as a heavy belt over point supports at the wheels' pin-line tops, to
+first order in the slopes: straight chords between the circles' upper tangent points carry the
+loop tension ``T``; each chord's weight goes half to each end circle (the sagging string's end
+slopes are the chord's ∓ ``w L / (2T)``, so this *is* the parabola's statics); a wheel is a
+support while the span pushes it down (``T (t_out − t_in)`` + its weight share), the wheel
+pulled up most is dropped and the rest recomputed (zero force = the parabola just touches its
+top). Choices:
+
+* the forces act at the circles' centres (radial, frictionless pressure); on a wheel they act on
+  the wheel, hence on the ground through the wheel's pressure on the bottom chain: the span's
+  weight there bypasses the springs; the part on sprocket and idler is the chassis's;
+* the tension's path is idler → the contact wheels' tops → sprocket, replacing the design's
+  straight top span in ``_belt_forces`` (the tension's direction at sprocket, idler and wheels);
+* the wheels' tops at the full pin-line radius (the span's pressure, < 1 kN, sinks a wheel
+  ≈ 1 mm into it: neglected), the idler at its design x (as the other belt directions);
+* the loop path for the tension (``track_tension(..., tension=T)``) runs over the same tops and
+  adds the chords' sag ``Σ (w⊥)² L³ / (24 T²)`` (3.4 mm at 7.7 kN, most on the 1.34 m rise
+  from wheel 2 to the sprocket; the other spans' sag and the bottom chain's rocking are not in
+  the path, as before); the contact wheels are decided at the statics' tension (the fixed
+  point makes the two agree);
+* ``TOP_SPAN = "hanging"`` is the earlier model (its links on sprocket and idler, the tension
+  along the straight tangent): what the model returns when the span is lifted off every wheel.
+
+Settled with the declared geometry the span rests on wheels 2–5 (0.57, 0.78, 0.77, 0.50 kN);
+it misses wheel 1, 17 mm below the string's rise from wheel 2 to the sprocket.
 
 Equations: five arm moments about their pivots, the vehicle's vertical force and moment (the
 chain's and belt's forces at the body centres), each link's moment about its first pin (its
@@ -70,7 +101,7 @@ import numpy as np
 from scipy.optimize import brentq, fsolve
 
 __all__ = ["DEFAULTS", "belt_length", "loop_pins", "settlement", "static_equilibrium",
-           "track_tension"]
+           "top_span", "track_tension"]
 
 G = 9.81  # m/s², [T]
 PITCH = 0.15162  # m, [F] CH15
@@ -101,6 +132,8 @@ K_WHEEL_PRESSURE = K_CONTACT * (MATCH_LOAD / K_CONTACT) ** -0.5 / (
 K_TENSIONER = 1e6  # N/m, [T]
 TENSIONER_PRELOAD = 2e4  # N at the design idler position, chosen: Chrono M113 [F]
 TENSIONER_LENGTH = 0.75  # m, chosen: design length (Chrono's 0.75 m)
+TOP_SPAN = "wheels"  # chosen: the top span rests on the wheel tops ("hanging": the earlier model,
+#                     its links on sprocket and idler, kept for the lift-off limit and comparison)
 PIN_SHIFT = 0.0  # m, chosen: the chain's pins where the scene has them at t = 0 (a shift along x
 #                  is the chassis's fore-aft position relative to the chain: tests, sensitivity)
 
@@ -133,19 +166,24 @@ def _belt(circles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return psi, span, wrap
 
 
+def _hull(c: np.ndarray) -> np.ndarray:
+    """Mask of the circles a weightless belt touches (the others would be wrapped backwards)."""
+    keep = np.ones(len(c), dtype=bool)
+    while True:
+        back = np.flatnonzero(_belt(c[keep])[2] > np.pi)
+        if not len(back):
+            return keep
+        keep[np.flatnonzero(keep)[back[0]]] = False
+
+
 def belt_length(circles: np.ndarray) -> tuple[float, np.ndarray]:
     """Length of the belt (m) around circles ``(n, 3)`` rows (x, z, r) in clockwise order, and
     the unit direction ``(n, 2)`` of each span, span k leaving circle k towards circle k+1.
     A circle the belt would have to wrap backwards (it lies inside the hull of the others, e.g.
     a road wheel lifted off) is left out and its span direction is that of the span passing it."""
     c = np.asarray(circles, dtype=float)
-    keep = np.ones(len(c), dtype=bool)
-    while True:
-        psi, span, wrap = _belt(c[keep])
-        back = np.flatnonzero(wrap > np.pi)
-        if not len(back):
-            break
-        keep[np.flatnonzero(keep)[back[0]]] = False
+    keep = _hull(c)
+    psi, span, wrap = _belt(c[keep])
     d = np.column_stack([np.sin(psi), -np.cos(psi)])  # normal turned clockwise by 90°
     direction = d[np.cumsum(keep) - 1]  # a skipped circle takes the span arriving there
     return float(span.sum() + (c[keep, 2] * wrap).sum()), direction
@@ -205,7 +243,92 @@ def _chain_pins(p: dict) -> dict:
             "start": travel[idx[0]], "end": travel[idx[-1]], "ground": float(foot[1])}
 
 
-def track_tension(params: dict | None = None, wheels=None, radii=None) -> dict:
+def top_span(params: dict | None, wheels: np.ndarray, tension: float, idler_x: float | None = None,
+             down: np.ndarray | None = None) -> dict:
+    """The top span (idler top → sprocket top) as a heavy belt that rests on the wheel tops.
+
+    Straight chords between the circles' tops (the belt's tangents on their upper side), the loop
+    tension ``T`` along each; each chord's weight ``w L`` (``w = LINK_MASS g / PITCH``) half on
+    each end circle, the part wrapped on a wheel on that wheel: the first-order statics of the
+    sagging string (its end slopes are the chord's ∓ ``w L / (2 T)``). A wheel is a support if
+    the span pushes it down (``T (t_out − t_in)`` + its weight share, along ``down``); the wheel
+    that would be pulled up most is dropped and the rest recomputed (a support with zero force
+    is where the string's parabola just touches the wheel's top). ``TOP_SPAN = "hanging"`` keeps
+    no wheel and no weight (the links then hang on sprocket and idler through ``_sprung``).
+
+    Parameters
+    ----------
+    wheels : (5, 2) float
+        Wheel centres (m), chassis frame, wheel 1 first; pin-line radius ``PIN_RADIUS_WHEEL``.
+    tension : float
+        Loop tension (N).
+    idler_x : float, optional
+        Idler centre x (m, default ``IDLER_X``).
+    down : (2,) float, optional
+        Unit gravity direction in the chassis frame (default −z).
+
+    Returns
+    -------
+    dict
+        ``sprocket``, ``idler`` (2,) and ``wheels`` (5, 2): the span's forces (N, chassis frame,
+        tension and weight; the circles' radial pressures, at their centres), ``contact`` (5,)
+        bool, ``first`` / ``last`` (2,): the chord leaving the idler / arriving at the sprocket,
+        ``chords`` (m,) m, ``length`` m (chords + wraps on the wheels), ``links`` (that in
+        pitches; 0 when hanging), ``weight`` N, ``sag`` N² m: the chords' sag lengthens the span
+        by ``sag / T²`` (``Σ (w⊥)² L³ / 24``, ``w⊥`` the weight across the chord).
+    """
+    p = DEFAULTS | (params or {})
+    idler_x = p["IDLER_X"] if idler_x is None else idler_x
+    down = np.array([0.0, -1.0]) if down is None else down
+    if p["TOP_SPAN"] not in ("wheels", "hanging"):
+        raise ValueError(f"TOP_SPAN must be 'wheels' or 'hanging', not {p['TOP_SPAN']!r}")
+    wl = 0.0 if p["TOP_SPAN"] == "hanging" else p["LINK_MASS"] * p["G"] / p["PITCH"]
+    r = p["PIN_RADIUS_WHEEL"]
+    circles = np.vstack([[idler_x, p["IDLER_Z"], p["PIN_RADIUS_IDLER"]],
+                         np.column_stack([wheels[::-1], np.full(5, r)]),
+                         [0.0, 0.0, p["PIN_RADIUS_SPROCKET"]]])  # in the direction of travel
+    keep = np.array([True] + [p["TOP_SPAN"] != "hanging"] * 5 + [True])
+    while True:
+        psi, span, wrap = _belt(circles[keep])
+        d, chords = np.column_stack([np.sin(psi), -np.cos(psi)])[:-1], span[:-1]  # open chain
+        wrap = np.where(wrap > np.pi, wrap - 2 * np.pi, wrap)[1:-1]  # signed, wheels only
+        f = tension * (np.vstack([d, np.zeros(2)]) - np.vstack([np.zeros(2), d]))
+        share = np.append(chords, 0.0) / 2 + np.insert(chords, 0, 0.0) / 2
+        share[1:-1] += r * wrap
+        f += wl * share[:, None] * down
+        up = -(f[1:-1] @ down)
+        if not len(up) or up.max() <= 0.0:
+            break
+        keep[np.flatnonzero(keep)[1 + int(np.argmax(up))]] = False
+    on = np.zeros((7, 2))
+    on[keep] = f
+    length = chords.sum() + r * wrap.sum()
+    return {"sprocket": on[-1], "idler": on[0], "wheels": on[5:0:-1], "contact": keep[5:0:-1],
+            "first": d[0], "last": d[-1], "chords": chords, "length": length,
+            "links": length / p["PITCH"] if wl else 0.0, "weight": wl * length,
+            "sag": float(((wl * _cross(d, down)) ** 2 * chords**3).sum() / 24)}
+
+
+def _loop(p: dict, wheels: np.ndarray, radii: np.ndarray, idler_x: float,
+          top: dict | None) -> tuple[float, float]:
+    """Loop path length (m, without the top span's sag) and the idler's x-pull per unit
+    tension; ``top`` (:func:`top_span`) puts the top span over its contact wheels (at the full
+    pin-line radius), ``None`` is the weightless belt (the convex hull)."""
+    bottom = _circles(p, wheels, radii, idler_x)
+    if top is None:
+        length, d = belt_length(bottom)
+        return length, d[-1, 0] - d[-2, 0]
+    over = np.column_stack([wheels, np.full(5, p["PIN_RADIUS_WHEEL"])])[top["contact"]][::-1]
+    c = np.vstack([bottom[_hull(bottom)], over])
+    psi, span, wrap = _belt(c)
+    n = len(c) - len(over)
+    wrap[n:] = np.where(wrap[n:] > np.pi, wrap[n:] - 2 * np.pi, wrap[n:])  # the top: signed
+    d = np.column_stack([np.sin(psi), -np.cos(psi)])
+    return float(span.sum() + (c[:, 2] * wrap).sum()), d[n - 1, 0] - d[n - 2, 0]
+
+
+def track_tension(params: dict | None = None, wheels=None, radii=None,
+                  tension: float | None = None) -> dict:
     """Tension of the loop with the idler on its tensioner (chassis frame).
 
     Parameters
@@ -214,6 +337,10 @@ def track_tension(params: dict | None = None, wheels=None, radii=None) -> dict:
         Wheel centres in the chassis frame (default: the design positions).
     radii : (5,) float, optional
         Effective pin-line radii at the wheels (default: the design radius).
+    tension : float, optional
+        The statics' tension (N): it decides which wheels the top span rests on
+        (:func:`top_span`); the span's sag then lengthens the path at the tension solved for.
+        Default: the weightless belt (the top span straight, no sag).
 
     Returns
     -------
@@ -227,9 +354,11 @@ def track_tension(params: dict | None = None, wheels=None, radii=None) -> dict:
     rest = p["N_LINKS"] * p["PITCH"]
 
     def state(shift: float) -> tuple[float, float, float]:
-        length, d = belt_length(_circles(p, wheels, radii, p["IDLER_X"] - shift))
-        pull = d[-1, 0] - d[-2, 0]  # span leaving the idler minus span arriving at it
+        top = None if tension is None else top_span(p, wheels, tension, p["IDLER_X"] - shift)
+        length, pull = _loop(p, wheels, radii, p["IDLER_X"] - shift, top)  # leaving − arriving
         spring = p["TENSIONER_PRELOAD"] - p["K_TENSIONER"] * shift
+        if top is not None and spring > 0:  # the chords' sag at the tension the spring holds
+            length += top["sag"] / (spring / pull) ** 2
         return length, pull, spring
 
     def residual(shift: float) -> float:  # loop stretch from the tension the spring holds
@@ -336,10 +465,10 @@ def _design(p: dict) -> dict:
     return {"wheel": wheel, "pivot": pivot, "arm": arm, "attach": attach, "anchor": anchor}
 
 
-def _sprung(p: dict, chain_links: int) -> list[tuple[float, np.ndarray]]:
+def _sprung(p: dict, chain_links: int, top_links: float = 0.0) -> list[tuple[float, np.ndarray]]:
     """(mass, design position) of what the chassis carries: chassis, sprocket, idler, the links
-    off the chain (half at the sprocket, half at the idler)."""
-    hanging = (p["N_LINKS"] - chain_links) * p["LINK_MASS"]
+    off the chain and off the top span (half at the sprocket, half at the idler)."""
+    hanging = (p["N_LINKS"] - chain_links - top_links) * p["LINK_MASS"]
     return [(p["CHASSIS_MASS"], np.asarray(p["CHASSIS_COM"], dtype=float)),
             (p["SPROCKET_MASS"] + hanging / 2, np.zeros(2)),
             (p["IDLER_MASS"] + hanging / 2, np.array([p["IDLER_X"], p["IDLER_Z"]]))]
@@ -362,17 +491,22 @@ def _pose(p: dict, x: np.ndarray) -> dict:
     return out
 
 
-def _belt_forces(p: dict, tension: float, theta: float, chain: dict | None = None) -> dict:
+def _belt_forces(p: dict, tension: float, theta: float, chain: dict | None = None,
+                 top: dict | None = None) -> dict:
     """Tension forces (global) on sprocket, wheels 1..5 and idler, ``T (t_out − t_in)`` with the
     design span directions. With ``chain`` the bottom span is replaced by the chain's ends:
-    wheel 1 turns the belt into the chain's first travel direction, wheel 5 out of its last."""
+    wheel 1 turns the belt into the chain's first travel direction, wheel 5 out of its last.
+    With ``top`` (:func:`top_span`, chassis frame) the top span is replaced by its forces."""
     _, dirs = belt_length(_design_circles(p))
+    dirs_in, dirs_out = np.roll(dirs, 1, axis=0), dirs.copy()
     if chain is not None:
-        dirs_in, dirs_out = np.roll(dirs, 1, axis=0), dirs.copy()
         dirs_out[1], dirs_in[5] = chain["start"], chain["end"]
-        f = tension * (dirs_out - dirs_in) @ _rot(theta).T
-    else:
-        f = tension * (dirs - np.roll(dirs, 1, axis=0)) @ _rot(theta).T
+    f = tension * (dirs_out - dirs_in)
+    if top is not None:
+        dirs_in[0] = dirs_out[6] = 0.0
+        f = tension * (dirs_out - dirs_in) + np.vstack([top["sprocket"], top["wheels"],
+                                                        top["idler"]])
+    f = f @ _rot(theta).T
     return {"sprocket": f[0], "wheels": f[1:6], "idler": f[6]}
 
 
@@ -383,8 +517,10 @@ def _state(p: dict, x: np.ndarray, tension: float, chain: dict) -> dict:
     pulls = (-tension * chain["start"] @ rc.T, tension * chain["end"] @ rc.T)
     c = _chain_forces(p, x[7:], chain["x"], q["wheel"], pulls, chain["ground"])
     q["chain"] = c
-    q["belt"] = _belt_forces(p, tension, x[1], chain)
-    q["on_wheels"] = -c["wheels"] + q["belt"]["wheels"]  # chain and wrapped belt, at the centres
+    wheels = (q["wheel"] - [0.0, x[0]]) @ rc  # chassis frame
+    q["top"] = top_span(p, wheels, tension, down=np.array([0.0, -1.0]) @ rc)
+    q["belt"] = _belt_forces(p, tension, x[1], chain, q["top"])
+    q["on_wheels"] = -c["wheels"] + q["belt"]["wheels"]  # chain, wrapped belt, top span: centres
     return q
 
 
@@ -398,7 +534,8 @@ def _residual(p: dict, x: np.ndarray, tension: float, chain: dict) -> np.ndarray
     r_w, r_a, r_s = (q[k] - q["pivot"] for k in ("wheel", "arm", "attach"))
     arms = (_cross(r_w, q["on_wheels"] + weight_w) + _cross(r_a, weight_a)
             + _cross(r_s, q["spring_vector"]))
-    sprung = [(m, pos @ _rot(x[1]).T + [0.0, x[0]]) for m, pos in _sprung(p, len(chain["x"]) - 1)]
+    sprung = [(m, pos @ _rot(x[1]).T + [0.0, x[0]])
+              for m, pos in _sprung(p, len(chain["x"]) - 1, q["top"]["links"])]
     masses = [(p["WHEEL_MASS"], w) for w in q["wheel"]] + [(p["ARM_MASS"], a) for a in q["arm"]]
     total = sum(m for m, _ in sprung + masses) * g
     belt = q["belt"]
@@ -436,13 +573,15 @@ def settlement(params: dict | None = None, tension: float = 0.0) -> dict:
         ``pitch`` (rad, nose up), ``arm_angles`` (5,) rad relative to the chassis
         (counter-clockwise in the x–z view, i.e. negative = wheel up), ``spring_forces`` (5,)
         N (compression), ``wheel_loads`` (5,) N (each wheel's downward push on the chain),
-        ``wheel_forces`` (5, 2) N (chain and wrapped belt on each wheel, at its centre),
+        ``wheel_forces`` (5, 2) N (chain, wrapped belt and top span on each wheel, at its
+        centre), ``top_loads`` (5,) N (the top span's downward push on each wheel),
         ``penetration`` (5,) m (wheel circle into the chain's centre line), ``weight`` N (the
         whole half vehicle with its 64 links), ``ground`` N (the ground's force),
         ``wheel_drop`` (5,) m, ``pose`` (global positions; ``pose["chain"]``: ``pins`` (20, 2),
-        ``pin`` forces (20, 2), ``ground`` per link (19,)), ``chain`` (the pins' indices, x,
-        t = 0 heights, end directions), ``friction`` N (horizontal force the ground must add to
-        close the chain's balance), ``tension`` N, ``residual`` (largest scaled residual).
+        ``pin`` forces (20, 2), ``ground`` per link (19,); ``pose["top"]``: :func:`top_span`),
+        ``chain`` (the pins' indices, x, t = 0 heights, end directions), ``friction`` N
+        (horizontal force the ground must add to close the chain's balance), ``tension`` N,
+        ``residual`` (largest scaled residual).
     """
     p = DEFAULTS | (params or {})
     chain = _chain_pins(p)
@@ -459,6 +598,7 @@ def settlement(params: dict | None = None, tension: float = 0.0) -> dict:
     return {"settlement": float(com[1] - com_new[1]), "dz": float(x[0]), "pitch": float(x[1]),
             "arm_angles": x[2:7], "spring_forces": q["spring_force"],
             "wheel_loads": -c["wheels"][:, 1], "wheel_forces": q["on_wheels"],
+            "top_loads": -(q["top"]["wheels"] @ _rot(x[1]).T)[:, 1],
             "penetration": pen, "ground": float(c["ground"].sum()),
             "weight": (sum(m for m, _ in _sprung(p, 0)) + 5 * (p["WHEEL_MASS"] + p["ARM_MASS"]))
             * p["G"], "wheel_drop": _design(p)["wheel"][:, 1] - q["wheel"][:, 1], "pose": q,
@@ -489,7 +629,7 @@ def static_equilibrium(params: dict | None = None, iterations: int = 20) -> dict
         s = settlement(p, t)
         rc = _rot(-s["pitch"])
         wheels = (s["pose"]["wheel"] - [0.0, s["dz"]]) @ rc.T  # back to the chassis frame
-        tt = track_tension(p, wheels, p["PIN_RADIUS_WHEEL"] - s["penetration"])
+        tt = track_tension(p, wheels, p["PIN_RADIUS_WHEEL"] - s["penetration"], tension=t)
         if abs(tt["tension"] - t) <= 1e-9 * max(abs(t), 1.0):
             break
         t = tt["tension"]
