@@ -143,12 +143,13 @@ def test_the_damped_settling_tends_to_the_static_reference(settled, reference):
     """A damped oscillator released from rest at the unloaded position, equilibrium s: the first
     peak is s (1 + r), the trough after it s (1 − r²) with 0 < r < 1 the decay per half period.
     So s < peak < 2 s and trough < s, and the two extremes give s = peak² / (2 peak − trough).
-    The reference's settlement with the track tension is 29.41 mm: the bottom span as pinned
-    rigid links on the scene's ground and wheel pressure laws under the loop tension
-    (docs/vehicle.md §3). The estimate here is 27.77 mm, 5.6 % below it (the 5 s run's mean at
-    rest, 0.8–1.0 s, is 28.37 mm: 3.5 % below); what is left is the estimate's own error (two
-    extremes of a nonlinear, friction-damped oscillation) and the links the reference keeps
-    straight and rigid (the scene's are curved on the wraps and flexible), hence 7 %."""
+    The reference's settlement with the track tension is 28.88 mm: the bottom span as pinned
+    rigid links on the scene's ground and wheel pressure laws under the loop tension, the top
+    span resting on wheels 2–5 (docs/vehicle.md §3). The estimate here is 27.78 mm, 3.8 % below
+    it; the 5 s run's mean at rest (0.8–1.0 s) is 28.37 mm, 1.8 % below, so about 2 % is the
+    estimate's own error (two extremes of a nonlinear, friction-damped oscillation) and the
+    rest the links the reference keeps straight and rigid (the scene's are curved on the wraps
+    and flexible): 5 % (7 % before the top span was modelled)."""
     s_ref = reference["settlement"]["settlement"]
     drop = _chassis_drop(settled)
     peak, trough = _extremes(settled)
@@ -161,7 +162,7 @@ def test_the_damped_settling_tends_to_the_static_reference(settled, reference):
           f"at {settled.t[trough]:.2f} s, s = {1e3 * s:.2f} mm (reference {1e3 * s_ref:.2f}), "
           f"r = {r:.2f}")
     assert 0.2 < r < 0.9  # damped, not overdamped: ζ ≈ 0.1-0.45
-    assert s == pytest.approx(s_ref, rel=0.07)
+    assert s == pytest.approx(s_ref, rel=0.05)
     # the drop at the end is on its way back from the trough towards s
     assert abs(drop[-1] - s) < abs(d2 - s)
 
@@ -190,7 +191,7 @@ def test_ground_impulse_equals_weight_and_momentum(built, settled):
 def test_the_spans_carry_the_tensioner_preload(built, settled, reference):
     """The track is stress-free at t = 0; the tensioner's 20 kN preload tensions it. At the end
     of the short run every span is in tension, of the order of the reference's loop tension
-    (6.0 kN settled, 10.1 kN at the design geometry). The idler carrier balances the tensioner
+    (7.7 kN settled, 10.1 kN at the design geometry). The idler carrier balances the tensioner
     with the tension of the two spans at the idler times the pull factor of its wrap (the
     reference's 1.98): on average over the run, where the carrier's inertia drops out (it
     oscillates on its spring during the settle)."""
