@@ -443,12 +443,14 @@ class PinContact(Contact):
                          wheel_force=-f.sum(axis=0), total=f.sum(axis=(0, 1)))
 
     def energy(self, view: SystemView, t: float, q: np.ndarray) -> tuple[float, float]:
-        """``(½ k Σ δ₊², 0)`` [J] over the pin–wheel (or pin–ground) pairs: the penalty
-        springs' stored energy (elastic), whose negative gradient is the normal force with the
-        damper off (``n = −∂δ/∂p`` on either feature); damper and friction store nothing."""
+        """``(½ Σ k w δ₊², 0)`` [J] over the pin–wheel (or pin–ground) pairs, ``w`` the pins'
+        weights: the penalty springs' stored energy (elastic), whose negative gradient is the
+        normal force with the damper off (``n = −∂δ/∂p`` on either feature); damper and
+        friction store nothing."""
         z = np.zeros_like(q)
-        delta = self._evaluate(view, t, q, z)[2]["delta"]
-        return 0.5 * self.law.stiffness * float((np.maximum(delta, 0.0) ** 2).sum()), 0.0
+        k = self._evaluate(view, t, q, z)[2]
+        # k["k"]: the law's stiffness times each pin's weight
+        return 0.5 * float((k["k"] * np.maximum(k["delta"], 0.0) ** 2).sum()), 0.0
 
     def add_forces(self, view, t, q, v, Q) -> None:
         """``Lᵀ f`` on the pins' coordinates, ``−Σ f`` and the torques on the wheels'."""

@@ -12,7 +12,7 @@ import pytest
 
 from solver.contact import ContactLaw, GroundContact
 from tests.solver.test_contact_kinds import T, _cable, _three_pulley_drive
-from tests.solver.test_pin_contact import _link_on_ground, _mixed_system
+from tests.solver.test_pin_contact import _link_on_ground, _mixed_system, _weights
 
 
 def _ground():
@@ -38,6 +38,16 @@ def _pin_ground():
     return system, contact, {}
 
 
+def _pins_weighted():  # per-pin law weights (quadrature points of a distributed law)
+    system, contact = _mixed_system(0.3, 1e5, weights=_weights)
+    return system, contact, {}
+
+
+def _pin_ground_weighted():
+    system, contact = _link_on_ground(0.3, 1e5, tilt=0.05, weights=_weights)
+    return system, contact, {}
+
+
 def _state(case, seed=5, scale=1e-5):
     """The system, its contact, perturbed coordinates ``q`` and the full coordinates at rest."""
     system, item, shift = case()
@@ -50,7 +60,8 @@ def _state(case, seed=5, scale=1e-5):
     return system, item, q, x
 
 
-@pytest.mark.parametrize("case", [_ground, _belt, _pins, _pin_ground])
+@pytest.mark.parametrize("case", [_ground, _belt, _pins, _pin_ground, _pins_weighted,
+                                  _pin_ground_weighted])
 def test_the_potential_gradient_is_the_contact_force(case):
     system, item, _, x = _state(case)
     view, z = system.view, np.zeros_like(x)
