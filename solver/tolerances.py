@@ -35,6 +35,7 @@ __all__ = [
     "STAGNATION_TOL",
     "STATIC_NEWTON_TOL",
     "STEP_MATCH_TOL",
+    "STRAIGHT_TOL",
     "ZERO_COEFF_TOL",
 ]
 
@@ -42,6 +43,10 @@ __all__ = [
 #: Two directions are parallel when the part of one normal to the other is below this share of
 #: its length (a frame cannot be built from a tangent and an up-vector along it).
 PARALLEL_TOL = 1e-12
+#: A spatial cable's reference is straight where its curvature times the element size is below
+#: this (rad): |r_x × r_xx| of a straight link from CAD is round-off (1e-17 … 1e-16 rad), and a
+#: κ0 > 0 makes the density's κ0/κ³ term singular at the straight state.
+STRAIGHT_TOL = 1e-12
 #: A marker frame ``[f₁ f₂ f₃]`` is singular when ``|det| / (|f₁| |f₂| |f₃|)`` is below this (a
 #: spatial joint cannot express its axis in it).
 FRAME_SINGULAR_TOL = 1e-9

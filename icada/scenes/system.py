@@ -217,7 +217,7 @@ def parse_system(ctx, doc: dict, dim: int, check, named, function, location,
     drivers = {n: _driver(ctx, n, d, bodies, check, function) for n, d in raw["drivers"].items()}
     forces = {n: _force(ctx, n, f, bodies, check, function, location, dim)
               for n, f in raw["forces"].items()}
-    contacts = {n: _contact(ctx, n, c, bodies, check) for n, c in raw["contacts"].items()}
+    contacts = {n: _contact(ctx, n, c, bodies, check, dim) for n, c in raw["contacts"].items()}
     mj = {n: _marker_joint(ctx, n, j, bodies, location, dim) for n, j in joints.items()}
     names = [*bodies, *forces, *contacts]
     dup = {x for x in names if names.count(x) > 1}
@@ -261,8 +261,9 @@ def _body(ctx, name: str, data, check, dim: int) -> dict:
 
 
 _SPATIAL_FORCES = ("in a 3-D scene the force elements are torques and rotational "
-                   "spring-dampers on the planar bodies, torques about the beam's axis, and "
-                   "spring-dampers between spatial bodies, the ground and points of the mesh")
+                   "spring-dampers on the planar bodies, spring-dampers between two planar "
+                   "bodies, torques about the beam's axis, and spring-dampers between spatial "
+                   "bodies, the ground and points of the mesh")
 
 
 def _spatial_scene(ctx, raw: dict) -> None:
@@ -272,9 +273,10 @@ def _spatial_scene(ctx, raw: dict) -> None:
         if f.get("type") not in ("torque", "rotational", "axial_torque", "spring_damper"):
             raise ctx.error(f"forces.{name}", _SPATIAL_FORCES)
     for name, c in raw["contacts"].items():
-        if c.get("type") != "belt":
-            raise ctx.error(f"contacts.{name}", "in a 3-D scene a contact is a belt on wheels "
-                            "turning in the x–y plane")
+        if c.get("type") not in ("belt", "ground", "sprocket", "roller") or "links" in c:
+            raise ctx.error(f"contacts.{name}", "in a 3-D scene a contact is a belt, sprocket "
+                            "or roller of the mesh on wheels turning in the x–y plane, or the "
+                            "mesh on the ground")
 
 
 def _driver(ctx, name, data, bodies, check, function) -> dict:
@@ -310,9 +312,11 @@ def _force(ctx, name, data, bodies, check, function, location, dim: int = 2) -> 
     for key in ("first", "second"):
         if key in f:
             f[key] = _marker(ctx, table, key, f[key], bodies, location, dim)
-            planar = f[key].kind == "body" and bodies[f[key].body]["type"] == "planar"
-            if dim == 3 and f["type"] == "spring_damper" and planar:
-                raise ctx.error(table, _SPATIAL_FORCES)
+    if dim == 3 and f["type"] == "spring_damper":  # in space, or both ends on planar bodies
+        planar = [f[k].kind == "body" and bodies[f[k].body]["type"] == "planar"
+                  for k in ("first", "second")]
+        if any(planar) and not all(planar):
+            raise ctx.error(table, _SPATIAL_FORCES)
     for key in ("body",):
         if key in f and f[key] not in bodies:
             raise ctx.error(table, f"body = '{f[key]}' names no [bodies.{f[key]}] table")
@@ -334,13 +338,12 @@ def _force(ctx, name, data, bodies, check, function, location, dim: int = 2) -> 
     return f
 
 
-def _contact(ctx, name, data, bodies, check) -> dict:
+def _contact(ctx, name, data, bodies, check, dim: int = 2) -> dict:
     table = f"contacts.{name}"
     c = check(ctx, table, data, SYSTEM_SCHEMA["contacts"])
     need, allow = _CONTACT_KEYS[c["type"]]
-    # a belt or the ground acts on any part; a sprocket's mesh pins are the first part's
-    mesh_part = ("part",) if c["type"] in ("belt", "ground") else ()
-    _keys(ctx, table, data, need, allow + ("stiffness", *mesh_part), c["type"])
+    # every contact on the mesh acts on any part (rigid-link pins have no mesh: checked below)
+    _keys(ctx, table, data, need, allow + ("stiffness", "part"), c["type"])
     parts = getattr(ctx, "parts", ())
     if "part" in c and c["part"] not in parts:  # the mesh the contact acts on (first: none)
         raise ctx.error(table, f"part = '{c['part']}' names no [parts.{c['part']}] table"
@@ -358,8 +361,8 @@ def _contact(ctx, name, data, bodies, check) -> dict:
                             "(rigid-link pins on the ground)")
         _pin_keys(ctx, table, data, c, bodies)
     for key in ("normal", "point"):
-        if key in c and len(c[key]) != 2:
-            raise ctx.error(table, f"{key} must have 2 components (planar scene)")
+        if key in c and len(c[key]) != dim:
+            raise ctx.error(table, f"{key} must have {dim} components ({dim}-D scene)")
     return c
 
 
@@ -407,7 +410,8 @@ def _marker_joint(ctx, name, data, bodies, location, dim: int = 2) -> dict:
     j = {"type": data["type"], "name": name}
     for key in ("first", "second"):
         j[key] = _marker(ctx, table, key, data[key], bodies, location, dim)
-    if dim == 3:
+    if dim == 3 and not all(j[k].kind == "body" and bodies[j[k].body]["type"] == "planar"
+                            for k in ("first", "second")):
         return _spatial_joint(ctx, table, data, j, bodies)
     if data["type"] == "spherical":
         raise ctx.error(table, "a spherical joint joins points in space; in the plane it is "
@@ -440,7 +444,8 @@ def _spatial_joint(ctx, table: str, data: dict, j: dict, bodies: dict) -> dict:
         m = j[key]
         if m.kind == "body" and bodies[m.body]["type"] != "spatial":
             raise ctx.error(table, f"{key}: body '{m.body}' is planar; joints in a 3-D scene "
-                            "join spatial bodies, the ground and points of the mesh")
+                            "join two planar bodies (in the x–y plane) or spatial bodies, the "
+                            "ground and points of the mesh")
     if "angle" in data:
         raise ctx.error(table, "key 'angle' applies to planar joints (a spatial joint keeps "
                         "the initial relative orientation)")
@@ -481,6 +486,7 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
     from solver.errors import SolverError
     from solver.multibody import MultibodySystem
 
+    # planar bodies (also in a 3-D scene: wheels in the x–y plane) take gravity's x, y
     g = tuple(scene.gravity) if scene.gravity is not None else None
     bodies = [
         SpatialBody(n, b["mass"], np.diag(b["inertia"]), tuple(b["position"]),
@@ -488,7 +494,7 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
                     gravity=g if b["gravity"] else None)
         if b["type"] == "spatial" else
         PlanarBody(n, b["mass"], b["inertia"], tuple(b["position"]), b["angle"],
-                   tuple(b["velocity"]), b["omega"], g if b["gravity"] else None)
+                   tuple(b["velocity"]), b["omega"], g[:2] if b["gravity"] and g else None)
         for n, b in spec.bodies.items()
     ]
     drivers = []
@@ -525,7 +531,8 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
                                         thickness_axis=2 if mesh.element.dim == 3 else 1,
                                         name=n))
         elif c["type"] in ("sprocket", "roller"):
-            contacts.append(_pin_contact(scene, n, c, spec.bodies, mesh, law))
+            contacts.append(_pin_contact(scene, n, c, spec.bodies, mesh, law,
+                                         markers.index.get(c.get("part"), 0)))
         elif "links" in c:  # rigid-link pins on the ground plane, point law
             contacts.append(_pin_ground(n, c, law))
         else:
@@ -539,8 +546,9 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
         raise SceneError(f"{scene.path}: {exc}") from None
 
 
-def _pin_contact(scene, name: str, c: dict, bodies: dict, mesh, law):
-    """A :class:`solver.contact.PinContact` of a ``sprocket`` or ``roller`` table: the pins,
+def _pin_contact(scene, name: str, c: dict, bodies: dict, mesh, law, part: int = 0):
+    """A :class:`solver.contact.PinContact` of a ``sprocket`` or ``roller`` table: the pins
+    (of the system's flexible part ``part``),
     their chain pitch (median pin-to-pin distance, checked against the teeth) and, unless given,
     the gap phase that seats the pins starting on each sprocket."""
     from solver.contact import PinContact, Roller, Sprocket, seat_phase
@@ -550,7 +558,7 @@ def _pin_contact(scene, name: str, c: dict, bodies: dict, mesh, law):
         points = _link_pins(c)
         xy = np.array([_Markers.body_point(bodies[p.body], p.s) for p in points])
     else:
-        points, xy = _mesh_pins(mesh, c["points_per_element"])
+        points, xy = _mesh_pins(mesh, c["points_per_element"], part)
     pitch = None
     if len(xy) > 1 and ("links" in c or c["points_per_element"] == 1):
         pitch = float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
@@ -595,9 +603,10 @@ def _link_pins(c: dict) -> list:
     return [BodyPoint(b, tuple(p)) for b, p in zip(c["links"], pins)]
 
 
-def _mesh_pins(mesh, per_element: int):
+def _mesh_pins(mesh, per_element: int, part: int = 0):
     """``per_element`` equally spaced points of every element from its start, and the ends of
-    open chains (an element end that starts no element): markers and initial positions."""
+    open chains (an element end that starts no element): markers (on the system's flexible part
+    ``part``) and initial positions in the wheels' x–y plane."""
     from solver.markers import MeshPoint
 
     el, l = mesh.element, mesh.sizes
@@ -611,10 +620,10 @@ def _mesh_pins(mesh, per_element: int):
     points, xy = [], []
     for k in range(l.size):
         for j in range(per_element):
-            points.append(MeshPoint(k, (float(x[k, j, 0]), 0.0, 0.0)))
+            points.append(MeshPoint(k, (float(x[k, j, 0]), 0.0, 0.0), part))
             xy.append(r[k, j])
         if np.linalg.norm(starts - r[k, -1], axis=1).min() > 1e-9 * scale:
-            points.append(MeshPoint(k, (float(l[k]), 0.0, 0.0)))
+            points.append(MeshPoint(k, (float(l[k]), 0.0, 0.0), part))
             xy.append(r[k, -1])
     return points, np.array(xy)
 

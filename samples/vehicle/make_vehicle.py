@@ -110,10 +110,13 @@ def write_mesh(path: Path) -> dict:
 
 
 def _body(name: str, mi: tuple[float, float], pos, radius: float | None = None,
-          angle: float = 0.0) -> str:
+          angle: float = 0.0, width: float | None = WIDTH) -> str:
+    """A planar body; a wheel (``radius``) has the contact ``width`` (None: unbounded, the 3-D
+    scene's wheels that turn in the x–y plane while their track runs at z = ±1.0795 m)."""
     s = (f"\n[bodies.{name}]\nmass = {mi[0]!r}\ninertia = {mi[1]!r}\n"
          f"position = [{pos[0]!r}, {pos[1]!r}]\n" + (f"angle = {angle!r}\n" if angle else ""))
-    return s + (f"radius = {radius!r}\nwidth = {WIDTH!r}\n" if radius else "")
+    return s + (f"radius = {radius!r}\n" + (f"width = {width!r}\n" if width else "")
+                if radius else "")
 
 
 def _rel(p, origin) -> str:
@@ -125,16 +128,18 @@ def _revolute(name: str, a: str, pa, b: str, pb) -> str:
             f"second = {{body = \"{b}\", point = {pb}}}\n")
 
 
-def _suspension(i: int) -> str:
-    """Road arm i: pivot on the chassis, wheel on the arm end, vertical spring-damper."""
+def _suspension(i: int, side: str = "", width: float | None = WIDTH) -> str:
+    """Road arm i: pivot on the chassis, wheel on the arm end, vertical spring-damper (names
+    ``arm{i+1}{side}``, ...; ``width`` of the wheel as :func:`_body`)."""
     wx, wy = mt.WHEEL_X[i], mt.WHEEL_Z
     pivot = (wx + ARM_PIVOT[0], wy + ARM_PIVOT[1])
     arm = ((pivot[0] + wx) / 2, (pivot[1] + wy) / 2)
     f = SPRING_LEVER / ARM_PIVOT[0]
     attach = (pivot[0] + f * (wx - pivot[0]), pivot[1] + f * (wy - pivot[1]))
     anchor = (attach[0], attach[1] + SPRING_LENGTH)
-    n = i + 1
-    s = _body(f"arm{n}", ARM, arm) + _body(f"wheel{n}", WHEEL, (wx, wy), mt.WHEEL_R + mt.PIN_OFFSET)
+    n = f"{i + 1}{side}"
+    s = _body(f"arm{n}", ARM, arm) + _body(f"wheel{n}", WHEEL, (wx, wy),
+                                           mt.WHEEL_R + mt.PIN_OFFSET, width=width)
     s += _revolute(f"arm{n}_pivot", "chassis", _rel(pivot, CHASSIS_COM), f"arm{n}",
                    _rel(pivot, arm))
     s += _revolute(f"wheel{n}_axle", f"arm{n}", _rel((wx, wy), arm), f"wheel{n}", "[0.0, 0.0]")
@@ -177,16 +182,23 @@ g = [0.0, {g!r}]
 """
 
 
-def _belt(name: str, wheel: str, mu: float) -> str:
+def _part(part: str | None) -> str:
+    return f"part = \"{part}\"\n" if part else ""
+
+
+def _belt(name: str, wheel: str, mu: float, part: str | None = None) -> str:
     kw, cw = contact_pressure_stiffness("wheel")
-    return (f"\n[contacts.{name}]\ntype = \"belt\"\nwheels = [\"{wheel}\"]\nstiffness = {kw!r}\n"
+    return (f"\n[contacts.{name}]\ntype = \"belt\"\nwheels = [\"{wheel}\"]\n{_part(part)}"
+            f"stiffness = {kw!r}\n"
             f"damping = {cw!r}\nmu = {mu!r}\nslope = {SLOPE!r}\n"
             f"points_per_element = {BELT_POINTS!r}\n")
 
 
-def _teeth() -> str:
-    """The sprocket's teeth: Table II's sprocket law per pin [N/m, N s/m]."""
-    return (f"\n[contacts.sprocket_teeth]\ntype = \"sprocket\"\nwheels = [\"sprocket\"]\n"
+def _teeth(side: str = "", part: str | None = None) -> str:
+    """The sprocket's teeth: Table II's sprocket law per pin [N/m, N s/m] (``sprocket{side}``
+    on the mesh ``part``)."""
+    return (f"\n[contacts.sprocket{side}_teeth]\ntype = \"sprocket\"\n"
+            f"wheels = [\"sprocket{side}\"]\n{_part(part)}"
             f"teeth = {mt.N_TEETH!r}\npin_radius = {PIN_RADIUS!r}\ntip_radius = {TIP_RADIUS!r}\n"
             f"arc_radius = {ARC_RADIUS!r}\nstiffness = {K_CONTACT!r}\ndamping = {C_CONTACT!r}\n"
             f"mu = {MU_SPROCKET!r}\nslope = {SLOPE_POINT!r}\n")
@@ -222,28 +234,30 @@ points_per_element = {BELT_POINTS!r}
 """
 
 
-def _tensioner() -> str:
+def _tensioner(side: str = "", width: float | None = WIDTH) -> str:
+    """The idler on its carrier, sliding on the chassis, and the tensioner (names
+    ``carrier{side}``, ...; ``width`` of the idler as :func:`_body`)."""
     ix = float(mt.idler_x())
     idler = (ix, mt.IDLER_Z)
     anchor = (ix + TENS_LENGTH, mt.IDLER_Z)
-    return (_body("carrier", CARRIER, idler)
-            + _body("idler", IDLER, idler, mt.IDLER_R + mt.PIN_OFFSET)
+    return (_body(f"carrier{side}", CARRIER, idler)
+            + _body(f"idler{side}", IDLER, idler, mt.IDLER_R + mt.PIN_OFFSET, width=width)
             + f"""
-[joints.idler_slide]
+[joints.idler{side}_slide]
 type = "prismatic"
 first = {{body = "chassis", point = {_rel(idler, CHASSIS_COM)}}}
-second = "carrier"
+second = "carrier{side}"
 axis = [1.0, 0.0]
 
-[joints.idler_axle]
+[joints.idler{side}_axle]
 type = "revolute"
-first = "carrier"
-second = "idler"
+first = "carrier{side}"
+second = "idler{side}"
 
-[forces.tensioner]
+[forces.tensioner{side}]
 type = "spring_damper"
 first = {{body = "chassis", point = {_rel(anchor, CHASSIS_COM)}}}
-second = "carrier"
+second = "carrier{side}"
 stiffness = [{K_TENS!r}]
 damping = [{C_TENS!r}]
 free_length = {TENS_LENGTH + TENS_PRELOAD / K_TENS!r}

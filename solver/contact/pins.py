@@ -347,18 +347,26 @@ class PinContact(Contact):
         return np.asarray(view.body_index[body], dtype=np.intp)
 
     def _mesh_lifts(self, view: SystemView, pins: list, who: str):
-        """``S (2 m, n_e)`` with ``p = S e``, and per pin its nonzero columns of ``S B`` (on the
-        system coordinates) and their dense ``(2, w)`` values."""
+        """``S (2 m, n_e)`` with ``p = S e`` (the pins' x–y components: a 3-D mesh's pins act in
+        the wheels' plane, the teeth being wide), and per pin its nonzero columns of ``S B`` (on
+        the system coordinates) and their dense ``(2, w)`` values. All pins are on one part."""
+        part = {self.points[k].part for k in pins}
+        if len(part) > 1:
+            raise SolverError(f"{who}: mesh pins on several parts {sorted(part)}: one table "
+                              "per part")
+        if view.model is None:
+            raise SolverError(f"{who}: mesh pins need a mesh in the system")
+        view = self._view = view.part(part.pop())
         model = view.model
-        if model is None or model.mesh.element.dim != 2:
-            raise SolverError(f"{who}: mesh pins need a planar mesh in the system")
+        d = model.mesh.element.dim
         rows, cols, vals = [], [], []
         for i, k in enumerate(pins):
             pt = self.points[k]
             if not 0 <= pt.element < model.mesh.n_elements:
                 raise SolverError(f"{who}: pin {k} names element {pt.element} of "
                                   f"{model.mesh.n_elements}")
-            S = kron_rows(view.fixed_shape(pt.element, pt.x, 0), 2)
+            # rows x, y of the position: interleaved components (x, y[, z]) per shape function
+            S = kron_rows(view.fixed_shape(pt.element, pt.x, 0), d)[:2]
             r = view.element_rows(pt.element)
             rows.append(np.repeat([2 * i, 2 * i + 1], r.size))
             cols.append(np.tile(r, 2))
@@ -384,7 +392,7 @@ class PinContact(Contact):
         ``(n_pins, 2, w)`` at full coordinates ``x``, velocities ``xd``."""
         P, Pd, L = np.zeros((len(self.points), 2)), np.zeros((len(self.points), 2)), self._L0
         if self._mesh_pins.size:
-            e, ed = view.mesh_state(t, x, xd)
+            e, ed = self._view.mesh_state(t, x, xd)
             P[self._mesh_pins] = (self._S @ e).reshape(-1, 2)
             Pd[self._mesh_pins] = (self._S @ ed).reshape(-1, 2)
         if self._body_pins.size:

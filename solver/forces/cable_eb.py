@@ -25,6 +25,7 @@ from solver.errors import SolverError
 from solver.forces._contract import add_force, add_tangent, point_vectors, store_tangent
 from solver.forces.base import ElasticForce, Material
 from solver.quadrature import gauss_legendre
+from solver.tolerances import STRAIGHT_TOL
 
 __all__ = ["CableEB"]
 
@@ -404,6 +405,8 @@ class CableEB(ElasticForce):
             bad = int(np.argwhere(self.c0 <= 0)[0, 0])
             raise SolverError(f"CableEB: element {bad} has a zero reference gradient r_x")
         self.kappa0 = _reference_curvature(y0[:, :, 0], y0[:, :, 1])
+        if self.d == 3:  # a round-off curvature of a straight link is a straight link
+            self.kappa0[self.kappa0 * self.size[:, None] < STRAIGHT_TOL] = 0.0
 
     def _damping_tangents(self, e, edot, want):
         E = self._nodal(e)
