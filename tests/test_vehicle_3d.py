@@ -119,28 +119,34 @@ def test_counts_as_the_thesis_reports_them(built):
 
 
 def test_the_settle_is_two_half_vehicles(settled, planar):
-    """Straight driving loads the tracks in their planes only: the chassis's vertical motion is
-    the planar half vehicle's and each track carries the planar track's ground force. Measured
-    (0.05 s): the drops agree to 1e-8 m of 12 mm, the ground forces to 1e-6 relative, the
-    tracks' out-of-plane ground force is 0.1 N of 79 kN. Bounds 100 × those: what differs is
-    only round-off and the 3-D links' out-of-plane freedom, which the mirror symmetry leaves
-    unloaded (the two tracks' lateral forces are equal and opposite)."""
+    """Straight driving loads the tracks in their planes only: the chassis's motion is the planar
+    half vehicle's and each track carries the planar track's ground force. Measured (0.05 s,
+    ``bench_vehicle_3d.py --t-end 0.05 --planar``): the drops agree to 4e-10 m of 12 mm, the
+    pitch to 2e-10 rad, the ground forces to 5e-7 of the largest (left against right: 5e-9),
+    the teeth torques to 5e-4 (left against right: 5e-7), the tracks' lateral ground force is
+    0.24 N of 79 kN. Bounds about 100 × those: what differs is round-off, the Newton tolerance
+    and the 3-D links' out-of-plane freedom, which the mirror symmetry leaves unloaded (the two
+    tracks' lateral forces are equal and opposite)."""
     drop = settled.probes["chassis"][0, 1] - settled.probes["chassis"][:, 1]
     drop2 = planar.probes["chassis"][0, 1] - planar.probes["chassis"][:, 1]
     assert np.all(drop[1:] > 0) and drop[-1] > 5e-3  # the chassis goes down
-    np.testing.assert_allclose(drop, drop2, atol=1e-6)
+    np.testing.assert_allclose(drop, drop2, atol=5e-8)
     np.testing.assert_allclose(settled.probes["chassis"][:, 2], planar.probes["chassis"][:, 2],
-                               atol=1e-6)  # pitch
+                               atol=2e-8)  # pitch
     left, right = settled.probes["ground_l"], settled.probes["ground_r"]
     half = planar.probes["ground"]
     scale = np.abs(half[:, 1]).max()
     assert scale > 5e4  # the vehicle is on the ground
-    np.testing.assert_allclose(left[:, :2], right[:, :2], atol=1e-4 * scale)
-    np.testing.assert_allclose(left[:, :2], half, atol=1e-4 * scale)
-    np.testing.assert_allclose(left[:, 2], -right[:, 2], atol=1e-4 * scale)  # mirror
+    np.testing.assert_allclose(left[:, :2], right[:, :2], atol=5e-7 * scale)
+    np.testing.assert_allclose(left[:, :2], half, atol=5e-5 * scale)
+    np.testing.assert_allclose(left[:, 2], -right[:, 2], atol=1e-6 * scale)  # mirror
     assert np.abs(left[:, 2]).max() < 1e-4 * scale
+    teeth = np.abs(planar.probes["sprocket_torque"][:, 0]).max()
+    assert teeth > 100.0  # N m: the teeth carry the track
     np.testing.assert_allclose(settled.probes["sprocket_l"], settled.probes["sprocket_r"],
-                               rtol=1e-3)
+                               atol=5e-5 * teeth)
+    np.testing.assert_allclose(settled.probes["sprocket_l"], planar.probes["sprocket_torque"],
+                               atol=5e-2 * teeth)
 
 
 # ---------------------------------------------------------------- the teeth on a 3-D mesh
@@ -255,3 +261,27 @@ def test_a_straight_3d_cable_with_round_off_curvature_is_stress_free():
     assert np.all(force.kappa0 == 0.0)
     Q = force.forces(e0)
     assert np.all(np.isfinite(Q)) and np.abs(Q).max() < 1e-3  # N, of an EA of 5e8 N
+
+
+@pytest.mark.parametrize(
+    ("overrides", "expected"),
+    [
+        ({"contacts.ground_l.normal": [0.0, 1.0]},
+         "[contacts.ground_l] normal must have 3 components (3-D scene)"),
+        ({"contacts.sprocket_r_teeth.part": "rigth"},
+         "[contacts.sprocket_r_teeth] part = 'rigth' names no [parts.rigth] table"),
+        ({"forces.tie": {"type": "spring_damper", "first": "chassis", "second": {"at": "start"},
+                         "stiffness": [1.0]}},
+         "[forces.tie] in a 3-D scene the force elements are torques"),
+        ({"joints.hinge": {"type": "revolute", "first": "chassis", "second": {"at": "start"}}},
+         "[joints.hinge] first: body 'chassis' is planar; joints in a 3-D scene join two "
+         "planar bodies"),
+    ],
+)
+def test_3d_vehicle_keys_refuse_nonsense_in_one_line(overrides, expected):
+    from icada.errors import SceneError
+
+    with pytest.raises(SceneError) as info:
+        build(load_scene(SCENE, overrides))
+    msg = str(info.value)
+    assert "\n" not in msg and msg.startswith(str(SCENE)) and expected in msg, msg
