@@ -5,7 +5,9 @@ planar bodies, 76 revolute joints with multipliers, 63 of them the track's pins)
 its initial state the CPU time per call is printed of the joints' ``Φ``, ``Φ_q`` and
 ``∂(Φ_qᵀλ)/∂q`` (:class:`solver.joints.PlanarPins` evaluates the planar pins together), of the
 system's forces and tangent, and of what a Newton iteration of the index-3 integrator evaluates:
-the residual (forces, ``Φ`` and ``Φ_q``) and the tangent (``K``, ``C`` and ``∂(Φ_qᵀλ)/∂q``).
+the residual (forces, ``Φ`` and ``Φ_q``) and the tangent (``K``, ``C`` and ``∂(Φ_qᵀλ)/∂q``),
+each alone and one after the other at the same state (the tangent then reuses the contacts'
+evaluation of the residual).
 Then a run of the scene to ``--t-end`` (0.1 s; after a warm-up run of 0.01 s that loads the
 compiled kernels) gives the CPU seconds of the whole simulation.
 
@@ -41,26 +43,45 @@ SCENE = ROOT / "samples" / "vehicle" / "half_vehicle_rigid.toml"
 
 
 def _cases(system) -> list:
-    """``(name, count, fn)`` of the per-call measurements at the initial state."""
-    q, v = system.initial_state()
-    lam = np.ones(system.n_constraints)  # the values do not change the work
+    """``(name, count, fn)`` of the per-call measurements at the initial state.
 
-    def residual():
+    The contacts keep their last evaluation for a call at the same state to the last bit (the
+    Newton matrix is built where the residual was just evaluated), so the residual and tangent
+    rows alternate between the initial state and one a last bit away (the same contacts, the
+    same work), each call then evaluated afresh; the Newton-iteration row evaluates the
+    residual at a new state and the tangent there, as the integrator does."""
+    q0, v = system.initial_state()
+    states = [q0, np.nextafter(q0, np.inf)]
+    lam = np.ones(system.n_constraints)  # the values do not change the work
+    calls = [0]
+
+    def state():
+        calls[0] += 1
+        return states[calls[0] % 2]
+
+    def residual(q=None):
+        q = state() if q is None else q
         Q = system.forces(0.0, q, v)
         J = system.constraint_jacobian(0.0, q)
         return Q - J.T @ lam, system.constraints(0.0, q)
 
-    def tangent():
+    def tangent(q=None):
+        q = state() if q is None else q
         return system.tangent(0.0, q, v), system.constraint_force_jacobian(0.0, q, lam)
 
+    def iteration():
+        q = state()
+        return residual(q), tangent(q)
+
     return [
-        ("joints Φ", 1, lambda: system.constraints(0.0, q)),
-        ("joints Φ_q", 1, lambda: system.constraint_jacobian(0.0, q)),
-        ("joints ∂(Φ_qᵀλ)/∂q", 1, lambda: system.constraint_force_jacobian(0.0, q, lam)),
-        ("system forces", 1, lambda: system.forces(0.0, q, v)),
-        ("system tangent K, C", 1, lambda: system.tangent(0.0, q, v)),
+        ("joints Φ", 1, lambda: system.constraints(0.0, q0)),
+        ("joints Φ_q", 1, lambda: system.constraint_jacobian(0.0, q0)),
+        ("joints ∂(Φ_qᵀλ)/∂q", 1, lambda: system.constraint_force_jacobian(0.0, q0, lam)),
+        ("system forces", 1, lambda: system.forces(0.0, state(), v)),
+        ("system tangent K, C", 1, lambda: system.tangent(0.0, state(), v)),
         ("residual (Q, Φ, Φ_q)", 1, residual),
         ("tangent (K, C, ∂(Φ_qᵀλ)/∂q)", 1, tangent),
+        ("Newton iteration: residual, tangent", 1, iteration),
     ]
 
 

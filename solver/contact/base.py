@@ -25,7 +25,7 @@ from solver._jit import njit
 from solver.errors import SolverError
 from solver.items import ForceItem, SystemView
 
-__all__ = ["Contact", "ContactLaw", "cross", "friction_scalar", "friction_shape"]
+__all__ = ["Contact", "ContactLaw", "cross", "friction_scalar", "friction_shape", "state_key"]
 
 _SERIES_SIGMA = 1e-3  # below it h'(σ)/σ uses its Taylor series (the closed form cancels)
 
@@ -61,6 +61,16 @@ class ContactLaw:
                     f"{'positive' if key in ('stiffness', 'slope') else '>= 0'}, got {v!r}"
                 )
             object.__setattr__(self, key, v)
+
+
+def state_key(*arrays, params: tuple = ()) -> tuple:
+    """A key of a call's inputs, equal for two calls exactly when they are equal to the last bit:
+    the hashable ``params`` and each of ``arrays`` (array_like, taken as float) by shape and
+    bytes. The contacts keep their last evaluation under it: the Newton matrix is built at the
+    state whose residual was just evaluated, and a copy of the state, or the same array changed
+    in place, compares by value (so a changed array is never mistaken for the last one)."""
+    xs = [np.ascontiguousarray(x, dtype=float) for x in arrays]
+    return params, tuple(x.shape for x in xs), b"".join(x.tobytes() for x in xs)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

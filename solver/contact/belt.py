@@ -36,7 +36,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from solver.contact._belt_jit import belt_pair_jacobian, belt_pairs
-from solver.contact.base import Contact, ContactLaw, cross
+from solver.contact.base import Contact, ContactLaw, cross, state_key
 from solver.errors import SolverError
 from solver.items import SystemView, add_block
 from solver.quadrature import gauss_legendre
@@ -402,9 +402,8 @@ class BeltContact(Contact):
         # The Newton matrix is built at the state whose residual was just evaluated: the pair
         # forces of that call are reused (the same inputs to the last bit, the same numbers).
         law = self.law
-        key = ((law.stiffness, law.damping, law.mu, law.slope),
-               b"".join(np.ascontiguousarray(x, dtype=float).tobytes()
-                        for x in (e, edot, om, c, cd)))
+        key = state_key(e, edot, om, c, cd,
+                        params=(law.stiffness, law.damping, law.mu, law.slope))
         if self._last is not None and self._last[0] == key:
             p, pp, ppd, k = self._last[1:]
         else:

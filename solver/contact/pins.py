@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from solver.contact.base import Contact, ContactLaw, friction_shape
+from solver.contact.base import Contact, ContactLaw, friction_shape, state_key
 from solver.errors import SolverError
 from solver.items import SystemView
 from solver.markers import BodyPoint, MeshPoint, kron_rows
@@ -320,6 +320,7 @@ class PinContact(Contact):
         it depends on (``cols (n_pins, w)``) and, for mesh pins, the constant lift ``S B`` onto
         them (``p = S e``, ``e = B q + b``); body pins follow their bodies' ``x, y, θ``."""
         who = f"contact {self.name!r}"
+        self._last = None  # (inputs' state_key, last _evaluate): a new binding starts afresh
         self._wheel_idx = np.array([self._planar(view, w.body, who) for w in self.wheels])
         mesh = [k for k, p in enumerate(self.points) if isinstance(p, MeshPoint)]
         body = [k for k, p in enumerate(self.points) if isinstance(p, BodyPoint)]
@@ -428,8 +429,19 @@ class PinContact(Contact):
                     b=b, n=n, v=v, om=om)
 
     def _evaluate(self, view, t, x, xd):
-        P, Pd, L = self._pins(view, t, x, xd)
-        return P, L, self._pairs(P, Pd, x, xd)
+        """``(P, L, pairs)`` at ``(t, x, xd)``: the last call's when its inputs are the same to
+        the last bit (the tangent is built at the state whose forces were just evaluated). The
+        kept arrays are read-only: a caller cannot change what the next call returns."""
+        law = self.law
+        key = state_key(t, x, xd, params=(law.stiffness, law.damping, law.mu, law.slope))
+        if self._last is None or self._last[0] != key:
+            P, Pd, L = self._pins(view, t, x, xd)
+            out = (P, L, self._pairs(P, Pd, x, xd))
+            for a in (P, L, *out[2].values()):
+                if isinstance(a, np.ndarray):
+                    a.flags.writeable = False
+            self._last = (key, out)
+        return self._last[1]
 
     # -- the force-item protocol -----------------------------------------------------------------
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,

@@ -303,3 +303,46 @@ def test_ground_input_is_checked():
         PinGround([BodyPoint("link")], normal=(0.0, 0.0))
     with pytest.raises(SolverError, match="no pins"):
         PinGround([])
+
+
+def _entries(contact, system, x, xd):
+    """The contact's forces on the full coordinates and its COO tangent entries at ``(x, xd)``."""
+    Q = np.zeros(x.size)
+    contact.add_forces(system.view, 0.0, x, xd, Q)
+    return Q, contact.tangent_entries(system.view, 0.0, x, xd)
+
+
+@pytest.mark.parametrize("make", [_mixed_system, _link_on_ground])
+def test_a_call_reuses_the_last_evaluation_only_at_the_same_state(make):
+    """The tangent after the forces at the same state reuses their pair evaluation; a call at
+    any other state, also one reached by changing the caller's array in place, is evaluated
+    afresh: forces and tangent entries equal a new contact's to the last bit."""
+    system, contact = make(0.3, 1e5)
+    rng = np.random.default_rng(13)
+    q, _ = system.initial_state()
+    q = q + 1e-4 * rng.standard_normal(system.n)
+    v = 0.5 * rng.standard_normal(system.n)
+    xa, xd = system.expand(0.0, q, v)
+    xb = xa + 1e-6
+
+    def fresh(x):
+        s, c = make(0.3, 1e5)
+        return _entries(c, s, x.copy(), xd.copy())
+
+    def same(a, b):
+        return np.array_equal(a[0], b[0]) and all(np.array_equal(u, w) for u, w in
+                                                  zip(a[1], b[1], strict=True))
+
+    ref_a, ref_b = fresh(xa), fresh(xb)
+    assert ref_a[1][2].size and not same(ref_a, ref_b)
+    assert same(_entries(contact, system, xa, xd), ref_a)
+    assert same(_entries(contact, system, xa, xd), ref_a)  # both calls from the kept one
+    assert same(_entries(contact, system, xb, xd), ref_b)
+    x = xa.copy()
+    Q = np.zeros(x.size)
+    contact.add_forces(system.view, 0.0, x, xd, Q)
+    x += 1e-6  # the caller's array changed in place: the inputs differ
+    assert same((fresh(x)[0], contact.tangent_entries(system.view, 0.0, x, xd)), ref_b)
+    r = contact.state(system.view, 0.0, x, xd)  # the kept arrays cannot be changed through it
+    with pytest.raises(ValueError, match="read-only"):
+        r.normal_force[...] = 0.0
