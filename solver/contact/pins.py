@@ -46,15 +46,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from solver.contact._pins_jit import pin_ground_tangent, pin_wheel_tangent
 from solver.contact.base import Contact, ContactLaw, friction_shape, state_key
 from solver.errors import SolverError
 from solver.items import SystemView
 from solver.markers import BodyPoint, MeshPoint, kron_rows
 
 __all__ = ["PinContact", "PinGround", "PinResult", "Roller", "Sprocket", "seat_phase"]
-
-_J = np.array([[0.0, -1.0], [1.0, 0.0]])  # e_z × (rotation by +90°)
-
 
 @dataclass(frozen=True)
 class Roller:
@@ -222,19 +220,6 @@ def _weights(weights, n: int, who: str) -> np.ndarray:
     return w
 
 
-def _friction_jacobian(law: ContactLaw, k: dict, sel, dvt: np.ndarray, dfn: np.ndarray
-                       ) -> np.ndarray:
-    """Derivative ``(m, 2, j)`` of the friction force ``−c_t h(σ) v_t`` of the active pairs
-    ``sel`` (an index into :func:`_point_law`'s arrays) from ``∂v_t (m, 2, j)`` and
-    ``∂f_n (m, j)``."""
-    h, g, sig, fn, vt, ct = (k[key][sel] for key in ("h", "g", "sigma", "fn", "vt", "ct"))
-    kap = ct / (law.mu * fn)
-    Mt = h[:, None, None] * np.eye(2) + (g * kap**2)[:, None, None] * (
-        vt[:, :, None] * vt[:, None, :])
-    hp = g * sig**2 / fn
-    return -ct[:, None, None] * (Mt @ dvt - (hp[:, None] * vt)[:, :, None] * dfn[:, None, :])
-
-
 @dataclass(frozen=True)
 class PinResult:
     """Contact state of the pins on the wheels.
@@ -339,6 +324,10 @@ class PinContact(Contact):
             self._body_s = np.array([self.points[k].s for k in body], dtype=float)
             self._L0[body, 0, 0] = self._L0[body, 1, 1] = 1.0
         self._cols, self._width = cols, width
+        self._slot = np.full(len(self.points), -1, dtype=np.intp)  # pin -> its _body_idx row
+        self._slot[body] = np.arange(len(body))
+        if not body:
+            self._body_idx = np.zeros((0, 3), dtype=np.intp)
 
     @staticmethod
     def _planar(view: SystemView, body: str, who: str) -> np.ndarray:
@@ -468,84 +457,32 @@ class PinContact(Contact):
     def tangent_entries(self, view, t, q, v):
         """``K = −∂Q/∂q``, ``C = −∂Q/∂v`` of the active pairs as COO entries: each pair's
         ``(5, 5)`` derivatives in ``(p, c, θ)`` and ``(ṗ, ċ, ω)`` lifted onto the pin's and the
-        wheel's coordinates, with the rotation terms of body pins (``∂ṗ/∂θ``, ``∂Lᵀ/∂θ f``)."""
-        P, L, k = self._evaluate(view, t, q, v)
+        wheel's coordinates, with the rotation terms of body pins (``∂ṗ/∂θ``, ``∂Lᵀ/∂θ f``):
+        :func:`~solver.contact._pins_jit.pin_wheel_tangent`."""
+        _, L, k = self._evaluate(view, t, q, v)
         ip, iw = np.nonzero(k["active"])
         if not ip.size:
             return (np.zeros(0, np.intp),) * 2 + (np.zeros(0),) * 2
-        Az, Av = self._pair_jacobians(k, ip, iw)
-        w = self._width
-        Lz = np.zeros((ip.size, 5, w + 3))
-        Lz[:, :2, :w] = L[ip]
-        Lz[:, 2, w] = Lz[:, 3, w + 1] = Lz[:, 4, w + 2] = 1.0
-        Kl = -np.einsum("mai,mab,mbj->mij", Lz, Az, Lz)
-        Cl = -np.einsum("mai,mab,mbj->mij", Lz, Av, Lz)
-        if self._body_pins.size:
-            self._body_rotation_terms(ip, iw, k, Lz, Av, v, Kl)
+        fr = self._friction_arrays(k)
+        Kl, Cl = pin_wheel_tangent(
+            ip, iw, k["d"], k["W"], k["r"], k["s"], k["b"], k["n"], k["v"], k["vn"], k["fn"],
+            k["f"], k["k"], k["c"], *fr, k["om"], self.law.mu, L, self._slot, self._body_idx, v)
         cols = np.concatenate([self._cols[ip], self._wheel_idx[iw]], axis=1)
-        n = w + 3
-        rows_ = np.repeat(cols, n, axis=1).ravel()
-        cols_ = np.tile(cols, (1, n)).ravel()
-        return rows_, cols_, Kl.ravel(), Cl.ravel()
+        return self._coo(cols, Kl, Cl)
 
-    def _body_rotation_terms(self, ip, iw, k, Lz, Av, v, Kl) -> None:
-        """Body pins ``p = x_b + R s``: ``ṗ`` depends on ``θ_b`` (``∂ṗ/∂θ_b = −R s θ̇_b``) and
-        so does the lift (``∂(J R s)/∂θ_b = −R s``); both land in the ``θ_b`` column (local 2)."""
-        slot = np.full(len(self.points), -1)
-        slot[self._body_pins] = np.arange(self._body_pins.size)
-        j = slot[ip]
-        on = j >= 0
-        if not on.any():
-            return
-        m, jb = np.flatnonzero(on), j[on]
-        JRs = Lz[m, :2, 2]  # the lift's θ_b column J R s, so R s = −J (J R s)
-        Rs = np.stack([JRs[:, 1], -JRs[:, 0]], axis=1)
-        wdot = v[self._body_idx[jb, 2]]
-        # K ∋ −∂Q/∂ṗ ∂ṗ/∂θ_b = Lzᵀ Av[:, :, :2] R s θ̇_b
-        Kl[m, :, 2] += np.einsum("mai,mab,mb->mi", Lz[m], Av[m][:, :, :2], Rs) * wdot[:, None]
-        # K ∋ −∂(Lᵀ)/∂θ_b f = (R s)·f on (θ_b, θ_b)
-        Kl[m, 2, 2] += (Rs * k["f"][ip[m], iw[m]]).sum(-1)
+    def _friction_arrays(self, k: dict) -> tuple:
+        """``ct, h, g, sigma, vt`` of :func:`_point_law` for the compiled tangents (without
+        friction ``h, g, sigma`` are not computed: ``fn`` stands in, unread)."""
+        if self.law.mu > 0:
+            return k["ct"], k["h"], k["g"], k["sigma"], k["vt"]
+        return k["ct"], k["fn"], k["fn"], k["fn"], k["vt"]
 
-    def _pair_jacobians(self, k, ip, iw):
-        """``∂Q_z/∂z`` and ``∂Q_z/∂ż`` ``(m, 5, 5)`` of the pair forces ``Q_z = (f, −f, τ)`` on
-        ``z = (p, c, θ)``; ``f`` depends on ``W = p − c − b(θ)`` through the feature and on
-        ``v = ṗ − ċ − ω J (p − c)``."""
-        law = self.law
-        d, W, r, s, b, n, v, vn, fn, f, kk, cc = (k[key][ip, iw] for key in (
-            "d", "W", "r", "s", "b", "n", "v", "vn", "fn", "f", "k", "c"))
-        om = k["om"][iw]
-        m, eye = ip.size, np.eye(2)
-        Wh = W / r[:, None]
-        Nn = s[:, None, None] * (eye - Wh[:, :, None] * Wh[:, None, :]) / r[:, None, None]
-        dW = np.zeros((m, 2, 5))
-        dW[:, :, 0:2], dW[:, :, 2:4] = eye, -eye
-        dW[:, :, 4] = -(b @ _J.T)  # −J b
-        dd = np.zeros((2, 5))
-        dd[:, 0:2], dd[:, 2:4] = eye, -eye
-        dvz = np.zeros((m, 2, 5))
-        dvz[:, :, 0:2] = -om[:, None, None] * _J
-        dvz[:, :, 2:4] = om[:, None, None] * _J
-        dvv = np.zeros((m, 2, 5))
-        dvv[:, :, 0:2], dvv[:, :, 2:4] = eye, -eye
-        dvv[:, :, 4] = -(d @ _J.T)  # −J d
-        ddel = -np.einsum("mi,mij->mj", n, dW)
-        dnz = Nn @ dW
-        out = []
-        for dn, dv, dl in ((dnz, dvz, ddel), (np.zeros((m, 2, 5)), dvv, np.zeros((m, 5)))):
-            dvn = np.einsum("mi,mij->mj", v, dn) + np.einsum("mi,mij->mj", n, dv)
-            dfn = kk[:, None] * dl - cc[:, None] * dvn
-            df = n[:, :, None] * dfn[:, None, :] + fn[:, None, None] * dn
-            if law.mu > 0:
-                dvt = dv - n[:, :, None] * dvn[:, None, :] - dn * vn[:, None, None]
-                df = df + _friction_jacobian(law, k, (ip, iw), dvt, dfn)
-            A = np.zeros((m, 5, 5))
-            A[:, 0:2], A[:, 2:4] = df, -df
-            # τ = dᵀ J f: ∂τ = (J f)ᵀ ∂d + dᵀ J ∂f
-            A[:, 4] = np.einsum("mi,mij->mj", d @ _J, df)
-            if dn is dnz:
-                A[:, 4] += (f @ _J.T) @ dd
-            out.append(A)
-        return out[0], out[1]
+    @staticmethod
+    def _coo(cols: np.ndarray, Kl: np.ndarray, Cl: np.ndarray) -> tuple:
+        """COO ``(rows, cols, K, C)`` of per-pair blocks ``(m, n, n)`` on columns ``(m, n)``."""
+        n = cols.shape[1]
+        return (np.repeat(cols, n, axis=1).ravel(), np.tile(cols, (1, n)).ravel(),
+                Kl.ravel(), Cl.ravel())
 
 
 class PinGround(PinContact):
@@ -604,31 +541,12 @@ class PinGround(PinContact):
 
     def tangent_entries(self, view, t, q, v):
         """``K = −Lᵀ ∂f/∂p L``, ``C = −Lᵀ ∂f/∂ṗ L`` of the active pins, with the body pins'
-        rotation terms (as :meth:`PinContact._body_rotation_terms`)."""
+        rotation terms: :func:`~solver.contact._pins_jit.pin_ground_tangent`."""
         _, L, k = self._evaluate(view, t, q, v)
         ip = np.flatnonzero(k["active"][:, 0])
         if not ip.size:
             return (np.zeros(0, np.intp),) * 2 + (np.zeros(0),) * 2
-        Ap, Av = self._plane_jacobians(k, ip)
-        Lz = L[ip]
-        Kl = -np.einsum("mai,mab,mbj->mij", Lz, Ap, Lz)
-        Cl = -np.einsum("mai,mab,mbj->mij", Lz, Av, Lz)
-        if self._body_pins.size:
-            self._body_rotation_terms(ip, np.zeros_like(ip), k, Lz, Av, v, Kl)
-        cols, n = self._cols[ip], self._width
-        return (np.repeat(cols, n, axis=1).ravel(), np.tile(cols, (1, n)).ravel(),
-                Kl.ravel(), Cl.ravel())
-
-    def _plane_jacobians(self, k, ip):
-        """``∂f/∂p`` and ``∂f/∂ṗ`` ``(m, 2, 2)``: ``δ = (p₀ − p)·n`` and the plane's fixed
-        normal make ``∂f_n/∂p = −k n``, ``∂f_n/∂ṗ = −c_d n``, ``∂v_t/∂ṗ = I − n nᵀ``."""
-        law, n, m = self.law, self.normal, ip.size
-        out = []
-        for scale, dvt in ((k["k"][ip, 0], np.zeros((2, 2))),
-                           (k["c"][ip, 0], np.eye(2) - np.outer(n, n))):
-            dfn = -scale[:, None] * n  # (m, 2)
-            df = n[None, :, None] * dfn[:, None, :]
-            if law.mu > 0:
-                df = df + _friction_jacobian(law, k, (ip, 0), dvt, dfn)
-            out.append(df)
-        return out[0], out[1]
+        ct, h, g, sig, vt = self._friction_arrays(k)
+        Kl, Cl = pin_ground_tangent(ip, self.normal, k["k"], k["c"], ct, h, g, sig, k["fn"], vt,
+                                    k["f"], self.law.mu, L, self._slot, self._body_idx, v)
+        return self._coo(self._cols[ip], Kl, Cl)

@@ -1,0 +1,171 @@
+"""Compiled tangents of the chain-pin contacts (:mod:`solver.contact.pins`).
+
+The active pairs of a pin table are few (a handful of the pins × wheels) and each pair's
+derivatives are small dense blocks, so the numpy form was all call overhead: one compiled loop
+over the active pairs now builds, per pair, the derivatives of the pair force on the pair's
+local coordinates (``z = (p, c, θ)`` of a pin on a wheel, ``p`` of a pin on the ground), lifts
+them onto the pin's and wheel's system coordinates (``−Lzᵀ A Lz``) and adds the rotation terms
+of rigid-body pins. The formulas are those of the pins module's docstring and of
+:meth:`PinContact.tangent_entries`; the exact derivatives are checked against central
+differences in ``tests/solver/test_pin_contact.py``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from solver._jit import njit
+
+__all__ = ["pin_ground_tangent", "pin_wheel_tangent"]
+
+
+@njit(inline="always")
+def _friction(ct, mu, h, g, sig, fn, vt0, vt1, dvt, dfn, df) -> None:
+    """Add the derivative of the friction force ``−c_t h(σ) v_t`` to ``df (2, nz)`` from
+    ``∂v_t (2, nz)`` and ``∂f_n (nz,)`` (``σ = c_t |v_t| / (μ f_n)``)."""
+    kap = ct / (mu * fn)
+    gk = g * kap * kap
+    hp = g * sig * sig / fn
+    for j in range(dfn.size):
+        a0 = h * dvt[0, j] + gk * vt0 * (vt0 * dvt[0, j] + vt1 * dvt[1, j])
+        a1 = h * dvt[1, j] + gk * vt1 * (vt0 * dvt[0, j] + vt1 * dvt[1, j])
+        df[0, j] -= ct * (a0 - hp * vt0 * dfn[j])
+        df[1, j] -= ct * (a1 - hp * vt1 * dfn[j])
+
+
+@njit(inline="always")
+def _lift(A, Lz, out) -> None:
+    """``out = −Lzᵀ A Lz`` for one pair: ``A (nz, nz)``, ``Lz (nz, nc)``, ``out (nc, nc)``."""
+    nz, nc = Lz.shape
+    T = np.zeros((nz, nc))
+    for a in range(nz):
+        for b in range(nz):
+            if A[a, b] != 0.0:
+                for j in range(nc):
+                    T[a, j] += A[a, b] * Lz[b, j]
+    for i in range(nc):
+        for j in range(nc):
+            acc = 0.0
+            for a in range(nz):
+                acc += Lz[a, i] * T[a, j]
+            out[i, j] = -acc
+
+
+@njit(inline="always")
+def _rotation(Lz, Av, f0, f1, wdot, K) -> None:
+    """The terms of a body pin ``p = x_b + R s`` in the ``θ_b`` column (local 2): ``∂ṗ/∂θ_b =
+    −R s θ̇_b`` (``K ∋ Lzᵀ Av[:, :2] R s θ̇_b``) and ``−∂Lᵀ/∂θ_b f = (R s)·f`` on
+    ``(θ_b, θ_b)``; ``R s = −J (J R s)`` from the lift's column 2."""
+    rs0, rs1 = Lz[1, 2], -Lz[0, 2]
+    for i in range(Lz.shape[1]):
+        acc = 0.0
+        for a in range(Lz.shape[0]):
+            acc += Lz[a, i] * (Av[a, 0] * rs0 + Av[a, 1] * rs1)
+        K[i, 2] += acc * wdot
+    K[2, 2] += rs0 * f0 + rs1 * f1
+
+
+@njit(cache=True)
+def pin_wheel_tangent(ip, iw, d, W, r, s, b, n, v, vn, fn, f, kk, cc, ct, h, g, sig, vt, om,
+                      mu, L, slot, body_idx, xd):
+    """``K, C (m, w + 3, w + 3)`` of the active pin–wheel pairs ``(ip, iw)``: per pair the
+    derivatives of ``Q_z = (f, −f, τ)`` on ``z = (p, c, θ)``, ``ż`` (``f`` depends on ``W = p −
+    c − b(θ)`` through the feature, on ``v = ṗ − ċ − ω J (p − c)``; ``τ = dᵀ J f``) lifted by
+    ``Lz = diag(L_pin, I₃)``, with the body pins' rotation terms. Arrays ``(n_pins, n_wheels,
+    ...)`` as :meth:`PinContact._pairs`; ``h, g, sig`` unused when ``mu = 0``; ``L (n_pins, 2,
+    w)``; ``slot (n_pins,)`` the body-pin row in ``body_idx (n_body, 3)`` or −1; ``xd`` the
+    full velocities."""
+    m, w = ip.size, L.shape[2]
+    nc = w + 3
+    K, C = np.zeros((m, nc, nc)), np.zeros((m, nc, nc))
+    Lz, A, Av = np.zeros((5, nc)), np.zeros((5, 5)), np.zeros((5, 5))
+    dn, dv, df, dl, dvn, dfn = (np.zeros((2, 5)), np.zeros((2, 5)), np.zeros((2, 5)),
+                                np.zeros(5), np.zeros(5), np.zeros(5))
+    dvt, dW = np.zeros((2, 5)), np.zeros((2, 5))
+    dW[0, 0], dW[1, 1], dW[0, 2], dW[1, 3] = 1.0, 1.0, -1.0, -1.0  # [I, −I, −J b]
+    for q in range(m):
+        p, k = ip[q], iw[q]
+        d0, d1, n0, n1, v0, v1 = d[p, k, 0], d[p, k, 1], n[p, k, 0], n[p, k, 1], v[p, k, 0], \
+            v[p, k, 1]
+        rr, ss, o = r[p, k], s[p, k], om[k]
+        wh0, wh1 = W[p, k, 0] / rr, W[p, k, 1] / rr
+        # Nn = s (I − Ŵ Ŵᵀ) / r; dW = [I, −I, −J b]: dnz = Nn dW, ∂δ = −nᵀ dW
+        N00, N01, N11 = ss * (1.0 - wh0 * wh0) / rr, -ss * wh0 * wh1 / rr, \
+            ss * (1.0 - wh1 * wh1) / rr
+        jb0, jb1 = b[p, k, 1], -b[p, k, 0]  # −J b
+        for z in range(2):  # z = 0: ∂/∂z, z = 1: ∂/∂ż
+            for j in range(5):
+                dn[0, j] = dn[1, j] = dv[0, j] = dv[1, j] = dl[j] = 0.0
+            if z == 0:
+                dW[0, 4], dW[1, 4] = jb0, jb1
+                for i in range(5):
+                    a0, a1 = dW[0, i], dW[1, i]
+                    dn[0, i], dn[1, i] = N00 * a0 + N01 * a1, N01 * a0 + N11 * a1
+                    dl[i] = -(n0 * a0 + n1 * a1)
+                # ∂v/∂(p, c) = ∓ω J
+                dv[1, 0], dv[0, 1], dv[1, 2], dv[0, 3] = -o, o, o, -o
+            else:
+                dv[0, 0], dv[1, 1], dv[0, 2], dv[1, 3] = 1.0, 1.0, -1.0, -1.0
+                dv[0, 4], dv[1, 4] = d1, -d0  # −J d
+            vnq, fnq = vn[p, k], fn[p, k]
+            for j in range(5):
+                dvn[j] = v0 * dn[0, j] + v1 * dn[1, j] + n0 * dv[0, j] + n1 * dv[1, j]
+                dfn[j] = kk[p, k] * dl[j] - cc[p, k] * dvn[j]
+                df[0, j] = n0 * dfn[j] + fnq * dn[0, j]
+                df[1, j] = n1 * dfn[j] + fnq * dn[1, j]
+                dvt[0, j] = dv[0, j] - n0 * dvn[j] - dn[0, j] * vnq
+                dvt[1, j] = dv[1, j] - n1 * dvn[j] - dn[1, j] * vnq
+            if mu > 0:
+                _friction(ct[p, k], mu, h[p, k], g[p, k], sig[p, k], fnq, vt[p, k, 0],
+                          vt[p, k, 1], dvt, dfn, df)
+            B = A if z == 0 else Av
+            for j in range(5):
+                B[0, j], B[1, j], B[2, j], B[3, j] = df[0, j], df[1, j], -df[0, j], -df[1, j]
+                B[4, j] = d1 * df[0, j] - d0 * df[1, j]  # dᵀ J ∂f
+            if z == 0:  # (J f)ᵀ ∂d, ∂d = [I, −I, 0]
+                f0, f1 = f[p, k, 0], f[p, k, 1]
+                B[4, 0] += -f1
+                B[4, 1] += f0
+                B[4, 2] += f1
+                B[4, 3] += -f0
+        Lz[:, :] = 0.0
+        Lz[:2, :w] = L[p]
+        Lz[2, w] = Lz[3, w + 1] = Lz[4, w + 2] = 1.0
+        _lift(A, Lz, K[q])
+        _lift(Av, Lz, C[q])
+        if slot[p] >= 0:
+            _rotation(Lz, Av, f[p, k, 0], f[p, k, 1], xd[body_idx[slot[p], 2]], K[q])
+    return K, C
+
+
+@njit(cache=True)
+def pin_ground_tangent(ip, nrm, kk, cc, ct, h, g, sig, fn, vt, f, mu, L, slot, body_idx, xd):
+    """``K, C (m, w, w)`` of the active pins ``ip`` on the plane of normal ``nrm``: ``∂f/∂p``,
+    ``∂f/∂ṗ`` (``∂f_n/∂p = −k n``, ``∂f_n/∂ṗ = −c_d n``, ``∂v_t/∂ṗ = I − n nᵀ``) lifted by the
+    pins' ``L``, with the body pins' rotation terms; arrays as :func:`pin_wheel_tangent` with
+    one wheel column."""
+    m, w = ip.size, L.shape[2]
+    K, C = np.zeros((m, w, w)), np.zeros((m, w, w))
+    A, Av, df, dvt, dfn = (np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)),
+                           np.zeros((2, 2)), np.zeros(2))
+    n0, n1 = nrm[0], nrm[1]
+    for q in range(m):
+        p = ip[q]
+        for z in range(2):
+            scale = kk[p, 0] if z == 0 else cc[p, 0]
+            for j in range(2):
+                dfn[j] = -scale * nrm[j]
+                df[0, j], df[1, j] = n0 * dfn[j], n1 * dfn[j]
+                for i in range(2):
+                    dvt[i, j] = 0.0 if z == 0 else (1.0 if i == j else 0.0) - nrm[i] * nrm[j]
+            if mu > 0:
+                _friction(ct[p, 0], mu, h[p, 0], g[p, 0], sig[p, 0], fn[p, 0], vt[p, 0, 0],
+                          vt[p, 0, 1], dvt, dfn, df)
+            B = A if z == 0 else Av
+            B[:, :] = df
+        Lz = L[p]
+        _lift(A, Lz, K[q])
+        _lift(Av, Lz, C[q])
+        if slot[p] >= 0:
+            _rotation(Lz, Av, f[p, 0, 0], f[p, 0, 1], xd[body_idx[slot[p], 2]], K[q])
+    return K, C
