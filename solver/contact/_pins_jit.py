@@ -1,22 +1,114 @@
-"""Compiled tangents of the chain-pin contacts (:mod:`solver.contact.pins`).
+"""Compiled pair kernels of the chain-pin contacts (:mod:`solver.contact.pins`).
 
-The active pairs of a pin table are few (a handful of the pins × wheels) and each pair's
-derivatives are small dense blocks, so the numpy form was all call overhead: one compiled loop
-over the active pairs now builds, per pair, the derivatives of the pair force on the pair's
-local coordinates (``z = (p, c, θ)`` of a pin on a wheel, ``p`` of a pin on the ground), lifts
-them onto the pin's and wheel's system coordinates (``−Lzᵀ A Lz``) and adds the rotation terms
-of rigid-body pins. The formulas are those of the pins module's docstring and of
-:meth:`PinContact.tangent_entries`; the exact derivatives are checked against central
-differences in ``tests/solver/test_pin_contact.py``.
+A pin table has tens of pins on a few wheels and a handful of active pairs, so its numpy form was
+all call overhead. :func:`pin_wheel_pairs` and :func:`pin_ground_pairs` evaluate every pin–wheel
+(pin–plane) pair in one loop: the feature (tip/rim or tooth gap), ``δ``, ``n``, the relative
+velocity and the point law (:func:`_law`, with the regularised friction of
+:func:`solver.contact.base.friction_scalar`), into one float array of named fields
+(:data:`FIELDS`). One compiled loop over the active pairs then builds, per pair, the
+derivatives of the pair force on the pair's local coordinates (``z = (p, c, θ)`` of a pin on a
+wheel, ``p`` of a pin on the ground), lifts them onto the pin's and wheel's system coordinates
+(``−Lzᵀ A Lz``) and adds the rotation terms of rigid-body pins. The formulas are those of the
+pins module's docstring and of :meth:`PinContact.tangent_entries`; the exact derivatives are
+checked against central differences, the forces against the analytic cases, in
+``tests/solver/test_pin_contact.py``.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from solver._jit import njit
+from solver.contact.base import friction_scalar
 
-__all__ = ["pin_ground_tangent", "pin_wheel_tangent"]
+__all__ = ["FIELDS", "pin_ground_pairs", "pin_ground_tangent", "pin_wheel_pairs",
+           "pin_wheel_tangent"]
+
+#: the pair kernels' output fields: name -> (first, stop) of the last axis
+FIELDS = {"delta": (0, 1), "vn": (1, 2), "fn": (2, 3), "slip": (3, 4), "sigma": (4, 5),
+          "h": (5, 6), "g": (6, 7), "k": (7, 8), "c": (8, 9), "ct": (9, 10), "vt": (10, 12),
+          "f": (12, 14), "n": (14, 16), "v": (16, 18), "d": (18, 20), "W": (20, 22),
+          "r": (22, 23), "s": (23, 24), "b": (24, 26)}
+_N_FIELDS = 26
+
+
+@njit(inline="always")
+def _law(o, delta, n0, n1, v0, v1, k, c, ct, mu) -> bool:
+    """The point law of one pair into its fields ``o`` (:data:`FIELDS`): ``f_n = k δ − c_d n·v``
+    where ``δ > 0`` and ``f_n > 0``, friction ``−c_t h(σ) v_t`` on the slip ``v_t`` (σ, h, g also
+    of the inactive pairs, 0 without friction); returns whether the pair is active."""
+    vn = n0 * v0 + n1 * v1
+    fn = k * delta - c * vn
+    active = delta > 0 and fn > 0
+    if not active:
+        fn = 0.0
+    vt0, vt1 = v0 - n0 * vn, v1 - n1 * vn
+    slip = math.sqrt(vt0 * vt0 + vt1 * vt1)
+    f0, f1 = fn * n0, fn * n1
+    sig = h = g = 0.0
+    if mu > 0:
+        sig = ct * slip / (mu * (fn if active else 1.0))
+        h, g = friction_scalar(sig)
+        if active:
+            f0, f1 = f0 - ct * h * vt0, f1 - ct * h * vt1
+    if not active:
+        f0 = f1 = 0.0
+    o[0], o[1], o[2], o[3], o[4], o[5], o[6] = delta, vn, fn, slip, sig, h, g
+    o[7], o[8], o[9], o[10], o[11], o[12], o[13] = k, c, ct, vt0, vt1, f0, f1
+    o[14], o[15], o[16], o[17] = n0, n1, v0, v1
+    return active
+
+
+@njit(cache=True)
+def pin_wheel_pairs(P, Pd, c, cd, th, om, reach, teeth, rc, free, phase, w, stiffness,
+                    damping, slope, mu):
+    """Fields ``(n_pins, n_wheels, len)`` (:data:`FIELDS`) and the active mask of every pin on
+    every wheel: ``P, Pd (n_pins, 2)`` pin centres and velocities, ``c, cd (n_wheels, 2)``,
+    ``th, om`` the wheels' centres, angles and their rates; per wheel its ``reach``, ``teeth``
+    (0: a roller), gap-centre radius ``rc``, free gap radius ``free`` and ``phase``; ``w`` the
+    pins' law scales (see the pins module docstring for the features)."""
+    n_p, n_w = P.shape[0], c.shape[0]
+    out, active = np.zeros((n_p, n_w, _N_FIELDS)), np.zeros((n_p, n_w), dtype=np.bool_)
+    for k in range(n_w):
+        pitch = 2.0 * np.pi / (teeth[k] if teeth[k] > 0 else 1.0)
+        for p in range(n_p):
+            d0, d1 = P[p, 0] - c[k, 0], P[p, 1] - c[k, 1]
+            delta = reach[k] - math.sqrt(d0 * d0 + d1 * d1)
+            W0, W1, s, b0, b1 = d0, d1, 1.0, 0.0, 0.0
+            if teeth[k] > 0:  # the nearest gap: its arc's centre b_k
+                psi = math.atan2(d1, d0) - th[k] - phase[k]
+                ang = th[k] + phase[k] + pitch * np.rint(psi / pitch)
+                bk0, bk1 = rc[k] * math.cos(ang), rc[k] * math.sin(ang)
+                Wk0, Wk1 = d0 - bk0, d1 - bk1
+                gap = math.sqrt(Wk0 * Wk0 + Wk1 * Wk1) - free[k]
+                if gap < delta:
+                    delta, W0, W1, s, b0, b1 = gap, Wk0, Wk1, -1.0, bk0, bk1
+            r = math.sqrt(W0 * W0 + W1 * W1)
+            rr = max(r, 1e-300)
+            n0, n1 = s * W0 / rr, s * W1 / rr
+            v0 = Pd[p, 0] - cd[k, 0] - om[k] * -d1
+            v1 = Pd[p, 1] - cd[k, 1] - om[k] * d0
+            o = out[p, k]
+            active[p, k] = _law(o, delta, n0, n1, v0, v1, stiffness * w[p], damping * w[p],
+                                slope * w[p], mu)
+            o[18], o[19], o[20], o[21], o[22], o[23], o[24], o[25] = d0, d1, W0, W1, r, s, b0, b1
+    return out, active
+
+
+@njit(cache=True)
+def pin_ground_pairs(P, Pd, point, nrm, w, stiffness, damping, slope, mu):
+    """Fields ``(n_pins, 1, len)`` and the active mask ``(n_pins, 1)`` of the pins ``P, Pd
+    (n_pins, 2)`` on the ground plane through ``point`` with outward normal ``nrm``: ``δ =
+    (p₀ − p)·n``, ``v = ṗ`` (the geometry fields past ``v`` unused)."""
+    n_p = P.shape[0]
+    out, active = np.zeros((n_p, 1, _N_FIELDS)), np.zeros((n_p, 1), dtype=np.bool_)
+    for p in range(n_p):
+        delta = (point[0] - P[p, 0]) * nrm[0] + (point[1] - P[p, 1]) * nrm[1]
+        active[p, 0] = _law(out[p, 0], delta, nrm[0], nrm[1], Pd[p, 0], Pd[p, 1],
+                            stiffness * w[p], damping * w[p], slope * w[p], mu)
+    return out, active
 
 
 @njit(inline="always")

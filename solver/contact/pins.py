@@ -46,8 +46,14 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from solver.contact._pins_jit import pin_ground_tangent, pin_wheel_tangent
-from solver.contact.base import Contact, ContactLaw, friction_shape, state_key
+from solver.contact._pins_jit import (
+    FIELDS,
+    pin_ground_pairs,
+    pin_ground_tangent,
+    pin_wheel_pairs,
+    pin_wheel_tangent,
+)
+from solver.contact.base import Contact, ContactLaw, state_key
 from solver.errors import SolverError
 from solver.items import SystemView
 from solver.markers import BodyPoint, MeshPoint, kron_rows
@@ -182,32 +188,13 @@ def seat_phase(teeth: int, angles: np.ndarray) -> float:
     return float(np.angle(np.exp(1j * teeth * a).sum()) / teeth)
 
 
-def _point_law(law: ContactLaw, delta: np.ndarray, n: np.ndarray, v: np.ndarray,
-               w: np.ndarray) -> dict:
-    """The point law on pin pairs: ``f_n = k δ − c_d n·v`` where ``δ > 0`` and ``f_n > 0``,
-    regularised friction on the slip ``v_t``; ``delta (...)``, ``n``, ``v (..., 2)``; the law's
-    ``k, c_d, c_t`` scaled by the pins' weights ``w`` (broadcast to ``delta``; the force is
-    ``w`` times the unit law's, σ does not change). Returns ``vn, vt, delta, fn, slip,
-    active``, the scaled ``k, c, ct`` per pair, the friction's ``sigma, h, g`` and the force
-    ``f``."""
-    k, c, ct = (np.broadcast_to(law.stiffness * w, delta.shape),
-                np.broadcast_to(law.damping * w, delta.shape),
-                np.broadcast_to(law.slope * w, delta.shape))
-    vn = (n * v).sum(-1)
-    fn = k * delta - c * vn
-    active = (delta > 0) & (fn > 0)
-    fn = np.where(active, fn, 0.0)
-    vt = v - n * vn[..., None]
-    slip = np.linalg.norm(vt, axis=-1)
-    f = fn[..., None] * n
-    out = dict(vn=vn, vt=vt, delta=delta, fn=fn, slip=slip, active=active, k=k, c=c, ct=ct)
-    if law.mu > 0:
-        sigma = ct * slip / (law.mu * np.where(active, fn, 1.0))
-        h, g = friction_shape(sigma)
-        f = f - (ct * np.where(active, h, 0.0))[..., None] * vt
-        out.update(sigma=sigma, h=h, g=g)
-    out["f"] = np.where(active[..., None], f, 0.0)
-    return out
+def _fields(out: np.ndarray, active: np.ndarray) -> dict:
+    """The pair kernels' output as named views (:data:`~solver.contact._pins_jit.FIELDS`: per
+    pair ``delta, vn, fn, slip``, the friction's ``sigma, h, g``, the scaled law ``k, c, ct``
+    and the 2-vectors ``vt, f, n, v, d, W, b``) and the ``active`` mask."""
+    k = {key: out[..., i] if j == i + 1 else out[..., i:j] for key, (i, j) in FIELDS.items()}
+    k["active"] = active
+    return k
 
 
 def _weights(weights, n: int, who: str) -> np.ndarray:
@@ -297,7 +284,6 @@ class PinContact(Contact):
         self._rc = np.array([getattr(w, "arc_centre", 0.0) for w in ws])
         self._free = np.array([w.arc_radius - w.pin_radius if w.teeth else 0.0 for w in ws])
         self._phase = np.array([getattr(w, "phase", 0.0) for w in ws])
-        self._toothed = self._teeth > 0
 
     # -- binding: the pins' and wheels' coordinates ---------------------------------------------
     def bind(self, view: SystemView) -> None:
@@ -391,31 +377,15 @@ class PinContact(Contact):
 
     def _pairs(self, P, Pd, x, xd) -> dict:
         """Per (pin, wheel): the active feature (tip/rim or gap), penetration, normal, relative
-        velocity, forces; arrays ``(n_pins, n_wheels, ...)``."""
-        iw = self._wheel_idx
-        c, cd = x[iw[:, :2]], xd[iw[:, :2]]
-        th, om = x[iw[:, 2]], xd[iw[:, 2]]
-        d = P[:, None, :] - c[None]
-        rho = np.linalg.norm(d, axis=-1)
-        delta, W, s = self._reach - rho, d.copy(), np.ones(rho.shape)
-        b = np.zeros(d.shape)
-        if self._toothed.any():
-            pitch = 2.0 * np.pi / np.where(self._toothed, self._teeth, 1.0)
-            psi = np.arctan2(d[..., 1], d[..., 0]) - th - self._phase
-            ang = th + self._phase + pitch * np.round(psi / pitch)
-            bk = self._rc[..., None] * np.stack([np.cos(ang), np.sin(ang)], axis=-1)
-            Wk = d - bk
-            gap = np.linalg.norm(Wk, axis=-1) - self._free
-            use = self._toothed & (gap < delta)
-            delta = np.where(use, gap, delta)
-            W, b = np.where(use[..., None], Wk, W), np.where(use[..., None], bk, b)
-            s = np.where(use, -1.0, s)
-        r = np.linalg.norm(W, axis=-1)
-        n = s[..., None] * W / np.maximum(r, 1e-300)[..., None]
-        Jd = np.stack([-d[..., 1], d[..., 0]], axis=-1)
-        v = Pd[:, None, :] - cd[None] - om[None, :, None] * Jd
-        return dict(_point_law(self.law, delta, n, v, self.weights[:, None]), d=d, W=W, r=r, s=s,
-                    b=b, n=n, v=v, om=om)
+        velocity, forces (:func:`~solver.contact._pins_jit.pin_wheel_pairs`); arrays
+        ``(n_pins, n_wheels, ...)`` and the wheels' rates ``om``."""
+        iw, law = self._wheel_idx, self.law
+        om = xd[iw[:, 2]]
+        out, active = pin_wheel_pairs(
+            P, Pd, x[iw[:, :2]], xd[iw[:, :2]], x[iw[:, 2]], om, self._reach, self._teeth,
+            self._rc, self._free, self._phase, self.weights, law.stiffness, law.damping,
+            law.slope, law.mu)
+        return dict(_fields(out, active), om=om)
 
     def _evaluate(self, view, t, x, xd):
         """``(P, L, pairs)`` at ``(t, x, xd)``: the last call's when its inputs are the same to
@@ -463,19 +433,12 @@ class PinContact(Contact):
         ip, iw = np.nonzero(k["active"])
         if not ip.size:
             return (np.zeros(0, np.intp),) * 2 + (np.zeros(0),) * 2
-        fr = self._friction_arrays(k)
         Kl, Cl = pin_wheel_tangent(
-            ip, iw, k["d"], k["W"], k["r"], k["s"], k["b"], k["n"], k["v"], k["vn"], k["fn"],
-            k["f"], k["k"], k["c"], *fr, k["om"], self.law.mu, L, self._slot, self._body_idx, v)
+            ip, iw, *(k[key] for key in ("d", "W", "r", "s", "b", "n", "v", "vn", "fn", "f", "k",
+                                         "c", "ct", "h", "g", "sigma", "vt", "om")),
+            self.law.mu, L, self._slot, self._body_idx, v)
         cols = np.concatenate([self._cols[ip], self._wheel_idx[iw]], axis=1)
         return self._coo(cols, Kl, Cl)
-
-    def _friction_arrays(self, k: dict) -> tuple:
-        """``ct, h, g, sigma, vt`` of :func:`_point_law` for the compiled tangents (without
-        friction ``h, g, sigma`` are not computed: ``fn`` stands in, unread)."""
-        if self.law.mu > 0:
-            return k["ct"], k["h"], k["g"], k["sigma"], k["vt"]
-        return k["ct"], k["fn"], k["fn"], k["fn"], k["vt"]
 
     @staticmethod
     def _coo(cols: np.ndarray, Kl: np.ndarray, Cl: np.ndarray) -> tuple:
@@ -521,9 +484,11 @@ class PinGround(PinContact):
         self.normal, self.point = n / np.linalg.norm(n), p0
 
     def _pairs(self, P, Pd, x, xd) -> dict:
-        """Per pin (one column, the plane): penetration, normal force, slip, force."""
-        delta = ((self.point - P) @ self.normal)[:, None]
-        return _point_law(self.law, delta, self.normal, Pd[:, None, :], self.weights[:, None])
+        """Per pin (one column, the plane): penetration, normal force, slip, force
+        (:func:`~solver.contact._pins_jit.pin_ground_pairs`)."""
+        law = self.law
+        return _fields(*pin_ground_pairs(P, Pd, self.point, self.normal, self.weights,
+                                         law.stiffness, law.damping, law.slope, law.mu))
 
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> PinResult:
@@ -546,7 +511,8 @@ class PinGround(PinContact):
         ip = np.flatnonzero(k["active"][:, 0])
         if not ip.size:
             return (np.zeros(0, np.intp),) * 2 + (np.zeros(0),) * 2
-        ct, h, g, sig, vt = self._friction_arrays(k)
-        Kl, Cl = pin_ground_tangent(ip, self.normal, k["k"], k["c"], ct, h, g, sig, k["fn"], vt,
-                                    k["f"], self.law.mu, L, self._slot, self._body_idx, v)
+        Kl, Cl = pin_ground_tangent(
+            ip, self.normal, *(k[key] for key in ("k", "c", "ct", "h", "g", "sigma", "fn", "vt",
+                                                  "f")),
+            self.law.mu, L, self._slot, self._body_idx, v)
         return self._coo(self._cols[ip], Kl, Cl)
