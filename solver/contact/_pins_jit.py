@@ -23,8 +23,8 @@ import numpy as np
 from solver._jit import njit
 from solver.contact.base import friction_scalar
 
-__all__ = ["FIELDS", "pin_ground_pairs", "pin_ground_tangent", "pin_wheel_pairs",
-           "pin_wheel_tangent"]
+__all__ = ["FIELDS", "pin_add_forces", "pin_ground_pairs", "pin_ground_tangent",
+           "pin_wheel_pairs", "pin_wheel_tangent"]
 
 #: the pair kernels' output fields: name -> (first, stop) of the last axis
 FIELDS = {"delta": (0, 1), "vn": (1, 2), "fn": (2, 3), "slip": (3, 4), "sigma": (4, 5),
@@ -109,6 +109,29 @@ def pin_ground_pairs(P, Pd, point, nrm, w, stiffness, damping, slope, mu):
         active[p, 0] = _law(out[p, 0], delta, nrm[0], nrm[1], Pd[p, 0], Pd[p, 1],
                             stiffness * w[p], damping * w[p], slope * w[p], mu)
     return out, active
+
+
+@njit(cache=True)
+def pin_add_forces(Q, cols, L, f, d, wheel_idx) -> None:
+    """Add the pair forces ``f (n_pins, n_wheels, 2)`` to ``Q``: ``Lᵀ Σ_wheels f`` on each pin's
+    columns ``cols (n_pins, w)`` (lift ``L (n_pins, 2, w)``), then ``−Σ_pins f`` and the
+    torques ``Σ_pins (p − c) × f`` (``d = p − c``) on the wheels' ``wheel_idx (n, 3)`` (none:
+    the ground takes the reaction). Sums in the order of the numpy form it replaced."""
+    n_p, n_w, w = f.shape[0], f.shape[1], L.shape[2]
+    for p in range(n_p):
+        f0, f1 = f[p, 0, 0], f[p, 0, 1]
+        for k in range(1, n_w):
+            f0, f1 = f0 + f[p, k, 0], f1 + f[p, k, 1]
+        for j in range(w):
+            Q[cols[p, j]] += L[p, 0, j] * f0 + L[p, 1, j] * f1
+    for k in range(wheel_idx.shape[0]):
+        s0, s1, tau = f[0, k, 0], f[0, k, 1], d[0, k, 1] * f[0, k, 0] - d[0, k, 0] * f[0, k, 1]
+        for p in range(1, n_p):
+            s0, s1 = s0 + f[p, k, 0], s1 + f[p, k, 1]
+            tau += d[p, k, 1] * f[p, k, 0] - d[p, k, 0] * f[p, k, 1]
+        Q[wheel_idx[k, 0]] += -s0
+        Q[wheel_idx[k, 1]] += -s1
+        Q[wheel_idx[k, 2]] += tau
 
 
 @njit(inline="always")

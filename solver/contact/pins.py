@@ -48,6 +48,7 @@ import scipy.sparse as sp
 
 from solver.contact._pins_jit import (
     FIELDS,
+    pin_add_forces,
     pin_ground_pairs,
     pin_ground_tangent,
     pin_wheel_pairs,
@@ -292,7 +293,8 @@ class PinContact(Contact):
         them (``p = S e``, ``e = B q + b``); body pins follow their bodies' ``x, y, θ``."""
         who = f"contact {self.name!r}"
         self._last = None  # (inputs' state_key, last _evaluate): a new binding starts afresh
-        self._wheel_idx = np.array([self._planar(view, w.body, who) for w in self.wheels])
+        self._wheel_idx = np.array([self._planar(view, w.body, who) for w in self.wheels],
+                                   dtype=np.intp).reshape(-1, 3)  # (0, 3) on the ground
         mesh = [k for k, p in enumerate(self.points) if isinstance(p, MeshPoint)]
         body = [k for k, p in enumerate(self.points) if isinstance(p, BodyPoint)]
         self._mesh_pins, self._body_pins = np.array(mesh, int), np.array(body, int)
@@ -414,15 +416,10 @@ class PinContact(Contact):
                          wheel_force=-f.sum(axis=0), total=f.sum(axis=(0, 1)))
 
     def add_forces(self, view, t, q, v, Q) -> None:
-        """``Lᵀ f`` on the pins' coordinates, ``−Σ f`` and the torques on the wheels'."""
-        P, L, k = self._evaluate(view, t, q, v)
-        f = k["f"]
-        fp = f.sum(axis=1)
-        np.add.at(Q, self._cols, np.einsum("piw,pi->pw", L, fp))
-        d = k["d"]
-        np.add.at(Q, self._wheel_idx[:, :2], -f.sum(axis=0))
-        np.add.at(Q, self._wheel_idx[:, 2],
-                  (d[..., 1] * f[..., 0] - d[..., 0] * f[..., 1]).sum(axis=0))
+        """``Lᵀ f`` on the pins' coordinates, ``−Σ f`` and the torques on the wheels'
+        (:func:`~solver.contact._pins_jit.pin_add_forces`)."""
+        _, L, k = self._evaluate(view, t, q, v)
+        pin_add_forces(Q, self._cols, L, k["f"], k["d"], self._wheel_idx)
 
     def tangent_entries(self, view, t, q, v):
         """``K = −∂Q/∂q``, ``C = −∂Q/∂v`` of the active pairs as COO entries: each pair's
@@ -502,7 +499,7 @@ class PinGround(PinContact):
     def add_forces(self, view, t, q, v, Q) -> None:
         """``Lᵀ f`` on the pins' coordinates (the ground takes the reaction)."""
         _, L, k = self._evaluate(view, t, q, v)
-        np.add.at(Q, self._cols, np.einsum("piw,pi->pw", L, k["f"][:, 0]))
+        pin_add_forces(Q, self._cols, L, k["f"], k["d"], self._wheel_idx)
 
     def tangent_entries(self, view, t, q, v):
         """``K = −Lᵀ ∂f/∂p L``, ``C = −Lᵀ ∂f/∂ṗ L`` of the active pins, with the body pins'
