@@ -1,7 +1,8 @@
 """Compiled pair kernels of the chain-pin contacts (:mod:`solver.contact.pins`).
 
 A pin table has tens of pins on a few wheels and a handful of active pairs, so its numpy form was
-all call overhead. :func:`pin_wheel_pairs` and :func:`pin_ground_pairs` evaluate every pin–wheel
+all call overhead. :func:`body_pin_kinematics` places the rigid-body pins,
+:func:`pin_wheel_pairs` and :func:`pin_ground_pairs` evaluate every pin–wheel
 (pin–plane) pair in one loop: the feature (tip/rim or tooth gap), ``δ``, ``n``, the relative
 velocity and the point law (:func:`_law`, with the regularised friction of
 :func:`solver.contact.base.friction_scalar`), into one float array of named fields
@@ -11,7 +12,7 @@ wheel, ``p`` of a pin on the ground), lifts them onto the pin's and wheel's syst
 (``−Lzᵀ A Lz``) and adds the rotation terms of rigid-body pins. The formulas are those of the
 pins module's docstring and of :meth:`PinContact.tangent_entries`; the exact derivatives are
 checked against central differences, the forces against the analytic cases, in
-``tests/solver/test_pin_contact.py``.
+``tests/solver/test_pin_contact.py``; :func:`pin_add_forces` assembles the forces.
 """
 
 from __future__ import annotations
@@ -23,8 +24,8 @@ import numpy as np
 from solver._jit import njit
 from solver.contact.base import friction_scalar
 
-__all__ = ["FIELDS", "pin_add_forces", "pin_ground_pairs", "pin_ground_tangent",
-           "pin_wheel_pairs", "pin_wheel_tangent"]
+__all__ = ["FIELDS", "body_pin_kinematics", "pin_add_forces", "pin_ground_pairs",
+           "pin_ground_tangent", "pin_wheel_pairs", "pin_wheel_tangent"]
 
 #: the pair kernels' output fields: name -> (first, stop) of the last axis
 FIELDS = {"delta": (0, 1), "vn": (1, 2), "fn": (2, 3), "slip": (3, 4), "sigma": (4, 5),
@@ -32,6 +33,20 @@ FIELDS = {"delta": (0, 1), "vn": (1, 2), "fn": (2, 3), "slip": (3, 4), "sigma": 
           "f": (12, 14), "n": (14, 16), "v": (16, 18), "d": (18, 20), "W": (20, 22),
           "r": (22, 23), "s": (23, 24), "b": (24, 26)}
 _N_FIELDS = 26
+
+
+@njit(cache=True)
+def body_pin_kinematics(x, xd, idx, s, rows, P, Pd, L) -> None:
+    """Rigid-body pins ``p = x_b + R(θ_b) s`` into rows ``rows`` of ``P, Pd (n_pins, 2)`` and
+    the θ_b column (local 2) of their lifts ``L (n_pins, 2, w)``: ``J R s``, so ``ṗ = ẋ_b +
+    θ̇_b J R s``; ``idx (n, 3)`` the bodies' ``x, y, θ`` coordinates, ``s (n, 2)`` [m]."""
+    for j in range(rows.size):
+        p, th, om = rows[j], x[idx[j, 2]], xd[idx[j, 2]]
+        c, sn = math.cos(th), math.sin(th)
+        rs0, rs1 = c * s[j, 0] - sn * s[j, 1], sn * s[j, 0] + c * s[j, 1]
+        P[p, 0], P[p, 1] = x[idx[j, 0]] + rs0, x[idx[j, 1]] + rs1
+        Pd[p, 0], Pd[p, 1] = xd[idx[j, 0]] + om * -rs1, xd[idx[j, 1]] + om * rs0
+        L[p, 0, 2], L[p, 1, 2] = -rs1, rs0
 
 
 @njit(inline="always")

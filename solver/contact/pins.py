@@ -48,6 +48,7 @@ import scipy.sparse as sp
 
 from solver.contact._pins_jit import (
     FIELDS,
+    body_pin_kinematics,
     pin_add_forces,
     pin_ground_pairs,
     pin_ground_tangent,
@@ -193,6 +194,8 @@ def _fields(out: np.ndarray, active: np.ndarray) -> dict:
     """The pair kernels' output as named views (:data:`~solver.contact._pins_jit.FIELDS`: per
     pair ``delta, vn, fn, slip``, the friction's ``sigma, h, g``, the scaled law ``k, c, ct``
     and the 2-vectors ``vt, f, n, v, d, W, b``) and the ``active`` mask."""
+    out.setflags(write=False)  # the views inherit it: see PinContact._evaluate
+    active.setflags(write=False)
     k = {key: out[..., i] if j == i + 1 else out[..., i:j] for key, (i, j) in FIELDS.items()}
     k["active"] = active
     return k
@@ -366,15 +369,8 @@ class PinContact(Contact):
             P[self._mesh_pins] = (self._S @ e).reshape(-1, 2)
             Pd[self._mesh_pins] = (self._S @ ed).reshape(-1, 2)
         if self._body_pins.size:
-            idx, s = self._body_idx, self._body_s
-            th = x[idx[:, 2]]
-            c, sn = np.cos(th), np.sin(th)
-            Rs = np.stack([c * s[:, 0] - sn * s[:, 1], sn * s[:, 0] + c * s[:, 1]], axis=1)
-            JRs = np.stack([-Rs[:, 1], Rs[:, 0]], axis=1)
-            P[self._body_pins] = x[idx[:, :2]] + Rs
-            Pd[self._body_pins] = xd[idx[:, :2]] + xd[idx[:, 2], None] * JRs
             L = L.copy()
-            L[self._body_pins, :, 2] = JRs
+            body_pin_kinematics(x, xd, self._body_idx, self._body_s, self._body_pins, P, Pd, L)
         return P, Pd, L
 
     def _pairs(self, P, Pd, x, xd) -> dict:
@@ -383,6 +379,7 @@ class PinContact(Contact):
         ``(n_pins, n_wheels, ...)`` and the wheels' rates ``om``."""
         iw, law = self._wheel_idx, self.law
         om = xd[iw[:, 2]]
+        om.setflags(write=False)
         out, active = pin_wheel_pairs(
             P, Pd, x[iw[:, :2]], xd[iw[:, :2]], x[iw[:, 2]], om, self._reach, self._teeth,
             self._rc, self._free, self._phase, self.weights, law.stiffness, law.damping,
@@ -397,11 +394,9 @@ class PinContact(Contact):
         key = state_key(t, x, xd, params=(law.stiffness, law.damping, law.mu, law.slope))
         if self._last is None or self._last[0] != key:
             P, Pd, L = self._pins(view, t, x, xd)
-            out = (P, L, self._pairs(P, Pd, x, xd))
-            for a in (P, L, *out[2].values()):
-                if isinstance(a, np.ndarray):
-                    a.flags.writeable = False
-            self._last = (key, out)
+            P.setflags(write=False)
+            L.setflags(write=False)
+            self._last = (key, (P, L, self._pairs(P, Pd, x, xd)))  # _fields: read-only too
         return self._last[1]
 
     # -- the force-item protocol -----------------------------------------------------------------
