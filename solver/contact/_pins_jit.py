@@ -164,6 +164,23 @@ def _friction(ct, mu, h, g, sig, fn, vt0, vt1, dvt, dfn, df) -> None:
 
 
 @njit(inline="always")
+def _force_rows(n0, n1, v0, v1, vn, fn, k, c, ct, h, g, sig, vt0, vt1, mu, dn, dv, dl, dvn,
+                dfn, dvt, df) -> None:
+    """``df (2, nz)``, the derivative of a pair's force ``f = f_n n − c_t h(σ) v_t`` from those
+    of its normal ``dn``, relative velocity ``dv (2, nz)`` and penetration ``dl (nz,)``
+    (``f_n = k δ − c_d n·v``, ``v_t = v − n (n·v)``); ``dvn, dfn, dvt`` are work arrays."""
+    for j in range(dl.size):
+        dvn[j] = v0 * dn[0, j] + v1 * dn[1, j] + n0 * dv[0, j] + n1 * dv[1, j]
+        dfn[j] = k * dl[j] - c * dvn[j]
+        df[0, j] = n0 * dfn[j] + fn * dn[0, j]
+        df[1, j] = n1 * dfn[j] + fn * dn[1, j]
+        dvt[0, j] = dv[0, j] - n0 * dvn[j] - dn[0, j] * vn
+        dvt[1, j] = dv[1, j] - n1 * dvn[j] - dn[1, j] * vn
+    if mu > 0:
+        _friction(ct, mu, h, g, sig, fn, vt0, vt1, dvt, dfn, df)
+
+
+@njit(inline="always")
 def _lift(A, Lz, out) -> None:
     """``out = −Lzᵀ A Lz`` for one pair: ``A (nz, nz)``, ``Lz (nz, nc)``, ``out (nc, nc)``."""
     nz, nc = Lz.shape
@@ -237,17 +254,9 @@ def pin_wheel_tangent(ip, iw, d, W, r, s, b, n, v, vn, fn, f, kk, cc, ct, h, g, 
             else:
                 dv[0, 0], dv[1, 1], dv[0, 2], dv[1, 3] = 1.0, 1.0, -1.0, -1.0
                 dv[0, 4], dv[1, 4] = d1, -d0  # −J d
-            vnq, fnq = vn[p, k], fn[p, k]
-            for j in range(5):
-                dvn[j] = v0 * dn[0, j] + v1 * dn[1, j] + n0 * dv[0, j] + n1 * dv[1, j]
-                dfn[j] = kk[p, k] * dl[j] - cc[p, k] * dvn[j]
-                df[0, j] = n0 * dfn[j] + fnq * dn[0, j]
-                df[1, j] = n1 * dfn[j] + fnq * dn[1, j]
-                dvt[0, j] = dv[0, j] - n0 * dvn[j] - dn[0, j] * vnq
-                dvt[1, j] = dv[1, j] - n1 * dvn[j] - dn[1, j] * vnq
-            if mu > 0:
-                _friction(ct[p, k], mu, h[p, k], g[p, k], sig[p, k], fnq, vt[p, k, 0],
-                          vt[p, k, 1], dvt, dfn, df)
+            _force_rows(n0, n1, v0, v1, vn[p, k], fn[p, k], kk[p, k], cc[p, k], ct[p, k],
+                        h[p, k], g[p, k], sig[p, k], vt[p, k, 0], vt[p, k, 1], mu, dn, dv, dl,
+                        dvn, dfn, dvt, df)
             B = A if z == 0 else Av
             for j in range(5):
                 B[0, j], B[1, j], B[2, j], B[3, j] = df[0, j], df[1, j], -df[0, j], -df[1, j]
@@ -269,30 +278,26 @@ def pin_wheel_tangent(ip, iw, d, W, r, s, b, n, v, vn, fn, f, kk, cc, ct, h, g, 
 
 
 @njit(cache=True)
-def pin_ground_tangent(ip, nrm, kk, cc, ct, h, g, sig, fn, vt, f, mu, L, slot, body_idx, xd):
+def pin_ground_tangent(ip, nrm, kk, cc, ct, h, g, sig, fn, vn, vt, f, mu, L, slot, body_idx, xd):
     """``K, C (m, w, w)`` of the active pins ``ip`` on the plane of normal ``nrm``: ``∂f/∂p``,
-    ``∂f/∂ṗ`` (``∂f_n/∂p = −k n``, ``∂f_n/∂ṗ = −c_d n``, ``∂v_t/∂ṗ = I − n nᵀ``) lifted by the
-    pins' ``L``, with the body pins' rotation terms; arrays as :func:`pin_wheel_tangent` with
-    one wheel column."""
+    ``∂f/∂ṗ`` (``∂δ/∂p = −n``, ``∂v/∂ṗ = I``, the plane's normal fixed) lifted by the pins'
+    ``L``, with the body pins' rotation terms; arrays as :func:`pin_wheel_tangent` with one
+    wheel column."""
     m, w = ip.size, L.shape[2]
     K, C = np.zeros((m, w, w)), np.zeros((m, w, w))
-    A, Av, df, dvt, dfn = (np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)),
-                           np.zeros((2, 2)), np.zeros(2))
-    n0, n1 = nrm[0], nrm[1]
+    A, Av, dn, dv, dl = (np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)),
+                         np.zeros(2))
+    dvn, dfn, dvt = np.zeros(2), np.zeros(2), np.zeros((2, 2))
     for q in range(m):
         p = ip[q]
-        for z in range(2):
-            scale = kk[p, 0] if z == 0 else cc[p, 0]
+        for z in range(2):  # z = 0: ∂/∂p, z = 1: ∂/∂ṗ
             for j in range(2):
-                dfn[j] = -scale * nrm[j]
-                df[0, j], df[1, j] = n0 * dfn[j], n1 * dfn[j]
-                for i in range(2):
-                    dvt[i, j] = 0.0 if z == 0 else (1.0 if i == j else 0.0) - nrm[i] * nrm[j]
-            if mu > 0:
-                _friction(ct[p, 0], mu, h[p, 0], g[p, 0], sig[p, 0], fn[p, 0], vt[p, 0, 0],
-                          vt[p, 0, 1], dvt, dfn, df)
+                dl[j] = -nrm[j] if z == 0 else 0.0
+                dv[j, 0], dv[j, 1] = (0.0, 0.0) if z == 0 else (1.0 - j, float(j))
             B = A if z == 0 else Av
-            B[:, :] = df
+            _force_rows(nrm[0], nrm[1], 0.0, 0.0, vn[p, 0], fn[p, 0], kk[p, 0], cc[p, 0],
+                        ct[p, 0], h[p, 0], g[p, 0], sig[p, 0], vt[p, 0, 0], vt[p, 0, 1], mu, dn,
+                        dv, dl, dvn, dfn, dvt, B)
         Lz = L[p]
         _lift(A, Lz, K[q])
         _lift(Av, Lz, C[q])

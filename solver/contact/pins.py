@@ -504,7 +504,7 @@ class PinGround(PinContact):
         if not ip.size:
             return (np.zeros(0, np.intp),) * 2 + (np.zeros(0),) * 2
         Kl, Cl = pin_ground_tangent(
-            ip, self.normal, *(k[key] for key in ("k", "c", "ct", "h", "g", "sigma", "fn", "vt",
-                                                  "f")),
+            ip, self.normal, *(k[key] for key in ("k", "c", "ct", "h", "g", "sigma", "fn", "vn",
+                                                  "vt", "f")),
             self.law.mu, L, self._slot, self._body_idx, v)
         return self._coo(self._cols[ip], Kl, Cl)
