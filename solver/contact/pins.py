@@ -46,15 +46,21 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from solver.contact.base import Contact, ContactLaw, friction_shape
+from solver.contact._pins_jit import (
+    FIELDS,
+    body_pin_kinematics,
+    pin_add_forces,
+    pin_ground_pairs,
+    pin_ground_tangent,
+    pin_wheel_pairs,
+    pin_wheel_tangent,
+)
+from solver.contact.base import Contact, ContactLaw, state_key
 from solver.errors import SolverError
 from solver.items import SystemView
 from solver.markers import BodyPoint, MeshPoint, kron_rows
 
 __all__ = ["PinContact", "PinGround", "PinResult", "Roller", "Sprocket", "seat_phase"]
-
-_J = np.array([[0.0, -1.0], [1.0, 0.0]])  # e_z × (rotation by +90°)
-
 
 @dataclass(frozen=True)
 class Roller:
@@ -184,32 +190,15 @@ def seat_phase(teeth: int, angles: np.ndarray) -> float:
     return float(np.angle(np.exp(1j * teeth * a).sum()) / teeth)
 
 
-def _point_law(law: ContactLaw, delta: np.ndarray, n: np.ndarray, v: np.ndarray,
-               w: np.ndarray) -> dict:
-    """The point law on pin pairs: ``f_n = k δ − c_d n·v`` where ``δ > 0`` and ``f_n > 0``,
-    regularised friction on the slip ``v_t``; ``delta (...)``, ``n``, ``v (..., 2)``; the law's
-    ``k, c_d, c_t`` scaled by the pins' weights ``w`` (broadcast to ``delta``; the force is
-    ``w`` times the unit law's, σ does not change). Returns ``vn, vt, delta, fn, slip,
-    active``, the scaled ``k, c, ct`` per pair, the friction's ``sigma, h, g`` and the force
-    ``f``."""
-    k, c, ct = (np.broadcast_to(law.stiffness * w, delta.shape),
-                np.broadcast_to(law.damping * w, delta.shape),
-                np.broadcast_to(law.slope * w, delta.shape))
-    vn = (n * v).sum(-1)
-    fn = k * delta - c * vn
-    active = (delta > 0) & (fn > 0)
-    fn = np.where(active, fn, 0.0)
-    vt = v - n * vn[..., None]
-    slip = np.linalg.norm(vt, axis=-1)
-    f = fn[..., None] * n
-    out = dict(vn=vn, vt=vt, delta=delta, fn=fn, slip=slip, active=active, k=k, c=c, ct=ct)
-    if law.mu > 0:
-        sigma = ct * slip / (law.mu * np.where(active, fn, 1.0))
-        h, g = friction_shape(sigma)
-        f = f - (ct * np.where(active, h, 0.0))[..., None] * vt
-        out.update(sigma=sigma, h=h, g=g)
-    out["f"] = np.where(active[..., None], f, 0.0)
-    return out
+def _fields(out: np.ndarray, active: np.ndarray) -> dict:
+    """The pair kernels' output as named views (:data:`~solver.contact._pins_jit.FIELDS`: per
+    pair ``delta, vn, fn, slip``, the friction's ``sigma, h, g``, the scaled law ``k, c, ct``
+    and the 2-vectors ``vt, f, n, v, d, W, b``) and the ``active`` mask."""
+    out.setflags(write=False)  # the views inherit it: see PinContact._evaluate
+    active.setflags(write=False)
+    k = {key: out[..., i] if j == i + 1 else out[..., i:j] for key, (i, j) in FIELDS.items()}
+    k["active"] = active
+    return k
 
 
 def _weights(weights, n: int, who: str) -> np.ndarray:
@@ -220,19 +209,6 @@ def _weights(weights, n: int, who: str) -> np.ndarray:
     if w.shape != (n,) or not np.isfinite(w).all() or (w <= 0).any():
         raise SolverError(f"{who}: weights must be {n} finite positive numbers, one per pin")
     return w
-
-
-def _friction_jacobian(law: ContactLaw, k: dict, sel, dvt: np.ndarray, dfn: np.ndarray
-                       ) -> np.ndarray:
-    """Derivative ``(m, 2, j)`` of the friction force ``−c_t h(σ) v_t`` of the active pairs
-    ``sel`` (an index into :func:`_point_law`'s arrays) from ``∂v_t (m, 2, j)`` and
-    ``∂f_n (m, j)``."""
-    h, g, sig, fn, vt, ct = (k[key][sel] for key in ("h", "g", "sigma", "fn", "vt", "ct"))
-    kap = ct / (law.mu * fn)
-    Mt = h[:, None, None] * np.eye(2) + (g * kap**2)[:, None, None] * (
-        vt[:, :, None] * vt[:, None, :])
-    hp = g * sig**2 / fn
-    return -ct[:, None, None] * (Mt @ dvt - (hp[:, None] * vt)[:, :, None] * dfn[:, None, :])
 
 
 @dataclass(frozen=True)
@@ -312,7 +288,6 @@ class PinContact(Contact):
         self._rc = np.array([getattr(w, "arc_centre", 0.0) for w in ws])
         self._free = np.array([w.arc_radius - w.pin_radius if w.teeth else 0.0 for w in ws])
         self._phase = np.array([getattr(w, "phase", 0.0) for w in ws])
-        self._toothed = self._teeth > 0
 
     # -- binding: the pins' and wheels' coordinates ---------------------------------------------
     def bind(self, view: SystemView) -> None:
@@ -320,7 +295,9 @@ class PinContact(Contact):
         it depends on (``cols (n_pins, w)``) and, for mesh pins, the constant lift ``S B`` onto
         them (``p = S e``, ``e = B q + b``); body pins follow their bodies' ``x, y, θ``."""
         who = f"contact {self.name!r}"
-        self._wheel_idx = np.array([self._planar(view, w.body, who) for w in self.wheels])
+        self._last = None  # (inputs' state_key, last _evaluate): a new binding starts afresh
+        self._wheel_idx = np.array([self._planar(view, w.body, who) for w in self.wheels],
+                                   dtype=np.intp).reshape(-1, 3)  # (0, 3) on the ground
         mesh = [k for k, p in enumerate(self.points) if isinstance(p, MeshPoint)]
         body = [k for k, p in enumerate(self.points) if isinstance(p, BodyPoint)]
         self._mesh_pins, self._body_pins = np.array(mesh, int), np.array(body, int)
@@ -338,6 +315,10 @@ class PinContact(Contact):
             self._body_s = np.array([self.points[k].s for k in body], dtype=float)
             self._L0[body, 0, 0] = self._L0[body, 1, 1] = 1.0
         self._cols, self._width = cols, width
+        self._slot = np.full(len(self.points), -1, dtype=np.intp)  # pin -> its _body_idx row
+        self._slot[body] = np.arange(len(body))
+        if not body:
+            self._body_idx = np.zeros((0, 3), dtype=np.intp)
 
     @staticmethod
     def _planar(view: SystemView, body: str, who: str) -> np.ndarray:
@@ -396,48 +377,35 @@ class PinContact(Contact):
             P[self._mesh_pins] = (self._S @ e).reshape(-1, 2)
             Pd[self._mesh_pins] = (self._S @ ed).reshape(-1, 2)
         if self._body_pins.size:
-            idx, s = self._body_idx, self._body_s
-            th = x[idx[:, 2]]
-            c, sn = np.cos(th), np.sin(th)
-            Rs = np.stack([c * s[:, 0] - sn * s[:, 1], sn * s[:, 0] + c * s[:, 1]], axis=1)
-            JRs = np.stack([-Rs[:, 1], Rs[:, 0]], axis=1)
-            P[self._body_pins] = x[idx[:, :2]] + Rs
-            Pd[self._body_pins] = xd[idx[:, :2]] + xd[idx[:, 2], None] * JRs
             L = L.copy()
-            L[self._body_pins, :, 2] = JRs
+            body_pin_kinematics(x, xd, self._body_idx, self._body_s, self._body_pins, P, Pd, L)
         return P, Pd, L
 
     def _pairs(self, P, Pd, x, xd) -> dict:
         """Per (pin, wheel): the active feature (tip/rim or gap), penetration, normal, relative
-        velocity, forces; arrays ``(n_pins, n_wheels, ...)``."""
-        iw = self._wheel_idx
-        c, cd = x[iw[:, :2]], xd[iw[:, :2]]
-        th, om = x[iw[:, 2]], xd[iw[:, 2]]
-        d = P[:, None, :] - c[None]
-        rho = np.linalg.norm(d, axis=-1)
-        delta, W, s = self._reach - rho, d.copy(), np.ones(rho.shape)
-        b = np.zeros(d.shape)
-        if self._toothed.any():
-            pitch = 2.0 * np.pi / np.where(self._toothed, self._teeth, 1.0)
-            psi = np.arctan2(d[..., 1], d[..., 0]) - th - self._phase
-            ang = th + self._phase + pitch * np.round(psi / pitch)
-            bk = self._rc[..., None] * np.stack([np.cos(ang), np.sin(ang)], axis=-1)
-            Wk = d - bk
-            gap = np.linalg.norm(Wk, axis=-1) - self._free
-            use = self._toothed & (gap < delta)
-            delta = np.where(use, gap, delta)
-            W, b = np.where(use[..., None], Wk, W), np.where(use[..., None], bk, b)
-            s = np.where(use, -1.0, s)
-        r = np.linalg.norm(W, axis=-1)
-        n = s[..., None] * W / np.maximum(r, 1e-300)[..., None]
-        Jd = np.stack([-d[..., 1], d[..., 0]], axis=-1)
-        v = Pd[:, None, :] - cd[None] - om[None, :, None] * Jd
-        return dict(_point_law(self.law, delta, n, v, self.weights[:, None]), d=d, W=W, r=r, s=s,
-                    b=b, n=n, v=v, om=om)
+        velocity, forces (:func:`~solver.contact._pins_jit.pin_wheel_pairs`); arrays
+        ``(n_pins, n_wheels, ...)`` and the wheels' rates ``om``."""
+        iw, law = self._wheel_idx, self.law
+        om = xd[iw[:, 2]]
+        om.setflags(write=False)
+        out, active = pin_wheel_pairs(
+            P, Pd, x[iw[:, :2]], xd[iw[:, :2]], x[iw[:, 2]], om, self._reach, self._teeth,
+            self._rc, self._free, self._phase, self.weights, law.stiffness, law.damping,
+            law.slope, law.mu)
+        return dict(_fields(out, active), om=om)
 
     def _evaluate(self, view, t, x, xd):
-        P, Pd, L = self._pins(view, t, x, xd)
-        return P, L, self._pairs(P, Pd, x, xd)
+        """``(P, L, pairs)`` at ``(t, x, xd)``: the last call's when its inputs are the same to
+        the last bit (the tangent is built at the state whose forces were just evaluated). The
+        kept arrays are read-only: a caller cannot change what the next call returns."""
+        law = self.law
+        key = state_key(t, x, xd, params=(law.stiffness, law.damping, law.mu, law.slope))
+        if self._last is None or self._last[0] != key:
+            P, Pd, L = self._pins(view, t, x, xd)
+            P.setflags(write=False)
+            L.setflags(write=False)
+            self._last = (key, (P, L, self._pairs(P, Pd, x, xd)))  # _fields: read-only too
+        return self._last[1]
 
     # -- the force-item protocol -----------------------------------------------------------------
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
@@ -461,97 +429,33 @@ class PinContact(Contact):
         return 0.5 * float((k["k"] * np.maximum(k["delta"], 0.0) ** 2).sum()), 0.0
 
     def add_forces(self, view, t, q, v, Q) -> None:
-        """``Lᵀ f`` on the pins' coordinates, ``−Σ f`` and the torques on the wheels'."""
-        P, L, k = self._evaluate(view, t, q, v)
-        f = k["f"]
-        fp = f.sum(axis=1)
-        np.add.at(Q, self._cols, np.einsum("piw,pi->pw", L, fp))
-        d = k["d"]
-        np.add.at(Q, self._wheel_idx[:, :2], -f.sum(axis=0))
-        np.add.at(Q, self._wheel_idx[:, 2],
-                  (d[..., 1] * f[..., 0] - d[..., 0] * f[..., 1]).sum(axis=0))
+        """``Lᵀ f`` on the pins' coordinates, ``−Σ f`` and the torques on the wheels'
+        (:func:`~solver.contact._pins_jit.pin_add_forces`)."""
+        _, L, k = self._evaluate(view, t, q, v)
+        pin_add_forces(Q, self._cols, L, k["f"], k["d"], self._wheel_idx)
 
     def tangent_entries(self, view, t, q, v):
         """``K = −∂Q/∂q``, ``C = −∂Q/∂v`` of the active pairs as COO entries: each pair's
         ``(5, 5)`` derivatives in ``(p, c, θ)`` and ``(ṗ, ċ, ω)`` lifted onto the pin's and the
-        wheel's coordinates, with the rotation terms of body pins (``∂ṗ/∂θ``, ``∂Lᵀ/∂θ f``)."""
-        P, L, k = self._evaluate(view, t, q, v)
+        wheel's coordinates, with the rotation terms of body pins (``∂ṗ/∂θ``, ``∂Lᵀ/∂θ f``):
+        :func:`~solver.contact._pins_jit.pin_wheel_tangent`."""
+        _, L, k = self._evaluate(view, t, q, v)
         ip, iw = np.nonzero(k["active"])
         if not ip.size:
             return (np.zeros(0, np.intp),) * 2 + (np.zeros(0),) * 2
-        Az, Av = self._pair_jacobians(k, ip, iw)
-        w = self._width
-        Lz = np.zeros((ip.size, 5, w + 3))
-        Lz[:, :2, :w] = L[ip]
-        Lz[:, 2, w] = Lz[:, 3, w + 1] = Lz[:, 4, w + 2] = 1.0
-        Kl = -np.einsum("mai,mab,mbj->mij", Lz, Az, Lz)
-        Cl = -np.einsum("mai,mab,mbj->mij", Lz, Av, Lz)
-        if self._body_pins.size:
-            self._body_rotation_terms(ip, iw, k, Lz, Av, v, Kl)
+        Kl, Cl = pin_wheel_tangent(
+            ip, iw, *(k[key] for key in ("d", "W", "r", "s", "b", "n", "v", "vn", "fn", "f", "k",
+                                         "c", "ct", "h", "g", "sigma", "vt", "om")),
+            self.law.mu, L, self._slot, self._body_idx, v)
         cols = np.concatenate([self._cols[ip], self._wheel_idx[iw]], axis=1)
-        n = w + 3
-        rows_ = np.repeat(cols, n, axis=1).ravel()
-        cols_ = np.tile(cols, (1, n)).ravel()
-        return rows_, cols_, Kl.ravel(), Cl.ravel()
+        return self._coo(cols, Kl, Cl)
 
-    def _body_rotation_terms(self, ip, iw, k, Lz, Av, v, Kl) -> None:
-        """Body pins ``p = x_b + R s``: ``ṗ`` depends on ``θ_b`` (``∂ṗ/∂θ_b = −R s θ̇_b``) and
-        so does the lift (``∂(J R s)/∂θ_b = −R s``); both land in the ``θ_b`` column (local 2)."""
-        slot = np.full(len(self.points), -1)
-        slot[self._body_pins] = np.arange(self._body_pins.size)
-        j = slot[ip]
-        on = j >= 0
-        if not on.any():
-            return
-        m, jb = np.flatnonzero(on), j[on]
-        JRs = Lz[m, :2, 2]  # the lift's θ_b column J R s, so R s = −J (J R s)
-        Rs = np.stack([JRs[:, 1], -JRs[:, 0]], axis=1)
-        wdot = v[self._body_idx[jb, 2]]
-        # K ∋ −∂Q/∂ṗ ∂ṗ/∂θ_b = Lzᵀ Av[:, :, :2] R s θ̇_b
-        Kl[m, :, 2] += np.einsum("mai,mab,mb->mi", Lz[m], Av[m][:, :, :2], Rs) * wdot[:, None]
-        # K ∋ −∂(Lᵀ)/∂θ_b f = (R s)·f on (θ_b, θ_b)
-        Kl[m, 2, 2] += (Rs * k["f"][ip[m], iw[m]]).sum(-1)
-
-    def _pair_jacobians(self, k, ip, iw):
-        """``∂Q_z/∂z`` and ``∂Q_z/∂ż`` ``(m, 5, 5)`` of the pair forces ``Q_z = (f, −f, τ)`` on
-        ``z = (p, c, θ)``; ``f`` depends on ``W = p − c − b(θ)`` through the feature and on
-        ``v = ṗ − ċ − ω J (p − c)``."""
-        law = self.law
-        d, W, r, s, b, n, v, vn, fn, f, kk, cc = (k[key][ip, iw] for key in (
-            "d", "W", "r", "s", "b", "n", "v", "vn", "fn", "f", "k", "c"))
-        om = k["om"][iw]
-        m, eye = ip.size, np.eye(2)
-        Wh = W / r[:, None]
-        Nn = s[:, None, None] * (eye - Wh[:, :, None] * Wh[:, None, :]) / r[:, None, None]
-        dW = np.zeros((m, 2, 5))
-        dW[:, :, 0:2], dW[:, :, 2:4] = eye, -eye
-        dW[:, :, 4] = -(b @ _J.T)  # −J b
-        dd = np.zeros((2, 5))
-        dd[:, 0:2], dd[:, 2:4] = eye, -eye
-        dvz = np.zeros((m, 2, 5))
-        dvz[:, :, 0:2] = -om[:, None, None] * _J
-        dvz[:, :, 2:4] = om[:, None, None] * _J
-        dvv = np.zeros((m, 2, 5))
-        dvv[:, :, 0:2], dvv[:, :, 2:4] = eye, -eye
-        dvv[:, :, 4] = -(d @ _J.T)  # −J d
-        ddel = -np.einsum("mi,mij->mj", n, dW)
-        dnz = Nn @ dW
-        out = []
-        for dn, dv, dl in ((dnz, dvz, ddel), (np.zeros((m, 2, 5)), dvv, np.zeros((m, 5)))):
-            dvn = np.einsum("mi,mij->mj", v, dn) + np.einsum("mi,mij->mj", n, dv)
-            dfn = kk[:, None] * dl - cc[:, None] * dvn
-            df = n[:, :, None] * dfn[:, None, :] + fn[:, None, None] * dn
-            if law.mu > 0:
-                dvt = dv - n[:, :, None] * dvn[:, None, :] - dn * vn[:, None, None]
-                df = df + _friction_jacobian(law, k, (ip, iw), dvt, dfn)
-            A = np.zeros((m, 5, 5))
-            A[:, 0:2], A[:, 2:4] = df, -df
-            # τ = dᵀ J f: ∂τ = (J f)ᵀ ∂d + dᵀ J ∂f
-            A[:, 4] = np.einsum("mi,mij->mj", d @ _J, df)
-            if dn is dnz:
-                A[:, 4] += (f @ _J.T) @ dd
-            out.append(A)
-        return out[0], out[1]
+    @staticmethod
+    def _coo(cols: np.ndarray, Kl: np.ndarray, Cl: np.ndarray) -> tuple:
+        """COO ``(rows, cols, K, C)`` of per-pair blocks ``(m, n, n)`` on columns ``(m, n)``."""
+        n = cols.shape[1]
+        return (np.repeat(cols, n, axis=1).ravel(), np.tile(cols, (1, n)).ravel(),
+                Kl.ravel(), Cl.ravel())
 
 
 class PinGround(PinContact):
@@ -590,9 +494,11 @@ class PinGround(PinContact):
         self.normal, self.point = n / np.linalg.norm(n), p0
 
     def _pairs(self, P, Pd, x, xd) -> dict:
-        """Per pin (one column, the plane): penetration, normal force, slip, force."""
-        delta = ((self.point - P) @ self.normal)[:, None]
-        return _point_law(self.law, delta, self.normal, Pd[:, None, :], self.weights[:, None])
+        """Per pin (one column, the plane): penetration, normal force, slip, force
+        (:func:`~solver.contact._pins_jit.pin_ground_pairs`)."""
+        law = self.law
+        return _fields(*pin_ground_pairs(P, Pd, self.point, self.normal, self.weights,
+                                         law.stiffness, law.damping, law.slope, law.mu))
 
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> PinResult:
@@ -606,35 +512,17 @@ class PinGround(PinContact):
     def add_forces(self, view, t, q, v, Q) -> None:
         """``Lᵀ f`` on the pins' coordinates (the ground takes the reaction)."""
         _, L, k = self._evaluate(view, t, q, v)
-        np.add.at(Q, self._cols, np.einsum("piw,pi->pw", L, k["f"][:, 0]))
+        pin_add_forces(Q, self._cols, L, k["f"], k["d"], self._wheel_idx)
 
     def tangent_entries(self, view, t, q, v):
         """``K = −Lᵀ ∂f/∂p L``, ``C = −Lᵀ ∂f/∂ṗ L`` of the active pins, with the body pins'
-        rotation terms (as :meth:`PinContact._body_rotation_terms`)."""
+        rotation terms: :func:`~solver.contact._pins_jit.pin_ground_tangent`."""
         _, L, k = self._evaluate(view, t, q, v)
         ip = np.flatnonzero(k["active"][:, 0])
         if not ip.size:
             return (np.zeros(0, np.intp),) * 2 + (np.zeros(0),) * 2
-        Ap, Av = self._plane_jacobians(k, ip)
-        Lz = L[ip]
-        Kl = -np.einsum("mai,mab,mbj->mij", Lz, Ap, Lz)
-        Cl = -np.einsum("mai,mab,mbj->mij", Lz, Av, Lz)
-        if self._body_pins.size:
-            self._body_rotation_terms(ip, np.zeros_like(ip), k, Lz, Av, v, Kl)
-        cols, n = self._cols[ip], self._width
-        return (np.repeat(cols, n, axis=1).ravel(), np.tile(cols, (1, n)).ravel(),
-                Kl.ravel(), Cl.ravel())
-
-    def _plane_jacobians(self, k, ip):
-        """``∂f/∂p`` and ``∂f/∂ṗ`` ``(m, 2, 2)``: ``δ = (p₀ − p)·n`` and the plane's fixed
-        normal make ``∂f_n/∂p = −k n``, ``∂f_n/∂ṗ = −c_d n``, ``∂v_t/∂ṗ = I − n nᵀ``."""
-        law, n, m = self.law, self.normal, ip.size
-        out = []
-        for scale, dvt in ((k["k"][ip, 0], np.zeros((2, 2))),
-                           (k["c"][ip, 0], np.eye(2) - np.outer(n, n))):
-            dfn = -scale[:, None] * n  # (m, 2)
-            df = n[None, :, None] * dfn[:, None, :]
-            if law.mu > 0:
-                df = df + _friction_jacobian(law, k, (ip, 0), dvt, dfn)
-            out.append(df)
-        return out[0], out[1]
+        Kl, Cl = pin_ground_tangent(
+            ip, self.normal, *(k[key] for key in ("k", "c", "ct", "h", "g", "sigma", "fn", "vn",
+                                                  "vt", "f")),
+            self.law.mu, L, self._slot, self._body_idx, v)
+        return self._coo(self._cols[ip], Kl, Cl)
