@@ -58,6 +58,8 @@ def _scenes(quick: bool) -> list[Path]:
         + sorted((ROOT / "samples" / "sweeps").glob("*.toml"))
         + [ROOT / "samples" / "chain_swing.toml"]
         + sorted((ROOT / "samples" / "drives").glob("*.toml"))
+        # the half tracked vehicle: 0.2 s of its settle, about 5 min (docs/vehicle.md §4.5)
+        + [ROOT / "samples" / "vehicle" / "half_vehicle.toml"]
     )
 
 
