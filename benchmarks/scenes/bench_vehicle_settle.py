@@ -44,7 +44,10 @@ def _settle(t_end: float, overrides: dict) -> dict:
     if not res.success:
         raise SystemExit(f"bench_vehicle_settle: the run failed: {res.message}")
     drop = res.probes["chassis"][0, 1] - res.probes["chassis"][:, 1]
-    peak = int(np.argmax(drop[: len(drop) // 2 + 10]))  # the first maximum, before the trough
+    falls = np.flatnonzero(np.diff(drop) < 0)  # the first maximum: where the drop first turns
+    if not falls.size:
+        raise SystemExit(f"bench_vehicle_settle: no peak of the drop by t = {t_end} s")
+    peak = int(falls[0])
     trough = peak + int(np.argmin(drop[peak:]))
     return {"peak_mm": 1e3 * drop[peak], "t_peak": res.t[peak], "trough_mm": 1e3 * drop[trough],
             "t_trough": res.t[trough],
