@@ -186,11 +186,15 @@ def _part(part: str | None) -> str:
     return f"part = \"{part}\"\n" if part else ""
 
 
-def _belt(name: str, wheel: str, mu: float, part: str | None = None) -> str:
+def _belt(name: str, wheel: str, mu: float, part: str | None = None,
+          across: float = 1.0) -> str:
+    """A wheel's belt contact with the wheel pressure law; ``across`` [m] multiplies k, c_d and
+    c_t where the belt integrates over a unit width instead of the section's (a section of A
+    and I only: make_vehicle_3d passes the shoe width)."""
     kw, cw = contact_pressure_stiffness("wheel")
     return (f"\n[contacts.{name}]\ntype = \"belt\"\nwheels = [\"{wheel}\"]\n{_part(part)}"
-            f"stiffness = {kw!r}\n"
-            f"damping = {cw!r}\nmu = {mu!r}\nslope = {SLOPE!r}\n"
+            f"stiffness = {kw * across!r}\n"
+            f"damping = {cw * across!r}\nmu = {mu!r}\nslope = {SLOPE * across!r}\n"
             f"points_per_element = {BELT_POINTS!r}\n")
 
 

@@ -111,18 +111,6 @@ def _part_tables(side: str, part: str | None) -> str:
                        rho=mv.RHO_LINK, A=mv.WIDTH * mv.HEIGHT, I=IZ)
 
 
-def _belt(wheel: str, part: str | None) -> str:
-    """The planar scene's wheel pressure law on ``wheel``. An A-and-I section has no width, so
-    the belt integrates over 1 m across: the table carries ``k w``, ``c w`` and ``c_t w``
-    (w = 0.38 m), the same force per link as the planar belt's ``k`` over w."""
-    kw, cw = mv.contact_pressure_stiffness("wheel")
-    w = mv.WIDTH
-    return (f"\n[contacts.{wheel}_belt]\ntype = \"belt\"\nwheels = [\"{wheel}\"]\n"
-            f"{mv._part(part)}stiffness = {kw * w!r}\ndamping = {cw * w!r}\n"
-            f"mu = {mv.MU_ROLLER!r}\nslope = {mv.SLOPE * w!r}\n"
-            f"points_per_element = {mv.BELT_POINTS!r}\n")
-
-
 def _side(side: str, z: float, part: str | None) -> str:
     """One side: sprocket, suspension, idler and tensioner (wheels of unbounded width: they
     turn in the x–y plane while their track runs at ``z``), the teeth, belts and ground."""
@@ -132,7 +120,10 @@ def _side(side: str, z: float, part: str | None) -> str:
                       f"sprocket{side}", "[0.0, 0.0]")
     s += "".join(mv._suspension(i, side, width=None) for i in range(5))
     s += mv._tensioner(side, width=None) + mv._teeth(side, part)
-    s += "".join(_belt(f"wheel{i + 1}{side}", part) for i in range(5)) + _belt(f"idler{side}", part)
+    # an A-and-I section has no width: the belts integrate over 1 m across, so their laws
+    # carry the shoe width (the same force per link as the planar belt's)
+    s += "".join(mv._belt(f"{w}_belt", w, mv.MU_ROLLER, part, across=mv.WIDTH)
+                 for w in [f"wheel{i + 1}{side}" for i in range(5)] + [f"idler{side}"])
     kg, cg = mv.contact_pressure_stiffness("ground")
     s += (f"\n[contacts.ground{side}]\ntype = \"ground\"\n{mv._part(part)}"
           f"normal = [0.0, 1.0, 0.0]\npoint = [0.0, {mv.PIN_LINE_Y - mv.GROUND_OFFSET!r}, {z!r}]\n"
