@@ -1,7 +1,7 @@
 """The full thesis vehicle (both tracks) in 3-D for straight driving, as a scene.
 
-``python samples/vehicle/make_vehicle_3d.py [OUTDIR]`` writes, next to this file (deterministic but for the STEP header's
-time stamp):
+``python samples/vehicle/make_vehicle_3d.py [OUTDIR]`` writes, next to this file
+(deterministic but for the STEP header's time stamp):
 
 * ``track_left.step``, ``track_right.step`` — the pin line of ``make_track`` in the solver frame
   (x forward, y up = CAD z, z lateral: the tracks in the planes z = ∓1.0795 m, the sheet's track

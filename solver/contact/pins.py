@@ -265,17 +265,10 @@ class PinContact(Contact):
 
     def __init__(self, points, wheels, law: ContactLaw | None = None,
                  pitch: float | None = None, name: str = "pins", weights=None) -> None:
-        self.name, self.law = name, ContactLaw() if law is None else law
-        self.points, self.wheels = tuple(points), tuple(wheels)
-        who = f"contact {name!r}"
-        if not self.points:
-            raise SolverError(f"{who}: no pins")
-        self.weights = _weights(weights, len(self.points), who)
+        who = self._set_pins(points, law, name, weights)
+        self.wheels = tuple(wheels)
         if not self.wheels or not all(isinstance(w, (Sprocket, Roller)) for w in self.wheels):
             raise SolverError(f"{who}: wheels must be a non-empty sequence of Sprocket or Roller")
-        bad = [p for p in self.points if not isinstance(p, (MeshPoint, BodyPoint))]
-        if bad:
-            raise SolverError(f"{who}: a pin is a MeshPoint or a BodyPoint, got {bad[0]!r}")
         if pitch is not None:
             if not (math.isfinite(pitch) and pitch > 0):
                 raise SolverError(f"{who}: pitch must be positive [m], got {pitch!r}")
@@ -288,6 +281,20 @@ class PinContact(Contact):
         self._rc = np.array([getattr(w, "arc_centre", 0.0) for w in ws])
         self._free = np.array([w.arc_radius - w.pin_radius if w.teeth else 0.0 for w in ws])
         self._phase = np.array([getattr(w, "phase", 0.0) for w in ws])
+
+    def _set_pins(self, points, law: ContactLaw | None, name: str, weights) -> str:
+        """Name, law, pins (checked) and their weights of a pin contact; returns the name for
+        the messages."""
+        self.name, self.law = name, ContactLaw() if law is None else law
+        self.points = tuple(points)
+        who = f"contact {name!r}"
+        if not self.points:
+            raise SolverError(f"{who}: no pins")
+        self.weights = _weights(weights, len(self.points), who)
+        bad = [p for p in self.points if not isinstance(p, (MeshPoint, BodyPoint))]
+        if bad:
+            raise SolverError(f"{who}: a pin is a MeshPoint or a BodyPoint, got {bad[0]!r}")
+        return who
 
     # -- binding: the pins' and wheels' coordinates ---------------------------------------------
     def bind(self, view: SystemView) -> None:
@@ -478,15 +485,8 @@ class PinGround(PinContact):
 
     def __init__(self, points, law: ContactLaw | None = None, normal=(0.0, 1.0),
                  point=(0.0, 0.0), name: str = "pin_ground", weights=None) -> None:
-        self.name, self.law = name, ContactLaw() if law is None else law
-        self.points, self.wheels = tuple(points), ()
-        who = f"contact {name!r}"
-        if not self.points:
-            raise SolverError(f"{who}: no pins")
-        self.weights = _weights(weights, len(self.points), who)
-        bad = [p for p in self.points if not isinstance(p, (MeshPoint, BodyPoint))]
-        if bad:
-            raise SolverError(f"{who}: a pin is a MeshPoint or a BodyPoint, got {bad[0]!r}")
+        who = self._set_pins(points, law, name, weights)
+        self.wheels = ()
         n, p0 = np.asarray(normal, dtype=float), np.asarray(point, dtype=float)
         if n.shape != (2,) or p0.shape != (2,) or not np.isfinite([*n, *p0]).all() \
                 or np.linalg.norm(n) == 0:
