@@ -16,6 +16,7 @@ of :data:`SPANS` apply at any time).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -115,6 +116,17 @@ class VehicleRun:
     def pose(self, k: int) -> np.ndarray:
         """Chassis ``(x, y, θ)`` at output ``k`` (the ``chassis`` body probe)."""
         return self.run.probes["chassis"][1][k, :3]
+
+    @cached_property
+    def elastic(self):
+        """The links' :class:`solver.model.AncfModel` of the recorded scene (its force model and
+        material), built once: its ``element_forces`` give the links' forces on their nodes."""
+        from solver.forces import Material
+        from solver.model import AncfModel
+
+        scene = self.run.settings["scene"]
+        return AncfModel(self.run.mesh, scene["force"]["model"],
+                         Material(E=self.E, rho=float(scene["material"]["rho"])))
 
 
 def open_results(path: str | Path) -> VehicleRun:
@@ -220,9 +232,10 @@ def sprocket_balance(vr: VehicleRun, time: float | None = None, tol: float = 0.0
     pins carry no tooth force and the teeth's whole torque acts on the segment. At each cut pin
     the neighbouring link pulls with its elastic force on that node (the element's generalized
     force on the node's r; the ``pin_force`` probe is its opposite: along the chord of a link
-    loaded at its ends only, not along its end tangent when it is curved): ``F_in`` (tight side), ``F_out`` (slack side),
-    with their actual lever arms about the axis. The links' weight on the sprocket's front half
-    (their centres of mass by 4-point Gauss) has a moment too. In equilibrium (steady cruise:
+    loaded at its ends only, not along its end tangent when it is curved): ``F_in`` (tight
+    side), ``F_out`` (slack side), with their actual lever arms about the axis. The links'
+    weight on the sprocket's front half (their centres of mass by 4-point Gauss) has a moment
+    too. In equilibrium (steady cruise:
     the segment's angular momentum about the axis constant) the teeth's torque on the sprocket
     equals ``M_cuts + M_weight``. Moments counter-clockwise positive [N m] (a forward drive is
     clockwise, so the teeth's torque on the sprocket is positive and the driver's negative).
@@ -231,9 +244,7 @@ def sprocket_balance(vr: VehicleRun, time: float | None = None, tol: float = 0.0
     ``F_in``, ``F_out``),
     ``dT_R`` = (tight − slack) R, ``M_cuts``, ``M_weight``, ``teeth`` (the ``sprocket_torque``
     probe), ``driver`` (the ``drive`` probe) and ``residual`` = teeth − (M_cuts + M_weight)."""
-    from solver.forces import Material
     from solver.kinematics import axial_strain, position
-    from solver.model import AncfModel
 
     k = vr.run.index(time)
     mesh, e = vr.run.mesh, vr.run.e[k]
@@ -252,9 +263,7 @@ def sprocket_balance(vr: VehicleRun, time: float | None = None, tol: float = 0.0
     before, after = (seg[0] - 1) % n, (seg[-1] + 1) % n
     force = vr.E * vr.area * axial_strain(el, e_el, mesh.element_coordinates(), l, ends)
     tight, slack = float(force[before, 1]), float(force[after, 0])
-    model = AncfModel(mesh, scene["force"]["model"], Material(E=vr.E, rho=float(
-        scene["material"]["rho"])))
-    Q = model.element_forces(e_el)[[before, after]]  # the force model works on all elements
+    Q = vr.elastic.element_forces(e_el)[[before, after]]  # the model works on all elements
     d, nk = el.dim, len(el.node_kinds)
     # element_forces is each element's force on its coordinates (−∂U/∂e): on the cut nodes
     f_in, f_out = Q[0, nk * d: nk * d + d][:2], Q[1, :d][:2]  # end of before, start of after
