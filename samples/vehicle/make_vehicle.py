@@ -430,8 +430,12 @@ def rigid_links(path: Path = HERE / "track_links.h5") -> dict:
                 area=WIDTH * l[:, None] * w_g[None] * sg)
 
 
+def _point(p) -> str:
+    return f"[{float(p[0])!r}, {float(p[1])!r}]"
+
+
 def _points(p) -> str:
-    return "[" + ", ".join(f"[{float(x)!r}, {float(y)!r}]" for x, y in p) + "]"
+    return "[" + ", ".join(_point(x) for x in p) + "]"
 
 
 def _rigid_chain(links: dict) -> str:
@@ -442,8 +446,7 @@ def _rigid_chain(links: dict) -> str:
     for k in range(mt.N_LINKS):
         s += _body(f"link{k + 1}", LINK, tuple(float(x) for x in links["com"][k]),
                    angle=float(links["angle"][k]))
-    pt = [f"[{float(x)!r}, {float(y)!r}]" for x, y in links["start"]]
-    end = [f"[{float(x)!r}, {float(y)!r}]" for x, y in links["end"]]
+    pt, end = [_point(p) for p in links["start"]], [_point(p) for p in links["end"]]
     for k in range(mt.N_LINKS - 1):
         s += _revolute(f"\"track pin {k + 1}\"", f"link{k + 1}", end[k], f"link{k + 2}",
                        pt[k + 1])

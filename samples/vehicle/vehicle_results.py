@@ -208,16 +208,13 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _engaged_segment(engaged: np.ndarray) -> np.ndarray:
     """Indices of the longest cyclic run of True in ``engaged (n,)``, in loop order."""
     n = engaged.size
-    starts = np.flatnonzero(engaged & ~np.roll(engaged, 1))
-    if not starts.size:
-        raise ValueError("vehicle_results: no link lies on the sprocket's pitch circle")
-    runs = []
-    for i0 in starts:
-        k = 0
-        while k < n and engaged[(i0 + k) % n]:
-            k += 1
-        runs.append((i0 + np.arange(k)) % n)
-    return max(runs, key=len)
+    if not engaged.any() or engaged.all():
+        raise ValueError("vehicle_results: no link lies on the sprocket's pitch circle, or all")
+    off = int(np.flatnonzero(~engaged)[0])  # start the loop at a link off the sprocket
+    edges = np.diff(np.concatenate([[0], np.roll(engaged, -off).astype(int), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    k = int(np.argmax(ends - starts))
+    return (np.arange(starts[k], ends[k]) + off) % n
 
 
 def sprocket_balance(vr: VehicleRun, time: float | None = None, tol: float = 0.04) -> dict:
