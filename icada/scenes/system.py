@@ -85,6 +85,7 @@ SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
         "mu": Field("nonnegative", default=0.0),
         "slope": Field("positive", default=1.0e6),
         "points_per_element": Field("posint", default=4),
+        "points_across": Field("posint", default=1),
         "surface": Field("number", default=0.0),
         "normal": Field("vector"),
         "point": Field("vector"),
@@ -113,7 +114,8 @@ _FORCE_KEYS = {
     "axial_torque": (("first", "value"), ("function",)),
 }
 _CONTACT_KEYS = {
-    "belt": (("wheels",), ("damping", "mu", "slope", "points_per_element", "surface")),
+    "belt": (("wheels",), ("damping", "mu", "slope", "points_per_element", "points_across",
+                           "surface")),
     "ground": ((), ("damping", "mu", "slope", "points_per_element", "normal", "point",
                     "offset", "width", "links", "pin", "pins", "weights")),
     "sprocket": (("wheels", "teeth", "pin_radius", "tip_radius", "arc_radius"),
@@ -524,12 +526,10 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
             nodes = e.reshape(mesh.n_nodes, -1, mesh.element.dim)[:, 0, :2]
             centres = [spec.bodies[w.body]["position"] for w in wheels]
             check_wheels(scene.path, f"contacts.{n}", wheels, centres, nodes, c["surface"])
-            # the surface offset runs along the section's thickness: local y of a planar
-            # element, local z of a beam3d framed along the wheels' axis ([geometry] axis)
             contacts.append(BeltContact(mesh, wheels, law, surface=c["surface"],
                                         n_points=c["points_per_element"],
-                                        thickness_axis=2 if mesh.element.dim == 3 else 1,
-                                        name=n))
+                                        n_width=c["points_across"],
+                                        thickness_axis=_thickness_axis(mesh), name=n))
         elif c["type"] in ("sprocket", "roller"):
             contacts.append(_pin_contact(scene, n, c, spec.bodies, mesh, law,
                                          markers.index.get(c.get("part"), 0)))
@@ -544,6 +544,19 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
                                forces=forces, drivers=drivers)
     except SolverError as exc:
         raise SceneError(f"{scene.path}: {exc}") from None
+
+
+def _thickness_axis(mesh) -> int:
+    """The local axis (1 = y, 2 = z) of a belt's thickness, along which ``surface`` runs: y of
+    a planar element; of a beam3d the section axis whose reference gradients lie less along
+    the wheels' axis z (z of a belt framed along that axis by ``[geometry] axis``, y of links
+    converted in their plane, whose r_z is the pin axis); z of a cable3d (surface 0)."""
+    kinds = mesh.element.node_kinds
+    if mesh.element.dim == 2 or "r_z" not in kinds:
+        return 1 if mesh.element.dim == 2 else 2
+    e0 = mesh.e0.reshape(mesh.n_nodes, len(kinds), 3)
+    along = [np.abs(e0[:, kinds.index(g), 2]).sum() for g in ("r_y", "r_z")]
+    return 1 if along[1] > along[0] else 2
 
 
 def _pin_contact(scene, name: str, c: dict, bodies: dict, mesh, law, part: int = 0):

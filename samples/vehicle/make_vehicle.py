@@ -128,9 +128,10 @@ def _revolute(name: str, a: str, pa, b: str, pb) -> str:
             f"second = {{body = \"{b}\", point = {pb}}}\n")
 
 
-def _suspension(i: int, side: str = "", width: float | None = WIDTH) -> str:
+def _suspension(i: int, side: str = "", width: float | None = WIDTH, depth: float = 0.0) -> str:
     """Road arm i: pivot on the chassis, wheel on the arm end, vertical spring-damper (names
-    ``arm{i+1}{side}``, ...; ``width`` of the wheel as :func:`_body`)."""
+    ``arm{i+1}{side}``, ...; ``width`` of the wheel as :func:`_body`; its contact radius the pin
+    line's less ``depth``, the contact surface's depth below the pin line [m])."""
     wx, wy = mt.WHEEL_X[i], mt.WHEEL_Z
     pivot = (wx + ARM_PIVOT[0], wy + ARM_PIVOT[1])
     arm = ((pivot[0] + wx) / 2, (pivot[1] + wy) / 2)
@@ -139,7 +140,7 @@ def _suspension(i: int, side: str = "", width: float | None = WIDTH) -> str:
     anchor = (attach[0], attach[1] + SPRING_LENGTH)
     n = f"{i + 1}{side}"
     s = _body(f"arm{n}", ARM, arm) + _body(f"wheel{n}", WHEEL, (wx, wy),
-                                           mt.WHEEL_R + mt.PIN_OFFSET, width=width)
+                                           mt.WHEEL_R + mt.PIN_OFFSET - depth, width=width)
     s += _revolute(f"arm{n}_pivot", "chassis", _rel(pivot, CHASSIS_COM), f"arm{n}",
                    _rel(pivot, arm))
     s += _revolute(f"wheel{n}_axle", f"arm{n}", _rel((wx, wy), arm), f"wheel{n}", "[0.0, 0.0]")
@@ -187,14 +188,15 @@ def _part(part: str | None) -> str:
 
 
 def _belt(name: str, wheel: str, mu: float, part: str | None = None,
-          across: float = 1.0) -> str:
-    """A wheel's belt contact with the wheel pressure law; ``across`` [m] multiplies k, c_d and
-    c_t where the belt integrates over a unit width instead of the section's (a section of A
-    and I only: make_vehicle_3d passes the shoe width)."""
+          scale: float = 1.0) -> str:
+    """A wheel's belt contact with the wheel pressure law; ``scale`` multiplies k, c_d and c_t:
+    the width [m] where the belt integrates over a unit width instead of the section's (a
+    section of A and I only: make_vehicle_3d's cables pass the shoe width), or √(R/R') where
+    the contact radius is R' instead of the pin line's R (make_vehicle_3d's beams)."""
     kw, cw = contact_pressure_stiffness("wheel")
     return (f"\n[contacts.{name}]\ntype = \"belt\"\nwheels = [\"{wheel}\"]\n{_part(part)}"
-            f"stiffness = {kw * across!r}\n"
-            f"damping = {cw * across!r}\nmu = {mu!r}\nslope = {SLOPE * across!r}\n"
+            f"stiffness = {kw * scale!r}\n"
+            f"damping = {cw * scale!r}\nmu = {mu!r}\nslope = {SLOPE * scale!r}\n"
             f"points_per_element = {BELT_POINTS!r}\n")
 
 
@@ -238,14 +240,15 @@ points_per_element = {BELT_POINTS!r}
 """
 
 
-def _tensioner(side: str = "", width: float | None = WIDTH) -> str:
+def _tensioner(side: str = "", width: float | None = WIDTH, depth: float = 0.0) -> str:
     """The idler on its carrier, sliding on the chassis, and the tensioner (names
-    ``carrier{side}``, ...; ``width`` of the idler as :func:`_body`)."""
+    ``carrier{side}``, ...; ``width`` and ``depth`` of the idler as :func:`_suspension`)."""
     ix = float(mt.idler_x())
     idler = (ix, mt.IDLER_Z)
     anchor = (ix + TENS_LENGTH, mt.IDLER_Z)
     return (_body(f"carrier{side}", CARRIER, idler)
-            + _body(f"idler{side}", IDLER, idler, mt.IDLER_R + mt.PIN_OFFSET, width=width)
+            + _body(f"idler{side}", IDLER, idler, mt.IDLER_R + mt.PIN_OFFSET - depth,
+                    width=width)
             + f"""
 [joints.idler{side}_slide]
 type = "prismatic"

@@ -349,11 +349,11 @@ class BeltContact(Contact):
         wheels carried by bodies to the mesh, to themselves and to their angles."""
         if not self._carried:
             return []
-        c, B = r.centre, view.mesh_B_dense()
+        c, Bt = r.centre, None if view.mesh_B_is_identity() else view.model.Bt
         mesh = np.arange(view.mesh_slice.start, view.mesh_slice.stop)
 
-        def on_mesh(X):  # (k, n_coordinates) rows -> (k, n_mesh) through B
-            return X if B is None else X @ B
+        def on_mesh(X):  # (k, n_coordinates) rows -> (k, n_mesh) through the sparse B
+            return X if Bt is None else (Bt @ X.T).T
 
         out = []
         for k in self._carried:
