@@ -8,12 +8,15 @@ steps, Newton iterations, LU factorisations, residuals), the chassis history eve
 pitch, forward travel and speed), both tracks' ground forces and sprocket torques (the full
 vehicle's two halves must agree: straight driving), and with ``--planar`` the planar half vehicle
 run with the same settings, its drop and ground force beside the 3-D ones and the largest
-differences over the run (chassis, ground forces, teeth torques; left against right).
+differences over the run (chassis, ground forces, teeth torques; left against right). With
+``--beam`` the fully parameterised links' scene (full_vehicle_3d_beam.toml: beam3d + spatial
+pins, continuum 4×2×2, the belts on the links' inner face; docs/vehicle.md §9.5) runs too, with
+its work and its largest differences against the cable3d scene.
 
 Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_3d.py [--t-end 0.4]
-        [--step 2e-3] [--drive-at 0.25] [--planar] [--quick] [--json PATH]
+        [--step 2e-3] [--drive-at 0.25] [--planar] [--beam] [--quick] [--json PATH]
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ sys.path.insert(0, str(ROOT / "samples" / "vehicle"))
 
 SCENE = ROOT / "samples" / "vehicle" / "full_vehicle_3d.toml"
 PLANAR = ROOT / "samples" / "vehicle" / "half_vehicle.toml"
+BEAM = ROOT / "samples" / "vehicle" / "full_vehicle_3d_beam.toml"
+DRIVERS = ("sprocket_l_drive", "sprocket_r_drive")
 EVERY = 0.05  # s between the history rows
 
 
@@ -92,6 +97,24 @@ def _halves(res, planar) -> dict:
             / tq, "teeth_l_vs_r": np.abs(p["sprocket_l"][:, 0] - p["sprocket_r"][:, 0]).max() / tq}
 
 
+def _against_cable(res, cable) -> dict:
+    """The largest differences over all outputs of the beam3d scene against the cable3d one:
+    the chassis, the left track's ground force and teeth torque (relative to the cable's
+    largest), left against right."""
+    p, q = res.probes, cable.probes
+    c, cc = p["chassis"], q["chassis"]
+    g = np.abs(q["ground_l"][:, 1]).max()
+    tq = np.abs(q["sprocket_l"][:, 0]).max()
+    return {"drop_mm": 1e3 * np.abs((c[:, 1] - c[0, 1]) - (cc[:, 1] - cc[0, 1])).max(),
+            "x_mm": 1e3 * np.abs((c[:, 0] - c[0, 0]) - (cc[:, 0] - cc[0, 0])).max(),
+            "pitch_mrad": 1e3 * np.abs(c[:, 2] - cc[:, 2]).max(),
+            "ground_vs_cable": np.abs(p["ground_l"][:, 1] - q["ground_l"][:, 1]).max() / g,
+            "ground_l_vs_r": np.abs(p["ground_l"][:, :2] - p["ground_r"][:, :2]).max() / g,
+            "ground_lateral_N": np.abs(p["ground_l"][:, 2]).max(),
+            "teeth_vs_cable": np.abs(p["sprocket_l"][:, 0] - q["sprocket_l"][:, 0]).max() / tq,
+            "teeth_l_vs_r": np.abs(p["sprocket_l"][:, 0] - p["sprocket_r"][:, 0]).max() / tq}
+
+
 def main(argv=None) -> None:
     ap = parser(__doc__, repeats=None)
     ap.add_argument("--t-end", type=float, default=0.4, help="simulated time [s] (default 0.4)")
@@ -99,9 +122,11 @@ def main(argv=None) -> None:
     ap.add_argument("--drive-at", type=float, default=0.25,
                     help="start of the sprocket ramp [s] (default 0.25)")
     ap.add_argument("--planar", action="store_true", help="also run the planar half vehicle")
+    ap.add_argument("--beam", action="store_true",
+                    help="also run the beam3d + spatial_pin scene (full_vehicle_3d_beam.toml)")
     args = ap.parse_args(argv)
     t_end = 0.02 if args.quick else args.t_end
-    b, run = _run(SCENE, t_end, args.step, args.drive_at, ("sprocket_l_drive", "sprocket_r_drive"))
+    b, run = _run(SCENE, t_end, args.step, args.drive_at, DRIVERS)
     run.value.raise_for_status()
     work = [{"scene": "full_vehicle_3d", **_work(run, t_end, args.step)}]
     planar = None
@@ -110,6 +135,13 @@ def main(argv=None) -> None:
         prun.value.raise_for_status()
         planar = prun.value
         work.append({"scene": "half_vehicle", **_work(prun, t_end, args.step)})
+    beam = against = None
+    if args.beam:
+        _, brun = _run(BEAM, t_end, args.step, args.drive_at, DRIVERS)
+        brun.value.raise_for_status()
+        work.append({"scene": "full_vehicle_3d_beam", **_work(brun, t_end, args.step)})
+        against = _against_cable(brun.value, run.value)
+        beam = _history(brun.value)
     print_table(work, list(work[0]), title="work")
     history = _history(run.value, planar)
     print_table(history, list(history[0]) if history else [], title="chassis and both tracks")
@@ -117,8 +149,12 @@ def main(argv=None) -> None:
     if halves:
         print_table([halves], list(halves), title="largest differences over the run (3-D - "
                     "planar; left - right; forces and torques relative to the planar largest)")
-    write_json(args.json, {"work": work, "history": history, "halves": halves},
-               "bench_vehicle_3d")
+    if beam is not None:
+        print_table(beam, list(beam[0]) if beam else [], title="beam3d links: chassis and tracks")
+        print_table([against], list(against), title="largest differences over the run (beam3d "
+                    "- cable3d; forces and torques relative to the cable's largest)")
+    write_json(args.json, {"work": work, "history": history, "halves": halves,
+                           "beam_history": beam, "beam_vs_cable": against}, "bench_vehicle_3d")
 
 
 if __name__ == "__main__":

@@ -18,6 +18,13 @@ contacts, HHT h = 2 ms), one row per force model / element / Gauss rule it accep
   (the thesis's 5×3×3 / 5×2×2 / 4×2×2 without the z direction);
 * ``neo-hookean`` on beam2d with the same three rules (no thesis label).
 
+``--vehicle 3d``: the same on the full vehicle in 3-D (docs/vehicle.md §9.5), both tracks of
+128 links: ``cable3d-eb`` (samples/vehicle/full_vehicle_3d.toml, cable3d + eb_pin; its
+``simplified-eb`` kernel on the chords) against every force model of the fully parameterised
+links (full_vehicle_3d_beam.toml, beam3d + spatial_pin): ``beam3d-el-7``, ``beam3d-el-5``,
+``beam3d-cm-full``, ``-522``, ``-422`` (the thesis's 5×3×3 / 5×2×2 / 4×2×2) and
+``beam3d-nh-422``; the force model is set on both parts, the strains are those of both tracks.
+
 The beam2d mesh is ``icada convert track.step --links 64 --link-joint pin --element beam2d
 --tol 1e-3`` with the scene's link section (Python API, as make_vehicle.write_mesh writes the
 cable mesh), written to a temporary folder; the scene is changed only through ``load_scene``
@@ -40,6 +47,7 @@ Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_force_models.py [--t-end 0.2]
         [--models all|cable-eb,continuum-full,...] [--no-run] [--repeats 5] [--quick] [--json PATH]
+        [--vehicle planar|3d]
 """
 
 from __future__ import annotations
@@ -67,9 +75,13 @@ from benchmarks.scenes.bench_table3 import THESIS, THESIS_POINTS  # noqa: E402
 
 sys.path.insert(0, str(ROOT / "samples" / "vehicle"))
 
-__all__ = ["COMBOS", "beam_mesh", "chord_simplified_eb", "kernel_rows", "main", "run_combo"]
+__all__ = ["COMBOS", "COMBOS_3D", "beam_mesh", "chord_simplified_eb", "kernel_rows", "main",
+           "run_combo"]
 
 SCENE = ROOT / "samples" / "vehicle" / "half_vehicle.toml"
+#: The full vehicle in 3-D: cable3d + eb_pin links, beam3d + spatial_pin links (docs/vehicle.md §9)
+SCENES_3D = {"cable3d": ROOT / "samples" / "vehicle" / "full_vehicle_3d.toml",
+             "beam3d": ROOT / "samples" / "vehicle" / "full_vehicle_3d_beam.toml"}
 #: The elastic force model's calls timed inside a run (whatever of them the model has).
 ELASTIC_CALLS = ("forces", "tangent", "tangents", "energy", "damping_forces", "damping_matrix",
                  "damping_stiffness")
@@ -89,6 +101,23 @@ COMBOS = {
     "neo-hookean-522": ("neo-hookean", "beam2d", {"rule": "522"}, None, "-", False),
     "neo-hookean-422": ("neo-hookean", "beam2d", {"rule": "422"}, None, "-", False),
 }
+#: The same for the full vehicle in 3-D (``--vehicle 3d``): cable3d against the beam3d models.
+COMBOS_3D = {
+    "cable3d-eb": ("cable-eb", "cable3d", {}, "simplified EB", "EB: exact EB, cable3d + eb_pin",
+                   True),
+    "simplified-eb-3d": ("simplified-eb", "cable3d", {}, "simplified EB", "EB §4.6 (refused)",
+                         True),
+    "beam3d-el-7": ("elastic-line", "beam3d", {"n_gauss": 7}, "elastic line", "EL", True),
+    "beam3d-el-5": ("elastic-line", "beam3d", {}, None, "- (EL, 5 points)", False),
+    "beam3d-cm-full": ("continuum", "beam3d", {"rule": "full"}, "CM full", "CM", True),
+    "beam3d-cm-522": ("continuum", "beam3d", {"rule": "522"}, "CM 522", "CM522", True),
+    "beam3d-cm-422": ("continuum", "beam3d", {"rule": "422"}, "CM 422",
+                      "CM422 (the beam scene's)", True),
+    "beam3d-nh-422": ("neo-hookean", "beam3d", {"rule": "422"}, None, "-", True),
+}
+ALL = {**COMBOS, **COMBOS_3D}
+#: The reference model of each study (ratios, strain differences) and its simplified EB.
+BASES = {"planar": ("cable-eb", "simplified-eb"), "3d": ("cable3d-eb", "simplified-eb-3d")}
 
 
 def beam_mesh(folder: Path) -> Path:
@@ -108,22 +137,35 @@ def beam_mesh(folder: Path) -> Path:
     return path
 
 
+def _scene(name: str) -> Path:
+    element = ALL[name][1]
+    return SCENES_3D[element] if element in SCENES_3D else SCENE
+
+
 def _overrides(name: str, beam: Path, t_end: float) -> dict:
-    model, element, extra, *_ = COMBOS[name]
-    ov = {"output.t_end": t_end, "output.dt": min(0.01, t_end), "force.model": model,
-          **{f"force.{k}": v for k, v in extra.items()}}
+    model, element, extra, *_ = ALL[name]
+    ov = {"output.t_end": t_end, "output.dt": min(0.01, t_end)}
+    if element in SCENES_3D:  # the [force] table of both tracks replaced
+        return {**ov, "force": {"model": model, **extra},
+                "parts.right.force": {"model": model, **extra}}
+    ov.update({"force.model": model, **{f"force.{k}": v for k, v in extra.items()}})
     if element != "cable2d":
         ov.update({"geometry.file": str(beam), "element.type": element})
     return ov
+
+
+def _parts(b) -> list:
+    """The built scene's flexible parts (AncfModel), the first part first."""
+    return list(b.model.models)
 
 
 def _points(name: str, force) -> str:
     """Integration points x y of the model as built (Table III's columns, planar)."""
     from solver.forces import RULES
 
-    model, _, extra, *_ = COMBOS[name]
+    model, _, extra, *_ = ALL[name]
     if model in ("continuum", "neo-hookean"):
-        return " ".join(map(str, RULES[extra.get("rule", "full")][2]))
+        return " ".join(map(str, RULES[extra.get("rule", "full")][force.element.dim]))
     if model == "simplified-eb":
         return "- -"
     n = extra.get("n_gauss", inspect.signature(type(force)).parameters["n_gauss"].default)
@@ -145,20 +187,33 @@ def _instrument(obj, box: list[float], calls: tuple[str, ...] = ELASTIC_CALLS) -
         setattr(obj, call, timed_call)
 
 
-def _element_state(b, t: float, q: np.ndarray) -> np.ndarray:
-    """Element coordinates ``(64, n_coords)`` of the reduced state ``q`` at ``t``."""
-    system, mesh = b.model, b.mesh
+def _mesh_states(b, t: float, q: np.ndarray) -> list[np.ndarray]:
+    """Mesh coordinates ``(n_coordinates,)`` of every part at the reduced state ``q``, ``t``."""
+    system = b.model
     x, _ = system.expand(t, q, np.zeros_like(q))
-    e = system.view.mesh_state(t, x, np.zeros_like(x))[0]
-    return e[mesh.dof_map]
+    return [m.coordinates(t, x[sl])[0] for m, sl in zip(system.models, system.mesh_slices,
+                                                         strict=True)]
+
+
+def _element_states(b, t: float, q: np.ndarray) -> list[np.ndarray]:
+    """Element coordinates ``(64, n_coords)`` of every part (a track each)."""
+    return [e[m.mesh.dof_map] for m, e in zip(_parts(b), _mesh_states(b, t, q), strict=True)]
 
 
 def _strains(b, t: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Axial Green strain at the 64 link middles and the middles in the chassis frame [m]."""
+    """Axial Green strain at the link middles of every part ``(64 n_parts,)`` and the middles
+    in the chassis frame ``(64 n_parts, 2)`` [m]."""
     import vehicle_results as vr
 
-    force, mid = vr.link_tensions(b, t, q)  # E A ε
-    return force / (b.scene.material["E"] * b.mesh.element.section.area), mid
+    x, _ = b.model.expand(t, q, np.zeros_like(q))
+    pose = x[b.model.body_index["chassis"]]
+    design = b.scene.system.bodies["chassis"]["position"]
+    eps, mids = [], []
+    for m, e in zip(_parts(b), _mesh_states(b, t, q), strict=True):
+        strain, mid = vr._strain_and_middles(m.mesh, e)
+        eps.append(strain)
+        mids.append(vr.to_chassis(mid[:, :2], pose, design))
+    return np.concatenate(eps), np.concatenate(mids)
 
 
 def run_combo(name: str, beam: Path, t_end: float) -> dict:
@@ -172,18 +227,17 @@ def run_combo(name: str, beam: Path, t_end: float) -> dict:
     from icada.scenes import load_scene
     from icada.scenes.builder import build, run
 
-    row = {"combo": name, "thesis": COMBOS[name][4]}
+    row = {"combo": name, "thesis": ALL[name][4]}
     try:
-        b = build(load_scene(SCENE, _overrides(name, beam, t_end)))
+        b = build(load_scene(_scene(name), _overrides(name, beam, t_end)))
     except IcadaError as exc:
         return {**row, "status": "refused", "message": str(exc).split(": ", 1)[-1]}
-    ancf = b.model.model
-    row["points"] = _points(name, ancf.elastic)
-    ee0 = _element_state(b, 0.0, b.q0)
-    for call in ("forces", "tangent", "energy"):  # load the compiled kernels outside the timing
-        getattr(ancf.elastic, call)(ee0)
+    row["points"] = _points(name, _parts(b)[0].elastic)
     box, contact = [0.0], [0.0]
-    _instrument(ancf.elastic, box)
+    for ancf, ee0 in zip(_parts(b), _element_states(b, 0.0, b.q0), strict=True):
+        for call in ("forces", "tangent", "energy"):  # load the compiled kernels, untimed
+            getattr(ancf.elastic, call)(ee0)
+        _instrument(ancf.elastic, box)
     for item in b.model.contacts:
         _instrument(item, contact, CONTACT_CALLS)
     try:
@@ -228,15 +282,15 @@ def _compare(rows: list[dict], base: str = "cable-eb") -> None:
                                                             axis=1).max())})
 
 
-def chord_simplified_eb(b):
-    """SimplifiedEB on the cable links' chords (cost proxy: the solver refuses curved links).
+def chord_simplified_eb(mesh, ancf):
+    """SimplifiedEB on the cable links' chords of one part (``Mesh``, ``AncfModel``; cost
+    proxy: the solver refuses curved links).
 
     Each link's reference keeps its pins and gets the chord ``(r_B − r_A)/l`` as both end
     gradients, ``l`` the link's size (so the reference is straight, parameterised over ``l``).
     """
     from solver.forces import SimplifiedEB
 
-    mesh, ancf = b.mesh, b.model.model
     el = mesh.element
     ref = mesh.element_coordinates()  # (n_el, n_coords): per node r, r_x
     e0 = ref.reshape(mesh.n_elements, el.n_nodes, -1, el.dim).copy()
@@ -245,32 +299,37 @@ def chord_simplified_eb(b):
     return SimplifiedEB(el, mesh.sizes, e0.reshape(ref.shape), ancf.material, el.section)
 
 
-def kernel_rows(rows: list[dict], repeats: int, min_time: float) -> list[dict]:
-    """CPU µs per force, tangent and force + tangent call of each built model, interleaved."""
+def kernel_rows(rows: list[dict], repeats: int, min_time: float,
+                bases: tuple[str, str] = BASES["planar"]) -> list[dict]:
+    """CPU µs per force, tangent and force + tangent call of each built model on all its parts
+    (the links of every track), interleaved; ratios against ``bases`` (exact EB, simplified EB)."""
     cases = []
     for r in rows:
         if "_b" in r:
-            cases.append((r["combo"], r["points"], r["_b"].model.model.elastic,
-                          _element_state(r["_b"], r["_t"], r["_q"])))
-    eb = next((r for r in rows if r["combo"] == "cable-eb" and "_b" in r), None)
-    if eb is not None and "simplified-eb" in {r["combo"] for r in rows}:
-        ee = _element_state(eb["_b"], eb["_t"], eb["_q"])
-        cases.append(("simplified-eb", "- - (chords)", chord_simplified_eb(eb["_b"]), ee))
+            cases.append((r["combo"], r["points"], [m.elastic for m in _parts(r["_b"])],
+                          _element_states(r["_b"], r["_t"], r["_q"])))
+    eb = next((r for r in rows if r["combo"] == bases[0] and "_b" in r), None)
+    if eb is not None and bases[1] in {r["combo"] for r in rows}:
+        ees = _element_states(eb["_b"], eb["_t"], eb["_q"])
+        cases.append((bases[1], "- - (chords)",
+                      [chord_simplified_eb(m.mesh, m) for m in _parts(eb["_b"])], ees))
     fns = []
-    for _, _, f, ee in cases:
-        fns += [lambda f=f, ee=ee: f.forces(ee), lambda f=f, ee=ee: f.tangent(ee),
-                lambda f=f, ee=ee: (f.forces(ee), f.tangent(ee))]
+    for _, _, fs, ees in cases:
+        pairs = list(zip(fs, ees, strict=True))
+        fns += [lambda p=pairs: [f.forces(e) for f, e in p],
+                lambda p=pairs: [f.tangent(e) for f, e in p],
+                lambda p=pairs: [(f.forces(e), f.tangent(e)) for f, e in p]]
     with single_blas_thread():
         t = cpu_per_call_interleaved(fns, repeats=repeats, min_time=min_time)
-    out = [{"combo": n, "thesis": COMBOS[n][4], "points": p,
-            "thesis_points": THESIS_POINTS.get(COMBOS[n][3] or "", ""),
+    out = [{"combo": n, "thesis": ALL[n][4], "points": p,
+            "thesis_points": THESIS_POINTS.get(ALL[n][3] or "", ""),
             "force_us": 1e6 * t[3 * i], "tangent_us": 1e6 * t[3 * i + 1],
             "fk_us": 1e6 * t[3 * i + 2]} for i, (n, p, _, _) in enumerate(cases)]
-    for base, key in (("cable-eb", "ratio_cable_eb"), ("simplified-eb", "ratio_simplified")):
+    for base, key in zip(bases, ("ratio_cable_eb", "ratio_simplified"), strict=True):
         ref = next((r for r in out if r["combo"] == base), None)
         for r in out:
             r[key] = r["fk_us"] / ref["fk_us"] if ref else float("nan")
-            r["thesis_ratio"] = THESIS.get(COMBOS[r["combo"]][3] or "")
+            r["thesis_ratio"] = THESIS.get(ALL[r["combo"]][3] or "")
     return out
 
 
@@ -282,7 +341,7 @@ def _print(kernels: list[dict], runs: list[dict]) -> None:
                           ("ratio_cable_eb", "F+K / cable-eb", ".1f"),
                           ("ratio_simplified", "F+K / simplified-eb", ".1f"),
                           ("thesis_ratio", "thesis", "")],
-                title="elastic force kernels of the 64 links (CPU µs per call)")
+                title="elastic force kernels of all links (64 per track; CPU µs per call)")
     print_table(runs, [("combo", "model", ""), ("thesis", "Table III", ""),
                        ("status", "status", ""), ("cpu_s", "CPU s", ".1f"),
                        ("wall_s", "wall s", ".1f"), ("cpu_ratio", "CPU / cable-eb", ".2f"),
@@ -311,15 +370,19 @@ def _plain_rows(rows: list[dict]) -> list[dict]:
 def main(argv=None) -> None:
     ap = parser(__doc__, repeats=5)
     ap.add_argument("--t-end", type=float, default=0.2, help="simulated time [s] (default 0.2)")
+    ap.add_argument("--vehicle", choices=tuple(BASES), default="planar",
+                    help="the planar half vehicle (default) or the full vehicle in 3-D")
     ap.add_argument("--models", default=None,
-                    help=f"comma-separated, of {', '.join(COMBOS)}, or all (default: all but "
-                         "elastic-line-5 and neo-hookean-522/422)")
+                    help=f"comma-separated, of {', '.join(COMBOS)} (planar) or "
+                         f"{', '.join(COMBOS_3D)} (3d), or all (default: all but "
+                         "elastic-line-5, neo-hookean-522/422, beam3d-el-5)")
     ap.add_argument("--no-run", action="store_true",
                     help="time the kernels on the reference state only (no run)")
     args = ap.parse_args(argv)
-    names = ([n for n, c in COMBOS.items() if c[5]] if args.models is None
-             else list(COMBOS) if args.models == "all" else args.models.split(","))
-    unknown = sorted(set(names) - set(COMBOS))
+    combos = COMBOS if args.vehicle == "planar" else COMBOS_3D
+    names = ([n for n, c in combos.items() if c[5]] if args.models is None
+             else list(combos) if args.models == "all" else args.models.split(","))
+    unknown = sorted(set(names) - set(combos))
     if unknown:
         raise SystemExit(f"bench_vehicle_force_models: unknown models {unknown}")
     t_end = 0.01 if args.quick else args.t_end
@@ -329,12 +392,15 @@ def main(argv=None) -> None:
             run_combo(names[0], beam, 0.004)
         rows = [_built_only(n, beam) if args.no_run else run_combo(n, beam, t_end)
                 for n in names]
-    _compare(rows)
-    kernels = kernel_rows(rows, 1 if args.quick else args.repeats, 0.01 if args.quick else 0.05)
+    bases = BASES[args.vehicle]
+    _compare(rows, bases[0])
+    kernels = kernel_rows(rows, 1 if args.quick else args.repeats, 0.01 if args.quick else 0.05,
+                          bases)
     runs = [r for r in rows if not args.no_run or r["status"] == "refused"]
     _print(kernels, runs)
-    write_json(args.json, {"t_end": t_end, "load_1min": load_average(), "kernels": kernels,
-                           "runs": _plain_rows(runs)}, "bench_vehicle_force_models")
+    write_json(args.json, {"vehicle": args.vehicle, "t_end": t_end, "load_1min": load_average(),
+                           "kernels": kernels, "runs": _plain_rows(runs)},
+               "bench_vehicle_force_models")
 
 
 def _built_only(name: str, beam: Path) -> dict:
@@ -343,12 +409,12 @@ def _built_only(name: str, beam: Path) -> dict:
     from icada.scenes import load_scene
     from icada.scenes.builder import build
 
-    row = {"combo": name, "thesis": COMBOS[name][4]}
+    row = {"combo": name, "thesis": ALL[name][4]}
     try:
-        b = build(load_scene(SCENE, _overrides(name, beam, 0.01)))
+        b = build(load_scene(_scene(name), _overrides(name, beam, 0.01)))
     except IcadaError as exc:
         return {**row, "status": "refused", "message": str(exc).split(": ", 1)[-1]}
-    return {**row, "status": "built", "points": _points(name, b.model.model.elastic), "_b": b,
+    return {**row, "status": "built", "points": _points(name, _parts(b)[0].elastic), "_b": b,
             "_t": 0.0, "_q": b.q0}
 
 
