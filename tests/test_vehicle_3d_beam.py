@@ -191,8 +191,13 @@ def test_rigid_motion_of_the_links_is_stress_free(built, model, options):
 
 def test_belts_act_on_the_inner_face(built):
     """The belt points sit h/2 inside the centre line along the section's y (the thickness:
-    the converted frame's r_z is the pin axis), on the loop's inside on both tracks."""
+    the converted frame's r_z is the pin axis), on the loop's inside on both tracks; a belt
+    framed by ``[geometry] axis`` (its r_y along the pulleys' axis) keeps its surface on z."""
     import make_vehicle as mv
+
+    drive = build(load_scene(HERE.parent / "drives" / "belt_drive_c1.toml"))
+    (belt,) = [c for c in drive.model.contacts if c.name == "belt"]
+    assert np.all(belt.x[..., 1] == 0.0) and np.all(belt.x[..., 2] == -0.002)
 
     for c in built.model.contacts:
         if c.name.endswith("_belt"):
