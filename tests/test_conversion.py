@@ -372,3 +372,25 @@ def test_beam_cross_section_gradients():
     assert np.abs(np.abs(nodes[:, 3] @ normal) - 1).max() < 1e-12
     np.testing.assert_allclose(np.linalg.norm(nodes[:, 2], axis=1), 1.0, atol=1e-14)
     assert np.abs(np.einsum("nd,nd->n", nodes[:, 2], nodes[:, 1])).max() < 1e-12
+
+
+def test_plane_normal_sense_is_the_points_circulation_not_the_svds():
+    """The converter's plane normal (beam3d r_y, link pin axes) takes its sense from the curve's
+    circulation (right-hand rule): either sign the SVD returns gives the same normal, and the
+    same curve moved along its normal keeps it (the vehicle's two tracks came out with opposite
+    senses when round-off flipped the SVD's sign)."""
+    from icada.conversion.frames import oriented_normal
+
+    a = np.linspace(0.0, 2 * np.pi, 40, endpoint=False)
+    ccw_xy = np.stack([np.cos(a), 2 * np.sin(a), np.zeros_like(a)], axis=1)  # about +z
+    z = np.array([0.0, 0.0, 1.0])
+    for pts, want in ((ccw_xy, z), (ccw_xy[::-1], -z)):
+        for n in (z, -z):
+            assert np.array_equal(oriented_normal(n, pts - pts.mean(axis=0)), want)
+    # tilted plane: the area vector decides, for any point count and start
+    R = np.linalg.qr(np.random.default_rng(3).normal(size=(3, 3)))[0]
+    pts = np.roll(ccw_xy, 7, axis=0) @ R.T + 5.0
+    n = oriented_normal(-R @ z, pts - pts.mean(axis=0))
+    assert np.allclose(n, R @ z, atol=1e-15)
+    line = np.stack([a, -a, np.zeros_like(a)], axis=1)  # no area: the largest component > 0
+    assert np.array_equal(oriented_normal(-z, line - line.mean(axis=0)), z)

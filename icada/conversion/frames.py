@@ -16,13 +16,26 @@ from icada.conversion.curves import EntityMesh
 from icada.tolerances import PLANAR_TOL
 from solver.kinematics import tangent_frame
 
-__all__ = ["node_vectors", "transport_frames"]
+__all__ = ["node_vectors", "oriented_normal", "transport_frames"]
 
 FloatArray = NDArray[np.float64]
 
 
 def _unit(v: FloatArray) -> FloatArray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def oriented_normal(normal: FloatArray, centred: FloatArray) -> FloatArray:
+    """The plane normal ``normal (3,)`` with a sense fixed by the points ``centred (m, 3)``
+    (their mean removed) rather than by the SVD that found it: its sign there is arbitrary and
+    flips with round-off (one curve moved along the normal could come out with the other sense).
+    The sense is the points' circulation (right-hand rule, polygon closed back to its start);
+    for a polygon of no area, the normal's largest component is positive."""
+    area = np.cross(centred, np.roll(centred, -1, axis=0)).sum(axis=0)
+    a = float(area @ normal)
+    if abs(a) > 1e-9 * float(np.sum(centred * centred)):
+        return normal if a > 0 else -normal
+    return normal if normal[np.argmax(np.abs(normal))] > 0 else -normal
 
 
 def _initial_normal(t0: FloatArray, points: FloatArray) -> FloatArray:
@@ -32,7 +45,8 @@ def _initial_normal(t0: FloatArray, points: FloatArray) -> FloatArray:
         _, s, vt = np.linalg.svd(centred, full_matrices=False)
         if s[-1] <= PLANAR_TOL * max(s[0], 1e-300) and s[1] > PLANAR_TOL * s[0]:
             # r_y in the plane (up = plane normal × t0), so r_z = t0 × r_y is the plane normal
-            return tangent_frame(t0, np.cross(vt[2], t0))[1]
+            n = oriented_normal(vt[2], centred)
+            return tangent_frame(t0, np.cross(n, t0))[1]
     # the binormal of the default frame (t0 × its reference axis), as converted meshes always had
     return tangent_frame(t0)[2]
 

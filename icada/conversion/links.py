@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from icada.conversion.curves import Break, EntityMesh
+from icada.conversion.frames import node_vectors, oriented_normal
 from icada.conversion.segments import CubicSegments
 from icada.errors import ConversionError
 from icada.geometry.curve import BSplineCurve
@@ -140,7 +141,7 @@ def _plane(label: str, cp: FloatArray, tol: float) -> tuple[FloatArray, int | No
     if sv.size < 3 or np.abs(centred @ vt[2]).max() > tol:
         raise ConversionError(f"{label}: --links needs a planar closed curve (the pins' axis is "
                               "the plane normal)")
-    normal = vt[2] / np.linalg.norm(vt[2])
+    normal = oriented_normal(vt[2] / np.linalg.norm(vt[2]), centred)
     axis = int(np.argmax(np.abs(normal)))
     return normal, (axis if abs(abs(normal[axis]) - 1.0) <= 1e-12 else None)
 
@@ -231,7 +232,6 @@ def convert_links(model, n_links: int, element: str = "auto", link_joint: str | 
         cannot carry.
     """
     from icada.conversion.build import CURVE_ELEMENTS, Conversion
-    from icada.conversion.frames import node_vectors
     from solver.constraints import Joint
     from solver.elements import ELEMENTS, Section
     from solver.mesh import Mesh

@@ -115,8 +115,8 @@ def write_mesh(step: Path, path: Path, element: str = "cable3d") -> dict:
 def inner_surface(path: Path) -> float:
     """The ``surface`` of a beam3d track's belt contacts: the links' inner face, h/2 from the
     centre line along the section's y, on the side of the loop's inside (the converter's r_y
-    is the in-plane normal, its sense the plane normal's: outward on one side, inward on the
-    other)."""
+    is the in-plane normal, outward or inward by the pin line's circulation: read from the
+    mesh, not assumed)."""
     from solver.mesh import Mesh
 
     mesh = Mesh.load(path)
