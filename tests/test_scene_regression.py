@@ -6,6 +6,8 @@ pipelines it replaced, not against itself. The state must agree to 1e-9 relative
 1e-8 of its largest value: the compiled force kernels (issue 13) sum in another order, and the
 probes that difference internal forces (a span tension of mN out of element forces of tens of N,
 a support reaction, a strain of 1e-6) keep fewer digits than the state (measured ≤ 6e-9).
+An entry's ``probe_rtol`` (with its ``probe_rtol_note``) widens that for a probe that is the
+round-off-sized difference of large forces at its horizon (chain_drive's 42 µN span tension).
 The rigid-link half vehicle (thesis model (1), 0.02 s) was recorded at main d25bb62, before
 its 76 planar pins were evaluated together (issue 13), and is held to 1e-10 (its ``rtol``).
 The two eight-link chains (continuum beams with ν = 0.3) were recorded again when the Poisson
@@ -50,5 +52,6 @@ def test_scene_results_unchanged(scene):
         f"{scene}: state differs by {np.max(np.abs(q - ref['q'])):.3g}"
     )
     assert set(probes) == set(ref["probes"])
+    probe_rtol = ref.get("probe_rtol", rtol or PROBE_RTOL)  # a near-zero probe: its note says
     for name, value in ref["probes"].items():
-        assert _close(probes[name], value, rtol or PROBE_RTOL), f"{scene}: probe {name!r} differs"
+        assert _close(probes[name], value, probe_rtol), f"{scene}: probe {name!r} differs"
