@@ -146,10 +146,10 @@ def test_the_damped_settling_tends_to_the_static_reference(settled, reference):
     The reference's settlement with the track tension is 28.88 mm: the bottom span as pinned
     rigid links on the scene's ground and wheel pressure laws under the loop tension, the top
     span resting on wheels 2–5 (docs/vehicle.md §3). The estimate here is 27.78 mm, 3.8 % below
-    it; the 5 s run's mean at rest (0.8–1.0 s) is 28.37 mm, 1.8 % below, so about 2 % is the
-    estimate's own error (two extremes of a nonlinear, friction-damped oscillation) and the
-    rest the links the reference keeps straight and rigid (the scene's are curved on the wraps
-    and flexible): 5 % (7 % before the top span was modelled)."""
+    it; the scene at rest (benchmarks/scenes/bench_vehicle_settle.py --rest) is 27.92 mm, 3.3 %
+    below, so the estimate's own error is 0.5 % and the rest is the reference's (the chain's
+    pull on sprocket and idler, docs/vehicle.md §4.5): 5 % (7 % before the top span was
+    modelled)."""
     s_ref = reference["settlement"]["settlement"]
     drop = _chassis_drop(settled)
     peak, trough = _extremes(settled)

@@ -61,7 +61,8 @@ def _settle_rows(res, ref) -> list[dict]:
     window = (t > SETTLE - 0.2 - 1e-9) & (t <= SETTLE + 1e-9)
     at = np.argmin(np.abs(t - min(SETTLE, t[-1])))
     s = ref["settlement"]
-    rows = [{"quantity": "settlement (mean 0.8-1 s) [mm]", "scene": 1e3 * drop[window].mean()
+    rows = [{"quantity": "settlement (mean 0.8-1 s, still swinging; at rest: "
+             "bench_vehicle_settle.py --rest) [mm]", "scene": 1e3 * drop[window].mean()
              if window.any() else None, "reference": 1e3 * s["settlement"]},
             {"quantity": f"settlement at {t[at]:.2f} s [mm]", "scene": 1e3 * drop[at],
              "reference": 1e3 * s["settlement"]},
