@@ -18,7 +18,7 @@ import numpy as np
 from solver._jit import njit
 from solver.contact.base import friction_scalar as _friction_shape
 
-__all__ = ["belt_pair_jacobian", "belt_pairs"]
+__all__ = ["belt_forces", "belt_jacobian", "belt_pair_jacobian", "belt_pairs"]
 
 
 @njit(inline="always")
@@ -188,3 +188,173 @@ def _pair_derivatives(a, om, A, n, v, rho, nv, pn, k_n, c_n, mu, c_t, vt, Fp, Fp
                     mt += gk2 * vt[i] * vt[l] * tmp[l, k]
                 dfn = n[i] * dpn[k] + (pn * N[i, k] if key == 0 else 0.0)
                 out[i, k] = A * (dfn - c_t * (mt - hp_pn * vt[i] * dpn[k]))
+
+
+@njit
+def belt_forces(f3, wv, rho, a, n, S, dofs, nc, d):
+    """Sums of the pair forces: per point, on the mesh coordinates and per wheel.
+
+    Parameters
+    ----------
+    f3, wv, n : ndarray (E, P, K, 3)
+        Pair forces [N], ``a × d`` [m] and unit normals (:func:`belt_pairs`).
+    rho : ndarray (E, P, K)
+        Distances from the wheel axes [m].
+    a : ndarray (K, 3)
+        Unit wheel axes.
+    S : ndarray (E, P, ns)
+        Shape functions at the points.
+    dofs : ndarray (E, ns·d) of int
+        Mesh coordinates of each element (coordinate ``s·d + i``: shape ``s``, component ``i``).
+    nc, d : int
+        Mesh coordinates, dimension.
+
+    Returns
+    -------
+    force : ndarray (E, P, d)
+        Force on the belt at each point (sum over wheels) [N].
+    Q : ndarray (nc,)
+        ``Σ Sᵀ f`` on the mesh coordinates [N].
+    torque, tangential : ndarray (K,)
+        ``−Σ (a × d)·f`` and ``−Σ ρ (a × n)·f`` per wheel [N·m].
+    wheel_force : ndarray (K, 3)
+        ``−Σ f`` per wheel [N].
+    """
+    E, P, K = f3.shape[0], f3.shape[1], f3.shape[2]
+    ns = S.shape[2]
+    force = np.zeros((E, P, d))
+    Q = np.zeros(nc)
+    torque, tang, wf = np.zeros(K), np.zeros(K), np.zeros((K, 3))
+    for ie in range(E):
+        for ip in range(P):
+            for ik in range(K):
+                f, w, nn = f3[ie, ip, ik], wv[ie, ip, ik], n[ie, ip, ik]
+                for i in range(d):
+                    force[ie, ip, i] += f[i]
+                # a × n (the lever direction of the tangential force)
+                x0 = a[ik, 1] * nn[2] - a[ik, 2] * nn[1]
+                x1 = a[ik, 2] * nn[0] - a[ik, 0] * nn[2]
+                x2 = a[ik, 0] * nn[1] - a[ik, 1] * nn[0]
+                torque[ik] -= w[0] * f[0] + w[1] * f[1] + w[2] * f[2]
+                tang[ik] -= rho[ie, ip, ik] * (x0 * f[0] + x1 * f[1] + x2 * f[2])
+                for i in range(3):
+                    wf[ik, i] -= f[i]
+        # Σ_p Sᵀ f per element first, then onto the coordinates in element order (the order of
+        # the numpy sums this replaced: the same round-off)
+        for s in range(ns):
+            for i in range(d):
+                acc = 0.0
+                for ip in range(P):
+                    acc += S[ie, ip, s] * force[ie, ip, i]
+                Q[dofs[ie, s * d + i]] += acc
+    return force, Q, torque, tang, wf
+
+
+@njit
+def belt_jacobian(ie, ip, ik, Fp, Fpd, ax, wv, f3, S, dofs, pos, nnz, nk, nc, d, centre):
+    """Scatter the active pairs' derivatives onto the mesh coordinates (one compiled call).
+
+    Parameters
+    ----------
+    ie, ip, ik : ndarray (m,) of int
+        Indices of the active pairs, in C order (``ie`` sorted; :func:`belt_pair_jacobian`).
+    Fp, Fpd, ax : ndarray (m, 3, 3)
+        ``∂f/∂p``, ``∂f/∂ṗ`` and ``[a]ₓ`` of each pair.
+    wv, f3 : ndarray (E, P, K, 3)
+        ``a × d`` and the pair forces (:func:`belt_pairs`).
+    S, dofs :
+        As :func:`belt_forces`.
+    pos : ndarray (n_act, (ns·d)²) of int
+        Data position, in the CSR pattern of the active elements' blocks, of every entry of the
+        block of the ``j``-th active element (row-major; the elements in the order of ``ie``).
+    nnz, nk, nc, d : int
+        Entries of that pattern, wheels, mesh coordinates, dimension.
+    centre : bool
+        Also the derivatives with respect to the wheel centres.
+
+    Returns
+    -------
+    dK, dC : ndarray (nnz,)
+        Data of ``Σ Sᵀ F_p S`` and ``Σ Sᵀ F_ṗ S`` on that pattern.
+    R : ndarray (nk, 3 or 15, nc)
+        Per wheel, rows ``Σ Sᵀ G`` of the pair vectors ``G``: ``∂f/∂ω = −F_ṗ (a×d)``,
+        ``∂τ/∂p = −(a×d)ᵀF_p − fᵀ[a]ₓ``, ``∂τ/∂ṗ = −(a×d)ᵀF_ṗ``; with ``centre`` also the
+        columns ``−F_p[:, j]``, ``−F_ṗ[:, j]`` and rows ``−F_p[i, :]``, ``−F_ṗ[i, :]``
+        (``i, j = 0, 1, 2``).
+    dtau_w : ndarray (nk,)
+        ``∂τ_k/∂ω_k = −Σ (a×d)·∂f/∂ω``.
+    W : ndarray (nk, 3, 9)
+        Per wheel sums over its pairs (zero unless ``centre``), row ``i``: ``F_p[i, :]``
+        (columns 0–2), ``F_ṗ[i, :]`` (3–5), ``−∂f_i/∂ω`` (6), ``−∂τ/∂p_i`` (7), ``−∂τ/∂ṗ_i`` (8).
+    """
+    m, ns = ie.size, S.shape[2]
+    dK, dC = np.zeros(nnz), np.zeros(nnz)
+    ng = 15 if centre else 3
+    R = np.zeros((nk, ng, nc))
+    dtau_w = np.zeros(nk)
+    W = np.zeros((nk, 3, 9))
+    G = np.zeros((ng, 3))
+    for j in range(m):
+        e, p, k = ie[j], ip[j], ik[j]
+        w, f, A, B = wv[e, p, k], f3[e, p, k], Fp[j], Fpd[j]
+        for i in range(3):
+            G[0, i] = -(B[i, 0] * w[0] + B[i, 1] * w[1] + B[i, 2] * w[2])
+            G[1, i] = -(w[0] * A[0, i] + w[1] * A[1, i] + w[2] * A[2, i]) \
+                - (f[0] * ax[j, 0, i] + f[1] * ax[j, 1, i] + f[2] * ax[j, 2, i])
+            G[2, i] = -(w[0] * B[0, i] + w[1] * B[1, i] + w[2] * B[2, i])
+        dtau_w[k] -= w[0] * G[0, 0] + w[1] * G[0, 1] + w[2] * G[0, 2]
+        if centre:
+            for r in range(3):
+                for i in range(3):
+                    G[3 + r, i], G[6 + r, i] = -A[i, r], -B[i, r]
+                    G[9 + r, i], G[12 + r, i] = -A[r, i], -B[r, i]
+                    W[k, r, i] += A[r, i]
+                    W[k, r, 3 + i] += B[r, i]
+                W[k, r, 6] -= G[0, r]
+                W[k, r, 7] -= G[1, r]
+                W[k, r, 8] -= G[2, r]
+        Sp = S[e, p]
+        for s in range(ns):
+            for i in range(d):
+                col = dofs[e, s * d + i]
+                for g in range(ng):
+                    R[k, g, col] += Sp[s] * G[g, i]
+    _element_blocks(ie, ip, Fp, Fpd, S, pos, d, dK, dC)
+    return dK, dC, R, dtau_w, W
+
+
+@njit(inline="always")
+def _element_blocks(ie, ip, Fp, Fpd, S, pos, d, dK, dC):
+    """Add ``Σ_p S_pᵀ (Σ_wheels F) S_p`` of each active element into ``dK``, ``dC`` at ``pos``:
+    per element, the pair derivatives summed over the wheels at each point, then over the points,
+    then added in element order (the order of the numpy scatter this replaced)."""
+    m, ns = ie.size, S.shape[2]
+    nb = ns * d
+    Fs, Cs = np.zeros((3, 3)), np.zeros((3, 3))
+    KE, CE = np.zeros((nb, nb)), np.zeros((nb, nb))
+    slot = 0
+    for j in range(m):
+        e, p = ie[j], ip[j]
+        if j == 0 or e != ie[j - 1] or p != ip[j - 1]:  # a new point: its wheels' sum
+            Fs[:], Cs[:] = Fp[j], Fpd[j]
+        else:
+            Fs += Fp[j]
+            Cs += Fpd[j]
+        if j + 1 < m and ie[j + 1] == e and ip[j + 1] == p:
+            continue  # more wheels at this point
+        Sp = S[e, p]
+        for a in range(ns):
+            for i in range(d):
+                for b in range(ns):
+                    for jj in range(d):
+                        KE[a * d + i, b * d + jj] += Sp[a] * (Fs[i, jj] * Sp[b])
+                        CE[a * d + i, b * d + jj] += Sp[a] * (Cs[i, jj] * Sp[b])
+        if j + 1 < m and ie[j + 1] == e:
+            continue  # more points of this element
+        for r in range(nb):
+            for c in range(nb):
+                q = pos[slot, r * nb + c]
+                dK[q] += KE[r, c]
+                dC[q] += CE[r, c]
+        KE[:], CE[:] = 0.0, 0.0
+        slot += 1

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from solver.contact._belt_jit import belt_pair_jacobian, belt_pairs
-from solver.contact.base import Contact, ContactLaw, cross, state_key
+from solver.contact._belt_jit import belt_forces, belt_jacobian, belt_pair_jacobian, belt_pairs
+from solver.contact.base import Contact, ContactLaw, state_key
 from solver.errors import SolverError
 from solver.items import SystemView, add_block
 from solver.quadrature import gauss_legendre
@@ -448,25 +448,17 @@ class BeltContact(Contact):
         return out
 
     def _assemble(self, p, k, jacobian) -> ContactResult:
-        mesh, d = self.mesh, self.dim
-        f3 = k["f"]
-        f = f3.sum(axis=2)[..., :d]
-        Qe = np.einsum("eps,epi->esi", self.S, f).reshape(mesh.n_elements, -1)
-        tau_pts = -(k["wv"] * f3).sum(axis=-1)
-        tang = -k["rho"] * (cross(k["a"], k["n"]) * f3).sum(axis=-1)
-        res = dict(
-            points=p,
-            force=f,
-            pressure=k["pn"],
-            slip=k["slip"],
-            # the cached dof map: Mesh.dof_map is recomputed per access
-            Q=np.bincount(self.dof_map.ravel(), weights=Qe.ravel(), minlength=mesh.n_coordinates),
-            torque=tau_pts.sum(axis=(0, 1)),
-            tangential=tang.sum(axis=(0, 1)),
-            wheel_force=-f3.sum(axis=(0, 1)),
-        )
+        """The pair forces (and derivatives) summed onto the mesh coordinates and per wheel by
+        the compiled passes :func:`~solver.contact._belt_jit.belt_forces` and (``jacobian``)
+        :func:`~solver.contact._belt_jit.belt_jacobian`."""
+        # the cached dof map: Mesh.dof_map is recomputed per access
+        force, Q, torque, tang, wheel_force = belt_forces(
+            k["f"], k["wv"], k["rho"], k["a"], k["n"], self.S, self.dof_map,
+            self.mesh.n_coordinates, self.dim)
+        res = dict(points=p, force=force, pressure=k["pn"], slip=k["slip"], Q=Q, torque=torque,
+                   tangential=tang, wheel_force=wheel_force)
         if jacobian:
-            res.update(self._assemble_jacobian(k, f3))
+            res.update(self._assemble_jacobian(k))
         return ContactResult(**res)
 
     def _block_pattern(self, uel: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
@@ -475,7 +467,8 @@ class BeltContact(Contact):
 
         Cached for the last few active-element sets: the set is constant over the Newton
         iterations of a step and changes only when contact points enter or leave an element, so
-        the per-call cost is one ``bincount`` instead of a COO → CSR conversion (a sort).
+        the per-call cost is the compiled scatter into these positions instead of a COO → CSR
+        conversion (a sort).
         """
         key = uel.tobytes()
         hit = self._patterns.get(key)
@@ -499,88 +492,54 @@ class BeltContact(Contact):
         self._patterns[key] = hit
         return hit
 
-    def _assemble_jacobian(self, k, f3) -> dict:
+    def _assemble_jacobian(self, k) -> dict:
         """Scatter the active-pair derivatives onto the mesh coordinates.
 
-        Per active element, ``Σ_p S_pᵀ F_p S_p`` is one batched matmul over its points (the pair
-        derivatives summed over pulleys into a dense ``(elements, points)`` array first), and the
-        element blocks are scattered into the cached pattern of :meth:`_block_pattern` by
-        ``bincount``.
+        One compiled pass (:func:`~solver.contact._belt_jit.belt_jacobian`) over the active pairs
+        adds each pair's ``S_pᵀ F_p S_p`` into the data of the cached CSR pattern of the active
+        elements (:meth:`_block_pattern`) and its rows ``Σ Sᵀ G`` per wheel.
         """
-        mesh, d, nk = self.mesh, self.dim, len(self.wheels)
         ie, ip, ik = k["idx"]
-        nc = mesh.n_coordinates
-        npt, ns = self.S.shape[1:]
-        nn = ns * d
-        w = k["wv"][ie, ip, ik]  # a × d per pair
-        f = f3[ie, ip, ik]
-        Fp, Fpd = k["Fp"], k["Fpd"]
-        Fw = -np.einsum("mij,mj->mi", Fpd, w)
         # np.nonzero is C-ordered: ie is sorted, so the active elements are its run starts
-        start = np.flatnonzero(np.r_[True, ie[1:] != ie[:-1]]) if ie.size else ie
-        uel = ie[start]
-        slot = np.cumsum(np.r_[0, (ie[1:] != ie[:-1]).astype(np.intp)]) if ie.size else ie
-        Su = self.S[uel]  # (n_act, P, ns)
-        SuT = np.ascontiguousarray(np.swapaxes(Su, -1, -2))
+        uel = ie[np.r_[True, ie[1:] != ie[:-1]]] if ie.size else ie
         tmpl, pos = self._block_pattern(uel)
-        nnz = tmpl.nnz
-
-        def block(F):  # Σ_pairs Sᵀ F S on the active elements' coordinates, CSR
-            Fd = np.zeros((uel.size, npt, nk, d, d))
-            Fd[slot, ip, ik] = F[:, :d, :d]
-            Fd = Fd.sum(axis=2) if nk > 1 else Fd[:, :, 0]
-            # B[e, p, (i, t, j)] = F_ij S_t, then ke[e, s, (i, t, j)] = Σ_p S_s B
-            B = (Fd[:, :, :, None, :] * Su[:, :, None, :, None]).reshape(uel.size, npt, d * nn)
-            ke = np.matmul(SuT, B)  # (n_act, ns, d·ns·d) = (s, i, t, j): rows (s,i), cols (t,j)
-            data = np.bincount(pos.ravel(), weights=ke.ravel(), minlength=nnz)
-            # a shallow copy shares the template's (canonical) index arrays; the constructor's
-            # format checks would cost ≈10× more than the data itself here
-            out = copy.copy(tmpl)
-            out.data = data
-            return out
-
-        dofs = self.dof_map[ie]  # (m, n_coords)
-        flat = (ik[:, None] * nc + dofs).ravel()
-        S = self.S[ie, ip]  # (m, ns)
-
-        def rows(G):  # per pair G (m, 3) -> (n_pulleys, nc) of Σ G·S
-            ge = (S[:, :, None] * G[:, None, :d]).ravel()
-            return np.bincount(flat, weights=ge, minlength=nk * nc).reshape(nk, nc)
-
-        # τ = −(a×d)·f: ∂τ/∂p = −(a×d)ᵀ F_p − fᵀ[a]ₓ
-        dtau_p = -np.einsum("mi,mij->mj", w, Fp) - np.einsum("mi,mij->mj", f, k["ax"])
-        dtau_pd = -np.einsum("mi,mij->mj", w, Fpd)
-        dtau_w = np.diag(np.bincount(ik, weights=-np.einsum("mi,mi->m", w, Fw), minlength=nk))
+        centre = bool(getattr(self, "_carried", None))
+        dK, dC, R, dtau_w, W = belt_jacobian(
+            ie, ip, ik, k["Fp"], k["Fpd"], k["ax"], k["wv"], k["f"], self.S, self.dof_map, pos,
+            tmpl.nnz, len(self.wheels), self.mesh.n_coordinates, self.dim, centre)
         out = dict(
-            dQ_de=block(Fp),
-            dQ_dedot=block(Fpd),
-            dQ_domega=rows(Fw).T,
-            dtau_de=rows(dtau_p),
-            dtau_dedot=rows(dtau_pd),
-            dtau_domega=dtau_w,
+            dQ_de=_on_pattern(tmpl, dK),
+            dQ_dedot=_on_pattern(tmpl, dC),
+            dQ_domega=R[:, 0].T,
+            dtau_de=R[:, 1],
+            dtau_dedot=R[:, 2],
+            dtau_domega=np.diag(dtau_w),
         )
-        if getattr(self, "_carried", None):
-            out["centre"] = self._centre_jacobian(rows, ik, Fp, Fpd, Fw, dtau_p, dtau_pd)
+        if centre:
+            out["centre"] = self._centre_jacobian(R, W)
         return out
 
-    def _centre_jacobian(self, rows, ik, Fp, Fpd, Fw, dtau_p, dtau_pd) -> dict:
-        """Derivatives with respect to the wheel centres (see :class:`ContactResult`): with
+    @staticmethod
+    def _centre_jacobian(R: np.ndarray, W: np.ndarray) -> dict:
+        """Derivatives with respect to the wheel centres (see :class:`ContactResult`) from the
+        rows ``R`` and wheel sums ``W`` of :func:`~solver.contact._belt_jit.belt_jacobian`: with
         ``∂f/∂c = −∂f/∂p`` and ``∂f/∂ċ = −∂f/∂ṗ`` per pair, summed per wheel."""
-        nk = len(self.wheels)
-
-        def per_wheel(X):  # (m, ...) -> (nk, ...) sums over each wheel's pairs
-            out = np.zeros((nk,) + X.shape[1:])
-            np.add.at(out, ik, X)
-            return out
-
         return dict(
-            dQ_dc=np.stack([rows(-Fp[:, :, j]) for j in range(3)], axis=1),
-            dQ_dcd=np.stack([rows(-Fpd[:, :, j]) for j in range(3)], axis=1),
-            dF_de=np.stack([rows(-Fp[:, i, :]) for i in range(3)], axis=1),
-            dF_dedot=np.stack([rows(-Fpd[:, i, :]) for i in range(3)], axis=1),
-            dF_dc=per_wheel(Fp),
-            dF_dcd=per_wheel(Fpd),
-            dF_domega=per_wheel(-Fw),
-            dtau_dc=per_wheel(-dtau_p),
-            dtau_dcd=per_wheel(-dtau_pd),
+            dQ_dc=R[:, 3:6],
+            dQ_dcd=R[:, 6:9],
+            dF_de=R[:, 9:12],
+            dF_dedot=R[:, 12:15],
+            dF_dc=W[:, :, 0:3],
+            dF_dcd=W[:, :, 3:6],
+            dF_domega=W[:, :, 6],
+            dtau_dc=W[:, :, 7],
+            dtau_dcd=W[:, :, 8],
         )
+
+
+def _on_pattern(tmpl: sp.csr_matrix, data: np.ndarray) -> sp.csr_matrix:
+    """The canonical CSR template ``tmpl`` with ``data``: a shallow copy shares its index
+    arrays (scipy's constructor re-checks the format at ≈10× the cost of the data here)."""
+    out = copy.copy(tmpl)
+    out.data = data
+    return out
