@@ -6,6 +6,9 @@ pattern is fixed and was valid when first built (the reduced stiffness of
 :class:`solver.model.AncfModel`, the Newton matrix of the generalized-α integrators), a copy of a
 constructor-made matrix's state with new arrays costs ≈1 µs. Whether that copy reproduces scipy's
 own matrix is checked once, at import, on this scipy version; if not, the constructor is used.
+
+:func:`add_csr` adds a CSR matrix into a dense array in one compiled loop (the fancy-index update
+with its row index array cost ≈20 µs a call in the small systems' dense Newton matrix).
 """
 
 from __future__ import annotations
@@ -16,7 +19,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["square_constructor"]
+from solver._jit import njit
+
+__all__ = ["add_csr", "square_constructor"]
 
 Constructor = Callable[[np.ndarray, np.ndarray, np.ndarray, int], sp.spmatrix]
 
@@ -62,3 +67,20 @@ def square_constructor(fmt: str, canonical: bool = False) -> Constructor:
     except Exception:  # noqa: BLE001 (any difference in scipy's internals: use the constructor)
         ok = False
     return fast if ok else checked
+
+
+def add_csr(out: np.ndarray, A: sp.csr_matrix, scale: float = 1.0) -> None:
+    """``out += scale · A`` in place, for a dense ``out`` (a view is fine) of ``A``'s shape.
+
+    Entry by entry in storage order, duplicates summed in that order, each value ``scale · a``
+    (``a`` itself for ``scale = 1``): the numbers of ``out[rows, cols] += scale · A.data``
+    (canonical ``A``) or of :func:`numpy.add.at` (duplicates).
+    """
+    _csr_add(out, A.data, A.indices, A.indptr, float(scale))
+
+
+@njit
+def _csr_add(out, data, indices, indptr, scale):
+    for r in range(indptr.size - 1):
+        for q in range(indptr[r], indptr[r + 1]):
+            out[r, indices[q]] += data[q] if scale == 1.0 else scale * data[q]

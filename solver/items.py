@@ -23,6 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from solver.errors import SolverError
+from solver.fastsparse import add_csr
 
 __all__ = ["ForceItem", "SystemView", "add_block", "shape_at", "tangent_hooks"]
 
@@ -247,26 +248,18 @@ class ForceItem(ABC):
 def add_block(out: np.ndarray, A, scale: float = 1.0) -> None:
     """``out += scale · A`` for a dense view ``out`` and a sparse or dense ``A`` of its shape.
 
-    Sparse ``A`` is added entry by entry (no dense copy of ``A``): a canonical CSR (unique,
-    sorted entries) by one fancy-index update, anything else by :func:`numpy.add.at`, which
-    sums duplicates.
+    Sparse ``A`` is added entry by entry (no dense copy of ``A``), duplicates summed: a CSR by
+    the compiled :func:`solver.fastsparse.add_csr`, anything else by :func:`numpy.add.at`.
     """
     if not sp.issparse(A):
         out += scale * np.asarray(A, dtype=float)
         return
     if A.format == "csr":
-        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-        cols, data = A.indices, A.data
-    else:
-        A = sp.coo_matrix(A)
-        rows, cols, data = A.row, A.col, A.data
-    if not data.size:
+        add_csr(out, A, scale)  # one compiled loop (duplicates summed in storage order)
         return
-    vals = data if scale == 1.0 else scale * data
-    if A.format == "csr" and A.has_canonical_format:
-        out[rows, cols] += vals  # unique (row, col): the buffered update is exact and faster
-    else:
-        np.add.at(out, (rows, cols), vals)
+    A = sp.coo_matrix(A)
+    if A.nnz:
+        np.add.at(out, (A.row, A.col), A.data if scale == 1.0 else scale * A.data)
 
 
 def tangent_hooks(item: ForceItem) -> bool:

@@ -28,7 +28,6 @@ velocities and the pulley angular velocities, assembled on the mesh coordinates.
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass
 
@@ -38,6 +37,7 @@ import scipy.sparse as sp
 from solver.contact._belt_jit import belt_forces, belt_jacobian, belt_pair_jacobian, belt_pairs
 from solver.contact.base import Contact, ContactLaw, state_key
 from solver.errors import SolverError
+from solver.fastsparse import square_constructor
 from solver.items import SystemView, add_block
 from solver.quadrature import gauss_legendre
 
@@ -538,8 +538,9 @@ class BeltContact(Contact):
 
 
 def _on_pattern(tmpl: sp.csr_matrix, data: np.ndarray) -> sp.csr_matrix:
-    """The canonical CSR template ``tmpl`` with ``data``: a shallow copy shares its index
-    arrays (scipy's constructor re-checks the format at ≈10× the cost of the data here)."""
-    out = copy.copy(tmpl)
-    out.data = data
-    return out
+    """The canonical CSR template ``tmpl`` with ``data``, sharing its index arrays (scipy's
+    constructor re-checks the format at ≈10× the cost of the data here)."""
+    return _csr(data, tmpl.indices, tmpl.indptr, tmpl.shape[0])
+
+
+_csr = square_constructor("csr", canonical=True)
