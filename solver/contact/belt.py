@@ -339,7 +339,7 @@ class BeltContact(Contact):
             K[idx, ms] -= tau_e
             C[idx, ms] -= tau_ed
             C[ms, idx] -= q_w
-            C[np.ix_(idx, idx)] -= r.dtau_domega[np.ix_(ks, ks)]
+            C[idx[:, None], idx] -= r.dtau_domega[np.array(ks)[:, None], ks]  # np.ix_, cheaper
         for rows_, cols_, kb, cb in self._centre_blocks(view, r):
             K[np.ix_(rows_, cols_)] += kb
             C[np.ix_(rows_, cols_)] += cb
@@ -501,7 +501,9 @@ class BeltContact(Contact):
         """
         ie, ip, ik = k["idx"]
         # np.nonzero is C-ordered: ie is sorted, so the active elements are its run starts
-        uel = ie[np.r_[True, ie[1:] != ie[:-1]]] if ie.size else ie
+        start = np.ones(ie.size, dtype=bool)
+        np.not_equal(ie[1:], ie[:-1], out=start[1:])
+        uel = ie[start]
         tmpl, pos = self._block_pattern(uel)
         centre = bool(getattr(self, "_carried", None))
         dK, dC, R, dtau_w, W = belt_jacobian(
