@@ -12,7 +12,8 @@ CPU seconds after one warm-up run:
   residual's, then the tangent's with the Jacobian at the same state, two states alternated), the
   belt contact module of git revision ``REV`` against the working tree's, interleaved, on the
   drive scenes ``belt_drive_cable`` and ``belt_drive_planar``; the results are checked equal to
-  the last bit first.
+  the last bit first (the mesh Jacobian blocks to 1e-13 of their largest entry: they were summed
+  by BLAS before the compiled scatter).
 
 Usage::
 
@@ -110,8 +111,10 @@ def contact_pair(rev: str) -> None:
             for key in ("Q", "torque", "wheel_force", "pressure", "dtau_de", "dQ_domega"):
                 x, y = getattr(a, key), getattr(b, key)
                 assert (x is None and y is None) or np.array_equal(x, y), key
-            if a.dQ_de is not None:
-                assert np.array_equal(a.dQ_de.toarray(), b.dQ_de.toarray())
+            if a.dQ_de is not None:  # the element blocks: summed by a BLAS matmul before 28fdb8b
+                for x, y in ((a.dQ_de, b.dQ_de), (a.dQ_dedot, b.dQ_dedot)):
+                    x, y = x.toarray(), y.toarray()
+                    assert np.abs(x - y).max() <= 1e-13 * np.abs(x).max(), "dQ_de"
         t_old, t_new = cpu_per_call_interleaved([f_old, f_new], 7, 0.2, reduce=np.median)
         print(f"{name}: {t_old * 1e6:.0f} -> {t_new * 1e6:.0f} µs per iteration (median CPU)")
 

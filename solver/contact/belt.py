@@ -331,15 +331,18 @@ class BeltContact(Contact):
             Cmm -= Bd.T @ (r.dQ_dedot @ Bd)
         free = [(k, i) for k, i in enumerate(self._index) if i is not None]
         if free:
-            ks, idx = [k for k, _ in free], np.array([i for _, i in free])
+            ks = [k for k, _ in free]
             tau_e, tau_ed, q_w = r.dtau_de[ks], r.dtau_dedot[ks], r.dQ_domega[:, ks]
             if Bd is not None:
                 tau_e, tau_ed, q_w = tau_e @ Bd, tau_ed @ Bd, Bd.T @ q_w
-            # wheel coordinates are distinct, so plain fancy-index updates do not collide
-            K[idx, ms] -= tau_e
-            C[idx, ms] -= tau_ed
-            C[ms, idx] -= q_w
-            C[idx[:, None], idx] -= r.dtau_domega[np.array(ks)[:, None], ks]  # np.ix_, cheaper
+            # a row and a column per rotor by basic indexing: a few rotors, and each fancy-index
+            # update costs ≈10 µs
+            for j, (k, i) in enumerate(free):
+                K[i, ms] -= tau_e[j]
+                C[i, ms] -= tau_ed[j]
+                C[ms, i] -= q_w[:, j]
+                for k2, i2 in free:
+                    C[i, i2] -= r.dtau_domega[k, k2]
         for rows_, cols_, kb, cb in self._centre_blocks(view, r):
             K[np.ix_(rows_, cols_)] += kb
             C[np.ix_(rows_, cols_)] += cb
