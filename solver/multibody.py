@@ -202,6 +202,7 @@ class MultibodySystem(MechanicalSystem):
             index[key[0]][key[1]] = k
             k += 1
         self.body_index, self.n_full, self.n_free = index, k, n_free
+        self._body_ix = {name: np.ix_(i, i) for name, i in index.items()}  # dense_tangent
         self.root = np.arange(k)  # the system coordinate each full coordinate follows, or −1
         self._driven = []  # (slave, master or −1, driver) with masters before their slaves
         pending = list(order)
@@ -599,8 +600,9 @@ class MultibodySystem(MechanicalSystem):
             idx = self.body_index[b.name]
             if b.n_coordinates:
                 kb, cb = b.tangent(t, x[idx], xd[idx])
-                K[np.ix_(idx, idx)] += kb
-                C[np.ix_(idx, idx)] += cb
+                ix = self._body_ix[b.name]  # np.ix_ costs ≈5 µs a call
+                K[ix] += kb
+                C[ix] += cb
         for m, ms in zip(self.models, self.mesh_slices, strict=True):
             Km, Cm = m.tangent(t, x[ms], xd[ms])
             add_block(K[ms, ms], Km)
