@@ -387,9 +387,10 @@ error 6.26e-3 — the default of icada's drive scenes (the peer rows run full Ne
 the cable forces and tangents, the contact pairs (solver/contact/_belt_jit.py) and the Newton
 step's vector work are compiled (docs/compiled-core.md).
 
-**Belt drive now (run of 2026-12-20 02:19 UTC, CPU time).** Two runs of `run_peers.py --clock cpu
---problems belt,flexchain --repeats 2` (01:41–01:56 and 01:57–02:19 UTC, 1-min load average 3.6–8.0
-on 2 CPUs from other jobs, the second run in the tables; one icada run per rung). Same errors as on
+**Belt drive before the compiled contact assembly (run of 2026-12-20 02:19 UTC, CPU time).**
+Two runs of `run_peers.py --clock cpu --problems belt,flexchain --repeats 2` (01:41–01:56 and
+01:57–02:19 UTC, 1-min load average 3.6–8.0 on 2 CPUs from other jobs, the second run then in the
+tables; one icada run per rung). Same errors as on
 2026-12-14 to three digits. icada: 3.9 / 4.1 / 4.2 / 5.1 / 8.4 s CPU on the five rungs (first run
 5.1 / 3.6 / 3.9 / 4.2 / 8.4 s), against 4.3 / 4.4 / 5.5 / 6.0 / 9.7 s wall on the quiet machine of
 2026-12-14: mostly 5–25 % less (the first run's 5.1 s at n = 16, h = 2e-3 is an outlier). At equal
@@ -417,8 +418,39 @@ load 4–5; `profile_belt.py --contact-pair REV`), i.e. about 0.1 ms of the 1.4�
 iteration; on whole belt runs (n = 16, h = 1e-3, 6 alternated runs each) 3.43–4.18 s before,
 3.14–4.81 s after: below the noise of this load. What would close more: the contact's force sums
 and Jacobian scatter (`_assemble`, `_assemble_jacobian`) and the multibody dense tangent's block
-adds as one compiled pass writing into the dense matrix, and modified Newton for the peer rows (the
-drive scenes' default).
+adds as one compiled pass writing into the dense matrix (done for the contact, next paragraph), and
+modified Newton for the peer rows (the drive scenes' default).
+
+**Belt drive with the compiled contact assembly (runs of 2026-12-20 04:19–04:47 UTC, CPU time; the
+tables).** The contact's force sums and its Jacobian scatter are one compiled call each
+(`belt_forces`, `belt_jacobian` in solver/contact/_belt_jit.py): per active element Σ_p S_pᵀ
+(Σ_wheels F_p) S_p straight into the data of the active elements' cached CSR pattern, with the
+wheel rows, columns and centre terms in the same pass, summed in the order of the numpy code they
+replace (forces equal to the last bit, the Jacobian to round-off: BLAS summed its blocks before). A
+CSR block goes into the dense Newton matrix by one compiled loop (`solver.fastsparse.add_csr`
+behind `items.add_block`), the rotor rows and the bodies' blocks without `np.ix_`. Four alternated
+runs of `OPENBLAS_NUM_THREADS=1 python benchmarks/peers/run_peers.py --clock cpu --problems belt
+--repeats 2`, the commit before (4093ef5) and after (runs 1–2: the contact assembly alone, 6698ab9;
+runs 3–4: 4f7f508, the last one in the tables), 1-min load average 5.3–8.1 on 2 CPUs from other
+jobs. Errors equal on every rung to three digits (at n = 16, h = 1e-3 the run takes 2019 instead of
+2029 Newton iterations: the tangent differs at round-off). icada before → after: 3.1–4.0 → 1.5–2.0
+s at n = 16 (h = 2e-3 and 1e-3), 5.9–9.4 → 3.4–5.3 s at n = 32, h = 5e-4, the reference (n = 48, h
+= 2.5e-4) 12.5–17.9 → 8.2–9.9 s; Exudyn unchanged (0.35–0.42 s at n = 16, h = 2e-3; 3.7–4.8 s at n
+= 48, h = 5e-4). At equal error, the four pairs of runs: 8.5 / 8.6 / 9.9 / 7.8× → 4.9 / 5.0 / 4.4 /
+4.6× Exudyn at 1e-2, 1.7 / 1.4 / 2.3 / 1.9× → 1.2 / 1.1 / 0.87 / 0.83× at 1e-3. Per Newton
+iteration (n = 16, h = 1e-3; `OPENBLAS_NUM_THREADS=1 python benchmarks/peers/profile_belt.py`,
+alternated): 1570 / 1866 / 2098 µs before, 1013 / 1242 / 1073 / 957 µs after; compiled numba calls
+13–17 % → 24–32 % of it, LAPACK 3–4 % → 5–6 %, the interpreted rest 79–83 % → 62–71 %. The two
+contact evaluations of an iteration (`profile_belt.py --contact-pair 4093ef5`, load 8): 859 → 265
+µs on belt_drive_cable, 1137 → 388 µs on belt_drive_planar. By function now (`--cprofile`, shares
+of the Newton loop): the tangent 44 % (the contact 22 %, the cable tangent 11 %), the residuals 49
+% (the contact 21 %, the cable forces 7 %), `MultibodySystem.expand` with the driver states 12 %
+(7109 calls, 35550 driver evaluations), the LU 2 %. Inside the contact, the compiled calls are now
+the smaller part: each evaluation still pays ≈25 µs of Python around them (the state key, the
+point gather, the wheel state, the dispatch of calls with a dozen array arguments). 0.5× Exudyn
+at 1e-2 (0.2 s, 0.1 ms per iteration) needs the system's residual and tangent as one compiled call
+per Newton iteration (the multibody expansion and driver states included) and modified Newton for
+the peer rows.
 
 **Flexible eight-link chain** (thesis §2.6.1 with E = 2e8 Pa, 1 s; the same two runs of 2026-12-20,
 median of 2, CPU time, load 3.6–8.0, one BLAS thread). Each code against its own run at 8 elements
