@@ -433,7 +433,7 @@ runs of `OPENBLAS_NUM_THREADS=1 python benchmarks/peers/run_peers.py --clock cpu
 --repeats 2`, the commit before (4093ef5) and after (runs 1–2: the contact assembly alone, 6698ab9;
 runs 3–4: 4f7f508, the last one in the tables), 1-min load average 5.3–8.1 on 2 CPUs from other
 jobs. Errors equal on every rung to three digits (at n = 16, h = 1e-3 the run takes 2019 instead of
-2029 Newton iterations: the tangent differs at round-off). icada before → after: 3.1–4.0 → 1.5–2.0
+2029 Newton iterations: the tangent differs at round-off). icada before → after: 3.1–4.4 → 1.5–2.1
 s at n = 16 (h = 2e-3 and 1e-3), 5.9–9.4 → 3.4–5.3 s at n = 32, h = 5e-4, the reference (n = 48, h
 = 2.5e-4) 12.5–17.9 → 8.2–9.9 s; Exudyn unchanged (0.35–0.42 s at n = 16, h = 2e-3; 3.7–4.8 s at n
 = 48, h = 5e-4). At equal error, the four pairs of runs: 8.5 / 8.6 / 9.9 / 7.8× → 4.9 / 5.0 / 4.4 /
@@ -444,9 +444,10 @@ alternated): 1570 / 1866 / 2098 µs before, 1013 / 1242 / 1073 / 957 µs after; 
 contact evaluations of an iteration (`profile_belt.py --contact-pair 4093ef5`, load 8): 859 → 265
 µs on belt_drive_cable, 1137 → 388 µs on belt_drive_planar. By function now (`--cprofile`, shares
 of the Newton loop): the tangent 44 % (the contact 22 %, the cable tangent 11 %), the residuals 49
-% (the contact 21 %, the cable forces 7 %), `MultibodySystem.expand` with the driver states 12 %
-(7109 calls, 35550 driver evaluations), the LU 2 %. Inside the contact, the compiled calls are now
-the smaller part: each evaluation still pays ≈25 µs of Python around them (the state key, the
+% (the contact 21 %, the cable forces 7 %), `MultibodySystem.driver_states` 12 % (7109
+calls, 35550 driver evaluations; `expand` 11 %, partly the same time), the LU 2 %. Inside the
+contact, the compiled calls are now the smaller part: each evaluation still pays ≈25 µs of Python
+around them (the state key, the
 point gather, the wheel state, the dispatch of calls with a dozen array arguments). 0.5× Exudyn
 at 1e-2 (0.2 s, 0.1 ms per iteration) needs the system's residual and tangent as one compiled call
 per Newton iteration (the multibody expansion and driver states included) and modified Newton for
