@@ -32,7 +32,7 @@ import scipy.sparse as sp
 
 from solver.errors import DivergenceError, SolverError
 from solver.items import ForceItem, SystemView, add_block, tangent_hooks
-from solver.system import MechanicalSystem
+from solver.system import MechanicalSystem, motion_step
 
 __all__ = ["MultibodySystem"]
 
@@ -664,6 +664,21 @@ class MultibodySystem(MechanicalSystem):
         gd = np.zeros(self.n_full)
         gd[self.n_free :] = self.driver_states(t)[1]
         return -np.bincount(rows, weights=vals * gd[cols], minlength=self.n_constraints)
+
+    def constraint_acceleration_rhs(self, t, q, v):
+        """``γ``: the base's central difference of ``Φ̇ = Φ_x ẋ`` (``ẋ = T v + ġ``, the drivers
+        included) along the motion, from the Jacobian entries (no sparse matrix per side)."""
+        if not self.joints:
+            return np.zeros(0)
+        s = motion_step(q, v)
+
+        def c(sign: float) -> np.ndarray:
+            ts = t + sign * s
+            x, xd = self.expand(ts, q + sign * s * v, v)
+            rows, cols, vals = self._jacobian_entries(ts, x)
+            return np.bincount(rows, weights=vals * xd[cols], minlength=self.n_constraints)
+
+        return -(c(1.0) - c(-1.0)) / (2.0 * s)
 
     def constraint_force_jacobian(self, t, q, lam):
         x = self.expand(t, q)[0]

@@ -20,6 +20,7 @@ import numpy as np
 
 from solver.errors import DivergenceError, SolverError
 from solver.integrators.base import INTERRUPT, Integrator
+from solver.integrators.explicit import AdamsBashforthMoulton
 from solver.integrators.generalized_alpha import HHT, GeneralizedAlpha
 from solver.integrators.scipy_ivp import BDF, DOP853, LSODA, RK45, AdamsVODE, Radau
 from solver.integrators.static import StaticLoadStepping
@@ -32,6 +33,7 @@ METHODS: dict[str, type[Integrator]] = {
     "hht": HHT,
     "genalpha": GeneralizedAlpha,
     "adams": AdamsVODE,
+    "abm": AdamsBashforthMoulton,
     "RK45": RK45,
     "DOP853": DOP853,
     "Radau": Radau,

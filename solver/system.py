@@ -25,13 +25,22 @@ from scipy.linalg import lapack
 
 from solver.errors import SolverError
 
-__all__ = ["DENSE_MASS_LIMIT", "LinearSystem", "MassFactor", "MechanicalSystem"]
+__all__ = ["DENSE_MASS_LIMIT", "LinearSystem", "MassFactor", "MechanicalSystem", "motion_step"]
 
 #: Up to this many coordinates the mass matrix is factorised densely (LAPACK Cholesky): below a few
 #: thousand unknowns a dense ``cho_factor`` is faster than SuperLU and exact SPD. Above it,
 #: SuperLU on the sparse (banded for ANCF meshes) matrix keeps memory linear. scipy has no sparse
 #: Cholesky.
 DENSE_MASS_LIMIT = 1500
+
+
+def motion_step(q: np.ndarray, v: np.ndarray) -> float:
+    """Central-difference step ``s`` [s] along the motion ``(t + s, q + s v)`` for ``γ``.
+
+    ``s |v| = 1e-6 (1 + |q|)`` (the usual relative step of the scleronomic part), at most 1 µs so
+    that the drivers' time functions are differenced on their own time scale.
+    """
+    return 1e-6 * min((1.0 + np.linalg.norm(q)) / max(np.linalg.norm(v), 1e-300), 1.0)
 
 
 class MassFactor:
@@ -130,18 +139,22 @@ class MechanicalSystem:
         return np.zeros(self.n_constraints)
 
     def constraint_acceleration_rhs(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Right side ``γ (m,)`` of ``Φ_q a = γ`` for scleronomic constraints: ``γ = −(Φ_q v)_q v``.
+        """Right side ``γ (m,)`` of ``Φ_q a = γ``: ``γ = −(Φ_q v)_q v − 2 Φ_qt v − Φ_tt``.
 
-        The default takes the directional derivative of ``Φ_q v`` along ``v`` by central
-        differences;
-        subclasses with rheonomic constraints or a closed form override it.
+        The default differentiates the velocity residual ``c(t, q) = Φ_q(t, q) v − ν(t, q)``
+        (``v`` held) along the motion ``(t + s, q + s v)`` by central differences, which gives
+        all three terms, the rheonomic ones (drivers) included; subclasses with a closed form
+        override it.
         """
         if self.n_constraints == 0:
             return np.zeros(0)
-        eps = 1e-6 * (1.0 + np.linalg.norm(q)) / max(np.linalg.norm(v), 1e-300)
-        jp = self.constraint_jacobian(t, q + eps * v) @ v
-        jm = self.constraint_jacobian(t, q - eps * v) @ v
-        return -(jp - jm) / (2.0 * eps)
+        s = motion_step(q, v)
+
+        def c(sign: float) -> np.ndarray:
+            ts, qs = t + sign * s, q + sign * s * v
+            return self.constraint_jacobian(ts, qs) @ v - self.constraint_velocity_rhs(ts, qs)
+
+        return -(c(1.0) - c(-1.0)) / (2.0 * s)
 
     def constraint_force_jacobian(
         self, t: float, q: np.ndarray, lam: np.ndarray

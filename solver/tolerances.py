@@ -27,6 +27,7 @@ __all__ = [
     "NEWTON_TOL",
     "PARALLEL_TOL",
     "PRUNE_TOL",
+    "PROJECTION_TOL",
     "RANGE_SLACK",
     "RANK_TOL",
     "REFERENCE_TOL",
@@ -97,6 +98,10 @@ LOCKING_TOL = 1.0e-2
 #: Initial states must satisfy the constraints (position and velocity level) to this share of
 #: ``|Φ_q| · |q|`` (resp. ``|Φ_q| · max(|v|, 1)``): the index-3 methods do not project them.
 INITIAL_CONSTRAINT_TOL = 1e-8
+#: The explicit methods project positions back onto ``Φ = 0`` until ``‖Φ‖∞`` is below this share
+#: of ``max(1, ‖q‖∞)`` (a few hundred ulps of the coordinates: Newton converges quadratically
+#: to the round-off of Φ).
+PROJECTION_TOL = 1e-13
 #: Tolerance of the least-squares multipliers of a static start (``scipy.sparse.linalg.lsqr``
 #: ``atol``/``btol``).
 LSQR_TOL = 1e-14

@@ -35,7 +35,7 @@ __all__ = ["AXES", "ADAPTIVE", "FORCE_LINES", "LADDERS", "Ladder", "ladder_for"]
 
 AXES = ("elements", "steps", "force-model", "integrator", "contact")
 #: Methods whose accuracy is set by rtol/atol rather than the step.
-ADAPTIVE = ("adams", "RK45", "DOP853", "Radau", "BDF", "LSODA")
+ADAPTIVE = ("adams", "abm", "RK45", "DOP853", "Radau", "BDF", "LSODA")
 
 
 def _force_lines() -> dict[str, tuple[tuple[str, object], ...]]:

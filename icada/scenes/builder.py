@@ -480,7 +480,7 @@ def _integrator_options(scene: Scene) -> dict:
     if spec.method == "static":
         steps = spec.option("load_steps", 10)
         opts["h"] = scene.output.t_end / steps
-    if spec.method in ("adams", "RK45", "DOP853", "Radau", "BDF", "LSODA") and "h" in opts:
+    if spec.method in ("adams", "abm", "RK45", "DOP853", "Radau", "BDF", "LSODA") and "h" in opts:
         opts["max_step"] = opts.pop("h")
     if spec.auto:
         opts.setdefault("alpha", DEFAULT_ALPHA)  # "h" is chosen by run()

@@ -61,7 +61,8 @@ _METHOD_KEYS = {
     "hht": ("step", "alpha", "newton_tol", "max_iterations", "newton"),
     "genalpha": ("step", "rho_inf", "newton_tol", "max_iterations", "newton"),
     "static": ("load_steps", "newton_tol", "max_iterations"),
-    **{m: ("rtol", "atol", "step") for m in ("adams", "RK45", "DOP853", "Radau", "BDF", "LSODA")},
+    **{m: ("rtol", "atol", "step") for m in ("adams", "abm", "RK45", "DOP853", "Radau", "BDF",
+                                                  "LSODA")},
 }
 _DEFAULT_OUTPUTS = 101
 _DEFAULT_LOAD_STEPS = 10

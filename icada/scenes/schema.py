@@ -103,6 +103,7 @@ METHODS = (
     "hht",
     "genalpha",
     "adams",
+    "abm",
     "RK45",
     "DOP853",
     "Radau",

@@ -12,14 +12,18 @@ True
 """
 
 from solver.integrators.base import FixedStepIntegrator, Integrator
+from solver.integrators.explicit import AdamsBashforthMoulton
+from solver.integrators.first_order import FirstOrderForm
 from solver.integrators.generalized_alpha import HHT, GeneralizedAlpha, GeneralizedAlphaBase
 from solver.integrators.scipy_ivp import BDF, DOP853, LSODA, RK45, AdamsVODE, IvpAdapter, Radau
 from solver.integrators.static import StaticLoadStepping
 
 __all__ = [
+    "AdamsBashforthMoulton",
     "AdamsVODE",
     "BDF",
     "DOP853",
+    "FirstOrderForm",
     "FixedStepIntegrator",
     "GeneralizedAlpha",
     "GeneralizedAlphaBase",

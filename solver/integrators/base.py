@@ -87,7 +87,8 @@ class Integrator:
         if system.n_constraints and not self.supports_constraints:
             raise SolverError(
                 f"method {type(self).__name__}: the system has {system.n_constraints} nonlinear"
-                " constraints, which this ODE method cannot enforce; use method 'hht' or 'genalpha'"
+                " constraints, which this ODE method cannot enforce; use method 'hht', 'genalpha',"
+                " 'abm', 'RK45' or 'DOP853'"
             )
         check_finite(self.t, q=self.q, v=self.v)
         self.status = "running"

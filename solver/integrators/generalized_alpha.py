@@ -41,9 +41,9 @@ from solver.integrators._newton_jit import (
     subtract_update,
 )
 from solver.integrators.base import FixedStepIntegrator, check_finite, warn_extraneous
+from solver.integrators.first_order import check_initial_constraints
 from solver.system import MechanicalSystem
 from solver.tolerances import (
-    INITIAL_CONSTRAINT_TOL,
     NEWTON_TOL,
     RANGE_SLACK,
     ROUNDOFF_TOL,
@@ -174,22 +174,6 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         self._M_apply = self._M_dense if self._dense else system.M
         self.a, self.lam, self._G = self._initial_acceleration()
 
-    def _check_initial_constraints(self) -> None:
-        """Refuse initial states off the constraint manifold (position and velocity level)."""
-        sys_, t, q, v = self.system, self.t, self.q, self.v
-        Phi_q = sys_.constraint_jacobian(t, q)
-        scale = abs(Phi_q).max()
-        phi = np.abs(sys_.constraints(t, q))
-        if phi.max() > INITIAL_CONSTRAINT_TOL * scale * max(np.abs(q).max(), 1e-300):
-            k = int(phi.argmax())
-            raise SolverError(f"initial coordinates violate constraint {k}: |Φ| = {phi[k]:.3g}")
-        dphi = np.abs(Phi_q @ v - sys_.constraint_velocity_rhs(t, q))
-        if dphi.max() > INITIAL_CONSTRAINT_TOL * scale * max(np.abs(v).max(), 1.0):
-            k = int(dphi.argmax())
-            raise SolverError(
-                f"initial velocities violate constraint {k}: |Φ_q v − ν| = {dphi[k]:.3g}"
-            )
-
     def _initial_acceleration(self):
         """Consistent ``a0, λ0`` from ``M a + Φ_qᵀ λ = Q``, ``Φ_q a = γ``; also ``G0``."""
         sys_, t, q, v = self.system, self.t, self.q, self.v
@@ -199,7 +183,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         if m == 0:
             a = sys_.mass_factor.solve(Q)
             return a, np.zeros(0), -Q
-        self._check_initial_constraints()
+        check_initial_constraints(sys_, t, q, v)
         Phi_q = sp.csr_matrix(sys_.constraint_jacobian(t, q))
         A = sp.bmat([[sys_.M, Phi_q.T], [Phi_q, None]], format="csc")
         rhs = np.concatenate([Q, sys_.constraint_acceleration_rhs(t, q, v)])

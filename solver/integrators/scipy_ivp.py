@@ -1,17 +1,18 @@
 """Adapters to scipy's ODE integrators on the first-order form ``y = [q, v]``.
 
-``ẏ = [v, M⁻¹ Q(t, q, v)]`` with the mass factorisation cached on the system. The implicit methods
-(Radau, BDF, LSODA) get the exact Jacobian ``[[0, I], [−M⁻¹K, −M⁻¹C]]``, formed densely (fine for
-the few thousand coordinates these methods are meant for; HHT/gen-α are the sparse workhorses).
-Systems with nonlinear constraints cannot be written in this form, so these adapters refuse them
-with a clear error.
+``ẏ = [v, a]`` of :class:`~solver.integrators.first_order.FirstOrderForm` (``a = M⁻¹Q`` with the
+mass factorisation cached on the system). The implicit methods (Radau, BDF, LSODA) get the exact
+Jacobian ``[[0, I], [−M⁻¹K, −M⁻¹C]]``, formed densely (fine for the few thousand coordinates these
+methods are meant for; HHT/gen-α are the sparse workhorses); they and VODE's Adams refuse systems
+with nonlinear constraints. The explicit Runge–Kutta methods (RK45, DOP853) integrate constrained
+systems in the index-1 form of ``FirstOrderForm`` and project the state back onto ``Φ = 0``,
+``Φ̇ = 0`` after every step (one more evaluation per step, at the projected state, which scipy's
+next step starts from); their dense output is projected as well.
 
 Every adapter has a budget of right-hand-side (force) evaluations, ``max_evaluations`` (default
-:data:`MAX_EVALUATIONS`). Past the explicit stability limit of a stiff model (axial modes of a
-cable, a stiff contact or friction law) an explicit method takes steps of a few µs whatever the
-tolerance: a 20 ms stiff-contact run needs ~10⁵–10⁶ evaluations (tests/hard/contact.py), i.e.
-minutes to hours. Exceeding the budget ends the run with a :class:`DivergenceError` naming the time
-and the count, instead of an open-ended crawl.
+:data:`MAX_EVALUATIONS`): a 20 ms stiff-contact run needs ~10⁵–10⁶ evaluations
+(tests/hard/contact.py), i.e. minutes to hours; exceeding the budget ends the run with a
+:class:`DivergenceError` naming the time and the count, instead of an open-ended crawl.
 """
 
 from __future__ import annotations
@@ -20,11 +21,16 @@ import warnings
 
 import numpy as np
 import scipy.integrate
-import scipy.sparse as sp
 from numpy.typing import ArrayLike
 
 from solver.errors import DivergenceError, SolverError
 from solver.integrators.base import Integrator, check_finite, warn_extraneous
+from solver.integrators.first_order import (
+    MAX_EVALUATIONS,
+    FirstOrderForm,
+    budget,
+    check_initial_constraints,
+)
 from solver.system import MechanicalSystem
 from solver.tolerances import IVP_ATOL, IVP_RTOL
 
@@ -38,55 +44,6 @@ __all__ = [
     "LSODA",
     "AdamsVODE",
 ]
-
-#: Default budget of force evaluations per run: 12 s of a 16-element cable at ~25 µs per
-#: evaluation, ~10⁵ RK45 steps; far above what a non-stiff run needs (a 1 s pendulum at rtol 1e-6:
-#: a few thousand).
-MAX_EVALUATIONS = 500_000
-
-
-def _budget(max_evaluations: int | None, cls: type) -> int:
-    n = MAX_EVALUATIONS if max_evaluations is None else max_evaluations
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        msg = f"{cls.__name__}: `max_evaluations` must be a positive integer, got {n!r}"
-        raise SolverError(msg)
-    return int(n)
-
-
-class _FirstOrder:
-    """The first-order right side and its Jacobian for a :class:`MechanicalSystem`."""
-
-    def __init__(self, system: MechanicalSystem, budget: int, explicit: bool) -> None:
-        self.system = system
-        self.n = system.n
-        self.budget, self.explicit = budget, explicit
-        self.count = 0
-
-    def fun(self, t, y):
-        self.count += 1
-        if self.count > self.budget:
-            cause = (
-                "explicit stability limit of a stiff model"
-                if self.explicit
-                else "evaluation budget exhausted (a stiff or very long run)"
-            )
-            raise DivergenceError(
-                f"divergence at t = {t:.9g}: {cause} ({self.budget} force evaluations, the"
-                " `max_evaluations` budget, used up); use an implicit method (hht, genalpha) or"
-                " raise `max_evaluations`"
-            )
-        q, v = y[: self.n], y[self.n :]
-        Q = self.system.forces(t, q, v)
-        # Non-finite forces end the run (scipy would otherwise keep shrinking the step).
-        check_finite(t, forces=Q)
-        return np.concatenate([v, self.system.mass_factor.solve(Q)])
-
-    def jac(self, t, y):
-        n = self.n
-        K, C = self.system.tangent(t, y[:n], y[n:])
-        lower = -self.system.mass_factor.solve(sp.hstack([K, C]).toarray())
-        return np.block([[np.zeros((n, n)), np.eye(n)], [lower]])
-
 
 class IvpAdapter(Integrator):
     """A scipy ``solve_ivp`` method driven on ``y = [q, v]``.
@@ -123,13 +80,17 @@ class IvpAdapter(Integrator):
         super().__init__(system, t0, q0, v0, t_bound)
         warn_extraneous({k: v for k, v in options.items() if k not in self._passed}, type(self))
         kwargs = {k: v for k, v in options.items() if k in self._passed}
-        self._rhs = _FirstOrder(system, _budget(max_evaluations, type(self)), not self.implicit)
+        self._rhs = FirstOrderForm(system, budget(max_evaluations, type(self)), not self.implicit)
         if self.implicit:
             kwargs["jac"] = self._rhs.jac
+        if system.n_constraints:
+            check_initial_constraints(system, self.t, self.q, self.v)
         y0 = np.concatenate([self.q, self.v])
         self._solver = self.scipy_method(
             self._rhs.fun, self.t, y0, self.t_bound, rtol=rtol, atol=atol, **kwargs
         )
+        # λ at t0 (scipy's first evaluation); None without constraints, as the other ODE methods
+        self.lam = self._rhs.lam.copy() if system.n_constraints else None
 
     def _step_impl(self):
         s = self._solver
@@ -137,6 +98,11 @@ class IvpAdapter(Integrator):
         if s.status == "failed":
             return False, f"divergence at t = {s.t:.9g}: {message}"
         check_finite(s.t, q=s.y[: self.system.n], v=s.y[self.system.n :])
+        if self.system.n_constraints:
+            # back onto the manifold; the next step starts from here (its FSAL derivative too)
+            s.y = self._rhs.project(s.t, s.y)
+            s.f = self._rhs.fun(s.t, s.y)
+            self.lam = self._rhs.lam.copy()
         self.t = s.t
         self.q, self.v = s.y[: self.system.n].copy(), s.y[self.system.n :].copy()
         self.nlu = getattr(s, "nlu", 0)
@@ -152,20 +118,26 @@ class IvpAdapter(Integrator):
                 raise DivergenceError(message)
         # Dense output of the last step covers [t_old, t] ∋ t_out.
         y = self._solver.dense_output()(t_out)
+        if self.system.n_constraints:  # projected, with λ there (joint-force probes)
+            y = self._rhs.project(t_out, y)
+            self._rhs.fun(t_out, y)
+            self.lam = self._rhs.lam.copy()
         n = self.system.n
         return y[:n].copy(), y[n:].copy()
 
 
 class RK45(IvpAdapter):
-    """Dormand–Prince 5(4), explicit."""
+    """Dormand–Prince 5(4), explicit; constrained systems in index-1 form with projection."""
 
     scipy_method = scipy.integrate.RK45
+    supports_constraints = True
 
 
 class DOP853(IvpAdapter):
-    """Dormand–Prince 8(5,3), explicit."""
+    """Dormand–Prince 8(5,3), explicit; constrained systems in index-1 form with projection."""
 
     scipy_method = scipy.integrate.DOP853
+    supports_constraints = True
 
 
 class Radau(IvpAdapter):
@@ -232,7 +204,7 @@ class AdamsVODE(Integrator):
         if not 1 <= max_order <= 12:
             raise SolverError(f"AdamsVODE: `max_order` must be in 1..12, got {max_order}")
         # functional iteration (no Jacobian): explicit in its stability
-        self._rhs = _FirstOrder(system, _budget(max_evaluations, type(self)), True)
+        self._rhs = FirstOrderForm(system, budget(max_evaluations, type(self)), True)
         self._error: DivergenceError | None = None
         self._ode = scipy.integrate.ode(self._fun)
         self._ode.set_integrator(

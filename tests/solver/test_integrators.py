@@ -323,7 +323,7 @@ def test_max_step_is_honoured(method):
     assert res.success and res.counters["steps"] >= 100
 
 
-@pytest.mark.parametrize("method", ["adams", "RK45", "DOP853", "Radau", "BDF", "LSODA"])
+@pytest.mark.parametrize("method", ["adams", "Radau", "BDF", "LSODA"])  # RK45, DOP853: project
 def test_ode_methods_refuse_nonlinear_constraints(method):
     with pytest.raises(SolverError, match="nonlinear constraints"):
         simulate(CartesianPendulum(), (0, 1), [1.0, 0.0], [0.0, 0.0], method)
