@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from solver.bodies import PlanarBody
 from solver.drivers import Driver
@@ -95,3 +96,63 @@ def test_closed_slider_crank_loop_matches_its_minimal_coordinate_ode():
                    for t, q, v in zip(res.t, res.q, res.v, strict=True)])
     np.testing.assert_allclose(xs, np.real(_slider_crank_kinematics(ref, r, l)[3]), atol=1e-6)
     assert max(_drift(system, res)) < 1e-10
+
+
+SCENE = """
+[bodies.bob]
+mass = 3.0
+inertia = 0.05
+position = [{x}, {y}]
+angle = {theta}
+
+[joints.pivot]
+type = "revolute"
+first = {{ground = [0.0, 0.0]}}
+second = {{body = "bob", point = [0.0, {L}]}}
+
+[gravity]
+g = [0.0, -9.81]
+
+[integrator]
+method = "abm"
+rtol = 1e-9
+atol = 1e-11
+step = 0.01
+
+[output]
+t_end = 0.5
+dt = 0.05
+
+[probes.theta]
+quantity = "body"
+body = "bob"
+coordinate = "theta"
+
+[probes.pivot]
+quantity = "joint_force"
+joint = "pivot"
+"""
+
+
+def test_scene_method_abm_runs_a_revolute_joint_with_its_multiplier():
+    """``[integrator] method = "abm"`` (``step`` its largest step): (J + mL²) θ̈ = −m g L sin θ,
+    and the pivot's force at t = 0 (the multiplier): m g cos θ₀ along the rod and, as the
+    body's inertia J takes part of the fall, m g sin θ₀ J / (J + mL²) across it."""
+    import tomllib
+
+    from icada.scenes.builder import build, run
+    from icada.scenes.parse import parse_scene
+
+    m, J, L, th0 = 3.0, 0.05, 0.8, 0.6
+    text = SCENE.format(x=L * math.sin(th0), y=-L * math.cos(th0), theta=th0, L=L)
+    b = build(parse_scene(tomllib.loads(text), "pendulum.toml"))
+    assert b.method == "abm" and b.options == {"rtol": 1e-9, "atol": 1e-11, "max_step": 0.01}
+    res = run(b, report=None)
+    assert res.success, res.message
+    ref = _reference(lambda _, s: [s[1], -m * G * L * math.sin(s[0]) / (J + m * L * L)], 0.5,
+                     [th0, 0.0], res.t)
+    assert np.abs(res.probes["theta"][:, 0] - ref).max() < 1e-7
+    f0 = res.probes["pivot"][0, :2]
+    across = math.sin(th0) * J / (J + m * L * L)
+    assert np.linalg.norm(f0) == pytest.approx(m * G * math.hypot(math.cos(th0), across),
+                                               rel=1e-9)
