@@ -109,6 +109,7 @@ def main(argv=None) -> int:
     hht = {"method": "hht", "step": 2e-3, "alpha": -0.3, "newton": "full"}
     abm = {"method": "abm", "rtol": args.rtol, "atol": 1e-2 * args.rtol}
     ref = measure("reference hht 0.25 ms", scene_build({**hht, "step": 2.5e-4}, t_end, n_out))
+    print(f"reference: {ref['cpu_s']:.0f} s CPU, {ref['nfev']} evaluations", flush=True)
     b_abm = scene_build(abm, t_end, n_out)
     omega = highest_frequency(b_abm)
     runs = [("hht (scene)", scene_build(hht, t_end, n_out)), ("abm", b_abm),
@@ -121,10 +122,11 @@ def main(argv=None) -> int:
         r = rows[-1]
         print(f"{label}: {r['cpu_s']:.0f} s CPU, {r['nfev']} evaluations", flush=True)
     base = next(r for r in rows if r["run"] == "abm")
-    drop = float(np.abs(ref["height"]).max())  # the chassis's largest drop in the window [m]
+    ref_height, ref_travel = ref["height"], ref["travel"]
+    drop = float(np.abs(ref_height).max())  # the chassis's largest drop in the window [m]
     for r in [ref, *rows]:
-        r["err_height"] = float(np.abs(r.pop("height") - ref["height"]).max())
-        r["err_travel"] = float(np.abs(r.pop("travel") - ref["travel"]).max())
+        r["err_height"] = float(np.abs(r.pop("height") - ref_height).max())
+        r["err_travel"] = float(np.abs(r.pop("travel") - ref_travel).max())
         r["saving"] = 1.0 - r["cpu_s"] / base["cpu_s"]
         r["h_omega"] = r["h_mean"] * omega if r["run"].startswith("abm") else float("nan")
         r.pop("t")
@@ -135,6 +137,7 @@ def main(argv=None) -> int:
     print_table([ref, *rows],
                 [("run", "run", "s"), ("cpu_s", "CPU s", ".1f"), ("nfev", "evaluations", "d"),
                  ("steps", "steps", "d"), ("rejected", "rejected", "d"),
+                 ("newton", "Newton", "d"),
                  ("h_mean", "mean h s", ".3g"), ("h_omega", "h ω_max", ".2f"),
                  ("err_height", "height err m", ".2e"), ("err_travel", "travel err m", ".2e"),
                  ("saving", "CPU saved vs abm", ".0%")])
