@@ -151,7 +151,7 @@ class AdamsBashforthMoulton(Integrator):
         """Simplified-Newton position corrections of the projection so far."""
         return self._rhs.n_projections
 
-    def _attempt(self, h: float, t_new: float, k: int, tol: tuple[float, float]):
+    def _attempt(self, h: float, t_new: float, k: int):
         """One PEC attempt of order ``k``; returns ``(err, y_c)`` (err in the error norm)."""
         tau = (np.array(list(self._ts)[:k]) - self.t) / h
         F = np.array(list(self._fs)[:k])
@@ -160,8 +160,7 @@ class AdamsBashforthMoulton(Integrator):
         w = adams_weights(np.concatenate([[1.0], tau]))
         y_c = self._y + h * (w[0] * f_p + w[1:] @ F)
         check_finite(t_new, q=y_c[: self.system.n], v=y_c[self.system.n :])
-        rtol, atol = tol
-        scale = atol + rtol * np.maximum(np.abs(self._y), np.abs(y_c))
+        scale = self.atol + self.rtol * np.maximum(np.abs(self._y), np.abs(y_c))
         return _rms((y_c - y_p) / scale), y_c
 
     def _clip(self, h: float) -> tuple[float, float]:
@@ -211,7 +210,7 @@ class AdamsBashforthMoulton(Integrator):
         self._start = None
         k = self.k
         try:
-            _, y_c = self._attempt(h, t_new, k, (self.rtol, self.atol))
+            _, y_c = self._attempt(h, t_new, k)
             y = self._rhs.project(t_new, y_c)
             return self._accept(t_new, y, self._rhs.fun(t_new, y))
         except DivergenceError as exc:
@@ -227,7 +226,7 @@ class AdamsBashforthMoulton(Integrator):
                 return (f"step size collapsed at t = {self.t:.9g} (h = {h:.3g} s,"
                         f" {self.steps} steps, {self.n_rejected} rejected)")
             try:
-                err, y_c = self._attempt(h, t_new, k, (self.rtol, self.atol))
+                err, y_c = self._attempt(h, t_new, k)
                 if err <= 1.0:
                     y = self._rhs.project(t_new, y_c)
                     f = self._rhs.fun(t_new, y)
