@@ -27,7 +27,9 @@ exactly, ``v ← v − Y S⁻¹ (Φ_q v − ν)``. Projection was chosen over Ba
 because it holds ``Φ`` and ``Φ̇`` at round-off over any run length whatever the step, needs no
 problem-dependent gains (Baumgarte's gains add stiff constraint-violation modes that an explicit
 step must also resolve, and leave a drift that grows with the step), and does not change the
-dynamics on the manifold; it costs one Jacobian and one ``m × m`` factorisation per step.
+dynamics on the manifold; it costs a constraint evaluation per Newton iteration (on the last
+evaluation's ``Y``, ``S``) and one Jacobian and ``m × m`` factorisation at the projected state,
+which the evaluation made there reuses.
 The projected state is where the method's last evaluation (the final *E* of PECE) is made.
 
 Every evaluation counts against a budget, ``max_evaluations`` (default :data:`MAX_EVALUATIONS`):
