@@ -502,3 +502,30 @@ def test_newton_key_selects_modified_newton_with_the_same_answer():
     np.testing.assert_allclose(mod.q, full.q, rtol=0, atol=1e-8)
     doc["integrator"]["newton"] = "modifed"
     assert "newton" in _error(doc) and "modifed" in _error(doc)
+
+
+
+def test_force_damping_model_reaches_the_cable_eb_links(tmp_path):
+    """``[force] damping_model = "viscoelastic"`` (thesis Eq. 4.16–4.21) reaches the links'
+    cable-eb force (its physics: tests/solver); the key without ``damping`` or misspelt is
+    refused naming it."""
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build
+
+    src = (ROOT / "samples/chain_swing.toml").read_text(encoding="utf-8")
+    assert 'model = "cable-eb"' in src
+    (tmp_path / "chain.step").write_bytes((ROOT / "samples/chain.step").read_bytes())
+    scene = tmp_path / "s.toml"
+    cases = {'damping = [1e5, 0.0]\ndamping_model = "viscoelastic"': True,
+             "damping = [1e5, 0.0]": False}
+    for extra, visco in cases.items():
+        scene.write_text(src.replace('model = "cable-eb"', f'model = "cable-eb"\n{extra}'),
+                         encoding="utf-8")
+        model = build(load_scene(scene)).model
+        elastic = (model.models[0] if hasattr(model, "models") else model).elastic
+        assert elastic.viscoelastic is visco and elastic.eta[0] > 0
+    for bad in ('damping_model = "viscoelastic"', 'damping = [1e5, 0.0]\ndamping_model = "visco"'):
+        scene.write_text(src.replace('model = "cable-eb"', f'model = "cable-eb"\n{bad}'),
+                         encoding="utf-8")
+        with pytest.raises(SceneError, match="damping_model"):
+            load_scene(scene)

@@ -10,7 +10,7 @@ links, 13 joints with multipliers) over the start of its settle, three ways:
 * ``abm``: the explicit Adams–Bashforth–Moulton PECE (``method = "abm"``), links undamped;
 * ``abm damped``: the same with the links' viscoelastic damping ``(ν₁, ν₂)`` (thesis
   Eq. 4.16–4.21: the scene's ``[force] damping`` and the ``cable-eb`` model's
-  ``damping_model = "viscoelastic"``, set on the built model: it is not a scene key).
+  ``damping_model = "viscoelastic"`` in ``[force]``).
 
 and prints CPU seconds, force evaluations, steps, and the largest error of the chassis height and
 travel against a fine HHT run (h = 0.25 ms), with the highest frequency of the linearised model
@@ -53,12 +53,8 @@ def scene_build(integrator: dict, t_end: float, n_out: int, damping=None):
     doc["integrator"] = dict(integrator)
     if damping is not None:
         doc["force"]["damping"] = [float(x) for x in damping]
-    b = build(parse_scene(doc, SCENE, {"output.t_end": t_end, "output.dt": t_end / n_out}))
-    if damping is not None:
-        elastic = b.model.models[0].elastic  # the links' CableEB
-        assert elastic.eta[0] > 0, "the scene's damping did not reach the links"
-        elastic.viscoelastic = True  # f = 1/(1 + 2ε): thesis Eq. 4.16–4.21
-    return b
+        doc["force"]["damping_model"] = "viscoelastic"  # f = 1/(1 + 2ε): thesis Eq. 4.16–4.21
+    return build(parse_scene(doc, SCENE, {"output.t_end": t_end, "output.dt": t_end / n_out}))
 
 
 def highest_frequency(b) -> float:

@@ -412,6 +412,8 @@ def _force_options(scene: Scene) -> tuple[str, dict, object]:
     opts = {"rule": f["rule"]} if "rule" in f else {}
     if "n_gauss" in f:
         opts["n_gauss"] = f["n_gauss"]
+    if "damping_model" in f:
+        opts["damping_model"] = f["damping_model"]
     # Poisson locking: with ν ≠ 0 the linear section field stiffens a continuum beam in bending
     # by 1/(1 − ν²) (beam2d) or (1 − ν)/((1 + ν)(1 − 2ν)) (beam3d): measured tip/EB 0.909 and
     # 0.742 at ν = 0.3, 0.9993 with the remedy, so the remedy is the default where ν ≠ 0

@@ -279,11 +279,15 @@ def _force(ctx: _Ctx, data: dict, element: str) -> dict:
         allowed |= {"poisson_remedy"}
     if model in ("cable-eb", "elastic-line"):
         allowed |= {"n_gauss", "damping"}
+    if model == "cable-eb":
+        allowed |= {"damping_model"}
     if model in ("continuum", "neo-hookean"):
         allowed |= {"damping"}
     _unused(ctx, "force", data, allowed, f"to model '{model}'")
     if model not in RULE_MODELS:
         vals.pop("rule", None)  # the schema default applies to the rule models only
+    if "damping_model" in vals and "damping" not in vals:
+        raise ctx.error("force", "key 'damping_model' needs key 'damping' (the factors it applies)")
     if "damping" in vals:
         n = 1 if model == "elastic-line" else 2
         if len(vals["damping"]) != n or min(vals["damping"]) < 0:

@@ -204,6 +204,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "poisson_remedy": Field("str", choices=("none", "centreline")),
         "n_gauss": Field("posint"),
         "damping": Field("numbers"),
+        # cable-eb: f = 1 (Kelvin–Voigt) or 1/(1 + 2ε) (viscoelastic, thesis Eq. 4.16–4.21)
+        "damping_model": Field("str", choices=("kelvin-voigt", "viscoelastic")),
     },
     "gravity": {
         "g": Field("vector", required=True),
