@@ -18,13 +18,15 @@ import numpy as np
 from solver._jit import njit
 from solver.contact.base import friction_scalar as _friction_shape
 
-__all__ = ["belt_pair_jacobian", "belt_pairs"]
+__all__ = ["belt_pair_axis_jacobian", "belt_pair_jacobian", "belt_pairs"]
 
 
 @njit(inline="always")
-def _pair(p, pd, c, cd, a, R, om, k_n, c_n, n, wv, v):
-    """Geometry and kinematics of one pair; fills ``n``, ``wv = a × d``, ``v`` (3,) in place and
-    returns ``(s, ρ, n·v, p_n)`` (``p_n`` before the activity test)."""
+def _pair(p, pd, c, cd, a, R, W, k_n, c_n, n, wv, v):
+    """Geometry and kinematics of one pair; fills ``n``, ``wv = a × d``, ``v = ṗ − ċ − W d``
+    (3,) in place and returns ``(s, ρ, n·v, p_n)`` (``p_n`` before the activity test). ``W``
+    (3, 3) is the wheel's velocity gradient: ``ω [a]ₓ`` of a planar wheel, ``Ȧ Aᵀ`` of a spatial
+    one (the same numbers to the last bit for ``W = ω [e_z]ₓ``: the zero entries add nothing)."""
     d0, d1, d2 = p[0] - c[0], p[1] - c[1], p[2] - c[2]
     s = d0 * a[0] + d1 * a[1] + d2 * a[2]
     r0, r1, r2 = d0 - s * a[0], d1 - s * a[1], d2 - s * a[2]
@@ -35,13 +37,13 @@ def _pair(p, pd, c, cd, a, R, om, k_n, c_n, n, wv, v):
     wv[1] = a[2] * d0 - a[0] * d2
     wv[2] = a[0] * d1 - a[1] * d0
     for i in range(3):
-        v[i] = pd[i] - cd[i] - om * wv[i]
+        v[i] = pd[i] - cd[i] - (W[i, 0] * d0 + W[i, 1] * d1 + W[i, 2] * d2)
     nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2]
     return s, rho, nv, k_n * (R - rho) - c_n * nv
 
 
 @njit
-def belt_pairs(p, pd, c, cd, a, R, w, om, area, k_n, c_n, mu, c_t):
+def belt_pairs(p, pd, c, cd, a, R, w, W, area, k_n, c_n, mu, c_t):
     """Forces and state of every pair.
 
     Parameters
@@ -50,8 +52,11 @@ def belt_pairs(p, pd, c, cd, a, R, w, om, area, k_n, c_n, mu, c_t):
         Contact point positions and velocities [m, m/s] (planar meshes padded with z = 0).
     c, cd, a : ndarray (K, 3)
         Wheel centres, their velocities and unit axes.
-    R, w, om : ndarray (K,)
-        Radii [m], widths [m], angular velocities [rad/s].
+    R, w : ndarray (K,)
+        Radii [m], widths [m].
+    W : ndarray (K, 3, 3)
+        Velocity gradients of the wheels [1/s]: a wheel's material point at ``p`` moves with
+        ``ċ + W (p − c)``.
     area : ndarray (E, P)
         Reference area of each point [m²].
     k_n, c_n, mu, c_t : float
@@ -81,7 +86,7 @@ def belt_pairs(p, pd, c, cd, a, R, w, om, area, k_n, c_n, mu, c_t):
             for ik in range(K):
                 nn, ww = n[ie, ip, ik], wv[ie, ip, ik]
                 s, r, nv, pnk = _pair(p[ie, ip], pd[ie, ip], c[ik], cd[ik], a[ik], R[ik],
-                                      om[ik], k_n, c_n, nn, ww, v)
+                                      W[ik], k_n, c_n, nn, ww, v)
                 rho[ie, ip, ik] = r
                 vt0, vt1, vt2 = v[0] - nv * nn[0], v[1] - nv * nn[1], v[2] - nv * nn[2]
                 tm = math.sqrt(vt0 * vt0 + vt1 * vt1 + vt2 * vt2)
@@ -101,11 +106,12 @@ def belt_pairs(p, pd, c, cd, a, R, w, om, area, k_n, c_n, mu, c_t):
 
 
 @njit
-def belt_pair_jacobian(p, pd, c, cd, a, R, om, area, active, k_n, c_n, mu, c_t):
+def belt_pair_jacobian(p, pd, c, cd, a, R, W, area, active, k_n, c_n, mu, c_t):
     """``∂f/∂p``, ``∂f/∂ṗ`` and ``[a]ₓ`` ``(m, 3, 3)`` on the ``m`` active pairs, with their
     indices ``(ie, ip, ik)`` in C order (arguments as :func:`belt_pairs`, ``active`` its mask).
 
-    ``∂f/∂ω = −F_ṗ (a × d)`` follows in the caller (``ω`` enters like a velocity).
+    ``∂f/∂ω = −F_ṗ (a × d)`` of a planar wheel follows in the caller (``ω`` enters like a
+    velocity).
     """
     E, P, K = active.shape
     m = 0
@@ -124,18 +130,18 @@ def belt_pair_jacobian(p, pd, c, cd, a, R, om, area, active, k_n, c_n, mu, c_t):
                     continue
                 idx[0, j], idx[1, j], idx[2, j] = ie, ip, ik
                 _, rho, nv, pn = _pair(p[ie, ip], pd[ie, ip], c[ik], cd[ik], a[ik], R[ik],
-                                       om[ik], k_n, c_n, n, wv, v)
-                _pair_derivatives(a[ik], om[ik], area[ie, ip], n, v, rho, nv, pn,
+                                       W[ik], k_n, c_n, n, wv, v)
+                _pair_derivatives(a[ik], W[ik], area[ie, ip], n, v, rho, nv, pn,
                                   k_n, c_n, mu, c_t, vt, Fp[j], Fpd[j], ax[j])
                 j += 1
     return idx, Fp, Fpd, ax
 
 
 @njit(inline="always")
-def _pair_derivatives(a, om, A, n, v, rho, nv, pn, k_n, c_n, mu, c_t, vt, Fp, Fpd, ax):
+def _pair_derivatives(a, W, A, n, v, rho, nv, pn, k_n, c_n, mu, c_t, vt, Fp, Fpd, ax):
     """Fill ``Fp = ∂f/∂p``, ``Fpd = ∂f/∂ṗ`` and ``ax = [a]ₓ`` (3, 3) of one active pair.
 
-    With ``N = ∂n/∂p = (I − a aᵀ − n nᵀ)/ρ``, ``∂v/∂p = −ω [a]ₓ``, ``∂v/∂ṗ = I``,
+    With ``N = ∂n/∂p = (I − a aᵀ − n nᵀ)/ρ``, ``∂v/∂p = −W``, ``∂v/∂ṗ = I``,
     ``P_t = I − n nᵀ``, ``M_t = h I + g κ² v_t v_tᵀ`` (``κ = c_t/(μ p_n)``):
     ``∂p_n = −c_d ∂(n·v) − k ∂ρ``, ``∂v_t = P_t ∂v − (n vᵀ + (n·v) I) ∂n``,
     ``∂f = A [n ∂p_nᵀ + p_n ∂n − c_t (M_t ∂v_t − (g σ²/p_n) v_t ∂p_nᵀ)]``.
@@ -157,7 +163,7 @@ def _pair_derivatives(a, om, A, n, v, rho, nv, pn, k_n, c_n, mu, c_t, vt, Fp, Fp
         for k in range(3):
             eye = 1.0 if i == k else 0.0
             N[i, k] = (eye - a[i] * a[k] - n[i] * n[k]) / rho
-            dvp[i, k] = -om * ax[i, k]
+            dvp[i, k] = -W[i, k]
     dpn_p, dpn_pd = np.empty(3), np.empty(3)
     for k in range(3):
         dnv = 0.0
@@ -188,3 +194,57 @@ def _pair_derivatives(a, om, A, n, v, rho, nv, pn, k_n, c_n, mu, c_t, vt, Fp, Fp
                     mt += gk2 * vt[i] * vt[l] * tmp[l, k]
                 dfn = n[i] * dpn[k] + (pn * N[i, k] if key == 0 else 0.0)
                 out[i, k] = A * (dfn - c_t * (mt - hp_pn * vt[i] * dpn[k]))
+
+
+@njit
+def belt_pair_axis_jacobian(p, pd, c, cd, a, R, W, area, ie, ip, ik, k_n, c_n, mu, c_t):
+    """``∂f/∂a`` ``(m, 3, 3)`` of the (active) pairs ``(ie, ip, ik)`` at fixed ``p, ṗ, c, ċ, W``
+    (arguments as :func:`belt_pairs`): a spatial wheel's axis turns with its body.
+
+    With ``r = d − (a·d) a``, ``X = ∂r/∂a = −a dᵀ − (a·d) I``: ``∂ρ = nᵀ X``,
+    ``∂n = (I − n nᵀ) X / ρ``, ``∂v = 0``; then ``∂f`` as in :func:`_pair_derivatives`.
+    """
+    m = ie.size
+    Fa = np.empty((m, 3, 3))
+    n, wv, v, vt = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    X, dn = np.empty((3, 3)), np.empty((3, 3))
+    dpn = np.empty(3)
+    for j in range(m):
+        e, q, k = ie[j], ip[j], ik[j]
+        s, rho, nv, pn = _pair(p[e, q], pd[e, q], c[k], cd[k], a[k], R[k], W[k], k_n, c_n,
+                               n, wv, v)
+        d = p[e, q] - c[k]
+        for i in range(3):
+            vt[i] = v[i] - nv * n[i]
+            for l in range(3):
+                X[i, l] = -a[k, i] * d[l] - (s if i == l else 0.0)
+        for i in range(3):
+            for l in range(3):
+                acc = X[i, l]
+                for t in range(3):
+                    acc -= n[i] * n[t] * X[t, l]
+                dn[i, l] = acc / rho
+        tm = math.sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2])
+        if mu > 0:
+            sigma = c_t * tm / (mu * pn)
+            h, g = _friction_shape(sigma)
+            kap = c_t / (mu * pn)
+        else:
+            sigma, h, g, kap = 0.0, 0.0, 0.0, 0.0
+        gk2, hp_pn = g * kap**2, g * sigma**2 / pn
+        for l in range(3):
+            drho = n[0] * X[0, l] + n[1] * X[1, l] + n[2] * X[2, l]
+            dnv = v[0] * dn[0, l] + v[1] * dn[1, l] + v[2] * dn[2, l]
+            dpn[l] = -c_n * dnv - k_n * drho
+        A = area[e, q]
+        for i in range(3):
+            for l in range(3):
+                # ∂v_t = −(n vᵀ + (n·v) I) ∂n; M_t ∂v_t with M_t = h I + g κ² v_t v_tᵀ
+                mt = 0.0
+                for t in range(3):
+                    dvt_t = -(n[t] * (v[0] * dn[0, l] + v[1] * dn[1, l] + v[2] * dn[2, l])
+                              + nv * dn[t, l])
+                    mt += ((h if i == t else 0.0) + gk2 * vt[i] * vt[t]) * dvt_t
+                Fa[j, i, l] = A * (n[i] * dpn[l] + pn * dn[i, l]
+                                   - c_t * (mt - hp_pn * vt[i] * dpn[l]))
+    return Fa

@@ -35,8 +35,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from solver.contact._belt_jit import belt_pair_jacobian, belt_pairs
+from solver.contact._belt_jit import belt_pair_axis_jacobian, belt_pair_jacobian, belt_pairs
 from solver.contact.base import Contact, ContactLaw, cross, state_key
+from solver.contact.wheels import WheelBodies, reaction, skew
 from solver.errors import SolverError
 from solver.items import SystemView, add_block
 from solver.quadrature import gauss_legendre
@@ -76,6 +77,10 @@ class ContactResult:
         ``dF_dc``, ``dF_dcd`` ``(n_pulleys, 3, 3)``, ``dF_domega`` ``(n_pulleys, 3)`` (wheel
         force), ``dtau_dc``, ``dtau_dcd`` ``(n_pulleys, 3)``. As ``f`` depends on ``p − c`` and
         ``ṗ − ċ`` only, each follows from the pair derivatives with respect to ``p``, ``ṗ``.
+    pairs : dict or None
+        The per-pair arrays of the evaluation (``f (n_el, n_pts, n_pulleys, 3)``, the padded
+        points ``p``, ``pd``, the wheel state; with the derivatives ``Fp``, ``Fpd``, ``idx``):
+        spatial wheels' generalized forces and blocks are assembled from them.
     """
 
     points: np.ndarray
@@ -93,12 +98,15 @@ class ContactResult:
     dtau_dedot: np.ndarray | None = None
     dtau_domega: np.ndarray | None = None
     centre: dict | None = None
+    pairs: dict | None = None
 
 
 @dataclass(frozen=True)
 class Wheel:
     """A pulley, sprocket, road wheel or idler: a circle of ``radius`` about the origin of a
-    planar body of the system, turning with its angle θ about +z, in the plane ``z``.
+    planar body of the system, turning with its angle θ about +z, in the plane ``z``; or a
+    circle about ``centre`` of a spatial body, in the plane normal to its body-frame ``axis``
+    (:mod:`solver.contact.wheels`).
 
     The body may be carried by others (pinned to an arm, on a slider) or have its coordinates
     prescribed by drivers (a pulley on a fixed or moving axis, a driven sprocket): the contact
@@ -107,27 +115,45 @@ class Wheel:
     Parameters
     ----------
     body : str
-        Name of a :class:`~solver.bodies.PlanarBody` (coordinates ``x, y, θ``).
+        Name of a :class:`~solver.bodies.PlanarBody` (coordinates ``x, y, θ``) or a
+        :class:`~solver.bodies.SpatialBody` (``r, u, v, w``).
     radius : float
         Contact radius [m].
     width : float
-        Contact width along z [m] (3-D belts).
+        Contact width along the axis [m] (3-D belts).
     z : float
-        Plane of the wheel [m] (3-D belts).
+        Plane of the wheel [m] (3-D belts): the centre's offset along the body's z axis.
+    axis : (3,) array_like
+        The axis in the body's frame (normalised; default the body's third axis; a planar
+        body's wheel turns about z).
+    centre : (3,) array_like
+        The centre in a spatial body's frame [m] (added to ``z`` along the third axis;
+        a planar body's wheel is centred on its origin).
     """
 
     body: str
     radius: float
     width: float = math.inf
     z: float = 0.0
-
-    axis = (0.0, 0.0, 1.0)
+    axis: tuple = (0.0, 0.0, 1.0)
+    centre: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.radius) and self.radius > 0):
             raise SolverError(f"wheel {self.body!r}: radius must be positive, got {self.radius!r}")
         if not self.width > 0:
             raise SolverError(f"wheel {self.body!r}: width must be positive, got {self.width!r}")
+        for key in ("axis", "centre"):
+            x = np.asarray(getattr(self, key), dtype=float).reshape(-1)
+            if x.shape != (3,) or not np.isfinite(x).all() or (key == "axis" and not x.any()):
+                raise SolverError(f"wheel {self.body!r}: {key} must be 3 finite numbers"
+                                  f"{' (nonzero)' if key == 'axis' else ''}, got {x.tolist()}")
+            object.__setattr__(self, key, tuple(x / np.linalg.norm(x) if key == "axis" else x))
+
+    @property
+    def body_centre(self) -> np.ndarray:
+        """``s_c = centre + z e_3`` ``(3,)`` [m] in the body's frame."""
+        return np.asarray(self.centre) + (0.0, 0.0, self.z)
 
     @property
     def name(self) -> str:
@@ -225,47 +251,57 @@ class BeltContact(Contact):
 
     # -- the force-item protocol -------------------------------------------------------------------
     def bind(self, view: SystemView) -> None:
-        """The mesh must be the system's and the wheels planar bodies of it; records each
-        wheel's coordinates: the angle and the centre where they are system coordinates (or
-        follow one through a relative driver), None where a driver prescribes them."""
+        """The mesh must be the system's and the wheels planar or spatial bodies of it; records
+        each planar wheel's coordinates: the angle and the centre where they are system
+        coordinates (or follow one through a relative driver), None where a driver prescribes
+        them (:class:`~solver.contact.wheels.WheelBodies`: the spatial ones)."""
         if view.model is None or self.mesh is not view.model.mesh:
             raise SolverError(f"contact {self.name!r}: the contact must use the model's mesh")
+        self._bodies = WheelBodies(view, [r.body for r in self.wheels],
+                                   [r.body_centre for r in self.wheels], self._axes,
+                                   f"contact {self.name!r}")
         index, centres, full = [], [], []
-        for r in self.wheels:
-            b = view.body(r.body, f"contact {self.name!r}")
-            if getattr(b, "angle_index", None) != 2 or b.n_coordinates != 3:
-                raise SolverError(
-                    f"contact {self.name!r}: wheel body {r.body!r} is not a planar body"
-                )
-            idx = np.asarray(view.body_index[r.body])
+        for k, idx in enumerate(self._bodies.index):
+            if k in self._bodies.spatial:  # no angle: its blocks are WheelBodies.belt_blocks
+                index.append(None)
+                centres.append(None)
+                continue
             full.append(idx)
             index.append(int(idx[2]) if view.is_free(int(idx[2])) else None)
             free = view.is_free(int(idx[0])) or view.is_free(int(idx[1]))
             centres.append(idx[:2] if free else None)
         self._index, self._centres = index, centres
-        self._full = np.array(full)  # (n_wheels, 3) full coordinates of each wheel body
+        self._full = np.array(full, dtype=np.intp).reshape(-1, 3)  # the planar wheels' bodies
         self._carried = [k for k, c in enumerate(centres) if c is not None]
 
     def omegas(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Angular velocities of the wheels ``(n_wheels,)`` [rad/s] from full velocities."""
-        return v[self._full[:, 2]]
+        """Angular velocities of the wheels about their axes ``(n_wheels,)`` [rad/s] from full
+        velocities (a spatial wheel's: ``a · vee(W)``)."""
+        _, _, a, W = self._bodies.frames(q, v)
+        om = 0.5 * np.stack([W[:, 2, 1] - W[:, 1, 2], W[:, 0, 2] - W[:, 2, 0],
+                             W[:, 1, 0] - W[:, 0, 1]], axis=-1)
+        om = np.einsum("ki,ki->k", om, a)
+        om[self._bodies.planar] = v[self._full[:, 2]]
+        return om
 
     def centres(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray):
         """Wheel centres and their velocities ``(n_wheels, 3)`` each [m, m/s]."""
-        c, cd = np.zeros((len(self.wheels), 3)), np.zeros((len(self.wheels), 3))
-        c[:, :2], cd[:, :2] = q[self._full[:, :2]], v[self._full[:, :2]]
-        c[:, 2] = self._z
-        return c, cd
+        return self._bodies.frames(q, v)[:2]
+
+    def frames(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray):
+        """Wheel axes ``(n_wheels, 3)`` and velocity gradients ``W`` ``(n_wheels, 3, 3)``
+        [1/s] (:meth:`~solver.contact.wheels.WheelBodies.frames`)."""
+        return self._bodies.frames(q, v)[2:]
 
     def energy(self, view: SystemView, t: float, q: np.ndarray) -> tuple[float, float]:
         """``(½ k Σ dA δ₊², 0)`` [J] over the pairs within the wheels' widths: the penalty
         springs' stored energy (elastic), whose negative gradient is the normal force with the
         damper off; damper and friction store nothing."""
         p = self._pad(self._points(view.mesh_coordinates(t, q)))
-        c = self.centres(view, t, q, np.zeros_like(q))[0]
+        c, _, a, _ = self._bodies.frames(q, np.zeros_like(q))
         d = p[:, :, None, :] - c[None, None]  # (n_el, n_pts, n_wheels, 3)
-        s = np.einsum("epki,ki->epk", d, self._axes)
-        rho = np.linalg.norm(d - s[..., None] * self._axes, axis=-1)
+        s = np.einsum("epki,ki->epk", d, a)
+        rho = np.linalg.norm(d - s[..., None] * a, axis=-1)
         delta = np.where(np.abs(s) <= 0.5 * self._widths, self._radii - rho, 0.0)
         delta = np.maximum(delta, 0.0)
         return 0.5 * self.law.stiffness * float((self.area[..., None] * delta**2).sum()), 0.0
@@ -274,8 +310,12 @@ class BeltContact(Contact):
               jacobian: bool = False) -> ContactResult:
         """The :class:`ContactResult` at system state ``(t, q, v)``."""
         e, ed = view.mesh_state(t, q, v)
-        return self.evaluate(t, e, ed, self.omegas(view, t, q, v), jacobian,
-                             self.centres(view, t, q, v))
+        c, cd, a, W = self._bodies.frames(q, v)
+        r = self.evaluate(t, e, ed, self.omegas(view, t, q, v), jacobian, (c, cd),
+                          frames=(a, W) if self._bodies.spatial else None)
+        # the spatial wheels' body states (r, A, ṙ, Ȧ) for their forces and blocks
+        r.pairs["bodies"] = {k: self._bodies.body_state(k, q, v) for k in self._bodies.spatial}
+        return r
 
     def add_forces(self, view, t, q, v, Q) -> None:
         """``Bᵀ Q_c`` on the mesh, the reaction forces and torques on the wheels."""
@@ -283,8 +323,14 @@ class BeltContact(Contact):
         Q[view.mesh_slice] += view.mesh_Bt(r.Q)
         # on every wheel, driven ones included: the system drops (or folds onto a master) what
         # falls on driven coordinates, and a driver's reaction is read from them
-        Q[self._full[:, 2]] += r.torque
-        Q[self._full[:, :2]] += r.wheel_force[:, :2]
+        pl = self._bodies.planar
+        Q[self._full[:, 2]] += r.torque[pl]
+        Q[self._full[:, :2]] += r.wheel_force[pl, :2]
+        for k in self._bodies.spatial:  # the body-point Jacobian of every pair's point
+            rb, A = r.pairs["bodies"][k][:2]
+            pts = r.pairs["p"].reshape(-1, 3)
+            Q[self._bodies.index[k]] += reaction((pts - rb) @ A,
+                                                 r.pairs["f"][:, :, k].reshape(-1, 3))
 
     def add_tangent_parts(self, view, t, q, v, parts_K, parts_C) -> None:
         """Entries of ``−∂/∂(q, v)`` of the contact forces and torques, as pattern parts: the
@@ -348,7 +394,7 @@ class BeltContact(Contact):
         """Dense blocks ``(rows, cols, K, C)`` of ``−∂/∂(q, v)`` that couple the centres of
         wheels carried by bodies to the mesh, to themselves and to their angles."""
         if not self._carried:
-            return []
+            return self._spatial_blocks(view, r)
         c, B = r.centre, view.mesh_B_dense()
         mesh = np.arange(view.mesh_slice.start, view.mesh_slice.stop)
 
@@ -366,6 +412,46 @@ class BeltContact(Contact):
                 (ic, ia, z, -c["dF_domega"][k, :2, None]),
                 (ia, ic, -c["dtau_dc"][k, None, :2], -c["dtau_dcd"][k, None, :2]),
             ]
+        return out + self._spatial_blocks(view, r)
+
+    def _spatial_blocks(self, view: SystemView, r: ContactResult) -> list:
+        """Dense blocks ``(rows, cols, K, C)`` of ``−∂/∂(q, v)`` that couple spatial wheels'
+        bodies to the mesh and to themselves (:meth:`WheelBodies.belt_blocks`, the mesh rows
+        and columns through the pairs' shape functions and ``B``)."""
+        k_ = r.pairs
+        if not self._bodies.spatial or not k_["idx"][0].size:
+            return []
+        ie, ip, ik = k_["idx"]
+        c, cd, a, R, _ = k_["wheel"]
+        law, d, nc = self.law, self.dim, self.mesh.n_coordinates
+        B = view.mesh_B_dense()
+        mesh = np.arange(view.mesh_slice.start, view.mesh_slice.stop)
+
+        def on_mesh(X, dofs, S):  # Σ_pairs Sᵀ X (m, 3, n) -> (n_mesh, n), through B
+            vals = (S[:, :, None, None] * X[:, None, :d, :]).reshape(-1, X.shape[2])
+            out = np.zeros((nc, X.shape[2]))
+            np.add.at(out, dofs.ravel(), vals)
+            return out if B is None else B.T @ out
+
+        out = []
+        for k in self._bodies.spatial:
+            sel = np.flatnonzero(ik == k)
+            if not sel.size:
+                continue
+            e_, p_ = ie[sel], ip[sel]
+            Fa = belt_pair_axis_jacobian(k_["p"], k_["pd"], c, cd, a, R, k_["W"], self.area,
+                                         e_, p_, ik[sel], law.stiffness, law.damping, law.mu,
+                                         law.slope)
+            pts = np.stack([k_["p"][e_, p_], k_["pd"][e_, p_]])
+            Jq, Jv, Hq, Hv, Bq, Bv = self._bodies.belt_blocks(
+                k, k_["bodies"][k], pts, k_["Fp"][sel], k_["Fpd"][sel], Fa, k_["f"][e_, p_, k])
+            dofs, S, idx = self.dof_map[e_], self.S[e_, p_], self._bodies.index[k]
+            Hq, Hv = (np.swapaxes(H, 1, 2) for H in (Hq, Hv))
+            out += [
+                (mesh, idx, -on_mesh(Jq, dofs, S), -on_mesh(Jv, dofs, S)),
+                (idx, mesh, -on_mesh(Hq, dofs, S).T, -on_mesh(Hv, dofs, S).T),
+                (idx, idx, -Bq, -Bv),
+            ]
         return out
 
     # -- geometry of the point set -----------------------------------------------------------------
@@ -377,10 +463,16 @@ class BeltContact(Contact):
     def _pad(self, x: np.ndarray) -> np.ndarray:
         return x if self.dim == 3 else np.concatenate([x, np.zeros(x.shape[:-1] + (1,))], -1)
 
-    def _wheel_state(self, omega: np.ndarray, centres):
-        c, cd = (np.ascontiguousarray(x, dtype=float).reshape(len(self.wheels), 3) for x in centres)
-        return (c, cd, self._axes, self._radii, self._widths,
-                np.asarray(omega, dtype=float).reshape(-1))
+    def _wheel_state(self, omega: np.ndarray, centres, frames=None):
+        """``c, ċ, a, R, w`` and the wheels' rates: ``omega (n_wheels,)`` about the fixed axes,
+        or, with ``frames = (a, W)``, the axes and velocity gradients ``W (n_wheels, 3, 3)``."""
+        n = len(self.wheels)
+        c, cd = (np.ascontiguousarray(x, dtype=float).reshape(n, 3) for x in centres)
+        if frames is None:
+            return (c, cd, self._axes, self._radii, self._widths,
+                    np.asarray(omega, dtype=float).reshape(-1))
+        a, W = (np.ascontiguousarray(x, dtype=float) for x in frames)
+        return c, cd, a.reshape(n, 3), self._radii, self._widths, W.reshape(n, 3, 3)
 
     def evaluate(
         self,
@@ -390,6 +482,7 @@ class BeltContact(Contact):
         omega: np.ndarray,
         jacobian: bool = False,
         centres: tuple[np.ndarray, np.ndarray] = None,
+        frames: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> ContactResult:
         """Contact forces at time ``t``.
 
@@ -405,17 +498,21 @@ class BeltContact(Contact):
             Also return the exact derivatives.
         centres : (ndarray (n_wheels, 3), ndarray (n_wheels, 3))
             Wheel centres and their velocities [m, m/s].
+        frames : (ndarray (n_wheels, 3), ndarray (n_wheels, 3, 3)) or None
+            Axes and velocity gradients ``W`` [1/s] of wheels that turn in space (spatial
+            bodies: ``W = Ȧ Aᵀ``; ``omega`` is then only reported); None: the fixed axes and
+            ``W = ω [a]ₓ``.
         """
         if centres is None:
             raise SolverError("BeltContact.evaluate: the wheel centres and velocities are needed")
         om = np.asarray(omega, dtype=float).reshape(-1)
         if om.shape != (len(self.wheels),):
             raise SolverError(f"BeltContact: omega must have {len(self.wheels)} values")
-        c, cd, a, R, w, om = self._wheel_state(om, centres)
+        c, cd, a, R, w, om = self._wheel_state(om, centres, frames)
         # The Newton matrix is built at the state whose residual was just evaluated: the pair
         # forces of that call are reused (the same inputs to the last bit, the same numbers).
         law = self.law
-        key = state_key(e, edot, om, c, cd,
+        key = state_key(e, edot, om, c, cd, a,
                         params=(law.stiffness, law.damping, law.mu, law.slope))
         if self._last is not None and self._last[0] == key:
             p, pp, ppd, k = self._last[1:]
@@ -426,7 +523,7 @@ class BeltContact(Contact):
             self._last = (key, p, pp, ppd, k)
         if jacobian:
             k = self._pairs(pp, ppd, c, cd, a, R, w, om, True, forces=k)
-        return self._assemble(p, k, jacobian)
+        return self._assemble(p, {**k, "p": pp, "pd": ppd, "wheel": (c, cd, a, R, w)}, jacobian)
 
     def _pairs(self, p, pd, c, cd, a, R, w, om, jacobian, forces=None):
         """Per (element, point, pulley) forces and, on the active pairs, their derivatives
@@ -435,15 +532,16 @@ class BeltContact(Contact):
         ``forces``: this call's pair forces from an earlier call at the same inputs (a new dict
         is returned; that one is not modified)."""
         law = self.law
+        W = om if np.ndim(om) == 3 else om[:, None, None] * skew(a)  # ω [a]ₓ of fixed axes
         args = (np.ascontiguousarray(p), np.ascontiguousarray(pd), c, cd, a, R)
         lw = (law.stiffness, law.damping, law.mu, law.slope)
         out = forces
         if out is None:
-            f, pn, slip, wv, n, rho, active = belt_pairs(*args, w, om, self.area, *lw)
+            f, pn, slip, wv, n, rho, active = belt_pairs(*args, w, W, self.area, *lw)
             out = {"f": f, "pn": pn, "slip": slip, "wv": wv, "n": n, "rho": rho, "a": a,
-                   "active": active}
+                   "W": W, "active": active}
         if jacobian:
-            idx, Fp, Fpd, ax = belt_pair_jacobian(*args, om, self.area, out["active"], *lw)
+            idx, Fp, Fpd, ax = belt_pair_jacobian(*args, W, self.area, out["active"], *lw)
             out = {**out, "Fp": Fp, "Fpd": Fpd, "ax": ax, "idx": tuple(idx)}
         return out
 
@@ -464,6 +562,7 @@ class BeltContact(Contact):
             torque=tau_pts.sum(axis=(0, 1)),
             tangential=tang.sum(axis=(0, 1)),
             wheel_force=-f3.sum(axis=(0, 1)),
+            pairs=k,
         )
         if jacobian:
             res.update(self._assemble_jacobian(k, f3))
