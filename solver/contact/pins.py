@@ -56,6 +56,7 @@ from solver.contact._pins_jit import (
     pin_wheel_tangent,
 )
 from solver.contact.base import Contact, ContactLaw, state_key
+from solver.contact.wheels import WheelBodies, reaction
 from solver.errors import SolverError
 from solver.items import SystemView
 from solver.markers import BodyPoint, MeshPoint, kron_rows
@@ -303,15 +304,26 @@ class PinContact(Contact):
         them (``p = S e``, ``e = B q + b``); body pins follow their bodies' ``x, y, θ``."""
         who = f"contact {self.name!r}"
         self._last = None  # (inputs' state_key, last _evaluate): a new binding starts afresh
-        self._wheel_idx = np.array([self._planar(view, w.body, who) for w in self.wheels],
+        self._bodies = WheelBodies(view, [w.body for w in self.wheels],
+                                   np.zeros((len(self.wheels), 3)),
+                                   np.tile([0.0, 0.0, 1.0], (len(self.wheels), 1)), who)
+        self._spatial = bool(self._bodies.spatial)
+        if self._spatial and self._bodies.planar:
+            raise SolverError(f"{who}: the wheels of one pin table are all planar or all "
+                              "spatial bodies")
+        self._wheel_idx = np.array([] if self._spatial else self._bodies.index,
                                    dtype=np.intp).reshape(-1, 3)  # (0, 3) on the ground
         mesh = [k for k, p in enumerate(self.points) if isinstance(p, MeshPoint)]
         body = [k for k, p in enumerate(self.points) if isinstance(p, BodyPoint)]
+        if self._spatial and (body or view.part(self.points[mesh[0]].part).model.mesh.element.dim
+                              != 3):
+            raise SolverError(f"{who}: pins on spatial wheels are points of a 3-D mesh")
         self._mesh_pins, self._body_pins = np.array(mesh, int), np.array(body, int)
-        cm, Lm = self._mesh_lifts(view, mesh, who) if mesh else (np.zeros((0, 1), int), None)
+        nr = 3 if self._spatial else 2  # the pins' components: in space, or in the x-y plane
+        cm, Lm = self._mesh_lifts(view, mesh, who, nr) if mesh else (np.zeros((0, 1), int), None)
         width = max(cm.shape[1], 3 if body else 1)
         cols = np.zeros((len(self.points), width), dtype=np.intp)
-        self._L0 = np.zeros((len(self.points), 2, width))
+        self._L0 = np.zeros((len(self.points), nr, width))
         if mesh:  # pad with the pin's first column: zero coefficients add nothing
             cols[mesh] = np.concatenate([cm, np.repeat(cm[:, :1], width - cm.shape[1], 1)], 1)
             self._L0[mesh, :, : cm.shape[1]] = Lm
@@ -334,10 +346,11 @@ class PinContact(Contact):
             raise SolverError(f"{who}: body {body!r} is not a planar body")
         return np.asarray(view.body_index[body], dtype=np.intp)
 
-    def _mesh_lifts(self, view: SystemView, pins: list, who: str):
-        """``S (2 m, n_e)`` with ``p = S e`` (the pins' x–y components: a 3-D mesh's pins act in
-        the wheels' plane, the teeth being wide), and per pin its nonzero columns of ``S B`` (on
-        the system coordinates) and their dense ``(2, w)`` values. All pins are on one part."""
+    def _mesh_lifts(self, view: SystemView, pins: list, who: str, nr: int = 2):
+        """``S (nr m, n_e)`` with ``p = S e`` (``nr = 2``: the pins' x–y components, a 3-D
+        mesh's pins acting in the planar wheels' plane, the teeth being wide; 3 on spatial
+        wheels), and per pin its nonzero columns of ``S B`` (on the system coordinates) and their
+        dense ``(nr, w)`` values. All pins are on one part."""
         part = {self.points[k].part for k in pins}
         if len(part) > 1:
             raise SolverError(f"{who}: mesh pins on several parts {sorted(part)}: one table "
@@ -354,35 +367,36 @@ class PinContact(Contact):
                 raise SolverError(f"{who}: pin {k} names element {pt.element} of "
                                   f"{model.mesh.n_elements}")
             # rows x, y of the position: interleaved components (x, y[, z]) per shape function
-            S = kron_rows(view.fixed_shape(pt.element, pt.x, 0), d)[:2]
+            S = kron_rows(view.fixed_shape(pt.element, pt.x, 0), d)[:nr]
             r = view.element_rows(pt.element)
-            rows.append(np.repeat([2 * i, 2 * i + 1], r.size))
-            cols.append(np.tile(r, 2))
+            rows.append(np.repeat(nr * i + np.arange(nr), r.size))
+            cols.append(np.tile(r, nr))
             vals.append(S.ravel())
         n_e = model.B.shape[0]
         self._S = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
-                                np.concatenate(cols))), shape=(2 * len(pins), n_e))
+                                np.concatenate(cols))), shape=(nr * len(pins), n_e))
         SB = sp.csr_matrix(self._S @ model.B)
         SB.eliminate_zeros()
-        per = [np.union1d(SB[2 * i].indices, SB[2 * i + 1].indices) for i in range(len(pins))]
+        per = [np.unique(SB[nr * i : nr * i + nr].indices) for i in range(len(pins))]
         w = max(1, max(c.size for c in per))
         C = np.zeros((len(pins), w), dtype=np.intp)
-        L = np.zeros((len(pins), 2, w))
+        L = np.zeros((len(pins), nr, w))
         for i, c in enumerate(per):  # once, at assembly
             c = c if c.size else np.zeros(1, dtype=np.intp)
             C[i, : c.size], C[i, c.size :] = c, c[0]
-            L[i, :, : c.size] = SB[2 * i : 2 * i + 2][:, c].toarray()
+            L[i, :, : c.size] = SB[nr * i : nr * i + nr][:, c].toarray()
         return C + view.mesh_slice.start, L
 
     # -- kinematics ------------------------------------------------------------------------------
     def _pins(self, view: SystemView, t: float, x: np.ndarray, xd: np.ndarray):
         """Pin centres and velocities ``(n_pins, 2)`` and the lifts ``∂p/∂x[cols]``
         ``(n_pins, 2, w)`` at full coordinates ``x``, velocities ``xd``."""
-        P, Pd, L = np.zeros((len(self.points), 2)), np.zeros((len(self.points), 2)), self._L0
+        nr = self._L0.shape[1]
+        P, Pd, L = np.zeros((len(self.points), nr)), np.zeros((len(self.points), nr)), self._L0
         if self._mesh_pins.size:
             e, ed = self._view.mesh_state(t, x, xd)
-            P[self._mesh_pins] = (self._S @ e).reshape(-1, 2)
-            Pd[self._mesh_pins] = (self._S @ ed).reshape(-1, 2)
+            P[self._mesh_pins] = (self._S @ e).reshape(-1, nr)
+            Pd[self._mesh_pins] = (self._S @ ed).reshape(-1, nr)
         if self._body_pins.size:
             L = L.copy()
             body_pin_kinematics(x, xd, self._body_idx, self._body_s, self._body_pins, P, Pd, L)
@@ -392,6 +406,8 @@ class PinContact(Contact):
         """Per (pin, wheel): the active feature (tip/rim or gap), penetration, normal, relative
         velocity, forces (:func:`~solver.contact._pins_jit.pin_wheel_pairs`); arrays
         ``(n_pins, n_wheels, ...)`` and the wheels' rates ``om``."""
+        if self._spatial:
+            return self._spatial_pairs(P, Pd, x, xd)
         iw, law = self._wheel_idx, self.law
         om = xd[iw[:, 2]]
         om.setflags(write=False)
@@ -400,6 +416,70 @@ class PinContact(Contact):
             self._rc, self._free, self._phase, self.weights, law.stiffness, law.damping,
             law.slope, law.mu)
         return dict(_fields(out, active), om=om)
+
+    def _spatial_pairs(self, P, Pd, x, xd) -> dict:
+        """The planar law of each spatial wheel in its body's frame
+        (:meth:`~solver.contact.wheels.WheelBodies.pin_frame`): per wheel the kernels' fields
+        (``local``), the body state (``bodies``), and over all wheels the force on the pins
+        ``f = A E f_l`` ``(n_pins, n_wheels, 3)``, ``delta, fn, slip, k, active`` ``(n_pins,
+        n_wheels)``; ``Pd`` the pins' velocities."""
+        law, z2, z1 = self.law, np.zeros((1, 2)), np.zeros(1)
+        local, bodies = [], []
+        f = np.zeros((P.shape[0], len(self.wheels), 3))
+        for k in range(len(self.wheels)):
+            b = self._bodies.body_state(k, x, xd)
+            s, sig = self._bodies.pin_frame(k, b, P, Pd)
+            one = slice(k, k + 1)
+            out, active = pin_wheel_pairs(
+                np.ascontiguousarray(s[:, :2]), np.ascontiguousarray(sig[:, :2]), z2, z2, z1,
+                z1, self._reach[one], self._teeth[one], self._rc[one], self._free[one],
+                self._phase[one], self.weights, law.stiffness, law.damping, law.slope, law.mu)
+            local.append(_fields(out, active))
+            bodies.append(b)
+            f[:, k] = local[-1]["f"][:, 0] @ b[1][:, :2].T
+        f.setflags(write=False)
+        out = {key: np.concatenate([fl[key] for fl in local], axis=1)
+               for key in ("delta", "fn", "slip", "k", "active")}
+        return dict(out, local=local, bodies=bodies, f=f, Pd=Pd)
+
+    def _spatial_result(self, P, k) -> PinResult:
+        """:class:`PinResult` of pins on spatial wheels (3-D forces; torques about the
+        wheels' axes ``w``)."""
+        f = k["f"]
+        tau = np.array([b[1][:, 2] @ np.cross(P - b[0], -f[:, j]).sum(axis=0)
+                        for j, b in enumerate(k["bodies"])])
+        return PinResult(points=P, force=f.sum(axis=1), penetration=k["delta"],
+                         normal_force=k["fn"], slip=k["slip"], torque=tau,
+                         wheel_force=-f.sum(axis=0), total=f.sum(axis=(0, 1)))
+
+    def _spatial_tangent(self, P, L, k):
+        """COO ``(rows, cols, K, C)`` of pins on spatial wheels: the planar law's ``∂f_l`` of
+        each active pair (:func:`~solver.contact._pins_jit.pin_wheel_tangent` in the body's
+        frame, unit lifts) through :meth:`~solver.contact.wheels.WheelBodies.pin_blocks`."""
+        n, w = P.shape[0], L.shape[2]
+        unit = np.broadcast_to(np.eye(2), (n, 2, 2)).copy()
+        none, no_body = np.full(n, -1, dtype=np.intp), np.zeros((0, 3), dtype=np.intp)
+        out = []
+        for j, (fl, b) in enumerate(zip(k["local"], k["bodies"], strict=True)):
+            ip = np.flatnonzero(fl["active"][:, 0])
+            if not ip.size:
+                continue
+            Kl, Cl = pin_wheel_tangent(
+                ip, np.zeros(ip.size, dtype=np.intp),
+                *(fl[key] for key in ("d", "W", "r", "s", "b", "n", "v", "vn", "fn", "f", "k",
+                                      "c", "ct", "h", "g", "sigma", "vt")),
+                np.zeros(1), self.law.mu, unit, none, no_body, np.zeros(1))
+            Kz, Cz = self._bodies.pin_blocks(j, b, P[ip], k["Pd"][ip], fl["f"][ip, 0],
+                                             -Kl[:, :2, :2], -Cl[:, :2, :2])
+            Lz = np.zeros((ip.size, 15, w + 12))
+            Lz[:, :3, :w], Lz[:, 3:, w:] = L[ip], np.eye(12)
+            LzT = np.swapaxes(Lz, 1, 2)
+            cols = np.concatenate([self._cols[ip], np.tile(self._bodies.index[j],
+                                                           (ip.size, 1))], axis=1)
+            out.append(self._coo(cols, -LzT @ Kz @ Lz, -LzT @ Cz @ Lz))
+        if not out:
+            return (np.zeros(0, np.intp),) * 2 + (np.zeros(0),) * 2
+        return tuple(np.concatenate(x) for x in zip(*out, strict=True))
 
     def _evaluate(self, view, t, x, xd):
         """``(P, L, pairs)`` at ``(t, x, xd)``: the last call's when its inputs are the same to
@@ -419,6 +499,8 @@ class PinContact(Contact):
               jacobian: bool = False) -> PinResult:
         """The :class:`PinResult` at full coordinates ``(t, q, v)``."""
         P, _, k = self._evaluate(view, t, q, v)
+        if self._spatial:
+            return self._spatial_result(P, k)
         f, d = k["f"], k["d"]
         tau = (d[..., 1] * f[..., 0] - d[..., 0] * f[..., 1]).sum(axis=0)
         return PinResult(points=P, force=f.sum(axis=1), penetration=k["delta"],
@@ -438,15 +520,23 @@ class PinContact(Contact):
     def add_forces(self, view, t, q, v, Q) -> None:
         """``Lᵀ f`` on the pins' coordinates, ``−Σ f`` and the torques on the wheels'
         (:func:`~solver.contact._pins_jit.pin_add_forces`)."""
-        _, L, k = self._evaluate(view, t, q, v)
+        P, L, k = self._evaluate(view, t, q, v)
+        if self._spatial:  # Lᵀ f on the pins, G(s)ᵀ (−f) on the wheels' bodies
+            np.add.at(Q, self._cols, np.einsum("pij,pi->pj", L, k["f"].sum(axis=1)))
+            for j, b in enumerate(k["bodies"]):
+                Q[self._bodies.index[j]] += reaction((P - b[0]) @ b[1], k["f"][:, j])
+            return
         pin_add_forces(Q, self._cols, L, k["f"], k["d"], self._wheel_idx)
 
     def tangent_entries(self, view, t, q, v):
         """``K = −∂Q/∂q``, ``C = −∂Q/∂v`` of the active pairs as COO entries: each pair's
         ``(5, 5)`` derivatives in ``(p, c, θ)`` and ``(ṗ, ċ, ω)`` lifted onto the pin's and the
         wheel's coordinates, with the rotation terms of body pins (``∂ṗ/∂θ``, ``∂Lᵀ/∂θ f``):
-        :func:`~solver.contact._pins_jit.pin_wheel_tangent`."""
-        _, L, k = self._evaluate(view, t, q, v)
+        :func:`~solver.contact._pins_jit.pin_wheel_tangent` (spatial wheels:
+        :meth:`_spatial_tangent`)."""
+        P, L, k = self._evaluate(view, t, q, v)
+        if self._spatial:
+            return self._spatial_tangent(P, L, k)
         ip, iw = np.nonzero(k["active"])
         if not ip.size:
             return (np.zeros(0, np.intp),) * 2 + (np.zeros(0),) * 2

@@ -168,3 +168,43 @@ class WheelBodies:
         Bq = reaction_derivative(s, f, Jq, ds).sum(axis=0)
         Bv = reaction_derivative(s, f, Jv, np.zeros_like(ds)).sum(axis=0)
         return Jq, Jv, Hq, Hv, Bq, Bv
+
+    def pin_frame(self, k: int, body, P: np.ndarray, Pd: np.ndarray) -> tuple:
+        """Pins ``P, Ṗ (n, 3)`` in the frame of spatial wheel ``k``'s body (``r, A, ṙ, Ȧ`` =
+        ``body``): ``s = Aᵀ (p − r)`` and the relative velocity ``σ = Aᵀ (ṗ − ṙ − Ȧ s)``, where
+        the planar tooth law acts on ``(s_x, s_y)``, ``(σ_x, σ_y)``."""
+        r, A, rd, Ad = body
+        s = (P - r) @ A
+        return s, (Pd - rd - s @ Ad.T) @ A
+
+    def pin_blocks(self, k: int, body, P, Pd, fl, Fs, Fv) -> tuple:
+        """``∂Q_z/∂z``, ``∂Q_z/∂ż`` ``(m, 15, 15)`` of pins on spatial wheel ``k``, on ``z = (p,
+        x_b)`` (the pin's position, the body's 12 coordinates) with ``Q_z = (f, G(s)ᵀ(−f))``,
+        ``f = A E f_l`` the force on the pin from the planar law's ``f_l (m, 2)`` and its
+        derivatives ``Fs = ∂f_l/∂s_xy``, ``Fv = ∂f_l/∂σ_xy`` ``(m, 2, 2)``.
+
+        ``∂s/∂p = Aᵀ``; ``∂σ/∂p = −Aᵀ Ȧ Aᵀ``, ``∂σ_j/∂u_j ∋ (ṗ − ṙ − Ȧ s)ᵀ``, ``∂σ/∂x_b ∋
+        −Aᵀ Ȧ ∂s/∂x_b``; ``∂σ/∂ṗ = Aᵀ``, ``∂σ/∂ẋ_b = −Aᵀ G(s)``; ``∂f/∂u_j ∋ (E f_l)_j I``.
+        """
+        r, A, rd, Ad = body
+        m = P.shape[0]
+        s, sd = self.pin_frame(k, body, P, Pd)
+        vrel = Pd - rd - s @ Ad.T
+        _, dsb = _point_in_body(P, r, A)
+        ds = np.concatenate([np.broadcast_to(A.T, (m, 3, 3)), dsb], axis=2)  # (m, 3, 15)
+        AtAd = A.T @ Ad
+        dsig = -AtAd @ ds
+        for j in range(3):
+            dsig[:, j, 6 + 3 * j : 9 + 3 * j] += vrel
+        dsig_d = np.concatenate([np.broadcast_to(A.T, (m, 3, 3)), -A.T @ body_jacobian(s)], 2)
+        AE = A[:, :2]
+        df = AE @ (Fs @ ds[:, :2] + Fv @ dsig[:, :2])
+        for j in range(2):
+            df[:, :, 6 + 3 * j : 9 + 3 * j] += fl[:, j, None, None] * np.eye(3)
+        dfd = AE @ (Fv @ dsig_d[:, :2])
+        f = fl @ AE.T
+        Kz, Cz = np.empty((m, 15, 15)), np.empty((m, 15, 15))
+        Kz[:, :3], Cz[:, :3] = df, dfd
+        Kz[:, 3:] = reaction_derivative(s, f, df, ds)
+        Cz[:, 3:] = reaction_derivative(s, f, dfd, np.zeros_like(ds))
+        return Kz, Cz

@@ -63,7 +63,7 @@ def _belt(spatial: bool, mu=0.3, slope=1e5):
 
 def _pins(spatial: bool, mu=0.3, slope=1e5):
     """Mesh pins along a 3-D cable across the top of a sprocket (gaps, flanks, tips)."""
-    mesh = _cable(y=RS - 0.004)
+    mesh = _cable(n=6, y=RS - 0.004)
     model = AncfModel(mesh, "cable-eb", Material(E=1e8, rho=1000.0))
     pins = [MeshPoint(k, (x, 0.0, 0.0)) for k in (2, 3) for x in (0.0, 0.02, 0.05, 0.08)]
     contact = PinContact(pins, [Sprocket("w", RS, N, RP, RT, RA, math.pi / 2)],
@@ -165,16 +165,22 @@ def _fd(fun, x0, h):
 @pytest.mark.parametrize("make", [_belt, _pins])
 @pytest.mark.parametrize("regime", ["sliding", "sticking"])
 def test_tangents_are_exact_on_the_spatial_wheel(make, regime):
-    slope, vel = (1e5, 0.3) if regime == "sliding" else (1e7, 1e-5)
+    # sliding: slip speeds ≫ the creep μ f_n / c_t; sticking: ≪ it
+    slope, vel = (1e6, 2.0) if regime == "sliding" else (1e7, 1e-5)
     system, contact = make(True, slope=slope)
     q, v = _state(system, dv=vel)
     i = system.body_index["w"]
-    Rm = _rotation(3)  # a wheel tilted out of the plane a little, turning about all axes
-    tilt = np.linalg.matrix_power(Rm, 1)
-    q[i][3:] = (_rz(0.03 if make is _pins else TH) @ _small(tilt)).T.ravel()
+    # a wheel tilted out of the plane a little, turning about all axes
+    q[i][3:] = (_rz(0.03 if make is _pins else TH) @ _small(_rotation(3))).T.ravel()
     A = q[i][3:].reshape(3, 3).T
     v[i][:3] = vel * np.array([0.5, -0.2, 0.1])
     v[i][3:] = ((vel * np.array([[0, -3.0, -0.7], [3.0, 0, -0.4], [0.7, 0.4, 0]]) @ A).T).ravel()
+    r = contact.state(system.view, 0.0, q, v)
+    pn = r.pressure if make is _belt else r.normal_force
+    on = pn > 0
+    sig = slope * r.slip[on] / (0.3 * pn[on])
+    assert on.sum() >= 3
+    assert np.median(sig) > 3 if regime == "sliding" else (sig < 0.1).all()
     K, C = (M.toarray() for M in system.tangent(0.0, q, v))
     h = 1e-8 if regime == "sliding" else 1e-9
     Kfd = -_fd(lambda x: system.forces(0.0, x, v), q, h)
