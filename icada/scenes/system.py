@@ -16,8 +16,9 @@ what acts between items, each a named table:
 
 A 3-D scene may hold planar bodies turning in the x–y plane, their drivers, torques and belt
 contacts (a spatial belt on its pulleys), and spatial bodies joined by spatial joints about a
-world ``axis`` (:mod:`solver.spatial_joints`) and spring-dampers; the other force elements are
-planar.
+world ``axis`` (:mod:`solver.spatial_joints`) and spring-dampers; a spatial body with a
+``radius`` is a wheel of belt, sprocket and roller contacts about its third axis
+(:mod:`solver.contact.wheels`); the other force elements are planar.
 
 A marker is ``"BODY"`` (the body's origin), ``{body = "BODY", point = [x, y]}`` (a point of its
 frame; ``[x, y, z]`` of a spatial body), ``{ground = [x, y]}`` (``[x, y, z]`` in 3-D), or a point
@@ -156,7 +157,8 @@ def _marker(ctx, table: str, key: str, v, bodies: dict, location, dim: int = 2) 
         if v not in bodies:
             raise ctx.error(table, f"{key} = '{v}' names no [bodies.{v}] table"
                             + (f" (bodies: {', '.join(bodies)})" if bodies else ""))
-        return Marker("body", v)
+        # the body's origin: a point of its frame's dimension (a spatial body's 3)
+        return Marker("body", v, (0.0,) * (3 if bodies[v]["type"] == "spatial" else 2))
     if not isinstance(v, dict) or not v:
         raise ctx.error(table, f"{key} must be a body name or a marker table, got {v!r}")
     if "ground" in v:
@@ -237,9 +239,8 @@ def _body(ctx, name: str, data, check, dim: int) -> dict:
     if spatial:
         if dim != 3:
             raise ctx.error(table, "a spatial body moves in a 3-D scene (a 3-D element)")
-        extra = sorted({"angle", "radius", "width"} & set(data))
-        if extra:
-            raise ctx.error(table, f"key '{extra[0]}' applies to planar bodies (a spatial body "
+        if "angle" in data:
+            raise ctx.error(table, "key 'angle' applies to planar bodies (a spatial body "
                             "starts in the world axes)")
         if not isinstance(b["omega"], tuple):
             if "omega" in data:
@@ -275,8 +276,8 @@ def _spatial_scene(ctx, raw: dict) -> None:
     for name, c in raw["contacts"].items():
         if c.get("type") not in ("belt", "ground", "sprocket", "roller") or "links" in c:
             raise ctx.error(f"contacts.{name}", "in a 3-D scene a contact is a belt, sprocket "
-                            "or roller of the mesh on wheels turning in the x–y plane, or the "
-                            "mesh on the ground")
+                            "or roller of the mesh on wheels (planar bodies turning in the x–y "
+                            "plane, or spatial ones), or the mesh on the ground")
 
 
 def _driver(ctx, name, data, bodies, check, function) -> dict:
@@ -522,7 +523,7 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
             # part's)
             e = (1.0 + (0.0 if "part" in c else scene.prestretch)) * mesh.e0
             nodes = e.reshape(mesh.n_nodes, -1, mesh.element.dim)[:, 0, :2]
-            centres = [spec.bodies[w.body]["position"] for w in wheels]
+            centres = [spec.bodies[w.body]["position"][:2] for w in wheels]  # x–y planes
             check_wheels(scene.path, f"contacts.{n}", wheels, centres, nodes, c["surface"])
             # the surface offset runs along the section's thickness: local y of a planar
             # element, local z of a beam3d framed along the wheels' axis ([geometry] axis)
@@ -570,7 +571,7 @@ def _pin_contact(scene, name: str, c: dict, bodies: dict, mesh, law, part: int =
             continue
         phase = c.get("phase")
         if phase is None:  # the gaps centred on the pins that start on the sprocket
-            d = xy - np.asarray(b["position"])
+            d = xy - np.asarray(b["position"][:2])  # a spatial body starts in the world axes
             near = np.linalg.norm(d, axis=1) < c["tip_radius"] + c["pin_radius"]
             phase = seat_phase(c["teeth"], np.arctan2(d[near, 1], d[near, 0]) - b["angle"])
         wheels.append((w, b["radius"], c["teeth"], c["pin_radius"], c["tip_radius"],
