@@ -19,7 +19,7 @@ R = 0.1  # wheel radius [m]
 PIVOT, CENTRE = (-0.2, 0.16), (0.0, R - 2e-4)  # arm pivot, the wheel's centre at the start
 ARM = (0.5 * (PIVOT[0] + CENTRE[0]), 0.5 * (PIVOT[1] + CENTRE[1]))
 
-HEAD = f"""[geometry]
+HEAD = """[geometry]
 type = "straight"
 length = 0.6
 n_elements = 12

@@ -24,6 +24,10 @@ near sticking, ``|f_t| → μ dA p_n`` when sliding). The pulley receives ``−f
 compiled kernels of :mod:`solver.contact._belt_jit`, and
 :meth:`BeltContact.evaluate` returns the exact derivatives with respect to the point positions,
 velocities and the pulley angular velocities, assembled on the mesh coordinates.
+
+The wheel's motion enters as ``ω a × d = W d`` with the velocity gradient ``W = ω [a]ₓ``: a
+wheel on a spatial body (:mod:`solver.contact.wheels`) has ``W = Ȧ Aᵀ``, ``a = A a_b``, ``c = r +
+A s_c`` and takes ``G(s)ᵀ(−f)`` on its natural coordinates; the same kernels serve both.
 """
 
 from __future__ import annotations

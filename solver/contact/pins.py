@@ -34,6 +34,11 @@ on the pin at its centre; the wheel takes ``−f`` there (force on its centre, t
 with respect to the pins' and wheels' coordinates (the gap's curvature, the wheel's angle and the
 rigid-body pins' rotation included) are returned as COO entries on the system coordinates.
 
+On wheels of spatial bodies (:mod:`solver.contact.wheels`) the same law acts in the body's
+frame: the pins' ``s = Aᵀ (p − r)`` and relative velocities ``Aᵀ (ṗ − ṙ − Ȧ s)``, their x–y
+components on the profile about the body's origin (the teeth across its x–y plane), the force
+``f = A (f_x, f_y, 0)`` on the pin and ``G(s)ᵀ(−f)`` on the body.
+
 :class:`PinGround` puts the same points on a fixed ground half-plane (normal ``n``, through
 ``p₀``): ``δ = (p₀ − p)·n``, ``v = ṗ``, the same law, friction along the plane.
 """
@@ -243,7 +248,8 @@ class PinResult:
 
 
 class PinContact(Contact):
-    """Point contacts of chain pins with sprockets and rollers carried by planar bodies.
+    """Point contacts of chain pins with sprockets and rollers carried by planar (or spatial)
+    bodies.
 
     Parameters
     ----------
@@ -252,7 +258,7 @@ class PinContact(Contact):
         :class:`~solver.markers.BodyPoint`; each pin once (two link ends joined by a pin are
         one point).
     wheels : sequence of Sprocket or Roller
-        Profiles of planar bodies (``x, y, θ``).
+        Profiles of planar bodies (``x, y, θ``) or, all of them, of spatial bodies.
     law : ContactLaw
         Point units: ``stiffness`` [N/m], ``damping`` [N·s/m], ``slope`` [N·s/m], ``mu``.
     pitch : float or None

@@ -135,11 +135,14 @@ class WheelBodies:
         return c, cd, a, W
 
     def belt_blocks(self, k: int, body, pts, Fp, Fpd, Fa, f) -> tuple:
-        """Per pair of spatial wheel ``k`` (its body's ``r, A, ṙ, Ȧ`` = ``body``, points ``p, ṗ`` = ``pts (2, m, 3)``, force on the belt
-        ``f (m, 3)``, its derivatives ``Fp = ∂f/∂p``, ``Fpd = ∂f/∂ṗ``, ``Fa = ∂f/∂a``
-        ``(m, 3, 3)`` at fixed wheel state): ``∂f/∂x_b``, ``∂f/∂ẋ_b`` ``(m, 3, 12)``,
-        ``∂Q_b/∂p``, ``∂Q_b/∂ṗ`` ``(m, 12, 3)`` and ``∂Q_b/∂x_b``, ``∂Q_b/∂ẋ_b`` ``(12, 12)``
-        (summed over the pairs) of the body's generalized force ``Q_b = Σ G(s)ᵀ (−f)``.
+        """Blocks of the pairs of spatial wheel ``k`` on a belt.
+
+        Inputs: the body's ``r, A, ṙ, Ȧ`` (``body``), the points ``p, ṗ`` (``pts (2, m, 3)``),
+        the force on the belt ``f (m, 3)`` and its derivatives ``Fp = ∂f/∂p``, ``Fpd = ∂f/∂ṗ``,
+        ``Fa = ∂f/∂a`` ``(m, 3, 3)`` at a fixed wheel state. Returns per pair ``∂f/∂x_b``,
+        ``∂f/∂ẋ_b`` ``(m, 3, 12)``, ``∂Q_b/∂p``, ``∂Q_b/∂ṗ`` ``(m, 12, 3)``, and
+        ``∂Q_b/∂x_b``, ``∂Q_b/∂ẋ_b`` ``(12, 12)`` summed over the pairs, of the body's
+        generalized force ``Q_b = Σ G(s)ᵀ (−f)``.
 
         ``f`` depends on the body through ``d = p − r − A s_c``, ``a = A a_b`` and ``v = ṗ − ṙ −
         Ȧ s``: ``∂f/∂x_b = −F_d G(s_c) + F_a G₀(a_b) + F_ṗ ∂v/∂x_b`` with ``F_d = F_p + F_ṗ W``
