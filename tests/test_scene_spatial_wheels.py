@@ -168,3 +168,16 @@ def test_a_spatial_wheel_needs_a_3d_scene_and_a_radius(tmp_path):
     text = _spatial().replace("radius = 0.1\n", "")
     with pytest.raises(SceneError, match=r"\[bodies.wheel\] is a wheel of \[contacts.tread\]"):
         _run(tmp_path, text, "noradius")
+
+
+def test_an_axle_drive_turns_spatial_bodies_only(tmp_path):
+    text = _planar() + """
+[forces.motor]
+type = "axle_drive"
+first = "arm"
+body = "wheel"
+damping = [100.0]
+value = [-4.0]
+"""
+    with pytest.raises(SceneError, match=r"\[forces.motor\] an axle drive turns spatial body"):
+        _run(tmp_path, text, "planar_drive")

@@ -42,7 +42,8 @@ __all__ = ["SYSTEM_SCHEMA", "SYSTEM_TABLES", "SystemSpec", "build_system", "pars
 SYSTEM_TABLES = ("bodies", "drivers", "forces", "contacts")
 #: Joint types between markers (the others in [joints.*] act on mesh nodes).
 MARKER_JOINTS = ("revolute", "prismatic", "fixed", "spherical")
-FORCE_TYPES = ("spring_damper", "bushing", "rotational", "force", "torque", "axial_torque")
+FORCE_TYPES = ("spring_damper", "bushing", "rotational", "force", "torque", "axial_torque",
+               "axle_drive")
 CONTACT_TYPES = ("belt", "ground", "sprocket", "roller")
 
 SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
@@ -112,6 +113,7 @@ _FORCE_KEYS = {
     "force": (("first", "value"), ("function",)),
     "torque": (("body", "value"), ("function",)),
     "axial_torque": (("first", "value"), ("function",)),
+    "axle_drive": (("first", "body", "damping", "value"), ("function",)),
 }
 _CONTACT_KEYS = {
     "belt": (("wheels",), ("damping", "mu", "slope", "points_per_element", "surface")),
@@ -263,15 +265,16 @@ def _body(ctx, name: str, data, check, dim: int) -> dict:
 
 _SPATIAL_FORCES = ("in a 3-D scene the force elements are torques and rotational "
                    "spring-dampers on the planar bodies, spring-dampers between two planar "
-                   "bodies, torques about the beam's axis, and spring-dampers between spatial "
-                   "bodies, the ground and points of the mesh")
+                   "bodies, torques about the beam's axis, and spring-dampers and axle drives "
+                   "between spatial bodies, the ground and points of the mesh")
 
 
 def _spatial_scene(ctx, raw: dict) -> None:
     """A 3-D mesh with planar bodies (wheels turning in the x–y plane: a belt's pulleys, with
     their drivers, torques and belt contacts) and spatial bodies joined by spatial joints."""
     for name, f in raw["forces"].items():
-        if f.get("type") not in ("torque", "rotational", "axial_torque", "spring_damper"):
+        if f.get("type") not in ("torque", "rotational", "axial_torque", "spring_damper",
+                                 "axle_drive"):
             raise ctx.error(f"forces.{name}", _SPATIAL_FORCES)
     for name, c in raw["contacts"].items():
         if c.get("type") not in ("belt", "ground", "sprocket", "roller") or "links" in c:
@@ -323,6 +326,11 @@ def _force(ctx, name, data, bodies, check, function, location, dim: int = 2) -> 
             raise ctx.error(table, f"body = '{f[key]}' names no [bodies.{f[key]}] table")
     if f["type"] == "rotational" and "first" in f and f["first"].kind != "body":
         raise ctx.error(table, "first of a rotational spring-damper is a body (or absent: ground)")
+    if f["type"] == "axle_drive" and not all(  # solver.spatial_forces.AxleDrive
+            m.kind == "body" and bodies[m.body]["type"] == "spatial"
+            for m in (f["first"], Marker("body", f["body"]))):
+        raise ctx.error(table, "an axle drive turns spatial body 'body' relative to spatial "
+                        "body 'first' about body's third axis")
     if f["type"] == "axial_torque" and f["first"].kind != "mesh":
         raise ctx.error(table, "first of an axial torque is a point of the mesh (a beam3d's "
                         "section: at, node, element + xi)")
@@ -331,7 +339,8 @@ def _force(ctx, name, data, bodies, check, function, location, dim: int = 2) -> 
     for key, n in (("stiffness", (1, 2)), ("damping", (1, 2)), ("value", (1, 2))):
         if key in f and len(f[key]) not in n:
             raise ctx.error(table, f"{key} has {len(f[key])} values (1, or 2 per axis)")
-    if f["type"] in ("spring_damper", "rotational", "torque", "axial_torque") and any(
+    if f["type"] in ("spring_damper", "rotational", "torque", "axial_torque",
+                     "axle_drive") and any(
             len(f.get(k, (0,))) != 1 for k in ("stiffness", "damping", "value")):
         raise ctx.error(table, f"type '{f['type']}' takes one stiffness, damping and value")
     if f["type"] == "force" and len(f["value"]) != 2:
@@ -706,6 +715,11 @@ def _force_item(name: str, f: dict, markers: _Markers, profile):
         return PointForce(markers(f["first"], table), f["value"], scale=scale, name=name)
     if t == "axial_torque":
         return AxialTorque(markers(f["first"], table), f["value"][0], scale=scale, name=name)
+    if t == "axle_drive":
+        from solver.spatial_forces import AxleDrive
+
+        return AxleDrive(f["first"].body, f["body"], f["damping"][0], f["value"][0],
+                         scale=scale, name=name)
     return BodyTorque(f["body"], f["value"][0], scale=scale, name=name)
 
 
