@@ -281,7 +281,10 @@ class BeltContact(Contact):
     def omegas(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Angular velocities of the wheels about their axes ``(n_wheels,)`` [rad/s] from full
         velocities (a spatial wheel's: ``a · vee(W)``)."""
-        _, _, a, W = self._bodies.frames(q, v)
+        return self._rates(v, *self._bodies.frames(q, v)[2:])
+
+    def _rates(self, v: np.ndarray, a: np.ndarray, W: np.ndarray) -> np.ndarray:
+        """The wheels' rates about their axes from the axes and velocity gradients."""
         om = 0.5 * np.stack([W[:, 2, 1] - W[:, 1, 2], W[:, 0, 2] - W[:, 2, 0],
                              W[:, 1, 0] - W[:, 0, 1]], axis=-1)
         om = np.einsum("ki,ki->k", om, a)
@@ -315,7 +318,7 @@ class BeltContact(Contact):
         """The :class:`ContactResult` at system state ``(t, q, v)``."""
         e, ed = view.mesh_state(t, q, v)
         c, cd, a, W = self._bodies.frames(q, v)
-        r = self.evaluate(t, e, ed, self.omegas(view, t, q, v), jacobian, (c, cd),
+        r = self.evaluate(t, e, ed, self._rates(v, a, W), jacobian, (c, cd),
                           frames=(a, W) if self._bodies.spatial else None)
         # the spatial wheels' body states (r, A, ṙ, Ȧ) for their forces and blocks
         r.pairs["bodies"] = {k: self._bodies.body_state(k, q, v) for k in self._bodies.spatial}

@@ -1,0 +1,134 @@
+"""The full vehicle with spatial bodies (samples/vehicle/full_vehicle_turn.toml): settle, turn.
+
+``--settle T``: the scene and the planar-body full vehicle (full_vehicle_3d.toml) for ``T``
+seconds, straight (no drive yet): the chassis's drop, forward travel and pitch side by side and
+their largest differences, the spatial chassis's lateral position and tilt. ``--turn T``: the
+scene with its sprocket ramps moved to ``--drive-at`` (lasting ``--ramp`` s) for ``T`` seconds:
+every 0.05 s the chassis's speed, yaw rate and roll against the skid-steer kinematics
+``(v_r − v_l)/B`` (B = 2.159 m, ``v = ω R_s`` of each sprocket's rate relative to the chassis).
+Printed: the work (wall and CPU time, steps, Newton iterations) and the histories.
+
+Usage::
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_turn.py --settle 0.02
+    OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_turn.py --turn 1.2 \\
+        [--drive-at 0.25] [--ramp 0.5] [--save NPZ] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from benchmarks.harness import ROOT, load_average, parser, print_table, timed, write_json  # noqa: E402
+
+sys.path.insert(0, str(ROOT / "samples" / "vehicle"))
+
+VEHICLE = ROOT / "samples" / "vehicle"
+TRACK = 2.159  # m, the tracks' spacing B [F]
+EVERY = 0.05  # s between the history rows
+
+
+def _run(scene: Path, over: dict):
+    from icada.scenes import load_scene
+    from icada.scenes.builder import build, run
+
+    b = build(load_scene(scene, over))
+    return timed(lambda: run(b, report=None))
+
+
+def _table(rows: list[dict]) -> None:
+    """The rows with all their keys as columns."""
+    print_table(rows, list(rows[0]))
+
+
+def _work(r, t_end: float) -> dict:
+    c = r.value.counters
+    return {"t_end": t_end, "wall_s": r.wall, "cpu_s": r.cpu, "cpu_per_s": r.cpu / t_end,
+            "steps": c["steps"], "newton": c["n_newton"], "load_1min": load_average()}
+
+
+def _frame(row: np.ndarray):
+    """Chassis ``A = [u v w]`` and its angular velocity in world axes from a body probe row."""
+    A, Ad = row[3:12].reshape(3, 3).T, row[15:24].reshape(3, 3).T
+    W = Ad @ A.T
+    return A, 0.5 * np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]])
+
+
+def settle(t_end: float) -> dict:
+    over = {"output.t_end": t_end, "output.dt": 0.01, "integrator.step": 2e-3}
+    rs, rp = _run(VEHICLE / "full_vehicle_turn.toml", over), _run(
+        VEHICLE / "full_vehicle_3d.toml", over)
+    s, p = rs.value.probes["chassis"], rp.value.probes["chassis"]
+    pitch = np.arctan2(s[:, 4], s[:, 3])
+    rows = [{"t": float(t), "drop_mm": 1e3 * (s[0, 1] - s[k, 1]),
+             "drop_planar_mm": 1e3 * (p[0, 1] - p[k, 1]), "pitch_mrad": 1e3 * pitch[k],
+             "pitch_planar_mrad": 1e3 * p[k, 2]} for k, t in enumerate(rs.value.t)]
+    diff = {"drop_m": float(np.abs((s[:, 1] - s[0, 1]) - (p[:, 1] - p[0, 1])).max()),
+            "x_m": float(np.abs(s[:, 0] - p[:, 0]).max()),
+            "pitch_rad": float(np.abs(pitch - p[:, 2]).max()),
+            "lateral_m": float(np.abs(s[:, 2]).max()),
+            "axis_tilt": float(np.abs(s[:, 9:11]).max())}
+    _table([{"scene": "turn"} | _work(rs, t_end), {"scene": "3d"} | _work(rp, t_end)])
+    _table(rows)
+    print("largest differences, spatial - planar bodies:", diff)
+    return {"settle": rows, "differences": diff}
+
+
+def turn(t_end: float, drive_at: float, ramp: float, save: Path | None = None) -> dict:
+    import make_vehicle as mv
+    import make_vehicle_turn as mt
+
+    fn = {"type": "ramp", "times": [drive_at, drive_at + ramp], "values": [0.0, 1.0]}
+    dt = min(0.01, t_end)
+    over = {"output.t_end": t_end, "output.dt": dt, "integrator.step": 2e-3}
+    over.update({f"forces.sprocket{s}_drive.function": fn for s in mt.SPEED})
+    r = _run(VEHICLE / "full_vehicle_turn.toml", over)
+    res = r.value
+    if save:  # the probes, for plots and a second look
+        np.savez(save, t=res.t, **res.probes)
+    R = float(mv.mt.SPROCKET_PITCH_RADIUS)
+    rows = []
+    for k in range(0, len(res.t), max(1, round(EVERY / dt))):
+        A, om = _frame(res.probes["chassis"][k])
+        rates = {}
+        for s in mt.SPEED:
+            As, oms = _frame(res.probes[f"sprocket{s}_motion"][k])
+            rates[s] = float(A[:, 2] @ (oms - om))  # about the chassis's lateral axis
+        v_l, v_r = -R * rates["_l"], -R * rates["_r"]  # forward: the sprockets turn −z
+        vel = res.probes["chassis"][k][12:15]
+        rows.append({"t": float(res.t[k]), "speed": float(vel @ A[:, 0]),
+                     "v_l": v_l, "v_r": v_r, "yaw_rate": float(om @ A[:, 1]),
+                     "kinematic": (v_r - v_l) / TRACK,
+                     "roll_mrad": 1e3 * float(np.arcsin(np.clip(A[1, 2], -1, 1))),
+                     "heading_mrad": 1e3 * float(np.arctan2(-A[2, 0], A[0, 0]))})
+    _table([_work(r, t_end)])
+    _table(rows)
+    return {"work": _work(r, t_end), "history": rows}
+
+
+def main(argv=None) -> None:
+    ap = parser(__doc__, repeats=None)
+    ap.add_argument("--settle", type=float, default=None, metavar="T")
+    ap.add_argument("--turn", type=float, default=None, metavar="T")
+    ap.add_argument("--drive-at", type=float, default=0.25)
+    ap.add_argument("--ramp", type=float, default=0.5)
+    ap.add_argument("--save", type=Path, default=None, metavar="NPZ",
+                    help="also save the turn's probes")
+    a = ap.parse_args(argv)
+    if a.quick:
+        a.settle, a.turn = 0.004, None
+    out = {}
+    if a.settle:
+        out.update(settle(a.settle))
+    if a.turn:
+        out.update(turn(a.turn, a.drive_at, a.ramp, a.save))
+    write_json(a.json, out, "bench_vehicle_turn")
+
+
+if __name__ == "__main__":
+    main()
