@@ -226,3 +226,25 @@ def test_a_free_spatial_wheel_resting_on_a_cable_carries_its_weight():
     np.testing.assert_allclose(r.wheel_force[0], [0.0, m * g, 0.0], atol=1e-4 * m * g)
     A = q[system.body_index["w"]][3:].reshape(3, 3).T
     assert abs(A[:, 2] @ [0.0, 0.0, 1.0] - 1.0) < 1e-8  # the axis stays along z
+
+
+def test_wheels_on_spatial_bodies_are_checked():
+    from solver.errors import SolverError
+    from solver.markers import BodyPoint
+
+    mesh = _cable(n=6, y=RS - 0.004)
+    model = AncfModel(mesh, "cable-eb", Material(E=1e8, rho=1000.0))
+    pins = [MeshPoint(2, (0.0, 0.0, 0.0))]
+    sprockets = [Sprocket(b, RS, N, RP, RT, RA) for b in ("w", "p")]
+    mixed = [_bodies(True), _bodies(False, name="p")]
+    with pytest.raises(SolverError, match="all planar or all spatial bodies"):
+        MultibodySystem(model, mixed, contacts=[PinContact(pins, sprockets)])
+    link = PlanarBody("link", 1.0, 0.01)
+    with pytest.raises(SolverError, match="pins on spatial wheels are points of a 3-D mesh"):
+        MultibodySystem(model, [_bodies(True), link],
+                        contacts=[PinContact([BodyPoint("link")], sprockets[:1])])
+    off = BeltContact(mesh, [Wheel("p", R, centre=(0.1, 0.0, 0.0))])
+    with pytest.raises(SolverError, match="is on a planar body: its centre is the body's origin"):
+        MultibodySystem(model, [_bodies(False, name="p")], contacts=[off])
+    with pytest.raises(SolverError, match="axis must be 3 finite numbers"):
+        Wheel("w", R, axis=(0.0, 0.0, 0.0))
