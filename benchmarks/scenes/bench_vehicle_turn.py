@@ -60,7 +60,7 @@ def _frame(row: np.ndarray):
 
 
 def settle(t_end: float) -> dict:
-    over = {"output.t_end": t_end, "output.dt": 0.01, "integrator.step": 2e-3}
+    over = {"output.t_end": t_end, "output.dt": min(0.01, t_end), "integrator.step": 2e-3}
     rs, rp = _run(VEHICLE / "full_vehicle_turn.toml", over), _run(
         VEHICLE / "full_vehicle_3d.toml", over)
     s, p = rs.value.probes["chassis"], rp.value.probes["chassis"]
@@ -120,8 +120,8 @@ def main(argv=None) -> None:
     ap.add_argument("--save", type=Path, default=None, metavar="NPZ",
                     help="also save the turn's probes")
     a = ap.parse_args(argv)
-    if a.quick:
-        a.settle, a.turn = 0.004, None
+    if a.quick:  # smoke: a few steps of each (the numbers are not measurements)
+        a.settle, a.turn = 0.01, 0.01
     out = {}
     if a.settle:
         out.update(settle(a.settle))
