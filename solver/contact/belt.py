@@ -432,13 +432,17 @@ class BeltContact(Contact):
         c, cd, a, R, _ = k_["wheel"]
         law, d, nc = self.law, self.dim, self.mesh.n_coordinates
         B = view.mesh_B_dense()
-        mesh = np.arange(view.mesh_slice.start, view.mesh_slice.stop)
 
-        def on_mesh(X, dofs, S):  # Σ_pairs Sᵀ X (m, 3, n) -> (n_mesh, n), through B
-            vals = (S[:, :, None, None] * X[:, None, :d, :]).reshape(-1, X.shape[2])
-            out = np.zeros((nc, X.shape[2]))
-            np.add.at(out, dofs.ravel(), vals)
-            return out if B is None else B.T @ out
+        def on_mesh(X, dofs, S, rows):  # Σ_pairs Sᵀ X (m, 3, n) -> (rows, n), through B
+            n = X.shape[2]
+            vals = S[:, :, None, None] * X[:, None, :d, :]  # (m, ns, d, n): dofs (s, i)
+            at = (dofs.reshape(-1, 1) * n + np.arange(n)).ravel()
+            out = np.bincount(at, weights=vals.ravel(), minlength=nc * n).reshape(nc, n)
+            return out[rows] if B is None else B[:, rows].T @ out
+
+        def touched(dofs):  # the system's mesh coordinates the pairs' elements depend on
+            e = np.unique(dofs)
+            return e if B is None else np.flatnonzero(np.any(B[e] != 0.0, axis=0))
 
         out = []
         for k in self._bodies.spatial:
@@ -454,9 +458,11 @@ class BeltContact(Contact):
                 k, k_["bodies"][k], pts, k_["Fp"][sel], k_["Fpd"][sel], Fa, k_["f"][e_, p_, k])
             dofs, S, idx = self.dof_map[e_], self.S[e_, p_], self._bodies.index[k]
             Hq, Hv = (np.swapaxes(H, 1, 2) for H in (Hq, Hv))
+            rows = touched(dofs)  # only these rows and columns couple to the wheel
+            mesh = view.mesh_slice.start + rows
             out += [
-                (mesh, idx, -on_mesh(Jq, dofs, S), -on_mesh(Jv, dofs, S)),
-                (idx, mesh, -on_mesh(Hq, dofs, S).T, -on_mesh(Hv, dofs, S).T),
+                (mesh, idx, -on_mesh(Jq, dofs, S, rows), -on_mesh(Jv, dofs, S, rows)),
+                (idx, mesh, -on_mesh(Hq, dofs, S, rows).T, -on_mesh(Hv, dofs, S, rows).T),
                 (idx, idx, -Bq, -Bv),
             ]
         return out

@@ -53,8 +53,10 @@ def _bodies(spatial: bool, name="w", position=(X0, Y0), angle=TH):
     return PlanarBody(name, 2.0, 0.02, position, angle)
 
 
-def _belt(spatial: bool, mu=0.3, slope=1e5):
+def _belt(spatial: bool, mu=0.3, slope=1e5, clamped=False):
     mesh = _cable()
+    if clamped:  # e = B q + b: the wheel's mesh rows and columns through B
+        mesh = mesh.with_joints([Joint("prescribed", nodes=(k,)) for k in (0, mesh.n_nodes - 1)])
     model = AncfModel(mesh, "cable-eb", Material(E=1e8, rho=1000.0))
     contact = BeltContact(mesh, [Wheel("w", R, width=0.08, z=ZW)],
                           ContactLaw(2e8, 2e3, mu, slope), n_points=4)
@@ -167,7 +169,7 @@ def _fd(fun, x0, h):
 def test_tangents_are_exact_on_the_spatial_wheel(make, regime):
     # sliding: slip speeds ≫ the creep μ f_n / c_t; sticking: ≪ it
     slope, vel = (1e6, 2.0) if regime == "sliding" else (1e7, 1e-5)
-    system, contact = make(True, slope=slope)
+    system, contact = make(True, slope=slope, **({"clamped": True} if make is _belt else {}))
     q, v = _state(system, dv=vel)
     i = system.body_index["w"]
     # a wheel tilted out of the plane a little, turning about all axes
