@@ -16,8 +16,9 @@ what acts between items, each a named table:
 
 A 3-D scene may hold planar bodies turning in the x–y plane, their drivers, torques and belt
 contacts (a spatial belt on its pulleys), and spatial bodies joined by spatial joints about a
-world ``axis`` (:mod:`solver.spatial_joints`) and spring-dampers; the other force elements are
-planar.
+world ``axis`` (:mod:`solver.spatial_joints`) and spring-dampers; a spatial body with a
+``radius`` is a wheel of belt, sprocket and roller contacts about its third axis
+(:mod:`solver.contact.wheels`); the other force elements are planar.
 
 A marker is ``"BODY"`` (the body's origin), ``{body = "BODY", point = [x, y]}`` (a point of its
 frame; ``[x, y, z]`` of a spatial body), ``{ground = [x, y]}`` (``[x, y, z]`` in 3-D), or a point
@@ -41,7 +42,8 @@ __all__ = ["SYSTEM_SCHEMA", "SYSTEM_TABLES", "SystemSpec", "build_system", "pars
 SYSTEM_TABLES = ("bodies", "drivers", "forces", "contacts")
 #: Joint types between markers (the others in [joints.*] act on mesh nodes).
 MARKER_JOINTS = ("revolute", "prismatic", "fixed", "spherical")
-FORCE_TYPES = ("spring_damper", "bushing", "rotational", "force", "torque", "axial_torque")
+FORCE_TYPES = ("spring_damper", "bushing", "rotational", "force", "torque", "axial_torque",
+               "axle_drive")
 CONTACT_TYPES = ("belt", "ground", "sprocket", "roller")
 
 SYSTEM_SCHEMA: dict[str, dict[str, Field]] = {
@@ -112,6 +114,7 @@ _FORCE_KEYS = {
     "force": (("first", "value"), ("function",)),
     "torque": (("body", "value"), ("function",)),
     "axial_torque": (("first", "value"), ("function",)),
+    "axle_drive": (("first", "body", "damping", "value"), ("function",)),
 }
 _CONTACT_KEYS = {
     "belt": (("wheels",), ("damping", "mu", "slope", "points_per_element", "points_across",
@@ -158,7 +161,8 @@ def _marker(ctx, table: str, key: str, v, bodies: dict, location, dim: int = 2) 
         if v not in bodies:
             raise ctx.error(table, f"{key} = '{v}' names no [bodies.{v}] table"
                             + (f" (bodies: {', '.join(bodies)})" if bodies else ""))
-        return Marker("body", v)
+        # the body's origin: a point of its frame's dimension (a spatial body's 3)
+        return Marker("body", v, (0.0,) * (3 if bodies[v]["type"] == "spatial" else 2))
     if not isinstance(v, dict) or not v:
         raise ctx.error(table, f"{key} must be a body name or a marker table, got {v!r}")
     if "ground" in v:
@@ -239,9 +243,8 @@ def _body(ctx, name: str, data, check, dim: int) -> dict:
     if spatial:
         if dim != 3:
             raise ctx.error(table, "a spatial body moves in a 3-D scene (a 3-D element)")
-        extra = sorted({"angle", "radius", "width"} & set(data))
-        if extra:
-            raise ctx.error(table, f"key '{extra[0]}' applies to planar bodies (a spatial body "
+        if "angle" in data:
+            raise ctx.error(table, "key 'angle' applies to planar bodies (a spatial body "
                             "starts in the world axes)")
         if not isinstance(b["omega"], tuple):
             if "omega" in data:
@@ -264,21 +267,22 @@ def _body(ctx, name: str, data, check, dim: int) -> dict:
 
 _SPATIAL_FORCES = ("in a 3-D scene the force elements are torques and rotational "
                    "spring-dampers on the planar bodies, spring-dampers between two planar "
-                   "bodies, torques about the beam's axis, and spring-dampers between spatial "
-                   "bodies, the ground and points of the mesh")
+                   "bodies, torques about the beam's axis, and spring-dampers and axle drives "
+                   "between spatial bodies, the ground and points of the mesh")
 
 
 def _spatial_scene(ctx, raw: dict) -> None:
     """A 3-D mesh with planar bodies (wheels turning in the x–y plane: a belt's pulleys, with
     their drivers, torques and belt contacts) and spatial bodies joined by spatial joints."""
     for name, f in raw["forces"].items():
-        if f.get("type") not in ("torque", "rotational", "axial_torque", "spring_damper"):
+        if f.get("type") not in ("torque", "rotational", "axial_torque", "spring_damper",
+                                 "axle_drive"):
             raise ctx.error(f"forces.{name}", _SPATIAL_FORCES)
     for name, c in raw["contacts"].items():
         if c.get("type") not in ("belt", "ground", "sprocket", "roller") or "links" in c:
             raise ctx.error(f"contacts.{name}", "in a 3-D scene a contact is a belt, sprocket "
-                            "or roller of the mesh on wheels turning in the x–y plane, or the "
-                            "mesh on the ground")
+                            "or roller of the mesh on wheels (planar bodies turning in the x–y "
+                            "plane, or spatial ones), or the mesh on the ground")
 
 
 def _driver(ctx, name, data, bodies, check, function) -> dict:
@@ -324,6 +328,11 @@ def _force(ctx, name, data, bodies, check, function, location, dim: int = 2) -> 
             raise ctx.error(table, f"body = '{f[key]}' names no [bodies.{f[key]}] table")
     if f["type"] == "rotational" and "first" in f and f["first"].kind != "body":
         raise ctx.error(table, "first of a rotational spring-damper is a body (or absent: ground)")
+    if f["type"] == "axle_drive" and not all(  # solver.spatial_forces.AxleDrive
+            m.kind == "body" and bodies[m.body]["type"] == "spatial"
+            for m in (f["first"], Marker("body", f["body"]))):
+        raise ctx.error(table, "an axle drive turns spatial body 'body' relative to spatial "
+                        "body 'first' about body's third axis")
     if f["type"] == "axial_torque" and f["first"].kind != "mesh":
         raise ctx.error(table, "first of an axial torque is a point of the mesh (a beam3d's "
                         "section: at, node, element + xi)")
@@ -332,7 +341,8 @@ def _force(ctx, name, data, bodies, check, function, location, dim: int = 2) -> 
     for key, n in (("stiffness", (1, 2)), ("damping", (1, 2)), ("value", (1, 2))):
         if key in f and len(f[key]) not in n:
             raise ctx.error(table, f"{key} has {len(f[key])} values (1, or 2 per axis)")
-    if f["type"] in ("spring_damper", "rotational", "torque", "axial_torque") and any(
+    if f["type"] in ("spring_damper", "rotational", "torque", "axial_torque",
+                     "axle_drive") and any(
             len(f.get(k, (0,))) != 1 for k in ("stiffness", "damping", "value")):
         raise ctx.error(table, f"type '{f['type']}' takes one stiffness, damping and value")
     if f["type"] == "force" and len(f["value"]) != 2:
@@ -524,7 +534,7 @@ def build_system(scene, spec: SystemSpec, model, resolve, profile, parts: dict |
             # part's)
             e = (1.0 + (0.0 if "part" in c else scene.prestretch)) * mesh.e0
             nodes = e.reshape(mesh.n_nodes, -1, mesh.element.dim)[:, 0, :2]
-            centres = [spec.bodies[w.body]["position"] for w in wheels]
+            centres = [spec.bodies[w.body]["position"][:2] for w in wheels]  # x–y planes
             check_wheels(scene.path, f"contacts.{n}", wheels, centres, nodes, c["surface"])
             contacts.append(BeltContact(mesh, wheels, law, surface=c["surface"],
                                         n_points=c["points_per_element"],
@@ -583,7 +593,7 @@ def _pin_contact(scene, name: str, c: dict, bodies: dict, mesh, law, part: int =
             continue
         phase = c.get("phase")
         if phase is None:  # the gaps centred on the pins that start on the sprocket
-            d = xy - np.asarray(b["position"])
+            d = xy - np.asarray(b["position"][:2])  # a spatial body starts in the world axes
             near = np.linalg.norm(d, axis=1) < c["tip_radius"] + c["pin_radius"]
             phase = seat_phase(c["teeth"], np.arctan2(d[near, 1], d[near, 0]) - b["angle"])
         wheels.append((w, b["radius"], c["teeth"], c["pin_radius"], c["tip_radius"],
@@ -718,6 +728,11 @@ def _force_item(name: str, f: dict, markers: _Markers, profile):
         return PointForce(markers(f["first"], table), f["value"], scale=scale, name=name)
     if t == "axial_torque":
         return AxialTorque(markers(f["first"], table), f["value"][0], scale=scale, name=name)
+    if t == "axle_drive":
+        from solver.spatial_forces import AxleDrive
+
+        return AxleDrive(f["first"].body, f["body"], f["damping"][0], f["value"][0],
+                         scale=scale, name=name)
     return BodyTorque(f["body"], f["value"][0], scale=scale, name=name)
 
 
