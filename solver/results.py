@@ -161,18 +161,56 @@ def picture_outputs(system, part_names: Sequence[str] = ()) -> dict:
         for wheel in getattr(contact, "wheels", ()):  # pulleys, sprockets, idlers: discs
             if any(d.name == wheel.body for d in kw["bodies"]):  # a wheel of two contacts
                 continue
-
-            def centre(t, q, v, wheel=wheel):
-                x = system.body_coordinates(wheel.body, t, q, v)[0]
-                return np.array([x[0], x[1], wheel.z])
-
-            def angle(t, q, v, wheel=wheel):
-                return float(system.body_coordinates(wheel.body, t, q, v)[0][2])
-
             width = wheel.width if math.isfinite(wheel.width) else 0.0
-            kw["bodies"].append(DrawnBody(wheel.body, wheel.radius, width, tuple(wheel.axis),
-                                          centre, angle))
+            if getattr(system.body(wheel.body), "n_coordinates", 3) == 12:
+                axis, centre, angle = _spatial_wheel(system, wheel)
+            else:
+                axis, centre, angle = tuple(wheel.axis), *_planar_wheel(system, wheel)
+            kw["bodies"].append(DrawnBody(wheel.body, wheel.radius, width, axis, centre, angle))
     return kw
+
+
+def _planar_wheel(system, wheel):
+    """Centre ``(x, y, z)`` and angle θ of a planar body's wheel at an output."""
+    def centre(t, q, v):
+        x = system.body_coordinates(wheel.body, t, q, v)[0]
+        return np.array([x[0], x[1], wheel.z])
+
+    def angle(t, q, v):
+        return float(system.body_coordinates(wheel.body, t, q, v)[0][2])
+
+    return centre, angle
+
+
+def _spatial_wheel(system, wheel):
+    """A spatial body's wheel (natural coordinates ``[r, u, v, w]``, frame ``A = [u v w]``):
+    its world axis at the start (``A₀ a_b``; pictures draw a disc about a fixed axis: the
+    vehicle's roll and yaw tilt it by mrad), the world centre ``r + A s_c`` and the angle of
+    a body-fixed in-plane direction about that axis from its start [rad]."""
+    a_b = np.asarray(wheel.axis, dtype=float)
+    a_b = a_b / np.linalg.norm(a_b)
+    s_c = np.asarray(wheel.centre, dtype=float) + wheel.z * np.array([0.0, 0.0, 1.0])
+    # a body-frame direction ⊥ a_b: the coordinate axis least along it, made orthogonal
+    e_b = np.eye(3)[int(np.argmin(np.abs(a_b)))]
+    e_b = e_b - (e_b @ a_b) * a_b
+    e_b /= np.linalg.norm(e_b)
+    A0 = np.asarray(system.body(wheel.body).rotation, dtype=float)
+    axis0, e0 = A0 @ a_b, A0 @ e_b
+    f0 = np.cross(axis0, e0)
+
+    def frame(t, q, v):
+        x = system.body_coordinates(wheel.body, t, q, v)[0]
+        return x[:3], x[3:12].reshape(3, 3).T
+
+    def centre(t, q, v):
+        r, A = frame(t, q, v)
+        return r + A @ s_c
+
+    def angle(t, q, v):
+        e = frame(t, q, v)[1] @ e_b
+        return float(np.arctan2(e @ f0, e @ e0))
+
+    return tuple(float(c) for c in axis0), centre, angle
 
 
 class ResultWriter:

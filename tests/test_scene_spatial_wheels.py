@@ -162,6 +162,20 @@ def test_a_spatial_road_wheel_settles_as_the_planar_one(tmp_path):
     np.testing.assert_allclose(fs, fp, rtol=1e-5)
     # the compressed spring pushes the arm down: the cable holds the wheel where it started
     assert abs(ws[1] - CENTRE[1]) < 1e-5 and abs(fs).max() > 100.0
+    # what pictures draw (solver.results.picture_outputs): the disc in the world frame, from
+    # the body's natural coordinates (its angle is the frame's turn about z from the start:
+    # atan2 of u; the planar wheel's θ differs here, as the rolling under regularised friction
+    # follows the two runs' different step sequences — equal steps give equal angles)
+    from solver.results import picture_outputs
+
+    discs = [{d.name: d for d in picture_outputs(b.model)["bodies"]}["wheel"] for b in (bs, bp)]
+    state = [(r.t[-1], r.q[-1], r.v[-1]) for r in (rs, rp)]
+    assert discs[0].axis == pytest.approx(discs[1].axis, abs=1e-15)
+    np.testing.assert_allclose(discs[0].centre(*state[0]), ws[:3], atol=1e-15)
+    np.testing.assert_allclose(discs[0].centre(*state[0]), discs[1].centre(*state[1]), atol=1e-7)
+    turn = discs[0].angle(*state[0])
+    assert turn == pytest.approx(np.arctan2(ws[4], ws[3]), abs=1e-12) and abs(turn) > 1e-4
+    assert discs[1].angle(*state[1]) == pytest.approx(wp[2], abs=1e-15)
 
 
 def test_a_spatial_wheel_needs_a_3d_scene_and_a_radius(tmp_path):
