@@ -170,9 +170,14 @@ def test_pendulum_matches_its_minimal_coordinate_solution():
     ref = solve_ivp(lambda _, s: [s[1], -m * 9.81 * L * math.sin(s[0]) / (J + m * L * L)],
                     (0.0, t[-1]), [th0, 0.0], method="DOP853", t_eval=t, rtol=1e-11, atol=1e-13)
     assert np.max(np.abs(th - ref.y[0])) < 1e-4 * th0
-    # the pivot's force at rest-in-swing (t = 0): m (g cos θ0) along the rod, no centripetal part
+    # the pivot's force on the bob released from rest (t = 0): m (a − g) with the centre of
+    # mass's tangential acceleration a = θ̈ L (cos θ0, sin θ0) and no centripetal part: 24.29 N
+    # along the rod (m g cos θ0) and m g sin θ0 J/(J + mL²) = 0.42 N across it, which a check
+    # of the norm alone would not see (the probe's multiplier, from the consistent start)
     f0 = res.probes["pivot"][0, :2]
-    assert abs(np.linalg.norm(f0) - m * 9.81 * math.cos(th0)) < 1e-3 * m * 9.81
+    alpha = -m * 9.81 * L * math.sin(th0) / (J + m * L * L)
+    exact = m * alpha * L * np.array([math.cos(th0), math.sin(th0)]) + m * 9.81 * np.array([0, 1])
+    np.testing.assert_allclose(f0, exact, rtol=0, atol=1e-9 * m * 9.81)
 
 
 def test_results_file_has_no_mesh_and_its_probes_plot(tmp_path, capsys):
