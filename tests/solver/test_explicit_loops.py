@@ -16,6 +16,7 @@ from solver.markers import BodyPoint, GroundPoint
 from solver.multibody import MultibodySystem
 from solver.simulate import simulate
 from tests.solver.test_explicit_multibody import G, _angle, _drift, _reference
+from tests.test_scene_bodies_only import PENDULUM
 
 
 def test_pendulum_on_a_driven_crank_feels_the_rheonomic_constraint():
@@ -98,40 +99,9 @@ def test_closed_slider_crank_loop_matches_its_minimal_coordinate_ode():
     assert max(_drift(system, res)) < 1e-10
 
 
-SCENE = """
-[bodies.bob]
-mass = 3.0
-inertia = 0.05
-position = [{x}, {y}]
-angle = {theta}
-
-[joints.pivot]
-type = "revolute"
-first = {{ground = [0.0, 0.0]}}
-second = {{body = "bob", point = [0.0, {L}]}}
-
-[gravity]
-g = [0.0, -9.81]
-
-[integrator]
-method = "abm"
-rtol = 1e-9
-atol = 1e-11
-step = 0.01
-
-[output]
-t_end = 0.5
-dt = 0.05
-
-[probes.theta]
-quantity = "body"
-body = "bob"
-coordinate = "theta"
-
-[probes.pivot]
-quantity = "joint_force"
-joint = "pivot"
-"""
+#: the bodies-only pendulum of tests/test_scene_bodies_only.py, integrated by ``abm``
+SCENE = PENDULUM.replace('method = "hht"\nstep = 1e-3\nalpha = 0.0',
+                         'method = "abm"\nrtol = 1e-9\natol = 1e-11\nstep = 0.01')
 
 
 def test_scene_method_abm_runs_a_revolute_joint_with_its_multiplier():
