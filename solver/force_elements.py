@@ -24,6 +24,7 @@ import numpy as np
 
 from solver.errors import DivergenceError, SolverError
 from solver.items import ForceItem, SystemView
+from solver.kinematics import skew
 
 __all__ = [
     "AxialTorque",
@@ -393,11 +394,6 @@ class BodyTorque(ForceItem):
         return [], [], [], []
 
 
-def _skew(a: np.ndarray) -> np.ndarray:
-    """``[a]×`` with ``[a]× b = a × b``."""
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-
-
 @dataclass(eq=False)
 class AxialTorque(ForceItem):
     """Torque ``T s(t)`` [N·m] about a beam's own axis at a mesh point (a follower torque: a
@@ -467,7 +463,7 @@ class AxialTorque(ForceItem):
         for k, Qk in zip((1, 2), Qs, strict=True):
             rk = F[:, k]
             m2 = rk @ rk
-            direct = 0.5 * tau / m2 * _skew(a) - 2.0 * np.outer(Qk, rk) / m2
-            dQk = -0.5 * tau / m2 * _skew(rk) @ da + direct @ dF[:, k]
+            direct = 0.5 * tau / m2 * skew(a) - 2.0 * np.outer(Qk, rk) / m2
+            dQk = -0.5 * tau / m2 * skew(rk) @ da + direct @ dF[:, k]
             dQ += dF[:, k].T @ dQk
         return _entries(cols, -dQ, np.zeros_like(dQ))

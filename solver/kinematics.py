@@ -25,8 +25,18 @@ __all__ = [
     "position",
     "reference_axis",
     "second_gradient",
+    "skew",
     "tangent_frame",
 ]
+
+
+def skew(a: np.ndarray) -> np.ndarray:
+    """``[a]ₓ`` ``(..., 3, 3)`` of vectors ``a (..., 3)``: ``[a]ₓ b = a × b``."""
+    a = np.asarray(a, dtype=float)
+    out = np.zeros(a.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -a[..., 2], a[..., 1], -a[..., 0]
+    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = a[..., 2], -a[..., 1], a[..., 0]
+    return out
 
 
 def reference_axis(t: np.ndarray) -> np.ndarray:

@@ -26,12 +26,9 @@ import numpy as np
 
 from solver.errors import SolverError
 from solver.items import ForceItem, SystemView
+from solver.kinematics import skew
 
 __all__ = ["AxleDrive"]
-
-
-def _skew(a: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
 
 @dataclass(eq=False)
@@ -75,13 +72,13 @@ class AxleDrive(ForceItem):
         """``g (18,)``, ``G = ∂g/∂q (18, 18)`` on the frames' coordinates."""
         x = q[self._cols].reshape(6, 3)  # u₁ v₁ w₁ u₂ v₂ w₂
         a = x[5]
-        A = _skew(a)
+        A = skew(a)
         g, G = np.empty(18), np.zeros((18, 18))
         for k in range(6):
             s = 0.5 if k >= 3 else -0.5
             g[3 * k : 3 * k + 3] = s * (A @ x[k])
             G[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] += s * A
-            G[3 * k : 3 * k + 3, 15:18] -= s * _skew(x[k])  # through a = w₂
+            G[3 * k : 3 * k + 3, 15:18] -= s * skew(x[k])  # through a = w₂
         return g, G
 
     def torque(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> float:

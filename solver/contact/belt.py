@@ -46,10 +46,11 @@ from solver.contact._belt_jit import (
     belt_pairs,
 )
 from solver.contact.base import Contact, ContactLaw, state_key
-from solver.contact.wheels import WheelBodies, reaction, skew
+from solver.contact.wheels import WheelBodies, reaction
 from solver.errors import SolverError
 from solver.fastsparse import square_constructor
 from solver.items import SystemView, add_block
+from solver.kinematics import skew
 from solver.quadrature import gauss_legendre
 
 __all__ = ["BeltContact", "ContactResult"]

@@ -24,17 +24,9 @@ import numpy as np
 
 from solver.errors import SolverError
 from solver.items import SystemView
+from solver.kinematics import skew
 
-__all__ = ["WheelBodies", "body_jacobian", "reaction", "reaction_derivative", "skew"]
-
-
-def skew(a: np.ndarray) -> np.ndarray:
-    """``[a]ₓ`` ``(..., 3, 3)`` of vectors ``a (..., 3)``: ``[a]ₓ b = a × b``."""
-    a = np.asarray(a, dtype=float)
-    out = np.zeros(a.shape[:-1] + (3, 3))
-    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -a[..., 2], a[..., 1], -a[..., 0]
-    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = a[..., 2], -a[..., 1], a[..., 0]
-    return out
+__all__ = ["WheelBodies", "body_jacobian", "reaction", "reaction_derivative"]
 
 
 def body_jacobian(s: np.ndarray) -> np.ndarray:

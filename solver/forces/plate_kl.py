@@ -38,6 +38,7 @@ import numpy as np
 
 from solver.errors import SolverError
 from solver.forces.base import ElasticForce, Material, PointContraction, ein
+from solver.kinematics import skew
 from solver.quadrature import tensor_rule
 
 __all__ = ["PlateKL", "SimplifiedPlate", "plane_stress_voigt", "plate_points"]
@@ -88,13 +89,6 @@ def plate_points(element, size: np.ndarray, n_gauss: int) -> tuple[np.ndarray, n
     d2 = element.shape_derivatives(x, size, 2)
     G = np.stack([d1[:, :, 0], d1[:, :, 1], d2[:, :, 0, 0], d2[:, :, 1, 1], d2[:, :, 0, 1]], 2)
     return G, np.prod(size, axis=1)[:, None] * wq[None]
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    """``[v]×`` with ``[v]× u = v × u``, shape (..., 3, 3)."""
-    S = np.zeros(v.shape + (3,))
-    S[..., 0, 1], S[..., 0, 2], S[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
-    return S - np.swapaxes(S, -1, -2)
 
 
 def _membrane_constants() -> np.ndarray:
@@ -213,11 +207,11 @@ class PlateKL(ElasticForce):
         nn = n[..., :, None] * n[..., None, :]
         Hmm = -(ch[..., :, None] * n[..., None, :] + n[..., :, None] * ch[..., None, :]
                 + beta[..., None, None] * (np.eye(3) - 3.0 * nn)) / s2
-        Jm = np.concatenate([-_skew(a2), _skew(a1)], axis=-1)  # ∂m/∂(a1, a2), (.., 3, 6)
+        Jm = np.concatenate([-skew(a2), skew(a1)], axis=-1)  # ∂m/∂(a1, a2), (.., 3, 6)
         out = np.zeros((ne, nq, 5, 3, 5, 3))
         aa = np.matmul(np.swapaxes(Jm, -1, -2), np.matmul(Hmm, Jm))
         ph = (ch - beta[..., None] * n) / s[..., None]
-        Sp = _skew(ph)
+        Sp = skew(ph)
         aa[..., :3, 3:] -= Sp
         aa[..., 3:, :3] += Sp
         out[:, :, :2, :, :2, :] = aa.reshape(ne, nq, 2, 3, 2, 3)

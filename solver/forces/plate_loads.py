@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from solver.errors import SolverError
-from solver.forces.plate_kl import _skew
+from solver.kinematics import skew
 from solver.quadrature import gauss_legendre, tensor_rule
 
 __all__ = ["EdgeLoad", "FollowerPressure", "Pressure", "SurfaceLoad", "SIDES"]
@@ -201,7 +201,7 @@ class FollowerPressure:
         rx, ry = self._vectors(e)
         k, ns, d = self.shape
         # ∂(r_x × r_y) = −[r_y]× δr_x + [r_x]× δr_y,  [v]× u = v × u
-        A = np.einsum("eqk,eqij,eql->ekilj", self.S, -_skew(ry), self.Sx)
-        A += np.einsum("eqk,eqij,eql->ekilj", self.S, _skew(rx), self.Sy)
+        A = np.einsum("eqk,eqij,eql->ekilj", self.S, -skew(ry), self.Sx)
+        A += np.einsum("eqk,eqij,eql->ekilj", self.S, skew(rx), self.Sy)
         return self.dof, -self.p * self.factor(t) * A.reshape(k, ns * d, ns * d)
 
