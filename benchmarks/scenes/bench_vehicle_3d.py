@@ -80,39 +80,23 @@ def _history(res, planar=None) -> list[dict]:
     return rows
 
 
-def _halves(res, planar) -> dict:
-    """The largest differences over all outputs: 3-D against planar (the chassis, the ground
-    force per track, the teeth torque) and left against right."""
-    p, q = res.probes, planar.probes
-    c, cp = p["chassis"], q["chassis"]
-    g = np.abs(q["ground"][:, 1]).max()
-    tq = np.abs(q["sprocket_torque"][:, 0]).max()
-    return {"drop_mm": 1e3 * np.abs((c[:, 1] - c[0, 1]) - (cp[:, 1] - cp[0, 1])).max(),
-            "x_mm": 1e3 * np.abs((c[:, 0] - c[0, 0]) - (cp[:, 0] - cp[0, 0])).max(),
-            "pitch_mrad": 1e3 * np.abs(c[:, 2] - cp[:, 2]).max(),
-            "ground_vs_planar": np.abs(p["ground_l"][:, 1] - q["ground"][:, 1]).max() / g,
+def _differences(res, ref, label: str, ground: str, teeth: str) -> dict:
+    """The largest differences over all outputs of the 3-D scene ``res`` against ``ref``: the
+    chassis, the left track's ground force and teeth torque against ``ref``'s probes ``ground``
+    and ``teeth`` (relative to their largest; keys ``*_vs_<label>``), and left against right."""
+    p, q = res.probes, ref.probes
+    c, cr = p["chassis"], q["chassis"]
+    g = np.abs(q[ground][:, 1]).max()
+    tq = np.abs(q[teeth][:, 0]).max()
+    return {"drop_mm": 1e3 * np.abs((c[:, 1] - c[0, 1]) - (cr[:, 1] - cr[0, 1])).max(),
+            "x_mm": 1e3 * np.abs((c[:, 0] - c[0, 0]) - (cr[:, 0] - cr[0, 0])).max(),
+            "pitch_mrad": 1e3 * np.abs(c[:, 2] - cr[:, 2]).max(),
+            f"ground_vs_{label}": np.abs(p["ground_l"][:, 1] - q[ground][:, 1]).max() / g,
             "ground_l_vs_r": np.abs(p["ground_l"][:, :2] - p["ground_r"][:, :2]).max() / g,
             "ground_lateral_N": np.abs(p["ground_l"][:, 2]).max(),
-            "teeth_vs_planar": np.abs(p["sprocket_l"][:, 0] - q["sprocket_torque"][:, 0]).max()
-            / tq, "teeth_l_vs_r": np.abs(p["sprocket_l"][:, 0] - p["sprocket_r"][:, 0]).max() / tq}
-
-
-def _against_cable(res, cable) -> dict:
-    """The largest differences over all outputs of the beam3d scene against the cable3d one:
-    the chassis, the left track's ground force and teeth torque (relative to the cable's
-    largest), left against right."""
-    p, q = res.probes, cable.probes
-    c, cc = p["chassis"], q["chassis"]
-    g = np.abs(q["ground_l"][:, 1]).max()
-    tq = np.abs(q["sprocket_l"][:, 0]).max()
-    return {"drop_mm": 1e3 * np.abs((c[:, 1] - c[0, 1]) - (cc[:, 1] - cc[0, 1])).max(),
-            "x_mm": 1e3 * np.abs((c[:, 0] - c[0, 0]) - (cc[:, 0] - cc[0, 0])).max(),
-            "pitch_mrad": 1e3 * np.abs(c[:, 2] - cc[:, 2]).max(),
-            "ground_vs_cable": np.abs(p["ground_l"][:, 1] - q["ground_l"][:, 1]).max() / g,
-            "ground_l_vs_r": np.abs(p["ground_l"][:, :2] - p["ground_r"][:, :2]).max() / g,
-            "ground_lateral_N": np.abs(p["ground_l"][:, 2]).max(),
-            "teeth_vs_cable": np.abs(p["sprocket_l"][:, 0] - q["sprocket_l"][:, 0]).max() / tq,
+            f"teeth_vs_{label}": np.abs(p["sprocket_l"][:, 0] - q[teeth][:, 0]).max() / tq,
             "teeth_l_vs_r": np.abs(p["sprocket_l"][:, 0] - p["sprocket_r"][:, 0]).max() / tq}
+
 
 
 def main(argv=None) -> None:
@@ -140,12 +124,13 @@ def main(argv=None) -> None:
         _, brun = _run(BEAM, t_end, args.step, args.drive_at, DRIVERS)
         brun.value.raise_for_status()
         work.append({"scene": "full_vehicle_3d_beam", **_work(brun, t_end, args.step)})
-        against = _against_cable(brun.value, run.value)
+        against = _differences(brun.value, run.value, "cable", "ground_l", "sprocket_l")
         beam = _history(brun.value)
     print_table(work, list(work[0]), title="work")
     history = _history(run.value, planar)
     print_table(history, list(history[0]) if history else [], title="chassis and both tracks")
-    halves = _halves(run.value, planar) if planar is not None else None
+    halves = (_differences(run.value, planar, "planar", "ground", "sprocket_torque")
+              if planar is not None else None)
     if halves:
         print_table([halves], list(halves), title="largest differences over the run (3-D - "
                     "planar; left - right; forces and torques relative to the planar largest)")
