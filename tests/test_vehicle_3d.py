@@ -37,6 +37,24 @@ T_SETTLE = 0.05  # s: 25 steps of 2 ms, the chassis drops about 12 mm
 SETTINGS = {"output.t_end": T_SETTLE, "output.dt": 0.01, "integrator.step": 2e-3}
 
 
+def track_counts(built) -> dict:
+    """The counts the thesis reports of a built two-track scene (links, coordinates, pins and
+    equations eliminated, remaining joints and equations, DOF)."""
+    model = built.model
+    meshes = [m.mesh for m in model.models]
+    return {
+        "links": [m.n_elements for m in meshes],
+        "coordinates per track": [m.n_coordinates for m in meshes],
+        "pin joints eliminated": sum(len(m.constraints.joints) for m in meshes),
+        "pin equations eliminated": built.n_constraints_eliminated,
+        "drivers eliminated": len(model.drivers),
+        "coordinates after elimination": model.n,
+        "remaining joints": len(model.joints),
+        "remaining equations": model.n_constraints,
+        "degrees of freedom": model.n - model.n_constraints,
+    }
+
+
 @pytest.fixture(scope="module")
 def built():
     return build(load_scene(SCENE, SETTINGS))
@@ -92,17 +110,7 @@ def test_counts_as_the_thesis_reports_them(built):
     joints, 52 equations. DOF 1103 − 52 = 1051."""
     model = built.model
     meshes = [m.mesh for m in model.models]
-    counts = {
-        "links": [m.n_elements for m in meshes],
-        "coordinates per track": [m.n_coordinates for m in meshes],
-        "pin joints eliminated": sum(len(m.constraints.joints) for m in meshes),
-        "pin equations eliminated": built.n_constraints_eliminated,
-        "drivers eliminated": len(model.drivers),
-        "coordinates after elimination": model.n,
-        "remaining joints": len(model.joints),
-        "remaining equations": model.n_constraints,
-        "degrees of freedom": model.n - model.n_constraints,
-    }
+    counts = track_counts(built)
     print("full vehicle 3-D:", counts)
     assert counts == {
         "links": [64, 64], "coordinates per track": [768, 768], "pin joints eliminated": 128,

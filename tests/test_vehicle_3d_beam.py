@@ -23,6 +23,7 @@ from icada.scenes.builder import build, run
 from solver.elements import Beam3D
 from solver.forces import FORCE_MODELS, Material
 from solver.mesh import Mesh
+from tests.test_vehicle_3d import track_counts
 
 HERE = Path(__file__).resolve().parents[1] / "samples" / "vehicle"
 SCENE = HERE / "full_vehicle_3d_beam.toml"
@@ -134,18 +135,7 @@ def test_counts_as_the_thesis_reports_them(built):
                 "remaining equations": 2 * joints, "degrees of freedom": n - 2 * joints}
     model = built.model
     meshes = [m.mesh for m in model.models]
-    counts = {
-        "links": [m.n_elements for m in meshes],
-        "coordinates per link": int(meshes[0].dof_map.shape[1]),
-        "coordinates per track": [m.n_coordinates for m in meshes],
-        "pin joints eliminated": sum(len(m.constraints.joints) for m in meshes),
-        "pin equations eliminated": built.n_constraints_eliminated,
-        "drivers eliminated": len(model.drivers),
-        "coordinates after elimination": model.n,
-        "remaining joints": len(model.joints),
-        "remaining equations": model.n_constraints,
-        "degrees of freedom": model.n - model.n_constraints,
-    }
+    counts = {**track_counts(built), "coordinates per link": int(meshes[0].dof_map.shape[1])}
     print("full vehicle 3-D, beam3d links:", counts)
     assert counts == expected
     assert expected["pin equations eliminated"] == 768 and expected["degrees of freedom"] == 2331
