@@ -465,13 +465,50 @@ def _design(p: dict) -> dict:
     return {"wheel": wheel, "pivot": pivot, "arm": arm, "attach": attach, "anchor": anchor}
 
 
-def _sprung(p: dict, chain_links: int, top_links: float = 0.0) -> list[tuple[float, np.ndarray]]:
-    """(mass, design position) of what the chassis carries: chassis, sprocket, idler, the links
-    off the chain and off the top span (half at the sprocket, half at the idler)."""
-    hanging = (p["N_LINKS"] - chain_links - top_links) * p["LINK_MASS"]
+def _off_chain(p: dict, chain: dict, top_links: float = 0.0) -> dict:
+    """Where the links neither on the chain nor on the top span hang (kg), from the design loop:
+    the sprocket's and idler's wraps on them; a free span between a circle and the next circle
+    or the chain's end pin (a taut heavy string to first order: its weight half on each end),
+    so the front span half on the sprocket and half on wheel 1 (or on the chain's first pin if
+    that lies on the span), the rear span half on the idler and half on wheel 5 or the chain's
+    last pin; a wheel's wrap off the chain on that wheel. What the top span's own polygon leaves
+    over (it runs over the wheel tops, not along the design tangent; ≈ 0.2 links) goes half to
+    the sprocket, half to the idler, as all of the top span does with ``TOP_SPAN = "hanging"``.
+
+    Returns kg on ``sprocket``, ``idler``, ``wheel1``, ``wheel5`` and on the chain's ``start``
+    and ``end`` pins.
+    """
+    c = _design_circles(p)
+    _, span, wrap = _belt(c)
+    arc = c[:, 2] * wrap
+    step = (arc.sum() + span.sum()) / p["N_LINKS"]  # the pins' spacing (loop_pins)
+    first, last = chain["index"][0] * step, chain["index"][-1] * step  # arc length of the ends
+    meets1 = arc[0] + span[0]  # the front span meets wheel 1
+    leaves5 = meets1 + arc[1] + span[1:5].sum() + arc[5]  # the rear span leaves wheel 5
+    if not (arc[0] < first <= meets1 + arc[1] and leaves5 - arc[5] <= last < leaves5 + span[5]):
+        raise ValueError("the chain must start on the front span or wheel 1's wrap and end on "
+                         "wheel 5's wrap or the rear span")
+    kg = p["LINK_MASS"] / p["PITCH"]
+    front = min(first, meets1) - arc[0]  # the free chord from the sprocket
+    rear = leaves5 + span[5] - max(last, leaves5)  # the free chord to the idler
+    on = {"sprocket": kg * (arc[0] + front / 2), "idler": kg * (rear / 2 + arc[6]),
+          "wheel1": kg * (max(first - meets1, 0.0) + (front / 2 if first >= meets1 else 0.0)),
+          "start": kg * front / 2 if first < meets1 else 0.0,
+          "wheel5": kg * (max(leaves5 - last, 0.0) + (rear / 2 if last <= leaves5 else 0.0)),
+          "end": kg * rear / 2 if last > leaves5 else 0.0}
+    rest = (p["N_LINKS"] - (len(chain["x"]) - 1) - top_links) * p["LINK_MASS"] - sum(on.values())
+    on["sprocket"] += rest / 2
+    on["idler"] += rest / 2
+    return on
+
+
+def _sprung(p: dict, chain: dict, top_links: float = 0.0) -> list[tuple[float, np.ndarray]]:
+    """(mass, design position) of what the chassis carries: chassis, sprocket and idler with the
+    links that hang on them (:func:`_off_chain`)."""
+    on = _off_chain(p, chain, top_links)
     return [(p["CHASSIS_MASS"], np.asarray(p["CHASSIS_COM"], dtype=float)),
-            (p["SPROCKET_MASS"] + hanging / 2, np.zeros(2)),
-            (p["IDLER_MASS"] + hanging / 2, np.array([p["IDLER_X"], p["IDLER_Z"]]))]
+            (p["SPROCKET_MASS"] + on["sprocket"], np.zeros(2)),
+            (p["IDLER_MASS"] + on["idler"], np.array([p["IDLER_X"], p["IDLER_Z"]]))]
 
 
 def _pose(p: dict, x: np.ndarray) -> dict:
@@ -514,13 +551,16 @@ def _state(p: dict, x: np.ndarray, tension: float, chain: dict) -> dict:
     """Pose, chain statics and the forces on the vehicle for ``x = (dz, θ, α_i, pin z)``."""
     q = _pose(p, x)
     rc = _rot(x[1])
-    pulls = (-tension * chain["start"] @ rc.T, tension * chain["end"] @ rc.T)
+    q["off"] = off = _off_chain(p, chain)  # the top span's links do not change these shares
+    pulls = (-tension * chain["start"] @ rc.T - [0.0, off["start"] * p["G"]],
+             tension * chain["end"] @ rc.T - [0.0, off["end"] * p["G"]])
     c = _chain_forces(p, x[7:], chain["x"], q["wheel"], pulls, chain["ground"])
     q["chain"] = c
     wheels = (q["wheel"] - [0.0, x[0]]) @ rc  # chassis frame
     q["top"] = top_span(p, wheels, tension, down=np.array([0.0, -1.0]) @ rc)
     q["belt"] = _belt_forces(p, tension, x[1], chain, q["top"])
     q["on_wheels"] = -c["wheels"] + q["belt"]["wheels"]  # chain, wrapped belt, top span: centres
+    q["on_wheels"][[0, 4], 1] -= np.array([off["wheel1"], off["wheel5"]]) * p["G"]  # at centres
     return q
 
 
@@ -535,7 +575,7 @@ def _residual(p: dict, x: np.ndarray, tension: float, chain: dict) -> np.ndarray
     arms = (_cross(r_w, q["on_wheels"] + weight_w) + _cross(r_a, weight_a)
             + _cross(r_s, q["spring_vector"]))
     sprung = [(m, pos @ _rot(x[1]).T + [0.0, x[0]])
-              for m, pos in _sprung(p, len(chain["x"]) - 1, q["top"]["links"])]
+              for m, pos in _sprung(p, chain, q["top"]["links"])]
     masses = [(p["WHEEL_MASS"], w) for w in q["wheel"]] + [(p["ARM_MASS"], a) for a in q["arm"]]
     total = sum(m for m, _ in sprung + masses) * g
     belt = q["belt"]
@@ -554,7 +594,7 @@ def _start(p: dict, chain: dict) -> np.ndarray:
     laws have kinks at lift-off, so the solver must start in contact), the wheel's secant law
     in series with about two links of ground, the span's pins sunk by the latter."""
     g, a = p["G"], p["ARM_PIVOT"][0]
-    w = (sum(m for m, _ in _sprung(p, len(chain["x"]) - 1)) / 5 + p["WHEEL_MASS"]
+    w = (sum(m for m, _ in _sprung(p, chain)) / 5 + p["WHEEL_MASS"]
          + p["ARM_MASS"]) * g
     ground = w / (2 * p["K_GROUND_PRESSURE"] * p["SHOE_WIDTH"] * p["PITCH"])
     contact = w / p["K_CONTACT"] + ground
@@ -593,15 +633,16 @@ def settlement(params: dict | None = None, tension: float = 0.0) -> dict:
     c = q["chain"]
     com = np.asarray(p["CHASSIS_COM"])
     com_new = com @ _rot(x[1]).T + [0.0, x[0]]
-    beyond = -c["pin"][-1] - tension * chain["end"] @ _rot(x[1]).T  # vertical part: 0
+    beyond = -c["pin"][-1] - tension * chain["end"] @ _rot(x[1]).T + [
+        0.0, q["off"]["end"] * p["G"]]  # vertical part: 0
     pen = np.array([p["PIN_RADIUS_WHEEL"] - _distance(c["pins"], w) for w in q["wheel"]])
     return {"settlement": float(com[1] - com_new[1]), "dz": float(x[0]), "pitch": float(x[1]),
             "arm_angles": x[2:7], "spring_forces": q["spring_force"],
             "wheel_loads": -c["wheels"][:, 1], "wheel_forces": q["on_wheels"],
             "top_loads": -(q["top"]["wheels"] @ _rot(x[1]).T)[:, 1],
             "penetration": pen, "ground": float(c["ground"].sum()),
-            "weight": (sum(m for m, _ in _sprung(p, 0)) + 5 * (p["WHEEL_MASS"] + p["ARM_MASS"]))
-            * p["G"], "wheel_drop": _design(p)["wheel"][:, 1] - q["wheel"][:, 1], "pose": q,
+            "weight": (p["CHASSIS_MASS"] + p["SPROCKET_MASS"] + p["IDLER_MASS"] + p["N_LINKS"]
+                       * p["LINK_MASS"] + 5 * (p["WHEEL_MASS"] + p["ARM_MASS"])) * p["G"], "wheel_drop": _design(p)["wheel"][:, 1] - q["wheel"][:, 1], "pose": q,
             "chain": chain, "friction": float(beyond[0] + c["friction"].sum()),
             "tension": tension,
             "residual": float(np.abs(_residual(p, x, tension, chain)).max())}
