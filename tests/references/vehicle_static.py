@@ -36,8 +36,12 @@ moment-free, replacing the earlier one-link-per-wheel springs. Choices:
 * a wheel's horizontal pressure on a link is held by the ground's friction under that link (at
   its middle): with the pin x fixed it must not travel along the chain as a compression;
 * each link's weight at its middle; the links neither on the chain nor on the top span
-  (≈ 19: the sprocket's and idler's wraps, the front and rear spans) hang half on the sprocket,
-  half on the idler (their weight on the chassis, as before);
+  (≈ 19) hang where they lie on the design loop (``_off_chain``): the sprocket's and idler's
+  wraps on them, the front span (sprocket → wheel 1, 4.4 links) half on the sprocket and half on
+  wheel 1 with the 0.2 links of wheel 1's wrap before the chain's first pin, the rear span beyond
+  the chain's last pin (4.2 links) half on that pin and half on the idler — a taut heavy span's
+  statics to first order, as for the top span; the shares on the wheels and the chain bypass the
+  springs (4.5 links, 0.80 kN), the rest is sprung;
 * the tension: the chain's ends are pulled by the loop tension ``T`` along the pin line's t = 0
   travel direction at the end pins (the wrapped chain beyond leaves along it), rotated with the
   chassis; the force travels pin to pin through the links' equilibrium, so at each pin the
