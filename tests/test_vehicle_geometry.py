@@ -440,6 +440,50 @@ def test_reference_off_chain_links_hang_where_they_lie(static):
         N_LINKS, rel=1e-12)
 
 
+def test_reference_loop_sinks_into_sprocket_and_idler_and_rocks(static):
+    """The loop path for the tension: the pin line sinks into the sprocket's tooth gaps by the
+    tooth law under each wrapped pin's push ``2 T sin(φ/2)`` and into the idler by the belt law
+    under the radial pressure ``T / R``; the path shrinks by sink × wrap angle (the angles from
+    the circles' common tangents, here). The bottom chain's rigid links rocking on the bed take
+    ``Σ p (1 − cos α)`` more: checked on a zigzag."""
+    vs, _, eq = static
+    p = vs.DEFAULTS
+    t = 6.5e3
+    ds, di = vs._sinks(p, t)
+    assert ds == pytest.approx(2 * t * np.sin(PITCH / p["PIN_RADIUS_SPROCKET"] / 2) / 2e6, 1e-12)
+    assert di * p["PIN_RADIUS_IDLER"] * 5.487e7 * 0.38 == pytest.approx(t, rel=1e-3)
+    wheels = np.column_stack([p["WHEEL_X"], np.full(5, p["WHEEL_Z"])])
+    centres = [np.zeros(2), wheels[0], wheels[-1], np.array([p["IDLER_X"], p["IDLER_Z"]])]
+    radii = [p["PIN_RADIUS_SPROCKET"], p["PIN_RADIUS_WHEEL"], p["PIN_RADIUS_WHEEL"],
+             p["PIN_RADIUS_IDLER"]]
+    # wrap angles: sprocket from the top span (idler -> sprocket) to the front span, idler from
+    # the rear span to the top span (the straight design tangents)
+    top_in = _tangent(centres[3], radii[3], centres[0], radii[0])
+    front = _tangent(centres[0], radii[0], centres[1], radii[1])
+    rear = _tangent(centres[2], radii[2], centres[3], radii[3])
+
+    def angle(a, b, c):
+        u, w = a - c, b - c
+        return np.arccos(np.dot(u, w) / np.linalg.norm(u) / np.linalg.norm(w))
+
+    theta_s = angle(top_in[1], front[0], centres[0])  # both wraps are less than half a turn
+    theta_i = angle(rear[1], top_in[0], centres[3])
+    full = vs._loop(p, wheels, np.full(5, p["PIN_RADIUS_WHEEL"]), p["IDLER_X"], None)[0]
+    sunk = vs._loop(p, wheels, np.full(5, p["PIN_RADIUS_WHEEL"]), p["IDLER_X"], None,
+                    (ds, di))[0]
+    assert full - sunk == pytest.approx(ds * theta_s + di * theta_i, rel=1e-3)  # dL/dr = wrap
+    assert 2.5 < theta_s < 2.9 and 2.7 < theta_i < 3.1
+    # rocking: a zigzag of tilted links against the same pins in a line
+    alpha = np.array([0.05, -0.08, 0.03])
+    design = {"x": np.array([0.0, 1.0, 2.0, 3.0]) * PITCH, "z": np.zeros(4)}
+    pins = np.column_stack([np.concatenate([[0.0], np.cumsum(PITCH * np.cos(alpha))]),
+                            np.concatenate([[0.0], np.cumsum(PITCH * np.sin(alpha))])])
+    s = {"chain": design, "pose": {"chain": {"pins": pins}}}
+    assert vs._rocking(s) == pytest.approx(PITCH * np.sum(1 - np.cos(alpha)), rel=1e-9)
+    settled = eq["settlement"]
+    assert 0.5e-3 < vs._rocking(settled) < 3e-3  # a few mm: pins within ±10 mm of the line
+
+
 def _wheel_law_delta(vs, p, load):
     """Depth (m) a wheel sinks into a straight level line under ``load`` (N): the pressure law's
     vertical resultant over the chord, by quadrature, inverted."""
@@ -520,7 +564,7 @@ def test_reference_limits_of_the_chain(static):
 
 
 def test_reference_settlement_is_the_thesis(static):
-    """With the track tension the chassis settles 28.6 mm (thesis Fig. 44: 0.03 m, one figure,
+    """With the track tension the chassis settles 28.3 mm (thesis Fig. 44: 0.03 m, one figure,
     read here to ±2 mm); the tension adds 1.7 mm (wheel 1 pulled up, nose down)."""
     _, free, eq = static
     s = eq["settlement"]

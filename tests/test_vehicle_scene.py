@@ -143,14 +143,14 @@ def test_the_damped_settling_tends_to_the_static_reference(settled, reference):
     """A damped oscillator released from rest at the unloaded position, equilibrium s: the first
     peak is s (1 + r), the trough after it s (1 − r²) with 0 < r < 1 the decay per half period.
     So s < peak < 2 s and trough < s, and the two extremes give s = peak² / (2 peak − trough).
-    The reference's settlement with the track tension is 28.63 mm: the bottom span as pinned
+    The reference's settlement with the track tension is 28.29 mm: the bottom span as pinned
     rigid links on the scene's ground and wheel pressure laws under the loop tension, the top
-    span resting on wheels 2–5, the free spans' weight half on each end (docs/vehicle.md §3).
-    The estimate here is 27.78 mm, 3.0 % below it; the scene at rest
-    (benchmarks/scenes/bench_vehicle_settle.py --rest) is 27.92 mm, 2.5 % below, so the
-    estimate's own error is 0.5 % and the rest is the reference's track tension (7.74 kN against
-    the scene's 6.3–7.2 kN by span, docs/vehicle.md §4.5): 4 % (5 % before the spans' statics,
-    7 % before the top span was modelled)."""
+    span resting on wheels 2–5, the free spans' weight half on each end, the loop path with the
+    pin line's sink into sprocket and idler and the chain's rocking (docs/vehicle.md §3). The
+    estimate here is 27.78 mm, 1.8 % below it; the scene at rest
+    (benchmarks/scenes/bench_vehicle_settle.py --rest) is 27.92 mm, 1.3 % below, so the
+    estimate's own error is 0.5 %: the issue's 2 % (5 % before the reference's spans' statics
+    and loop path, 7 % before the top span was modelled)."""
     s_ref = reference["settlement"]["settlement"]
     drop = _chassis_drop(settled)
     peak, trough = _extremes(settled)
@@ -163,7 +163,7 @@ def test_the_damped_settling_tends_to_the_static_reference(settled, reference):
           f"at {settled.t[trough]:.2f} s, s = {1e3 * s:.2f} mm (reference {1e3 * s_ref:.2f}), "
           f"r = {r:.2f}")
     assert 0.2 < r < 0.9  # damped, not overdamped: ζ ≈ 0.1-0.45
-    assert s == pytest.approx(s_ref, rel=0.04)
+    assert s == pytest.approx(s_ref, rel=0.02)  # issue 12's 2 %
     # the drop at the end is on its way back from the trough towards s
     assert abs(drop[-1] - s) < abs(d2 - s)
 

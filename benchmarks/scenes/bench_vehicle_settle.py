@@ -18,7 +18,9 @@ suspension's and tensioner's dampers ×4 (ζ ≈ 0.9: the scene's dampers leave 
 settle's oscillation at 1 s; dampers do no work at rest, so the equilibrium is the scene's), to
 ``--rest-end`` (default 2.0 s), averaged over its last 0.5 s: the drop, pitch, spring and
 tensioner forces, the spans' tensions and the vertical forces of each contact on its wheel,
-beside :func:`tests.references.vehicle_static.static_equilibrium` and the reference's
+how far the pin line lies inside the sprocket's and idler's pin circles and how much length the
+bottom chain's rocking takes (``vehicle_results.loop_geometry``; what the reference's loop path
+models with ``_sinks`` and ``_rocking``), beside :func:`tests.references.vehicle_static.static_equilibrium` and the reference's
 :func:`~tests.references.vehicle_static.settlement` at the scene's span tensions.
 
 Usage::
@@ -121,6 +123,10 @@ def rest(t_end: float) -> dict:
     c = res.probes["chassis"]
     loads = _wheel_loads(b, res, ks)
     spans = [vr.span_tensions(b, res.t[k], res.q[k]) for k in ks]
+    chain = ref._chain_pins(ref.DEFAULTS)["index"]  # the reference's bottom chain: its pins
+    geo = [vr.loop_geometry(b, res.t[k], res.q[k], {"sprocket": ref.PIN_RADIUS_SPROCKET,
+                                                     "idler": ref.PIN_RADIUS_IDLER}, chain)
+           for k in ks]
     scene = {"drop_mm": 1e3 * (c[0, 1] - c[ks, 1].mean()),
              "swing_mm": 1e3 * np.ptp(c[ks, 1]),
              "pitch_mrad": 1e3 * (c[ks, 2].mean() - c[0, 2]),
@@ -129,11 +135,16 @@ def rest(t_end: float) -> dict:
              "spans_kN": {n: 1e-3 * np.mean([s[n][0] for s in spans]) for n in spans[0]},
              "wheels_kN": [1e-3 * loads[f"wheel{i}"][1] for i in range(1, 6)],
              "sprocket_idler_kN": -1e-3 * (loads["sprocket"][1] + loads["idler"][1]),
+             "sinks_mm": [1e3 * np.mean([g[n][0] for g in geo]) for n in ("sprocket", "idler")],
+             "rocking_mm": 1e3 * np.mean([g["rocking"] for g in geo]),
              "cpu_s": timing.cpu, "steps": res.counters["steps"]}
     eq = ref.static_equilibrium()
-    refs = {"reference": {**_reference(eq["settlement"]),
+    s_eq = eq["settlement"]
+    refs = {"reference": {**_reference(s_eq),
                           "tension_kN": 1e-3 * eq["tension"]["tension"],
-                          "tensioner_kN": 1e-3 * eq["tension"]["spring_force"]}}
+                          "tensioner_kN": 1e-3 * eq["tension"]["spring_force"],
+                          "sinks_mm": [1e3 * d for d in ref._sinks(ref.DEFAULTS, s_eq["tension"])],
+                          "rocking_mm": 1e3 * ref._rocking(s_eq)}}
     for n, T in scene["spans_kN"].items():
         refs[f"reference at the {n} span's tension"] = {**_reference(ref.settlement(None, 1e3 * T)),
                                                         "tension_kN": T}
@@ -160,6 +171,11 @@ def _print_rest(out: dict) -> None:
           + ", ".join(f"{f:.2f}" for f in s["wheels_kN"]) + " kN; spans "
           + ", ".join(f"{n} {T:.2f}" for n, T in s["spans_kN"].items())
           + f" kN; {s['cpu_s']:.0f} s CPU, {s['steps']} steps")
+    for name in ("scene", "reference"):  # the loop path's deviations from the circles' path
+        r = out[name]
+        print(f"{name}: pin line inside the sprocket's pitch circle {r['sinks_mm'][0]:.2f} mm, "
+              f"inside the idler's {r['sinks_mm'][1]:.2f} mm; the bottom chain's rocking "
+              f"{r['rocking_mm']:.2f} mm")
 
 
 def main(argv=None) -> None:

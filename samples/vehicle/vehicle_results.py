@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["SPANS", "VehicleRun", "chain_picture", "chain_profile", "chassis_figure",
-           "chassis_motion", "link_point_trajectory", "link_tensions", "magnified_links",
+           "chassis_motion", "link_point_trajectory", "link_tensions", "loop_geometry",
+           "magnified_links",
            "open_results", "pin_figure", "pin_force", "profile_figure", "span_tensions",
            "sprocket_balance", "sprocket_tensions", "to_chassis"]
 
@@ -73,6 +74,38 @@ def link_tensions(b, t: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     pose = x[system.body_index["chassis"]]
     design = b.scene.system.bodies["chassis"]["position"]
     return mesh.element.section.area * b.scene.material["E"] * eps, to_chassis(mid, pose, design)
+
+
+def loop_geometry(b, t: float, q: np.ndarray, wheels: dict[str, float],
+                  chain: np.ndarray) -> dict:
+    """Where the pin line lies against the path a loop-length model assumes.
+
+    ``wheels``: body name → pin-line radius [m]; for each, the pins within 1 cm of that circle
+    (on its wrap) and how far inside it they lie: ``{name: (mean sink, largest, count)}`` [m].
+    ``rocking`` [m]: the polyline through the pins ``chain`` (indices, in order) less its
+    horizontal run, less the same in the design configuration (``q`` of t = 0 is not needed:
+    the mesh's reference pins are the design's).
+    """
+    system, mesh = b.model, b.mesh
+    x, _ = system.expand(t, q, np.zeros_like(q))
+    e = system.view.mesh_state(t, x, np.zeros_like(x))[0]
+    row, _ = _point_rows(mesh, 0, 0.0)  # equal links: one row for every link's first pin
+    nodes = e[mesh.dof_map].reshape(len(mesh.sizes), mesh.element.n_shape, mesh.element.dim)
+    pins = np.einsum("s,esi->ei", row, nodes)[:, :2]
+    ref = np.einsum("s,esi->ei", row, mesh.element_coordinates().reshape(
+        len(mesh.sizes), mesh.element.n_shape, mesh.element.dim))[:, :2]
+    out = {}
+    for name, radius in wheels.items():
+        r = np.hypot(*(pins - x[system.body_index[name]][:2]).T)
+        on = np.abs(r - radius) < 0.01
+        out[name] = (float(np.mean(radius - r[on])), float(np.max(radius - r[on])), int(on.sum()))
+
+    def excess(p: np.ndarray) -> float:
+        d = np.diff(p[chain], axis=0)
+        return float(np.linalg.norm(d, axis=1).sum() - np.abs(d[:, 0]).sum())
+
+    out["rocking"] = excess(pins) - excess(ref)
+    return out
 
 
 def _in_spans(mid: np.ndarray) -> dict[str, np.ndarray]:

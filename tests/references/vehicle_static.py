@@ -92,8 +92,10 @@ near one end tips up at the other (settled pin heights −9.9 … +5.9 mm about 
 
 Track tension: one tension T around the loop (frictionless wheels, no sprocket torque), the loop
 is ``N_LINKS × PITCH × (1 + T / EA)`` long on the belt path around the settled wheels (radius
-reduced by each wheel's penetration into the chain), the idler slides along x on the tensioner
-spring; settlement and tension are iterated to a fixed point.
+reduced by each wheel's penetration into the chain; the sprocket's and the idler's by the pin
+line's sink into them under T, ``_sinks``: the tooth law per wrapped pin, the belt law under
+``T / R``), plus the length the bottom chain's rocking links take (``_rocking``); the idler
+slides along x on the tensioner spring; settlement and tension are iterated to a fixed point.
 
 Tags as in the sheet: [T] thesis, [F] public file (CH15 = Chrono M113 of 2015), [C] computed,
 "chosen" = a choice of this model (docs/vehicle.md gives the reasons).
@@ -128,6 +130,7 @@ K_SUSPENSION = 1e6  # N/m, [T]
 SPRING_LEVER = 0.17  # m, chosen: spring 0.17 m behind the pivot (lever ratio 0.2034/0.17 = 1.20)
 SPRING_LENGTH = 0.25  # m, chosen: design length = free length (no preload, as CH15)
 K_CONTACT = 2e6  # N/m per contact [T]: Table II, the scene's pressure laws are matched to it
+K_TOOTH = 2e6  # N/m per pin in a tooth gap [T]: Table II's sprocket contact (the scene's teeth)
 SHOE_WIDTH = 0.38  # m, [F] CH15 shoe: the width the scene's pressures act over
 MATCH_LOAD = 15.0e3  # N, the scene's secant match of the wheel law (docs/vehicle.md §4.3)
 K_GROUND_PRESSURE = K_CONTACT / (SHOE_WIDTH * PITCH)  # N/m³: one flat link = 2e6 N/m [C]
@@ -193,11 +196,28 @@ def belt_length(circles: np.ndarray) -> tuple[float, np.ndarray]:
     return float(span.sum() + (c[keep, 2] * wrap).sum()), direction
 
 
-def _circles(p: dict, wheels: np.ndarray, radii: np.ndarray, idler_x: float) -> np.ndarray:
-    rows = [(0.0, 0.0, p["PIN_RADIUS_SPROCKET"])]
+def _circles(p: dict, wheels: np.ndarray, radii: np.ndarray, idler_x: float,
+             sinks: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Sprocket, wheels 1..5, idler as rows (x, z, r); ``sinks`` (m) lower the sprocket's and
+    the idler's pin-line radii (:func:`_sinks`)."""
+    rows = [(0.0, 0.0, p["PIN_RADIUS_SPROCKET"] - sinks[0])]
     rows += [(w[0], w[1], r) for w, r in zip(wheels, radii, strict=True)]
-    rows.append((idler_x, p["IDLER_Z"], p["PIN_RADIUS_IDLER"]))
+    rows.append((idler_x, p["IDLER_Z"], p["PIN_RADIUS_IDLER"] - sinks[1]))
     return np.array(rows)
+
+
+def _sinks(p: dict, tension: float) -> tuple[float, float]:
+    """How far (m) the loop tension presses the wrapped pin line into the sprocket and the idler,
+    by the scene's contact laws: a wrapped link (a circular arc of one pitch, angle
+    ``φ = PITCH / R_s``) pushes each pin into its tooth gap with ``2 T sin(φ/2)``, on the tooth
+    law ``K_TOOTH`` per pin; on the idler the belt's radial pressure ``T / R`` per unit length
+    meets the wheel law ``K_WHEEL_PRESSURE × SHOE_WIDTH`` per unit length and depth. The road
+    wheels' sink is their penetration under the wheel loads (``static_equilibrium``)."""
+    if tension <= 0.0:
+        return 0.0, 0.0
+    phi = p["PITCH"] / p["PIN_RADIUS_SPROCKET"]
+    return (2.0 * tension * np.sin(phi / 2) / p["K_TOOTH"],
+            tension / (p["PIN_RADIUS_IDLER"] * p["K_WHEEL_PRESSURE"] * p["SHOE_WIDTH"]))
 
 
 def _design_circles(p: dict) -> np.ndarray:
@@ -314,11 +334,11 @@ def top_span(params: dict | None, wheels: np.ndarray, tension: float, idler_x: f
 
 
 def _loop(p: dict, wheels: np.ndarray, radii: np.ndarray, idler_x: float,
-          top: dict | None) -> tuple[float, float]:
+          top: dict | None, sinks: tuple[float, float] = (0.0, 0.0)) -> tuple[float, float]:
     """Loop path length (m, without the top span's sag) and the idler's x-pull per unit
     tension; ``top`` (:func:`top_span`) puts the top span over its contact wheels (at the full
     pin-line radius), ``None`` is the weightless belt (the convex hull)."""
-    bottom = _circles(p, wheels, radii, idler_x)
+    bottom = _circles(p, wheels, radii, idler_x, sinks)
     if top is None:
         length, d = belt_length(bottom)
         return length, d[-1, 0] - d[-2, 0]
@@ -332,7 +352,7 @@ def _loop(p: dict, wheels: np.ndarray, radii: np.ndarray, idler_x: float,
 
 
 def track_tension(params: dict | None = None, wheels=None, radii=None,
-                  tension: float | None = None) -> dict:
+                  tension: float | None = None, rocking: float = 0.0) -> dict:
     """Tension of the loop with the idler on its tensioner (chassis frame).
 
     Parameters
@@ -343,8 +363,12 @@ def track_tension(params: dict | None = None, wheels=None, radii=None,
         Effective pin-line radii at the wheels (default: the design radius).
     tension : float, optional
         The statics' tension (N): it decides which wheels the top span rests on
-        (:func:`top_span`); the span's sag then lengthens the path at the tension solved for.
-        Default: the weightless belt (the top span straight, no sag).
+        (:func:`top_span`) and how far the pin line sinks into the sprocket and the idler
+        (:func:`_sinks`); the span's sag then lengthens the path at the tension solved for.
+        Default: the weightless belt (the top span straight, no sag, no sinks).
+    rocking : float, optional
+        Length (m) the bottom chain's pins take beyond the straight run they replace
+        (:func:`_rocking`): the loop path is that much longer.
 
     Returns
     -------
@@ -357,9 +381,12 @@ def track_tension(params: dict | None = None, wheels=None, radii=None,
     radii = np.full(5, p["PIN_RADIUS_WHEEL"]) if radii is None else radii
     rest = p["N_LINKS"] * p["PITCH"]
 
+    sinks = (0.0, 0.0) if tension is None else _sinks(p, tension)
+
     def state(shift: float) -> tuple[float, float, float]:
         top = None if tension is None else top_span(p, wheels, tension, p["IDLER_X"] - shift)
-        length, pull = _loop(p, wheels, radii, p["IDLER_X"] - shift, top)  # leaving − arriving
+        length, pull = _loop(p, wheels, radii, p["IDLER_X"] - shift, top, sinks)  # out − in
+        length += rocking
         spring = p["TENSIONER_PRELOAD"] - p["K_TENSIONER"] * shift
         if top is not None and spring > 0:  # the chords' sag at the tension the spring holds
             length += top["sag"] / (spring / pull) ** 2
@@ -659,6 +686,19 @@ def _distance(pins: np.ndarray, centre: np.ndarray) -> float:
     return float(np.linalg.norm(a + u[:, None] * ab - centre, axis=1).min())
 
 
+def _rocking(s: dict) -> float:
+    """Length (m) the settled chain's pins take beyond their straight run: the polyline through
+    the pins less its horizontal extent, less the same at t = 0 (where the end pins lie on the
+    wraps of wheels 1 and 5, which the belt path already counts). Rigid links rocking on the
+    bed: a link tilted by α covers ``p (1 − cos α)`` less ground, the loop needs that much more."""
+    def excess(pins: np.ndarray) -> float:
+        d = np.diff(pins, axis=0)
+        return float(np.linalg.norm(d, axis=1).sum() - np.abs(d[:, 0]).sum())
+
+    design = np.column_stack([s["chain"]["x"], s["chain"]["z"]])
+    return excess(s["pose"]["chain"]["pins"]) - excess(design)
+
+
 def static_equilibrium(params: dict | None = None, iterations: int = 20) -> dict:
     """Settlement and track tension together (fixed point; tension from the settled wheels,
     each wheel's belt radius reduced by its penetration into the chain).
@@ -674,7 +714,8 @@ def static_equilibrium(params: dict | None = None, iterations: int = 20) -> dict
         s = settlement(p, t)
         rc = _rot(-s["pitch"])
         wheels = (s["pose"]["wheel"] - [0.0, s["dz"]]) @ rc.T  # back to the chassis frame
-        tt = track_tension(p, wheels, p["PIN_RADIUS_WHEEL"] - s["penetration"], tension=t)
+        tt = track_tension(p, wheels, p["PIN_RADIUS_WHEEL"] - s["penetration"], tension=t,
+                           rocking=_rocking(s))
         if abs(tt["tension"] - t) <= 1e-9 * max(abs(t), 1.0):
             break
         t = tt["tension"]
