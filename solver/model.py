@@ -60,17 +60,25 @@ class _Gather:
             self.unit = bool(counts.min() == 1 and np.all(A.data == 1.0))
         self.A, self.At = A, A.T.tocsr()
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
+    def __call__(self, x: np.ndarray, add: np.ndarray | None = None) -> np.ndarray:
+        """``A x`` (``(m,)``), plus ``add (m,)`` when given (one compiled pass for a selection)."""
         if not self.select:
-            return self.A @ x
-        return x[self.idx] if self.unit else x[self.idx] * self.val
+            return self.A @ x if add is None else self.A @ x + add
+        if add is None:
+            return x[self.idx] if self.unit else x[self.idx] * self.val
+        out = np.empty(self.shape[0])
+        gather_add(out, x, self.idx, self.val, self.unit, add)
+        return out
 
-    def transpose(self, y: np.ndarray) -> np.ndarray:
-        """``Aᵀ y`` for ``y (m,)``."""
+    def transpose(self, y: np.ndarray, add: np.ndarray | None = None) -> np.ndarray:
+        """``Aᵀ y`` for ``y (m,)``, plus ``add (n,)`` when given (added after the sums)."""
         if not self.select:
-            return self.At @ y
+            out = self.At @ y
+            if add is not None:
+                out += add
+            return out
         out = np.zeros(self.shape[1])
-        scatter_add(out, self.idx, y, self.val, self.unit)
+        scatter_add(out, self.idx, y, self.val, self.unit, _NOTHING if add is None else add)
         return out
 
 
@@ -121,7 +129,7 @@ class _Projector:
             data = self.T @ x
         else:
             data = np.zeros(self.nnz)
-            scatter_add(data, self.pos, x, self.wt, self.unit)
+            scatter_add(data, self.pos, x, self.wt, self.unit, _NOTHING)
         # own index arrays: callers may sort / prune the returned matrix in place
         return _csr(data, self.indices.copy(), self.indptr.copy(), self.n)
 
@@ -133,22 +141,43 @@ class _Projector:
         if not self.select:
             out[self.key] = self.T @ x
         else:
-            scatter_add(out, self.dense_pos, x, self.wt, self.unit)
+            scatter_add(out, self.dense_pos, x, self.wt, self.unit, _NOTHING)
         return out.reshape(self.n, self.n)
 
 
 @njit
 def scatter_add(out: np.ndarray, pos: np.ndarray, x: np.ndarray, wt: np.ndarray,
-                unit: bool) -> None:
+                unit: bool, add: np.ndarray) -> None:
     """``out[pos[i]] += x[i]`` (``unit``) or ``x[i] · wt[i]``, in the order of ``i``: what
     ``np.bincount(pos, weights)`` sums, to the last bit, without its index checks and into an
-    array of the caller's (a CSR data array or a flattened dense matrix)."""
+    array of the caller's (a CSR data array or a flattened dense matrix); then
+    ``out[:add.size] += add`` (the reduced external forces after the elastic ones, as
+    ``Q += Q_ext`` did; ``add`` empty for none)."""
     if unit:
         for i in range(x.size):
             out[pos[i]] += x[i]
     else:
         for i in range(x.size):
             out[pos[i]] += x[i] * wt[i]
+    for i in range(add.size):
+        out[i] += add[i]
+
+
+_NOTHING = np.zeros(0)  # scatter_add's ``add`` when there is nothing to add (read only)
+
+
+@njit
+def gather_add(out: np.ndarray, x: np.ndarray, idx: np.ndarray, val: np.ndarray, unit: bool,
+               add: np.ndarray) -> None:
+    """``out[i] = x[idx[i]] + add[i]`` (``unit``) or ``x[idx[i]] · val[i] + add[i]``: what
+    ``x[idx] * val + add`` computes, to the last bit, in one pass instead of three numpy calls
+    (the element coordinates ``B_el q + b_el`` of every force and tangent evaluation)."""
+    if unit:
+        for i in range(out.size):
+            out[i] = x[idx[i]] + add[i]
+    else:
+        for i in range(out.size):
+            out[i] = x[idx[i]] * val[i] + add[i]
 
 
 _csr = square_constructor("csr")
@@ -400,8 +429,7 @@ class AncfModel(MechanicalSystem):
     def coordinates(self, t: float, q: np.ndarray, v: np.ndarray | None = None):
         """Mesh coordinates ``e = B q + b(t)`` and velocities ``ė = B v + ḃ(t)``."""
         b, bd, _ = self._prescribed_fast(t)
-        e = self._Bq(q) + b
-        return e, (None if v is None else self._Bq(v) + bd)
+        return self._Bq(q, b), (None if v is None else self._Bq(v, bd))
 
     def external_forces(self, t: float) -> np.ndarray:
         """Gravity + loads at time (load factor) ``t``, ``(n_coordinates,)`` (N)."""
@@ -441,32 +469,30 @@ class AncfModel(MechanicalSystem):
     def _element_state(self, t, q, v, b, bd):
         """Element coordinates ``(n_el, n_c)`` and velocities (None when undamped)."""
         shape = self.dof_map.shape
-        b_el = self._b_el if not self.prescribed else b[self._dof_flat]
-        ee = (self._gather(q) + b_el).reshape(shape)
+        if not self.prescribed:
+            ee = self._gather(q, self._b_el).reshape(shape)
+            return ee, (self._gather(v).reshape(shape) if self.damped else None)
+        ee = self._gather(q, b[self._dof_flat]).reshape(shape)
         if not self.damped:
             return ee, None
-        ed = self._gather(v)
-        if self.prescribed:
-            ed = ed + bd[self._dof_flat]
-        return ee, ed.reshape(shape)
+        return ee, self._gather(v, bd[self._dof_flat]).reshape(shape)
 
     def _forces(self, t, q, v):
         b, bd, bdd = self._prescribed_fast(t)
         if not self._fast_mesh_forces:  # subclass hook: full mesh vectors
-            e, ed = self._Bq(q) + b, self._Bq(v) + bd
+            e, ed = self._Bq(q, b), self._Bq(v, bd)
             Q = self.mesh_forces(t, e, ed)
             if self.prescribed:
                 Q = Q - self.M_full @ bdd
             return self._Bq.transpose(Q)
         ee, ed = self._element_state(t, q, v, b, bd)
         Qe = self.element_forces(ee, ed)
-        Q = self._gather.transpose(Qe.reshape(-1))
         if self._fast_external:
-            Q += self._Qg_red
+            Q = self._gather.transpose(Qe.reshape(-1), self._Qg_red)
             for vec, fn in self._loads_red:
                 Q += _scale(fn, t) * vec
         else:
-            Q += self.Bt @ self.external_forces(t)
+            Q = self._gather.transpose(Qe.reshape(-1), self.Bt @ self.external_forces(t))
         if self.prescribed:
             Q -= self._motion_inertia(t, bdd)
         return Q
@@ -554,12 +580,13 @@ class AncfModel(MechanicalSystem):
         reaction on the structure is the negative.
         """
         v = np.zeros(self.n) if v is None else v
-        a = np.zeros(self.n) if a is None else a
         b, bd, bdd = self._prescribed_fast(t)  # (read only)
-        e, ed = self._Bq(q) + b, self._Bq(v) + bd
-        r = self.mesh_forces(t, e, ed) - self.M_full @ (self._Bq(a) + bdd)
+        r = self.mesh_forces(t, self._Bq(q, b), self._Bq(v, bd))
         idx = self._reaction_index()
-        return idx, r[idx]
+        if a is None and not self.prescribed:  # at rest: M ë is exactly zero (statics' probe)
+            return idx, r[idx]
+        a = np.zeros(self.n) if a is None else a
+        return idx, (r - self.M_full @ self._Bq(a, bdd))[idx]
 
     def _reaction_index(self) -> np.ndarray:
         """The coordinates eliminated by ``prescribed`` joints (constant; a probe asks for them at

@@ -333,10 +333,27 @@ def test_scatter_add_sums_like_bincount():
 
     rng = np.random.default_rng(2)
     pos, x, wt = rng.integers(0, 7, size=50), rng.normal(size=50), rng.normal(size=50)
+    add = rng.normal(size=7)
     for unit in (True, False):
         out = np.zeros(7)
-        scatter_add(out, pos, x, wt, unit)
-        np.testing.assert_array_equal(out, np.bincount(pos, x if unit else x * wt, minlength=7))
+        scatter_add(out, pos, x, wt, unit, np.zeros(0))
+        summed = np.bincount(pos, x if unit else x * wt, minlength=7)
+        np.testing.assert_array_equal(out, summed)
+        out = np.zeros(7)
+        scatter_add(out, pos, x, wt, unit, add)  # the external forces after the sums
+        np.testing.assert_array_equal(out, summed + add)
+
+
+def test_gather_add_equals_the_numpy_expression():
+    from solver.model import gather_add
+
+    rng = np.random.default_rng(3)
+    x, idx = rng.normal(size=9), rng.integers(0, 9, size=20)
+    val, add = rng.normal(size=20), rng.normal(size=20)
+    for unit in (True, False):
+        out = np.empty(20)
+        gather_add(out, x, idx, val, unit, add)
+        np.testing.assert_array_equal(out, (x[idx] if unit else x[idx] * val) + add)
 
 
 def test_tangents_do_not_share_their_sparsity_pattern():
