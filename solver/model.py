@@ -559,12 +559,16 @@ class AncfModel(MechanicalSystem):
     # -- energies and reactions --------------------------------------------------------------------
     def strain_energy(self, q: np.ndarray, t: float = 0.0) -> float:
         """Elastic strain energy (J)."""
-        e, _ = self.coordinates(t, q)
+        return self._strain_energy(self.coordinates(t, q)[0])
+
+    def _strain_energy(self, e: np.ndarray) -> float:
         return float(self.elastic.energy(e[self.dof_map]).sum())
 
     def gravity_potential(self, q: np.ndarray, t: float = 0.0) -> float:
         """Gravity potential ``−Q_gᵀ e`` (J), zero at e = 0."""
-        e, _ = self.coordinates(t, q)
+        return self._gravity_potential(self.coordinates(t, q)[0])
+
+    def _gravity_potential(self, e: np.ndarray) -> float:
         return float(-self.Q_gravity @ e)
 
     def potential(self, q: np.ndarray) -> float:
@@ -739,10 +743,26 @@ class LoadedModel(AncfModel):
 
     def load_potential(self, t: float, q: np.ndarray) -> float:
         """``−Q_loads(t)ᵀ e`` of the dead loads at their current magnitude (J); moments excluded."""
-        e, _ = self.coordinates(t, q)
-        return float(-(AncfModel.external_forces(self, t) - self.Q_gravity) @ e)
+        return self._load_potential(t, self.coordinates(t, q)[0])
 
     def gravity_energy(self, t: float, q: np.ndarray) -> float:
         """Gravity potential at the current gravity scale (J), zero at e = 0."""
+        return self._gravity_energy(t, self.coordinates(t, q)[0])
+
+    def energies(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[float, float, float]:
+        """Kinetic, strain and potential energy (J) at ``(t, q, v)``, ``q, v (n,)``: ``½ ėᵀMė``,
+        the elastic energy and :meth:`gravity_energy` + :meth:`load_potential`, from one
+        evaluation of the mesh coordinates (an energy probe's value at every output)."""
+        e, ed = self.coordinates(t, q, v)
+        kinetic = 0.5 * float(ed @ (self.M_full @ ed))
+        potential = self._gravity_energy(t, e) + self._load_potential(t, e)
+        return kinetic, self._strain_energy(e), potential
+
+    def _load_potential(self, t: float, e: np.ndarray) -> float:
+        if not self._loads:  # (the difference below is exactly zero)
+            return 0.0
+        return float(-(AncfModel.external_forces(self, t) - self.Q_gravity) @ e)
+
+    def _gravity_energy(self, t: float, e: np.ndarray) -> float:
         s = 1.0 if self.gravity_scale is None else float(self.gravity_scale(t))
-        return s * self.gravity_potential(q, t)
+        return s * self._gravity_potential(e)

@@ -10,6 +10,7 @@ step (non-finite state or forces, Newton failure at the minimum step) ends the r
 from __future__ import annotations
 
 import contextlib
+import math
 import signal
 import threading
 import time
@@ -93,12 +94,12 @@ def _resolve(method) -> type[Integrator]:
 
 def _output_times(t_span, output_times) -> np.ndarray:
     t0, t1 = (float(x) for x in t_span)
-    if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
         raise SolverError(f"simulate: t_span must be increasing and finite, got {t_span}")
     if output_times is None:
         return np.linspace(t0, t1, 101)
     ts = np.asarray(output_times, dtype=float).ravel()
-    if ts.size == 0 or np.any(np.diff(ts) <= 0) or ts[0] < t0 or ts[-1] > t1:
+    if ts.size == 0 or (ts[1:] <= ts[:-1]).any() or ts[0] < t0 or ts[-1] > t1:
         raise SolverError("simulate: output_times must be increasing and inside t_span")
     return ts
 
@@ -167,7 +168,7 @@ def simulate(
     integrator = cls(system, t0, q0, v0, t1, **options)
     report = _Progress(progress, t0, t1)
     settings = {"method": cls.__name__, "t_span": [t0, t1], **options}
-    recorder = _Recorder(system.n, list(probes), writer, settings)
+    recorder = _Recorder(system.n, list(probes), writer, settings, ts.size)
     message, ok = "the end of t_span was reached", True
     try:
         with _sigint_between_steps():
@@ -184,7 +185,7 @@ def simulate(
     except BaseException as exc:  # Ctrl-C or a bug: still leave a complete, labelled file
         recorder.close(f"failed: {type(exc).__name__}: {exc}", _counters(integrator, wall0))
         raise
-    report(recorder.t[-1] if recorder.t else t0, integrator.steps, force=True)
+    report(recorder.t[recorder.count - 1] if recorder.count else t0, integrator.steps, force=True)
     counters = _counters(integrator, wall0)
     recorder.close("complete" if ok else f"failed: {message}", counters)
     return recorder.result(ok, message, counters)
@@ -227,49 +228,64 @@ def _output(integrator: Integrator, t_out: float, t0: float, probes: dict) -> tu
     integrator.system.multipliers = None if lam is None else np.array(lam, dtype=float)
     values = {name: np.asarray(fn(t_out, q, v), dtype=float) for name, fn in probes.items()}
     for name, x in values.items():
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             raise DivergenceError(f"divergence at t = {t_out:.9g}: non-finite probe {name}")
     return q, v, values
 
 
 class _Recorder:
     """Collects outputs in memory and forwards them to the results writer (opened lazily, once
-    the probe shapes are known from the first output)."""
+    the probe shapes are known from the first output).
 
-    def __init__(self, n: int, probe_names: list, writer, settings: dict) -> None:
+    The arrays of the result are allocated for all ``size`` outputs at once (the probes' at the
+    first output, when their shapes are known) and filled row by row: a dozen outputs of a small
+    run cost less than collecting lists and stacking them at the end."""
+
+    def __init__(self, n: int, probe_names: list, writer, settings: dict, size: int) -> None:
         self.n, self.writer, self.settings = n, writer, settings
-        self.t: list[float] = []
-        self.q: list[np.ndarray] = []
-        self.v: list[np.ndarray] = []
-        self.probes: dict[str, list] = {name: [] for name in probe_names}
+        self.count = 0
+        self.t = np.empty(size)
+        self.q = np.empty((size, n))
+        self.v = np.empty((size, n))
+        self.names = probe_names
+        self.probes: dict[str, np.ndarray] = {}
 
     def add(self, t: float, q: np.ndarray, v: np.ndarray, values: dict) -> None:
-        if self.writer is not None:
-            if not self.t:
-                shapes = {name: x.shape for name, x in values.items()}
+        i = self.count
+        if i == 0:
+            shapes = {name: x.shape for name, x in values.items()}
+            if self.writer is not None:
                 self.writer.open(self.n, shapes, self.settings)
+            self.probes = {name: np.empty((self.t.size, *shapes[name])) for name in self.names}
+        if self.writer is not None:
             self.writer.append(t, q, v, values)
-        self.t.append(t)
-        self.q.append(q)
-        self.v.append(v)
+        self.t[i], self.q[i], self.v[i] = t, q, v
         for name, x in values.items():
-            self.probes[name].append(x)
+            rows = self.probes[name]
+            if x.shape != rows.shape[1:]:
+                raise SolverError(f"probe {name}: its value changed shape from "
+                                  f"{rows.shape[1:]} to {x.shape} at t = {t:.9g}")
+            rows[i] = x
+        self.count = i + 1
 
     def close(self, status: str, counters: dict) -> None:
         if self.writer is not None and getattr(self.writer, "is_open", False):
             self.writer.close(status, counters)
 
     def result(self, ok: bool, message: str, counters: dict) -> Result:
-        return Result(
-            success=ok,
-            status=0 if ok else -1,
-            message=message,
-            t=np.array(self.t),
-            q=np.array(self.q).reshape(-1, self.n),
-            v=np.array(self.v).reshape(-1, self.n),
-            probes={name: np.array(x) for name, x in self.probes.items()},
-            counters=counters,
-        )
+        k = self.count
+        if k < self.t.size:  # a failed run: the outputs reached (copies, not views of the rest)
+            return Result(ok, 0 if ok else -1, message, self.t[:k].copy(), self.q[:k].copy(),
+                          self.v[:k].copy(), self._probes(k), counters)
+        return Result(ok, 0 if ok else -1, message, self.t, self.q, self.v, self._probes(k),
+                      counters)
+
+    def _probes(self, k: int) -> dict:
+        """The probe arrays of the first ``k`` outputs (each ``(k, ...)``; ``(0,)`` when none
+        was recorded, as stacking an empty list gave)."""
+        if not self.probes:
+            return {name: np.zeros(0) for name in self.names}
+        return {name: x if k == x.shape[0] else x[:k].copy() for name, x in self.probes.items()}
 
 
 def _counters(integrator: Integrator, wall0: float) -> dict:

@@ -18,7 +18,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.linalg import lapack
@@ -58,10 +57,14 @@ class MassFactor:
         self.dense = n <= DENSE_MASS_LIMIT
         if self.dense:
             A = M.toarray() if sp.issparse(M) else np.asarray(M, dtype=float)
-            try:
-                self._cho = scipy.linalg.cho_factor(A)
-            except np.linalg.LinAlgError:
-                raise SolverError("mass matrix: not positive definite") from None
+            if not np.isfinite(A).all():
+                raise SolverError("mass matrix: non-finite entries")
+            # LAPACK potrf directly: cho_factor's factor, without its ≈10 µs of checks (a run
+            # of a small model factorises its mass matrix once, for the initial acceleration)
+            c, info = lapack.dpotrf(A, lower=False, clean=False)
+            if info != 0:
+                raise SolverError("mass matrix: not positive definite")
+            self._cho = (c, False)
         else:
             self._lu = spla.splu(sp.csc_matrix(M))
 

@@ -127,10 +127,7 @@ def _strain(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
 
 def _energy(model) -> Callable:
     def probe(t, q, v):
-        e, ed = model.coordinates(t, q, v)
-        kinetic = 0.5 * float(ed @ (model.M_full @ ed))
-        elastic = float(model.elastic.energy(e[model.dof_map]).sum())
-        potential = model.gravity_energy(t, q) + model.load_potential(t, q)
+        kinetic, elastic, potential = model.energies(t, q, v)
         return np.array([kinetic, elastic, potential, kinetic + elastic + potential])
 
     return probe

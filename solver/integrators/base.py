@@ -37,7 +37,7 @@ def warn_extraneous(extraneous: dict, cls: type) -> None:
 def check_finite(t: float, **arrays: np.ndarray) -> None:
     """Raise :class:`DivergenceError` naming ``t`` and the first non-finite quantity."""
     for name, x in arrays.items():
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():  # (the method: half the cost of np.all's dispatch)
             raise DivergenceError(f"divergence at t = {t:.9g}: non-finite {name}")
 
 

@@ -394,6 +394,33 @@ def test_divergence_is_reported_with_time_and_quantity(method):
         res.raise_for_status()
 
 
+def test_a_failed_run_keeps_the_outputs_it_reached_and_their_probes():
+    times = np.linspace(0, 1, 21)
+    res = simulate(BreaksAt(0.5), (0.0, 1.0), [1.0], [0.0], "hht", output_times=times,
+                   probes={"x2": lambda t, q, v: np.array([q[0], 2 * q[0]])}, h=0.01)
+    k = res.t.size
+    assert not res.success and 0 < k < times.size and res.q.shape == res.v.shape == (k, 1)
+    np.testing.assert_array_equal(res.t, times[:k])
+    assert res.probes["x2"].shape == (k, 2)
+    np.testing.assert_array_equal(res.probes["x2"], res.q[:, [0, 0]] * [1.0, 2.0])
+
+
+def test_a_probe_that_changes_shape_is_refused():
+    def grows(t, q, v):
+        return np.zeros(1 if t == 0.0 else 2)
+
+    with pytest.raises(SolverError, match="probe grows: its value changed shape"):
+        simulate(oscillator(), (0.0, 1.0), [1.0], [0.0], "hht", output_times=[0.0, 0.5],
+                 probes={"grows": grows}, h=0.1)
+
+
+def test_mass_factor_refuses_an_indefinite_or_non_finite_matrix():
+    with pytest.raises(SolverError, match="not positive definite"):
+        MassFactor(np.array([[1.0, 2.0], [2.0, 1.0]]))
+    with pytest.raises(SolverError, match="non-finite"):
+        MassFactor(np.array([[1.0, 0.0], [0.0, np.nan]]))
+
+
 class WrongTangent(LinearSystem):
     """Stiff oscillator with the tangent of the wrong sign: Newton diverges at any step size."""
 

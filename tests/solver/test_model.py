@@ -365,3 +365,24 @@ def test_tangents_do_not_share_their_sparsity_pattern():
     K1.data[:] = 0.0
     K1.eliminate_zeros()
     np.testing.assert_array_equal(m.tangent(0.0, q, v)[0].toarray(), ref)
+
+
+def test_energies_of_a_falling_cantilever_under_a_tip_load():
+    """``LoadedModel.energies``: ½ ėᵀMė, the strain energy and the potential −Q_gᵀe − F·r_tip of
+    gravity and the ramped dead load, each against its definition (the load by the tip
+    position, not the load vector)."""
+    from solver.model import LoadedModel
+
+    mesh = clamped(Cable2D, 3)
+    g, F = np.array([0.0, -9.81]), np.array([0.0, -50.0])
+    tip = PointLoad(2, (float(mesh.sizes[2]), 0.0), F, scale=lambda t: 0.5 * t)
+    m = LoadedModel(mesh, "cable-eb", MAT, gravity=g, loads=[tip], gravity_scale=lambda t: 2 * t)
+    rng = np.random.default_rng(4)
+    q, v, t = m.mesh.q0 + 1e-2 * rng.normal(size=m.n), rng.normal(size=m.n), 0.8
+    kinetic, elastic, potential = m.energies(t, q, v)
+    e, ed = m.coordinates(t, q, v)
+    assert kinetic == pytest.approx(0.5 * ed @ (m.M_full.toarray() @ ed), rel=1e-13)
+    assert elastic == pytest.approx(m.strain_energy(q, t), rel=1e-13) and elastic > 0
+    r_tip = e[m.dof_map[2]].reshape(-1, 2)[2]  # Cable2D node 2 of the element: r at its end
+    expected = 2 * t * float(-m.Q_gravity @ e) - 0.5 * t * float(F @ r_tip)
+    assert potential == pytest.approx(expected, rel=1e-12)
