@@ -165,6 +165,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         self._lu = None  # (h, solve) of the last Newton matrix
         self._pattern = None  # _NewtonPattern of the sparse Newton matrix (built on first use)
         self._theta = 1.0  # observed contraction ‖r_k+1‖/‖r_k‖ of the kept matrix (modified)
+        self._empty_C = None  # the last empty damping matrix the system returned
         self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
         self._M_dense = system.M.toarray() if self._dense else None
         # Systems that can assemble their tangents as dense arrays (MultibodySystem) do so for
@@ -360,7 +361,10 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         self.nlu += 1
         if self._dense:
             S = K if self._dense_tangent is not None else as_dense(K)
-            damped = not (sp.issparse(C) and C.nnz == 0)  # undamped models return an empty C
+            # undamped models return an empty sparse C, the same object every time
+            damped = C is not self._empty_C and not (sp.issparse(C) and C.nnz == 0)
+            if not damped:
+                self._empty_C = C
             # S = (1−α_f)βh² K + (1−α_m) M + (1−α_f)γh C in one pass, in place
             newton_matrix(S, (1.0 - af) * bh2, self._M_dense, 1.0 - self.alpha_m,
                           as_dense(C) if damped else S, (1.0 - af) * self.gamma * h, damped)
@@ -503,6 +507,8 @@ _csc = square_constructor("csc", canonical=True)
 def _merit(res, bh2: float) -> float:
     """``‖F‖₂²`` of a :meth:`GeneralizedAlphaBase._residual` tuple, ``F = [r₁, Φ/(βh²)]``."""
     r1, Phi = res[4], res[5]
+    if not Phi.size:  # no constraints: the empty product adds an exact zero to a sum of squares
+        return float(r1 @ r1)
     return float(r1 @ r1 + (Phi @ Phi) / (bh2 * bh2))
 
 
