@@ -51,6 +51,9 @@ from solver.tolerances import (
 
 __all__ = ["GROWTH", "LINE_SEARCHES", "StaticLoadStepping"]
 
+_EMPTY = np.zeros(0)  # Φ of unconstrained systems (read only)
+_EPS = float(np.finfo(float).eps)
+
 #: Largest accepted growth of ‖[R, Φ]‖∞ in one full Newton step (``line_search="growth"``). A
 #: good large-rotation step of a slender element inflates the residual by up to the stiffness
 #: ratio EA·ℓ²/EI = 12 (ℓ/h)² (2e5 at ℓ/h = 125, 2e7 at 1250); 1e10 covers ℓ/h ≤ 3e4. Measured
@@ -141,6 +144,8 @@ class StaticLoadStepping(FixedStepIntegrator):
         self.energy_tol = None if energy_tol is None else float(energy_tol)
         self.roundoff = None if roundoff is None else float(roundoff)
         self.locking_tol = None if locking_tol is None else float(locking_tol)
+        self._at_rest = np.zeros(system.n)  # v of every residual (read only)
+        self._at_rest.flags.writeable = False
         self.mu = self._initial_multipliers()
         self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
         self._scale = 0.0  # largest first residual ‖R0‖∞ of a load step (N)
@@ -159,11 +164,11 @@ class StaticLoadStepping(FixedStepIntegrator):
         return spla.lsqr(Phi_q.T, Q, atol=LSQR_TOL, btol=LSQR_TOL)[0]
 
     def _residual(self, lam, q, mu):
-        sys_, zero = self.system, np.zeros(self.system.n)
-        Q = sys_.forces(lam, q, zero)
+        sys_ = self.system
+        Q = sys_.forces(lam, q, self._at_rest)
         check_finite(lam, forces=Q)
         if sys_.n_constraints == 0:
-            return Q, np.zeros(0), None
+            return Q, _EMPTY, None
         Phi_q = sp.csr_matrix(sys_.constraint_jacobian(lam, q))
         return Q - Phi_q.T @ mu, sys_.constraints(lam, q), Phi_q
 
@@ -171,7 +176,7 @@ class StaticLoadStepping(FixedStepIntegrator):
         """The Newton correction ``[Δq, Δμ]`` of ``[R, Φ]`` at ``(q, μ)``."""
         if self._dense:
             return self._dense_step(lam, q, mu, R, Phi, Phi_q)
-        K, _ = self.system.tangent(lam, q, np.zeros_like(q))
+        K, _ = self.system.tangent(lam, q, self._at_rest)
         if self.system.n_constraints:
             H = self.system.constraint_force_jacobian(lam, q, mu)
             K = K if H is None else K + H
@@ -191,7 +196,7 @@ class StaticLoadStepping(FixedStepIntegrator):
     def _dense_step(self, lam, q, mu, R, Phi, Phi_q) -> np.ndarray:
         """:meth:`_newton_step` by dense LU (systems of up to ``DENSE_NEWTON_LIMIT`` unknowns,
         where scipy.sparse's conversions and SuperLU's set-up cost more than the arithmetic)."""
-        sys_, v = self.system, np.zeros_like(q)
+        sys_, v = self.system, self._at_rest
         hook = getattr(sys_, "dense_tangent", None)
         K = hook(lam, q, v)[0] if hook is not None else as_dense(sys_.tangent(lam, q, v)[0])
         if sys_.n_constraints:
@@ -214,19 +219,20 @@ class StaticLoadStepping(FixedStepIntegrator):
         n, m = self.system.n, self.system.n_constraints
         q, mu = self.q.copy(), self.mu.copy()
         R, Phi, Phi_q = self._residual(t_new, q, mu)
-        self._scale = max(self._scale, np.abs(R).max(initial=0.0))
-        eps = np.finfo(float).eps
+        r_norm = np.abs(R).max(initial=0.0)  # ‖R‖∞ of the current iterate
+        self._scale = max(self._scale, r_norm)
+        eps = _EPS
         first, previous = True, np.inf
         for _ in range(self.newton_max_iter):
             closed = m == 0 or np.abs(Phi).max() <= self.newton_tol * max(np.abs(q).max(), 1e-300)
-            if closed and np.abs(R).max(initial=0.0) <= self.newton_tol * self._scale:
+            if closed and r_norm <= self.newton_tol * self._scale:
                 return self._accept(q, mu, t_new, "residual")
             dx = self._newton_step(t_new, q, mu, R, Phi, Phi_q)
             # |Δqᵀ R| is the energy norm ΔqᵀKΔq of the correction (symmetric K)
             work = abs(float(dx[:n] @ R))
             if first:
                 self._energy, first = max(self._energy, work), False
-            q, mu, R, Phi, Phi_q, s = self._line_search(t_new, q, mu, R, Phi, dx)
+            q, mu, R, Phi, Phi_q, s, r_norm = self._line_search(t_new, q, mu, R, Phi, dx, r_norm)
             closed = m == 0 or np.abs(Phi).max() <= self.newton_tol * max(np.abs(q).max(), 1e-300)
             if not closed or s < 1.0:  # a shortened step leaves the error of the rest behind
                 continue
@@ -243,7 +249,7 @@ class StaticLoadStepping(FixedStepIntegrator):
         raise DivergenceError(
             f"divergence at load factor {t_new:.9g}: Newton did not converge in"
             f" {self.newton_max_iter} iterations"
-            f" (relative residual {np.abs(R).max(initial=0.0) / max(self._scale, 1e-300):.3g},"
+            f" (relative residual {r_norm / max(self._scale, 1e-300):.3g},"
             f" correction energy {work / max(self._energy, 1e-300):.3g})"
         )
 
@@ -273,14 +279,15 @@ class StaticLoadStepping(FixedStepIntegrator):
     def _accept(self, q, mu, t_new, how: str) -> None:
         self.q, self.mu, self.t, self.converged_by = q, mu, t_new, how
 
-    def _line_search(self, lam, q, mu, R, Phi, dx):
+    def _line_search(self, lam, q, mu, R, Phi, dx, r_norm):
         """Backtrack ``s = 1, ½, ¼, ...`` until the step is acceptable (see ``line_search``);
-        returns the new ``q, μ, R, Φ, Φ_q`` and ``s``."""
-        n = self.system.n
+        returns the new ``q, μ, R, Φ, Φ_q``, ``s`` and ``‖R‖∞`` (``r_norm`` that of ``R``)."""
+        n, m = self.system.n, self.system.n_constraints
         if self.line_search == "descent":
             merit0 = R @ R + Phi @ Phi
         else:
-            limit = self.growth * max(np.abs(R).max(initial=0.0), np.abs(Phi).max(initial=0.0))
+            # (‖Φ‖∞ of no constraints is 0 ≤ ‖R‖∞: the larger is ‖R‖∞)
+            limit = self.growth * (max(r_norm, np.abs(Phi).max(initial=0.0)) if m else r_norm)
         s = 1.0
         for _ in range(self.max_backtrack):
             try:
@@ -289,12 +296,14 @@ class StaticLoadStepping(FixedStepIntegrator):
             except DivergenceError:
                 s *= 0.5
                 continue
+            r1_norm = np.abs(R1).max(initial=0.0)
             if self.line_search == "descent":
                 ok = R1 @ R1 + Phi1 @ Phi1 < merit0
             else:
-                ok = max(np.abs(R1).max(initial=0.0), np.abs(Phi1).max(initial=0.0)) <= limit
+                grown = max(r1_norm, np.abs(Phi1).max(initial=0.0)) if m else r1_norm
+                ok = grown <= limit
             if ok:
-                return q1, mu1, R1, Phi1, Phi_q1, s
+                return q1, mu1, R1, Phi1, Phi_q1, s, r1_norm
             s *= 0.5
         if self.line_search == "descent":
             raise DivergenceError(
