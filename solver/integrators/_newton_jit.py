@@ -7,7 +7,8 @@ the dense Newton matrix) than in the element kernels. These helpers do them in o
 Every entry is computed with the same operations in the same order as the numpy expressions they
 replace (no fastmath, no fused multiply-add), so results agree to the last bit; the matrix–vector
 products (``M a``) and dot products stay in numpy's BLAS, whose summation order a loop here would
-not reproduce.
+not reproduce. Results go into arrays the caller passes (a returned array costs ≈0.5 µs of boxing
+per call, as much as the arithmetic here); the functions return only scalars.
 """
 
 from __future__ import annotations
@@ -20,12 +21,11 @@ __all__ = ["balance", "newton_matrix", "predict", "predictors", "subtract_update
 
 
 @njit
-def predictors(q, v, a, G, Ma_m, h, cqa, cva, af):
+def predictors(q, v, a, G, Ma_m, h, cqa, cva, af, q_hat, v_hat, base):
     """Per step: ``q̂ = q + h v + cqa a``, ``v̂ = v + cva a`` (``cqa = h²(½ − β)``,
-    ``cva = h(1 − γ)``), the old-value residual part ``base = M(α_m a) + α_f G`` from
-    ``Ma_m = M(α_m a)``, and ``max |G|``."""
+    ``cva = h(1 − γ)``) and the old-value residual part ``base = M(α_m a) + α_f G`` from
+    ``Ma_m = M(α_m a)``, into ``q_hat, v_hat, base (n,)``; returns ``max |G|``."""
     n = q.size
-    q_hat, v_hat, base = np.empty(n), np.empty(n), np.empty(n)
     for i in range(n):
         q_hat[i] = (q[i] + h * v[i]) + cqa * a[i]
         v_hat[i] = v[i] + cva * a[i]
@@ -35,14 +35,14 @@ def predictors(q, v, a, G, Ma_m, h, cqa, cva, af):
         x = abs(G[i])
         if x > gmax:
             gmax = x
-    return q_hat, v_hat, base, gmax
+    return gmax
 
 
 @njit
-def predict(q_hat, v_hat, a, cq, cv):
-    """``q = q̂ + cq a``, ``v = v̂ + cv a`` (Newmark, ``cq = βh²``, ``cv = γh``) and ``max |q|``."""
+def predict(q_hat, v_hat, a, cq, cv, q, v):
+    """``q = q̂ + cq a``, ``v = v̂ + cv a`` (Newmark, ``cq = βh²``, ``cv = γh``) into ``q, v``;
+    returns ``max |q|``."""
     n = a.size
-    q, v = np.empty(n), np.empty(n)
     qmax = 0.0
     for i in range(n):
         q[i] = q_hat[i] + cq * a[i]
@@ -50,18 +50,17 @@ def predict(q_hat, v_hat, a, cq, cv):
         x = abs(q[i])
         if x > qmax:
             qmax = x
-    return q, v, qmax
+    return qmax
 
 
 @njit
-def balance(Ma, base, Q, G, wm, wf, negate):
-    """The balance residual ``r₁ = wm M a + base + wf G`` and its scales.
+def balance(Ma, base, Q, G, wm, wf, negate, r1):
+    """The balance residual ``r₁ = wm M a + base + wf G`` (into ``r1``) and its scales.
 
     ``G`` is ``Φ_qᵀλ − Q`` as given, or (``negate``) written here as ``−Q``. Returns
-    ``(r₁, max|M a|, max|Q|, max|r₁|, Q finite)``.
+    ``(max|M a|, max|Q|, max|r₁|, Q finite)``.
     """
     n = Q.size
-    r1 = np.empty(n)
     ma = qm = rm = 0.0
     finite = True
     for i in range(n):
@@ -77,14 +76,14 @@ def balance(Ma, base, Q, G, wm, wf, negate):
             qm = y
         if z > rm:
             rm = z
-    return r1, ma, qm, rm, finite
+    return ma, qm, rm, finite
 
 
 @njit
-def subtract_update(a, dx):
-    """``a − dx[:n]`` (``n = a.size``), ``max |dx[:n]|`` and whether all of ``dx`` is finite."""
+def subtract_update(a, dx, out):
+    """``out = a − dx[:n]`` (``n = a.size``); returns ``max |dx[:n]|`` and whether all of ``dx``
+    is finite."""
     n = a.size
-    out = np.empty(n)
     dmax = 0.0
     for i in range(n):
         out[i] = a[i] - dx[i]
@@ -95,7 +94,7 @@ def subtract_update(a, dx):
     for i in range(dx.size):
         if not np.isfinite(dx[i]):
             finite = False
-    return out, dmax, finite
+    return dmax, finite
 
 
 @njit

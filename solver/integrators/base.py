@@ -7,6 +7,7 @@ subclasses implement ``_step_impl() -> (success, message)``. :meth:`Integrator.a
 
 from __future__ import annotations
 
+import math
 import threading
 import warnings
 
@@ -171,7 +172,7 @@ class FixedStepIntegrator(Integrator):
             )
         # Attempt budget: step halving that never recovers would otherwise crawl on at h/2**12
         # for hours (e.g. one Newton iteration with a tight tolerance); stop with a diagnosis.
-        self.max_attempts = 64 * int(np.ceil((self.t_bound - self.t) / self.h)) + 1000
+        self.max_attempts = 64 * math.ceil((self.t_bound - self.t) / self.h) + 1000
         self._h_land = self.h  # step that lands on the current stop time
         self._h_cap = np.inf  # cap left by step halving, relaxed again after successes
         self._t_stop = self.t_bound
@@ -205,7 +206,7 @@ class FixedStepIntegrator(Integrator):
         while self.t < self._t_stop and self.status == "running":
             # Equal steps over the interval so that the last one lands on the output time.
             remaining = self._t_stop - self.t
-            self._h_land = remaining / max(1, int(np.ceil(remaining / self.h - LANDING_TOL)))
+            self._h_land = remaining / max(1, math.ceil(remaining / self.h - LANDING_TOL))
             message = self.step()
             if message is not None:
                 raise DivergenceError(message)

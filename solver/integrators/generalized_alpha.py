@@ -166,6 +166,7 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         self._pattern = None  # _NewtonPattern of the sparse Newton matrix (built on first use)
         self._theta = 1.0  # observed contraction ‖r_k+1‖/‖r_k‖ of the kept matrix (modified)
         self._empty_C = None  # the last empty damping matrix the system returned
+        self._predicted = (np.empty(system.n), np.empty(system.n), np.empty(system.n))
         self._dense = system.n + system.n_constraints <= DENSE_NEWTON_LIMIT
         self._M_dense = system.M.toarray() if self._dense else None
         # Systems that can assemble their tangents as dense arrays (MultibodySystem) do so for
@@ -200,9 +201,11 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         values (one compiled pass per residual, :func:`~solver.integrators._newton_jit.predict`),
         the old-value part of the residual and the old ``‖G‖∞`` of the residual scale.
         """
-        q_hat, v_hat, base, g_old = predictors(
+        # (the arrays of one step: a step's Newton iterations are over before the next begins)
+        q_hat, v_hat, base = self._predicted
+        g_old = predictors(
             self.q, self.v, self.a, self._G, self._M_apply @ (self.alpha_m * self.a), h,
-            h * h * (0.5 - self.beta), h * (1.0 - self.gamma), self.alpha_f)
+            h * h * (0.5 - self.beta), h * (1.0 - self.gamma), self.alpha_f, q_hat, v_hat, base)
         return base, q_hat, v_hat, self.beta * h * h, self.gamma * h, g_old
 
     def _residual(self, h, t_new, a, lam, step):
@@ -210,12 +213,15 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         ‖r1‖∞, within the round-off band, ‖q‖∞)``; ``step`` from :meth:`_step_constants`."""
         sys_, am, af, m = self.system, self.alpha_m, self.alpha_f, self.system.n_constraints
         base, q_hat, v_hat, cq, cv, g_old = step
-        q, v, q_max = predict(q_hat, v_hat, a, cq, cv)
+        n = a.size
+        q, v = np.empty(n), np.empty(n)
+        q_max = predict(q_hat, v_hat, a, cq, cv, q, v)
         Q = sys_.forces(t_new, q, v)
         Phi_q = sys_.constraint_jacobian(t_new, q) if m else None
-        G = (Phi_q.T @ lam - Q) if m else np.empty(Q.size)
+        G = (Phi_q.T @ lam - Q) if m else np.empty(n)
         Ma = self._M_apply @ a
-        r1, ma, qa, norm, finite = balance(Ma, base, Q, G, 1.0 - am, 1.0 - af, not m)
+        r1 = np.empty(n)
+        ma, qa, norm, finite = balance(Ma, base, Q, G, 1.0 - am, 1.0 - af, not m, r1)
         # q and v are affine in a, which is finite (checked after every Newton update), so one
         # check of Q suffices here.
         if not finite:
@@ -318,7 +324,8 @@ class GeneralizedAlphaBase(FixedStepIntegrator):
         ``(dx (n + m,), a − dx[:n], max |dx[:n]|)``."""
         dx = self._lu[1](F)
         self.n_newton += 1
-        a_t, dx_max, finite = subtract_update(a, dx)
+        a_t = np.empty(a.size)
+        dx_max, finite = subtract_update(a, dx, a_t)
         if not finite:
             check_finite(t, **{"Newton update": dx})
         return dx, a_t, dx_max

@@ -21,7 +21,8 @@ def _vectors(n=13, k=6, seed=4):
 def test_predict_is_the_newmark_update():
     q_hat, v_hat, a = _vectors(k=3)
     cq, cv = 0.3 * 1e-3**2, 0.6e-3
-    q, v, qmax = predict(q_hat, v_hat, a, cq, cv)
+    q, v = np.empty(13), np.empty(13)
+    qmax = predict(q_hat, v_hat, a, cq, cv, q, v)
     np.testing.assert_array_equal(q, q_hat + cq * a)
     np.testing.assert_array_equal(v, v_hat + cv * a)
     assert qmax == np.abs(q_hat + cq * a).max()
@@ -30,7 +31,8 @@ def test_predict_is_the_newmark_update():
 def test_predictors_are_the_old_value_parts():
     q, v, a, G, Ma_m = _vectors(k=5)
     h, cqa, cva, af = 1e-3, 0.25e-6, 0.4e-3, 0.45
-    q_hat, v_hat, base, gmax = predictors(q, v, a, G, Ma_m, h, cqa, cva, af)
+    q_hat, v_hat, base = np.empty(13), np.empty(13), np.empty(13)
+    gmax = predictors(q, v, a, G, Ma_m, h, cqa, cva, af, q_hat, v_hat, base)
     np.testing.assert_array_equal(q_hat, q + h * v + cqa * a)
     np.testing.assert_array_equal(v_hat, v + cva * a)
     np.testing.assert_array_equal(base, Ma_m + af * G)
@@ -42,7 +44,8 @@ def test_balance_is_the_residual_and_its_norms():
     wm, wf = 0.6, 1.2
     for negate in (False, True):
         Gin = G.copy()
-        r1, ma, qa, norm, finite = balance(Ma, base, Q, Gin, wm, wf, negate)
+        r1 = np.empty(13)
+        ma, qa, norm, finite = balance(Ma, base, Q, Gin, wm, wf, negate, r1)
         G_ref = -Q if negate else G
         np.testing.assert_array_equal(Gin, G_ref)
         ref = wm * Ma + base + wf * G_ref
@@ -50,16 +53,17 @@ def test_balance_is_the_residual_and_its_norms():
         scales = (np.abs(Ma).max(), np.abs(Q).max(), np.abs(ref).max(), True)
         assert (ma, qa, norm, finite) == scales
     Q[3] = np.nan
-    assert not balance(Ma, base, Q, G.copy(), wm, wf, False)[4]
+    assert not balance(Ma, base, Q, G.copy(), wm, wf, False, np.empty(13))[3]
 
 
 def test_subtract_update_and_its_finite_check():
     a, dx = _vectors(n=9, k=1)[0], _vectors(n=12, k=1, seed=5)[0]
-    out, dmax, finite = subtract_update(a, dx)
+    out = np.empty(9)
+    dmax, finite = subtract_update(a, dx, out)
     np.testing.assert_array_equal(out, a - dx[:9])
     assert dmax == np.abs(dx[:9]).max() and finite
     dx[11] = np.inf  # a multiplier entry: still reported
-    assert not subtract_update(a, dx)[2]
+    assert not subtract_update(a, dx, out)[1]
 
 
 def test_newton_matrix_in_place():
