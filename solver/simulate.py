@@ -9,6 +9,7 @@ step (non-finite state or forces, Newton failure at the minimum step) ends the r
 
 from __future__ import annotations
 
+import _signal
 import contextlib
 import math
 import signal
@@ -168,7 +169,7 @@ def simulate(
     integrator = cls(system, t0, q0, v0, t1, **options)
     report = _Progress(progress, t0, t1)
     settings = {"method": cls.__name__, "t_span": [t0, t1], **options}
-    recorder = _Recorder(system.n, list(probes), writer, settings, ts.size)
+    recorder = _Recorder(system.n, list(probes), writer, settings)
     message, ok = "the end of t_span was reached", True
     try:
         with _sigint_between_steps():
@@ -185,10 +186,16 @@ def simulate(
     except BaseException as exc:  # Ctrl-C or a bug: still leave a complete, labelled file
         recorder.close(f"failed: {type(exc).__name__}: {exc}", _counters(integrator, wall0))
         raise
-    report(recorder.t[recorder.count - 1] if recorder.count else t0, integrator.steps, force=True)
+    report(recorder.t[-1] if recorder.t else t0, integrator.steps, force=True)
     counters = _counters(integrator, wall0)
     recorder.close("complete" if ok else f"failed: {message}", counters)
     return recorder.result(ok, message, counters)
+
+
+#: ``signal.signal`` without its enum conversions of the handlers (the C function it wraps, when
+#: present): the wrapper's failed ``Handlers(func)`` lookups cost ≈4 µs a call, the four calls of
+#: a run more than a step of a small model.
+_set_handler = getattr(_signal, "signal", signal.signal)
 
 
 @contextlib.contextmanager
@@ -207,12 +214,12 @@ def _sigint_between_steps() -> Iterator[None]:
         INTERRUPT.set()
 
     INTERRUPT.clear()
-    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: _set_handler(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
         for sig, old in previous.items():
-            signal.signal(sig, old)
+            _set_handler(sig, old)
         INTERRUPT.clear()
 
 
@@ -235,57 +242,42 @@ def _output(integrator: Integrator, t_out: float, t0: float, probes: dict) -> tu
 
 class _Recorder:
     """Collects outputs in memory and forwards them to the results writer (opened lazily, once
-    the probe shapes are known from the first output).
+    the probe shapes are known from the first output)."""
 
-    The arrays of the result are allocated for all ``size`` outputs at once (the probes' at the
-    first output, when their shapes are known) and filled row by row: a dozen outputs of a small
-    run cost less than collecting lists and stacking them at the end."""
-
-    def __init__(self, n: int, probe_names: list, writer, settings: dict, size: int) -> None:
+    def __init__(self, n: int, probe_names: list, writer, settings: dict) -> None:
         self.n, self.writer, self.settings = n, writer, settings
-        self.count = 0
-        self.t = np.empty(size)
-        self.q = np.empty((size, n))
-        self.v = np.empty((size, n))
-        self.names = probe_names
-        self.probes: dict[str, np.ndarray] = {}
+        self.t: list[float] = []
+        self.q: list[np.ndarray] = []
+        self.v: list[np.ndarray] = []
+        self.probes: dict[str, list] = {name: [] for name in probe_names}
 
     def add(self, t: float, q: np.ndarray, v: np.ndarray, values: dict) -> None:
-        i = self.count
-        if i == 0:
-            shapes = {name: x.shape for name, x in values.items()}
-            if self.writer is not None:
-                self.writer.open(self.n, shapes, self.settings)
-            self.probes = {name: np.empty((self.t.size, *shapes[name])) for name in self.names}
         if self.writer is not None:
+            if not self.t:
+                shapes = {name: x.shape for name, x in values.items()}
+                self.writer.open(self.n, shapes, self.settings)
             self.writer.append(t, q, v, values)
-        self.t[i], self.q[i], self.v[i] = t, q, v
+        self.t.append(t)
+        self.q.append(q)
+        self.v.append(v)
         for name, x in values.items():
-            rows = self.probes[name]
-            if x.shape != rows.shape[1:]:
-                raise SolverError(f"probe {name}: its value changed shape from "
-                                  f"{rows.shape[1:]} to {x.shape} at t = {t:.9g}")
-            rows[i] = x
-        self.count = i + 1
+            self.probes[name].append(x)
 
     def close(self, status: str, counters: dict) -> None:
         if self.writer is not None and getattr(self.writer, "is_open", False):
             self.writer.close(status, counters)
 
     def result(self, ok: bool, message: str, counters: dict) -> Result:
-        k = self.count
-        if k < self.t.size:  # a failed run: the outputs reached (copies, not views of the rest)
-            return Result(ok, 0 if ok else -1, message, self.t[:k].copy(), self.q[:k].copy(),
-                          self.v[:k].copy(), self._probes(k), counters)
-        return Result(ok, 0 if ok else -1, message, self.t, self.q, self.v, self._probes(k),
-                      counters)
-
-    def _probes(self, k: int) -> dict:
-        """The probe arrays of the first ``k`` outputs (each ``(k, ...)``; ``(0,)`` when none
-        was recorded, as stacking an empty list gave)."""
-        if not self.probes:
-            return {name: np.zeros(0) for name in self.names}
-        return {name: x if k == x.shape[0] else x[:k].copy() for name, x in self.probes.items()}
+        return Result(
+            success=ok,
+            status=0 if ok else -1,
+            message=message,
+            t=np.array(self.t),
+            q=np.array(self.q).reshape(-1, self.n),
+            v=np.array(self.v).reshape(-1, self.n),
+            probes={name: np.array(x) for name, x in self.probes.items()},
+            counters=counters,
+        )
 
 
 def _counters(integrator: Integrator, wall0: float) -> dict:

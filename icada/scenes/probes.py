@@ -137,14 +137,16 @@ def _reaction(spec: ProbeSpec, scene: Scene, mesh, model) -> Callable:
     mine = [i for i, j in enumerate(mesh.joints) if j.name == spec.joint]
     coords = np.flatnonzero(np.isin(mesh.constraints.slave_joint, mine))
     static = scene.static
+    where = {}  # the joint's rows in the (constant) reaction indices, found once
 
     def probe(t, q, v):
         a = None
         if not static:
             a = model.mass_factor.solve(model.forces(t, q, v))
         idx, r = model.reactions(t, q, None if static else v, a)
-        pos = np.searchsorted(idx, coords)
-        return -r[pos]  # the support's force on the structure
+        if where.get("idx") is not idx:
+            where["idx"], where["pos"] = idx, np.searchsorted(idx, coords)
+        return -r[where["pos"]]  # the support's force on the structure
 
     return probe
 

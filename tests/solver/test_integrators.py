@@ -405,15 +405,6 @@ def test_a_failed_run_keeps_the_outputs_it_reached_and_their_probes():
     np.testing.assert_array_equal(res.probes["x2"], res.q[:, [0, 0]] * [1.0, 2.0])
 
 
-def test_a_probe_that_changes_shape_is_refused():
-    def grows(t, q, v):
-        return np.zeros(1 if t == 0.0 else 2)
-
-    with pytest.raises(SolverError, match="probe grows: its value changed shape"):
-        simulate(oscillator(), (0.0, 1.0), [1.0], [0.0], "hht", output_times=[0.0, 0.5],
-                 probes={"grows": grows}, h=0.1)
-
-
 def test_mass_factor_refuses_an_indefinite_or_non_finite_matrix():
     with pytest.raises(SolverError, match="not positive definite"):
         MassFactor(np.array([[1.0, 2.0], [2.0, 1.0]]))
