@@ -15,7 +15,10 @@ nothing compiles while wrapped), each call's booked time less the timer's own ov
 on an empty function), as shares of the plain run. Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/kernels/bench_step_split.py [--repeats 3] [--quick]
-        [--json PATH]
+        [--peers] [--json PATH]
+
+``--peers`` runs the coarse rungs of run_peers.py instead (pendulum n = 2 and 4 at h = 5 ms,
+elastica n = 8), where the fixed cost of a run weighs most.
 """
 
 from __future__ import annotations
@@ -38,8 +41,14 @@ from benchmarks.harness import (  # noqa: E402
 _CABLE = {"element.type": "cable2d", "force.model": "cable-eb"}
 
 
-def _cases() -> list[tuple[str, str, dict, bool]]:
-    """``(row, scene, overrides, drop the continuum rule key)``."""
+def _cases(peers: bool = False) -> list[tuple[str, str, dict, bool]]:
+    """``(row, scene, overrides, drop the continuum rule key)``; ``peers``: the coarse rungs of
+    benchmarks/peers/run_peers.py."""
+    if peers:
+        pend = [(f"pendulum n={n} h=5e-3", "sweeps/pendulum.toml",
+                 {"geometry.n_elements": n, "integrator.step": 5e-3}, False) for n in (2, 4)]
+        return [*pend, ("elastica n=8", "verification/cantilever_elastica.toml",
+                        {"geometry.n_elements": 8}, False)]
     chain = "verification/eight_link_chain_stiff.toml"
     return [
         ("pendulum n=4 h=2.5e-3", "sweeps/pendulum.toml",
@@ -157,10 +166,11 @@ def run_row(scene: str, over: dict, drop_rule: bool, repeats: int, inner: float)
 
 def main(argv=None) -> int:
     ap = parser(__doc__, repeats=3)
+    ap.add_argument("--peers", action="store_true", help="the coarse rungs of run_peers.py")
     args = ap.parse_args(argv)
     load0 = load_average()
     inner = _inner_cost()
-    rows, cases = [], _cases()
+    rows, cases = [], _cases(args.peers)
     if args.quick:
         cases, args.repeats = cases[:1], 1
     with single_blas_thread():
