@@ -291,7 +291,7 @@ class StaticLoadStepping(FixedStepIntegrator):
         s = 1.0
         for _ in range(self.max_backtrack):
             try:
-                q1, mu1 = q + s * dx[:n], mu + s * dx[n:]
+                q1, mu1 = q + s * dx[:n], (mu + s * dx[n:] if m else mu)
                 R1, Phi1, Phi_q1 = self._residual(lam, q1, mu1)
             except DivergenceError:
                 s *= 0.5
