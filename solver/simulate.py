@@ -9,7 +9,9 @@ step (non-finite state or forces, Newton failure at the minimum step) ends the r
 
 from __future__ import annotations
 
+import _signal
 import contextlib
+import math
 import signal
 import threading
 import time
@@ -93,12 +95,12 @@ def _resolve(method) -> type[Integrator]:
 
 def _output_times(t_span, output_times) -> np.ndarray:
     t0, t1 = (float(x) for x in t_span)
-    if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
         raise SolverError(f"simulate: t_span must be increasing and finite, got {t_span}")
     if output_times is None:
         return np.linspace(t0, t1, 101)
     ts = np.asarray(output_times, dtype=float).ravel()
-    if ts.size == 0 or np.any(np.diff(ts) <= 0) or ts[0] < t0 or ts[-1] > t1:
+    if ts.size == 0 or (ts[1:] <= ts[:-1]).any() or ts[0] < t0 or ts[-1] > t1:
         raise SolverError("simulate: output_times must be increasing and inside t_span")
     return ts
 
@@ -190,6 +192,12 @@ def simulate(
     return recorder.result(ok, message, counters)
 
 
+#: ``signal.signal`` without its enum conversions of the handlers (the C function it wraps, when
+#: present): the wrapper's failed ``Handlers(func)`` lookups cost ≈4 µs a call, the four calls of
+#: a run more than a step of a small model.
+_set_handler = getattr(_signal, "signal", signal.signal)
+
+
 @contextlib.contextmanager
 def _sigint_between_steps() -> Iterator[None]:
     """While integrating, the first Ctrl-C (SIGINT) or SIGTERM (``timeout``, batch systems) only
@@ -206,12 +214,12 @@ def _sigint_between_steps() -> Iterator[None]:
         INTERRUPT.set()
 
     INTERRUPT.clear()
-    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: _set_handler(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
         for sig, old in previous.items():
-            signal.signal(sig, old)
+            _set_handler(sig, old)
         INTERRUPT.clear()
 
 
@@ -227,7 +235,7 @@ def _output(integrator: Integrator, t_out: float, t0: float, probes: dict) -> tu
     integrator.system.multipliers = None if lam is None else np.array(lam, dtype=float)
     values = {name: np.asarray(fn(t_out, q, v), dtype=float) for name, fn in probes.items()}
     for name, x in values.items():
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             raise DivergenceError(f"divergence at t = {t_out:.9g}: non-finite probe {name}")
     return q, v, values
 
