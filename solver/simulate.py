@@ -9,7 +9,6 @@ step (non-finite state or forces, Newton failure at the minimum step) ends the r
 
 from __future__ import annotations
 
-import _signal
 import contextlib
 import math
 import signal
@@ -192,12 +191,6 @@ def simulate(
     return recorder.result(ok, message, counters)
 
 
-#: ``signal.signal`` without its enum conversions of the handlers (the C function it wraps, when
-#: present): the wrapper's failed ``Handlers(func)`` lookups cost ≈4 µs a call, the four calls of
-#: a run more than a step of a small model.
-_set_handler = getattr(_signal, "signal", signal.signal)
-
-
 @contextlib.contextmanager
 def _sigint_between_steps() -> Iterator[None]:
     """While integrating, the first Ctrl-C (SIGINT) or SIGTERM (``timeout``, batch systems) only
@@ -214,12 +207,12 @@ def _sigint_between_steps() -> Iterator[None]:
         INTERRUPT.set()
 
     INTERRUPT.clear()
-    previous = {sig: _set_handler(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
         for sig, old in previous.items():
-            _set_handler(sig, old)
+            signal.signal(sig, old)
         INTERRUPT.clear()
 
 
