@@ -230,6 +230,19 @@ class MultibodySystem(MechanicalSystem):
             [x0[s] - (x0[m] if m >= 0 else 0.0) - d.state(0.0)[0] for s, m, d in self._driven]
         )
         self._x0_driven = x0[n_free:]
+        self._driver_index()
+
+    def _driver_index(self) -> None:
+        """Index arrays of the driven coordinates, built once: the chains (a driven master of
+        a driven coordinate, masters first) and the driven coordinates that follow a system
+        coordinate (``x_s = g + y_root``), in the order of :attr:`_driven`."""
+        pos = {s: k for k, (s, _, _) in enumerate(self._driven)}
+        self._chains = [(k, pos[m]) for k, (_, m, _) in enumerate(self._driven) if m in pos]
+        roots = self.root[self.n_free :]
+        self._rel = np.flatnonzero(roots >= 0)  # positions among the driven coordinates
+        self._rel_roots = roots[self._rel]
+        self._rel_full = self._rel + self.n_free  # the same as full coordinates
+        self._drive = None  # (t, g, ġ, g̈, g + 0, ġ + 0, −M_x g̈ or None): the last time's
 
     def reference_coordinates(self) -> np.ndarray:
         """Full coordinates ``(n_full,)`` of the reference configuration: every mesh's
@@ -272,33 +285,54 @@ class MultibodySystem(MechanicalSystem):
 
     def driver_states(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(g, ġ, g̈)`` of the driven coordinates at ``t``: their values, rates and
-        accelerations with every master held still (``x = T y + g``), each ``(n_driven,)``."""
-        nd = len(self._driven)
-        g, gd, gdd = np.zeros(nd), np.zeros(nd), np.zeros(nd)
-        pos = {s: k for k, (s, _, _) in enumerate(self._driven)}
-        for k, (_, m, d) in enumerate(self._driven):
-            f, fd, fdd = d.state(t)
-            g[k], gd[k], gdd[k] = self._offset[k] + f, fd, fdd
-            if m >= 0 and m in pos:  # a chain: the master is driven too
-                g[k] += g[pos[m]]
-                gd[k] += gd[pos[m]]
-                gdd[k] += gdd[pos[m]]
-        return g, gd, gdd
+        accelerations with every master held still (``x = T y + g``), each ``(n_driven,)``
+        (read-only: shared by the calls at the same ``t``)."""
+        return self._driven_at(t)[1:4]
+
+    def _driven_at(self, t: float) -> tuple:
+        """The drivers at ``t``, evaluated once per time (the residuals and tangents of a
+        Newton step ask for the same ``t``): ``(t, g, ġ, g̈, g + 0, ġ + 0, inertia)``, the
+        last three what :meth:`expand` and :meth:`_forces` add (``inertia = M_x g̈`` on the
+        full coordinates, None when ``g̈ = 0``)."""
+        hit = self._drive
+        if hit is not None and hit[0] == t:
+            return hit
+        f = np.array([d.state(t) for _, _, d in self._driven], dtype=float).reshape(-1, 3)
+        g, gd, gdd = self._offset + f[:, 0], f[:, 1].copy(), f[:, 2].copy()
+        for k, m in self._chains:  # masters first: a master's entries include its own chain
+            g[k] += g[m]
+            gd[k] += gd[m]
+            gdd[k] += gdd[m]
+        inertia = None
+        if gdd.any():  # the inertia of the prescribed accelerations (−Tᵀ M_x g̈ in _forces)
+            acc = np.zeros(self.n_full)
+            acc[self.n_free :] = gdd
+            inertia = self.M_full @ acc
+        # + 0.0: the sum expand formed for a coordinate that follows no system coordinate
+        hit = (t, g, gd, gdd, g + 0.0, gd + 0.0, inertia)
+        for a in hit[1:6]:
+            a.setflags(write=False)
+        self._drive = hit
+        return hit
 
     def expand(self, t: float, q: np.ndarray, v: np.ndarray | None = None):
         """Full coordinates ``x (n_full,)`` (and velocities, if ``v`` is given) of ``q``."""
         if not self._driven:
             return q, v
-        g, gd, _ = self.driver_states(t)
-        roots = self.root[self.n_free :]
+        _, g, gd, _, g0, gd0, _ = self._driven_at(t)
+        nf, rel, roots = self.n_free, self._rel, self._rel_roots
         x = np.empty(self.n_full)
-        x[: self.n_free] = q
-        x[self.n_free :] = g + np.where(roots >= 0, q[np.maximum(roots, 0)], 0.0)
+        x[:nf] = q
+        x[nf:] = g0
+        if rel.size:
+            x[self._rel_full] = g[rel] + q[roots]
         if v is None:
             return x, None
         xd = np.empty(self.n_full)
-        xd[: self.n_free] = v
-        xd[self.n_free :] = gd + np.where(roots >= 0, v[np.maximum(roots, 0)], 0.0)
+        xd[:nf] = v
+        xd[nf:] = gd0
+        if rel.size:
+            xd[self._rel_full] = gd[rel] + v[roots]
         return x, xd
 
     def _fold(self, Qx: np.ndarray) -> np.ndarray:
@@ -306,10 +340,8 @@ class MultibodySystem(MechanicalSystem):
         if not self._driven:
             return Qx
         Q = Qx[: self.n_free].copy()
-        roots = self.root[self.n_free :]
-        rel = roots >= 0
-        if rel.any():
-            np.add.at(Q, roots[rel], Qx[self.n_free :][rel])
+        if self._rel.size:
+            np.add.at(Q, self._rel_roots, Qx[self._rel_full])
         return Q
 
     # -- state -------------------------------------------------------------------------------------
@@ -480,11 +512,9 @@ class MultibodySystem(MechanicalSystem):
         x, xd = self.expand(t, q, v)
         Q = self._full_forces(t, x, xd)
         if self._driven:
-            gdd = self.driver_states(t)[2]
-            if gdd.any():  # the inertia of the prescribed accelerations: −Tᵀ M_x g̈
-                acc = np.zeros(self.n_full)
-                acc[self.n_free :] = gdd
-                Q = Q - self.M_full @ acc
+            inertia = self._driven_at(t)[6]
+            if inertia is not None:  # the inertia of the prescribed accelerations: −Tᵀ M_x g̈
+                Q = Q - inertia
         return self._fold(Q)
 
     def _tangent(self, t, q, v):
@@ -615,14 +645,12 @@ class MultibodySystem(MechanicalSystem):
         """``Tᵀ A T`` of a dense full-coordinate matrix."""
         nf = self.n_free
         out = A[:nf, :nf]
-        for s in range(nf, self.n_full):
-            r = self.root[s]
-            if r >= 0:
-                out[r, :] += A[s, :nf]
-                out[:, r] += A[:nf, s]
-                for s2 in range(nf, self.n_full):
-                    if self.root[s2] >= 0:
-                        out[r, self.root[s2]] += A[s, s2]
+        rel = list(zip(self._rel_full.tolist(), self._rel_roots.tolist(), strict=True))
+        for s, r in rel:
+            out[r, :] += A[s, :nf]
+            out[:, r] += A[:nf, s]
+            for s2, r2 in rel:
+                out[r, r2] += A[s, s2]
         return out
 
     # -- nonlinear joints --------------------------------------------------------------------------
