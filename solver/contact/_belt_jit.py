@@ -19,7 +19,29 @@ from solver._jit import njit
 from solver.contact.base import friction_scalar as _friction_shape
 
 __all__ = ["belt_forces", "belt_jacobian", "belt_pair_axis_jacobian", "belt_pair_jacobian",
-           "belt_pairs"]
+           "belt_pairs", "belt_points"]
+
+
+@njit
+def belt_points(e, ed, S, dofs):
+    """Contact points and their velocities ``(2, E, P, 3)`` [m, m/s] (planar meshes padded with
+    z = 0) from mesh coordinates and velocities ``e, ed (nc,)``, shape functions ``S (E, P,
+    ns)`` and element coordinates ``dofs (E, ns·d)`` (coordinate ``s·d + i``: shape ``s``,
+    component ``i``): ``p = Σ_s S_s e_s``, summed in the order of ``s`` (the order of the
+    ``einsum`` this replaced: the same numbers to the last bit)."""
+    E, P, ns = S.shape
+    d = dofs.shape[1] // ns
+    out = np.zeros((2, E, P, 3))
+    for k in range(2):
+        x = e if k == 0 else ed
+        for ie in range(E):
+            for ip in range(P):
+                for i in range(d):
+                    acc = 0.0
+                    for s in range(ns):
+                        acc += S[ie, ip, s] * x[dofs[ie, s * d + i]]
+                    out[k, ie, ip, i] = acc
+    return out
 
 
 @njit(inline="always")

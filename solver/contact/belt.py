@@ -44,6 +44,7 @@ from solver.contact._belt_jit import (
     belt_pair_axis_jacobian,
     belt_pair_jacobian,
     belt_pairs,
+    belt_points,
 )
 from solver.contact.base import Contact, ContactLaw, state_key
 from solver.contact.wheels import WheelBodies, reaction
@@ -230,12 +231,13 @@ class BeltContact(Contact):
             )
         self.dof_map = mesh.dof_map  # (n_el, n_coords), cached: the mesh recomputes it per call
         self._patterns: dict = {}  # active-element set -> CSR pattern (see _block_pattern)
-        self._last = None  # (inputs, points, padded points and velocities, pair forces)
+        self._last = None  # (inputs' state_key, points and velocities, pair forces)
         # Wheel is frozen: the axis, radius and width arrays are built once
         self._axes = np.array([r.axis for r in self.wheels], dtype=float)
         self._radii = np.array([r.radius for r in self.wheels], dtype=float)
         self._widths = np.array([r.width for r in self.wheels], dtype=float)
         self._z = np.array([r.z for r in self.wheels], dtype=float)
+        self._skew = skew(self._axes)  # [a]ₓ of the fixed axes: W = ω [a]ₓ
         self._set_points(surface, int(n_points), int(n_width), int(thickness_axis))
 
     def _set_points(self, surface: float, n_points: int, n_width: int, axis: int) -> None:
@@ -292,6 +294,8 @@ class BeltContact(Contact):
 
     def _rates(self, v: np.ndarray, a: np.ndarray, W: np.ndarray) -> np.ndarray:
         """The wheels' rates about their axes from the axes and velocity gradients."""
+        if not self._bodies.spatial:  # planar wheels only: the angle rates themselves
+            return v[self._full[:, 2]]
         om = 0.5 * np.stack([W[:, 2, 1] - W[:, 1, 2], W[:, 0, 2] - W[:, 2, 0],
                              W[:, 1, 0] - W[:, 0, 1]], axis=-1)
         om = np.einsum("ki,ki->k", om, a)
@@ -311,7 +315,8 @@ class BeltContact(Contact):
         """``(½ k Σ dA δ₊², 0)`` [J] over the pairs within the wheels' widths: the penalty
         springs' stored energy (elastic), whose negative gradient is the normal force with the
         damper off; damper and friction store nothing."""
-        p = self._pad(self._points(view.mesh_coordinates(t, q)))
+        e = view.mesh_coordinates(t, q)
+        p = self._points(e, e)[0]
         c, _, a, _ = self._bodies.frames(q, np.zeros_like(q))
         d = p[:, :, None, :] - c[None, None]  # (n_el, n_pts, n_wheels, 3)
         s = np.einsum("epki,ki->epk", d, a)
@@ -478,13 +483,11 @@ class BeltContact(Contact):
         return out
 
     # -- geometry of the point set -----------------------------------------------------------------
-    def _points(self, e: np.ndarray) -> np.ndarray:
-        el = self.mesh.element
-        en = e[self.dof_map].reshape(-1, el.n_shape, el.dim)
-        return np.einsum("eps,esi->epi", self.S, en)
-
-    def _pad(self, x: np.ndarray) -> np.ndarray:
-        return x if self.dim == 3 else np.concatenate([x, np.zeros(x.shape[:-1] + (1,))], -1)
+    def _points(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
+        """Contact points and velocities ``(2, n_el, n_pts, 3)`` of mesh coordinates and
+        velocities ``(n_coordinates,)`` (planar meshes padded with z = 0)."""
+        return belt_points(np.ascontiguousarray(e, dtype=float),
+                           np.ascontiguousarray(edot, dtype=float), self.S, self.dof_map)
 
     def _wheel_state(self, omega: np.ndarray, centres, frames=None):
         """``c, ċ, a, R, w`` and the wheels' rates: ``omega (n_wheels,)`` about the fixed axes,
@@ -538,15 +541,16 @@ class BeltContact(Contact):
         key = state_key(e, edot, om, c, cd, a,
                         params=(law.stiffness, law.damping, law.mu, law.slope))
         if self._last is not None and self._last[0] == key:
-            p, pp, ppd, k = self._last[1:]
+            pts, k = self._last[1:]
         else:
-            p, pd = self._points(e), self._points(edot)
-            pp, ppd = self._pad(p), self._pad(pd)
-            k = self._pairs(pp, ppd, c, cd, a, R, w, om, False)
-            self._last = (key, p, pp, ppd, k)
+            pts = self._points(e, edot)
+            k = self._pairs(pts[0], pts[1], c, cd, a, R, w, om, False)
+            self._last = (key, pts, k)
+        pp, ppd = pts
         if jacobian:
             k = self._pairs(pp, ppd, c, cd, a, R, w, om, True, forces=k)
-        return self._assemble(p, {**k, "p": pp, "pd": ppd, "wheel": (c, cd, a, R, w)}, jacobian)
+        return self._assemble(pp[..., : self.dim],
+                              {**k, "p": pp, "pd": ppd, "wheel": (c, cd, a, R, w)}, jacobian)
 
     def _pairs(self, p, pd, c, cd, a, R, w, om, jacobian, forces=None):
         """Per (element, point, pulley) forces and, on the active pairs, their derivatives
@@ -555,7 +559,7 @@ class BeltContact(Contact):
         ``forces``: this call's pair forces from an earlier call at the same inputs (a new dict
         is returned; that one is not modified)."""
         law = self.law
-        W = om if np.ndim(om) == 3 else om[:, None, None] * skew(a)  # ω [a]ₓ of fixed axes
+        W = om if np.ndim(om) == 3 else om[:, None, None] * self._skew  # ω [a]ₓ, fixed axes
         args = (np.ascontiguousarray(p), np.ascontiguousarray(pd), c, cd, a, R)
         lw = (law.stiffness, law.damping, law.mu, law.slope)
         out = forces

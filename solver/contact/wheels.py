@@ -104,6 +104,10 @@ class WheelBodies:
         self.planar = [k for k in range(len(self.index)) if k not in self.spatial]
         self.s_c = np.asarray(centres, dtype=float).reshape(-1, 3)
         self.a_b = np.asarray(axes, dtype=float).reshape(-1, 3)
+        # the planar wheels' centre and angle coordinates and axis matrices [a_b]ₓ, built once
+        pl = np.array([self.index[k] for k in self.planar], dtype=np.intp).reshape(-1, 3)
+        self._xy, self._theta = pl[:, :2], pl[:, 2]
+        self.skew_axes = skew(self.a_b) if len(self.index) else np.zeros((0, 3, 3))
 
     def body_state(self, k: int, q: np.ndarray, v: np.ndarray) -> tuple:
         """``r, A, ṙ, Ȧ`` of spatial wheel ``k``'s body at full coordinates ``q, v``."""
@@ -114,11 +118,14 @@ class WheelBodies:
         """Centres ``c``, their velocities ``ċ``, axes ``a`` ``(n, 3)`` and velocity gradients
         ``W`` ``(n, 3, 3)`` of all wheels at full coordinates ``q, v``."""
         n = len(self.index)
-        c, cd, a, W = np.zeros((n, 3)), np.zeros((n, 3)), self.a_b.copy(), np.zeros((n, 3, 3))
-        for k in self.planar:
-            i = self.index[k]
-            c[k, :2], cd[k, :2], c[k, 2] = q[i[:2]], v[i[:2]], self.s_c[k, 2]
-            W[k] = v[i[2]] * skew(self.a_b[k])
+        c, cd, a = np.zeros((n, 3)), np.zeros((n, 3)), self.a_b.copy()
+        if not self.spatial:  # planar wheels only: W = θ̇ [a_b]ₓ for all at once
+            c[:, :2], cd[:, :2], c[:, 2] = q[self._xy], v[self._xy], self.s_c[:, 2]
+            return c, cd, a, v[self._theta][:, None, None] * self.skew_axes
+        W = np.zeros((n, 3, 3))
+        pl = self.planar
+        c[pl, :2], cd[pl, :2], c[pl, 2] = q[self._xy], v[self._xy], self.s_c[pl, 2]
+        W[pl] = v[self._theta][:, None, None] * self.skew_axes[pl]
         for k in self.spatial:
             r, A, rd, Ad = self.body_state(k, q, v)
             W[k] = Ad @ A.T

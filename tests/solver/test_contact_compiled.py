@@ -19,9 +19,14 @@ RTOL = 1e-12
 
 
 def _inputs(contact, e, ed, om, centres):
-    p, pd = contact._points(e), contact._points(ed)
+    p, pd = contact._points(e, ed)
+    el, d = contact.mesh.element, contact.dim
+    for x, q in ((p, e), (pd, ed)):  # the compiled points: numpy's sum to the last bit
+        ref = np.einsum("eps,esi->epi", contact.S, q[contact.dof_map].reshape(-1, el.n_shape, d))
+        np.testing.assert_array_equal(x[..., :d], ref)
+        assert not x[..., d:].any()
     c, cd, a, R, w, om = contact._wheel_state(om, centres)
-    return contact._pad(p), contact._pad(pd), c, cd, a, R, w, om
+    return p, pd, c, cd, a, R, w, om
 
 
 def _compare(contact, args):
