@@ -231,7 +231,7 @@ class BeltContact(Contact):
             )
         self.dof_map = mesh.dof_map  # (n_el, n_coords), cached: the mesh recomputes it per call
         self._patterns: dict = {}  # active-element set -> CSR pattern (see _block_pattern)
-        self._last = None  # (inputs' state_key, points and velocities, pair forces)
+        self._last = None  # the last evaluation (_forces_at): key, points, pairs, sums
         # Wheel is frozen: the axis, radius and width arrays are built once
         self._axes = np.array([r.axis for r in self.wheels], dtype=float)
         self._radii = np.array([r.radius for r in self.wheels], dtype=float)
@@ -270,6 +270,7 @@ class BeltContact(Contact):
         them (:class:`~solver.contact.wheels.WheelBodies`: the spatial ones)."""
         if view.model is None or self.mesh is not view.model.mesh:
             raise SolverError(f"contact {self.name!r}: the contact must use the model's mesh")
+        self._last = None  # state() keys by the system state: a new binding starts afresh
         self._bodies = WheelBodies(view, [r.body for r in self.wheels],
                                    [r.body_centre for r in self.wheels], self._axes,
                                    f"contact {self.name!r}")
@@ -327,11 +328,21 @@ class BeltContact(Contact):
 
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> ContactResult:
-        """The :class:`ContactResult` at system state ``(t, q, v)``."""
-        e, ed = view.mesh_state(t, q, v)
-        c, cd, a, W = self._bodies.frames(q, v)
-        r = self.evaluate(t, e, ed, self._rates(v, a, W), jacobian, (c, cd),
-                          frames=(a, W) if self._bodies.spatial else None)
+        """The :class:`ContactResult` at system state ``(t, q, v)``.
+
+        Keyed by ``(t, q, v)`` themselves (:func:`~solver.contact.base.state_key`): the
+        tangent's call at the state of the residual's skips the mesh coordinates, the wheel
+        frames and the pair forces, and reuses that call's (the same numbers)."""
+        law = self.law
+        key = state_key(t, q, v, params=("state", law.stiffness, law.damping, law.mu, law.slope))
+        hit = self._last
+        if hit is None or hit[0] != key:
+            e, ed = view.mesh_state(t, q, v)
+            c, cd, a, W = self._bodies.frames(q, v)
+            wheel = self._wheel_state(self._rates(v, a, W), (c, cd),
+                                      (a, W) if self._bodies.spatial else None)
+            hit = self._forces_at(key, e, ed, wheel)
+        r = self._result(hit, jacobian)
         # the spatial wheels' body states (r, A, ṙ, Ȧ) for their forces and blocks
         r.pairs["bodies"] = {k: self._bodies.body_state(k, q, v) for k in self._bodies.spatial}
         return r
@@ -534,23 +545,31 @@ class BeltContact(Contact):
         om = np.asarray(omega, dtype=float).reshape(-1)
         if om.shape != (len(self.wheels),):
             raise SolverError(f"BeltContact: omega must have {len(self.wheels)} values")
-        c, cd, a, R, w, om = self._wheel_state(om, centres, frames)
+        wheel = self._wheel_state(om, centres, frames)
+        c, cd, a, _, _, om = wheel
         # The Newton matrix is built at the state whose residual was just evaluated: the pair
-        # forces of that call are reused (the same inputs to the last bit, the same numbers).
+        # forces and their sums of that call are reused (the same inputs to the last bit, the
+        # same numbers).
         law = self.law
         key = state_key(e, edot, om, c, cd, a,
                         params=(law.stiffness, law.damping, law.mu, law.slope))
-        if self._last is not None and self._last[0] == key:
-            pts, k = self._last[1:]
-        else:
-            pts = self._points(e, edot)
-            k = self._pairs(pts[0], pts[1], c, cd, a, R, w, om, False)
-            self._last = (key, pts, k)
-        pp, ppd = pts
-        if jacobian:
-            k = self._pairs(pp, ppd, c, cd, a, R, w, om, True, forces=k)
-        return self._assemble(pp[..., : self.dim],
-                              {**k, "p": pp, "pd": ppd, "wheel": (c, cd, a, R, w)}, jacobian)
+        hit = self._last
+        if hit is None or hit[0] != key:
+            hit = self._forces_at(key, e, edot, wheel)
+        return self._result(hit, jacobian)
+
+    def _forces_at(self, key, e, edot, wheel) -> tuple:
+        """Points, pair forces and their sums (:func:`~solver.contact._belt_jit.belt_forces`)
+        at mesh state ``e, edot`` and wheel state ``wheel`` (:meth:`_wheel_state`), kept as the
+        last evaluation under ``key``: ``(key, points, wheel, pairs, sums)``."""
+        c, cd, a, R, w, om = wheel
+        pts = self._points(e, edot)
+        k = self._pairs(pts[0], pts[1], c, cd, a, R, w, om, False)
+        # the cached dof map: Mesh.dof_map is recomputed per access
+        sums = belt_forces(k["f"], k["wv"], k["rho"], k["a"], k["n"], self.S, self.dof_map,
+                           self.mesh.n_coordinates, self.dim)
+        self._last = (key, pts, wheel, k, sums)
+        return self._last
 
     def _pairs(self, p, pd, c, cd, a, R, w, om, jacobian, forces=None):
         """Per (element, point, pulley) forces and, on the active pairs, their derivatives
@@ -572,16 +591,17 @@ class BeltContact(Contact):
             out = {**out, "Fp": Fp, "Fpd": Fpd, "ax": ax, "idx": tuple(idx)}
         return out
 
-    def _assemble(self, p, k, jacobian) -> ContactResult:
-        """The pair forces (and derivatives) summed onto the mesh coordinates and per wheel by
-        the compiled passes :func:`~solver.contact._belt_jit.belt_forces` and (``jacobian``)
-        :func:`~solver.contact._belt_jit.belt_jacobian`."""
-        # the cached dof map: Mesh.dof_map is recomputed per access
-        force, Q, torque, tang, wheel_force = belt_forces(
-            k["f"], k["wv"], k["rho"], k["a"], k["n"], self.S, self.dof_map,
-            self.mesh.n_coordinates, self.dim)
-        res = dict(points=p, force=force, pressure=k["pn"], slip=k["slip"], Q=Q, torque=torque,
-                   tangential=tang, wheel_force=wheel_force, pairs=k)
+    def _result(self, hit: tuple, jacobian: bool) -> ContactResult:
+        """The :class:`ContactResult` of an evaluation (:meth:`_forces_at`) and, with
+        ``jacobian``, the active pairs' derivatives summed onto the mesh coordinates and per wheel
+        (:meth:`_assemble_jacobian`)."""
+        _, (pp, ppd), wheel, k, (force, Q, torque, tang, wheel_force) = hit
+        c, cd, a, R, w, om = wheel
+        if jacobian:
+            k = self._pairs(pp, ppd, c, cd, a, R, w, om, True, forces=k)
+        k = {**k, "p": pp, "pd": ppd, "wheel": (c, cd, a, R, w)}
+        res = dict(points=pp[..., : self.dim], force=force, pressure=k["pn"], slip=k["slip"],
+                   Q=Q, torque=torque, tangential=tang, wheel_force=wheel_force, pairs=k)
         if jacobian:
             res.update(self._assemble_jacobian(k))
         return ContactResult(**res)

@@ -114,3 +114,50 @@ def test_tangent_reuses_the_residual_pairs_only_at_the_same_state():
     contact.evaluate(0.05, x, ed, om)
     x += 1e-6  # the caller's array changed in place: the inputs differ
     assert _same(contact.evaluate(0.05, x, ed, om, jacobian=True), ref_b)
+
+
+def _belt_system():
+    """A belt over a turning pulley in a system (the capstan strip of ``test_contact``)."""
+    from solver.forces import Material
+    from solver.model import AncfModel
+    from solver.multibody import MultibodySystem
+    from solver.presets import pulley
+    from tests.solver.test_contact import _capstan_mesh
+
+    mesh = _capstan_mesh(0.1, 0.05, 8, 2)
+    model = AncfModel(mesh, "cable-eb", Material(E=1e9, rho=1000.0))
+    parts = pulley("pulley", 1.0, 0.1, omega=3.0)
+    contact = BeltContact(mesh, parts.wheels, ContactLaw(slope=1e6, mu=0.3), n_points=4)
+    system = MultibodySystem(model, parts.bodies, contacts=[contact], drivers=parts.drivers)
+    return system, contact
+
+
+def test_system_state_reuses_the_last_evaluation_only_at_the_same_state():
+    """``BeltContact.state`` keys its last evaluation by the system state ``(t, q, v)``: the
+    tangent's call after the residual's at the same state reuses it; a call at a state changed
+    in place (coordinates or velocities) is evaluated afresh. Each result equals a new
+    system's to the last bit."""
+    system, contact = _belt_system()
+    q, v = system.initial_state()
+    rng = np.random.default_rng(5)
+    q = q + 1e-4 * rng.standard_normal(system.n)
+    v = v + 0.05 * rng.standard_normal(system.n)
+    t = 0.1
+
+    def fresh(q_, v_):
+        s, c = _belt_system()
+        x, xd = s.expand(t, q_, v_)
+        return c.state(s.view, t, x, xd, jacobian=True)
+
+    x, xd = system.expand(t, q, v)
+    ref = fresh(q, v)
+    assert ref.pressure.max() > 0 and ref.slip.max() > 0
+    contact.state(system.view, t, x, xd)
+    assert _same(contact.state(system.view, t, x, xd, jacobian=True), ref)
+    for arr in (x, xd):
+        contact.state(system.view, t, x, xd)
+        arr[system.mesh_slice] += 1e-6  # the caller's array changed in place
+        new = fresh(x[: system.n].copy(), xd[: system.n].copy())
+        assert not _same(new, ref)
+        assert _same(contact.state(system.view, t, x, xd, jacobian=True), new)
+        ref = new
