@@ -629,10 +629,14 @@ class MultibodySystem(MechanicalSystem):
         for b in self.bodies:
             idx = self.body_index[b.name]
             if b.n_coordinates:
-                kb, cb = b.tangent(t, x[idx], xd[idx])
+                kb, cb = (np.asarray(a, dtype=float) for a in b.tangent(t, x[idx], xd[idx]))
                 ix = self._body_ix[b.name]  # np.ix_ costs ≈5 µs a call
-                K[ix] += kb
-                C[ix] += cb
+                # the bodies' blocks are disjoint and come first, onto +0: a zero block (rigid
+                # bodies under gravity) adds nothing, not even a sign of zero
+                if kb.any():
+                    K[ix] += kb
+                if cb.any():
+                    C[ix] += cb
         for m, ms in zip(self.models, self.mesh_slices, strict=True):
             Km, Cm = m.tangent(t, x[ms], xd[ms])
             add_block(K[ms, ms], Km)

@@ -49,8 +49,8 @@ from solver.contact._belt_jit import (
 from solver.contact.base import Contact, ContactLaw, state_key
 from solver.contact.wheels import WheelBodies, reaction
 from solver.errors import SolverError
-from solver.fastsparse import square_constructor
-from solver.items import SystemView, add_block
+from solver.fastsparse import add_csr, square_constructor
+from solver.items import SystemView
 from solver.kinematics import skew
 from solver.quadrature import gauss_legendre
 
@@ -287,6 +287,8 @@ class BeltContact(Contact):
         self._index, self._centres = index, centres
         self._full = np.array(full, dtype=np.intp).reshape(-1, 3)  # the planar wheels' bodies
         self._carried = [k for k, c in enumerate(centres) if c is not None]
+        self._free = [(k, i) for k, i in enumerate(index) if i is not None]  # free rotors
+        self._planar = np.array(self._bodies.planar, dtype=np.intp)
 
     def omegas(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Angular velocities of the wheels about their axes ``(n_wheels,)`` [rad/s] from full
@@ -353,7 +355,7 @@ class BeltContact(Contact):
         Q[view.mesh_slice] += view.mesh_Bt(r.Q)
         # on every wheel, driven ones included: the system drops (or folds onto a master) what
         # falls on driven coordinates, and a driver's reaction is read from them
-        pl = self._bodies.planar
+        pl = self._planar
         Q[self._full[:, 2]] += r.torque[pl]
         Q[self._full[:, :2]] += r.wheel_force[pl, :2]
         for k in self._bodies.spatial:  # the body-point Jacobian of every pair's point
@@ -374,7 +376,7 @@ class BeltContact(Contact):
             if A.nnz:
                 rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr)) + ms.start
                 parts.append((view.lookup(rows, A.indices + ms.start), -A.data))
-        free = [(k, i) for k, i in enumerate(self._index) if i is not None]
+        free = self._free
         for k, i in free:  # a free rotor couples to every mesh coordinate: dense row, column
             one = slice(i, i + 1)
             tau_e, tau_ed, q_w = r.dtau_de[k], r.dtau_dedot[k], r.dQ_domega[:, k]
@@ -399,13 +401,13 @@ class BeltContact(Contact):
         r = self.state(view, t, q, v, jacobian=True)
         Bd = view.mesh_B_dense()
         Kmm, Cmm = K[ms, ms], C[ms, ms]  # views
-        if Bd is None:
-            add_block(Kmm, r.dQ_de, -1.0)
-            add_block(Cmm, r.dQ_dedot, -1.0)
+        if Bd is None:  # CSR blocks (_on_pattern): solver.items.add_block's compiled path
+            add_csr(Kmm, r.dQ_de, -1.0)
+            add_csr(Cmm, r.dQ_dedot, -1.0)
         else:
             Kmm -= Bd.T @ (r.dQ_de @ Bd)
             Cmm -= Bd.T @ (r.dQ_dedot @ Bd)
-        free = [(k, i) for k, i in enumerate(self._index) if i is not None]
+        free = self._free
         if free:
             ks = [k for k, _ in free]
             tau_e, tau_ed, q_w = r.dtau_de[ks], r.dtau_dedot[ks], r.dQ_domega[:, ks]
@@ -578,16 +580,16 @@ class BeltContact(Contact):
         ``forces``: this call's pair forces from an earlier call at the same inputs (a new dict
         is returned; that one is not modified)."""
         law = self.law
-        W = om if np.ndim(om) == 3 else om[:, None, None] * self._skew  # ω [a]ₓ, fixed axes
         args = (np.ascontiguousarray(p), np.ascontiguousarray(pd), c, cd, a, R)
         lw = (law.stiffness, law.damping, law.mu, law.slope)
         out = forces
         if out is None:
+            W = om if np.ndim(om) == 3 else om[:, None, None] * self._skew  # ω [a]ₓ, fixed axes
             f, pn, slip, wv, n, rho, active = belt_pairs(*args, w, W, self.area, *lw)
             out = {"f": f, "pn": pn, "slip": slip, "wv": wv, "n": n, "rho": rho, "a": a,
                    "W": W, "active": active}
         if jacobian:
-            idx, Fp, Fpd, ax = belt_pair_jacobian(*args, W, self.area, out["active"], *lw)
+            idx, Fp, Fpd, ax = belt_pair_jacobian(*args, out["W"], self.area, out["active"], *lw)
             out = {**out, "Fp": Fp, "Fpd": Fpd, "ax": ax, "idx": tuple(idx)}
         return out
 
