@@ -145,6 +145,7 @@ def belt_pair_jacobian(p, pd, c, cd, a, R, W, area, active, k_n, c_n, mu, c_t):
     idx = np.empty((3, m), dtype=np.intp)
     Fp, Fpd, ax = np.empty((m, 3, 3)), np.empty((m, 3, 3)), np.zeros((m, 3, 3))
     n, wv, v, vt = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    M, dp = np.empty((4, 3, 3)), np.empty((2, 3))  # the pairs' scratch, allocated once
     j = 0
     for ie in range(E):
         for ip in range(P):
@@ -155,14 +156,15 @@ def belt_pair_jacobian(p, pd, c, cd, a, R, W, area, active, k_n, c_n, mu, c_t):
                 _, rho, nv, pn = _pair(p[ie, ip], pd[ie, ip], c[ik], cd[ik], a[ik], R[ik],
                                        W[ik], k_n, c_n, n, wv, v)
                 _pair_derivatives(a[ik], W[ik], area[ie, ip], n, v, rho, nv, pn,
-                                  k_n, c_n, mu, c_t, vt, Fp[j], Fpd[j], ax[j])
+                                  k_n, c_n, mu, c_t, vt, Fp[j], Fpd[j], ax[j], M, dp)
                 j += 1
     return idx, Fp, Fpd, ax
 
 
 @njit(inline="always")
-def _pair_derivatives(a, W, A, n, v, rho, nv, pn, k_n, c_n, mu, c_t, vt, Fp, Fpd, ax):
-    """Fill ``Fp = ∂f/∂p``, ``Fpd = ∂f/∂ṗ`` and ``ax = [a]ₓ`` (3, 3) of one active pair.
+def _pair_derivatives(a, W, A, n, v, rho, nv, pn, k_n, c_n, mu, c_t, vt, Fp, Fpd, ax, M, dp):
+    """Fill ``Fp = ∂f/∂p``, ``Fpd = ∂f/∂ṗ`` and ``ax = [a]ₓ`` (3, 3) of one active pair
+    (``M (4, 3, 3)``, ``dp (2, 3)``: scratch, every entry written before it is read).
 
     With ``N = ∂n/∂p = (I − a aᵀ − n nᵀ)/ρ``, ``∂v/∂p = −W``, ``∂v/∂ṗ = I``,
     ``P_t = I − n nᵀ``, ``M_t = h I + g κ² v_t v_tᵀ`` (``κ = c_t/(μ p_n)``):
@@ -181,13 +183,13 @@ def _pair_derivatives(a, W, A, n, v, rho, nv, pn, k_n, c_n, mu, c_t, vt, Fp, Fpd
     gk2, hp_pn = g * kap**2, g * sigma**2 / pn
     ax[0, 1], ax[0, 2], ax[1, 0] = -a[2], a[1], a[2]
     ax[1, 2], ax[2, 0], ax[2, 1] = -a[0], -a[1], a[0]
-    N, dvp, dvt, tmp = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    N, dvp, dvt, tmp = M[0], M[1], M[2], M[3]
     for i in range(3):
         for k in range(3):
             eye = 1.0 if i == k else 0.0
             N[i, k] = (eye - a[i] * a[k] - n[i] * n[k]) / rho
             dvp[i, k] = -W[i, k]
-    dpn_p, dpn_pd = np.empty(3), np.empty(3)
+    dpn_p, dpn_pd = dp[0], dp[1]
     for k in range(3):
         dnv = 0.0
         for i in range(3):
