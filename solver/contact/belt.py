@@ -330,11 +330,17 @@ class BeltContact(Contact):
 
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> ContactResult:
-        """The :class:`ContactResult` at system state ``(t, q, v)``.
+        """The :class:`ContactResult` at system state ``(t, q, v)``."""
+        r = self._result(self._evaluation(view, t, q, v), jacobian)
+        # the spatial wheels' body states (r, A, ṙ, Ȧ) for their forces and blocks
+        r.pairs["bodies"] = {k: self._bodies.body_state(k, q, v) for k in self._bodies.spatial}
+        return r
 
-        Keyed by ``(t, q, v)`` themselves (:func:`~solver.contact.base.state_key`): the
-        tangent's call at the state of the residual's skips the mesh coordinates, the wheel
-        frames and the pair forces, and reuses that call's (the same numbers)."""
+    def _evaluation(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> tuple:
+        """The evaluation (:meth:`_forces_at`) at system state ``(t, q, v)``, keyed by ``(t, q,
+        v)`` themselves (:func:`~solver.contact.base.state_key`): the tangent's call at the state
+        of the residual's skips the mesh coordinates, the wheel frames and the pair forces, and
+        reuses that call's (the same numbers)."""
         law = self.law
         key = state_key(t, q, v, params=("state", law.stiffness, law.damping, law.mu, law.slope))
         hit = self._last
@@ -344,25 +350,22 @@ class BeltContact(Contact):
             wheel = self._wheel_state(self._rates(v, a, W), (c, cd),
                                       (a, W) if self._bodies.spatial else None)
             hit = self._forces_at(key, e, ed, wheel)
-        r = self._result(hit, jacobian)
-        # the spatial wheels' body states (r, A, ṙ, Ȧ) for their forces and blocks
-        r.pairs["bodies"] = {k: self._bodies.body_state(k, q, v) for k in self._bodies.spatial}
-        return r
+        return hit
 
     def add_forces(self, view, t, q, v, Q) -> None:
-        """``Bᵀ Q_c`` on the mesh, the reaction forces and torques on the wheels."""
-        r = self.state(view, t, q, v)
-        Q[view.mesh_slice] += view.mesh_Bt(r.Q)
+        """``Bᵀ Q_c`` on the mesh, the reaction forces and torques on the wheels (from the
+        evaluation's sums and pairs: no :class:`ContactResult`)."""
+        _, (p, _), _, pairs, (_, Qc, torque, _, wheel_force) = self._evaluation(view, t, q, v)
+        Q[view.mesh_slice] += view.mesh_Bt(Qc)
         # on every wheel, driven ones included: the system drops (or folds onto a master) what
         # falls on driven coordinates, and a driver's reaction is read from them
         pl = self._planar
-        Q[self._full[:, 2]] += r.torque[pl]
-        Q[self._full[:, :2]] += r.wheel_force[pl, :2]
+        Q[self._full[:, 2]] += torque[pl]
+        Q[self._full[:, :2]] += wheel_force[pl, :2]
         for k in self._bodies.spatial:  # the body-point Jacobian of every pair's point
-            rb, A = r.pairs["bodies"][k][:2]
-            pts = r.pairs["p"].reshape(-1, 3)
-            Q[self._bodies.index[k]] += reaction((pts - rb) @ A,
-                                                 r.pairs["f"][:, :, k].reshape(-1, 3))
+            rb, A = self._bodies.body_state(k, q, v)[:2]
+            Q[self._bodies.index[k]] += reaction((p.reshape(-1, 3) - rb) @ A,
+                                                 pairs["f"][:, :, k].reshape(-1, 3))
 
     def add_tangent_parts(self, view, t, q, v, parts_K, parts_C) -> None:
         """Entries of ``−∂/∂(q, v)`` of the contact forces and torques, as pattern parts: the
