@@ -288,7 +288,9 @@ class BeltContact(Contact):
         self._full = np.array(full, dtype=np.intp).reshape(-1, 3)  # the planar wheels' bodies
         self._carried = [k for k, c in enumerate(centres) if c is not None]
         self._free = [(k, i) for k, i in enumerate(index) if i is not None]  # free rotors
-        self._planar = np.array(self._bodies.planar, dtype=np.intp)
+        # per planar wheel: (wheel, θ, x, y) of its body, for the residual's scalar adds
+        self._wheel_rows = [(k, int(i[2]), int(i[0]), int(i[1]))
+                            for k, i in zip(self._bodies.planar, self._full.tolist(), strict=True)]
 
     def omegas(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Angular velocities of the wheels about their axes ``(n_wheels,)`` [rad/s] from full
@@ -356,12 +358,15 @@ class BeltContact(Contact):
         """``Bᵀ Q_c`` on the mesh, the reaction forces and torques on the wheels (from the
         evaluation's sums and pairs: no :class:`ContactResult`)."""
         _, (p, _), _, pairs, (_, Qc, torque, _, wheel_force) = self._evaluation(view, t, q, v)
-        Q[view.mesh_slice] += view.mesh_Bt(Qc)
+        # B = I: Bᵀ Q_c is the scatter 0 + Q_c (mesh_Bt), i.e. Q_c + 0 (the same -0 → +0)
+        Q[view.mesh_slice] += Qc + 0.0 if view.mesh_B_is_identity() else view.mesh_Bt(Qc)
         # on every wheel, driven ones included: the system drops (or folds onto a master) what
-        # falls on driven coordinates, and a driver's reaction is read from them
-        pl = self._planar
-        Q[self._full[:, 2]] += torque[pl]
-        Q[self._full[:, :2]] += wheel_force[pl, :2]
+        # falls on driven coordinates, and a driver's reaction is read from them (scalar adds:
+        # a fancy-index update costs ≈5 µs, and sums two wheels of one body)
+        for k, ith, ix, iy in self._wheel_rows:
+            Q[ith] += torque[k]
+            Q[ix] += wheel_force[k, 0]
+            Q[iy] += wheel_force[k, 1]
         for k in self._bodies.spatial:  # the body-point Jacobian of every pair's point
             rb, A = self._bodies.body_state(k, q, v)[:2]
             Q[self._bodies.index[k]] += reaction((p.reshape(-1, 3) - rb) @ A,
