@@ -300,7 +300,7 @@ class BeltContact(Contact):
     def _rates(self, v: np.ndarray, a: np.ndarray, W: np.ndarray) -> np.ndarray:
         """The wheels' rates about their axes from the axes and velocity gradients."""
         if not self._bodies.spatial:  # planar wheels only: the angle rates themselves
-            return v[self._full[:, 2]]
+            return self._bodies.planar_rates(v)
         om = 0.5 * np.stack([W[:, 2, 1] - W[:, 1, 2], W[:, 0, 2] - W[:, 2, 0],
                              W[:, 1, 0] - W[:, 0, 1]], axis=-1)
         om = np.einsum("ki,ki->k", om, a)
@@ -348,9 +348,13 @@ class BeltContact(Contact):
         hit = self._last
         if hit is None or hit[0] != key:
             e, ed = view.mesh_state(t, q, v)
-            c, cd, a, W = self._bodies.frames(q, v)
-            wheel = self._wheel_state(self._rates(v, a, W), (c, cd),
-                                      (a, W) if self._bodies.spatial else None)
+            wb = self._bodies
+            if wb.spatial:
+                c, cd, a, W = wb.frames(q, v)
+                wheel = self._wheel_state(self._rates(v, a, W), (c, cd), (a, W))
+            else:  # planar wheels (fixed axes): W = ω [a]ₓ follows in _pairs
+                wheel = (*wb.planar_centres(q, v), self._axes, self._radii, self._widths,
+                         wb.planar_rates(v))
             hit = self._forces_at(key, e, ed, wheel)
         return hit
 

@@ -117,11 +117,11 @@ class WheelBodies:
     def frames(self, q: np.ndarray, v: np.ndarray) -> tuple:
         """Centres ``c``, their velocities ``ċ``, axes ``a`` ``(n, 3)`` and velocity gradients
         ``W`` ``(n, 3, 3)`` of all wheels at full coordinates ``q, v``."""
+        if not self.spatial:  # planar wheels only: W = θ̇ [a_b]ₓ for all at once
+            c, cd = self.planar_centres(q, v)
+            return c, cd, self.a_b.copy(), self.planar_rates(v)[:, None, None] * self.skew_axes
         n = len(self.index)
         c, cd, a = np.zeros((n, 3)), np.zeros((n, 3)), self.a_b.copy()
-        if not self.spatial:  # planar wheels only: W = θ̇ [a_b]ₓ for all at once
-            c[:, :2], cd[:, :2], c[:, 2] = q[self._xy], v[self._xy], self.s_c[:, 2]
-            return c, cd, a, v[self._theta][:, None, None] * self.skew_axes
         W = np.zeros((n, 3, 3))
         pl = self.planar
         c[pl, :2], cd[pl, :2], c[pl, 2] = q[self._xy], v[self._xy], self.s_c[pl, 2]
@@ -132,6 +132,17 @@ class WheelBodies:
             c[k], a[k] = r + A @ self.s_c[k], A @ self.a_b[k]
             cd[k] = rd + W[k] @ (c[k] - r)
         return c, cd, a, W
+
+    def planar_centres(self, q: np.ndarray, v: np.ndarray) -> tuple:
+        """Centres ``c`` and their velocities ``ċ`` ``(n, 3)`` when every wheel is planar."""
+        n = len(self.index)
+        c, cd = np.zeros((n, 3)), np.zeros((n, 3))
+        c[:, :2], cd[:, :2], c[:, 2] = q[self._xy], v[self._xy], self.s_c[:, 2]
+        return c, cd
+
+    def planar_rates(self, v: np.ndarray) -> np.ndarray:
+        """The planar wheels' angular velocities θ̇ ``(n_planar,)`` [rad/s]."""
+        return v[self._theta]
 
     def belt_blocks(self, k: int, body, pts, Fp, Fpd, Fa, f) -> tuple:
         """Blocks of the pairs of spatial wheel ``k`` on a belt.
