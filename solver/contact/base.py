@@ -70,7 +70,8 @@ def state_key(*arrays, params: tuple = ()) -> tuple:
     state whose residual was just evaluated, and a copy of the state, or the same array changed
     in place, compares by value (so a changed array is never mistaken for the last one)."""
     xs = [np.ascontiguousarray(x, dtype=float) for x in arrays]
-    return params, tuple(x.shape for x in xs), b"".join(x.tobytes() for x in xs)
+    # lists, not generators: join and tuple build one from a generator first
+    return params, tuple([x.shape for x in xs]), b"".join([x.tobytes() for x in xs])
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
