@@ -242,7 +242,7 @@ class MultibodySystem(MechanicalSystem):
         self._rel = np.flatnonzero(roots >= 0)  # positions among the driven coordinates
         self._rel_roots = roots[self._rel]
         self._rel_full = self._rel + self.n_free  # the same as full coordinates
-        self._drive = None  # (t, g, ġ, g̈, g + 0, ġ + 0, −M_x g̈ or None): the last time's
+        self._drive = None  # the last time's (t, g, ġ, g̈, g + 0, ġ + 0, M_x g̈ or None)
 
     def reference_coordinates(self) -> np.ndarray:
         """Full coordinates ``(n_full,)`` of the reference configuration: every mesh's

@@ -366,7 +366,7 @@ class BeltContact(Contact):
         Q[view.mesh_slice] += Qc + 0.0 if view.mesh_B_is_identity() else view.mesh_Bt(Qc)
         # on every wheel, driven ones included: the system drops (or folds onto a master) what
         # falls on driven coordinates, and a driver's reaction is read from them (scalar adds:
-        # a fancy-index update costs ≈5 µs, and sums two wheels of one body)
+        # a 2-D fancy-index update costs ≈10 µs; two wheels on one body both count)
         for k, ith, ix, iy in self._wheel_rows:
             Q[ith] += torque[k]
             Q[ix] += wheel_force[k, 0]
