@@ -422,12 +422,15 @@ class BeltContact(Contact):
         free = self._free
         if free:
             ks = [k for k, _ in free]
-            tau_e, tau_ed, q_w = r.dtau_de[ks], r.dtau_dedot[ks], r.dQ_domega[:, ks]
-            if Bd is not None:
-                tau_e, tau_ed, q_w = tau_e @ Bd, tau_ed @ Bd, Bd.T @ q_w
+            if Bd is None:  # the wheels' rows and columns themselves (no fancy-index copies)
+                tau_e, tau_ed, q_w = r.dtau_de, r.dtau_dedot, r.dQ_domega
+            else:
+                tau_e, tau_ed, q_w = r.dtau_de[ks] @ Bd, r.dtau_dedot[ks] @ Bd, \
+                    Bd.T @ r.dQ_domega[:, ks]
+                ks = range(len(free))
             # a row and a column per rotor by basic indexing: a few rotors, and each fancy-index
             # update costs ≈10 µs
-            for j, (k, i) in enumerate(free):
+            for j, (k, i) in zip(ks, free, strict=True):
                 K[i, ms] -= tau_e[j]
                 C[i, ms] -= tau_ed[j]
                 C[ms, i] -= q_w[:, j]
