@@ -44,12 +44,13 @@ from solver.contact._belt_jit import (
     belt_pair_axis_jacobian,
     belt_pair_jacobian,
     belt_pairs,
+    belt_points,
 )
 from solver.contact.base import Contact, ContactLaw, state_key
 from solver.contact.wheels import WheelBodies, reaction
 from solver.errors import SolverError
-from solver.fastsparse import square_constructor
-from solver.items import SystemView, add_block
+from solver.fastsparse import add_csr, square_constructor
+from solver.items import SystemView
 from solver.kinematics import skew
 from solver.quadrature import gauss_legendre
 
@@ -230,12 +231,13 @@ class BeltContact(Contact):
             )
         self.dof_map = mesh.dof_map  # (n_el, n_coords), cached: the mesh recomputes it per call
         self._patterns: dict = {}  # active-element set -> CSR pattern (see _block_pattern)
-        self._last = None  # (inputs, points, padded points and velocities, pair forces)
+        self._last = None  # the last evaluation (_forces_at): key, points, pairs, sums
         # Wheel is frozen: the axis, radius and width arrays are built once
         self._axes = np.array([r.axis for r in self.wheels], dtype=float)
         self._radii = np.array([r.radius for r in self.wheels], dtype=float)
         self._widths = np.array([r.width for r in self.wheels], dtype=float)
         self._z = np.array([r.z for r in self.wheels], dtype=float)
+        self._skew = skew(self._axes)  # [a]ₓ of the fixed axes: W = ω [a]ₓ
         self._set_points(surface, int(n_points), int(n_width), int(thickness_axis))
 
     def _set_points(self, surface: float, n_points: int, n_width: int, axis: int) -> None:
@@ -268,6 +270,7 @@ class BeltContact(Contact):
         them (:class:`~solver.contact.wheels.WheelBodies`: the spatial ones)."""
         if view.model is None or self.mesh is not view.model.mesh:
             raise SolverError(f"contact {self.name!r}: the contact must use the model's mesh")
+        self._last = None  # state() keys by the system state: a new binding starts afresh
         self._bodies = WheelBodies(view, [r.body for r in self.wheels],
                                    [r.body_centre for r in self.wheels], self._axes,
                                    f"contact {self.name!r}")
@@ -284,6 +287,10 @@ class BeltContact(Contact):
         self._index, self._centres = index, centres
         self._full = np.array(full, dtype=np.intp).reshape(-1, 3)  # the planar wheels' bodies
         self._carried = [k for k, c in enumerate(centres) if c is not None]
+        self._free = [(k, i) for k, i in enumerate(index) if i is not None]  # free rotors
+        # per planar wheel: (wheel, θ, x, y) of its body, for the residual's scalar adds
+        self._wheel_rows = [(k, int(i[2]), int(i[0]), int(i[1]))
+                            for k, i in zip(self._bodies.planar, self._full.tolist(), strict=True)]
 
     def omegas(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Angular velocities of the wheels about their axes ``(n_wheels,)`` [rad/s] from full
@@ -292,6 +299,8 @@ class BeltContact(Contact):
 
     def _rates(self, v: np.ndarray, a: np.ndarray, W: np.ndarray) -> np.ndarray:
         """The wheels' rates about their axes from the axes and velocity gradients."""
+        if not self._bodies.spatial:  # planar wheels only: the angle rates themselves
+            return self._bodies.planar_rates(v)
         om = 0.5 * np.stack([W[:, 2, 1] - W[:, 1, 2], W[:, 0, 2] - W[:, 2, 0],
                              W[:, 1, 0] - W[:, 0, 1]], axis=-1)
         om = np.einsum("ki,ki->k", om, a)
@@ -311,7 +320,8 @@ class BeltContact(Contact):
         """``(½ k Σ dA δ₊², 0)`` [J] over the pairs within the wheels' widths: the penalty
         springs' stored energy (elastic), whose negative gradient is the normal force with the
         damper off; damper and friction store nothing."""
-        p = self._pad(self._points(view.mesh_coordinates(t, q)))
+        e = view.mesh_coordinates(t, q)
+        p = self._points(e, e)[0]
         c, _, a, _ = self._bodies.frames(q, np.zeros_like(q))
         d = p[:, :, None, :] - c[None, None]  # (n_el, n_pts, n_wheels, 3)
         s = np.einsum("epki,ki->epk", d, a)
@@ -323,28 +333,48 @@ class BeltContact(Contact):
     def state(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray,
               jacobian: bool = False) -> ContactResult:
         """The :class:`ContactResult` at system state ``(t, q, v)``."""
-        e, ed = view.mesh_state(t, q, v)
-        c, cd, a, W = self._bodies.frames(q, v)
-        r = self.evaluate(t, e, ed, self._rates(v, a, W), jacobian, (c, cd),
-                          frames=(a, W) if self._bodies.spatial else None)
+        r = self._result(self._evaluation(view, t, q, v), jacobian)
         # the spatial wheels' body states (r, A, ṙ, Ȧ) for their forces and blocks
         r.pairs["bodies"] = {k: self._bodies.body_state(k, q, v) for k in self._bodies.spatial}
         return r
 
+    def _evaluation(self, view: SystemView, t: float, q: np.ndarray, v: np.ndarray) -> tuple:
+        """The evaluation (:meth:`_forces_at`) at system state ``(t, q, v)``, keyed by ``(t, q,
+        v)`` themselves (:func:`~solver.contact.base.state_key`): the tangent's call at the state
+        of the residual's skips the mesh coordinates, the wheel frames and the pair forces, and
+        reuses that call's (the same numbers)."""
+        law = self.law
+        key = state_key(t, q, v, params=("state", law.stiffness, law.damping, law.mu, law.slope))
+        hit = self._last
+        if hit is None or hit[0] != key:
+            e, ed = view.mesh_state(t, q, v)
+            wb = self._bodies
+            if wb.spatial:
+                c, cd, a, W = wb.frames(q, v)
+                wheel = self._wheel_state(self._rates(v, a, W), (c, cd), (a, W))
+            else:  # planar wheels (fixed axes): W = ω [a]ₓ follows in _pairs
+                wheel = (*wb.planar_centres(q, v), self._axes, self._radii, self._widths,
+                         wb.planar_rates(v))
+            hit = self._forces_at(key, e, ed, wheel)
+        return hit
+
     def add_forces(self, view, t, q, v, Q) -> None:
-        """``Bᵀ Q_c`` on the mesh, the reaction forces and torques on the wheels."""
-        r = self.state(view, t, q, v)
-        Q[view.mesh_slice] += view.mesh_Bt(r.Q)
+        """``Bᵀ Q_c`` on the mesh, the reaction forces and torques on the wheels (from the
+        evaluation's sums and pairs: no :class:`ContactResult`)."""
+        _, (p, _), _, pairs, (_, Qc, torque, _, wheel_force) = self._evaluation(view, t, q, v)
+        # B = I: Bᵀ Q_c is the scatter 0 + Q_c (mesh_Bt), i.e. Q_c + 0 (the same -0 → +0)
+        Q[view.mesh_slice] += Qc + 0.0 if view.mesh_B_is_identity() else view.mesh_Bt(Qc)
         # on every wheel, driven ones included: the system drops (or folds onto a master) what
-        # falls on driven coordinates, and a driver's reaction is read from them
-        pl = self._bodies.planar
-        Q[self._full[:, 2]] += r.torque[pl]
-        Q[self._full[:, :2]] += r.wheel_force[pl, :2]
+        # falls on driven coordinates, and a driver's reaction is read from them (scalar adds:
+        # a 2-D fancy-index update costs ≈10 µs; two wheels on one body both count)
+        for k, ith, ix, iy in self._wheel_rows:
+            Q[ith] += torque[k]
+            Q[ix] += wheel_force[k, 0]
+            Q[iy] += wheel_force[k, 1]
         for k in self._bodies.spatial:  # the body-point Jacobian of every pair's point
-            rb, A = r.pairs["bodies"][k][:2]
-            pts = r.pairs["p"].reshape(-1, 3)
-            Q[self._bodies.index[k]] += reaction((pts - rb) @ A,
-                                                 r.pairs["f"][:, :, k].reshape(-1, 3))
+            rb, A = self._bodies.body_state(k, q, v)[:2]
+            Q[self._bodies.index[k]] += reaction((p.reshape(-1, 3) - rb) @ A,
+                                                 pairs["f"][:, :, k].reshape(-1, 3))
 
     def add_tangent_parts(self, view, t, q, v, parts_K, parts_C) -> None:
         """Entries of ``−∂/∂(q, v)`` of the contact forces and torques, as pattern parts: the
@@ -358,7 +388,7 @@ class BeltContact(Contact):
             if A.nnz:
                 rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr)) + ms.start
                 parts.append((view.lookup(rows, A.indices + ms.start), -A.data))
-        free = [(k, i) for k, i in enumerate(self._index) if i is not None]
+        free = self._free
         for k, i in free:  # a free rotor couples to every mesh coordinate: dense row, column
             one = slice(i, i + 1)
             tau_e, tau_ed, q_w = r.dtau_de[k], r.dtau_dedot[k], r.dQ_domega[:, k]
@@ -383,21 +413,24 @@ class BeltContact(Contact):
         r = self.state(view, t, q, v, jacobian=True)
         Bd = view.mesh_B_dense()
         Kmm, Cmm = K[ms, ms], C[ms, ms]  # views
-        if Bd is None:
-            add_block(Kmm, r.dQ_de, -1.0)
-            add_block(Cmm, r.dQ_dedot, -1.0)
+        if Bd is None:  # CSR blocks (_on_pattern): solver.items.add_block's compiled path
+            add_csr(Kmm, r.dQ_de, -1.0)
+            add_csr(Cmm, r.dQ_dedot, -1.0)
         else:
             Kmm -= Bd.T @ (r.dQ_de @ Bd)
             Cmm -= Bd.T @ (r.dQ_dedot @ Bd)
-        free = [(k, i) for k, i in enumerate(self._index) if i is not None]
+        free = self._free
         if free:
             ks = [k for k, _ in free]
-            tau_e, tau_ed, q_w = r.dtau_de[ks], r.dtau_dedot[ks], r.dQ_domega[:, ks]
-            if Bd is not None:
-                tau_e, tau_ed, q_w = tau_e @ Bd, tau_ed @ Bd, Bd.T @ q_w
+            if Bd is None:  # the wheels' rows and columns themselves (no fancy-index copies)
+                tau_e, tau_ed, q_w = r.dtau_de, r.dtau_dedot, r.dQ_domega
+            else:
+                tau_e, tau_ed, q_w = r.dtau_de[ks] @ Bd, r.dtau_dedot[ks] @ Bd, \
+                    Bd.T @ r.dQ_domega[:, ks]
+                ks = range(len(free))
             # a row and a column per rotor by basic indexing: a few rotors, and each fancy-index
             # update costs ≈10 µs
-            for j, (k, i) in enumerate(free):
+            for j, (k, i) in zip(ks, free, strict=True):
                 K[i, ms] -= tau_e[j]
                 C[i, ms] -= tau_ed[j]
                 C[ms, i] -= q_w[:, j]
@@ -478,13 +511,11 @@ class BeltContact(Contact):
         return out
 
     # -- geometry of the point set -----------------------------------------------------------------
-    def _points(self, e: np.ndarray) -> np.ndarray:
-        el = self.mesh.element
-        en = e[self.dof_map].reshape(-1, el.n_shape, el.dim)
-        return np.einsum("eps,esi->epi", self.S, en)
-
-    def _pad(self, x: np.ndarray) -> np.ndarray:
-        return x if self.dim == 3 else np.concatenate([x, np.zeros(x.shape[:-1] + (1,))], -1)
+    def _points(self, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
+        """Contact points and velocities ``(2, n_el, n_pts, 3)`` of mesh coordinates and
+        velocities ``(n_coordinates,)`` (planar meshes padded with z = 0)."""
+        return belt_points(np.ascontiguousarray(e, dtype=float),
+                           np.ascontiguousarray(edot, dtype=float), self.S, self.dof_map)
 
     def _wheel_state(self, omega: np.ndarray, centres, frames=None):
         """``c, ċ, a, R, w`` and the wheels' rates: ``omega (n_wheels,)`` about the fixed axes,
@@ -531,22 +562,31 @@ class BeltContact(Contact):
         om = np.asarray(omega, dtype=float).reshape(-1)
         if om.shape != (len(self.wheels),):
             raise SolverError(f"BeltContact: omega must have {len(self.wheels)} values")
-        c, cd, a, R, w, om = self._wheel_state(om, centres, frames)
+        wheel = self._wheel_state(om, centres, frames)
+        c, cd, a, _, _, om = wheel
         # The Newton matrix is built at the state whose residual was just evaluated: the pair
-        # forces of that call are reused (the same inputs to the last bit, the same numbers).
+        # forces and their sums of that call are reused (the same inputs to the last bit, the
+        # same numbers).
         law = self.law
         key = state_key(e, edot, om, c, cd, a,
                         params=(law.stiffness, law.damping, law.mu, law.slope))
-        if self._last is not None and self._last[0] == key:
-            p, pp, ppd, k = self._last[1:]
-        else:
-            p, pd = self._points(e), self._points(edot)
-            pp, ppd = self._pad(p), self._pad(pd)
-            k = self._pairs(pp, ppd, c, cd, a, R, w, om, False)
-            self._last = (key, p, pp, ppd, k)
-        if jacobian:
-            k = self._pairs(pp, ppd, c, cd, a, R, w, om, True, forces=k)
-        return self._assemble(p, {**k, "p": pp, "pd": ppd, "wheel": (c, cd, a, R, w)}, jacobian)
+        hit = self._last
+        if hit is None or hit[0] != key:
+            hit = self._forces_at(key, e, edot, wheel)
+        return self._result(hit, jacobian)
+
+    def _forces_at(self, key, e, edot, wheel) -> tuple:
+        """Points, pair forces and their sums (:func:`~solver.contact._belt_jit.belt_forces`)
+        at mesh state ``e, edot`` and wheel state ``wheel`` (:meth:`_wheel_state`), kept as the
+        last evaluation under ``key``: ``(key, points, wheel, pairs, sums)``."""
+        c, cd, a, R, w, om = wheel
+        pts = self._points(e, edot)
+        k = self._pairs(pts[0], pts[1], c, cd, a, R, w, om, False)
+        # the cached dof map: Mesh.dof_map is recomputed per access
+        sums = belt_forces(k["f"], k["wv"], k["rho"], k["a"], k["n"], self.S, self.dof_map,
+                           self.mesh.n_coordinates, self.dim)
+        self._last = (key, pts, wheel, k, sums)
+        return self._last
 
     def _pairs(self, p, pd, c, cd, a, R, w, om, jacobian, forces=None):
         """Per (element, point, pulley) forces and, on the active pairs, their derivatives
@@ -555,29 +595,30 @@ class BeltContact(Contact):
         ``forces``: this call's pair forces from an earlier call at the same inputs (a new dict
         is returned; that one is not modified)."""
         law = self.law
-        W = om if np.ndim(om) == 3 else om[:, None, None] * skew(a)  # ω [a]ₓ of fixed axes
         args = (np.ascontiguousarray(p), np.ascontiguousarray(pd), c, cd, a, R)
         lw = (law.stiffness, law.damping, law.mu, law.slope)
         out = forces
         if out is None:
+            W = om if np.ndim(om) == 3 else om[:, None, None] * self._skew  # ω [a]ₓ, fixed axes
             f, pn, slip, wv, n, rho, active = belt_pairs(*args, w, W, self.area, *lw)
             out = {"f": f, "pn": pn, "slip": slip, "wv": wv, "n": n, "rho": rho, "a": a,
                    "W": W, "active": active}
         if jacobian:
-            idx, Fp, Fpd, ax = belt_pair_jacobian(*args, W, self.area, out["active"], *lw)
+            idx, Fp, Fpd, ax = belt_pair_jacobian(*args, out["W"], self.area, out["active"], *lw)
             out = {**out, "Fp": Fp, "Fpd": Fpd, "ax": ax, "idx": tuple(idx)}
         return out
 
-    def _assemble(self, p, k, jacobian) -> ContactResult:
-        """The pair forces (and derivatives) summed onto the mesh coordinates and per wheel by
-        the compiled passes :func:`~solver.contact._belt_jit.belt_forces` and (``jacobian``)
-        :func:`~solver.contact._belt_jit.belt_jacobian`."""
-        # the cached dof map: Mesh.dof_map is recomputed per access
-        force, Q, torque, tang, wheel_force = belt_forces(
-            k["f"], k["wv"], k["rho"], k["a"], k["n"], self.S, self.dof_map,
-            self.mesh.n_coordinates, self.dim)
-        res = dict(points=p, force=force, pressure=k["pn"], slip=k["slip"], Q=Q, torque=torque,
-                   tangential=tang, wheel_force=wheel_force, pairs=k)
+    def _result(self, hit: tuple, jacobian: bool) -> ContactResult:
+        """The :class:`ContactResult` of an evaluation (:meth:`_forces_at`) and, with
+        ``jacobian``, the active pairs' derivatives summed onto the mesh coordinates and per wheel
+        (:meth:`_assemble_jacobian`)."""
+        _, (pp, ppd), wheel, k, (force, Q, torque, tang, wheel_force) = hit
+        c, cd, a, R, w, om = wheel
+        if jacobian:
+            k = self._pairs(pp, ppd, c, cd, a, R, w, om, True, forces=k)
+        k = {**k, "p": pp, "pd": ppd, "wheel": (c, cd, a, R, w)}
+        res = dict(points=pp[..., : self.dim], force=force, pressure=k["pn"], slip=k["slip"],
+                   Q=Q, torque=torque, tangential=tang, wheel_force=wheel_force, pairs=k)
         if jacobian:
             res.update(self._assemble_jacobian(k))
         return ContactResult(**res)
