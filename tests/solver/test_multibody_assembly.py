@@ -164,3 +164,43 @@ def test_sparse_pattern_grows_to_entries_outside_it():
     p = _Pattern(5).union(np.array([3, 0, 3]), np.array([1, 4, 1]))
     assert p.keys.tolist() == [4, 16] and p.find(np.array([3]), np.array([2])) is None
     assert p.indptr.tolist() == [0, 1, 1, 1, 2, 2] and p.indices.tolist() == [4, 1]
+
+
+def test_two_wheels_on_one_body_add_up():
+    """Two wheels of one contact carried by the same planar body (a stepped pulley's grooves)
+    load that body with both wheels' torques and forces: the residual equals that of two
+    contacts with one wheel each, and the tangent is the residual's derivative (a fancy-index
+    ``+=`` keeps only one of two equal indices)."""
+    from solver.contact import Wheel
+    from tests.solver.test_contact import _capstan_mesh
+
+    radius = 0.1
+    mesh = _capstan_mesh(radius, 0.05, 8, 2)
+    e = mesh.e0.copy()
+    e.reshape(-1, 2, 2)[:, 0] *= 1.0 - 3e-3  # into both grooves (the inner one less)
+    parts = pulley("p", 0.02, radius)  # free: its rotation is a coordinate
+    grooves = (Wheel("p", radius), Wheel("p", radius - 1e-4))
+
+    def system(contacts):
+        model = AncfModel(mesh, "cable-eb", Material(E=1e9, rho=1000.0))
+        return MultibodySystem(model, parts.bodies, contacts=contacts)
+
+    law = ContactLaw(9.0e7, 2.0e3, 0.3, 1.0e6)
+    one = system([BeltContact(mesh, grooves, law, n_points=4)])
+    two = system([BeltContact(mesh, (w,), law, n_points=4, name=f"groove{k}")
+                  for k, w in enumerate(grooves)])
+    B = mesh.constraints.B.toarray()
+    q, v = one.initial_state(q_mesh=np.linalg.lstsq(B, e, rcond=None)[0],
+                             v_mesh=np.full(B.shape[1], 1e-3))
+    v[one.body_index["p"][2]] = 2.0  # the pulley turns: friction on both grooves
+    Q1, Q2 = one.forces(0.0, q, v), two.forces(0.0, q, v)
+    rotor = one.body_index["p"][2]
+    assert abs(Q2[rotor]) > 1e-3  # both grooves grip
+    np.testing.assert_allclose(Q1, Q2, rtol=0, atol=1e-12 * np.abs(Q2).max())
+    K, _ = one.dense_tangent(0.0, q, v)
+    h = 1e-7
+    for i in (rotor, int(one.body_index["p"][0])):
+        dq = np.zeros_like(q)
+        dq[i] = h
+        fd = -(one.forces(0.0, q + dq, v) - one.forces(0.0, q - dq, v)) / (2 * h)
+        np.testing.assert_allclose(K[:, i], fd, rtol=0, atol=1e-5 * np.abs(K).max())
