@@ -7,12 +7,14 @@ scene with its sprocket ramps moved to ``--drive-at`` (lasting ``--ramp`` s) for
 every 0.05 s the chassis's speed, yaw rate and roll against the skid-steer kinematics
 ``(v_r − v_l)/B`` (B = 2.159 m, ``v = ω R_s`` of each sprocket's rate relative to the chassis).
 Printed: the work (wall and CPU time, steps, Newton iterations) and the histories.
+``--scene beam``: the same on beam3d links with spatial pins (full_vehicle_turn_beam.toml, its
+planar-body twin full_vehicle_3d_beam.toml; docs/vehicle.md §9.8).
 
 Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_turn.py --settle 0.02
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_turn.py --turn 1.2 \\
-        [--drive-at 0.25] [--ramp 0.5] [--save NPZ] [--json PATH]
+        [--drive-at 0.25] [--ramp 0.5] [--scene beam] [--save NPZ] [--json PATH]
 """
 
 from __future__ import annotations
@@ -31,6 +33,9 @@ sys.path.insert(0, str(ROOT / "samples" / "vehicle"))
 VEHICLE = ROOT / "samples" / "vehicle"
 TRACK = 2.159  # m, the tracks' spacing B [F]
 EVERY = 0.05  # s between the history rows
+#: per ``--scene``: the cornering scene and its planar-body twin (the straight scene it is made of)
+SCENES = {"cable": ("full_vehicle_turn.toml", "full_vehicle_3d.toml"),
+          "beam": ("full_vehicle_turn_beam.toml", "full_vehicle_3d_beam.toml")}
 
 
 def _run(scene: Path, over: dict):
@@ -59,10 +64,9 @@ def _frame(row: np.ndarray):
     return A, 0.5 * np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]])
 
 
-def settle(t_end: float) -> dict:
+def settle(t_end: float, scene: str = "cable") -> dict:
     over = {"output.t_end": t_end, "output.dt": min(0.01, t_end), "integrator.step": 2e-3}
-    rs, rp = _run(VEHICLE / "full_vehicle_turn.toml", over), _run(
-        VEHICLE / "full_vehicle_3d.toml", over)
+    rs, rp = (_run(VEHICLE / f, over) for f in SCENES[scene])
     s, p = rs.value.probes["chassis"], rp.value.probes["chassis"]
     pitch = np.arctan2(s[:, 4], s[:, 3])
     rows = [{"t": float(t), "drop_mm": 1e3 * (s[0, 1] - s[k, 1]),
@@ -79,7 +83,8 @@ def settle(t_end: float) -> dict:
     return {"settle": rows, "differences": diff}
 
 
-def turn(t_end: float, drive_at: float, ramp: float, save: Path | None = None) -> dict:
+def turn(t_end: float, drive_at: float, ramp: float, save: Path | None = None,
+         scene: str = "cable") -> dict:
     import make_vehicle as mv
     import make_vehicle_turn as mt
 
@@ -87,7 +92,7 @@ def turn(t_end: float, drive_at: float, ramp: float, save: Path | None = None) -
     dt = min(0.01, t_end)
     over = {"output.t_end": t_end, "output.dt": dt, "integrator.step": 2e-3}
     over.update({f"forces.sprocket{s}_drive.function": fn for s in mt.SPEED})
-    r = _run(VEHICLE / "full_vehicle_turn.toml", over)
+    r = _run(VEHICLE / SCENES[scene][0], over)
     res = r.value
     if save:  # the probes, for plots and a second look
         np.savez(save, t=res.t, **res.probes)
@@ -117,6 +122,8 @@ def main(argv=None) -> None:
     ap.add_argument("--turn", type=float, default=None, metavar="T")
     ap.add_argument("--drive-at", type=float, default=0.25)
     ap.add_argument("--ramp", type=float, default=0.5)
+    ap.add_argument("--scene", choices=tuple(SCENES), default="cable",
+                    help="the tracks: cable3d links (default) or beam3d links with spatial pins")
     ap.add_argument("--save", type=Path, default=None, metavar="NPZ",
                     help="also save the turn's probes")
     a = ap.parse_args(argv)
@@ -124,9 +131,10 @@ def main(argv=None) -> None:
         a.settle, a.turn = 0.01, 0.01
     out = {}
     if a.settle:
-        out.update(settle(a.settle))
+        out.update(settle(a.settle, a.scene))
     if a.turn:
-        out.update(turn(a.turn, a.drive_at, a.ramp, a.save))
+        out.update(turn(a.turn, a.drive_at, a.ramp, a.save, a.scene))
+    out["scene"] = a.scene
     write_json(a.json, out, "bench_vehicle_turn")
 
 

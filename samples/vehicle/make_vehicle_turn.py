@@ -19,10 +19,16 @@ spatial body's centre only), so each sprocket turns on its revolute joint under 
 rate relative to the chassis to make_vehicle's ramp times ``SPEED`` (skid steer: the left
 track at 0.7 × the right) within ``τ / c``. The tracks' meshes are make_vehicle_3d's
 ``track_*_links.h5``.
+
+``--element beam3d`` (``main(outdir, "beam3d")``) turns ``full_vehicle_3d_beam.toml`` spatial by
+the same code: ``full_vehicle_turn_beam.toml``, the tracks fully parameterised beam3d links closed
+by spatial pins (Eq. 3.10: the shoe's out-of-plane bending and torsion), their belts on the
+links' inner face; its meshes are make_vehicle_3d's ``track_*_beam_links.h5``.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -34,7 +40,7 @@ sys.path.insert(0, str(HERE))
 import make_vehicle as mv  # noqa: E402
 import make_vehicle_3d as mv3  # noqa: E402
 
-__all__ = ["C_DRIVE", "INERTIA", "SPEED", "main", "scene_doc", "scene_text"]
+__all__ = ["C_DRIVE", "INERTIA", "SCENES", "SPEED", "main", "scene_doc", "scene_text"]
 
 #: principal moments along the world axes x (forward), y (up), z (lateral: the wheels' spin
 #: axis) [kg m²], Table I (docs: /work/shared/reference/tracked-vehicle.md §1.1); the carrier's
@@ -53,11 +59,14 @@ SPEED = {"_l": 0.7, "_r": 1.0}
 #: the axle drives' speed control [N m s/rad]: a sprocket torque of 10 kN m lags 0.01 rad/s
 C_DRIVE = 1.0e6
 
+#: the scene written for each track element (make_vehicle_3d.VARIANTS: the straight scene read)
+SCENES = {"cable3d": "full_vehicle_turn", "beam3d": "full_vehicle_turn_beam"}
+
 HEAD = """# The full vehicle of the thesis APC (Hamed 2014 §4.7) in 3-D with spatial rigid bodies
-# (roll and yaw free): full_vehicle_3d.toml's tracks, contacts and springs, every body spatial
+# (roll and yaw free): {source}.toml's tracks, contacts and springs, every body spatial
 # in its track's plane, spatial revolute joints about z, the tensioners spatial prismatic
 # joints, the sprockets speed-controlled axles (skid steer: left 0.7 x right). Written by
-# samples/vehicle/make_vehicle_turn.py; docs/vehicle.md §9.6.
+# samples/vehicle/make_vehicle_turn.py{option}; docs/vehicle.md {section}.
 """
 
 
@@ -86,10 +95,12 @@ def _plane(*names: str) -> float:
     return next((z for z in zs if z != 0.0), 0.0)
 
 
-def scene_doc() -> dict:
-    """full_vehicle_3d's tables, turned spatial (see the module docstring)."""
-    doc = tomllib.loads(mv3.scene_text())
-    doc["scene"] = {"name": "full_vehicle_turn",
+def scene_doc(element: str = "cable3d", folder: Path = HERE) -> dict:
+    """The straight scene of the ``element`` variant (make_vehicle_3d's, a beam3d's belt
+    surfaces read from its links in ``folder``), its tables turned spatial (see the module
+    docstring)."""
+    doc = tomllib.loads(mv3.scene_text(element, folder))
+    doc["scene"] = {"name": SCENES[element],
                     "description": "thesis APC in 3-D, spatial bodies: settle, then skid steer"}
     bodies = doc["bodies"]
     for name, b in bodies.items():
@@ -150,20 +161,32 @@ def _inline(v: dict) -> bool:
         {"body", "ground"} & set(v) or "type" in v and "times" in v)
 
 
-def scene_text() -> str:
-    """The whole ``full_vehicle_turn.toml``."""
-    return HEAD + _tables(scene_doc())
+def scene_text(element: str = "cable3d", folder: Path = HERE) -> str:
+    """The whole ``full_vehicle_turn.toml`` (``full_vehicle_turn_beam.toml`` for beam3d)."""
+    beam = element == "beam3d"
+    head = HEAD.format(source=mv3.VARIANTS[element].scene, option=" --element beam3d" * beam,
+                       section="§9.8" if beam else "§9.6")
+    return head + _tables(scene_doc(element, folder))
 
 
-def main(outdir: Path = HERE) -> None:
+def main(outdir: Path = HERE, element: str = "cable3d") -> None:
+    """Write the ``element`` variant's cornering scene to ``outdir`` (its meshes there)."""
     outdir.mkdir(parents=True, exist_ok=True)
     for side, _, _ in mv3.SIDES:  # the tracks' meshes: make_vehicle_3d's
-        mesh = f"track_{mv3.NAMES[side]}_links.h5"
+        mesh = f"track_{mv3.NAMES[side]}{mv3.VARIANTS[element].links}"
         if not (outdir / mesh).exists():
-            raise SystemExit(f"{outdir / mesh} missing: run make_vehicle_3d.py {outdir} first")
-    (outdir / "full_vehicle_turn.toml").write_text(scene_text())
-    print(f"full_vehicle_turn.toml written to {outdir}")
+            option = " --element beam3d" * (element == "beam3d")
+            raise SystemExit(f"{outdir / mesh} missing: run make_vehicle_3d.py {outdir}{option} "
+                             "first")
+    name = f"{SCENES[element]}.toml"
+    (outdir / name).write_text(scene_text(element, outdir))
+    print(f"{name} written to {outdir}")
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else HERE)
+    ap = argparse.ArgumentParser(description="the cornering vehicle scene (docs/vehicle.md §9.6)")
+    ap.add_argument("outdir", nargs="?", type=Path, default=HERE)
+    ap.add_argument("--element", choices=tuple(SCENES), default="cable3d",
+                    help="the track links: cable3d + eb_pin (default) or beam3d + spatial_pin")
+    args = ap.parse_args()
+    main(args.outdir, args.element)
