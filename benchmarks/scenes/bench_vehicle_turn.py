@@ -6,7 +6,8 @@ their largest differences, the spatial chassis's lateral position and tilt. ``--
 scene with its sprocket ramps moved to ``--drive-at`` (lasting ``--ramp`` s) for ``T`` seconds:
 every 0.05 s the chassis's speed, yaw rate and roll against the skid-steer kinematics
 ``(v_r − v_l)/B`` (B = 2.159 m, ``v = ω R_s`` of each sprocket's rate relative to the chassis).
-Printed: the work (wall and CPU time, steps, Newton iterations) and the histories.
+Printed: the work (wall and CPU time, steps, Newton iterations), the histories and the turn's
+end (:func:`summary`, also of saved probes: ``--summary NPZ ...``).
 ``--scene beam``: the same on beam3d links with spatial pins (full_vehicle_turn_beam.toml, its
 planar-body twin full_vehicle_3d_beam.toml; docs/vehicle.md §9.8).
 
@@ -15,6 +16,7 @@ Usage::
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_turn.py --settle 0.02
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_turn.py --turn 1.2 \\
         [--drive-at 0.25] [--ramp 0.5] [--scene beam] [--save NPZ] [--json PATH]
+    python benchmarks/scenes/bench_vehicle_turn.py --summary out/turn_beam.npz out/turn.npz
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ sys.path.insert(0, str(ROOT / "samples" / "vehicle"))
 VEHICLE = ROOT / "samples" / "vehicle"
 TRACK = 2.159  # m, the tracks' spacing B [F]
 EVERY = 0.05  # s between the history rows
+YAW_WINDOW, SIDE_WINDOW = 0.2, 0.3  # s before the end: the mean yaw rate, the lateral forces
 #: per ``--scene``: the cornering scene and its planar-body twin (the straight scene it is made of)
 SCENES = {"cable": ("full_vehicle_turn.toml", "full_vehicle_3d.toml"),
           "beam": ("full_vehicle_turn_beam.toml", "full_vehicle_3d_beam.toml")}
@@ -113,7 +116,35 @@ def turn(t_end: float, drive_at: float, ramp: float, save: Path | None = None,
                      "heading_mrad": 1e3 * float(np.arctan2(-A[2, 0], A[0, 0]))})
     _table([_work(r, t_end)])
     _table(rows)
-    return {"work": _work(r, t_end), "history": rows}
+    end = summary(res.t, res.probes)
+    _table([end])
+    return {"work": _work(r, t_end), "history": rows, "summary": end}
+
+
+def summary(t: np.ndarray, probes: dict) -> dict:
+    """The turn's end from the probes: the mean yaw rate over the last ``YAW_WINDOW`` (heading
+    change / time), the largest roll and its time, the chassis's sideways position, forward
+    travel, the ground forces (normal, lateral) and teeth torques per side at the end, the
+    lateral ground forces' mean magnitude over the last ``SIDE_WINDOW`` and the largest."""
+    frames = [_frame(row)[0] for row in probes["chassis"]]
+    heading = np.unwrap([np.arctan2(-A[2, 0], A[0, 0]) for A in frames])
+    roll = np.array([np.arcsin(np.clip(A[1, 2], -1, 1)) for A in frames])
+    k0 = int(np.argmin(np.abs(t - (t[-1] - YAW_WINDOW))))
+    side = t >= t[-1] - SIDE_WINDOW - 1e-9
+    c = probes["chassis"]
+    out = {"t": float(t[-1]),
+           "mean_yaw_rate": float((heading[-1] - heading[k0]) / (t[-1] - t[k0])),
+           "max_roll_mrad": 1e3 * float(np.abs(roll).max()),
+           "t_max_roll": float(t[np.argmax(np.abs(roll))]),
+           "sideways_mm": 1e3 * float(c[-1, 2] - c[0, 2]),
+           "travel_mm": 1e3 * float(c[-1, 0] - c[0, 0])}
+    for s in ("_l", "_r"):
+        g = probes[f"ground{s}"]
+        out |= {f"normal{s}_kN": 1e-3 * float(g[-1, 1]), f"lateral{s}_kN": 1e-3 * float(g[-1, 2]),
+                f"mean_abs_lateral{s}_kN": 1e-3 * float(np.abs(g[side, 2]).mean()),
+                f"max_abs_lateral{s}_kN": 1e-3 * float(np.abs(g[side, 2]).max()),
+                f"teeth{s}_kNm": 1e-3 * float(probes[f"sprocket{s}"][-1, 0])}
+    return out
 
 
 def main(argv=None) -> None:
@@ -126,7 +157,19 @@ def main(argv=None) -> None:
                     help="the tracks: cable3d links (default) or beam3d links with spatial pins")
     ap.add_argument("--save", type=Path, default=None, metavar="NPZ",
                     help="also save the turn's probes")
+    ap.add_argument("--summary", type=Path, nargs="+", default=None, metavar="NPZ",
+                    help="only the end of saved turns (--save files)")
     a = ap.parse_args(argv)
+    if a.summary:
+        rows = []
+        for f in a.summary:
+            saved = dict(np.load(f))
+            rows.append({"file": f.name} | summary(saved["t"], saved))
+        for row in rows:  # one per file, its keys down the page
+            print("\n".join(f"{k:>24}  {v:.4g}" if isinstance(v, float) else f"{k:>24}  {v}"
+                            for k, v in row.items()), end="\n\n")
+        write_json(a.json, {"summary": rows}, "bench_vehicle_turn")
+        return
     if a.quick:  # smoke: a few steps of each (the numbers are not measurements)
         a.settle, a.turn = 0.01, 0.01
     out = {}
