@@ -36,6 +36,8 @@ VEHICLE = ROOT / "samples" / "vehicle"
 TRACK = 2.159  # m, the tracks' spacing B [F]
 EVERY = 0.05  # s between the history rows
 YAW_WINDOW, SIDE_WINDOW = 0.2, 0.3  # s before the end: the mean yaw rate, the lateral forces
+LINKS = 64  # per track; ``--track-probes``: the position of each link's first node
+SPAN = 0.03  # m: a node within this height of the lowest in the chassis frame is on the ground span
 #: per ``--scene``: the cornering scene and its planar-body twin (the straight scene it is made of)
 SCENES = {"cable": ("full_vehicle_turn.toml", "full_vehicle_3d.toml"),
           "beam": ("full_vehicle_turn_beam.toml", "full_vehicle_3d_beam.toml")}
@@ -86,8 +88,33 @@ def settle(t_end: float, scene: str = "cable") -> dict:
     return {"settle": rows, "differences": diff}
 
 
+def _track_probes() -> dict:
+    """Overrides adding a position probe at the first node of every link of both tracks."""
+    over = {}
+    for s, part in (("_l", None), ("_r", "right")):
+        for k in range(LINKS):
+            over[f"probes.node{k}{s}"] = {"quantity": "position", "node": 2 * k} | (
+                {"part": part} if part else {})
+    return over
+
+
+def _span(probes: dict, k: int, side: str) -> dict:
+    """The ground span of one track at output ``k`` in the chassis frame: the nodes within
+    ``SPAN`` of the lowest, a line z(x) fitted through them; its slope (the span's yaw against
+    the chassis), the mean lateral offset and the largest residual (the span's sideways bending)."""
+    row = probes["chassis"][k]
+    A = _frame(row)[0]
+    pts = np.array([probes[f"node{i}{side}"][k] for i in range(LINKS)])
+    loc = (pts - row[:3]) @ A  # rows: Aᵀ(p − r)
+    on = loc[:, 1] < loc[:, 1].min() + SPAN
+    fit = np.polyfit(loc[on, 0], loc[on, 2], 1)
+    return {"nodes": int(on.sum()), "yaw_mrad": 1e3 * float(fit[0]),
+            "z_mm": 1e3 * float(loc[on, 2].mean()),
+            "bend_mm": 1e3 * float(np.abs(loc[on, 2] - np.polyval(fit, loc[on, 0])).max())}
+
+
 def turn(t_end: float, drive_at: float, ramp: float, save: Path | None = None,
-         scene: str = "cable") -> dict:
+         scene: str = "cable", track_probes: bool = False) -> dict:
     import make_vehicle as mv
     import make_vehicle_turn as mt
 
@@ -95,6 +122,7 @@ def turn(t_end: float, drive_at: float, ramp: float, save: Path | None = None,
     dt = min(0.01, t_end)
     over = {"output.t_end": t_end, "output.dt": dt, "integrator.step": 2e-3}
     over.update({f"forces.sprocket{s}_drive.function": fn for s in mt.SPEED})
+    over.update(_track_probes() if track_probes else {})
     r = _run(VEHICLE / SCENES[scene][0], over)
     res = r.value
     if save:  # the probes, for plots and a second look
@@ -144,6 +172,12 @@ def summary(t: np.ndarray, probes: dict) -> dict:
                 f"mean_abs_lateral{s}_kN": 1e-3 * float(np.abs(g[side, 2]).mean()),
                 f"max_abs_lateral{s}_kN": 1e-3 * float(np.abs(g[side, 2]).max()),
                 f"teeth{s}_kNm": 1e-3 * float(probes[f"sprocket{s}"][-1, 0])}
+        if f"node0{s}" in probes:  # --track-probes: the ground span, at rest and at the end
+            rest, end = _span(probes, 0, s), _span(probes, len(t) - 1, s)
+            bend = max(_span(probes, k, s)["bend_mm"] for k in np.flatnonzero(side))
+            out |= {f"span{s}_nodes": end["nodes"], f"span{s}_yaw_mrad": end["yaw_mrad"],
+                    f"span{s}_shift_mm": end["z_mm"] - rest["z_mm"],
+                    f"span{s}_bend_mm": end["bend_mm"], f"span{s}_max_bend_mm": bend}
     return out
 
 
@@ -157,6 +191,8 @@ def main(argv=None) -> None:
                     help="the tracks: cable3d links (default) or beam3d links with spatial pins")
     ap.add_argument("--save", type=Path, default=None, metavar="NPZ",
                     help="also save the turn's probes")
+    ap.add_argument("--track-probes", action="store_true",
+                    help="probe every link's first node (the ground spans' sideways bending)")
     ap.add_argument("--summary", type=Path, nargs="+", default=None, metavar="NPZ",
                     help="only the end of saved turns (--save files)")
     a = ap.parse_args(argv)
@@ -176,7 +212,7 @@ def main(argv=None) -> None:
     if a.settle:
         out.update(settle(a.settle, a.scene))
     if a.turn:
-        out.update(turn(a.turn, a.drive_at, a.ramp, a.save, a.scene))
+        out.update(turn(a.turn, a.drive_at, a.ramp, a.save, a.scene, a.track_probes))
     out["scene"] = a.scene
     write_json(a.json, out, "bench_vehicle_turn")
 
