@@ -15,7 +15,7 @@ Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_turn.py --settle 0.02
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_turn.py --turn 1.2 \\
-        [--drive-at 0.25] [--ramp 0.5] [--scene beam] [--save NPZ] [--json PATH]
+        [--drive-at 0.25] [--ramp 0.5] [--scene beam] [--track-probes] [--save NPZ] [--json PATH]
     python benchmarks/scenes/bench_vehicle_turn.py --summary out/turn_beam.npz out/turn.npz
 """
 
