@@ -20,7 +20,8 @@ settle's oscillation at 1 s; dampers do no work at rest, so the equilibrium is t
 tensioner forces, the spans' tensions and the vertical forces of each contact on its wheel,
 how far the pin line lies inside the sprocket's and idler's pin circles and how much length the
 bottom chain's rocking takes (``vehicle_results.loop_geometry``; what the reference's loop path
-models with ``_sinks`` and ``_rocking``), beside :func:`tests.references.vehicle_static.static_equilibrium` and the reference's
+models with ``_sinks`` and ``_rocking``), beside
+:func:`tests.references.vehicle_static.static_equilibrium` and the reference's
 :func:`~tests.references.vehicle_static.settlement` at the scene's span tensions.
 
 Usage::

@@ -17,6 +17,7 @@ Usage::
     OPENBLAS_NUM_THREADS=1 python benchmarks/scenes/bench_vehicle_turn.py --turn 1.2 \\
         [--drive-at 0.25] [--ramp 0.5] [--scene beam] [--track-probes] [--save NPZ] [--json PATH]
     python benchmarks/scenes/bench_vehicle_turn.py --summary out/turn_beam.npz out/turn.npz
+    python benchmarks/scenes/bench_vehicle_turn.py --summary out/turn6.npz --steady 3.5-6 4.5-6
 """
 
 from __future__ import annotations
@@ -181,6 +182,47 @@ def summary(t: np.ndarray, probes: dict) -> dict:
     return out
 
 
+def steady(t: np.ndarray, probes: dict, t0: float, t1: float) -> dict:
+    """The turn over ``[t0, t1]`` against skid-steer kinematics with the tracks' slip.
+
+    The mean yaw rate ω (heading change / time) and the chassis's mean forward and lateral
+    speed v, v_y (chassis axes); each track's speed relative to the chassis at its sprocket,
+    ``v_i = N p ω_i / 2π`` (the tooth drive: one pitch per tooth; ``ω_i R_s`` is 1.6 % more, the
+    chordal effect) and its centre line's forward speed over the ground ``v ∓ ω B / 2`` (left,
+    right); their longitudinal slip ``1 − ground / track``; the kinematic yaw rate without slip
+    ``(v_r − v_l) / B`` and the one the measured slips give, ``(v_r (1 − s_r) − v_l (1 − s_l)) /
+    B`` (equal to ω by construction: a check of the bookkeeping); the turning radius v / ω and
+    the chassis's side-slip angle ``atan(v_y / v)``; the yaw rate's swing (its instantaneous
+    values' standard deviation) tells whether the window is steady.
+    """
+    import make_track as tr
+    import make_vehicle_turn as mt
+
+    sel = np.flatnonzero((t >= t0 - 1e-9) & (t <= t1 + 1e-9))
+    frames = [_frame(probes["chassis"][k]) for k in sel]
+    heading = np.unwrap([np.arctan2(-A[2, 0], A[0, 0]) for A, _ in frames])
+    om = float((heading[-1] - heading[0]) / (t[sel[-1]] - t[sel[0]]))
+    vel = probes["chassis"][sel, 12:15]
+    v = float(np.mean([u @ A[:, 0] for u, (A, _) in zip(vel, frames, strict=True)]))
+    v_y = float(np.mean([u @ A[:, 2] for u, (A, _) in zip(vel, frames, strict=True)]))
+    tooth = tr.N_TEETH * tr.PITCH / (2 * np.pi)  # m per rad of the sprocket
+    track = {}
+    for s in mt.SPEED:
+        rates = [A[:, 2] @ (_frame(probes[f"sprocket{s}_motion"][k])[1] - w)
+                 for k, (A, w) in zip(sel, frames, strict=True)]
+        track[s] = -tooth * float(np.mean(rates))  # forward: the sprockets turn −z
+    ground = {"_l": v - om * TRACK / 2, "_r": v + om * TRACK / 2}
+    slip = {s: 1.0 - ground[s] / track[s] for s in track}
+    kin = (track["_r"] - track["_l"]) / TRACK
+    yaw = [w @ A[:, 1] for A, w in frames]
+    return {"window": f"{t0:g}-{t1:g}", "yaw_rate": om, "yaw_rate_sd": float(np.std(yaw)),
+            "kinematic": kin, "of_kinematic": om / kin, "speed": v, "track_l": track["_l"],
+            "track_r": track["_r"], "slip_l": slip["_l"], "slip_r": slip["_r"],
+            "with_slip": (track["_r"] * (1 - slip["_r"]) - track["_l"] * (1 - slip["_l"]))
+            / TRACK, "radius_m": v / om, "kinematic_radius_m": (track["_r"] + track["_l"])
+            / (2 * kin), "side_slip_mrad": 1e3 * float(np.arctan2(v_y, v))}
+
+
 def main(argv=None) -> None:
     ap = parser(__doc__, repeats=None)
     ap.add_argument("--settle", type=float, default=None, metavar="T")
@@ -195,16 +237,24 @@ def main(argv=None) -> None:
                     help="probe every link's first node (the ground spans' sideways bending)")
     ap.add_argument("--summary", type=Path, nargs="+", default=None, metavar="NPZ",
                     help="only the end of saved turns (--save files)")
+    ap.add_argument("--steady", nargs="+", default=None, metavar="T0-T1",
+                    help="with --summary: the turn over these windows against the kinematics "
+                         "with the tracks' slip (steady)")
     a = ap.parse_args(argv)
     if a.summary:
-        rows = []
+        rows, windows = [], []
         for f in a.summary:
             saved = dict(np.load(f))
             rows.append({"file": f.name} | summary(saved["t"], saved))
+            for w in a.steady or ():
+                t0, t1 = (float(x) for x in w.split("-"))
+                windows.append({"file": f.name} | steady(saved["t"], saved, t0, t1))
         for row in rows:  # one per file, its keys down the page
             print("\n".join(f"{k:>24}  {v:.4g}" if isinstance(v, float) else f"{k:>24}  {v}"
                             for k, v in row.items()), end="\n\n")
-        write_json(a.json, {"summary": rows}, "bench_vehicle_turn")
+        if windows:
+            _table(windows)
+        write_json(a.json, {"summary": rows, "steady": windows}, "bench_vehicle_turn")
         return
     if a.quick:  # smoke: a few steps of each (the numbers are not measurements)
         a.settle, a.turn = 0.01, 0.01

@@ -673,7 +673,8 @@ def settlement(params: dict | None = None, tension: float = 0.0) -> dict:
             "top_loads": -(q["top"]["wheels"] @ _rot(x[1]).T)[:, 1],
             "penetration": pen, "ground": float(c["ground"].sum()),
             "weight": (p["CHASSIS_MASS"] + p["SPROCKET_MASS"] + p["IDLER_MASS"] + p["N_LINKS"]
-                       * p["LINK_MASS"] + 5 * (p["WHEEL_MASS"] + p["ARM_MASS"])) * p["G"], "wheel_drop": _design(p)["wheel"][:, 1] - q["wheel"][:, 1], "pose": q,
+                       * p["LINK_MASS"] + 5 * (p["WHEEL_MASS"] + p["ARM_MASS"])) * p["G"],
+            "wheel_drop": _design(p)["wheel"][:, 1] - q["wheel"][:, 1], "pose": q,
             "chain": chain, "friction": float(beyond[0] + c["friction"].sum()),
             "tension": tension,
             "residual": float(np.abs(_residual(p, x, tension, chain)).max())}
