@@ -125,7 +125,7 @@ def _drive_row(b, res) -> dict | None:
                 b, t[-1], res.q[-1], mt.SPROCKET_PITCH_RADIUS))) * mt.SPROCKET_PITCH_RADIUS}
 
 
-def _results_tables(path: str, time: float, pictures: str | None) -> dict:
+def _results_tables(path: str, time: float, pictures: str | None, periods: int = 1) -> dict:
     """Tables of a results file (no run): chassis, pin force, chain profile, link path, energy."""
     import vehicle_results as vr
 
@@ -168,9 +168,9 @@ def _results_tables(path: str, time: float, pictures: str | None) -> dict:
     keep = ("t", "tight", "slack", "dT_R", "arm_in", "arm_out", "M_cuts", "M_weight", "teeth",
             "driver", "residual")
     row = {k: bal[k] for k in keep} | {"n_links": bal["links"].size}
-    # the chordal action makes every term swing with the tooth passing: average one period
+    # the chordal action makes every term swing with the tooth passing: average whole periods
     t_end = t[-1] if time is None else time
-    period = 2 * np.pi / (mt.N_TEETH * abs(DRIVE_OMEGA))
+    period = periods * 2 * np.pi / (mt.N_TEETH * abs(DRIVE_OMEGA))
     window = [vr.sprocket_balance(r, float(s_)) for s_ in t if t_end - period < s_ <= t_end + 1e-9]
     mean = {k: float(np.mean([w[k] for w in window])) for k in keep} | {
         "n_links": float(np.mean([w["links"].size for w in window])),
@@ -183,7 +183,7 @@ def _results_tables(path: str, time: float, pictures: str | None) -> dict:
                         ("driver", "driver torque", ".1f"), ("residual", "residual", ".1f")],
                 title="moments about the sprocket axis of the chain on it [N m], "
                       "counter-clockwise + (vehicle_results.sprocket_balance): at the time, "
-                      "and the mean over the last tooth period")
+                      f"and the mean over the last {periods} tooth period(s)")
     if pictures:
         out = Path(pictures)
         vr.chain_picture(r, out / "vehicle_stress.png", time)
@@ -224,11 +224,14 @@ def main(argv=None) -> None:
     ap.add_argument("--results", help="analyse this results file instead of running")
     ap.add_argument("--time", type=float, default=None, help="profile time [s] (default last)")
     ap.add_argument("--pictures", help="with --results: write the pictures into this folder")
+    ap.add_argument("--periods", type=int, default=1,
+                    help="with --results: tooth periods the sprocket balance is averaged over")
     ap.add_argument("--compare", nargs=2, metavar=("CLOSED", "OTHER"),
                     help="compare results files of model (3) and model (2) or (1)")
     args = ap.parse_args(argv)
     if args.results or args.compare:
-        out = (_results_tables(args.results, args.time, args.pictures) if args.results
+        out = (_results_tables(args.results, args.time, args.pictures, args.periods)
+               if args.results
                else _compare(*args.compare))
         write_json(args.json, out, "bench_vehicle")
         return
