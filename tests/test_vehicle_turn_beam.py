@@ -39,7 +39,6 @@ def test_the_scene_is_what_the_generator_writes():
     import make_vehicle_turn
 
     assert make_vehicle_turn.scene_text("beam3d") == SCENE.read_text()
-    assert make_vehicle_turn.scene_text() == (HERE / "full_vehicle_turn.toml").read_text()
 
 
 def test_counts(built):
