@@ -211,3 +211,29 @@ def test_the_spans_carry_the_tensioner_preload(built, settled, reference):
           f"tensioner mean {1e-3 * tensioner / settled.t[-1]:.2f} kN, pull x tension at the idler "
           f"{1e-3 * pull * trapezoid(near, settled.t) / settled.t[-1]:.2f} kN")
     assert tensioner == pytest.approx(pull * trapezoid(near, settled.t), rel=0.1)
+
+
+def test_loop_geometry_of_a_shrunk_chain(built):
+    """``vehicle_results.loop_geometry`` (what bench_vehicle_settle --rest compares with the
+    reference's loop path): at the design configuration the pins lie on the sprocket's and the
+    idler's pin circles (no sink) and the chain has not rocked; the whole chain shrunk about the
+    sprocket axis by a factor 1 − ε puts the wrapped pins ε R_s inside the sprocket's circle and
+    leaves a straight run straight (its rocking: ε times the design's end offsets, ≈ 0)."""
+    system, mesh = built.model, built.mesh
+    chain = vs._chain_pins(vs.DEFAULTS)["index"]
+    wheels = {"sprocket": vs.PIN_RADIUS_SPROCKET, "idler": vs.PIN_RADIUS_IDLER}
+    q0, _ = system.initial_state()
+    design = vr.loop_geometry(built, 0.0, q0, wheels, chain)
+    assert abs(design["sprocket"][0]) < 1e-9 and abs(design["idler"][0]) < 1e-9
+    assert design["sprocket"][2] >= 3 and design["idler"][2] >= 4  # pins on the wraps
+    assert abs(design["rocking"]) < 1e-12
+    eps = 1e-3
+    e = mesh.e0.copy().reshape(len(mesh.e0) // 2, 2)
+    e[0::2] *= 1 - eps  # node positions (r, r_x per node): shrunk about the origin, the axis
+    ms = system.mesh_slice
+    B = mesh.constraints.B.toarray()
+    q = q0.copy()
+    q[ms] = np.linalg.lstsq(B, e.ravel(), rcond=None)[0]
+    shrunk = vr.loop_geometry(built, 0.0, q, wheels, chain)
+    assert shrunk["sprocket"][0] == pytest.approx(eps * vs.PIN_RADIUS_SPROCKET, rel=1e-6)
+    assert abs(shrunk["rocking"]) < 1e-5

@@ -80,8 +80,9 @@ def loop_geometry(b, t: float, q: np.ndarray, wheels: dict[str, float],
                   chain: np.ndarray) -> dict:
     """Where the pin line lies against the path a loop-length model assumes.
 
-    ``wheels``: body name → pin-line radius [m]; for each, the pins within 1 cm of that circle
-    (on its wrap) and how far inside it they lie: ``{name: (mean sink, largest, count)}`` [m].
+    ``wheels``: body name → pin-line radius [m]; for each, the pins on its wrap — within 1 cm of
+    that circle with both neighbours too (the run's end pins sit on the spans, up to a few mm
+    outside) — and how far inside it they lie: ``{name: (mean sink, largest, count)}`` [m].
     ``rocking`` [m]: the polyline through the pins ``chain`` (indices, in order) less its
     horizontal run, less the same in the design configuration (``q`` of t = 0 is not needed:
     the mesh's reference pins are the design's).
@@ -97,7 +98,8 @@ def loop_geometry(b, t: float, q: np.ndarray, wheels: dict[str, float],
     out = {}
     for name, radius in wheels.items():
         r = np.hypot(*(pins - x[system.body_index[name]][:2]).T)
-        on = np.abs(r - radius) < 0.01
+        near = np.abs(r - radius) < 0.01
+        on = near & np.roll(near, 1) & np.roll(near, -1)  # the loop's pins are in order
         out[name] = (float(np.mean(radius - r[on])), float(np.max(radius - r[on])), int(on.sum()))
 
     def excess(p: np.ndarray) -> float:
