@@ -702,7 +702,8 @@ def _rocking(s: dict) -> float:
 
 def static_equilibrium(params: dict | None = None, iterations: int = 20) -> dict:
     """Settlement and track tension together (fixed point; tension from the settled wheels,
-    each wheel's belt radius reduced by its penetration into the chain).
+    each wheel's belt radius reduced by its penetration into the chain, the sprocket's and idler's
+    by the pin line's sink, the path lengthened by the chain's rocking).
 
     Returns ``{"settlement": settlement(...), "tension": track_tension(...), "free": the
     settlement without tension, "design_tension": track_tension at the design geometry}``.
