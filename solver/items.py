@@ -152,7 +152,10 @@ class SystemView:
 
     def mesh_Bt(self, y: np.ndarray) -> np.ndarray:
         """``Bᵀ y`` for a force ``y`` on the mesh coordinates: the model's index gather (a
-        bincount for a selection ``B``) instead of a sparse matvec."""
+        bincount for a selection ``B``) instead of a sparse matvec; for ``B = I`` the scatter's
+        ``0 + y`` itself (the same numbers, −0 → +0, without the bincount)."""
+        if self.mesh_B_is_identity():
+            return y + 0.0
         gather = getattr(self.model, "_Bq", None)
         return gather.transpose(y) if gather is not None else self.model.Bt @ y
 

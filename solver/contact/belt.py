@@ -362,8 +362,7 @@ class BeltContact(Contact):
         """``Bᵀ Q_c`` on the mesh, the reaction forces and torques on the wheels (from the
         evaluation's sums and pairs: no :class:`ContactResult`)."""
         _, (p, _), _, pairs, (_, Qc, torque, _, wheel_force) = self._evaluation(view, t, q, v)
-        # B = I: Bᵀ Q_c is the scatter 0 + Q_c (mesh_Bt), i.e. Q_c + 0 (the same -0 → +0)
-        Q[view.mesh_slice] += Qc + 0.0 if view.mesh_B_is_identity() else view.mesh_Bt(Qc)
+        Q[view.mesh_slice] += view.mesh_Bt(Qc)
         # on every wheel, driven ones included: the system drops (or folds onto a master) what
         # falls on driven coordinates, and a driver's reaction is read from them (scalar adds:
         # a 2-D fancy-index update costs ≈10 µs; two wheels on one body both count)
